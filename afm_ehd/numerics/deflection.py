@@ -1,0 +1,268 @@
+"""The pressure-to-deflection operator on a :class:`~afm_ehd.numerics.grid.RadialGrid`.
+
+Given nodal pressures ``p_j`` (piecewise-polynomial interpolant on the grid,
+zero beyond ``r_max``) the operator returns the exact deflection of that
+interpolant at any target radii, ``w(r_t) = sum_j K_tj p_j``, with
+
+``w(r) = int_0^inf C(k) p~(k) J0(k r) k dk``.
+
+How the matrix ``K`` is built, by wall type (``C`` the compliance, ``E*`` the
+plane-strain modulus):
+
+* **Half-space** (``C = 2 / (E* k)``): in real space with the exact ring-load
+  kernel ``w(r) = (1/E*) int g(r, s) p(s) ds``, ``g = (4/pi) s K(m) / (r + s)``.
+  Nothing is truncated in the wall, so the slow ``1/r`` far field of the
+  deflection is exact, unlike a discrete Hankel transform that pins
+  ``w(r_max) = 0``. The kernel's logarithmic singularity at ``s = r`` is
+  integrated with a tanh-sinh rule on the two halves of the panel that holds
+  the target; near panels also get tanh-sinh, far panels Gauss-Legendre.
+* **Thick layer** (``L`` not small against the finest panel): the half-space
+  part as above plus the finite-thickness remainder ``C - 2/(E* k)``, which
+  decays like ``(kL)^2 exp(-2 k L)``; it is integrated in Hankel space up to
+  ``k L = 18`` (remainder below 1e-13 of the half-space part there).
+* **Thin layer** (remainder wider in ``k`` than the grid resolves): the full
+  ``C(k)``, bounded at ``k = 0``, in Hankel space up to the grid's band limit.
+  Splitting off the half-space here would cancel catastrophically (the
+  half-space part exceeds the answer by ``~ a / L``), which is why the
+  method switches.
+* **Rigid**: zero.
+
+The Hankel-space integrals use composite Gauss-Legendre rules in ``k`` with
+two oscillation periods of ``J0(k r_t) J0(k s)`` per 16-point panel, and
+Gauss-Legendre in ``s`` per grid panel, sized to the phase ``k_max`` times
+the panel length.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import special
+
+from ..physics.elasticity import halfspace_ring_kernel
+from . import quadrature as quad
+from .grid import RadialGrid
+
+__all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse"]
+
+#: Remainder C - 2/(E* k) is integrated up to k L = this value.
+REMAINDER_KL_MAX = 18.0
+#: A panel closer to the target than this many panel lengths is "near".
+NEAR_FACTOR = 1.0
+#: Gauss points per far panel, in excess of the panel order.
+FAR_EXTRA_POINTS = 8
+#: Gauss points per k-panel and periods of the fastest oscillation per k-panel.
+K_PANEL_POINTS = 16
+K_PANEL_PERIODS = 2.0
+
+
+@dataclass(frozen=True)
+class WallResponse:
+    """What the operator builder needs to know about a wall (duck-typed by walls).
+
+    Parameters
+    ----------
+    compliance : callable
+        ``k -> C(k)`` [m^3/N], vectorised.
+    plane_strain_modulus : float or None
+        ``E*`` [Pa] of the half-space the wall tends to at short wavelength;
+        None for a rigid wall.
+    thickness : float or None
+        Layer thickness [m]; None for a half-space (or rigid wall).
+    """
+
+    compliance: object
+    plane_strain_modulus: float | None
+    thickness: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class DeflectionOperator:
+    """Linear map from nodal pressures [Pa] to deflections [m] at target radii.
+
+    Attributes
+    ----------
+    grid : RadialGrid
+        Grid of the pressure unknowns.
+    targets : numpy.ndarray
+        Radii [m] where the deflection is returned.
+    matrix : numpy.ndarray
+        ``(targets.size, grid.size)`` influence coefficients [m/Pa].
+    method : str
+        ``"rigid"``, ``"halfspace"``, ``"halfspace+remainder"`` or ``"hankel"``.
+    n_wavenumbers : int
+        Wavenumber quadrature points used (0 if none).
+    k_max : float
+        Upper wavenumber of the Hankel-space part [1/m] (0 if none).
+    build_seconds : float
+        Wall time spent building the matrix [s].
+    """
+
+    grid: RadialGrid
+    targets: np.ndarray
+    matrix: np.ndarray = field(repr=False)
+    method: str
+    n_wavenumbers: int
+    k_max: float
+    build_seconds: float
+
+    def __call__(self, pressure) -> np.ndarray:
+        """Deflection [m] at the targets for nodal pressures [Pa] (last axis = nodes)."""
+        return np.asarray(pressure, dtype=float) @ self.matrix.T
+
+    def scaled(self, factor: float) -> "DeflectionOperator":
+        """The operator of a wall ``factor`` times more compliant (e.g. ``E_old / E_new``)."""
+        return DeflectionOperator(self.grid, self.targets, self.matrix * factor, self.method,
+                                  self.n_wavenumbers, self.k_max, 0.0)
+
+
+# ---------------------------------------------------------------------------
+# real-space half-space part
+# ---------------------------------------------------------------------------
+
+def _halfspace_matrix(grid: RadialGrid, targets: np.ndarray) -> np.ndarray:
+    """``int g(r_t, s) phi_j(s) ds`` for the unit-E* half-space kernel."""
+    n_t = targets.size
+    out = np.zeros((n_t, grid.size))
+    ug, vg, wg = quad.gauss_legendre_unit(grid.order + FAR_EXTRA_POINTS)
+    ut, vt, wt = quad.tanh_sinh_unit()
+    for p in range(grid.n_panels):
+        a, b = grid.edges[p], grid.edges[p + 1]
+        ell = b - a
+        dofs = grid.panel_dofs[p]
+        dist = np.maximum(a - targets, targets - b)  # <= 0 inside
+        inside = dist <= 0.0
+        near = (~inside) & (dist < NEAR_FACTOR * ell)
+        far = ~(inside | near)
+        contrib = np.zeros((n_t, grid.order))
+        if np.any(far):
+            r = targets[far][:, None]
+            s = a + ell * ug[None, :]
+            kern = halfspace_ring_kernel(r, s, s - r)
+            basis = grid.basis_at(p, a + ell * ug)  # (q, n)
+            contrib[far] = (kern * (ell * wg)) @ basis
+        if np.any(near):
+            r = targets[near][:, None]
+            below = r < a  # target left of the panel
+            s = a + ell * ut[None, :]
+            d = np.where(below, (a - r) + ell * ut[None, :], -((r - b) + ell * vt[None, :]))
+            kern = halfspace_ring_kernel(r, s, d)
+            basis = grid.basis_at(p, a + ell * ut)
+            contrib[near] = (kern * (ell * wt)) @ basis
+        if np.any(inside):
+            idx = np.nonzero(inside)[0]
+            r = targets[idx][:, None]
+            acc = np.zeros((idx.size, grid.order))
+            # split at the target; each piece has the singularity at one end
+            for length, sign in ((r - a, -1.0), (b - r, 1.0)):
+                live = length[:, 0] > 0.0
+                if not np.any(live):
+                    continue
+                lg = length[live]
+                d = sign * lg * ut[None, :]
+                s = r[live] + d
+                kern = halfspace_ring_kernel(r[live], s, d)
+                basis = grid.basis_at(p, s)  # (nt, q, n)
+                acc[live] += np.einsum("tq,tqn->tn", kern * (lg * wt[None, :]), basis)
+            contrib[idx] = acc
+        out[:, dofs] += contrib
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Hankel-space part
+# ---------------------------------------------------------------------------
+
+def _k_rule(k_max: float, r_sum: float) -> tuple[np.ndarray, np.ndarray]:
+    u, _, w = quad.gauss_legendre_unit(K_PANEL_POINTS)
+    width = K_PANEL_PERIODS * 2.0 * np.pi / max(r_sum, 1e-300)
+    n_panels = max(1, int(math.ceil(k_max / width)))
+    width = k_max / n_panels
+    starts = width * np.arange(n_panels)
+    k = (starts[:, None] + width * u[None, :]).ravel()
+    wk = np.tile(width * w, n_panels)
+    return k, wk
+
+
+def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1024) -> np.ndarray:
+    """``Phi[q, j] = int phi_j(s) J0(k_q s) s ds`` for every basis function."""
+    k_max = float(k.max())
+    s_all, wb_all = [], []
+    for p in range(grid.n_panels):
+        a, b = grid.edges[p], grid.edges[p + 1]
+        ell = b - a
+        m = grid.order + 4 + int(math.ceil(1.3 * k_max * ell))
+        u, _, w = quad.gauss_legendre_unit(m)
+        s = a + ell * u
+        basis = grid.basis_at(p, s)  # (m, n)
+        wb = np.zeros((m, grid.size))
+        wb[:, grid.panel_dofs[p]] = (ell * w * s)[:, None] * basis
+        s_all.append(s)
+        wb_all.append(wb)
+    s_all = np.concatenate(s_all)
+    wb_all = np.concatenate(wb_all, axis=0)
+    phi = np.empty((k.size, grid.size))
+    for start in range(0, k.size, chunk):
+        kk = k[start:start + chunk]
+        phi[start:start + chunk] = special.j0(np.outer(kk, s_all)) @ wb_all
+    return phi
+
+
+def _hankel_matrix(grid: RadialGrid, targets: np.ndarray, k_times_c, k_max: float):
+    r_sum = grid.r_max + float(targets.max())
+    k, wk = _k_rule(k_max, r_sum)
+    phi = _basis_hankel(grid, k)
+    weights = wk * k_times_c(k)
+    mat = (special.j0(np.outer(targets, k)) * weights[None, :]) @ phi
+    return mat, k.size
+
+
+# ---------------------------------------------------------------------------
+# public builder
+# ---------------------------------------------------------------------------
+
+def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None) -> DeflectionOperator:
+    """Influence matrix of ``wall`` for pressures on ``grid``.
+
+    Parameters
+    ----------
+    grid : RadialGrid
+        Grid carrying the pressure.
+    wall : WallResponse
+        Compliance description (walls provide it as ``wall.response``).
+    targets : array_like, optional
+        Radii [m] where the deflection is wanted; the grid nodes by default.
+
+    Returns
+    -------
+    DeflectionOperator
+    """
+    t0 = time.perf_counter()
+    targets = grid.nodes.copy() if targets is None else np.atleast_1d(np.asarray(targets, dtype=float)).copy()
+    if np.any(targets < 0) or not np.all(np.isfinite(targets)):
+        raise ValueError("target radii r must be finite and >= 0 m")
+    estar = wall.plane_strain_modulus
+    if estar is None:
+        mat = np.zeros((targets.size, grid.size))
+        return DeflectionOperator(grid, targets, mat, "rigid", 0, 0.0, time.perf_counter() - t0)
+    L = wall.thickness
+    if L is None:
+        mat = _halfspace_matrix(grid, targets) / estar
+        return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
+    k_rem = REMAINDER_KL_MAX / L
+    if k_rem <= grid.band_limit:
+        def k_times_remainder(k):
+            return k * wall.compliance(k) - 2.0 / estar
+        hs = _halfspace_matrix(grid, targets) / estar
+        rem, nk = _hankel_matrix(grid, targets, k_times_remainder, k_rem)
+        mat = hs + rem
+        method, k_max = "halfspace+remainder", k_rem
+    else:
+        def k_times_c(k):
+            return k * wall.compliance(k)
+        k_max = grid.band_limit
+        mat, nk = _hankel_matrix(grid, targets, k_times_c, k_max)
+        method = "hankel"
+    return DeflectionOperator(grid, targets, mat, method, nk, k_max, time.perf_counter() - t0)

@@ -1,0 +1,215 @@
+"""Radial grids of polynomial panels.
+
+A :class:`RadialGrid` splits ``[0, r_max]`` into panels and represents a
+radial function by its values at ``order`` nodes per panel, interpolated by
+a polynomial on each panel. Two node families are offered:
+
+* ``"lobatto"`` (Gauss-Lobatto-Legendre): neighbouring panels share their end
+  nodes, so the interpolant is continuous and ``r = 0`` is a node -- the form
+  the solvers use;
+* ``"gauss"`` (Gauss-Legendre): nodes strictly inside panels, so the
+  interpolant may jump at panel edges -- the form used for user-supplied
+  pressures with discontinuities placed at panel edges (``breakpoints``).
+
+Spectral accuracy on each panel is what buys accuracy per unit cost: a
+smooth pressure is reproduced to ~1e-10 with 8 nodes per panel, so the
+deflection operator's error is set by its quadrature, not by the
+interpolation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import quadrature as quad
+
+__all__ = ["RadialGrid", "stretched_edges"]
+
+
+def stretched_edges(
+    length_scale: float,
+    r_max: float,
+    *,
+    core: float = 4.0,
+    core_panel: float = 0.5,
+    growth: float = 1.5,
+    breakpoints=(),
+    grading_levels: int = 12,
+) -> np.ndarray:
+    """Panel edges: uniform core, geometric growth beyond, graded at breakpoints.
+
+    Parameters
+    ----------
+    length_scale : float
+        Radius over which the pressure varies [m] (``sqrt(2 R D)`` for a
+        sphere at gap ``D``).
+    r_max : float
+        Outer radius of the grid [m].
+    core : float
+        Extent of the uniform core in units of ``length_scale``.
+    core_panel : float
+        Panel width in the core in units of ``length_scale``.
+    growth : float
+        Ratio of successive panel widths beyond the core (> 1).
+    breakpoints : sequence of float
+        Radii [m] where the represented function may be discontinuous or
+        singular (edge of a loaded disc, of a Hertz contact). Each becomes a
+        panel edge with panels halving in width towards it
+        ``grading_levels`` times on both sides, which restores exponential
+        convergence for square-root and jump singularities.
+    """
+    ell = float(length_scale)
+    core_edge = min(core * ell, r_max)
+    n_core = max(1, int(np.ceil(core_edge / (core_panel * ell) - 1e-9)))
+    edges = list(np.linspace(0.0, core_edge, n_core + 1))
+    width = core_edge / n_core
+    r = core_edge
+    while r < r_max * (1 - 1e-12):
+        width *= growth
+        r_next = r + width
+        if r_next > r_max or (r_max - r_next) < 0.5 * width * growth:
+            r_next = r_max
+        edges.append(r_next)
+        r = r_next
+    edges = np.array(edges)
+    for b in breakpoints:
+        b = float(b)
+        if not (0.0 < b < r_max):
+            raise ValueError(f"breakpoints must lie in (0, r_max={r_max!r}) m, got {b!r}")
+        left = edges[edges < b * (1 - 1e-12)].max()
+        right_candidates = edges[edges > b * (1 + 1e-12)]
+        right = right_candidates.min()
+        new = [b]
+        for j in range(1, grading_levels + 1):
+            new.append(b - (b - left) * 0.5**j)
+            new.append(b + (right - b) * 0.5**j)
+        edges = np.union1d(edges, new)
+    return edges
+
+
+@dataclass(frozen=True, eq=False)
+class RadialGrid:
+    """Piecewise-polynomial representation of radial functions on ``[0, r_max]``.
+
+    Parameters
+    ----------
+    edges : array_like
+        Increasing panel edges [m], starting at 0.
+    order : int
+        Nodes per panel (polynomial degree ``order - 1``), >= 2.
+    kind : {"lobatto", "gauss"}
+        Node family (see module docstring).
+    length_scale : float, optional
+        The length scale the grid was built for [m]; kept for reference.
+    """
+
+    edges: np.ndarray
+    order: int = 8
+    kind: str = "lobatto"
+    length_scale: float | None = None
+    nodes: np.ndarray = field(init=False, repr=False)
+    panel_nodes: np.ndarray = field(init=False, repr=False)
+    panel_dofs: np.ndarray = field(init=False, repr=False)
+    reference_nodes: np.ndarray = field(init=False, repr=False)
+    reference_weights: np.ndarray = field(init=False, repr=False)
+    barycentric: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        edges = np.asarray(self.edges, dtype=float)
+        if edges.ndim != 1 or edges.size < 2 or edges[0] != 0.0 or np.any(np.diff(edges) <= 0):
+            raise ValueError("edges must be a strictly increasing 1-D array starting at 0 m")
+        if self.kind not in ("lobatto", "gauss"):
+            raise ValueError(f"kind must be 'lobatto' or 'gauss', got {self.kind!r}")
+        n = int(self.order)
+        if n < 2:
+            raise ValueError(f"order must be >= 2, got {self.order!r}")
+        if self.kind == "lobatto":
+            xr, wr = quad.gauss_lobatto_reference(n)
+        else:
+            xr, wr = quad.gauss_reference(n)
+        a, b = edges[:-1], edges[1:]
+        pn = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * xr[None, :]
+        n_panels = a.size
+        if self.kind == "lobatto":
+            pn[:, 0] = a
+            pn[:, -1] = b
+            dofs = np.arange(n_panels)[:, None] * (n - 1) + np.arange(n)[None, :]
+            nodes = np.concatenate([pn[:, :-1].ravel(), [b[-1]]])
+        else:
+            dofs = np.arange(n_panels * n).reshape(n_panels, n)
+            nodes = pn.ravel()
+        object.__setattr__(self, "edges", edges)
+        object.__setattr__(self, "order", n)
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "panel_nodes", pn)
+        object.__setattr__(self, "panel_dofs", dofs)
+        object.__setattr__(self, "reference_nodes", xr)
+        object.__setattr__(self, "reference_weights", wr)
+        object.__setattr__(self, "barycentric", quad.barycentric_weights(xr))
+
+    # -- construction ------------------------------------------------------
+    @classmethod
+    def stretched(cls, length_scale: float, r_max: float, *, order: int = 8, kind: str = "lobatto", **edge_options):
+        """Grid with a uniform core and geometrically growing panels; see :func:`stretched_edges`."""
+        edges = stretched_edges(length_scale, r_max, **edge_options)
+        return cls(edges, order=order, kind=kind, length_scale=float(length_scale))
+
+    # -- sizes -------------------------------------------------------------
+    @property
+    def size(self) -> int:
+        """Number of unknowns (nodal values)."""
+        return self.nodes.size
+
+    @property
+    def n_panels(self) -> int:
+        return self.edges.size - 1
+
+    @property
+    def r_max(self) -> float:
+        return float(self.edges[-1])
+
+    @property
+    def panel_lengths(self) -> np.ndarray:
+        return np.diff(self.edges)
+
+    @property
+    def band_limit(self) -> float:
+        """Largest wavenumber [1/m] the finest panels resolve, ``pi (order - 1) / min panel``."""
+        return np.pi * (self.order - 1) / float(self.panel_lengths.min())
+
+    # -- operations ----------------------------------------------------------
+    def basis_at(self, panel: int, r) -> np.ndarray:
+        """Values of panel ``panel``'s local Lagrange basis at radii ``r``: shape ``r.shape + (order,)``."""
+        a, b = self.edges[panel], self.edges[panel + 1]
+        x = (2.0 * np.asarray(r, dtype=float) - (a + b)) / (b - a)
+        return quad.lagrange_basis(self.reference_nodes, self.barycentric, x)
+
+    def interpolation_matrix(self, r) -> np.ndarray:
+        """Matrix ``M`` with ``f(r) = M @ f_nodes`` for radii ``0 <= r <= r_max``."""
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        if np.any(r < 0) or np.any(r > self.r_max * (1 + 1e-12)):
+            raise ValueError(f"r must lie in [0, r_max={self.r_max!r}] m")
+        panel = np.clip(np.searchsorted(self.edges, r, side="right") - 1, 0, self.n_panels - 1)
+        out = np.zeros((r.size, self.size))
+        for p in np.unique(panel):
+            sel = panel == p
+            out[np.ix_(sel, self.panel_dofs[p])] += self.basis_at(p, r[sel])
+        return out
+
+    def interpolate(self, values, r) -> np.ndarray:
+        """Evaluate the interpolant of nodal ``values`` at radii ``r``."""
+        return self.interpolation_matrix(r) @ np.asarray(values, dtype=float)
+
+    def area_weights(self) -> np.ndarray:
+        """Weights ``W`` with ``2 pi int_0^r_max f(r) r dr = W @ f_nodes``.
+
+        Exact for the interpolant (degree ``order - 1`` times ``r``) whenever
+        the panel rule is exact to degree ``order``: true for ``order >= 3``
+        (Lobatto) and every ``order`` (Gauss).
+        """
+        w = np.zeros(self.size)
+        half = 0.5 * self.panel_lengths[:, None]
+        contrib = 2.0 * np.pi * half * self.reference_weights[None, :] * self.panel_nodes
+        np.add.at(w, self.panel_dofs.ravel(), contrib.ravel())
+        return w

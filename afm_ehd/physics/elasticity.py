@@ -1,0 +1,153 @@
+"""Linear-elastic response of the wall to an axisymmetric normal pressure.
+
+The wall surface deflection ``w`` (positive away from the sphere) and the
+pressure ``p`` are related in zeroth-order Hankel space,
+``f~(k) = int_0^inf f(r) J0(k r) r dr``, by ``w~(k) = C(k) p~(k)`` where
+``C(k)`` [m/Pa per unit Hankel wavenumber... i.e. m^3/N] is the compliance:
+
+* rigid wall: ``C = 0``;
+* elastic half-space: ``C = 2 (1 - nu^2) / (E k) = 2 / (E* k)``;
+* elastic layer of thickness ``L`` bonded to a rigid base, shear-free top
+  surface (``s = k L``, ``G = E / 2(1 + nu)``)::
+
+      C = (1 - nu) / (G k) [(3 - 4 nu) sinh 2s - 2 s] / [(3 - 4 nu) cosh 2s + 2 s^2 + 5 - 12 nu + 8 nu^2]
+
+The layer formula is evaluated without overflow or cancellation: the
+numerator is rewritten exactly as ``4 (1 - 2 nu) s + (3 - 4 nu)(sinh 2s - 2s)``
+(both terms non-negative for nu <= 1/2, ``sinh x - x`` by its Taylor series
+for small ``x``), and numerator and denominator are multiplied by ``2 exp(-2s)``.
+This keeps about 15 significant digits for every ``k L`` including ``k = 0``
+and ``nu = 1/2`` exactly, where the direct formula loses all digits below
+``s ~ 1e-5``.
+
+Functions here are pure and depend on nothing else in the package.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import special
+
+__all__ = [
+    "shear_modulus",
+    "plane_strain_modulus",
+    "p_wave_modulus",
+    "halfspace_compliance",
+    "layer_compliance",
+    "layer_compliance_at_zero",
+    "halfspace_ring_kernel",
+]
+
+# Taylor series of sinh(x) - x = sum_{n>=1} x^(2n+1) / (2n+1)!, used for x < _SHM_SWITCH.
+_SHM_SWITCH = 2.0
+_SHM_TERMS = 16
+
+
+def shear_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
+    """``G = E / (2 (1 + nu))`` [Pa]."""
+    return youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+
+
+def plane_strain_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
+    """``E* = E / (1 - nu^2)`` [Pa]."""
+    return youngs_modulus / (1.0 - poisson_ratio**2)
+
+
+def p_wave_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
+    """``lambda + 2 G = E (1 - nu) / ((1 + nu)(1 - 2 nu))`` [Pa]; infinite at nu = 1/2."""
+    if poisson_ratio == 0.5:
+        return math.inf
+    return youngs_modulus * (1.0 - poisson_ratio) / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
+
+
+def _sinh_minus_x_over_x(x: np.ndarray) -> np.ndarray:
+    """``(sinh x - x) / x`` by its Taylor series; accurate to rounding for 0 <= x < 2."""
+    x2 = x * x
+    term = x2 / 6.0
+    acc = term.copy()
+    for n in range(2, _SHM_TERMS):
+        term = term * x2 / ((2 * n) * (2 * n + 1))
+        acc += term
+    return acc
+
+
+def _scaled_parts(s: np.ndarray, nu: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(num / s, den)`` of the layer bracket, both multiplied by 2 exp(-2 s)."""
+    a = 3.0 - 4.0 * nu
+    b = 4.0 * (1.0 - 2.0 * nu)
+    c = 2.0 * (5.0 - 12.0 * nu + 8.0 * nu * nu)
+    x = 2.0 * s
+    e2 = np.exp(-x)  # exp(-2s)
+    num_over_s = np.empty_like(s)
+    small = x < _SHM_SWITCH
+    # small s: 2 e^{-2s} [b + a (sinh 2s - 2s)/s]
+    num_over_s[small] = 2.0 * e2[small] * (b + 2.0 * a * _sinh_minus_x_over_x(x[small]))
+    # large s: 2 e^{-2s} (sinh 2s - 2s) = 1 - e^{-4s} - 4 s e^{-2s}, no overflow
+    sl = s[~small]
+    el = e2[~small]
+    num_over_s[~small] = (2.0 * el * b * sl + a * (-np.expm1(-2.0 * x[~small]) - 4.0 * sl * el)) / sl
+    den = a * (1.0 + e2 * e2) + (c + 4.0 * s * s) * e2
+    return num_over_s, den
+
+
+def layer_compliance(k, youngs_modulus: float, poisson_ratio: float, thickness: float) -> np.ndarray:
+    """Hankel-space compliance ``C(k)`` of a bonded elastic layer [m^3/N].
+
+    Parameters
+    ----------
+    k : array_like
+        Hankel wavenumber [1/m], >= 0. ``k = 0`` gives the Winkler value
+        ``L / (lambda + 2 G)`` (zero for nu = 1/2).
+    youngs_modulus : float
+        Young's modulus E [Pa].
+    poisson_ratio : float
+        Poisson ratio nu in (-1, 0.5].
+    thickness : float
+        Layer thickness L [m].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``C(k)`` with the shape of ``k``; ``w~ = C p~``.
+    """
+    k = np.asarray(k, dtype=float)
+    s = np.abs(k) * thickness
+    flat = np.atleast_1d(s).ravel()
+    num_over_s, den = _scaled_parts(flat, poisson_ratio)
+    G = shear_modulus(youngs_modulus, poisson_ratio)
+    out = (1.0 - poisson_ratio) * thickness / G * num_over_s / den
+    return out.reshape(k.shape) if k.shape else out[0]
+
+
+def layer_compliance_at_zero(youngs_modulus: float, poisson_ratio: float, thickness: float) -> float:
+    """Winkler limit ``C(0) = L / (lambda + 2 G)`` [m^3/N]; 0 for nu = 1/2."""
+    return thickness * (1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio) / (youngs_modulus * (1.0 - poisson_ratio))
+
+
+def halfspace_compliance(k, youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
+    """Half-space compliance ``2 (1 - nu^2) / (E k)`` [m^3/N]; infinite at k = 0."""
+    k = np.asarray(k, dtype=float)
+    estar = plane_strain_modulus(youngs_modulus, poisson_ratio)
+    with np.errstate(divide="ignore"):
+        return 2.0 / (estar * np.abs(k))
+
+
+def halfspace_ring_kernel(r, s, d=None) -> np.ndarray:
+    """Deflection of a unit-modulus half-space under a ring load, per unit ``E*``.
+
+    Returns ``g(r, s) = (4 / pi) s K(m) / (r + s)`` with ``m = 4 r s / (r + s)^2``
+    and ``K`` the complete elliptic integral of the first kind, so that the
+    Boussinesq deflection is ``w(r) = (1 / E*) int_0^inf g(r, s) p(s) ds``.
+    The kernel has a logarithmic singularity at ``s = r``; pass ``d = s - r``
+    computed without cancellation to keep full precision next to it.
+    """
+    r = np.asarray(r, dtype=float)
+    s = np.asarray(s, dtype=float)
+    d = s - r if d is None else np.asarray(d, dtype=float)
+    tot = r + s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = (d / tot) ** 2  # 1 - m, exact from the difference
+        kval = special.ellipkm1(p)
+        out = (4.0 / math.pi) * s * kval / tot
+    return np.where(tot > 0, out, 0.0)

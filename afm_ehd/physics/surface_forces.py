@@ -1,0 +1,266 @@
+"""Surface (DLVO) pressures between the probe and the wall.
+
+Each law is a frozen dataclass with
+
+* ``pressure(h)`` -- the disjoining pressure [Pa] at local gap ``h`` [m],
+  positive when it pushes the surfaces apart (repulsive);
+* ``dpressure_dgap(h)`` -- its derivative with respect to the gap [Pa/m],
+  which Newton iterations and linearisations need;
+* ``derjaguin_force(gap, radius)`` -- the force [N] on a rigid paraboloid of
+  radius ``radius`` at apex gap ``gap`` above a rigid plane,
+  ``F = 2 pi R int_gap^inf p(h) dh``. For the parabolic gap
+  ``h = gap + r^2 / 2R`` this is exact, which makes it a closed form the
+  solvers can be checked against.
+
+The laws are pure functions of the local gap and know nothing of the rest of
+the package. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
+can be written to and read from files.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from . import _checks
+from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
+
+__all__ = [
+    "VanDerWaals",
+    "DoubleLayer",
+    "DoubleLayerSmallGap",
+    "SURFACE_FORCES",
+    "debye_length",
+    "surface_force_from_dict",
+]
+
+
+def _gap(h) -> np.ndarray:
+    h = np.asarray(h, dtype=float)
+    if np.any(~(h > 0)):
+        bad = h[~(h > 0)].ravel()[0]
+        raise ValueError(f"gap h must be > 0 m everywhere (surfaces in contact are outside the model), got {bad!r}")
+    return h
+
+
+def debye_length(concentration, temperature=298.15, relative_permittivity=78.5) -> float:
+    """Debye screening length of a symmetric 1:1 electrolyte [m].
+
+    ``lambda_D = sqrt(eps_r eps_0 k_B T / (2 e^2 c0))`` with the ion number
+    density ``c0 = 1000 N_A c`` [1/m^3] for a molar concentration ``c``
+    [mol/L]. At 298.15 K and eps_r = 78.5, 1 mM gives 9.6 nm.
+
+    Parameters
+    ----------
+    concentration : float
+        Salt concentration [mol/L], > 0.
+    temperature : float
+        Absolute temperature [K], > 0.
+    relative_permittivity : float
+        Relative permittivity of the liquid [-], > 0.
+    """
+    c = _checks.positive("concentration", concentration, "mol/L")
+    T = _checks.positive("temperature", temperature, "K")
+    eps = _checks.positive("relative_permittivity", relative_permittivity)
+    n0 = 1000.0 * AVOGADRO * c
+    return math.sqrt(eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * n0))
+
+
+@dataclass(frozen=True)
+class VanDerWaals:
+    """Non-retarded van der Waals pressure ``p = -A / (6 pi h^3)``.
+
+    Parameters
+    ----------
+    hamaker : float
+        Hamaker constant of the sphere-fluid-wall system [J]. Positive means
+        attraction (the usual case); a negative value (repulsive van der
+        Waals across an asymmetric medium) is allowed.
+    """
+
+    hamaker: float
+    name: ClassVar[str] = "van_der_waals"
+
+    def __post_init__(self):
+        object.__setattr__(self, "hamaker", _checks.real_number("hamaker", self.hamaker))
+
+    def pressure(self, h):
+        """Pressure [Pa] at gap ``h`` [m] (> 0)."""
+        h = _gap(h)
+        return -self.hamaker / (6.0 * math.pi * h**3)
+
+    def dpressure_dgap(self, h):
+        """Derivative of the pressure with respect to the gap [Pa/m]."""
+        h = _gap(h)
+        return self.hamaker / (2.0 * math.pi * h**4)
+
+    def derjaguin_force(self, gap, radius):
+        """Force [N] on a rigid paraboloid: ``-A R / (6 gap^2)``."""
+        gap = _gap(gap)
+        return -self.hamaker * radius / (6.0 * gap**2)
+
+    def to_dict(self) -> dict:
+        return {"law": self.name, "hamaker": self.hamaker}
+
+
+@dataclass(frozen=True)
+class DoubleLayer:
+    """Electric double-layer pressure, weak-overlap form (1:1 electrolyte).
+
+    ``p = 64 c0 k_B T tanh(e psi1 / 4 k_B T) tanh(e psi2 / 4 k_B T) exp(-h / lambda_D)``
+
+    with ``c0`` the ion number density [1/m^3] and ``lambda_D`` the Debye
+    length. Give either the salt ``concentration`` [mol/L] or the
+    ``debye_length`` [m]; the other follows from
+    ``lambda_D = sqrt(eps_r eps_0 k_B T / (2 e^2 c0))``, ``c0 = 1000 N_A c``
+    (see :func:`debye_length`). The weak-overlap form is used at every gap,
+    as in the paper; at gaps below the Debye length it is an extrapolation.
+    Potentials beyond about 4 k_B T / e = 0.1 V saturate ``tanh``
+    (Gouy-Chapman), so the pressure is no longer linear in the potential.
+
+    Parameters
+    ----------
+    potential : float or (float, float)
+        Surface potentials [V] of the probe and of the wall. A single value
+        means both are equal. Opposite signs give attraction.
+    concentration : float, optional
+        Salt concentration [mol/L], > 0.
+    debye_length : float, optional
+        Debye length [m], > 0.
+    temperature : float
+        Absolute temperature [K], default 298.15.
+    relative_permittivity : float
+        Relative permittivity of the liquid [-], default 78.5 (water, 25 C).
+    """
+
+    potential: float | tuple[float, float]
+    concentration: float | None = None
+    debye_length: float | None = None
+    temperature: float = 298.15
+    relative_permittivity: float = 78.5
+    name: ClassVar[str] = "double_layer"
+
+    def __post_init__(self):
+        pot = self.potential
+        if isinstance(pot, (tuple, list, np.ndarray)):
+            if len(pot) != 2:
+                raise ValueError(f"potential must be one value or a (probe, wall) pair in V, got {pot!r}")
+            pot = (_checks.real_number("potential[0] (probe)", pot[0]), _checks.real_number("potential[1] (wall)", pot[1]))
+        else:
+            v = _checks.real_number("potential", pot)
+            pot = (v, v)
+        object.__setattr__(self, "potential", pot)
+        T = _checks.positive("temperature", self.temperature, "K")
+        eps = _checks.positive("relative_permittivity", self.relative_permittivity)
+        object.__setattr__(self, "temperature", T)
+        object.__setattr__(self, "relative_permittivity", eps)
+        if (self.concentration is None) == (self.debye_length is None):
+            raise ValueError(
+                "DoubleLayer needs exactly one of concentration [mol/L] or debye_length [m], got "
+                f"concentration={self.concentration!r}, debye_length={self.debye_length!r}"
+            )
+        if self.concentration is not None:
+            c = _checks.positive("concentration", self.concentration, "mol/L")
+            object.__setattr__(self, "concentration", c)
+            object.__setattr__(self, "debye_length", debye_length(c, T, eps))
+        else:
+            lam = _checks.positive("debye_length", self.debye_length, "m")
+            object.__setattr__(self, "debye_length", lam)
+            n0 = eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * lam**2)
+            object.__setattr__(self, "concentration", n0 / (1000.0 * AVOGADRO))
+
+    @property
+    def number_density(self) -> float:
+        """Ion number density of each species in the bulk [1/m^3]."""
+        return 1000.0 * AVOGADRO * self.concentration
+
+    @property
+    def contact_pressure(self) -> float:
+        """Prefactor ``64 c0 k_B T tanh tanh`` [Pa]: the pressure extrapolated to h = 0."""
+        kT = BOLTZMANN * self.temperature
+        t1 = math.tanh(ELEMENTARY_CHARGE * self.potential[0] / (4.0 * kT))
+        t2 = math.tanh(ELEMENTARY_CHARGE * self.potential[1] / (4.0 * kT))
+        return 64.0 * self.number_density * kT * t1 * t2
+
+    def pressure(self, h):
+        """Pressure [Pa] at gap ``h`` [m] (> 0)."""
+        h = _gap(h)
+        return self.contact_pressure * np.exp(-h / self.debye_length)
+
+    def dpressure_dgap(self, h):
+        """Derivative of the pressure with respect to the gap [Pa/m]."""
+        h = _gap(h)
+        return -self.contact_pressure / self.debye_length * np.exp(-h / self.debye_length)
+
+    def derjaguin_force(self, gap, radius):
+        """Force [N] on a rigid paraboloid: ``2 pi R lambda_D p(gap)``."""
+        return 2.0 * math.pi * radius * self.debye_length * self.pressure(gap)
+
+    def to_dict(self) -> dict:
+        return {
+            "law": self.name,
+            "potential": list(self.potential),
+            "debye_length": self.debye_length,
+            "temperature": self.temperature,
+            "relative_permittivity": self.relative_permittivity,
+        }
+
+
+@dataclass(frozen=True)
+class DoubleLayerSmallGap:
+    """Small-separation (counterion-only) double-layer pressure ``p = 2 sigma k_B T / (e h)``.
+
+    The paper's alternative form (its eq. ``ap_piDL_c``), valid only where the
+    gap is much smaller than the Debye length. Not a default anywhere.
+
+    Parameters
+    ----------
+    surface_charge : float
+        Magnitude of the surface charge density [C/m^2], > 0.
+    temperature : float
+        Absolute temperature [K], default 298.15.
+    """
+
+    surface_charge: float
+    temperature: float = 298.15
+    name: ClassVar[str] = "double_layer_small_gap"
+
+    def __post_init__(self):
+        object.__setattr__(self, "surface_charge", _checks.positive("surface_charge", self.surface_charge, "C/m^2"))
+        object.__setattr__(self, "temperature", _checks.positive("temperature", self.temperature, "K"))
+
+    @property
+    def _coefficient(self) -> float:
+        return 2.0 * self.surface_charge * BOLTZMANN * self.temperature / ELEMENTARY_CHARGE
+
+    def pressure(self, h):
+        h = _gap(h)
+        return self._coefficient / h
+
+    def dpressure_dgap(self, h):
+        h = _gap(h)
+        return -self._coefficient / h**2
+
+    def derjaguin_force(self, gap, radius):
+        raise ValueError("the small-gap double-layer pressure ~ 1/h has no finite Derjaguin integral")
+
+    def to_dict(self) -> dict:
+        return {"law": self.name, "surface_charge": self.surface_charge, "temperature": self.temperature}
+
+
+SURFACE_FORCES: dict[str, type] = {
+    cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap)
+}
+
+
+def surface_force_from_dict(data: dict):
+    """Rebuild a surface-force law from :meth:`to_dict` output."""
+    data = dict(data)
+    law = data.pop("law", None)
+    if law not in SURFACE_FORCES:
+        raise ValueError(f"unknown surface force law {law!r}; known: {sorted(SURFACE_FORCES)}")
+    if "potential" in data and isinstance(data["potential"], list):
+        data["potential"] = tuple(data["potential"])
+    return SURFACE_FORCES[law](**data)

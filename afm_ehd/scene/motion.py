@@ -1,0 +1,235 @@
+"""Prescribed motions of the sphere: apex height ``Z(t)`` above the undeformed wall.
+
+=============  ==============================  ===========================
+motion         Z(t)                            paper's parameters
+=============  ==============================  ===========================
+oscillation    ``D + h0 cos(omega t)``         D, h0, omega
+approach       ``start - V t``                 start = D + h0, end = D - h0, V = omega h0
+recession      ``start + V t``                 start = D - h0, end = D + h0, V = omega h0
+=============  ==============================  ===========================
+
+The oscillation starts from rest at its highest point, as in the paper, so
+its first cycles carry the start-up transient.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..physics import _checks
+
+__all__ = ["Oscillation", "Approach", "Recession", "MOTIONS", "motion_from_dict"]
+
+
+@dataclass(frozen=True)
+class Oscillation:
+    """Sinusoidal oscillation of the sphere about a mean gap.
+
+    Parameters
+    ----------
+    mean_gap : float
+        Mean apex height D [m], > 0.
+    amplitude : float
+        Oscillation amplitude h0 [m], 0 < h0 < D (the sphere must not touch
+        the undeformed wall).
+    frequency : float
+        Frequency f [Hz], > 0 (angular frequency ``omega = 2 pi f``).
+    cycles : float
+        Number of cycles to simulate, > 0 (default 1).
+    """
+
+    mean_gap: float
+    amplitude: float
+    frequency: float
+    cycles: float = 1.0
+    name: ClassVar[str] = "oscillation"
+
+    def __post_init__(self):
+        D = _checks.positive("mean_gap", self.mean_gap, "m")
+        h0 = _checks.positive("amplitude", self.amplitude, "m")
+        if h0 >= D:
+            raise ValueError(
+                f"amplitude must be < mean_gap = {D!r} m (the sphere would touch the wall at D - h0 <= 0), got {h0!r}"
+            )
+        object.__setattr__(self, "mean_gap", D)
+        object.__setattr__(self, "amplitude", h0)
+        object.__setattr__(self, "frequency", _checks.positive("frequency", self.frequency, "Hz"))
+        object.__setattr__(self, "cycles", _checks.positive("cycles", self.cycles))
+
+    @classmethod
+    def from_paper(cls, D: float, h0: float, omega: float, cycles: float = 1.0) -> "Oscillation":
+        """The paper's parameterisation: ``Z = D + h0 cos(omega t)`` with omega in rad/s."""
+        omega = _checks.positive("omega", omega, "rad/s")
+        return cls(D, h0, omega / (2.0 * math.pi), cycles)
+
+    @property
+    def angular_frequency(self) -> float:
+        """omega = 2 pi f [rad/s]."""
+        return 2.0 * math.pi * self.frequency
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+        return self.cycles / self.frequency
+
+    @property
+    def min_gap(self) -> float:
+        return self.mean_gap - self.amplitude
+
+    @property
+    def max_gap(self) -> float:
+        return self.mean_gap + self.amplitude
+
+    @property
+    def reference_gap(self) -> float:
+        """The paper's D [m]."""
+        return self.mean_gap
+
+    @property
+    def half_range(self) -> float:
+        """The paper's h0 [m]."""
+        return self.amplitude
+
+    @property
+    def max_speed(self) -> float:
+        """Peak sphere speed omega h0 [m/s]."""
+        return self.angular_frequency * self.amplitude
+
+    @property
+    def time_scale(self) -> float:
+        """1 / omega [s], the paper's time scale."""
+        return 1.0 / self.angular_frequency
+
+    def apex_height(self, t):
+        """Z(t) [m]."""
+        return self.mean_gap + self.amplitude * np.cos(self.angular_frequency * np.asarray(t, dtype=float))
+
+    def apex_velocity(self, t):
+        """dZ/dt [m/s]."""
+        return -self.max_speed * np.sin(self.angular_frequency * np.asarray(t, dtype=float))
+
+    def to_dict(self) -> dict:
+        return {"motion": self.name, "mean_gap": self.mean_gap, "amplitude": self.amplitude,
+                "frequency": self.frequency, "cycles": self.cycles}
+
+
+@dataclass(frozen=True)
+class _Ramp:
+    start_gap: float
+    end_gap: float
+    speed: float
+    direction: ClassVar[int]  # -1 approach, +1 recession
+    name: ClassVar[str]
+
+    def __post_init__(self):
+        a = _checks.positive("start_gap", self.start_gap, "m")
+        b = _checks.positive("end_gap", self.end_gap, "m")
+        if self.direction < 0 and not b < a:
+            raise ValueError(f"end_gap must be < start_gap = {a!r} m for an approach, got {b!r}")
+        if self.direction > 0 and not b > a:
+            raise ValueError(f"end_gap must be > start_gap = {a!r} m for a recession, got {b!r}")
+        object.__setattr__(self, "start_gap", a)
+        object.__setattr__(self, "end_gap", b)
+        object.__setattr__(self, "speed", _checks.positive("speed", self.speed, "m/s"))
+
+    @classmethod
+    def from_paper(cls, D: float, h0: float, omega: float):
+        """The paper's parameterisation: between D + h0 and D - h0 at speed omega h0."""
+        D = _checks.positive("D", D, "m")
+        h0 = _checks.positive("h0", h0, "m")
+        if h0 >= D:
+            raise ValueError(f"h0 must be < D = {D!r} m (the sphere would touch the wall), got {h0!r}")
+        omega = _checks.positive("omega", omega, "rad/s")
+        hi, lo = D + h0, D - h0
+        return cls(hi, lo, omega * h0) if cls.direction < 0 else cls(lo, hi, omega * h0)
+
+    @property
+    def duration(self) -> float:
+        return abs(self.end_gap - self.start_gap) / self.speed
+
+    @property
+    def min_gap(self) -> float:
+        return min(self.start_gap, self.end_gap)
+
+    @property
+    def max_gap(self) -> float:
+        return max(self.start_gap, self.end_gap)
+
+    @property
+    def reference_gap(self) -> float:
+        """Mid-range gap, the paper's D [m]."""
+        return 0.5 * (self.start_gap + self.end_gap)
+
+    @property
+    def half_range(self) -> float:
+        """Half the travel, the paper's h0 [m]."""
+        return 0.5 * abs(self.end_gap - self.start_gap)
+
+    @property
+    def max_speed(self) -> float:
+        return self.speed
+
+    @property
+    def time_scale(self) -> float:
+        """h0 / V [s], the paper's 1/omega."""
+        return self.half_range / self.speed
+
+    def apex_height(self, t):
+        return self.start_gap + self.direction * self.speed * np.asarray(t, dtype=float)
+
+    def apex_velocity(self, t):
+        return np.full_like(np.asarray(t, dtype=float), self.direction * self.speed)
+
+    def to_dict(self) -> dict:
+        return {"motion": self.name, "start_gap": self.start_gap, "end_gap": self.end_gap, "speed": self.speed}
+
+
+@dataclass(frozen=True)
+class Approach(_Ramp):
+    """Sphere approaching the wall at constant speed.
+
+    Parameters
+    ----------
+    start_gap : float
+        Initial apex height [m], > end_gap.
+    end_gap : float
+        Final apex height [m], > 0.
+    speed : float
+        Approach speed V [m/s], > 0.
+    """
+
+    direction: ClassVar[int] = -1
+    name: ClassVar[str] = "approach"
+
+
+@dataclass(frozen=True)
+class Recession(_Ramp):
+    """Sphere receding from the wall at constant speed.
+
+    Parameters
+    ----------
+    start_gap : float
+        Initial apex height [m], > 0.
+    end_gap : float
+        Final apex height [m], > start_gap.
+    speed : float
+        Recession speed V [m/s], > 0.
+    """
+
+    direction: ClassVar[int] = 1
+    name: ClassVar[str] = "recession"
+
+
+MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Recession)}
+
+
+def motion_from_dict(data: dict):
+    """Rebuild a motion from :meth:`to_dict` output."""
+    data = dict(data)
+    kind = data.pop("motion", None)
+    if kind not in MOTIONS:
+        raise ValueError(f"unknown motion {kind!r}; known: {sorted(MOTIONS)}")
+    return MOTIONS[kind](**data)

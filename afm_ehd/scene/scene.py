@@ -1,0 +1,258 @@
+"""A scene: what is simulated -- probe, liquid, wall, motion and surface forces."""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
+from .bodies import Fluid, Sphere
+from .motion import MOTIONS, motion_from_dict
+from .walls import WALLS, RigidWall, wall_from_dict
+
+__all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHOLD",
+           "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT"]
+
+#: Coupling numbers below this mean the deflection may be computed from the
+#: rigid-wall pressure without feeding back (one-way coupling).
+ONE_WAY_THRESHOLD = 1e-2
+#: Largest gap-to-radius ratio ``max_gap / R`` accepted without a warning.
+LUBRICATION_LIMIT = 0.1
+#: Largest Womersley number ``rho omega D^2 / mu`` accepted without a warning.
+WOMERSLEY_LIMIT = 0.1
+
+
+class ModelValidityWarning(UserWarning):
+    """A legal scene that stretches an assumption of the model.
+
+    Raised (as a warning) when the gap is not small against the sphere radius
+    (lubrication), when the Womersley number is not small (inertia), and by
+    the solvers when deflections leave the small-strain range.
+    """
+
+
+@dataclass(frozen=True)
+class SceneDescription:
+    """What a scene is and what will be computed for it.
+
+    Attributes
+    ----------
+    groups : dict
+        Dimensionless groups ``name -> (value, meaning)``.
+    scales : dict
+        Dimensional scales ``name -> (value, unit, meaning)``.
+    coupling : str
+        ``"rigid"``, ``"one-way"`` or ``"two-way"``.
+    effects : list of str
+        The physics the scene calls for.
+    notes : list of str
+        Caveats (validity warnings).
+    """
+
+    title: str
+    groups: dict
+    scales: dict
+    coupling: str
+    effects: list
+    notes: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"title": self.title, "coupling": self.coupling, "effects": list(self.effects),
+                "groups": {k: v[0] for k, v in self.groups.items()},
+                "scales": {k: v[0] for k, v in self.scales.items()}, "notes": list(self.notes)}
+
+    def __str__(self) -> str:
+        lines = [self.title, "", "dimensionless groups:"]
+        w = max(len(k) for k in self.groups)
+        for k, (v, meaning) in self.groups.items():
+            lines.append(f"  {k:<{w}}  {v:11.4g}   {meaning}")
+        lines += ["", "scales:"]
+        w = max(len(k) for k in self.scales)
+        for k, (v, unit, meaning) in self.scales.items():
+            lines.append(f"  {k:<{w}}  {v:11.4g} {unit:<4} {meaning}")
+        lines += ["", f"elastic coupling: {self.coupling}", "computed: " + "; ".join(self.effects)]
+        if self.notes:
+            lines += [""] + [f"note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+    __repr__ = __str__
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything that defines one simulation.
+
+    Parameters
+    ----------
+    probe : Sphere
+        The rigid sphere.
+    fluid : Fluid
+        The liquid in the gap.
+    wall : RigidWall, ElasticHalfSpace or ElasticLayer
+        The wall.
+    motion : Oscillation, Approach or Recession
+        The sphere's prescribed motion.
+    surface_forces : sequence of surface-force laws
+        e.g. ``(VanDerWaals(1e-20), DoubleLayer(0.1, concentration=1e-3))``;
+        empty for hydrodynamics only.
+
+    Warns
+    -----
+    ModelValidityWarning
+        When ``max_gap / R > LUBRICATION_LIMIT`` or the Womersley number
+        exceeds ``WOMERSLEY_LIMIT``.
+    """
+
+    probe: Sphere
+    fluid: Fluid
+    wall: object
+    motion: object
+    surface_forces: tuple = ()
+
+    def __post_init__(self):
+        for name, value, kinds in (("probe", self.probe, (Sphere,)), ("fluid", self.fluid, (Fluid,)),
+                                   ("wall", self.wall, tuple(WALLS.values())),
+                                   ("motion", self.motion, tuple(MOTIONS.values()))):
+            if not isinstance(value, kinds):
+                allowed = ", ".join(k.__name__ for k in kinds)
+                raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {value!r}")
+        forces = self.surface_forces
+        if not isinstance(forces, (tuple, list)):
+            forces = (forces,)
+        forces = tuple(forces)
+        for i, f in enumerate(forces):
+            if not isinstance(f, tuple(SURFACE_FORCES.values())):
+                raise TypeError(f"surface_forces[{i}] must be a surface-force law "
+                                f"({', '.join(sorted(SURFACE_FORCES))}), got {type(f).__name__} {f!r}")
+        object.__setattr__(self, "surface_forces", forces)
+        eps = self.motion.max_gap / self.probe.radius
+        if eps > LUBRICATION_LIMIT:
+            warnings.warn(f"max_gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "
+                          "approximation is doubtful", ModelValidityWarning, stacklevel=3)
+        wo = self.womersley_number
+        if wo > WOMERSLEY_LIMIT:
+            warnings.warn(f"Womersley number rho omega D^2 / mu = {wo:.3g} > {WOMERSLEY_LIMIT}: liquid inertia "
+                          "is not negligible, Reynolds lubrication is doubtful", ModelValidityWarning, stacklevel=3)
+
+    # -- scales ---------------------------------------------------------------
+    @property
+    def lubrication_radius(self) -> float:
+        """``sqrt(2 R D_min)`` [m]: radial extent of the pressure at closest approach."""
+        return math.sqrt(2.0 * self.probe.radius * self.motion.min_gap)
+
+    @property
+    def womersley_number(self) -> float:
+        D = self.motion.reference_gap
+        return self.fluid.density * D * D / (self.fluid.viscosity * self.motion.time_scale)
+
+    def viscous_pressure_scale(self) -> float:
+        """Rigid-wall axis pressure ``3 mu R V_max / D_min^2`` [Pa] (the paper's Pi, viscous part)."""
+        return 3.0 * self.fluid.viscosity * self.probe.radius * self.motion.max_speed / self.motion.min_gap**2
+
+    def one_way_axis_deflection(self) -> dict:
+        """Axis deflection [m] under the rigid-wall pressures at closest approach, by component.
+
+        The hydrodynamic part uses the peak speed at the minimum gap (an upper
+        bound for an oscillation); surface forces use the rigid gap
+        ``D_min + r^2 / 2R``. Zero for a rigid wall.
+        """
+        R = self.probe.radius
+        h_min = self.motion.min_gap
+        out = {}
+        if isinstance(self.wall, RigidWall):
+            out["hydrodynamic"] = 0.0
+            for f in self.surface_forces:
+                out[f.name] = 0.0
+            return out
+        p_hd = self.viscous_pressure_scale()
+        ell = self.lubrication_radius
+        out["hydrodynamic"] = float(self.wall.deflection(lambda r: p_hd / (1.0 + r**2 / ell**2) ** 2, [0.0],
+                                                        length_scale=ell, resolution="fast")[0])
+        for f in self.surface_forces:
+            out[f.name] = float(self.wall.deflection(lambda r, f=f: f.pressure(h_min + r**2 / (2.0 * R)), [0.0],
+                                                    length_scale=ell, resolution="fast")[0])
+        return out
+
+    # -- description ------------------------------------------------------------
+    def describe(self) -> SceneDescription:
+        """Dimensionless groups, coupling estimate and what will be computed.
+
+        The elastic coupling is judged from the one-way axis deflection ``w``
+        (see :meth:`one_way_axis_deflection`): ``w / D_min`` measures how much
+        the deflection changes the gap, ``w / h0`` how much its rate competes
+        with the sphere's own speed in the Reynolds equation (the paper's
+        ``theta / (alpha epsilon)``). Both below :data:`ONE_WAY_THRESHOLD`
+        means one-way coupling.
+        """
+        m, R, mu = self.motion, self.probe.radius, self.fluid.viscosity
+        D, h0 = m.reference_gap, m.half_range
+        groups = {
+            "epsilon = D/R": (D / R, "gap over radius (lubrication needs << 1)"),
+            "alpha = h0/D": (h0 / D, "amplitude (half travel) over gap"),
+        }
+        thickness = getattr(self.wall, "thickness", None)
+        if thickness is not None:
+            groups["script-L = L/sqrt(RD)"] = (thickness / math.sqrt(R * D),
+                                               "thickness over lubrication radius (thin << 1 << semi-infinite)")
+        groups["Womersley"] = (self.womersley_number, "rho omega D^2 / mu (inertia, needs << 1)")
+        p_visc = self.viscous_pressure_scale()
+        h_min = m.min_gap
+        for f in self.surface_forces:
+            if hasattr(f, "hamaker"):
+                groups["script-H"] = (abs(float(f.pressure(h_min))) / p_visc, "|vdW pressure| / viscous pressure at D - h0")
+            else:
+                groups["script-R" if f.name == "double_layer" else f"{f.name}/viscous"] = (
+                    abs(float(f.pressure(h_min))) / p_visc, "|EDL pressure| / viscous pressure at D - h0")
+        scales = {
+            "D": (D, "m", "reference gap"),
+            "h0": (h0, "m", "amplitude / half travel"),
+            "sqrt(2 R D_min)": (self.lubrication_radius, "m", "radial extent of the pressure"),
+            "V_max": (m.max_speed, "m/s", "peak sphere speed"),
+            "3 mu R V / D_min^2": (p_visc, "Pa", "viscous pressure scale"),
+        }
+        effects = ["hydrodynamics (Reynolds)"]
+        effects += [f.name.replace("_", " ") for f in self.surface_forces]
+        if isinstance(self.wall, RigidWall):
+            coupling = "rigid"
+            effects.append("no elastic solve (rigid wall)")
+        else:
+            w = self.one_way_axis_deflection()
+            w_max = max(abs(v) for v in w.values())
+            groups["w/D_min"] = (w_max / h_min, "one-way axis deflection over minimum gap")
+            groups["w/h0"] = (w_max / h0, "deflection over amplitude (rate coupling)")
+            scales["w_one_way"] = (w_max, "m", "axis deflection under rigid-wall pressure")
+            strong = max(w_max / h_min, w_max / h0) >= ONE_WAY_THRESHOLD
+            coupling = "two-way" if strong else "one-way"
+            effects.append("elastic deflection, " + ("two-way coupled (deflection feeds back into the pressure)"
+                                                    if strong else "one-way (rigid-wall pressure loads the wall)"))
+        if not self.surface_forces:
+            effects.append("no surface forces")
+        notes = []
+        if D / R > LUBRICATION_LIMIT:
+            notes.append("gap not small against radius: lubrication doubtful")
+        if self.womersley_number > WOMERSLEY_LIMIT:
+            notes.append("Womersley number not small: inertia neglected")
+        title = (f"Scene: sphere R = {R:.4g} m in liquid mu = {mu:.4g} Pa s; "
+                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}")
+        return SceneDescription(title, groups, scales, coupling, effects, notes)
+
+    def _motion_text(self) -> str:
+        m = self.motion
+        if m.name == "oscillation":
+            return f"D = {m.mean_gap:.4g} m, h0 = {m.amplitude:.4g} m, f = {m.frequency:.4g} Hz, {m.cycles:g} cycles"
+        return f"{m.start_gap:.4g} m -> {m.end_gap:.4g} m at {m.speed:.4g} m/s"
+
+    # -- serialisation --------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"probe": self.probe.to_dict(), "fluid": self.fluid.to_dict(), "wall": self.wall.to_dict(),
+                "motion": self.motion.to_dict(), "surface_forces": [f.to_dict() for f in self.surface_forces]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Scene":
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ModelValidityWarning)
+            return cls(Sphere(**data["probe"]), Fluid(**data["fluid"]), wall_from_dict(data["wall"]),
+                       motion_from_dict(data["motion"]),
+                       tuple(surface_force_from_dict(f) for f in data.get("surface_forces", ())))

@@ -1,0 +1,270 @@
+"""The wall the sphere moves against: rigid, elastic half-space or bonded layer.
+
+Every wall offers
+
+* ``compliance(k)`` -- Hankel-space compliance ``C(k)`` [m^3/N] with
+  ``w~(k) = C(k) p~(k)`` (see :mod:`afm_ehd.physics.elasticity`);
+* ``deflection(pressure, r)`` -- the surface deflection [m] at radii ``r``
+  under an axisymmetric pressure, given as a callable ``p(r)`` [Pa] or as
+  nodal values on a :class:`~afm_ehd.numerics.grid.RadialGrid`;
+* ``deflection_operator(grid, targets)`` -- the discretised operator the
+  solvers reuse.
+
+Deflection ``w > 0`` pushes the wall surface away from the sphere.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
+from ..numerics.grid import RadialGrid
+from ..physics import _checks
+from ..physics import elasticity as el
+
+__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS"]
+
+#: Grid presets for :meth:`deflection` with a callable pressure: nodes per
+#: panel, core panel width and outer growth ratio (lengths in units of the
+#: pressure's length scale). Measured errors are listed in the README.
+RESOLUTIONS = {
+    "fast": dict(order=8, core_panel=0.5, growth=1.6),
+    "default": dict(order=10, core_panel=0.5, growth=1.5),
+    "accurate": dict(order=12, core_panel=0.35, growth=1.4),
+}
+
+
+def _estimate_length_scale(pressure) -> float:
+    """Radius [m] where |p| first falls to half its axis value (searched over 1e-12..1 m)."""
+    r = np.logspace(-12, 0, 1201)
+    p = np.abs(np.asarray(pressure(r), dtype=float))
+    if p.shape != r.shape or not np.all(np.isfinite(p)):
+        raise ValueError("pressure(r) must return finite values of the same shape as r")
+    peak = p.max()
+    if peak == 0.0:
+        return 1e-6
+    below = np.nonzero(p < 0.5 * p[0] if p[0] > 0 else p < 0.5 * peak)[0]
+    return float(r[below[0]]) if below.size else 1e-2
+
+
+class _Wall:
+    """Shared behaviour of the wall types (not public)."""
+
+    name: ClassVar[str]
+
+    @property
+    def response(self) -> WallResponse:
+        raise NotImplementedError
+
+    @property
+    def is_rigid(self) -> bool:
+        return False
+
+    def default_r_max(self, length_scale: float) -> float:
+        """Outer grid radius [m] that captures the deflection's far field."""
+        return 1000.0 * length_scale
+
+    def deflection_operator(self, grid: RadialGrid, targets=None) -> DeflectionOperator:
+        """Pressure-to-deflection operator for pressures on ``grid`` (see :mod:`afm_ehd.numerics.deflection`)."""
+        return build_deflection_operator(grid, self.response, targets)
+
+    def deflection(self, pressure, r=None, *, grid: RadialGrid | None = None, length_scale: float | None = None,
+                   breakpoints=(), resolution: str = "default") -> np.ndarray:
+        """Surface deflection [m] under an axisymmetric pressure.
+
+        Parameters
+        ----------
+        pressure : callable or array_like
+            Either a vectorised callable ``p(r)`` [Pa] of radius [m], or
+            nodal pressures [Pa] on ``grid``.
+        r : array_like, optional
+            Radii [m] where the deflection is wanted. Required for a callable
+            pressure; defaults to the grid nodes for nodal pressures.
+        grid : RadialGrid, optional
+            The grid of nodal pressures (array form only).
+        length_scale : float, optional
+            Radius [m] over which the pressure varies, e.g. ``sqrt(2 R D)``
+            for a sphere at gap ``D``. Estimated from the callable (radius of
+            half the axis value) when not given.
+        breakpoints : sequence of float
+            Radii [m] where the pressure jumps or has a kink or root
+            singularity (edge of a loaded disc or of a Hertz contact); the
+            grid is graded towards them.
+        resolution : {"fast", "default", "accurate"}
+            Grid preset for the callable form (see :data:`RESOLUTIONS`).
+
+        Returns
+        -------
+        numpy.ndarray
+            Deflection [m] at ``r``. The pressure is taken as zero beyond the
+            grid's outer radius (1000 length scales for a half-space).
+        """
+        if callable(pressure):
+            if r is None:
+                raise ValueError("r (radii [m] where the deflection is wanted) is required for a callable pressure")
+            r_arr = _checks.finite_array("r", r)
+            if np.any(r_arr < 0):
+                raise ValueError(f"r must be >= 0 m, found {r_arr[r_arr < 0].ravel()[0]!r}")
+            if resolution not in RESOLUTIONS:
+                raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
+            ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
+            r_max = max(self.default_r_max(ell), 2.0 * float(r_arr.max()), 2.0 * max(breakpoints, default=0.0))
+            grid = RadialGrid.stretched(ell, r_max, kind="gauss", breakpoints=tuple(breakpoints),
+                                        **RESOLUTIONS[resolution])
+            p_nodes = np.asarray(pressure(grid.nodes), dtype=float)
+            if p_nodes.shape != grid.nodes.shape or not np.all(np.isfinite(p_nodes)):
+                raise ValueError("pressure(r) must return finite values of the same shape as r")
+            if self.is_rigid:
+                return np.zeros_like(r_arr)
+            op = self.deflection_operator(grid, r_arr.ravel())
+            return op(p_nodes).reshape(r_arr.shape)
+        if grid is None:
+            raise ValueError("grid is required when pressure is given as nodal values")
+        p_nodes = _checks.finite_array("pressure", pressure)
+        if p_nodes.shape[-1] != grid.size:
+            raise ValueError(f"pressure has {p_nodes.shape[-1]} values per row, the grid has {grid.size} nodes")
+        op = self.deflection_operator(grid, None if r is None else _checks.finite_array("r", r).ravel())
+        return op(p_nodes)
+
+
+@dataclass(frozen=True)
+class RigidWall(_Wall):
+    """A wall that does not deform."""
+
+    name: ClassVar[str] = "rigid"
+
+    @property
+    def is_rigid(self) -> bool:
+        return True
+
+    @property
+    def response(self) -> WallResponse:
+        return WallResponse(self.compliance, None, None)
+
+    def compliance(self, k) -> np.ndarray:
+        """Zero compliance [m^3/N]."""
+        return np.zeros_like(np.asarray(k, dtype=float))
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name}
+
+    def describe_lines(self) -> list[str]:
+        return ["rigid wall"]
+
+
+@dataclass(frozen=True)
+class _ElasticWall(_Wall):
+    """Isotropic linear-elastic material parameters shared by the elastic walls."""
+
+    youngs_modulus: float
+    poisson_ratio: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "youngs_modulus", _checks.positive("youngs_modulus", self.youngs_modulus, "Pa"))
+        object.__setattr__(self, "poisson_ratio", _checks.poisson_ratio("poisson_ratio", self.poisson_ratio))
+
+    @property
+    def shear_modulus(self) -> float:
+        """G = E / 2(1 + nu) [Pa]."""
+        return el.shear_modulus(self.youngs_modulus, self.poisson_ratio)
+
+    @property
+    def plane_strain_modulus(self) -> float:
+        """E* = E / (1 - nu^2) [Pa]."""
+        return el.plane_strain_modulus(self.youngs_modulus, self.poisson_ratio)
+
+
+
+@dataclass(frozen=True)
+class ElasticHalfSpace(_ElasticWall):
+    """Semi-infinite linear-elastic wall.
+
+    Parameters
+    ----------
+    youngs_modulus : float
+        Young's modulus E [Pa], > 0.
+    poisson_ratio : float
+        Poisson ratio nu in (-1, 0.5]; 0.5 (incompressible) is exact.
+    """
+
+    name: ClassVar[str] = "elastic_half_space"
+
+    @property
+    def response(self) -> WallResponse:
+        return WallResponse(self.compliance, self.plane_strain_modulus, None)
+
+    def compliance(self, k) -> np.ndarray:
+        """``2 / (E* k)`` [m^3/N]."""
+        return el.halfspace_compliance(k, self.youngs_modulus, self.poisson_ratio)
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name, "youngs_modulus": self.youngs_modulus, "poisson_ratio": self.poisson_ratio}
+
+    def describe_lines(self) -> list[str]:
+        return [f"elastic half-space, E = {self.youngs_modulus:.4g} Pa, nu = {self.poisson_ratio:g}"]
+
+
+@dataclass(frozen=True)
+class ElasticLayer(_ElasticWall):
+    """Linear-elastic layer of thickness L bonded to a rigid base.
+
+    The top surface is shear-free (the liquid carries no significant shear
+    stress at lubrication scale); the base is perfectly bonded.
+
+    Parameters
+    ----------
+    youngs_modulus : float
+        Young's modulus E [Pa], > 0.
+    poisson_ratio : float
+        Poisson ratio nu in (-1, 0.5]; 0.5 (incompressible) is exact.
+    thickness : float
+        Layer thickness L [m], > 0.
+    """
+
+    thickness: float
+    name: ClassVar[str] = "elastic_layer"
+
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+
+    @property
+    def response(self) -> WallResponse:
+        return WallResponse(self.compliance, self.plane_strain_modulus, self.thickness)
+
+    def compliance(self, k) -> np.ndarray:
+        """Bonded-layer compliance [m^3/N] (see :func:`afm_ehd.physics.elasticity.layer_compliance`)."""
+        return el.layer_compliance(k, self.youngs_modulus, self.poisson_ratio, self.thickness)
+
+    @property
+    def winkler_compliance(self) -> float:
+        """``C(0) = L / (lambda + 2 G)`` [m^3/N]: thin compressible-layer limit."""
+        return el.layer_compliance_at_zero(self.youngs_modulus, self.poisson_ratio, self.thickness)
+
+    def default_r_max(self, length_scale: float) -> float:
+        # A bonded layer's deflection decays like the pressure beyond a few
+        # thicknesses, so the grid need not reach the half-space's 1000 scales.
+        return min(1000.0 * length_scale, max(40.0 * length_scale, 40.0 * self.thickness))
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name, "youngs_modulus": self.youngs_modulus, "poisson_ratio": self.poisson_ratio,
+                "thickness": self.thickness}
+
+    def describe_lines(self) -> list[str]:
+        return [f"elastic layer on rigid base, E = {self.youngs_modulus:.4g} Pa, nu = {self.poisson_ratio:g}, "
+                f"L = {self.thickness:.4g} m"]
+
+
+WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace, ElasticLayer)}
+
+
+def wall_from_dict(data: dict):
+    """Rebuild a wall from :meth:`to_dict` output."""
+    data = dict(data)
+    kind = data.pop("wall", None)
+    if kind not in WALLS:
+        raise ValueError(f"unknown wall type {kind!r}; known: {sorted(WALLS)}")
+    return WALLS[kind](**data)
