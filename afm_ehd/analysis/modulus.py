@@ -614,10 +614,8 @@ def _fit_lstsq(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_o
     if n_thd > n_harmonics:
         aux = _solve(_design_matrix(t, f, n_thd, drift_order, span), y)
         thd = _thd(aux.coef[p0::2] + 1j * aux.coef[p0 + 1::2])
-        thd_h = n_thd
     else:
-        thd = _thd(harm)
-        thd_h = n_harmonics
+        thd = _thd(harm[:n_thd])
     return HarmonicFit(
         frequency=f,
         harmonics=_frozen_array(harm, complex),
@@ -626,7 +624,7 @@ def _fit_lstsq(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_o
         time_span=span,
         offset=float(sol.coef[0]),
         thd=thd,
-        thd_harmonics=thd_h if thd_h >= 2 else 1,
+        thd_harmonics=n_thd,
         residual_rms=math.sqrt(sol.rss / t.size),
         dof=sol.dof,
         n_samples=int(t.size),
@@ -673,9 +671,11 @@ def fit_harmonics(time: Any, signal: Any, frequency: float, *, n_harmonics: int 
     drift_order : int, default 1
         Degree of the polynomial drift (0 = constant offset only).
     thd_harmonics : int, default 5
-        Highest harmonic used for the THD (clipped below Nyquist).  If it
+        Highest harmonic included in the THD (clipped below Nyquist).  If it
         exceeds ``n_harmonics`` an auxiliary fit with more harmonics is made
         *only* for the THD; the fundamental always comes from the main fit.
+        If it is smaller, the THD uses harmonics ``2..thd_harmonics`` of the
+        main fit.
 
     Returns
     -------
@@ -691,7 +691,7 @@ def fit_harmonics(time: Any, signal: Any, frequency: float, *, n_harmonics: int 
     """
     t, y, f, spc, d = _prepare_single(time, signal, frequency, drift_order, "signal")
     n = _resolve_harmonics(n_harmonics, spc)
-    n_thd = min(max(n, _check_int(thd_harmonics, "thd_harmonics", 1)), _max_harmonic(spc))
+    n_thd = min(_check_int(thd_harmonics, "thd_harmonics", 1), _max_harmonic(spc))
     return _fit_lstsq(t, y, f, n, d, n_thd)
 
 
@@ -706,11 +706,21 @@ def _cycle_means(t: np.ndarray, y: np.ndarray, f: float, k_whole: int) -> tuple[
     the oscillation into the means (residual leakage ~ (2 pi / spc)^2 / spc).
     """
     cum = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (y[1:] + y[:-1]))])
-    b = np.minimum(t[0] + np.arange(k_whole + 1) / f, t[-1])
-    j = np.clip(np.searchsorted(t, b, side="right") - 1, 0, t.size - 1)
-    yb = np.interp(b, t, y)
-    integral = cum[j] + 0.5 * (b - t[j]) * (y[j] + yb)
-    return np.diff(integral) / np.diff(b), 0.5 * (b[1:] + b[:-1])
+
+    def integral(tau: np.ndarray) -> np.ndarray:  # int_{t0}^{tau} y dt, tau clipped to record
+        tau = np.clip(tau, t[0], t[-1])
+        j = np.clip(np.searchsorted(t, tau, side="right") - 1, 0, t.size - 1)
+        return cum[j] + 0.5 * (tau - t[j]) * (y[j] + np.interp(tau, t, y))
+
+    b = t[0] + np.arange(k_whole + 1) / f
+    ib = integral(b)
+    if b[-1] > t[-1]:
+        # The last boundary lies up to one sample interval past the record:
+        # close the gap with the trapezoid to the periodic extension
+        # y(b) ~ y(b - 1/f).
+        y_end = float(np.interp(b[-1] - 1.0 / f, t, y))
+        ib[-1] = cum[-1] + 0.5 * (b[-1] - t[-1]) * (y[-1] + y_end)
+    return np.diff(ib) * f, 0.5 * (b[1:] + b[:-1])
 
 
 def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_order: int,
@@ -724,10 +734,7 @@ def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_
     # polynomial through the cycle means at the cycle mid times and subtract.
     means, tmeans = _cycle_means(t, y, f, k_whole)
     d = min(drift_order, k_whole - 1)
-    if d >= 1:
-        drift_coef = np.polynomial.legendre.legfit(_scaled_time(tmeans, span), means, d)
-    else:
-        drift_coef = np.array([float(np.mean(ys))])
+    drift_coef = np.polynomial.legendre.legfit(_scaled_time(tmeans, span), means, d)
     drift = np.polynomial.legendre.legval(_scaled_time(ts, span), drift_coef)
     yd = ys - drift
     # Reference multiplication and averaging over the whole cycles.
@@ -763,8 +770,8 @@ def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_
         drift_coefficients=_frozen_array(drift_coef),
         time_span=span,
         offset=float(drift_coef[0]),
-        thd=_thd(harm),
-        thd_harmonics=n_all,
+        thd=_thd(harm[:n_thd]),
+        thd_harmonics=n_thd,
         residual_rms=math.sqrt(float(resid @ resid) / ys.size),
         dof=dof,
         n_samples=int(ys.size),
@@ -802,7 +809,7 @@ def demodulate(time: Any, signal: Any, frequency: float, *, n_harmonics: int | N
     """
     t, y, f, spc, d = _prepare_single(time, signal, frequency, drift_order, "signal")
     n = _resolve_harmonics(n_harmonics, spc)
-    n_thd = min(max(n, _check_int(thd_harmonics, "thd_harmonics", 1)), _max_harmonic(spc))
+    n_thd = min(_check_int(thd_harmonics, "thd_harmonics", 1), _max_harmonic(spc))
     return _fit_lockin(t, y, f, n, d, n_thd)
 
 
@@ -855,7 +862,7 @@ def estimate_frequency(time: Any, signal: Any, *, drift_order: int = 1) -> Frequ
     likelihood for white noise) estimate; for noise-free data it is exact to
     rounding (relative error ~1e-12 on a 20-cycle record), and with noise it
     attains the Cramér--Rao bound
-    :math:`\sigma_f \approx \sqrt{3}/(\pi\,\mathrm{SNR}\sqrt{N}\,T)`
+    :math:`\sigma_f \approx \sqrt{6}/(\pi\,\mathrm{SNR}\sqrt{N}\,T)`
     (SNR = amplitude / noise std per sample, :math:`N` samples).  The
     linearised standard error is returned as ``frequency_err``.  Requires a
     record of at least about two cycles for a reliable coarse estimate.
@@ -1182,7 +1189,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     f, f_err, f_est = _resolve_frequency(t, h, frequency, d)
     spc, cycles_total = _check_sampling(t, f)
     n = _resolve_harmonics(n_harmonics, spc)
-    n_thd = min(max(n, n_thd_req), _max_harmonic(spc))
+    n_thd = min(n_thd_req, _max_harmonic(spc))
 
     first_settled: int | None = None
     if math.floor(cycles_total + _CYCLE_EPS) >= 2:

@@ -87,7 +87,9 @@ def _scaled_parts(s: np.ndarray, nu: float) -> tuple[np.ndarray, np.ndarray]:
     sl = s[~small]
     el = e2[~small]
     num_over_s[~small] = (2.0 * el * b * sl + a * (-np.expm1(-2.0 * x[~small]) - 4.0 * sl * el)) / sl
-    den = a * (1.0 + e2 * e2) + (c + 4.0 * s * s) * e2
+    # beyond s = 400, exp(-2s) underflows to 0; capping s keeps s^2 * 0 from being inf * 0
+    sc = np.minimum(s, 400.0)
+    den = a * (1.0 + e2 * e2) + (c + 4.0 * sc * sc) * e2
     return num_over_s, den
 
 

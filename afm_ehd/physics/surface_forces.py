@@ -141,6 +141,8 @@ class DoubleLayer:
     temperature: float = 298.15
     relative_permittivity: float = 78.5
     name: ClassVar[str] = "double_layer"
+    # which of concentration / debye_length the user gave, so files round-trip exactly
+    _given: str = field(init=False, repr=False, compare=False, default="concentration")
 
     def __post_init__(self):
         pot = self.potential
@@ -161,6 +163,7 @@ class DoubleLayer:
                 "DoubleLayer needs exactly one of concentration [mol/L] or debye_length [m], got "
                 f"concentration={self.concentration!r}, debye_length={self.debye_length!r}"
             )
+        object.__setattr__(self, "_given", "concentration" if self.concentration is not None else "debye_length")
         if self.concentration is not None:
             c = _checks.positive("concentration", self.concentration, "mol/L")
             object.__setattr__(self, "concentration", c)
@@ -202,7 +205,7 @@ class DoubleLayer:
         return {
             "law": self.name,
             "potential": list(self.potential),
-            "debye_length": self.debye_length,
+            self._given: getattr(self, self._given),
             "temperature": self.temperature,
             "relative_permittivity": self.relative_permittivity,
         }
