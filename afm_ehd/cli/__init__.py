@@ -1,0 +1,1 @@
+"""Command-line interface (``afm-ehd`` or ``python -m afm_ehd``)."""
