@@ -121,7 +121,29 @@ def test_methods_are_chosen_by_thickness():
     grid = RadialGrid.stretched(C, 40 * C)
     assert ae.ElasticHalfSpace(E, 0.3).deflection_operator(grid).method == "halfspace"
     assert ae.ElasticLayer(E, 0.3, 10 * C).deflection_operator(grid).method == "halfspace+remainder"
-    assert ae.ElasticLayer(E, 0.3, 0.01 * C).deflection_operator(grid).method == "hankel"
+    assert ae.ElasticLayer(E, 0.3, 0.05 * C).deflection_operator(grid).method == "hankel"
+    assert ae.ElasticLayer(E, 0.3, 0.001 * C).deflection_operator(grid).method == "local-series"
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.45, 0.5])
+def test_series_and_hankel_methods_agree_where_they_meet(nu):
+    # just inside the local-series regime, the Hankel-space operator must give the same deflection
+    from afm_ehd.numerics import deflection as dm
+    grid = RadialGrid.stretched(C, 40 * C, order=10)
+    L = 0.9 * dm.SERIES_KL_MAX / grid.band_limit
+    wall = ae.ElasticLayer(E, nu, L)
+    series = wall.deflection_operator(grid)
+    assert series.method == "local-series"
+    old = dm.SERIES_KL_MAX
+    try:
+        dm.SERIES_KL_MAX = 0.0
+        hankel = wall.deflection_operator(grid)
+    finally:
+        dm.SERIES_KL_MAX = old
+    assert hankel.method == "hankel"
+    p = reynolds(grid.nodes)
+    a, b = series(p)[:60], hankel(p)[:60]
+    assert np.abs(a - b).max() < 1e-5 * np.abs(b).max()
 
 
 def test_grid_integrates_force_exactly():

@@ -68,7 +68,6 @@ __all__ = [
     "fit_harmonics",
     "demodulate",
     "estimate_frequency",
-    "cycle_moduli",
     "detect_transient",
     "complex_modulus",
     "modulus_table",
@@ -486,7 +485,7 @@ def _median_dt(t: np.ndarray) -> float:
 
 def _record_cycles(t: np.ndarray, f: float) -> float:
     """Cycles spanned by samples ``t`` (each sample covers one median interval)."""
-    return (t[-1] - t[0] + _median_dt(t)) * f
+    return float((t[-1] - t[0] + _median_dt(t)) * f)
 
 
 def _samples_per_cycle(t: np.ndarray, f: float) -> float:
@@ -723,13 +722,47 @@ def _cycle_means(t: np.ndarray, y: np.ndarray, f: float, k_whole: int) -> tuple[
     return np.diff(ib) * f, 0.5 * (b[1:] + b[:-1])
 
 
+def _window_weights(t: np.ndarray, f: float, k_whole: int) -> np.ndarray:
+    """Quadrature weights for the integral over exactly ``[t0, t0 + k_whole/f]``.
+
+    Trapezoidal rule on the linear interpolant of the samples; the window end
+    is generally between two samples (non-integer samples per cycle), and if it
+    lies past the last sample (by less than one sample interval) the missing
+    piece is closed with the periodic extension ``y(b) ~ y(b - 1/f)``.  This
+    makes the boxcar filter integrate whole periods, so the harmonics do not
+    leak into each other (residual leakage ~ (2 pi n / spc)^2 / spc per cycle
+    end instead of ~1/N for a plain sample sum).
+    """
+    n = t.size
+    b = t[0] + k_whole / f
+    w = np.zeros(n)
+    m = int(np.searchsorted(t, b, side="right") - 1)  # last sample <= b
+    dt = np.diff(t[: m + 1])
+    w[:m] += 0.5 * dt
+    w[1:m + 1] += 0.5 * dt
+    gap = b - t[m]
+    if gap > 0:
+        if m + 1 < n:
+            lam = gap / (t[m + 1] - t[m])
+            w[m] += 0.5 * gap * (2.0 - lam)
+            w[m + 1] += 0.5 * gap * lam
+        else:
+            back = b - 1.0 / f
+            j = int(np.clip(np.searchsorted(t, back, side="right") - 1, 0, n - 2))
+            lam = float(np.clip((back - t[j]) / (t[j + 1] - t[j]), 0.0, 1.0))
+            w[m] += 0.5 * gap
+            w[j] += 0.5 * gap * (1.0 - lam)
+            w[j + 1] += 0.5 * gap * lam
+    return w
+
+
 def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_order: int,
                 n_thd: int) -> HarmonicFit:
-    cyc = (t - t[0]) * f
     k_whole = int(math.floor(_record_cycles(t, f) + _CYCLE_EPS))
-    sel = cyc < k_whole - _CYCLE_EPS
-    ts, ys = t[sel], y[sel]
-    span = (float(ts[0]), float(ts[-1]))
+    w_all = _window_weights(t, f, k_whole)
+    sel = w_all > 0
+    ts, ys, w = t[sel], y[sel], w_all[sel]
+    span = (float(t[0]), float(t[0] + k_whole / f))
     # Drift: one-cycle boxcar averages reject the oscillation; fit a
     # polynomial through the cycle means at the cycle mid times and subtract.
     means, tmeans = _cycle_means(t, y, f, k_whole)
@@ -737,24 +770,22 @@ def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_
     drift_coef = np.polynomial.legendre.legfit(_scaled_time(tmeans, span), means, d)
     drift = np.polynomial.legendre.legval(_scaled_time(ts, span), drift_coef)
     yd = ys - drift
-    # Reference multiplication and averaging over the whole cycles.
+    # Reference multiplication and boxcar averaging over the whole cycles.
     n_all = max(n_harmonics, n_thd)
     phase = 2.0 * np.pi * f * ts
     harm = np.empty(n_all, dtype=complex)
     model = np.zeros_like(ys)
-    gram_inv = np.empty((n_all, 2, 2))
+    sandwich = np.empty((n_all, 2, 2))
     for n in range(1, n_all + 1):
-        c, s = np.cos(n * phase), -np.sin(n * phase)
-        # Mixer outputs (sum of y*cos, y*(-sin)) and the 2x2 quadrature
-        # normalisation, which is diag(1/2, 1/2) * N for an exact number of
-        # samples per cycle and corrects the cos/sin cross-talk otherwise.
-        mix = np.array([yd @ c, yd @ s])
-        gram = np.array([[c @ c, c @ s], [c @ s, s @ s]])
-        gi = np.linalg.inv(gram)
+        ref = np.vstack([np.cos(n * phase), -np.sin(n * phase)])  # (2, samples)
+        # Mixer outputs int y*cos, int y*(-sin) and the 2x2 normalisation
+        # (T/2 * identity for exact integration; corrects residual cross-talk).
+        mix = ref @ (w * yd)
+        gi = np.linalg.inv((ref * w) @ ref.T)
         a, b = gi @ mix
         harm[n - 1] = a + 1j * b
-        gram_inv[n - 1] = gi
-        model += a * c + b * s
+        sandwich[n - 1] = gi @ ((ref * w**2) @ ref.T) @ gi
+        model += a * ref[0] + b * ref[1]
     resid = yd - model
     p = d + 1 + 2 * n_all
     dof = ys.size - p
@@ -762,7 +793,7 @@ def _fit_lockin(t: np.ndarray, y: np.ndarray, f: float, n_harmonics: int, drift_
         raise ValueError(f"too few samples ({ys.size}) for lock-in demodulation with {p} parameters")
     s2 = float(resid @ resid) / dof
     nh = n_harmonics
-    cov = scipy.linalg.block_diag(*(gram_inv[:nh] * s2))
+    cov = scipy.linalg.block_diag(*(sandwich[:nh] * s2))
     return HarmonicFit(
         frequency=f,
         harmonics=_frozen_array(harm[:nh], complex),
@@ -788,14 +819,19 @@ def demodulate(time: Any, signal: Any, frequency: float, *, n_harmonics: int | N
     The largest whole number of cycles from the first sample is used.  Drift
     is removed by fitting a polynomial of degree ``drift_order`` through the
     one-cycle boxcar averages (exact for drift up to quadratic).  The
-    detrended signal is multiplied by :math:`\cos n\omega t` and
-    :math:`-\sin n\omega t` and averaged over the whole cycles (a boxcar
-    low-pass filter with zeros at every harmonic):
-    :math:`\mathrm{Re}A_n = \sum y\cos/\sum\cos^2`,
-    :math:`\mathrm{Im}A_n = -\sum y\sin/\sum\sin^2`.  Standard errors are
-    :math:`s/\sqrt{\sum\cos^2}` and :math:`s/\sqrt{\sum\sin^2}` with
-    :math:`s^2` the residual variance.  Intended for (close to) uniformly
-    sampled records; prefer :func:`fit_harmonics` otherwise.
+    detrended signal is multiplied by the references :math:`\cos n\omega t`
+    and :math:`-\sin n\omega t` and integrated (trapezoidal weights
+    :math:`w_i`) over exactly the whole cycles, a boxcar low-pass filter with
+    zeros at every harmonic: :math:`(\mathrm{Re}A_n, \mathrm{Im}A_n) =
+    M^{-1}\sum_i w_i y_i r_i` with :math:`M = \sum_i w_i r_i r_i^T \approx
+    (T/2) I` (the exact :math:`M` removes the residual cos/sin cross-talk).
+    The covariance is :math:`s^2 M^{-1}(\sum_i w_i^2 r_i r_i^T)M^{-1}` with
+    :math:`s^2` the residual variance (white noise).  A trailing partial
+    cycle is not used.  Accuracy for noise-free data: exact to rounding for an
+    integer number of samples per cycle; otherwise limited by the
+    quadrature (relative errors ~1e-8 for the fundamental, ~1e-3 for weak
+    harmonics next to a strong fundamental at ~60 samples per cycle) and by
+    non-uniform sampling.  Prefer :func:`fit_harmonics` for accuracy.
 
     Parameters
     ----------
@@ -899,7 +935,7 @@ def _estimate_frequency(t: np.ndarray, y: np.ndarray, d: int, name: str) -> Freq
     hi = f_c + 0.5 / duration
     opt = scipy.optimize.minimize_scalar(lambda f: _rss_at(t, y, f, d), bounds=(lo, hi),
                                          method="bounded",
-                                         options={"xatol": 1e-10 * f_c})
+                                         options={"xatol": 1e-3 / duration})
     f = float(opt.x)
     # Gauss-Newton polishing; time measured from the record centre.
     tm = 0.5 * (t[0] + t[-1])
@@ -958,30 +994,53 @@ def _check_drive_amplitude(h: HarmonicFit, drive: np.ndarray) -> None:
 
 def _cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
                   drift_order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-cycle least-squares fits (vectorised over cycles).
+
+    Each whole cycle is fitted with ``[P_0, P_1(tau_k)] + [cos, -sin]`` (or
+    without ``P_1`` if ``drift_order == 0``), ``tau_k`` the time scaled to
+    the cycle; returns cycle start times, ``G_k`` and
+    ``sqrt(var G'_k + var G''_k)``.
+    """
     cyc = (t - t[0]) * f
     k_whole = int(math.floor(_record_cycles(t, f) + _CYCLE_EPS))
     idx = np.floor(cyc + _CYCLE_EPS).astype(int)
-    d = min(drift_order, 1)
-    g = np.empty(k_whole, dtype=complex)
-    err = np.empty(k_whole)
+    keep = idx < k_whole
+    idx, t, h, F, cyc = idx[keep], t[keep], h[keep], F[keep], cyc[keep]
     starts = t[0] + np.arange(k_whole) / f
     bounds = np.searchsorted(idx, np.arange(k_whole + 1), side="left")
-    for k in range(k_whole):
-        s = slice(bounds[k], bounds[k + 1])
-        tk = t[s]
-        if tk.size < 2 * (d + 3):
-            raise ValueError(
-                f"time: cycle {k} (starting at {starts[k]!r} s) has only {tk.size} samples; "
-                "gaps in time leave too few samples for a cycle-by-cycle fit"
-            )
-        fh = _fit_lstsq(tk, h[s], f, 1, d, 1)
-        fF = _fit_lstsq(tk, F[s], f, 1, d, 1)
-        if fh.amplitude == 0.0:
-            raise ValueError(f"drive (apex_height) has zero oscillation amplitude in cycle {k}")
-        gk, cov = _modulus_from_fits(fh, fF)
-        g[k] = gk
-        err[k] = math.sqrt(cov[0, 0] + cov[1, 1])
-    return starts, g, err
+    counts = np.diff(bounds)
+    d = min(drift_order, 1)
+    p = d + 3
+    if counts.min() < 2 * p:
+        k = int(np.argmin(counts))
+        raise ValueError(
+            f"time: cycle {k} (starting at {starts[k]!r} s) has only {counts[k]} samples; "
+            "gaps in time leave too few samples for a cycle-by-cycle fit"
+        )
+    phase = 2.0 * np.pi * f * t
+    cols = [np.ones_like(t)]
+    if d:
+        cols.append(2.0 * (cyc - idx) - 1.0)
+    cols += [np.cos(phase), -np.sin(phase)]
+    x = np.column_stack(cols)  # (n, p)
+    gram = np.add.reduceat(x[:, :, None] * x[:, None, :], bounds[:-1], axis=0)  # (K, p, p)
+    y = np.column_stack([h, F])  # (n, 2)
+    xty = np.add.reduceat(x[:, :, None] * y[:, None, :], bounds[:-1], axis=0)  # (K, p, 2)
+    coef = np.linalg.solve(gram, xty)  # (K, p, 2)
+    resid = y - np.einsum("ip,ipj->ij", x, coef[idx])
+    s2 = np.add.reduceat(resid**2, bounds[:-1], axis=0) / (counts - p)[:, None]  # (K, 2)
+    ginv = np.linalg.inv(gram)
+    tr = ginv[:, p - 2, p - 2] + ginv[:, p - 1, p - 1]  # trace of the cos/sin block
+    hh = coef[:, p - 2, 0] + 1j * coef[:, p - 1, 0]
+    ff = coef[:, p - 2, 1] + 1j * coef[:, p - 1, 1]
+    if np.any(hh == 0):
+        k = int(np.flatnonzero(hh == 0)[0])
+        raise ValueError(f"drive (apex_height) has zero oscillation amplitude in cycle {k}")
+    g = -ff / hh
+    # |dG/dF|^2 tr(cov F) + |dG/dh|^2 tr(cov h): the real Jacobian of a
+    # holomorphic map is |c| times a rotation.
+    var = (s2[:, 1] + s2[:, 0] * np.abs(g) ** 2) * tr / np.abs(hh) ** 2
+    return starts, g, np.sqrt(var)
 
 
 def _first_settled(g: np.ndarray, err: np.ndarray, rtol: float, nsig: float) -> tuple[int, complex]:
@@ -1054,14 +1113,6 @@ def _resolve_frequency(t, h, frequency, drift_order) -> tuple[float, float, bool
         est = _estimate_frequency(t, h, drift_order, "drive")
         return est.frequency, est.frequency_err, True
     return _check_frequency(frequency), math.nan, False
-
-
-def cycle_moduli(time: Any, drive: Any = None, force: Any = None, frequency: float | None = None,
-                 *, drift_order: int = 1, rtol: float = 1e-2, noise_sigmas: float = 3.0,
-                 columns: Mapping[str, str] | None = None) -> TransientAnalysis:
-    """Alias of :func:`detect_transient` (cycle-by-cycle :math:`G^*`)."""
-    return detect_transient(time, drive, force, frequency, drift_order=drift_order, rtol=rtol,
-                            noise_sigmas=noise_sigmas, columns=columns)
 
 
 def detect_transient(time: Any, drive: Any = None, force: Any = None,

@@ -20,7 +20,12 @@ plane-strain modulus):
   part as above plus the finite-thickness remainder ``C - 2/(E* k)``, which
   decays like ``(kL)^2 exp(-2 k L)``; it is integrated in Hankel space up to
   ``k L = 18`` (remainder below 1e-13 of the half-space part there).
-* **Thin layer** (remainder wider in ``k`` than the grid resolves): the full
+* **Very thin layer** (``L`` times the grid's band limit below 0.5): the
+  Taylor series ``C = sum c_n k^(2n)`` (6 terms) is exact to rounding over
+  every wavenumber the grid carries, and ``k^2 -> -laplacian`` makes it a
+  local differential operator ``w = sum c_n (-laplacian)^n p`` applied with
+  the grid's spectral differentiation matrices -- no transform at all.
+* **Thin layer** (in between): the full
   ``C(k)``, bounded at ``k = 0``, in Hankel space up to the grid's band limit.
   Splitting off the half-space here would cancel catastrophically (the
   half-space part exceeds the answer by ``~ a / L``), which is why the
@@ -41,7 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import special
 
-from ..physics.elasticity import halfspace_ring_kernel
+from ..physics.elasticity import halfspace_ring_kernel, layer_compliance_series
 from . import quadrature as quad
 from .grid import RadialGrid
 
@@ -49,6 +54,9 @@ __all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse"]
 
 #: Remainder C - 2/(E* k) is integrated up to k L = this value.
 REMAINDER_KL_MAX = 18.0
+#: Below this value of k_band * L the local Taylor-series operator is used.
+SERIES_KL_MAX = 0.5
+SERIES_TERMS = 6
 #: A panel closer to the target than this many panel lengths is "near".
 NEAR_FACTOR = 1.0
 #: Gauss points per far panel, in excess of the panel order.
@@ -76,6 +84,8 @@ class WallResponse:
     compliance: object
     plane_strain_modulus: float | None
     thickness: float | None
+    youngs_modulus: float | None = None
+    poisson_ratio: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,6 +262,17 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         mat = _halfspace_matrix(grid, targets) / estar
         return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
     k_rem = REMAINDER_KL_MAX / L
+    if grid.band_limit * L <= SERIES_KL_MAX and wall.youngs_modulus is not None:
+        coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
+        neg_lap = -grid.laplacian_matrix()
+        local = np.zeros((grid.size, grid.size))
+        power = np.eye(grid.size)
+        for c in coef:
+            local += c * power
+            power = neg_lap @ power
+        same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
+        mat = local if same else grid.interpolation_matrix(targets) @ local
+        return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
     if k_rem <= grid.band_limit:
         def k_times_remainder(k):
             return k * wall.compliance(k) - 2.0 / estar

@@ -19,12 +19,33 @@ interpolation.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from . import quadrature as quad
 
-__all__ = ["RadialGrid", "stretched_edges"]
+__all__ = ["RadialGrid", "PanelQuadrature", "stretched_edges"]
+
+
+@dataclass(frozen=True, eq=False)
+class PanelQuadrature:
+    """Quadrature points of every panel, shape ``(P, q)``, with the local basis there.
+
+    Attributes
+    ----------
+    basis, dbasis : ndarray
+        ``(P, q, order)`` basis values and radial derivatives [1/m].
+    weights_r : ndarray
+        Quadrature weights times ``r`` [m^2].
+    r : ndarray
+        Radii of the points [m].
+    """
+
+    basis: np.ndarray
+    dbasis: np.ndarray
+    weights_r: np.ndarray
+    r: np.ndarray
 
 
 def stretched_edges(
@@ -89,7 +110,7 @@ def stretched_edges(
 
 
 @dataclass(frozen=True, eq=False)
-class RadialGrid:
+class RadialGrid:  # noqa: PLR0904
     """Piecewise-polynomial representation of radial functions on ``[0, r_max]``.
 
     Parameters
@@ -201,6 +222,80 @@ class RadialGrid:
         """Evaluate the interpolant of nodal ``values`` at radii ``r``."""
         return self.interpolation_matrix(r) @ np.asarray(values, dtype=float)
 
+    def derivative_matrix(self) -> np.ndarray:
+        """Matrix ``D`` with ``f'(r_i) ~ (D @ f_nodes)_i`` (panel-wise exact for the interpolant).
+
+        At a node shared by two panels (Lobatto grids) the two one-sided
+        derivatives are averaged.
+        """
+        dref = _differentiation_matrix(self.reference_nodes)
+        out = np.zeros((self.size, self.size))
+        count = np.zeros(self.size)
+        for p in range(self.n_panels):
+            dofs = self.panel_dofs[p]
+            out[np.ix_(dofs, dofs)] += dref * (2.0 / self.panel_lengths[p])
+            count[dofs] += 1.0
+        return out / count[:, None]
+
+    # -- Galerkin (weak-form) building blocks ------------------------------------
+    @cached_property
+    def quadrature(self) -> "PanelQuadrature":
+        """Gauss-Legendre points per panel with the basis and its derivative there (order + 3 points)."""
+        n = self.order
+        u, _, w = quad.gauss_legendre_unit(n + 3)
+        xq = 2.0 * u - 1.0
+        basis = quad.lagrange_basis(self.reference_nodes, self.barycentric, xq)
+        dref = quad.lagrange_derivative(self.reference_nodes, self.barycentric, xq)
+        a, ell = self.edges[:-1], self.panel_lengths
+        r_q = a[:, None] + ell[:, None] * u[None, :]
+        wr_q = ell[:, None] * w[None, :] * r_q
+        dbasis = dref[None, :, :] * (2.0 / ell)[:, None, None]
+        return PanelQuadrature(np.broadcast_to(basis, (self.n_panels,) + basis.shape), dbasis, wr_q, r_q)
+
+    def assemble(self, local: np.ndarray) -> np.ndarray:
+        """Sum per-panel ``(P, order, order)`` matrices into the global ``(N, N)`` matrix."""
+        out = np.zeros((self.size, self.size))
+        dofs = self.panel_dofs
+        rows = np.repeat(dofs[:, :, None], self.order, axis=2)
+        cols = np.repeat(dofs[:, None, :], self.order, axis=1)
+        np.add.at(out, (rows.ravel(), cols.ravel()), local.ravel())
+        return out
+
+    def mass_matrix(self) -> np.ndarray:
+        """``M_ij = int phi_i phi_j r dr`` [m^2], exact."""
+        q = self.quadrature
+        return self.assemble(np.einsum("pq,pqi,pqj->pij", q.weights_r, q.basis, q.basis))
+
+    def stiffness_matrix(self, coefficient=None) -> np.ndarray:
+        """``A_ij = int a(r) phi_i' phi_j' r dr``; ``coefficient`` gives ``a`` at the quadrature points (P, q)."""
+        q = self.quadrature
+        coef = q.weights_r if coefficient is None else q.weights_r * coefficient
+        return self.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.dbasis))
+
+    def laplacian_matrix(self) -> np.ndarray:
+        """Matrix of the axisymmetric Laplacian ``f'' + f'/r`` at the nodes.
+
+        Away from the axis, Lobatto grids use the Galerkin form ``-M^-1 A``
+        (natural boundary at ``r_max``, where the functions it is applied to
+        have decayed) and Gauss grids collocation within each panel. On the
+        first panel the function is re-interpolated as a polynomial in
+        ``u = r^2`` -- a radial function is even in ``r`` -- so that
+        ``laplacian f = 4 (u f_uu + f_u)`` keeps full accuracy at ``r = 0``,
+        where differentiating the panel polynomial twice loses about four
+        digits.
+        """
+        if self.kind == "lobatto":
+            lap = -np.linalg.solve(self.mass_matrix(), self.stiffness_matrix())
+        else:
+            d = self.derivative_matrix()
+            lap = d @ d + d / self.nodes[:, None]
+        dofs = self.panel_dofs[0]
+        u = self.panel_nodes[0] ** 2
+        du = _differentiation_matrix(u)
+        lap[dofs] = 0.0
+        lap[np.ix_(dofs, dofs)] = 4.0 * (u[:, None] * (du @ du) + du)
+        return lap
+
     def area_weights(self) -> np.ndarray:
         """Weights ``W`` with ``2 pi int_0^r_max f(r) r dr = W @ f_nodes``.
 
@@ -213,3 +308,14 @@ class RadialGrid:
         contrib = 2.0 * np.pi * half * self.reference_weights[None, :] * self.panel_nodes
         np.add.at(w, self.panel_dofs.ravel(), contrib.ravel())
         return w
+
+
+def _differentiation_matrix(x: np.ndarray) -> np.ndarray:
+    """Collocation differentiation matrix of the Lagrange interpolant on distinct nodes ``x``."""
+    bary = quad.barycentric_weights(x)
+    diff = x[:, None] - x[None, :]
+    np.fill_diagonal(diff, 1.0)
+    d = (bary[None, :] / bary[:, None]) / diff
+    np.fill_diagonal(d, 0.0)
+    np.fill_diagonal(d, -d.sum(axis=1))
+    return d

@@ -89,3 +89,14 @@ def lagrange_basis(nodes: np.ndarray, bary: np.ndarray, x: np.ndarray) -> np.nda
     if np.any(hit):
         out[hit] = exact[hit].astype(float)
     return out
+
+
+def lagrange_derivative(nodes: np.ndarray, bary: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Derivatives of the Lagrange basis on ``nodes`` at points ``x`` (not at nodes): shape ``(x.size, n)``."""
+    diff = np.asarray(x, dtype=float)[:, None] - nodes[None, :]
+    terms = bary[None, :] / diff
+    s = terms.sum(axis=1, keepdims=True)
+    basis = terms / s
+    # l_j'(x) = l_j(x) (sum_k w_k / (x - x_k)^2 / s - 1 / (x - x_j))
+    s2 = (terms / diff).sum(axis=1, keepdims=True)
+    return basis * (s2 / s - 1.0 / diff)

@@ -36,6 +36,7 @@ __all__ = [
     "halfspace_compliance",
     "layer_compliance",
     "layer_compliance_at_zero",
+    "layer_compliance_series",
     "halfspace_ring_kernel",
 ]
 
@@ -120,6 +121,29 @@ def layer_compliance(k, youngs_modulus: float, poisson_ratio: float, thickness: 
     G = shear_modulus(youngs_modulus, poisson_ratio)
     out = (1.0 - poisson_ratio) * thickness / G * num_over_s / den
     return out.reshape(k.shape) if k.shape else out[0]
+
+
+def layer_compliance_series(youngs_modulus: float, poisson_ratio: float, thickness: float, terms: int = 6) -> np.ndarray:
+    """Taylor coefficients ``c_n`` [m^(3+2n)/N] of ``C(k) = sum_n c_n k^(2n)`` for a bonded layer.
+
+    ``C`` is even and analytic in ``k`` with radius of convergence set by the
+    complex zeros of the denominator (``|kL| ~ 0.74`` at nu = 1/2, larger for
+    compressible layers); the thin-layer operator uses the series far inside it,
+    where ``k^2 <-> -laplacian`` turns it into a local differential operator.
+    """
+    nu, L = poisson_ratio, thickness
+    a = np.empty(terms)
+    b = np.empty(terms)
+    a[0] = 4.0 * (1.0 - 2.0 * nu)
+    b[0] = 8.0 * (1.0 - nu) ** 2
+    for n in range(1, terms):
+        a[n] = (3.0 - 4.0 * nu) * 2.0 ** (2 * n + 1) / math.factorial(2 * n + 1)
+        b[n] = (3.0 - 4.0 * nu) * 4.0**n / math.factorial(2 * n) + (2.0 if n == 1 else 0.0)
+    q = np.empty(terms)
+    for n in range(terms):
+        q[n] = (a[n] - np.dot(b[1:n + 1], q[n - 1::-1][:n])) / b[0]
+    G = shear_modulus(youngs_modulus, nu)
+    return (1.0 - nu) * L / G * q * L ** (2 * np.arange(terms))
 
 
 def layer_compliance_at_zero(youngs_modulus: float, poisson_ratio: float, thickness: float) -> float:

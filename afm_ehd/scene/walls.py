@@ -112,7 +112,9 @@ class _Wall:
                 raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
             ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
             r_max = max(self.default_r_max(ell), 2.0 * float(r_arr.max()), 2.0 * max(breakpoints, default=0.0))
-            grid = RadialGrid.stretched(ell, r_max, kind="gauss", breakpoints=tuple(breakpoints),
+            # continuous (Lobatto) panels unless the user marks discontinuities
+            kind = "gauss" if len(tuple(breakpoints)) else "lobatto"
+            grid = RadialGrid.stretched(ell, r_max, kind=kind, breakpoints=tuple(breakpoints),
                                         **RESOLUTIONS[resolution])
             p_nodes = np.asarray(pressure(grid.nodes), dtype=float)
             if p_nodes.shape != grid.nodes.shape or not np.all(np.isfinite(p_nodes)):
@@ -153,6 +155,10 @@ class RigidWall(_Wall):
 
     def describe_lines(self) -> list[str]:
         return ["rigid wall"]
+
+    def default_r_max(self, length_scale: float) -> float:
+        # no deflection far field; the hydrodynamic far field is added in closed form
+        return 40.0 * length_scale
 
 
 @dataclass(frozen=True)
@@ -233,7 +239,8 @@ class ElasticLayer(_ElasticWall):
 
     @property
     def response(self) -> WallResponse:
-        return WallResponse(self.compliance, self.plane_strain_modulus, self.thickness)
+        return WallResponse(self.compliance, self.plane_strain_modulus, self.thickness,
+                            self.youngs_modulus, self.poisson_ratio)
 
     def compliance(self, k) -> np.ndarray:
         """Bonded-layer compliance [m^3/N] (see :func:`afm_ehd.physics.elasticity.layer_compliance`)."""

@@ -1,0 +1,68 @@
+"""Galerkin (spectral-element) discretisation of the axisymmetric Reynolds equation.
+
+The Reynolds equation in conservative form,
+
+    dh/dt = (1 / (12 mu r)) d/dr ( r h^3 dp/dr ),
+
+is multiplied by each basis function ``phi_i`` of a Lobatto
+:class:`~afm_ehd.numerics.grid.RadialGrid` and by ``r``, and integrated by
+parts (the flux ``r h^3 p'`` vanishes on the axis):
+
+    sum_j M_ij dh_j/dt + sum_j A_ij(h) p_j = 0,
+    M_ij = int phi_i phi_j r dr,   A_ij(h) = (1 / 12 mu) int phi_i' phi_j' r h^3 dr.
+
+The last node (``r = r_max``) carries a Dirichlet value, the rigid outer
+solution ``p = -3 mu R dZ/dt / h^2``, so its row is not an equation. Both
+matrices are assembled with Gauss-Legendre rules of ``order + 3`` points per
+panel (exact for ``M``, and for ``A`` while ``h^3`` is a polynomial of degree
+<= 6); they are symmetric, ``M`` positive definite and ``A`` positive
+semi-definite.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .grid import RadialGrid
+
+__all__ = ["ReynoldsDiscretisation"]
+
+
+@dataclass(frozen=True, eq=False)
+class ReynoldsDiscretisation:
+    """Mass and stiffness matrices of the Reynolds equation on a Lobatto grid.
+
+    Parameters
+    ----------
+    grid : RadialGrid
+        A ``kind="lobatto"`` grid (continuous pressure).
+    viscosity : float
+        Liquid viscosity mu [Pa s].
+    """
+
+    grid: RadialGrid
+    viscosity: float
+    mass: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        if self.grid.kind != "lobatto":
+            raise ValueError("the Reynolds discretisation needs a continuous (kind='lobatto') grid")
+        object.__setattr__(self, "mass", self.grid.mass_matrix())
+
+    def at_quadrature(self, nodal: np.ndarray) -> np.ndarray:
+        """Interpolate nodal values to the quadrature points, shape (P, q)."""
+        q = self.grid.quadrature
+        return np.einsum("pqn,pn->pq", q.basis, np.asarray(nodal)[self.grid.panel_dofs])
+
+    def stiffness(self, gap: np.ndarray) -> np.ndarray:
+        """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""
+        return self.grid.stiffness_matrix(self.at_quadrature(gap) ** 3 / (12.0 * self.viscosity))
+
+    def stiffness_gap_derivative(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+        """Jacobian ``d(A(h) p)_i / d h_j`` [m^2/s] at nodal gaps ``h`` and pressures ``p``."""
+        g, q = self.grid, self.grid.quadrature
+        hq = self.at_quadrature(gap)
+        dpq = np.einsum("pqn,pn->pq", q.dbasis, np.asarray(pressure)[g.panel_dofs])
+        coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
+        return g.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.basis))

@@ -1,0 +1,51 @@
+"""Grid and operators shared by the solvers for one (probe, fluid, wall)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..numerics.deflection import DeflectionOperator
+from ..numerics.grid import RadialGrid
+from ..numerics.reynolds import ReynoldsDiscretisation
+from ..scene.walls import RESOLUTIONS
+
+__all__ = ["Discretisation", "discretise"]
+
+
+@dataclass(frozen=True, eq=False)
+class Discretisation:
+    """Everything that depends on the geometry but not on gap, time or frequency."""
+
+    grid: RadialGrid
+    reynolds: ReynoldsDiscretisation
+    deflection: DeflectionOperator
+    area_weights: np.ndarray
+    radius: float
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.deflection.matrix
+
+    def base_gap(self, apex_height: float) -> np.ndarray:
+        """Undeformed gap ``Z + r^2 / 2R`` at the nodes [m]."""
+        return apex_height + self.grid.nodes**2 / (2.0 * self.radius)
+
+
+def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution: str = "default",
+               spread: float = 1.0) -> Discretisation:
+    """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
+
+    ``spread`` (>= 1) widens the outer radius for cases where elasticity
+    spreads the pressure beyond ``sqrt(2 R max_gap)``.
+    """
+    if resolution not in RESOLUTIONS:
+        raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
+    R = probe.radius
+    c_min = math.sqrt(2.0 * R * min_gap)
+    c_max = math.sqrt(2.0 * R * max_gap) * spread
+    r_max = wall.default_r_max(c_max)
+    grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **RESOLUTIONS[resolution])
+    op = wall.deflection_operator(grid)
+    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)

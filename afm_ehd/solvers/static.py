@@ -1,0 +1,121 @@
+"""Static equilibrium of the wall under the surface forces alone (sphere at rest).
+
+At rest the liquid carries no pressure, and the wall deflection ``w``
+balances the surface pressures at the deformed gap:
+
+    w = K p_sf(h0 + w),   h0 = Z + r^2 / 2R.
+
+Solved by damped Newton iteration, ``J = I - K diag(p_sf'(h))``. A solution
+is accepted only if it is stable (all eigenvalues of ``J`` have positive real
+part, i.e. the elastic stiffness beats the surface-force stiffness);
+otherwise, or when no solution is found, :class:`SnapInError` is raised.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SnapInError
+
+__all__ = ["StaticEquilibrium", "static_equilibrium", "surface_pressure", "surface_pressure_derivative"]
+
+
+def surface_pressure(forces, h) -> np.ndarray:
+    """Sum of the surface pressures [Pa] at gaps ``h``."""
+    out = np.zeros_like(h)
+    for f in forces:
+        out = out + f.pressure(h)
+    return out
+
+
+def surface_pressure_derivative(forces, h) -> np.ndarray:
+    """Sum of the surface-pressure gap derivatives [Pa/m] at gaps ``h``."""
+    out = np.zeros_like(h)
+    for f in forces:
+        out = out + f.dpressure_dgap(h)
+    return out
+
+
+@dataclass(frozen=True)
+class StaticEquilibrium:
+    """Converged static state.
+
+    Attributes
+    ----------
+    deflection : ndarray
+        Nodal deflection w [m].
+    gap : ndarray
+        Nodal gap h [m].
+    iterations : int
+        Newton iterations used.
+    stability_margin : float
+        Smallest real part of the eigenvalues of ``I - K S`` (1 for no
+        surface forces; <= 0 would mean unstable).
+    """
+
+    deflection: np.ndarray
+    gap: np.ndarray
+    iterations: int
+    stability_margin: float
+
+
+def static_equilibrium(K: np.ndarray, base_gap: np.ndarray, forces, *, initial=None, rtol: float = 1e-12,
+                       max_iter: int = 60, check_stability: bool = True) -> StaticEquilibrium:
+    """Solve ``w = K p_sf(base_gap + w)`` for the nodal deflection.
+
+    Parameters
+    ----------
+    K : ndarray
+        Deflection operator matrix on the grid nodes [m/Pa].
+    base_gap : ndarray
+        Undeformed gap ``Z + r^2 / 2R`` at the nodes [m].
+    forces : sequence of surface-force laws
+    initial : ndarray, optional
+        Starting deflection (e.g. the solution at a neighbouring gap).
+    rtol : float
+        Convergence when the Newton step is below ``rtol * min(base_gap)``.
+    max_iter : int
+        Iteration limit.
+
+    Raises
+    ------
+    SnapInError
+        No stable equilibrium: the gap closes during the iteration, the
+        iteration does not converge, or the solution is unstable.
+    """
+    h_min0 = float(base_gap.min())
+    n = base_gap.size
+    if not forces or not np.any(K):
+        return StaticEquilibrium(np.zeros(n), base_gap.copy(), 0, 1.0)
+    w = np.zeros(n) if initial is None else np.array(initial, dtype=float)
+    if np.any(base_gap + w <= 0):
+        w = np.zeros(n)
+    eye = np.eye(n)
+    scale = rtol * h_min0
+    for it in range(1, max_iter + 1):
+        h = base_gap + w
+        res = w - K @ surface_pressure(forces, h)
+        J = eye - K * surface_pressure_derivative(forces, h)[None, :]
+        step = np.linalg.solve(J, -res)
+        # damp so that no gap shrinks by more than half in one step
+        shrink = np.where(step < 0, -step / (0.5 * h), 0.0).max()
+        lam = 1.0 if shrink <= 1.0 else 1.0 / shrink
+        w = w + lam * step
+        if not np.all(np.isfinite(w)):
+            break
+        if lam == 1.0 and np.abs(step).max() <= scale:
+            h = base_gap + w
+            margin = 1.0
+            if check_stability:
+                J = eye - K * surface_pressure_derivative(forces, h)[None, :]
+                margin = float(np.linalg.eigvals(J).real.min())
+            if margin <= 0.0:
+                raise SnapInError(
+                    f"static equilibrium at apex gap {h_min0:.4g} m is unstable (stability margin {margin:.3g} <= 0): "
+                    "attraction outgrows the wall's elastic stiffness (snap-in)", gap=h_min0)
+            return StaticEquilibrium(w, h, it, margin)
+    raise SnapInError(
+        f"no static equilibrium at apex gap {h_min0:.4g} m within {max_iter} Newton iterations "
+        f"(smallest gap reached {float((base_gap + w).min()) if np.all(np.isfinite(w)) else float('nan'):.3g} m): "
+        "the surface attraction cannot be balanced by the wall (snap-in)", gap=h_min0)
