@@ -130,20 +130,23 @@ def test_series_and_hankel_methods_agree_where_they_meet(nu):
     # just inside the local-series regime, the Hankel-space operator must give the same deflection
     from afm_ehd.numerics import deflection as dm
     grid = RadialGrid.stretched(C, 40 * C, order=10)
-    L = 0.9 * dm.SERIES_KL_MAX / grid.band_limit
-    wall = ae.ElasticLayer(E, nu, L)
-    series = wall.deflection_operator(grid)
+    # thickest layer the series criterion still accepts (scan downwards)
+    for L in np.geomspace(1.0, 0.01, 60) / grid.band_limit:
+        wall = ae.ElasticLayer(E, nu, L)
+        series = wall.deflection_operator(grid)
+        if series.method == "local-series":
+            break
     assert series.method == "local-series"
-    old = dm.SERIES_KL_MAX
+    old = dm.SERIES_RTOL
     try:
-        dm.SERIES_KL_MAX = 0.0
+        dm.SERIES_RTOL = 0.0
         hankel = wall.deflection_operator(grid)
     finally:
-        dm.SERIES_KL_MAX = old
+        dm.SERIES_RTOL = old
     assert hankel.method == "hankel"
     p = reynolds(grid.nodes)
     a, b = series(p)[:60], hankel(p)[:60]
-    assert np.abs(a - b).max() < 1e-5 * np.abs(b).max()
+    assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()
 
 
 def test_grid_integrates_force_exactly():

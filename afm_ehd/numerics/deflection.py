@@ -20,9 +20,9 @@ plane-strain modulus):
   part as above plus the finite-thickness remainder ``C - 2/(E* k)``, which
   decays like ``(kL)^2 exp(-2 k L)``; it is integrated in Hankel space up to
   ``k L = 18`` (remainder below 1e-13 of the half-space part there).
-* **Very thin layer** (``L`` times the grid's band limit below 0.5): the
-  Taylor series ``C = sum c_n k^(2n)`` (6 terms) is exact to rounding over
-  every wavenumber the grid carries, and ``k^2 -> -laplacian`` makes it a
+* **Very thin layer** (the 6-term Taylor series ``C = sum c_n k^(2n)``
+  matches ``C`` to 1e-6 up to the grid's band limit, so it is exact to
+  about that over every wavenumber the grid carries): ``k^2 -> -laplacian`` makes it a
   local differential operator ``w = sum c_n (-laplacian)^n p`` applied with
   the grid's spectral differentiation matrices -- no transform at all.
 * **Thin layer** (in between): the full
@@ -54,8 +54,10 @@ __all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse"]
 
 #: Remainder C - 2/(E* k) is integrated up to k L = this value.
 REMAINDER_KL_MAX = 18.0
-#: Below this value of k_band * L the local Taylor-series operator is used.
-SERIES_KL_MAX = 0.5
+#: The local Taylor-series operator is used when the series matches C(k) to
+#: this relative accuracy at the grid's band limit (its radius of convergence
+#: is |kL| ~ 0.74 at nu = 1/2, so this means kL <~ 0.23 there, ~0.5 at nu = 0).
+SERIES_RTOL = 1e-6
 SERIES_TERMS = 6
 #: A panel closer to the target than this many panel lengths is "near".
 NEAR_FACTOR = 1.0
@@ -262,8 +264,14 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         mat = _halfspace_matrix(grid, targets) / estar
         return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
     k_rem = REMAINDER_KL_MAX / L
-    if grid.band_limit * L <= SERIES_KL_MAX and wall.youngs_modulus is not None:
+    coef = None
+    if wall.youngs_modulus is not None:
         coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
+        kb = grid.band_limit
+        exact = float(wall.compliance(kb))
+        if abs(np.polyval(coef[::-1], kb * kb) - exact) > SERIES_RTOL * abs(exact):
+            coef = None
+    if coef is not None:
         neg_lap = -grid.laplacian_matrix()
         local = np.zeros((grid.size, grid.size))
         power = np.eye(grid.size)

@@ -275,20 +275,22 @@ class RadialGrid:  # noqa: PLR0904
     def laplacian_matrix(self) -> np.ndarray:
         """Matrix of the axisymmetric Laplacian ``f'' + f'/r`` at the nodes.
 
-        Away from the axis, Lobatto grids use the Galerkin form ``-M^-1 A``
-        (natural boundary at ``r_max``, where the functions it is applied to
-        have decayed) and Gauss grids collocation within each panel. On the
-        first panel the function is re-interpolated as a polynomial in
-        ``u = r^2`` -- a radial function is even in ``r`` -- so that
-        ``laplacian f = 4 (u f_uu + f_u)`` keeps full accuracy at ``r = 0``,
-        where differentiating the panel polynomial twice loses about four
-        digits.
+        Lobatto grids use the Galerkin form ``M^-1 (-A + boundary flux at
+        r_max)``. It is kept pure on purpose: ``M @ laplacian`` is then
+        symmetric, so energies such as ``<p, K p>`` -- which set the storage
+        modulus -- are reproduced to the quadrature's accuracy; replacing the
+        axis rows by a more accurate collocation formula broke that symmetry
+        and cost two digits in G'. Gauss grids (discontinuous) use
+        collocation within each panel, with the first panel re-interpolated
+        in ``u = r^2`` (radial functions are even in ``r``).
         """
         if self.kind == "lobatto":
-            lap = -np.linalg.solve(self.mass_matrix(), self.stiffness_matrix())
-        else:
-            d = self.derivative_matrix()
-            lap = d @ d + d / self.nodes[:, None]
+            # weak form: int phi_i lap(f) r dr = -int phi_i' f' r dr + [phi_i r f']_{r_max}
+            weak = -self.stiffness_matrix()
+            weak[-1] += self.r_max * self.derivative_matrix()[-1]
+            return np.linalg.solve(self.mass_matrix(), weak)
+        d = self.derivative_matrix()
+        lap = d @ d + d / self.nodes[:, None]
         dofs = self.panel_dofs[0]
         u = self.panel_nodes[0] ** 2
         du = _differentiation_matrix(u)

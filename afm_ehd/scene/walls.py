@@ -64,8 +64,14 @@ class _Wall:
         return False
 
     def default_r_max(self, length_scale: float) -> float:
-        """Outer grid radius [m] that captures the deflection's far field."""
-        return 1000.0 * length_scale
+        """Outer grid radius [m] for a pressure of radial scale ``length_scale``.
+
+        At 100 length scales the Reynolds pressure has fallen to 1e-8 of its
+        axis value and carries 1e-4 of the force (which the solvers add in
+        closed form); the deflection's slow far field needs no grid there
+        because the ring kernels are exact at any distance.
+        """
+        return 100.0 * length_scale
 
     def deflection_operator(self, grid: RadialGrid, targets=None) -> DeflectionOperator:
         """Pressure-to-deflection operator for pressures on ``grid`` (see :mod:`afm_ehd.numerics.deflection`)."""
@@ -100,7 +106,8 @@ class _Wall:
         -------
         numpy.ndarray
             Deflection [m] at ``r``. The pressure is taken as zero beyond the
-            grid's outer radius (1000 length scales for a half-space).
+            grid's outer radius (100 length scales for a half-space, or twice
+            the largest requested radius).
         """
         if callable(pressure):
             if r is None:
@@ -253,8 +260,8 @@ class ElasticLayer(_ElasticWall):
 
     def default_r_max(self, length_scale: float) -> float:
         # A bonded layer's deflection decays like the pressure beyond a few
-        # thicknesses, so the grid need not reach the half-space's 1000 scales.
-        return min(1000.0 * length_scale, max(40.0 * length_scale, 40.0 * self.thickness))
+        # thicknesses, so thin layers need less than the half-space's 100 scales.
+        return min(100.0 * length_scale, max(40.0 * length_scale, 40.0 * self.thickness))
 
     def to_dict(self) -> dict:
         return {"wall": self.name, "youngs_modulus": self.youngs_modulus, "poisson_ratio": self.poisson_ratio,

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -35,7 +36,7 @@ from .errors import SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
-           "weak_coupling_storage"]
+           "weak_coupling_storage", "weak_coupling_distance"]
 
 
 def rigid_loss_stiffness(probe, fluid, gap, frequency):
@@ -67,11 +68,43 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     def one(d):
         c = math.sqrt(2.0 * R * d)
         f = lambda x: float(wall.compliance(x / c)) * x**3 * special.k1(x) ** 2
-        val, _ = integrate.quad(f, 0.0, 80.0, epsabs=0, epsrel=1e-12, limit=400)
+        with warnings.catch_warnings():
+            # quad flags round-off once it is at ~1e-13; that is far below what this estimate needs
+            warnings.simplefilter("ignore", integrate.IntegrationWarning)
+            val, _ = integrate.quad(f, 0.0, 80.0, epsabs=0, epsrel=1e-11, limit=400)
         return 2.0 * math.pi * (6.0 * mu * R**3 / c) ** 2 * val / c**4
 
     vals = np.vectorize(one)(D)
     return omega**2 * vals
+
+
+def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
+    """Gap [m] where the first-order storage :func:`weak_coupling_storage` equals ``G''_rigid``.
+
+    An estimate of the characteristic distance D_c from the weak-coupling
+    side (exact D_c: :func:`characteristic_distance`); 0 for a rigid wall.
+    Used to size grids: below D_c elasticity spreads the pressure out to
+    ``r ~ sqrt(2 R D_c)``.
+    """
+    if isinstance(wall, RigidWall):
+        return 0.0
+    omega = 2.0 * math.pi * frequency
+    mu, R = fluid.viscosity, probe.radius
+    if getattr(wall, "thickness", None) is None:
+        # (27 pi^3 / 2^3.5) omega^2 mu^2 R^3.5 / (E* D^2.5) = 6 pi mu R^2 omega / D
+        return (27.0 * math.pi**2 / (6.0 * 2.0**3.5) * omega * mu * R**1.5 / wall.plane_strain_modulus) ** (2.0 / 3.0)
+
+    def excess(logd):
+        d = math.exp(logd)
+        return math.log(float(weak_coupling_storage(probe, fluid, wall, d, frequency))
+                        / float(rigid_loss_stiffness(probe, fluid, d, frequency)))
+
+    lo, hi = math.log(1e-14), math.log(1.0)
+    if excess(lo) <= 0.0:
+        return 0.0
+    if excess(hi) >= 0.0:
+        return 1.0
+    return math.exp(optimize.brentq(excess, lo, hi, xtol=1e-3))
 
 
 def _validated_axis(name, values, unit):
@@ -109,8 +142,10 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         [N/m], ``G_loss_rigid`` [N/m], ``deflection_amplitude`` [-] and
         ``deflection_phase`` [rad] (axis deflection per unit oscillation
         amplitude, ``dw(0) / dZ``), ``static_force`` [N] and
-        ``static_deflection`` [m] (axis). ``df.attrs`` records the solver's
-        grid size, deflection method, set-up and solve times.
+        ``static_deflection`` [m] (axis). ``df.attrs`` records the grid
+        size and deflection method of each group of gaps (gaps within a
+        factor 4 share a grid), set-up and total wall time [s], and the gaps
+        dropped for snap-in.
         Convention: ``F = -(G' + i G'') dZ e^{i omega t}``.
     """
     if not isinstance(probe, Sphere):
@@ -125,62 +160,97 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
     freqs = _validated_axis("frequencies", frequencies, "Hz")
     forces = tuple(surface_forces)
     t0 = time.perf_counter()
-    disc = discretise(probe, fluid, wall, float(gaps.min()), float(gaps.max()), resolution)
-    t_setup = time.perf_counter() - t0
+    # a soft wall spreads the pressure out to where the local gap reaches D_c
+    d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
+    rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0}
+    prev = None  # (grid, static deflection) of the last solved gap, for continuation
+    # one grid per group of gaps within a factor GAP_GROUP_RATIO: keeps every grid
+    # matched to its gaps (a single grid over decades of gap costs more than it saves)
+    ordered = np.sort(gaps)[::-1]
+    groups, start = [], 0
+    for i in range(1, ordered.size + 1):
+        if i == ordered.size or ordered[start] / ordered[i] > GAP_GROUP_RATIO:
+            groups.append(ordered[start:i])
+            start = i
+    for group in groups:
+        ts = time.perf_counter()
+        disc = discretise(probe, fluid, wall, float(group.min()), max(float(group.max()), d_c), resolution)
+        info["setup_seconds"] += time.perf_counter() - ts
+        info["grid_nodes"].append(int(disc.grid.size))
+        info["deflection_method"].append(disc.deflection.method)
+        prev = _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev,
+                            lambda: _frame(rows, info, t0, snap))
+    return _frame(rows, info, t0, snap)
+
+
+#: Gaps within this ratio share one grid in :func:`linear_response`.
+GAP_GROUP_RATIO = 4.0
+
+
+def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial):
     g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity
     N = g.size
-    f_idx = slice(0, N - 1)
     ones = np.ones(N)
     M = disc.reynolds.mass
     rigid = isinstance(wall, RigidWall)
-    rows, snap = [], []
+    omegas = 2.0 * math.pi * freqs
+    # without surface forces T = I, so M K is the same for every gap
+    MK = M @ K if not rigid else np.zeros((N, N))
+    m_ones = M @ ones
+    rigid_tail = -6.0 * math.pi * mu * R**2  # far-field force per unit i omega dZ / h(r_max)
     prev_w = None
+    if prev is not None and forces:
+        old_grid, old_w = prev
+        inside = g.nodes <= old_grid.r_max
+        prev_w = np.zeros(N)
+        prev_w[inside] = old_grid.interpolate(old_w, g.nodes[inside])
     # descend from the largest gap so each static solve starts from its neighbour's
-    for D in sorted(gaps, reverse=True):
+    for D in group:
         base = disc.base_gap(D)
         try:
             eq = static_equilibrium(K, base, forces, initial=prev_w)
         except SnapInError as exc:
             if on_snap_in == "raise":
-                exc.partial = _frame(rows, g, wall, t_setup, t0, snap)
+                exc.partial = partial()
                 raise
-            snap.append(D)
+            snap.append(float(D))
             continue
         prev_w = eq.deflection
         h = eq.gap
-        S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
         A = disc.reynolds.stiffness(h)
-        if rigid:
-            T = np.eye(N)
+        if forces and not rigid:
+            S = surface_pressure_derivative(forces, h)
+            T = np.linalg.inv(np.eye(N) - K * S[None, :])
+            TK, T1 = T @ K, T @ ones
+            B, m1 = M @ TK, M @ T1
         else:
-            T = np.linalg.inv(np.eye(N) - K * S[None, :]) if forces else np.eye(N)
-        TK = T @ K
-        T1 = T @ ones
-        B = M @ TK
-        m1 = M @ T1
+            S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
+            TK, T1, B, m1 = K, ones, MK, m_ones
         h_b = h[-1]
-        p_static = surface_pressure(forces, h) if forces else np.zeros(N)
-        static_force = float(W @ p_static) + sum(_tail_force(f, h_b, R) for f in forces)
-        # surface-force stiffness of the far field beyond r_max (rigid there): d/dZ of 2 pi R int_h^inf p dh
+        static_force = (float(W @ surface_pressure(forces, h)) + sum(_tail_force(f, h_b, R) for f in forces)
+                        if forces else 0.0)
+        # surface-force stiffness beyond r_max (rigid there): d/dZ of 2 pi R int_h^inf p dh
         tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
-        for f in freqs:
-            iw = 2j * math.pi * f
-            dp_b = -3.0 * mu * R * iw / h_b**2  # rigid outer solution per unit dZ
-            lhs = iw * B[f_idx, f_idx] + A[f_idx, f_idx]
-            rhs = -iw * m1[f_idx] - (iw * B[f_idx, -1] + A[f_idx, -1]) * dp_b
-            # symmetric diagonal equilibration: rows span many decades of r h^3
-            d = 1.0 / np.sqrt(np.abs(np.diag(lhs)))
-            dp = np.empty(N, dtype=complex)
-            dp[:-1] = d * linalg.solve(lhs * d[:, None] * d[None, :], rhs * d, check_finite=False)
-            dp[-1] = dp_b
-            dh = T1 + TK @ dp
-            dF = W @ (dp + S * dh) - 6.0 * math.pi * mu * R**2 * iw / h_b + tail_sf
-            Gstar = -dF
-            dw0 = dh[0] - 1.0
-            rows.append((D, f, Gstar.real, Gstar.imag, float(rigid_loss_stiffness(probe, fluid, D, f)),
-                         abs(dw0), float(np.angle(dw0)) if abs(dw0) > 0 else 0.0, static_force,
-                         float(eq.deflection[0])))
-    return _frame(rows, g, wall, t_setup, t0, snap, disc)
+        Aff, Afb = A[:-1, :-1], A[:-1, -1]
+        Bff, Bfb = B[:-1, :-1], B[:-1, -1]
+        iw = 1j * omegas[:, None, None]
+        lhs = iw * Bff[None] + Aff[None]
+        dp_b = -3.0 * mu * R * (1j * omegas) / h_b**2  # rigid outer solution per unit dZ
+        rhs = -(1j * omegas)[:, None] * m1[None, :-1] - (iw[:, :, 0] * Bfb[None] + Afb[None]) * dp_b[:, None]
+        # symmetric diagonal equilibration: rows span many decades of r h^3
+        d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
+        sol = linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None], check_finite=False)[..., 0]
+        dp = np.empty((omegas.size, N), dtype=complex)
+        dp[:, :-1] = sol * d
+        dp[:, -1] = dp_b
+        dh = T1[None, :] + dp @ TK.T
+        dF = (dp + S[None, :] * dh) @ W + rigid_tail * 1j * omegas / h_b + tail_sf
+        dw0 = dh[:, 0] - 1.0
+        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs)
+        for j, f in enumerate(freqs):
+            rows.append((float(D), float(f), -dF[j].real, -dF[j].imag, float(g_rigid[j]), abs(dw0[j]),
+                         float(np.angle(dw0[j])) if dw0[j] != 0 else 0.0, static_force, float(eq.deflection[0])))
+    return (g, prev_w) if prev_w is not None else prev
 
 
 def _tail_force(force, h_b, R):
@@ -195,14 +265,13 @@ _COLUMNS = ["gap", "frequency", "G_storage", "G_loss", "G_loss_rigid", "deflecti
             "deflection_phase", "static_force", "static_deflection"]
 
 
-def _frame(rows, grid, wall, t_setup, t0, snap, disc=None):
+def _frame(rows, info, t0, snap):
     df = pd.DataFrame(rows, columns=_COLUMNS).sort_values(["gap", "frequency"], ignore_index=True)
     df.attrs.update({
         "solver": "linear_response",
-        "grid_nodes": int(grid.size),
-        "r_max": float(grid.r_max),
-        "deflection_method": disc.deflection.method if disc is not None else "",
-        "setup_seconds": float(t_setup),
+        "grid_nodes": list(info["grid_nodes"]),
+        "deflection_method": list(info["deflection_method"]),
+        "setup_seconds": float(info["setup_seconds"]),
         "total_seconds": float(time.perf_counter() - t0),
         "points": int(len(df)),
         "snap_in_gaps": [float(x) for x in snap],
@@ -227,20 +296,24 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
                             resolution: str = "default", rtol: float = 1e-6) -> float:
     """Gap D_c [m] where ``G' = G''`` at ``frequency`` [Hz] (no surface forces by default).
 
-    Found by Brent's method on ``log(G'/G'')`` over ``bracket`` [m]; raises
+    The bracket [m] is scanned at 33 log-spaced gaps and the crossing at the
+    largest gap is refined by Brent's method on ``log(G'/G'')``; raises
     ValueError if ``G' - G''`` does not change sign there.
     """
     f = _checks.positive("frequency", frequency, "Hz")
     lo, hi = (_checks.positive("bracket[0]", bracket[0], "m"), _checks.positive("bracket[1]", bracket[1], "m"))
     if not lo < hi:
         raise ValueError(f"bracket must be increasing, got {bracket!r}")
+    scan = np.geomspace(lo, hi, 33)
+    table = linear_response(probe, fluid, wall, scan, [f], surface_forces, resolution=resolution)
+    excess = np.log(np.abs(table.G_storage.to_numpy()) / table.G_loss.to_numpy())
+    change = np.nonzero(np.sign(excess[:-1]) != np.sign(excess[1:]))[0]
+    if change.size == 0:
+        raise ValueError(f"G' - G'' does not change sign over bracket {bracket!r} m; widen it")
+    j = change[-1]  # the crossing at the largest gap: where coupling first becomes strong
 
     def g(logd):
         row = linear_response(probe, fluid, wall, [math.exp(logd)], [f], surface_forces, resolution=resolution)
         return math.log(abs(row.G_storage.iloc[0]) / row.G_loss.iloc[0])
 
-    a, b = math.log(lo), math.log(hi)
-    ga, gb = g(a), g(b)
-    if ga * gb > 0:
-        raise ValueError(f"G' - G'' has the same sign at both ends of bracket {bracket!r} m; widen it")
-    return math.exp(optimize.brentq(g, a, b, xtol=rtol, rtol=rtol))
+    return math.exp(optimize.brentq(g, math.log(scan[j]), math.log(scan[j + 1]), xtol=rtol, rtol=rtol))
