@@ -25,8 +25,13 @@ plane-strain modulus):
   about that over every wavenumber the grid carries): ``k^2 -> -laplacian`` makes it a
   local differential operator ``w = sum c_n (-laplacian)^n p`` applied with
   the grid's spectral differentiation matrices -- no transform at all.
-* **Thin layer** (in between): the full
-  ``C(k)``, bounded at ``k = 0``, in Hankel space up to the grid's band limit.
+* **Thin layer** (in between): the full ``C(k)``, bounded at ``k = 0``, in
+  Hankel space up to the band limit -- but only on the fine inner panels
+  where the series fails, and only with sources within 60 thicknesses of
+  each target (the thin-layer kernel decays like ``exp(-|r - s| / L)``);
+  the coarse outer panels use the local series. Without that split the
+  Hankel cost grows like ``(k_band r_max)^2`` (tens of seconds for a
+  50 nm coating under a 1 mm sphere).
   Splitting off the half-space here would cancel catastrophically (the
   half-space part exceeds the answer by ``~ a / L``), which is why the
   method switches.
@@ -58,7 +63,12 @@ REMAINDER_KL_MAX = 18.0
 #: this relative accuracy at the grid's band limit (its radius of convergence
 #: is |kL| ~ 0.74 at nu = 1/2, so this means kL <~ 0.23 there, ~0.5 at nu = 0).
 SERIES_RTOL = 1e-6
+#: ... relaxed to this where C(0) >= C(k_band) / 2 (compressible, Winkler-dominated layers).
+SERIES_RTOL_COMPRESSIBLE = 1e-3
 SERIES_TERMS = 6
+#: Sources farther than this many thicknesses from a target are dropped from the
+#: Hankel-space rows of the hybrid thin-layer operator (kernel ~ exp(-|r - s| / L)).
+LOCAL_RANGE_L = 60.0
 #: A panel closer to the target than this many panel lengths is "near".
 NEAR_FACTOR = 1.0
 #: Gauss points per far panel, in excess of the panel order.
@@ -235,6 +245,24 @@ def _hankel_matrix(grid: RadialGrid, targets: np.ndarray, k_times_c, k_max: floa
 # public builder
 # ---------------------------------------------------------------------------
 
+def _series_ok(coef, wall, k) -> bool:
+    exact = float(wall.compliance(k))
+    # where the Winkler term dominates, grid-scale content is weighted by C(0) and a
+    # series error at the band edge costs little; near nu = 1/2 the series itself is the answer
+    tol = SERIES_RTOL_COMPRESSIBLE if coef[0] >= 0.5 * exact else SERIES_RTOL
+    return abs(np.polyval(coef[::-1], k * k) - exact) <= tol * abs(exact)
+
+
+def _series_matrix(grid: RadialGrid, coef) -> np.ndarray:
+    neg_lap = -grid.laplacian_matrix()
+    local = np.zeros((grid.size, grid.size))
+    power = np.eye(grid.size)
+    for c in coef:
+        local += c * power
+        power = neg_lap @ power
+    return local
+
+
 def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None) -> DeflectionOperator:
     """Influence matrix of ``wall`` for pressures on ``grid``.
 
@@ -264,23 +292,36 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         mat = _halfspace_matrix(grid, targets) / estar
         return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
     k_rem = REMAINDER_KL_MAX / L
+    same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
     coef = None
-    if wall.youngs_modulus is not None:
+    if wall.youngs_modulus is not None and k_rem > grid.band_limit:
         coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
-        kb = grid.band_limit
-        exact = float(wall.compliance(kb))
-        if abs(np.polyval(coef[::-1], kb * kb) - exact) > SERIES_RTOL * abs(exact):
-            coef = None
-    if coef is not None:
-        neg_lap = -grid.laplacian_matrix()
-        local = np.zeros((grid.size, grid.size))
-        power = np.eye(grid.size)
-        for c in coef:
-            local += c * power
-            power = neg_lap @ power
-        same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
-        mat = local if same else grid.interpolation_matrix(targets) @ local
-        return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
+        # the series is judged panel by panel, at each panel's own band limit
+        k_panel = np.pi * (grid.order - 1) / grid.panel_lengths
+        valid = np.array([_series_ok(coef, wall, k) for k in k_panel])
+        if np.all(valid):
+            mat = _series_matrix(grid, coef)
+            mat = mat if same else grid.interpolation_matrix(targets) @ mat
+            return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
+        if np.any(valid):
+            # fine inner panels: exact Hankel-space rows, with only the sources within
+            # LOCAL_RANGE_L thicknesses (the thin-layer kernel decays like exp(-|r - s| / L));
+            # coarse outer panels: the local series
+            r_inner = float(grid.edges[1:][~valid].max())
+            # cut the sources where the pressure has decayed too (20 length scales), so the
+            # band-limited Hankel rows do not ring off a truncation jump
+            r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
+            last = int(np.searchsorted(grid.edges, r_cut, side="left"))
+            last = min(max(last, int(np.searchsorted(grid.edges, r_inner)) + 1), grid.n_panels)
+            sub = RadialGrid(grid.edges[:last + 1], order=grid.order, kind=grid.kind)
+            inner_rows = np.nonzero(grid.nodes <= r_inner)[0]
+            mat = _series_matrix(grid, coef)
+            hk, nk = _hankel_matrix(sub, grid.nodes[inner_rows], lambda k: k * wall.compliance(k), sub.band_limit)
+            mat[inner_rows] = 0.0
+            mat[np.ix_(inner_rows, np.arange(sub.size))] = hk
+            mat = mat if same else grid.interpolation_matrix(targets) @ mat
+            return DeflectionOperator(grid, targets, mat, "hankel+local-series", nk, sub.band_limit,
+                                      time.perf_counter() - t0)
     if k_rem <= grid.band_limit:
         def k_times_remainder(k):
             return k * wall.compliance(k) - 2.0 / estar

@@ -316,4 +316,7 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
         row = linear_response(probe, fluid, wall, [math.exp(logd)], [f], surface_forces, resolution=resolution)
         return math.log(abs(row.G_storage.iloc[0]) / row.G_loss.iloc[0])
 
-    return math.exp(optimize.brentq(g, math.log(scan[j]), math.log(scan[j + 1]), xtol=rtol, rtol=rtol))
+    # brentq works on log D: an absolute tolerance rtol there is a relative tolerance rtol on D
+    # (its own rtol would be relative to |log D| ~ 16, i.e. ~16x looser than asked)
+    return math.exp(optimize.brentq(g, math.log(scan[j]), math.log(scan[j + 1]), xtol=rtol,
+                                    rtol=4.0 * np.finfo(float).eps))

@@ -1,0 +1,378 @@
+"""HDF5 files of :class:`~afm_ehd.results.Result`: exact round trip and incremental writing.
+
+Layout (format ``afm_ehd.result``, version :data:`FORMAT_VERSION`)::
+
+    /                    attrs: format, format_version, afm_ehd_version, scene (JSON),
+                                component_names (JSON list, in order), n_samples,
+                                complete (bool), stats (JSON, once complete),
+                                created / last_write (unix time)
+    /time, /apex_height, /gap, /deflection, /force        (n,) float64
+    /regime                                                (n,) UTF-8 strings
+    /force_components/<name>, /pressure_components/<name>  (n,) float64
+    /profiles            (only if profiles are stored) attrs: n_profiles
+        /r (nr,), /time (m,), /pressure, /deflection, /gap (m, nr) float64
+
+Every dataset carries a ``units`` attribute. Datasets are resizable; the
+committed sample counts ``n_samples`` / ``n_profiles`` are updated only after
+every dataset of an append has been written, so a file whose writer died
+mid-append reads back consistently (truncated to the last complete append).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time as _time
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..results.result import (PROFILE_KEYS, PROFILE_UNITS, SERIES, UNITS, Result, SolverStats, _float_array,
+                              _series, check_component_name, check_components, check_regime)
+from ..scene import RigidWall, Scene
+
+__all__ = ["ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
+
+FORMAT = "afm_ehd.result"
+FORMAT_VERSION = 1
+_STR = h5py.string_dtype("utf-8")
+_COUPLING_ORDER = ("rigid", "one-way", "two-way")
+
+
+def _check_new_path(path, overwrite: bool) -> str:
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a directory")
+    if os.path.exists(path) and not overwrite:
+        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+    return path
+
+
+class ResultWriter:
+    """Write a result to HDF5 as it is computed, flushing after every append.
+
+    Parameters
+    ----------
+    path : str or path-like
+        File to create.
+    scene : Scene
+        The scene being simulated.
+    component_names : sequence of str
+        Force / pressure components, in order (e.g. ``["hydrodynamic",
+        "van_der_waals", "double_layer"]``).
+    chunk : int
+        HDF5 chunk length of the time series, in samples (default 1024).
+    profile_radii : (nr,) array or None
+        Radii [m] of the radial profiles to be stored with
+        :meth:`append_profile`; None for no profiles.
+    overwrite : bool
+        Replace an existing file (otherwise FileExistsError).
+
+    Notes
+    -----
+    All arguments are checked before the file is created, and every append is
+    checked before anything is written. Until :meth:`close` is called with
+    the run's :class:`SolverStats` the file is marked incomplete:
+    :func:`read_result` then needs ``allow_incomplete=True``. Leaving a
+    ``with`` block closes the file *without* marking it complete unless
+    :meth:`close` was called inside it.
+    """
+
+    def __init__(self, path, scene: Scene, component_names, *, chunk: int = 1024, profile_radii=None,
+                 overwrite: bool = False):
+        if not isinstance(scene, Scene):
+            raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+        if isinstance(component_names, str):
+            raise ValueError(f"component_names must be a sequence of names, got the string {component_names!r}")
+        names = [check_component_name("component_names", k) for k in component_names]
+        if len(set(names)) != len(names):
+            raise ValueError(f"component_names must be unique, got {names}")
+        if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+            raise ValueError(f"chunk must be a positive integer (samples per HDF5 chunk), got {chunk!r}")
+        radii = None
+        if profile_radii is not None:
+            radii = _float_array("profile_radii", profile_radii, 1)
+            if radii.size == 0:
+                raise ValueError("profile_radii must hold at least one radius")
+        scene_json = json.dumps(scene.to_dict())
+        path = _check_new_path(path, overwrite)
+
+        self.path = path
+        self.scene = scene
+        self.component_names = tuple(names)
+        self.profile_radii = radii
+        self._n = 0
+        self._m = 0
+        self._closed = False
+        self._file = h5py.File(path, "w" if overwrite else "x")
+        try:
+            self._create(scene_json, int(chunk))
+        except BaseException:
+            self._file.close()
+            os.remove(path)
+            raise
+
+    def _create(self, scene_json: str, chunk: int) -> None:
+        f = self._file
+        now = _time.time()
+        f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "afm_ehd_version": __version__,
+                        "scene": scene_json, "component_names": json.dumps(list(self.component_names)),
+                        "n_samples": 0, "complete": False, "created": now, "last_write": now})
+
+        def series(group, name, unit, dtype=np.float64):
+            ds = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(chunk,), dtype=dtype)
+            ds.attrs["units"] = unit
+            return ds
+
+        for name in SERIES:
+            series(f, name, UNITS[name])
+        series(f, "regime", "", _STR)
+        fc = f.create_group("force_components")
+        pc = f.create_group("pressure_components")
+        for k in self.component_names:
+            series(fc, k, "N")
+            series(pc, k, "Pa")
+        if self.profile_radii is not None:
+            g = f.create_group("profiles")
+            g.attrs["n_profiles"] = 0
+            nr = self.profile_radii.size
+            r = g.create_dataset("r", data=self.profile_radii)
+            r.attrs["units"] = PROFILE_UNITS["r"]
+            t = g.create_dataset("time", shape=(0,), maxshape=(None,), chunks=(64,), dtype=np.float64)
+            t.attrs["units"] = PROFILE_UNITS["time"]
+            rows = max(1, min(64, (1 << 16) // nr))
+            for k in ("pressure", "deflection", "gap"):
+                ds = g.create_dataset(k, shape=(0, nr), maxshape=(None, nr), chunks=(rows, nr), dtype=np.float64)
+                ds.attrs["units"] = PROFILE_UNITS[k]
+        f.flush()
+
+    # -- state ------------------------------------------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """Samples written so far."""
+        return self._n
+
+    @property
+    def n_profiles(self) -> int:
+        return self._m
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def _check_open(self):
+        if self._closed:
+            raise ValueError(f"ResultWriter for {self.path} is closed")
+
+    # -- writing ---------------------------------------------------------------------------------------------------
+    def append(self, time, apex_height, gap, deflection, force, force_components, pressure_components,
+               regime) -> None:
+        """Append a chunk of samples (1-D arrays of equal length; scalars count as one sample).
+
+        ``force_components`` and ``pressure_components`` map each of
+        ``component_names`` to an array; ``regime`` is an array of strings or
+        one string for the whole chunk. Everything is validated before
+        anything is written; the file is flushed afterwards.
+        """
+        self._check_open()
+        def one(v):
+            return [v] if np.ndim(v) == 0 else v
+
+        t = _float_array("time", one(time), 1)
+        k = t.size
+        data = {"time": t}
+        for name, value in (("apex_height", apex_height), ("gap", gap), ("deflection", deflection),
+                            ("force", force)):
+            data[name] = _series(name, one(value), k)
+        fc = check_components("force_components", _map(force_components, one), k, self.component_names)
+        pc = check_components("pressure_components", _map(pressure_components, one), k, self.component_names)
+        reg = check_regime("regime", regime, k)
+        if k == 0:
+            return
+        n0, n1 = self._n, self._n + k
+        f = self._file
+        for name, a in data.items():
+            _extend(f[name], n0, n1, a)
+        _extend(f["regime"], n0, n1, np.array(reg.tolist(), dtype=object))
+        for name in self.component_names:
+            _extend(f["force_components"][name], n0, n1, fc[name])
+            _extend(f["pressure_components"][name], n0, n1, pc[name])
+        f.attrs["n_samples"] = n1
+        f.attrs["last_write"] = _time.time()
+        f.flush()
+        self._n = n1
+
+    def append_profile(self, time, pressure, deflection, gap) -> None:
+        """Append radial profiles at one time (``time`` scalar, arrays ``(nr,)``) or
+        several (``time`` ``(k,)``, arrays ``(k, nr)``), on ``profile_radii``."""
+        self._check_open()
+        if self.profile_radii is None:
+            raise ValueError("this ResultWriter stores no profiles: create it with profile_radii=...")
+        nr = self.profile_radii.size
+        single = np.ndim(time) == 0
+        t = _float_array("time", [time] if single else time, 1)
+        k = t.size
+        arrays = {}
+        for name, value in (("pressure", pressure), ("deflection", deflection), ("gap", gap)):
+            a = _float_array(name, value, 1 if single else 2)
+            if single:
+                a = a.reshape(1, -1)
+            if a.shape != (k, nr):
+                raise ValueError(f"{name} must have shape {(nr,) if single else (k, nr)} "
+                                 f"(times x profile_radii), got {np.shape(value)}")
+            arrays[name] = a
+        if k == 0:
+            return
+        g = self._file["profiles"]
+        m0, m1 = self._m, self._m + k
+        _extend(g["time"], m0, m1, t)
+        for name, a in arrays.items():
+            _extend(g[name], m0, m1, a)
+        g.attrs["n_profiles"] = m1
+        self._file.attrs["last_write"] = _time.time()
+        self._file.flush()
+        self._m = m1
+
+    def close(self, stats: SolverStats) -> None:
+        """Write the run's statistics, mark the file complete and close it."""
+        self._check_open()
+        if not isinstance(stats, SolverStats):
+            raise TypeError(f"stats must be a SolverStats, got {type(stats).__name__}")
+        f = self._file
+        f.attrs["stats"] = json.dumps(stats.to_dict())
+        f.attrs["complete"] = True
+        f.attrs["last_write"] = _time.time()
+        f.flush()
+        f.close()
+        self._closed = True
+
+    def abandon(self) -> None:
+        """Close the file without marking it complete (what leaving a ``with`` block does)."""
+        if not self._closed:
+            self._file.close()
+            self._closed = True
+
+    def __enter__(self) -> "ResultWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.abandon()
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else "open"
+        return f"ResultWriter({self.path!r}, {self._n} samples, {self._m} profiles, {state})"
+
+
+def _map(comps, fn):
+    if hasattr(comps, "items"):
+        return {k: fn(v) for k, v in comps.items()}
+    return comps
+
+
+def _extend(ds, i0: int, i1: int, values) -> None:
+    ds.resize(i1, axis=0)
+    ds[i0:i1] = values
+
+
+# -- whole results ---------------------------------------------------------------------------------------------------
+def write_result(result: Result, path, *, overwrite: bool = False) -> None:
+    """Write ``result`` to ``path`` (see :meth:`Result.to_hdf5`)."""
+    if not isinstance(result, Result):
+        raise TypeError(f"result must be a Result, got {type(result).__name__}")
+    n = result.n_samples
+    radii = None if result.profiles is None else result.profiles["r"]
+    writer = ResultWriter(path, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
+                          profile_radii=radii, overwrite=overwrite)
+    try:
+        writer.append(result.time, result.apex_height, result.gap, result.deflection, result.force,
+                      result.force_components, result.pressure_components, result.regime)
+        if result.profiles is not None:
+            p = result.profiles
+            writer.append_profile(p["time"], p["pressure"], p["deflection"], p["gap"])
+        writer.close(result.stats)
+    except BaseException:
+        writer.abandon()
+        os.remove(writer.path)
+        raise
+
+
+def _open_for_reading(path) -> h5py.File:
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        # A run still writing in another process holds the HDF5 file lock:
+        # allow peeking at what it has flushed so far.
+        if "lock" in str(exc).lower():
+            return h5py.File(path, "r", locking=False)
+        raise
+
+
+def read_result(path, allow_incomplete: bool = False) -> Result:
+    """Read a :class:`Result` written by :meth:`Result.to_hdf5` or :class:`ResultWriter`.
+
+    Arrays, scene, component order, regimes and stats round-trip exactly.
+
+    Parameters
+    ----------
+    path : str or path-like
+    allow_incomplete : bool
+        Read a file whose writer never called ``close`` (a run that crashed or
+        is still going): every completed append is returned, with stats
+        ``message="incomplete"`` (counts 0, tolerance nan, wall time from the
+        file's creation to its last write).
+
+    Raises
+    ------
+    ValueError
+        If the file is not an afm_ehd result, is of a newer format, or is
+        incomplete and ``allow_incomplete`` is False.
+    """
+    path = os.fspath(path)
+    with _open_for_reading(path) as f:
+        a = f.attrs
+        if a.get("format") != FORMAT:
+            raise ValueError(f"{path} is not an afm_ehd result file (format attribute {a.get('format')!r})")
+        version = int(a["format_version"])
+        if version > FORMAT_VERSION:
+            raise ValueError(f"{path} has result format version {version}, newer than this afm_ehd "
+                             f"({__version__}) reads (<= {FORMAT_VERSION}); upgrade afm_ehd")
+        complete = bool(a["complete"])
+        if not complete and not allow_incomplete:
+            raise ValueError(f"{path} is incomplete: the run writing it never finished (ResultWriter.close was "
+                             f"not called; it crashed or is still running). Read the {int(a['n_samples'])} "
+                             f"samples saved so far with read_result(path, allow_incomplete=True)")
+        scene = Scene.from_dict(json.loads(a["scene"]))
+        names = json.loads(a["component_names"])
+        n = int(a["n_samples"])
+        series = {k: f[k][:n] for k in SERIES}
+        regime = f["regime"].asstr()[:n]
+        fc = {k: f["force_components"][k][:n] for k in names}
+        pc = {k: f["pressure_components"][k][:n] for k in names}
+        profiles = None
+        if "profiles" in f:
+            g = f["profiles"]
+            m = int(g.attrs["n_profiles"])
+            profiles = {k: (g[k][:] if k == "r" else g[k][:m]) for k in PROFILE_KEYS}
+        if complete:
+            stats = SolverStats.from_dict(json.loads(a["stats"]))
+        else:
+            stats = SolverStats(0, 0, 0, 0, max(0.0, float(a["last_write"]) - float(a["created"])),
+                                _incomplete_regime(regime, scene), math.nan, "incomplete")
+    regime = np.array(list(regime), dtype=str) if n else np.array([], dtype="<U1")
+    return Result(scene, series["time"], series["apex_height"], series["gap"], series["deflection"],
+                  series["force"], fc, pc, regime, profiles, stats)
+
+
+def _incomplete_regime(regime, scene: Scene) -> str:
+    """The most coupled regime among the saved samples (for an incomplete file's stats)."""
+    used = set(regime.tolist())
+    for r in reversed(_COUPLING_ORDER):
+        if r in used:
+            return r
+    if isinstance(scene.wall, RigidWall):
+        return "rigid"
+    try:
+        return scene.describe().coupling
+    except Exception:  # an estimate only; never fail a read over it
+        return "two-way"

@@ -1,0 +1,455 @@
+"""The outcome of a time-domain run: :class:`Result` and its :class:`SolverStats`.
+
+A :class:`Result` holds the time series a solver produces for one
+:class:`~afm_ehd.scene.Scene` -- apex height, axis gap and deflection, total
+force and its components, axis pressures by component, the coupling regime
+used at each step -- plus optional radial profiles at selected times. All
+arrays are read-only float64 copies; SI units throughout (s, m, N, Pa).
+
+Save with :meth:`Result.to_hdf5` and load with :func:`afm_ehd.io.read_result`;
+long runs can be written as they go with :class:`afm_ehd.io.ResultWriter`.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from functools import cached_property
+from types import MappingProxyType
+
+import numpy as np
+
+from ..scene import Scene
+
+__all__ = ["Result", "SolverStats", "REGIMES", "PROFILE_KEYS", "UNITS"]
+
+#: Coupling regimes a run (or a single step) may use.
+REGIMES = ("rigid", "one-way", "two-way")
+#: Keys of :attr:`Result.profiles`, in storage order.
+PROFILE_KEYS = ("time", "r", "pressure", "deflection", "gap")
+#: Units of the time series (components take the unit of their kind).
+UNITS = {"time": "s", "apex_height": "m", "gap": "m", "deflection": "m", "force": "N", "pressure": "Pa",
+         "regime": ""}
+PROFILE_UNITS = {"time": "s", "r": "m", "pressure": "Pa", "deflection": "m", "gap": "m"}
+#: The scalar time series of a result, in column order.
+SERIES = ("time", "apex_height", "gap", "deflection", "force")
+
+
+# -- validation helpers (shared with afm_ehd.io.hdf5) -------------------------------------------------
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def _float_array(name: str, value, ndim: int) -> np.ndarray:
+    """A float64 copy of ``value`` with ``ndim`` dimensions (ValueError naming ``name`` otherwise)."""
+    try:
+        a = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be an array of real numbers, got {type(value).__name__}: {exc}") from None
+    if a.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-D, got shape {a.shape}")
+    return a
+
+
+def _series(name: str, value, n: int) -> np.ndarray:
+    a = _float_array(name, value, 1)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},) like time, got {a.shape}")
+    return a
+
+
+def check_component_name(where: str, name) -> str:
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}: component names must be non-empty strings, got {name!r}")
+    if "/" in name or name in (".", ".."):
+        raise ValueError(f"{where}: component name {name!r} may not contain '/' or be '.' or '..'")
+    return name
+
+
+def check_components(field: str, comps, n: int, names=None) -> dict:
+    """Validate a ``name -> (n,) array`` mapping; ``names`` (if given) fixes the keys and their order."""
+    if not hasattr(comps, "keys") or not hasattr(comps, "__getitem__"):
+        raise ValueError(f"{field} must be a dict name -> array, got {type(comps).__name__}")
+    keys = list(comps.keys())
+    for k in keys:
+        check_component_name(field, k)
+    if names is not None:
+        if set(keys) != set(names) or len(keys) != len(names):
+            missing = [k for k in names if k not in comps]
+            extra = [k for k in keys if k not in names]
+            raise ValueError(f"{field} must have the components {list(names)}; missing {missing}, unexpected {extra}")
+        keys = list(names)
+    return {k: _series(f"{field}[{k!r}]", comps[k], n) for k in keys}
+
+
+def check_regime(field: str, value, n: int) -> np.ndarray:
+    """Per-sample regime strings as a numpy unicode array; a single string is broadcast to ``n``."""
+    if isinstance(value, str):
+        value = [value] * n
+    try:
+        a = np.array(value, dtype=object)
+    except (TypeError, ValueError) as exc:  # pragma: no cover - ragged input
+        raise ValueError(f"{field} must be a 1-D array of strings: {exc}") from None
+    if a.shape != (n,):
+        raise ValueError(f"{field} must have shape ({n},) like time, got {a.shape}")
+    bad = sorted({repr(v) for v in a if not (isinstance(v, str) and v in REGIMES)})
+    if bad:
+        raise ValueError(f"{field} values must be one of {list(REGIMES)}, got {', '.join(bad[:5])}")
+    if n == 0:
+        return np.array([], dtype="<U1")
+    return np.array(a.tolist(), dtype=str)
+
+
+def check_profiles(profiles) -> dict | None:
+    if profiles is None:
+        return None
+    if not hasattr(profiles, "keys"):
+        raise ValueError(f"profiles must be None or a dict with keys {list(PROFILE_KEYS)}, "
+                         f"got {type(profiles).__name__}")
+    if set(profiles.keys()) != set(PROFILE_KEYS):
+        missing = [k for k in PROFILE_KEYS if k not in profiles]
+        extra = [k for k in profiles.keys() if k not in PROFILE_KEYS]
+        raise ValueError(f"profiles must have exactly the keys {list(PROFILE_KEYS)}; missing {missing}, "
+                         f"unexpected {extra}")
+    t = _float_array("profiles['time']", profiles["time"], 1)
+    r = _float_array("profiles['r']", profiles["r"], 1)
+    if r.size == 0:
+        raise ValueError("profiles['r'] must hold at least one radius")
+    out = {"time": t, "r": r}
+    for k in ("pressure", "deflection", "gap"):
+        a = _float_array(f"profiles[{k!r}]", profiles[k], 2)
+        if a.shape != (t.size, r.size):
+            raise ValueError(f"profiles[{k!r}] must have shape (len(time), len(r)) = ({t.size}, {r.size}), "
+                             f"got {a.shape}")
+        out[k] = a
+    return out
+
+
+def _count(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    return int(value)
+
+
+def _nonneg_or_nan(name: str, value, unit: str = "", strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number{' [' + unit + ']' if unit else ''}, got {value!r}")
+    v = float(value)
+    if not math.isnan(v) and (v < 0 or (strict and v == 0) or math.isinf(v)):
+        raise ValueError(f"{name} must be {'positive' if strict else 'non-negative'} and finite "
+                         f"(or nan if unknown), got {value!r}")
+    return v
+
+
+# -- solver statistics --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class SolverStats:
+    """How a run went.
+
+    Parameters
+    ----------
+    steps, rejected_steps, newton_iterations, jacobian_evaluations : int
+        Accepted and rejected time steps, Newton iterations, Jacobian evaluations.
+    wall_time : float
+        Wall-clock time of the run [s] (nan if unknown).
+    regime : str
+        Coupling the run used: ``"rigid"``, ``"one-way"`` or ``"two-way"``.
+    tolerance : float
+        Relative tolerance asked for (nan if unknown).
+    message : str
+        e.g. ``"completed"`` or why the run stopped; ``"incomplete"`` for a
+        file read with ``allow_incomplete=True`` whose writer never closed.
+    """
+
+    steps: int
+    rejected_steps: int
+    newton_iterations: int
+    jacobian_evaluations: int
+    wall_time: float
+    regime: str
+    tolerance: float
+    message: str = ""
+
+    def __post_init__(self):
+        for name in ("steps", "rejected_steps", "newton_iterations", "jacobian_evaluations"):
+            object.__setattr__(self, name, _count(name, getattr(self, name)))
+        object.__setattr__(self, "wall_time", _nonneg_or_nan("wall_time", self.wall_time, "s"))
+        object.__setattr__(self, "tolerance", _nonneg_or_nan("tolerance", self.tolerance, strict=True))
+        if self.regime not in REGIMES:
+            raise ValueError(f"regime must be one of {list(REGIMES)}, got {self.regime!r}")
+        if not isinstance(self.message, str):
+            raise ValueError(f"message must be a string, got {self.message!r}")
+
+    def to_dict(self) -> dict:
+        return {"steps": self.steps, "rejected_steps": self.rejected_steps,
+                "newton_iterations": self.newton_iterations, "jacobian_evaluations": self.jacobian_evaluations,
+                "wall_time": self.wall_time, "regime": self.regime, "tolerance": self.tolerance,
+                "message": self.message}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "SolverStats":
+        return cls(**data)
+
+
+# -- result ---------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Time series of one time-domain run (SI units).
+
+    Parameters
+    ----------
+    scene : Scene
+        What was simulated.
+    time : (n,) array
+        Sample times [s].
+    apex_height : (n,) array
+        Apex height Z(t) above the undeformed wall [m].
+    gap : (n,) array
+        Gap on the axis h(0, t) [m].
+    deflection : (n,) array
+        Axis deflection w(0, t) [m].
+    force : (n,) array
+        Total force on the sphere [N], positive repulsive.
+    force_components : dict name -> (n,) array
+        Force by component [N], e.g. ``"hydrodynamic"``, ``"van_der_waals"``, ``"double_layer"``.
+    pressure_components : dict name -> (n,) array
+        Axis pressure by component [Pa]; the same keys as ``force_components``
+        (stored in that order).
+    regime : (n,) array of str
+        Coupling used at each sample (``"rigid"``, ``"one-way"``, ``"two-way"``);
+        a single string applies to every sample.
+    profiles : dict or None
+        Radial profiles at selected times: ``{"time": (m,), "r": (nr,),
+        "pressure": (m, nr), "deflection": (m, nr), "gap": (m, nr)}``.
+    stats : SolverStats
+        How the run went.
+
+    Raises
+    ------
+    ValueError
+        For a wrongly shaped input (naming the field).
+
+    Notes
+    -----
+    Arrays are stored as read-only float64 copies; the component and profile
+    dicts are read-only mappings (``types.MappingProxyType``) keeping their
+    order.
+    """
+
+    scene: Scene
+    time: np.ndarray
+    apex_height: np.ndarray
+    gap: np.ndarray
+    deflection: np.ndarray
+    force: np.ndarray
+    force_components: dict
+    pressure_components: dict
+    regime: np.ndarray
+    profiles: dict | None
+    stats: SolverStats
+
+    def __post_init__(self):
+        if not isinstance(self.scene, Scene):
+            raise TypeError(f"scene must be a Scene, got {type(self.scene).__name__}")
+        if not isinstance(self.stats, SolverStats):
+            raise TypeError(f"stats must be a SolverStats, got {type(self.stats).__name__}")
+        t = _float_array("time", self.time, 1)
+        n = t.size
+        values = {"time": t}
+        for name in SERIES[1:]:
+            values[name] = _series(name, getattr(self, name), n)
+        fc = check_components("force_components", self.force_components, n)
+        pc = check_components("pressure_components", self.pressure_components, n, names=list(fc))
+        values["regime"] = check_regime("regime", self.regime, n)
+        prof = check_profiles(self.profiles)
+        for name, a in values.items():
+            object.__setattr__(self, name, _readonly(a))
+        object.__setattr__(self, "force_components", MappingProxyType({k: _readonly(a) for k, a in fc.items()}))
+        object.__setattr__(self, "pressure_components", MappingProxyType({k: _readonly(a) for k, a in pc.items()}))
+        if prof is not None:
+            prof = MappingProxyType({k: _readonly(prof[k]) for k in PROFILE_KEYS})
+        object.__setattr__(self, "profiles", prof)
+
+    # -- derived quantities ----------------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return self.time.size
+
+    @property
+    def n_samples(self) -> int:
+        return self.time.size
+
+    @property
+    def component_names(self) -> tuple:
+        return tuple(self.force_components)
+
+    @cached_property
+    def pressure(self) -> np.ndarray:
+        """Total axis pressure p(0, t) [Pa]: the sum of :attr:`pressure_components` (read-only)."""
+        total = np.zeros(self.time.size)
+        for a in self.pressure_components.values():
+            total = total + a
+        return _readonly(total)
+
+    @property
+    def normalised_time(self) -> np.ndarray:
+        """``t / scene.motion.time_scale`` (``omega t`` for an oscillation, ``V t / h0`` for a ramp)."""
+        return self.time / self.scene.motion.time_scale
+
+    # -- tabular form ------------------------------------------------------------------------------------------------
+    def units(self) -> dict:
+        """Column name -> unit of :meth:`to_dataframe`."""
+        u = {k: UNITS[k] for k in SERIES}
+        u.update({f"force_{k}": "N" for k in self.force_components})
+        u.update({f"pressure_{k}": "Pa" for k in self.pressure_components})
+        u["pressure"] = "Pa"
+        u["regime"] = ""
+        return u
+
+    def to_dataframe(self):
+        """One row per time sample.
+
+        Columns: ``time, apex_height, gap, deflection, force``, ``force_<name>``
+        and ``pressure_<name>`` for each component, ``pressure`` (total) and
+        ``regime``. ``df.attrs["units"]`` maps column -> unit,
+        ``df.attrs["scene"]`` is ``scene.to_dict()`` and ``df.attrs["stats"]``
+        is ``stats.to_dict()``. The frame holds (writeable) copies.
+        """
+        import pandas as pd
+
+        cols = {k: np.array(getattr(self, k)) for k in SERIES}
+        cols.update({f"force_{k}": np.array(a) for k, a in self.force_components.items()})
+        cols.update({f"pressure_{k}": np.array(a) for k, a in self.pressure_components.items()})
+        cols["pressure"] = np.array(self.pressure)
+        cols["regime"] = self.regime.tolist()
+        df = pd.DataFrame(cols)
+        df.attrs["units"] = self.units()
+        df.attrs["scene"] = self.scene.to_dict()
+        df.attrs["stats"] = self.stats.to_dict()
+        return df
+
+    # -- files -------------------------------------------------------------------------------------------------------
+    def to_hdf5(self, path, *, overwrite: bool = False) -> None:
+        """Write to an HDF5 file (read back exactly with :func:`afm_ehd.io.read_result`).
+
+        Raises FileExistsError if ``path`` exists, unless ``overwrite=True``.
+        """
+        from ..io.hdf5 import write_result
+
+        write_result(self, path, overwrite=overwrite)
+
+    # -- summary -----------------------------------------------------------------------------------------------------
+    def summary(self) -> dict:
+        """Key numbers of the run.
+
+        ``peak_repulsive_force`` is the largest positive force (0 if none),
+        ``peak_attractive_force`` the most negative force (<= 0, 0 if none);
+        lengths in m, forces in N, wall time in s. nan entries for an empty result.
+        """
+        n = self.time.size
+        f = self.force
+
+        def peak(fn, a):
+            return float(fn(a)) if n else math.nan
+
+        regimes = list(dict.fromkeys(self.regime.tolist()))
+        return {
+            "regime": self.stats.regime,
+            "regimes_used": regimes,
+            "n_samples": n,
+            "duration": float(self.time[-1] - self.time[0]) if n else math.nan,
+            "peak_repulsive_force": max(peak(np.max, f), 0.0) if n else math.nan,
+            "peak_attractive_force": min(peak(np.min, f), 0.0) if n else math.nan,
+            "peak_abs_deflection": peak(np.max, np.abs(self.deflection)),
+            "min_gap": peak(np.min, self.gap),
+            "steps": self.stats.steps,
+            "rejected_steps": self.stats.rejected_steps,
+            "wall_time": self.stats.wall_time,
+            "message": self.stats.message,
+        }
+
+    def __str__(self) -> str:
+        s = self.summary()
+        used = ", ".join(s["regimes_used"]) or "-"
+        lines = [
+            f"Result: {self.scene.motion.name}, {s['n_samples']} samples over {s['duration']:.4g} s"
+            + (f" ({self.stats.message})" if self.stats.message else ""),
+            f"  regime                {s['regime']} (samples: {used})",
+            f"  peak repulsive force  {s['peak_repulsive_force']:.4g} N",
+            f"  peak attractive force {s['peak_attractive_force']:.4g} N",
+            f"  peak |deflection|     {s['peak_abs_deflection']:.4g} m",
+            f"  min gap               {s['min_gap']:.4g} m",
+            f"  steps                 {s['steps']} accepted, {s['rejected_steps']} rejected",
+            f"  wall time             {s['wall_time']:.4g} s",
+        ]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"Result({self.scene.motion.name}, n={self.time.size}, components={list(self.force_components)}, "
+                f"profiles={'none' if self.profiles is None else self.profiles['time'].size}, "
+                f"regime={self.stats.regime!r}, message={self.stats.message!r})")
+
+    # -- plotting ----------------------------------------------------------------------------------------------------
+    def plot(self, path=None):
+        """The paper-style panels as a matplotlib Figure (never shown).
+
+        (a) axis pressure components and total against normalised time,
+        (b) axis deflection against normalised time, (c) force against axis
+        gap (hysteresis loop / force law), (d) force against time. If
+        ``path`` is given the figure is also saved there.
+        """
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(10, 7.5), layout="constrained")
+        axs = fig.subplots(2, 2)
+        tau = self.normalised_time
+        tlabel = r"$\omega t$" if self.scene.motion.name == "oscillation" else r"$V t / h_0$"
+
+        ax = axs[0, 0]
+        sp, up = _prefix(self.pressure, list(self.pressure_components.values()))
+        for k, a in self.pressure_components.items():
+            ax.plot(tau, a / sp, label=k.replace("_", " "))
+        ax.plot(tau, self.pressure / sp, "k-", lw=1.5, label="total")
+        ax.set(xlabel=tlabel, ylabel=f"axis pressure $p(0,t)$ [{up}Pa]", title="(a) axis pressure")
+        ax.legend(fontsize="small")
+
+        ax = axs[0, 1]
+        sw, uw = _prefix(self.deflection)
+        ax.plot(tau, self.deflection / sw, "C0")
+        ax.set(xlabel=tlabel, ylabel=f"axis deflection $w(0,t)$ [{uw}m]", title="(b) axis deflection")
+
+        ax = axs[1, 0]
+        sf, uf = _prefix(self.force)
+        sg, ug = _prefix(self.gap)
+        ax.plot(self.gap / sg, self.force / sf, "C3")
+        ax.set(xlabel=f"axis gap $h(0,t)$ [{ug}m]", ylabel=f"force $F$ [{uf}N]", title="(c) force against gap")
+
+        ax = axs[1, 1]
+        st, ut = _prefix(self.time)
+        ax.plot(self.time / st, self.force / sf, "C3")
+        ax.set(xlabel=f"time $t$ [{ut}s]", ylabel=f"force $F$ [{uf}N]", title="(d) force against time")
+        for ax in axs.flat:
+            ax.axhline(0.0, color="0.7", lw=0.6, zorder=0)
+        fig.suptitle(f"{self.scene.motion.name}: sphere R = {self.scene.probe.radius:.4g} m, "
+                     f"{type(self.scene.wall).__name__}, regime {self.stats.regime}", fontsize="medium")
+        if path is not None:
+            fig.savefig(path)
+        return fig
+
+
+_PREFIXES = ((1e-15, "f"), (1e-12, "p"), (1e-9, "n"), (1e-6, "\u00b5"), (1e-3, "m"), (1.0, ""), (1e3, "k"),
+             (1e6, "M"), (1e9, "G"))
+
+
+def _prefix(a, more=()) -> tuple[float, str]:
+    """(scale, SI prefix) so that ``a / scale`` is of order 1..1000."""
+    vals = [np.abs(np.asarray(x)) for x in (a, *more)]
+    vals = [v[np.isfinite(v)] for v in vals]
+    m = max((float(v.max()) for v in vals if v.size), default=0.0)
+    if m == 0.0:
+        return 1.0, ""
+    scale, prefix = _PREFIXES[0]
+    for s, p in _PREFIXES:
+        if m >= s:
+            scale, prefix = s, p
+    return scale, prefix
