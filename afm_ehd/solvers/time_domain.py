@@ -387,9 +387,14 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
         if max(groups["w/D_min"][0], groups["w/h0"][0]) >= one_way_limit:
             regime = "two-way"
     stepper = _BDF2(pb, rtol, counts, max_steps)
-    # history for the two-way integrator: list of (t, p_free, w)
     stepper.reset(0.0, p_free, w)
     record(0, 0.0, pb.full_pressure(0.0, p_free, h), w, h, regime)
+    # coupling numbers over the last window (one period, or a tenth of a ramp): the
+    # run returns to one-way coupling only when the whole window was weak, because an
+    # oscillation's instantaneous numbers vanish at every turning point
+    window = (1.0 / m.frequency) if m.name == "oscillation" else 0.1 * m.duration
+    recent = []
+    w_prev, t_prev = w, 0.0
     for i in range(1, t_out.size):
         t_target = t_out[i]
         if regime == "one-way":
@@ -399,16 +404,14 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
             w = pb.K @ (p_hd + (surface_pressure(pb.forces, h_rigid) if pb.forces else 0.0))
             h = h_rigid + w
             counts["steps"] += 1
-            strong = _coupling_numbers(pb, w, h, stepper, t_target) >= one_way_limit
-            if strong and coupling == "auto":
+            number = _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))
+            if number >= one_way_limit and coupling == "auto":
                 regime = "two-way"
-                # restart the integrator from the current one-way state (consistent: R2 holds)
-                p_free = p_hd[:-1]
-                w = pb.K @ (p_hd + (surface_pressure(pb.forces, h) if pb.forces else 0.0))
-                stepper.reset(t_target, p_free, w)
-            else:
-                stepper.reset(t_target, p_hd[:-1], w)
-            record(i, t_target, p_hd, w, pb.gap(t_target, w), regime)
+                recent = []
+            # (re)start the integrator from the current one-way state (consistent: R2 holds)
+            stepper.reset(t_target, p_hd[:-1], w)
+            record(i, t_target, p_hd, w, h, regime)
+            w_prev, t_prev = w, t_target
             continue
         try:
             p_free, w = stepper.advance_to(t_target)
@@ -421,7 +424,12 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
         _check_gap(h, t_target, partial_result)
         p_hd = pb.full_pressure(t_target, p_free, h)
         record(i, t_target, p_hd, w, h, regime)
-        if coupling == "auto" and _coupling_numbers(pb, w, h, stepper, t_target) < 0.5 * one_way_limit:
+        recent.append((t_target, _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))))
+        recent = [(t, x) for t, x in recent if t >= t_target - window]
+        w_prev, t_prev = w, t_target
+        if (coupling == "auto" and t_target >= window
+                and recent[0][0] <= t_target - 0.9 * window
+                and max(x for _, x in recent) < 0.5 * one_way_limit):
             regime = "one-way"
     return _finish(rec, counts, t0, _overall(regimes_used), rtol, bar, writer, worst_strain, pb)
 
@@ -456,11 +464,10 @@ def _strain(pb, w, h):
     return float(np.abs(w).max()) / scale
 
 
-def _coupling_numbers(pb, w, h, stepper, t):
+def _coupling_numbers(pb, w, h, rate):
     """max(max|w| / min h, max|w'| / V_max): the paper's Gamma and rate criteria."""
     gap_ratio = float(np.abs(w).max()) / float(h.min())
-    rate = stepper.deflection_rate()
-    rate_ratio = float(np.abs(rate).max()) / pb.motion.max_speed if rate is not None else 0.0
+    rate_ratio = float(np.abs(rate).max()) / pb.motion.max_speed
     return max(gap_ratio, rate_ratio)
 
 
@@ -484,11 +491,7 @@ class _BDF2:
 
     def reset(self, t, p_free, w):
         self.hist = [(float(t), p_free.copy(), w.copy())]
-        self._rate = None
         self._first = True
-
-    def deflection_rate(self):
-        return self._rate
 
     # residual and Jacobian --------------------------------------------------------
     def residual(self, t, p_free, w, wdot):
@@ -571,6 +574,7 @@ class _BDF2:
         for fresh in attempts:
             p, w = p_pred.copy(), w_pred.copy()
             lu = None if fresh else self._lu[0]
+            inc_prev = np.inf
             for it in range(_MAX_NEWTON):
                 h = pb.gap(t_new, w)
                 if not float(h.min()) > 0.0:
@@ -589,7 +593,21 @@ class _BDF2:
                 inc = max(float(np.abs(dx[:N - 1]).max()) / p_sc, float(np.abs(dx[N - 1:]).max()) / w_sc)
                 if not np.isfinite(inc):
                     break
-                if inc < 0.05 * self.rtol:
+                # the remaining error of a linearly converging (modified) Newton iteration is
+                # about rate / (1 - rate) times the last increment, not the increment itself
+                # (the first increment alone says nothing about the rate: it mostly undoes
+                # the predictor's error, so at least two iterations are taken unless it is tiny)
+                if it == 0:
+                    inc_prev = inc
+                    if inc < 1e-3 * self.rtol:
+                        converged = True
+                        break
+                    continue
+                rate = inc / inc_prev
+                inc_prev = inc
+                if rate >= 0.9:
+                    break
+                if inc * rate / (1.0 - rate) < 2e-3 * self.rtol:
                     converged = True
                     break
             if converged:
@@ -602,7 +620,9 @@ class _BDF2:
             # first step after a (re)start: no history for an error estimate; it is
             # taken tiny (see advance_to) and accepted once Newton has converged
             return True, 0.5, p, w
-        coef = 2.0 / 11.0 if len(self.hist) > 2 else 0.5
+        # Milne factor 2/11 holds for constant steps only; steps cut to land on output
+        # times vary strongly, so the full predictor-corrector difference is used
+        coef = 1.0
         err_w = coef * np.abs(w - w_pred)
         F_new, _ = pb.forces_at(t_new, pb.full_pressure(t_new, p, h), h)
         h_pred = pb.gap(t_new, w_pred)
@@ -632,8 +652,6 @@ class _BDF2:
                 if self.counts["steps"] > self.max_steps:
                     raise ConvergenceError(f"step limit max_steps = {self.max_steps} reached at t = {t_now + dt:.6g} s",
                                            time=t_now + dt, gap=float(pb.gap(t_now + dt, w).min()))
-                dt_prev = self.hist[-1][0] - self.hist[-2][0]
-                self._rate = (self.hist[-1][2] - self.hist[-2][2]) / dt_prev
                 factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-1.0 / 3.0)))
                 if not land or factor < 1.0:
                     self.dt = dt * factor
