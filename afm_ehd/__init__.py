@@ -4,15 +4,26 @@ A forward model for colloidal-probe AFM and dynamic SFA -- a rigid sphere
 moving through a liquid near a soft elastic wall, with lubrication pressure,
 van der Waals and double-layer forces -- and tools to analyse measurements
 with it. SI units throughout.
+
+Main entry points: :func:`simulate` (time domain), :func:`linear_response`
+(complex stiffness G*), :func:`read_result`, and :mod:`afm_ehd.analysis`.
 """
 from ._version import __version__
+from .io import read_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
+from .results import Result, SolverStats
 from .scene import (Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
                     Recession, RigidWall, Scene, SceneDescription, Sphere)
+from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, characteristic_distance,
+                      linear_response, master_curves)
+from .solvers.time_domain import simulate
 
 __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
     "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning",
+    "simulate", "Result", "SolverStats", "read_result",
+    "linear_response", "characteristic_distance", "master_curves",
+    "OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError",
 ]

@@ -10,10 +10,12 @@ Columns: total wall time of one linear_response call including set-up (best
 of --repeat runs), the set-up part (grid + deflection operator, from
 df.attrs["setup_seconds"]), time per (gap, frequency) point after set-up, and
 the max relative error of G' and G'' against an over-resolved reference
-(preset order=14, core_panel=0.25, growth=1.3, outer radius r_max scaled by
---rmax-factor). G' is measured against max(|G'|, 1e-3 |G*|): where G' is a
-tiny in-phase part of a response dominated by G'' its own relative error says
-nothing about the force (and below G'/G'' ~ 1e-9 only measures round-off).
+(preset order=14, core_panel=0.25, growth=1.3, with the outer radius r_max
+scaled by --rmax-factor, default 3: the presets all share r_max, so only a
+wider reference sees the truncated far field, which dominates their error).
+G' is measured against max(|G'|, 1e-3 |G*|): where G' is a tiny in-phase part
+of a response dominated by G'' its own relative error says nothing about the
+force (and below G'/G'' ~ 1e-9 it only measures round-off).
 
 Targets (from the issue): at 1e-4 accuracy, < 5 ms per point once set up and
 the 50 x 5 table < 2 s including set-up. The machine may be shared: the load
@@ -76,10 +78,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--markdown", action="store_true", help="print a Markdown table")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per preset (best is reported)")
-    ap.add_argument("--rmax-factor", type=float, default=1.0,
-                    help="outer-radius factor of the reference (1: same r_max as the presets, so the "
-                         "far-field truncation is not measured; 3 also measures it but the layer "
-                         "reference then takes minutes)")
+    ap.add_argument("--rmax-factor", type=float, default=3.0,
+                    help="outer-radius factor of the reference (default 3, so the error includes the "
+                         "truncation of the far field at the presets' r_max; 1 measures only the "
+                         "panel/order error, which is ~1e-12 for default)")
     args = ap.parse_args()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "

@@ -121,8 +121,35 @@ def test_methods_are_chosen_by_thickness():
     grid = RadialGrid.stretched(C, 40 * C)
     assert ae.ElasticHalfSpace(E, 0.3).deflection_operator(grid).method == "halfspace"
     assert ae.ElasticLayer(E, 0.3, 10 * C).deflection_operator(grid).method == "halfspace+remainder"
-    assert ae.ElasticLayer(E, 0.3, 0.05 * C).deflection_operator(grid).method == "hankel"
+    assert ae.ElasticLayer(E, 0.3, 0.05 * C).deflection_operator(grid).method == "hankel+local-series"
     assert ae.ElasticLayer(E, 0.3, 0.001 * C).deflection_operator(grid).method == "local-series"
+    uniform = RadialGrid(np.linspace(0.0, 10 * C, 21), order=8)
+    assert ae.ElasticLayer(E, 0.3, 0.05 * C).deflection_operator(uniform).method == "hankel"
+
+
+def _pure_hankel(wall, grid):
+    from afm_ehd.numerics import deflection as dm
+    old = dm.SERIES_RTOL, dm.SERIES_RTOL_COMPRESSIBLE
+    try:
+        dm.SERIES_RTOL = dm.SERIES_RTOL_COMPRESSIBLE = -1.0  # reject the series everywhere
+        op = wall.deflection_operator(grid)
+    finally:
+        dm.SERIES_RTOL, dm.SERIES_RTOL_COMPRESSIBLE = old
+    assert op.method == "hankel"
+    return op
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.45, 0.5])
+def test_hybrid_thin_layer_operator_matches_full_hankel(nu):
+    # Hankel rows on the fine inner panels with local sources, series rows outside
+    grid = RadialGrid.stretched(C, 40 * C, order=10)
+    wall = ae.ElasticLayer(E, nu, 0.03 * C)
+    hybrid = wall.deflection_operator(grid)
+    assert hybrid.method == "hankel+local-series"
+    full = _pure_hankel(wall, grid)
+    p = reynolds(grid.nodes)
+    a, b = hybrid(p), full(p)
+    assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()
 
 
 @pytest.mark.parametrize("nu", [0.0, 0.45, 0.5])
@@ -137,13 +164,7 @@ def test_series_and_hankel_methods_agree_where_they_meet(nu):
         if series.method == "local-series":
             break
     assert series.method == "local-series"
-    old = dm.SERIES_RTOL
-    try:
-        dm.SERIES_RTOL = 0.0
-        hankel = wall.deflection_operator(grid)
-    finally:
-        dm.SERIES_RTOL = old
-    assert hankel.method == "hankel"
+    hankel = _pure_hankel(wall, grid)
     p = reynolds(grid.nodes)
     a, b = series(p)[:60], hankel(p)[:60]
     assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()

@@ -66,11 +66,13 @@ def closed_form_storage(wall, D, f):
     return 2.4 * math.pi * w**2 * MU**2 * R**2 * wall.thickness**3 / (G * D**4)
 
 
-# (wall, reference gap D0 where G'_1/G'' = 1e-3 at the chosen frequency)
+# (wall, reference gap D0 where G'_1/G'' = 1e-3 at the chosen frequency, exponent n of
+# G'_1/G'' ~ D^-n). The frequency is whatever makes the ratio 1e-3 at D0 (469 MHz for the
+# incompressible layer, which is very stiff: a mathematical check, not a physical scene).
 WEAK_CASES = {
-    "half-space": (HALF, 1e-6),
-    "thin compressible layer nu=0.3": (THIN_COMP, D_THIN),
-    "thin incompressible layer nu=0.5": (THIN_INCOMP, D_THIN),
+    "half-space": (HALF, 1e-6, 1.5),
+    "thin compressible layer nu=0.3": (THIN_COMP, D_THIN, 2.0),
+    "thin incompressible layer nu=0.5": (THIN_INCOMP, D_THIN, 3.0),
 }
 
 
@@ -78,10 +80,10 @@ WEAK_CASES = {
 def test_weak_coupling_asymptote(case):
     """Deep in the weak-coupling range (G'/G'' = 1e-3 .. 1e-4, D >> D_c) G' is the closed-form
     first-order storage and G'' the rigid damping; towards D_c the deviation grows like (G'/G'')^2."""
-    wall, D0 = WEAK_CASES[case]
+    wall, D0, n = WEAK_CASES[case]
     f = freq_for_ratio(wall, D0, 1e-3)
-    # deep range: ratio 1e-3 at D0 and ~1e-4 at the largest gap
-    deep = D0 * np.array([1.0, 2.0, 4.0 if wall is HALF else 2.15])
+    # deep range: G'/G'' = 1e-3, 3e-4, 1e-4
+    deep = D0 * (np.array([1e-3, 3e-4, 1e-4]) / 1e-3) ** (-1.0 / n)
     df = linear_response(PROBE, FLUID, wall, deep, [f])
     ratio = (df.G_storage / df.G_loss).to_numpy()
     assert ratio.min() > 9e-5 and ratio.max() < 1.1e-3  # far above the ~1e-13 noise of the complex solve
@@ -171,15 +173,17 @@ def _layer_convergence(monkeypatch, r_max_factor):
     monkeypatch.setitem(walls_mod.RESOLUTIONS, "over", OVER)
     wall = ae.ElasticLayer(E, NU, L_PAPER)
     d_c = weak_coupling_distance(PROBE, FLUID, wall, F_HI)
-    with pytest.raises(ValueError, match="does not change sign"):
-        characteristic_distance(PROBE, FLUID, wall, F_HI, bracket=(1e-11, 1e-5))
-    gaps = d_c * np.geomspace(0.01, 100.0, 9)
+    if r_max_factor != 1.0:  # (slow variant) there is no G' = G'' crossing to find
+        with pytest.raises(ValueError, match="does not change sign"):
+            characteristic_distance(PROBE, FLUID, wall, F_HI, bracket=(1e-11, 1e-5), resolution="fast")
+    gaps = d_c * np.geomspace(0.01, 100.0, 5)
     df = linear_response(PROBE, FLUID, wall, gaps, [F_HI])
     if r_max_factor != 1.0:
         _scaled_r_max(monkeypatch, ae.ElasticLayer, r_max_factor)
     ref = linear_response(PROBE, FLUID, wall, gaps, [F_HI], resolution="over")
     ratio = (ref.G_storage / ref.G_loss).to_numpy()
     assert ratio[0] > 0.5 and ratio[-1] < 1e-4
+    assert np.all(ratio < 1.0)  # strong coupling, but G' stays below G'' down to D_c / 100
     return _rel_errors(df, ref)
 
 
@@ -187,7 +191,8 @@ def test_self_convergence_layer(monkeypatch):
     """Paper scene, L = 1 um layer, D/D_c = 0.01 .. 100 at 1 kHz.
 
     For L = 1 um at 1 kHz G' never reaches G'' (the layer's compliance saturates at small gaps),
-    so characteristic_distance has no crossing to find (checked); D_c here is the weak-coupling
+    so characteristic_distance has no crossing to find (checked over 0.01..100 D_c here, and over
+    1e-11..1e-5 m in the slow variant); D_c here is the weak-coupling
     estimate weak_coupling_distance (where the first-order G' would equal G''_rigid)."""
     e_s, e_l = _layer_convergence(monkeypatch, 1.0)
     assert e_s < 1e-4 and e_l < 1e-4, (e_s, e_l)
@@ -195,7 +200,7 @@ def test_self_convergence_layer(monkeypatch):
 
 @pytest.mark.slow
 def test_self_convergence_layer_wider_r_max(monkeypatch):
-    """As test_self_convergence_layer with the reference's outer radius tripled (~4 min)."""
+    """As test_self_convergence_layer with the reference's outer radius tripled (~45 s)."""
     e_s, e_l = _layer_convergence(monkeypatch, 3.0)
     assert e_s < 1e-4 and e_l < 1e-4, (e_s, e_l)
 

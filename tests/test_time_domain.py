@@ -114,7 +114,6 @@ def test_force_converges_to_first_order_asymptote(make, moduli):
 
 
 # -- self-convergence on the paper's representative case ---------------------------------------------
-@pytest.mark.slow
 def test_representative_case_self_convergence():
     base = simulate(representative_scene())
     fine = simulate(representative_scene(), preset="accurate")
@@ -240,3 +239,42 @@ def test_bad_arguments(kwargs, exc, word):
 def test_scene_must_be_a_scene():
     with pytest.raises(TypeError, match="scene"):
         simulate({"probe": 1})
+
+
+def test_deflection_converges_to_one_way_deflection():
+    """First order in compliance, the deflection is the one-way w = K p_rigid."""
+    devs = []
+    for E in (1e8, 1e9):
+        wall = ae.ElasticHalfSpace(E, 0.45)
+        res = simulate(approach(wall), preset="accurate", coupling="two-way", samples=20)
+        Z = res.apex_height[-1]
+        ell = math.sqrt(2 * R * Z)
+        p_axis = 3 * MU * R * V / Z**2
+        w0 = wall.deflection(lambda r: p_axis / (1 + r**2 / ell**2) ** 2, [0.0], length_scale=ell)[0]
+        devs.append(abs(res.deflection[-1] / w0 - 1))
+    assert devs[0] < 0.05 and devs[1] < devs[0] / 3
+
+
+@pytest.mark.parametrize("frequency", [1e-4, 1e5])
+def test_frequency_extremes_and_large_amplitude(frequency):
+    s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, 0.45, 1e-6),
+                 ae.Oscillation(20e-9, 0.95 * 20e-9, frequency, cycles=1.5))
+    res = simulate(s, samples=100)
+    assert res.stats.message == "completed"
+    for a in (res.force, res.deflection, res.gap):
+        assert np.all(np.isfinite(a))
+    assert res.gap.min() > 0
+    # approach half of the cycle is repulsive when hydrodynamics dominates
+    approaching = res.time < 0.5 / frequency
+    assert res.force[approaching][1:].min() > 0
+
+
+def test_large_deflection_warns_with_the_figure():
+    s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(2e3, 0.45, 10e-9), ae.Approach(60e-9, 10e-9, 1e-6))
+    with pytest.warns(ae.ModelValidityWarning, match=r"peak deflection is [0-9.]+ of"):
+        simulate(s, preset="fast", samples=20)
+
+
+def test_progress_bar_runs(capsys):
+    res = simulate(approach(ae.ElasticHalfSpace(1e6, 0.45)), samples=20, progress=True)
+    assert res.stats.message == "completed"

@@ -1,48 +1,47 @@
 """``afm-ehd``: run the main job on built-in defaults.
 
-Without arguments it builds the paper's representative scene, prints its
-description and the wall deflection under the rigid-wall Reynolds pressure
-at closest approach and peak speed (one-way coupling).
+Without arguments it simulates the paper's representative oscillatory scene
+(R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa, nu = 0.45;
+water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's description and a
+summary of the run, and writes the paper-style panels to a PNG.
 """
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
-import numpy as np
-
 from .. import __version__
 from ..defaults import representative_scene
-
-
-def _demo(args) -> int:
-    scene = representative_scene()
-    print(scene.describe())
-    m, R = scene.motion, scene.probe.radius
-    ell = scene.lubrication_radius
-    p_axis = scene.viscous_pressure_scale()
-    r = np.array([0.0, 0.5, 1.0, 2.0, 5.0, 10.0]) * ell
-    t0 = time.perf_counter()
-    w = scene.wall.deflection(lambda s: p_axis / (1.0 + s**2 / ell**2) ** 2, r, length_scale=ell)
-    dt = time.perf_counter() - t0
-    print()
-    print(f"wall deflection under the rigid Reynolds pressure 3 mu R V / (D_min + r^2/2R)^2, "
-          f"D_min = {m.min_gap:.3g} m, V = {m.max_speed:.3g} m/s:")
-    print(f"  {'r [m]':>10}  {'r/sqrt(2RD)':>11}  {'p [Pa]':>10}  {'w [m]':>11}  {'w/D_min':>8}")
-    for ri, wi in zip(r, w):
-        p = p_axis / (1.0 + ri**2 / ell**2) ** 2
-        print(f"  {ri:10.3e}  {ri / ell:11.2f}  {p:10.4g}  {wi:11.4e}  {wi / m.min_gap:8.4f}")
-    print(f"(computed in {dt * 1e3:.0f} ms)")
-    return 0
+from ..solvers.time_domain import PRESETS, simulate
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="afm-ehd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"afm_ehd {__version__}")
+    parser.add_argument("--cycles", type=float, default=1.0, help="oscillation cycles to simulate (default 1)")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="default", help="accuracy preset")
+    parser.add_argument("--png", default="afm_ehd_default.png", help="where to write the panels (default %(default)s)")
+    parser.add_argument("--output", default=None, help="also write the result to this HDF5 file")
+    parser.add_argument("--progress", action="store_true", help="show a progress bar")
     args = parser.parse_args(argv)
-    return _demo(args)
+    if not args.cycles > 0:
+        parser.error(f"--cycles must be > 0, got {args.cycles!r}")
+
+    scene = representative_scene(cycles=args.cycles)
+    print(scene.describe())
+    print()
+    t0 = time.perf_counter()
+    result = simulate(scene, preset=args.preset, progress=args.progress, output=args.output)
+    elapsed = time.perf_counter() - t0
+    print(result)
+    print(f"total wall time including set-up: {elapsed:.2f} s")
+    fig = result.plot(args.png)
+    del fig
+    print(f"panels written to {args.png}")
+    if args.output:
+        print(f"result written to {args.output}")
+    return 0
 
 
 if __name__ == "__main__":

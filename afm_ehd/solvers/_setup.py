@@ -11,7 +11,19 @@ from ..numerics.grid import RadialGrid
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..scene.walls import RESOLUTIONS
 
-__all__ = ["Discretisation", "discretise"]
+__all__ = ["Discretisation", "discretise", "serial_blas"]
+
+
+def serial_blas():
+    """Context manager running BLAS/LAPACK single-threaded.
+
+    The solvers' dense systems are a few hundred unknowns wide, where BLAS
+    threads only add synchronisation; on a loaded 2-core machine multi-threaded
+    OpenBLAS made a 1 s simulation take 12 s. Limits are restored on exit.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True, eq=False)

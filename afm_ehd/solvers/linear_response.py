@@ -31,7 +31,7 @@ from scipy import linalg, optimize
 from ..physics import _checks
 from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
-from ._setup import discretise
+from ._setup import discretise, serial_blas
 from .errors import SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -148,6 +148,12 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         dropped for snap-in.
         Convention: ``F = -(G' + i G'') dZ e^{i omega t}``.
     """
+    with serial_blas():
+        return _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, resolution=resolution,
+                                on_snap_in=on_snap_in)
+
+
+def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, resolution, on_snap_in):
     if not isinstance(probe, Sphere):
         raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
     if not isinstance(fluid, Fluid):

@@ -46,7 +46,7 @@ from scipy import linalg
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
-from ._setup import discretise
+from ._setup import discretise, serial_blas
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -63,6 +63,9 @@ PRESETS = {
 #: small-strain assumption is reported as doubtful.
 STRAIN_WARNING = 0.1
 _MAX_NEWTON = 8
+#: Local (per-step) error budget as a fraction of rtol: local errors add up over
+#: thousands of steps in long runs, and the presets promise the global error.
+LOCAL_ERROR_FRACTION = 0.5
 _MIN_STEP_FRACTION = 1e-10
 
 
@@ -294,7 +297,8 @@ def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None
         from ..io.hdf5 import _check_new_path
 
         _check_new_path(output, overwrite)  # fail before any work is done
-    return _run(scene, cfg, samples, ptimes, coupling, progress, (output, overwrite), max_steps)
+    with serial_blas():
+        return _run(scene, cfg, samples, ptimes, coupling, progress, (output, overwrite), max_steps)
 
 
 def _stats(cls_counts, t0, regime, rtol, message):
@@ -488,6 +492,8 @@ class _BDF2:
         self.max_steps = max_steps
         self.dt = None
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
+        self.w_seen = 0.0
+        self.f_seen = 0.0
 
     def reset(self, t, p_free, w):
         self.hist = [(float(t), p_free.copy(), w.copy())]
@@ -629,8 +635,14 @@ class _BDF2:
         F_pred, _ = (pb.forces_at(t_new, pb.full_pressure(t_new, p_pred, h_pred), h_pred)
                      if float(h_pred.min()) > 0 else (F_new, None))
         err_F = coef * abs(F_new - F_pred)
-        err = max(float(err_w.max()) / (self.rtol * max(w_sc, float(np.abs(w).max()))),
-                  err_F / (self.rtol * max(pb.f_scale, abs(F_new))))
+        # error relative to the largest deflection and force met so far (floors: 1e-3 of the
+        # gap and of the rigid viscous force): the rigid force scale overestimates a soft
+        # wall's force several-fold and would loosen the control by as much
+        self.w_seen = max(self.w_seen, float(np.abs(w).max()))
+        self.f_seen = max(self.f_seen, abs(F_new))
+        tol = self.rtol * LOCAL_ERROR_FRACTION
+        err = max(float(err_w.max()) / (tol * max(1e-3 * w_sc, self.w_seen)),
+                  err_F / (tol * max(1e-3 * pb.f_scale, self.f_seen)))
         return err <= 1.0, err, p, w
 
     def advance_to(self, t_target):

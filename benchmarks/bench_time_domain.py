@@ -1,0 +1,53 @@
+"""Benchmark of the time-domain solver on the issue's two reference cases.
+
+Run:  python benchmarks/bench_time_domain.py
+
+* the paper's representative oscillatory case (R = 1 mm, D = 50 nm,
+  h0 = 45 nm, 1 Hz, L = 5 um, E = 17.5 MPa, nu = 0.45, mu = 1 mPa s,
+  A = 1e-20 J, 100 mV, 1 mM), one cycle;
+* the high-frequency case (R = 10 um, D = 10 nm, h0 = 1 nm, 1 kHz, L = 1 um,
+  E = 1 MPa, nu = 0.45, mu = 0.1 Pa s), 20 cycles;
+
+each at every preset. Prints wall time (including set-up), accepted and
+rejected steps, Newton iterations, peak Python heap (tracemalloc) and the
+peak-force / peak-deflection error against an rtol = 1e-7 run on the same grid.
+Targets (issue): default preset, representative < 2 s, high-frequency < 10 s.
+"""
+from __future__ import annotations
+
+import os
+import platform
+import time
+import tracemalloc
+
+import numpy as np
+
+from afm_ehd.defaults import high_frequency_scene, representative_scene
+from afm_ehd.solvers.time_domain import PRESETS, simulate
+
+
+def main():
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
+          f"numpy {np.__version__}")
+    head = f"{'case':<16} {'preset':<9} {'wall [s]':>9} {'steps':>6} {'rej':>4} {'newton':>7} " \
+           f"{'heap [MB]':>9} {'F err':>8} {'w err':>8}"
+    print(head)
+    for name, make in (("representative", lambda: representative_scene(cycles=1)),
+                       ("high-frequency", lambda: high_frequency_scene(cycles=20))):
+        for preset, cfg in PRESETS.items():
+            ref = simulate(make(), rtol=1e-7, resolution=cfg["resolution"])
+            tracemalloc.start()
+            t0 = time.perf_counter()
+            res = simulate(make(), preset=preset)
+            wall = time.perf_counter() - t0
+            _, peak = tracemalloc.get_traced_memory()
+            tracemalloc.stop()
+            f_err = abs(res.force.max() / ref.force.max() - 1)
+            w_err = abs(np.abs(res.deflection).max() / np.abs(ref.deflection).max() - 1)
+            s = res.stats
+            print(f"{name:<16} {preset:<9} {wall:9.2f} {s.steps:6d} {s.rejected_steps:4d} {s.newton_iterations:7d} "
+                  f"{peak / 1e6:9.1f} {f_err:8.1e} {w_err:8.1e}")
+
+
+if __name__ == "__main__":
+    main()
