@@ -24,7 +24,6 @@ average is printed, and the timings are the best of --repeat runs.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import platform
 import time

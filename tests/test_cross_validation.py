@@ -5,7 +5,6 @@ scenes: the G', G'' fitted by :func:`afm_ehd.analysis.complex_modulus` to the
 simulated force, after its start-up transient, equal the frequency-domain
 linear response within 1 %.
 """
-import numpy as np
 import pytest
 
 import afm_ehd as ae

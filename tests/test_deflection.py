@@ -155,7 +155,6 @@ def test_hybrid_thin_layer_operator_matches_full_hankel(nu):
 @pytest.mark.parametrize("nu", [0.0, 0.45, 0.5])
 def test_series_and_hankel_methods_agree_where_they_meet(nu):
     # just inside the local-series regime, the Hankel-space operator must give the same deflection
-    from afm_ehd.numerics import deflection as dm
     grid = RadialGrid.stretched(C, 40 * C, order=10)
     # thickest layer the series criterion still accepts (scan downwards)
     for L in np.geomspace(1.0, 0.01, 60) / grid.band_limit:

@@ -4,7 +4,6 @@ import os
 
 import matplotlib
 import pandas as pd
-import pytest
 
 import afm_ehd as ae
 from afm_ehd.analysis import complex_modulus

@@ -1,7 +1,6 @@
 """Time-domain solver: closed forms, the paper's limiting cases, symmetries, weak-coupling
 asymptotes, self-convergence, Jacobian, events outside the model and bad input."""
 import math
-import warnings
 
 import numpy as np
 import pytest

@@ -71,3 +71,15 @@ def finite_array(name: str, value, *, positive_values: bool = False, allow_empty
         bad = arr[arr <= 0].ravel()[0]
         raise ValueError(f"{name} must contain only values > 0, found {bad!r}")
     return arr
+
+
+def from_registry(registry: dict, key: str, data: dict, what: str):
+    """Rebuild an object from a ``to_dict()`` mapping whose ``key`` entry names its class in ``registry``.
+
+    The mapping is not modified. Raises ValueError for an unknown name.
+    """
+    data = dict(data)
+    kind = data.pop(key, None)
+    if kind not in registry:
+        raise ValueError(f"unknown {what} {kind!r}; known: {sorted(registry)}")
+    return registry[kind](**data)

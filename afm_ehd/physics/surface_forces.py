@@ -261,9 +261,6 @@ SURFACE_FORCES: dict[str, type] = {
 def surface_force_from_dict(data: dict):
     """Rebuild a surface-force law from :meth:`to_dict` output."""
     data = dict(data)
-    law = data.pop("law", None)
-    if law not in SURFACE_FORCES:
-        raise ValueError(f"unknown surface force law {law!r}; known: {sorted(SURFACE_FORCES)}")
-    if "potential" in data and isinstance(data["potential"], list):
+    if isinstance(data.get("potential"), list):
         data["potential"] = tuple(data["potential"])
-    return SURFACE_FORCES[law](**data)
+    return _checks.from_registry(SURFACE_FORCES, "law", data, "surface force law")

@@ -228,8 +228,4 @@ MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Rec
 
 def motion_from_dict(data: dict):
     """Rebuild a motion from :meth:`to_dict` output."""
-    data = dict(data)
-    kind = data.pop("motion", None)
-    if kind not in MOTIONS:
-        raise ValueError(f"unknown motion {kind!r}; known: {sorted(MOTIONS)}")
-    return MOTIONS[kind](**data)
+    return _checks.from_registry(MOTIONS, "motion", data, "motion")

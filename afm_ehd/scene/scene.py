@@ -5,7 +5,6 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
 from .bodies import Fluid, Sphere

@@ -14,7 +14,6 @@ Deflection ``w > 0`` pushes the wall surface away from the sphere.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -277,8 +276,4 @@ WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace,
 
 def wall_from_dict(data: dict):
     """Rebuild a wall from :meth:`to_dict` output."""
-    data = dict(data)
-    kind = data.pop("wall", None)
-    if kind not in WALLS:
-        raise ValueError(f"unknown wall type {kind!r}; known: {sorted(WALLS)}")
-    return WALLS[kind](**data)
+    return _checks.from_registry(WALLS, "wall", data, "wall type")

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import warnings
 
-import numpy as np
 from scipy import integrate, special
 
 from ..scene.walls import RigidWall
