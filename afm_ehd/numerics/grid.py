@@ -48,6 +48,10 @@ class PanelQuadrature:
     r: np.ndarray
 
 
+#: Most panels a grid may have (guards against a typo'd core_panel exhausting memory).
+MAX_PANELS = 20_000
+
+
 def stretched_edges(
     length_scale: float,
     r_max: float,
@@ -80,7 +84,19 @@ def stretched_edges(
         ``grading_levels`` times on both sides, which restores exponential
         convergence for square-root and jump singularities.
     """
-    ell = float(length_scale)
+    from ..physics import _checks
+
+    ell = _checks.positive("length_scale", length_scale, "m")
+    r_max = _checks.positive("r_max", r_max, "m")
+    core = _checks.positive("core", core)
+    core_panel = _checks.positive("core_panel", core_panel)
+    growth = _checks.real_number("growth", growth)
+    if not growth > 1.0:
+        raise ValueError(f"growth must be > 1 (ratio of successive panel widths), got {growth!r}")
+    if isinstance(grading_levels, bool) or int(grading_levels) != grading_levels or not 0 <= grading_levels <= 60:
+        raise ValueError(f"grading_levels must be an integer in [0, 60], got {grading_levels!r}")
+    if min(core, r_max / ell) / core_panel > MAX_PANELS:
+        raise ValueError(f"core / core_panel = {core / core_panel:.3g} would need more than {MAX_PANELS} panels")
     core_edge = min(core * ell, r_max)
     n_core = max(1, int(np.ceil(core_edge / (core_panel * ell) - 1e-9)))
     edges = list(np.linspace(0.0, core_edge, n_core + 1))
@@ -138,13 +154,18 @@ class RadialGrid:  # noqa: PLR0904
 
     def __post_init__(self):
         edges = np.asarray(self.edges, dtype=float)
-        if edges.ndim != 1 or edges.size < 2 or edges[0] != 0.0 or np.any(np.diff(edges) <= 0):
-            raise ValueError("edges must be a strictly increasing 1-D array starting at 0 m")
+        if (edges.ndim != 1 or edges.size < 2 or edges[0] != 0.0 or not np.all(np.isfinite(edges))
+                or not np.all(np.diff(edges) > 0)):
+            raise ValueError("edges must be a finite, strictly increasing 1-D array starting at 0 m")
+        if edges.size - 1 > MAX_PANELS:
+            raise ValueError(f"a grid may have at most {MAX_PANELS} panels, got {edges.size - 1}")
         if self.kind not in ("lobatto", "gauss"):
             raise ValueError(f"kind must be 'lobatto' or 'gauss', got {self.kind!r}")
+        if isinstance(self.order, bool) or not isinstance(self.order, (int, np.integer)) or not 2 <= self.order <= 40:
+            raise ValueError(f"order (nodes per panel) must be an integer in [2, 40], got {self.order!r}")
         n = int(self.order)
-        if n < 2:
-            raise ValueError(f"order must be >= 2, got {self.order!r}")
+        if self.length_scale is not None and not (np.isfinite(self.length_scale) and self.length_scale > 0):
+            raise ValueError(f"length_scale must be a positive finite length [m], got {self.length_scale!r}")
         if self.kind == "lobatto":
             xr, wr = quad.gauss_lobatto_reference(n)
         else:
@@ -209,8 +230,8 @@ class RadialGrid:  # noqa: PLR0904
     def interpolation_matrix(self, r) -> np.ndarray:
         """Matrix ``M`` with ``f(r) = M @ f_nodes`` for radii ``0 <= r <= r_max``."""
         r = np.atleast_1d(np.asarray(r, dtype=float))
-        if np.any(r < 0) or np.any(r > self.r_max * (1 + 1e-12)):
-            raise ValueError(f"r must lie in [0, r_max={self.r_max!r}] m")
+        if not np.all(np.isfinite(r)) or np.any(r < 0) or np.any(r > self.r_max * (1 + 1e-12)):
+            raise ValueError(f"r must be finite and lie in [0, r_max={self.r_max!r}] m")
         panel = np.clip(np.searchsorted(self.edges, r, side="right") - 1, 0, self.n_panels - 1)
         out = np.zeros((r.size, self.size))
         for p in np.unique(panel):

@@ -146,6 +146,8 @@ class DoubleLayer:
 
     def __post_init__(self):
         pot = self.potential
+        if isinstance(pot, np.ndarray) and pot.ndim == 0:
+            pot = pot.item()
         if isinstance(pot, (tuple, list, np.ndarray)):
             if len(pot) != 2:
                 raise ValueError(f"potential must be one value or a (probe, wall) pair in V, got {pot!r}")
@@ -256,6 +258,33 @@ class DoubleLayerSmallGap:
 SURFACE_FORCES: dict[str, type] = {
     cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap)
 }
+
+
+def validate_surface_forces(forces, name: str = "surface_forces") -> tuple:
+    """Return ``forces`` as a tuple of surface-force laws, one per law type.
+
+    Accepts a single law, a list or a tuple (a generator is consumed).
+    Raises TypeError for anything that is not a law, and ValueError for two
+    laws of the same type (their components would share one name): combine
+    them into one law instead (e.g. add the Hamaker constants).
+    """
+    if forces is None:
+        raise TypeError(f"{name} must be a sequence of surface-force laws (use () for none), got None")
+    if isinstance(forces, tuple(SURFACE_FORCES.values())):
+        forces = (forces,)
+    try:
+        forces = tuple(forces)
+    except TypeError:
+        raise TypeError(f"{name} must be a sequence of surface-force laws, got {type(forces).__name__} {forces!r}") from None
+    seen = set()
+    for i, f in enumerate(forces):
+        if not isinstance(f, tuple(SURFACE_FORCES.values())):
+            raise TypeError(f"{name}[{i}] must be a surface-force law ({', '.join(sorted(SURFACE_FORCES))}), "
+                            f"got {type(f).__name__} {f!r}")
+        if f.name in seen:
+            raise ValueError(f"{name} holds two {f.name} laws ({name}[{i}] = {f!r}); combine them into one")
+        seen.add(f.name)
+    return forces
 
 
 def surface_force_from_dict(data: dict):

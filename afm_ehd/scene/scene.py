@@ -6,7 +6,7 @@ import warnings
 from dataclasses import dataclass, field
 
 
-from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
+from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from .bodies import Fluid, Sphere
 from .motion import MOTIONS, motion_from_dict
 from .walls import WALLS, RigidWall, wall_from_dict
@@ -117,15 +117,7 @@ class Scene:
             if not isinstance(value, kinds):
                 allowed = ", ".join(k.__name__ for k in kinds)
                 raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {value!r}")
-        forces = self.surface_forces
-        if not isinstance(forces, (tuple, list)):
-            forces = (forces,)
-        forces = tuple(forces)
-        for i, f in enumerate(forces):
-            if not isinstance(f, tuple(SURFACE_FORCES.values())):
-                raise TypeError(f"surface_forces[{i}] must be a surface-force law "
-                                f"({', '.join(sorted(SURFACE_FORCES))}), got {type(f).__name__} {f!r}")
-        object.__setattr__(self, "surface_forces", forces)
+        object.__setattr__(self, "surface_forces", validate_surface_forces(self.surface_forces))
         eps = self.motion.max_gap / self.probe.radius
         if eps > LUBRICATION_LIMIT:
             warnings.warn(f"max_gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "

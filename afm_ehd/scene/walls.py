@@ -114,6 +114,9 @@ class _Wall:
             r_arr = _checks.finite_array("r", r)
             if np.any(r_arr < 0):
                 raise ValueError(f"r must be >= 0 m, found {r_arr[r_arr < 0].ravel()[0]!r}")
+            if np.ndim(breakpoints) == 0:
+                breakpoints = (breakpoints,)
+            breakpoints = tuple(_checks.positive(f"breakpoints[{i}]", b, "m") for i, b in enumerate(breakpoints))
             if resolution not in RESOLUTIONS:
                 raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
             ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
@@ -131,9 +134,11 @@ class _Wall:
             return op(p_nodes).reshape(r_arr.shape)
         if grid is None:
             raise ValueError("grid is required when pressure is given as nodal values")
+        if not isinstance(grid, RadialGrid):
+            raise TypeError(f"grid must be a RadialGrid, got {type(grid).__name__}")
         p_nodes = _checks.finite_array("pressure", pressure)
-        if p_nodes.shape[-1] != grid.size:
-            raise ValueError(f"pressure has {p_nodes.shape[-1]} values per row, the grid has {grid.size} nodes")
+        if p_nodes.ndim == 0 or p_nodes.shape[-1] != grid.size:
+            raise ValueError(f"pressure must hold one value per grid node ({grid.size}), got shape {p_nodes.shape}")
         op = self.deflection_operator(grid, None if r is None else _checks.finite_array("r", r).ravel())
         return op(p_nodes)
 

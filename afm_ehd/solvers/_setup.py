@@ -11,7 +11,7 @@ from ..numerics.grid import RadialGrid
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..scene.walls import RESOLUTIONS
 
-__all__ = ["Discretisation", "discretise", "serial_blas"]
+__all__ = ["Discretisation", "discretise", "serial_blas", "reject_unbounded_laws"]
 
 
 def serial_blas():
@@ -61,3 +61,13 @@ def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution: s
     grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **RESOLUTIONS[resolution])
     op = wall.deflection_operator(grid)
     return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)
+
+
+def reject_unbounded_laws(forces):
+    """Laws whose pressure decays too slowly (p ~ 1/h) give no finite force on a sphere."""
+    for f in forces:
+        try:
+            f.derjaguin_force(1e-9, 1e-6)
+        except ValueError:
+            raise ValueError(f"surface force {f!r} has no finite force on a sphere (its pressure decays like 1/h, "
+                             "so the integral over the wall diverges); the solvers cannot use it") from None

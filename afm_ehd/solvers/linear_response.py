@@ -29,9 +29,11 @@ import pandas as pd
 from scipy import linalg, optimize
 
 from ..physics import _checks
+from ..physics.surface_forces import validate_surface_forces
+from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning
 from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
-from ._setup import discretise, serial_blas
+from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .errors import SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -164,7 +166,9 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, r
         raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
     gaps = _validated_axis("gaps", gaps, "m")
     freqs = _validated_axis("frequencies", frequencies, "Hz")
-    forces = tuple(surface_forces)
+    forces = validate_surface_forces(surface_forces)
+    reject_unbounded_laws(forces)
+    _warn_validity(probe, fluid, gaps, freqs)
     t0 = time.perf_counter()
     # a soft wall spreads the pressure out to where the local gap reaches D_c
     d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
@@ -259,6 +263,17 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     return (g, prev_w) if prev_w is not None else prev
 
 
+def _warn_validity(probe, fluid, gaps, freqs):
+    eps = float(np.max(gaps)) / probe.radius
+    if eps > LUBRICATION_LIMIT:
+        warnings.warn(f"largest gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "
+                      "approximation is doubtful", ModelValidityWarning, stacklevel=3)
+    wo = fluid.density * 2.0 * math.pi * float(np.max(freqs)) * float(np.max(gaps)) ** 2 / fluid.viscosity
+    if wo > WOMERSLEY_LIMIT:
+        warnings.warn(f"Womersley number rho omega D^2 / mu = {wo:.3g} > {WOMERSLEY_LIMIT}: liquid inertia is not "
+                      "negligible", ModelValidityWarning, stacklevel=3)
+
+
 def _tail_force(force, h_b, R):
     """Surface force beyond r_max on a rigid paraboloid: 2 pi R int_{h_b}^inf p dh."""
     try:
@@ -290,6 +305,8 @@ def master_curves(df: pd.DataFrame, characteristic=None) -> pd.DataFrame:
 
     Returns a new DataFrame; ``df`` is not modified.
     """
+    if characteristic is not None:
+        characteristic = _checks.positive("characteristic", characteristic, "m")
     out = df.copy()
     out["storage_ratio"] = out["G_storage"] / out["G_loss_rigid"]
     out["loss_ratio"] = out["G_loss"] / out["G_loss_rigid"]
@@ -307,6 +324,8 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
     ValueError if ``G' - G''`` does not change sign there.
     """
     f = _checks.positive("frequency", frequency, "Hz")
+    if isinstance(wall, RigidWall):
+        raise ValueError("a rigid wall has G' = 0 at every gap (no surface forces): there is no characteristic distance")
     lo, hi = (_checks.positive("bracket[0]", bracket[0], "m"), _checks.positive("bracket[1]", bracket[1], "m"))
     if not lo < hi:
         raise ValueError(f"bracket must be increasing, got {bracket!r}")

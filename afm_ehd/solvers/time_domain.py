@@ -46,7 +46,7 @@ from scipy import linalg
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
-from ._setup import discretise, serial_blas
+from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -289,6 +289,9 @@ def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None
     if samples < 8:
         raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
     max_steps = _checks.positive_int("max_steps", max_steps)
+    reject_unbounded_laws(scene.surface_forces)
+    if np.ndim(profile_times) == 0:
+        profile_times = [profile_times]
     ptimes = [_checks.non_negative(f"profile_times[{i}]", t, "s") for i, t in enumerate(profile_times)]
     for i, t in enumerate(ptimes):
         if t > scene.motion.duration * (1 + 1e-12):
@@ -346,6 +349,10 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
 
     def record(i, t, p_hd, w, h, regime):
         nonlocal worst_strain
+        if not (np.all(np.isfinite(p_hd)) and np.all(np.isfinite(w))):
+            raise ConvergenceError(f"non-finite pressure or deflection at t = {t:.6g} s: the scene's magnitudes "
+                                   "exceed double precision", time=float(t), gap=float(np.nanmin(h)),
+                                   partial=partial_result("non-finite values"))
         regimes_used.add(regime)
         rec.add(t, p_hd, w, h, regime)
         if i in prof_idx:
@@ -369,16 +376,22 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
         # a ramp starts at full speed: begin from the quasi-steady one-way state rather than
         # from rest, whose impulsive start would put an elastic boundary layer of width
         # ~ (deflection / speed) at t = 0 that no experiment has
+        # (only where that state is weakly coupled; a soft wall starts from rest, whose
+        # boundary layer is then wide enough to resolve)
         p_hd = pb.rigid_pressure(0.0, h)
-        w = pb.K @ (p_hd + (surface_pressure(pb.forces, h) if pb.forces else 0.0))
-        h = pb.gap(0.0, w)
-        p_free = p_hd[:-1]
+        w_qs = pb.K @ (p_hd + (surface_pressure(pb.forces, h) if pb.forces else 0.0))
+        h_qs = pb.gap(0.0, w_qs)
+        if float(h_qs.min()) > 0 and float(np.abs(w_qs - w).max()) < 0.1 * float(h_qs.min()):
+            w, h, p_free = w_qs, h_qs, p_hd[:-1]
     if pb.rigid:
         for i, t in enumerate(t_out):
             h = pb.gap(t, np.zeros(pb.N))
             _check_gap(h, t, partial_result)
             p = pb.rigid_pressure(t, h)
             counts["steps"] += 1
+            if counts["steps"] > max_steps:
+                raise ConvergenceError(f"step limit max_steps = {max_steps} reached at t = {t:.6g} s", time=float(t),
+                                       gap=float(h.min()), partial=partial_result("step limit"))
             record(i, t, p, np.zeros(pb.N), h, "rigid")
         return _finish(rec, counts, t0, "rigid", rtol, bar, writer, worst_strain, pb)
 
@@ -407,6 +420,7 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
             p_hd = pb.rigid_pressure(t_target, h_rigid)
             w = pb.K @ (p_hd + (surface_pressure(pb.forces, h_rigid) if pb.forces else 0.0))
             h = h_rigid + w
+            _check_gap(h, t_target, partial_result)
             counts["steps"] += 1
             number = _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))
             if number >= one_way_limit and coupling == "auto":
@@ -451,9 +465,9 @@ def _finish(rec, counts, t0, regime, rtol, bar, writer, worst_strain, pb):
         bar.close()
     if worst_strain > STRAIN_WARNING:
         L = getattr(pb.scene.wall, "thickness", None)
-        warnings.warn(f"peak deflection is {worst_strain:.3g} of the smaller of the layer thickness "
-                      f"({L!r} m) and the contact radius: the small-strain assumption is doubtful",
-                      ModelValidityWarning, stacklevel=3)
+        what = "the contact radius" if L is None else f"the layer thickness ({L:.3g} m) and the contact radius"
+        warnings.warn(f"peak deflection is {worst_strain:.3g} of {'the smaller of ' if L else ''}{what}: "
+                      "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=3)
     stats = _stats(counts, t0, regime, rtol, "completed")
     if writer is not None:
         rec.flush()
