@@ -106,3 +106,23 @@ def test_master_curves_checks_the_characteristic_distance():
 def test_linear_response_warns_outside_lubrication():
     with pytest.warns(ae.ModelValidityWarning, match="lubrication"):
         ae.linear_response(P, F, ae.RigidWall(), [5e-6], [100.0])
+
+
+def test_off_axis_pressure_estimate_warns():
+    hs = ae.ElasticHalfSpace(1e6, 0.45)
+    with pytest.warns(ae.ModelValidityWarning, match="off the axis"):
+        hs.deflection(lambda r: 1e4 * np.exp(-((r - 10e-6) / 0.5e-6) ** 2), [0.0])
+
+
+def test_extreme_debye_length_is_rejected():
+    with pytest.raises(ValueError, match="debye_length"):
+        ae.DoubleLayer(0.1, debye_length=1e-300)
+
+
+def test_read_result_on_foreign_files(tmp_path):
+    text = tmp_path / "notes.h5"
+    text.write_text("not hdf5")
+    with pytest.raises(ValueError, match="not a readable HDF5"):
+        ae.read_result(text)
+    with pytest.raises(FileNotFoundError):
+        ae.read_result(tmp_path / "missing.h5")

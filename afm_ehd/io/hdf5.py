@@ -305,7 +305,9 @@ def _open_for_reading(path) -> h5py.File:
         # allow peeking at what it has flushed so far.
         if "lock" in str(exc).lower():
             return h5py.File(path, "r", locking=False)
-        raise
+        if not os.path.exists(path):
+            raise
+        raise ValueError(f"{path} is not a readable HDF5 file ({exc})") from None
 
 
 def read_result(path, allow_incomplete: bool = False) -> Result:
@@ -329,6 +331,13 @@ def read_result(path, allow_incomplete: bool = False) -> Result:
         incomplete and ``allow_incomplete`` is False.
     """
     path = os.fspath(path)
+    try:
+        return _read(path, allow_incomplete)
+    except (KeyError, json.JSONDecodeError, TypeError) as exc:
+        raise ValueError(f"{path} is a damaged afm_ehd result file: {type(exc).__name__}: {exc}") from None
+
+
+def _read(path, allow_incomplete):
     with _open_for_reading(path) as f:
         a = f.attrs
         if a.get("format") != FORMAT:
@@ -345,6 +354,8 @@ def read_result(path, allow_incomplete: bool = False) -> Result:
         scene = Scene.from_dict(json.loads(a["scene"]))
         names = json.loads(a["component_names"])
         n = int(a["n_samples"])
+        if any(f[k].shape[0] < n for k in SERIES):
+            raise ValueError(f"{path} is damaged: it claims {n} samples but stores fewer")
         series = {k: f[k][:n] for k in SERIES}
         regime = f["regime"].asstr()[:n]
         fc = {k: f["force_components"][k][:n] for k in names}

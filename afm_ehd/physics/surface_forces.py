@@ -173,8 +173,12 @@ class DoubleLayer:
         else:
             lam = _checks.positive("debye_length", self.debye_length, "m")
             object.__setattr__(self, "debye_length", lam)
-            n0 = eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * lam**2)
-            object.__setattr__(self, "concentration", n0 / (1000.0 * AVOGADRO))
+            c = (eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * 1000.0 * AVOGADRO)
+                 / lam / lam) if lam > 1e-150 else math.inf
+            if not (math.isfinite(c) and c > 0):
+                raise ValueError(f"debye_length = {lam!r} m implies a salt concentration of {c!r} mol/L; "
+                                 "give a Debye length between about 1e-10 and 1e-3 m")
+            object.__setattr__(self, "concentration", c)
 
     @property
     def number_density(self) -> float:

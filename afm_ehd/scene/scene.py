@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from .bodies import Fluid, Sphere
 from .motion import MOTIONS, motion_from_dict
+from .validity import ModelValidityWarning
 from .walls import WALLS, RigidWall, wall_from_dict
 
 __all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHOLD",
@@ -21,15 +22,6 @@ ONE_WAY_THRESHOLD = 1e-2
 LUBRICATION_LIMIT = 0.1
 #: Largest Womersley number ``rho omega D^2 / mu`` accepted without a warning.
 WOMERSLEY_LIMIT = 0.1
-
-
-class ModelValidityWarning(UserWarning):
-    """A legal scene that stretches an assumption of the model.
-
-    Raised (as a warning) when the gap is not small against the sphere radius
-    (lubrication), when the Womersley number is not small (inertia), and by
-    the solvers when deflections leave the small-strain range.
-    """
 
 
 @dataclass(frozen=True)
@@ -221,8 +213,8 @@ class Scene:
         if not self.surface_forces:
             effects.append("no surface forces")
         notes = []
-        if D / R > LUBRICATION_LIMIT:
-            notes.append("gap not small against radius: lubrication doubtful")
+        if m.max_gap / R > LUBRICATION_LIMIT:
+            notes.append("largest gap not small against radius: lubrication doubtful")
         if self.womersley_number > WOMERSLEY_LIMIT:
             notes.append("Womersley number not small: inertia neglected")
         title = (f"Scene: sphere R = {R:.4g} m in liquid mu = {mu:.4g} Pa s; "

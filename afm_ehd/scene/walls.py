@@ -17,12 +17,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+import warnings
+
 import numpy as np
 
 from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
 from ..numerics.grid import RadialGrid
 from ..physics import _checks
 from ..physics import elasticity as el
+from .validity import ModelValidityWarning
 
 __all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS"]
 
@@ -46,7 +49,13 @@ def _estimate_length_scale(pressure) -> float:
     if peak == 0.0:
         return 1e-6
     below = np.nonzero(p < 0.5 * p[0] if p[0] > 0 else p < 0.5 * peak)[0]
-    return float(r[below[0]]) if below.size else 1e-2
+    ell = float(r[below[0]]) if below.size else 1e-2
+    r_peak = float(r[np.argmax(p)])
+    if p[0] < 0.5 * peak or r_peak > 2.0 * ell:
+        warnings.warn(f"the pressure peaks off the axis (at r = {r_peak:.3g} m): the estimated length scale "
+                      f"{ell:.3g} m may not resolve it; pass length_scale (the finest radial scale) and "
+                      "breakpoints", ModelValidityWarning, stacklevel=4)
+    return ell
 
 
 class _Wall:
