@@ -23,7 +23,8 @@ def test_example_recording_matches_linear_response():
 
 def test_quickstart_notebook_runs(monkeypatch):
     matplotlib.use("Agg")
-    nb = json.load(open(os.path.join(ROOT, "notebooks", "quickstart.ipynb")))
+    with open(os.path.join(ROOT, "notebooks", "quickstart.ipynb")) as fh:
+        nb = json.load(fh)
     monkeypatch.chdir(os.path.join(ROOT, "notebooks"))
     env = {}
     for cell in nb["cells"]:

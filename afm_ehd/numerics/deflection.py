@@ -69,6 +69,9 @@ SERIES_TERMS = 6
 #: Sources farther than this many thicknesses from a target are dropped from the
 #: Hankel-space rows of the hybrid thin-layer operator (kernel ~ exp(-|r - s| / L)).
 LOCAL_RANGE_L = 60.0
+#: The half-space + remainder split is used only for k_band L above this: below it
+#: the half-space part exceeds the answer by ~1 / (k_band L) and would cancel.
+SPLIT_MIN_KL = 2.0
 #: A panel closer to the target than this many panel lengths is "near".
 NEAR_FACTOR = 1.0
 #: Gauss points per far panel, in excess of the panel order.
@@ -293,6 +296,11 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
     k_rem = REMAINDER_KL_MAX / L
     same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
+    r_span = grid.r_max + float(targets.max())
+    # the Hankel-space parts cost ~ (k_max * r_span)^2 J0 evaluations: the split
+    # (half-space + remainder up to 18/L) beats the thin-layer routes when L is
+    # only a little below the finest panel's scale
+    cost_split = (k_rem * r_span) ** 2
     coef = None
     if wall.youngs_modulus is not None and k_rem > grid.band_limit:
         coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
@@ -303,14 +311,17 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
             mat = _series_matrix(grid, coef)
             mat = mat if same else grid.interpolation_matrix(targets) @ mat
             return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
-        if np.any(valid):
+        r_inner = float(grid.edges[1:][~valid].max()) if np.any(valid) else grid.r_max
+        r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
+        cost_thin = (grid.band_limit * (min(r_cut, grid.r_max) + min(r_inner, float(targets.max())))) ** 2
+        if cost_split < cost_thin and L * grid.band_limit > SPLIT_MIN_KL:
+            coef = None  # fall through to the split below
+        elif np.any(valid):
             # fine inner panels: exact Hankel-space rows, with only the sources within
             # LOCAL_RANGE_L thicknesses (the thin-layer kernel decays like exp(-|r - s| / L));
             # coarse outer panels: the local series
-            r_inner = float(grid.edges[1:][~valid].max())
-            # cut the sources where the pressure has decayed too (20 length scales), so the
-            # band-limited Hankel rows do not ring off a truncation jump
-            r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
+            # (sources are cut where the pressure has decayed too, 20 length scales, so the
+            # band-limited Hankel rows do not ring off a truncation jump)
             last = int(np.searchsorted(grid.edges, r_cut, side="left"))
             last = min(max(last, int(np.searchsorted(grid.edges, r_inner)) + 1), grid.n_panels)
             sub = RadialGrid(grid.edges[:last + 1], order=grid.order, kind=grid.kind)
@@ -322,7 +333,8 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
             mat = mat if same else grid.interpolation_matrix(targets) @ mat
             return DeflectionOperator(grid, targets, mat, "hankel+local-series", nk, sub.band_limit,
                                       time.perf_counter() - t0)
-    if k_rem <= grid.band_limit:
+    if k_rem <= grid.band_limit or (cost_split < (grid.band_limit * r_span) ** 2
+                                    and L * grid.band_limit > SPLIT_MIN_KL):
         def k_times_remainder(k):
             return k * wall.compliance(k) - 2.0 / estar
         hs = _halfspace_matrix(grid, targets) / estar
