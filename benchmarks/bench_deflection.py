@@ -22,6 +22,9 @@ import warnings
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _table import print_table  # noqa: E402
+
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 from reference import reynolds_deflection, reynolds_pressure  # noqa: E402
 
@@ -72,16 +75,7 @@ def main():
             rows.append([label, res, op.method, str(grid.size), str(op.n_wavenumbers), f"{err:.1e}",
                          f"{build * 1e3:.0f}", f"{apply * 1e6:.0f}"])
             del w_nodes
-    if args.markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for r in rows:
-            print("| " + " | ".join(r) + " |")
-    else:
-        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
-        print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
-        for r in rows:
-            print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+    print_table(head, rows, args.markdown)
 
 
 if __name__ == "__main__":

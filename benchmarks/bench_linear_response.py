@@ -26,9 +26,13 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _table import print_table  # noqa: E402
 import scipy
 
 import afm_ehd as ae
@@ -122,16 +126,7 @@ def main():
                          f"{nodes[0]}-{nodes[-1]}" if len(nodes) > 1 else str(nodes[0]),
                          str(len(df.attrs["grid_nodes"])), f"{total:.3f}", f"{setup:.3f}",
                          f"{per_point * 1e3:.2f}", f"{e_s:.1e}", f"{e_l:.1e}", met])
-    if args.markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for r in rows:
-            print("| " + " | ".join(r) + " |")
-    else:
-        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
-        print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
-        for r in rows:
-            print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+    print_table(head, rows, args.markdown)
     print(f"targets: max error <= {TARGET_ERR:g}, <= {TARGET_POINT * 1e3:g} ms per point after set-up, "
           f"<= {TARGET_TOTAL:g} s per table including set-up")
     for label, _ in scenes():
