@@ -126,3 +126,9 @@ def test_read_result_on_foreign_files(tmp_path):
         ae.read_result(text)
     with pytest.raises(FileNotFoundError):
         ae.read_result(tmp_path / "missing.h5")
+
+
+def test_layer_deflection_far_from_the_load_fails_clearly_not_by_exhausting_memory():
+    p = lambda r: 1e4 / (1 + (r / 3e-6) ** 2) ** 2
+    with pytest.raises(ValueError, match="wavenumber points"):
+        ae.ElasticLayer(1e6, 0.45, 1e-6).deflection(p, [1e3])

@@ -235,8 +235,17 @@ def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1024) -> np.ndar
     return phi
 
 
+#: Largest wavenumber rule the Hankel-space parts may build (about 1 GB of work arrays).
+MAX_WAVENUMBERS = 200_000
+
+
 def _hankel_matrix(grid: RadialGrid, targets: np.ndarray, k_times_c, k_max: float):
     r_sum = grid.r_max + float(targets.max())
+    n_k = K_PANEL_POINTS * math.ceil(k_max * r_sum / (K_PANEL_PERIODS * 2.0 * np.pi))
+    if n_k > MAX_WAVENUMBERS:
+        raise ValueError(f"this layer operator would need {n_k} wavenumber points (k_max = {k_max:.3g} 1/m over "
+                         f"r_max + max(r) = {r_sum:.3g} m); ask for deflections closer to the load or use a "
+                         "coarser grid")
     k, wk = _k_rule(k_max, r_sum)
     phi = _basis_hankel(grid, k)
     weights = wk * k_times_c(k)
