@@ -25,8 +25,8 @@ Only what the scene calls for is computed:
   deflection follows from it, without time integration; the run switches to
   two-way coupling, from the current (consistent) state, as soon as either
   number exceeds ``rtol``, and back when both fall below ``rtol / 2``. The
-  run starts one-way if the scene's estimate (:meth:`Scene.describe`) is
-  below ``rtol``;
+  run starts one-way if the estimate of :meth:`Scene.describe`, evaluated
+  on the run's own grid, is below ``rtol``;
 * no surface forces: none are evaluated.
 
 A run that leaves the model ends with :class:`GapClosedError` (the gap closes)
@@ -122,7 +122,22 @@ class _Problem:
     # -- quasi-static solves (rigid and one-way) --------------------------------------
     def rigid_pressure(self, t, h):
         """Reynolds pressure for a gap that moves only with Z (dw/dt = 0)."""
-        zdot = float(self.motion.apex_velocity(t))
+        return self.quasi_static_pressure(float(self.motion.apex_velocity(t)), h)
+
+    def coupling_estimate(self) -> float:
+        """The coupling numbers of :meth:`Scene.describe`, on this problem's own grid and operator.
+
+        One-way axis deflection under the rigid pressures at the minimum gap and
+        peak speed (each component separately), over the minimum gap and over h0.
+        """
+        m = self.motion
+        h = m.min_gap + self.r**2 / (2.0 * self.R)
+        w = [abs(float((self.K @ self.quasi_static_pressure(-m.max_speed, h))[0]))]
+        w += [abs(float((self.K @ f.pressure(h))[0])) for f in self.forces]
+        return max(w) / min(m.min_gap, m.half_range)
+
+    def quasi_static_pressure(self, zdot, h):
+        """Reynolds pressure [Pa] for apex velocity ``zdot`` [m/s] and a wall at rest."""
         A = self.disc.reynolds.stiffness(h)
         p_b = self.outer_pressure(zdot, h[-1])
         rhs = -zdot * self.m1[:-1] - A[:-1, -1] * p_b
@@ -399,10 +414,8 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
     # is used only where that number is below the tolerance asked for
     one_way_limit = rtol
     regime = "two-way" if coupling == "two-way" else "one-way"
-    if coupling == "auto":
-        groups = scene.describe().groups
-        if max(groups["w/D_min"][0], groups["w/h0"][0]) >= one_way_limit:
-            regime = "two-way"
+    if coupling == "auto" and pb.coupling_estimate() >= one_way_limit:
+        regime = "two-way"
     stepper = _BDF2(pb, rtol, counts, max_steps)
     stepper.reset(0.0, p_free, w)
     record(0, 0.0, pb.full_pressure(0.0, p_free, h), w, h, regime)
@@ -664,9 +677,8 @@ class _BDF2:
         t_scale = pb.motion.time_scale
         while self.hist[-1][0] < t_target * (1.0 - 1e-14):
             t_now = self.hist[-1][0]
-            if self._first:
-                self.dt = max(self.dt or 0.0, 0.0) or 1e-3 * self.rtol * t_scale
-                self.dt = min(self.dt, 1e-3 * self.rtol * t_scale)
+            if self._first:  # (re)start with a tiny step: its error is not estimated
+                self.dt = min(self.dt or math.inf, 1e-3 * self.rtol * t_scale)
                 self._first = False
             dt = min(self.dt, t_target - t_now)
             land = dt >= t_target - t_now
