@@ -27,16 +27,46 @@ from ..physics import _checks
 from ..physics import elasticity as el
 from .validity import ModelValidityWarning
 
-__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS"]
+__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS",
+           "grid_options"]
 
-#: Grid presets for :meth:`deflection` with a callable pressure: nodes per
-#: panel, core panel width and outer growth ratio (lengths in units of the
-#: pressure's length scale). Measured errors are listed in the README.
+#: Radial grid presets (for the solvers and for :meth:`deflection` with a
+#: callable pressure): nodes per panel, core panel width and outer growth ratio
+#: (lengths in units of the pressure's length scale). ``"reference"`` is an
+#: over-resolved grid for convergence checks. Measured errors are in
+#: docs/convergence.md.
 RESOLUTIONS = {
     "fast": dict(order=8, core_panel=0.5, growth=1.6),
     "default": dict(order=10, core_panel=0.5, growth=1.5),
     "accurate": dict(order=12, core_panel=0.35, growth=1.4),
+    "reference": dict(order=14, core_panel=0.25, growth=1.3),
 }
+
+
+def grid_options(resolution) -> dict:
+    """Grid options for ``resolution``: a name in :data:`RESOLUTIONS` or a mapping
+    with keys ``order`` (int, 2-40), ``core_panel`` (> 0, <= 4) and ``growth`` (> 1, <= 4)."""
+    if isinstance(resolution, str):
+        if resolution not in RESOLUTIONS:
+            raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)} or a mapping of grid options, "
+                             f"got {resolution!r}")
+        return dict(RESOLUTIONS[resolution])
+    if not hasattr(resolution, "keys"):
+        raise TypeError(f"resolution must be a preset name or a mapping, got {type(resolution).__name__}")
+    extra = set(resolution) - {"order", "core_panel", "growth"}
+    if extra or len(resolution) != 3:
+        raise ValueError(f"resolution mapping needs exactly the keys 'order', 'core_panel', 'growth', "
+                         f"got {sorted(resolution)}")
+    order = _checks.positive_int("resolution['order']", resolution["order"])
+    if not 2 <= order <= 40:
+        raise ValueError(f"resolution['order'] must be in [2, 40], got {order!r}")
+    core_panel = _checks.positive("resolution['core_panel']", resolution["core_panel"])
+    if core_panel > 4.0:
+        raise ValueError(f"resolution['core_panel'] must be <= 4 length scales, got {core_panel!r}")
+    growth = _checks.real_number("resolution['growth']", resolution["growth"])
+    if not 1.0 < growth <= 4.0:
+        raise ValueError(f"resolution['growth'] must be in (1, 4], got {growth!r}")
+    return dict(order=order, core_panel=core_panel, growth=growth)
 
 
 def _estimate_length_scale(pressure) -> float:
@@ -126,14 +156,13 @@ class _Wall:
             if np.ndim(breakpoints) == 0:
                 breakpoints = (breakpoints,)
             breakpoints = tuple(_checks.positive(f"breakpoints[{i}]", b, "m") for i, b in enumerate(breakpoints))
-            if resolution not in RESOLUTIONS:
-                raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
+            options = grid_options(resolution)
             ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
             r_max = max(self.default_r_max(ell), 2.0 * float(r_arr.max()), 2.0 * max(breakpoints, default=0.0))
             # continuous (Lobatto) panels unless the user marks discontinuities
             kind = "gauss" if len(tuple(breakpoints)) else "lobatto"
             grid = RadialGrid.stretched(ell, r_max, kind=kind, breakpoints=tuple(breakpoints),
-                                        **RESOLUTIONS[resolution])
+                                        **options)
             p_nodes = np.asarray(pressure(grid.nodes), dtype=float)
             if p_nodes.shape != grid.nodes.shape or not np.all(np.isfinite(p_nodes)):
                 raise ValueError("pressure(r) must return finite values of the same shape as r")

@@ -9,9 +9,10 @@ import numpy as np
 from ..numerics.deflection import DeflectionOperator
 from ..numerics.grid import RadialGrid
 from ..numerics.reynolds import ReynoldsDiscretisation
-from ..scene.walls import RESOLUTIONS
+from ..physics import _checks
+from ..scene.walls import grid_options
 
-__all__ = ["Discretisation", "discretise", "serial_blas", "reject_unbounded_laws"]
+__all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws"]
 
 
 def serial_blas():
@@ -45,20 +46,28 @@ class Discretisation:
         return apex_height + self.grid.nodes**2 / (2.0 * self.radius)
 
 
-def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution: str = "default",
-               spread: float = 1.0) -> Discretisation:
+def check_domain(domain) -> float:
+    """Validate the outer-radius factor of the solvers' grids."""
+    domain = _checks.positive("domain", domain)
+    if not 0.1 <= domain <= 100.0:
+        raise ValueError(f"domain must be in [0.1, 100] (multiple of the default outer radius), got {domain!r}")
+    return domain
+
+
+def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
+               domain: float = 1.0) -> Discretisation:
     """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
 
-    ``spread`` (>= 1) widens the outer radius for cases where elasticity
-    spreads the pressure beyond ``sqrt(2 R max_gap)``.
+    ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
+    mapping of grid options; ``domain`` multiplies the wall's default outer
+    radius (convergence studies vary it).
     """
-    if resolution not in RESOLUTIONS:
-        raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
+    options = grid_options(resolution)
     R = probe.radius
     c_min = math.sqrt(2.0 * R * min_gap)
-    c_max = math.sqrt(2.0 * R * max_gap) * spread
-    r_max = wall.default_r_max(c_max)
-    grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **RESOLUTIONS[resolution])
+    c_max = math.sqrt(2.0 * R * max_gap)
+    r_max = wall.default_r_max(c_max) * check_domain(domain)
+    grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
     op = wall.deflection_operator(grid)
     return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)
 
