@@ -273,19 +273,19 @@ def test_batching_does_not_change_values(wall):
     Different grid -> agreement to the discretisation error: a call's outer radius r_max grows
     with D_c at the call's *highest* frequency, so a lone 10 Hz point has a smaller r_max than
     the same point in a table that reaches 10 kHz; the truncated far field (~ (c / r_max)^3) then
-    shifts G* by ~1e-6 relative, which is allowed here (1e-5 of |G*|).
+    shifts G* by ~1e-6 relative at tolerance 1e-5, which is allowed here (1e-5 of |G*|).
     """
     gaps = np.array([8e-9, 30e-9, 120e-9])
     freqs = np.array([10.0, 1e3, 1e4])
-    table = linear_response(PROBE, FLUID, wall, gaps[::-1], freqs[::-1], (EDL,))
+    table = linear_response(PROBE, FLUID, wall, gaps[::-1], freqs[::-1], (EDL,), tolerance=1e-5)
     assert list(table.gap) == sorted(table.gap) and len(table) == 9
     assert len(table.attrs["grid_nodes"]) == 2
     cols = ["G_storage", "G_loss", "deflection_amplitude", "static_force", "static_deflection"]
-    alone = linear_response(PROBE, FLUID, wall, [8e-9], freqs, (EDL,))
+    alone = linear_response(PROBE, FLUID, wall, [8e-9], freqs, (EDL,), tolerance=1e-5)
     np.testing.assert_allclose(table[table.gap == 8e-9][cols].to_numpy(), alone[cols].to_numpy(), rtol=1e-10)
     for D in gaps[1:]:
         for f in freqs:
-            one = linear_response(PROBE, FLUID, wall, D, f, (EDL,))
+            one = linear_response(PROBE, FLUID, wall, D, f, (EDL,), tolerance=1e-5)
             t = table[(table.gap == D) & (table.frequency == f)]
             assert len(one) == 1 and len(t) == 1
             scale = math.hypot(t.G_storage.iloc[0], t.G_loss.iloc[0])

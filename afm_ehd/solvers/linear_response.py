@@ -34,6 +34,7 @@ from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarni
 from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
+from .accuracy import controls
 from .errors import SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -117,7 +118,8 @@ def _validated_axis(name, values, unit):
 
 
 def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
-                    resolution: str = "default", on_snap_in: str = "raise") -> pd.DataFrame:
+                    preset: str = "default", tolerance: float | None = None, resolution=None,
+                    domain: float | None = None, on_snap_in: str = "raise") -> pd.DataFrame:
     """Complex stiffness of a small-amplitude oscillation, one row per (gap, frequency).
 
     Parameters
@@ -130,8 +132,19 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         Oscillation frequencies f [Hz], > 0.
     surface_forces : sequence of surface-force laws
         DLVO laws; the wall is first deformed statically by them.
-    resolution : {"fast", "default", "accurate"}
-        Grid preset.
+    preset : {"fast", "default", "accurate"}
+        Named tolerance: 1e-2, 1e-3, 1e-5.
+    tolerance : float, optional
+        Relative error asked for on G', G'' (over |G*|), in [1e-7, 0.1];
+        overrides ``preset``. Grid and domain follow from it (see
+        :func:`afm_ehd.solvers.accuracy.controls`); measured errors and
+        costs are in docs/convergence.md.
+    resolution : str or mapping, optional
+        Expert override: grid preset (``"fast"``, ``"default"``,
+        ``"accurate"``, ``"reference"``) or grid options ``order``,
+        ``core_panel``, ``growth`` (see :func:`afm_ehd.scene.walls.grid_options`).
+    domain : float, optional
+        Expert override: outer grid radius as a multiple of the default (0.1-100).
     on_snap_in : {"raise", "drop"}
         What to do at gaps with no stable static equilibrium: raise
         :class:`SnapInError` (carrying the rows computed so far as
@@ -151,11 +164,12 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         Convention: ``F = -(G' + i G'') dZ e^{i omega t}``.
     """
     with serial_blas():
-        return _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, resolution=resolution,
+        return _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces,
+                                controls=controls(preset, tolerance, resolution=resolution, domain=domain),
                                 on_snap_in=on_snap_in)
 
 
-def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, resolution, on_snap_in):
+def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, controls, on_snap_in):
     if not isinstance(probe, Sphere):
         raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
     if not isinstance(fluid, Fluid):
@@ -184,7 +198,8 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, r
             start = i
     for group in groups:
         ts = time.perf_counter()
-        disc = discretise(probe, fluid, wall, float(group.min()), max(float(group.max()), d_c), resolution)
+        disc = discretise(probe, fluid, wall, float(group.min()), max(float(group.max()), d_c),
+                          controls.resolution, controls.domain)
         info["setup_seconds"] += time.perf_counter() - ts
         info["grid_nodes"].append(int(disc.grid.size))
         info["deflection_method"].append(disc.deflection.method)

@@ -47,32 +47,29 @@ from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
+from .accuracy import PRESETS, controls
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["simulate", "PRESETS"]
 
-#: Named accuracy presets: time tolerance and grid resolution.
-PRESETS = {
-    "fast": dict(rtol=1e-2, resolution="fast"),
-    "default": dict(rtol=1e-3, resolution="default"),
-    "accurate": dict(rtol=1e-5, resolution="accurate"),
-}
-
 #: Deflection over the smaller of thickness and contact radius above which the
 #: small-strain assumption is reported as doubtful.
 STRAIN_WARNING = 0.1
 _MAX_NEWTON = 8
-#: Local (per-step) error budget as a fraction of rtol: local errors add up over
-#: thousands of steps in long runs, and the presets promise the global error.
+#: Local error budget (per unit time scale) as a fraction of rtol.
 LOCAL_ERROR_FRACTION = 0.5
 _MIN_STEP_FRACTION = 1e-10
+#: Step (over the time scale) below which the error budget stops shrinking with the step.
+_MIN_BUDGET_STEP = 1e-3
+#: Smallest Newton stopping increment (relative to the pressure and gap scales).
+NEWTON_FLOOR = 1e-10
 
 
 class _Problem:
     """Discretised scene: everything that does not change during the run."""
 
-    def __init__(self, scene: Scene, resolution: str):
+    def __init__(self, scene: Scene, resolution, domain: float = 1.0):
         m = scene.motion
         self.scene = scene
         self.motion = m
@@ -80,7 +77,8 @@ class _Problem:
         self.mu = scene.fluid.viscosity
         self.forces = tuple(scene.surface_forces)
         self.rigid = isinstance(scene.wall, RigidWall)
-        self.disc = discretise(scene.probe, scene.fluid, scene.wall, m.min_gap, m.max_gap, resolution)
+        self.disc = discretise(scene.probe, scene.fluid, scene.wall, m.min_gap, m.max_gap, resolution,
+                                domain)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
@@ -228,7 +226,8 @@ def _output_times(motion, samples):
     return np.linspace(0.0, motion.duration, max(n, 2) + 1)
 
 
-def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None, resolution: str | None = None,
+def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None = None,
+             rtol: float | None = None, resolution=None, domain: float | None = None,
              samples: int = 200, profile_times=(), coupling: str = "auto", progress: bool = False,
              output=None, overwrite: bool = False, max_steps: int = 200_000):
     """Solve the scene's motion in time.
@@ -238,13 +237,21 @@ def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None
     scene : Scene
         What to simulate.
     preset : {"fast", "default", "accurate"}
-        Named accuracy (time tolerance 1e-2, 1e-3, 1e-5 and the matching
-        grid resolution). ``rtol`` and ``resolution`` override its parts.
+        Named tolerance: 1e-2, 1e-3, 1e-5.
+    tolerance : float, optional
+        Relative error asked for on force and axis deflection (largest error
+        over the run, over the largest value), in [1e-7, 0.1]; overrides
+        ``preset``. The time step, grid and domain are chosen from it (see
+        :func:`afm_ehd.solvers.accuracy.controls`); the measured errors and
+        costs are in docs/convergence.md.
     rtol : float, optional
-        Relative tolerance of the local time-stepping error on force and
-        deflection (deflection measured against the minimum gap).
-    resolution : {"fast", "default", "accurate"}, optional
-        Radial grid preset.
+        Expert override: time-step tolerance (local error per unit time
+        scale, relative to the largest force and deflection so far).
+    resolution : str or mapping, optional
+        Expert override: radial grid preset (``"fast"``, ``"default"``,
+        ``"accurate"``, ``"reference"``) or grid options.
+    domain : float, optional
+        Expert override: outer grid radius as a multiple of the default.
     samples : int
         Output samples per cycle (oscillation) or per run (approach,
         recession); the integrator lands on every output time.
@@ -289,17 +296,9 @@ def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None
     """
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
-    if preset not in PRESETS:
-        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
     if coupling not in ("auto", "two-way", "one-way"):
         raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {coupling!r}")
-    cfg = dict(PRESETS[preset])
-    if rtol is not None:
-        cfg["rtol"] = _checks.positive("rtol", rtol)
-        if cfg["rtol"] >= 1.0:
-            raise ValueError(f"rtol must be < 1, got {rtol!r}")
-    if resolution is not None:
-        cfg["resolution"] = resolution
+    cfg = controls(preset, tolerance, rtol=rtol, resolution=resolution, domain=domain)
     samples = _checks.positive_int("samples", samples)
     if samples < 8:
         raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
@@ -319,17 +318,17 @@ def simulate(scene: Scene, *, preset: str = "default", rtol: float | None = None
         return _run(scene, cfg, samples, ptimes, coupling, progress, (output, overwrite), max_steps)
 
 
-def _stats(cls_counts, t0, regime, rtol, message):
+def _stats(cls_counts, t0, regime, tolerance, message):
     from ..results import SolverStats
 
     return SolverStats(steps=cls_counts["steps"], rejected_steps=cls_counts["rejected"],
                        newton_iterations=cls_counts["newton"], jacobian_evaluations=cls_counts["jac"],
-                       wall_time=_time.perf_counter() - t0, regime=regime, tolerance=rtol, message=message)
+                       wall_time=_time.perf_counter() - t0, regime=regime, tolerance=tolerance, message=message)
 
 
 def _run(scene, cfg, samples, ptimes, coupling, progress, output, max_steps):
     t0 = _time.perf_counter()
-    pb = _Problem(scene, cfg["resolution"])
+    pb = _Problem(scene, cfg.resolution, cfg.domain)
     writer = None
     if output[0] is not None:
         from ..io.hdf5 import ResultWriter
@@ -344,7 +343,7 @@ def _run(scene, cfg, samples, ptimes, coupling, progress, output, max_steps):
 
 
 def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_steps, t0):
-    rtol = cfg["rtol"]
+    rtol = cfg.rtol
     m = scene.motion
     t_out = _output_times(m, samples)
     prof_idx = {int(np.argmin(np.abs(t_out - t))) for t in ptimes}
@@ -360,7 +359,7 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
 
     def partial_result(msg):
         rec.flush()
-        return rec.result(_stats(counts, t0, _overall(regimes_used), rtol, msg))
+        return rec.result(_stats(counts, t0, _overall(regimes_used), cfg.tolerance, msg))
 
     def record(i, t, p_hd, w, h, regime):
         nonlocal worst_strain
@@ -408,11 +407,11 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
                 raise ConvergenceError(f"step limit max_steps = {max_steps} reached at t = {t:.6g} s", time=float(t),
                                        gap=float(h.min()), partial=partial_result("step limit"))
             record(i, t, p, np.zeros(pb.N), h, "rigid")
-        return _finish(rec, counts, t0, "rigid", rtol, bar, writer, worst_strain, pb)
+        return _finish(rec, counts, t0, "rigid", cfg.tolerance, bar, writer, worst_strain, pb)
 
     # one-way coupling neglects terms of relative size ~ the coupling number, so it
     # is used only where that number is below the tolerance asked for
-    one_way_limit = rtol
+    one_way_limit = cfg.one_way_limit
     regime = "two-way" if coupling == "two-way" else "one-way"
     if coupling == "auto" and pb.coupling_estimate() >= one_way_limit:
         regime = "two-way"
@@ -462,7 +461,7 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
                 and recent[0][0] <= t_target - 0.9 * window
                 and max(x for _, x in recent) < 0.5 * one_way_limit):
             regime = "one-way"
-    return _finish(rec, counts, t0, _overall(regimes_used), rtol, bar, writer, worst_strain, pb)
+    return _finish(rec, counts, t0, _overall(regimes_used), cfg.tolerance, bar, writer, worst_strain, pb)
 
 
 def _overall(regimes) -> str:
@@ -473,7 +472,7 @@ def _overall(regimes) -> str:
     return "rigid"
 
 
-def _finish(rec, counts, t0, regime, rtol, bar, writer, worst_strain, pb):
+def _finish(rec, counts, t0, regime, tolerance, bar, writer, worst_strain, pb):
     if bar is not None:
         bar.close()
     if worst_strain > STRAIN_WARNING:
@@ -481,7 +480,7 @@ def _finish(rec, counts, t0, regime, rtol, bar, writer, worst_strain, pb):
         what = "the contact radius" if L is None else f"the layer thickness ({L:.3g} m) and the contact radius"
         warnings.warn(f"peak deflection is {worst_strain:.3g} of {'the smaller of ' if L else ''}{what}: "
                       "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=3)
-    stats = _stats(counts, t0, regime, rtol, "completed")
+    stats = _stats(counts, t0, regime, tolerance, "completed")
     if writer is not None:
         rec.flush()
         writer.close(stats)
@@ -590,6 +589,18 @@ class _BDF2:
     def step(self, dt):
         """Try one step of size dt; returns (accepted, error_norm, p, w)."""
         pb = self.pb
+        # error per unit step (per time scale): local errors add up over the steps
+        # within the system's memory, so a per-step bound would let the global
+        # error grow with the number of steps (measured 4-50 x rtol); floored, since
+        # the start's tiny steps carry little error
+        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / pb.motion.time_scale, _MIN_BUDGET_STEP))
+        # Newton stops well below the smallest step's error budget (in units of the
+        # pressure and gap scales): a state converged only to a large step's budget
+        # would show its Newton error in the next, smaller step's estimate, which then
+        # cannot fall with the step; but not below what round-off in an
+        # ill-conditioned (thin-layer) system lets it reach
+        newton_tol = max(0.05 * self.rtol * LOCAL_ERROR_FRACTION * _MIN_BUDGET_STEP
+                         * min(1.0, max(1e-3, self.w_seen / pb.h_min_scale)), NEWTON_FLOOR)
         t_old, p_old, w_old = self.hist[-1]
         t_new = t_old + dt
         a0, a_rest, order = self._coefficients(dt)
@@ -632,7 +643,7 @@ class _BDF2:
                 # the predictor's error, so at least two iterations are taken unless it is tiny)
                 if it == 0:
                     inc_prev = inc
-                    if inc < 1e-3 * self.rtol:
+                    if inc < 0.5 * newton_tol:
                         converged = True
                         break
                     continue
@@ -640,7 +651,7 @@ class _BDF2:
                 inc_prev = inc
                 if rate >= 0.9:
                     break
-                if inc * rate / (1.0 - rate) < 2e-3 * self.rtol:
+                if inc * rate / (1.0 - rate) < newton_tol:
                     converged = True
                     break
             if converged:
@@ -667,9 +678,11 @@ class _BDF2:
         # wall's force several-fold and would loosen the control by as much
         self.w_seen = max(self.w_seen, float(np.abs(w).max()))
         self.f_seen = max(self.f_seen, abs(F_new))
-        tol = self.rtol * LOCAL_ERROR_FRACTION
-        err = max(float(err_w.max()) / (tol * max(1e-3 * w_sc, self.w_seen)),
-                  err_F / (tol * max(1e-3 * pb.f_scale, self.f_seen)))
+        # absolute floors 10x the Newton floor: a budget below what Newton resolves
+        # would reject every step (seen at the start of runs with rtol <= 1e-7)
+        atol = 10.0 * NEWTON_FLOOR
+        err = max(float(err_w.max()) / max(tol * max(1e-3 * w_sc, self.w_seen), atol * w_sc),
+                  err_F / max(tol * max(1e-3 * pb.f_scale, self.f_seen), atol * pb.f_scale))
         return err <= 1.0, err, p, w
 
     def advance_to(self, t_target):
@@ -678,7 +691,8 @@ class _BDF2:
         while self.hist[-1][0] < t_target * (1.0 - 1e-14):
             t_now = self.hist[-1][0]
             if self._first:  # (re)start with a tiny step: its error is not estimated
-                self.dt = min(self.dt or math.inf, 1e-3 * self.rtol * t_scale)
+                # (error per unit step makes steps scale like sqrt(rtol))
+                self.dt = min(self.dt or math.inf, 1e-3 * math.sqrt(self.rtol) * t_scale)
                 self._first = False
             dt = min(self.dt, t_target - t_now)
             land = dt >= t_target - t_now
@@ -690,12 +704,12 @@ class _BDF2:
                 if self.counts["steps"] > self.max_steps:
                     raise ConvergenceError(f"step limit max_steps = {self.max_steps} reached at t = {t_now + dt:.6g} s",
                                            time=t_now + dt, gap=float(pb.gap(t_now + dt, w).min()))
-                factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-1.0 / 3.0)))
+                factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-0.5)))
                 if not land or factor < 1.0:
                     self.dt = dt * factor
             else:
                 self.counts["rejected"] += 1
-                factor = 0.25 if not np.isfinite(err) else max(0.1, 0.9 * err ** (-1.0 / 3.0))
+                factor = 0.25 if not np.isfinite(err) else max(0.1, 0.9 * err ** (-0.5))
                 self.dt = dt * factor
                 if self.dt < _MIN_STEP_FRACTION * t_scale:
                     w_last = self.hist[-1][2]

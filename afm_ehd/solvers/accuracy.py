@@ -1,0 +1,131 @@
+"""Accuracy presets and the numerical controls that deliver a requested tolerance.
+
+A *tolerance* is the relative error a user is promised on the returned force
+and axis deflection (the largest error over the run, over the largest value),
+and on G', G'' (over |G*|). Three numerical controls spend it:
+
+* the time-step tolerance ``rtol`` (time domain only): the integrator keeps
+  the local error per unit step below ``rtol`` on the time scale, so the
+  global error is proportional to ``rtol``;
+* the radial grid ``resolution`` (nodes per panel and panel sizes);
+* the ``domain`` factor on the grid's outer radius: the far field beyond it
+  is the rigid closed form, and the elastic correction it omits falls like
+  ``domain**-3``.
+
+:func:`controls` splits the tolerance between them with constants measured
+by the convergence study (``python benchmarks/convergence.py``; table and
+plot in docs/convergence.md): each share is chosen so that the measured error
+stays below the tolerance on every scene of the study.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..physics import _checks
+from ..scene.walls import grid_options
+
+__all__ = ["PRESETS", "Controls", "controls", "MIN_TOLERANCE"]
+
+#: Named tolerances.
+PRESETS = {"fast": 1e-2, "default": 1e-3, "accurate": 1e-5}
+
+#: Smallest tolerance accepted: below it round-off in the thin-layer operators
+#: and the Newton floor (1e-10) are no longer negligible.
+MIN_TOLERANCE = 1e-7
+
+#: Measured global time error over rtol, worst scene of the study (0.26), with
+#: a margin: rtol = tolerance * TIME_SHARE / TIME_ERROR_RATIO.
+TIME_ERROR_RATIO = 0.3
+TIME_SHARE = 0.5
+#: Domain-truncation error at domain = 1, worst scene of the study (2.5e-5),
+#: with a margin; error ~ DOMAIN_ERROR * domain**-3.
+DOMAIN_ERROR = 5e-5
+DOMAIN_SHARE = 0.25
+#: Coarsest grid preset whose measured error is below GRID_SHARE * tolerance
+#: on every scene, by tolerance.
+GRID_SHARE = 0.1
+GRID_ERROR = {"fast": 2e-7, "default": 2e-8, "accurate": 1e-9}
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Numerical controls of one solver run.
+
+    Attributes
+    ----------
+    tolerance : float
+        Relative error promised (nan when the controls were set by hand).
+    rtol : float
+        Time-step tolerance (local error per unit time scale).
+    resolution : str or dict
+        Radial grid preset or grid options (see :func:`afm_ehd.scene.walls.grid_options`).
+    domain : float
+        Outer grid radius as a multiple of the wall's default.
+    one_way_limit : float
+        Coupling number below which one-way coupling is used.
+    """
+
+    tolerance: float
+    rtol: float
+    resolution: object
+    domain: float
+    one_way_limit: float
+
+    def to_dict(self) -> dict:
+        return {"tolerance": self.tolerance, "rtol": self.rtol, "resolution": self.resolution,
+                "domain": self.domain, "one_way_limit": self.one_way_limit}
+
+
+def check_tolerance(tolerance) -> float:
+    tol = _checks.positive("tolerance", tolerance)
+    if not MIN_TOLERANCE <= tol <= 0.1:
+        raise ValueError(f"tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {tolerance!r}")
+    return tol
+
+
+def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=None, domain=None) -> Controls:
+    """Numerical controls for a preset or a tolerance; explicit controls override.
+
+    Parameters
+    ----------
+    preset : {"fast", "default", "accurate"}
+        Named tolerance (1e-2, 1e-3, 1e-5); ignored when ``tolerance`` is given.
+    tolerance : float, optional
+        Relative error asked for, in [1e-7, 0.1].
+    rtol, resolution, domain : optional
+        Expert overrides of the individual controls. With any of them the
+        promise no longer holds and ``Controls.tolerance`` is nan.
+
+    Returns
+    -------
+    Controls
+    """
+    if tolerance is None:
+        if preset not in PRESETS:
+            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+        tol = PRESETS[preset]
+    else:
+        tol = check_tolerance(tolerance)
+    time_rtol = tol * TIME_SHARE / TIME_ERROR_RATIO
+    grid = next((name for name in ("fast", "default", "accurate") if GRID_ERROR[name] <= GRID_SHARE * tol),
+                "accurate")
+    dom = min(8.0, max(0.5, (DOMAIN_ERROR / (DOMAIN_SHARE * tol)) ** (1.0 / 3.0)))
+    promised = tol
+    if rtol is not None:
+        time_rtol = _checks.positive("rtol", rtol)
+        if time_rtol >= 1.0:
+            raise ValueError(f"rtol must be < 1, got {rtol!r}")
+        promised = math.nan
+    if resolution is not None:
+        grid_options(resolution)
+        grid = resolution
+        promised = math.nan
+    if domain is not None:
+        from ._setup import check_domain
+
+        dom = check_domain(domain)
+        promised = math.nan
+    # one-way coupling drops terms of relative size equal to the coupling number
+    return Controls(tolerance=promised, rtol=time_rtol, resolution=grid, domain=dom,
+                    one_way_limit=min(time_rtol, 0.25 * tol))
