@@ -42,10 +42,12 @@ TIME_SHARE = 0.5
 #: with a margin; error ~ DOMAIN_ERROR * domain**-3.
 DOMAIN_ERROR = 5e-5
 DOMAIN_SHARE = 0.25
-#: Coarsest grid preset whose measured error is below GRID_SHARE * tolerance
-#: on every scene, by tolerance.
+#: The coarsest grid preset whose error bound is below GRID_SHARE * tolerance is
+#: used. The bounds are conservative: the study measures 1e-9 or less on every
+#: scene, but the deflection benchmark finds 1e-5 for nearly incompressible
+#: layers 0.01 sqrt(RD) thin on the default grid.
 GRID_SHARE = 0.1
-GRID_ERROR = {"fast": 2e-7, "default": 2e-8, "accurate": 1e-9}
+GRID_ERROR = {"fast": 1e-5, "default": 1e-6, "accurate": 1e-7}
 
 
 @dataclass(frozen=True)

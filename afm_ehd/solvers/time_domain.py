@@ -48,6 +48,7 @@ from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import PRESETS, controls
+from .linear_response import weak_coupling_distance
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -77,8 +78,13 @@ class _Problem:
         self.mu = scene.fluid.viscosity
         self.forces = tuple(scene.surface_forces)
         self.rigid = isinstance(scene.wall, RigidWall)
-        self.disc = discretise(scene.probe, scene.fluid, scene.wall, m.min_gap, m.max_gap, resolution,
-                                domain)
+        # a soft wall spreads the pressure out to where the local gap reaches the
+        # characteristic distance D_c of the motion's frequency (capped where
+        # lubrication ends): the grid must reach that far
+        freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
+        d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), 0.1 * self.R)
+        self.disc = discretise(scene.probe, scene.fluid, scene.wall, m.min_gap, max(m.max_gap, d_c), resolution,
+                               domain)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
