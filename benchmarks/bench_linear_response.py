@@ -10,9 +10,9 @@ Columns: total wall time of one linear_response call including set-up (best
 of --repeat runs), the set-up part (grid + deflection operator, from
 df.attrs["setup_seconds"]), time per (gap, frequency) point after set-up, and
 the max relative error of G' and G'' against an over-resolved reference
-(preset order=14, core_panel=0.25, growth=1.3, with the outer radius r_max
-scaled by --rmax-factor, default 3: the presets all share r_max, so only a
-wider reference sees the truncated far field, which dominates their error).
+(grid preset "reference", with the outer radius r_max
+scaled by --rmax-factor, default 3: the truncated far field dominates the
+presets' error, and only a wider reference sees it).
 G' is measured against max(|G'|, 1e-3 |G*|): where G' is a tiny in-phase part
 of a response dominated by G'' its own relative error says nothing about the
 force (and below G'/G'' ~ 1e-9 it only measures round-off).
@@ -36,13 +36,11 @@ from _table import print_table  # noqa: E402
 import scipy
 
 import afm_ehd as ae
-from afm_ehd.scene import walls as walls_mod
 from afm_ehd.solvers import linear_response
 
 R, MU, E, NU, L = 10e-6, 0.1, 1e6, 0.45, 1e-6
 GAPS = np.geomspace(5e-9, 50e-9, 50)
 FREQS = np.geomspace(10.0, 1e4, 5)
-OVER = dict(order=14, core_panel=0.25, growth=1.3)
 PRESETS = ("fast", "default", "accurate")
 TARGET_ERR, TARGET_POINT, TARGET_TOTAL = 1e-4, 5e-3, 2.0
 
@@ -63,18 +61,9 @@ def errors(df, ref):
 
 
 def reference(probe, fluid, wall, rmax_factor):
-    walls_mod.RESOLUTIONS["_bench_over"] = OVER
-    cls = type(wall)
-    orig = cls.default_r_max
-    try:
-        if rmax_factor != 1.0:
-            cls.default_r_max = lambda self, ell: rmax_factor * orig(self, ell)
-        t0 = time.perf_counter()
-        ref = linear_response(probe, fluid, wall, GAPS, FREQS, resolution="_bench_over")
-        return ref, time.perf_counter() - t0
-    finally:
-        cls.default_r_max = orig
-        walls_mod.RESOLUTIONS.pop("_bench_over", None)
+    t0 = time.perf_counter()
+    ref = linear_response(probe, fluid, wall, GAPS, FREQS, resolution="reference", domain=rmax_factor)
+    return ref, time.perf_counter() - t0
 
 
 def main():
@@ -107,7 +96,7 @@ def main():
             best = None
             for _ in range(max(1, args.repeat)):
                 t0 = time.perf_counter()
-                df = linear_response(probe, fluid, wall, GAPS, FREQS, resolution=preset)
+                df = linear_response(probe, fluid, wall, GAPS, FREQS, preset=preset)
                 total = time.perf_counter() - t0
                 if best is None or total < best[0]:
                     best = (total, df)

@@ -10,7 +10,8 @@ Run:  python benchmarks/bench_time_domain.py
 
 each at every preset. Prints wall time (including set-up), accepted and
 rejected steps, Newton iterations, peak Python heap (tracemalloc) and the
-peak-force / peak-deflection error against an rtol = 1e-7 run on the same grid.
+peak-force / peak-deflection error against an rtol = 1e-7 run on the default grid with
+the outer radius doubled (docs/convergence.md has the full convergence study).
 Targets (issue): default preset, representative < 2 s, high-frequency < 10 s.
 """
 from __future__ import annotations
@@ -23,7 +24,8 @@ import tracemalloc
 import numpy as np
 
 from afm_ehd.defaults import high_frequency_scene, representative_scene
-from afm_ehd.solvers.time_domain import PRESETS, simulate
+from afm_ehd.solvers.accuracy import PRESETS
+from afm_ehd.solvers.time_domain import simulate
 
 
 def main():
@@ -34,8 +36,8 @@ def main():
     print(head)
     for name, make in (("representative", lambda: representative_scene(cycles=1)),
                        ("high-frequency", lambda: high_frequency_scene(cycles=20))):
-        for preset, cfg in PRESETS.items():
-            ref = simulate(make(), rtol=1e-7, resolution=cfg["resolution"])
+        ref = simulate(make(), rtol=1e-7, resolution="default", domain=2.0)
+        for preset in PRESETS:
             tracemalloc.start()
             t0 = time.perf_counter()
             res = simulate(make(), preset=preset)

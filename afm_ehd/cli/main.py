@@ -13,26 +13,33 @@ import time
 
 from .. import __version__
 from ..defaults import representative_scene
-from ..solvers.time_domain import PRESETS, simulate
+from ..solvers.accuracy import MIN_TOLERANCE, PRESETS
+from ..solvers.time_domain import simulate
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="afm-ehd", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"afm_ehd {__version__}")
     parser.add_argument("--cycles", type=float, default=1.0, help="oscillation cycles to simulate (default 1)")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="default", help="accuracy preset")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default="default",
+                        help="accuracy preset: " + ", ".join(f"{k} = {v:g}" for k, v in PRESETS.items()))
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help=f"relative error asked for, {MIN_TOLERANCE:g}-0.1 (overrides --preset)")
     parser.add_argument("--png", default="afm_ehd_default.png", help="where to write the panels (default %(default)s)")
     parser.add_argument("--output", default=None, help="also write the result to this HDF5 file")
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
     args = parser.parse_args(argv)
     if not args.cycles > 0:
         parser.error(f"--cycles must be > 0, got {args.cycles!r}")
+    if args.tolerance is not None and not MIN_TOLERANCE <= args.tolerance <= 0.1:
+        parser.error(f"--tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {args.tolerance!r}")
 
     scene = representative_scene(cycles=args.cycles)
     print(scene.describe())
     print()
     t0 = time.perf_counter()
-    result = simulate(scene, preset=args.preset, progress=args.progress, output=args.output)
+    result = simulate(scene, preset=args.preset, tolerance=args.tolerance, progress=args.progress,
+                      output=args.output)
     elapsed = time.perf_counter() - t0
     print(result)
     print(f"total wall time including set-up: {elapsed:.2f} s")
