@@ -67,3 +67,21 @@ def test_hydrodynamic_approach_is_repulsive_and_finite(E, nu, speed):
         assert np.all(np.isfinite(a))
     assert np.all(res.force[1:] > 0)
     assert np.all(res.deflection[1:] > 0)  # pushed away from the sphere
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(E=log_uniform(1e5, 1e9), nu=st.sampled_from([0.0, 0.45, 0.5]), f=log_uniform(10.0, 1e4),
+       kind=st.sampled_from(["half-space", "layer"]))
+def test_small_oscillation_response_is_linear_in_amplitude(E, nu, f, kind):
+    """Doubling a small amplitude doubles the force oscillation (to O(h0/D) = 2e-3)."""
+    R, D = 10e-6, 10e-9
+    wall = ae.ElasticHalfSpace(E, nu) if kind == "half-space" else ae.ElasticLayer(E, nu, 1e-6)
+    swings = []
+    for a in (1e-3 * D, 2e-3 * D):
+        scene = ae.Scene(ae.Sphere(R), ae.Fluid(0.1), wall, ae.Oscillation(D, a, f, cycles=1))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ae.ModelValidityWarning)
+            res = ae.simulate(scene, tolerance=1e-3, samples=32)
+        swings.append(res.force - res.force[0])
+    assert np.all(np.isfinite(swings[1]))
+    assert np.abs(swings[1] - 2.0 * swings[0]).max() < 2e-2 * np.abs(swings[1]).max()

@@ -1,0 +1,195 @@
+"""Hard cases at the edges of the model, each with its outcome.
+
+Run:  python benchmarks/hard_cases.py [--all] [--markdown]
+
+Every case must end in one of two ways (issue 6):
+
+* ``converged``: a finite result whose change under a refined tolerance is
+  below the tolerance asked (simulate: tolerance 1e-2 against 1e-3, change of
+  force and axis deflection over their peak; linear_response: 1e-3 against
+  1e-5, change of G* over |G*|);
+* a documented exception (:class:`afm_ehd.OutsideModelError` subclasses)
+  whose message names the reason and the figure, carrying time, gap and the
+  partial result.
+
+``tests/test_hard_cases.py`` runs these definitions (the slow ones only with
+``-m slow``); this script prints the outcome table.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import afm_ehd as ae
+
+R, D, MU = 10e-6, 10e-9, 0.1
+SQRT_RD = math.sqrt(R * D)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One hard case: ``solver`` is "simulate" or "linear_response"."""
+
+    name: str
+    solver: str
+    make: object  # () -> dict of solver arguments
+    slow: bool = False
+    expect: tuple = ("converged",)  # outcomes accepted: "converged" and/or exception class names
+    note: str = ""
+
+
+@dataclass
+class Outcome:
+    case: str
+    status: str  # "converged" or the exception class name
+    change: float = math.nan  # self-convergence change (converged) or nan
+    tolerance: float = math.nan
+    detail: str = ""
+    wall: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def _layer(E=1e6, nu=0.45, ratio=None):
+    return ae.ElasticLayer(E, nu, ratio * SQRT_RD) if ratio is not None else ae.ElasticHalfSpace(E, nu)
+
+
+def _lr(wall, forces=(), gap=D, freq=1e3, radius=R, mu=MU):
+    return dict(probe=ae.Sphere(radius), fluid=ae.Fluid(mu), wall=wall, gaps=[gap], frequencies=[freq],
+                surface_forces=forces)
+
+
+def _sim(wall, motion, forces=(), radius=R, mu=MU):
+    return dict(scene=ae.Scene(ae.Sphere(radius), ae.Fluid(mu), wall, motion, forces))
+
+
+def cases() -> list[Case]:
+    out = []
+    # Poisson ratios on the thinnest layer, where the compliance formula cancels
+    for nu in (0.5, 0.4999, 0.0, -0.5):
+        out.append(Case(f"LR nu={nu:g}, L=1e-3 sqrt(RD)", "linear_response", lambda nu=nu: _lr(_layer(nu=nu, ratio=1e-3))))
+    for ratio in (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3):
+        out.append(Case(f"LR L={ratio:g} sqrt(RD), nu=0.45", "linear_response",
+                        lambda r=ratio: _lr(_layer(ratio=r))))
+    out.append(Case("LR half-space", "linear_response", lambda: _lr(_layer())))
+    for f in (1e-4, 1e5):
+        out.append(Case(f"LR f={f:g} Hz", "linear_response", lambda f=f: _lr(_layer(ratio=1.0), freq=f),
+                        slow=f > 1.0))
+    for E in (1e3, 1e12):
+        out.append(Case(f"LR E={E:g} Pa", "linear_response", lambda E=E: _lr(_layer(E=E, ratio=1.0)),
+                        slow=E < 1e6))
+    for lam in (1e-9, 10e-9, 100e-9):
+        out.append(Case(f"LR strong DLVO A=1e-19 J, 0.5 V, Debye {lam * 1e9:g} nm", "linear_response",
+                        lambda lam=lam: _lr(_layer(E=17.5e6, ratio=1.0),
+                                            (ae.VanDerWaals(1e-19), ae.DoubleLayer(0.5, debye_length=lam)), gap=20e-9),
+                        expect=("converged", "SnapInError")))
+    out.append(Case("LR paper strong DLVO (1e-20 J, 2500 mV, 1 mM)", "linear_response",
+                    lambda: _lr(ae.ElasticLayer(17.5e6, 0.45, 5e-6),
+                                (ae.VanDerWaals(1e-20), ae.DoubleLayer(2.5, concentration=1e-3)), gap=50e-9,
+                                freq=1.0, radius=1e-3, mu=1e-3)))
+    out.append(Case("LR vdW 1e-19 J on E=1 kPa: no static equilibrium", "linear_response",
+                    lambda: _lr(_layer(E=1e3, ratio=1.0), (ae.VanDerWaals(1e-19),), gap=5e-9),
+                    expect=("SnapInError",)))
+    # time domain
+    osc = ae.Oscillation
+    out.append(Case("sim nu=0.5, L=1e-3 sqrt(RD)", "simulate",
+                    lambda: _sim(_layer(E=1e5, nu=0.5, ratio=1e-3), osc(D, 0.5 * D, 300.0))))
+    out.append(Case("sim nu=-0.5 half-space", "simulate", lambda: _sim(_layer(nu=-0.5), osc(D, 0.5 * D, 300.0))))
+    out.append(Case("sim L=1e3 sqrt(RD)", "simulate", lambda: _sim(_layer(ratio=1e3), osc(D, 0.5 * D, 300.0))))
+    out.append(Case("sim E=1e12 Pa (rigid limit)", "simulate", lambda: _sim(_layer(E=1e12, ratio=1.0),
+                                                                             osc(D, 0.5 * D, 300.0))))
+    out.append(Case("sim E=1 kPa, h0=0.5 D, 300 Hz", "simulate", lambda: _sim(_layer(E=1e3), osc(D, 0.5 * D, 300.0)),
+                    expect=("converged", "GapClosedError")))
+    out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4))))
+    out.append(Case("sim f=1e5 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e5)),
+                    slow=True))
+    out.append(Case("sim paper strong DLVO (1e-20 J, 2500 mV)", "simulate",
+                    lambda: _sim(ae.ElasticLayer(17.5e6, 0.45, 5e-6), osc(50e-9, 45e-9, 1.0),
+                                 (ae.VanDerWaals(1e-20), ae.DoubleLayer(2.5, concentration=1e-3)), radius=1e-3,
+                                 mu=1e-3), slow=True))
+    out.append(Case("sim A=1e-19 J, 0.5 V, Debye 1 nm", "simulate",
+                    lambda: _sim(_layer(E=17.5e6, ratio=1.0), osc(20e-9, 10e-9, 100.0),
+                                 (ae.VanDerWaals(1e-19), ae.DoubleLayer(0.5, debye_length=1e-9))),
+                    expect=("converged", "SnapInError")))
+    out.append(Case("sim vdW snap-in on a soft wall (1e-19 J, E = 10 kPa)", "simulate",
+                    lambda: _sim(_layer(E=1e4, ratio=1.0), ae.Approach(40e-9, 2e-9, 1e-7),
+                                 (ae.VanDerWaals(1e-19),)),
+                    expect=("SnapInError", "GapClosedError")))
+    out.append(Case("sim paper 'adhesive' case: 10 Hz, h0 = 35 nm, no DLVO", "simulate",
+                    lambda: _sim(ae.ElasticLayer(1e6, 0.45, 1e-6), osc(50e-9, 35e-9, 10.0), mu=1e-3),
+                    expect=("converged", "GapClosedError", "SnapInError"),
+                    note="R = 10 um, D = 50 nm, L = 1 um, E = 1 MPa, mu = 1 mPa s (paper, fig. 8 caption)"))
+    return out
+
+
+def _finite_result(res) -> bool:
+    return all(np.all(np.isfinite(a)) for a in (res.force, res.deflection, res.gap, res.apex_height))
+
+
+def run(case: Case) -> Outcome:
+    """Run ``case``; never raises for the documented exceptions (they become the status)."""
+    t0 = time.perf_counter()
+    kw = case.make()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ae.ModelValidityWarning)
+            if case.solver == "simulate":
+                coarse = ae.simulate(tolerance=1e-2, samples=100, **kw)
+                fine = ae.simulate(tolerance=1e-3, samples=100, **kw)
+                if not (_finite_result(coarse) and _finite_result(fine)):
+                    return Outcome(case.name, "non-finite", wall=time.perf_counter() - t0)
+                change = max(np.abs(coarse.force - fine.force).max() / np.abs(fine.force).max(),
+                             np.abs(coarse.deflection - fine.deflection).max() / max(np.abs(fine.deflection).max(),
+                                                                                     1e-300))
+                extra = {"F_max": float(np.abs(fine.force).max()), "w_max": float(np.abs(fine.deflection).max()),
+                         "regime": fine.stats.regime, "steps": fine.stats.steps}
+                return Outcome(case.name, "converged", float(change), 1e-2, wall=time.perf_counter() - t0,
+                               extra=extra)
+            coarse = ae.linear_response(tolerance=1e-3, **kw)
+            fine = ae.linear_response(tolerance=1e-5, **kw)
+            g1 = coarse.G_storage.to_numpy() + 1j * coarse.G_loss.to_numpy()
+            g2 = fine.G_storage.to_numpy() + 1j * fine.G_loss.to_numpy()
+            if not (np.all(np.isfinite(g1)) and np.all(np.isfinite(g2))):
+                return Outcome(case.name, "non-finite", wall=time.perf_counter() - t0)
+            change = float(np.max(np.abs(g1 - g2) / np.abs(g2)))
+            return Outcome(case.name, "converged", change, 1e-3, wall=time.perf_counter() - t0,
+                           extra={"G": complex(g2[0])})
+    except ae.OutsideModelError as exc:
+        extra = {"time": getattr(exc, "time", None), "gap": getattr(exc, "gap", None),
+                 "partial": getattr(exc, "partial", None)}
+        return Outcome(case.name, type(exc).__name__, detail=str(exc), wall=time.perf_counter() - t0, extra=extra)
+
+
+def passed(case: Case, out: Outcome) -> bool:
+    if out.status not in case.expect:
+        return False
+    if out.status == "converged":
+        return out.change < out.tolerance
+    return True
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--all", action="store_true", help="include the slow cases")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args(argv)
+    rows = []
+    for case in cases():
+        if case.slow and not args.all:
+            continue
+        out = run(case)
+        if out.status == "converged":
+            what = f"converged: change {out.change:.1e} < {out.tolerance:g}"
+        else:
+            what = f"{out.status}: {out.detail}"
+        rows.append((case.name, what, f"{out.wall:.1f}", "ok" if passed(case, out) else "FAIL"))
+        print(" | ".join(rows[-1]) if args.markdown else f"{rows[-1][3]:4s} {case.name:55s} {what} ({out.wall:.1f} s)",
+              flush=True)
+
+
+if __name__ == "__main__":
+    main()
