@@ -29,6 +29,8 @@ import math
 import numpy as np
 from scipy import special
 
+from . import _checks
+
 __all__ = [
     "shear_modulus",
     "plane_strain_modulus",
@@ -45,18 +47,39 @@ _SHM_SWITCH = 2.0
 _SHM_TERMS = 16
 
 
+def _material(youngs_modulus, poisson_ratio) -> tuple[float, float]:
+    return (_checks.positive("youngs_modulus", youngs_modulus, "Pa"),
+            _checks.poisson_ratio("poisson_ratio", poisson_ratio))
+
+
+def _wavenumbers(k) -> np.ndarray:
+    if type(k) is float and math.isfinite(k):  # fast path: quadrature calls this per point
+        return np.asarray(k)
+    try:
+        k = np.asarray(k, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"k must be a real wavenumber or array of wavenumbers [1/m], got {type(k).__name__} "
+                        f"{k!r}") from None
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"k must be finite [1/m], found {float(k[~np.isfinite(k)].ravel()[0])!r}")
+    return k
+
+
 def shear_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
-    """``G = E / (2 (1 + nu))`` [Pa]."""
-    return youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+    """``G = E / (2 (1 + nu))`` [Pa]; E > 0 [Pa], nu in (-1, 0.5]."""
+    E, nu = _material(youngs_modulus, poisson_ratio)
+    return E / (2.0 * (1.0 + nu))
 
 
 def plane_strain_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
-    """``E* = E / (1 - nu^2)`` [Pa]."""
-    return youngs_modulus / (1.0 - poisson_ratio**2)
+    """``E* = E / (1 - nu^2)`` [Pa]; E > 0 [Pa], nu in (-1, 0.5]."""
+    E, nu = _material(youngs_modulus, poisson_ratio)
+    return E / (1.0 - nu**2)
 
 
 def p_wave_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
     """``lambda + 2 G = E (1 - nu) / ((1 + nu)(1 - 2 nu))`` [Pa]; infinite at nu = 1/2."""
+    youngs_modulus, poisson_ratio = _material(youngs_modulus, poisson_ratio)
     if poisson_ratio == 0.5:
         return math.inf
     return youngs_modulus * (1.0 - poisson_ratio) / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio))
@@ -100,26 +123,40 @@ def layer_compliance(k, youngs_modulus: float, poisson_ratio: float, thickness: 
     Parameters
     ----------
     k : array_like
-        Hankel wavenumber [1/m], >= 0. ``k = 0`` gives the Winkler value
-        ``L / (lambda + 2 G)`` (zero for nu = 1/2).
+        Hankel wavenumber [1/m], finite (``C`` is even in ``k``). ``k = 0``
+        gives the Winkler value ``L / (lambda + 2 G)`` (zero for nu = 1/2).
     youngs_modulus : float
-        Young's modulus E [Pa].
+        Young's modulus E [Pa], > 0.
     poisson_ratio : float
         Poisson ratio nu in (-1, 0.5].
     thickness : float
-        Layer thickness L [m].
+        Layer thickness L [m], > 0.
 
     Returns
     -------
     numpy.ndarray
         ``C(k)`` with the shape of ``k``; ``w~ = C p~``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a non-numeric or non-finite ``k`` or an invalid material
+        parameter (naming it).
     """
-    k = np.asarray(k, dtype=float)
-    s = np.abs(k) * thickness
+    k = _wavenumbers(k)
+    youngs_modulus, poisson_ratio = _material(youngs_modulus, poisson_ratio)
+    thickness = _checks.positive("thickness", thickness, "m")
+    with np.errstate(over="ignore"):
+        s = np.abs(k) * thickness
     flat = np.atleast_1d(s).ravel()
+    huge = flat > 1e300  # 2 k L would overflow: the layer is a half-space there (exactly so beyond k L ~ 400)
+    if np.any(huge):
+        flat = np.where(huge, 1.0, flat)
     num_over_s, den = _scaled_parts(flat, poisson_ratio)
-    G = shear_modulus(youngs_modulus, poisson_ratio)
+    G = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
     out = (1.0 - poisson_ratio) * thickness / G * num_over_s / den
+    if np.any(huge):
+        out[huge] = (1.0 - poisson_ratio) / (G * np.abs(np.atleast_1d(k).ravel()[huge]))
     return out.reshape(k.shape) if k.shape else out[0]
 
 
@@ -131,7 +168,9 @@ def layer_compliance_series(youngs_modulus: float, poisson_ratio: float, thickne
     compressible layers); the thin-layer operator uses the series far inside it,
     where ``k^2 <-> -laplacian`` turns it into a local differential operator.
     """
-    nu, L = poisson_ratio, thickness
+    youngs_modulus, nu = _material(youngs_modulus, poisson_ratio)
+    L = _checks.positive("thickness", thickness, "m")
+    terms = _checks.positive_int("terms", terms)
     a = np.empty(terms)
     b = np.empty(terms)
     a[0] = 4.0 * (1.0 - 2.0 * nu)
@@ -142,19 +181,26 @@ def layer_compliance_series(youngs_modulus: float, poisson_ratio: float, thickne
     q = np.empty(terms)
     for n in range(terms):
         q[n] = (a[n] - np.dot(b[1:n + 1], q[n - 1::-1][:n])) / b[0]
-    G = shear_modulus(youngs_modulus, nu)
+    G = youngs_modulus / (2.0 * (1.0 + nu))
     return (1.0 - nu) * L / G * q * L ** (2 * np.arange(terms))
 
 
 def layer_compliance_at_zero(youngs_modulus: float, poisson_ratio: float, thickness: float) -> float:
     """Winkler limit ``C(0) = L / (lambda + 2 G)`` [m^3/N]; 0 for nu = 1/2."""
+    youngs_modulus, poisson_ratio = _material(youngs_modulus, poisson_ratio)
+    thickness = _checks.positive("thickness", thickness, "m")
     return thickness * (1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio) / (youngs_modulus * (1.0 - poisson_ratio))
 
 
 def halfspace_compliance(k, youngs_modulus: float, poisson_ratio: float) -> np.ndarray:
-    """Half-space compliance ``2 (1 - nu^2) / (E k)`` [m^3/N]; infinite at k = 0."""
-    k = np.asarray(k, dtype=float)
-    estar = plane_strain_modulus(youngs_modulus, poisson_ratio)
+    """Half-space compliance ``2 (1 - nu^2) / (E k)`` [m^3/N]; infinite at k = 0.
+
+    ``k`` [1/m] must be finite (the compliance is even in ``k``), E > 0 [Pa]
+    and nu in (-1, 0.5]; TypeError or ValueError otherwise.
+    """
+    k = _wavenumbers(k)
+    youngs_modulus, poisson_ratio = _material(youngs_modulus, poisson_ratio)
+    estar = youngs_modulus / (1.0 - poisson_ratio**2)
     with np.errstate(divide="ignore"):
         return 2.0 / (estar * np.abs(k))
 

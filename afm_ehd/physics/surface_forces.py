@@ -38,11 +38,27 @@ __all__ = [
 
 
 def _gap(h) -> np.ndarray:
-    h = np.asarray(h, dtype=float)
-    if np.any(~(h > 0)):
-        bad = h[~(h > 0)].ravel()[0]
-        raise ValueError(f"gap h must be > 0 m everywhere (surfaces in contact are outside the model), got {bad!r}")
+    try:
+        if h is None or isinstance(h, (str, bytes)):
+            raise TypeError
+        h = np.asarray(h, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"gap h must be a real number or array of real numbers [m], got {type(h).__name__} "
+                        f"{h!r}") from None
+    ok = (h > 0) & (h < math.inf)
+    if not np.all(ok):
+        bad = h[~ok].ravel()[0]
+        raise ValueError(f"gap h must be finite and > 0 m everywhere (surfaces in contact are outside the model), "
+                         f"got {float(bad)!r}")
     return h
+
+
+def _radius(radius) -> float:
+    return _checks.positive("radius", radius, "m")
+
+
+#: ``eps_0 k_B / (2 e^2 * 1000 N_A)`` [F K / (m mol/L)... ]: lambda_D^2 = this * eps_r T / c.
+_DEBYE_COEFFICIENT = VACUUM_PERMITTIVITY * BOLTZMANN / (2.0 * ELEMENTARY_CHARGE**2 * 1000.0 * AVOGADRO)
 
 
 def debye_length(concentration, temperature=298.15, relative_permittivity=78.5) -> float:
@@ -64,8 +80,13 @@ def debye_length(concentration, temperature=298.15, relative_permittivity=78.5) 
     c = _checks.positive("concentration", concentration, "mol/L")
     T = _checks.positive("temperature", temperature, "K")
     eps = _checks.positive("relative_permittivity", relative_permittivity)
-    n0 = 1000.0 * AVOGADRO * c
-    return math.sqrt(eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * n0))
+    # each factor under its own square root: no intermediate over- or underflows
+    lam = math.sqrt(_DEBYE_COEFFICIENT) * math.sqrt(eps) * math.sqrt(T) / math.sqrt(c)
+    if not (0.0 < lam < math.inf):
+        raise ValueError(f"concentration = {c!r} mol/L, temperature = {T!r} K and relative_permittivity = {eps!r} "
+                         f"give a Debye length of {lam!r} m, outside double precision; use physical values "
+                         "(Debye lengths between about 1e-10 and 1e-3 m)")
+    return lam
 
 
 @dataclass(frozen=True)
@@ -97,9 +118,9 @@ class VanDerWaals:
         return self.hamaker / (2.0 * math.pi * h**4)
 
     def derjaguin_force(self, gap, radius):
-        """Force [N] on a rigid paraboloid: ``-A R / (6 gap^2)``."""
+        """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0): ``-A R / (6 gap^2)``."""
         gap = _gap(gap)
-        return -self.hamaker * radius / (6.0 * gap**2)
+        return -self.hamaker * _radius(radius) / (6.0 * gap**2)
 
     def to_dict(self) -> dict:
         return {"law": self.name, "hamaker": self.hamaker}
@@ -179,6 +200,11 @@ class DoubleLayer:
                 raise ValueError(f"debye_length = {lam!r} m implies a salt concentration of {c!r} mol/L; "
                                  "give a Debye length between about 1e-10 and 1e-3 m")
             object.__setattr__(self, "concentration", c)
+        p0 = self.contact_pressure
+        if not math.isfinite(p0) or not math.isfinite(p0 / self.debye_length):
+            raise ValueError(f"concentration = {self.concentration!r} mol/L (Debye length {self.debye_length!r} m) "
+                             f"and temperature = {T!r} K give a contact pressure of {p0!r} Pa, beyond double "
+                             "precision; use physical values (salt concentrations up to a few mol/L)")
 
     @property
     def number_density(self) -> float:
@@ -204,8 +230,8 @@ class DoubleLayer:
         return -self.contact_pressure / self.debye_length * np.exp(-h / self.debye_length)
 
     def derjaguin_force(self, gap, radius):
-        """Force [N] on a rigid paraboloid: ``2 pi R lambda_D p(gap)``."""
-        return 2.0 * math.pi * radius * self.debye_length * self.pressure(gap)
+        """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0): ``2 pi R lambda_D p(gap)``."""
+        return 2.0 * math.pi * _radius(radius) * self.debye_length * self.pressure(gap)
 
     def to_dict(self) -> dict:
         return {
@@ -253,6 +279,7 @@ class DoubleLayerSmallGap:
         return -self._coefficient / h**2
 
     def derjaguin_force(self, gap, radius):
+        """Always raises ValueError: the pressure ~ 1/h has no finite Derjaguin integral."""
         raise ValueError("the small-gap double-layer pressure ~ 1/h has no finite Derjaguin integral")
 
     def to_dict(self) -> dict:
@@ -274,6 +301,9 @@ def validate_surface_forces(forces, name: str = "surface_forces") -> tuple:
     """
     if forces is None:
         raise TypeError(f"{name} must be a sequence of surface-force laws (use () for none), got None")
+    if isinstance(forces, (str, bytes, dict)):
+        raise TypeError(f"{name} must be a sequence of surface-force laws (use () for none), got "
+                        f"{type(forces).__name__} {forces!r}")
     if isinstance(forces, tuple(SURFACE_FORCES.values())):
         forces = (forces,)
     try:
