@@ -57,12 +57,11 @@ def test_recession_on_a_soft_wall_starts(E):
 
 
 def test_non_finite_magnitudes_end_with_an_exception_not_nan():
+    # caught where the scene is built (its Reynolds coefficient h^3 / 12 mu underflows), naming the input,
+    # instead of as non-finite values inside simulate
     sc = osc_scene(ae.RigidWall())
-    sc = ae.Scene(sc.probe, ae.Fluid(1e300), sc.wall, sc.motion)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with pytest.raises(ae.ConvergenceError, match="non-finite"):
-            ae.simulate(sc)
+    with pytest.raises(ValueError, match="viscosity = 1e\\+300"):
+        ae.Scene(sc.probe, ae.Fluid(1e300), sc.wall, sc.motion)
 
 
 def test_step_limit_applies_to_rigid_runs_too():

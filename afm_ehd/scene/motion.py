@@ -24,6 +24,19 @@ from ..physics import _checks
 __all__ = ["Oscillation", "Approach", "Recession", "MOTIONS", "motion_from_dict"]
 
 
+def _times(t) -> np.ndarray:
+    """``t`` [s] as a float array; TypeError for non-numbers, ValueError for NaN or infinity."""
+    if type(t) is float and math.isfinite(t):  # fast path: the solvers call this every step
+        return np.asarray(t)
+    try:
+        arr = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {t!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"t must be finite [s], found {float(arr[~np.isfinite(arr)].ravel()[0])!r}")
+    return arr
+
+
 @dataclass(frozen=True)
 class Oscillation:
     """Sinusoidal oscillation of the sphere about a mean gap.
@@ -105,11 +118,11 @@ class Oscillation:
 
     def apex_height(self, t):
         """Z(t) [m]."""
-        return self.mean_gap + self.amplitude * np.cos(self.angular_frequency * np.asarray(t, dtype=float))
+        return self.mean_gap + self.amplitude * np.cos(self.angular_frequency * _times(t))
 
     def apex_velocity(self, t):
         """dZ/dt [m/s]."""
-        return -self.max_speed * np.sin(self.angular_frequency * np.asarray(t, dtype=float))
+        return -self.max_speed * np.sin(self.angular_frequency * _times(t))
 
     def to_dict(self) -> dict:
         return {"motion": self.name, "mean_gap": self.mean_gap, "amplitude": self.amplitude,
@@ -178,10 +191,10 @@ class _Ramp:
         return self.half_range / self.speed
 
     def apex_height(self, t):
-        return self.start_gap + self.direction * self.speed * np.asarray(t, dtype=float)
+        return self.start_gap + self.direction * self.speed * _times(t)
 
     def apex_velocity(self, t):
-        return np.full_like(np.asarray(t, dtype=float), self.direction * self.speed)
+        return np.full_like(_times(t), self.direction * self.speed)
 
     def to_dict(self) -> dict:
         return {"motion": self.name, "start_gap": self.start_gap, "end_gap": self.end_gap, "speed": self.speed}

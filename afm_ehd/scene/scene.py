@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 import math
+import sys
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
 
+from ..physics import _checks
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from .bodies import Fluid, Sphere
 from .motion import MOTIONS, motion_from_dict
@@ -13,7 +17,7 @@ from .validity import ModelValidityWarning
 from .walls import WALLS, RigidWall, wall_from_dict
 
 __all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHOLD",
-           "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT"]
+           "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT", "MAX_COUPLING", "check_magnitudes"]
 
 #: Coupling numbers below this mean the deflection may be computed from the
 #: rigid-wall pressure without feeding back (one-way coupling).
@@ -22,6 +26,90 @@ ONE_WAY_THRESHOLD = 1e-2
 LUBRICATION_LIMIT = 0.1
 #: Largest Womersley number ``rho omega D^2 / mu`` accepted without a warning.
 WOMERSLEY_LIMIT = 0.1
+#: Largest estimated coupling number (one-way axis deflection over the minimum
+#: gap) a solve can carry: the coupled system's condition number is at least
+#: this large, so beyond 1 / machine epsilon no digit of the solution survives.
+MAX_COUPLING = 1.0 / float(np.finfo(float).eps)
+
+_TINY, _HUGE = sys.float_info.min, sys.float_info.max
+
+
+def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: float, surface_forces=(), *,
+                     where: str = "scene", speed_label: str = "peak speed") -> None:
+    """Reject inputs whose derived scales leave double precision, naming the inputs.
+
+    Every parameter may be legal on its own (a radius of 1e308 m is a
+    positive finite number) while a scale the solvers form from several of
+    them over- or underflows -- the lubrication radius ``sqrt(2 R D)``, the
+    viscous pressure ``3 mu R V / D^2`` and force ``6 pi mu R^2 V / D``, the
+    Reynolds coefficient ``h^3 / 12 mu`` at the smallest and at the largest
+    gap of the grid, the surface pressures at the minimum gap -- or the wall
+    is so compliant that the estimated coupling number ``p C(1 / sqrt(2 R
+    D_min)) / D_min`` exceeds :data:`MAX_COUPLING`. Such inputs would end in
+    NaN, an overflow deep inside a solver or a message about an internal
+    variable; this check raises one ValueError that names the inputs instead.
+
+    Parameters
+    ----------
+    probe, fluid, wall
+        Validated scene components.
+    min_gap, max_gap : float
+        Smallest and largest apex height [m].
+    speed : float
+        Peak sphere speed [m/s] (for a small oscillation, ``omega * min_gap``:
+        the coupling number is then the deflection per unit amplitude).
+    surface_forces : sequence of surface-force laws
+    where : str
+        Prefix of the message (the function or object being checked).
+    speed_label : str
+        How ``speed`` is described in the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the offending scale, its value and the inputs it is formed from.
+    """
+    R, mu = probe.radius, fluid.viscosity
+    inputs = (f"radius = {R!r} m, viscosity = {mu!r} Pa s, min gap = {min_gap!r} m, max gap = {max_gap!r} m, "
+              f"{speed_label} = {speed!r} m/s")
+
+    def scale(what, value, unit):
+        if not _TINY <= abs(value) <= _HUGE:
+            raise ValueError(f"{where}: {what} = {value!r} {unit} is outside double precision (magnitudes from "
+                             f"{_TINY:.3g} to {_HUGE:.3g}); it is formed from {inputs}; use physical values")
+
+    root_2r = math.sqrt(2.0) * math.sqrt(R)
+    c_min = root_2r * math.sqrt(min_gap)
+    scale("the lubrication radius sqrt(2 R D_min)", c_min, "m")
+    # the solvers' grids reach 100 lubrication radii at the largest gap, up to 100 times further
+    scale("the grid's outer radius 1e4 sqrt(2 R D_max)", 1e4 * root_2r * math.sqrt(max_gap), "m")
+    p_visc = 3.0 * mu * R * (speed / min_gap) / min_gap
+    scale("the viscous pressure scale 3 mu R V / D_min^2", p_visc, "Pa")
+    scale("the viscous force scale 6 pi mu R^2 V / D_min", 6.0 * math.pi * mu * R * (R / min_gap) * speed, "N")
+    scale("the Reynolds coefficient D_min^3 / (12 mu)", min_gap * min_gap * (min_gap / (12.0 * mu)), "m^3/(Pa s)")
+    h_far = 1e8 * max_gap  # gap at the outer radius: D + r^2 / 2R
+    scale("the Reynolds coefficient at the grid's outer radius (1e8 D_max)^3 / (12 mu)",
+          h_far * h_far * (h_far / (12.0 * mu)), "m^3/(Pa s)")
+    p_total = p_visc
+    with np.errstate(all="ignore"):
+        for f in surface_forces:
+            p = float(f.pressure(min_gap))
+            dp = float(f.dpressure_dgap(min_gap))
+            if not (math.isfinite(p) and math.isfinite(dp)):
+                raise ValueError(f"{where}: {f!r} gives a pressure of {p!r} Pa (gap derivative {dp!r} Pa/m) at the "
+                                 f"minimum gap {min_gap!r} m, outside double precision; use physical values")
+            p_total += abs(p)
+        if getattr(wall, "is_rigid", True):
+            return
+        compliance = float(wall.compliance(1.0 / c_min))
+        coupling = p_total * compliance / min_gap
+    if not coupling <= MAX_COUPLING:
+        params = ", ".join(f"{k} = {v!r}" for k, v in wall.to_dict().items() if k != "wall")
+        raise ValueError(
+            f"{where}: the wall ({params}) is too compliant for these loads: the estimated one-way axis deflection "
+            f"is {coupling:.3g} times the minimum gap (from {inputs}), beyond {MAX_COUPLING:.3g} = 1 / machine "
+            "epsilon, where no digit of the coupled solution survives in double precision; use a stiffer wall, "
+            "a larger gap or a slower motion")
 
 
 @dataclass(frozen=True)
@@ -56,11 +144,11 @@ class SceneDescription:
 
     def __str__(self) -> str:
         lines = [self.title, "", "dimensionless groups:"]
-        w = max(len(k) for k in self.groups)
+        w = max((len(k) for k in self.groups), default=0)
         for k, (v, meaning) in self.groups.items():
             lines.append(f"  {k:<{w}}  {v:11.4g}   {meaning}")
         lines += ["", "scales:"]
-        w = max(len(k) for k in self.scales)
+        w = max((len(k) for k in self.scales), default=0)
         for k, (v, unit, meaning) in self.scales.items():
             lines.append(f"  {k:<{w}}  {v:11.4g} {unit:<4} {meaning}")
         lines += ["", f"elastic coupling: {self.coupling}", "computed: " + "; ".join(self.effects)]
@@ -89,6 +177,15 @@ class Scene:
         e.g. ``(VanDerWaals(1e-20), DoubleLayer(0.1, concentration=1e-3))``;
         empty for hydrodynamics only.
 
+    Raises
+    ------
+    TypeError
+        A component of the wrong type (naming it).
+    ValueError
+        Two surface-force laws of one type, or magnitudes whose derived
+        scales leave double precision (see :func:`check_magnitudes`), naming
+        the inputs.
+
     Warns
     -----
     ModelValidityWarning
@@ -110,6 +207,13 @@ class Scene:
                 allowed = ", ".join(k.__name__ for k in kinds)
                 raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {value!r}")
         object.__setattr__(self, "surface_forces", validate_surface_forces(self.surface_forces))
+        m = self.motion
+        for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
+            if not _TINY <= value <= _HUGE:
+                raise ValueError(f"Scene: the motion's {what} = {value!r} s is outside double precision; "
+                                 f"it is formed from {m!r}")
+        check_magnitudes(self.probe, self.fluid, self.wall, m.min_gap, m.max_gap, m.max_speed, self.surface_forces,
+                         where="Scene")
         eps = self.motion.max_gap / self.probe.radius
         if eps > LUBRICATION_LIMIT:
             warnings.warn(f"max_gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "
@@ -234,8 +338,24 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Scene":
+        """Rebuild a scene from :meth:`to_dict` output (validity warnings are silenced).
+
+        Raises TypeError if ``data`` or one of its entries is not a mapping,
+        and ValueError for missing or unknown keys, naming them.
+        """
+        if not isinstance(data, Mapping):
+            raise TypeError(f"scene data must be a mapping (Scene.to_dict() output), got {type(data).__name__}")
+        keys = ("probe", "fluid", "wall", "motion", "surface_forces")
+        missing = [k for k in keys[:4] if k not in data]
+        extra = sorted(str(k) for k in set(data) - set(keys))
+        if missing or extra:
+            raise ValueError(f"scene data needs the keys {list(keys)} (surface_forces optional); "
+                             f"missing {missing}, unexpected {extra}")
+        laws = data.get("surface_forces", ())
+        if isinstance(laws, (str, bytes, Mapping)) or not hasattr(laws, "__iter__"):
+            raise TypeError(f"scene data 'surface_forces' must be a list of law mappings, got {type(laws).__name__}")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ModelValidityWarning)
-            return cls(Sphere(**data["probe"]), Fluid(**data["fluid"]), wall_from_dict(data["wall"]),
-                       motion_from_dict(data["motion"]),
-                       tuple(surface_force_from_dict(f) for f in data.get("surface_forces", ())))
+            return cls(_checks.from_mapping(Sphere, data["probe"], "probe"),
+                       _checks.from_mapping(Fluid, data["fluid"], "fluid"), wall_from_dict(data["wall"]),
+                       motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws))
