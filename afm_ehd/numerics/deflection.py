@@ -81,6 +81,10 @@ K_PANEL_POINTS = 16
 K_PANEL_PERIODS = 2.0
 
 
+def _square(x: float) -> float:
+    return x * x  # float ** 2 raises OverflowError; x * x gives inf
+
+
 @dataclass(frozen=True)
 class WallResponse:
     """What the operator builder needs to know about a wall (duck-typed by walls).
@@ -90,10 +94,18 @@ class WallResponse:
     compliance : callable
         ``k -> C(k)`` [m^3/N], vectorised.
     plane_strain_modulus : float or None
-        ``E*`` [Pa] of the half-space the wall tends to at short wavelength;
-        None for a rigid wall.
+        ``E*`` [Pa], > 0 (``inf`` allowed: rigid), of the half-space the wall
+        tends to at short wavelength; None for a rigid wall.
     thickness : float or None
-        Layer thickness [m]; None for a half-space (or rigid wall).
+        Layer thickness [m], > 0; None for a half-space (or rigid wall).
+    youngs_modulus, poisson_ratio : float or None
+        E [Pa] (> 0) and nu (in (-1, 0.5]) of a layer, for its local series
+        operator; None otherwise.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a non-callable compliance or an invalid value, naming it.
     """
 
     compliance: object
@@ -101,6 +113,24 @@ class WallResponse:
     thickness: float | None
     youngs_modulus: float | None = None
     poisson_ratio: float | None = None
+
+    def __post_init__(self):
+        from ..physics import _checks
+
+        if not callable(self.compliance):
+            raise TypeError(f"compliance must be a callable k -> C(k), got {type(self.compliance).__name__}")
+        estar = self.plane_strain_modulus
+        if estar is not None:
+            if isinstance(estar, (bool, np.bool_)) or not isinstance(estar, (int, float, np.integer, np.floating)):
+                raise TypeError(f"plane_strain_modulus must be a real number [Pa] or None, got {estar!r}")
+            if not estar > 0:  # also rejects nan; inf is a rigid limit
+                raise ValueError(f"plane_strain_modulus must be > 0 Pa (inf allowed) or None, got {estar!r}")
+        if self.thickness is not None:
+            object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+        if self.youngs_modulus is not None:
+            object.__setattr__(self, "youngs_modulus", _checks.positive("youngs_modulus", self.youngs_modulus, "Pa"))
+        if self.poisson_ratio is not None:
+            object.__setattr__(self, "poisson_ratio", _checks.poisson_ratio("poisson_ratio", self.poisson_ratio))
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,10 +165,20 @@ class DeflectionOperator:
 
     def __call__(self, pressure) -> np.ndarray:
         """Deflection [m] at the targets for nodal pressures [Pa] (last axis = nodes)."""
-        return np.asarray(pressure, dtype=float) @ self.matrix.T
+        try:
+            p = np.asarray(pressure, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"pressure must be an array of nodal pressures [Pa], got {type(pressure).__name__}") from None
+        if p.ndim == 0 or p.shape[-1] != self.grid.size:
+            raise ValueError(f"pressure must hold one value per grid node ({self.grid.size}) on its last axis, "
+                             f"got shape {p.shape}")
+        return p @ self.matrix.T
 
     def scaled(self, factor: float) -> "DeflectionOperator":
-        """The operator of a wall ``factor`` times more compliant (e.g. ``E_old / E_new``)."""
+        """The operator of a wall ``factor`` (> 0) times more compliant (e.g. ``E_old / E_new``)."""
+        from ..physics import _checks
+
+        factor = _checks.positive("factor", factor)
         return DeflectionOperator(self.grid, self.targets, self.matrix * factor, self.method,
                                   self.n_wavenumbers, self.k_max, 0.0)
 
@@ -292,9 +332,23 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
     DeflectionOperator
     """
     t0 = time.perf_counter()
-    targets = grid.nodes.copy() if targets is None else np.atleast_1d(np.asarray(targets, dtype=float)).copy()
+    if not isinstance(grid, RadialGrid):
+        raise TypeError(f"grid must be a RadialGrid, got {type(grid).__name__}")
+    if not isinstance(wall, WallResponse):
+        hint = " (pass wall.response)" if isinstance(getattr(wall, "response", None), WallResponse) else ""
+        raise TypeError(f"wall must be a WallResponse{hint}, got {type(wall).__name__}")
+    if targets is None:
+        targets = grid.nodes.copy()
+    else:
+        try:
+            targets = np.atleast_1d(np.asarray(targets, dtype=float)).ravel().copy()
+        except (TypeError, ValueError):
+            raise TypeError(f"targets must be an array of radii [m], got {type(targets).__name__} {targets!r}") from None
+        if targets.size == 0:
+            raise ValueError("targets must hold at least one radius [m] (or be None for the grid nodes)")
     if np.any(targets < 0) or not np.all(np.isfinite(targets)):
-        raise ValueError("target radii r must be finite and >= 0 m")
+        bad = targets[~((targets >= 0) & np.isfinite(targets))][0]
+        raise ValueError(f"target radii r must be finite and >= 0 m, found {float(bad)!r}")
     estar = wall.plane_strain_modulus
     if estar is None:
         mat = np.zeros((targets.size, grid.size))
@@ -309,7 +363,7 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
     # the Hankel-space parts cost ~ (k_max * r_span)^2 J0 evaluations: the split
     # (half-space + remainder up to 18/L) beats the thin-layer routes when L is
     # only a little below the finest panel's scale
-    cost_split = (k_rem * r_span) ** 2
+    cost_split = _square(k_rem * r_span)  # inf, not OverflowError, for absurdly thin layers
     coef = None
     if wall.youngs_modulus is not None and k_rem > grid.band_limit:
         coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
@@ -322,7 +376,7 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
             return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
         r_inner = float(grid.edges[1:][~valid].max()) if np.any(valid) else grid.r_max
         r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
-        cost_thin = (grid.band_limit * (min(r_cut, grid.r_max) + min(r_inner, float(targets.max())))) ** 2
+        cost_thin = _square(grid.band_limit * (min(r_cut, grid.r_max) + min(r_inner, float(targets.max()))))
         if cost_split < cost_thin and L * grid.band_limit > SPLIT_MIN_KL:
             coef = None  # fall through to the split below
         elif np.any(valid):
@@ -342,7 +396,7 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
             mat = mat if same else grid.interpolation_matrix(targets) @ mat
             return DeflectionOperator(grid, targets, mat, "hankel+local-series", nk, sub.band_limit,
                                       time.perf_counter() - t0)
-    if k_rem <= grid.band_limit or (cost_split < (grid.band_limit * r_span) ** 2
+    if k_rem <= grid.band_limit or (cost_split < _square(grid.band_limit * r_span)
                                     and L * grid.band_limit > SPLIT_MIN_KL):
         def k_times_remainder(k):
             return k * wall.compliance(k) - 2.0 / estar

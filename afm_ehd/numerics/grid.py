@@ -110,8 +110,10 @@ def stretched_edges(
         edges.append(r_next)
         r = r_next
     edges = np.array(edges)
-    for b in breakpoints:
-        b = float(b)
+    if np.ndim(breakpoints) == 0:
+        breakpoints = (breakpoints,)
+    for i, b in enumerate(breakpoints):
+        b = _checks.real_number(f"breakpoints[{i}]", b)
         if not (0.0 < b < r_max):
             raise ValueError(f"breakpoints must lie in (0, r_max={r_max!r}) m, got {b!r}")
         left = edges[edges < b * (1 - 1e-12)].max()
@@ -153,7 +155,13 @@ class RadialGrid:  # noqa: PLR0904
     barycentric: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
-        edges = np.asarray(self.edges, dtype=float)
+        from ..physics import _checks
+
+        try:
+            edges = np.asarray(self.edges, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"edges must be an array of radii [m], got {type(self.edges).__name__} "
+                            f"{self.edges!r}") from None
         if (edges.ndim != 1 or edges.size < 2 or edges[0] != 0.0 or not np.all(np.isfinite(edges))
                 or not np.all(np.diff(edges) > 0)):
             raise ValueError("edges must be a finite, strictly increasing 1-D array starting at 0 m")
@@ -164,8 +172,8 @@ class RadialGrid:  # noqa: PLR0904
         if isinstance(self.order, bool) or not isinstance(self.order, (int, np.integer)) or not 2 <= self.order <= 40:
             raise ValueError(f"order (nodes per panel) must be an integer in [2, 40], got {self.order!r}")
         n = int(self.order)
-        if self.length_scale is not None and not (np.isfinite(self.length_scale) and self.length_scale > 0):
-            raise ValueError(f"length_scale must be a positive finite length [m], got {self.length_scale!r}")
+        if self.length_scale is not None:
+            object.__setattr__(self, "length_scale", _checks.positive("length_scale", self.length_scale, "m"))
         if self.kind == "lobatto":
             xr, wr = quad.gauss_lobatto_reference(n)
         else:
@@ -222,16 +230,27 @@ class RadialGrid:  # noqa: PLR0904
 
     # -- operations ----------------------------------------------------------
     def basis_at(self, panel: int, r) -> np.ndarray:
-        """Values of panel ``panel``'s local Lagrange basis at radii ``r``: shape ``r.shape + (order,)``."""
+        """Values of panel ``panel``'s local Lagrange basis at radii ``r``: shape ``r.shape + (order,)``.
+
+        ``panel`` is an integer in ``[0, n_panels)``; ``r`` may lie outside
+        the panel (the polynomial is extrapolated).
+        """
+        if isinstance(panel, (bool, np.bool_)) or not isinstance(panel, (int, np.integer)) \
+                or not 0 <= panel < self.n_panels:
+            raise ValueError(f"panel must be an integer in [0, {self.n_panels}), got {panel!r}")
         a, b = self.edges[panel], self.edges[panel + 1]
         x = (2.0 * np.asarray(r, dtype=float) - (a + b)) / (b - a)
         return quad.lagrange_basis(self.reference_nodes, self.barycentric, x)
 
     def interpolation_matrix(self, r) -> np.ndarray:
         """Matrix ``M`` with ``f(r) = M @ f_nodes`` for radii ``0 <= r <= r_max``."""
-        r = np.atleast_1d(np.asarray(r, dtype=float))
+        try:
+            r = np.atleast_1d(np.asarray(r, dtype=float))
+        except (TypeError, ValueError):
+            raise TypeError(f"r must be an array of radii [m], got {type(r).__name__} {r!r}") from None
         if not np.all(np.isfinite(r)) or np.any(r < 0) or np.any(r > self.r_max * (1 + 1e-12)):
-            raise ValueError(f"r must be finite and lie in [0, r_max={self.r_max!r}] m")
+            bad = r[~(np.isfinite(r) & (r >= 0) & (r <= self.r_max * (1 + 1e-12)))].ravel()[0]
+            raise ValueError(f"r must be finite and lie in [0, r_max={self.r_max!r}] m, found {float(bad)!r}")
         panel = np.clip(np.searchsorted(self.edges, r, side="right") - 1, 0, self.n_panels - 1)
         out = np.zeros((r.size, self.size))
         for p in np.unique(panel):
@@ -240,8 +259,14 @@ class RadialGrid:  # noqa: PLR0904
         return out
 
     def interpolate(self, values, r) -> np.ndarray:
-        """Evaluate the interpolant of nodal ``values`` at radii ``r``."""
-        return self.interpolation_matrix(r) @ np.asarray(values, dtype=float)
+        """Evaluate the interpolant of nodal ``values`` (one per node on the first axis) at radii ``r``."""
+        try:
+            values = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"values must be an array of nodal values, got {type(values).__name__}") from None
+        if values.ndim == 0 or values.shape[0] != self.size:
+            raise ValueError(f"values must hold one value per grid node ({self.size}), got shape {values.shape}")
+        return self.interpolation_matrix(r) @ values
 
     def derivative_matrix(self) -> np.ndarray:
         """Matrix ``D`` with ``f'(r_i) ~ (D @ f_nodes)_i`` (panel-wise exact for the interpolant).
@@ -290,6 +315,9 @@ class RadialGrid:  # noqa: PLR0904
     def stiffness_matrix(self, coefficient=None) -> np.ndarray:
         """``A_ij = int a(r) phi_i' phi_j' r dr``; ``coefficient`` gives ``a`` at the quadrature points (P, q)."""
         q = self.quadrature
+        if coefficient is not None and np.ndim(coefficient) and np.shape(coefficient) != q.weights_r.shape:
+            raise ValueError(f"coefficient must have the quadrature shape {q.weights_r.shape} (panels x points), "
+                             f"got {np.shape(coefficient)}")
         coef = q.weights_r if coefficient is None else q.weights_r * coefficient
         return self.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.dbasis))
 

@@ -46,6 +46,11 @@ class ReynoldsDiscretisation:
     mass: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
+        from ..physics import _checks
+
+        if not isinstance(self.grid, RadialGrid):
+            raise TypeError(f"grid must be a RadialGrid, got {type(self.grid).__name__}")
+        object.__setattr__(self, "viscosity", _checks.positive("viscosity", self.viscosity, "Pa s"))
         if self.grid.kind != "lobatto":
             raise ValueError("the Reynolds discretisation needs a continuous (kind='lobatto') grid")
         object.__setattr__(self, "mass", self.grid.mass_matrix())
@@ -53,7 +58,11 @@ class ReynoldsDiscretisation:
     def at_quadrature(self, nodal: np.ndarray) -> np.ndarray:
         """Interpolate nodal values to the quadrature points, shape (P, q)."""
         q = self.grid.quadrature
-        return np.einsum("pqn,pn->pq", q.basis, np.asarray(nodal)[self.grid.panel_dofs])
+        nodal = np.asarray(nodal, dtype=float)
+        if nodal.shape != (self.grid.size,):
+            raise ValueError(f"nodal values must have shape ({self.grid.size},) (one per grid node), "
+                             f"got {nodal.shape}")
+        return np.einsum("pqn,pn->pq", q.basis, nodal[self.grid.panel_dofs])
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""
@@ -63,6 +72,9 @@ class ReynoldsDiscretisation:
         """Jacobian ``d(A(h) p)_i / d h_j`` [m^2/s] at nodal gaps ``h`` and pressures ``p``."""
         g, q = self.grid, self.grid.quadrature
         hq = self.at_quadrature(gap)
-        dpq = np.einsum("pqn,pn->pq", q.dbasis, np.asarray(pressure)[g.panel_dofs])
+        pressure = np.asarray(pressure, dtype=float)
+        if pressure.shape != (g.size,):
+            raise ValueError(f"pressure must have shape ({g.size},) (one per grid node), got {pressure.shape}")
+        dpq = np.einsum("pqn,pn->pq", q.dbasis, pressure[g.panel_dofs])
         coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
         return g.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.basis))
