@@ -24,7 +24,9 @@ import warnings
 
 from scipy import integrate, special
 
-from ..scene.walls import RigidWall
+from ..physics import _checks
+from ..scene.bodies import Fluid, Sphere
+from ..scene.walls import WALLS, RigidWall
 
 __all__ = ["approach_force_first_order"]
 
@@ -45,8 +47,25 @@ def approach_force_first_order(probe, fluid, wall, gap, speed):
     -------
     (float, float)
         ``F0 = 6 pi mu R^2 V / Z`` and ``F1`` (see module docstring).
+
+    Raises
+    ------
+    TypeError
+        A component of the wrong type, or a non-numeric gap or speed.
+    ValueError
+        A gap that is not finite and > 0, a speed that is zero or not finite.
     """
-    mu, R, Z, V = fluid.viscosity, probe.radius, float(gap), float(speed)
+    if not isinstance(probe, Sphere):
+        raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
+    if not isinstance(fluid, Fluid):
+        raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
+    if not isinstance(wall, tuple(WALLS.values())):
+        raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace or ElasticLayer, got {type(wall).__name__}")
+    Z = _checks.positive("gap", gap, "m")
+    V = _checks.real_number("speed", speed)
+    if V == 0.0:
+        raise ValueError("speed must be non-zero [m/s] (negative for a recession), got 0.0")
+    mu, R = fluid.viscosity, probe.radius
     F0 = 6.0 * math.pi * mu * R**2 * V / Z
     if isinstance(wall, RigidWall):
         return F0, 0.0

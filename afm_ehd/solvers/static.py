@@ -83,9 +83,25 @@ def static_equilibrium(K: np.ndarray, base_gap: np.ndarray, forces, *, initial=N
     SnapInError
         No stable equilibrium: the gap closes during the iteration, the
         iteration does not converge, or the solution is unstable.
+    ValueError, TypeError
+        Mismatched shapes, a non-positive or non-finite base gap, or an
+        invalid ``rtol`` / ``max_iter``.
     """
-    h_min0 = float(base_gap.min())
+    from ..physics import _checks
+
+    base_gap = _checks.finite_array("base_gap", base_gap, positive_values=True)
+    K = np.asarray(K, dtype=float)
     n = base_gap.size
+    if base_gap.ndim != 1 or K.shape != (n, n):
+        raise ValueError(f"K must be square with one row per node of base_gap ({n}), got K {K.shape} and "
+                         f"base_gap {base_gap.shape}")
+    rtol = _checks.positive("rtol", rtol)
+    max_iter = _checks.positive_int("max_iter", max_iter)
+    if initial is not None:
+        initial = _checks.finite_array("initial", initial)
+        if initial.shape != (n,):
+            raise ValueError(f"initial must have shape ({n},) like base_gap, got {initial.shape}")
+    h_min0 = float(base_gap.min())
     if not forces or not np.any(K):
         return StaticEquilibrium(np.zeros(n), base_gap.copy(), 0, 1.0)
     w = np.zeros(n) if initial is None else np.array(initial, dtype=float)
