@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import __version__
 from ..results.result import (PROFILE_KEYS, PROFILE_UNITS, SERIES, UNITS, Result, SolverStats, _float_array,
-                              _series, check_component_name, check_components, check_regime)
+                              _increasing, _series, check_component_name, check_components, check_regime)
 from ..scene import RigidWall, Scene
 
 __all__ = ["ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
@@ -40,12 +40,30 @@ _STR = h5py.string_dtype("utf-8")
 _COUPLING_ORDER = ("rigid", "one-way", "two-way")
 
 
+def _fspath(path, name: str = "path") -> str:
+    try:
+        path = os.fspath(path)
+    except TypeError:
+        raise TypeError(f"{name} must be a str or path-like file name, got {type(path).__name__} {path!r}") from None
+    if isinstance(path, bytes):
+        path = os.fsdecode(path)
+    if not path:
+        raise ValueError(f"{name} must be a non-empty file name")
+    return path
+
+
 def _check_new_path(path, overwrite: bool) -> str:
-    path = os.fspath(path)
+    """Validate a file to be created: FileExistsError / IsADirectoryError / FileNotFoundError before any work."""
+    path = _fspath(path)
+    if not isinstance(overwrite, (bool, np.bool_)):
+        raise TypeError(f"overwrite must be True or False, got {type(overwrite).__name__} {overwrite!r}")
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path} is a directory")
     if os.path.exists(path) and not overwrite:
         raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent):
+        raise FileNotFoundError(f"cannot create {path}: the directory {parent} does not exist")
     return path
 
 
@@ -85,6 +103,9 @@ class ResultWriter:
             raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
         if isinstance(component_names, str):
             raise ValueError(f"component_names must be a sequence of names, got the string {component_names!r}")
+        if component_names is None or not hasattr(component_names, "__iter__"):
+            raise TypeError(f"component_names must be a sequence of names, got {type(component_names).__name__} "
+                            f"{component_names!r}")
         names = [check_component_name("component_names", k) for k in component_names]
         if len(set(names)) != len(names):
             raise ValueError(f"component_names must be unique, got {names}")
@@ -92,9 +113,11 @@ class ResultWriter:
             raise ValueError(f"chunk must be a positive integer (samples per HDF5 chunk), got {chunk!r}")
         radii = None
         if profile_radii is not None:
-            radii = _float_array("profile_radii", profile_radii, 1)
+            radii = _increasing("profile_radii", _float_array("profile_radii", profile_radii, 1))
             if radii.size == 0:
                 raise ValueError("profile_radii must hold at least one radius")
+            if radii[0] < 0:
+                raise ValueError(f"profile_radii must be >= 0 m, got profile_radii[0] = {float(radii[0])!r}")
         scene_json = json.dumps(scene.to_dict())
         path = _check_new_path(path, overwrite)
 
@@ -104,6 +127,8 @@ class ResultWriter:
         self.profile_radii = radii
         self._n = 0
         self._m = 0
+        self._last_time = None  # last sample / profile time written: appends must continue after it
+        self._last_profile_time = None
         self._closed = False
         self._file = h5py.File(path, "w" if overwrite else "x")
         try:
@@ -188,6 +213,7 @@ class ResultWriter:
         fc = check_components("force_components", _map(force_components, one), k, self.component_names)
         pc = check_components("pressure_components", _map(pressure_components, one), k, self.component_names)
         reg = check_regime("regime", regime, k)
+        _increasing("time", t, self._last_time)
         if k == 0:
             return
         n0, n1 = self._n, self._n + k
@@ -202,6 +228,7 @@ class ResultWriter:
         f.attrs["last_write"] = _time.time()
         f.flush()
         self._n = n1
+        self._last_time = float(t[-1])
 
     def append_profile(self, time, pressure, deflection, gap) -> None:
         """Append radial profiles at one time (``time`` scalar, arrays ``(nr,)``) or
@@ -222,6 +249,7 @@ class ResultWriter:
                 raise ValueError(f"{name} must have shape {(nr,) if single else (k, nr)} "
                                  f"(times x profile_radii), got {np.shape(value)}")
             arrays[name] = a
+        _increasing("time", t, self._last_profile_time)
         if k == 0:
             return
         g = self._file["profiles"]
@@ -233,6 +261,7 @@ class ResultWriter:
         self._file.attrs["last_write"] = _time.time()
         self._file.flush()
         self._m = m1
+        self._last_profile_time = float(t[-1])
 
     def close(self, stats: SolverStats) -> None:
         """Write the run's statistics, mark the file complete and close it."""
@@ -277,13 +306,31 @@ def _extend(ds, i0: int, i1: int, values) -> None:
 
 # -- whole results ---------------------------------------------------------------------------------------------------
 def write_result(result: Result, path, *, overwrite: bool = False) -> None:
-    """Write ``result`` to ``path`` (see :meth:`Result.to_hdf5`)."""
+    """Write ``result`` to ``path`` (see :meth:`Result.to_hdf5`).
+
+    The file is written under a temporary name in the same directory and
+    renamed into place only once complete, so a failure (or a refused input)
+    never leaves a half-written file, and ``overwrite=True`` keeps the old file
+    until the new one is whole.
+
+    Raises
+    ------
+    TypeError
+        ``result`` is not a Result, ``path`` is not a file name or
+        ``overwrite`` is not a bool.
+    FileExistsError, IsADirectoryError, FileNotFoundError
+        ``path`` exists (without ``overwrite=True``), is a directory, or its
+        directory does not exist.
+    """
     if not isinstance(result, Result):
         raise TypeError(f"result must be a Result, got {type(result).__name__}")
+    path = _check_new_path(path, overwrite)
     n = result.n_samples
     radii = None if result.profiles is None else result.profiles["r"]
-    writer = ResultWriter(path, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
-                          profile_radii=radii, overwrite=overwrite)
+    head, tail = os.path.split(os.path.abspath(path))
+    tmp = os.path.join(head, f".{tail}.{os.getpid()}.{_time.monotonic_ns()}.partial")
+    writer = ResultWriter(tmp, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
+                          profile_radii=radii)
     try:
         writer.append(result.time, result.apex_height, result.gap, result.deflection, result.force,
                       result.force_components, result.pressure_components, result.regime)
@@ -291,23 +338,38 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
             p = result.profiles
             writer.append_profile(p["time"], p["pressure"], p["deflection"], p["gap"])
         writer.close(result.stats)
+        if os.path.exists(path) and not overwrite:  # created by someone else meanwhile
+            raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+        os.replace(tmp, path)
     except BaseException:
         writer.abandon()
-        os.remove(writer.path)
+        if os.path.exists(tmp):
+            os.remove(tmp)
         raise
 
 
+class _FileError(ValueError):
+    """A file-level problem already described with the path (not re-wrapped as 'damaged')."""
+
+
 def _open_for_reading(path) -> h5py.File:
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a directory, not an afm_ehd result file")
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path} does not exist")
     try:
         return h5py.File(path, "r")
     except OSError as exc:
-        # A run still writing in another process holds the HDF5 file lock:
-        # allow peeking at what it has flushed so far.
-        if "lock" in str(exc).lower():
+        first = exc
+    # A run still writing in another process holds the HDF5 file lock:
+    # allow peeking at what it has flushed so far.
+    if "unable to lock file" in str(first).lower():
+        try:
             return h5py.File(path, "r", locking=False)
-        if not os.path.exists(path):
-            raise
-        raise ValueError(f"{path} is not a readable HDF5 file ({exc})") from None
+        except OSError as exc:
+            first = exc
+    what = "truncated (copied or written incompletely)" if "truncated" in str(first).lower() else "not a readable HDF5 file"
+    raise _FileError(f"{path} is {what}: {first}") from None
 
 
 def read_result(path, allow_incomplete: bool = False) -> Result:
@@ -326,45 +388,99 @@ def read_result(path, allow_incomplete: bool = False) -> Result:
 
     Raises
     ------
+    TypeError
+        ``path`` is not a file name, or ``allow_incomplete`` is not a bool.
+    FileNotFoundError, IsADirectoryError
+        ``path`` does not exist or is a directory.
     ValueError
-        If the file is not an afm_ehd result, is of a newer format, or is
-        incomplete and ``allow_incomplete`` is False.
+        If the file is not HDF5, is truncated, is not an afm_ehd result, is
+        of a newer format, is incomplete and ``allow_incomplete`` is False, or
+        is damaged (a missing or malformed group, dataset or attribute, or
+        stored values that fail :class:`Result`'s checks); the message names
+        the file and what is wrong.
     """
-    path = os.fspath(path)
+    path = _fspath(path)
+    if not isinstance(allow_incomplete, (bool, np.bool_)):
+        raise TypeError(f"allow_incomplete must be True or False, got {type(allow_incomplete).__name__} "
+                        f"{allow_incomplete!r}")
     try:
         return _read(path, allow_incomplete)
-    except (KeyError, json.JSONDecodeError, TypeError) as exc:
+    except _FileError as exc:
+        raise ValueError(str(exc)) from None
+    except (KeyError, json.JSONDecodeError, TypeError, ValueError, AttributeError, OSError) as exc:
+        if isinstance(exc, (FileNotFoundError, IsADirectoryError)):
+            raise
         raise ValueError(f"{path} is a damaged afm_ehd result file: {type(exc).__name__}: {exc}") from None
+
+
+def _dataset(group, name: str, ndim: int = 1):
+    obj = group.get(name)
+    if not isinstance(obj, h5py.Dataset):
+        what = "missing" if obj is None else f"a {type(obj).__name__}, not a dataset"
+        raise KeyError(f"{group.name.rstrip('/')}/{name} is {what}")
+    if obj.ndim != ndim:
+        raise ValueError(f"{obj.name} must be {ndim}-D, has shape {obj.shape}")
+    return obj
+
+
+def _count_attr(attrs, name: str, stored: int, what: str) -> int:
+    n = attrs[name]
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or not 0 <= n <= stored:
+        shown = int(n) if isinstance(n, np.integer) else n
+        raise ValueError(f"attribute {name} = {shown!r} must be an integer between 0 and the {stored} {what} "
+                         "stored")
+    return int(n)
 
 
 def _read(path, allow_incomplete):
     with _open_for_reading(path) as f:
         a = f.attrs
         if a.get("format") != FORMAT:
-            raise ValueError(f"{path} is not an afm_ehd result file (format attribute {a.get('format')!r})")
-        version = int(a["format_version"])
+            fmt = a.get("format")
+            fmt = fmt.decode(errors="replace") if isinstance(fmt, bytes) else fmt
+            raise _FileError(f"{path} is not an afm_ehd result file (format attribute {fmt!r}, expected {FORMAT!r})")
+        version = a["format_version"]
+        if isinstance(version, (bool, np.bool_)) or not isinstance(version, (int, np.integer)):
+            raise ValueError(f"attribute format_version = {version!r} is not an integer")
         if version > FORMAT_VERSION:
-            raise ValueError(f"{path} has result format version {version}, newer than this afm_ehd "
+            raise _FileError(f"{path} has result format version {int(version)}, newer than this afm_ehd "
                              f"({__version__}) reads (<= {FORMAT_VERSION}); upgrade afm_ehd")
-        complete = bool(a["complete"])
+        complete = a["complete"]
+        if not isinstance(complete, (bool, np.bool_)):
+            raise ValueError(f"attribute complete = {complete!r} is not a bool")
+        complete = bool(complete)
+        datasets = {k: _dataset(f, k) for k in (*SERIES, "regime")}
+        stored = min(d.shape[0] for d in datasets.values())
+        n = _count_attr(a, "n_samples", stored, "samples")
         if not complete and not allow_incomplete:
-            raise ValueError(f"{path} is incomplete: the run writing it never finished (ResultWriter.close was "
-                             f"not called; it crashed or is still running). Read the {int(a['n_samples'])} "
+            raise _FileError(f"{path} is incomplete: the run writing it never finished (ResultWriter.close was "
+                             f"not called; it crashed or is still running). Read the {n} "
                              f"samples saved so far with read_result(path, allow_incomplete=True)")
         scene = Scene.from_dict(json.loads(a["scene"]))
         names = json.loads(a["component_names"])
-        n = int(a["n_samples"])
-        if any(f[k].shape[0] < n for k in SERIES):
-            raise ValueError(f"{path} is damaged: it claims {n} samples but stores fewer")
-        series = {k: f[k][:n] for k in SERIES}
-        regime = f["regime"].asstr()[:n]
-        fc = {k: f["force_components"][k][:n] for k in names}
-        pc = {k: f["pressure_components"][k][:n] for k in names}
+        if not isinstance(names, list) or not all(isinstance(k, str) for k in names):
+            raise ValueError(f"attribute component_names = {a['component_names']!r} is not a JSON list of names")
+        series = {k: datasets[k][:n] for k in SERIES}
+        regime = datasets["regime"].asstr()[:n]
+        fc, pc = {}, {}
+        for group, out in (("force_components", fc), ("pressure_components", pc)):
+            g = f.get(group)
+            if not isinstance(g, h5py.Group):
+                raise KeyError(f"group /{group} is missing")
+            for k in names:
+                d = _dataset(g, k)
+                if d.shape[0] < n:
+                    raise ValueError(f"{d.name} stores {d.shape[0]} samples, fewer than n_samples = {n}")
+                out[k] = d[:n]
         profiles = None
         if "profiles" in f:
             g = f["profiles"]
-            m = int(g.attrs["n_profiles"])
-            profiles = {k: (g[k][:] if k == "r" else g[k][:m]) for k in PROFILE_KEYS}
+            if not isinstance(g, h5py.Group):
+                raise KeyError("/profiles is not a group")
+            ds = {k: _dataset(g, k, 1 if k in ("time", "r") else 2) for k in PROFILE_KEYS}
+            m = _count_attr(g.attrs, "n_profiles", min(ds[k].shape[0] for k in PROFILE_KEYS if k != "r"),
+                            "profiles")
+            profiles = {k: (ds[k][:] if k == "r" else ds[k][:m]) for k in PROFILE_KEYS}
         if complete:
             stats = SolverStats.from_dict(json.loads(a["stats"]))
         else:

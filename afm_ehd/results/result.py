@@ -41,14 +41,37 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _float_array(name: str, value, ndim: int) -> np.ndarray:
-    """A float64 copy of ``value`` with ``ndim`` dimensions (ValueError naming ``name`` otherwise)."""
+def _float_array(name: str, value, ndim: int, *, finite: bool = True) -> np.ndarray:
+    """A float64 copy of ``value`` with ``ndim`` dimensions.
+
+    TypeError naming ``name`` for None, strings and other non-numeric input;
+    ValueError for the wrong number of dimensions or (``finite``) NaN/inf.
+    """
+    if value is None or isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__} {value!r}")
     try:
         a = np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be an array of real numbers, got {type(value).__name__}: {exc}") from None
+        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}: {exc}") from None
     if a.ndim != ndim:
         raise ValueError(f"{name} must be {ndim}-D, got shape {a.shape}")
+    if finite and not np.all(np.isfinite(a)):
+        i = np.argwhere(~np.isfinite(a))[0]
+        where = f"[{', '.join(str(int(j)) for j in i)}]"
+        raise ValueError(f"{name} must contain only finite values, found {name}{where} = {float(a[tuple(i)])!r}")
+    return a
+
+
+def _increasing(name: str, a: np.ndarray, after: float | None = None) -> np.ndarray:
+    """``a`` itself if strictly increasing (and above ``after``); ValueError naming the first offender."""
+    bad = np.flatnonzero(~(np.diff(a) > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"{name} must be strictly increasing, got {name}[{i}] = {float(a[i])!r} >= "
+                         f"{name}[{i + 1}] = {float(a[i + 1])!r}")
+    if after is not None and a.size and not a[0] > after:
+        raise ValueError(f"{name} must continue after the last value already written ({after!r}), "
+                         f"got {name}[0] = {float(a[0])!r}")
     return a
 
 
@@ -112,10 +135,12 @@ def check_profiles(profiles) -> dict | None:
         extra = [k for k in profiles.keys() if k not in PROFILE_KEYS]
         raise ValueError(f"profiles must have exactly the keys {list(PROFILE_KEYS)}; missing {missing}, "
                          f"unexpected {extra}")
-    t = _float_array("profiles['time']", profiles["time"], 1)
-    r = _float_array("profiles['r']", profiles["r"], 1)
+    t = _increasing("profiles['time']", _float_array("profiles['time']", profiles["time"], 1))
+    r = _increasing("profiles['r']", _float_array("profiles['r']", profiles["r"], 1))
     if r.size == 0:
         raise ValueError("profiles['r'] must hold at least one radius")
+    if r[0] < 0:
+        raise ValueError(f"profiles['r'] must be >= 0 m, got profiles['r'][0] = {float(r[0])!r}")
     out = {"time": t, "r": r}
     for k in ("pressure", "deflection", "gap"):
         a = _float_array(f"profiles[{k!r}]", profiles[k], 2)
@@ -127,14 +152,17 @@ def check_profiles(profiles) -> dict | None:
 
 
 def _count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be a non-negative integer, got {type(value).__name__} {value!r}")
+    if value < 0:
         raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
     return int(value)
 
 
 def _nonneg_or_nan(name: str, value, unit: str = "", strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number{' [' + unit + ']' if unit else ''}, got {value!r}")
+        raise TypeError(f"{name} must be a real number{' [' + unit + ']' if unit else ''}, got "
+                        f"{type(value).__name__} {value!r}")
     v = float(value)
     if not math.isnan(v) and (v < 0 or (strict and v == 0) or math.isinf(v)):
         raise ValueError(f"{name} must be {'positive' if strict else 'non-negative'} and finite "
@@ -176,10 +204,10 @@ class SolverStats:
             object.__setattr__(self, name, _count(name, getattr(self, name)))
         object.__setattr__(self, "wall_time", _nonneg_or_nan("wall_time", self.wall_time, "s"))
         object.__setattr__(self, "tolerance", _nonneg_or_nan("tolerance", self.tolerance, strict=True))
-        if self.regime not in REGIMES:
+        if not isinstance(self.regime, str) or self.regime not in REGIMES:
             raise ValueError(f"regime must be one of {list(REGIMES)}, got {self.regime!r}")
         if not isinstance(self.message, str):
-            raise ValueError(f"message must be a string, got {self.message!r}")
+            raise TypeError(f"message must be a string, got {type(self.message).__name__} {self.message!r}")
 
     def to_dict(self) -> dict:
         return {"steps": self.steps, "rejected_steps": self.rejected_steps,
@@ -189,7 +217,10 @@ class SolverStats:
 
     @classmethod
     def from_dict(cls, data: dict) -> "SolverStats":
-        return cls(**data)
+        """Rebuild from :meth:`to_dict` output (TypeError / ValueError naming bad or missing keys)."""
+        from ..physics import _checks
+
+        return _checks.from_mapping(cls, data, "SolverStats")
 
 
 # -- result ---------------------------------------------------------------------------------------------------------
@@ -227,8 +258,13 @@ class Result:
 
     Raises
     ------
+    TypeError
+        For a non-numeric array, a scene that is not a Scene or stats that
+        are not SolverStats (naming the field).
     ValueError
-        For a wrongly shaped input (naming the field).
+        For a wrongly shaped input, NaN or infinity in any array, a time (or
+        profile time or radius) that is not strictly increasing, negative
+        profile radii, or an unknown regime (naming the field and value).
 
     Notes
     -----
@@ -254,7 +290,7 @@ class Result:
             raise TypeError(f"scene must be a Scene, got {type(self.scene).__name__}")
         if not isinstance(self.stats, SolverStats):
             raise TypeError(f"stats must be a SolverStats, got {type(self.stats).__name__}")
-        t = _float_array("time", self.time, 1)
+        t = _increasing("time", _float_array("time", self.time, 1))
         n = t.size
         values = {"time": t}
         for name in SERIES[1:]:
