@@ -420,7 +420,7 @@ def _as_signal(x: Any, name: str) -> np.ndarray:
         raise TypeError(f"{name} must be a 1-D array of real numbers; got {type(x).__name__}") from exc
     if probe.dtype.kind == "c":
         raise TypeError(f"{name} must be real-valued; got complex dtype {probe.dtype}")
-    if probe.dtype.kind not in "biuf":
+    if probe.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be a 1-D array of real numbers; got dtype {probe.dtype}")
     arr = np.array(probe, dtype=float, copy=True)
     if arr.ndim != 1:
@@ -444,17 +444,36 @@ def _check_time(t: np.ndarray) -> None:
         )
 
 
+#: Signals must stay within these magnitudes so that their squares (variances,
+#: covariances) are representable in double precision; rescale units otherwise.
+SIGNAL_RANGE = (1e-150, 1e150)
+
+
 def _check_signal(y: np.ndarray, name: str, n: int) -> None:
     if y.size != n:
         raise ValueError(f"{name} has length {y.size} but time has length {n}; they must match")
     bad = ~np.isfinite(y)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name} must be finite (no NaN/inf); {name}[{i}] = {y[i]!r}")
+        raise ValueError(f"{name} must be finite (no NaN/inf); {name}[{i}] = {float(y[i])!r}")
+    peak = float(np.max(np.abs(y))) if y.size else 0.0
+    lo, hi = SIGNAL_RANGE
+    if peak > hi or 0.0 < peak < lo:
+        raise ValueError(f"{name} has largest magnitude {peak!r}; values must lie within {lo:g}..{hi:g} (or be "
+                         "zero) so that variances stay representable in double precision; rescale the unit")
+
+
+def _check_drift_order(d: int, n: int) -> int:
+    if d >= n:
+        raise ValueError(f"drift_order = {d} needs more than the {n} samples given (drift_order + 1 + "
+                         "2 n_harmonics fit parameters); use a lower drift_order")
+    return d
 
 
 def _check_frequency(frequency: Any, name: str = "frequency") -> float:
-    if isinstance(frequency, bool) or not isinstance(frequency, numbers.Real):
+    if isinstance(frequency, np.ndarray) and frequency.ndim == 0 and frequency.dtype.kind in "iuf":
+        frequency = frequency[()]
+    if isinstance(frequency, (bool, np.bool_)) or not isinstance(frequency, numbers.Real):
         raise TypeError(f"{name} must be a real number in Hz; got {frequency!r} ({type(frequency).__name__})")
     f = float(frequency)
     if not (math.isfinite(f) and f > 0):
@@ -640,7 +659,7 @@ def _prepare_single(time: Any, signal: Any, frequency: Any, drift_order: Any,
     _check_signal(y, signal_name, t.size)
     f = _check_frequency(frequency)
     spc, _ = _check_sampling(t, f)
-    d = _check_int(drift_order, "drift_order", 0)
+    d = _check_drift_order(_check_int(drift_order, "drift_order", 0), t.size)
     return t, y, f, spc, d
 
 
@@ -920,7 +939,7 @@ def estimate_frequency(time: Any, signal: Any, *, drift_order: int = 1) -> Frequ
     _check_time(t)
     y = _as_signal(signal, "signal")
     _check_signal(y, "signal", t.size)
-    d = _check_int(drift_order, "drift_order", 0)
+    d = _check_drift_order(_check_int(drift_order, "drift_order", 0), t.size)
     return _estimate_frequency(t, y, d, "signal")
 
 
@@ -1154,7 +1173,7 @@ def detect_transient(time: Any, drive: Any = None, force: Any = None,
     TransientAnalysis
     """
     t, h, F = _get_recording(time, drive, force, columns)
-    d = _check_int(drift_order, "drift_order", 0)
+    d = _check_drift_order(_check_int(drift_order, "drift_order", 0), t.size)
     rtol = _check_nonneg_real(rtol, "rtol")
     nsig = _check_nonneg_real(noise_sigmas, "noise_sigmas")
     f, _, _ = _resolve_frequency(t, h, frequency, d)
@@ -1230,7 +1249,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     if not isinstance(discard_transient, (bool, np.bool_)):
         raise TypeError(f"discard_transient must be a bool; got {discard_transient!r}")
     t, h, F = _get_recording(time, drive, force, columns)
-    d = _check_int(drift_order, "drift_order", 0)
+    d = _check_drift_order(_check_int(drift_order, "drift_order", 0), t.size)
     n_thd_req = _check_int(thd_harmonics, "thd_harmonics", 1)
     rtol = _check_nonneg_real(rtol, "rtol")
     nsig = _check_nonneg_real(noise_sigmas, "noise_sigmas")
@@ -1297,6 +1316,9 @@ def modulus_table(recordings: Iterable[Any] | Mapping[Any, Any], *, key_name: st
         )
     if not isinstance(key_name, str):
         raise TypeError(f"key_name must be a str; got {key_name!r}")
+    if key_name in _ROW_COLUMNS:
+        raise ValueError(f"key_name = {key_name!r} would overwrite a result column; choose a name not in "
+                         f"{list(_ROW_COLUMNS)}")
     items = recordings.items() if isinstance(recordings, Mapping) else enumerate(recordings)
     rows = []
     for key, rec in items:
@@ -1327,6 +1349,10 @@ def _new_axes(ax: Any) -> tuple[Figure, Any]:
     if ax is None:
         fig = Figure(figsize=(5.0, 4.0), layout="constrained")
         return fig, fig.add_subplot()
+    from matplotlib.axes import Axes
+
+    if not isinstance(ax, Axes):
+        raise TypeError(f"ax must be a matplotlib Axes or None; got {type(ax).__name__}")
     return ax.figure, ax
 
 
@@ -1358,6 +1384,10 @@ def plot_modulus(table: pd.DataFrame, *, ax: Any = None, x: str = "mean_gap") ->
     missing = [c for c in need if c not in table.columns]
     if missing:
         raise ValueError(f"table lacks columns {missing}; needs {need}")
+    nonnumeric = [c for c in need if not pd.api.types.is_numeric_dtype(table[c])]
+    if nonnumeric:
+        raise TypeError(f"table columns {nonnumeric} must be numeric; got dtypes "
+                        f"{[str(table[c].dtype) for c in nonnumeric]}")
     fig, ax = _new_axes(ax)
     xv = table[x].to_numpy(dtype=float)
     any_negative = bool((table["G_storage"].to_numpy(dtype=float) < 0).any())
@@ -1413,6 +1443,8 @@ def plot_ellipse(time: Any, drive: Any = None, force: Any = None, *,
     matplotlib.figure.Figure
     """
     t, h, F = _get_recording(time, drive, force, columns)
+    if not isinstance(show_fit, (bool, np.bool_)):
+        raise TypeError(f"show_fit must be a bool; got {show_fit!r}")
     fig, ax = _new_axes(ax)
     ax.plot(h, F, ".", ms=2, color="0.4", label="data")
     if show_fit:
