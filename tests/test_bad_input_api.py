@@ -590,9 +590,7 @@ def test_refused_appends_leave_the_written_samples_intact(tmp_path):
     assert back.profiles["time"].tolist() == [0.5]
 
 
-# -- fixes pending in files being edited elsewhere (solvers/linear_response.py, solvers/time_domain.py, cli/main.py) --
-# Each row states the wanted behaviour; a strict xfail turns into a failure once the fix lands, so that the row
-# can then move to CASES above.
+# -- solver-level rows (solvers/linear_response.py, solvers/time_domain.py, cli/main.py) --
 PENDING = [
     ("linear_response-radius-1e308", lambda: ae.linear_response(ae.Sphere(1e308), F, HS, [1e-8], [1e3]), ValueError,
      ["radius = 1e+308"]),
@@ -627,11 +625,32 @@ PENDING = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="fix pending in linear_response.py, time_domain.py or cli/main.py")
 @pytest.mark.filterwarnings("ignore::afm_ehd.ModelValidityWarning")
 @pytest.mark.parametrize("call, exc, fragments", [pytest.param(c, e, f, id=i) for i, c, e, f in PENDING])
-def test_pending_fixes_elsewhere(call, exc, fragments):
+def test_solver_level_bad_input(call, exc, fragments):
     with pytest.raises(exc) as info:
         call()
     for fragment in fragments:
         assert fragment in str(info.value)
+
+
+def test_linear_response_rejects_repeated_gaps():
+    with pytest.raises(ValueError, match="gaps must not repeat values, got 1e-08"):
+        ae.linear_response(P, F, HS, [1e-8, 1e-8], [1e3])
+
+
+def test_simulate_caps_output_samples():
+    with pytest.raises(ValueError, match="more than 1e\\+07"):
+        ae.simulate(scene(wall=ae.RigidWall()), samples=10**9)
+
+
+def test_cli_checks_output_path_before_running(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["--output", str(tmp_path / "missing" / "run.h5")])
+    with pytest.raises(SystemExit):
+        main(["--png", str(tmp_path / "missing" / "panels.png")])
+
+
+def test_wall_deflection_names_a_bad_pressure():
+    with pytest.raises(TypeError, match="pressure must be a callable"):
+        HS.deflection(None)

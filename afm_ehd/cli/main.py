@@ -8,8 +8,10 @@ summary of the run, and writes the paper-style panels to a PNG.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
+from pathlib import Path
 
 from .. import __version__
 from ..defaults import representative_scene
@@ -29,8 +31,18 @@ def main(argv=None) -> int:
     parser.add_argument("--output", default=None, help="also write the result to this HDF5 file")
     parser.add_argument("--progress", action="store_true", help="show a progress bar")
     args = parser.parse_args(argv)
-    if not args.cycles > 0:
-        parser.error(f"--cycles must be > 0, got {args.cycles!r}")
+    if not (math.isfinite(args.cycles) and args.cycles > 0):
+        parser.error(f"--cycles must be a finite number > 0, got {args.cycles!r}")
+    png_dir = Path(args.png).resolve().parent
+    if not png_dir.is_dir():
+        parser.error(f"--png: directory {str(png_dir)!r} does not exist")
+    if args.output is not None:
+        from ..io.hdf5 import _check_new_path
+
+        try:
+            _check_new_path(args.output, False)  # before the run, not after it
+        except (OSError, ValueError, TypeError) as exc:
+            parser.error(f"--output: {exc}")
     if args.tolerance is not None and not MIN_TOLERANCE <= args.tolerance <= 0.1:
         parser.error(f"--tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {args.tolerance!r}")
 

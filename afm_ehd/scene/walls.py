@@ -170,6 +170,9 @@ class _Wall:
                 return np.zeros_like(r_arr)
             op = self.deflection_operator(grid, r_arr.ravel())
             return op(p_nodes).reshape(r_arr.shape)
+        if pressure is None or isinstance(pressure, (str, bytes)) or not hasattr(pressure, "__len__"):
+            raise TypeError(f"pressure must be a callable p(r) [Pa] or an array of nodal values [Pa], "
+                            f"got {type(pressure).__name__}")
         if grid is None:
             raise ValueError("grid is required when pressure is given as nodal values")
         if not isinstance(grid, RadialGrid):

@@ -30,20 +30,36 @@ from scipy import linalg, optimize
 
 from ..physics import _checks
 from ..physics.surface_forces import validate_surface_forces
-from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning
+from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
 from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls
-from .errors import SnapInError
+from .errors import ConvergenceError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
            "weak_coupling_storage", "weak_coupling_distance"]
 
 
+def _check_components(probe, fluid, wall=None):
+    if not isinstance(probe, Sphere):
+        raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
+    if not isinstance(fluid, Fluid):
+        raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
+    if wall is not None and not isinstance(wall, tuple(WALLS.values())):
+        raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace or ElasticLayer, got {type(wall).__name__}")
+
+
+def _gap_frequency(gap, frequency):
+    return (_checks.finite_array("gap", gap, positive_values=True),
+            _checks.finite_array("frequency", frequency, positive_values=True))
+
+
 def rigid_loss_stiffness(probe, fluid, gap, frequency):
     """``G''_rigid = 6 pi mu R^2 omega / D`` [N/m] (Reynolds' damping of a sphere at a rigid wall)."""
+    _check_components(probe, fluid)
+    gap, frequency = _gap_frequency(gap, frequency)
     return 6.0 * math.pi * fluid.viscosity * probe.radius**2 * 2.0 * math.pi * np.asarray(frequency) / np.asarray(gap)
 
 
@@ -59,6 +75,8 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
 
     For a general layer the Hankel integral is evaluated numerically.
     """
+    _check_components(probe, fluid, wall)
+    gap, frequency = _gap_frequency(gap, frequency)
     mu, R = fluid.viscosity, probe.radius
     omega = 2.0 * math.pi * np.asarray(frequency, dtype=float)
     D = np.asarray(gap, dtype=float)
@@ -89,6 +107,8 @@ def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
     Used to size grids: below D_c elasticity spreads the pressure out to
     ``r ~ sqrt(2 R D_c)``.
     """
+    _check_components(probe, fluid, wall)
+    frequency = _checks.positive("frequency", frequency, "Hz")
     if isinstance(wall, RigidWall):
         return 0.0
     omega = 2.0 * math.pi * frequency
@@ -114,7 +134,11 @@ def _validated_axis(name, values, unit):
     arr = _checks.finite_array(name, values, positive_values=True)
     if arr.ndim > 1:
         raise ValueError(f"{name} must be a scalar or 1-D array [{unit}], got shape {arr.shape}")
-    return np.atleast_1d(arr)
+    arr = np.atleast_1d(arr)
+    uniq, counts = np.unique(arr, return_counts=True)
+    if np.any(counts > 1):
+        raise ValueError(f"{name} must not repeat values, got {float(uniq[counts > 1][0])!r} {unit} more than once")
+    return arr
 
 
 def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
@@ -170,17 +194,15 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
 
 
 def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, controls, on_snap_in):
-    if not isinstance(probe, Sphere):
-        raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
-    if not isinstance(fluid, Fluid):
-        raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
-    if not isinstance(wall, tuple(WALLS.values())):
-        raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace or ElasticLayer, got {type(wall).__name__}")
+    _check_components(probe, fluid, wall)
     if on_snap_in not in ("raise", "drop"):
         raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
     gaps = _validated_axis("gaps", gaps, "m")
     freqs = _validated_axis("frequencies", frequencies, "Hz")
     forces = validate_surface_forces(surface_forces)
+    check_magnitudes(probe, fluid, wall, float(gaps.min()), float(gaps.max()),
+                     2.0 * math.pi * float(freqs.max()) * float(gaps.min()), forces,
+                     where="linear_response", speed_label="omega_max * D_min")
     reject_unbounded_laws(forces)
     _warn_validity(probe, fluid, gaps, freqs)
     t0 = time.perf_counter()
@@ -303,6 +325,12 @@ _COLUMNS = ["gap", "frequency", "G_storage", "G_loss", "G_loss_rigid", "deflecti
 
 def _frame(rows, info, t0, snap):
     df = pd.DataFrame(rows, columns=_COLUMNS).sort_values(["gap", "frequency"], ignore_index=True)
+    values = df[_COLUMNS].to_numpy(dtype=float)
+    if not np.all(np.isfinite(values)):
+        bad = ~np.all(np.isfinite(values), axis=1)
+        good = df[~bad].reset_index(drop=True)
+        raise ConvergenceError(f"non-finite G* or static state at gap {float(df.gap[bad].iloc[0]):.6g} m: the scene's "
+                               "magnitudes exceed double precision", gap=float(df.gap[bad].iloc[0]), partial=good)
     df.attrs.update({
         "solver": "linear_response",
         "grid_nodes": list(info["grid_nodes"]),
@@ -320,6 +348,11 @@ def master_curves(df: pd.DataFrame, characteristic=None) -> pd.DataFrame:
 
     Returns a new DataFrame; ``df`` is not modified.
     """
+    if not isinstance(df, pd.DataFrame):
+        raise TypeError(f"df must be a pandas DataFrame (from linear_response), got {type(df).__name__}")
+    missing = [c for c in ("gap", "G_storage", "G_loss", "G_loss_rigid") if c not in df.columns]
+    if missing:
+        raise ValueError(f"df lacks the linear_response columns {missing}")
     if characteristic is not None:
         characteristic = _checks.positive("characteristic", characteristic, "m")
     out = df.copy()
@@ -339,6 +372,13 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
     ValueError if ``G' - G''`` does not change sign there.
     """
     f = _checks.positive("frequency", frequency, "Hz")
+    rtol = _checks.positive("rtol", rtol)
+    if rtol >= 1.0:
+        raise ValueError(f"rtol must be < 1, got {rtol!r}")
+    if isinstance(bracket, (str, bytes)) or not hasattr(bracket, "__len__"):
+        raise TypeError(f"bracket must be a sequence (low, high) of gaps [m], got {bracket!r}")
+    if len(bracket) != 2:
+        raise ValueError(f"bracket must hold two gaps (low, high) [m], got {bracket!r}")
     if isinstance(wall, RigidWall):
         raise ValueError("a rigid wall has G' = 0 at every gap (no surface forces): there is no characteristic distance")
     lo, hi = (_checks.positive("bracket[0]", bracket[0], "m"), _checks.positive("bracket[1]", bracket[1], "m"))

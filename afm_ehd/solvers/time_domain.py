@@ -58,6 +58,8 @@ __all__ = ["simulate", "PRESETS"]
 #: small-strain assumption is reported as doubtful.
 STRAIN_WARNING = 0.1
 _MAX_NEWTON = 8
+#: Most output samples one run may store (10 million samples of 5 series: 400 MB).
+MAX_SAMPLES = 1e7
 #: Local error budget (per unit time scale) as a fraction of rtol.
 LOCAL_ERROR_FRACTION = 0.5
 _MIN_STEP_FRACTION = 1e-10
@@ -308,6 +310,13 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     samples = _checks.positive_int("samples", samples)
     if samples < 8:
         raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
+    total = samples * (scene.motion.cycles if scene.motion.name == "oscillation" else 1.0)
+    if total > MAX_SAMPLES:
+        raise ValueError(f"samples = {samples!r} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
+                         "ask for fewer samples (per cycle) or fewer cycles")
+    for name, flag in (("progress", progress), ("overwrite", overwrite)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False, got {flag!r}")
     max_steps = _checks.positive_int("max_steps", max_steps)
     reject_unbounded_laws(scene.surface_forces)
     if np.ndim(profile_times) == 0:
