@@ -15,14 +15,16 @@ For every scene of :data:`SCENES`:
   (the presets are 1e-2, 1e-3, 1e-5), wall time, peak Python heap
   (tracemalloc, in a second run), steps, and the error of force, axis
   deflection, G' and G'' against an over-resolved reference (time tolerance
-  rtol = 1e-7 per unit step, "accurate" grid, domain 8); the rigid scene
+  rtol = 1e-7 per unit step, "default" grid, domain 3: the grid sweep shows
+  grid errors below 1e-8, and the "accurate" grid or larger domains make
+  thin-layer operators take minutes to build); the rigid scene
   is also checked against the closed form F = -6 pi mu R^2 Z'/Z;
 * one-control sweeps from a fine baseline, giving the observed orders:
   time (rtol 1e-2 ... 1e-5 on the "fast" grid, against rtol 1e-7 on that
   grid), grid (fast/default at rtol 1e-5 against "accurate" at rtol 1e-5)
-  and domain (0.5, 1, 2 against 8, "fast" grid, rtol 1e-5);
+  and domain (0.5, 1, 2 against 3, "fast" grid, rtol 1e-5);
 * linear response at the scene's mean gap and frequency for each tolerance,
-  against the "reference" grid with domain 8 (and, for the rigid scene,
+  against the "default" grid with domain 3 (and, for the rigid scene,
   G'' = 6 pi mu R^2 omega / D).
 
 Errors: force and deflection, max over the run of |x - x_ref| over max |x_ref|;
@@ -47,7 +49,7 @@ from afm_ehd.analysis import complex_modulus
 from afm_ehd.physics.surface_forces import DoubleLayer, VanDerWaals
 
 ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = dict(rtol=1e-7, resolution="accurate", domain=8.0)
+REFERENCE = dict(rtol=1e-7, resolution="default", domain=3.0)
 LADDER = (1e-2, 1e-3, 1e-4, 1e-5)
 TIME_SWEEP = (1e-2, 1e-3, 1e-4, 1e-5)
 GRID_SWEEP = ("fast", "default")
@@ -144,7 +146,7 @@ def linear_errors(scene, tol, ref_row) -> tuple[dict, float]:
     return {"G_storage": abs(g.real - g_ref.real) / abs(g_ref), "G_loss": abs(g.imag - g_ref.imag) / abs(g_ref)}, wall
 
 
-REFERENCE_LR = dict(resolution="reference", domain=8.0)
+REFERENCE_LR = dict(resolution="default", domain=3.0)
 
 
 # -- the study -----------------------------------------------------------------
@@ -226,7 +228,7 @@ def study(names, ladder, reference, store, sweeps=True, log=print, cache=None):
                        + [("grid", g, dict(rtol=1e-5, resolution=g, domain=1.0),
                            dict(rtol=1e-5, resolution="accurate", domain=1.0)) for g in GRID_SWEEP]
                        + [("domain", d, dict(rtol=1e-5, resolution="fast", domain=d),
-                           dict(rtol=1e-5, resolution="fast", domain=8.0)) for d in DOMAIN_SWEEP])
+                           dict(rtol=1e-5, resolution="fast", domain=3.0)) for d in DOMAIN_SWEEP])
         baselines = {}
         for kind, control, kw, base_kw in sweep_specs:
             if store.get(name, kind, control) is not None:
@@ -274,6 +276,32 @@ def ladder_rows(store, names, ladder):
     head = ["scene", "tolerance", "wall [s]", "heap [MB]", "steps", "err F", "err w(0)", "err G'", "err G''",
             "LR err G'", "LR err G''", "LR [ms]", "within"]
     return head, rows, verdicts
+
+
+def summary_rows(store, names, ladder):
+    """One row per tolerance: worst error over the scenes and the cost range."""
+    from afm_ehd.solvers.accuracy import PRESETS
+
+    preset_of = {v: k for k, v in PRESETS.items()}
+    rows = []
+    for tol in ladder:
+        recs = [(n, store.get(n, "ladder", tol)) for n in names]
+        recs = [(n, r) for n, r in recs if r is not None]
+        if not recs:
+            continue
+
+        def worst(keys):
+            n, r = max(recs, key=lambda nr: max(nr[1][k] for k in keys))
+            return max(r[k] for k in keys), n
+
+        td, td_scene = worst(("force", "deflection", "G_storage", "G_loss"))
+        lr, lr_scene = worst(("lr_G_storage", "lr_G_loss"))
+        walls = [r["wall"] for _, r in recs]
+        rows.append([preset_of.get(tol, "-"), f"{tol:g}", f"{td:.1e} ({td_scene})", f"{lr:.1e} ({lr_scene})",
+                     f"{min(walls):.2f}-{max(walls):.2f}", f"{sum(walls):.1f}",
+                     f"{max(r['peak_mb'] for _, r in recs):.0f}", "yes" if max(td, lr) <= tol else "NO"])
+    return ["preset", "tolerance", "worst simulate error (scene)", "worst linear_response error (scene)",
+            "simulate wall [s]", "sum [s]", "max heap [MB]", "within"], rows
 
 
 def sweep_rows(store, names):
@@ -346,6 +374,8 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
               f"`{reference['resolution']}`, domain {reference['domain']:g}); "
               "`LR` = `linear_response(..., tolerance=...)` at the scene's mean gap and frequency; "
               "*within* = every error is below the tolerance.", ""]
+    sum_head, sum_rows = summary_rows(store, names, ladder)
+    lines += ["### Summary per tolerance", ""] + _markdown(sum_head, sum_rows) + ["", "### Per scene", ""]
     lines += _markdown(head, rows)
     rigid = store.get("rigid", "ladder", ladder[0]) if "rigid" in names else None
     if rigid is not None:
@@ -355,7 +385,8 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
     lines += ["", "## One control at a time: observed convergence", "",
               "time: rtol swept on the `fast` grid against rtol 1e-7 on that grid; "
               "grid: presets at rtol 1e-5 against the `accurate` grid at rtol 1e-5; "
-              "domain: outer radius factor on the `fast` grid at rtol 1e-5 against domain 8.", ""]
+              "domain: outer radius factor on the `fast` grid at rtol 1e-5 against domain 3 (so the "
+              "order fitted over 0.5-2 slightly overstates the true one).", ""]
     lines += _markdown(shead, srows)
     lines += ["", "![error against wall time](convergence.png)", ""]
     (out_dir / "convergence.md").write_text("\n".join(lines) + "\n")
@@ -374,6 +405,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="CI-size study (2 scenes, 3 tolerances)")
     ap.add_argument("--out", default=None, help="output directory (default docs/, or a temp dir with --quick)")
     ap.add_argument("--resume", action="store_true", help="skip runs already in the JSON file")
+    ap.add_argument("--report-only", action="store_true", help="rewrite the report from the JSON file, no runs")
     ap.add_argument("--scenes", nargs="*", default=None, help="subset of scene names")
     ap.add_argument("--cache", default=None, help="directory for baseline runs (HDF5), default "
                     "benchmarks/.cache for the full study, none with --quick")
@@ -389,10 +421,13 @@ def main(argv=None):
         names, ladder, reference, sweeps = list(args.scenes or _scenes()), LADDER, REFERENCE, True
         args.cache = args.cache or ROOT / "benchmarks" / ".cache"
     out.mkdir(parents=True, exist_ok=True)
-    store = Store(out / "convergence.json", args.resume)
+    store = Store(out / "convergence.json", args.resume or args.report_only)
     from afm_ehd.solvers._setup import serial_blas
 
-    with serial_blas():
+    if args.report_only:
+        names = [n for n in names if any(k[0] == n for k in store.records)]
+    else:
+      with serial_blas():
         study(names, ladder, reference, store, sweeps=sweeps, log=lambda s: print(s, flush=True), cache=args.cache)
     verdicts = report(store, names, ladder, out, reference)
     print(f"wrote {out / 'convergence.md'} and {out / 'convergence.png'}; "

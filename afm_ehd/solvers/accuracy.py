@@ -38,9 +38,9 @@ MIN_TOLERANCE = 1e-7
 #: a margin: rtol = tolerance * TIME_SHARE / TIME_ERROR_RATIO.
 TIME_ERROR_RATIO = 0.3
 TIME_SHARE = 0.5
-#: Domain-truncation error at domain = 1, worst scene of the study (2.5e-5),
-#: with a margin; error ~ DOMAIN_ERROR * domain**-3.
-DOMAIN_ERROR = 5e-5
+#: Domain-truncation error at domain = 1, worst scene of the study (2.6e-6,
+#: half-space), with a margin; error ~ DOMAIN_ERROR * domain**-3.
+DOMAIN_ERROR = 5e-6
 DOMAIN_SHARE = 0.25
 #: The coarsest grid preset whose error bound is below GRID_SHARE * tolerance is
 #: used. The bounds are conservative: the study measures 1e-9 or less on every
