@@ -321,7 +321,7 @@ def sweep_rows(store, names):
             elif kind == "domain":
                 order_s = f"error ~ domain^{observed_order(controls, [max(r['force'], r['deflection']) for r in recs]):.2f}"
             else:
-                order_s = "order " + "/".join(str(ae_order(g)) for g in controls)
+                order_s = "nodes per panel " + "/".join(str(ae_order(g)) for g in controls) + " (spectral)"
             rows.append([kind, name, "; ".join(cells), order_s])
     return ["control", "scene", "runs (error vs baseline, wall)", "observed"], rows
 
@@ -364,7 +364,8 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
     shead, srows = sweep_rows(store, names)
     lines = ["# Convergence study: error against cost", "",
              "Regenerate with `python benchmarks/convergence.py` (full study; `--quick` for the CI version).",
-             f"Machine: {machine()}. Wall times include grid and operator set-up; BLAS single-threaded.", ""]
+             f"Machine: {machine()}. Wall times include grid and operator set-up; BLAS single-threaded; the "
+             "machine was not otherwise idle, so times are indicative to about 30 %.", ""]
     if note:
         lines += [note, ""]
     lines += ["## Scenes", ""] + [f"- **{n}**: {SCENE_NOTES[n]}" for n in names] + [""]
@@ -382,7 +383,9 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
         cf = ", ".join(f"{t:g}: {_fmt(store.get('rigid', 'ladder', t).get('closed_form_force'))}" for t in ladder
                        if store.get("rigid", "ladder", t))
         lines += ["", f"Rigid wall against the closed form F = -6 pi mu R^2 Z'/Z: {cf}."]
-    lines += ["", "## One control at a time: observed convergence", "",
+    lines += ["", "Runs whose grid is the reference's own (tolerance 1e-5 uses the `default` grid) do not see "
+              "their grid error in this table; the grid sweep below bounds it (`default` against `accurate`).",
+              "", "## One control at a time: observed convergence", "",
               "time: rtol swept on the `fast` grid against rtol 1e-7 on that grid; "
               "grid: presets at rtol 1e-5 against the `accurate` grid at rtol 1e-5; "
               "domain: outer radius factor on the `fast` grid at rtol 1e-5 against domain 3 (so the "
