@@ -9,7 +9,7 @@ Run:  python benchmarks/bench_time_domain.py
   E = 1 MPa, nu = 0.45, mu = 0.1 Pa s), 20 cycles;
 
 each at every preset. Prints wall time (including set-up), accepted and
-rejected steps, Newton iterations, peak Python heap (tracemalloc) and the
+rejected steps, Newton iterations, peak Python heap (tracemalloc, in a second run) and the
 peak-force / peak-deflection error against an rtol = 1e-7 run on the default grid with
 the outer radius doubled (docs/convergence.md has the full convergence study).
 Targets (issue): default preset, representative < 2 s, high-frequency < 10 s.
@@ -38,10 +38,12 @@ def main():
                        ("high-frequency", lambda: high_frequency_scene(cycles=20))):
         ref = simulate(make(), rtol=1e-7, resolution="default", domain=2.0)
         for preset in PRESETS:
-            tracemalloc.start()
             t0 = time.perf_counter()
             res = simulate(make(), preset=preset)
             wall = time.perf_counter() - t0
+            # heap in a second run: tracemalloc slows numpy-heavy code two- to threefold
+            tracemalloc.start()
+            simulate(make(), preset=preset)
             _, peak = tracemalloc.get_traced_memory()
             tracemalloc.stop()
             f_err = abs(res.force.max() / ref.force.max() - 1)
