@@ -12,7 +12,7 @@ from ._version import __version__
 from .io import read_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .results import Result, SolverStats
-from .scene import (Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
+from .scene import (AccuracyWarning, Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
                     Recession, RigidWall, Scene, SceneDescription, Sphere)
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, characteristic_distance,
                       linear_response, master_curves)
@@ -22,7 +22,7 @@ __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
-    "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning",
+    "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning",
     "simulate", "Result", "SolverStats", "read_result",
     "linear_response", "characteristic_distance", "master_curves",
     "OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError",

@@ -16,8 +16,9 @@ For every scene of :data:`SCENES`:
   (tracemalloc, in a second run), steps, and the error of force, axis
   deflection, G' and G'' against an over-resolved reference (time tolerance
   rtol = 1e-7 per unit step, "default" grid, domain 3: the grid sweep shows
-  grid errors below 1e-8, and the "accurate" grid or larger domains make
-  thin-layer operators take minutes to build); the rigid scene
+  the default grid within 2.2e-7 of the accurate one, and the "accurate" grid
+  or larger domains make thin-layer operators take minutes to build; the
+  time reference itself carries about 3e-7, from the absolute floors); the rigid scene
   is also checked against the closed form F = -6 pi mu R^2 Z'/Z;
 * one-control sweeps from a fine baseline, giving the observed orders:
   time (rtol 1e-2 ... 1e-5 on the "fast" grid, against rtol 1e-7 on that
@@ -218,6 +219,11 @@ def study(names, ladder, reference, store, sweeps=True, log=print, cache=None):
                     rec["closed_form_force"] = rigid_closed_form_error(res, scene)
                 lr, lr_wall = linear_errors(scene, tol, lr_ref["G"])
                 rec.update({f"lr_{k}": v for k, v in lr.items()}, lr_wall=lr_wall)
+                if isinstance(scene.wall, ae.RigidWall):
+                    m = scene.motion
+                    exact = 6 * math.pi * scene.fluid.viscosity * scene.probe.radius**2 * 2 * math.pi * f / m.mean_gap
+                    df = ae.linear_response(scene.probe, scene.fluid, scene.wall, [m.mean_gap], [f], tolerance=tol)
+                    rec["closed_form_G_loss"] = abs(float(df.G_loss.iloc[0]) - exact) / exact
                 store.put(rec)
                 log(f"  tolerance {tol:g}: {wall:.2f} s, F {rec['force']:.1e}, w {rec['deflection']:.1e}, "
                     f"G' {rec['G_storage']:.1e}, G'' {rec['G_loss']:.1e}")
@@ -266,7 +272,7 @@ def ladder_rows(store, names, ladder):
             if r is None:
                 continue
             worst = max(r["force"], r["deflection"], r["G_storage"], r["G_loss"], r["lr_G_storage"], r["lr_G_loss"],
-                        r.get("closed_form_force", 0.0))
+                        r.get("closed_form_force", 0.0), r.get("closed_form_G_loss", 0.0))
             ok = worst <= tol
             verdicts.append(ok)
             rows.append([name, f"{tol:g}", f"{r['wall']:.2f}", f"{r['peak_mb']:.0f}", str(r["steps"]),
@@ -317,7 +323,8 @@ def sweep_rows(store, names):
             if kind == "time":
                 order = observed_order([r["steps"] for r in recs[1:]],
                                        [max(r["force"], r["deflection"]) for r in recs[1:]])
-                order_s = f"error ~ steps^{order:.2f}; ~ rtol^{observed_order(controls[1:], [max(r['force'], r['deflection']) for r in recs[1:]]):.2f}"
+                order_s = (f"error ~ steps^{order:.2f}; ~ rtol^{observed_order(controls[1:], [max(r['force'], r['deflection']) for r in recs[1:]]):.2f} "
+                           "(rtol 1e-2 left out: there the 200 samples per cycle, not rtol, set the step)")
             elif kind == "domain":
                 order_s = f"error ~ domain^{observed_order(controls, [max(r['force'], r['deflection']) for r in recs]):.2f}"
             else:
@@ -382,7 +389,10 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
     if rigid is not None:
         cf = ", ".join(f"{t:g}: {_fmt(store.get('rigid', 'ladder', t).get('closed_form_force'))}" for t in ladder
                        if store.get("rigid", "ladder", t))
-        lines += ["", f"Rigid wall against the closed form F = -6 pi mu R^2 Z'/Z: {cf}."]
+        cg = ", ".join(f"{t:g}: {_fmt(store.get('rigid', 'ladder', t).get('closed_form_G_loss'))}" for t in ladder
+                       if store.get("rigid", "ladder", t))
+        lines += ["", f"Rigid wall against the closed form F = -6 pi mu R^2 Z'/Z: {cf}; linear_response G'' "
+                      f"against 6 pi mu R^2 omega / D: {cg}."]
     lines += ["", "Runs whose grid is the reference's own (tolerance 1e-5 uses the `default` grid) do not see "
               "their grid error in this table; the grid sweep below bounds it (`default` against `accurate`).",
               "", "## One control at a time: observed convergence", "",

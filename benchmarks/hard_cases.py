@@ -5,9 +5,9 @@ Run:  python benchmarks/hard_cases.py [--all] [--markdown]
 Every case must end in one of two ways (issue 6):
 
 * ``converged``: a finite result whose change under a refined tolerance is
-  below the tolerance asked (simulate: tolerance 1e-2 against 1e-3, change of
-  force and axis deflection over their peak; linear_response: 1e-3 against
-  1e-5, change of G* over |G*|);
+  below the tolerance asked (tolerance 1e-3 against 1e-5, which also refines
+  the grid and the domain; simulate: change of force and axis deflection over
+  their peak; linear_response: change of G* over |G*|);
 * a documented exception (:class:`afm_ehd.OutsideModelError` subclasses)
   whose message names the reason and the figure, carrying time, gap and the
   partial result.
@@ -136,9 +136,10 @@ def run(case: Case) -> Outcome:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ae.ModelValidityWarning)
+            warnings.simplefilter("ignore", ae.AccuracyWarning)
             if case.solver == "simulate":
-                coarse = ae.simulate(tolerance=1e-2, samples=100, **kw)
-                fine = ae.simulate(tolerance=1e-3, samples=100, **kw)
+                coarse = ae.simulate(tolerance=1e-3, samples=100, **kw)
+                fine = ae.simulate(tolerance=1e-5, samples=100, **kw)
                 if not (_finite_result(coarse) and _finite_result(fine)):
                     return Outcome(case.name, "non-finite", wall=time.perf_counter() - t0)
                 change = max(np.abs(coarse.force - fine.force).max() / np.abs(fine.force).max(),
@@ -146,7 +147,7 @@ def run(case: Case) -> Outcome:
                                                                                      1e-300))
                 extra = {"F_max": float(np.abs(fine.force).max()), "w_max": float(np.abs(fine.deflection).max()),
                          "regime": fine.stats.regime, "steps": fine.stats.steps}
-                return Outcome(case.name, "converged", float(change), 1e-2, wall=time.perf_counter() - t0,
+                return Outcome(case.name, "converged", float(change), 1e-3, wall=time.perf_counter() - t0,
                                extra=extra)
             coarse = ae.linear_response(tolerance=1e-3, **kw)
             fine = ae.linear_response(tolerance=1e-5, **kw)

@@ -44,6 +44,8 @@ def test_hard_case(case):
         assert out.extra["time"] is not None and math.isfinite(out.extra["time"])
         assert partial is not None and len(partial) >= 1
         assert np.all(np.isfinite(partial.force)) and np.all(np.isfinite(partial.deflection))
+    else:  # linear_response: the rows computed before the failure
+        assert partial is not None and np.all(np.isfinite(partial[["G_storage", "G_loss"]].to_numpy(dtype=float)))
 
 
 def test_every_kind_of_case_runs_in_ci():

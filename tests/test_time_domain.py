@@ -138,7 +138,7 @@ def test_one_way_and_two_way_agree_in_weak_coupling():
     assert set(one.regime) == {"one-way"} and set(two.regime) == {"two-way"}
     assert abs(one.force.max() / two.force.max() - 1) < 2e-3
     assert abs(one.deflection.max() / two.deflection.max() - 1) < 2e-3
-    auto = simulate(s, samples=60)
+    auto = simulate(s, preset="fast", samples=60)  # one-way below 0.1 x tolerance = 1e-3
     assert "one-way" in set(auto.regime)
 
 

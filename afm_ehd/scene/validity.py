@@ -1,6 +1,6 @@
-"""The warning class for legal scenes that stretch the model's assumptions."""
+"""Warning classes: legal scenes that stretch the model, tolerances the numerics cannot meet."""
 
-__all__ = ["ModelValidityWarning"]
+__all__ = ["ModelValidityWarning", "AccuracyWarning"]
 
 
 class ModelValidityWarning(UserWarning):
@@ -21,4 +21,16 @@ class ModelValidityWarning(UserWarning):
 
     Turn it into an error with ``warnings.simplefilter("error",
     ModelValidityWarning)``; see ``docs/errors.md``.
+    """
+
+
+class AccuracyWarning(UserWarning):
+    """A requested tolerance that the numerics cannot meet for this scene.
+
+    The run goes on with the best controls available and its
+    ``stats.tolerance`` records what is promised instead (the message names
+    the wall parameters and the reachable accuracy). Issued by
+    :func:`~afm_ehd.simulate` and :func:`~afm_ehd.linear_response` for thin,
+    nearly incompressible layers (nu > 0.49, L < 0.1 sqrt(2 R D_min)) asked
+    for better than 2e-4; see ``docs/errors.md``.
     """

@@ -25,14 +25,15 @@ from dataclasses import dataclass
 from ..physics import _checks
 from ..scene.walls import grid_options
 
-__all__ = ["PRESETS", "Controls", "controls", "MIN_TOLERANCE"]
+__all__ = ["PRESETS", "Controls", "controls", "MIN_TOLERANCE", "grid_accuracy_limit"]
 
 #: Named tolerances.
 PRESETS = {"fast": 1e-2, "default": 1e-3, "accurate": 1e-5}
 
-#: Smallest tolerance accepted: below it round-off in the thin-layer operators
-#: and the Newton floor (1e-10) are no longer negligible.
-MIN_TOLERANCE = 1e-7
+#: Smallest tolerance accepted: below it the absolute error floors of the time
+#: stepping (1e-9 of the gap and force scales, above the Newton floor 1e-10)
+#: take over from the tolerance (a 1e-7 request measured 3e-7).
+MIN_TOLERANCE = 1e-6
 
 #: Measured global time error over rtol, worst scene of the study (0.26), with
 #: a margin: rtol = tolerance * TIME_SHARE / TIME_ERROR_RATIO.
@@ -43,11 +44,17 @@ TIME_SHARE = 0.5
 DOMAIN_ERROR = 5e-6
 DOMAIN_SHARE = 0.25
 #: The coarsest grid preset whose error bound is below GRID_SHARE * tolerance is
-#: used. The bounds are conservative: the study measures 1e-9 or less on every
-#: scene, but the deflection benchmark finds 1e-5 for nearly incompressible
-#: layers 0.01 sqrt(RD) thin on the default grid.
+#: used. Bounds from the study's grid sweep (worst: 6e-6 of w(0) on the fast
+#: grid, 2.2e-7 on the default grid, thin incompressible layer) with a margin.
+#: Thin, nearly incompressible layers are worse on every grid (see
+#: :func:`grid_accuracy_limit`).
 GRID_SHARE = 0.1
 GRID_ERROR = {"fast": 1e-5, "default": 1e-6, "accurate": 1e-7}
+#: Axis-deflection accuracy reachable on layers with nu > 0.49 and L below 0.1
+#: sqrt(2 R D_min): the deflection benchmark measures 7.5e-5 / 1.1e-5 / 1.7e-5
+#: (fast / default / accurate) at L = 0.01 sqrt(RD), nu = 0.5, and a time-domain
+#: run asked for 1e-6 reached 6e-5.
+THIN_INCOMPRESSIBLE_LIMIT = 2e-4
 
 
 @dataclass(frozen=True)
@@ -94,7 +101,7 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
     preset : {"fast", "default", "accurate"}
         Named tolerance (1e-2, 1e-3, 1e-5); ignored when ``tolerance`` is given.
     tolerance : float, optional
-        Relative error asked for, in [1e-7, 0.1].
+        Relative error asked for, in [1e-6, 0.1].
     rtol, resolution, domain : optional
         Expert overrides of the individual controls. With any of them the
         promise no longer holds and ``Controls.tolerance`` is nan.
@@ -103,9 +110,9 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
     -------
     Controls
     """
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
     if tolerance is None:
-        if preset not in PRESETS:
-            raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
         tol = PRESETS[preset]
     else:
         tol = check_tolerance(tolerance)
@@ -128,6 +135,39 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
 
         dom = check_domain(domain)
         promised = math.nan
-    # one-way coupling drops terms of relative size equal to the coupling number
+    # one-way coupling drops terms of relative size ~ the coupling number (measured
+    # deflection error 1.4-2 x the number)
     return Controls(tolerance=promised, rtol=time_rtol, resolution=grid, domain=dom,
-                    one_way_limit=min(time_rtol, 0.25 * tol))
+                    one_way_limit=min(time_rtol, 0.1 * tol))
+
+
+def grid_accuracy_limit(wall, min_length_scale: float) -> float:
+    """Best relative deflection accuracy the grids reach for ``wall`` (0: no limit known).
+
+    Thin, nearly incompressible layers (nu > 0.49, L < 0.1 ``min_length_scale``,
+    the lubrication radius sqrt(2 R D_min)) are limited to
+    :data:`THIN_INCOMPRESSIBLE_LIMIT`.
+    """
+    nu = getattr(wall, "poisson_ratio", None)
+    L = getattr(wall, "thickness", None)
+    if nu is not None and L is not None and nu > 0.49 and L < 0.1 * min_length_scale:
+        return THIN_INCOMPRESSIBLE_LIMIT
+    return 0.0
+
+
+def limited(ctrl: Controls, wall, min_length_scale: float) -> Controls:
+    """``ctrl`` with its promise raised to what the grids can reach for ``wall``, warning if it was raised."""
+    limit = grid_accuracy_limit(wall, min_length_scale)
+    if not ctrl.tolerance < limit:
+        return ctrl
+    import warnings
+
+    from ..scene.validity import AccuracyWarning
+
+    warnings.warn(AccuracyWarning(
+        f"tolerance {ctrl.tolerance:g} cannot be met for this thin, nearly incompressible layer "
+        f"(nu = {wall.poisson_ratio:g}, L = {wall.thickness:.3g} m < 0.1 sqrt(2 R D_min) = "
+        f"{0.1 * min_length_scale:.3g} m): the axis deflection is accurate to about {limit:g}; "
+        f"the result promises {limit:g}"), stacklevel=3)
+    return Controls(tolerance=limit, rtol=ctrl.rtol, resolution=ctrl.resolution, domain=ctrl.domain,
+                    one_way_limit=ctrl.one_way_limit)

@@ -34,7 +34,7 @@ from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarni
 from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
-from .accuracy import controls
+from .accuracy import controls, limited
 from .errors import ConvergenceError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -159,7 +159,7 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
     preset : {"fast", "default", "accurate"}
         Named tolerance: 1e-2, 1e-3, 1e-5.
     tolerance : float, optional
-        Relative error asked for on G', G'' (over |G*|), in [1e-7, 0.1];
+        Relative error asked for on G', G'' (over |G*|), in [1e-6, 0.1];
         overrides ``preset``. Grid and domain follow from it (see
         :func:`afm_ehd.solvers.accuracy.controls`); measured errors and
         costs are in docs/convergence.md.
@@ -183,8 +183,9 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         amplitude, ``dw(0) / dZ``), ``static_force`` [N] and
         ``static_deflection`` [m] (axis). ``df.attrs`` records the grid
         size and deflection method of each group of gaps (gaps within a
-        factor 4 share a grid), set-up and total wall time [s], and the gaps
-        dropped for snap-in.
+        factor 4 share a grid), set-up and total wall time [s], the gaps
+        dropped for snap-in, and the promised ``tolerance`` (nan with
+        overrides).
         Convention: ``F = -(G' + i G'') dZ e^{i omega t}``.
     """
     with serial_blas():
@@ -205,10 +206,12 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
                      where="linear_response", speed_label="omega_max * D_min")
     reject_unbounded_laws(forces)
     _warn_validity(probe, fluid, gaps, freqs)
+    controls = limited(controls, wall, math.sqrt(2.0 * probe.radius * float(gaps.min())))
     t0 = time.perf_counter()
     # a soft wall spreads the pressure out to where the local gap reaches D_c
     d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
-    rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0}
+    rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0,
+                                "tolerance": controls.tolerance}
     prev = None  # (grid, static deflection) of the last solved gap, for continuation
     # one grid per group of gaps within a factor GAP_GROUP_RATIO: keeps every grid
     # matched to its gaps (a single grid over decades of gap costs more than it saves)
@@ -339,6 +342,7 @@ def _frame(rows, info, t0, snap):
         "total_seconds": float(time.perf_counter() - t0),
         "points": int(len(df)),
         "snap_in_gaps": [float(x) for x in snap],
+        "tolerance": float(info.get("tolerance", float("nan"))),
     })
     return df
 

@@ -47,7 +47,7 @@ from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
-from .accuracy import PRESETS, controls
+from .accuracy import PRESETS, Controls, controls, limited
 from .linear_response import weak_coupling_distance
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
@@ -81,10 +81,11 @@ class _Problem:
         self.forces = tuple(scene.surface_forces)
         self.rigid = isinstance(scene.wall, RigidWall)
         # a soft wall spreads the pressure out to where the local gap reaches the
-        # characteristic distance D_c of the motion's frequency (capped where
-        # lubrication ends): the grid must reach that far
+        # characteristic distance D_c of the motion's frequency (capped at the
+        # radius, where lubrication has long ended): the grid must reach that far
+        # (a cap at 0.1 R left a 1 kPa wall 2x outside its tolerance)
         freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
-        d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), 0.1 * self.R)
+        d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
         self.disc = discretise(scene.probe, scene.fluid, scene.wall, m.min_gap, max(m.max_gap, d_c), resolution,
                                domain)
         g = self.disc.grid
@@ -248,7 +249,7 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         Named tolerance: 1e-2, 1e-3, 1e-5.
     tolerance : float, optional
         Relative error asked for on force and axis deflection (largest error
-        over the run, over the largest value), in [1e-7, 0.1]; overrides
+        over the run, over the largest value), in [1e-6, 0.1]; overrides
         ``preset``. The time step, grid and domain are chosen from it (see
         :func:`afm_ehd.solvers.accuracy.controls`); the measured errors and
         costs are in docs/convergence.md.
@@ -307,6 +308,11 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     if coupling not in ("auto", "two-way", "one-way"):
         raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {coupling!r}")
     cfg = controls(preset, tolerance, rtol=rtol, resolution=resolution, domain=domain)
+    cfg = limited(cfg, scene.wall, math.sqrt(2.0 * scene.probe.radius * scene.motion.min_gap))
+    if coupling == "one-way" and not isinstance(scene.wall, RigidWall):
+        # forced one-way coupling drops terms of the size of the coupling number: no promise
+        cfg = Controls(tolerance=math.nan, rtol=cfg.rtol, resolution=cfg.resolution, domain=cfg.domain,
+                       one_way_limit=cfg.one_way_limit)
     samples = _checks.positive_int("samples", samples)
     if samples < 8:
         raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
