@@ -51,6 +51,7 @@ from afm_ehd.physics.surface_forces import DoubleLayer, VanDerWaals
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = dict(rtol=1e-7, resolution="default", domain=3.0)
+REFERENCE_LR = dict(resolution="default", domain=3.0)
 LADDER = (1e-2, 1e-3, 1e-4, 1e-5)
 TIME_SWEEP = (1e-2, 1e-3, 1e-4, 1e-5)
 GRID_SWEEP = ("fast", "default")
@@ -147,8 +148,6 @@ def linear_errors(scene, tol, ref_row) -> tuple[dict, float]:
     return {"G_storage": abs(g.real - g_ref.real) / abs(g_ref), "G_loss": abs(g.imag - g_ref.imag) / abs(g_ref)}, wall
 
 
-REFERENCE_LR = dict(resolution="default", domain=3.0)
-
 
 # -- the study -----------------------------------------------------------------
 class Store:
@@ -244,7 +243,7 @@ def study(names, ladder, reference, store, sweeps=True, log=print, cache=None):
                 baselines[key] = cached_run(scene, name, cache, **base_kw)
             res, wall, _ = timed_run(scene, **kw)
             rec = dict(scene=name, kind=kind, control=control, wall=wall, steps=res.stats.steps,
-                       nodes=None, **errors(res, baselines[key], f))
+                       **errors(res, baselines[key], f))
             store.put(rec)
             log(f"  {kind} {control}: {wall:.2f} s, {res.stats.steps} steps, F {rec['force']:.1e}, "
                 f"w {rec['deflection']:.1e}")

@@ -45,3 +45,20 @@ def test_thin_incompressible_layer_warns_and_promises_what_it_can():
         warnings.simplefilter("error", ae.AccuracyWarning)
         df = ae.linear_response(ae.Sphere(R), ae.Fluid(1e-3), wall, [D], [10.0], tolerance=1e-3)
     assert df.attrs["tolerance"] == 1e-3 and np.isfinite(df.G_storage.iloc[0])
+
+
+@pytest.mark.parametrize("kw, exc, fragment", [
+    (dict(resolution="finest"), ValueError, "resolution must be one of"),
+    (dict(resolution=12), TypeError, "resolution must be a preset name or a mapping"),
+    (dict(resolution={"order": 10, "growth": 1.5}), ValueError, "needs exactly the keys"),
+    (dict(resolution={"order": 1, "core_panel": 0.5, "growth": 1.5}), ValueError, r"resolution\['order'\] must be in \[2, 40\]"),
+    (dict(resolution={"order": 10, "core_panel": 0.5, "growth": 1.0}), ValueError, r"resolution\['growth'\] must be in \(1, 4\]"),
+    (dict(domain=0.01), ValueError, r"domain must be in \[0.1, 100\]"),
+    (dict(domain=float("nan")), ValueError, "domain"),
+])
+def test_expert_overrides_are_checked(kw, exc, fragment):
+    scene = ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.RigidWall(), ae.Oscillation(10e-9, 5e-9, 10.0))
+    with pytest.raises(exc, match=fragment):
+        ae.simulate(scene, samples=16, **kw)
+    with pytest.raises(exc, match=fragment):
+        ae.linear_response(scene.probe, scene.fluid, ae.ElasticHalfSpace(1e6, 0.45), [1e-8], [10.0], **kw)

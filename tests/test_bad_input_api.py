@@ -24,7 +24,7 @@ import afm_ehd as ae
 from afm_ehd.analysis import (complex_modulus, demodulate, detect_transient, estimate_frequency, fit_harmonics,
                               modulus_table, plot_ellipse, plot_modulus)
 from afm_ehd.io import ResultWriter, read_result, write_result
-from afm_ehd.numerics import DeflectionOperator, RadialGrid, WallResponse, build_deflection_operator
+from afm_ehd.numerics import RadialGrid, WallResponse, build_deflection_operator
 from afm_ehd.numerics.reynolds import ReynoldsDiscretisation
 from afm_ehd.physics import halfspace_compliance, layer_compliance, plane_strain_modulus, shear_modulus
 from afm_ehd.physics.surface_forces import surface_force_from_dict

@@ -20,10 +20,13 @@ stays below the tolerance on every scene of the study.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 
 from ..physics import _checks
+from ..scene.validity import AccuracyWarning
 from ..scene.walls import grid_options
+from ._setup import check_domain
 
 __all__ = ["PRESETS", "Controls", "controls", "MIN_TOLERANCE", "grid_accuracy_limit"]
 
@@ -131,8 +134,6 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
         grid = resolution
         promised = math.nan
     if domain is not None:
-        from ._setup import check_domain
-
         dom = check_domain(domain)
         promised = math.nan
     # one-way coupling drops terms of relative size ~ the coupling number (measured
@@ -160,14 +161,9 @@ def limited(ctrl: Controls, wall, min_length_scale: float) -> Controls:
     limit = grid_accuracy_limit(wall, min_length_scale)
     if not ctrl.tolerance < limit:
         return ctrl
-    import warnings
-
-    from ..scene.validity import AccuracyWarning
-
     warnings.warn(AccuracyWarning(
         f"tolerance {ctrl.tolerance:g} cannot be met for this thin, nearly incompressible layer "
         f"(nu = {wall.poisson_ratio:g}, L = {wall.thickness:.3g} m < 0.1 sqrt(2 R D_min) = "
         f"{0.1 * min_length_scale:.3g} m): the axis deflection is accurate to about {limit:g}; "
         f"the result promises {limit:g}"), stacklevel=3)
-    return Controls(tolerance=limit, rtol=ctrl.rtol, resolution=ctrl.resolution, domain=ctrl.domain,
-                    one_way_limit=ctrl.one_way_limit)
+    return replace(ctrl, tolerance=limit)

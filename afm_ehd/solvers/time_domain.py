@@ -10,9 +10,10 @@ nodal wall deflection ``w``. With ``h = Z(t) + r^2 / 2R + w`` they satisfy
 an index-1 differential-algebraic system, integrated by variable-step BDF2
 (BDF1 for the first step) with a full Newton iteration on ``(p, w)`` and the
 analytic Jacobian (checked against finite differences in the tests). The
-local error is estimated by Milne's device -- the difference between the
-corrector and a quadratic predictor, times 2/11 -- on the deflection and on
-the force, and the step is adapted to keep it below the tolerance.
+local error is estimated as the difference between the corrector and a
+quadratic predictor, on the deflection and on the force, and the step is
+adapted to keep it below ``rtol`` per unit time scale (error per unit step),
+so that the global error is proportional to ``rtol``.
 
 Only what the scene calls for is computed:
 
@@ -20,13 +21,14 @@ Only what the scene calls for is computed:
   directly at each output time (no time integration at all);
 * one-way coupling: while the coupling numbers ``max|w| / min h`` and
   ``max|w'| / |Z'|_max`` (the paper's Gamma and rate criteria) stay below the
-  time tolerance ``rtol`` -- one-way coupling drops terms of relative size
-  equal to these numbers -- the pressure is the rigid-gap pressure and the
-  deflection follows from it, without time integration; the run switches to
-  two-way coupling, from the current (consistent) state, as soon as either
-  number exceeds ``rtol``, and back when both fall below ``rtol / 2``. The
-  run starts one-way if the estimate of :meth:`Scene.describe`, evaluated
-  on the run's own grid, is below ``rtol``;
+  one-way limit (``Controls.one_way_limit``: 0.1 of the tolerance, at most
+  ``rtol``) -- one-way coupling drops terms of relative size about these
+  numbers -- the pressure is the rigid-gap pressure and the deflection
+  follows from it, without time integration; the run switches to two-way
+  coupling, from the current (consistent) state, as soon as either number
+  exceeds the limit, and back when both stay below half of it over a whole
+  window. The run starts one-way if the estimate of :meth:`Scene.describe`,
+  evaluated on the run's own grid, is below the limit;
 * no surface forces: none are evaluated.
 
 A run that leaves the model ends with :class:`GapClosedError` (the gap closes)
@@ -36,6 +38,7 @@ time, the gap and the partial :class:`~afm_ehd.results.Result`.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 import warnings
@@ -47,7 +50,7 @@ from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
-from .accuracy import PRESETS, Controls, controls, limited
+from .accuracy import PRESETS, controls, limited
 from .linear_response import weak_coupling_distance
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
@@ -311,8 +314,7 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     cfg = limited(cfg, scene.wall, math.sqrt(2.0 * scene.probe.radius * scene.motion.min_gap))
     if coupling == "one-way" and not isinstance(scene.wall, RigidWall):
         # forced one-way coupling drops terms of the size of the coupling number: no promise
-        cfg = Controls(tolerance=math.nan, rtol=cfg.rtol, resolution=cfg.resolution, domain=cfg.domain,
-                       one_way_limit=cfg.one_way_limit)
+        cfg = dataclasses.replace(cfg, tolerance=math.nan)
     samples = _checks.positive_int("samples", samples)
     if samples < 8:
         raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
