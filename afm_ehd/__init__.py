@@ -12,18 +12,18 @@ from ._version import __version__
 from .io import read_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .results import Result, SolverStats
-from .scene import (AccuracyWarning, Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
-                    Recession, RigidWall, Scene, SceneDescription, Sphere)
-from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, characteristic_distance,
-                      linear_response, master_curves)
+from .scene import (AccuracyWarning, Approach, Cantilever, ElasticHalfSpace, ElasticLayer, Fluid, MeasuredMotion,
+                    ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Sphere)
+from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
+                      characteristic_distance, linear_response, master_curves)
 from .solvers.time_domain import simulate
 
 __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
-    "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning",
+    "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning",
     "simulate", "Result", "SolverStats", "read_result",
     "linear_response", "characteristic_distance", "master_curves",
-    "OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError",
+    "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError",
 ]

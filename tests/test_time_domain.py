@@ -8,7 +8,8 @@ import pytest
 import afm_ehd as ae
 from afm_ehd.defaults import representative_scene
 from afm_ehd.io import read_result
-from afm_ehd.solvers import time_domain as td
+from afm_ehd.solvers.problem import Problem
+from afm_ehd.solvers.state import System
 from afm_ehd.solvers.asymptotes import approach_force_first_order
 from afm_ehd.solvers.errors import GapClosedError, OutsideModelError, SnapInError
 from afm_ehd.solvers.time_domain import simulate
@@ -146,25 +147,24 @@ def test_one_way_and_two_way_agree_in_weak_coupling():
 def test_jacobian_matches_finite_differences():
     s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, 0.45, 0.5e-6), ae.Oscillation(20e-9, 10e-9, 100.0),
                  (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=5e-9)))
-    pb = td._Problem(s, "fast")
-    st = td._BDF2(pb, 1e-3, {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}, 10)
+    pb = Problem(s, "fast")
+    system = System(pb)
     rng = np.random.default_rng(1)
     t = 0.3 / s.motion.frequency
     p = pb.p_scale * 0.1 * rng.standard_normal(pb.N - 1)
     w = 1e-9 * rng.standard_normal(pb.N)
-    a0, wdot0 = 1e4, 1e-6 * rng.standard_normal(pb.N)
-    res, A, h, p_hd = st.residual(t, p, w, a0 * w + wdot0)
-    J = st.jacobian(t, a0, A, h, p_hd)
-    x = np.concatenate([p, w])
-    scale = np.concatenate([np.full(pb.N - 1, pb.p_scale), np.full(pb.N, pb.h_min_scale)])
+    x = system.join(pressure=p, deflection=w)
+    a0, xdot0 = 1e4, 1e-6 * rng.standard_normal(x.size)
+    J = system.jacobian(system.evaluate(t, x, a0 * x + xdot0), a0)
+    scale = system.scale
     fd = np.empty_like(J)
     for j in range(x.size):
         e = 1e-6 * scale[j]
         xp, xm = x.copy(), x.copy()
         xp[j] += e
         xm[j] -= e
-        rp = st.residual(t, xp[:pb.N - 1], xp[pb.N - 1:], a0 * xp[pb.N - 1:] + wdot0)[0]
-        rm = st.residual(t, xm[:pb.N - 1], xm[pb.N - 1:], a0 * xm[pb.N - 1:] + wdot0)[0]
+        rp = system.residual(system.evaluate(t, xp, a0 * xp + xdot0))
+        rm = system.residual(system.evaluate(t, xm, a0 * xm + xdot0))
         fd[:, j] = (rp - rm) / (2 * e)
     Js, fds = J * scale[None, :], fd * scale[None, :]
     err = np.abs(Js - fds).max(axis=1) / np.abs(fds).max(axis=1)

@@ -7,6 +7,7 @@ Layout (format ``afm_ehd.result``, version :data:`FORMAT_VERSION`)::
                                 complete (bool), stats (JSON, once complete),
                                 created / last_write (unix time)
     /time, /apex_height, /gap, /deflection, /force        (n,) float64
+    /base_height, /cantilever_deflection                  (n,) float64, only with a cantilever
     /regime                                                (n,) UTF-8 strings
     /force_components/<name>, /pressure_components/<name>  (n,) float64
     /profiles            (only if profiles are stored) attrs: n_profiles
@@ -28,7 +29,8 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..results.result import (PROFILE_KEYS, PROFILE_UNITS, SERIES, UNITS, Result, SolverStats, _float_array,
+from ..results.result import (CANTILEVER_SERIES, PROFILE_KEYS, PROFILE_UNITS, SERIES, UNITS, Result, SolverStats,
+                              _float_array,
                               _increasing, _series, check_component_name, check_components, check_regime)
 from ..scene import RigidWall, Scene
 
@@ -38,6 +40,16 @@ FORMAT = "afm_ehd.result"
 FORMAT_VERSION = 1
 _STR = h5py.string_dtype("utf-8")
 _COUPLING_ORDER = ("rigid", "one-way", "two-way")
+#: Scene JSON longer than this is stored in the dataset /scene (HDF5 attributes hold at most 64 kB).
+_MAX_ATTR = 32_000
+_SCENE_IN_DATASET = "@dataset /scene"
+
+
+def _scene_json(f) -> str:
+    text = f.attrs["scene"]
+    if text == _SCENE_IN_DATASET:
+        return _dataset(f, "scene", 0).asstr()[()]
+    return text
 
 
 def _fspath(path, name: str = "path") -> str:
@@ -141,6 +153,9 @@ class ResultWriter:
     def _create(self, scene_json: str, chunk: int) -> None:
         f = self._file
         now = _time.time()
+        if len(scene_json) > _MAX_ATTR:  # a measured motion's samples: attributes hold at most 64 kB
+            f.create_dataset("scene", data=scene_json, dtype=_STR)
+            scene_json = _SCENE_IN_DATASET
         f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "afm_ehd_version": __version__,
                         "scene": scene_json, "component_names": json.dumps(list(self.component_names)),
                         "n_samples": 0, "complete": False, "created": now, "last_write": now})
@@ -150,7 +165,7 @@ class ResultWriter:
             ds.attrs["units"] = unit
             return ds
 
-        for name in SERIES:
+        for name in SERIES + (CANTILEVER_SERIES if self.scene.cantilever is not None else ()):
             series(f, name, UNITS[name])
         series(f, "regime", "", _STR)
         fc = f.create_group("force_components")
@@ -192,7 +207,7 @@ class ResultWriter:
 
     # -- writing ---------------------------------------------------------------------------------------------------
     def append(self, time, apex_height, gap, deflection, force, force_components, pressure_components,
-               regime) -> None:
+               regime, *, base_height=None, cantilever_deflection=None) -> None:
         """Append a chunk of samples (1-D arrays of equal length; scalars count as one sample).
 
         ``force_components`` and ``pressure_components`` map each of
@@ -210,6 +225,11 @@ class ResultWriter:
         for name, value in (("apex_height", apex_height), ("gap", gap), ("deflection", deflection),
                             ("force", force)):
             data[name] = _series(name, one(value), k)
+        for name, value in (("base_height", base_height), ("cantilever_deflection", cantilever_deflection)):
+            if (value is None) != (self.scene.cantilever is None):
+                raise ValueError(f"{name} must be given exactly when the scene has a cantilever")
+            if value is not None:
+                data[name] = _series(name, one(value), k)
         fc = check_components("force_components", _map(force_components, one), k, self.component_names)
         pc = check_components("pressure_components", _map(pressure_components, one), k, self.component_names)
         reg = check_regime("regime", regime, k)
@@ -332,8 +352,9 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
     writer = ResultWriter(tmp, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
                           profile_radii=radii)
     try:
+        extra = {k: getattr(result, k) for k in CANTILEVER_SERIES if getattr(result, k) is not None}
         writer.append(result.time, result.apex_height, result.gap, result.deflection, result.force,
-                      result.force_components, result.pressure_components, result.regime)
+                      result.force_components, result.pressure_components, result.regime, **extra)
         if result.profiles is not None:
             p = result.profiles
             writer.append_profile(p["time"], p["pressure"], p["deflection"], p["gap"])
@@ -456,11 +477,18 @@ def _read(path, allow_incomplete):
             raise _FileError(f"{path} is incomplete: the run writing it never finished (ResultWriter.close was "
                              f"not called; it crashed or is still running). Read the {n} "
                              f"samples saved so far with read_result(path, allow_incomplete=True)")
-        scene = Scene.from_dict(json.loads(a["scene"]))
+        scene = Scene.from_dict(json.loads(_scene_json(f)))
         names = json.loads(a["component_names"])
         if not isinstance(names, list) or not all(isinstance(k, str) for k in names):
             raise ValueError(f"attribute component_names = {a['component_names']!r} is not a JSON list of names")
         series = {k: datasets[k][:n] for k in SERIES}
+        extra = {}
+        if scene.cantilever is not None:
+            for k in CANTILEVER_SERIES:
+                d = _dataset(f, k)
+                if d.shape[0] < n:
+                    raise ValueError(f"{d.name} stores {d.shape[0]} samples, fewer than n_samples = {n}")
+                extra[k] = d[:n]
         regime = datasets["regime"].asstr()[:n]
         fc, pc = {}, {}
         for group, out in (("force_components", fc), ("pressure_components", pc)):
@@ -488,7 +516,7 @@ def _read(path, allow_incomplete):
                                 _incomplete_regime(regime, scene), math.nan, "incomplete")
     regime = np.array(list(regime), dtype=str) if n else np.array([], dtype="<U1")
     return Result(scene, series["time"], series["apex_height"], series["gap"], series["deflection"],
-                  series["force"], fc, pc, regime, profiles, stats)
+                  series["force"], fc, pc, regime, profiles, stats, **extra)
 
 
 def _incomplete_regime(regime, scene: Scene) -> str:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..scene import Scene
 
-__all__ = ["Result", "SolverStats", "REGIMES", "PROFILE_KEYS", "UNITS"]
+__all__ = ["Result", "SolverStats", "REGIMES", "PROFILE_KEYS", "UNITS", "CANTILEVER_SERIES"]
 
 #: Coupling regimes a run (or a single step) may use.
 REGIMES = ("rigid", "one-way", "two-way")
@@ -33,6 +33,9 @@ UNITS = {"time": "s", "apex_height": "m", "gap": "m", "deflection": "m", "force"
 PROFILE_UNITS = {"time": "s", "r": "m", "pressure": "Pa", "deflection": "m", "gap": "m"}
 #: The scalar time series of a result, in column order.
 SERIES = ("time", "apex_height", "gap", "deflection", "force")
+#: The extra series of a run with a cantilever (present exactly when the scene has one).
+CANTILEVER_SERIES = ("base_height", "cantilever_deflection")
+UNITS.update({"base_height": "m", "cantilever_deflection": "m"})
 
 
 # -- validation helpers (shared with afm_ehd.io.hdf5) -------------------------------------------------
@@ -255,6 +258,12 @@ class Result:
         "pressure": (m, nr), "deflection": (m, nr), "gap": (m, nr)}``.
     stats : SolverStats
         How the run went.
+    base_height : (n,) array or None
+        With a cantilever (and only then): the base (piezo) height [m], the
+        prescribed motion; ``apex_height`` is then the computed apex height.
+    cantilever_deflection : (n,) array or None
+        With a cantilever (and only then): ``d = Z - Z_base - offset`` [m]
+        (``force = k d``; see :mod:`afm_ehd.scene.cantilever`).
 
     Raises
     ------
@@ -284,6 +293,8 @@ class Result:
     regime: np.ndarray
     profiles: dict | None
     stats: SolverStats
+    base_height: np.ndarray | None = None
+    cantilever_deflection: np.ndarray | None = None
 
     def __post_init__(self):
         if not isinstance(self.scene, Scene):
@@ -298,6 +309,15 @@ class Result:
         fc = check_components("force_components", self.force_components, n)
         pc = check_components("pressure_components", self.pressure_components, n, names=list(fc))
         values["regime"] = check_regime("regime", self.regime, n)
+        has = self.scene.cantilever is not None
+        for name in CANTILEVER_SERIES:
+            value = getattr(self, name)
+            if has and value is None:
+                raise ValueError(f"{name} is required: the scene has a cantilever")
+            if not has and value is not None:
+                raise ValueError(f"{name} must be None: the scene has no cantilever")
+            if has:
+                values[name] = _series(name, value, n)
         prof = check_profiles(self.profiles)
         for name, a in values.items():
             object.__setattr__(self, name, _readonly(a))
@@ -333,9 +353,14 @@ class Result:
         return self.time / self.scene.motion.time_scale
 
     # -- tabular form ------------------------------------------------------------------------------------------------
+    @property
+    def series_names(self) -> tuple:
+        """The scalar series of this result: :data:`SERIES`, plus :data:`CANTILEVER_SERIES` with a cantilever."""
+        return SERIES + (CANTILEVER_SERIES if self.scene.cantilever is not None else ())
+
     def units(self) -> dict:
         """Column name -> unit of :meth:`to_dataframe`."""
-        u = {k: UNITS[k] for k in SERIES}
+        u = {k: UNITS[k] for k in self.series_names}
         u.update({f"force_{k}": "N" for k in self.force_components})
         u.update({f"pressure_{k}": "Pa" for k in self.pressure_components})
         u["pressure"] = "Pa"
@@ -345,7 +370,8 @@ class Result:
     def to_dataframe(self):
         """One row per time sample.
 
-        Columns: ``time, apex_height, gap, deflection, force``, ``force_<name>``
+        Columns: ``time, apex_height, gap, deflection, force`` (with a
+        cantilever also ``base_height, cantilever_deflection``), ``force_<name>``
         and ``pressure_<name>`` for each component, ``pressure`` (total) and
         ``regime``. ``df.attrs["units"]`` maps column -> unit,
         ``df.attrs["scene"]`` is ``scene.to_dict()`` and ``df.attrs["stats"]``
@@ -353,7 +379,7 @@ class Result:
         """
         import pandas as pd
 
-        cols = {k: np.array(getattr(self, k)) for k in SERIES}
+        cols = {k: np.array(getattr(self, k)) for k in self.series_names}
         cols.update({f"force_{k}": np.array(a) for k, a in self.force_components.items()})
         cols.update({f"pressure_{k}": np.array(a) for k, a in self.pressure_components.items()})
         cols["pressure"] = np.array(self.pressure)

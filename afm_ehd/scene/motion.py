@@ -21,7 +21,9 @@ import numpy as np
 
 from ..physics import _checks
 
-__all__ = ["Oscillation", "Approach", "Recession", "MOTIONS", "motion_from_dict"]
+from .measured import MeasuredMotion
+
+__all__ = ["Oscillation", "Approach", "Recession", "MeasuredMotion", "MOTIONS", "motion_from_dict"]
 
 
 def _times(t) -> np.ndarray:
@@ -236,7 +238,7 @@ class Recession(_Ramp):
     name: ClassVar[str] = "recession"
 
 
-MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Recession)}
+MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Recession, MeasuredMotion)}
 
 
 def motion_from_dict(data: dict):

@@ -12,6 +12,7 @@ import numpy as np
 from ..physics import _checks
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from .bodies import Fluid, Sphere
+from .cantilever import Cantilever, cantilever_from_dict
 from .motion import MOTIONS, motion_from_dict
 from .validity import ModelValidityWarning
 from .walls import WALLS, RigidWall, wall_from_dict
@@ -171,11 +172,16 @@ class Scene:
         The liquid in the gap.
     wall : RigidWall, ElasticHalfSpace or ElasticLayer
         The wall.
-    motion : Oscillation, Approach or Recession
-        The sphere's prescribed motion.
+    motion : Oscillation, Approach, Recession or MeasuredMotion
+        The prescribed motion: of the sphere's apex, or of the cantilever's
+        base when there is a cantilever.
     surface_forces : sequence of surface-force laws
         e.g. ``(VanDerWaals(1e-20), DoubleLayer(0.1, concentration=1e-3))``;
         empty for hydrodynamics only.
+    cantilever : Cantilever or None
+        The spring carrying the sphere (see :mod:`afm_ehd.scene.cantilever`
+        for the sign conventions). None (default): the apex follows the
+        motion exactly.
 
     Raises
     ------
@@ -198,6 +204,7 @@ class Scene:
     wall: object
     motion: object
     surface_forces: tuple = ()
+    cantilever: Cantilever | None = None
 
     def __post_init__(self):
         for name, value, kinds in (("probe", self.probe, (Sphere,)), ("fluid", self.fluid, (Fluid,)),
@@ -207,14 +214,22 @@ class Scene:
                 allowed = ", ".join(k.__name__ for k in kinds)
                 raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {value!r}")
         object.__setattr__(self, "surface_forces", validate_surface_forces(self.surface_forces))
+        if self.cantilever is not None and not isinstance(self.cantilever, Cantilever):
+            raise TypeError(f"cantilever must be a Cantilever or None, got {type(self.cantilever).__name__} "
+                            f"{self.cantilever!r}")
         m = self.motion
+        if not self.rest_min_gap > 0:
+            what = ("the smallest base height plus the cantilever offset" if self.cantilever is not None
+                    else "the smallest apex height")
+            raise ValueError(f"Scene: {what} is {self.rest_min_gap!r} m; it must be > 0 (the sphere would touch "
+                             "the undeformed wall)")
         for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
             if not _TINY <= value <= _HUGE:
                 raise ValueError(f"Scene: the motion's {what} = {value!r} s is outside double precision; "
                                  f"it is formed from {m!r}")
-        check_magnitudes(self.probe, self.fluid, self.wall, m.min_gap, m.max_gap, m.max_speed, self.surface_forces,
-                         where="Scene")
-        eps = self.motion.max_gap / self.probe.radius
+        check_magnitudes(self.probe, self.fluid, self.wall, self.rest_min_gap, self.rest_max_gap, m.max_speed,
+                         self.surface_forces, where="Scene")
+        eps = self.rest_max_gap / self.probe.radius
         if eps > LUBRICATION_LIMIT:
             warnings.warn(f"max_gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "
                           "approximation is doubtful", ModelValidityWarning, stacklevel=3)
@@ -225,9 +240,19 @@ class Scene:
 
     # -- scales ---------------------------------------------------------------
     @property
+    def rest_min_gap(self) -> float:
+        """Smallest unloaded apex height [m]: the motion's minimum (plus the cantilever offset)."""
+        return self.motion.min_gap + (self.cantilever.offset if self.cantilever is not None else 0.0)
+
+    @property
+    def rest_max_gap(self) -> float:
+        """Largest unloaded apex height [m]."""
+        return self.motion.max_gap + (self.cantilever.offset if self.cantilever is not None else 0.0)
+
+    @property
     def lubrication_radius(self) -> float:
         """``sqrt(2 R D_min)`` [m]: radial extent of the pressure at closest approach."""
-        return math.sqrt(2.0 * self.probe.radius * self.motion.min_gap)
+        return math.sqrt(2.0 * self.probe.radius * self.rest_min_gap)
 
     @property
     def womersley_number(self) -> float:
@@ -236,7 +261,7 @@ class Scene:
 
     def viscous_pressure_scale(self) -> float:
         """Rigid-wall axis pressure ``3 mu R V_max / D_min^2`` [Pa] (the paper's Pi, viscous part)."""
-        return 3.0 * self.fluid.viscosity * self.probe.radius * self.motion.max_speed / self.motion.min_gap**2
+        return 3.0 * self.fluid.viscosity * self.probe.radius * self.motion.max_speed / self.rest_min_gap**2
 
     def one_way_axis_deflection(self) -> dict:
         """Axis deflection [m] under the rigid-wall pressures at closest approach, by component.
@@ -246,7 +271,7 @@ class Scene:
         ``D_min + r^2 / 2R``. Zero for a rigid wall.
         """
         R = self.probe.radius
-        h_min = self.motion.min_gap
+        h_min = self.rest_min_gap
         out = {}
         if isinstance(self.wall, RigidWall):
             out["hydrodynamic"] = 0.0
@@ -285,7 +310,7 @@ class Scene:
                                                "thickness over lubrication radius (thin << 1 << semi-infinite)")
         groups["Womersley"] = (self.womersley_number, "rho omega D^2 / mu (inertia, needs << 1)")
         p_visc = self.viscous_pressure_scale()
-        h_min = m.min_gap
+        h_min = self.rest_min_gap
         for f in self.surface_forces:
             if hasattr(f, "hamaker"):
                 groups["script-H"] = (abs(float(f.pressure(h_min))) / p_visc, "|vdW pressure| / viscous pressure at D - h0")
@@ -316,25 +341,39 @@ class Scene:
                                                     if strong else "one-way (rigid-wall pressure loads the wall)"))
         if not self.surface_forces:
             effects.append("no surface forces")
+        if self.cantilever is not None:
+            c = self.cantilever
+            scales["k"] = (c.spring_constant, "N/m", "cantilever spring constant")
+            F_visc = 6.0 * math.pi * mu * R * R * m.max_speed / self.rest_min_gap
+            scales["F_visc / k"] = (F_visc / c.spring_constant, "m", "cantilever deflection under the viscous force")
+            effects.append(f"{c.describe_line()}: the motion drives the base, the apex height follows from the "
+                           "force balance F = k d, d = Z - Z_base - offset")
         notes = []
         if m.max_gap / R > LUBRICATION_LIMIT:
             notes.append("largest gap not small against radius: lubrication doubtful")
         if self.womersley_number > WOMERSLEY_LIMIT:
             notes.append("Womersley number not small: inertia neglected")
         title = (f"Scene: sphere R = {R:.4g} m in liquid mu = {mu:.4g} Pa s; "
-                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}")
+                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
+                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else ""))
         return SceneDescription(title, groups, scales, coupling, effects, notes)
 
     def _motion_text(self) -> str:
         m = self.motion
         if m.name == "oscillation":
             return f"D = {m.mean_gap:.4g} m, h0 = {m.amplitude:.4g} m, f = {m.frequency:.4g} Hz, {m.cycles:g} cycles"
+        if m.name == "measured":
+            return (f"{m.time.size} samples over {m.duration:.4g} s, height {m.min_gap:.4g} .. {m.max_gap:.4g} m, "
+                    f"peak speed {m.max_speed:.4g} m/s")
         return f"{m.start_gap:.4g} m -> {m.end_gap:.4g} m at {m.speed:.4g} m/s"
 
     # -- serialisation --------------------------------------------------------------
     def to_dict(self) -> dict:
-        return {"probe": self.probe.to_dict(), "fluid": self.fluid.to_dict(), "wall": self.wall.to_dict(),
-                "motion": self.motion.to_dict(), "surface_forces": [f.to_dict() for f in self.surface_forces]}
+        out = {"probe": self.probe.to_dict(), "fluid": self.fluid.to_dict(), "wall": self.wall.to_dict(),
+               "motion": self.motion.to_dict(), "surface_forces": [f.to_dict() for f in self.surface_forces]}
+        if self.cantilever is not None:
+            out["cantilever"] = self.cantilever.to_dict()
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "Scene":
@@ -345,11 +384,11 @@ class Scene:
         """
         if not isinstance(data, Mapping):
             raise TypeError(f"scene data must be a mapping (Scene.to_dict() output), got {type(data).__name__}")
-        keys = ("probe", "fluid", "wall", "motion", "surface_forces")
+        keys = ("probe", "fluid", "wall", "motion", "surface_forces", "cantilever")
         missing = [k for k in keys[:4] if k not in data]
         extra = sorted(str(k) for k in set(data) - set(keys))
         if missing or extra:
-            raise ValueError(f"scene data needs the keys {list(keys)} (surface_forces optional); "
+            raise ValueError(f"scene data needs the keys {list(keys)} (surface_forces and cantilever optional); "
                              f"missing {missing}, unexpected {extra}")
         laws = data.get("surface_forces", ())
         if isinstance(laws, (str, bytes, Mapping)) or not hasattr(laws, "__iter__"):
@@ -358,4 +397,5 @@ class Scene:
             warnings.simplefilter("ignore", ModelValidityWarning)
             return cls(_checks.from_mapping(Sphere, data["probe"], "probe"),
                        _checks.from_mapping(Fluid, data["fluid"], "fluid"), wall_from_dict(data["wall"]),
-                       motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws))
+                       motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws),
+                       cantilever_from_dict(data.get("cantilever")))

@@ -1,9 +1,9 @@
 """Solvers: time domain (:func:`simulate`) and linear response (:func:`linear_response`)."""
 from .asymptotes import approach_force_first_order
-from .errors import ConvergenceError, GapClosedError, OutsideModelError, SnapInError
+from .errors import ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError
 from .linear_response import (characteristic_distance, linear_response, master_curves, weak_coupling_distance,
                               weak_coupling_storage)
 
 __all__ = ["linear_response", "characteristic_distance", "master_curves", "weak_coupling_storage",
            "weak_coupling_distance", "approach_force_first_order",
-           "OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError"]
+           "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError"]

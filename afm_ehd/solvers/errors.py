@@ -11,7 +11,7 @@ allowed, before any work is done (``docs/errors.md``, "Bad input").
 """
 from __future__ import annotations
 
-__all__ = ["OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError"]
+__all__ = ["OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError"]
 
 
 class OutsideModelError(RuntimeError):
@@ -70,7 +70,24 @@ class SnapInError(OutsideModelError):
     Raised by :func:`~afm_ehd.simulate` (``time`` 0.0 if the initial state
     already snaps in), :func:`~afm_ehd.linear_response` (unless
     ``on_snap_in="drop"``) and :func:`~afm_ehd.characteristic_distance`.
-    Attributes as in :class:`OutsideModelError`; see ``docs/errors.md``.
+
+    With a cantilever (``Scene(..., cantilever=...)``) :func:`~afm_ehd.simulate`
+    also raises it at the first output sample where the static force
+    gradient exceeds the spring constant, ``dF/dZ > k`` (mechanical
+    instability), while the base moves towards the wall: the sphere jumps to
+    contact. Attributes as in :class:`OutsideModelError`; see ``docs/errors.md``.
+    """
+
+
+class SnapOffError(SnapInError):
+    """A sphere on a cantilever jumps away from the wall (snap-off).
+
+    Raised by :func:`~afm_ehd.simulate` at the first output sample where the
+    static force gradient exceeds the spring constant, ``dF/dZ > k``, while
+    the base moves away from the wall. A subclass of :class:`SnapInError`, so
+    one ``except SnapInError`` catches every mechanical jump. ``time`` [s],
+    ``gap`` [m] (smallest local gap) and ``partial`` (the Result up to then)
+    as in :class:`OutsideModelError`; see ``docs/errors.md``.
     """
 
 

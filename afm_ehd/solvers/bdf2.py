@@ -1,0 +1,221 @@
+"""Variable-step BDF2 with Newton and error control, on a block state (:mod:`.state`).
+
+BDF1 takes the first step after every (re)start. Each step solves the
+implicit system by (modified) Newton with the analytic Jacobian, scaled by
+the blocks' scales and row-equilibrated; the local error is the difference
+between the corrector and a quadratic predictor, measured by every block's
+error share, and the step adapts to keep it below the budget
+``rtol * LOCAL_ERROR_FRACTION`` per unit time scale (error per unit step), so
+that the global error is proportional to ``rtol``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import linalg
+
+from .errors import ConvergenceError, GapClosedError, SnapInError
+from .state import System
+
+__all__ = ["BDF2", "LOCAL_ERROR_FRACTION", "NEWTON_FLOOR", "MIN_STEP_FRACTION"]
+
+_MAX_NEWTON = 8
+#: Local error budget (per unit time scale) as a fraction of rtol.
+LOCAL_ERROR_FRACTION = 0.5
+MIN_STEP_FRACTION = 1e-10
+#: Step (over the time scale) below which the error budget stops shrinking with the step.
+_MIN_BUDGET_STEP = 1e-3
+#: Smallest Newton stopping increment (relative to the pressure and gap scales).
+NEWTON_FLOOR = 1e-10
+
+
+class BDF2:
+    """Variable-step BDF2 on the blocks' DAE with Newton and error control.
+
+    ``on_collapse(t, x)`` (optional) is called when the step size collapses,
+    before the generic classification, so a block can name a physical event
+    (e.g. a cantilever's mechanical instability) by raising it.
+    """
+
+    def __init__(self, system: System, rtol: float, counts: dict, max_steps: int, on_collapse=None):
+        self.system = system
+        self.pb = system.pb
+        self.rtol = rtol
+        self.counts = counts
+        self.max_steps = max_steps
+        self.on_collapse = on_collapse
+        self.dt = None
+        self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
+
+    def reset(self, t, x):
+        self.hist = [(float(t), np.array(x, dtype=float))]
+        self.xdot = None
+        self._first = True
+
+    @property
+    def state(self):
+        return self.hist[-1]
+
+    # one step ------------------------------------------------------------------------
+    def _coefficients(self, dt):
+        if len(self.hist) < 2:
+            return 1.0 / dt, [-1.0 / dt], 1  # BDF1
+        dt_prev = self.hist[-1][0] - self.hist[-2][0]
+        om = dt / dt_prev
+        a0 = (1.0 + 2.0 * om) / ((1.0 + om) * dt)
+        a1 = -(1.0 + om) / dt
+        a2 = om * om / ((1.0 + om) * dt)
+        return a0, [a1, a2], 2
+
+    def _predict(self, t_new):
+        hist = self.hist
+        if len(hist) == 1:
+            return hist[-1][1].copy()
+        pts = hist[-3:]
+        ts = np.array([p[0] for p in pts])
+        acc = np.zeros_like(pts[0][1])
+        for j, tj in enumerate(ts):  # Lagrange extrapolation through the last (up to) 3 points
+            lj = 1.0
+            for m_, tm in enumerate(ts):
+                if m_ != j:
+                    lj *= (t_new - tm) / (tj - tm)
+            acc = acc + lj * pts[j][1]
+        return acc
+
+    def step(self, dt):
+        """Try one step of size dt; returns (accepted, error_norm, x)."""
+        pb, sysm = self.pb, self.system
+        # error per unit step (per time scale): local errors add up over the steps
+        # within the system's memory, so a per-step bound would let the global
+        # error grow with the number of steps (measured 4-50 x rtol); floored, since
+        # the start's tiny steps carry little error
+        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / pb.motion.time_scale, _MIN_BUDGET_STEP))
+        # Newton stops well below the smallest step's error budget (in units of the
+        # pressure and gap scales): a state converged only to a large step's budget
+        # would show its Newton error in the next, smaller step's estimate, which then
+        # cannot fall with the step; but not below what round-off in an
+        # ill-conditioned (thin-layer) system lets it reach
+        newton_tol = max(0.05 * self.rtol * LOCAL_ERROR_FRACTION * _MIN_BUDGET_STEP
+                         * min(1.0, max(1e-3, sysm.deflection_seen / pb.h_min_scale)), NEWTON_FLOOR)
+        t_old = self.hist[-1][0]
+        t_new = t_old + dt
+        a0, a_rest, order = self._coefficients(dt)
+        x_pred = self._predict(t_new)
+        past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
+        xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
+        scale = sysm.scale
+        # modified Newton: reuse the last factorisation while the BDF coefficient is
+        # within 20 % of the one it was built with; refresh it once if that fails
+        attempts = [False, True] if self._lu is not None and abs(self._lu[1] / a0 - 1.0) < 0.2 else [True]
+        converged = False
+        for fresh in attempts:
+            x = x_pred.copy()
+            lu = None if fresh else self._lu[0]
+            inc_prev = np.inf
+            for it in range(_MAX_NEWTON):
+                ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
+                if not float(ev.h.min()) > 0.0:
+                    break
+                res = sysm.residual(ev)
+                if lu is None:
+                    J = sysm.jacobian(ev, a0) * scale[None, :]
+                    self.counts["jac"] += 1
+                    # row equilibration: Reynolds rows and wall rows differ by many decades
+                    rows = 1.0 / np.abs(J).max(axis=1)
+                    lu = (linalg.lu_factor(J * rows[:, None], check_finite=False), rows)
+                    self._lu = (lu, a0)
+                dx = -linalg.lu_solve(lu[0], res * lu[1], check_finite=False) * scale
+                x = x + dx
+                self.counts["newton"] += 1
+                inc = sysm.increment(dx)
+                if not np.isfinite(inc):
+                    break
+                # the remaining error of a linearly converging (modified) Newton iteration is
+                # about rate / (1 - rate) times the last increment, not the increment itself
+                # (the first increment alone says nothing about the rate: it mostly undoes
+                # the predictor's error, so at least two iterations are taken unless it is tiny)
+                if it == 0:
+                    inc_prev = inc
+                    if inc < 0.5 * newton_tol:
+                        converged = True
+                        break
+                    continue
+                rate = inc / inc_prev
+                inc_prev = inc
+                if rate >= 0.9:
+                    break
+                if inc * rate / (1.0 - rate) < newton_tol:
+                    converged = True
+                    break
+            if converged:
+                break
+        if not converged:
+            self._lu = None
+            return False, np.inf, None
+        self._xdot_try = a0 * x + xdot_const
+        if len(self.hist) == 1:
+            # first step after a (re)start: no history for an error estimate; it is
+            # taken tiny (see advance_to) and accepted once Newton has converged
+            return True, 0.5, x
+        # Milne factor 2/11 holds for constant steps only; steps cut to land on output
+        # times vary strongly, so the full predictor-corrector difference is used
+        self._xdot_try = a0 * x + xdot_const
+        ev_new = sysm.evaluate(t_new, x, self._xdot_try)
+        ev_pred = sysm.evaluate(t_new, x_pred, a0 * x_pred + xdot_const)
+        err = sysm.error(ev_new, ev_pred, tol)
+        return err <= 1.0, err, x
+
+    def advance_to(self, t_target):
+        pb = self.pb
+        t_scale = pb.motion.time_scale
+        while self.hist[-1][0] < (t_target * (1.0 - 1e-14) if t_target > 0 else t_target - 1e-14 * abs(t_target)):
+            t_now = self.hist[-1][0]
+            if self._first:  # (re)start with a tiny step: its error is not estimated
+                # (error per unit step makes steps scale like sqrt(rtol))
+                self.dt = min(self.dt or math.inf, 1e-3 * math.sqrt(self.rtol) * t_scale)
+                self._first = False
+            dt = min(self.dt, t_target - t_now)
+            land = dt >= t_target - t_now
+            ok, err, x = self.step(dt)
+            if ok:
+                self.xdot = self._xdot_try
+                self.hist.append((t_now + dt, x))
+                self.hist = self.hist[-3:]
+                self.counts["steps"] += 1
+                if self.counts["steps"] > self.max_steps:
+                    raise ConvergenceError(f"step limit max_steps = {self.max_steps} reached at t = {t_now + dt:.6g} s",
+                                           time=t_now + dt, gap=self.min_gap(t_now + dt, x))
+                factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-0.5)))
+                if not land or factor < 1.0:
+                    self.dt = dt * factor
+            else:
+                self.counts["rejected"] += 1
+                factor = 0.25 if not np.isfinite(err) else max(0.1, 0.9 * err ** (-0.5))
+                self.dt = dt * factor
+                if self.dt < MIN_STEP_FRACTION * t_scale:
+                    self._collapse(t_now, self.hist[-1][1])
+        return self.hist[-1][1]
+
+    def min_gap(self, t, x) -> float:
+        return float(self.system.evaluate(t, x, np.zeros_like(x)).h.min())
+
+    def _collapse(self, t_now, x_last):
+        pb = self.pb
+        hmin = self.min_gap(t_now, x_last)
+        if self.on_collapse is not None:
+            self.on_collapse(t_now, x_last, hmin)
+        if pb.forces and any(_attractive(f, hmin) for f in pb.forces):
+            raise SnapInError(
+                f"attractive surface forces run away at t = {t_now:.6g} s, smallest gap {hmin:.3g} m: "
+                f"the time step fell below {MIN_STEP_FRACTION:g} of the time scale (snap-in)",
+                time=t_now, gap=hmin)
+        if hmin < 1e-3 * pb.h_min_scale:
+            raise GapClosedError(f"the gap is closing at t = {t_now:.6g} s (smallest gap {hmin:.3g} m)",
+                                 time=t_now, gap=hmin)
+        raise ConvergenceError(f"time step fell below {MIN_STEP_FRACTION:g} of the time scale at "
+                               f"t = {t_now:.6g} s (smallest gap {hmin:.3g} m)", time=t_now, gap=hmin)
+
+
+def _attractive(force, h):
+    return float(force.pressure(np.array([h]))[0]) < 0.0

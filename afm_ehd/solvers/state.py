@@ -1,0 +1,268 @@
+"""The time-domain state as blocks that scene components contribute.
+
+The unknowns of the differential-algebraic system are stacked from blocks,
+each owning a slice of the state vector, the residual rows of its equation,
+the Jacobian of those rows against every block, and its share of the local
+error norm:
+
+=============  ======  ==================================================  =======================
+block          size    equation (rows)                                     present when
+=============  ======  ==================================================  =======================
+pressure       N - 1   Reynolds, Galerkin: ``M (Z' + w') + A(h) p_hd = 0``  always
+deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                 the wall is elastic
+apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``      the scene has a cantilever
+=============  ======  ==================================================  =======================
+
+``h = Z + r^2 / 2R + w``; ``Z`` and ``Z'`` are the prescribed motion's
+unless the apex block makes ``Z`` an unknown. The pressure block's error
+share is that of the force, the deflection block's that of the deflection,
+the apex block's that of the apex height (over the minimum gap). A new state
+variable (viscoelastic internal variables, say) is one more block.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .problem import Problem
+from .static import surface_pressure, surface_pressure_derivative
+
+__all__ = ["System", "Evaluation", "ERROR_ATOL"]
+
+#: Absolute error floors of the error norm (relative to the gap and force scales):
+#: 10x the Newton floor, since a budget below what Newton resolves would reject
+#: every step (seen at the start of runs with rtol <= 1e-7).
+ERROR_ATOL = 1e-9
+
+
+class Evaluation:
+    """The state at one time with everything the residual rows share (gap, pressure, stiffness)."""
+
+    __slots__ = ("t", "x", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb")
+
+    def __init__(self, system: "System", t, x, xdot):
+        pb = system.pb
+        self.t, self.x = t, x
+        self.parts = system.split(x)
+        self.w = self.parts.get("deflection")
+        self.wdot = None if self.w is None else xdot[system.slices["deflection"]]
+        if "apex" in system.slices:
+            self.Z = float(x[system.slices["apex"]][0])
+            self.zdot = float(xdot[system.slices["apex"]][0])
+            self.h = pb.gap_at(self.Z, self.w if self.w is not None else 0.0)
+        else:
+            self.Z = pb.motion.apex_height(t)
+            self.zdot = float(pb.motion.apex_velocity(t))
+            self.h = pb.gap(t, self.w if self.w is not None else 0.0)
+        self.p_hd = self.A = self.S = self._dpb = None
+
+    def pressure(self, pb):
+        """Hydrodynamic pressure at every node (the outer node carries the closed-form outer solution)."""
+        if self.p_hd is None:
+            self.p_hd = np.append(self.parts["pressure"], pb.outer_pressure(self.zdot, self.h[-1]))
+        return self.p_hd
+
+    def stiffness(self, pb):
+        if self.A is None:
+            self.A = pb.disc.reynolds.stiffness(self.h)
+        return self.A
+
+    def surface_stiffness(self, pb):
+        """dp_sf/dh at the nodes [Pa/m]."""
+        if self.S is None:
+            self.S = surface_pressure_derivative(pb.forces, self.h) if pb.forces else np.zeros(pb.N)
+        return self.S
+
+    def outer_derivatives(self, pb):
+        """(d p_b / d h_b, d p_b / d Z') of the outer-node pressure."""
+        if self._dpb is None:
+            hb = self.h[-1]
+            self._dpb = (6.0 * pb.mu * pb.R * self.zdot / hb**3, -3.0 * pb.mu * pb.R / hb**2)
+        return self._dpb
+
+    def force(self, pb):
+        return pb.forces_at(self.t, self.pressure(pb), self.h, self.zdot)
+
+
+class _Block:
+    name = ""
+
+    def __init__(self, pb: Problem):
+        self.pb = pb
+        self.seen = 0.0  # largest value met so far (error scale)
+
+    def error(self, ev_new, ev_pred, tol) -> float:
+        raise NotImplementedError
+
+
+class PressureBlock(_Block):
+    """Free nodal pressures: the Reynolds rows; its error share is the force's."""
+
+    name = "pressure"
+
+    def __init__(self, pb):
+        super().__init__(pb)
+        self.size = pb.N - 1
+        self.scale = pb.p_scale
+
+    def residual(self, ev):
+        pb = self.pb
+        A = ev.stiffness(pb)
+        p_hd = ev.pressure(pb)
+        rate = ev.zdot + ev.wdot if ev.wdot is not None else np.full(pb.N, ev.zdot)
+        return (pb.M @ rate)[:-1] + (A @ p_hd)[:-1]
+
+    def jacobian(self, ev, a0, system):
+        pb = self.pb
+        A = ev.stiffness(pb)
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        JA = pb.disc.reynolds.stiffness_gap_derivative(ev.h, ev.pressure(pb))
+        out = {"pressure": A[:-1, :-1]}
+        if "deflection" in system.slices:
+            J11w = a0 * pb.M[:-1, :] + JA[:-1, :]
+            J11w[:, -1] += A[:-1, -1] * dpb_dh
+            out["deflection"] = J11w
+        if "apex" in system.slices:
+            col = a0 * pb.m1[:-1] + JA[:-1, :].sum(axis=1) + A[:-1, -1] * (dpb_dh + a0 * dpb_dv)
+            out["apex"] = col[:, None]
+        return out
+
+    def error(self, ev_new, ev_pred, tol):
+        pb = self.pb
+        F_new, _ = ev_new.force(pb)
+        F_pred = ev_pred.force(pb)[0] if float(ev_pred.h.min()) > 0 else F_new
+        # relative to the largest force met so far (floor: 1e-3 of the rigid viscous force,
+        # which overestimates a soft wall's force several-fold and would loosen the control)
+        self.seen = max(self.seen, abs(F_new))
+        return abs(F_new - F_pred) / max(tol * max(1e-3 * pb.f_scale, self.seen), ERROR_ATOL * pb.f_scale)
+
+
+class DeflectionBlock(_Block):
+    """Nodal wall deflection: the wall rows ``w = K p``."""
+
+    name = "deflection"
+
+    def __init__(self, pb):
+        super().__init__(pb)
+        self.size = pb.N
+        self.scale = pb.h_min_scale
+
+    def residual(self, ev):
+        pb = self.pb
+        p_hd = ev.pressure(pb)
+        p_tot = p_hd + (surface_pressure(pb.forces, ev.h) if pb.forces else 0.0)
+        return ev.w - pb.K @ p_tot
+
+    def jacobian(self, ev, a0, system):
+        pb = self.pb
+        N = pb.N
+        S = ev.surface_stiffness(pb)
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        J22 = np.eye(N) - pb.K * S[None, :]
+        J22[:, -1] -= pb.K[:, -1] * dpb_dh
+        out = {"pressure": -pb.K[:, :-1], "deflection": J22}
+        if "apex" in system.slices:
+            out["apex"] = (-(pb.K @ S) - pb.K[:, -1] * (dpb_dh + a0 * dpb_dv))[:, None]
+        return out
+
+    def error(self, ev_new, ev_pred, tol):
+        w_sc = self.pb.h_min_scale
+        self.seen = max(self.seen, float(np.abs(ev_new.w).max()))
+        return float(np.abs(ev_new.w - ev_pred.w).max()) / max(tol * max(1e-3 * w_sc, self.seen), ERROR_ATOL * w_sc)
+
+
+class ApexBlock(_Block):
+    """Apex height of a sphere on a massless cantilever: ``k (Z - Z_base - offset) = F``."""
+
+    name = "apex"
+
+    def __init__(self, pb):
+        super().__init__(pb)
+        self.size = 1
+        self.scale = pb.h_min_scale
+        self.k = pb.cantilever.spring_constant
+
+    def residual(self, ev):
+        pb = self.pb
+        rest = pb.cantilever.rest_height(pb.apex(ev.t))
+        return np.array([self.k * (ev.Z - rest) - ev.force(pb)[0]])
+
+    def force_gradient(self, ev, a0):
+        """(dF/dp_free, dF/dw, dF/dZ) of the total force at fixed everything else."""
+        pb = self.pb
+        S = ev.surface_stiffness(pb)
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        hb = ev.h[-1]
+        visc = 6.0 * math.pi * pb.mu * pb.R**2
+        far_h = pb.W[-1] * dpb_dh + visc * ev.zdot / hb**2
+        far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+        dF_dw = pb.W * S
+        dF_dw[-1] += far_h
+        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv - visc / hb)
+        return pb.W[:-1], dF_dw, dF_dZ
+
+    def jacobian(self, ev, a0, system):
+        dF_dp, dF_dw, dF_dZ = self.force_gradient(ev, a0)
+        out = {"pressure": -dF_dp[None, :], "apex": np.array([[self.k - dF_dZ]])}
+        if "deflection" in system.slices:
+            out["deflection"] = -dF_dw[None, :]
+        return out
+
+    def error(self, ev_new, ev_pred, tol):
+        h = self.pb.h_min_scale
+        return abs(ev_new.Z - ev_pred.Z) / max(tol * h, ERROR_ATOL * h)
+
+
+class System:
+    """The blocks of one run, stacked into one state vector."""
+
+    def __init__(self, pb: Problem):
+        self.pb = pb
+        self.blocks = [PressureBlock(pb)]
+        if not pb.rigid:
+            self.blocks.append(DeflectionBlock(pb))
+        if pb.cantilever is not None:
+            self.blocks.append(ApexBlock(pb))
+        self.slices = {}
+        i = 0
+        for b in self.blocks:
+            self.slices[b.name] = slice(i, i + b.size)
+            i += b.size
+        self.size = i
+        self.scale = np.concatenate([np.full(b.size, b.scale) for b in self.blocks])
+
+    def split(self, x) -> dict:
+        return {name: x[s] for name, s in self.slices.items()}
+
+    def join(self, **parts) -> np.ndarray:
+        return np.concatenate([np.asarray(parts[b.name], dtype=float).reshape(b.size) for b in self.blocks])
+
+    @property
+    def deflection_seen(self) -> float:
+        """Largest |w| met so far [m] (0 for a rigid wall)."""
+        return self.blocks[1].seen if len(self.blocks) > 1 and self.blocks[1].name == "deflection" else 0.0
+
+    def evaluate(self, t, x, xdot) -> Evaluation:
+        return Evaluation(self, t, x, xdot)
+
+    def residual(self, ev) -> np.ndarray:
+        return np.concatenate([b.residual(ev) for b in self.blocks])
+
+    def jacobian(self, ev, a0) -> np.ndarray:
+        """dR/dx + a0 dR/dx' (a0 the BDF coefficient of the newest state)."""
+        J = np.empty((self.size, self.size))
+        for b in self.blocks:
+            rows = self.slices[b.name]
+            cols = b.jacobian(ev, a0, self)
+            for other in self.blocks:
+                J[rows, self.slices[other.name]] = cols.get(other.name, 0.0)
+        return J
+
+    def increment(self, dx) -> float:
+        """Newton increment in units of each block's scale."""
+        return max(float(np.abs(dx[self.slices[b.name]]).max()) / b.scale for b in self.blocks)
+
+    def error(self, ev_new, ev_pred, tol) -> float:
+        """Local error over its budget ``tol`` (<= 1 accepts), the largest over the blocks."""
+        return max(b.error(ev_new, ev_pred, tol) for b in self.blocks)
