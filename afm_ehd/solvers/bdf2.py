@@ -33,18 +33,22 @@ NEWTON_FLOOR = 1e-10
 class BDF2:
     """Variable-step BDF2 on the blocks' DAE with Newton and error control.
 
-    ``on_collapse(t, x)`` (optional) is called when the step size collapses,
+    ``after_step(t, x, xdot)`` (optional) is called after every accepted step,
+    so a block can stop the run at an event (it raises). ``on_collapse(t, x, hmin)``
+    (optional) is called when the step size collapses,
     before the generic classification, so a block can name a physical event
     (e.g. a cantilever's mechanical instability) by raising it.
     """
 
-    def __init__(self, system: System, rtol: float, counts: dict, max_steps: int, on_collapse=None):
+    def __init__(self, system: System, rtol: float, counts: dict, max_steps: int, on_collapse=None,
+                 after_step=None):
         self.system = system
         self.pb = system.pb
         self.rtol = rtol
         self.counts = counts
         self.max_steps = max_steps
         self.on_collapse = on_collapse
+        self.after_step = after_step
         self.dt = None
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
 
@@ -186,6 +190,8 @@ class BDF2:
                 if self.counts["steps"] > self.max_steps:
                     raise ConvergenceError(f"step limit max_steps = {self.max_steps} reached at t = {t_now + dt:.6g} s",
                                            time=t_now + dt, gap=self.min_gap(t_now + dt, x))
+                if self.after_step is not None:
+                    self.after_step(t_now + dt, x, self.xdot)
                 factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-0.5)))
                 if not land or factor < 1.0:
                     self.dt = dt * factor

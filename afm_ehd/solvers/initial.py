@@ -153,12 +153,15 @@ def solve_state(system: System, t: float, x, xdot, *, tol: float = 1e-12):
                       time=float(t), gap=float(np.nanmin(h)))
 
 
-def stability_margin(system: System, ev) -> float:
-    """``k - dF_sf/dZ`` [N/m] with the wall relaxed statically (inf without cantilever or surface forces)."""
+def stability_margin(system: System, ev, shift: float = 0.0) -> float:
+    """``k - dF_sf/dZ`` [N/m] with the wall relaxed statically (inf without cantilever or surface forces).
+
+    ``shift`` [m] evaluates it with every gap moved by that much (for the jump direction).
+    """
     pb = system.pb
     if pb.cantilever is None or not pb.forces:
         return math.inf
-    h = ev.h
+    h = ev.h + shift
     S = surface_pressure_derivative(pb.forces, h)
     if pb.rigid:
         dw = np.zeros(pb.N)
@@ -174,14 +177,19 @@ def stability_margin(system: System, ev) -> float:
 
 
 def instability(system: System, ev):
-    """The SnapInError / SnapOffError to raise if the cantilever balance is unstable at ``ev``, else None."""
+    """The SnapInError / SnapOffError to raise if the cantilever balance is unstable at ``ev``, else None.
+
+    Past the fold of ``g(Z) = k (Z - Z_rest) - F_sf(Z)`` the sphere moves towards the wall where ``g`` is
+    convex (``g'' = d(margin)/dZ > 0``, e.g. van der Waals) and away from it where ``g`` is concave.
+    """
     margin = stability_margin(system, ev)
     if margin > 0:
         return None
     pb = system.pb
     k = pb.cantilever.spring_constant
     t, hmin = float(ev.t), float(ev.h.min())
-    away = pb.apex_velocity(t) > 0
+    dz = 1e-3 * hmin
+    away = stability_margin(system, ev, dz) < stability_margin(system, ev, -dz)
     what = "snap-off: the sphere jumps away from the wall" if away else "jump-to-contact: the sphere jumps to the wall"
     cls = SnapOffError if away else SnapInError
     return cls(f"the surface-force gradient dF/dZ = {k - margin:.4g} N/m exceeds the cantilever's spring constant "

@@ -421,7 +421,12 @@ def _integrate_cantilever(run, initial):
         if event is not None:
             raise event
 
-    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps, on_collapse=on_collapse)
+    def after_step(t, x, xdot):  # the jump is caught at the step where it starts, not samples later
+        event = instability(system, system.evaluate(t, x, xdot))
+        if event is not None:
+            raise event
+
+    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps, on_collapse=on_collapse, after_step=after_step)
     stepper.reset(t_first, x)
     for i in range(1, t_out.size):
         t_target = t_out[i]
