@@ -85,7 +85,7 @@ def test_soft_wall_cantilever_converges_under_refined_tolerance():
 
 
 def test_jacobian_with_cantilever_matches_finite_differences():
-    s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, 0.45, 0.5e-6), ae.Oscillation(20e-9, 10e-9, 100.0),
+    s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(1e6, 0.45), ae.Oscillation(20e-9, 10e-9, 100.0),
                  DLVO, cantilever=ae.Cantilever(0.3, 2e-9))
     pb = Problem(s, "fast")
     system = System(pb)

@@ -7,9 +7,10 @@ derivative. It was chosen over a C2 cubic spline because measured
 trajectories have kinks -- the start and end of a dwell, the turning point
 between approach and retract -- around which a C2 spline rings: it would
 invent motion during a dwell and gaps below every sample. PCHIP stays within
-the samples' range between neighbours, is exact on straight segments (a
-constant-speed ramp or a dwell is reproduced exactly) and is third-order
-accurate on smooth stretches.
+the samples' range between neighbours and is third-order accurate on smooth
+stretches. Straight stretches (a constant-speed ramp, a
+dwell) are reproduced exactly except for the one interval on each side of a
+kink, which is rounded off (C1) without overshoot.
 
 Without a cantilever ``height`` is the apex height above the undeformed wall
 (the gap on the axis of a rigid wall); with one (``Scene(...,
