@@ -15,16 +15,56 @@ from ..scene.walls import grid_options
 __all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws"]
 
 
+class _SerialBlas:
+    """Process-wide, reference-counted BLAS thread limit.
+
+    BLAS thread counts are process state, so nested limits entered and left
+    in overlapping threads would restore each other's settings (the last to
+    leave restoring 1 and leaving BLAS single-threaded for good). Here the
+    first caller to enter saves the settings and limits BLAS to one thread,
+    later callers only count, and the last to leave restores what the first
+    saved: the process's own setting is back once no solve runs.
+    """
+
+    def __init__(self):
+        import threading
+
+        self._lock = threading.Lock()
+        self._depth = 0
+        self._limiter = None
+
+    def __enter__(self):
+        with self._lock:
+            if self._depth == 0:
+                from threadpoolctl import threadpool_limits
+
+                self._limiter = threadpool_limits(limits=1, user_api="blas")
+            self._depth += 1
+        return self
+
+    def __exit__(self, *exc):
+        with self._lock:
+            self._depth -= 1
+            if self._depth == 0:
+                limiter, self._limiter = self._limiter, None
+                limiter.restore_original_limits()
+        return False
+
+
+_SERIAL_BLAS = _SerialBlas()
+
+
 def serial_blas():
     """Context manager running BLAS/LAPACK single-threaded.
 
     The solvers' dense systems are a few hundred unknowns wide, where BLAS
     threads only add synchronisation; on a loaded 2-core machine multi-threaded
-    OpenBLAS made a 1 s simulation take 12 s. Limits are restored on exit.
+    OpenBLAS made a 1 s simulation take 12 s. The limit is reference-counted
+    across threads (see :class:`_SerialBlas`): while any solve runs, BLAS is
+    single-threaded for the whole process (thread counts are process state);
+    once the last one ends, the setting from before the first is restored.
     """
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
+    return _SERIAL_BLAS
 
 
 @dataclass(frozen=True, eq=False)
