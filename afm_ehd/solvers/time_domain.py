@@ -55,7 +55,7 @@ import numpy as np
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
-from ._setup import reject_unbounded_laws, serial_blas
+from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import PRESETS, controls, limited
 from .bdf2 import BDF2, LOCAL_ERROR_FRACTION, NEWTON_FLOOR  # noqa: F401  (re-exported constants)
 from .errors import ConvergenceError, GapClosedError, SnapInError
@@ -63,7 +63,7 @@ from .initial import INITIAL_STATES, initial_state, instability
 from .problem import Problem
 from .recorder import Recorder
 from .state import System
-from .static import surface_pressure
+from .static import static_equilibrium, surface_pressure
 
 __all__ = ["simulate", "PRESETS", "INITIAL_STATES"]
 
@@ -227,8 +227,30 @@ def _stats(cls_counts, t0, regime, tolerance, message):
                        wall_time=_time.perf_counter() - t0, regime=regime, tolerance=tolerance, message=message)
 
 
+def _static_precheck(scene, cfg):
+    """Snap-in at the start, judged before the run's grid is built.
+
+    The run's grid reaches out to where a soft wall's characteristic distance
+    ends (up to the sphere's radius for a 1 Pa wall), which can take a minute to
+    build; the static stability test at the first apex height needs only the
+    motion's own range, where the surface forces act. SnapInError (time = start).
+    """
+    if isinstance(scene.wall, RigidWall) or not scene.surface_forces or scene.cantilever is not None:
+        return
+    m = scene.motion
+    t_first = float(getattr(m, "start_time", 0.0))
+    disc = discretise(scene.probe, scene.fluid, scene.wall, scene.rest_min_gap, scene.rest_max_gap, cfg.resolution,
+                      cfg.domain)
+    try:
+        static_equilibrium(disc.K, disc.base_gap(float(m.apex_height(t_first))), scene.surface_forces)
+    except SnapInError as exc:
+        exc.time = t_first
+        raise
+
+
 def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_steps):
     t0 = _time.perf_counter()
+    _static_precheck(scene, cfg)
     pb = Problem(scene, cfg.resolution, cfg.domain)
     writer = None
     if output[0] is not None:
