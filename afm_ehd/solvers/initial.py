@@ -163,17 +163,21 @@ def stability_margin(system: System, ev, shift: float = 0.0) -> float:
         return math.inf
     h = ev.h + shift
     S = surface_pressure_derivative(pb.forces, h)
-    if pb.rigid:
-        dw = np.zeros(pb.N)
-    else:
-        try:
-            dw = linalg.solve(np.eye(pb.N) - pb.K * S[None, :], pb.K @ S, check_finite=False)
-        except (linalg.LinAlgError, ValueError):
-            return -math.inf
     hb = float(h[-1])
     far = -2.0 * math.pi * pb.R * float(surface_pressure(pb.forces, np.array([hb]))[0])
+    k = pb.cantilever.spring_constant
+    dF_rigid = float(pb.W @ S) + far
+    # the wall's static relaxation amplifies the gradient by about 1 / (the wall's own stability margin);
+    # it is solved for only where the rigid-wall gradient is within a factor 10 of k (every time step
+    # runs this test, and the solve is N^3)
+    if pb.rigid or dF_rigid < 0.1 * k:
+        return k - dF_rigid
+    try:
+        dw = linalg.solve(np.eye(pb.N) - pb.K * S[None, :], pb.K @ S, check_finite=False)
+    except (linalg.LinAlgError, ValueError):
+        return -math.inf
     dF_dZ = float(pb.W @ (S * (1.0 + dw))) + far * (1.0 + float(dw[-1]))
-    return pb.cantilever.spring_constant - dF_dZ
+    return k - dF_dZ
 
 
 def instability(system: System, ev):
