@@ -8,7 +8,9 @@ Run:  python benchmarks/bench_time_domain.py
 * the high-frequency case (R = 10 um, D = 10 nm, h0 = 1 nm, 1 kHz, L = 1 um,
   E = 1 MPa, nu = 0.45, mu = 0.1 Pa s), 20 cycles;
 
-each at every preset. Prints wall time (including set-up), accepted and
+each at every preset; and a force curve with a cantilever (R = 10 um, k = 0.5 N/m,
+approach 100 -> 20 nm at 10 um/s, dwell, retract, half-space E = 1 MPa, double layer),
+at every preset. Prints wall time (including set-up), accepted and
 rejected steps, Newton iterations, peak Python heap (tracemalloc, in a second run) and the
 peak-force / peak-deflection error against an rtol = 1e-7 run on the default grid with
 the outer radius doubled (docs/convergence.md has the full convergence study).
@@ -23,6 +25,7 @@ import tracemalloc
 
 import numpy as np
 
+import afm_ehd as ae
 from afm_ehd.defaults import high_frequency_scene, representative_scene
 from afm_ehd.solvers.accuracy import PRESETS
 from afm_ehd.solvers.time_domain import simulate
@@ -35,7 +38,8 @@ def main():
            f"{'heap [MB]':>9} {'F err':>8} {'w err':>8}"
     print(head)
     for name, make in (("representative", lambda: representative_scene(cycles=1)),
-                       ("high-frequency", lambda: high_frequency_scene(cycles=20))):
+                       ("high-frequency", lambda: high_frequency_scene(cycles=20)),
+                       ("cantilever", cantilever_scene)):
         ref = simulate(make(), rtol=1e-7, resolution="default", domain=2.0)
         for preset in PRESETS:
             t0 = time.perf_counter()
@@ -51,6 +55,13 @@ def main():
             s = res.stats
             print(f"{name:<16} {preset:<9} {wall:9.2f} {s.steps:6d} {s.rejected_steps:4d} {s.newton_iterations:7d} "
                   f"{peak / 1e6:9.1f} {f_err:8.1e} {w_err:8.1e}")
+
+
+def cantilever_scene():
+    t = np.linspace(0.0, 24e-3, 121)
+    z_base = np.interp(t, [0.0, 8e-3, 16e-3, 24e-3], [100e-9, 20e-9, 20e-9, 100e-9])
+    return ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.ElasticHalfSpace(1e6, 0.45), ae.MeasuredMotion(t, z_base),
+                    (ae.DoubleLayer(0.05, debye_length=5e-9),), cantilever=ae.Cantilever(0.5))
 
 
 if __name__ == "__main__":

@@ -190,8 +190,10 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         samples = _checks.positive_int("samples", samples)
         if samples < 8:
             raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
-    total = ((samples or DEFAULT_SAMPLES) * (m.cycles if m.name == "oscillation" else 1.0)
-             if samples is not None or m.name != "measured" else m.time.size)
+    if samples is None and m.name == "measured":
+        total = m.time.size
+    else:
+        total = (samples or DEFAULT_SAMPLES) * (m.cycles if m.name == "oscillation" else 1.0)
     if total > MAX_SAMPLES:
         raise ValueError(f"samples = {samples!r} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
                          "ask for fewer samples (per cycle) or fewer cycles")
@@ -239,6 +241,13 @@ def _static_precheck(scene, cfg):
         return
     m = scene.motion
     t_first = float(getattr(m, "start_time", 0.0))
+    Z0 = float(m.apex_height(t_first))
+    # surface-force stiffness times the wall's compliance on the contact scale: snap-in needs it near 1,
+    # and below 1e-2 the static state is surely stable (the run's own static test confirms it); this
+    # keeps the extra grid away from ordinary scenes, where it would double the set-up cost
+    stiffness = sum(abs(float(f.dpressure_dgap(Z0))) for f in scene.surface_forces)
+    if stiffness * float(scene.wall.compliance(1.0 / math.sqrt(2.0 * scene.probe.radius * Z0))) < 1e-2:
+        return
     disc = discretise(scene.probe, scene.fluid, scene.wall, scene.rest_min_gap, scene.rest_max_gap, cfg.resolution,
                       cfg.domain)
     try:
