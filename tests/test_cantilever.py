@@ -72,6 +72,7 @@ def test_unstable_rest_state_is_snap_in_at_time_zero():
     assert info.value.time == 0.0
 
 
+@pytest.mark.slow  # ~7 s alone (the layer operator); a half-space cantilever run is in test_measured_motion
 def test_soft_wall_cantilever_converges_under_refined_tolerance():
     s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, 0.45, 1e-6), ae.Approach(60e-9, 10e-9, 1e-5),
                  (ae.DoubleLayer(0.05, debye_length=5e-9),), cantilever=ae.Cantilever(0.5))
