@@ -1,0 +1,124 @@
+"""The package's HDF5 layout for force curves (many curves per file, exact round trip).
+
+Layout (format ``afm_ehd.force_curves``, version 1)::
+
+    /                       attrs: format = "afm_ehd.force_curves", version = 1,
+                                   n_curves, shape = JSON [nx, ny] or "null"
+    /info                   n variable-length UTF-8 strings: one JSON record per
+                            curve (metadata, column order, raw columns, history, units)
+    /columns/<name>/data    every curve holding column <name>, concatenated
+                            (float64; int8 for "segment")
+    /columns/<name>/length  int64, one entry per curve: its number of samples,
+                            0 when the curve lacks the column
+
+Floats are stored as float64 and JSON numbers with Python's shortest
+round-trip repr, so reading gives back the same arrays and metadata bit for
+bit. Concatenated columns keep a 4096-curve map to a few dozen datasets,
+which is what makes reading fast.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from ..measurements import ForceCurve, ForceMap
+
+__all__ = ["FORMAT", "VERSION", "write_curves_hdf5", "read_curves_hdf5", "is_curves_hdf5"]
+
+FORMAT = "afm_ehd.force_curves"
+VERSION = 1
+
+
+def _as_map(curves) -> ForceMap:
+    if isinstance(curves, ForceMap):
+        return curves
+    if isinstance(curves, ForceCurve):
+        return ForceMap([curves])
+    return ForceMap(curves)
+
+
+def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
+    """Write a curve, a list of curves or a :class:`ForceMap` to ``path``.
+
+    Raises FileExistsError if ``path`` exists and ``overwrite`` is false. The
+    file is written to a temporary name and renamed, so a crash never leaves
+    a half-written file under ``path``.
+    """
+    import h5py
+
+    fmap = _as_map(curves)
+    path = os.fspath(path)
+    if os.path.exists(path) and not overwrite:
+        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    names = []
+    for c in fmap:
+        names.extend(k for k in c.columns if k not in names)
+    tmp = path + ".tmp"
+    with h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT
+        f.attrs["version"] = VERSION
+        f.attrs["n_curves"] = len(fmap)
+        f.attrs["shape"] = json.dumps(list(fmap.shape) if fmap.shape else None)
+        f.create_dataset("info", data=[json.dumps(c.info(), allow_nan=False) for c in fmap],
+                         dtype=h5py.string_dtype("utf-8"))
+        grp = f.create_group("columns")
+        for name in names:
+            parts = [c[name] for c in fmap if name in c]
+            lengths = np.array([len(c) if name in c else 0 for c in fmap], dtype=np.int64)
+            g = grp.create_group(name)
+            g.create_dataset("data", data=np.concatenate(parts).astype(np.int8 if name == "segment" else np.float64))
+            g.create_dataset("length", data=lengths)
+    os.replace(tmp, path)
+
+
+def is_curves_hdf5(path) -> bool:
+    """True if ``path`` is an HDF5 file in this layout."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("format") == FORMAT
+    except OSError:
+        return False
+
+
+def read_curves_hdf5(path) -> ForceMap:
+    """Read a file written by :func:`write_curves_hdf5`.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        The file is HDF5 but not in this layout (or a newer version), or is
+        damaged (lengths that do not add up).
+    """
+    import h5py
+
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"no such force-curve file: {path}")
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != FORMAT:
+            raise ValueError(f"{path} is not an afm_ehd force-curve file (format attribute "
+                             f"{f.attrs.get('format')!r}); simulation results are read with afm_ehd.read_result")
+        if int(f.attrs["version"]) > VERSION:
+            raise ValueError(f"{path} has force-curve format version {int(f.attrs['version'])}; this afm_ehd reads "
+                             f"up to {VERSION}: upgrade afm_ehd")
+        infos = [json.loads(s) for s in f["info"].asstr()[()]]
+        shape = json.loads(f.attrs["shape"])
+        columns = [{} for _ in infos]
+        for name, g in f["columns"].items():
+            data = g["data"][()]
+            lengths = g["length"][()]
+            if lengths.size != len(infos) or lengths.sum() != data.size:
+                raise ValueError(f"{path}: column {name!r} is damaged ({data.size} samples, lengths add up to "
+                                 f"{int(lengths.sum())} over {lengths.size} curves for {len(infos)} records)")
+            stops = np.cumsum(lengths)
+            for i, (a, b) in enumerate(zip(stops - lengths, stops)):
+                if b > a:
+                    columns[i][name] = data[a:b]
+    curves = [ForceCurve.from_info(info, cols) for info, cols in zip(infos, columns)]
+    return ForceMap(curves, shape)

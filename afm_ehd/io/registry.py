@@ -1,0 +1,133 @@
+"""Force-curve file formats, registered by name (like the surface-force laws).
+
+:func:`read_curves` picks the format from the file (by content for the
+package's own layouts, by suffix otherwise) unless ``format=`` names one;
+:func:`write_curves` writes the package's own layouts. Add a format by
+adding a :class:`CurveFormat` to :data:`CURVE_FORMATS`.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Callable
+
+from ..measurements import ForceMap, UnknownFormatError
+from .afmformats_reader import read_afmformats
+from .curves_csv import is_curves_csv, read_curves_csv, write_curves_csv
+from .curves_hdf5 import is_curves_hdf5, read_curves_hdf5, write_curves_hdf5
+
+__all__ = ["CurveFormat", "CURVE_FORMATS", "read_curves", "write_curves"]
+
+#: suffixes afmformats reads (kept here so detection works without afmformats installed)
+_INSTRUMENT_SUFFIXES = (".jpk-force", ".jpk-force-map", ".jpk-qi-data", ".jpk-qi-series", ".ibw", ".csv", ".txt",
+                        ".tab", ".h5", ".zip")
+
+
+@dataclass(frozen=True)
+class CurveFormat:
+    """A registered force-curve format.
+
+    Parameters
+    ----------
+    name : str
+        Registry key.
+    suffixes : tuple of str
+        File suffixes it may read.
+    reader : callable
+        ``reader(path, **options) -> ForceMap``.
+    writer : callable, optional
+        ``writer(curves, path, overwrite=False)``; None for read-only formats.
+    detect : callable, optional
+        ``detect(path) -> bool`` by content, for suffixes several formats share.
+    description : str
+        One line for users.
+    """
+
+    name: str
+    suffixes: tuple
+    reader: Callable
+    writer: Callable | None = None
+    detect: Callable | None = None
+    description: str = ""
+
+
+CURVE_FORMATS: dict[str, CurveFormat] = {f.name: f for f in (
+    CurveFormat("afm_ehd_hdf5", (".h5", ".hdf5"), read_curves_hdf5, write_curves_hdf5, is_curves_hdf5,
+                "afm_ehd force-curve HDF5 (many curves, exact round trip)"),
+    CurveFormat("afm_ehd_csv", (".csv",), read_curves_csv, write_curves_csv, is_curves_csv,
+                "afm_ehd force-curve CSV (many curves, exact round trip)"),
+    CurveFormat("afmformats", _INSTRUMENT_SUFFIXES, read_afmformats, None, None,
+                "instrument files via afmformats: JPK, Igor .ibw, AFM Workshop CSV, NT-MDT text (extra [formats])"),
+)}
+
+
+def _suffix(path: str) -> str:
+    base = os.path.basename(path).lower()
+    for suf in sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes}, key=len, reverse=True):
+        if base.endswith(suf):
+            return suf
+    return os.path.splitext(base)[1]
+
+
+def read_curves(path, format: str | None = None, **options) -> ForceMap:
+    """Read force curves from a file.
+
+    Parameters
+    ----------
+    path : str or path
+        The file.
+    format : str, optional
+        A key of :data:`CURVE_FORMATS`; default: detected (own layouts by
+        content, instrument files by suffix).
+    **options
+        Passed to the reader (e.g. ``spring_constant``, ``sensitivity``,
+        ``probe_radius`` for instrument files).
+
+    Returns
+    -------
+    ForceMap
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    UnknownFormatError
+        The suffix or ``format`` is not known.
+    """
+    path = os.fspath(path)
+    if format is not None:
+        if format not in CURVE_FORMATS:
+            raise UnknownFormatError(path, f"unknown force-curve format {format!r}; known: {sorted(CURVE_FORMATS)}",
+                                     tuple(CURVE_FORMATS))
+        return CURVE_FORMATS[format].reader(path, **options)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"no such force-curve file: {path}")
+    suffix = _suffix(path)
+    for fmt in CURVE_FORMATS.values():
+        if suffix in fmt.suffixes and fmt.detect is not None and fmt.detect(path):
+            if options:
+                raise TypeError(f"{fmt.name} files carry their own metadata; unexpected options {sorted(options)}")
+            return fmt.reader(path)
+    for fmt in CURVE_FORMATS.values():
+        if suffix in fmt.suffixes and fmt.detect is None:
+            return fmt.reader(path, **options)
+    known = sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes})
+    raise UnknownFormatError(path, f"{path}: unknown force-curve file type {suffix!r}; known suffixes: {known} "
+                                   f"(or pass format= one of {sorted(CURVE_FORMATS)})", tuple(CURVE_FORMATS))
+
+
+def write_curves(curves, path, format: str | None = None, *, overwrite: bool = False) -> None:
+    """Write curves in one of the package's layouts (by suffix: .h5/.hdf5 or .csv, or ``format=``)."""
+    path = os.fspath(path)
+    if format is None:
+        suffix = _suffix(path)
+        format = {".h5": "afm_ehd_hdf5", ".hdf5": "afm_ehd_hdf5", ".csv": "afm_ehd_csv"}.get(suffix)
+        if format is None:
+            raise UnknownFormatError(path, f"{path}: cannot tell the layout from suffix {suffix!r}; use .h5, .hdf5 "
+                                           "or .csv, or pass format='afm_ehd_hdf5' / 'afm_ehd_csv'",
+                                     tuple(CURVE_FORMATS))
+    fmt = CURVE_FORMATS.get(format)
+    if fmt is None or fmt.writer is None:
+        writable = sorted(k for k, f in CURVE_FORMATS.items() if f.writer is not None)
+        raise UnknownFormatError(path, f"cannot write format {format!r}; writable: {writable}", tuple(CURVE_FORMATS))
+    fmt.writer(curves, path, overwrite=overwrite)
