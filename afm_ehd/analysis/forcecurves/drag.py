@@ -1,0 +1,228 @@
+"""Model-based removal of the hydrodynamic drag from measured force curves.
+
+The sphere's drag follows from the measured trajectory ``D(t)`` of the gap
+(``separation`` against ``time``):
+
+* **rigid wall** (closed form, lubrication limit of the forward model):
+  ``F_hd = -6 pi mu R^2 (dD/dt) / D``, repulsive on approach (dD/dt < 0);
+* **soft wall** (``wall=`` an elastic half-space or layer): the forward
+  model :func:`afm_ehd.simulate` is run on the measured trajectory
+  (``MeasuredMotion``) with no surface forces, two-way coupled, and its
+  force at the sample times is the drag.
+
+The baseline fit has already removed the part of the drag that lies in the
+far region (a polynomial in base height), so the same fit is applied to the
+model drag before subtracting it: ``F_s = F - (F_hd - B[F_hd])``. Without
+this the far-field drag would leave an offset.
+
+Uncertainty of F_s per sample (added in quadrature): the deflection noise
+``k sigma``; the baseline fit's standard error; the noise of dD/dt after
+smoothing (propagated through the smoothing filter with the noise's
+measured autocorrelation); relative uncertainties of viscosity and radius
+given by the user; the contact point's SE (through dF_hd/dD); and the
+lubrication model's own error, taken as the size of the first neglected
+terms of the exact sphere-plane result, ``(D/R) (1 + ln(R/D) / 5)`` times
+|F_hd| (rigid), or the simulation tolerance times max |F_hd| (soft).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import savgol_coeffs, savgol_filter
+
+from ...measurements import CurveDataError, ForceCurve
+from .laws import StaticForceLaw
+from .noise import filtered_variance
+from .preprocess import baseline_design, baseline_noise
+
+__all__ = ["DragModel", "rigid_drag", "remove_drag", "static_law", "tip_velocity"]
+
+
+@dataclass(frozen=True)
+class DragModel:
+    """What the drag removal needs to know about the liquid and the probe.
+
+    Parameters
+    ----------
+    viscosity : float
+        Liquid viscosity mu [Pa s], > 0.
+    radius : float, optional
+        Probe radius R [m]; default: the curve's ``metadata.probe_radius``.
+    viscosity_rel_se, radius_rel_se : float
+        Relative standard errors of mu and R [-], >= 0 (default 0: exact).
+    wall : RigidWall, ElasticHalfSpace or ElasticLayer, optional
+        None (default) = rigid wall, closed form. A soft wall runs the
+        forward model on the measured trajectory.
+    tolerance : float
+        Tolerance of the forward model for a soft wall.
+    min_separation : float
+        Samples with D below this [m] (contact) get no drag correction and
+        are left out of the static law (counted in ``excluded``); default 0.5 nm.
+    window : int
+        Savitzky-Golay window [samples] (odd, >= 5) for dD/dt.
+    """
+
+    viscosity: float
+    radius: float | None = None
+    viscosity_rel_se: float = 0.0
+    radius_rel_se: float = 0.0
+    wall: object = None
+    tolerance: float = 1e-3
+    min_separation: float = 0.5e-9
+    window: int = 15
+
+    def __post_init__(self):
+        for name in ("viscosity", "min_separation", "tolerance"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+        if self.radius is not None and not (math.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"radius must be finite and > 0 m, got {self.radius!r}")
+        for name in ("viscosity_rel_se", "radius_rel_se"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        if not (isinstance(self.window, int) and self.window >= 5 and self.window % 2 == 1):
+            raise ValueError(f"window must be an odd integer >= 5 samples, got {self.window!r}")
+
+
+def rigid_drag(separation, velocity, viscosity, radius):
+    """Lubrication drag on a sphere near a rigid plane, ``-6 pi mu R^2 (dD/dt) / D`` [N].
+
+    Parameters
+    ----------
+    separation : array
+        Gap D [m], > 0.
+    velocity : array
+        dD/dt [m/s] (negative on approach).
+    viscosity : float
+        mu [Pa s].
+    radius : float
+        R [m].
+    """
+    D = np.asarray(separation, dtype=float)
+    if np.any(D <= 0):
+        raise ValueError(f"separation must be > 0 m for the lubrication drag, found {float(D.min())!r}")
+    return -6.0 * math.pi * viscosity * radius ** 2 * np.asarray(velocity, dtype=float) / D
+
+
+def tip_velocity(curve: ForceCurve, window: int = 15):
+    """dD/dt [m/s] per sample (Savitzky-Golay smoothed, per segment) and the filter weights used."""
+    if "time" not in curve:
+        raise CurveDataError(curve.name, "time", "the drag needs the trajectory D(t): the curve has no time column")
+    if "separation" not in curve:
+        raise CurveDataError(curve.name, "separation", "run zero_separation first")
+    t, D = curve["time"], curve["separation"]
+    v = np.zeros(len(curve))
+    for seg, sl in curve.segment_slices().items():
+        n = sl.stop - sl.start
+        w = min(window, n - (1 - n % 2))
+        if w < 5:
+            continue
+        ts = t[sl]
+        dt = np.diff(ts)
+        if np.ptp(dt) > 1e-3 * np.mean(dt):
+            raise CurveDataError(curve.name, "time", f"samples in the {seg} segment are not evenly spaced "
+                                                     f"(steps {dt.min():.3g} to {dt.max():.3g} s)")
+        v[sl] = savgol_filter(D[sl], w, 2, deriv=1, delta=float(np.mean(dt)), mode="interp")
+    dt = float(np.mean(np.diff(t)))
+    weights = savgol_coeffs(window, 2, deriv=1, delta=dt, use="dot")
+    return v, weights
+
+
+def _soft_drag(curve, model, radius, valid):
+    import afm_ehd
+
+    if not hasattr(afm_ehd, "MeasuredMotion"):
+        raise NotImplementedError("soft-wall drag removal runs the forward model on the measured trajectory and "
+                                  "needs afm_ehd.MeasuredMotion, which this installation lacks")
+    from ...scene import Fluid, Scene, Sphere
+    from ...solvers.time_domain import simulate
+
+    t, D = curve["time"], curve["separation"]
+    F = np.zeros(len(curve))
+    for seg, sl in curve.segment_slices().items():
+        idx = np.arange(sl.start, sl.stop)[valid[sl]]
+        if idx.size < 5:
+            continue
+        # the smoothed trajectory: the model differentiates it, noise would act as a drive
+        Ds = savgol_filter(D[idx], min(model.window, idx.size - (1 - idx.size % 2)), 2, mode="interp")
+        scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall,
+                      motion=afm_ehd.MeasuredMotion(t[idx], Ds), surface_forces=())
+        res = afm_ehd.simulate(scene, tolerance=model.tolerance)
+        F[idx] = np.asarray(res.to_dataframe()["force"])
+    return F
+
+
+def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
+    """Subtract the model drag of the measured trajectory; add ``force_hydrodynamic``, ``force_static``, ``force_static_se``.
+
+    Parameters
+    ----------
+    curve : ForceCurve
+        After ``subtract_baseline`` and ``zero_separation``, with ``time``.
+    model : DragModel
+        Liquid, probe and wall.
+
+    Returns
+    -------
+    ForceCurve
+        Also adds ``drag_valid`` (1 where D >= ``min_separation``, else 0:
+        those samples, in contact, keep F uncorrected and are left out of
+        :func:`static_law`). The step records the model and the counts.
+    """
+    if not isinstance(model, DragModel):
+        raise TypeError(f"model must be a DragModel, got {type(model).__name__}")
+    R = model.radius if model.radius is not None else curve.require("probe_radius", "for the drag model")
+    k = curve.require("spring_constant", "for the drag removal")
+    D = curve["separation"]
+    zstep = curve.last_step("zero_separation").parameters
+    bstep = curve.last_step("subtract_baseline").parameters
+    valid = D >= model.min_separation
+    v, weights = tip_velocity(curve, model.window)
+    noise = baseline_noise(curve)
+    Dv = np.where(valid, D, 1.0)
+    c = 6.0 * math.pi * model.viscosity * R ** 2
+    if model.wall is None or type(model.wall).__name__ == "RigidWall":
+        F_hd = np.where(valid, rigid_drag(Dv, v, model.viscosity, R), 0.0)
+        x = np.minimum(Dv / R, 1.0)
+        model_rel = x * (1.0 + np.log(1.0 / x) / 5.0)
+        model_se = np.abs(F_hd) * model_rel
+        kind = "rigid lubrication, closed form"
+    else:
+        F_hd = np.where(valid, _soft_drag(curve, model, R, valid), 0.0)
+        model_se = np.full(len(curve), model.tolerance * float(np.max(np.abs(F_hd))))
+        kind = f"forward model, {type(model.wall).__name__}, tolerance {model.tolerance}"
+    # the baseline step already removed B[F_hd] from the data: remove only the rest
+    X, mask, _ = baseline_design(curve, bstep["degree"], bstep["far"], bstep["virtual_deflection"])
+    coef, *_ = np.linalg.lstsq(X[mask], F_hd[mask], rcond=None)
+    F_hd_eff = F_hd - X @ coef
+    # dD/dt noise: the deflection noise through the derivative filter (metres -> m/s)
+    v_se = math.sqrt(filtered_variance(noise, weights))
+    var = ((k * noise.sigma) ** 2 + (k * curve["baseline_se"]) ** 2
+           + (c / Dv * v_se) ** 2 * valid
+           + F_hd ** 2 * (model.viscosity_rel_se ** 2 + (2.0 * model.radius_rel_se) ** 2
+                          + (zstep["contact_se"] / Dv) ** 2)
+           + model_se ** 2)
+    params = {"model": kind, "viscosity": model.viscosity, "radius": R, "viscosity_rel_se": model.viscosity_rel_se,
+              "radius_rel_se": model.radius_rel_se, "min_separation": model.min_separation, "window": model.window,
+              "excluded": int((~valid).sum()), "velocity_se": v_se}
+    return curve.with_columns("remove_drag", params, force_hydrodynamic=F_hd_eff,
+                              force_static=curve["force_corrected"] - F_hd_eff, force_static_se=np.sqrt(var),
+                              drag_valid=valid.astype(float))
+
+
+def static_law(curve: ForceCurve, segment: str = "approach") -> StaticForceLaw:
+    """The static force law of one segment of a drag-corrected curve (contact samples left out and counted)."""
+    if "force_static" not in curve:
+        raise CurveDataError(curve.name, "force_static", "run remove_drag first")
+    seg = curve.segment(segment)
+    ok = seg["drag_valid"] > 0.5
+    z = curve.last_step("zero_separation").parameters
+    R = curve.last_step("remove_drag").parameters["radius"]
+    return StaticForceLaw(np.array(seg["separation"][ok]), np.array(seg["force_static"][ok]),
+                          np.array(seg["force_static_se"][ok]), segment, R,
+                          baseline_noise(curve).correlation_length, z["contact_se"], z["zero"],
+                          int((~ok).sum()), curve.name)

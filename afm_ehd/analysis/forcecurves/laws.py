@@ -1,0 +1,160 @@
+"""Static force laws F_s(D) from curves: the container, binning, Derjaguin energy, approach/retract comparison."""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import HysteresisWarning
+
+__all__ = ["StaticForceLaw", "Hysteresis", "derjaguin_energy", "compare_segments"]
+
+
+@dataclass(frozen=True)
+class StaticForceLaw:
+    """A static force law F_s(D) with per-point standard errors.
+
+    Attributes
+    ----------
+    separation : ndarray
+        D [m], in the order measured.
+    force : ndarray
+        F_s [N], repulsive positive.
+    force_se : ndarray
+        Standard error of each F_s value [N] (noise, baseline and drag model).
+    segment : str
+        ``approach``, ``retract`` or ``binned``/``velocity series``.
+    radius : float
+        Probe radius R [m].
+    correlation_length : float
+        Correlation length of the errors [samples] (1 for binned laws).
+    separation_se : float
+        Standard error of the zero of separation [m] (0 when given or free).
+    zero : str
+        How the zero of separation was set (see ``zero_separation``).
+    excluded : int
+        Samples of the segment left out (gap below the drag model's minimum,
+        i.e. contact), counted so nothing disappears silently.
+    curve : str
+        Name of the source curve.
+    """
+
+    separation: np.ndarray
+    force: np.ndarray
+    force_se: np.ndarray
+    segment: str
+    radius: float
+    correlation_length: float = 1.0
+    separation_se: float = 0.0
+    zero: str = "given"
+    excluded: int = 0
+    curve: str = ""
+
+    def __len__(self) -> int:
+        return self.separation.size
+
+    def to_dataframe(self):
+        """Columns ``separation, force, force_se, energy, energy_se`` (SI units)."""
+        import pandas as pd
+
+        w, w_se = derjaguin_energy(self)
+        return pd.DataFrame({"separation": self.separation, "force": self.force, "force_se": self.force_se,
+                             "energy": w, "energy_se": w_se})
+
+    def binned(self, width: float, *, minimum: float | None = None, maximum: float | None = None) -> "StaticForceLaw":
+        """Means over separation bins of ``width`` [m], with coloured-noise-aware standard errors.
+
+        The SE of a bin of n samples is ``sqrt(mean(se^2) * max(1, tau / n)... )``
+        i.e. ``sqrt(mean(se^2) / n_eff)`` with ``n_eff = n / tau`` (at least 1).
+        Empty bins are left out.
+        """
+        if not (width > 0 and math.isfinite(width)):
+            raise ValueError(f"width must be finite and > 0 m, got {width!r}")
+        lo = self.separation.min() if minimum is None else minimum
+        hi = self.separation.max() if maximum is None else maximum
+        edges = np.arange(lo, hi + width, width)
+        idx = np.digitize(self.separation, edges) - 1
+        keep = (idx >= 0) & (idx < edges.size - 1)
+        D, F, S = [], [], []
+        for b in np.unique(idx[keep]):
+            m = idx == b
+            n = int(m.sum())
+            neff = max(1.0, n / max(self.correlation_length, 1.0))
+            D.append(self.separation[m].mean())
+            F.append(self.force[m].mean())
+            S.append(math.sqrt(float(np.mean(self.force_se[m] ** 2)) / neff))
+        return StaticForceLaw(np.array(D), np.array(F), np.array(S), self.segment, self.radius, 1.0,
+                              self.separation_se, self.zero, self.excluded, self.curve)
+
+
+def derjaguin_energy(law: StaticForceLaw):
+    """Interaction energy per area between flat plates, ``W(D) = F_s(D) / (2 pi R)`` [J/m^2], and its SE."""
+    c = 1.0 / (2.0 * math.pi * law.radius)
+    return law.force * c, law.force_se * c
+
+
+@dataclass(frozen=True)
+class Hysteresis:
+    """Approach minus retract static force on common separation bins.
+
+    Attributes
+    ----------
+    separation, difference, difference_se : ndarray
+        Bin centres [m], F_approach - F_retract [N] and its SE [N].
+    chi2 : float
+        Sum of (difference / SE)^2.
+    dof : int
+        Number of bins.
+    significant : bool
+        True when chi2 exceeds the 0.1 % tail of the chi-square law: the
+        difference is not noise and, after drag removal, not hydrodynamic.
+    """
+
+    separation: np.ndarray
+    difference: np.ndarray
+    difference_se: np.ndarray
+    chi2: float
+    dof: int
+    significant: bool
+
+    @property
+    def max_difference(self) -> float:
+        """Largest |difference| [N]."""
+        return float(np.max(np.abs(self.difference))) if self.difference.size else 0.0
+
+
+def compare_segments(approach: StaticForceLaw, retract: StaticForceLaw, width: float, *, warn: bool = True
+                     ) -> Hysteresis:
+    """Compare approach and retract static laws on bins of ``width`` [m] both cover.
+
+    Issues :class:`HysteresisWarning` (if ``warn``) when the difference is
+    significant: hysteresis left after drag removal is not hydrodynamic
+    (adhesion, slow relaxation of the coating, a wrong drag model).
+    """
+    from scipy.stats import chi2 as chi2_law
+
+    lo = max(approach.separation.min(), retract.separation.min())
+    hi = min(approach.separation.max(), retract.separation.max())
+    if not hi > lo + width:
+        raise ValueError(f"approach and retract share no separation range wider than {width!r} m "
+                         f"(common range [{lo!r}, {hi!r}] m)")
+    a = approach.binned(width, minimum=lo, maximum=hi)
+    r = retract.binned(width, minimum=lo, maximum=hi)
+    ea = np.floor((a.separation - lo) / width).astype(int)
+    er = np.floor((r.separation - lo) / width).astype(int)
+    common, ia, ir = np.intersect1d(ea, er, return_indices=True)
+    diff = a.force[ia] - r.force[ir]
+    se = np.hypot(a.force_se[ia], r.force_se[ir])
+    x2 = float(np.sum((diff / se) ** 2))
+    dof = int(common.size)
+    sig = bool(x2 > chi2_law.ppf(0.999, dof))
+    out = Hysteresis(lo + (common + 0.5) * width, diff, se, x2, dof, sig)
+    if sig and warn:
+        j = int(np.argmax(np.abs(diff / se)))
+        warnings.warn(HysteresisWarning(
+            f"curve {approach.curve}: approach and retract static forces differ (chi2 = {x2:.3g} over {dof} bins); "
+            f"largest at D = {out.separation[j]:.3g} m: {diff[j]:.3g} N ({abs(diff[j] / se[j]):.1f} SE). After drag "
+            "removal this is not hydrodynamic: adhesion, coating relaxation or a wrong drag model"), stacklevel=2)
+    return out
