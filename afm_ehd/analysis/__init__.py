@@ -1,4 +1,4 @@
-"""Analysis tools: complex stiffness G* from drive/force recordings."""
+"""Analysis tools: complex stiffness G* from drive/force recordings; force curves to static force laws."""
 
 from afm_ehd.analysis.modulus import (
     DEFAULT_COLUMNS,
@@ -16,8 +16,10 @@ from afm_ehd.analysis.modulus import (
     plot_ellipse,
     plot_modulus,
 )
+from afm_ehd.analysis import forcecurves
 
 __all__ = [
+    "forcecurves",
     "DEFAULT_COLUMNS",
     "MIN_SAMPLES_PER_CYCLE",
     "ComplexModulus",

@@ -97,8 +97,10 @@ def read_curves_csv(path) -> ForceMap:
                 if int(idx) != len(infos):
                     raise ValueError(f"{path}: curve records out of order at line {header}")
                 infos.append(json.loads(rec))
-    table = pd.read_csv(path, skiprows=header, float_precision="round_trip", keep_default_na=False,
-                        na_values=[""], dtype={"segment": str})
+    # pandas >= 3 parses round-trip by default and deprecates the option
+    precision = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    table = pd.read_csv(path, skiprows=header, keep_default_na=False, na_values=[""], dtype={"segment": str},
+                        **precision)
     codes = {n: i for i, n in enumerate(SEGMENT_NAMES)}
     curves = []
     for i, (key, rows) in enumerate(table.groupby("curve", sort=True)):

@@ -227,8 +227,8 @@ def _constraint_warnings(values, stderr, corr, varied, D, lam):
                    "debye_length": "the fitted range is too short or too noisy to see the exponential decay",
                    "potential": "the double-layer force is below the noise over the fitted range",
                    "offset": "the zero of separation is not pinned by the data"}[p]
-            ref = "a Debye length" if p == "offset" else "half its value"
-            out.append((p, f"standard error {se:.3g} {_UNITS[p]} exceeds {ref} ({v:.3g} {_UNITS[p]}): {why}; {span}"))
+            ref = f"a Debye length ({lam:.3g} m)" if p == "offset" else f"half its value ({v:.3g} {_UNITS[p]})"
+            out.append((p, f"standard error {se:.3g} {_UNITS[p]} exceeds {ref}: {why}; {span}"))
     for (a, b), c in corr.items():
         if abs(c) > 0.995:
             hint = (" (offset and potential trade off exactly in the double-layer term)"

@@ -66,8 +66,8 @@ class StaticForceLaw:
     def binned(self, width: float, *, minimum: float | None = None, maximum: float | None = None) -> "StaticForceLaw":
         """Means over separation bins of ``width`` [m], with coloured-noise-aware standard errors.
 
-        The SE of a bin of n samples is ``sqrt(mean(se^2) * max(1, tau / n)... )``
-        i.e. ``sqrt(mean(se^2) / n_eff)`` with ``n_eff = n / tau`` (at least 1).
+        The SE of a bin of n samples is ``sqrt(mean(se^2) / n_eff)`` with
+        ``n_eff = n / tau`` (at least 1), tau the correlation length.
         Empty bins are left out.
         """
         if not (width > 0 and math.isfinite(width)):

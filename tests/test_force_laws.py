@@ -1,0 +1,165 @@
+"""Force curves to static force laws, checked against an independent ODE model (tests/reference_curves.py)."""
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import afm_ehd
+from afm_ehd.analysis.forcecurves import (ContactPointError, DragModel, HysteresisWarning,
+                                          UnconstrainedParameterWarning, compare_segments, derjaguin_energy,
+                                          fit_dlvo, preprocess, remove_drag, rigid_drag, static_law,
+                                          velocity_series)
+from reference_curves import Truth, noisy_curve
+
+TRUTH = Truth()
+
+
+def processed(seed, truth=TRUTH, **drag):
+    c, z_true = noisy_curve(truth, seed)
+    p = preprocess(c)
+    q = remove_drag(p, DragModel(truth.viscosity, **drag))
+    # the measured zero sits at the hard core; the true gap is D + shift
+    shift = q.last_step("zero_separation").parameters["contact"] - z_true
+    return q, shift
+
+
+def test_rigid_drag_matches_forward_model_on_an_approach():
+    R, mu, V = 10e-6, 1e-3, 1e-6
+    res = afm_ehd.simulate(afm_ehd.Scene(afm_ehd.Sphere(R), afm_ehd.Fluid(mu), afm_ehd.RigidWall(),
+                                         motion=afm_ehd.Approach(200e-9, 20e-9, V)), tolerance=1e-4)
+    df = res.to_dataframe()
+    F = rigid_drag(df["gap"].to_numpy(), -V, mu, R)
+    np.testing.assert_allclose(F, df["force"].to_numpy(), rtol=1e-3)
+
+
+def test_baseline_and_contact_recovered():
+    c, z_true = noisy_curve(TRUTH, 3)
+    p = preprocess(c)
+    z = p.last_step("zero_separation").parameters
+    assert z["zero"] == "constant_compliance" and abs(z["slope"] + 1) < 0.01
+    # hard core at 1 nm: the compliance line meets zero deflection there
+    assert abs(z["contact"] - z_true - TRUTH.core) < 3 * z["contact_se"] + 0.1e-9
+    speeds = p.last_step("estimate_speed").parameters
+    assert speeds["approach"] == pytest.approx(TRUTH.speed, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_static_force_within_two_se_at_90_percent(seed):
+    q, shift = processed(seed)
+    for seg in ("approach", "retract"):
+        law = static_law(q, seg)
+        r = (law.force - TRUTH.static_force(law.separation + shift)) / law.force_se
+        assert np.mean(np.abs(r) < 2) >= 0.90, seg
+        assert law.excluded > 0  # contact samples are counted, not silently dropped
+
+
+def test_drag_removal_matters_and_leaves_no_hysteresis():
+    truth = dataclasses.replace(TRUTH, viscosity=10e-3)
+    q, shift = processed(4, truth)
+    a, r = static_law(q, "approach"), static_law(q, "retract")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", HysteresisWarning)
+        h = compare_segments(a, r, 2e-9)
+    assert not h.significant
+    # without drag removal the same data show strong (hydrodynamic) hysteresis
+    raw = [dataclasses.replace(l, force=l.force + q["force_hydrodynamic"][q.segment_slices()[l.segment]][
+        q.segment(l.segment)["drag_valid"] > 0.5]) for l in (a, r)]
+    with pytest.warns(HysteresisWarning, match="not hydrodynamic"):
+        assert compare_segments(*raw, 2e-9).significant
+
+
+def test_derjaguin_energy():
+    q, _ = processed(0)
+    law = static_law(q)
+    w, w_se = derjaguin_energy(law)
+    np.testing.assert_allclose(w * 2 * math.pi * TRUTH.radius, law.force, rtol=1e-14)
+
+
+def test_dlvo_fit_recovers_parameters_small():
+    """Seeded small version of benchmarks/force_curve_trials.py (100 trials there)."""
+    hits, n = 0, 0
+    for seed in range(5):
+        q, shift = processed(seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnconstrainedParameterWarning)
+            fit = fit_dlvo(static_law(q), separation_range=(2e-9, 200e-9))
+        true = {"hamaker": TRUTH.hamaker, "potential": TRUTH.potential, "debye_length": TRUTH.debye_length,
+                "offset": shift}
+        for k, v in true.items():
+            hits += abs(fit.values[k] - v) < 2 * fit.stderr[k]
+            n += 1
+        assert fit.concentration == pytest.approx(0.000926, rel=0.1)
+    assert hits / n >= 0.7
+
+
+@pytest.mark.slow
+def test_dlvo_fit_recovers_parameters_fuller():
+    counts = dict.fromkeys(("hamaker", "potential", "debye_length", "offset"), 0)
+    N = 30
+    for seed in range(N):
+        q, shift = processed(seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UnconstrainedParameterWarning)
+            fit = fit_dlvo(static_law(q), separation_range=(2e-9, 200e-9))
+        true = {"hamaker": TRUTH.hamaker, "potential": TRUTH.potential, "debye_length": TRUTH.debye_length,
+                "offset": shift}
+        for k in counts:
+            counts[k] += abs(fit.values[k] - true[k]) < 2 * fit.stderr[k]
+    # measured coverage is 80-87 % (see README); this guards against it getting worse
+    assert all(v >= 0.75 * N for v in counts.values()), counts
+
+
+def test_hamaker_unconstrained_far_from_contact_warns():
+    q, _ = processed(0)
+    with pytest.warns(UnconstrainedParameterWarning, match="hamaker"):
+        fit_dlvo(static_law(q), separation_range=(40e-9, 200e-9))
+
+
+def test_free_zero_requires_fitted_offset():
+    c, _ = noisy_curve(TRUTH, 0)
+    q = remove_drag(preprocess(c, contact="free"), DragModel(TRUTH.viscosity))
+    with pytest.raises(ValueError, match="offset"):
+        fit_dlvo(static_law(q), fix=("offset",))
+
+
+def test_soft_coating_no_contact_point_named():
+    c, _ = noisy_curve(TRUTH, 0)
+    # a soft coating: the deflection rises with half the base travel, never with all of it
+    d = np.array(c["deflection_voltage"])
+    z = c["base_height"]
+    zc = 3.7e-6
+    d = d + np.where(z < zc, -0.5 * (z - zc), 0.0) / TRUTH.sensitivity
+    soft = afm_ehd.measurements.ForceCurve({"time": c["time"], "base_height": z, "deflection_voltage": d,
+                                            "segment": c["segment"]}, c.metadata)
+    with pytest.raises(ContactPointError, match="no sharp contact point") as exc:
+        preprocess(soft)
+    assert exc.value.field == "contact" and exc.value.slope is not None
+
+
+def test_velocity_series_intercept_and_viscosity():
+    curves, shift = [], None
+    for V in (2e-6, 5e-6, 10e-6):
+        truth = dataclasses.replace(TRUTH, speed=V, viscosity=5e-3, rate=50e3 * V / 5e-6)
+        c, z_true = noisy_curve(truth, 1)
+        p = preprocess(c)
+        curves.append(p)
+        shift = shift if shift is not None else p.last_step("zero_separation").parameters["contact"] - z_true
+    vs = velocity_series(curves, 2e-9, separation_range=(3e-9, 100e-9))
+    assert abs(vs.viscosity - 5e-3) < 3 * vs.viscosity_se
+    assert abs(vs.slip_length) < 3 * vs.slip_length_se + 0.5e-9
+    r = (vs.static.force - TRUTH.static_force(vs.static.separation + shift)) / vs.static.force_se
+    assert np.mean(np.abs(r) < 2) >= 0.9
+
+
+@pytest.mark.skipif(not hasattr(afm_ehd, "MeasuredMotion"), reason="needs MeasuredMotion from the solver branch")
+def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
+    q, _ = processed(0)
+    base = q
+    rigid = remove_drag(base, DragModel(TRUTH.viscosity))
+    soft = remove_drag(base, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e12, 0.3), tolerance=1e-3,
+                                       min_separation=2e-9))
+    ok = soft["drag_valid"] > 0.5
+    scale = np.max(np.abs(rigid["force_hydrodynamic"][ok]))
+    np.testing.assert_allclose(soft["force_hydrodynamic"][ok], rigid["force_hydrodynamic"][ok], atol=1e-2 * scale)
