@@ -62,6 +62,10 @@ class DragModel:
         are left out of the static law (counted in ``excluded``); default 0.5 nm.
     window : int
         Savitzky-Golay window [samples] (odd, >= 5) for dD/dt.
+    jump_factor : float
+        Samples whose |dD/dt| exceeds this multiple of the segment's median
+        speed (snap-in, pull-off) are left out like contact, since the
+        smoothed derivative cannot follow a jump.
     """
 
     viscosity: float
@@ -72,6 +76,7 @@ class DragModel:
     tolerance: float = 1e-3
     min_separation: float = 0.5e-9
     window: int = 15
+    jump_factor: float = 3.0
 
     def __post_init__(self):
         for name in ("viscosity", "min_separation", "tolerance"):
@@ -180,8 +185,14 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     D = curve["separation"]
     zstep = curve.last_step("zero_separation").parameters
     bstep = curve.last_step("subtract_baseline").parameters
-    valid = D >= model.min_separation
     v, weights = tip_velocity(curve, model.window)
+    # jumps (snap-in, pull-off) move the tip much faster than the piezo: the smoothed dD/dt is wrong
+    # there, so those samples are left out (and counted) like contact
+    jump = np.zeros(len(curve), dtype=bool)
+    for seg, sl in curve.segment_slices().items():
+        if seg != "dwell":
+            jump[sl] = np.abs(v[sl]) > model.jump_factor * float(np.median(np.abs(v[sl])))
+    valid = (D >= model.min_separation) & ~jump
     noise = baseline_noise(curve)
     Dv = np.where(valid, D, 1.0)
     c = 6.0 * math.pi * model.viscosity * R ** 2
@@ -208,7 +219,7 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
            + model_se ** 2)
     params = {"model": kind, "viscosity": model.viscosity, "radius": R, "viscosity_rel_se": model.viscosity_rel_se,
               "radius_rel_se": model.radius_rel_se, "min_separation": model.min_separation, "window": model.window,
-              "excluded": int((~valid).sum()), "velocity_se": v_se}
+              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se}
     return curve.with_columns("remove_drag", params, force_hydrodynamic=F_hd_eff,
                               force_static=curve["force_corrected"] - F_hd_eff, force_static_se=np.sqrt(var),
                               drag_valid=valid.astype(float))
