@@ -63,7 +63,7 @@ def trials(n):
     fs = []
     for seed in range(n):
         c, z_true = noisy_curve(tr, seed)
-        q = remove_drag(preprocess(c), DragModel(tr.viscosity))
+        q = remove_drag(preprocess(c), DragModel(tr.viscosity, gap_offset=tr.core))
         shift = q.last_step("zero_separation").parameters["contact"] - z_true
         law = static_law(q)
         fs.append(np.mean(np.abs(law.force - tr.static_force(law.separation + shift)) < 2 * law.force_se))

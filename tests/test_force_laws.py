@@ -19,7 +19,8 @@ TRUTH = Truth()
 def processed(seed, truth=TRUTH, **drag):
     c, z_true = noisy_curve(truth, seed)
     p = preprocess(c)
-    q = remove_drag(p, DragModel(truth.viscosity, **drag))
+    # the generator's no-slip planes lie 1 nm (its hard core) below the contact zero
+    q = remove_drag(p, DragModel(truth.viscosity, gap_offset=truth.core, **drag))
     # the measured zero sits at the hard core; the true gap is D + shift
     shift = q.last_step("zero_separation").parameters["contact"] - z_true
     return q, shift
@@ -91,7 +92,7 @@ def test_dlvo_fit_recovers_parameters_small():
             hits += abs(fit.values[k] - v) < 2 * fit.stderr[k]
             n += 1
         assert fit.concentration == pytest.approx(0.000926, rel=0.1)
-    assert hits / n >= 0.7
+    assert hits / n >= 0.85
 
 
 @pytest.mark.slow
@@ -107,8 +108,7 @@ def test_dlvo_fit_recovers_parameters_fuller():
                 "offset": shift}
         for k in counts:
             counts[k] += abs(fit.values[k] - true[k]) < 2 * fit.stderr[k]
-    # measured coverage is 80-87 % (see README); this guards against it getting worse
-    assert all(v >= 0.75 * N for v in counts.values()), counts
+    assert all(v >= 0.85 * N for v in counts.values()), counts
 
 
 def test_hamaker_unconstrained_far_from_contact_warns():
@@ -155,11 +155,21 @@ def test_velocity_series_intercept_and_viscosity():
 
 @pytest.mark.skipif(not hasattr(afm_ehd, "MeasuredMotion"), reason="needs MeasuredMotion from the solver branch")
 def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
-    q, _ = processed(0)
-    base = q
-    rigid = remove_drag(base, DragModel(TRUTH.viscosity))
-    soft = remove_drag(base, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e12, 0.3), tolerance=1e-3,
-                                       min_separation=2e-9))
-    ok = soft["drag_valid"] > 0.5
+    # nearly noise-free, so the two velocity estimates (smoothed derivative vs the model's interpolant) agree
+    c, _ = noisy_curve(TRUTH, 0, white=1e-13, coloured=0.0)
+    p = preprocess(c)
+    common = {"gap_offset": TRUTH.core, "min_separation": 2e-9}
+    rigid = remove_drag(p, DragModel(TRUTH.viscosity, **common))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)  # the far part of the ramp has D/R ~ 0.16
+        soft = remove_drag(p, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e12, 0.3), tolerance=1e-3,
+                                        **common))
+    # away from the jump to contact, where both velocity estimates follow the trajectory
+    ok = (soft["drag_valid"] > 0.5) & (p["separation"] > 10e-9)
     scale = np.max(np.abs(rigid["force_hydrodynamic"][ok]))
     np.testing.assert_allclose(soft["force_hydrodynamic"][ok], rigid["force_hydrodynamic"][ok], atol=1e-2 * scale)
+    # a soft wall lowers the drag near contact
+    soft2 = remove_drag(p, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e5, 0.5), tolerance=1e-3,
+                                     **common))
+    near = ok & (p["separation"] < 5e-9) & (p["segment"] == 0)
+    assert np.all(np.abs(soft2["force_hydrodynamic"][near]) < np.abs(rigid["force_hydrodynamic"][near]))

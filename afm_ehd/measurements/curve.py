@@ -179,6 +179,8 @@ def _json_safe(obj):
     if isinstance(obj, (list, tuple)):
         return [_json_safe(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if obj.dtype.kind == "f" and np.all(np.isfinite(obj)):
+            return obj.tolist()  # fast path: plain floats already
         return _json_safe(obj.tolist())
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
@@ -268,7 +270,7 @@ class ForceCurve:
         approach or retract. The message names the curve and the column.
     """
 
-    __slots__ = ("_columns", "metadata", "raw", "history", "units")
+    __slots__ = ("_columns", "metadata", "raw", "history", "units", "_slices")
 
     def __init__(self, columns: Mapping, metadata=None, *, history=(), raw=None, units=None):
         if metadata is None:
@@ -315,6 +317,7 @@ class ForceCurve:
         if n == 0:
             raise CurveDataError(name, "segment", "the curve holds no samples")
         self._columns = cols
+        self._slices = None
         self.raw = tuple(cols) if raw is None else tuple(raw)
         self.history = tuple(history)
         self.units = {**UNITS, **(dict(units) if units else {})}
@@ -356,6 +359,8 @@ class ForceCurve:
 
     def segment_slices(self) -> dict:
         """``{segment name: slice}`` for the segments present, in order."""
+        if self._slices is not None:
+            return dict(self._slices)
         codes = self._columns["segment"]
         out = {}
         edges = np.flatnonzero(np.diff(codes)) + 1
@@ -363,7 +368,8 @@ class ForceCurve:
         stops = np.concatenate([edges, [codes.size]])
         for a, b in zip(starts, stops):
             out[SEGMENT_NAMES[codes[a]]] = slice(int(a), int(b))
-        return out
+        self._slices = out  # the segment column is raw, so this never changes
+        return dict(out)
 
     def segment(self, name: str) -> dict:
         """Columns of one segment (read-only views)."""
@@ -411,6 +417,7 @@ class ForceCurve:
     def _derive(self, cols, meta, step) -> "ForceCurve":
         new = object.__new__(ForceCurve)
         new._columns = cols
+        new._slices = self._slices if cols["segment"] is self._columns["segment"] else None
         new.metadata = meta
         new.raw = self.raw
         new.history = self.history + (step,)
@@ -455,5 +462,6 @@ class ForceCurve:
             arr.setflags(write=False)
             cols[k] = arr
         curve._columns = {k: cols[k] for k in info["columns"]}
+        curve._slices = None
         curve.history = tuple(Step(s["name"], s["parameters"], tuple(s["columns"])) for s in info["history"])
         return curve

@@ -20,11 +20,13 @@ permittivity). What the data can and cannot tell:
 * the Hamaker constant needs data where van der Waals matters, i.e. within a
   few Debye lengths of contact.
 
-Standard errors are lmfit's (covariance scaled by the reduced chi-square)
-multiplied by the square root of the noise correlation length (the larger
+Standard errors: lmfit's covariance (scaled by the reduced chi-square)
+times the noise correlation length (the larger
 of the fit residual's and the baseline residual's integrated
 autocorrelation time, :mod:`.noise`), because neighbouring samples of a
-force curve are not independent.
+force curve are not independent; plus the propagated systematic errors the
+law carries (baseline coefficients, viscosity, radius, zero, drag model),
+which do not average out over points.
 """
 from __future__ import annotations
 
@@ -160,9 +162,11 @@ def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 
                                    relative_permittivity=relative_permittivity).debye_length
         fix.add("debye_length")
     D, F, S = law.separation, law.force, law.force_se
+    G = law.systematic
     if separation_range is not None:
         m = (D >= separation_range[0]) & (D <= separation_range[1])
         D, F, S = D[m], F[m], S[m]
+        G = None if G is None else G[m]
     if D.size < 8:
         raise ValueError(f"only {D.size} points to fit in separation_range {separation_range!r}; need >= 8")
     if np.any(S <= 0):
@@ -188,17 +192,20 @@ def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 
     # a fit absorbs the slow part of coloured noise, so its residual under-states the correlation:
     # take the larger of the residual's and the law's own (baseline) estimate
     tau = max(estimate_noise(resid).correlation_length if resid.size >= 16 else 1.0, law.correlation_length)
+    names = [k for k, p in res.params.items() if p.vary]
+    cov = _covariance(res, names, model, S, G, tau)
     values, stderr = {}, {}
     for k, p in res.params.items():
         values[k] = p.value * _SCALE[k]
-        stderr[k] = None if (not p.vary or p.stderr is None) else p.stderr * _SCALE[k] * math.sqrt(tau)
+        stderr[k] = None
     corr = {}
-    names = [k for k, p in res.params.items() if p.vary]
-    for a in names:
-        for b in names:
-            c = (res.params[a].correl or {}).get(b)
-            if a < b and c is not None:
-                corr[(a, b)] = float(c)
+    if cov is not None:
+        sd = np.sqrt(np.diag(cov))
+        for i, a in enumerate(names):
+            stderr[a] = float(sd[i]) * _SCALE[a]
+            for j, b in enumerate(names):
+                if a < b:
+                    corr[(a, b)] = float(cov[i, j] / (sd[i] * sd[j]))
     lam, lam_se = values["debye_length"], stderr["debye_length"]
     conc = DoubleLayer(0.0, debye_length=lam, temperature=temperature,
                        relative_permittivity=relative_permittivity).concentration
@@ -210,6 +217,37 @@ def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 
     settings["varied"] = tuple(names)
     return DLVOFit(values, stderr, corr, conc, conc_se, float(res.chisqr), float(res.redchi), float(tau),
                    tuple(f"{p}: {m}" for p, m in msgs), law.radius, settings, res)
+
+
+def _covariance(res, names, model, S, G, tau):
+    """Parameter covariance (internal units): lmfit's, scaled by the correlation length, plus the systematic part.
+
+    The systematic errors ``G`` (one column per shared error source) move
+    every point together; their effect on the parameters is propagated
+    linearly, ``J+ G G^T J+^T`` with ``J+`` the weighted least-squares
+    pseudo-inverse of the model Jacobian (central differences).
+    """
+    if res.covar is None or len(names) == 0:
+        return None
+    order = [res.var_names.index(n) for n in names]
+    cov = np.asarray(res.covar)[np.ix_(order, order)] * tau
+    if G is None or G.size == 0:
+        return cov
+    p0 = res.params.copy()
+    J = np.empty((S.size, len(names)))
+    for j, n in enumerate(names):
+        h = 1e-4 * max(abs(p0[n].value), 1e-3)
+        up, dn = p0.copy(), p0.copy()
+        up[n].value = p0[n].value + h
+        dn[n].value = p0[n].value - h
+        J[:, j] = (model(up) - model(dn)) / (2 * h)
+    Jw = J / S[:, None]
+    try:
+        pinv = np.linalg.solve(Jw.T @ Jw, Jw.T)
+    except np.linalg.LinAlgError:
+        return None
+    T = pinv @ (G / S[:, None])
+    return cov + T @ T.T
 
 
 def _constraint_warnings(values, stderr, corr, varied, D, lam):

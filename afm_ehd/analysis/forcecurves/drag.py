@@ -15,14 +15,20 @@ far region (a polynomial in base height), so the same fit is applied to the
 model drag before subtracting it: ``F_s = F - (F_hd - B[F_hd])``. Without
 this the far-field drag would leave an offset.
 
-Uncertainty of F_s per sample (added in quadrature): the deflection noise
-``k sigma``; the baseline fit's standard error; the noise of dD/dt after
-smoothing (propagated through the smoothing filter with the noise's
-measured autocorrelation); relative uncertainties of viscosity and radius
-given by the user; the contact point's SE (through dF_hd/dD); and the
-lubrication model's own error, taken as the size of the first neglected
-terms of the exact sphere-plane result, ``(D/R) (1 + ln(R/D) / 5)`` times
-|F_hd| (rigid), or the simulation tolerance times max |F_hd| (soft).
+Uncertainty of F_s per sample (added in quadrature). Random, different
+from sample to sample: the deflection noise, which enters the force and
+the separation alike, so at a given D it counts ``|k - dF_s/dD| sigma``
+(the slope estimated from the data), and the noise of dD/dt after
+smoothing (propagated through the smoothing filter with the
+noise's measured autocorrelation). Systematic, shared by all samples, kept
+as separate columns ``force_static_sys_<j>`` (one per error source, the
+force change for a one-SE change of it) so that fits propagate them with
+their correlation: the baseline fit's coefficients; relative uncertainties
+of viscosity and radius given by the user; the contact point's and the gap
+offset's SE (through dF_hd/dD); and the lubrication model's own error,
+taken as the size of the first neglected terms of the exact sphere-plane
+result, ``(D/R) (1 + ln(R/D) / 5)`` times |F_hd| (rigid), or the
+simulation tolerance times max |F_hd| (soft).
 """
 from __future__ import annotations
 
@@ -62,6 +68,13 @@ class DragModel:
         are left out of the static law (counted in ``excluded``); default 0.5 nm.
     window : int
         Savitzky-Golay window [samples] (odd, >= 5) for dD/dt.
+    gap_offset : float
+        Hydrodynamic gap minus separation [m]: where the no-slip planes lie
+        relative to the zero of separation (roughness or a hard-core layer
+        put the contact zero above them; slip on both surfaces adds 2 b, see
+        :func:`velocity_series`). Default 0. The drag uses ``D + gap_offset``.
+    gap_offset_se : float
+        Its standard error [m], >= 0.
     jump_factor : float
         Samples whose |dD/dt| exceeds this multiple of the segment's median
         speed (snap-in, pull-off) are left out like contact, since the
@@ -76,6 +89,8 @@ class DragModel:
     tolerance: float = 1e-3
     min_separation: float = 0.5e-9
     window: int = 15
+    gap_offset: float = 0.0
+    gap_offset_se: float = 0.0
     jump_factor: float = 3.0
 
     def __post_init__(self):
@@ -85,7 +100,9 @@ class DragModel:
                 raise ValueError(f"{name} must be finite and > 0, got {v!r}")
         if self.radius is not None and not (math.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"radius must be finite and > 0 m, got {self.radius!r}")
-        for name in ("viscosity_rel_se", "radius_rel_se"):
+        if not math.isfinite(self.gap_offset):
+            raise ValueError(f"gap_offset must be finite [m], got {self.gap_offset!r}")
+        for name in ("viscosity_rel_se", "radius_rel_se", "gap_offset_se", "jump_factor"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
@@ -146,7 +163,7 @@ def _soft_drag(curve, model, radius, valid):
     from ...scene import Fluid, Scene, Sphere
     from ...solvers.time_domain import simulate
 
-    t, D = curve["time"], curve["separation"]
+    t, D = curve["time"], curve["separation"] + model.gap_offset
     F = np.zeros(len(curve))
     for seg, sl in curve.segment_slices().items():
         idx = np.arange(sl.start, sl.stop)[valid[sl]]
@@ -192,9 +209,9 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     for seg, sl in curve.segment_slices().items():
         if seg != "dwell":
             jump[sl] = np.abs(v[sl]) > model.jump_factor * float(np.median(np.abs(v[sl])))
-    valid = (D >= model.min_separation) & ~jump
+    valid = (D >= model.min_separation) & (D + model.gap_offset > 0) & ~jump
     noise = baseline_noise(curve)
-    Dv = np.where(valid, D, 1.0)
+    Dv = np.where(valid, D + model.gap_offset, 1.0)
     c = 6.0 * math.pi * model.viscosity * R ** 2
     if model.wall is None or type(model.wall).__name__ == "RigidWall":
         F_hd = np.where(valid, rigid_drag(Dv, v, model.viscosity, R), 0.0)
@@ -212,17 +229,47 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     F_hd_eff = F_hd - X @ coef
     # dD/dt noise: the deflection noise through the derivative filter (metres -> m/s)
     v_se = math.sqrt(filtered_variance(noise, weights))
-    var = ((k * noise.sigma) ** 2 + (k * curve["baseline_se"]) ** 2
-           + (c / Dv * v_se) ** 2 * valid
-           + F_hd ** 2 * (model.viscosity_rel_se ** 2 + (2.0 * model.radius_rel_se) ** 2
-                          + (zstep["contact_se"] / Dv) ** 2)
-           + model_se ** 2)
+    F_static = curve["force_corrected"] - F_hd_eff
+    # the deflection noise moves the apparent separation too (D = Z - Z_c + d): at fixed D the force
+    # error is (k - dF_s/dD) times it, twice k n where the double layer is as stiff as the cantilever
+    slope = _force_gradient(curve, F_static, valid, 4 * model.window + 1)
+    random_var = ((k - slope) * noise.sigma) ** 2 + (c / Dv * v_se) ** 2 * valid
+    # errors shared by all samples (systematic): the baseline fit's coefficients, viscosity, radius, the
+    # zero and gap offset, the lubrication approximation. One column each, so fits can propagate them
+    # with their correlation instead of treating them as noise that averages out.
+    cov_b = np.asarray(bstep["covariance"], dtype=float)
+    w, U = np.linalg.eigh(cov_b)
+    sys_cols = list((k * X @ (U * np.sqrt(np.maximum(w, 0.0)))).T)
+    sys_cols += [F_hd * model.viscosity_rel_se, F_hd * 2.0 * model.radius_rel_se,
+                 F_hd * math.hypot(zstep["contact_se"], model.gap_offset_se) / Dv, model_se]
+    sys_cols = [col for col in sys_cols if np.any(col != 0.0)]
+    var = random_var + sum(col ** 2 for col in sys_cols)
     params = {"model": kind, "viscosity": model.viscosity, "radius": R, "viscosity_rel_se": model.viscosity_rel_se,
-              "radius_rel_se": model.radius_rel_se, "min_separation": model.min_separation, "window": model.window,
-              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se}
+              "radius_rel_se": model.radius_rel_se, "gap_offset": model.gap_offset,
+              "gap_offset_se": model.gap_offset_se, "min_separation": model.min_separation, "window": model.window,
+              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se,
+              "systematic_columns": len(sys_cols)}
+    systematic = {f"force_static_sys_{j}": col for j, col in enumerate(sys_cols)}
     return curve.with_columns("remove_drag", params, force_hydrodynamic=F_hd_eff,
-                              force_static=curve["force_corrected"] - F_hd_eff, force_static_se=np.sqrt(var),
-                              drag_valid=valid.astype(float))
+                              force_static=F_static, force_static_se=np.sqrt(var),
+                              force_static_random_se=np.sqrt(random_var), drag_valid=valid.astype(float),
+                              **systematic)
+
+
+def _force_gradient(curve, F, valid, window):
+    """dF/dD per sample from Savitzky-Golay derivatives of F and D along each segment (0 where not valid)."""
+    D = curve["separation"]
+    out = np.zeros(len(curve))
+    for seg, sl in curve.segment_slices().items():
+        idx = np.arange(sl.start, sl.stop)[valid[sl]]
+        if idx.size < 7:
+            continue
+        w = min(window, idx.size - (1 - idx.size % 2))
+        dF = savgol_filter(F[idx], w, 2, deriv=1, mode="interp")
+        dD = savgol_filter(D[idx], w, 2, deriv=1, mode="interp")
+        ok = np.abs(dD) > 0
+        out[idx[ok]] = dF[ok] / dD[ok]
+    return out
 
 
 def static_law(curve: ForceCurve, segment: str = "approach") -> StaticForceLaw:
@@ -233,7 +280,9 @@ def static_law(curve: ForceCurve, segment: str = "approach") -> StaticForceLaw:
     ok = seg["drag_valid"] > 0.5
     z = curve.last_step("zero_separation").parameters
     R = curve.last_step("remove_drag").parameters["radius"]
+    m = curve.last_step("remove_drag").parameters["systematic_columns"]
+    sys = np.column_stack([seg[f"force_static_sys_{j}"][ok] for j in range(m)]) if m else None
     return StaticForceLaw(np.array(seg["separation"][ok]), np.array(seg["force_static"][ok]),
                           np.array(seg["force_static_se"][ok]), segment, R,
                           baseline_noise(curve).correlation_length, z["contact_se"], z["zero"],
-                          int((~ok).sum()), curve.name)
+                          int((~ok).sum()), curve.name, np.array(seg["force_static_random_se"][ok]), sys)

@@ -39,6 +39,15 @@ class StaticForceLaw:
         i.e. contact), counted so nothing disappears silently.
     curve : str
         Name of the source curve.
+    random_se : ndarray or None
+        The part of ``force_se`` that varies from sample to sample [N]
+        (None: all of it).
+    systematic : ndarray or None
+        (n, m) force changes [N] for a one-SE change of each of m error
+        sources shared by all samples (baseline coefficients, viscosity,
+        radius, zero, drag model); ``force_se**2 = random_se**2 +
+        sum(systematic**2, axis=1)``. Fits propagate them with their
+        correlation (:func:`fit_dlvo`).
     """
 
     separation: np.ndarray
@@ -51,6 +60,8 @@ class StaticForceLaw:
     zero: str = "given"
     excluded: int = 0
     curve: str = ""
+    random_se: np.ndarray | None = None
+    systematic: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.separation.size
@@ -66,8 +77,9 @@ class StaticForceLaw:
     def binned(self, width: float, *, minimum: float | None = None, maximum: float | None = None) -> "StaticForceLaw":
         """Means over separation bins of ``width`` [m], with coloured-noise-aware standard errors.
 
-        The SE of a bin of n samples is ``sqrt(mean(se^2) / n_eff)`` with
-        ``n_eff = n / tau`` (at least 1), tau the correlation length.
+        The random part of a bin's SE is ``sqrt(mean(random_se^2) / n_eff)``
+        with ``n_eff = n / tau`` (at least 1), tau the correlation length;
+        systematic parts are averaged, not reduced.
         Empty bins are left out.
         """
         if not (width > 0 and math.isfinite(width)):
@@ -77,16 +89,21 @@ class StaticForceLaw:
         edges = np.arange(lo, hi + width, width)
         idx = np.digitize(self.separation, edges) - 1
         keep = (idx >= 0) & (idx < edges.size - 1)
-        D, F, S = [], [], []
+        rnd = self.force_se if self.random_se is None else self.random_se
+        D, F, S, R_, G = [], [], [], [], []
         for b in np.unique(idx[keep]):
             m = idx == b
-            n = int(m.sum())
-            neff = max(1.0, n / max(self.correlation_length, 1.0))
+            neff = max(1.0, int(m.sum()) / max(self.correlation_length, 1.0))
             D.append(self.separation[m].mean())
             F.append(self.force[m].mean())
-            S.append(math.sqrt(float(np.mean(self.force_se[m] ** 2)) / neff))
+            R_.append(math.sqrt(float(np.mean(rnd[m] ** 2)) / neff))
+            # systematic errors do not average out: the bin keeps their mean
+            g = self.systematic[m].mean(axis=0) if self.systematic is not None else np.zeros(0)
+            G.append(g)
+            S.append(math.sqrt(R_[-1] ** 2 + float(g @ g)))
         return StaticForceLaw(np.array(D), np.array(F), np.array(S), self.segment, self.radius, 1.0,
-                              self.separation_se, self.zero, self.excluded, self.curve)
+                              self.separation_se, self.zero, self.excluded, self.curve, np.array(R_),
+                              np.array(G) if self.systematic is not None else None)
 
 
 def derjaguin_energy(law: StaticForceLaw):

@@ -59,7 +59,7 @@ class NoiseEstimate:
 
     def to_dict(self) -> dict:
         return {"sigma": self.sigma, "correlation_length": self.correlation_length, "samples": self.samples,
-                "method": self.method, "autocorrelation": list(self.autocorrelation)}
+                "method": self.method, "autocorrelation": np.asarray(self.autocorrelation, dtype=float)}
 
 
 def estimate_noise(residual, max_lag: int = 64) -> NoiseEstimate:
@@ -67,24 +67,49 @@ def estimate_noise(residual, max_lag: int = 64) -> NoiseEstimate:
 
     Parameters
     ----------
-    residual : array
-        Residual samples in time order (at least 16).
+    residual : array or sequence of arrays
+        Residual samples in time order (at least 16 in all). Several
+        contiguous pieces (e.g. the far parts of approach and retract) are
+        pooled: one variance, and the autocorrelation averaged over the
+        pieces with their lengths as weights, which steadies the
+        correlation length.
     max_lag : int
         Longest lag of the autocorrelation kept [samples].
     """
-    r = np.asarray(residual, dtype=float)
-    if r.size < 16:
-        raise ValueError(f"need at least 16 residual samples to estimate the noise, got {r.size}; "
+    several = isinstance(residual, (list, tuple)) and all(np.ndim(r) == 1 for r in residual)
+    pieces = [np.asarray(r, dtype=float) for r in residual] if several else [np.asarray(residual, dtype=float)]
+    pieces = [r - r.mean() for r in pieces if r.size >= 4]
+    n = sum(r.size for r in pieces)
+    if n < 16:
+        raise ValueError(f"need at least 16 residual samples to estimate the noise, got {n}; "
                          "use a larger baseline region")
-    r = r - r.mean()
-    var = float(np.mean(r * r))
+    var = sum(float(r @ r) for r in pieces) / n
     sigma = math.sqrt(var)
     if var == 0.0:
-        return NoiseEstimate(0.0, 1.0, (1.0,), r.size)
-    tau = integrated_correlation_length(r)
-    lags = min(max_lag, r.size // 4)
-    acf = [1.0] + [float(np.mean(r[:-k] * r[k:])) / var for k in range(1, lags + 1)]
-    return NoiseEstimate(sigma, tau, tuple(acf), int(r.size))
+        return NoiseEstimate(0.0, 1.0, (1.0,), n)
+    longest = max(r.size for r in pieces)
+    acov = np.zeros(longest)
+    for r in pieces:
+        a = _autocovariance(r)
+        acov[: a.size] += a * r.size
+    rho = acov / acov[0]
+    tau = _sokal(rho)
+    lags = min(max_lag, longest // 4)
+    return NoiseEstimate(sigma, tau, tuple(float(x) for x in rho[: lags + 1]), int(n))
+
+
+def _autocovariance(r):
+    n = r.size
+    f = np.fft.rfft(r, 2 * n)
+    return np.fft.irfft(f * np.conj(f))[:n] / n
+
+
+def _sokal(rho, c: float = 5.0) -> float:
+    taus = 1.0 + 2.0 * np.cumsum(rho[1:])
+    m = np.arange(1, rho.size)
+    ok = np.nonzero(m >= c * taus)[0]
+    tau = float(taus[ok[0]]) if ok.size else float(taus[-1]) if taus.size else 1.0
+    return max(1.0, tau)
 
 
 def integrated_correlation_length(r, c: float = 5.0) -> float:
@@ -94,18 +119,8 @@ def integrated_correlation_length(r, c: float = 5.0) -> float:
     the estimate's bias and scatter small for short series; never below 1.
     """
     r = np.asarray(r, dtype=float)
-    r = r - r.mean()
-    n = r.size
-    f = np.fft.rfft(r, 2 * n)
-    acov = np.fft.irfft(f * np.conj(f))[:n] / n
-    if acov[0] <= 0:
-        return 1.0
-    rho = acov / acov[0]
-    taus = 1.0 + 2.0 * np.cumsum(rho[1:])
-    m = np.arange(1, n)
-    ok = np.nonzero(m >= c * taus)[0]
-    tau = float(taus[ok[0]]) if ok.size else float(taus[-1])
-    return max(1.0, tau)
+    a = _autocovariance(r - r.mean())
+    return 1.0 if a[0] <= 0 else _sokal(a / a[0], c)
 
 
 def filtered_variance(noise: NoiseEstimate, weights) -> float:

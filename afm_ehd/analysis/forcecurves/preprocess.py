@@ -130,19 +130,15 @@ def subtract_baseline(curve: ForceCurve, degree: int = 1, far: float = 0.5, virt
     cov = xtx_inv * noise.sigma ** 2 * noise.correlation_length
     base_se = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", X, cov, X), 0.0))
     params = {"degree": degree, "far": far, "virtual_deflection": virtual_deflection,
-              "coefficients": coef, "far_region": bounds, "noise": noise.to_dict()}
+              "coefficients": coef, "covariance": cov, "far_region": bounds, "noise": noise.to_dict()}
     return curve.with_columns("subtract_baseline", params, baseline=base, baseline_se=base_se,
                               deflection_corrected=d - base)
 
 
 def _segment_noise(curve, resid, mask) -> NoiseEstimate:
-    """Noise from the far residual of the longest moving segment (contiguous samples keep the correlation)."""
-    best = None
-    for seg, sl in curve.segment_slices().items():
-        r = resid[sl][mask[sl]]
-        if seg != "dwell" and (best is None or r.size > best.size):
-            best = r
-    return estimate_noise(best)
+    """Noise pooled over the far residuals of the moving segments (each piece contiguous in time)."""
+    pieces = [resid[sl][mask[sl]] for seg, sl in curve.segment_slices().items() if seg != "dwell"]
+    return estimate_noise([p for p in pieces if p.size >= 4])
 
 
 def baseline_noise(curve: ForceCurve) -> NoiseEstimate:
