@@ -153,6 +153,7 @@ def test_velocity_series_intercept_and_viscosity():
     assert np.mean(np.abs(r) < 2) >= 0.9
 
 
+@pytest.mark.slow  # about 15 s for the stiff wall and 9 min for the soft one on the shared 2-core machine
 @pytest.mark.skipif(not hasattr(afm_ehd, "MeasuredMotion"), reason="needs MeasuredMotion from the solver branch")
 def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
     # nearly noise-free, so the two velocity estimates (smoothed derivative vs the model's interpolant) agree
@@ -164,12 +165,15 @@ def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
         warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)  # the far part of the ramp has D/R ~ 0.16
         soft = remove_drag(p, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e12, 0.3), tolerance=1e-3,
                                         **common))
-    # away from the jump to contact, where both velocity estimates follow the trajectory
-    ok = (soft["drag_valid"] > 0.5) & (p["separation"] > 10e-9)
+    # on the approach away from the jump to contact, where both velocity estimates follow the trajectory
+    # (after the pull-off the tip relaxes faster than either smoother resolves)
+    ok = (soft["drag_valid"] > 0.5) & (p["separation"] > 10e-9) & (p["segment"] == 0)
     scale = np.max(np.abs(rigid["force_hydrodynamic"][ok]))
     np.testing.assert_allclose(soft["force_hydrodynamic"][ok], rigid["force_hydrodynamic"][ok], atol=1e-2 * scale)
     # a soft wall lowers the drag near contact
-    soft2 = remove_drag(p, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e5, 0.5), tolerance=1e-3,
-                                     **common))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)
+        soft2 = remove_drag(p, DragModel(TRUTH.viscosity, wall=afm_ehd.ElasticHalfSpace(1e5, 0.5), tolerance=1e-3,
+                                         **common))
     near = ok & (p["separation"] < 5e-9) & (p["segment"] == 0)
     assert np.all(np.abs(soft2["force_hydrodynamic"][near]) < np.abs(rigid["force_hydrodynamic"][near]))
