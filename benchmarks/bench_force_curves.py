@@ -36,13 +36,13 @@ def map_speed(n_side, points=1000):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "map.h5")
         write_curves(fmap, path)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         back = read_curves(path)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         done = back.apply(preprocess)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
     assert len(done) == n_side * n_side
-    return t1 - t0, t2 - t1
+    return (t1 - t0, c1 - c0), (t2 - t1, c2 - c1)
 
 
 def drag_speed(repeats=20):
@@ -50,10 +50,10 @@ def drag_speed(repeats=20):
     p = preprocess(c)
     model = DragModel(1e-3)
     remove_drag(p, model)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(repeats):
         remove_drag(p, model)
-    return (time.perf_counter() - t0) / repeats, len(p)
+    return ((time.perf_counter() - t0) / repeats, (time.process_time() - c0) / repeats), len(p)
 
 
 def trials(n):
@@ -83,9 +83,12 @@ def main():
     a = ap.parse_args()
     t_read, t_pre = map_speed(a.map)
     t_drag, n = drag_speed()
-    print(f"| task | time |\n|---|---|\n| read {a.map}x{a.map} map (1000 points each, afm_ehd HDF5) | {t_read:.2f} s |")
-    print(f"| preprocess it (baseline, constant-compliance zero, speed) | {t_pre:.2f} s |")
-    print(f"| rigid-wall drag removal, one curve of {n} points | {t_drag * 1e3:.1f} ms |")
+    print(f"| task | wall time | CPU time |\n|---|---|---|\n"
+          f"| read {a.map}x{a.map} map (1000 points each, afm_ehd HDF5) | {t_read[0]:.2f} s | {t_read[1]:.2f} s |")
+    print(f"| preprocess it (baseline, constant-compliance zero, speed) | {t_pre[0]:.2f} s | {t_pre[1]:.2f} s |")
+    print(f"| rigid-wall drag removal, one curve of {n} points | {t_drag[0] * 1e3:.1f} ms | {t_drag[1] * 1e3:.1f} ms |")
+    if a.trials < 1:
+        return
     hits, fs = trials(a.trials)
     print(f"\n{a.trials} seeded trials; F_s(D) within 2 SE: median {np.median(fs):.1%} of separations, "
           f"worst trial {fs.min():.1%}\n")
