@@ -177,3 +177,40 @@ def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
                                          **common))
     near = ok & (p["separation"] < 5e-9) & (p["segment"] == 0)
     assert np.all(np.abs(soft2["force_hydrodynamic"][near]) < np.abs(rigid["force_hydrodynamic"][near]))
+
+
+def test_dlvo_fit_options():
+    q, shift = processed(1)
+    law = static_law(q)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnconstrainedParameterWarning)
+        # Debye length fixed from the salt concentration: not varied, no SE
+        fixed = fit_dlvo(law, concentration=0.000926, separation_range=(2e-9, 200e-9))
+        assert fixed.stderr["debye_length"] is None
+        assert fixed.values["debye_length"] == pytest.approx(9.96e-9, rel=0.01)
+        # asymmetric: with the probe's potential given, the wall's follows from the tanh product
+        asym = fit_dlvo(law, probe_potential=0.08, separation_range=(2e-9, 200e-9))
+    import math as m
+    kT4 = 4 * 1.380649e-23 * 298.15 / 1.602176634e-19
+    prod = m.tanh(asym.values["potential"] / kT4) * m.tanh(0.08 / kT4)
+    assert prod == pytest.approx(m.tanh(TRUTH.potential / kT4) ** 2, rel=0.1)
+    assert set(fixed.table().index) >= {"hamaker", "potential", "debye_length", "offset", "concentration"}
+    with pytest.raises(ValueError, match="unknown parameters"):
+        fit_dlvo(law, fix=("psi",))
+
+
+def test_force_map_container():
+    from afm_ehd.measurements import ForceMap
+
+    curves = []
+    for i in range(6):
+        c, _ = noisy_curve(TRUTH, i)
+        curves.append(c.with_metadata(grid_index=(i % 3, i // 3), position=(i * 1e-6, 0.0), index=i))
+    fmap = ForceMap(curves, (3, 2))
+    done = fmap[:2].apply(preprocess)
+    assert len(done) == 2 and all("separation" in c for c in done)
+    grid = fmap.grid(np.arange(6.0))
+    assert grid.shape == (2, 3) and grid[1, 2] == 5.0
+    assert list(fmap.positions()["grid_x"]) == [0, 1, 2, 0, 1, 2]
+    with pytest.raises(ValueError, match="outside the map shape"):
+        ForceMap(curves, (2, 2))

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from ...measurements import CurveDataError
-from .drag import tip_velocity
+from .drag import _force_gradient, tip_velocity
 from .laws import StaticForceLaw
 from .preprocess import baseline_noise
 
@@ -90,8 +90,10 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         if sl is None:
             raise CurveDataError(c.name, "segment", f"no {segment!r} segment")
         n = baseline_noise(c)
-        data.append((c["separation"][sl], c["force_corrected"][sl], v[sl], c.metadata.spring_constant * n.sigma,
-                     n.correlation_length))
+        # the deflection noise enters force and separation: |k - dF/dD| sigma at a given D (see drag.py)
+        slope = _force_gradient(c, c["force_corrected"], c["separation"] > 0, 4 * window + 1)
+        sig = np.abs(c.metadata.spring_constant - slope) * n.sigma
+        data.append((c["separation"][sl], c["force_corrected"][sl], v[sl], sig[sl], n.correlation_length))
     lo = max(d[0].min() for d in data) if separation_range is None else separation_range[0]
     hi = min(d[0].max() for d in data) if separation_range is None else separation_range[1]
     lo = max(lo, width)
@@ -106,7 +108,7 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
                 break
             x.append(v[m].mean())
             y.append(F[m].mean())
-            w.append(sig * math.sqrt(min(1.0, tau / n)))
+            w.append(math.sqrt(float(np.mean(sig[m] ** 2)) * min(1.0, tau / n)))
         if len(x) < len(data):
             continue
         x, y, w = map(np.asarray, (x, y, w))
