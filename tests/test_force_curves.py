@@ -105,6 +105,17 @@ def test_unknown_file_type(tmp_path):
         read_curves(p, format="nope")
 
 
+def test_result_file_is_not_taken_for_curves(tmp_path):
+    import afm_ehd as ae
+
+    res = ae.simulate(ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.RigidWall(),
+                               motion=ae.Approach(100e-9, 50e-9, 1e-6)), preset="fast")
+    path = tmp_path / "run.h5"
+    res.to_hdf5(path)
+    with pytest.raises(UnknownFormatError, match="read_result"):
+        read_curves(path)
+
+
 def test_core_works_without_afmformats(monkeypatch):
     import builtins
 

@@ -69,6 +69,16 @@ def _suffix(path: str) -> str:
     return os.path.splitext(base)[1]
 
 
+def _hdf5_format(path):
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            return f.attrs.get("format")
+    except OSError:
+        return None
+
+
 def read_curves(path, format: str | None = None, **options) -> ForceMap:
     """Read force curves from a file.
 
@@ -108,6 +118,9 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
             if options:
                 raise TypeError(f"{fmt.name} files carry their own metadata; unexpected options {sorted(options)}")
             return fmt.reader(path)
+    if suffix in (".h5", ".hdf5") and _hdf5_format(path) == "afm_ehd.result":
+        raise UnknownFormatError(path, f"{path} is an afm_ehd simulation result, not force curves; read it with "
+                                       "afm_ehd.read_result", tuple(CURVE_FORMATS))
     for fmt in CURVE_FORMATS.values():
         if suffix in fmt.suffixes and fmt.detect is None:
             return fmt.reader(path, **options)
