@@ -113,8 +113,11 @@ def test_dlvo_fit_recovers_parameters_fuller():
 
 def test_hamaker_unconstrained_far_from_contact_warns():
     q, _ = processed(0)
-    with pytest.warns(UnconstrainedParameterWarning, match="hamaker"):
-        fit_dlvo(static_law(q), separation_range=(40e-9, 200e-9))
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always", UnconstrainedParameterWarning)
+        fit = fit_dlvo(static_law(q), separation_range=(40e-9, 200e-9))
+    named = {w.message.parameter for w in rec if issubclass(w.category, UnconstrainedParameterWarning)}
+    assert "hamaker" in named and any(m.startswith("hamaker") for m in fit.warnings)
 
 
 def test_free_zero_requires_fitted_offset():
