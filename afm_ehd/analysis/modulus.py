@@ -372,6 +372,13 @@ class ComplexModulus:
         """:math:`G''/G'` (dimensionless; ``inf`` if :math:`G' = 0`)."""
         return float(self.G_loss / self.G_storage) if self.G_storage != 0 else math.inf
 
+    def __repr__(self) -> str:
+        # the scalars a reader wants; the covariance and the two fits stay attributes
+        return (f"ComplexModulus(G' = {self.G_storage:.5g} +- {self.G_storage_err:.2g} N/m, "
+                f"G'' = {self.G_loss:.5g} +- {self.G_loss_err:.2g} N/m, frequency = {self.frequency:.6g} Hz, "
+                f"mean_gap = {self.mean_gap:.4g} m, thd = {self.thd:.3g}, "
+                f"cycles_used = {self.cycles_used:.3g} of {self.cycles_total:.3g}, method = {self.method!r})")
+
     def to_dict(self) -> dict[str, Any]:
         """Flat dictionary of scalars (one row of :func:`modulus_table`).
 

@@ -457,7 +457,7 @@ class Result:
         ax = axs[1, 0]
         sf, uf = _prefix(self.force)
         sg, ug = _prefix(self.gap)
-        ax.plot(self.gap / sg, self.force / sf, "C3")
+        _plot_branches(ax, self.apex_height, self.gap / sg, self.force / sf)
         ax.set(xlabel=f"axis gap $h(0,t)$ [{ug}m]", ylabel=f"force $F$ [{uf}N]", title="(c) force against gap")
 
         ax = axs[1, 1]
@@ -471,6 +471,40 @@ class Result:
         if path is not None:
             fig.savefig(path)
         return fig
+
+
+_BRANCH_STYLE = {-1: ("C3", "approach (gap closing)"), 1: ("C0", "retract (gap opening)")}
+
+
+def _plot_branches(ax, apex_height, x, y) -> None:
+    """Force-gap curve with approach and retract drawn and labelled apart, arrows giving the sense of travel.
+
+    A loop drawn in one colour hides which branch is which, and the sense of
+    the hysteresis (dissipation versus storage) is read from exactly that.
+    """
+    z = np.asarray(apex_height, dtype=float)
+    if z.size < 2:
+        ax.plot(x, y, "C3")
+        return
+    sense = np.sign(np.diff(z))
+    for i in range(1, sense.size):  # a sample at rest keeps the sense before it
+        if sense[i] == 0:
+            sense[i] = sense[i - 1]
+    sense[sense == 0] = -1 if z[-1] <= z[0] else 1
+    labelled = set()
+    start = 0
+    for stop in [*np.nonzero(sense[1:] != sense[:-1])[0] + 1, sense.size]:
+        d = int(sense[start])
+        colour, label = _BRANCH_STYLE[d]
+        xs, ys = x[start:stop + 1], y[start:stop + 1]
+        ax.plot(xs, ys, color=colour, label=None if d in labelled else label)
+        labelled.add(d)
+        if xs.size >= 3:
+            k = xs.size // 2
+            ax.annotate("", xy=(xs[k + 1], ys[k + 1]), xytext=(xs[k - 1], ys[k - 1]),
+                        arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
+        start = stop
+    ax.legend(fontsize="small")
 
 
 _PREFIXES = ((1e-15, "f"), (1e-12, "p"), (1e-9, "n"), (1e-6, "\u00b5"), (1e-3, "m"), (1.0, ""), (1e3, "k"),

@@ -374,9 +374,9 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
     counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from ._progress import time_progress_bar
 
-        bar = tqdm(total=float(m.duration), unit="s", desc="simulate", leave=False)
+        bar = time_progress_bar(m.duration)
     regimes_used = set()
     worst_strain = 0.0
 
