@@ -1,66 +1,209 @@
-"""``afm-ehd``: run the main job on built-in defaults.
+"""``afm-ehd``: the package's main jobs from the command line.
 
-Without arguments it simulates the paper's representative oscillatory scene
-(R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa, nu = 0.45;
-water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's description and a
-summary of the run, and writes the paper-style panels to a PNG.
+Without a subcommand it simulates the paper's representative oscillatory
+scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
+nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
+description and a summary of the run, and writes the paper-style panels to
+a PNG. Subcommands: simulate, describe, modulus, linear-response.
+
+Exit status 0 on success, 1 when the work fails (outside the model, solver
+limits, a file that cannot be written), 2 for bad input. Errors print as one
+line; ``--debug`` shows the traceback.
 """
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-import time
-from pathlib import Path
+import warnings
 
 from .. import __version__
-from ..defaults import representative_scene
-from ..solvers.accuracy import MIN_TOLERANCE, PRESETS
-from ..solvers.time_domain import simulate
+from ._common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, UsageError, add_accuracy, add_common
+
+PROG = "afm-ehd"
+
+EXAMPLES = {
+    None: """examples:
+  afm-ehd                                   the representative scene, panels to afm_ehd_default.png
+  afm-ehd --cycles 3 --output run.h5        three cycles, the result written to HDF5 as it runs
+  afm-ehd simulate example_data/scenes/high_frequency.toml -o hf.h5 --plot
+  afm-ehd describe example_data/scenes/approach_strong_coupling.toml
+  afm-ehd modulus example_data/ -o table.csv --plot
+  afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
+run 'afm-ehd SUBCOMMAND --help' for each subcommand's options""",
+    "simulate": """examples:
+  afm-ehd simulate example_data/scenes/representative.toml --plot
+  afm-ehd simulate example_data/scenes/high_frequency.toml -o hf.h5 --csv --tolerance 1e-4
+  afm-ehd simulate scene.toml -o run.h5 --overwrite       replace an earlier result
+SCENE is a scene file (.toml, see example_data/scenes/) or a result file (.h5), whose scene is run again;
+without SCENE the built-in representative scene runs. -o writes HDF5 (.h5, as the run goes) or CSV (.csv).""",
+    "describe": """examples:
+  afm-ehd describe example_data/scenes/representative.toml
+  afm-ehd describe run.h5                     the scene stored in a result file
+  afm-ehd describe --toml > my_scene.toml     the built-in scene as a file to edit""",
+    "modulus": """examples:
+  afm-ehd modulus example_data/small_oscillation.csv --frequency 1e3 --discard-transient
+  afm-ehd modulus example_data/recordings/ -o table.csv --plot
+  afm-ehd modulus run1.h5 run2.h5 -o table.csv
+A CSV recording has the columns time [s], apex_height [m], force [N] (others via --columns);
+an HDF5 result file of an oscillation brings its frequency.""",
+    "linear-response": """examples:
+  afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
+  afm-ehd linear-response scene.toml --gaps 1e-8,2e-8 --frequencies 1e3 -o table.csv --plot
+--gaps and --frequencies take a list 'a,b,c' or 'start:stop:n' (n log-spaced values), SI units (m, Hz);
+the scene's probe, liquid, wall and surface forces are used, its motion only for the defaults.""",
+}
+
+
+def _formatter(prog):
+    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description="Elastohydrodynamics of a sphere near a soft coating: "
+                                     "simulate scenes, describe them, and turn recordings into G', G''. Without a "
+                                     "subcommand: simulate the paper's representative scene and plot it.",
+                                     epilog=EXAMPLES[None], formatter_class=_formatter)
+    parser.add_argument("--version", action="version", version=f"afm_ehd {__version__}")
+    default = parser.add_argument_group("without a subcommand (the default job)")
+    default.add_argument("--cycles", type=float, default=None, help="oscillation cycles to simulate (default 1)")
+    default.add_argument("--png", default="afm_ehd_default.png", metavar="PNG",
+                         help="where to write the panels: a file (.png, .pdf, .svg, ...) or a folder "
+                              "(default %(default)s)")
+    default.add_argument("--output", default=None, metavar="FILE",
+                         help="also write the result: .h5 (HDF5, as the run goes) or .csv (time series)")
+    default.add_argument("--overwrite", action="store_true", help="replace an existing --output file")
+    default.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_accuracy(default)
+    add_common(parser, suppress=False)
+
+    sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", title="subcommands")
+
+    p = sub.add_parser("simulate", help="simulate a scene file in time", epilog=EXAMPLES["simulate"],
+                       formatter_class=_formatter, description="Simulate a scene in time and summarise the run.")
+    p.add_argument("scene", nargs="?", default=None, metavar="SCENE", help="scene file (.toml) or result file (.h5)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="write the result: .h5 (HDF5, written as the run goes) or .csv (time series)")
+    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
+                   help="also write the time series as CSV (default name: the output's or the scene's, .csv)")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="write the paper-style panels (default name: the output's or the scene's, .png)")
+    p.add_argument("--cycles", type=float, default=None, help="override an oscillation's number of cycles")
+    p.add_argument("--samples", type=int, default=None, help="output samples per cycle of an oscillation, or per ramp (default 200)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_accuracy(p)
+    add_common(p, suppress=True)
+
+    p = sub.add_parser("describe", help="dimensionless groups, coupling and what will be computed",
+                       epilog=EXAMPLES["describe"], formatter_class=_formatter,
+                       description="Describe scenes: dimensionless groups, scales, coupling, what is computed.")
+    p.add_argument("scenes", nargs="*", metavar="SCENE", help="scene files (.toml) or result files (.h5); "
+                                                               "none: the built-in representative scene")
+    p.add_argument("--toml", action="store_true", help="print the scene as a TOML scene file instead")
+    add_common(p, suppress=True)
+
+    p = sub.add_parser("modulus", help="G', G'' of recordings, one row each", epilog=EXAMPLES["modulus"],
+                       formatter_class=_formatter,
+                       description="Complex stiffness G', G'' [N/m] of each recording, with standard errors.")
+    p.add_argument("recordings", nargs="+", metavar="RECORDING", help="CSV or HDF5 files, or folders of them")
+    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
+    p.add_argument("--frequency", type=float, default=None, help="drive frequency [Hz] (default: estimated)")
+    p.add_argument("--method", choices=["least_squares", "lockin"], default="least_squares",
+                   help="estimator of the complex amplitudes (default least_squares)")
+    p.add_argument("--discard-transient", action="store_true", help="drop the start-up cycles before settling")
+    p.add_argument("--columns", default=None, metavar="MAP", help="CSV column names, e.g. time=t,apex_height=z,force=F")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
+    add_common(p, suppress=True)
+
+    p = sub.add_parser("linear-response", help="G', G'' of a scene's wall over gaps and frequencies",
+                       epilog=EXAMPLES["linear-response"], formatter_class=_formatter,
+                       description="Small-oscillation complex stiffness in the frequency domain.")
+    p.add_argument("scene", metavar="SCENE", help="scene file (.toml) or result file (.h5)")
+    p.add_argument("--gaps", default=None, metavar="LIST", help="gaps [m] (default: the scene's mean gap)")
+    p.add_argument("--frequencies", default=None, metavar="LIST",
+                   help="frequencies [Hz] (default: the scene's oscillation frequency)")
+    p.add_argument("--no-surface-forces", action="store_true", help="leave out the scene's surface forces")
+    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
+    add_accuracy(p)
+    add_common(p, suppress=True)
+    return parser
+
+
+def _dispatch(args) -> int:
+    from . import linear_response, modulus, run
+
+    if args.command is None:
+        return run.default_job(args)
+    return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
+            "linear-response": linear_response.cmd_linear_response}[args.command](args)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="afm-ehd", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"afm_ehd {__version__}")
-    parser.add_argument("--cycles", type=float, default=1.0, help="oscillation cycles to simulate (default 1)")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default="default",
-                        help="accuracy preset: " + ", ".join(f"{k} = {v:g}" for k, v in PRESETS.items()))
-    parser.add_argument("--tolerance", type=float, default=None,
-                        help=f"relative error asked for, {MIN_TOLERANCE:g}-0.1 (overrides --preset)")
-    parser.add_argument("--png", default="afm_ehd_default.png", help="where to write the panels (default %(default)s)")
-    parser.add_argument("--output", default=None, help="also write the result to this HDF5 file")
-    parser.add_argument("--progress", action="store_true", help="show a progress bar")
-    args = parser.parse_args(argv)
-    if not (math.isfinite(args.cycles) and args.cycles > 0):
-        parser.error(f"--cycles must be a finite number > 0, got {args.cycles!r}")
-    png_dir = Path(args.png).resolve().parent
-    if not png_dir.is_dir():
-        parser.error(f"--png: directory {str(png_dir)!r} does not exist")
-    if args.output is not None:
-        from ..io.hdf5 import _check_new_path
+    """Run ``afm-ehd`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a usage error argparse has printed
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+    debug = getattr(args, "debug", False)
+    from ..solvers.errors import OutsideModelError
 
-        try:
-            _check_new_path(args.output, False)  # before the run, not after it
-        except (OSError, ValueError, TypeError) as exc:
-            parser.error(f"--output: {exc}")
-    if args.tolerance is not None and not MIN_TOLERANCE <= args.tolerance <= 0.1:
-        parser.error(f"--tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {args.tolerance!r}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning  # restored on leaving the block
+            return _dispatch(args)
+    except BrokenPipeError:  # the reader went away (afm-ehd ... | head): not an error of ours
+        _silence_stdout()
+        return EXIT_OK
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except UsageError as exc:
+        if debug:
+            raise
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except OutsideModelError as exc:
+        if debug:
+            raise
+        print(f"{PROG}: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_FAILED
+    except (ValueError, TypeError) as exc:  # the library's own input checks
+        if debug:
+            raise
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as exc:  # noqa: BLE001 -- the promise is one line, not a traceback
+        if debug:
+            raise
+        print(f"{PROG}: {type(exc).__name__}: {_one_line(exc)} (run with --debug for the traceback)",
+              file=sys.stderr)
+        return EXIT_FAILED
 
-    scene = representative_scene(cycles=args.cycles)
-    print(scene.describe())
-    print()
-    t0 = time.perf_counter()
-    result = simulate(scene, preset=args.preset, tolerance=args.tolerance, progress=args.progress,
-                      output=args.output)
-    elapsed = time.perf_counter() - t0
-    print(result)
-    print(f"total wall time including set-up: {elapsed:.2f} s")
-    fig = result.plot(args.png)
-    del fig
-    print(f"panels written to {args.png}")
-    if args.output:
-        print(f"result written to {args.output}")
-    return 0
+
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real stdout (captured in tests): nothing to silence
+        pass
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"{PROG}: {category.__name__}: {message}", file=sys.stderr if file is None else file)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,65 @@
+"""``afm-ehd linear-response``: the complex stiffness G', G'' of a scene's probe, liquid and wall over gaps and frequencies."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._common import UsageError, data_path, figure_path, float_list, tolerance, write_csv
+from .run import load_scene
+
+_SHOWN = ["gap", "frequency", "G_storage", "G_loss", "G_loss_rigid"]
+
+
+def plot_table(table):
+    """G' and G'' against gap, one colour per frequency, log-log; |G'| with open markers where G' < 0."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.6), layout="constrained")
+    ax = fig.subplots()
+    for i, (f, rows) in enumerate(table.groupby("frequency", sort=True)):
+        gap = rows["gap"].to_numpy() * 1e9
+        ax.loglog(gap, np.abs(rows["G_storage"].to_numpy()), "o-", color=f"C{i}", ms=3, label=f"G' at {f:g} Hz")
+        ax.loglog(gap, rows["G_loss"].to_numpy(), "s--", color=f"C{i}", ms=3, mfc="none", label=f"G'' at {f:g} Hz")
+    ax.set(xlabel="gap $D$ [nm]", ylabel="stiffness $G'$, $G''$ [N/m]",
+           title="complex stiffness $G^* = G' + iG''$ (small oscillation)")
+    ax.legend(fontsize="small", ncols=2)
+    return fig
+
+
+def cmd_linear_response(args) -> int:
+    from ..solvers import linear_response
+
+    scene, stem = load_scene(args.scene)
+    m = scene.motion
+    if args.gaps is not None:
+        gaps = float_list("--gaps", args.gaps, "m")
+    else:
+        gaps = [m.reference_gap]
+    if args.frequencies is not None:
+        freqs = float_list("--frequencies", args.frequencies, "Hz")
+    elif m.name == "oscillation":
+        freqs = [m.frequency]
+    else:
+        raise UsageError(f"the scene's motion is a {m.name}: give --frequencies")
+    out = data_path("-o", args.output, args.overwrite, allowed=("csv",))[0] if args.output else None
+    png = None
+    if args.plot is not None:
+        default = out.with_suffix(".png") if out else Path(f"{stem}_linear_response.png")
+        png = figure_path("--plot", args.plot or str(default), default.name)
+    tol = tolerance(args.tolerance) if args.tolerance is not None else None
+    forces = () if args.no_surface_forces else scene.surface_forces
+    if not args.quiet:
+        print(f"{len(gaps)} gap{'s' if len(gaps) != 1 else ''} x {len(freqs)} "
+              f"frequenc{'ies' if len(freqs) != 1 else 'y'}; {scene.wall.describe_lines()[0]}; "
+              f"surface forces: {', '.join(f.name for f in forces) or 'none'}")
+    table = linear_response(scene.probe, scene.fluid, scene.wall, gaps, freqs, forces, preset=args.preset,
+                            tolerance=tol)
+    if out is None:
+        print(table[_SHOWN].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    else:
+        write_csv(table, out, args.overwrite)
+        print(f"{len(table)} rows (G', G'' [N/m] by gap [m] and frequency [Hz]) written to {out}")
+    if png is not None:
+        plot_table(table).savefig(png)
+        print(f"plot written to {png}")
+    return 0

@@ -1,0 +1,128 @@
+"""``afm-ehd simulate``, ``afm-ehd describe`` and the default job (``afm-ehd`` without a subcommand)."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+from ._common import UsageError, data_path, figure_path, show_progress, tolerance, write_csv
+
+DEFAULT_PNG = "afm_ehd_default.png"
+
+
+def load_scene(value: str | None):
+    """A scene from a TOML scene file or a result file's stored scene; the built-in default for None."""
+    if value is None:
+        from ..defaults import representative_scene
+
+        return representative_scene(), "representative"
+    path = Path(value)
+    if path.is_dir():
+        raise UsageError(f"{value} is a directory; give a scene file (.toml) or a result file (.h5)")
+    if not path.exists():
+        raise UsageError(f"{value} does not exist")
+    if path.suffix.lower() in (".h5", ".hdf5", ".he5"):
+        from ..io import read_result
+
+        try:
+            return read_result(path, allow_incomplete=True).scene, path.stem
+        except (OSError, ValueError) as exc:
+            raise UsageError(f"{value}: {exc}") from None
+    from ..io.scene_toml import SceneFileError, read_scene
+
+    try:
+        return read_scene(path), path.stem
+    except SceneFileError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def with_cycles(scene, cycles):
+    if cycles is None:
+        return scene
+    if not (math.isfinite(cycles) and cycles > 0):
+        raise UsageError(f"--cycles must be a finite number > 0, got {cycles!r}")
+    if scene.motion.name != "oscillation":
+        raise UsageError(f"--cycles applies to an oscillation; this scene's motion is {scene.motion.name}")
+    return dataclasses.replace(scene, motion=dataclasses.replace(scene.motion, cycles=cycles))
+
+
+def simulate_and_report(args, scene, *, png: str | None, output: str | None, csv: str | None) -> int:
+    """Check every output before the run, simulate, print the summary, write what was asked."""
+    from ..solvers.time_domain import simulate
+
+    overwrite = bool(getattr(args, "overwrite", False))
+    tol = tolerance(args.tolerance) if args.tolerance is not None else None
+    png_path = figure_path("--png" if args.command is None else "--plot", png, DEFAULT_PNG) if png else None
+    h5_path = None
+    csv_paths = []
+    if output is not None:
+        path, kind = data_path("--output" if args.command is None else "-o", output, overwrite)
+        if kind == "hdf5":
+            h5_path = path
+        else:
+            csv_paths.append(path)
+    if csv is not None:
+        path, _ = data_path("--csv", csv, overwrite, allowed=("csv",))
+        if path not in csv_paths:
+            csv_paths.append(path)
+    if len({p.resolve() for p in [*csv_paths, *([h5_path] if h5_path else [])]}) < len(csv_paths) + bool(h5_path):
+        raise UsageError("two outputs name the same file")
+
+    if not args.quiet:
+        print(scene.describe())
+        print()
+    t0 = time.perf_counter()
+    result = simulate(scene, preset=args.preset, tolerance=tol, progress=show_progress(args),
+                      output=None if h5_path is None else str(h5_path), overwrite=overwrite,
+                      **({"samples": args.samples} if getattr(args, "samples", None) else {}))
+    elapsed = time.perf_counter() - t0
+    print(result)
+    print(f"total wall time including set-up: {elapsed:.2f} s")
+    if png_path is not None:
+        result.plot(png_path)
+        print(f"panels written to {png if Path(png) == png_path else png_path}")
+    for path in csv_paths:
+        write_csv(result.to_dataframe(), path, overwrite)
+        print(f"time series written to {path}")
+    if h5_path is not None:
+        print(f"result written to {h5_path}")
+    return 0
+
+
+def default_job(args) -> int:
+    """The job ``afm-ehd`` does without a subcommand: the paper's representative scene, panels to a PNG."""
+    scene, _ = load_scene(None)
+    scene = with_cycles(scene, args.cycles)
+    return simulate_and_report(args, scene, png=args.png, output=args.output, csv=None)
+
+
+def cmd_simulate(args) -> int:
+    scene, stem = load_scene(args.scene)
+    scene = with_cycles(scene, args.cycles)
+    if args.samples is not None and args.samples < 2:
+        raise UsageError(f"--samples must be >= 2, got {args.samples}")
+    base = Path(args.output).with_suffix("") if args.output else Path(stem)
+    csv = None
+    if args.csv is not None:
+        csv = args.csv if args.csv != "" else str(base) + ".csv"
+    png = None
+    if args.plot is not None:
+        png = args.plot if args.plot != "" else str(base) + ".png"
+    return simulate_and_report(args, scene, png=png, output=args.output, csv=csv)
+
+
+def cmd_describe(args) -> int:
+    from ..io.scene_toml import scene_to_toml
+
+    for i, value in enumerate(args.scenes or [None]):
+        scene, _ = load_scene(value)
+        if i:
+            print()
+        if args.toml:
+            print(scene_to_toml(scene), end="")
+        else:
+            if len(args.scenes) > 1:
+                print(f"== {value}")
+            print(scene.describe())
+    return 0
