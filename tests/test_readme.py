@@ -6,7 +6,8 @@ holding a copy of ``example_data/`` so the relative paths the README uses
 work and nothing is written into the checkout. A block preceded by
 ``<!-- readme-test: skip REASON -->`` is skipped; the reason is required.
 ``bash`` blocks whose lines start with ``afm-ehd`` run through
-:func:`afm_ehd.cli.main.main` in the same way.
+:func:`afm_ehd.cli.main.main` in the same way, and ``toml`` blocks must be
+scene files the package reads.
 """
 from __future__ import annotations
 
@@ -65,7 +66,7 @@ def _cli_lines(code: str) -> list[list[str]]:
 
 SECTIONS = _sections(README.read_text(encoding="utf-8"))
 RUNNABLE = {h: blocks for h, blocks in SECTIONS.items()
-            if any(lang == "python" or (lang == "bash" and _cli_lines(code)) for lang, code, _ in blocks)}
+            if any(lang in ("python", "toml") or (lang == "bash" and _cli_lines(code)) for lang, code, _ in blocks)}
 
 
 @pytest.fixture
@@ -94,6 +95,11 @@ def test_readme_section_runs(heading, sandbox, capsys):
             continue
         if lang == "python":
             exec(compile(code, f"README.md [{heading}]", "exec"), namespace)
+            ran += 1
+        elif lang == "toml":  # a scene file shown in the README must be one the package reads
+            from afm_ehd.io.scene_toml import scene_from_toml
+
+            scene_from_toml(code, f"README.md [{heading}]")
             ran += 1
         elif lang == "bash":
             for argv in _cli_lines(code):
