@@ -621,7 +621,6 @@ PENDING = [
     # time_domain.py / cli/main.py (also being edited elsewhere)
     ("simulate-progress-str", lambda: ae.simulate(scene(wall=ae.RigidWall()), progress="yes", max_steps=1),
      TypeError, ["progress", "'yes'"]),
-    ("cli-cycles-inf", lambda: main(["--cycles", "inf"]), SystemExit, []),
 ]
 
 
@@ -644,11 +643,13 @@ def test_simulate_caps_output_samples():
         ae.simulate(scene(wall=ae.RigidWall()), samples=10**9)
 
 
-def test_cli_checks_output_path_before_running(tmp_path):
-    with pytest.raises(SystemExit):
-        main(["--output", str(tmp_path / "missing" / "run.h5")])
-    with pytest.raises(SystemExit):
-        main(["--png", str(tmp_path / "missing" / "panels.png")])
+def test_cli_checks_output_path_before_running(tmp_path, capsys):
+    # main() returns the exit status (2 = bad input) and prints one line; tests/test_cli.py covers the rest
+    assert main(["--output", str(tmp_path / "missing" / "run.h5")]) == 2
+    assert main(["--png", str(tmp_path / "missing" / "panels.png")]) == 2
+    assert main(["--cycles", "inf"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and "does not exist" in err[0] and "does not exist" in err[1] and "--cycles" in err[2]
 
 
 def test_wall_deflection_names_a_bad_pressure():
