@@ -105,11 +105,14 @@ def cases() -> list[Case]:
     out.append(Case("sim E=1 kPa, h0=0.5 D, 300 Hz", "simulate", lambda: _sim(_layer(E=1e3), osc(D, 0.5 * D, 300.0)),
                     expect=("converged", "GapClosedError")))
     out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4))))
-    out.append(Case("sim f=1e5 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e5))))
+    # the two longest time-domain cases (16 s and 8 s of the default test run) run with -m slow; their
+    # kinds stay covered by the f = 1e-4 Hz case and the linear-response strong-DLVO case
+    out.append(Case("sim f=1e5 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e5)),
+                    slow=True))
     out.append(Case("sim paper strong DLVO (1e-20 J, 2500 mV)", "simulate",
                     lambda: _sim(ae.ElasticLayer(17.5e6, 0.45, 5e-6), osc(50e-9, 45e-9, 1.0),
                                  (ae.VanDerWaals(1e-20), ae.DoubleLayer(2.5, concentration=1e-3)), radius=1e-3,
-                                 mu=1e-3)))
+                                 mu=1e-3), slow=True))
     out.append(Case("sim A=1e-19 J, 0.5 V, Debye 1 nm", "simulate",
                     lambda: _sim(_layer(E=17.5e6, ratio=1.0), osc(20e-9, 10e-9, 100.0),
                                  (ae.VanDerWaals(1e-19), ae.DoubleLayer(0.5, debye_length=1e-9))),

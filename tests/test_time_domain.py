@@ -113,6 +113,7 @@ def test_force_converges_to_first_order_asymptote(make, moduli):
 
 
 # -- self-convergence on the paper's representative case ---------------------------------------------
+@pytest.mark.slow  # 7.5 s; the representative case stays covered by test_representative_case_fast_vs_default
 def test_representative_case_self_convergence():
     base = simulate(representative_scene())
     fine = simulate(representative_scene(), preset="accurate")
