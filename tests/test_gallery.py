@@ -16,7 +16,9 @@ def limits():
 
 
 def test_thin_layer_compressible_over_normal_is_3_79(limits):
-    assert limits["thin: compressible / normal"] == pytest.approx(5.26 / 1.38, abs=0.01)
+    # the paper's Winkler ratio (1 + 0) / [(1 + 0.45)(1 - 0.9) / (1 - 0.45)] = 3.793; its printed 5.26 / 1.38
+    # rounds to 3.81. A 50 nm layer is Winkler only to O((L k)^2), hence 3.786-3.789 here.
+    assert limits["thin: compressible / normal"] == pytest.approx(3.79, abs=0.01)
 
 
 def test_thin_incompressible_layer_barely_deflects(limits):
