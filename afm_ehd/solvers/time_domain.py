@@ -290,9 +290,9 @@ class _Run:
         self.counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
         self.bar = None
         if progress:
-            from tqdm.auto import tqdm
+            from ._progress import time_progress_bar
 
-            self.bar = tqdm(total=float(pb.motion.duration), unit="s", desc="simulate", leave=False)
+            self.bar = time_progress_bar(pb.motion.duration)
         self.regimes_used = set()
         self.worst_strain = 0.0
 
