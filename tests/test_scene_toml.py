@@ -112,6 +112,26 @@ def test_write_and_read_file(tmp_path):
     assert not list(tmp_path.glob("*.partial*"))
 
 
+def test_cantilever_and_measured_motion_round_trip(tmp_path):
+    import numpy as np
+    t = np.linspace(0.0, 1.0, 40)
+    scene = ae.Scene(ae.Sphere(1e-5), ae.Fluid(1e-3), ae.ElasticHalfSpace(1e6, 0.45),
+                     ae.MeasuredMotion(t, 50e-9 - 30e-9 * np.sin(np.pi * t)), (ae.VanDerWaals(1e-20),),
+                     cantilever=ae.Cantilever(0.1, offset=1e-9))
+    write_scene(scene, tmp_path / "c.toml")
+    text = (tmp_path / "c.toml").read_text()
+    assert "[cantilever]" in text and "spring_constant = 0.1" in text.replace("  ", " ")
+    assert read_scene(tmp_path / "c.toml") == scene
+    bad = text.replace('cantilever      = "linear"', 'cantilever = "nonlinear"').replace(
+        'cantilever = "linear"', 'cantilever = "nonlinear"')
+    with pytest.raises(SceneFileError) as info:
+        scene_from_toml(bad, "c.toml")
+    assert info.value.key == "cantilever.cantilever" and "one of ['linear']" in str(info.value)
+    with pytest.raises(SceneFileError) as info:
+        scene_from_toml(text.replace("spring_constant", "spring"), "c.toml")
+    assert info.value.key.startswith("cantilever.spring")
+
+
 REPRESENTATIVE = (ROOT / "example_data" / "scenes" / "representative.toml").read_text()
 
 

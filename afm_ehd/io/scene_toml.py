@@ -57,6 +57,7 @@ from collections.abc import Mapping
 
 from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
 from ..scene import Fluid, Scene, Sphere
+from ..scene.cantilever import CANTILEVERS, cantilever_from_dict
 from ..scene.motion import MOTIONS, motion_from_dict
 from ..scene.walls import WALLS, wall_from_dict
 from ..physics import _checks
@@ -85,6 +86,7 @@ UNITS = {
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
     "hamaker": "J", "potential": "V", "concentration": "mol/L", "debye_length": "m", "temperature": "K",
     "relative_permittivity": "", "surface_charge": "C/m^2",
+    "spring_constant": "N/m", "offset": "m", "time": "s", "height": "m",
 }
 
 _PREFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "\u00b5": 1e-6, "\u03bc": 1e-6, "m": 1e-3, "c": 1e-2,
@@ -208,6 +210,11 @@ def _surface_forces(source, data):
     return tuple(laws)
 
 
+def _cantilever(source, data):
+    _kind(source, "cantilever", data, "cantilever", CANTILEVERS)
+    return _located(source, "cantilever", data, cantilever_from_dict, CANTILEVERS[data["cantilever"]], "cantilever")
+
+
 #: Scene sections: name -> (builder(source, data) -> component, required). The components are passed to
 #: ``Scene`` by name. A new scene component (e.g. ``"cantilever"``) is added here with its builder.
 SECTIONS = {
@@ -216,6 +223,7 @@ SECTIONS = {
     "wall": (_wall, True),
     "motion": (_motion, True),
     "surface_forces": (_surface_forces, False),
+    "cantilever": (_cantilever, False),
 }
 _HEADER = ("schema", "version")
 
