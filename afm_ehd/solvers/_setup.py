@@ -1,6 +1,8 @@
 """Grid and operators shared by the solvers for one (probe, fluid, wall)."""
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 from dataclasses import dataclass
 
@@ -12,7 +14,22 @@ from ..numerics.reynolds import ReynoldsDiscretisation
 from ..physics import _checks
 from ..scene.walls import grid_options
 
-__all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws"]
+__all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws",
+           "reuse_discretisations"]
+
+# Off (None) unless a caller opts in: batch workers reuse one grid and wall operator across tasks that
+# ask for the same discretisation, without any process-wide state in ordinary use.
+_MEMO = contextvars.ContextVar("afm_ehd_discretisations", default=None)
+
+
+@contextlib.contextmanager
+def reuse_discretisations(memo):
+    """Within the block, :func:`discretise` looks its arguments up in ``memo`` (a mutable mapping) first."""
+    token = _MEMO.set(memo)
+    try:
+        yield memo
+    finally:
+        _MEMO.reset(token)
 
 
 def serial_blas():
@@ -62,6 +79,17 @@ def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="d
     mapping of grid options; ``domain`` multiplies the wall's default outer
     radius (convergence studies vary it).
     """
+    memo = _MEMO.get()
+    if memo is not None:
+        key = (probe, fluid, wall, min_gap, max_gap, resolution if isinstance(resolution, str)
+               else tuple(sorted(dict(resolution).items())), domain)
+        if key not in memo:
+            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+        return memo[key]
+    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+
+
+def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Discretisation:
     options = grid_options(resolution)
     R = probe.radius
     c_min = math.sqrt(2.0 * R * min_gap)

@@ -1,0 +1,384 @@
+"""Running a batch: serially in this process or on a dask.distributed cluster, saving as it goes."""
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import math
+import os
+import socket
+import sys
+import time as _time
+import traceback as _traceback
+import warnings as _warnings
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+from .store import BatchStore
+from .tasks import Task, canonical
+
+__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo"]
+
+#: Grids and wall operators kept per worker (a few MB each at most).
+MEMO_SIZE = 16
+_PLUGIN = "afm_ehd-discretisations"
+
+
+class DiscretisationMemo(OrderedDict):
+    """Least-recently-used mapping of discretisations, ``maxsize`` entries."""
+
+    def __init__(self, maxsize: int = MEMO_SIZE):
+        super().__init__()
+        self.maxsize = maxsize
+        self.hits = 0
+        self.misses = 0
+
+    def __contains__(self, key):
+        hit = super().__contains__(key)
+        if hit:
+            self.hits += 1
+            self.move_to_end(key)
+        else:
+            self.misses += 1
+        return hit
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        while len(self) > self.maxsize:
+            self.popitem(last=False)
+
+
+def _peak_rss() -> float:
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not on Windows
+        return math.nan
+    scale = 1 if sys.platform == "darwin" else 1024  # bytes on macOS, KiB on Linux
+    return float(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale)
+
+
+def execute(run, inputs, options, memo=None) -> dict:
+    """Run one task where it is (worker or client) and report; never raises for a failing task.
+
+    BLAS and OpenMP are limited to one thread (workers already run one task
+    per core); ``memo`` (a mapping) lets tasks with the same discretisation
+    share it. Returns ``{"status", "record", "error_type", "error_message",
+    "traceback", "warnings", "elapsed", "worker", "peak_rss"}``.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from ..solvers._setup import reuse_discretisations
+
+    t0 = _time.perf_counter()
+    out = {"status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
+    with _warnings.catch_warnings(record=True) as caught:
+        _warnings.simplefilter("always")
+        try:
+            with threadpool_limits(limits=1):
+                if memo is None:
+                    out["record"] = run(inputs, options)
+                else:
+                    with reuse_discretisations(memo):
+                        out["record"] = run(inputs, options)
+        except Exception as exc:  # every failure is recorded, none stops the batch
+            out.update(status="failed", record=_error_details(exc), error_type=type(exc).__name__,
+                       error_message=str(exc), traceback="".join(_traceback.format_exception(exc)[-12:]))
+    out["warnings"] = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
+    out["elapsed"] = _time.perf_counter() - t0
+    out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    out["peak_rss"] = _peak_rss()
+    return out
+
+
+def _error_details(exc) -> dict:
+    # where a case left the model (OutsideModelError carries time [s] and gap [m])
+    return {k: float(getattr(exc, k)) for k in ("time", "gap") if isinstance(getattr(exc, k, None), (int, float))}
+
+
+def _execute_on_worker(run, inputs, options, use_memo):
+    memo = None
+    if use_memo:
+        from distributed import get_worker
+
+        plugin = get_worker().plugins.get(_PLUGIN)
+        memo = plugin.memo if plugin is not None else None
+    return execute(run, inputs, options, memo)
+
+
+def _memo_plugin():
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class _MemoPlugin(WorkerPlugin):
+        name = _PLUGIN
+        idempotent = True
+
+        def setup(self, worker):
+            self.memo = DiscretisationMemo()
+
+    return _MemoPlugin()
+
+
+def _distributed():
+    """The distributed module, or None if it is not installed."""
+    try:
+        return importlib.import_module("distributed")
+    except ImportError:
+        return None
+
+
+@dataclass(frozen=True)
+class BatchSummary:
+    """What a :func:`run_batch` call did.
+
+    Attributes
+    ----------
+    store : str
+        Path of the store.
+    total : int
+        Tasks asked for.
+    skipped : int
+        Tasks already in the store (not run again).
+    ok, failed : int
+        Tasks run by this call that succeeded / failed.
+    torn : int
+        Torn records (from a killed run) found and discarded.
+    failures : list of (key, label, error_type, error_message)
+        Every failed task of the batch, including earlier runs'.
+    wall_time : float
+        Duration of the call [s].
+    mode : str
+        ``"serial"`` or ``"dask"``.
+    workers : int
+        Workers used (1 for serial).
+    dashboard : str
+        Dashboard address of a cluster started by the call ("" otherwise).
+    """
+
+    store: str
+    total: int
+    skipped: int
+    ok: int
+    failed: int
+    torn: int
+    failures: list = field(default_factory=list)
+    wall_time: float = 0.0
+    mode: str = "serial"
+    workers: int = 1
+    dashboard: str = ""
+
+    def __str__(self) -> str:
+        lines = [f"batch: {self.total} tasks in {self.store}: {self.ok} ok, {self.failed} failed, "
+                 f"{self.skipped} already done, {self.torn} torn records redone; {self.wall_time:.3g} s "
+                 f"({self.mode}, {self.workers} worker{'s' if self.workers != 1 else ''})"]
+        if self.failures:
+            lines.append(f"failures ({len(self.failures)}):")
+            lines += [f"  {label or key}: {etype}: {msg}" for key, label, etype, msg in self.failures]
+        return "\n".join(lines)
+
+    def table(self):
+        """The store's summary table (see :meth:`BatchStore.table`)."""
+        with BatchStore.open(self.store) as st:
+            return st.table()
+
+
+def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_workers: int | None = None,
+              cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None) -> BatchSummary:
+    """Run many tasks, storing each as it finishes; a re-run with the same store resumes.
+
+    Parameters
+    ----------
+    tasks : sequence of Task
+        From :func:`simulate_tasks`, :func:`linear_response_tasks`,
+        :func:`modulus_tasks` or built by hand; keys must be distinct.
+    store : str or path
+        HDF5 batch store, created if absent. Tasks whose key it already holds
+        are skipped, so a killed run resumes where it stopped.
+    client : distributed.Client, optional
+        Run on this cluster (local, SSH, Kubernetes, HPC via dask-jobqueue).
+    parallel : bool, optional
+        Without ``client``: ``True`` starts a ``LocalCluster`` with one
+        single-threaded worker process per core (and prints its dashboard
+        link), ``False`` runs serially in this process. Default: parallel if
+        dask.distributed is installed, else serial.
+    n_workers : int, optional
+        Worker processes of the started ``LocalCluster`` (default: usable cores).
+    cache : bool
+        Reuse grids and wall operators across a worker's tasks with the same
+        discretisation (results are bitwise the same either way).
+    retry_failed : bool
+        Run tasks stored as failed again (by default they count as done).
+    progress : bool
+        tqdm progress bar with ok / failed counts.
+    callback : callable, optional
+        ``callback(task, outcome)`` after each task is stored (outcome: the
+        dict of :func:`execute`).
+
+    Returns
+    -------
+    BatchSummary
+        Counts, failures (of all runs on this store) and timing.
+
+    Raises
+    ------
+    ValueError
+        Two tasks with the same key, or a ``client`` together with ``parallel=False``.
+    StoreError
+        The store cannot be used (see :meth:`BatchStore.open`).
+    KeyboardInterrupt
+        Re-raised after the store is closed and the cluster shut down; what
+        was stored is kept.
+
+    Notes
+    -----
+    Only this process writes the store, after every finished task (then
+    flushes it): killing it loses at most the tasks in flight. Task failures
+    (any exception: :class:`~afm_ehd.SnapInError`, bad input...) are stored
+    with their type and message and do not stop the batch. On a cluster,
+    recordings given as paths must be readable by the workers.
+    """
+    t_start = _time.perf_counter()
+    tasks = list(tasks)
+    seen = {}
+    for i, t in enumerate(tasks):
+        if not isinstance(t, Task):
+            raise TypeError(f"tasks[{i}] must be a Task, got {type(t).__name__}")
+        if t.key in seen:
+            j = seen[t.key]
+            raise ValueError(f"tasks[{j}] ({tasks[j].label}) and tasks[{i}] ({t.label}) are the same computation "
+                             f"(key {t.key}); drop one")
+        seen[t.key] = i
+    if client is not None and parallel is False:
+        raise ValueError("a client was given with parallel=False; pass one or the other")
+    if callback is not None and not callable(callback):
+        raise TypeError(f"callback must be callable, got {type(callback).__name__}")
+    with BatchStore.open(store, "a") as st:
+        torn = len(st.torn)
+        todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
+        skipped = len(tasks) - len(todo)
+        counts = {"ok": 0, "failed": 0}
+        bar = _bar(len(todo), progress)
+
+        def finished(task, outcome):
+            st.write(task.key, kind=task.kind, label=task.label, params=dict(task.params),
+                     options=canonical(task.options), status=outcome["status"], record=outcome["record"],
+                     error_type=outcome["error_type"], error_message=outcome["error_message"],
+                     traceback=outcome["traceback"], elapsed=outcome["elapsed"], worker=outcome["worker"],
+                     peak_rss=outcome["peak_rss"], warnings=outcome["warnings"])
+            counts[outcome["status"]] += 1
+            if bar is not None:
+                bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
+                bar.update(1)
+            if callback is not None:
+                callback(task, outcome)
+
+        try:
+            mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache)
+        finally:
+            if bar is not None:
+                bar.close()
+        wanted = set(seen)
+        failures = []
+        for key in st.keys():
+            if key in wanted and st.status(key) == "failed":
+                rec = st.record(key)
+                failures.append((key, rec.label, rec.error_type, rec.error_message))
+    return BatchSummary(os.fspath(store), len(tasks), skipped, counts["ok"], counts["failed"], torn, failures,
+                        _time.perf_counter() - t_start, mode, workers, dashboard)
+
+
+def _bar(total, progress):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="batch", unit="task")
+
+
+def _dispatch(todo, finished, client, parallel, n_workers, cache):
+    """Run ``todo``, calling ``finished(task, outcome)`` in this process as each ends; (mode, workers, dashboard)."""
+    if client is None and parallel is not False:
+        dist = _distributed()
+        if dist is None:
+            if parallel:
+                print("dask.distributed is not installed (pip install 'afm_ehd[parallel]'): running serially")
+        elif todo:
+            return _run_local_cluster(dist, todo, finished, n_workers, cache)
+    if client is not None:
+        return "dask", _run_on_client(client, todo, finished, cache), ""
+    memo = DiscretisationMemo() if cache else None
+    for task in todo:
+        finished(task, execute(task.spec.run, task.inputs, task.options, memo))
+    return "serial", 1, ""
+
+
+def _usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+def _run_local_cluster(dist, todo, finished, n_workers, cache):
+    n = _usable_cores() if n_workers is None else int(n_workers)
+    if n < 1:
+        raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+    has_bokeh = importlib.util.find_spec("bokeh") is not None
+    cluster = dist.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                dashboard_address=":0" if has_bokeh else None)
+    try:
+        with dist.Client(cluster) as client:
+            if has_bokeh:
+                dashboard = client.dashboard_link
+                print(f"dask LocalCluster with {n} workers; dashboard: {dashboard}")
+            else:
+                dashboard = ""
+                print(f"dask LocalCluster with {n} workers; no dashboard (it needs bokeh: pip install bokeh)")
+            workers = _run_on_client(client, todo, finished, cache)
+    finally:
+        cluster.close()
+    return "dask", workers, dashboard
+
+
+def _run_on_client(client, todo, finished, cache):
+    from distributed import as_completed
+
+    if cache:
+        client.register_plugin(_memo_plugin())
+    nthreads = max(sum(client.nthreads().values()), 1)
+    # a bounded window of submitted tasks: workers never idle (two per thread queued), the client holds few
+    # results, and a killed client leaves little half-done work
+    window = 2 * nthreads + 2
+    pending = iter(todo)
+    by_future = {}
+
+    def submit(ac=None):
+        task = next(pending, None)
+        if task is None:
+            return False
+        fut = client.submit(_execute_on_worker, task.spec.run, task.inputs, task.options, cache, pure=False,
+                            key=f"{task.kind}-{task.key[:16]}-{os.urandom(4).hex()}")
+        by_future[fut] = task
+        if ac is not None:
+            ac.add(fut)
+        return True
+
+    for _ in range(window):
+        if not submit():
+            break
+    ac = as_completed(list(by_future))
+    try:
+        for fut in ac:
+            task = by_future.pop(fut)
+            if fut.status == "finished":
+                outcome = fut.result()
+            else:  # the worker died, the task could not be pickled...
+                exc = fut.exception()
+                outcome = {"status": "failed", "record": {}, "error_type": type(exc).__name__,
+                           "error_message": str(exc), "traceback": "", "warnings": [], "elapsed": math.nan,
+                           "worker": "", "peak_rss": math.nan}
+            fut.release()
+            finished(task, outcome)
+            submit(ac)
+    finally:
+        for fut in by_future:
+            fut.cancel()
+    return len(client.nthreads())

@@ -1,0 +1,350 @@
+"""The batch store: one HDF5 file, one group per finished task, written by one process.
+
+Layout (format ``afm_ehd.batch``, version :data:`FORMAT_VERSION`)::
+
+    /                     attrs: format, format_version, afm_ehd_version, created
+    /tasks/<key>          attrs: kind, label, params (JSON), options (JSON), status ("ok" | "failed"),
+                                 error_type, error_message, traceback, warnings (JSON), meta (JSON),
+                                 timing (JSON), elapsed [s], worker, peak_rss [bytes], stored_at,
+                                 sha256 (written last)
+        /<name>           one dataset per array of the record (fletcher32 checksummed)
+
+The ``sha256`` attribute covers the record's arrays, its JSON part, status and
+error, and is written after everything else, then the file is flushed. A group
+without it, or whose content no longer matches it, is a write torn by a killed
+process: readers skip it and :meth:`BatchStore.open` (for writing) deletes it,
+so the task runs again. Everything before the last flush survives the death of
+the writing process.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time as _time
+from dataclasses import dataclass, field
+
+import h5py
+import numpy as np
+
+from .. import __version__
+
+__all__ = ["BatchStore", "TaskRecord", "StoreError", "FORMAT", "FORMAT_VERSION"]
+
+FORMAT = "afm_ehd.batch"
+FORMAT_VERSION = 1
+_STATUSES = ("ok", "failed")
+
+
+class StoreError(ValueError):
+    """A batch store that cannot be used: not a batch store, damaged beyond repair, or of another format version."""
+
+
+@dataclass(frozen=True, eq=False)
+class TaskRecord:
+    """One finished task as stored.
+
+    Attributes
+    ----------
+    key, kind, label : str
+    params : dict
+        Scalar parameters of the task (e.g. swept values).
+    status : str
+        ``"ok"`` or ``"failed"``.
+    error_type, error_message, traceback : str
+        Empty for a task that succeeded.
+    data : dict
+        The record: arrays and JSON values (see :mod:`afm_ehd.batch.tasks`).
+    timing : dict
+        Wall-clock figures of the computation [s] (differ between runs).
+    elapsed : float
+        Wall time of the task on its worker [s].
+    worker : str
+        Where it ran.
+    peak_rss : float
+        Peak resident memory of the worker process after the task [bytes] (nan if unknown).
+    warnings : list of str
+        Warnings the task issued (``"Category: message"``).
+    """
+
+    key: str
+    kind: str
+    label: str
+    params: dict
+    options: dict
+    status: str
+    error_type: str
+    error_message: str
+    traceback: str
+    data: dict
+    timing: dict
+    elapsed: float
+    worker: str
+    peak_rss: float
+    warnings: list = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def _json(value) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True, default=_jsonable)
+
+
+def _jsonable(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"record values must be arrays, numbers, strings, None, lists or dicts, got {type(value).__name__}")
+
+
+def split_record(record: dict) -> tuple[dict, dict, dict]:
+    """(arrays, JSON part, timing) of a record; ValueError/TypeError naming a bad entry."""
+    if not isinstance(record, dict):
+        raise TypeError(f"a task kind must return a dict record, got {type(record).__name__}")
+    arrays, meta = {}, {}
+    timing = record.get("timing", {})
+    if not isinstance(timing, dict):
+        raise TypeError(f"record 'timing' must be a dict, got {type(timing).__name__}")
+    for name, value in record.items():
+        if name == "timing":
+            continue
+        if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
+            raise ValueError(f"record names must be non-empty strings without '/', got {name!r}")
+        if isinstance(value, np.ndarray) and value.ndim >= 1:
+            if value.dtype.kind not in "biufcU":
+                raise TypeError(f"record array {name!r} has dtype {value.dtype}; arrays must be numeric or strings")
+            arrays[name] = value
+        else:
+            meta[name] = value
+    return arrays, meta, timing
+
+
+def _digest(arrays: dict, meta_json: str, status: str, error_type: str, error_message: str) -> str:
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        h.update(a.tobytes())
+    for part in (meta_json, status, error_type, error_message):
+        h.update(b"\0" + part.encode())
+    return h.hexdigest()
+
+
+def _encode(a: np.ndarray) -> tuple[np.ndarray, bool]:
+    # fixed-width bytes so the checksum filter applies (HDF5 filters skip variable-length strings)
+    if a.dtype.kind == "U":
+        return np.char.encode(a, "utf-8"), True
+    return a, False
+
+
+class BatchStore:
+    """Reader and (single) writer of a batch store.
+
+    Use :meth:`open` (``mode="r"`` to read, ``"a"`` to resume or create) as a
+    context manager. Writing is meant for one process, the batch client:
+    HDF5 refuses a second writer (file locking), which then raises
+    :class:`StoreError`.
+    """
+
+    def __init__(self, fh: h5py.File, path: str, torn: list):
+        self._f = fh
+        self.path = path
+        #: keys of torn writes found on opening (deleted when opened for writing)
+        self.torn = list(torn)
+
+    # -- opening -------------------------------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path, mode: str = "r") -> "BatchStore":
+        """Open (``"r"``), or open-or-create for writing (``"a"``), the store at ``path``.
+
+        Raises
+        ------
+        FileNotFoundError
+            ``mode="r"`` and no file.
+        StoreError
+            The file is not a batch store, has another format version, is
+            damaged so that HDF5 cannot open it, or is open for writing elsewhere.
+        """
+        if mode not in ("r", "a"):
+            raise ValueError(f"mode must be 'r' or 'a', got {mode!r}")
+        path = os.fspath(path)
+        if not isinstance(path, str):
+            raise TypeError(f"store path must be a str or path, got {type(path).__name__}")
+        if mode == "r" and not os.path.isfile(path):
+            raise FileNotFoundError(f"no batch store at {path!r}")
+        if os.path.isdir(path):
+            raise IsADirectoryError(f"store path {path!r} is a directory")
+        new = not os.path.exists(path) or os.path.getsize(path) == 0
+        try:
+            fh = h5py.File(path, "w" if new else mode)
+        except OSError as exc:
+            raise StoreError(f"cannot open batch store {path!r} ({exc}); if another batch is writing to it, wait for "
+                             "it or use another store; otherwise the file is damaged: move it aside and start again")
+        try:
+            if new:
+                fh.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "afm_ehd_version": __version__,
+                                 "created": _time.time()})
+                fh.create_group("tasks")
+                fh.flush()
+            cls._check_format(fh, path)
+            torn = [k for k in fh["tasks"] if not cls._committed(fh["tasks"][k])]
+            if mode == "a" and torn:
+                for k in torn:
+                    del fh["tasks"][k]
+                fh.flush()
+        except BaseException:
+            fh.close()
+            raise
+        return cls(fh, path, torn)
+
+    @staticmethod
+    def _check_format(fh, path):
+        fmt = fh.attrs.get("format")
+        if isinstance(fmt, bytes):
+            fmt = fmt.decode()
+        if fmt != FORMAT or "tasks" not in fh:
+            raise StoreError(f"{path!r} is not an afm_ehd batch store (format {fmt!r}); use a new path")
+        version = int(fh.attrs.get("format_version", -1))
+        if version != FORMAT_VERSION:
+            raise StoreError(f"batch store {path!r} has format version {version}, this afm_ehd reads "
+                             f"{FORMAT_VERSION}; use a new store")
+
+    @staticmethod
+    def _committed(group) -> bool:
+        if "sha256" not in group.attrs:
+            return False
+        try:
+            arrays = {name: BatchStore._read_array(group, name) for name in group}
+            a = group.attrs
+            return _digest(arrays, _str(a["meta"]), _str(a["status"]), _str(a["error_type"]),
+                           _str(a["error_message"])) == _str(a["sha256"])
+        except (OSError, KeyError, ValueError):  # fletcher32 mismatch or missing parts
+            return False
+
+    @staticmethod
+    def _read_array(group, name):
+        ds = group[name]
+        a = ds[()]
+        if ds.attrs.get("unicode", False):
+            a = np.char.decode(a, "utf-8")
+        return a
+
+    def close(self):
+        if self._f.id.valid:
+            self._f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- reading ---------------------------------------------------------------------------------------------------
+    def keys(self) -> list[str]:
+        """Keys of the committed records (torn writes excluded)."""
+        torn, tasks = set(self.torn), self._f["tasks"]
+        return sorted((k for k in tasks if k not in torn), key=lambda k: float(tasks[k].attrs["stored_at"]))
+
+    def __contains__(self, key) -> bool:
+        return key in self._f["tasks"] and key not in self.torn
+
+    def __len__(self) -> int:
+        return len(self.keys())
+
+    def status(self, key: str) -> str:
+        return _str(self._f["tasks"][key].attrs["status"])
+
+    def record(self, key: str) -> TaskRecord:
+        """The stored record of ``key`` (KeyError if absent)."""
+        if key not in self:
+            raise KeyError(f"no finished task {key!r} in {self.path!r}")
+        g = self._f["tasks"][key]
+        a = g.attrs
+        data = {name: self._read_array(g, name) for name in g}
+        data.update(json.loads(_str(a["meta"])))
+        return TaskRecord(key=key, kind=_str(a["kind"]), label=_str(a["label"]), params=json.loads(_str(a["params"])),
+                          options=json.loads(_str(a["options"])), status=_str(a["status"]),
+                          error_type=_str(a["error_type"]), error_message=_str(a["error_message"]),
+                          traceback=_str(a["traceback"]), data=data, timing=json.loads(_str(a["timing"])),
+                          elapsed=float(a["elapsed"]), worker=_str(a["worker"]), peak_rss=float(a["peak_rss"]),
+                          warnings=json.loads(_str(a["warnings"])))
+
+    def load(self, key: str):
+        """What the direct call would have returned (a ``Result``, a ``DataFrame``, a dict...).
+
+        Raises KeyError if absent and ValueError for a failed task (naming its error).
+        """
+        from .tasks import TASK_KINDS
+
+        rec = self.record(key)
+        if not rec.ok:
+            raise ValueError(f"task {key!r} ({rec.label}) failed: {rec.error_type}: {rec.error_message}")
+        spec = TASK_KINDS.get(rec.kind)
+        if spec is None or spec.load is None:
+            return dict(rec.data)
+        return spec.load({**rec.data, "timing": rec.timing})
+
+    def table(self):
+        """One row per stored task: key, kind, label, parameters, status, error, elapsed, worker, peak_rss and
+        the kind's summary columns (a DataFrame, in the order the tasks finished)."""
+        import pandas as pd
+
+        from .tasks import TASK_KINDS
+
+        rows = []
+        for key in self.keys():
+            rec = self.record(key)
+            row = {"key": key, "kind": rec.kind, "label": rec.label, **rec.params, "status": rec.status,
+                   "error_type": rec.error_type, "error_message": rec.error_message, "elapsed": rec.elapsed,
+                   "worker": rec.worker, "peak_rss": rec.peak_rss}
+            if rec.ok:
+                spec = TASK_KINDS.get(rec.kind)
+                extra = (spec.row(rec.data) if spec is not None and spec.row is not None else
+                         {k: v for k, v in rec.data.items() if v is None or isinstance(v, (str, bool, int, float))})
+                for k, v in extra.items():
+                    row.setdefault(k, v)
+            rows.append(row)
+        return pd.DataFrame(rows)
+
+    def failures(self):
+        """The rows of :meth:`table` of failed tasks."""
+        t = self.table()
+        return t[t.status == "failed"].reset_index(drop=True) if len(t) else t
+
+    # -- writing -------------------------------------------------------------------------------------------------
+    def write(self, key: str, *, kind: str, label: str, params: dict, options, status: str, record: dict | None,
+              error_type: str = "", error_message: str = "", traceback: str = "", elapsed: float = math.nan,
+              worker: str = "", peak_rss: float = math.nan, warnings=()) -> None:
+        """Store one finished task and flush; an existing record of ``key`` is replaced."""
+        if status not in _STATUSES:
+            raise ValueError(f"status must be one of {_STATUSES}, got {status!r}")
+        arrays, meta, timing = split_record(record if record is not None else {})
+        meta_json = _json(meta)
+        tasks = self._f["tasks"]
+        if key in tasks:
+            del tasks[key]
+        g = tasks.create_group(key)
+        for name, a in arrays.items():
+            enc, uni = _encode(np.ascontiguousarray(a))
+            ds = g.create_dataset(name, data=enc, chunks=True, fletcher32=True)
+            if uni:
+                ds.attrs["unicode"] = True
+        g.attrs.update({"kind": kind, "label": label, "params": _json(params), "options": _json(options),
+                        "status": status, "error_type": error_type, "error_message": error_message,
+                        "traceback": traceback, "warnings": _json(list(warnings)), "meta": meta_json,
+                        "timing": _json(timing), "elapsed": float(elapsed), "worker": worker,
+                        "peak_rss": float(peak_rss), "stored_at": _time.time()})
+        self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
+
+    def _commit(self, group, digest: str) -> None:
+        # the marker goes last: a process killed before this line leaves a group readers treat as torn
+        group.attrs["sha256"] = digest
+        self._f.flush()
+
+
+def _str(v) -> str:
+    return v.decode() if isinstance(v, bytes) else str(v)
