@@ -1,0 +1,108 @@
+"""A batch whose client is killed (SIGINT, SIGKILL, or dies mid-write) resumes to the uninterrupted result."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import _batch_kinds
+from afm_ehd.batch import BatchStore, run_batch
+from test_batch import assert_same_stores
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+N_TASKS, KILL_AFTER = 6, 2
+
+CHILD = textwrap.dedent("""
+    import os, sys
+    sys.path.insert(0, {here!r})
+    import _batch_kinds
+    from afm_ehd.batch import run_batch
+    from afm_ehd.batch.store import BatchStore
+
+    store, exit_at = sys.argv[1], int(sys.argv[2])
+    if exit_at:  # die between writing the exit_at-th record and marking it complete
+        commit, count = BatchStore._commit, [0]
+
+        def dying_commit(self, group, digest):
+            count[0] += 1
+            if count[0] == exit_at:
+                # without this flush HDF5 would still hold the record in its cache and the file on disk
+                # would simply end at the last commit; with it, the file holds a record without its marker
+                self._f.flush()
+                os._exit(9)
+            commit(self, group, digest)
+
+        BatchStore._commit = dying_commit
+    summary = run_batch(_batch_kinds.slow_tasks({n}), store, parallel=False, progress=False,
+                        callback=lambda task, out: print("stored", task.key, flush=True))
+    print("torn", summary.torn, "skipped", summary.skipped, flush=True)
+""").format(here=HERE, n=N_TASKS)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref") / "ref.h5"
+    run_batch(_batch_kinds.slow_tasks(N_TASKS), path, parallel=False, progress=False)
+    return path
+
+
+def _child(tmp_path, store, exit_at=0):
+    script = tmp_path / "child.py"
+    script.write_text(CHILD)
+    env = dict(os.environ, PYTHONPATH=ROOT, AFM_EHD_TEST_DELAY="0.3")
+    return subprocess.Popen([sys.executable, str(script), str(store), str(exit_at)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _stored(lines):
+    return [line.split()[1] for line in lines if line.startswith("stored")]
+
+
+def _resume(store):
+    """Re-run the batch in this process (no pause per task); the keys it stores and its summary."""
+    stored = []
+    summary = run_batch(_batch_kinds.slow_tasks(N_TASKS), store, parallel=False, progress=False,
+                        callback=lambda task, out: stored.append(task.key))
+    return stored, summary
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_killed_client_resumes_to_the_uninterrupted_store(tmp_path, reference, sig):
+    store = tmp_path / "batch.h5"
+    proc = _child(tmp_path, store)
+    lines = []
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            if len(_stored(lines)) == KILL_AFTER:
+                proc.send_signal(sig)          # the next task is being computed (it pauses 0.3 s)
+                break
+        rest, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    lines += rest.splitlines()
+    first = _stored(lines)
+    assert proc.returncode != 0 and KILL_AFTER <= len(first) < N_TASKS, (proc.returncode, lines, err)
+    if sig == signal.SIGINT:
+        assert "KeyboardInterrupt" in err
+    with BatchStore.open(store) as st:
+        assert sorted(st.keys()) == sorted(first) and not st.torn
+    second, summary = _resume(store)
+    assert (summary.torn, summary.skipped) == (0, len(first))
+    assert sorted(first + second) == sorted(t.key for t in _batch_kinds.slow_tasks(N_TASKS))   # each stored once
+    assert_same_stores(store, reference)
+
+
+def test_write_torn_by_a_dying_client_is_ignored_and_redone(tmp_path, reference):
+    store = tmp_path / "batch.h5"
+    proc = _child(tmp_path, store, exit_at=3)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 9 and len(_stored(out.splitlines())) == 2, (out, err)
+    with BatchStore.open(store) as st:
+        assert len(st.torn) == 1 and len(st) == 2          # the third record lacks its commit marker
+    second, summary = _resume(store)
+    assert (summary.torn, summary.skipped, len(second)) == (1, 2, N_TASKS - 2)
+    assert_same_stores(store, reference)
