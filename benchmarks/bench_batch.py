@@ -1,0 +1,148 @@
+"""Benchmark of afm_ehd.batch: a sweep of scenes serially and on a LocalCluster of single-threaded workers.
+
+Run:  python benchmarks/bench_batch.py [--tasks 64] [--workers 2] [--markdown] [--quick]
+
+Sweep: ``simulate`` (preset "default", one cycle, 64 samples) of a sphere
+(R = 10 um, mu = 0.1 Pa s) oscillating at D = 20 nm, h0 = 5 nm against an
+elastic half-space (nu = 0.45), over a grid of Young's moduli (0.3 - 3 MPa)
+and frequencies (100 Hz - 3 kHz); each task takes 0.2 - 1 s on one core.
+
+Figures: serial time (this process, one core), the batch time on a
+LocalCluster of --workers single-threaded worker processes (without and with
+the cluster's start-up, which includes importing afm_ehd on the workers), parallel efficiency = serial / (workers x parallel),
+peak memory per worker process (largest ``peak_rss`` of its tasks), and what
+the per-worker discretisation memo saves on a Hamaker sweep over one layer
+(every task asks for the same grid and wall operator). Results of the two runs
+are checked to be bitwise identical.
+
+The 16 x 16 force-map fit of the issue waits for the force-curve tasks.
+
+Efficiency needs an idle machine: the load average (os.getloadavg) is
+printed before and after; with other work running the figures are lower
+bounds.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import platform
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _table import print_table  # noqa: E402
+
+import afm_ehd as ae  # noqa: E402
+from afm_ehd.batch import BatchStore, run_batch, scene_grid, simulate_tasks  # noqa: E402
+
+
+def sweep_tasks(n):
+    base = ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticHalfSpace(1e6, 0.45), ae.Oscillation(20e-9, 5e-9, 1e3))
+    n_e = int(np.ceil(np.sqrt(n)))
+    n_f = int(np.ceil(n / n_e))
+    grid = scene_grid(base, {"wall.youngs_modulus": np.geomspace(3e5, 3e6, n_e),
+                             "motion.frequency": np.geomspace(100.0, 3e3, n_f)})[:n]
+    return simulate_tasks(grid, samples=64)
+
+
+def memo_tasks(n):
+    base = ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticLayer(1e6, 0.45, 1e-6),
+                    ae.Oscillation(20e-9, 5e-9, 1e3), (ae.VanDerWaals(1e-20),))
+    grid = scene_grid(base, {"surface_forces.van_der_waals.hamaker": np.geomspace(1e-21, 1e-20, n)})
+    return simulate_tasks(grid, preset="fast", samples=32)
+
+
+def load():
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def identical(path_a, path_b) -> bool:
+    with BatchStore.open(path_a) as a, BatchStore.open(path_b) as b:
+        if sorted(a.keys()) != sorted(b.keys()):
+            return False
+        for k in a.keys():
+            ra, rb = a.record(k), b.record(k)
+            for name, va in ra.data.items():
+                vb = rb.data[name]
+                same = va.tobytes() == vb.tobytes() if isinstance(va, np.ndarray) else va == vb
+                if not same:
+                    return False
+    return True
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", type=int, default=64)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--memo-tasks", type=int, default=8)
+    ap.add_argument("--quick", action="store_true", help="8 tasks, 4 memo tasks: checks that it works")
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.tasks, args.memo_tasks = 8, 4
+    from distributed import Client, LocalCluster
+
+    warnings.simplefilter("ignore", ae.ModelValidityWarning)
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
+          f"numpy {np.__version__}; load average {load()} (1, 5, 15 min) before")
+    tasks = sweep_tasks(args.tasks)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        ser_path, par_path = os.path.join(tmp, "serial.h5"), os.path.join(tmp, "parallel.h5")
+        t0 = time.perf_counter()
+        ser = run_batch(tasks, ser_path, parallel=False, progress=False)
+        t_ser = time.perf_counter() - t0
+        with BatchStore.open(ser_path) as st:
+            per_task = st.table().elapsed.to_numpy()
+        t0 = time.perf_counter()
+        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                          dashboard_address=None) as cluster, Client(cluster) as client:
+            client.wait_for_workers(args.workers)
+            client.run(importlib.import_module, "afm_ehd.batch")  # start-up, not batch time: imports on workers
+            t_start = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            par = run_batch(tasks, par_path, client=client, progress=False)
+            t_par = time.perf_counter() - t1
+        t_par_total = time.perf_counter() - t0
+        with BatchStore.open(par_path) as st:
+            table = st.table()
+        rss = table.groupby("worker").peak_rss.max() / 2**20
+        same = identical(ser_path, par_path)
+        assert ser.failed == par.failed == 0
+        eff = t_ser / (args.workers * t_par)
+        eff_total = t_ser / (args.workers * t_par_total)
+        rows.append([str(len(tasks)), "1 (serial)", f"{t_ser:.1f}", "-", "-", "-"])
+        rows.append([str(len(tasks)), str(args.workers), f"{t_par:.1f}", f"{t_par_total:.1f}", f"{eff:.0%}",
+                     f"{rss.max():.0f}"])
+
+        # what the per-worker memo saves when tasks share a discretisation
+        mt = memo_tasks(args.memo_tasks)
+        times = {}
+        for cache in (False, True):
+            path = os.path.join(tmp, f"memo{cache}.h5")
+            t0 = time.perf_counter()
+            run_batch(mt, path, parallel=False, progress=False, cache=cache)
+            times[cache] = time.perf_counter() - t0
+        memo_same = identical(os.path.join(tmp, "memoFalse.h5"), os.path.join(tmp, "memoTrue.h5"))
+
+    print(f"sweep: {len(tasks)} simulate tasks (half-space E 0.3-3 MPa x 100 Hz-3 kHz, preset default); "
+          f"per task {per_task.min():.2f}-{per_task.max():.2f} s serially (median {np.median(per_task):.2f} s)")
+    print_table(["tasks", "workers", "batch [s]", "incl. cluster start [s]", "efficiency", "peak RSS/worker [MB]"],
+                rows, args.markdown)
+    print(f"parallel efficiency serial / ({args.workers} x parallel) = {eff:.1%} without, {eff_total:.1%} with the "
+          f"cluster start-up ({t_start:.1f} s); results bitwise identical to serial: {same}")
+    print("peak RSS per worker [MB]: " + ", ".join(f"{v:.0f}" for v in rss.to_numpy()))
+    print(f"discretisation memo: {len(mt)} tasks on one layer (Hamaker sweep, preset fast) serially "
+          f"{times[False]:.2f} s without, {times[True]:.2f} s with the memo "
+          f"({(times[False] - times[True]) / len(mt) * 1e3:.0f} ms saved per task); bitwise identical: {memo_same}")
+    print("16 x 16 force-map fit: not run -- force-map tasks come with the force-curve work")
+    print(f"load average {load()} after")
+
+
+if __name__ == "__main__":
+    main()
