@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -22,7 +23,7 @@ CHILD = textwrap.dedent("""
     from afm_ehd.batch import run_batch
     from afm_ehd.batch.store import BatchStore
 
-    store, exit_at = sys.argv[1], int(sys.argv[2])
+    store, exit_at, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     if exit_at:  # die between writing the exit_at-th record and marking it complete
         commit, count = BatchStore._commit, [0]
 
@@ -36,9 +37,10 @@ CHILD = textwrap.dedent("""
             commit(self, group, digest)
 
         BatchStore._commit = dying_commit
-    summary = run_batch(_batch_kinds.slow_tasks({n}), store, parallel=False, progress=False,
-                        callback=lambda task, out: print("stored", task.key, flush=True))
-    print("torn", summary.torn, "skipped", summary.skipped, flush=True)
+    if __name__ == "__main__":
+        summary = run_batch(_batch_kinds.slow_tasks({n}), store, parallel=mode == "dask", n_workers=2,
+                            progress=False, callback=lambda task, out: print("stored", task.key, flush=True))
+        print("torn", summary.torn, "skipped", summary.skipped, flush=True)
 """).format(here=HERE, n=N_TASKS)
 
 
@@ -49,11 +51,11 @@ def reference(tmp_path_factory):
     return path
 
 
-def _child(tmp_path, store, exit_at=0):
+def _child(tmp_path, store, exit_at=0, mode="serial"):
     script = tmp_path / "child.py"
     script.write_text(CHILD)
-    env = dict(os.environ, PYTHONPATH=ROOT, AFM_EHD_TEST_DELAY="0.3")
-    return subprocess.Popen([sys.executable, str(script), str(store), str(exit_at)], stdout=subprocess.PIPE,
+    env = dict(os.environ, PYTHONPATH=ROOT, AFM_EHD_TEST_DELAY="0.3" if mode == "serial" else "1.0")
+    return subprocess.Popen([sys.executable, str(script), str(store), str(exit_at), mode], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
 
 
@@ -69,20 +71,29 @@ def _resume(store):
     return stored, summary
 
 
+@pytest.mark.parametrize("mode", ["serial", pytest.param("dask", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
-def test_killed_client_resumes_to_the_uninterrupted_store(tmp_path, reference, sig):
+def test_killed_client_resumes_to_the_uninterrupted_store(tmp_path, reference, sig, mode):
+    if mode == "dask":
+        pytest.importorskip("distributed")
+    psutil = pytest.importorskip("psutil")
     store = tmp_path / "batch.h5"
-    proc = _child(tmp_path, store)
+    proc = _child(tmp_path, store, mode=mode)
     lines = []
     try:
         for line in proc.stdout:
             lines.append(line)
             if len(_stored(lines)) == KILL_AFTER:
-                proc.send_signal(sig)          # the next task is being computed (it pauses 0.3 s)
+                kids = psutil.Process(proc.pid).children(recursive=True)
+                proc.send_signal(sig)          # the next tasks are being computed (they pause 0.3 or 1 s)
                 break
         rest, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
+    deadline = time.monotonic() + 20           # worker processes notice their parent is gone and exit
+    while any(k.is_running() and k.status() != psutil.STATUS_ZOMBIE for k in kids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [k for k in kids if k.is_running() and k.status() != psutil.STATUS_ZOMBIE]
     lines += rest.splitlines()
     first = _stored(lines)
     assert proc.returncode != 0 and KILL_AFTER <= len(first) < N_TASKS, (proc.returncode, lines, err)
