@@ -10,7 +10,8 @@ and frequencies (100 Hz - 3 kHz); each task takes 0.2 - 1 s on one core.
 Figures: serial time (this process, one core), the batch time on a
 LocalCluster of --workers single-threaded worker processes (without and with
 the cluster's start-up, which includes importing afm_ehd on the workers), parallel efficiency = serial / (workers x parallel),
-peak memory per worker process (largest ``peak_rss`` of its tasks), and what
+peak memory per worker process (largest ``peak_rss`` of its tasks), per-task
+wall and CPU time (their ratio is the share of a core a task got), and what
 the per-worker discretisation memo saves on a Hamaker sweep over one layer
 (every task asks for the same grid and wall operator). Results of the two runs
 are checked to be bitwise identical.
@@ -98,7 +99,8 @@ def main(argv=None):
         ser = run_batch(tasks, ser_path, parallel=False, progress=False)
         t_ser = time.perf_counter() - t0
         with BatchStore.open(ser_path) as st:
-            per_task = st.table().elapsed.to_numpy()
+            ser_table = st.table()
+        per_task = ser_table.elapsed.to_numpy()
         t0 = time.perf_counter()
         with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
@@ -137,6 +139,12 @@ def main(argv=None):
     print(f"parallel efficiency serial / ({args.workers} x parallel) = {eff:.1%} without, {eff_total:.1%} with the "
           f"cluster start-up ({t_start:.1f} s); results bitwise identical to serial: {same}")
     print("peak RSS per worker [MB]: " + ", ".join(f"{v:.0f}" for v in rss.to_numpy()))
+    # on a shared machine a worker gets less than its core: CPU time / wall time per task shows how much
+    for name, t in (("serial", ser_table), ("parallel", table)):
+        print(f"{name:>8}: per task median wall {np.median(t.elapsed):.2f} s, CPU {np.median(t.cpu_time):.2f} s; "
+              f"total CPU {t.cpu_time.sum():.1f} s; CPU share of the tasks' wall time {t.cpu_time.sum() / t.elapsed.sum():.0%}")
+    print(f"CPU-time efficiency (serial CPU / parallel CPU; what an idle machine would approach): "
+          f"{ser_table.cpu_time.sum() / table.cpu_time.sum():.0%}")
     print(f"discretisation memo: {len(mt)} tasks on one layer (Hamaker sweep, preset fast) serially "
           f"{times[False]:.2f} s without, {times[True]:.2f} s with the memo "
           f"({(times[False] - times[True]) / len(mt) * 1e3:.0f} ms saved per task); bitwise identical: {memo_same}")

@@ -62,13 +62,13 @@ def execute(run, inputs, options, memo=None) -> dict:
     BLAS and OpenMP are limited to one thread (workers already run one task
     per core); ``memo`` (a mapping) lets tasks with the same discretisation
     share it. Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "elapsed", "worker", "peak_rss"}``.
+    "traceback", "warnings", "elapsed", "cpu_time", "worker", "peak_rss"}`` (times in s, memory in bytes).
     """
     from threadpoolctl import threadpool_limits
 
     from ..solvers._setup import reuse_discretisations
 
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     out = {"status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
     with _warnings.catch_warnings(record=True) as caught:
         _warnings.simplefilter("always")
@@ -84,6 +84,7 @@ def execute(run, inputs, options, memo=None) -> dict:
                        error_message=str(exc), traceback="".join(_traceback.format_exception(exc)[-12:]))
     out["warnings"] = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
     out["elapsed"] = _time.perf_counter() - t0
+    out["cpu_time"] = _time.process_time() - c0
     out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     out["peak_rss"] = _peak_rss()
     return out
@@ -261,7 +262,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
             st.write(task.key, kind=task.kind, label=task.label, params=dict(task.params),
                      options=canonical(task.options), status=outcome["status"], record=outcome["record"],
                      error_type=outcome["error_type"], error_message=outcome["error_message"],
-                     traceback=outcome["traceback"], elapsed=outcome["elapsed"], worker=outcome["worker"],
+                     traceback=outcome["traceback"], elapsed=outcome["elapsed"],
+                     cpu_time=outcome.get("cpu_time", math.nan), worker=outcome["worker"],
                      peak_rss=outcome["peak_rss"], warnings=outcome["warnings"])
             counts[outcome["status"]] += 1
             if bar is not None:
@@ -374,7 +376,7 @@ def _run_on_client(client, todo, finished, cache):
                 exc = fut.exception()
                 outcome = {"status": "failed", "record": {}, "error_type": type(exc).__name__,
                            "error_message": str(exc), "traceback": "", "warnings": [], "elapsed": math.nan,
-                           "worker": "", "peak_rss": math.nan}
+                           "cpu_time": math.nan, "worker": "", "peak_rss": math.nan}
             fut.release()
             finished(task, outcome)
             submit(ac)

@@ -5,7 +5,7 @@ Layout (format ``afm_ehd.batch``, version :data:`FORMAT_VERSION`)::
     /                     attrs: format, format_version, afm_ehd_version, created
     /tasks/<key>          attrs: kind, label, params (JSON), options (JSON), status ("ok" | "failed"),
                                  error_type, error_message, traceback, warnings (JSON), meta (JSON),
-                                 timing (JSON), elapsed [s], worker, peak_rss [bytes], stored_at,
+                                 timing (JSON), elapsed [s], cpu_time [s], worker, peak_rss [bytes], stored_at,
                                  sha256 (written last)
         /<name>           one dataset per array of the record (fletcher32 checksummed)
 
@@ -60,6 +60,8 @@ class TaskRecord:
         Wall-clock figures of the computation [s] (differ between runs).
     elapsed : float
         Wall time of the task on its worker [s].
+    cpu_time : float
+        CPU time of the worker process during the task [s] (below ``elapsed`` when the core was shared).
     worker : str
         Where it ran.
     peak_rss : float
@@ -80,6 +82,7 @@ class TaskRecord:
     data: dict
     timing: dict
     elapsed: float
+    cpu_time: float
     worker: str
     peak_rss: float
     warnings: list = field(default_factory=list)
@@ -270,7 +273,8 @@ class BatchStore:
                           options=json.loads(_str(a["options"])), status=_str(a["status"]),
                           error_type=_str(a["error_type"]), error_message=_str(a["error_message"]),
                           traceback=_str(a["traceback"]), data=data, timing=json.loads(_str(a["timing"])),
-                          elapsed=float(a["elapsed"]), worker=_str(a["worker"]), peak_rss=float(a["peak_rss"]),
+                          elapsed=float(a["elapsed"]), cpu_time=float(a.get("cpu_time", math.nan)),
+                          worker=_str(a["worker"]), peak_rss=float(a["peak_rss"]),
                           warnings=json.loads(_str(a["warnings"])))
 
     def load(self, key: str):
@@ -289,7 +293,7 @@ class BatchStore:
         return spec.load({**rec.data, "timing": rec.timing})
 
     def table(self):
-        """One row per stored task: key, kind, label, parameters, status, error, elapsed, worker, peak_rss and
+        """One row per stored task: key, kind, label, parameters, status, error, elapsed, cpu_time, worker, peak_rss and
         the kind's summary columns (a DataFrame, in the order the tasks finished)."""
         import pandas as pd
 
@@ -300,7 +304,7 @@ class BatchStore:
             rec = self.record(key)
             row = {"key": key, "kind": rec.kind, "label": rec.label, **rec.params, "status": rec.status,
                    "error_type": rec.error_type, "error_message": rec.error_message, "elapsed": rec.elapsed,
-                   "worker": rec.worker, "peak_rss": rec.peak_rss}
+                   "cpu_time": rec.cpu_time, "worker": rec.worker, "peak_rss": rec.peak_rss}
             if rec.ok:
                 spec = TASK_KINDS.get(rec.kind)
                 extra = (spec.row(rec.data) if spec is not None and spec.row is not None else
@@ -318,7 +322,7 @@ class BatchStore:
     # -- writing -------------------------------------------------------------------------------------------------
     def write(self, key: str, *, kind: str, label: str, params: dict, options, status: str, record: dict | None,
               error_type: str = "", error_message: str = "", traceback: str = "", elapsed: float = math.nan,
-              worker: str = "", peak_rss: float = math.nan, warnings=()) -> None:
+              cpu_time: float = math.nan, worker: str = "", peak_rss: float = math.nan, warnings=()) -> None:
         """Store one finished task and flush; an existing record of ``key`` is replaced."""
         if status not in _STATUSES:
             raise ValueError(f"status must be one of {_STATUSES}, got {status!r}")
@@ -336,7 +340,8 @@ class BatchStore:
         g.attrs.update({"kind": kind, "label": label, "params": _json(params), "options": _json(options),
                         "status": status, "error_type": error_type, "error_message": error_message,
                         "traceback": traceback, "warnings": _json(list(warnings)), "meta": meta_json,
-                        "timing": _json(timing), "elapsed": float(elapsed), "worker": worker,
+                        "timing": _json(timing), "elapsed": float(elapsed), "cpu_time": float(cpu_time),
+                        "worker": worker,
                         "peak_rss": float(peak_rss), "stored_at": _time.time()})
         self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
 
