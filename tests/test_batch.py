@@ -228,9 +228,15 @@ def test_damaged_record_is_detected_and_recomputed(tmp_path):
         fh.write(bytes([byte[0] ^ 0xFF]))
     with BatchStore.open(path) as st:
         assert st.torn == [tasks[0].key] and st.keys() == [tasks[1].key]
+    with BatchStore.open(tmp_path / "copy.h5", "a") as st:    # a torn key written again counts as stored
+        st.torn.append("k")
+        st.write("k", kind="test_fail", label="", params={}, options={}, status="failed", record={})
+        assert "k" in st and st.keys() == ["k"]
     summary = run_batch(tasks, path, parallel=False, progress=False)
     assert (summary.torn, summary.ok, summary.skipped) == (1, 1, 1)
     assert_same_stores(path, ref)
+    with BatchStore.open(path) as st:
+        assert not st.torn and len(st) == 2
 
 
 # -- single-threaded BLAS, discretisation memo, absence of dask ------------------------------------------------------

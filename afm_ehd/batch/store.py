@@ -331,6 +331,8 @@ class BatchStore:
         tasks = self._f["tasks"]
         if key in tasks:
             del tasks[key]
+        if key in self.torn:
+            self.torn.remove(key)
         g = tasks.create_group(key)
         for name, a in arrays.items():
             enc, uni = _encode(np.ascontiguousarray(a))
