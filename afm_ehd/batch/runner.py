@@ -344,7 +344,8 @@ def _run_on_client(client, todo, finished, cache):
     from distributed import as_completed
 
     if cache:
-        client.register_plugin(_memo_plugin())
+        register = getattr(client, "register_plugin", None) or client.register_worker_plugin  # before 2023.9.2
+        register(_memo_plugin())
     nthreads = max(sum(client.nthreads().values()), 1)
     # a bounded window of submitted tasks: workers never idle (two per thread queued), the client holds few
     # results, and a killed client leaves little half-done work
