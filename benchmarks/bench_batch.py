@@ -39,7 +39,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _table import print_table  # noqa: E402
 
 import afm_ehd as ae  # noqa: E402
-from afm_ehd.batch import BatchStore, run_batch, scene_grid, simulate_tasks  # noqa: E402
+from afm_ehd.batch import BatchStore, local_cluster, run_batch, scene_grid, simulate_tasks  # noqa: E402
 
 
 def sweep_tasks(n):
@@ -86,7 +86,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.tasks, args.memo_tasks = 8, 4
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     warnings.simplefilter("ignore", ae.ModelValidityWarning)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
@@ -102,8 +102,7 @@ def main(argv=None):
             ser_table = st.table()
         per_task = ser_table.elapsed.to_numpy()
         t0 = time.perf_counter()
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with local_cluster(args.workers, dashboard=False) as cluster, Client(cluster) as client:
             client.wait_for_workers(args.workers)
             client.run(importlib.import_module, "afm_ehd.batch")  # start-up, not batch time: imports on workers
             t_start = time.perf_counter() - t0

@@ -25,7 +25,8 @@ def slow_linear_response(inputs, options):
 def threads(inputs, options):
     """Thread counts of the BLAS/OpenMP pools where the task runs."""
     info = threadpool_info()
-    return {"num_threads": np.array([p["num_threads"] for p in info] or [1]), "pid": os.getpid()}
+    return {"num_threads": np.array([p["num_threads"] for p in info] or [1]), "pid": os.getpid(),
+            "malloc_trim": os.environ.get("MALLOC_TRIM_THRESHOLD_")}
 
 
 @task_kind("test_fail")

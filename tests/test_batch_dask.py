@@ -41,6 +41,7 @@ def test_local_cluster_batch_is_bitwise_serial_and_leaves_no_process(tmp_path, c
         threads = st.record(tasks[-1].key).data
     assert len(workers) == 2                                                  # both workers took tasks
     assert set(threads["num_threads"]) == {1}                                 # BLAS/OpenMP single-threaded there
+    assert threads["malloc_trim"] is None                                     # without dask's costly malloc setting
     # everything except the thread probe (its record holds the worker's pid) is bitwise the serial result
     for path in ("par.h5", "ser.h5"):
         with BatchStore.open(tmp_path / path, "a") as st:

@@ -8,12 +8,12 @@ resumes where it stopped. Task kinds are registered by name in
 :data:`TASK_KINDS` (``simulate``, ``linear_response``, ``complex_modulus``);
 :func:`task_kind` adds one.
 """
-from .runner import BatchSummary, execute, run_batch
+from .runner import BatchSummary, execute, local_cluster, run_batch
 from .store import BatchStore, StoreError, TaskRecord
 from .sweep import replace_path, scene_grid
 from .tasks import (TASK_KINDS, Task, TaskKind, canonical, linear_response_tasks, modulus_tasks, simulate_tasks,
                     task_key, task_kind)
 
-__all__ = ["run_batch", "BatchSummary", "execute", "BatchStore", "StoreError", "TaskRecord", "scene_grid",
+__all__ = ["run_batch", "BatchSummary", "execute", "local_cluster", "BatchStore", "StoreError", "TaskRecord", "scene_grid",
            "replace_path", "Task", "TaskKind", "TASK_KINDS", "task_kind", "task_key", "canonical",
            "simulate_tasks", "linear_response_tasks", "modulus_tasks"]

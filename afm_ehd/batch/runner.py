@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from .store import BatchStore
 from .tasks import Task, canonical
 
-__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo"]
+__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_cluster"]
 
 #: Grids and wall operators kept per worker (a few MB each at most).
 MEMO_SIZE = 16
@@ -319,16 +319,42 @@ def _usable_cores() -> int:
         return os.cpu_count() or 1
 
 
-def _run_local_cluster(dist, todo, finished, n_workers, cache):
-    n = _usable_cores() if n_workers is None else int(n_workers)
-    if n < 1:
-        raise ValueError(f"n_workers must be >= 1, got {n_workers!r}")
+def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
+    """A dask ``LocalCluster`` suited to afm_ehd tasks: one single-threaded worker process per core.
+
+    Workers are started without dask's ``MALLOC_TRIM_THRESHOLD_=65536``: with
+    it glibc returns every freed array to the system and maps it again, which
+    made the solvers' tasks take 30 % more CPU time (measured on simulate
+    sweeps). ``dashboard`` needs bokeh (ignored without it).
+
+    Raises ImportError without dask.distributed and ValueError for ``n_workers`` < 1.
+    """
+    import dask
+    import distributed
+
+    n = _usable_cores() if n_workers is None else n_workers
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
     has_bokeh = importlib.util.find_spec("bokeh") is not None
-    cluster = dist.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                dashboard_address=":0" if has_bokeh else None)
+    # an earlier dask cluster of this process leaves its setting in os.environ, which workers would inherit
+    key = "MALLOC_TRIM_THRESHOLD_"
+    leaked = os.environ.get(key) == str(dask.config.get(f"distributed.nanny.pre-spawn-environ.{key}", None))
+    saved = os.environ.pop(key) if leaked else None
+    try:
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None}):
+            return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                            dashboard_address=":0" if dashboard and has_bokeh else None)
+    finally:
+        if saved is not None:
+            os.environ[key] = saved
+
+
+def _run_local_cluster(dist, todo, finished, n_workers, cache):
+    cluster = local_cluster(n_workers)
     try:
         with dist.Client(cluster) as client:
-            if has_bokeh:
+            n = len(client.nthreads())
+            if importlib.util.find_spec("bokeh") is not None:
                 dashboard = client.dashboard_link
                 print(f"dask LocalCluster with {n} workers; dashboard: {dashboard}")
             else:
