@@ -165,7 +165,7 @@ def test_failures_are_recorded_and_do_not_stop_the_batch(tmp_path, capsys):
 
 
 def test_linear_response_and_modulus_tasks_match_direct_calls(tmp_path):
-    layer = ae.ElasticLayer(1e6, 0.45, 1e-6)
+    layer = ae.ElasticHalfSpace(1e6, 0.45)
     gaps, freqs = [15e-9, 30e-9], [1e2, 1e3]
     lr_tasks = linear_response_tasks([base_scene(layer)], gaps, freqs, preset="fast")
     rec_scene = ae.Scene(PROBE, FLUID, layer, ae.Oscillation(20e-9, 1e-9, 1e3, 4))
