@@ -39,7 +39,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _table import print_table  # noqa: E402
 
 import afm_ehd as ae  # noqa: E402
-from afm_ehd.batch import BatchStore, local_cluster, run_batch, scene_grid, simulate_tasks  # noqa: E402
+from afm_ehd.batch import (BatchStore, linear_response_tasks, local_cluster, run_batch, scene_grid,  # noqa: E402
+                           simulate_tasks)
 
 
 def sweep_tasks(n):
@@ -56,6 +57,13 @@ def memo_tasks(n):
                     ae.Oscillation(20e-9, 5e-9, 1e3), (ae.VanDerWaals(1e-20),))
     grid = scene_grid(base, {"surface_forces.van_der_waals.hamaker": np.geomspace(1e-21, 1e-20, n)})
     return simulate_tasks(grid, preset="fast", samples=32)
+
+
+def memo_lr_tasks(n):
+    base = ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticLayer(1e6, 0.45, 1e-6),
+                    ae.Oscillation(20e-9, 5e-9, 1e3), (ae.VanDerWaals(1e-20),))
+    grid = scene_grid(base, {"surface_forces.van_der_waals.hamaker": np.geomspace(1e-21, 1e-20, n)})
+    return linear_response_tasks(grid, np.geomspace(5e-9, 50e-9, 20), [1e2, 1e3, 1e4])
 
 
 def load():
@@ -122,14 +130,18 @@ def main(argv=None):
                      f"{rss.max():.0f}"])
 
         # what the per-worker memo saves when tasks share a discretisation
-        mt = memo_tasks(args.memo_tasks)
-        times = {}
-        for cache in (False, True):
-            path = os.path.join(tmp, f"memo{cache}.h5")
-            t0 = time.perf_counter()
-            run_batch(mt, path, parallel=False, progress=False, cache=cache)
-            times[cache] = time.perf_counter() - t0
-        memo_same = identical(os.path.join(tmp, "memoFalse.h5"), os.path.join(tmp, "memoTrue.h5"))
+        memo = []
+        for what, mt in (("simulate, preset fast", memo_tasks(args.memo_tasks)),
+                         ("linear_response, 20 gaps x 3 frequencies", memo_lr_tasks(args.memo_tasks))):
+            times = {}
+            for cache in (False, True):
+                path = os.path.join(tmp, f"memo{cache}{len(memo)}.h5")
+                t0 = time.perf_counter()
+                run_batch(mt, path, parallel=False, progress=False, cache=cache)
+                times[cache] = time.perf_counter() - t0
+            same_memo = identical(os.path.join(tmp, f"memoFalse{len(memo)}.h5"),
+                                  os.path.join(tmp, f"memoTrue{len(memo)}.h5"))
+            memo.append((what, len(mt), times, same_memo))
 
     print(f"sweep: {len(tasks)} simulate tasks (half-space E 0.3-3 MPa x 100 Hz-3 kHz, preset default); "
           f"per task {per_task.min():.2f}-{per_task.max():.2f} s serially (median {np.median(per_task):.2f} s)")
@@ -144,9 +156,10 @@ def main(argv=None):
               f"total CPU {t.cpu_time.sum():.1f} s; CPU share of the tasks' wall time {t.cpu_time.sum() / t.elapsed.sum():.0%}")
     print(f"CPU-time efficiency (serial CPU / parallel CPU; what an idle machine would approach): "
           f"{ser_table.cpu_time.sum() / table.cpu_time.sum():.0%}")
-    print(f"discretisation memo: {len(mt)} tasks on one layer (Hamaker sweep, preset fast) serially "
-          f"{times[False]:.2f} s without, {times[True]:.2f} s with the memo "
-          f"({(times[False] - times[True]) / len(mt) * 1e3:.0f} ms saved per task); bitwise identical: {memo_same}")
+    for what, n, times, same_memo in memo:
+        print(f"discretisation memo, Hamaker sweep on one L = 1 um layer, {n} tasks of {what}: serially "
+              f"{times[False]:.2f} s without, {times[True]:.2f} s with the memo "
+              f"({(times[False] - times[True]) / n * 1e3:.0f} ms saved per task); bitwise identical: {same_memo}")
     print("16 x 16 force-map fit: not run -- force-map tasks come with the force-curve work")
     print(f"load average {load()} after")
 

@@ -198,6 +198,8 @@ def test_run_batch_rejects_bad_input(tmp_path):
         run_batch([t, t], tmp_path / "x.h5", parallel=False)
     with pytest.raises(TypeError, match=r"tasks\[0\] must be a Task"):
         run_batch(["x"], tmp_path / "x.h5", parallel=False)
+    with pytest.raises(TypeError, match="retry_failed must be True or False, got 'yes'"):
+        run_batch([t], tmp_path / "x.h5", parallel=False, retry_failed="yes")
     with pytest.raises(ValueError, match="client was given with parallel=False"):
         run_batch([t], tmp_path / "x.h5", client=object(), parallel=False)
     other = tmp_path / "other.h5"
@@ -258,6 +260,14 @@ def test_discretisation_memo_is_bitwise_neutral_and_reused(tmp_path):
         for name, va in a["record"].items():
             if isinstance(va, np.ndarray):
                 assert va.tobytes() == b["record"][name].tobytes(), name
+    lr = linear_response_tasks(scene_grid(base, {"surface_forces.van_der_waals.hamaker": [1e-21, 1e-20]}),
+                               [10e-9, 20e-9, 80e-9], [1e2, 1e3])
+    memo = DiscretisationMemo()
+    with_memo = [execute(t.spec.run, t.inputs, t.options, memo)["record"] for t in lr]
+    assert memo.hits >= 1 and memo.hits + memo.misses == 2 * len(memo)     # each grid built once, used twice
+    for a, t in zip(with_memo, lr):
+        b = execute(t.spec.run, t.inputs, t.options, None)["record"]
+        assert all(a[c].tobytes() == b[c].tobytes() for c in a["columns"])
     run_batch(tasks, tmp_path / "a.h5", parallel=False, progress=False, cache=True)
     run_batch(tasks, tmp_path / "b.h5", parallel=False, progress=False, cache=False)
     assert_same_stores(tmp_path / "a.h5", tmp_path / "b.h5")

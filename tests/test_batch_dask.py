@@ -1,11 +1,10 @@
 """afm_ehd.batch on dask.distributed: LocalCluster of 2 single-threaded worker processes, bitwise like serial."""
-import numpy as np
 import pytest
 
 distributed = pytest.importorskip("distributed")
 psutil = pytest.importorskip("psutil")
 
-import _batch_kinds  # noqa: E402
+import _batch_kinds  # noqa: E402,F401  (registers the test task kinds on this side)
 import afm_ehd as ae  # noqa: E402
 from afm_ehd.batch import BatchStore, Task, linear_response_tasks, run_batch, scene_grid, simulate_tasks  # noqa: E402
 from test_batch import PROBE, FLUID, assert_same_stores, base_scene  # noqa: E402

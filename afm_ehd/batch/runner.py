@@ -220,8 +220,12 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
 
     Raises
     ------
+    TypeError
+        An entry of ``tasks`` that is not a Task, a flag that is not a bool,
+        a ``callback`` that is not callable.
     ValueError
-        Two tasks with the same key, or a ``client`` together with ``parallel=False``.
+        Two tasks with the same key, a ``client`` together with
+        ``parallel=False``, or ``n_workers`` < 1.
     StoreError
         The store cannot be used (see :meth:`BatchStore.open`).
     KeyboardInterrupt
@@ -247,6 +251,11 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
             raise ValueError(f"tasks[{j}] ({tasks[j].label}) and tasks[{i}] ({t.label}) are the same computation "
                              f"(key {t.key}); drop one")
         seen[t.key] = i
+    for name, flag in (("cache", cache), ("retry_failed", retry_failed), ("progress", progress)):
+        if not isinstance(flag, bool):
+            raise TypeError(f"{name} must be True or False, got {flag!r}")
+    if parallel is not None and not isinstance(parallel, bool):
+        raise TypeError(f"parallel must be True, False or None, got {parallel!r}")
     if client is not None and parallel is False:
         raise ValueError("a client was given with parallel=False; pass one or the other")
     if callback is not None and not callable(callback):
