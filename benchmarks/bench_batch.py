@@ -138,7 +138,8 @@ def main(argv=None):
                 path = os.path.join(tmp, f"memo{cache}{len(memo)}.h5")
                 t0 = time.perf_counter()
                 run_batch(mt, path, parallel=False, progress=False, cache=cache)
-                times[cache] = time.perf_counter() - t0
+                with BatchStore.open(path) as st:
+                    times[cache] = (time.perf_counter() - t0, st.table().cpu_time.sum())
             same_memo = identical(os.path.join(tmp, f"memoFalse{len(memo)}.h5"),
                                   os.path.join(tmp, f"memoTrue{len(memo)}.h5"))
             memo.append((what, len(mt), times, same_memo))
@@ -157,9 +158,10 @@ def main(argv=None):
     print(f"CPU-time efficiency (serial CPU / parallel CPU; what an idle machine would approach): "
           f"{ser_table.cpu_time.sum() / table.cpu_time.sum():.0%}")
     for what, n, times, same_memo in memo:
+        (w0, c0), (w1, c1) = times[False], times[True]
         print(f"discretisation memo, Hamaker sweep on one L = 1 um layer, {n} tasks of {what}: serially "
-              f"{times[False]:.2f} s without, {times[True]:.2f} s with the memo "
-              f"({(times[False] - times[True]) / n * 1e3:.0f} ms saved per task); bitwise identical: {same_memo}")
+              f"{w0:.2f} s wall / {c0:.2f} s CPU without, {w1:.2f} s / {c1:.2f} s with the memo "
+              f"({(c0 - c1) / n * 1e3:.0f} ms CPU saved per task, {1 - c1 / c0:.0%}); bitwise identical: {same_memo}")
     print("16 x 16 force-map fit: not run -- force-map tasks come with the force-curve work")
     print(f"load average {load()} after")
 
