@@ -6,10 +6,10 @@ van der Waals and double-layer forces -- and tools to analyse measurements
 with it. SI units throughout.
 
 Main entry points: :func:`simulate` (time domain), :func:`linear_response`
-(complex stiffness G*), :func:`read_result`, and :mod:`afm_ehd.analysis`.
+(complex stiffness G*), :func:`write_result` / :func:`read_result`, and :mod:`afm_ehd.analysis`.
 """
 from ._version import __version__
-from .io import read_result
+from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .results import Result, SolverStats
 from .scene import (AccuracyWarning, Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
@@ -23,7 +23,8 @@ __all__ = [
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
     "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning",
-    "simulate", "Result", "SolverStats", "read_result",
+    "simulate", "Result", "SolverStats", "read_result", "write_result",
+    "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",
     "linear_response", "characteristic_distance", "master_curves",
     "OutsideModelError", "SnapInError", "GapClosedError", "ConvergenceError",
 ]

@@ -195,7 +195,7 @@ def cached_run(scene, name, cache, **kw):
         return ae.read_result(path)
     res = timed_run(scene, **kw)[0]
     path.parent.mkdir(parents=True, exist_ok=True)
-    res.to_hdf5(path, overwrite=True)
+    ae.write_result(res, path, overwrite=True)
     return res
 
 

@@ -420,7 +420,7 @@ def test_legal_edge_values_are_still_accepted():
 @pytest.fixture(scope="module")
 def good_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("files") / "good.h5"
-    result(profiles=profiles()).to_hdf5(path)
+    write_result(result(profiles=profiles()), path)
     return path
 
 
@@ -558,7 +558,7 @@ def test_refusing_writers_create_no_file(write, exc, fragments, tmp_path):
 def test_failed_overwrite_keeps_the_old_file(tmp_path):
     path = tmp_path / "r.h5"
     old = result()
-    old.to_hdf5(path)
+    write_result(old, path)
     bad = result(force=np.arange(5.0))
     object.__setattr__(bad, "stats", "not stats")  # sabotage after validation: the write fails at close
     with pytest.raises(TypeError, match="stats"):

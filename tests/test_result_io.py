@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 import afm_ehd
 from afm_ehd.defaults import high_frequency_scene, representative_scene
-from afm_ehd.io import ResultWriter, read_result
+from afm_ehd.io import ResultWriter, read_result, write_result
 from afm_ehd.results import Result, SolverStats
 
 COMPONENTS = ("hydrodynamic", "van_der_waals", "double_layer")
@@ -226,21 +226,24 @@ def test_plot_returns_four_panel_figure_and_saves_png(tmp_path):
 def test_hdf5_round_trip_is_exact(tmp_path, profiles):
     r = make_result(73, profiles=profiles)
     path = tmp_path / "r.h5"
-    r.to_hdf5(path)
+    write_result(r, path)
     back = read_result(path)
     assert_results_equal(r, back)
     with h5py.File(path, "r") as f:
         assert f.attrs["afm_ehd_version"] == afm_ehd.__version__
         assert int(f.attrs["format_version"]) >= 1
         assert isinstance(f.attrs["scene"], str)
-        assert h5py.check_string_dtype(f["regime"].dtype).encoding == "utf-8"
+        # format 2: fixed-length ASCII regimes, so the chunk checksums cover them (a heap would not be)
+        assert f["regime"].dtype == np.dtype("S7")
+        assert all(f[k].fletcher32 for k in ("time", "force", "regime"))
+    assert back.stats == r.stats  # equal after the round trip (issue 17 item 12)
 
 
 def test_hdf5_round_trip_keeps_unusual_component_order_and_regimes(tmp_path):
     comps = ("zeta", "hydrodynamic", "alpha")
     r = make_result(9, components=comps, regime=["rigid", "one-way", "two-way"] * 3,
                     stats=make_stats(regime="rigid", message="stopped: gap closed", wall_time=float("nan")))
-    r.to_hdf5(tmp_path / "o.h5")
+    write_result(r, tmp_path / "o.h5")
     back = read_result(tmp_path / "o.h5")
     assert list(back.force_components) == list(comps) == list(back.pressure_components)
     assert_results_equal(r, back, stats=False)
@@ -253,22 +256,22 @@ def test_hdf5_round_trip_empty_profiles_and_ramp_scene(tmp_path):
     p = make_profiles(m=0, nr=5)
     r = make_result(12, scene=scene, components=("hydrodynamic",), regime="rigid", profiles=p,
                     stats=make_stats(regime="rigid"))
-    r.to_hdf5(tmp_path / "e.h5")
+    write_result(r, tmp_path / "e.h5")
     assert_results_equal(r, read_result(tmp_path / "e.h5"))
 
 
 def test_no_overwrite_without_permission(tmp_path):
     r = make_result(5)
     path = tmp_path / "x.h5"
-    r.to_hdf5(path)
+    write_result(r, path)
     before = path.read_bytes()
     with pytest.raises(FileExistsError, match="overwrite=True"):
-        r.to_hdf5(path)
+        write_result(r, path)
     with pytest.raises(FileExistsError):
         ResultWriter(path, r.scene, COMPONENTS)
     assert path.read_bytes() == before
     r2 = make_result(7)
-    r2.to_hdf5(path, overwrite=True)
+    write_result(r2, path, overwrite=True)
     assert_results_equal(r2, read_result(path))
 
 
@@ -303,7 +306,7 @@ def test_writer_rejects_bad_input_without_writing(tmp_path):
     bad = make_result(5, profiles=None)
     object.__setattr__(bad, "stats", "not stats")  # sabotage after validation: write must clean up
     with pytest.raises(TypeError):
-        bad.to_hdf5(path)
+        write_result(bad, path)
     assert not path.exists()
 
     w = ResultWriter(path, scene, ["hydrodynamic"])

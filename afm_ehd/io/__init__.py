@@ -1,4 +1,8 @@
-"""File input/output: HDF5 result files."""
-from .hdf5 import FORMAT_VERSION, ResultWriter, read_result, write_result
+"""File input/output: HDF5 result files (the only part of afm_ehd that touches files of results)."""
+from ._format import FORMAT_VERSION
+from .errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
+from .hdf5 import read_result, write_result
+from .writer import ResultWriter
 
-__all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION"]
+__all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION", "OutputFileError", "FileInUseError",
+           "OutputLostError", "OutOfSpaceError"]

@@ -1,317 +1,49 @@
-"""HDF5 files of :class:`~afm_ehd.results.Result`: exact round trip and incremental writing.
+"""Whole result files: :func:`write_result` and :func:`read_result` (exact round trip).
 
-Layout (format ``afm_ehd.result``, version :data:`FORMAT_VERSION`)::
-
-    /                    attrs: format, format_version, afm_ehd_version, scene (JSON),
-                                component_names (JSON list, in order), n_samples,
-                                complete (bool), stats (JSON, once complete),
-                                created / last_write (unix time)
-    /time, /apex_height, /gap, /deflection, /force        (n,) float64
-    /regime                                                (n,) UTF-8 strings
-    /force_components/<name>, /pressure_components/<name>  (n,) float64
-    /profiles            (only if profiles are stored) attrs: n_profiles
-        /r (nr,), /time (m,), /pressure, /deflection, /gap (m, nr) float64
-
-Every dataset carries a ``units`` attribute. Datasets are resizable; the
-committed sample counts ``n_samples`` / ``n_profiles`` are updated only after
-every dataset of an append has been written, so a file whose writer died
-mid-append reads back consistently (truncated to the last complete append).
+The layout is described in :mod:`afm_ehd.io.writer`; files are checked when
+read -- Fletcher-32 checksums of every dataset chunk, HDF5's metadata
+checksums, the ``digest`` of the attributes, and the consistency of the
+attributes with the datasets -- and refused as damaged if any check fails.
 """
 from __future__ import annotations
 
 import json
 import math
 import os
-import time as _time
 
 import h5py
 import numpy as np
 
 from .. import __version__
-from ..results.result import (PROFILE_KEYS, PROFILE_UNITS, SERIES, UNITS, Result, SolverStats, _float_array,
-                              _increasing, _series, check_component_name, check_components, check_regime)
+from ..results.result import PROFILE_KEYS, SERIES, Result, SolverStats
 from ..scene import RigidWall, Scene
+from . import _format
+from ._files import check_new_path, fspath
+from ._format import FORMAT, FORMAT_VERSION
+from .writer import ResultWriter
 
 __all__ = ["ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
 
-FORMAT = "afm_ehd.result"
-FORMAT_VERSION = 1
-_STR = h5py.string_dtype("utf-8")
+_check_new_path = check_new_path  # the solvers and the CLI check an output name before a run
+
 _COUPLING_ORDER = ("rigid", "one-way", "two-way")
-
-
-def _fspath(path, name: str = "path") -> str:
-    try:
-        path = os.fspath(path)
-    except TypeError:
-        raise TypeError(f"{name} must be a str or path-like file name, got {type(path).__name__} {path!r}") from None
-    if isinstance(path, bytes):
-        path = os.fsdecode(path)
-    if not path:
-        raise ValueError(f"{name} must be a non-empty file name")
-    return path
-
-
-def _check_new_path(path, overwrite: bool) -> str:
-    """Validate a file to be created: FileExistsError / IsADirectoryError / FileNotFoundError before any work."""
-    path = _fspath(path)
-    if not isinstance(overwrite, (bool, np.bool_)):
-        raise TypeError(f"overwrite must be True or False, got {type(overwrite).__name__} {overwrite!r}")
-    if os.path.isdir(path):
-        raise IsADirectoryError(f"{path} is a directory")
-    if os.path.exists(path) and not overwrite:
-        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent):
-        raise FileNotFoundError(f"cannot create {path}: the directory {parent} does not exist")
-    return path
-
-
-class ResultWriter:
-    """Write a result to HDF5 as it is computed, flushing after every append.
-
-    Parameters
-    ----------
-    path : str or path-like
-        File to create.
-    scene : Scene
-        The scene being simulated.
-    component_names : sequence of str
-        Force / pressure components, in order (e.g. ``["hydrodynamic",
-        "van_der_waals", "double_layer"]``).
-    chunk : int
-        HDF5 chunk length of the time series, in samples (default 1024).
-    profile_radii : (nr,) array or None
-        Radii [m] of the radial profiles to be stored with
-        :meth:`append_profile`; None for no profiles.
-    overwrite : bool
-        Replace an existing file (otherwise FileExistsError).
-
-    Notes
-    -----
-    All arguments are checked before the file is created, and every append is
-    checked before anything is written. Until :meth:`close` is called with
-    the run's :class:`SolverStats` the file is marked incomplete:
-    :func:`read_result` then needs ``allow_incomplete=True``. Leaving a
-    ``with`` block closes the file *without* marking it complete unless
-    :meth:`close` was called inside it.
-    """
-
-    def __init__(self, path, scene: Scene, component_names, *, chunk: int = 1024, profile_radii=None,
-                 overwrite: bool = False):
-        if not isinstance(scene, Scene):
-            raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
-        if isinstance(component_names, str):
-            raise ValueError(f"component_names must be a sequence of names, got the string {component_names!r}")
-        if component_names is None or not hasattr(component_names, "__iter__"):
-            raise TypeError(f"component_names must be a sequence of names, got {type(component_names).__name__} "
-                            f"{component_names!r}")
-        names = [check_component_name("component_names", k) for k in component_names]
-        if len(set(names)) != len(names):
-            raise ValueError(f"component_names must be unique, got {names}")
-        if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
-            raise ValueError(f"chunk must be a positive integer (samples per HDF5 chunk), got {chunk!r}")
-        radii = None
-        if profile_radii is not None:
-            radii = _increasing("profile_radii", _float_array("profile_radii", profile_radii, 1))
-            if radii.size == 0:
-                raise ValueError("profile_radii must hold at least one radius")
-            if radii[0] < 0:
-                raise ValueError(f"profile_radii must be >= 0 m, got profile_radii[0] = {float(radii[0])!r}")
-        scene_json = json.dumps(scene.to_dict())
-        path = _check_new_path(path, overwrite)
-
-        self.path = path
-        self.scene = scene
-        self.component_names = tuple(names)
-        self.profile_radii = radii
-        self._n = 0
-        self._m = 0
-        self._last_time = None  # last sample / profile time written: appends must continue after it
-        self._last_profile_time = None
-        self._closed = False
-        self._file = h5py.File(path, "w" if overwrite else "x")
-        try:
-            self._create(scene_json, int(chunk))
-        except BaseException:
-            self._file.close()
-            os.remove(path)
-            raise
-
-    def _create(self, scene_json: str, chunk: int) -> None:
-        f = self._file
-        now = _time.time()
-        f.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "afm_ehd_version": __version__,
-                        "scene": scene_json, "component_names": json.dumps(list(self.component_names)),
-                        "n_samples": 0, "complete": False, "created": now, "last_write": now})
-
-        def series(group, name, unit, dtype=np.float64):
-            ds = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(chunk,), dtype=dtype)
-            ds.attrs["units"] = unit
-            return ds
-
-        for name in SERIES:
-            series(f, name, UNITS[name])
-        series(f, "regime", "", _STR)
-        fc = f.create_group("force_components")
-        pc = f.create_group("pressure_components")
-        for k in self.component_names:
-            series(fc, k, "N")
-            series(pc, k, "Pa")
-        if self.profile_radii is not None:
-            g = f.create_group("profiles")
-            g.attrs["n_profiles"] = 0
-            nr = self.profile_radii.size
-            r = g.create_dataset("r", data=self.profile_radii)
-            r.attrs["units"] = PROFILE_UNITS["r"]
-            t = g.create_dataset("time", shape=(0,), maxshape=(None,), chunks=(64,), dtype=np.float64)
-            t.attrs["units"] = PROFILE_UNITS["time"]
-            rows = max(1, min(64, (1 << 16) // nr))
-            for k in ("pressure", "deflection", "gap"):
-                ds = g.create_dataset(k, shape=(0, nr), maxshape=(None, nr), chunks=(rows, nr), dtype=np.float64)
-                ds.attrs["units"] = PROFILE_UNITS[k]
-        f.flush()
-
-    # -- state ------------------------------------------------------------------------------------------------
-    @property
-    def n_samples(self) -> int:
-        """Samples written so far."""
-        return self._n
-
-    @property
-    def n_profiles(self) -> int:
-        return self._m
-
-    @property
-    def closed(self) -> bool:
-        return self._closed
-
-    def _check_open(self):
-        if self._closed:
-            raise ValueError(f"ResultWriter for {self.path} is closed")
-
-    # -- writing ---------------------------------------------------------------------------------------------------
-    def append(self, time, apex_height, gap, deflection, force, force_components, pressure_components,
-               regime) -> None:
-        """Append a chunk of samples (1-D arrays of equal length; scalars count as one sample).
-
-        ``force_components`` and ``pressure_components`` map each of
-        ``component_names`` to an array; ``regime`` is an array of strings or
-        one string for the whole chunk. Everything is validated before
-        anything is written; the file is flushed afterwards.
-        """
-        self._check_open()
-        def one(v):
-            return [v] if np.ndim(v) == 0 else v
-
-        t = _float_array("time", one(time), 1)
-        k = t.size
-        data = {"time": t}
-        for name, value in (("apex_height", apex_height), ("gap", gap), ("deflection", deflection),
-                            ("force", force)):
-            data[name] = _series(name, one(value), k)
-        fc = check_components("force_components", _map(force_components, one), k, self.component_names)
-        pc = check_components("pressure_components", _map(pressure_components, one), k, self.component_names)
-        reg = check_regime("regime", regime, k)
-        _increasing("time", t, self._last_time)
-        if k == 0:
-            return
-        n0, n1 = self._n, self._n + k
-        f = self._file
-        for name, a in data.items():
-            _extend(f[name], n0, n1, a)
-        _extend(f["regime"], n0, n1, np.array(reg.tolist(), dtype=object))
-        for name in self.component_names:
-            _extend(f["force_components"][name], n0, n1, fc[name])
-            _extend(f["pressure_components"][name], n0, n1, pc[name])
-        f.attrs["n_samples"] = n1
-        f.attrs["last_write"] = _time.time()
-        f.flush()
-        self._n = n1
-        self._last_time = float(t[-1])
-
-    def append_profile(self, time, pressure, deflection, gap) -> None:
-        """Append radial profiles at one time (``time`` scalar, arrays ``(nr,)``) or
-        several (``time`` ``(k,)``, arrays ``(k, nr)``), on ``profile_radii``."""
-        self._check_open()
-        if self.profile_radii is None:
-            raise ValueError("this ResultWriter stores no profiles: create it with profile_radii=...")
-        nr = self.profile_radii.size
-        single = np.ndim(time) == 0
-        t = _float_array("time", [time] if single else time, 1)
-        k = t.size
-        arrays = {}
-        for name, value in (("pressure", pressure), ("deflection", deflection), ("gap", gap)):
-            a = _float_array(name, value, 1 if single else 2)
-            if single:
-                a = a.reshape(1, -1)
-            if a.shape != (k, nr):
-                raise ValueError(f"{name} must have shape {(nr,) if single else (k, nr)} "
-                                 f"(times x profile_radii), got {np.shape(value)}")
-            arrays[name] = a
-        _increasing("time", t, self._last_profile_time)
-        if k == 0:
-            return
-        g = self._file["profiles"]
-        m0, m1 = self._m, self._m + k
-        _extend(g["time"], m0, m1, t)
-        for name, a in arrays.items():
-            _extend(g[name], m0, m1, a)
-        g.attrs["n_profiles"] = m1
-        self._file.attrs["last_write"] = _time.time()
-        self._file.flush()
-        self._m = m1
-        self._last_profile_time = float(t[-1])
-
-    def close(self, stats: SolverStats) -> None:
-        """Write the run's statistics, mark the file complete and close it."""
-        self._check_open()
-        if not isinstance(stats, SolverStats):
-            raise TypeError(f"stats must be a SolverStats, got {type(stats).__name__}")
-        f = self._file
-        f.attrs["stats"] = json.dumps(stats.to_dict())
-        f.attrs["complete"] = True
-        f.attrs["last_write"] = _time.time()
-        f.flush()
-        f.close()
-        self._closed = True
-
-    def abandon(self) -> None:
-        """Close the file without marking it complete (what leaving a ``with`` block does)."""
-        if not self._closed:
-            self._file.close()
-            self._closed = True
-
-    def __enter__(self) -> "ResultWriter":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.abandon()
-
-    def __repr__(self) -> str:
-        state = "closed" if self._closed else "open"
-        return f"ResultWriter({self.path!r}, {self._n} samples, {self._m} profiles, {state})"
-
-
-def _map(comps, fn):
-    if hasattr(comps, "items"):
-        return {k: fn(v) for k, v in comps.items()}
-    return comps
-
-
-def _extend(ds, i0: int, i1: int, values) -> None:
-    ds.resize(i1, axis=0)
-    ds[i0:i1] = values
 
 
 # -- whole results ---------------------------------------------------------------------------------------------------
 def write_result(result: Result, path, *, overwrite: bool = False) -> None:
-    """Write ``result`` to ``path`` (see :meth:`Result.to_hdf5`).
+    """Write ``result`` to the HDF5 file ``path`` (read it back exactly with :func:`read_result`).
 
     The file is written under a temporary name in the same directory and
-    renamed into place only once complete, so a failure (or a refused input)
+    moved into place only once complete, so a failure (or a refused input)
     never leaves a half-written file, and ``overwrite=True`` keeps the old file
     until the new one is whole.
+
+    Parameters
+    ----------
+    result : Result
+    path : str or path-like
+    overwrite : bool
+        Replace an existing file (never one another run is writing).
 
     Raises
     ------
@@ -321,16 +53,18 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
     FileExistsError, IsADirectoryError, FileNotFoundError
         ``path`` exists (without ``overwrite=True``), is a directory, or its
         directory does not exist.
+    FileInUseError
+        ``overwrite=True`` but another run is writing ``path``.
+    OutOfSpaceError
+        The disk is full; the old file (if any) is kept and no temporary
+        file is left behind.
     """
     if not isinstance(result, Result):
         raise TypeError(f"result must be a Result, got {type(result).__name__}")
-    path = _check_new_path(path, overwrite)
     n = result.n_samples
     radii = None if result.profiles is None else result.profiles["r"]
-    head, tail = os.path.split(os.path.abspath(path))
-    tmp = os.path.join(head, f".{tail}.{os.getpid()}.{_time.monotonic_ns()}.partial")
-    writer = ResultWriter(tmp, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
-                          profile_radii=radii)
+    writer = ResultWriter(path, result.scene, result.component_names, chunk=max(1, min(n, 1 << 16)),
+                          profile_radii=radii, overwrite=overwrite, _atomic=True)
     try:
         writer.append(result.time, result.apex_height, result.gap, result.deflection, result.force,
                       result.force_components, result.pressure_components, result.regime)
@@ -338,14 +72,8 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
             p = result.profiles
             writer.append_profile(p["time"], p["pressure"], p["deflection"], p["gap"])
         writer.close(result.stats)
-        if os.path.exists(path) and not overwrite:  # created by someone else meanwhile
-            raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
-        os.replace(tmp, path)
-    except BaseException:
+    finally:
         writer.abandon()
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 class _FileError(ValueError):
@@ -361,9 +89,9 @@ def _open_for_reading(path) -> h5py.File:
         return h5py.File(path, "r")
     except OSError as exc:
         first = exc
-    # A run still writing in another process holds the HDF5 file lock:
-    # allow peeking at what it has flushed so far.
-    if "unable to lock file" in str(first).lower():
+    # A run still writing holds the file's lock (in another process, or this one
+    # with different locking flags): allow peeking at what it has flushed so far.
+    if "unable to lock file" in str(first).lower() or "locking flag values don't match" in str(first).lower():
         try:
             return h5py.File(path, "r", locking=False)
         except OSError as exc:
@@ -373,7 +101,7 @@ def _open_for_reading(path) -> h5py.File:
 
 
 def read_result(path, allow_incomplete: bool = False) -> Result:
-    """Read a :class:`Result` written by :meth:`Result.to_hdf5` or :class:`ResultWriter`.
+    """Read a :class:`Result` written by :func:`write_result`, :class:`ResultWriter` or ``simulate(output=...)``.
 
     Arrays, scene, component order, regimes and stats round-trip exactly.
 
@@ -395,11 +123,13 @@ def read_result(path, allow_incomplete: bool = False) -> Result:
     ValueError
         If the file is not HDF5, is truncated, is not an afm_ehd result, is
         of a newer format, is incomplete and ``allow_incomplete`` is False, or
-        is damaged (a missing or malformed group, dataset or attribute, or
-        stored values that fail :class:`Result`'s checks); the message names
-        the file and what is wrong.
+        is damaged (a checksum that does not match -- of a dataset chunk, of
+        HDF5's metadata or of the attributes' digest --, a missing, extra or
+        malformed group, dataset or attribute, or stored values that fail
+        :class:`Result`'s checks); the message names the file and what is
+        wrong.
     """
-    path = _fspath(path)
+    path = fspath(path)
     if not isinstance(allow_incomplete, (bool, np.bool_)):
         raise TypeError(f"allow_incomplete must be True or False, got {type(allow_incomplete).__name__} "
                         f"{allow_incomplete!r}")
@@ -407,7 +137,8 @@ def read_result(path, allow_incomplete: bool = False) -> Result:
         return _read(path, allow_incomplete)
     except _FileError as exc:
         raise ValueError(str(exc)) from None
-    except (KeyError, json.JSONDecodeError, TypeError, ValueError, AttributeError, OSError) as exc:
+    except (KeyError, json.JSONDecodeError, TypeError, ValueError, AttributeError, OSError, RuntimeError,
+            IndexError, OverflowError) as exc:  # h5py reports bad checksums and broken metadata in several ways
         if isinstance(exc, (FileNotFoundError, IsADirectoryError)):
             raise
         raise ValueError(f"{path} is a damaged afm_ehd result file: {type(exc).__name__}: {exc}") from None
@@ -432,9 +163,24 @@ def _count_attr(attrs, name: str, stored: int, what: str) -> int:
     return int(n)
 
 
+class _Attrs:
+    """Attribute access that names a missing attribute (HDF5's own message may not)."""
+
+    def __init__(self, attrs):
+        self._a = attrs
+
+    def __getitem__(self, name):
+        if name not in self._a:
+            raise KeyError(f"attribute {name} is missing")
+        return self._a[name]
+
+    def get(self, name, default=None):
+        return self._a.get(name, default)
+
+
 def _read(path, allow_incomplete):
     with _open_for_reading(path) as f:
-        a = f.attrs
+        a = _Attrs(f.attrs)
         if a.get("format") != FORMAT:
             fmt = a.get("format")
             fmt = fmt.decode(errors="replace") if isinstance(fmt, bytes) else fmt
@@ -445,6 +191,7 @@ def _read(path, allow_incomplete):
         if version > FORMAT_VERSION:
             raise _FileError(f"{path} has result format version {int(version)}, newer than this afm_ehd "
                              f"({__version__}) reads (<= {FORMAT_VERSION}); upgrade afm_ehd")
+        checked = version >= 2
         complete = a["complete"]
         if not isinstance(complete, (bool, np.bool_)):
             raise ValueError(f"attribute complete = {complete!r} is not a bool")
@@ -460,13 +207,22 @@ def _read(path, allow_incomplete):
         names = json.loads(a["component_names"])
         if not isinstance(names, list) or not all(isinstance(k, str) for k in names):
             raise ValueError(f"attribute component_names = {a['component_names']!r} is not a JSON list of names")
+        if checked:
+            _check_filters(f)
         series = {k: datasets[k][:n] for k in SERIES}
-        regime = datasets["regime"].asstr()[:n]
+        if checked:
+            regime = np.char.decode(datasets["regime"][:n], "ascii") if n else np.array([], dtype="<U1")
+        else:
+            regime = datasets["regime"].asstr()[:n]
         fc, pc = {}, {}
         for group, out in (("force_components", fc), ("pressure_components", pc)):
             g = f.get(group)
             if not isinstance(g, h5py.Group):
                 raise KeyError(f"group /{group} is missing")
+            extra = sorted(set(g.keys()) - set(names))
+            if checked and extra:
+                raise ValueError(f"/{group} holds the datasets {extra} that the attribute component_names "
+                                 f"({names}) does not list")
             for k in names:
                 d = _dataset(g, k)
                 if d.shape[0] < n:
@@ -478,7 +234,7 @@ def _read(path, allow_incomplete):
             if not isinstance(g, h5py.Group):
                 raise KeyError("/profiles is not a group")
             ds = {k: _dataset(g, k, 1 if k in ("time", "r") else 2) for k in PROFILE_KEYS}
-            m = _count_attr(g.attrs, "n_profiles", min(ds[k].shape[0] for k in PROFILE_KEYS if k != "r"),
+            m = _count_attr(_Attrs(g.attrs), "n_profiles", min(ds[k].shape[0] for k in PROFILE_KEYS if k != "r"),
                             "profiles")
             profiles = {k: (ds[k][:] if k == "r" else ds[k][:m]) for k in PROFILE_KEYS}
         if complete:
@@ -486,9 +242,32 @@ def _read(path, allow_incomplete):
         else:
             stats = SolverStats(0, 0, 0, 0, max(0.0, float(a["last_write"]) - float(a["created"])),
                                 _incomplete_regime(regime, scene), math.nan, "incomplete")
+        if checked:  # last, so that a malformed attribute is reported by name first
+            _check_digest(f)
     regime = np.array(list(regime), dtype=str) if n else np.array([], dtype="<U1")
     return Result(scene, series["time"], series["apex_height"], series["gap"], series["deflection"],
                   series["force"], fc, pc, regime, profiles, stats)
+
+
+def _check_digest(f) -> None:
+    stored = f.attrs.get("digest")
+    n_prof = f["profiles"].attrs.get("n_profiles") if isinstance(f.get("profiles"), h5py.Group) else None
+    if isinstance(stored, bytes):
+        stored = stored.decode(errors="replace")
+    if not isinstance(stored, str):
+        raise ValueError("attribute digest is missing")
+    if stored != _format.digest(f.attrs, n_prof):
+        raise ValueError("the attributes do not match their stored digest (an attribute was changed after "
+                         "the file was written)")
+
+
+def _check_filters(f) -> None:
+    """Every dataset of a checked format carries its Fletcher-32 checksums (so none was swapped in without)."""
+    missing = []
+    f.visititems(lambda name, obj: missing.append(name) if isinstance(obj, h5py.Dataset) and not obj.fletcher32
+                 else None)
+    if missing:
+        raise ValueError(f"datasets without their checksum filter: {missing[:5]}")
 
 
 def _incomplete_regime(regime, scene: Scene) -> str:

@@ -6,8 +6,9 @@ force and its components, axis pressures by component, the coupling regime
 used at each step -- plus optional radial profiles at selected times. All
 arrays are read-only float64 copies; SI units throughout (s, m, N, Pa).
 
-Save with :meth:`Result.to_hdf5` and load with :func:`afm_ehd.io.read_result`;
-long runs can be written as they go with :class:`afm_ehd.io.ResultWriter`.
+This package knows nothing of files: :mod:`afm_ehd.io` writes and reads
+them (``afm_ehd.write_result(result, path)``, ``afm_ehd.read_result(path)``,
+and :class:`afm_ehd.io.ResultWriter` for long runs written as they go).
 """
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ PROFILE_UNITS = {"time": "s", "r": "m", "pressure": "Pa", "deflection": "m", "ga
 SERIES = ("time", "apex_height", "gap", "deflection", "force")
 
 
-# -- validation helpers (shared with afm_ehd.io.hdf5) -------------------------------------------------
+# -- validation helpers (shared with afm_ehd.io) -------------------------------------------------
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
@@ -188,6 +189,11 @@ class SolverStats:
     message : str
         e.g. ``"completed"`` or why the run stopped; ``"incomplete"`` for a
         file read with ``allow_incomplete=True`` whose writer never closed.
+
+    Notes
+    -----
+    Two SolverStats are equal when every field is (nan equal to nan), so
+    stats read back from a file compare equal to the run's.
     """
 
     steps: int
@@ -208,6 +214,18 @@ class SolverStats:
             raise ValueError(f"regime must be one of {list(REGIMES)}, got {self.regime!r}")
         if not isinstance(self.message, str):
             raise TypeError(f"message must be a string, got {type(self.message).__name__} {self.message!r}")
+
+    def _key(self) -> tuple:
+        # nan (unknown) equals nan here: stats read back from a file compare equal to the originals
+        return tuple("nan" if isinstance(v, float) and math.isnan(v) else v for v in self.to_dict().values())
+
+    def __eq__(self, other):
+        if not isinstance(other, SolverStats):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     def to_dict(self) -> dict:
         return {"steps": self.steps, "rejected_steps": self.rejected_steps,
@@ -363,16 +381,6 @@ class Result:
         df.attrs["scene"] = self.scene.to_dict()
         df.attrs["stats"] = self.stats.to_dict()
         return df
-
-    # -- files -------------------------------------------------------------------------------------------------------
-    def to_hdf5(self, path, *, overwrite: bool = False) -> None:
-        """Write to an HDF5 file (read back exactly with :func:`afm_ehd.io.read_result`).
-
-        Raises FileExistsError if ``path`` exists, unless ``overwrite=True``.
-        """
-        from ..io.hdf5 import write_result
-
-        write_result(self, path, overwrite=overwrite)
 
     # -- summary -----------------------------------------------------------------------------------------------------
     def summary(self) -> dict:

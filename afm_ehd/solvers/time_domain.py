@@ -391,9 +391,14 @@ def _integrate(pb, scene, cfg, samples, ptimes, coupling, progress, writer, max_
                                    "exceed double precision", time=float(t), gap=float(np.nanmin(h)),
                                    partial=partial_result("non-finite values"))
         regimes_used.add(regime)
-        rec.add(t, p_hd, w, h, regime)
-        if i in prof_idx:
-            rec.add_profile(t, p_hd, w, h)
+        try:
+            rec.add(t, p_hd, w, h, regime)
+            if i in prof_idx:
+                rec.add_profile(t, p_hd, w, h)
+        except OSError as exc:  # the output file failed (full disk, taken away): hand back what was computed
+            rec.writer = None
+            exc.partial = partial_result(f"output file failed: {exc}")
+            raise
         if not pb.rigid:
             worst_strain = max(worst_strain, _strain(pb, w, h))
         if bar is not None:
@@ -505,8 +510,12 @@ def _finish(rec, counts, t0, regime, tolerance, bar, writer, worst_strain, pb):
                       "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=3)
     stats = _stats(counts, t0, regime, tolerance, "completed")
     if writer is not None:
-        rec.flush()
-        writer.close(stats)
+        try:
+            rec.flush()
+            writer.close(stats)
+        except OSError as exc:  # the run is complete but its file is not: hand the result back
+            exc.partial = rec.result(stats)
+            raise
     return rec.result(stats)
 
 
