@@ -57,6 +57,7 @@ import pandas as pd
 import scipy.linalg
 import scipy.optimize
 from matplotlib.figure import Figure
+from ..physics import _checks
 
 __all__ = [
     "MIN_SAMPLES_PER_CYCLE",
@@ -434,13 +435,13 @@ def _check_time(t: np.ndarray) -> None:
     bad = ~np.isfinite(t)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"time must be finite; time[{i}] = {t[i]!r}")
+        raise ValueError(f"time must be finite; time[{i}] = {_checks.shown(t[i])}")
     dt = np.diff(t)
     if not (dt > 0).all():
         i = int(np.flatnonzero(~(dt > 0))[0])
         raise ValueError(
             "time must be strictly increasing; "
-            f"time[{i}] = {t[i]!r} >= time[{i + 1}] = {t[i + 1]!r}"
+            f"time[{i}] = {_checks.shown(t[i])} >= time[{i + 1}] = {_checks.shown(t[i + 1])}"
         )
 
 
@@ -459,7 +460,7 @@ def _check_signal(y: np.ndarray, name: str, n: int) -> None:
     peak = float(np.max(np.abs(y))) if y.size else 0.0
     lo, hi = SIGNAL_RANGE
     if peak > hi or 0.0 < peak < lo:
-        raise ValueError(f"{name} has largest magnitude {peak!r}; values must lie within {lo:g}..{hi:g} (or be "
+        raise ValueError(f"{name} has largest magnitude {_checks.shown(peak)}; values must lie within {lo:g}..{hi:g} (or be "
                          "zero) so that variances stay representable in double precision; rescale the unit")
 
 
@@ -474,27 +475,27 @@ def _check_frequency(frequency: Any, name: str = "frequency") -> float:
     if isinstance(frequency, np.ndarray) and frequency.ndim == 0 and frequency.dtype.kind in "iuf":
         frequency = frequency[()]
     if isinstance(frequency, (bool, np.bool_)) or not isinstance(frequency, numbers.Real):
-        raise TypeError(f"{name} must be a real number in Hz; got {frequency!r} ({type(frequency).__name__})")
+        raise TypeError(f"{name} must be a real number in Hz; got {_checks.shown(frequency)} ({type(frequency).__name__})")
     f = float(frequency)
     if not (math.isfinite(f) and f > 0):
-        raise ValueError(f"{name} must be finite and > 0 Hz; got {frequency!r}")
+        raise ValueError(f"{name} must be finite and > 0 Hz; got {_checks.shown(frequency)}")
     return f
 
 
 def _check_int(value: Any, name: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer >= {minimum}; got {value!r}")
+        raise TypeError(f"{name} must be an integer >= {minimum}; got {_checks.shown(value)}")
     if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+        raise ValueError(f"{name} must be an integer >= {minimum}; got {_checks.shown(value)}")
     return int(value)
 
 
 def _check_nonneg_real(value: Any, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number >= 0; got {value!r}")
+        raise TypeError(f"{name} must be a real number >= 0; got {_checks.shown(value)}")
     v = float(value)
     if not (math.isfinite(v) and v >= 0):
-        raise ValueError(f"{name} must be a finite real number >= 0; got {value!r}")
+        raise ValueError(f"{name} must be a finite real number >= 0; got {_checks.shown(value)}")
     return v
 
 
@@ -516,13 +517,13 @@ def _check_sampling(t: np.ndarray, f: float) -> tuple[float, float]:
     spc = _samples_per_cycle(t, f)
     if spc < MIN_SAMPLES_PER_CYCLE:
         raise ValueError(
-            f"frequency = {f!r} Hz gives {spc:.3g} samples per cycle with the given time "
+            f"frequency = {_checks.shown(f)} Hz gives {spc:.3g} samples per cycle with the given time "
             f"sampling; at least {MIN_SAMPLES_PER_CYCLE} samples per cycle are required"
         )
     cycles = _record_cycles(t, f)
     if cycles < 1.0 - _CYCLE_EPS:
         raise ValueError(
-            f"time spans only {cycles:.3g} cycles at frequency = {f!r} Hz; "
+            f"time spans only {cycles:.3g} cycles at frequency = {_checks.shown(f)} Hz; "
             "at least one full cycle is required"
         )
     return spc, cycles
@@ -1004,10 +1005,18 @@ def _modulus_from_fits(h: HarmonicFit, F: HarmonicFit) -> tuple[complex, np.ndar
 
 def _check_drive_amplitude(h: HarmonicFit, drive: np.ndarray) -> None:
     scale = float(np.max(np.abs(drive)))
-    if h.amplitude == 0.0 or h.amplitude <= 1e-12 * scale or np.ptp(drive) == 0:
+    if h.amplitude == 0.0 or np.ptp(drive) == 0:
         raise ValueError(
             f"drive (apex_height) has zero oscillation amplitude at the drive frequency "
-            f"(|h^| = {h.amplitude!r} m); a non-zero drive amplitude is required"
+            f"(|h^| = {_checks.shown(h.amplitude)} m); a non-zero drive amplitude is required"
+        )
+    if h.amplitude <= 1e-12 * scale:
+        # not zero: too small against the offset it rides on for double precision to resolve
+        raise ValueError(
+            f"drive (apex_height) oscillation amplitude |h^| = {float(h.amplitude):.3g} m is only "
+            f"{float(h.amplitude) / scale:.2g} of its offset (max |apex_height| = {scale:.3g} m); below 1e-12 of "
+            "it double precision resolves too few levels of the oscillation. Pass the drive relative to a nearby "
+            "reference (e.g. apex_height - its mean)"
         )
 
 
@@ -1033,7 +1042,7 @@ def _cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
     if counts.min() < 2 * p:
         k = int(np.argmin(counts))
         raise ValueError(
-            f"time: cycle {k} (starting at {starts[k]!r} s) has only {counts[k]} samples; "
+            f"time: cycle {k} (starting at {_checks.shown(starts[k])} s) has only {counts[k]} samples; "
             "gaps in time leave too few samples for a cycle-by-cycle fit"
         )
     phase = 2.0 * np.pi * f * t
@@ -1089,7 +1098,7 @@ def _get_recording(time: Any, drive: Any, force: Any,
     names = dict(DEFAULT_COLUMNS)
     if columns is not None:
         if not isinstance(columns, Mapping):
-            raise TypeError(f"columns must be a mapping like {dict(DEFAULT_COLUMNS)}; got {columns!r}")
+            raise TypeError(f"columns must be a mapping like {dict(DEFAULT_COLUMNS)}; got {_checks.shown(columns)}")
         unknown = set(columns) - set(DEFAULT_COLUMNS)
         if unknown:
             raise ValueError(f"columns has unknown keys {sorted(unknown)}; allowed: {sorted(DEFAULT_COLUMNS)}")
@@ -1245,9 +1254,9 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         Non-numeric inputs or unsupported recording types.
     """
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}; got {method!r}")
+        raise ValueError(f"method must be one of {_METHODS}; got {_checks.shown(method)}")
     if not isinstance(discard_transient, (bool, np.bool_)):
-        raise TypeError(f"discard_transient must be a bool; got {discard_transient!r}")
+        raise TypeError(f"discard_transient must be a bool; got {_checks.shown(discard_transient)}")
     t, h, F = _get_recording(time, drive, force, columns)
     d = _check_drift_order(_check_int(drift_order, "drift_order", 0), t.size)
     n_thd_req = _check_int(thd_harmonics, "thd_harmonics", 1)
@@ -1315,9 +1324,9 @@ def modulus_table(recordings: Iterable[Any] | Mapping[Any, Any], *, key_name: st
             f"got {type(recordings).__name__}"
         )
     if not isinstance(key_name, str):
-        raise TypeError(f"key_name must be a str; got {key_name!r}")
+        raise TypeError(f"key_name must be a str; got {_checks.shown(key_name)}")
     if key_name in _ROW_COLUMNS:
-        raise ValueError(f"key_name = {key_name!r} would overwrite a result column; choose a name not in "
+        raise ValueError(f"key_name = {_checks.shown(key_name)} would overwrite a result column; choose a name not in "
                          f"{list(_ROW_COLUMNS)}")
     items = recordings.items() if isinstance(recordings, Mapping) else enumerate(recordings)
     rows = []
@@ -1325,7 +1334,7 @@ def modulus_table(recordings: Iterable[Any] | Mapping[Any, Any], *, key_name: st
         try:
             res = complex_modulus(rec, **kwargs)
         except (ValueError, TypeError) as exc:
-            raise type(exc)(f"recording {key!r}: {exc}") from exc
+            raise type(exc)(f"recording {_checks.shown(key)}: {exc}") from exc
         rows.append({key_name: key, **res.to_dict()})
     columns = [key_name] + list(_ROW_COLUMNS)
     table = pd.DataFrame(rows, columns=columns)
@@ -1444,7 +1453,7 @@ def plot_ellipse(time: Any, drive: Any = None, force: Any = None, *,
     """
     t, h, F = _get_recording(time, drive, force, columns)
     if not isinstance(show_fit, (bool, np.bool_)):
-        raise TypeError(f"show_fit must be a bool; got {show_fit!r}")
+        raise TypeError(f"show_fit must be a bool; got {_checks.shown(show_fit)}")
     fig, ax = _new_axes(ax)
     ax.plot(h, F, ".", ms=2, color="0.4", label="data")
     if show_fit:

@@ -54,6 +54,7 @@ from scipy import special
 from ..physics.elasticity import halfspace_ring_kernel, layer_compliance_series
 from . import quadrature as quad
 from .grid import RadialGrid
+from ..physics import _checks
 
 __all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse"]
 
@@ -122,9 +123,9 @@ class WallResponse:
         estar = self.plane_strain_modulus
         if estar is not None:
             if isinstance(estar, (bool, np.bool_)) or not isinstance(estar, (int, float, np.integer, np.floating)):
-                raise TypeError(f"plane_strain_modulus must be a real number [Pa] or None, got {estar!r}")
+                raise TypeError(f"plane_strain_modulus must be a real number [Pa] or None, got {_checks.shown(estar)}")
             if not estar > 0:  # also rejects nan; inf is a rigid limit
-                raise ValueError(f"plane_strain_modulus must be > 0 Pa (inf allowed) or None, got {estar!r}")
+                raise ValueError(f"plane_strain_modulus must be > 0 Pa (inf allowed) or None, got {_checks.shown(estar)}")
         if self.thickness is not None:
             object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
         if self.youngs_modulus is not None:
@@ -343,7 +344,7 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         try:
             targets = np.atleast_1d(np.asarray(targets, dtype=float)).ravel().copy()
         except (TypeError, ValueError):
-            raise TypeError(f"targets must be an array of radii [m], got {type(targets).__name__} {targets!r}") from None
+            raise TypeError(f"targets must be an array of radii [m], got {type(targets).__name__} {_checks.shown(targets)}") from None
         if targets.size == 0:
             raise ValueError("targets must hold at least one radius [m] (or be None for the grid nodes)")
     if np.any(targets < 0) or not np.all(np.isfinite(targets)):

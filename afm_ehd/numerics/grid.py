@@ -24,6 +24,7 @@ from functools import cached_property
 import numpy as np
 
 from . import quadrature as quad
+from ..physics import _checks
 
 __all__ = ["RadialGrid", "PanelQuadrature", "stretched_edges"]
 
@@ -92,9 +93,9 @@ def stretched_edges(
     core_panel = _checks.positive("core_panel", core_panel)
     growth = _checks.real_number("growth", growth)
     if not growth > 1.0:
-        raise ValueError(f"growth must be > 1 (ratio of successive panel widths), got {growth!r}")
+        raise ValueError(f"growth must be > 1 (ratio of successive panel widths), got {_checks.shown(growth)}")
     if isinstance(grading_levels, bool) or int(grading_levels) != grading_levels or not 0 <= grading_levels <= 60:
-        raise ValueError(f"grading_levels must be an integer in [0, 60], got {grading_levels!r}")
+        raise ValueError(f"grading_levels must be an integer in [0, 60], got {_checks.shown(grading_levels)}")
     if min(core, r_max / ell) / core_panel > MAX_PANELS:
         raise ValueError(f"core / core_panel = {core / core_panel:.3g} would need more than {MAX_PANELS} panels")
     core_edge = min(core * ell, r_max)
@@ -115,7 +116,7 @@ def stretched_edges(
     for i, b in enumerate(breakpoints):
         b = _checks.real_number(f"breakpoints[{i}]", b)
         if not (0.0 < b < r_max):
-            raise ValueError(f"breakpoints must lie in (0, r_max={r_max!r}) m, got {b!r}")
+            raise ValueError(f"breakpoints must lie in (0, r_max={_checks.shown(r_max)}) m, got {_checks.shown(b)}")
         left = edges[edges < b * (1 - 1e-12)].max()
         right_candidates = edges[edges > b * (1 + 1e-12)]
         right = right_candidates.min()
@@ -161,16 +162,16 @@ class RadialGrid:  # noqa: PLR0904
             edges = np.asarray(self.edges, dtype=float)
         except (TypeError, ValueError):
             raise TypeError(f"edges must be an array of radii [m], got {type(self.edges).__name__} "
-                            f"{self.edges!r}") from None
+                            f"{_checks.shown(self.edges)}") from None
         if (edges.ndim != 1 or edges.size < 2 or edges[0] != 0.0 or not np.all(np.isfinite(edges))
                 or not np.all(np.diff(edges) > 0)):
             raise ValueError("edges must be a finite, strictly increasing 1-D array starting at 0 m")
         if edges.size - 1 > MAX_PANELS:
             raise ValueError(f"a grid may have at most {MAX_PANELS} panels, got {edges.size - 1}")
         if self.kind not in ("lobatto", "gauss"):
-            raise ValueError(f"kind must be 'lobatto' or 'gauss', got {self.kind!r}")
+            raise ValueError(f"kind must be 'lobatto' or 'gauss', got {_checks.shown(self.kind)}")
         if isinstance(self.order, bool) or not isinstance(self.order, (int, np.integer)) or not 2 <= self.order <= 40:
-            raise ValueError(f"order (nodes per panel) must be an integer in [2, 40], got {self.order!r}")
+            raise ValueError(f"order (nodes per panel) must be an integer in [2, 40], got {_checks.shown(self.order)}")
         n = int(self.order)
         if self.length_scale is not None:
             object.__setattr__(self, "length_scale", _checks.positive("length_scale", self.length_scale, "m"))
@@ -237,7 +238,7 @@ class RadialGrid:  # noqa: PLR0904
         """
         if isinstance(panel, (bool, np.bool_)) or not isinstance(panel, (int, np.integer)) \
                 or not 0 <= panel < self.n_panels:
-            raise ValueError(f"panel must be an integer in [0, {self.n_panels}), got {panel!r}")
+            raise ValueError(f"panel must be an integer in [0, {self.n_panels}), got {_checks.shown(panel)}")
         a, b = self.edges[panel], self.edges[panel + 1]
         x = (2.0 * np.asarray(r, dtype=float) - (a + b)) / (b - a)
         return quad.lagrange_basis(self.reference_nodes, self.barycentric, x)
@@ -247,10 +248,10 @@ class RadialGrid:  # noqa: PLR0904
         try:
             r = np.atleast_1d(np.asarray(r, dtype=float))
         except (TypeError, ValueError):
-            raise TypeError(f"r must be an array of radii [m], got {type(r).__name__} {r!r}") from None
+            raise TypeError(f"r must be an array of radii [m], got {type(r).__name__} {_checks.shown(r)}") from None
         if not np.all(np.isfinite(r)) or np.any(r < 0) or np.any(r > self.r_max * (1 + 1e-12)):
             bad = r[~(np.isfinite(r) & (r >= 0) & (r <= self.r_max * (1 + 1e-12)))].ravel()[0]
-            raise ValueError(f"r must be finite and lie in [0, r_max={self.r_max!r}] m, found {float(bad)!r}")
+            raise ValueError(f"r must be finite and lie in [0, r_max={_checks.shown(self.r_max)}] m, found {float(bad)!r}")
         panel = np.clip(np.searchsorted(self.edges, r, side="right") - 1, 0, self.n_panels - 1)
         out = np.zeros((r.size, self.size))
         for p in np.unique(panel):

@@ -14,8 +14,25 @@ from collections.abc import Mapping
 import numpy as np
 
 
-def _describe(value) -> str:
+def shown(value) -> str:
+    """``repr(value)`` as the user would have typed it: numpy scalars and 0-d arrays as plain numbers.
+
+    (numpy 2 writes ``np.float64(1.0)`` for ``repr(np.float64(1.0))``; messages should say ``1.0``.)
+    Tuples and lists are shown element by element.
+    """
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, (tuple, list)):
+        inner = ", ".join(shown(v) for v in value)
+        if isinstance(value, tuple):
+            return f"({inner},)" if len(value) == 1 else f"({inner})"
+        return f"[{inner}]"
     return repr(value)
+
+
+_describe = shown
 
 
 def real_number(name: str, value) -> float:
@@ -31,28 +48,28 @@ def real_number(name: str, value) -> float:
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {_describe(value)}")
     value = float(value)
     if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be finite, got {shown(value)}")
     return value
 
 
 def positive(name: str, value, unit: str = "") -> float:
     value = real_number(name, value)
     if value <= 0.0:
-        raise ValueError(f"{name} must be > 0{(' ' + unit) if unit else ''}, got {value!r}")
+        raise ValueError(f"{name} must be > 0{(' ' + unit) if unit else ''}, got {shown(value)}")
     return value
 
 
 def non_negative(name: str, value, unit: str = "") -> float:
     value = real_number(name, value)
     if value < 0.0:
-        raise ValueError(f"{name} must be >= 0{(' ' + unit) if unit else ''}, got {value!r}")
+        raise ValueError(f"{name} must be >= 0{(' ' + unit) if unit else ''}, got {shown(value)}")
     return value
 
 
 def poisson_ratio(name: str, value) -> float:
     value = real_number(name, value)
     if not (-1.0 < value <= 0.5):
-        raise ValueError(f"{name} must lie in (-1, 0.5] (0.5 = incompressible), got {value!r}")
+        raise ValueError(f"{name} must lie in (-1, 0.5] (0.5 = incompressible), got {shown(value)}")
     return value
 
 
@@ -61,7 +78,7 @@ def positive_int(name: str, value) -> int:
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {_describe(value)}")
     value = int(value)
     if value < 1:
-        raise ValueError(f"{name} must be >= 1, got {value!r}")
+        raise ValueError(f"{name} must be >= 1, got {shown(value)}")
     return value
 
 
@@ -120,10 +137,10 @@ def from_registry(registry: dict, key: str, data: dict, what: str):
     parameters (listing the accepted ones).
     """
     if not isinstance(data, Mapping):
-        raise TypeError(f"a {what} must be given as a mapping with a {key!r} entry, got {type(data).__name__} "
+        raise TypeError(f"a {what} must be given as a mapping with a {shown(key)} entry, got {type(data).__name__} "
                         f"{_describe(data)}")
     data = dict(data)
     kind = data.pop(key, None)
     if not isinstance(kind, str) or kind not in registry:
-        raise ValueError(f"unknown {what} {kind!r}; known: {sorted(registry)}")
-    return from_mapping(registry[kind], data, f"{what} {kind!r}")
+        raise ValueError(f"unknown {what} {shown(kind)}; known: {sorted(registry)}")
+    return from_mapping(registry[kind], data, f"{what} {shown(kind)}")

@@ -59,7 +59,7 @@ def _wavenumbers(k) -> np.ndarray:
         k = np.asarray(k, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"k must be a real wavenumber or array of wavenumbers [1/m], got {type(k).__name__} "
-                        f"{k!r}") from None
+                        f"{_checks.shown(k)}") from None
     if not np.all(np.isfinite(k)):
         raise ValueError(f"k must be finite [1/m], found {float(k[~np.isfinite(k)].ravel()[0])!r}")
     return k

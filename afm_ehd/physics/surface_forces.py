@@ -44,7 +44,7 @@ def _gap(h) -> np.ndarray:
         h = np.asarray(h, dtype=float)
     except (TypeError, ValueError):
         raise TypeError(f"gap h must be a real number or array of real numbers [m], got {type(h).__name__} "
-                        f"{h!r}") from None
+                        f"{_checks.shown(h)}") from None
     ok = (h > 0) & (h < math.inf)
     if not np.all(ok):
         bad = h[~ok].ravel()[0]
@@ -83,8 +83,8 @@ def debye_length(concentration, temperature=298.15, relative_permittivity=78.5) 
     # each factor under its own square root: no intermediate over- or underflows
     lam = math.sqrt(_DEBYE_COEFFICIENT) * math.sqrt(eps) * math.sqrt(T) / math.sqrt(c)
     if not (0.0 < lam < math.inf):
-        raise ValueError(f"concentration = {c!r} mol/L, temperature = {T!r} K and relative_permittivity = {eps!r} "
-                         f"give a Debye length of {lam!r} m, outside double precision; use physical values "
+        raise ValueError(f"concentration = {_checks.shown(c)} mol/L, temperature = {_checks.shown(T)} K and relative_permittivity = {_checks.shown(eps)} "
+                         f"give a Debye length of {_checks.shown(lam)} m, outside double precision; use physical values "
                          "(Debye lengths between about 1e-10 and 1e-3 m)")
     return lam
 
@@ -171,7 +171,7 @@ class DoubleLayer:
             pot = pot.item()
         if isinstance(pot, (tuple, list, np.ndarray)):
             if len(pot) != 2:
-                raise ValueError(f"potential must be one value or a (probe, wall) pair in V, got {pot!r}")
+                raise ValueError(f"potential must be one value or a (probe, wall) pair in V, got {_checks.shown(pot)}")
             pot = (_checks.real_number("potential[0] (probe)", pot[0]), _checks.real_number("potential[1] (wall)", pot[1]))
         else:
             v = _checks.real_number("potential", pot)
@@ -184,7 +184,7 @@ class DoubleLayer:
         if (self.concentration is None) == (self.debye_length is None):
             raise ValueError(
                 "DoubleLayer needs exactly one of concentration [mol/L] or debye_length [m], got "
-                f"concentration={self.concentration!r}, debye_length={self.debye_length!r}"
+                f"concentration={_checks.shown(self.concentration)}, debye_length={_checks.shown(self.debye_length)}"
             )
         object.__setattr__(self, "_given", "concentration" if self.concentration is not None else "debye_length")
         if self.concentration is not None:
@@ -197,13 +197,13 @@ class DoubleLayer:
             c = (eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * 1000.0 * AVOGADRO)
                  / lam / lam) if lam > 1e-150 else math.inf
             if not (math.isfinite(c) and c > 0):
-                raise ValueError(f"debye_length = {lam!r} m implies a salt concentration of {c!r} mol/L; "
+                raise ValueError(f"debye_length = {_checks.shown(lam)} m implies a salt concentration of {_checks.shown(c)} mol/L; "
                                  "give a Debye length between about 1e-10 and 1e-3 m")
             object.__setattr__(self, "concentration", c)
         p0 = self.contact_pressure
         if not math.isfinite(p0) or not math.isfinite(p0 / self.debye_length):
-            raise ValueError(f"concentration = {self.concentration!r} mol/L (Debye length {self.debye_length!r} m) "
-                             f"and temperature = {T!r} K give a contact pressure of {p0!r} Pa, beyond double "
+            raise ValueError(f"concentration = {_checks.shown(self.concentration)} mol/L (Debye length {_checks.shown(self.debye_length)} m) "
+                             f"and temperature = {_checks.shown(T)} K give a contact pressure of {_checks.shown(p0)} Pa, beyond double "
                              "precision; use physical values (salt concentrations up to a few mol/L)")
 
     @property
@@ -303,20 +303,20 @@ def validate_surface_forces(forces, name: str = "surface_forces") -> tuple:
         raise TypeError(f"{name} must be a sequence of surface-force laws (use () for none), got None")
     if isinstance(forces, (str, bytes, dict)):
         raise TypeError(f"{name} must be a sequence of surface-force laws (use () for none), got "
-                        f"{type(forces).__name__} {forces!r}")
+                        f"{type(forces).__name__} {_checks.shown(forces)}")
     if isinstance(forces, tuple(SURFACE_FORCES.values())):
         forces = (forces,)
     try:
         forces = tuple(forces)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence of surface-force laws, got {type(forces).__name__} {forces!r}") from None
+        raise TypeError(f"{name} must be a sequence of surface-force laws, got {type(forces).__name__} {_checks.shown(forces)}") from None
     seen = set()
     for i, f in enumerate(forces):
         if not isinstance(f, tuple(SURFACE_FORCES.values())):
             raise TypeError(f"{name}[{i}] must be a surface-force law ({', '.join(sorted(SURFACE_FORCES))}), "
-                            f"got {type(f).__name__} {f!r}")
+                            f"got {type(f).__name__} {_checks.shown(f)}")
         if f.name in seen:
-            raise ValueError(f"{name} holds two {f.name} laws ({name}[{i}] = {f!r}); combine them into one")
+            raise ValueError(f"{name} holds two {f.name} laws ({name}[{i}] = {_checks.shown(f)}); combine them into one")
         seen.add(f.name)
     return forces
 

@@ -21,6 +21,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..scene import Scene
+from ..physics import _checks
 
 __all__ = ["Result", "SolverStats", "REGIMES", "PROFILE_KEYS", "UNITS"]
 
@@ -49,7 +50,7 @@ def _float_array(name: str, value, ndim: int, *, finite: bool = True) -> np.ndar
     ValueError for the wrong number of dimensions or (``finite``) NaN/inf.
     """
     if value is None or isinstance(value, (str, bytes)):
-        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__} {value!r}")
+        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__} {_checks.shown(value)}")
     try:
         a = np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as exc:
@@ -71,7 +72,7 @@ def _increasing(name: str, a: np.ndarray, after: float | None = None) -> np.ndar
         raise ValueError(f"{name} must be strictly increasing, got {name}[{i}] = {float(a[i])!r} >= "
                          f"{name}[{i + 1}] = {float(a[i + 1])!r}")
     if after is not None and a.size and not a[0] > after:
-        raise ValueError(f"{name} must continue after the last value already written ({after!r}), "
+        raise ValueError(f"{name} must continue after the last value already written ({_checks.shown(after)}), "
                          f"got {name}[0] = {float(a[0])!r}")
     return a
 
@@ -85,9 +86,9 @@ def _series(name: str, value, n: int) -> np.ndarray:
 
 def check_component_name(where: str, name) -> str:
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{where}: component names must be non-empty strings, got {name!r}")
+        raise ValueError(f"{where}: component names must be non-empty strings, got {_checks.shown(name)}")
     if "/" in name or name in (".", ".."):
-        raise ValueError(f"{where}: component name {name!r} may not contain '/' or be '.' or '..'")
+        raise ValueError(f"{where}: component name {_checks.shown(name)} may not contain '/' or be '.' or '..'")
     return name
 
 
@@ -104,7 +105,7 @@ def check_components(field: str, comps, n: int, names=None) -> dict:
             extra = [k for k in keys if k not in names]
             raise ValueError(f"{field} must have the components {list(names)}; missing {missing}, unexpected {extra}")
         keys = list(names)
-    return {k: _series(f"{field}[{k!r}]", comps[k], n) for k in keys}
+    return {k: _series(f"{field}[{_checks.shown(k)}]", comps[k], n) for k in keys}
 
 
 def check_regime(field: str, value, n: int) -> np.ndarray:
@@ -144,9 +145,9 @@ def check_profiles(profiles) -> dict | None:
         raise ValueError(f"profiles['r'] must be >= 0 m, got profiles['r'][0] = {float(r[0])!r}")
     out = {"time": t, "r": r}
     for k in ("pressure", "deflection", "gap"):
-        a = _float_array(f"profiles[{k!r}]", profiles[k], 2)
+        a = _float_array(f"profiles[{_checks.shown(k)}]", profiles[k], 2)
         if a.shape != (t.size, r.size):
-            raise ValueError(f"profiles[{k!r}] must have shape (len(time), len(r)) = ({t.size}, {r.size}), "
+            raise ValueError(f"profiles[{_checks.shown(k)}] must have shape (len(time), len(r)) = ({t.size}, {r.size}), "
                              f"got {a.shape}")
         out[k] = a
     return out
@@ -154,20 +155,20 @@ def check_profiles(profiles) -> dict | None:
 
 def _count(name: str, value) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be a non-negative integer, got {type(value).__name__} {value!r}")
+        raise TypeError(f"{name} must be a non-negative integer, got {type(value).__name__} {_checks.shown(value)}")
     if value < 0:
-        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+        raise ValueError(f"{name} must be a non-negative integer, got {_checks.shown(value)}")
     return int(value)
 
 
 def _nonneg_or_nan(name: str, value, unit: str = "", strict: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number{' [' + unit + ']' if unit else ''}, got "
-                        f"{type(value).__name__} {value!r}")
+                        f"{type(value).__name__} {_checks.shown(value)}")
     v = float(value)
     if not math.isnan(v) and (v < 0 or (strict and v == 0) or math.isinf(v)):
         raise ValueError(f"{name} must be {'positive' if strict else 'non-negative'} and finite "
-                         f"(or nan if unknown), got {value!r}")
+                         f"(or nan if unknown), got {_checks.shown(value)}")
     return v
 
 
@@ -211,9 +212,9 @@ class SolverStats:
         object.__setattr__(self, "wall_time", _nonneg_or_nan("wall_time", self.wall_time, "s"))
         object.__setattr__(self, "tolerance", _nonneg_or_nan("tolerance", self.tolerance, strict=True))
         if not isinstance(self.regime, str) or self.regime not in REGIMES:
-            raise ValueError(f"regime must be one of {list(REGIMES)}, got {self.regime!r}")
+            raise ValueError(f"regime must be one of {list(REGIMES)}, got {_checks.shown(self.regime)}")
         if not isinstance(self.message, str):
-            raise TypeError(f"message must be a string, got {type(self.message).__name__} {self.message!r}")
+            raise TypeError(f"message must be a string, got {type(self.message).__name__} {_checks.shown(self.message)}")
 
     def _key(self) -> tuple:
         # nan (unknown) equals nan here: stats read back from a file compare equal to the originals
@@ -431,7 +432,7 @@ class Result:
     def __repr__(self) -> str:
         return (f"Result({self.scene.motion.name}, n={self.time.size}, components={list(self.force_components)}, "
                 f"profiles={'none' if self.profiles is None else self.profiles['time'].size}, "
-                f"regime={self.stats.regime!r}, message={self.stats.message!r})")
+                f"regime={_checks.shown(self.stats.regime)}, message={_checks.shown(self.stats.message)})")
 
     # -- plotting ----------------------------------------------------------------------------------------------------
     def plot(self, path=None):

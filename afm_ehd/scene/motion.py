@@ -31,7 +31,7 @@ def _times(t) -> np.ndarray:
     try:
         arr = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {t!r}") from None
+        raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {_checks.shown(t)}") from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"t must be finite [s], found {float(arr[~np.isfinite(arr)].ravel()[0])!r}")
     return arr
@@ -65,7 +65,7 @@ class Oscillation:
         h0 = _checks.positive("amplitude", self.amplitude, "m")
         if h0 >= D:
             raise ValueError(
-                f"amplitude must be < mean_gap = {D!r} m (the sphere would touch the wall at D - h0 <= 0), got {h0!r}"
+                f"amplitude must be < mean_gap = {_checks.shown(D)} m (the sphere would touch the wall at D - h0 <= 0), got {_checks.shown(h0)}"
             )
         object.__setattr__(self, "mean_gap", D)
         object.__setattr__(self, "amplitude", h0)
@@ -141,9 +141,9 @@ class _Ramp:
         a = _checks.positive("start_gap", self.start_gap, "m")
         b = _checks.positive("end_gap", self.end_gap, "m")
         if self.direction < 0 and not b < a:
-            raise ValueError(f"end_gap must be < start_gap = {a!r} m for an approach, got {b!r}")
+            raise ValueError(f"end_gap must be < start_gap = {_checks.shown(a)} m for an approach, got {_checks.shown(b)}")
         if self.direction > 0 and not b > a:
-            raise ValueError(f"end_gap must be > start_gap = {a!r} m for a recession, got {b!r}")
+            raise ValueError(f"end_gap must be > start_gap = {_checks.shown(a)} m for a recession, got {_checks.shown(b)}")
         object.__setattr__(self, "start_gap", a)
         object.__setattr__(self, "end_gap", b)
         object.__setattr__(self, "speed", _checks.positive("speed", self.speed, "m/s"))
@@ -154,7 +154,7 @@ class _Ramp:
         D = _checks.positive("D", D, "m")
         h0 = _checks.positive("h0", h0, "m")
         if h0 >= D:
-            raise ValueError(f"h0 must be < D = {D!r} m (the sphere would touch the wall), got {h0!r}")
+            raise ValueError(f"h0 must be < D = {_checks.shown(D)} m (the sphere would touch the wall), got {_checks.shown(h0)}")
         omega = _checks.positive("omega", omega, "rad/s")
         hi, lo = D + h0, D - h0
         return cls(hi, lo, omega * h0) if cls.direction < 0 else cls(lo, hi, omega * h0)

@@ -70,12 +70,12 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
         Naming the offending scale, its value and the inputs it is formed from.
     """
     R, mu = probe.radius, fluid.viscosity
-    inputs = (f"radius = {R!r} m, viscosity = {mu!r} Pa s, min gap = {min_gap!r} m, max gap = {max_gap!r} m, "
-              f"{speed_label} = {speed!r} m/s")
+    inputs = (f"radius = {_checks.shown(R)} m, viscosity = {_checks.shown(mu)} Pa s, min gap = {_checks.shown(min_gap)} m, max gap = {_checks.shown(max_gap)} m, "
+              f"{speed_label} = {_checks.shown(speed)} m/s")
 
     def scale(what, value, unit):
         if not _TINY <= abs(value) <= _HUGE:
-            raise ValueError(f"{where}: {what} = {value!r} {unit} is outside double precision (magnitudes from "
+            raise ValueError(f"{where}: {what} = {_checks.shown(value)} {unit} is outside double precision (magnitudes from "
                              f"{_TINY:.3g} to {_HUGE:.3g}); it is formed from {inputs}; use physical values")
 
     root_2r = math.sqrt(2.0) * math.sqrt(R)
@@ -96,15 +96,15 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
             p = float(f.pressure(min_gap))
             dp = float(f.dpressure_dgap(min_gap))
             if not (math.isfinite(p) and math.isfinite(dp)):
-                raise ValueError(f"{where}: {f!r} gives a pressure of {p!r} Pa (gap derivative {dp!r} Pa/m) at the "
-                                 f"minimum gap {min_gap!r} m, outside double precision; use physical values")
+                raise ValueError(f"{where}: {_checks.shown(f)} gives a pressure of {_checks.shown(p)} Pa (gap derivative {_checks.shown(dp)} Pa/m) at the "
+                                 f"minimum gap {_checks.shown(min_gap)} m, outside double precision; use physical values")
             p_total += abs(p)
         if getattr(wall, "is_rigid", True):
             return
         compliance = float(wall.compliance(1.0 / c_min))
         coupling = p_total * compliance / min_gap
     if not coupling <= MAX_COUPLING:
-        params = ", ".join(f"{k} = {v!r}" for k, v in wall.to_dict().items() if k != "wall")
+        params = ", ".join(f"{k} = {_checks.shown(v)}" for k, v in wall.to_dict().items() if k != "wall")
         raise ValueError(
             f"{where}: the wall ({params}) is too compliant for these loads: the estimated one-way axis deflection "
             f"is {coupling:.3g} times the minimum gap (from {inputs}), beyond {MAX_COUPLING:.3g} = 1 / machine "
@@ -205,13 +205,13 @@ class Scene:
                                    ("motion", self.motion, tuple(MOTIONS.values()))):
             if not isinstance(value, kinds):
                 allowed = ", ".join(k.__name__ for k in kinds)
-                raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {value!r}")
+                raise TypeError(f"{name} must be one of {allowed}, got {type(value).__name__} {_checks.shown(value)}")
         object.__setattr__(self, "surface_forces", validate_surface_forces(self.surface_forces))
         m = self.motion
         for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
             if not _TINY <= value <= _HUGE:
-                raise ValueError(f"Scene: the motion's {what} = {value!r} s is outside double precision; "
-                                 f"it is formed from {m!r}")
+                raise ValueError(f"Scene: the motion's {what} = {_checks.shown(value)} s is outside double precision; "
+                                 f"it is formed from {_checks.shown(m)}")
         check_magnitudes(self.probe, self.fluid, self.wall, m.min_gap, m.max_gap, m.max_speed, self.surface_forces,
                          where="Scene")
         eps = self.motion.max_gap / self.probe.radius

@@ -49,7 +49,7 @@ def grid_options(resolution) -> dict:
     if isinstance(resolution, str):
         if resolution not in RESOLUTIONS:
             raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)} or a mapping of grid options, "
-                             f"got {resolution!r}")
+                             f"got {_checks.shown(resolution)}")
         return dict(RESOLUTIONS[resolution])
     if not hasattr(resolution, "keys"):
         raise TypeError(f"resolution must be a preset name or a mapping, got {type(resolution).__name__}")
@@ -59,13 +59,13 @@ def grid_options(resolution) -> dict:
                          f"got {sorted(resolution)}")
     order = _checks.positive_int("resolution['order']", resolution["order"])
     if not 2 <= order <= 40:
-        raise ValueError(f"resolution['order'] must be in [2, 40], got {order!r}")
+        raise ValueError(f"resolution['order'] must be in [2, 40], got {_checks.shown(order)}")
     core_panel = _checks.positive("resolution['core_panel']", resolution["core_panel"])
     if core_panel > 4.0:
-        raise ValueError(f"resolution['core_panel'] must be <= 4 length scales, got {core_panel!r}")
+        raise ValueError(f"resolution['core_panel'] must be <= 4 length scales, got {_checks.shown(core_panel)}")
     growth = _checks.real_number("resolution['growth']", resolution["growth"])
     if not 1.0 < growth <= 4.0:
-        raise ValueError(f"resolution['growth'] must be in (1, 4], got {growth!r}")
+        raise ValueError(f"resolution['growth'] must be in (1, 4], got {_checks.shown(growth)}")
     return dict(order=order, core_panel=core_panel, growth=growth)
 
 

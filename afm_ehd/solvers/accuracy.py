@@ -92,7 +92,7 @@ class Controls:
 def check_tolerance(tolerance) -> float:
     tol = _checks.positive("tolerance", tolerance)
     if not MIN_TOLERANCE <= tol <= 0.1:
-        raise ValueError(f"tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {tolerance!r}")
+        raise ValueError(f"tolerance must be in [{MIN_TOLERANCE:g}, 0.1], got {_checks.shown(tolerance)}")
     return tol
 
 
@@ -114,7 +114,7 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
     Controls
     """
     if preset not in PRESETS:
-        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {_checks.shown(preset)}")
     if tolerance is None:
         tol = PRESETS[preset]
     else:
@@ -127,7 +127,7 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
     if rtol is not None:
         time_rtol = _checks.positive("rtol", rtol)
         if time_rtol >= 1.0:
-            raise ValueError(f"rtol must be < 1, got {rtol!r}")
+            raise ValueError(f"rtol must be < 1, got {_checks.shown(rtol)}")
         promised = math.nan
     if resolution is not None:
         grid_options(resolution)

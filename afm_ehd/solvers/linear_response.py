@@ -20,6 +20,7 @@ repulsive surface forces add to ``G'``, attractive ones subtract.
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -35,7 +36,7 @@ from ..scene.bodies import Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
-from .errors import ConvergenceError, SnapInError
+from .errors import ConvergenceError, OutsideModelError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
@@ -197,7 +198,7 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
 def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, controls, on_snap_in):
     _check_components(probe, fluid, wall)
     if on_snap_in not in ("raise", "drop"):
-        raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
+        raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {_checks.shown(on_snap_in)}")
     gaps = _validated_axis("gaps", gaps, "m")
     freqs = _validated_axis("frequencies", frequencies, "Hz")
     forces = validate_surface_forces(surface_forces)
@@ -367,37 +368,72 @@ def master_curves(df: pd.DataFrame, characteristic=None) -> pd.DataFrame:
     return out
 
 
-def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *, bracket=(1e-10, 1e-5),
+def _scanning(where: str, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` with its errors and warnings re-worded to start with ``where``."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            out = fn(*args, **kwargs)
+        except (ValueError, OutsideModelError) as exc:
+            new = copy.copy(exc)
+            new.args = (f"{where}: {_without_prefix(str(exc))}",) + exc.args[1:]
+            raise new from None
+    seen = set()
+    for w in caught:
+        text = f"{where}: {_without_prefix(str(w.message))}"
+        if (w.category, text) not in seen:
+            seen.add((w.category, text))
+            warnings.warn(text, w.category, stacklevel=3)
+    return out
+
+
+def _without_prefix(text: str) -> str:
+    return text[len("linear_response: "):] if text.startswith("linear_response: ") else text
+
+
+_DEFAULT_BRACKET = (1e-10, 1e-5)  # [m]
+
+
+def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *, bracket=_DEFAULT_BRACKET,
                             resolution: str = "default", rtol: float = 1e-6) -> float:
     """Gap D_c [m] where ``G' = G''`` at ``frequency`` [Hz] (no surface forces by default).
 
-    The bracket [m] is scanned at 33 log-spaced gaps and the crossing at the
-    largest gap is refined by Brent's method on ``log(G'/G'')``; raises
-    ValueError if ``G' - G''`` does not change sign there.
+    The bracket [m] (default ``(1e-10, 1e-5)``) is scanned at 33 log-spaced
+    gaps and the crossing at the largest gap is refined by Brent's method on
+    ``log(G'/G'')``; raises ValueError if ``G' - G''`` does not change sign
+    there. Errors and warnings from the scan name the bracket they came from
+    (and say when it is the default), since its gaps are not ones the caller
+    passed.
     """
     f = _checks.positive("frequency", frequency, "Hz")
     rtol = _checks.positive("rtol", rtol)
+    bracket_default = bracket is _DEFAULT_BRACKET  # identity: the caller did not pass one
     if rtol >= 1.0:
-        raise ValueError(f"rtol must be < 1, got {rtol!r}")
+        raise ValueError(f"rtol must be < 1, got {_checks.shown(rtol)}")
     if isinstance(bracket, (str, bytes)) or not hasattr(bracket, "__len__"):
-        raise TypeError(f"bracket must be a sequence (low, high) of gaps [m], got {bracket!r}")
+        raise TypeError(f"bracket must be a sequence (low, high) of gaps [m], got {_checks.shown(bracket)}")
     if len(bracket) != 2:
-        raise ValueError(f"bracket must hold two gaps (low, high) [m], got {bracket!r}")
+        raise ValueError(f"bracket must hold two gaps (low, high) [m], got {_checks.shown(bracket)}")
     if isinstance(wall, RigidWall):
         raise ValueError("a rigid wall has G' = 0 at every gap (no surface forces): there is no characteristic distance")
     lo, hi = (_checks.positive("bracket[0]", bracket[0], "m"), _checks.positive("bracket[1]", bracket[1], "m"))
     if not lo < hi:
-        raise ValueError(f"bracket must be increasing, got {bracket!r}")
+        raise ValueError(f"bracket must be increasing, got {_checks.shown(bracket)}")
     scan = np.geomspace(lo, hi, 33)
-    table = linear_response(probe, fluid, wall, scan, [f], surface_forces, resolution=resolution)
+    # linear_response's messages name the gaps scanned as "min gap" / "max gap": say where they came from
+    where = (f"characteristic_distance, scanning gaps over bracket = ({lo!r}, {hi!r}) m"
+             + (" (the default; pass bracket=(low, high) to choose)" if bracket_default else ""))
+    table = _scanning(where, linear_response, probe, fluid, wall, scan, [f], surface_forces, resolution=resolution)
     excess = np.log(np.abs(table.G_storage.to_numpy()) / table.G_loss.to_numpy())
     change = np.nonzero(np.sign(excess[:-1]) != np.sign(excess[1:]))[0]
     if change.size == 0:
-        raise ValueError(f"G' - G'' does not change sign over bracket {bracket!r} m; widen it")
+        raise ValueError(f"G' - G'' does not change sign over bracket = ({lo!r}, {hi!r}) m"
+                         f"{' (the default)' if bracket_default else ''}; widen it (bracket=(low, high))")
     j = change[-1]  # the crossing at the largest gap: where coupling first becomes strong
 
     def g(logd):
-        row = linear_response(probe, fluid, wall, [math.exp(logd)], [f], surface_forces, resolution=resolution)
+        row = _scanning(where, linear_response, probe, fluid, wall, [math.exp(logd)], [f], surface_forces,
+                        resolution=resolution)
         return math.log(abs(row.G_storage.iloc[0]) / row.G_loss.iloc[0])
 
     # brentq works on log D: an absolute tolerance rtol there is a relative tolerance rtol on D
