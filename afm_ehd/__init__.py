@@ -11,6 +11,7 @@ Main entry points: :func:`simulate` (time domain), :func:`linear_response`
 from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
+from .physics.units import UnitWarning
 from .results import Result, SolverStats
 from .scene import (AccuracyWarning, Approach, ElasticHalfSpace, ElasticLayer, Fluid, ModelValidityWarning, Oscillation,
                     Recession, RigidWall, Scene, SceneDescription, Sphere)
@@ -23,6 +24,7 @@ __all__ = [
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
     "Oscillation", "Approach", "Recession", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning",
+    "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",
     "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",
     "linear_response", "characteristic_distance", "master_curves",

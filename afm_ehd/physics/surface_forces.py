@@ -25,6 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _checks
+from .units import warn_if_implausible
 from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
 
 __all__ = [
@@ -106,6 +107,7 @@ class VanDerWaals:
 
     def __post_init__(self):
         object.__setattr__(self, "hamaker", _checks.real_number("hamaker", self.hamaker))
+        warn_if_implausible("VanDerWaals", "hamaker", self.hamaker)
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
@@ -177,7 +179,10 @@ class DoubleLayer:
             v = _checks.real_number("potential", pot)
             pot = (v, v)
         object.__setattr__(self, "potential", pot)
+        for v in sorted(set(pot), key=pot.index):
+            warn_if_implausible("DoubleLayer", "potential", v)
         T = _checks.positive("temperature", self.temperature, "K")
+        warn_if_implausible("DoubleLayer", "temperature", T)
         eps = _checks.positive("relative_permittivity", self.relative_permittivity)
         object.__setattr__(self, "temperature", T)
         object.__setattr__(self, "relative_permittivity", eps)
@@ -189,10 +194,12 @@ class DoubleLayer:
         object.__setattr__(self, "_given", "concentration" if self.concentration is not None else "debye_length")
         if self.concentration is not None:
             c = _checks.positive("concentration", self.concentration, "mol/L")
+            warn_if_implausible("DoubleLayer", "concentration", c)
             object.__setattr__(self, "concentration", c)
             object.__setattr__(self, "debye_length", debye_length(c, T, eps))
         else:
             lam = _checks.positive("debye_length", self.debye_length, "m")
+            warn_if_implausible("DoubleLayer", "debye_length", lam)
             object.__setattr__(self, "debye_length", lam)
             c = (eps * VACUUM_PERMITTIVITY * BOLTZMANN * T / (2.0 * ELEMENTARY_CHARGE**2 * 1000.0 * AVOGADRO)
                  / lam / lam) if lam > 1e-150 else math.inf
@@ -265,6 +272,8 @@ class DoubleLayerSmallGap:
     def __post_init__(self):
         object.__setattr__(self, "surface_charge", _checks.positive("surface_charge", self.surface_charge, "C/m^2"))
         object.__setattr__(self, "temperature", _checks.positive("temperature", self.temperature, "K"))
+        warn_if_implausible("DoubleLayerSmallGap", "surface_charge", self.surface_charge)
+        warn_if_implausible("DoubleLayerSmallGap", "temperature", self.temperature)
 
     @property
     def _coefficient(self) -> float:

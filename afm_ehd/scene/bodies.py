@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..physics import _checks
+from ..physics.units import warn_if_implausible
 
 __all__ = ["Sphere", "Fluid"]
 
@@ -23,6 +24,7 @@ class Sphere:
 
     def __post_init__(self):
         object.__setattr__(self, "radius", _checks.positive("radius", self.radius, "m"))
+        warn_if_implausible("Sphere", "radius", self.radius)
 
     def to_dict(self) -> dict:
         return {"radius": self.radius}
@@ -46,6 +48,8 @@ class Fluid:
     def __post_init__(self):
         object.__setattr__(self, "viscosity", _checks.positive("viscosity", self.viscosity, "Pa s"))
         object.__setattr__(self, "density", _checks.positive("density", self.density, "kg/m^3"))
+        warn_if_implausible("Fluid", "viscosity", self.viscosity)
+        warn_if_implausible("Fluid", "density", self.density)
 
     def to_dict(self) -> dict:
         return {"viscosity": self.viscosity, "density": self.density}

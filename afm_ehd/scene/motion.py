@@ -20,6 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..physics import _checks
+from ..physics.units import warn_if_implausible
 
 __all__ = ["Oscillation", "Approach", "Recession", "MOTIONS", "motion_from_dict"]
 
@@ -70,6 +71,9 @@ class Oscillation:
         object.__setattr__(self, "mean_gap", D)
         object.__setattr__(self, "amplitude", h0)
         object.__setattr__(self, "frequency", _checks.positive("frequency", self.frequency, "Hz"))
+        warn_if_implausible("Oscillation", "mean_gap", self.mean_gap, "gap")
+        warn_if_implausible("Oscillation", "amplitude", self.amplitude)
+        warn_if_implausible("Oscillation", "frequency", self.frequency)
         object.__setattr__(self, "cycles", _checks.positive("cycles", self.cycles))
 
     @classmethod
@@ -147,6 +151,9 @@ class _Ramp:
         object.__setattr__(self, "start_gap", a)
         object.__setattr__(self, "end_gap", b)
         object.__setattr__(self, "speed", _checks.positive("speed", self.speed, "m/s"))
+        warn_if_implausible(type(self).__name__, "start_gap", self.start_gap, "gap")
+        warn_if_implausible(type(self).__name__, "end_gap", self.end_gap, "gap")
+        warn_if_implausible(type(self).__name__, "speed", self.speed)
 
     @classmethod
     def from_paper(cls, D: float, h0: float, omega: float):

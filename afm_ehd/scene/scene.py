@@ -11,6 +11,7 @@ import numpy as np
 
 from ..physics import _checks
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
+from ..physics.units import UnitWarning
 from .bodies import Fluid, Sphere
 from .motion import MOTIONS, motion_from_dict
 from .validity import ModelValidityWarning
@@ -356,6 +357,7 @@ class Scene:
             raise TypeError(f"scene data 'surface_forces' must be a list of law mappings, got {type(laws).__name__}")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ModelValidityWarning)
+            warnings.simplefilter("ignore", UnitWarning)  # warned when the scene was made
             return cls(_checks.from_mapping(Sphere, data["probe"], "probe"),
                        _checks.from_mapping(Fluid, data["fluid"], "fluid"), wall_from_dict(data["wall"]),
                        motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws))

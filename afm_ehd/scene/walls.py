@@ -24,6 +24,7 @@ import numpy as np
 from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
 from ..numerics.grid import RadialGrid
 from ..physics import _checks
+from ..physics.units import warn_if_implausible
 from ..physics import elasticity as el
 from .validity import ModelValidityWarning
 
@@ -223,6 +224,7 @@ class _ElasticWall(_Wall):
     def __post_init__(self):
         object.__setattr__(self, "youngs_modulus", _checks.positive("youngs_modulus", self.youngs_modulus, "Pa"))
         object.__setattr__(self, "poisson_ratio", _checks.poisson_ratio("poisson_ratio", self.poisson_ratio))
+        warn_if_implausible(type(self).__name__, "youngs_modulus", self.youngs_modulus)
 
     @property
     def shear_modulus(self) -> float:
@@ -288,6 +290,7 @@ class ElasticLayer(_ElasticWall):
     def __post_init__(self):
         super().__post_init__()
         object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+        warn_if_implausible(type(self).__name__, "thickness", self.thickness)
 
     @property
     def response(self) -> WallResponse:
