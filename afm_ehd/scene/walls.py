@@ -23,6 +23,7 @@ import numpy as np
 
 from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
 from ..numerics.grid import RadialGrid
+from ..numerics.breakpoints import find_breakpoints
 from ..physics import _checks
 from ..physics.units import warn_if_implausible
 from ..physics import elasticity as el
@@ -137,7 +138,10 @@ class _Wall:
         breakpoints : sequence of float
             Radii [m] where the pressure jumps or has a kink or root
             singularity (edge of a loaded disc or of a Hertz contact); the
-            grid is graded towards them.
+            grid is graded towards them. When none are given they are
+            found from the callable (edges of its support, jumps, kinks:
+            :func:`afm_ehd.numerics.breakpoints.find_breakpoints`), so a
+            disc or Hertz load meets the grid's accuracy without them.
         resolution : {"fast", "default", "accurate"}
             Grid preset for the callable form (see :data:`RESOLUTIONS`).
 
@@ -160,7 +164,10 @@ class _Wall:
             options = grid_options(resolution)
             ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
             r_max = max(self.default_r_max(ell), 2.0 * float(r_arr.max()), 2.0 * max(breakpoints, default=0.0))
-            # continuous (Lobatto) panels unless the user marks discontinuities
+            if not breakpoints and not self.is_rigid:
+                # unmarked jumps, kinks and support edges cost 1-2 % at any grid: find them
+                breakpoints = find_breakpoints(pressure, 1e-4 * ell, r_max)
+            # continuous (Lobatto) panels unless there are discontinuities
             kind = "gauss" if len(tuple(breakpoints)) else "lobatto"
             grid = RadialGrid.stretched(ell, r_max, kind=kind, breakpoints=tuple(breakpoints),
                                         **options)
