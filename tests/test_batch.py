@@ -54,7 +54,7 @@ def assert_same_stores(path_a, path_b):
 def test_keys_depend_on_inputs_exactly_and_not_on_labels():
     s = base_scene()
     t1, = simulate_tasks([s], preset="fast")
-    t2, = simulate_tasks([({"x": 1}, s)], preset="fast", samples=200)   # 200 is simulate's default
+    t2, = simulate_tasks([({"x": 1}, s)], preset="fast", samples=None)  # None is simulate's default
     assert t1.key == t2.key and t1.label != t2.label
     t3, = simulate_tasks([base_scene(ae.ElasticHalfSpace(np.nextafter(1e6, 2e6), 0.45))], preset="fast")
     assert t3.key != t1.key                                            # one ulp apart: another computation

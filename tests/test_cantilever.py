@@ -124,7 +124,7 @@ def test_cantilever_result_round_trips_through_files(tmp_path):
 
 
 def _rewritten(res, path):
-    res.to_hdf5(path)
+    ae.write_result(res, path)
     return ae.read_result(path)
 
 

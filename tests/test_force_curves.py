@@ -111,7 +111,7 @@ def test_result_file_is_not_taken_for_curves(tmp_path):
     res = ae.simulate(ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.RigidWall(),
                                motion=ae.Approach(100e-9, 50e-9, 1e-6)), preset="fast")
     path = tmp_path / "run.h5"
-    res.to_hdf5(path)
+    ae.write_result(res, path)
     with pytest.raises(UnknownFormatError, match="read_result"):
         read_curves(path)
 

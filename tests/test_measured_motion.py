@@ -110,7 +110,7 @@ def test_large_measured_scene_round_trips_through_files(tmp_path):
     m = ae.MeasuredMotion(t, 60e-9 - 40e-9 * np.sin(np.pi * t / 1e-2) + 1e-12 * np.cos(7e3 * t))
     s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), m)
     res = ae.simulate(s, samples=20)
-    res.to_hdf5(tmp_path / "r.h5")
+    ae.write_result(res, tmp_path / "r.h5")
     back = ae.read_result(tmp_path / "r.h5")
     assert back.scene == s and back.scene.motion == m
     np.testing.assert_array_equal(back.scene.motion.height, m.height)

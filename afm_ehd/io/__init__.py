@@ -1,6 +1,10 @@
-"""File input/output: HDF5 result files; force curves in the package's own layouts and instrument files."""
-from .hdf5 import FORMAT_VERSION, ResultWriter, read_result, write_result
+"""File input/output: HDF5 result files (the only part of afm_ehd that touches files of results); force curves
+in the package's own layouts and instrument files."""
+from ._format import FORMAT_VERSION
+from .errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
+from .hdf5 import read_result, write_result
 from .registry import CURVE_FORMATS, CurveFormat, read_curves, write_curves
+from .writer import ResultWriter
 
-__all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION",
-           "read_curves", "write_curves", "CURVE_FORMATS", "CurveFormat"]
+__all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION", "OutputFileError", "FileInUseError",
+           "OutputLostError", "OutOfSpaceError", "read_curves", "write_curves", "CURVE_FORMATS", "CurveFormat"]

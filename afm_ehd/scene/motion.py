@@ -20,6 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..physics import _checks
+from ..physics.units import warn_if_implausible
 
 from .measured import MeasuredMotion
 
@@ -33,7 +34,7 @@ def _times(t) -> np.ndarray:
     try:
         arr = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {t!r}") from None
+        raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {_checks.shown(t)}") from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"t must be finite [s], found {float(arr[~np.isfinite(arr)].ravel()[0])!r}")
     return arr
@@ -67,11 +68,14 @@ class Oscillation:
         h0 = _checks.positive("amplitude", self.amplitude, "m")
         if h0 >= D:
             raise ValueError(
-                f"amplitude must be < mean_gap = {D!r} m (the sphere would touch the wall at D - h0 <= 0), got {h0!r}"
+                f"amplitude must be < mean_gap = {_checks.shown(D)} m (the sphere would touch the wall at D - h0 <= 0), got {_checks.shown(h0)}"
             )
         object.__setattr__(self, "mean_gap", D)
         object.__setattr__(self, "amplitude", h0)
         object.__setattr__(self, "frequency", _checks.positive("frequency", self.frequency, "Hz"))
+        warn_if_implausible("Oscillation", "mean_gap", self.mean_gap, "gap")
+        warn_if_implausible("Oscillation", "amplitude", self.amplitude)
+        warn_if_implausible("Oscillation", "frequency", self.frequency)
         object.__setattr__(self, "cycles", _checks.positive("cycles", self.cycles))
 
     @classmethod
@@ -143,12 +147,15 @@ class _Ramp:
         a = _checks.positive("start_gap", self.start_gap, "m")
         b = _checks.positive("end_gap", self.end_gap, "m")
         if self.direction < 0 and not b < a:
-            raise ValueError(f"end_gap must be < start_gap = {a!r} m for an approach, got {b!r}")
+            raise ValueError(f"end_gap must be < start_gap = {_checks.shown(a)} m for an approach, got {_checks.shown(b)}")
         if self.direction > 0 and not b > a:
-            raise ValueError(f"end_gap must be > start_gap = {a!r} m for a recession, got {b!r}")
+            raise ValueError(f"end_gap must be > start_gap = {_checks.shown(a)} m for a recession, got {_checks.shown(b)}")
         object.__setattr__(self, "start_gap", a)
         object.__setattr__(self, "end_gap", b)
         object.__setattr__(self, "speed", _checks.positive("speed", self.speed, "m/s"))
+        warn_if_implausible(type(self).__name__, "start_gap", self.start_gap, "gap")
+        warn_if_implausible(type(self).__name__, "end_gap", self.end_gap, "gap")
+        warn_if_implausible(type(self).__name__, "speed", self.speed)
 
     @classmethod
     def from_paper(cls, D: float, h0: float, omega: float):
@@ -156,7 +163,7 @@ class _Ramp:
         D = _checks.positive("D", D, "m")
         h0 = _checks.positive("h0", h0, "m")
         if h0 >= D:
-            raise ValueError(f"h0 must be < D = {D!r} m (the sphere would touch the wall), got {h0!r}")
+            raise ValueError(f"h0 must be < D = {_checks.shown(D)} m (the sphere would touch the wall), got {_checks.shown(h0)}")
         omega = _checks.positive("omega", omega, "rad/s")
         hi, lo = D + h0, D - h0
         return cls(hi, lo, omega * h0) if cls.direction < 0 else cls(lo, hi, omega * h0)

@@ -23,7 +23,9 @@ import numpy as np
 
 from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
 from ..numerics.grid import RadialGrid
+from ..numerics.breakpoints import find_breakpoints
 from ..physics import _checks
+from ..physics.units import warn_if_implausible
 from ..physics import elasticity as el
 from .validity import ModelValidityWarning
 
@@ -49,7 +51,7 @@ def grid_options(resolution) -> dict:
     if isinstance(resolution, str):
         if resolution not in RESOLUTIONS:
             raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)} or a mapping of grid options, "
-                             f"got {resolution!r}")
+                             f"got {_checks.shown(resolution)}")
         return dict(RESOLUTIONS[resolution])
     if not hasattr(resolution, "keys"):
         raise TypeError(f"resolution must be a preset name or a mapping, got {type(resolution).__name__}")
@@ -59,13 +61,13 @@ def grid_options(resolution) -> dict:
                          f"got {sorted(resolution)}")
     order = _checks.positive_int("resolution['order']", resolution["order"])
     if not 2 <= order <= 40:
-        raise ValueError(f"resolution['order'] must be in [2, 40], got {order!r}")
+        raise ValueError(f"resolution['order'] must be in [2, 40], got {_checks.shown(order)}")
     core_panel = _checks.positive("resolution['core_panel']", resolution["core_panel"])
     if core_panel > 4.0:
-        raise ValueError(f"resolution['core_panel'] must be <= 4 length scales, got {core_panel!r}")
+        raise ValueError(f"resolution['core_panel'] must be <= 4 length scales, got {_checks.shown(core_panel)}")
     growth = _checks.real_number("resolution['growth']", resolution["growth"])
     if not 1.0 < growth <= 4.0:
-        raise ValueError(f"resolution['growth'] must be in (1, 4], got {growth!r}")
+        raise ValueError(f"resolution['growth'] must be in (1, 4], got {_checks.shown(growth)}")
     return dict(order=order, core_panel=core_panel, growth=growth)
 
 
@@ -136,7 +138,10 @@ class _Wall:
         breakpoints : sequence of float
             Radii [m] where the pressure jumps or has a kink or root
             singularity (edge of a loaded disc or of a Hertz contact); the
-            grid is graded towards them.
+            grid is graded towards them. When none are given they are
+            found from the callable (edges of its support, jumps, kinks:
+            :func:`afm_ehd.numerics.breakpoints.find_breakpoints`), so a
+            disc or Hertz load meets the grid's accuracy without them.
         resolution : {"fast", "default", "accurate"}
             Grid preset for the callable form (see :data:`RESOLUTIONS`).
 
@@ -159,7 +164,10 @@ class _Wall:
             options = grid_options(resolution)
             ell = _estimate_length_scale(pressure) if length_scale is None else _checks.positive("length_scale", length_scale, "m")
             r_max = max(self.default_r_max(ell), 2.0 * float(r_arr.max()), 2.0 * max(breakpoints, default=0.0))
-            # continuous (Lobatto) panels unless the user marks discontinuities
+            if not breakpoints and not self.is_rigid:
+                # unmarked jumps, kinks and support edges cost 1-2 % at any grid: find them
+                breakpoints = find_breakpoints(pressure, 1e-4 * ell, r_max)
+            # continuous (Lobatto) panels unless there are discontinuities
             kind = "gauss" if len(tuple(breakpoints)) else "lobatto"
             grid = RadialGrid.stretched(ell, r_max, kind=kind, breakpoints=tuple(breakpoints),
                                         **options)
@@ -223,6 +231,7 @@ class _ElasticWall(_Wall):
     def __post_init__(self):
         object.__setattr__(self, "youngs_modulus", _checks.positive("youngs_modulus", self.youngs_modulus, "Pa"))
         object.__setattr__(self, "poisson_ratio", _checks.poisson_ratio("poisson_ratio", self.poisson_ratio))
+        warn_if_implausible(type(self).__name__, "youngs_modulus", self.youngs_modulus)
 
     @property
     def shear_modulus(self) -> float:
@@ -288,6 +297,7 @@ class ElasticLayer(_ElasticWall):
     def __post_init__(self):
         super().__post_init__()
         object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+        warn_if_implausible(type(self).__name__, "thickness", self.thickness)
 
     @property
     def response(self) -> WallResponse:

@@ -314,9 +314,14 @@ class _Run:
                                    "exceed double precision", time=float(t), gap=float(np.nanmin(h)),
                                    partial=self.partial_result("non-finite values"))
         self.regimes_used.add(regime)
-        self.rec.add(t, p_hd, w, h, regime, Z, zdot)
-        if i in self.prof_idx:
-            self.rec.add_profile(t, p_hd, w, h)
+        try:
+            self.rec.add(t, p_hd, w, h, regime, Z, zdot)
+            if i in self.prof_idx:
+                self.rec.add_profile(t, p_hd, w, h)
+        except OSError as exc:  # the output file failed (full disk, taken away): hand back what was computed
+            self.rec.writer = None
+            exc.partial = self.partial_result(f"output file failed: {exc}")
+            raise
         if not pb.rigid:
             self.worst_strain = max(self.worst_strain, _strain(pb, w, h))
         if self.bar is not None:
@@ -336,8 +341,12 @@ class _Run:
                           "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=4)
         stats = _stats(self.counts, self.t0, regime or _overall(self.regimes_used), self.cfg.tolerance, "completed")
         if self.writer is not None:
-            self.rec.flush()
-            self.writer.close(stats)
+            try:
+                self.rec.flush()
+                self.writer.close(stats)
+            except OSError as exc:  # the run is complete but its file is not: hand the result back
+                exc.partial = self.rec.result(stats)
+                raise
         return self.rec.result(stats)
 
 
