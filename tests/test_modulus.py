@@ -312,14 +312,21 @@ def test_transient_detection_with_noise_and_discard():
     t0, h0, F0 = t.copy(), h.copy(), F.copy()
     for arr in (t, h, F):
         arr.setflags(write=False)  # any in-place modification would raise
-    res_all = complex_modulus(t, h, F, f)
+    with pytest.warns(M.TransientWarning, match="chi\\^2"):
+        res_all = complex_modulus(t, h, F, f)
     res = complex_modulus(t, h, F, f, discard_transient=True)
-    assert res.first_settled_cycle == 4 and res.cycles_dropped == 4
-    assert res.cycles_used == pytest.approx(16.0)
+    # the per-cycle test settles at cycle 4; the settling test on the final
+    # estimate may drop a little more (issue 13: remaining bias below the SE)
+    assert res.first_settled_cycle == 4 and 4 <= res.cycles_dropped <= 6
+    assert res.cycles_used == pytest.approx(20.0 - res.cycles_dropped)
     assert res_all.cycles_dropped == 0 and res_all.cycles_used == pytest.approx(20.0)
     # discarding the transient removes the bias
     assert abs(res.G - G) < 3 * math.hypot(res.G_storage_err, res.G_loss_err) + 2e-3 * abs(G)
-    assert abs(res_all.G - G) > 10 * math.hypot(res_all.G_storage_err, res_all.G_loss_err)
+    # Without discarding, the transient's residual also inflates the local-PSD
+    # error bars (issue 13), but the bias still exceeds them, and a
+    # TransientWarning says so.
+    assert abs(res_all.G - G) > math.hypot(res_all.G_storage_err, res_all.G_loss_err)
+    assert abs(res_all.G - G) > 5 * abs(res.G - G)
     assert np.array_equal(t, t0) and np.array_equal(h, h0) and np.array_equal(F, F0)
 
 

@@ -1,0 +1,183 @@
+r"""Named warnings of the modulus analysis and the residual tests behind them.
+
+Every case that would otherwise bias :math:`G^*` without a word is either
+handled or reported with a subclass of :class:`AnalysisWarning` whose message
+gives the figure that triggered it (see ``docs/errors.md``).
+
+Residual spectrum near the drive frequency
+------------------------------------------
+For residuals :math:`r_i` of a fit over a record of duration :math:`T` [s]
+the periodogram at :math:`\nu_k = f + k/T` is
+:math:`I_k = |\sum_i r_i e^{-2\pi i \nu_k t_i}|^2 / N`; for white noise of
+variance :math:`\sigma^2` its expectation is :math:`\sigma^2` and it is
+:math:`\sigma^2\,\chi^2_2/2` distributed.  The estimator of the fundamental
+weights the samples with the same rectangular window, so the variance of
+:math:`(\mathrm{Re}A_1, \mathrm{Im}A_1)` under coloured noise of power
+spectral density :math:`S` is the white formula with :math:`\sigma^2`
+replaced by the local level :math:`\bar I = \mathrm{mean}_{2\le|k|\le k_{max}}
+I_k` (bins :math:`|k| \le 1` are partly absorbed by the fit; :math:`k_{max}`
+keeps the band inside :math:`[2f/3, 4f/3]`).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats
+
+__all__ = [
+    "AnalysisWarning",
+    "DriftWarning",
+    "HarmonicsWarning",
+    "ClippingWarning",
+    "FrequencyMismatchWarning",
+    "NonstationaryWarning",
+    "TransientWarning",
+]
+
+
+class AnalysisWarning(UserWarning):
+    """Base class: a recording is analysed, but a cause of bias was found."""
+
+
+class DriftWarning(AnalysisWarning):
+    """A fixed ``drift_order`` is lower than the drift in the data needs."""
+
+
+class HarmonicsWarning(AnalysisWarning):
+    """A fixed ``n_harmonics`` leaves significant harmonics out of the model."""
+
+
+class ClippingWarning(AnalysisWarning):
+    """A signal is flat at its extreme value (detector or ADC saturation)."""
+
+
+class FrequencyMismatchWarning(AnalysisWarning):
+    """The drive's residual has power next to the drive frequency: the given frequency is off."""
+
+
+class NonstationaryWarning(AnalysisWarning):
+    """The force's amplitude or phase changes during the record (force sidebands, drive clean)."""
+
+
+class TransientWarning(AnalysisWarning):
+    """G* of the second half of the record differs from G* of the whole record."""
+
+
+def warn(category: type[AnalysisWarning], message: str) -> None:
+    """Issue ``category`` attributed to the user's call (past the package frames)."""
+    warnings.warn(message, category, stacklevel=4)
+
+
+#: Two-sided level of the flatness test that chooses white-noise errors.
+WHITENESS_ALPHA = 0.01
+#: Level of the sideband (frequency mismatch / nonstationarity) test.
+SIDEBAND_ALPHA = 1e-3
+#: Relative residual level below which a fit counts as noise free (tests skipped).
+NOISE_FREE_RTOL = 1e-10
+
+
+def band_kmax(cycles: float) -> int:
+    """Largest offset :math:`k` of the noise band for a record of ``cycles`` cycles (< 2: none)."""
+    if cycles < 4.0:
+        return 0
+    return int(min(13, max(2, math.floor(cycles / 3.0))))
+
+
+def offsets_dft(t: np.ndarray, r: np.ndarray, f: float, duration: float, kmax: int,
+                t_ref: float) -> np.ndarray:
+    r"""Sums :math:`\sum_i r_{ij} e^{-2\pi i (f + k/T)(t_i - t_{ref})}` for ``k = -kmax..kmax``.
+
+    ``r`` has shape (n, m); returns shape (m, 2 kmax + 1) [signal units].
+    """
+    u = t - t_ref
+    e = np.exp(-2j * np.pi * (f - kmax / duration) * u)
+    step = np.exp(-2j * np.pi * u / duration)
+    out = np.empty((r.shape[1], 2 * kmax + 1), dtype=complex)
+    for j in range(2 * kmax + 1):
+        out[:, j] = r.T @ e
+        e *= step
+    return out
+
+
+@dataclass(frozen=True)
+class SpectrumTest:
+    """Outcome of the residual-spectrum tests of one fit."""
+
+    se_method: str
+    scale: float  # factor on the white-noise covariance of the fundamental
+    noise_ratio: float
+    se_dof: float
+    sideband_ratio: float
+    sideband_pvalue: float
+
+
+UNTESTED = SpectrumTest("white_untested", 1.0, math.nan, math.nan, math.nan, math.nan)
+
+
+def spectrum_test(dft: np.ndarray, n: int, s2: float, dof: int, signal_var: float) -> SpectrumTest:
+    """Choose white or local-PSD errors and test the sidebands ``f +- 1/T``.
+
+    Parameters
+    ----------
+    dft : ndarray of complex, shape (2 kmax + 1,)
+        :func:`offsets_dft` of the residual of one signal.
+    n : int
+        Number of samples.
+    s2 : float
+        Residual variance RSS/dof [signal units^2].
+    dof : int
+        Residual degrees of freedom.
+    signal_var : float
+        Variance of the signal about its mean [signal units^2] (noise-free guard).
+    """
+    kmax = (dft.size - 1) // 2
+    if kmax < 2 or not s2 > NOISE_FREE_RTOL**2 * signal_var:
+        return UNTESTED
+    power = np.abs(dft) ** 2 / n
+    k = np.arange(-kmax, kmax + 1)
+    band = power[np.abs(k) >= 2]
+    m = band.size
+    level = float(band.mean())
+    ratio = level / s2
+    # I_k / sigma^2 ~ Gamma(1) each -> the mean of m is Gamma(m, 1/m); s2 has
+    # many more degrees of freedom, so its own scatter is neglected.
+    lo = scipy.stats.gamma.ppf(0.5 * WHITENESS_ALPHA, m, scale=1.0 / m)
+    hi = scipy.stats.gamma.isf(0.5 * WHITENESS_ALPHA, m, scale=1.0 / m)
+    side = float(power[np.abs(k) == 1].mean())
+    side_ratio = side / level if level > 0 else math.inf
+    # mean of 2 exponentials over mean of m: F(4, 2m); bins |k| = 1 are partly
+    # absorbed by the fit, which only makes the test conservative.
+    pval = float(scipy.stats.f.sf(side_ratio, 4, 2 * m))
+    # A level below the white one is only trusted with enough bins (few bins
+    # are partly absorbed by the fitted drift and harmonics).
+    if lo <= ratio <= hi or (ratio < lo and m < 8):
+        return SpectrumTest("white", 1.0, ratio, float(dof), side_ratio, pval)
+    nu = 2.0 * m
+    # nu / (nu - 2): makes E[(error / SE)^2] = 1 for a chi^2_nu noise level.
+    inflate = nu / (nu - 2.0) if nu > 2 else 2.0
+    return SpectrumTest("local_psd", ratio * inflate, ratio, nu, side_ratio, pval)
+
+
+def find_plateaus(y: np.ndarray, min_count: int = 3, min_fraction: float = 2e-3) -> np.ndarray:
+    """Candidate clipped samples: runs at exactly the extreme values.
+
+    Returns a boolean mask of samples equal (to 1e-12 of the range) to the
+    maximum or minimum when at least ``min_count`` such samples, two of them
+    adjacent, and ``min_fraction`` of all samples sit there; otherwise all
+    False.  Whether they are clipped is decided against the fitted model.
+    """
+    mask = np.zeros(y.size, dtype=bool)
+    ptp = float(np.ptp(y))
+    if ptp == 0:
+        return mask
+    tol = 1e-12 * ptp
+    for extreme in (y.max(), y.min()):
+        at = np.abs(y - extreme) <= tol
+        c = int(at.sum())
+        if c >= max(min_count, min_fraction * y.size) and np.any(at[1:] & at[:-1]):
+            mask |= at
+    return mask

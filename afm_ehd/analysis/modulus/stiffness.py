@@ -1,0 +1,346 @@
+r"""Complex stiffness :math:`G^* = -\hat F/\hat h` of one recording, with every bias check."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from . import diagnostics as dg
+from ._checks import (_CYCLE_EPS, _check_choice, _check_frequency, _check_int, _check_nonneg_real, _check_sampling,
+                      _max_harmonic, _resolve_drift_order, _resolve_harmonics)
+from .frequency import _estimate_frequency
+from .harmonic_lstsq import DEFAULT_THD_HARMONICS, MODEL_CHI2, column_index, fit_signals, harmonics_of, solve
+from .harmonic_lstsq import warn_model
+from .lockin import choose_lockin_model, fit_lockin
+from .recording import carried_frequency, get_recording
+from .results import ComplexModulus, HarmonicFit, _frozen_array
+from .transients import SETTLING_CHI2, settling_chi2, transient
+
+METHODS = ("least_squares", "lockin")
+CLIPPING = ("exclude", "keep")
+
+
+def modulus_from_fits(h: HarmonicFit, F: HarmonicFit) -> tuple[complex, np.ndarray]:
+    r"""Delta method for :math:`G = -F/h`, fits treated as independent."""
+    hh, ff = h.fundamental, F.fundamental
+    g = -ff / hh
+
+    def real_jac(c: complex) -> np.ndarray:
+        # Holomorphic map: d(Re, Im)/d(Re z, Im z) = [[Re c, -Im c], [Im c, Re c]].
+        return np.array([[c.real, -c.imag], [c.imag, c.real]])
+
+    jf = real_jac(-1.0 / hh)
+    jh = real_jac(ff / hh**2)
+    cov = jf @ F.fundamental_covariance @ jf.T + jh @ h.fundamental_covariance @ jh.T
+    return g, 0.5 * (cov + cov.T)
+
+
+def _check_drive_amplitude(h: HarmonicFit, drive: np.ndarray) -> None:
+    scale = float(np.max(np.abs(drive)))
+    if h.amplitude == 0.0 or h.amplitude <= 1e-12 * scale or np.ptp(drive) == 0:
+        raise ValueError(
+            f"drive (apex_height) has zero oscillation amplitude at the drive frequency "
+            f"(|h^| = {h.amplitude!r} m); a non-zero drive amplitude is required"
+        )
+
+
+class _Fitter:
+    """Fits drive and force on subsets of one record with one set of options."""
+
+    def __init__(self, t, h, F, f, method, d, n, n_thd, spc):
+        self.t, self.y, self.f, self.method = t, np.column_stack([h, F]), f, method
+        self.d, self.n, self.n_thd, self.spc = d, n, n_thd, spc
+        self.nrm = None
+        self.choices = None
+
+    def __call__(self, mask=None, fixed=None, f=None):
+        t = self.t if mask is None else self.t[mask]
+        y = self.y if mask is None else self.y[mask]
+        f = self.f if f is None else f
+        if self.method == "least_squares":
+            fits, nrm, choices = fit_signals(t, y, f, self.d, self.n, self.n_thd, _max_harmonic(self.spc), fixed)
+        else:
+            models = fixed or choose_lockin_model(t, y, f, self.d, self.n, self.n_thd, self.spc)
+            fits = [fit_lockin(t, y[:, j], f, models[j][1], models[j][0], self.n_thd) for j in range(2)]
+            nrm, choices = None, [m + m for m in models]
+        if fixed is None:
+            self.nrm, self.choices = nrm, choices
+        return fits
+
+    def modulus(self, mask=None, f=None) -> tuple[complex, np.ndarray]:
+        fixed = [c[:2] for c in self.choices]
+        fh, fF = self(mask, fixed, f)
+        return modulus_from_fits(fh, fF)
+
+
+def _clipping(t, h, F, fitter_factory) -> tuple[np.ndarray, list[str]]:
+    """Samples to drop as clipped, and a description per clipped signal."""
+    cand = {"drive": dg.find_plateaus(h), "force": dg.find_plateaus(F)}
+    if not any(m.any() for m in cand.values()):
+        return np.zeros(t.size, dtype=bool), []
+    anyc = cand["drive"] | cand["force"]
+    if (~anyc).sum() < 0.5 * t.size:
+        return np.zeros(t.size, dtype=bool), []
+    fits = fitter_factory()(~anyc)
+    drop = np.zeros(t.size, dtype=bool)
+    notes = []
+    for fit, (name, m), y, unit in zip(fits, cand.items(), (h, F), ("m", "N")):
+        if not m.any():
+            continue
+        model = fit.evaluate(t[m])
+        level = y[m]
+        top = level >= np.median(y)
+        # A clipped signal's model overshoots the plateau it was cut at.
+        over = np.where(top, model - level, level - model)
+        if float(over.mean()) > 2.0 * fit.residual_rms:
+            drop |= m
+            notes.append(f"{name} is flat at {float(level[0]):.4g} {unit} on {100 * m.mean():.3g} % of the "
+                         f"samples while the fitted oscillation passes {float(over.mean()):.3g} {unit} beyond")
+    return drop, notes
+
+
+def complex_modulus(time: Any, drive: Any = None, force: Any = None,
+                    frequency: float | None = None, *, method: str = "least_squares",
+                    n_harmonics: int | None = None, drift_order: int | None = None,
+                    thd_harmonics: int = DEFAULT_THD_HARMONICS,
+                    discard_transient: bool = False, rtol: float = 1e-2,
+                    noise_sigmas: float = 3.0,
+                    columns: Mapping[str, str] | None = None, nan_policy: str = "raise",
+                    drive_coordinate: str = "apex_height", gap_offset: float = 0.0,
+                    spring_constant: float | None = None, invols: float | None = None,
+                    clipping: str = "exclude") -> ComplexModulus:
+    r"""Complex stiffness :math:`G^* = -\hat F/\hat h` of a recording.
+
+    Convention: :math:`h(t) = \bar h + \mathrm{Re}(\hat h e^{i\omega t})`,
+    :math:`F(t) = \bar F + \mathrm{Re}(\hat F e^{i\omega t})`; :math:`G'' > 0`
+    for a dissipative (viscous) response.
+
+    Parameters
+    ----------
+    time : array_like, DataFrame or recording object
+        Sample times [s].  Alternatively (with ``drive`` and ``force``
+        omitted) a :class:`pandas.DataFrame` with columns ``time`` [s],
+        ``apex_height`` [m] and ``force`` [N], any object with attributes of
+        those names (e.g. a simulation ``Result``), or a
+        ``(time, drive, force)`` tuple.  Inputs are copied, never modified.
+    drive : array_like, optional
+        Apex height above the wall :math:`h(t)` [m] (or see ``drive_coordinate``).
+    force : array_like, optional
+        Force on the sphere :math:`F(t)` [N], positive = repulsive (or the
+        deflection, see ``spring_constant``).
+    frequency : float, optional
+        Drive frequency [Hz].  If omitted: the one the recording carries
+        (``Result.scene.motion.frequency``, ``DataFrame.attrs["frequency"]``,
+        a ``frequency`` attribute or ``metadata["frequency"]``), else
+        estimated from the drive with :func:`estimate_frequency`, whose
+        uncertainty is then folded into the covariance.
+    method : {"least_squares", "lockin"}
+        Estimator of the complex amplitudes (:func:`fit_harmonics` or
+        :func:`demodulate`).
+    n_harmonics : int, optional
+        Harmonics in the model; default chosen from the data (BIC, up to 6).
+    drift_order : int, optional
+        Polynomial drift degree; default chosen from the data (BIC, up to 5).
+    thd_harmonics : int, default 5
+        Highest harmonic in the THD.
+    discard_transient : bool, default False
+        If True, drop the whole cycles before ``first_settled_cycle`` (see
+        :func:`detect_transient`) and then more, until G* of the samples
+        used agrees with G* of their second half (chi^2 below 9.21, at most
+        half the record).
+    rtol, noise_sigmas : float
+        Per-cycle settling criterion, see :func:`detect_transient`.
+    columns : mapping, optional
+        Column/attribute names, e.g. ``{"time": "t", "apex_height": "h",
+        "force": "F"}``; keys default to :data:`DEFAULT_COLUMNS`.
+    nan_policy : {"raise", "omit"}, default "raise"
+        Non-finite samples raise, or are left out (the fit needs no uniform
+        sampling).
+    drive_coordinate : {"apex_height", "piezo_extension", "base_height"}
+        What the drive channel holds; see :mod:`.recording`.
+    gap_offset : float, default 0
+        :math:`h_0` [m] in :math:`h = h_0 - z` (piezo extension) or added to
+        the base height.
+    spring_constant : float, optional
+        Cantilever spring constant :math:`k` [N/m]; the force channel then
+        holds the deflection (m, or V with ``invols``).
+    invols : float, optional
+        Inverse optical lever sensitivity [m/V].
+    clipping : {"exclude", "keep"}, default "exclude"
+        Samples where a signal is flat at its extreme while the fitted
+        oscillation passes beyond (saturation) are excluded from the fit
+        (``"keep"``: kept); a :class:`ClippingWarning` is issued either way.
+
+    Returns
+    -------
+    ComplexModulus
+        :math:`G^*` with delta-method standard errors that hold for white or
+        coloured noise (see :class:`HarmonicFit` ``se_method``), the force
+        THD, cycles used/dropped and the frequency used.
+
+    Warns
+    -----
+    ClippingWarning, DriftWarning, HarmonicsWarning, FrequencyMismatchWarning,
+    NonstationaryWarning, TransientWarning
+        See ``docs/errors.md``; each message gives the figure.
+
+    Raises
+    ------
+    ValueError
+        Mismatched lengths, non-finite or non-increasing time, NaN/inf in a
+        signal (``nan_policy="raise"``), fewer than 8 samples per cycle, less
+        than one full cycle, non-positive frequency, zero drive amplitude,
+        unknown ``method``.
+    TypeError
+        Non-numeric inputs or unsupported recording types.
+    """
+    _check_choice(method, "method", METHODS)
+    _check_choice(clipping, "clipping", CLIPPING)
+    if not isinstance(discard_transient, (bool, np.bool_)):
+        raise TypeError(f"discard_transient must be a bool; got {discard_transient!r}")
+    t, h, F, omitted = get_recording(time, drive, force, columns, nan_policy=nan_policy,
+                                     drive_coordinate=drive_coordinate, gap_offset=gap_offset,
+                                     spring_constant=spring_constant, invols=invols)
+    d = _resolve_drift_order(drift_order, t.size)
+    n_thd_req = _check_int(thd_harmonics, "thd_harmonics", 1)
+    rtol = _check_nonneg_real(rtol, "rtol")
+    nsig = _check_nonneg_real(noise_sigmas, "noise_sigmas")
+    if np.ptp(h) == 0:
+        raise ValueError("drive (apex_height) has zero amplitude (constant signal); "
+                         "a non-zero drive amplitude is required")
+    f_err, source = math.nan, "given"
+    if frequency is None and drive is None and force is None:
+        carried = carried_frequency(time)
+        if carried is not None:
+            frequency, source = carried, "metadata"
+    if frequency is None:
+        est = _estimate_frequency(t, h, 1 if d is None else d, "drive")
+        f, f_err, source = est.frequency, est.frequency_err, "estimated"
+    else:
+        f = _check_frequency(frequency)
+    spc, cycles_total = _check_sampling(t, f)
+    n = _resolve_harmonics(n_harmonics, spc)
+    n_thd = min(n_thd_req, _max_harmonic(spc))
+
+    clipped_fraction = 0.0
+    drop, notes = _clipping(t, h, F, lambda: _Fitter(t, h, F, f, "least_squares", d, n, n_thd, spc))
+    if notes:
+        clipped_fraction = float(drop.mean())
+        if clipping == "exclude":
+            dg.warn(dg.ClippingWarning, "; ".join(notes) + ": these samples (saturation) are excluded from "
+                    "the fit")
+            t, h, F = t[~drop], h[~drop], F[~drop]
+            omitted += int(drop.sum())
+        else:
+            dg.warn(dg.ClippingWarning, "; ".join(notes) + ": G* is biased by the clipping; pass "
+                    "clipping='exclude'")
+
+    d_tr = 1 if d is None else d
+    first: int | None = None
+    if math.floor(cycles_total + _CYCLE_EPS) >= 2:
+        first = transient(t, h, F, f, d_tr, rtol, nsig).first_settled_cycle
+    cyc = (t - t[0]) * f
+    dropped = first if (discard_transient and first) else 0
+
+    fitter = _Fitter(t, h, F, f, method, d, n, n_thd, spc)
+
+    def fit_from(k):
+        mask = cyc >= k - _CYCLE_EPS if k else None
+        return mask, fitter(mask)
+
+    mask, (fh, fF) = fit_from(dropped)
+    _check_drive_amplitude(fh, h)
+    g, cov = modulus_from_fits(fh, fF)
+
+    # Settling test on the final estimate (catches what the per-cycle test misses).
+    chi2 = math.nan
+    used = float(cyc[-1] - dropped)
+    transient_warned = False
+    if used >= 4.0:
+        def sub_fit(m):
+            full = m if mask is None else _embed(mask, m)
+            return fitter.modulus(full)
+
+        def chi2_at(k, g0, c0, m):
+            return settling_chi2(sub_fit, cyc if m is None else cyc[m], float(k), g0, c0)
+
+        chi2 = chi2_at(dropped, g, cov, mask)
+        if discard_transient:
+            while chi2 > SETTLING_CHI2 and dropped + 1 <= 0.5 * cycles_total and cycles_total - dropped - 1 >= 4:
+                dropped += max(1, int((cycles_total - dropped) // 20))
+                mask, (fh, fF) = fit_from(dropped)
+                g, cov = modulus_from_fits(fh, fF)
+                chi2 = chi2_at(dropped, g, cov, mask)
+        if chi2 > SETTLING_CHI2:
+            transient_warned = True
+            dg.warn(dg.TransientWarning,
+                    f"G* of the second half of the samples used differs from G* of all of them by "
+                    f"chi^2 = {chi2:.3g} (2 degrees of freedom, threshold {SETTLING_CHI2}): a start-up "
+                    "transient or a G* that changes during the record"
+                    + ("" if discard_transient else "; pass discard_transient=True"))
+
+    # Model fixed by the user but the data need more: warn with the change of G*.
+    if fitter.nrm is not None and (d is not None or n is not None):
+        _warn_model_choice(fitter, g, cov)
+
+    if source != "estimated" and fh.sideband_pvalue < dg.SIDEBAND_ALPHA:
+        dg.warn(dg.FrequencyMismatchWarning,
+                f"the drive's residual has {fh.sideband_ratio:.3g} times the neighbouring noise power at "
+                f"frequency +- 1/T (p = {fh.sideband_pvalue:.2g}): frequency = {f!r} Hz is probably off; "
+                "leave frequency=None to estimate it")
+    elif fF.sideband_pvalue < dg.SIDEBAND_ALPHA and not transient_warned:
+        dg.warn(dg.NonstationaryWarning,
+                f"the force's residual has {fF.sideband_ratio:.3g} times the neighbouring noise power at "
+                f"frequency +- 1/T (p = {fF.sideband_pvalue:.2g}) while the drive's has not: the force's "
+                "amplitude or phase changes during the record")
+
+    if source == "estimated" and math.isfinite(f_err):
+        if fh.se_method == "local_psd":
+            f_err *= math.sqrt(fh.se_dof / (fh.se_dof - 2) * fh.noise_ratio) if fh.se_dof > 2 else 1.0
+        delta = max(f_err, 1e-9 * f)
+        gp = fitter.modulus(mask, f + delta)[0]
+        gm = fitter.modulus(mask, f - delta)[0]
+        jac = np.array([(gp - gm).real, (gp - gm).imag]) / (2 * delta)
+        cov = cov + f_err**2 * np.outer(jac, jac)
+
+    return ComplexModulus(
+        G=complex(g), covariance=_frozen_array(cov), frequency=f, frequency_err=f_err,
+        frequency_estimated=source == "estimated", mean_gap=fh.offset, mean_force=fF.offset, thd=fF.thd,
+        drive_thd=fh.thd, cycles_total=cycles_total, cycles_used=fF.cycles,
+        cycles_dropped=int(dropped), first_settled_cycle=first, method=method,
+        drive_fit=fh, force_fit=fF, frequency_source=source, clipped_fraction=clipped_fraction,
+        settling_chi2=chi2, samples_omitted=omitted,
+    )
+
+
+def _embed(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Mask over the full record of the ``inner`` selection within ``outer``."""
+    full = np.zeros(outer.size, dtype=bool)
+    full[np.flatnonzero(outer)[inner]] = True
+    return full
+
+
+def _warn_model_choice(fitter: _Fitter, g: complex, cov: np.ndarray) -> None:
+    nrm = fitter.nrm
+    (dh, nh, dhb, nhb), (dF, nF, dFb, nFb) = fitter.choices
+    if not (dhb > dh or nhb > nh or dFb > dF or nFb > nF):
+        return
+    amps = []
+    for j, (d0, n0, d1, n1) in enumerate(fitter.choices):
+        d_alt, n_alt = max(d0, d1), max(n0, n1)
+        coef = solve(nrm, column_index(d_alt, n_alt, nrm.d_max))[0][:, j]
+        amps.append(harmonics_of(coef, d_alt)[0])
+    g_alt = -amps[1] / amps[0]
+    delta = np.array([(g_alt - g).real, (g_alt - g).imag])
+    try:
+        chi2 = float(delta @ np.linalg.solve(cov, delta))
+    except np.linalg.LinAlgError:
+        chi2 = math.inf
+    if abs(g_alt - g) <= 1e-9 * abs(g):
+        return
+    combined = (max(dh, dF), max(nh, nF), max(dhb, dFb), max(nhb, nFb))
+    if chi2 > MODEL_CHI2:
+        warn_model(combined, chi2, "G*")
