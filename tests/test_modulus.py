@@ -317,7 +317,7 @@ def test_transient_detection_with_noise_and_discard():
     res = complex_modulus(t, h, F, f, discard_transient=True)
     # the per-cycle test settles at cycle 4; the settling test on the final
     # estimate may drop a little more (issue 13: remaining bias below the SE)
-    assert res.first_settled_cycle == 4 and 4 <= res.cycles_dropped <= 6
+    assert res.first_settled_cycle == 4 and 4 <= res.cycles_dropped <= 10
     assert res.cycles_used == pytest.approx(20.0 - res.cycles_dropped)
     assert res_all.cycles_dropped == 0 and res_all.cycles_used == pytest.approx(20.0)
     # discarding the transient removes the bias

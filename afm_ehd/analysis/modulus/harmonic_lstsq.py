@@ -346,8 +346,10 @@ def warn_model(choice: tuple, chi2: float, figure: str) -> None:
                 "leave n_harmonics=None to choose it from the data")
 
 
-#: chi^2 (2 degrees of freedom) of a model change that triggers a warning (p = 1e-3).
-MODEL_CHI2 = 13.8
+#: chi^2 (2 degrees of freedom) of the change of the estimate that, together
+#: with the information criterion preferring the larger model, triggers a
+#: warning (a 2-standard-error change).
+MODEL_CHI2 = 4.0
 
 
 def fit_harmonics(time: Any, signal: Any, frequency: float, *, n_harmonics: int | None = None,
@@ -393,7 +395,7 @@ def fit_harmonics(time: Any, signal: Any, frequency: float, *, n_harmonics: int 
     -----
     DriftWarning, HarmonicsWarning
         When a fixed ``drift_order`` / ``n_harmonics`` is smaller than the data
-        need and the fundamental moves by more than 3.7 standard errors.
+        need (BIC) and the fundamental moves by more than 2 standard errors.
 
     Raises
     ------

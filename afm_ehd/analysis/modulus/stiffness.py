@@ -17,7 +17,7 @@ from .harmonic_lstsq import warn_model
 from .lockin import choose_lockin_model, fit_lockin
 from .recording import carried_frequency, get_recording
 from .results import ComplexModulus, HarmonicFit, _frozen_array
-from .transients import SETTLING_CHI2, settling_chi2, transient
+from .transients import SETTLED_CHI2, SETTLING_CHI2, settling_chi2, transient
 
 METHODS = ("least_squares", "lockin")
 CLIPPING = ("exclude", "keep")
@@ -148,9 +148,12 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         Highest harmonic in the THD.
     discard_transient : bool, default False
         If True, drop the whole cycles before ``first_settled_cycle`` (see
-        :func:`detect_transient`) and then more, until G* of the samples
-        used agrees with G* of their second half (chi^2 below 9.21, at most
-        half the record).
+        :func:`detect_transient`); if that found a transient, or G* of the
+        samples left differs from G* of their second half (chi^2 above
+        9.21), drop more cycles
+        until that difference is below one standard error (chi^2 < 1), then
+        as many again (a decaying transient's remaining bias shrinks by the
+        same factor once more), at most half the record.
     rtol, noise_sigmas : float
         Per-cycle settling criterion, see :func:`detect_transient`.
     columns : mapping, optional
@@ -268,9 +271,22 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
             return settling_chi2(sub_fit, cyc if m is None else cyc[m], float(k), g0, c0)
 
         chi2 = chi2_at(dropped, g, cov, mask)
-        if discard_transient:
-            while chi2 > SETTLING_CHI2 and dropped + 1 <= 0.5 * cycles_total and cycles_total - dropped - 1 >= 4:
+        if discard_transient and (chi2 > SETTLING_CHI2 or dropped > 0):
+            # A transient is there (either test): drop cycles until the
+            # estimated remaining bias (late half minus all) is below one
+            # standard error.
+            while chi2 > SETTLED_CHI2 and dropped + 1 <= 0.5 * cycles_total and cycles_total - dropped - 1 >= 4:
                 dropped += max(1, int((cycles_total - dropped) // 20))
+                mask, (fh, fF) = fit_from(dropped)
+                g, cov = modulus_from_fits(fh, fF)
+                chi2 = chi2_at(dropped, g, cov, mask)
+            # One pass of chi^2 < 1 still leaves ~1 SE of bias half of the
+            # time; a decaying transient is e-fold smaller again after as many
+            # cycles, so the stretch dropped by this test is doubled.
+            extra = min(dropped - (first or 0), int(0.5 * cycles_total) - dropped,
+                        int(cycles_total - dropped - 4))
+            if extra > 0:
+                dropped += extra
                 mask, (fh, fF) = fit_from(dropped)
                 g, cov = modulus_from_fits(fh, fF)
                 chi2 = chi2_at(dropped, g, cov, mask)
@@ -324,23 +340,35 @@ def _embed(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
 
 
 def _warn_model_choice(fitter: _Fitter, g: complex, cov: np.ndarray) -> None:
+    """Warn when the BIC prefers a larger model than the one fixed and G* moves by > 2 SE.
+
+    The change is measured in standard errors of the larger model: those of
+    the fixed one are inflated by the very misfit that biases it.
+    """
     nrm = fitter.nrm
     (dh, nh, dhb, nhb), (dF, nF, dFb, nFb) = fitter.choices
     if not (dhb > dh or nhb > nh or dFb > dF or nFb > nF):
         return
-    amps = []
+    amps, covs = [], []
     for j, (d0, n0, d1, n1) in enumerate(fitter.choices):
         d_alt, n_alt = max(d0, d1), max(n0, n1)
-        coef = solve(nrm, column_index(d_alt, n_alt, nrm.d_max))[0][:, j]
-        amps.append(harmonics_of(coef, d_alt)[0])
+        coef, rss, ginv = solve(nrm, column_index(d_alt, n_alt, nrm.d_max))
+        amps.append(harmonics_of(coef[:, j], d_alt)[0])
+        p = d_alt + 1 + 2 * n_alt
+        covs.append(rss[j] / (nrm.n - p) * ginv[d_alt + 1:d_alt + 3, d_alt + 1:d_alt + 3])
     g_alt = -amps[1] / amps[0]
-    delta = np.array([(g_alt - g).real, (g_alt - g).imag])
-    try:
-        chi2 = float(delta @ np.linalg.solve(cov, delta))
-    except np.linalg.LinAlgError:
-        chi2 = math.inf
     if abs(g_alt - g) <= 1e-9 * abs(g):
         return
+
+    def real_jac(c: complex) -> np.ndarray:
+        return np.array([[c.real, -c.imag], [c.imag, c.real]])
+
+    jf, jh = real_jac(-1.0 / amps[0]), real_jac(amps[1] / amps[0] ** 2)
+    cov_alt = jf @ covs[1] @ jf.T + jh @ covs[0] @ jh.T
+    delta = np.array([(g_alt - g).real, (g_alt - g).imag])
+    try:
+        chi2 = float(delta @ np.linalg.solve(cov_alt, delta))
+    except np.linalg.LinAlgError:
+        chi2 = math.inf
     combined = (max(dh, dF), max(nh, nF), max(dhb, dFb), max(nhb, nFb))
-    if chi2 > MODEL_CHI2:
-        warn_model(combined, chi2, "G*")
+    warn_model(combined, chi2, "G*")

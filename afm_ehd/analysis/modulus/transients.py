@@ -18,6 +18,8 @@ from .results import TransientAnalysis, _frozen_array
 #: chi^2 (2 degrees of freedom) between G* of the samples used and of their
 #: second half above which the record counts as not settled (p = 0.01).
 SETTLING_CHI2 = 9.21
+#: ... and below which the remaining bias estimate is under one standard error.
+SETTLED_CHI2 = 1.0
 
 
 def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
