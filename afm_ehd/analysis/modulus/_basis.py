@@ -25,15 +25,33 @@ def scaled_time(t: np.ndarray, span: tuple[float, float]) -> np.ndarray:
     return (t - 0.5 * (t0 + t1)) / half
 
 
+def fundamental(t: np.ndarray, f: float) -> tuple[np.ndarray, np.ndarray]:
+    """``cos(2 pi f t), sin(2 pi f t)``: computed once per record and reused by every pass."""
+    phase = 2.0 * np.pi * f * t
+    return np.cos(phase), np.sin(phase)
+
+
+def _legendre(tau: np.ndarray, order: int, out: np.ndarray) -> None:
+    # Bonnet's recursion straight into the output columns (no temporaries).
+    out[:, 0] = 1.0
+    if order >= 1:
+        out[:, 1] = tau
+    for k in range(1, order):
+        out[:, k + 1] = ((2 * k + 1) * tau * out[:, k] - k * out[:, k - 1]) / (k + 1)
+
+
 def design_matrix(t: np.ndarray, f: float, n_harmonics: int, drift_order: int,
-                  span: tuple[float, float]) -> np.ndarray:
-    """Design matrix for times ``t`` [s] at frequency ``f`` [Hz] (see module doc)."""
+                  span: tuple[float, float], trig: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Design matrix for times ``t`` [s] at frequency ``f`` [Hz] (see module doc).
+
+    ``trig`` optionally holds :func:`fundamental` of ``t`` already computed.
+    """
     tau = scaled_time(t, span)
-    out = np.empty((t.size, drift_order + 1 + 2 * n_harmonics))
-    out[:, :drift_order + 1] = np.polynomial.legendre.legvander(tau, drift_order)
+    # column-major: every column below is written contiguously
+    out = np.empty((t.size, drift_order + 1 + 2 * n_harmonics), order="F")
+    _legendre(tau, drift_order, out)
     if n_harmonics:
-        phase = 2.0 * np.pi * f * t
-        c1, s1 = np.cos(phase), np.sin(phase)
+        c1, s1 = fundamental(t, f) if trig is None else trig
         c, s = c1, s1
         p = drift_order + 1
         for n in range(n_harmonics):

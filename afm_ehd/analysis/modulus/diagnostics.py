@@ -87,20 +87,45 @@ def band_kmax(cycles: float) -> int:
     return int(min(13, max(2, math.floor(cycles / 3.0))))
 
 
+def block_size(n: int) -> int:
+    """Samples summed per block before the offset DFT (power of two, exact for short records)."""
+    b = 1
+    while b * 2 <= n // 8192 and b < 256:
+        b *= 2
+    return b
+
+
+def baseband_blocks(t: np.ndarray, r: np.ndarray, cos1: np.ndarray, msin1: np.ndarray,
+                    b: int) -> tuple[np.ndarray, np.ndarray]:
+    r"""Block sums of :math:`r_i e^{-i\omega t_i}` (shape (m, n/b)) and the block mean times [s].
+
+    Summing ``b`` samples before applying :math:`e^{-2\pi i k t/T}` changes
+    the offset DFT by a phase spread :math:`2\pi k b/N` within a block
+    (:func:`block_size` keeps it below 0.03 rad: relative error < 1e-4).
+    """
+    idx = np.arange(0, t.size, b)
+    zr = np.add.reduceat(r * cos1[:, None], idx, axis=0)
+    zi = np.add.reduceat(r * msin1[:, None], idx, axis=0)
+    cnt = np.diff(np.append(idx, t.size))
+    tb = np.add.reduceat(t, idx) / cnt
+    return (zr + 1j * zi).T, tb
+
+
+def offsets_from_blocks(z: np.ndarray, tb: np.ndarray, duration: float, kmax: int,
+                        t_ref: float) -> np.ndarray:
+    """DFT at ``f + k/T``, ``k = -kmax..kmax``, from :func:`baseband_blocks` output, shape (m, 2 kmax + 1)."""
+    k = np.arange(-kmax, kmax + 1)
+    e = np.exp(-2j * np.pi * np.outer(tb - t_ref, k) / duration)
+    return z @ e
+
+
 def offsets_dft(t: np.ndarray, r: np.ndarray, f: float, duration: float, kmax: int,
                 t_ref: float) -> np.ndarray:
-    r"""Sums :math:`\sum_i r_{ij} e^{-2\pi i (f + k/T)(t_i - t_{ref})}` for ``k = -kmax..kmax``.
-
-    ``r`` has shape (n, m); returns shape (m, 2 kmax + 1) [signal units].
-    """
-    u = t - t_ref
-    e = np.exp(-2j * np.pi * (f - kmax / duration) * u)
-    step = np.exp(-2j * np.pi * u / duration)
-    out = np.empty((r.shape[1], 2 * kmax + 1), dtype=complex)
-    for j in range(2 * kmax + 1):
-        out[:, j] = r.T @ e
-        e *= step
-    return out
+    r"""Sums :math:`\sum_i r_{ij} e^{-2\pi i (f + k/T) t_i}` (up to one phase per signal),
+    ``k = -kmax..kmax``; ``r`` has shape (n, m), the result (m, 2 kmax + 1)."""
+    phase = 2.0 * np.pi * f * t
+    z, tb = baseband_blocks(t, r, np.cos(phase), -np.sin(phase), block_size(t.size))
+    return offsets_from_blocks(z, tb, duration, kmax, t_ref)
 
 
 @dataclass(frozen=True)

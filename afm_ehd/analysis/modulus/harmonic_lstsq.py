@@ -21,10 +21,13 @@ noise-free record picks the smallest exact model.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from . import diagnostics as dg
 from ._basis import CHUNK, column_index, design_matrix
@@ -37,7 +40,7 @@ from .results import HarmonicFit, _frozen_array
 
 #: Largest drift order and harmonic count tried when they are chosen from the data.
 AUTO_DRIFT_MAX = 5
-AUTO_HARMONICS_MAX = 6
+AUTO_HARMONICS_MAX = 5
 _RSS_FLOOR = 1e-20
 DEFAULT_THD_HARMONICS = 5
 
@@ -55,23 +58,63 @@ class Normal:
     n_max: int
     span: tuple[float, float]
     frequency: float
+    late: "Normal | None" = None  # normal equations of the later samples (settling test)
+
+
+@functools.lru_cache(maxsize=1)
+def _controller() -> ThreadpoolController:
+    # Building a controller scans the loaded libraries (~50 ms): once per process.
+    return ThreadpoolController()
+
+
+@contextlib.contextmanager
+def _single_thread(n: int):
+    """BLAS limited to one thread for long records, restored afterwards."""
+    if n <= 100_000:
+        yield
+        return
+    libs = _controller().select(user_api="blas").lib_controllers
+    old = [c.num_threads for c in libs]
+    for c in libs:
+        c.set_num_threads(1)
+    try:
+        yield
+    finally:
+        for c, k in zip(libs, old):
+            c.set_num_threads(k)
 
 
 def accumulate(t: np.ndarray, y: np.ndarray, f: float, d_max: int, n_max: int,
-               span: tuple[float, float]) -> Normal:
-    """Normal equations for ``y`` of shape (n, m) at frequency ``f`` [Hz]."""
+               span: tuple[float, float], trig: tuple | None = None,
+               split: int | None = None) -> tuple[Normal, Normal | None]:
+    """Normal equations for ``y`` of shape (n, m) at frequency ``f`` [Hz].
+
+    With ``split``, also those of samples ``split:`` alone (the settling test
+    compares the two without another pass).  Both are centred on the mean of
+    all samples, so they add.
+    """
     mean = y.mean(axis=0)
     p = d_max + 1 + 2 * n_max
-    gram = np.zeros((p, p))
-    xty = np.zeros((p, y.shape[1]))
-    yty = np.zeros(y.shape[1])
-    for a in range(0, t.size, CHUNK):
-        x = design_matrix(t[a:a + CHUNK], f, n_max, d_max, span)
-        yc = y[a:a + CHUNK] - mean
-        gram += x.T @ x
-        xty += x.T @ yc
-        yty += np.einsum("ij,ij->j", yc, yc)
-    return Normal(gram, xty, yty, mean, t.size, d_max, n_max, span, f)
+    parts = []
+    for lo, hi in ((0, split), (split, t.size)) if split else ((0, t.size),):
+        gram = np.zeros((p, p))
+        xty = np.zeros((p, y.shape[1]))
+        yty = np.zeros(y.shape[1])
+        for a in range(lo, hi, CHUNK):
+            e = min(a + CHUNK, hi)
+            tr = None if trig is None else (trig[0][a:e], trig[1][a:e])
+            x = design_matrix(t[a:e], f, n_max, d_max, span, tr)
+            yc = y[a:e] - mean
+            gram += x.T @ x
+            xty += x.T @ yc
+            yty += np.einsum("ij,ij->j", yc, yc)
+        parts.append(Normal(gram, xty, yty, mean, hi - lo, d_max, n_max, span, f))
+    if len(parts) == 1:
+        return parts[0], None
+    early, late = parts
+    full = Normal(early.gram + late.gram, early.xty + late.xty, early.yty + late.yty, mean, t.size,
+                  d_max, n_max, span, f)
+    return full, late
 
 
 def _factor(gram: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -155,7 +198,7 @@ class Pass2:
 
 
 def residual_pass(t: np.ndarray, y: np.ndarray, nrm: Normal, coefs: list, kmax: int,
-                  duration: float) -> Pass2:
+                  duration: float, trig: tuple | None = None) -> Pass2:
     """Residuals of the chosen models: RSS, one refinement step, spectrum near ``f``."""
     m = y.shape[1]
     p = nrm.gram.shape[0]
@@ -164,15 +207,24 @@ def residual_pass(t: np.ndarray, y: np.ndarray, nrm: Normal, coefs: list, kmax: 
         cfull[cols, j] = c
     xtr = np.zeros((p, m))
     rss = np.zeros(m)
-    dft = np.zeros((m, 2 * kmax + 1), dtype=complex)
-    for a in range(0, t.size, CHUNK):
-        tc = t[a:a + CHUNK]
-        x = design_matrix(tc, nrm.frequency, nrm.n_max, nrm.d_max, nrm.span)
-        r = (y[a:a + CHUNK] - nrm.mean) - x @ cfull
+    b = dg.block_size(t.size)
+    chunk = max(b, CHUNK - CHUNK % b)
+    zs, tbs = [], []
+    c1 = nrm.d_max + 1
+    for a in range(0, t.size, chunk):
+        tc = t[a:a + chunk]
+        tr = None if trig is None else (trig[0][a:a + chunk], trig[1][a:a + chunk])
+        x = design_matrix(tc, nrm.frequency, nrm.n_max, nrm.d_max, nrm.span, tr)
+        r = (y[a:a + chunk] - nrm.mean) - x @ cfull
         xtr += x.T @ r
         rss += np.einsum("ij,ij->j", r, r)
         if kmax:
-            dft += dg.offsets_dft(tc, r, nrm.frequency, duration, kmax, nrm.span[0])
+            # the fundamental's columns are cos(wt) and -sin(wt): r e^{-iwt} for free
+            z, tb = dg.baseband_blocks(tc, r, x[:, c1], x[:, c1 + 1], b)
+            zs.append(z)
+            tbs.append(tb)
+    dft = (dg.offsets_from_blocks(np.hstack(zs), np.concatenate(tbs), duration, kmax, nrm.span[0])
+           if kmax else np.zeros((m, 1), dtype=complex))
     out = []
     for j, (cols, c) in enumerate(coefs):
         _, linv, norms = _factor(nrm.gram, cols)
@@ -198,7 +250,7 @@ def harmonics_of(coef: np.ndarray, d: int) -> np.ndarray:
 
 
 def build_fit(nrm: Normal, j: int, d: int, nh: int, coef: np.ndarray, rss: float, ginv: np.ndarray,
-              test: dg.SpectrumTest, n_thd: int, t: np.ndarray) -> HarmonicFit:
+              test: dg.SpectrumTest, n_thd: int, cycles: float) -> HarmonicFit:
     """Assemble the :class:`HarmonicFit` of signal ``j``."""
     p = d + 1 + 2 * nh
     dof = nrm.n - p
@@ -228,7 +280,7 @@ def build_fit(nrm: Normal, j: int, d: int, nh: int, coef: np.ndarray, rss: float
         harmonics_covariance=_frozen_array(0.5 * (cov + cov.T)),
         drift_coefficients=_frozen_array(drift), time_span=nrm.span, offset=float(drift[0]),
         thd=thd, thd_harmonics=n_thd, residual_rms=math.sqrt(rss / nrm.n), dof=int(dof),
-        n_samples=int(nrm.n), cycles=_record_cycles(t, nrm.frequency), method="least_squares",
+        n_samples=int(nrm.n), cycles=cycles, method="least_squares",
         drift_order=int(d), white_covariance=_frozen_array(0.5 * (white + white.T)),
         se_method=test.se_method, noise_ratio=test.noise_ratio, se_dof=test.se_dof,
         sideband_ratio=test.sideband_ratio, sideband_pvalue=test.sideband_pvalue,
@@ -247,7 +299,8 @@ def candidate_limits(cycles: float, max_harm: int, drift_order: int | None,
 
 def fit_signals(t: np.ndarray, y: np.ndarray, f: float, drift_order: int | None,
                 n_harmonics: int | None, n_thd: int, max_harm: int,
-                fixed: list | None = None) -> tuple[list[HarmonicFit], Normal, list]:
+                fixed: list | None = None, trig: tuple | None = None,
+                split: int | None = None) -> tuple[list[HarmonicFit], Normal, list]:
     """Fit every column of ``y`` (shape (n, m)); returns fits, the normal equations, choices.
 
     ``fixed`` (list of ``(d, nh)`` per signal) skips the model choice.  Each
@@ -268,7 +321,12 @@ def fit_signals(t: np.ndarray, y: np.ndarray, f: float, drift_order: int | None,
         n_max -= 1
     d_cap, n_cap = min(d_cap, d_max), min(n_cap, n_max)
     n_thd = min(n_thd, n_max)
-    nrm = accumulate(t, y, f, d_max, n_max, span)
+    # n_max >= 1 always: the fundamental's columns are there for the spectrum.
+    # Many small BLAS calls: threads only add synchronisation (2x slower on a
+    # loaded machine), so long records run them single threaded.
+    with _single_thread(t.size):
+        nrm, late = accumulate(t, y, f, d_max, n_max, span, trig, split)
+    nrm.late = late
     choices, coefs, ginvs = [], [], []
     for j in range(y.shape[1]):
         if fixed is not None:
@@ -291,7 +349,8 @@ def fit_signals(t: np.ndarray, y: np.ndarray, f: float, drift_order: int | None,
         ginvs.append(ginv)
     kmax = dg.band_kmax(cycles)
     duration = cycles / f
-    p2 = residual_pass(t, y, nrm, coefs, kmax, duration)
+    with _single_thread(t.size):
+        p2 = residual_pass(t, y, nrm, coefs, kmax, duration, trig)
     fits = []
     for j in range(y.shape[1]):
         d, nh = choices[j][:2]
@@ -299,7 +358,7 @@ def fit_signals(t: np.ndarray, y: np.ndarray, f: float, drift_order: int | None,
         s2 = p2.rss[j] / (t.size - p)
         var = nrm.yty[j] / t.size
         test = dg.spectrum_test(p2.dft[j], t.size, s2, t.size - p, var) if kmax else dg.UNTESTED
-        fits.append(build_fit(nrm, j, d, nh, p2.coef[j], float(p2.rss[j]), ginvs[j], test, n_thd, t))
+        fits.append(build_fit(nrm, j, d, nh, p2.coef[j], float(p2.rss[j]), ginvs[j], test, n_thd, cycles))
     return fits, nrm, choices
 
 
@@ -372,7 +431,7 @@ def fit_harmonics(time: Any, signal: Any, frequency: float, *, n_harmonics: int 
         Fundamental frequency [Hz], > 0.
     n_harmonics : int, optional
         Number of harmonics (including the fundamental) in the model.  Default
-        ``None``: chosen from the data (BIC over ``1..6``, below Nyquist).
+        ``None``: chosen from the data (BIC over ``1..5``, below Nyquist).
         Fitting the harmonics that are present keeps the fundamental
         unbiased for a non-integer number of cycles.
     drift_order : int, optional

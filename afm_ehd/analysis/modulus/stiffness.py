@@ -17,7 +17,8 @@ from .harmonic_lstsq import warn_model
 from .lockin import choose_lockin_model, fit_lockin
 from .recording import carried_frequency, get_recording
 from .results import ComplexModulus, HarmonicFit, _frozen_array
-from .transients import SETTLED_CHI2, SETTLING_CHI2, settling_chi2, transient
+from ._basis import fundamental
+from .transients import SETTLED_CHI2, SETTLING_CHI2, settling_chi2, settling_chi2_from, transient
 
 METHODS = ("least_squares", "lockin")
 CLIPPING = ("exclude", "keep")
@@ -50,18 +51,23 @@ def _check_drive_amplitude(h: HarmonicFit, drive: np.ndarray) -> None:
 class _Fitter:
     """Fits drive and force on subsets of one record with one set of options."""
 
-    def __init__(self, t, h, F, f, method, d, n, n_thd, spc):
+    def __init__(self, t, h, F, f, method, d, n, n_thd, spc, trig=None):
         self.t, self.y, self.f, self.method = t, np.column_stack([h, F]), f, method
         self.d, self.n, self.n_thd, self.spc = d, n, n_thd, spc
+        self.trig = fundamental(t, f) if trig is None else trig
         self.nrm = None
         self.choices = None
 
-    def __call__(self, mask=None, fixed=None, f=None):
+    def __call__(self, mask=None, fixed=None, f=None, split=None):
         t = self.t if mask is None else self.t[mask]
         y = self.y if mask is None else self.y[mask]
+        trig = None
+        if f is None:
+            trig = self.trig if mask is None else (self.trig[0][mask], self.trig[1][mask])
         f = self.f if f is None else f
         if self.method == "least_squares":
-            fits, nrm, choices = fit_signals(t, y, f, self.d, self.n, self.n_thd, _max_harmonic(self.spc), fixed)
+            fits, nrm, choices = fit_signals(t, y, f, self.d, self.n, self.n_thd, _max_harmonic(self.spc), fixed,
+                                             trig, split)
         else:
             models = fixed or choose_lockin_model(t, y, f, self.d, self.n, self.n_thd, self.spc)
             fits = [fit_lockin(t, y[:, j], f, models[j][1], models[j][0], self.n_thd) for j in range(2)]
@@ -141,7 +147,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         Estimator of the complex amplitudes (:func:`fit_harmonics` or
         :func:`demodulate`).
     n_harmonics : int, optional
-        Harmonics in the model; default chosen from the data (BIC, up to 6).
+        Harmonics in the model; default chosen from the data (BIC, up to 5).
     drift_order : int, optional
         Polynomial drift degree; default chosen from the data (BIC, up to 5).
     thd_harmonics : int, default 5
@@ -242,19 +248,23 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
                     "clipping='exclude'")
 
     d_tr = 1 if d is None else d
+    fitter = _Fitter(t, h, F, f, method, d, n, n_thd, spc)
     first: int | None = None
     if math.floor(cycles_total + _CYCLE_EPS) >= 2:
-        first = transient(t, h, F, f, d_tr, rtol, nsig).first_settled_cycle
+        first = transient(t, h, F, f, d_tr, rtol, nsig, fitter.trig).first_settled_cycle
     cyc = (t - t[0]) * f
     dropped = first if (discard_transient and first) else 0
-
-    fitter = _Fitter(t, h, F, f, method, d, n, n_thd, spc)
 
     def fit_from(k):
         mask = cyc >= k - _CYCLE_EPS if k else None
         return mask, fitter(mask)
 
-    mask, (fh, fF) = fit_from(dropped)
+    if dropped == 0 and method == "least_squares" and cyc[-1] >= 4.0:
+        # the later half's normal equations come with the main pass
+        mask = None
+        fh, fF = fitter(split=int(np.searchsorted(cyc, 0.5 * cyc[-1])))
+    else:
+        mask, (fh, fF) = fit_from(dropped)
     _check_drive_amplitude(fh, h)
     g, cov = modulus_from_fits(fh, fF)
 
@@ -270,7 +280,10 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         def chi2_at(k, g0, c0, m):
             return settling_chi2(sub_fit, cyc if m is None else cyc[m], float(k), g0, c0)
 
-        chi2 = chi2_at(dropped, g, cov, mask)
+        if mask is None and fitter.nrm is not None and fitter.nrm.late is not None:
+            chi2 = settling_chi2_from(*_late_modulus(fitter, (fh, fF)), g, cov)
+        else:
+            chi2 = chi2_at(dropped, g, cov, mask)
         if discard_transient and (chi2 > SETTLING_CHI2 or dropped > 0):
             # A transient is there (either test): drop cycles until the
             # estimated remaining bias (late half minus all) is below one
@@ -339,6 +352,29 @@ def _embed(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
     return full
 
 
+def _g_cov(amp_h: complex, amp_F: complex, cov_h: np.ndarray, cov_F: np.ndarray) -> tuple[complex, np.ndarray]:
+    """G = -F/h and its delta-method covariance from the two fundamentals' 2x2 covariances."""
+    def real_jac(c: complex) -> np.ndarray:
+        return np.array([[c.real, -c.imag], [c.imag, c.real]])
+
+    jf, jh = real_jac(-1.0 / amp_h), real_jac(amp_F / amp_h**2)
+    return -amp_F / amp_h, jf @ cov_F @ jf.T + jh @ cov_h @ jh.T
+
+
+def _late_modulus(fitter: _Fitter, fits) -> tuple[complex, np.ndarray]:
+    """G* and covariance of the later half from its normal equations (same models, same noise scale)."""
+    late = fitter.nrm.late
+    amps, covs = [], []
+    for j, (d, nh) in enumerate(c[:2] for c in fitter.choices):
+        coef, rss, ginv = solve(late, column_index(d, nh, late.d_max))
+        amps.append(harmonics_of(coef[:, j], d)[0])
+        p = d + 1 + 2 * nh
+        w = fits[j].white_covariance
+        scale = fits[j].harmonics_covariance[0, 0] / w[0, 0] if w[0, 0] > 0 else 1.0
+        covs.append(scale * rss[j] / (late.n - p) * ginv[d + 1:d + 3, d + 1:d + 3])
+    return _g_cov(amps[0], amps[1], covs[0], covs[1])
+
+
 def _warn_model_choice(fitter: _Fitter, g: complex, cov: np.ndarray) -> None:
     """Warn when the BIC prefers a larger model than the one fixed and G* moves by > 2 SE.
 
@@ -356,15 +392,9 @@ def _warn_model_choice(fitter: _Fitter, g: complex, cov: np.ndarray) -> None:
         amps.append(harmonics_of(coef[:, j], d_alt)[0])
         p = d_alt + 1 + 2 * n_alt
         covs.append(rss[j] / (nrm.n - p) * ginv[d_alt + 1:d_alt + 3, d_alt + 1:d_alt + 3])
-    g_alt = -amps[1] / amps[0]
+    g_alt, cov_alt = _g_cov(amps[0], amps[1], covs[0], covs[1])
     if abs(g_alt - g) <= 1e-9 * abs(g):
         return
-
-    def real_jac(c: complex) -> np.ndarray:
-        return np.array([[c.real, -c.imag], [c.imag, c.real]])
-
-    jf, jh = real_jac(-1.0 / amps[0]), real_jac(amps[1] / amps[0] ** 2)
-    cov_alt = jf @ covs[1] @ jf.T + jh @ covs[0] @ jh.T
     delta = np.array([(g_alt - g).real, (g_alt - g).imag])
     try:
         chi2 = float(delta @ np.linalg.solve(cov_alt, delta))

@@ -23,7 +23,7 @@ SETTLED_CHI2 = 1.0
 
 
 def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
-                 drift_order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 drift_order: int, trig: tuple | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per-cycle least-squares fits, vectorised over cycles with sums per cycle.
 
     Each whole cycle is fitted with ``[P_0, P_1(tau_k)] + [cos, -sin]`` (or
@@ -36,17 +36,26 @@ def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
     k_whole = int(math.floor(_record_cycles(t, f) + _CYCLE_EPS))
     idx = np.floor(cyc + _CYCLE_EPS).astype(int)
     keep = idx < k_whole
+    if trig is None:
+        phase = 2.0 * np.pi * f * t
+        trig = (np.cos(phase), np.sin(phase))
     idx, t, h, F, cyc = idx[keep], t[keep], h[keep], F[keep], cyc[keep]
     d = min(drift_order, 1)
     p = d + 3
-    phase = 2.0 * np.pi * f * t
     cols = [np.ones_like(t)]
     if d:
         cols.append(2.0 * (cyc - idx) - 1.0)
-    cols += [np.cos(phase), -np.sin(phase)]
+    cols += [trig[0][keep], -trig[1][keep]]
+
+    counts = np.bincount(idx, minlength=k_whole)
+    starts_i = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    nonempty = counts > 0
 
     def per_cycle(w: np.ndarray) -> np.ndarray:
-        return np.bincount(idx, weights=w, minlength=k_whole)
+        # idx is sorted: contiguous sums (reduceat) are much cheaper than bincount
+        out = np.zeros(k_whole)
+        out[nonempty] = np.add.reduceat(w, starts_i[nonempty])
+        return out
 
     gram = np.empty((k_whole, p, p))
     for a in range(p):
@@ -56,19 +65,22 @@ def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
     for a in range(p):
         xty[:, a, 0] = per_cycle(cols[a] * h)
         xty[:, a, 1] = per_cycle(cols[a] * F)
-    counts = np.bincount(idx, minlength=k_whole)
     ok = counts >= 2 * p
-    # D2: a dropout cycle is skipped, not an error.
-    ok[ok] = np.linalg.cond(gram[ok]) < 1e10
+    # D2: a dropout cycle is skipped, not an error (also a cycle whose few
+    # samples leave the 4x4 system near singular: scaled determinant test).
+    dg_ = np.sqrt(np.einsum("kii->ki", gram[ok]))
+    ok[ok] = np.linalg.det(gram[ok] / (dg_[:, :, None] * dg_[:, None, :])) > 1e-12
     if not ok.any():
         raise ValueError("time: no whole cycle has enough samples for a cycle-by-cycle fit")
     coef = np.zeros((k_whole, p, 2))
     coef[ok] = np.linalg.solve(gram[ok], xty[ok])
-    fitted_h = sum(cols[a] * coef[idx, a, 0] for a in range(p))
-    fitted_F = sum(cols[a] * coef[idx, a, 1] for a in range(p))
+    # Residual sums of squares from the normal equations (y'y - c'X'y): the
+    # per-cycle errors are only a noise allowance, rounding does not matter.
     dof = np.maximum(counts - p, 1)
-    s2h = per_cycle((h - fitted_h) ** 2) / dof
-    s2F = per_cycle((F - fitted_F) ** 2) / dof
+    yty = np.stack([per_cycle(h * h), per_cycle(F * F)], axis=1)  # (K, 2)
+    rss = np.maximum(yty - np.einsum("kpj,kpj->kj", coef, xty), 0.0)
+    s2h = rss[:, 0] / dof
+    s2F = rss[:, 1] / dof
     ginv = np.linalg.inv(gram[ok])
     tr = ginv[:, p - 2, p - 2] + ginv[:, p - 1, p - 1]
     hh = coef[ok, p - 2, 0] + 1j * coef[ok, p - 1, 0]
@@ -87,6 +99,10 @@ def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
 def first_settled(g: np.ndarray, err: np.ndarray, rtol: float, nsig: float) -> tuple[int, complex]:
     """Array index of the first settled cycle and the mean G* from there on."""
     k_tot = g.size
+    # |dev| / err is about Rayleigh distributed (P(> c) = exp(-c^2)): over
+    # many cycles a 3-sigma allowance is exceeded by noise alone, so the
+    # allowance grows to keep the false-alarm rate of the record near 1 %.
+    nsig = max(nsig, math.sqrt(math.log(k_tot / 0.01))) if nsig > 0 else nsig
     tail_sum = np.cumsum(g[::-1])[::-1]
     for k in range(k_tot):
         ref = tail_sum[k] / (k_tot - k)
@@ -96,8 +112,8 @@ def first_settled(g: np.ndarray, err: np.ndarray, rtol: float, nsig: float) -> t
     return k_tot - 1, complex(g[-1])  # pragma: no cover - last cycle always passes
 
 
-def transient(t, h, F, f, drift_order, rtol, nsig) -> TransientAnalysis:
-    numbers, starts, g, err = cycle_moduli(t, h, F, f, drift_order)
+def transient(t, h, F, f, drift_order, rtol, nsig, trig=None) -> TransientAnalysis:
+    numbers, starts, g, err = cycle_moduli(t, h, F, f, drift_order, trig)
     k, ref = first_settled(g, err, rtol, nsig)
     return TransientAnalysis(
         cycle_start_times=_frozen_array(starts), moduli=_frozen_array(g, complex),
@@ -119,6 +135,11 @@ def settling_chi2(fit: Callable[[np.ndarray], tuple[complex, np.ndarray]], cyc: 
     end = float(cyc[-1])
     mid = start + 0.5 * (end - start)
     g_late, cov_late = fit(cyc >= mid)
+    return settling_chi2_from(g_late, cov_late, g_all, cov_all)
+
+
+def settling_chi2_from(g_late: complex, cov_late: np.ndarray, g_all: complex, cov_all: np.ndarray) -> float:
+    """:func:`settling_chi2` from the two estimates and their (G', G'') covariances."""
     if abs(g_late - g_all) <= 1e-9 * abs(g_all):  # noise free and settled
         return 0.0
     delta = np.array([(g_late - g_all).real, (g_late - g_all).imag])
