@@ -96,20 +96,32 @@ def cycle_moduli(t: np.ndarray, h: np.ndarray, F: np.ndarray, f: float,
     return numbers, t[0] + numbers / f, g, np.sqrt(var)
 
 
+#: Longest start-up transient looked for [cycles] (keeps the search O(K)).
+MAX_TRANSIENT_CYCLES = 200
+
+
 def first_settled(g: np.ndarray, err: np.ndarray, rtol: float, nsig: float) -> tuple[int, complex]:
-    """Array index of the first settled cycle and the mean G* from there on."""
+    """Array index of the first settled cycle and the mean G* from there on.
+
+    Long records: the noise allowance grows so that noise alone rarely
+    exceeds it (|dev|/err is about Rayleigh distributed, P(> c) = exp(-c^2)),
+    one violation per 1000 later cycles is tolerated (the per-cycle noise
+    level is itself estimated from a few samples, so its tail is heavier),
+    and only the first :data:`MAX_TRANSIENT_CYCLES` cycles are candidates.
+    """
     k_tot = g.size
-    # |dev| / err is about Rayleigh distributed (P(> c) = exp(-c^2)): over
-    # many cycles a 3-sigma allowance is exceeded by noise alone, so the
-    # allowance grows to keep the false-alarm rate of the record near 1 %.
-    nsig = max(nsig, math.sqrt(math.log(k_tot / 0.01))) if nsig > 0 else nsig
+    if nsig > 0:
+        nsig = max(nsig, math.sqrt(math.log(k_tot / 0.01)))
     tail_sum = np.cumsum(g[::-1])[::-1]
-    for k in range(k_tot):
+    last = min(k_tot, MAX_TRANSIENT_CYCLES)
+    for k in range(last):
         ref = tail_sum[k] / (k_tot - k)
         dev = np.abs(g[k:] - ref)
-        if (dev <= rtol * abs(ref) + nsig * err[k:]).all():
+        bad = int(np.count_nonzero(dev > rtol * abs(ref) + nsig * err[k:]))
+        if bad <= (k_tot - k) // 1000:
             return k, complex(ref)
-    return k_tot - 1, complex(g[-1])  # pragma: no cover - last cycle always passes
+    k = last - 1
+    return k, complex(tail_sum[k] / (k_tot - k))
 
 
 def transient(t, h, F, f, drift_order, rtol, nsig, trig=None) -> TransientAnalysis:
