@@ -378,4 +378,10 @@ def test_plot_ellipse_draws_discarded_cycles_apart(tmp_path):
     labels = [line.get_label() for line in ax.lines]
     assert any("discarded" in lab for lab in labels) and len(ax.lines) == 3
     assert "100 Hz" in ax.get_title() and "[nm]" in ax.get_xlabel()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
     fig.savefig(tmp_path / "e.png")
+    for axis in (ax.xaxis, ax.yaxis):
+        assert not _overlap(axis.get_ticklabels(), canvas.get_renderer())

@@ -130,7 +130,12 @@ def _check_nonneg_real(value: Any, name: str) -> float:
 
 
 def _median_dt(t: np.ndarray) -> float:
-    return float(np.median(np.diff(t)))
+    """Median sample interval [s] (uniform sampling: the mean, without sorting)."""
+    dt = np.diff(t)
+    lo, hi = float(dt.min()), float(dt.max())
+    if hi - lo <= 1e-9 * hi:
+        return float((t[-1] - t[0]) / (t.size - 1))
+    return float(np.median(dt))
 
 
 def _record_cycles(t: np.ndarray, f: float) -> float:

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from ._checks import _CYCLE_EPS
 from .recording import get_recording
@@ -135,7 +135,7 @@ def plot_modulus(table: pd.DataFrame, *, ax: Any = None, x: str = "mean_gap") ->
 def plot_ellipse(time: Any, drive: Any = None, force: Any = None, *,
                  frequency: float | None = None, show_fit: bool = True, ax: Any = None,
                  columns: Mapping[str, str] | None = None, **fit_kwargs: Any) -> Figure:
-    """Force against gap (phase plot / Lissajous ellipse), gap in nm and force in nN.
+    """Force against gap (phase plot / Lissajous ellipse): gap about its mean in nm, force in nN.
 
     With ``show_fit`` the cycles discarded as start-up transient (and any
     samples excluded as clipped) are drawn as light crosses, apart from the
@@ -168,25 +168,30 @@ def plot_ellipse(time: Any, drive: Any = None, force: Any = None, *,
         raise TypeError(f"show_fit must be a bool; got {show_fit!r}")
     fig, ax = _new_axes(ax)
     nm, nN = 1e9, 1e9
+    # Gap about its mean: absolute heights (e.g. 199.75 nm) make long,
+    # colliding tick labels for a nanometre oscillation.
+    h0 = float(np.mean(h))
     if not show_fit:
-        ax.plot(h * nm, F * nN, ".", ms=2, color="0.4", label="data")
+        ax.plot((h - h0) * nm, F * nN, ".", ms=2, color="0.4", label="data")
     else:
         rec = time if drive is None and force is None else (t, h, F)
         res = complex_modulus(rec, frequency=frequency, columns=columns if rec is time else None,
                               **fit_kwargs)
+        h0 = res.mean_gap
         used = (t - t[0]) * res.frequency >= res.cycles_dropped - _CYCLE_EPS
-        ax.plot(h[used] * nm, F[used] * nN, ".", ms=2, color="0.4", label="data used")
+        ax.plot((h[used] - h0) * nm, F[used] * nN, ".", ms=2, color="0.4", label="data used")
         if (~used).any():
-            ax.plot(h[~used] * nm, F[~used] * nN, "x", ms=3, color="C1", alpha=0.6,
+            ax.plot((h[~used] - h0) * nm, F[~used] * nN, "x", ms=3, color="C1", alpha=0.6,
                     label=f"discarded: first {res.cycles_dropped} cycles (transient)")
         phi = np.linspace(0, 2 * np.pi, 361)
         e = np.exp(1j * phi)
-        ax.plot((res.mean_gap + (res.drive_fit.fundamental * e).real) * nm,
+        ax.plot((res.drive_fit.fundamental * e).real * nm,
                 (res.mean_force + (res.force_fit.fundamental * e).real) * nN, "-", color="C3",
                 label="fundamental")
         ax.set_title(f"f = {_frequency_text(res.frequency)}: G' = {res.G_storage:.3g}, "
                      f"G'' = {res.G_loss:.3g} N/m", fontsize="medium")
         ax.legend(fontsize="small")
-    ax.set_xlabel("apex height $h$ [nm]")
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
+    ax.set_xlabel(f"apex height $h - \\bar h$ [nm] ($\\bar h$ = {h0 * nm:.4g} nm)")
     ax.set_ylabel("force $F$ [nN] (repulsive > 0)")
     return fig

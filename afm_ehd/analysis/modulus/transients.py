@@ -125,6 +125,14 @@ def first_settled(g: np.ndarray, err: np.ndarray, rtol: float, nsig: float) -> t
 
 
 def transient(t, h, F, f, drift_order, rtol, nsig, trig=None) -> TransientAnalysis:
+    # A start-up transient is looked for in the first MAX_TRANSIENT_CYCLES
+    # cycles against the mean of the cycles after them; twice that many
+    # cycles are enough for the comparison (the settling test on the final
+    # estimate covers the whole record).
+    end = int(np.searchsorted(t, t[0] + (2 * MAX_TRANSIENT_CYCLES + 1e-9) / f))
+    if end < t.size - 1:
+        t, h, F = t[:end + 1], h[:end + 1], F[:end + 1]
+        trig = None if trig is None else (trig[0][:end + 1], trig[1][:end + 1])
     numbers, starts, g, err = cycle_moduli(t, h, F, f, drift_order, trig)
     k, ref = first_settled(g, err, rtol, nsig)
     return TransientAnalysis(
@@ -183,6 +191,8 @@ def detect_transient(time: Any, drive: Any = None, force: Any = None,
     where :math:`\bar G_k` is the mean of :math:`G^*_j` over :math:`j \ge k`.
     This per-cycle test misses transients smaller than the per-cycle noise;
     :func:`complex_modulus` adds a settling test on the final estimate.
+    Records longer than 400 cycles are analysed over their first 400 cycles
+    (a start-up transient is looked for in the first 200).
 
     Parameters
     ----------
