@@ -9,9 +9,10 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from ._basis import design_matrix, scaled_time
+from ._basis import column_index, design_matrix, scaled_time
 from ._checks import (MIN_SAMPLES_PER_CYCLE, _as_signal, _check_drift_order, _check_int, _check_signal,
                       _check_time, _median_dt)
+from .harmonic_lstsq import accumulate, solve
 from .results import FrequencyEstimate
 
 
@@ -40,6 +41,11 @@ def _coarse_frequency(t: np.ndarray, y: np.ndarray) -> float:
 
 
 def _rss_at(t: np.ndarray, y: np.ndarray, f: float, drift_order: int) -> float:
+    if t.size > 100_000:
+        # Long records: normal equations built block by block (no N x p
+        # matrix, no SVD); the Brent search only needs RSS to ~1e-10.
+        nrm, _ = accumulate(t, y[:, None], f, drift_order, 1, (float(t[0]), float(t[-1])))
+        return float(solve(nrm, column_index(drift_order, 1, drift_order))[1][0])
     x = design_matrix(t, f, 1, drift_order, (t[0], t[-1]))
     coef, *_ = np.linalg.lstsq(x, y, rcond=None)
     r = y - x @ coef

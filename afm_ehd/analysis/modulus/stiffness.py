@@ -12,7 +12,7 @@ from . import diagnostics as dg
 from ._checks import (_CYCLE_EPS, _check_choice, _check_frequency, _check_int, _check_nonneg_real, _check_sampling,
                       _max_harmonic, _resolve_drift_order, _resolve_harmonics)
 from .frequency import _estimate_frequency
-from .harmonic_lstsq import DEFAULT_THD_HARMONICS, MODEL_CHI2, column_index, fit_signals, harmonics_of, solve
+from .harmonic_lstsq import DEFAULT_THD_HARMONICS, column_index, fit_signals, harmonics_of, solve
 from .harmonic_lstsq import warn_model
 from .lockin import choose_lockin_model, fit_lockin
 from .recording import carried_frequency, get_recording
