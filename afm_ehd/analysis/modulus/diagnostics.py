@@ -22,6 +22,8 @@ keeps the band inside :math:`[2f/3, 4f/3]`).
 from __future__ import annotations
 
 import math
+import os
+import sys
 import warnings
 from dataclasses import dataclass
 
@@ -68,8 +70,13 @@ class TransientWarning(AnalysisWarning):
 
 
 def warn(category: type[AnalysisWarning], message: str) -> None:
-    """Issue ``category`` attributed to the user's call (past the package frames)."""
-    warnings.warn(message, category, stacklevel=4)
+    """Issue ``category`` attributed to the user's call (the first frame outside this package)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    level, frame = 2, sys._getframe(1)  # stacklevel 2 is the caller of warn()
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == here:
+        level += 1
+        frame = frame.f_back
+    warnings.warn(message, category, stacklevel=level)
 
 
 #: Two-sided level of the flatness test that chooses white-noise errors.

@@ -15,7 +15,8 @@ few MB beyond the inputs, time is two passes over the data.
 Model choice.  ``drift_order`` and ``n_harmonics`` left to ``None`` are
 chosen by the Bayesian information criterion
 :math:`N\ln(\mathrm{RSS}/N) + p\ln N` over ``0..d_max`` and ``1..n_max``.
-RSS below :math:`10^{-20}` of the signal's variance is floored so that a
+RSS below :math:`10^{-13}` of the signal's variance (above the rounding of the
+normal equations) is floored so that a
 noise-free record picks the smallest exact model.
 """
 
@@ -41,7 +42,7 @@ from .results import HarmonicFit, _frozen_array
 #: Largest drift order and harmonic count tried when they are chosen from the data.
 AUTO_DRIFT_MAX = 5
 AUTO_HARMONICS_MAX = 5
-_RSS_FLOOR = 1e-20
+_RSS_FLOOR = 1e-13  # above the ~1e-15 rounding of y'y - z'z
 DEFAULT_THD_HARMONICS = 5
 
 
