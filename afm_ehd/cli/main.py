@@ -4,7 +4,7 @@ Without a subcommand it simulates the paper's representative oscillatory
 scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
 nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
 description and a summary of the run, and writes the paper-style panels to
-a PNG. Subcommands: simulate, describe, modulus, linear-response.
+a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw.
 
 Exit status 0 on success, 1 when the work fails (outside the model, solver
 limits, a file that cannot be written), 2 for bad input. Errors print as one
@@ -29,6 +29,7 @@ EXAMPLES = {
   afm-ehd describe example_data/scenes/approach_strong_coupling.toml
   afm-ehd modulus example_data/ -o table.csv --plot
   afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
+  afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot
 run 'afm-ehd SUBCOMMAND --help' for each subcommand's options""",
     "simulate": """examples:
   afm-ehd simulate example_data/scenes/representative.toml --plot
@@ -51,6 +52,15 @@ an HDF5 result file of an oscillation brings its frequency.""",
   afm-ehd linear-response scene.toml --gaps 1e-8,2e-8 --frequencies 1e3 -o table.csv --plot
 --gaps and --frequencies take a list 'a,b,c' or 'start:stop:n' (n log-spaced values), SI units (m, Hz);
 the scene's probe, liquid, wall and surface forces are used, its motion only for the defaults.""",
+    "forcelaw": """examples:
+  afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot --csv
+  afm-ehd forcelaw curves/*.jpk-force -o laws.h5 --contact free --viscosity 0.89e-3 --keep-going
+  afm-ehd forcelaw scan.txt --spring-constant 0.05 --sensitivity 50e-9 --segment approach -o laws.h5
+CURVES are force-curve files (afm_ehd .h5/.csv layouts; JPK, Igor .ibw, AFM Workshop .csv, NT-MDT .txt with
+afm_ehd[formats]) or folders of them. Each curve: baseline polynomial (--degree, --far), zero of separation
+(--contact), rigid-wall drag removal (--viscosity, --radius, --gap-offset), then the static law F_s(D) of each
+segment. The drag needs a time column. A failed curve prints one line; exit 1 and nothing written unless
+--keep-going. laws.h5 is read back by afm_ehd.io.read_force_laws (layout: docs/force_curves.md).""",
 }
 
 
@@ -129,16 +139,55 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace an existing table")
     add_accuracy(p)
     add_common(p, suppress=True)
+
+    p = sub.add_parser("forcelaw", help="force curves to static force laws F_s(D)", epilog=EXAMPLES["forcelaw"],
+                       formatter_class=_formatter,
+                       description="Static force laws F_s(D) [N] with standard errors from measured force curves: "
+                                   "baseline, zero of separation and model drag removed.")
+    p.add_argument("curves", nargs="+", metavar="CURVES", help="force-curve files, or folders of them")
+    p.add_argument("-o", "--output", default=None, metavar="H5", help="write the laws (HDF5, .h5); else summarise")
+    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
+                   help="also write one table row per point (default name: the output's, .csv)")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot F_s against D")
+    g = p.add_argument_group("preprocessing")
+    g.add_argument("--degree", type=int, choices=(0, 1, 2), default=1, help="baseline polynomial degree (default 1)")
+    g.add_argument("--far", type=float, default=0.5,
+                   help="fraction (0, 1) of each segment's travel, farthest out, fitted by the baseline (default 0.5)")
+    g.add_argument("--contact", default="constant_compliance", metavar="HOW",
+                   help="zero of separation: constant_compliance (default), free (closest approach; fit an "
+                        "offset later) or the contact base height in m")
+    g.add_argument("--segment", choices=("approach", "retract", "both"), default="both",
+                   help="which segments give a law (default both)")
+    g.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                   help="spring constant [N/m] for instrument files that do not store it")
+    g.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                   help="deflection sensitivity [m/V] for instrument files that do not store it")
+    g = p.add_argument_group("drag model (rigid wall, lubrication)")
+    g.add_argument("--viscosity", type=float, default=1e-3, metavar="MU", help="liquid viscosity [Pa s] (default 1e-3)")
+    g.add_argument("--viscosity-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
+    g.add_argument("--radius", type=float, default=None, metavar="R",
+                   help="probe radius [m] (default: the file's probe radius)")
+    g.add_argument("--radius-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
+    g.add_argument("--gap-offset", type=float, default=0.0, metavar="M",
+                   help="hydrodynamic gap minus separation [m]: where the no-slip planes lie (default 0)")
+    g.add_argument("--gap-offset-se", type=float, default=0.0, metavar="M", help="its SE [m] (default 0)")
+    g.add_argument("--min-separation", type=float, default=0.5e-9, metavar="M",
+                   help="samples closer than this [m] are contact, left out (default 5e-10)")
+    p.add_argument("--keep-going", action="store_true",
+                   help="write the laws of the curves that worked even if others failed (exit 0)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_common(p, suppress=True)
     return parser
 
 
 def _dispatch(args) -> int:
-    from . import linear_response, modulus, run
+    from . import forcelaw, linear_response, modulus, run
 
     if args.command is None:
         return run.default_job(args)
     return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
-            "linear-response": linear_response.cmd_linear_response}[args.command](args)
+            "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw}[args.command](args)
 
 
 def _one_line(exc: BaseException) -> str:
