@@ -217,7 +217,7 @@ def cmd_forcelaw(args) -> int:
                 if args.debug:
                     raise
                 failed += 1
-                print(_report(exc), file=sys.stderr)
+                print(f"{_report(exc)} (file {path})", file=sys.stderr)
                 continue
             for law in got.values():
                 laws.append(law)
