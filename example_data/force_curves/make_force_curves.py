@@ -31,8 +31,12 @@ CURVES = [("curve_2um_per_s.h5", 2e-6, 1), ("curve_5um_per_s.h5", 5e-6, 2), ("cu
 
 def main():
     record = {"model": "tests/reference_curves.py (independent of the package's analysis)",
-              "noise": NOISE | {"white_unit": "m", "coloured_unit": "m", "rho": "lag-1 correlation of the AR(1) "
-                                "noise", "tilt": "baseline slope [m/m]", "offset": "m", "body_drag": "m",
+              "noise": NOISE,
+              "noise_meaning": {"white": "white deflection noise, standard deviation [m]",
+                                "coloured": "AR(1) deflection noise, standard deviation [m]",
+                                "rho": "lag-1 correlation of the AR(1) noise [-]", "tilt": "baseline slope [m/m]",
+                                "offset": "baseline offset [m]",
+                                "body_drag": "cantilever-body drag offset, + on approach, - on retract [m]",
                                 "z_offset": "base height of contact, Z_contact [m]"},
               "samples_per_segment": SAMPLES_PER_SEGMENT, "curves": []}
     for name, speed, seed in CURVES:
