@@ -13,6 +13,7 @@ import warnings as _warnings
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
+from ..physics._checks import shown as _shown
 from .store import BatchStore
 from .tasks import Task, canonical
 
@@ -253,9 +254,9 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         seen[t.key] = i
     for name, flag in (("cache", cache), ("retry_failed", retry_failed), ("progress", progress)):
         if not isinstance(flag, bool):
-            raise TypeError(f"{name} must be True or False, got {flag!r}")
+            raise TypeError(f"{name} must be True or False, got {_shown(flag)}")
     if parallel is not None and not isinstance(parallel, bool):
-        raise TypeError(f"parallel must be True, False or None, got {parallel!r}")
+        raise TypeError(f"parallel must be True, False or None, got {_shown(parallel)}")
     if client is not None and parallel is False:
         raise ValueError("a client was given with parallel=False; pass one or the other")
     if callback is not None and not callable(callback):
@@ -343,7 +344,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
 
     n = _usable_cores() if n_workers is None else n_workers
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
+        raise ValueError(f"n_workers must be an integer >= 1, got {_shown(n_workers)}")
     has_bokeh = importlib.util.find_spec("bokeh") is not None
     # an earlier dask cluster of this process leaves its setting in os.environ, which workers would inherit
     key = "MALLOC_TRIM_THRESHOLD_"

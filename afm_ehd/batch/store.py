@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from .. import __version__
 
 __all__ = ["BatchStore", "TaskRecord", "StoreError", "FORMAT", "FORMAT_VERSION"]
@@ -116,10 +117,10 @@ def split_record(record: dict) -> tuple[dict, dict, dict]:
         if name == "timing":
             continue
         if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
-            raise ValueError(f"record names must be non-empty strings without '/', got {name!r}")
+            raise ValueError(f"record names must be non-empty strings without '/', got {_shown(name)}")
         if isinstance(value, np.ndarray) and value.ndim >= 1:
             if value.dtype.kind not in "biufcU":
-                raise TypeError(f"record array {name!r} has dtype {value.dtype}; arrays must be numeric or strings")
+                raise TypeError(f"record array {_shown(name)} has dtype {value.dtype}; arrays must be numeric or strings")
             arrays[name] = value
         else:
             meta[name] = value
@@ -173,19 +174,19 @@ class BatchStore:
             damaged so that HDF5 cannot open it, or is open for writing elsewhere.
         """
         if mode not in ("r", "a"):
-            raise ValueError(f"mode must be 'r' or 'a', got {mode!r}")
+            raise ValueError(f"mode must be 'r' or 'a', got {_shown(mode)}")
         path = os.fspath(path)
         if not isinstance(path, str):
             raise TypeError(f"store path must be a str or path, got {type(path).__name__}")
         if mode == "r" and not os.path.isfile(path):
-            raise FileNotFoundError(f"no batch store at {path!r}")
+            raise FileNotFoundError(f"no batch store at {_shown(path)}")
         if os.path.isdir(path):
-            raise IsADirectoryError(f"store path {path!r} is a directory")
+            raise IsADirectoryError(f"store path {_shown(path)} is a directory")
         new = not os.path.exists(path) or os.path.getsize(path) == 0
         try:
             fh = h5py.File(path, "w" if new else mode)
         except OSError as exc:
-            raise StoreError(f"cannot open batch store {path!r} ({exc}); if another batch is writing to it, wait for "
+            raise StoreError(f"cannot open batch store {_shown(path)} ({exc}); if another batch is writing to it, wait for "
                              "it or use another store; otherwise the file is damaged: move it aside and start again")
         try:
             if new:
@@ -210,10 +211,10 @@ class BatchStore:
         if isinstance(fmt, bytes):
             fmt = fmt.decode()
         if fmt != FORMAT or "tasks" not in fh:
-            raise StoreError(f"{path!r} is not an afm_ehd batch store (format {fmt!r}); use a new path")
+            raise StoreError(f"{_shown(path)} is not an afm_ehd batch store (format {_shown(fmt)}); use a new path")
         version = int(fh.attrs.get("format_version", -1))
         if version != FORMAT_VERSION:
-            raise StoreError(f"batch store {path!r} has format version {version}, this afm_ehd reads "
+            raise StoreError(f"batch store {_shown(path)} has format version {version}, this afm_ehd reads "
                              f"{FORMAT_VERSION}; use a new store")
 
     @staticmethod
@@ -264,7 +265,7 @@ class BatchStore:
     def record(self, key: str) -> TaskRecord:
         """The stored record of ``key`` (KeyError if absent)."""
         if key not in self:
-            raise KeyError(f"no finished task {key!r} in {self.path!r}")
+            raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
         g = self._f["tasks"][key]
         a = g.attrs
         data = {name: self._read_array(g, name) for name in g}
@@ -286,7 +287,7 @@ class BatchStore:
 
         rec = self.record(key)
         if not rec.ok:
-            raise ValueError(f"task {key!r} ({rec.label}) failed: {rec.error_type}: {rec.error_message}")
+            raise ValueError(f"task {_shown(key)} ({rec.label}) failed: {rec.error_type}: {rec.error_message}")
         spec = TASK_KINDS.get(rec.kind)
         if spec is None or spec.load is None:
             return dict(rec.data)
@@ -325,7 +326,7 @@ class BatchStore:
               cpu_time: float = math.nan, worker: str = "", peak_rss: float = math.nan, warnings=()) -> None:
         """Store one finished task and flush; an existing record of ``key`` is replaced."""
         if status not in _STATUSES:
-            raise ValueError(f"status must be one of {_STATUSES}, got {status!r}")
+            raise ValueError(f"status must be one of {_STATUSES}, got {_shown(status)}")
         arrays, meta, timing = split_record(record if record is not None else {})
         meta_json = _json(meta)
         tasks = self._f["tasks"]

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..scene import ModelValidityWarning, Scene
 
 __all__ = ["scene_grid", "replace_path"]
@@ -48,16 +49,16 @@ def scene_grid(base: Scene, axes: Mapping, *, mode: str = "product", quiet: bool
     if not isinstance(base, Scene):
         raise TypeError(f"base must be a Scene, got {type(base).__name__}")
     if not isinstance(axes, Mapping) or not axes:
-        raise ValueError(f"axes must be a non-empty mapping path -> values, got {axes!r}")
+        raise ValueError(f"axes must be a non-empty mapping path -> values, got {_shown(axes)}")
     if mode not in ("product", "zip"):
-        raise ValueError(f"mode must be 'product' or 'zip', got {mode!r}")
+        raise ValueError(f"mode must be 'product' or 'zip', got {_shown(mode)}")
     names = list(axes)
     values = []
     for name in names:
         v = axes[name]
         v = list(np.asarray(v).ravel()) if isinstance(v, np.ndarray) else list(v)
         if not v:
-            raise ValueError(f"axis {name!r} has no values")
+            raise ValueError(f"axis {_shown(name)} has no values")
         values.append(v)
     if mode == "zip":
         if len({len(v) for v in values}) != 1:
@@ -75,7 +76,7 @@ def scene_grid(base: Scene, axes: Mapping, *, mode: str = "product", quiet: bool
                 try:
                     scene = replace_path(scene, name, value)
                 except (TypeError, ValueError) as exc:
-                    raise type(exc)(f"{name} = {value!r}: {exc}") from None
+                    raise type(exc)(f"{name} = {_shown(value)}: {exc}") from None
             out.append(({n: _scalar(v) for n, v in zip(names, point)}, scene))
     return out
 
@@ -102,13 +103,13 @@ def replace_path(obj, path: str, value):
         laws = list(obj.surface_forces)
         hits = [i for i, law in enumerate(laws) if law.name == name]
         if not hits:
-            raise ValueError(f"sweep path {path!r}: the scene has no surface force {name!r} "
+            raise ValueError(f"sweep path {_shown(path)}: the scene has no surface force {_shown(name)} "
                              f"(it has {[law.name for law in laws]})")
         i = hits[0]
         laws[i] = replace_path(laws[i], field_path, value) if field_path else value
         return dataclasses.replace(obj, surface_forces=tuple(laws))
     if not dataclasses.is_dataclass(obj) or head not in {f.name for f in dataclasses.fields(obj)}:
         fields = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else []
-        raise ValueError(f"sweep path {path!r}: {type(obj).__name__} has no field {head!r} (fields: {fields})")
+        raise ValueError(f"sweep path {_shown(path)}: {type(obj).__name__} has no field {_shown(head)} (fields: {fields})")
     new = replace_path(getattr(obj, head), rest, value) if rest else value
     return dataclasses.replace(obj, **{head: new})

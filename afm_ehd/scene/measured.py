@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 
 __all__ = ["MeasuredMotion", "MIN_SAMPLES"]
@@ -66,10 +67,10 @@ class MeasuredMotion:
         bad = np.flatnonzero(~(np.diff(t) > 0))
         if bad.size:
             i = int(bad[0])
-            raise ValueError(f"time must be strictly increasing [s], got time[{i}] = {float(t[i])!r} >= "
-                             f"time[{i + 1}] = {float(t[i + 1])!r}")
+            raise ValueError(f"time must be strictly increasing [s], got time[{i}] = {_shown(float(t[i]))} >= "
+                             f"time[{i + 1}] = {_shown(float(t[i + 1]))}")
         if not z.max() > z.min():
-            raise ValueError(f"height must vary (all samples are {float(z[0])!r} m): a run needs a travel")
+            raise ValueError(f"height must vary (all samples are {_shown(float(z[0]))} m): a run needs a travel")
         if not math.isfinite(float(t[-1] - t[0])) or not t[-1] - t[0] > 0:
             raise ValueError("time must span a finite, positive duration")
         t.setflags(write=False)
@@ -167,7 +168,7 @@ class MeasuredMotion:
         if name.startswith("_") and name not in self.__dict__:
             object.__setattr__(self, name, value)
             return
-        raise AttributeError(f"MeasuredMotion is immutable (cannot set {name!r})")
+        raise AttributeError(f"MeasuredMotion is immutable (cannot set {_shown(name)})")
 
     def to_dict(self) -> dict:
         return {"motion": self.name, "time": self._t.tolist(), "height": self._z.tolist()}

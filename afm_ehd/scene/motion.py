@@ -19,6 +19,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.units import warn_if_implausible
 
@@ -36,7 +37,7 @@ def _times(t) -> np.ndarray:
     except (TypeError, ValueError):
         raise TypeError(f"t must be a time or array of times [s], got {type(t).__name__} {_checks.shown(t)}") from None
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"t must be finite [s], found {float(arr[~np.isfinite(arr)].ravel()[0])!r}")
+        raise ValueError(f"t must be finite [s], found {_shown(float(arr[~np.isfinite(arr)].ravel()[0]))}")
     return arr
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from ..physics.units import UnitWarning
@@ -217,12 +218,12 @@ class Scene:
         object.__setattr__(self, "surface_forces", validate_surface_forces(self.surface_forces))
         if self.cantilever is not None and not isinstance(self.cantilever, Cantilever):
             raise TypeError(f"cantilever must be a Cantilever or None, got {type(self.cantilever).__name__} "
-                            f"{self.cantilever!r}")
+                            f"{_shown(self.cantilever)}")
         m = self.motion
         if not self.rest_min_gap > 0:
             what = ("the smallest base height plus the cantilever offset" if self.cantilever is not None
                     else "the smallest apex height")
-            raise ValueError(f"Scene: {what} is {self.rest_min_gap!r} m; it must be > 0 (the sphere would touch "
+            raise ValueError(f"Scene: {what} is {_shown(self.rest_min_gap)} m; it must be > 0 (the sphere would touch "
                              "the undeformed wall)")
         for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
             if not _TINY <= value <= _HUGE:

@@ -21,6 +21,7 @@ import warnings
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..numerics.deflection import DeflectionOperator, WallResponse, build_deflection_operator
 from ..numerics.grid import RadialGrid
 from ..numerics.breakpoints import find_breakpoints
@@ -157,7 +158,7 @@ class _Wall:
                 raise ValueError("r (radii [m] where the deflection is wanted) is required for a callable pressure")
             r_arr = _checks.finite_array("r", r)
             if np.any(r_arr < 0):
-                raise ValueError(f"r must be >= 0 m, found {r_arr[r_arr < 0].ravel()[0]!r}")
+                raise ValueError(f"r must be >= 0 m, found {_shown(r_arr[r_arr < 0].ravel()[0])}")
             if np.ndim(breakpoints) == 0:
                 breakpoints = (breakpoints,)
             breakpoints = tuple(_checks.positive(f"breakpoints[{i}]", b, "m") for i, b in enumerate(breakpoints))

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..numerics.deflection import DeflectionOperator
 from ..numerics.grid import RadialGrid
 from ..numerics.reynolds import ReynoldsDiscretisation
@@ -107,7 +108,7 @@ def check_domain(domain) -> float:
     """Validate the outer-radius factor of the solvers' grids."""
     domain = _checks.positive("domain", domain)
     if not 0.1 <= domain <= 100.0:
-        raise ValueError(f"domain must be in [0.1, 100] (multiple of the default outer radius), got {domain!r}")
+        raise ValueError(f"domain must be in [0.1, 100] (multiple of the default outer radius), got {_shown(domain)}")
     return domain
 
 
@@ -146,5 +147,5 @@ def reject_unbounded_laws(forces):
         try:
             f.derjaguin_force(1e-9, 1e-6)
         except ValueError:
-            raise ValueError(f"surface force {f!r} has no finite force on a sphere (its pressure decays like 1/h, "
+            raise ValueError(f"surface force {_shown(f)} has no finite force on a sphere (its pressure decays like 1/h, "
                              "so the integral over the wall diverges); the solvers cannot use it") from None

@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, optimize
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.surface_forces import validate_surface_forces
 from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
@@ -138,7 +139,7 @@ def _validated_axis(name, values, unit):
     arr = np.atleast_1d(arr)
     uniq, counts = np.unique(arr, return_counts=True)
     if np.any(counts > 1):
-        raise ValueError(f"{name} must not repeat values, got {float(uniq[counts > 1][0])!r} {unit} more than once")
+        raise ValueError(f"{name} must not repeat values, got {_shown(float(uniq[counts > 1][0]))} {unit} more than once")
     return arr
 
 
@@ -421,13 +422,13 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
         raise ValueError(f"bracket must be increasing, got {_checks.shown(bracket)}")
     scan = np.geomspace(lo, hi, 33)
     # linear_response's messages name the gaps scanned as "min gap" / "max gap": say where they came from
-    where = (f"characteristic_distance, scanning gaps over bracket = ({lo!r}, {hi!r}) m"
+    where = (f"characteristic_distance, scanning gaps over bracket = ({_shown(lo)}, {_shown(hi)}) m"
              + (" (the default; pass bracket=(low, high) to choose)" if bracket_default else ""))
     table = _scanning(where, linear_response, probe, fluid, wall, scan, [f], surface_forces, resolution=resolution)
     excess = np.log(np.abs(table.G_storage.to_numpy()) / table.G_loss.to_numpy())
     change = np.nonzero(np.sign(excess[:-1]) != np.sign(excess[1:]))[0]
     if change.size == 0:
-        raise ValueError(f"G' - G'' does not change sign over bracket = ({lo!r}, {hi!r}) m"
+        raise ValueError(f"G' - G'' does not change sign over bracket = ({_shown(lo)}, {_shown(hi)}) m"
                          f"{' (the default)' if bracket_default else ''}; widen it (bracket=(low, high))")
     j = change[-1]  # the crossing at the largest gap: where coupling first becomes strong
 

@@ -52,6 +52,7 @@ import warnings
 
 import numpy as np
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.walls import RigidWall
@@ -175,11 +176,11 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
     if coupling not in ("auto", "two-way", "one-way"):
-        raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {coupling!r}")
+        raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {_shown(coupling)}")
     if initial is None:
         initial = "rest" if scene.motion.name == "oscillation" else "steady"
     if initial not in INITIAL_STATES:
-        raise ValueError(f"initial must be one of {list(INITIAL_STATES)} or None, got {initial!r}")
+        raise ValueError(f"initial must be one of {list(INITIAL_STATES)} or None, got {_shown(initial)}")
     cfg = controls(preset, tolerance, rtol=rtol, resolution=resolution, domain=domain)
     cfg = limited(cfg, scene.wall, math.sqrt(2.0 * scene.probe.radius * scene.rest_min_gap))
     if coupling == "one-way" and not isinstance(scene.wall, RigidWall):
@@ -189,17 +190,17 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     if samples is not None:
         samples = _checks.positive_int("samples", samples)
         if samples < 8:
-            raise ValueError(f"samples must be >= 8 per cycle/run, got {samples!r}")
+            raise ValueError(f"samples must be >= 8 per cycle/run, got {_shown(samples)}")
     if samples is None and m.name == "measured":
         total = m.time.size
     else:
         total = (samples or DEFAULT_SAMPLES) * (m.cycles if m.name == "oscillation" else 1.0)
     if total > MAX_SAMPLES:
-        raise ValueError(f"samples = {samples!r} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
+        raise ValueError(f"samples = {_shown(samples)} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
                          "ask for fewer samples (per cycle) or fewer cycles")
     for name, flag in (("progress", progress), ("overwrite", overwrite)):
         if not isinstance(flag, (bool, np.bool_)):
-            raise TypeError(f"{name} must be True or False, got {flag!r}")
+            raise TypeError(f"{name} must be True or False, got {_shown(flag)}")
     max_steps = _checks.positive_int("max_steps", max_steps)
     reject_unbounded_laws(scene.surface_forces)
     if np.ndim(profile_times) == 0:
@@ -211,8 +212,8 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         ptimes = [_checks.real_number(f"profile_times[{i}]", t) for i, t in enumerate(profile_times)]
     for i, t in enumerate(ptimes):
         if t > t_start + m.duration * (1 + 1e-12) or t < t_start - 1e-12 * m.duration:
-            raise ValueError(f"profile_times[{i}] = {t!r} s is outside the motion ({t_start!r} s to "
-                             f"{t_start + m.duration!r} s)")
+            raise ValueError(f"profile_times[{i}] = {_shown(t)} s is outside the motion ({_shown(t_start)} s to "
+                             f"{_shown(t_start + m.duration)} s)")
     if output is not None:
         from ..io.hdf5 import _check_new_path
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...physics._checks import shown as _shown
 from ...physics.surface_forces import DoubleLayer, VanDerWaals
 from .errors import UnconstrainedParameterWarning
 from .laws import StaticForceLaw
@@ -168,7 +169,7 @@ def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 
         D, F, S = D[m], F[m], S[m]
         G = None if G is None else G[m]
     if D.size < 8:
-        raise ValueError(f"only {D.size} points to fit in separation_range {separation_range!r}; need >= 8")
+        raise ValueError(f"only {D.size} points to fit in separation_range {_shown(separation_range)}; need >= 8")
     if np.any(S <= 0):
         raise ValueError("force_se must be > 0 everywhere to weight the fit")
     params = lmfit.Parameters()

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
 
+from ...physics._checks import shown as _shown
 from ...measurements import CurveDataError, ForceCurve
 from .laws import StaticForceLaw
 from .noise import filtered_variance
@@ -97,17 +98,17 @@ class DragModel:
         for name in ("viscosity", "min_separation", "tolerance"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+                raise ValueError(f"{name} must be finite and > 0, got {_shown(v)}")
         if self.radius is not None and not (math.isfinite(self.radius) and self.radius > 0):
-            raise ValueError(f"radius must be finite and > 0 m, got {self.radius!r}")
+            raise ValueError(f"radius must be finite and > 0 m, got {_shown(self.radius)}")
         if not math.isfinite(self.gap_offset):
-            raise ValueError(f"gap_offset must be finite [m], got {self.gap_offset!r}")
+            raise ValueError(f"gap_offset must be finite [m], got {_shown(self.gap_offset)}")
         for name in ("viscosity_rel_se", "radius_rel_se", "gap_offset_se", "jump_factor"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+                raise ValueError(f"{name} must be finite and >= 0, got {_shown(v)}")
         if not (isinstance(self.window, int) and self.window >= 5 and self.window % 2 == 1):
-            raise ValueError(f"window must be an odd integer >= 5 samples, got {self.window!r}")
+            raise ValueError(f"window must be an odd integer >= 5 samples, got {_shown(self.window)}")
 
 
 def rigid_drag(separation, velocity, viscosity, radius):
@@ -126,7 +127,7 @@ def rigid_drag(separation, velocity, viscosity, radius):
     """
     D = np.asarray(separation, dtype=float)
     if np.any(D <= 0):
-        raise ValueError(f"separation must be > 0 m for the lubrication drag, found {float(D.min())!r}")
+        raise ValueError(f"separation must be > 0 m for the lubrication drag, found {_shown(float(D.min()))}")
     return -6.0 * math.pi * viscosity * radius ** 2 * np.asarray(velocity, dtype=float) / D
 
 
