@@ -38,7 +38,7 @@ from .accuracy import controls, limited
 from .errors import ConvergenceError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
-__all__ = ["linear_response", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
+__all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
            "weak_coupling_storage", "weak_coupling_distance"]
 
 
@@ -230,6 +230,56 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
         info["deflection_method"].append(disc.deflection.method)
         prev = _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev,
                             lambda: _frame(rows, info, t0, snap))
+    return _frame(rows, info, t0, snap)
+
+
+def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
+                       on_snap_in: str = "raise") -> pd.DataFrame:
+    """:func:`linear_response` on a discretisation the caller built (and may reuse).
+
+    For loops that re-run the model (fits): no grid sizing, no operator
+    build, no validity warnings -- only the static solve and one complex
+    linear solve per (gap, frequency) on ``discretisation``. BLAS threading
+    is the caller's: wrap a loop of calls in
+    :func:`afm_ehd.solvers._setup.serial_blas` once. The caller
+    answers for the discretisation matching the scene: its grid must resolve
+    ``sqrt(2 R min(gaps))`` and reach the far field of the largest gap and of
+    the characteristic distance (what :func:`linear_response` sizes), and
+    its deflection operator must be the wall's (an operator built at modulus
+    ``E0`` serves any ``E`` at the same ``nu`` and ``L`` as
+    ``op.scaled(E0 / E)``: the compliance is exactly proportional to 1/E).
+
+    Parameters
+    ----------
+    discretisation : afm_ehd.solvers._setup.Discretisation
+        Grid, Reynolds matrices (built for ``fluid.viscosity``) and deflection operator.
+    probe, fluid, wall, gaps, frequencies, surface_forces, on_snap_in
+        As in :func:`linear_response`; ``probe.radius`` and
+        ``fluid.viscosity`` must be those of the discretisation.
+
+    Returns
+    -------
+    pandas.DataFrame
+        As :func:`linear_response` (``attrs["tolerance"]`` is nan: nothing is promised).
+    """
+    _check_components(probe, fluid, wall)
+    if on_snap_in not in ("raise", "drop"):
+        raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
+    if discretisation.radius != probe.radius:
+        raise ValueError(f"discretisation was built for radius {discretisation.radius!r} m, probe has {probe.radius!r} m")
+    if discretisation.reynolds.viscosity != fluid.viscosity:
+        raise ValueError(f"discretisation was built for viscosity {discretisation.reynolds.viscosity!r} Pa s, "
+                         f"fluid has {fluid.viscosity!r} Pa s")
+    gaps = _validated_axis("gaps", gaps, "m")
+    freqs = _validated_axis("frequencies", frequencies, "Hz")
+    forces = validate_surface_forces(surface_forces)
+    t0 = time.perf_counter()
+    rows, snap = [], []
+    info = {"grid_nodes": [int(discretisation.grid.size)],
+            "deflection_method": [discretisation.deflection.method], "setup_seconds": 0.0, "tolerance": math.nan}
+    # no serial_blas() here: entering it costs ~10 ms, so loops enter it once around all their calls
+    _solve_group(discretisation, probe, fluid, wall, np.sort(gaps)[::-1], freqs, forces, rows, snap, on_snap_in,
+                 None, lambda: _frame(rows, info, t0, snap))
     return _frame(rows, info, t0, snap)
 
 

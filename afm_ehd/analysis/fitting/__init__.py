@@ -1,0 +1,38 @@
+"""Fit material and surface parameters to measurements with lmfit.
+
+Models are registered by name (:data:`MODELS`; ``"gstar"``: G*(D, f) tables
+against :func:`afm_ehd.linear_response`). Parameters are lmfit
+``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
+viscosity [Pa s], A [J], psi [V], debye_length [m] / concentration [mol/L],
+offset [m]). :func:`fit` fits one data set or several sharing parameters
+(global fits; per-set offsets are named ``offset_<set>``) and returns a
+:class:`FitResult` that keeps lmfit's MinimizerResult and adds plots,
+identifiability (which combination of E and nu the data determine) and
+optional posterior sampling (``[mcmc]`` extra).
+
+Example
+-------
+>>> from afm_ehd.analysis.fitting import GStarData, GStarModel, fit, guess_parameters
+>>> data = GStarData.from_frame(table)                          # doctest: +SKIP
+>>> model = GStarModel(radius=10e-6, wall="half_space")         # doctest: +SKIP
+>>> params = guess_parameters(data, model=model, vary=("E", "offset"),
+...                           values={"nu": 0.5, "viscosity": 0.1})  # doctest: +SKIP
+>>> res = fit(data, params, model=model)                        # doctest: +SKIP
+>>> print(res.fit_report())                                     # doctest: +SKIP
+"""
+from .cache import OperatorCache, sizing_distance
+from .data import GStarData
+from .errors import FitModelError, IdentifiabilityWarning, ImplausibleUnitsWarning
+from .fit import Dataset, fit, guess_parameters
+from .gstar import GStarModel
+from .identifiability import Identifiability
+from .models import MODELS, FitModel, get_model, register_model
+from .parameters import COMBINATIONS, PARAMETERS, check_parameters, combination_value, make_parameters
+from .result import FitResult, load_fit
+
+__all__ = [
+    "GStarData", "GStarModel", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
+    "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value",
+    "MODELS", "FitModel", "register_model", "get_model", "Identifiability",
+    "IdentifiabilityWarning", "ImplausibleUnitsWarning", "FitModelError", "OperatorCache", "sizing_distance",
+]

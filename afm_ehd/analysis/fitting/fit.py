@@ -1,0 +1,281 @@
+"""Least-squares fits of registered models to one or several data sets (global fits)."""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+
+import lmfit
+import numpy as np
+
+from ...solvers.errors import OutsideModelError
+from .errors import FitModelError, IdentifiabilityWarning
+from .gstar import serial_section
+from .identifiability import analyse
+from .models import get_model
+from .parameters import check_parameters, make_parameters
+
+__all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR"]
+
+#: What a fit does when the model fails at a trial parameter set.
+ON_MODEL_ERROR = ("raise", "penalise")
+
+
+@dataclass(frozen=True, eq=False)
+class Dataset:
+    """One data set of a (global) fit.
+
+    Parameters
+    ----------
+    data
+        The data (e.g. :class:`~afm_ehd.analysis.fitting.GStarData`).
+    model : FitModel or str
+        The model (or a registered name, built with default options).
+    name : str
+        Suffix of this set's own parameters (``offset_<name>``); "" for a
+        single set. Names must be distinct identifiers in a global fit.
+    local : tuple of str, optional
+        Base names that belong to this set alone (default: the model's
+        nuisance parameters, i.e. the offset). Add e.g. ``"viscosity"`` for
+        sets measured in different liquids; everything else is shared.
+    """
+
+    data: object
+    model: object
+    name: str = ""
+    local: tuple | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "model", get_model(self.model))
+        if not isinstance(self.name, str) or (self.name and not self.name.isidentifier()):
+            raise ValueError(f"data set name must be an identifier string (or ''), got {self.name!r}")
+        local = self.model.nuisance if self.local is None else tuple(self.local)
+        unknown = [b for b in local if b not in self.model.parameter_names()]
+        if unknown:
+            raise ValueError(f"local parameters {unknown} are not read by model {self.model!r}")
+        object.__setattr__(self, "local", local)
+        object.__setattr__(self, "data", self.model.check_data(self.data))
+
+    def global_name(self, base: str) -> str:
+        """Name of base parameter ``base`` in the fit's Parameters."""
+        return f"{base}_{self.name}" if (base in self.local and self.name) else base
+
+    def mapping(self) -> dict:
+        """Base name -> global name for every parameter the model reads."""
+        return {b: self.global_name(b) for b in self.model.parameter_names()}
+
+
+def _datasets(datasets, model) -> list:
+    if isinstance(datasets, Dataset):
+        out = [datasets]
+    elif isinstance(datasets, (list, tuple)) and datasets and all(isinstance(d, Dataset) for d in datasets):
+        out = list(datasets)
+        if model is not None:
+            raise TypeError("model= is for a single data set; give each Dataset its own model")
+    else:
+        if model is None:
+            raise TypeError("fit needs a Dataset, a list of Datasets, or data with model= "
+                            f"(got {type(datasets).__name__} and no model)")
+        out = [Dataset(datasets, model)]
+    names = [d.name for d in out]
+    if len(out) > 1 and (len(set(names)) != len(names) or "" in names):
+        raise ValueError(f"data sets of a global fit need distinct, non-empty names, got {names}")
+    return out
+
+
+def guess_parameters(datasets, *, model=None, vary=("E", "offset"), values=None) -> lmfit.Parameters:
+    """Parameters with starting values derived from the data.
+
+    Parameters
+    ----------
+    datasets
+        As for :func:`fit`.
+    model : FitModel or str, optional
+        With a single data set given as raw data.
+    vary : sequence of str
+        Base names to leave free (``"offset"`` frees every set's offset);
+        all others are fixed.
+    values : dict, optional
+        Known values (or ``dict(value=..., vary=..., min=..., max=...)``
+        specs) by global name; they take precedence over guesses.
+
+    Returns
+    -------
+    lmfit.Parameters
+        Every parameter the models read, with default bounds (see
+        :data:`~afm_ehd.analysis.fitting.parameters.PARAMETERS`); offsets
+        bounded to keep the true gaps positive.
+    """
+    sets = _datasets(datasets, model)
+    values = dict(values or {})
+    specs = {}
+    for ds in sets:
+        mapping = ds.mapping()
+        known = {b: (values[g]["value"] if isinstance(values[g], dict) else values[g])
+                 for b, g in mapping.items() if g in values and
+                 (not isinstance(values[g], dict) or "value" in values[g])}
+        guesses = ds.model.guess(ds.data, known)
+        for b, g in mapping.items():
+            spec = dict(values[g]) if isinstance(values.get(g), dict) else (
+                {"value": values[g]} if g in values else {})
+            if "value" not in spec and "expr" not in spec:
+                if g in specs:
+                    continue
+                if b not in guesses:
+                    raise ValueError(f"parameter {g!r} needs a value (no guess from the data); pass values={{{g!r}: ...}}")
+                spec["value"] = guesses[b]
+            spec.setdefault("vary", b in vary)
+            if b == "offset" and hasattr(ds.data, "gap"):
+                dmin, dmax = float(np.min(ds.data.gap)), float(np.max(ds.data.gap))
+                spec.setdefault("min", -0.9 * dmin)
+                spec.setdefault("max", dmax)
+            specs.setdefault(g, spec)
+    return make_parameters(specs)
+
+
+def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leastsq",
+        on_model_error: str = "raise", penalty: float = 1e3, identifiability: bool = True,
+        progress: bool = False, **minimize_kws):
+    """Fit one or several data sets, sharing parameters, by weighted least squares.
+
+    Parameters
+    ----------
+    datasets : Dataset, list of Dataset, or data
+        What to fit. Raw data (e.g. a GStarData) needs ``model``.
+    params : lmfit.Parameters
+        Every parameter the models read (global names: ``offset_<set>`` for
+        per-set ones); free, fixed, bounded or tied (``expr``) as usual in
+        lmfit. :func:`guess_parameters` builds one from the data.
+    model : FitModel or str, optional
+        Model of a single raw data set (``"gstar"`` needs options, so pass
+        an instance, e.g. ``GStarModel(radius=10e-6, wall="layer")``).
+    method : str
+        lmfit minimiser (``"leastsq"`` Levenberg-Marquardt by default).
+    on_model_error : {"raise", "penalise"}
+        When the model leaves its range at a trial parameter set (snap-in,
+        closed gap -- an :class:`~afm_ehd.OutsideModelError` -- or a
+        parameter value the scene rejects): raise :class:`FitModelError`
+        naming the values, or return a residual of ``penalty`` (in standard
+        errors) at every point of that set, which steers the minimiser
+        back. The best fit itself must evaluate: otherwise FitModelError.
+    penalty : float
+        Residual per point of a failed evaluation (> 0).
+    identifiability : bool
+        Analyse the Jacobian at the solution (see
+        :mod:`~afm_ehd.analysis.fitting.identifiability`) and warn.
+    progress : bool
+        Show a tqdm counter of model evaluations.
+    **minimize_kws
+        Passed to :func:`lmfit.minimize`.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ValueError
+        No free parameter, missing or unknown parameters, bad options.
+    FitModelError
+        The model failed (see ``on_model_error``) or returned non-finite values.
+
+    Warns
+    -----
+    IdentifiabilityWarning
+        A free parameter the data do not determine.
+    """
+    from .result import FitResult
+
+    sets = _datasets(datasets, model)
+    check_parameters(params)
+    if on_model_error not in ON_MODEL_ERROR:
+        raise ValueError(f"on_model_error must be one of {ON_MODEL_ERROR}, got {on_model_error!r}")
+    penalty = float(penalty)
+    if not (penalty > 0 and math.isfinite(penalty)):
+        raise ValueError(f"penalty must be a finite number > 0 (standard errors), got {penalty!r}")
+    needed = {g for ds in sets for g in ds.mapping().values()}
+    missing = sorted(needed - set(params))
+    if missing:
+        raise ValueError(f"params lacks {missing} (needed by the models); guess_parameters() fills them from the data")
+    unused = sorted(n for n, p in params.items() if n not in needed and p.vary and p.expr is None)
+    if unused:
+        raise ValueError(f"free parameters {unused} are read by no model; fix or remove them "
+                         f"(models read {sorted(needed)})")
+    sizes = {}
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(desc="model evaluations", unit="eval")
+
+    def set_residual(ds, k, values, penalise):
+        local = {b: float(values[g]) for b, g in ds.mapping().items()}
+        try:
+            r = ds.model.residual(local, ds.data)
+        except (OutsideModelError, ValueError) as exc:
+            if penalise and k in sizes:
+                return np.full(sizes[k], penalty)
+            shown = ", ".join(f"{g} = {values[g]:.6g}" for g in ds.mapping().values())
+            where = f" of data set {ds.name!r}" if ds.name else ""
+            raise FitModelError(f"the model{where} failed at {shown}: {type(exc).__name__}: {exc}",
+                                values={g: values[g] for g in ds.mapping().values()}, dataset=ds.name) from exc
+        r = np.asarray(r, dtype=float)
+        if not np.all(np.isfinite(r)):
+            raise FitModelError(f"the model of data set {ds.name!r} returned non-finite values at "
+                                f"{ {g: values[g] for g in ds.mapping().values()} }",
+                                values=dict(values), dataset=ds.name)
+        sizes.setdefault(k, r.size)
+        return r
+
+    def residual_values(values, penalise=False):
+        return np.concatenate([set_residual(ds, k, values, penalise) for k, ds in enumerate(sets)])
+
+    def residual(p):
+        if bar is not None:
+            bar.update(1)
+        return residual_values(p.valuesdict(), on_model_error == "penalise")
+
+    t0 = time.perf_counter()
+    with serial_section():
+        residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
+        minimizer = lmfit.Minimizer(residual, params, **minimize_kws)
+        try:
+            result = minimizer.minimize(method=method)
+        finally:
+            if bar is not None:
+                bar.close()
+        best = result.params.valuesdict()
+        final = residual_values(best)  # raises FitModelError if the best fit itself fails
+    if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-9, atol=1e-9):
+        raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
+                            values=best)
+    seconds = time.perf_counter() - t0
+    ident = None
+    free = [n for n, p in result.params.items() if p.vary and p.expr is None]
+    if identifiability and free:
+        scales = {}
+        for ds in sets:
+            if hasattr(ds.data, "gap") and "offset" in ds.mapping():
+                scales[ds.global_name("offset")] = 0.1 * float(np.min(ds.data.gap))
+        with serial_section():
+            ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales)
+        _warn(ident, result)
+    if not result.errorbars:
+        warnings.warn(IdentifiabilityWarning(
+            "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
+            "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
+                                        else "")), stacklevel=2)
+    return FitResult(minimizer, result, sets, ident, seconds)
+
+
+def _warn(ident, result):
+    for n in ident.undetermined:
+        msg = (f"free parameter {n!r} is not determined by these data (standard error {ident.stderr[n]:.3g} > "
+               f"resolution {ident.scales[ident.names.index(n)]:.3g})")
+        if ident.determined and n in ("E", "nu"):
+            v, se = ident.combinations[ident.determined]
+            msg += (f"; the data determine {ident.determined} = {v:.4g} +/- {se:.2g} Pa -- report "
+                    f"result.combination({ident.determined!r}) or fix nu")
+        else:
+            msg += "; fix it or add data that constrain it"
+        warnings.warn(IdentifiabilityWarning(msg), stacklevel=3)

@@ -1,0 +1,185 @@
+"""Which parameters -- or which combinations of them -- the data determine.
+
+At the solution, the Jacobian ``J = d r / d theta`` of the weighted
+residuals is taken by central differences in *scaled* coordinates
+``u_j = theta_j / t_j``, with ``t_j`` the parameter's resolution scale: for
+``scale="log"`` parameters (E, L, viscosity, ...) ``t_j = resolution *
+|theta_j|`` (a relative standard error of 0.5 by default), for linear ones
+(nu, A, psi, offset) ``t_j = resolution`` (0.1 for nu, ...; for the offset
+0.1 of the smallest recorded gap). In these coordinates a unit standard
+error is the threshold of "not determined", so the singular values ``s`` of
+``J`` (times ``1 / sqrt(reduced chi-square)``) say it directly: a
+direction with ``s < 1`` is not determined, the number of ``s >= 1`` is the
+*statistical rank*, and ``s_max / s_min`` the condition number.
+
+When E and nu are both free and either is undetermined, the elastic
+combinations of :data:`~afm_ehd.analysis.fitting.parameters.COMBINATIONS`
+(E*, the p-wave modulus M, G, E) are ranked by their relative standard
+error; the best-determined one is what the data measure (a half-space sees
+E*, a thin compressible film M, a thin incompressible film G).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .parameters import COMBINATIONS, PARAMETERS, _base_name
+
+__all__ = ["Identifiability", "analyse", "scaled_jacobian"]
+
+#: Central-difference step in scaled coordinates (1e-3 of the resolution scale).
+STEP = 1e-3
+#: Singular values below this fraction of the largest count as exactly null.
+NULL_RCOND = 1e-7
+
+
+@dataclass(frozen=True)
+class Identifiability:
+    """Identifiability of the free parameters at the solution.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Free parameters, in Jacobian column order.
+    scales : numpy.ndarray
+        Resolution scale ``t_j`` of each [parameter unit].
+    singular_values : numpy.ndarray
+        Of the scaled Jacobian over ``sqrt(redchi)``, descending.
+    rank : int
+        Number of singular values >= 1 (determined directions).
+    condition_number : float
+        ``s_max / s_min`` (inf if rank deficient to round-off).
+    stderr : dict
+        Standard error of each free parameter from this Jacobian [unit] (inf if undetermined).
+    undetermined : tuple of str
+        Free parameters whose standard error exceeds their resolution scale.
+    null_directions : list of dict
+        For each singular value < 1: parameter -> component of the unit
+        singular vector (scaled coordinates).
+    combinations : dict
+        ``name -> (value [Pa], standard error [Pa])`` for the elastic
+        combinations, when E and nu are both free.
+    determined : str or None
+        The best-determined elastic combination (None unless E and nu are both free).
+    covariance : numpy.ndarray
+        Covariance of the free parameters (natural units) from the Jacobian
+        (pseudo-inverse where singular).
+    """
+
+    names: tuple
+    scales: np.ndarray
+    singular_values: np.ndarray
+    rank: int
+    condition_number: float
+    stderr: dict
+    undetermined: tuple
+    null_directions: list = field(default_factory=list)
+    combinations: dict = field(default_factory=dict)
+    determined: str | None = None
+    covariance: np.ndarray | None = None
+
+    def report(self) -> str:
+        """Plain-text summary."""
+        lines = [f"identifiability: {len(self.names)} free, statistical rank {self.rank}, "
+                 f"condition number {self.condition_number:.3g}",
+                 "  singular values (scaled, > 1 = determined): "
+                 + ", ".join(f"{s:.3g}" for s in self.singular_values)]
+        for n in self.names:
+            flag = "  NOT DETERMINED" if n in self.undetermined else ""
+            lines.append(f"  {n:14s} se {self.stderr[n]:.4g} (resolution {self.scales[self.names.index(n)]:.3g})"
+                         f"{flag}")
+        for d in self.null_directions:
+            lines.append("  undetermined direction: " + ", ".join(f"{v:+.3f} {k}" for k, v in d.items()))
+        if self.combinations:
+            for k, (v, se) in sorted(self.combinations.items(), key=lambda kv: kv[1][1] / abs(kv[1][0])):
+                mark = "  <- determined" if k == self.determined else ""
+                lines.append(f"  {k:3s} = {v:.5g} +/- {se:.3g} Pa (rel {se / abs(v):.2g}){mark}")
+        return "\n".join(lines)
+
+
+def _scale(name, value, local_scales):
+    base = _base_name(name)
+    if name in local_scales:
+        return local_scales[name]
+    spec = PARAMETERS.get(base)
+    if spec is None:
+        return max(abs(value), 1e-300) * 0.5
+    if spec.scale == "log":
+        return spec.resolution * max(abs(value), 1e-300)
+    return spec.resolution
+
+
+def scaled_jacobian(residual, values: dict, names, scales):
+    """Central-difference Jacobian ``d r / d u`` with ``u_j = theta_j / scales[j]``."""
+    cols = []
+    for n, t in zip(names, scales):
+        h = STEP * t
+        up, down = dict(values), dict(values)
+        up[n] += h
+        down[n] -= h
+        cols.append((residual(up) - residual(down)) / (2.0 * STEP))
+    return np.column_stack(cols)
+
+
+def analyse(residual, values: dict, names, redchi: float, local_scales=None) -> Identifiability:
+    """Identifiability at ``values`` (dict of every parameter) for the free ``names``.
+
+    Parameters
+    ----------
+    residual : callable
+        ``values dict -> weighted residual array``.
+    values : dict
+        Best-fit values of all parameters [SI].
+    names : sequence of str
+        The free parameters.
+    redchi : float
+        Reduced chi-square of the fit (the covariance is scaled by it, as lmfit does).
+    local_scales : dict, optional
+        Resolution scales overriding the defaults (the offsets' come from the data).
+    """
+    names = tuple(names)
+    local_scales = dict(local_scales or {})
+    scales = np.array([_scale(n, values[n], local_scales) for n in names], dtype=float)
+    J = scaled_jacobian(residual, values, names, scales)
+    f = 1.0 / math.sqrt(max(redchi, 1e-300))
+    U, s, Vt = np.linalg.svd(J * f, full_matrices=False)
+    rank = int(np.sum(s >= 1.0))
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    # directions below this are null to the accuracy of a central difference (~1e-7)
+    tiny = s <= s[0] * NULL_RCOND
+    inv = np.where(tiny, 0.0, 1.0 / np.where(tiny, 1.0, s))
+    cov_u = (Vt.T * inv**2) @ Vt
+    var_u = np.where(np.any(np.abs(Vt[tiny]) > 1e-6, axis=0), math.inf, np.diag(cov_u)) if np.any(tiny) \
+        else np.diag(cov_u)
+    stderr = {n: float(math.sqrt(v) * t) for n, v, t in zip(names, var_u, scales)}
+    undetermined = tuple(n for n, v in zip(names, var_u) if not v < 1.0)
+    nulls = [{n: float(c) for n, c in zip(names, Vt[i]) if abs(c) > 0.05} for i in range(s.size) if s[i] < 1.0]
+    cov = cov_u * np.outer(scales, scales)
+    combos, determined = {}, None
+    if "E" in names and "nu" in names:
+        iE, inu = names.index("E"), names.index("nu")
+        E, nu = values["E"], values["nu"]
+        for key, (fn, _) in COMBINATIONS.items():
+            val = fn(E, nu)
+            if not math.isfinite(val):
+                continue
+            hE, hn = 1e-6 * E, 1e-6
+            dE = (fn(E + hE, nu) - fn(E - hE, nu)) / (2 * hE)
+            nu_lo, nu_hi = max(nu - hn, -0.999), min(nu + hn, 0.5)
+            if key == "M" and nu_hi >= 0.5:
+                continue
+            dn = (fn(E, nu_hi) - fn(E, nu_lo)) / (nu_hi - nu_lo)
+            g = np.zeros(len(names))
+            g[iE], g[inu] = dE, dn
+            gu = g * scales
+            if np.any(tiny) and np.linalg.norm(Vt[tiny] @ gu) > 1e-3 * np.linalg.norm(gu):
+                continue  # the combination moves along an exactly null direction
+            var = float(gu @ cov_u @ gu)
+            if not math.isfinite(var):
+                continue
+            combos[key] = (float(val), math.sqrt(max(var, 0.0)))
+        if combos and ("E" in undetermined or "nu" in undetermined):
+            determined = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
+    return Identifiability(names, scales, s, rank, cond, stderr, undetermined, nulls, combos, determined, cov)

@@ -1,0 +1,191 @@
+"""Fit parameters: names, units, default bounds and combinations.
+
+Every fit is driven by an :class:`lmfit.Parameters` object; each parameter
+can be free, fixed (``vary=False``), bounded (``min``, ``max``) or tied
+(``expr``). The names are those of :data:`PARAMETERS`:
+
+============== ========= ============== ================= ==========================================
+name           unit      default min    default max       meaning
+============== ========= ============== ================= ==========================================
+E              Pa        10             1e12              coating Young's modulus
+nu             -         0              0.5               coating Poisson ratio (0.5 exact)
+L              m         1e-9           1e-2              coating thickness (bonded layer)
+viscosity      Pa s      1e-5           1e3               liquid viscosity
+A              J         -1e-18         1e-18             Hamaker constant (> 0 attractive)
+psi            V         -0.5           0.5               surface potential, both surfaces
+psi_probe      V         -0.5           0.5               probe surface potential
+psi_wall       V         -0.5           0.5               wall surface potential
+debye_length   m         1e-10          1e-5              Debye screening length
+concentration  mol/L     1e-9           5                 1:1 salt concentration
+offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
+============== ========= ============== ================= ==========================================
+
+``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
+data set the offset belongs to (the true gaps must stay > 0). In a global
+fit the nuisance parameters of each data set carry its name as a suffix
+(``offset_spot2``).
+
+Combinations the data may determine when E and nu are not separately
+identifiable (:data:`COMBINATIONS`): ``E*`` = E / (1 - nu^2) (half-space),
+``M`` = E (1 - nu) / ((1 + nu)(1 - 2 nu)) (p-wave modulus, thin compressible
+layer) and ``G`` = E / (2 (1 + nu)) (thin incompressible layer).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import lmfit
+import numpy as np
+
+__all__ = ["ParameterSpec", "PARAMETERS", "COMBINATIONS", "make_parameters", "check_parameters",
+           "combination_value"]
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """Name, unit and default range of a fit parameter.
+
+    Attributes
+    ----------
+    name, unit, description : str
+    min, max : float
+        Default bounds [unit].
+    scale : {"log", "linear"}
+        How the parameter is judged determined: by its relative standard
+        error (log) or its absolute one (linear).
+    resolution : float
+        A free parameter whose standard error exceeds this (relative for
+        ``"log"``, in ``unit`` for ``"linear"``; ``nan`` means relative to
+        the data, see :func:`resolution_of`) is reported undetermined.
+    """
+
+    name: str
+    unit: str
+    min: float
+    max: float
+    description: str
+    scale: str = "log"
+    resolution: float = 0.5
+
+
+PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
+    ParameterSpec("E", "Pa", 10.0, 1e12, "coating Young's modulus"),
+    ParameterSpec("nu", "", 0.0, 0.5, "coating Poisson ratio", "linear", 0.1),
+    ParameterSpec("L", "m", 1e-9, 1e-2, "coating thickness"),
+    ParameterSpec("viscosity", "Pa s", 1e-5, 1e3, "liquid viscosity"),
+    ParameterSpec("A", "J", -1e-18, 1e-18, "Hamaker constant", "linear", 1e-20),
+    ParameterSpec("psi", "V", -0.5, 0.5, "surface potential (both surfaces)", "linear", 0.05),
+    ParameterSpec("psi_probe", "V", -0.5, 0.5, "probe surface potential", "linear", 0.05),
+    ParameterSpec("psi_wall", "V", -0.5, 0.5, "wall surface potential", "linear", 0.05),
+    ParameterSpec("debye_length", "m", 1e-10, 1e-5, "Debye length"),
+    ParameterSpec("concentration", "mol/L", 1e-9, 5.0, "1:1 salt concentration"),
+    ParameterSpec("offset", "m", -math.inf, math.inf, "gap offset (true = recorded + offset)", "linear",
+                  math.nan),
+)}
+
+
+def _estar(E, nu):
+    return E / (1.0 - nu * nu)
+
+
+def _pwave(E, nu):
+    return E * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)) if nu < 0.5 else math.inf
+
+
+def _shear(E, nu):
+    return E / (2.0 * (1.0 + nu))
+
+
+#: Elastic combinations [Pa] of (E, nu) that regimes determine when E and nu are not separable.
+COMBINATIONS = {
+    "E*": (_estar, "plane-strain modulus E/(1-nu^2): what a half-space (thick coating) sees"),
+    "M": (_pwave, "p-wave modulus E(1-nu)/((1+nu)(1-2nu)): what a thin compressible coating sees"),
+    "G": (_shear, "shear modulus E/(2(1+nu)): what a thin incompressible coating sees"),
+    "E": (lambda E, nu: E, "Young's modulus"),
+}
+
+
+def combination_value(name: str, E: float, nu: float) -> float:
+    """Value [Pa] of the elastic combination ``name`` (a key of :data:`COMBINATIONS`)."""
+    if name not in COMBINATIONS:
+        raise ValueError(f"combination must be one of {sorted(COMBINATIONS)}, got {name!r}")
+    return float(COMBINATIONS[name][0](float(E), float(nu)))
+
+
+def _base_name(name: str, local: tuple = ("offset",)) -> str:
+    for base in local:
+        if name == base or name.startswith(base + "_"):
+            return base
+    return name
+
+
+def make_parameters(values: dict | None = None, **kwargs) -> lmfit.Parameters:
+    """lmfit Parameters with the package's default bounds.
+
+    Parameters
+    ----------
+    values : dict, optional
+        ``name -> value`` or ``name -> dict(value=..., vary=..., min=..., max=..., expr=...)``.
+    **kwargs
+        The same, as keywords (``E=1e6, nu=dict(value=0.45, vary=False)``).
+
+    Returns
+    -------
+    lmfit.Parameters
+        Known names (see :data:`PARAMETERS`; ``offset_<set>`` counts as
+        ``offset``) get the default bounds unless given.
+
+    Raises
+    ------
+    ValueError
+        For a name not in :data:`PARAMETERS`, a spec with unknown keys,
+        inverted bounds or a value outside the bounds (naming the parameter).
+    """
+    items = dict(values or {})
+    items.update(kwargs)
+    params = lmfit.Parameters()
+    for name, spec in items.items():
+        base = _base_name(name)
+        if base not in PARAMETERS:
+            raise ValueError(f"unknown fit parameter {name!r}; known: {sorted(PARAMETERS)} (and offset_<set>)")
+        default = PARAMETERS[base]
+        opts = dict(spec) if isinstance(spec, dict) else {"value": spec}
+        extra = set(opts) - {"value", "vary", "min", "max", "expr"}
+        if extra:
+            raise ValueError(f"parameter {name!r}: unknown keys {sorted(extra)}; allowed value, vary, min, max, expr")
+        opts.setdefault("min", default.min)
+        opts.setdefault("max", default.max)
+        if opts["min"] is not None and opts["max"] is not None and opts["min"] > opts["max"]:
+            raise ValueError(f"parameter {name!r}: inverted bounds min = {opts['min']!r} > max = {opts['max']!r}")
+        if "value" in opts and opts["value"] is not None and not opts["min"] <= opts["value"] <= opts["max"]:
+            raise ValueError(f"parameter {name!r}: value {opts['value']!r} {default.unit} is outside its bounds "
+                             f"[{opts['min']!r}, {opts['max']!r}]")
+        if "value" not in opts and opts.get("expr") is None:
+            raise ValueError(f"parameter {name!r} needs a value (or an expr)")
+        params.add(name, **opts)
+    return params
+
+
+def check_parameters(params) -> lmfit.Parameters:
+    """Validate a Parameters object before a fit; returns it.
+
+    Raises
+    ------
+    TypeError
+        If ``params`` is not an :class:`lmfit.Parameters`.
+    ValueError
+        With no free parameter or a non-finite starting value, naming the
+        parameter. (lmfit itself swaps inverted bounds when a parameter is
+        added; :func:`make_parameters` refuses them before that happens.)
+    """
+    if not isinstance(params, lmfit.Parameters):
+        raise TypeError(f"params must be an lmfit.Parameters, got {type(params).__name__}")
+    free = [p for p in params.values() if p.vary and p.expr is None]
+    if not free:
+        raise ValueError("no free parameter: every parameter has vary=False or an expr; free at least one "
+                         f"(parameters: {list(params)})")
+    for p in params.values():
+        if p.expr is None and not np.isfinite(p.value):
+            raise ValueError(f"parameter {p.name!r}: starting value {p.value!r} is not finite")
+    return params

@@ -1,0 +1,248 @@
+"""The result of a fit: lmfit's MinimizerResult kept whole, plus plots and identifiability."""
+from __future__ import annotations
+
+import json
+import math
+
+import lmfit
+import numpy as np
+
+from .parameters import COMBINATIONS, PARAMETERS, _base_name, combination_value
+
+__all__ = ["FitResult"]
+
+
+class FitResult:
+    """A thin wrapper around :class:`lmfit.minimizer.MinimizerResult`.
+
+    Attributes
+    ----------
+    result : lmfit.minimizer.MinimizerResult
+        lmfit's own result: ``params``, ``residual``, ``chisqr``, ``redchi``,
+        ``covar``, ``nfev``, ``success``, ... (standard errors are scaled by
+        the reduced chi-square, lmfit's default).
+    minimizer : lmfit.Minimizer
+        For :meth:`conf_interval` and :meth:`sample`.
+    datasets : list of Dataset
+    identifiability : Identifiability or None
+        See :mod:`afm_ehd.analysis.fitting.identifiability`.
+    seconds : float
+        Wall time of the fit [s].
+    """
+
+    def __init__(self, minimizer, result, datasets, identifiability, seconds):
+        self.minimizer = minimizer
+        self.result = result
+        self.datasets = list(datasets)
+        self.identifiability = identifiability
+        self.seconds = float(seconds)
+        self.posterior = None
+
+    # -- lmfit's quantities -----------------------------------------------------------
+    @property
+    def params(self) -> lmfit.Parameters:
+        """Best-fit Parameters (values, ``stderr``, ``correl``)."""
+        return self.result.params
+
+    @property
+    def values(self) -> dict:
+        """Best-fit values [SI] by name."""
+        return dict(self.result.params.valuesdict())
+
+    @property
+    def stderr(self) -> dict:
+        """Standard errors [SI] of the free parameters (nan where lmfit has none)."""
+        return {n: (p.stderr if p.stderr is not None else math.nan) for n, p in self.result.params.items()
+                if p.vary and p.expr is None}
+
+    @property
+    def correlations(self) -> dict:
+        """``(a, b) -> correlation`` of the free parameters."""
+        out = {}
+        for n, p in self.result.params.items():
+            for m, c in (p.correl or {}).items():
+                out[(n, m)] = float(c)
+        return out
+
+    @property
+    def residual(self) -> np.ndarray:
+        """Weighted residuals ``(model - data) / error`` at the best fit, all sets concatenated."""
+        return np.asarray(self.result.residual)
+
+    @property
+    def chisqr(self) -> float:
+        return float(self.result.chisqr)
+
+    @property
+    def redchi(self) -> float:
+        return float(self.result.redchi)
+
+    @property
+    def nfev(self) -> int:
+        return int(self.result.nfev)
+
+    def fit_report(self, **kws) -> str:
+        """lmfit's fit report, followed by the identifiability summary."""
+        text = lmfit.fit_report(self.result, **kws)
+        text += f"\n[[Timing]]\n    {self.seconds:.3g} s, {self.nfev} function evaluations"
+        if self.identifiability is not None:
+            text += "\n[[Identifiability]]\n" + "\n".join("    " + line for line in
+                                                        self.identifiability.report().splitlines())
+        return text
+
+    def conf_interval(self, **kws):
+        """:func:`lmfit.conf_interval` (profile-likelihood intervals) at the solution."""
+        return lmfit.conf_interval(self.minimizer, self.result, **kws)
+
+    # -- combinations --------------------------------------------------------------------
+    def combination(self, name: str | None = None) -> tuple[float, float]:
+        """Value and standard error [Pa] of an elastic combination.
+
+        Parameters
+        ----------
+        name : {"E*", "M", "G", "E"}, optional
+            Default: the combination the data determine best
+            (``identifiability.determined``; ``"E"`` if E and nu are not both free).
+
+        Returns
+        -------
+        (value, stderr) : tuple of float
+            With nu fixed, the error is E's propagated; with both free, from the
+            Jacobian covariance (:class:`Identifiability`).
+        """
+        ident = self.identifiability
+        if name is None:
+            name = ident.determined if ident is not None and ident.determined else "E"
+        if name not in COMBINATIONS:
+            raise ValueError(f"combination must be one of {sorted(COMBINATIONS)}, got {name!r}")
+        v = self.values
+        if "E" not in v or "nu" not in v:
+            raise ValueError("combinations need E and nu among the parameters")
+        value = combination_value(name, v["E"], v["nu"])
+        if ident is not None and name in ident.combinations:
+            return ident.combinations[name][0], ident.combinations[name][1]
+        se_E = self.stderr.get("E", 0.0)
+        if self.params["nu"].vary:
+            return value, math.nan
+        return value, float(value * se_E / v["E"]) if math.isfinite(se_E) else math.nan
+
+    # -- model and plots ----------------------------------------------------------------
+    def _local(self, ds) -> dict:
+        v = self.values
+        return {b: float(v[g]) for b, g in ds.mapping().items()}
+
+    def residuals_by_set(self) -> dict:
+        """Set name -> weighted residual array at the best fit."""
+        return {ds.name: ds.model.residual(self._local(ds), ds.data) for ds in self.datasets}
+
+    def plot(self, path=None, *, figsize=None):
+        """Figure with data and model (top) and normalised residuals (bottom), one column per set.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Also save the figure there (format from the suffix).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        import matplotlib.pyplot as plt
+
+        n = len(self.datasets)
+        fig, axes = plt.subplots(2, n, figsize=figsize or (5.0 * n, 5.5), sharex="col", squeeze=False,
+                                 gridspec_kw={"height_ratios": [3, 1]})
+        for j, ds in enumerate(self.datasets):
+            label = f"{ds.model.name}" + (f" -- {ds.name}" if ds.name else "")
+            ds.model.plot((axes[0, j], axes[1, j]), ds.data, self._local(ds), label=label)
+        free = [n for n, p in self.params.items() if p.vary and p.expr is None]
+        parts = [_fmt(n, self.values[n], self.stderr.get(n)) for n in free] + [f"reduced chi-square {self.redchi:.3g}"]
+        per_line = max(1, 2 * n)
+        text = "\n".join(", ".join(parts[i:i + per_line]) for i in range(0, len(parts), per_line))
+        fig.suptitle(text, fontsize=8)
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=120)
+        return fig
+
+    # -- posterior sampling ---------------------------------------------------------------
+    def sample(self, *, steps: int = 1000, nwalkers: int | None = None, burn: int = 200, thin: int = 1,
+               seed=None, progress: bool = False):
+        """Posterior samples with lmfit's emcee interface (needs the ``mcmc`` extra: ``pip install afm_ehd[mcmc]``).
+
+        The residuals are already weighted by the data's errors
+        (``is_weighted=True``); flat priors within the parameter bounds.
+
+        Parameters
+        ----------
+        steps, nwalkers, burn, thin : int
+            emcee chain controls (``nwalkers`` defaults to max(2 x free, 10), even).
+        seed : int, optional
+            Seed of emcee's random numbers.
+
+        Returns
+        -------
+        lmfit.minimizer.MinimizerResult
+            With ``flatchain`` (pandas DataFrame of samples); also stored as
+            :attr:`posterior`.
+
+        Raises
+        ------
+        ImportError
+            If emcee is not installed (names the extra).
+        """
+        try:
+            import emcee  # noqa: F401
+        except ImportError:
+            raise ImportError("posterior sampling needs emcee: install the extra with "
+                              "`pip install afm_ehd[mcmc]` (or `pip install emcee`)") from None
+        free = [n for n, p in self.params.items() if p.vary and p.expr is None]
+        nwalkers = nwalkers or max(10, 2 * len(free) + (2 * len(free)) % 2)
+        nwalkers += nwalkers % 2
+        steps, burn = int(steps), int(burn)
+        if not 0 <= burn < steps:
+            raise ValueError(f"burn must be in [0, steps), got burn = {burn!r}, steps = {steps!r}")
+        start = self.params.copy()
+        self.posterior = self.minimizer.emcee(params=start, steps=steps, nwalkers=nwalkers, burn=burn, thin=thin,
+                                              is_weighted=True, seed=seed, progress=progress)
+        return self.posterior
+
+    # -- files ---------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """JSON-ready summary: parameters (lmfit's own serialisation), statistics, identifiability."""
+        ident = self.identifiability
+        return {
+            "params": self.params.dumps(),
+            "chisqr": self.chisqr, "redchi": self.redchi, "nfev": self.nfev, "ndata": int(self.result.ndata),
+            "success": bool(self.result.success), "seconds": self.seconds,
+            "datasets": [{"name": ds.name, "model": repr(ds.model)} for ds in self.datasets],
+            "identifiability": None if ident is None else {
+                "rank": ident.rank, "condition_number": ident.condition_number,
+                "undetermined": list(ident.undetermined), "determined": ident.determined,
+                "combinations": {k: list(v) for k, v in ident.combinations.items()},
+                "singular_values": [float(s) for s in ident.singular_values]},
+        }
+
+    def save(self, path) -> None:
+        """Write :meth:`to_dict` as JSON; read it back with :func:`load_fit`."""
+        with open(path, "w") as fh:
+            json.dump(self.to_dict(), fh, indent=1)
+
+    def __repr__(self):
+        free = [n for n, p in self.params.items() if p.vary and p.expr is None]
+        return ("FitResult(" + ", ".join(_fmt(n, self.values[n], self.stderr.get(n)) for n in free)
+                + f", redchi={self.redchi:.3g}, nfev={self.nfev})")
+
+
+def load_fit(path) -> dict:
+    """Read a saved fit: the dict of :meth:`FitResult.to_dict` with ``params`` as lmfit Parameters."""
+    with open(path) as fh:
+        data = json.load(fh)
+    data["params"] = lmfit.Parameters().loads(data["params"])
+    return data
+
+
+def _fmt(name, value, se):
+    unit = PARAMETERS[_base_name(name)].unit if _base_name(name) in PARAMETERS else ""
+    se_txt = f" +/- {se:.2g}" if se is not None and math.isfinite(se) else ""
+    return f"{name} = {value:.4g}{se_txt} {unit}".rstrip()
