@@ -234,7 +234,7 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
 
 
 def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
-                       on_snap_in: str = "raise") -> pd.DataFrame:
+                       on_snap_in: str = "raise", frame: bool = True):
     """:func:`linear_response` on a discretisation the caller built (and may reuse).
 
     For loops that re-run the model (fits): no grid sizing, no operator
@@ -256,10 +256,14 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
     probe, fluid, wall, gaps, frequencies, surface_forces, on_snap_in
         As in :func:`linear_response`; ``probe.radius`` and
         ``fluid.viscosity`` must be those of the discretisation.
+    frame : bool
+        False returns only ``(G_storage, G_loss)`` arrays [N/m] in the
+        frame's row order (gap-major, both ascending), skipping the
+        DataFrame (~5 ms a call) for tight loops.
 
     Returns
     -------
-    pandas.DataFrame
+    pandas.DataFrame or (numpy.ndarray, numpy.ndarray)
         As :func:`linear_response` (``attrs["tolerance"]`` is nan: nothing is promised).
     """
     _check_components(probe, fluid, wall)
@@ -280,7 +284,13 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
     # no serial_blas() here: entering it costs ~10 ms, so loops enter it once around all their calls
     _solve_group(discretisation, probe, fluid, wall, np.sort(gaps)[::-1], freqs, forces, rows, snap, on_snap_in,
                  None, lambda: _frame(rows, info, t0, snap))
-    return _frame(rows, info, t0, snap)
+    if frame or snap:
+        return _frame(rows, info, t0, snap)
+    arr = np.array([r[:4] for r in rows], dtype=float)
+    arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
+    if not np.all(np.isfinite(arr)):
+        return _frame(rows, info, t0, snap)  # raises ConvergenceError naming the gap
+    return arr[:, 2], arr[:, 3]
 
 
 #: Gaps within this ratio share one grid in :func:`linear_response`.

@@ -1,6 +1,7 @@
 """Least-squares fits of registered models to one or several data sets (global fits)."""
 from __future__ import annotations
 
+import copy
 import math
 import time
 import warnings
@@ -12,12 +13,15 @@ import numpy as np
 from ...solvers.errors import OutsideModelError
 from .errors import FitModelError, IdentifiabilityWarning
 from .gstar import serial_section
+from .scaling import Scaling
 from .identifiability import analyse
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
 __all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR"]
 
+#: An offset whose standard error exceeds this fraction of the smallest recorded gap is undetermined.
+OFFSET_RESOLUTION = 0.5
 #: What a fit does when the model fails at a trial parameter set.
 ON_MODEL_ERROR = ("raise", "penalise")
 
@@ -156,8 +160,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         When the model leaves its range at a trial parameter set (snap-in,
         closed gap -- an :class:`~afm_ehd.OutsideModelError` -- or a
         parameter value the scene rejects): raise :class:`FitModelError`
-        naming the values, or return a residual of ``penalty`` (in standard
-        errors) at every point of that set, which steers the minimiser
+        naming the values, or return a residual of ``penalty`` standard
+        errors -- or 10 times the largest residual seen so far, if that is
+        larger -- at every point of that set, which steers the minimiser
         back. The best fit itself must evaluate: otherwise FitModelError.
     penalty : float
         Residual per point of a failed evaluation (> 0).
@@ -202,7 +207,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     if unused:
         raise ValueError(f"free parameters {unused} are read by no model; fix or remove them "
                          f"(models read {sorted(needed)})")
-    sizes = {}
+    sizes, worst = {}, [0.0]
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -214,7 +219,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             r = ds.model.residual(local, ds.data)
         except (OutsideModelError, ValueError) as exc:
             if penalise and k in sizes:
-                return np.full(sizes[k], penalty)
+                # worse than anything seen, so the minimiser never prefers a failed region
+                return np.full(sizes[k], max(penalty, 10.0 * worst[0]))
             shown = ", ".join(f"{g} = {values[g]:.6g}" for g in ds.mapping().values())
             where = f" of data set {ds.name!r}" if ds.name else ""
             raise FitModelError(f"the model{where} failed at {shown}: {type(exc).__name__}: {exc}",
@@ -225,28 +231,32 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                                 f"{ {g: values[g] for g in ds.mapping().values()} }",
                                 values=dict(values), dataset=ds.name)
         sizes.setdefault(k, r.size)
+        worst[0] = max(worst[0], float(np.max(np.abs(r))) if r.size else 0.0)
         return r
 
     def residual_values(values, penalise=False):
         return np.concatenate([set_residual(ds, k, values, penalise) for k, ds in enumerate(sets)])
 
+    scaling = Scaling(params)
+
     def residual(p):
         if bar is not None:
             bar.update(1)
-        return residual_values(p.valuesdict(), on_model_error == "penalise")
+        return residual_values(scaling.to_si(p.valuesdict()), on_model_error == "penalise")
 
     t0 = time.perf_counter()
     with serial_section():
         residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
-        minimizer = lmfit.Minimizer(residual, params, **minimize_kws)
+        minimizer = lmfit.Minimizer(residual, scaling.internal, **minimize_kws)
         try:
-            result = minimizer.minimize(method=method)
+            internal = minimizer.minimize(method=method)
         finally:
             if bar is not None:
                 bar.close()
+        result = scaling.si_result(copy.deepcopy(internal))
         best = result.params.valuesdict()
         final = residual_values(best)  # raises FitModelError if the best fit itself fails
-    if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-9, atol=1e-9):
+    if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
         raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                             values=best)
     seconds = time.perf_counter() - t0
@@ -256,7 +266,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         scales = {}
         for ds in sets:
             if hasattr(ds.data, "gap") and "offset" in ds.mapping():
-                scales[ds.global_name("offset")] = 0.1 * float(np.min(ds.data.gap))
+                scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(ds.data.gap))
         with serial_section():
             ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales)
         _warn(ident, result)
@@ -265,7 +275,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
             "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
                                         else "")), stacklevel=2)
-    return FitResult(minimizer, result, sets, ident, seconds)
+    return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling)
 
 
 def _warn(ident, result):

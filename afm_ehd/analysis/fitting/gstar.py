@@ -238,9 +238,9 @@ class GStarModel(FitModel):
             g = gaps + offset
             disc = self.cache.discretisation(self.radius, fluid.viscosity, wall, float(g.min()),
                                              max(float(g.max()), d_c), slot=(plan_id, slot))
-            df = linear_response_on(disc, probe, fluid, wall, g, freqs, forces)
-            gs[rows] = df["G_storage"].to_numpy()[index]
-            gl[rows] = df["G_loss"].to_numpy()[index]
+            storage, loss = linear_response_on(disc, probe, fluid, wall, g, freqs, forces, frame=False)
+            gs[rows] = storage[index]
+            gl[rows] = loss[index]
 
     def residual(self, values: dict, data: GStarData) -> np.ndarray:
         gs, gl = self.predict(values, data)
@@ -267,9 +267,12 @@ class GStarModel(FitModel):
         omega = 2.0 * math.pi * data.frequency
         weak = ratio < 0.1
         if "viscosity" not in known:
-            rows = weak if np.any(weak) else np.argsort(ratio)[:max(1, data.size // 5)]
-            out["viscosity"] = float(np.median(data.G_loss[rows] * data.gap[rows]
-                                               / (6.0 * math.pi * self.radius**2 * omega[rows])))
+            if not np.any(weak):
+                raise ValueError("the viscosity cannot be guessed from these data: no row has weak elastic coupling "
+                                 "(G' < 0.1 G''), where G'' = 6 pi mu R^2 omega / D; pass values={'viscosity': ...} "
+                                 "[Pa s]")
+            out["viscosity"] = float(np.median(data.G_loss[weak] * data.gap[weak]
+                                               / (6.0 * math.pi * self.radius**2 * omega[weak])))
         defaults = {"offset": 0.0, "nu": 0.45, "A": 1e-20, "psi": 0.05, "psi_probe": 0.05, "psi_wall": 0.05,
                     "debye_length": 1e-8, "concentration": 1e-3}
         for name in self.parameter_names():
@@ -277,7 +280,7 @@ class GStarModel(FitModel):
                 out[name] = defaults[name]
         if "E" in self.parameter_names() and "E" not in known:
             trial = {**known, **out}
-            if "L" not in trial:
+            if self.wall == "layer" and "L" not in trial:
                 raise ValueError("the coating thickness L needs a starting value (it cannot be guessed from G*)")
             out["E"] = self._guess_modulus(data, trial, ratio)
         return out

@@ -6,7 +6,7 @@ residuals is taken by central differences in *scaled* coordinates
 ``scale="log"`` parameters (E, L, viscosity, ...) ``t_j = resolution *
 |theta_j|`` (a relative standard error of 0.5 by default), for linear ones
 (nu, A, psi, offset) ``t_j = resolution`` (0.1 for nu, ...; for the offset
-0.1 of the smallest recorded gap). In these coordinates a unit standard
+half the smallest recorded gap). In these coordinates a unit standard
 error is the threshold of "not determined", so the singular values ``s`` of
 ``J`` (times ``1 / sqrt(reduced chi-square)``) say it directly: a
 direction with ``s < 1`` is not determined, the number of ``s >= 1`` is the
@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .parameters import COMBINATIONS, PARAMETERS, _base_name
+from .scaling import TYPICAL
 
 __all__ = ["Identifiability", "analyse", "scaled_jacobian"]
 
@@ -108,6 +109,8 @@ def _scale(name, value, local_scales):
         return max(abs(value), 1e-300) * 0.5
     if spec.scale == "log":
         return spec.resolution * max(abs(value), 1e-300)
+    if not math.isfinite(spec.resolution):  # data-relative (offsets) but no data scale given: 1 typical size
+        return TYPICAL.get(base, 1.0)
     return spec.resolution
 
 

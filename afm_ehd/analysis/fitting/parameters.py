@@ -11,7 +11,7 @@ E              Pa        10             1e12              coating Young's modulu
 nu             -         0              0.5               coating Poisson ratio (0.5 exact)
 L              m         1e-9           1e-2              coating thickness (bonded layer)
 viscosity      Pa s      1e-5           1e3               liquid viscosity
-A              J         -1e-18         1e-18             Hamaker constant (> 0 attractive)
+A              J         -inf           inf               Hamaker constant (> 0 attractive) [#]_
 psi            V         -0.5           0.5               surface potential, both surfaces
 psi_probe      V         -0.5           0.5               probe surface potential
 psi_wall       V         -0.5           0.5               wall surface potential
@@ -19,6 +19,9 @@ debye_length   m         1e-10          1e-5              Debye screening length
 concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 ============== ========= ============== ================= ==========================================
+
+.. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
+   default bounds; bound it only with ``expr`` tricks or rescaled units.
 
 ``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
 data set the offset belongs to (the true gaps must stay > 0). In a global
@@ -74,7 +77,8 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
     ParameterSpec("nu", "", 0.0, 0.5, "coating Poisson ratio", "linear", 0.1),
     ParameterSpec("L", "m", 1e-9, 1e-2, "coating thickness"),
     ParameterSpec("viscosity", "Pa s", 1e-5, 1e3, "liquid viscosity"),
-    ParameterSpec("A", "J", -1e-18, 1e-18, "Hamaker constant", "linear", 1e-20),
+    # lmfit takes bounds closer than 1e-13 for equal ("min == max"): no default bounds in J
+    ParameterSpec("A", "J", -math.inf, math.inf, "Hamaker constant", "linear", 1e-20),
     ParameterSpec("psi", "V", -0.5, 0.5, "surface potential (both surfaces)", "linear", 0.05),
     ParameterSpec("psi_probe", "V", -0.5, 0.5, "probe surface potential", "linear", 0.05),
     ParameterSpec("psi_wall", "V", -0.5, 0.5, "wall surface potential", "linear", 0.05),

@@ -22,7 +22,9 @@ class FitResult:
         ``covar``, ``nfev``, ``success``, ... (standard errors are scaled by
         the reduced chi-square, lmfit's default).
     minimizer : lmfit.Minimizer
-        For :meth:`conf_interval` and :meth:`sample`.
+        For :meth:`conf_interval` and :meth:`sample`. It works on scaled
+        parameters (see :mod:`afm_ehd.analysis.fitting.scaling`); use
+        those methods rather than calling it directly.
     datasets : list of Dataset
     identifiability : Identifiability or None
         See :mod:`afm_ehd.analysis.fitting.identifiability`.
@@ -30,8 +32,10 @@ class FitResult:
         Wall time of the fit [s].
     """
 
-    def __init__(self, minimizer, result, datasets, identifiability, seconds):
+    def __init__(self, minimizer, result, datasets, identifiability, seconds, *, internal=None, scaling=None):
         self.minimizer = minimizer
+        self._internal = internal if internal is not None else result
+        self._scaling = scaling
         self.result = result
         self.datasets = list(datasets)
         self.identifiability = identifiability
@@ -91,8 +95,13 @@ class FitResult:
         return text
 
     def conf_interval(self, **kws):
-        """:func:`lmfit.conf_interval` (profile-likelihood intervals) at the solution."""
-        return lmfit.conf_interval(self.minimizer, self.result, **kws)
+        """:func:`lmfit.conf_interval` (profile-likelihood intervals) at the solution, in SI.
+
+        Returns ``{name: [(probability, value [SI]), ...]}`` as lmfit does.
+        """
+        ci = lmfit.conf_interval(self.minimizer, self._internal, **kws)
+        s = self._scaling.scale_of if self._scaling is not None else (lambda n: 1.0)
+        return {n: [(prob, v * s(n)) for prob, v in rows] for n, rows in ci.items()}
 
     # -- combinations --------------------------------------------------------------------
     def combination(self, name: str | None = None) -> tuple[float, float]:
@@ -202,10 +211,14 @@ class FitResult:
         steps, burn = int(steps), int(burn)
         if not 0 <= burn < steps:
             raise ValueError(f"burn must be in [0, steps), got burn = {burn!r}, steps = {steps!r}")
-        start = self.params.copy()
-        self.posterior = self.minimizer.emcee(params=start, steps=steps, nwalkers=nwalkers, burn=burn, thin=thin,
-                                              is_weighted=True, seed=seed, progress=progress)
-        return self.posterior
+        start = self._internal.params.copy()
+        post = self.minimizer.emcee(params=start, steps=steps, nwalkers=nwalkers, burn=burn, thin=thin,
+                                    is_weighted=True, seed=seed, progress=progress)
+        if self._scaling is not None:
+            post.chain = post.chain * np.array([self._scaling.scale_of(n) for n in post.var_names])
+            post = self._scaling.si_result(post)
+        self.posterior = post
+        return post
 
     # -- files ---------------------------------------------------------------------------
     def to_dict(self) -> dict:
