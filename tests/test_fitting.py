@@ -306,3 +306,16 @@ def test_model_failing_mid_fit_is_an_error_or_a_documented_penalty():
     res = fit((x, np.exp(2 * x)), start, model="test_snapping_curve", on_model_error="penalise")
     assert res.values["nu"] == pytest.approx(2.0, rel=1e-8) and np.all(np.isfinite(res.residual))
     MODELS.pop("test_snapping_curve")
+
+
+@pytest.mark.parametrize("nu,L", [(0.45, 1e-6), (0.3, 50e-9), (0.5, 20e-9)])
+def test_operator_parts_cache_gives_the_same_matrix(nu, L):
+    from afm_ehd.numerics.deflection import build_deflection_operator
+    from afm_ehd.numerics.grid import RadialGrid
+
+    g = RadialGrid.stretched(3e-7, 3e-5, order=6, core_panel=0.75, growth=2.0)
+    parts = {}
+    build_deflection_operator(g, ae.ElasticLayer(2e6, 0.4, L).response, parts=parts)  # fills the parts
+    wall = ae.ElasticLayer(1e6, nu, L)
+    np.testing.assert_array_equal(build_deflection_operator(g, wall.response, parts=parts).matrix,
+                                  build_deflection_operator(g, wall.response).matrix)

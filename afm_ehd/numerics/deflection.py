@@ -279,18 +279,35 @@ def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1024) -> np.ndar
 MAX_WAVENUMBERS = 200_000
 
 
-def _hankel_matrix(grid: RadialGrid, targets: np.ndarray, k_times_c, k_max: float):
+def _hankel_matrix(grid: RadialGrid, targets: np.ndarray, k_times_c, k_max: float, parts=None):
     r_sum = grid.r_max + float(targets.max())
     n_k = K_PANEL_POINTS * math.ceil(k_max * r_sum / (K_PANEL_PERIODS * 2.0 * np.pi))
     if n_k > MAX_WAVENUMBERS:
         raise ValueError(f"this layer operator would need {n_k} wavenumber points (k_max = {k_max:.3g} 1/m over "
                          f"r_max + max(r) = {r_sum:.3g} m); ask for deflections closer to the load or use a "
                          "coarser grid")
-    k, wk = _k_rule(k_max, r_sum)
-    phi = _basis_hankel(grid, k)
+    # the wavenumber rule and both Bessel matrices depend on the grid, targets and k_max, not on the wall
+    key = ("hankel", grid.size, float(grid.r_max), float(k_max), targets.size, float(targets.max()))
+    if parts is not None and key in parts:
+        k, wk, j0t, phi = parts[key]
+    else:
+        k, wk = _k_rule(k_max, r_sum)
+        phi = _basis_hankel(grid, k)
+        j0t = special.j0(np.outer(targets, k))
+        if parts is not None:
+            parts[key] = (k, wk, j0t, phi)
     weights = wk * k_times_c(k)
-    mat = (special.j0(np.outer(targets, k)) * weights[None, :]) @ phi
+    mat = (j0t * weights[None, :]) @ phi
     return mat, k.size
+
+
+def _cached_halfspace(grid, targets, parts):
+    key = ("halfspace", grid.size, float(grid.r_max), targets.size, float(targets.max()))
+    if parts is None:
+        return _halfspace_matrix(grid, targets)
+    if key not in parts:
+        parts[key] = _halfspace_matrix(grid, targets)
+    return parts[key]
 
 
 # ---------------------------------------------------------------------------
@@ -315,7 +332,8 @@ def _series_matrix(grid: RadialGrid, coef) -> np.ndarray:
     return local
 
 
-def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None) -> DeflectionOperator:
+def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None, *,
+                              parts: dict | None = None) -> DeflectionOperator:
     """Influence matrix of ``wall`` for pressures on ``grid``.
 
     Parameters
@@ -326,6 +344,13 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         Compliance description (walls provide it as ``wall.response``).
     targets : array_like, optional
         Radii [m] where the deflection is wanted; the grid nodes by default.
+    parts : dict, optional
+        A cache owned by the caller for the wall-independent pieces on this
+        grid (the unit half-space matrix, the wavenumber rules and Bessel
+        matrices of the Hankel-space parts). Pass the same dict to rebuild
+        operators for other nu (or E) on the same grid: a layer's operator
+        then costs one matrix product instead of the Bessel evaluations.
+        Use one dict per grid.
 
     Returns
     -------
@@ -355,7 +380,7 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         return DeflectionOperator(grid, targets, mat, "rigid", 0, 0.0, time.perf_counter() - t0)
     L = wall.thickness
     if L is None:
-        mat = _halfspace_matrix(grid, targets) / estar
+        mat = _cached_halfspace(grid, targets, parts) / estar
         return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
     k_rem = REMAINDER_KL_MAX / L
     same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
@@ -390,7 +415,8 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
             sub = RadialGrid(grid.edges[:last + 1], order=grid.order, kind=grid.kind)
             inner_rows = np.nonzero(grid.nodes <= r_inner)[0]
             mat = _series_matrix(grid, coef)
-            hk, nk = _hankel_matrix(sub, grid.nodes[inner_rows], lambda k: k * wall.compliance(k), sub.band_limit)
+            hk, nk = _hankel_matrix(sub, grid.nodes[inner_rows], lambda k: k * wall.compliance(k), sub.band_limit,
+                                    parts)
             mat[inner_rows] = 0.0
             mat[np.ix_(inner_rows, np.arange(sub.size))] = hk
             mat = mat if same else grid.interpolation_matrix(targets) @ mat
@@ -400,14 +426,14 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
                                     and L * grid.band_limit > SPLIT_MIN_KL):
         def k_times_remainder(k):
             return k * wall.compliance(k) - 2.0 / estar
-        hs = _halfspace_matrix(grid, targets) / estar
-        rem, nk = _hankel_matrix(grid, targets, k_times_remainder, k_rem)
+        hs = _cached_halfspace(grid, targets, parts) / estar
+        rem, nk = _hankel_matrix(grid, targets, k_times_remainder, k_rem, parts)
         mat = hs + rem
         method, k_max = "halfspace+remainder", k_rem
     else:
         def k_times_c(k):
             return k * wall.compliance(k)
         k_max = grid.band_limit
-        mat, nk = _hankel_matrix(grid, targets, k_times_c, k_max)
+        mat, nk = _hankel_matrix(grid, targets, k_times_c, k_max, parts)
         method = "hankel"
     return DeflectionOperator(grid, targets, mat, method, nk, k_max, time.perf_counter() - t0)

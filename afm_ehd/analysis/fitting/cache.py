@@ -13,7 +13,11 @@ each evaluation needs, and when it must be rebuilt:
 * the **deflection operator** depends on the grid and the wall, but scales
   exactly as 1/E at fixed nu and L (a half-space's as 1/E*, whatever nu):
   one operator per (grid, nu, L) -- per grid for a half-space -- serves
-  every modulus through :meth:`DeflectionOperator.scaled`.
+  every modulus through :meth:`DeflectionOperator.scaled`. A new nu (or L)
+  reuses the wall-independent pieces on the grid (unit half-space matrix,
+  wavenumber rules, Bessel matrices: ``parts`` of
+  :func:`~afm_ehd.numerics.deflection.build_deflection_operator`), so it
+  costs a matrix product, not the quadratures.
 * the **Reynolds matrices** depend on the grid and the viscosity.
 * surface forces enter no cached object: changing A, psi or the Debye
   length rebuilds nothing.
@@ -26,6 +30,7 @@ from collections import OrderedDict
 import numpy as np
 from scipy import special
 
+from ...numerics.deflection import build_deflection_operator
 from ...numerics.grid import RadialGrid
 from ...numerics.reynolds import ReynoldsDiscretisation
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall, grid_options
@@ -112,6 +117,7 @@ class OperatorCache:
         self._grids = []  # [grid key, slot, design min gap, design reach, grid, area weights, serial]
         self._ops = OrderedDict()
         self._reynolds = OrderedDict()
+        self._parts = {}  # grid serial -> wall-independent operator pieces (see build_deflection_operator)
         self.stats = {"grid_builds": 0, "operator_builds": 0, "operator_reuses": 0, "reynolds_builds": 0}
 
     def _grid(self, radius, wall, gkey, slot, min_gap, reach):
@@ -124,6 +130,9 @@ class OperatorCache:
         grid = RadialGrid.stretched(c_min, wall.default_r_max(c_max) * self.domain, kind="lobatto", **self.options)
         weights = grid.area_weights()
         # one grid per slot (gap group): replace the slot's old grid
+        for e in self._grids:
+            if e[0] == (radius, gkey) and e[1] == slot:
+                self._parts.pop(e[6], None)
         self._grids = [e for e in self._grids if not (e[0] == (radius, gkey) and e[1] == slot)]
         self.stats["grid_builds"] += 1
         serial = self.stats["grid_builds"]  # operators are keyed by it (an id() could be reused)
@@ -154,7 +163,8 @@ class OperatorCache:
             if modulus != ref_modulus:
                 op = op.scaled(ref_modulus / modulus)
         else:
-            op = wall.deflection_operator(grid)
+            parts = self._parts.setdefault(serial, {})
+            op = build_deflection_operator(grid, wall.response, parts=parts)
             self._ops[key] = (modulus, op)
             self.stats["operator_builds"] += 1
             while len(self._ops) > self.max_operators:
