@@ -13,7 +13,9 @@ and the error of the fit grid (GStarModel's default) against an accurate
 linear_response on four scenes, against the 1 % noise.
 
 Target (issue 12, one core): the 3-parameter fit under 5 s.
-The machine may be shared: the load average is printed; times are the best of --repeat.
+The machine may be shared: the load average is printed; times are the best of
+--repeat, as wall time and as the process's CPU time (BLAS runs single-threaded,
+so CPU time is the time on one core and barely depends on the load).
 """
 from __future__ import annotations
 
@@ -59,7 +61,7 @@ def timed_fit(data, kind, vary, values):
             calls["t"] += time.perf_counter() - t0
 
     model.predict = predict
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     params = guess_parameters(data, model=model, vary=vary, values=values)
     if "nu" in vary:
         params["nu"].value = 0.35
@@ -67,13 +69,14 @@ def timed_fit(data, kind, vary, values):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = fit(data, params, model=model)
-    total = time.perf_counter() - t0
-    return res, total, t_guess, calls["t"], model
+    total, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return res, total, t_guess, calls["t"], model, cpu
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--skip-grid-check", action="store_true", help="skip the fit-grid error check (slow)")
     args = ap.parse_args()
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores (one used: BLAS serial), load average "
@@ -92,14 +95,18 @@ def main():
             out = timed_fit(data, kind, vary, values)
             if best is None or out[1] < best[1]:
                 best = out
-        res, total, t_guess, t_model, model = best
-        print(f"\n{label}: {total:.2f} s in total (guess {t_guess:.2f} s, fit + identifiability "
-              f"{total - t_guess:.2f} s), {res.nfev} fit evaluations, {model.evaluations} model evaluations "
-              f"in all, model time {t_model:.2f} s ({t_model / total:.0%}); cache {model.cache.stats}; "
-              f"target < {TARGET:g} s: {'met' if total < TARGET else 'NOT met'}")
+        res, total, t_guess, t_model, model, cpu = best
+        print(f"\n{label}: {total:.2f} s wall, {cpu:.2f} s CPU in total (guess {t_guess:.2f} s wall, fit + "
+              f"identifiability {total - t_guess:.2f} s), {res.nfev} fit evaluations, {model.evaluations} model "
+              f"evaluations in all, model time {t_model:.2f} s ({t_model / total:.0%} of wall); cache "
+              f"{model.cache.stats}; target < {TARGET:g} s on one core: "
+              f"{'met' if cpu < TARGET else 'NOT met'} by CPU time, {'met' if total < TARGET else 'NOT met'} by wall "
+              "time on this (shared) machine")
         for n, t in truth.items():
             print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}  "
                   f"({(res.values[n] - t) / res.stderr[n]:+.2f} SE)")
+    if args.skip_grid_check:
+        return
     print("\nfit grid (GStarModel default) against linear_response(preset='accurate'), max over the table, "
           "in units of |G*| and of the 1 % noise:")
     for label, wall, kind in (("half-space", hs, "half_space"), ("layer 1 um", layer, "layer"),

@@ -248,6 +248,8 @@ def test_bad_parameters():
         make_parameters(nu=0.7)
     with pytest.raises(ValueError, match="unknown fit parameter"):
         make_parameters(youngs=1e6)
+    with pytest.raises(ValueError, match="less than 1e-13 apart"):
+        make_parameters(A=dict(value=1e-20, min=0.0, max=1e-17))
     del params["viscosity"]
     params["E"].vary = True
     with pytest.raises(ValueError, match="lacks \\['viscosity'\\]"):

@@ -167,6 +167,11 @@ def make_parameters(values: dict | None = None, **kwargs) -> lmfit.Parameters:
                              f"[{opts['min']!r}, {opts['max']!r}]")
         if "value" not in opts and opts.get("expr") is None:
             raise ValueError(f"parameter {name!r} needs a value (or an expr)")
+        lo, hi = opts["min"], opts["max"]
+        if lo is not None and hi is not None and math.isfinite(lo) and math.isfinite(hi) and hi - lo < 1e-13:
+            raise ValueError(f"parameter {name!r}: bounds [{lo!r}, {hi!r}] {default.unit} are less than 1e-13 apart, "
+                             "which lmfit takes for min == max; leave it unbounded (fits work on scaled values, "
+                             "so SI magnitudes are fine) or fix it")
         params.add(name, **opts)
     return params
 
