@@ -321,3 +321,30 @@ def test_operator_parts_cache_gives_the_same_matrix(nu, L):
     wall = ae.ElasticLayer(1e6, nu, L)
     np.testing.assert_array_equal(build_deflection_operator(g, wall.response, parts=parts).matrix,
                                   build_deflection_operator(g, wall.response).matrix)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind,wall,free,trials", [
+    ("half_space", HS, ("E", "offset"), 100),
+    ("layer", ae.ElasticLayer(1e6, 0.45, 1e-6), ("E", "nu", "offset"), 40),
+])
+def test_recovery_coverage_full(kind, wall, free, trials):
+    """Fuller recovery: truth within 2 SE in >= 90 % of the trials for every free parameter."""
+    truth = {"E": 1e6, "nu": 0.45, "offset": 1e-9}
+    df = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, GAPS, FREQS)
+    mag = np.hypot(df.G_storage, df.G_loss).to_numpy()
+    inside = {n: 0 for n in free}
+    for seed in range(trials):
+        rng = np.random.default_rng(1000 + seed)
+        err = 0.02 * mag
+        data = GStarData(df.gap.to_numpy() - 1e-9, df.frequency.to_numpy(),
+                         df.G_storage.to_numpy() + err * rng.standard_normal(mag.size),
+                         df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
+        model = GStarModel(R, kind)
+        params = make_parameters(E=6e5, nu=dict(value=0.4 if "nu" in free else 0.45, vary="nu" in free),
+                                 viscosity=dict(value=MU, vary=False), offset=dict(value=0.0, min=-4e-9, max=50e-9),
+                                 **({"L": dict(value=1e-6, vary=False)} if kind == "layer" else {}))
+        res = fit(data, params, model=model, identifiability=False)
+        for n in free:
+            inside[n] += abs(res.values[n] - truth[n]) <= 2 * res.stderr[n]
+    assert all(v >= 0.9 * trials for v in inside.values()), inside

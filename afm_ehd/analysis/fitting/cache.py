@@ -24,7 +24,9 @@ each evaluation needs, and when it must be rebuilt:
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -34,9 +36,9 @@ from ...numerics.deflection import build_deflection_operator
 from ...numerics.grid import RadialGrid
 from ...numerics.reynolds import ReynoldsDiscretisation
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall, grid_options
-from ...solvers._setup import Discretisation, check_domain
+from ...solvers._setup import Discretisation, check_domain, serial_blas
 
-__all__ = ["OperatorCache", "sizing_distance", "MIN_GAP_MARGIN", "REACH_MARGIN"]
+__all__ = ["OperatorCache", "sizing_distance", "serial_section", "MIN_GAP_MARGIN", "REACH_MARGIN"]
 
 #: A new grid resolves gaps down to this fraction of the smallest current gap.
 MIN_GAP_MARGIN = 0.7
@@ -78,6 +80,27 @@ def sizing_distance(radius: float, viscosity: float, wall, frequency: float) -> 
     j = int(np.nonzero(excess <= 0.0)[0][0])
     x0, x1 = math.log(_SCAN[j - 1]), math.log(_SCAN[j])
     return math.exp(x0 + (x1 - x0) * excess[j - 1] / (excess[j - 1] - excess[j]))
+
+
+class _SerialFlag(threading.local):
+    active = False
+
+
+_SERIAL = _SerialFlag()
+
+
+@contextlib.contextmanager
+def serial_section():
+    """Run BLAS single-threaded for a whole block of model evaluations (entered once per fit)."""
+    if _SERIAL.active:
+        yield
+        return
+    with serial_blas():
+        _SERIAL.active = True
+        try:
+            yield
+        finally:
+            _SERIAL.active = False
 
 
 def _wall_keys(wall):

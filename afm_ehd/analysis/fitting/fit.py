@@ -12,7 +12,7 @@ import numpy as np
 
 from ...solvers.errors import OutsideModelError
 from .errors import FitModelError, IdentifiabilityWarning
-from .gstar import serial_section
+from .cache import serial_section
 from .scaling import Scaling
 from .identifiability import analyse
 from .models import get_model

@@ -1,9 +1,7 @@
 """The ``"gstar"`` fit model: G*(D, f) tables against :func:`afm_ehd.linear_response`."""
 from __future__ import annotations
 
-import contextlib
 import math
-import threading
 import warnings
 import weakref
 
@@ -14,12 +12,11 @@ from ...scene.bodies import Fluid, Sphere
 from ...scene.scene import LUBRICATION_LIMIT
 from ...scene.validity import ModelValidityWarning
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall
-from ...solvers._setup import serial_blas
 from ...solvers.accuracy import controls as _controls
 from ...solvers.errors import GapClosedError
 from ...solvers.linear_response import GAP_GROUP_RATIO, linear_response_on
 from ...physics import _checks
-from .cache import OperatorCache, sizing_distance
+from .cache import OperatorCache, serial_section, sizing_distance
 from .data import GStarData
 from .models import FitModel, register_model
 
@@ -35,27 +32,6 @@ _FORCES = ("van_der_waals", "double_layer")
 FIT_RESOLUTION = {"order": 6, "core_panel": 0.75, "growth": 2.0}
 #: Domain factor with FIT_RESOLUTION (the solver's smallest; its error is ~4e-5 there).
 FIT_DOMAIN = 0.5
-
-
-class _SerialFlag(threading.local):
-    active = False
-
-
-_SERIAL = _SerialFlag()
-
-
-@contextlib.contextmanager
-def serial_section():
-    """Run BLAS single-threaded for a whole block of model evaluations (entered once per fit)."""
-    if _SERIAL.active:
-        yield
-        return
-    with serial_blas():
-        _SERIAL.active = True
-        try:
-            yield
-        finally:
-            _SERIAL.active = False
 
 
 @register_model("gstar")
@@ -230,8 +206,8 @@ class GStarModel(FitModel):
         return gs, gl
 
     def _blas(self):
-        # fit() enters serial_blas once for the whole fit; a lone predict() enters it here
-        return contextlib.nullcontext() if _SERIAL.active else serial_blas()
+        # fit() enters it once for the whole fit (then this is a no-op); a lone predict() enters it here
+        return serial_section()
 
     def _solve(self, calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl):
         for slot, (rows, gaps, freqs, index) in enumerate(calls):
@@ -341,6 +317,8 @@ class GStarModel(FitModel):
         top.set_ylabel("G', G'' [N/m]  (model: lines)")
         top.set_title(label or "G* table")
         top.legend(fontsize=6, ncol=2)
+        from matplotlib.ticker import NullFormatter
+        bottom.xaxis.set_minor_formatter(NullFormatter())  # minor labels of a one-decade axis overlap
         bottom.axhline(0.0, color="k", lw=0.5)
         bottom.set_xlabel("recorded gap D [m]")
         bottom.set_ylabel("(model - data) / error")

@@ -13,7 +13,6 @@ tied (``expr``) parameters, whose errors are propagated by lmfit in SI.
 from __future__ import annotations
 
 import copy
-import math
 
 import lmfit
 import numpy as np
