@@ -44,6 +44,8 @@ __all__ = ["OperatorCache", "sizing_distance", "serial_section", "MIN_GAP_MARGIN
 MIN_GAP_MARGIN = 0.7
 #: ... and reaches this multiple of the current largest gap (or D_c).
 REACH_MARGIN = 2.0
+#: Grids kept (oldest dropped first, with their operator pieces).
+MAX_GRIDS = 16
 
 _X, _WX = np.polynomial.legendre.leggauss(160)
 _X = 15.0 * (_X + 1.0)  # x = r / sqrt(2 R D) on [0, 30]; K1(x)^2 ~ exp(-2x) is 1e-26 there
@@ -160,6 +162,8 @@ class OperatorCache:
         self.stats["grid_builds"] += 1
         serial = self.stats["grid_builds"]  # operators are keyed by it (an id() could be reused)
         self._grids.append([(radius, gkey), slot, dmin, dreach, grid, weights, serial])
+        while len(self._grids) > MAX_GRIDS:
+            self._parts.pop(self._grids.pop(0)[6], None)
         return grid, weights, serial
 
     def discretisation(self, radius: float, viscosity: float, wall, min_gap: float, reach: float,

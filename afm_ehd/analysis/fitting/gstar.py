@@ -108,6 +108,7 @@ class GStarModel(FitModel):
         self.resolution, self.domain = ctrl.resolution, ctrl.domain
         self.cache = OperatorCache(ctrl.resolution, ctrl.domain)
         self._plans = weakref.WeakKeyDictionary()
+        self._plan_serial = 0
         self.evaluations = 0
 
     def __repr__(self):
@@ -177,7 +178,8 @@ class GStarModel(FitModel):
                     sub = rows[jf == j]
                     ugs, igs = np.unique(data.gap[sub], return_inverse=True)
                     calls.append((sub, ugs, np.array([f]), igs))
-        plan = (len(self._plans), calls)
+        self._plan_serial += 1  # not len(self._plans): entries of collected data sets vanish
+        plan = (self._plan_serial, calls)
         self._plans[data] = plan
         return plan
 
@@ -264,12 +266,14 @@ class GStarModel(FitModel):
     def _guess_modulus(self, data, trial, ratio):
         E = 1e6
         f_dc, d_meas = _crossover(data, ratio)
+        if d_meas is not None:
+            # one scan table for all iterations, so its grids are reused
+            scan = np.geomspace(d_meas / 30.0, d_meas * 30.0, 25)
+            probe = GStarData(scan, np.full(scan.size, f_dc), np.ones(scan.size), np.ones(scan.size),
+                              np.ones(scan.size), np.ones(scan.size))
         for _ in range(3):
             values = {**trial, "E": E, "offset": 0.0}
             if d_meas is not None:
-                scan = np.geomspace(d_meas / 30.0, d_meas * 30.0, 25)
-                probe = GStarData(scan, np.full(scan.size, f_dc), np.ones(scan.size), np.ones(scan.size),
-                                  np.ones(scan.size), np.ones(scan.size))
                 try:
                     gs, gl = self.predict(values, probe)
                 except Exception:  # noqa: BLE001 -- a trial modulus off in the weeds: keep the last one
