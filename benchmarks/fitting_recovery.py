@@ -9,7 +9,9 @@ Gaussian noise of 2 % of |G*| is added to G' and G'' with a seeded
 generator, independently per trial. Each trial is fitted from a fixed start
 (E = 0.7 x truth, offset 0, psi 20 mV, nu 0.05 below its truth where free;
 the data-derived guesses are exercised by the tolerance check below and by
-the tests) with the default fit grid. Reported per free parameter: coverage (truth
+the tests) with the default fit grid and ``on_model_error="penalise"`` (with
+DLVO, trial potentials near 0 let the van der Waals attraction snap the soft
+wall in at the smallest gaps). Reported per free parameter: coverage (truth
 within 2 reported SE; the acceptance bar is >= 90 %), the bias of the mean
 (relative, and in units of the mean SE), and the ratio of the scatter of the
 estimates to the mean reported SE. Where E and nu are not separately
@@ -125,7 +127,7 @@ def one_fit(setting, data, model, guess=False):
     ident = any(q in ("E*", "M", "G") for q in scored_q)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = fit(data, params, model=model, identifiability=ident)
+        res = fit(data, params, model=model, identifiability=ident, on_model_error="penalise")
     warned = any(issubclass(w.category, IdentifiabilityWarning) for w in caught)
     return res, warned
 

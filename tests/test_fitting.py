@@ -348,3 +348,18 @@ def test_recovery_coverage_full(kind, wall, free, trials):
         for n in free:
             inside[n] += abs(res.values[n] - truth[n]) <= 2 * res.stderr[n]
     assert all(v >= 0.9 * trials for v in inside.values()), inside
+
+
+def test_jacobian_steps_stay_inside_bounds():
+    """nu = 0.5 is legal, 0.5001 is not: the identifiability steps are one-sided at a bound."""
+    from afm_ehd.analysis.fitting.identifiability import analyse
+
+    x = np.linspace(0, 1, 10)
+
+    def residual(v):
+        if v["nu"] > 0.5:
+            raise AssertionError("stepped past the bound")
+        return (v["E"] * 1e-6 * (1 + x) + v["nu"] * x**2 - 1.0) / 0.01
+
+    ident = analyse(residual, {"E": 1e6, "nu": 0.5}, ["E", "nu"], 1.0, bounds={"nu": (0.0, 0.5)})
+    assert ident.rank == 2 and not ident.undetermined

@@ -268,7 +268,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             if hasattr(ds.data, "gap") and "offset" in ds.mapping():
                 scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(ds.data.gap))
         with serial_section():
-            ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales)
+            bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
+            ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales,
+                            bounds)
         _warn(ident, result)
     if not result.errorbars:
         warnings.warn(IdentifiabilityWarning(

@@ -114,19 +114,25 @@ def _scale(name, value, local_scales):
     return spec.resolution
 
 
-def scaled_jacobian(residual, values: dict, names, scales):
-    """Central-difference Jacobian ``d r / d u`` with ``u_j = theta_j / scales[j]``."""
+def scaled_jacobian(residual, values: dict, names, scales, bounds=None):
+    """Central-difference Jacobian ``d r / d u`` with ``u_j = theta_j / scales[j]``.
+
+    ``bounds`` (name -> (min, max)) keeps the steps inside the parameter
+    ranges (one-sided at a bound: nu = 0.5 is a legal value, 0.5001 is not).
+    """
+    bounds = bounds or {}
     cols = []
     for n, t in zip(names, scales):
         h = STEP * t
+        lo, hi = bounds.get(n, (-math.inf, math.inf))
         up, down = dict(values), dict(values)
-        up[n] += h
-        down[n] -= h
-        cols.append((residual(up) - residual(down)) / (2.0 * STEP))
+        up[n] = min(values[n] + h, hi)
+        down[n] = max(values[n] - h, lo)
+        cols.append((residual(up) - residual(down)) / ((up[n] - down[n]) / t))
     return np.column_stack(cols)
 
 
-def analyse(residual, values: dict, names, redchi: float, local_scales=None) -> Identifiability:
+def analyse(residual, values: dict, names, redchi: float, local_scales=None, bounds=None) -> Identifiability:
     """Identifiability at ``values`` (dict of every parameter) for the free ``names``.
 
     Parameters
@@ -141,11 +147,13 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None) -> 
         Reduced chi-square of the fit (the covariance is scaled by it, as lmfit does).
     local_scales : dict, optional
         Resolution scales overriding the defaults (the offsets' come from the data).
+    bounds : dict, optional
+        name -> (min, max): the difference steps stay inside.
     """
     names = tuple(names)
     local_scales = dict(local_scales or {})
     scales = np.array([_scale(n, values[n], local_scales) for n in names], dtype=float)
-    J = scaled_jacobian(residual, values, names, scales)
+    J = scaled_jacobian(residual, values, names, scales, bounds)
     f = 1.0 / math.sqrt(max(redchi, 1e-300))
     U, s, Vt = np.linalg.svd(J * f, full_matrices=False)
     rank = int(np.sum(s >= 1.0))
