@@ -192,7 +192,7 @@ def write_docs(results, out):
              "Tolerance shift: |fit with the default fit grid - fit with tolerance 1e-5| / SE on trial 0 "
              "(must be < 1); model error: max |G*(fit grid) - G*(1e-5)| at the truth over the noise SE.", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with other jobs (load average "
-             f"{os.getloadavg()[0]:.1f}), so the times are upper bounds.", "",
+             f"{os.getloadavg()[0]:.1f} when this page was written), so the wall times per fit are upper bounds.", "",
              "| setting | trials | quantity | coverage 2 SE | 1 SE | bias (rel) | bias / SE | scatter / SE | "
              "SE (rel) | tolerance shift / SE | model error / noise | IdentifiabilityWarning | s / fit |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -203,7 +203,13 @@ def write_docs(results, out):
                          f"{s['mean_se_rel']:.1e} | {r['tolerance_shift_se'][q]:.1e} | "
                          f"{r['model_error_over_noise']:.1e} | {r['warned']}/{r['trials']} | "
                          f"{r['median_seconds']:.2f} |")
-    lines += ["", "![pull distributions](fitting_recovery.png)", "",
+    lines += ["", "Notes: with one potential for both surfaces the double-layer pressure depends on "
+              "tanh(e psi / 4 kT)^2, so only |psi| is determined -- a trial that starts near psi = 0 can end at "
+              "-psi (the clipped pull at -5 in the DLVO panel), which is why psi's scatter exceeds its SE; give "
+              "psi a bound of the right sign, or fit psi_probe/psi_wall with one fixed. Where E and nu are not "
+              "separable (half-space, nu free) the reported error of E* is conservative (scatter / SE 0.6): it "
+              "comes from the Jacobian at a solution that sits on the nu bound.",
+              "", "![pull distributions](fitting_recovery.png)", "",
               "Pulls (estimate - truth) / reported SE per setting and quantity; the curve is the standard normal "
               "that honest error bars give."]
     with open(os.path.join(out, "fitting_recovery.md"), "w") as fh:
