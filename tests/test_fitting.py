@@ -211,6 +211,7 @@ def test_posterior_sampling_or_clear_error(monkeypatch):
         res.sample(steps=10, burn=0)
 
 
+@pytest.mark.filterwarnings("ignore::afm_ehd.analysis.fitting.IdentifiabilityWarning")  # exact data: zero residual
 def test_registered_models_are_pluggable():
     """A model registered by name (a static force law, say) fits like the built-in one."""
 
@@ -272,6 +273,7 @@ def test_bad_data():
         GStarData.from_frame(nm, relative_error=0.01)
 
 
+@pytest.mark.filterwarnings("ignore::afm_ehd.analysis.fitting.IdentifiabilityWarning")  # exact toy data
 def test_model_failing_mid_fit_is_an_error_or_a_documented_penalty():
     data = table(HS, GAPS, FREQS, rel=0.01, seed=9)
     model = GStarModel(R, "half_space", surface_forces=("van_der_waals",))
