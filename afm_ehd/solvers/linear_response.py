@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, optimize
 
+from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.surface_forces import validate_surface_forces
 from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
@@ -39,7 +40,7 @@ from .accuracy import controls, limited
 from .errors import ConvergenceError, OutsideModelError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
-__all__ = ["linear_response", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
+__all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
            "weak_coupling_storage", "weak_coupling_distance"]
 
 
@@ -138,7 +139,7 @@ def _validated_axis(name, values, unit):
     arr = np.atleast_1d(arr)
     uniq, counts = np.unique(arr, return_counts=True)
     if np.any(counts > 1):
-        raise ValueError(f"{name} must not repeat values, got {float(uniq[counts > 1][0])!r} {unit} more than once")
+        raise ValueError(f"{name} must not repeat values, got {_shown(float(uniq[counts > 1][0]))} {unit} more than once")
     return arr
 
 
@@ -232,6 +233,66 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
         prev = _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev,
                             lambda: _frame(rows, info, t0, snap))
     return _frame(rows, info, t0, snap)
+
+
+def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
+                       on_snap_in: str = "raise", frame: bool = True):
+    """:func:`linear_response` on a discretisation the caller built (and may reuse).
+
+    For loops that re-run the model (fits): no grid sizing, no operator
+    build, no validity warnings -- only the static solve and one complex
+    linear solve per (gap, frequency) on ``discretisation``. BLAS threading
+    is the caller's: wrap a loop of calls in
+    :func:`afm_ehd.solvers._setup.serial_blas` once. The caller
+    answers for the discretisation matching the scene: its grid must resolve
+    ``sqrt(2 R min(gaps))`` and reach the far field of the largest gap and of
+    the characteristic distance (what :func:`linear_response` sizes), and
+    its deflection operator must be the wall's (an operator built at modulus
+    ``E0`` serves any ``E`` at the same ``nu`` and ``L`` as
+    ``op.scaled(E0 / E)``: the compliance is exactly proportional to 1/E).
+
+    Parameters
+    ----------
+    discretisation : afm_ehd.solvers._setup.Discretisation
+        Grid, Reynolds matrices (built for ``fluid.viscosity``) and deflection operator.
+    probe, fluid, wall, gaps, frequencies, surface_forces, on_snap_in
+        As in :func:`linear_response`; ``probe.radius`` and
+        ``fluid.viscosity`` must be those of the discretisation.
+    frame : bool
+        False returns only ``(G_storage, G_loss)`` arrays [N/m] in the
+        frame's row order (gap-major, both ascending), skipping the
+        DataFrame (~5 ms a call) for tight loops.
+
+    Returns
+    -------
+    pandas.DataFrame or (numpy.ndarray, numpy.ndarray)
+        As :func:`linear_response` (``attrs["tolerance"]`` is nan: nothing is promised).
+    """
+    _check_components(probe, fluid, wall)
+    if on_snap_in not in ("raise", "drop"):
+        raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
+    if discretisation.radius != probe.radius:
+        raise ValueError(f"discretisation was built for radius {discretisation.radius!r} m, probe has {probe.radius!r} m")
+    if discretisation.reynolds.viscosity != fluid.viscosity:
+        raise ValueError(f"discretisation was built for viscosity {discretisation.reynolds.viscosity!r} Pa s, "
+                         f"fluid has {fluid.viscosity!r} Pa s")
+    gaps = _validated_axis("gaps", gaps, "m")
+    freqs = _validated_axis("frequencies", frequencies, "Hz")
+    forces = validate_surface_forces(surface_forces)
+    t0 = time.perf_counter()
+    rows, snap = [], []
+    info = {"grid_nodes": [int(discretisation.grid.size)],
+            "deflection_method": [discretisation.deflection.method], "setup_seconds": 0.0, "tolerance": math.nan}
+    # no serial_blas() here: entering it costs ~10 ms, so loops enter it once around all their calls
+    _solve_group(discretisation, probe, fluid, wall, np.sort(gaps)[::-1], freqs, forces, rows, snap, on_snap_in,
+                 None, lambda: _frame(rows, info, t0, snap))
+    if frame or snap:
+        return _frame(rows, info, t0, snap)
+    arr = np.array([r[:4] for r in rows], dtype=float)
+    arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
+    if not np.all(np.isfinite(arr)):
+        return _frame(rows, info, t0, snap)  # raises ConvergenceError naming the gap
+    return arr[:, 2], arr[:, 3]
 
 
 #: Gaps within this ratio share one grid in :func:`linear_response`.
@@ -421,13 +482,13 @@ def characteristic_distance(probe, fluid, wall, frequency, surface_forces=(), *,
         raise ValueError(f"bracket must be increasing, got {_checks.shown(bracket)}")
     scan = np.geomspace(lo, hi, 33)
     # linear_response's messages name the gaps scanned as "min gap" / "max gap": say where they came from
-    where = (f"characteristic_distance, scanning gaps over bracket = ({lo!r}, {hi!r}) m"
+    where = (f"characteristic_distance, scanning gaps over bracket = ({_shown(lo)}, {_shown(hi)}) m"
              + (" (the default; pass bracket=(low, high) to choose)" if bracket_default else ""))
     table = _scanning(where, linear_response, probe, fluid, wall, scan, [f], surface_forces, resolution=resolution)
     excess = np.log(np.abs(table.G_storage.to_numpy()) / table.G_loss.to_numpy())
     change = np.nonzero(np.sign(excess[:-1]) != np.sign(excess[1:]))[0]
     if change.size == 0:
-        raise ValueError(f"G' - G'' does not change sign over bracket = ({lo!r}, {hi!r}) m"
+        raise ValueError(f"G' - G'' does not change sign over bracket = ({_shown(lo)}, {_shown(hi)}) m"
                          f"{' (the default)' if bracket_default else ''}; widen it (bracket=(low, high))")
     j = change[-1]  # the crossing at the largest gap: where coupling first becomes strong
 
