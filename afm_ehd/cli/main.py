@@ -4,7 +4,7 @@ Without a subcommand it simulates the paper's representative oscillatory
 scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
 nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
 description and a summary of the run, and writes the paper-style panels to
-a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw.
+a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit.
 
 Exit status 0 on success, 1 when the work fails (outside the model, solver
 limits, a file that cannot be written), 2 for bad input. Errors print as one
@@ -30,6 +30,7 @@ EXAMPLES = {
   afm-ehd modulus example_data/ -o table.csv --plot
   afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
   afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot
+  afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
 run 'afm-ehd SUBCOMMAND --help' for each subcommand's options""",
     "simulate": """examples:
   afm-ehd simulate example_data/scenes/representative.toml --plot
@@ -61,6 +62,14 @@ afm_ehd[formats]) or folders of them. Each curve: baseline polynomial (--degree,
 (--contact), rigid-wall drag removal (--viscosity, --radius, --gap-offset), then the static law F_s(D) of each
 segment. The drag needs a time column. A failed curve prints one line; exit 1 and nothing written unless
 --keep-going. laws.h5 is read back by afm_ehd.io.read_force_laws (layout: docs/force_curves.md).""",
+    "fit": """examples:
+  afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
+  afm-ehd fit table.csv --params p.toml --radius 10e-6 -o report.txt --plot       (table.csv from afm-ehd modulus)
+  afm-ehd fit table.csv --params p.toml --radius 10e-6 -o fit.json                the result, for load_fit
+DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
+[N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
+reads -- viscosity, E, nu (and L for --wall layer; A, psi, debye_length with --surface-forces; offset) -- with
+value, vary, min, max or expr, in SI units. See README 'Fitting measurements'.""",
 }
 
 
@@ -178,16 +187,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
+
+    p = sub.add_parser("fit", help="fit E, nu, ... to a G* table (lmfit)", epilog=EXAMPLES["fit"],
+                       formatter_class=_formatter,
+                       description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
+                                   "parameters to a G*(D, f) table, with linear_response as the model.")
+    p.add_argument("data", metavar="DATA", help="G* table (.csv)")
+    p.add_argument("--params", required=True, metavar="TOML", help="fit-parameter file (TOML)")
+    p.add_argument("--radius", type=float, required=True, metavar="R", help="probe radius [m]")
+    p.add_argument("--wall", default="half_space", choices=("half_space", "layer", "rigid"),
+                   help="the model's wall (default half_space)")
+    p.add_argument("--surface-forces", default=None, metavar="LIST",
+                   help="surface forces of the model: van_der_waals, double_layer (comma-separated)")
+    p.add_argument("--relative-error", type=float, default=None, metavar="X",
+                   help="use X |G*| as the errors (for tables without error columns)")
+    p.add_argument("--method", default="leastsq", help="lmfit minimiser (default leastsq)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="write the report (.txt) or the result (.json); else print the report")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="data, model and normalised residuals (default name: the output's, .png)")
+    p.add_argument("--no-correlations", action="store_true", help="leave the correlations out of the report")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_common(p, suppress=True)
     return parser
 
 
 def _dispatch(args) -> int:
-    from . import forcelaw, linear_response, modulus, run
+    from . import fit, forcelaw, linear_response, modulus, run
 
     if args.command is None:
         return run.default_job(args)
     return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
-            "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw}[args.command](args)
+            "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw,
+            "fit": fit.cmd_fit}[args.command](args)
 
 
 def _one_line(exc: BaseException) -> str:

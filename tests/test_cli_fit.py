@@ -1,0 +1,122 @@
+"""``afm-ehd fit``: a G* table and a parameter file in, the fit of the Python API out; bad input exit 2 naming it."""
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from afm_ehd.analysis.fitting import GStarData, GStarModel, fit, load_fit
+from afm_ehd.cli.fit import lmfit_parameters
+from afm_ehd.cli.main import main
+from afm_ehd.io.parameter_toml import read_parameters
+
+ROOT = Path(__file__).resolve().parent.parent
+TABLE = ROOT / "example_data" / "gstar_table.csv"
+PARAMS = ROOT / "example_data" / "gstar_params.toml"
+LAYER = ["--radius", "10e-6", "--wall", "layer"]
+
+
+@pytest.fixture
+def here(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def one_line_error(capsys, *must):
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err and err.startswith("afm-ehd: "), err
+    for text in must:
+        assert text in err, err
+    return err
+
+
+def _values(saved):
+    params = saved["params"]
+    return {k: p.value for k, p in params.items()}, {k: p.stderr for k, p in params.items()}
+
+
+def test_help_shows_an_example(capsys):
+    assert main(["fit", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "examples:\n  afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml" in out
+
+
+def test_fit_of_the_shipped_table_is_the_api_fit_and_finds_the_truth(here, capsys):
+    assert main(["fit", str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "report.txt", "--plot", "-q"]) == 0
+    assert "report written to report.txt" in capsys.readouterr().out
+    report = (here / "report.txt").read_text()
+    assert report.startswith(f"# afm-ehd fit {TABLE} --params {PARAMS}\n# probe radius 1e-05 m, wall layer")
+    for section in ("[[Fit Statistics]]", "[[Variables]]", "[[Correlations]]", "[[Identifiability]]"):
+        assert section in report
+    assert (here / "report.png").stat().st_size > 10_000
+
+    assert main(["fit", str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "fit.json", "-q"]) == 0
+    saved = load_fit(here / "fit.json")
+    # the same fit through the Python API, from the same file
+    data = GStarData.from_frame(pd.read_csv(TABLE))
+    model = GStarModel(radius=10e-6, wall="layer")
+    direct = fit(data, lmfit_parameters(read_parameters(PARAMS), model, data, str(PARAMS)), model=model)
+    values, stderr = _values(saved)
+    for name in ("E", "nu", "offset"):
+        assert values[name] == pytest.approx(direct.values[name], rel=1e-9), name
+        assert f"{name}:" in report and f"{direct.values[name]:.6g}"[:5] in report
+    assert values["L"] == 2e-6 and values["viscosity"] == 0.1  # held fixed, as the file says
+    # the table's truth (example_data/make_gstar_table.py) within 3 standard errors
+    for name, truth in (("E", 0.5e6), ("nu", 0.4), ("offset", 1.5e-9)):
+        assert abs(values[name] - truth) < 3 * stderr[name], (name, values[name], stderr[name])
+
+
+def test_fit_of_a_modulus_table(here, capsys):
+    """The pipeline of the README: recordings -> afm-ehd modulus -> table.csv -> afm-ehd fit."""
+    rec = ROOT / "example_data" / "recordings"
+    files = [str(p) for p in sorted(rec.glob("*_f001000Hz.csv"))]
+    assert main(["modulus", *files, "-o", "table.csv", "-q"]) == 0
+    (here / "p.toml").write_text('schema = "afm_ehd.parameters"\nversion = 1\n'
+                                 "[parameters.E]\nvalue = 3e6\nmin = 1e4\n"
+                                 "[parameters.nu]\nvalue = 0.45\nvary = false\n"
+                                 "[parameters.viscosity]\nvalue = 0.1\nvary = false\n"
+                                 "[parameters.offset]\nvalue = 0.0\nvary = false\n"
+                                 '[parameters.E_star]\nexpr = "E / (1 - nu**2)"\n')
+    assert main(["fit", "table.csv", "--params", "p.toml", "--radius", "1e-5", "-o", "fit.json", "-q"]) == 0
+    values = _values(load_fit(here / "fit.json"))[0]
+    E = values["E"]
+    assert values["E_star"] == pytest.approx(E / (1 - 0.45 ** 2), rel=1e-12)  # a derived quantity of the file
+    assert E == pytest.approx(1e6, rel=0.03)  # recordings' truth: E = 1 MPa, nu = 0.45 (their truth.json)
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["nothere.csv", "--params", str(PARAMS), *LAYER], "nothere.csv does not exist"),
+    ([str(TABLE), "--params", "nothere.toml", *LAYER], "--params nothere.toml does not exist"),
+    ([str(TABLE), "--params", "extra.toml", *LAYER], "['A'] are read by no part of the layer model"),
+    ([str(TABLE), "--params", "short.toml", *LAYER], "lacks ['L', 'offset'], read by the layer model"),
+    ([str(TABLE), "--params", "badkey.toml", *LAYER], "badkey.toml: parameters.E.step: unknown field"),
+    ([str(TABLE), "--params", "unit.toml", *LAYER], "parameters.E.value: a number in SI units is needed"),
+    ([str(TABLE), "--params", str(PARAMS), "--radius", "-1"], "--radius must be a finite number > 0 m"),
+    ([str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "r.xlsx"], "unknown report type '.xlsx'"),
+    ([str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "old.txt"], "old.txt already exists"),
+    ([str(TABLE), "--params", str(PARAMS), "--radius", "1e-5"], "['L'] are read by no part of the half_space"),
+    (["noerr.csv", "--params", str(PARAMS), *LAYER], "G_storage_err"),
+    ([str(TABLE), "--params", str(PARAMS), *LAYER, "--surface-forces", "magic"], "surface_forces must be"),
+])
+def test_bad_input_exits_2(argv, says, here, capsys):
+    head = 'schema = "afm_ehd.parameters"\nversion = 1\n'
+    (here / "short.toml").write_text(head + "[parameters.E]\nvalue = 1e6\n[parameters.nu]\nvalue = 0.4\n"
+                                            "[parameters.viscosity]\nvalue = 0.1\nvary = false\n")
+    (here / "badkey.toml").write_text(head + "[parameters.E]\nvalue = 1e6\nstep = 2\n")
+    (here / "unit.toml").write_text(head + '[parameters.E]\nvalue = "1 MPa"\n')
+    (here / "extra.toml").write_text(PARAMS.read_text() + "[parameters.A]\nvalue = 1e-20\n")
+    (here / "old.txt").write_text("old")
+    pd.read_csv(TABLE).drop(columns=["G_storage_err", "G_loss_err"]).to_csv(here / "noerr.csv", index=False)
+    assert main(["fit"] + argv) == 2
+    one_line_error(capsys, says)
+    assert (here / "old.txt").read_text() == "old"
+
+
+def test_relative_error_for_tables_without_errors(here, capsys):
+    pd.read_csv(TABLE).drop(columns=["G_storage_err", "G_loss_err"]).to_csv(here / "noerr.csv", index=False)
+    assert main(["fit", "noerr.csv", "--params", str(PARAMS), *LAYER, "--relative-error", "0.02", "-o", "f.json",
+                 "-q"]) == 0
+    table = pd.read_csv(TABLE)
+    # the shipped errors are 2 % of |G*| of the noise-free table: nearly the same weights, nearly the same fit
+    assert _values(load_fit(here / "f.json"))[0]["E"] == pytest.approx(0.52e6, rel=0.05)
+    assert np.allclose(table.G_storage_err / np.hypot(table.G_storage, table.G_loss), 0.02, rtol=0.1)
