@@ -188,3 +188,10 @@ def test_a_failed_curve_among_good_ones(here, capsys):
     assert main(["forcelaw", str(SINGLE), str(bad), "-o", "laws.h5", "--keep-going"]) == 0
     assert len(read_force_laws(here / "laws.h5")) == 2
     assert "(1 of 2 curves failed: left out)" in capsys.readouterr().out
+
+
+def test_progress_bar_only_when_asked_or_on_a_terminal(here, capsys):
+    assert main(["forcelaw", str(SET), "--progress"]) == 0
+    assert "forcelaw:" in capsys.readouterr().err  # tqdm's bar over the files
+    assert main(["forcelaw", str(SET), "-q"]) == 0  # stderr is not a terminal here
+    assert capsys.readouterr().err == ""

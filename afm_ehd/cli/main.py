@@ -79,7 +79,8 @@ def _formatter(prog):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=PROG, description="Elastohydrodynamics of a sphere near a soft coating: "
-                                     "simulate scenes, describe them, and turn recordings into G', G''. Without a "
+                                     "simulate scenes, describe them, turn recordings into G', G'', force curves into force laws, and fit "
+                                     "E, nu to G* tables. Without a "
                                      "subcommand: simulate the paper's representative scene and plot it.",
                                      epilog=EXAMPLES[None], formatter_class=_formatter)
     parser.add_argument("--version", action="version", version=f"afm_ehd {__version__}")
