@@ -2,7 +2,7 @@
 
 Each ``## `` section's Python blocks run top to bottom in one fresh namespace
 (a reader copies a section, not the whole page), in a temporary directory
-holding a copy of ``example_data/`` so the relative paths the README uses
+holding a copy of ``example_data/`` and ``tests/data/`` so the relative paths the README uses
 work and nothing is written into the checkout. A block preceded by
 ``<!-- readme-test: skip REASON -->`` is skipped; the reason is required.
 ``bash`` blocks whose lines start with ``afm-ehd`` run through
@@ -72,6 +72,7 @@ RUNNABLE = {h: blocks for h, blocks in SECTIONS.items()
 @pytest.fixture
 def sandbox(tmp_path, monkeypatch):
     shutil.copytree(ROOT / "example_data", tmp_path / "example_data")
+    shutil.copytree(ROOT / "tests" / "data", tmp_path / "tests" / "data")  # the real instrument files a clone has
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
