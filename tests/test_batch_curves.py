@@ -1,0 +1,146 @@
+"""Force-map batches (force_law, dlvo_fit kinds): the same numbers as the direct calls, placed on the right grid
+cell, broken curves recorded without stopping the batch, resumable, bitwise equal on a 2-worker LocalCluster."""
+import warnings
+
+import h5py
+import numpy as np
+import pytest
+
+from afm_ehd.analysis.forcecurves import (ContactPointError, DragModel, StaticForceLaw, fit_dlvo, preprocess,
+                                          remove_drag, static_law)
+from afm_ehd.batch import BatchStore, LawFit, force_map_tasks, map_grid, plot_map, run_batch
+from afm_ehd.io import write_curves
+from afm_ehd.measurements import ForceCurve, ForceMap
+from reference_curves import Truth, noisy_curve
+
+TRUTH = Truth()
+DRAG = {"viscosity": TRUTH.viscosity, "gap_offset": TRUTH.core}
+FIT = {"separation_range": (2e-9, 200e-9)}
+
+
+def synthetic_map(nx, ny):
+    curves = []
+    for i in range(nx * ny):
+        c, _ = noisy_curve(TRUTH, seed=100 + i)
+        curves.append(c.with_metadata(grid_index=(i % nx, i // nx), position=((i % nx) * 1e-6, (i // nx) * 1e-6),
+                                      index=i))
+    return ForceMap(curves, (nx, ny))
+
+
+def no_contact(curve):
+    """The curve without its hard-contact part (base height > 150 nm above contact): no constant compliance."""
+    keep = curve["base_height"] > 3.7e-6 + 150e-9
+    cols = {k: curve[k][keep] for k in curve.raw}
+    return ForceCurve(cols, curve.metadata.to_dict() | {"source_file": "cut"})
+
+
+@pytest.fixture(scope="module")
+def fmap():
+    return synthetic_map(3, 3)
+
+
+def direct(curve):
+    law = static_law(remove_drag(preprocess(curve), DragModel(**DRAG)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return law, fit_dlvo(law, **FIT)
+
+
+def test_dlvo_map_serial_matches_direct_calls_on_the_grid(fmap, tmp_path):
+    tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
+    assert len(tasks) == 9 and len({t.key for t in tasks}) == 9
+    summary = run_batch(tasks, tmp_path / "map.h5", parallel=False, progress=False)
+    assert (summary.ok, summary.failed) == (9, 0)
+    with BatchStore.open(tmp_path / "map.h5") as st:
+        table = st.table()
+        loaded = {t.key: st.load(t.key) for t in tasks}
+    grid = map_grid(table, "potential")
+    se = map_grid(tmp_path / "map.h5", "potential_se")
+    assert grid.shape == (3, 3) and not np.ma.is_masked(grid)
+    for t, c in zip(tasks, fmap):
+        law, fit = direct(c)
+        got = loaded[t.key]
+        assert isinstance(got, LawFit) and isinstance(got.law, StaticForceLaw)
+        np.testing.assert_array_equal(got.law.force, law.force)
+        np.testing.assert_array_equal(got.law.systematic, law.systematic)
+        assert got.fit.values == fit.values and got.fit.stderr == fit.stderr
+        assert got.fit.correlations == fit.correlations and got.fit.warnings == fit.warnings
+        np.testing.assert_array_equal(got.fit.predict(law.separation), fit.predict(law.separation))
+        ix, iy = c.metadata.grid_index
+        assert grid[iy, ix] == fit.values["potential"] and se[iy, ix] == fit.stderr["potential"]
+    # and the fits find the generator's truth: potential within 3 SE on every curve
+    assert np.all(np.abs(grid - TRUTH.potential) < 3 * se)
+    assert set(table.columns) >= {"grid_x", "grid_y", "x", "y", "hamaker", "hamaker_se", "debye_length", "redchi",
+                                  "contact", "noise_sigma"}
+
+
+def test_broken_curves_are_recorded_and_the_batch_goes_on(fmap, tmp_path):
+    good = list(fmap[:2])
+    cut = no_contact(fmap[2]).with_metadata(grid_index=(2, 0))
+    with pytest.raises(ContactPointError):
+        preprocess(cut)
+    # a file with a NaN: unreadable, one failed task for the whole file, read (and failing) on the worker
+    write_curves(ForceMap(good[:1]), tmp_path / "nan.h5")
+    with h5py.File(tmp_path / "nan.h5", "a") as f:
+        f["columns/deflection_voltage/data"][100] = np.nan
+    write_curves(ForceMap(good[1:]), tmp_path / "ok.h5")
+    tasks = (force_map_tasks(ForceMap(good + [cut], (3, 1)), "dlvo_fit", drag=DRAG, fit=FIT)
+             + force_map_tasks([tmp_path / "nan.h5", tmp_path / "ok.h5"], "force_law", drag=DRAG)
+             # a fit that fails: no point in the fitted range
+             + force_map_tasks([good[0]], "dlvo_fit", drag=DRAG, fit={"separation_range": (1e-6, 2e-6)}))
+    summary = run_batch(tasks, tmp_path / "b.h5", parallel=False, progress=False)
+    assert (summary.ok, summary.failed) == (3, 3)
+    errors = {label: (etype, msg) for key, label, etype, msg in summary.failures}
+    assert errors[cut.name][0] == "ContactPointError"
+    assert errors["nan.h5"][0] == "CurveDataError" and "non-finite" in errors["nan.h5"][1]
+    assert errors[good[0].name][0] == "ValueError" and "only 0 points" in errors[good[0].name][1]
+    with BatchStore.open(tmp_path / "b.h5") as st:
+        # the file's curve gives the same law as the in-memory one
+        np.testing.assert_array_equal(st.load(tasks[4].key).force, st.load(tasks[1].key).law.force)
+        table = st.table()
+    grid = map_grid(table[table.kind == "dlvo_fit"].iloc[:3], "hamaker")
+    assert grid.shape == (1, 3) and grid.mask.tolist() == [[False, False, True]]
+    import matplotlib
+    matplotlib.use("Agg")
+    ax = plot_map(table[table.kind == "dlvo_fit"].iloc[:3], "hamaker", scale=1e-21, unit="zJ")
+    assert ax.get_legend().get_texts()[0].get_text() == "failed (1)"
+
+
+def test_force_law_resumes_and_options_are_checked(fmap, tmp_path):
+    tasks = force_map_tasks(fmap, "force_law", drag=DragModel(TRUTH.viscosity, gap_offset=TRUTH.core),
+                            preprocess={"degree": 1, "fraction": 0.3})
+    # implicit and explicit defaults are one key; the DragModel and its mapping too
+    assert [t.key for t in tasks] == [t.key for t in force_map_tasks(fmap, "force_law", drag=DRAG)]
+    run_batch(tasks[:4], tmp_path / "r.h5", parallel=False, progress=False)
+    again = run_batch(tasks, tmp_path / "r.h5", parallel=False, progress=False)
+    assert (again.skipped, again.ok) == (4, 5)
+    with BatchStore.open(tmp_path / "r.h5") as st:
+        law = st.load(tasks[7].key)
+    ref = static_law(remove_drag(preprocess(fmap[7]), DragModel(**DRAG)))
+    np.testing.assert_array_equal(law.separation, ref.separation)
+    np.testing.assert_array_equal(law.force_se, ref.force_se)
+    with pytest.raises(ValueError, match="viscosity"):
+        force_map_tasks(fmap, drag={"gap_offset": 1e-9})
+    with pytest.raises(ValueError, match="unknown option.*'degre'"):
+        force_map_tasks(fmap, drag=DRAG, preprocess={"degre": 1})
+    with pytest.raises(ValueError, match="kind must be one of"):
+        force_map_tasks(fmap, "fit", drag=DRAG)
+    with pytest.raises(ValueError, match="fit options are for kind='dlvo_fit'"):
+        force_map_tasks(fmap, "force_law", drag=DRAG, fit=FIT)
+    with pytest.raises(ValueError, match="viscosity must be finite"):
+        force_map_tasks(fmap, drag={"viscosity": -1.0})
+    with pytest.raises(FileNotFoundError, match="no such force-curve file"):
+        force_map_tasks([tmp_path / "missing.h5"], drag=DRAG)
+    with pytest.raises(ValueError, match="no column 'potential'"):
+        map_grid(tmp_path / "r.h5", "potential")
+
+
+def test_local_cluster_force_map_is_bitwise_serial(fmap, tmp_path):
+    pytest.importorskip("distributed")
+    from test_batch import assert_same_stores
+
+    tasks = force_map_tasks(fmap[:4], "dlvo_fit", drag=DRAG, fit=FIT)
+    par = run_batch(tasks, tmp_path / "par.h5", n_workers=2, progress=False)
+    ser = run_batch(tasks, tmp_path / "ser.h5", parallel=False, progress=False)
+    assert (par.mode, par.workers, par.ok, ser.ok) == ("dask", 2, 4, 4)
+    assert_same_stores(tmp_path / "par.h5", tmp_path / "ser.h5")
