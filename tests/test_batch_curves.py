@@ -144,3 +144,20 @@ def test_local_cluster_force_map_is_bitwise_serial(fmap, tmp_path):
     ser = run_batch(tasks, tmp_path / "ser.h5", parallel=False, progress=False)
     assert (par.mode, par.workers, par.ok, ser.ok) == ("dask", 2, 4, 4)
     assert_same_stores(tmp_path / "par.h5", tmp_path / "ser.h5")
+
+
+def test_peak_rss_is_the_process_own_not_inherited_from_its_parent():
+    """Linux keeps ru_maxrss across exec: a worker spawned by a client holding a big map reported the client's peak."""
+    import subprocess
+    import sys
+
+    from afm_ehd.batch.runner import _peak_rss
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("VmHWM is Linux's")
+    big = np.ones(300 * 2**20 // 8)  # 300 MB here
+    parent = _peak_rss()
+    code = "from afm_ehd.batch.runner import _peak_rss; print(_peak_rss())"
+    child = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    assert parent > 300 * 2**20 and child < parent - 200 * 2**20
+    del big

@@ -48,6 +48,15 @@ class DiscretisationMemo(OrderedDict):
 
 
 def _peak_rss() -> float:
+    # Linux keeps ru_maxrss across exec, so a worker process spawned by a client holding a large map would report
+    # the client's peak; the high-water mark of the process's own memory (VmHWM) is reset by exec
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
     try:
         import resource
     except ImportError:  # pragma: no cover - not on Windows
