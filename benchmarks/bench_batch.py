@@ -16,7 +16,7 @@ the per-worker discretisation memo saves on a Hamaker sweep over one layer
 (every task asks for the same grid and wall operator). Results of the two runs
 are checked to be bitwise identical.
 
-The 16 x 16 force-map fit of the issue waits for the force-curve tasks.
+The 16 x 16 force-map fit of the issue is benchmarks/bench_force_map.py.
 
 Efficiency needs an idle machine: the load average (os.getloadavg) is
 printed before and after; with other work running the figures are lower
@@ -162,7 +162,7 @@ def main(argv=None):
         print(f"discretisation memo, Hamaker sweep on one L = 1 um layer, {n} tasks of {what}: serially "
               f"{w0:.2f} s wall / {c0:.2f} s CPU without, {w1:.2f} s / {c1:.2f} s with the memo "
               f"({(c0 - c1) / n * 1e3:.0f} ms CPU saved per task, {1 - c1 / c0:.0%}); bitwise identical: {same_memo}")
-    print("16 x 16 force-map fit: not run -- force-map tasks come with the force-curve work")
+    print("16 x 16 force-map fit: python benchmarks/bench_force_map.py")
     print(f"load average {load()} after")
 
 

@@ -87,6 +87,10 @@ def plot_map(table, column: str, *, shape=None, scale: float = 1.0, unit: str = 
     if len(bad):
         ax.plot(bad.grid_x, bad.grid_y, "x", color="k", ms=8, label=f"failed ({len(bad)})")
         ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("grid x")
     ax.set_ylabel("grid y")
     return ax
