@@ -80,12 +80,14 @@ def test_broken_curves_are_recorded_and_the_batch_goes_on(fmap, tmp_path):
     with pytest.raises(ContactPointError):
         preprocess(cut)
     # a file with a NaN: unreadable, one failed task for the whole file, read (and failing) on the worker
-    write_curves(ForceMap(good[:1]), tmp_path / "nan.h5")
-    with h5py.File(tmp_path / "nan.h5", "a") as f:
+    (tmp_path / "curves").mkdir()
+    write_curves(ForceMap(good[:1]), tmp_path / "curves" / "nan.h5")
+    with h5py.File(tmp_path / "curves" / "nan.h5", "a") as f:
         f["columns/deflection_voltage/data"][100] = np.nan
-    write_curves(ForceMap(good[1:]), tmp_path / "ok.h5")
+    write_curves(ForceMap(good[1:]), tmp_path / "curves" / "ok.h5")
+    (tmp_path / "curves" / "notes.md").write_text("not a curve file")
     tasks = (force_map_tasks(ForceMap(good + [cut], (3, 1)), "dlvo_fit", drag=DRAG, fit=FIT)
-             + force_map_tasks([tmp_path / "nan.h5", tmp_path / "ok.h5"], "force_law", drag=DRAG)
+             + force_map_tasks(tmp_path / "curves", "force_law", drag=DRAG)     # a folder: its two curve files
              # a fit that fails: no point in the fitted range
              + force_map_tasks([good[0]], "dlvo_fit", drag=DRAG, fit={"separation_range": (1e-6, 2e-6)}))
     summary = run_batch(tasks, tmp_path / "b.h5", parallel=False, progress=False)
@@ -129,6 +131,9 @@ def test_force_law_resumes_and_options_are_checked(fmap, tmp_path):
         force_map_tasks(fmap, "force_law", drag=DRAG, fit=FIT)
     with pytest.raises(ValueError, match="viscosity must be finite"):
         force_map_tasks(fmap, drag={"viscosity": -1.0})
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="no force-curve files"):
+        force_map_tasks(tmp_path / "empty", drag=DRAG)
     with pytest.raises(FileNotFoundError, match="no such force-curve file"):
         force_map_tasks([tmp_path / "missing.h5"], drag=DRAG)
     with pytest.raises(ValueError, match="no column 'potential'"):
