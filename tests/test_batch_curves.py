@@ -123,7 +123,9 @@ def test_force_law_resumes_and_options_are_checked(fmap, tmp_path):
     np.testing.assert_array_equal(law.force_se, ref.force_se)
     with pytest.raises(ValueError, match="viscosity"):
         force_map_tasks(fmap, drag={"gap_offset": 1e-9})
-    with pytest.raises(ValueError, match="unknown option.*'degre'"):
+    with pytest.raises(ValueError, match="column 'name' is not numeric"):
+        map_grid(tmp_path / "r.h5", "name")
+    with pytest.raises(ValueError, match="unknown preprocess option.*'degre'.*slope_tolerance"):
         force_map_tasks(fmap, drag=DRAG, preprocess={"degre": 1})
     with pytest.raises(ValueError, match="kind must be one of"):
         force_map_tasks(fmap, "fit", drag=DRAG)

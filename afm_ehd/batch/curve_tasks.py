@@ -189,6 +189,11 @@ def _options(kind, preprocess, drag, segment, fit) -> dict:
     if segment not in ("approach", "retract"):
         raise ValueError(f"segment must be 'approach' or 'retract', got {segment!r}")
     pre = dict(preprocess or {})
+    accepted = {"degree", "far", "virtual_deflection", "contact", "segment", "fraction", "min_points",
+                "slope_tolerance"}
+    if set(pre) - accepted:
+        raise ValueError(f"unknown preprocess option(s) {sorted(set(pre) - accepted)}; accepted (of preprocess and "
+                         f"zero_separation): {sorted(accepted)}")
     contact_opts = {k: pre.pop(k) for k in list(pre) if k in ("segment", "fraction", "min_points", "slope_tolerance")}
     pre = _bound_options(_preprocess, pre, (), skip=1)
     pre.update(_bound_options(zero_separation, contact_opts, ("contact",), skip=2))

@@ -54,6 +54,10 @@ def map_grid(table, column: str, shape=None) -> np.ma.MaskedArray:
             nx, ny = int(t.grid_x.max()) + 1, int(t.grid_y.max()) + 1
     else:
         nx, ny = (int(s) for s in shape)
+    try:
+        np.asarray(t[column], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"column {column!r} is not numeric (it holds e.g. {t[column].iloc[0]!r})") from None
     cells = list(zip(t.grid_x.astype(int), t.grid_y.astype(int)))
     if len(set(cells)) != len(cells):
         raise ValueError("several tasks share a grid cell (the table mixes batches?); filter the table first")
