@@ -99,12 +99,16 @@ def cases() -> list[Case]:
     out.append(Case("sim nu=0.5, L=1e-3 sqrt(RD)", "simulate",
                     lambda: _sim(_layer(E=1e5, nu=0.5, ratio=1e-3), osc(D, 0.5 * D, 300.0))))
     out.append(Case("sim nu=-0.5 half-space", "simulate", lambda: _sim(_layer(nu=-0.5), osc(D, 0.5 * D, 300.0))))
-    out.append(Case("sim L=1e3 sqrt(RD)", "simulate", lambda: _sim(_layer(ratio=1e3), osc(D, 0.5 * D, 300.0))))
+    # slow-marked time-domain cases: the default test run keeps one case of each kind (the layer and
+    # half-space oscillations, the rigid limit, strong DLVO in linear response, snap-in on a soft wall)
+    out.append(Case("sim L=1e3 sqrt(RD)", "simulate", lambda: _sim(_layer(ratio=1e3), osc(D, 0.5 * D, 300.0)),
+                    slow=True))
     out.append(Case("sim E=1e12 Pa (rigid limit)", "simulate", lambda: _sim(_layer(E=1e12, ratio=1.0),
                                                                              osc(D, 0.5 * D, 300.0))))
     out.append(Case("sim E=1 kPa, h0=0.5 D, 300 Hz", "simulate", lambda: _sim(_layer(E=1e3), osc(D, 0.5 * D, 300.0)),
                     expect=("converged", "GapClosedError")))
-    out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4))))
+    out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4)),
+                    slow=True))
     # the two longest time-domain cases (16 s and 8 s of the default test run) run with -m slow; their
     # kinds stay covered by the f = 1e-4 Hz case and the linear-response strong-DLVO case
     out.append(Case("sim f=1e5 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e5)),
@@ -116,7 +120,7 @@ def cases() -> list[Case]:
     out.append(Case("sim A=1e-19 J, 0.5 V, Debye 1 nm", "simulate",
                     lambda: _sim(_layer(E=17.5e6, ratio=1.0), osc(20e-9, 10e-9, 100.0),
                                  (ae.VanDerWaals(1e-19), ae.DoubleLayer(0.5, debye_length=1e-9))),
-                    expect=("converged", "SnapInError")))
+                    expect=("converged", "SnapInError"), slow=True))
     out.append(Case("sim vdW snap-in on a soft wall (1e-19 J, E = 10 kPa)", "simulate",
                     lambda: _sim(_layer(E=1e4, ratio=1.0), ae.Approach(40e-9, 2e-9, 1e-7),
                                  (ae.VanDerWaals(1e-19),)),

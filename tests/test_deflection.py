@@ -152,7 +152,7 @@ def test_hybrid_thin_layer_operator_matches_full_hankel(nu):
     assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()
 
 
-@pytest.mark.parametrize("nu", [0.0, 0.45, 0.5])
+@pytest.mark.parametrize("nu", [0.0, pytest.param(0.45, marks=pytest.mark.slow), pytest.param(0.5, marks=pytest.mark.slow)])
 def test_series_and_hankel_methods_agree_where_they_meet(nu):
     # just inside the local-series regime, the Hankel-space operator must give the same deflection
     grid = RadialGrid.stretched(C, 40 * C, order=10)

@@ -7,6 +7,7 @@ import math
 import warnings
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -69,6 +70,7 @@ def test_hydrodynamic_approach_is_repulsive_and_finite(E, nu, speed):
     assert np.all(res.deflection[1:] > 0)  # pushed away from the sphere
 
 
+@pytest.mark.slow  # about 10 s; linearity in amplitude is also checked by the cross-validation tests
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(E=log_uniform(1e5, 1e9), nu=st.sampled_from([0.0, 0.45, 0.5]), f=log_uniform(10.0, 1e4),
        kind=st.sampled_from(["half-space", "layer"]))
