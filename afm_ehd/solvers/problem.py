@@ -52,6 +52,11 @@ class Problem:
         self.M = self.disc.reynolds.mass
         self.W = self.disc.area_weights
         self.m1 = self.M @ np.ones(self.N)
+        # the Reynolds matrix couples only nodes of one panel: banded, half-width order - 1
+        # (lobatto grids share end nodes); the quasi-static solves use that band
+        bw = int(g.order) - 1
+        ii, jj = np.nonzero(np.abs(np.subtract.outer(np.arange(self.N - 1), np.arange(self.N - 1))) <= bw)
+        self._band = (bw, ii, jj, 2 * bw + ii - jj)
         self.h_min_scale = self.min_gap
         self.p_scale = scene.viscous_pressure_scale() + sum(abs(float(f.pressure(self.min_gap))) for f in self.forces)
         self.f_scale = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
@@ -121,9 +126,21 @@ class Problem:
         p_b = self.outer_pressure(zdot, h[-1])
         rhs = -zdot * self.m1[:-1] - A[:-1, -1] * p_b
         p = np.empty(self.N)
-        p[:-1] = solve_scaled(A[:-1, :-1], rhs)
+        p[:-1] = self._solve_band(A, rhs)
         p[-1] = p_b
         return p
+
+    def _solve_band(self, A, rhs):
+        """``A[:-1, :-1]^-1 rhs`` by a banded LU (symmetrically scaled as :func:`solve_scaled`)."""
+        bw, ii, jj, rows = self._band
+        n = self.N - 1
+        d = 1.0 / np.sqrt(np.abs(np.diagonal(A)[:n]))
+        ab = np.zeros((3 * bw + 1, n))  # LAPACK gbsv layout: bw extra rows for the pivoting fill-in
+        ab[rows, jj] = A[ii, jj] * d[ii] * d[jj]
+        _, _, x, info = linalg.lapack.dgbsv(bw, bw, ab, rhs * d, overwrite_ab=True, overwrite_b=True)
+        if info > 0:
+            raise linalg.LinAlgError(f"singular Reynolds matrix (pivot {info})")
+        return d * x
 
 
 def derjaguin(force, gap, radius):
