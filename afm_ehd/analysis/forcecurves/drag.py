@@ -154,28 +154,138 @@ def tip_velocity(curve: ForceCurve, window: int = 15):
     return v, weights
 
 
-def _soft_drag(curve, model, radius, valid):
+#: Shares of the drag model's tolerance spent on running the forward model on a subset of the samples
+#: (the solver's own controls spend 0.85 of it, see :mod:`afm_ehd.solvers.accuracy`): the subset's
+#: interpolated trajectory against the full one, and the interpolation of the model force back to
+#: every sample.
+MOTION_SHARE = 0.05
+INTERPOLATION_SHARE = 0.05
+#: Fewest model samples per run, and the largest relative change of D between neighbouring ones
+#: before the a posteriori checks (which add samples where needed) are applied.
+MIN_MODEL_SAMPLES = 64
+
+
+def _rigid_closed_form(spline, t, radius, viscosity):
+    return -6.0 * math.pi * viscosity * radius ** 2 * spline.derivative()(t) / spline(t)
+
+
+def _model_subset(t, D, tol):
+    """Indices of the samples the forward model is run on, and the trajectory error check.
+
+    The forward model's force depends on the trajectory through D and dD/dt; the subset is
+    grown until the PCHIP of the subset reproduces the PCHIP of all samples, at every sample and
+    every midpoint, to ``MOTION_SHARE * tol`` of the largest rigid drag (first-order estimate
+    |dF| = c (|d(dD/dt)| / D + |dD/dt| |dD| / D^2)). The starting set keeps a sample where D
+    has changed by sqrt(tol) of itself since the last one kept, so that the model force,
+    resolved on the scale of D, can be interpolated back (checked after the run).
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    n = t.size
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, -1]] = True
+    step = max(1, n // MIN_MODEL_SAMPLES)
+    keep[::step] = True
+    rel = math.sqrt(tol)
+    last = D[0]
+    for j in range(1, n):
+        if abs(D[j] - last) > rel * min(D[j], last):
+            keep[j] = keep[j - 1] = True
+            last = D[j]
+    # gaps in time (left-out samples) keep their neighbours, so the bridge is the same
+    gaps = np.flatnonzero(np.diff(t) > 1.5 * np.median(np.diff(t)))
+    keep[gaps] = keep[gaps + 1] = True
+    full = PchipInterpolator(t, D)
+    dfull = full.derivative()
+    tm = np.concatenate([t, 0.5 * (t[1:] + t[:-1])])
+    order = np.argsort(tm)
+    tm = tm[order]
+    Zf, Vf = full(tm), dfull(tm)
+    scale = float(np.max(np.abs(Vf) / Zf))
+    for _ in range(64):
+        sub = PchipInterpolator(t[keep], D[keep])
+        err = np.abs(sub.derivative()(tm) - Vf) / Zf + np.abs(Vf) * np.abs(sub(tm) - Zf) / Zf ** 2
+        bad = err > MOTION_SHARE * tol * scale
+        if not bad.any():
+            break
+        # refine the kept intervals holding a bad point: add their middle sample, or, where the
+        # interval has none, the next samples outside it (PCHIP's slopes depend on the neighbours)
+        kept = np.flatnonzero(keep)
+        where = np.unique(np.clip(np.searchsorted(t[kept], tm[bad]) - 1, 0, kept.size - 2))
+        a, b = kept[where], kept[where + 1]
+        add = np.where(b - a > 1, (a + b) // 2, -1)
+        add = np.concatenate([add[add >= 0], np.clip(a[b - a == 1] - 1, 0, n - 1),
+                              np.clip(b[b - a == 1] + 1, 0, n - 1)])
+        if np.all(keep[add]):  # the subset already equals the full trajectory there
+            break
+        keep[add] = True
+    return np.flatnonzero(keep)
+
+
+def _interpolation_error(ts, r):
+    """A posteriori bound on the error of interpolating ``r`` (PCHIP) between the points ``ts``.
+
+    The points are split in two halves (odd ones left out): interpolating from the even ones to
+    the odd ones at twice the spacing errs by about 2^3 to 2^4 times what the full set errs
+    (third-order interpolant), so the difference, taken whole, bounds the error.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    if ts.size < 8:
+        return np.inf
+    even = np.arange(0, ts.size, 2)
+    if even[-1] != ts.size - 1:
+        even = np.append(even, ts.size - 1)
+    odd = np.setdiff1d(np.arange(ts.size), even)
+    return float(np.max(np.abs(PchipInterpolator(ts[even], r[even])(ts[odd]) - r[odd])))
+
+
+def _soft_drag(curve, model, radius, valid, decimate=True):
     import afm_ehd
 
     if not hasattr(afm_ehd, "MeasuredMotion"):
         raise NotImplementedError("soft-wall drag removal runs the forward model on the measured trajectory and "
                                   "needs afm_ehd.MeasuredMotion, which this installation lacks")
+    from scipy.interpolate import PchipInterpolator
+
     from ...scene import Fluid, Scene, Sphere
-    from ...solvers.time_domain import simulate
 
     t, D = curve["time"], curve["separation"] + model.gap_offset
     F = np.zeros(len(curve))
+    stats = {"model_samples": 0, "model_runs": 0}
     for seg, sl in curve.segment_slices().items():
         idx = np.arange(sl.start, sl.stop)[valid[sl]]
         if idx.size < 5:
             continue
         # the smoothed trajectory: the model differentiates it, noise would act as a drive
         Ds = savgol_filter(D[idx], min(model.window, idx.size - (1 - idx.size % 2)), 2, mode="interp")
-        scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall,
-                      motion=afm_ehd.MeasuredMotion(t[idx], Ds), surface_forces=())
-        res = afm_ehd.simulate(scene, tolerance=model.tolerance)
-        F[idx] = np.asarray(res.to_dataframe()["force"])
-    return F
+        ts = t[idx]
+        # the model runs on a subset of the samples (the curve is usually far denser than the
+        # solver's steps, and every output time costs a solve); the force is interpolated back as
+        # the rigid closed form of the full trajectory plus the interpolated model-minus-closed-form
+        # (smooth on the subset's scale), each step's error checked against its share of tol
+        sub = _model_subset(ts, Ds, model.tolerance) if decimate else np.arange(idx.size)
+        while True:
+            scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall,
+                          motion=afm_ehd.MeasuredMotion(ts[sub], Ds[sub]), surface_forces=())
+            res = afm_ehd.simulate(scene, tolerance=model.tolerance)
+            Fm = np.asarray(res.to_dataframe()["force"])
+            stats["model_runs"] += 1
+            if sub.size == idx.size:
+                F[idx] = Fm
+                break
+            rest = Fm - _rigid_closed_form(PchipInterpolator(ts[sub], Ds[sub]), ts[sub], radius, model.viscosity)
+            if _interpolation_error(ts[sub], rest) <= INTERPOLATION_SHARE * model.tolerance * np.max(np.abs(Fm)):
+                F[idx] = (_rigid_closed_form(PchipInterpolator(ts, Ds), ts, radius, model.viscosity)
+                          + PchipInterpolator(ts[sub], rest)(ts))
+                break
+            # too coarse for the model force: twice as dense (up to all samples), run again
+            keep = np.zeros(idx.size, dtype=bool)
+            keep[sub] = True
+            keep[(sub[1:] + sub[:-1]) // 2] = True
+            sub = np.flatnonzero(keep)
+        stats["model_samples"] += int(sub.size)
+    return F, stats
 
 
 def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
@@ -219,8 +329,10 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
         model_rel = x * (1.0 + np.log(1.0 / x) / 5.0)
         model_se = np.abs(F_hd) * model_rel
         kind = "rigid lubrication, closed form"
+        soft_stats = {}
     else:
-        F_hd = np.where(valid, _soft_drag(curve, model, R, valid), 0.0)
+        F_soft, soft_stats = _soft_drag(curve, model, R, valid)
+        F_hd = np.where(valid, F_soft, 0.0)
         model_se = np.full(len(curve), model.tolerance * float(np.max(np.abs(F_hd))))
         kind = f"forward model, {type(model.wall).__name__}, tolerance {model.tolerance}"
     # the baseline step already removed B[F_hd] from the data: remove only the rest
@@ -248,7 +360,7 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
               "radius_rel_se": model.radius_rel_se, "gap_offset": model.gap_offset,
               "gap_offset_se": model.gap_offset_se, "min_separation": model.min_separation, "window": model.window,
               "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se,
-              "systematic_columns": len(sys_cols)}
+              "systematic_columns": len(sys_cols), **soft_stats}
     systematic = {f"force_static_sys_{j}": col for j, col in enumerate(sys_cols)}
     return curve.with_columns("remove_drag", params, force_hydrodynamic=F_hd_eff,
                               force_static=F_static, force_static_se=np.sqrt(var),
