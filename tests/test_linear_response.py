@@ -353,3 +353,24 @@ def _call(**kw):
 def test_bad_input(kw, exc, name):
     with pytest.raises(exc, match=name):
         _call(**kw)
+
+
+@pytest.mark.parametrize("nu, L", [(0.3, 1e-9), (0.5, 5e-6), (0.49, 1e-4), (0.45, 1e-2)])
+def test_weak_coupling_storage_fixed_rule_against_adaptive_quadrature(nu, L):
+    """The fixed log-Gauss rule of weak_coupling_storage against adaptive quad, told where C(k) steps.
+
+    The layer's compliance changes from the layer to the half-space form at x = k c ~ c / L, far
+    below x ~ 1 for a thick layer at a small gap: an adaptive rule not told about it misses it
+    (plain quad on [0, 80] was 1e-3 off there), so the reference splits the range at c / L.
+    """
+    from scipy import integrate, special
+
+    wall = ae.ElasticLayer(1e6, nu, L)
+    R, mu = PROBE.radius, FLUID.viscosity
+    for D in (1e-11, 1e-9, 1e-7, 1e-5):
+        c = math.sqrt(2.0 * R * D)
+        f = lambda x: float(wall.compliance(x / c)) * x**3 * special.k1(x) ** 2  # noqa: E731
+        edges = sorted({0.0, *(p for p in (0.1 * c / L, c / L, 10 * c / L) if p < 80.0), 80.0})
+        val = sum(integrate.quad(f, a, b, epsabs=0, epsrel=1e-12, limit=400)[0] for a, b in zip(edges, edges[1:]))
+        ref = (2 * math.pi) ** 2 * 2 * math.pi * (6 * mu * R**3 / c) ** 2 * val / c**4
+        assert weak_coupling_storage(PROBE, FLUID, wall, D, 1.0) == pytest.approx(ref, rel=1e-9)

@@ -84,19 +84,31 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
         return np.zeros(np.broadcast(D, omega).shape)
     if getattr(wall, "thickness", None) is None:
         return 27.0 * math.pi**3 / 2.0**3.5 * omega**2 * mu**2 * R**3.5 / (wall.plane_strain_modulus * D**2.5)
-    from scipy import integrate, special
+    from scipy import special
 
-    def one(d):
-        c = math.sqrt(2.0 * R * d)
-        f = lambda x: float(wall.compliance(x / c)) * x**3 * special.k1(x) ** 2
-        with warnings.catch_warnings():
-            # quad flags round-off once it is at ~1e-13; that is far below what this estimate needs
-            warnings.simplefilter("ignore", integrate.IntegrationWarning)
-            val, _ = integrate.quad(f, 0.0, 80.0, epsabs=0, epsrel=1e-11, limit=400)
-        return 2.0 * math.pi * (6.0 * mu * R**3 / c) ** 2 * val / c**4
-
-    vals = np.vectorize(one)(D)
+    # int_0^80 C(x/c) x^3 K1(x)^2 dx on one fixed rule for every gap, with one vectorised compliance
+    # call (quad took 500 scalar calls per gap): composite Gauss-Legendre in u = ln x, where the
+    # integrand (~x^2 at small x, with the x^3 ln x of K1, and e^-2x at large x) is smooth; the
+    # layer's own scale enters as a step of C at x ~ c / L, resolved by the panels (one per 0.2 in
+    # u). Agrees with adaptive quad at 1e-11 to < 1e-12 (tests/test_linear_response.py).
+    u, wu = _LOG_RULE
+    x = np.exp(u)
+    kernel = wu * x ** 4 * special.k1(x) ** 2
+    c = np.sqrt(2.0 * R * D.ravel())
+    comp = np.asarray(wall.compliance((x[None, :] / c[:, None]).ravel()), dtype=float).reshape(c.size, x.size)
+    vals = (2.0 * math.pi * (6.0 * mu * R**3 / c) ** 2 * (comp @ kernel) / c**4).reshape(D.shape)
     return omega**2 * vals
+
+
+def _log_rule(lo=1e-9, hi=80.0, panel=0.2, points=12):
+    """Composite Gauss-Legendre nodes and weights in u = ln x on [lo, hi]."""
+    g, gw = np.polynomial.legendre.leggauss(points)
+    edges = np.linspace(math.log(lo), math.log(hi), int(math.ceil(math.log(hi / lo) / panel)) + 1)
+    a, b = edges[:-1, None], edges[1:, None]
+    return (0.5 * (b - a) * g + 0.5 * (a + b)).ravel(), np.broadcast_to(0.5 * (b - a) * gw, (a.size, points)).ravel()
+
+
+_LOG_RULE = _log_rule()
 
 
 def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
