@@ -2,6 +2,7 @@
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_force_curves.py [--trials 100] [--map 64]``
 (one core: set OMP_NUM_THREADS=1). Prints Markdown tables for the README.
+``--soft [words]`` times only the soft-wall drag removal (stiff half-space, 5 um layer, 100 kPa half-space).
 """
 import argparse
 import os
@@ -56,6 +57,29 @@ def drag_speed(repeats=20):
     return ((time.perf_counter() - t0) / repeats, (time.process_time() - c0) / repeats), len(p)
 
 
+def soft_drag_speed(cases=None):
+    """Wall and CPU time of one soft-wall drag removal (default tolerance) per wall, and the model's sample count."""
+    import afm_ehd as ae
+
+    c, _ = noisy_curve(Truth(), 0, white=1e-13, coloured=0.0)
+    p = preprocess(c)
+    walls = {"stiff half-space, E = 1e12 Pa": ae.ElasticHalfSpace(1e12, 0.3),
+             "5 um layer, E = 1 MPa, nu = 0.5": ae.ElasticLayer(1e6, 0.5, 5e-6),
+             "half-space, E = 100 kPa, nu = 0.5": ae.ElasticHalfSpace(1e5, 0.5)}
+    out = []
+    for name, wall in walls.items():
+        if cases is not None and not any(k in name for k in cases):
+            continue
+        model = DragModel(Truth().viscosity, wall=wall, gap_offset=Truth().core, min_separation=2e-9)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t0, c0 = time.perf_counter(), time.process_time()
+            q = remove_drag(p, model)
+            out.append((name, time.perf_counter() - t0, time.process_time() - c0,
+                        q.last_step("remove_drag").parameters.get("model_samples"), len(p)))
+    return out
+
+
 def trials(n):
     tr = Truth()
     keys = ("hamaker", "potential", "debye_length", "offset")
@@ -80,7 +104,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--map", type=int, default=64)
+    ap.add_argument("--soft", nargs="*", default=None,
+                    help="time only the soft-wall drag removal (optionally only walls whose name holds these words)")
     a = ap.parse_args()
+    if a.soft is not None:
+        print("| soft-wall drag removal, one curve | points | model samples | wall time | CPU time |\n|---|---|---|---|---|")
+        for name, wall_t, cpu_t, m, n in soft_drag_speed(a.soft or None):
+            print(f"| {name} | {n} | {m} | {wall_t:.2f} s | {cpu_t:.2f} s |")
+        return
     t_read, t_pre = map_speed(a.map)
     t_drag, n = drag_speed()
     print(f"| task | wall time | CPU time |\n|---|---|---|\n"
