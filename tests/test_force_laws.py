@@ -216,3 +216,46 @@ def test_force_map_container():
     assert list(fmap.positions()["grid_x"]) == [0, 1, 2, 0, 1, 2]
     with pytest.raises(ValueError, match="outside the map shape"):
         ForceMap(curves, (2, 2))
+
+
+def test_soft_drag_model_subset_reproduces_the_trajectory():
+    """The subset the forward model runs on: its PCHIP matches the full one to the motion share of the tolerance."""
+    from scipy.interpolate import PchipInterpolator
+    from scipy.signal import savgol_filter
+
+    from afm_ehd.analysis.forcecurves import drag
+
+    c, _ = noisy_curve(TRUTH, 0, white=1e-13, coloured=0.0)
+    p = preprocess(c)
+    sl = p.segment_slices()["approach"]
+    t = p["time"][sl]
+    D = p["separation"][sl] + TRUTH.core
+    ok = D > 3e-9
+    t, D = t[ok], savgol_filter(D[ok], 15, 2, mode="interp")
+    tol = 1e-3
+    sub = drag._model_subset(t, D, tol)
+    assert sub[0] == 0 and sub[-1] == t.size - 1 and sub.size < 0.3 * t.size
+    full, part = PchipInterpolator(t, D), PchipInterpolator(t[sub], D[sub])
+    tm = np.sort(np.concatenate([t, 0.5 * (t[1:] + t[:-1])]))
+    V, Z = full.derivative()(tm), full(tm)
+    err = np.abs(part.derivative()(tm) - V) / Z + np.abs(V) * np.abs(part(tm) - Z) / Z**2
+    assert err.max() <= drag.MOTION_SHARE * tol * np.max(np.abs(V) / Z)
+    # near contact, where the drag is largest and changes fastest, (nearly) every sample is kept
+    near = D < 10e-9
+    assert np.isin(np.flatnonzero(near), sub).mean() > 0.5
+
+
+def test_soft_drag_interpolation_error_bound():
+    """The a posteriori bound of interpolating the model force back is at least the true error, and grows when coarse."""
+    from scipy.interpolate import PchipInterpolator
+
+    from afm_ehd.analysis.forcecurves import drag
+
+    t_all = np.linspace(0.0, 1.0, 2001)
+    f = lambda t: 1.0 / (1.02 - t) ** 2  # noqa: E731  (like a drag rising towards contact)
+    for n in (41, 161, 641):
+        ts = np.linspace(0.0, 1.0, n)
+        bound = drag._interpolation_error(ts, f(ts))
+        true = np.max(np.abs(PchipInterpolator(ts, f(ts))(t_all) - f(t_all)))
+        assert bound >= true
+    assert drag._interpolation_error(np.linspace(0, 1, 41), f(np.linspace(0, 1, 41))) > 30 * bound
