@@ -8,7 +8,11 @@ The sphere's drag follows from the measured trajectory ``D(t)`` of the gap
 * **soft wall** (``wall=`` an elastic half-space or layer): the forward
   model :func:`afm_ehd.simulate` is run on the measured trajectory
   (``MeasuredMotion``) with no surface forces, two-way coupled, and its
-  force at the sample times is the drag.
+  force at the sample times is the drag. The model runs on a subset of the
+  samples (dense near contact) and its force is interpolated back; the
+  subset's trajectory error and the interpolation error are each checked to
+  stay below 5 % of the tolerance (the solver spends 0.85 of it), see
+  :func:`_model_subset`; the step record counts ``model_samples``.
 
 The baseline fit has already removed the part of the drag that lies in the
 far region (a polynomial in base height), so the same fit is applied to the
