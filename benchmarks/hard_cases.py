@@ -107,8 +107,7 @@ def cases() -> list[Case]:
                                                                              osc(D, 0.5 * D, 300.0))))
     out.append(Case("sim E=1 kPa, h0=0.5 D, 300 Hz", "simulate", lambda: _sim(_layer(E=1e3), osc(D, 0.5 * D, 300.0)),
                     expect=("converged", "GapClosedError")))
-    out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4)),
-                    slow=True))
+    out.append(Case("sim f=1e-4 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e-4))))
     # the two longest time-domain cases (16 s and 8 s of the default test run) run with -m slow; their
     # kinds stay covered by the f = 1e-4 Hz case and the linear-response strong-DLVO case
     out.append(Case("sim f=1e5 Hz, h0=0.95 D", "simulate", lambda: _sim(_layer(ratio=1.0), osc(D, 0.95 * D, 1e5)),

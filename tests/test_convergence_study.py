@@ -13,6 +13,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+pytestmark = pytest.mark.slow  # about 20 s: .ci/run runs it in its own step, outside the 5-minute default run
+
+
 @pytest.fixture(scope="module")
 def quick_study(tmp_path_factory):
     spec = importlib.util.spec_from_file_location("convergence", ROOT / "benchmarks" / "convergence.py")

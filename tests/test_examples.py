@@ -4,6 +4,7 @@ import os
 
 import matplotlib
 import pandas as pd
+import pytest
 
 import afm_ehd as ae
 from afm_ehd.analysis import complex_modulus
@@ -21,6 +22,7 @@ def test_example_recording_matches_linear_response():
     assert abs(fit.G_loss - lin.G_loss) < 1e-2 * mag
 
 
+@pytest.mark.slow  # run by .ci/run's notebook step, outside the 5-minute default run
 def test_quickstart_notebook_runs(monkeypatch):
     matplotlib.use("Agg")
     with open(os.path.join(ROOT, "notebooks", "quickstart.ipynb")) as fh:

@@ -52,6 +52,7 @@ def test_kernel_is_this_python():
     assert os.path.realpath(out) == os.path.realpath(sys.executable)
 
 
+@pytest.mark.slow  # 5-40 s each: .ci/run executes them in a step of their own, outside the 5-minute default run
 @pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_notebook_executes(script):
     nb = _execute(nbformat.read(script.with_suffix(".ipynb"), as_version=4))
