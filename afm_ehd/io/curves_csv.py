@@ -22,6 +22,7 @@ import os
 
 import numpy as np
 
+from ._files import check_new_path
 from ..measurements import SEGMENT_NAMES, ForceCurve, ForceMap
 from .curves_hdf5 import _as_map
 
@@ -35,9 +36,7 @@ def write_curves_csv(curves, path, *, overwrite: bool = False) -> None:
     import pandas as pd
 
     fmap = _as_map(curves)
-    path = os.fspath(path)
-    if os.path.exists(path) and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    path = check_new_path(path, overwrite)
     names = []
     for c in fmap:
         names.extend(k for k in c.columns if k not in names and k != "segment")

@@ -23,6 +23,7 @@ import os
 
 import numpy as np
 
+from ._files import check_new_path
 from ..measurements import ForceCurve, ForceMap
 
 __all__ = ["FORMAT", "VERSION", "write_curves_hdf5", "read_curves_hdf5", "is_curves_hdf5"]
@@ -49,9 +50,7 @@ def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
     import h5py
 
     fmap = _as_map(curves)
-    path = os.fspath(path)
-    if os.path.exists(path) and not overwrite:
-        raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    path = check_new_path(path, overwrite)
     names = []
     for c in fmap:
         names.extend(k for k in c.columns if k not in names)
