@@ -25,6 +25,7 @@ def _children():
             if "resource_tracker" not in " ".join(p.cmdline())}
 
 
+@pytest.mark.slow  # cluster start-up dominates: .ci/run runs it in its own step
 def test_local_cluster_batch_is_bitwise_serial_and_leaves_no_process(tmp_path, capsys):
     tasks = _tasks()
     run_batch(tasks[:1], tmp_path / "par.h5", parallel=False, progress=False)   # resumed on the cluster

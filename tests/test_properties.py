@@ -29,6 +29,7 @@ def walls(draw, c):
     return ae.ElasticLayer(E, nu, ratio * c)
 
 
+@pytest.mark.slow  # about 9 s; passivity of the rigid and layer cases stays checked in test_linear_response
 @SETTINGS
 @given(R=log_uniform(1e-6, 1e-3), D=log_uniform(3e-9, 3e-7), f=log_uniform(1e-2, 1e4), data=st.data())
 def test_linear_response_is_finite_and_passive(R, D, f, data):
