@@ -14,7 +14,9 @@ peak memory per worker process (largest ``peak_rss`` of its tasks), per-task
 wall and CPU time (their ratio is the share of a core a task got), and what
 the per-worker discretisation memo saves on a Hamaker sweep over one layer
 (every task asks for the same grid and wall operator). Results of the two runs
-are checked to be bitwise identical.
+are checked to be bitwise identical. Serial and parallel runs alternate
+--repeat times (default 3) and the best of each counts: this VM's speed
+drifts by +-20 % over minutes.
 
 The 16 x 16 force-map fit of the issue is benchmarks/bench_force_map.py.
 
@@ -84,50 +86,73 @@ def identical(path_a, path_b) -> bool:
     return True
 
 
+def timed_runs(tasks, tmp, workers, repeat, warm_module):
+    """Serial and cluster runs of ``tasks``, ``repeat`` times each, alternating.
+
+    This VM's speed drifts by +-20 % over minutes (other guests on the host),
+    so one serial and one parallel run taken a minute apart can disagree by
+    more than the effect measured; alternating and keeping the best of each
+    (as timeit does) removes most of that. Returns (serial times, parallel
+    times, cluster start-up, path of the last serial store, path of the last
+    parallel store) [s].
+    """
+    from distributed import Client
+
+    ser_times, par_times = [], []
+    t0 = time.perf_counter()
+    with local_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
+        client.wait_for_workers(workers)
+        client.run(importlib.import_module, warm_module)  # start-up, not batch time: imports on workers
+        t_start = time.perf_counter() - t0
+        for r in range(repeat):
+            ser_path, par_path = os.path.join(tmp, f"serial{r}.h5"), os.path.join(tmp, f"parallel{r}.h5")
+            t1 = time.perf_counter()
+            ser = run_batch(tasks, ser_path, parallel=False, progress=False)
+            ser_times.append(time.perf_counter() - t1)
+            t1 = time.perf_counter()
+            par = run_batch(tasks, par_path, client=client, progress=False)
+            par_times.append(time.perf_counter() - t1)
+            assert ser.failed == par.failed, (ser.failed, par.failed)
+    return ser_times, par_times, t_start, ser_path, par_path
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", type=int, default=64)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--memo-tasks", type=int, default=8)
+    ap.add_argument("--repeat", type=int, default=3, help="alternating serial/parallel runs; the best of each counts")
     ap.add_argument("--quick", action="store_true", help="8 tasks, 4 memo tasks: checks that it works")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args(argv)
     if args.quick:
-        args.tasks, args.memo_tasks = 8, 4
-    from distributed import Client
-
+        args.tasks, args.memo_tasks, args.repeat = 8, 4, 1
     warnings.simplefilter("ignore", ae.ModelValidityWarning)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
           f"numpy {np.__version__}; load average {load()} (1, 5, 15 min) before")
     tasks = sweep_tasks(args.tasks)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        ser_path, par_path = os.path.join(tmp, "serial.h5"), os.path.join(tmp, "parallel.h5")
-        t0 = time.perf_counter()
-        ser = run_batch(tasks, ser_path, parallel=False, progress=False)
-        t_ser = time.perf_counter() - t0
+        ser_times, par_times, t_start, ser_path, par_path = timed_runs(tasks, tmp, args.workers, args.repeat,
+                                                                       "afm_ehd.batch")
+        t_ser, t_par = min(ser_times), min(par_times)
+        t_par_total = t_par + t_start
         with BatchStore.open(ser_path) as st:
             ser_table = st.table()
         per_task = ser_table.elapsed.to_numpy()
-        t0 = time.perf_counter()
-        with local_cluster(args.workers, dashboard=False) as cluster, Client(cluster) as client:
-            client.wait_for_workers(args.workers)
-            client.run(importlib.import_module, "afm_ehd.batch")  # start-up, not batch time: imports on workers
-            t_start = time.perf_counter() - t0
-            t1 = time.perf_counter()
-            par = run_batch(tasks, par_path, client=client, progress=False)
-            t_par = time.perf_counter() - t1
-        t_par_total = time.perf_counter() - t0
         with BatchStore.open(par_path) as st:
             table = st.table()
         rss = table.groupby("worker").peak_rss.max() / 2**20
         same = identical(ser_path, par_path)
-        assert ser.failed == par.failed == 0
+        assert table.status.eq("ok").all()
         eff = t_ser / (args.workers * t_par)
         eff_total = t_ser / (args.workers * t_par_total)
-        rows.append([str(len(tasks)), "1 (serial)", f"{t_ser:.1f}", "-", "-", "-"])
-        rows.append([str(len(tasks)), str(args.workers), f"{t_par:.1f}", f"{t_par_total:.1f}", f"{eff:.0%}",
-                     f"{rss.max():.0f}"])
+        effs = [a / (args.workers * b) for a, b in zip(ser_times, par_times)]
+        rows.append([str(len(tasks)), "1 (serial)", f"{t_ser:.1f}", "-", f"{ser_table.cpu_time.sum():.1f}", "-", "-",
+                     "-"])
+        rows.append([str(len(tasks)), str(args.workers), f"{t_par:.1f}", f"{t_par_total:.1f}",
+                     f"{table.cpu_time.sum():.1f}", f"{eff:.0%}",
+                     f"{ser_table.cpu_time.sum() / table.cpu_time.sum():.0%}", f"{rss.max():.0f}"])
 
         # what the per-worker memo saves when tasks share a discretisation
         memo = []
@@ -146,8 +171,11 @@ def main(argv=None):
 
     print(f"sweep: {len(tasks)} simulate tasks (half-space E 0.3-3 MPa x 100 Hz-3 kHz, preset default); "
           f"per task {per_task.min():.2f}-{per_task.max():.2f} s serially (median {np.median(per_task):.2f} s)")
-    print_table(["tasks", "workers", "batch [s]", "incl. cluster start [s]", "efficiency", "peak RSS/worker [MB]"],
-                rows, args.markdown)
+    print_table(["tasks", "workers", "batch [s]", "incl. cluster start [s]", "CPU time in tasks [s]",
+                 "efficiency, wall", "efficiency, CPU time", "peak RSS per worker [MB]"], rows, args.markdown)
+    print(f"best of {args.repeat} alternating runs: serial " + ", ".join(f"{t:.1f}" for t in ser_times)
+          + " s; parallel " + ", ".join(f"{t:.1f}" for t in par_times) + " s; efficiency of each pair "
+          + ", ".join(f"{e:.0%}" for e in effs))
     print(f"parallel efficiency serial / ({args.workers} x parallel) = {eff:.1%} without, {eff_total:.1%} with the "
           f"cluster start-up ({t_start:.1f} s); results bitwise identical to serial: {same}")
     print("peak RSS per worker [MB]: " + ", ".join(f"{v:.0f}" for v in rss.to_numpy()))

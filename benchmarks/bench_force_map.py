@@ -21,6 +21,10 @@ and in CPU time spent in tasks, peak memory per worker process, the load
 average before and after (efficiency needs an idle machine; with other work
 running the wall-time figures are lower bounds), whether the two stores are
 bitwise identical, and how many cells recover the true potential within 2 SE.
+Serial and parallel runs alternate --repeat times (default 3) and the best
+of each counts (this VM's speed drifts by +-20 % over minutes). Short tasks
+go to the workers in chunks of about 0.5 s of work (``run_batch``'s
+``chunk_size``, chosen from the measured task times).
 """
 from __future__ import annotations
 
@@ -38,7 +42,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "tests"))
 from _table import print_table  # noqa: E402
-from bench_batch import identical, load  # noqa: E402
+from bench_batch import identical, load, timed_runs  # noqa: E402
 from reference_curves import Truth, noisy_curve  # noqa: E402
 
 from afm_ehd.batch import BatchStore, force_map_tasks, local_cluster, map_grid, plot_map, run_batch  # noqa: E402
@@ -66,11 +70,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=16, help="map of size x size curves")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3, help="alternating serial/parallel runs; the best of each counts")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--plot", default="", help="save the fitted-potential map to this PNG")
     args = ap.parse_args(argv)
-    from distributed import Client
-
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}, "
           f"numpy {np.__version__}; load average {load()} (1, 5, 15 min) before")
     t0 = time.perf_counter()
@@ -78,19 +81,10 @@ def main(argv=None):
     tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
     print(f"map: {len(fmap)} curves of {len(fmap[0])} samples made in {time.perf_counter() - t0:.1f} s")
     with tempfile.TemporaryDirectory() as tmp:
-        ser_path, par_path = os.path.join(tmp, "serial.h5"), os.path.join(tmp, "parallel.h5")
-        t0 = time.perf_counter()
-        ser = run_batch(tasks, ser_path, parallel=False, progress=False)
-        t_ser = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        with local_cluster(args.workers, dashboard=False) as cluster, Client(cluster) as client:
-            client.wait_for_workers(args.workers)
-            client.run(importlib.import_module, "afm_ehd.analysis.forcecurves")  # start-up: imports on workers
-            t_start = time.perf_counter() - t0
-            t1 = time.perf_counter()
-            par = run_batch(tasks, par_path, client=client, progress=False)
-            t_par = time.perf_counter() - t1
-        t_total = time.perf_counter() - t0
+        ser_times, par_times, t_start, ser_path, par_path = timed_runs(tasks, tmp, args.workers, args.repeat,
+                                                                       "afm_ehd.analysis.forcecurves")
+        t_ser, t_par = min(ser_times), min(par_times)
+        t_total = t_par + t_start
         with BatchStore.open(ser_path) as st:
             ser_table = st.table()
         with BatchStore.open(par_path) as st:
@@ -119,8 +113,11 @@ def main(argv=None):
              f"{ser_table.peak_rss.max() / 2**20:.0f}"],
             [str(len(tasks)), str(args.workers), f"{t_par:.1f}", f"{t_total:.1f}", f"{table.cpu_time.sum():.1f}",
              f"{eff:.0%}", f"{eff_cpu:.0%}", f"{rss.max():.0f}"]]
-    print(f"{args.size} x {args.size} force-map DLVO fit ({ser.ok} ok, {ser.failed} failed serially; "
-          f"{par.ok} ok, {par.failed} failed in parallel):")
+    n_ok, n_par_ok = int(ser_table.status.eq("ok").sum()), int(table.status.eq("ok").sum())
+    print(f"{args.size} x {args.size} force-map DLVO fit ({n_ok} ok, {len(tasks) - n_ok} failed serially; "
+          f"{n_par_ok} ok, {len(tasks) - n_par_ok} failed in parallel):")
+    print(f"best of {args.repeat} alternating runs: serial " + ", ".join(f"{t:.1f}" for t in ser_times)
+          + " s; parallel " + ", ".join(f"{t:.1f}" for t in par_times) + " s")
     print_table(["curves", "workers", "batch [s]", "incl. cluster start [s]", "CPU time in tasks [s]",
                  "efficiency, wall", "efficiency, CPU time", "peak RSS per worker [MB]"], rows, args.markdown)
     print(f"cluster start-up {t_start:.1f} s; peak RSS per worker [MB]: "

@@ -202,6 +202,9 @@ def test_run_batch_rejects_bad_input(tmp_path):
         run_batch([t], tmp_path / "x.h5", parallel=False, retry_failed="yes")
     with pytest.raises(ValueError, match="client was given with parallel=False"):
         run_batch([t], tmp_path / "x.h5", client=object(), parallel=False)
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match=f"chunk_size must be None or an integer >= 1, got {bad!r}"):
+            run_batch([t], tmp_path / "x.h5", parallel=False, chunk_size=bad)
     other = tmp_path / "other.h5"
     with h5py.File(other, "w") as fh:
         fh["x"] = 1
@@ -287,3 +290,21 @@ def test_without_distributed_the_same_call_runs_serially(tmp_path, monkeypatch, 
                         parallel=True, progress=False)
     assert summary.mode == "serial" and summary.ok == 1
     assert "dask.distributed is not installed" in capsys.readouterr().out
+
+
+def test_chunk_sizer_groups_short_tasks_and_keeps_workers_busy():
+    from afm_ehd.batch.runner import _ChunkSizer
+
+    sizer = _ChunkSizer(nthreads=2, target=0.5)
+    assert sizer.size(1000) == 1                       # nothing measured yet: one task per chunk
+    for _ in range(4):
+        sizer.observe({"elapsed": 0.04})
+    assert sizer.size(1000) == 12                      # 0.5 s of 40 ms tasks
+    assert sizer.size(40) == 5                         # but every worker gets several of the last chunks
+    assert sizer.size(3) == 1
+    sizer.observe({"elapsed": float("nan")})           # a worker lost mid-chunk reports no time: ignored
+    assert sizer.size(1000) == 12
+    slow = _ChunkSizer(nthreads=2, target=0.5)
+    slow.observe({"elapsed": 2.0})
+    assert slow.size(1000) == 1                        # long tasks are never grouped
+    assert _ChunkSizer(nthreads=2, fixed=7).size(3) == 7

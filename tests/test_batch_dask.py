@@ -63,3 +63,27 @@ def test_given_client_resumes_a_store(tmp_path):
     assert not (_children() - before)
     run_batch(tasks, tmp_path / "ref.h5", parallel=False, progress=False)
     assert_same_stores(tmp_path / "s.h5", tmp_path / "ref.h5")
+
+
+@pytest.mark.slow
+def test_short_tasks_are_chunked_and_stored_one_by_one_bitwise_serial(tmp_path):
+    tasks = _tasks()[:4] + [Task("test_fail", {"n": i}, label=f"curve {i}") for i in range(8)]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        calls, submit = [], client.submit
+
+        def counting_submit(*args, **kwargs):
+            calls.append(len(args[1]))                                         # tasks in this chunk
+            return submit(*args, **kwargs)
+
+        client.submit = counting_submit
+        fixed = run_batch(tasks, tmp_path / "fixed.h5", client=client, progress=False, chunk_size=5)
+        assert calls == [5, 5, 2]
+        calls.clear()
+        auto = run_batch(tasks, tmp_path / "auto.h5", client=client, progress=False)
+        assert sum(calls) == len(tasks) and calls[:6] == [1] * 6                # the first window: one each
+    run_batch(tasks, tmp_path / "ser.h5", parallel=False, progress=False)
+    for summary in (fixed, auto):
+        assert (summary.ok, summary.failed) == (4, 8)
+    for path in ("fixed.h5", "auto.h5"):
+        assert_same_stores(tmp_path / path, tmp_path / "ser.h5")

@@ -21,6 +21,8 @@ __all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_
 
 #: Grids and wall operators kept per worker (a few MB each at most).
 MEMO_SIZE = 16
+#: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
+CHUNK_SECONDS = 0.5
 _PLUGIN = "afm_ehd-discretisations"
 
 
@@ -192,7 +194,8 @@ class BatchSummary:
 
 
 def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_workers: int | None = None,
-              cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None) -> BatchSummary:
+              cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None,
+              chunk_size: int | None = None) -> BatchSummary:
     """Run many tasks, storing each as it finishes; a re-run with the same store resumes.
 
     Parameters
@@ -222,6 +225,13 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
     callback : callable, optional
         ``callback(task, outcome)`` after each task is stored (outcome: the
         dict of :func:`execute`).
+    chunk_size : int, optional
+        Tasks sent to a worker as one dask task (cluster runs only). Default:
+        chosen from the measured task times so that a chunk holds about
+        :data:`CHUNK_SECONDS` of work (1 for tasks longer than that), which
+        keeps dask's per-task overhead small for short tasks such as
+        force-curve fits. Results do not depend on it; each task is still
+        stored on its own as its chunk returns.
 
     Returns
     -------
@@ -245,7 +255,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
     Notes
     -----
     Only this process writes the store, after every finished task (then
-    flushes it): killing it loses at most the tasks in flight. Task failures
+    flushes it): killing it loses at most the tasks in flight (on a cluster,
+    the chunks in flight: under a second of work each by default). Task failures
     (any exception: :class:`~afm_ehd.SnapInError`, bad input...) are stored
     with their type and message and do not stop the batch. On a cluster,
     recordings given as paths must be readable by the workers.
@@ -268,6 +279,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         raise TypeError(f"parallel must be True, False or None, got {_shown(parallel)}")
     if client is not None and parallel is False:
         raise ValueError("a client was given with parallel=False; pass one or the other")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ValueError(f"chunk_size must be None or an integer >= 1, got {_shown(chunk_size)}")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {type(callback).__name__}")
     with BatchStore.open(store, "a") as st:
@@ -292,7 +305,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                 callback(task, outcome)
 
         try:
-            mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache)
+            mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size)
         finally:
             if bar is not None:
                 bar.close()
@@ -314,7 +327,7 @@ def _bar(total, progress):
     return tqdm(total=total, desc="batch", unit="task")
 
 
-def _dispatch(todo, finished, client, parallel, n_workers, cache):
+def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size):
     """Run ``todo``, calling ``finished(task, outcome)`` in this process as each ends; (mode, workers, dashboard)."""
     if client is None and parallel is not False:
         dist = _distributed()
@@ -322,9 +335,9 @@ def _dispatch(todo, finished, client, parallel, n_workers, cache):
             if parallel:
                 print("dask.distributed is not installed (pip install 'afm_ehd[parallel]'): running serially")
         elif todo:
-            return _run_local_cluster(dist, todo, finished, n_workers, cache)
+            return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size)
     if client is not None:
-        return "dask", _run_on_client(client, todo, finished, cache), ""
+        return "dask", _run_on_client(client, todo, finished, cache, chunk_size), ""
     memo = DiscretisationMemo() if cache else None
     for task in todo:
         finished(task, execute(task.spec.run, task.inputs, task.options, memo))
@@ -368,7 +381,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
             os.environ[key] = saved
 
 
-def _run_local_cluster(dist, todo, finished, n_workers, cache):
+def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
     cluster = local_cluster(n_workers)
     try:
         with dist.Client(cluster) as client:
@@ -379,32 +392,76 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache):
             else:
                 dashboard = ""
                 print(f"dask LocalCluster with {n} workers; no dashboard (it needs bokeh: pip install bokeh)")
-            workers = _run_on_client(client, todo, finished, cache)
+            workers = _run_on_client(client, todo, finished, cache, chunk_size)
     finally:
         cluster.close()
     return "dask", workers, dashboard
 
 
-def _run_on_client(client, todo, finished, cache):
+def _execute_chunk_on_worker(items, use_memo):
+    return [_execute_on_worker(run, inputs, options, use_memo) for run, inputs, options in items]
+
+
+def _failed_outcome(exc) -> dict:
+    return {"status": "failed", "record": {}, "error_type": type(exc).__name__, "error_message": str(exc),
+            "traceback": "", "warnings": [], "elapsed": math.nan, "cpu_time": math.nan, "worker": "",
+            "peak_rss": math.nan}
+
+
+class _ChunkSizer:
+    """How many tasks go into one dask task, from the measured task times.
+
+    Tasks of tens of milliseconds (force-curve fits) would spend a good part of
+    their time in dask's per-task bookkeeping and in round trips to the
+    scheduler, on the same cores; grouping them into chunks of about
+    ``target`` seconds of work amortises it. Chunks stay small enough that
+    every worker gets several of the remaining ones (no idle worker at the
+    end) and that a killed client loses little. ``fixed`` overrides.
+    """
+
+    def __init__(self, nthreads: int, fixed: int | None = None, target: float = CHUNK_SECONDS):
+        self.nthreads, self.fixed, self.target = nthreads, fixed, target
+        self.time = 0.0
+        self.count = 0
+
+    def observe(self, outcome):
+        t = outcome.get("elapsed", math.nan)
+        if isinstance(t, float) and math.isfinite(t):
+            self.time += t
+            self.count += 1
+
+    def size(self, remaining: int) -> int:
+        if self.fixed is not None:
+            return self.fixed
+        if self.count == 0:
+            return 1
+        mean = max(self.time / self.count, 1e-6)
+        balanced = max(1, remaining // (4 * self.nthreads))
+        return max(1, min(int(self.target / mean), balanced))
+
+
+def _run_on_client(client, todo, finished, cache, chunk_size=None):
     from distributed import as_completed
 
     if cache:
         register = getattr(client, "register_plugin", None) or client.register_worker_plugin  # before 2023.9.2
         register(_memo_plugin())
     nthreads = max(sum(client.nthreads().values()), 1)
-    # a bounded window of submitted tasks: workers never idle (two per thread queued), the client holds few
+    sizer = _ChunkSizer(nthreads, chunk_size)
+    # a bounded window of submitted chunks: workers never idle (two per thread queued), the client holds few
     # results, and a killed client leaves little half-done work
     window = 2 * nthreads + 2
-    pending = iter(todo)
+    pending = list(reversed(todo))
     by_future = {}
 
     def submit(ac=None):
-        task = next(pending, None)
-        if task is None:
+        if not pending:
             return False
-        fut = client.submit(_execute_on_worker, task.spec.run, task.inputs, task.options, cache, pure=False,
-                            key=f"{task.kind}-{task.key[:16]}-{os.urandom(4).hex()}")
-        by_future[fut] = task
+        chunk = [pending.pop() for _ in range(min(sizer.size(len(pending)), len(pending)))]
+        items = [(t.spec.run, t.inputs, t.options) for t in chunk]
+        fut = client.submit(_execute_chunk_on_worker, items, cache, pure=False,
+                            key=f"{chunk[0].kind}-{chunk[0].key[:16]}-{len(chunk)}-{os.urandom(4).hex()}")
+        by_future[fut] = chunk
         if ac is not None:
             ac.add(fut)
         return True
@@ -415,16 +472,15 @@ def _run_on_client(client, todo, finished, cache):
     ac = as_completed(list(by_future))
     try:
         for fut in ac:
-            task = by_future.pop(fut)
+            chunk = by_future.pop(fut)
             if fut.status == "finished":
-                outcome = fut.result()
-            else:  # the worker died, the task could not be pickled...
-                exc = fut.exception()
-                outcome = {"status": "failed", "record": {}, "error_type": type(exc).__name__,
-                           "error_message": str(exc), "traceback": "", "warnings": [], "elapsed": math.nan,
-                           "cpu_time": math.nan, "worker": "", "peak_rss": math.nan}
+                outcomes = fut.result()
+            else:  # the worker died, the chunk could not be pickled...
+                outcomes = [_failed_outcome(fut.exception())] * len(chunk)
             fut.release()
-            finished(task, outcome)
+            for task, outcome in zip(chunk, outcomes):
+                sizer.observe(outcome)
+                finished(task, outcome)
             submit(ac)
     finally:
         for fut in by_future:
