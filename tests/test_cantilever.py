@@ -4,6 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import afm_ehd as ae
 from afm_ehd.solvers.problem import Problem
@@ -63,6 +64,30 @@ def test_soft_spring_jumps_to_contact_as_a_named_event():
     part = exc.partial
     assert part is not None and len(part.time) >= 10 and np.all(np.isfinite(part.force))
     assert np.all(part.cantilever_deflection < 0)  # pulled towards the wall (drag is negligible this slowly)
+
+
+def test_pull_off_from_an_adhesive_minimum_is_a_named_snap_off():
+    # high salt (Debye length 1 nm): the double layer holds the sphere off the wall at ~6 nm while van der Waals
+    # pulls it back; retracting the base slowly (quasi-static: drag shifts Z by ~0.02 nm) stretches the spring
+    # until the balance k (Z - Z_base) = F(Z) folds where dF/dZ = -2 pi R P(Z) = k, on the far side of the
+    # force's minimum
+    k, laws = 0.01, (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=1e-9))
+    s = rigid_scene(k, ae.Recession(4e-9, 40e-9, 1e-9), laws)
+    with pytest.raises(ae.SnapOffError) as info:
+        ae.simulate(s, samples=600, initial="rest")
+    exc = info.value
+    assert "snap-off" in str(exc)
+
+    def margin(z):
+        return k + 2 * math.pi * R * sum(float(law.pressure(z)) for law in laws)
+
+    z_fold = brentq(margin, 7.5e-9, 10e-9, xtol=1e-15)       # inner edge of the unstable band 8.2 - 14.9 nm
+    assert abs(exc.gap / z_fold - 1) < 5e-3, (exc.gap, z_fold)
+    force_fold = sum(float(law.derjaguin_force(z_fold, R)) for law in laws)
+    base_fold = z_fold - force_fold / k                         # where the base is when the fold is reached
+    assert abs(s.motion.apex_height(exc.time) / base_fold - 1) < 5e-3
+    part = exc.partial
+    assert part is not None and np.all(np.isfinite(part.force)) and np.all(part.cantilever_deflection[-10:] < 0)
 
 
 def test_unstable_rest_state_is_snap_in_at_time_zero():
