@@ -108,10 +108,11 @@ def test_real_instrument_files(here, capsys):
     pytest.importorskip("afmformats")
     assert main(["forcelaw", str(DATA), "-o", "laws.h5"]) == 1
     err = error_lines(capsys)
-    assert len(err) == 1 + 2 + 4 + 1 + 1  # summary; 2 files without calibration; 4 + 1 JPK curves; the .ibw
-    assert sum("ContactPointError" in line and "jpk" in line and "--contact free" in line for line in err) == 5
+    # summary; 2 files without calibration; 4 + 1 force-distance JPK curves, 2 with a dwell; the .ibw
+    assert len(err) == 1 + 2 + 4 + 1 + 2 + 1
+    assert sum("ContactPointError" in line and "jpk" in line and "--contact free" in line for line in err) == 7
     assert sum("spring_constant/sensitivity" in line and "--spring-constant" in line for line in err) == 2
-    assert err[-1] == "afm-ehd: 2 of 5 files unreadable, 6 of 6 curves failed; nothing written"
+    assert err[-1] == "afm-ehd: 2 of 7 files unreadable, 8 of 8 curves failed; nothing written"
     assert not (here / "laws.h5").exists()
 
     argv = ["forcelaw", str(DATA), "-o", "laws.h5", "--contact", "free", "--radius", "5e-6",
@@ -119,12 +120,15 @@ def test_real_instrument_files(here, capsys):
     assert main(argv) == 1  # the three files without a time column cannot have their drag removed
     err = error_lines(capsys)
     assert sum("has no time column" in line for line in err) == 3 and not (here / "laws.h5").exists()
+    # the stress-relaxation file's constant-height lead-in (part of its approach) is sampled 8 x slower
+    assert sum("sr_cell1" in line and "not evenly spaced" in line for line in err) == 1
     assert main(argv + ["--keep-going"]) == 0
     captured = capsys.readouterr()
-    assert "10 force laws from 5 curves (3 of 8 curves failed: left out) written to laws.h5" in captured.out
+    assert "12 force laws from 6 curves (4 of 10 curves failed: left out) written to laws.h5" in captured.out
     laws = read_force_laws(here / "laws.h5")
     assert {law.curve.split("[")[0] for law in laws} == {"fmt-jpk-fd_spot3-0192.jpk-force",
-                                                        "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data"}
+                                                        "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data",
+                                                        "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force"}
     for law in laws:
         assert law.zero.startswith("free") and law.radius == 5e-6
         assert np.all(np.isfinite(law.force)) and np.all(law.force_se > 0)

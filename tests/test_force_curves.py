@@ -162,3 +162,35 @@ def test_real_files_match_afmformats_load_preprocess_plot(name):
         assert p["separation"][p.segment_slices()["approach"]].min() == pytest.approx(0.0, abs=1e-15)
         ax = plot_force_separation(p)
         plt.close(ax.figure)
+
+
+DWELL = {  # real creep-compliance and stress-relaxation recordings: file -> samples per (approach, dwell, retract)
+    "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force": ("creep-compliance", (3000, 3000, 3000)),
+    "fmt-jpk-sr_cell1-0008.jpk-force": ("stress-relaxation", (256 + 2048, 7680, 1951)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(DWELL))
+def test_files_with_a_dwell_map_their_segments_and_keep_every_sample(name):
+    afmformats = pytest.importorskip("afmformats")
+    from afm_ehd.analysis.forcecurves import preprocess
+
+    modality, counts = DWELL[name]
+    path = os.path.join(DATA, name)
+    ref, = afmformats.load_data(path)
+    assert ref.modality == modality
+    # afmformats itself skips these curves when asked for force-distance data; the reader must not
+    assert afmformats.load_data(path, modality="force-distance") == []
+    c, = read_curves(path)
+    np.testing.assert_array_equal(c["base_height"], ref["height (measured)"])
+    np.testing.assert_array_equal(c["force"], ref["force"])
+    np.testing.assert_array_equal(c["time"], ref["time"])
+    sl = c.segment_slices()
+    assert tuple(sl) == ("approach", "dwell", "retract")
+    assert tuple(s.stop - s.start for s in sl.values()) == counts
+    assert modality in c.metadata.extra_dict["segments"]
+    z = c["base_height"]
+    # the dwell holds the base within a micrometre while the ramps travel > 10 um
+    assert np.ptp(z[sl["dwell"]]) < 1e-6 < 10e-6 < np.ptp(z[sl["approach"]])
+    p = preprocess(c, contact="free")
+    assert np.all(np.isfinite(p["separation"])) and len(p["separation"]) == sum(counts)

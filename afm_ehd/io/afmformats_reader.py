@@ -15,7 +15,14 @@ afmformats             afm_ehd                  note
                        or ``base_height_command``  otherwise kept alongside
 ``force``              ``force`` [N]            repulsive positive
 ``time``               ``time`` [s]             when the file has it
-``segment`` 0 / 1      ``segment`` approach / retract
+``segment``            ``segment``              by the file's modality:
+                                                force-distance 0 / 1 ->
+                                                approach / retract;
+                                                creep-compliance 0 / 1 / 2
+                                                -> approach / dwell /
+                                                retract; stress-relaxation
+                                                0 + 1 / 2 / 3 -> approach /
+                                                dwell / retract
 =====================  =======================  ==========================
 
 afmformats' heights decrease on approach and its force is repulsive
@@ -34,13 +41,23 @@ import os
 
 import numpy as np
 
-from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, OptionalDependencyError
+from ..measurements import SEGMENT_NAMES, CurveDataError, CurveMetadata, ForceCurve, ForceMap, OptionalDependencyError
 
 __all__ = ["read_afmformats", "afmformats_suffixes"]
 
 _EXTRA_KEYS = ("date", "time", "instrument", "software", "software version", "curve id", "session id",
                "setpoint", "imaging mode", "format", "rate approach", "rate retract", "z range", "duration",
                "feedback mode")
+
+
+#: afmformats' segment numbers -> afm_ehd segment codes (0 approach, 1 dwell, 2 retract), by imaging modality.
+#: Stress-relaxation files begin with a short constant-height segment before the approach; it is part of the
+#: approach here (the base does not move back, and its force is baseline).
+_SEGMENTS = {
+    "force-distance": (0, 2),
+    "creep-compliance": (0, 1, 2),
+    "stress-relaxation": (0, 0, 1, 2),
+}
 
 
 def _import():
@@ -99,10 +116,16 @@ def _curve(data, path, index, user_meta) -> ForceCurve:
         if 0 < turn < z.size - 1 and z[-1] - z[turn] > 0.02 * np.ptp(z):
             seg = np.where(np.arange(z.size) <= turn, 0, 1)
             extra["segments"] = f"split at the lowest base height (sample {turn}): the file gives one segment"
-    if seg.size and seg.max() > 1:
-        raise CurveDataError(name, "segment", "afmformats gives more than two segments (dwell segments are not "
-                                              "mapped yet); read the file with afmformats and build the curve by hand")
-    cols["segment"] = np.where(seg == 0, 0, 2).astype(np.int8)
+    modality = getattr(data, "modality", "force-distance")
+    mapping = _SEGMENTS.get(modality)
+    if mapping is None or (seg.size and seg.max() >= len(mapping)):
+        raise CurveDataError(name, "segment", f"afmformats gives segments {sorted(set(seg.tolist()))} for the "
+                                              f"modality {modality!r}; this reader maps "
+                                              + "; ".join(f"{m}: {len(v)} segments" for m, v in _SEGMENTS.items()))
+    cols["segment"] = np.asarray(mapping, dtype=np.int8)[seg]
+    if modality != "force-distance":
+        extra["segments"] = f"{modality}: afmformats segments " + ", ".join(
+            f"{i} -> {SEGMENT_NAMES[c]}" for i, c in enumerate(mapping))
     gx, gy = md.get("grid index x"), md.get("grid index y")
     px, py = md.get("position x"), md.get("position y")
     meta = CurveMetadata(
@@ -160,7 +183,9 @@ def read_afmformats(path, *, spring_constant=None, sensitivity=None, probe_radiu
     if sensitivity is not None:
         override["sensitivity"] = float(sensitivity)
     try:
-        group = afmformats.load_data(path, meta_override=override, modality="force-distance")
+        # every modality: asking for "force-distance" would make afmformats skip creep-compliance and
+        # stress-relaxation curves without a word
+        group = afmformats.load_data(path, meta_override=override)
     except afmformats.errors.MissingMetaDataError as exc:
         raise CurveDataError(f"{os.path.basename(path)}[*]", "spring_constant/sensitivity",
                              f"the file does not store them ({exc}); pass spring_constant= [N/m] and "
