@@ -17,7 +17,9 @@ ROOT = os.path.dirname(HERE)
 N_TASKS, KILL_AFTER = 6, 2
 
 CHILD = textwrap.dedent("""
-    import os, sys
+    import os, signal, sys
+    # a shell's background job starts with SIGINT ignored, and Python then keeps it ignored: restore Ctrl-C
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.path.insert(0, {here!r})
     import _batch_kinds
     from afm_ehd.batch import run_batch
