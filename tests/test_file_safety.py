@@ -264,7 +264,8 @@ def test_full_disk_keeps_every_flushed_chunk_real_filesystem(small_tmpfs):
 
 # -- killed runs ------------------------------------------------------------------------------------------------------
 KILLED = textwrap.dedent("""
-    import sys
+    import signal, sys
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # a background job's child starts with SIGINT ignored
     sys.path.insert(0, {root!r})
     import afm_ehd as ae
     sc = ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.RigidWall(), ae.Oscillation(50e-9, 10e-9, 100.0, 1e4))
