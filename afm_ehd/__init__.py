@@ -14,7 +14,7 @@ from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaal
 from .physics.units import UnitWarning
 from .results import Result, SolverStats
 from .scene import (AccuracyWarning, Approach, Cantilever, ElasticHalfSpace, ElasticLayer, Fluid, MeasuredMotion,
-                    ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Sphere)
+                    ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Slip, Sphere)
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
                       characteristic_distance, linear_response, master_curves)
 from .solvers.time_domain import simulate
@@ -23,7 +23,7 @@ __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
-    "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription",
+    "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",
     "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",

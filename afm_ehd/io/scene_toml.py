@@ -39,6 +39,10 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     temperature = 298.15           # K
     relative_permittivity = 78.5
 
+    [slip]                         # optional: Navier slip lengths
+    probe = 1e-08                  # m
+    wall = 0.0                     # m
+
 The ``schema`` and ``version`` lines are optional when reading. Each section
 is built by its entry in :data:`SECTIONS`; a section added to the scene model
 (the cantilever, a measured motion) gets a builder there and needs nothing
@@ -59,6 +63,7 @@ from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
 from ..scene import Fluid, Scene, Sphere
 from ..scene.cantilever import CANTILEVERS, cantilever_from_dict
 from ..scene.motion import MOTIONS, motion_from_dict
+from ..scene.slip import Slip, slip_from_dict
 from ..scene.walls import WALLS, wall_from_dict
 from ..physics import _checks
 from ._toml import TomlFileError, load_toml, read_text, toml_key, toml_value, write_text
@@ -89,6 +94,15 @@ UNITS = {
     "spring_constant": "N/m", "offset": "m", "time": "s", "height": "m",
 }
 
+#: Units that depend on the section (``[slip]`` names its lengths after the surfaces, and ``wall``
+#: elsewhere is the wall's kind, a string).
+SECTION_UNITS = {"slip": {"probe": "m", "wall": "m"}}
+
+
+def _unit(where: str, key: str):
+    return SECTION_UNITS.get(where, {}).get(key, UNITS.get(key))
+
+
 _PREFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "\u00b5": 1e-6, "\u03bc": 1e-6, "m": 1e-3, "c": 1e-2,
            "": 1.0, "k": 1e3, "M": 1e6, "G": 1e9}
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
@@ -117,7 +131,7 @@ def _short(x: float) -> str:
 def _check_values(source: str, where: str, table: Mapping) -> None:
     """Strings where numbers belong: a clear error, with the SI number when the string says it."""
     for key, value in table.items():
-        unit = UNITS.get(key)
+        unit = _unit(where, key)
         if unit is None:
             continue
         items = value if isinstance(value, list) else [value]
@@ -215,6 +229,10 @@ def _cantilever(source, data):
     return _located(source, "cantilever", data, cantilever_from_dict, CANTILEVERS[data["cantilever"]], "cantilever")
 
 
+def _slip(source, data):
+    return _located(source, "slip", data, slip_from_dict, Slip)
+
+
 #: Scene sections: name -> (builder(source, data) -> component, required). The components are passed to
 #: ``Scene`` by name. A new scene component (e.g. ``"cantilever"``) is added here with its builder.
 SECTIONS = {
@@ -224,6 +242,7 @@ SECTIONS = {
     "motion": (_motion, True),
     "surface_forces": (_surface_forces, False),
     "cantilever": (_cantilever, False),
+    "slip": (_slip, False),
 }
 _HEADER = ("schema", "version")
 
@@ -292,14 +311,14 @@ def read_scene(path) -> Scene:
     return scene_from_toml(text, name)
 
 
-def _table_lines(header: str, table: Mapping) -> list[str]:
+def _table_lines(header: str, table: Mapping, section: str = "") -> list[str]:
     lines = [header] if header else []
     width = max((len(toml_key(k)) for k in table), default=0)
     for key, value in table.items():
         if value is None:
             continue
         entry = f"{toml_key(key):<{width}} = {toml_value(value)}"
-        unit = UNITS.get(key)
+        unit = _unit(section, key)
         lines.append(f"{entry:<40} # {unit}" if unit else entry)
     return lines
 
@@ -315,7 +334,7 @@ def scene_to_toml(scene: Scene, comment: str | None = None) -> str:
             f'schema = "{SCHEMA}"', f"version = {SCHEMA_VERSION}"]
     for name, value in scene.to_dict().items():
         if isinstance(value, Mapping):
-            out += [""] + _table_lines(f"[{toml_key(name)}]", value)
+            out += [""] + _table_lines(f"[{toml_key(name)}]", value, name)
         elif isinstance(value, list) and all(isinstance(v, Mapping) for v in value):
             for item in value:
                 out += [""] + _table_lines(f"[[{toml_key(name)}]]", item)

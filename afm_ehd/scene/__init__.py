@@ -1,11 +1,12 @@
-"""The scene: what is simulated (probe, liquid, wall, motion, surface forces)."""
+"""The scene: what is simulated (probe, liquid, wall, motion, surface forces, cantilever, slip)."""
 from .bodies import Fluid, Sphere
 from .cantilever import Cantilever
 from .motion import Approach, MeasuredMotion, Oscillation, Recession
 from .scene import ModelValidityWarning, Scene, SceneDescription
+from .slip import Slip
 from .validity import AccuracyWarning
 from .walls import ElasticHalfSpace, ElasticLayer, RigidWall
 
 __all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "Oscillation", "Approach",
-           "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription", "ModelValidityWarning",
+           "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription", "ModelValidityWarning",
            "AccuracyWarning"]

@@ -16,6 +16,7 @@ from ..physics.units import UnitWarning
 from .bodies import Fluid, Sphere
 from .cantilever import Cantilever, cantilever_from_dict
 from .motion import MOTIONS, motion_from_dict
+from .slip import Slip, slip_from_dict
 from .validity import ModelValidityWarning
 from .walls import WALLS, RigidWall, wall_from_dict
 
@@ -184,6 +185,10 @@ class Scene:
         The spring carrying the sphere (see :mod:`afm_ehd.scene.cantilever`
         for the sign conventions). None (default): the apex follows the
         motion exactly.
+    slip : Slip or None
+        Navier slip lengths at the probe and the wall (see
+        :mod:`afm_ehd.scene.slip`). None (default): no slip, and nothing of
+        the slip model is evaluated.
 
     Raises
     ------
@@ -207,6 +212,7 @@ class Scene:
     motion: object
     surface_forces: tuple = ()
     cantilever: Cantilever | None = None
+    slip: Slip | None = None
 
     def __post_init__(self):
         for name, value, kinds in (("probe", self.probe, (Sphere,)), ("fluid", self.fluid, (Fluid,)),
@@ -219,6 +225,8 @@ class Scene:
         if self.cantilever is not None and not isinstance(self.cantilever, Cantilever):
             raise TypeError(f"cantilever must be a Cantilever or None, got {type(self.cantilever).__name__} "
                             f"{_shown(self.cantilever)}")
+        if self.slip is not None and not isinstance(self.slip, Slip):
+            raise TypeError(f"slip must be a Slip or None, got {type(self.slip).__name__} {_shown(self.slip)}")
         m = self.motion
         if not self.rest_min_gap > 0:
             what = ("the smallest base height plus the cantilever offset" if self.cantilever is not None
@@ -343,6 +351,15 @@ class Scene:
                                                     if strong else "one-way (rigid-wall pressure loads the wall)"))
         if not self.surface_forces:
             effects.append("no surface forces")
+        if self.slip is not None:
+            b = self.slip
+            groups["b_probe/D_min"] = (b.probe / h_min, "probe slip length over minimum gap")
+            groups["b_wall/D_min"] = (b.wall / h_min, "wall slip length over minimum gap")
+            scales["b_probe"] = (b.probe, "m", "Navier slip length on the probe")
+            scales["b_wall"] = (b.wall, "m", "Navier slip length on the wall")
+            groups["f*(D_min)"] = (float(b.drag_factor(h_min)), "rigid-wall drag with slip over no-slip drag at D_min")
+            effects.append(("Navier slip in the Reynolds mobility h^3 f(h) / 12 mu" if b.active
+                            else "zero slip lengths: the no-slip mobility"))
         if self.cantilever is not None:
             c = self.cantilever
             scales["k"] = (c.spring_constant, "N/m", "cantilever spring constant")
@@ -357,7 +374,8 @@ class Scene:
             notes.append("Womersley number not small: inertia neglected")
         title = (f"Scene: sphere R = {R:.4g} m in liquid mu = {mu:.4g} Pa s; "
                  f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
-                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else ""))
+                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else "")
+                 + (f"; {self.slip.describe_line()}" if self.slip is not None else ""))
         return SceneDescription(title, groups, scales, coupling, effects, notes)
 
     def _motion_text(self) -> str:
@@ -375,6 +393,8 @@ class Scene:
                "motion": self.motion.to_dict(), "surface_forces": [f.to_dict() for f in self.surface_forces]}
         if self.cantilever is not None:
             out["cantilever"] = self.cantilever.to_dict()
+        if self.slip is not None:
+            out["slip"] = self.slip.to_dict()
         return out
 
     @classmethod
@@ -386,11 +406,11 @@ class Scene:
         """
         if not isinstance(data, Mapping):
             raise TypeError(f"scene data must be a mapping (Scene.to_dict() output), got {type(data).__name__}")
-        keys = ("probe", "fluid", "wall", "motion", "surface_forces", "cantilever")
+        keys = ("probe", "fluid", "wall", "motion", "surface_forces", "cantilever", "slip")
         missing = [k for k in keys[:4] if k not in data]
         extra = sorted(str(k) for k in set(data) - set(keys))
         if missing or extra:
-            raise ValueError(f"scene data needs the keys {list(keys)} (surface_forces and cantilever optional); "
+            raise ValueError(f"scene data needs the keys {list(keys)} (surface_forces, cantilever and slip optional); "
                              f"missing {missing}, unexpected {extra}")
         laws = data.get("surface_forces", ())
         if isinstance(laws, (str, bytes, Mapping)) or not hasattr(laws, "__iter__"):
@@ -401,4 +421,4 @@ class Scene:
             return cls(_checks.from_mapping(Sphere, data["probe"], "probe"),
                        _checks.from_mapping(Fluid, data["fluid"], "fluid"), wall_from_dict(data["wall"]),
                        motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws),
-                       cantilever_from_dict(data.get("cantilever")))
+                       cantilever_from_dict(data.get("cantilever")), slip_from_dict(data.get("slip")))
