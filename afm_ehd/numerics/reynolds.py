@@ -17,6 +17,12 @@ matrices are assembled with Gauss-Legendre rules of ``order + 3`` points per
 panel (exact for ``M``, and for ``A`` while ``h^3`` is a polynomial of degree
 <= 6); they are symmetric, ``M`` positive definite and ``A`` positive
 semi-definite.
+
+With Navier slip (lengths ``b1``, ``b2`` on probe and wall) the mobility
+``h^3 / 12 mu`` becomes ``h^3 f(h) / 12 mu`` (:mod:`afm_ehd.physics.slip`);
+``A`` stays symmetric and positive semi-definite, and its gap derivative uses
+``d(h^3 f)/dh`` in place of ``3 h^2``. Without slip the code path is the
+plain ``h^3`` one.
 """
 from __future__ import annotations
 
@@ -24,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..physics import slip as slip_law
 from .grid import RadialGrid
 
 __all__ = ["ReynoldsDiscretisation"]
@@ -39,10 +46,14 @@ class ReynoldsDiscretisation:
         A ``kind="lobatto"`` grid (continuous pressure).
     viscosity : float
         Liquid viscosity mu [Pa s].
+    slip : (float, float) or None
+        Navier slip lengths ``(b_probe, b_wall)`` [m], each >= 0; None
+        (default) or both zero: no slip.
     """
 
     grid: RadialGrid
     viscosity: float
+    slip: tuple | None = None
     mass: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -54,6 +65,11 @@ class ReynoldsDiscretisation:
         if self.grid.kind != "lobatto":
             raise ValueError("the Reynolds discretisation needs a continuous (kind='lobatto') grid")
         object.__setattr__(self, "mass", self.grid.mass_matrix())
+        if self.slip is not None:
+            if len(self.slip) != 2:
+                raise ValueError(f"slip must be (b_probe, b_wall) [m], got {self.slip!r}")
+            b = tuple(_checks.non_negative(name, v, "m") for name, v in zip(("slip[0]", "slip[1]"), self.slip))
+            object.__setattr__(self, "slip", b if any(b) else None)
 
     def at_quadrature(self, nodal: np.ndarray) -> np.ndarray:
         """Interpolate nodal values to the quadrature points, shape (P, q)."""
@@ -66,7 +82,9 @@ class ReynoldsDiscretisation:
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""
-        return self.grid.stiffness_matrix(self.at_quadrature(gap) ** 3 / (12.0 * self.viscosity))
+        if self.slip is None:
+            return self.grid.stiffness_matrix(self.at_quadrature(gap) ** 3 / (12.0 * self.viscosity))
+        return self.grid.stiffness_matrix(slip_law.mobility(self.at_quadrature(gap), self.viscosity, *self.slip))
 
     def stiffness_gap_derivative(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         """Jacobian ``d(A(h) p)_i / d h_j`` [m^2/s] at nodal gaps ``h`` and pressures ``p``."""
@@ -76,5 +94,8 @@ class ReynoldsDiscretisation:
         if pressure.shape != (g.size,):
             raise ValueError(f"pressure must have shape ({g.size},) (one per grid node), got {pressure.shape}")
         dpq = np.einsum("pqn,pn->pq", q.dbasis, pressure[g.panel_dofs])
-        coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
+        if self.slip is None:
+            coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
+        else:
+            coef = q.weights_r * slip_law.mobility_gap_derivative(hq, self.viscosity, *self.slip) * dpq
         return g.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.basis))

@@ -113,24 +113,29 @@ def check_domain(domain) -> float:
 
 
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
-               domain: float = 1.0) -> Discretisation:
+               domain: float = 1.0, slip=None) -> Discretisation:
     """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
 
     ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
     mapping of grid options; ``domain`` multiplies the wall's default outer
-    radius (convergence studies vary it).
+    radius (convergence studies vary it). ``slip`` (a
+    :class:`~afm_ehd.scene.slip.Slip` or None) enters the Reynolds mobility;
+    a zero slip is no slip.
     """
+    lengths = slip.lengths if slip is not None and slip.active else None
     memo = _MEMO.get()
     if memo is not None:
         key = (probe, fluid, wall, min_gap, max_gap, resolution if isinstance(resolution, str)
                else tuple(sorted(dict(resolution).items())), domain)
+        if lengths is not None:  # keys without slip stay as they were
+            key += (lengths,)
         if key not in memo:
-            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths)
         return memo[key]
-    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths)
 
 
-def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Discretisation:
+def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths=None) -> Discretisation:
     options = grid_options(resolution)
     R = probe.radius
     c_min = math.sqrt(2.0 * R * min_gap)
@@ -138,7 +143,7 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Dis
     r_max = wall.default_r_max(c_max) * check_domain(domain)
     grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
     op = wall.deflection_operator(grid)
-    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)
+    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity, lengths), op, grid.area_weights(), R)
 
 
 def reject_unbounded_laws(forces):

@@ -16,7 +16,11 @@ linear solve per (gap, frequency) gives ``dp_hd``. The force is
     F = -(G' + i G'') dZ e^{i omega t}
 
 so a rigid wall gives ``G' = 0`` and ``G'' = 6 pi mu R^2 omega / D``;
-repulsive surface forces add to ``G'``, attractive ones subtract.
+repulsive surface forces add to ``G'``, attractive ones subtract. With Navier
+slip the mobility in ``A`` and the closed-form outer pressure and far field
+carry the slip factors of :mod:`afm_ehd.physics.slip` (the static state has
+no flow, so slip changes nothing else), and the rigid-wall ``G''`` gains
+Vinogradova's factor ``f*(D)``.
 """
 from __future__ import annotations
 
@@ -31,9 +35,11 @@ from scipy import linalg, optimize
 
 from ..physics._checks import shown as _shown
 from ..physics import _checks
+from ..physics import slip as slip_law
 from ..physics.surface_forces import validate_surface_forces
 from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
 from ..scene.bodies import Fluid, Sphere
+from ..scene.slip import Slip, active_slip
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
@@ -58,11 +64,26 @@ def _gap_frequency(gap, frequency):
             _checks.finite_array("frequency", frequency, positive_values=True))
 
 
-def rigid_loss_stiffness(probe, fluid, gap, frequency):
-    """``G''_rigid = 6 pi mu R^2 omega / D`` [N/m] (Reynolds' damping of a sphere at a rigid wall)."""
+def rigid_loss_stiffness(probe, fluid, gap, frequency, slip=None):
+    """``G''_rigid = 6 pi mu R^2 omega / D`` [N/m] (Reynolds' damping of a sphere at a rigid wall).
+
+    With ``slip`` (a :class:`~afm_ehd.scene.slip.Slip`) it is multiplied by
+    Vinogradova's factor ``f*(D)`` (:func:`afm_ehd.physics.slip.drag_factor`).
+    """
     _check_components(probe, fluid)
+    slip = _checked_slip(slip)
     gap, frequency = _gap_frequency(gap, frequency)
-    return 6.0 * math.pi * fluid.viscosity * probe.radius**2 * 2.0 * math.pi * np.asarray(frequency) / np.asarray(gap)
+    g = 6.0 * math.pi * fluid.viscosity * probe.radius**2 * 2.0 * math.pi * np.asarray(frequency) / np.asarray(gap)
+    if slip is None:
+        return g
+    return g * slip_law.drag_factor(np.asarray(gap), *slip.lengths)
+
+
+def _checked_slip(slip):
+    """The active Slip or None (zero lengths: the no-slip path); TypeError for anything else."""
+    if slip is not None and not isinstance(slip, Slip):
+        raise TypeError(f"slip must be a Slip or None, got {type(slip).__name__} {_checks.shown(slip)}")
+    return active_slip(slip)
 
 
 def weak_coupling_storage(probe, fluid, wall, gap, frequency):
@@ -157,7 +178,7 @@ def _validated_axis(name, values, unit):
 
 def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
                     preset: str = "default", tolerance: float | None = None, resolution=None,
-                    domain: float | None = None, on_snap_in: str = "raise") -> pd.DataFrame:
+                    domain: float | None = None, on_snap_in: str = "raise", slip=None) -> pd.DataFrame:
     """Complex stiffness of a small-amplitude oscillation, one row per (gap, frequency).
 
     Parameters
@@ -187,6 +208,9 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
         What to do at gaps with no stable static equilibrium: raise
         :class:`SnapInError` (carrying the rows computed so far as
         ``partial``) or drop those gaps (listed in ``df.attrs["snap_in_gaps"]``).
+    slip : Slip, optional
+        Navier slip lengths at the probe and the wall (default None: no slip).
+        ``G_loss_rigid`` is then the rigid-wall value with the same slip.
 
     Returns
     -------
@@ -205,11 +229,12 @@ def linear_response(probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surfac
     with serial_blas():
         return _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces,
                                 controls=controls(preset, tolerance, resolution=resolution, domain=domain),
-                                on_snap_in=on_snap_in)
+                                on_snap_in=on_snap_in, slip=slip)
 
 
-def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, controls, on_snap_in):
+def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, controls, on_snap_in, slip=None):
     _check_components(probe, fluid, wall)
+    slip = _checked_slip(slip)
     if on_snap_in not in ("raise", "drop"):
         raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {_checks.shown(on_snap_in)}")
     gaps = _validated_axis("gaps", gaps, "m")
@@ -238,17 +263,17 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
     for group in groups:
         ts = time.perf_counter()
         disc = discretise(probe, fluid, wall, float(group.min()), max(float(group.max()), d_c),
-                          controls.resolution, controls.domain)
+                          controls.resolution, controls.domain, slip)
         info["setup_seconds"] += time.perf_counter() - ts
         info["grid_nodes"].append(int(disc.grid.size))
         info["deflection_method"].append(disc.deflection.method)
         prev = _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev,
-                            lambda: _frame(rows, info, t0, snap))
+                            lambda: _frame(rows, info, t0, snap), slip)
     return _frame(rows, info, t0, snap)
 
 
 def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
-                       on_snap_in: str = "raise", frame: bool = True):
+                       on_snap_in: str = "raise", frame: bool = True, slip=None):
     """:func:`linear_response` on a discretisation the caller built (and may reuse).
 
     For loops that re-run the model (fits): no grid sizing, no operator
@@ -266,10 +291,10 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
     Parameters
     ----------
     discretisation : afm_ehd.solvers._setup.Discretisation
-        Grid, Reynolds matrices (built for ``fluid.viscosity``) and deflection operator.
-    probe, fluid, wall, gaps, frequencies, surface_forces, on_snap_in
-        As in :func:`linear_response`; ``probe.radius`` and
-        ``fluid.viscosity`` must be those of the discretisation.
+        Grid, Reynolds matrices (built for ``fluid.viscosity`` and ``slip``) and deflection operator.
+    probe, fluid, wall, gaps, frequencies, surface_forces, on_snap_in, slip
+        As in :func:`linear_response`; ``probe.radius``, ``fluid.viscosity``
+        and the slip lengths must be those of the discretisation.
     frame : bool
         False returns only ``(G_storage, G_loss)`` arrays [N/m] in the
         frame's row order (gap-major, both ascending), skipping the
@@ -288,6 +313,10 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
     if discretisation.reynolds.viscosity != fluid.viscosity:
         raise ValueError(f"discretisation was built for viscosity {discretisation.reynolds.viscosity!r} Pa s, "
                          f"fluid has {fluid.viscosity!r} Pa s")
+    slip = _checked_slip(slip)
+    if discretisation.reynolds.slip != (slip.lengths if slip is not None else None):
+        raise ValueError(f"discretisation was built for slip lengths {discretisation.reynolds.slip!r} m, "
+                         f"the call asks for {slip!r}")
     gaps = _validated_axis("gaps", gaps, "m")
     freqs = _validated_axis("frequencies", frequencies, "Hz")
     forces = validate_surface_forces(surface_forces)
@@ -297,7 +326,7 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
             "deflection_method": [discretisation.deflection.method], "setup_seconds": 0.0, "tolerance": math.nan}
     # no serial_blas() here: entering it costs ~10 ms, so loops enter it once around all their calls
     _solve_group(discretisation, probe, fluid, wall, np.sort(gaps)[::-1], freqs, forces, rows, snap, on_snap_in,
-                 None, lambda: _frame(rows, info, t0, snap))
+                 None, lambda: _frame(rows, info, t0, snap), slip)
     if frame or snap:
         return _frame(rows, info, t0, snap)
     arr = np.array([r[:4] for r in rows], dtype=float)
@@ -311,7 +340,7 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
 GAP_GROUP_RATIO = 4.0
 
 
-def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial):
+def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial, slip=None):
     g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity
     N = g.size
     ones = np.ones(N)
@@ -360,6 +389,10 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         iw = 1j * omegas[:, None, None]
         lhs = iw * Bff[None] + Aff[None]
         dp_b = -3.0 * mu * R * (1j * omegas) / h_b**2  # rigid outer solution per unit dZ
+        tail = rigid_tail * 1j * omegas / h_b
+        if slip is not None:  # the same outer solution and far drag with the slip mobility
+            dp_b = dp_b * float(slip_law.outer_pressure_factor(h_b, *slip.lengths))
+            tail = tail * float(slip_law.drag_factor(h_b, *slip.lengths))
         rhs = -(1j * omegas)[:, None] * m1[None, :-1] - (iw[:, :, 0] * Bfb[None] + Afb[None]) * dp_b[:, None]
         # symmetric diagonal equilibration: rows span many decades of r h^3
         d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
@@ -368,9 +401,9 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         dp[:, :-1] = sol * d
         dp[:, -1] = dp_b
         dh = T1[None, :] + dp @ TK.T
-        dF = (dp + S[None, :] * dh) @ W + rigid_tail * 1j * omegas / h_b + tail_sf
+        dF = (dp + S[None, :] * dh) @ W + tail + tail_sf
         dw0 = dh[:, 0] - 1.0
-        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs)
+        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs, slip)
         for j, f in enumerate(freqs):
             rows.append((float(D), float(f), -dF[j].real, -dF[j].imag, float(g_rigid[j]), abs(dw0[j]),
                          float(np.angle(dw0[j])) if dw0[j] != 0 else 0.0, static_force, float(eq.deflection[0])))

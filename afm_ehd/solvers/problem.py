@@ -13,7 +13,9 @@ import math
 import numpy as np
 from scipy import linalg
 
+from ..physics import slip as slip_law
 from ..scene.scene import Scene
+from ..scene.slip import active_slip
 from ..scene.walls import RigidWall
 from ._setup import discretise
 from .linear_response import weak_coupling_distance
@@ -34,6 +36,8 @@ class Problem:
         self.mu = scene.fluid.viscosity
         self.forces = tuple(scene.surface_forces)
         self.rigid = isinstance(scene.wall, RigidWall)
+        # None without slip (or with zero lengths): every closed form below keeps its no-slip expression
+        self.slip = active_slip(scene.slip)
         # the unloaded apex range (the motion itself without a cantilever)
         self.min_gap, self.max_gap = scene.rest_min_gap, scene.rest_max_gap
         # a soft wall spreads the pressure out to where the local gap reaches the
@@ -43,7 +47,7 @@ class Problem:
         freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
         d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
         self.disc = discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max(self.max_gap, d_c), resolution,
-                               domain)
+                               domain, self.slip)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
@@ -81,7 +85,27 @@ class Problem:
         return Z + self.r**2 / (2.0 * self.R) + w
 
     def outer_pressure(self, zdot, h_b):
-        return -3.0 * self.mu * self.R * zdot / h_b**2
+        """Rigid outer solution at the outer node [Pa] (with slip: times its slip factor)."""
+        if self.slip is None:
+            return -3.0 * self.mu * self.R * zdot / h_b**2
+        return -3.0 * self.mu * self.R * zdot / h_b**2 * float(slip_law.outer_pressure_factor(h_b, *self.slip.lengths))
+
+    def outer_pressure_derivatives(self, zdot, h_b):
+        """(d p_b / d h_b, d p_b / d Z') of :meth:`outer_pressure`.
+
+        From ``p_b = -6 mu R Z' P(h_b)`` and ``P' = -1 / (h^3 f)``.
+        """
+        if self.slip is None:
+            return 6.0 * self.mu * self.R * zdot / h_b**3, -3.0 * self.mu * self.R / h_b**2
+        b = self.slip.lengths
+        return (6.0 * self.mu * self.R * zdot / (h_b**3 * float(slip_law.mobility_factor(h_b, *b))),
+                -3.0 * self.mu * self.R / h_b**2 * float(slip_law.outer_pressure_factor(h_b, *b)))
+
+    def far_drag(self, zdot, h_b):
+        """Hydrodynamic force beyond the outer node [N] (rigid there): ``-6 pi mu R^2 Z' f*(h_b) / h_b``."""
+        if self.slip is None:
+            return -6.0 * math.pi * self.mu * self.R**2 * zdot / h_b
+        return -6.0 * math.pi * self.mu * self.R**2 * zdot / h_b * float(slip_law.drag_factor(h_b, *self.slip.lengths))
 
     def full_pressure(self, t, p_free, h, zdot=None):
         if zdot is None:
@@ -92,7 +116,7 @@ class Problem:
         """Total force and components [N] (grid part plus closed-form far field)."""
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
-        comps = {"hydrodynamic": float(self.W @ p_hd) - 6.0 * math.pi * self.mu * self.R**2 * zdot / h[-1]}
+        comps = {"hydrodynamic": float(self.W @ p_hd) + self.far_drag(zdot, h[-1])}
         for f in self.forces:
             comps[f.name] = float(self.W @ f.pressure(h)) + derjaguin(f, h[-1], self.R)
         return sum(comps.values()), comps

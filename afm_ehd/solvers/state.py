@@ -77,8 +77,7 @@ class Evaluation:
     def outer_derivatives(self, pb):
         """(d p_b / d h_b, d p_b / d Z') of the outer-node pressure."""
         if self._dpb is None:
-            hb = self.h[-1]
-            self._dpb = (6.0 * pb.mu * pb.R * self.zdot / hb**3, -3.0 * pb.mu * pb.R / hb**2)
+            self._dpb = pb.outer_pressure_derivatives(self.zdot, self.h[-1])
         return self._dpb
 
     def force(self, pb):
@@ -195,11 +194,16 @@ class ApexBlock(_Block):
         dpb_dh, dpb_dv = ev.outer_derivatives(pb)
         hb = ev.h[-1]
         visc = 6.0 * math.pi * pb.mu * pb.R**2
-        far_h = pb.W[-1] * dpb_dh + visc * ev.zdot / hb**2
+        if pb.slip is None:
+            far_dh, far_dv = visc * ev.zdot / hb**2, -visc / hb
+        else:  # far drag -12 pi mu R^2 Z' Q(h_b), Q' = -P: d/dh_b = -2 pi R p_b, d/dZ' = far_drag / Z'
+            far_dh = -2.0 * math.pi * pb.R * pb.outer_pressure(ev.zdot, hb)
+            far_dv = pb.far_drag(1.0, hb)
+        far_h = pb.W[-1] * dpb_dh + far_dh
         far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
         dF_dw = pb.W * S
         dF_dw[-1] += far_h
-        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv - visc / hb)
+        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv + far_dv)
         return pb.W[:-1], dF_dw, dF_dZ
 
     def jacobian(self, ev, a0, system):
