@@ -6,7 +6,9 @@ ForceCurve container the output is packed into):
 * rigid sphere (radius R) on a massless cantilever (spring k) whose base
   follows a prescribed ramp Z(t): approach, then retract;
 * force balance ``k d = F_hd + F_s(D) + F_core(D)`` with the gap
-  ``D = Z - Z_c + d``, rigid Reynolds drag ``F_hd = -6 pi mu R^2 (dD/dt) / D``;
+  ``D = Z - Z_c + d``, rigid Reynolds drag ``F_hd = -6 pi mu R^2 (dD/dt) / D``
+  (with a Navier slip length ``slip`` on one or both surfaces: times
+  Vinogradova's closed-form factor, written out here, see :func:`slip_factor`);
 * closed-form DLVO: ``F_s = -A R / (6 D^2) + 2 pi R lambda P0 exp(-D / lambda)``,
   ``P0 = 64 c0 kT tanh^2(e psi / 4 kT)``, ``c0 = eps kT / (2 e^2 lambda^2)``;
 * a stiff hard core (``k_core`` [N/m]) at ``D < D_core`` that makes the
@@ -49,6 +51,8 @@ class Truth:
     push: float = 40e-9         # base travel below contact [m]
     rate: float = 50e3          # sampling rate [Hz]
     sensitivity: float = 50e-9  # [m/V]
+    slip: float = 0.0           # Navier slip length b [m] (0: no slip, the drag path is then the plain one)
+    slip_surfaces: int = 2      # 2: b on probe and wall; 1: on one of them
 
     def static_force(self, D):
         """Closed-form DLVO force [N] at true gap D [m]."""
@@ -58,6 +62,14 @@ class Truth:
         p0 = 64 * c0 * kT * math.tanh(E * self.potential / (4 * kT)) ** 2
         return (-self.hamaker * self.radius / (6 * D ** 2)
                 + 2 * math.pi * self.radius * self.debye_length * p0 * np.exp(-D / self.debye_length))
+
+
+def slip_factor(D, b, surfaces):
+    """Vinogradova's drag factor f*: (D/3b)[(1 + D/6b) ln(1 + 6b/D) - 1] (two surfaces) or
+    (1/4){1 + (3D/2b)[(1 + D/4b) ln(1 + 4b/D) - 1]} (one surface). For b ~ D (no small-b series)."""
+    if surfaces == 2:
+        return (D / (3 * b)) * ((1 + D / (6 * b)) * math.log1p(6 * b / D) - 1)
+    return 0.25 * (1 + (3 * D / (2 * b)) * ((1 + D / (4 * b)) * math.log1p(4 * b / D) - 1))
 
 
 @lru_cache(maxsize=8)
@@ -89,6 +101,8 @@ def clean_curve(truth: Truth):
         def rhs(t, y):
             D = z0 + zdot * t + y[0]
             f, _ = total(D)
+            if truth.slip > 0:
+                return [(f - k * y[0]) * D / (c * slip_factor(D, truth.slip, truth.slip_surfaces)) - zdot]
             return [(f - k * y[0]) * D / c - zdot]
 
         def jac(t, y):
@@ -98,9 +112,10 @@ def clean_curve(truth: Truth):
 
         if d is None:
             D0 = z0
-            d = (total(D0)[0] + c * truth.speed / D0) / k
-        sol = solve_ivp(rhs, (0.0, ts[-1]), [d], method="Radau", jac=jac, t_eval=ts, rtol=1e-10, atol=1e-16,
-                        max_step=10.0 / truth.rate)
+            drag0 = c * truth.speed / D0 * (slip_factor(D0, truth.slip, truth.slip_surfaces) if truth.slip > 0 else 1)
+            d = (total(D0)[0] + drag0) / k
+        sol = solve_ivp(rhs, (0.0, ts[-1]), [d], method="Radau", jac=jac if truth.slip == 0 else None, t_eval=ts,
+                        rtol=1e-10, atol=1e-16, max_step=10.0 / truth.rate)
         assert sol.success, sol.message
         out_t.append(ts + (0.0 if seg == 0 else n / truth.rate))
         out_z.append(z0 + zdot * ts)

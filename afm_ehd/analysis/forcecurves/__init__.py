@@ -2,7 +2,7 @@
 
 Preprocessing (:mod:`.preprocess`), noise (:mod:`.noise`), model-based drag
 removal (:mod:`.drag`), static laws and Derjaguin energy (:mod:`.laws`),
-velocity series (:mod:`.velocity`), DLVO fit (:mod:`.dlvo`), plots
+velocity series (:mod:`.velocity`), slip length from the drag (:mod:`.slipfit`), DLVO fit (:mod:`.dlvo`), plots
 (:mod:`.plots`). Sign conventions: :mod:`afm_ehd.measurements.curve`.
 """
 from .dlvo import DLVOFit, dlvo_force, fit_dlvo
@@ -13,10 +13,11 @@ from .noise import NoiseEstimate, estimate_noise
 from .plots import plot_force_separation, plot_static_law
 from .preprocess import (baseline_noise, estimate_speed, preprocess, subtract_baseline, to_deflection,
                          zero_separation)
+from .slipfit import SlipFit, fit_slip, slip_drag
 from .velocity import VelocitySeries, velocity_series
 
 __all__ = ["to_deflection", "subtract_baseline", "zero_separation", "estimate_speed", "preprocess", "baseline_noise",
            "NoiseEstimate", "estimate_noise", "DragModel", "rigid_drag", "remove_drag", "static_law", "tip_velocity",
            "StaticForceLaw", "Hysteresis", "compare_segments", "derjaguin_energy", "DLVOFit", "fit_dlvo",
-           "dlvo_force", "VelocitySeries", "velocity_series", "plot_force_separation", "plot_static_law",
+           "dlvo_force", "VelocitySeries", "velocity_series", "SlipFit", "fit_slip", "slip_drag", "plot_force_separation", "plot_static_law",
            "ContactPointError", "HysteresisWarning", "UnconstrainedParameterWarning"]

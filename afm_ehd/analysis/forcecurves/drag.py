@@ -5,6 +5,8 @@ The sphere's drag follows from the measured trajectory ``D(t)`` of the gap
 
 * **rigid wall** (closed form, lubrication limit of the forward model):
   ``F_hd = -6 pi mu R^2 (dD/dt) / D``, repulsive on approach (dD/dt < 0);
+  with Navier slip (``DragModel(slip=Slip(...))``) times Vinogradova's
+  ``f*(D)`` (:func:`afm_ehd.physics.slip.drag_factor`);
 * **soft wall** (``wall=`` an elastic half-space or layer): the forward
   model :func:`afm_ehd.simulate` is run on the measured trajectory
   (``MeasuredMotion``) with no surface forces, two-way coupled, and its
@@ -42,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
 
+from ...physics import slip as slip_law
 from ...physics._checks import shown as _shown
 from ...measurements import CurveDataError, ForceCurve
 from .laws import StaticForceLaw
@@ -84,6 +87,11 @@ class DragModel:
         Samples whose |dD/dt| exceeds this multiple of the segment's median
         speed (snap-in, pull-off) are left out like contact, since the
         smoothed derivative cannot follow a jump.
+    slip : Slip, optional
+        Navier slip lengths at the probe and the wall
+        (:class:`afm_ehd.Slip`); default None: no slip. The rigid drag gains
+        the factor ``f*(D + gap_offset)``; a soft wall's forward model runs
+        with the slip.
     """
 
     viscosity: float
@@ -97,8 +105,11 @@ class DragModel:
     gap_offset: float = 0.0
     gap_offset_se: float = 0.0
     jump_factor: float = 3.0
+    slip: object = None
 
     def __post_init__(self):
+        if self.slip is not None and type(self.slip).__name__ != "Slip":
+            raise TypeError(f"slip must be an afm_ehd.Slip or None, got {type(self.slip).__name__} {_shown(self.slip)}")
         for name in ("viscosity", "min_separation", "tolerance"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -115,8 +126,10 @@ class DragModel:
             raise ValueError(f"window must be an odd integer >= 5 samples, got {_shown(self.window)}")
 
 
-def rigid_drag(separation, velocity, viscosity, radius):
+def rigid_drag(separation, velocity, viscosity, radius, slip=None):
     """Lubrication drag on a sphere near a rigid plane, ``-6 pi mu R^2 (dD/dt) / D`` [N].
+
+    With ``slip`` (an :class:`afm_ehd.Slip`) times Vinogradova's ``f*(D)``.
 
     Parameters
     ----------
@@ -128,11 +141,16 @@ def rigid_drag(separation, velocity, viscosity, radius):
         mu [Pa s].
     radius : float
         R [m].
+    slip : Slip, optional
+        Slip lengths at probe and wall [m] (default None: no slip).
     """
     D = np.asarray(separation, dtype=float)
     if np.any(D <= 0):
         raise ValueError(f"separation must be > 0 m for the lubrication drag, found {_shown(float(D.min()))}")
-    return -6.0 * math.pi * viscosity * radius ** 2 * np.asarray(velocity, dtype=float) / D
+    F = -6.0 * math.pi * viscosity * radius ** 2 * np.asarray(velocity, dtype=float) / D
+    if slip is not None and slip.active:
+        F = F * slip_law.drag_factor(D, *slip.lengths)
+    return F
 
 
 def tip_velocity(curve: ForceCurve, window: int = 15):
@@ -170,8 +188,10 @@ INTERPOLATION_SHARE = 0.05
 MIN_MODEL_SAMPLES = 64
 
 
-def _rigid_closed_form(spline, t, radius, viscosity):
-    return -6.0 * math.pi * viscosity * radius ** 2 * spline.derivative()(t) / spline(t)
+def _rigid_closed_form(spline, t, radius, viscosity, slip=None):
+    D = spline(t)
+    F = -6.0 * math.pi * viscosity * radius ** 2 * spline.derivative()(t) / D
+    return F * slip_law.drag_factor(D, *slip.lengths) if slip is not None and slip.active else F
 
 
 def _model_subset(t, D, tol):
@@ -272,16 +292,17 @@ def _soft_drag(curve, model, radius, valid, decimate=True):
         sub = _model_subset(ts, Ds, model.tolerance) if decimate else np.arange(idx.size)
         while True:
             scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall,
-                          motion=afm_ehd.MeasuredMotion(ts[sub], Ds[sub]), surface_forces=())
+                          motion=afm_ehd.MeasuredMotion(ts[sub], Ds[sub]), surface_forces=(), slip=model.slip)
             res = afm_ehd.simulate(scene, tolerance=model.tolerance)
             Fm = np.asarray(res.to_dataframe()["force"])
             stats["model_runs"] += 1
             if sub.size == idx.size:
                 F[idx] = Fm
                 break
-            rest = Fm - _rigid_closed_form(PchipInterpolator(ts[sub], Ds[sub]), ts[sub], radius, model.viscosity)
+            rest = Fm - _rigid_closed_form(PchipInterpolator(ts[sub], Ds[sub]), ts[sub], radius, model.viscosity,
+                                           model.slip)
             if _interpolation_error(ts[sub], rest) <= INTERPOLATION_SHARE * model.tolerance * np.max(np.abs(Fm)):
-                F[idx] = (_rigid_closed_form(PchipInterpolator(ts, Ds), ts, radius, model.viscosity)
+                F[idx] = (_rigid_closed_form(PchipInterpolator(ts, Ds), ts, radius, model.viscosity, model.slip)
                           + PchipInterpolator(ts[sub], rest)(ts))
                 break
             # too coarse for the model force: twice as dense (up to all samples), run again
@@ -329,7 +350,7 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     Dv = np.where(valid, D + model.gap_offset, 1.0)
     c = 6.0 * math.pi * model.viscosity * R ** 2
     if model.wall is None or type(model.wall).__name__ == "RigidWall":
-        F_hd = np.where(valid, rigid_drag(Dv, v, model.viscosity, R), 0.0)
+        F_hd = np.where(valid, rigid_drag(Dv, v, model.viscosity, R, model.slip), 0.0)
         x = np.minimum(Dv / R, 1.0)
         model_rel = x * (1.0 + np.log(1.0 / x) / 5.0)
         model_se = np.abs(F_hd) * model_rel
@@ -366,6 +387,8 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
               "gap_offset_se": model.gap_offset_se, "min_separation": model.min_separation, "window": model.window,
               "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se,
               "systematic_columns": len(sys_cols), **soft_stats}
+    if model.slip is not None:
+        params["slip"] = model.slip.to_dict()
     systematic = {f"force_static_sys_{j}": col for j, col in enumerate(sys_cols)}
     return curve.with_columns("remove_drag", params, force_hydrodynamic=F_hd_eff,
                               force_static=F_static, force_static_se=np.sqrt(var),

@@ -13,8 +13,17 @@ the slit flux ``h^3 + 6 b h^2 ~ (h + 2 b)^3``), so
 
 fitted over the bins for the effective viscosity mu_eff and b, less the
 part of the drag that the baseline fit removed (its far-region fit applied
-to the same drag law). Valid for D >> b; the full Vinogradova correction is
-not used.
+to the same drag law). Valid for D >> b (``slip="shift"``, the default).
+
+The exact Navier-slip drag (``slip="both"``: equal slip length on probe and
+wall; ``slip="one"``: one slipping surface) fits
+
+    s(D) = -6 pi mu R^2 f*(D + D_0; b) / (D + D_0)
+
+with Vinogradova's correction ``f*`` (:func:`afm_ehd.physics.slip.drag_factor`,
+:mod:`.slipfit`)
+and ``D_0`` the given ``gap_offset`` (where the no-slip planes would lie,
+e.g. a hard-core layer), valid at any D / b; b is bounded below by 0.
 """
 from __future__ import annotations
 
@@ -25,9 +34,11 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from ...measurements import CurveDataError
+from ...physics._checks import shown as _shown
 from .drag import _force_gradient, tip_velocity
 from .laws import StaticForceLaw
 from .preprocess import baseline_noise
+from .slipfit import _shape as _slip_shape
 
 __all__ = ["VelocitySeries", "velocity_series"]
 
@@ -45,9 +56,14 @@ class VelocitySeries:
     viscosity, viscosity_se : float
         Effective viscosity mu_eff [Pa s] from the slopes.
     slip_length, slip_length_se : float
-        Slip length b [m] (effective-gap shift, see the module docstring).
+        Slip length b [m] (see ``slip_model`` and the module docstring).
     speeds : ndarray
         Mean |dD/dt| of each curve far from the wall [m/s].
+    slip_model : str
+        ``"shift"`` (first-order gap shift D + 2b), ``"both"`` (equal Navier
+        slip on both surfaces, exact) or ``"one"`` (one surface, exact).
+    gap_offset : float
+        Hydrodynamic gap minus separation [m] used by the exact models.
     """
 
     static: StaticForceLaw
@@ -58,10 +74,30 @@ class VelocitySeries:
     slip_length: float
     slip_length_se: float
     speeds: np.ndarray
+    slip_model: str = "shift"
+    gap_offset: float = 0.0
+
+    def drag_slope(self, separation):
+        """The fitted drag law dF / d(dD/dt) [N s/m] at separations [m] (without the baseline's share)."""
+        D = np.asarray(separation, dtype=float)
+        return -6.0 * math.pi * self.viscosity * self.static.radius ** 2 * _drag_shape(
+            D, self.slip_length, self.slip_model, self.gap_offset)
+
+
+#: The drag laws ``velocity_series`` can fit, by name.
+SLIP_MODELS = ("shift", "both", "one")
+
+
+def _drag_shape(D, b, model, offset):
+    """Drag over -6 pi mu R^2 [1/m]: 1 / (D + 2b) (shift) or f*(D + D_0; b) / (D + D_0) (exact)."""
+    if model == "shift":
+        return 1.0 / (D + 2.0 * b)
+    return _slip_shape(D, b, model, offset)
 
 
 def velocity_series(curves, width: float, *, segment: str = "approach", radius: float | None = None,
-                    separation_range=None, window: int = 15) -> VelocitySeries:
+                    separation_range=None, window: int = 15, slip: str = "shift",
+                    gap_offset: float = 0.0) -> VelocitySeries:
     """Static force and drag check from curves at different speeds.
 
     Parameters
@@ -78,7 +114,24 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         Bins in this range [m] (default: covered by every curve, D > 0).
     window : int
         Savitzky-Golay window for dD/dt [samples].
+    slip : {"shift", "both", "one"}
+        Drag law fitted to the slopes: the first-order gap shift ``D + 2 b``
+        (default), or the exact Navier-slip drag with equal slip length on
+        both surfaces or slip on one surface (see the module docstring).
+    gap_offset : float
+        Hydrodynamic gap minus separation [m] for the exact laws (default 0),
+        e.g. a hard-core layer's thickness; finite, and ``D + gap_offset``
+        must stay > 0 over the bins.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 3 curves or bins, an unknown ``slip``, a bad ``gap_offset``.
     """
+    if slip not in SLIP_MODELS:
+        raise ValueError(f"slip must be one of {list(SLIP_MODELS)}, got {_shown(slip)}")
+    if not (isinstance(gap_offset, (int, float)) and math.isfinite(gap_offset)):
+        raise ValueError(f"gap_offset must be a finite number [m], got {_shown(gap_offset)}")
     curves = list(curves)
     if len(curves) < 3:
         raise ValueError(f"a velocity series needs curves at >= 3 speeds to estimate errors, got {len(curves)}")
@@ -93,15 +146,20 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         # the deflection noise enters force and separation: |k - dF/dD| sigma at a given D (see drag.py)
         slope = _force_gradient(c, c["force_corrected"], c["separation"] > 0, 4 * window + 1)
         sig = np.abs(c.metadata.spring_constant - slope) * n.sigma
-        data.append((c["separation"][sl], c["force_corrected"][sl], v[sl], sig[sl], n.correlation_length))
+        # the tip's speed where the baseline was fitted: the drag share the baseline took out scales with it
+        bpar = c.last_step("subtract_baseline").parameters
+        far = c["base_height"][sl] >= bpar["far_region"][segment][0]
+        v_far = float(v[sl][far].mean()) if far.any() else float(np.median(v[sl]))
+        data.append((c["separation"][sl], c["force_corrected"][sl], v[sl], sig[sl], n.correlation_length, v_far))
     lo = max(d[0].min() for d in data) if separation_range is None else separation_range[0]
     hi = min(d[0].max() for d in data) if separation_range is None else separation_range[1]
     lo = max(lo, width)
     edges = np.arange(lo, hi, width)
-    Ds, Fs, Fse, S, Sse = [], [], [], [], []
+    Ds, Fs, Fse, S, Sse, B, Y, L = [], [], [], [], [], [], [], []
+    v_far = np.array([d[5] for d in data])
     for a, b in zip(edges[:-1], edges[1:]):
         x, y, w = [], [], []
-        for D, F, v, sig, tau in data:
+        for D, F, v, sig, tau, _ in data:
             m = (D >= a) & (D < b)
             n = int(m.sum())
             if n == 0:
@@ -114,6 +172,12 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         x, y, w = map(np.asarray, (x, y, w))
         A = np.column_stack([np.ones_like(x), x]) / w[:, None]
         coef, *_ = np.linalg.lstsq(A, y / w, rcond=None)
+        # slope of the far-region speeds on this bin's speeds: near contact the bent cantilever slows the
+        # tip below the piezo speed, so the baseline's per-curve drag offset (proportional to the far
+        # speed) enters this bin's slope larger than it would at the far speed (beta = 1 there)
+        B.append(float(np.linalg.lstsq(A, v_far / w, rcond=None)[0][1]))
+        Y.append(y)
+        L.append((np.linalg.pinv(A) / w[None, :])[1])  # slope = L . y
         cov = np.linalg.inv(A.T @ A)
         r = (y - coef[0] - coef[1] * x) / w
         cov = cov * max(1.0, float(r @ r) / max(len(x) - 2, 1))
@@ -124,7 +188,16 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         Sse.append(math.sqrt(cov[1, 1]))
     if len(Ds) < 3:
         raise ValueError("fewer than 3 separation bins are covered by every curve; widen the range or the bins")
-    Ds, Fs, Fse, S, Sse = map(np.asarray, (Ds, Fs, Fse, S, Sse))
+    Ds, Fs, Fse, S, Sse, B, Y, L = map(np.asarray, (Ds, Fs, Fse, S, Sse, B, Y, L))
+    cov_S = np.diag(Sse ** 2)
+    if slip != "shift":
+        # each curve's zero of separation errs by its contact_se, the same at every bin: through the
+        # force gradient G_kj of curve j at bin k it moves every slope, S_k += sum_j L_kj G_kj delta_j,
+        # correlated over the bins (the dominant error of b near contact, where F_s is steep)
+        se = np.array([float(c.last_step("zero_separation").parameters.get("contact_se", 0.0)) for c in curves])
+        G = np.gradient(Y, Ds, axis=0)
+        J = L * G * se[None, :]
+        cov_S = cov_S + J @ J.T
 
     # the baseline fit already took out the far-field part of the drag: a per-segment offset (with
     # virtual deflection the slope terms of approach and retract cancel) or a polynomial in D
@@ -134,14 +207,48 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
     zfar = curves[0]["base_height"][sl0] >= bstep["far_region"][segment][0]
     deg = 0 if bstep["virtual_deflection"] else bstep["degree"]
 
-    def model(D, mu, b):
-        g_far = np.polyval(np.polyfit(D0[zfar], 1.0 / (D0[zfar] + 2.0 * b), deg), D)
-        return -6.0 * math.pi * mu * R ** 2 * (1.0 / (D + 2.0 * b) - g_far)
+    if slip != "shift" and not Ds.min() - 0.5 * width + gap_offset > 0:
+        raise ValueError(f"gap_offset = {_shown(gap_offset)} m puts the no-slip planes above the smallest bin "
+                         f"(from {Ds.min() - 0.5 * width:.3g} m): D + gap_offset must be > 0")
 
-    (mu, b), pcov = curve_fit(model, Ds, S, p0=(max(-S[0] * Ds[0] / (6 * math.pi * R ** 2), 1e-6), 0.0), sigma=Sse,
-                              absolute_sigma=False, bounds=([0.0, -0.49 * Ds.min()], [np.inf, np.inf]))
+    if slip == "shift":
+        def shape(D, b):
+            return _drag_shape(D, b, slip, gap_offset)
+    else:
+        # a bin's slope is the mean drag over its samples, not the drag at its centre (1/D varies by
+        # ~2 % across a 2 nm bin at 4 nm, a bias of several standard errors): average over the bin
+        xg, wg = np.polynomial.legendre.leggauss(6)
+        half = 0.5 * width
+
+        def shape(D, b):
+            pts = D[:, None] + half * xg[None, :]
+            return (_drag_shape(pts.ravel(), b, slip, gap_offset).reshape(pts.shape) @ wg) / 2.0
+
+    def model(D, mu, b):
+        g_far = np.polyval(np.polyfit(D0[zfar], _drag_shape(D0[zfar], b, slip, gap_offset), deg), D)
+        return -6.0 * math.pi * mu * R ** 2 * (shape(D, b) - g_far * B)  # (D is always Ds)
+
+    mu0 = max(-S[0] * Ds[0] / (6 * math.pi * R ** 2), 1e-6)
+    if slip == "shift":
+        (mu, b), pcov = curve_fit(model, Ds, S, p0=(mu0, 0.0), sigma=Sse, absolute_sigma=False,
+                                  bounds=([0.0, -0.49 * Ds.min()], [np.inf, np.inf]))
+    else:
+        # fitted in units of (mu0, smallest gap): the trust region then sees two numbers of order 1
+        # instead of 1e-3 Pa s and 1e-8 m. A Navier slip length is >= 0.
+        d0 = float(Ds.min() + gap_offset)
+        (m_, b_), pc = curve_fit(lambda D, m, bb: model(D, m * mu0, bb * d0), Ds, S, p0=(1.0, 0.1), sigma=cov_S,
+                                 absolute_sigma=False, bounds=([0.0, 0.0], [np.inf, np.inf]))
+        mu, b = m_ * mu0, b_ * d0
+        pcov = pc * np.outer([mu0, d0], [mu0, d0])
+    # neighbouring bins share noise (coloured deflection noise, the smoothing window of dD/dt), which
+    # the fit's reduced chi^2 does not see: inflate by the AR(1) variance factor of its residuals
+    r = (S - model(Ds, mu, b)) / Sse
+    rho = float(r[1:] @ r[:-1]) / float(r @ r) if float(r @ r) > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.9)
+    pcov = pcov * (1.0 + rho) / (1.0 - rho)
     perr = np.sqrt(np.diag(pcov))
     z = curves[0].last_step("zero_separation").parameters
     law = StaticForceLaw(Ds, Fs, Fse, "velocity series", R, 1.0, z["contact_se"], z["zero"], 0, curves[0].name)
     speeds = np.array([abs(np.median(d[2][d[0] > np.median(d[0])])) for d in data])
-    return VelocitySeries(law, S, Sse, float(mu), float(perr[0]), float(b), float(perr[1]), speeds)
+    return VelocitySeries(law, S, Sse, float(mu), float(perr[0]), float(b), float(perr[1]), speeds, slip,
+                          float(gap_offset))
