@@ -58,13 +58,17 @@ def _layer(E=1e6, nu=0.45, ratio=None):
     return ae.ElasticLayer(E, nu, ratio * SQRT_RD) if ratio is not None else ae.ElasticHalfSpace(E, nu)
 
 
-def _lr(wall, forces=(), gap=D, freq=1e3, radius=R, mu=MU):
-    return dict(probe=ae.Sphere(radius), fluid=ae.Fluid(mu), wall=wall, gaps=[gap], frequencies=[freq],
-                surface_forces=forces)
+def _lr(wall, forces=(), gap=D, freq=1e3, radius=R, mu=MU, slip=None):
+    out = dict(probe=ae.Sphere(radius), fluid=ae.Fluid(mu), wall=wall, gaps=[gap], frequencies=[freq],
+               surface_forces=forces)
+    if slip is not None:
+        out["slip"] = slip
+    return out
 
 
-def _sim(wall, motion, forces=(), radius=R, mu=MU):
-    return dict(scene=ae.Scene(ae.Sphere(radius), ae.Fluid(mu), wall, motion, forces))
+def _sim(wall, motion, forces=(), radius=R, mu=MU, slip=None, cantilever=None):
+    return dict(scene=ae.Scene(ae.Sphere(radius), ae.Fluid(mu), wall, motion, forces, cantilever=cantilever,
+                               slip=slip))
 
 
 def cases() -> list[Case]:
@@ -128,6 +132,18 @@ def cases() -> list[Case]:
                     lambda: _sim(ae.ElasticLayer(1e6, 0.45, 1e-6), osc(50e-9, 35e-9, 10.0), mu=1e-3),
                     expect=("converged", "GapClosedError", "SnapInError"),
                     note="R = 10 um, D = 50 nm, L = 1 um, E = 1 MPa, mu = 1 mPa s (paper, fig. 8 caption)"))
+    # Navier slip 100 x the gap (issue 16): the mobility is then ~600 times the no-slip one near the axis
+    # and the pressure spreads out to r ~ sqrt(12 R b); equal slip and slip on one surface
+    out.append(Case("LR slip b=100 D on both surfaces, L=1 sqrt(RD)", "linear_response",
+                    lambda: _lr(_layer(ratio=1.0), slip=ae.Slip(100 * D, 100 * D))))
+    out.append(Case("LR slip b=100 D on the wall only, half-space", "linear_response",
+                    lambda: _lr(_layer(), slip=ae.Slip(0.0, 100 * D))))
+    out.append(Case("sim slip b=100 D, rigid wall on a cantilever, approach to 0.1 D", "simulate",
+                    lambda: _sim(ae.RigidWall(), ae.Approach(10 * D, 0.1 * D, 1e-6), slip=ae.Slip(100 * D, 100 * D),
+                                 cantilever=ae.Cantilever(10.0))))
+    out.append(Case("sim slip b=100 D on both surfaces, L=1 sqrt(RD), h0=0.5 D, 300 Hz", "simulate",
+                    lambda: _sim(_layer(ratio=1.0), osc(D, 0.5 * D, 300.0), slip=ae.Slip(100 * D, 100 * D)),
+                    slow=True))
     return out
 
 
