@@ -306,3 +306,23 @@ def test_small_oscillation_with_slip_on_a_soft_wall_matches_linear_response():
     # slip really matters here: G* is far from the no-slip one
     plain = ae.linear_response(probe, fluid, SOFT, [gap], [f]).iloc[0]
     assert abs(complex(lin.G_storage - plain.G_storage, lin.G_loss - plain.G_loss)) > 0.2 * mag
+
+
+def test_scene_file_slip_reaches_the_simulate_and_linear_response_commands(tmp_path, monkeypatch, capsys):
+    import pandas as pd
+
+    from afm_ehd.cli.main import main
+    from afm_ehd.io.scene_toml import write_scene
+
+    monkeypatch.chdir(tmp_path)
+    slip = ae.Slip(0.0, 10e-9)
+    scene = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), ae.Oscillation(20e-9, 10e-9, 100.0, cycles=1),
+                     slip=slip)
+    write_scene(scene, tmp_path / "slip.toml")
+    assert main(["linear-response", "slip.toml", "--gaps", "10e-9,40e-9", "--frequencies", "100", "-o", "lr.csv"]) == 0
+    assert "b_wall = 1e-08 m" in capsys.readouterr().out
+    table = pd.read_csv(tmp_path / "lr.csv")
+    ref = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), [10e-9, 40e-9], [100.0], slip=slip)
+    np.testing.assert_allclose(table.G_loss, ref.G_loss, rtol=1e-12)
+    assert main(["simulate", "slip.toml", "-o", "run.h5", "--preset", "fast", "-q"]) == 0
+    assert ae.read_result(tmp_path / "run.h5").scene.slip == slip

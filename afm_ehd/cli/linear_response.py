@@ -51,9 +51,10 @@ def cmd_linear_response(args) -> int:
     if not args.quiet:
         print(f"{len(gaps)} gap{'s' if len(gaps) != 1 else ''} x {len(freqs)} "
               f"frequenc{'ies' if len(freqs) != 1 else 'y'}; {scene.wall.describe_lines()[0]}; "
-              f"surface forces: {', '.join(f.name for f in forces) or 'none'}")
+              f"surface forces: {', '.join(f.name for f in forces) or 'none'}"
+              + (f"; {scene.slip.describe_line()}" if scene.slip is not None else ""))
     table = linear_response(scene.probe, scene.fluid, scene.wall, gaps, freqs, forces, preset=args.preset,
-                            tolerance=tol)
+                            tolerance=tol, slip=scene.slip)
     if out is None:
         print(table[_SHOWN].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     else:
