@@ -248,10 +248,10 @@ def test_zero_slip_is_the_no_slip_result_bit_for_bit():
     a, b = ae.linear_response(*args), ae.linear_response(*args, slip=ae.Slip(0.0, 0.0))
     for col in ("G_storage", "G_loss", "G_loss_rigid"):
         np.testing.assert_array_equal(a[col], b[col])
-    # and the slip results tend to it continuously: a 1e-6 D slip moves G* by ~ 2e-6 (f* = 1 - 2 b / D)
-    c = ae.linear_response(*args, slip=ae.Slip(1e-14, 1e-14))
+    # and the slip results tend to it continuously: a 1e-4 D slip moves G* by ~ 2e-4 (f* = 1 - 2 b / D)
+    c = ae.linear_response(*args, slip=ae.Slip(1e-12, 1e-12))
     rel = np.abs((c.G_loss - a.G_loss) / a.G_loss)
-    assert 0 < rel.max() < 5e-6
+    assert 0 < rel.max() < 5e-4
 
 
 def test_jacobian_with_slip_matches_finite_differences():

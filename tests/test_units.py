@@ -27,6 +27,7 @@ CASES = {
     "debye_length": (lambda v: ae.DoubleLayer(0.05, debye_length=v), 10.0, "10 nm = 1e-08 m", 10e-9),
     "temperature": (lambda v: ae.DoubleLayer(0.05, temperature=v, **DL), 25.0, "25 degrees Celsius = 298.1 K", 298.15),
     "surface_charge": (lambda v: ae.DoubleLayerSmallGap(v), 5.0, "5 uC/cm^2 = 0.05 C/m^2", 0.05),
+    "slip_length": (lambda v: ae.Slip(wall=v), 20.0, "20 nm = 2e-08 m", 20e-9),
 }
 
 

@@ -52,6 +52,7 @@ PLAUSIBLE = {
     "debye_length": (1e-10, 1e-5, "m", (("nm", _scale(1e-9)),)),
     "temperature": (150.0, 600.0, "K", (("degrees Celsius", lambda v: v + 273.15),)),
     "surface_charge": (1e-6, 1.0, "C/m^2", (("uC/cm^2", _scale(1e-2)), ("mC/m^2", _scale(1e-3)))),
+    "slip_length": (1e-12, 1e-3, "m", (("nm", _scale(1e-9)), ("um", _scale(1e-6)))),
 }
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from ..physics import _checks
 from ..physics import slip as _law
+from ..physics.units import warn_if_implausible
 
 __all__ = ["Slip", "slip_from_dict"]
 
@@ -45,6 +46,7 @@ class Slip:
                 # keep the parameter name first (scene files locate the key by it)
                 raise type(exc)(f"{name} (slip length) {str(exc)[len(name) + 1:]}") from None
             object.__setattr__(self, name, value)
+            warn_if_implausible("Slip", name, value, kind="slip_length")
 
     @property
     def active(self) -> bool:
