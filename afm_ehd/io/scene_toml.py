@@ -8,8 +8,9 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     schema = "afm_ehd.scene"
     version = 1
 
-    [probe]
-    radius = 0.001                 # m
+    [probe]                        # a sphere; profile = "exact" (optional) for the exact sphere gap,
+    radius = 0.001                 # m   or probe = "blunted_cone" with tip_radius (m),
+                                   #     half_angle (rad) and outer_radius (m)
 
     [fluid]
     viscosity = 0.001              # Pa s
@@ -57,6 +58,7 @@ from collections.abc import Mapping
 
 from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
 from ..scene import Fluid, Scene, Sphere
+from ..scene.bodies import PROBES, probe_from_dict
 from ..scene.cantilever import CANTILEVERS, cantilever_from_dict
 from ..scene.motion import MOTIONS, motion_from_dict
 from ..scene.walls import WALLS, wall_from_dict
@@ -80,7 +82,7 @@ class SceneFileError(TomlFileError):
 
 #: Unit of every parameter a scene file can hold (written as comments, quoted in errors).
 UNITS = {
-    "radius": "m", "viscosity": "Pa s", "density": "kg/m^3",
+    "radius": "m", "tip_radius": "m", "half_angle": "rad", "outer_radius": "m", "viscosity": "Pa s", "density": "kg/m^3",
     "youngs_modulus": "Pa", "poisson_ratio": "", "thickness": "m",
     "mean_gap": "m", "amplitude": "m", "frequency": "Hz", "cycles": "",
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
@@ -172,6 +174,9 @@ def toml_value_safe(value) -> str:
 
 
 def _probe(source, data):
+    if isinstance(data, Mapping) and "probe" in data:  # a probe other than the sphere names its kind
+        _kind(source, "probe", data, "probe", PROBES)
+        return _located(source, "probe", data, probe_from_dict, PROBES[data["probe"]], "probe")
     return _located(source, "probe", data, lambda t: _checks.from_mapping(Sphere, t, "probe"), Sphere)
 
 

@@ -10,10 +10,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..physics._checks import shown as _shown
-from ..physics import _checks
+from ..numerics.far_field import ProfileFarField
+from ..physics import _checks, profiles
 from ..physics.surface_forces import surface_force_from_dict, validate_surface_forces
 from ..physics.units import UnitWarning
-from .bodies import Fluid, Sphere
+from .bodies import PROBES, Fluid, Sphere, probe_from_dict
 from .cantilever import Cantilever, cantilever_from_dict
 from .motion import MOTIONS, motion_from_dict
 from .validity import ModelValidityWarning
@@ -115,6 +116,42 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
             "a larger gap or a slower motion")
 
 
+def rigid_drag_ratio(probe, gap: float) -> float:
+    """Rigid-wall Reynolds drag of ``probe`` at apex gap ``gap`` [m] over the paraboloid's ``6 pi mu R^2 V / D``.
+
+    The drag is ``6 pi mu V int_0^a r^3 / h^3 dr`` (``p(a) = 0``, integrated by
+    parts), evaluated on the solvers' far-field rule from the axis; exactly
+    1 for the paraboloid.
+    """
+    if probe.is_paraboloid:
+        return 1.0
+    q = ProfileFarField(probe.height, 0.0, probe.domain_radius, probe.breakpoints).force(gap)
+    return q * gap / (6.0 * math.pi * probe.radius**2)
+
+
+def profile_groups(probe, min_gap: float, max_gap: float) -> dict:
+    """The probe profile's entries of :meth:`Scene.describe` groups: its departure from the paraboloid.
+
+    For the paraboloid, how far it is from the exact sphere: the relative gap
+    difference ``(h_par - h_exact) / h_exact`` at ``10 sqrt(2 R D_min)``
+    (where the pressure is down to ~1e-4 of its axis value; about
+    ``r^2 / (4 R^2)`` there) and the relative rigid-wall drag difference at
+    ``D_min`` (paraboloid over exact, about ``(D/R) (3 ln(R/D) - 3.5)``). For other profiles, the
+    drag difference from the paraboloid of the same apex radius.
+    """
+    R = probe.radius
+    if probe.is_paraboloid:
+        r = min(10.0 * math.sqrt(2.0 * R * min_gap), R)
+        exact = min_gap + float(profiles.sphere_height(r, R))
+        return {"paraboloid gap error": ((min_gap + r * r / (2.0 * R)) / exact - 1.0,
+                                         "h_paraboloid / h_exact_sphere - 1 at r = 10 sqrt(2 R D_min)"),
+                "paraboloid drag error": (1.0 / rigid_drag_ratio(Sphere(R, "exact"), min_gap) - 1.0,
+                                          "rigid drag, paraboloid / exact sphere - 1 at D_min")}
+    name = "exact sphere" if isinstance(probe, Sphere) else "blunted cone"
+    return {f"{name} drag / Taylor - 1": (rigid_drag_ratio(probe, min_gap) - 1.0,
+                                          "rigid drag over the paraboloid's 6 pi mu R^2 V / D at D_min")}
+
+
 @dataclass(frozen=True)
 class SceneDescription:
     """What a scene is and what will be computed for it.
@@ -168,8 +205,8 @@ class Scene:
 
     Parameters
     ----------
-    probe : Sphere
-        The rigid sphere.
+    probe : Sphere or BluntedCone
+        The rigid probe (a sphere, paraboloid or exact profile, or a blunted cone).
     fluid : Fluid
         The liquid in the gap.
     wall : RigidWall, ElasticHalfSpace or ElasticLayer
@@ -209,7 +246,7 @@ class Scene:
     cantilever: Cantilever | None = None
 
     def __post_init__(self):
-        for name, value, kinds in (("probe", self.probe, (Sphere,)), ("fluid", self.fluid, (Fluid,)),
+        for name, value, kinds in (("probe", self.probe, tuple(PROBES.values())), ("fluid", self.fluid, (Fluid,)),
                                    ("wall", self.wall, tuple(WALLS.values())),
                                    ("motion", self.motion, tuple(MOTIONS.values()))):
             if not isinstance(value, kinds):
@@ -311,6 +348,7 @@ class Scene:
             groups["script-L = L/sqrt(RD)"] = (thickness / math.sqrt(R * D),
                                                "thickness over lubrication radius (thin << 1 << semi-infinite)")
         groups["Womersley"] = (self.womersley_number, "rho omega D^2 / mu (inertia, needs << 1)")
+        groups.update(profile_groups(self.probe, self.rest_min_gap, self.rest_max_gap))
         p_visc = self.viscous_pressure_scale()
         h_min = self.rest_min_gap
         for f in self.surface_forces:
@@ -355,7 +393,7 @@ class Scene:
             notes.append("largest gap not small against radius: lubrication doubtful")
         if self.womersley_number > WOMERSLEY_LIMIT:
             notes.append("Womersley number not small: inertia neglected")
-        title = (f"Scene: sphere R = {R:.4g} m in liquid mu = {mu:.4g} Pa s; "
+        title = (f"Scene: {self.probe.describe_line()} in liquid mu = {mu:.4g} Pa s; "
                  f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
                  + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else ""))
         return SceneDescription(title, groups, scales, coupling, effects, notes)
@@ -398,7 +436,7 @@ class Scene:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ModelValidityWarning)
             warnings.simplefilter("ignore", UnitWarning)  # warned when the scene was made
-            return cls(_checks.from_mapping(Sphere, data["probe"], "probe"),
+            return cls(probe_from_dict(data["probe"]),
                        _checks.from_mapping(Fluid, data["fluid"], "fluid"), wall_from_dict(data["wall"]),
                        motion_from_dict(data["motion"]), tuple(surface_force_from_dict(f) for f in laws),
                        cantilever_from_dict(data.get("cantilever")))

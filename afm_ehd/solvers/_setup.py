@@ -10,6 +10,7 @@ import numpy as np
 
 from ..physics._checks import shown as _shown
 from ..numerics.deflection import DeflectionOperator
+from ..numerics.far_field import ProfileFarField
 from ..numerics.grid import RadialGrid
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..physics import _checks
@@ -93,15 +94,25 @@ class Discretisation:
     reynolds: ReynoldsDiscretisation
     deflection: DeflectionOperator
     area_weights: np.ndarray
-    radius: float
+    probe: object
+    #: profile height f(r) at the nodes [m] (``r^2 / 2R`` for the paraboloid)
+    shape: np.ndarray
+    #: :class:`~afm_ehd.numerics.far_field.ProfileFarField` beyond the grid, None for the paraboloid
+    #: (whose far field the solvers take in closed form)
+    far: ProfileFarField | None
+
+    @property
+    def radius(self) -> float:
+        """The probe's apex radius [m]."""
+        return self.probe.radius
 
     @property
     def K(self) -> np.ndarray:
         return self.deflection.matrix
 
     def base_gap(self, apex_height: float) -> np.ndarray:
-        """Undeformed gap ``Z + r^2 / 2R`` at the nodes [m]."""
-        return apex_height + self.grid.nodes**2 / (2.0 * self.radius)
+        """Undeformed gap ``Z + f(r)`` at the nodes [m] (``f = r^2 / 2R`` for the paraboloid)."""
+        return apex_height + self.shape
 
 
 def check_domain(domain) -> float:
@@ -132,13 +143,26 @@ def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="d
 
 def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Discretisation:
     options = grid_options(resolution)
-    R = probe.radius
-    c_min = math.sqrt(2.0 * R * min_gap)
-    c_max = math.sqrt(2.0 * R * max_gap)
+    c_min = probe.lubrication_radius(min_gap)
+    c_max = probe.lubrication_radius(max_gap)
     r_max = wall.default_r_max(c_max) * check_domain(domain)
-    grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
+    far = None
+    if probe.is_paraboloid:
+        grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
+        shape = grid.nodes**2 / (2.0 * probe.radius)
+    else:
+        # the grid stops short of the domain's edge; the profile's curvature jumps become panel edges
+        # (no grading: the pressure stays smooth to its third derivative there)
+        r_max = min(r_max, probe.grid_limit)
+        kinks = tuple(b for b in probe.breakpoints if b < r_max * (1.0 - 1e-9))
+        if kinks:
+            options = {**options, "breakpoints": kinks, "grading_levels": 0}
+        grid = RadialGrid.stretched(min(c_min, r_max), r_max, kind="lobatto", **options)
+        shape = probe.height(grid.nodes)
+        far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints)
     op = wall.deflection_operator(grid)
-    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)
+    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), probe, shape,
+                          far)
 
 
 def reject_unbounded_laws(forces):

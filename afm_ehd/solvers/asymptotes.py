@@ -57,6 +57,8 @@ def approach_force_first_order(probe, fluid, wall, gap, speed):
     """
     if not isinstance(probe, Sphere):
         raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
+    if not probe.is_paraboloid:
+        raise ValueError(f"approach_force_first_order is a closed form for the paraboloid sphere; got {probe!r}")
     if not isinstance(fluid, Fluid):
         raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
     if not isinstance(wall, tuple(WALLS.values())):

@@ -164,7 +164,10 @@ def stability_margin(system: System, ev, shift: float = 0.0) -> float:
     h = ev.h + shift
     S = surface_pressure_derivative(pb.forces, h)
     hb = float(h[-1])
-    far = -2.0 * math.pi * pb.R * float(surface_pressure(pb.forces, np.array([hb]))[0])
+    if pb.far is None:
+        far = -2.0 * math.pi * pb.R * float(surface_pressure(pb.forces, np.array([hb]))[0])
+    else:
+        far = pb.far.surface_stiffness(pb.forces, hb)
     k = pb.cantilever.spring_constant
     dF_rigid = float(pb.W @ S) + far
     # the wall's static relaxation amplifies the gradient by about 1 / (the wall's own stability margin);

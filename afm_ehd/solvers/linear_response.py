@@ -33,7 +33,7 @@ from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.surface_forces import validate_surface_forces
 from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
-from ..scene.bodies import Fluid, Sphere
+from ..scene.bodies import PROBES, Fluid
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
@@ -45,8 +45,8 @@ __all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "cha
 
 
 def _check_components(probe, fluid, wall=None):
-    if not isinstance(probe, Sphere):
-        raise TypeError(f"probe must be a Sphere, got {type(probe).__name__}")
+    if not isinstance(probe, tuple(PROBES.values())):
+        raise TypeError(f"probe must be a Sphere or BluntedCone, got {type(probe).__name__}")
     if not isinstance(fluid, Fluid):
         raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
     if wall is not None and not isinstance(wall, tuple(WALLS.values())):
@@ -285,6 +285,8 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
         raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
     if discretisation.radius != probe.radius:
         raise ValueError(f"discretisation was built for radius {discretisation.radius!r} m, probe has {probe.radius!r} m")
+    if discretisation.probe != probe:
+        raise ValueError(f"discretisation was built for the probe {discretisation.probe!r}, got {probe!r}")
     if discretisation.reynolds.viscosity != fluid.viscosity:
         raise ValueError(f"discretisation was built for viscosity {discretisation.reynolds.viscosity!r} Pa s, "
                          f"fluid has {fluid.viscosity!r} Pa s")
@@ -322,6 +324,7 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     MK = M @ K if not rigid else np.zeros((N, N))
     m_ones = M @ ones
     rigid_tail = -6.0 * math.pi * mu * R**2  # far-field force per unit i omega dZ / h(r_max)
+    far = disc.far  # None: the paraboloid's closed-form far field
     prev_w = None
     if prev is not None and forces:
         old_grid, old_w = prev
@@ -351,15 +354,23 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
             S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
             TK, T1, B, m1 = K, ones, MK, m_ones
         h_b = h[-1]
-        static_force = (float(W @ surface_pressure(forces, h)) + sum(_tail_force(f, h_b, R) for f in forces)
-                        if forces else 0.0)
-        # surface-force stiffness beyond r_max (rigid there): d/dZ of 2 pi R int_h^inf p dh
-        tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
+        if far is None:
+            static_force = (float(W @ surface_pressure(forces, h)) + sum(_tail_force(f, h_b, R) for f in forces)
+                            if forces else 0.0)
+            # surface-force stiffness beyond r_max (rigid there): d/dZ of 2 pi R int_h^inf p dh
+            tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
+            dp_b = -3.0 * mu * R * (1j * omegas) / h_b**2  # rigid outer solution per unit dZ
+            tail_visc = rigid_tail * 1j * omegas / h_b
+        else:
+            static_force = (float(W @ surface_pressure(forces, h)) + far.surface_force(forces, h_b)
+                            if forces else 0.0)
+            tail_sf = far.surface_stiffness(forces, h_b) if forces else 0.0
+            dp_b = -mu * far.pressure(h_b) * (1j * omegas)
+            tail_visc = -mu * far.force(h_b) * 1j * omegas
         Aff, Afb = A[:-1, :-1], A[:-1, -1]
         Bff, Bfb = B[:-1, :-1], B[:-1, -1]
         iw = 1j * omegas[:, None, None]
         lhs = iw * Bff[None] + Aff[None]
-        dp_b = -3.0 * mu * R * (1j * omegas) / h_b**2  # rigid outer solution per unit dZ
         rhs = -(1j * omegas)[:, None] * m1[None, :-1] - (iw[:, :, 0] * Bfb[None] + Afb[None]) * dp_b[:, None]
         # symmetric diagonal equilibration: rows span many decades of r h^3
         d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
@@ -368,7 +379,7 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         dp[:, :-1] = sol * d
         dp[:, -1] = dp_b
         dh = T1[None, :] + dp @ TK.T
-        dF = (dp + S[None, :] * dh) @ W + rigid_tail * 1j * omegas / h_b + tail_sf
+        dF = (dp + S[None, :] * dh) @ W + tail_visc + tail_sf
         dw0 = dh[:, 0] - 1.0
         g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs)
         for j, f in enumerate(freqs):

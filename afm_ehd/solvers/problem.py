@@ -47,7 +47,10 @@ class Problem:
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
-        self.r2 = self.r**2 / (2.0 * self.R)
+        # profile height at the nodes (r^2 / 2R for the paraboloid); far: the non-parabolic profile's
+        # far-field quadrature, None for the paraboloid, whose far field stays in closed form
+        self.r2 = self.disc.shape
+        self.far = self.disc.far
         self.K = self.disc.K
         self.M = self.disc.reynolds.mass
         self.W = self.disc.area_weights
@@ -59,6 +62,7 @@ class Problem:
         self._band = (bw, ii, jj, 2 * bw + ii - jj)
         self.h_min_scale = self.min_gap
         self.p_scale = scene.viscous_pressure_scale() + sum(abs(float(f.pressure(self.min_gap))) for f in self.forces)
+        # (a scale only: the paraboloid's Taylor and Derjaguin forces at the apex radius serve every profile)
         self.f_scale = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
             abs(derjaguin(f, self.min_gap, self.R)) for f in self.forces)
         self.names = ["hydrodynamic"] + [f.name for f in self.forces]
@@ -74,14 +78,48 @@ class Problem:
     # -- pieces of the residual ------------------------------------------------
     def gap(self, t, w):
         """Gap for the prescribed apex height at ``t`` (no cantilever)."""
-        return self.motion.apex_height(t) + self.r**2 / (2.0 * self.R) + w
+        return self.motion.apex_height(t) + self.r2 + w
 
     def gap_at(self, Z, w):
         """Gap for apex height ``Z`` [m]."""
-        return Z + self.r**2 / (2.0 * self.R) + w
+        return Z + self.r2 + w
 
     def outer_pressure(self, zdot, h_b):
-        return -3.0 * self.mu * self.R * zdot / h_b**2
+        """Rigid-wall Reynolds pressure [Pa] at the grid's edge (gap ``h_b``) for apex velocity ``zdot``."""
+        if self.far is None:
+            return -3.0 * self.mu * self.R * zdot / h_b**2
+        return -self.mu * zdot * self.far.pressure(h_b)
+
+    def outer_pressure_derivatives(self, zdot, h_b):
+        """(d p_b / d h_b, d p_b / d Z') of :meth:`outer_pressure`."""
+        if self.far is None:
+            return 6.0 * self.mu * self.R * zdot / h_b**3, -3.0 * self.mu * self.R / h_b**2
+        return -self.mu * zdot * self.far.pressure_slope(h_b), -self.mu * self.far.pressure(h_b)
+
+    def far_viscous_force(self, zdot, h_b):
+        """Rigid-wall viscous force [N] beyond the grid's edge."""
+        if self.far is None:
+            return -6.0 * math.pi * self.mu * self.R**2 * zdot / h_b
+        return -self.mu * zdot * self.far.force(h_b)
+
+    def far_viscous_force_derivatives(self, zdot, h_b):
+        """(d/d h_b, d/d Z') of :meth:`far_viscous_force`."""
+        if self.far is None:
+            visc = 6.0 * math.pi * self.mu * self.R**2
+            return visc * zdot / h_b**2, -visc / h_b
+        return -self.mu * zdot * self.far.force_slope(h_b), -self.mu * self.far.force(h_b)
+
+    def far_surface_force(self, force, h_b):
+        """Force [N] of one surface-force law beyond the grid's edge (Derjaguin for the paraboloid)."""
+        if self.far is None:
+            return derjaguin(force, h_b, self.R)
+        return self.far.surface_force((force,), h_b)
+
+    def far_surface_stiffness(self, h_b):
+        """d/d h_b [N/m] of the far-field surface force of all laws."""
+        if self.far is None:
+            return -2.0 * math.pi * self.R * sum(float(f.pressure(np.array([h_b]))[0]) for f in self.forces)
+        return self.far.surface_stiffness(self.forces, h_b)
 
     def full_pressure(self, t, p_free, h, zdot=None):
         if zdot is None:
@@ -92,9 +130,14 @@ class Problem:
         """Total force and components [N] (grid part plus closed-form far field)."""
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
-        comps = {"hydrodynamic": float(self.W @ p_hd) - 6.0 * math.pi * self.mu * self.R**2 * zdot / h[-1]}
-        for f in self.forces:
-            comps[f.name] = float(self.W @ f.pressure(h)) + derjaguin(f, h[-1], self.R)
+        if self.far is None:
+            comps = {"hydrodynamic": float(self.W @ p_hd) - 6.0 * math.pi * self.mu * self.R**2 * zdot / h[-1]}
+            for f in self.forces:
+                comps[f.name] = float(self.W @ f.pressure(h)) + derjaguin(f, h[-1], self.R)
+        else:
+            comps = {"hydrodynamic": float(self.W @ p_hd) + self.far_viscous_force(zdot, h[-1])}
+            for f in self.forces:
+                comps[f.name] = float(self.W @ f.pressure(h)) + self.far_surface_force(f, h[-1])
         return sum(comps.values()), comps
 
     def axis_pressures(self, p_hd, h):
@@ -115,7 +158,7 @@ class Problem:
         peak speed (each component separately), over the minimum gap and over h0.
         """
         m = self.motion
-        h = self.min_gap + self.r**2 / (2.0 * self.R)
+        h = self.min_gap + self.r2
         w = [abs(float((self.K @ self.quasi_static_pressure(-m.max_speed, h))[0]))]
         w += [abs(float((self.K @ f.pressure(h))[0])) for f in self.forces]
         return max(w) / min(self.min_gap, m.half_range)

@@ -13,7 +13,7 @@ deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                 the 
 apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``      the scene has a cantilever
 =============  ======  ==================================================  =======================
 
-``h = Z + r^2 / 2R + w``; ``Z`` and ``Z'`` are the prescribed motion's
+``h = Z + f(r) + w`` (``f = r^2 / 2R`` for the paraboloid); ``Z`` and ``Z'`` are the prescribed motion's
 unless the apex block makes ``Z`` an unknown. The pressure block's error
 share is that of the force, the deflection block's that of the deflection,
 the apex block's that of the apex height (over the minimum gap). A new state
@@ -78,7 +78,10 @@ class Evaluation:
         """(d p_b / d h_b, d p_b / d Z') of the outer-node pressure."""
         if self._dpb is None:
             hb = self.h[-1]
-            self._dpb = (6.0 * pb.mu * pb.R * self.zdot / hb**3, -3.0 * pb.mu * pb.R / hb**2)
+            if pb.far is None:
+                self._dpb = (6.0 * pb.mu * pb.R * self.zdot / hb**3, -3.0 * pb.mu * pb.R / hb**2)
+            else:
+                self._dpb = pb.outer_pressure_derivatives(self.zdot, hb)
         return self._dpb
 
     def force(self, pb):
@@ -194,12 +197,17 @@ class ApexBlock(_Block):
         S = ev.surface_stiffness(pb)
         dpb_dh, dpb_dv = ev.outer_derivatives(pb)
         hb = ev.h[-1]
-        visc = 6.0 * math.pi * pb.mu * pb.R**2
-        far_h = pb.W[-1] * dpb_dh + visc * ev.zdot / hb**2
-        far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+        if pb.far is None:
+            visc = 6.0 * math.pi * pb.mu * pb.R**2
+            far_h = pb.W[-1] * dpb_dh + visc * ev.zdot / hb**2
+            far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+            far_v = -visc / hb
+        else:
+            dq_dh, far_v = pb.far_viscous_force_derivatives(ev.zdot, hb)
+            far_h = pb.W[-1] * dpb_dh + dq_dh + pb.far_surface_stiffness(hb)
         dF_dw = pb.W * S
         dF_dw[-1] += far_h
-        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv - visc / hb)
+        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv + far_v)
         return pb.W[:-1], dF_dw, dF_dZ
 
     def jacobian(self, ev, a0, system):
