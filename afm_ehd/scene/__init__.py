@@ -1,11 +1,11 @@
 """The scene: what is simulated (probe, liquid, wall, motion, surface forces)."""
-from .bodies import Fluid, Sphere
+from .bodies import BluntedCone, Fluid, Sphere
 from .cantilever import Cantilever
 from .motion import Approach, MeasuredMotion, Oscillation, Recession
 from .scene import ModelValidityWarning, Scene, SceneDescription
 from .validity import AccuracyWarning
 from .walls import ElasticHalfSpace, ElasticLayer, RigidWall
 
-__all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "Oscillation", "Approach",
+__all__ = ["Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "Oscillation", "Approach",
            "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription", "ModelValidityWarning",
            "AccuracyWarning"]
