@@ -1,0 +1,87 @@
+"""Probe profiles: CPU time of paraboloid scenes before/after, and what the exact sphere / blunted cone cost.
+
+The paraboloid keeps its closed-form far field on its own code path, so its
+runs should cost what they did before probe profiles existed. Compare against
+another checkout of the code (e.g. ``git archive <commit> | tar -x -C /tmp/base``)::
+
+    python benchmarks/bench_probe_profiles.py [--baseline /tmp/base] [--repeats 3]
+
+Each case runs in a fresh subprocess per repeat (``time.process_time`` of
+the call alone, best of ``--repeats``), alternating between the two code
+roots so that machine load hits both alike.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+CASES = {
+    "simulate representative (layer, DLVO, 1 cycle)": """
+from afm_ehd.defaults import representative_scene
+scene = representative_scene()
+run = lambda: ae.simulate(scene)
+""",
+    "simulate high-frequency (layer, 20 cycles)": """
+from afm_ehd.defaults import high_frequency_scene
+scene = high_frequency_scene(cycles=5)
+run = lambda: ae.simulate(scene)
+""",
+    "linear_response 20 gaps x 20 frequencies (half-space, DLVO)": """
+import numpy as np
+probe = ae.Sphere(10e-6{profile})
+laws = (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=5e-9))
+run = lambda: ae.linear_response(probe, ae.Fluid(1e-3), ae.ElasticHalfSpace(1e6, 0.45), np.geomspace(5e-9, 5e-7, 20),
+                                 np.geomspace(1.0, 1e4, 20), laws)
+""",
+}
+
+SCRIPT = """
+import json, time, warnings
+warnings.simplefilter("ignore")
+import afm_ehd as ae
+{setup}
+t = time.process_time()
+run()
+print(json.dumps(time.process_time() - t))
+"""
+
+
+def cpu_time(root, setup):
+    env = dict(os.environ, PYTHONPATH=root, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", SCRIPT.format(setup=setup)], env=env, capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", help="code root of the version to compare against")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    print(f"{'case':<62} {'this':>9} {'baseline':>9} {'ratio':>7}")
+    for name, setup in CASES.items():
+        this, base = [], []
+        for _ in range(args.repeats):
+            this.append(cpu_time(HERE, setup.format(profile="")))
+            if args.baseline:
+                base.append(cpu_time(args.baseline, setup.format(profile="")))
+        b = min(base) if base else float("nan")
+        print(f"{name:<62} {min(this):9.3f} {b:9.3f} {min(this) / b:7.3f}", flush=True)
+    # what the other profiles cost (this version only)
+    for label, profile in (("exact sphere", ', "exact"'),):
+        setup = CASES["linear_response 20 gaps x 20 frequencies (half-space, DLVO)"].format(profile=profile)
+        t = min(cpu_time(HERE, setup) for _ in range(args.repeats))
+        print(f"{'linear_response as above, ' + label:<62} {t:9.3f}")
+    setup = CASES["linear_response 20 gaps x 20 frequencies (half-space, DLVO)"].replace(
+        "ae.Sphere(10e-6{profile})", "ae.BluntedCone(10e-6, 0.5, 20e-6)")
+    t = min(cpu_time(HERE, setup) for _ in range(args.repeats))
+    print(f"{'linear_response as above, blunted cone':<62} {t:9.3f}")
+
+
+if __name__ == "__main__":
+    main()
