@@ -13,7 +13,7 @@ from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostErro
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
 from .results import Result, SolverStats
-from .scene import (AccuracyWarning, Approach, BluntedCone, Cantilever, ElasticHalfSpace, ElasticLayer, Fluid, MeasuredMotion,
+from .scene import (AccuracyWarning, Approach, BluntedCone, Cantilever, ElasticBilayer, ElasticHalfSpace, ElasticLayer, Fluid, MeasuredMotion,
                     ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Sphere)
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
                       characteristic_distance, linear_response, master_curves)
@@ -21,7 +21,7 @@ from .solvers.time_domain import simulate
 
 __all__ = [
     "__version__",
-    "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
+    "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",

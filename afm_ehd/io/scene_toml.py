@@ -16,7 +16,7 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     viscosity = 0.001              # Pa s
     density = 1000.0               # kg/m^3 (optional; only for the Womersley number)
 
-    [wall]                         # wall = "rigid" | "elastic_half_space" | "elastic_layer"
+    [wall]                         # wall = "rigid" | "elastic_half_space" | "elastic_layer" | "elastic_bilayer"
     wall = "elastic_layer"
     youngs_modulus = 17500000.0    # Pa
     poisson_ratio = 0.45           # (-1, 0.5]
@@ -84,6 +84,7 @@ class SceneFileError(TomlFileError):
 UNITS = {
     "radius": "m", "tip_radius": "m", "half_angle": "rad", "outer_radius": "m", "viscosity": "Pa s", "density": "kg/m^3",
     "youngs_modulus": "Pa", "poisson_ratio": "", "thickness": "m",
+    "base_youngs_modulus": "Pa", "base_poisson_ratio": "", "base_thickness": "m",
     "mean_gap": "m", "amplitude": "m", "frequency": "Hz", "cycles": "",
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
     "hamaker": "J", "potential": "V", "concentration": "mol/L", "debye_length": "m", "temperature": "K",

@@ -40,6 +40,7 @@ __all__ = [
     "layer_compliance_at_zero",
     "layer_compliance_series",
     "halfspace_ring_kernel",
+    "bilayer_compliance",
 ]
 
 # Taylor series of sinh(x) - x = sum_{n>=1} x^(2n+1) / (2n+1)!, used for x < _SHM_SWITCH.
@@ -223,3 +224,105 @@ def halfspace_ring_kernel(r, s, d=None) -> np.ndarray:
         kval = special.ellipkm1(p)
         out = (4.0 / math.pi) * s * kval / tot
     return np.where(tot > 0, out, 0.0)
+
+
+#: Below this ``k (L1 + L2)`` the four exponentials of each layer nearly coincide and the
+#: bilayer system loses digits like ``(k L)^-2`` (all of them near ``k = 0`` for nu = 1/2, where
+#: ``C ~ k^2``); ``C`` is even and analytic in ``k``, so there it is the quadratic in ``k^2``
+#: through its values at ``k L = 1, 2, 3`` times this / 3 (interpolation error ~ (k L)^6).
+BILAYER_SMALL_KL = 0.03
+
+
+def _layer_rows(kh, zeta_over_h, nu, g_ratio):
+    """State ``(U, W, T / (G1 k), S / (G1 k))`` of one layer per unit coefficient, shape ``(n, 4, 4)``.
+
+    Papkovich-Neuber form with harmonic ``phi = (A e1 + B e2) / k``, ``psi = C e1 + D e2``,
+    ``e1 = exp(-k zeta)``, ``e2 = exp(-k (h - zeta))`` (``zeta`` the depth below the layer's top,
+    ``h`` its thickness): every exponential is at most 1, so no ``k h`` overflows.
+    """
+    kz = kh * zeta_over_h
+    e1, e2 = np.exp(-kz), np.exp(-(kh - kz))
+    a = 3.0 - 4.0 * nu
+    b = 1.0 - 2.0 * nu
+    c = 2.0 * (1.0 - nu)
+    # columns: A, B, C, D
+    U = np.stack([-e1, -e2, -kz * e1, -kz * e2], axis=-1)
+    W = np.stack([-e1, e2, (-kz - a) * e1, (kz - a) * e2], axis=-1)
+    T = -2.0 * g_ratio * np.stack([-e1, e2, (-kz - b) * e1, (kz - b) * e2], axis=-1)
+    S = 2.0 * g_ratio * np.stack([e1, e2, (kz + c) * e1, (kz - c) * e2], axis=-1)
+    return np.stack([U, W, T, S], axis=-2)
+
+
+def bilayer_compliance(k, youngs_modulus: float, poisson_ratio: float, thickness: float,
+                       base_youngs_modulus: float, base_poisson_ratio: float, base_thickness: float) -> np.ndarray:
+    """Hankel-space compliance ``C(k)`` [m^3/N] of two bonded layers on a rigid base.
+
+    A top layer (E1, nu1, L1), perfectly bonded to a second layer (E2, nu2,
+    L2), perfectly bonded to a rigid base; shear-free top surface under the
+    normal pressure. In each layer the displacement is the Papkovich-Neuber
+    solution with four coefficients; the eight follow from the eight
+    conditions (top: no shear stress, normal stress ``-p~``; interface:
+    displacements and tractions continuous; base: no displacement), solved
+    per wavenumber with exponentials scaled to at most 1 (a stable
+    transfer-matrix assembly). Equal layers give :func:`layer_compliance`
+    of thickness ``L1 + L2``; thick layers the half-space of the top layer.
+
+    Parameters
+    ----------
+    k : array_like
+        Hankel wavenumber [1/m], finite (``C`` is even in ``k``).
+    youngs_modulus, poisson_ratio, thickness : float
+        Top layer: E1 [Pa] > 0, nu1 in (-1, 0.5], L1 [m] > 0.
+    base_youngs_modulus, base_poisson_ratio, base_thickness : float
+        Second layer, on the rigid base: E2 [Pa] > 0, nu2 in (-1, 0.5], L2 [m] > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``C(k)`` with the shape of ``k``.
+    """
+    k = _wavenumbers(k)
+    E1, nu1 = _material(youngs_modulus, poisson_ratio)
+    L1 = _checks.positive("thickness", thickness, "m")
+    E2, nu2 = (_checks.positive("base_youngs_modulus", base_youngs_modulus, "Pa"),
+               _checks.poisson_ratio("base_poisson_ratio", base_poisson_ratio))
+    L2 = _checks.positive("base_thickness", base_thickness, "m")
+    G1, G2 = E1 / (2.0 * (1.0 + nu1)), E2 / (2.0 * (1.0 + nu2))
+    kk = np.abs(np.atleast_1d(k).ravel())
+    small = kk * (L1 + L2) < BILAYER_SMALL_KL
+    if np.any(small):
+        kk = kk.copy()
+        nodes = np.array([1.0, 2.0, 3.0]) * BILAYER_SMALL_KL / (3.0 * (L1 + L2))
+        kk[small] = nodes[0]  # placeholder, replaced by the interpolant below
+        kk = np.concatenate([kk, nodes])
+    # beyond k L1 ~ 40 the top layer is a half-space to rounding (the base's influence is ~ exp(-2 k L1))
+    deep = kk * L1 > 40.0
+    kh1, kh2 = np.minimum(kk * L1, 40.0), kk * L2
+    n = kk.size
+    top = _layer_rows(kh1, 0.0, nu1, 1.0)
+    bottom1 = _layer_rows(kh1, 1.0, nu1, 1.0)
+    top2 = _layer_rows(kh2, 0.0, nu2, G2 / G1)
+    bottom2 = _layer_rows(kh2, 1.0, nu2, G2 / G1)
+    M = np.zeros((n, 8, 8))
+    M[:, 0:2, 0:4] = top[:, 2:4]               # T = 0, S / (G1 k) = -1 at the surface
+    M[:, 2:6, 0:4] = bottom1                   # continuity at the interface
+    M[:, 2:6, 4:8] = -top2
+    M[:, 6:8, 4:8] = bottom2[:, 0:2]           # U = W = 0 on the rigid base
+    rhs = np.zeros((n, 8))
+    rhs[:, 1] = -1.0
+    coef = np.linalg.solve(M, rhs[..., None])[..., 0]
+    w_top = np.einsum("nj,nj->n", top[:, 1], coef[:, 0:4])  # per unit p~ / (G1 k)
+    out = w_top / (G1 * kk)
+    if np.any(deep):
+        out[deep] = (1.0 - nu1) / (G1 * kk[deep])
+    if np.any(small):
+        c_nodes, out = out[-3:], out[:-3]
+        u_nodes = nodes**2
+        u = np.abs(np.atleast_1d(k).ravel()[small]) ** 2
+        interp = np.zeros_like(u)
+        for i in range(3):
+            others = [j for j in range(3) if j != i]
+            weight = np.prod([(u - u_nodes[j]) / (u_nodes[i] - u_nodes[j]) for j in others], axis=0)
+            interp += weight * c_nodes[i]
+        out[small] = interp
+    return out.reshape(k.shape) if k.shape else out[0]

@@ -209,7 +209,7 @@ class Scene:
         The rigid probe (a sphere, paraboloid or exact profile, or a blunted cone).
     fluid : Fluid
         The liquid in the gap.
-    wall : RigidWall, ElasticHalfSpace or ElasticLayer
+    wall : RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer
         The wall.
     motion : Oscillation, Approach, Recession or MeasuredMotion
         The prescribed motion: of the sphere's apex, or of the cantilever's

@@ -30,7 +30,7 @@ from ..physics.units import warn_if_implausible
 from ..physics import elasticity as el
 from .validity import ModelValidityWarning
 
-__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS",
+__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer", "WALLS", "wall_from_dict", "RESOLUTIONS",
            "grid_options"]
 
 #: Radial grid presets (for the solvers and for :meth:`deflection` with a
@@ -328,7 +328,83 @@ class ElasticLayer(_ElasticWall):
                 f"L = {self.thickness:.4g} m"]
 
 
-WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace, ElasticLayer)}
+@dataclass(frozen=True)
+class ElasticBilayer(_ElasticWall):
+    """Two linear-elastic layers on a rigid base (a coating on a soft underlayer, a cell on a gel).
+
+    The top layer (E, nu, L) is perfectly bonded to the base layer (E_b, nu_b,
+    L_b), which is perfectly bonded to a rigid base; shear-free top surface.
+    The compliance is :func:`afm_ehd.physics.elasticity.bilayer_compliance`;
+    the deflection operator is the one every layered wall gets (the top
+    layer's half-space part with exact ring kernels, plus the remainder,
+    which decays like ``exp(-2 k L)``, in Hankel space; or the full
+    compliance in Hankel space), without the single layer's local
+    thin-layer series, so very thin coatings under large spheres cost more
+    to set up than an :class:`ElasticLayer`.
+
+    Parameters
+    ----------
+    youngs_modulus, poisson_ratio : float
+        Top layer: E [Pa] > 0 and nu in (-1, 0.5].
+    thickness : float
+        Top layer thickness L [m], > 0.
+    base_youngs_modulus, base_poisson_ratio : float
+        Second layer: E_b [Pa] > 0 and nu_b in (-1, 0.5].
+    base_thickness : float
+        Second layer thickness L_b [m], > 0.
+    """
+
+    thickness: float
+    base_youngs_modulus: float
+    base_poisson_ratio: float
+    base_thickness: float
+    name: ClassVar[str] = "elastic_bilayer"
+
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+        object.__setattr__(self, "base_youngs_modulus",
+                           _checks.positive("base_youngs_modulus", self.base_youngs_modulus, "Pa"))
+        object.__setattr__(self, "base_poisson_ratio",
+                           _checks.poisson_ratio("base_poisson_ratio", self.base_poisson_ratio))
+        object.__setattr__(self, "base_thickness", _checks.positive("base_thickness", self.base_thickness, "m"))
+        warn_if_implausible(type(self).__name__, "thickness", self.thickness)
+        warn_if_implausible(type(self).__name__, "base_youngs_modulus", self.base_youngs_modulus,
+                            kind="youngs_modulus")
+        warn_if_implausible(type(self).__name__, "base_thickness", self.base_thickness, kind="thickness")
+
+    @property
+    def response(self) -> WallResponse:
+        # E* of the top layer: the half-space the wall tends to at short wavelength; the top
+        # thickness sets the remainder's decay. No E/nu: the single-layer series does not apply.
+        return WallResponse(self.compliance, self.plane_strain_modulus, self.thickness)
+
+    def compliance(self, k) -> np.ndarray:
+        """Bilayer compliance [m^3/N] (see :func:`afm_ehd.physics.elasticity.bilayer_compliance`)."""
+        return el.bilayer_compliance(k, self.youngs_modulus, self.poisson_ratio, self.thickness,
+                                     self.base_youngs_modulus, self.base_poisson_ratio, self.base_thickness)
+
+    @property
+    def total_thickness(self) -> float:
+        """L + L_b [m]."""
+        return self.thickness + self.base_thickness
+
+    def default_r_max(self, length_scale: float) -> float:
+        # as a single layer of the total thickness: the deflection decays beyond a few of it
+        return min(100.0 * length_scale, max(40.0 * length_scale, 40.0 * self.total_thickness))
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name, "youngs_modulus": self.youngs_modulus, "poisson_ratio": self.poisson_ratio,
+                "thickness": self.thickness, "base_youngs_modulus": self.base_youngs_modulus,
+                "base_poisson_ratio": self.base_poisson_ratio, "base_thickness": self.base_thickness}
+
+    def describe_lines(self) -> list[str]:
+        return [f"elastic bilayer on rigid base: top E = {self.youngs_modulus:.4g} Pa, nu = {self.poisson_ratio:g}, "
+                f"L = {self.thickness:.4g} m; base layer E = {self.base_youngs_modulus:.4g} Pa, "
+                f"nu = {self.base_poisson_ratio:g}, L = {self.base_thickness:.4g} m"]
+
+
+WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace, ElasticLayer, ElasticBilayer)}
 
 
 def wall_from_dict(data: dict):
