@@ -40,6 +40,24 @@ run = lambda: ae.linear_response(probe, ae.Fluid(1e-3), ae.ElasticHalfSpace(1e6,
 """,
 }
 
+#: Same work, not just the same time: the runs' step counts and a hash of their output arrays.
+FINGERPRINT = """
+import hashlib, json, warnings
+warnings.simplefilter("ignore")
+import numpy as np
+import afm_ehd as ae
+{setup}
+out = run()
+if hasattr(out, "stats"):
+    s = out.stats
+    data = np.ascontiguousarray(np.asarray(out.force, dtype=float))
+    counts = [s.steps, s.rejected_steps, s.newton_iterations, s.jacobian_evaluations]
+else:
+    data = np.ascontiguousarray(out[["G_storage", "G_loss"]].to_numpy(dtype=float))
+    counts = []
+print(json.dumps([counts, hashlib.sha256(data.tobytes()).hexdigest()[:16]]))
+"""
+
 SCRIPT = """
 import json, time, warnings
 warnings.simplefilter("ignore")
@@ -58,13 +76,28 @@ def cpu_time(root, setup):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def fingerprint(root, setup):
+    env = dict(os.environ, PYTHONPATH=root, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", FINGERPRINT.format(setup=setup)], env=env, capture_output=True,
+                         text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", help="code root of the version to compare against")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", help="run only the cases whose name contains this")
+    ap.add_argument("--identical", action="store_true",
+                    help="also check that both versions do the same work (step counts, bit-identical output)")
     args = ap.parse_args(argv)
     print(f"{'case':<62} {'this':>9} {'baseline':>9} {'ratio':>7}")
     for name, setup in CASES.items():
+        if args.only and args.only not in name:
+            continue
+        if args.identical and args.baseline:
+            a, b = fingerprint(HERE, setup.format(profile="")), fingerprint(args.baseline, setup.format(profile=""))
+            print(f"  {name}: this {a}, baseline {b}: {'identical' if a == b else 'DIFFERENT'}", flush=True)
         this, base = [], []
         for _ in range(args.repeats):
             this.append(cpu_time(HERE, setup.format(profile="")))
@@ -72,6 +105,8 @@ def main(argv=None):
                 base.append(cpu_time(args.baseline, setup.format(profile="")))
         b = min(base) if base else float("nan")
         print(f"{name:<62} {min(this):9.3f} {b:9.3f} {min(this) / b:7.3f}", flush=True)
+    if args.only:
+        return
     # what the other profiles cost (this version only)
     for label, profile in (("exact sphere", ', "exact"'),):
         setup = CASES["linear_response 20 gaps x 20 frequencies (half-space, DLVO)"].format(profile=profile)
