@@ -144,7 +144,7 @@ REPRESENTATIVE = (ROOT / "example_data" / "scenes" / "representative.toml").read
     ("poisson_ratio  = 0.45", "poisson_ratio = 0.7", "wall.poisson_ratio", "(-1, 0.5]"),
     ("amplitude = 4.5e-08", "amplitude = 6e-08", "motion.amplitude", "must be < mean_gap"),
     ("radius = 0.001", "radius = 0.001\nradiuss = 2", "probe.radiuss", "unknown key; probe takes ['radius', 'profile']"),
-    ('wall           = "elastic_layer"', 'wall = "soft"', "wall.wall", "one of ['elastic_half_space'"),
+    ('wall           = "elastic_layer"', 'wall = "soft"', "wall.wall", "one of ['elastic_bilayer', 'elastic_half_space'"),
     ("thickness      = 5e-06", "", "wall.thickness", "missing"),
     ('law     = "van_der_waals"', 'law = "vdw"', "surface_forces[0].law", "one of"),
     ("[fluid]", "[fluids]", "fluids", "unknown section"),
