@@ -306,3 +306,21 @@ def test_bad_probe_files_and_closed_forms():
         warnings.simplefilter("ignore")
         with pytest.raises(TypeError, match="probe must be one of Sphere, BluntedCone"):
             ae.Scene(R, ae.Fluid(MU), ae.RigidWall(), ae.Approach(1e-7, 2e-8, 1e-6))
+
+
+def test_linear_response_on_refuses_a_grid_built_for_another_profile():
+    from afm_ehd.solvers._setup import Discretisation
+    from afm_ehd.solvers.linear_response import linear_response_on
+
+    fluid, wall = ae.Fluid(MU), ae.RigidWall()
+    exact = discretise(ae.Sphere(R, "exact"), fluid, wall, 1e-8, 1e-7)
+    with pytest.raises(ValueError, match="built for the probe"):
+        linear_response_on(exact, ae.Sphere(R), fluid, wall, [1e-8], [FREQ])
+    # a grid built by hand (no probe recorded) serves only the paraboloid
+    par = discretise(ae.Sphere(R), fluid, wall, 1e-8, 1e-7)
+    bare = Discretisation(par.grid, par.reynolds, par.deflection, par.area_weights, R)
+    assert np.array_equal(bare.shape, par.shape)
+    with pytest.raises(ValueError, match="built for the probe"):
+        linear_response_on(bare, ae.Sphere(R, "exact"), fluid, wall, [1e-8], [FREQ])
+    g = linear_response_on(bare, ae.Sphere(R), fluid, wall, [1e-8], [FREQ])
+    assert float(g.G_loss.iloc[0]) / (MU * 2 * math.pi * FREQ) == pytest.approx(taylor(1e-8), rel=1e-8)

@@ -94,17 +94,19 @@ class Discretisation:
     reynolds: ReynoldsDiscretisation
     deflection: DeflectionOperator
     area_weights: np.ndarray
-    probe: object
-    #: profile height f(r) at the nodes [m] (``r^2 / 2R`` for the paraboloid)
-    shape: np.ndarray
+    #: the probe's apex radius [m]
+    radius: float
+    #: the probe; None stands for the paraboloid ``Sphere(radius)`` (callers that build grids themselves)
+    probe: object = None
+    #: profile height f(r) at the nodes [m]; None: the paraboloid's ``r^2 / 2R``
+    shape: np.ndarray | None = None
     #: :class:`~afm_ehd.numerics.far_field.ProfileFarField` beyond the grid, None for the paraboloid
     #: (whose far field the solvers take in closed form)
-    far: ProfileFarField | None
+    far: ProfileFarField | None = None
 
-    @property
-    def radius(self) -> float:
-        """The probe's apex radius [m]."""
-        return self.probe.radius
+    def __post_init__(self):
+        if self.shape is None:
+            object.__setattr__(self, "shape", self.grid.nodes**2 / (2.0 * self.radius))
 
     @property
     def K(self) -> np.ndarray:
@@ -161,8 +163,8 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Dis
         shape = probe.height(grid.nodes)
         far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints)
     op = wall.deflection_operator(grid)
-    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), probe, shape,
-                          far)
+    return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), probe.radius,
+                          probe, shape, far)
 
 
 def reject_unbounded_laws(forces):

@@ -33,7 +33,7 @@ from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..physics.surface_forces import validate_surface_forces
 from ..scene.scene import LUBRICATION_LIMIT, WOMERSLEY_LIMIT, ModelValidityWarning, check_magnitudes
-from ..scene.bodies import PROBES, Fluid
+from ..scene.bodies import PROBES, Fluid, Sphere
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
@@ -285,8 +285,10 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
         raise ValueError(f"on_snap_in must be 'raise' or 'drop', got {on_snap_in!r}")
     if discretisation.radius != probe.radius:
         raise ValueError(f"discretisation was built for radius {discretisation.radius!r} m, probe has {probe.radius!r} m")
-    if discretisation.probe != probe:
-        raise ValueError(f"discretisation was built for the probe {discretisation.probe!r}, got {probe!r}")
+    built_for = discretisation.probe
+    if (not probe.is_paraboloid) if built_for is None else built_for != probe:
+        raise ValueError(f"discretisation was built for the probe {built_for or Sphere(discretisation.radius)!r}, "
+                         f"got {probe!r}")
     if discretisation.reynolds.viscosity != fluid.viscosity:
         raise ValueError(f"discretisation was built for viscosity {discretisation.reynolds.viscosity!r} Pa s, "
                          f"fluid has {fluid.viscosity!r} Pa s")
