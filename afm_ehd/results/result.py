@@ -501,7 +501,7 @@ class Result:
         ax.set(xlabel=f"time $t$ [{ut}s]", ylabel=f"force $F$ [{uf}N]", title="(d) force against time")
         for ax in axs.flat:
             ax.axhline(0.0, color="0.7", lw=0.6, zorder=0)
-        fig.suptitle(f"{self.scene.motion.name}: sphere R = {self.scene.probe.radius:.4g} m, "
+        fig.suptitle(f"{self.scene.motion.name}: {self.scene.probe.describe_line()}, "
                      f"{type(self.scene.wall).__name__}, regime {self.stats.regime}", fontsize="medium")
         if path is not None:
             fig.savefig(path)
