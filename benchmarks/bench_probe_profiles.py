@@ -7,8 +7,10 @@ another checkout of the code (e.g. ``git archive <commit> | tar -x -C /tmp/base`
     python benchmarks/bench_probe_profiles.py [--baseline /tmp/base] [--repeats 3]
 
 Each case runs in a fresh subprocess per repeat (``time.process_time`` of
-the call alone, best of ``--repeats``), alternating between the two code
-roots so that machine load hits both alike.
+the call alone, best of ``--inner`` calls in it and of ``--repeats``
+subprocesses), alternating between the two code roots so that machine load
+hits both alike. ``--identical`` first checks that both versions do the same
+work: equal step, Newton and Jacobian counts and bit-identical outputs.
 """
 from __future__ import annotations
 
@@ -63,15 +65,18 @@ import json, time, warnings
 warnings.simplefilter("ignore")
 import afm_ehd as ae
 {setup}
-t = time.process_time()
-run()
-print(json.dumps(time.process_time() - t))
+best = float("inf")
+for _ in range({inner}):  # later calls are warm (imports, cached quadrature rules): both versions alike
+    t = time.process_time()
+    run()
+    best = min(best, time.process_time() - t)
+print(json.dumps(best))
 """
 
 
-def cpu_time(root, setup):
+def cpu_time(root, setup, inner=1):
     env = dict(os.environ, PYTHONPATH=root, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", SCRIPT.format(setup=setup)], env=env, capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-c", SCRIPT.format(setup=setup, inner=inner)], env=env, capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -87,6 +92,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", help="code root of the version to compare against")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--inner", type=int, default=1, help="calls per subprocess (the best counts)")
     ap.add_argument("--only", help="run only the cases whose name contains this")
     ap.add_argument("--identical", action="store_true",
                     help="also check that both versions do the same work (step counts, bit-identical output)")
@@ -100,9 +106,9 @@ def main(argv=None):
             print(f"  {name}: this {a}, baseline {b}: {'identical' if a == b else 'DIFFERENT'}", flush=True)
         this, base = [], []
         for _ in range(args.repeats):
-            this.append(cpu_time(HERE, setup.format(profile="")))
+            this.append(cpu_time(HERE, setup.format(profile=""), args.inner))
             if args.baseline:
-                base.append(cpu_time(args.baseline, setup.format(profile="")))
+                base.append(cpu_time(args.baseline, setup.format(profile=""), args.inner))
         b = min(base) if base else float("nan")
         print(f"{name:<62} {min(this):9.3f} {b:9.3f} {min(this) / b:7.3f}", flush=True)
     if args.only:
