@@ -62,7 +62,8 @@ def approach_force_first_order(probe, fluid, wall, gap, speed):
     if not isinstance(fluid, Fluid):
         raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
     if not isinstance(wall, tuple(WALLS.values())):
-        raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer, got {type(wall).__name__}")
+        raise TypeError("wall must be a RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer, "
+                        f"got {type(wall).__name__}")
     Z = _checks.positive("gap", gap, "m")
     V = _checks.real_number("speed", speed)
     if V == 0.0:

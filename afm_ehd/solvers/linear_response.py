@@ -50,7 +50,8 @@ def _check_components(probe, fluid, wall=None):
     if not isinstance(fluid, Fluid):
         raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
     if wall is not None and not isinstance(wall, tuple(WALLS.values())):
-        raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer, got {type(wall).__name__}")
+        raise TypeError("wall must be a RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer, "
+                        f"got {type(wall).__name__}")
 
 
 def _gap_frequency(gap, frequency):
