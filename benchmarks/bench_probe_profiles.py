@@ -10,7 +10,9 @@ Each case runs in a fresh subprocess per repeat (``time.process_time`` of
 the call alone, best of ``--inner`` calls in it and of ``--repeats``
 subprocesses), alternating between the two code roots so that machine load
 hits both alike. ``--identical`` first checks that both versions do the same
-work: equal step, Newton and Jacobian counts and bit-identical outputs.
+work: equal step, Newton and Jacobian counts, bit-identical outputs, and
+the number of Python function calls (cProfile), which unlike CPU time does
+not depend on the machine's load.
 """
 from __future__ import annotations
 
@@ -44,12 +46,16 @@ run = lambda: ae.linear_response(probe, ae.Fluid(1e-3), ae.ElasticHalfSpace(1e6,
 
 #: Same work, not just the same time: the runs' step counts and a hash of their output arrays.
 FINGERPRINT = """
-import hashlib, json, warnings
+import cProfile, hashlib, json, pstats, warnings
 warnings.simplefilter("ignore")
 import numpy as np
 import afm_ehd as ae
 {setup}
+prof = cProfile.Profile()
+prof.enable()
 out = run()
+prof.disable()
+calls = pstats.Stats(prof).total_calls  # Python-level calls: deterministic, unlike CPU time here
 if hasattr(out, "stats"):
     s = out.stats
     data = np.ascontiguousarray(np.asarray(out.force, dtype=float))
@@ -57,7 +63,7 @@ if hasattr(out, "stats"):
 else:
     data = np.ascontiguousarray(out[["G_storage", "G_loss"]].to_numpy(dtype=float))
     counts = []
-print(json.dumps([counts, hashlib.sha256(data.tobytes()).hexdigest()[:16]]))
+print(json.dumps([counts, hashlib.sha256(data.tobytes()).hexdigest()[:16], calls]))
 """
 
 SCRIPT = """
@@ -103,7 +109,9 @@ def main(argv=None):
             continue
         if args.identical and args.baseline:
             a, b = fingerprint(HERE, setup.format(profile="")), fingerprint(args.baseline, setup.format(profile=""))
-            print(f"  {name}: this {a}, baseline {b}: {'identical' if a == b else 'DIFFERENT'}", flush=True)
+            same = a[:2] == b[:2]
+            print(f"  {name}: [steps, rejected, Newton, Jacobians], output hash, Python calls: this {a}, baseline "
+                  f"{b}: {'same work and output' if same else 'DIFFERENT'}, {a[2] - b[2]:+d} calls", flush=True)
         this, base = [], []
         for _ in range(args.repeats):
             this.append(cpu_time(HERE, setup.format(profile=""), args.inner))
