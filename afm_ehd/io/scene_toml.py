@@ -8,14 +8,15 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     schema = "afm_ehd.scene"
     version = 1
 
-    [probe]
-    radius = 0.001                 # m
+    [probe]                        # a sphere; profile = "exact" (optional) for the exact sphere gap,
+    radius = 0.001                 # m   or probe = "blunted_cone" with tip_radius (m),
+                                   #     half_angle (rad) and outer_radius (m)
 
     [fluid]
     viscosity = 0.001              # Pa s
     density = 1000.0               # kg/m^3 (optional; only for the Womersley number)
 
-    [wall]                         # wall = "rigid" | "elastic_half_space" | "elastic_layer"
+    [wall]                         # wall = "rigid" | "elastic_half_space" | "elastic_layer" | "elastic_bilayer"
     wall = "elastic_layer"
     youngs_modulus = 17500000.0    # Pa
     poisson_ratio = 0.45           # (-1, 0.5]
@@ -61,6 +62,7 @@ from collections.abc import Mapping
 
 from ..physics.surface_forces import SURFACE_FORCES, surface_force_from_dict
 from ..scene import Fluid, Scene, Sphere
+from ..scene.bodies import PROBES, probe_from_dict
 from ..scene.cantilever import CANTILEVERS, cantilever_from_dict
 from ..scene.motion import MOTIONS, motion_from_dict
 from ..scene.slip import Slip, slip_from_dict
@@ -85,8 +87,9 @@ class SceneFileError(TomlFileError):
 
 #: Unit of every parameter a scene file can hold (written as comments, quoted in errors).
 UNITS = {
-    "radius": "m", "viscosity": "Pa s", "density": "kg/m^3",
+    "radius": "m", "tip_radius": "m", "half_angle": "rad", "outer_radius": "m", "viscosity": "Pa s", "density": "kg/m^3",
     "youngs_modulus": "Pa", "poisson_ratio": "", "thickness": "m",
+    "base_youngs_modulus": "Pa", "base_poisson_ratio": "", "base_thickness": "m",
     "mean_gap": "m", "amplitude": "m", "frequency": "Hz", "cycles": "",
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
     "hamaker": "J", "potential": "V", "concentration": "mol/L", "debye_length": "m", "temperature": "K",
@@ -186,6 +189,9 @@ def toml_value_safe(value) -> str:
 
 
 def _probe(source, data):
+    if isinstance(data, Mapping) and "probe" in data:  # a probe other than the sphere names its kind
+        _kind(source, "probe", data, "probe", PROBES)
+        return _located(source, "probe", data, probe_from_dict, PROBES[data["probe"]], "probe")
     return _located(source, "probe", data, lambda t: _checks.from_mapping(Sphere, t, "probe"), Sphere)
 
 

@@ -13,7 +13,7 @@ deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                 the 
 apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``      the scene has a cantilever
 =============  ======  ==================================================  =======================
 
-``h = Z + r^2 / 2R + w``; ``Z`` and ``Z'`` are the prescribed motion's
+``h = Z + f(r) + w`` (``f = r^2 / 2R`` for the paraboloid); ``Z`` and ``Z'`` are the prescribed motion's
 unless the apex block makes ``Z`` an unknown. The pressure block's error
 share is that of the force, the deflection block's that of the deflection,
 the apex block's that of the apex height (over the minimum gap). A new state
@@ -193,17 +193,16 @@ class ApexBlock(_Block):
         S = ev.surface_stiffness(pb)
         dpb_dh, dpb_dv = ev.outer_derivatives(pb)
         hb = ev.h[-1]
-        visc = 6.0 * math.pi * pb.mu * pb.R**2
-        if pb.slip is None:
-            far_dh, far_dv = visc * ev.zdot / hb**2, -visc / hb
-        else:  # far drag -12 pi mu R^2 Z' Q(h_b), Q' = -P: d/dh_b = -2 pi R p_b, d/dZ' = far_drag / Z'
-            far_dh = -2.0 * math.pi * pb.R * pb.outer_pressure(ev.zdot, hb)
-            far_dv = pb.far_drag(1.0, hb)
+        # far-field viscous force: closed form (with the slip factor) for the paraboloid, quadrature otherwise
+        far_dh, far_v = pb.far_viscous_force_derivatives(ev.zdot, hb)
         far_h = pb.W[-1] * dpb_dh + far_dh
-        far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+        if pb.far is None:
+            far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+        else:
+            far_h += pb.far_surface_stiffness(hb)
         dF_dw = pb.W * S
         dF_dw[-1] += far_h
-        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv + far_dv)
+        dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv + far_v)
         return pb.W[:-1], dF_dw, dF_dZ
 
     def jacobian(self, ev, a0, system):
