@@ -166,7 +166,7 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, length
             options = {**options, "breakpoints": kinks, "grading_levels": 0}
         grid = RadialGrid.stretched(min(c_min, r_max), r_max, kind="lobatto", **options)
         shape = probe.height(grid.nodes)
-        far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints)
+        far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints, slip=lengths)
     op = wall.deflection_operator(grid)
     return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity, lengths), op, grid.area_weights(),
                           probe.radius, probe, shape, far)
