@@ -12,9 +12,11 @@ from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
+from .physics.viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
 from .results import Result, SolverStats
 from .scene import (AccuracyWarning, Approach, Cantilever, ElasticHalfSpace, ElasticLayer, Fluid, MeasuredMotion,
-                    ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Sphere)
+                    ModelValidityWarning, Oscillation, Recession, RigidWall, Scene, SceneDescription, Sphere,
+                    ViscoelasticHalfSpace, ViscoelasticLayer)
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
                       characteristic_distance, linear_response, master_curves)
 from .solvers.time_domain import simulate
@@ -22,6 +24,7 @@ from .solvers.time_domain import simulate
 __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
+    "ViscoelasticHalfSpace", "ViscoelasticLayer", "KelvinVoigt", "Zener", "Prony", "PowerLaw",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",

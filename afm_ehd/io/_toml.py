@@ -8,6 +8,7 @@ done here rather than with a third-party writer; floats are written with
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 import os
 import re
 import tomllib
@@ -100,7 +101,7 @@ def toml_string(s: str) -> str:
 
 
 def toml_value(value) -> str:
-    """One TOML value: bool, int, float (exact), string, or a flat array of these."""
+    """One TOML value: bool, int, float (exact), string, a flat array of these, or an inline table."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -115,4 +116,6 @@ def toml_value(value) -> str:
         return toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):  # inline table (a viscoelastic wall's modulus)
+        return "{" + ", ".join(f"{toml_key(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
     raise TypeError(f"cannot write {type(value).__name__} {value!r} to TOML")

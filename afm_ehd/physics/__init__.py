@@ -1,6 +1,8 @@
 """Physics laws: pure functions of the local state, no dependency on the rest of the package."""
 from .elasticity import halfspace_compliance, layer_compliance, plane_strain_modulus, shear_modulus
 from .surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
+from .viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
 
 __all__ = ["VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "layer_compliance",
-           "halfspace_compliance", "plane_strain_modulus", "shear_modulus"]
+           "halfspace_compliance", "plane_strain_modulus", "shear_modulus", "KelvinVoigt", "Zener", "Prony",
+           "PowerLaw"]

@@ -4,8 +4,8 @@ from .cantilever import Cantilever
 from .motion import Approach, MeasuredMotion, Oscillation, Recession
 from .scene import ModelValidityWarning, Scene, SceneDescription
 from .validity import AccuracyWarning
-from .walls import ElasticHalfSpace, ElasticLayer, RigidWall
+from .walls import ElasticHalfSpace, ElasticLayer, RigidWall, ViscoelasticHalfSpace, ViscoelasticLayer
 
-__all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "Oscillation", "Approach",
+__all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ViscoelasticHalfSpace", "ViscoelasticLayer", "Oscillation", "Approach",
            "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription", "ModelValidityWarning",
            "AccuracyWarning"]

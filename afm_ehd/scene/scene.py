@@ -19,7 +19,7 @@ from .motion import MOTIONS, motion_from_dict
 from .validity import ModelValidityWarning
 from .walls import WALLS, RigidWall, wall_from_dict
 
-__all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHOLD",
+__all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHOLD", "motion_frequency",
            "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT", "MAX_COUPLING", "check_magnitudes"]
 
 #: Coupling numbers below this mean the deflection may be computed from the
@@ -113,6 +113,23 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
             f"is {coupling:.3g} times the minimum gap (from {inputs}), beyond {MAX_COUPLING:.3g} = 1 / machine "
             "epsilon, where no digit of the coupled solution survives in double precision; use a stiffer wall, "
             "a larger gap or a slower motion")
+
+
+def motion_frequency(motion) -> float:
+    """The motion's frequency [Hz]: an oscillation's own, else ``1 / (2 pi time scale)``."""
+    return motion.frequency if motion.name == "oscillation" else 1.0 / (2.0 * math.pi * motion.time_scale)
+
+
+def _describe_viscoelastic(wall, motion, groups, scales, effects):
+    """describe() lines of a viscoelastic wall: its modulus at the motion's frequency and how it is solved."""
+    f = motion_frequency(motion)
+    E = complex(wall.modulus.complex_modulus(2.0 * math.pi * f))
+    scales["|E*(omega)|"] = (abs(E), "Pa", f"modulus magnitude at the motion's frequency {f:.4g} Hz")
+    groups["tan delta"] = (E.imag / E.real, "loss tangent E''/E' at the motion's frequency")
+    effects.append("viscoelastic deflection, two-way coupled: linear_response uses E*(omega) exactly; simulate "
+                   "integrates the modulus's Prony form (one internal deflection per relaxation time"
+                   + (", the dashpot as a viscous wall term" if getattr(wall.modulus, "viscosity", 0.0) else "")
+                   + "); the coupling numbers use |E*| at the motion's frequency")
 
 
 @dataclass(frozen=True)
@@ -282,10 +299,12 @@ class Scene:
             return out
         p_hd = self.viscous_pressure_scale()
         ell = self.lubrication_radius
-        out["hydrodynamic"] = float(self.wall.deflection(lambda r: p_hd / (1.0 + r**2 / ell**2) ** 2, [0.0],
+        # a viscoelastic wall is estimated at |E*| of the motion's frequency
+        wall = self.wall.at_frequency(motion_frequency(self.motion)) if hasattr(self.wall, "modulus") else self.wall
+        out["hydrodynamic"] = float(wall.deflection(lambda r: p_hd / (1.0 + r**2 / ell**2) ** 2, [0.0],
                                                         length_scale=ell, resolution="fast")[0])
         for f in self.surface_forces:
-            out[f.name] = float(self.wall.deflection(lambda r, f=f: f.pressure(h_min + r**2 / (2.0 * R)), [0.0],
+            out[f.name] = float(wall.deflection(lambda r, f=f: f.pressure(h_min + r**2 / (2.0 * R)), [0.0],
                                                     length_scale=ell, resolution="fast")[0])
         return out
 
@@ -339,8 +358,12 @@ class Scene:
             scales["w_one_way"] = (w_max, "m", "axis deflection under rigid-wall pressure")
             strong = max(w_max / h_min, w_max / h0) >= ONE_WAY_THRESHOLD
             coupling = "two-way" if strong else "one-way"
-            effects.append("elastic deflection, " + ("two-way coupled (deflection feeds back into the pressure)"
-                                                    if strong else "one-way (rigid-wall pressure loads the wall)"))
+            if hasattr(self.wall, "modulus"):
+                _describe_viscoelastic(self.wall, m, groups, scales, effects)
+                coupling = "two-way"  # simulate integrates the wall's memory; no one-way shortcut
+            else:
+                effects.append("elastic deflection, " + ("two-way coupled (deflection feeds back into the pressure)"
+                                                        if strong else "one-way (rigid-wall pressure loads the wall)"))
         if not self.surface_forces:
             effects.append("no surface forces")
         if self.cantilever is not None:

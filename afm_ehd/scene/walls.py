@@ -14,6 +14,7 @@ Deflection ``w > 0`` pushes the wall surface away from the sphere.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -28,9 +29,10 @@ from ..numerics.breakpoints import find_breakpoints
 from ..physics import _checks
 from ..physics.units import warn_if_implausible
 from ..physics import elasticity as el
+from ..physics import viscoelasticity as ve
 from .validity import ModelValidityWarning
 
-__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS",
+__all__ = ["RigidWall", "ElasticHalfSpace", "ElasticLayer", "ViscoelasticHalfSpace", "ViscoelasticLayer", "WALLS", "wall_from_dict", "RESOLUTIONS",
            "grid_options"]
 
 #: Radial grid presets (for the solvers and for :meth:`deflection` with a
@@ -328,7 +330,143 @@ class ElasticLayer(_ElasticWall):
                 f"L = {self.thickness:.4g} m"]
 
 
-WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace, ElasticLayer)}
+class _ViscoelasticWall(_Wall):
+    """A wall whose Young's modulus depends on frequency at a constant Poisson ratio (not public).
+
+    By the correspondence principle its compliance at angular frequency
+    ``omega`` is the elastic one with ``E -> E*(omega)``. The elastic
+    operator (:meth:`compliance`, :attr:`response`) is that of the
+    reference modulus ``modulus.reference_modulus``; the solvers rescale it
+    by ``E_ref / E*(omega)`` (linear_response) or use the modulus's Prony
+    form (simulate).
+    """
+
+    def _check_material(self):
+        m = self.modulus
+        if isinstance(m, Mapping):
+            try:
+                m = ve.modulus_from_dict(m)
+            except (TypeError, ValueError) as exc:  # say where: the wall's modulus table
+                raise type(exc)(f"modulus ({_shown(m.get('model'))}): {exc}") from None
+        if not isinstance(m, tuple(ve.MODULI.values())):
+            raise TypeError(f"modulus must be one of {', '.join(c.__name__ for c in ve.MODULI.values())} (or its "
+                            f"to_dict() mapping), got {type(m).__name__} {_shown(m)}")
+        object.__setattr__(self, "modulus", m)
+        object.__setattr__(self, "poisson_ratio", _checks.poisson_ratio("poisson_ratio", self.poisson_ratio))
+        warn_if_implausible(type(self).__name__, "youngs_modulus", m.reference_modulus)
+
+    @property
+    def youngs_modulus(self) -> float:
+        """The reference modulus [Pa] at which :meth:`compliance` and the operator are built."""
+        return self.modulus.reference_modulus
+
+    @property
+    def shear_modulus(self) -> float:
+        return el.shear_modulus(self.youngs_modulus, self.poisson_ratio)
+
+    @property
+    def plane_strain_modulus(self) -> float:
+        return el.plane_strain_modulus(self.youngs_modulus, self.poisson_ratio)
+
+    @property
+    def response(self) -> WallResponse:
+        return self.at_modulus(self.youngs_modulus).response
+
+    def compliance(self, k) -> np.ndarray:
+        """Compliance [m^3/N] at the reference modulus (see :attr:`youngs_modulus`)."""
+        return self.at_modulus(self.youngs_modulus).compliance(k)
+
+    def complex_compliance(self, k, frequency) -> np.ndarray:
+        """``C(k) E_ref / E*(omega)`` [m^3/N] at ``frequency`` [Hz] (correspondence principle)."""
+        f = _checks.positive("frequency", frequency, "Hz")
+        return self.compliance(k) * (self.youngs_modulus / complex(self.modulus.complex_modulus(2.0 * np.pi * f)))
+
+    def at_frequency(self, frequency: float):
+        """The elastic wall of modulus ``|E*(2 pi frequency)|`` (for sizing grids and coupling estimates)."""
+        f = _checks.positive("frequency", frequency, "Hz")
+        return self.at_modulus(float(abs(self.modulus.complex_modulus(2.0 * np.pi * f))))
+
+    def default_r_max(self, length_scale: float) -> float:
+        return self.at_modulus(self.youngs_modulus).default_r_max(length_scale)
+
+    def _material_text(self) -> str:
+        return f"{self.modulus.describe()}, nu = {self.poisson_ratio:g}"
+
+
+@dataclass(frozen=True)
+class ViscoelasticHalfSpace(_ViscoelasticWall):
+    """Semi-infinite linear-viscoelastic wall.
+
+    Parameters
+    ----------
+    modulus : KelvinVoigt, Zener, Prony or PowerLaw
+        Frequency-dependent Young's modulus (:mod:`afm_ehd.physics.viscoelasticity`),
+        or its ``to_dict()`` mapping.
+    poisson_ratio : float
+        Poisson ratio nu in (-1, 0.5], constant over frequency.
+    """
+
+    modulus: object
+    poisson_ratio: float
+    name: ClassVar[str] = "viscoelastic_half_space"
+
+    def __post_init__(self):
+        self._check_material()
+
+    def at_modulus(self, youngs_modulus: float) -> ElasticHalfSpace:
+        """The elastic half-space of Young's modulus ``youngs_modulus`` [Pa] and this Poisson ratio."""
+        return ElasticHalfSpace(youngs_modulus, self.poisson_ratio)
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name, "modulus": self.modulus.to_dict(), "poisson_ratio": self.poisson_ratio}
+
+    def describe_lines(self) -> list[str]:
+        return [f"viscoelastic half-space, {self._material_text()}"]
+
+
+@dataclass(frozen=True)
+class ViscoelasticLayer(_ViscoelasticWall):
+    """Linear-viscoelastic layer of thickness L bonded to a rigid base (shear-free top surface).
+
+    Parameters
+    ----------
+    modulus : KelvinVoigt, Zener, Prony or PowerLaw
+        Frequency-dependent Young's modulus, or its ``to_dict()`` mapping.
+    poisson_ratio : float
+        Poisson ratio nu in (-1, 0.5], constant over frequency.
+    thickness : float
+        Layer thickness L [m], > 0.
+    """
+
+    modulus: object
+    poisson_ratio: float
+    thickness: float
+    name: ClassVar[str] = "viscoelastic_layer"
+
+    def __post_init__(self):
+        self._check_material()
+        object.__setattr__(self, "thickness", _checks.positive("thickness", self.thickness, "m"))
+        warn_if_implausible(type(self).__name__, "thickness", self.thickness)
+
+    def at_modulus(self, youngs_modulus: float) -> ElasticLayer:
+        """The elastic layer of Young's modulus ``youngs_modulus`` [Pa] with this Poisson ratio and thickness."""
+        return ElasticLayer(youngs_modulus, self.poisson_ratio, self.thickness)
+
+    @property
+    def winkler_compliance(self) -> float:
+        """``C(0)`` [m^3/N] at the reference modulus."""
+        return self.at_modulus(self.youngs_modulus).winkler_compliance
+
+    def to_dict(self) -> dict:
+        return {"wall": self.name, "modulus": self.modulus.to_dict(), "poisson_ratio": self.poisson_ratio,
+                "thickness": self.thickness}
+
+    def describe_lines(self) -> list[str]:
+        return [f"viscoelastic layer on rigid base, {self._material_text()}, L = {self.thickness:.4g} m"]
+
+
+WALLS: dict[str, type] = {cls.name: cls for cls in (RigidWall, ElasticHalfSpace, ElasticLayer,
+                                                    ViscoelasticHalfSpace, ViscoelasticLayer)}
 
 
 def wall_from_dict(data: dict):
