@@ -194,8 +194,9 @@ class Zener(_Modulus):
     glassy_modulus : float
         Instantaneous (high-frequency) modulus ``E_g`` [Pa], > ``E_r``.
     relaxation_time : float
-        Relaxation time at constant strain ``tau`` [s], > 0; the loss peak
-        lies at ``omega = 1 / (tau sqrt(E_r / E_g))``.
+        Relaxation time at constant strain ``tau`` [s], > 0; the loss
+        modulus ``E''`` peaks at ``omega tau = 1``, the loss tangent at
+        ``omega tau = sqrt(E_r / E_g)``.
     """
 
     rubbery_modulus: float

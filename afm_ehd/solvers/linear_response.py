@@ -41,7 +41,7 @@ from .errors import ConvergenceError, OutsideModelError, SnapInError
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
-           "weak_coupling_storage", "weak_coupling_distance"]
+           "weak_coupling_storage", "weak_coupling_stiffness", "weak_coupling_distance"]
 
 
 def _check_components(probe, fluid, wall=None):
@@ -78,6 +78,8 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     For a general layer the Hankel integral is evaluated numerically.
     """
     _check_components(probe, fluid, wall)
+    if _viscoelastic(wall):
+        return weak_coupling_stiffness(probe, fluid, wall, gap, frequency).real
     gap, frequency = _gap_frequency(gap, frequency)
     mu, R = fluid.viscosity, probe.radius
     omega = 2.0 * math.pi * np.asarray(frequency, dtype=float)
@@ -100,6 +102,29 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     comp = np.asarray(wall.compliance((x[None, :] / c[:, None]).ravel()), dtype=float).reshape(c.size, x.size)
     vals = (2.0 * math.pi * (6.0 * mu * R**3 / c) ** 2 * (comp @ kernel) / c**4).reshape(D.shape)
     return omega**2 * vals
+
+
+def _viscoelastic(wall) -> bool:
+    return hasattr(wall, "modulus")
+
+
+def weak_coupling_stiffness(probe, fluid, wall, gap, frequency):
+    """First-order (in compliance) change of the complex stiffness, ``G*_1 = G'_1 + i G''_1`` [N/m].
+
+    For an elastic wall this is the real :func:`weak_coupling_storage`. A
+    viscoelastic wall (correspondence principle) has the compliance of its
+    reference modulus ``E_ref`` times ``E_ref / E*(omega)``, and the first-order
+    term is linear in the compliance, so ``G*_1 = G'_1(E_ref) E_ref / E*(omega)``:
+    the wall's loss (``E'' > 0``) lowers ``G''`` below the rigid value
+    ``6 pi mu R^2 omega / D`` by ``G'_1(E_ref) E_ref E'' / |E*|^2``. No surface forces.
+    """
+    _check_components(probe, fluid, wall)
+    if not _viscoelastic(wall):
+        return np.asarray(weak_coupling_storage(probe, fluid, wall, gap, frequency), dtype=complex)
+    gap, frequency = _gap_frequency(gap, frequency)
+    E_ref = wall.youngs_modulus
+    elastic = weak_coupling_storage(probe, fluid, wall.at_modulus(E_ref), gap, frequency)
+    return elastic * (E_ref / wall.modulus.complex_modulus(2.0 * math.pi * np.asarray(frequency, dtype=float)))
 
 
 def _log_rule(lo=1e-9, hi=80.0, panel=0.2, points=12):
@@ -125,6 +150,8 @@ def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
     frequency = _checks.positive("frequency", frequency, "Hz")
     if isinstance(wall, RigidWall):
         return 0.0
+    if _viscoelastic(wall):  # sized by the modulus magnitude at this frequency
+        wall = wall.at_frequency(frequency)
     omega = 2.0 * math.pi * frequency
     mu, R = fluid.viscosity, probe.radius
     if getattr(wall, "thickness", None) is None:
@@ -224,6 +251,8 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
     t0 = time.perf_counter()
     # a soft wall spreads the pressure out to where the local gap reaches D_c
     d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
+    if _viscoelastic(wall):  # |E*| varies with frequency: the softest-coupled frequency sets the reach
+        d_c = max(weak_coupling_distance(probe, fluid, wall, float(f)) for f in freqs)
     rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0,
                                 "tolerance": controls.tolerance}
     prev = None  # (grid, static deflection) of the last solved gap, for continuation
@@ -312,6 +341,9 @@ GAP_GROUP_RATIO = 4.0
 
 
 def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial):
+    if _viscoelastic(wall):
+        return _solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in,
+                                         prev, partial)
     g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity
     N = g.size
     ones = np.ones(N)
@@ -374,6 +406,76 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         for j, f in enumerate(freqs):
             rows.append((float(D), float(f), -dF[j].real, -dF[j].imag, float(g_rigid[j]), abs(dw0[j]),
                          float(np.angle(dw0[j])) if dw0[j] != 0 else 0.0, static_force, float(eq.deflection[0])))
+    return (g, prev_w) if prev_w is not None else prev
+
+
+def _solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial):
+    """:func:`_solve_group` for a viscoelastic wall: the operator ``K`` (built at ``E_ref``) becomes
+    ``K E_ref / E*(omega)`` at each frequency (correspondence principle), and the static state about
+    which the motion is linearised is the relaxed one (``K E_ref / E_inf``)."""
+    g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity
+    N = g.size
+    ones = np.ones(N)
+    M = disc.reynolds.mass
+    omegas = 2.0 * math.pi * freqs
+    E_ref = wall.youngs_modulus
+    factors = E_ref / np.asarray(wall.modulus.complex_modulus(omegas), dtype=complex)
+    E_relaxed = wall.modulus.rubbery_modulus
+    if forces and not E_relaxed > 0:
+        raise ValueError(f"linear_response: the wall's modulus ({wall.modulus.describe()}) has no relaxed "
+                         "(rubbery) modulus, so it creeps without bound under the static surface forces: no static "
+                         "state to oscillate about; drop the surface forces or use a modulus with E_inf > 0")
+    K_static = K * (E_ref / E_relaxed) if forces else K
+    rigid_tail = -6.0 * math.pi * mu * R**2
+    prev_w = None
+    if prev is not None and forces:
+        old_grid, old_w = prev
+        inside = g.nodes <= old_grid.r_max
+        prev_w = np.zeros(N)
+        prev_w[inside] = old_grid.interpolate(old_w, g.nodes[inside])
+    MK = M @ K
+    m_ones = M @ ones
+    for D in group:
+        base = disc.base_gap(D)
+        try:
+            eq = static_equilibrium(K_static, base, forces, initial=prev_w)
+        except SnapInError as exc:
+            if on_snap_in == "raise":
+                exc.partial = partial()
+                raise
+            snap.append(float(D))
+            continue
+        prev_w = eq.deflection
+        h = eq.gap
+        A = disc.reynolds.stiffness(h)
+        S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
+        h_b = h[-1]
+        static_force = (float(W @ surface_pressure(forces, h)) + sum(_tail_force(f, h_b, R) for f in forces)
+                        if forces else 0.0)
+        tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
+        Aff, Afb = A[:-1, :-1], A[:-1, -1]
+        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs)
+        for j, (omega, c) in enumerate(zip(omegas, factors)):
+            iw = 1j * omega
+            if forces:
+                T = np.linalg.inv(np.eye(N) - c * K * S[None, :])
+                TK, T1 = c * (T @ K), T @ ones
+                B, m1 = M @ TK, M @ T1
+            else:
+                TK, T1, B, m1 = c * K, ones, c * MK, m_ones
+            lhs = iw * B[:-1, :-1] + Aff
+            dp_b = -3.0 * mu * R * iw / h_b**2
+            rhs = -iw * m1[:-1] - (iw * B[:-1, -1] + Afb) * dp_b
+            d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs)))
+            sol = linalg.solve(lhs * d[:, None] * d[None, :], rhs * d, check_finite=False)
+            dp = np.empty(N, dtype=complex)
+            dp[:-1] = sol * d
+            dp[-1] = dp_b
+            dh = T1 + TK @ dp
+            dF = (dp + S * dh) @ W + rigid_tail * iw / h_b + tail_sf
+            dw0 = dh[0] - 1.0
+            rows.append((float(D), float(freqs[j]), -dF.real, -dF.imag, float(g_rigid[j]), abs(dw0),
+                         float(np.angle(dw0)) if dw0 != 0 else 0.0, static_force, float(eq.deflection[0])))
     return (g, prev_w) if prev_w is not None else prev
 
 

@@ -18,7 +18,11 @@ from ..scene.walls import RigidWall
 from ._setup import discretise
 from .linear_response import weak_coupling_distance
 
-__all__ = ["Problem", "derjaguin", "solve_scaled"]
+__all__ = ["Problem", "derjaguin", "solve_scaled", "TIME_DOMAIN_BAND_DECADES"]
+
+#: A power-law wall's Prony series is fitted over this many decades either side of the
+#: motion's frequency (its measured error is checked against the tolerance in simulate).
+TIME_DOMAIN_BAND_DECADES = 2.0
 
 
 class Problem:
@@ -49,6 +53,9 @@ class Problem:
         self.r = g.nodes
         self.r2 = self.r**2 / (2.0 * self.R)
         self.K = self.disc.K
+        self.relaxation = None
+        if hasattr(scene.wall, "modulus"):
+            self._viscoelastic(scene.wall, freq)
         self.M = self.disc.reynolds.mass
         self.W = self.disc.area_weights
         self.m1 = self.M @ np.ones(self.N)
@@ -62,6 +69,23 @@ class Problem:
         self.f_scale = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
             abs(derjaguin(f, self.min_gap, self.R)) for f in self.forces)
         self.names = ["hydrodynamic"] + [f.name for f in self.forces]
+
+    def _viscoelastic(self, wall, freq):
+        """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)
+        modulus for the wall rows, and ``K`` (what the static solves use) at the relaxed one.
+
+        The operator was built at ``E_ref``; since it scales exactly like ``1 / E`` at fixed
+        ``nu`` and ``L``, both are rescaled copies. A power law is fitted over
+        :data:`TIME_DOMAIN_BAND_DECADES` decades either side of the motion's frequency.
+        """
+        band = (freq / 10.0**TIME_DOMAIN_BAND_DECADES, freq * 10.0**TIME_DOMAIN_BAND_DECADES)
+        self.relaxation = rel = wall.modulus.relaxation(band)
+        E_ref = wall.youngs_modulus
+        self.K_instant = self.disc.K * (E_ref / rel.instantaneous_modulus)
+        # a material without relaxed modulus has no static state under load (guarded in simulate);
+        # without surface forces the static solves only ever see zero load
+        E_inf = rel.equilibrium_modulus
+        self.K = self.disc.K * (E_ref / E_inf) if E_inf > 0 else self.K_instant
 
     # -- kinematics of the prescribed motion ------------------------------------------
     def apex(self, t) -> float:

@@ -10,8 +10,14 @@ block          size    equation (rows)                                     prese
 =============  ======  ==================================================  =======================
 pressure       N - 1   Reynolds, Galerkin: ``M (Z' + w') + A(h) p_hd = 0``  always
 deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                 the wall is elastic
+deflection     N       ``w + tau_eta w' - K_g p - sum a_i q_i = 0``         the wall is viscoelastic
+relaxation     n N     ``tau_i q_i' + q_i - w = 0``, i = 1..n               ... with n Prony terms
 apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``      the scene has a cantilever
 =============  ======  ==================================================  =======================
+
+(viscoelastic wall: ``K_g`` the operator at the instantaneous modulus
+``E_g = E_inf + sum E_i``, ``a_i = E_i / E_g``, ``tau_eta = eta / E_g``;
+derivation in docs/model.md.)
 
 ``h = Z + r^2 / 2R + w``; ``Z`` and ``Z'`` are the prescribed motion's
 unless the apex block makes ``Z`` an unknown. The pressure block's error
@@ -39,11 +45,11 @@ ERROR_ATOL = 1e-9
 class Evaluation:
     """The state at one time with everything the residual rows share (gap, pressure, stiffness)."""
 
-    __slots__ = ("t", "x", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb")
+    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb")
 
     def __init__(self, system: "System", t, x, xdot):
         pb = system.pb
-        self.t, self.x = t, x
+        self.t, self.x, self.xdot = t, x, xdot
         self.parts = system.split(x)
         self.w = self.parts.get("deflection")
         self.wdot = None if self.w is None else xdot[system.slices["deflection"]]
@@ -220,7 +226,11 @@ class System:
     def __init__(self, pb: Problem):
         self.pb = pb
         self.blocks = [PressureBlock(pb)]
-        if not pb.rigid:
+        if not pb.rigid and getattr(pb, "relaxation", None) is not None:
+            self.blocks.append(ViscoelasticDeflectionBlock(pb))
+            if pb.relaxation.moduli:
+                self.blocks.append(RelaxationBlock(pb))
+        elif not pb.rigid:
             self.blocks.append(DeflectionBlock(pb))
         if pb.cantilever is not None:
             self.blocks.append(ApexBlock(pb))
@@ -228,6 +238,7 @@ class System:
         i = 0
         for b in self.blocks:
             self.slices[b.name] = slice(i, i + b.size)
+            b.slice = self.slices[b.name]
             i += b.size
         self.size = i
         self.scale = np.concatenate([np.full(b.size, b.scale) for b in self.blocks])
@@ -236,7 +247,9 @@ class System:
         return {name: x[s] for name, s in self.slices.items()}
 
     def join(self, **parts) -> np.ndarray:
-        return np.concatenate([np.asarray(parts[b.name], dtype=float).reshape(b.size) for b in self.blocks])
+        """The state vector from its parts; a block without a part may derive it (``b.default(parts)``)."""
+        return np.concatenate([np.asarray(parts[b.name] if b.name in parts else b.default(parts),
+                                          dtype=float).reshape(b.size) for b in self.blocks])
 
     @property
     def deflection_seen(self) -> float:
@@ -266,3 +279,80 @@ class System:
     def error(self, ev_new, ev_pred, tol) -> float:
         """Local error over its budget ``tol`` (<= 1 accepts), the largest over the blocks."""
         return max(b.error(ev_new, ev_pred, tol) for b in self.blocks)
+
+
+class ViscoelasticDeflectionBlock(DeflectionBlock):
+    """Wall rows of a viscoelastic wall: ``w + tau_eta w' - K_g p - sum_i a_i q_i = 0``.
+
+    The relaxation modulus ``E(t) = E_inf + sum E_i exp(-t/tau_i) + eta delta(t)``
+    relates the pressure to the strain-like field ``u = K_1^-1 w`` (``K_1`` the
+    operator at unit modulus) as a generalized Maxwell model; with the dashpot
+    strains of the arms mapped back through ``K_1`` (``q_i``, in metres) the
+    operator is never inverted: see docs/model.md.
+    """
+
+    def __init__(self, pb):
+        super().__init__(pb)
+        rel = pb.relaxation
+        E_g = rel.instantaneous_modulus
+        self.Kg = pb.K_instant
+        self.tau_eta = rel.viscosity / E_g
+        self.weights = np.asarray(rel.moduli, dtype=float) / E_g
+
+    def residual(self, ev):
+        pb = self.pb
+        p_tot = ev.pressure(pb) + (surface_pressure(pb.forces, ev.h) if pb.forces else 0.0)
+        res = ev.w - self.Kg @ p_tot
+        if self.tau_eta:
+            res = res + self.tau_eta * ev.wdot
+        if self.weights.size:
+            res = res - self.weights @ ev.parts["relaxation"].reshape(self.weights.size, pb.N)
+        return res
+
+    def jacobian(self, ev, a0, system):
+        pb = self.pb
+        N, K = pb.N, self.Kg
+        S = ev.surface_stiffness(pb)
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        J22 = np.eye(N) * (1.0 + a0 * self.tau_eta) - K * S[None, :]
+        J22[:, -1] -= K[:, -1] * dpb_dh
+        out = {"pressure": -K[:, :-1], "deflection": J22}
+        if "apex" in system.slices:
+            out["apex"] = (-(K @ S) - K[:, -1] * (dpb_dh + a0 * dpb_dv))[:, None]
+        if "relaxation" in system.slices:
+            out["relaxation"] = np.kron(-self.weights[None, :], np.eye(N))
+        return out
+
+
+class RelaxationBlock(_Block):
+    """Prony internal variables ``q_i`` (one deflection-like vector [m] per relaxation time):
+    ``tau_i q_i' + q_i - w = 0``. At rest (relaxed) every ``q_i = w``."""
+
+    name = "relaxation"
+
+    def __init__(self, pb):
+        super().__init__(pb)
+        self.taus = np.asarray(pb.relaxation.relaxation_times, dtype=float)
+        self.n = self.taus.size
+        self.size = self.n * pb.N
+        self.scale = pb.h_min_scale
+
+    def default(self, parts):
+        return np.tile(np.asarray(parts["deflection"], dtype=float), self.n)
+
+    def residual(self, ev):
+        N = self.pb.N
+        q = ev.parts["relaxation"].reshape(self.n, N)
+        qdot = ev.xdot[self.slice].reshape(self.n, N)
+        return (self.taus[:, None] * qdot + q - ev.w[None, :]).ravel()
+
+    def jacobian(self, ev, a0, system):
+        N = self.pb.N
+        return {"relaxation": np.kron(np.diag(1.0 + a0 * self.taus), np.eye(N)),
+                "deflection": np.tile(-np.eye(N), (self.n, 1))}
+
+    def error(self, ev_new, ev_pred, tol):
+        w_sc = self.pb.h_min_scale
+        q_new, q_pred = ev_new.parts["relaxation"], ev_pred.parts["relaxation"]
+        self.seen = max(self.seen, float(np.abs(q_new).max()))
+        return float(np.abs(q_new - q_pred).max()) / max(tol * max(1e-3 * w_sc, self.seen), ERROR_ATOL * w_sc)

@@ -55,6 +55,7 @@ import numpy as np
 from ..physics._checks import shown as _shown
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
+from ..scene.validity import AccuracyWarning
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import PRESETS, controls, limited
@@ -183,6 +184,8 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         raise ValueError(f"initial must be one of {list(INITIAL_STATES)} or None, got {_shown(initial)}")
     cfg = controls(preset, tolerance, rtol=rtol, resolution=resolution, domain=domain)
     cfg = limited(cfg, scene.wall, math.sqrt(2.0 * scene.probe.radius * scene.rest_min_gap))
+    if hasattr(scene.wall, "modulus"):
+        _check_viscoelastic(scene, coupling)
     if coupling == "one-way" and not isinstance(scene.wall, RigidWall):
         # forced one-way coupling drops terms of the size of the coupling number: no promise
         cfg = dataclasses.replace(cfg, tolerance=math.nan)
@@ -220,6 +223,27 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         _check_new_path(output, overwrite)  # fail before any work is done
     with serial_blas():
         return _run(scene, cfg, samples, ptimes, coupling, initial, progress, (output, overwrite), max_steps)
+
+
+def _check_viscoelastic(scene, coupling):
+    """What simulate cannot do with a viscoelastic wall, said before any work is done."""
+    if coupling == "one-way":
+        raise ValueError("coupling='one-way' is not available for a viscoelastic wall: its deflection depends on the "
+                         "load history, which one-way coupling does not carry; use 'auto' or 'two-way'")
+    if scene.surface_forces and not scene.wall.modulus.rubbery_modulus > 0:
+        raise ValueError(f"the wall's modulus ({scene.wall.modulus.describe()}) has no relaxed (rubbery) modulus, so "
+                         "it creeps without bound under the static surface forces and has no state at rest to start "
+                         "from; drop the surface forces or use a modulus with E_inf > 0 (e.g. Zener or Prony)")
+
+
+def _warn_relaxation_fit(pb, cfg):
+    """A fitted Prony form (power law) whose error exceeds the tolerance asked for: say so."""
+    rel = pb.relaxation
+    if rel is not None and rel.band is not None and not rel.max_relative_error <= cfg.tolerance:
+        warnings.warn(f"the wall's power-law modulus is represented in the time domain by a Prony series fitted over "
+                      f"{rel.band[0]:.3g} .. {rel.band[1]:.3g} Hz with a largest relative error of E* of "
+                      f"{rel.max_relative_error:.3g}, above the tolerance {cfg.tolerance:.3g}", AccuracyWarning,
+                      stacklevel=4)
 
 
 def _stats(cls_counts, t0, regime, tolerance, message):
@@ -262,6 +286,7 @@ def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_s
     t0 = _time.perf_counter()
     _static_precheck(scene, cfg)
     pb = Problem(scene, cfg.resolution, cfg.domain)
+    _warn_relaxation_fit(pb, cfg)
     writer = None
     if output[0] is not None:
         from ..io.hdf5 import ResultWriter
@@ -384,6 +409,9 @@ def _integrate_prescribed(run, coupling, initial):
     # is used only where that number is below the tolerance asked for
     one_way_limit = cfg.one_way_limit
     regime = "two-way" if coupling == "two-way" else "one-way"
+    if pb.relaxation is not None:
+        # a viscoelastic wall's deflection depends on its history: always integrated
+        coupling = regime = "two-way"
     if coupling == "auto" and pb.coupling_estimate() >= one_way_limit:
         regime = "two-way"
     stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps)
