@@ -94,8 +94,20 @@ def cases() -> list[Case]:
     out.append(Case("LR vdW 1e-19 J on E=1 kPa: no static equilibrium", "linear_response",
                     lambda: _lr(_layer(E=1e3, ratio=1.0), (ae.VanDerWaals(1e-19),), gap=5e-9),
                     expect=("SnapInError",)))
+    # soft viscoelastic coatings at 1e5 Hz (issue 16): the modulus at the frequency, not the static one, sets
+    # the coupling; the Zener's loss peak sits at the frequency, the power law is a cell-like 1 kPa at 1 Hz
+    w5 = 2.0 * math.pi * 1e5
+    out.append(Case("LR soft viscoelastic Zener 1 kPa..1 MPa half-space, f=1e5 Hz", "linear_response",
+                    lambda: _lr(ae.ViscoelasticHalfSpace(ae.Zener(1e3, 1e6, 1.0 / w5), 0.5), freq=1e5)))
+    out.append(Case("LR soft viscoelastic power law 1 kPa at 1 Hz, alpha 0.2, L=sqrt(RD), f=1e5 Hz",
+                    "linear_response",
+                    lambda: _lr(ae.ViscoelasticLayer(ae.PowerLaw(1e3, 0.2, 1.0 / (2.0 * math.pi)), 0.5, SQRT_RD),
+                                freq=1e5), slow=True))  # 40 s: the 15 kPa layer's wide grid, as "LR E=1000 Pa"
     # time domain
     osc = ae.Oscillation
+    out.append(Case("sim soft viscoelastic Zener 10 kPa..1 MPa, L=sqrt(RD), f=1e5 Hz, h0=0.5 D", "simulate",
+                    lambda: _sim(ae.ViscoelasticLayer(ae.Zener(1e4, 1e6, 1.0 / w5), 0.45, SQRT_RD),
+                                 osc(D, 0.5 * D, 1e5)), slow=True))
     out.append(Case("sim nu=0.5, L=1e-3 sqrt(RD)", "simulate",
                     lambda: _sim(_layer(E=1e5, nu=0.5, ratio=1e-3), osc(D, 0.5 * D, 300.0))))
     out.append(Case("sim nu=-0.5 half-space", "simulate", lambda: _sim(_layer(nu=-0.5), osc(D, 0.5 * D, 300.0))))
