@@ -30,6 +30,7 @@ PROBE, FLUID = ae.Sphere(10e-6), ae.Fluid(0.1)
 F0 = 1e3  # Hz
 TAU0 = 1.0 / (2.0 * math.pi * F0)
 ZENER = ae.Zener(3e5, 3e6, TAU0)
+COARSE = dict(order=6, core_panel=1.0, growth=2.0)  # a small grid: the structure checks need no accuracy
 
 
 def _zener(tau):
@@ -273,3 +274,62 @@ def test_power_law_small_oscillation_matches_linear_response():
         warnings.simplefilter("ignore", ae.AccuracyWarning)
         res = _sim(wall, ae.Oscillation(20e-9, 0.2e-9, F0, cycles=6), samples=48)
     _check_against_linear_response(res, wall, 20e-9)
+
+
+@pytest.mark.parametrize("modulus, cantilever", [
+    (ae.Prony(1e5, [1e6, 5e5], [1e-4, 1e-2]), None),
+    (ae.Prony(1e5, [1e6, 5e5], [1e-4, 1e-2]), ae.Cantilever(0.3, 2e-9)),
+    (ae.KelvinVoigt(1e6, 300.0), None),
+], ids=["prony", "prony-cantilever", "kelvin-voigt"])
+def test_viscoelastic_jacobian_matches_finite_differences(modulus, cantilever):
+    from afm_ehd.solvers.problem import Problem
+    from afm_ehd.solvers.state import System
+
+    s = ae.Scene(PROBE, FLUID, ae.ViscoelasticLayer(modulus, 0.45, 0.5e-6), ae.Oscillation(20e-9, 10e-9, 100.0),
+                 (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=5e-9)), cantilever=cantilever)
+    pb = Problem(s, COARSE)
+    system = System(pb)
+    assert ("relaxation" in system.slices) == isinstance(modulus, ae.Prony)
+    rng = np.random.default_rng(4)
+    parts = dict(pressure=pb.p_scale * 0.1 * rng.standard_normal(pb.N - 1), deflection=1e-9 * rng.standard_normal(pb.N))
+    if cantilever is not None:
+        parts["apex"] = 18e-9
+    if "relaxation" in system.slices:
+        parts["relaxation"] = 1e-9 * rng.standard_normal(system.slices["relaxation"].stop
+                                                         - system.slices["relaxation"].start)
+    x = system.join(**parts)
+    t, a0, xdot0 = 0.3 / s.motion.frequency, 1e4, 1e-6 * rng.standard_normal(x.size)
+    J = system.jacobian(system.evaluate(t, x, a0 * x + xdot0), a0)
+    fd = np.empty_like(J)
+    for j in range(x.size):
+        e = 1e-6 * system.scale[j]
+        xp, xm = x.copy(), x.copy()
+        xp[j] += e
+        xm[j] -= e
+        fd[:, j] = (system.residual(system.evaluate(t, xp, a0 * xp + xdot0))
+                    - system.residual(system.evaluate(t, xm, a0 * xm + xdot0))) / (2 * e)
+    Js, fds = J * system.scale[None, :], fd * system.scale[None, :]
+    err = np.abs(Js - fds).max(axis=1) / np.abs(fds).max(axis=1)
+    assert err.max() < 1e-6
+
+
+def test_elastic_scene_state_is_unchanged():
+    """An elastic wall gets exactly the blocks it had: no relaxation unknowns, no viscous term."""
+    from afm_ehd.solvers.problem import Problem
+    from afm_ehd.solvers.state import DeflectionBlock, System
+
+    pb = Problem(ae.Scene(PROBE, FLUID, ae.ElasticLayer(1e6, 0.45, 1e-6), ae.Oscillation(20e-9, 2e-9, F0)), COARSE)
+    system = System(pb)
+    assert pb.relaxation is None and list(system.slices) == ["pressure", "deflection"]
+    assert type(system.blocks[1]) is DeflectionBlock and system.size == 2 * pb.N - 1
+
+
+def test_approach_from_rest_in_the_glassy_limit_and_the_long_memory_warning():
+    """An approach on a wall that relaxes 1000x slower than the ramp: glassy from rest; a steady start warns."""
+    motion = ae.Approach(100e-9, 20e-9, 1e-5)
+    wall = ae.ViscoelasticHalfSpace(_zener(1e3 * motion.duration), 0.45)
+    ve = _sim(wall, motion, samples=16, initial="rest", preset="fast")
+    el = _sim(wall.at_modulus(3e6), motion, samples=16, initial="rest", coupling="two-way", preset="fast")
+    assert np.abs(ve.force - el.force).max() < 1e-3 * np.abs(el.force).max()
+    with pytest.warns(ae.AccuracyWarning, match="longest relaxation time"):
+        _sim(wall, motion, samples=16, preset="fast")

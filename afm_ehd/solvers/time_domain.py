@@ -246,6 +246,25 @@ def _warn_relaxation_fit(pb, cfg):
                       stacklevel=4)
 
 
+#: A steady start on a viscoelastic wall is doubtful beyond this longest relaxation time over the motion's time scale.
+STEADY_MEMORY_LIMIT = 0.1
+
+
+def _warn_long_memory(pb, initial):
+    """The quasi-steady start takes the state's rates as lasting forever; a relaxation time long against
+    the motion's time scale remembers a past with other rates (the start is then far from any experiment)."""
+    rel = pb.relaxation
+    if rel is None or initial != "steady" or not rel.relaxation_times:
+        return
+    tau = max(rel.relaxation_times)
+    if tau > STEADY_MEMORY_LIMIT * pb.motion.time_scale:
+        warnings.warn(f"initial='steady' on a viscoelastic wall whose longest relaxation time {tau:.3g} s exceeds "
+                      f"{STEADY_MEMORY_LIMIT:g} of the motion's time scale {pb.motion.time_scale:.3g} s: the "
+                      "quasi-steady start assumes the present rates have lasted longer than the wall remembers, "
+                      "which misstates its relaxation state; pass initial='rest' (wall relaxed, motion starting "
+                      "impulsively) or start the motion earlier", AccuracyWarning, stacklevel=4)
+
+
 def _stats(cls_counts, t0, regime, tolerance, message):
     from ..results import SolverStats
 
@@ -287,6 +306,7 @@ def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_s
     _static_precheck(scene, cfg)
     pb = Problem(scene, cfg.resolution, cfg.domain)
     _warn_relaxation_fit(pb, cfg)
+    _warn_long_memory(pb, initial)
     writer = None
     if output[0] is not None:
         from ..io.hdf5 import ResultWriter
