@@ -333,3 +333,10 @@ def test_approach_from_rest_in_the_glassy_limit_and_the_long_memory_warning():
     assert np.abs(ve.force - el.force).max() < 1e-3 * np.abs(el.force).max()
     with pytest.warns(ae.AccuracyWarning, match="longest relaxation time"):
         _sim(wall, motion, samples=16, preset="fast")
+
+
+def test_elastic_only_closed_forms_refuse_viscoelastic_walls():
+    from afm_ehd.solvers.asymptotes import approach_force_first_order
+
+    with pytest.raises(ValueError, match="needs an elastic wall"):
+        approach_force_first_order(PROBE, FLUID, ae.ViscoelasticHalfSpace(ZENER, 0.5), 50e-9, 1e-6)

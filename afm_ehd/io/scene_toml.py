@@ -16,10 +16,14 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     density = 1000.0               # kg/m^3 (optional; only for the Womersley number)
 
     [wall]                         # wall = "rigid" | "elastic_half_space" | "elastic_layer"
-    wall = "elastic_layer"
+    wall = "elastic_layer"         #   | "viscoelastic_half_space" | "viscoelastic_layer"
     youngs_modulus = 17500000.0    # Pa
     poisson_ratio = 0.45           # (-1, 0.5]
     thickness = 5e-06              # m
+
+    # a viscoelastic wall takes an inline modulus table instead of youngs_modulus:
+    # modulus = {model = "zener", rubbery_modulus = 3e5, glassy_modulus = 3e6, relaxation_time = 1e-3}
+    # (models "kelvin_voigt", "zener", "prony", "power_law"; moduli Pa, times s, viscosity Pa s)
 
     [motion]                       # motion = "oscillation" | "approach" | "recession"
     motion = "oscillation"

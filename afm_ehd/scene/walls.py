@@ -338,7 +338,11 @@ class _ViscoelasticWall(_Wall):
     operator (:meth:`compliance`, :attr:`response`) is that of the
     reference modulus ``modulus.reference_modulus``; the solvers rescale it
     by ``E_ref / E*(omega)`` (linear_response) or use the modulus's Prony
-    form (simulate).
+    form (simulate). So :meth:`deflection` and :meth:`compliance` are the
+    responses at ``E_ref`` -- the instantaneous (glassy) one for Zener and
+    Prony, the spring's for Kelvin-Voigt, ``|E*|`` at ``omega = 1/tau0`` for
+    the power law; :meth:`at_frequency` and :meth:`at_modulus` give the
+    elastic wall at any other modulus.
     """
 
     def _check_material(self):

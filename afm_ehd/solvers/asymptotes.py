@@ -61,6 +61,11 @@ def approach_force_first_order(probe, fluid, wall, gap, speed):
         raise TypeError(f"fluid must be a Fluid, got {type(fluid).__name__}")
     if not isinstance(wall, tuple(WALLS.values())):
         raise TypeError(f"wall must be a RigidWall, ElasticHalfSpace or ElasticLayer, got {type(wall).__name__}")
+    if hasattr(wall, "modulus"):
+        # the closed form is for an instantaneous (elastic) response; a viscoelastic wall's
+        # deflection depends on the load history of the ramp
+        raise ValueError(f"approach_force_first_order needs an elastic wall, got {type(wall).__name__}; for a "
+                         "viscoelastic wall use simulate, or weak_coupling_stiffness for a small oscillation")
     Z = _checks.positive("gap", gap, "m")
     V = _checks.real_number("speed", speed)
     if V == 0.0:
