@@ -1,6 +1,6 @@
 """Cost of viscoelastic walls against the elastic wall they generalise (CPU time, best of 3).
 
-Run:  python benchmarks/bench_viscoelastic.py
+Run:  python benchmarks/bench_viscoelastic.py [--repeats 3]
 
 Scene: R = 10 um, mu = 0.1 Pa s, layer L = 1 um, nu = 0.45, small oscillation
 (D = 20 nm, h0 = 0.2 nm, 1 kHz, 4 cycles, 32 samples per cycle). Elastic
@@ -51,8 +51,13 @@ def measure(wall, repeats=3):
     return best, res.stats, max(abs(fit.G_storage - lin.G_storage), abs(fit.G_loss - lin.G_loss)) / mag
 
 
-def main():
+def main(argv=None):
+    import argparse
     import os
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=3, help="best of this many runs (default 3)")
+    args = ap.parse_args(argv)
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; numpy {np.__version__}")
@@ -60,7 +65,7 @@ def main():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, wall in walls().items():
-            cpu, stats, err = measure(wall)
+            cpu, stats, err = measure(wall, args.repeats)
             print(f"{name:18s} {cpu:8.2f} {stats.steps:6d} {stats.jacobian_evaluations:5d} {err:8.1e}", flush=True)
 
 
