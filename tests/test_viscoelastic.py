@@ -10,7 +10,7 @@ Checks against closed forms and against the elastic solvers:
   first-order (weak-coupling) asymptote with complex E* as (D_c / D)^1.5;
 * ``simulate``: glassy and rubbery limits equal the elastic runs; a small
   oscillation near omega tau = 1 gives the G', G'' of ``linear_response``
-  within 1 % (Zener layer and half-space; Kelvin-Voigt and power law slow);
+  within 1 % (Zener layer and half-space, Kelvin-Voigt layer; power law slow);
 * scenes and results with viscoelastic walls describe themselves and
   round-trip through TOML and HDF5; bad input names the parameter.
 """
@@ -259,10 +259,10 @@ def test_simulate_rejects_what_it_cannot_do():
         ae.simulate(scene)
 
 
-@pytest.mark.slow
 def test_kelvin_voigt_small_oscillation_matches_linear_response():
+    """The dashpot as a viscous term of the wall rows (no internal variables)."""
     wall = ae.ViscoelasticLayer(ae.KelvinVoigt.from_retardation_time(3e5, TAU0), 0.45, 1e-6)
-    res = _sim(wall, ae.Oscillation(20e-9, 0.2e-9, F0, cycles=6), samples=48)
+    res = _sim(wall, ae.Oscillation(20e-9, 0.2e-9, F0, cycles=4), samples=32)
     _check_against_linear_response(res, wall, 20e-9)
 
 
@@ -331,8 +331,11 @@ def test_approach_from_rest_in_the_glassy_limit_and_the_long_memory_warning():
     ve = _sim(wall, motion, samples=16, initial="rest", preset="fast")
     el = _sim(wall.at_modulus(3e6), motion, samples=16, initial="rest", coupling="two-way", preset="fast")
     assert np.abs(ve.force - el.force).max() < 1e-3 * np.abs(el.force).max()
-    with pytest.warns(ae.AccuracyWarning, match="longest relaxation time"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         _sim(wall, motion, samples=16, preset="fast")
+    assert any(issubclass(w.category, ae.AccuracyWarning) and "longest relaxation time" in str(w.message)
+               for w in caught)
 
 
 def test_elastic_only_closed_forms_refuse_viscoelastic_walls():
