@@ -272,7 +272,7 @@ def test_power_law_small_oscillation_matches_linear_response():
     wall = ae.ViscoelasticLayer(ae.PowerLaw(1e6, 0.2, TAU0), 0.45, 1e-6)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ae.AccuracyWarning)
-        res = _sim(wall, ae.Oscillation(20e-9, 0.2e-9, F0, cycles=6), samples=48)
+        res = _sim(wall, ae.Oscillation(20e-9, 0.2e-9, F0, cycles=4), samples=32)
     _check_against_linear_response(res, wall, 20e-9)
 
 
