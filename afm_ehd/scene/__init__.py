@@ -5,8 +5,8 @@ from .motion import Approach, MeasuredMotion, Oscillation, Recession
 from .scene import ModelValidityWarning, Scene, SceneDescription
 from .slip import Slip
 from .validity import AccuracyWarning
-from .walls import ElasticHalfSpace, ElasticLayer, RigidWall
+from .walls import ElasticHalfSpace, ElasticLayer, RigidWall, ViscoelasticHalfSpace, ViscoelasticLayer
 
-__all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "Oscillation", "Approach",
-           "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription", "ModelValidityWarning",
-           "AccuracyWarning"]
+__all__ = ["Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ViscoelasticHalfSpace",
+           "ViscoelasticLayer", "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene",
+           "SceneDescription", "ModelValidityWarning", "AccuracyWarning"]
