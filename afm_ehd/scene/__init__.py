@@ -5,9 +5,8 @@ from .motion import Approach, MeasuredMotion, Oscillation, Recession
 from .scene import ModelValidityWarning, Scene, SceneDescription
 from .slip import Slip
 from .validity import AccuracyWarning
-from .walls import ElasticBilayer, ElasticHalfSpace, ElasticLayer, RigidWall
+from .walls import ElasticBilayer, ElasticHalfSpace, ElasticLayer, RigidWall, ViscoelasticHalfSpace, ViscoelasticLayer
 
 __all__ = ["Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
-           "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
-           "ModelValidityWarning",
-           "AccuracyWarning"]
+           "ViscoelasticHalfSpace", "ViscoelasticLayer", "Oscillation", "Approach", "Recession", "MeasuredMotion",
+           "Cantilever", "Slip", "Scene", "SceneDescription", "ModelValidityWarning", "AccuracyWarning"]

@@ -44,10 +44,11 @@ from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
 from .errors import ConvergenceError, OutsideModelError, SnapInError
+from .linear_viscoelastic import solve_group_viscoelastic
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
-           "weak_coupling_storage", "weak_coupling_distance"]
+           "weak_coupling_storage", "weak_coupling_stiffness", "weak_coupling_distance"]
 
 
 def _check_components(probe, fluid, wall=None):
@@ -100,6 +101,8 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     For a general layer the Hankel integral is evaluated numerically.
     """
     _check_components(probe, fluid, wall)
+    if _viscoelastic(wall):
+        return weak_coupling_stiffness(probe, fluid, wall, gap, frequency).real
     gap, frequency = _gap_frequency(gap, frequency)
     mu, R = fluid.viscosity, probe.radius
     omega = 2.0 * math.pi * np.asarray(frequency, dtype=float)
@@ -122,6 +125,29 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     comp = np.asarray(wall.compliance((x[None, :] / c[:, None]).ravel()), dtype=float).reshape(c.size, x.size)
     vals = (2.0 * math.pi * (6.0 * mu * R**3 / c) ** 2 * (comp @ kernel) / c**4).reshape(D.shape)
     return omega**2 * vals
+
+
+def _viscoelastic(wall) -> bool:
+    return hasattr(wall, "modulus")
+
+
+def weak_coupling_stiffness(probe, fluid, wall, gap, frequency):
+    """First-order (in compliance) change of the complex stiffness, ``G*_1 = G'_1 + i G''_1`` [N/m].
+
+    For an elastic wall this is the real :func:`weak_coupling_storage`. A
+    viscoelastic wall (correspondence principle) has the compliance of its
+    reference modulus ``E_ref`` times ``E_ref / E*(omega)``, and the first-order
+    term is linear in the compliance, so ``G*_1 = G'_1(E_ref) E_ref / E*(omega)``:
+    the wall's loss (``E'' > 0``) lowers ``G''`` below the rigid value
+    ``6 pi mu R^2 omega / D`` by ``G'_1(E_ref) E_ref E'' / |E*|^2``. No surface forces.
+    """
+    _check_components(probe, fluid, wall)
+    if not _viscoelastic(wall):
+        return np.asarray(weak_coupling_storage(probe, fluid, wall, gap, frequency), dtype=complex)
+    gap, frequency = _gap_frequency(gap, frequency)
+    E_ref = wall.youngs_modulus
+    elastic = weak_coupling_storage(probe, fluid, wall.at_modulus(E_ref), gap, frequency)
+    return elastic * (E_ref / wall.modulus.complex_modulus(2.0 * math.pi * np.asarray(frequency, dtype=float)))
 
 
 def _log_rule(lo=1e-9, hi=80.0, panel=0.2, points=12):
@@ -147,6 +173,8 @@ def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
     frequency = _checks.positive("frequency", frequency, "Hz")
     if isinstance(wall, RigidWall):
         return 0.0
+    if _viscoelastic(wall):  # sized by the modulus magnitude at this frequency
+        wall = wall.at_frequency(frequency)
     omega = 2.0 * math.pi * frequency
     mu, R = fluid.viscosity, probe.radius
     if getattr(wall, "thickness", None) is None:
@@ -250,6 +278,8 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
     t0 = time.perf_counter()
     # a soft wall spreads the pressure out to where the local gap reaches D_c
     d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
+    if _viscoelastic(wall):  # |E*| varies with frequency: the softest-coupled frequency sets the reach
+        d_c = max(weak_coupling_distance(probe, fluid, wall, float(f)) for f in freqs)
     rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0,
                                 "tolerance": controls.tolerance}
     prev = None  # (grid, static deflection) of the last solved gap, for continuation
@@ -346,6 +376,9 @@ GAP_GROUP_RATIO = 4.0
 
 
 def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial, slip=None):
+    if _viscoelastic(wall):
+        return solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in,
+                                        prev, partial, slip)
     g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity
     N = g.size
     ones = np.ones(N)
