@@ -10,6 +10,7 @@ Main entry points: :func:`simulate` (time domain), :func:`linear_response`
 """
 from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
+from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
 from .results import Result, SolverStats
@@ -22,7 +23,7 @@ from .solvers.time_domain import simulate
 __all__ = [
     "__version__",
     "Sphere", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer",
-    "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
+    "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "Hydration", "Solvation", "PolymerBrush",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",

@@ -66,6 +66,23 @@ def non_negative(name: str, value, unit: str = "") -> float:
     return value
 
 
+def gap(h) -> np.ndarray:
+    """Local gap(s) ``h`` [m] as a float array; TypeError for non-numbers, ValueError unless finite and > 0."""
+    try:
+        if h is None or isinstance(h, (str, bytes)):
+            raise TypeError
+        h = np.asarray(h, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"gap h must be a real number or array of real numbers [m], got {type(h).__name__} "
+                        f"{shown(h)}") from None
+    ok = (h > 0) & (h < math.inf)
+    if not np.all(ok):
+        bad = h[~ok].ravel()[0]
+        raise ValueError(f"gap h must be finite and > 0 m everywhere (surfaces in contact are outside the model), "
+                         f"got {float(bad)!r}")
+    return h
+
+
 def poisson_ratio(name: str, value) -> float:
     value = real_number(name, value)
     if not (-1.0 < value <= 0.5):

@@ -13,7 +13,8 @@ Each law is a frozen dataclass with
   solvers can be checked against.
 
 The laws are pure functions of the local gap and know nothing of the rest of
-the package. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
+the package. Short-range laws (hydration, oscillatory solvation, polymer
+brushes) live in :mod:`.short_range`. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
 can be written to and read from files.
 """
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 from . import _checks
 from .units import warn_if_implausible
 from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
+from .short_range import SHORT_RANGE_FORCES
 
 __all__ = [
     "VanDerWaals",
@@ -38,20 +40,7 @@ __all__ = [
 ]
 
 
-def _gap(h) -> np.ndarray:
-    try:
-        if h is None or isinstance(h, (str, bytes)):
-            raise TypeError
-        h = np.asarray(h, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"gap h must be a real number or array of real numbers [m], got {type(h).__name__} "
-                        f"{_checks.shown(h)}") from None
-    ok = (h > 0) & (h < math.inf)
-    if not np.all(ok):
-        bad = h[~ok].ravel()[0]
-        raise ValueError(f"gap h must be finite and > 0 m everywhere (surfaces in contact are outside the model), "
-                         f"got {float(bad)!r}")
-    return h
+_gap = _checks.gap  # shared with the short-range laws (.short_range)
 
 
 def _radius(radius) -> float:
@@ -295,8 +284,9 @@ class DoubleLayerSmallGap:
         return {"law": self.name, "surface_charge": self.surface_charge, "temperature": self.temperature}
 
 
+#: Every surface-force law by its ``name``: the DLVO laws above and the short-range ones of :mod:`.short_range`.
 SURFACE_FORCES: dict[str, type] = {
-    cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap)
+    cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap) + SHORT_RANGE_FORCES
 }
 
 
