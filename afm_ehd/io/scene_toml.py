@@ -39,6 +39,12 @@ Every number is in SI units except the salt ``concentration`` (mol/L)::
     temperature = 298.15           # K
     relative_permittivity = 78.5
 
+    [[surface_forces]]             # short-range laws: "hydration", "solvation", "polymer_brush"
+    law = "solvation"
+    contact_pressure = 30000000.0  # Pa
+    molecular_diameter = 4e-10     # m
+    decay_length = 4e-10           # m
+
 The ``schema`` and ``version`` lines are optional when reading. Each section
 is built by its entry in :data:`SECTIONS`; a section added to the scene model
 (the cantilever, a measured motion) gets a builder there and needs nothing
@@ -86,6 +92,7 @@ UNITS = {
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
     "hamaker": "J", "potential": "V", "concentration": "mol/L", "debye_length": "m", "temperature": "K",
     "relative_permittivity": "", "surface_charge": "C/m^2",
+    "contact_pressure": "Pa", "decay_length": "m", "molecular_diameter": "m", "grafting_spacing": "m", "brushes": "",
     "spring_constant": "N/m", "offset": "m", "time": "s", "height": "m",
 }
 

@@ -55,6 +55,7 @@ class Hydration:
     contact_pressure: float
     decay_length: float
     name: ClassVar[str] = "hydration"
+    characteristic_label: ClassVar[tuple] = ("lambda_hyd", "the hydration decay length")
 
     def __post_init__(self):
         object.__setattr__(self, "contact_pressure",
@@ -65,6 +66,11 @@ class Hydration:
                        self.contact_pressure / self.decay_length,
                        f"contact_pressure = {_checks.shown(self.contact_pressure)} Pa and decay_length = "
                        f"{_checks.shown(self.decay_length)} m")
+
+    @property
+    def characteristic_length(self) -> float:
+        """The decay length [m] (quoted by :meth:`Scene.describe`)."""
+        return self.decay_length
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
@@ -113,6 +119,7 @@ class Solvation:
     molecular_diameter: float
     decay_length: float
     name: ClassVar[str] = "solvation"
+    characteristic_label: ClassVar[tuple] = ("sigma", "the molecular diameter (layers at closest approach)")
 
     def __post_init__(self):
         object.__setattr__(self, "contact_pressure", _checks.real_number("contact_pressure", self.contact_pressure))
@@ -132,12 +139,21 @@ class Solvation:
         return 2.0 * math.pi / self.molecular_diameter
 
     @property
+    def characteristic_length(self) -> float:
+        """The molecular diameter [m] (quoted by :meth:`Scene.describe`)."""
+        return self.molecular_diameter
+
+    @property
     def _rate_norm(self) -> float:
         return self.wavenumber + 1.0 / self.decay_length
 
     def _phase_envelope(self, h):
         h = _checks.gap(h)
         return self.wavenumber * h, self.contact_pressure * np.exp(-h / self.decay_length)
+
+    def envelope(self, h):
+        """``|P0| exp(-h / lambda)`` [Pa]: the amplitude of the oscillation at gap ``h`` [m]."""
+        return np.abs(self._phase_envelope(h)[1])
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
@@ -208,6 +224,7 @@ class PolymerBrush:
     temperature: float = 298.15
     brushes: int = 2
     name: ClassVar[str] = "polymer_brush"
+    characteristic_label: ClassVar[tuple] = ("H", "the brush onset gap (< 1: brushes compressed)")
 
     def __post_init__(self):
         object.__setattr__(self, "grafting_spacing", _length("PolymerBrush", "grafting_spacing",
@@ -228,6 +245,11 @@ class PolymerBrush:
     def onset_gap(self) -> float:
         """``H`` [m]: the gap at which the brushes touch (``2 L0`` for two brushes, ``L0`` for one)."""
         return self.brushes * self.thickness
+
+    @property
+    def characteristic_length(self) -> float:
+        """The onset gap ``H`` [m] (quoted by :meth:`Scene.describe`)."""
+        return self.onset_gap
 
     @property
     def pressure_scale(self) -> float:
