@@ -2,12 +2,14 @@
 
 Preprocessing (:mod:`.preprocess`), noise (:mod:`.noise`), model-based drag
 removal (:mod:`.drag`), static laws and Derjaguin energy (:mod:`.laws`),
-velocity series (:mod:`.velocity`), DLVO fit (:mod:`.dlvo`), plots
+velocity series (:mod:`.velocity`), DLVO fit (:mod:`.dlvo`), a generic fit of any surface-force
+law's parameters (:mod:`.lawfit`), plots
 (:mod:`.plots`). Sign conventions: :mod:`afm_ehd.measurements.curve`.
 """
 from .dlvo import DLVOFit, dlvo_force, fit_dlvo
 from .drag import DragModel, remove_drag, rigid_drag, static_law, tip_velocity
 from .errors import ContactPointError, HysteresisWarning, UnconstrainedParameterWarning
+from .lawfit import ForceLawFit, fit_force_law, force_law_force
 from .laws import Hysteresis, StaticForceLaw, compare_segments, derjaguin_energy
 from .noise import NoiseEstimate, estimate_noise
 from .plots import plot_force_separation, plot_static_law
@@ -18,5 +20,5 @@ from .velocity import VelocitySeries, velocity_series
 __all__ = ["to_deflection", "subtract_baseline", "zero_separation", "estimate_speed", "preprocess", "baseline_noise",
            "NoiseEstimate", "estimate_noise", "DragModel", "rigid_drag", "remove_drag", "static_law", "tip_velocity",
            "StaticForceLaw", "Hysteresis", "compare_segments", "derjaguin_energy", "DLVOFit", "fit_dlvo",
-           "dlvo_force", "VelocitySeries", "velocity_series", "plot_force_separation", "plot_static_law",
+           "dlvo_force", "ForceLawFit", "fit_force_law", "force_law_force", "VelocitySeries", "velocity_series", "plot_force_separation", "plot_static_law",
            "ContactPointError", "HysteresisWarning", "UnconstrainedParameterWarning"]
