@@ -52,5 +52,6 @@ def test_every_kind_of_case_runs_in_ci():
     """At least one non-slow case of each kind listed in the issue."""
     fast = [c.name for c in hard_cases.cases() if not c.slow]
     for fragment in ("nu=0.5", "nu=0.4999", "nu=0,", "nu=-0.5", "L=0.001", "L=1000", "half-space", "E=1e12",
-                     "E=1 kPa", "f=0.0001", "0.95 D", "strong DLVO", "2500 mV", "snap-in", "adhesive"):
+                     "E=1 kPa", "f=0.0001", "0.95 D", "strong DLVO", "2500 mV", "snap-in", "adhesive",
+                     "solvation oscillations"):
         assert any(fragment in n for n in fast), fragment
