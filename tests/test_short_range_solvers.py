@@ -81,8 +81,33 @@ def test_retraction_snaps_off_at_the_analytic_fold():
 
 def test_linear_response_on_a_rigid_wall_is_the_force_gradient():
     """Rigid wall: the storage stiffness is -dF/dD = 2 pi R p(D), which changes sign layer by layer."""
-    gaps = [0.6e-9, 0.8e-9, 1.0e-9]
+    gaps = [0.6e-9, 0.8e-9, 1.0e-9, 1.2e-9, 2.0e-9, 3.0e-9]  # up to 7.5 molecular diameters
     df = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), gaps=gaps, frequencies=[10.0],
-                            surface_forces=(LAW,), tolerance=1e-5)
+                            surface_forces=(LAW,))
     expect = 2 * math.pi * R * LAW.pressure(np.array(gaps))
-    np.testing.assert_allclose(df.G_storage.to_numpy(), expect, rtol=0, atol=2e-3 * np.abs(expect).max())
+    # (the grid refined for the law's period: without it the error at 1.2 nm was 2e-2 of the largest value)
+    np.testing.assert_allclose(df.G_storage.to_numpy(), expect, rtol=0, atol=1e-4 * np.abs(expect).max())
+
+
+def test_grid_resolves_the_solvation_period_only_when_the_law_is_present():
+    from afm_ehd.solvers._setup import discretise
+
+    args = (ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), 2e-9, 5e-9)
+    plain = discretise(*args)
+    assert discretise(*args, surface_forces=(ae.VanDerWaals(1e-20),)).grid.size == plain.grid.size
+    fine = discretise(*args, surface_forces=(LAW,))
+    Zs = np.linspace(2e-9, 3e-9, 11)
+    F_max = np.abs(LAW.derjaguin_force(Zs, R)).max()
+    for grid, bound in ((fine, 1e-5), (plain, None)):
+        r, W = grid.grid.nodes, grid.area_weights
+        err = max(abs(W @ LAW.pressure(Z + r**2 / (2 * R)) + LAW.derjaguin_force(Z + r[-1] ** 2 / (2 * R), R)
+                      - LAW.derjaguin_force(Z, R)) for Z in Zs) / F_max
+        if bound is None:
+            assert err > 1e-3  # what the refinement is for: the default grid alone is off by percents here
+        else:
+            assert err < bound
+    # panels span at most half a period of gap out to 14 decay lengths
+    e = fine.grid.edges
+    u = e**2 / (2 * R)
+    inside = u[1:] < 14 * LAW.decay_length
+    assert np.all(np.diff(u)[inside] <= 0.5 * LAW.molecular_diameter * (1 + 1e-9))

@@ -18,6 +18,7 @@ interpolation.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -26,7 +27,7 @@ import numpy as np
 from . import quadrature as quad
 from ..physics import _checks
 
-__all__ = ["RadialGrid", "PanelQuadrature", "stretched_edges"]
+__all__ = ["RadialGrid", "PanelQuadrature", "stretched_edges", "refine_for_gap"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -371,3 +372,49 @@ def _differentiation_matrix(x: np.ndarray) -> np.ndarray:
     np.fill_diagonal(d, 0.0)
     np.fill_diagonal(d, -d.sum(axis=1))
     return d
+
+
+def refine_for_gap(edges, radius: float, step: float, extent: float) -> np.ndarray:
+    """Panel edges refined so that no panel spans more than ``step`` of gap, out to ``extent`` of gap.
+
+    Near a paraboloid the gap grows as ``u = r^2 / 2R`` beyond the apex, so a
+    pressure that varies over a gap length ``step`` (a solvation period, a
+    hydration decay length) varies over a radial length ``R step / r``: the
+    grid's uniform core under-resolves it wherever ``r`` is large. Up to the
+    radius where ``u = extent`` each panel is as wide as the narrower of the
+    given panel there and the radial length over which ``u`` grows by
+    ``step``; beyond, the given edges are kept.
+
+    Parameters
+    ----------
+    edges : array_like
+        Increasing panel edges [m], starting at 0.
+    radius : float
+        Paraboloid (sphere) radius R [m].
+    step : float
+        Largest gap increment per panel [m].
+    extent : float
+        Gap increment from the apex up to which the refinement reaches [m].
+    """
+    from ..physics import _checks
+
+    edges = np.asarray(edges, dtype=float)
+    R = _checks.positive("radius", radius, "m")
+    step = _checks.positive("step", step, "m")
+    extent = _checks.positive("extent", extent, "m")
+    r_end = min(math.sqrt(2.0 * R * extent), float(edges[-1]))
+    if extent / step > MAX_PANELS:
+        raise ValueError(f"extent / step = {extent / step:.3g} would need more than {MAX_PANELS} panels")
+    two_r_step = 2.0 * R * step
+    out, r = [0.0], 0.0
+    while True:
+        i = min(int(np.searchsorted(edges, r, side="right")) - 1, edges.size - 2)
+        # sqrt(r^2 + 2 R step) - r: the radius increment over which r^2 / 2R grows by exactly step
+        r += min(float(edges[i + 1] - edges[i]), two_r_step / (math.sqrt(r * r + two_r_step) + r))
+        if r >= r_end:
+            break
+        out.append(r)
+    last = out[-1] - out[-2] if len(out) > 1 else out[-1]
+    # a given edge closer than half a refined panel to the last refined edge would leave a sliver
+    rest = edges[edges > out[-1] + 0.5 * last]
+    return np.concatenate([out, rest])

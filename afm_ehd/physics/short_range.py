@@ -72,6 +72,11 @@ class Hydration:
         """The decay length [m] (quoted by :meth:`Scene.describe`)."""
         return self.decay_length
 
+    @property
+    def gap_scales(self) -> tuple:
+        """(gap over which the pressure changes, its decay length) [m]: what a grid must resolve."""
+        return self.decay_length, self.decay_length
+
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
         h = _checks.gap(h)
@@ -142,6 +147,11 @@ class Solvation:
     def characteristic_length(self) -> float:
         """The molecular diameter [m] (quoted by :meth:`Scene.describe`)."""
         return self.molecular_diameter
+
+    @property
+    def gap_scales(self) -> tuple:
+        """(gap over which the pressure changes: half a period, its decay length) [m]: what a grid must resolve."""
+        return 0.5 * self.molecular_diameter, self.decay_length
 
     @property
     def _rate_norm(self) -> float:

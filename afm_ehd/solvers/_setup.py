@@ -10,7 +10,7 @@ import numpy as np
 
 from ..physics._checks import shown as _shown
 from ..numerics.deflection import DeflectionOperator
-from ..numerics.grid import RadialGrid
+from ..numerics.grid import RadialGrid, refine_for_gap
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..physics import _checks
 from ..scene.walls import grid_options
@@ -112,31 +112,53 @@ def check_domain(domain) -> float:
     return domain
 
 
+#: How far (in decay lengths of gap beyond the apex) the grid resolves a short-range law's own gap scale:
+#: the part beyond carries exp(-14) = 8e-7 of the law's force (measured: 1e-6 force error for a
+#: solvation law at 1-10 molecular diameters, against 1e-2 on the unrefined default grid).
+SHORT_RANGE_EXTENT = 14.0
+
+
+def gap_refinement(surface_forces):
+    """(gap step per panel, gap extent) [m] the laws ask the grid to resolve, or None (no short-range law)."""
+    scales = [f.gap_scales for f in surface_forces if hasattr(f, "gap_scales")]
+    if not scales:
+        return None
+    return min(s for s, _ in scales), SHORT_RANGE_EXTENT * max(lam for _, lam in scales)
+
+
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
-               domain: float = 1.0) -> Discretisation:
+               domain: float = 1.0, *, surface_forces=()) -> Discretisation:
     """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
 
     ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
     mapping of grid options; ``domain`` multiplies the wall's default outer
-    radius (convergence studies vary it).
+    radius (convergence studies vary it). Short-range laws among
+    ``surface_forces`` (those with ``gap_scales``: hydration, solvation)
+    refine the grid where the gap changes by more than their own scale per
+    panel (:func:`~afm_ehd.numerics.grid.refine_for_gap`); other laws leave
+    the grid as it is.
     """
+    refine = gap_refinement(surface_forces)
     memo = _MEMO.get()
     if memo is not None:
         key = (probe, fluid, wall, min_gap, max_gap, resolution if isinstance(resolution, str)
-               else tuple(sorted(dict(resolution).items())), domain)
+               else tuple(sorted(dict(resolution).items())), domain, refine)
         if key not in memo:
-            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, refine)
         return memo[key]
-    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)
+    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, refine)
 
 
-def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain) -> Discretisation:
+def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, refine=None) -> Discretisation:
     options = grid_options(resolution)
     R = probe.radius
     c_min = math.sqrt(2.0 * R * min_gap)
     c_max = math.sqrt(2.0 * R * max_gap)
     r_max = wall.default_r_max(c_max) * check_domain(domain)
     grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
+    if refine is not None:
+        grid = RadialGrid(refine_for_gap(grid.edges, R, *refine), order=grid.order, kind="lobatto",
+                          length_scale=c_min)
     op = wall.deflection_operator(grid)
     return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity), op, grid.area_weights(), R)
 

@@ -238,7 +238,7 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
     for group in groups:
         ts = time.perf_counter()
         disc = discretise(probe, fluid, wall, float(group.min()), max(float(group.max()), d_c),
-                          controls.resolution, controls.domain)
+                          controls.resolution, controls.domain, surface_forces=forces)
         info["setup_seconds"] += time.perf_counter() - ts
         info["grid_nodes"].append(int(disc.grid.size))
         info["deflection_method"].append(disc.deflection.method)

@@ -43,7 +43,7 @@ class Problem:
         freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
         d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
         self.disc = discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max(self.max_gap, d_c), resolution,
-                               domain)
+                               domain, surface_forces=scene.surface_forces)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes

@@ -250,7 +250,7 @@ def _static_precheck(scene, cfg):
     if stiffness * float(scene.wall.compliance(1.0 / math.sqrt(2.0 * scene.probe.radius * Z0))) < 1e-2:
         return
     disc = discretise(scene.probe, scene.fluid, scene.wall, scene.rest_min_gap, scene.rest_max_gap, cfg.resolution,
-                      cfg.domain)
+                      cfg.domain, surface_forces=scene.surface_forces)
     try:
         static_equilibrium(disc.K, disc.base_gap(float(m.apex_height(t_first))), scene.surface_forces)
     except SnapInError as exc:
