@@ -106,8 +106,24 @@ def test_grid_resolves_the_solvation_period_only_when_the_law_is_present():
             assert err > 1e-3  # what the refinement is for: the default grid alone is off by percents here
         else:
             assert err < bound
-    # panels span at most half a period of gap out to 14 decay lengths
+    # panels span at most half a period of gap out to 14 decay lengths; a brush asks for H / 20 out to H
+    brush = discretise(*args, surface_forces=(ae.PolymerBrush(3e-9, 10e-9),)).grid.edges
+    u = brush**2 / (2 * R)
+    assert np.all(np.diff(u)[u[1:] < 20e-9] <= 1e-9 * (1 + 1e-9)) and np.diff(u)[u[1:] < 20e-9].size >= 20
     e = fine.grid.edges
     u = e**2 / (2 * R)
     inside = u[1:] < 14 * LAW.decay_length
     assert np.all(np.diff(u)[inside] <= 0.5 * LAW.molecular_diameter * (1 + 1e-9))
+
+
+def test_brush_force_on_the_refined_grid():
+    """The brush pressure has a kink at h = H that moves with the sphere; H / 20 panels keep its force to 1e-4."""
+    from afm_ehd.solvers._setup import discretise
+
+    R_b, brush = 10e-6, ae.PolymerBrush(3e-9, 10e-9)
+    disc = discretise(ae.Sphere(R_b), ae.Fluid(MU), ae.RigidWall(), 10e-9, 25e-9, surface_forces=(brush,))
+    r, W = disc.grid.nodes, disc.area_weights
+    Zs = np.linspace(10e-9, 19.9e-9, 40)
+    F = np.array([W @ brush.pressure(Z + r**2 / (2 * R_b)) for Z in Zs])  # the brush ends inside the grid
+    exact = brush.derjaguin_force(Zs, R_b)
+    assert np.abs(F - exact).max() < 1e-4 * np.abs(exact).max()

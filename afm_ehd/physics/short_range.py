@@ -8,6 +8,9 @@ Each law here follows the protocol of :mod:`.surface_forces` (``pressure``,
 ``energy_per_area(h)`` is the interaction energy per unit area of two flat
 plates, ``W(h) = int_h^inf p dh'`` [J/m^2], so that the Derjaguin force on a
 paraboloid of radius R is ``2 pi R W(gap)``; all three have it in closed form.
+``gap_scales`` tells the solvers' grids what gap length each law varies over
+and how far beyond the apex it reaches (the DLVO laws, smooth on the
+hydrodynamic scale, have none).
 """
 from __future__ import annotations
 
@@ -22,6 +25,10 @@ from .constants import BOLTZMANN
 from .units import warn_if_implausible
 
 __all__ = ["Hydration", "Solvation", "PolymerBrush", "SHORT_RANGE_FORCES"]
+
+
+#: Gap, in decay lengths, beyond which an exponential law has fallen below exp(-14) = 8e-7 of its value.
+_NEGLIGIBLE = 14.0
 
 
 def _length(where: str, name: str, value, kind: str) -> float:
@@ -74,8 +81,11 @@ class Hydration:
 
     @property
     def gap_scales(self) -> tuple:
-        """(gap over which the pressure changes, its decay length) [m]: what a grid must resolve."""
-        return self.decay_length, self.decay_length
+        """(gap over which the pressure changes, gap beyond which it is below 1e-6 of its value) [m].
+
+        What a grid must resolve: one decay length, out to 14 of them.
+        """
+        return self.decay_length, _NEGLIGIBLE * self.decay_length
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
@@ -150,8 +160,11 @@ class Solvation:
 
     @property
     def gap_scales(self) -> tuple:
-        """(gap over which the pressure changes: half a period, its decay length) [m]: what a grid must resolve."""
-        return 0.5 * self.molecular_diameter, self.decay_length
+        """(gap over which the pressure changes, gap beyond which its envelope is below 1e-6) [m].
+
+        What a grid must resolve: half a period, out to 14 decay lengths.
+        """
+        return 0.5 * self.molecular_diameter, _NEGLIGIBLE * self.decay_length
 
     @property
     def _rate_norm(self) -> float:
@@ -260,6 +273,16 @@ class PolymerBrush:
     def characteristic_length(self) -> float:
         """The onset gap ``H`` [m] (quoted by :meth:`Scene.describe`)."""
         return self.onset_gap
+
+    @property
+    def gap_scales(self) -> tuple:
+        """(gap over which the pressure changes, gap beyond which it vanishes) [m]: ``(H / 20, H)``.
+
+        A twentieth of the onset gap per panel keeps the quadrature error of the
+        kink at ``h = H`` (which moves with the sphere, so no panel edge can sit
+        on it) near 1e-5 of the force on the default grids.
+        """
+        return self.onset_gap / 20.0, self.onset_gap
 
     @property
     def pressure_scale(self) -> float:

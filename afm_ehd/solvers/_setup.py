@@ -112,18 +112,17 @@ def check_domain(domain) -> float:
     return domain
 
 
-#: How far (in decay lengths of gap beyond the apex) the grid resolves a short-range law's own gap scale:
-#: the part beyond carries exp(-14) = 8e-7 of the law's force (measured: 1e-6 force error for a
-#: solvation law at 1-10 molecular diameters, against 1e-2 on the unrefined default grid).
-SHORT_RANGE_EXTENT = 14.0
-
-
 def gap_refinement(surface_forces):
-    """(gap step per panel, gap extent) [m] the laws ask the grid to resolve, or None (no short-range law)."""
+    """(gap step per panel, gap extent) [m] the laws ask the grid to resolve, or None (no short-range law).
+
+    Each law with ``gap_scales`` gives (the gap over which it varies, the gap beyond the apex past which it
+    is negligible). Measured: the solvation force at 1-10 molecular diameters to 1e-6 (1e-2 on the default
+    grid alone), a brush's to 2e-5 (1e-3).
+    """
     scales = [f.gap_scales for f in surface_forces if hasattr(f, "gap_scales")]
     if not scales:
         return None
-    return min(s for s, _ in scales), SHORT_RANGE_EXTENT * max(lam for _, lam in scales)
+    return min(s for s, _ in scales), max(reach for _, reach in scales)
 
 
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
@@ -133,7 +132,7 @@ def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="d
     ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
     mapping of grid options; ``domain`` multiplies the wall's default outer
     radius (convergence studies vary it). Short-range laws among
-    ``surface_forces`` (those with ``gap_scales``: hydration, solvation)
+    ``surface_forces`` (those with ``gap_scales``: hydration, solvation, brushes)
     refine the grid where the gap changes by more than their own scale per
     panel (:func:`~afm_ehd.numerics.grid.refine_for_gap`); other laws leave
     the grid as it is.
