@@ -138,6 +138,11 @@ def cases() -> list[Case]:
                         lambda k=k: _sim(ae.RigidWall(), ae.Approach(1.6e-9, 0.5e-9, 1e-9), solvation, radius=1e-6,
                                          mu=1e-3, cantilever=ae.Cantilever(k)),
                         expect=expect, slow=slow, note="R = 1 um, P0 = 30 MPa, sigma = lambda = 0.4 nm, rigid wall"))
+    out.append(Case("sim solvation oscillations at 1.5-4 sigma on a stiff wall (E = 10 GPa), prescribed apex",
+                    "simulate", lambda: _sim(_layer(E=1e10, nu=0.3), ae.Approach(1.6e-9, 0.6e-9, 1e-9), solvation,
+                                             radius=1e-6, mu=1e-3),
+                    expect=("converged", "SnapInError"), slow=True,
+                    note="the wall deflects by ~0.01 nm, which changes the force by ~10 % against the rigid wall's"))
     return out
 
 
