@@ -68,7 +68,9 @@ def test_pressure_matches_the_equation(law):
     mp.mp.dps = 30
     for h in (0.2e-9, 0.77e-9, 2.9e-9, 5.5e-9, 12e-9):
         # near a node of the cosine only the phase's rounding (~1e-16 of 2 pi h / sigma) is left
-        node = 1e-14 * float(law.envelope(h)) * (1 + 2 * math.pi * h / law.molecular_diameter) if law.name == "solvation" else 0
+        node = 0.0
+        if law.name == "solvation":
+            node = 1e-14 * float(law.envelope(h)) * (1 + 2 * math.pi * h / law.molecular_diameter)
         assert float(law.pressure(h)) == pytest.approx(float(mp_pressure(law, h)), rel=1e-13, abs=max(node, 1e-300))
 
 
@@ -79,8 +81,8 @@ def test_derjaguin_force_against_mpmath_quadrature(law):
     exact = mp_derjaguin(law, gaps, radius)
     got = law.derjaguin_force(np.array(gaps), radius)
     np.testing.assert_allclose(got, exact, rtol=1e-12, atol=1e-13 * abs(exact[0]))
-    assert float(law.derjaguin_force(1.1e-9, 3 * radius)) == pytest.approx(3 * float(law.derjaguin_force(1.1e-9, radius)),
-                                                                          rel=1e-14)
+    tripled = float(law.derjaguin_force(1.1e-9, 3 * radius))
+    assert tripled == pytest.approx(3 * float(law.derjaguin_force(1.1e-9, radius)), rel=1e-14)
 
 
 def test_derjaguin_force_is_the_paraboloid_integral():
