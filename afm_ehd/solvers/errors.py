@@ -75,7 +75,10 @@ class SnapInError(OutsideModelError):
     also raises it at the first output sample where the static force
     gradient exceeds the spring constant, ``dF/dZ > k`` (mechanical
     instability), while the base moves towards the wall: the sphere jumps to
-    contact. Attributes as in :class:`OutsideModelError`; see ``docs/errors.md``.
+    contact. An oscillatory solvation law has such a fold at every attractive
+    layer the spring cannot hold: the run follows its branch through the
+    layers it can hold and raises this at the first it cannot (``gap`` says
+    where). Attributes as in :class:`OutsideModelError`; see ``docs/errors.md``.
     """
 
 
