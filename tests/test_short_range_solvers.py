@@ -127,3 +127,19 @@ def test_brush_force_on_the_refined_grid():
     F = np.array([W @ brush.pressure(Z + r**2 / (2 * R_b)) for Z in Zs])  # the brush ends inside the grid
     exact = brush.derjaguin_force(Zs, R_b)
     assert np.abs(F - exact).max() < 1e-4 * np.abs(exact).max()
+
+
+def test_a_law_out_of_its_range_costs_no_grid():
+    """Hydration at 30+ decay lengths, or a brush never compressed, leaves the run's grid as without it."""
+    from afm_ehd.solvers.problem import Problem
+
+    def nodes(forces, motion):
+        sc = ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.RigidWall(), motion, forces)
+        return Problem(sc, "fast").N
+
+    far = ae.Approach(30e-9, 10e-9, 1e-6)
+    base = nodes((ae.VanDerWaals(1e-20),), far)
+    assert nodes((ae.VanDerWaals(1e-20), ae.Hydration(1e7, 0.3e-9)), far) == base
+    assert nodes((ae.VanDerWaals(1e-20), ae.PolymerBrush(3e-9, 4e-9)), far) == base  # onset 8 nm < 10 nm
+    near = ae.Approach(3e-9, 1e-9, 1e-6)
+    assert nodes((ae.Hydration(1e7, 0.3e-9),), near) > nodes((), near)

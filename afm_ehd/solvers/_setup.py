@@ -16,7 +16,7 @@ from ..physics import _checks
 from ..scene.walls import grid_options
 
 __all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws",
-           "reuse_discretisations"]
+           "reuse_discretisations", "gap_refinement", "laws_to_resolve"]
 
 # Off (None) unless a caller opts in: batch workers reuse one grid and wall operator across tasks that
 # ask for the same discretisation, without any process-wide state in ordinary use.
@@ -123,6 +123,24 @@ def gap_refinement(surface_forces):
     if not scales:
         return None
     return min(s for s, _ in scales), max(reach for _, reach in scales)
+
+
+def laws_to_resolve(surface_forces, min_gap: float, radius: float, force_scale: float) -> tuple:
+    """The laws among ``surface_forces`` whose gap scales are worth a finer grid for a run.
+
+    A short-range law whose largest possible force, ``2 pi R |p|(min_gap) reach`` (``|p|`` its envelope
+    for an oscillating law), is below 1e-9 of ``force_scale`` [N] (the run's other forces) cannot
+    change the result at any tolerance offered: refining for it (a hydration law at 30 decay lengths,
+    a brush never compressed) would only double the cost.
+    """
+    out = []
+    for f in surface_forces:
+        if hasattr(f, "gap_scales"):
+            size = f.envelope(min_gap) if hasattr(f, "envelope") else abs(f.pressure(min_gap))
+            if not 2.0 * math.pi * radius * float(size) * f.gap_scales[1] > 1e-9 * force_scale:
+                continue
+        out.append(f)
+    return tuple(out)
 
 
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",

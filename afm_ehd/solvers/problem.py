@@ -15,7 +15,7 @@ from scipy import linalg
 
 from ..scene.scene import Scene
 from ..scene.walls import RigidWall
-from ._setup import discretise
+from ._setup import discretise, laws_to_resolve
 from .linear_response import weak_coupling_distance
 
 __all__ = ["Problem", "derjaguin", "solve_scaled"]
@@ -42,8 +42,12 @@ class Problem:
         # (a cap at 0.1 R left a 1 kPa wall 2x outside its tolerance)
         freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
         d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
+        # the run's force scale without the short-range laws: the viscous force and the other laws' forces
+        others = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
+            abs(derjaguin(f, self.min_gap, self.R)) for f in scene.surface_forces if not hasattr(f, "gap_scales"))
+        resolve = laws_to_resolve(scene.surface_forces, self.min_gap, self.R, others)
         self.disc = discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max(self.max_gap, d_c), resolution,
-                               domain, surface_forces=scene.surface_forces)
+                               domain, surface_forces=resolve)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
