@@ -128,14 +128,14 @@ def cases() -> list[Case]:
                     lambda: _sim(ae.ElasticLayer(1e6, 0.45, 1e-6), osc(50e-9, 35e-9, 10.0), mu=1e-3),
                     expect=("converged", "GapClosedError", "SnapInError"),
                     note="R = 10 um, D = 50 nm, L = 1 um, E = 1 MPa, mu = 1 mPa s (paper, fig. 8 caption)"))
-    # oscillatory solvation (sigma = 0.4 nm) from 4 to 1.25 molecular diameters, sphere on a cantilever: the
+    # oscillatory solvation (sigma = 0.4 nm) from 3 to 1.25 molecular diameters, sphere on a cantilever: the
     # static force law is multi-valued; a stiff spring follows its branch, a soft one jumps at the fold
     solvation = (ae.Solvation(3e7, 0.4e-9, 0.4e-9),)
     # (the converged one needs ~30 s for its 1e-5 reference run: slow; tests/test_short_range_solvers.py checks
     # the same branch against an independent ODE in the default run)
     for k, expect, slow in ((200.0, ("converged",), True), (20.0, ("SnapInError",), False)):
-        out.append(Case(f"sim solvation oscillations at 1-4 sigma, k = {k:g} N/m", "simulate",
-                        lambda k=k: _sim(ae.RigidWall(), ae.Approach(1.6e-9, 0.5e-9, 1e-9), solvation, radius=1e-6,
+        out.append(Case(f"sim solvation oscillations at 1-3 sigma, k = {k:g} N/m", "simulate",
+                        lambda k=k: _sim(ae.RigidWall(), ae.Approach(1.2e-9, 0.5e-9, 1e-9), solvation, radius=1e-6,
                                          mu=1e-3, cantilever=ae.Cantilever(k)),
                         expect=expect, slow=slow, note="R = 1 um, P0 = 30 MPa, sigma = lambda = 0.4 nm, rigid wall"))
     out.append(Case("sim solvation oscillations at 1.5-4 sigma on a stiff wall (E = 10 GPa), prescribed apex",

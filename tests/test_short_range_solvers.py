@@ -50,7 +50,7 @@ def test_stiff_cantilever_follows_the_branch_through_the_layers():
     assert np.abs(res.force - LAW.derjaguin_force(res.apex_height, R)).max() < 1e-3 * F_max
 
 
-# k = 20 N/m is also the hard case "sim solvation oscillations at 1-4 sigma, k = 20 N/m" of the default run
+# k = 20 N/m is also (from 3 diameters) the hard case "sim solvation oscillations at 1-3 sigma, k = 20 N/m"
 @pytest.mark.parametrize("k", [1.0, pytest.param(20.0, marks=pytest.mark.slow)])
 def test_soft_cantilever_snaps_in_at_the_analytic_fold(k):
     """k = 1 N/m jumps at the first attractive layer; k = 20 N/m follows two layers and jumps at a deeper one."""
