@@ -10,6 +10,7 @@ Main entry points: :func:`simulate` (time domain), :func:`linear_response`
 """
 from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
+from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
 from .physics.viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
@@ -25,7 +26,7 @@ __all__ = [
     "__version__",
     "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
     "ViscoelasticHalfSpace", "ViscoelasticLayer", "KelvinVoigt", "Zener", "Prony", "PowerLaw",
-    "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length",
+    "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "Hydration", "Solvation", "PolymerBrush",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",

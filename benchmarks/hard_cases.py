@@ -156,6 +156,22 @@ def cases() -> list[Case]:
     out.append(Case("sim slip b=100 D on both surfaces, L=1 sqrt(RD), h0=0.5 D, 300 Hz", "simulate",
                     lambda: _sim(_layer(ratio=1.0), osc(D, 0.5 * D, 300.0), slip=ae.Slip(100 * D, 100 * D)),
                     slow=True))
+
+    # oscillatory solvation (sigma = 0.4 nm) from 3 to 1.25 molecular diameters, sphere on a cantilever: the
+    # static force law is multi-valued; a stiff spring follows its branch, a soft one jumps at the fold
+    solvation = (ae.Solvation(3e7, 0.4e-9, 0.4e-9),)
+    # (the converged one needs ~30 s for its 1e-5 reference run: slow; tests/test_short_range_solvers.py checks
+    # the same branch against an independent ODE in the default run)
+    for k, expect, slow in ((200.0, ("converged",), True), (20.0, ("SnapInError",), False)):
+        out.append(Case(f"sim solvation oscillations at 1-3 sigma, k = {k:g} N/m", "simulate",
+                        lambda k=k: _sim(ae.RigidWall(), ae.Approach(1.2e-9, 0.5e-9, 1e-9), solvation, radius=1e-6,
+                                         mu=1e-3, cantilever=ae.Cantilever(k)),
+                        expect=expect, slow=slow, note="R = 1 um, P0 = 30 MPa, sigma = lambda = 0.4 nm, rigid wall"))
+    out.append(Case("sim solvation oscillations at 1.5-4 sigma on a stiff wall (E = 10 GPa), prescribed apex",
+                    "simulate", lambda: _sim(_layer(E=1e10, nu=0.3), ae.Approach(1.6e-9, 0.6e-9, 1e-9), solvation,
+                                             radius=1e-6, mu=1e-3),
+                    expect=("converged", "SnapInError"), slow=True,
+                    note="the wall deflects by ~0.01 nm, which changes the force by ~10 % against the rigid wall's"))
     return out
 
 

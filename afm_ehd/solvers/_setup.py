@@ -11,13 +11,13 @@ import numpy as np
 from ..physics._checks import shown as _shown
 from ..numerics.deflection import DeflectionOperator
 from ..numerics.far_field import ProfileFarField
-from ..numerics.grid import RadialGrid
+from ..numerics.grid import RadialGrid, refine_for_gap
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..physics import _checks
 from ..scene.walls import grid_options
 
 __all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws",
-           "reuse_discretisations"]
+           "reuse_discretisations", "gap_refinement", "laws_to_resolve"]
 
 # Off (None) unless a caller opts in: batch workers reuse one grid and wall operator across tasks that
 # ask for the same discretisation, without any process-wide state in ordinary use.
@@ -125,30 +125,66 @@ def check_domain(domain) -> float:
     return domain
 
 
+def gap_refinement(surface_forces):
+    """(gap step per panel, gap extent) [m] the laws ask the grid to resolve, or None (no short-range law).
+
+    Each law with ``gap_scales`` gives (the gap over which it varies, the gap beyond the apex past which it
+    is negligible). Measured: the solvation force at 1-10 molecular diameters to 1e-6 (1e-2 on the default
+    grid alone), a brush's to 2e-5 (1e-3).
+    """
+    scales = [f.gap_scales for f in surface_forces if hasattr(f, "gap_scales")]
+    if not scales:
+        return None
+    return min(s for s, _ in scales), max(reach for _, reach in scales)
+
+
+def laws_to_resolve(surface_forces, min_gap: float, radius: float, force_scale: float) -> tuple:
+    """The laws among ``surface_forces`` whose gap scales are worth a finer grid for a run.
+
+    A short-range law whose largest possible force, ``2 pi R |p|(min_gap) reach`` (``|p|`` its envelope
+    for an oscillating law), is below 1e-9 of ``force_scale`` [N] (the run's other forces) cannot
+    change the result at any tolerance offered: refining for it (a hydration law at 30 decay lengths,
+    a brush never compressed) would only double the cost.
+    """
+    out = []
+    for f in surface_forces:
+        if hasattr(f, "gap_scales"):
+            size = f.envelope(min_gap) if hasattr(f, "envelope") else abs(f.pressure(min_gap))
+            if not 2.0 * math.pi * radius * float(size) * f.gap_scales[1] > 1e-9 * force_scale:
+                continue
+        out.append(f)
+    return tuple(out)
+
+
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
-               domain: float = 1.0, slip=None) -> Discretisation:
+               domain: float = 1.0, slip=None, *, surface_forces=()) -> Discretisation:
     """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
 
     ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
     mapping of grid options; ``domain`` multiplies the wall's default outer
     radius (convergence studies vary it). ``slip`` (a
     :class:`~afm_ehd.scene.slip.Slip` or None) enters the Reynolds mobility;
-    a zero slip is no slip.
+    a zero slip is no slip. Short-range laws among ``surface_forces`` (those
+    with ``gap_scales``: hydration, solvation, brushes) refine the grid where
+    the gap changes by more than their own scale per panel
+    (:func:`~afm_ehd.numerics.grid.refine_for_gap`); other laws leave the
+    grid as it is.
     """
     lengths = slip.lengths if slip is not None and slip.active else None
+    refine = gap_refinement(surface_forces)
     memo = _MEMO.get()
     if memo is not None:
         key = (probe, fluid, wall, min_gap, max_gap, resolution if isinstance(resolution, str)
-               else tuple(sorted(dict(resolution).items())), domain)
+               else tuple(sorted(dict(resolution).items())), domain, refine)
         if lengths is not None:  # keys without slip stay as they were
             key += (lengths,)
         if key not in memo:
-            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths)
+            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine)
         return memo[key]
-    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths)
+    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine)
 
 
-def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths=None) -> Discretisation:
+def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths=None, refine=None) -> Discretisation:
     options = grid_options(resolution)
     c_min = probe.lubrication_radius(min_gap)
     c_max = probe.lubrication_radius(max_gap)
@@ -156,6 +192,9 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, length
     far = None
     if probe.is_paraboloid:
         grid = RadialGrid.stretched(c_min, r_max, kind="lobatto", **options)
+        if refine is not None:
+            grid = RadialGrid(refine_for_gap(grid.edges, probe.radius, *refine), order=grid.order, kind="lobatto",
+                              length_scale=c_min)
         shape = grid.nodes**2 / (2.0 * probe.radius)
     else:
         # the grid stops short of the domain's edge; the profile's curvature jumps become panel edges
@@ -165,6 +204,9 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, length
         if kinks:
             options = {**options, "breakpoints": kinks, "grading_levels": 0}
         grid = RadialGrid.stretched(min(c_min, r_max), r_max, kind="lobatto", **options)
+        if refine is not None:  # sized by the apex paraboloid, which the profile follows where the laws act
+            grid = RadialGrid(refine_for_gap(grid.edges, probe.radius, *refine), order=grid.order, kind="lobatto",
+                              length_scale=min(c_min, r_max))
         shape = probe.height(grid.nodes)
         far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints, slip=lengths)
     op = wall.deflection_operator(grid)
