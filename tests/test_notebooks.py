@@ -33,7 +33,7 @@ def _execute(nb):
 
 
 def test_there_are_the_notebooks_of_the_issue():
-    assert {"01", "02", "03", "04", "05"} <= {p.stem[:2] for p in SCRIPTS}
+    assert {"01", "02", "03", "04", "05", "06"} <= {p.stem[:2] for p in SCRIPTS}
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
