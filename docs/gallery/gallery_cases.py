@@ -19,7 +19,6 @@ import math
 import warnings
 
 import numpy as np
-from scipy import integrate, special
 
 import afm_ehd as ae
 
@@ -249,115 +248,6 @@ def check_ramp_speeds(freqs=(1e-4, 1e-3, 1e-2, 1e-1), thicknesses=tuple(THICKNES
                 peakw["thin"] < peakw["thick"] < peakw["semi-infinite"])
     out["_runs"] = runs
     out["_freqs"] = freqs
-    return out
-
-
-# -- start-up transient (figure '1e3Hz_D_10nm_h0_1nm') ------------------------------------------------------------
-def _settled_cycle(y, n, tol):
-    """First cycle (1-based) from which each cycle's mean and peak-to-peak stay within tol x the last cycle's
-    peak-to-peak of the last cycle's values."""
-    cyc = np.asarray(y)[1:].reshape(-1, n)
-    amp, mean = np.ptp(cyc, axis=1), cyc.mean(axis=1)
-    off = np.maximum(np.abs(mean - mean[-1]), np.abs(amp - amp[-1])) / amp[-1]
-    bad = np.nonzero(off > tol)[0]
-    return int(bad[-1] + 2) if bad.size else 1
-
-
-def check_high_frequency(preset: str = "fast", cycles: int = 20, tol: float = 0.05) -> dict:
-    """Figure '1e3Hz_D_10nm_h0_1nm': from rest, the force settles within ~2 cycles, p(0) and w(0) in ~15.
-
-    R = 10 um, D = 10 nm, h0 = 1 nm, 1 kHz, 1 um layer, E = 1 MPa, nu = 0.45,
-    mu = 0.1 Pa s. A quantity has settled from the cycle on which its cycle
-    mean and peak-to-peak stay within ``tol`` of the last cycle's
-    peak-to-peak from the last cycle's values.
-    """
-    from afm_ehd.analysis import complex_modulus
-
-    n = 64
-    scene = ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticLayer(1e6, 0.45, 1e-6),
-                     ae.Oscillation(10e-9, 1e-9, 1e3, cycles=cycles))
-    result = _quiet_simulate(scene, preset, samples=n)
-    fit = complex_modulus(result, discard_transient=True)
-    lin = ae.linear_response(scene.probe, scene.fluid, scene.wall, [10e-9], [1e3]).iloc[0]
-    g_lin = complex(lin.G_storage, lin.G_loss)
-    return {"force settled from cycle": _settled_cycle(result.force, n, tol),
-            "axis pressure settled from cycle": _settled_cycle(result.pressure, n, tol),
-            "axis deflection settled from cycle": _settled_cycle(result.deflection, n, tol),
-            "first settled cycle (detect_transient, force)": fit.first_settled_cycle,
-            "G* (time domain, settled) / G* (linear response) - 1": abs(fit.G - g_lin) / abs(g_lin),
-            "_results": (result, fit)}
-
-
-# -- figure 'G': G', G'' against D, and Leroy & Charlaix's first-order theory -------------------------------------
-HF_PROBE, HF_FLUID, HF_WALL = ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticLayer(1e6, 0.45, 1e-6)
-
-
-def first_order_storage(radius, viscosity, wall, gap, frequency):
-    """Leroy & Charlaix's weak-coupling storage term G'_1 [N/m] for any wall, by the reciprocal theorem.
-
-    To first order in the compliance the rigid lubrication pressure
-    ``p0 = -3 mu R z' / h^2`` deflects the wall by ``w = C p0``, whose rate
-    squeezes the film once more; the reciprocal theorem (test field
-    ``phi = -3 mu R / h^2``) gives ``F1 = z'' <phi, C phi>``, i.e.
-    ``G'_1 = omega^2 2 pi int C(k) phi~(k)^2 k dk`` with
-    ``phi~(k) = -6 mu R^3 k K1(k c) / c``, ``c = sqrt(2 R D)``. For a
-    half-space this is ``G'_1 / G''_rigid = (9 pi^2 / (16 sqrt 2)) (mu omega / E*) (R / D)^(3/2)``
-    (Leroy & Charlaix's ``(D_c / D)^(3/2)``), for a thin compressible layer
-    ``mu omega R L / (M D^2)``, ``M`` the oedometric modulus. Computed here by
-    quadrature, independently of the package's solvers (only ``wall.compliance``,
-    the C(k) of docs/model.md, is shared).
-    """
-    omega = TWO_PI * frequency
-    mu, R = viscosity, radius
-    c = math.sqrt(2.0 * R * gap)
-
-    def integrand(x):  # x = k c
-        k = x / c
-        return float(wall.compliance(np.array([k]))[0]) * (6 * mu * R**3 * k * special.k1(x) / c) ** 2 * k / c
-
-    val, _ = integrate.quad(integrand, 0.0, 60.0, limit=400, epsabs=0.0, epsrel=1e-10)
-    return omega**2 * TWO_PI * val
-
-
-def half_space_crossover(radius, viscosity, E_star, frequency):
-    """Leroy & Charlaix's D_c [m] of a half-space: where the first-order G' equals G''_rigid."""
-    return radius * (9 * math.pi**2 / (16 * math.sqrt(2)) * viscosity * TWO_PI * frequency / E_star) ** (2 / 3)
-
-
-def check_master_curves(freqs=(10.0, 1e3, 1e4), gaps=None, resolution: str = "default") -> dict:
-    """Figure 'G': G', G'' against D for 10 Hz, 1 kHz, 10 kHz (R = 10 um, 1 um layer, E = 1 MPa, mu = 0.1 Pa s).
-
-    Compared with the rigid damping ``G''_rigid = 6 pi mu R^2 omega / D`` and
-    with Leroy & Charlaix's first-order storage :func:`first_order_storage`
-    for the same layer, which the full (linear-response) result must approach
-    where the coupling is weak (large D, low frequency).
-    """
-    gaps = np.geomspace(5e-9, 120e-9, 13) if gaps is None else np.asarray(gaps, dtype=float)
-    df = ae.linear_response(HF_PROBE, HF_FLUID, HF_WALL, gaps, list(freqs), resolution=resolution)
-    out = {"_table": df}
-    for f, g in df.groupby("frequency"):
-        d = g.gap.to_numpy()
-        g1 = np.array([first_order_storage(10e-6, 0.1, HF_WALL, x, f) for x in d])
-        out[f, "first_order"] = g1
-        weak = g1 / g.G_loss_rigid.to_numpy() < 0.02
-        if weak.any():
-            out[f"{f:g} Hz: max |G' / G'_1 - 1| where G'_1 < 0.02 G''_rigid"] = float(
-                np.max(np.abs(g.G_storage.to_numpy()[weak] / g1[weak] - 1.0)))
-    g10 = df[df.frequency == freqs[0]]
-    far = g10.gap > 30e-9
-    out[f"{freqs[0]:g} Hz: G' / G'' at D > 30 nm (largest)"] = float((g10.G_storage / g10.G_loss)[far].max())
-    ghi = df[df.frequency == freqs[-1]]
-    near = ghi.gap <= 25e-9
-    out[f"{freqs[-1]:g} Hz: spread of G'' over D <= 25 nm (max/min)"] = float(ghi.G_loss[near].max()
-                                                                               / ghi.G_loss[near].min())
-    out[f"{freqs[-1]:g} Hz: spread of G' over D <= 25 nm (max/min)"] = float(ghi.G_storage[near].max()
-                                                                              / ghi.G_storage[near].min())
-    out[f"{freqs[-1]:g} Hz: spread of G''_rigid over the same gaps"] = float(ghi.G_loss_rigid[near].max()
-                                                                            / ghi.G_loss_rigid[near].min())
-    if 1e3 in freqs:
-        g3 = df[df.frequency == 1e3]
-        out["1 kHz: G' / G''_rigid has an interior maximum"] = bool(
-            0 < int(np.argmax(g3.G_storage / g3.G_loss_rigid)) < len(g3) - 1)
     return out
 
 

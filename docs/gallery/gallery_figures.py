@@ -93,11 +93,12 @@ def ramp_speeds(rs):
                 name = f"{lab}, {dl.split()[0]}" if kind == "approach" else None
                 axs[1, 0].plot(h * 1e9, np.abs(F), color=c, lw=lw, ls=ls, label=name)
                 axs[1, 1].plot(h * 1e9, np.abs(w) * 1e9, color=c, lw=lw, ls=ls)
-    axs[1, 0].set(title=f"(c) DLVO, {f:g} Hz: $F$ (dashed: recession)", ylabel="$F$ [N]")
-    axs[1, 1].set(title=f"(d) DLVO, {f:g} Hz: $w(0)$ (dashed: recession)", ylabel="$w(0)$ [nm]")
+    axs[1, 0].set(title=f"(c) DLVO, {f:g} Hz: $|F|$ (dashed: recession)", ylabel="$|F|$ [N]")
+    axs[1, 1].set(title=f"(d) DLVO, {f:g} Hz: $|w(0)|$ (dashed: recession)", ylabel="$|w(0)|$ [nm]")
     for ax in axs.flat:
         ax.set(xscale="log", yscale="log", xlabel="axis gap $H_O$ [nm]")
-        ax.legend(fontsize="x-small")
+        if ax.get_legend_handles_labels()[1]:
+            ax.legend(fontsize="x-small")
     fig.suptitle("approach and recession at V = 2 pi f h0 (R = 1 mm, 95 nm <-> 5 nm, E = 17.5 MPa, nu = 0.45)",
                  fontsize="medium")
     return fig
@@ -200,3 +201,35 @@ def potential_sweep(zs):
     panels = {f"A = {a:g} J": {lab: {s: data[a, lab][x] for s, x in zip(shown, xs)} for lab in labels}
               for a in zs["_hamakers"]}
     return _sweep(panels, shown, r"surface potential $\psi$ [mV]", labels, title="double layer (nu = 0.45, 1 mM)")
+
+
+def quasi_steady(qs):
+    """Figures 'F_vs_t', 'F_vs_H0', 'l_vs_t_freq': the last cycle of the four high-frequency cases."""
+    runs = qs["_runs"]
+    cases = [(f, h0) for f in (10.0, 1e3) for h0 in (1e-9, 35e-9)]
+    fig, axs = _fig(3, 4, 3.0, 2.4)
+    for j, (f, h0) in enumerate(cases):
+        title = f"{f:g} Hz, h0 = {h0 * 1e9:g} nm"
+        for dl, ls in (("no DLVO", "-"), ("moderate DLVO", "--")):
+            r = runs.get((f, h0, dl))
+            if r is None:
+                continue
+            keep = r.time >= r.time[-1] - 1.0 / f * (1 + 1e-9)
+            phase = (r.time[keep] - r.time[keep][0]) * f  # 0 .. 1 over the last cycle
+            axs[0, j].plot(phase, r.force[keep] * 1e6, ls=ls, label=dl)
+            axs[1, j].plot(r.gap[keep] * 1e9, r.force[keep] * 1e6, ls=ls)
+            axs[2, j].plot(phase, r.deflection[keep] * 1e9, ls=ls)
+        if (f, h0) == (10.0, 1e-9):
+            r = qs["_one_way"]
+            keep = r.time >= r.time[-1] - 1.0 / f * (1 + 1e-9)
+            axs[0, j].plot((r.time[keep] - r.time[keep][0]) * f, r.force[keep] * 1e6, "r:", lw=1.0, label="one-way")
+        if (f, h0, "no DLVO") in qs["_failures"]:
+            axs[0, j].text(0.5, 0.9, f"no DLVO: {qs['_failures'][f, h0, 'no DLVO']}", transform=axs[0, j].transAxes,
+                           ha="center", fontsize="x-small", color="C0")
+        axs[0, j].set(title=title, xlabel="$t f$ over the last cycle [-]", ylabel=r"$F$ [$\mu$N]")
+        axs[1, j].set(xlabel="axis gap $H_O$ [nm]", ylabel=r"$F$ [$\mu$N]")
+        axs[2, j].set(xlabel="$t f$ over the last cycle [-]", ylabel="$w(0)$ [nm]")
+        axs[0, j].legend(fontsize="xx-small")
+    fig.suptitle("quasi-steady last cycle: R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s "
+                 "(dashed: moderate DLVO)", fontsize="medium")
+    return fig

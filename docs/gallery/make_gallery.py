@@ -3,7 +3,7 @@
 Run from the project root: ``python docs/gallery/make_gallery.py`` (about
 10 minutes of CPU time at the default preset; ``--preset fast`` for a quick
 look, ``--only NAME ...`` for some figures). The cases and their numbers are
-in ``gallery_cases.py`` (the ``check_*`` functions), the drawing in
+in ``gallery_cases.py`` and ``gallery_hf.py`` (the ``check_*`` functions), the drawing in
 ``gallery_figures.py``; ``tests/test_gallery.py`` calls the same functions
 and asserts each statement of the page, and notebook 06 draws the same
 figures.
@@ -20,7 +20,9 @@ if str(HERE) not in sys.path:  # the two modules beside this script, however it 
 
 import gallery_figures as figures  # noqa: E402
 from gallery_cases import *  # noqa: E402,F401,F403  (the check_* functions, for the tests and notebook 06)
+from gallery_hf import *  # noqa: E402,F401,F403
 import gallery_cases as cases  # noqa: E402
+import gallery_hf as hf  # noqa: E402
 
 #: the gallery's case lists (the paper's where it gives them); tests/test_gallery.py's slow tests use the same
 ARGS = {
@@ -40,8 +42,9 @@ GALLERY = {
                            figures.dlvo_amplification),
     "approach_recession": (lambda p: cases.check_approach_recession(preset=p), figures.approach_recession),
     "ramp_speeds": (lambda p: cases.check_ramp_speeds(**ARGS["ramp_speeds"], preset=p), figures.ramp_speeds),
-    "startup_transient": (lambda p: cases.check_high_frequency(preset=p), figures.startup_transient),
-    "master_curves": (lambda p: cases.check_master_curves(), figures.master_curves),
+    "startup_transient": (lambda p: hf.check_high_frequency(preset=p), figures.startup_transient),
+    "master_curves": (lambda p: hf.check_master_curves(), figures.master_curves),
+    "quasi_steady": (lambda p: hf.check_quasi_steady(preset=p), figures.quasi_steady),
     "thickness_sweep": (lambda p: cases.check_thickness_sweep(**ARGS["thickness_sweep"], preset=p),
                         figures.thickness_sweep),
     "poisson_sweep": (lambda p: cases.check_poisson_sweep(**ARGS["poisson_sweep"], preset=p), figures.poisson_sweep),
