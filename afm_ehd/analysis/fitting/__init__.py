@@ -1,7 +1,10 @@
 """Fit material and surface parameters to measurements with lmfit.
 
 Models are registered by name (:data:`MODELS`; ``"gstar"``: G*(D, f) tables
-against :func:`afm_ehd.linear_response`). Parameters are lmfit
+against :func:`afm_ehd.linear_response`; ``"force_curve"``: approach/retract
+curves against :func:`afm_ehd.simulate` on the measured trajectory;
+``"force_law"``: static force laws F_s(D) against the registered
+surface-force laws). Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
 viscosity [Pa s], A [J], psi [V], debye_length [m] / concentration [mol/L],
 offset [m]). :func:`fit` fits one data set or several sharing parameters
@@ -21,17 +24,21 @@ Example
 >>> print(res.fit_report())                                     # doctest: +SKIP
 """
 from .cache import OperatorCache, sizing_distance
+from .curvedata import CurveData
 from .data import GStarData
 from .errors import FitModelError, IdentifiabilityWarning, ImplausibleUnitsWarning
 from .fit import Dataset, fit, guess_parameters
+from .forcecurve import ForceCurveModel
+from .forcelaw import ForceLawModel
 from .gstar import GStarModel
+from .laws import SurfaceTerms
 from .identifiability import Identifiability
 from .models import MODELS, FitModel, get_model, register_model
 from .parameters import COMBINATIONS, PARAMETERS, check_parameters, combination_value, make_parameters
 from .result import FitResult, load_fit
 
 __all__ = [
-    "GStarData", "GStarModel", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
+    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
     "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value",
     "MODELS", "FitModel", "register_model", "get_model", "Identifiability",
     "IdentifiabilityWarning", "ImplausibleUnitsWarning", "FitModelError", "OperatorCache", "sizing_distance",

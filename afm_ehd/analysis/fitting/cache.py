@@ -127,6 +127,10 @@ class OperatorCache:
         Outer-radius factor (see :func:`afm_ehd.solvers.accuracy.controls`).
     max_operators : int
         Deflection operators kept (least recently used dropped first).
+    min_gap_margin, reach_margin : float
+        Design margins of a new grid (defaults :data:`MIN_GAP_MARGIN`,
+        :data:`REACH_MARGIN`): wider margins rebuild less often, narrower ones
+        give smaller grids (cheaper time steps).
 
     Attributes
     ----------
@@ -135,7 +139,12 @@ class OperatorCache:
         and ``reynolds_builds``.
     """
 
-    def __init__(self, resolution="fast", domain: float = 0.5, max_operators: int = 8):
+    def __init__(self, resolution="fast", domain: float = 0.5, max_operators: int = 8, *,
+                 min_gap_margin: float = MIN_GAP_MARGIN, reach_margin: float = REACH_MARGIN):
+        if not 0.0 < min_gap_margin <= 1.0 or not reach_margin >= 1.0:
+            raise ValueError(f"min_gap_margin must be in (0, 1] and reach_margin >= 1, got {min_gap_margin!r}, "
+                             f"{reach_margin!r}")
+        self.min_gap_margin, self.reach_margin = float(min_gap_margin), float(reach_margin)
         self.options = grid_options(resolution)
         self.domain = check_domain(domain)
         self.max_operators = int(max_operators)
@@ -150,7 +159,7 @@ class OperatorCache:
             k, s, dmin, dreach, grid, weights, serial = entry
             if k == (radius, gkey) and s == slot and dmin <= min_gap and dreach >= reach:
                 return grid, weights, serial
-        dmin, dreach = MIN_GAP_MARGIN * min_gap, REACH_MARGIN * reach
+        dmin, dreach = self.min_gap_margin * min_gap, self.reach_margin * reach
         c_min, c_max = math.sqrt(2.0 * radius * dmin), math.sqrt(2.0 * radius * dreach)
         grid = RadialGrid.stretched(c_min, wall.default_r_max(c_max) * self.domain, kind="lobatto", **self.options)
         weights = grid.area_weights()

@@ -18,7 +18,7 @@ from .identifiability import analyse
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
-__all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR"]
+__all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR", "recorded_gaps"]
 
 #: An offset whose standard error exceeds this fraction of the smallest recorded gap is undetermined.
 OFFSET_RESOLUTION = 0.5
@@ -68,6 +68,15 @@ class Dataset:
     def mapping(self) -> dict:
         """Base name -> global name for every parameter the model reads."""
         return {b: self.global_name(b) for b in self.model.parameter_names()}
+
+
+def recorded_gaps(data):
+    """The recorded gaps [m] of a data set (``gap``, ``separation`` or a curve's heights), or None."""
+    for attr in ("gap", "separation"):
+        g = getattr(data, attr, None)
+        if g is not None:
+            return np.asarray(g, dtype=float)
+    return None
 
 
 def _datasets(datasets, model) -> list:
@@ -120,6 +129,7 @@ def guess_parameters(datasets, *, model=None, vary=("E", "offset"), values=None)
                  for b, g in mapping.items() if g in values and
                  (not isinstance(values[g], dict) or "value" in values[g])}
         guesses = ds.model.guess(ds.data, known)
+        data_bounds = ds.model.bounds(ds.data)
         for b, g in mapping.items():
             spec = dict(values[g]) if isinstance(values.get(g), dict) else (
                 {"value": values[g]} if g in values else {})
@@ -130,10 +140,14 @@ def guess_parameters(datasets, *, model=None, vary=("E", "offset"), values=None)
                     raise ValueError(f"parameter {g!r} needs a value (no guess from the data); pass values={{{g!r}: ...}}")
                 spec["value"] = guesses[b]
             spec.setdefault("vary", b in vary)
-            if b == "offset" and hasattr(ds.data, "gap"):
-                dmin, dmax = float(np.min(ds.data.gap)), float(np.max(ds.data.gap))
+            gaps = recorded_gaps(ds.data)
+            if b == "offset" and gaps is not None and float(np.min(gaps)) > 0:
+                dmin, dmax = float(np.min(gaps)), float(np.max(gaps))
                 spec.setdefault("min", -0.9 * dmin)
                 spec.setdefault("max", dmax)
+            if b in data_bounds:
+                spec.setdefault("min", data_bounds[b][0])
+                spec.setdefault("max", data_bounds[b][1])
             specs.setdefault(g, spec)
     return make_parameters(specs)
 
@@ -265,8 +279,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     if identifiability and free:
         scales = {}
         for ds in sets:
-            if hasattr(ds.data, "gap") and "offset" in ds.mapping():
-                scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(ds.data.gap))
+            gaps = recorded_gaps(ds.data)
+            if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
+                scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
         with serial_section():
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales,

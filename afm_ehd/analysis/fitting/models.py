@@ -13,6 +13,8 @@ its name. A model class implements :class:`FitModel`:
 * ``residual(self, values, data)`` -- weighted residuals ``(model - data) /
   error`` as one 1-D array, ``values`` a dict of base name -> value [SI];
 * ``guess(self, data, known)`` -- starting values from the data;
+* ``bounds(self, data)`` -- default bounds derived from the data (optional:
+  ``{base name: (min, max)}``, e.g. a spring constant within its calibration);
 * ``plot(self, axes, data, values)`` -- data, model and residuals on two axes.
 """
 from __future__ import annotations
@@ -36,6 +38,9 @@ class FitModel:
         raise NotImplementedError
 
     def guess(self, data, known: dict) -> dict:
+        return {}
+
+    def bounds(self, data) -> dict:
         return {}
 
     def plot(self, axes, data, values: dict, label: str = ""):

@@ -18,10 +18,21 @@ psi_wall       V         -0.5           0.5               wall surface potential
 debye_length   m         1e-10          1e-5              Debye screening length
 concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
+spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
    default bounds; bound it only with ``expr`` tricks or rescaled units.
+.. [#] Bounded by :func:`~afm_ehd.analysis.fitting.guess_parameters` to three
+   calibration standard errors ``s`` (relative) about the curve's nominal
+   ``k`` (``CurveData.spring_constant_rel_se``, default 0.1); without data the
+   bounds are (0, inf).
+
+Surface-force laws other than van der Waals and the double layer (any law
+registered in :data:`afm_ehd.physics.surface_forces.SURFACE_FORCES`) read
+parameters named ``<law>_<field>`` after their dataclass fields without a
+default (see :mod:`afm_ehd.analysis.fitting.laws`); they take no default
+bounds and are judged determined by their relative error (0.5).
 
 ``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
 data set the offset belongs to (the true gaps must stay > 0). In a global
@@ -41,7 +52,7 @@ from dataclasses import dataclass
 import lmfit
 import numpy as np
 
-__all__ = ["ParameterSpec", "PARAMETERS", "COMBINATIONS", "make_parameters", "check_parameters",
+__all__ = ["ParameterSpec", "PARAMETERS", "parameter_spec", "COMBINATIONS", "make_parameters", "check_parameters",
            "combination_value"]
 
 
@@ -86,7 +97,21 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
     ParameterSpec("concentration", "mol/L", 1e-9, 5.0, "1:1 salt concentration"),
     ParameterSpec("offset", "m", -math.inf, math.inf, "gap offset (true = recorded + offset)", "linear",
                   math.nan),
+    ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
 )}
+
+
+def parameter_spec(name: str) -> ParameterSpec | None:
+    """Spec of base name ``name``: from :data:`PARAMETERS`, or derived for a generic law parameter, else None."""
+    if name in PARAMETERS:
+        return PARAMETERS[name]
+    from .laws import law_parameter_spec
+
+    found = law_parameter_spec(name)
+    if found is None:
+        return None
+    law, fld = found
+    return ParameterSpec(name, "", -math.inf, math.inf, f"{fld} of the {law} surface-force law")
 
 
 def _estar(E, nu):
@@ -151,9 +176,10 @@ def make_parameters(values: dict | None = None, **kwargs) -> lmfit.Parameters:
     params = lmfit.Parameters()
     for name, spec in items.items():
         base = _base_name(name)
-        if base not in PARAMETERS:
-            raise ValueError(f"unknown fit parameter {name!r}; known: {sorted(PARAMETERS)} (and offset_<set>)")
-        default = PARAMETERS[base]
+        default = parameter_spec(base)
+        if default is None:
+            raise ValueError(f"unknown fit parameter {name!r}; known: {sorted(PARAMETERS)} (and offset_<set>, "
+                             "<law>_<field> of other registered surface-force laws)")
         opts = dict(spec) if isinstance(spec, dict) else {"value": spec}
         extra = set(opts) - {"value", "vary", "min", "max", "expr"}
         if extra:

@@ -1,0 +1,215 @@
+"""The ``"force_law"`` fit model: static force laws F_s(D) against the surface-force laws (Derjaguin).
+
+The model force on a sphere of radius R (the law's ``radius``) at a true gap
+``D + offset`` (D the law's separation) is the sum of the laws' closed-form
+Derjaguin forces, ``F = 2 pi R int_{D+offset}^inf p(h) dh`` -- for DLVO
+
+    F = -A R / (6 g^2) + 2 pi R lambda_D 64 c0 kT tanh(e psi1/4kT) tanh(e psi2/4kT) exp(-g / lambda_D),
+
+``g = D + offset``. It evaluates in microseconds, so it can sit beside a G*
+table or force curves of the same sample in a global fit, sharing what is
+physically shared (A, psi, the Debye length; each set keeps its own offset,
+since each zero of separation is set its own way).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+
+from ...physics import _checks
+from ...physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, VACUUM_PERMITTIVITY
+from ...solvers.errors import GapClosedError
+from ..forcecurves.laws import StaticForceLaw
+from .errors import ImplausibleUnitsWarning
+from .laws import SurfaceTerms
+from .models import FitModel, register_model
+
+__all__ = ["ForceLawModel", "CORRELATION_WARNING"]
+
+#: A law whose errors are correlated over more samples than this gets a warning (bin it first).
+CORRELATION_WARNING = 1.5
+
+
+@register_model("force_law")
+class ForceLawModel(FitModel):
+    """Static force law F_s(D) from the registered surface-force laws, Derjaguin approximation.
+
+    Parameters
+    ----------
+    surface_forces : sequence of str
+        Registered law names (see :mod:`afm_ehd.analysis.fitting.laws`):
+        ``"van_der_waals"`` reads ``A`` [J], ``"double_layer"`` ``psi`` [V]
+        (or ``psi_probe``, ``psi_wall``) and ``debye_length`` [m] (or
+        ``concentration`` [mol/L]); other laws ``<law>_<field>``.
+    screening, two_potentials, temperature, relative_permittivity, law_options
+        As for :class:`~afm_ehd.analysis.fitting.laws.SurfaceTerms`.
+    separation_range : (float, float), optional
+        Fit only separations in this range [m].
+
+    Notes
+    -----
+    Data: a :class:`~afm_ehd.analysis.forcecurves.StaticForceLaw` (from
+    ``static_law``, binned or a velocity series); the residuals are
+    ``(model - F_s) / force_se``. A law whose errors are correlated over
+    several samples (``correlation_length`` > 1.5) understates the standard
+    errors by about the square root of that length: bin it first
+    (``law.binned(width)``; a warning says so). The nuisance ``offset`` [m]
+    shifts the separation (true gap = separation + offset).
+    """
+
+    nuisance = ("offset",)
+
+    def __init__(self, surface_forces=("van_der_waals", "double_layer"), *, screening: str = "debye_length",
+                 two_potentials: bool = False, temperature: float = 298.15, relative_permittivity: float = 78.5,
+                 law_options=None, separation_range=None):
+        self.terms = SurfaceTerms(surface_forces, screening=screening, two_potentials=two_potentials,
+                                  temperature=temperature, relative_permittivity=relative_permittivity,
+                                  law_options=law_options)
+        if not self.terms.names:
+            raise ValueError("a force-law model needs at least one surface-force law")
+        if separation_range is not None:
+            lo, hi = (float(v) for v in separation_range)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ValueError(f"separation_range must be (min, max) in m with min < max, got {separation_range!r}")
+            separation_range = (lo, hi)
+        self.separation_range = separation_range
+
+    @property
+    def surface_forces(self):
+        return self.terms.names
+
+    def __repr__(self):
+        return f"ForceLawModel(surface_forces={self.terms.names!r}, separation_range={self.separation_range!r})"
+
+    def parameter_names(self) -> tuple:
+        return (*self.terms.parameter_names(), *self.nuisance)
+
+    # -- data ------------------------------------------------------------------------
+    def check_data(self, data):
+        if not isinstance(data, StaticForceLaw):
+            raise TypeError(f"the 'force_law' model fits a StaticForceLaw (analysis.forcecurves.static_law), got "
+                            f"{type(data).__name__}")
+        D, F, S = (np.asarray(a, dtype=float) for a in (data.separation, data.force, data.force_se))
+        for name, arr in (("separation", D), ("force", F), ("force_se", S)):
+            bad = ~np.isfinite(arr)
+            if np.any(bad):
+                i = int(np.nonzero(bad)[0][0])
+                raise ValueError(f"force law {data.curve!r}: {name} holds a non-finite value ({arr[i]!r}) at point {i}")
+        if np.any(S <= 0):
+            i = int(np.nonzero(S <= 0)[0][0])
+            raise ValueError(f"force law {data.curve!r}: force_se must be > 0 N, got {S[i]!r} at point {i}")
+        _checks.positive("radius", data.radius, "m")
+        if self.separation_range is not None:
+            m = (D >= self.separation_range[0]) & (D <= self.separation_range[1])
+            data = dataclasses.replace(
+                data, separation=D[m], force=F[m], force_se=S[m],
+                random_se=None if data.random_se is None else np.asarray(data.random_se)[m],
+                systematic=None if data.systematic is None else np.asarray(data.systematic)[m])
+            D = D[m]
+        if D.size < 3:
+            raise ValueError(f"force law {data.curve!r}: only {D.size} points to fit (separation_range "
+                             f"{self.separation_range!r}); need >= 3")
+        span = float(np.max(np.abs(D)))
+        if span > 1e-4 or span < 1e-11:
+            warnings.warn(ImplausibleUnitsWarning(
+                f"separations reach {span:.3g}, outside the plausible 1e-11..1e-4 m for a surface-force "
+                "measurement: are they in nm rather than m? (every quantity is SI)"), stacklevel=4)
+        if data.correlation_length > CORRELATION_WARNING:
+            warnings.warn(ImplausibleUnitsWarning(
+                f"force law {data.curve!r}: its errors are correlated over {data.correlation_length:.3g} samples, so "
+                "the fit's standard errors are too small by about sqrt of that; bin it first (law.binned(width))"),
+                stacklevel=4)
+        return data
+
+    # -- evaluation ------------------------------------------------------------------
+    def predict(self, values: dict, data: StaticForceLaw) -> np.ndarray:
+        """Model force [N] at the law's separations.
+
+        Raises
+        ------
+        GapClosedError
+            If ``separation + offset`` is <= 0 somewhere.
+        """
+        g = np.asarray(data.separation, dtype=float) + float(values.get("offset", 0.0))
+        if not float(g.min()) > 0.0:
+            raise GapClosedError(f"offset = {values.get('offset', 0.0):.4g} m closes the gap (smallest separation "
+                                 f"{float(np.min(data.separation)):.4g} m)", gap=float(g.min()))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # plausibility warnings of trial values would repeat at every step
+            laws = self.terms.build(values)
+        return sum(law.derjaguin_force(g, data.radius) for law in laws)
+
+    def residual(self, values: dict, data: StaticForceLaw) -> np.ndarray:
+        return (self.predict(values, data) - data.force) / data.force_se
+
+    # -- starting values -------------------------------------------------------------
+    def guess(self, data: StaticForceLaw, known: dict) -> dict:
+        """Starting values: offset 0; with a double layer, the Debye length from the slope of log F_s
+        where the force is repulsive and above 3 SE, and the potential from its amplitude; the
+        rest as :meth:`SurfaceTerms.defaults` (A 1e-20 J, 50 mV, 10 nm, 1 mM; generic laws 1).
+        """
+        out = {k: v for k, v in self.terms.defaults().items() if k not in known}
+        if "offset" not in known:
+            out["offset"] = 0.0
+        if "double_layer" in self.terms.names:
+            lam, psi = _edl_guess(data, known.get("offset", 0.0), self.terms)
+            if lam is not None:
+                if self.terms.screening == "debye_length" and "debye_length" not in known:
+                    out["debye_length"] = lam
+                elif self.terms.screening == "concentration" and "concentration" not in known:
+                    out["concentration"] = _concentration(lam, self.terms)
+                for name in ("psi", "psi_probe", "psi_wall"):
+                    if name in out and psi is not None:
+                        out[name] = psi
+        return out
+
+    # -- plotting --------------------------------------------------------------------
+    def plot(self, axes, data, values, label=""):
+        """F_s against separation (data with error bars, model line) and normalised residuals."""
+        top, bottom = axes
+        o = np.argsort(data.separation)
+        D = np.asarray(data.separation)[o]
+        F = np.asarray(data.force)[o]
+        S = np.asarray(data.force_se)[o]
+        model = self.predict(values, data)[o]
+        top.errorbar(D, F, S, fmt="o", ms=2, color="C0", alpha=0.6, label="data")
+        top.plot(D, model, "-", color="C3", lw=1.2, label="model")
+        top.axhline(0.0, color="k", lw=0.5)
+        top.set_ylabel("static force F_s [N]")
+        top.set_title(label or "static force law")
+        top.legend(fontsize=7)
+        bottom.plot(D, (model - F) / S, "o", ms=2, color="C0")
+        bottom.axhline(0.0, color="k", lw=0.5)
+        bottom.set_xlabel("separation D [m]")
+        bottom.set_ylabel("(model - data) / error")
+
+
+def _concentration(lam, terms):
+    c0 = terms.relative_permittivity * VACUUM_PERMITTIVITY * BOLTZMANN * terms.temperature / (
+        2.0 * ELEMENTARY_CHARGE**2 * lam * lam)
+    return float(c0 / (1000.0 * AVOGADRO))
+
+
+def _edl_guess(data, offset, terms):
+    """(Debye length [m], potential [V]) from a straight line through log F_s, or (None, None)."""
+    D = np.asarray(data.separation, dtype=float) + offset
+    F = np.asarray(data.force, dtype=float)
+    S = np.asarray(data.force_se, dtype=float)
+    m = (F > 3.0 * S) & (D > 0)
+    if m.sum() < 4:
+        return None, None
+    slope, intercept = np.polyfit(D[m], np.log(F[m]), 1, w=F[m] / S[m])
+    if not slope < 0:
+        return None, None
+    lam = float(min(max(-1.0 / slope, 1e-10), 1e-5))
+    # F = 2 pi R lambda p0 exp(-D / lambda), p0 = 64 c0 kT tanh^2(e psi / 4 kT)
+    kT = BOLTZMANN * terms.temperature
+    c0 = 1000.0 * AVOGADRO * _concentration(lam, terms)
+    p0 = math.exp(intercept) / (2.0 * math.pi * data.radius * lam)
+    t2 = p0 / (64.0 * c0 * kT)
+    if not 0.0 < t2 < 1.0:
+        return lam, None
+    return lam, float(4.0 * kT / ELEMENTARY_CHARGE * math.atanh(math.sqrt(t2)))

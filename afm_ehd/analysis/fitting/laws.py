@@ -1,0 +1,160 @@
+"""Surface-force laws as fit terms: which parameters a law reads and how it is built from them.
+
+The fit models that carry surface forces (``"force_curve"``, ``"force_law"``)
+name the laws by their registry names (:data:`afm_ehd.physics.surface_forces.SURFACE_FORCES`)
+and read their parameters under these names:
+
+* ``"van_der_waals"``: ``A`` [J];
+* ``"double_layer"``: ``psi`` [V] (one potential for both surfaces) or
+  ``psi_probe`` and ``psi_wall`` with ``two_potentials=True``, and
+  ``debye_length`` [m] or ``concentration`` [mol/L] with
+  ``screening="concentration"``; temperature and permittivity are settings;
+* any other registered law (hydration, solvation, brush, ... as they are
+  added to the registry): each of its dataclass fields *without a default*
+  is a parameter named ``<law>_<field>`` (e.g. ``hydration_amplitude``),
+  in the law's own units; fields with a default are settings, changed with
+  ``law_options={"<law>": {"<field>": value}}``.
+
+A law whose pressure has no finite Derjaguin force on a sphere (the
+small-gap double layer, ``p ~ 1/h``) cannot be used by a sphere model and is
+refused when the terms are built.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+from ...physics.surface_forces import SURFACE_FORCES, DoubleLayer, VanDerWaals
+
+__all__ = ["SurfaceTerms", "law_parameter_spec", "GENERIC_SEPARATOR"]
+
+#: Between a law's registry name and its field in a generic parameter name.
+GENERIC_SEPARATOR = "_"
+_SPECIAL = ("van_der_waals", "double_layer")
+
+
+def _required_fields(cls):
+    return [f.name for f in dataclasses.fields(cls)
+            if f.init and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+
+
+def law_parameter_spec(name: str):
+    """(law name, field) if ``name`` is a generic law parameter ``<law>_<field>``, else None."""
+    for law, cls in SURFACE_FORCES.items():
+        if law in _SPECIAL or not name.startswith(law + GENERIC_SEPARATOR):
+            continue
+        fld = name[len(law) + len(GENERIC_SEPARATOR):]
+        if dataclasses.is_dataclass(cls) and fld in _required_fields(cls):
+            return law, fld
+    return None
+
+
+class SurfaceTerms:
+    """The surface-force laws of a fit model and the parameters they read.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Registered law names (:data:`~afm_ehd.physics.surface_forces.SURFACE_FORCES`), distinct.
+    screening : {"debye_length", "concentration"}
+        What the double layer's screening parameter is.
+    two_potentials : bool
+        Separate probe and wall potentials for the double layer.
+    temperature, relative_permittivity : float
+        Double-layer settings [K, -].
+    law_options : mapping, optional
+        ``{law name: {field: value}}``: fixed settings of generic laws.
+
+    Raises
+    ------
+    ValueError
+        For an unknown or repeated name, a bad option, or a law with no
+        finite Derjaguin force.
+    """
+
+    def __init__(self, names=(), *, screening="debye_length", two_potentials=False, temperature=298.15,
+                 relative_permittivity=78.5, law_options=None):
+        if isinstance(names, str):
+            names = (names,)
+        names = tuple(names)
+        bad = [n for n in names if n not in SURFACE_FORCES]
+        if bad or len(set(names)) != len(names):
+            raise ValueError(f"surface_forces must be distinct registered law names (from {sorted(SURFACE_FORCES)}), "
+                             f"got {names!r}")
+        if screening not in ("debye_length", "concentration"):
+            raise ValueError(f"screening must be 'debye_length' or 'concentration', got {screening!r}")
+        for what, v in (("temperature", temperature), ("relative_permittivity", relative_permittivity)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{what} must be a finite number > 0, got {v!r}")
+        options = {k: dict(v) for k, v in dict(law_options or {}).items()}
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            raise ValueError(f"law_options name laws {unknown} that are not among surface_forces {list(names)}")
+        self.names = names
+        self.screening = screening
+        self.two_potentials = bool(two_potentials)
+        self.temperature = float(temperature)
+        self.relative_permittivity = float(relative_permittivity)
+        self.options = options
+        self._params = {}
+        for n in names:
+            cls = SURFACE_FORCES[n]
+            if n == "van_der_waals":
+                self._params[n] = ("A",)
+            elif n == "double_layer":
+                self._params[n] = (("psi_probe", "psi_wall") if self.two_potentials else ("psi",)) + (screening,)
+            else:
+                if not dataclasses.is_dataclass(cls):
+                    raise ValueError(f"surface force {n!r} is not a dataclass: its parameters cannot be named")
+                req = _required_fields(cls)
+                settable = {f.name for f in dataclasses.fields(cls) if f.init} - set(req)
+                extra = sorted(set(options.get(n, {})) - settable)
+                if extra:
+                    raise ValueError(f"law_options[{n!r}] holds {extra}, not settings of {cls.__name__} "
+                                     f"(settings: {sorted(settable)}; its parameters {req} are fit parameters)")
+                self._params[n] = tuple(f"{n}{GENERIC_SEPARATOR}{f}" for f in req)
+        for n in names:
+            if n in _SPECIAL:
+                continue
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    probe = self.build_one(n, {p: 1.0 for p in self._params[n]})
+                except Exception:  # noqa: BLE001 -- trial values outside a generic law's range: judged at fit time
+                    continue
+                try:
+                    probe.derjaguin_force(1e-8, 1e-6)
+                except ValueError:
+                    raise ValueError(f"surface force {n!r} has no finite Derjaguin force on a sphere (its pressure "
+                                     "decays too slowly); a sphere model cannot use it") from None
+
+    def parameter_names(self) -> tuple:
+        """Fit parameters the laws read, in law order."""
+        return tuple(p for n in self.names for p in self._params[n])
+
+    def build_one(self, name, values):
+        cls = SURFACE_FORCES[name]
+        if name == "van_der_waals":
+            return VanDerWaals(values["A"])
+        if name == "double_layer":
+            pot = (values["psi_probe"], values["psi_wall"]) if self.two_potentials else values["psi"]
+            return DoubleLayer(pot, **{self.screening: values[self.screening]}, temperature=self.temperature,
+                               relative_permittivity=self.relative_permittivity)
+        kwargs = {p[len(name) + len(GENERIC_SEPARATOR):]: values[p] for p in self._params[name]}
+        return cls(**kwargs, **self.options.get(name, {}))
+
+    def build(self, values: dict) -> tuple:
+        """The law objects at parameter ``values`` [SI]."""
+        return tuple(self.build_one(n, values) for n in self.names)
+
+    def defaults(self) -> dict:
+        """Starting values of the law parameters (A 1e-20 J, potentials 50 mV, Debye length 10 nm, 1 mM; generic 1)."""
+        return {p: _PROBE_VALUES.get(p, 1.0) for p in self.parameter_names()}
+
+    def __repr__(self):
+        return f"SurfaceTerms({self.names!r})"
+
+
+_PROBE_VALUES = {"A": 1e-20, "psi": 0.05, "psi_probe": 0.05, "psi_wall": 0.05, "debye_length": 1e-8,
+                 "concentration": 1e-3}
