@@ -159,7 +159,9 @@ class CurveData:
     # -- from a measured curve -------------------------------------------------------------
     @classmethod
     def from_force_curve(cls, curve: ForceCurve, *, contact=None, error=None, min_separation: float | None = None,
-                         every: int | None = None, spring_constant_rel_se: float = 0.1) -> "CurveData":
+                         max_separation: float | None = None, segments=("approach", "dwell", "retract"),
+                         every: int | None = None, spring_constant_rel_se: float = 0.1,
+                         cantilever: bool = True) -> "CurveData":
         """The trajectory and deflection of a measured :class:`~afm_ehd.measurements.ForceCurve`.
 
         Parameters
@@ -180,12 +182,27 @@ class CurveData:
             Leave out samples with separation ``base_height - Z_contact +
             d`` below this [m] (contact, jumps); approach and retract above it
             are simulated as separate runs.
+        max_separation : float, optional
+            Leave out samples with separation above this [m] (the far part,
+            where only the drag acts: cheaper runs).
+        segments : sequence of str
+            Segments to keep (default all).
         every : int, optional
             Keep every n-th sample. Default: the noise's correlation length
             (rounded), so the kept samples are nearly independent and the
             fit's standard errors are honest.
         spring_constant_rel_se : float
             Relative calibration error of k (see :class:`CurveData`).
+        cantilever : bool
+            True (default): base height and deflection, for a model with a
+            cantilever. False: the measured tip trajectory (the separation
+            ``base_height - Z_contact + d``) as a prescribed apex height and
+            the force ``k d`` as the signal (error ``k`` times the deflection
+            error), for a model without one -- much cheaper on a rigid wall,
+            where the model is then quasi-static. The deflection noise then
+            enters the height too; at a given height its effect on the force
+            is ``|k - dF/dD| sigma``, so fits of stiff surface forces on soft
+            cantilevers understate their errors this way.
         """
         from ..forcecurves.preprocess import baseline_noise, to_deflection
 
@@ -222,7 +239,14 @@ class CurveData:
         keep = np.ones(len(curve), dtype=bool)
         if min_separation is not None:
             keep &= (height + d) >= float(min_separation)
-        keep &= height > 0
+        if max_separation is not None:
+            keep &= (height + d) <= float(max_separation)
+        unknown = [sg for sg in segments if sg not in ("approach", "dwell", "retract")]
+        if unknown or isinstance(segments, str):
+            raise ValueError(f"segments must be a sequence of 'approach', 'dwell', 'retract', got {segments!r}")
+        codes = np.asarray(curve["segment"])
+        keep &= np.isin(codes, [("approach", "dwell", "retract").index(sg) for sg in segments])
+        keep &= height > 0 if cantilever else (height + d) > 0
         idx = np.nonzero(keep)[0]
         # runs of consecutive kept samples, each thinned on its own
         breaks = np.nonzero(np.diff(idx) > 1)[0] + 1
@@ -238,6 +262,9 @@ class CurveData:
             np.asarray(error, dtype=float)
         if err.size != len(curve):
             raise ValueError(f"error has {err.size} values, the curve {len(curve)} samples")
+        if not cantilever:
+            return cls(t[sel], (height + d)[sel], k * np.asarray(d)[sel], k * err[sel], segment=codes[sel],
+                       pieces=pieces, name=curve.name)
         return cls(t[sel], height[sel], np.asarray(d)[sel], err[sel], spring_constant=k,
-                   spring_constant_rel_se=spring_constant_rel_se, segment=np.asarray(curve["segment"])[sel],
+                   spring_constant_rel_se=spring_constant_rel_se, segment=codes[sel],
                    pieces=pieces, name=curve.name)
