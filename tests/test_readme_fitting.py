@@ -19,9 +19,10 @@ def section_blocks(title):
 
 def test_fitting_section_runs(tmp_path, monkeypatch):
     blocks = section_blocks("Fitting measurements")
-    assert len(blocks) == 2
+    assert len(blocks) == 3
     os.makedirs(tmp_path / "example_data")
     shutil.copy(os.path.join(ROOT, "example_data", "gstar_table.csv"), tmp_path / "example_data")
+    shutil.copy(os.path.join(ROOT, "example_data", "synthetic_dlvo_curve.h5"), tmp_path / "example_data")
     monkeypatch.chdir(tmp_path)
     env = {}
     with warnings.catch_warnings():
@@ -37,3 +38,11 @@ def test_fitting_section_runs(tmp_path, monkeypatch):
         res2 = env2["result"]
         assert abs(res2.values["E"] - 1e6) < 3 * res2.stderr["E"]
         assert abs(res2.values["offset_spot2"] + 1e-9) < 3 * res2.stderr["offset_spot2"]
+        env3 = {}
+        exec(compile(blocks[2], "README.md (force curve)", "exec"), env3)
+        res3 = env3["result"]
+        # the shipped curve: A = 1e-20 J, psi = 40 mV, Debye length 10 nm (truth.json of the generator)
+        for name, truth in (("A", 1e-20), ("psi", 0.04), ("debye_length", 10e-9)):
+            assert abs(res3.values[name] - truth) < 3 * res3.stderr[name], name
+        assert res3.identifiability.rank == 4
+        assert (tmp_path / "curve_fit.png").exists()

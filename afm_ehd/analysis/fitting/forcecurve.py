@@ -276,11 +276,13 @@ class ForceCurveModel(FitModel):
         unit = "deflection [m]" if self.cantilever else "force [N]"
         seg = data.segment if data.segment is not None else np.zeros(data.size, dtype=int)
         names = {0: "approach", 1: "dwell", 2: "retract"}
-        for j, (a, b) in enumerate(data.pieces):
+        labelled = set()
+        for a, b in data.pieces:
             for code in np.unique(seg[a:b]):
                 m = np.arange(a, b)[seg[a:b] == code]
                 c = f"C{int(code)}"
-                lab = names.get(int(code), str(code)) if j == 0 or code != seg[a] else None
+                lab = None if code in labelled else names.get(int(code), str(code))
+                labelled.add(code)
                 top.plot(data.height[m], data.signal[m], ".", ms=2, color=c, alpha=0.5, label=lab)
                 top.plot(data.height[m], model[m], "-", color=c, lw=1.0)
                 bottom.plot(data.height[m], (model[m] - data.signal[m]) / data.error[m], ".", ms=2, color=c)
