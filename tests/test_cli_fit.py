@@ -120,3 +120,28 @@ def test_relative_error_for_tables_without_errors(here, capsys):
     # the shipped errors are 2 % of |G*| of the noise-free table: nearly the same weights, nearly the same fit
     assert _values(load_fit(here / "f.json"))[0]["E"] == pytest.approx(0.52e6, rel=0.05)
     assert np.allclose(table.G_storage_err / np.hypot(table.G_storage, table.G_loss), 0.02, rtol=0.1)
+
+
+CURVE = ROOT / "example_data" / "synthetic_dlvo_curve.h5"
+CURVE_PARAMS = ROOT / "example_data" / "curve_params.toml"
+CURVE_ARGS = ["--radius", "2.5e-6", "--wall", "rigid", "--surface-forces", "van_der_waals,double_layer",
+              "--tip-trajectory", "--min-separation", "2e-9", "--max-separation", "60e-9"]
+
+
+def test_force_curve_file_fits_as_the_api_does(here, capsys):
+    """A force-curve file: the same numbers as CurveData.from_force_curve + ForceCurveModel + fit."""
+    from afm_ehd.analysis.fitting import CurveData, ForceCurveModel
+    from afm_ehd.analysis.forcecurves import preprocess
+    from afm_ehd.io import read_curves
+
+    assert main(["fit", str(CURVE), "--params", str(CURVE_PARAMS), *CURVE_ARGS, "-o", "fit.json", "--quiet"]) == 0
+    values, errors = _values(load_fit("fit.json"))
+    data = CurveData.from_force_curve(preprocess(read_curves(str(CURVE))[0]), cantilever=False,
+                                      min_separation=2e-9, max_separation=60e-9)
+    model = ForceCurveModel(2.5e-6, "rigid", ("van_der_waals", "double_layer"), cantilever=False)
+    params = lmfit_parameters(read_parameters(CURVE_PARAMS), model, data, str(CURVE_PARAMS))
+    res = fit(data, params, model=model)
+    for n in ("A", "psi", "debye_length", "offset"):
+        assert values[n] == pytest.approx(res.values[n], rel=1e-6, abs=1e-3 * errors[n])
+    assert main(["fit", str(CURVE), "--params", str(CURVE_PARAMS), *CURVE_ARGS, "--curve-index", "3"]) == 2
+    one_line_error(capsys, "--curve-index 3", "holds 1 curve")

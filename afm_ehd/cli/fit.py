@@ -1,4 +1,4 @@
-"""``afm-ehd fit``: lmfit fit of E, nu (and the rest) to a G* table, parameters from a TOML parameter file."""
+"""``afm-ehd fit``: lmfit fit of E, nu (and the rest) to a G* table or a force curve, parameters from a TOML file."""
 from __future__ import annotations
 
 import math
@@ -7,6 +7,30 @@ from pathlib import Path
 from ._common import EXIT_OK, UsageError, figure_path, show_progress
 
 REPORT_SUFFIXES = (".txt", ".json")
+
+
+CURVE_SUFFIXES = (".h5", ".hdf5")
+
+
+def load_curve_data(args):
+    """CurveData of one preprocessed curve of an afm_ehd curve file (baseline, constant-compliance zero)."""
+    from ..analysis.fitting import CurveData
+    from ..analysis.forcecurves import ContactPointError, preprocess
+    from ..io import read_curves
+    from ..measurements import CurveDataError
+
+    try:
+        curves = read_curves(args.data)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UsageError(f"{args.data}: cannot read as a force-curve file: {exc}") from None
+    if not 0 <= args.curve_index < len(curves):
+        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(curves)} curve(s)")
+    try:
+        curve = preprocess(curves[args.curve_index])
+        return CurveData.from_force_curve(curve, min_separation=args.min_separation,
+                                          max_separation=args.max_separation, cantilever=not args.tip_trajectory)
+    except (CurveDataError, ContactPointError, ValueError) as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
 
 
 def load_table(value: str):
@@ -71,9 +95,12 @@ def lmfit_parameters(file_params: dict, model, data, source: str):
 
 
 def cmd_fit(args) -> int:
-    from ..analysis.fitting import GStarData, GStarModel, fit
+    from ..analysis.fitting import ForceCurveModel, GStarData, GStarModel, fit
 
-    table = load_table(args.data)
+    is_curve = Path(args.data).suffix.lower() in CURVE_SUFFIXES
+    if is_curve and not Path(args.data).exists():
+        raise UsageError(f"{args.data} does not exist")
+    table = None if is_curve else load_table(args.data)
     file_params = load_parameters(args.params)
     if not (math.isfinite(args.radius) and args.radius > 0):
         raise UsageError(f"--radius must be a finite number > 0 m, got {args.radius:g}")
@@ -93,14 +120,20 @@ def cmd_fit(args) -> int:
         default = (out.with_suffix(".png") if out else Path(f"{Path(args.data).stem}_fit.png"))
         png = figure_path("--plot", args.plot or str(default), default.name)
     try:
-        data = GStarData.from_frame(table, relative_error=args.relative_error)
+        if is_curve:
+            data = load_curve_data(args)
+            model = ForceCurveModel(radius=args.radius, wall=args.wall, surface_forces=forces,
+                                    cantilever=not args.tip_trajectory)
+        else:
+            data = GStarData.from_frame(table, relative_error=args.relative_error)
+            model = GStarModel(radius=args.radius, wall=args.wall, surface_forces=forces)
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.data}: {exc}") from None
-    model = GStarModel(radius=args.radius, wall=args.wall, surface_forces=forces)
     params = lmfit_parameters(file_params, model, data, args.params)
     if not args.quiet:
         free = [n for n, p in params.items() if p.vary and p.expr is None]
-        print(f"{data.size} rows of {args.data}; probe radius {model.radius:g} m, wall {model.wall}, surface forces "
+        what = "samples" if is_curve else "rows"
+        print(f"{data.size} {what} of {args.data}; probe radius {model.radius:g} m, wall {model.wall}, surface forces "
               f"{', '.join(forces) or 'none'}; free: {', '.join(free) or 'none'}")
     result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
     report = (f"# afm-ehd fit {args.data} --params {args.params}\n# probe radius {model.radius!r} m, wall "

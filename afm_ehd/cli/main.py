@@ -66,6 +66,8 @@ segment. The drag needs a time column. A failed curve prints one line; exit 1 an
   afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o report.txt --plot       (table.csv from afm-ehd modulus)
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o fit.json                the result, for load_fit
+  afm-ehd fit curve.h5 --params p.toml --radius 2.5e-6 --wall rigid --surface-forces van_der_waals,double_layer
+          --tip-trajectory --min-separation 2e-9                    a force curve (simulate as the model)
 DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
 [N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
 reads -- viscosity, E, nu (and L for --wall layer; A, psi, debye_length with --surface-forces; offset) -- with
@@ -189,11 +191,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
 
-    p = sub.add_parser("fit", help="fit E, nu, ... to a G* table (lmfit)", epilog=EXAMPLES["fit"],
+    p = sub.add_parser("fit", help="fit E, nu, ... to a G* table or a force curve (lmfit)", epilog=EXAMPLES["fit"],
                        formatter_class=_formatter,
                        description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
-                                   "parameters to a G*(D, f) table, with linear_response as the model.")
-    p.add_argument("data", metavar="DATA", help="G* table (.csv)")
+                                   "parameters to a G*(D, f) table, with linear_response as the model, or to a "
+                                   "force curve (afm_ehd HDF5 curve file), with simulate on its measured trajectory.")
+    p.add_argument("data", metavar="DATA", help="G* table (.csv) or force-curve file (.h5)")
     p.add_argument("--params", required=True, metavar="TOML", help="fit-parameter file (TOML)")
     p.add_argument("--radius", type=float, required=True, metavar="R", help="probe radius [m]")
     p.add_argument("--wall", default="half_space", choices=("half_space", "layer", "rigid"),
@@ -203,6 +206,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--relative-error", type=float, default=None, metavar="X",
                    help="use X |G*| as the errors (for tables without error columns)")
     p.add_argument("--method", default="leastsq", help="lmfit minimiser (default leastsq)")
+    p.add_argument("--curve-index", type=int, default=0, metavar="I", help="force curves: which curve of the file")
+    p.add_argument("--min-separation", type=float, default=None, metavar="D",
+                   help="force curves: leave out samples below this separation [m] (contact, jumps)")
+    p.add_argument("--max-separation", type=float, default=None, metavar="D",
+                   help="force curves: leave out samples above this separation [m]")
+    p.add_argument("--tip-trajectory", action="store_true",
+                   help="force curves: fit the force on the measured tip trajectory with no cantilever in the "
+                        "model (quasi-static on a rigid wall); default: base height and deflection, spring in the "
+                        "model (its spring_constant a parameter)")
     p.add_argument("-o", "--output", default=None, metavar="FILE",
                    help="write the report (.txt) or the result (.json); else print the report")
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
