@@ -1,6 +1,7 @@
-"""Benchmark of the fitting layer: a 3-parameter fit (E, nu, offset) to a 50-gap x 5-frequency G* table.
+"""Benchmark of the fitting layer: a 3-parameter fit (E, nu, offset) to a 50-gap x 5-frequency G* table,
+and a 4-parameter fit (E, A, psi, offset) to an approach + retract force curve.
 
-Run:  python benchmarks/bench_fitting.py [--repeat N]
+Run:  python benchmarks/bench_fitting.py [--repeat N] [--curve | --no-curve]
 
 Scene (the linear_response benchmark's): R = 10 um, mu = 0.1 Pa s, a 1 um
 layer of E = 1 MPa, nu = 0.45 on a rigid base (L / sqrt(2 R D) = 0.4-1.4,
@@ -12,7 +13,16 @@ identifiability analysis inclusive. Also: a half-space fit of (E, offset),
 and the error of the fit grid (GStarModel's default) against an accurate
 linear_response on four scenes, against the 1 % noise.
 
-Target (issue 12, one core): the 3-parameter fit under 5 s.
+Force curve (``--curve``; ``--curve-only`` skips the rest): sphere R = 10 um on a
+k = 5 N/m cantilever in water (1e-3 Pa s), piezo at 5 um/s from 150 nm to 5 nm
+above contact and back (2 x 500 samples), a 5 um layer (E = 1 MPa, nu = 0.45)
+with DLVO forces (A = 1e-20 J, psi = 40 mV, Debye length 10 nm), contact
+estimated 1 nm off (offset 1 nm), white deflection noise 0.05 nm. E, A, psi and
+the offset are fitted from E = 0.7 MPa, A = 0.5e-20 J, psi = 30 mV, offset 0
+with the solver's default tolerance (1e-3); model time is the time spent in
+``simulate``.
+
+Targets (issue 12, one core): the 3-parameter G* fit under 5 s; the force-curve fit under 60 s.
 The machine may be shared: the load average is printed; times are the best of
 --repeat, as wall time and as the process's CPU time (BLAS runs single-threaded,
 so CPU time is the time on one core and barely depends on the load).
@@ -73,14 +83,81 @@ def timed_fit(data, kind, vary, values):
     return res, total, t_guess, calls["t"], model, cpu
 
 
+CURVE = {"radius": 10e-6, "viscosity": 1e-3, "spring_constant": 5.0, "speed": 5e-6, "top": 150e-9, "bottom": 5e-9,
+         "samples": 500, "noise": 0.05e-9, "truth": {"E": 1e6, "nu": 0.45, "L": 5e-6, "A": 1e-20, "psi": 0.04,
+                                                     "debye_length": 10e-9, "offset": 1e-9}}
+CURVE_TARGET = 60.0
+
+
+def synthetic_curve(model, samples=CURVE["samples"], seed=0, truth=None):
+    """Approach + retract at constant piezo speed, deflection from the model at the truth, plus white noise."""
+    from afm_ehd.analysis.fitting import CurveData
+
+    c = CURVE
+    truth = dict(c["truth"], viscosity=c["viscosity"], spring_constant=c["spring_constant"], **(truth or {}))
+    ta = np.linspace(0.0, (c["top"] - c["bottom"]) / c["speed"], samples)
+    tr = ta[-1] + (ta[1] - ta[0]) * np.arange(1, samples + 1)  # retract: samples more, at the same rate
+    t = np.concatenate([ta, tr])
+    z = np.concatenate([c["top"] - c["speed"] * ta, c["bottom"] + c["speed"] * (tr - ta[-1])])
+    seg = np.r_[np.zeros(samples, int), np.full(samples, 2)]
+    height = z - truth["offset"]  # the contact estimate is off by the offset
+    clean = CurveData(t, height, np.zeros_like(t), c["noise"], spring_constant=c["spring_constant"], segment=seg)
+    d = model.predict(truth, clean)
+    rng = np.random.default_rng(seed)
+    return CurveData(t, height, d + c["noise"] * rng.standard_normal(d.size), c["noise"],
+                     spring_constant=c["spring_constant"], segment=seg, name="synthetic"), truth
+
+
+def curve_benchmark(repeat):
+    from afm_ehd.analysis.fitting import ForceCurveModel
+
+    c = CURVE
+    model = ForceCurveModel(c["radius"], "layer", ("van_der_waals", "double_layer"))
+    t0 = time.perf_counter()
+    data, truth = synthetic_curve(model)
+    print(f"\nforce curve: {data.size} samples (approach + retract), synthetic data made in "
+          f"{time.perf_counter() - t0:.1f} s wall")
+    best = None
+    for _ in range(max(1, repeat)):
+        model = ForceCurveModel(c["radius"], "layer", ("van_der_waals", "double_layer"))
+        params = guess_parameters(data, model=model, vary=("E", "A", "psi", "offset"),
+                                  values={k: truth[k] for k in ("viscosity", "nu", "L", "debye_length",
+                                                                "spring_constant")})
+        params["E"].value, params["A"].value, params["psi"].value = 0.7e6, 0.5e-20, 0.03
+        t0, c0 = time.perf_counter(), time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = fit(data, params, model=model)
+        wall_s, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if best is None or cpu < best[2]:
+            best = (res, wall_s, cpu, model)
+    res, wall_s, cpu, model = best
+    share = model.model_seconds / wall_s
+    print(f"E, A, psi, offset on a 5 um layer, default tolerance: {cpu:.1f} s CPU, {wall_s:.1f} s wall; "
+          f"{res.nfev} fit evaluations, {model.evaluations} model runs in all (fit + identifiability); "
+          f"model time {model.model_seconds:.1f} s wall = {share:.0%} of the fit ({model.model_seconds / model.evaluations:.2f} s "
+          f"per run); cache {model.cache.stats}; target < {CURVE_TARGET:g} s on one core: "
+          f"{'met' if cpu < CURVE_TARGET else 'NOT met'} by CPU time")
+    for n in ("E", "A", "psi", "offset"):
+        se = res.stderr[n]
+        print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {se:.2g}  truth {truth[n]:.6g}  "
+              f"({(res.values[n] - truth[n]) / se:+.2f} SE)")
+    print(f"  reduced chi-square {res.redchi:.3f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--skip-grid-check", action="store_true", help="skip the fit-grid error check (slow)")
+    ap.add_argument("--curve", action="store_true", help="also time the force-curve fit (minutes)")
+    ap.add_argument("--curve-only", action="store_true", help="time only the force-curve fit")
     args = ap.parse_args()
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores (one used: BLAS serial), load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; python {platform.python_version()}")
+    if args.curve_only:
+        curve_benchmark(args.repeat)
+        return
     layer = ae.ElasticLayer(1e6, 0.45, 1e-6)
     hs = ae.ElasticHalfSpace(1e6, 0.45)
     print(f"table: {GAPS.size} gaps x {FREQS.size} frequencies, noise {NOISE:.0%} of |G*|, true offset {OFFSET:g} m")
@@ -105,6 +182,8 @@ def main():
         for n, t in truth.items():
             print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}  "
                   f"({(res.values[n] - t) / res.stderr[n]:+.2f} SE)")
+    if args.curve:
+        curve_benchmark(args.repeat)
     if args.skip_grid_check:
         return
     print("\nfit grid (GStarModel default) against linear_response(preset='accurate'), max over the table, "
