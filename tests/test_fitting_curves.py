@@ -125,9 +125,11 @@ def test_cantilever_fit_keeps_the_spring_constant_within_its_calibration():
                               values={"viscosity": MU, "debye_length": 10e-9})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IdentifiabilityWarning)
-        res = fit(data, params, model=model)
+        # trial steps towards a large A snap in on the 1 N/m spring: penalised, the minimiser backs away
+        res = fit(data, params, model=model, on_model_error="penalise")
     assert 1.05 * 0.85 <= res.values["spring_constant"] <= 1.05 * 1.15
-    assert abs(res.values["psi"] - 0.04) < 2 * res.stderr["psi"]
+    # one trial (psi and k correlate: the spring was calibrated 5 % high): 3 SE, as for the other single fits
+    assert abs(res.values["psi"] - 0.04) < 3 * res.stderr["psi"]
 
 
 def test_global_fit_over_speeds_shares_surface_forces_with_own_offsets():
