@@ -35,7 +35,7 @@ GENERATORS = {
                                           "force_curves/curve_5um_per_s.h5", "force_curves/curve_20um_per_s.csv"],
 }
 #: hand-written inputs, not data: documented in example_data/README.md, nothing to regenerate
-HAND_WRITTEN = {"README.md", "gstar_params.toml"}
+HAND_WRITTEN = {"README.md", "gstar_params.toml", "curve_params.toml"}
 
 
 def test_every_data_file_has_a_committed_generator():
