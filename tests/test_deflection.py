@@ -152,6 +152,26 @@ def test_hybrid_thin_layer_operator_matches_full_hankel(nu):
     assert np.abs(a - b).max() < 1e-4 * np.abs(b).max()
 
 
+@pytest.mark.parametrize("thickness, r_max, method", [(2.0, 20.0, "halfspace+remainder"), (0.2, 10.0, "hankel")])
+def test_wavenumber_and_panel_rules_are_converged(monkeypatch, thickness, r_max, method):
+    # the Hankel-space rules (points per radian of phase, oscillation periods per k-panel) are
+    # sized near what Gauss-Legendre needs: a rule with 4x the points per radian and 1 period
+    # per k-panel must give the same matrix to round-off (measured 1e-13 of the largest entry;
+    # 0.6x the production points per radian already misses by 4e-5)
+    from afm_ehd.numerics import deflection as dm
+    grid = RadialGrid.stretched(C, r_max * C, order=8)
+    wall = ae.ElasticLayer(E, 0.45, thickness * C)
+    op = wall.deflection_operator(grid)
+    assert op.method == method
+    monkeypatch.setattr(dm, "S_POINTS_PER_RADIAN", 4 * dm.S_POINTS_PER_RADIAN)
+    monkeypatch.setattr(dm, "K_PANEL_PERIODS", 1.0)
+    ref = wall.deflection_operator(grid)
+    assert ref.n_wavenumbers >= 2 * op.n_wavenumbers
+    assert np.abs(op.matrix - ref.matrix).max() < 1e-11 * np.abs(ref.matrix).max()
+    p = reynolds(grid.nodes)
+    assert np.abs(op(p) - ref(p)).max() < 1e-12 * np.abs(ref(p)).max()
+
+
 @pytest.mark.parametrize("nu", [0.0, pytest.param(0.45, marks=pytest.mark.slow), pytest.param(0.5, marks=pytest.mark.slow)])
 def test_series_and_hankel_methods_agree_where_they_meet(nu):
     # just inside the local-series regime, the Hankel-space operator must give the same deflection

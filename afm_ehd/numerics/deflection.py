@@ -38,7 +38,7 @@ plane-strain modulus):
 * **Rigid**: zero.
 
 The Hankel-space integrals use composite Gauss-Legendre rules in ``k`` with
-two oscillation periods of ``J0(k r_t) J0(k s)`` per 16-point panel, and
+three oscillation periods of ``J0(k r_t) J0(k s)`` per 16-point panel, and
 Gauss-Legendre in ``s`` per grid panel, sized to the phase ``k_max`` times
 the panel length.
 """
@@ -77,9 +77,22 @@ SPLIT_MIN_KL = 2.0
 NEAR_FACTOR = 1.0
 #: Gauss points per far panel, in excess of the panel order.
 FAR_EXTRA_POINTS = 8
-#: Gauss points per k-panel and periods of the fastest oscillation per k-panel.
+#: Gauss points per k-panel and periods of the fastest oscillation per k-panel
+#: (16 Gauss points integrate 3 periods of an oscillation to ~1e-14), and the
+#: fewest k-panels (slowly oscillating rules still resolve the weight's shape).
 K_PANEL_POINTS = 16
-K_PANEL_PERIODS = 2.0
+K_PANEL_PERIODS = 3.0
+MIN_K_PANELS = 16
+#: Gauss points per grid panel in the s-integrals ``int phi_j(s) J0(k s) s ds``:
+#: this many per radian of the phase ``k_max * panel length``, plus the panel
+#: order plus S_EXTRA_POINTS. Gauss-Legendre needs only ~1/2 point per radian
+#: of an oscillation once it spans a few periods, so 0.6 is converged: against
+#: a rule with 2.6 points per radian and 1 period per k-panel the operators of
+#: the study's layers agree to 3e-11 of their largest entry, as with the
+#: earlier 1.3 points per radian and 2 periods, at a third of the J0 evaluations
+#: (tests/test_deflection.py checks the agreement).
+S_POINTS_PER_RADIAN = 0.6
+S_EXTRA_POINTS = 6
 
 
 def _square(x: float) -> float:
@@ -244,7 +257,7 @@ def _halfspace_matrix(grid: RadialGrid, targets: np.ndarray) -> np.ndarray:
 def _k_rule(k_max: float, r_sum: float) -> tuple[np.ndarray, np.ndarray]:
     u, _, w = quad.gauss_legendre_unit(K_PANEL_POINTS)
     width = K_PANEL_PERIODS * 2.0 * np.pi / max(r_sum, 1e-300)
-    n_panels = max(1, int(math.ceil(k_max / width)))
+    n_panels = max(MIN_K_PANELS, int(math.ceil(k_max / width)))
     width = k_max / n_panels
     starts = width * np.arange(n_panels)
     k = (starts[:, None] + width * u[None, :]).ravel()
@@ -252,27 +265,28 @@ def _k_rule(k_max: float, r_sum: float) -> tuple[np.ndarray, np.ndarray]:
     return k, wk
 
 
-def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1024) -> np.ndarray:
-    """``Phi[q, j] = int phi_j(s) J0(k_q s) s ds`` for every basis function."""
+def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1 << 21) -> np.ndarray:
+    """``Phi[q, j] = int phi_j(s) J0(k_q s) s ds`` for every basis function.
+
+    Panel by panel: each panel's points touch only its own ``order`` basis
+    functions, so the products are ``(n_k, m) @ (m, order)`` (a dense product
+    over all the grid's columns spent 15x the work on zeros). ``chunk`` bounds
+    the J0 work array (elements).
+    """
     k_max = float(k.max())
-    s_all, wb_all = [], []
+    phi = np.zeros((k.size, grid.size))
     for p in range(grid.n_panels):
         a, b = grid.edges[p], grid.edges[p + 1]
         ell = b - a
-        m = grid.order + 4 + int(math.ceil(1.3 * k_max * ell))
+        m = grid.order + S_EXTRA_POINTS + int(math.ceil(S_POINTS_PER_RADIAN * k_max * ell))
         u, _, w = quad.gauss_legendre_unit(m)
         s = a + ell * u
-        basis = grid.basis_at(p, s)  # (m, n)
-        wb = np.zeros((m, grid.size))
-        wb[:, grid.panel_dofs[p]] = (ell * w * s)[:, None] * basis
-        s_all.append(s)
-        wb_all.append(wb)
-    s_all = np.concatenate(s_all)
-    wb_all = np.concatenate(wb_all, axis=0)
-    phi = np.empty((k.size, grid.size))
-    for start in range(0, k.size, chunk):
-        kk = k[start:start + chunk]
-        phi[start:start + chunk] = special.j0(np.outer(kk, s_all)) @ wb_all
+        wb = (ell * w * s)[:, None] * grid.basis_at(p, s)  # (m, order)
+        dofs = grid.panel_dofs[p]
+        rows = max(1, chunk // m)
+        for start in range(0, k.size, rows):
+            kk = k[start:start + rows]
+            phi[start:start + rows, dofs] += special.j0(np.outer(kk, s)) @ wb
     return phi
 
 
