@@ -95,3 +95,28 @@ def test_double_layer_rejects_bad_input(kwargs, word):
 def test_van_der_waals_rejects_bad_input(value, exc):
     with pytest.raises(exc, match="hamaker"):
         ae.VanDerWaals(value)
+
+
+@pytest.mark.parametrize("law", laws(), ids=lambda f: f.name)
+def test_unchecked_fast_paths_give_the_checked_values_bitwise(law):
+    # the solvers call the unchecked paths in their inner loops; the public methods check and
+    # then call them, so both must agree to the last bit
+    from afm_ehd.physics.surface_forces import unchecked
+    h = np.geomspace(1e-10, 1e-6, 37)
+    assert np.array_equal(unchecked(law, "pressure")(h), law.pressure(h))
+    assert np.array_equal(unchecked(law, "dpressure_dgap")(h), law.dpressure_dgap(h))
+    if hasattr(law, "derjaguin_force_unchecked"):
+        assert law.derjaguin_force_unchecked(np.float64(3e-9), 2e-6) == law.derjaguin_force(3e-9, 2e-6)
+    with pytest.raises(ValueError, match="gap h"):  # the public path still checks
+        law.pressure(np.array([1e-9, 0.0]))
+
+
+def test_solver_sums_of_laws_keep_the_gap_check():
+    from afm_ehd.solvers.static import surface_pressure, surface_pressure_derivative
+    laws = [ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=5e-9)]
+    h = np.geomspace(1e-9, 1e-7, 11)
+    assert np.array_equal(surface_pressure(laws, h), laws[0].pressure(h) + laws[1].pressure(h))
+    assert np.array_equal(surface_pressure_derivative(laws, h), laws[0].dpressure_dgap(h) + laws[1].dpressure_dgap(h))
+    for bad in (np.array([1e-9, -1e-9]), np.array([1e-9, np.nan])):
+        with pytest.raises(ValueError, match="gap h"):
+            surface_pressure(laws, bad)

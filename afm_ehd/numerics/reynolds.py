@@ -21,6 +21,7 @@ semi-definite.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -63,6 +64,28 @@ class ReynoldsDiscretisation:
             raise ValueError(f"nodal values must have shape ({self.grid.size},) (one per grid node), "
                              f"got {nodal.shape}")
         return np.einsum("pqn,pn->pq", q.basis, nodal[self.grid.panel_dofs])
+
+    @cached_property
+    def _at_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dense maps from nodal values to values and radial derivatives at the quadrature points,
+        (P q, N) each, and the weights ``r dr / 12 mu`` there."""
+        g, q = self.grid, self.grid.quadrature
+        P, nq, n = q.basis.shape
+        rows = np.arange(P * nq).reshape(P, nq)
+        interp, deriv = np.zeros((P * nq, g.size)), np.zeros((P * nq, g.size))
+        for p in range(P):
+            interp[np.ix_(rows[p], g.panel_dofs[p])] = q.basis[p]
+            deriv[np.ix_(rows[p], g.panel_dofs[p])] = q.dbasis[p]
+        return interp, deriv, (q.weights_r / (12.0 * self.viscosity)).ravel()
+
+    def stiffness_times(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+        """``A(h) p`` [m^3/s] without forming ``A`` (the residual's need; same sums up to round-off).
+
+        ``gap`` and ``pressure`` are nodal float arrays (not checked: the solvers' inner loop).
+        """
+        interp, deriv, wq = self._at_points
+        hq = interp @ gap
+        return deriv.T @ (wq * (hq * hq * hq) * (deriv @ pressure))
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""

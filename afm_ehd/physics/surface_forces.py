@@ -12,6 +12,14 @@ Each law is a frozen dataclass with
   ``h = gap + r^2 / 2R`` this is exact, which makes it a closed form the
   solvers can be checked against.
 
+Each law also has ``pressure_unchecked``, ``dpressure_dgap_unchecked`` and (if
+it has a Derjaguin force) ``derjaguin_force_unchecked``: the same formulas
+without the input checks, for the solvers' inner loops, where the checks cost
+a fifth of a run. They take float arrays (or numpy floats) of finite gaps > 0
+and a radius > 0 and do not check them; the public methods check and then
+call them, so both give bitwise the same values. A law without them is used
+through its checked methods (:func:`unchecked`).
+
 The laws are pure functions of the local gap and know nothing of the rest of
 the package. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
 can be written to and read from files.
@@ -35,6 +43,7 @@ __all__ = [
     "SURFACE_FORCES",
     "debye_length",
     "surface_force_from_dict",
+    "unchecked",
 ]
 
 
@@ -111,18 +120,25 @@ class VanDerWaals:
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
-        h = _gap(h)
-        return -self.hamaker / (6.0 * math.pi * h**3)
+        return self.pressure_unchecked(_gap(h))
 
     def dpressure_dgap(self, h):
         """Derivative of the pressure with respect to the gap [Pa/m]."""
-        h = _gap(h)
-        return self.hamaker / (2.0 * math.pi * h**4)
+        return self.dpressure_dgap_unchecked(_gap(h))
 
     def derjaguin_force(self, gap, radius):
         """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0): ``-A R / (6 gap^2)``."""
-        gap = _gap(gap)
-        return -self.hamaker * _radius(radius) / (6.0 * gap**2)
+        return self.derjaguin_force_unchecked(_gap(gap), _radius(radius))
+
+    # the solvers' inner loops: the same formulas without the input checks (module docstring)
+    def pressure_unchecked(self, h):
+        return -self.hamaker / (6.0 * math.pi * h**3)
+
+    def dpressure_dgap_unchecked(self, h):
+        return self.hamaker / (2.0 * math.pi * h**4)
+
+    def derjaguin_force_unchecked(self, gap, radius):
+        return -self.hamaker * radius / (6.0 * gap**2)
 
     def to_dict(self) -> dict:
         return {"law": self.name, "hamaker": self.hamaker}
@@ -228,17 +244,24 @@ class DoubleLayer:
 
     def pressure(self, h):
         """Pressure [Pa] at gap ``h`` [m] (> 0)."""
-        h = _gap(h)
-        return self.contact_pressure * np.exp(-h / self.debye_length)
+        return self.pressure_unchecked(_gap(h))
 
     def dpressure_dgap(self, h):
         """Derivative of the pressure with respect to the gap [Pa/m]."""
-        h = _gap(h)
-        return -self.contact_pressure / self.debye_length * np.exp(-h / self.debye_length)
+        return self.dpressure_dgap_unchecked(_gap(h))
 
     def derjaguin_force(self, gap, radius):
         """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0): ``2 pi R lambda_D p(gap)``."""
-        return 2.0 * math.pi * _radius(radius) * self.debye_length * self.pressure(gap)
+        return self.derjaguin_force_unchecked(_gap(gap), _radius(radius))
+
+    def pressure_unchecked(self, h):
+        return self.contact_pressure * np.exp(-h / self.debye_length)
+
+    def dpressure_dgap_unchecked(self, h):
+        return -self.contact_pressure / self.debye_length * np.exp(-h / self.debye_length)
+
+    def derjaguin_force_unchecked(self, gap, radius):
+        return 2.0 * math.pi * radius * self.debye_length * self.pressure_unchecked(gap)
 
     def to_dict(self) -> dict:
         return {
@@ -280,11 +303,15 @@ class DoubleLayerSmallGap:
         return 2.0 * self.surface_charge * BOLTZMANN * self.temperature / ELEMENTARY_CHARGE
 
     def pressure(self, h):
-        h = _gap(h)
-        return self._coefficient / h
+        return self.pressure_unchecked(_gap(h))
 
     def dpressure_dgap(self, h):
-        h = _gap(h)
+        return self.dpressure_dgap_unchecked(_gap(h))
+
+    def pressure_unchecked(self, h):
+        return self._coefficient / h
+
+    def dpressure_dgap_unchecked(self, h):
         return -self._coefficient / h**2
 
     def derjaguin_force(self, gap, radius):
@@ -293,6 +320,12 @@ class DoubleLayerSmallGap:
 
     def to_dict(self) -> dict:
         return {"law": self.name, "surface_charge": self.surface_charge, "temperature": self.temperature}
+
+
+def unchecked(law, method: str):
+    """``law``'s unchecked fast path for ``method`` ("pressure", "dpressure_dgap", "derjaguin_force"),
+    or the checked method itself for laws that have none."""
+    return getattr(law, method + "_unchecked", None) or getattr(law, method)
 
 
 SURFACE_FORCES: dict[str, type] = {

@@ -30,7 +30,7 @@ __all__ = ["Oscillation", "Approach", "Recession", "MeasuredMotion", "MOTIONS", 
 
 def _times(t) -> np.ndarray:
     """``t`` [s] as a float array; TypeError for non-numbers, ValueError for NaN or infinity."""
-    if type(t) is float and math.isfinite(t):  # fast path: the solvers call this every step
+    if (type(t) is float or type(t) is np.float64) and math.isfinite(t):  # fast path: the solvers call this every step
         return np.asarray(t)
     try:
         arr = np.asarray(t, dtype=float)

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from scipy import linalg
 
+from ..physics.surface_forces import unchecked
 from ..scene.scene import Scene
 from ..scene.walls import RigidWall
 from ._setup import discretise
@@ -93,8 +94,11 @@ class Problem:
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
         comps = {"hydrodynamic": float(self.W @ p_hd) - 6.0 * math.pi * self.mu * self.R**2 * zdot / h[-1]}
+        if self.forces and not float(h.min()) > 0.0:
+            for f in self.forces:
+                f.pressure(h)  # raises the law's own error for a closed gap
         for f in self.forces:
-            comps[f.name] = float(self.W @ f.pressure(h)) + derjaguin(f, h[-1], self.R)
+            comps[f.name] = float(self.W @ unchecked(f, "pressure")(h)) + derjaguin(f, h[-1], self.R, checked=False)
         return sum(comps.values()), comps
 
     def axis_pressures(self, p_hd, h):
@@ -143,8 +147,15 @@ class Problem:
         return d * x
 
 
-def derjaguin(force, gap, radius):
-    """Far-field force of a surface-force law beyond the grid (Derjaguin), 0 if it has none."""
+def derjaguin(force, gap, radius, checked=True):
+    """Far-field force of a surface-force law beyond the grid (Derjaguin), 0 if it has none.
+
+    ``checked=False`` (the step loop: ``gap`` a float > 0, ``radius`` > 0) uses the law's
+    unchecked fast path when it has one.
+    """
+    fast = None if checked else getattr(force, "derjaguin_force_unchecked", None)
+    if fast is not None:
+        return float(fast(np.asarray(gap, dtype=float), radius))
     try:
         return float(force.derjaguin_force(gap, radius))
     except ValueError:

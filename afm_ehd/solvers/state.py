@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from ..physics.surface_forces import unchecked
 from .problem import Problem
 from .static import surface_pressure, surface_pressure_derivative
 
@@ -108,10 +109,10 @@ class PressureBlock(_Block):
 
     def residual(self, ev):
         pb = self.pb
-        A = ev.stiffness(pb)
         p_hd = ev.pressure(pb)
         rate = ev.zdot + ev.wdot if ev.wdot is not None else np.full(pb.N, ev.zdot)
-        return (pb.M @ rate)[:-1] + (A @ p_hd)[:-1]
+        # A(h) p without forming A: most Newton iterations reuse a factorised Jacobian and need no A
+        return (pb.M @ rate)[:-1] + pb.disc.reynolds.stiffness_times(ev.h, p_hd)[:-1]
 
     def jacobian(self, ev, a0, system):
         pb = self.pb
@@ -196,7 +197,7 @@ class ApexBlock(_Block):
         hb = ev.h[-1]
         visc = 6.0 * math.pi * pb.mu * pb.R**2
         far_h = pb.W[-1] * dpb_dh + visc * ev.zdot / hb**2
-        far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+        far_h -= 2.0 * math.pi * pb.R * sum(float(unchecked(f, "pressure")(np.array([hb]))[0]) for f in pb.forces)
         dF_dw = pb.W * S
         dF_dw[-1] += far_h
         dF_dZ = float(dF_dw.sum()) + a0 * (pb.W[-1] * dpb_dv - visc / hb)

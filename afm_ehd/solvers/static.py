@@ -12,29 +12,37 @@ otherwise, or when no solution is found, :class:`SnapInError` is raised.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..physics.surface_forces import unchecked
 
 from .errors import SnapInError
 
 __all__ = ["StaticEquilibrium", "static_equilibrium", "surface_pressure", "surface_pressure_derivative"]
 
 
-def surface_pressure(forces, h) -> np.ndarray:
-    """Sum of the surface pressures [Pa] at gaps ``h``."""
+def _sum_laws(forces, h, method):
+    # one check of the gaps for all laws, then their unchecked fast paths; a bad gap goes
+    # through the checked methods, which raise the laws' own errors
+    checked = not (isinstance(h, np.ndarray) and h.dtype == np.float64 and h.size
+                   and float(h.min()) > 0.0 and float(h.max()) < math.inf)
     out = np.zeros_like(h)
     for f in forces:
-        out = out + f.pressure(h)
+        out = out + (getattr(f, method) if checked else unchecked(f, method))(h)
     return out
+
+
+def surface_pressure(forces, h) -> np.ndarray:
+    """Sum of the surface pressures [Pa] at gaps ``h``."""
+    return _sum_laws(forces, h, "pressure")
 
 
 def surface_pressure_derivative(forces, h) -> np.ndarray:
     """Sum of the surface-pressure gap derivatives [Pa/m] at gaps ``h``."""
-    out = np.zeros_like(h)
-    for f in forces:
-        out = out + f.dpressure_dgap(h)
-    return out
+    return _sum_laws(forces, h, "dpressure_dgap")
 
 
 @dataclass(frozen=True)
