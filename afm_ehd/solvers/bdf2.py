@@ -20,7 +20,17 @@ from .state import System
 
 __all__ = ["BDF2", "LOCAL_ERROR_FRACTION", "NEWTON_FLOOR", "MIN_STEP_FRACTION"]
 
+_getrs = linalg.get_lapack_funcs("getrs", dtype=np.float64)
 _MAX_NEWTON = 8
+#: A factorised iteration matrix is reused while the BDF coefficient a0 is within
+#: REUSE_A0_CHANGE of the one it was built with, and within SLOW_REUSE_A0_CHANGE after a
+#: step whose Newton iteration contracted slower than SLOW_RATE (a stale a0 slows the
+#: rows its a0 terms dominate, e.g. a soft cantilever's viscous damping). Measured over six
+#: scenes (presets fast and default): 0.5 / 0.1 / 0.2 take 35 % of the factorisations of a
+#: fixed 0.2 window for 2 % more Newton iterations; results change by < 1e-6 of the force.
+REUSE_A0_CHANGE = 0.5
+SLOW_REUSE_A0_CHANGE = 0.1
+SLOW_RATE = 0.2
 #: Local error budget (per unit time scale) as a fraction of rtol.
 LOCAL_ERROR_FRACTION = 0.5
 MIN_STEP_FRACTION = 1e-10
@@ -51,6 +61,7 @@ class BDF2:
         self.after_step = after_step
         self.dt = None
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
+        self._rate_ok = True
 
     def reset(self, t, x):
         self.hist = [(float(t), np.array(x, dtype=float))]
@@ -110,13 +121,15 @@ class BDF2:
         xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
         scale = sysm.scale
         # modified Newton: reuse the last factorisation while the BDF coefficient is
-        # within 20 % of the one it was built with; refresh it once if that fails
-        attempts = [False, True] if self._lu is not None and abs(self._lu[1] / a0 - 1.0) < 0.2 else [True]
+        # close to the one it was built with (REUSE_A0_CHANGE); refresh it once if that fails
+        window = REUSE_A0_CHANGE if self._rate_ok else SLOW_REUSE_A0_CHANGE
+        attempts = [False, True] if self._lu is not None and abs(self._lu[1] / a0 - 1.0) < window else [True]
         converged = False
         for fresh in attempts:
             x = x_pred.copy()
             lu = None if fresh else self._lu[0]
             inc_prev = np.inf
+            worst_rate = 0.0
             for it in range(_MAX_NEWTON):
                 ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
                 if not float(ev.h.min()) > 0.0:
@@ -129,7 +142,11 @@ class BDF2:
                     rows = 1.0 / np.abs(J).max(axis=1)
                     lu = (linalg.lu_factor(J * rows[:, None], check_finite=False), rows)
                     self._lu = (lu, a0)
-                dx = -linalg.lu_solve(lu[0], res * lu[1], check_finite=False) * scale
+                # LAPACK's getrs directly: what lu_solve calls, without its per-call checks
+                sol, info = _getrs(lu[0][0], lu[0][1], res * lu[1], overwrite_b=True)
+                if info:  # pragma: no cover - only for malformed arguments
+                    raise ValueError(f"LAPACK getrs: illegal argument {-info}")
+                dx = -sol * scale
                 x = x + dx
                 self.counts["newton"] += 1
                 inc = sysm.increment(dx)
@@ -147,12 +164,14 @@ class BDF2:
                     continue
                 rate = inc / inc_prev
                 inc_prev = inc
+                worst_rate = max(worst_rate, rate)
                 if rate >= 0.9:
                     break
                 if inc * rate / (1.0 - rate) < newton_tol:
                     converged = True
                     break
             if converged:
+                self._rate_ok = worst_rate < SLOW_RATE
                 break
         if not converged:
             self._lu = None
@@ -179,8 +198,14 @@ class BDF2:
                 # (error per unit step makes steps scale like sqrt(rtol))
                 self.dt = min(self.dt or math.inf, 1e-3 * math.sqrt(self.rtol) * t_scale)
                 self._first = False
-            dt = min(self.dt, t_target - t_now)
-            land = dt >= t_target - t_now
+            rem = t_target - t_now
+            dt = min(self.dt, rem)
+            land = dt >= rem
+            if not land and rem < 2.0 * self.dt:
+                # two equal steps to the output time instead of a full step and a sliver: a
+                # sliver's BDF coefficient is several times the others', which forced a new
+                # factorisation for it and for the step after it (half of all factorisations)
+                dt = 0.5 * rem
             ok, err, x = self.step(dt)
             if ok:
                 self.xdot = self._xdot_try

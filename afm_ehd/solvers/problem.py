@@ -75,11 +75,11 @@ class Problem:
     # -- pieces of the residual ------------------------------------------------
     def gap(self, t, w):
         """Gap for the prescribed apex height at ``t`` (no cantilever)."""
-        return self.motion.apex_height(t) + self.r**2 / (2.0 * self.R) + w
+        return self.motion.apex_height(t) + self.r2 + w
 
     def gap_at(self, Z, w):
         """Gap for apex height ``Z`` [m]."""
-        return Z + self.r**2 / (2.0 * self.R) + w
+        return Z + self.r2 + w
 
     def outer_pressure(self, zdot, h_b):
         return -3.0 * self.mu * self.R * zdot / h_b**2

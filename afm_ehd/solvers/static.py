@@ -29,10 +29,11 @@ def _sum_laws(forces, h, method):
     # through the checked methods, which raise the laws' own errors
     checked = not (isinstance(h, np.ndarray) and h.dtype == np.float64 and h.size
                    and float(h.min()) > 0.0 and float(h.max()) < math.inf)
-    out = np.zeros_like(h)
+    out = None
     for f in forces:
-        out = out + (getattr(f, method) if checked else unchecked(f, method))(h)
-    return out
+        value = (getattr(f, method) if checked else unchecked(f, method))(h)
+        out = value if out is None else out + value  # 0 + value is value: the sums are unchanged
+    return np.zeros_like(h) if out is None else np.asarray(out, dtype=float)
 
 
 def surface_pressure(forces, h) -> np.ndarray:

@@ -45,6 +45,7 @@ time, the gap and the partial :class:`~afm_ehd.results.Result`.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import time as _time
@@ -393,7 +394,7 @@ def _integrate_prescribed(run, coupling, initial):
     # run returns to one-way coupling only when the whole window was weak, because an
     # oscillation's instantaneous numbers vanish at every turning point
     window = (1.0 / m.frequency) if m.name == "oscillation" else 0.1 * m.duration
-    recent = []
+    recent = collections.deque()
     w_prev, t_prev = w, t_first
     for i in range(1, t_out.size):
         t_target = t_out[i]
@@ -408,7 +409,7 @@ def _integrate_prescribed(run, coupling, initial):
             number = _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))
             if number >= one_way_limit and coupling == "auto":
                 regime = "two-way"
-                recent = []
+                recent = collections.deque()
             # (re)start the integrator from the current one-way state (consistent: R2 holds)
             stepper.reset(t_target, system.join(pressure=p_hd[:-1], deflection=w))
             run.record(i, t_target, p_hd, w, h, regime)
@@ -425,7 +426,8 @@ def _integrate_prescribed(run, coupling, initial):
         p_hd = pb.full_pressure(t_target, p_free, h)
         run.record(i, t_target, p_hd, w, h, regime)
         recent.append((t_target, _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))))
-        recent = [(t, x_) for t, x_ in recent if t >= t_target - window]
+        while recent[0][0] < t_target - window:  # times increase: drop from the left (a list filter was O(n^2))
+            recent.popleft()
         w_prev, t_prev = w, t_target
         if (coupling == "auto" and t_target - t_first >= window
                 and recent[0][0] <= t_target - 0.9 * window
