@@ -172,6 +172,20 @@ def test_jacobian_matches_finite_differences():
     assert err.max() < 1e-6
 
 
+def test_matrix_free_reynolds_residual_is_the_assembled_matrix_times_p():
+    # the residual applies A(h) p through the quadrature points; the Jacobian assembles A(h):
+    # both must be the same operator (one mobility, h^3 / 12 mu, shared by the two paths)
+    from afm_ehd.numerics import RadialGrid
+    from afm_ehd.numerics.reynolds import ReynoldsDiscretisation
+    grid = RadialGrid.stretched(1e-6, 30e-6)
+    rd = ReynoldsDiscretisation(grid, MU)
+    rng = np.random.default_rng(3)
+    h = 10e-9 + grid.nodes**2 / (2 * R) + 1e-9 * rng.standard_normal(grid.size)
+    p = rng.standard_normal(grid.size)
+    ref = rd.stiffness(h) @ p
+    assert np.abs(rd.stiffness_times(h, p) - ref).max() < 1e-12 * np.abs(ref).max()
+
+
 # -- outside the model ----------------------------------------------------------------------------------
 def test_van_der_waals_snap_in_is_a_documented_event():
     s = approach(ae.ElasticHalfSpace(1e4, 0.45), v=1e-8, start=60e-9, end=2e-9, forces=(ae.VanDerWaals(1e-19),))

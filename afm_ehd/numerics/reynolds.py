@@ -76,20 +76,25 @@ class ReynoldsDiscretisation:
         for p in range(P):
             interp[np.ix_(rows[p], g.panel_dofs[p])] = q.basis[p]
             deriv[np.ix_(rows[p], g.panel_dofs[p])] = q.dbasis[p]
-        return interp, deriv, (q.weights_r / (12.0 * self.viscosity)).ravel()
+        return interp, deriv, q.weights_r.ravel()
+
+    def mobility(self, gap_at_points):
+        """Flow mobility ``h^3 / 12 mu`` [m^3/(Pa s)] at the quadrature points: the one place it is
+        written, shared by :meth:`stiffness`, :meth:`stiffness_times` and (as its derivative
+        ``3 h^2 / 12 mu``) :meth:`stiffness_gap_derivative`."""
+        return gap_at_points ** 3 / (12.0 * self.viscosity)
 
     def stiffness_times(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         """``A(h) p`` [m^3/s] without forming ``A`` (the residual's need; same sums up to round-off).
 
         ``gap`` and ``pressure`` are nodal float arrays (not checked: the solvers' inner loop).
         """
-        interp, deriv, wq = self._at_points
-        hq = interp @ gap
-        return deriv.T @ (wq * (hq * hq * hq) * (deriv @ pressure))
+        interp, deriv, wr = self._at_points
+        return deriv.T @ (wr * self.mobility(interp @ gap) * (deriv @ pressure))
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""
-        return self.grid.stiffness_matrix(self.at_quadrature(gap) ** 3 / (12.0 * self.viscosity))
+        return self.grid.stiffness_matrix(self.mobility(self.at_quadrature(gap)))
 
     def stiffness_gap_derivative(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         """Jacobian ``d(A(h) p)_i / d h_j`` [m^2/s] at nodal gaps ``h`` and pressures ``p``."""
@@ -99,5 +104,5 @@ class ReynoldsDiscretisation:
         if pressure.shape != (g.size,):
             raise ValueError(f"pressure must have shape ({g.size},) (one per grid node), got {pressure.shape}")
         dpq = np.einsum("pqn,pn->pq", q.dbasis, pressure[g.panel_dofs])
-        coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
+        coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)  # d mobility / dh
         return g.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.basis))
