@@ -27,6 +27,7 @@ plain ``h^3`` one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -80,11 +81,39 @@ class ReynoldsDiscretisation:
                              f"got {nodal.shape}")
         return np.einsum("pqn,pn->pq", q.basis, nodal[self.grid.panel_dofs])
 
+    @cached_property
+    def _at_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dense maps from nodal values to values and radial derivatives at the quadrature points,
+        (P q, N) each, and the weights ``r dr / 12 mu`` there."""
+        g, q = self.grid, self.grid.quadrature
+        P, nq, n = q.basis.shape
+        rows = np.arange(P * nq).reshape(P, nq)
+        interp, deriv = np.zeros((P * nq, g.size)), np.zeros((P * nq, g.size))
+        for p in range(P):
+            interp[np.ix_(rows[p], g.panel_dofs[p])] = q.basis[p]
+            deriv[np.ix_(rows[p], g.panel_dofs[p])] = q.dbasis[p]
+        return interp, deriv, q.weights_r.ravel()
+
+    def mobility(self, gap_at_points):
+        """Flow mobility ``h^3 f / 12 mu`` [m^3/(Pa s)] at the quadrature points (``f`` the slip flux
+        factor of :mod:`afm_ehd.physics.slip`, 1 without slip): the one place it is written, shared by
+        :meth:`stiffness` and :meth:`stiffness_times`; :meth:`stiffness_gap_derivative` has its
+        derivative."""
+        if self.slip is None:
+            return gap_at_points ** 3 / (12.0 * self.viscosity)
+        return slip_law.mobility(gap_at_points, self.viscosity, *self.slip)
+
+    def stiffness_times(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+        """``A(h) p`` [m^3/s] without forming ``A`` (the residual's need; same sums up to round-off).
+
+        ``gap`` and ``pressure`` are nodal float arrays (not checked: the solvers' inner loop).
+        """
+        interp, deriv, wr = self._at_points
+        return deriv.T @ (wr * self.mobility(interp @ gap) * (deriv @ pressure))
+
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""
-        if self.slip is None:
-            return self.grid.stiffness_matrix(self.at_quadrature(gap) ** 3 / (12.0 * self.viscosity))
-        return self.grid.stiffness_matrix(slip_law.mobility(self.at_quadrature(gap), self.viscosity, *self.slip))
+        return self.grid.stiffness_matrix(self.mobility(self.at_quadrature(gap)))
 
     def stiffness_gap_derivative(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         """Jacobian ``d(A(h) p)_i / d h_j`` [m^2/s] at nodal gaps ``h`` and pressures ``p``."""
@@ -95,7 +124,7 @@ class ReynoldsDiscretisation:
             raise ValueError(f"pressure must have shape ({g.size},) (one per grid node), got {pressure.shape}")
         dpq = np.einsum("pqn,pn->pq", q.dbasis, pressure[g.panel_dofs])
         if self.slip is None:
-            coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)
+            coef = q.weights_r * 3.0 * hq**2 * dpq / (12.0 * self.viscosity)  # d mobility / dh
         else:
             coef = q.weights_r * slip_law.mobility_gap_derivative(hq, self.viscosity, *self.slip) * dpq
         return g.assemble(np.einsum("pq,pqi,pqj->pij", coef, q.dbasis, q.basis))

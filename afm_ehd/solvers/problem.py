@@ -14,6 +14,7 @@ import numpy as np
 from scipy import linalg
 
 from ..physics import slip as slip_law
+from ..physics.surface_forces import unchecked
 from ..scene.scene import Scene
 from ..scene.slip import active_slip
 from ..scene.walls import RigidWall
@@ -167,7 +168,7 @@ class Problem:
     def far_surface_force(self, force, h_b):
         """Force [N] of one surface-force law beyond the grid's edge (Derjaguin for the paraboloid)."""
         if self.far is None:
-            return derjaguin(force, h_b, self.R)
+            return derjaguin(force, h_b, self.R, checked=False)
         return self.far.surface_force((force,), h_b)
 
     def far_surface_stiffness(self, h_b):
@@ -186,8 +187,11 @@ class Problem:
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
         comps = {"hydrodynamic": float(self.W @ p_hd) + self.far_viscous_force(zdot, h[-1])}
+        if self.forces and not float(h.min()) > 0.0:
+            for f in self.forces:
+                f.pressure(h)  # raises the law's own error for a closed gap
         for f in self.forces:
-            comps[f.name] = float(self.W @ f.pressure(h)) + self.far_surface_force(f, h[-1])
+            comps[f.name] = float(self.W @ unchecked(f, "pressure")(h)) + self.far_surface_force(f, h[-1])
         return sum(comps.values()), comps
 
     def axis_pressures(self, p_hd, h):
@@ -236,8 +240,15 @@ class Problem:
         return d * x
 
 
-def derjaguin(force, gap, radius):
-    """Far-field force of a surface-force law beyond the grid (Derjaguin), 0 if it has none."""
+def derjaguin(force, gap, radius, checked=True):
+    """Far-field force of a surface-force law beyond the grid (Derjaguin), 0 if it has none.
+
+    ``checked=False`` (the step loop: ``gap`` a float > 0, ``radius`` > 0) uses the law's
+    unchecked fast path when it has one.
+    """
+    fast = None if checked else getattr(force, "derjaguin_force_unchecked", None)
+    if fast is not None:
+        return float(fast(np.asarray(gap, dtype=float), radius))
     try:
         return float(force.derjaguin_force(gap, radius))
     except ValueError:

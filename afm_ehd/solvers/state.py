@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from ..physics.surface_forces import unchecked
 from .problem import Problem
 from .static import surface_pressure, surface_pressure_derivative
 
@@ -113,10 +114,10 @@ class PressureBlock(_Block):
 
     def residual(self, ev):
         pb = self.pb
-        A = ev.stiffness(pb)
         p_hd = ev.pressure(pb)
         rate = ev.zdot + ev.wdot if ev.wdot is not None else np.full(pb.N, ev.zdot)
-        return (pb.M @ rate)[:-1] + (A @ p_hd)[:-1]
+        # A(h) p without forming A: most Newton iterations reuse a factorised Jacobian and need no A
+        return (pb.M @ rate)[:-1] + pb.disc.reynolds.stiffness_times(ev.h, p_hd)[:-1]
 
     def jacobian(self, ev, a0, system):
         pb = self.pb
@@ -203,7 +204,7 @@ class ApexBlock(_Block):
         far_dh, far_v = pb.far_viscous_force_derivatives(ev.zdot, hb)
         far_h = pb.W[-1] * dpb_dh + far_dh
         if pb.far is None:
-            far_h -= 2.0 * math.pi * pb.R * sum(float(f.pressure(np.array([hb]))[0]) for f in pb.forces)
+            far_h -= 2.0 * math.pi * pb.R * sum(float(unchecked(f, "pressure")(np.array([hb]))[0]) for f in pb.forces)
         else:
             far_h += pb.far_surface_stiffness(hb)
         dF_dw = pb.W * S
