@@ -77,8 +77,27 @@ def _assert_same(new, old):
         a, b = (pd.read_csv(p, comment="#") for p in (new, old))
         pd.testing.assert_frame_equal(a, b, check_exact=True)
         assert new.read_text().splitlines()[0] == old.read_text().splitlines()[0]
+    elif old.suffix == ".h5":  # every dataset bit for bit and every attribute equal (HDF5's own bookkeeping
+        # bytes, e.g. free-space records, may differ between library builds and are not data)
+        assert _h5_content(new) == _h5_content(old), f"{old.name} differs from its regeneration"
     else:
         assert filecmp.cmp(new, old, shallow=False), f"{old.name} differs from its regeneration"
+
+
+def _h5_content(path):
+    import h5py
+
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            out[name + "@attrs"] = sorted((k, repr(v)) for k, v in obj.attrs.items())
+            if isinstance(obj, h5py.Dataset):
+                value = obj[()]
+                out[name] = (obj.dtype.str, np.asarray(value).shape,
+                             value.tobytes() if isinstance(value, np.ndarray) and value.dtype.kind != "O" else repr(value))
+        out["/@attrs"] = sorted((k, repr(v)) for k, v in f.attrs.items())
+        f.visititems(visit)
+    return out
 
 
 @pytest.mark.parametrize("script", ["make_synthetic_dlvo_curve.py", "make_gstar_table.py", "scenes/make_scenes.py"])

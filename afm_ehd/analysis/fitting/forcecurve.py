@@ -48,7 +48,7 @@ CURVE_REACH_MARGIN = 1.5
 class _CacheMemo:
     """The solver's discretisation memo, answered from an OperatorCache.
 
-    ``discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain)``
+    ``discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, ...)``
     looks its arguments up here; requests on the cache's own resolution and
     domain are served by :meth:`OperatorCache.discretisation` (a grid
     resolving at least ``min_gap`` and reaching at least ``max_gap``, so the
@@ -60,11 +60,15 @@ class _CacheMemo:
         self._other = {}
 
     def _parse(self, key):
+        # the solver's key: (probe, fluid, wall, min_gap, max_gap, resolution, domain, refine[, slip lengths]);
+        # the cache serves the plain case only: paraboloid, no short-range grid refinement, no slip
         try:
-            probe, fluid, wall, min_gap, max_gap, resolution, domain = key
+            probe, fluid, wall, min_gap, max_gap, resolution, domain, refine = key
         except (TypeError, ValueError):
             return None
-        if resolution != self.resolution or domain != self.domain:
+        if resolution != self.resolution or domain != self.domain or refine is not None:
+            return None
+        if not getattr(probe, "is_paraboloid", False):
             return None
         if not isinstance(wall, (RigidWall, ElasticHalfSpace, ElasticLayer)):
             return None
