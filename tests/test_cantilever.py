@@ -10,6 +10,7 @@ import afm_ehd as ae
 from afm_ehd.solvers.problem import Problem
 from afm_ehd.solvers.state import System
 from reference_cantilever import cantilever_reference
+from jacobian_check import jacobian_error
 
 R, MU = 10e-6, 1e-3
 DLVO = (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=5e-9))
@@ -120,18 +121,7 @@ def test_jacobian_with_cantilever_matches_finite_differences():
     x = system.join(pressure=pb.p_scale * 0.1 * rng.standard_normal(pb.N - 1),
                     deflection=1e-9 * rng.standard_normal(pb.N), apex=18e-9)
     a0, xdot0 = 1e4, 1e-6 * rng.standard_normal(x.size)
-    J = system.jacobian(system.evaluate(t, x, a0 * x + xdot0), a0)
-    fd = np.empty_like(J)
-    for j in range(x.size):
-        e = 1e-6 * system.scale[j]
-        xp, xm = x.copy(), x.copy()
-        xp[j] += e
-        xm[j] -= e
-        fd[:, j] = (system.residual(system.evaluate(t, xp, a0 * xp + xdot0))
-                    - system.residual(system.evaluate(t, xm, a0 * xm + xdot0))) / (2 * e)
-    Js, fds = J * system.scale[None, :], fd * system.scale[None, :]
-    err = np.abs(Js - fds).max(axis=1) / np.abs(fds).max(axis=1)
-    assert err.max() < 1e-6
+    assert jacobian_error(system, t, x, a0, xdot0) < 1e-6
 
 
 def test_cantilever_result_round_trips_through_files(tmp_path):

@@ -20,6 +20,7 @@ from afm_ehd.scene.scene import profile_groups
 from afm_ehd.solvers._setup import discretise
 from afm_ehd.solvers.problem import Problem
 from afm_ehd.solvers.state import System
+from jacobian_check import jacobian_error
 
 R, MU = 10e-6, 1e-3
 FREQ = 10.0
@@ -197,17 +198,7 @@ def far_field_jacobian_error(scene):
         parts["apex"] = 18e-9
     x = system.join(**parts)
     a0, xdot0 = 1e4, 1e-6 * rng.standard_normal(x.size)
-    J = system.jacobian(system.evaluate(t, x, a0 * x + xdot0), a0)
-    fd = np.empty_like(J)
-    for j in range(x.size):
-        e = 1e-6 * system.scale[j]
-        xp, xm = x.copy(), x.copy()
-        xp[j] += e
-        xm[j] -= e
-        fd[:, j] = (system.residual(system.evaluate(t, xp, a0 * xp + xdot0))
-                    - system.residual(system.evaluate(t, xm, a0 * xm + xdot0))) / (2 * e)
-    Js, fds = J * system.scale[None, :], fd * system.scale[None, :]
-    return float((np.abs(Js - fds).max(axis=1) / np.abs(fds).max(axis=1)).max())
+    return jacobian_error(system, t, x, a0, xdot0)
 
 
 @pytest.mark.parametrize("probe", [ae.Sphere(R, "exact"), BluntedCone(R, math.radians(45), 2 * R)],

@@ -25,6 +25,7 @@ from afm_ehd.analysis import complex_modulus
 from afm_ehd.io.scene_toml import scene_from_toml, scene_to_toml
 from afm_ehd.physics.viscoelasticity import MODULI, Relaxation, modulus_from_dict
 from afm_ehd.solvers.linear_response import weak_coupling_distance, weak_coupling_stiffness
+from jacobian_check import jacobian_error
 
 PROBE, FLUID = ae.Sphere(10e-6), ae.Fluid(0.1)
 F0 = 1e3  # Hz
@@ -299,18 +300,7 @@ def test_viscoelastic_jacobian_matches_finite_differences(modulus, cantilever):
                                                          - system.slices["relaxation"].start)
     x = system.join(**parts)
     t, a0, xdot0 = 0.3 / s.motion.frequency, 1e4, 1e-6 * rng.standard_normal(x.size)
-    J = system.jacobian(system.evaluate(t, x, a0 * x + xdot0), a0)
-    fd = np.empty_like(J)
-    for j in range(x.size):
-        e = 1e-6 * system.scale[j]
-        xp, xm = x.copy(), x.copy()
-        xp[j] += e
-        xm[j] -= e
-        fd[:, j] = (system.residual(system.evaluate(t, xp, a0 * xp + xdot0))
-                    - system.residual(system.evaluate(t, xm, a0 * xm + xdot0))) / (2 * e)
-    Js, fds = J * system.scale[None, :], fd * system.scale[None, :]
-    err = np.abs(Js - fds).max(axis=1) / np.abs(fds).max(axis=1)
-    assert err.max() < 1e-6
+    assert jacobian_error(system, t, x, a0, xdot0) < 1e-6
 
 
 def test_elastic_scene_state_is_unchanged():
