@@ -276,3 +276,103 @@ def test_quasi_steady_high_frequency_cases():
     # 35 nm case without DLVO runs (no adhesion): see the gallery page
     assert qs["10 Hz, 1 nm: DLVO changes the force's oscillation by (max, relative)"] > 0.05
     assert qs["10 Hz, 35 nm without DLVO"] == "runs"
+
+
+# -- figures 'D', 'G_zplane' in the small-amplitude limit (linear response, ~1 s each) ---------------------------
+def test_force_against_gap_and_frequency_grows_two_to_three_orders_and_flattens():
+    gf = gallery.check_gap_frequency_linear()
+    lo, hi = gf["growth of the force from 10 Hz to 100000 Hz over the gaps (smallest, largest factor)"]
+    assert 100 < lo < hi < 3000                                      # the paper: two to three orders
+    assert gf["force at 10 Hz / at 1 Hz (smallest over the gaps)"] > 5  # the paper: much smaller at 1 Hz
+    assert gf["the force flattens with frequency from 10 Hz up"]
+    assert gf["100000 Hz: force max/min over the gaps"] < 1.1          # the paper: level at 100 kHz
+    assert gf["10 kHz: force max/min over D <= 25 nm"] < 1.05          # ... and below 25 nm at 10 kHz
+    assert gf["1 Hz: force max/min over the gaps"] == pytest.approx(gf["rigid wall: force max/min over the gaps"],
+                                                                     rel=0.02)
+
+
+def test_captions_viscosity_contradicts_the_text_of_figure_d():
+    # mu = 1 mPa s (the caption) is mu = 0.1 Pa s two decades lower in frequency: 100 kHz is then as
+    # gap-sensitive as 1 kHz, and the force grows by more than three orders from 10 Hz
+    gf = gallery.check_gap_frequency_linear(fluid=gallery.CAPTION_FLUID)
+    assert gf["100000 Hz: force max/min over the gaps"] > 1.5
+    assert gf["growth of the force from 10 Hz to 100000 Hz over the gaps (smallest, largest factor)"][1] > 3000
+
+
+def test_complex_plane_curves_of_g_zplane():
+    cp = gallery.check_complex_plane(amplitudes=())
+    assert cp["1 Hz: largest G' / G''"] < 0.15                     # near the imaginary axis (the paper: on it)
+    assert cp["1 Hz: G' / G'' < 0.01 from D [m]"] < 20e-9
+    assert cp["10 Hz: largest G' / G'' at D > 30 nm"] < 0.05
+    assert cp["10 Hz: largest G' / G'' at D < 10 nm"] > 0.3         # ... but not below
+    assert cp["10 kHz: G* travel over D <= 25 nm / max |G*|"] < 0.06
+    assert cp["100000 Hz: G* travel over all gaps / max |G*|"] < 0.1  # the paper: a point
+    assert cp["1 Hz: G* travel over all gaps / max |G*|"] > 0.9
+    fig = gallery.figures.complex_plane(cp)
+    assert all("[" in ax.get_xlabel() and "[" in ax.get_ylabel() for ax in fig.axes)
+
+
+# -- figures 'F_alpha_highamp', 'G_zplane''s star: 1 kHz, D = 50 nm, h0 up to 35 nm ------------------------------
+def _check_amplitudes(am):
+    assert am["max repulsive and max attractive F grow with h0"]
+    assert am["max repulsive and max attractive w grow with h0"]
+    lo, hi = am["max repulsive / max attractive F over h0 (smallest, largest)"]
+    assert 1.0 < lo < hi < 1.3                       # the paper: close (here the start-up's asymmetry)
+    lo, hi = am["max repulsive / max attractive w over h0 (smallest, largest)"]
+    assert 1.0 < lo < hi < 1.4                       # the paper: "deviate significantly"; here no more than F
+
+
+def test_amplitude_sweep_and_the_complex_plane_star_at_three_amplitudes():
+    amps = (1e-9, 10e-9, 35e-9)                      # 3 runs of 8 cycles, ~1.5 s
+    _check_amplitudes(gallery.check_amplitude_sweep(amps, preset="fast"))
+    cp = gallery.check_complex_plane(freqs=(1e3,), amplitudes=amps, preset="fast")
+    # the paper: varying h0 from 1 to 35 nm moves G* little against the 1 kHz curve over D
+    assert cp["1 kHz, D = 50 nm: largest |G*(h0) / G*(linear) - 1|"] < 0.02
+    assert cp["1 kHz, D = 50 nm: largest |G*(h0) - G*(linear)| over h0 = 1-35 nm / the 1 kHz curve's extent"] < 0.02
+
+
+@pytest.mark.slow  # 6 runs of 8 cycles, ~3 s
+def test_amplitude_sweep_all_amplitudes():
+    _check_amplitudes(gallery.check_amplitude_sweep(**gallery.ARGS["amplitude_sweep"], preset="fast"))
+    cp = gallery.check_complex_plane(**gallery.ARGS["complex_plane"], preset="fast")
+    assert cp["1 kHz, D = 50 nm: largest |G*(h0) / G*(linear) - 1|"] < 0.02
+
+
+# -- figure 'D' in the time domain (slow) ----------------------------------------------------------------------------
+@pytest.mark.slow  # 36 runs of 4 cycles, ~9 s
+def test_gap_frequency_sweep_in_the_time_domain():
+    gf = gallery.check_gap_frequency_sweep(**gallery.ARGS["gap_frequency_sweep"], preset="fast")
+    lo, hi = gf["growth of the force from 10 Hz to 100000 Hz over the gaps (smallest, largest factor)"]
+    assert 100 < lo < hi < 3000                        # two to three orders (the start-up adds to the largest)
+    assert gf["force at 10 Hz / at 1 Hz (smallest over the gaps)"] > 5
+    assert gf["the force flattens with frequency from 10 Hz up"]
+    assert gf["100000 Hz: force max/min over the gaps"] < 1.15
+    assert gf["10 kHz: force max/min over D <= 25 nm"] < 1.06
+    # repulsive and attractive extremes close, closer at low frequency; at 1 Hz they differ only at the
+    # smallest gap (5 %, where G' / G'' = 0.1), not "perfectly coinciding"
+    assert gf["repulsive and attractive extremes part with frequency"]
+    assert gf["1 Hz: largest |max repulsive / max attractive F - 1| over the gaps"] < 0.06
+    assert gf["100000 Hz: largest |max repulsive / max attractive F - 1| over the gaps"] < 0.5
+
+
+# -- figure 'omga_DLVO' (slow) ---------------------------------------------------------------------------------------
+@pytest.mark.slow  # 18 runs of 4 cycles, ~7 s
+def test_frequency_sweep_with_and_without_dlvo():
+    fd = gallery.check_frequency_dlvo_sweep(**gallery.ARGS["frequency_dlvo_sweep"], preset="fast")
+    # DLVO small at 1 kHz, negligible at 10 and 100 kHz; the three cases merge with frequency
+    assert fd["DLVO's change of the force falls with frequency"]
+    assert fd["1000 Hz: DLVO changes the force extremes by (largest, relative)"] < 0.01
+    assert fd["10000 Hz: DLVO changes the force extremes by (largest, relative)"] < 1e-3
+    assert fd["100000 Hz: DLVO changes the deflection extremes by (largest, relative)"] < 1e-3
+    # ... but not close at 1 Hz (the paper has no run without DLVO there): the double layer dominates
+    assert fd["1 Hz: DLVO changes the force extremes by (largest, relative)"] > 1
+    # where the paper has all three cases, max repulsive ~ max attractive ~ 10 x |mean|
+    lo, hi = fd["from 1 kHz up: max repulsive / max attractive F (smallest, largest)"]
+    assert 1.0 < lo < hi < 1.5
+    lo, hi = fd["from 1 kHz up: |mean F| / max |F| (smallest, largest)"]
+    assert 0.05 < lo < hi < 0.2
+    # the deflection: mean and max repulsive grow with frequency, max attractive falls sharply above 1 kHz
+    assert fd["mean and max repulsive w grow with frequency (every case)"]
+    assert fd["max attractive w falls from 1 kHz to the top frequency by (smallest factor)"] > 50
+    # unlike the paper, no run without DLVO leaves the model below 1 kHz
+    assert fd["runs outside the model"] == "none"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 DPI = 80  # the PNGs stay small (< 150 kB) and read well at notebook width
 
@@ -232,4 +233,94 @@ def quasi_steady(qs):
         axs[0, j].legend(fontsize="xx-small")
     fig.suptitle("quasi-steady last cycle: R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s "
                  "(dashed: moderate DLVO)", fontsize="medium")
+    return fig
+
+
+def _extreme_lines(ax, xs, rows, colour, label, scale=1.0, keys=("F_rep", "F_att")):
+    """One colour: solid max repulsive, dashed max attractive, dotted |mean| (zeros left out on log axes)."""
+    for key in keys:
+        y = np.array([abs(r[key]) * scale for r in rows])
+        ls, _ = _STYLE[key]
+        ax.plot(xs, np.where(y > 0, y, np.nan), ls=ls, color=colour, marker="o", ms=2.5,
+                label=label if key.endswith("rep") else None)
+
+
+def gap_frequency_sweep(gf):
+    """Figure 'D': largest |F| and |w(0)| against D / R, one colour per frequency."""
+    table, freqs, gaps = gf["_table"], gf["_freqs"], gf["_gaps"]
+    fig, axs = _fig(1, 2, 4.6, 3.8)
+    x = np.asarray(gaps) / 10e-6
+    for i, f in enumerate(freqs):
+        rows = [table[f, d] for d in gaps]
+        _extreme_lines(axs[0, 0], x, rows, f"C{i}", f"{f:g} Hz")
+        _extreme_lines(axs[0, 1], x, rows, f"C{i}", f"{f:g} Hz", 1e9, ("w_rep", "w_att"))
+    axs[0, 0].set(title="(a) force", ylabel="$|F|$ [N]")
+    axs[0, 1].set(title="(b) axis deflection", ylabel="$|w(0)|$ [nm]")
+    for ax in axs.flat:
+        ax.set(xscale="log", yscale="log", xlabel=r"$\mathcal{D} = D / R$ [-]")
+        ax.legend(fontsize="x-small", ncol=2)
+    fig.suptitle("R = 10 um, h0 = 1 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s, no DLVO, 4 cycles from rest;\n"
+                 "solid: max repulsive, dashed: max attractive", fontsize="medium")
+    return fig
+
+
+def amplitude_sweep(am):
+    """Figure 'F_alpha_highamp': extremes of F and w(0) against alpha = h0 / D at 1 kHz."""
+    table, amps = am["_table"], am["_amplitudes"]
+    fig, axs = _fig(1, 2, 4.0, 3.4)
+    x = np.asarray(amps) / 50e-9
+    rows = [table[a] for a in amps]
+    _extreme_lines(axs[0, 0], x, rows, "C0", "no DLVO", 1e6, ("F_rep", "F_att", "F_mean"))
+    _extreme_lines(axs[0, 1], x, rows, "C0", "no DLVO", 1e9, ("w_rep", "w_att", "w_mean"))
+    axs[0, 0].set(title="(a) force", ylabel=r"$|F|$ [$\mu$N]")
+    axs[0, 1].set(title="(b) axis deflection", ylabel="$|w(0)|$ [nm]")
+    for ax in axs.flat:
+        ax.set(xscale="log", yscale="log", xlabel=r"$\alpha = h_0 / D$ [-]")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # the log axis spans < 2 decades: minor labels collide
+    fig.suptitle("1 kHz, R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s, 8 cycles from rest;\n"
+                 "solid: max repulsive, dashed: max attractive, dotted: |mean|", fontsize="medium")
+    return fig
+
+
+def frequency_dlvo_sweep(fd):
+    """Figure 'omga_DLVO': extremes of F and w(0) against the frequency, without and with DLVO."""
+    table, freqs = fd["_table"], fd["_freqs"]
+    fig, axs = _fig(1, 2, 4.6, 3.8)
+    for i, dl in enumerate(("no DLVO", "moderate DLVO", "strong DLVO")):
+        have = [f for f in freqs if (dl, f) in table]
+        rows = [table[dl, f] for f in have]
+        _extreme_lines(axs[0, 0], have, rows, f"C{i}", dl, 1.0, ("F_rep", "F_att", "F_mean"))
+        _extreme_lines(axs[0, 1], have, rows, f"C{i}", dl, 1e9, ("w_rep", "w_att", "w_mean"))
+    axs[0, 0].set(title="(a) force", ylabel="$|F|$ [N]")
+    axs[0, 1].set(title="(b) axis deflection", ylabel="$|w(0)|$ [nm]")
+    for ax in axs.flat:
+        ax.set(xscale="log", yscale="log", xlabel=r"frequency $\hat\omega = \omega / 2\pi$ [Hz]")
+        ax.legend(fontsize="x-small")
+    fig.suptitle("R = 10 um, D = 50 nm, h0 = 35 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s, 4 cycles from rest;\n"
+                 "solid: max repulsive, dashed: max attractive, dotted: |mean|", fontsize="medium")
+    return fig
+
+
+def complex_plane(cp):
+    """Figure 'G_zplane': G* / omega in the complex plane, D increasing along each curve; the 1 kHz star."""
+    fig, axs = _fig(1, 2, 4.6, 4.0)
+    for i, (f, g) in enumerate(cp["_curves"].items()):
+        w = 2 * np.pi * f
+        x, y = g.G_storage.to_numpy() / w, g.G_loss.to_numpy() / w
+        for ax in axs[0]:
+            ax.plot(x, y, "o-", ms=2.5, color=f"C{i}", label=f"{f:g} Hz")
+            ax.annotate("", xy=(x[-1], y[-1]), xytext=(x[-2], y[-2]),
+                        arrowprops={"arrowstyle": "->", "color": f"C{i}"})
+    if "_star" in cp:
+        w = 2 * np.pi * 1e3
+        z = np.array(list(cp["_star"].values())) / w
+        for ax in axs[0]:
+            ax.plot(z.real, z.imag, "*", color="m", ms=9, label="1 kHz, D = 50 nm, h0 = 1-35 nm")
+    axs[0, 0].set(title="(a) linear axes")
+    axs[0, 1].set(title="(b) logarithmic axes", xscale="log", yscale="log")
+    for ax in axs.flat:
+        ax.set(xlabel=r"$G' / \omega$ [N s/m]", ylabel=r"$G'' / \omega$ [N s/m]")
+    axs[0, 1].legend(fontsize="x-small")
+    fig.suptitle("G* over D = 5-120 nm (arrows: D increasing), R = 10 um, 1 um layer, E = 1 MPa, mu = 0.1 Pa s",
+                 fontsize="medium")
     return fig

@@ -21,8 +21,10 @@ if str(HERE) not in sys.path:  # the two modules beside this script, however it 
 import gallery_figures as figures  # noqa: E402
 from gallery_cases import *  # noqa: E402,F401,F403  (the check_* functions, for the tests and notebook 06)
 from gallery_hf import *  # noqa: E402,F401,F403
+from gallery_hf_sweeps import *  # noqa: E402,F401,F403
 import gallery_cases as cases  # noqa: E402
 import gallery_hf as hf  # noqa: E402
+import gallery_hf_sweeps as hfs  # noqa: E402
 
 #: the gallery's case lists (the paper's where it gives them); tests/test_gallery.py's slow tests use the same
 ARGS = {
@@ -32,6 +34,10 @@ ARGS = {
     "poisson_sweep": {"nus": (0.0, 0.1, 0.2, 0.3, 0.4, 0.45, 0.49, 0.5)},
     "hamaker_sweep": {"hamakers": (0.0, 1e-22, 3e-22, 1e-21, 3e-21, 1e-20)},
     "potential_sweep": {"potentials": (0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5)},
+    "gap_frequency_sweep": {"freqs": hfs.HF_FREQS, "gaps": hfs.HF_GAPS},
+    "amplitude_sweep": {"amplitudes": hfs.HF_AMPLITUDES},
+    "frequency_dlvo_sweep": {"freqs": hfs.HF_FREQS},
+    "complex_plane": {"freqs": hfs.HF_FREQS, "amplitudes": hfs.HF_AMPLITUDES},
 }
 
 #: figure name -> (what to compute at a preset, how to draw it); the keys are the PNG names
@@ -51,6 +57,13 @@ GALLERY = {
     "hamaker_sweep": (lambda p: cases.check_hamaker_sweep(**ARGS["hamaker_sweep"], preset=p), figures.hamaker_sweep),
     "potential_sweep": (lambda p: cases.check_potential_sweep(**ARGS["potential_sweep"], preset=p),
                         figures.potential_sweep),
+    "gap_frequency_sweep": (lambda p: hfs.check_gap_frequency_sweep(**ARGS["gap_frequency_sweep"], preset=p),
+                            figures.gap_frequency_sweep),
+    "amplitude_sweep": (lambda p: hfs.check_amplitude_sweep(**ARGS["amplitude_sweep"], preset=p),
+                        figures.amplitude_sweep),
+    "frequency_dlvo_sweep": (lambda p: hfs.check_frequency_dlvo_sweep(**ARGS["frequency_dlvo_sweep"], preset=p),
+                             figures.frequency_dlvo_sweep),
+    "complex_plane": (lambda p: hfs.check_complex_plane(**ARGS["complex_plane"], preset=p), figures.complex_plane),
 }
 
 
