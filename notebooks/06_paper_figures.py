@@ -144,5 +144,20 @@ ps = gallery.check_poisson_sweep(nus=(0.0, 0.45, 0.5), preset=PRESET, dlvo_cases
 show(ps)
 draw(figures.poisson_sweep(ps))
 
+# %% [markdown]
+# ## G* in the complex plane, and the force against the gap and the frequency (figures `G_zplane`, `D`)
+# The same layer at 1 Hz - 100 kHz: G* runs up the imaginary axis at low frequency (G' nearly 0) and shrinks to a
+# point at 100 kHz, where the soft wall takes up the motion. The force amplitude `|G*| h0` for h0 = 1 nm
+# grows with the frequency and flattens against the gap. The gallery adds the time-domain runs (the start-up
+# included), the star of large amplitudes at 1 kHz, and the amplitude and DLVO sweeps.
+
+# %%
+cp = gallery.check_complex_plane(amplitudes=())
+show(cp)
+draw(figures.complex_plane(cp))
+
+# %%
+show(gallery.check_gap_frequency_linear())
+
 # %%
 print(f"notebook run time: {time.perf_counter() - start:.0f} s")
