@@ -43,6 +43,13 @@ def _hf_run(gap, amplitude, frequency, forces_label, preset, cycles):
         return type(exc).__name__
 
 
+def _completed(run, what):
+    """A run that must complete (no DLVO, where the paper has results): its Result, or a clear error."""
+    if isinstance(run, str):
+        raise RuntimeError(f"{what} left the model ({run}); the paper has a result there")
+    return run
+
+
 def _peak(e):
     return max(e["F_rep"], e["F_att"])
 
@@ -101,7 +108,8 @@ def check_gap_frequency_sweep(freqs=HF_FREQS, gaps=HF_GAPS, preset: str = "fast"
     are close, closer at lower frequency, equal at 1 Hz; the curves flatten
     with frequency, nearly level at 100 kHz and below 25 nm at 10 kHz.
     """
-    table = {(f, d): extremes(_hf_run(d, 1e-9, f, "no DLVO", preset, cycles)) for f in freqs for d in gaps}
+    table = {(f, d): extremes(_completed(_hf_run(d, 1e-9, f, "no DLVO", preset, cycles), f"{f:g} Hz, D = {d:g} m"))
+             for f in freqs for d in gaps}
     out = _gap_frequency_numbers({k: _peak(e) for k, e in table.items()}, freqs, gaps)
     asym = {f: max(abs(table[f, d]["F_rep"] / table[f, d]["F_att"] - 1.0) for d in gaps) for f in freqs}
     for f in freqs:
@@ -127,7 +135,8 @@ def check_amplitude_sweep(amplitudes=HF_AMPLITUDES, preset: str = "fast", cycles
     each other. Also the settled G* of each amplitude (figure 'G_zplane''s
     star).
     """
-    runs = {h0: _hf_run(50e-9, h0, 1e3, "no DLVO", preset, cycles) for h0 in amplitudes}
+    runs = {h0: _completed(_hf_run(50e-9, h0, 1e3, "no DLVO", preset, cycles), f"1 kHz, h0 = {h0:g} m")
+            for h0 in amplitudes}
     table = {h0: extremes(r) for h0, r in runs.items()}
     a = sorted(amplitudes)
     out = {
