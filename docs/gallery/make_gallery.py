@@ -3,7 +3,7 @@
 Run from the project root: ``python docs/gallery/make_gallery.py`` (about
 10 minutes of CPU time at the default preset; ``--preset fast`` for a quick
 look, ``--only NAME ...`` for some figures). The cases and their numbers are
-in ``gallery_cases.py`` and ``gallery_hf.py`` (the ``check_*`` functions), the drawing in
+in ``gallery_cases.py``, ``gallery_hf.py`` and ``gallery_hf_sweeps.py`` (the ``check_*`` functions), the drawing in
 ``gallery_figures.py``; ``tests/test_gallery.py`` calls the same functions
 and asserts each statement of the page, and notebook 06 draws the same
 figures.
