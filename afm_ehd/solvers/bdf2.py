@@ -88,7 +88,7 @@ class BDF2:
         if len(hist) == 1:
             return hist[-1][1].copy()
         pts = hist[-3:]
-        ts = np.array([p[0] for p in pts])
+        ts = [p[0] for p in pts]
         acc = np.zeros_like(pts[0][1])
         for j, tj in enumerate(ts):  # Lagrange extrapolation through the last (up to) 3 points
             lj = 1.0
@@ -130,8 +130,11 @@ class BDF2:
             lu = None if fresh else self._lu[0]
             inc_prev = np.inf
             worst_rate = 0.0
+            ev_pred = None
             for it in range(_MAX_NEWTON):
                 ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
+                if it == 0:
+                    ev_pred = ev  # the predictor's state: the error estimate below compares with it
                 if not float(ev.h.min()) > 0.0:
                     break
                 res = sysm.residual(ev)
@@ -150,7 +153,7 @@ class BDF2:
                 x = x + dx
                 self.counts["newton"] += 1
                 inc = sysm.increment(dx)
-                if not np.isfinite(inc):
+                if not math.isfinite(inc):
                     break
                 # the remaining error of a linearly converging (modified) Newton iteration is
                 # about rate / (1 - rate) times the last increment, not the increment itself
@@ -183,9 +186,7 @@ class BDF2:
             return True, 0.5, x
         # Milne factor 2/11 holds for constant steps only; steps cut to land on output
         # times vary strongly, so the full predictor-corrector difference is used
-        self._xdot_try = a0 * x + xdot_const
         ev_new = sysm.evaluate(t_new, x, self._xdot_try)
-        ev_pred = sysm.evaluate(t_new, x_pred, a0 * x_pred + xdot_const)
         err = sysm.error(ev_new, ev_pred, tol)
         return err <= 1.0, err, x
 

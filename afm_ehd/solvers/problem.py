@@ -82,6 +82,8 @@ class Problem:
         self.f_scale = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
             abs(derjaguin(f, self.min_gap, self.R)) for f in self.forces)
         self.names = ["hydrodynamic"] + [f.name for f in self.forces]
+        # the laws' unchecked fast paths, looked up once for the step loop
+        self._fast_pressures = tuple(unchecked(f, "pressure") for f in self.forces)
 
     def _viscoelastic(self, wall, freq):
         """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)
@@ -182,16 +184,25 @@ class Problem:
             zdot = float(self.motion.apex_velocity(t))
         return np.append(p_free, self.outer_pressure(zdot, h[-1]))
 
-    def forces_at(self, t, p_hd, h, zdot=None):
-        """Total force and components [N] (grid part plus closed-form far field)."""
+    def forces_at(self, t, p_hd, h, zdot=None, law_pressures=None):
+        """Total force and components [N] (grid part plus closed-form far field).
+
+        ``law_pressures`` (optional): each law's nodal pressure at ``h``, already computed
+        (the step loop's :class:`~.state.Evaluation` shares them with the wall rows).
+        """
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
         comps = {"hydrodynamic": float(self.W @ p_hd) + self.far_viscous_force(zdot, h[-1])}
-        if self.forces and not float(h.min()) > 0.0:
+        if not self.forces:
+            return sum(comps.values()), comps
+        if not float(h.min()) > 0.0:
             for f in self.forces:
                 f.pressure(h)  # raises the law's own error for a closed gap
-        for f in self.forces:
-            comps[f.name] = float(self.W @ unchecked(f, "pressure")(h)) + self.far_surface_force(f, h[-1])
+        if law_pressures is None:
+            law_pressures = [fast(h) for fast in self._fast_pressures]
+        h_b = h[-1]
+        for f, p_f in zip(self.forces, law_pressures):
+            comps[f.name] = float(self.W @ p_f) + self.far_surface_force(f, h_b)
         return sum(comps.values()), comps
 
     def axis_pressures(self, p_hd, h):

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..physics.surface_forces import unchecked
 from .problem import Problem
-from .static import surface_pressure, surface_pressure_derivative
+from .static import surface_pressure_derivative
 
 __all__ = ["System", "Evaluation", "ERROR_ATOL"]
 
@@ -46,29 +46,50 @@ ERROR_ATOL = 1e-9
 class Evaluation:
     """The state at one time with everything the residual rows share (gap, pressure, stiffness)."""
 
-    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb")
+    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb", "_laws", "_F")
 
     def __init__(self, system: "System", t, x, xdot):
-        pb = system.pb
         self.t, self.x, self.xdot = t, x, xdot
-        self.parts = system.split(x)
-        self.w = self.parts.get("deflection")
-        self.wdot = None if self.w is None else xdot[system.slices["deflection"]]
-        if "apex" in system.slices:
-            self.Z = float(x[system.slices["apex"]][0])
-            self.zdot = float(xdot[system.slices["apex"]][0])
-            self.h = pb.gap_at(self.Z, self.w if self.w is not None else 0.0)
+        self.parts = parts = {name: x[s] for name, s in system._items}
+        self.w = w = parts.get("deflection")
+        self.wdot = None if w is None else xdot[system._w_slice]
+        if system._apex_slice is not None:
+            self.Z = float(x[system._apex_slice][0])
+            self.zdot = float(xdot[system._apex_slice][0])
+            self.h = system.pb.gap_at(self.Z, w if w is not None else 0.0)
         else:
-            self.Z = pb.motion.apex_height(t)
-            self.zdot = float(pb.motion.apex_velocity(t))
-            self.h = pb.gap(t, self.w if self.w is not None else 0.0)
-        self.p_hd = self.A = self.S = self._dpb = None
+            # the prescribed motion at t, shared by all evaluations at one time (Newton iterations,
+            # corrector and predictor); h = (Z + r2) + w as in Problem.gap
+            self.Z, self.zdot, base = system.motion_at(t)
+            self.h = base + (w if w is not None else 0.0)
+        self.p_hd = self.A = self.S = self._dpb = self._laws = self._F = None
 
     def pressure(self, pb):
         """Hydrodynamic pressure at every node (the outer node carries the closed-form outer solution)."""
         if self.p_hd is None:
-            self.p_hd = np.append(self.parts["pressure"], pb.outer_pressure(self.zdot, self.h[-1]))
+            p = np.empty(pb.N)
+            p[:-1] = self.parts["pressure"]
+            p[-1] = pb.outer_pressure(self.zdot, self.h[-1])
+            self.p_hd = p
         return self.p_hd
+
+    def law_pressures(self, pb):
+        """Each surface-force law's nodal pressure [Pa] (their unchecked fast paths: the gaps are
+        checked once here; a bad gap goes through the checked methods, which raise)."""
+        if self._laws is None:
+            h = self.h
+            if float(h.min()) > 0.0 and float(h.max()) < math.inf:
+                self._laws = [fast(h) for fast in pb._fast_pressures]
+            else:
+                self._laws = [f.pressure(h) for f in pb.forces]
+        return self._laws
+
+    def surface_pressure(self, pb):
+        """Sum of the surface pressures [Pa] at the nodes, summed as :func:`.static.surface_pressure`."""
+        out = None
+        for value in self.law_pressures(pb):
+            out = value if out is None else out + value
+        return np.zeros_like(self.h) if out is None else np.asarray(out, dtype=float)
 
     def stiffness(self, pb):
         if self.A is None:
@@ -88,7 +109,11 @@ class Evaluation:
         return self._dpb
 
     def force(self, pb):
-        return pb.forces_at(self.t, self.pressure(pb), self.h, self.zdot)
+        if self._F is None:
+            h = self.h
+            laws = self.law_pressures(pb) if pb.forces and float(h.min()) > 0.0 else None
+            self._F = pb.forces_at(self.t, self.pressure(pb), h, self.zdot, laws)
+        return self._F
 
 
 class _Block:
@@ -157,7 +182,7 @@ class DeflectionBlock(_Block):
     def residual(self, ev):
         pb = self.pb
         p_hd = ev.pressure(pb)
-        p_tot = p_hd + (surface_pressure(pb.forces, ev.h) if pb.forces else 0.0)
+        p_tot = p_hd + (ev.surface_pressure(pb) if pb.forces else 0.0)
         return ev.w - pb.K @ p_tot
 
     def jacobian(self, ev, a0, system):
@@ -246,6 +271,20 @@ class System:
             i += b.size
         self.size = i
         self.scale = np.concatenate([np.full(b.size, b.scale) for b in self.blocks])
+        # looked up once: every Newton iteration builds an Evaluation
+        self._items = tuple(self.slices.items())
+        self._w_slice = self.slices.get("deflection")
+        self._apex_slice = self.slices.get("apex")
+        self._increment_parts = tuple((self.slices[b.name], b.scale) for b in self.blocks)
+        self._motion = (None, None)
+
+    def motion_at(self, t):
+        """(Z, Z', Z + r2) of the prescribed motion at ``t``, kept for the last ``t`` asked for."""
+        if self._motion[0] != t:
+            pb = self.pb
+            Z = pb.motion.apex_height(t)
+            self._motion = (t, (Z, float(pb.motion.apex_velocity(t)), Z + pb.r2))
+        return self._motion[1]
 
     def split(self, x) -> dict:
         return {name: x[s] for name, s in self.slices.items()}
@@ -278,7 +317,7 @@ class System:
 
     def increment(self, dx) -> float:
         """Newton increment in units of each block's scale."""
-        return max(float(np.abs(dx[self.slices[b.name]]).max()) / b.scale for b in self.blocks)
+        return max([float(np.abs(dx[s]).max()) / scale for s, scale in self._increment_parts])
 
     def error(self, ev_new, ev_pred, tol) -> float:
         """Local error over its budget ``tol`` (<= 1 accepts), the largest over the blocks."""
@@ -305,7 +344,7 @@ class ViscoelasticDeflectionBlock(DeflectionBlock):
 
     def residual(self, ev):
         pb = self.pb
-        p_tot = ev.pressure(pb) + (surface_pressure(pb.forces, ev.h) if pb.forces else 0.0)
+        p_tot = ev.pressure(pb) + (ev.surface_pressure(pb) if pb.forces else 0.0)
         res = ev.w - self.Kg @ p_tot
         if self.tau_eta:
             res = res + self.tau_eta * ev.wdot
