@@ -213,6 +213,8 @@ class DoubleLayer:
                                  "give a Debye length between about 1e-10 and 1e-3 m")
             object.__setattr__(self, "concentration", c)
         p0 = self.contact_pressure
+        # kept for the unchecked fast paths (called every Newton iteration); not a field
+        object.__setattr__(self, "_p0", p0)
         if not math.isfinite(p0) or not math.isfinite(p0 / self.debye_length):
             raise ValueError(f"concentration = {_checks.shown(self.concentration)} mol/L (Debye length {_checks.shown(self.debye_length)} m) "
                              f"and temperature = {_checks.shown(T)} K give a contact pressure of {_checks.shown(p0)} Pa, beyond double "
@@ -244,10 +246,10 @@ class DoubleLayer:
         return self.derjaguin_force_unchecked(_gap(gap), _radius(radius))
 
     def pressure_unchecked(self, h):
-        return self.contact_pressure * np.exp(-h / self.debye_length)
+        return self._p0 * np.exp(-h / self.debye_length)
 
     def dpressure_dgap_unchecked(self, h):
-        return -self.contact_pressure / self.debye_length * np.exp(-h / self.debye_length)
+        return -self._p0 / self.debye_length * np.exp(-h / self.debye_length)
 
     def derjaguin_force_unchecked(self, gap, radius):
         return 2.0 * math.pi * radius * self.debye_length * self.pressure_unchecked(gap)

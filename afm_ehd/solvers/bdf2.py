@@ -89,13 +89,13 @@ class BDF2:
             return hist[-1][1].copy()
         pts = hist[-3:]
         ts = [p[0] for p in pts]
-        acc = np.zeros_like(pts[0][1])
+        acc = None
         for j, tj in enumerate(ts):  # Lagrange extrapolation through the last (up to) 3 points
             lj = 1.0
             for m_, tm in enumerate(ts):
                 if m_ != j:
                     lj *= (t_new - tm) / (tj - tm)
-            acc = acc + lj * pts[j][1]
+            acc = lj * pts[j][1] if acc is None else acc + lj * pts[j][1]  # (0 + a is a)
         return acc
 
     def step(self, dt):
@@ -135,7 +135,7 @@ class BDF2:
                 ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
                 if it == 0:
                     ev_pred = ev  # the predictor's state: the error estimate below compares with it
-                if not float(ev.h.min()) > 0.0:
+                if not ev.hmin > 0.0:
                     break
                 res = sysm.residual(ev)
                 if lu is None:

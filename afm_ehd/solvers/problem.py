@@ -84,6 +84,7 @@ class Problem:
         self.names = ["hydrodynamic"] + [f.name for f in self.forces]
         # the laws' unchecked fast paths, looked up once for the step loop
         self._fast_pressures = tuple(unchecked(f, "pressure") for f in self.forces)
+        self._fast_derjaguin = tuple(getattr(f, "derjaguin_force_unchecked", None) for f in self.forces)
 
     def _viscoelastic(self, wall, freq):
         """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)
@@ -195,20 +196,30 @@ class Problem:
         comps = {"hydrodynamic": float(self.W @ p_hd) + self.far_viscous_force(zdot, h[-1])}
         if not self.forces:
             return sum(comps.values()), comps
-        if not float(h.min()) > 0.0:
-            for f in self.forces:
-                f.pressure(h)  # raises the law's own error for a closed gap
-        if law_pressures is None:
+        if law_pressures is None:  # (given, they were computed at open gaps)
+            if not float(h.min()) > 0.0:
+                for f in self.forces:
+                    f.pressure(h)  # raises the law's own error for a closed gap
             law_pressures = [fast(h) for fast in self._fast_pressures]
         h_b = h[-1]
-        for f, p_f in zip(self.forces, law_pressures):
-            comps[f.name] = float(self.W @ p_f) + self.far_surface_force(f, h_b)
+        if self.far is None:  # Derjaguin, as far_surface_force (its unchecked fast paths looked up once)
+            R = self.R
+            h_arr = np.asarray(h_b, dtype=float)
+            for f, p_f, fast in zip(self.forces, law_pressures, self._fast_derjaguin):
+                far = float(fast(h_arr, R)) if fast is not None else derjaguin(f, h_b, R, checked=False)
+                comps[f.name] = float(self.W @ p_f) + far
+        else:
+            for f, p_f in zip(self.forces, law_pressures):
+                comps[f.name] = float(self.W @ p_f) + self.far_surface_force(f, h_b)
         return sum(comps.values()), comps
 
     def axis_pressures(self, p_hd, h):
         out = {"hydrodynamic": float(p_hd[0])}
-        for f in self.forces:
-            out[f.name] = float(f.pressure(h[:1])[0])
+        h0 = h[:1]
+        # the unchecked fast paths give the checked methods' values bitwise; a bad gap goes through the latter
+        laws = self._fast_pressures if 0.0 < float(h0[0]) < math.inf else [f.pressure for f in self.forces]
+        for f, law in zip(self.forces, laws):
+            out[f.name] = float(law(h0)[0])
         return out
 
     # -- quasi-static solves (rigid and one-way) --------------------------------------

@@ -46,7 +46,7 @@ ERROR_ATOL = 1e-9
 class Evaluation:
     """The state at one time with everything the residual rows share (gap, pressure, stiffness)."""
 
-    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb", "_laws", "_F")
+    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb", "_laws", "_F", "_hmin")
 
     def __init__(self, system: "System", t, x, xdot):
         self.t, self.x, self.xdot = t, x, xdot
@@ -62,7 +62,14 @@ class Evaluation:
             # corrector and predictor); h = (Z + r2) + w as in Problem.gap
             self.Z, self.zdot, base = system.motion_at(t)
             self.h = base + (w if w is not None else 0.0)
-        self.p_hd = self.A = self.S = self._dpb = self._laws = self._F = None
+        self.p_hd = self.A = self.S = self._dpb = self._laws = self._F = self._hmin = None
+
+    @property
+    def hmin(self) -> float:
+        """Smallest nodal gap [m]."""
+        if self._hmin is None:
+            self._hmin = float(self.h.min())
+        return self._hmin
 
     def pressure(self, pb):
         """Hydrodynamic pressure at every node (the outer node carries the closed-form outer solution)."""
@@ -78,7 +85,7 @@ class Evaluation:
         checked once here; a bad gap goes through the checked methods, which raise)."""
         if self._laws is None:
             h = self.h
-            if float(h.min()) > 0.0 and float(h.max()) < math.inf:
+            if self.hmin > 0.0 and float(h.max()) < math.inf:
                 self._laws = [fast(h) for fast in pb._fast_pressures]
             else:
                 self._laws = [f.pressure(h) for f in pb.forces]
@@ -111,7 +118,7 @@ class Evaluation:
     def force(self, pb):
         if self._F is None:
             h = self.h
-            laws = self.law_pressures(pb) if pb.forces and float(h.min()) > 0.0 else None
+            laws = self.law_pressures(pb) if pb.forces and self.hmin > 0.0 else None
             self._F = pb.forces_at(self.t, self.pressure(pb), h, self.zdot, laws)
         return self._F
 
@@ -162,7 +169,7 @@ class PressureBlock(_Block):
     def error(self, ev_new, ev_pred, tol):
         pb = self.pb
         F_new, _ = ev_new.force(pb)
-        F_pred = ev_pred.force(pb)[0] if float(ev_pred.h.min()) > 0 else F_new
+        F_pred = ev_pred.force(pb)[0] if ev_pred.hmin > 0 else F_new
         # relative to the largest force met so far (floor: 1e-3 of the rigid viscous force,
         # which overestimates a soft wall's force several-fold and would loosen the control)
         self.seen = max(self.seen, abs(F_new))
