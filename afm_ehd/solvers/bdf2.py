@@ -139,11 +139,13 @@ class BDF2:
                     break
                 res = sysm.residual(ev)
                 if lu is None:
-                    J = sysm.jacobian(ev, a0) * scale[None, :]
+                    J = sysm.jacobian(ev, a0)
+                    J *= scale[None, :]  # (in place: a fresh matrix, the same products)
                     self.counts["jac"] += 1
                     # row equilibration: Reynolds rows and wall rows differ by many decades
                     rows = 1.0 / np.abs(J).max(axis=1)
-                    lu = (linalg.lu_factor(J * rows[:, None], check_finite=False), rows)
+                    J *= rows[:, None]
+                    lu = (linalg.lu_factor(J, overwrite_a=True, check_finite=False), rows)
                     self._lu = (lu, a0)
                 # LAPACK's getrs directly: what lu_solve calls, without its per-call checks
                 sol, info = _getrs(lu[0][0], lu[0][1], res * lu[1], overwrite_b=True)

@@ -183,7 +183,10 @@ class Problem:
     def full_pressure(self, t, p_free, h, zdot=None):
         if zdot is None:
             zdot = float(self.motion.apex_velocity(t))
-        return np.append(p_free, self.outer_pressure(zdot, h[-1]))
+        p = np.empty(self.N)
+        p[:-1] = p_free
+        p[-1] = self.outer_pressure(zdot, h[-1])
+        return p
 
     def forces_at(self, t, p_hd, h, zdot=None, law_pressures=None):
         """Total force and components [N] (grid part plus closed-form far field).

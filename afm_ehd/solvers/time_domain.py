@@ -469,10 +469,11 @@ def _integrate_prescribed(run, coupling, initial):
             raise run.fail(exc)
         parts = system.split(x)
         p_free, w = parts["pressure"], parts["deflection"]
-        h = pb.gap(t_target, w)
+        Z, zdot, base = system.motion_at(t_target)  # (the values pb.gap and pb.full_pressure compute)
+        h = base + w
         run.check_gap(h, t_target)
-        p_hd = pb.full_pressure(t_target, p_free, h)
-        run.record(i, t_target, p_hd, w, h, regime)
+        p_hd = pb.full_pressure(t_target, p_free, h, zdot)
+        run.record(i, t_target, p_hd, w, h, regime, Z, zdot)
         recent.append((t_target, _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))))
         while recent[0][0] < t_target - window:  # times increase: drop from the left (a list filter was O(n^2))
             recent.popleft()
