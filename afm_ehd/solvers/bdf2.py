@@ -67,6 +67,7 @@ class BDF2:
         self.hist = [(float(t), np.array(x, dtype=float))]
         self.xdot = None
         self._first = True
+        self.last = None  # the newest accepted state's Evaluation, when its step estimated an error
 
     @property
     def state(self):
@@ -101,6 +102,7 @@ class BDF2:
     def step(self, dt):
         """Try one step of size dt; returns (accepted, error_norm, x)."""
         pb, sysm = self.pb, self.system
+        self._ev_try = None
         # error per unit step (per time scale): local errors add up over the steps
         # within the system's memory, so a per-step bound would let the global
         # error grow with the number of steps (measured 4-50 x rtol); floored, since
@@ -120,6 +122,7 @@ class BDF2:
         past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
         xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
         scale = sysm.scale
+        neg_scale = sysm.neg_scale  # (-sol) * scale is sol * (-scale) exactly
         # modified Newton: reuse the last factorisation while the BDF coefficient is
         # close to the one it was built with (REUSE_A0_CHANGE); refresh it once if that fails
         window = REUSE_A0_CHANGE if self._rate_ok else SLOW_REUSE_A0_CHANGE
@@ -151,7 +154,7 @@ class BDF2:
                 sol, info = _getrs(lu[0][0], lu[0][1], res * lu[1], overwrite_b=True)
                 if info:  # pragma: no cover - only for malformed arguments
                     raise ValueError(f"LAPACK getrs: illegal argument {-info}")
-                dx = -sol * scale
+                dx = sol * neg_scale
                 x = x + dx
                 self.counts["newton"] += 1
                 inc = sysm.increment(dx)
@@ -188,7 +191,7 @@ class BDF2:
             return True, 0.5, x
         # Milne factor 2/11 holds for constant steps only; steps cut to land on output
         # times vary strongly, so the full predictor-corrector difference is used
-        ev_new = sysm.evaluate(t_new, x, self._xdot_try)
+        self._ev_try = ev_new = sysm.evaluate(t_new, x, self._xdot_try)
         err = sysm.error(ev_new, ev_pred, tol)
         return err <= 1.0, err, x
 
@@ -212,6 +215,7 @@ class BDF2:
             ok, err, x = self.step(dt)
             if ok:
                 self.xdot = self._xdot_try
+                self.last = self._ev_try
                 self.hist.append((t_now + dt, x))
                 self.hist = self.hist[-3:]
                 self.counts["steps"] += 1

@@ -20,10 +20,11 @@ class Recorder:
         self.chunk = chunk
         self._flushed = 0
 
-    def add(self, t, p_hd, w, h, regime, Z=None, zdot=None):
-        """One sample; ``Z``/``zdot`` are the apex height and speed when the apex is an unknown."""
+    def add(self, t, p_hd, w, h, regime, Z=None, zdot=None, forces=None):
+        """One sample; ``Z``/``zdot`` are the apex height and speed when the apex is an unknown (or known
+        already); ``forces`` is ``pb.forces_at(t, p_hd, h, zdot)`` when the caller has it."""
         pb = self.pb
-        F, comps = pb.forces_at(t, p_hd, h, zdot)
+        F, comps = pb.forces_at(t, p_hd, h, zdot) if forces is None else forces
         axis = pb.axis_pressures(p_hd, h)
         apex = float(pb.motion.apex_height(t)) if Z is None else float(Z)
         row = (t, apex, float(h[0]), float(w[0]), F, comps, axis, regime)

@@ -278,6 +278,7 @@ class System:
             i += b.size
         self.size = i
         self.scale = np.concatenate([np.full(b.size, b.scale) for b in self.blocks])
+        self.neg_scale = -self.scale
         # looked up once: every Newton iteration builds an Evaluation
         self._items = tuple(self.slices.items())
         self._w_slice = self.slices.get("deflection")
@@ -324,7 +325,8 @@ class System:
 
     def increment(self, dx) -> float:
         """Newton increment in units of each block's scale."""
-        return max([float(np.abs(dx[s]).max()) / scale for s, scale in self._increment_parts])
+        a = np.abs(dx)
+        return max([float(a[s].max()) / scale for s, scale in self._increment_parts])
 
     def error(self, ev_new, ev_pred, tol) -> float:
         """Local error over its budget ``tol`` (<= 1 accepts), the largest over the blocks."""

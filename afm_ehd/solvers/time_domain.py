@@ -354,7 +354,7 @@ class _Run:
             self.bar.close()
         return exc
 
-    def record(self, i, t, p_hd, w, h, regime, Z=None, zdot=None):
+    def record(self, i, t, p_hd, w, h, regime, Z=None, zdot=None, forces=None):
         pb = self.pb
         if not (np.all(np.isfinite(p_hd)) and np.all(np.isfinite(w))):
             raise ConvergenceError(f"non-finite pressure or deflection at t = {t:.6g} s: the scene's magnitudes "
@@ -362,7 +362,7 @@ class _Run:
                                    partial=self.partial_result("non-finite values"))
         self.regimes_used.add(regime)
         try:
-            self.rec.add(t, p_hd, w, h, regime, Z, zdot)
+            self.rec.add(t, p_hd, w, h, regime, Z, zdot, forces)
             if i in self.prof_idx:
                 self.rec.add_profile(t, p_hd, w, h)
         except OSError as exc:  # the output file failed (full disk, taken away): hand back what was computed
@@ -470,10 +470,17 @@ def _integrate_prescribed(run, coupling, initial):
         parts = system.split(x)
         p_free, w = parts["pressure"], parts["deflection"]
         Z, zdot, base = system.motion_at(t_target)  # (the values pb.gap and pb.full_pressure compute)
-        h = base + w
-        run.check_gap(h, t_target)
-        p_hd = pb.full_pressure(t_target, p_free, h, zdot)
-        run.record(i, t_target, p_hd, w, h, regime, Z, zdot)
+        ev = stepper.last
+        if ev is not None and ev.x is x and ev.t == t_target:
+            # the last step's error estimate evaluated this very state: its gap, pressure and force
+            h = ev.h
+            run.check_gap(h, t_target)
+            p_hd, forces = ev.pressure(pb), ev.force(pb)
+        else:
+            h, forces = base + w, None
+            run.check_gap(h, t_target)
+            p_hd = pb.full_pressure(t_target, p_free, h, zdot)
+        run.record(i, t_target, p_hd, w, h, regime, Z, zdot, forces)
         recent.append((t_target, _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))))
         while recent[0][0] < t_target - window:  # times increase: drop from the left (a list filter was O(n^2))
             recent.popleft()
