@@ -67,6 +67,7 @@ class BDF2:
         self.hist = [(float(t), np.array(x, dtype=float))]
         self.xdot = None
         self._first = True
+        self.last = None  # the newest accepted state's Evaluation, when its step estimated an error
 
     @property
     def state(self):
@@ -88,19 +89,20 @@ class BDF2:
         if len(hist) == 1:
             return hist[-1][1].copy()
         pts = hist[-3:]
-        ts = np.array([p[0] for p in pts])
-        acc = np.zeros_like(pts[0][1])
+        ts = [p[0] for p in pts]
+        acc = None
         for j, tj in enumerate(ts):  # Lagrange extrapolation through the last (up to) 3 points
             lj = 1.0
             for m_, tm in enumerate(ts):
                 if m_ != j:
                     lj *= (t_new - tm) / (tj - tm)
-            acc = acc + lj * pts[j][1]
+            acc = lj * pts[j][1] if acc is None else acc + lj * pts[j][1]  # (0 + a is a)
         return acc
 
     def step(self, dt):
         """Try one step of size dt; returns (accepted, error_norm, x)."""
         pb, sysm = self.pb, self.system
+        self._ev_try = None
         # error per unit step (per time scale): local errors add up over the steps
         # within the system's memory, so a per-step bound would let the global
         # error grow with the number of steps (measured 4-50 x rtol); floored, since
@@ -120,6 +122,7 @@ class BDF2:
         past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
         xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
         scale = sysm.scale
+        neg_scale = sysm.neg_scale  # (-sol) * scale is sol * (-scale) exactly
         # modified Newton: reuse the last factorisation while the BDF coefficient is
         # close to the one it was built with (REUSE_A0_CHANGE); refresh it once if that fails
         window = REUSE_A0_CHANGE if self._rate_ok else SLOW_REUSE_A0_CHANGE
@@ -130,27 +133,32 @@ class BDF2:
             lu = None if fresh else self._lu[0]
             inc_prev = np.inf
             worst_rate = 0.0
+            ev_pred = None
             for it in range(_MAX_NEWTON):
                 ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
-                if not float(ev.h.min()) > 0.0:
+                if it == 0:
+                    ev_pred = ev  # the predictor's state: the error estimate below compares with it
+                if not ev.hmin > 0.0:
                     break
                 res = sysm.residual(ev)
                 if lu is None:
-                    J = sysm.jacobian(ev, a0) * scale[None, :]
+                    J = sysm.jacobian(ev, a0)
+                    J *= scale[None, :]  # (in place: a fresh matrix, the same products)
                     self.counts["jac"] += 1
                     # row equilibration: Reynolds rows and wall rows differ by many decades
                     rows = 1.0 / np.abs(J).max(axis=1)
-                    lu = (linalg.lu_factor(J * rows[:, None], check_finite=False), rows)
+                    J *= rows[:, None]
+                    lu = (linalg.lu_factor(J, overwrite_a=True, check_finite=False), rows)
                     self._lu = (lu, a0)
                 # LAPACK's getrs directly: what lu_solve calls, without its per-call checks
                 sol, info = _getrs(lu[0][0], lu[0][1], res * lu[1], overwrite_b=True)
                 if info:  # pragma: no cover - only for malformed arguments
                     raise ValueError(f"LAPACK getrs: illegal argument {-info}")
-                dx = -sol * scale
+                dx = sol * neg_scale
                 x = x + dx
                 self.counts["newton"] += 1
                 inc = sysm.increment(dx)
-                if not np.isfinite(inc):
+                if not math.isfinite(inc):
                     break
                 # the remaining error of a linearly converging (modified) Newton iteration is
                 # about rate / (1 - rate) times the last increment, not the increment itself
@@ -183,9 +191,7 @@ class BDF2:
             return True, 0.5, x
         # Milne factor 2/11 holds for constant steps only; steps cut to land on output
         # times vary strongly, so the full predictor-corrector difference is used
-        self._xdot_try = a0 * x + xdot_const
-        ev_new = sysm.evaluate(t_new, x, self._xdot_try)
-        ev_pred = sysm.evaluate(t_new, x_pred, a0 * x_pred + xdot_const)
+        self._ev_try = ev_new = sysm.evaluate(t_new, x, self._xdot_try)
         err = sysm.error(ev_new, ev_pred, tol)
         return err <= 1.0, err, x
 
@@ -209,6 +215,7 @@ class BDF2:
             ok, err, x = self.step(dt)
             if ok:
                 self.xdot = self._xdot_try
+                self.last = self._ev_try
                 self.hist.append((t_now + dt, x))
                 self.hist = self.hist[-3:]
                 self.counts["steps"] += 1
