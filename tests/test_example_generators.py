@@ -77,9 +77,19 @@ def _assert_same(new, old):
         a, b = (pd.read_csv(p, comment="#") for p in (new, old))
         pd.testing.assert_frame_equal(a, b, check_exact=True)
         assert new.read_text().splitlines()[0] == old.read_text().splitlines()[0]
-    elif old.suffix == ".h5":  # every dataset bit for bit and every attribute equal (HDF5's own bookkeeping
-        # bytes, e.g. free-space records, may differ between library builds and are not data)
-        assert _h5_content(new) == _h5_content(old), f"{old.name} differs from its regeneration"
+    elif old.suffix == ".h5":
+        # every attribute and every non-float dataset equal, float datasets to 1e-9 of their range: the
+        # generators integrate ODEs with scipy, whose last bits change between numpy/scipy builds (a fresh
+        # venv with other wheels gave 1e-16 differences); with the same libraries the bytes match
+        a, b = _h5_content(new), _h5_content(old)
+        assert a.keys() == b.keys(), f"{old.name}: other datasets than its regeneration"
+        for key, (x, y) in ((k, (a[k], b[k])) for k in b):
+            if isinstance(y, np.ndarray) and y.dtype.kind == "f":
+                assert x.shape == y.shape and x.dtype == y.dtype, f"{old.name}: {key} changed shape or type"
+                assert np.max(np.abs(x - y), initial=0.0) <= 1e-9 * np.max(np.abs(y), initial=0.0), \
+                    f"{old.name}: {key} differs from its regeneration"
+            else:
+                assert _same(x, y), f"{old.name}: {key} differs from its regeneration"
     else:
         assert filecmp.cmp(new, old, shallow=False), f"{old.name} differs from its regeneration"
 
@@ -92,12 +102,16 @@ def _h5_content(path):
         def visit(name, obj):
             out[name + "@attrs"] = sorted((k, repr(v)) for k, v in obj.attrs.items())
             if isinstance(obj, h5py.Dataset):
-                value = obj[()]
-                out[name] = (obj.dtype.str, np.asarray(value).shape,
-                             value.tobytes() if isinstance(value, np.ndarray) and value.dtype.kind != "O" else repr(value))
+                out[name] = obj[()]
         out["/@attrs"] = sorted((k, repr(v)) for k, v in f.attrs.items())
         f.visititems(visit)
     return out
+
+
+def _same(x, y) -> bool:
+    if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+        return np.array_equal(np.asarray(x), np.asarray(y))
+    return x == y
 
 
 @pytest.mark.parametrize("script", ["make_synthetic_dlvo_curve.py", "make_gstar_table.py", "scenes/make_scenes.py"])
