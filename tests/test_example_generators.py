@@ -78,15 +78,16 @@ def _assert_same(new, old):
         pd.testing.assert_frame_equal(a, b, check_exact=True)
         assert new.read_text().splitlines()[0] == old.read_text().splitlines()[0]
     elif old.suffix == ".h5":
-        # every attribute and every non-float dataset equal, float datasets to 1e-9 of their range: the
-        # generators integrate ODEs with scipy, whose last bits change between numpy/scipy builds (a fresh
-        # venv with other wheels gave 1e-16 differences); with the same libraries the bytes match
+        # every attribute and every non-float dataset equal, float datasets to 1e-6 of their range: the
+        # generators integrate stiff ODEs with scipy, whose results change between numpy/scipy builds (CI's
+        # fresh venv gave 2.4e-8 of the range near hard contact: 1 fm of deflection, 5e4 times below the
+        # recorded noise); with the same libraries the bytes match
         a, b = _h5_content(new), _h5_content(old)
         assert a.keys() == b.keys(), f"{old.name}: other datasets than its regeneration"
         for key, (x, y) in ((k, (a[k], b[k])) for k in b):
             if isinstance(y, np.ndarray) and y.dtype.kind == "f":
                 assert x.shape == y.shape and x.dtype == y.dtype, f"{old.name}: {key} changed shape or type"
-                assert np.max(np.abs(x - y), initial=0.0) <= 1e-9 * np.max(np.abs(y), initial=0.0), \
+                assert np.max(np.abs(x - y), initial=0.0) <= 1e-6 * np.max(np.abs(y), initial=0.0), \
                     f"{old.name}: {key} differs from its regeneration"
             else:
                 assert _same(x, y), f"{old.name}: {key} differs from its regeneration"
