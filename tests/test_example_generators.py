@@ -79,9 +79,9 @@ def _assert_same(new, old):
         assert new.read_text().splitlines()[0] == old.read_text().splitlines()[0]
     elif old.suffix == ".h5":
         # every attribute and every non-float dataset equal, float datasets to 1e-6 of their range: the
-        # generators integrate stiff ODEs with scipy, whose results change between numpy/scipy builds (CI's
-        # fresh venv gave 2.4e-8 of the range near hard contact: 1 fm of deflection, 5e4 times below the
-        # recorded noise); with the same libraries the bytes match
+        # generators integrate stiff ODEs with scipy, and the last bits of a step (BLAS threads inherited from
+        # the test process, CPU code paths) grow near hard contact; CI's fresh venv, same numpy and scipy,
+        # differed by 2.4e-8 of the range there (1 fm of deflection, 5e4 times below the recorded noise)
         a, b = _h5_content(new), _h5_content(old)
         assert a.keys() == b.keys(), f"{old.name}: other datasets than its regeneration"
         for key, (x, y) in ((k, (a[k], b[k])) for k in b):
