@@ -93,8 +93,8 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module):
     so one serial and one parallel run taken a minute apart can disagree by
     more than the effect measured; alternating and keeping the best of each
     (as timeit does) removes most of that. Returns (serial times, parallel
-    times, cluster start-up, path of the last serial store, path of the last
-    parallel store) [s].
+    times, cluster start-up [s], path of the last serial store, path of the last
+    parallel store, and the two stores' tables).
     """
     from distributed import Client
 
@@ -113,7 +113,11 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module):
             par = run_batch(tasks, par_path, client=client, progress=False)
             par_times.append(time.perf_counter() - t1)
             assert ser.failed == par.failed, (ser.failed, par.failed)
-    return ser_times, par_times, t_start, ser_path, par_path
+    tables = []
+    for path in (ser_path, par_path):
+        with BatchStore.open(path) as st:
+            tables.append(st.table())
+    return ser_times, par_times, t_start, ser_path, par_path, *tables
 
 
 def main(argv=None):
@@ -133,15 +137,11 @@ def main(argv=None):
     tasks = sweep_tasks(args.tasks)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        ser_times, par_times, t_start, ser_path, par_path = timed_runs(tasks, tmp, args.workers, args.repeat,
-                                                                       "afm_ehd.batch")
+        ser_times, par_times, t_start, ser_path, par_path, ser_table, table = timed_runs(
+            tasks, tmp, args.workers, args.repeat, "afm_ehd.batch")
         t_ser, t_par = min(ser_times), min(par_times)
         t_par_total = t_par + t_start
-        with BatchStore.open(ser_path) as st:
-            ser_table = st.table()
         per_task = ser_table.elapsed.to_numpy()
-        with BatchStore.open(par_path) as st:
-            table = st.table()
         rss = table.groupby("worker").peak_rss.max() / 2**20
         same = identical(ser_path, par_path)
         assert table.status.eq("ok").all()

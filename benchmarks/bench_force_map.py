@@ -29,7 +29,6 @@ go to the workers in chunks of about 0.5 s of work (``run_batch``'s
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import platform
 import sys
@@ -45,7 +44,7 @@ from _table import print_table  # noqa: E402
 from bench_batch import identical, load, timed_runs  # noqa: E402
 from reference_curves import Truth, noisy_curve  # noqa: E402
 
-from afm_ehd.batch import BatchStore, force_map_tasks, local_cluster, map_grid, plot_map, run_batch  # noqa: E402
+from afm_ehd.batch import force_map_tasks, map_grid, plot_map  # noqa: E402
 from afm_ehd.measurements import ForceMap  # noqa: E402
 
 DRAG = {"viscosity": 1e-3, "gap_offset": 1e-9}
@@ -81,14 +80,10 @@ def main(argv=None):
     tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
     print(f"map: {len(fmap)} curves of {len(fmap[0])} samples made in {time.perf_counter() - t0:.1f} s")
     with tempfile.TemporaryDirectory() as tmp:
-        ser_times, par_times, t_start, ser_path, par_path = timed_runs(tasks, tmp, args.workers, args.repeat,
-                                                                       "afm_ehd.analysis.forcecurves")
+        ser_times, par_times, t_start, ser_path, par_path, ser_table, table = timed_runs(
+            tasks, tmp, args.workers, args.repeat, "afm_ehd.analysis.forcecurves")
         t_ser, t_par = min(ser_times), min(par_times)
         t_total = t_par + t_start
-        with BatchStore.open(ser_path) as st:
-            ser_table = st.table()
-        with BatchStore.open(par_path) as st:
-            table = st.table()
         same = identical(ser_path, par_path)
         psi, se = map_grid(table, "potential"), map_grid(table, "potential_se")
         if args.plot:

@@ -33,7 +33,7 @@ from ...solvers.accuracy import controls as _controls
 from ...solvers.time_domain import simulate
 from .cache import OperatorCache, serial_section
 from .curvedata import CurveData
-from .gstar import WALL_KINDS
+from .gstar import WALL_KINDS, wall_at
 from .laws import SurfaceTerms
 from .models import FitModel, register_model
 
@@ -191,12 +191,7 @@ class ForceCurveModel(FitModel):
         """The Scene of one run at parameter ``values`` [SI] on samples (time [s], recorded height [m])."""
         probe = Sphere(self.radius)
         fluid = Fluid(values["viscosity"], self.density)
-        if self.wall == "rigid":
-            wall = RigidWall()
-        elif self.wall == "half_space":
-            wall = ElasticHalfSpace(values["E"], values["nu"])
-        else:
-            wall = ElasticLayer(values["E"], values["nu"], values["L"])
+        wall = wall_at(self.wall, values)
         forces = self.terms.build(values)
         offset = float(values.get("offset", 0.0))
         if self.cantilever:

@@ -20,10 +20,16 @@ from .cache import OperatorCache, serial_section, sizing_distance
 from .data import GStarData
 from .models import FitModel, register_model
 
-__all__ = ["GStarModel", "WALL_KINDS"]
+__all__ = ["GStarModel", "WALL_KINDS", "wall_at"]
 
 #: Wall kinds of the G* model and the elastic parameters each reads.
 WALL_KINDS = {"rigid": (), "half_space": ("E", "nu"), "layer": ("E", "nu", "L")}
+_WALL_CLASSES = {"rigid": RigidWall, "half_space": ElasticHalfSpace, "layer": ElasticLayer}
+
+
+def wall_at(kind: str, values: dict):
+    """The wall of ``kind`` (a key of :data:`WALL_KINDS`) at parameter ``values`` [SI]: E [Pa], nu, L [m]."""
+    return _WALL_CLASSES[kind](*(values[name] for name in WALL_KINDS[kind]))
 _FORCES = ("van_der_waals", "double_layer")
 #: Grid of the G* model unless a tolerance is asked for: coarser than the solver's "fast"
 #: grid, with a measured error <= 1.3e-4 of |G*| on four scenes (half-space, 1 um, 50 nm,
@@ -129,12 +135,7 @@ class GStarModel(FitModel):
         """(probe, fluid, wall, surface forces) at parameter ``values`` [SI]."""
         probe = Sphere(self.radius)
         fluid = Fluid(values["viscosity"], self.density)
-        if self.wall == "rigid":
-            wall = RigidWall()
-        elif self.wall == "half_space":
-            wall = ElasticHalfSpace(values["E"], values["nu"])
-        else:
-            wall = ElasticLayer(values["E"], values["nu"], values["L"])
+        wall = wall_at(self.wall, values)
         forces = []
         if "van_der_waals" in self.surface_forces:
             forces.append(VanDerWaals(values["A"]))
