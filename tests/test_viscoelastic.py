@@ -349,3 +349,18 @@ def test_linear_response_with_slip_takes_the_slip_into_the_viscoelastic_solve():
     assert np.all(np.abs(g_ve - g_el) < 1e-3 * np.abs(g_el))
     np.testing.assert_allclose(ve.G_loss_rigid, el.G_loss_rigid, rtol=1e-14)
     assert np.all(ve.G_loss.to_numpy() < 0.9 * no_slip.G_loss.to_numpy())   # slip lowers the dissipation
+
+
+def test_linear_response_viscoelastic_follows_a_non_parabolic_probe():
+    # the viscoelastic solve takes the same far field as the elastic one: for an exact sphere the profile's
+    # quadrature, not the paraboloid's closed forms (glassy limit: equal to the elastic wall at E_g)
+    gaps, f = [20e-9, 60e-9], 100.0
+    probe = ae.Sphere(PROBE.radius, "exact")
+    wall = ae.ViscoelasticHalfSpace(_zener(1e5 / (2 * math.pi * f)), 0.45)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ae.ModelValidityWarning)
+        ve = ae.linear_response(probe, FLUID, wall, gaps, [f])
+        el = ae.linear_response(probe, FLUID, wall.at_modulus(3e6), gaps, [f])
+    g_ve = ve.G_storage.to_numpy() + 1j * ve.G_loss.to_numpy()
+    g_el = el.G_storage.to_numpy() + 1j * el.G_loss.to_numpy()
+    assert np.all(np.abs(g_ve - g_el) < 1e-3 * np.abs(g_el))

@@ -44,6 +44,7 @@ from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
 from .errors import ConvergenceError, OutsideModelError, SnapInError
+from .linear_far_field import far_field_terms
 from .linear_viscoelastic import solve_group_viscoelastic
 from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
 
@@ -388,8 +389,6 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     # without surface forces T = I, so M K is the same for every gap
     MK = M @ K if not rigid else np.zeros((N, N))
     m_ones = M @ ones
-    rigid_tail = -6.0 * math.pi * mu * R**2  # far-field force per unit i omega dZ / h(r_max)
-    far = disc.far  # None: the paraboloid's closed-form far field
     prev_w = None
     if prev is not None and forces:
         old_grid, old_w = prev
@@ -418,23 +417,7 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         else:
             S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
             TK, T1, B, m1 = K, ones, MK, m_ones
-        h_b = h[-1]
-        if far is None:
-            static_force = (float(W @ surface_pressure(forces, h)) + sum(_tail_force(f, h_b, R) for f in forces)
-                            if forces else 0.0)
-            # surface-force stiffness beyond r_max (rigid there): d/dZ of 2 pi R int_h^inf p dh
-            tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
-            dp_b = -3.0 * mu * R * (1j * omegas) / h_b**2  # rigid outer solution per unit dZ
-            tail_visc = rigid_tail * 1j * omegas / h_b
-            if slip is not None:  # the same outer solution and far drag with the slip mobility
-                dp_b = dp_b * float(slip_law.outer_pressure_factor(h_b, *slip.lengths))
-                tail_visc = tail_visc * float(slip_law.drag_factor(h_b, *slip.lengths))
-        else:  # the far-field quadrature (built with the discretisation's slip lengths)
-            static_force = (float(W @ surface_pressure(forces, h)) + far.surface_force(forces, h_b)
-                            if forces else 0.0)
-            tail_sf = far.surface_stiffness(forces, h_b) if forces else 0.0
-            dp_b = -mu * far.pressure(h_b) * (1j * omegas)
-            tail_visc = -mu * far.force(h_b) * 1j * omegas
+        static_force, tail_sf, dp_b, tail_visc = far_field_terms(disc, R, mu, forces, h, omegas, slip)
         Aff, Afb = A[:-1, :-1], A[:-1, -1]
         Bff, Bfb = B[:-1, :-1], B[:-1, -1]
         iw = 1j * omegas[:, None, None]
@@ -467,12 +450,6 @@ def _warn_validity(probe, fluid, gaps, freqs):
                       "negligible", ModelValidityWarning, stacklevel=3)
 
 
-def _tail_force(force, h_b, R):
-    """Surface force beyond r_max on a rigid paraboloid: 2 pi R int_{h_b}^inf p dh."""
-    try:
-        return float(force.derjaguin_force(h_b, R))
-    except ValueError:
-        return 0.0
 
 
 _COLUMNS = ["gap", "frequency", "G_storage", "G_loss", "G_loss_rigid", "deflection_amplitude",

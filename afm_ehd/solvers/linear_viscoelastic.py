@@ -16,17 +16,10 @@ from scipy import linalg
 
 from ..physics import slip as slip_law
 from .errors import SnapInError
-from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
+from .linear_far_field import far_field_terms
+from .static import static_equilibrium, surface_pressure_derivative
 
 __all__ = ["solve_group_viscoelastic"]
-
-
-def _derjaguin(force, h_b, R):
-    """Surface force beyond r_max on a rigid paraboloid (0 for laws without a finite one)."""
-    try:
-        return float(force.derjaguin_force(h_b, R))
-    except ValueError:
-        return 0.0
 
 
 def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial,
@@ -53,7 +46,6 @@ def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, row
                          "(rubbery) modulus, so it creeps without bound under the static surface forces: no static "
                          "state to oscillate about; drop the surface forces or use a modulus with E_inf > 0")
     K_static = K * (E_ref / E_relaxed) if forces else K
-    rigid_tail = -6.0 * math.pi * mu * R**2
     prev_w = None
     if prev is not None and forces:
         old_grid, old_w = prev
@@ -76,16 +68,11 @@ def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, row
         h = eq.gap
         A = disc.reynolds.stiffness(h)
         S = surface_pressure_derivative(forces, h) if forces else np.zeros(N)
-        h_b = h[-1]
-        static_force = (float(W @ surface_pressure(forces, h)) + sum(_derjaguin(f, h_b, R) for f in forces)
-                        if forces else 0.0)
-        tail_sf = -2.0 * math.pi * R * float(surface_pressure(forces, np.array([h_b]))[0]) if forces else 0.0
+        static_force, tail_sf, dp_bs, tail_viscs = far_field_terms(disc, R, mu, forces, h, omegas, slip)
         Aff, Afb = A[:-1, :-1], A[:-1, -1]
         g_rigid = 6.0 * math.pi * mu * R**2 * omegas / D
         if slip is not None:  # as rigid_loss_stiffness: Taylor's G'' times Vinogradova's factor
             g_rigid = g_rigid * float(slip_law.drag_factor(float(D), *slip.lengths))
-        outer = float(slip_law.outer_pressure_factor(h_b, *slip.lengths)) if slip is not None else 1.0
-        far = float(slip_law.drag_factor(h_b, *slip.lengths)) if slip is not None else 1.0
         for j, (omega, c) in enumerate(zip(omegas, factors)):
             iw = 1j * omega
             if forces:
@@ -95,7 +82,7 @@ def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, row
             else:
                 TK, T1, B, m1 = c * K, ones, c * MK, m_ones
             lhs = iw * B[:-1, :-1] + Aff
-            dp_b = -3.0 * mu * R * iw / h_b**2 * outer
+            dp_b = dp_bs[j]
             rhs = -iw * m1[:-1] - (iw * B[:-1, -1] + Afb) * dp_b
             d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs)))
             sol = linalg.solve(lhs * d[:, None] * d[None, :], rhs * d, check_finite=False)
@@ -103,7 +90,7 @@ def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, row
             dp[:-1] = sol * d
             dp[-1] = dp_b
             dh = T1 + TK @ dp
-            dF = (dp + S * dh) @ W + rigid_tail * iw / h_b * far + tail_sf
+            dF = (dp + S * dh) @ W + tail_viscs[j] + tail_sf
             dw0 = dh[0] - 1.0
             rows.append((float(D), float(freqs[j]), -dF.real, -dF.imag, float(g_rigid[j]), abs(dw0),
                          float(np.angle(dw0)) if dw0 != 0 else 0.0, static_force, float(eq.deflection[0])))
