@@ -43,10 +43,10 @@ from ..scene.slip import Slip, active_slip
 from ..scene.walls import WALLS, RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import controls, limited
-from .errors import ConvergenceError, OutsideModelError, SnapInError
+from .errors import ConvergenceError, OutsideModelError
 from .linear_far_field import far_field_terms
 from .linear_viscoelastic import solve_group_viscoelastic
-from .static import static_equilibrium, surface_pressure, surface_pressure_derivative
+from .static import static_states, surface_pressure, surface_pressure_derivative
 
 __all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
            "weak_coupling_storage", "weak_coupling_stiffness", "weak_coupling_distance"]
@@ -390,22 +390,7 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     MK = M @ K if not rigid else np.zeros((N, N))
     m_ones = M @ ones
     prev_w = None
-    if prev is not None and forces:
-        old_grid, old_w = prev
-        inside = g.nodes <= old_grid.r_max
-        prev_w = np.zeros(N)
-        prev_w[inside] = old_grid.interpolate(old_w, g.nodes[inside])
-    # descend from the largest gap so each static solve starts from its neighbour's
-    for D in group:
-        base = disc.base_gap(D)
-        try:
-            eq = static_equilibrium(K, base, forces, initial=prev_w)
-        except SnapInError as exc:
-            if on_snap_in == "raise":
-                exc.partial = partial()
-                raise
-            snap.append(float(D))
-            continue
+    for D, eq in static_states(disc, K, group, forces, prev, on_snap_in, snap, partial):
         prev_w = eq.deflection
         h = eq.gap
         A = disc.reynolds.stiffness(h)

@@ -15,9 +15,8 @@ import numpy as np
 from scipy import linalg
 
 from ..physics import slip as slip_law
-from .errors import SnapInError
 from .linear_far_field import far_field_terms
-from .static import static_equilibrium, surface_pressure_derivative
+from .static import static_states, surface_pressure_derivative
 
 __all__ = ["solve_group_viscoelastic"]
 
@@ -46,24 +45,10 @@ def solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, row
                          "(rubbery) modulus, so it creeps without bound under the static surface forces: no static "
                          "state to oscillate about; drop the surface forces or use a modulus with E_inf > 0")
     K_static = K * (E_ref / E_relaxed) if forces else K
-    prev_w = None
-    if prev is not None and forces:
-        old_grid, old_w = prev
-        inside = g.nodes <= old_grid.r_max
-        prev_w = np.zeros(N)
-        prev_w[inside] = old_grid.interpolate(old_w, g.nodes[inside])
     MK = M @ K
     m_ones = M @ ones
-    for D in group:
-        base = disc.base_gap(D)
-        try:
-            eq = static_equilibrium(K_static, base, forces, initial=prev_w)
-        except SnapInError as exc:
-            if on_snap_in == "raise":
-                exc.partial = partial()
-                raise
-            snap.append(float(D))
-            continue
+    prev_w = None
+    for D, eq in static_states(disc, K_static, group, forces, prev, on_snap_in, snap, partial):
         prev_w = eq.deflection
         h = eq.gap
         A = disc.reynolds.stiffness(h)

@@ -21,7 +21,7 @@ from ..physics.surface_forces import unchecked
 
 from .errors import SnapInError
 
-__all__ = ["StaticEquilibrium", "static_equilibrium", "surface_pressure", "surface_pressure_derivative"]
+__all__ = ["StaticEquilibrium", "static_equilibrium", "static_states", "surface_pressure", "surface_pressure_derivative"]
 
 
 def _sum_laws(forces, h, method):
@@ -144,3 +144,56 @@ def static_equilibrium(K: np.ndarray, base_gap: np.ndarray, forces, *, initial=N
         f"no static equilibrium at apex gap {h_min0:.4g} m within {max_iter} Newton iterations "
         f"(smallest gap reached {float((base_gap + w).min()) if np.all(np.isfinite(w)) else float('nan'):.3g} m): "
         "the surface attraction cannot be balanced by the wall (snap-in)", gap=h_min0)
+
+
+def static_states(disc, K, gaps, forces, prev, on_snap_in, snapped, partial):
+    """The static equilibrium at each gap of a group, warm-started from the previous gap.
+
+    Shared by the elastic and viscoelastic linear-response solves: both
+    linearise about the static state, descending from the largest gap so each
+    Newton solve starts from its neighbour's deflection (and the first from
+    ``prev = (grid, deflection)`` of the previous group, interpolated onto
+    this grid).
+
+    Parameters
+    ----------
+    disc : Discretisation
+        Grid and base gap of the group.
+    K : ndarray
+        Static deflection operator [m/Pa] (relaxed one for a viscoelastic wall).
+    gaps : sequence of float
+        Apex gaps [m], largest first.
+    forces : sequence of surface-force laws
+    prev : tuple (Grid, ndarray) or None
+        Grid and deflection [m] of the previous group's last gap.
+    on_snap_in : {"raise", "skip"}
+        A gap without a stable equilibrium raises (with ``partial()`` attached)
+        or is appended to ``snapped`` and skipped.
+    snapped : list
+        Receives the skipped gaps [m].
+    partial : callable
+        Returns the rows computed so far (for the raised error).
+
+    Yields
+    ------
+    (float, StaticEquilibrium)
+        The gap [m] and its equilibrium.
+    """
+    g = disc.grid
+    prev_w = None
+    if prev is not None and forces:
+        old_grid, old_w = prev
+        inside = g.nodes <= old_grid.r_max
+        prev_w = np.zeros(g.size)
+        prev_w[inside] = old_grid.interpolate(old_w, g.nodes[inside])
+    for D in gaps:
+        try:
+            eq = static_equilibrium(K, disc.base_gap(D), forces, initial=prev_w)
+        except SnapInError as exc:
+            if on_snap_in == "raise":
+                exc.partial = partial()
+                raise
+            snapped.append(float(D))
+            continue
+        prev_w = eq.deflection
+        yield D, eq
