@@ -250,6 +250,34 @@ def test_tasks_run_with_single_threaded_pools():
     assert out["status"] == "ok" and set(out["record"]["num_threads"]) == {1}
 
 
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+
+    return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+
+def test_batch_and_chunks_limit_threads_once_and_restore(tmp_path):
+    # the serial loop and a worker's chunk set the limit once for all their tasks (execute(limit_threads=False))
+    from threadpoolctl import threadpool_limits
+
+    from afm_ehd.batch.runner import _execute_chunk_on_worker
+
+    if not _blas_threads():
+        pytest.skip("no BLAS library visible to threadpoolctl")
+    probe = _batch_kinds.TASK_KINDS["test_threads"].run
+    with threadpool_limits(limits=2, user_api="blas"):
+        run_batch([Task("test_threads", {"i": i}) for i in range(2)], tmp_path / "t.h5", parallel=False,
+                  progress=False)
+        chunk = _execute_chunk_on_worker([(probe, {}, {}), (probe, {}, {})], False)
+        assert set(_blas_threads()) == {2}                                    # restored after the batch / chunk
+        bare = execute(probe, {}, {}, limit_threads=False)
+    with BatchStore.open(tmp_path / "t.h5") as st:
+        for k in st.keys():
+            assert set(st.record(k).data["num_threads"]) == {1}
+    assert all(set(o["record"]["num_threads"]) == {1} for o in chunk)
+    assert 2 in bare["record"]["num_threads"]                                # the caller's setting is left alone
+
+
 def test_discretisation_memo_is_bitwise_neutral_and_reused(tmp_path):
     # a Hamaker sweep on one wall and motion: every task asks for the same grid and wall operator
     base = base_scene(forces=(ae.VanDerWaals(1e-20),))

@@ -68,24 +68,30 @@ def _peak_rss() -> float:
     return float(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale)
 
 
-def execute(run, inputs, options, memo=None) -> dict:
+def execute(run, inputs, options, memo=None, *, limit_threads: bool = True) -> dict:
     """Run one task where it is (worker or client) and report; never raises for a failing task.
 
     BLAS and OpenMP are limited to one thread (workers already run one task
-    per core); ``memo`` (a mapping) lets tasks with the same discretisation
-    share it. Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "elapsed", "cpu_time", "worker", "peak_rss"}`` (times in s, memory in bytes).
+    per core); ``limit_threads=False`` leaves that to the caller, who sets the
+    limit once for many tasks (entering and leaving ``threadpool_limits``
+    scans every loaded library: about 1-2 ms, 5 % of a force-curve fit).
+    ``memo`` (a mapping) lets tasks with the same discretisation share it. Returns ``{"status", "record", "error_type", "error_message",
+    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker", "peak_rss"}`` (times in s, memory in
+    bytes; ``started`` is the wall-clock start, ``time.time()``, for timelines of where workers idled).
     """
+    from contextlib import nullcontext
+
     from threadpoolctl import threadpool_limits
 
     from ..solvers._setup import reuse_discretisations
 
+    started = _time.time()
     t0, c0 = _time.perf_counter(), _time.process_time()
-    out = {"status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
+    out = {"started": started, "status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
     with _warnings.catch_warnings(record=True) as caught:
         _warnings.simplefilter("always")
         try:
-            with threadpool_limits(limits=1):
+            with threadpool_limits(limits=1) if limit_threads else nullcontext():
                 if memo is None:
                     out["record"] = run(inputs, options)
                 else:
@@ -107,14 +113,13 @@ def _error_details(exc) -> dict:
     return {k: float(getattr(exc, k)) for k in ("time", "gap") if isinstance(getattr(exc, k, None), (int, float))}
 
 
-def _execute_on_worker(run, inputs, options, use_memo):
-    memo = None
-    if use_memo:
-        from distributed import get_worker
+def _worker_memo(use_memo):
+    if not use_memo:
+        return None
+    from distributed import get_worker
 
-        plugin = get_worker().plugins.get(_PLUGIN)
-        memo = plugin.memo if plugin is not None else None
-    return execute(run, inputs, options, memo)
+    plugin = get_worker().plugins.get(_PLUGIN)
+    return plugin.memo if plugin is not None else None
 
 
 def _memo_plugin():
@@ -338,9 +343,12 @@ def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size):
             return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size)
     if client is not None:
         return "dask", _run_on_client(client, todo, finished, cache, chunk_size), ""
+    from threadpoolctl import threadpool_limits
+
     memo = DiscretisationMemo() if cache else None
-    for task in todo:
-        finished(task, execute(task.spec.run, task.inputs, task.options, memo))
+    with threadpool_limits(limits=1):  # once for the batch, as on a worker for a chunk
+        for task in todo:
+            finished(task, execute(task.spec.run, task.inputs, task.options, memo, limit_threads=False))
     return "serial", 1, ""
 
 
@@ -399,7 +407,11 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
 
 
 def _execute_chunk_on_worker(items, use_memo):
-    return [_execute_on_worker(run, inputs, options, use_memo) for run, inputs, options in items]
+    from threadpoolctl import threadpool_limits
+
+    memo = _worker_memo(use_memo)
+    with threadpool_limits(limits=1):
+        return [execute(run, inputs, options, memo, limit_threads=False) for run, inputs, options in items]
 
 
 def _failed_outcome(exc) -> dict:
