@@ -87,3 +87,17 @@ def test_short_tasks_are_chunked_and_stored_one_by_one_bitwise_serial(tmp_path):
         assert (summary.ok, summary.failed) == (4, 8)
     for path in ("fixed.h5", "auto.h5"):
         assert_same_stores(tmp_path / path, tmp_path / "ser.h5")
+
+
+@pytest.mark.slow
+def test_local_cluster_quiets_dask_monitoring_on_its_workers_only():
+    import dask
+
+    from afm_ehd.batch import local_cluster
+    from afm_ehd.batch.runner import QUIET_DASK
+
+    before = {k: dask.config.get(k) for k in QUIET_DASK}
+    with local_cluster(1, dashboard=False) as cluster, distributed.Client(cluster) as client:
+        got = client.run(lambda: {k: dask.config.get(k) for k in QUIET_DASK})
+    assert list(got.values()) == [QUIET_DASK]                                 # the worker process runs with them
+    assert {k: dask.config.get(k) for k in QUIET_DASK} == before              # this process's settings are left alone

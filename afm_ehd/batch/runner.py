@@ -24,6 +24,10 @@ MEMO_SIZE = 16
 #: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
 CHUNK_SECONDS = 0.5
 _PLUGIN = "afm_ehd-discretisations"
+#: dask settings of :func:`local_cluster`: monitoring slowed to what a batch needs (the dashboard's profile page
+#: stays empty; a worker past its memory limit is caught within 0.5 s instead of 0.1 s)
+QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+              "distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "500ms"}
 
 
 class DiscretisationMemo(OrderedDict):
@@ -365,7 +369,11 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
     Workers are started without dask's ``MALLOC_TRIM_THRESHOLD_=65536``: with
     it glibc returns every freed array to the system and maps it again, which
     made the solvers' tasks take 30 % more CPU time (measured on simulate
-    sweeps). ``dashboard`` needs bokeh (ignored without it).
+    sweeps). dask's own monitoring is slowed to what a batch needs
+    (:data:`QUIET_DASK`: no statistical profiler sampling the workers' stacks
+    100 times a second, event-loop and system checks every 1-2 s instead of
+    20-500 ms): by default it took 0.1 of a core on an idle 2-core cluster,
+    5 % of the machine. ``dashboard`` needs bokeh (ignored without it).
 
     Raises ImportError without dask.distributed and ValueError for ``n_workers`` < 1.
     """
@@ -381,7 +389,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
     leaked = os.environ.get(key) == str(dask.config.get(f"distributed.nanny.pre-spawn-environ.{key}", None))
     saved = os.environ.pop(key) if leaked else None
     try:
-        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None}):
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None, **QUIET_DASK}):
             return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                             dashboard_address=":0" if dashboard and has_bokeh else None)
     finally:
