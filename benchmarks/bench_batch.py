@@ -86,38 +86,173 @@ def identical(path_a, path_b) -> bool:
     return True
 
 
-def timed_runs(tasks, tmp, workers, repeat, warm_module):
+def _children_cpu() -> float:
+    """CPU time [s] of this process's child processes (the LocalCluster's workers)."""
+    import psutil
+
+    total = 0.0
+    for ch in psutil.Process().children(recursive=True):
+        try:
+            t = ch.cpu_times()
+        except psutil.Error:
+            continue
+        total += t.user + t.system
+    return total
+
+
+def _ceiling_worker(tasks, commands, results):
+    """A plain process (no dask) that runs its share of ``tasks`` as the serial path does, when told."""
+    import warnings as _w
+
+    from threadpoolctl import threadpool_limits
+
+    from afm_ehd.batch.runner import execute
+
+    _w.simplefilter("ignore")
+    execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)  # imports and caches, not timed
+    results.put("ready")
+    while commands.get():
+        t0, c0 = time.perf_counter(), time.process_time()
+        with threadpool_limits(limits=1):
+            for t in tasks:
+                execute(t.spec.run, t.inputs, t.options, limit_threads=False)
+        results.put((time.perf_counter() - t0, time.process_time() - c0))
+
+
+class Ceiling:
+    """What this machine allows without dask: ``workers`` plain processes, each running ``tasks[i::workers]``.
+
+    :meth:`measure` times each share alone (one process running at a time) and
+    all at once; the ceiling efficiency, (sum of the alone times) / (workers x
+    the slowest of the simultaneous ones), is what the cores give when they
+    run side by side (shared caches, memory bandwidth, the host's
+    scheduling), with no scheduler, transfers or store writes.
+    """
+
+    def __init__(self, tasks, workers):
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        self.procs = []
+        for i in range(workers):
+            cmd, res = ctx.Queue(), ctx.Queue()
+            p = ctx.Process(target=_ceiling_worker, args=(tasks[i::workers], cmd, res), daemon=True)
+            p.start()
+            self.procs.append((p, cmd, res))
+        for _, _, res in self.procs:
+            assert res.get(timeout=600) == "ready"
+
+    def measure(self) -> dict:
+        alone = []
+        for _, cmd, res in self.procs:
+            cmd.put(True)
+            alone.append(res.get())
+        for _, cmd, _ in self.procs:
+            cmd.put(True)
+        both = [res.get() for _, _, res in self.procs]
+        n = len(self.procs)
+        return {"alone": alone, "together": both,
+                "efficiency": sum(w for w, _ in alone) / (n * max(w for w, _ in both)),
+                "cpu_efficiency": sum(c for _, c in alone) / sum(c for _, c in both)}
+
+    def close(self):
+        for p, cmd, _ in self.procs:
+            cmd.put(False)
+            p.join(timeout=30)
+
+
+def timeline(outcomes, t0: float, t1: float) -> dict:
+    """Per worker: tasks, busy share of [t0, t1] (wall clock), idle before the first and after the last task [s]."""
+    out = {}
+    for o in outcomes:
+        out.setdefault(o["worker"], []).append((o["started"], o["started"] + o["elapsed"]))
+    return {w: {"tasks": len(v), "busy": sum(b - a for a, b in v) / (t1 - t0), "idle_start": min(a for a, _ in v) - t0,
+                "idle_end": t1 - max(b for _, b in v)} for w, v in out.items()}
+
+
+def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
     """Serial and cluster runs of ``tasks``, ``repeat`` times each, alternating.
 
     This VM's speed drifts by +-20 % over minutes (other guests on the host),
     so one serial and one parallel run taken a minute apart can disagree by
     more than the effect measured; alternating and keeping the best of each
-    (as timeit does) removes most of that. Returns (serial times, parallel
-    times, cluster start-up [s], path of the last serial store, path of the last
-    parallel store, and the two stores' tables).
+    (as timeit does) removes most of that. Each repeat also records the CPU
+    time of this process (the client, the scheduler and the nannies of the
+    LocalCluster, the store writes) and of the worker processes, and the
+    workers' timeline; with ``ceiling`` each repeat also measures
+    :class:`Ceiling` (the same tasks in ``workers`` plain processes).
+
+    Returns a dict: ``serial``, ``parallel`` (lists of batch times [s]),
+    ``start`` (cluster start-up [s]), ``runs`` (per repeat: ``client_cpu``,
+    ``workers_cpu``, ``serial_cpu`` [s], ``timeline``, ``ceiling``),
+    ``ser_path``, ``par_path`` (the last stores) and their tables
+    ``ser_table``, ``table``.
     """
     from distributed import Client
 
-    ser_times, par_times = [], []
+    res = {"serial": [], "parallel": [], "runs": []}
     t0 = time.perf_counter()
-    with local_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
-        client.wait_for_workers(workers)
-        client.run(importlib.import_module, warm_module)  # start-up, not batch time: imports on workers
-        t_start = time.perf_counter() - t0
-        for r in range(repeat):
-            ser_path, par_path = os.path.join(tmp, f"serial{r}.h5"), os.path.join(tmp, f"parallel{r}.h5")
-            t1 = time.perf_counter()
-            ser = run_batch(tasks, ser_path, parallel=False, progress=False)
-            ser_times.append(time.perf_counter() - t1)
-            t1 = time.perf_counter()
-            par = run_batch(tasks, par_path, client=client, progress=False)
-            par_times.append(time.perf_counter() - t1)
-            assert ser.failed == par.failed, (ser.failed, par.failed)
-    tables = []
-    for path in (ser_path, par_path):
+    ceil = Ceiling(tasks, workers) if ceiling else None
+    try:
+        with local_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
+            client.wait_for_workers(workers)
+            client.run(importlib.import_module, warm_module)  # start-up, not batch time: imports on workers
+            res["start"] = time.perf_counter() - t0
+            for r in range(repeat):
+                run = {}
+                ser_path, par_path = os.path.join(tmp, f"serial{r}.h5"), os.path.join(tmp, f"parallel{r}.h5")
+                c1, t1 = time.process_time(), time.perf_counter()
+                ser = run_batch(tasks, ser_path, parallel=False, progress=False)
+                res["serial"].append(time.perf_counter() - t1)
+                run["serial_cpu"] = time.process_time() - c1
+                outcomes = []
+                c1, w1, t1, wall1 = time.process_time(), _children_cpu(), time.perf_counter(), time.time()
+                par = run_batch(tasks, par_path, client=client, progress=False,
+                                callback=lambda task, o: outcomes.append(o))
+                res["parallel"].append(time.perf_counter() - t1)
+                run.update(client_cpu=time.process_time() - c1, workers_cpu=_children_cpu() - w1,
+                           timeline=timeline(outcomes, wall1, time.time()))
+                assert ser.failed == par.failed, (ser.failed, par.failed)
+                run["ceiling"] = ceil.measure() if ceil is not None else None
+                res["runs"].append(run)
+    finally:
+        if ceil is not None:
+            ceil.close()
+    res["ser_path"], res["par_path"] = ser_path, par_path
+    for name, path in (("ser_table", ser_path), ("table", par_path)):
         with BatchStore.open(path) as st:
-            tables.append(st.table())
-    return ser_times, par_times, t_start, ser_path, par_path, *tables
+            res[name] = st.table()
+    return res
+
+
+def report_runs(res, workers, ser_table, table):
+    """Print each repeat's efficiency, where the parallel run's CPU went, the workers' idle time and the ceiling."""
+    for r, (ts, tp, run) in enumerate(zip(res["serial"], res["parallel"], res["runs"])):
+        line = (f"repeat {r + 1}: serial {ts:.2f} s, {workers} workers {tp:.2f} s -> efficiency {ts / (workers * tp):.1%}"
+                f"; CPU [s]: serial process {run['serial_cpu']:.2f}, parallel: workers {run['workers_cpu']:.2f} + "
+                f"client {run['client_cpu']:.2f} -> CPU efficiency "
+                f"{run['serial_cpu'] / (run['workers_cpu'] + run['client_cpu']):.1%}")
+        c = run["ceiling"]
+        if c is not None:
+            line += (f"; ceiling (plain processes, no dask): alone " + " + ".join(f"{w:.2f}" for w, _ in c["alone"])
+                     + " s, side by side " + ", ".join(f"{w:.2f}" for w, _ in c["together"])
+                     + f" s -> {c['efficiency']:.1%} (CPU {c['cpu_efficiency']:.1%})")
+        print(line)
+        print("    workers: " + "; ".join(f"{v['tasks']} tasks, busy {v['busy']:.0%} of the batch, idle "
+                                         f"{v['idle_start']:.2f} s before the first and {v['idle_end']:.2f} s after "
+                                         f"the last task" for v in run["timeline"].values()))
+    run = res["runs"][-1]
+    in_tasks = table.cpu_time.sum()
+    ser_in = ser_table.cpu_time.sum()
+    print(f"last repeat's CPU time [s]: serial {run['serial_cpu']:.2f} = tasks {ser_in:.2f} + store writes and "
+          f"bookkeeping {run['serial_cpu'] - ser_in:.2f}; parallel {run['workers_cpu'] + run['client_cpu']:.2f} = "
+          f"tasks {in_tasks:.2f} + workers outside tasks (dask, transfers) {run['workers_cpu'] - in_tasks:.2f} + "
+          f"client (store writes, scheduler, nannies, transfers) {run['client_cpu']:.2f}")
+    if run["ceiling"] is not None:
+        effs = [a / (workers * b) for a, b in zip(res["serial"], res["parallel"])]
+        ceil = [r["ceiling"]["efficiency"] for r in res["runs"]]
+        print(f"efficiency with dask / ceiling without: best {max(effs):.1%} / {max(ceil):.1%}, median "
+              f"{np.median(effs):.1%} / {np.median(ceil):.1%}")
 
 
 def main(argv=None):
@@ -126,6 +261,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--memo-tasks", type=int, default=8)
     ap.add_argument("--repeat", type=int, default=3, help="alternating serial/parallel runs; the best of each counts")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="also time the tasks in plain processes without dask, alone and side by side")
     ap.add_argument("--quick", action="store_true", help="8 tasks, 4 memo tasks: checks that it works")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args(argv)
@@ -137,8 +274,9 @@ def main(argv=None):
     tasks = sweep_tasks(args.tasks)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        ser_times, par_times, t_start, ser_path, par_path, ser_table, table = timed_runs(
-            tasks, tmp, args.workers, args.repeat, "afm_ehd.batch")
+        res = timed_runs(tasks, tmp, args.workers, args.repeat, "afm_ehd.batch", ceiling=args.ceiling)
+        ser_times, par_times, t_start = res["serial"], res["parallel"], res["start"]
+        ser_path, par_path, ser_table, table = res["ser_path"], res["par_path"], res["ser_table"], res["table"]
         t_ser, t_par = min(ser_times), min(par_times)
         t_par_total = t_par + t_start
         per_task = ser_table.elapsed.to_numpy()
@@ -179,6 +317,7 @@ def main(argv=None):
     print(f"parallel efficiency serial / ({args.workers} x parallel) = {eff:.1%} without, {eff_total:.1%} with the "
           f"cluster start-up ({t_start:.1f} s); results bitwise identical to serial: {same}")
     print("peak RSS per worker [MB]: " + ", ".join(f"{v:.0f}" for v in rss.to_numpy()))
+    report_runs(res, args.workers, ser_table, table)
     # on a shared machine a worker gets less than its core: CPU time / wall time per task shows how much
     for name, t in (("serial", ser_table), ("parallel", table)):
         print(f"{name:>8}: per task median wall {np.median(t.elapsed):.2f} s, CPU {np.median(t.cpu_time):.2f} s; "

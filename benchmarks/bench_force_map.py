@@ -22,7 +22,15 @@ average before and after (efficiency needs an idle machine; with other work
 running the wall-time figures are lower bounds), whether the two stores are
 bitwise identical, and how many cells recover the true potential within 2 SE.
 Serial and parallel runs alternate --repeat times (default 3) and the best
-of each counts (this VM's speed drifts by +-20 % over minutes). Short tasks
+of each counts (this VM's speed drifts by +-20 % over minutes); each
+repeat's efficiency is printed too, with where the parallel run's CPU time
+went (tasks, workers outside tasks, the client: store writes, scheduler,
+nannies, transfers) and each worker's busy share and idle time at the start
+and end. The ceiling (skip it with --no-ceiling): the same tasks in two
+plain processes without dask, each taking every other curve, timed alone
+and side by side; its efficiency is what the two cores give when both
+compute (shared caches, memory bandwidth, the host), so the gap between it
+and the dask figure is dask's and the client's share. Short tasks
 go to the workers in chunks of about 0.5 s of work (``run_batch``'s
 ``chunk_size``, chosen from the measured task times).
 """
@@ -41,7 +49,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "tests"))
 from _table import print_table  # noqa: E402
-from bench_batch import identical, load, timed_runs  # noqa: E402
+from bench_batch import identical, load, report_runs, timed_runs  # noqa: E402
 from reference_curves import Truth, noisy_curve  # noqa: E402
 
 from afm_ehd.batch import force_map_tasks, map_grid, plot_map  # noqa: E402
@@ -70,6 +78,8 @@ def main(argv=None):
     ap.add_argument("--size", type=int, default=16, help="map of size x size curves")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3, help="alternating serial/parallel runs; the best of each counts")
+    ap.add_argument("--no-ceiling", action="store_true",
+                    help="skip the ceiling: the same tasks in plain processes without dask, alone and side by side")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--plot", default="", help="save the fitted-potential map to this PNG")
     args = ap.parse_args(argv)
@@ -80,8 +90,10 @@ def main(argv=None):
     tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
     print(f"map: {len(fmap)} curves of {len(fmap[0])} samples made in {time.perf_counter() - t0:.1f} s")
     with tempfile.TemporaryDirectory() as tmp:
-        ser_times, par_times, t_start, ser_path, par_path, ser_table, table = timed_runs(
-            tasks, tmp, args.workers, args.repeat, "afm_ehd.analysis.forcecurves")
+        res = timed_runs(tasks, tmp, args.workers, args.repeat, "afm_ehd.analysis.forcecurves",
+                         ceiling=not args.no_ceiling)
+        ser_times, par_times, t_start = res["serial"], res["parallel"], res["start"]
+        ser_path, par_path, ser_table, table = res["ser_path"], res["par_path"], res["ser_table"], res["table"]
         t_ser, t_par = min(ser_times), min(par_times)
         t_total = t_par + t_start
         same = identical(ser_path, par_path)
@@ -121,6 +133,7 @@ def main(argv=None):
         print(f"{name:>8}: per task median wall {np.median(t.elapsed) * 1e3:.0f} ms, CPU "
               f"{np.median(t.cpu_time) * 1e3:.0f} ms; CPU share of the tasks' wall time "
               f"{t.cpu_time.sum() / t.elapsed.sum():.0%}")
+    report_runs(res, args.workers, ser_table, table)
     outside = (t_ser - ser_table.elapsed.sum()) / len(tasks)
     print(f"client's work per task outside the task (serial batch time - task times, mostly writing the record): "
           f"{outside * 1e3:.0f} ms")
