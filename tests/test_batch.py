@@ -158,10 +158,18 @@ def test_failures_are_recorded_and_do_not_stop_the_batch(tmp_path, capsys):
         with pytest.raises(ValueError, match="failed: SnapInError"):
             st.load(tasks[0].key)
         assert len(st.failures()) == 2
-    # failed tasks count as done unless asked to retry
-    assert run_batch(tasks, path, parallel=False, progress=False).skipped == 3
+    # failed tasks count as done unless asked to retry; the summary lists earlier runs' failures (read back
+    # from the store) like this call's, in the order stored
+    again = run_batch(tasks, path, parallel=False, progress=False)
+    assert again.skipped == 3 and again.failures == summary.failures
     retried = run_batch(tasks, path, parallel=False, progress=False, retry_failed=True)
-    assert (retried.skipped, retried.failed) == (1, 2) and len(retried.failures) == 2
+    assert (retried.skipped, retried.failed) == (1, 2) and retried.failures == summary.failures
+    # half of them earlier, half now: the earlier one comes first
+    part = tmp_path / "part.h5"
+    run_batch(tasks[1:2], part, parallel=False, progress=False)
+    mixed = run_batch(tasks, part, parallel=False, progress=False)
+    assert [f[1] for f in mixed.failures] == ["curve 7", "case=snap"]
+    assert sorted(mixed.failures) == sorted(summary.failures)
 
 
 def test_linear_response_and_modulus_tasks_match_direct_calls(tmp_path):

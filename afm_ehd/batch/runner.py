@@ -297,6 +297,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
         skipped = len(tasks) - len(todo)
         counts = {"ok": 0, "failed": 0}
+        fresh_failures = []  # this call's, in the order stored: no store reads for them at the end
         bar = _bar(len(todo), progress)
 
         def finished(task, outcome):
@@ -307,6 +308,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                      cpu_time=outcome.get("cpu_time", math.nan), worker=outcome["worker"],
                      peak_rss=outcome["peak_rss"], warnings=outcome["warnings"])
             counts[outcome["status"]] += 1
+            if outcome["status"] == "failed":
+                fresh_failures.append((task.key, task.label, outcome["error_type"], outcome["error_message"]))
             if bar is not None:
                 bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
                 bar.update(1)
@@ -318,12 +321,16 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         finally:
             if bar is not None:
                 bar.close()
-        wanted = set(seen)
+        # earlier runs' failures (in the order stored) are read back; reading every record's status took ~0.2 ms
+        # per task, a fixed cost of the serial and the parallel call alike that lowered the parallel efficiency
+        earlier = set(seen).difference(t.key for t in todo)
         failures = []
-        for key in st.keys():
-            if key in wanted and st.status(key) == "failed":
-                rec = st.record(key)
-                failures.append((key, rec.label, rec.error_type, rec.error_message))
+        if earlier:
+            for key in st.keys():
+                if key in earlier and st.status(key) == "failed":
+                    rec = st.record(key)
+                    failures.append((key, rec.label, rec.error_type, rec.error_message))
+        failures += fresh_failures
     return BatchSummary(os.fspath(store), len(tasks), skipped, counts["ok"], counts["failed"], torn, failures,
                         _time.perf_counter() - t_start, mode, workers, dashboard)
 
