@@ -100,8 +100,9 @@ def _children_cpu() -> float:
     return total
 
 
-def _ceiling_worker(tasks, commands, results):
-    """A plain process (no dask) that runs its share of ``tasks`` as the serial path does, when told."""
+def _ceiling_worker(path, commands, results):
+    """A plain process (no dask) that runs its share of the tasks (pickled at ``path``) as the serial path does."""
+    import pickle
     import warnings as _w
 
     from threadpoolctl import threadpool_limits
@@ -109,6 +110,8 @@ def _ceiling_worker(tasks, commands, results):
     from afm_ehd.batch.runner import execute
 
     _w.simplefilter("ignore")
+    with open(path, "rb") as fh:
+        tasks = pickle.load(fh)
     execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)  # imports and caches, not timed
     results.put("ready")
     while commands.get():
@@ -129,14 +132,20 @@ class Ceiling:
     scheduling), with no scheduler, transfers or store writes.
     """
 
-    def __init__(self, tasks, workers):
+    def __init__(self, tasks, workers, tmp):
         import multiprocessing as mp
+        import pickle
 
         ctx = mp.get_context("spawn")
         self.procs = []
         for i in range(workers):
+            # through a file: handing the tasks to Process would pickle them into memory here, which raised
+            # this process's peak RSS (reported as the serial run's) by 140 MB for the force map
+            path = os.path.join(tmp, f"ceiling{i}.pkl")
+            with open(path, "wb") as fh:
+                pickle.dump(tasks[i::workers], fh, protocol=pickle.HIGHEST_PROTOCOL)
             cmd, res = ctx.Queue(), ctx.Queue()
-            p = ctx.Process(target=_ceiling_worker, args=(tasks[i::workers], cmd, res), daemon=True)
+            p = ctx.Process(target=_ceiling_worker, args=(path, cmd, res), daemon=True)
             p.start()
             self.procs.append((p, cmd, res))
         for _, _, res in self.procs:
@@ -192,7 +201,7 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
 
     res = {"serial": [], "parallel": [], "runs": []}
     t0 = time.perf_counter()
-    ceil = Ceiling(tasks, workers) if ceiling else None
+    ceil = Ceiling(tasks, workers, tmp) if ceiling else None
     try:
         with local_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
             client.wait_for_workers(workers)
