@@ -1,6 +1,6 @@
 """Benchmark of afm_ehd.batch: a sweep of scenes serially and on a LocalCluster of single-threaded workers.
 
-Run:  python benchmarks/bench_batch.py [--tasks 64] [--workers 2] [--markdown] [--quick]
+Run:  python benchmarks/bench_batch.py [--tasks 64] [--workers 2] [--markdown] [--ceiling] [--quick]
 
 Sweep: ``simulate`` (preset "default", one cycle, 64 samples) of a sphere
 (R = 10 um, mu = 0.1 Pa s) oscillating at D = 20 nm, h0 = 5 nm against an
@@ -16,7 +16,11 @@ the per-worker discretisation memo saves on a Hamaker sweep over one layer
 (every task asks for the same grid and wall operator). Results of the two runs
 are checked to be bitwise identical. Serial and parallel runs alternate
 --repeat times (default 3) and the best of each counts: this VM's speed
-drifts by +-20 % over minutes.
+drifts by +-20 % over minutes. Each repeat's efficiency is printed as well,
+with the CPU time of this process (client, scheduler, nannies, store
+writes) and of the workers, and each worker's busy share and idle time;
+--ceiling also times the tasks in plain processes without dask, alone and
+side by side (:class:`Ceiling`), between the repeats.
 
 The 16 x 16 force-map fit of the issue is benchmarks/bench_force_map.py.
 
