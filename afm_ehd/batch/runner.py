@@ -78,10 +78,12 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True) -> d
     BLAS and OpenMP are limited to one thread (workers already run one task
     per core); ``limit_threads=False`` leaves that to the caller, who sets the
     limit once for many tasks (entering and leaving ``threadpool_limits``
-    scans every loaded library: about 1-2 ms, 5 % of a force-curve fit).
-    ``memo`` (a mapping) lets tasks with the same discretisation share it. Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker", "peak_rss"}`` (times in s, memory in
-    bytes; ``started`` is the wall-clock start, ``time.time()``, for timelines of where workers idled).
+    scans every loaded library: 2-3 ms, about 6 % of a force-curve fit).
+    ``memo`` (a mapping) lets tasks with the same discretisation share it.
+    Returns ``{"status", "record", "error_type", "error_message",
+    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker",
+    "peak_rss"}`` (times in s, memory in bytes; ``started`` is the
+    wall-clock start, ``time.time()``, for timelines of where workers idled).
     """
     from contextlib import nullcontext
 
