@@ -158,10 +158,18 @@ def test_failures_are_recorded_and_do_not_stop_the_batch(tmp_path, capsys):
         with pytest.raises(ValueError, match="failed: SnapInError"):
             st.load(tasks[0].key)
         assert len(st.failures()) == 2
-    # failed tasks count as done unless asked to retry
-    assert run_batch(tasks, path, parallel=False, progress=False).skipped == 3
+    # failed tasks count as done unless asked to retry; the summary lists earlier runs' failures (read back
+    # from the store) like this call's, in the order stored
+    again = run_batch(tasks, path, parallel=False, progress=False)
+    assert again.skipped == 3 and again.failures == summary.failures
     retried = run_batch(tasks, path, parallel=False, progress=False, retry_failed=True)
-    assert (retried.skipped, retried.failed) == (1, 2) and len(retried.failures) == 2
+    assert (retried.skipped, retried.failed) == (1, 2) and retried.failures == summary.failures
+    # half of them earlier, half now: the earlier one comes first
+    part = tmp_path / "part.h5"
+    run_batch(tasks[1:2], part, parallel=False, progress=False)
+    mixed = run_batch(tasks, part, parallel=False, progress=False)
+    assert [f[1] for f in mixed.failures] == ["curve 7", "case=snap"]
+    assert sorted(mixed.failures) == sorted(summary.failures)
 
 
 def test_linear_response_and_modulus_tasks_match_direct_calls(tmp_path):
@@ -248,6 +256,34 @@ def test_damaged_record_is_detected_and_recomputed(tmp_path):
 def test_tasks_run_with_single_threaded_pools():
     out = execute(_batch_kinds.TASK_KINDS["test_threads"].run, {}, {})
     assert out["status"] == "ok" and set(out["record"]["num_threads"]) == {1}
+
+
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+
+    return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+
+def test_batch_and_chunks_limit_threads_once_and_restore(tmp_path):
+    # the serial loop and a worker's chunk set the limit once for all their tasks (execute(limit_threads=False))
+    from threadpoolctl import threadpool_limits
+
+    from afm_ehd.batch.runner import _execute_chunk_on_worker
+
+    if not _blas_threads():
+        pytest.skip("no BLAS library visible to threadpoolctl")
+    probe = _batch_kinds.TASK_KINDS["test_threads"].run
+    with threadpool_limits(limits=2, user_api="blas"):
+        run_batch([Task("test_threads", {"i": i}) for i in range(2)], tmp_path / "t.h5", parallel=False,
+                  progress=False)
+        chunk = _execute_chunk_on_worker([(probe, {}, {}), (probe, {}, {})], False)
+        assert set(_blas_threads()) == {2}                                    # restored after the batch / chunk
+        bare = execute(probe, {}, {}, limit_threads=False)
+    with BatchStore.open(tmp_path / "t.h5") as st:
+        for k in st.keys():
+            assert set(st.record(k).data["num_threads"]) == {1}
+    assert all(set(o["record"]["num_threads"]) == {1} for o in chunk)
+    assert 2 in bare["record"]["num_threads"]                                # the caller's setting is left alone
 
 
 def test_discretisation_memo_is_bitwise_neutral_and_reused(tmp_path):

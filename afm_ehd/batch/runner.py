@@ -24,6 +24,10 @@ MEMO_SIZE = 16
 #: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
 CHUNK_SECONDS = 0.5
 _PLUGIN = "afm_ehd-discretisations"
+#: dask settings of :func:`local_cluster`: monitoring slowed to what a batch needs (the dashboard's profile page
+#: stays empty; a worker past its memory limit is caught within 0.5 s instead of 0.1 s)
+QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+              "distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "500ms"}
 
 
 class DiscretisationMemo(OrderedDict):
@@ -68,24 +72,32 @@ def _peak_rss() -> float:
     return float(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale)
 
 
-def execute(run, inputs, options, memo=None) -> dict:
+def execute(run, inputs, options, memo=None, *, limit_threads: bool = True) -> dict:
     """Run one task where it is (worker or client) and report; never raises for a failing task.
 
     BLAS and OpenMP are limited to one thread (workers already run one task
-    per core); ``memo`` (a mapping) lets tasks with the same discretisation
-    share it. Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "elapsed", "cpu_time", "worker", "peak_rss"}`` (times in s, memory in bytes).
+    per core); ``limit_threads=False`` leaves that to the caller, who sets the
+    limit once for many tasks (entering and leaving ``threadpool_limits``
+    scans every loaded library: 2-3 ms, about 6 % of a force-curve fit).
+    ``memo`` (a mapping) lets tasks with the same discretisation share it.
+    Returns ``{"status", "record", "error_type", "error_message",
+    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker",
+    "peak_rss"}`` (times in s, memory in bytes; ``started`` is the
+    wall-clock start, ``time.time()``, for timelines of where workers idled).
     """
+    from contextlib import nullcontext
+
     from threadpoolctl import threadpool_limits
 
     from ..solvers._setup import reuse_discretisations
 
+    started = _time.time()
     t0, c0 = _time.perf_counter(), _time.process_time()
-    out = {"status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
+    out = {"started": started, "status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
     with _warnings.catch_warnings(record=True) as caught:
         _warnings.simplefilter("always")
         try:
-            with threadpool_limits(limits=1):
+            with threadpool_limits(limits=1) if limit_threads else nullcontext():
                 if memo is None:
                     out["record"] = run(inputs, options)
                 else:
@@ -107,14 +119,13 @@ def _error_details(exc) -> dict:
     return {k: float(getattr(exc, k)) for k in ("time", "gap") if isinstance(getattr(exc, k, None), (int, float))}
 
 
-def _execute_on_worker(run, inputs, options, use_memo):
-    memo = None
-    if use_memo:
-        from distributed import get_worker
+def _worker_memo(use_memo):
+    if not use_memo:
+        return None
+    from distributed import get_worker
 
-        plugin = get_worker().plugins.get(_PLUGIN)
-        memo = plugin.memo if plugin is not None else None
-    return execute(run, inputs, options, memo)
+    plugin = get_worker().plugins.get(_PLUGIN)
+    return plugin.memo if plugin is not None else None
 
 
 def _memo_plugin():
@@ -288,6 +299,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
         skipped = len(tasks) - len(todo)
         counts = {"ok": 0, "failed": 0}
+        fresh_failures = []  # this call's, in the order stored: no store reads for them at the end
         bar = _bar(len(todo), progress)
 
         def finished(task, outcome):
@@ -298,6 +310,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                      cpu_time=outcome.get("cpu_time", math.nan), worker=outcome["worker"],
                      peak_rss=outcome["peak_rss"], warnings=outcome["warnings"])
             counts[outcome["status"]] += 1
+            if outcome["status"] == "failed":
+                fresh_failures.append((task.key, task.label, outcome["error_type"], outcome["error_message"]))
             if bar is not None:
                 bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
                 bar.update(1)
@@ -309,12 +323,16 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         finally:
             if bar is not None:
                 bar.close()
-        wanted = set(seen)
+        # earlier runs' failures (in the order stored) are read back; reading every record's status took ~0.2 ms
+        # per task, a fixed cost of the serial and the parallel call alike that lowered the parallel efficiency
+        earlier = set(seen).difference(t.key for t in todo)
         failures = []
-        for key in st.keys():
-            if key in wanted and st.status(key) == "failed":
-                rec = st.record(key)
-                failures.append((key, rec.label, rec.error_type, rec.error_message))
+        if earlier:
+            for key in st.keys():
+                if key in earlier and st.status(key) == "failed":
+                    rec = st.record(key)
+                    failures.append((key, rec.label, rec.error_type, rec.error_message))
+        failures += fresh_failures
     return BatchSummary(os.fspath(store), len(tasks), skipped, counts["ok"], counts["failed"], torn, failures,
                         _time.perf_counter() - t_start, mode, workers, dashboard)
 
@@ -338,9 +356,12 @@ def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size):
             return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size)
     if client is not None:
         return "dask", _run_on_client(client, todo, finished, cache, chunk_size), ""
+    from threadpoolctl import threadpool_limits
+
     memo = DiscretisationMemo() if cache else None
-    for task in todo:
-        finished(task, execute(task.spec.run, task.inputs, task.options, memo))
+    with threadpool_limits(limits=1):  # once for the batch, as on a worker for a chunk
+        for task in todo:
+            finished(task, execute(task.spec.run, task.inputs, task.options, memo, limit_threads=False))
     return "serial", 1, ""
 
 
@@ -357,7 +378,11 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
     Workers are started without dask's ``MALLOC_TRIM_THRESHOLD_=65536``: with
     it glibc returns every freed array to the system and maps it again, which
     made the solvers' tasks take 30 % more CPU time (measured on simulate
-    sweeps). ``dashboard`` needs bokeh (ignored without it).
+    sweeps). dask's own monitoring is slowed to what a batch needs
+    (:data:`QUIET_DASK`: no statistical profiler sampling the workers' stacks
+    100 times a second, event-loop and system checks every 1-2 s instead of
+    20-500 ms): by default it took 0.1 of a core on an idle 2-core cluster,
+    5 % of the machine. ``dashboard`` needs bokeh (ignored without it).
 
     Raises ImportError without dask.distributed and ValueError for ``n_workers`` < 1.
     """
@@ -373,7 +398,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
     leaked = os.environ.get(key) == str(dask.config.get(f"distributed.nanny.pre-spawn-environ.{key}", None))
     saved = os.environ.pop(key) if leaked else None
     try:
-        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None}):
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None, **QUIET_DASK}):
             return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                             dashboard_address=":0" if dashboard and has_bokeh else None)
     finally:
@@ -399,7 +424,11 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
 
 
 def _execute_chunk_on_worker(items, use_memo):
-    return [_execute_on_worker(run, inputs, options, use_memo) for run, inputs, options in items]
+    from threadpoolctl import threadpool_limits
+
+    memo = _worker_memo(use_memo)
+    with threadpool_limits(limits=1):
+        return [execute(run, inputs, options, memo, limit_threads=False) for run, inputs, options in items]
 
 
 def _failed_outcome(exc) -> dict:
