@@ -80,6 +80,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3, help="alternating serial/parallel runs; the best of each counts")
     ap.add_argument("--no-ceiling", action="store_true",
                     help="skip the ceiling: the same tasks in plain processes without dask, alone and side by side")
+    ap.add_argument("--from-file", action="store_true",
+                    help="write the map to an afm_ehd HDF5 file first and give the batch its path: each worker reads "
+                         "the file once, instead of the client shipping every curve")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--plot", default="", help="save the fitted-potential map to this PNG")
     args = ap.parse_args(argv)
@@ -87,9 +90,17 @@ def main(argv=None):
           f"numpy {np.__version__}; load average {load()} (1, 5, 15 min) before")
     t0 = time.perf_counter()
     fmap = synthetic_map(args.size)
-    tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
     print(f"map: {len(fmap)} curves of {len(fmap[0])} samples made in {time.perf_counter() - t0:.1f} s")
     with tempfile.TemporaryDirectory() as tmp:
+        if args.from_file:
+            from afm_ehd.io.curves_hdf5 import write_curves_hdf5
+
+            map_path = os.path.join(tmp, "map.h5")
+            write_curves_hdf5(fmap, map_path)
+            tasks = force_map_tasks(map_path, "dlvo_fit", drag=DRAG, fit=FIT)
+            print(f"tasks read the map from {os.path.getsize(map_path) / 2**20:.0f} MB of HDF5")
+        else:
+            tasks = force_map_tasks(fmap, "dlvo_fit", drag=DRAG, fit=FIT)
         res = timed_runs(tasks, tmp, args.workers, args.repeat, "afm_ehd.analysis.forcecurves",
                          ceiling=not args.no_ceiling)
         ser_times, par_times, t_start = res["serial"], res["parallel"], res["start"]
