@@ -448,3 +448,30 @@ def test_surface_terms_names_and_builds():
     assert built[1].potential == (0.02, -0.03) and built[1].concentration == 1e-3
     with pytest.raises(ValueError, match="screening"):
         SurfaceTerms(DLVO, screening="ionic")
+
+
+def test_one_potential_is_returned_with_the_sign_of_its_start():
+    """One potential for both surfaces is seen only as tanh(e psi / 4 kT)^2: a fit that steps through 0
+    (start 20 mV, Debye length started at 5 nm) used to end at -psi with an error bar missing the truth by
+    2 |psi|; fit() folds it back to the starting sign with the covariances flipped (the same solution)."""
+    edl = sf.DoubleLayer(0.04, debye_length=10e-9)
+    np.testing.assert_array_equal(edl.pressure(np.r_[2e-9, 20e-9]),
+                                  sf.DoubleLayer(-0.04, debye_length=10e-9).pressure(np.r_[2e-9, 20e-9]))
+    model = ForceLawModel(DLVO)
+    names = ("A", "psi", "debye_length", "offset")
+    for seed in range(3):
+        data = law(seed=seed)
+        params = guess_parameters(data, model=model, vary=names, values={"psi": 0.02, "debye_length": 5e-9})
+        res = fit(data, params, model=model, identifiability=False)
+        assert res.values["psi"] > 0 and abs(res.values["psi"] - 0.04) < 2 * res.stderr["psi"], res.fit_report()
+        # the same fit started at -20 mV: the mirror image, correlations with psi flipped
+        params["psi"].value = -0.02
+        neg = fit(data, params, model=model, identifiability=False)
+        # (the two minimisations converge to the same point within a thousandth of an SE)
+        assert abs(neg.values["psi"] + res.values["psi"]) < 1e-3 * res.stderr["psi"]
+        assert neg.stderr["psi"] == pytest.approx(res.stderr["psi"], rel=1e-3)
+        corr, ncorr = res.correlations, neg.correlations
+        for other in ("A", "debye_length", "offset"):
+            assert abs(neg.values[other] - res.values[other]) < 1e-3 * res.stderr[other]
+            key = ("psi", other) if ("psi", other) in corr else (other, "psi")
+            assert abs(corr[key]) > 0.05 and ncorr[key] == pytest.approx(-corr[key], abs=1e-3)

@@ -18,7 +18,12 @@ from .identifiability import analyse
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
-__all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR", "recorded_gaps"]
+__all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR", "recorded_gaps", "SIGN_SYMMETRIC",
+           "fold_sign_symmetric"]
+
+#: Parameters the models see only through an even function: one double-layer potential for both
+#: surfaces enters as tanh(e psi / 4 kT)^2, so psi and -psi give the same residual.
+SIGN_SYMMETRIC = ("psi",)
 
 #: An offset whose standard error exceeds this fraction of the smallest recorded gap is undetermined.
 OFFSET_RESOLUTION = 0.5
@@ -267,6 +272,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         finally:
             if bar is not None:
                 bar.close()
+        fold_sign_symmetric(internal, params)
         result = scaling.si_result(copy.deepcopy(internal))
         best = result.params.valuesdict()
         final = residual_values(best)  # raises FitModelError if the best fit itself fails
@@ -293,6 +299,48 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
                                         else "")), stacklevel=2)
     return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling)
+
+
+def fold_sign_symmetric(result, start) -> list:
+    """Put each free sign-symmetric parameter (:data:`SIGN_SYMMETRIC`) back on the side it started on.
+
+    The data determine only ``|psi|`` when one potential serves both
+    surfaces; a Levenberg-Marquardt step through 0 lands on ``-psi``, an
+    equally good minimum, and a reported ``-psi +/- SE`` would miss a
+    positive truth by ``2 |psi|``. The model is exactly even in psi, so
+    flipping the sign of its value and of its covariances with the other
+    parameters is the same solution, expressed in the user's convention (the
+    sign of the starting value; 0 counts as positive). A psi that another
+    parameter's ``expr`` reads is left alone (the flip would change that
+    parameter). Modifies the lmfit ``result`` in place.
+
+    Returns
+    -------
+    list of str
+        The names flipped.
+    """
+    p = result.params
+    tied = " ".join(q.expr for q in p.values() if q.expr)
+    flipped = []
+    for name in SIGN_SYMMETRIC:
+        if name not in p or not p[name].vary or p[name].expr is not None or name in tied:
+            continue
+        sign = -1.0 if start[name].value < 0 else 1.0
+        if p[name].value * sign >= 0 or -p[name].value < p[name].min or -p[name].value > p[name].max:
+            continue
+        p[name].value = -p[name].value
+        if p[name].correl:
+            p[name].correl = {k: -c for k, c in p[name].correl.items()}
+        for other in p.values():
+            if other.name != name and other.correl and name in other.correl:
+                other.correl[name] = -other.correl[name]
+        names = list(result.var_names)
+        if getattr(result, "covar", None) is not None and name in names:
+            i = names.index(name)
+            result.covar[i, :] *= -1.0
+            result.covar[:, i] *= -1.0
+        flipped.append(name)
+    return flipped
 
 
 def _warn(ident, result):

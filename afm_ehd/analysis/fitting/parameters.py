@@ -12,7 +12,7 @@ nu             -         0              0.5               coating Poisson ratio 
 L              m         1e-9           1e-2              coating thickness (bonded layer)
 viscosity      Pa s      1e-5           1e3               liquid viscosity
 A              J         -inf           inf               Hamaker constant (> 0 attractive) [#]_
-psi            V         -0.5           0.5               surface potential, both surfaces
+psi            V         -0.5           0.5               surface potential, both surfaces [#]_
 psi_probe      V         -0.5           0.5               probe surface potential
 psi_wall       V         -0.5           0.5               wall surface potential
 debye_length   m         1e-10          1e-5              Debye screening length
@@ -23,6 +23,13 @@ spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring cons
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
    default bounds; bound it only with ``expr`` tricks or rescaled units.
+.. [#] One potential for both surfaces enters the double-layer force only
+   through ``tanh(e psi / 4 kT)^2``: the data determine ``|psi|``, not its
+   sign. :func:`~afm_ehd.analysis.fitting.fit` returns a free ``psi`` with
+   the sign of its starting value (0 counts as positive), flipping the
+   signs of its value and covariances if the minimiser crossed 0 (the same
+   solution; see :func:`~afm_ehd.analysis.fitting.fit.fold_sign_symmetric`).
+   ``psi_probe``/``psi_wall`` are not folded (their product's sign is measured).
 .. [#] Bounded by :func:`~afm_ehd.analysis.fitting.guess_parameters` to three
    calibration standard errors ``s`` (relative) about the curve's nominal
    ``k`` (``CurveData.spring_constant_rel_se``, default 0.1); without data the
