@@ -196,6 +196,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     Returns
     -------
     FitResult
+        A free one-potential ``psi`` comes back with the sign of its
+        starting value (the data determine only ``|psi|``; see
+        :func:`fold_sign_symmetric`).
 
     Raises
     ------
