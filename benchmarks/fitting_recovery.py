@@ -446,7 +446,7 @@ def write_docs(results, out, extra):
     plt.close(fig)
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=100, help="seeded trials of the G* and force-law settings")
     ap.add_argument("--curve-trials", type=int, default=20, help="seeded trials of the force-curve setting")
@@ -457,7 +457,7 @@ def main():
     ap.add_argument("--no-docs", action="store_true", help="run trials only (no page)")
     ap.add_argument("--store-tag", default="", help="write trials to fitting_recovery_trials<tag>.jsonl, so "
                     "runs in parallel keep their own files (every such file is read)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     store = os.path.join(args.out, f"fitting_recovery_trials{args.store_tag}.jsonl")
     if args.fresh:
         for old in glob.glob(os.path.join(args.out, "fitting_recovery_trials*.jsonl")):
@@ -474,9 +474,16 @@ def main():
     # the slow setting's tasks first, so the two workers finish together
     order = sorted(chosen, key=lambda s: SETTINGS[s]["kind"] != "force_curve")
     todo = [(s, k) for s in order for k in ["check", *range(n_of(s))] if (s, k) not in rows]
-    print(f"{len(todo)} tasks to run ({len(rows)} stored in {store})", flush=True)
+    print(f"{len(todo)} tasks to run ({len(rows)} stored in {args.out})", flush=True)
     if todo:
+        torn = False
+        if os.path.exists(store) and os.path.getsize(store) > 0:
+            with open(store, "rb") as fh:
+                fh.seek(-1, os.SEEK_END)
+                torn = fh.read(1) != b"\n"
         with open(store, "a") as fh:
+            if torn:
+                fh.write("\n")  # a killed run's torn last line stays on its own (ignored) line
             if args.workers > 1:
                 import multiprocessing as mp
 
@@ -489,7 +496,7 @@ def main():
                     fh.write(json.dumps(run_trial(task)) + "\n")
                     fh.flush()
     if args.no_docs:
-        return
+        return len(todo), None
     rows = load_trials(args.out)
     results = [summarise(s, rows, n_of(s)) for s in SETTINGS if any(k[0] == s for k in rows)]
     for r in results:
@@ -501,6 +508,7 @@ def main():
     with open(os.path.join(args.out, "fitting_recovery.json"), "w") as fh:
         json.dump({"results": results, **extra}, fh, indent=1)
     write_docs(results, args.out, extra)
+    return len(todo), results
 
 
 if __name__ == "__main__":
