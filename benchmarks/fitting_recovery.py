@@ -62,7 +62,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import afm_ehd as ae  # noqa: E402
 from afm_ehd.analysis.fitting import (CurveData, ForceCurveModel, ForceLawModel, GStarData,  # noqa: E402
                                       GStarModel, IdentifiabilityWarning, fit, guess_parameters)
-from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force  # noqa: E402
+from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force, fit_dlvo  # noqa: E402
 
 R, MU, E0, OFFSET, NOISE = 10e-6, 0.1, 1e6, 1e-9, 0.02
 GAPS = np.geomspace(5e-9, 50e-9, 12)
@@ -95,10 +95,20 @@ SETTINGS = {
     "stiff half-space + strong DLVO": dict(kind="gstar", wall="half_space",
                                            truth=dict(E=100e6, nu=0.45, A=1e-20, psi=0.1, debye_length=10e-9),
                                            free=("E", "A", "psi", "offset")),
+    # static laws: in the weak case van der Waals dominates near contact and fixes the zero of separation, so
+    # all four are free; in the strong case the double layer dominates everywhere and the offset trades off
+    # against psi (amplitude tanh^2(psi) exp(-offset / lambda)): free, it is not identifiable (kept, to show the
+    # warning), so the identifiable fit takes the zero from the contact region, as a static law's zero is set
     "force law, weak DLVO": dict(kind="force_law", truth=dict(A=1e-20, psi=0.02, debye_length=10e-9),
                                  free=("A", "psi", "debye_length", "offset")),
     "force law, strong DLVO": dict(kind="force_law", truth=dict(A=1e-20, psi=0.1, debye_length=10e-9),
-                                   free=("A", "psi", "debye_length", "offset")),
+                                   free=("A", "psi", "debye_length")),
+    "force law, strong DLVO, offset free": dict(kind="force_law", truth=dict(A=1e-20, psi=0.1, debye_length=10e-9),
+                                                free=("A", "psi", "debye_length", "offset")),
+    "fit_dlvo, weak DLVO": dict(kind="dlvo_fit", truth=dict(A=1e-20, psi=0.02, debye_length=10e-9),
+                               free=("A", "psi", "debye_length", "offset")),
+    "fit_dlvo, strong DLVO": dict(kind="dlvo_fit", truth=dict(A=1e-20, psi=0.1, debye_length=10e-9),
+                                  free=("A", "psi", "debye_length")),
     "force curve, 5 um layer + DLVO": dict(kind="force_curve", wall="layer",
                                            truth=dict(E=E0, nu=0.45, L=5e-6, A=1e-20, psi=0.04,
                                                       debye_length=10e-9),
@@ -132,6 +142,8 @@ def model_of(setting, tolerance=None):
         return GStarModel(R, s["wall"], surface_forces=laws, tolerance=tolerance)
     if s["kind"] == "force_law":
         return ForceLawModel(laws)
+    if s["kind"] == "dlvo_fit":
+        return None
     if tolerance is None:
         return ForceCurveModel(CURVE["radius"], s["wall"], laws, preset=CURVE["preset"])
     return ForceCurveModel(CURVE["radius"], s["wall"], laws, tolerance=tolerance)
@@ -158,7 +170,7 @@ def clean_data(setting):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             out = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, GAPS, FREQS, laws)
-    elif s["kind"] == "force_law":
+    elif s["kind"] in ("force_law", "dlvo_fit"):
         D = LAW["separation"]
         out = dlvo_force(D, LAW["radius"], t["A"], t["psi"], t["debye_length"], t["offset"])
     else:
@@ -191,7 +203,7 @@ def noisy(setting, seed):
         return GStarData(df.gap.to_numpy() - OFFSET, df.frequency.to_numpy(),
                          df.G_storage.to_numpy() + err * rng.standard_normal(mag.size),
                          df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
-    if kind == "force_law":
+    if kind in ("force_law", "dlvo_fit"):
         se = LAW["rel"] * np.abs(df) + LAW["floor"]
         return StaticForceLaw(LAW["separation"], df + se * rng.standard_normal(df.size), se, "binned",
                               LAW["radius"], curve=f"{setting} seed {seed}")
@@ -203,11 +215,32 @@ def noisy(setting, seed):
 
 # -- fits ----------------------------------------------------------------------------------------------
 
+#: fit_dlvo's parameter names -> the study's.
+DLVO_NAMES = {"hamaker": "A", "potential": "psi", "debye_length": "debye_length", "offset": "offset"}
+
+
+class _DLVOResult:
+    """fit_dlvo's result under the names of the fit layer (values, stderr, nfev)."""
+
+    def __init__(self, r):
+        self.values = {DLVO_NAMES[k]: v for k, v in r.values.items()}
+        self.stderr = {DLVO_NAMES[k]: v for k, v in r.stderr.items()}
+        self.nfev = r.nfev if hasattr(r, "nfev") else -1
+
+
 def one_fit(setting, data, model, guess=False):
     """Fit one trial; returns (FitResult, IdentifiabilityWarning raised?)."""
     s, t = SETTINGS[setting], truth_of(setting)
+    if s["kind"] == "dlvo_fit":
+        # analysis.forcecurves.fit_dlvo: its own lmfit set-up (potential bounded >= 0), from 0.7 x truth
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = fit_dlvo(data, hamaker=0.7 * t["A"], potential=0.7 * t["psi"], debye_length=0.7 * t["debye_length"],
+                         offset=0.0 if "offset" in s["free"] else t["offset"],
+                         fix=() if "offset" in s["free"] else ("offset",))
+        return _DLVOResult(r), bool(r.warnings) if hasattr(r, "warnings") else bool(caught)
     free = s["free"]
-    known = {k: t[k] for k in model.parameter_names() if k not in free and k != "offset"}
+    known = {k: t[k] for k in model.parameter_names() if k not in free}
     start = {}
     if not guess:
         # a fixed start away from the truth: the study measures error bars, not the guesses
@@ -221,8 +254,8 @@ def one_fit(setting, data, model, guess=False):
     params = guess_parameters(data, model=model, vary=free, values={**known, **start})
     if "nu" in free:
         params["nu"].value = max(0.0, min(0.5, t["nu"] - 0.05))
-    # the Jacobian analysis is needed only where a combination is scored
-    ident = any(q in ("E*", "M", "G") for q in scored_of(setting))
+    # the Jacobian analysis is needed where a combination is scored; the closed-form law can always afford it
+    ident = s["kind"] == "force_law" or any(q in ("E*", "M", "G") for q in scored_of(setting))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = fit(data, params, model=model, identifiability=ident, on_model_error="penalise")
@@ -264,7 +297,7 @@ def run_trial(task):
 def tolerance_check(setting):
     """Trial 0 fitted with the study's model and a more accurate one: shifts / SE, and model error / noise."""
     kind = SETTINGS[setting]["kind"]
-    if kind == "force_law":
+    if kind in ("force_law", "dlvo_fit"):
         return {"tolerance_shift_se": None, "model_error_over_noise": None, "check_tolerance": None}
     tol = 1e-5 if kind == "gstar" else CURVE["check_tolerance"]
     data0 = noisy(setting, 0)
