@@ -361,16 +361,25 @@ def summarise(setting, rows, n_trials):
             "check_tolerance": check.get("check_tolerance"), "check_cpu_seconds": check.get("cpu")}
 
 
-def dlvo_share(setting):
-    """DLVO share of G' at the smallest gap, per frequency: (G'(with) - G'(without)) / G'(with)."""
-    s, t = SETTINGS[setting], truth_of(setting)
-    wall = ae.ElasticHalfSpace(t["E"], t["nu"])
+def dlvo_share(setting, E=None):
+    """How strong the surface forces of a G* setting are, at the smallest gap (optionally on a wall of modulus E).
+
+    Returns the DLVO share of G' per frequency, (G'(with) - G'(without)) / G'(with), and the static
+    surface-force stiffness -dF/dD [N/m] a rigid wall would show there.
+    """
+    t = truth_of(setting)
+    wall = ae.ElasticHalfSpace(t["E"] if E is None else E, t["nu"])
     laws = [ae.VanDerWaals(t["A"]), ae.DoubleLayer(t["psi"], debye_length=t["debye_length"])]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         a = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, GAPS[:1], FREQS, laws)
         b = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, GAPS[:1], FREQS)
-    return [float(x) for x in (a.G_storage.to_numpy() - b.G_storage.to_numpy()) / a.G_storage.to_numpy()]
+    h, dh = GAPS[0], 1e-12
+    k = -(sum(law.derjaguin_force(h + dh, R) for law in laws) - sum(law.derjaguin_force(h - dh, R) for law in laws)) / (
+        2 * dh)
+    share = (a.G_storage.to_numpy() - b.G_storage.to_numpy()) / a.G_storage.to_numpy()
+    return {"share": [float(x) for x in share], "G_storage_without": [float(x) for x in b.G_storage],
+            "static_stiffness": float(k)}
 
 
 # -- the page ------------------------------------------------------------------------------------------
@@ -381,7 +390,7 @@ def _f(x, fmt):
 
 def write_docs(results, out, extra):
     """The table (fitting_recovery.md) and the pull histograms (fitting_recovery.png)."""
-    share = extra.get("strong_dlvo_share")
+    share = extra.get("dlvo_share")
     total_cpu = sum(r["total_cpu_seconds"] + (r["check_cpu_seconds"] or 0.0) for r in results)
     lines = [
         "# Parameter recovery of the fits", "",
@@ -422,28 +431,43 @@ def write_docs(results, out, extra):
                 f"{s['mean_se_rel']:.1e} | {_f(shift, '.1e')} | {_f(r['model_error_over_noise'], '.1e')} | "
                 f"{r['warned']}/{r['trials']} | {_f(r['median_cpu_seconds'], '.2f')} |")
     lines += ["", "## Notes", ""]
-    if share is not None:
+    if share:
+        weak, soft, strong = (share[k] for k in ("weak", "strong_on_1MPa", "strong"))
+
+        def pct(d):
+            return ", ".join(f"{100 * v:+.0f} % at {f:g} Hz" for v, f in zip(d["share"], FREQS))
+
         lines += [
-            "**Weak and strong DLVO in G\\*.** In the weak setting (A = 1e-20 J, psi = 30 mV, Debye length 5 nm, "
-            "E = 1 MPa) the surface forces change G' at the smallest gap by about 1 %. A stronger double layer on "
-            "the same 1 MPa wall does not do much more: the static surface-force stiffness (2.9 N/m at 5 nm for "
-            "psi = 100 mV, 10 nm) acts in series with the wall's own compliance (a 1 MPa half-space under a "
-            "10 um sphere is of order 0.3 N/m at these gaps), so G' barely sees it. The strong setting therefore "
-            "uses a stiffer wall (E = 100 MPa) with psi = 100 mV, Debye length 10 nm, A = 1e-20 J: there the "
-            "DLVO share of G' at the smallest gap, (G'(with) - G'(without)) / G'(with), is "
-            + ", ".join(f"{100 * v:.0f} % at {f:g} Hz" for v, f in zip(share, FREQS))
-            + " -- the surface forces dominate the storage stiffness at the lowest frequency, while the elastic "
-              "and hydrodynamic response carries E at the higher ones. E, A, psi and the offset are fitted.", ""]
+            "**Weak and strong DLVO in G\*.** The DLVO share of G' at the smallest gap (5 nm), "
+            "(G'(with) - G'(without)) / G'(with): weak setting (E = 1 MPa, A = 1e-20 J, psi = 30 mV, Debye length "
+            f"5 nm; static surface-force stiffness on a rigid wall {weak['static_stiffness']:.2f} N/m) {pct(weak)}. "
+            "A strong double layer on the same 1 MPa wall does not do much more (psi = 100 mV, Debye length 10 nm, "
+            f"static stiffness {soft['static_stiffness']:.1f} N/m: {pct(soft)}): the surface forces act in series "
+            "with the wall's own compliance (a 1 MPa half-space under a 10 um sphere is of order 0.3 N/m at these "
+            "gaps), and their static push deforms the wall, which changes the hydrodynamic part -- the net change "
+            "is small and of the other sign. The strong setting therefore uses a stiffer wall, E = 100 MPa, with "
+            f"those surface forces: {pct(strong)} (G' without DLVO "
+            + ", ".join(f"{g:.2f}" for g in strong["G_storage_without"]) + " N/m), i.e. the surface forces make "
+            "most of the storage stiffness at the lowest frequency, while the elastic and hydrodynamic response "
+            "carries E at the higher ones. E, A, psi and the offset are fitted; A's error is large (its stiffness "
+            "A R / 3 D^3 is a tenth of the double layer's) but honest.", ""]
     lines += [
         "**The sign of psi.** With one potential for both surfaces the double-layer force depends on "
-        "tanh(e psi / 4 kT)^2: the data determine |psi|, not its sign. A fit left on the symmetric bounds "
-        "(-0.5, 0.5) V ended at -psi in some trials that started near 0 (the earlier run of this study: psi "
-        "scatter / SE 2.3, bias -0.7 SE, a pull near -5), and a reported error that misses the truth by 2 |psi| "
-        "is not an honest error bar. `make_parameters` (so `guess_parameters` and the CLI) now bounds a free "
-        "`psi` to the sign of its starting value, (0, 0.5) V or (-0.5, 0) V, as `fit_dlvo` always did; the "
-        "bound lies far from the fitted value (more than 4 SE in every setting here), so it does not bias the "
-        "estimate or its error. `psi_probe`/`psi_wall` keep the symmetric bounds.",
-        "",
+        "tanh(e psi / 4 kT)^2: the data determine |psi|, not its sign. The earlier run of this study left psi on "
+        "its symmetric bounds (-0.5, 0.5) V; trials whose Levenberg-Marquardt step crossed 0 ended at -psi "
+        "(psi scatter / SE 2.3, bias -0.7 SE, a pull near -5), an error bar that misses the truth by 2 |psi|. A "
+        "bound at 0 is no cure: psi = 0 is a stationary point of tanh^2 and the bounded fit sticks there (3 of 8 "
+        "seeded force-law fits started at 20 mV with the Debye length started at 5 nm). `fit` now returns a free "
+        "`psi` with the sign of its starting value, flipping its value and its covariances with the other "
+        "parameters when the minimiser crossed 0 (`fold_sign_symmetric`: the same solution); `fit_dlvo` bounds "
+        "its potential at 0, as it always did. `psi_probe`/`psi_wall` are not folded.", "",
+        "**Static force laws, strong DLVO.** When the double layer dominates at every separation the offset and "
+        "psi trade off (the amplitude is tanh^2(e psi / 4 kT) exp(-offset / lambda); only van der Waals near "
+        "contact separates them): with the offset free the fit raises IdentifiabilityWarning in most trials and "
+        "A's coverage falls below the bar (row `force law, strong DLVO, offset free`) -- the warning is the right "
+        "answer, not a failure of the error bars. The identifiable fit takes the zero of separation from the "
+        "contact region, as static laws usually do (the offset fixed at its true value; A, psi and the Debye "
+        "length free). In the weak case van der Waals dominates near contact and all four are free.", "",
         "**E and nu on a half-space.** Where E and nu are not separable (half-space, nu free) the trials warn "
         "(IdentifiabilityWarning) and E* is scored; its reported error is conservative (scatter / SE below 1): it "
         "comes from the Jacobian at a solution that sits on or near the nu bound.", ""]
@@ -537,7 +561,9 @@ def main(argv=None):
         print(f"{r['setting']}: {r['trials']} trials ({r['failed']} failed): {cov}; warned {r['warned']}", flush=True)
     extra = {}
     if "stiff half-space + strong DLVO" in {r["setting"] for r in results}:
-        extra["strong_dlvo_share"] = dlvo_share("stiff half-space + strong DLVO")
+        extra["dlvo_share"] = {"weak": dlvo_share("half-space + weak DLVO"),
+                               "strong_on_1MPa": dlvo_share("stiff half-space + strong DLVO", E=E0),
+                               "strong": dlvo_share("stiff half-space + strong DLVO")}
     with open(os.path.join(args.out, "fitting_recovery.json"), "w") as fh:
         json.dump({"results": results, **extra}, fh, indent=1)
     write_docs(results, args.out, extra)

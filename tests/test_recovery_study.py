@@ -29,7 +29,9 @@ def test_short_study_writes_its_page_and_resumes(tmp_path):
     assert {r["setting"] for r in results} == set(LAWS.split(";"))
     for r in results:
         assert r["trials"] == 4 and r["failed"] == 0
-        assert set(r["quantities"]) == {"A", "psi", "debye_length", "offset"}
+        # strong DLVO takes the zero of separation from contact (free, the offset trades off against psi)
+        assert set(r["quantities"]) == ({"A", "psi", "debye_length", "offset"} if "weak" in r["setting"]
+                                        else {"A", "psi", "debye_length"})
         assert len(r["quantities"]["psi"]["pulls"]) == 4
     # every trial starts at psi > 0 and ends there (only |psi| is determined)
     assert all(r["values"]["psi"][0] > 0 for r in lines if "values" in r)
