@@ -438,7 +438,7 @@ def write_docs(results, out, extra):
             return ", ".join(f"{100 * v:+.0f} % at {f:g} Hz" for v, f in zip(d["share"], FREQS))
 
         lines += [
-            "**Weak and strong DLVO in G\*.** The DLVO share of G' at the smallest gap (5 nm), "
+            "**Weak and strong DLVO in G\\*.** The DLVO share of G' at the smallest gap (5 nm), "
             "(G'(with) - G'(without)) / G'(with): weak setting (E = 1 MPa, A = 1e-20 J, psi = 30 mV, Debye length "
             f"5 nm; static surface-force stiffness on a rigid wall {weak['static_stiffness']:.2f} N/m) {pct(weak)}. "
             "A strong double layer on the same 1 MPa wall does not do much more (psi = 100 mV, Debye length 10 nm, "
