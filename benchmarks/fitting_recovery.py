@@ -350,6 +350,7 @@ def summarise(setting, rows, n_trials):
             "coverage_1se": float(np.sum(np.abs(v - truth)[good] <= se[good]) / max(len(trials), 1)),
             "bias_rel": float((v.mean() - truth) / abs(truth)), "bias_se": float((v.mean() - truth) / se[good].mean()),
             "scatter_over_se": float(v.std(ddof=1) / se[good].mean()), "mean_se_rel": float(se[good].mean() / abs(truth)),
+            "pull_sd": float(np.std(((v - truth) / se)[good], ddof=1)) if good.sum() > 1 else float("nan"),
             "pulls": [float(x) for x in (v - truth) / se],
         }
     cpu = [r["cpu"] for r in trials]
@@ -410,7 +411,9 @@ def write_docs(results, out, extra):
         f"A = 1e-20 J, psi = 40 mV, Debye length 10 nm; deflection noise {CURVE['noise'] * 1e9:g} nm.", "",
         "Coverage: fraction of trials with the truth within 2 (1) reported standard errors (ideal 95.4 % (68.3 %); "
         "acceptance >= 90 %; a failed fit counts as a miss). Bias: mean estimate minus truth, relative and in units "
-        "of the mean SE. Scatter/SE: standard deviation of the estimates over the mean reported SE (ideal 1). "
+        "of the mean SE. Scatter/SE: standard deviation of the estimates over the mean reported SE; pull SD: standard "
+        "deviation of (estimate - truth) / SE (both ideally 1; the first is pulled down by a few trials with large "
+        "SE, the second is not). "
         "Tolerance shift: |fit with the study's model - fit with a more accurate one (G*: tolerance 1e-5; force "
         f"curve: {CURVE['check_tolerance']:g})| / SE on trial 0 (must be < 1; the force law is closed form); model "
         "error: max |G*(fit grid) - G*(1e-5)| at the truth over the noise SE.", "",
@@ -419,8 +422,8 @@ def write_docs(results, out, extra):
         f"because the wall times of a shared machine are not comparable. Total CPU time of the study: "
         f"{total_cpu / 60:.0f} min.", "",
         "| setting | model | trials | quantity | coverage 2 SE | 1 SE | bias (rel) | bias / SE | scatter / SE | "
-        "SE (rel) | tolerance shift / SE | model error / noise | IdentifiabilityWarning | CPU s / fit |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        "pull SD | SE (rel) | tolerance shift / SE | model error / noise | IdentifiabilityWarning | CPU s / fit |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         for q, s in r["quantities"].items():
             shift = (r["tolerance_shift_se"] or {}).get(q)
@@ -428,6 +431,7 @@ def write_docs(results, out, extra):
             lines.append(
                 f"| {r['setting']} | {r['kind']} | {r['trials']}{fails} | {q} | {s['coverage_2se']:.0%} | "
                 f"{s['coverage_1se']:.0%} | {s['bias_rel']:+.1e} | {s['bias_se']:+.2f} | {s['scatter_over_se']:.2f} | "
+                f"{s['pull_sd']:.2f} | "
                 f"{s['mean_se_rel']:.1e} | {_f(shift, '.1e')} | {_f(r['model_error_over_noise'], '.1e')} | "
                 f"{r['warned']}/{r['trials']} | {_f(r['median_cpu_seconds'], '.2f')} |")
     lines += ["", "## Notes", ""]
@@ -469,8 +473,12 @@ def write_docs(results, out, extra):
         "contact region, as static laws usually do (the offset fixed at its true value; A, psi and the Debye "
         "length free). In the weak case van der Waals dominates near contact and all four are free.", "",
         "**E and nu on a half-space.** Where E and nu are not separable (half-space, nu free) the trials warn "
-        "(IdentifiabilityWarning) and E* is scored; its reported error is conservative (scatter / SE below 1): it "
-        "comes from the Jacobian at a solution that sits on or near the nu bound.", ""]
+        "(IdentifiabilityWarning) and E* is scored, with its error from the Jacobian analysis (the same, within "
+        "1 %, as E's with nu fixed at its fitted value). Its scatter / mean SE is low because a few trials whose nu "
+        "ends near 0 report a larger SE; the pull SD (0.9) is close to 1. The offset's error there comes from "
+        "lmfit's covariance, which keeps part of the flat (E, nu) direction (its small singular value is "
+        "numerical noise): conservative (pull SD about 0.7, coverage 100 %) -- fix nu, or read the determined "
+        "combination, for a tighter offset.", ""]
     if extra.get("curve_note"):
         lines += [extra["curve_note"], ""]
     lines += ["![pull distributions](fitting_recovery.png)", "",
