@@ -417,10 +417,11 @@ def write_docs(results, out, extra):
         "Tolerance shift: |fit with the study's model - fit with a more accurate one (G*: tolerance 1e-5; force "
         f"curve: {CURVE['check_tolerance']:g})| / SE on trial 0 (must be < 1; the force law is closed form); model "
         "error: max |G*(fit grid) - G*(1e-5)| at the truth over the noise SE.", "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with two other jobs of similar size (the study "
-        "ran under `nice -n 10`, two worker processes); CPU seconds per fit (`time.process_time`) are given "
-        f"because the wall times of a shared machine are not comparable. Total CPU time of the study: "
-        f"{total_cpu / 60:.0f} min.", "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with other jobs (the study ran under "
+        "`nice -n 10` in two worker processes per model family, at load averages of 6-8; "
+        f"{os.getloadavg()[0]:.1f} when this page was written); CPU seconds per fit (`time.process_time`, the fit "
+        "only) are given because wall times on a shared machine are not comparable. Total CPU time of the study "
+        f"(fits and tolerance checks): {total_cpu / 60:.0f} min.", "",
         "| setting | model | trials | quantity | coverage 2 SE | 1 SE | bias (rel) | bias / SE | scatter / SE | "
         "pull SD | SE (rel) | tolerance shift / SE | model error / noise | IdentifiabilityWarning | CPU s / fit |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
