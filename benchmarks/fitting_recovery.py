@@ -401,9 +401,12 @@ def write_docs(results, out, extra):
         f"* **G\\* tables** (`gstar` model, `linear_response`): R = 10 um, mu = 0.1 Pa s, E = 1 MPa (100 MPa in the "
         f"strong-DLVO setting), {GAPS.size} gaps 5-50 nm recorded 1 nm short, "
         f"{', '.join(f'{f:g}' for f in FREQS)} Hz, noise {NOISE:.0%} of |G*| on G' and G''.",
-        f"* **Static force laws** (`force_law` model, closed-form Derjaguin DLVO force): {LAW['separation'].size} "
-        f"separations 2-60 nm, R = {LAW['radius'] * 1e6:g} um, offset 1 nm, noise {LAW['rel']:.0%} of |F| + "
-        f"{LAW['floor'] * 1e12:g} pN; A, psi, the Debye length and the offset all free.",
+        f"* **Static force laws** (closed-form Derjaguin DLVO force), by both routes: the fit layer's `force_law` "
+        "model and `analysis.forcecurves.fit_dlvo`. "
+        f"{LAW['separation'].size} separations 2-60 nm, R = {LAW['radius'] * 1e6:g} um, offset 1 nm, noise "
+        f"{LAW['rel']:.0%} of |F| + {LAW['floor'] * 1e12:g} pN, A = 1e-20 J, Debye length 10 nm; weak: psi = 20 mV "
+        "(van der Waals dominates near contact), strong: psi = 100 mV (the double layer dominates everywhere). "
+        "A, psi, the Debye length and the offset free (the strong case's offset: see the notes).",
         f"* **Force curve** (`force_curve` model, `simulate` on the measured trajectory, preset "
         f"`{CURVE['preset']}`): one approach + retract, {CURVE['samples']} + {CURVE['samples']} samples, at "
         f"{CURVE['speed'] * 1e6:g} um/s between {CURVE['top'] * 1e9:g} and {CURVE['bottom'] * 1e9:g} nm on a "
@@ -414,8 +417,8 @@ def write_docs(results, out, extra):
         "of the mean SE. Scatter/SE: standard deviation of the estimates over the mean reported SE; pull SD: standard "
         "deviation of (estimate - truth) / SE (both ideally 1; the first is pulled down by a few trials with large "
         "SE, the second is not). "
-        "Tolerance shift: |fit with the study's model - fit with a more accurate one (G*: tolerance 1e-5; force "
-        f"curve: {CURVE['check_tolerance']:g})| / SE on trial 0 (must be < 1; the force law is closed form); model "
+        "Tolerance shift: |fit with the study's model - fit with a more accurate one (tolerance 1e-5, the "
+        "`accurate` preset)| / SE on trial 0 (must be < 1; the force laws are closed form); model "
         "error: max |G*(fit grid) - G*(1e-5)| at the truth over the noise SE.", "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with other jobs (the study ran under "
         "`nice -n 10` in two worker processes per model family, at load averages of 6-8; "
@@ -573,6 +576,23 @@ def main(argv=None):
         extra["dlvo_share"] = {"weak": dlvo_share("half-space + weak DLVO"),
                                "strong_on_1MPa": dlvo_share("stiff half-space + strong DLVO", E=E0),
                                "strong": dlvo_share("stiff half-space + strong DLVO")}
+    cr = next((r for r in results if r["kind"] == "force_curve"), None)
+    if cr is not None and cr["median_cpu_seconds"]:
+        n, cpu = cr["trials"], cr["median_cpu_seconds"]
+        shift = cr["tolerance_shift_se"]
+        extra["curve_note"] = (
+            f"**Force curve: {n} trials, not 100.** Each fit runs `simulate` some 40 times on the soft layer "
+            f"(a two-way coupled time integration; median {cpu:.0f} s of CPU per fit at the default tolerance, "
+            f"so 100 trials would take {100 * cpu / 3600:.1f} CPU hours). The trials ran in seed order until the "
+            "session's time for the study was up, on a machine shared with other jobs; with "
+            f"{n} trials one miss moves a coverage by {100 / n:.0f} points, so the coverages are good to about "
+            f"+-{100 * (0.95 * 0.05 / n) ** 0.5:.0f} points (binomial SE at 95 %). "
+            + ("The tolerance check fitted trial 0 at the default tolerance (1e-3) and at 1e-5 (`accurate`): the "
+               "largest shift is " + f"{max(shift.values()):.2g} SE." if shift else
+               "The tolerance check (trial 0 at 1e-3 and 1e-5) did not finish in time.")
+            + " A is poorly determined by one curve pair (its SE is about twice its value): the curve sees van "
+              "der Waals only in the last nanometres, where the double layer and the offset dominate; the "
+              "fit reports that honestly rather than failing.")
     with open(os.path.join(args.out, "fitting_recovery.json"), "w") as fh:
         json.dump({"results": results, **extra}, fh, indent=1)
     write_docs(results, args.out, extra)
