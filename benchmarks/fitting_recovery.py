@@ -524,6 +524,8 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs"))
     ap.add_argument("--fresh", action="store_true", help="discard the stored trials and start over")
     ap.add_argument("--no-docs", action="store_true", help="run trials only (no page)")
+    ap.add_argument("--reverse", action="store_true", help="run the missing tasks last seed first (a second run "
+                    "beside a first one on the same settings, with its own --store-tag, meets it in the middle)")
     ap.add_argument("--store-tag", default="", help="write trials to fitting_recovery_trials<tag>.jsonl, so "
                     "runs in parallel keep their own files (every such file is read)")
     args = ap.parse_args(argv)
@@ -543,6 +545,8 @@ def main(argv=None):
     # the slow setting's tasks first, so the two workers finish together
     order = sorted(chosen, key=lambda s: SETTINGS[s]["kind"] != "force_curve")
     todo = [(s, k) for s in order for k in ["check", *range(n_of(s))] if (s, k) not in rows]
+    if args.reverse:
+        todo.reverse()
     print(f"{len(todo)} tasks to run ({len(rows)} stored in {args.out})", flush=True)
     if todo:
         torn = False
