@@ -526,6 +526,8 @@ def main(argv=None):
     ap.add_argument("--no-docs", action="store_true", help="run trials only (no page)")
     ap.add_argument("--reverse", action="store_true", help="run the missing tasks last seed first (a second run "
                     "beside a first one on the same settings, with its own --store-tag, meets it in the middle)")
+    ap.add_argument("--skip", type=int, default=0, help="leave out the first SKIP missing tasks (a third run "
+                    "starting in the middle)")
     ap.add_argument("--store-tag", default="", help="write trials to fitting_recovery_trials<tag>.jsonl, so "
                     "runs in parallel keep their own files (every such file is read)")
     args = ap.parse_args(argv)
@@ -547,6 +549,7 @@ def main(argv=None):
     todo = [(s, k) for s in order for k in ["check", *range(n_of(s))] if (s, k) not in rows]
     if args.reverse:
         todo.reverse()
+    todo = todo[args.skip:]
     print(f"{len(todo)} tasks to run ({len(rows)} stored in {args.out})", flush=True)
     if todo:
         torn = False
