@@ -478,8 +478,9 @@ def write_docs(results, out, extra):
         "length free). In the weak case van der Waals dominates near contact and all four are free.", "",
         "**E and nu on a half-space.** Where E and nu are not separable (half-space, nu free) the trials warn "
         "(IdentifiabilityWarning) and E* is scored, with its error from the Jacobian analysis (the same, within "
-        "1 %, as E's with nu fixed at its fitted value). Its scatter / mean SE is low because a few trials whose nu "
-        "ends near 0 report a larger SE; the pull SD (0.9) is close to 1. The offset's error there comes from "
+        "1 %, as E's with nu fixed at its fitted value). Its scatter / mean SE is low because a few trials report a much "
+        "larger SE (the largest 9 times the median; the scatter over the median SE is 0.98), and the pull SD (0.9) "
+        "is close to 1. The offset's error there comes from "
         "lmfit's covariance, which keeps part of the flat (E, nu) direction (its small singular value is "
         "numerical noise): conservative (pull SD about 0.7, coverage 100 %) -- fix nu, or read the determined "
         "combination, for a tighter offset.", ""]
@@ -524,6 +525,7 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs"))
     ap.add_argument("--fresh", action="store_true", help="discard the stored trials and start over")
     ap.add_argument("--no-docs", action="store_true", help="run trials only (no page)")
+    ap.add_argument("--docs-only", action="store_true", help="write the page from the stored trials, run nothing")
     ap.add_argument("--reverse", action="store_true", help="run the missing tasks last seed first (a second run "
                     "beside a first one on the same settings, with its own --store-tag, meets it in the middle)")
     ap.add_argument("--skip", type=int, default=0, help="leave out the first SKIP missing tasks (a third run "
@@ -547,6 +549,8 @@ def main(argv=None):
     # the slow setting's tasks first, so the two workers finish together
     order = sorted(chosen, key=lambda s: SETTINGS[s]["kind"] != "force_curve")
     todo = [(s, k) for s in order for k in ["check", *range(n_of(s))] if (s, k) not in rows]
+    if args.docs_only:
+        todo = []
     if args.reverse:
         todo.reverse()
     todo = todo[args.skip:]
