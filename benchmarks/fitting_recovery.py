@@ -1,7 +1,7 @@
 """Parameter recovery study of the fits: do the reported standard errors cover the truth?
 
-Run:  python benchmarks/fitting_recovery.py [--trials 100] [--curve-trials 20] [--settings 'a;b']
-                                            [--workers 2] [--out docs] [--fresh]
+Run:  python benchmarks/fitting_recovery.py [--trials 100] [--curve-trials 30] [--settings 'a;b']
+                                            [--workers 2] [--out docs] [--fresh] [--docs-only]
 
 Every trial is stored as one JSON line in ``<out>/fitting_recovery_trials<tag>.jsonl``
 as soon as it ends (keyed by setting and seed); a killed or interrupted run
@@ -31,12 +31,14 @@ of a force law from the data) with ``on_model_error="penalise"`` (trial
 parameter sets of the DLVO settings can snap the wall in). Reported per free
 parameter: coverage (truth within 2 reported SE; the acceptance bar is
 >= 90 %), the bias of the mean (relative, and in units of the mean SE), and the
-ratio of the scatter of the estimates to the mean reported SE (ideal 1).
-Where E and nu are not separately identifiable (half-space with nu free) the
-determined combination E* is scored instead and the trials must raise
-IdentifiabilityWarning. A one-potential double layer determines only |psi|:
-``make_parameters`` bounds psi to the sign of its start, which is what keeps
-these pulls honest (see the doc).
+ratio of the scatter of the estimates to the mean reported SE and the SD of
+the pulls (both ideally 1). Where E and nu are not separately identifiable
+(half-space with nu free) the determined combination E* is scored instead and
+the trials must raise IdentifiabilityWarning. A one-potential double layer
+determines only |psi|: ``fit`` returns psi with the sign of its start
+(``fold_sign_symmetric``), which is what keeps these pulls honest (see the
+doc). The force-law fits also run the Jacobian analysis and count the
+IdentifiabilityWarnings (``fit_dlvo``: its UnconstrainedParameterWarnings).
 
 Numerical error against noise: the data of trial 0 are also fitted with a
 more accurate model (tolerance 1e-5, the `accurate` preset) from the
@@ -519,7 +521,7 @@ def write_docs(results, out, extra):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=100, help="seeded trials of the G* and force-law settings")
-    ap.add_argument("--curve-trials", type=int, default=20, help="seeded trials of the force-curve setting")
+    ap.add_argument("--curve-trials", type=int, default=30, help="seeded trials of the force-curve setting")
     ap.add_argument("--settings", default=";".join(SETTINGS), help="';'-separated setting names")
     ap.add_argument("--workers", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs"))
