@@ -477,7 +477,10 @@ def write_docs(results, out, extra):
         "A's coverage falls below the bar (row `force law, strong DLVO, offset free`) -- the warning is the right "
         "answer, not a failure of the error bars. The identifiable fit takes the zero of separation from the "
         "contact region, as static laws usually do (the offset fixed at its true value; A, psi and the Debye "
-        "length free). In the weak case van der Waals dominates near contact and all four are free.", "",
+        "length free). In the weak case van der Waals dominates near contact and all four are free. The "
+        "IdentifiabilityWarning column of the `fit_dlvo` rows counts that function's own "
+        "UnconstrainedParameterWarning (a heuristic on correlations and relative errors): it fires in some "
+        "strong-DLVO trials with the offset fixed, whose error bars are nonetheless honest.", "",
         "**E and nu on a half-space.** Where E and nu are not separable (half-space, nu free) the trials warn "
         "(IdentifiabilityWarning) and E* is scored, with its error from the Jacobian analysis (the same, within "
         "1 %, as E's with nu fixed at its fitted value). Its scatter / mean SE is low because a few trials report a much "
