@@ -423,10 +423,10 @@ def write_docs(results, out, extra):
         "`accurate` preset)| / SE on trial 0 (must be < 1; the force laws are closed form); model "
         "error: max |G*(fit grid) - G*(1e-5)| at the truth over the noise SE.", "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with other jobs (the study ran under "
-        "`nice -n 10` in two worker processes per model family, at load averages of 6-8; "
+        "`nice -n 10` in two to four worker processes, at load averages of 6-8; "
         f"{os.getloadavg()[0]:.1f} when this page was written); CPU seconds per fit (`time.process_time`, the fit "
         "only) are given because wall times on a shared machine are not comparable. Total CPU time of the study "
-        f"(fits and tolerance checks): {total_cpu / 60:.0f} min.", "",
+        f"(fits and tolerance checks, not the synthetic data): {total_cpu / 60:.0f} min.", "",
         "| setting | model | trials | quantity | coverage 2 SE | 1 SE | bias (rel) | bias / SE | scatter / SE | "
         "pull SD | SE (rel) | tolerance shift / SE | model error / noise | IdentifiabilityWarning | CPU s / fit |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -599,14 +599,17 @@ def main(argv=None):
         extra["curve_note"] = (
             f"**Force curve: {n} trials, not 100.** Each fit runs `simulate` some 40 times on the soft layer "
             f"(a two-way coupled time integration; median {cpu:.0f} s of CPU per fit at the default tolerance, "
-            f"so 100 trials would take {100 * cpu / 3600:.1f} CPU hours). The trials ran in seed order until the "
-            "session's time for the study was up, on a machine shared with other jobs; with "
+            f"so 100 trials would take {100 * cpu / 3600:.1f} CPU hours, more than the session's shared machine "
+            "could give beside the other studies and the other helpers' work; seeds 0-29 ran in three resumable "
+            "jobs meeting in the middle). With "
             f"{n} trials one miss moves a coverage by {100 / n:.0f} points, so the coverages are good to about "
             f"+-{100 * (0.95 * 0.05 / n) ** 0.5:.0f} points (binomial SE at 95 %). "
             + ("The tolerance check fitted trial 0 at the default tolerance (1e-3) and at 1e-5 (`accurate`): the "
                "largest shift is " + f"{max(shift.values()):.2g} SE." if shift else
                "The tolerance check (trial 0 at 1e-3 and 1e-5) did not finish in time.")
-            + " A is poorly determined by one curve pair (its SE is about twice its value): the curve sees van "
+            + " E's error is conservative here (pull SD " + f"{cr['quantities']['E']['pull_sd']:.2f}" + ", "
+              "coverage " + f"{cr['quantities']['E']['coverage_2se']:.0%}" + "; with 30 trials an SD is itself "
+              "uncertain by about 13 %)." + " A is poorly determined by one curve pair (its SE is about twice its value): the curve sees van "
               "der Waals only in the last nanometres, where the double layer and the offset dominate; the "
               "fit reports that honestly rather than failing.")
     with open(os.path.join(args.out, "fitting_recovery.json"), "w") as fh:
