@@ -117,3 +117,41 @@ def test_large_measured_scene_round_trips_through_files(tmp_path):
     assert ae.Scene.from_dict(s.to_dict()) == s and hash(m) == hash(ae.MeasuredMotion(t, m.height))
     with pytest.raises(AttributeError):
         m.foo = 1
+
+
+def test_spline_interpolation_is_c2_and_exact_on_cubics(tmp_path):
+    """interpolation='spline': a not-a-knot C2 cubic spline, exact on a cubic, its acceleration continuous where
+    PCHIP's jumps; its true extrema bound the motion; named in files; the default stays PCHIP."""
+    t = np.sort(np.random.default_rng(1).uniform(0.0, 1e-2, 40))
+    t[[0, -1]] = 0.0, 1e-2
+    z = 50e-9 - 3e-6 * t + 2e-4 * t ** 2 + 1e-2 * t ** 3  # a cubic: reproduced exactly, D and D'
+    m = ae.MeasuredMotion(t, z, interpolation="spline")
+    fine = np.linspace(0.0, 1e-2, 2001)
+    np.testing.assert_allclose(m.apex_height(fine), 50e-9 - 3e-6 * fine + 2e-4 * fine ** 2 + 1e-2 * fine ** 3,
+                               rtol=1e-10)
+    np.testing.assert_allclose(m.apex_velocity(fine), -3e-6 + 4e-4 * fine + 3e-2 * fine ** 2, rtol=1e-8, atol=1e-15)
+    # acceleration across the inner samples: continuous for the spline, jumping for PCHIP
+    tk, eps = t[5:-5], 1e-9
+    for kind, small in (("spline", True), ("pchip", False)):
+        acc = ae.MeasuredMotion(t, z, interpolation=kind)._spline.derivative(2)
+        jump = np.abs(acc(tk + eps) - acc(tk - eps)).max() / np.abs(acc(fine)).max()
+        assert (jump < 1e-6) == small, (kind, jump)
+    # a spline overshoots between samples: min_gap is the interpolant's, not the samples'
+    ts = np.linspace(0.0, 1.0, 8)
+    zs = np.array([5.0, 4.0, 3.0, 1.0, 1.0, 3.0, 4.0, 5.0]) * 1e-9
+    over = ae.MeasuredMotion(ts, zs, interpolation="spline")
+    assert over.min_gap < 1e-9 and over.min_gap == pytest.approx(over.apex_height(np.linspace(0, 1, 20001)).min(),
+                                                                    rel=1e-6)
+    assert ae.MeasuredMotion(ts, zs).min_gap == 1e-9
+    with pytest.raises(ValueError, match="smallest apex height"):
+        ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), ae.MeasuredMotion(ts, zs - 0.9e-9, interpolation="spline"))
+    with pytest.raises(ValueError, match="interpolation must be one of"):
+        ae.MeasuredMotion(ts, zs, interpolation="linear")
+    # identity and files: the kind is part of the motion; PCHIP's dict is unchanged
+    assert m != ae.MeasuredMotion(t, z) and m == ae.MeasuredMotion(t, z, interpolation="spline")
+    assert "interpolation" not in ae.MeasuredMotion(t, z).to_dict()
+    s = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), m)
+    assert ae.Scene.from_dict(s.to_dict()) == s
+    res = ae.simulate(s, samples=20)
+    ae.write_result(res, tmp_path / "r.h5")
+    assert ae.read_result(tmp_path / "r.h5").scene.motion.interpolation == "spline"

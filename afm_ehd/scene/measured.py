@@ -17,6 +17,15 @@ Without a cantilever ``height`` is the apex height above the undeformed wall
 cantilever=...)``) it is the cantilever's base height. The samples are used
 as given: noise in a measured height becomes noise in the velocity, and so
 in the drag force -- smooth the trajectory first if that is not wanted.
+
+``MeasuredMotion(..., interpolation="spline")`` uses a C2 cubic spline
+(not-a-knot ends) instead, for samples that are already smooth, e.g. a
+sparse subset of a smoothed trajectory: PCHIP's acceleration jumps at every
+sample, and a time integrator on a soft wall has to resolve every such jump
+with short steps (most of the step rejections of a model run on a smoothed
+measured curve), while the spline's acceleration is continuous. It can
+overshoot between samples, so its true extrema (not the samples') give
+``min_gap`` and ``max_gap``.
 """
 from __future__ import annotations
 
@@ -27,14 +36,16 @@ import numpy as np
 from ..physics._checks import shown as _shown
 from ..physics import _checks
 
-__all__ = ["MeasuredMotion", "MIN_SAMPLES"]
+__all__ = ["MeasuredMotion", "MIN_SAMPLES", "INTERPOLATIONS"]
 
 #: Fewest samples a measured motion accepts (a cubic piece needs four).
 MIN_SAMPLES = 4
+#: Interpolants of the samples: monotone piecewise cubic Hermite (C1), or C2 cubic spline.
+INTERPOLATIONS = ("pchip", "spline")
 
 
 class MeasuredMotion:
-    """Height prescribed by samples, interpolated by PCHIP.
+    """Height prescribed by samples, interpolated by PCHIP (or a C2 cubic spline).
 
     Parameters
     ----------
@@ -45,6 +56,10 @@ class MeasuredMotion:
         Apex height above the undeformed wall [m] (base height with a
         cantilever), finite. It must vary (a run needs a length scale) and
         may hold dwell segments and approach-then-retract in one run.
+    interpolation : {"pchip", "spline"}
+        ``"pchip"`` (default): monotone piecewise cubic Hermite, C1, no
+        overshoot. ``"spline"``: C2 cubic spline with not-a-knot ends, for
+        smooth samples (see the module docstring).
 
     Notes
     -----
@@ -55,7 +70,9 @@ class MeasuredMotion:
 
     name = "measured"
 
-    def __init__(self, time, height):
+    def __init__(self, time, height, interpolation: str = "pchip"):
+        if interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {list(INTERPOLATIONS)}, got {_shown(interpolation)}")
         t = _checks.finite_array("time", time)
         z = _checks.finite_array("height", height)
         if t.ndim != 1 or z.ndim != 1:
@@ -75,10 +92,14 @@ class MeasuredMotion:
             raise ValueError("time must span a finite, positive duration")
         t.setflags(write=False)
         z.setflags(write=False)
-        from scipy.interpolate import PchipInterpolator
+        from scipy.interpolate import CubicSpline, PchipInterpolator
 
         self._t, self._z = t, z
-        self._spline = PchipInterpolator(t, z, extrapolate=True)
+        self._interpolation = interpolation
+        if interpolation == "pchip":
+            self._spline = PchipInterpolator(t, z, extrapolate=True)
+        else:
+            self._spline = CubicSpline(t, z, bc_type="not-a-knot", extrapolate=True)
         self._dspline = self._spline.derivative()
         # peak speed over the pieces: |Z'| of a cubic piece peaks at its ends or at one interior point
         c = self._dspline.c  # quadratic pieces of Z'
@@ -92,6 +113,24 @@ class MeasuredMotion:
         self._max_speed = float(max(a.max() for a in speeds))
         if not self._max_speed > 0:  # pragma: no cover - height varies, so the speed cannot vanish
             raise ValueError("height must vary")
+        # (a Scene refuses an apex interpolant that reaches 0; with a cantilever the base may go below 0)
+        self._range = self._spline_range() if interpolation == "spline" else (float(z.min()), float(z.max()))
+
+    def _spline_range(self):
+        """(min, max) of the spline: at the samples or where Z' vanishes inside a piece."""
+        a, b, c = self._dspline.c  # Z' = a s^2 + b s + c on each piece
+        dt = np.diff(self._t)
+        disc = b * b - 4.0 * a * c
+        s_all = []
+        with np.errstate(divide="ignore", invalid="ignore"):
+            root = np.sqrt(np.maximum(disc, 0.0))
+            for s in ((-b + root) / (2.0 * a), (-b - root) / (2.0 * a), -c / b):
+                s_all.append(np.where(np.isfinite(s) & (s > 0) & (s < dt) & (disc >= 0), s, np.nan))
+        s = np.concatenate(s_all)
+        t0 = np.tile(self._t[:-1], 3)
+        ok = np.isfinite(s)
+        z = np.concatenate([self._z, self._spline(t0[ok] + s[ok])])
+        return float(z.min()), float(z.max())
 
     # -- samples ------------------------------------------------------------------------------------------
     @property
@@ -116,12 +155,17 @@ class MeasuredMotion:
 
     @property
     def min_gap(self) -> float:
-        """Smallest sample height [m] (PCHIP never goes below it)."""
-        return float(self._z.min())
+        """Smallest height [m] of the interpolant (the smallest sample's for PCHIP, which never goes below it)."""
+        return self._range[0]
 
     @property
     def max_gap(self) -> float:
-        return float(self._z.max())
+        return self._range[1]
+
+    @property
+    def interpolation(self) -> str:
+        """``"pchip"`` or ``"spline"``."""
+        return self._interpolation
 
     @property
     def reference_gap(self) -> float:
@@ -155,13 +199,16 @@ class MeasuredMotion:
     def __eq__(self, other):
         if not isinstance(other, MeasuredMotion):
             return NotImplemented
-        return np.array_equal(self._t, other._t) and np.array_equal(self._z, other._z)
+        return (self._interpolation == other._interpolation and np.array_equal(self._t, other._t)
+                and np.array_equal(self._z, other._z))
 
     def __hash__(self):
-        return hash((self._t.tobytes(), self._z.tobytes()))
+        key = (self._t.tobytes(), self._z.tobytes())
+        return hash(key if self._interpolation == "pchip" else key + (self._interpolation,))
 
     def __repr__(self) -> str:
-        return (f"MeasuredMotion({self._t.size} samples, t = {self._t[0]:.4g} .. {self._t[-1]:.4g} s, "
+        kind = "" if self._interpolation == "pchip" else ", spline"
+        return (f"MeasuredMotion({self._t.size} samples{kind}, t = {self._t[0]:.4g} .. {self._t[-1]:.4g} s, "
                 f"height {self.min_gap:.4g} .. {self.max_gap:.4g} m)")
 
     def __setattr__(self, name, value):
@@ -171,4 +218,7 @@ class MeasuredMotion:
         raise AttributeError(f"MeasuredMotion is immutable (cannot set {_shown(name)})")
 
     def to_dict(self) -> dict:
-        return {"motion": self.name, "time": self._t.tolist(), "height": self._z.tolist()}
+        out = {"motion": self.name, "time": self._t.tolist(), "height": self._z.tolist()}
+        if self._interpolation != "pchip":  # (files of PCHIP motions stay as they were)
+            out["interpolation"] = self._interpolation
+        return out
