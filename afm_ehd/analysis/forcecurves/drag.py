@@ -10,11 +10,12 @@ The sphere's drag follows from the measured trajectory ``D(t)`` of the gap
 * **soft wall** (``wall=`` an elastic half-space or layer): the forward
   model :func:`afm_ehd.simulate` is run on the measured trajectory
   (``MeasuredMotion``) with no surface forces, two-way coupled, and its
-  force at the sample times is the drag. The model runs on a subset of the
-  samples (dense near contact) and its force is interpolated back; the
-  subset's trajectory error and the interpolation error are each checked to
-  stay below 5 % of the tolerance (the solver spends 0.85 of it), see
-  :func:`_model_subset`; the step record counts ``model_samples``.
+  force at the sample times is the drag. The model runs on a C2 spline
+  through a subset of the smoothed samples (dense near contact) and its
+  force is interpolated back; what the trajectory model and the
+  interpolation cost is bounded per sample and reported in the model
+  uncertainty (:mod:`.soft_drag` holds the error budget); the step record
+  counts ``model_samples``, ``model_runs`` and the model's steps.
 
 The baseline fit has already removed the part of the drag that lies in the
 far region (a polynomial in base height), so the same fit is applied to the
@@ -33,8 +34,9 @@ their correlation: the baseline fit's coefficients; relative uncertainties
 of viscosity and radius given by the user; the contact point's and the gap
 offset's SE (through dF_hd/dD); and the lubrication model's own error,
 taken as the size of the first neglected terms of the exact sphere-plane
-result, ``(D/R) (1 + ln(R/D) / 5)`` times |F_hd| (rigid), or the
-simulation tolerance times max |F_hd| (soft).
+result, ``(D/R) (1 + ln(R/D) / 5)`` times |F_hd| (rigid), or (soft) the
+simulation tolerance times max |F_hd| plus the per-sample bounds of the
+trajectory model and of the interpolation back (:mod:`.soft_drag`).
 """
 from __future__ import annotations
 
@@ -50,6 +52,7 @@ from ...measurements import CurveDataError, ForceCurve
 from .laws import StaticForceLaw
 from .noise import filtered_variance
 from .preprocess import baseline_design, baseline_noise
+from .soft_drag import soft_drag
 
 __all__ = ["DragModel", "rigid_drag", "remove_drag", "static_law", "tip_velocity"]
 
@@ -177,143 +180,6 @@ def tip_velocity(curve: ForceCurve, window: int = 15):
     return v, weights
 
 
-#: Shares of the drag model's tolerance spent on running the forward model on a subset of the samples
-#: (the solver's own controls spend 0.85 of it, see :mod:`afm_ehd.solvers.accuracy`): the subset's
-#: interpolated trajectory against the full one, and the interpolation of the model force back to
-#: every sample.
-MOTION_SHARE = 0.05
-INTERPOLATION_SHARE = 0.05
-#: Fewest model samples per run, and the largest relative change of D between neighbouring ones
-#: before the a posteriori checks (which add samples where needed) are applied.
-MIN_MODEL_SAMPLES = 64
-
-
-def _rigid_closed_form(spline, t, radius, viscosity, slip=None):
-    D = spline(t)
-    F = -6.0 * math.pi * viscosity * radius ** 2 * spline.derivative()(t) / D
-    return F * slip_law.drag_factor(D, *slip.lengths) if slip is not None and slip.active else F
-
-
-def _model_subset(t, D, tol):
-    """Indices of the samples the forward model is run on, and the trajectory error check.
-
-    The forward model's force depends on the trajectory through D and dD/dt; the subset is
-    grown until the PCHIP of the subset reproduces the PCHIP of all samples, at every sample and
-    every midpoint, to ``MOTION_SHARE * tol`` of the largest rigid drag (first-order estimate
-    |dF| = c (|d(dD/dt)| / D + |dD/dt| |dD| / D^2)). The starting set keeps a sample where D
-    has changed by sqrt(tol) of itself since the last one kept, so that the model force,
-    resolved on the scale of D, can be interpolated back (checked after the run).
-    """
-    from scipy.interpolate import PchipInterpolator
-
-    n = t.size
-    keep = np.zeros(n, dtype=bool)
-    keep[[0, -1]] = True
-    step = max(1, n // MIN_MODEL_SAMPLES)
-    keep[::step] = True
-    rel = math.sqrt(tol)
-    last = D[0]
-    for j in range(1, n):
-        if abs(D[j] - last) > rel * min(D[j], last):
-            keep[j] = keep[j - 1] = True
-            last = D[j]
-    # gaps in time (left-out samples) keep their neighbours, so the bridge is the same
-    gaps = np.flatnonzero(np.diff(t) > 1.5 * np.median(np.diff(t)))
-    keep[gaps] = keep[gaps + 1] = True
-    full = PchipInterpolator(t, D)
-    dfull = full.derivative()
-    tm = np.concatenate([t, 0.5 * (t[1:] + t[:-1])])
-    order = np.argsort(tm)
-    tm = tm[order]
-    Zf, Vf = full(tm), dfull(tm)
-    scale = float(np.max(np.abs(Vf) / Zf))
-    for _ in range(64):
-        sub = PchipInterpolator(t[keep], D[keep])
-        err = np.abs(sub.derivative()(tm) - Vf) / Zf + np.abs(Vf) * np.abs(sub(tm) - Zf) / Zf ** 2
-        bad = err > MOTION_SHARE * tol * scale
-        if not bad.any():
-            break
-        # refine the kept intervals holding a bad point: add their middle sample, or, where the
-        # interval has none, the next samples outside it (PCHIP's slopes depend on the neighbours)
-        kept = np.flatnonzero(keep)
-        where = np.unique(np.clip(np.searchsorted(t[kept], tm[bad]) - 1, 0, kept.size - 2))
-        a, b = kept[where], kept[where + 1]
-        add = np.where(b - a > 1, (a + b) // 2, -1)
-        add = np.concatenate([add[add >= 0], np.clip(a[b - a == 1] - 1, 0, n - 1),
-                              np.clip(b[b - a == 1] + 1, 0, n - 1)])
-        if np.all(keep[add]):  # the subset already equals the full trajectory there
-            break
-        keep[add] = True
-    return np.flatnonzero(keep)
-
-
-def _interpolation_error(ts, r):
-    """A posteriori bound on the error of interpolating ``r`` (PCHIP) between the points ``ts``.
-
-    The points are split in two halves (odd ones left out): interpolating from the even ones to
-    the odd ones at twice the spacing errs by about 2^3 to 2^4 times what the full set errs
-    (third-order interpolant), so the difference, taken whole, bounds the error.
-    """
-    from scipy.interpolate import PchipInterpolator
-
-    if ts.size < 8:
-        return np.inf
-    even = np.arange(0, ts.size, 2)
-    if even[-1] != ts.size - 1:
-        even = np.append(even, ts.size - 1)
-    odd = np.setdiff1d(np.arange(ts.size), even)
-    return float(np.max(np.abs(PchipInterpolator(ts[even], r[even])(ts[odd]) - r[odd])))
-
-
-def _soft_drag(curve, model, radius, valid, decimate=True):
-    import afm_ehd
-
-    if not hasattr(afm_ehd, "MeasuredMotion"):
-        raise NotImplementedError("soft-wall drag removal runs the forward model on the measured trajectory and "
-                                  "needs afm_ehd.MeasuredMotion, which this installation lacks")
-    from scipy.interpolate import PchipInterpolator
-
-    from ...scene import Fluid, Scene, Sphere
-
-    t, D = curve["time"], curve["separation"] + model.gap_offset
-    F = np.zeros(len(curve))
-    stats = {"model_samples": 0, "model_runs": 0}
-    for seg, sl in curve.segment_slices().items():
-        idx = np.arange(sl.start, sl.stop)[valid[sl]]
-        if idx.size < 5:
-            continue
-        # the smoothed trajectory: the model differentiates it, noise would act as a drive
-        Ds = savgol_filter(D[idx], min(model.window, idx.size - (1 - idx.size % 2)), 2, mode="interp")
-        ts = t[idx]
-        # the model runs on a subset of the samples (the curve is usually far denser than the
-        # solver's steps, and every output time costs a solve); the force is interpolated back as
-        # the rigid closed form of the full trajectory plus the interpolated model-minus-closed-form
-        # (smooth on the subset's scale), each step's error checked against its share of tol
-        sub = _model_subset(ts, Ds, model.tolerance) if decimate else np.arange(idx.size)
-        while True:
-            scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall,
-                          motion=afm_ehd.MeasuredMotion(ts[sub], Ds[sub]), surface_forces=(), slip=model.slip)
-            res = afm_ehd.simulate(scene, tolerance=model.tolerance)
-            Fm = np.asarray(res.to_dataframe()["force"])
-            stats["model_runs"] += 1
-            if sub.size == idx.size:
-                F[idx] = Fm
-                break
-            rest = Fm - _rigid_closed_form(PchipInterpolator(ts[sub], Ds[sub]), ts[sub], radius, model.viscosity,
-                                           model.slip)
-            if _interpolation_error(ts[sub], rest) <= INTERPOLATION_SHARE * model.tolerance * np.max(np.abs(Fm)):
-                F[idx] = (_rigid_closed_form(PchipInterpolator(ts, Ds), ts, radius, model.viscosity, model.slip)
-                          + PchipInterpolator(ts[sub], rest)(ts))
-                break
-            # too coarse for the model force: twice as dense (up to all samples), run again
-            keep = np.zeros(idx.size, dtype=bool)
-            keep[sub] = True
-            keep[(sub[1:] + sub[:-1]) // 2] = True
-            sub = np.flatnonzero(keep)
-        stats["model_samples"] += int(sub.size)
-    return F, stats
-
-
 def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     """Subtract the model drag of the measured trajectory; add ``force_hydrodynamic``, ``force_static``, ``force_static_se``.
 
@@ -357,9 +223,12 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
         kind = "rigid lubrication, closed form"
         soft_stats = {}
     else:
-        F_soft, soft_stats = _soft_drag(curve, model, R, valid)
+        # noise of the smoothed separation and of its derivative: the trajectory model stops refining there
+        smooth = savgol_coeffs(model.window, 2, use="dot")
+        noise_se = (math.sqrt(filtered_variance(noise, smooth)), math.sqrt(filtered_variance(noise, weights)))
+        F_soft, extra_se, soft_stats = soft_drag(curve, model, R, valid, noise_se)
         F_hd = np.where(valid, F_soft, 0.0)
-        model_se = np.full(len(curve), model.tolerance * float(np.max(np.abs(F_hd))))
+        model_se = np.where(valid, model.tolerance * float(np.max(np.abs(F_hd))) + extra_se, 0.0)
         kind = f"forward model, {type(model.wall).__name__}, tolerance {model.tolerance}"
     # the baseline step already removed B[F_hd] from the data: remove only the rest
     X, mask, _ = baseline_design(curve, bstep["degree"], bstep["far"], bstep["virtual_deflection"])
