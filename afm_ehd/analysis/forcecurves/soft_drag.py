@@ -72,7 +72,7 @@ __all__ = ["soft_drag", "trajectory_model", "model_subset", "interpolation_error
 MOTION_SHARE = 0.1
 #: Share of the tolerance (times max |F|) the interpolation back to the samples may cost before the model is
 #: run again on a denser subset (what it costs is reported either way).
-INTERPOLATION_SHARE = 0.5
+INTERPOLATION_SHARE = 1.0
 #: Sensitivity of the wall's relative change of the drag, 1 - F / F_rigid, to the trajectory, relative to the
 #: rigid drag's: d ln(1 - g) / d ln V and -d ln(1 - g) / d ln D of the power laws of the weakly soft regime
 #: (1 for the speed, 5/2 for D on a half-space, up to 3 on a thin layer) plus the rigid drag's own 1.
@@ -87,6 +87,8 @@ KNOT_SPACING = 400
 KNOT_SAMPLES = 4
 #: Fewest model samples per run (the subset keeps every n // MIN_MODEL_SAMPLES-th sample).
 MIN_MODEL_SAMPLES = 64
+#: Samples at the start of each segment that are all output times.
+START_SAMPLES = 32
 #: Odd points on each side of an interval whose left-out error bounds the interval's.
 NEIGHBOURS = 4
 #: Most model runs per segment (each denser than the last) before the interpolation error is left as reported.
@@ -160,9 +162,10 @@ def trajectory_model(t, D, V, tol, floor=None, window=15):
 def model_subset(t, smooth, tol, scale):
     """Indices of the samples the forward model's motion (a C2 spline through ``smooth`` there) runs on.
 
-    The starting set keeps a sample where D has changed by sqrt(tol) of itself since the last one kept
-    (the model force varies on the scale of D and is interpolated back between them), every
-    ``n // MIN_MODEL_SAMPLES``-th and the ends; intervals are halved until the spline through the kept
+    The starting set keeps a sample where D has changed by sqrt(tol) / 2 of itself since the last one
+    kept (the model force varies on the scale of D and is interpolated back between them; every sample
+    where D changes by half of that from one to the next), every
+    ``n // MIN_MODEL_SAMPLES``-th, the first :data:`START_SAMPLES` and the last; intervals are halved until the spline through the kept
     samples reproduces ``smooth`` (the trajectory model) to a quarter of :data:`MOTION_SHARE` of the
     tolerance at every sample, in units of ``scale`` (the largest |dD/dt| / D).
     """
@@ -170,11 +173,15 @@ def model_subset(t, smooth, tol, scale):
     keep = np.zeros(n, dtype=bool)
     keep[[0, -1]] = True
     keep[::max(1, n // MIN_MODEL_SAMPLES)] = True
+    # the run's first samples: the model starts from a quasi-steady state, and its drag changes fastest
+    # while the wall's deflection settles (after a pull-off)
+    keep[:START_SAMPLES] = True
     D, V = smooth(t), smooth.derivative()(t)
     rel = 0.5 * math.sqrt(tol)
     last = D[0]
     for j in range(1, n):
-        if abs(D[j] - last) > rel * min(D[j], last):
+        # (where D changes by half of that per sample, as near contact, every sample)
+        if abs(D[j] - last) > rel * min(D[j], last) or abs(D[j] - D[j - 1]) > 0.5 * rel * D[j]:
             keep[j] = True
             last = D[j]
     # gaps in time (left-out samples) keep their neighbours, so the bridge is the same
