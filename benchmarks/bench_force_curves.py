@@ -2,7 +2,8 @@
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_force_curves.py [--trials 100] [--map 64]``
 (one core: set OMP_NUM_THREADS=1). Prints Markdown tables for the README.
-``--soft [words]`` times only the soft-wall drag removal (stiff half-space, 5 um layer, 100 kPa half-space).
+``--soft [words]`` times only the soft-wall drag removal (stiff half-space, 5 um layer, 100 kPa half-space;
+best of 3 in CPU time).
 """
 import argparse
 import os
@@ -57,8 +58,9 @@ def drag_speed(repeats=20):
     return ((time.perf_counter() - t0) / repeats, (time.process_time() - c0) / repeats), len(p)
 
 
-def soft_drag_speed(cases=None):
-    """Wall and CPU time of one soft-wall drag removal (default tolerance) per wall, and the model's sample count."""
+def soft_drag_speed(cases=None, repeats=3):
+    """Wall and CPU time (best of ``repeats``) of one soft-wall drag removal (default tolerance) per wall, with
+    the model's output samples, runs, steps and rejected steps."""
     import afm_ehd as ae
 
     c, _ = noisy_curve(Truth(), 0, white=1e-13, coloured=0.0)
@@ -71,12 +73,17 @@ def soft_drag_speed(cases=None):
         if cases is not None and not any(k in name for k in cases):
             continue
         model = DragModel(Truth().viscosity, wall=wall, gap_offset=Truth().core, min_separation=2e-9)
+        best = (np.inf, np.inf)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            t0, c0 = time.perf_counter(), time.process_time()
-            q = remove_drag(p, model)
-            out.append((name, time.perf_counter() - t0, time.process_time() - c0,
-                        q.last_step("remove_drag").parameters.get("model_samples"), len(p)))
+            for _ in range(repeats):
+                t0, c0 = time.perf_counter(), time.process_time()
+                q = remove_drag(p, model)
+                best = min(best, (time.process_time() - c0, time.perf_counter() - t0))
+        par = q.last_step("remove_drag").parameters
+        out.append((name, best[1], best[0], len(p), {k: par.get(k) for k in
+                                                     ("model_samples", "model_runs", "model_steps",
+                                                      "model_rejected_steps")}))
     return out
 
 
@@ -108,9 +115,11 @@ def main():
                     help="time only the soft-wall drag removal (optionally only walls whose name holds these words)")
     a = ap.parse_args()
     if a.soft is not None:
-        print("| soft-wall drag removal, one curve | points | model samples | wall time | CPU time |\n|---|---|---|---|---|")
-        for name, wall_t, cpu_t, m, n in soft_drag_speed(a.soft or None):
-            print(f"| {name} | {n} | {m} | {wall_t:.2f} s | {cpu_t:.2f} s |")
+        print("| soft-wall drag removal, one curve | points | model samples | runs | steps (rejected) | wall time | "
+              "CPU time |\n|---|---|---|---|---|---|---|")
+        for name, wall_t, cpu_t, n, st in soft_drag_speed(a.soft or None):
+            print(f"| {name} | {n} | {st['model_samples']} | {st['model_runs']} | {st['model_steps']} "
+                  f"({st['model_rejected_steps']}) | {wall_t:.2f} s | {cpu_t:.2f} s |")
         return
     t_read, t_pre = map_speed(a.map)
     t_drag, n = drag_speed()

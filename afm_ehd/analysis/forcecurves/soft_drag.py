@@ -39,6 +39,13 @@ column (the lubrication model's systematic column):
    a pull-off), where the smoothed D and V disagree with any smooth
    trajectory by several per cent of the drag; on noisy data it is about
    the velocity noise, partly counted a second time (conservative).
+   Over the first :data:`START_SAMPLES` samples of a segment the whole
+   ``|rest|`` is counted instead, if larger: the run starts from the
+   quasi-steady state of its first sample, whose speed and acceleration the
+   smoothed data give poorly (the filter's end effects), and after a
+   pull-off the wall's real state is not known at all (against the
+   reference the error decays from 30 % of ``rest`` at the first sample to
+   below the tolerance after ~32 samples, two filter windows).
 2. **Interpolating back** (:func:`interpolation_error`). The output times
    keep a sample wherever D has changed by sqrt(tol) / 2 of itself (every
    sample near contact). The interpolation error of ``rest`` is bounded a
@@ -87,7 +94,8 @@ KNOT_SPACING = 400
 KNOT_SAMPLES = 4
 #: Fewest model samples per run (the subset keeps every n // MIN_MODEL_SAMPLES-th sample).
 MIN_MODEL_SAMPLES = 64
-#: Samples at the start of each segment that are all output times.
+#: Samples at the start of each segment that are all output times, and over which the model's start is
+#: counted as uncertain (two smoothing windows).
 START_SAMPLES = 32
 #: Odd points on each side of an interval whose left-out error bounds the interval's.
 NEIGHBOURS = 4
@@ -311,6 +319,11 @@ def soft_drag(curve, model, radius, valid, noise_se=(0.0, 0.0)):
         with np.errstate(divide="ignore", invalid="ignore"):
             soft = np.where(closed_motion > 0, np.abs(rest_all) / closed_motion, np.inf)
         trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * dev
+        # the run starts from the quasi-steady state of its first sample, whose speed and acceleration the
+        # smoothed data give poorly (the filter's end effects), and the wall's real state there (after a
+        # pull-off) is unknown: the wall's whole change of the drag is counted while that start is remembered
+        start = slice(0, START_SAMPLES)
+        trajectory[start] = np.maximum(trajectory[start], np.abs(rest_all[start]))
         extra[idx] = trajectory + interp
         stats["model_samples"] += int(sub.size)
         stats["trajectory_error"] = max(stats["trajectory_error"], float(trajectory.max()))
