@@ -129,3 +129,30 @@ def test_soft_drag_agrees_with_a_dense_reference_within_its_model_error():
 def test_soft_drag_of_the_benchmark_curve_agrees_with_the_reference(wall):
     worst, _ = _reference_check(TRUTH, wall, 1e-5, {"white": 1e-13, "coloured": 0.0})
     assert max(worst.values()) <= 1.0, worst
+
+
+def test_samples_left_out_inside_a_segment_split_it():
+    """A gap inside a segment (a jump left out) splits it: each piece is smoothed and run on its own, a piece
+    too short to smooth gets the rigid closed form with all of it as its error; nothing runs across the gap."""
+    tr = Truth(far=100e-9, rate=25e3)
+    c, _ = noisy_curve(tr, 0, white=1e-13, coloured=0.0)
+    p = preprocess(c)
+    common = {"gap_offset": tr.core, "min_separation": 2e-9}
+    valid = remove_drag(p, DragModel(tr.viscosity, **common))["drag_valid"] > 0.5
+    sl = p.segment_slices()["approach"]
+    gap = np.zeros(len(p), dtype=bool)
+    gap[sl.start + 200:sl.start + 220] = True  # 20 samples out, then 10 valid ones, then 20 out again
+    gap[sl.start + 230:sl.start + 250] = True
+    model = DragModel(tr.viscosity, wall=afm_ehd.ElasticHalfSpace(1e5, 0.5), **common)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)
+        F, extra, stats = sd.soft_drag(p, model, tr.radius, valid & ~gap)
+        F0, extra0, stats0 = sd.soft_drag(p, model, tr.radius, valid)
+    assert stats["short_pieces"] == 1 and stats["model_runs"] == stats0["model_runs"] + 1
+    short = np.arange(sl.start + 220, sl.start + 230)
+    assert np.all(extra[short] == np.abs(F[short])) and np.all(F[gap] == 0.0)
+    # away from the gap's new piece starts, the drag is the uncut one's within the reported errors
+    M = np.abs(F0).max()
+    far = valid & ~gap
+    far[sl.start + 180:sl.start + 250 + sd.START_SAMPLES] = False
+    assert np.all(np.abs(F - F0)[far] <= (2 * model.tolerance * M + extra + extra0)[far])

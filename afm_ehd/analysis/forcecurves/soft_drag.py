@@ -258,74 +258,91 @@ def soft_drag(curve, model, radius, valid, noise_se=(0.0, 0.0)):
         Trajectory-model plus interpolation error bound [N] (see the module docstring).
     stats : dict
         ``model_samples``, ``model_runs``, ``model_steps``, ``model_rejected_steps``,
-        ``trajectory_error`` and ``interpolation_error`` (largest, [N]).
+        ``trajectory_error`` and ``interpolation_error`` (largest, [N]), ``short_pieces`` (runs of
+        samples between gaps too short to smooth: rigid closed form, error all of it).
+
+    Notes
+    -----
+    Samples left out inside a segment (a jump) split it into pieces, each smoothed and run on its own.
     """
+    t, D = curve["time"], curve["separation"] + model.gap_offset
+    n = len(curve)
+    F, extra = np.zeros(n), np.zeros(n)
+    stats = {"model_samples": 0, "model_runs": 0, "model_steps": 0, "model_rejected_steps": 0,
+             "trajectory_error": 0.0, "interpolation_error": 0.0, "short_pieces": 0}
+    for seg, sl in curve.segment_slices().items():
+        seg_idx = np.arange(sl.start, sl.stop)[valid[sl]]
+        if seg_idx.size == 0:
+            continue
+        # samples left out inside a segment (a jump) split it: the smoothing must not run across the gap, and
+        # the model starts afresh after it, as after a pull-off
+        cut = np.flatnonzero(np.diff(t[seg_idx]) > 1.5 * float(np.median(np.diff(t[sl]))))
+        for idx in np.split(seg_idx, cut + 1):
+            if idx.size < max(2 * model.window + 1, 8):
+                # too short to smooth and run: the rigid closed form, with the wall's possible change of
+                # it (all of it) as its error
+                V = np.gradient(D[idx], t[idx]) if idx.size > 1 else np.zeros(1)
+                F[idx] = rigid_closed(D[idx], V, radius, model.viscosity, model.slip)
+                extra[idx] = np.abs(F[idx])
+                stats["short_pieces"] += 1
+                continue
+            F[idx], extra[idx] = _piece(t[idx], D[idx], model, radius, noise_se, stats)
+    return F, extra, stats
+
+
+def _piece(ts, Dr, model, radius, noise_se, stats):
+    """Drag and error bound on one contiguous run of samples (``Dr``: raw gap)."""
     import afm_ehd
 
     from ...scene import Fluid, Scene, Sphere
 
-    t, D = curve["time"], curve["separation"] + model.gap_offset
-    n = len(curve)
-    F, extra = np.zeros(n), np.zeros(n)
     c = 6.0 * math.pi * model.viscosity * radius ** 2
-    stats = {"model_samples": 0, "model_runs": 0, "model_steps": 0, "model_rejected_steps": 0,
-             "trajectory_error": 0.0, "interpolation_error": 0.0}
-    for seg, sl in curve.segment_slices().items():
-        idx = np.arange(sl.start, sl.stop)[valid[sl]]
-        if idx.size < 5:
-            continue
-        # the smoothed trajectory: the model differentiates it, noise would act as a drive
-        Ds = savgol_filter(D[idx], min(model.window, idx.size - (1 - idx.size % 2)), 2, mode="interp")
-        ts = t[idx]
-        # the data trajectory: the smoothed samples and the smoothed derivative, as the rigid removal has them
-        V = savgol_filter(D[idx], min(model.window, idx.size - (1 - idx.size % 2)), 2, deriv=1,
-                          delta=float(np.mean(np.diff(ts))), mode="interp")
-        floor = noise_se[1] / Ds + np.abs(V) * noise_se[0] / Ds ** 2
-        smooth = trajectory_model(ts, Ds, V, model.tolerance, floor, model.window)
-        sub = model_subset(ts, smooth, model.tolerance, float(np.max(np.abs(V) / Ds)))
-        # the data trajectory's own closed form: the model adds what the wall changes
-        closed_all = rigid_closed(Ds, V, radius, model.viscosity, model.slip)
-        if not np.ptp(smooth(ts)) > 0:  # no motion (a dwell): no drag beyond the closed form's
-            F[idx] = closed_all
-            continue
-        for run in range(MAX_RUNS):
-            heights = smooth(ts[sub])
-            motion = afm_ehd.MeasuredMotion(ts[sub], heights, interpolation="spline")
-            scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall, motion=motion, surface_forces=(),
-                          slip=model.slip)
-            res = afm_ehd.simulate(scene, tolerance=model.tolerance)
-            stats["model_runs"] += 1
-            stats["model_steps"] += res.stats.steps
-            stats["model_rejected_steps"] += res.stats.rejected_steps
-            Fm = np.asarray(res.force)
-            spline = CubicSpline(ts[sub], heights)
-            dev = _deviation(spline, ts, Ds, V)
-            rest = Fm - rigid_closed(heights, spline.derivative()(ts[sub]), radius, model.viscosity, model.slip)
-            per_interval = interpolation_error(ts[sub], rest)
-            # the local bounds decide where to refine; the segment's largest is reported for every sample
-            # between output times (a local one can miss by a fraction of the largest, measured on test
-            # functions), 0 at the output times themselves
-            interp = np.where(np.isin(np.arange(idx.size), sub), 0.0, float(per_interval.max()))
-            over = per_interval > INTERPOLATION_SHARE * model.tolerance * np.max(np.abs(Fm))
-            gaps = np.diff(sub) > 1
-            if not np.any(over & gaps) or run == MAX_RUNS - 1:
-                break
-            # too coarse for the model force there: the middle samples of those intervals, and run again
-            sub = np.union1d(sub, (sub[:-1] + sub[1:])[over & gaps] // 2)
-        rest_all = PchipInterpolator(ts[sub], rest)(ts)
-        F[idx] = closed_all + rest_all
-        # the trajectory enters only through the wall's change of the drag (see the module docstring)
-        closed_motion = np.abs(rigid_closed(spline(ts), spline.derivative()(ts), radius, model.viscosity, model.slip))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            soft = np.where(closed_motion > 0, np.abs(rest_all) / closed_motion, np.inf)
-        trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * dev
-        # the run starts from the quasi-steady state of its first sample, whose speed and acceleration the
-        # smoothed data give poorly (the filter's end effects), and the wall's real state there (after a
-        # pull-off) is unknown: the wall's whole change of the drag is counted while that start is remembered
-        start = slice(0, START_SAMPLES)
-        trajectory[start] = np.maximum(trajectory[start], np.abs(rest_all[start]))
-        extra[idx] = trajectory + interp
-        stats["model_samples"] += int(sub.size)
-        stats["trajectory_error"] = max(stats["trajectory_error"], float(trajectory.max()))
-        stats["interpolation_error"] = max(stats["interpolation_error"], float(interp.max()))
-    return F, extra, stats
+    w = min(model.window, ts.size - (1 - ts.size % 2))
+    # the smoothed trajectory: the model differentiates it, noise would act as a drive; with the smoothed
+    # derivative it is the data trajectory, as the rigid removal has it
+    Ds = savgol_filter(Dr, w, 2, mode="interp")
+    V = savgol_filter(Dr, w, 2, deriv=1, delta=float(np.mean(np.diff(ts))), mode="interp")
+    floor = noise_se[1] / Ds + np.abs(V) * noise_se[0] / Ds ** 2
+    smooth = trajectory_model(ts, Ds, V, model.tolerance, floor, model.window)
+    # the data trajectory's own closed form: the model adds what the wall changes
+    closed_all = rigid_closed(Ds, V, radius, model.viscosity, model.slip)
+    if not np.ptp(smooth(ts)) > 0:  # no motion (a dwell): no drag beyond the closed form's
+        return closed_all, np.zeros(ts.size)
+    sub = model_subset(ts, smooth, model.tolerance, float(np.max(np.abs(V) / Ds)))
+    for run in range(MAX_RUNS):
+        heights = smooth(ts[sub])
+        motion = afm_ehd.MeasuredMotion(ts[sub], heights, interpolation="spline")
+        scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall, motion=motion, surface_forces=(),
+                      slip=model.slip)
+        res = afm_ehd.simulate(scene, tolerance=model.tolerance)
+        stats["model_runs"] += 1
+        stats["model_steps"] += res.stats.steps
+        stats["model_rejected_steps"] += res.stats.rejected_steps
+        Fm = np.asarray(res.force)
+        spline = CubicSpline(ts[sub], heights)
+        rest = Fm - rigid_closed(heights, spline.derivative()(ts[sub]), radius, model.viscosity, model.slip)
+        per_interval = interpolation_error(ts[sub], rest)
+        # the local bounds decide where to refine; the piece's largest is reported for every sample between
+        # output times (a local one can miss by a fraction of the largest, measured on test functions), 0 at
+        # the output times themselves
+        interp = np.where(np.isin(np.arange(ts.size), sub), 0.0, float(per_interval.max()))
+        over = (per_interval > INTERPOLATION_SHARE * model.tolerance * np.max(np.abs(Fm))) & (np.diff(sub) > 1)
+        if not over.any() or run == MAX_RUNS - 1:
+            break
+        # too coarse for the model force there: the middle samples of those intervals, and run again
+        sub = np.union1d(sub, (sub[:-1] + sub[1:])[over] // 2)
+    rest_all = PchipInterpolator(ts[sub], rest)(ts)
+    # the trajectory enters only through the wall's change of the drag (see the module docstring)
+    closed_motion = np.abs(rigid_closed(spline(ts), spline.derivative()(ts), radius, model.viscosity, model.slip))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        soft = np.where(closed_motion > 0, np.abs(rest_all) / closed_motion, np.inf)
+    trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * _deviation(spline, ts, Ds, V)
+    # the run starts from the quasi-steady state of its first sample, whose speed and acceleration the
+    # smoothed data give poorly (the filter's end effects), and the wall's real state there (after a
+    # pull-off) is unknown: the wall's whole change of the drag is counted while that start is remembered
+    start = slice(0, START_SAMPLES)
+    trajectory[start] = np.maximum(trajectory[start], np.abs(rest_all[start]))
+    stats["model_samples"] += int(sub.size)
+    stats["trajectory_error"] = max(stats["trajectory_error"], float(trajectory.max()))
+    stats["interpolation_error"] = max(stats["interpolation_error"], float(interp.max()))
+    return closed_all + rest_all, trajectory + interp
