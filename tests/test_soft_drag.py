@@ -80,12 +80,16 @@ def test_interpolation_error_bound(f):
 
 
 def _reference_check(truth, wall, ref_tol, noise):
-    """Largest |returned - reference| / model_se per segment, with the reference's own error allowed for.
+    """Largest |returned - reference| / (model_se + ref_tol max |F|) per segment.
 
-    The reference runs the same model on a C2 spline through all smoothed samples. It and the returned drag
-    take the rigid closed form from different velocity estimates of the same samples (spline derivative vs
-    smoothed derivative: the data's own ambiguity, the same as for a rigid wall), so what is compared is
-    the model's change over that closed form."""
+    The reference runs the same model at ``ref_tol`` on a dense trajectory of the smoothed samples, a
+    least-squares cubic spline with a knot every 4 samples, output at every sample (a C2 spline through
+    all smoothed samples is no reference: it turns the kink the smoothing filter's end fit leaves half a
+    window from each end into a velocity wiggle, which the soft wall answers). The two take the rigid
+    closed form from different derivative estimates of the same samples (the data's own ambiguity, the
+    same as for a rigid wall), so what is compared is the model's change over that closed form."""
+    from scipy.interpolate import make_lsq_spline
+
     c, _ = noisy_curve(truth, 0, **noise)
     p = preprocess(c)
     common = {"gap_offset": truth.core, "min_separation": 2e-9}
@@ -102,10 +106,11 @@ def _reference_check(truth, wall, ref_tol, noise):
             idx = np.arange(sl.start, sl.stop)[valid[sl]]
             ts, Ds = t[idx], savgol_filter(D[idx], 15, 2, mode="interp")
             V = savgol_filter(D[idx], 15, 2, deriv=1, delta=float(np.mean(np.diff(ts))), mode="interp")
+            h = make_lsq_spline(ts, Ds, np.r_[[ts[0]] * 4, ts[4:-4:4], [ts[-1]] * 4], k=3)(ts)
             ref = afm_ehd.simulate(Scene(Sphere(truth.radius), Fluid(truth.viscosity), wall,
-                                         motion=afm_ehd.MeasuredMotion(ts, Ds, interpolation="spline"),
+                                         motion=afm_ehd.MeasuredMotion(ts, h, interpolation="spline"),
                                          surface_forces=()), tolerance=ref_tol)
-            closed_ref = sd.rigid_closed(Ds, CubicSpline(ts, Ds).derivative()(ts), truth.radius, truth.viscosity)
+            closed_ref = sd.rigid_closed(h, CubicSpline(ts, h).derivative()(ts), truth.radius, truth.viscosity)
             rest_ref = ref.force - closed_ref
             rest = F[idx] - sd.rigid_closed(Ds, V, truth.radius, truth.viscosity)
             worst[seg] = float(np.max(np.abs(rest - rest_ref) / (model_se[idx] + ref_tol * M)))

@@ -39,13 +39,18 @@ column (the lubrication model's systematic column):
    a pull-off), where the smoothed D and V disagree with any smooth
    trajectory by several per cent of the drag; on noisy data it is about
    the velocity noise, partly counted a second time (conservative).
-   Over the first :data:`START_SAMPLES` samples of a segment the whole
-   ``|rest|`` is counted instead, if larger: the run starts from the
-   quasi-steady state of its first sample, whose speed and acceleration the
-   smoothed data give poorly (the filter's end effects), and after a
-   pull-off the wall's real state is not known at all (against the
-   reference the error decays from 30 % of ``rest`` at the first sample to
-   below the tolerance after ~32 samples, two filter windows).
+   Near the ends of a piece (the first :data:`START_SAMPLES` samples and the
+   last filter window) the whole ``|rest|`` is added, and the deviation is
+   also taken against the interpolant's derivative of the smoothed samples:
+   the filter's end fit leaves a kink in them half a window from each end,
+   so the data fix the trajectory there only up to what two derivative
+   estimates disagree by, and the model's response to that only up to the
+   wall's whole change of the drag; the run also starts from the
+   quasi-steady state of poorly determined end derivatives, and after a
+   pull-off the wall's real state is not known at all. (Against the
+   reference, the error there reaches 30 % of ``rest`` at the first
+   sample after a pull-off and decays below the tolerance within ~32
+   samples.)
 2. **Interpolating back** (:func:`interpolation_error`). The output times
    keep a sample wherever D has changed by sqrt(tol) / 2 of itself (every
    sample near contact). The interpolation error of ``rest`` is bounded a
@@ -58,8 +63,9 @@ column (the lubrication model's systematic column):
 3. **The solver** spends 0.85 of the tolerance on its own controls
    (:mod:`afm_ehd.solvers.accuracy`): ``tolerance * max |F|``.
 
-Tested against the same model run at tolerance 1e-4 to 1e-5 on a C2 spline
-through all smoothed samples (``tests/test_soft_drag.py``).
+Tested against the same model run at tolerance 1e-4 to 1e-5 on a dense
+least-squares spline of the smoothed samples (a knot every 4 samples),
+output at every sample (``tests/test_soft_drag.py``).
 """
 from __future__ import annotations
 
@@ -336,12 +342,17 @@ def _piece(ts, Dr, model, radius, noise_se, stats):
     closed_motion = np.abs(rigid_closed(spline(ts), spline.derivative()(ts), radius, model.viscosity, model.slip))
     with np.errstate(divide="ignore", invalid="ignore"):
         soft = np.where(closed_motion > 0, np.abs(rest_all) / closed_motion, np.inf)
-    trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * _deviation(spline, ts, Ds, V)
-    # the run starts from the quasi-steady state of its first sample, whose speed and acceleration the
-    # smoothed data give poorly (the filter's end effects), and the wall's real state there (after a
-    # pull-off) is unknown: the wall's whole change of the drag is counted while that start is remembered
-    start = slice(0, START_SAMPLES)
-    trajectory[start] = np.maximum(trajectory[start], np.abs(rest_all[start]))
+    dev = _deviation(spline, ts, Ds, V)
+    # within a window of either end of the piece the smoothing filter's end fit leaves a kink in the
+    # smoothed samples: their trajectory is known only up to what two derivative estimates of them (the
+    # filter's and the interpolant's) disagree by, and the model's response to it only up to the wall's
+    # whole change of the drag; at the start, besides, the run starts from the quasi-steady state of poorly
+    # determined end derivatives, and after a pull-off the wall's real state is unknown
+    ends = np.zeros(ts.size, dtype=bool)
+    ends[:max(START_SAMPLES, w)] = ends[-w:] = True
+    dev[ends] += _deviation(CubicSpline(ts, Ds), ts[ends], Ds[ends], V[ends])
+    trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * dev
+    trajectory[ends] += np.abs(rest_all[ends])
     stats["model_samples"] += int(sub.size)
     stats["trajectory_error"] = max(stats["trajectory_error"], float(trajectory.max()))
     stats["interpolation_error"] = max(stats["interpolation_error"], float(interp.max()))
