@@ -128,7 +128,7 @@ def test_soft_drag_agrees_with_a_dense_reference_within_its_model_error():
     assert stats["model_runs"] <= 4
 
 
-@pytest.mark.slow  # about 7 min of CPU per wall (the references at 1e-5 take 100 000 steps)
+@pytest.mark.slow  # about 80 s of CPU per wall (the references at 1e-5 take ~30 000 steps)
 @pytest.mark.parametrize("wall", [afm_ehd.ElasticHalfSpace(1e5, 0.5), afm_ehd.ElasticLayer(1e6, 0.5, 5e-6)],
                          ids=["half-space-100kPa", "layer-5um-1MPa"])
 def test_soft_drag_of_the_benchmark_curve_agrees_with_the_reference(wall):

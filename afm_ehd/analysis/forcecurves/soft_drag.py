@@ -40,7 +40,8 @@ column (the lubrication model's systematic column):
    trajectory by several per cent of the drag; on noisy data it is about
    the velocity noise, partly counted a second time (conservative).
    Near the ends of a piece (the first :data:`START_SAMPLES` samples and the
-   last filter window) the whole ``|rest|`` is added, and the deviation is
+   last filter window) the whole ``|rest|`` is added (twice over the first
+   samples), and the deviation is
    also taken against the interpolant's derivative of the smoothed samples:
    the filter's end fit leaves a kink in them half a window from each end,
    so the data fix the trajectory there only up to what two derivative
@@ -48,8 +49,8 @@ column (the lubrication model's systematic column):
    wall's whole change of the drag; the run also starts from the
    quasi-steady state of poorly determined end derivatives, and after a
    pull-off the wall's real state is not known at all. (Against the
-   reference, the error there reaches 30 % of ``rest`` at the first
-   sample after a pull-off and decays below the tolerance within ~32
+   reference, the error there reached 1.03 times ``|rest|`` plus the other
+   terms after a pull-off and decays below the tolerance within ~32
    samples.)
 2. **Interpolating back** (:func:`interpolation_error`). The output times
    keep a sample wherever D has changed by sqrt(tol) / 2 of itself (every
@@ -353,6 +354,9 @@ def _piece(ts, Dr, model, radius, noise_se, stats):
     dev[ends] += _deviation(CubicSpline(ts, Ds), ts[ends], Ds[ends], V[ends])
     trajectory = np.minimum(SENSITIVITY * soft, 2.0) * c * dev
     trajectory[ends] += np.abs(rest_all[ends])
+    # (at the start twice: against a run started from slightly different end derivatives the error after
+    # a pull-off reached 1.03 times the change plus the other terms)
+    trajectory[:START_SAMPLES] += np.abs(rest_all[:START_SAMPLES])
     stats["model_samples"] += int(sub.size)
     stats["trajectory_error"] = max(stats["trajectory_error"], float(trajectory.max()))
     stats["interpolation_error"] = max(stats["interpolation_error"], float(interp.max()))
