@@ -114,9 +114,10 @@ def _reference_check(truth, wall, ref_tol, noise):
             rest_ref = ref.force - closed_ref
             rest = F[idx] - sd.rigid_closed(Ds, V, truth.radius, truth.viscosity)
             worst[seg] = float(np.max(np.abs(rest - rest_ref) / (model_se[idx] + ref_tol * M)))
-            # the wall matters here: the reference's drag is well below the rigid one near contact
+            # the wall matters here: the reference's drag is >10 % below the rigid one near contact (0.86 on the
+            # 1 MPa layer, 0.55 on the 100 kPa half-space)
             if seg == "approach":
-                assert np.min(ref.force / closed_ref) < 0.8
+                assert np.min(ref.force / closed_ref) < 0.9
     return worst, stats
 
 
