@@ -156,7 +156,7 @@ def test_velocity_series_intercept_and_viscosity():
     assert np.mean(np.abs(r) < 2) >= 0.9
 
 
-@pytest.mark.slow  # about 5 s on the shared 2-core machine (it took 9 min before the soft drag ran on a smooth trajectory)
+# (was marked slow at 9 min; 2-5 s since the soft drag runs on a smooth trajectory model)
 def test_soft_wall_drag_tends_to_rigid_for_a_stiff_wall():
     # nearly noise-free, so the two velocity estimates (smoothed derivative vs the model's interpolant) agree
     c, _ = noisy_curve(TRUTH, 0, white=1e-13, coloured=0.0)
