@@ -216,3 +216,26 @@ def test_force_map_container():
     assert list(fmap.positions()["grid_x"]) == [0, 1, 2, 0, 1, 2]
     with pytest.raises(ValueError, match="outside the map shape"):
         ForceMap(curves, (2, 2))
+
+
+def test_samples_beside_contact_and_jumps_are_left_out_or_honest():
+    # the smoothed dD/dt of a sample whose filter window reaches the snap-in, the pull-off or contact
+    # averages across that kink: before such samples were left out, 25 % of those within 10 samples of
+    # a left-out one lay outside 2 SE of the true static force (89 % just before the snap-in)
+    inside, total, edge = 0, 0, 0
+    for seed in range(4):
+        q, shift = processed(seed)
+        valid = q["drag_valid"] > 0.5
+        D, F, se = q["separation"], q["force_static"], q["force_static_se"]
+        edge += q.last_step("remove_drag").parameters["filter_edge_samples"]
+        for sl in q.segment_slices().values():
+            out = np.flatnonzero(~valid[sl])
+            if out.size == 0:
+                continue
+            near = np.flatnonzero(valid[sl])
+            near = near[np.min(np.abs(near[:, None] - out[None, :]), axis=1) <= 10] + sl.start
+            r = (F[near] - TRUTH.static_force(D[near] + shift)) / se[near]
+            inside += int(np.sum(np.abs(r) < 2))
+            total += near.size
+    assert edge > 0 and total >= 40
+    assert inside / total >= 0.9

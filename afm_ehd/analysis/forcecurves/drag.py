@@ -89,7 +89,9 @@ class DragModel:
     jump_factor : float
         Samples whose |dD/dt| exceeds this multiple of the segment's median
         speed (snap-in, pull-off) are left out like contact, since the
-        smoothed derivative cannot follow a jump.
+        smoothed derivative cannot follow a jump. So are the ``window // 2``
+        samples beside any left-out sample (within its segment): their
+        filter window reaches across the kink.
     slip : Slip, optional
         Navier slip lengths at the probe and the wall
         (:class:`afm_ehd.Slip`); default None: no slip. The rigid drag gains
@@ -193,9 +195,12 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     Returns
     -------
     ForceCurve
-        Also adds ``drag_valid`` (1 where D >= ``min_separation``, else 0:
-        those samples, in contact, keep F uncorrected and are left out of
-        :func:`static_law`). The step records the model and the counts.
+        Also adds ``drag_valid`` (1 where D >= ``min_separation`` and the
+        sample is not in a jump nor within half a filter window of a sample
+        in contact or in a jump, else 0: those samples keep F uncorrected
+        and are left out of :func:`static_law`). The step records the model
+        and the counts (``excluded`` in all, of them ``jump_samples`` and
+        ``filter_edge_samples``).
     """
     if not isinstance(model, DragModel):
         raise TypeError(f"model must be a DragModel, got {type(model).__name__}")
@@ -211,7 +216,12 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     for seg, sl in curve.segment_slices().items():
         if seg != "dwell":
             jump[sl] = np.abs(v[sl]) > model.jump_factor * float(np.median(np.abs(v[sl])))
-    valid = (D >= model.min_separation) & (D + model.gap_offset > 0) & ~jump
+    left_out = (D < model.min_separation) | (D + model.gap_offset <= 0) | jump
+    # a sample whose filter window reaches a left-out one (contact, a jump) has a smoothed dD/dt that
+    # averages across the kink there: measured on the reference curves, 25 % of such samples lay outside
+    # 2 SE of the true static force (89 % just before the snap-in), so they are left out as well
+    edge = _beside(left_out, curve.segment_slices().values(), model.window // 2) & ~left_out
+    valid = ~left_out & ~edge
     noise = baseline_noise(curve)
     Dv = np.where(valid, D + model.gap_offset, 1.0)
     c = 6.0 * math.pi * model.viscosity * R ** 2
@@ -254,7 +264,7 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     params = {"model": kind, "viscosity": model.viscosity, "radius": R, "viscosity_rel_se": model.viscosity_rel_se,
               "radius_rel_se": model.radius_rel_se, "gap_offset": model.gap_offset,
               "gap_offset_se": model.gap_offset_se, "min_separation": model.min_separation, "window": model.window,
-              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "velocity_se": v_se,
+              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "filter_edge_samples": int(edge.sum()), "velocity_se": v_se,
               "systematic_columns": len(sys_cols), **soft_stats}
     if model.slip is not None:
         params["slip"] = model.slip.to_dict()
@@ -263,6 +273,21 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
                               force_static=F_static, force_static_se=np.sqrt(var),
                               force_static_random_se=np.sqrt(random_var), drag_valid=valid.astype(float),
                               **systematic)
+
+
+def _beside(mask, slices, reach):
+    """Samples within ``reach`` samples of a True one of ``mask``, not crossing segment boundaries."""
+    out = np.zeros(mask.size, dtype=bool)
+    for sl in slices:
+        m = mask[sl]
+        hits = np.flatnonzero(m)
+        if hits.size == 0 or reach <= 0:
+            continue
+        near = np.zeros(m.size + 1, dtype=int)
+        np.add.at(near, np.clip(hits - reach, 0, m.size), 1)
+        np.add.at(near, np.clip(hits + reach + 1, 0, m.size), -1)
+        out[sl] = np.cumsum(near[:-1]) > 0
+    return out
 
 
 def _force_gradient(curve, F, valid, window):
