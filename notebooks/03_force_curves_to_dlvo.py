@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3 (ipykernel)
 #     language: python
@@ -158,7 +160,8 @@ fig, ax = plt.subplots(figsize=(6.4, 4), layout="constrained")
 for i, (name, law) in enumerate(laws.items()):
     ok = law.force > 0
     ax.semilogy(law.separation[ok] * 1e9, law.force[ok] * 1e9, ".", ms=1.5, color=f"C{i}", alpha=0.5, label=name)
-    ax.semilogy(D * 1e9, np.clip(fits[name].predict(D), 1e-15, None) * 1e9, "-", color=f"C{i}", lw=1)
+    Dfit = D[D >= 2e-9]  # over the fitted range only: below it a fitted offset can put the gap below zero
+    ax.semilogy(Dfit * 1e9, np.clip(fits[name].predict(Dfit), 1e-15, None) * 1e9, "-", color=f"C{i}", lw=1)
 ax.semilogy(D * 1e9, np.clip(true_law(D + 1e-9), 1e-15, None) * 1e9, "k--", lw=1, label="truth")
 ax.set(xlim=(0, 80), ylim=(1e-3, 5), xlabel="separation $D$ [nm]", ylabel="static force $F_s$ [nN]",
        title="double-layer repulsion: data (dots), DLVO fits (lines)")
