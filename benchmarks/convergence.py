@@ -1,7 +1,7 @@
 """Convergence study: what accuracy costs in time, scene by scene and control by control.
 
 Run:
-    python benchmarks/convergence.py            # full study, ~25 min on 2 cores
+    python benchmarks/convergence.py            # full study, ~7 min on one core of this machine
     python benchmarks/convergence.py --quick    # smoke version (CI), ~20 s
 
 The full study writes docs/convergence.md (tables), docs/convergence.png
@@ -371,7 +371,8 @@ def report(store, names, ladder, out_dir, reference=REFERENCE, note=""):
     lines = ["# Convergence study: error against cost", "",
              "Regenerate with `python benchmarks/convergence.py` (full study; `--quick` for the CI version).",
              f"Machine: {machine()}. Wall times include grid and operator set-up; BLAS single-threaded; the "
-             "machine was not otherwise idle, so times are indicative to about 30 %.", ""]
+             "times are indicative to about 30 % (this VM's speed drifts by up to 20 % over minutes, and other "
+             "jobs may share it).", ""]
     if note:
         lines += [note, ""]
     lines += ["## Scenes", ""] + [f"- **{n}**: {SCENE_NOTES[n]}" for n in names] + [""]
