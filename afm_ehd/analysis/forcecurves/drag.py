@@ -46,13 +46,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
 
-from ...physics import slip as slip_law
 from ...physics._checks import shown as _shown
 from ...measurements import CurveDataError, ForceCurve
 from .laws import StaticForceLaw
 from .noise import filtered_variance
 from .preprocess import baseline_design, baseline_noise
-from .soft_drag import soft_drag
+from .soft_drag import rigid_closed, soft_drag
 
 __all__ = ["DragModel", "rigid_drag", "remove_drag", "static_law", "tip_velocity"]
 
@@ -152,10 +151,7 @@ def rigid_drag(separation, velocity, viscosity, radius, slip=None):
     D = np.asarray(separation, dtype=float)
     if np.any(D <= 0):
         raise ValueError(f"separation must be > 0 m for the lubrication drag, found {_shown(float(D.min()))}")
-    F = -6.0 * math.pi * viscosity * radius ** 2 * np.asarray(velocity, dtype=float) / D
-    if slip is not None and slip.active:
-        F = F * slip_law.drag_factor(D, *slip.lengths)
-    return F
+    return rigid_closed(D, np.asarray(velocity, dtype=float), viscosity=viscosity, radius=radius, slip=slip)
 
 
 def tip_velocity(curve: ForceCurve, window: int = 15):

@@ -116,9 +116,14 @@ def rigid_closed(D, V, radius, viscosity, slip=None):
     return F * slip_law.drag_factor(D, *slip.lengths) if slip is not None and slip.active else F
 
 
+def _drag_error(Zp, Vp, Z, V):
+    """First-order rigid-drag error over c of a path (Zp, Vp) against the data (Z, V): ``|dV| / D + |V| |dD| / D^2`` [1/s]."""
+    return np.abs(Vp - V) / Z + np.abs(V) * np.abs(Zp - Z) / Z ** 2
+
+
 def _deviation(spline, t, Z, V):
-    """First-order rigid-drag error over c per sample: ``|dV| / D + |V| |dD| / D^2`` [1/s]."""
-    return np.abs(spline.derivative()(t) - V) / Z + np.abs(V) * np.abs(spline(t) - Z) / Z ** 2
+    """:func:`_drag_error` of a scipy spline at the sample times ``t``."""
+    return _drag_error(spline(t), spline.derivative()(t), Z, V)
 
 
 def _bisect(edges, t, bad, min_samples):
@@ -326,8 +331,8 @@ def _piece(ts, Dr, model, radius, noise_se, stats):
         stats["model_steps"] += res.stats.steps
         stats["model_rejected_steps"] += res.stats.rejected_steps
         Fm = np.asarray(res.force)
-        spline = CubicSpline(ts[sub], heights)
-        rest = Fm - rigid_closed(heights, spline.derivative()(ts[sub]), radius, model.viscosity, model.slip)
+        # the wall's change of the drag: the model force minus the closed form of the very motion it ran on
+        rest = Fm - rigid_closed(heights, motion.apex_velocity(ts[sub]), radius, model.viscosity, model.slip)
         per_interval = interpolation_error(ts[sub], rest)
         # the local bounds decide where to refine; the piece's largest is reported for every sample between
         # output times (a local one can miss by a fraction of the largest, measured on test functions), 0 at
@@ -340,10 +345,11 @@ def _piece(ts, Dr, model, radius, noise_se, stats):
         sub = np.union1d(sub, (sub[:-1] + sub[1:])[over] // 2)
     rest_all = PchipInterpolator(ts[sub], rest)(ts)
     # the trajectory enters only through the wall's change of the drag (see the module docstring)
-    closed_motion = np.abs(rigid_closed(spline(ts), spline.derivative()(ts), radius, model.viscosity, model.slip))
+    Zm, Vm = motion.apex_height(ts), motion.apex_velocity(ts)
+    closed_motion = np.abs(rigid_closed(Zm, Vm, radius, model.viscosity, model.slip))
     with np.errstate(divide="ignore", invalid="ignore"):
         soft = np.where(closed_motion > 0, np.abs(rest_all) / closed_motion, np.inf)
-    dev = _deviation(spline, ts, Ds, V)
+    dev = _drag_error(Zm, Vm, Ds, V)
     # within a window of either end of the piece the smoothing filter's end fit leaves a kink in the
     # smoothed samples: their trajectory is known only up to what two derivative estimates of them (the
     # filter's and the interpolant's) disagree by, and the model's response to it only up to the wall's
