@@ -239,13 +239,18 @@ def test_damaged_record_is_detected_and_recomputed(tmp_path):
         byte = fh.read(1)
         fh.seek(offset + 3)
         fh.write(bytes([byte[0] ^ 0xFF]))
-    with BatchStore.open(path) as st:
+    with BatchStore.open(path) as st:     # not the last record written: not re-read by default, caught on reading
+        assert not st.torn and len(st) == 2
+        with pytest.raises(StoreError, match=f"record '{tasks[0].key}' .* is damaged .*verify=True"):
+            st.record(tasks[0].key)
+    with BatchStore.open(path, verify=True) as st:
         assert st.torn == [tasks[0].key] and st.keys() == [tasks[1].key]
     with BatchStore.open(tmp_path / "copy.h5", "a") as st:    # a torn key written again counts as stored
         st.torn.append("k")
         st.write("k", kind="test_fail", label="", params={}, options={}, status="failed", record={})
         assert "k" in st and st.keys() == ["k"]
-    summary = run_batch(tasks, path, parallel=False, progress=False)
+    assert run_batch(tasks, path, parallel=False, progress=False).torn == 0
+    summary = run_batch(tasks, path, parallel=False, progress=False, verify=True)
     assert (summary.torn, summary.ok, summary.skipped) == (1, 1, 1)
     assert_same_stores(path, ref)
     with BatchStore.open(path) as st:

@@ -206,7 +206,7 @@ class BatchSummary:
 
 def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_workers: int | None = None,
               cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None,
-              chunk_size: int | None = None) -> BatchSummary:
+              chunk_size: int | None = None, verify: bool = False) -> BatchSummary:
     """Run many tasks, storing each as it finishes; a re-run with the same store resumes.
 
     Parameters
@@ -243,6 +243,10 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         keeps dask's per-task overhead small for short tasks such as
         force-curve fits. Results do not depend on it; each task is still
         stored on its own as its chunk returns.
+    verify : bool
+        Re-read every stored record before resuming and recompute the damaged
+        ones (see :meth:`BatchStore.open`); by default only the records a
+        killed run can have left torn are checked.
 
     Returns
     -------
@@ -283,7 +287,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
             raise ValueError(f"tasks[{j}] ({tasks[j].label}) and tasks[{i}] ({t.label}) are the same computation "
                              f"(key {t.key}); drop one")
         seen[t.key] = i
-    for name, flag in (("cache", cache), ("retry_failed", retry_failed), ("progress", progress)):
+    for name, flag in (("cache", cache), ("retry_failed", retry_failed), ("progress", progress), ("verify", verify)):
         if not isinstance(flag, bool):
             raise TypeError(f"{name} must be True or False, got {_shown(flag)}")
     if parallel is not None and not isinstance(parallel, bool):
@@ -294,7 +298,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         raise ValueError(f"chunk_size must be None or an integer >= 1, got {_shown(chunk_size)}")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {type(callback).__name__}")
-    with BatchStore.open(store, "a") as st:
+    with BatchStore.open(store, "a", verify=verify) as st:
         torn = len(st.torn)
         todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
         skipped = len(tasks) - len(todo)

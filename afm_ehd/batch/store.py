@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
+from h5py import h5a, h5o, h5t
 
 from ..physics._checks import shown as _shown
 from .. import __version__
@@ -154,16 +155,31 @@ class BatchStore:
     :class:`StoreError`.
     """
 
-    def __init__(self, fh: h5py.File, path: str, torn: list):
+    def __init__(self, fh: h5py.File, path: str, torn: list, committed: dict):
         self._f = fh
         self.path = path
         #: keys of torn writes found on opening (deleted when opened for writing)
         self.torn = list(torn)
+        # key -> seq (None for records without one) of the committed records; (stored_at, status) read on demand
+        self._seqs = dict(committed)
+        self._attrs = {}
+        # the next record's seq; None after a write that failed half-way (later records carry none: always verified)
+        self._next_seq = max((q for q in committed.values() if q is not None), default=-1) + 1
 
     # -- opening -------------------------------------------------------------------------------------------------
     @classmethod
-    def open(cls, path, mode: str = "r") -> "BatchStore":
+    def open(cls, path, mode: str = "r", *, verify: bool = False) -> "BatchStore":
         """Open (``"r"``), or open-or-create for writing (``"a"``), the store at ``path``.
+
+        Parameters
+        ----------
+        path : str or path
+        mode : {"r", "a"}
+        verify : bool
+            Re-read and check every record (fletcher32 and SHA-256, about 1 ms
+            per force-curve record) instead of only those a killed writer can
+            have torn (see the module notes): for a file that may have been
+            damaged otherwise (a machine that crashed, a bad copy or disk).
 
         Raises
         ------
@@ -175,6 +191,8 @@ class BatchStore:
         """
         if mode not in ("r", "a"):
             raise ValueError(f"mode must be 'r' or 'a', got {_shown(mode)}")
+        if not isinstance(verify, bool):
+            raise TypeError(f"verify must be True or False, got {_shown(verify)}")
         path = os.fspath(path)
         if not isinstance(path, str):
             raise TypeError(f"store path must be a str or path, got {type(path).__name__}")
@@ -195,15 +213,19 @@ class BatchStore:
                 fh.create_group("tasks")
                 fh.flush()
             cls._check_format(fh, path)
-            torn = [k for k in fh["tasks"] if not cls._committed(fh["tasks"][k])]
-            if mode == "a" and torn:
-                for k in torn:
-                    del fh["tasks"][k]
-                fh.flush()
+            try:
+                committed, torn = cls._survey(fh["tasks"], verify)
+                if mode == "a" and torn:
+                    for k in torn:
+                        del fh["tasks"][k]
+                    fh.flush()
+            except (OSError, RuntimeError, KeyError) as exc:  # what h5py raises for a damaged group B-tree or heap
+                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read ({exc}); "
+                                 "move it aside and start again") from exc
         except BaseException:
             fh.close()
             raise
-        return cls(fh, path, torn)
+        return cls(fh, path, torn, committed)
 
     @staticmethod
     def _check_format(fh, path):
@@ -229,6 +251,42 @@ class BatchStore:
         except (OSError, KeyError, ValueError):  # fletcher32 mismatch or missing parts
             return False
 
+    @classmethod
+    def _survey(cls, tasks, verify: bool) -> tuple[dict, list]:
+        """({key: seq} of the committed records, sorted keys of the torn ones) of the ``tasks`` group.
+
+        Only what a killed writer can have left torn is re-read: a record
+        without ``sha256``, one without ``seq`` (written by an afm_ehd that
+        did not number records, or after a write that failed half-way), and
+        the one with the highest ``seq`` (the last written). Every other
+        record was committed and flushed before the last one was begun
+        (module notes). ``verify`` re-reads them all.
+        """
+        marks, torn = {}, []
+        tid = tasks.id
+        for name in tasks:
+            try:
+                oid = h5o.open(tid, name.encode())
+                if not h5a.exists(oid, b"sha256"):
+                    torn.append(name)
+                    continue
+                marks[name] = int(_scalar_attr(oid, b"seq")) if h5a.exists(oid, b"seq") else None
+            except (OSError, KeyError, RuntimeError, ValueError, TypeError):  # an unreadable object header
+                torn.append(name)
+        last = max((q for q in marks.values() if q is not None), default=None)
+        committed = {}
+        for name, seq in marks.items():
+            if verify or seq is None or seq == last:
+                try:
+                    good = cls._committed(tasks[name])
+                except (OSError, KeyError, RuntimeError):
+                    good = False
+                if not good:
+                    torn.append(name)
+                    continue
+            committed[name] = seq
+        return committed, sorted(torn)
+
     @staticmethod
     def _read_array(group, name):
         ds = group[name]
@@ -248,19 +306,29 @@ class BatchStore:
         self.close()
 
     # -- reading ---------------------------------------------------------------------------------------------------
+    def _summary(self, key: str) -> tuple[float, str]:
+        # (stored_at, status), read once: a record is never changed in place
+        got = self._attrs.get(key)
+        if got is None:
+            oid = h5o.open(self._f["tasks"].id, key.encode())
+            got = self._attrs[key] = (float(_scalar_attr(oid, b"stored_at")), _str(_scalar_attr(oid, b"status")))
+        return got
+
     def keys(self) -> list[str]:
-        """Keys of the committed records (torn writes excluded)."""
-        torn, tasks = set(self.torn), self._f["tasks"]
-        return sorted((k for k in tasks if k not in torn), key=lambda k: float(tasks[k].attrs["stored_at"]))
+        """Keys of the committed records (torn writes excluded), in the order they were stored."""
+        return sorted(self._seqs, key=lambda k: self._summary(k)[0])
 
     def __contains__(self, key) -> bool:
-        return key in self._f["tasks"] and key not in self.torn
+        return key in self._seqs
 
     def __len__(self) -> int:
-        return len(self.keys())
+        return len(self._seqs)
 
     def status(self, key: str) -> str:
-        return _str(self._f["tasks"][key].attrs["status"])
+        """``"ok"`` or ``"failed"`` (KeyError if ``key`` is not a committed record)."""
+        if key not in self._seqs:
+            raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
+        return self._summary(key)[1]
 
     def record(self, key: str) -> TaskRecord:
         """The stored record of ``key`` (KeyError if absent)."""
@@ -268,7 +336,12 @@ class BatchStore:
             raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
         g = self._f["tasks"][key]
         a = g.attrs
-        data = {name: self._read_array(g, name) for name in g}
+        try:
+            data = {name: self._read_array(g, name) for name in g}
+        except OSError as exc:  # fletcher32: bytes damaged after the record was committed
+            raise StoreError(f"record {_shown(key)} in {_shown(self.path)} is damaged ({exc}); open the store with "
+                             "verify=True (or run_batch(..., verify=True)) to find such records and compute them "
+                             "again") from exc
         data.update(json.loads(_str(a["meta"])))
         return TaskRecord(key=key, kind=_str(a["kind"]), label=_str(a["label"]), params=json.loads(_str(a["params"])),
                           options=json.loads(_str(a["options"])), status=_str(a["status"]),
@@ -332,8 +405,15 @@ class BatchStore:
         tasks = self._f["tasks"]
         if key in tasks:
             del tasks[key]
+            # the new record may be written into the old one's space: the old link must be gone from the file first,
+            # or a write torn by a kill could leave it pointing at the new bytes while still counting as committed
+            self._f.flush()
         if key in self.torn:
             self.torn.remove(key)
+        self._seqs.pop(key, None)
+        self._attrs.pop(key, None)
+        seq, stored_at = self._next_seq, _time.time()
+        self._next_seq = None  # until this record is committed
         g = tasks.create_group(key)
         for name, a in arrays.items():
             enc, uni = _encode(np.ascontiguousarray(a))
@@ -344,9 +424,13 @@ class BatchStore:
                         "status": status, "error_type": error_type, "error_message": error_message,
                         "traceback": traceback, "warnings": _json(list(warnings)), "meta": meta_json,
                         "timing": _json(timing), "elapsed": float(elapsed), "cpu_time": float(cpu_time),
-                        "worker": worker,
-                        "peak_rss": float(peak_rss), "stored_at": _time.time()})
+                        "worker": worker, "peak_rss": float(peak_rss), "stored_at": stored_at})
+        if seq is not None:
+            g.attrs["seq"] = np.int64(seq)
         self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
+        self._seqs[key] = seq
+        self._attrs[key] = (stored_at, status)
+        self._next_seq = None if seq is None else seq + 1
 
     def _commit(self, group, digest: str) -> None:
         # the marker goes last: a process killed before this line leaves a group readers treat as torn
@@ -356,3 +440,15 @@ class BatchStore:
 
 def _str(v) -> str:
     return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def _scalar_attr(oid, name: bytes):
+    # low-level read of a scalar attribute: a third of the time of h5py's attrs[name] (~10 us instead of ~30)
+    aid = h5a.open(oid, name)
+    if aid.get_type().get_class() == h5t.STRING and aid.get_type().is_variable_str():
+        buf = np.empty((), dtype=object)
+        aid.read(buf, mtype=h5t.py_create(h5py.string_dtype()))
+    else:
+        buf = np.empty((), dtype=aid.dtype)
+        aid.read(buf)
+    return buf[()]
