@@ -160,11 +160,10 @@ class BatchStore:
         self.path = path
         #: keys of torn writes found on opening (deleted when opened for writing)
         self.torn = list(torn)
-        # key -> seq (None for records without one) of the committed records; (stored_at, status) read on demand
-        self._seqs = dict(committed)
-        self._attrs = {}
+        # key -> (seq or None, stored_at, status) of the committed records
+        self._index = dict(committed)
         # the next record's seq; None after a write that failed half-way (later records carry none: always verified)
-        self._next_seq = max((q for q in committed.values() if q is not None), default=-1) + 1
+        self._next_seq = max((m[0] for m in committed.values() if m[0] is not None), default=-1) + 1
 
     # -- opening -------------------------------------------------------------------------------------------------
     @classmethod
@@ -220,8 +219,8 @@ class BatchStore:
                         del fh["tasks"][k]
                     fh.flush()
             except (OSError, RuntimeError, KeyError) as exc:  # what h5py raises for a damaged group B-tree or heap
-                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read ({exc}); "
-                                 "move it aside and start again") from exc
+                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read, or a torn "
+                                 f"record not removed ({exc}); move it aside and start again") from exc
         except BaseException:
             fh.close()
             raise
@@ -229,10 +228,14 @@ class BatchStore:
 
     @staticmethod
     def _check_format(fh, path):
-        fmt = fh.attrs.get("format")
+        try:
+            fmt = fh.attrs.get("format")
+            has_tasks = "tasks" in fh
+        except (OSError, RuntimeError, KeyError) as exc:  # the root group's own structures are damaged
+            raise StoreError(f"batch store {_shown(path)} is damaged ({exc}); move it aside and start again") from exc
         if isinstance(fmt, bytes):
             fmt = fmt.decode()
-        if fmt != FORMAT or "tasks" not in fh:
+        if fmt != FORMAT or not has_tasks:
             raise StoreError(f"{_shown(path)} is not an afm_ehd batch store (format {_shown(fmt)}); use a new path")
         version = int(fh.attrs.get("format_version", -1))
         if version != FORMAT_VERSION:
@@ -253,14 +256,15 @@ class BatchStore:
 
     @classmethod
     def _survey(cls, tasks, verify: bool) -> tuple[dict, list]:
-        """({key: seq} of the committed records, sorted keys of the torn ones) of the ``tasks`` group.
+        """({key: (seq, stored_at, status)} of the committed records, sorted keys of the torn ones) of ``tasks``.
 
         Only what a killed writer can have left torn is re-read: a record
         without ``sha256``, one without ``seq`` (written by an afm_ehd that
         did not number records, or after a write that failed half-way), and
         the one with the highest ``seq`` (the last written). Every other
         record was committed and flushed before the last one was begun
-        (module notes). ``verify`` re-reads them all.
+        (module notes). ``verify`` re-reads them all. The rest costs one
+        object-header read per record (~50 us; store.py's benchmark).
         """
         marks, torn = {}, []
         tid = tasks.id
@@ -270,13 +274,14 @@ class BatchStore:
                 if not h5a.exists(oid, b"sha256"):
                     torn.append(name)
                     continue
-                marks[name] = int(_scalar_attr(oid, b"seq")) if h5a.exists(oid, b"seq") else None
+                seq = int(_scalar_attr(oid, b"seq", "i8")) if h5a.exists(oid, b"seq") else None
+                marks[name] = (seq, float(_scalar_attr(oid, b"stored_at", "f8")), _scalar_attr(oid, b"status", "str"))
             except (OSError, KeyError, RuntimeError, ValueError, TypeError):  # an unreadable object header
                 torn.append(name)
-        last = max((q for q in marks.values() if q is not None), default=None)
+        last = max((m[0] for m in marks.values() if m[0] is not None), default=None)
         committed = {}
-        for name, seq in marks.items():
-            if verify or seq is None or seq == last:
+        for name, mark in marks.items():
+            if verify or mark[0] is None or mark[0] == last:
                 try:
                     good = cls._committed(tasks[name])
                 except (OSError, KeyError, RuntimeError):
@@ -284,7 +289,7 @@ class BatchStore:
                 if not good:
                     torn.append(name)
                     continue
-            committed[name] = seq
+            committed[name] = mark
         return committed, sorted(torn)
 
     @staticmethod
@@ -306,50 +311,42 @@ class BatchStore:
         self.close()
 
     # -- reading ---------------------------------------------------------------------------------------------------
-    def _summary(self, key: str) -> tuple[float, str]:
-        # (stored_at, status), read once: a record is never changed in place
-        got = self._attrs.get(key)
-        if got is None:
-            oid = h5o.open(self._f["tasks"].id, key.encode())
-            got = self._attrs[key] = (float(_scalar_attr(oid, b"stored_at")), _str(_scalar_attr(oid, b"status")))
-        return got
-
     def keys(self) -> list[str]:
         """Keys of the committed records (torn writes excluded), in the order they were stored."""
-        return sorted(self._seqs, key=lambda k: self._summary(k)[0])
+        return sorted(self._index, key=lambda k: self._index[k][1])
 
     def __contains__(self, key) -> bool:
-        return key in self._seqs
+        return key in self._index
 
     def __len__(self) -> int:
-        return len(self._seqs)
+        return len(self._index)
 
     def status(self, key: str) -> str:
         """``"ok"`` or ``"failed"`` (KeyError if ``key`` is not a committed record)."""
-        if key not in self._seqs:
+        if key not in self._index:
             raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
-        return self._summary(key)[1]
+        return self._index[key][2]
 
     def record(self, key: str) -> TaskRecord:
         """The stored record of ``key`` (KeyError if absent)."""
         if key not in self:
             raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
-        g = self._f["tasks"][key]
-        a = g.attrs
         try:
+            g = self._f["tasks"][key]
+            a = g.attrs
             data = {name: self._read_array(g, name) for name in g}
-        except OSError as exc:  # fletcher32: bytes damaged after the record was committed
+            data.update(json.loads(_str(a["meta"])))
+            return TaskRecord(key=key, kind=_str(a["kind"]), label=_str(a["label"]),
+                              params=json.loads(_str(a["params"])), options=json.loads(_str(a["options"])),
+                              status=_str(a["status"]), error_type=_str(a["error_type"]),
+                              error_message=_str(a["error_message"]), traceback=_str(a["traceback"]), data=data,
+                              timing=json.loads(_str(a["timing"])), elapsed=float(a["elapsed"]),
+                              cpu_time=float(a.get("cpu_time", math.nan)), worker=_str(a["worker"]),
+                              peak_rss=float(a["peak_rss"]), warnings=json.loads(_str(a["warnings"])))
+        except (OSError, RuntimeError, KeyError) as exc:  # fletcher32, or HDF5 structures damaged after the commit
             raise StoreError(f"record {_shown(key)} in {_shown(self.path)} is damaged ({exc}); open the store with "
                              "verify=True (or run_batch(..., verify=True)) to find such records and compute them "
                              "again") from exc
-        data.update(json.loads(_str(a["meta"])))
-        return TaskRecord(key=key, kind=_str(a["kind"]), label=_str(a["label"]), params=json.loads(_str(a["params"])),
-                          options=json.loads(_str(a["options"])), status=_str(a["status"]),
-                          error_type=_str(a["error_type"]), error_message=_str(a["error_message"]),
-                          traceback=_str(a["traceback"]), data=data, timing=json.loads(_str(a["timing"])),
-                          elapsed=float(a["elapsed"]), cpu_time=float(a.get("cpu_time", math.nan)),
-                          worker=_str(a["worker"]), peak_rss=float(a["peak_rss"]),
-                          warnings=json.loads(_str(a["warnings"])))
 
     def load(self, key: str):
         """What the direct call would have returned (a ``Result``, a ``DataFrame``, a dict...).
@@ -410,8 +407,7 @@ class BatchStore:
             self._f.flush()
         if key in self.torn:
             self.torn.remove(key)
-        self._seqs.pop(key, None)
-        self._attrs.pop(key, None)
+        self._index.pop(key, None)
         seq, stored_at = self._next_seq, _time.time()
         self._next_seq = None  # until this record is committed
         g = tasks.create_group(key)
@@ -428,8 +424,7 @@ class BatchStore:
         if seq is not None:
             g.attrs["seq"] = np.int64(seq)
         self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
-        self._seqs[key] = seq
-        self._attrs[key] = (stored_at, status)
+        self._index[key] = (seq, stored_at, status)
         self._next_seq = None if seq is None else seq + 1
 
     def _commit(self, group, digest: str) -> None:
@@ -442,13 +437,20 @@ def _str(v) -> str:
     return v.decode() if isinstance(v, bytes) else str(v)
 
 
-def _scalar_attr(oid, name: bytes):
-    # low-level read of a scalar attribute: a third of the time of h5py's attrs[name] (~10 us instead of ~30)
+_VLEN_STR = h5t.py_create(h5py.string_dtype())
+
+
+def _scalar_attr(oid, name: bytes, kind: str):
+    # low-level read of a scalar attribute into a buffer of the type we write (``kind``: "i8", "f8" or "str"): a
+    # quarter of the time of h5py's attrs[name], which inspects the stored type first; other types take that path
     aid = h5a.open(oid, name)
-    if aid.get_type().get_class() == h5t.STRING and aid.get_type().is_variable_str():
-        buf = np.empty((), dtype=object)
-        aid.read(buf, mtype=h5t.py_create(h5py.string_dtype()))
-    else:
-        buf = np.empty((), dtype=aid.dtype)
+    try:
+        if kind == "str":
+            buf = np.empty((), dtype=object)
+            aid.read(buf, mtype=_VLEN_STR)
+            return _str(buf[()])
+        buf = np.empty((), dtype=kind)
         aid.read(buf)
-    return buf[()]
+        return buf[()]
+    except (OSError, TypeError, ValueError):
+        return h5py.AttributeManager(h5py.Group(oid))[name.decode()]
