@@ -1,4 +1,5 @@
 """Opening a batch store re-reads only what a killed writer can have torn: the last record written."""
+import io
 import os
 import random
 import signal
@@ -221,3 +222,82 @@ def test_writer_killed_at_random_moments_leaves_what_a_full_check_finds(tmp_path
         assert kill_writer_at_random(tmp_path, store, seed) == -signal.SIGKILL
         torn += len(check_against_full_verification(store))
     print(f"{trials} kills, {torn} torn records")
+
+
+# -- every moment a killed writer can stop at ------------------------------------------------------------------------
+class WriteLog(io.BytesIO):
+    """A file for h5py that keeps every write and truncation, so the file a killed writer leaves after any number of
+    them can be rebuilt (a killed process leaves exactly the writes it issued, in order)."""
+
+    def __init__(self, data):
+        super().__init__(data)
+        self.log = []
+
+    def write(self, b):
+        self.log.append((self.tell(), bytes(b)))
+        return super().write(b)
+
+    def truncate(self, size=None):
+        self.log.append((self.tell() if size is None else size, None))
+        return super().truncate(size)
+
+    def image(self, start: bytes, k: int) -> bytes:
+        buf = bytearray(start)
+        for off, b in self.log[:k]:
+            if b is None:
+                del buf[off:]
+            else:
+                buf.extend(b"\0" * max(0, off - len(buf)))
+                buf[off:off + len(b)] = b
+        return bytes(buf)
+
+
+@pytest.mark.parametrize("n_old, n_new, seed", [(20, 5, 0), pytest.param(150, 12, 1, marks=pytest.mark.slow),
+                                                pytest.param(400, 12, 2, marks=pytest.mark.slow)])
+def test_store_cut_after_any_write_opens_consistently(tmp_path, monkeypatch, n_old, n_new, seed):
+    """Rebuild the file after each write HDF5 issued while records were added and replaced, and open it.
+
+    What holds at every cut: the store opens or raises StoreError (HDF5 flushes metadata in address order, so a cut
+    inside a flush can leave the tasks group's B-tree pointing at nodes not yet written: measured, about a third of
+    the cuts inside a flush); opening agrees with a full verification; every record read back is one that was
+    written under its key. At the cuts between flushes everything written is there.
+    """
+    rng = np.random.default_rng(seed)
+    path = tmp_path / "s.h5"
+    written = {}                                            # key -> values ever committed under it
+
+    def put_random(st, key, value):
+        written.setdefault(key, set()).add(value)
+        put(st, key, n=int(rng.integers(10, 800)), value=value)
+
+    with BatchStore.open(path, "a") as st:
+        for i in range(n_old):
+            put_random(st, f"k{i:03d}", float(i))
+    start = path.read_bytes()
+    log, ends = WriteLog(start), []
+    real = h5py.File
+    monkeypatch.setattr(h5py, "File", lambda p, mode: real(log, "r+"))
+    with BatchStore.open(path, "a") as st:
+        for j in range(n_new):
+            key = f"k{int(rng.integers(0, n_old)):03d}" if j % 3 == 1 else f"n{j:03d}"   # a third replace one
+            put_random(st, key, 1000.0 + j)
+            ends.append((key, 1000.0 + j, len(log.log)))
+    monkeypatch.undo()
+    outcomes = {"opened": 0, "StoreError": 0}
+    for k in range(len(log.log) + 1):
+        cut = tmp_path / "cut.h5"
+        cut.write_bytes(log.image(start, k))
+        try:
+            with BatchStore.open(cut) as fast, BatchStore.open(cut, verify=True) as full:
+                assert (fast.keys(), fast.torn) == (full.keys(), full.torn), k
+                for key in fast.keys():
+                    assert fast.record(key).data["x"] in written[key], (k, key)
+                if k == 0 or k in [e for _, _, e in ends]:    # between flushes: all there, nothing torn
+                    expect = {f"k{i:03d}": float(i) for i in range(n_old)}
+                    expect.update({key: value for key, value, e in ends if e <= k})
+                    assert not fast.torn and {key: fast.record(key).data["x"] for key in fast.keys()} == expect, k
+            outcomes["opened"] += 1
+        except StoreError:
+            outcomes["StoreError"] += 1
+    print(f"{len(log.log)} cuts: {outcomes}")
+    assert outcomes["opened"] > len(log.log) // 2
