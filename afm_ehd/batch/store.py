@@ -6,15 +6,43 @@ Layout (format ``afm_ehd.batch``, version :data:`FORMAT_VERSION`)::
     /tasks/<key>          attrs: kind, label, params (JSON), options (JSON), status ("ok" | "failed"),
                                  error_type, error_message, traceback, warnings (JSON), meta (JSON),
                                  timing (JSON), elapsed [s], cpu_time [s], worker, peak_rss [bytes], stored_at,
-                                 sha256 (written last)
+                                 seq (int: the order of writing), sha256 (written last)
         /<name>           one dataset per array of the record (fletcher32 checksummed)
 
 The ``sha256`` attribute covers the record's arrays, its JSON part, status and
 error, and is written after everything else, then the file is flushed. A group
 without it, or whose content no longer matches it, is a write torn by a killed
 process: readers skip it and :meth:`BatchStore.open` (for writing) deletes it,
-so the task runs again. Everything before the last flush survives the death of
-the writing process.
+so the task runs again.
+
+Opening does not re-read every record (about 1 ms each for a force-curve fit):
+the one writer numbers its records (``seq``, one more than the highest in the
+file) and writes them one after the other, each flushed before the next is
+begun. A killed writer leaves exactly the writes it issued, in order, so if
+any part of record ``n`` is in the file, the flush of every earlier record
+completed: only the record with the highest ``seq`` can be torn. Opening reads
+each record's object header (``sha256`` present? ``seq``, ``stored_at``,
+``status``: ~0.1 ms a record) and re-reads and checks in full only the last
+one written and those without ``seq`` (stores of the first release, records
+written after a write that failed half-way): O(1) records after a kill, none
+extra after a clean close, no marker to keep. Replacing a record flushes its
+deletion before the new one is written, so HDF5 cannot reuse its space while a
+link to it could still be in the file. ``verify=True`` re-reads everything,
+for damage of any other kind (a crashed machine, a bad disk or copy); a
+damaged record found when read raises :class:`StoreError`.
+
+What a cut flush can do to HDF5's own structures: HDF5 writes the metadata of
+a flush in address order, so a kill inside the flush can leave the ``tasks``
+group's B-tree pointing at nodes not yet written. Measured over every write
+of a few records added and replaced (``tests/test_batch_resume.py``): about a
+third of the cuts inside a flush leave a file whose list of records cannot be
+read (:class:`StoreError`, "move it aside") and a few per cent lose links to
+earlier records (those tasks run again); no cut gave a record another write's
+content. Everything before the last flush survives a writer killed between
+flushes. A flush takes ~0.4 ms of the ~3 ms a force-curve record takes to
+write, so at 30 records a second a kill lands inside one 1 % of the time;
+Ctrl-C (SIGINT) never does (Python raises KeyboardInterrupt between HDF5
+calls), SIGTERM and SIGKILL can.
 """
 from __future__ import annotations
 
@@ -264,7 +292,7 @@ class BatchStore:
         the one with the highest ``seq`` (the last written). Every other
         record was committed and flushed before the last one was begun
         (module notes). ``verify`` re-reads them all. The rest costs one
-        object-header read per record (~50 us; store.py's benchmark).
+        object-header read per record (~0.1 ms with closing the file; benchmarks/bench_store.py).
         """
         marks, torn = {}, []
         tid = tasks.id
@@ -420,9 +448,8 @@ class BatchStore:
                         "status": status, "error_type": error_type, "error_message": error_message,
                         "traceback": traceback, "warnings": _json(list(warnings)), "meta": meta_json,
                         "timing": _json(timing), "elapsed": float(elapsed), "cpu_time": float(cpu_time),
-                        "worker": worker, "peak_rss": float(peak_rss), "stored_at": stored_at})
-        if seq is not None:
-            g.attrs["seq"] = np.int64(seq)
+                        "worker": worker, "peak_rss": float(peak_rss), "stored_at": stored_at,
+                        **({} if seq is None else {"seq": np.int64(seq)})})
         self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
         self._index[key] = (seq, stored_at, status)
         self._next_seq = None if seq is None else seq + 1
