@@ -247,8 +247,8 @@ class BatchStore:
                         del fh["tasks"][k]
                     fh.flush()
             except (OSError, RuntimeError, KeyError) as exc:  # what h5py raises for a damaged group B-tree or heap
-                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read, or a torn "
-                                 f"record not removed ({exc}); move it aside and start again") from exc
+                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read, or a "
+                                 f"torn record not removed ({exc}); move it aside and start again") from exc
         except BaseException:
             fh.close()
             raise
@@ -292,7 +292,8 @@ class BatchStore:
         the one with the highest ``seq`` (the last written). Every other
         record was committed and flushed before the last one was begun
         (module notes). ``verify`` re-reads them all. The rest costs one
-        object-header read per record (~0.1 ms with closing the file; benchmarks/bench_store.py).
+        object-header read per record (~0.1 ms with closing the file;
+        benchmarks/bench_store.py).
         """
         marks, torn = {}, []
         tid = tasks.id
