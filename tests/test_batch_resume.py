@@ -99,8 +99,9 @@ def test_stores_without_record_numbers_are_checked_in_full(tmp_path, counted):
         for k in keys:
             del fh["tasks"][k].attrs["seq"]
         fh["tasks"]["k1"]["a"][3] = 7.0
+        fh["tasks"]["k2"].attrs["status"] = np.bytes_("ok")   # fixed-length, as another HDF5 tool may write it
     with BatchStore.open(path, "a") as st:
-        assert st.torn == ["k1"] and counted == keys
+        assert st.torn == ["k1"] and counted == keys and st.status("k2") == "ok"
         put(st, "k1", value=1)                              # numbered from 0: checked as the last record
     counted.clear()
     with BatchStore.open(path) as st:

@@ -304,7 +304,8 @@ class BatchStore:
                     torn.append(name)
                     continue
                 seq = int(_scalar_attr(oid, b"seq", "i8")) if h5a.exists(oid, b"seq") else None
-                marks[name] = (seq, float(_scalar_attr(oid, b"stored_at", "f8")), _scalar_attr(oid, b"status", "str"))
+                marks[name] = (seq, float(_scalar_attr(oid, b"stored_at", "f8")),
+                               _str(_scalar_attr(oid, b"status", "str")))
             except (OSError, KeyError, RuntimeError, ValueError, TypeError):  # an unreadable object header
                 torn.append(name)
         last = max((m[0] for m in marks.values() if m[0] is not None), default=None)
