@@ -119,26 +119,39 @@ def _error_details(exc) -> dict:
     return {k: float(getattr(exc, k)) for k in ("time", "gap") if isinstance(getattr(exc, k, None), (int, float))}
 
 
-def _worker_memo(use_memo):
-    if not use_memo:
-        return None
+def _worker_state():
+    """This worker's :class:`_WorkerState` plugin (None outside a worker or before it is registered)."""
     from distributed import get_worker
 
-    plugin = get_worker().plugins.get(_PLUGIN)
-    return plugin.memo if plugin is not None else None
+    try:
+        return get_worker().plugins.get(_PLUGIN)
+    except ValueError:  # not in a worker (a chunk run by hand)
+        return None
 
 
-def _memo_plugin():
+def _state_plugin():
     from distributed.diagnostics.plugin import WorkerPlugin
 
-    class _MemoPlugin(WorkerPlugin):
+    class _WorkerState(WorkerPlugin):
+        """What a worker process keeps across tasks: the discretisation memo and a BLAS/OpenMP thread limiter."""
+
         name = _PLUGIN
         idempotent = True
 
         def setup(self, worker):
             self.memo = DiscretisationMemo()
+            self._controller = None
 
-    return _MemoPlugin()
+        def one_thread(self):
+            # a controller scans the loaded libraries once; threadpool_limits() rescanned them for every chunk
+            # (py-spy: 1 % of a force-map batch's worker samples)
+            if self._controller is None:
+                from threadpoolctl import ThreadpoolController
+
+                self._controller = ThreadpoolController()
+            return self._controller.limit(limits=1)
+
+    return _WorkerState()
 
 
 def _distributed():
@@ -430,8 +443,9 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
 def _execute_chunk_on_worker(items, use_memo):
     from threadpoolctl import threadpool_limits
 
-    memo = _worker_memo(use_memo)
-    with threadpool_limits(limits=1):
+    state = _worker_state()
+    memo = state.memo if use_memo and state is not None else None
+    with threadpool_limits(limits=1) if state is None else state.one_thread():
         return [execute(run, inputs, options, memo, limit_threads=False) for run, inputs, options in items]
 
 
@@ -476,9 +490,8 @@ class _ChunkSizer:
 def _run_on_client(client, todo, finished, cache, chunk_size=None):
     from distributed import as_completed
 
-    if cache:
-        register = getattr(client, "register_plugin", None) or client.register_worker_plugin  # before 2023.9.2
-        register(_memo_plugin())
+    register = getattr(client, "register_plugin", None) or client.register_worker_plugin  # before 2023.9.2
+    register(_state_plugin())
     nthreads = max(sum(client.nthreads().values()), 1)
     sizer = _ChunkSizer(nthreads, chunk_size)
     # a bounded window of submitted chunks: workers never idle (two per thread queued), the client holds few
