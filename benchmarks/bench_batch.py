@@ -7,7 +7,7 @@ Sweep: ``simulate`` (preset "default", one cycle, 64 samples) of a sphere
 elastic half-space (nu = 0.45), over a grid of Young's moduli (0.3 - 3 MPa)
 and frequencies (100 Hz - 3 kHz); each task takes 0.2 - 1 s on one core.
 
-Figures: serial time (this process, one core), the batch time on a
+Figures: serial time (one core, in a process of its own without a cluster), the batch time on a
 LocalCluster of --workers single-threaded worker processes (without and with
 the cluster's start-up, which includes importing afm_ehd on the workers), parallel efficiency = serial / (workers x parallel),
 peak memory per worker process (largest ``peak_rss`` of its tasks), per-task
@@ -126,6 +126,60 @@ def _ceiling_worker(path, commands, results):
         results.put((time.perf_counter() - t0, time.process_time() - c0))
 
 
+def _serial_worker(path, commands, results):
+    """A plain process (no dask, no cluster) that runs the whole batch serially, as a user without dask would."""
+    import pickle
+    import warnings as _w
+
+    from afm_ehd.batch.runner import execute
+
+    _w.simplefilter("ignore")
+    with open(path, "rb") as fh:
+        tasks = pickle.load(fh)
+    execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)  # imports and caches, not timed
+    results.put("ready")
+    while True:
+        store = commands.get()
+        if not store:
+            return
+        t0, c0 = time.perf_counter(), time.process_time()
+        summary = run_batch(tasks, store, parallel=False, progress=False)
+        results.put((time.perf_counter() - t0, time.process_time() - c0, summary.failed))
+
+
+class SerialProcess:
+    """The serial reference: ``run_batch(parallel=False)`` in a process of its own, with no cluster in it.
+
+    Run in the benchmark's own process, the serial batch shared it with the
+    LocalCluster's scheduler, nannies and client threads, which took the GIL
+    for their periodic work even with the cluster idle: the same serial batch
+    took about 5 % longer there (16 x 16 force map, best of 6: 7.65 s
+    against 7.18 s), which flattered the parallel efficiency.
+    """
+
+    def __init__(self, tasks, tmp):
+        import multiprocessing as mp
+        import pickle
+
+        path = os.path.join(tmp, "serial_tasks.pkl")
+        with open(path, "wb") as fh:
+            pickle.dump(tasks, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        ctx = mp.get_context("spawn")
+        self.cmd, self.res = ctx.Queue(), ctx.Queue()
+        self.proc = ctx.Process(target=_serial_worker, args=(path, self.cmd, self.res), daemon=True)
+        self.proc.start()
+        assert self.res.get(timeout=600) == "ready"
+
+    def run(self, store):
+        """(wall time [s], CPU time [s], failed tasks) of one serial batch into ``store``."""
+        self.cmd.put(os.fspath(store))
+        return self.res.get()
+
+    def close(self):
+        self.cmd.put("")
+        self.proc.join(timeout=30)
+
+
 class Ceiling:
     """What this machine allows without dask: ``workers`` plain processes, each running ``tasks[i::workers]``.
 
@@ -193,7 +247,8 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
     time of this process (the client, the scheduler and the nannies of the
     LocalCluster, the store writes) and of the worker processes, and the
     workers' timeline; with ``ceiling`` each repeat also measures
-    :class:`Ceiling` (the same tasks in ``workers`` plain processes).
+    :class:`Ceiling` (the same tasks in ``workers`` plain processes). The
+    serial runs take place in a :class:`SerialProcess`, away from the cluster.
 
     Returns a dict: ``serial``, ``parallel`` (lists of batch times [s]),
     ``start`` (cluster start-up [s]), ``runs`` (per repeat: ``client_cpu``,
@@ -206,6 +261,7 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
     res = {"serial": [], "parallel": [], "runs": []}
     t0 = time.perf_counter()
     ceil = Ceiling(tasks, workers, tmp) if ceiling else None
+    serial = SerialProcess(tasks, tmp)
     try:
         with local_cluster(workers, dashboard=False) as cluster, Client(cluster) as client:
             client.wait_for_workers(workers)
@@ -214,10 +270,9 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
             for r in range(repeat):
                 run = {}
                 ser_path, par_path = os.path.join(tmp, f"serial{r}.h5"), os.path.join(tmp, f"parallel{r}.h5")
-                c1, t1 = time.process_time(), time.perf_counter()
-                ser = run_batch(tasks, ser_path, parallel=False, progress=False)
-                res["serial"].append(time.perf_counter() - t1)
-                run["serial_cpu"] = time.process_time() - c1
+                wall, cpu, ser_failed = serial.run(ser_path)
+                res["serial"].append(wall)
+                run["serial_cpu"] = cpu
                 outcomes = []
                 c1, w1, t1, wall1 = time.process_time(), _children_cpu(), time.perf_counter(), time.time()
                 par = run_batch(tasks, par_path, client=client, progress=False,
@@ -225,10 +280,11 @@ def timed_runs(tasks, tmp, workers, repeat, warm_module, ceiling=False) -> dict:
                 res["parallel"].append(time.perf_counter() - t1)
                 run.update(client_cpu=time.process_time() - c1, workers_cpu=_children_cpu() - w1,
                            timeline=timeline(outcomes, wall1, time.time()))
-                assert ser.failed == par.failed, (ser.failed, par.failed)
+                assert ser_failed == par.failed, (ser_failed, par.failed)
                 run["ceiling"] = ceil.measure() if ceil is not None else None
                 res["runs"].append(run)
     finally:
+        serial.close()
         if ceil is not None:
             ceil.close()
     res["ser_path"], res["par_path"] = ser_path, par_path

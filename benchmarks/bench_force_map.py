@@ -14,7 +14,7 @@ curve, removes the rigid-wall drag, takes the approach's static law and fits
 the DLVO model over D = 2-200 nm with all four parameters free (about 0.1 s
 of CPU per curve).
 
-Figures: serial time (this process, one core), the batch time on a
+Figures: serial time (one core, in a process of its own without a cluster), the batch time on a
 LocalCluster of --workers worker processes (without and with the cluster's
 start-up), parallel efficiency = serial / (workers x parallel) in wall time
 and in CPU time spent in tasks, peak memory per worker process, the load

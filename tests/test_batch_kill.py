@@ -74,7 +74,7 @@ def _resume(store):
 
 
 @pytest.mark.parametrize("mode", ["serial", pytest.param("dask", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"])
 def test_killed_client_resumes_to_the_uninterrupted_store(tmp_path, reference, sig, mode):
     if mode == "dask":
         pytest.importorskip("distributed")
@@ -101,6 +101,8 @@ def test_killed_client_resumes_to_the_uninterrupted_store(tmp_path, reference, s
     assert proc.returncode != 0 and KILL_AFTER <= len(first) < N_TASKS, (proc.returncode, lines, err)
     if sig == signal.SIGINT:
         assert "KeyboardInterrupt" in err
+    if sig == signal.SIGTERM:       # a clean exit, with the status SIGTERM itself gives
+        assert proc.returncode == 128 + signal.SIGTERM and "Traceback" not in err, (proc.returncode, err)
     with BatchStore.open(store) as st:
         assert sorted(st.keys()) == sorted(first) and not st.torn
     second, summary = _resume(store)
@@ -119,3 +121,21 @@ def test_write_torn_by_a_dying_client_is_ignored_and_redone(tmp_path, reference)
     second, summary = _resume(store)
     assert (summary.torn, summary.skipped, len(second)) == (1, 2, N_TASKS - 2)
     assert_same_stores(store, reference)
+
+
+def test_sigterm_handler_is_set_only_while_a_batch_runs_and_a_callers_is_kept(tmp_path):
+    seen = []
+    run_batch(_batch_kinds.slow_tasks(1), tmp_path / "a.h5", parallel=False, progress=False,
+              callback=lambda task, out: seen.append(signal.getsignal(signal.SIGTERM)))
+    assert seen[0] not in (signal.SIG_DFL, None) and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+    def mine(signum, frame):
+        pass
+
+    signal.signal(signal.SIGTERM, mine)
+    try:
+        run_batch(_batch_kinds.slow_tasks(1), tmp_path / "b.h5", parallel=False, progress=False,
+                  callback=lambda task, out: seen.append(signal.getsignal(signal.SIGTERM)))
+        assert seen[1] is mine and signal.getsignal(signal.SIGTERM) is mine
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)

@@ -11,6 +11,7 @@ import time as _time
 import traceback as _traceback
 import warnings as _warnings
 from collections import OrderedDict
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..physics._checks import shown as _shown
@@ -279,6 +280,10 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
     KeyboardInterrupt
         Re-raised after the store is closed and the cluster shut down; what
         was stored is kept.
+    SystemExit
+        On SIGTERM (a scheduler's time limit, ``kill``), with status 143,
+        after the same clean-up; unless the caller set its own SIGTERM
+        handler, which is then left in charge.
 
     Notes
     -----
@@ -311,7 +316,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         raise ValueError(f"chunk_size must be None or an integer >= 1, got {_shown(chunk_size)}")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {type(callback).__name__}")
-    with BatchStore.open(store, "a", verify=verify) as st:
+    with _terminate_as_exit(), BatchStore.open(store, "a", verify=verify) as st:
         torn = len(st.torn)
         todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
         skipped = len(tasks) - len(todo)
@@ -352,6 +357,36 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         failures += fresh_failures
     return BatchSummary(os.fspath(store), len(tasks), skipped, counts["ok"], counts["failed"], torn, failures,
                         _time.perf_counter() - t_start, mode, workers, dashboard)
+
+
+@contextmanager
+def _terminate_as_exit():
+    """While a batch runs, SIGTERM (a job scheduler's time limit, ``kill``) exits like Ctrl-C does, not abruptly.
+
+    Killed by the default SIGTERM action, the process could stop inside an
+    HDF5 flush and leave the store's own structures half-written, so that it
+    cannot be opened at all. Raising ``SystemExit(128 + SIGTERM)`` instead
+    lets the store close (a record being written stays torn and runs
+    again) and a started cluster shut down; the exit status is the one the
+    signal would have given. Only the main thread can set handlers, and a
+    handler the caller installed is left alone.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        yield
+        return
+
+    def handler(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _bar(total, progress):
