@@ -145,9 +145,10 @@ def main(argv=None):
               f"{np.median(t.cpu_time) * 1e3:.0f} ms; CPU share of the tasks' wall time "
               f"{t.cpu_time.sum() / t.elapsed.sum():.0%}")
     report_runs(res, args.workers, ser_table, table)
-    outside = (t_ser - ser_table.elapsed.sum()) / len(tasks)
-    print(f"client's work per task outside the task (serial batch time - task times, mostly writing the record): "
-          f"{outside * 1e3:.0f} ms")
+    # the last serial run's own time: ser_table is its store (the best run may be another repeat)
+    outside = (ser_times[-1] - ser_table.elapsed.sum()) / len(tasks)
+    print(f"serial work per task outside the task (last serial batch time - its task times, mostly writing the "
+          f"record): {outside * 1e3:.1f} ms")
     print(f"true potential within 2 SE in {hits} / {psi.count()} cells")
     print(f"load average {load()} after")
 
