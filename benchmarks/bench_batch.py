@@ -104,20 +104,28 @@ def _children_cpu() -> float:
     return total
 
 
-def _ceiling_worker(path, commands, results):
-    """A plain process (no dask) that runs its share of the tasks (pickled at ``path``) as the serial path does."""
+def _warmed_tasks(path, results):
+    """In a plain benchmark process: the tasks pickled at ``path``, after one untimed run (imports, caches)."""
     import pickle
     import warnings as _w
-
-    from threadpoolctl import threadpool_limits
 
     from afm_ehd.batch.runner import execute
 
     _w.simplefilter("ignore")
     with open(path, "rb") as fh:
         tasks = pickle.load(fh)
-    execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)  # imports and caches, not timed
+    execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)
     results.put("ready")
+    return tasks
+
+
+def _ceiling_worker(path, commands, results):
+    """A plain process (no dask) that runs its share of the tasks (pickled at ``path``) as the serial path does."""
+    from threadpoolctl import threadpool_limits
+
+    from afm_ehd.batch.runner import execute
+
+    tasks = _warmed_tasks(path, results)
     while commands.get():
         t0, c0 = time.perf_counter(), time.process_time()
         with threadpool_limits(limits=1):
@@ -128,16 +136,7 @@ def _ceiling_worker(path, commands, results):
 
 def _serial_worker(path, commands, results):
     """A plain process (no dask, no cluster) that runs the whole batch serially, as a user without dask would."""
-    import pickle
-    import warnings as _w
-
-    from afm_ehd.batch.runner import execute
-
-    _w.simplefilter("ignore")
-    with open(path, "rb") as fh:
-        tasks = pickle.load(fh)
-    execute(tasks[0].spec.run, tasks[0].inputs, tasks[0].options)  # imports and caches, not timed
-    results.put("ready")
+    tasks = _warmed_tasks(path, results)
     while True:
         store = commands.get()
         if not store:
