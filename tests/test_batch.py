@@ -220,10 +220,16 @@ def test_run_batch_rejects_bad_input(tmp_path):
         run_batch([t], other, parallel=False)
     junk = tmp_path / "junk.h5"
     junk.write_bytes(b"not hdf5 at all" * 10)
-    with pytest.raises(StoreError, match="cannot open batch store"):
+    with pytest.raises(StoreError, match="junk.h5' is not an HDF5 file"):
         run_batch([t], junk, parallel=False)
+    cut = tmp_path / "cut.h5"                           # an HDF5 signature, then nothing HDF5 can read
+    cut.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 40)
+    with pytest.raises(StoreError, match="cannot open batch store .* the file is damaged"):
+        run_batch([t], cut, parallel=False)
     with pytest.raises(FileNotFoundError):
         BatchStore.open(tmp_path / "missing.h5")
+    with pytest.raises(FileNotFoundError, match="the folder .*nowhere' of batch store .* does not exist"):
+        run_batch([t], tmp_path / "nowhere" / "x.h5", parallel=False)
 
 
 # -- integrity --------------------------------------------------------------------------------------------------------

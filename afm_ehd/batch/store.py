@@ -228,6 +228,12 @@ class BatchStore:
         if os.path.isdir(path):
             raise IsADirectoryError(f"store path {_shown(path)} is a directory")
         new = not os.path.exists(path) or os.path.getsize(path) == 0
+        folder = os.path.dirname(os.path.abspath(path))
+        if new and not os.path.isdir(folder):
+            raise FileNotFoundError(f"the folder {_shown(folder)} of batch store {_shown(path)} does not exist; "
+                                    "create it first")
+        if not new and not h5py.is_hdf5(path):
+            raise StoreError(f"{_shown(path)} is not an HDF5 file, so not an afm_ehd batch store; use a new path")
         try:
             fh = h5py.File(path, "w" if new else mode)
         except OSError as exc:
