@@ -1,7 +1,7 @@
 """Benchmark of the fitting layer: a 3-parameter fit (E, nu, offset) to a 50-gap x 5-frequency G* table,
 and a 4-parameter fit (E, A, psi, offset) to an approach + retract force curve.
 
-Run:  python benchmarks/bench_fitting.py [--repeat N] [--curve | --no-curve]
+Run:  python benchmarks/bench_fitting.py [--repeat N] [--curve | --curve-only | --law-only]
 
 Scene (the linear_response benchmark's): R = 10 um, mu = 0.1 Pa s, a 1 um
 layer of E = 1 MPa, nu = 0.45 on a rigid base (L / sqrt(2 R D) = 0.4-1.4,
@@ -21,6 +21,12 @@ estimated 1 nm off (offset 1 nm), white deflection noise 0.05 nm. E, A, psi and
 the offset are fitted from E = 0.7 MPa, A = 0.5e-20 J, psi = 30 mV, offset 0
 with the solver's default tolerance (1e-3); model time is the time spent in
 ``simulate``.
+
+Static force law (always; ``--law-only`` skips the rest): A, psi, Debye length and
+offset of a DLVO law (60 separations 2..60 nm, R = 2.5 um, noise 2 % + 2 pN), a
+fit so cheap (about 0.1 ms per model evaluation) that it times the fitting
+layer's own work: parameter scaling and copies, the BLAS limit, the
+identifiability analysis. CPU time per fit, best of --repeat runs of 40 fits.
 
 Targets (issue 12, one core): the 3-parameter G* fit under 5 s; the force-curve fit under 60 s.
 The machine may be shared: the load average is printed; times are the best of
@@ -145,18 +151,62 @@ def curve_benchmark(repeat):
     print(f"  reduced chi-square {res.redchi:.3f}")
 
 
+def law_benchmark(repeat, fits=40):
+    from afm_ehd.analysis.fitting import ForceLawModel
+    from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force
+
+    D = np.linspace(2e-9, 60e-9, 60)
+    F = dlvo_force(D, 2.5e-6, 1e-20, 0.04, 10e-9, 1e-9)
+    se = 0.02 * np.abs(F) + 2e-12
+    data = StaticForceLaw(D, F + se * np.random.default_rng(0).standard_normal(D.size), se, "binned", 2.5e-6)
+    model = ForceLawModel(("van_der_waals", "double_layer"))
+    calls = {"t": 0.0, "n": 0}
+    inner = model.residual
+
+    def residual(v, d):
+        t0 = time.process_time()
+        try:
+            return inner(v, d)
+        finally:
+            calls["t"] += time.process_time() - t0
+            calls["n"] += 1
+
+    model.residual = residual
+    best = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(max(1, repeat)):
+            calls["t"], calls["n"] = 0.0, 0
+            c0 = time.process_time()
+            for _ in range(fits):
+                res = fit(data, guess_parameters(data, model=model, vary=("A", "psi", "debye_length", "offset")),
+                          model=model)
+            cpu = (time.process_time() - c0) / fits
+            if best is None or cpu < best[0]:
+                best = (cpu, calls["t"] / fits, calls["n"] / fits, res)
+    cpu, t_model, n_model, res = best
+    print(f"\nstatic DLVO force law, A, psi, Debye length, offset (60 points): {cpu * 1e3:.2f} ms CPU per fit "
+          f"(guess included, best of {max(1, repeat)} x {fits} fits), {res.nfev} fit evaluations, "
+          f"{n_model:.0f} model evaluations in all; model {t_model * 1e3:.2f} ms = {t_model / cpu:.0%}, "
+          f"the rest is the fitting layer and lmfit")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--skip-grid-check", action="store_true", help="skip the fit-grid error check (slow)")
     ap.add_argument("--curve", action="store_true", help="also time the force-curve fit (minutes)")
     ap.add_argument("--curve-only", action="store_true", help="time only the force-curve fit")
+    ap.add_argument("--law-only", action="store_true", help="time only the static force-law fit")
     args = ap.parse_args()
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores (one used: BLAS serial), load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; python {platform.python_version()}")
     if args.curve_only:
         curve_benchmark(args.repeat)
+        return
+    law_benchmark(max(args.repeat, 5))
+    if args.law_only:
         return
     layer = ae.ElasticLayer(1e6, 0.45, 1e-6)
     hs = ae.ElasticHalfSpace(1e6, 0.45)

@@ -267,6 +267,10 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         return residual_values(scaling.to_si(p.valuesdict()), on_model_error == "penalise")
 
     t0 = time.perf_counter()
+    ident = None
+    # One serial section for the minimisation and the identifiability analysis: entering one scans the
+    # process's loaded libraries (threadpoolctl), about 2.5 ms of CPU, as long as the whole minimisation
+    # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
         residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
         minimizer = lmfit.Minimizer(residual, scaling.internal, **minimize_kws)
@@ -276,25 +280,27 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             if bar is not None:
                 bar.close()
         fold_sign_symmetric(internal, params)
-        result = scaling.si_result(copy.deepcopy(internal))
+        # si_result rebinds the attributes it converts and writes into none of them, so a shallow copy
+        # keeps `internal` (the scaled result emcee and conf_interval restart from) as it is, without
+        # deep-copying its Parameters, covariance and residual.
+        result = scaling.si_result(copy.copy(internal))
         best = result.params.valuesdict()
         final = residual_values(best)  # raises FitModelError if the best fit itself fails
-    if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
-        raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
-                            values=best)
-    seconds = time.perf_counter() - t0
-    ident = None
-    free = [n for n, p in result.params.items() if p.vary and p.expr is None]
-    if identifiability and free:
-        scales = {}
-        for ds in sets:
-            gaps = recorded_gaps(ds.data)
-            if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
-                scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
-        with serial_section():
+        if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
+            raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
+                                values=best)
+        seconds = time.perf_counter() - t0
+        free = [n for n, p in result.params.items() if p.vary and p.expr is None]
+        if identifiability and free:
+            scales = {}
+            for ds in sets:
+                gaps = recorded_gaps(ds.data)
+                if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
+                    scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales,
                             bounds)
+    if ident is not None:
         _warn(ident, result)
     if not result.errorbars:
         warnings.warn(IdentifiabilityWarning(

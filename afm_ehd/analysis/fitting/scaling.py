@@ -37,7 +37,13 @@ class Scaling:
     """
 
     def __init__(self, params: lmfit.Parameters):
+        # A copy, so that neither the evaluations (which write values into it when parameters are tied)
+        # nor a user changing their Parameters after the fit reach the results built from it.
         self.user = copy.deepcopy(params)
+        # Tied parameters need lmfit's expression evaluator on every evaluation; without them the SI
+        # values are plain arithmetic (see to_si).
+        self._tied = any(p.expr is not None for p in params.values())
+        self._bounds = {name: (p.min, p.max) for name, p in self.user.items() if p.expr is None}
         self.scales = {}
         self.internal = lmfit.Parameters()
         for name, p in params.items():
@@ -51,12 +57,32 @@ class Scaling:
 
     def to_si(self, internal_values: dict) -> dict:
         """SI values of every parameter (tied ones evaluated) for internal values."""
+        if self._tied:
+            for name, s in self.scales.items():
+                self.user[name].value = internal_values[name] * s
+            return dict(self.user.valuesdict())
+        # Called on every model evaluation: the floating-point operations of the branch above (lmfit's
+        # value setter clips to the bounds, valuesdict() converts to float), without setting attributes
+        # of Parameter objects and reading them back. Same keys in the same order (every parameter is
+        # scaled when none is tied).
+        out = {}
+        bounds = self._bounds
         for name, s in self.scales.items():
-            self.user[name].value = internal_values[name] * s
-        return dict(self.user.valuesdict())
+            v = internal_values[name] * s
+            lo, hi = bounds[name]
+            if v > hi:
+                v = hi
+            elif v < lo:
+                v = lo
+            out[name] = float(v)
+        return out
 
     def si_result(self, result):
-        """lmfit's MinimizerResult converted to SI in place (values, stderr, correl, covar, init values)."""
+        """lmfit's MinimizerResult converted to SI in place (values, stderr, correl, covar, init values).
+
+        Each converted attribute is rebound to a new object, none is written into, so a shallow copy of
+        a result can be converted without changing the original.
+        """
         params = copy.deepcopy(self.user)
         ip = result.params
         for name, s in self.scales.items():
