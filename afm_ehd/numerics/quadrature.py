@@ -13,18 +13,32 @@ import numpy as np
 from numpy.polynomial import legendre
 
 
+def _read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    # The rules below are cached, so every caller shares one set of arrays (and a grid hands its
+    # reference rule out as an attribute): a write into one would change every later result.
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
 @lru_cache(maxsize=None)
 def gauss_legendre_unit(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """n-point Gauss-Legendre rule on [0, 1]: ``(u, 1 - u, weights)``."""
+    """n-point Gauss-Legendre rule on [0, 1]: ``(u, 1 - u, weights)``, read-only (cached).
+
+    Cached because the Hankel-space operator asks for one rule per panel, of
+    orders up to about a thousand for thin layers, where ``leggauss`` costs
+    0.2 s (the twelve rules of a thin bilayer's first ``describe()``, orders 16
+    to 1072, took 0.3 s of its 1.1 s).
+    """
     x, w = legendre.leggauss(n)
     u = 0.5 * (1.0 + x)
     v = 0.5 * (1.0 - x)
-    return u, v, 0.5 * w
+    return _read_only(u, v, 0.5 * w)
 
 
 @lru_cache(maxsize=None)
 def tanh_sinh_unit(step: float = 1.0 / 12.0, t_max: float = 3.2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tanh-sinh (double-exponential) rule on [0, 1]: ``(u, 1 - u, weights)``.
+    """Tanh-sinh (double-exponential) rule on [0, 1]: ``(u, 1 - u, weights)``, read-only (cached).
 
     ``u = 1 / (1 + exp(-pi sinh t))``; both ``u`` and ``1 - u`` are formed
     directly so nodes next to either end keep full relative precision. The
@@ -38,16 +52,16 @@ def tanh_sinh_unit(step: float = 1.0 / 12.0, t_max: float = 3.2) -> tuple[np.nda
     u = 1.0 / (1.0 + np.exp(-z))
     v = 1.0 / (1.0 + np.exp(z))
     w = step * np.pi * np.cosh(t) * u * v
-    return u, v, w
+    return _read_only(u, v, w)
 
 
 @lru_cache(maxsize=None)
 def gauss_lobatto_reference(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """n-point Gauss-Lobatto-Legendre nodes and weights on [-1, 1] (n >= 2)."""
+    """n-point Gauss-Lobatto-Legendre nodes and weights on [-1, 1] (n >= 2), read-only (cached)."""
     if n < 2:
         raise ValueError(f"order must be >= 2 for Lobatto nodes, got {n}")
     if n == 2:
-        return np.array([-1.0, 1.0]), np.array([1.0, 1.0])
+        return _read_only(np.array([-1.0, 1.0]), np.array([1.0, 1.0]))
     # interior nodes are the roots of P'_{n-1}
     c = np.zeros(n)
     c[-1] = 1.0
@@ -60,13 +74,13 @@ def gauss_lobatto_reference(n: int) -> tuple[np.ndarray, np.ndarray]:
     x = np.concatenate(([-1.0], interior, [1.0]))
     pn = legendre.legval(x, c)
     w = 2.0 / (n * (n - 1) * pn**2)
-    return x, w
+    return _read_only(x, w)
 
 
 @lru_cache(maxsize=None)
 def gauss_reference(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """n-point Gauss-Legendre nodes and weights on [-1, 1]."""
-    return legendre.leggauss(n)
+    """n-point Gauss-Legendre nodes and weights on [-1, 1], read-only (cached)."""
+    return _read_only(*legendre.leggauss(n))
 
 
 def barycentric_weights(x: np.ndarray) -> np.ndarray:
