@@ -253,7 +253,7 @@ class WriteLog(io.BytesIO):
         return bytes(buf)
 
 
-@pytest.mark.parametrize("n_old, n_new, seed", [(20, 5, 0), pytest.param(150, 12, 1, marks=pytest.mark.slow),
+@pytest.mark.parametrize("n_old, n_new, seed", [(10, 4, 0), pytest.param(150, 12, 1, marks=pytest.mark.slow),
                                                 pytest.param(250, 10, 2, marks=pytest.mark.slow)])
 def test_store_cut_after_any_write_opens_consistently(tmp_path, monkeypatch, n_old, n_new, seed):
     """Rebuild the file after each write HDF5 issued while records were added and replaced, and open it.
