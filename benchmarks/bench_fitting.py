@@ -64,19 +64,23 @@ def synthetic(wall, seed=0):
                      df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
 
 
+def timed(fn, calls, clock):
+    """``fn`` adding its time (by ``clock``) to ``calls["t"]`` and counting its calls in ``calls["n"]``."""
+    def wrapped(*args):
+        t0 = clock()
+        try:
+            return fn(*args)
+        finally:
+            calls["t"] += clock() - t0
+            calls["n"] += 1
+
+    return wrapped
+
+
 def timed_fit(data, kind, vary, values):
     model = GStarModel(R, kind)
-    calls = {"t": 0.0}
-    inner = model.predict
-
-    def predict(v, d):
-        t0 = time.perf_counter()
-        try:
-            return inner(v, d)
-        finally:
-            calls["t"] += time.perf_counter() - t0
-
-    model.predict = predict
+    calls = {"t": 0.0, "n": 0}
+    model.predict = timed(model.predict, calls, time.perf_counter)
     t0, c0 = time.perf_counter(), time.process_time()
     params = guess_parameters(data, model=model, vary=vary, values=values)
     if "nu" in vary:
@@ -161,17 +165,7 @@ def law_benchmark(repeat, fits=40):
     data = StaticForceLaw(D, F + se * np.random.default_rng(0).standard_normal(D.size), se, "binned", 2.5e-6)
     model = ForceLawModel(("van_der_waals", "double_layer"))
     calls = {"t": 0.0, "n": 0}
-    inner = model.residual
-
-    def residual(v, d):
-        t0 = time.process_time()
-        try:
-            return inner(v, d)
-        finally:
-            calls["t"] += time.process_time() - t0
-            calls["n"] += 1
-
-    model.residual = residual
+    model.residual = timed(model.residual, calls, time.process_time)
     best = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
