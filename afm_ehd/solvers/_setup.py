@@ -43,6 +43,13 @@ class _SerialBlas:
     first caller to enter saves the settings and limits BLAS to one thread,
     later callers only count, and the last to leave restores what the first
     saved: the process's own setting is back once no solve runs.
+
+    The loaded BLAS libraries are found once, on the first entry (by then
+    the solvers have imported NumPy and SciPy's LAPACK): ``threadpool_limits``
+    scanned every loaded library on each outermost entry, 2-2.5 ms of CPU per
+    ``simulate``/``linear_response`` call or fit, which a batch of short tasks
+    paid once per task. The thread counts saved and restored are read afresh
+    at each first entry.
     """
 
     def __init__(self):
@@ -51,13 +58,16 @@ class _SerialBlas:
         self._lock = threading.Lock()
         self._depth = 0
         self._limiter = None
+        self._controller = None
 
     def __enter__(self):
         with self._lock:
             if self._depth == 0:
-                from threadpoolctl import threadpool_limits
+                if self._controller is None:
+                    from threadpoolctl import ThreadpoolController
 
-                self._limiter = threadpool_limits(limits=1, user_api="blas")
+                    self._controller = ThreadpoolController()
+                self._limiter = self._controller.limit(limits=1, user_api="blas")
             self._depth += 1
         return self
 

@@ -209,14 +209,15 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     # jumps (snap-in, pull-off) move the tip much faster than the piezo: the smoothed dD/dt is wrong
     # there, so those samples are left out (and counted) like contact
     jump = np.zeros(len(curve), dtype=bool)
-    for seg, sl in curve.segment_slices().items():
+    slices = curve.segment_slices()
+    for seg, sl in slices.items():
         if seg != "dwell":
             jump[sl] = np.abs(v[sl]) > model.jump_factor * float(np.median(np.abs(v[sl])))
     left_out = (D < model.min_separation) | (D + model.gap_offset <= 0) | jump
     # a sample whose filter window reaches a left-out one (contact, a jump) has a smoothed dD/dt that
     # averages across the kink there: measured on the reference curves, 25 % of such samples lay outside
     # 2 SE of the true static force (89 % just before the snap-in), so they are left out as well
-    edge = _beside(left_out, curve.segment_slices().values(), model.window // 2) & ~left_out
+    edge = _beside(left_out, slices.values(), model.window // 2) & ~left_out
     valid = ~left_out & ~edge
     noise = baseline_noise(curve)
     Dv = np.where(valid, D + model.gap_offset, 1.0)
@@ -260,7 +261,8 @@ def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
     params = {"model": kind, "viscosity": model.viscosity, "radius": R, "viscosity_rel_se": model.viscosity_rel_se,
               "radius_rel_se": model.radius_rel_se, "gap_offset": model.gap_offset,
               "gap_offset_se": model.gap_offset_se, "min_separation": model.min_separation, "window": model.window,
-              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()), "filter_edge_samples": int(edge.sum()), "velocity_se": v_se,
+              "excluded": int((~valid).sum()), "jump_samples": int(jump.sum()),
+              "filter_edge_samples": int(edge.sum()), "velocity_se": v_se,
               "systematic_columns": len(sys_cols), **soft_stats}
     if model.slip is not None:
         params["slip"] = model.slip.to_dict()
