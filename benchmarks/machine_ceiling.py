@@ -76,6 +76,11 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=2.0, help="work per process, timed alone")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
+    for name, value, ok, rule in (("--rounds", args.rounds, args.rounds >= 1, ">= 1"),
+                                  ("--seconds", args.seconds, args.seconds > 0, "> 0"),
+                                  ("--workers", args.workers, args.workers >= 2, ">= 2")):
+        if not ok:
+            ap.error(f"{name} must be {rule}, got {value}")
     print(f"{os.cpu_count()} cores; load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} before")
     for name, fn in KINDS.items():
         n = calibrate(fn, args.seconds)
