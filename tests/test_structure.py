@@ -38,3 +38,12 @@ def test_results_do_not_import_io_and_io_imports_results():
 
 def test_physics_imports_nothing_of_ours():
     assert imported_subpackages("physics") == set()
+
+
+def test_io_and_measurements_do_not_import_analysis():
+    # the static force law is measured data (measurements/), so io reads and writes it without analysis
+    assert "analysis" not in imported_subpackages("io")
+    assert "analysis" not in imported_subpackages("measurements")
+    from afm_ehd.analysis.forcecurves import StaticForceLaw
+
+    assert StaticForceLaw is ae.measurements.StaticForceLaw

@@ -117,7 +117,7 @@ def _dlvo_run(inputs, options):
 
 # -- reloading and the summary table -----------------------------------------------------------------------------
 def _law_load(rec):
-    from ..analysis.forcecurves import StaticForceLaw
+    from ..measurements import StaticForceLaw
 
     return StaticForceLaw(np.asarray(rec["separation"]), np.asarray(rec["force"]), np.asarray(rec["force_se"]),
                           rec["segment"], rec["radius"], rec["correlation_length"], rec["separation_se"],

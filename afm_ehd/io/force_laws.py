@@ -1,4 +1,4 @@
-"""Static force laws (:class:`~afm_ehd.analysis.forcecurves.StaticForceLaw`) in an HDF5 file, exact round trip.
+"""Static force laws (:class:`~afm_ehd.measurements.StaticForceLaw`) in an HDF5 file, exact round trip.
 
 Layout (``afm_ehd.force_laws``, version 1)::
 
@@ -47,7 +47,7 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
     """
     import h5py
 
-    from ..analysis.forcecurves.laws import StaticForceLaw
+    from ..measurements.force_law import StaticForceLaw
 
     laws = list(laws)
     for i, law in enumerate(laws):
@@ -108,7 +108,7 @@ def read_force_laws(path, *, with_info: bool = False):
     """
     import h5py
 
-    from ..analysis.forcecurves.laws import StaticForceLaw
+    from ..measurements.force_law import StaticForceLaw
 
     path = os.fspath(path)
     if not os.path.exists(path):

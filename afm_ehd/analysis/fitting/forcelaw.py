@@ -22,7 +22,7 @@ import numpy as np
 from ...physics import _checks
 from ...physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, VACUUM_PERMITTIVITY
 from ...solvers.errors import GapClosedError
-from ..forcecurves.laws import StaticForceLaw
+from ...measurements.force_law import StaticForceLaw
 from .errors import ImplausibleUnitsWarning
 from .laws import SurfaceTerms
 from .models import FitModel, register_model

@@ -10,8 +10,9 @@ from .dlvo import DLVOFit, dlvo_force, fit_dlvo
 from .drag import DragModel, remove_drag, rigid_drag, static_law, tip_velocity
 from .errors import ContactPointError, HysteresisWarning, UnconstrainedParameterWarning
 from .lawfit import ForceLawFit, fit_force_law, force_law_force
-from .laws import Hysteresis, StaticForceLaw, compare_segments, derjaguin_energy
-from .noise import NoiseEstimate, estimate_noise
+from ...measurements.force_law import StaticForceLaw, derjaguin_energy
+from ...measurements.noise import NoiseEstimate, estimate_noise
+from .laws import Hysteresis, compare_segments
 from .plots import plot_force_separation, plot_static_law
 from .preprocess import (baseline_noise, estimate_speed, preprocess, subtract_baseline, to_deflection,
                          zero_separation)

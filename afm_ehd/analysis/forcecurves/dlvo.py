@@ -40,7 +40,7 @@ from ...physics._checks import shown as _shown
 from ...physics.surface_forces import DoubleLayer, VanDerWaals
 from .errors import UnconstrainedParameterWarning
 from .laws import StaticForceLaw
-from .noise import estimate_noise
+from ...measurements.noise import estimate_noise
 
 __all__ = ["DLVOFit", "fit_dlvo", "dlvo_force"]
 

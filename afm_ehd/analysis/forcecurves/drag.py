@@ -48,8 +48,8 @@ from scipy.signal import savgol_coeffs, savgol_filter
 
 from ...physics._checks import shown as _shown
 from ...measurements import CurveDataError, ForceCurve
-from .laws import StaticForceLaw
-from .noise import filtered_variance
+from ...measurements.force_law import StaticForceLaw
+from ...measurements.noise import filtered_variance
 from .preprocess import baseline_design, baseline_noise
 from .soft_drag import rigid_closed, soft_drag
 

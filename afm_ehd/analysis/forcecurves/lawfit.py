@@ -29,7 +29,7 @@ from ...physics.surface_forces import surface_force_from_dict, validate_surface_
 from .dlvo import _covariance
 from .errors import UnconstrainedParameterWarning
 from .laws import StaticForceLaw
-from .noise import estimate_noise
+from ...measurements.noise import estimate_noise
 
 __all__ = ["ForceLawFit", "fit_force_law", "force_law_force"]
 

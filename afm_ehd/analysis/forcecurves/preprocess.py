@@ -18,7 +18,7 @@ import numpy as np
 
 from ...measurements import CurveDataError, ForceCurve
 from .errors import ContactPointError
-from .noise import NoiseEstimate, estimate_noise
+from ...measurements.noise import NoiseEstimate, estimate_noise
 
 __all__ = ["to_deflection", "subtract_baseline", "baseline_design", "baseline_noise", "zero_separation",
            "estimate_speed", "preprocess"]

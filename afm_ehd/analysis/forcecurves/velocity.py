@@ -36,7 +36,7 @@ from scipy.optimize import curve_fit
 from ...measurements import CurveDataError
 from ...physics._checks import shown as _shown
 from .drag import _force_gradient, tip_velocity
-from .laws import StaticForceLaw
+from ...measurements.force_law import StaticForceLaw
 from .preprocess import baseline_noise
 from .slipfit import _shape as _slip_shape
 
