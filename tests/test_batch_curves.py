@@ -54,8 +54,8 @@ def test_dlvo_map_serial_matches_direct_calls_on_the_grid(fmap, tmp_path):
     with BatchStore.open(tmp_path / "map.h5") as st:
         table = st.table()
         loaded = {t.key: st.load(t.key) for t in tasks}
-    grid = map_grid(table, "potential")
-    se = map_grid(tmp_path / "map.h5", "potential_se")
+    grid = map_grid(table, "psi")
+    se = map_grid(tmp_path / "map.h5", "psi_se")
     assert grid.shape == (3, 3) and not np.ma.is_masked(grid)
     for t, c in zip(tasks, fmap):
         law, fit = direct(c)
@@ -63,14 +63,16 @@ def test_dlvo_map_serial_matches_direct_calls_on_the_grid(fmap, tmp_path):
         assert isinstance(got, LawFit) and isinstance(got.law, StaticForceLaw)
         np.testing.assert_array_equal(got.law.force, law.force)
         np.testing.assert_array_equal(got.law.systematic, law.systematic)
-        assert got.fit.values == fit.values and got.fit.stderr == fit.stderr
+        # the store keeps the fit's summary bit for bit
+        assert got.fit == fit.summary().__class__.from_record(fit.summary().to_record())
+        assert got.fit.values == fit.values and got.fit.stderr["psi"] == fit.stderr["psi"]
         assert got.fit.correlations == fit.correlations and got.fit.warnings == fit.warnings
-        np.testing.assert_array_equal(got.fit.predict(law.separation), fit.predict(law.separation))
+        assert got.fit.stderr["concentration"] == fit.params["concentration"].stderr > 0
         ix, iy = c.metadata.grid_index
-        assert grid[iy, ix] == fit.values["potential"] and se[iy, ix] == fit.stderr["potential"]
+        assert grid[iy, ix] == fit.values["psi"] and se[iy, ix] == fit.stderr["psi"]
     # and the fits find the generator's truth: potential within 3 SE on every curve
     assert np.all(np.abs(grid - TRUTH.potential) < 3 * se)
-    assert set(table.columns) >= {"grid_x", "grid_y", "x", "y", "hamaker", "hamaker_se", "debye_length", "redchi",
+    assert set(table.columns) >= {"grid_x", "grid_y", "x", "y", "A", "A_se", "debye_length", "redchi",
                                   "contact", "noise_sigma"}
 
 
@@ -100,11 +102,11 @@ def test_broken_curves_are_recorded_and_the_batch_goes_on(fmap, tmp_path):
         # the file's curve gives the same law as the in-memory one
         np.testing.assert_array_equal(st.load(tasks[4].key).force, st.load(tasks[1].key).law.force)
         table = st.table()
-    grid = map_grid(table[table.kind == "dlvo_fit"].iloc[:3], "hamaker")
+    grid = map_grid(table[table.kind == "dlvo_fit"].iloc[:3], "A")
     assert grid.shape == (1, 3) and grid.mask.tolist() == [[False, False, True]]
     import matplotlib
     matplotlib.use("Agg")
-    ax = plot_map(table[table.kind == "dlvo_fit"].iloc[:3], "hamaker", scale=1e-21, unit="zJ")
+    ax = plot_map(table[table.kind == "dlvo_fit"].iloc[:3], "A", scale=1e-21, unit="zJ")
     assert ax.get_legend().get_texts()[0].get_text() == "failed (1)"
 
 
@@ -138,8 +140,8 @@ def test_force_law_resumes_and_options_are_checked(fmap, tmp_path):
         force_map_tasks(tmp_path / "empty", drag=DRAG)
     with pytest.raises(FileNotFoundError, match="no such force-curve file"):
         force_map_tasks([tmp_path / "missing.h5"], drag=DRAG)
-    with pytest.raises(ValueError, match="no column 'potential'"):
-        map_grid(tmp_path / "r.h5", "potential")
+    with pytest.raises(ValueError, match="no column 'psi'"):
+        map_grid(tmp_path / "r.h5", "psi")
 
 
 def test_local_cluster_force_map_is_bitwise_serial(fmap, tmp_path):

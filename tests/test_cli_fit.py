@@ -145,3 +145,54 @@ def test_force_curve_file_fits_as_the_api_does(here, capsys):
         assert values[n] == pytest.approx(res.values[n], rel=1e-6, abs=1e-3 * errors[n])
     assert main(["fit", str(CURVE), "--params", str(CURVE_PARAMS), *CURVE_ARGS, "--curve-index", "3"]) == 2
     one_line_error(capsys, "--curve-index 3", "holds 1 curve")
+
+
+FORCE_CURVES = ROOT / "example_data" / "force_curves"
+
+
+@pytest.fixture
+def laws_file(here):
+    assert main(["forcelaw", str(FORCE_CURVES), "-o", "laws.h5", "--gap-offset", "1e-9", "-q"]) == 0
+    return here / "laws.h5"
+
+
+def test_force_law_file_fits_dlvo_as_fit_dlvo_does(laws_file, capsys):
+    """`afm-ehd fit laws.h5` (the dlvo model by default) reports what fit_dlvo gives on the same law."""
+    import warnings
+
+    from afm_ehd.analysis.fitting import DLVOModel, guess_parameters
+    from afm_ehd.io import read_force_laws
+
+    capsys.readouterr()
+    assert main(["fit", str(laws_file), "--curve-index", "2", "-o", "fit.json", "--plot"]) == 0
+    out = capsys.readouterr().out
+    assert "points of force law 2" in out and "fit result written to fit.json" in out
+    values, errors = _values(load_fit("fit.json"))
+    law = read_force_laws(laws_file)[2]
+    model = DLVOModel()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = fit(law, guess_parameters(law, model=model, vary=model.parameter_names()), model=model)
+    for name in ("A", "psi", "debye_length", "offset"):
+        assert values[name] == pytest.approx(direct.values[name], rel=1e-9), name
+        assert errors[name] == pytest.approx(direct.stderr[name], rel=1e-9), name
+    assert (laws_file.parent / "fit.png").stat().st_size > 10_000
+
+
+def test_force_law_fit_options_and_errors(laws_file, capsys):
+    assert main(["fit", str(laws_file), "--model", "force_law", "--surface-forces", "double_layer",
+                 "--min-separation", "5e-9"]) == 0
+    out = capsys.readouterr().out
+    assert "[[Variables]]" in out and "debye_length" in out and " A:" not in out
+    for argv, says in (
+            (["--model", "gstar"], "laws.h5, which is a force-law file (models for it: force_law, dlvo)"),
+            (["--radius", "1e-6"], "differs from the force law's own radius"),
+            (["--curve-index", "99"], "holds 6 force law(s)"),
+            (["--model", "dlvo", "--surface-forces", "hydration"], "the dlvo model is van_der_waals and"),
+    ):
+        assert main(["fit", str(laws_file), *argv]) == 2
+        one_line_error(capsys, says)
+    assert main(["fit", str(TABLE), "--radius", "1e-5"]) == 2
+    one_line_error(capsys, "--params is required to fit a G* table")
+    assert main(["fit", str(TABLE), "--params", str(PARAMS), "--salt", "1e-3", *LAYER]) == 2
+    one_line_error(capsys, "--salt is for --model dlvo")

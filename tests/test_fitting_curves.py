@@ -374,8 +374,8 @@ def test_force_law_bad_input():
         fit(nan, make_parameters(A=1e-20, psi=0.04, debye_length=1e-8, offset=0.0), model=model)
     with pytest.warns(ImplausibleUnitsWarning, match="nm rather than m"):
         model.check_data(dataclasses.replace(data, separation=data.separation * 1e9))
-    with pytest.warns(ImplausibleUnitsWarning, match="bin it"):
-        model.check_data(dataclasses.replace(data, correlation_length=8.0))
+    # correlated errors are no longer a warning: the model declares them and the fit inflates its errors
+    assert model.errors(dataclasses.replace(data, correlation_length=8.0)).correlation_length == 8.0
     with pytest.raises(ValueError, match="no free parameter"):
         fit(data, make_parameters(A=dict(value=1e-20, vary=False), psi=dict(value=0.04, vary=False),
                                   debye_length=dict(value=1e-8, vary=False), offset=dict(value=0.0, vary=False)),

@@ -86,26 +86,24 @@ def test_dlvo_fit_recovers_parameters_small():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UnconstrainedParameterWarning)
             fit = fit_dlvo(static_law(q), separation_range=(2e-9, 200e-9))
-        true = {"hamaker": TRUTH.hamaker, "potential": TRUTH.potential, "debye_length": TRUTH.debye_length,
-                "offset": shift}
+        true = {"A": TRUTH.hamaker, "psi": TRUTH.potential, "debye_length": TRUTH.debye_length, "offset": shift}
         for k, v in true.items():
             hits += abs(fit.values[k] - v) < 2 * fit.stderr[k]
             n += 1
-        assert fit.concentration == pytest.approx(0.000926, rel=0.1)
+        assert fit.values["concentration"] == pytest.approx(0.000926, rel=0.1)
     assert hits / n >= 0.85
 
 
 @pytest.mark.slow
 def test_dlvo_fit_recovers_parameters_fuller():
-    counts = dict.fromkeys(("hamaker", "potential", "debye_length", "offset"), 0)
+    counts = dict.fromkeys(("A", "psi", "debye_length", "offset"), 0)
     N = 30
     for seed in range(N):
         q, shift = processed(seed)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UnconstrainedParameterWarning)
             fit = fit_dlvo(static_law(q), separation_range=(2e-9, 200e-9))
-        true = {"hamaker": TRUTH.hamaker, "potential": TRUTH.potential, "debye_length": TRUTH.debye_length,
-                "offset": shift}
+        true = {"A": TRUTH.hamaker, "psi": TRUTH.potential, "debye_length": TRUTH.debye_length, "offset": shift}
         for k in counts:
             counts[k] += abs(fit.values[k] - true[k]) < 2 * fit.stderr[k]
     assert all(v >= 0.85 * N for v in counts.values()), counts
@@ -117,7 +115,7 @@ def test_hamaker_unconstrained_far_from_contact_warns():
         warnings.simplefilter("always", UnconstrainedParameterWarning)
         fit = fit_dlvo(static_law(q), separation_range=(40e-9, 200e-9))
     named = {w.message.parameter for w in rec if issubclass(w.category, UnconstrainedParameterWarning)}
-    assert "hamaker" in named and any(m.startswith("hamaker") for m in fit.warnings)
+    assert "A" in named and any(m.startswith("A:") for m in fit.warnings)
 
 
 def test_free_zero_requires_fitted_offset():
@@ -188,17 +186,22 @@ def test_dlvo_fit_options():
         warnings.simplefilter("ignore", UnconstrainedParameterWarning)
         # Debye length fixed from the salt concentration: not varied, no SE
         fixed = fit_dlvo(law, concentration=0.000926, separation_range=(2e-9, 200e-9))
-        assert fixed.stderr["debye_length"] is None
+        assert "debye_length" not in fixed.stderr and not fixed.params["debye_length"].vary
         assert fixed.values["debye_length"] == pytest.approx(9.96e-9, rel=0.01)
         # asymmetric: with the probe's potential given, the wall's follows from the tanh product
         asym = fit_dlvo(law, probe_potential=0.08, separation_range=(2e-9, 200e-9))
     import math as m
     kT4 = 4 * 1.380649e-23 * 298.15 / 1.602176634e-19
-    prod = m.tanh(asym.values["potential"] / kT4) * m.tanh(0.08 / kT4)
+    prod = m.tanh(asym.values["psi_wall"] / kT4) * m.tanh(0.08 / kT4)
     assert prod == pytest.approx(m.tanh(TRUTH.potential / kT4) ** 2, rel=0.1)
-    assert set(fixed.table().index) >= {"hamaker", "potential", "debye_length", "offset", "concentration"}
-    with pytest.raises(ValueError, match="unknown parameters"):
-        fit_dlvo(law, fix=("psi",))
+    assert asym.values["psi_probe"] == 0.08 and not asym.params["psi_probe"].vary
+    assert set(fixed.table().index) >= {"A", "psi", "debye_length", "offset", "concentration"}
+    # fixing by the physics name or the fit name is the same fit
+    a = fit_dlvo(law, fix=("hamaker",), separation_range=(2e-9, 200e-9), warn=False)
+    b = fit_dlvo(law, fix=("A",), separation_range=(2e-9, 200e-9), warn=False)
+    assert a.values == b.values and not a.params["A"].vary
+    with pytest.raises(ValueError, match="fix holds 'radius'"):
+        fit_dlvo(law, fix=("radius",))
 
 
 def test_force_map_container():

@@ -41,22 +41,25 @@ def test_fit_slip_recovers_b_within_two_standard_errors(b, surfaces):
     z_b, z_mu = [], []
     for seed in range(60):
         fit = fit_slip(*_drag_data(b, surfaces, seed), R, surfaces=surfaces)
-        z_b.append((fit.slip_length - b) / fit.slip_length_se)
-        z_mu.append((fit.viscosity - MU) / fit.viscosity_se)
+        z_b.append((fit.values["slip_length"] - b) / fit.stderr["slip_length"])
+        z_mu.append((fit.values["viscosity"] - MU) / fit.stderr["viscosity"])
     z_b, z_mu = np.array(z_b), np.array(z_mu)
     assert abs(z_b[0]) < 2 and abs(z_mu[0]) < 2
     assert np.mean(np.abs(z_b) < 2) >= 0.88 and np.mean(np.abs(z_mu) < 2) >= 0.88
     assert 0.7 < np.std(z_b) < 1.3  # standard errors neither too small nor too large
     # with the viscosity given, only b is fitted and its error shrinks
     fixed = fit_slip(*_drag_data(b, surfaces, 0), R, surfaces=surfaces, viscosity=MU)
-    assert abs(fixed.slip_length - b) < 2 * fixed.slip_length_se < fit.slip_length_se * 2
+    assert abs(fixed.values["slip_length"] - b) < 2 * fixed.stderr["slip_length"] < fit.stderr["slip_length"] * 2
+    assert "viscosity" not in fixed.stderr and fixed.values["viscosity"] == MU
+    # absolute errors by default (absolute_sigma=True): the data's errors are the errors
+    assert fixed.error_model["scale_covar"] is False
 
 
 def test_fit_slip_tells_one_surface_from_both():
     data = _drag_data(10e-9, "both", 1, rel=0.005)
     right = fit_slip(*data, R, surfaces="both")
     wrong = fit_slip(*data, R, surfaces="one")
-    assert right.chi2 < 1.5 * right.dof < wrong.chi2
+    assert right.chisqr < 1.5 * right.result.nfree < wrong.chisqr
 
 
 def test_fit_slip_and_slip_drag_validate_input():

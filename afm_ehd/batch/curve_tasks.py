@@ -38,7 +38,7 @@ CURVE_KINDS = ("force_law", "dlvo_fit")
 
 
 class LawFit(NamedTuple):
-    """What ``BatchStore.load`` returns for a ``dlvo_fit`` task: the static law and its fit."""
+    """What ``BatchStore.load`` returns for a ``dlvo_fit`` task: the static law and its fit (a ``FitSummary``)."""
 
     law: object
     fit: object
@@ -106,12 +106,7 @@ def _dlvo_run(inputs, options):
     curve, law = _law(_curve(inputs), options)
     fit = fit_dlvo(law, **options["fit"])
     rec = _law_record(curve, law)
-    settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in fit.settings.items()}
-    rec.update({"values": fit.values, "stderr": fit.stderr,
-                "correlations": {f"{a}/{b}": c for (a, b), c in fit.correlations.items()},
-                "concentration": fit.concentration, "concentration_se": fit.concentration_se, "chi2": fit.chi2,
-                "redchi": fit.redchi, "fit_correlation_length": fit.correlation_length,
-                "fit_warnings": list(fit.warnings), "settings": settings})
+    rec["fit"] = fit.summary().to_record()
     return rec
 
 
@@ -125,17 +120,9 @@ def _law_load(rec):
 
 
 def _dlvo_load(rec):
-    from ..analysis.forcecurves import DLVOFit
+    from ..analysis.fitting import FitSummary
 
-    settings = dict(rec["settings"])
-    for k in ("varied", "separation_range"):
-        if settings.get(k) is not None:
-            settings[k] = tuple(settings[k])
-    corr = {tuple(k.split("/")): v for k, v in rec["correlations"].items()}
-    fit = DLVOFit(dict(rec["values"]), dict(rec["stderr"]), corr, rec["concentration"], rec["concentration_se"],
-                  rec["chi2"], rec["redchi"], rec["fit_correlation_length"], tuple(rec["fit_warnings"]),
-                  rec["radius"], settings)
-    return LawFit(_law_load(rec), fit)
+    return LawFit(_law_load(rec), FitSummary.from_record(rec["fit"]))
 
 
 def _law_row(rec):
@@ -147,11 +134,11 @@ def _law_row(rec):
 
 def _dlvo_row(rec):
     row = _law_row(rec)
-    for k, v in rec["values"].items():
+    fit = rec["fit"]
+    for k, v in fit["values"].items():
         row[k] = v
-        row[f"{k}_se"] = rec["stderr"].get(k)
-    row.update({"concentration": rec["concentration"], "concentration_se": rec["concentration_se"],
-                "redchi": rec["redchi"], "fit_warnings": len(rec["fit_warnings"])})
+        row[f"{k}_se"] = fit["stderr"].get(k)
+    row.update({"redchi": fit["redchi"], "fit_warnings": len(fit["warnings"])})
     return row
 
 

@@ -26,7 +26,7 @@ def map_grid(table, column: str, shape=None) -> np.ma.MaskedArray:
         ``store.table()`` of a batch of :func:`force_map_tasks` (columns
         ``grid_x``, ``grid_y``, ``status`` and ``column``), the store, or its path.
     column : str
-        E.g. ``"potential"``, ``"hamaker_se"``, ``"contact"`` (SI units, as in the table).
+        E.g. ``"psi"``, ``"A_se"``, ``"contact"`` (SI units, as in the table).
     shape : (nx, ny), optional
         Default: the map's shape stored with the tasks (``grid_nx``,
         ``grid_ny``), else the extent of the grid indices.

@@ -1,4 +1,9 @@
-"""``afm-ehd fit``: lmfit fit of E, nu (and the rest) to a G* table or a force curve, parameters from a TOML file."""
+"""``afm-ehd fit``: lmfit fit of E, nu (and the rest) to a G* table, a force curve or a static force law.
+
+Parameters come from a TOML file (required for G* tables and force curves;
+for force laws the starting values are guessed from the law when none is
+given).
+"""
 from __future__ import annotations
 
 import math
@@ -10,6 +15,41 @@ REPORT_SUFFIXES = (".txt", ".json")
 
 
 CURVE_SUFFIXES = (".h5", ".hdf5")
+#: ``--model`` choices and the data each fits.
+MODEL_CHOICES = ("gstar", "force_curve", "force_law", "dlvo")
+LAW_MODELS = ("force_law", "dlvo")
+
+
+def data_model(args) -> str:
+    """The model to fit: ``--model``, else by the data (a .csv: gstar; a force-law file: dlvo; else force_curve)."""
+    path = Path(args.data)
+    if path.suffix.lower() in CURVE_SUFFIXES:
+        if not path.exists():
+            raise UsageError(f"{args.data} does not exist")
+        from ..io import is_force_laws_hdf5
+
+        found = "dlvo" if is_force_laws_hdf5(path) else "force_curve"
+    else:
+        found = "gstar"
+    model = args.model or found
+    if (model in LAW_MODELS) != (found == "dlvo") or (model == "gstar") != (found == "gstar"):
+        kind = {"dlvo": "a force-law file", "force_curve": "a force-curve file", "gstar": "a G* table"}[found]
+        raise UsageError(f"--model {model} does not fit {args.data}, which is {kind} (models for it: "
+                         f"{', '.join(LAW_MODELS) if found == 'dlvo' else found})")
+    return model
+
+
+def load_force_law(args):
+    """One static force law of an afm_ehd force-law file (from afm-ehd forcelaw)."""
+    from ..io import read_force_laws
+
+    try:
+        laws = read_force_laws(args.data)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UsageError(f"{args.data}: cannot read as a force-law file: {exc}") from None
+    if not 0 <= args.curve_index < len(laws):
+        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(laws)} force law(s)")
+    return laws[args.curve_index]
 
 
 def load_curve_data(args):
@@ -67,13 +107,14 @@ def lmfit_parameters(file_params: dict, model, data, source: str):
     from ..analysis.fitting import guess_parameters
 
     needed = set(model.parameter_names())
+    what = f"{model.wall} model" if hasattr(model, "wall") else f"{model.name} model"
     missing = sorted(needed - set(file_params))
     if missing:
-        raise UsageError(f"--params {source}: lacks {missing}, read by the {model.wall} model "
+        raise UsageError(f"--params {source}: lacks {missing}, read by the {what} "
                          f"(it reads {sorted(needed)}); add a [parameters.<name>] table with value (and vary) each")
     unread = sorted(n for n, p in file_params.items() if n not in needed and p.expr is None)
     if unread:
-        raise UsageError(f"--params {source}: {unread} are read by no part of the {model.wall} model "
+        raise UsageError(f"--params {source}: {unread} are read by no part of the {what} "
                          f"(it reads {sorted(needed)}; derived quantities need an expr); remove them or change "
                          "--wall / --surface-forces")
     specs = {}
@@ -95,15 +136,22 @@ def lmfit_parameters(file_params: dict, model, data, source: str):
 
 
 def cmd_fit(args) -> int:
-    from ..analysis.fitting import ForceCurveModel, GStarData, GStarModel, fit
+    from ..analysis.fitting import DLVOModel, ForceCurveModel, ForceLawModel, GStarData, GStarModel, fit
 
-    is_curve = Path(args.data).suffix.lower() in CURVE_SUFFIXES
-    if is_curve and not Path(args.data).exists():
-        raise UsageError(f"{args.data} does not exist")
-    table = None if is_curve else load_table(args.data)
-    file_params = load_parameters(args.params)
-    if not (math.isfinite(args.radius) and args.radius > 0):
+    kind = data_model(args)
+    is_curve = kind == "force_curve"
+    is_law = kind in LAW_MODELS
+    table = load_table(args.data) if kind == "gstar" else None
+    if args.params is None and not is_law:
+        raise UsageError(f"--params is required to fit {'a force curve' if is_curve else 'a G* table'} "
+                         "(a TOML file of starting values, see example_data/gstar_params.toml)")
+    file_params = load_parameters(args.params) if args.params is not None else None
+    if args.radius is None and not is_law:
+        raise UsageError("--radius is required (the probe radius [m]; force laws carry their own)")
+    if args.radius is not None and not (math.isfinite(args.radius) and args.radius > 0):
         raise UsageError(f"--radius must be a finite number > 0 m, got {args.radius:g}")
+    if args.salt is not None and kind != "dlvo":
+        raise UsageError("--salt is for --model dlvo (the stated salt a fitted Debye length is checked against)")
     forces = tuple(f.strip() for f in args.surface_forces.split(",") if f.strip()) if args.surface_forces else ()
     out = None
     if args.output:
@@ -120,7 +168,22 @@ def cmd_fit(args) -> int:
         default = (out.with_suffix(".png") if out else Path(f"{Path(args.data).stem}_fit.png"))
         png = figure_path("--plot", args.plot or str(default), default.name)
     try:
-        if is_curve:
+        if is_law:
+            data = load_force_law(args)
+            if args.radius is not None and not math.isclose(args.radius, data.radius, rel_tol=1e-9):
+                raise UsageError(f"--radius {args.radius:g} m differs from the force law's own radius "
+                                 f"{data.radius:g} m (the law was derived with it); leave --radius out")
+            rng = None if args.min_separation is None and args.max_separation is None else (
+                args.min_separation if args.min_separation is not None else -math.inf,
+                args.max_separation if args.max_separation is not None else math.inf)
+            if kind == "dlvo":
+                if forces and set(forces) != {"van_der_waals", "double_layer"}:
+                    raise UsageError(f"--surface-forces {args.surface_forces}: the dlvo model is van_der_waals and "
+                                     "double_layer; use --model force_law for other laws")
+                model = DLVOModel(salt=args.salt, separation_range=rng)
+            else:
+                model = ForceLawModel(forces or ("van_der_waals", "double_layer"), separation_range=rng)
+        elif is_curve:
             data = load_curve_data(args)
             model = ForceCurveModel(radius=args.radius, wall=args.wall, surface_forces=forces,
                                     cantilever=not args.tip_trajectory)
@@ -129,16 +192,34 @@ def cmd_fit(args) -> int:
             model = GStarModel(radius=args.radius, wall=args.wall, surface_forces=forces)
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.data}: {exc}") from None
-    params = lmfit_parameters(file_params, model, data, args.params)
+    try:
+        if file_params is None:  # a force law without --params: every law parameter and the offset free
+            from ..analysis.fitting import guess_parameters
+
+            params = guess_parameters(data, model=model, vary=model.parameter_names())
+        else:
+            params = lmfit_parameters(file_params, model, data, args.params)
+    except ValueError as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
+    if is_law:
+        laws = ", ".join(model.surface_forces)
+        setting = f"{len(data)} points of force law {args.curve_index} ({data.curve or 'unnamed'}, {data.segment})"
+        header = f"# afm-ehd fit {args.data} --model {kind}\n# probe radius {data.radius!r} m, laws: {laws}\n"
+    else:
+        what = "samples" if is_curve else "rows"
+        laws = ", ".join(forces) or "none"
+        setting = (f"{data.size} {what} of {args.data}; probe radius {model.radius:g} m, wall {model.wall}, "
+                   f"surface forces {laws}")
+        header = (f"# afm-ehd fit {args.data} --params {args.params}\n# probe radius {model.radius!r} m, wall "
+                  f"{model.wall}, surface forces: {laws}\n")
     if not args.quiet:
         free = [n for n, p in params.items() if p.vary and p.expr is None]
-        what = "samples" if is_curve else "rows"
-        print(f"{data.size} {what} of {args.data}; probe radius {model.radius:g} m, wall {model.wall}, surface forces "
-              f"{', '.join(forces) or 'none'}; free: {', '.join(free) or 'none'}")
-    result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
-    report = (f"# afm-ehd fit {args.data} --params {args.params}\n# probe radius {model.radius!r} m, wall "
-              f"{model.wall}, surface forces: {', '.join(forces) or 'none'}\n"
-              + result.fit_report(show_correl=not args.no_correlations) + "\n")
+        print(f"{setting}; free: {', '.join(free) or 'none'}")
+    try:
+        result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
+    except ValueError as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
+    report = header + result.fit_report(show_correl=not args.no_correlations) + "\n"
     if out is None:
         print(report, end="")
     elif out.suffix.lower() == ".json":

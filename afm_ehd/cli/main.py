@@ -67,6 +67,7 @@ segment. The drag needs a time column. A failed curve prints one line; exit 1 an
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o report.txt --plot       (table.csv from afm-ehd modulus)
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o fit.json                the result, for load_fit
   afm-ehd fit curve.h5 --params p.toml --radius 2.5e-6 --wall rigid --surface-forces van_der_waals,double_layer
+  afm-ehd fit laws.h5 --model dlvo --salt 1e-3        a force law from afm-ehd forcelaw; starting values guessed
           --tip-trajectory --min-separation 2e-9                    a force curve (simulate as the model)
 DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
 [N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
@@ -191,14 +192,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
 
-    p = sub.add_parser("fit", help="fit E, nu, ... to a G* table or a force curve (lmfit)", epilog=EXAMPLES["fit"],
-                       formatter_class=_formatter,
+    p = sub.add_parser("fit", help="fit E, nu, A, psi ... to a G* table, a force curve or a force law (lmfit)",
+                       epilog=EXAMPLES["fit"], formatter_class=_formatter,
                        description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
-                                   "parameters to a G*(D, f) table, with linear_response as the model, or to a "
-                                   "force curve (afm_ehd HDF5 curve file), with simulate on its measured trajectory.")
-    p.add_argument("data", metavar="DATA", help="G* table (.csv) or force-curve file (.h5)")
-    p.add_argument("--params", required=True, metavar="TOML", help="fit-parameter file (TOML)")
-    p.add_argument("--radius", type=float, required=True, metavar="R", help="probe radius [m]")
+                                   "parameters to a G*(D, f) table, with linear_response as the model, to a "
+                                   "force curve (afm_ehd HDF5 curve file), with simulate on its measured trajectory, "
+                                   "or of the surface-force parameters to a static force law (afm-ehd forcelaw's "
+                                   "HDF5 file).")
+    p.add_argument("data", metavar="DATA", help="G* table (.csv), force-curve file or force-law file (.h5)")
+    p.add_argument("--model", default=None, choices=("gstar", "force_curve", "force_law", "dlvo"),
+                   help="what to fit (default: by the data: gstar for a table, force_curve for a curve file, dlvo "
+                        "for a force-law file; force_law fits the --surface-forces laws to a force law)")
+    p.add_argument("--params", default=None, metavar="TOML",
+                   help="fit-parameter file (TOML); required except for force laws (default: guessed from the law)")
+    p.add_argument("--radius", type=float, default=None, metavar="R",
+                   help="probe radius [m]; required except for force laws (which carry theirs)")
+    p.add_argument("--salt", type=float, default=None, metavar="C",
+                   help="dlvo: the 1:1 salt concentration the liquid was made with [mol/L]; a fitted Debye length "
+                        "far from its value is flagged")
     p.add_argument("--wall", default="half_space", choices=("half_space", "layer", "rigid"),
                    help="the model's wall (default half_space)")
     p.add_argument("--surface-forces", default=None, metavar="LIST",
@@ -206,11 +217,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--relative-error", type=float, default=None, metavar="X",
                    help="use X |G*| as the errors (for tables without error columns)")
     p.add_argument("--method", default="leastsq", help="lmfit minimiser (default leastsq)")
-    p.add_argument("--curve-index", type=int, default=0, metavar="I", help="force curves: which curve of the file")
+    p.add_argument("--curve-index", type=int, default=0, metavar="I",
+                   help="force curves and laws: which curve (force law) of the file")
     p.add_argument("--min-separation", type=float, default=None, metavar="D",
-                   help="force curves: leave out samples below this separation [m] (contact, jumps)")
+                   help="force curves and laws: leave out samples below this separation [m] (contact, jumps)")
     p.add_argument("--max-separation", type=float, default=None, metavar="D",
-                   help="force curves: leave out samples above this separation [m]")
+                   help="force curves and laws: leave out samples above this separation [m]")
     p.add_argument("--tip-trajectory", action="store_true",
                    help="force curves: fit the force on the measured tip trajectory with no cantilever in the "
                         "model (quasi-static on a rigid wall); default: base height and deflection, spring in the "

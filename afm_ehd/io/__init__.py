@@ -2,11 +2,11 @@
 in the package's own layouts and instrument files."""
 from ._format import FORMAT_VERSION
 from .errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
-from .force_laws import read_force_laws, write_force_laws
+from .force_laws import is_force_laws_hdf5, read_force_laws, write_force_laws
 from .hdf5 import read_result, write_result
 from .registry import CURVE_FORMATS, CurveFormat, read_curves, write_curves
 from .writer import ResultWriter
 
 __all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION", "OutputFileError", "FileInUseError",
            "OutputLostError", "OutOfSpaceError", "read_curves", "write_curves", "CURVE_FORMATS", "CurveFormat",
-           "read_force_laws", "write_force_laws"]
+           "read_force_laws", "write_force_laws", "is_force_laws_hdf5"]

@@ -4,7 +4,11 @@ Models are registered by name (:data:`MODELS`; ``"gstar"``: G*(D, f) tables
 against :func:`afm_ehd.linear_response`; ``"force_curve"``: approach/retract
 curves against :func:`afm_ehd.simulate` on the measured trajectory;
 ``"force_law"``: static force laws F_s(D) against the registered
-surface-force laws). Parameters are lmfit
+surface-force laws; ``"dlvo"``: the same with van der Waals and the double
+layer, and its physical checks; ``"slip"``: drag forces against the Navier
+slip law). This is the one place that fits: ``analysis.forcecurves``'
+``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` are thin wrappers over
+:func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
 viscosity [Pa s], A [J], psi [V], debye_length [m] / concentration [mol/L],
 offset [m]). :func:`fit` fits one data set or several sharing parameters
@@ -26,7 +30,10 @@ Example
 from .cache import OperatorCache, sizing_distance
 from .curvedata import CurveData
 from .data import GStarData
-from .errors import FitModelError, IdentifiabilityWarning, ImplausibleUnitsWarning
+from .dlvo import DLVOModel
+from .error_model import CorrelatedErrors
+from .errors import (FitModelError, IdentifiabilityWarning, ImplausibleResultWarning, ImplausibleUnitsWarning,
+                     UnconstrainedParameterWarning)
 from .fit import Dataset, fit, guess_parameters
 from .forcecurve import ForceCurveModel
 from .forcelaw import ForceLawModel
@@ -34,12 +41,16 @@ from .gstar import GStarModel
 from .laws import SurfaceTerms
 from .identifiability import Identifiability
 from .models import MODELS, FitModel, get_model, register_model
-from .parameters import COMBINATIONS, PARAMETERS, check_parameters, combination_value, make_parameters
-from .result import FitResult, load_fit
+from .parameters import (ALIASES, COMBINATIONS, PARAMETERS, check_parameters, combination_value, fit_name,
+                         make_parameters)
+from .slip import DragData, SlipModel
+from .result import FitResult, FitSummary, load_fit
 
 __all__ = [
-    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
-    "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value",
-    "MODELS", "FitModel", "register_model", "get_model", "Identifiability",
-    "IdentifiabilityWarning", "ImplausibleUnitsWarning", "FitModelError", "OperatorCache", "sizing_distance",
+    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "DLVOModel", "DragData",
+    "SlipModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "FitSummary", "load_fit",
+    "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value", "ALIASES", "fit_name",
+    "MODELS", "FitModel", "register_model", "get_model", "Identifiability", "CorrelatedErrors",
+    "IdentifiabilityWarning", "ImplausibleUnitsWarning", "ImplausibleResultWarning", "UnconstrainedParameterWarning",
+    "FitModelError", "OperatorCache", "sizing_distance",
 ]

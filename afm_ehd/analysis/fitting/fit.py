@@ -11,10 +11,11 @@ import lmfit
 import numpy as np
 
 from ...solvers.errors import OutsideModelError
-from .errors import FitModelError, IdentifiabilityWarning
+from .errors import FitModelError, IdentifiabilityWarning, ImplausibleResultWarning
 from .cache import serial_section
+from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
-from .identifiability import analyse
+from .identifiability import analyse, scaled_jacobian
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
@@ -159,7 +160,7 @@ def guess_parameters(datasets, *, model=None, vary=("E", "offset"), values=None)
 
 def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leastsq",
         on_model_error: str = "raise", penalty: float = 1e3, identifiability: bool = True,
-        progress: bool = False, **minimize_kws):
+        errors: str = "model", progress: bool = False, **minimize_kws):
     """Fit one or several data sets, sharing parameters, by weighted least squares.
 
     Parameters
@@ -188,6 +189,13 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     identifiability : bool
         Analyse the Jacobian at the solution (see
         :mod:`~afm_ehd.analysis.fitting.identifiability`) and warn.
+    errors : {"model", "independent"}
+        The error model of the standard errors: ``"model"`` (default) uses
+        what each model declares for its data (``FitModel.errors``: noise
+        correlated over several samples, systematic errors shared by all
+        points; see :mod:`~afm_ehd.analysis.fitting.error_model`), which
+        for models that declare nothing is lmfit's covariance;
+        ``"independent"`` takes lmfit's covariance as it is.
     progress : bool
         Show a tqdm counter of model evaluations.
     **minimize_kws
@@ -211,11 +219,18 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     -----
     IdentifiabilityWarning
         A free parameter the data do not determine.
+    ImplausibleResultWarning
+        A free parameter ends on one of its bounds; models add their own
+        checks (``FitModel.check_result``, e.g. the ``"dlvo"`` model's sign of
+        A and Debye length against the stated salt). All messages are kept
+        in ``FitResult.warnings``.
     """
     from .result import FitResult
 
     sets = _datasets(datasets, model)
     check_parameters(params)
+    if errors not in ERROR_MODELS:
+        raise ValueError(f"errors must be one of {ERROR_MODELS}, got {errors!r}")
     if on_model_error not in ON_MODEL_ERROR:
         raise ValueError(f"on_model_error must be one of {ON_MODEL_ERROR}, got {on_model_error!r}")
     penalty = float(penalty)
@@ -289,6 +304,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
             raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                                 values=best)
+        error_model = _apply_error_model(sets, errors, final, sizes, residual_values, best, result, internal,
+                                         scaling, minimize_kws.get("scale_covar", True))
         seconds = time.perf_counter() - t0
         free = [n for n, p in result.params.items() if p.vary and p.expr is None]
         if identifiability and free:
@@ -302,12 +319,105 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                             bounds)
     if ident is not None:
         _warn(ident, result)
+    found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
+    for w in found:
+        warnings.warn(w, stacklevel=2)
     if not result.errorbars:
         warnings.warn(IdentifiabilityWarning(
             "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
             "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
                                         else "")), stacklevel=2)
-    return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling)
+    return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling,
+                     warnings=tuple(str(w) for w in found), error_model=error_model)
+
+
+def _apply_error_model(sets, errors, residual, sizes, residual_values, best, result, internal, scaling,
+                       scale_covar) -> dict:
+    """Replace lmfit's covariance by the models' error model (see :mod:`.error_model`); a summary dict."""
+    declared = [ds.model.errors(ds.data) if errors == "model" else None for ds in sets]
+    names = list(result.var_names)
+    if all(d is None for d in declared) or not names or getattr(result, "covar", None) is None:
+        return {"errors": "independent", "scale_covar": bool(scale_covar)}
+    lengths, blocks, taus, start = [], [], {}, 0
+    for k, (ds, d) in enumerate(zip(sets, declared)):
+        r = residual[start:start + sizes[k]]
+        tau = 1.0 if d is None else d.effective_length(r)
+        taus[ds.name] = tau
+        lengths.append(np.full(r.size, tau))
+        g = None if d is None else d.systematic
+        blocks.append((start, r.size, g))
+        start += r.size
+    m = sum(g.shape[1] for _, _, g in blocks if g is not None)
+    G = None
+    if m:
+        G = np.zeros((residual.size, m))
+        col = 0
+        for s0, n, g in blocks:
+            if g is not None:
+                if g.shape[0] != n:
+                    raise ValueError(f"a model's systematic errors have {g.shape[0]} rows for {n} residuals")
+                G[s0:s0 + n, col:col + g.shape[1]] = g
+                col += g.shape[1]
+    scales = np.array([scaling.scale_of(n) for n in names])
+    bounds = {n: (result.params[n].min, result.params[n].max) for n in names}
+    J = scaled_jacobian(residual_values, dict(best), names, scales, bounds)
+    factor = float(result.redchi) if scale_covar else 1.0
+    cov_u = sandwich_covariance(J, np.concatenate(lengths), G, factor)
+    if cov_u is None:
+        return {"errors": "independent", "scale_covar": bool(scale_covar),
+                "note": "the error model's covariance is singular; lmfit's is kept"}
+    # the scaled result first, then the SI one from it by the same arithmetic as Scaling.si_result, so that
+    # converting the kept scaled result again gives the same floats
+    sd = np.sqrt(np.diag(cov_u))
+    internal.covar = cov_u
+    for i, n in enumerate(names):
+        p = internal.params[n]
+        p.stderr = float(sd[i])
+        p.correl = {o: float(cov_u[i, j] / (sd[i] * sd[j])) for j, o in enumerate(names)
+                    if j != i and sd[i] > 0 and sd[j] > 0}
+        q = result.params[n]
+        q.stderr = p.stderr * scaling.scale_of(n)
+        q.correl = dict(p.correl)
+    result.covar = cov_u * np.outer(scales, scales)
+    for res in (internal, result):
+        for p in res.params.values():
+            if p.expr is not None:
+                p.stderr = None
+        res.uvars = res.params.create_uvars(covar=res.covar)
+    return {"errors": "model", "scale_covar": bool(scale_covar), "correlation_length": taus,
+            "systematic_sources": int(m)}
+
+
+def _bound_warnings(result, scaling) -> list:
+    """An ImplausibleResultWarning for each free parameter that ended on one of its bounds."""
+    out = []
+    for n, p in result.params.items():
+        if not p.vary or p.expr is not None:
+            continue
+        for side, b in (("lower", p.min), ("upper", p.max)):
+            # lmfit's bound transform reaches a bound only to within round-off of the internal variable
+            if math.isfinite(b) and abs(p.value - b) <= 1e-7 * max(abs(b), scaling.scale_of(n)):
+                out.append(ImplausibleResultWarning(
+                    n, f"ended on its {side} bound {b:.6g}: the minimiser was stopped there, so the value is the "
+                       "bound's and its standard error means nothing; widen the bound, fix the parameter, or "
+                       "check the model against the data"))
+    return out
+
+
+def _model_warnings(sets, result) -> list:
+    values, stderr, corr = result.params.valuesdict(), {}, {}
+    for n, p in result.params.items():
+        stderr[n] = p.stderr if (p.vary and p.expr is None) else None
+        for o, c in (p.correl or {}).items():
+            corr[(n, o)] = c
+    out = []
+    for ds in sets:
+        back = {g: b for b, g in ds.mapping().items()}
+        local_v = {b: float(values[g]) for b, g in ds.mapping().items()}
+        local_se = {b: stderr.get(g) for b, g in ds.mapping().items()}
+        local_c = {(back[a], back[b]): c for (a, b), c in corr.items() if a in back and b in back}
+        out.extend(ds.model.check_result(local_v, local_se, local_c, ds.data))
+    return out
 
 
 def fold_sign_symmetric(result, start) -> list:

@@ -23,14 +23,18 @@ from ...physics import _checks
 from ...physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, VACUUM_PERMITTIVITY
 from ...solvers.errors import GapClosedError
 from ...measurements.force_law import StaticForceLaw
-from .errors import ImplausibleUnitsWarning
+from .error_model import CorrelatedErrors
+from .errors import ImplausibleUnitsWarning, UnconstrainedParameterWarning
 from .laws import SurfaceTerms
 from .models import FitModel, register_model
+from .parameters import parameter_spec
 
-__all__ = ["ForceLawModel", "CORRELATION_WARNING"]
+__all__ = ["ForceLawModel", "RELATIVE_SE_LIMIT", "CORRELATION_LIMIT"]
 
-#: A law whose errors are correlated over more samples than this gets a warning (bin it first).
-CORRELATION_WARNING = 1.5
+#: A free parameter whose standard error exceeds this fraction of its value is not constrained.
+RELATIVE_SE_LIMIT = 0.5
+#: Two free parameters correlated beyond this are determined only as a combination.
+CORRELATION_LIMIT = 0.995
 
 
 @register_model("force_law")
@@ -51,13 +55,18 @@ class ForceLawModel(FitModel):
 
     Notes
     -----
-    Data: a :class:`~afm_ehd.analysis.forcecurves.StaticForceLaw` (from
+    Data: a :class:`~afm_ehd.measurements.StaticForceLaw` (from
     ``static_law``, binned or a velocity series); the residuals are
-    ``(model - F_s) / force_se``. A law whose errors are correlated over
-    several samples (``correlation_length`` > 1.5) understates the standard
-    errors by about the square root of that length: bin it first
-    (``law.binned(width)``; a warning says so). The nuisance ``offset`` [m]
-    shifts the separation (true gap = separation + offset).
+    ``(model - F_s) / force_se``. The model declares the law's error model
+    (:meth:`errors`): its errors correlated over ``correlation_length``
+    samples (or the fit residual's own correlation length, if larger) and
+    its systematic columns, which :func:`~afm_ehd.analysis.fitting.fit`
+    propagates into the standard errors with ``errors="model"`` (the
+    default). The nuisance ``offset`` [m] shifts the separation (true gap =
+    separation + offset). After the fit, a free parameter whose standard
+    error exceeds half its value (the offset: half the smallest fitted
+    separation) or two correlated beyond 0.995 give an
+    :class:`~afm_ehd.analysis.fitting.UnconstrainedParameterWarning`.
     """
 
     nuisance = ("offset",)
@@ -72,7 +81,7 @@ class ForceLawModel(FitModel):
             raise ValueError("a force-law model needs at least one surface-force law")
         if separation_range is not None:
             lo, hi = (float(v) for v in separation_range)
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            if not lo < hi:  # either end may be infinite (open); NaN fails the comparison
                 raise ValueError(f"separation_range must be (min, max) in m with min < max, got {separation_range!r}")
             separation_range = (lo, hi)
         self.separation_range = separation_range
@@ -117,26 +126,70 @@ class ForceLawModel(FitModel):
             warnings.warn(ImplausibleUnitsWarning(
                 f"separations reach {span:.3g}, outside the plausible 1e-11..1e-4 m for a surface-force "
                 "measurement: are they in nm rather than m? (every quantity is SI)"), stacklevel=4)
-        if data.correlation_length > CORRELATION_WARNING:
-            warnings.warn(ImplausibleUnitsWarning(
-                f"force law {data.curve!r}: its errors are correlated over {data.correlation_length:.3g} samples, so "
-                "the fit's standard errors are too small by about sqrt of that; bin it first (law.binned(width))"),
-                stacklevel=4)
         return data
 
+    def errors(self, data: StaticForceLaw) -> CorrelatedErrors:
+        """The law's correlation length and systematic columns (in units of each point's standard error)."""
+        g = None
+        if data.systematic is not None and np.size(data.systematic):
+            g = np.asarray(data.systematic, dtype=float) / np.asarray(data.force_se, dtype=float)[:, None]
+        return CorrelatedErrors(max(1.0, float(data.correlation_length)), g)
+
+    def check_result(self, values, stderr, correlations, data) -> list:
+        """UnconstrainedParameterWarnings: a large relative standard error, or a correlation near 1."""
+        out = []
+        D = np.asarray(data.separation, dtype=float)
+        span = f"the data span D = {D.min():.3g} to {D.max():.3g} m"
+        for name, se in stderr.items():
+            if se is None:
+                continue
+            if not math.isfinite(se):
+                out.append(UnconstrainedParameterWarning(
+                    name, f"no standard error (singular covariance): the data do not constrain it; {span}"))
+                continue
+            ref, what = self._reference(name, values, data)
+            if not se < ref:
+                out.append(UnconstrainedParameterWarning(
+                    name, f"standard error {se:.3g} {_unit(name)} exceeds {what}: {self._why(name)}; {span}"))
+        seen = set()
+        for (a, b), c in correlations.items():
+            if (b, a) in seen or stderr.get(a) is None or stderr.get(b) is None:
+                continue
+            seen.add((a, b))
+            if abs(c) > CORRELATION_LIMIT:
+                out.append(UnconstrainedParameterWarning(
+                    f"{a}/{b}", f"correlation {c:.4f}: the data constrain only a combination of the two"
+                    + self._trade_off(a, b)))
+        return out
+
+    def _reference(self, name, values, data):
+        """(largest acceptable standard error, its description) of a free parameter."""
+        if name == "offset":
+            ref = 0.5 * float(np.min(data.separation))
+            return ref, f"half the smallest fitted separation ({ref:.3g} m)"
+        v = abs(float(values[name]))
+        return RELATIVE_SE_LIMIT * v, f"half its value ({v:.3g} {_unit(name)})"
+
+    def _why(self, name) -> str:
+        return "the fitted range or the noise leaves it unconstrained"
+
+    def _trade_off(self, a, b) -> str:
+        return ""
+
     # -- evaluation ------------------------------------------------------------------
-    def predict(self, values: dict, data: StaticForceLaw) -> np.ndarray:
-        """Model force [N] at the law's separations.
+    def predict(self, values: dict, data: StaticForceLaw, separation=None) -> np.ndarray:
+        """Model force [N] at the law's separations (or at ``separation`` [m]).
 
         Raises
         ------
         GapClosedError
             If ``separation + offset`` is <= 0 somewhere.
         """
-        g = np.asarray(data.separation, dtype=float) + float(values.get("offset", 0.0))
+        D = np.asarray(data.separation if separation is None else separation, dtype=float)
+        g = D + float(values.get("offset", 0.0))
         if not float(g.min()) > 0.0:
             raise GapClosedError(f"offset = {values.get('offset', 0.0):.4g} m closes the gap (smallest separation "
-                                 f"{float(np.min(data.separation)):.4g} m)", gap=float(g.min()))
+                                 f"{float(np.min(D)):.4g} m)", gap=float(g.min()))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # plausibility warnings of trial values would repeat at every step
             laws = self.terms.build(values)
@@ -185,6 +238,11 @@ class ForceLawModel(FitModel):
         bottom.axhline(0.0, color="k", lw=0.5)
         bottom.set_xlabel("separation D [m]")
         bottom.set_ylabel("(model - data) / error")
+
+
+def _unit(name) -> str:
+    spec = parameter_spec(name)
+    return spec.unit if spec is not None else ""
 
 
 def _concentration(lam, terms):

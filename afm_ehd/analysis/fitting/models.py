@@ -16,6 +16,18 @@ its name. A model class implements :class:`FitModel`:
 * ``bounds(self, data)`` -- default bounds derived from the data (optional:
   ``{base name: (min, max)}``, e.g. a spring constant within its calibration);
 * ``plot(self, axes, data, values)`` -- data, model and residuals on two axes.
+
+Optional hooks (the defaults do nothing):
+
+* ``errors(self, data)`` -- a
+  :class:`~afm_ehd.analysis.fitting.error_model.CorrelatedErrors` when the
+  data's errors are correlated or carry systematic parts (see
+  :mod:`~afm_ehd.analysis.fitting.error_model`); None: independent;
+* ``check_result(self, values, stderr, correlations, data)`` -- warnings
+  (``UserWarning`` instances naming the parameter) about a converged fit
+  whose values the physics of the system makes implausible or the data do
+  not constrain; :func:`~afm_ehd.analysis.fitting.fit` issues them and keeps
+  their messages in ``FitResult.warnings``.
 """
 from __future__ import annotations
 
@@ -45,6 +57,12 @@ class FitModel:
 
     def plot(self, axes, data, values: dict, label: str = ""):
         raise NotImplementedError
+
+    def errors(self, data):
+        return None
+
+    def check_result(self, values: dict, stderr: dict, correlations: dict, data) -> list:
+        return []
 
 
 #: Registered model classes by name.

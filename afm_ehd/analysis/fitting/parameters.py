@@ -19,6 +19,7 @@ debye_length   m         1e-10          1e-5              Debye screening length
 concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
+slip_length    m         0              1e-5              Navier slip length (drag fits)
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -41,6 +42,28 @@ parameters named ``<law>_<field>`` after their dataclass fields without a
 default (see :mod:`afm_ehd.analysis.fitting.laws`); they take no default
 bounds and are judged determined by their relative error (0.5).
 
+One name for each quantity: the physics objects name their fields in
+words (``VanDerWaals.hamaker``, ``DoubleLayer.potential``,
+``ElasticLayer.youngs_modulus``), the fits by the symbols above. The
+table :data:`ALIASES` ties the two; every fit function accepts either
+(:func:`fit_name` resolves them) and reports the fit names:
+
+======================================== ===============
+physics field (alias)                    fit name
+======================================== ===============
+``hamaker``, ``van_der_waals.hamaker``   ``A``
+``potential``, ``double_layer.potential`` ``psi``
+``probe_potential``                      ``psi_probe``
+``wall_potential``                       ``psi_wall``
+``double_layer.debye_length``            ``debye_length``
+``double_layer.concentration``           ``concentration``
+``youngs_modulus``                       ``E``
+``poisson_ratio``                        ``nu``
+``thickness``                            ``L``
+``gap_offset``                           ``offset``
+``<law>.<field>`` (any other law)        ``<law>_<field>``
+======================================== ===============
+
 ``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
 data set the offset belongs to (the true gaps must stay > 0). In a global
 fit the nuisance parameters of each data set carry its name as a suffix
@@ -60,7 +83,7 @@ import lmfit
 import numpy as np
 
 __all__ = ["ParameterSpec", "PARAMETERS", "parameter_spec", "COMBINATIONS", "make_parameters", "check_parameters",
-           "combination_value"]
+           "combination_value", "ALIASES", "fit_name"]
 
 
 @dataclass(frozen=True)
@@ -105,7 +128,38 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
     ParameterSpec("offset", "m", -math.inf, math.inf, "gap offset (true = recorded + offset)", "linear",
                   math.nan),
     ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
+    ParameterSpec("slip_length", "m", 0.0, 1e-5, "Navier slip length", "linear", 1e-9),
 )}
+
+#: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.
+ALIASES: dict[str, str] = {
+    "hamaker": "A", "van_der_waals.hamaker": "A",
+    "potential": "psi", "double_layer.potential": "psi",
+    "probe_potential": "psi_probe", "wall_potential": "psi_wall",
+    "double_layer.debye_length": "debye_length", "double_layer.concentration": "concentration",
+    "youngs_modulus": "E", "poisson_ratio": "nu", "thickness": "L", "gap_offset": "offset",
+}
+
+
+def fit_name(name: str) -> str:
+    """The fit name of ``name``: itself if it is one, else its alias (:data:`ALIASES`, ``<law>.<field>``).
+
+    Raises
+    ------
+    ValueError
+        For a name that is neither (listing the fit names).
+    """
+    if not isinstance(name, str):
+        raise ValueError(f"a parameter name must be a string, got {name!r}")
+    if name in ALIASES:
+        return ALIASES[name]
+    if "." in name:
+        law, _, fld = name.partition(".")
+        name = f"{law}_{fld}"
+    if parameter_spec(name) is None:
+        raise ValueError(f"unknown parameter {name!r}; fit names: {sorted(PARAMETERS)} (or <law>_<field>), "
+                         f"aliases: {sorted(ALIASES)}")
+    return name
 
 
 def parameter_spec(name: str) -> ParameterSpec | None:

@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 
 import lmfit
 import numpy as np
 
 from .parameters import COMBINATIONS, PARAMETERS, _base_name, combination_value
 
-__all__ = ["FitResult"]
+__all__ = ["FitResult", "FitSummary"]
 
 
 class FitResult:
@@ -30,9 +31,22 @@ class FitResult:
         See :mod:`afm_ehd.analysis.fitting.identifiability`.
     seconds : float
         Wall time of the fit [s].
+    warnings : tuple of str
+        Messages of the warnings the fit issued about its result (a
+        parameter on a bound, an implausible value, a parameter the data do
+        not constrain), so they travel with the result.
+    error_model : dict
+        How the standard errors were computed: ``errors`` (``"model"``: the
+        models' declared correlated/systematic errors, see
+        :mod:`~afm_ehd.analysis.fitting.error_model`; ``"independent"``:
+        lmfit's covariance), ``scale_covar`` (True: scaled by the reduced
+        chi-square; False: the data's errors taken as absolute) and, for
+        ``"model"``, the ``correlation_length`` used per data set and the
+        number of ``systematic_sources``.
     """
 
-    def __init__(self, minimizer, result, datasets, identifiability, seconds, *, internal=None, scaling=None):
+    def __init__(self, minimizer, result, datasets, identifiability, seconds, *, internal=None, scaling=None,
+                 warnings=(), error_model=None):
         self.minimizer = minimizer
         self._internal = internal if internal is not None else result
         self._scaling = scaling
@@ -40,6 +54,8 @@ class FitResult:
         self.datasets = list(datasets)
         self.identifiability = identifiability
         self.seconds = float(seconds)
+        self.warnings = tuple(warnings)
+        self.error_model = dict(error_model or {"errors": "independent", "scale_covar": True})
         self.posterior = None
 
     # -- lmfit's quantities -----------------------------------------------------------
@@ -52,6 +68,41 @@ class FitResult:
     def values(self) -> dict:
         """Best-fit values [SI] by name."""
         return dict(self.result.params.valuesdict())
+
+    def table(self):
+        """Every parameter as a DataFrame: ``value, stderr, unit, status`` (free, fixed or tied), SI units."""
+        import pandas as pd
+
+        rows = []
+        for n, p in self.params.items():
+            status = "tied" if p.expr is not None else ("free" if p.vary else "fixed")
+            base = _base_name(n)
+            rows.append({"parameter": n, "value": p.value,
+                         "stderr": p.stderr if status != "fixed" and p.stderr is not None else math.nan,
+                         "unit": PARAMETERS[base].unit if base in PARAMETERS else "", "status": status})
+        return pd.DataFrame(rows).set_index("parameter")
+
+    def predict(self, *args, dataset=0, **kws):
+        """The fitted model of one data set: ``model.predict(best values, data, *args, **kws)``.
+
+        Parameters
+        ----------
+        *args, **kws
+            Passed to the model's ``predict`` (the force-law models take
+            separations [m] to evaluate at; without them, the data's own).
+        dataset : int or str
+            Which data set of a global fit (index or name).
+        """
+        if isinstance(dataset, str):
+            found = [ds for ds in self.datasets if ds.name == dataset]
+            if not found:
+                raise KeyError(f"no data set named {dataset!r}; the fit has {[d.name for d in self.datasets]}")
+            ds = found[0]
+        else:
+            ds = self.datasets[dataset]
+        if not hasattr(ds.model, "predict"):
+            raise TypeError(f"model {ds.model.name!r} has no predict method")
+        return ds.model.predict(self._local(ds), ds.data, *args, **kws)
 
     @property
     def stderr(self) -> dict:
@@ -89,6 +140,15 @@ class FitResult:
         """lmfit's fit report, followed by the identifiability summary."""
         text = lmfit.fit_report(self.result, **kws)
         text += f"\n[[Timing]]\n    {self.seconds:.3g} s, {self.nfev} function evaluations"
+        em = self.error_model
+        how = "scaled by the reduced chi-square" if em.get("scale_covar", True) else "taken as absolute"
+        text += f"\n[[Error model]]\n    {em.get('errors')}; the data's errors {how}"
+        if em.get("correlation_length"):
+            text += ("\n    correlation length [samples]: "
+                     + ", ".join(f"{k or 'data'} {v:.3g}" for k, v in em["correlation_length"].items())
+                     + f"; systematic sources: {em.get('systematic_sources', 0)}")
+        if self.warnings:
+            text += "\n[[Warnings]]\n" + "\n".join("    " + w for w in self.warnings)
         if self.identifiability is not None:
             text += "\n[[Identifiability]]\n" + "\n".join("    " + line for line in
                                                         self.identifiability.report().splitlines())
@@ -221,6 +281,14 @@ class FitResult:
         return post
 
     # -- files ---------------------------------------------------------------------------
+    def summary(self) -> "FitSummary":
+        """What the fit found, without lmfit's objects: for stores, tables and files (:class:`FitSummary`)."""
+        stderr = {n: p.stderr for n, p in self.params.items()
+                  if (p.vary or p.expr is not None) and p.stderr is not None}
+        return FitSummary(self.values, stderr, self.correlations, self.chisqr, self.redchi, self.nfev,
+                          int(self.result.ndata), self.warnings, dict(self.error_model),
+                          ", ".join(repr(ds.model) for ds in self.datasets))
+
     def to_dict(self) -> dict:
         """JSON-ready summary: parameters (lmfit's own serialisation), statistics, identifiability."""
         ident = self.identifiability
@@ -228,6 +296,7 @@ class FitResult:
             "params": self.params.dumps(),
             "chisqr": self.chisqr, "redchi": self.redchi, "nfev": self.nfev, "ndata": int(self.result.ndata),
             "success": bool(self.result.success), "seconds": self.seconds,
+            "warnings": list(self.warnings), "error_model": _jsonable(self.error_model),
             "datasets": [{"name": ds.name, "model": repr(ds.model)} for ds in self.datasets],
             "identifiability": None if ident is None else {
                 "rank": ident.rank, "condition_number": ident.condition_number,
@@ -247,12 +316,71 @@ class FitResult:
                 + f", redchi={self.redchi:.3g}, nfev={self.nfev})")
 
 
+@dataclass(frozen=True)
+class FitSummary:
+    """What a fit found, as plain numbers: what a batch store keeps of a :class:`FitResult`.
+
+    Attributes
+    ----------
+    values : dict
+        Every parameter's value [SI] (free, fixed and tied).
+    stderr : dict
+        Standard errors [SI] of the free and tied parameters that have one.
+    correlations : dict
+        ``(a, b) -> correlation`` of the free parameters.
+    chisqr, redchi : float
+        Weighted chi-square and its reduced value.
+    nfev, ndata : int
+        Model evaluations and data points.
+    warnings : tuple of str
+        The fit's warning messages.
+    error_model : dict
+        As :attr:`FitResult.error_model`.
+    model : str
+        The model(s) fitted.
+    """
+
+    values: dict
+    stderr: dict
+    correlations: dict
+    chisqr: float
+    redchi: float
+    nfev: int
+    ndata: int
+    warnings: tuple
+    error_model: dict
+    model: str
+
+    def to_record(self) -> dict:
+        """Flat, file-ready form (string keys, no nested dicts of dicts): read back with :meth:`from_record`."""
+        em = dict(self.error_model)
+        lengths = em.pop("correlation_length", None)
+        if isinstance(lengths, dict):
+            em["correlation_length"] = max(lengths.values()) if lengths else 1.0
+        return {"values": dict(self.values), "stderr": dict(self.stderr),
+                "correlations": {f"{a}/{b}": c for (a, b), c in self.correlations.items()},
+                "chisqr": self.chisqr, "redchi": self.redchi, "nfev": self.nfev, "ndata": self.ndata,
+                "warnings": list(self.warnings), "error_model": em, "model": self.model}
+
+    @classmethod
+    def from_record(cls, rec: dict) -> "FitSummary":
+        corr = {tuple(k.split("/", 1)): float(v) for k, v in dict(rec["correlations"]).items()}
+        return cls({k: float(v) for k, v in dict(rec["values"]).items()},
+                   {k: float(v) for k, v in dict(rec["stderr"]).items()}, corr, float(rec["chisqr"]),
+                   float(rec["redchi"]), int(rec["nfev"]), int(rec["ndata"]), tuple(str(w) for w in rec["warnings"]),
+                   dict(rec["error_model"]), str(rec["model"]))
+
+
 def load_fit(path) -> dict:
     """Read a saved fit: the dict of :meth:`FitResult.to_dict` with ``params`` as lmfit Parameters."""
     with open(path) as fh:
         data = json.load(fh)
     data["params"] = lmfit.Parameters().loads(data["params"])
     return data
+
+
+def _jsonable(d: dict) -> dict:
+    return {k: (_jsonable(v) if isinstance(v, dict) else v) for k, v in d.items()}
 
 
 def _fmt(name, value, se):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from ...measurements.errors import CurveDataError
+from ..fitting.errors import UnconstrainedParameterWarning  # noqa: F401 -- raised by the fits of this package
 
 __all__ = ["ContactPointError", "UnconstrainedParameterWarning", "HysteresisWarning"]
 
@@ -20,20 +21,6 @@ class ContactPointError(CurveDataError):
     def __init__(self, curve, message, slope=None):
         super().__init__(curve, "contact", message)
         self.slope = slope
-
-
-class UnconstrainedParameterWarning(UserWarning):
-    """A fitted force-law parameter is not constrained by the data (range, noise or a degenerate combination).
-
-    Attributes
-    ----------
-    parameter : str
-        The parameter (``hamaker``, ``potential``, ``debye_length``, ``offset``).
-    """
-
-    def __init__(self, parameter: str, message: str):
-        super().__init__(f"{parameter}: {message}")
-        self.parameter = parameter
 
 
 class HysteresisWarning(UserWarning):

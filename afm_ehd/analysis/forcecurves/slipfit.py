@@ -9,24 +9,22 @@ Vinogradova's correction ``f*`` (:func:`afm_ehd.physics.slip.drag_factor`):
 ``D_0`` the gap offset (where the no-slip planes lie relative to the zero of
 separation). :func:`fit_slip` fits ``b`` (and the viscosity, unless given)
 to drag values measured at several gaps and speeds, by weighted least
-squares; :func:`afm_ehd.analysis.forcecurves.velocity_series` uses the same
+squares: a thin wrapper over :func:`afm_ehd.analysis.fitting.fit` with the
+``"slip"`` model (:class:`~afm_ehd.analysis.fitting.SlipModel`); :func:`afm_ehd.analysis.forcecurves.velocity_series` uses the same
 law for the drag slopes of curves recorded at several speeds.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import curve_fit
 
 from ...physics import slip as slip_law
 from ...physics._checks import shown as _shown
+from ..fitting import DragData, SlipModel, fit, guess_parameters
+from ..fitting.slip import SURFACES
 
-__all__ = ["SlipFit", "fit_slip", "slip_drag", "SURFACES"]
-
-#: Which surfaces slip: ``"both"`` (equal b on probe and wall) or ``"one"``.
-SURFACES = ("both", "one")
+__all__ = ["fit_slip", "slip_drag", "SURFACES"]
 
 
 def _shape(D, b, surfaces, offset=0.0):
@@ -66,36 +64,8 @@ def slip_drag(separation, velocity, viscosity, radius, slip_length, surfaces="bo
         separation, slip_length, surfaces, gap_offset)
 
 
-@dataclass(frozen=True)
-class SlipFit:
-    """Result of :func:`fit_slip`.
-
-    Attributes
-    ----------
-    slip_length, slip_length_se : float
-        b and its standard error [m].
-    viscosity, viscosity_se : float
-        mu and its standard error [Pa s] (se 0 when the viscosity was given).
-    surfaces : str
-        ``"both"`` or ``"one"``.
-    chi2, dof : float, int
-        Weighted sum of squared residuals and degrees of freedom.
-    correlation : float
-        Correlation of the b and mu estimates (0 when mu was given).
-    """
-
-    slip_length: float
-    slip_length_se: float
-    viscosity: float
-    viscosity_se: float
-    surfaces: str
-    chi2: float
-    dof: int
-    correlation: float
-
-
 def fit_slip(separation, velocity, drag_force, force_se, radius, *, viscosity=None, surfaces="both",
-             gap_offset=0.0, absolute_sigma=True) -> SlipFit:
+             gap_offset=0.0, absolute_sigma=True):
     """Fit the Navier slip length (and the viscosity) to drag forces at several gaps and speeds.
 
     Parameters
@@ -112,14 +82,16 @@ def fit_slip(separation, velocity, drag_force, force_se, radius, *, viscosity=No
     surfaces : {"both", "one"}
         Equal slip on both surfaces, or slip on one.
     gap_offset : float
-        D_0 [m], where the no-slip planes lie relative to D = 0.
+        D_0 [m], where the no-slip planes lie relative to D = 0 (fixed).
     absolute_sigma : bool
-        True (default): ``force_se`` are the errors; False: scaled by the
-        reduced chi^2.
+        True (default): ``force_se`` are the errors (``scale_covar=False``);
+        False: scaled by the reduced chi^2 (lmfit's default).
 
     Returns
     -------
-    SlipFit
+    FitResult
+        ``values["slip_length"]``, ``stderr["slip_length"]`` [m] and
+        ``viscosity`` [Pa s] (in ``stderr`` only when fitted).
 
     Raises
     ------
@@ -129,43 +101,22 @@ def fit_slip(separation, velocity, drag_force, force_se, radius, *, viscosity=No
     """
     if surfaces not in SURFACES:
         raise ValueError(f"surfaces must be one of {list(SURFACES)}, got {_shown(surfaces)}")
-    D, v, F, se = (np.asarray(a, dtype=float).ravel() for a in (separation, velocity, drag_force, force_se))
-    if not (D.size == v.size == F.size == se.size):
-        raise ValueError(f"separation, velocity, drag_force and force_se must have equal lengths, got "
-                         f"{D.size}, {v.size}, {F.size}, {se.size}")
-    if not all(np.all(np.isfinite(a)) for a in (D, v, F, se)):
-        raise ValueError("separation, velocity, drag_force and force_se must be finite")
-    if np.any(se <= 0):
-        raise ValueError(f"force_se must be > 0 N, found {_shown(float(se.min()))}")
-    if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius must be finite and > 0 m, got {_shown(radius)}")
+    data = DragData(separation, velocity, drag_force, force_se, radius)
     if not (isinstance(gap_offset, (int, float)) and math.isfinite(gap_offset)):
         raise ValueError(f"gap_offset must be a finite number [m], got {_shown(gap_offset)}")
-    h0 = float(np.min(D + gap_offset))
+    h0 = float(np.min(data.separation + gap_offset))
     if not h0 > 0:
         raise ValueError(f"separation + gap_offset must be > 0 m, found {_shown(h0)}")
     free_mu = viscosity is None
     npar = 2 if free_mu else 1
-    if D.size <= npar:
-        raise ValueError(f"fit_slip needs more than {npar} points, got {D.size}")
-    c = -6.0 * math.pi * radius ** 2 * v
-    # scales: the no-slip viscosity estimate and the smallest gap, so both fitted numbers are O(1)
-    mu0 = float(viscosity) if not free_mu else max(abs(float(np.sum(F * c / D / se**2) / np.sum((c / D / se) ** 2))),
-                                                   1e-30)
-
-    def model(_, *p):
-        b = p[-1] * h0
-        mu = p[0] * mu0 if free_mu else mu0
-        return mu * c * _shape(D, b, surfaces, gap_offset)
-
-    p0 = (1.0, 0.1) if free_mu else (0.1,)
-    lo, hi = ([0.0] * npar, [np.inf] * npar)
-    popt, pcov = curve_fit(model, D, F, p0=p0, sigma=se, absolute_sigma=absolute_sigma, bounds=(lo, hi))
-    scale = np.array([mu0, h0] if free_mu else [h0])
-    pcov = pcov * np.outer(scale, scale)
-    perr = np.sqrt(np.diag(pcov))
-    r = (F - model(None, *popt)) / se
-    b, b_se = float(popt[-1] * h0), float(perr[-1])
-    mu, mu_se = (float(popt[0] * mu0), float(perr[0])) if free_mu else (float(viscosity), 0.0)
-    corr = float(pcov[0, 1] / (perr[0] * perr[1])) if free_mu and perr[0] > 0 and perr[1] > 0 else 0.0
-    return SlipFit(b, b_se, mu, mu_se, surfaces, float(r @ r), int(D.size - npar), corr)
+    if data.separation.size <= npar:
+        raise ValueError(f"fit_slip needs more than {npar} points, got {data.separation.size}")
+    values = {"offset": {"value": float(gap_offset), "vary": False}}
+    if not free_mu:
+        values["viscosity"] = {"value": float(viscosity), "vary": False}
+    model = SlipModel(surfaces=surfaces)
+    params = guess_parameters(data, model=model, vary=(), values=values)
+    params["slip_length"].set(vary=True, min=0.0, max=np.inf)
+    if free_mu:
+        params["viscosity"].set(vary=True)
+    return fit(data, params, model=model, scale_covar=not absolute_sigma, identifiability=False)

@@ -1,0 +1,143 @@
+"""The ``"dlvo"`` fit model: a static force law as van der Waals plus the weak-overlap double layer.
+
+The force on a sphere of radius R at the true gap ``g = D + offset``
+(Derjaguin; :class:`~afm_ehd.VanDerWaals` and :class:`~afm_ehd.DoubleLayer`)
+
+    F = -A R / (6 g^2) + 2 pi R lambda 64 c0 kT tanh(e psi1/4kT) tanh(e psi2/4kT) exp(-g / lambda),
+
+``c0`` tied to the Debye length ``lambda`` (1:1 electrolyte). It is the
+``"force_law"`` model with these two laws, plus what a DLVO fit should
+say about its result:
+
+* what the data cannot tell apart: only the product of the two tanh factors
+  enters, so a symmetric potential's sign is not determined (|psi| is
+  reported) and asymmetric potentials need one of them fixed; the offset
+  shifts ``exp(-g/lambda)`` exactly as the potential factor does, so with a
+  free zero the two are tied through the van der Waals part alone; A needs
+  data within a few Debye lengths of contact. Each of these is explained
+  in its :class:`~afm_ehd.analysis.fitting.UnconstrainedParameterWarning`;
+* what the physics makes implausible
+  (:class:`~afm_ehd.analysis.fitting.ImplausibleResultWarning`): a Hamaker
+  constant below zero by more than two standard errors with one potential
+  for both surfaces (like surfaces across one liquid attract: a negative A
+  is a short-range repulsion the weak-overlap law misses -- hydration,
+  steric, or the double layers' overlap near contact -- absorbed by the van
+  der Waals term), and a fitted Debye length (or concentration) that
+  contradicts the salt the user states (``salt=``).
+"""
+from __future__ import annotations
+
+import math
+
+from ...physics.surface_forces import DoubleLayer
+from .errors import ImplausibleResultWarning
+from .forcelaw import ForceLawModel
+from .models import register_model
+
+__all__ = ["DLVOModel", "SALT_TOLERANCE"]
+
+#: A Debye length off the stated salt's by more than this fraction (and 3 SE) is flagged.
+SALT_TOLERANCE = 0.2
+
+_WHY = {
+    "A": "van der Waals is below the noise over the fitted range (it matters only within a few Debye lengths "
+         "of contact)",
+    "debye_length": "the fitted range is too short or too noisy to see the exponential decay",
+    "concentration": "the fitted range is too short or too noisy to see the exponential decay",
+    "psi": "the double-layer force is below the noise over the fitted range",
+    "psi_probe": "the double-layer force is below the noise over the fitted range",
+    "psi_wall": "the double-layer force is below the noise over the fitted range",
+    "offset": "the zero of separation is not pinned by the data",
+}
+
+
+@register_model("dlvo")
+class DLVOModel(ForceLawModel):
+    """DLVO static force law: van der Waals (``A``) plus the weak-overlap double layer (``psi``, ``debye_length``).
+
+    Parameters
+    ----------
+    screening : {"debye_length", "concentration"}
+        Fit the Debye length [m] or the 1:1 salt concentration [mol/L].
+    two_potentials : bool
+        Separate probe and wall potentials ``psi_probe``, ``psi_wall`` [V]
+        (fix one of them: the data constrain only their product).
+    salt : float, optional
+        The 1:1 salt concentration the user prepared [mol/L]: a fitted
+        Debye length (or concentration) off the one it gives by more than
+        20 % and 3 standard errors is flagged. Not a constraint: to fix the
+        Debye length from the salt, fix ``debye_length`` (or use
+        ``screening="concentration"`` with ``concentration`` fixed).
+    temperature, relative_permittivity : float
+        Of the liquid [K, -].
+    separation_range : (float, float), optional
+        Fit only separations in this range [m].
+    """
+
+    def __init__(self, *, screening: str = "debye_length", two_potentials: bool = False, salt=None,
+                 temperature: float = 298.15, relative_permittivity: float = 78.5, separation_range=None):
+        super().__init__(("van_der_waals", "double_layer"), screening=screening, two_potentials=two_potentials,
+                         temperature=temperature, relative_permittivity=relative_permittivity,
+                         separation_range=separation_range)
+        if salt is not None:
+            salt = float(salt)
+            if not (math.isfinite(salt) and salt > 0):
+                raise ValueError(f"salt must be a concentration > 0 mol/L, got {salt!r}")
+        self.salt = salt
+
+    def __repr__(self):
+        return (f"DLVOModel(screening={self.terms.screening!r}, two_potentials={self.terms.two_potentials!r}, "
+                f"salt={self.salt!r}, separation_range={self.separation_range!r})")
+
+    def salt_debye_length(self) -> float | None:
+        """Debye length [m] of the stated salt, or None."""
+        if self.salt is None:
+            return None
+        return DoubleLayer(0.0, concentration=self.salt, temperature=self.terms.temperature,
+                           relative_permittivity=self.terms.relative_permittivity).debye_length
+
+    # -- after the fit ---------------------------------------------------------------
+    def _reference(self, name, values, data):
+        if name == "offset":
+            lam = self._debye_length(values)
+            return 0.5 * lam, f"half a Debye length ({0.5 * lam:.3g} m)"
+        return super()._reference(name, values, data)
+
+    def _why(self, name) -> str:
+        return _WHY.get(name, super()._why(name))
+
+    def _trade_off(self, a, b) -> str:
+        if {a, b} & {"psi", "psi_probe", "psi_wall"} and "offset" in (a, b):
+            return " (offset and potential trade off exactly in the double-layer term)"
+        return ""
+
+    def _debye_length(self, values) -> float:
+        if self.terms.screening == "debye_length":
+            return float(values["debye_length"])
+        return DoubleLayer(0.0, concentration=float(values["concentration"]), temperature=self.terms.temperature,
+                           relative_permittivity=self.terms.relative_permittivity).debye_length
+
+    def check_result(self, values, stderr, correlations, data) -> list:
+        out = super().check_result(values, stderr, correlations, data)
+        A, se_A = float(values["A"]), stderr.get("A")
+        if not self.terms.two_potentials and A < 0 and (se_A is None or not math.isfinite(se_A) or A + 2 * se_A < 0):
+            shown = f"{A:.3g} J" + ("" if se_A is None else f" +/- {se_A:.2g}")
+            out.append(ImplausibleResultWarning(
+                "A", f"A = {shown} < 0, but like surfaces across one liquid attract (A > 0): a short-range repulsion "
+                     "the weak-overlap double layer misses (hydration, steric, the double layers' overlap near "
+                     "contact) has been absorbed by the van der Waals term. Fit from farther out "
+                     "(separation_range), add a short-range law (the 'force_law' model), or fix A"))
+        lam_salt = self.salt_debye_length()
+        free = self.terms.screening
+        if lam_salt is not None and stderr.get(free) is not None:
+            lam = self._debye_length(values)
+            se = stderr[free]
+            if free == "concentration":  # lambda ~ c^-1/2
+                se = 0.5 * lam * se / float(values["concentration"])
+            if math.isfinite(se) and abs(lam - lam_salt) > max(SALT_TOLERANCE * lam_salt, 3.0 * se):
+                out.append(ImplausibleResultWarning(
+                    free, f"the fitted Debye length {lam:.3g} m (+/- {se:.2g}) contradicts the stated salt "
+                          f"{self.salt:.3g} mol/L, whose Debye length is {lam_salt:.3g} m: other ions (buffer, "
+                          "dissolved CO2, a multivalent salt), a wrong zero of separation, or a law beyond weak "
+                          "overlap"))
+        return out
