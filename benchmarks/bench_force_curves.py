@@ -89,7 +89,7 @@ def soft_drag_speed(cases=None, repeats=3):
 
 def trials(n):
     tr = Truth()
-    keys = ("hamaker", "potential", "debye_length", "offset")
+    keys = ("A", "psi", "debye_length", "offset")
     hits = dict.fromkeys(keys, 0)
     fs = []
     for seed in range(n):
@@ -101,7 +101,7 @@ def trials(n):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UnconstrainedParameterWarning)
             fit = fit_dlvo(law, separation_range=(2e-9, 200e-9))
-        true = {"hamaker": tr.hamaker, "potential": tr.potential, "debye_length": tr.debye_length, "offset": shift}
+        true = {"A": tr.hamaker, "psi": tr.potential, "debye_length": tr.debye_length, "offset": shift}
         for k in keys:
             hits[k] += abs(fit.values[k] - true[k]) < 2 * fit.stderr[k]
     return hits, np.array(fs)

@@ -217,30 +217,17 @@ def noisy(setting, seed):
 
 # -- fits ----------------------------------------------------------------------------------------------
 
-#: fit_dlvo's parameter names -> the study's.
-DLVO_NAMES = {"hamaker": "A", "potential": "psi", "debye_length": "debye_length", "offset": "offset"}
-
-
-class _DLVOResult:
-    """fit_dlvo's result under the names of the fit layer (values, stderr, nfev)."""
-
-    def __init__(self, r):
-        self.values = {DLVO_NAMES[k]: v for k, v in r.values.items()}
-        self.stderr = {DLVO_NAMES[k]: v for k, v in r.stderr.items()}
-        self.nfev = r.nfev if hasattr(r, "nfev") else -1
-
-
 def one_fit(setting, data, model, guess=False):
     """Fit one trial; returns (FitResult, IdentifiabilityWarning raised?)."""
     s, t = SETTINGS[setting], truth_of(setting)
     if s["kind"] == "dlvo_fit":
-        # analysis.forcecurves.fit_dlvo: its own lmfit set-up (potential bounded >= 0), from 0.7 x truth
+        # analysis.forcecurves.fit_dlvo (the "dlvo" model through the fit layer, least_squares), from 0.7 x truth
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             r = fit_dlvo(data, hamaker=0.7 * t["A"], potential=0.7 * t["psi"], debye_length=0.7 * t["debye_length"],
                          offset=0.0 if "offset" in s["free"] else t["offset"],
                          fix=() if "offset" in s["free"] else ("offset",))
-        return _DLVOResult(r), bool(r.warnings) if hasattr(r, "warnings") else bool(caught)
+        return r, bool(r.warnings) or bool(caught)
     free = s["free"]
     known = {k: t[k] for k in model.parameter_names() if k not in free}
     start = {}

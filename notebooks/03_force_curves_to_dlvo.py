@@ -128,10 +128,11 @@ ax.set(xlabel="separation $D$ [nm]", ylabel="$F_{approach} - F_{retract}$ [pN]",
 
 # %% [markdown]
 # ## DLVO fit
-# `fit_dlvo` fits the Hamaker constant, the surface potential, the Debye length and a separation offset
+# `fit_dlvo` fits the Hamaker constant `A`, the surface potential `psi`, the Debye length and a separation offset
 # (the zero relative to the planes of the DLVO law, truth 1 nm) over D = 2-200 nm, with errors inflated for
 # the coloured noise and the errors shared by all samples. A parameter the data cannot pin gets an
-# `UnconstrainedParameterWarning`; the potential and the offset trade off strongly.
+# `UnconstrainedParameterWarning`; the potential and the offset trade off strongly. Like every fit of the
+# package it returns a `FitResult` (`values`, `stderr`, `table()`, `fit_report()`, `warnings`).
 
 # %%
 rows = []
@@ -141,9 +142,9 @@ for name, law in laws.items():
         warnings.simplefilter("always", UnconstrainedParameterWarning)
         fit = fits[name] = fit_dlvo(law, separation_range=(2e-9, 200e-9))
     v, s = fit.values, fit.stderr
-    rows.append((name, v["hamaker"], s["hamaker"], v["potential"], s["potential"], v["debye_length"],
+    rows.append((name, v["A"], s["A"], v["psi"], s["psi"], v["debye_length"],
                  s["debye_length"], v["offset"], s["offset"], len(caught)))
-true_values = {"hamaker": t["hamaker"], "potential": t["potential"], "debye_length": t["debye_length"],
+true_values = {"A": t["hamaker"], "psi": t["potential"], "debye_length": t["debye_length"],
                "offset": t["core"]}
 print(f"{'curve':<24s} {'A [1e-21 J]':>16s} {'psi [mV]':>14s} {'lambda [nm]':>16s} {'offset [nm]':>14s} warnings")
 for r in rows:

@@ -88,14 +88,14 @@ assert (again.skipped, again.ok, again.failed) == (len(tasks), 0, 0)
 
 # %% [markdown]
 # ## The table
-# One row per curve: its file and grid cell, the fitted parameters with their standard errors (SI units),
+# One row per curve: its file and grid cell, the fitted parameters under their fit names (`psi` the potential,
+# `A` the Hamaker constant) with their standard errors (SI units),
 # the fit's warnings, the contact point and the noise found in preprocessing, and how long the task took.
 
 # %%
 with BatchStore.open(store) as st:
     table = st.table()
-cols = ["grid_x", "grid_y", "status", "potential", "potential_se", "hamaker", "debye_length", "redchi",
-        "fit_warnings"]
+cols = ["grid_x", "grid_y", "status", "psi", "psi_se", "A", "debye_length", "redchi", "fit_warnings"]
 print(table[cols].sort_values(["grid_y", "grid_x"]).head(10).to_string(index=False))
 table.drop(columns=["key"]).to_csv(work / "map_fit.csv", index=False)
 for _, row in table[table.status == "failed"].iterrows():
@@ -103,13 +103,14 @@ for _, row in table[table.status == "failed"].iterrows():
 
 # %% [markdown]
 # `fit_warnings` counts the warnings of each fit; `store.load(key)` gives a task's full result, here the static
-# force law and the DLVO fit, with the warnings' text.
+# force law and the DLVO fit's summary (a `FitSummary`: values, standard errors, correlations), with the
+# warnings' text.
 
 # %%
 with BatchStore.open(store) as st:
     law, fit = st.load(tasks[1].key)
 print(f"{tasks[1].label}: {law.separation.size} points of the static law; potential "
-      f"{fit.values['potential'] * 1e3:.1f} +- {fit.stderr['potential'] * 1e3:.1f} mV")
+      f"{fit.values['psi'] * 1e3:.1f} +- {fit.stderr['psi'] * 1e3:.1f} mV")
 for w in fit.warnings:
     print("  warning:", w[:150])
 
@@ -121,9 +122,9 @@ for w in fit.warnings:
 
 # %%
 fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(13, 3.8), layout="constrained")
-plot_map(table, "potential", scale=1e-3, unit="mV", ax=a1)
+plot_map(table, "psi", scale=1e-3, unit="mV", ax=a1)
 a1.set_title("fitted surface potential")
-plot_map(table, "potential_se", scale=1e-3, unit="mV", ax=a2, cmap="magma")
+plot_map(table, "psi_se", scale=1e-3, unit="mV", ax=a2, cmap="magma")
 a2.set_title("its standard error")
 plot_map(table, "debye_length", scale=1e-9, unit="nm", ax=a3, cmap="cividis")
 a3.set_title("fitted Debye length (true 10 nm)");
@@ -134,7 +135,7 @@ a3.set_title("fitted Debye length (true 10 nm)");
 # honest: about 95 % within 2.
 
 # %%
-psi, se = map_grid(table, "potential"), map_grid(table, "potential_se")
+psi, se = map_grid(table, "psi"), map_grid(table, "psi_se")
 truth = np.array([[true_potential(ix, iy) for ix in range(N)] for iy in range(N)])
 pull = ((psi - truth) / se).compressed()
 print(f"{pull.size} fitted cells: |pull| < 2 in {np.mean(np.abs(pull) < 2):.0%}, "

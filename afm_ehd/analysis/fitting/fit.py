@@ -358,11 +358,20 @@ def _apply_error_model(sets, errors, residual, sizes, residual_values, best, res
                     raise ValueError(f"a model's systematic errors have {g.shape[0]} rows for {n} residuals")
                 G[s0:s0 + n, col:col + g.shape[1]] = g
                 col += g.shape[1]
+    summary = {"errors": "model", "scale_covar": bool(scale_covar), "correlation_length": taus,
+               "systematic_sources": int(m)}
+    same = len(set(taus.values())) == 1
+    if G is None and same and next(iter(taus.values())) == 1.0:
+        return summary  # the sandwich is lmfit's covariance: nothing to change
     scales = np.array([scaling.scale_of(n) for n in names])
-    bounds = {n: (result.params[n].min, result.params[n].max) for n in names}
-    J = scaled_jacobian(residual_values, dict(best), names, scales, bounds)
-    factor = float(result.redchi) if scale_covar else 1.0
-    cov_u = sandwich_covariance(J, np.concatenate(lengths), G, factor)
+    if G is None and same:
+        # one correlation length for every point: the sandwich is lmfit's covariance times it, no Jacobian needed
+        cov_u = np.asarray(internal.covar, dtype=float) * next(iter(taus.values()))
+    else:
+        bounds = {n: (result.params[n].min, result.params[n].max) for n in names}
+        J = scaled_jacobian(residual_values, dict(best), names, scales, bounds)
+        factor = float(result.redchi) if scale_covar else 1.0
+        cov_u = sandwich_covariance(J, np.concatenate(lengths), G, factor)
     if cov_u is None:
         return {"errors": "independent", "scale_covar": bool(scale_covar),
                 "note": "the error model's covariance is singular; lmfit's is kept"}
@@ -384,8 +393,7 @@ def _apply_error_model(sets, errors, residual, sizes, residual_values, best, res
             if p.expr is not None:
                 p.stderr = None
         res.uvars = res.params.create_uvars(covar=res.covar)
-    return {"errors": "model", "scale_covar": bool(scale_covar), "correlation_length": taus,
-            "systematic_sources": int(m)}
+    return summary
 
 
 def _bound_warnings(result, scaling) -> list:

@@ -119,11 +119,17 @@ def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 
     if two:
         values["psi_probe"] = {"value": probe_potential, "vary": False}
     params = guess_parameters(law, model=model, vary=(), values=values)
-    # the salt concentration the Debye length implies, with its error propagated by lmfit
-    k = relative_permittivity * VACUUM_PERMITTIVITY * BOLTZMANN * temperature / (
-        2.0 * ELEMENTARY_CHARGE ** 2 * 1000.0 * AVOGADRO)
-    params.add("concentration", expr=f"{k!r} / debye_length**2")
     with warnings.catch_warnings():
         if not warn:
             warnings.simplefilter("ignore")
-        return fit(law, params, model=model, errors=errors, method="least_squares")
+        # identifiability=False: the model's own UnconstrainedParameterWarnings say what the data leave open
+        result = fit(law, params, model=model, errors=errors, identifiability=False)
+    # the salt concentration the Debye length implies, added after the fit: a tied parameter inside it would
+    # send every model evaluation through lmfit's expression evaluator (a third of the fit's time)
+    k = relative_permittivity * VACUUM_PERMITTIVITY * BOLTZMANN * temperature / (
+        2.0 * ELEMENTARY_CHARGE ** 2 * 1000.0 * AVOGADRO)
+    lam = result.params["debye_length"]
+    result.params.add("concentration", expr=f"{k!r} / debye_length**2")
+    c = result.params["concentration"]
+    c.stderr = 2.0 * c.value * lam.stderr / lam.value if lam.vary and lam.stderr is not None else None
+    return result

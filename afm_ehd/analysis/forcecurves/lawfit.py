@@ -203,4 +203,6 @@ def fit_force_law(template, law: StaticForceLaw, vary, *, offset: float = 0.0, s
     with warnings.catch_warnings():
         if not warn:
             warnings.simplefilter("ignore")
-        return fit(law, params, model=model, errors=errors, method="least_squares", on_model_error="penalise")
+        # identifiability=False: the model's own UnconstrainedParameterWarnings say what the data leave open
+        return fit(law, params, model=model, errors=errors, on_model_error="penalise",
+                   identifiability=False)

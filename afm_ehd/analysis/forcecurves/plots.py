@@ -47,7 +47,8 @@ def plot_force_separation(curve, ax=None, *, column: str = "force_corrected", st
 
 
 def plot_static_law(laws, fit=None, ax=None, *, log: bool = False):
-    """Static force laws with 2-SE bands, and a fitted model (:class:`DLVOFit`) if given."""
+    """Static force laws with 2-SE bands, and a fitted model (the ``FitResult`` of ``fit_dlvo`` or
+    ``fit_force_law``) if given."""
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -62,7 +63,8 @@ def plot_static_law(laws, fit=None, ax=None, *, log: bool = False):
         ax.plot(D, law.force * 1e9, ".", ms=2, color=c, label=f"F_s, {law.segment} (band: 2 SE)")
     if fit is not None:
         D = np.linspace(min(l.separation.min() for l in laws), max(l.separation.max() for l in laws), 400)
-        ax.plot(D * 1e9, fit.predict(D) * 1e9, "k-", lw=1, label="DLVO fit")
+        name = fit.datasets[0].model.name
+        ax.plot(D * 1e9, fit.predict(D) * 1e9, "k-", lw=1, label="DLVO fit" if name == "dlvo" else f"{name} fit")
     if log:
         ax.set_yscale("symlog", linthresh=1e-3)
     ax.axhline(0.0, color="k", lw=0.5)
