@@ -150,10 +150,18 @@ def test_force_curve_file_fits_as_the_api_does(here, capsys):
 FORCE_CURVES = ROOT / "example_data" / "force_curves"
 
 
+@pytest.fixture(scope="module")
+def shared_laws(tmp_path_factory):
+    out = tmp_path_factory.mktemp("laws") / "laws.h5"
+    assert main(["forcelaw", str(FORCE_CURVES), "-o", str(out), "--gap-offset", "1e-9", "-q"]) == 0
+    return out
+
+
 @pytest.fixture
-def laws_file(here):
-    assert main(["forcelaw", str(FORCE_CURVES), "-o", "laws.h5", "--gap-offset", "1e-9", "-q"]) == 0
-    return here / "laws.h5"
+def laws_file(here, shared_laws):
+    import shutil
+
+    return Path(shutil.copy(shared_laws, here / "laws.h5"))
 
 
 def test_force_law_file_fits_dlvo_as_fit_dlvo_does(laws_file, capsys):

@@ -39,17 +39,22 @@ def data_model(args) -> str:
     return model
 
 
+def _one_of_file(args, read, what: str, item: str):
+    """Item ``--curve-index`` of a file read by ``read``, or a UsageError naming the file and the index."""
+    try:
+        items = read(args.data)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UsageError(f"{args.data}: cannot read as a {what} file: {exc}") from None
+    if not 0 <= args.curve_index < len(items):
+        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(items)} {item}(s)")
+    return items[args.curve_index]
+
+
 def load_force_law(args):
     """One static force law of an afm_ehd force-law file (from afm-ehd forcelaw)."""
     from ..io import read_force_laws
 
-    try:
-        laws = read_force_laws(args.data)
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{args.data}: cannot read as a force-law file: {exc}") from None
-    if not 0 <= args.curve_index < len(laws):
-        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(laws)} force law(s)")
-    return laws[args.curve_index]
+    return _one_of_file(args, read_force_laws, "force-law", "force law")
 
 
 def load_curve_data(args):
@@ -59,14 +64,9 @@ def load_curve_data(args):
     from ..io import read_curves
     from ..measurements import CurveDataError
 
+    raw = _one_of_file(args, read_curves, "force-curve", "curve")
     try:
-        curves = read_curves(args.data)
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{args.data}: cannot read as a force-curve file: {exc}") from None
-    if not 0 <= args.curve_index < len(curves):
-        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(curves)} curve(s)")
-    try:
-        curve = preprocess(curves[args.curve_index])
+        curve = preprocess(raw)
         return CurveData.from_force_curve(curve, min_separation=args.min_separation,
                                           max_separation=args.max_separation, cantilever=not args.tip_trajectory)
     except (CurveDataError, ContactPointError, ValueError) as exc:
