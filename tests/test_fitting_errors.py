@@ -176,3 +176,25 @@ def test_one_vocabulary():
     assert fit_name("hydration.decay_length") == "hydration_decay_length"
     with pytest.raises(ValueError, match="unknown parameter 'radius'"):
         fit_name("radius")
+
+
+def test_no_degrees_of_freedom_is_refused():
+    """Two points, two free parameters: the model passes through both, so errors scaled by chi2/0 mean nothing."""
+    from afm_ehd.analysis.fitting import DragData
+    from afm_ehd.analysis.forcecurves import slip_drag
+
+    D, v = np.array([20e-9, 60e-9]), np.array([-5e-6, -5e-6])
+    F = slip_drag(D, v, 1e-3, R, 5e-9)
+    data = DragData(D, v, F, 0.01 * np.abs(F), R)
+    params = make_parameters(viscosity=1.2e-3, slip_length=dict(value=2e-9, min=0.0), offset=dict(value=0.0,
+                                                                                                  vary=False))
+    with pytest.raises(ValueError, match=r"2 data point\(s\) for 2 free parameter\(s\) \(viscosity, slip_length\): "
+                                         "no degrees of freedom left to estimate the errors; need at least 3 points, "
+                                         "fewer free parameters, or scale_covar=False"):
+        fit(data, params, model="slip")
+    # with absolute errors, as many points as parameters is an exact solve with meaningful errors
+    exact = fit(data, params, model="slip", scale_covar=False, identifiability=False)
+    assert exact.values["slip_length"] == pytest.approx(5e-9, rel=1e-4) and exact.stderr["slip_length"] > 0
+    one = DragData(D[:1], v[:1], F[:1], 0.01 * np.abs(F[:1]), R)
+    with pytest.raises(ValueError, match=r"1 data point\(s\) for 2 free"):
+        fit(one, params, model="slip", scale_covar=False)

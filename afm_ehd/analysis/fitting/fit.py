@@ -211,7 +211,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     Raises
     ------
     ValueError
-        No free parameter, missing or unknown parameters, bad options.
+        No free parameter, missing or unknown parameters, bad options, or
+        no degrees of freedom (no more points than free parameters; with
+        ``scale_covar=False`` as many points as free parameters are allowed).
     FitModelError
         The model failed (see ``on_model_error``) or returned non-finite values.
 
@@ -288,6 +290,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
         residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
+        _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
         minimizer = lmfit.Minimizer(residual, scaling.internal, **minimize_kws)
         try:
             internal = minimizer.minimize(method=method)
@@ -329,6 +332,23 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                                         else "")), stacklevel=2)
     return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling,
                      warnings=tuple(str(w) for w in found), error_model=error_model)
+
+
+def _check_degrees_of_freedom(points: int, params, scale_covar) -> None:
+    """ValueError when the data cannot determine the free parameters and their errors.
+
+    With as many points as free parameters the model can pass through every
+    point: the residual is zero, so a covariance scaled by the reduced
+    chi-square (0 / 0 degrees of freedom) says nothing, and lmfit would report
+    standard errors of round-off size. Fewer points leave directions free.
+    """
+    free = [n for n, p in params.items() if p.vary and p.expr is None]
+    if points < len(free) or (scale_covar and points == len(free)):
+        need = len(free) + (1 if scale_covar else 0)
+        raise ValueError(
+            f"{points} data point(s) for {len(free)} free parameter(s) ({', '.join(free)}): no degrees of freedom "
+            f"left to estimate the errors; need at least {need} points, fewer free parameters"
+            + (", or scale_covar=False with errors known absolutely" if scale_covar and points == len(free) else ""))
 
 
 def _apply_error_model(sets, errors, residual, sizes, residual_values, best, result, internal, scaling,
