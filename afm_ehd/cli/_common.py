@@ -51,8 +51,24 @@ def figure_path(option: str, value: str, default_name: str) -> Path:
     return path
 
 
-def data_path(option: str, value: str, overwrite: bool, allowed=("hdf5", "csv")) -> tuple[Path, str]:
-    """(path, kind) of a data file to be created; its type from the suffix, refusals before any work."""
+def refuse_inputs(option: str, path: Path, inputs) -> None:
+    """UsageError when the output ``path`` is one of the command's input files (``--overwrite`` would replace it)."""
+    for given in inputs:
+        given = Path(given)
+        try:
+            same = path.exists() and given.exists() and path.samefile(given)
+        except OSError:
+            same = False
+        if same or path.resolve() == given.resolve():
+            raise UsageError(f"{option} {path}: that is an input of this command ({given}); the output would "
+                             "replace it. Give another file name")
+
+
+def data_path(option: str, value: str, overwrite: bool, allowed=("hdf5", "csv"), inputs=()) -> tuple[Path, str]:
+    """(path, kind) of a data file to be created; its type from the suffix, refusals before any work.
+
+    ``inputs``: the command's input files, which the output may not be (not even with ``--overwrite``).
+    """
     path = Path(value)
     kind = DATA_SUFFIXES.get(path.suffix.lower())
     if kind not in allowed:
@@ -60,6 +76,7 @@ def data_path(option: str, value: str, overwrite: bool, allowed=("hdf5", "csv"))
         raise UsageError(f"{option} {value}: unknown file type '{path.suffix}'; use {names}")
     if path.is_dir():
         raise UsageError(f"{option} {value} is a directory; give a file name")
+    refuse_inputs(option, path, inputs)
     if path.exists() and not overwrite:
         raise UsageError(f"{option} {value} already exists; pass --overwrite to replace it")
     if not path.parent.is_dir():

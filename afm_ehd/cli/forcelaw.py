@@ -184,11 +184,12 @@ def cmd_forcelaw(args) -> int:
     calibration = {k: _positive(f"--{k.replace('_', '-')}", getattr(args, k))
                    for k in ("spring_constant", "sensitivity") if getattr(args, k) is not None}
     segments = ("approach", "retract") if args.segment == "both" else (args.segment,)
-    out = data_path("-o", args.output, args.overwrite, allowed=("hdf5",))[0] if args.output else None
+    out = data_path("-o", args.output, args.overwrite, allowed=("hdf5",), inputs=files)[0] if args.output else None
     stem = out.with_suffix("") if out else Path("laws")
     csv = None
     if args.csv is not None:
-        csv = data_path("--csv", args.csv or str(stem.with_suffix(".csv")), args.overwrite, allowed=("csv",))[0]
+        csv = data_path("--csv", args.csv or str(stem.with_suffix(".csv")), args.overwrite, allowed=("csv",),
+                        inputs=files)[0]
     png = None
     if args.plot is not None:
         default = stem.with_suffix(".png")

@@ -74,7 +74,7 @@ def cmd_modulus(args) -> int:
 
     files = recording_files(args.recordings)
     columns = parse_columns(args.columns)
-    out = data_path("-o", args.output, args.overwrite, allowed=("csv",))[0] if args.output else None
+    out = data_path("-o", args.output, args.overwrite, allowed=("csv",), inputs=files)[0] if args.output else None
     png = None
     if args.plot is not None:
         default = (out.with_suffix(".png").name if out else "modulus.png")
