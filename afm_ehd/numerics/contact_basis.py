@@ -1,0 +1,197 @@
+"""Deflection of the wall under a contact pressure, in a basis that carries the contact edge.
+
+Inside a contact of radius ``a`` the pressure is expanded as
+
+    p(r) = sum_n c_n phi_n(r / a),   phi_n(x) = (1 - x^2)^(-1/2) P_n^(0,-1/2)(1 - 2 x^2),   x < 1,
+
+and is zero beyond ``a`` (``P_n^(0,-1/2)`` the Jacobi polynomials). The
+factor ``(1 - x^2)^(-1/2)`` is the edge behaviour of every linear-elastic
+frictionless contact (locally a half-space), so the smooth remainder is
+resolved by a few polynomials, and the strength of the edge singularity is
+one linear form in the coefficients,
+
+    p ~ sqrt(a / 2) (sum_n c_n P_n(-1)) / sqrt(a - r),   P_n(-1) = (-1)^n binom(n - 1/2, n),
+
+which the contact solver sets to zero (a finite-stress edge: no adhesion,
+Maugis-Dugdale) or to the Griffith value (JKR). The basis is exact in both
+spaces:
+
+* Hankel transform (Tranter's integral):
+  ``int_0^1 x phi_n(x) J0(k x) dx = g_n j_2n(k)``, ``g_n = |P_n(-1)|``
+  (``j`` the spherical Bessel function); so the force is ``2 pi a^2 c_0``.
+* Half-space deflection (``C = 2 / (E* k)``, a Weber-Schafheitlin integral):
+  inside the contact ``phi_n`` is an eigenfunction,
+  ``w = (2 a / E*) lambda_n P_n(1 - 2 rho^2)`` with
+  ``lambda_n = Gamma(n + 1/2)^2 / (2 n!^2)``, ``rho = r / a``; outside it is
+  a Gauss hypergeometric series in ``1 / rho^2``.
+* Any other wall (bonded layer, bilayer) adds the remainder
+  ``C(k) - 2 / (E* k)``, which decays like ``exp(-2 k L)`` in the top
+  layer's thickness ``L``, integrated in Hankel space up to ``k L = 18``
+  (the deflection operator's rule, :mod:`.deflection`).
+
+A uniform disc load (the Dugdale zone of the Maugis-Dugdale law) has the
+same two parts: the half-space's elliptic-integral closed form and the
+Hankel-space remainder of ``c^2 J1(k c) / (k c)``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import special
+
+from . import quadrature as quad
+from .deflection import (K_PANEL_PERIODS, K_PANEL_POINTS, MAX_WAVENUMBERS, MIN_K_PANELS, REMAINDER_KL_MAX,
+                         S_POINTS_PER_RADIAN)
+
+__all__ = ["EdgeBasis", "edge_values", "halfspace_disc_deflection"]
+
+
+def _log_gamma_ratio(n: np.ndarray) -> np.ndarray:
+    """``log(Gamma(n + 1/2) / n!)``."""
+    return special.gammaln(n + 0.5) - special.gammaln(n + 1.0)
+
+
+def edge_values(modes: int) -> np.ndarray:
+    """``P_n^(0,-1/2)(-1) = (-1)^n Gamma(n + 1/2) / (n! sqrt(pi))`` for n < modes."""
+    n = np.arange(modes)
+    return (-1.0) ** n * np.exp(_log_gamma_ratio(n)) / math.sqrt(math.pi)
+
+
+def halfspace_disc_deflection(r, c: float, plane_strain_modulus: float) -> np.ndarray:
+    """Deflection [m/Pa] of a half-space (E*) at radii ``r`` under a unit pressure on ``r < c``.
+
+    ``(4 c / (pi E*)) E(r^2/c^2)`` inside, ``(4 r / (pi E*)) [E(c^2/r^2) - (1 - c^2/r^2) K(c^2/r^2)]``
+    outside (``K``, ``E`` complete elliptic integrals of parameter m).
+    """
+    r = np.asarray(r, dtype=float)
+    out = np.empty_like(r)
+    inside = r <= c
+    m = (r[inside] / c) ** 2
+    out[inside] = 4.0 * c / math.pi * special.ellipe(m)
+    ro = r[~inside]
+    m = (c / ro) ** 2
+    out[~inside] = 4.0 * ro / math.pi * (special.ellipe(m) - (1.0 - m) * special.ellipk(m))
+    return out / plane_strain_modulus
+
+
+class EdgeBasis:
+    """The edge basis of one contact radius on one wall.
+
+    Parameters
+    ----------
+    response : WallResponse
+        The wall (``wall.response``); rigid walls are not accepted.
+    radius : float
+        Contact radius a [m], > 0.
+    modes : int
+        Number of basis functions (polynomial degrees 0 .. modes - 1).
+    span : float
+        Largest radius [m] at which deflections will be asked (sets the
+        wavenumber rule of the remainder); larger radii rebuild the rule.
+    """
+
+    def __init__(self, response, radius: float, modes: int, span: float, weights: dict | None = None):
+        self.response = response
+        # compliance weights by wavenumber rule, shared by the bases of one wall (the rule is often the same)
+        self._weights = {} if weights is None else weights
+        self.a = float(radius)
+        self.modes = int(modes)
+        self.estar = float(response.plane_strain_modulus)
+        n = np.arange(self.modes)
+        self._n = n
+        self._g = np.exp(_log_gamma_ratio(n)) / math.sqrt(math.pi)
+        self._lam = np.exp(2.0 * special.gammaln(n + 0.5) - 2.0 * special.gammaln(n + 1.0)) / 2.0
+        self._rules = {}
+        self._span = max(float(span), self.a)
+
+    # -- wavenumber rule of the remainder ------------------------------------------------
+    def _rule(self, r_max: float):
+        if self.response.thickness is None:
+            return None
+        span = self._span
+        while span < r_max:
+            span *= 2.0
+        if span in self._rules:
+            return self._rules[span]
+        L = self.response.thickness
+        k_max = REMAINDER_KL_MAX / L
+        r_sum = self.a + span
+        width = K_PANEL_PERIODS * 2.0 * math.pi / r_sum
+        n_panels = max(MIN_K_PANELS, int(math.ceil(k_max / width)))
+        if n_panels * K_PANEL_POINTS > MAX_WAVENUMBERS:
+            raise ValueError(f"a contact radius of {self.a:.4g} m (deflections out to {span:.4g} m) on a layer "
+                             f"{L:.4g} m thick would need {n_panels * K_PANEL_POINTS} wavenumber points, more than "
+                             f"{MAX_WAVENUMBERS}: contact radii beyond about 1000 thicknesses are outside this solver")
+        u, _, w = quad.gauss_legendre_unit(K_PANEL_POINTS)
+        width = k_max / n_panels
+        k = ((width * np.arange(n_panels))[:, None] + width * u[None, :]).ravel()
+        wk = np.tile(width * w, n_panels)
+        key = (k_max, n_panels)
+        if key not in self._weights:
+            if len(self._weights) > 256:
+                self._weights.clear()
+            self._weights[key] = wk * (k * np.asarray(self.response.compliance(k), dtype=float) - 2.0 / self.estar)
+        weight = self._weights[key]
+        # the contact basis in Hankel space, per unit c_n: a^2 int_0^1 x phi_n(x) J0(k a x) dx, by Gauss-Legendre
+        # in x = sin(theta), where the integrand is smooth (Tranter's closed form g_n j_2n(k a) needs spherical
+        # Bessel functions of every order, 10x the cost of these J0)
+        q = self.modes + 8 + int(math.ceil(S_POINTS_PER_RADIAN * k_max * self.a))
+        t, _, wt = quad.gauss_legendre_unit(q)
+        theta = 0.5 * math.pi * t
+        x = np.sin(theta)
+        wq = 0.5 * math.pi * wt * x * self.a**2
+        basis = special.eval_jacobi(self._n[None, :], 0.0, -0.5, (1.0 - 2.0 * x * x)[:, None])
+        tk = special.j0(np.outer(k, self.a * x)) @ (wq[:, None] * basis)
+        self._rules[span] = (k, weight, tk)
+        return self._rules[span]
+
+    # -- deflections ---------------------------------------------------------------------------
+    def matrix(self, r) -> np.ndarray:
+        """Deflection [m/Pa] at radii ``r`` per unit coefficient: shape ``(r.size, modes)``."""
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        rho = r / self.a
+        out = np.empty((r.size, self.modes))
+        inside = rho <= 1.0
+        if np.any(inside):
+            u = 1.0 - 2.0 * rho[inside] ** 2
+            out[inside] = self._lam[None, :] * special.eval_jacobi(self._n[None, :], 0.0, -0.5, u[:, None])
+        if np.any(~inside):
+            ro = rho[~inside][:, None]
+            n = self._n[None, :]
+            # Gamma(n + 1/2)^2 / (2 n! Gamma(1/2 - n) Gamma(2n + 3/2)) rho^-(2n+1) 2F1(n+1/2, n+1/2; 2n+3/2; rho^-2)
+            sign = np.where(self._n % 2 == 0, 1.0, -1.0)  # sign of Gamma(1/2 - n)
+            logc = (2.0 * special.gammaln(n + 0.5) - special.gammaln(n + 1.0) - special.gammaln(0.5 - n)
+                    - special.gammaln(2.0 * n + 1.5) - (2.0 * n + 1.0) * np.log(ro))
+            out[~inside] = 0.5 * sign[None, :] * np.exp(logc) * special.hyp2f1(n + 0.5, n + 0.5, 2.0 * n + 1.5,
+                                                                                  1.0 / ro**2)
+        out *= 2.0 * self.a / self.estar
+        rule = self._rule(float(r.max()))
+        if rule is not None:
+            k, weight, tk = rule
+            out += special.j0(np.outer(r, k)) @ (weight[:, None] * tk)
+        return out
+
+    def disc(self, r, c: float) -> np.ndarray:
+        """Deflection [m/Pa] at radii ``r`` under a unit pressure on the disc ``r < c``."""
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        out = halfspace_disc_deflection(r, c, self.estar)
+        rule = self._rule(max(float(r.max()), c))
+        if rule is not None:
+            k, weight, _ = rule
+            kc = k * c
+            # c^2 J1(k c) / (k c), the disc's Hankel transform
+            pk = c * c * np.where(kc > 0, special.j1(kc) / np.where(kc > 0, kc, 1.0), 0.5)
+            out += special.j0(np.outer(r, k)) @ (weight * pk)
+        return out
+
+    def pressure(self, coefficients, r) -> np.ndarray:
+        """The contact pressure [Pa] of ``coefficients`` at radii ``r < a`` (0 beyond)."""
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        x = r / self.a
+        out = np.zeros(r.size)
+        inside = x < 1.0
+        u = 1.0 - 2.0 * x[inside] ** 2
+        out[inside] = (special.eval_jacobi(self._n[None, :], 0.0, -0.5, u[:, None]) @ coefficients
+                       / np.sqrt(1.0 - x[inside] ** 2))
+        return out

@@ -1,0 +1,713 @@
+"""Static, frictionless contact of a rigid axisymmetric probe with the elastic wall.
+
+The probe's apex sits at height ``Z`` above the undeformed wall
+(``Z = -delta``, ``delta`` the indentation); the gap is
+``h(r) = Z + f(r) + w(r)`` with ``f`` the probe profile and ``w = K p`` the
+wall deflection (``w > 0`` away from the probe) under the pressure ``p``
+(``p > 0`` pushes the wall away). The contact conditions are
+
+    h >= 0,   p_c >= 0,   h p_c = 0,
+
+with ``p = p_c + q(h)``: ``p_c`` the contact (repulsive) pressure and ``q``
+the adhesion law's tension, which acts where the gap is small. Frictionless:
+no shear traction on the wall.
+
+The contact set of an axisymmetric convex probe is a disc ``r < a``. The
+problem is solved with ``a`` as the parameter: given ``a``, the pressure
+inside the contact is expanded in the edge basis of
+:mod:`afm_ehd.numerics.contact_basis` (the square-root edge of every
+linear-elastic contact built in, exact half-space and layer operators), the
+gap is set to zero at collocation points inside, and the strength of the
+edge singularity is prescribed -- zero for a finite-stress edge (no
+adhesion; Maugis-Dugdale, whose tension is then continuous at the edge) or
+the Griffith value ``pi kappa^2 / E* = W`` (JKR). With a Maugis-Dugdale law
+the tension ``-sigma0`` covers the disc ``r < c`` and the outer radius ``c``
+of the cohesive zone solves ``h(c) = h0`` (one scalar root). Everything else
+is linear: one small dense solve per ``(a, c)``.
+
+Parameterising by ``a`` makes both the displacement-controlled and the
+load-controlled curves single-valued, so the branches that turn back at
+pull-off are found, not chased: a requested indentation (or load) is the
+root of ``delta(a)`` (or ``F(a)``) on the stable branch, where
+``d delta / da > 0`` (``dF/da > 0``); below the branch's minimum the probe
+has jumped off (raised as :class:`SnapOffError`, or the curve stops there).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy import optimize
+
+from ..numerics.contact_basis import EdgeBasis, edge_values
+from ..physics import _checks
+from ..physics.adhesion import ADHESION_LAWS, JKRAdhesion, MaugisDugdale
+from .errors import ConvergenceError, SnapOffError
+
+__all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "contact_state", "contact_curve"]
+
+#: Basis functions used at a contact radius of a few layer thicknesses or less (spectral: the Hertz
+#: force is exact to 1e-12 with 4; the layers' edge boundary layers and Dugdale zones need more).
+BASE_MODES = 12
+MAX_MODES = 96
+#: Relative accuracy of the contact radius found for a requested indentation or load.
+RADIUS_RTOL = 1e-10
+#: ... or of the indentation or load it gives (relative).
+VALUE_RTOL = 1e-10
+#: A solution whose gap outside the contact is below -PENETRATION_RTOL * delta-scale, or whose
+#: contact pressure is below -PENETRATION_RTOL * its mean, is reported as violating the conditions.
+PENETRATION_RTOL = 1e-6
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# results
+# ---------------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ContactStats:
+    """What the contact solver did.
+
+    Attributes
+    ----------
+    solves : int
+        Linear solves at a trial ``(a, c)``.
+    radius_updates : int
+        Trial contact radii evaluated while searching the one that matches
+        the requested indentation or load (the active-set changes of this
+        formulation: the contact set is the disc ``r < a``).
+    modes : int
+        Largest number of edge-basis functions used.
+    residual : float
+        Largest |gap| [m] at check points inside the contact, over the
+        indentation scale (relative).
+    penetration : float
+        Largest penetration (negative gap) outside the contact, relative
+        to the indentation scale; 0 when none.
+    tension_excess : float
+        Largest amount by which the contact pressure falls below zero
+        (below ``-sigma0`` with a Maugis-Dugdale law) inside the contact,
+        relative to the mean contact pressure; 0 when none.
+    wall_time : float
+        Wall-clock time [s].
+    message : str
+    """
+
+    solves: int
+    radius_updates: int
+    modes: int
+    residual: float
+    penetration: float
+    tension_excess: float
+    wall_time: float
+    message: str = "completed"
+
+
+@dataclass(frozen=True, eq=False)
+class ContactState:
+    """One converged static contact.
+
+    Attributes
+    ----------
+    indentation : float
+        ``delta = -Z`` [m]: how far the apex is below the undeformed wall.
+    force : float
+        Force on the probe [N], positive = repulsive (pushing it away).
+    contact_radius : float
+        ``a`` [m], where the gap opens.
+    cohesive_radius : float
+        ``c`` [m], outer edge of the Maugis-Dugdale tension (``= a`` without it).
+    coefficients : ndarray
+        Edge-basis coefficients [Pa] of the contact pressure
+        (:mod:`afm_ehd.numerics.contact_basis`).
+    radii, pressure, deflection, gap : ndarray
+        Profiles on the default radii (201 points over twice the larger of
+        ``a`` and ``c``), computed on first access: total pressure [Pa]
+        (contact plus adhesion), wall deflection [m], gap [m].
+        :meth:`profile` gives them at any radii.
+    """
+
+    indentation: float
+    force: float
+    contact_radius: float
+    cohesive_radius: float
+    coefficients: np.ndarray = field(repr=False)
+    _solution: object = field(repr=False, compare=False)
+    _problem: object = field(repr=False, compare=False)
+
+    @property
+    def apex_height(self) -> float:
+        """``Z = -delta`` [m]."""
+        return -self.indentation
+
+    def profile(self, radii) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(pressure [Pa], deflection [m], gap [m])`` at radii [m] (>= 0, inside the probe's domain)."""
+        r = _checks.finite_array("radii", radii)
+        if np.any(r < 0) or np.any(r >= self._problem._limit()):
+            raise ValueError(f"radii must lie in [0, {self._problem._limit():.6g}) m (the probe's domain), "
+                             f"found {float(r[(r < 0) | (r >= self._problem._limit())].ravel()[0])!r}")
+        return self._problem.profile(self._solution, r.ravel())
+
+    @cached_property
+    def radii(self) -> np.ndarray:
+        r_end = min(2.0 * max(self.contact_radius, self.cohesive_radius), 0.999 * self._problem._limit())
+        return np.linspace(0.0, r_end, 201)
+
+    @cached_property
+    def _profiles(self):
+        return self.profile(self.radii)
+
+    @property
+    def pressure(self) -> np.ndarray:
+        return self._profiles[0]
+
+    @property
+    def deflection(self) -> np.ndarray:
+        return self._profiles[1]
+
+    @property
+    def gap(self) -> np.ndarray:
+        return self._profiles[2]
+
+
+@dataclass(frozen=True)
+class PullOff:
+    """Where an adhesive contact ends.
+
+    Attributes
+    ----------
+    force : float
+        Force [N] at the end of the branch (negative: tensile).
+    indentation : float
+        Indentation [m] there.
+    contact_radius : float
+        Contact radius [m] there.
+    control : str
+        ``"load"`` (the minimum of F(a): pull-off under force control, as with
+        a soft cantilever) or ``"displacement"`` (the minimum of delta(a):
+        jump-off under displacement control, an infinitely stiff cantilever).
+    """
+
+    force: float
+    indentation: float
+    contact_radius: float
+    control: str
+
+
+@dataclass(frozen=True, eq=False)
+class ContactCurve:
+    """A static force-indentation curve.
+
+    Attributes
+    ----------
+    indentation, force, contact_radius, cohesive_radius : ndarray
+        Per point, in the order requested [m, N, m, m].
+    states : tuple of ContactState
+        The full solution of each point (profiles included).
+    pull_off : tuple of PullOff
+        The load- and displacement-controlled ends of the branch (empty
+        without adhesion).
+    stats : ContactStats
+    """
+
+    indentation: np.ndarray
+    force: np.ndarray
+    contact_radius: np.ndarray
+    cohesive_radius: np.ndarray
+    states: tuple = field(repr=False)
+    pull_off: tuple
+    stats: ContactStats
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the problem at one contact radius
+# ---------------------------------------------------------------------------------------------------------------
+
+@dataclass
+class _Solution:
+    a: float
+    c: float
+    apex: float
+    force: float
+    coef: np.ndarray
+    basis: EdgeBasis
+
+    @property
+    def indentation(self) -> float:
+        return -self.apex
+
+
+class _Contact:
+    """Probe, wall and adhesion law; solves the contact at a given radius."""
+
+    def __init__(self, probe, wall, adhesion, modes):
+        self.probe = probe
+        self.wall = wall
+        self.response = wall.response
+        self.adhesion = adhesion
+        self.modes = modes
+        self.estar = float(self.response.plane_strain_modulus)
+        self.thickness = self.response.thickness
+        self.solves = 0
+        self.max_modes = 0
+        self._cache = {}
+        self._weights = {}
+
+    def modes_for(self, a: float, c: float | None = None) -> int:
+        if self.modes is not None:
+            return self.modes
+        m = BASE_MODES
+        if self.thickness is not None:
+            # the pressure's edge boundary layer is a thickness wide: Jacobi polynomials resolve a
+            # width eps near the end with ~ 1/sqrt(eps) degrees
+            m += int(math.ceil(4.0 * math.sqrt(a / self.thickness)))
+        if c is not None and c > a:
+            m = max(m, int(math.ceil(4.0 / math.sqrt((c * c - a * a) / (a * a)))) + 4)
+        return min(m, MAX_MODES)
+
+    def _limit(self) -> float:
+        return self.probe.domain_radius
+
+    def _setup(self, a: float, modes: int):
+        key = (a, modes)
+        if key in self._cache:
+            return self._cache[key]
+        basis = EdgeBasis(self.response, a, modes, span=2.0 * a, weights=self._weights)
+        u = np.cos(math.pi * (np.arange(modes) + 0.5) / modes)
+        r_col = a * np.sqrt(0.5 * (1.0 - u))
+        mat = np.empty((modes + 1, modes + 1))
+        mat[:modes, :modes] = basis.matrix(r_col) * self.estar  # coefficients in units of E*
+        mat[:modes, modes] = a  # apex height in units of a
+        mat[modes, :modes] = edge_values(modes)
+        mat[modes, modes] = 0.0
+        lu = _lu(mat)
+        shape = np.asarray(self.probe.height(r_col), dtype=float)
+        out = (basis, r_col, lu, shape)
+        if len(self._cache) > 64:
+            self._cache.clear()
+        self._cache[key] = out
+        return out
+
+    def _linear(self, a, modes, c=None, tension=0.0):
+        basis, r_col, lu, shape = self._setup(a, modes)
+        rhs = np.empty(modes + 1)
+        rhs[:modes] = -shape
+        if c is not None:
+            rhs[:modes] += tension * basis.disc(r_col, c)
+        rhs[modes] = 0.0
+        if isinstance(self.adhesion, JKRAdhesion):
+            kappa = self.adhesion.edge_intensity(self.estar)
+            rhs[modes] = -kappa * math.sqrt(2.0 / a) / self.estar
+        sol = _lu_solve(lu, rhs)
+        self.solves += 1
+        return basis, sol[:modes] * self.estar, sol[modes] * a
+
+    def _gap_at(self, basis, coef, apex, r, c=None, tension=0.0):
+        r = np.atleast_1d(r)
+        w = basis.matrix(r) @ coef
+        if c is not None:
+            w = w - tension * basis.disc(r, c)
+        return apex + np.asarray(self.probe.height(r), dtype=float) + w
+
+    def solve(self, a: float) -> _Solution:
+        """The contact of radius ``a`` [m]."""
+        if not a < self._limit():
+            raise ValueError(f"contact radius {a:.6g} m reaches the probe's edge ({self._limit():.6g} m)")
+        law = self.adhesion
+        if not isinstance(law, MaugisDugdale):
+            modes = self.modes_for(a)
+            basis, coef, apex = self._linear(a, modes)
+            self.max_modes = max(self.max_modes, modes)
+            return _Solution(a, a, apex, 2.0 * math.pi * a * a * coef[0], coef, basis)
+        s0, h0 = law.tension, law.range
+        modes = self.modes_for(a)
+        for _ in range(4):
+            c = self._cohesive_radius(a, modes, s0, h0)
+            need = self.modes_for(a, c)
+            if need <= modes:
+                break
+            modes = need
+        basis, coef, apex = self._linear(a, modes, c, s0)
+        self.max_modes = max(self.max_modes, modes)
+        force = 2.0 * math.pi * a * a * coef[0] - s0 * math.pi * c * c
+        return _Solution(a, c, apex, force, coef, basis)
+
+    def _cohesive_radius(self, a, modes, s0, h0) -> float:
+        def excess(c):
+            basis, coef, apex = self._linear(a, modes, c, s0)
+            return float(self._gap_at(basis, coef, apex, c, c, s0)[0]) - h0
+
+        lo = a * (1.0 + 1e-13)
+        g_lo = excess(lo)
+        if g_lo >= 0.0:  # the gap at the edge itself already exceeds h0: no Dugdale zone
+            return lo
+        hi = a * 1.5
+        limit = self._limit()
+        while True:
+            hi = min(hi, limit * (1.0 - 1e-12))
+            g_hi = excess(hi)
+            if g_hi > 0.0:
+                break
+            if hi >= limit * (1.0 - 1e-12) or hi > 1e6 * a:
+                raise ConvergenceError(f"no edge of the Maugis-Dugdale zone found for contact radius {a:.4g} m: the "
+                                       f"gap stays below the range h0 = {h0:.4g} m out to r = {hi:.4g} m")
+            lo, g_lo = hi, g_hi
+            hi *= 2.0
+        return optimize.brentq(excess, lo, hi, xtol=1e-14 * a, rtol=1e-15, maxiter=200)
+
+    # -- profiles and checks ----------------------------------------------------------------------------------
+    def _zone(self, sol):
+        law = self.adhesion
+        if isinstance(law, MaugisDugdale):
+            return sol.c, law.tension
+        return None, 0.0
+
+    def profile(self, sol: _Solution, radii):
+        cz, s0 = self._zone(sol)
+        w = sol.basis.matrix(radii) @ sol.coef
+        p = sol.basis.pressure(sol.coef, radii)
+        if cz is not None:
+            w = w - s0 * sol.basis.disc(radii, cz)
+            p = p - s0 * (radii < cz)
+        gap = sol.apex + np.asarray(self.probe.height(radii), dtype=float) + w
+        return p, w, gap
+
+    def state(self, sol: _Solution) -> tuple[ContactState, tuple]:
+        """The public state and its a posteriori checks (residual, penetration, tension excess)."""
+        a, c = sol.a, sol.c
+        cz, s0 = self._zone(sol)
+        # zero gap inside, no penetration outside, no tension below the law's inside
+        scale = max(abs(sol.apex), float(self.probe.height(a)), 1e-300)
+        r_in = a * np.sin(0.5 * math.pi * np.linspace(0.02, 0.98, 16))
+        resid = float(np.abs(self._gap_at(sol.basis, sol.coef, sol.apex, r_in, cz, s0)).max()) / scale
+        r_out = a + (min(2.0 * max(a, c), 0.999 * self._limit()) - a) * np.linspace(0.0, 1.0, 17)[1:] ** 2
+        h_out = self._gap_at(sol.basis, sol.coef, sol.apex, r_out, cz, s0)
+        pen = max(0.0, -float(h_out.min())) / scale
+        pc = sol.basis.pressure(sol.coef, r_in)
+        mean = abs(sol.coef[0]) if sol.coef[0] != 0 else 1.0
+        excess = max(0.0, -float(pc.min())) / mean if not isinstance(self.adhesion, JKRAdhesion) else 0.0
+        st = ContactState(sol.indentation, sol.force, a, c, sol.coef.copy(), sol, self)
+        return st, (resid, pen, excess)
+
+
+def _lu(mat):
+    from scipy.linalg import lu_factor
+
+    return lu_factor(mat, check_finite=False)
+
+
+def _lu_solve(lu, rhs):
+    from scipy.linalg import lu_solve
+
+    return lu_solve(lu, rhs, check_finite=False)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# inputs
+# ---------------------------------------------------------------------------------------------------------------
+
+def _unpack(target, wall, adhesion):
+    from ..scene.bodies import PROBES
+
+    surface_forces = ()
+    if wall is None and hasattr(target, "probe") and hasattr(target, "wall"):
+        probe, wall = target.probe, target.wall
+        surface_forces = tuple(getattr(target, "surface_forces", ()))
+    else:
+        probe = target
+    if not isinstance(probe, tuple(PROBES.values())):
+        raise TypeError(f"the first argument must be a Scene or a probe ({', '.join(c.__name__ for c in PROBES.values())}), "
+                        f"got {type(probe).__name__} {_checks.shown(probe)}")
+    if surface_forces:
+        raise ValueError(f"the static contact solver does not yet take surface forces outside the contact "
+                         f"(the scene has {', '.join(f.name for f in surface_forces)}); model adhesion with an "
+                         "adhesion law (MaugisDugdale, JKRAdhesion) or pass the probe and wall alone")
+    response = getattr(wall, "response", None)
+    if hasattr(wall, "modulus"):
+        raise TypeError(f"{type(wall).__name__}: viscoelastic creep in contact is not modelled by the static solver; "
+                        "use wall.at_modulus(E) for the elastic wall of a chosen modulus")
+    if response is None or getattr(wall, "is_rigid", False) or response.plane_strain_modulus is None:
+        raise TypeError(f"wall must be an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer): a rigid wall "
+                        f"cannot be indented, got {type(wall).__name__}")
+    if adhesion is not None and not isinstance(adhesion, tuple(ADHESION_LAWS.values())):
+        raise TypeError(f"adhesion must be None or an adhesion law ({', '.join(sorted(ADHESION_LAWS))}), got "
+                        f"{type(adhesion).__name__} {_checks.shown(adhesion)}")
+    return probe, wall, adhesion
+
+
+def _check_modes(modes):
+    if modes is None:
+        return None
+    modes = _checks.positive_int("modes", modes)
+    if not 2 <= modes <= MAX_MODES:
+        raise ValueError(f"modes must be an integer in [2, {MAX_MODES}], got {_checks.shown(modes)}")
+    return modes
+
+
+def _thickness(wall):
+    return getattr(wall, "total_thickness", None) or getattr(wall, "thickness", None)
+
+
+def _check_indentation(wall, values, name):
+    L = _thickness(wall)
+    if L is not None:
+        bad = values[values >= L]
+        if bad.size:
+            raise ValueError(f"{name} {float(bad[0]):.6g} m reaches through the layer (thickness {L:.6g} m); "
+                             f"indentations must be < the thickness, and small against it for linear elasticity")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# branch following
+# ---------------------------------------------------------------------------------------------------------------
+
+class _Branch:
+    """delta(a) and F(a) with memoised solutions."""
+
+    def __init__(self, problem: _Contact):
+        self.p = problem
+        self.memo = {}
+        self.updates = 0
+
+    def at(self, a: float) -> _Solution:
+        if a not in self.memo:
+            self.updates += 1
+            self.memo[a] = self.p.solve(a)
+        return self.memo[a]
+
+    def value(self, a, kind):
+        s = self.at(a)
+        return s.indentation if kind == "indentation" else s.force
+
+    def upper(self, kind, target_max, a_start) -> float:
+        a = a_start
+        for _ in range(200):
+            if self.value(a, kind) > target_max:
+                return a
+            a *= 1.6
+            if a >= self.p._limit():
+                break
+        raise ValueError(f"{kind} {target_max:.6g} {'m' if kind == 'indentation' else 'N'} needs a contact wider than "
+                         f"the probe ({self.p._limit():.6g} m)")
+
+    def minimum(self, kind, a_hi) -> tuple[float, float]:
+        """(a, value) at the branch's minimum on (0, a_hi)."""
+        grid = a_hi * np.geomspace(1e-3, 1.0, 16)
+        vals = [self.value(a, kind) for a in grid]
+        i = int(np.argmin(vals))
+        if i == len(grid) - 1:
+            return float(grid[i]), float(vals[i])
+        lo = grid[max(i - 1, 0)] if i > 0 else 0.5 * grid[0]
+        res = optimize.minimize_scalar(lambda a: self.value(a, kind), bounds=(lo, grid[i + 1]), method="bounded",
+                                       options={"xatol": 1e-9 * grid[i + 1]})
+        a = float(res.x) if res.fun <= vals[i] else float(grid[i])
+        return a, self.value(a, kind)
+
+    def root(self, kind, target, lo, hi) -> float:
+        """The contact radius in [lo, hi] where ``kind`` equals ``target`` (monotone there).
+
+        Secant steps from the two solved radii nearest to the target (a curve's points are
+        close: 2-4 new solves each), guarded by the bracket; bisection-safe Brent otherwise.
+        """
+        f = lambda a: self.value(a, kind) - target  # noqa: E731
+        known = [(a, self.value(a, kind)) for a in self.memo if lo <= a <= hi]
+        if len(known) >= 2:
+            # in (log a, log value) a Hertz-like branch (delta ~ a^2, F ~ a^3) is a straight line
+            logs = target > 0 and all(v > 0 for _, v in known)
+            tx = (lambda a: math.log(a)) if logs else (lambda a: a)  # noqa: E731
+            ty = (lambda v: math.log(v) - math.log(target)) if logs else (lambda v: v - target)  # noqa: E731
+            known.sort(key=lambda t: abs(ty(t[1])))
+            pts = [(tx(a), ty(v)) for a, v in known[:3]][::-1]  # the nearest last
+            for it in range(12):
+                (x0, y0), (x1, y1) = pts[-2], pts[-1]
+                if y1 == y0:
+                    break
+                if len(pts) >= 3 and it == 0:
+                    # inverse quadratic interpolation through the three nearest solved points: the first
+                    # guess is then usually within the tolerance of the root
+                    (xa, ya), (xb, yb), (xc, yc) = pts[-3:]
+                    if len({ya, yb, yc}) == 3:
+                        x2 = (xa * yb * yc / ((ya - yb) * (ya - yc)) + xb * ya * yc / ((yb - ya) * (yb - yc))
+                              + xc * ya * yb / ((yc - ya) * (yc - yb)))
+                    else:
+                        x2 = x1 - y1 * (x1 - x0) / (y1 - y0)
+                else:
+                    x2 = x1 - y1 * (x1 - x0) / (y1 - y0)
+                a2 = math.exp(x2) if logs else x2
+                if not lo < a2 < hi:
+                    break
+                v2 = self.value(a2, kind)
+                if logs and not v2 > 0:
+                    break
+                y2 = ty(v2)
+                a1 = math.exp(x1) if logs else x1
+                scale = 1.0 if logs else max(abs(target), abs(v2), 1e-300)
+                if abs(y2) <= VALUE_RTOL * scale or abs(a2 - a1) <= RADIUS_RTOL * a2:
+                    return a2
+                pts = [(x1, y1), (x2, y2)]
+        return optimize.brentq(f, lo, hi, xtol=RADIUS_RTOL * hi, rtol=1e-15, maxiter=200)
+
+
+def _scale_radius(probe, wall, kind, target) -> float:
+    """A first contact radius for the search: Hertz's, capped for layers."""
+    R = probe.radius
+    if kind == "indentation":
+        return math.sqrt(R * max(target, 1e-300)) * 0.5
+    estar = wall.response.plane_strain_modulus
+    return (3.0 * R * max(target, 1e-300) / (4.0 * estar)) ** (1.0 / 3.0) * 0.5
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# public entry points
+# ---------------------------------------------------------------------------------------------------------------
+
+def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_radii=None, adhesion=None,
+                  modes=None, on_pull_off: str = "raise") -> ContactCurve:
+    """Static force-indentation curve of a rigid probe pressed into an elastic wall.
+
+    Exactly one of ``indentations``, ``loads`` and ``contact_radii`` is
+    given. Frictionless contact (``gap >= 0``, contact pressure ``>= 0``,
+    complementary) on the exact wall operator, with an optional adhesion law;
+    see :mod:`afm_ehd.solvers.contact` and ``docs/contact.md``.
+
+    Parameters
+    ----------
+    target : Scene or probe
+        A :class:`~afm_ehd.Scene` (its probe and wall are used; surface
+        forces are not yet supported in contact) or a probe
+        (:class:`~afm_ehd.Sphere`, :class:`~afm_ehd.BluntedCone`) with ``wall``.
+    wall : ElasticHalfSpace, ElasticLayer or ElasticBilayer, optional
+        The wall, when ``target`` is a probe.
+    indentations : array_like, optional
+        Indentations ``delta`` [m] (apex depth below the undeformed wall;
+        negative values are allowed with adhesion, where the contact holds
+        the wall up). Each must be below the layer's (total) thickness.
+    loads : array_like, optional
+        Forces [N] on the probe (positive: pushing into the wall).
+    contact_radii : array_like, optional
+        Contact radii [m], > 0: the cheapest input (no root search), and the
+        one that reaches the unstable parts of an adhesive curve.
+    adhesion : MaugisDugdale or JKRAdhesion, optional
+        Adhesion law; None for a non-adhesive (Hertz-type) contact.
+    modes : int, optional
+        Edge-basis functions per contact (2 .. 96); chosen from the contact
+        radius, the layer thickness and the Dugdale zone when not given.
+    on_pull_off : {"raise", "stop"}
+        A requested indentation or load beyond the end of the stable branch
+        (the probe has jumped off the wall) raises :class:`SnapOffError`
+        (``partial`` = the curve up to there) or ends the curve there.
+
+    Returns
+    -------
+    ContactCurve
+        Points on the stable branch (``d delta/da > 0`` for indentations,
+        ``dF/da > 0`` for loads), in the order requested.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Bad input (naming the value and the allowed range), e.g. an
+        indentation through the layer, a rigid or viscoelastic wall.
+    SnapOffError
+        A requested point lies beyond pull-off (``on_pull_off="raise"``).
+    """
+    t0 = time.perf_counter()
+    probe, wall, adhesion = _unpack(target, wall, adhesion)
+    modes = _check_modes(modes)
+    if on_pull_off not in ("raise", "stop"):
+        raise ValueError(f"on_pull_off must be 'raise' or 'stop', got {_checks.shown(on_pull_off)}")
+    given = [(n, v) for n, v in (("indentations", indentations), ("loads", loads), ("contact_radii", contact_radii))
+             if v is not None]
+    if len(given) != 1:
+        raise ValueError("give exactly one of indentations [m], loads [N] or contact_radii [m], got "
+                         f"{[n for n, _ in given] or 'none'}")
+    name, values = given[0]
+    values = np.atleast_1d(_checks.finite_array(name, values)).ravel()
+    if name == "contact_radii" and np.any(values <= 0):
+        raise ValueError(f"contact_radii must be > 0 m, found {float(values[values <= 0][0])!r}")
+    if name == "indentations":
+        _check_indentation(wall, values, "indentation")
+    if name != "indentations" and adhesion is None and np.any(values <= 0):
+        raise ValueError(f"{name} must be > 0 without adhesion (a non-adhesive contact carries no tension), found "
+                         f"{float(values[values <= 0][0])!r}")
+    if name == "indentations" and adhesion is None and np.any(values <= 0):
+        raise ValueError(f"indentations must be > 0 m without adhesion, found {float(values[values <= 0][0])!r}")
+    problem = _Contact(probe, wall, adhesion, modes)
+    branch = _Branch(problem)
+    sols, pull = [None] * values.size, []
+    stopped = None
+    if name == "contact_radii":
+        for i, a in enumerate(values):
+            sols[i] = branch.at(float(a))
+        if adhesion is not None:
+            pull = _pull_offs(branch, float(values.max()))
+    else:
+        kind = "indentation" if name == "indentations" else "force"
+        a_hi = branch.upper(kind, float(values.max()), _scale_radius(probe, wall, kind, float(np.abs(values).max())))
+        lo_a, lo_v = 0.0, 0.0
+        if adhesion is not None:
+            pull = _pull_offs(branch, a_hi)
+            end = next(p for p in pull if p.control == ("displacement" if kind == "indentation" else "load"))
+            lo_a, lo_v = end.contact_radius, (end.indentation if kind == "indentation" else end.force)
+        order = np.argsort(values)[::-1]  # from the deepest point down: each bracket ends at the last root
+        hi = a_hi
+        for i in order:
+            v = float(values[i])
+            if v < lo_v:
+                stopped = (i, v, lo_v)
+                break
+            if v == lo_v and lo_a > 0:
+                a = lo_a
+            elif lo_a == 0.0:
+                lo = hi * 1e-6
+                while branch.value(lo, kind) > v:
+                    lo *= 1e-3
+                a = branch.root(kind, v, lo, hi)
+            else:
+                a = branch.root(kind, v, lo_a, hi)
+            sols[i] = branch.at(a)
+            # (hi stays at a_hi: the branch is monotone on [lo, a_hi], and a secant guess just past
+            # the previous root must not be refused)
+    states, checks = [], []
+    kept = [i for i, s in enumerate(sols) if s is not None]
+    for i in kept:
+        st, chk = problem.state(sols[i])
+        states.append(st)
+        checks.append(chk)
+    chk = np.max(np.array(checks), axis=0) if checks else np.zeros(3)
+    msg = "completed"
+    if stopped is not None:
+        i, v, lo_v = stopped
+        unit = "m" if name == "indentations" else "N"
+        msg = (f"{name[:-1]} {v:.6g} {unit} is beyond the end of the stable branch ({lo_v:.6g} {unit}): the probe "
+               "has jumped off the wall")
+    stats = ContactStats(problem.solves, branch.updates, problem.max_modes, float(chk[0]), float(chk[1]),
+                         float(chk[2]), time.perf_counter() - t0, msg)
+    curve = ContactCurve(np.array([s.indentation for s in states]), np.array([s.force for s in states]),
+                         np.array([s.contact_radius for s in states]), np.array([s.cohesive_radius for s in states]),
+                         tuple(states), tuple(pull), stats)
+    if stopped is not None and on_pull_off == "raise":
+        raise SnapOffError(f"{msg} (on_pull_off='raise'; pass on_pull_off='stop' to keep the curve up to there)",
+                           gap=None, partial=curve)
+    return curve
+
+
+def _pull_offs(branch: _Branch, a_hi: float) -> list[PullOff]:
+    out = []
+    for kind, control in (("force", "load"), ("indentation", "displacement")):
+        a, _ = branch.minimum(kind, a_hi)
+        s = branch.at(a)
+        out.append(PullOff(s.force, s.indentation, a, control))
+    return out
+
+
+def contact_state(target, wall=None, *, indentation=None, load=None, contact_radius=None, adhesion=None,
+                  modes=None) -> ContactState:
+    """One static contact: :func:`contact_curve` at a single indentation, load or contact radius."""
+    curve = contact_curve(target, wall, indentations=None if indentation is None else [indentation],
+                          loads=None if load is None else [load],
+                          contact_radii=None if contact_radius is None else [contact_radius],
+                          adhesion=adhesion, modes=modes)
+    return curve.states[0]
