@@ -45,6 +45,7 @@ from scipy import optimize
 from ..numerics.contact_basis import EdgeBasis, edge_values
 from ..physics import _checks
 from ..physics.adhesion import ADHESION_LAWS, JKRAdhesion, MaugisDugdale
+from ._setup import serial_blas
 from .errors import ConvergenceError, SnapOffError
 
 __all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "contact_state", "contact_curve"]
@@ -254,6 +255,7 @@ class _Contact:
         self.max_modes = 0
         self._cache = {}
         self._weights = {}
+        self._last_m = None
 
     def modes_for(self, a: float, c: float | None = None) -> int:
         if self.modes is not None:
@@ -339,6 +341,37 @@ class _Contact:
             basis, coef, apex = self._linear(a, modes, c, s0)
             return float(self._gap_at(basis, coef, apex, c, c, s0)[0]) - h0
 
+        if self._last_m is not None:
+            c = self._secant_zone(excess, a, self._last_m)
+            if c is not None:
+                self._last_m = c / a
+                return c
+        c = self._bracket_zone(excess, a, h0)
+        self._last_m = c / a
+        return c
+
+    def _secant_zone(self, excess, a, m):
+        """Secant steps in log(c/a - 1) from the last solution's zone (continuation along a curve): 3-5 solves."""
+        if not m > 1.0 + 1e-12:
+            return None
+        x0 = math.log(m - 1.0)
+        x1 = x0 + 0.02
+        try:
+            g0, g1 = excess(a * (1.0 + math.exp(x0))), excess(a * (1.0 + math.exp(x1)))
+            for _ in range(16):
+                if g1 == g0 or not math.isfinite(g1):
+                    return None
+                x2 = x1 - g1 * (x1 - x0) / (g1 - g0)
+                if not -35.0 < x2 < 14.0 or a * (1.0 + math.exp(x2)) >= self._limit():
+                    return None
+                if abs(x2 - x1) < 1e-13:
+                    return a * (1.0 + math.exp(x2))
+                x0, g0, x1, g1 = x1, g1, x2, excess(a * (1.0 + math.exp(x2)))
+        except (ValueError, FloatingPointError):
+            return None
+        return None
+
+    def _bracket_zone(self, excess, a, h0):
         lo = a * (1.0 + 1e-13)
         g_lo = excess(lo)
         if g_lo >= 0.0:  # the gap at the edge itself already exceeds h0: no Dugdale zone
@@ -350,7 +383,7 @@ class _Contact:
             g_hi = excess(hi)
             if g_hi > 0.0:
                 break
-            if hi >= limit * (1.0 - 1e-12) or hi > 1e6 * a:
+            if hi >= limit * (1.0 - 1e-12) or hi > 1e9 * a:
                 raise ConvergenceError(f"no edge of the Maugis-Dugdale zone found for contact radius {a:.4g} m: the "
                                        f"gap stays below the range h0 = {h0:.4g} m out to r = {hi:.4g} m")
             lo, g_lo = hi, g_hi
@@ -494,14 +527,19 @@ class _Branch:
 
     def minimum(self, kind, a_hi) -> tuple[float, float]:
         """(a, value) at the branch's minimum on (0, a_hi)."""
-        grid = a_hi * np.geomspace(1e-3, 1.0, 16)
+        grid = list(a_hi * np.geomspace(1e-2, 1.0, 10))
         vals = [self.value(a, kind) for a in grid]
+        # a DMT-like branch has its minimum at a vanishing contact radius: follow it down
+        while int(np.argmin(vals)) == 0 and grid[0] > 1.5e-3 * a_hi:
+            grid.insert(0, grid[0] * 0.2)
+            vals.insert(0, self.value(grid[0], kind))
         i = int(np.argmin(vals))
         if i == len(grid) - 1:
             return float(grid[i]), float(vals[i])
-        lo = grid[max(i - 1, 0)] if i > 0 else 0.5 * grid[0]
+        lo = grid[i - 1] if i > 0 else 0.5 * grid[0]
+        # the minimum value is quadratic in the radius: 1e-6 of it in a gives the value to ~1e-12
         res = optimize.minimize_scalar(lambda a: self.value(a, kind), bounds=(lo, grid[i + 1]), method="bounded",
-                                       options={"xatol": 1e-9 * grid[i + 1]})
+                                       options={"xatol": 1e-6 * grid[i]})
         a = float(res.x) if res.fun <= vals[i] else float(grid[i])
         return a, self.value(a, kind)
 
@@ -614,6 +652,11 @@ def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_r
         A requested point lies beyond pull-off (``on_pull_off="raise"``).
     """
     t0 = time.perf_counter()
+    with serial_blas():  # small dense products: BLAS threads only contend (see _setup.serial_blas)
+        return _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, modes, on_pull_off)
+
+
+def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, modes, on_pull_off):
     probe, wall, adhesion = _unpack(target, wall, adhesion)
     modes = _check_modes(modes)
     if on_pull_off not in ("raise", "stop"):

@@ -1,0 +1,354 @@
+"""Static contact (afm_ehd.solvers.contact) against closed forms.
+
+Every reference below is computed here, independently of the solver:
+
+* Hertz: ``F = (4/3) E* R^1/2 delta^3/2``, ``a = sqrt(R delta)``,
+  ``p = (2 E* a / (pi R)) sqrt(1 - r^2/a^2)``.
+* Thin bonded compressible layer (Winkler): ``p = M w / L`` with the p-wave
+  modulus ``M = E (1 - nu) / ((1 + nu)(1 - 2 nu))``; in contact
+  ``w = delta - r^2 / 2R``, so ``a = sqrt(2 R delta)`` and
+  ``F = pi M R delta^2 / L``.
+* Thin bonded incompressible layer: the layer's compliance tends to
+  ``C(k) = k^2 L^3 / (3 G)``, i.e. ``w = -(L^3 / 3G) laplacian(p)``. In the
+  contact ``w = delta - r^2 / 2R``; with ``p`` regular on the axis,
+  ``p(a) = 0`` and no pressure flux through the edge, ``p'(a) = 0`` (``p``
+  must stay >= 0 and join the unloaded surface), integrating twice gives
+  ``p = (3 G / (32 R L^3)) (a^2 - r^2)^2`` and ``delta = a^2 / (4 R)``, so
+  ``a = 2 sqrt(R delta)`` and ``F = 2 pi G R^2 delta^3 / L^3``. The exact
+  layer approaches it as ``(L/a)^2`` (force) and ``L/a`` (radius): the
+  edge has a boundary layer a thickness wide.
+* JKR: ``F = K a^3 / R - sqrt(6 pi W K a^3)``, ``delta = a^2/R - sqrt(2 pi W a / E*)``,
+  ``K = 4 E* / 3``; pull-off ``-1.5 pi R W`` under load control.
+* Maugis (1992), Dugdale zone ``c = m a``, ``A = a (K / (pi W R^2))^1/3``,
+  ``lambda = 2 sigma0 (R / (pi W K^2))^1/3``:
+  ``(lambda A^2 / 2) [s + (m^2 - 2) t] + (4 lambda^2 A / 3) [s t - m + 1] = 1``,
+  ``F / (pi W R) = A^3 - lambda A^2 (s + m^2 t)``,
+  ``delta / (pi^2 W^2 R / K^2)^1/3 = A^2 - (4/3) lambda A s``, with
+  ``s = sqrt(m^2 - 1)``, ``t = arctan s``. DMT (``lambda -> 0``) pull-off
+  ``-2 pi R W``, JKR (``lambda -> inf``) ``-1.5 pi R W``.
+* Dimitriadis et al. (2002), bonded layer, ``chi = sqrt(R delta) / L``:
+  ``F = (16 E / 9) R^1/2 delta^3/2 [1 - (2 alpha0/pi) chi + (4 alpha0^2/pi^2) chi^2
+  - (8/pi^3)(alpha0^3 + 4 pi^2 beta0 / 15) chi^3 + (16 alpha0/pi^4)(alpha0^3 + 3 pi^2 beta0 / 5) chi^4]``
+  with their fitted ``alpha0(nu)``, ``beta0(nu)`` (nu = 0.5 for the E* form).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate, optimize
+
+import afm_ehd as ae
+from afm_ehd.physics.adhesion import ADHESION_LAWS, JKRAdhesion, MaugisDugdale, adhesion_from_dict
+from afm_ehd.solvers.contact import contact_curve, contact_state
+
+E = 1e5
+
+
+def hertz(estar, R, d):
+    return 4.0 / 3.0 * estar * math.sqrt(R) * d**1.5, np.sqrt(R * d)
+
+
+def maugis(lam, A):
+    """Maugis (1992) parametric solution at reduced contact radius A: (m, P, Delta)."""
+    def first(m):
+        s = math.sqrt(m * m - 1.0)
+        t = math.atan(s)
+        return lam * A * A / 2.0 * (s + (m * m - 2.0) * t) + 4.0 * lam * lam * A / 3.0 * (s * t - m + 1.0) - 1.0
+
+    m = optimize.brentq(first, 1.0 + 1e-15, 1e8, xtol=1e-15, rtol=1e-15)
+    s = math.sqrt(m * m - 1.0)
+    t = math.atan(s)
+    return m, A**3 - lam * A * A * (s + m * m * t), A * A - 4.0 / 3.0 * lam * A * s
+
+
+def maugis_pull_off(lam):
+    res = optimize.minimize_scalar(lambda A: maugis(lam, A)[1], bounds=(1e-3, 3.0), method="bounded",
+                                   options={"xatol": 1e-10})
+    return res.fun
+
+
+def md_setup(lam, R=1e-6, estar=1e6, W=0.05):
+    K = 4.0 * estar / 3.0
+    s0 = lam / 2.0 * (math.pi * W * K * K / R) ** (1.0 / 3.0)
+    law = MaugisDugdale(W, W / s0)
+    units = dict(a=(math.pi * W * R * R / K) ** (1.0 / 3.0), F=math.pi * W * R,
+                 d=(math.pi**2 * W * W * R / K**2) ** (1.0 / 3.0))
+    wall = ae.ElasticHalfSpace(0.75 * estar, 0.5)
+    return law, units, wall, ae.Sphere(R)
+
+
+# -- Hertz --------------------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("nu", [0.5, 0.3, 0.0])
+def test_hertz_force_radius_and_pressure_on_a_half_space(nu):
+    R = 5e-6
+    wall = ae.ElasticHalfSpace(E, nu)
+    estar = E / (1 - nu**2)
+    d = np.geomspace(1e-9, 5e-7, 6)
+    c = contact_curve(ae.Sphere(R), wall, d)
+    F, a = hertz(estar, R, d)
+    assert np.max(np.abs(c.force / F - 1)) < 2e-3
+    assert np.max(np.abs(c.contact_radius / a - 1)) < 2e-3
+    s = c.states[-1]
+    r = np.linspace(0, 0.99, 12) * s.contact_radius
+    p, w, gap = s.profile(r)
+    p_h = 2 * estar * s.contact_radius / (math.pi * R) * np.sqrt(1 - (r / s.contact_radius) ** 2)
+    assert np.max(np.abs(p - p_h)) < 1e-6 * p_h[0]
+    assert np.max(np.abs(gap)) < 1e-9 * d[-1]
+    # outside: open gap, no pressure
+    r_out = np.linspace(1.01, 2.0, 10) * s.contact_radius
+    p, w, gap = s.profile(r_out)
+    assert np.all(gap > 0) and np.all(p == 0)
+    assert c.stats.penetration == 0.0 and c.stats.tension_excess == 0.0 and c.stats.residual < 1e-10
+    assert c.pull_off == ()
+
+
+def test_loads_and_contact_radii_give_the_same_states():
+    R, wall = 5e-6, ae.ElasticLayer(E, 0.45, 1e-6)
+    c = contact_curve(ae.Sphere(R), wall, [50e-9, 200e-9])
+    by_load = contact_curve(ae.Sphere(R), wall, loads=c.force)
+    by_radius = contact_curve(ae.Sphere(R), wall, contact_radii=c.contact_radius)
+    assert np.allclose(by_load.indentation, c.indentation, rtol=1e-8)
+    assert np.allclose(by_radius.force, c.force, rtol=1e-8)
+    one = contact_state(ae.Sphere(R), wall, indentation=200e-9)
+    assert one.force == pytest.approx(c.force[1], rel=1e-8, abs=0) and one.apex_height == -one.indentation
+
+
+def test_exact_sphere_tends_to_hertz_and_a_scene_is_accepted():
+    R = 5e-6
+    wall = ae.ElasticHalfSpace(E, 0.5)
+    d = 1e-3 * R
+    F, a = hertz(E / 0.75, R, d)
+    s = contact_state(ae.Sphere(R, profile="exact"), wall, indentation=d)
+    assert s.force == pytest.approx(F, rel=2e-3, abs=0) and s.force != pytest.approx(F, rel=1e-8, abs=0)
+    scene = ae.Scene(ae.Sphere(R), ae.Fluid(1e-3), wall, ae.Approach(start_gap=100e-9, end_gap=10e-9, speed=1e-6))
+    assert contact_curve(scene, indentations=[d]).force[0] == pytest.approx(F, rel=1e-9, abs=0)
+
+
+# -- the wall operator ---------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("wall", [ae.ElasticLayer(E, 0.5, 1e-6),
+                                  pytest.param(ae.ElasticLayer(E, 0.3, 0.5e-6), marks=pytest.mark.slow),
+                                  pytest.param(ae.ElasticBilayer(E, 0.5, 0.5e-6, 10 * E, 0.3, 1e-6),
+                                               marks=pytest.mark.slow)], ids=["layer", "thin-layer", "bilayer"])
+def test_edge_basis_deflection_matches_the_grid_operator(wall):
+    """The edge basis and the solvers' panel operator are independent routes to the same deflection."""
+    from scipy import special
+
+    from afm_ehd.numerics.contact_basis import EdgeBasis
+
+    a = 1e-6
+    basis = EdgeBasis(wall.response, a, 12, 2 * a)
+    x = np.linspace(0, 0.999, 60)
+    V = special.eval_jacobi(np.arange(12)[None, :], 0, -0.5, (1 - 2 * x * x)[:, None])
+    coef = np.linalg.lstsq(V, 1 - x * x, rcond=None)[0]  # p = sqrt(1 - r^2/a^2)
+    r = np.array([0.0, 0.5, 0.9, 1.2, 2.0]) * a
+    ref = wall.deflection(lambda s: np.where(s < a, np.sqrt(np.clip(1 - (s / a) ** 2, 0, None)), 0.0), r,
+                          length_scale=a, breakpoints=(a,))
+    assert np.max(np.abs(basis.matrix(r) @ coef - ref)) < 1e-7 * np.abs(ref).max()
+
+
+def test_equal_bilayer_is_the_single_layer():
+    R = 5e-6
+    single = contact_curve(ae.Sphere(R), ae.ElasticLayer(E, 0.4, 1e-6), [0.1e-6])
+    double = contact_curve(ae.Sphere(R), ae.ElasticBilayer(E, 0.4, 0.3e-6, E, 0.4, 0.7e-6), [0.1e-6])
+    assert double.force[0] == pytest.approx(single.force[0], rel=1e-7, abs=0)
+
+
+# -- thin layers -------------------------------------------------------------------------------------------------------
+
+def _thin(nu, a_over_L, R=1e-4, L=1e-7):
+    d = (a_over_L * L) ** 2 / (2 * R) if nu < 0.5 else (a_over_L * L) ** 2 / (4 * R)
+    return contact_state(ae.Sphere(R), ae.ElasticLayer(E, nu, L), indentation=d), R, L, d
+
+
+def test_thin_compressible_layer_is_winkler():
+    nu = 0.3
+    M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+    errs = []
+    for aL in (10, 20):
+        s, R, L, d = _thin(nu, aL)
+        a = s.contact_radius
+        r = np.linspace(0, 0.8, 9) * a
+        p, w, _ = s.profile(r)
+        assert np.max(np.abs(p - M * w / L)) < 4.0 / aL**2 * p[0]  # p = M w / L, to O((L/a)^2)
+        errs.append(abs(s.force / (math.pi * M * R * d * d / L) - 1))
+        assert abs(a / math.sqrt(2 * R * d) - 1) < 0.2 / aL
+    assert errs[1] < 1e-3
+    assert 3.0 < errs[0] / errs[1] < 4.5  # (L/a)^2 convergence to the limit
+
+
+def test_thin_incompressible_layer_limit():
+    G = E / 3.0
+    errs = []
+    for aL in (10, 20):
+        s, R, L, d = _thin(0.5, aL)
+        F = 2 * math.pi * G * R * R * d**3 / L**3
+        errs.append(s.force / F - 1)
+        a_lim = 2 * math.sqrt(R * d)
+        assert -1.5 / aL < s.contact_radius / a_lim - 1 < 0
+        r = np.linspace(0, 0.8, 9) * s.contact_radius
+        p, _, _ = s.profile(r)
+        p_lim = 3 * G / (32 * R * L**3) * (a_lim**2 - r**2) ** 2
+        assert np.max(np.abs(p - p_lim)) < 25.0 / aL**2 * p_lim[0]
+    assert 0 < errs[1] < 0.06
+    assert 3.0 < errs[0] / errs[1] < 4.5
+
+
+# -- finite thickness (Dimitriadis et al. 2002) -------------------------------------------------------------------------
+
+def dimitriadis(R, d, L, nu=0.5):
+    chi = math.sqrt(R * d) / L
+    a0 = -(1.2876 - 1.4678 * nu + 1.3442 * nu**2) / (1 - nu)
+    b0 = (0.6387 - 1.0277 * nu + 1.5164 * nu**2) / (1 - nu)
+    series = (1 - 2 * a0 / math.pi * chi + 4 * a0**2 / math.pi**2 * chi**2
+              - 8 / math.pi**3 * (a0**3 + 4 * math.pi**2 * b0 / 15) * chi**3
+              + 16 * a0 / math.pi**4 * (a0**3 + 3 * math.pi**2 * b0 / 5) * chi**4)
+    return 16 * E / 9 * math.sqrt(R) * d**1.5 * series
+
+
+def test_dimitriadis_finite_thickness_correction():
+    """Dimitriadis' series at small chi, and its first-order term against the compliance itself.
+
+    The first-order term is exact from the layer's compliance alone: the
+    finite thickness shifts the contact rigidly by ``-g F`` with
+    ``g = (1/2pi) int (2/(E* k) - C(k)) k dk``, so ``F / F_Hertz = 1 + 2 g E* L chi + ...``.
+    Dimitriadis' coefficient ``-2 alpha0 / pi`` is a fit to it (0.5 % off).
+    """
+    R, L = 10e-6, 1e-6
+    wall = ae.ElasticLayer(E, 0.5, L)
+    estar = E / 0.75
+    g = integrate.quad(lambda k: (2 / (estar * k) - wall.compliance(k)) * k, 0, 60 / L, limit=500)[0] / (2 * math.pi)
+    c1 = 2 * g * estar * L
+    chis = np.array([0.01, 0.02])
+    c = contact_curve(ae.Sphere(R), wall, (chis * L) ** 2 / R)
+    slope = (c.force / hertz(estar, R, (chis * L) ** 2 / R)[0] - 1) / chis
+    first = 2 * slope[0] - slope[1]  # linear extrapolation to chi = 0
+    assert first == pytest.approx(c1, rel=2e-3)
+    assert first == pytest.approx(2 * 1.7795 / math.pi, rel=1e-2)
+    d = (0.1 * L) ** 2 / R
+    assert contact_state(ae.Sphere(R), wall, indentation=d).force == pytest.approx(dimitriadis(R, d, L), rel=3e-3, abs=0)
+
+
+@pytest.mark.slow
+def test_dimitriadis_at_contact_radius_near_the_thickness():
+    """At a/L ~ 1 the exact layer is stiffer than Dimitriadis' series by its O(chi^2) shortfall and beyond.
+
+    With the rigid shift ``-g F`` (see above) and the pressure shape unchanged
+    to second order, ``F / F_H = 1 + c1 chi + (7/6) c1^2 chi^2 + O(chi^3)``:
+    the series' ``c1^2`` under-counts the second-order term by ``c1^2 / 6``.
+    """
+    R, L = 10e-6, 1e-6
+    wall = ae.ElasticLayer(E, 0.5, L)
+    estar = E / 0.75
+    g = integrate.quad(lambda k: (2 / (estar * k) - wall.compliance(k)) * k, 0, 60 / L, limit=500)[0] / (2 * math.pi)
+    c1 = 2 * g * estar * L
+    chis = np.array([0.01, 0.02, 0.04])
+    c = contact_curve(ae.Sphere(R), wall, (chis * L) ** 2 / R)
+    y = (c.force / hertz(estar, R, (chis * L) ** 2 / R)[0] - 1 - c1 * chis) / chis**2
+    second = np.polyfit(chis, y, 1)[1]
+    assert second == pytest.approx(7 / 6 * c1**2, rel=3e-2)
+    for chi, lo, hi in ((0.5, 1.0, 1.15), (1.0, 1.0, 1.35)):
+        d = (chi * L) ** 2 / R
+        s = contact_state(ae.Sphere(R), wall, indentation=d)
+        assert 0.9 < s.contact_radius / (chi * L) < 1.5  # a/L ~ chi
+        assert lo < s.force / dimitriadis(R, d, L) < hi
+
+
+# -- adhesion ---------------------------------------------------------------------------------------------------------
+
+def test_jkr_curve_and_pull_off():
+    R, estar, W = 2e-6, 1e6, 0.04
+    K = 4 * estar / 3
+    wall = ae.ElasticHalfSpace(0.75 * estar, 0.5)
+    a = np.array([0.2, 0.5, 1.0, 2.0]) * (math.pi * W * R * R / K) ** (1 / 3)
+    c = contact_curve(ae.Sphere(R), wall, contact_radii=a, adhesion=JKRAdhesion(W))
+    F = K * a**3 / R - np.sqrt(6 * math.pi * W * K * a**3)
+    d = a**2 / R - np.sqrt(2 * math.pi * W * a / estar)
+    assert np.allclose(c.force, F, rtol=1e-7, atol=1e-9 * math.pi * W * R)
+    assert np.allclose(c.indentation, d, rtol=1e-7, atol=1e-9 * abs(d).max())
+    load = next(p for p in c.pull_off if p.control == "load")
+    assert load.force == pytest.approx(-1.5 * math.pi * R * W, rel=1e-6, abs=0)
+
+
+@pytest.mark.parametrize("lam, limit, tol", [(0.05, 2.0, 0.03), (5.0, 1.5, 0.03)])
+def test_dmt_and_jkr_pull_off_from_one_maugis_dugdale_law(lam, limit, tol):
+    law, u, wall, probe = md_setup(lam)
+    assert law.maugis_parameter(probe.radius, wall.plane_strain_modulus) == pytest.approx(lam)
+    c = contact_curve(probe, wall, contact_radii=[2.0 * u["a"]], adhesion=law)
+    load = next(p for p in c.pull_off if p.control == "load")
+    assert load.force / u["F"] == pytest.approx(maugis_pull_off(lam), abs=2e-4)
+    assert load.force / u["F"] == pytest.approx(-limit, abs=tol * limit)
+
+
+def test_maugis_curve_at_intermediate_tabor_parameter():
+    lam = 1.0
+    law, u, wall, probe = md_setup(lam)
+    A = np.array([0.3, 0.8, 1.5, 2.5])
+    c = contact_curve(probe, wall, contact_radii=A * u["a"], adhesion=law)
+    for i, Ai in enumerate(A):
+        m, P, D = maugis(lam, Ai)
+        assert c.cohesive_radius[i] / c.contact_radius[i] == pytest.approx(m, rel=1e-6)
+        assert c.force[i] / u["F"] == pytest.approx(P, abs=1e-5 * max(1, abs(P)))
+        assert c.indentation[i] / u["d"] == pytest.approx(D, abs=1e-5 * max(1, abs(D)))
+    assert c.stats.penetration == 0.0 and c.stats.tension_excess == 0.0
+    s = c.states[1]
+    p, _, gap = s.profile(np.array([0.5, 1.0 + 0.5 * (m - 1)]) * s.contact_radius)
+    assert p[1] == -law.tension and gap[1] > 0  # the Dugdale zone, open
+
+
+def test_load_control_stops_or_raises_at_pull_off():
+    law, u, wall, probe = md_setup(1.0)
+    f_off = maugis_pull_off(1.0) * u["F"]
+    loads = np.array([2.0 * u["F"], 0.0, 0.9 * f_off, 1.1 * f_off])
+    with pytest.raises(ae.SnapOffError) as info:
+        contact_curve(probe, wall, loads=loads, adhesion=law)
+    part = info.value.partial
+    assert part.force.size == 3 and np.allclose(part.force, loads[:3], rtol=1e-8, atol=1e-12 * u["F"])
+    stopped = contact_curve(probe, wall, loads=loads, adhesion=law, on_pull_off="stop")
+    assert stopped.force.size == 3 and "jumped off" in stopped.stats.message
+    assert next(p for p in stopped.pull_off if p.control == "load").force == pytest.approx(f_off, rel=1e-4, abs=0)
+    # the stable branch: dF/da > 0 at every returned point
+    radii = stopped.contact_radius
+    assert np.all(radii > next(p for p in stopped.pull_off if p.control == "load").contact_radius)
+
+
+def test_adhesion_laws():
+    md = MaugisDugdale(0.05, 1e-9)
+    assert md.tension == pytest.approx(5e7)
+    assert np.array_equal(md.pressure([0.0, 0.5e-9, 1e-9, 2e-9]), [-5e7, -5e7, 0.0, 0.0])
+    assert md.energy_per_area(0.0) == pytest.approx(-0.05)
+    for law in (md, JKRAdhesion(0.02)):
+        assert adhesion_from_dict(law.to_dict()) == law
+        assert ADHESION_LAWS[law.name] is type(law)
+
+
+# -- bad input -----------------------------------------------------------------------------------------------------------
+
+def test_bad_input_names_the_value():
+    probe = ae.Sphere(5e-6)
+    layer = ae.ElasticLayer(E, 0.5, 1e-6)
+    with pytest.raises(ValueError, match=r"poisson_ratio.*0\.6"):
+        ae.ElasticLayer(E, 0.6, 1e-6)
+    with pytest.raises(ValueError, match=r"indentation 1\.2e-06 m reaches through the layer \(thickness 1e-06 m\)"):
+        contact_curve(probe, layer, [1e-7, 1.2e-6])
+    with pytest.raises(ValueError, match=r"range must be > 0 m.*got 0\.0"):
+        MaugisDugdale(0.05, 0.0)
+    with pytest.raises(ValueError, match=r"work must be > 0"):
+        JKRAdhesion(-1.0)
+    with pytest.raises(TypeError, match="rigid wall cannot be indented"):
+        contact_curve(probe, ae.RigidWall(), [1e-8])
+    with pytest.raises(TypeError, match="viscoelastic creep"):
+        contact_curve(probe, ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5), [1e-8])
+    with pytest.raises(ValueError, match="exactly one of"):
+        contact_curve(probe, layer, [1e-8], loads=[1e-9])
+    with pytest.raises(ValueError, match=r"modes must be an integer in \[2, 96\], got 200"):
+        contact_curve(probe, layer, [1e-8], modes=200)
+    with pytest.raises(ValueError, match=r"indentations must be > 0 m without adhesion, found -1e-08"):
+        contact_curve(probe, layer, [-1e-8])
+    with pytest.raises(ValueError, match="on_pull_off"):
+        contact_curve(probe, layer, [1e-8], on_pull_off="maybe")
+    with pytest.raises(TypeError, match="adhesion must be None or an adhesion law"):
+        contact_curve(probe, layer, [1e-8], adhesion=ae.VanDerWaals(1e-20))
