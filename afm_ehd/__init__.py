@@ -6,10 +6,12 @@ van der Waals and double-layer forces -- and tools to analyse measurements
 with it. SI units throughout.
 
 Main entry points: :func:`simulate` (time domain), :func:`linear_response`
-(complex stiffness G*), :func:`write_result` / :func:`read_result`, and :mod:`afm_ehd.analysis`.
+(complex stiffness G*), :func:`contact_curve` (static contact and adhesion),
+:func:`write_result` / :func:`read_result`, and :mod:`afm_ehd.analysis`.
 """
 from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
+from .physics.adhesion import JKRAdhesion, MaugisDugdale
 from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
@@ -20,6 +22,7 @@ from .scene import (AccuracyWarning, Approach, BluntedCone, Cantilever, ElasticB
                     SceneDescription, Slip, Sphere, ViscoelasticHalfSpace, ViscoelasticLayer)
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
                       characteristic_distance, linear_response, master_curves)
+from .solvers.contact import ContactCurve, ContactState, contact_curve, contact_state
 from .solvers.time_domain import simulate
 
 __all__ = [
@@ -32,5 +35,6 @@ __all__ = [
     "simulate", "Result", "SolverStats", "read_result", "write_result",
     "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",
     "linear_response", "characteristic_distance", "master_curves",
+    "contact_curve", "contact_state", "ContactCurve", "ContactState", "MaugisDugdale", "JKRAdhesion",
     "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError",
 ]

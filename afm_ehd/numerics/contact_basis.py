@@ -40,11 +40,21 @@ import math
 import numpy as np
 from scipy import special
 
+from ..physics.elasticity import halfspace_ring_kernel
 from . import quadrature as quad
-from .deflection import (K_PANEL_PERIODS, K_PANEL_POINTS, MAX_WAVENUMBERS, MIN_K_PANELS, REMAINDER_KL_MAX,
+from .deflection import (K_PANEL_PERIODS, K_PANEL_POINTS, MAX_WAVENUMBERS, REMAINDER_KL_MAX,
                          S_POINTS_PER_RADIAN)
 
 __all__ = ["EdgeBasis", "edge_values", "halfspace_disc_deflection"]
+
+#: Fewest wavenumber panels of the remainder rule. The remainder ``k C(k) - 2/E*`` is smooth on the
+#: scale 1/L, so six 16-point panels over k L < 18 integrate it (with a contact a thickness wide)
+#: to the deflection operator's 1e-9 (tests/test_contact.py compares the two); the panel operator's
+#: sixteen serve its wider range of sources and targets.
+MIN_K_PANELS_EDGE = 6
+#: Outside the contact the half-space part uses the hypergeometric series beyond this rho = r / a
+#: (1/rho^2 < 0.8, where it costs microseconds) and a graded ring-kernel quadrature inside it.
+FAR_RHO = 1.12
 
 
 def _log_gamma_ratio(n: np.ndarray) -> np.ndarray:
@@ -118,7 +128,7 @@ class EdgeBasis:
         k_max = REMAINDER_KL_MAX / L
         r_sum = self.a + span
         width = K_PANEL_PERIODS * 2.0 * math.pi / r_sum
-        n_panels = max(MIN_K_PANELS, int(math.ceil(k_max / width)))
+        n_panels = max(MIN_K_PANELS_EDGE, int(math.ceil(k_max / width)))
         if n_panels * K_PANEL_POINTS > MAX_WAVENUMBERS:
             raise ValueError(f"a contact radius of {self.a:.4g} m (deflections out to {span:.4g} m) on a layer "
                              f"{L:.4g} m thick would need {n_panels * K_PANEL_POINTS} wavenumber points, more than "
@@ -146,6 +156,49 @@ class EdgeBasis:
         self._rules[span] = (k, weight, tk)
         return self._rules[span]
 
+    # -- the half-space part outside the contact ----------------------------------------------
+    def _outside_series(self, ro):
+        """``H_n(rho)`` for rho > 1 by the Weber-Schafheitlin series (fast while 1/rho^2 is not near 1)."""
+        ro = ro[:, None]
+        n = self._n[None, :]
+        # Gamma(n + 1/2)^2 / (2 n! Gamma(1/2 - n) Gamma(2n + 3/2)) rho^-(2n+1) 2F1(n+1/2, n+1/2; 2n+3/2; rho^-2)
+        sign = np.where(self._n % 2 == 0, 1.0, -1.0)  # sign of Gamma(1/2 - n)
+        logc = (2.0 * special.gammaln(n + 0.5) - special.gammaln(n + 1.0) - special.gammaln(0.5 - n)
+                - special.gammaln(2.0 * n + 1.5) - (2.0 * n + 1.0) * np.log(ro))
+        return 0.5 * sign[None, :] * np.exp(logc) * special.hyp2f1(n + 0.5, n + 0.5, 2.0 * n + 1.5, 1.0 / ro**2)
+
+    def _outside_quadrature(self, rho: float):
+        """``H_n(rho)`` for 1 < rho <= FAR_RHO from the ring kernel, on panels graded towards the edge.
+
+        ``w(r) = (1/E*) int_0^a g(r, s) p(s) ds`` with ``s = a cos(tau)`` turns each basis function
+        into the polynomial ``a P_n(-cos 2 tau)``; the kernel's logarithm sits at ``s = r``, a
+        distance ``~ sqrt(2 (rho - 1))`` from ``tau = 0`` in the complex plane, so panels halve
+        towards ``tau = 0`` down to that scale. (The hypergeometric series slows down without
+        bound as rho -> 1: 70 ms per point at rho = 1.0005.)
+        """
+        eps = rho - 1.0
+        t0 = max(0.25 * math.sqrt(2.0 * eps), 1e-9)
+        edges = [0.0]
+        t = t0
+        while t < 0.5 * math.pi:
+            edges.append(t)
+            t *= 2.0
+        edges.append(0.5 * math.pi)
+        taus, weights = [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            m = 10 + int(math.ceil(2.0 * self.modes * (hi - lo) / math.pi))
+            u, _, w = quad.gauss_legendre_unit(m)
+            taus.append(lo + (hi - lo) * u)
+            weights.append((hi - lo) * w)
+        tau = np.concatenate(taus)
+        wt = np.concatenate(weights)
+        s_over_a = np.cos(tau)
+        d_over_a = -eps - 2.0 * np.sin(0.5 * tau) ** 2  # (s - r) / a without cancellation
+        kern = halfspace_ring_kernel(rho, s_over_a, d_over_a)  # unit E*, lengths in units of a
+        basis = special.eval_jacobi(self._n[None, :], 0.0, -0.5, -np.cos(2.0 * tau)[:, None])
+        # (1/E*) int g P_n a dtau, returned in the units of the 2 a / E* prefactor
+        return 0.5 * (wt * kern) @ basis
+
     # -- deflections ---------------------------------------------------------------------------
     def matrix(self, r) -> np.ndarray:
         """Deflection [m/Pa] at radii ``r`` per unit coefficient: shape ``(r.size, modes)``."""
@@ -157,14 +210,14 @@ class EdgeBasis:
             u = 1.0 - 2.0 * rho[inside] ** 2
             out[inside] = self._lam[None, :] * special.eval_jacobi(self._n[None, :], 0.0, -0.5, u[:, None])
         if np.any(~inside):
-            ro = rho[~inside][:, None]
-            n = self._n[None, :]
-            # Gamma(n + 1/2)^2 / (2 n! Gamma(1/2 - n) Gamma(2n + 3/2)) rho^-(2n+1) 2F1(n+1/2, n+1/2; 2n+3/2; rho^-2)
-            sign = np.where(self._n % 2 == 0, 1.0, -1.0)  # sign of Gamma(1/2 - n)
-            logc = (2.0 * special.gammaln(n + 0.5) - special.gammaln(n + 1.0) - special.gammaln(0.5 - n)
-                    - special.gammaln(2.0 * n + 1.5) - (2.0 * n + 1.0) * np.log(ro))
-            out[~inside] = 0.5 * sign[None, :] * np.exp(logc) * special.hyp2f1(n + 0.5, n + 0.5, 2.0 * n + 1.5,
-                                                                                  1.0 / ro**2)
+            ro = rho[~inside]
+            far = ro > FAR_RHO
+            vals = np.empty((ro.size, self.modes))
+            if np.any(far):
+                vals[far] = self._outside_series(ro[far])
+            for j in np.nonzero(~far)[0]:
+                vals[j] = self._outside_quadrature(float(ro[j]))
+            out[~inside] = vals
         out *= 2.0 * self.a / self.estar
         rule = self._rule(float(r.max()))
         if rule is not None:

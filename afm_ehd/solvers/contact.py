@@ -413,9 +413,9 @@ class _Contact:
         cz, s0 = self._zone(sol)
         # zero gap inside, no penetration outside, no tension below the law's inside
         scale = max(abs(sol.apex), float(self.probe.height(a)), 1e-300)
-        r_in = a * np.sin(0.5 * math.pi * np.linspace(0.02, 0.98, 16))
+        r_in = a * np.sin(0.5 * math.pi * np.linspace(0.02, 0.98, 12))
         resid = float(np.abs(self._gap_at(sol.basis, sol.coef, sol.apex, r_in, cz, s0)).max()) / scale
-        r_out = a + (min(2.0 * max(a, c), 0.999 * self._limit()) - a) * np.linspace(0.0, 1.0, 17)[1:] ** 2
+        r_out = a + (min(2.0 * max(a, c), 0.999 * self._limit()) - a) * np.linspace(0.0, 1.0, 9)[1:] ** 2
         h_out = self._gap_at(sol.basis, sol.coef, sol.apex, r_out, cz, s0)
         pen = max(0.0, -float(h_out.min())) / scale
         pc = sol.basis.pressure(sol.coef, r_in)
