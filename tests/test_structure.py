@@ -38,3 +38,49 @@ def test_results_do_not_import_io_and_io_imports_results():
 
 def test_physics_imports_nothing_of_ours():
     assert imported_subpackages("physics") == set()
+
+
+def _module_imports(path: str) -> set:
+    """Absolute dotted names of the afm_ehd modules one file imports at module level or inside functions."""
+    rel = os.path.relpath(path, os.path.dirname(PKG))[:-3].split(os.sep)
+    package = rel[:-1]
+    out = set()
+    with open(path, encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = package[: len(package) - node.level + 1] if node.level else []
+            mod = ".".join(base + ([node.module] if node.module else []))
+            out.add(mod)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return {m for m in out if m.startswith("afm_ehd")}
+
+
+def test_indentation_modules_the_fitting_layer_imports_do_not_import_it_back():
+    # analysis.fitting.indentation uses the indentation package's data and contact-point estimators (for its
+    # guesses); those must not reach analysis.fitting, or the two packages would import each other
+    fitting_model = os.path.join(PKG, "analysis", "fitting", "indentation.py")
+    used = {m for m in _module_imports(fitting_model) if m.startswith("afm_ehd.analysis.indentation")}
+    assert used == {"afm_ehd.analysis.indentation.contact", "afm_ehd.analysis.indentation.data"}
+    seen, todo = set(), list(used)
+    while todo:
+        mod = todo.pop()
+        if mod in seen:
+            continue
+        seen.add(mod)
+        path = os.path.join(os.path.dirname(PKG), *mod.split(".")) + ".py"
+        if not os.path.exists(path):
+            continue
+        deps = _module_imports(path)
+        assert not any(d.startswith("afm_ehd.analysis.fitting") for d in deps), (mod, deps)
+        todo.extend(d for d in deps if d.startswith("afm_ehd.analysis.indentation"))
+    # and the package imports the fitting layer only inside functions (fit.py), never at module level
+    folder = os.path.join(PKG, "analysis", "indentation")
+    for name in os.listdir(folder):
+        if name.endswith(".py"):
+            with open(os.path.join(folder, name), encoding="utf-8") as fh:
+                top = ast.parse(fh.read()).body
+            for node in top:
+                if isinstance(node, ast.ImportFrom):
+                    assert "fitting" not in (node.module or ""), (name, node.module)

@@ -31,6 +31,7 @@ from .fit import Dataset, fit, guess_parameters
 from .forcecurve import ForceCurveModel
 from .forcelaw import ForceLawModel
 from .gstar import GStarModel
+from .indentation import IndentationModel
 from .laws import SurfaceTerms
 from .identifiability import Identifiability
 from .models import MODELS, FitModel, get_model, register_model
@@ -38,7 +39,7 @@ from .parameters import COMBINATIONS, PARAMETERS, check_parameters, combination_
 from .result import FitResult, load_fit
 
 __all__ = [
-    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
+    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "IndentationModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "load_fit",
     "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value",
     "MODELS", "FitModel", "register_model", "get_model", "Identifiability",
     "IdentifiabilityWarning", "ImplausibleUnitsWarning", "FitModelError", "OperatorCache", "sizing_distance",

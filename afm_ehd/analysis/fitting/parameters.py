@@ -19,6 +19,9 @@ debye_length   m         1e-10          1e-5              Debye screening length
 concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
+contact_point  m         -inf           inf               indentation: tip position at contact
+baseline       N         -inf           inf               indentation: force baseline offset
+W              J/m^2     0              10                indentation: work of adhesion (JKR, DMT)
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -105,6 +108,11 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
     ParameterSpec("offset", "m", -math.inf, math.inf, "gap offset (true = recorded + offset)", "linear",
                   math.nan),
     ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
+    # indentation fits (model "indentation", afm_ehd.analysis.fitting.indentation)
+    ParameterSpec("contact_point", "m", -math.inf, math.inf, "contact point (tip position at contact)", "linear",
+                  1e-7),
+    ParameterSpec("baseline", "N", -math.inf, math.inf, "force baseline offset", "linear", 1e-9),
+    ParameterSpec("W", "J/m^2", 0.0, 10.0, "work of adhesion"),
 )}
 
 

@@ -24,7 +24,7 @@ __all__ = ["Scaling", "TYPICAL"]
 #: Typical magnitude of each parameter [its unit], used as scale when it starts at 0.
 TYPICAL = {"E": 1e6, "nu": 1.0, "L": 1e-6, "viscosity": 1e-3, "A": 1e-20, "psi": 0.01, "psi_probe": 0.01,
            "psi_wall": 0.01, "debye_length": 1e-8, "concentration": 1e-3, "offset": 1e-9,
-           "spring_constant": 0.1}
+           "spring_constant": 0.1, "contact_point": 1e-6, "baseline": 1e-10, "W": 1e-3}
 
 
 class Scaling:

@@ -1,0 +1,20 @@
+"""Indentation analysis of measured force curves: force vs indentation, contact point, E, adhesion.
+
+From a :class:`~afm_ehd.measurements.ForceCurve` (as read, e.g. from a JPK
+or Igor file) to force against tip position (:mod:`.data`), contact-point
+estimates for soft samples (:mod:`.contact`), fits of the closed-form laws
+of :mod:`afm_ehd.physics.indentation` through :func:`afm_ehd.analysis.fitting.fit`
+with the contact point as a fit parameter (:func:`fit_indentation`), and
+pull-off force and work of separation from the retract (:mod:`.adhesion`).
+Sign conventions: :mod:`afm_ehd.measurements.curve`; the indentation is
+``delta = contact_point - tip_position``. See docs/indentation.md.
+"""
+from .adhesion import Adhesion, adhesion
+from .contact import CONTACT_METHODS, ContactPointEstimate, estimate_contact_point
+from .data import IndentationData, indentation_data, tip_position
+from .errors import NoContactError
+from .fit import MODEL_ALIASES, fit_indentation, fit_indentation_table, force_indentation
+
+__all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
+           "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
+           "force_indentation", "MODEL_ALIASES"]

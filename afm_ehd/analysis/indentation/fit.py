@@ -1,0 +1,144 @@
+"""E, contact point and adhesion from one curve or many: thin wrappers over :func:`afm_ehd.analysis.fitting.fit`."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...measurements import ForceCurve
+from .data import indentation_data
+
+__all__ = ["fit_indentation", "fit_indentation_table", "force_indentation", "MODEL_ALIASES"]
+
+#: names accepted for ``model`` besides the law names of :data:`afm_ehd.physics.indentation.INDENTATION_LAWS`
+MODEL_ALIASES = {"hertz_para": "hertz", "paraboloid": "hertz", "sphere": "sneddon_sphere", "sneddon": "sneddon_sphere",
+                 "pyramid4": "pyramid"}
+
+
+def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve):
+    # imported here: the fitting layer imports this package's data and contact modules, never the reverse at
+    # import time (tests/test_structure.py)
+    from ..fitting.indentation import IndentationModel
+
+    law = MODEL_ALIASES.get(model, model)
+    if radius is None and law not in ("cone", "pyramid"):
+        radius = curve.metadata.probe_radius if isinstance(curve, ForceCurve) else None
+        if radius is None:
+            raise ValueError(f"the {law!r} model needs radius= [m] (the curve's metadata holds no probe_radius)")
+    return IndentationModel(law, radius=radius, half_angle=half_angle, thickness=thickness, bonded=bonded,
+                            fit_range=fit_range, contact_method=contact_method)
+
+
+def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu: float = 0.5, fit_range=None,
+                    segment: str = "approach", vary_nu: bool = False, half_angle=None, thickness=None,
+                    bonded: bool = True, contact_method: str = "piecewise", values=None, identifiability=True,
+                    **fit_kws):
+    """Fit a closed-form indentation law to one segment of a measured curve.
+
+    Parameters
+    ----------
+    curve : ForceCurve
+        As read (``afm_ehd.io.read_curves``): force (or deflection) and base
+        height; the spring constant must be known.
+    model : str
+        ``hertz`` (paraboloid; aliases ``hertz_para``, ``paraboloid``),
+        ``sneddon_sphere``, ``cone``, ``pyramid``, ``jkr``, ``dmt``,
+        ``dimitriadis`` (see :mod:`afm_ehd.physics.indentation`).
+    radius : float, optional
+        Tip radius [m]; default the curve's ``metadata.probe_radius``.
+        Outside 1e-8..0.1 m it is refused (a radius in micrometres).
+    nu : float
+        Poisson ratio, fixed unless ``vary_nu`` (E and nu are then rarely
+        separable: only E / (1 - nu^2) enters a half-space law).
+    fit_range : (float, float), optional
+        Indentation window [m] about the estimated contact point, max > 0.
+    segment : {"approach", "retract"}
+    half_angle, thickness, bonded
+        Geometry of the cone/pyramid and of the Dimitriadis layer.
+    contact_method : str
+        Starting contact-point estimator (``piecewise``, ``deviation``, ``gradient``).
+    values : dict, optional
+        Starting values or specs by parameter name (``E``, ``contact_point``,
+        ``baseline``, ``W``), as for :func:`~afm_ehd.analysis.fitting.guess_parameters`.
+    **fit_kws
+        Passed to :func:`~afm_ehd.analysis.fitting.fit`.
+
+    Returns
+    -------
+    FitResult
+        ``values["E"]``, ``values["contact_point"]`` (a tip position [m]),
+        ``values["baseline"]`` [N] (and ``W`` [J/m^2] for jkr/dmt) with
+        their standard errors in ``stderr``.
+
+    Raises
+    ------
+    NoContactError
+        The segment never reaches contact.
+    ValueError
+        A bad option (naming it and its value).
+    """
+    from ..fitting import fit, guess_parameters
+
+    data = indentation_data(curve, segment)
+    m = _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve)
+    vary = ["E", "contact_point", "baseline"] + (["W"] if "W" in m.parameter_names() else []) + (
+        ["nu"] if vary_nu else [])
+    spec = dict(values or {})
+    spec.setdefault("nu", {"value": nu, "vary": bool(vary_nu)})
+    if m.law == "sneddon_sphere":
+        fit_kws.setdefault("on_model_error", "penalise")  # trial contact points past the sphere's equator
+    from ..fitting import Dataset
+
+    ds = Dataset(data, m)
+    params = guess_parameters(ds, vary=tuple(vary), values=spec)
+    return fit(ds, params, identifiability=identifiability, **fit_kws)
+
+
+def force_indentation(curve: ForceCurve, contact_point: float, *, baseline: float = 0.0,
+                      segment: str = "approach") -> tuple[np.ndarray, np.ndarray]:
+    """``(indentation [m], force - baseline [N])`` of one segment for a contact point (tip position [m])."""
+    cp = float(contact_point)
+    if not math.isfinite(cp):
+        raise ValueError(f"contact_point must be a finite tip position [m], got {contact_point!r}")
+    data = indentation_data(curve, segment)
+    return data.indentation(cp), data.force - float(baseline)
+
+
+def fit_indentation_table(curves, model: str = "hertz", **options):
+    """Fit every curve; one row per curve, errors recorded per curve instead of raised.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``curve``, ``E``, ``E_se``, ``contact_point``,
+        ``contact_point_se``, ``baseline``, ``baseline_se`` (``W``, ``W_se``),
+        ``redchi``, ``nfev``, ``seconds``, ``error`` (empty when it worked),
+        and ``pull_off_force``, ``adhesion_work`` when the curve has a retract.
+    """
+    import warnings
+
+    import pandas as pd
+
+    from .adhesion import adhesion
+
+    rows = []
+    for curve in curves:
+        row = {"curve": getattr(curve, "name", repr(curve)), "error": ""}
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = fit_indentation(curve, model, **options)
+            for name, se in res.stderr.items():
+                row[name] = res.values[name]
+                row[name + "_se"] = se
+            row.update(redchi=res.redchi, nfev=res.nfev, seconds=res.seconds)
+        except Exception as exc:  # one bad curve never ends a batch: the error is the row's result
+            row["error"] = f"{type(exc).__name__}: {exc}"
+        if isinstance(curve, ForceCurve) and "retract" in curve.segment_slices():
+            try:
+                ad = adhesion(curve)
+                row.update(pull_off_force=ad.pull_off_force, adhesion_work=ad.work)
+            except Exception as exc:
+                row.setdefault("adhesion_error", f"{type(exc).__name__}: {exc}")
+        rows.append(row)
+    return pd.DataFrame(rows)
