@@ -216,9 +216,19 @@ class IndentationModel(FitModel):
         return out
 
     def bounds(self, data) -> dict:
+        """The contact point within the segment's tip positions (+- their span); E and W bounded below only.
+
+        One-sided bounds for E and W, not the table's (10, 1e12) Pa: across a range 11 decades wide
+        lmfit's sine transform of a two-sided bound makes its covariance, hence the standard error of E,
+        10 % low on real curves (201.6 Pa from the central-difference Jacobian and from nanite, 179 Pa
+        with the two-sided bound; docs/indentation.md).
+        """
         x = data.tip_position
         span = float(np.ptp(x))
-        return {"contact_point": (float(x.min()) - span, float(x.max()) + span)}
+        out = {"contact_point": (float(x.min()) - span, float(x.max()) + span), "E": (0.0, math.inf)}
+        if self.law in _ADHESIVE:
+            out["W"] = (0.0, math.inf)
+        return out
 
     # -- plotting --------------------------------------------------------------------------
     def plot(self, axes, data, values, label=""):

@@ -85,8 +85,9 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
         ["nu"] if vary_nu else [])
     spec = dict(values or {})
     spec.setdefault("nu", {"value": nu, "vary": bool(vary_nu)})
-    if m.law == "sneddon_sphere":
-        fit_kws.setdefault("on_model_error", "penalise")  # trial contact points past the sphere's equator
+    # trial values outside a law's range (a contact point past the sphere's equator, E -> 0, W beyond 10 J/m^2)
+    # steer the minimiser back; the best fit itself must evaluate (fit raises FitModelError otherwise)
+    fit_kws.setdefault("on_model_error", "penalise")
     from ..fitting import Dataset
 
     ds = Dataset(data, m)
