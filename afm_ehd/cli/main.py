@@ -4,7 +4,7 @@ Without a subcommand it simulates the paper's representative oscillatory
 scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
 nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
 description and a summary of the run, and writes the paper-style panels to
-a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit.
+a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, indent, fit.
 
 Exit status 0 on success, 1 when the work fails (outside the model, solver
 limits, a file that cannot be written), 2 for bad input. Errors print as one
@@ -53,6 +53,11 @@ an HDF5 result file of an oscillation brings its frequency.""",
   afm-ehd linear-response scene.toml --gaps 1e-8,2e-8 --frequencies 1e3 -o table.csv --plot
 --gaps and --frequencies take a list 'a,b,c' or 'start:stop:n' (n log-spaced values), SI units (m, Hz);
 the scene's probe, liquid, wall and surface forces are used, its motion only for the defaults.""",
+    "indent": """examples:
+  afm-ehd indent tests/data/fmt-jpk-fd_spot3-0192.jpk-force --radius 10e-6 -o moduli.csv --plot
+  afm-ehd indent maps/ --model hertz --radius 2.5e-6 --nu 0.5 --fit-range=-2e-6,1e-6 -o moduli.csv
+  afm-ehd indent gel.txt --spring-constant 0.05 --sensitivity 50e-9 --model dimitriadis --thickness 5e-6 --radius 5e-6
+""",
     "forcelaw": """examples:
   afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot --csv
   afm-ehd forcelaw curves/*.jpk-force -o laws.h5 --contact free --viscosity 0.89e-3 --keep-going
@@ -191,6 +196,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
 
+    from .indent import add_parser as _add_indent
+
+    _add_indent(sub, _formatter, EXAMPLES["indent"])
+
     p = sub.add_parser("fit", help="fit E, nu, ... to a G* table or a force curve (lmfit)", epilog=EXAMPLES["fit"],
                        formatter_class=_formatter,
                        description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
@@ -227,13 +236,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _dispatch(args) -> int:
-    from . import fit, forcelaw, linear_response, modulus, run
+    from . import fit, forcelaw, indent, linear_response, modulus, run
 
     if args.command is None:
         return run.default_job(args)
     return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
             "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw,
-            "fit": fit.cmd_fit}[args.command](args)
+            "fit": fit.cmd_fit, "indent": indent.cmd_indent}[args.command](args)
 
 
 def _one_line(exc: BaseException) -> str:

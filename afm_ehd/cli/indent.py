@@ -1,0 +1,168 @@
+"""``afm-ehd indent``: force-curve files (any supported format, or folders of them) to a table of E, contact point
+and adhesion, one row per curve, from closed-form indentation fits (:func:`afm_ehd.analysis.indentation.fit_indentation`).
+
+A file or curve that fails gets its error in the table's ``error`` column (and one line on stderr); the batch
+goes on. Exit 0 when at least one curve was fitted, 1 when none was, 2 for bad arguments (before any work).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+from pathlib import Path
+
+from ._common import EXIT_FAILED, EXIT_OK, UsageError, data_path, figure_path, write_csv
+from .forcelaw import _read, _report, curve_files
+
+PROG = "afm-ehd"
+MODELS = ("hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis")
+
+
+def add_parser(sub, formatter_class, epilog):
+    p = sub.add_parser("indent", help="force curves to Young's modulus, contact point and adhesion (indentation)",
+                       epilog=epilog, formatter_class=formatter_class,
+                       description="Closed-form indentation fits (Hertz, Sneddon sphere, cone, pyramid, JKR, DMT, "
+                                   "Dimitriadis thin layer) with the contact point free; pull-off force and work "
+                                   "from the retract. One table row per curve.")
+    p.add_argument("curves", nargs="+", metavar="CURVES", help="force-curve files, or folders of them")
+    p.add_argument("--model", choices=MODELS, default="hertz", help="indentation law (default hertz: paraboloid)")
+    p.add_argument("--radius", type=float, default=None, metavar="R",
+                   help="tip radius [m] (default: the file's probe radius)")
+    p.add_argument("--nu", type=float, default=0.5, help="Poisson ratio, fixed (default 0.5)")
+    p.add_argument("--half-angle", type=float, default=None, metavar="RAD", help="cone/pyramid half-angle [rad]")
+    p.add_argument("--thickness", type=float, default=None, metavar="H", help="layer thickness [m] (dimitriadis)")
+    p.add_argument("--fit-range", default=None, metavar="MIN,MAX",
+                   help="indentation window [m] about the estimated contact point, MAX > 0, e.g. "
+                        "--fit-range=-2e-6,1e-6 (with '=': argparse reads '-2e-6' alone as an option)")
+    p.add_argument("--segment", choices=("approach", "retract"), default="approach", help="segment fitted")
+    p.add_argument("--contact-method", choices=("piecewise", "deviation", "gradient"), default="piecewise",
+                   help="starting contact-point estimator (default piecewise)")
+    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                   help="spring constant [N/m] for instrument files that do not store it")
+    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                   help="deflection sensitivity [m/V] for instrument files that do not store it")
+    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="force vs indentation of every fitted curve with its fit (default name: the output's, .png)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    return p
+
+
+def _check(args):
+    for option, value in (("--radius", args.radius), ("--thickness", args.thickness),
+                          ("--half-angle", args.half_angle), ("--spring-constant", args.spring_constant),
+                          ("--sensitivity", args.sensitivity)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{option} must be a finite number > 0, got {value:g}")
+    if not (math.isfinite(args.nu) and -1.0 < args.nu <= 0.5):
+        raise UsageError(f"--nu must lie in (-1, 0.5] (0.5 = incompressible), got {args.nu:g}")
+    if args.radius is not None:
+        from ..analysis.fitting.indentation import check_radius
+
+        try:
+            check_radius(args.radius)
+        except ValueError as exc:
+            raise UsageError(f"--radius: {exc}") from None
+    if args.fit_range is not None:
+        try:
+            lo, hi = (float(v) for v in args.fit_range.split(","))
+        except ValueError:
+            raise UsageError(f"--fit-range {args.fit_range!r}: give MIN,MAX in m, e.g. --fit-range=-2e-6,1e-6") from None
+        args.fit_range = (lo, hi)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise UsageError(f"--fit-range MIN MAX needs MIN < MAX [m], got {lo:g} {hi:g}")
+        if hi <= 0:
+            raise UsageError(f"--fit-range {lo:g} {hi:g} holds no indentation: MAX is the deepest indentation "
+                             "fitted and must be > 0 m")
+
+
+def cmd_indent(args) -> int:
+    import pandas as pd
+
+    from ..analysis.indentation import fit_indentation_table
+
+    _check(args)
+    files = curve_files(args.curves)
+    out = data_path("-o", args.output, args.overwrite, allowed=("csv",))[0] if args.output else None
+    png = None
+    if args.plot is not None:
+        default = (out.with_suffix(".png") if out else Path("indentation.png"))
+        png = figure_path("--plot", args.plot or str(default), default.name)
+        if png.exists() and not args.overwrite:
+            raise UsageError(f"{png} already exists; pass --overwrite to replace it")
+    calibration = {k: v for k, v in (("spring_constant", args.spring_constant), ("sensitivity", args.sensitivity))
+                   if v is not None}
+    options = dict(radius=args.radius, nu=args.nu, fit_range=tuple(args.fit_range) if args.fit_range else None,
+                   segment=args.segment, half_angle=args.half_angle, thickness=args.thickness,
+                   contact_method=args.contact_method)
+    tables, fitted = [], []
+    for path in files:
+        try:
+            curves = _read(path, calibration)
+        except (KeyboardInterrupt, SystemExit, GeneratorExit):
+            raise
+        except BaseException as exc:  # noqa: B036 -- afmformats' errors derive from BaseException, not Exception;
+            # an unreadable file is a row, not the end of the batch
+            print(f"{_report(exc)} (file {path})", file=sys.stderr)
+            tables.append(pd.DataFrame([{"file": str(path), "curve": "", "error": f"{type(exc).__name__}: {exc}"}]))
+            continue
+        if calibration:
+            curves = [c.with_metadata(**{k: v for k, v in calibration.items() if getattr(c.metadata, k) is None})
+                      if any(getattr(c.metadata, k) is None for k in calibration) else c for c in curves]
+        table = fit_indentation_table(curves, args.model, **options)
+        table.insert(0, "file", str(path))
+        for _, row in table.iterrows():
+            if row["error"]:
+                print(f"{PROG}: {row['curve']}: {row['error']} (file {path})", file=sys.stderr)
+        tables.append(table)
+        if png is not None:
+            fitted += [(c, row) for c, (_, row) in zip(curves, table.iterrows()) if not row["error"]]
+    table = pd.concat(tables, ignore_index=True)
+    n_ok = int((table["error"] == "").sum())
+    if out is not None:
+        write_csv(table, out, args.overwrite)
+        print(f"{n_ok} of {len(table)} curves fitted ({args.model}); table written to {out}")
+    else:
+        cols = [c for c in ("curve", "E", "E_se", "contact_point", "contact_point_se", "pull_off_force", "error")
+                if c in table]
+        print(table[cols].to_string(index=False))
+    if png is not None and fitted:
+        _plot(fitted, args, png)
+        print(f"plot written to {png}")
+    return EXIT_OK if n_ok else EXIT_FAILED
+
+
+def _plot(fitted, args, png):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ..analysis.fitting.indentation import IndentationModel
+    from ..analysis.indentation import indentation_data
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for i, (curve, row) in enumerate(fitted[:20]):
+        data = indentation_data(curve, args.segment)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = IndentationModel(args.model if args.model in MODELS else "hertz",
+                                     radius=args.radius or curve.metadata.probe_radius, half_angle=args.half_angle,
+                                     thickness=args.thickness)
+        values = {k: row[k] for k in ("E", "contact_point", "baseline") if k in row}
+        values["nu"] = args.nu
+        if "W" in row and isinstance(row["W"], float) and math.isfinite(row["W"]):
+            values["W"] = row["W"]
+        delta = data.indentation(values["contact_point"])
+        o = np.argsort(delta)
+        ax.plot(delta[o], data.force[o] - values["baseline"], ".", ms=1.5, color=f"C{i % 10}", alpha=0.5)
+        ax.plot(delta[o], model.predict(values, data)[o] - values["baseline"], "-", lw=1, color=f"C{i % 10}",
+                label=f"{row['curve']}: E = {row['E']:.4g} Pa")
+    ax.axvline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("indentation [m]")
+    ax.set_ylabel("force - baseline [N]")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)

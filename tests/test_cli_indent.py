@@ -1,0 +1,67 @@
+"""``afm-ehd indent``: the Python API's numbers in a table, errors per file and curve, bad arguments exit 2."""
+import warnings
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+pytest.importorskip("afmformats")
+
+from afm_ehd.analysis.indentation import fit_indentation  # noqa: E402
+from afm_ehd.cli.main import main  # noqa: E402
+from afm_ehd.io import read_curves  # noqa: E402
+
+DATA = Path(__file__).resolve().parent / "data"
+SPOT = DATA / "fmt-jpk-fd_spot3-0192.jpk-force"
+NTMDT = DATA / "fmt-ntmdt-txt-fd_2015_01_17_gel4-0,1_mQ_adh_6B_Curve_DFL_Height_51.txt"
+
+
+@pytest.fixture
+def here(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_help_shows_an_example(capsys):
+    assert main(["indent", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "afm-ehd indent tests/data/fmt-jpk-fd_spot3-0192.jpk-force --radius 10e-6" in out
+
+
+def test_table_matches_the_api_and_a_bad_file_is_a_row(here, capsys):
+    bad = here / "broken.jpk-force"
+    bad.write_bytes(b"not a jpk file")
+    assert main(["indent", str(SPOT), str(NTMDT), str(bad), "--radius", "10e-6", "-o", "moduli.csv",
+                 "--plot"]) == 0
+    captured = capsys.readouterr()
+    assert "1 of 3 curves fitted (hertz); table written to moduli.csv" in captured.out
+    assert (here / "moduli.png").exists()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("afm-ehd: ") for line in err), err
+    assert "--spring-constant [N/m] and --sensitivity [m/V]" in err[0]
+    table = pd.read_csv(here / "moduli.csv", keep_default_na=False)
+    assert list(table["error"] == "") == [True, False, False]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = fit_indentation(read_curves(SPOT)[0], radius=10e-6)
+    assert float(table["E"][0]) == pytest.approx(direct.values["E"], rel=1e-12)
+    assert float(table["contact_point_se"][0]) == pytest.approx(direct.stderr["contact_point"], rel=1e-12)
+
+
+def test_no_curve_fitted_exits_1_and_existing_output_is_kept(here, capsys):
+    (here / "t.csv").write_text("keep")
+    assert main(["indent", str(NTMDT), "--radius", "10e-6", "-o", "t.csv"]) == 2  # exists: refused before work
+    assert (here / "t.csv").read_text() == "keep"
+    assert main(["indent", str(NTMDT), "--radius", "10e-6"]) == 1
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--radius", "2.5"], "--radius: radius = 2.5 m is outside the plausible 1e-08 to 0.1 m"),
+    (["--radius=-1e-6"], "--radius must be a finite number > 0, got -1e-06"),
+    (["--radius", "1e-5", "--fit-range=-1e-6,-1e-7"], "--fit-range -1e-06 -1e-07 holds no indentation"),
+    (["--radius", "1e-5", "--fit-range=-1e-6"], "--fit-range '-1e-6': give MIN,MAX in m"),
+    (["--radius", "1e-5", "--nu", "0.7"], "--nu must lie in (-1, 0.5]"),
+])
+def test_bad_arguments_exit_2_naming_the_value(here, capsys, args, message):
+    assert main(["indent", str(SPOT), *args]) == 2
+    assert message in capsys.readouterr().err
