@@ -182,7 +182,10 @@ class IndentationModel(FitModel):
         inside = delta > lower
         out = np.full(delta.shape, float(values["baseline"]))
         if np.any(inside):
-            out[inside] += law.force(delta[inside])
+            d = delta[inside]
+            if self.law == "sneddon_sphere" and float(d.max()) >= law.radius:
+                law.force(d)  # raises: the exact sphere ends at delta = R (the fit penalises such trial values)
+            out[inside] += law.force_unchecked(d)  # finite and past the law's lower end, by the mask
         return out
 
     def residual(self, values: dict, data: IndentationData) -> np.ndarray:

@@ -16,8 +16,10 @@ a :class:`ContactPointEstimate` whose ``contact_point`` is a tip position [m]:
 * ``"piecewise"`` -- least squares of a straight baseline plus a power law
   ``A (x_c - x)_+^p`` (p = 3/2 for spheres/paraboloids, 2 for cones and
   pyramids) over the whole segment, profiled over x_c (linear in the other
-  three) on a grid and refined by bounded scalar minimisation. The most
-  accurate for noisy soft curves, and the default of the fits.
+  three, solved as batched normal equations) on a grid of 121 candidates
+  over at most 600 samples, refined by 41 candidates there and 21 on every
+  sample (final spacing 1/24000 of the span). The most accurate for noisy soft curves, and the default
+  of the fits.
 
 These are starting values: the fits (:func:`~afm_ehd.analysis.indentation.fit_indentation`)
 free the contact point and report its standard error. This module imports
@@ -29,7 +31,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from .data import IndentationData, far_region, robust_sigma
 from .errors import NoContactError
@@ -152,37 +153,64 @@ def _gradient(x, F, z, fraction, nsigma, name, window):
     return i, coef, sigma, rise
 
 
-def _piecewise_ssr(xc, x, F, p):
-    u = np.maximum(xc - x, 0.0) ** p
-    X = np.column_stack([np.ones_like(x), x - xc, u])
-    coef, res, rank, _ = np.linalg.lstsq(X, F, rcond=None)
-    if rank < 3 or coef[2] <= 0:
-        return math.inf, coef
-    return float(res[0]) if res.size else float(np.sum((X @ coef - F) ** 2)), coef
+def _piecewise_scan(grid, x, F, p):
+    """Residual sum of squares and coefficients (b0, b1, A) of ``b0 + b1 x + A (xc - x)_+^p`` for every xc in grid.
+
+    The normal equations of the three columns, batched over the candidates (a 3 x 3 solve each);
+    candidates with A <= 0 or a singular system get an infinite sum.
+    """
+    T = np.maximum(grid[:, None] - x[None, :], 0.0)
+    U = T * np.sqrt(T) if p == 1.5 else (T * T if p == 2.0 else T ** p)  # pow() is 5x slower than sqrt
+    n, Sx, Sxx = float(x.size), float(x.sum()), float(x @ x)
+    SF, SxF, SFF = float(F.sum()), float(x @ F), float(F @ F)
+    Su, Sxu, Suu, SuF = U.sum(1), U @ x, np.einsum("ij,ij->i", U, U), U @ F
+    M = np.empty((grid.size, 3, 3))
+    M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = n, Sx, Sxx
+    M[:, 0, 2] = M[:, 2, 0] = Su
+    M[:, 1, 2] = M[:, 2, 1] = Sxu
+    M[:, 1, 0] = Sx
+    M[:, 2, 2] = Suu
+    rhs = np.stack([np.full(grid.size, SF), np.full(grid.size, SxF), SuF], axis=1)
+    ok = Suu > 0
+    coef = np.zeros((grid.size, 3))
+    ssr = np.full(grid.size, math.inf)
+    if np.any(ok):
+        # columns of very different magnitude (x ~ 1e-5 m, u ~ 1e-9 m^1.5): equilibrate before solving
+        d = np.sqrt(np.einsum("kii->ki", M[ok]))
+        Ms = M[ok] / (d[:, :, None] * d[:, None, :])
+        try:
+            c = np.linalg.solve(Ms, (rhs[ok] / d)[..., None])[..., 0] / d
+        except np.linalg.LinAlgError:
+            c = np.stack([np.linalg.lstsq(m, r, rcond=None)[0] for m, r in zip(M[ok], rhs[ok])])
+        coef[ok] = c
+        ssr[ok] = SFF - np.einsum("ki,ki->k", c, rhs[ok])  # at the solution, ||F - X c||^2 = F.F - c.X^T F
+        ssr[ok & (coef[:, 2] <= 0)] = math.inf
+    return ssr, coef
 
 
 def _piecewise(x, F, z, fraction, nsigma, name, exponent):
     i0, coef0, sigma, rise = _deviation(x, F, z, fraction, nsigma, name)
-    # profile over x_c on a decimated copy (a grid of 120 candidates), then refine on every sample
+    # coarse and finer scans on a decimated copy, the finest on every sample, around the best candidate
     step = max(1, x.size // 600)
-    xd, Fd = x[::step], F[::step]
-    lo, hi = float(np.min(x)), float(np.max(x))
     inside = x[MIN_CONTACT_POINTS:-MIN_CONTACT_POINTS] if x.size > 2 * MIN_CONTACT_POINTS + 2 else x
-    # the contact lies between the far region and the deepest sample
-    grid = np.linspace(float(np.min(inside)), float(np.max(inside)), 120)
-    ssr = np.array([_piecewise_ssr(g, xd, Fd, exponent)[0] for g in grid])
+    lo, hi = float(np.min(inside)), float(np.max(inside))
+    grid = np.linspace(lo, hi, 121)
+    ssr, coef = _piecewise_scan(grid, x[::step], F[::step], exponent)
+    for size, every in ((41, step), (21, 1)):
+        if not np.any(np.isfinite(ssr)):
+            return i0, float(x[i0]), coef0, sigma, rise, None
+        k = int(np.argmin(ssr))
+        h = grid[1] - grid[0]
+        grid = np.linspace(grid[k] - h, grid[k] + h, size)
+        ssr, coef = _piecewise_scan(grid, x[::every], F[::every], exponent)
     if not np.any(np.isfinite(ssr)):
         return i0, float(x[i0]), coef0, sigma, rise, None
-    k = int(np.nanargmin(np.where(np.isfinite(ssr), ssr, np.nan)))
-    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-    if b <= a:
-        a, b = lo, hi
-    res = optimize.minimize_scalar(lambda g: _piecewise_ssr(g, x, F, exponent)[0], bounds=(a, b), method="bounded",
-                                   options={"xatol": 1e-6 * (hi - lo) + 1e-15})
-    xc = float(res.x)
-    _, coef = _piecewise_ssr(xc, x, F, exponent)
+    k = int(np.argmin(ssr))
+    xc = float(grid[k])
+    b0, b1, A = coef[k]
     i = int(np.argmin(np.abs(x - xc)))
-    return i, xc, coef, sigma, rise, float(coef[2])
+    # report the baseline at xc and its slope (the scan's columns are 1, x, u)
+    return i, xc, np.array([b0 + b1 * xc, b1, A]), sigma, rise, float(A)
 
 
 def estimate_contact_point(data: IndentationData, method: str = "piecewise", *, nsigma: float = 5.0,
