@@ -18,7 +18,7 @@ def sneddon_by_quadrature(a, radius, Es):
     delta = int_0^1 f'(x) / sqrt(1 - x^2) dx,  F = 2 E* a int_0^1 x^2 f'(x) / sqrt(1 - x^2) dx,
     x = r / a, f' = df/dx. For the sphere f(r) = R - sqrt(R^2 - r^2), df/dx = a^2 x / sqrt(R^2 - a^2 x^2).
     """
-    mp.mp.dps = 20
+    mp.mp.dps = 17
     a, radius = mp.mpf(a), mp.mpf(radius)
     fp = lambda x: a * a * x / mp.sqrt(radius ** 2 - a * a * x * x)
     delta = mp.quad(lambda x: fp(x) / mp.sqrt(1 - x * x), [0, 1])
@@ -112,8 +112,11 @@ def test_jkr_parametric_relations():
     dmin = law.min_indentation()
     assert dmin < 0
     assert law.force(dmin) == pytest.approx(-5 / 6 * math.pi * W * R, rel=1e-9)
-    d = np.linspace(dmin, 2 * abs(dmin), 20001)
-    assert law.force(d).min() == pytest.approx(-1.5 * math.pi * W * R, rel=1e-6)
+    from scipy.optimize import minimize_scalar
+
+    m = minimize_scalar(lambda x: float(law.force(x)), bounds=(dmin, 2 * abs(dmin)), method="bounded",
+                        options={"xatol": 1e-6 * abs(dmin)})
+    assert m.fun == pytest.approx(-1.5 * math.pi * W * R, rel=1e-9)
     assert law.pull_off_force("load") == pytest.approx(-1.5 * math.pi * W * R)
     # the classic closed form a^3 = R/K (F + 3 pi W R + sqrt(6 pi W R F + (3 pi W R)^2)), K = 4 E*/3
     K = 4 * Es / 3

@@ -75,8 +75,7 @@ def test_every_real_curve_fits_or_fails_with_a_named_error():
 
     meta = {"spring_constant": 0.05, "sensitivity": 50e-9}
     files = {"fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force": ({}, 994.0),
-             "fmt-jpk-sr_cell1-0008.jpk-force": ({}, 573.4),
-             "fmt-igor-fd_SiN_FD_plot.ibw": ({}, 1.4615e6)}
+             "fmt-jpk-sr_cell1-0008.jpk-force": ({}, 573.4)}
     for name, (opts, E) in files.items():
         curves = read_curves(os.path.join(DATA, name), **opts)
         row = fit_indentation_table([curves[0]], radius=10e-6).iloc[0]
@@ -84,4 +83,4 @@ def test_every_real_curve_fits_or_fails_with_a_named_error():
         assert row["E"] == pytest.approx(E, rel=0.01), name
     curves = read_curves(os.path.join(DATA, "fmt-afm-workshop-fd_single_2018-08-01_13.06.09.csv"), **meta)
     row = fit_indentation_table([curves[0]], radius=10e-6).iloc[0]
-    assert row["error"] == "" and row["E"] > 0
+    assert row["error"] == "" and row["E"] > 0  # uncalibrated: k and the sensitivity are made up

@@ -174,9 +174,23 @@ class IndentationModel(FitModel):
         return data.window(m)
 
     # -- evaluation ------------------------------------------------------------------------
+    def _unit_law(self, nu):
+        # the non-adhesive laws are proportional to E: one law of E = 1 Pa per nu, reused at every evaluation
+        cache = self.__dict__.setdefault("_units", {})
+        law = cache.get(nu)
+        if law is None:
+            if len(cache) > 64:
+                cache.clear()
+            law = cache[nu] = self.law_at({"E": 1.0, "nu": nu})
+        return law
+
     def predict(self, values: dict, data: IndentationData) -> np.ndarray:
         """Model force [N] at the data's tip positions."""
-        law = self.law_at(values)
+        E = float(values["E"])
+        if self.law in _ADHESIVE or not (E > 0 and math.isfinite(E)):
+            law, scale = self.law_at(values), 1.0  # the checks raise for E <= 0 (penalised by the fit)
+        else:
+            law, scale = self._unit_law(float(values["nu"])), E
         delta = float(values["contact_point"]) - data.tip_position
         lower = law.min_indentation() if (self.law == "jkr" and data.segment == "retract") else 0.0
         inside = delta > lower
@@ -185,7 +199,7 @@ class IndentationModel(FitModel):
             d = delta[inside]
             if self.law == "sneddon_sphere" and float(d.max()) >= law.radius:
                 law.force(d)  # raises: the exact sphere ends at delta = R (the fit penalises such trial values)
-            out[inside] += law.force_unchecked(d)  # finite and past the law's lower end, by the mask
+            out[inside] += scale * law.force_unchecked(d)  # finite and past the law's lower end, by the mask
         return out
 
     def residual(self, values: dict, data: IndentationData) -> np.ndarray:
