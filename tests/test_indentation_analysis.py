@@ -86,6 +86,17 @@ def test_dmt_fit_recovers_work_of_adhesion():
     assert res.values["E"] == pytest.approx(E, rel=1e-3)
 
 
+def test_jkr_fit_on_the_approach_recovers_E_and_W():
+    W = 1e-4  # the contact forms at delta = 0 with F = -8/9 of the pull-off force 3/2 pi W R (Maugis)
+    law = laws.JKR(R, E, W, 0.5)
+    assert float(law.force(0.0)) == pytest.approx(-8 / 9 * 1.5 * math.pi * W * R, rel=1e-9)
+    curve = synthetic(law, noise=1e-12, depth=2.5e-6, baseline=0.0)
+    res = fit_indentation(curve, "jkr", radius=R, values={"W": 2e-4})
+    assert res.values["W"] == pytest.approx(W, rel=1e-3)
+    assert res.values["E"] == pytest.approx(E, rel=1e-3)
+    assert "W" in res.stderr
+
+
 @pytest.mark.parametrize("method", ["piecewise", "deviation", "gradient"])
 def test_contact_point_estimators_land_near_the_truth(method):
     est = estimate_contact_point(indentation_data(synthetic(baseline=0.0)), method)

@@ -4,7 +4,8 @@ Models are registered by name (:data:`MODELS`; ``"gstar"``: G*(D, f) tables
 against :func:`afm_ehd.linear_response`; ``"force_curve"``: approach/retract
 curves against :func:`afm_ehd.simulate` on the measured trajectory;
 ``"force_law"``: static force laws F_s(D) against the registered
-surface-force laws). Parameters are lmfit
+surface-force laws; ``"indentation"``: force vs tip position against the
+closed-form indentation laws, contact point free). Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
 viscosity [Pa s], A [J], psi [V], debye_length [m] / concentration [mol/L],
 offset [m]). :func:`fit` fits one data set or several sharing parameters
