@@ -111,6 +111,10 @@ def test_fit_range_windows_the_data_and_checks_its_sign():
     res = fit_indentation(curve, radius=R, fit_range=(-2e-6, 0.5e-6))
     assert res.result.ndata < 2000
     assert abs(res.values["E"] - E) < 4 * res.stderr["E"]
+    # a window inside the contact (no baseline in it) starts from the whole segment's estimate
+    inner = fit_indentation(curve, radius=R, fit_range=(0.2e-6, 1.2e-6))
+    assert abs(inner.values["E"] - E) < 4 * inner.stderr["E"]
+    assert abs(inner.values["contact_point"] - (ZC + 3e-10 / K)) < 4 * inner.stderr["contact_point"]
     with pytest.raises(ValueError, match=r"fit_range = \(-2e-06, -1e-07\) m holds no indentation.*must be > 0"):
         fit_indentation(curve, radius=R, fit_range=(-2e-6, -1e-7))
     with pytest.raises(ValueError, match="min < max"):

@@ -171,7 +171,7 @@ class IndentationModel(FitModel):
             raise ValueError(f"curve {data.curve}: only {int(m.sum())} samples within fit_range = {self.fit_range!r} m "
                              f"of indentation about the estimated contact point {est.contact_point:.6g} m (the "
                              f"{data.segment} reaches {float(delta.max()):.3g} m of indentation); need >= 8")
-        return data.window(m)
+        return data.window(m, start=est)
 
     # -- evaluation ------------------------------------------------------------------------
     def _unit_law(self, nu):
@@ -210,7 +210,8 @@ class IndentationModel(FitModel):
         """contact point and baseline from the contact-point estimator; E by linear least squares at that contact
         point (the force is proportional to E for the non-adhesive laws); nu 0.5; W 0 (DMT) or from the
         deepest dip below the baseline (JKR, DMT)."""
-        est = estimate_contact_point(data, self.contact_method, exponent=INDENTATION_MODEL_LAWS[self.law][1])
+        est = data.start if data.start is not None else estimate_contact_point(
+            data, self.contact_method, exponent=INDENTATION_MODEL_LAWS[self.law][1])
         cp = float(known.get("contact_point", est.contact_point))
         base = float(known.get("baseline", est.baseline))
         nu = float(known.get("nu", 0.5))

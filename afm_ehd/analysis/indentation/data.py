@@ -52,6 +52,10 @@ class IndentationData:
         "approach" or "retract".
     base_height : array, optional
         Z [m], for plots.
+    start : object, optional
+        A contact-point estimate made on the whole segment before it was
+        windowed (:class:`~afm_ehd.analysis.indentation.ContactPointEstimate`);
+        the fits start from it, since a window may hold no baseline.
     """
 
     tip_position: np.ndarray
@@ -60,6 +64,7 @@ class IndentationData:
     curve: str = "curve"
     segment: str = "approach"
     base_height: np.ndarray | None = None
+    start: object = None
 
     def __post_init__(self):
         x = np.array(self.tip_position, dtype=float).ravel()
@@ -93,11 +98,12 @@ class IndentationData:
         """delta = contact_point - x [m] (> 0 in contact)."""
         return float(contact_point) - self.tip_position
 
-    def window(self, mask) -> "IndentationData":
-        """The samples where ``mask`` is true."""
+    def window(self, mask, start=None) -> "IndentationData":
+        """The samples where ``mask`` is true (``start``: the whole segment's contact-point estimate)."""
         mask = np.asarray(mask, dtype=bool)
         return IndentationData(self.tip_position[mask], self.force[mask], self.force_se, self.curve, self.segment,
-                               None if self.base_height is None else self.base_height[mask])
+                               None if self.base_height is None else self.base_height[mask],
+                               start if start is not None else self.start)
 
 
 def tip_position(curve: ForceCurve) -> tuple[np.ndarray, np.ndarray]:
