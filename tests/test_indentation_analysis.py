@@ -180,3 +180,18 @@ def test_no_warnings_on_good_input():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fit_indentation(synthetic(), radius=R)
+
+
+def test_retract_segment_and_missing_calibration():
+    res = fit_indentation(synthetic(noise=1e-16, baseline=0.0), radius=R, segment="retract", identifiability=False)
+    assert res.values["E"] == pytest.approx(E, rel=1e-6)
+    z = np.linspace(1e-5, 0, 100)
+    no_k = ForceCurve({"base_height": z, "deflection": np.maximum(0, 4e-6 - z), "segment": ["approach"] * 100},
+                      {"source_file": "nok"})
+    from afm_ehd.measurements import CurveDataError
+
+    with pytest.raises(CurveDataError, match=r"curve nok\[0\]: spring_constant: unknown, needed to turn the "
+                                             r"deflection into a force"):
+        fit_indentation(no_k, radius=R)
+    with pytest.raises(ValueError, match="segment must be 'approach' or 'retract', got 'dwell'"):
+        fit_indentation(synthetic(), radius=R, segment="dwell")
