@@ -36,7 +36,6 @@ def synthetic(law=None, *, noise=2e-11, n_far=1500, n_contact=1500, depth=1.5e-6
         A, w = dip
         m = (zr > ZC) & (zr < ZC + w)
         fr[m] -= A
-        zr[m] -= 0.0
     fr = fr + baseline + noise * rng.standard_normal(z.size)
     cols = {"base_height": np.concatenate([z, zr]), "force": np.concatenate([fa, fr]),
             "segment": ["approach"] * z.size + ["retract"] * z.size}

@@ -37,12 +37,12 @@ dimitriadis        Hertz x ``(1 + sum_k c_k chi^k)``,                  Dimitriad
                    ``chi = sqrt(R delta) / h``, bonded or not          (finite thickness h)
 =================  ==================================================  ===========================
 
-Every law is a pure function of its fields; nothing here knows the rest of
-the package.
+JKR and DMT live in :mod:`.indentation_adhesive`, the shared checks in
+:mod:`._indentation_base`. Every law is a pure function of its fields;
+nothing here knows the rest of the package.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import ClassVar
@@ -50,6 +50,8 @@ from typing import ClassVar
 import numpy as np
 
 from . import _checks
+from ._indentation_base import _half_angle, _Law, _material, _radius
+from .indentation_adhesive import DMT, JKR
 from .units import warn_if_implausible
 
 __all__ = ["HertzParaboloid", "SneddonSphere", "Cone", "Pyramid", "JKR", "DMT", "Dimitriadis",
@@ -57,84 +59,6 @@ __all__ = ["HertzParaboloid", "SneddonSphere", "Cone", "Pyramid", "JKR", "DMT", 
 
 #: Bilodeau's (1992) prefactor of the four-sided pyramid, ``F = 0.7453 E* tan(alpha) delta^2``.
 BILODEAU_PYRAMID = 0.7453
-
-
-def _indentation(delta, minimum: float = 0.0, what: str = "") -> np.ndarray:
-    """Indentations as a float array; TypeError for non-numbers, ValueError below ``minimum`` or non-finite."""
-    try:
-        if delta is None or isinstance(delta, (str, bytes)):
-            raise TypeError
-        d = np.asarray(delta, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"indentation must be a real number or array of real numbers [m], got "
-                        f"{type(delta).__name__} {_checks.shown(delta)}") from None
-    ok = (d >= minimum) & (d < math.inf)
-    if not np.all(ok):
-        bad = float(d[~ok].ravel()[0])
-        raise ValueError(f"indentation must be finite and >= {minimum:.6g} m{what}, got {bad!r}")
-    return d
-
-
-def _radius(where, value) -> float:
-    r = _checks.positive("radius", value, "m")
-    warn_if_implausible(where, "radius", r)
-    return r
-
-
-def _material(where, obj) -> None:
-    E = _checks.positive("youngs_modulus", obj.youngs_modulus, "Pa")
-    warn_if_implausible(where, "youngs_modulus", E)
-    nu = _checks.poisson_ratio("poisson_ratio", obj.poisson_ratio)
-    object.__setattr__(obj, "youngs_modulus", E)
-    object.__setattr__(obj, "poisson_ratio", nu)
-
-
-def _half_angle(value) -> float:
-    a = _checks.real_number("half_angle", value)
-    if not 0.0 < a < math.pi / 2:
-        hint = (f" (degrees? {a:g} deg = {math.radians(a):.6g} rad)" if 1.0 <= a < 90.0 else "")
-        raise ValueError(f"half_angle must lie in (0, pi/2) rad, got {a!r}{hint}")
-    return a
-
-
-class _Law:
-    """Shared checked wrappers: each law defines the ``*_unchecked`` formulas."""
-
-    name: ClassVar[str] = ""
-    #: smallest indentation [m] where the law is defined (0 except for JKR's adhesive neck)
-    def min_indentation(self) -> float:
-        return 0.0
-
-    def _d(self, indentation):
-        return _indentation(indentation, self.min_indentation(), getattr(self, "_range_note", ""))
-
-    @property
-    def reduced_modulus(self) -> float:
-        """E* = E / (1 - nu^2) [Pa]."""
-        return self.youngs_modulus / (1.0 - self.poisson_ratio ** 2)
-
-    def force(self, indentation):
-        """Force [N] at indentation [m]."""
-        return self.force_unchecked(self._d(indentation))
-
-    def dforce_dindentation(self, indentation):
-        """dF/d delta [N/m] (= dF/dZ_contact of a force curve)."""
-        return self.dforce_dindentation_unchecked(self._d(indentation))
-
-    def dforce_dmodulus(self, indentation):
-        """dF/dE [N/Pa] at fixed Poisson ratio and indentation."""
-        return self.dforce_dmodulus_unchecked(self._d(indentation))
-
-    def dforce_dmodulus_unchecked(self, d):
-        # force proportional to E for every non-adhesive law
-        return self.force_unchecked(d) / self.youngs_modulus
-
-    def contact_radius(self, indentation):
-        """Contact radius a [m] at indentation [m]."""
-        return self.contact_radius_unchecked(self._d(indentation))
-
-    def to_dict(self) -> dict:
-        return {"law": self.name, **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)}}
 
 
 @dataclass(frozen=True)
@@ -312,195 +236,6 @@ class Pyramid(_Law):
     def contact_radius(self, indentation):
         """Always raises ValueError: a pyramid's contact is not circular."""
         raise ValueError("a four-sided pyramid has no contact radius (the contact is a square-like patch)")
-
-
-def _adhesion(where, obj) -> None:
-    object.__setattr__(obj, "work_of_adhesion", _checks.non_negative("work_of_adhesion", obj.work_of_adhesion,
-                                                                     "J/m^2"))
-    if obj.work_of_adhesion > 10.0:
-        raise ValueError(f"{where}: work_of_adhesion = {obj.work_of_adhesion!r} J/m^2 is beyond any adhesion "
-                         "(water's is 0.14 J/m^2; mJ/m^2 given as J/m^2? 1 mJ/m^2 = 1e-3 J/m^2)")
-
-
-@dataclass(frozen=True)
-class JKR(_Law):
-    """Johnson-Kendall-Roberts adhesive sphere (paraboloid) on an elastic half-space.
-
-    In terms of the contact radius a (``E* = E/(1-nu^2)``)::
-
-        F(a)     = 4 E* a^3 / (3 R) - 2 sqrt(2 pi W E* a^3)
-        delta(a) = a^2 / R - sqrt(2 pi W a / E*)
-
-    The law follows the branch that is stable under displacement control:
-    a >= a_min, where d delta / da = 0, i.e. delta >= delta_min < 0
-    (:meth:`min_indentation`), the retract's pull-off point
-    (F = -5/6 pi W R). Under load control pull-off is at the minimum force
-    -3/2 pi W R. With W = 0 the law is Hertz's.
-
-    Parameters
-    ----------
-    radius : float
-        Probe radius R [m], > 0.
-    youngs_modulus : float
-        Young's modulus E [Pa], > 0.
-    work_of_adhesion : float
-        Work of adhesion W [J/m^2], >= 0.
-    poisson_ratio : float
-        Poisson ratio in (-1, 0.5]; default 0.5.
-    """
-
-    radius: float
-    youngs_modulus: float
-    work_of_adhesion: float
-    poisson_ratio: float = 0.5
-    name: ClassVar[str] = "jkr"
-    _range_note: ClassVar[str] = " (the JKR pull-off point under displacement control)"
-
-    def __post_init__(self):
-        object.__setattr__(self, "radius", _radius(type(self).__name__, self.radius))
-        _material(type(self).__name__, self)
-        _adhesion(type(self).__name__, self)
-
-    @property
-    def _c(self) -> float:
-        return math.sqrt(2.0 * math.pi * self.work_of_adhesion / self.reduced_modulus)
-
-    def min_indentation(self) -> float:
-        """delta_min [m] (<= 0): the smallest indentation on the stable branch."""
-        s = self._s_min()
-        return s ** 4 / self.radius - self._c * s
-
-    def _s_min(self) -> float:
-        # s = sqrt(a): d delta / ds = 4 s^3 / R - c = 0
-        return (self._c * self.radius / 4.0) ** (1.0 / 3.0)
-
-    def contact_radius_unchecked(self, d):
-        # s = sqrt(a) is the largest root of s^4 - c R s - R delta (convex in s > 0): Newton from
-        # above, from s0 >= (2 c R)^(1/3) + (2 R |delta|)^(1/4) where the quartic is >= 0
-        d = np.asarray(d, dtype=float)
-        R, c = self.radius, self._c
-        s = (2.0 * c * R) ** (1.0 / 3.0) + (2.0 * R * np.abs(d)) ** 0.25
-        smin = self._s_min()
-        for _ in range(100):
-            f = s ** 4 - c * R * s - R * d
-            fp = 4.0 * s ** 3 - c * R
-            step = np.divide(f, fp, out=np.zeros_like(s), where=fp > 0)
-            s_new = np.maximum(s - step, smin)
-            done = np.all(np.abs(s_new - s) <= 1e-15 * np.maximum(s_new, 1e-300))
-            s = s_new
-            if done:
-                break
-        return s * s
-
-    def force_unchecked(self, d):
-        a = self.contact_radius_unchecked(d)
-        Es = self.reduced_modulus
-        return 4.0 * Es * a ** 3 / (3.0 * self.radius) - 2.0 * np.sqrt(2.0 * math.pi * self.work_of_adhesion * Es
-                                                                       * a ** 3)
-
-    def _partials(self, a):
-        """(dF/da, d delta/da, dF/dE*|a, d delta/dE*|a, dF/dW|a, d delta/dW|a)."""
-        R, Es, W = self.radius, self.reduced_modulus, self.work_of_adhesion
-        a = np.asarray(a, dtype=float)
-        root = np.sqrt(2.0 * math.pi * W * Es * a ** 3)
-        Fa = 4.0 * Es * a * a / R - 3.0 * root / a
-        da = 2.0 * a / R - 0.5 * np.sqrt(2.0 * math.pi * W / (Es * a))
-        FE = 4.0 * a ** 3 / (3.0 * R) - root / Es
-        dE = 0.5 * np.sqrt(2.0 * math.pi * W * a / Es) / Es
-        FW = -root / W if W > 0 else np.full_like(a, -math.inf)
-        dW = -0.5 * np.sqrt(2.0 * math.pi * a / (Es * W)) if W > 0 else np.full_like(a, -math.inf)
-        return Fa, da, FE, dE, FW, dW
-
-    def dforce_dindentation_unchecked(self, d):
-        # dF/d delta = (dF/da) / (d delta/da); infinite at delta_min, where d delta/da = 0
-        if self.work_of_adhesion == 0:
-            return 2.0 * self.reduced_modulus * np.sqrt(self.radius * np.asarray(d, dtype=float))
-        Fa, da, *_ = self._partials(self.contact_radius_unchecked(d))
-        with np.errstate(divide="ignore"):
-            return Fa / da
-
-    def dforce_dmodulus_unchecked(self, d):
-        if self.work_of_adhesion == 0:
-            return self.force_unchecked(d) / self.youngs_modulus
-        Fa, da, FE, dE, _, _ = self._partials(self.contact_radius_unchecked(d))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return (FE - Fa * dE / da) / (1.0 - self.poisson_ratio ** 2)
-
-    def dforce_dwork(self, indentation):
-        """dF/dW [N m^2/J] at fixed indentation (W > 0; infinite slope at W = 0)."""
-        return self.dforce_dwork_unchecked(self._d(indentation))
-
-    def dforce_dwork_unchecked(self, d):
-        if self.work_of_adhesion == 0:
-            raise ValueError("dF/dW of the JKR law is unbounded at work_of_adhesion = 0 (F ~ -sqrt(W)); "
-                             "give W > 0")
-        Fa, da, _, _, FW, dW = self._partials(self.contact_radius_unchecked(d))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return FW - Fa * dW / da
-
-    def pull_off_force(self, control: str = "load") -> float:
-        """Pull-off force [N] (negative): -3/2 pi W R under load control, -5/6 pi W R under displacement control."""
-        if control not in ("load", "displacement"):
-            raise ValueError(f"control must be 'load' or 'displacement', got {control!r}")
-        f = 1.5 if control == "load" else 5.0 / 6.0
-        return -f * math.pi * self.work_of_adhesion * self.radius
-
-
-@dataclass(frozen=True)
-class DMT(_Law):
-    """Derjaguin-Muller-Toporov: Hertz's law offset by the pull-off force 2 pi W R.
-
-    ``F = 4/3 E* sqrt(R) delta^(3/2) - 2 pi W R``, ``a = sqrt(R delta)``
-    (stiff, weakly adhesive contacts; Tabor parameter << 1).
-
-    Parameters
-    ----------
-    radius : float
-        Probe radius R [m], > 0.
-    youngs_modulus : float
-        Young's modulus E [Pa], > 0.
-    work_of_adhesion : float
-        Work of adhesion W [J/m^2], >= 0.
-    poisson_ratio : float
-        Poisson ratio in (-1, 0.5]; default 0.5.
-    """
-
-    radius: float
-    youngs_modulus: float
-    work_of_adhesion: float
-    poisson_ratio: float = 0.5
-    name: ClassVar[str] = "dmt"
-
-    def __post_init__(self):
-        object.__setattr__(self, "radius", _radius(type(self).__name__, self.radius))
-        _material(type(self).__name__, self)
-        _adhesion(type(self).__name__, self)
-
-    def _hertz(self, d):
-        return (4.0 / 3.0) * self.reduced_modulus * math.sqrt(self.radius) * d * np.sqrt(d)
-
-    def force_unchecked(self, d):
-        return self._hertz(d) - 2.0 * math.pi * self.work_of_adhesion * self.radius
-
-    def dforce_dindentation_unchecked(self, d):
-        return 2.0 * self.reduced_modulus * np.sqrt(self.radius * d)
-
-    def dforce_dmodulus_unchecked(self, d):
-        return self._hertz(d) / self.youngs_modulus
-
-    def dforce_dwork(self, indentation):
-        """dF/dW = -2 pi R [N m^2/J], the same at every indentation."""
-        return self.dforce_dwork_unchecked(self._d(indentation))
-
-    def dforce_dwork_unchecked(self, d):
-        return np.full(np.shape(d), -2.0 * math.pi * self.radius)
-
-    def contact_radius_unchecked(self, d):
-        return np.sqrt(self.radius * d)
-
-    def pull_off_force(self) -> float:
-        """Pull-off force -2 pi W R [N]."""
-        return -2.0 * math.pi * self.work_of_adhesion * self.radius
 
 
 def dimitriadis_coefficients(poisson_ratio: float, bonded: bool) -> tuple:
