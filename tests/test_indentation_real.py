@@ -68,6 +68,7 @@ def test_hertz_agrees_with_nanite_hertz_para(name, index, E, E_se, cp, cp_se, ba
         assert v["contact_point"] == pytest.approx(1.802931023582261e-05, abs=2e-10)  # nanite's own test value
 
 
+@pytest.mark.slow  # reading three more instrument files takes 1.5-3 s; the default run keeps the nanite comparison
 def test_every_real_curve_fits_or_fails_with_a_named_error():
     # the creep-compliance gel and the stress-relaxation cell (nanite reads neither) fit on their approach; the
     # other files' outcomes are pinned so a change in the estimators or the reader shows
