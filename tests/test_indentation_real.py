@@ -85,3 +85,17 @@ def test_every_real_curve_fits_or_fails_with_a_named_error():
     curves = read_curves(os.path.join(DATA, "fmt-afm-workshop-fd_single_2018-08-01_13.06.09.csv"), **meta)
     row = fit_indentation_table([curves[0]], radius=10e-6).iloc[0]
     assert row["error"] == "" and row["E"] > 0  # uncalibrated: k and the sensitivity are made up
+
+
+def test_map_table_carries_the_grid_cells():
+    from afm_ehd.analysis.indentation import fit_indentation_table
+
+    name = "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data"
+    curves = [_curve(name, i) for i in range(4)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        table = fit_indentation_table(curves, radius=10e-6)
+    assert list(zip(table["ix"], table["iy"])) == [(0, 0), (1, 0), (2, 0), (3, 0)]
+    ref = {i: E for n, i, E, *_ in NANITE_HERTZ_PARA if n == name}
+    for i, E in ref.items():
+        assert table["E"][i] == pytest.approx(E, rel=2e-3)

@@ -111,7 +111,7 @@ def fit_indentation_table(curves, model: str = "hertz", **options):
     Returns
     -------
     pandas.DataFrame
-        Columns ``curve``, ``E``, ``E_se``, ``contact_point``,
+        Columns ``curve`` (``ix``, ``iy`` for curves of a force map), ``E``, ``E_se``, ``contact_point``,
         ``contact_point_se``, ``baseline``, ``baseline_se`` (``W``, ``W_se``),
         ``redchi``, ``nfev``, ``seconds``, ``error`` (empty when it worked),
         and ``pull_off_force``, ``adhesion_work`` when the curve has a retract.
@@ -125,6 +125,9 @@ def fit_indentation_table(curves, model: str = "hertz", **options):
     rows = []
     for curve in curves:
         row = {"curve": getattr(curve, "name", repr(curve)), "error": ""}
+        grid = getattr(getattr(curve, "metadata", None), "grid_index", None)
+        if grid is not None:  # force maps: the cell of the curve
+            row["ix"], row["iy"] = grid
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
