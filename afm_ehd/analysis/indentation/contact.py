@@ -159,11 +159,13 @@ def _piecewise_scan(grid, x, F, p):
     The normal equations of the three columns, batched over the candidates (a 3 x 3 solve each);
     candidates with A <= 0 or a singular system get an infinite sum.
     """
-    T = np.maximum(grid[:, None] - x[None, :], 0.0)
-    U = T * np.sqrt(T) if p == 1.5 else (T * T if p == 2.0 else T ** p)  # pow() is 5x slower than sqrt
     n, Sx, Sxx = float(x.size), float(x.sum()), float(x @ x)
     SF, SxF, SFF = float(F.sum()), float(x @ F), float(F @ F)
-    Su, Sxu, Suu, SuF = U.sum(1), U @ x, np.einsum("ij,ij->i", U, U), U @ F
+    near = x < grid.max()  # u = 0 for every candidate beyond the largest one: leave those samples out of its sums
+    xn, Fn = x[near], F[near]
+    T = np.maximum(grid[:, None] - xn[None, :], 0.0)
+    U = T * np.sqrt(T) if p == 1.5 else (T * T if p == 2.0 else T ** p)  # pow() is 5x slower than sqrt
+    Su, Sxu, Suu, SuF = U.sum(1), U @ xn, np.einsum("ij,ij->i", U, U), U @ Fn
     M = np.empty((grid.size, 3, 3))
     M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = n, Sx, Sxx
     M[:, 0, 2] = M[:, 2, 0] = Su
