@@ -6,7 +6,8 @@ curves against :func:`afm_ehd.simulate` on the measured trajectory;
 ``"force_law"``: static force laws F_s(D) against the registered
 surface-force laws; ``"dlvo"``: the same with van der Waals and the double
 layer, and its physical checks; ``"slip"``: drag forces against the Navier
-slip law). This is the one place that fits: ``analysis.forcecurves``'
+slip law; ``"indentation"``: force vs tip position against the closed-form
+indentation laws, contact point free). This is the one place that fits: ``analysis.forcecurves``'
 ``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` are thin wrappers over
 :func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
@@ -38,6 +39,7 @@ from .fit import Dataset, fit, guess_parameters
 from .forcecurve import ForceCurveModel
 from .forcelaw import ForceLawModel
 from .gstar import GStarModel
+from .indentation import IndentationModel
 from .laws import SurfaceTerms
 from .identifiability import Identifiability
 from .models import MODELS, FitModel, get_model, register_model
@@ -47,7 +49,7 @@ from .slip import DragData, SlipModel
 from .result import FitResult, FitSummary, load_fit
 
 __all__ = [
-    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "DLVOModel", "DragData",
+    "GStarData", "GStarModel", "CurveData", "ForceCurveModel", "ForceLawModel", "DLVOModel", "IndentationModel", "DragData",
     "SlipModel", "SurfaceTerms", "Dataset", "fit", "guess_parameters", "FitResult", "FitSummary", "load_fit",
     "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value", "ALIASES", "fit_name",
     "MODELS", "FitModel", "register_model", "get_model", "Identifiability", "CorrelatedErrors",

@@ -20,6 +20,9 @@ concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
 slip_length    m         0              1e-5              Navier slip length (drag fits)
+contact_point  m         -inf           inf               indentation: tip position at contact
+baseline       N         -inf           inf               indentation: force baseline offset
+W              J/m^2     0              10                indentation: work of adhesion (JKR, DMT)
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -129,6 +132,11 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   math.nan),
     ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
     ParameterSpec("slip_length", "m", 0.0, 1e-5, "Navier slip length", "linear", 1e-9),
+    # indentation fits (model "indentation", afm_ehd.analysis.fitting.indentation)
+    ParameterSpec("contact_point", "m", -math.inf, math.inf, "contact point (tip position at contact)", "linear",
+                  1e-7),
+    ParameterSpec("baseline", "N", -math.inf, math.inf, "force baseline offset", "linear", 1e-9),
+    ParameterSpec("W", "J/m^2", 0.0, 10.0, "work of adhesion"),
 )}
 
 #: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.
