@@ -51,12 +51,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import special
 
-from ..physics.elasticity import halfspace_ring_kernel, layer_compliance_series
+from ..physics.elasticity import halfspace_ring_kernel, layer_compliance, layer_compliance_series
 from . import quadrature as quad
 from .grid import RadialGrid
 from ..physics import _checks
 
-__all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse"]
+__all__ = ["DeflectionOperator", "build_deflection_operator", "WallResponse", "fixed_series_panels"]
 
 #: Remainder C - 2/(E* k) is integrated up to k L = this value.
 REMAINDER_KL_MAX = 18.0
@@ -67,6 +67,8 @@ SERIES_RTOL = 1e-6
 #: ... relaxed to this where C(0) >= C(k_band) / 2 (compressible, Winkler-dominated layers).
 SERIES_RTOL_COMPRESSIBLE = 1e-3
 SERIES_TERMS = 6
+#: Poisson ratios over which :func:`fixed_series_panels` asks the series to hold.
+SERIES_CHECK_NU = tuple(np.linspace(0.0, 0.5, 11))
 #: Sources farther than this many thicknesses from a target are dropped from the
 #: Hankel-space rows of the hybrid thin-layer operator (kernel ~ exp(-|r - s| / L)).
 LOCAL_RANGE_L = 60.0
@@ -337,6 +339,45 @@ def _series_ok(coef, wall, k) -> bool:
     return abs(np.polyval(coef[::-1], k * k) - exact) <= tol * abs(exact)
 
 
+def fixed_series_panels(grid: RadialGrid, thickness: float, poisson_ratios=SERIES_CHECK_NU) -> np.ndarray:
+    """Panels where a bonded layer's local series holds whatever its Poisson ratio: one mask for every nu.
+
+    :func:`build_deflection_operator` judges the series panel by panel for
+    the wall's own nu, with a tolerance that also depends on nu
+    (:data:`SERIES_RTOL`, relaxed to :data:`SERIES_RTOL_COMPRESSIBLE`). A
+    fit that varies nu then crosses the thresholds: a panel flips between the
+    series and exact Hankel rows and the operator jumps (by up to 6e-3 of
+    ``|G*|`` for a 100 nm layer at nu = 0.37, see docs/fitting_recovery.md),
+    which breaks finite-difference Jacobians and stalls Levenberg-Marquardt.
+    This mask keeps the series only where it matches ``C(k)`` to the strict
+    :data:`SERIES_RTOL` at the panel's band limit for every nu in
+    ``poisson_ratios`` (E scales out), so passing it as ``series_panels``
+    gives an operator that is a smooth (analytic) function of E and nu on a
+    fixed grid.
+
+    Parameters
+    ----------
+    grid : RadialGrid
+    thickness : float
+        Layer thickness L [m], > 0.
+    poisson_ratios : sequence of float
+        Poisson ratios in (-1, 0.5] the series must hold for.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        One entry per panel.
+    """
+    L = _checks.positive("thickness", thickness, "m")
+    k_panel = np.pi * (grid.order - 1) / grid.panel_lengths
+    ok = np.ones(grid.n_panels, dtype=bool)
+    for nu in poisson_ratios:
+        coef = layer_compliance_series(1.0, float(nu), L, SERIES_TERMS)
+        exact = layer_compliance(k_panel, 1.0, float(nu), L)
+        ok &= np.abs(np.polyval(coef[::-1], k_panel * k_panel) - exact) <= SERIES_RTOL * np.abs(exact)
+    return ok
+
+
 def _series_matrix(grid: RadialGrid, coef) -> np.ndarray:
     neg_lap = -grid.laplacian_matrix()
     local = np.zeros((grid.size, grid.size))
@@ -348,7 +389,7 @@ def _series_matrix(grid: RadialGrid, coef) -> np.ndarray:
 
 
 def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None, *,
-                              parts: dict | None = None) -> DeflectionOperator:
+                              parts: dict | None = None, series_panels=None) -> DeflectionOperator:
     """Influence matrix of ``wall`` for pressures on ``grid``.
 
     Parameters
@@ -366,6 +407,11 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         operators for other nu (or E) on the same grid: a layer's operator
         then costs one matrix product instead of the Bessel evaluations.
         Use one dict per grid.
+    series_panels : array_like of bool, optional
+        For a thin layer: which panels use the local series (one entry per
+        panel), instead of judging each panel for this wall's nu. Pass
+        :func:`fixed_series_panels` to make operators at different nu on the
+        same grid one smooth family (fits).
 
     Returns
     -------
@@ -409,7 +455,13 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
         coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
         # the series is judged panel by panel, at each panel's own band limit
         k_panel = np.pi * (grid.order - 1) / grid.panel_lengths
-        valid = np.array([_series_ok(coef, wall, k) for k in k_panel])
+        if series_panels is None:
+            valid = np.array([_series_ok(coef, wall, k) for k in k_panel])
+        else:
+            valid = np.asarray(series_panels, dtype=bool).ravel()
+            if valid.size != grid.n_panels:
+                raise ValueError(f"series_panels must hold one flag per grid panel ({grid.n_panels}), "
+                                 f"got {valid.size}")
         if np.all(valid):
             mat = _series_matrix(grid, coef)
             mat = mat if same else grid.interpolation_matrix(targets) @ mat

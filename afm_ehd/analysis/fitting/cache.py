@@ -17,7 +17,10 @@ each evaluation needs, and when it must be rebuilt:
   reuses the wall-independent pieces on the grid (unit half-space matrix,
   wavenumber rules, Bessel matrices: ``parts`` of
   :func:`~afm_ehd.numerics.deflection.build_deflection_operator`), so it
-  costs a matrix product, not the quadratures.
+  costs a matrix product, not the quadratures. A thin layer's operator
+  uses the same split between local-series and Hankel-space panels for
+  every nu on a grid (:func:`~afm_ehd.numerics.deflection.fixed_series_panels`):
+  judged per nu, a panel flipped at some nu and the model jumped there.
 * the **Reynolds matrices** depend on the grid and the viscosity.
 * surface forces enter no cached object: changing A, psi or the Debye
   length rebuilds nothing.
@@ -32,18 +35,23 @@ from collections import OrderedDict
 import numpy as np
 from scipy import special
 
-from ...numerics.deflection import build_deflection_operator
+from ...numerics.deflection import build_deflection_operator, fixed_series_panels
 from ...numerics.grid import RadialGrid
 from ...numerics.reynolds import ReynoldsDiscretisation
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall, grid_options
 from ...solvers._setup import Discretisation, check_domain, serial_blas
 
-__all__ = ["OperatorCache", "sizing_distance", "serial_section", "MIN_GAP_MARGIN", "REACH_MARGIN"]
+__all__ = ["OperatorCache", "sizing_distance", "serial_section", "MIN_GAP_MARGIN", "REACH_MARGIN", "DERIVATIVE_STEP"]
 
 #: A new grid resolves gaps down to this fraction of the smallest current gap.
 MIN_GAP_MARGIN = 0.7
 #: ... and reaches this multiple of the current largest gap (or D_c).
 REACH_MARGIN = 2.0
+#: Steps of the operator derivatives in nu (absolute) and L (relative) (see OperatorCache.deflection_derivatives).
+DERIVATIVE_STEP = {"nu": 1e-3, "L": 1e-3}
+#: Fourth-order difference weights: central (offsets -2..2) and one-sided (offsets 0, -1, ..., -4).
+_CENTRAL = ((-2, 1.0 / 12.0), (-1, -8.0 / 12.0), (1, 8.0 / 12.0), (2, -1.0 / 12.0))
+_BACKWARD = ((0, 25.0 / 12.0), (-1, -4.0), (-2, 3.0), (-3, -4.0 / 3.0), (-4, 1.0 / 4.0))
 #: Grids kept (oldest dropped first, with their operator pieces).
 MAX_GRIDS = 16
 
@@ -150,6 +158,7 @@ class OperatorCache:
         self.max_operators = int(max_operators)
         self._grids = []  # [grid key, slot, design min gap, design reach, grid, area weights, serial]
         self._ops = OrderedDict()
+        self._dops = OrderedDict()  # operator derivatives, as _ops
         self._reynolds = OrderedDict()
         self._parts = {}  # grid serial -> wall-independent operator pieces (see build_deflection_operator)
         self.stats = {"grid_builds": 0, "operator_builds": 0, "operator_reuses": 0, "reynolds_builds": 0}
@@ -174,6 +183,16 @@ class OperatorCache:
         while len(self._grids) > MAX_GRIDS:
             self._parts.pop(self._grids.pop(0)[6], None)
         return grid, weights, serial
+
+    @staticmethod
+    def _series(wall, grid, parts):
+        """A layer's series panels on this grid, the same for every nu (see fixed_series_panels), or None."""
+        if not isinstance(wall, ElasticLayer):
+            return None
+        key = ("series_panels", wall.thickness)
+        if key not in parts:
+            parts[key] = fixed_series_panels(grid, wall.thickness)
+        return parts[key]
 
     def discretisation(self, radius: float, viscosity: float, wall, min_gap: float, reach: float,
                        slot=0) -> Discretisation:
@@ -200,7 +219,7 @@ class OperatorCache:
                 op = op.scaled(ref_modulus / modulus)
         else:
             parts = self._parts.setdefault(serial, {})
-            op = build_deflection_operator(grid, wall.response, parts=parts)
+            op = build_deflection_operator(grid, wall.response, parts=parts, series_panels=self._series(wall, grid, parts))
             self._ops[key] = (modulus, op)
             self.stats["operator_builds"] += 1
             while len(self._ops) > self.max_operators:
@@ -212,3 +231,73 @@ class OperatorCache:
             while len(self._reynolds) > 4 * self.max_operators:
                 self._reynolds.popitem(last=False)
         return Discretisation(grid, self._reynolds[rkey], op, weights, radius)
+
+    def deflection_derivatives(self, radius: float, viscosity: float, wall, min_gap: float, reach: float,
+                               slot=0, names=("E", "nu", "L")) -> dict:
+        """``name -> dK/d theta`` on the grid :meth:`discretisation` gives for the same arguments.
+
+        ``K`` scales as 1/E, so ``dK/dE = -K/E``; a half-space's as
+        ``(1 - nu^2)``, so ``dK/dnu = -2 nu K / (1 - nu^2)`` -- both exact. A
+        layer's operator is linear in the compliance ``C(k; nu, L)``, an
+        analytic function of nu and L, and on a fixed grid with the fixed
+        series split (:func:`~afm_ehd.numerics.deflection.fixed_series_panels`,
+        taken at this L for every stencil point) so is the operator: its nu
+        and L derivatives are fourth-order differences of operators with
+        steps :data:`DERIVATIVE_STEP` (one-sided at nu = 0.5), accurate to
+        ~1e-10 of the derivative -- the wavenumber rules of the Hankel-space
+        parts are kept, so nothing switches inside the stencil except, for a
+        thick layer's remainder, the number of wavenumber panels, which
+        follows 18 / L. Cached per (grid, nu, L), rescaled for E like the
+        operators.
+
+        Parameters
+        ----------
+        names : sequence of {"E", "nu", "L"}
+            The wall parameters wanted (those the wall has).
+        """
+        from ...scene.walls import ElasticLayer as _Layer
+
+        disc = self.discretisation(radius, viscosity, wall, min_gap, reach, slot=slot)
+        K = disc.K
+        out = {}
+        if isinstance(wall, RigidWall):
+            return out
+        E, nu = wall.youngs_modulus, wall.poisson_ratio
+        if "E" in names:
+            out["E"] = -K / E
+        if isinstance(wall, ElasticHalfSpace):
+            if "nu" in names:
+                out["nu"] = K * (-2.0 * nu / (1.0 - nu * nu))
+            return out
+        gkey, okey, modulus = _wall_keys(wall)
+        grid, _, serial = self._grid(radius, wall, gkey, slot, min_gap, reach)
+        parts = self._parts.setdefault(serial, {})
+        mask = self._series(wall, grid, parts)
+        for name in ("nu", "L"):
+            if name not in names:
+                continue
+            key = (serial, okey, name)
+            if key in self._dops:
+                ref, mat = self._dops[key]
+                self._dops.move_to_end(key)
+                out[name] = mat * (ref / modulus)
+                continue
+            h = DERIVATIVE_STEP[name]
+            if name == "nu":
+                rule, step = (_CENTRAL, h) if nu + 2.0 * h <= 0.5 else (_BACKWARD, h)
+
+                def at(j):
+                    return _Layer(E, nu + j * step, wall.thickness)
+            else:
+                rule, step = _CENTRAL, h * wall.thickness
+
+                def at(j):
+                    return _Layer(E, nu, wall.thickness + j * step)
+            mat = sum(w * (K if j == 0 else build_deflection_operator(grid, at(j).response, parts=parts,
+                                                                    series_panels=mask).matrix)
+                      for j, w in rule) / step
+            self._dops[key] = (modulus, mat)
+            while len(self._dops) > 2 * self.max_operators:
+                self._dops.popitem(last=False)
+            out[name] = mat
+        return out

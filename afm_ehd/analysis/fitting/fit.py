@@ -15,6 +15,7 @@ from .errors import FitModelError, IdentifiabilityWarning
 from .cache import serial_section
 from .scaling import Scaling
 from .identifiability import analyse
+from .jacobian import fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
@@ -191,7 +192,19 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     progress : bool
         Show a tqdm counter of model evaluations.
     **minimize_kws
-        Passed to :func:`lmfit.minimize`.
+        Passed to :class:`lmfit.Minimizer` (and on to the method), e.g.
+        ``scale_covar``: True (lmfit's default) scales the covariance -- the
+        standard errors and the identifiability analysis -- by the reduced
+        chi-square, i.e. the data's errors are taken as known only up to a
+        common factor; False takes them as absolute (use it when the errors
+        are trusted, e.g. measured; then a reduced chi-square far from 1 says
+        the model or the errors are wrong). ``FitResult.scale_covar`` records
+        the choice. With ``method="leastsq"`` and models that all provide a
+        ``jacobian`` hook (see :mod:`~afm_ehd.analysis.fitting.jacobian`;
+        ``GStarModel`` without surface forces), Levenberg-Marquardt uses those
+        exact derivatives instead of forward differences (``epsfcn`` then
+        plays no part) and the identifiability analysis reuses them;
+        ``FitResult.jacobian`` says which was used. A ``Dfun`` passed here wins.
 
     Returns
     -------
@@ -273,7 +286,11 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
         residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
-        minimizer = lmfit.Minimizer(residual, scaling.internal, **minimize_kws)
+        # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
+        dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
+        scale_covar = bool(minimize_kws.get("scale_covar", True))
+        minimizer = lmfit.Minimizer(residual, scaling.internal,
+                                    **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
         try:
             internal = minimizer.minimize(method=method)
         finally:
@@ -298,8 +315,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                 if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
                     scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
-            ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales,
-                            bounds)
+            jac = jacobian_at(sets, scaling, best, free, sizes) if dfun is not None else None
+            ident = analyse(lambda v: residual_values(v), dict(best), free,
+                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
     if ident is not None:
         _warn(ident, result)
     if not result.errorbars:
@@ -307,7 +325,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
             "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
                                         else "")), stacklevel=2)
-    return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling)
+    out = FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling)
+    out.jacobian, out.scale_covar = ("model" if dfun is not None else "finite differences"), scale_covar
+    return out
 
 
 def fold_sign_symmetric(result, start) -> list:

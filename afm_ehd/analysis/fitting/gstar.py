@@ -15,6 +15,7 @@ from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall
 from ...solvers.accuracy import controls as _controls
 from ...solvers.errors import GapClosedError
 from ...solvers.linear_response import GAP_GROUP_RATIO, linear_response_on
+from ...solvers.linear_response_tangent import linear_response_tangent_on
 from ...physics import _checks
 from .cache import OperatorCache, serial_section, sizing_distance
 from .data import GStarData
@@ -220,6 +221,50 @@ class GStarModel(FitModel):
             storage, loss = linear_response_on(disc, probe, fluid, wall, g, freqs, forces, frame=False)
             gs[rows] = storage[index]
             gl[rows] = loss[index]
+
+    def jacobian(self, values: dict, data: GStarData, names) -> np.ndarray | None:
+        """Exact ``d(weighted residual) / d theta`` [1 / parameter unit], shape ``(2 n_rows, len(names))``.
+
+        The tangent of the discrete model (:mod:`afm_ehd.solvers.linear_response_tangent`)
+        on the grids :meth:`predict` uses at ``values``: the viscosity and the
+        offset through the Reynolds matrices and the closed-form edge terms,
+        E, nu and L through the derivative of the deflection operator (exact
+        for E and a half-space's nu; a fourth-order difference of operators on
+        the fixed grid for a layer's nu and L, ~1e-10: see
+        :meth:`OperatorCache.deflection_derivatives`). Rows as :meth:`residual`.
+
+        Returns None where it has no exact derivative -- with surface forces
+        (their static deformation is not differentiated) or for a parameter
+        it does not read -- and :func:`~afm_ehd.analysis.fitting.fit` then
+        uses finite differences.
+        """
+        names = tuple(names)
+        if self.surface_forces or any(n not in self.parameter_names() for n in names):
+            return None
+        plan_id, calls = self._plan(data)
+        probe, fluid, wall, _ = self.scene(values)
+        offset = float(values.get("offset", 0.0))
+        if float(data.gap.min()) + offset <= 0.0:
+            raise GapClosedError(f"offset = {offset:.4g} m closes the gap (smallest recorded gap "
+                                 f"{float(data.gap.min()):.4g} m)", gap=float(data.gap.min()) + offset)
+        d_c = sizing_distance(self.radius, fluid.viscosity, wall, float(data.frequency.max()))
+        wall_names = [n for n in names if n in WALL_KINDS[self.wall]]
+        n = data.size
+        J = np.zeros((2 * n, len(names)))
+        with self._blas():
+            for slot, (rows, gaps, freqs, index) in enumerate(calls):
+                g = gaps + offset
+                args = (self.radius, fluid.viscosity, wall, float(g.min()), max(float(g.max()), d_c))
+                disc = self.cache.discretisation(*args, slot=(plan_id, slot))
+                ops = self.cache.deflection_derivatives(*args, slot=(plan_id, slot), names=wall_names)
+                _, _, der = linear_response_tangent_on(disc, probe, fluid, g, freqs, ops,
+                                                       viscosity="viscosity" in names, offset="offset" in names)
+                for j, name in enumerate(names):
+                    J[rows, j] = der[name][0][index]
+                    J[n + rows, j] = der[name][1][index]
+        J[:n] /= data.G_storage_err[:, None]
+        J[n:] /= data.G_loss_err[:, None]
+        return J
 
     def residual(self, values: dict, data: GStarData) -> np.ndarray:
         gs, gl = self.predict(values, data)

@@ -132,7 +132,8 @@ def scaled_jacobian(residual, values: dict, names, scales, bounds=None):
     return np.column_stack(cols)
 
 
-def analyse(residual, values: dict, names, redchi: float, local_scales=None, bounds=None) -> Identifiability:
+def analyse(residual, values: dict, names, redchi: float, local_scales=None, bounds=None,
+            jacobian=None) -> Identifiability:
     """Identifiability at ``values`` (dict of every parameter) for the free ``names``.
 
     Parameters
@@ -144,16 +145,23 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
     names : sequence of str
         The free parameters.
     redchi : float
-        Reduced chi-square of the fit (the covariance is scaled by it, as lmfit does).
+        Reduced chi-square of the fit when the covariance is scaled by it (lmfit's default), 1 when
+        the data's errors are taken as absolute.
     local_scales : dict, optional
         Resolution scales overriding the defaults (the offsets' come from the data).
     bounds : dict, optional
         name -> (min, max): the difference steps stay inside.
+    jacobian : numpy.ndarray, optional
+        ``d r / d theta`` [SI] at ``values``, columns in the order of
+        ``names`` (the models' exact Jacobian): used instead of central differences.
     """
     names = tuple(names)
     local_scales = dict(local_scales or {})
     scales = np.array([_scale(n, values[n], local_scales) for n in names], dtype=float)
-    J = scaled_jacobian(residual, values, names, scales, bounds)
+    if jacobian is not None:
+        J = np.asarray(jacobian, dtype=float) * scales[None, :]
+    else:
+        J = scaled_jacobian(residual, values, names, scales, bounds)
     f = 1.0 / math.sqrt(max(redchi, 1e-300))
     U, s, Vt = np.linalg.svd(J * f, full_matrices=False)
     rank = int(np.sum(s >= 1.0))

@@ -20,7 +20,8 @@ class FitResult:
     result : lmfit.minimizer.MinimizerResult
         lmfit's own result: ``params``, ``residual``, ``chisqr``, ``redchi``,
         ``covar``, ``nfev``, ``success``, ... (standard errors are scaled by
-        the reduced chi-square, lmfit's default).
+        the reduced chi-square unless the fit passed ``scale_covar=False``;
+        see :attr:`scale_covar`).
     minimizer : lmfit.Minimizer
         For :meth:`conf_interval` and :meth:`sample`. It works on scaled
         parameters (see :mod:`afm_ehd.analysis.fitting.scaling`); use
@@ -30,7 +31,16 @@ class FitResult:
         See :mod:`afm_ehd.analysis.fitting.identifiability`.
     seconds : float
         Wall time of the fit [s].
+    jacobian : {"model", "finite differences"}
+        Where the minimiser's (and the identifiability analysis's) Jacobian
+        came from: the models' exact ``jacobian`` hooks or differences.
+    scale_covar : bool
+        True: the covariance (standard errors) is scaled by the reduced
+        chi-square (lmfit's default); False: the data's errors are taken as absolute.
     """
+
+    jacobian = "finite differences"
+    scale_covar = True
 
     def __init__(self, minimizer, result, datasets, identifiability, seconds, *, internal=None, scaling=None):
         self.minimizer = minimizer

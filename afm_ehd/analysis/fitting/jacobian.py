@@ -1,0 +1,137 @@
+"""Model Jacobians in a fit: lmfit's ``Dfun`` through the internal scaling, and the SI Jacobian of the analysis.
+
+A :class:`~afm_ehd.analysis.fitting.models.FitModel` may provide
+``jacobian(values, data, names)``: ``d(weighted residual) / d theta`` [SI]
+for the base parameters ``names``, shape ``(n_residuals, len(names))``, or
+None where it has no exact derivative. When every model of a fit does,
+:func:`~afm_ehd.analysis.fitting.fit` gives Levenberg-Marquardt these
+Jacobians instead of its forward differences (whose step, ``epsfcn``, then
+no longer matters) and the identifiability analysis reuses the one at the
+solution.
+
+The minimiser works on ``u = theta / s`` (:mod:`~afm_ehd.analysis.fitting.scaling`),
+so a free parameter's column is ``s dr/dtheta``; a tied parameter
+(``expr``) adds ``dr/dtheta_tied * dtheta_tied/dtheta_free`` to the columns
+of the free parameters it reads, the latter from central differences of the
+expressions alone (exact for linear ties, no model evaluation); fixed
+parameters have no column. lmfit applies its own bound transformation on top.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ...solvers.errors import OutsideModelError
+
+__all__ = ["provides_jacobian", "si_jacobian", "tied_derivatives", "make_dfun"]
+
+#: Relative step (of max(|u|, 1)) in internal units for the derivatives of tied expressions.
+TIE_STEP = 1e-6
+
+
+def provides_jacobian(sets) -> bool:
+    """Whether every data set's model has a ``jacobian`` hook."""
+    return all(callable(getattr(ds.model, "jacobian", None)) for ds in sets)
+
+
+def tied_derivatives(scaling, internal: dict, free) -> dict:
+    """``tied name -> {free name: d tied / d free}`` [SI per SI] at internal values ``internal``."""
+    tied = [n for n, p in scaling.user.items() if p.expr is not None]
+    if not tied:
+        return {}
+    out = {t: {} for t in tied}
+    for f in free:
+        h = TIE_STEP * max(abs(internal[f]), 1.0)
+        up, down = dict(internal), dict(internal)
+        up[f] += h
+        down[f] -= h
+        si_up, si_down = scaling.to_si(up), scaling.to_si(down)
+        dfree = si_up[f] - si_down[f]  # < 2 h s at a bound (to_si clips)
+        if dfree == 0.0:
+            continue
+        for t in tied:
+            d = (si_up[t] - si_down[t]) / dfree
+            if d != 0.0:
+                out[t][f] = d
+    scaling.to_si(internal)  # leave the tied values at the point itself
+    return {t: d for t, d in out.items() if d}
+
+
+def si_jacobian(sets, values: dict, free, sizes, tied=None, penalise=False):
+    """``d r / d theta`` [SI] of the stacked residual for the free (global) parameters ``free``, or None.
+
+    ``sizes[k]``: residual length of set k; ``tied`` as :func:`tied_derivatives`.
+    None when a model returns None. With ``penalise``, a set whose model
+    fails at ``values`` contributes zeros (its residual is the constant penalty there).
+    """
+    free = list(free)
+    tied = tied or {}
+    col = {n: i for i, n in enumerate(free)}
+    blocks = []
+    for k, ds in enumerate(sets):
+        mapping = ds.mapping()
+        wanted = [b for b, g in mapping.items() if g in col or g in tied]
+        block = np.zeros((sizes[k], len(free)))
+        if wanted:
+            local = {b: float(values[g]) for b, g in mapping.items()}
+            try:
+                jm = ds.model.jacobian(local, ds.data, wanted)
+            except (OutsideModelError, ValueError):
+                if not penalise:
+                    raise
+                jm = np.zeros((sizes[k], len(wanted)))
+            if jm is None:
+                return None
+            jm = np.asarray(jm, dtype=float)
+            if jm.shape != (sizes[k], len(wanted)):
+                raise ValueError(f"{ds.model!r}.jacobian returned shape {jm.shape}, expected "
+                                 f"{(sizes[k], len(wanted))} (residuals x parameters {wanted})")
+            for c, b in enumerate(wanted):
+                g = mapping[b]
+                if g in col:
+                    block[:, col[g]] += jm[:, c]
+                for f, d in tied.get(g, {}).items():
+                    block[:, col[f]] += jm[:, c] * d
+        blocks.append(block)
+    return np.vstack(blocks) if blocks else np.zeros((0, len(free)))
+
+
+def make_dfun(sets, scaling, free, sizes, *, col_deriv=False, penalise=False):
+    """lmfit ``Dfun(params)``: the Jacobian with respect to the internal (scaled) free parameters.
+
+    The columns follow the parameters varying in the ``params`` lmfit passes (``free`` at the fit; fewer
+    when :func:`lmfit.conf_interval` refits with one held).
+    """
+
+    def dfun(pars, *args, **kws):
+        free = [n for n, p in pars.items() if p.vary and p.expr is None]
+        s = np.array([scaling.scale_of(n) for n in free])
+        internal = pars.valuesdict()
+        values = scaling.to_si(internal)
+        tied = tied_derivatives(scaling, internal, free)
+        J = si_jacobian(sets, values, free, sizes, tied, penalise)
+        if J is None:
+            raise ValueError("a model returned no Jacobian during the fit after providing one at the start")
+        J = J * s[None, :]
+        return J.T if col_deriv else J
+
+    return dfun
+
+
+def fit_dfun(sets, scaling, sizes, method, minimize_kws, penalise):
+    """(Dfun or None, free names): the model Jacobian for lmfit when ``method`` is ``"leastsq"``, the
+    caller passed no ``Dfun`` of its own, and every model provides one at the start values."""
+    free = [n for n, p in scaling.internal.items() if p.vary]
+    if method != "leastsq" or minimize_kws.get("Dfun") is not None or not free or not provides_jacobian(sets):
+        return None, free
+    start = {n: p.value for n, p in scaling.internal.items()}
+    J = si_jacobian(sets, scaling.to_si(start), free, sizes, tied_derivatives(scaling, start, free), penalise)
+    if J is None or not np.all(np.isfinite(J)):
+        return None, free
+    return make_dfun(sets, scaling, free, sizes, col_deriv=bool(minimize_kws.get("col_deriv", False)),
+                     penalise=penalise), free
+
+
+def jacobian_at(sets, scaling, values: dict, free, sizes):
+    """SI Jacobian at SI ``values`` (every parameter) for the identifiability analysis."""
+    internal = scaling.to_internal(values)
+    return si_jacobian(sets, scaling.to_si(internal), free, sizes, tied_derivatives(scaling, internal, free))
