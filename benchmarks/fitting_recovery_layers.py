@@ -39,6 +39,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import afm_ehd as ae  # noqa: E402
+from afm_ehd.solvers.linear_response import weak_coupling_distance  # noqa: E402
 from afm_ehd.analysis.fitting import GStarData, GStarModel, IdentifiabilityWarning, fit, guess_parameters  # noqa: E402
 from afm_ehd.analysis.fitting.parameters import COMBINATIONS  # noqa: E402
 
@@ -50,7 +51,7 @@ TRIALS_FILE = "fitting_recovery_layers_trials.jsonl"
 
 def coupling_length(E, nu):
     """D_c [m]: weak-coupling distance of the half-space (E, nu) at 300 Hz (G'_1 = G''_rigid)."""
-    return ae.weak_coupling_distance(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(E, nu), F_MID)
+    return weak_coupling_distance(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(E, nu), F_MID)
 
 
 def cell_key(ratio, nu):
@@ -81,11 +82,25 @@ def noisy(ratio, nu, seed):
                         df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
 
 
+_MODELS = {}
+
+
+def model_for(ratio, nu, data):
+    """One G* model per cell and process, its grids shared by the cell's trials (same table layout, same start:
+    the grids one fit builds once, ~1.2 s of CPU a fit on this machine, are not rebuilt per trial)."""
+    if (ratio, nu) not in _MODELS:
+        model = GStarModel(R, "layer")
+        _MODELS[(ratio, nu)] = (model, model._plan(data))
+    model, plan = _MODELS[(ratio, nu)]
+    model._plans[data] = plan
+    return model
+
+
 def run_trial(task):
     ratio, nu, seed = task
     warnings.simplefilter("ignore")
     L, data = noisy(ratio, nu, seed)
-    model = GStarModel(R, "layer")
+    model = model_for(ratio, nu, data)
     c0 = time.process_time()
     row = {"cell": cell_key(ratio, nu), "ratio": ratio, "nu": nu, "seed": seed, "L": L}
     try:
