@@ -16,6 +16,7 @@ from .cache import serial_section
 from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
 from .identifiability import analyse, scaled_jacobian
+from .jacobian import fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
@@ -199,7 +200,19 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     progress : bool
         Show a tqdm counter of model evaluations.
     **minimize_kws
-        Passed to :func:`lmfit.minimize`.
+        Passed to :class:`lmfit.Minimizer` (and on to the method), e.g.
+        ``scale_covar``: True (lmfit's default) scales the covariance -- the
+        standard errors and the identifiability analysis -- by the reduced
+        chi-square, i.e. the data's errors are taken as known only up to a
+        common factor; False takes them as absolute (use it when the errors
+        are trusted, e.g. measured; then a reduced chi-square far from 1 says
+        the model or the errors are wrong). ``FitResult.scale_covar`` records
+        the choice. With ``method="leastsq"`` and models that all provide a
+        ``jacobian`` hook (see :mod:`~afm_ehd.analysis.fitting.jacobian`;
+        ``GStarModel`` without surface forces), Levenberg-Marquardt uses those
+        exact derivatives instead of forward differences (``epsfcn`` then
+        plays no part) and the identifiability analysis reuses them;
+        ``FitResult.jacobian`` says which was used. A ``Dfun`` passed here wins.
 
     Returns
     -------
@@ -291,7 +304,11 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     with serial_section():
         residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
         _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
-        minimizer = lmfit.Minimizer(residual, scaling.internal, **minimize_kws)
+        # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
+        dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
+        scale_covar = bool(minimize_kws.get("scale_covar", True))
+        minimizer = lmfit.Minimizer(residual, scaling.internal,
+                                    **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
         try:
             internal = minimizer.minimize(method=method)
         finally:
@@ -308,7 +325,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                                 values=best)
         error_model = _apply_error_model(sets, errors, final, sizes, residual_values, best, result, internal,
-                                         scaling, minimize_kws.get("scale_covar", True))
+                                         scaling, scale_covar)
         seconds = time.perf_counter() - t0
         free = [n for n, p in result.params.items() if p.vary and p.expr is None]
         if identifiability and free:
@@ -318,8 +335,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                 if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
                     scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
-            ident = analyse(lambda v: residual_values(v), dict(best), free, max(result.redchi, 1e-300), scales,
-                            bounds)
+            jac = jacobian_at(sets, scaling, best, free, sizes) if dfun is not None else None
+            ident = analyse(lambda v: residual_values(v), dict(best), free,
+                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
     if ident is not None:
         _warn(ident, result)
     found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
@@ -330,8 +348,10 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
             "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
                                         else "")), stacklevel=2)
-    return FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling,
-                     warnings=tuple(str(w) for w in found), error_model=error_model)
+    out = FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling,
+                    warnings=tuple(str(w) for w in found), error_model=error_model)
+    out.jacobian, out.scale_covar = ("model" if dfun is not None else "finite differences"), scale_covar
+    return out
 
 
 def _check_degrees_of_freedom(points: int, params, scale_covar) -> None:
