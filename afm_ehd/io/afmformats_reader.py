@@ -7,23 +7,23 @@ knows.
 
 Column mapping (afmformats -> afm_ehd, all raw, values copied unchanged):
 
-=====================  =======================  ==========================
-afmformats             afm_ehd                  note
-=====================  =======================  ==========================
-``height (measured)``  ``base_height`` [m]      the piezo sensor (closed loop)
-``height (piezo)``     ``base_height`` [m]      only when no sensor height;
-                       or ``base_height_command``  otherwise kept alongside
-``force``              ``force`` [N]            repulsive positive
-``time``               ``time`` [s]             when the file has it
-``segment``            ``segment``              by the file's modality:
-                                                force-distance 0 / 1 ->
-                                                approach / retract;
-                                                creep-compliance 0 / 1 / 2
-                                                -> approach / dwell /
-                                                retract; stress-relaxation
-                                                0 + 1 / 2 / 3 -> approach /
-                                                dwell / retract
-=====================  =======================  ==========================
+=====================  ===========================  ==============================
+afmformats             afm_ehd                      note
+=====================  ===========================  ==============================
+``height (measured)``  ``base_height`` [m]          the piezo sensor (closed loop)
+``height (piezo)``     ``base_height`` [m]          only when no sensor height;
+                       or ``base_height_command``   otherwise kept alongside
+``force``              ``force`` [N]                repulsive positive
+``time``               ``time`` [s]                 when the file has it
+``segment``            ``segment``                  by the file's modality:
+                                                    force-distance 0 / 1 ->
+                                                    approach / retract;
+                                                    creep-compliance 0 / 1 / 2
+                                                    -> approach / dwell /
+                                                    retract; stress-relaxation
+                                                    0 + 1 / 2 / 3 -> approach /
+                                                    dwell / retract
+=====================  ===========================  ==============================
 
 afmformats' heights decrease on approach and its force is repulsive
 positive, which are this package's conventions too, so nothing is flipped.

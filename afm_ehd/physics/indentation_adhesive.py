@@ -1,6 +1,6 @@
-"""Adhesive indentation laws: JKR and DMT (registered with the others in :data:`.indentation.INDENTATION_LAWS`).
+"""Adhesive indentation laws: JKR and DMT (registered with the others in :data:`afm_ehd.physics.indentation.INDENTATION_LAWS`).
 
-Same interface as :mod:`.indentation`, plus ``dforce_dwork`` (with respect to
+Same interface as :mod:`afm_ehd.physics.indentation`, plus ``dforce_dwork`` (with respect to
 the work of adhesion W [J/m^2]) and ``pull_off_force``.
 """
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Without surface forces the static state is the undeformed gap
 ``h = D + f(r)`` and the linear response of
-:mod:`afm_ehd.solvers.linear_response` is, on the free nodes,
+:mod:`afm_ehd.solvers.linear_response` is, on the free nodes::
 
     i omega M (1 + K dp) + A(h) dp = 0,    dp = [x, dp_b],
     dF = W . dp + F_tail,                  G' + i G'' = -dF
@@ -12,7 +12,7 @@ with the edge pressure ``dp_b = -3 mu R i omega / h_b^2`` and the far drag
 parameter ``theta`` enters through the deflection operator K (E, nu, L:
 the wall's compliance enters linearly, so ``K_theta`` is the operator of
 ``dC / d theta``), the Reynolds stiffness ``A`` (``A ~ h^3 / 12 mu``: the
-viscosity and the gap) and the closed-form edge terms. Differentiating,
+viscosity and the gap) and the closed-form edge terms. Differentiating::
 
     (i omega M_ff K_ff + A_ff) x_theta = -i omega M_f K_theta dp - A_theta,f dp
                                          - (i omega M_f K_fb + A_fb) dp_b,theta,

@@ -5,15 +5,15 @@ each owning a slice of the state vector, the residual rows of its equation,
 the Jacobian of those rows against every block, and its share of the local
 error norm:
 
-=============  ======  ==================================================  =======================
-block          size    equation (rows)                                     present when
-=============  ======  ==================================================  =======================
-pressure       N - 1   Reynolds, Galerkin: ``M (Z' + w') + A(h) p_hd = 0``  always
-deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                 the wall is elastic
-deflection     N       ``w + tau_eta w' - K_g p - sum a_i q_i = 0``         the wall is viscoelastic
-relaxation     n N     ``tau_i q_i' + q_i - w = 0``, i = 1..n               ... with n Prony terms
-apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``      the scene has a cantilever
-=============  ======  ==================================================  =======================
+=============  ======  =======================================================  ============================
+block          size    equation (rows)                                          present when
+=============  ======  =======================================================  ============================
+pressure       N - 1   Reynolds, Galerkin: ``M (Z' + w') + A(h) p_hd = 0``      always
+deflection     N       wall: ``w - K (p_hd + p_sf(h)) = 0``                     the wall is elastic
+deflection     N       ``w + tau_eta w' - K_g p - sum a_i q_i = 0``             the wall is viscoelastic
+relaxation     n N     ``tau_i q_i' + q_i - w = 0``, i = 1..n                   ... with n Prony terms
+apex           1       cantilever: ``k (Z - Z_base - offset) - F = 0``          the scene has a cantilever
+=============  ======  =======================================================  ============================
 
 (viscoelastic wall: ``K_g`` the operator at the instantaneous modulus
 ``E_g = E_inf + sum E_i``, ``a_i = E_i / E_g``, ``tau_eta = eta / E_g``;

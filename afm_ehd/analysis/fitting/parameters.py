@@ -4,26 +4,26 @@ Every fit is driven by an :class:`lmfit.Parameters` object; each parameter
 can be free, fixed (``vary=False``), bounded (``min``, ``max``) or tied
 (``expr``). The names are those of :data:`PARAMETERS`:
 
-============== ========= ============== ================= ==========================================
-name           unit      default min    default max       meaning
-============== ========= ============== ================= ==========================================
-E              Pa        10             1e12              coating Young's modulus
-nu             -         0              0.5               coating Poisson ratio (0.5 exact)
-L              m         1e-9           1e-2              coating thickness (bonded layer)
-viscosity      Pa s      1e-5           1e3               liquid viscosity
-A              J         -inf           inf               Hamaker constant (> 0 attractive) [#]_
-psi            V         -0.5           0.5               surface potential, both surfaces [#]_
-psi_probe      V         -0.5           0.5               probe surface potential
-psi_wall       V         -0.5           0.5               wall surface potential
-debye_length   m         1e-10          1e-5              Debye screening length
-concentration  mol/L     1e-9           5                 1:1 salt concentration
-offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
-spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
-slip_length    m         0              1e-5              Navier slip length (drag fits)
-contact_point  m         -inf           inf               indentation: tip position at contact
-baseline       N         -inf           inf               indentation: force baseline offset
-W              J/m^2     0              10                indentation: work of adhesion (JKR, DMT)
-============== ========= ============== ================= ==========================================
+===============  =====  ===========  ===========  ==============================================
+name             unit   default min  default max  meaning
+===============  =====  ===========  ===========  ==============================================
+E                Pa     10           1e12         coating Young's modulus
+nu               -      0            0.5          coating Poisson ratio (0.5 exact)
+L                m      1e-9         1e-2         coating thickness (bonded layer)
+viscosity        Pa s   1e-5         1e3          liquid viscosity
+A                J      -inf         inf          Hamaker constant (> 0 attractive) [#]_
+psi              V      -0.5         0.5          surface potential, both surfaces [#]_
+psi_probe        V      -0.5         0.5          probe surface potential
+psi_wall         V      -0.5         0.5          wall surface potential
+debye_length     m      1e-10        1e-5         Debye screening length
+concentration    mol/L  1e-9         5            1:1 salt concentration
+offset           m      -0.9 D_min   D_max        gap offset: true gap = recorded gap + offset
+spring_constant  N/m    k (1 - 3 s)  k (1 + 3 s)  cantilever spring constant (force curves) [#]_
+slip_length      m      0            1e-5         Navier slip length (drag fits)
+contact_point    m      -inf         inf          indentation: tip position at contact
+baseline         N      -inf         inf          indentation: force baseline offset
+W                J/m^2  0            10           indentation: work of adhesion (JKR, DMT)
+===============  =====  ===========  ===========  ==============================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
    default bounds; bound it only with ``expr`` tricks or rescaled units.
@@ -51,21 +51,21 @@ words (``VanDerWaals.hamaker``, ``DoubleLayer.potential``,
 table :data:`ALIASES` ties the two; every fit function accepts either
 (:func:`fit_name` resolves them) and reports the fit names:
 
-======================================== ===============
-physics field (alias)                    fit name
-======================================== ===============
-``hamaker``, ``van_der_waals.hamaker``   ``A``
-``potential``, ``double_layer.potential`` ``psi``
-``probe_potential``                      ``psi_probe``
-``wall_potential``                       ``psi_wall``
-``double_layer.debye_length``            ``debye_length``
-``double_layer.concentration``           ``concentration``
-``youngs_modulus``                       ``E``
-``poisson_ratio``                        ``nu``
-``thickness``                            ``L``
-``gap_offset``                           ``offset``
-``<law>.<field>`` (any other law)        ``<law>_<field>``
-======================================== ===============
+=================================================  =================
+physics field (alias)                              fit name
+=================================================  =================
+``hamaker``, ``van_der_waals.hamaker``             ``A``
+``potential``, ``double_layer.potential``          ``psi``
+``probe_potential``                                ``psi_probe``
+``wall_potential``                                 ``psi_wall``
+``double_layer.debye_length``                      ``debye_length``
+``double_layer.concentration``                     ``concentration``
+``youngs_modulus``                                 ``E``
+``poisson_ratio``                                  ``nu``
+``thickness``                                      ``L``
+``gap_offset``                                     ``offset``
+``<law>.<field>`` (any other law)                  ``<law>_<field>``
+=================================================  =================
 
 ``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
 data set the offset belongs to (the true gaps must stay > 0). In a global
