@@ -392,7 +392,7 @@ def _terminate_as_exit():
 def _bar(total, progress):
     if not progress:
         return None
-    from tqdm.auto import tqdm
+    from afm_ehd._core.progress import tqdm
 
     return tqdm(total=total, desc="batch", unit="task")
 

@@ -172,7 +172,7 @@ def plot_laws(laws):
 def cmd_forcelaw(args) -> int:
     import warnings
 
-    from tqdm.auto import tqdm
+    from afm_ehd._core.progress import tqdm
 
     from ..io.force_laws import write_force_laws
 

@@ -82,7 +82,7 @@ def cmd_modulus(args) -> int:
     if args.frequency is not None and not args.frequency > 0:
         raise UsageError(f"--frequency must be > 0 Hz, got {args.frequency}")
 
-    from tqdm.auto import tqdm
+    from afm_ehd._core.progress import tqdm
 
     rows = []
     for path in tqdm(files, desc="modulus", unit="file", disable=not show_progress(args), leave=False):

@@ -67,7 +67,7 @@ class ForceMap:
         """``ForceMap([func(c, *args, **kwargs) for c in self])``, with a tqdm bar if ``progress``."""
         it = self.curves
         if progress:
-            from tqdm.auto import tqdm
+            from afm_ehd._core.progress import tqdm
 
             it = tqdm(it, desc=getattr(func, "__name__", "curves"), unit="curve")
         return ForceMap([func(c, *args, **kwargs) for c in it], self.shape)

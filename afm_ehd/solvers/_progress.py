@@ -11,6 +11,6 @@ _FORMAT = "{desc}: {percentage:3.0f}%|{bar}| t = {n:.3g} of {total:.3g} s [{elap
 
 def time_progress_bar(duration: float, desc: str = "simulate"):
     """A tqdm bar over simulated time ``[0, duration]`` [s]; advance it with ``bar.update(dt)``."""
-    from tqdm.auto import tqdm
+    from afm_ehd._core.progress import tqdm
 
     return tqdm(total=float(duration), desc=desc, leave=False, bar_format=_FORMAT)

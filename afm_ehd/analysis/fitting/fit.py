@@ -262,7 +262,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     sizes, worst = {}, [0.0]
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from afm_ehd._core.progress import tqdm
         bar = tqdm(desc="model evaluations", unit="eval")
 
     def set_residual(ds, k, values, penalise):

@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 from pandas.core.groupby import DataFrameGroupBy
-from tqdm.auto import tqdm
+from afm_ehd._core.progress import tqdm
 
 from ...physics._checks import shown as _shown
 from ._checks import _check_choice
