@@ -30,6 +30,10 @@ def test_quickstart_notebook_runs(monkeypatch):
     monkeypatch.chdir(os.path.join(ROOT, "notebooks"))
     env = {}
     for cell in nb["cells"]:
-        if cell["cell_type"] == "code":
-            exec(compile("".join(cell["source"]), "quickstart.ipynb", "exec"), env)
+        if cell["cell_type"] == "code":  # IPython magics (%matplotlib inline) are the notebook's, not Python
+            source = "".join(cell["source"])  # a list of lines or one string, as nbformat saved it
+            code = "\n".join(line for line in source.splitlines() if not line.lstrip().startswith("%"))
+            exec(compile(code, "quickstart.ipynb", "exec"), env)
     assert "fit" in env and env["fit"].G_loss > 0
+    # the saved notebook shows its figure (a reader on GitHub or the site sees the stored outputs)
+    assert any("image/png" in out.get("data", {}) for cell in nb["cells"] for out in cell.get("outputs", []))
