@@ -37,3 +37,24 @@ def test_an_output_never_replaces_an_input(argv, victim, here, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "is an input of this command" in err and "Traceback" not in err, err
     assert (here / victim).read_bytes() == before
+
+
+@pytest.mark.slow  # 15-80 s: it runs three simulations, a linear-response table and a fit (CI runs it)
+def test_every_example_of_the_top_level_help_runs_on_the_shipped_data(tmp_path, monkeypatch, capsys):
+    # `afm-ehd --help` is where a newcomer starts: its examples must work as printed, from the clone's root
+    import shlex
+
+    from afm_ehd.cli.main import EXAMPLES
+
+    root = Path(__file__).resolve().parent.parent
+    shutil.copytree(root / "example_data", tmp_path / "example_data")
+    monkeypatch.chdir(tmp_path)
+    ran = 0
+    for line in EXAMPLES[None].splitlines():
+        line = line.strip()
+        if not line.startswith("afm-ehd"):
+            continue
+        argv = shlex.split(line.split("  ")[0])[1:]  # the command, without the explanation beside it
+        assert main(argv) == 0, (line, capsys.readouterr())
+        ran += 1
+    assert ran >= 6

@@ -209,7 +209,8 @@ def test_poisson_sweep():
                 "DLVO: max repulsive F grows with nu"):
         assert ps[key], key
     assert ps["no DLVO, thin: relative change of max |F| over nu"] < 0.01       # negligible contrast
-    assert ps["no DLVO, thin: max attractive w / max repulsive w - 1 (smallest)"] >= 0.0
+    # equal on a thin layer: the ratio is 1 to round-off (-1.7e-14 was seen), which must not count as "smaller"
+    assert ps["no DLVO, thin: max attractive w / max repulsive w - 1 (smallest)"] >= -1e-12
     assert ps["DLVO: smallest mean F / max attractive F"] > 3
 
 

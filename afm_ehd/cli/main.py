@@ -27,7 +27,7 @@ EXAMPLES = {
   afm-ehd --cycles 3 --output run.h5        three cycles, the result written to HDF5 as it runs
   afm-ehd simulate example_data/scenes/high_frequency.toml -o hf.h5 --plot
   afm-ehd describe example_data/scenes/approach_strong_coupling.toml
-  afm-ehd modulus example_data/ -o table.csv --plot
+  afm-ehd modulus example_data/recordings -o table.csv --plot
   afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
   afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot
   afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
