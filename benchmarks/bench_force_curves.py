@@ -1,7 +1,7 @@
 """Force-curve benchmarks: map I/O + preprocessing speed, drag-removal speed, DLVO-fit coverage over seeded trials.
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_force_curves.py [--trials 100] [--map 64]``
-(one core: set OMP_NUM_THREADS=1). Prints Markdown tables for the README.
+(one core: set OMP_NUM_THREADS=1). Prints Markdown tables for docs/benchmarks.md.
 ``--soft [words]`` times only the soft-wall drag removal (stiff half-space, 5 um layer, 100 kPa half-space;
 best of 3 in CPU time).
 """

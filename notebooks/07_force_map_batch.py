@@ -150,5 +150,5 @@ assert np.mean(np.abs(pull) < 2) > 0.8
 
 # %% [markdown]
 # On a real cluster pass its client: `run_batch(tasks, "/shared/map_fit.h5", client=Client("tcp://..."))`
-# (the curve files and the store on a file system the workers see); see the README's "Batches on many cores"
+# (the curve files and the store on a file system the workers see); see docs/batches.md
 # for the settings and the expected scaling.

@@ -77,7 +77,7 @@ segment. The drag needs a time column. A failed curve prints one line; exit 1 an
 DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
 [N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
 reads -- viscosity, E, nu (and L for --wall layer; A, psi, debye_length with --surface-forces; offset) -- with
-value, vary, min, max or expr, in SI units. See README 'Fitting measurements'.""",
+value, vary, min, max or expr, in SI units. See docs/fitting_guide.md.""",
 }
 
 
