@@ -140,6 +140,27 @@ class GStarData:
         """Distinct frequencies [Hz], ascending."""
         return np.unique(self.frequency)
 
+    def frequency_groups(self, rtol: float = 0.02) -> list:
+        """Rows recorded at one nominal frequency: ``[(median frequency [Hz], row mask), ...]``, ascending.
+
+        Frequencies estimated from recordings differ in their last digits
+        (999.97, 1000.02 Hz for a 1 kHz drive), so exact values would make one
+        group per row. Sorted frequencies closer than ``rtol`` (relative) to
+        their neighbour form one group.
+        """
+        f = np.asarray(self.frequency, dtype=float)
+        if f.size == 0:
+            return []
+        order = np.argsort(f)
+        fs = f[order]
+        breaks = np.nonzero(np.diff(fs) > rtol * fs[1:])[0] + 1
+        out = []
+        for rows in np.split(order, breaks):
+            mask = np.zeros(f.size, dtype=bool)
+            mask[rows] = True
+            out.append((float(np.median(f[rows])), mask))
+        return out
+
     def to_frame(self) -> pd.DataFrame:
         """The table as a DataFrame (round-trips through :meth:`from_frame`)."""
         return pd.DataFrame({"gap": self.gap, "frequency": self.frequency, "G_storage": self.G_storage,

@@ -347,9 +347,8 @@ class GStarModel(FitModel):
         top, bottom = axes
         gs, gl = self.predict(values, data)
         colours = iter(["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9"] * 100)
-        for f in data.frequencies:
+        for f, m in data.frequency_groups():
             c = next(colours)
-            m = data.frequency == f
             o = np.argsort(data.gap[m])
             d = data.gap[m][o]
             top.errorbar(d, data.G_storage[m][o], data.G_storage_err[m][o], fmt="o", ms=3, color=c,
@@ -393,8 +392,7 @@ def _crossing(gaps, ratio):
 
 def _crossover(data, ratio):
     """(frequency [Hz], measured D_c [m]) of the first frequency whose rows cross G' = G'', or (None, None)."""
-    for f in data.frequencies:
-        m = data.frequency == f
+    for f, m in data.frequency_groups():
         d = _crossing(data.gap[m], ratio[m])
         if d is not None:
             return float(f), d
