@@ -37,7 +37,55 @@ def test_results_do_not_import_io_and_io_imports_results():
 
 
 def test_physics_imports_nothing_of_ours():
-    assert imported_subpackages("physics") == set()
+    # nothing but the bottom layer (validation-free utilities: error roots, progress bars)
+    assert imported_subpackages("physics") <= {"_core"}
+
+
+#: the packages from the bottom up; a module may import only from its own package and those below it
+LAYERS = ["_core", "_version", "physics", "numerics", "scene", "results", "measurements", "io", "solvers",
+          "analysis", "batch", "cli"]
+
+
+def _imported_packages(path: str) -> set:
+    """The afm_ehd packages (first component below afm_ehd) one file imports, anywhere in its code."""
+    parts = os.path.relpath(os.path.dirname(path), os.path.dirname(PKG)).split(os.sep)
+    out = set()
+    with open(path, encoding="utf-8") as fh:
+        tree = ast.parse(fh.read())
+    for node in ast.walk(tree):
+        targets = []
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = parts[:len(parts) - node.level + 1]
+                full = base + (node.module.split(".") if node.module else [])
+                targets = [full + [a.name] for a in node.names] if not node.module else [full]
+            elif node.module and node.module.split(".")[0] == "afm_ehd":
+                targets = [node.module.split(".")]
+        elif isinstance(node, ast.Import):
+            targets = [a.name.split(".") for a in node.names if a.name.split(".")[0] == "afm_ehd"]
+        for t in targets:
+            out.add(t[1] if len(t) > 1 else "afm_ehd")
+    return out
+
+
+def test_every_import_points_down_the_layers():
+    # the root package (afm_ehd/__init__, defaults, errors) sits on top: nothing below may import it
+    # (`from .. import __version__` in io made an afm_ehd <-> io cycle)
+    upward = []
+    for folder, _, files in os.walk(PKG):
+        rel = os.path.relpath(folder, PKG).split(os.sep)
+        if rel == ["."]:
+            continue
+        own = LAYERS.index(rel[0]) if rel[0] in LAYERS else None
+        assert own is not None, f"package {rel[0]} has no place in LAYERS"
+        for name in files:
+            if not name.endswith(".py"):
+                continue
+            for target in _imported_packages(os.path.join(folder, name)):
+                level = LAYERS.index(target) if target in LAYERS else len(LAYERS)
+                if level > own:
+                    upward.append(f"{rel[0]}/{name} imports {target}")
+    assert not upward, upward
 
 
 def test_io_and_measurements_do_not_import_analysis():
@@ -93,3 +141,40 @@ def test_indentation_modules_the_fitting_layer_imports_do_not_import_it_back():
             for node in top:
                 if isinstance(node, ast.ImportFrom):
                     assert "fitting" not in (node.module or ""), (name, node.module)
+
+
+def _package_classes(base):
+    """Every class derived from ``base`` defined in a module of afm_ehd (cli and batch included)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    found = {}
+    for info in pkgutil.walk_packages(ae.__path__, "afm_ehd."):
+        if info.name.endswith("__main__"):
+            continue
+        try:
+            mod = importlib.import_module(info.name)
+        except ImportError:  # an optional dependency's module (dask, afmformats) that is not installed
+            continue
+        for name, obj in vars(mod).items():
+            if inspect.isclass(obj) and issubclass(obj, base) and obj.__module__ == mod.__name__:
+                found[f"{mod.__name__}.{name}"] = obj
+    return found
+
+
+def test_one_exception_tree():
+    # every exception and warning of the package under one of two roots, all listed in afm_ehd.errors
+    import afm_ehd.errors as errors
+
+    classes = _package_classes(BaseException)
+    assert len(classes) >= 30
+    for where, cls in classes.items():
+        if issubclass(cls, Warning):
+            assert issubclass(cls, errors.AfmEhdWarning), where
+        else:
+            assert issubclass(cls, errors.AfmEhdError), where
+    public = {cls for where, cls in classes.items() if not cls.__name__.startswith("_")
+              and ".cli." not in where}
+    listed = {getattr(errors, n) for n in errors.__all__}
+    assert public <= listed, sorted(c.__name__ for c in public - listed)

@@ -58,7 +58,8 @@ import numpy as np
 from h5py import h5a, h5o, h5t
 
 from ..physics._checks import shown as _shown
-from .. import __version__
+from .._version import __version__
+from .._core.errors import AfmEhdError
 
 __all__ = ["BatchStore", "TaskRecord", "StoreError", "FORMAT", "FORMAT_VERSION"]
 
@@ -67,7 +68,7 @@ FORMAT_VERSION = 1
 _STATUSES = ("ok", "failed")
 
 
-class StoreError(ValueError):
+class StoreError(AfmEhdError, ValueError):
     """A batch store that cannot be used: not a batch store, damaged beyond repair, or of another format version."""
 
 

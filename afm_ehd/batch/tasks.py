@@ -195,7 +195,7 @@ def _tuple_or_dict(value):
 
 # -- simulate -------------------------------------------------------------------------------------------------------
 def _simulate_run(inputs, options):
-    from .. import simulate
+    from ..solvers.time_domain import simulate
     from ..scene import Scene
 
     result = simulate(Scene.from_dict(inputs["scene"]) if isinstance(inputs["scene"], Mapping) else inputs["scene"],
@@ -257,7 +257,7 @@ def simulate_tasks(scenes, **options) -> list[Task]:
         Keyword options of :func:`afm_ehd.simulate` (not ``output``,
         ``overwrite`` or ``progress``).
     """
-    from .. import simulate
+    from ..solvers.time_domain import simulate
     from ..scene import Scene
 
     opts = _bound_options(simulate, options, ("output", "overwrite", "progress"), skip=1)

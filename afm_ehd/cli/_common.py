@@ -12,11 +12,12 @@ import sys
 from pathlib import Path
 
 from ..solvers.accuracy import MIN_TOLERANCE, PRESETS
+from .._core.errors import AfmEhdError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
-class UsageError(Exception):
+class UsageError(AfmEhdError):
     """Bad input found by the CLI itself: exit status 2, message printed as one line."""
 
 

@@ -16,7 +16,7 @@ import argparse
 import sys
 import warnings
 
-from .. import __version__
+from .._version import __version__
 from ._common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, UsageError, add_accuracy, add_common
 
 PROG = "afm-ehd"

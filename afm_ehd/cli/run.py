@@ -14,7 +14,7 @@ DEFAULT_PNG = "afm_ehd_default.png"
 def load_scene(value: str | None):
     """A scene from a TOML scene file or a result file's stored scene; the built-in default for None."""
     if value is None:
-        from ..defaults import representative_scene
+        from ..scene.defaults import representative_scene
 
         return representative_scene(), "representative"
     path = Path(value)

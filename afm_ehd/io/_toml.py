@@ -13,10 +13,12 @@ import os
 import re
 import tomllib
 
+from .._core.errors import AfmEhdError
+
 __all__ = ["TomlFileError", "load_toml", "toml_value", "toml_key", "check_new_file"]
 
 
-class TomlFileError(ValueError):
+class TomlFileError(AfmEhdError, ValueError):
     """A scene or parameter file that cannot be used.
 
     Attributes

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import errno
 
+from .._core.errors import AfmEhdError
+
 __all__ = ["OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError"]
 
 
-class OutputFileError(OSError):
+class OutputFileError(AfmEhdError, OSError):
     """Base class: a result file could not be written as promised.
 
     Parameters

@@ -14,13 +14,14 @@ import os
 import h5py
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..results.result import CANTILEVER_SERIES, PROFILE_KEYS, SERIES, Result, SolverStats
 from ..scene import RigidWall, Scene
 from . import _format
 from ._files import check_new_path, fspath
 from ._format import FORMAT, FORMAT_VERSION
 from .writer import ResultWriter
+from .._core.errors import AfmEhdError
 
 __all__ = ["ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
 
@@ -77,7 +78,7 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
         writer.abandon()
 
 
-class _FileError(ValueError):
+class _FileError(AfmEhdError, ValueError):
     """A file-level problem already described with the path (not re-wrapped as 'damaged')."""
 
 

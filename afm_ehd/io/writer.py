@@ -33,7 +33,7 @@ import time as _time
 import h5py
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..results.result import (CANTILEVER_SERIES, PROFILE_UNITS, SERIES, UNITS, SolverStats, _float_array, _increasing, _series,
                               check_component_name, check_components, check_regime)
 from ..scene import Scene

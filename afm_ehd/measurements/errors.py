@@ -7,10 +7,12 @@ package), so ``except ValueError`` keeps working. The catalogue is in
 """
 from __future__ import annotations
 
+from .._core.errors import AfmEhdError
+
 __all__ = ["CurveDataError", "UnknownFormatError", "OptionalDependencyError"]
 
 
-class CurveDataError(ValueError):
+class CurveDataError(AfmEhdError, ValueError):
     """A force curve lacks a field or holds values the analysis cannot use.
 
     Raised for a missing spring constant, a deflection in volts without a
@@ -39,7 +41,7 @@ class CurveDataError(ValueError):
         self.field = field
 
 
-class UnknownFormatError(ValueError):
+class UnknownFormatError(AfmEhdError, ValueError):
     """A file's type is not one the force-curve readers know.
 
     Attributes
@@ -56,7 +58,7 @@ class UnknownFormatError(ValueError):
         self.known = tuple(known)
 
 
-class OptionalDependencyError(ImportError):
+class OptionalDependencyError(AfmEhdError, ImportError):
     """An optional package (an extra of ``afm_ehd``) is needed and not installed.
 
     Attributes

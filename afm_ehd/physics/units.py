@@ -16,10 +16,12 @@ import os
 import sys
 import warnings
 
+from .._core.errors import AfmEhdWarning
+
 __all__ = ["UnitWarning", "PLAUSIBLE", "warn_if_implausible"]
 
 
-class UnitWarning(UserWarning):
+class UnitWarning(AfmEhdWarning):
     """A parameter far outside what any experiment uses in SI units: probably typed in another unit.
 
     The message names the parameter, its value, the plausible SI range and

@@ -1,9 +1,11 @@
 """Warning classes: legal scenes that stretch the model, tolerances the numerics cannot meet."""
 
+from .._core.errors import AfmEhdWarning
+
 __all__ = ["ModelValidityWarning", "AccuracyWarning"]
 
 
-class ModelValidityWarning(UserWarning):
+class ModelValidityWarning(AfmEhdWarning):
     """A legal scene that stretches an assumption of the model.
 
     The computation goes on and its result is what the model predicts; the
@@ -24,7 +26,7 @@ class ModelValidityWarning(UserWarning):
     """
 
 
-class AccuracyWarning(UserWarning):
+class AccuracyWarning(AfmEhdWarning):
     """A requested tolerance that the numerics cannot meet for this scene.
 
     The run goes on with the best controls available and its

@@ -11,10 +11,12 @@ allowed, before any work is done (``docs/errors.md``, "Bad input").
 """
 from __future__ import annotations
 
+from .._core.errors import AfmEhdError
+
 __all__ = ["OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError"]
 
 
-class OutsideModelError(RuntimeError):
+class OutsideModelError(AfmEhdError, RuntimeError):
     """Base class: the requested case leaves the model's range.
 
     Catch this class to handle every documented way a valid computation can

@@ -1,11 +1,14 @@
 """Warnings and errors of the fitting layer (see docs/errors.md)."""
 from __future__ import annotations
 
+from ..._core.errors import AfmEhdError, AfmEhdWarning
+from ...physics.units import UnitWarning
+
 __all__ = ["IdentifiabilityWarning", "ImplausibleUnitsWarning", "UnconstrainedParameterWarning",
            "ImplausibleResultWarning", "FitModelError"]
 
 
-class IdentifiabilityWarning(UserWarning):
+class IdentifiabilityWarning(AfmEhdWarning):
     """A free parameter the data cannot determine.
 
     Issued by :func:`~afm_ehd.analysis.fitting.fit` after the fit when the
@@ -19,14 +22,16 @@ class IdentifiabilityWarning(UserWarning):
     """
 
 
-class ImplausibleUnitsWarning(UserWarning):
+class ImplausibleUnitsWarning(UnitWarning):
     """Data whose magnitudes look like a unit slip (gaps in nm instead of m, ...).
 
     Issued when G* data are built; the fit goes on with the numbers as given.
+    A :class:`~afm_ehd.physics.units.UnitWarning` like the scenes' unit
+    warnings, so one filter catches both.
     """
 
 
-class UnconstrainedParameterWarning(UserWarning):
+class UnconstrainedParameterWarning(AfmEhdWarning):
     """A fitted parameter the data do not constrain: its standard error is large, or it trades off with another.
 
     Issued by the models that know which of their parameters trade off (the
@@ -47,7 +52,7 @@ class UnconstrainedParameterWarning(UserWarning):
         self.parameter = parameter
 
 
-class ImplausibleResultWarning(UserWarning):
+class ImplausibleResultWarning(AfmEhdWarning):
     """A fitted value the physics of the system makes implausible, although the fit converged.
 
     Issued by :func:`~afm_ehd.analysis.fitting.fit` when a free parameter
@@ -69,7 +74,7 @@ class ImplausibleResultWarning(UserWarning):
         self.parameter = parameter
 
 
-class FitModelError(RuntimeError):
+class FitModelError(AfmEhdError, RuntimeError):
     """The forward model failed at a parameter set during a fit.
 
     Raised (``on_model_error="raise"``, the default) when the model leaves

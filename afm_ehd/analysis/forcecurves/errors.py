@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from ...measurements.errors import CurveDataError
 from ..fitting.errors import UnconstrainedParameterWarning  # noqa: F401 -- raised by the fits of this package
+from ..._core.errors import AfmEhdWarning
 
 __all__ = ["ContactPointError", "UnconstrainedParameterWarning", "HysteresisWarning"]
 
@@ -23,5 +24,5 @@ class ContactPointError(CurveDataError):
         self.slope = slope
 
 
-class HysteresisWarning(UserWarning):
+class HysteresisWarning(AfmEhdWarning):
     """Approach and retract static force laws still differ after drag removal: the difference is not hydrodynamic."""

@@ -304,9 +304,8 @@ def soft_drag(curve, model, radius, valid, noise_se=(0.0, 0.0)):
 
 def _piece(ts, Dr, model, radius, noise_se, stats):
     """Drag and error bound on one contiguous run of samples (``Dr``: raw gap)."""
-    import afm_ehd
-
-    from ...scene import Fluid, Scene, Sphere
+    from ...scene import Fluid, MeasuredMotion, Scene, Sphere
+    from ...solvers.time_domain import simulate
 
     c = 6.0 * math.pi * model.viscosity * radius ** 2
     w = min(model.window, ts.size - (1 - ts.size % 2))
@@ -323,10 +322,10 @@ def _piece(ts, Dr, model, radius, noise_se, stats):
     sub = model_subset(ts, smooth, model.tolerance, float(np.max(np.abs(V) / Ds)))
     for run in range(MAX_RUNS):
         heights = smooth(ts[sub])
-        motion = afm_ehd.MeasuredMotion(ts[sub], heights, interpolation="spline")
+        motion = MeasuredMotion(ts[sub], heights, interpolation="spline")
         scene = Scene(Sphere(radius), Fluid(model.viscosity), model.wall, motion=motion, surface_forces=(),
                       slip=model.slip)
-        res = afm_ehd.simulate(scene, tolerance=model.tolerance)
+        res = simulate(scene, tolerance=model.tolerance)
         stats["model_runs"] += 1
         stats["model_steps"] += res.stats.steps
         stats["model_rejected_steps"] += res.stats.rejected_steps

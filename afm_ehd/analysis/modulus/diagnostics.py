@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.stats
 
+from ..._core.errors import AfmEhdWarning
+
 __all__ = [
     "AnalysisWarning",
     "DriftWarning",
@@ -41,7 +43,7 @@ __all__ = [
 ]
 
 
-class AnalysisWarning(UserWarning):
+class AnalysisWarning(AfmEhdWarning):
     """Base class: a recording is analysed, but a cause of bias was found."""
 
 
