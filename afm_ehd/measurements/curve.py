@@ -31,6 +31,7 @@ from typing import Mapping
 
 import numpy as np
 
+from ..physics._checks import shown
 from .errors import CurveDataError
 
 __all__ = ["SEGMENT_NAMES", "SIGNALS", "CurveMetadata", "Step", "ForceCurve"]
@@ -47,10 +48,10 @@ def _opt_positive(name, value, unit):
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number [{unit}] or None, got {type(value).__name__} {value!r}")
+        raise TypeError(f"{name} must be a real number [{unit}] or None, got {type(value).__name__} {shown(value)}")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0 {unit} (or None if unknown), got {value!r}")
+        raise ValueError(f"{name} must be finite and > 0 {unit} (or None if unknown), got {shown(value)}")
     return value
 
 
@@ -104,17 +105,17 @@ class CurveMetadata:
                            ("approach_speed", "m/s"), ("retract_speed", "m/s"), ("temperature", "K")):
             object.__setattr__(self, name, _opt_positive(name, getattr(self, name), unit))
         if isinstance(self.index, bool) or not isinstance(self.index, numbers.Integral) or self.index < 0:
-            raise ValueError(f"index must be an integer >= 0, got {self.index!r}")
+            raise ValueError(f"index must be an integer >= 0, got {shown(self.index)}")
         object.__setattr__(self, "index", int(self.index))
         if self.position is not None:
             pos = tuple(float(v) for v in self.position)
             if len(pos) != 2 or not all(math.isfinite(v) for v in pos):
-                raise ValueError(f"position must be a finite (x, y) pair [m] or None, got {self.position!r}")
+                raise ValueError(f"position must be a finite (x, y) pair [m] or None, got {shown(self.position)}")
             object.__setattr__(self, "position", pos)
         if self.grid_index is not None:
             gi = tuple(int(v) for v in self.grid_index)
             if len(gi) != 2 or min(gi) < 0:
-                raise ValueError(f"grid_index must be an (ix, iy) pair of integers >= 0 or None, got {self.grid_index!r}")
+                raise ValueError(f"grid_index must be an (ix, iy) pair of integers >= 0 or None, got {shown(self.grid_index)}")
             object.__setattr__(self, "grid_index", gi)
         for name in ("medium", "source_file"):
             v = getattr(self, name)
@@ -216,6 +217,20 @@ def _segment_codes(name, seg) -> np.ndarray:
     return codes
 
 
+def _segment_of(seg, i):
+    """Name of the segment sample ``i`` lies in (None when the segment column cannot tell)."""
+    try:
+        v = np.asarray(seg)[i]
+    except (IndexError, TypeError, ValueError):
+        return None
+    if isinstance(v, (str, np.str_)):
+        return str(v) if str(v) in SEGMENT_NAMES else None
+    try:
+        return SEGMENT_NAMES[int(v)]
+    except (IndexError, TypeError, ValueError):
+        return None
+
+
 def _check_monotonic(name, seg_name, z) -> None:
     """The base height must move one way in approach (down) and retract (up), within its noise."""
     if z.size < 2:
@@ -225,8 +240,8 @@ def _check_monotonic(name, seg_name, z) -> None:
     span = float(np.ptp(z))
     if travel <= 0:
         raise CurveDataError(name, "base_height", f"the {seg_name} segment moves the wrong way (base height goes from "
-                                                  f"{z[0]!r} to {z[-1]!r} m; it must {'fall' if sign < 0 else 'rise'} "
-                                                  "on " + seg_name + ")")
+                                                  f"{shown(z[0])} to {shown(z[-1])} m; it must {'fall' if sign < 0 else 'rise'} "
+                                                  "on " + seg_name + ")", segment=seg_name)
     zz = sign * z
     # largest step back against the direction of travel, compared with the sensor noise
     back = float(np.max(np.maximum.accumulate(zz) - zz))
@@ -239,7 +254,7 @@ def _check_monotonic(name, seg_name, z) -> None:
     if back > tol:
         raise CurveDataError(name, "base_height", f"the {seg_name} segment is not monotonic: the base height turns back "
                                                   f"by {back:.3g} m (allowed {tol:.3g} m: 2 % of its {span:.3g} m "
-                                                  "range or 8 x the sensor noise); split it into approach and retract")
+                                                  "range or 8 x the sensor noise); split it into approach and retract", segment=seg_name)
 
 
 class ForceCurve:
@@ -306,8 +321,9 @@ class ForceCurve:
                 if bad.any():
                     i = int(np.nonzero(bad)[0][0])
                     raise CurveDataError(name, key, f"{int(bad.sum())} non-finite value(s), first at sample {i} "
-                                                    f"({arr[i]!r}); nothing is dropped silently: remove or fill "
-                                                    "them before building the curve")
+                                                    f"({shown(arr[i])}); nothing is dropped silently: remove or fill "
+                                                    "them before building the curve",
+                                         segment=_segment_of(columns.get("segment"), i))
             if n is None:
                 n = arr.size
             elif arr.size != n:
@@ -323,8 +339,9 @@ class ForceCurve:
         self.units = {**UNITS, **(dict(units) if units else {})}
         if "time" in cols and np.any(np.diff(cols["time"]) <= 0):
             i = int(np.nonzero(np.diff(cols["time"]) <= 0)[0][0])
-            raise CurveDataError(name, "time", f"must increase strictly; sample {i + 1} ({cols['time'][i + 1]!r} s) "
-                                               f"follows {cols['time'][i]!r} s")
+            raise CurveDataError(name, "time", f"must increase strictly; sample {i + 1} ({shown(cols['time'][i + 1])} s) "
+                                               f"follows {shown(cols['time'][i])} s",
+                                 segment=_segment_of(cols["segment"], i + 1))
         if raw is None:
             for seg, sl in self.segment_slices().items():
                 if seg != "dwell":

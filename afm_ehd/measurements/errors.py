@@ -7,7 +7,7 @@ package), so ``except ValueError`` keeps working. The catalogue is in
 """
 from __future__ import annotations
 
-__all__ = ["CurveDataError", "UnknownFormatError", "OptionalDependencyError"]
+__all__ = ["CurveDataError", "UnsupportedSegmentError", "UnknownFormatError", "OptionalDependencyError"]
 
 
 class CurveDataError(ValueError):
@@ -27,16 +27,53 @@ class CurveDataError(ValueError):
     message : str
         What is wrong and what to do.
 
+    path : str, optional
+        The file the curve comes from (readers set it).
+    segment : str, optional
+        The segment at fault (``"approach"``, ``"retract"``, or the file's
+        own name or number for a segment this package does not know).
+
     Attributes
     ----------
     curve, field : str
         As given.
+    path, segment : str or None
+        As given.
     """
 
-    def __init__(self, curve: str, field: str, message: str):
-        super().__init__(f"curve {curve}: {field}: {message}")
+    def __init__(self, curve: str, field: str, message: str, *, path=None, segment=None):
+        where = f"curve {curve}: " + (f"segment {segment}: " if segment is not None else "")
+        super().__init__(f"{where}{message}" if segment is not None and field == "segment"
+                         else f"{where}{field}: {message}")
         self.curve = curve
         self.field = field
+        self.path = None if path is None else str(path)
+        self.segment = None if segment is None else str(segment)
+
+
+class UnsupportedSegmentError(CurveDataError):
+    """A curve holds a segment this package cannot analyse.
+
+    Raised by the readers for a segment that is neither an approach, a dwell
+    (pause) nor a retract -- a modulation (oscillation) segment, a pause of a
+    kind the file's modality does not define, more segments than the
+    modality has -- and for a segment with too few samples to be analysed.
+    ``field`` is ``"segment"``.
+
+    Parameters
+    ----------
+    curve : str
+        Name of the curve (``file[index]``, ``file[*]`` for the whole file).
+    segment : str
+        The segment as the file names or numbers it.
+    message : str
+        What is wrong and what to do.
+    path : str, optional
+        The file.
+    """
+
+    def __init__(self, curve: str, segment, message: str, *, path=None):
+        super().__init__(curve, "segment", message, path=path, segment=segment)
 
 
 class UnknownFormatError(ValueError):
