@@ -72,9 +72,16 @@ def _curve(inputs):
 def _law(curve, options):
     from ..analysis.forcecurves import DragModel, preprocess, remove_drag, static_law
 
+    from ..measurements import CurveDataError
+
     pre = preprocess(curve, **options["preprocess"])
     done = remove_drag(pre, DragModel(**options["drag"]))
-    return done, static_law(done, options["segment"])
+    law = static_law(done, options["segment"])
+    if len(law) == 0:  # a failed task, not a stored law of no point
+        raise CurveDataError(curve.name, "segment", f"no point left for the static law ({law.excluded} samples left "
+                                                    "out as contact or jumps; see DragModel.min_separation)",
+                             segment=options["segment"])
+    return done, law
 
 
 def _law_record(curve, law) -> dict:

@@ -131,8 +131,16 @@ def process_curve(curve, *, degree, far, contact, model, segments):
     """Static laws of one curve, {segment: StaticForceLaw}."""
     from ..analysis.forcecurves import preprocess, remove_drag, static_law
 
+    from ..measurements import CurveDataError
+
     curve = remove_drag(preprocess(curve, degree=degree, far=far, contact=contact), model)
-    return {seg: static_law(curve, seg) for seg in segments}
+    laws = {seg: static_law(curve, seg) for seg in segments}
+    for seg, law in laws.items():
+        if len(law) == 0:  # a law of no point is a failed curve, never a written result
+            raise CurveDataError(curve.name, "segment", f"no point left for the static law ({law.excluded} samples "
+                                                        "left out as contact or jumps; see --min-separation)",
+                                 segment=seg)
+    return laws
 
 
 def laws_table(laws, sources):

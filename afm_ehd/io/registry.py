@@ -4,6 +4,14 @@
 package's own layouts, by suffix otherwise) unless ``format=`` names one;
 :func:`write_curves` writes the package's own layouts. Add a format by
 adding a :class:`CurveFormat` to :data:`CURVE_FORMATS`.
+
+This is the readers' boundary: whatever a reader or a library under it
+raises leaves :func:`read_curves` as one of the package's errors naming the
+file (:class:`UnknownFormatError`, :class:`CurveDataError` or its subclass
+:class:`UnsupportedSegmentError`), ``FileNotFoundError`` /
+``PermissionError`` / ``IsADirectoryError``, or an interrupt. So
+``except ValueError`` (or ``except Exception``) around a read is enough for
+a batch to go on past a bad file.
 """
 from __future__ import annotations
 
@@ -11,7 +19,7 @@ import os
 from dataclasses import dataclass
 from typing import Callable
 
-from ..measurements import ForceMap, UnknownFormatError
+from ..measurements import CurveDataError, ForceMap, OptionalDependencyError, UnknownFormatError
 from .afmformats_reader import read_afmformats
 from .curves_csv import is_curves_csv, read_curves_csv, write_curves_csv
 from .curves_hdf5 import is_curves_hdf5, read_curves_hdf5, write_curves_hdf5
@@ -79,6 +87,36 @@ def _hdf5_format(path):
         return None
 
 
+#: afm_ehd files that are not force curves, and what reads them
+_NOT_CURVES = {"afm_ehd.result": "an afm_ehd simulation result, not force curves; read it with afm_ehd.read_result",
+               "afm_ehd.force_laws": "a force-law file (afm-ehd forcelaw's output), not force curves; read it with "
+                                     "afm_ehd.io.read_force_laws, fit it with afm-ehd fit"}
+
+_PASS = (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError, OptionalDependencyError, FileNotFoundError, PermissionError,
+         IsADirectoryError, TypeError)
+
+
+def _quote(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or "no message"
+    return f"{type(exc).__name__}: {text[:160] + ' ...' if len(text) > 160 else text}"
+
+
+def _read(fmt: CurveFormat, path: str, options: dict) -> ForceMap:
+    """``fmt.reader(path, **options)`` with every error the package's own, naming the file."""
+    try:
+        return fmt.reader(path, **options)
+    except CurveDataError as exc:
+        if exc.path is None:
+            exc.path = path
+        raise
+    except (UnknownFormatError, *_PASS):  # TypeError: unexpected options, a programming error of the caller
+        raise
+    except BaseException as exc:  # noqa: BLE001 -- the boundary: one error type per kind of failure
+        base = os.path.basename(path)
+        raise CurveDataError(f"{base}[*]", "file", f"cannot be read as {fmt.name} ({_quote(exc)}): the file is "
+                                                   "truncated or damaged", path=path) from None
+
+
 def read_curves(path, format: str | None = None, **options) -> ForceMap:
     """Read force curves from a file.
 
@@ -102,31 +140,64 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
     FileNotFoundError
         No such file.
     UnknownFormatError
-        The suffix or ``format`` is not known.
+        The suffix or ``format`` is not known, no reader recognises the
+        content, or the file is another afm_ehd file (a result, force laws).
+    UnsupportedSegmentError
+        A segment the package cannot analyse (e.g. JPK modulation segments).
+    CurveDataError
+        The file is empty, truncated or damaged, lacks calibration, or a
+        curve fails its checks (too few samples in a segment, NaN, a segment
+        moving the wrong way); ``path``, ``curve`` and ``segment`` say where.
     """
     path = os.fspath(path)
     if format is not None:
         if format not in CURVE_FORMATS:
             raise UnknownFormatError(path, f"unknown force-curve format {format!r}; known: {sorted(CURVE_FORMATS)}",
                                      tuple(CURVE_FORMATS))
-        return CURVE_FORMATS[format].reader(path, **options)
+        if not os.path.exists(path):
+            raise FileNotFoundError(f"no such force-curve file: {path}")
+        return _read(CURVE_FORMATS[format], path, options)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-curve file: {path}")
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a folder, not a force-curve file")
     suffix = _suffix(path)
+    base = os.path.basename(path)
+    if os.path.getsize(path) == 0:
+        raise CurveDataError(f"{base}[*]", "file", "the file is empty (0 bytes)", path=path)
     for fmt in CURVE_FORMATS.values():
         if suffix in fmt.suffixes and fmt.detect is not None and fmt.detect(path):
             if options:
                 raise TypeError(f"{fmt.name} files carry their own metadata; unexpected options {sorted(options)}")
-            return fmt.reader(path)
-    if suffix in (".h5", ".hdf5") and _hdf5_format(path) == "afm_ehd.result":
-        raise UnknownFormatError(path, f"{path} is an afm_ehd simulation result, not force curves; read it with "
-                                       "afm_ehd.read_result", tuple(CURVE_FORMATS))
+            return _read(fmt, path, {})
+    if suffix in (".h5", ".hdf5"):
+        kind = _hdf5_format(path)
+        if kind in _NOT_CURVES:
+            raise UnknownFormatError(path, f"{path} is {_NOT_CURVES[kind]}", tuple(CURVE_FORMATS))
+        if kind is None and _hdf5_unreadable(path):
+            raise CurveDataError(f"{base}[*]", "file", "not a readable HDF5 file (h5py cannot open it): the file is "
+                                                       "truncated or damaged", path=path)
     for fmt in CURVE_FORMATS.values():
         if suffix in fmt.suffixes and fmt.detect is None:
-            return fmt.reader(path, **options)
+            return _read(fmt, path, options)
     known = sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes})
     raise UnknownFormatError(path, f"{path}: unknown force-curve file type {suffix!r}; known suffixes: {known} "
                                    f"(or pass format= one of {sorted(CURVE_FORMATS)})", tuple(CURVE_FORMATS))
+
+
+def _hdf5_unreadable(path) -> bool:
+    """True if the file starts with HDF5's signature (at offset 0; user blocks aside) and h5py cannot open it."""
+    import h5py
+
+    with open(path, "rb") as fh:
+        head = fh.read(8)
+    if head != b"\x89HDF\r\n\x1a\n":
+        return False
+    try:
+        with h5py.File(path, "r"):
+            return False
+    except OSError:
+        return True
 
 
 def write_curves(curves, path, format: str | None = None, *, overwrite: bool = False) -> None:
