@@ -73,8 +73,25 @@ def _positive(option, value, allow_zero=False):
     return value
 
 
+#: option -> kind of afm_ehd.physics.units.PLAUSIBLE: values outside its SI range warn (UnitWarning), naming the option
+PLAUSIBLE_OPTIONS = {"--viscosity": "viscosity", "--radius": "radius", "--gap-offset": "gap", "--gap-offset-se": "gap",
+                     "--min-separation": "gap", "--spring-constant": "spring_constant", "--sensitivity": "sensitivity"}
+
+
+def warn_implausible(options: dict) -> None:
+    """UnitWarning for each option far outside its plausible SI range (as ``Scene`` and ``Sphere`` warn)."""
+    from ..physics.units import warn_if_implausible
+
+    for option, value in options.items():
+        if value is not None:
+            warn_if_implausible(f"{PROG} forcelaw", option, value, kind=PLAUSIBLE_OPTIONS[option])
+
+
 def drag_model(args):
+    import warnings
+
     from ..analysis.forcecurves import DragModel
+    from ..physics.units import UnitWarning
 
     _positive("--viscosity", args.viscosity)
     _positive("--radius", args.radius)
@@ -84,9 +101,13 @@ def drag_model(args):
         _positive(option, value, allow_zero=True)
     if not math.isfinite(args.gap_offset):
         raise UsageError(f"--gap-offset must be a finite number [m], got {args.gap_offset:g}")
-    return DragModel(args.viscosity, radius=args.radius, viscosity_rel_se=args.viscosity_rel_se,
-                     radius_rel_se=args.radius_rel_se, min_separation=args.min_separation,
-                     gap_offset=args.gap_offset, gap_offset_se=args.gap_offset_se)
+    warn_implausible({"--viscosity": args.viscosity, "--radius": args.radius, "--gap-offset": args.gap_offset,
+                      "--gap-offset-se": args.gap_offset_se, "--min-separation": args.min_separation})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnitWarning)  # said above, naming the options
+        return DragModel(args.viscosity, radius=args.radius, viscosity_rel_se=args.viscosity_rel_se,
+                         radius_rel_se=args.radius_rel_se, min_separation=args.min_separation,
+                         gap_offset=args.gap_offset, gap_offset_se=args.gap_offset_se)
 
 
 def _read(path: Path, calibration: dict):
@@ -191,6 +212,7 @@ def cmd_forcelaw(args) -> int:
     model = drag_model(args)
     calibration = {k: _positive(f"--{k.replace('_', '-')}", getattr(args, k))
                    for k in ("spring_constant", "sensitivity") if getattr(args, k) is not None}
+    warn_implausible({f"--{k.replace('_', '-')}": v for k, v in calibration.items()})
     segments = ("approach", "retract") if args.segment == "both" else (args.segment,)
     out = data_path("-o", args.output, args.overwrite, allowed=("hdf5",))[0] if args.output else None
     stem = out.with_suffix("") if out else Path("laws")

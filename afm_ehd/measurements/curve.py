@@ -26,12 +26,14 @@ import dataclasses
 import json
 import math
 import numbers
+import warnings
 from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
 
 from ..physics._checks import shown
+from ..physics.units import UnitWarning, warn_if_implausible
 from .errors import CurveDataError
 
 __all__ = ["SEGMENT_NAMES", "SIGNALS", "CurveMetadata", "Step", "ForceCurve"]
@@ -104,6 +106,11 @@ class CurveMetadata:
         for name, unit in (("spring_constant", "N/m"), ("sensitivity", "m/V"), ("probe_radius", "m"),
                            ("approach_speed", "m/s"), ("retract_speed", "m/s"), ("temperature", "K")):
             object.__setattr__(self, name, _opt_positive(name, getattr(self, name), unit))
+        # SI plausibility as for Scene (UnitWarning): a sensitivity typed in nm/V, a radius in um, a speed in um/s
+        for name, kind in (("spring_constant", None), ("sensitivity", None), ("probe_radius", "radius"),
+                           ("approach_speed", "speed"), ("retract_speed", "speed"), ("temperature", None)):
+            if getattr(self, name) is not None:
+                warn_if_implausible("CurveMetadata", name, getattr(self, name), kind=kind)
         if isinstance(self.index, bool) or not isinstance(self.index, numbers.Integral) or self.index < 0:
             raise ValueError(f"index must be an integer >= 0, got {shown(self.index)}")
         object.__setattr__(self, "index", int(self.index))
@@ -257,6 +264,36 @@ def _check_monotonic(name, seg_name, z) -> None:
                                                   "range or 8 x the sensor noise); split it into approach and retract", segment=seg_name)
 
 
+#: the piezo speed measured from base_height and time may differ from the instrument's nominal one by this factor
+#: (closed-loop ramps, the first samples of a segment) before time stamps are taken for another unit (ms)
+SPEED_MISMATCH = 5.0
+
+
+def _warn_implausible_columns(name, cols, slices, metadata) -> None:
+    """UnitWarning for raw columns in another unit than SI: heights or deflections in nm, time stamps in ms."""
+    where = f"ForceCurve {name}"
+    z = cols["base_height"]
+    warn_if_implausible(where, "base_height range", float(np.ptp(z)), kind="gap")
+    if "deflection" in cols:
+        warn_if_implausible(where, "deflection range", float(np.ptp(cols["deflection"])), kind="gap")
+    if "time" not in cols:
+        return
+    t = cols["time"]
+    for seg, nominal in (("approach", metadata.approach_speed), ("retract", metadata.retract_speed)):
+        sl = slices.get(seg)
+        if sl is None or sl.stop - sl.start < 2:
+            continue
+        dt = float(t[sl.stop - 1] - t[sl.start])
+        speed = abs(float(z[sl.stop - 1] - z[sl.start])) / dt
+        if nominal is not None and speed > 0 and not 1 / SPEED_MISMATCH <= speed / nominal <= SPEED_MISMATCH:
+            warnings.warn(f"{where}: the {seg} moves at {speed:.4g} m/s by its base_height and time columns, the "
+                          f"instrument's nominal {seg}_speed is {nominal:.4g} m/s ({speed / nominal:.3g} x): time "
+                          "stamps in ms or heights in nm? afm_ehd takes SI units only (docs/units.md)", UnitWarning,
+                          stacklevel=2)
+        else:
+            warn_if_implausible(where, f"{seg} speed (base_height / time)", speed, kind="speed")
+
+
 class ForceCurve:
     """One measured force curve (approach, optional dwell, retract).
 
@@ -346,6 +383,7 @@ class ForceCurve:
             for seg, sl in self.segment_slices().items():
                 if seg != "dwell":
                     _check_monotonic(name, seg, cols["base_height"][sl])
+            _warn_implausible_columns(name, cols, self.segment_slices(), metadata)
 
     # -- access ------------------------------------------------------------------------------------------------------
     @property

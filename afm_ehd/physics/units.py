@@ -53,6 +53,8 @@ PLAUSIBLE = {
     "temperature": (150.0, 600.0, "K", (("degrees Celsius", lambda v: v + 273.15),)),
     "surface_charge": (1e-6, 1.0, "C/m^2", (("uC/cm^2", _scale(1e-2)), ("mC/m^2", _scale(1e-3)))),
     "slip_length": (1e-12, 1e-3, "m", (("nm", _scale(1e-9)), ("um", _scale(1e-6)))),
+    "spring_constant": (1e-4, 1e6, "N/m", (("mN/m", _scale(1e-3)),)),
+    "sensitivity": (1e-10, 1e-5, "m/V", (("nm/V", _scale(1e-9)), ("um/V", _scale(1e-6)))),
 }
 
 

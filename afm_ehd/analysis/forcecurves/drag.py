@@ -47,6 +47,7 @@ import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
 
 from ...physics._checks import shown as _shown
+from ...physics.units import warn_if_implausible
 from ...measurements import CurveDataError, ForceCurve
 from ...measurements.force_law import StaticForceLaw
 from ...measurements.noise import filtered_variance
@@ -128,6 +129,12 @@ class DragModel:
                 raise ValueError(f"{name} must be finite and >= 0, got {_shown(v)}")
         if not (isinstance(self.window, int) and self.window >= 5 and self.window % 2 == 1):
             raise ValueError(f"window must be an odd integer >= 5 samples, got {_shown(self.window)}")
+        # SI plausibility as for Scene: a radius typed in um, a viscosity in mPa s, an offset in nm
+        warn_if_implausible("DragModel", "viscosity", self.viscosity)
+        if self.radius is not None:
+            warn_if_implausible("DragModel", "radius", self.radius)
+        for name in ("gap_offset", "gap_offset_se", "min_separation"):
+            warn_if_implausible("DragModel", name, getattr(self, name), kind="gap")
 
 
 def rigid_drag(separation, velocity, viscosity, radius, slip=None):

@@ -1,0 +1,67 @@
+"""Units checked on the force-curve path as Scene checks them: UnitWarning for heights in nm given as m, time stamps
+in ms, calibration in nm/V, and for forcelaw options such as --radius 2.5 (meant in um)."""
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from afm_ehd import UnitWarning
+from afm_ehd.measurements import CurveMetadata, ForceCurve
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _columns(scale_z=1.0, scale_t=1.0, n=50):
+    z = np.concatenate([np.linspace(2e-6, 1e-6, n), np.linspace(1e-6, 2e-6, n)]) * scale_z
+    t = np.arange(2 * n) * 2e-3 * scale_t          # 1e-6 m in 0.098 s: 1.02e-5 m/s
+    return {"segment": np.repeat([0, 2], n), "base_height": z, "deflection": np.zeros(2 * n), "time": t}
+
+
+def _warnings(make):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        make()
+    return [str(w.message) for w in caught if issubclass(w.category, UnitWarning)]
+
+
+def test_si_curve_gives_no_warning():
+    assert _warnings(lambda: ForceCurve(_columns(), {"approach_speed": 1e-5, "retract_speed": 1e-5,
+                                                     "spring_constant": 0.1, "sensitivity": 5e-8})) == []
+
+
+def test_heights_in_nm_warn_naming_the_column():
+    msgs = _warnings(lambda: ForceCurve(_columns(scale_z=1e9)))
+    assert any("base_height range = 1000 m" in m and "1000 nm = 1e-06 m" in m for m in msgs), msgs
+
+
+def test_time_in_ms_is_caught_by_the_nominal_speed():
+    msgs = _warnings(lambda: ForceCurve(_columns(scale_t=1e3), {"approach_speed": 1e-5}))
+    assert len(msgs) == 1 and "time stamps in ms" in msgs[0] and "0.00102 x" in msgs[0], msgs
+    assert "np.float64" not in msgs[0]
+
+
+def test_calibration_typed_in_other_units_warns():
+    msgs = _warnings(lambda: CurveMetadata(spring_constant=0.1, sensitivity=50.0))
+    assert len(msgs) == 1 and "sensitivity = 50 m/V" in msgs[0] and "50 nm/V = 5e-08 m/V" in msgs[0]
+
+
+def test_real_files_give_no_unit_warning():
+    pytest.importorskip("afmformats")
+    from afm_ehd.io import read_curves
+
+    for path in sorted(DATA.glob("fmt-jpk-*")) + [DATA / "fmt-igor-fd_SiN_FD_plot.ibw"]:
+        assert _warnings(lambda: read_curves(path)) == [], path
+
+
+def test_cli_forcelaw_radius_in_um_and_offset_in_nm_warn(tmp_path, capsys):
+    pytest.importorskip("afmformats")
+    from afm_ehd.cli.main import main
+
+    argv = ["forcelaw", str(DATA / "fmt-jpk-fd_spot3-0192.jpk-force"), "--contact", "free", "--radius", "2.5",
+            "--gap-offset", "1", "-o", str(tmp_path / "l.h5"), "-q"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2, err
+    assert "--radius = 2.5 m is implausibly large" in err[0] and "2.5 um = 2.5e-06 m" in err[0]
+    assert "--gap-offset = 1 m is implausibly large" in err[1] and "1 nm = 1e-09 m" in err[1]
