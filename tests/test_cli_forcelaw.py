@@ -108,11 +108,12 @@ def test_real_instrument_files(here, capsys):
     pytest.importorskip("afmformats")
     assert main(["forcelaw", str(DATA), "-o", "laws.h5"]) == 1
     err = error_lines(capsys)
-    # summary; 2 files without calibration; 4 + 1 force-distance JPK curves, 2 with a dwell; the .ibw
-    assert len(err) == 1 + 2 + 4 + 1 + 2 + 1
+    # summary; 2 files without calibration; 4 + 1 force-distance JPK curves, 2 with a dwell; the .ibw; the NanoScope
+    assert len(err) == 1 + 2 + 4 + 1 + 2 + 1 + 1
     assert sum("ContactPointError" in line and "jpk" in line and "--contact free" in line for line in err) == 7
     assert sum("spring_constant/sensitivity" in line and "--spring-constant" in line for line in err) == 2
-    assert err[-1] == "afm-ehd: 2 of 7 files unreadable, 8 of 8 curves failed; nothing written"
+    assert sum("ContactPointError" in line and "nanoscope" in line and "--contact free" in line for line in err) == 1
+    assert err[-1] == "afm-ehd: 2 of 8 files unreadable, 9 of 9 curves failed; nothing written"
     assert not (here / "laws.h5").exists()
 
     argv = ["forcelaw", str(DATA), "-o", "laws.h5", "--contact", "free", "--radius", "5e-6",
@@ -124,11 +125,12 @@ def test_real_instrument_files(here, capsys):
     assert sum("sr_cell1" in line and "not evenly spaced" in line for line in err) == 1
     assert main(argv + ["--keep-going"]) == 0
     captured = capsys.readouterr()
-    assert "12 force laws from 6 curves (4 of 10 curves failed: left out) written to laws.h5" in captured.out
+    assert "14 force laws from 7 curves (4 of 11 curves failed: left out) written to laws.h5" in captured.out
     laws = read_force_laws(here / "laws.h5")
     assert {law.curve.split("[")[0] for law in laws} == {"fmt-jpk-fd_spot3-0192.jpk-force",
                                                         "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data",
-                                                        "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force"}
+                                                        "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force",
+                                                        "pyfm-nanoscope-fd_20200904_Egel4-Z1.0_00025.spm"}
     for law in laws:
         assert law.zero.startswith("free") and law.radius == 5e-6
         assert np.all(np.isfinite(law.force)) and np.all(law.force_se > 0)

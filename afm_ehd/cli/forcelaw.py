@@ -23,8 +23,9 @@ def curve_suffixes() -> tuple:
 
 
 def _suffix(path: Path) -> str:
-    name = path.name.lower()
-    return next((s for s in curve_suffixes() if name.endswith(s)), path.suffix.lower())
+    from ..io.registry import curve_suffix
+
+    return curve_suffix(path)
 
 
 def curve_files(values: list[str]) -> list[Path]:

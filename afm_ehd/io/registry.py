@@ -16,6 +16,7 @@ a batch to go on past a bad file.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -23,8 +24,9 @@ from ..measurements import CurveDataError, ForceMap, OptionalDependencyError, Un
 from .afmformats_reader import read_afmformats
 from .curves_csv import is_curves_csv, read_curves_csv, write_curves_csv
 from .curves_hdf5 import is_curves_hdf5, read_curves_hdf5, write_curves_hdf5
+from .nanoscope import NANOSCOPE_SUFFIXES, read_nanoscope
 
-__all__ = ["CurveFormat", "CURVE_FORMATS", "read_curves", "write_curves"]
+__all__ = ["CurveFormat", "CURVE_FORMATS", "read_curves", "write_curves", "curve_suffix"]
 
 #: suffixes afmformats reads (kept here so detection works without afmformats installed)
 _INSTRUMENT_SUFFIXES = (".jpk-force", ".jpk-force-map", ".jpk-qi-data", ".jpk-qi-series", ".ibw", ".csv", ".txt",
@@ -66,11 +68,21 @@ CURVE_FORMATS: dict[str, CurveFormat] = {f.name: f for f in (
                 "afm_ehd force-curve CSV (many curves, exact round trip)"),
     CurveFormat("afmformats", _INSTRUMENT_SUFFIXES, read_afmformats, None, None,
                 "instrument files via afmformats: JPK, Igor .ibw, AFM Workshop CSV, NT-MDT text (extra [formats])"),
+    CurveFormat("nanoscope", NANOSCOPE_SUFFIXES, read_nanoscope, None, None,
+                "Bruker NanoScope force curves and force volumes (.spm, .pfc, .000, .001, ...; no extra needed)"),
 )}
+
+
+def curve_suffix(path) -> str:
+    """The registered suffix a file name ends with (``.000`` for NanoScope's ``.001``, ``.002``, ...), else its
+    own lower-case suffix."""
+    return _suffix(os.fspath(path))
 
 
 def _suffix(path: str) -> str:
     base = os.path.basename(path).lower()
+    if re.fullmatch(r"\.\d{3}", os.path.splitext(base)[1]):
+        return ".000"  # NanoScope numbers its captures .000, .001, ...
     for suf in sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes}, key=len, reverse=True):
         if base.endswith(suf):
             return suf
