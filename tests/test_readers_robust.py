@@ -201,3 +201,20 @@ def test_cli_fit_refuses_a_bad_curve_file_in_one_line(folder, tmp_path, capsys):
         assert main(["fit", str(tmp_path / name), "--params", str(params), "--radius", "1e-6"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "Traceback" not in err[0] and name in err[0], err
+
+
+def test_force_curve_messages_print_plain_numbers():
+    from afm_ehd.analysis.forcecurves import preprocess
+    from afm_ehd.measurements import ForceMap
+    from afm_ehd.measurements.force_law import StaticForceLaw
+
+    curve = read_curves(GOOD)[0]
+    for call, shown in ((lambda: preprocess(curve, far=np.float64(1.5)), "got 1.5"),
+                        (lambda: preprocess(curve, contact=np.float64(np.nan)), "got nan"),
+                        (lambda: ForceMap([curve], (np.int64(0), 1)), "got (0, 1)"),
+                        (lambda: StaticForceLaw(np.array([1e-9, 2e-9]), np.array([1e-10, 5e-11]), np.array([1e-12, 1e-12]),
+                                                "approach", 2.5e-6, 0.0, 0.0, "free", 0, "c").binned(np.float64(-1.0)),
+                         "got -1.0")):
+        with pytest.raises(ValueError) as info:
+            call()
+        assert shown in str(info.value) and "np." not in str(info.value), str(info.value)

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics._checks import shown
+
 __all__ = ["StaticForceLaw", "derjaguin_energy"]
 
 
@@ -89,7 +91,7 @@ class StaticForceLaw:
         Empty bins are left out.
         """
         if not (width > 0 and math.isfinite(width)):
-            raise ValueError(f"width must be finite and > 0 m, got {width!r}")
+            raise ValueError(f"width must be finite and > 0 m, got {shown(width)}")
         lo = self.separation.min() if minimum is None else minimum
         hi = self.separation.max() if maximum is None else maximum
         edges = np.arange(lo, hi + width, width)

@@ -6,6 +6,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from ..physics._checks import shown
 from .curve import ForceCurve
 
 __all__ = ["ForceMap"]
@@ -39,7 +40,7 @@ class ForceMap:
         if shape is not None:
             shape = tuple(int(s) for s in shape)
             if len(shape) != 2 or min(shape) < 1:
-                raise ValueError(f"shape must be a pair of integers >= 1 (nx, ny), got {shape!r}")
+                raise ValueError(f"shape must be a pair of integers >= 1 (nx, ny), got {shown(shape)}")
             for c in curves:
                 gi = c.metadata.grid_index
                 if gi is not None and not (gi[0] < shape[0] and gi[1] < shape[1]):

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...measurements.force_law import StaticForceLaw
+from ...physics._checks import shown
 from .errors import HysteresisWarning
 
 __all__ = ["Hysteresis", "compare_segments"]
@@ -59,8 +60,8 @@ def compare_segments(approach: StaticForceLaw, retract: StaticForceLaw, width: f
     lo = max(approach.separation.min(), retract.separation.min())
     hi = min(approach.separation.max(), retract.separation.max())
     if not hi > lo + width:
-        raise ValueError(f"approach and retract share no separation range wider than {width!r} m "
-                         f"(common range [{lo!r}, {hi!r}] m)")
+        raise ValueError(f"approach and retract share no separation range wider than {shown(width)} m "
+                         f"(common range [{shown(lo)}, {shown(hi)}] m)")
     a = approach.binned(width, minimum=lo, maximum=hi)
     r = retract.binned(width, minimum=lo, maximum=hi)
     ea = np.floor((a.separation - lo) / width).astype(int)

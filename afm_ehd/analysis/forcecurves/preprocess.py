@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from ...measurements import CurveDataError, ForceCurve
+from ...physics._checks import shown
 from .errors import ContactPointError
 from ...measurements.noise import NoiseEstimate, estimate_noise
 
@@ -112,9 +113,9 @@ def subtract_baseline(curve: ForceCurve, degree: int = 1, far: float = 0.5, virt
         records coefficients and the noise estimate (:mod:`.noise`).
     """
     if degree not in (0, 1, 2):
-        raise ValueError(f"degree must be 0, 1 or 2, got {degree!r}")
+        raise ValueError(f"degree must be 0, 1 or 2, got {shown(degree)}")
     if not (isinstance(far, (int, float)) and 0.0 < far < 1.0):
-        raise ValueError(f"far must be a fraction in (0, 1), got {far!r}")
+        raise ValueError(f"far must be a fraction in (0, 1), got {shown(far)}")
     if "deflection" not in curve:
         curve = to_deflection(curve)
     d = curve["deflection"]
@@ -229,7 +230,7 @@ def zero_separation(curve: ForceCurve, contact="constant_compliance", *, segment
         zc, zc_se = float(contact), 0.0
         params.update(zero="given")
     else:
-        raise ValueError(f"contact must be 'constant_compliance', 'free' or a finite base height [m], got {contact!r}")
+        raise ValueError(f"contact must be 'constant_compliance', 'free' or a finite base height [m], got {shown(contact)}")
     params.update(contact=zc, contact_se=zc_se, spring_constant=k)
     return curve.with_columns("zero_separation", params, separation=z - zc + d, force_corrected=k * d)
 
