@@ -218,3 +218,19 @@ def test_force_curve_messages_print_plain_numbers():
         with pytest.raises(ValueError) as info:
             call()
         assert shown in str(info.value) and "np." not in str(info.value), str(info.value)
+
+
+def test_a_readers_own_typeerror_is_the_files_failure_unexpected_options_the_callers(monkeypatch):
+    import dataclasses
+
+    from afm_ehd.io import registry
+
+    with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
+        read_curves(IGOR, bogus=1)
+
+    def broken(path, **options):
+        raise TypeError("unsupported operand type(s)")
+    monkeypatch.setitem(registry.CURVE_FORMATS, "afmformats",
+                        dataclasses.replace(registry.CURVE_FORMATS["afmformats"], reader=broken))
+    with pytest.raises(CurveDataError, match="cannot be read as afmformats .TypeError: unsupported operand"):
+        read_curves(IGOR)

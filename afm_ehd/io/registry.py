@@ -104,8 +104,8 @@ _NOT_CURVES = {"afm_ehd.result": "an afm_ehd simulation result, not force curves
                "afm_ehd.force_laws": "a force-law file (afm-ehd forcelaw's output), not force curves; read it with "
                                      "afm_ehd.io.read_force_laws, fit it with afm-ehd fit"}
 
-_PASS = (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError, OptionalDependencyError, FileNotFoundError, PermissionError,
-         IsADirectoryError, TypeError)
+_PASS = (KeyboardInterrupt, SystemExit, GeneratorExit, MemoryError, OptionalDependencyError, FileNotFoundError,
+         PermissionError, IsADirectoryError)
 
 
 def _quote(exc: BaseException) -> str:
@@ -115,13 +115,19 @@ def _quote(exc: BaseException) -> str:
 
 def _read(fmt: CurveFormat, path: str, options: dict) -> ForceMap:
     """``fmt.reader(path, **options)`` with every error the package's own, naming the file."""
+    import inspect
+
+    try:
+        inspect.signature(fmt.reader).bind(path, **options)
+    except TypeError as exc:  # unexpected options: the caller's mistake, not the file's
+        raise TypeError(f"{fmt.name} reader: {exc}") from None
     try:
         return fmt.reader(path, **options)
     except CurveDataError as exc:
         if exc.path is None:
             exc.path = path
         raise
-    except (UnknownFormatError, *_PASS):  # TypeError: unexpected options, a programming error of the caller
+    except (UnknownFormatError, *_PASS):
         raise
     except BaseException as exc:  # noqa: BLE001 -- the boundary: one error type per kind of failure
         base = os.path.basename(path)
