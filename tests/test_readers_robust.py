@@ -234,3 +234,17 @@ def test_a_readers_own_typeerror_is_the_files_failure_unexpected_options_the_cal
                         dataclasses.replace(registry.CURVE_FORMATS["afmformats"], reader=broken))
     with pytest.raises(CurveDataError, match="cannot be read as afmformats .TypeError: unsupported operand"):
         read_curves(IGOR)
+
+
+def test_cli_fit_names_a_damaged_or_foreign_h5_before_asking_its_kind(tmp_path, capsys):
+    import h5py
+
+    from afm_ehd.cli.main import main
+
+    (tmp_path / "laws.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 3000)   # a force-law file cut short
+    with h5py.File(tmp_path / "sim.h5", "w") as f:
+        f.attrs["format"] = "afm_ehd.result"
+    for name, words in (("laws.h5", "truncated or damaged"), ("sim.h5", "simulation result, not data to fit")):
+        assert main(["fit", str(tmp_path / name), "--model", "force_law", "--radius", "2.5e-6"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and name in err[0] and words in err[0], err

@@ -20,6 +20,22 @@ MODEL_CHOICES = ("gstar", "force_curve", "force_law", "dlvo")
 LAW_MODELS = ("force_law", "dlvo")
 
 
+def _hdf5_problem(path: Path):
+    """Why an .h5 file cannot be fitted before its kind is asked (empty, damaged, a simulation result), or None."""
+    import h5py
+
+    if path.stat().st_size == 0:
+        return "the file is empty (0 bytes)"
+    try:
+        with h5py.File(path, "r") as f:
+            kind = f.attrs.get("format")
+    except OSError:
+        return "not a readable HDF5 file (h5py cannot open it): the file is truncated or damaged"
+    if kind == "afm_ehd.result":
+        return "an afm_ehd simulation result, not data to fit (read it with afm_ehd.read_result)"
+    return None
+
+
 def data_model(args) -> str:
     """The model to fit: ``--model``, else by the data (a .csv: gstar; a force-law file: dlvo; else force_curve)."""
     path = Path(args.data)
@@ -28,6 +44,9 @@ def data_model(args) -> str:
             raise UsageError(f"{args.data} does not exist")
         from ..io import is_force_laws_hdf5
 
+        problem = _hdf5_problem(path)
+        if problem:
+            raise UsageError(f"{args.data}: {problem}")
         found = "dlvo" if is_force_laws_hdf5(path) else "force_curve"
     else:
         found = "gstar"
