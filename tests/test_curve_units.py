@@ -65,3 +65,17 @@ def test_cli_forcelaw_radius_in_um_and_offset_in_nm_warn(tmp_path, capsys):
     assert len(err) == 2, err
     assert "--radius = 2.5 m is implausibly large" in err[0] and "2.5 um = 2.5e-06 m" in err[0]
     assert "--gap-offset = 1 m is implausibly large" in err[1] and "1 nm = 1e-09 m" in err[1]
+
+
+def test_cli_fit_radius_in_um_warns_before_anything_is_fitted(tmp_path, capsys):
+    from afm_ehd.cli.main import main
+    from afm_ehd.io import write_force_laws
+    from afm_ehd.measurements import StaticForceLaw
+
+    law = StaticForceLaw(np.array([1e-9, 2e-9, 3e-9]), np.array([1e-10, 5e-11, 2e-11]), np.full(3, 1e-12), "approach",
+                         2.5e-6, 0.0, 0.0, "free", 0, "c")
+    write_force_laws([law], tmp_path / "laws.h5")
+    assert main(["fit", str(tmp_path / "laws.h5"), "--model", "dlvo", "--radius", "2.5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "afm-ehd fit: --radius = 2.5 m is implausibly large" in err[0] and "2.5 um = 2.5e-06 m" in err[0], err
+    assert "differs from the force law's own radius" in err[-1]

@@ -171,6 +171,10 @@ def cmd_fit(args) -> int:
         raise UsageError(f"--radius must be a finite number > 0 m, got {args.radius:g}")
     if args.salt is not None and kind != "dlvo":
         raise UsageError("--salt is for --model dlvo (the stated salt a fitted Debye length is checked against)")
+    from .forcelaw import warn_implausible  # SI plausibility (UnitWarning) as Scene and afm-ehd forcelaw check it
+
+    warn_implausible({"--radius": args.radius, "--salt": args.salt, "--min-separation": args.min_separation,
+                      "--max-separation": args.max_separation}, command="fit")
     forces = tuple(f.strip() for f in args.surface_forces.split(",") if f.strip()) if args.surface_forces else ()
     out = None
     if args.output:

@@ -76,16 +76,17 @@ def _positive(option, value, allow_zero=False):
 
 #: option -> kind of afm_ehd.physics.units.PLAUSIBLE: values outside its SI range warn (UnitWarning), naming the option
 PLAUSIBLE_OPTIONS = {"--viscosity": "viscosity", "--radius": "radius", "--gap-offset": "gap", "--gap-offset-se": "gap",
-                     "--min-separation": "gap", "--spring-constant": "spring_constant", "--sensitivity": "sensitivity"}
+                     "--min-separation": "gap", "--max-separation": "gap", "--spring-constant": "spring_constant",
+                     "--sensitivity": "sensitivity", "--salt": "concentration"}
 
 
-def warn_implausible(options: dict) -> None:
+def warn_implausible(options: dict, command: str = "forcelaw") -> None:
     """UnitWarning for each option far outside its plausible SI range (as ``Scene`` and ``Sphere`` warn)."""
     from ..physics.units import warn_if_implausible
 
     for option, value in options.items():
-        if value is not None:
-            warn_if_implausible(f"{PROG} forcelaw", option, value, kind=PLAUSIBLE_OPTIONS[option])
+        if value is not None and math.isfinite(value):
+            warn_if_implausible(f"{PROG} {command}", option, value, kind=PLAUSIBLE_OPTIONS[option])
 
 
 def drag_model(args):
