@@ -4,7 +4,7 @@ Without a subcommand it simulates the paper's representative oscillatory
 scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
 nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
 description and a summary of the run, and writes the paper-style panels to
-a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit.
+a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit, inspect.
 
 Exit status 0 on success, 1 when the work fails (outside the model, solver
 limits, a file that cannot be written), 2 for bad input. Errors print as one
@@ -62,6 +62,11 @@ afm_ehd[formats]) or folders of them. Each curve: baseline polynomial (--degree,
 (--contact), rigid-wall drag removal (--viscosity, --radius, --gap-offset), then the static law F_s(D) of each
 segment. The drag needs a time column. A failed curve prints one line; exit 1 and nothing written unless
 --keep-going. laws.h5 is read back by afm_ehd.io.read_force_laws (layout: docs/force_curves.md).""",
+    "inspect": """examples:
+  afm-ehd inspect tests/data/fmt-jpk-fd_spot3-0192.jpk-force
+  afm-ehd inspect curves/                 every force-curve file of the folder
+Per file: reader, curves and grid, segments and samples, modality, columns, calibration (and whether the file
+stores it), speeds and duration. Nothing is computed. An unreadable file prints one line; exit 1.""",
     "fit": """examples:
   afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o report.txt --plot       (table.csv from afm-ehd modulus)
@@ -192,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
 
+    p = sub.add_parser("inspect", help="what a force-curve file holds (curves, segments, calibration)",
+                       epilog=EXAMPLES["inspect"], formatter_class=_formatter,
+                       description="What is in force-curve files, before anything is computed.")
+    p.add_argument("files", nargs="+", metavar="FILES", help="force-curve files, or folders of them")
+    add_common(p, suppress=True)
+
     p = sub.add_parser("fit", help="fit E, nu, A, psi ... to a G* table, a force curve or a force law (lmfit)",
                        epilog=EXAMPLES["fit"], formatter_class=_formatter,
                        description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
@@ -239,13 +250,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _dispatch(args) -> int:
-    from . import fit, forcelaw, linear_response, modulus, run
+    from . import fit, forcelaw, inspect, linear_response, modulus, run
 
     if args.command is None:
         return run.default_job(args)
     return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
             "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw,
-            "fit": fit.cmd_fit}[args.command](args)
+            "fit": fit.cmd_fit, "inspect": inspect.cmd_inspect}[args.command](args)
 
 
 def _one_line(exc: BaseException) -> str:

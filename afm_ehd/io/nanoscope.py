@@ -350,12 +350,12 @@ def read_nanoscope(path, *, spring_constant=None, sensitivity=None, probe_radius
 
     raw = np.memmap(path, dtype=f"<i{width}", mode="r", offset=offset, shape=(n_curves, per_curve))
     scale, scale_note = _deflection_scale(raw, width, hard, base, path)
-    extra = {"instrument": h.find("Microscope") or h.find("Description") or "", "format": "Bruker NanoScope",
+    extra = {"instrument": h.find("Microscope") or h.find("Description") or "", "format": "Bruker NanoScope", "date": h.find("Date") or "",
              "software version": h.find("Version") or "", "deflection channel": _channel_name(defl),
              "base_height": f"nominal ramp: Ramp Size {ramp_v:g} V x Zsens {zsens * 1e9:g} nm/V = {ramp * 1e9:g} nm",
              "bytes per sample": width, "deflection scale": scale_note}
     if time is None:
-        extra["time"] = "not given: the header gives a hold or reverse delay, or no ramp speeds"
+        extra["time column"] = "not given: the header gives a hold or reverse delay, or no ramp speeds"
     user = {"probe_radius": probe_radius, "medium": medium, "temperature": temperature}
     curves = []
     nx = shape[0] if shape else 1
