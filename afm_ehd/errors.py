@@ -20,7 +20,7 @@ from .io._toml import TomlFileError
 from .io.errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
 from .io.parameter_toml import ParameterFileError
 from .io.scene_toml import SceneFileError
-from .measurements.errors import CurveDataError, OptionalDependencyError, UnknownFormatError
+from .measurements.errors import CurveDataError, OptionalDependencyError, UnknownFormatError, UnsupportedSegmentError
 from .physics.units import UnitWarning
 from .scene.validity import AccuracyWarning, ModelValidityWarning
 from .solvers.errors import ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError
@@ -28,7 +28,8 @@ from .solvers.errors import ConvergenceError, GapClosedError, OutsideModelError,
 __all__ = [
     "AfmEhdError", "AfmEhdWarning",
     # bad input and data
-    "CurveDataError", "ContactPointError", "NoContactError", "UnknownFormatError", "OptionalDependencyError",
+    "CurveDataError", "UnsupportedSegmentError", "ContactPointError", "NoContactError", "UnknownFormatError",
+    "OptionalDependencyError",
     "TomlFileError", "SceneFileError", "ParameterFileError", "StoreError",
     # outside the model
     "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError", "FitModelError",

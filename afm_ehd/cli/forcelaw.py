@@ -23,8 +23,9 @@ def curve_suffixes() -> tuple:
 
 
 def _suffix(path: Path) -> str:
-    name = path.name.lower()
-    return next((s for s in curve_suffixes() if name.endswith(s)), path.suffix.lower())
+    from ..io.registry import curve_suffix
+
+    return curve_suffix(path)
 
 
 def curve_files(values: list[str]) -> list[Path]:
@@ -73,8 +74,26 @@ def _positive(option, value, allow_zero=False):
     return value
 
 
+#: option -> kind of afm_ehd.physics.units.PLAUSIBLE: values outside its SI range warn (UnitWarning), naming the option
+PLAUSIBLE_OPTIONS = {"--viscosity": "viscosity", "--radius": "radius", "--gap-offset": "gap", "--gap-offset-se": "gap",
+                     "--min-separation": "gap", "--max-separation": "gap", "--spring-constant": "spring_constant",
+                     "--sensitivity": "sensitivity", "--salt": "concentration"}
+
+
+def warn_implausible(options: dict, command: str = "forcelaw") -> None:
+    """UnitWarning for each option far outside its plausible SI range (as ``Scene`` and ``Sphere`` warn)."""
+    from ..physics.units import warn_if_implausible
+
+    for option, value in options.items():
+        if value is not None and math.isfinite(value):
+            warn_if_implausible(f"{PROG} {command}", option, value, kind=PLAUSIBLE_OPTIONS[option])
+
+
 def drag_model(args):
+    import warnings
+
     from ..analysis.forcecurves import DragModel
+    from ..physics.units import UnitWarning
 
     _positive("--viscosity", args.viscosity)
     _positive("--radius", args.radius)
@@ -84,9 +103,13 @@ def drag_model(args):
         _positive(option, value, allow_zero=True)
     if not math.isfinite(args.gap_offset):
         raise UsageError(f"--gap-offset must be a finite number [m], got {args.gap_offset:g}")
-    return DragModel(args.viscosity, radius=args.radius, viscosity_rel_se=args.viscosity_rel_se,
-                     radius_rel_se=args.radius_rel_se, min_separation=args.min_separation,
-                     gap_offset=args.gap_offset, gap_offset_se=args.gap_offset_se)
+    warn_implausible({"--viscosity": args.viscosity, "--radius": args.radius, "--gap-offset": args.gap_offset,
+                      "--gap-offset-se": args.gap_offset_se, "--min-separation": args.min_separation})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnitWarning)  # said above, naming the options
+        return DragModel(args.viscosity, radius=args.radius, viscosity_rel_se=args.viscosity_rel_se,
+                         radius_rel_se=args.radius_rel_se, min_separation=args.min_separation,
+                         gap_offset=args.gap_offset, gap_offset_se=args.gap_offset_se)
 
 
 def _read(path: Path, calibration: dict):
@@ -131,8 +154,16 @@ def process_curve(curve, *, degree, far, contact, model, segments):
     """Static laws of one curve, {segment: StaticForceLaw}."""
     from ..analysis.forcecurves import preprocess, remove_drag, static_law
 
+    from ..measurements import CurveDataError
+
     curve = remove_drag(preprocess(curve, degree=degree, far=far, contact=contact), model)
-    return {seg: static_law(curve, seg) for seg in segments}
+    laws = {seg: static_law(curve, seg) for seg in segments}
+    for seg, law in laws.items():
+        if len(law) == 0:  # a law of no point is a failed curve, never a written result
+            raise CurveDataError(curve.name, "segment", f"no point left for the static law ({law.excluded} samples "
+                                                        "left out as contact or jumps; see --min-separation)",
+                                 segment=seg)
+    return laws
 
 
 def laws_table(laws, sources):
@@ -183,6 +214,7 @@ def cmd_forcelaw(args) -> int:
     model = drag_model(args)
     calibration = {k: _positive(f"--{k.replace('_', '-')}", getattr(args, k))
                    for k in ("spring_constant", "sensitivity") if getattr(args, k) is not None}
+    warn_implausible({f"--{k.replace('_', '-')}": v for k, v in calibration.items()})
     segments = ("approach", "retract") if args.segment == "both" else (args.segment,)
     out = data_path("-o", args.output, args.overwrite, allowed=("hdf5",), inputs=files)[0] if args.output else None
     stem = out.with_suffix("") if out else Path("laws")
