@@ -12,8 +12,13 @@ Conventions (stated once, used everywhere in the package)
   the base height at which the undeflected tip would touch the wall.
 
 Segments are coded per sample in the ``segment`` column: 0 = approach,
-1 = dwell, 2 = retract (:data:`SEGMENT_NAMES`); they appear in that order,
-each at most once, each contiguous.
+1 = dwell, 2 = retract, 3 = modulation (:data:`SEGMENT_NAMES`); they appear
+in the order approach, dwell, modulation, retract, each at most once, each
+contiguous. The modulation block (sinusoidal z-modulation in contact, read
+from JPK microrheology files) may hold several modulation segments and the
+pauses between them; a raw ``modulation_index`` column and
+``metadata.extra["modulation"]`` tell them apart (see
+:mod:`afm_ehd.io.jpk_modulation`).
 
 A curve's *raw* columns are those it was created with (read-only arrays,
 never modified). Every processing step returns a new curve with added
@@ -35,12 +40,14 @@ from .errors import CurveDataError
 
 __all__ = ["SEGMENT_NAMES", "SIGNALS", "CurveMetadata", "Step", "ForceCurve"]
 
-SEGMENT_NAMES = ("approach", "dwell", "retract")
+SEGMENT_NAMES = ("approach", "dwell", "retract", "modulation")
+#: order in which the segment codes may appear (modulation between dwell and retract)
+_SEGMENT_RANK = np.array([0, 1, 3, 2], dtype=np.int8)
 #: raw signal columns and their units: a curve holds at least one of them
 SIGNALS = {"deflection": "m", "deflection_voltage": "V", "force": "N"}
 UNITS = {"segment": "", "time": "s", "base_height": "m", "base_height_command": "m", **SIGNALS,
          "deflection_corrected": "m", "baseline": "m", "separation": "m", "force_hydrodynamic": "N",
-         "force_static": "N"}
+         "force_static": "N", "modulation_index": ""}
 
 
 def _opt_positive(name, value, unit):
@@ -201,16 +208,19 @@ def _segment_codes(name, seg) -> np.ndarray:
             raise CurveDataError(name, "segment", f"unknown segment name(s) {bad}; allowed: {list(SEGMENT_NAMES)}")
         codes = np.array([lookup[s] for s in seg.astype(str)], dtype=np.int8)
     elif seg.dtype.kind in "iu":
-        if seg.size and (seg.min() < 0 or seg.max() > 2):
-            raise CurveDataError(name, "segment", f"segment codes must be 0 (approach), 1 (dwell) or 2 (retract), "
-                                                  f"found {sorted(set(np.unique(seg).tolist()) - {0, 1, 2})}")
+        if seg.size and (seg.min() < 0 or seg.max() > 3):
+            raise CurveDataError(name, "segment", f"segment codes must be 0 (approach), 1 (dwell), 2 (retract) or 3 "
+                                                  f"(modulation), found "
+                                                  f"{sorted(set(np.unique(seg).tolist()) - {0, 1, 2, 3})}")
         codes = seg.astype(np.int8)
     else:
-        raise CurveDataError(name, "segment", f"segment must hold names {list(SEGMENT_NAMES)} or codes 0-2, "
+        raise CurveDataError(name, "segment", f"segment must hold names {list(SEGMENT_NAMES)} or codes 0-3, "
                                               f"got dtype {seg.dtype}")
-    if codes.size and np.any(np.diff(codes) < 0):
-        i = int(np.nonzero(np.diff(codes) < 0)[0][0])
-        raise CurveDataError(name, "segment", f"segments must come in the order approach, dwell, retract, each once; "
+    back = np.diff(_SEGMENT_RANK[codes]) < 0 if codes.size else np.zeros(0, dtype=bool)
+    if back.any():
+        i = int(np.nonzero(back)[0][0])
+        raise CurveDataError(name, "segment", f"segments must come in the order approach, dwell, modulation, retract, "
+                                              f"each once; "
                                               f"sample {i + 1} goes back from {SEGMENT_NAMES[codes[i]]} to "
                                               f"{SEGMENT_NAMES[codes[i + 1]]}")
     return codes
@@ -243,7 +253,7 @@ def _check_monotonic(name, seg_name, z) -> None:
 
 
 class ForceCurve:
-    """One measured force curve (approach, optional dwell, retract).
+    """One measured force curve (approach, optional dwell and modulation, retract).
 
     Parameters
     ----------
@@ -327,7 +337,7 @@ class ForceCurve:
                                                f"follows {cols['time'][i]!r} s")
         if raw is None:
             for seg, sl in self.segment_slices().items():
-                if seg != "dwell":
+                if seg in ("approach", "retract"):
                     _check_monotonic(name, seg, cols["base_height"][sl])
 
     # -- access ------------------------------------------------------------------------------------------------------

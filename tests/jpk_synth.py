@@ -1,0 +1,129 @@
+"""Write JPK-layout archives (single curve or map) from given arrays, for reader tests.
+
+The layout follows the real files in tests/data (afmformats' JPK test files):
+the map layout keeps the channels' encoder and conversions in
+``shared-data/header.properties`` (``lcd-info.<k>.``), the single-curve layout
+in each segment header (``channel.<name>.``). Data are big-endian int32 with
+an encoder scaling chosen per channel so that the round trip is exact to
+the quantisation step (stated by :func:`quantum`).
+"""
+from __future__ import annotations
+
+import zipfile
+
+import numpy as np
+
+K = 0.191          # N/m, as in the PyFMRheo map
+SENS = 1.4678505383171551e-08  # m/V
+H_MULT = -1.313575867894901e-07  # nominal height per volt [m/V]
+H_OFF = 1.5000229875776883e-05   # [m]
+ENC_MULT = {"vDeflection": 1e-8, "height": 1e-7, "measuredHeight": 1e-7}  # V per count
+ENC_OFF = {"vDeflection": 0.5, "height": 57.0, "measuredHeight": 57.0}
+
+
+def quantum(channel: str) -> float:
+    """One count of ``channel`` in SI units [m]."""
+    return ENC_MULT[channel] * (SENS if channel == "vDeflection" else abs(H_MULT))
+
+
+def _counts(values_si, channel):
+    if channel == "vDeflection":
+        volts = np.asarray(values_si) / SENS
+    else:
+        volts = (np.asarray(values_si) - H_OFF) / H_MULT
+    return np.round((volts - ENC_OFF[channel]) / ENC_MULT[channel]).astype(">i4")
+
+
+def _conversions(prefix, channel):
+    if channel == "vDeflection":
+        lines = [
+            "conversion-set.conversions.base=volts", "conversion-set.conversions.default=force",
+            "conversion-set.conversions.list=distance force",
+            "conversion-set.conversion.volts.defined=false",
+            "conversion-set.conversion.distance.defined=true",
+            "conversion-set.conversion.distance.base-calibration-slot=volts",
+            f"conversion-set.conversion.distance.scaling.multiplier={SENS!r}",
+            "conversion-set.conversion.distance.scaling.offset=0.0",
+            "conversion-set.conversion.force.defined=true",
+            "conversion-set.conversion.force.base-calibration-slot=distance",
+            f"conversion-set.conversion.force.scaling.multiplier={K!r}",
+            "conversion-set.conversion.force.scaling.offset=0.0",
+        ]
+    else:
+        lines = [
+            "conversion-set.conversions.base=volts", "conversion-set.conversions.default=nominal",
+            "conversion-set.conversions.list=nominal",
+            "conversion-set.conversion.volts.defined=false",
+            "conversion-set.conversion.nominal.defined=true",
+            "conversion-set.conversion.nominal.base-calibration-slot=volts",
+            f"conversion-set.conversion.nominal.scaling.multiplier={H_MULT!r}",
+            f"conversion-set.conversion.nominal.scaling.offset={H_OFF!r}",
+        ]
+    enc = [f"encoder.scaling.multiplier={ENC_MULT[channel]!r}", f"encoder.scaling.offset={ENC_OFF[channel]!r}",
+           "encoder.type=signedinteger"]
+    return [prefix + line for line in lines], enc
+
+
+def _settings(prefix, seg):
+    out = [f"{prefix}settings.style={seg['style']}", f"{prefix}settings.segment-settings.style={seg['style']}"]
+    if seg["style"] == "modulation":
+        out += [f"{prefix}settings.segment-settings.frequency={seg['frequency']!r}",
+                f"{prefix}settings.segment-settings.amplitude={seg['amplitude']!r}",
+                f"{prefix}settings.segment-settings.start-phase=0.0"]
+    return out
+
+
+def write_jpk(path, curves, *, layout="map", grid=None, positions=None):
+    """Write ``curves`` (list of lists of segment dicts) as a JPK archive.
+
+    Each segment dict: ``style`` (extend/pause/modulation/retract),
+    ``duration`` [s], ``height`` [m] (base height), ``deflection`` [m];
+    modulation segments also ``frequency`` [Hz], ``amplitude`` [m].
+    ``layout``: ``"map"`` (``.jpk-force-map``) or ``"single"`` (``.jpk-force``, one curve).
+    """
+    channels = ("height", "vDeflection", "measuredHeight")
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+        if layout == "map":
+            nx, ny = grid or (len(curves), 1)
+            top = ["type=force-scan-map", f"force-scan-map.indexes.max={len(curves) - 1}",
+                   f"force-scan-map.position-pattern.grid.ilength={nx}",
+                   f"force-scan-map.position-pattern.grid.jlength={ny}",
+                   "force-scan-map.position-pattern.grid.xcenter=0.0", "force-scan-map.position-pattern.grid.ycenter=0.0",
+                   f"force-scan-map.position-pattern.grid.ulength={1e-6 * nx!r}",
+                   f"force-scan-map.position-pattern.grid.vlength={1e-6 * ny!r}"]
+            zf.writestr("header.properties", "\n".join(["#synthetic"] + top) + "\n")
+            shared = [f"force-segment-header-infos.count={len(curves[0])}", f"lcd-infos.count={len(channels)}"]
+            for n, seg in enumerate(curves[0]):
+                shared += _settings(f"force-segment-header-info.{n}.", seg)
+            for kk, ch in enumerate(channels):
+                conv, enc = _conversions(f"lcd-info.{kk}.", "vDeflection" if ch == "vDeflection" else "height")
+                shared += [f"lcd-info.{kk}.channel.name={ch}", f"lcd-info.{kk}.type=integer-data"] + conv
+                shared += [f"lcd-info.{kk}.{e}" for e in enc]
+            zf.writestr("shared-data/header.properties", "\n".join(shared) + "\n")
+        else:
+            zf.writestr("header.properties", f"force-scan-series.force-segments.count={len(curves[0])}\n")
+        for i, segs in enumerate(curves):
+            root = f"index/{i}/" if layout == "map" else ""
+            if layout == "map":
+                x, y = positions[i] if positions else ((i % nx + 0.5) * 1e-6 - 0.5e-6 * nx,
+                                                      (i // nx + 0.5) * 1e-6 - 0.5e-6 * ny)
+                zf.writestr(root + "header.properties",
+                            f"force-scan-series.header.position.x={x!r}\nforce-scan-series.header.position.y={y!r}\n")
+            for n, seg in enumerate(segs):
+                base = f"{root}segments/{n}/"
+                npts = len(seg["deflection"])
+                hdr = [f"force-segment-header.num-points={npts}", f"force-segment-header.duration={seg['duration']!r}",
+                       "channels.list=" + " ".join(channels)]
+                if layout != "map":
+                    hdr += _settings("force-segment-header.", seg)
+                for kk, ch in enumerate(channels):
+                    hdr.append(f"channel.{ch}.data.file.name=channels/{ch}.dat")
+                    hdr.append(f"channel.{ch}.data.file.format=raw")
+                    values = seg["deflection"] if ch == "vDeflection" else seg["height"]
+                    zf.writestr(base + f"channels/{ch}.dat", _counts(values, ch).tobytes())
+                    if layout == "map":
+                        hdr.append(f"channel.{ch}.lcd-info.*={kk}")
+                    else:
+                        conv, enc = _conversions(f"channel.{ch}.", "vDeflection" if ch == "vDeflection" else "height")
+                        hdr += conv + [f"channel.{ch}.data.{e}" for e in enc] + [f"channel.{ch}.data.type=integer"]
+                zf.writestr(base + "segment-header.properties", "\n".join(hdr) + "\n")
