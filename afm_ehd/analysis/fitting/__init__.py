@@ -6,7 +6,8 @@ curves against :func:`afm_ehd.simulate` on the measured trajectory;
 ``"force_law"``: static force laws F_s(D) against the registered
 surface-force laws; ``"dlvo"``: the same with van der Waals and the double
 layer, and its physical checks; ``"slip"``: drag forces against the Navier
-slip law). This is the one place that fits: ``analysis.forcecurves``'
+slip law; ``"viscoelastic"``: storage and loss moduli spectra against the
+power law or the Zener solid). This is the one place that fits: ``analysis.forcecurves``'
 ``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` are thin wrappers over
 :func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
@@ -44,6 +45,7 @@ from .models import MODELS, FitModel, get_model, register_model
 from .parameters import (ALIASES, COMBINATIONS, PARAMETERS, check_parameters, combination_value, fit_name,
                          make_parameters)
 from .slip import DragData, SlipModel
+from .viscoelastic import ModulusSpectrum, ViscoelasticModel
 from .result import FitResult, FitSummary, load_fit
 
 __all__ = [
@@ -52,5 +54,5 @@ __all__ = [
     "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value", "ALIASES", "fit_name",
     "MODELS", "FitModel", "register_model", "get_model", "Identifiability", "CorrelatedErrors",
     "IdentifiabilityWarning", "ImplausibleUnitsWarning", "ImplausibleResultWarning", "UnconstrainedParameterWarning",
-    "FitModelError", "OperatorCache", "sizing_distance",
+    "FitModelError", "OperatorCache", "sizing_distance", "ModulusSpectrum", "ViscoelasticModel",
 ]

@@ -20,6 +20,11 @@ concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
 slip_length    m         0              1e-5              Navier slip length (drag fits)
+E0             Pa        1e-3           1e12              power-law modulus at omega tau0 = 1 (viscoelastic)
+alpha          -         0              1                 power-law exponent (viscoelastic)
+E_rubbery      Pa        1e-3           1e12              Zener relaxed modulus (viscoelastic)
+E_glassy       Pa        1e-3           1e12              Zener instantaneous modulus (viscoelastic)
+tau            s         1e-9           1e6               Zener relaxation time (viscoelastic)
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -129,6 +134,12 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   math.nan),
     ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
     ParameterSpec("slip_length", "m", 0.0, 1e-5, "Navier slip length", "linear", 1e-9),
+    # the "viscoelastic" model (moduli spectra): shear or Young's moduli as the data are
+    ParameterSpec("E0", "Pa", 1e-3, 1e12, "power-law modulus at omega tau0 = 1"),
+    ParameterSpec("alpha", "", 0.0, 1.0, "power-law exponent", "linear", 0.05),
+    ParameterSpec("E_rubbery", "Pa", 1e-3, 1e12, "Zener relaxed modulus"),
+    ParameterSpec("E_glassy", "Pa", 1e-3, 1e12, "Zener instantaneous modulus"),
+    ParameterSpec("tau", "s", 1e-9, 1e6, "Zener relaxation time"),
 )}
 
 #: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.

@@ -30,9 +30,11 @@ from .corrections import DragCorrection, PiezoLag, piezo_lag_from_reference
 from .indentation import ContactPoint, contact_point
 from .segment import (IndentationRangeWarning, MicrorheologyWarning, NegativeStorageWarning, PhaseRangeWarning,
                       SegmentModulus, analyse_curve)
+from .maps import MicrorheologyTable, analyse_map, fit_spectrum, master_curve, parameter_maps, plot_master, spectrum
 from .synthetic import contact_stiffness, synthetic_curve
 
 __all__ = ["SHAPES", "Indenter", "bottom_effect", "contact_radius", "stiffness_to_modulus", "DragCorrection",
            "PiezoLag", "piezo_lag_from_reference", "ContactPoint", "contact_point", "SegmentModulus",
            "analyse_curve", "MicrorheologyWarning", "NegativeStorageWarning", "PhaseRangeWarning",
-           "IndentationRangeWarning", "contact_stiffness", "synthetic_curve"]
+           "IndentationRangeWarning", "contact_stiffness", "synthetic_curve", "MicrorheologyTable", "analyse_map",
+           "fit_spectrum", "master_curve", "parameter_maps", "plot_master", "spectrum"]
