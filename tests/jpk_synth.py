@@ -127,3 +127,24 @@ def write_jpk(path, curves, *, layout="map", grid=None, positions=None):
                         conv, enc = _conversions(f"channel.{ch}.", "vDeflection" if ch == "vDeflection" else "height")
                         hdr += conv + [f"channel.{ch}.data.{e}" for e in enc] + [f"channel.{ch}.data.type=integer"]
                 zf.writestr(base + "segment-header.properties", "\n".join(hdr) + "\n")
+
+
+def curve_segments(curve):
+    """A ForceCurve with modulation segments (e.g. from synthetic_curve) as write_jpk segment dicts."""
+    from afm_ehd.io.jpk_modulation import modulation_segments
+
+    sl = curve.segment_slices()
+    t, z, d = curve["time"], curve["base_height"], curve["deflection"]
+
+    def seg(style, s, **kw):
+        n = s.stop - s.start
+        dur = (t[s.stop - 1] - t[s.start]) * n / (n - 1)
+        return {"style": style, "duration": float(dur), "height": z[s], "deflection": d[s], **kw}
+
+    out = [seg("extend", sl["approach"])]
+    if "dwell" in sl:
+        out.append(seg("pause", sl["dwell"]))
+    for m in modulation_segments(curve):
+        out.append(seg("modulation", m.samples, frequency=m.frequency, amplitude=m.amplitude))
+    out.append(seg("retract", sl["retract"]))
+    return out

@@ -4,7 +4,8 @@ Without a subcommand it simulates the paper's representative oscillatory
 scene (R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz; 5 um layer, E = 17.5 MPa,
 nu = 0.45; water; A = 1e-20 J, 100 mV, 1 mM), prints the scene's
 description and a summary of the run, and writes the paper-style panels to
-a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit.
+a PNG. Subcommands: simulate, describe, modulus, linear-response, forcelaw, fit,
+microrheology.
 
 Exit status 0 on success, 1 when the work fails (outside the model, solver
 limits, a file that cannot be written), 2 for bad input. Errors print as one
@@ -31,6 +32,7 @@ EXAMPLES = {
   afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
   afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot
   afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
+  afm-ehd microrheology map.jpk-force-map --radius 5e-6 --poisson-ratio 0.5 -o table.csv --plot
 run 'afm-ehd SUBCOMMAND --help' for each subcommand's options""",
     "simulate": """examples:
   afm-ehd simulate example_data/scenes/representative.toml --plot
@@ -235,17 +237,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace an existing report")
     p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
     add_common(p, suppress=True)
+
+    from . import microrheology
+    microrheology.add_parser(sub, _formatter)
     return parser
 
 
 def _dispatch(args) -> int:
-    from . import fit, forcelaw, linear_response, modulus, run
+    from . import fit, forcelaw, linear_response, microrheology, modulus, run
 
     if args.command is None:
         return run.default_job(args)
     return {"simulate": run.cmd_simulate, "describe": run.cmd_describe, "modulus": modulus.cmd_modulus,
             "linear-response": linear_response.cmd_linear_response, "forcelaw": forcelaw.cmd_forcelaw,
-            "fit": fit.cmd_fit}[args.command](args)
+            "fit": fit.cmd_fit, "microrheology": microrheology.cmd_microrheology}[args.command](args)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -122,12 +122,21 @@ def master_curve(table, quantity: str = "G"):
 
 
 def spectrum(frame, quantity: str = "G", error: str = "se") -> ModulusSpectrum:
-    """A :class:`ModulusSpectrum` from a master curve (``error``: ``"se"`` or ``"se_within"``) or from one
-    curve's rows of the segment table (``error="se"``: the segments' own SEs)."""
+    """A :class:`ModulusSpectrum` from a master curve or from one curve's rows of the segment table.
+
+    ``error``: ``"se"`` (master curve: SE of the mean over curves; segment rows: their own SEs),
+    ``"se_within"`` (master curve: the measurement's own) or ``"max"`` (master curve: the larger of the two
+    at each frequency -- with few curves the spread's SE is itself uncertain by ~1/sqrt(2(n-1)))."""
     q = quantity
+    if error not in ("se", "se_within", "max"):
+        raise ValueError(f"error must be 'se', 'se_within' or 'max', got {error!r}")
     f = frame["frequency"].to_numpy(float)
     s, lo = frame[f"{q}_storage"].to_numpy(float), frame[f"{q}_loss"].to_numpy(float)
-    ss, ls = frame[f"{q}_storage_{error}"].to_numpy(float), frame[f"{q}_loss_{error}"].to_numpy(float)
+    if error == "max":
+        ss = np.maximum(frame[f"{q}_storage_se"].to_numpy(float), frame[f"{q}_storage_se_within"].to_numpy(float))
+        ls = np.maximum(frame[f"{q}_loss_se"].to_numpy(float), frame[f"{q}_loss_se_within"].to_numpy(float))
+    else:
+        ss, ls = frame[f"{q}_storage_{error}"].to_numpy(float), frame[f"{q}_loss_{error}"].to_numpy(float)
     ok = np.isfinite(s) & np.isfinite(lo) & (ss > 0) & (ls > 0)
     return ModulusSpectrum(f[ok], s[ok], lo[ok], ss[ok], ls[ok], q)
 
@@ -216,4 +225,5 @@ def plot_master(master, quantity: str = "G", fits=(), ax=None):
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(f"{q}', {q}'' [Pa]")
     ax.legend(fontsize=7)
+    ax.figure.tight_layout()
     return ax
