@@ -61,21 +61,22 @@ def test_bottom_effect_coefficients_and_stiffness_factor():
         pi = math.pi
         np.testing.assert_allclose(c[1:4], (-2 * a0 / pi, 4 * a0 ** 2 / pi ** 2,
                                             -8 / pi ** 3 * (a0 ** 3 + 4 * pi ** 2 * b0 / 15)), atol=1e-3)
-    with pytest.raises(ValueError, match=r"poisson_ratio in \[0.45, 0.5\]"):
+    with pytest.raises(ValueError, match=r"poisson_ratio in \[0.45, 0.5\]; use model='layer'"):
         bottom_effect(SPHERE, 1e-7, 1e-6, 0.3)
     # the stiffness factor is d(F_hertz f)/d delta over dF_hertz/d delta, checked by high-precision differentiation
+    from afm_ehd.analysis.microrheology.contact import GARCIA
+
     R, h, nu = 10e-6, 2e-6, 0.5
-    c = _dimitriadis(0.5, True)
+    for model, c in (("dimitriadis", _dimitriadis(0.5, True)), ("garcia", GARCIA)):
+        def F(d):
+            chi = mp.sqrt(R * d) / h
+            return d ** mp.mpf(1.5) * sum(ci * chi ** i for i, ci in enumerate(c))
 
-    def F(d):
-        chi = mp.sqrt(R * d) / h
-        return d ** mp.mpf(1.5) * sum(ci * chi ** i for i, ci in enumerate(c))
-
-    for d in (50e-9, 300e-9, 1e-6):
-        exact = mp.diff(F, d) / (1.5 * mp.sqrt(d))
-        beta, chi = bottom_effect(SPHERE, d, h, nu)
-        assert beta == pytest.approx(float(exact), rel=1e-10)
-        assert chi == pytest.approx(math.sqrt(R * d) / h)
+        for d in (50e-9, 300e-9, 1e-6):
+            exact = mp.diff(F, d) / (1.5 * mp.sqrt(d))
+            beta, chi = bottom_effect(SPHERE, d, h, nu, model=model)
+            assert beta == pytest.approx(float(exact), rel=1e-10)
+            assert chi == pytest.approx(math.sqrt(R * d) / h)
     with pytest.raises(ValueError, match="paraboloid and sphere"):
         bottom_effect(Indenter("pyramid", half_angle=35), 1e-7, 1e-6, 0.5)
 
@@ -164,18 +165,45 @@ def test_indentation_range_warnings():
         res = analyse_curve(c, SPHERE, 0.5, contact_point_height=0.0)
     assert math.isnan(res[0].E.real)
     c = synthetic_curve(modulus, SPHERE, frequencies=(10.0,), indentation=300e-9, seed=4)
-    with pytest.warns(IndentationRangeWarning, match="beyond Dimitriadis"):
-        analyse_curve(c, SPHERE, 0.5, contact_point_height=1e-6, thickness=1e-6)
+    with pytest.warns(IndentationRangeWarning, match="more than 0.5 % off the exact bonded layer"):
+        analyse_curve(c, SPHERE, 0.5, contact_point_height=1e-6, thickness=2e-6)
 
 
 @QUIET
-def test_bottom_effect_recovered_on_thin_sample():
+@pytest.mark.parametrize("model", ["layer", "garcia"])
+def test_bottom_effect_recovered_on_thin_sample(model):
+    """Synthetic data on a 5 um bonded layer (chi = 0.35) made with the same model: E* back to 1e-7."""
     modulus = Zener(1e3, 8e3, 0.005)
-    c = synthetic_curve(modulus, SPHERE, indentation=300e-9, thickness=5e-6, seed=5, deflection_noise=1e-18)
-    res = analyse_curve(c, SPHERE, 0.5, contact_point_height=1e-6, thickness=5e-6)
+    c = synthetic_curve(modulus, SPHERE, indentation=300e-9, thickness=5e-6, seed=5, deflection_noise=1e-18,
+                        frequencies=(1.0, 30.0), bottom_model=model)
+    res = analyse_curve(c, SPHERE, 0.5, contact_point_height=1e-6, thickness=5e-6, bottom_model=model)
     for r in res:
         assert abs(r.E - complex(modulus.complex_modulus(2 * math.pi * r.frequency))) < 1e-7 * abs(r.E)
         assert r.chi == pytest.approx(math.sqrt(10e-6 * 300e-9) / 5e-6, rel=1e-4)
+
+
+def test_exact_layer_limits_and_the_published_series():
+    """The exact bonded layer: Hertz for a thick layer; agrees with Garcia & Garcia 2018 within 0.3 % for
+    chi <= 0.35 and with Dimitriadis 2002 within 0.4 % for chi <= 0.1 (their stated ranges of use)."""
+    from afm_ehd.analysis.microrheology.layer import layer_contact, layer_punch
+
+    R, d = 10e-6, 300e-9
+    a_h = math.sqrt(R * d)
+    a, s = layer_contact(d, R, 0.5, 1.0)  # 1 m thick: a half-space
+    assert a == pytest.approx(a_h, rel=1e-6) and s == pytest.approx(2 * a_h / 0.75, rel=1e-5)
+    assert layer_punch(1e-6, 1.0, 0.3, 1.0) == pytest.approx(2e-6 / (1 - 0.09), rel=1e-5)
+    for chi in (0.05, 0.1, 0.2, 0.35):
+        exact = bottom_effect(SPHERE, d, a_h / chi, 0.5, model="layer")[0]
+        garcia = bottom_effect(SPHERE, d, a_h / chi, 0.5, model="garcia")[0]
+        assert garcia == pytest.approx(exact, rel=3e-3), chi
+        if chi <= 0.1:
+            assert bottom_effect(SPHERE, d, a_h / chi, 0.5, model="dimitriadis")[0] == pytest.approx(exact, rel=4e-3)
+    # the contact is wider than Hertz's on a thin layer (less sink-in), and converged in the basis size
+    a6 = layer_contact(d, R, 0.5, 2e-6, n_terms=6)[0]
+    a12 = layer_contact(d, R, 0.5, 2e-6, n_terms=12)[0]
+    assert a12 > a_h and a6 == pytest.approx(a12, rel=1e-5)
+    with pytest.raises(ValueError, match="sliding sample"):
+        bottom_effect(SPHERE, d, 1e-6, 0.5, bonded=False, model="layer")
 
 
 def test_drag_from_measurements():

@@ -40,6 +40,8 @@ def add_parser(sub, formatter) -> None:
     p.add_argument("--indentation", type=float, default=None, help="working indentation [m] (default: approach)")
     p.add_argument("--thickness", type=float, default=None, help="sample thickness [m]: bottom-effect correction")
     p.add_argument("--sliding", action="store_true", help="sample not bonded to the substrate (bottom effect)")
+    p.add_argument("--bottom-model", choices=["garcia", "dimitriadis", "layer"], default="garcia",
+                   help="bottom-effect model: Garcia 2018 or Dimitriadis 2002 series, or the exact bonded layer")
     p.add_argument("--piezo-reference", default=None, metavar="FILE",
                    help="modulation file on a hard reference: piezo lag correction")
     p.add_argument("--drag-coefficient", type=float, default=None, help="drag b at contact [N s/m]")
@@ -123,7 +125,8 @@ def cmd_microrheology(args) -> int:
     for path in files:
         fmap = _read(path, args)
         table = analyse_map(fmap, indenter, args.poisson_ratio, indentation=args.indentation, piezo=piezo,
-                            drag=drag, thickness=args.thickness, bonded=not args.sliding)
+                            drag=drag, thickness=args.thickness, bonded=not args.sliding,
+                            bottom_model="dimitriadis" if args.sliding else args.bottom_model)
         for name, msg in table.failed:
             print(f"{name}: skipped: {msg}")
         failed += table.failed

@@ -28,24 +28,31 @@ sample). The effective radius :math:`a_\mathrm{eff}` per indenter
   :math:`G^* = (1-\nu) k^*/(3\tan\theta\,\delta_0)` -- Alcaraz 2003 eq. 5;
 * ``cone`` (Sneddon, half-angle :math:`\theta`): :math:`a = 2\tan\theta\,\delta_0/\pi`.
 
-Bottom effect (sample of thickness ``h`` on a rigid substrate), Dimitriadis
-et al. 2002 (Biophys. J. 82, 2798) for the paraboloid: the static force is
-:math:`F = F_\mathrm{Hertz} f(\chi)`, :math:`\chi = \sqrt{R\delta}/h`,
-:math:`f = 1 - \tfrac{2\alpha}{\pi}\chi + \tfrac{4\alpha^2}{\pi^2}\chi^2
-- \tfrac{8}{\pi^3}(\alpha^3 + \tfrac{4\pi^2\beta}{15})\chi^3
-+ \tfrac{16\alpha}{\pi^4}(\alpha^3 + \tfrac{3\pi^2\beta}{5})\chi^4`
-with :math:`\alpha, \beta` for a sample bonded to the substrate or sliding
-on it; the published incompressible values are used,
-:math:`f = 1 + 1.133\chi + 1.283\chi^2 + 0.769\chi^3 + 0.0975\chi^4` (bonded) and
-:math:`1 + 0.884\chi + 0.781\chi^2 + 0.386\chi^3 + 0.0048\chi^4` (sliding), for
-:math:`0.45 \le \nu \le 0.5`. (The general-:math:`\nu` expressions of the
-paper give the bonded :math:`\chi^4` coefficient as -0.0977: a sign the
-paper's own table contradicts, so they are not used.) The oscillation sees the derivative: since
+Bottom effect (sample of thickness ``h`` bonded to a rigid substrate): the
+static force of a paraboloid is :math:`F = F_\mathrm{Hertz} f(\chi)`,
+:math:`\chi = \sqrt{R\delta}/h`, and the oscillation sees its derivative: since
 :math:`\chi\propto\delta^{1/2}`, the stiffness factor is
 :math:`\beta_k = f + \chi f'(\chi)/3` (not :math:`f`, which would bias
-:math:`E^*` by :math:`\chi f'/3f`, 15 % at :math:`\chi = 0.3`). Dimitriadis'
-series holds for :math:`\chi \lesssim 1`; beyond it a warning is issued.
-For cones and pyramids no bottom-effect correction is offered here.
+:math:`E^*` by :math:`\chi f'/3f`, 15 % at :math:`\chi = 0.3`). Three models
+(``bottom_model``):
+
+* ``"garcia"`` (default): Garcia & Garcia 2018,
+  :math:`f = 1 + 1.133\chi + 1.497\chi^2 + 1.469\chi^3 + 0.755\chi^4`;
+* ``"dimitriadis"``: Dimitriadis et al. 2002 as published for an
+  incompressible sample, :math:`1 + 1.133\chi + 1.283\chi^2 + 0.769\chi^3 +
+  0.0975\chi^4` (bonded) or :math:`1 + 0.884\chi + 0.781\chi^2 + 0.386\chi^3 +
+  0.0048\chi^4` (sliding; the only model for it). The paper's general-:math:`\nu`
+  expressions give the bonded :math:`\chi^4` coefficient as -0.0977, a sign
+  its own numbers contradict, so they are not used; both series are for
+  :math:`0.45 \le \nu \le 0.5`;
+* ``"layer"``: the exact bonded layer of :mod:`.layer` (any
+  :math:`\nu`), computed with this package's layer compliance.
+
+Against the exact layer the series' stiffness factors differ by (measured):
+Dimitriadis -0.06 % at :math:`\chi = 0.05`, -0.35 % at 0.1, -1.8 % at 0.2, -6 % at
+0.35; Garcia +0.04 %, +0.09 %, +0.14 %, +0.28 % there and +1.6 % at 0.5. Beyond
+:data:`BOTTOM_MAX_CHI` (0.1 and 0.4) a warning is issued. For cones and
+pyramids no bottom-effect correction is offered here.
 """
 from __future__ import annotations
 
@@ -56,11 +63,10 @@ import numpy as np
 
 from ...physics import _checks
 
-__all__ = ["SHAPES", "Indenter", "contact_radius", "bottom_effect", "stiffness_to_modulus", "DIMITRIADIS_MAX_CHI"]
+__all__ = ["SHAPES", "Indenter", "contact_radius", "bottom_effect", "stiffness_to_modulus", "BOTTOM_MODELS",
+           "BOTTOM_MAX_CHI"]
 
 SHAPES = ("paraboloid", "sphere", "pyramid", "cone")
-#: Largest chi = sqrt(R delta)/h at which Dimitriadis' series is used without a warning.
-DIMITRIADIS_MAX_CHI = 1.0
 
 
 @dataclass(frozen=True)
@@ -134,8 +140,18 @@ def contact_radius(indenter: Indenter, indentation: float) -> float:
 #: Dimitriadis et al. 2002 eqs. 11-12 as published for an incompressible sample (nu = 0.5): coefficients of
 #: chi^0..chi^4. (Their general-nu expressions reproduce these except the sign of the bonded chi^4 term.)
 DIMITRIADIS = {True: (1.0, 1.133, 1.283, 0.769, 0.0975), False: (1.0, 0.884, 0.781, 0.386, 0.0048)}
-#: Poisson ratios for which the incompressible coefficients are used.
-DIMITRIADIS_NU = (0.45, 0.5)
+#: Garcia & Garcia 2018 (Biophys. J. 114, 2923), paraboloid on a bonded incompressible layer.
+GARCIA = (1.0, 1.133, 1.497, 1.469, 0.755)
+#: Poisson ratios for which the incompressible series are used.
+SERIES_NU = (0.45, 0.5)
+DIMITRIADIS_NU = SERIES_NU
+#: Bottom-effect models: the two series and the exact bonded layer (:mod:`.layer`).
+BOTTOM_MODELS = ("garcia", "dimitriadis", "layer")
+#: Largest chi at which each model is used without an IndentationRangeWarning: where its stiffness factor
+#: stays within 0.5 % of the exact bonded layer's (measured, tests/test_microrheology.py): Dimitriadis 0.35 %
+#: at chi = 0.1 (1.8 % at 0.2), Garcia 0.28 % at 0.35 (1.6 % at 0.5).
+BOTTOM_MAX_CHI = {"dimitriadis": 0.1, "garcia": 0.4, "layer": math.inf}
+DIMITRIADIS_MAX_CHI = BOTTOM_MAX_CHI["dimitriadis"]
 
 
 def _dimitriadis(nu: float, bonded: bool) -> tuple:
@@ -143,8 +159,8 @@ def _dimitriadis(nu: float, bonded: bool) -> tuple:
 
 
 def bottom_effect(indenter: Indenter, indentation: float, thickness: float, poisson_ratio: float,
-                  bonded: bool = True) -> tuple[float, float]:
-    """Stiffness factor beta_k = f + chi f'/3 of Dimitriadis' series, and chi = sqrt(R delta)/h.
+                  bonded: bool = True, model: str = "garcia") -> tuple[float, float]:
+    """Stiffness factor beta_k (E* = (1-nu^2) k* / (2 a beta_k)) and chi = sqrt(R delta)/h.
 
     Parameters
     ----------
@@ -153,28 +169,41 @@ def bottom_effect(indenter: Indenter, indentation: float, thickness: float, pois
     indentation, thickness : float
         delta and h [m], > 0.
     poisson_ratio : float
-        nu in [0.45, 0.5] (the published coefficients are for an incompressible sample).
+        nu; in [0.45, 0.5] for the series (published for an incompressible sample), [0, 0.5] for ``"layer"``.
     bonded : bool
-        Sample bonded to the substrate (True) or free to slide (False).
+        Sample bonded to the substrate (True) or free to slide (False: Dimitriadis' series only).
+    model : {"garcia", "dimitriadis", "layer"}
+        The series ``f + chi f'/3`` of Garcia & Garcia 2018 or of Dimitriadis et al. 2002, or the exact
+        bonded layer (:func:`.layer.layer_contact`; about 0.1-0.4 s per call).
     """
     if indenter.shape not in ("paraboloid", "sphere"):
         raise ValueError(f"the bottom-effect correction is available for paraboloid and sphere indenters, not "
                          f"{indenter.shape!r}; pass thickness=None")
+    if model not in BOTTOM_MODELS:
+        raise ValueError(f"bottom-effect model must be one of {list(BOTTOM_MODELS)}, got {_checks.shown(model)}")
+    if not bonded and model != "dimitriadis":
+        raise ValueError(f"a sliding sample (bonded=False) has only Dimitriadis' series; got model={model!r}")
     d = _checks.positive("indentation", indentation, "m")
     h = _checks.positive("thickness", thickness, "m")
     nu = float(poisson_ratio)
-    if not DIMITRIADIS_NU[0] <= nu <= DIMITRIADIS_NU[1]:
-        raise ValueError(f"poisson_ratio = {_checks.shown(nu)}: the bottom-effect correction (Dimitriadis 2002, "
-                         f"incompressible sample) needs poisson_ratio in [{DIMITRIADIS_NU[0]}, {DIMITRIADIS_NU[1]}]")
-    c = _dimitriadis(nu, bool(bonded))
     chi = math.sqrt(indenter.radius * d) / h
+    if model == "layer":
+        from .layer import layer_contact
+
+        _, s = layer_contact(d, indenter.radius, nu, h)
+        a_h = contact_radius(indenter, d)
+        return s * (1.0 - nu * nu) / (2.0 * a_h), chi
+    if not SERIES_NU[0] <= nu <= SERIES_NU[1]:
+        raise ValueError(f"poisson_ratio = {_checks.shown(nu)}: the {model} bottom-effect series (incompressible "
+                         f"sample) needs poisson_ratio in [{SERIES_NU[0]}, {SERIES_NU[1]}]; use model='layer'")
+    c = GARCIA if model == "garcia" else _dimitriadis(nu, bool(bonded))
     f = sum(ci * chi ** i for i, ci in enumerate(c))
     fp = sum(i * ci * chi ** (i - 1) for i, ci in enumerate(c) if i)
     return f + chi * fp / 3.0, chi
 
 
 def stiffness_to_modulus(stiffness, covariance, indenter: Indenter, indentation: float, poisson_ratio: float,
-                         thickness: float | None = None, bonded: bool = True):
+                         thickness: float | None = None, bonded: bool = True, bottom_model: str = "garcia"):
     r"""Young's and shear complex moduli [Pa] from a complex contact stiffness [N/m].
 
     Parameters
@@ -192,6 +221,8 @@ def stiffness_to_modulus(stiffness, covariance, indenter: Indenter, indentation:
         Sample thickness h [m] for the bottom-effect correction (paraboloid, sphere).
     bonded : bool
         Bonded (default) or sliding sample, for the bottom effect.
+    bottom_model : {"garcia", "dimitriadis", "layer"}
+        See :func:`bottom_effect`.
 
     Returns
     -------
@@ -202,7 +233,8 @@ def stiffness_to_modulus(stiffness, covariance, indenter: Indenter, indentation:
     if not 0.0 <= nu <= 0.5:
         raise ValueError(f"poisson_ratio must lie in [0, 0.5], got {_checks.shown(nu)}")
     a = contact_radius(indenter, indentation)
-    beta, chi = (1.0, math.nan) if thickness is None else bottom_effect(indenter, indentation, thickness, nu, bonded)
+    beta, chi = (1.0, math.nan) if thickness is None else bottom_effect(indenter, indentation, thickness, nu, bonded,
+                                                                        bottom_model)
     factor = (1.0 - nu * nu) / (2.0 * a * beta)
     cov = np.asarray(covariance, dtype=float)
     E = complex(stiffness) * factor

@@ -44,7 +44,7 @@ import numpy as np
 from ...measurements import CurveDataError, ForceCurve, ForceMap
 from ..modulus import complex_modulus
 from ..modulus.diagnostics import AnalysisWarning
-from .contact import DIMITRIADIS_MAX_CHI, Indenter, stiffness_to_modulus
+from .contact import BOTTOM_MAX_CHI, Indenter, stiffness_to_modulus
 from .corrections import DragCorrection, PiezoLag, complex_jacobian
 from .indentation import contact_point
 
@@ -232,7 +232,8 @@ def _raw(cm, k):
 def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 0.5, *,
                   indentation: float | None = None, contact_point_height: float | None = None,
                   piezo: PiezoLag | None = None, drag: DragCorrection | None = None,
-                  thickness: float | None = None, bonded: bool = True, **estimator_options) -> list:
+                  thickness: float | None = None, bonded: bool = True, bottom_model: str = "garcia",
+                  **estimator_options) -> list:
     """E*(omega), G*(omega) of every modulation segment of one curve (module notes).
 
     Parameters
@@ -254,6 +255,9 @@ def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 
         Sample thickness [m] for the bottom-effect correction.
     bonded : bool
         Sample bonded to the substrate (bottom effect).
+    bottom_model : {"garcia", "dimitriadis", "layer"}
+        Bottom-effect model (:func:`~.contact.bottom_effect`); ``"layer"`` is exact, at 0.1-0.4 s per
+        working indentation.
     **estimator_options
         Passed to :func:`afm_ehd.analysis.modulus.complex_modulus` (``method``, ``drift_order``, ...).
 
@@ -280,6 +284,7 @@ def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 
         zc, zc_se, d0 = 0.0, 0.0, 0.0
     out = []
     depth_warned = False
+    layer_cache: dict = {}
     for info, cm in _segment_fits(curve, estimator_options, d0):
         bucket: list = []
         f = cm.frequency
@@ -309,10 +314,21 @@ def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 
                 depth_warned = True
             else:
                 bucket.append(f"IndentationRangeWarning: {msg}")
-        E, cE, G, cG, _, chi = stiffness_to_modulus(g, cov, indenter, delta0, poisson_ratio, thickness, bonded)
-        if math.isfinite(chi) and chi > DIMITRIADIS_MAX_CHI:
+        if thickness is not None and bottom_model == "layer":
+            key = round(delta0, 12)
+            if key not in layer_cache:  # 0.1-0.4 s: once per working indentation
+                layer_cache[key] = stiffness_to_modulus(1.0, np.zeros((2, 2)), indenter, delta0, poisson_ratio,
+                                                        thickness, bonded, bottom_model)[4:]
+            fac, chi = layer_cache[key]
+            E, cE = g * fac, cov * fac ** 2
+            G, cG = E / (2 * (1 + poisson_ratio)), cE / (2 * (1 + poisson_ratio)) ** 2
+        else:
+            E, cE, G, cG, _, chi = stiffness_to_modulus(g, cov, indenter, delta0, poisson_ratio, thickness, bonded,
+                                                        bottom_model)
+        if math.isfinite(chi) and chi > BOTTOM_MAX_CHI[bottom_model]:
             _warn(IndentationRangeWarning, f"curve {curve.name}: bottom effect chi = sqrt(R delta)/h = {chi:.3g} "
-                  f"> {DIMITRIADIS_MAX_CHI}, beyond Dimitriadis' series", bucket)
+                  f"> {BOTTOM_MAX_CHI[bottom_model]}, where the {bottom_model} series is more than 0.5 % off the "
+                  "exact bonded layer; use bottom_model='layer'", bucket)
         se = np.sqrt(np.diag(cE))
         if E.real < 0:
             _warn(NegativeStorageWarning, f"curve {curve.name}, {f:.4g} Hz: E' = {E.real:.4g} Pa < 0 "

@@ -30,11 +30,15 @@ __all__ = ["synthetic_curve", "contact_stiffness"]
 
 
 def contact_stiffness(modulus, indenter: Indenter, indentation: float, poisson_ratio: float, frequency: float,
-                      drag: float = 0.0, thickness: float | None = None, bonded: bool = True) -> complex:
-    """k_s* [N/m] of the sample at ``frequency`` [Hz] (module notes); ``modulus`` a physics modulus model."""
+                      drag: float = 0.0, thickness: float | None = None, bonded: bool = True,
+                      bottom_model: str = "layer", beta: float | None = None) -> complex:
+    """k_s* [N/m] of the sample at ``frequency`` [Hz] (module notes); ``modulus`` a physics modulus model.
+    ``beta``: the bottom-effect factor if already known."""
     w = 2.0 * math.pi * frequency
     a = contact_radius(indenter, indentation)
-    beta = 1.0 if thickness is None else bottom_effect(indenter, indentation, thickness, poisson_ratio, bonded)[0]
+    if beta is None:
+        beta = 1.0 if thickness is None else bottom_effect(indenter, indentation, thickness, poisson_ratio, bonded,
+                                                           bottom_model)[0]
     E = complex(np.asarray(modulus.complex_modulus(w)))
     return 2.0 * a * beta * E / (1.0 - poisson_ratio ** 2) + 1j * w * drag
 
@@ -43,7 +47,8 @@ def synthetic_curve(modulus, indenter: Indenter, *, frequencies=(1.0, 3.0, 10.0,
                     amplitude: float = 15e-9, indentation: float = 500e-9, poisson_ratio: float = 0.5,
                     spring_constant: float = 0.1, static_modulus: float | None = None, piezo=None,
                     drag: float = 0.0, thickness: float | None = None, bonded: bool = True,
-                    cycles: float = 8.0, samples_per_cycle: int = 64, max_rate: float = 50e3,
+                    bottom_model: str = "layer", cycles: float = 8.0, samples_per_cycle: int = 64,
+                    max_rate: float = 50e3,
                     deflection_noise: float = 0.1e-9, height_noise: float = 0.0, contact_height: float = 1e-6,
                     seed=None, index: int = 0, grid_index=None) -> ForceCurve:
     """A curve with approach, pause, modulation segments (one per frequency) and retract (module notes).
@@ -67,8 +72,8 @@ def synthetic_curve(modulus, indenter: Indenter, *, frequencies=(1.0, 3.0, 10.0,
         f [Hz] -> complex r(f); default 1.
     drag : float
         b [N s/m] added to the contact stiffness.
-    thickness, bonded
-        Bottom effect, as in :func:`~.contact.stiffness_to_modulus`.
+    thickness, bonded, bottom_model
+        Bottom effect, as in :func:`~.contact.stiffness_to_modulus` (default: the exact bonded layer).
     cycles, samples_per_cycle, max_rate
         Each segment lasts ``cycles`` periods sampled at ``min(samples_per_cycle f, max_rate)``
         (at least 16 per cycle).
@@ -112,12 +117,13 @@ def synthetic_curve(modulus, indenter: Indenter, *, frequencies=(1.0, 3.0, 10.0,
     add(1, np.full(200, z_m), np.full(200, d_m), -1.0)
     mods = []
     rate_times = []
+    beta = 1.0 if thickness is None else bottom_effect(indenter, indentation, thickness, nu, bonded, bottom_model)[0]
     for i, f in enumerate(frequencies):
         rate = max(min(samples_per_cycle * f, max_rate), 16 * f)
         m = int(round(cycles * rate / f))
         t = np.arange(m) / rate
         r = complex(piezo(f)) if piezo is not None else 1.0
-        ks = contact_stiffness(modulus, indenter, indentation, nu, f, drag, thickness, bonded)
+        ks = contact_stiffness(modulus, indenter, indentation, nu, f, drag, thickness, bonded, bottom_model, beta)
         zhat = -1j * amplitude  # A sin(w t) = Re(-i A e^{i w t})
         dhat = -ks * r * zhat / (k + ks)
         ph = np.exp(2j * math.pi * f * t)
