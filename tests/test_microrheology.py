@@ -105,7 +105,8 @@ def _recover(modulus, seed, **kw):
 
 
 @QUIET
-@pytest.mark.parametrize("modulus", [PowerLaw(2e3, 0.15, 1.0), Zener(1e3, 8e3, 0.005)])
+@pytest.mark.parametrize("modulus", [PowerLaw(2e3, 0.15, 1.0),
+                                     pytest.param(Zener(1e3, 8e3, 0.005), marks=pytest.mark.slow)])
 def test_recovery_within_2_se_fast(modulus):
     """Reduced version of the slow recovery test: 6 frequencies x 5 recordings, >= 90 % within 2 SE."""
     inside = total = 0
