@@ -95,6 +95,19 @@ def test_modulation_segments_frequency_amplitude_timing(tmp_path, layout):
         assert [c.metadata.grid_index for c in fmap] == [(0, 0), (1, 0)]
 
 
+def test_without_modulation(tmp_path):
+    from afm_ehd.io.jpk_modulation import without_modulation
+
+    path = str(tmp_path / "m.jpk-force-map")
+    _sine_map(path, n_curves=1)
+    c = read_jpk_modulation(path)[0]
+    plain = without_modulation(c)
+    assert list(plain.segment_slices()) == ["approach", "dwell", "retract"]
+    assert len(plain) == 200 + 100 + 200 and "modulation_index" not in plain
+    np.testing.assert_array_equal(plain.segment("retract")["force"], c.segment("retract")["force"])
+    assert modulation_segments(plain) == [] and len(plain.metadata.extra_dict["removed_modulation"]) == 3
+
+
 def test_user_calibration_recomputes_deflection_and_force(tmp_path):
     path = str(tmp_path / "m.jpk-force-map")
     _sine_map(path, n_curves=1)

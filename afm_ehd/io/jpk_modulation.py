@@ -66,8 +66,8 @@ import numpy as np
 
 from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError
 
-__all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "ModulationInfo",
-           "parse_properties", "JPK_SUFFIXES"]
+__all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "without_modulation",
+           "ModulationInfo", "parse_properties", "JPK_SUFFIXES"]
 
 JPK_SUFFIXES = (".jpk-force", ".jpk-force-map", ".jpk-qi-data")
 #: height channels in order of preference for ``base_height``
@@ -133,6 +133,23 @@ def modulation_segments(curve: ForceCurve) -> list:
                                   float(m["start_phase"]), float(m["duration"]),
                                   slice(int(m["start"]), int(m["stop"]))))
     return out
+
+
+def without_modulation(curve: ForceCurve) -> ForceCurve:
+    """The curve without its modulation block (approach, dwell, retract only), e.g. for force-curve analyses
+    that need even sampling within a segment; its metadata keep the modulation list under
+    ``extra["removed_modulation"]``."""
+    sl = curve.segment_slices().get("modulation")
+    if sl is None:
+        return curve
+    keep = np.ones(len(curve), dtype=bool)
+    keep[sl] = False
+    cols = {k: curve[k][keep] for k in curve.raw if k != "modulation_index"}
+    extra = curve.metadata.extra_dict
+    extra["removed_modulation"] = extra.pop("modulation", [])
+    from dataclasses import replace
+
+    return ForceCurve(cols, replace(curve.metadata, extra=extra), units=curve.units)
 
 
 def _float(props, key, default=math.nan):
