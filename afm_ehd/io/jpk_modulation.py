@@ -60,11 +60,11 @@ import math
 import os
 import re
 import zipfile
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError
+from ..measurements.modulation import ModulationInfo, modulation_segments
 
 __all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "without_modulation",
            "ModulationInfo", "parse_properties", "JPK_SUFFIXES"]
@@ -91,47 +91,6 @@ def parse_properties(text: str) -> dict:
             continue
         key, value = m.group(1), m.group(2)
         out[re.sub(r"\\(.)", r"\1", key)] = re.sub(r"\\(.)", r"\1", value)
-    return out
-
-
-@dataclass(frozen=True)
-class ModulationInfo:
-    """One modulation segment of a curve.
-
-    Attributes
-    ----------
-    index : int
-        Its number among the curve's modulation segments (0, 1, ...).
-    segment : int
-        Its JPK segment number.
-    frequency : float
-        Modulation frequency [Hz] (header).
-    amplitude : float
-        Nominal z amplitude [m] (header).
-    start_phase : float
-        Start phase as the header gives it.
-    duration : float
-        [s].
-    samples : slice
-        Its samples in the curve's columns.
-    """
-
-    index: int
-    segment: int
-    frequency: float
-    amplitude: float
-    start_phase: float
-    duration: float
-    samples: slice
-
-
-def modulation_segments(curve: ForceCurve) -> list:
-    """The :class:`ModulationInfo` of each modulation segment of ``curve`` (empty list if none)."""
-    out = []
-    for m in curve.metadata.extra_dict.get("modulation", []):
-        out.append(ModulationInfo(int(m["index"]), int(m["segment"]), float(m["frequency"]), float(m["amplitude"]),
-                                  float(m["start_phase"]), float(m["duration"]),
-                                  slice(int(m["start"]), int(m["stop"]))))
     return out
 
 

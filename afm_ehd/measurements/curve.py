@@ -17,7 +17,8 @@ in the order approach, dwell, modulation, retract, each at most once, each
 contiguous. The modulation block (sinusoidal z-modulation in contact, read
 from JPK microrheology files) may hold several modulation segments and the
 pauses between them; a raw ``modulation_index`` column and
-``metadata.extra["modulation"]`` tell them apart (see
+``metadata.extra["modulation"]`` tell them apart
+(:func:`afm_ehd.measurements.modulation.modulation_segments`; reader:
 :mod:`afm_ehd.io.jpk_modulation`).
 
 A curve's *raw* columns are those it was created with (read-only arrays,

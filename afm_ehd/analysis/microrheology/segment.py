@@ -1,6 +1,6 @@
 r"""Per modulation segment: complex stiffness, corrections, E*(omega) and G*(omega) in pascals.
 
-For each modulation segment of a curve (:func:`afm_ehd.io.jpk_modulation.modulation_segments`)
+For each modulation segment of a curve (:func:`afm_ehd.measurements.modulation.modulation_segments`)
 :func:`analyse_curve`
 
 1. estimates :math:`G_{zd} = -k\hat d/\hat z` [N/m] from the base height
@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...measurements import CurveDataError, ForceCurve, ForceMap
+from ...measurements.modulation import modulation_segments
 from ..modulus import complex_modulus
 from ..modulus.diagnostics import AnalysisWarning
 from .contact import BOTTOM_MAX_CHI, Indenter, stiffness_to_modulus
@@ -169,8 +170,6 @@ def _as_curves(curves) -> list:
 
 
 def _modulations(curve):
-    from ...io.jpk_modulation import modulation_segments
-
     mods = modulation_segments(curve)
     if not mods:
         raise CurveDataError(curve.name, "segment", "no modulation segment (metadata.extra['modulation'] is empty); "
