@@ -13,6 +13,8 @@ from .analysis.fitting.errors import (FitModelError, IdentifiabilityWarning, Imp
                                       ImplausibleUnitsWarning, UnconstrainedParameterWarning)
 from .analysis.forcecurves.errors import ContactPointError, HysteresisWarning
 from .analysis.indentation.errors import NoContactError
+from .analysis.microrheology.segment import (IndentationRangeWarning, MicrorheologyWarning, NegativeStorageWarning,
+                                             PhaseRangeWarning)
 from .analysis.modulus.diagnostics import (AnalysisWarning, ClippingWarning, DriftWarning, FrequencyMismatchWarning,
                                            HarmonicsWarning, NonstationaryWarning, TransientWarning)
 from .batch.store import StoreError
@@ -39,5 +41,6 @@ __all__ = [
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning", "ImplausibleUnitsWarning", "AnalysisWarning",
     "DriftWarning", "HarmonicsWarning", "ClippingWarning", "FrequencyMismatchWarning", "NonstationaryWarning",
     "TransientWarning", "HysteresisWarning", "IdentifiabilityWarning", "UnconstrainedParameterWarning",
-    "ImplausibleResultWarning",
+    "ImplausibleResultWarning", "MicrorheologyWarning", "NegativeStorageWarning", "PhaseRangeWarning",
+    "IndentationRangeWarning",
 ]

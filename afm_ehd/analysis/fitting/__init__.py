@@ -7,7 +7,8 @@ curves against :func:`afm_ehd.simulate` on the measured trajectory;
 surface-force laws; ``"dlvo"``: the same with van der Waals and the double
 layer, and its physical checks; ``"slip"``: drag forces against the Navier
 slip law; ``"indentation"``: force vs tip position against the closed-form
-indentation laws, contact point free). This is the one place that fits: ``analysis.forcecurves``'
+indentation laws, contact point free; ``"viscoelastic"``: storage and loss moduli spectra against the
+power law or the Zener solid). This is the one place that fits: ``analysis.forcecurves``'
 ``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` are thin wrappers over
 :func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
@@ -46,6 +47,7 @@ from .models import MODELS, FitModel, get_model, register_model
 from .parameters import (ALIASES, COMBINATIONS, PARAMETERS, check_parameters, combination_value, fit_name,
                          make_parameters)
 from .slip import DragData, SlipModel
+from .viscoelastic import ModulusSpectrum, ViscoelasticModel
 from .result import FitResult, FitSummary, load_fit
 
 __all__ = [
@@ -54,5 +56,5 @@ __all__ = [
     "make_parameters", "check_parameters", "PARAMETERS", "COMBINATIONS", "combination_value", "ALIASES", "fit_name",
     "MODELS", "FitModel", "register_model", "get_model", "Identifiability", "CorrelatedErrors",
     "IdentifiabilityWarning", "ImplausibleUnitsWarning", "ImplausibleResultWarning", "UnconstrainedParameterWarning",
-    "FitModelError", "OperatorCache", "sizing_distance",
+    "FitModelError", "OperatorCache", "sizing_distance", "ModulusSpectrum", "ViscoelasticModel",
 ]

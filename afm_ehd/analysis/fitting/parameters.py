@@ -23,6 +23,11 @@ slip_length      m      0            1e-5         Navier slip length (drag fits)
 contact_point    m      -inf         inf          indentation: tip position at contact
 baseline         N      -inf         inf          indentation: force baseline offset
 W                J/m^2  0            10           indentation: work of adhesion (JKR, DMT)
+E0               Pa     1e-3         1e12         power-law modulus at omega tau0 = 1 (viscoelastic)
+alpha            -      0            1            power-law exponent (viscoelastic)
+E_rubbery        Pa     1e-3         1e12         Zener relaxed modulus (viscoelastic)
+E_glassy         Pa     1e-3         1e12         Zener instantaneous modulus (viscoelastic)
+tau              s      1e-9         1e6          Zener relaxation time (viscoelastic)
 ===============  =====  ===========  ===========  ==============================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -137,6 +142,12 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   1e-7),
     ParameterSpec("baseline", "N", -math.inf, math.inf, "force baseline offset", "linear", 1e-9),
     ParameterSpec("W", "J/m^2", 0.0, 10.0, "work of adhesion"),
+    # the "viscoelastic" model (moduli spectra): shear or Young's moduli as the data are
+    ParameterSpec("E0", "Pa", 1e-3, 1e12, "power-law modulus at omega tau0 = 1"),
+    ParameterSpec("alpha", "", 0.0, 1.0, "power-law exponent", "linear", 0.05),
+    ParameterSpec("E_rubbery", "Pa", 1e-3, 1e12, "Zener relaxed modulus"),
+    ParameterSpec("E_glassy", "Pa", 1e-3, 1e12, "Zener instantaneous modulus"),
+    ParameterSpec("tau", "s", 1e-9, 1e6, "Zener relaxation time"),
 )}
 
 #: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.
