@@ -6,6 +6,7 @@ import warnings
 import pytest
 
 import afm_ehd as ae
+from afm_ehd.measurements import CurveMetadata
 from afm_ehd.physics.units import PLAUSIBLE, UnitWarning
 
 DL = dict(concentration=1e-3)
@@ -28,6 +29,9 @@ CASES = {
     "temperature": (lambda v: ae.DoubleLayer(0.05, temperature=v, **DL), 25.0, "25 degrees Celsius = 298.1 K", 298.15),
     "surface_charge": (lambda v: ae.DoubleLayerSmallGap(v), 5.0, "5 uC/cm^2 = 0.05 C/m^2", 0.05),
     "slip_length": (lambda v: ae.Slip(wall=v), 20.0, "20 nm = 2e-08 m", 20e-9),
+    # the force-curve path: calibration of a curve (CurveMetadata) and afm-ehd forcelaw's options
+    "spring_constant": (lambda v: CurveMetadata(spring_constant=v), 5e6, "5e+06 mN/m = 5000 N/m", 0.1),
+    "sensitivity": (lambda v: CurveMetadata(sensitivity=v), 50.0, "50 nm/V = 5e-08 m/V", 50e-9),
 }
 
 
