@@ -61,9 +61,8 @@ import numpy as np
 
 from ..measurements import (CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError,
                             UnsupportedSegmentError)
+from .afmformats_reader import MIN_SEGMENT_SAMPLES  # the same floor for every reader (afmformats is imported lazily)
 
-#: as for afmformats' files: fewer samples in a segment is a broken recording
-MIN_SEGMENT_SAMPLES = 10
 
 __all__ = ["read_nanoscope", "is_nanoscope", "nanoscope_header", "NANOSCOPE_SUFFIXES"]
 
