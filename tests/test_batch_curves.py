@@ -170,3 +170,16 @@ def test_peak_rss_is_the_process_own_not_inherited_from_its_parent():
     child = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
     assert parent > 300 * 2**20 and child < parent - 200 * 2**20
     del big
+
+
+def test_folder_of_numbered_nanoscope_captures_gives_a_task_per_capture(tmp_path):
+    # NanoScope numbers its captures .000, .001, .002...: a folder of them is a map's worth of curves
+    import shutil
+    from pathlib import Path
+
+    spm = Path(__file__).parent / "data" / "pyfm-nanoscope-fd_20200904_Egel4-Z1.0_00025.spm"
+    for n in ("cap.000", "cap.001", "cap.012"):
+        shutil.copy(spm, tmp_path / n)
+    (tmp_path / "notes.md").write_text("not a curve")
+    tasks = force_map_tasks(str(tmp_path), "force_law", drag={"viscosity": 1e-3})
+    assert sorted(Path(t.params["file"]).name for t in tasks) == ["cap.000", "cap.001", "cap.012"]

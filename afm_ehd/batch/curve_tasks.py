@@ -215,14 +215,15 @@ def _curve_params(curve, index, grid_shape) -> dict:
 
 
 def _expand_paths(items) -> list[str]:
-    from ..io.registry import CURVE_FORMATS
+    from ..io.registry import CURVE_FORMATS, curve_suffix
 
     suffixes = tuple(sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes}))
     out = []
     for p in items:
         p = os.path.abspath(os.fspath(p))
         if os.path.isdir(p):
-            found = sorted(os.path.join(p, n) for n in os.listdir(p) if n.lower().endswith(suffixes)
+            # curve_suffix maps NanoScope's numbered captures (.001, .002, ...) onto the registered .000
+            found = sorted(os.path.join(p, n) for n in os.listdir(p) if curve_suffix(n) in suffixes
                            and os.path.isfile(os.path.join(p, n)))
             if not found:
                 raise FileNotFoundError(f"no force-curve files (suffixes {list(suffixes)}) in folder {p!r}")
