@@ -40,3 +40,35 @@ def slow_tasks(n=6):
     return [Task("test_slow_lr", {"probe": PROBE, "fluid": FLUID, "wall": ae.ElasticHalfSpace(1e6 * (1 + i), 0.45),
                                   "surface_forces": (), "gaps": np.array([20e-9]), "frequencies": np.array([1e3])},
                  {}, f"E{i}") for i in range(n)]
+
+
+@task_kind("test_cheap")
+def cheap(inputs, options):
+    """A record of ``size`` numbers fixed by ``i``; what a task does per ``action``: hang (a Python loop that never
+    ends), exit (SystemExit), base (a BaseException that is not an Exception), kill (SIGKILL its own process)."""
+    action = inputs.get("action", "")
+    if action == "hang":
+        while True:
+            time.sleep(0.005)
+    if action == "exit":
+        raise SystemExit(3)
+    if action == "base":
+        raise Unusual("not an Exception")
+    if action == "kill":
+        import signal
+
+        os.kill(os.getpid(), signal.SIGKILL)
+    rng = np.random.default_rng(inputs["i"])
+    return {"a": rng.standard_normal(inputs["size"]), "x": float(inputs["i"])}
+
+
+class Unusual(BaseException):
+    pass
+
+
+def cheap_tasks(n, size=200, actions=None):
+    from afm_ehd.batch import Task
+
+    actions = actions or {}
+    return [Task("test_cheap", {"i": i, "size": size, **({"action": actions[i]} if i in actions else {})}, {}, f"c{i}")
+            for i in range(n)]

@@ -220,12 +220,9 @@ def test_run_batch_rejects_bad_input(tmp_path):
         run_batch([t], other, parallel=False)
     junk = tmp_path / "junk.h5"
     junk.write_bytes(b"not hdf5 at all" * 10)
-    with pytest.raises(StoreError, match="junk.h5' is not an HDF5 file"):
+    with pytest.raises(StoreError, match="junk.h5' is not an afm_ehd batch store .no part of it passes"):
         run_batch([t], junk, parallel=False)
-    cut = tmp_path / "cut.h5"                           # an HDF5 signature, then nothing HDF5 can read
-    cut.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 40)
-    with pytest.raises(StoreError, match="cannot open batch store .* the file is damaged"):
-        run_batch([t], cut, parallel=False)
+    assert junk.read_bytes() == b"not hdf5 at all" * 10        # refused, untouched
     with pytest.raises(FileNotFoundError):
         BatchStore.open(tmp_path / "missing.h5")
     with pytest.raises(FileNotFoundError, match="the folder .*nowhere' of batch store .* does not exist"):
@@ -238,23 +235,19 @@ def test_damaged_record_is_detected_and_recomputed(tmp_path):
     path, ref = tmp_path / "s.h5", tmp_path / "ref.h5"
     run_batch(tasks, path, parallel=False, progress=False)
     run_batch(tasks, ref, parallel=False, progress=False)
-    with h5py.File(path, "r") as fh:
-        offset = fh["tasks"][tasks[0].key]["force"].id.get_chunk_info(0).byte_offset
+    with BatchStore.open(path) as st:
+        offset = st._index[tasks[0].key].start + 64          # a byte of the first record's arrays
     with open(path, "r+b") as fh:       # flip a byte of the stored force
-        fh.seek(offset + 3)
+        fh.seek(offset)
         byte = fh.read(1)
-        fh.seek(offset + 3)
+        fh.seek(offset)
         fh.write(bytes([byte[0] ^ 0xFF]))
     with BatchStore.open(path) as st:     # not the last record written: not re-read by default, caught on reading
         assert not st.torn and len(st) == 2
-        with pytest.raises(StoreError, match=f"record '{tasks[0].key}' .* is damaged .*verify=True"):
+        with pytest.raises(StoreError, match=f"record '{tasks[0].key}' .* is damaged .*SHA-256.*verify=True"):
             st.record(tasks[0].key)
     with BatchStore.open(path, verify=True) as st:
         assert st.torn == [tasks[0].key] and st.keys() == [tasks[1].key]
-    with BatchStore.open(tmp_path / "copy.h5", "a") as st:    # a torn key written again counts as stored
-        st.torn.append("k")
-        st.write("k", kind="test_fail", label="", params={}, options={}, status="failed", record={})
-        assert "k" in st and st.keys() == ["k"]
     assert run_batch(tasks, path, parallel=False, progress=False).torn == 0
     summary = run_batch(tasks, path, parallel=False, progress=False, verify=True)
     assert (summary.torn, summary.ok, summary.skipped) == (1, 1, 1)

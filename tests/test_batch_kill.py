@@ -26,19 +26,17 @@ CHILD = textwrap.dedent("""
     from afm_ehd.batch.store import BatchStore
 
     store, exit_at, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-    if exit_at:  # die between writing the exit_at-th record and marking it complete
-        commit, count = BatchStore._commit, [0]
+    if exit_at:  # die half-way through writing the exit_at-th record
+        append, count = BatchStore._append, [0]
 
-        def dying_commit(self, group, digest):
+        def dying_append(self, frame):
             count[0] += 1
-            if count[0] == exit_at:
-                # without this flush HDF5 would still hold the record in its cache and the file on disk
-                # would simply end at the last commit; with it, the file holds a record without its marker
-                self._f.flush()
+            if count[0] == exit_at + 1:          # the first frame is the store's own
+                os.pwrite(self._fd, frame[:len(frame) // 2], self._end)
                 os._exit(9)
-            commit(self, group, digest)
+            return append(self, frame)
 
-        BatchStore._commit = dying_commit
+        BatchStore._append = dying_append
     if __name__ == "__main__":
         summary = run_batch(_batch_kinds.slow_tasks({n}), store, parallel=mode == "dask", n_workers=2,
                             progress=False, callback=lambda task, out: print("stored", task.key, flush=True))
@@ -117,7 +115,7 @@ def test_write_torn_by_a_dying_client_is_ignored_and_redone(tmp_path, reference)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 9 and len(_stored(out.splitlines())) == 2, (out, err)
     with BatchStore.open(store) as st:
-        assert len(st.torn) == 1 and len(st) == 2          # the third record lacks its commit marker
+        assert st.discarded == 1 and st.damage[0].torn and len(st) == 2     # the third record is cut in half
     second, summary = _resume(store)
     assert (summary.torn, summary.skipped, len(second)) == (1, 2, N_TASKS - 2)
     assert_same_stores(store, reference)

@@ -317,7 +317,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {type(callback).__name__}")
     with _terminate_as_exit(), BatchStore.open(store, "a", verify=verify) as st:
-        torn = len(st.torn)
+        torn = st.discarded
         todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
         skipped = len(tasks) - len(todo)
         counts = {"ok": 0, "failed": 0}

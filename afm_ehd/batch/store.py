@@ -1,51 +1,51 @@
-"""The batch store: one HDF5 file, one group per finished task, written by one process.
+"""The batch store: one append-only file of checksummed records, written by one process.
 
-Layout (format ``afm_ehd.batch``, version :data:`FORMAT_VERSION`)::
+Layout (format ``afm_ehd.batch``, version :data:`FORMAT_VERSION`): a sequence
+of *frames*, each ::
 
-    /                     attrs: format, format_version, afm_ehd_version, created
-    /tasks/<key>          attrs: kind, label, params (JSON), options (JSON), status ("ok" | "failed"),
-                                 error_type, error_message, traceback, warnings (JSON), meta (JSON),
-                                 timing (JSON), elapsed [s], cpu_time [s], worker, peak_rss [bytes], stored_at,
-                                 seq (int: the order of writing), sha256 (written last)
-        /<name>           one dataset per array of the record (fletcher32 checksummed)
+    magic     8 bytes  MAGIC
+    hlen      uint32 (little-endian)   length of the header [bytes]
+    plen      uint64                   length of the payload [bytes]
+    hsum      32 bytes                 SHA-256 of hlen, plen and the header
+    header    hlen bytes of UTF-8 JSON
+    payload   plen bytes: the record's arrays, raw, one after the other
 
-The ``sha256`` attribute covers the record's arrays, its JSON part, status and
-error, and is written after everything else, then the file is flushed. A group
-without it, or whose content no longer matches it, is a write torn by a killed
-process: readers skip it and :meth:`BatchStore.open` (for writing) deletes it,
-so the task runs again.
+The first frame's header is the store's (``{"frame": "store", "format",
+"format_version", "afm_ehd_version", "created"}``); every other frame is one
+finished task (``"frame": "record"``: key, kind, label, params, options,
+status, error, traceback, warnings, the JSON part of the record, timing,
+elapsed [s], cpu_time [s], worker, peak_rss [bytes], stored_at, seq, whether a
+re-run should retry it, and for each array its name, dtype, shape and length,
+with the SHA-256 of the payload). A task stored again (``retry_failed``, a
+damaged record recomputed) is appended again; the last frame of a key is its
+record.
 
-Opening does not re-read every record (about 1 ms each for a force-curve fit):
-the one writer numbers its records (``seq``, one more than the highest in the
-file) and writes them one after the other, each flushed before the next is
-begun. A killed writer leaves exactly the writes it issued, in order, so if
-any part of record ``n`` is in the file, the flush of every earlier record
-completed: only the record with the highest ``seq`` can be torn. Opening reads
-each record's object header (``sha256`` present? ``seq``, ``stored_at``,
-``status``: ~0.1 ms a record) and re-reads and checks in full only the last
-one written and those without ``seq`` (stores of the first release, records
-written after a write that failed half-way): O(1) records after a kill, none
-extra after a clean close, no marker to keep. Replacing a record flushes its
-deletion before the new one is written, so HDF5 cannot reuse its space while a
-link to it could still be in the file. ``verify=True`` re-reads everything,
-for damage of any other kind (a crashed machine, a bad disk or copy); a
-damaged record found when read raises :class:`StoreError`.
+Why not HDF5: HDF5 updates its B-trees and heaps in place, so a writer
+killed inside a flush (measured: a third of such cuts) or damage to a few of
+its bytes (10 of 30 stores with 5 random bytes changed) left a file whose
+list of records could not be read at all. Here nothing written is ever
+rewritten, and every frame can be checked on its own:
 
-What a cut flush can do to HDF5's own structures: HDF5 writes the metadata of
-a flush in address order, so a kill inside the flush can leave the ``tasks``
-group's B-tree pointing at nodes not yet written. Measured over every write
-of a few records added and replaced (``tests/test_batch_resume.py``): about a
-third of the cuts inside a flush leave a file whose list of records cannot be
-read (:class:`StoreError`, "move it aside") and a few per cent lose links to
-earlier records (those tasks run again); no cut gave a record another write's
-content. Everything before the last flush survives a writer killed between
-flushes. A flush takes ~0.4 ms of the ~3 ms a force-curve record takes to
-write, so at 30 records a second a kill lands inside one 1 % of the time;
-Ctrl-C (SIGINT) never does (Python raises KeyboardInterrupt between HDF5
-calls), SIGTERM and SIGKILL can.
+- a writer killed at any instant leaves the frames it completed and at most
+  one incomplete one at the end (*torn*): readers skip it, opening for
+  writing cuts it off, and that task runs again;
+- damaged bytes cost the frames they fall in: a frame whose header fails
+  its checksum is skipped by searching for the next magic, one whose payload
+  fails is skipped after its header. Every other record stays readable
+  (:meth:`BatchStore.salvage` copies them to a new store and lists what was
+  lost; ``run_batch(..., verify=True)`` recomputes exactly the damaged ones).
+
+Opening reads every frame's header (~20 us each) and checks the payload of
+the last one; ``verify=True`` checks every payload (SHA-256, ~1 ms per 270 kB
+force-map record), :meth:`BatchStore.record` checks the payload it reads.
+Disk space for a frame is reserved (``posix_fallocate``) before it is
+written, so a full disk ends a batch with
+:class:`~afm_ehd.io.errors.OutOfSpaceError` and the store as it was.
+A second writer is refused by an exclusive ``flock``.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import math
@@ -53,22 +53,54 @@ import os
 import time as _time
 from dataclasses import dataclass, field
 
-import h5py
 import numpy as np
-from h5py import h5a, h5o, h5t
 
 from ..physics._checks import shown as _shown
 from .. import __version__
+from ._frames import LENGTHS, PREFIX, Damage, Frame, decode_arrays, encode_frame, pread, scan  # noqa: F401 (Damage)
 
-__all__ = ["BatchStore", "TaskRecord", "StoreError", "FORMAT", "FORMAT_VERSION"]
+__all__ = ["BatchStore", "TaskRecord", "StoreError", "Damage", "SalvageReport", "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "afm_ehd.batch"
-FORMAT_VERSION = 1
+#: 1: an HDF5 file (afm_ehd <= this release's predecessor); 2: append-only frames
+FORMAT_VERSION = 2
 _STATUSES = ("ok", "failed")
+#: Record frames each frame names (offset and key): a damaged frame's key is known unless as many in a row are damaged
+PREVIOUS = 4
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 class StoreError(ValueError):
-    """A batch store that cannot be used: not a batch store, damaged beyond repair, or of another format version."""
+    """A batch store that cannot be used: not a batch store, of another format version, in use, or a damaged record."""
+
+
+@dataclass(frozen=True)
+class SalvageReport:
+    """What :meth:`BatchStore.salvage` did.
+
+    Attributes
+    ----------
+    source, target : str
+    kept : list of str
+        Keys of the intact records copied (in the order stored).
+    lost : list of str
+        Keys whose last record was damaged (their tasks run again in a batch on ``target``).
+    damage : list of Damage
+        Every stretch of ``source`` skipped.
+    """
+
+    source: str
+    target: str
+    kept: list
+    lost: list
+    damage: list
+
+    def __str__(self):
+        lines = [f"salvaged {len(self.kept)} records from {self.source} into {self.target}; "
+                 f"{len(self.lost)} damaged records lost ({', '.join(self.lost) or 'none'}), "
+                 f"{len(self.damage)} damaged stretches skipped"]
+        lines += [f"  {d}" for d in self.damage]
+        return "\n".join(lines)
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,18 +154,6 @@ class TaskRecord:
         return self.status == "ok"
 
 
-def _json(value) -> str:
-    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=True, default=_jsonable)
-
-
-def _jsonable(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"record values must be arrays, numbers, strings, None, lists or dicts, got {type(value).__name__}")
-
-
 def split_record(record: dict) -> tuple[dict, dict, dict]:
     """(arrays, JSON part, timing) of a record; ValueError/TypeError naming a bad entry."""
     if not isinstance(record, dict):
@@ -156,42 +176,47 @@ def split_record(record: dict) -> tuple[dict, dict, dict]:
     return arrays, meta, timing
 
 
-def _digest(arrays: dict, meta_json: str, status: str, error_type: str, error_message: str) -> str:
-    h = hashlib.sha256()
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
-        h.update(f"{name}\0{a.dtype.str}\0{a.shape}\0".encode())
-        h.update(a.tobytes())
-    for part in (meta_json, status, error_type, error_message):
-        h.update(b"\0" + part.encode())
-    return h.hexdigest()
-
-
-def _encode(a: np.ndarray) -> tuple[np.ndarray, bool]:
-    # fixed-width bytes so the checksum filter applies (HDF5 filters skip variable-length strings)
-    if a.dtype.kind == "U":
-        return np.char.encode(a, "utf-8"), True
-    return a, False
-
-
+# -- the store --------------------------------------------------------------------------------------------------------
 class BatchStore:
     """Reader and (single) writer of a batch store.
 
     Use :meth:`open` (``mode="r"`` to read, ``"a"`` to resume or create) as a
-    context manager. Writing is meant for one process, the batch client:
-    HDF5 refuses a second writer (file locking), which then raises
-    :class:`StoreError`.
+    context manager. Writing is meant for one process, the batch client: an
+    exclusive lock refuses a second writer (:class:`StoreError`).
+
+    Attributes
+    ----------
+    path : str
+    torn : list of str
+        Keys whose record was torn (a killed writer) or damaged, and which
+        have no earlier intact record: they are not in the store, so a batch
+        runs them again. (A key's record is its last intact one: a
+        replacement torn or damaged leaves the record it replaced.)
+    damage : list of Damage
+        Every stretch of the file that failed its checks when it was opened.
     """
 
-    def __init__(self, fh: h5py.File, path: str, torn: list, committed: dict):
-        self._f = fh
+    def __init__(self, fd: int, path: str, writable: bool, frames: list, damage: list, end: int):
+        self._fd = fd
         self.path = path
-        #: keys of torn writes found on opening (deleted when opened for writing)
-        self.torn = list(torn)
-        # key -> (seq or None, stored_at, status) of the committed records
-        self._index = dict(committed)
-        # the next record's seq; None after a write that failed half-way (later records carry none: always verified)
-        self._next_seq = max((m[0] for m in committed.values() if m[0] is not None), default=-1) + 1
+        self._writable = writable
+        self._end = end
+        self.damage = list(damage)
+        self._index = {}   # key -> Frame of its record, in the order stored
+        self.damage = _name_damage(frames, self.damage)
+        # a key's record is its last intact frame: a replacement torn by a kill or damaged later leaves the record
+        # it replaced (which was whole); a key none of whose frames is intact is torn, and runs again
+        for f in frames:
+            if f.header.get("frame") == "record":
+                self._index.pop(f.header["key"], None)
+                self._index[f.header["key"]] = f
+        self.torn = sorted({d.key for d in self.damage if d.key is not None and d.key not in self._index})
+        self._next_seq = max((int(f.header.get("seq", -1)) for f in frames if f.header.get("frame") == "record"),
+                             default=-1) + 1
+        self._broken = None
+        # (offset, key) of the last PREVIOUS record frames: each frame names them, so that a frame whose own header
+        # is damaged is still known by its key (and an older record of that key not taken for the current one)
+        self._recent = [(f.offset, f.header["key"]) for f in frames if f.header.get("frame") == "record"][-PREVIOUS:]
 
     # -- opening -------------------------------------------------------------------------------------------------
     @classmethod
@@ -203,18 +228,21 @@ class BatchStore:
         path : str or path
         mode : {"r", "a"}
         verify : bool
-            Re-read and check every record (fletcher32 and SHA-256, about 1 ms
-            per force-curve record) instead of only those a killed writer can
-            have torn (see the module notes): for a file that may have been
-            damaged otherwise (a machine that crashed, a bad copy or disk).
+            Check every record's payload (SHA-256, about 1 ms per 270 kB)
+            instead of only the last one written (headers are always
+            checked): for a file that may have been damaged otherwise (a
+            machine that crashed, a bad copy or disk). Damaged records are
+            then listed in :attr:`torn` and left out.
 
         Raises
         ------
         FileNotFoundError
-            ``mode="r"`` and no file.
+            ``mode="r"`` and no file; the folder of a new store does not exist.
         StoreError
-            The file is not a batch store, has another format version, is
-            damaged so that HDF5 cannot open it, or is open for writing elsewhere.
+            The file is not a batch store (not even a damaged one: no frame
+            passes its checks), has a newer format version or is a store of
+            format 1 (HDF5; convert it with :meth:`salvage`), or another
+            process is writing it.
         """
         if mode not in ("r", "a"):
             raise ValueError(f"mode must be 'r' or 'a', got {_shown(mode)}")
@@ -224,121 +252,107 @@ class BatchStore:
         if not isinstance(path, str):
             raise TypeError(f"store path must be a str or path, got {type(path).__name__}")
         if mode == "r" and not os.path.isfile(path):
+            if os.path.isdir(path):
+                raise IsADirectoryError(f"store path {_shown(path)} is a directory")
             raise FileNotFoundError(f"no batch store at {_shown(path)}")
         if os.path.isdir(path):
             raise IsADirectoryError(f"store path {_shown(path)} is a directory")
-        new = not os.path.exists(path) or os.path.getsize(path) == 0
         folder = os.path.dirname(os.path.abspath(path))
-        if new and not os.path.isdir(folder):
+        if not os.path.isdir(folder):
             raise FileNotFoundError(f"the folder {_shown(folder)} of batch store {_shown(path)} does not exist; "
                                     "create it first")
-        if not new and not h5py.is_hdf5(path):
-            raise StoreError(f"{_shown(path)} is not an HDF5 file, so not an afm_ehd batch store; use a new path")
+        fd = os.open(path, os.O_RDONLY if mode == "r" else os.O_RDWR | os.O_CREAT, 0o666)
         try:
-            fh = h5py.File(path, "w" if new else mode)
-        except OSError as exc:
-            raise StoreError(f"cannot open batch store {_shown(path)} ({exc}); if another batch is writing to it, wait for "
-                             "it or use another store; otherwise the file is damaged: move it aside and start again")
-        try:
-            if new:
-                fh.attrs.update({"format": FORMAT, "format_version": FORMAT_VERSION, "afm_ehd_version": __version__,
-                                 "created": _time.time()})
-                fh.create_group("tasks")
-                fh.flush()
-            cls._check_format(fh, path)
-            try:
-                committed, torn = cls._survey(fh["tasks"], verify)
-                if mode == "a" and torn:
-                    for k in torn:
-                        del fh["tasks"][k]
-                    fh.flush()
-            except (OSError, RuntimeError, KeyError) as exc:  # what h5py raises for a damaged group B-tree or heap
-                raise StoreError(f"batch store {_shown(path)} is damaged: its list of records cannot be read, or a "
-                                 f"torn record not removed ({exc}); move it aside and start again") from exc
+            if mode == "a":
+                _lock(fd, path)
+            size = os.fstat(fd).st_size
+            if size == 0:
+                if mode == "r":
+                    raise StoreError(f"{_shown(path)} is empty, not an afm_ehd batch store")
+                store = cls(fd, path, True, [], [], 0)
+                store._append(encode_frame({"frame": "store", "format": FORMAT, "format_version": FORMAT_VERSION,
+                                            "afm_ehd_version": __version__, "created": _time.time()}))
+                return store
+            frames, damage = scan(fd, size, verify)
+            cls._check_format(fd, path, frames)
+            end = frames[-1].end if frames else 0
+            if mode == "a" and end < size:   # cut off what a killed writer left half-written
+                os.ftruncate(fd, end)
+            store = cls(fd, path, mode == "a", frames, damage, end)
+            if mode == "a":
+                store._restore_replaced()
+            return store
         except BaseException:
-            fh.close()
+            os.close(fd)
             raise
-        return cls(fh, path, torn, committed)
 
     @staticmethod
-    def _check_format(fh, path):
-        try:
-            fmt = fh.attrs.get("format")
-            has_tasks = "tasks" in fh
-        except (OSError, RuntimeError, KeyError) as exc:  # the root group's own structures are damaged
-            raise StoreError(f"batch store {_shown(path)} is damaged ({exc}); move it aside and start again") from exc
-        if isinstance(fmt, bytes):
-            fmt = fmt.decode()
-        if fmt != FORMAT or not has_tasks:
-            raise StoreError(f"{_shown(path)} is not an afm_ehd batch store (format {_shown(fmt)}); use a new path")
-        version = int(fh.attrs.get("format_version", -1))
-        if version != FORMAT_VERSION:
-            raise StoreError(f"batch store {_shown(path)} has format version {version}, this afm_ehd reads "
-                             f"{FORMAT_VERSION}; use a new store")
-
-    @staticmethod
-    def _committed(group) -> bool:
-        if "sha256" not in group.attrs:
-            return False
-        try:
-            arrays = {name: BatchStore._read_array(group, name) for name in group}
-            a = group.attrs
-            return _digest(arrays, _str(a["meta"]), _str(a["status"]), _str(a["error_type"]),
-                           _str(a["error_message"])) == _str(a["sha256"])
-        except (OSError, KeyError, ValueError):  # fletcher32 mismatch or missing parts
-            return False
+    def _check_format(fd, path, frames):
+        if not frames:
+            start = pread(fd, 8, 0)
+            if start == _HDF5_SIGNATURE:
+                raise StoreError(f"{_shown(path)} is an HDF5 file, not an afm_ehd batch store of format "
+                                 f"{FORMAT_VERSION}; if an earlier afm_ehd wrote it (format 1), convert it with "
+                                 "BatchStore.salvage(path, new_path); otherwise use a new path")
+            raise StoreError(f"{_shown(path)} is not an afm_ehd batch store (no part of it passes the store's "
+                             "checks); use a new path")
+        for f in frames:
+            if f.header.get("frame") == "store":
+                if f.header.get("format") != FORMAT:
+                    raise StoreError(f"{_shown(path)} is not an afm_ehd batch store (format "
+                                     f"{_shown(f.header.get('format'))}); use a new path")
+                version = f.header.get("format_version")
+                if version != FORMAT_VERSION:
+                    raise StoreError(f"batch store {_shown(path)} has format version {version}, this afm_ehd reads "
+                                     f"{FORMAT_VERSION}; use a new store or a newer afm_ehd")
+                return
 
     @classmethod
-    def _survey(cls, tasks, verify: bool) -> tuple[dict, list]:
-        """({key: (seq, stored_at, status)} of the committed records, sorted keys of the torn ones) of ``tasks``.
+    def salvage(cls, source, target) -> SalvageReport:
+        """Copy every intact record of the (damaged) store ``source`` into the new store ``target``.
 
-        Only what a killed writer can have left torn is re-read: a record
-        without ``sha256``, one without ``seq`` (written by an afm_ehd that
-        did not number records, or after a write that failed half-way), and
-        the one with the highest ``seq`` (the last written). Every other
-        record was committed and flushed before the last one was begun
-        (module notes). ``verify`` re-reads them all. The rest costs one
-        object-header read per record (~0.1 ms with closing the file;
-        benchmarks/bench_store.py).
+        Every record's checksums are checked (as with ``verify=True``); the
+        intact ones are copied byte for byte, in the order stored. A store of
+        format 1 (HDF5, earlier afm_ehd) is converted: its committed records
+        (those whose SHA-256 matches) are copied. ``source`` is not changed.
+
+        Returns
+        -------
+        SalvageReport
+            The keys kept, the keys lost and every damaged stretch skipped.
+
+        Raises
+        ------
+        FileExistsError
+            ``target`` exists.
+        StoreError
+            ``source`` is not a store, not even a damaged one.
         """
-        marks, torn = {}, []
-        tid = tasks.id
-        for name in tasks:
-            try:
-                oid = h5o.open(tid, name.encode())
-                if not h5a.exists(oid, b"sha256"):
-                    torn.append(name)
-                    continue
-                seq = int(_scalar_attr(oid, b"seq", "i8")) if h5a.exists(oid, b"seq") else None
-                marks[name] = (seq, float(_scalar_attr(oid, b"stored_at", "f8")),
-                               _str(_scalar_attr(oid, b"status", "str")))
-            except (OSError, KeyError, RuntimeError, ValueError, TypeError):  # an unreadable object header
-                torn.append(name)
-        last = max((m[0] for m in marks.values() if m[0] is not None), default=None)
-        committed = {}
-        for name, mark in marks.items():
-            if verify or mark[0] is None or mark[0] == last:
-                try:
-                    good = cls._committed(tasks[name])
-                except (OSError, KeyError, RuntimeError):
-                    good = False
-                if not good:
-                    torn.append(name)
-                    continue
-            committed[name] = mark
-        return committed, sorted(torn)
+        source, target = os.fspath(source), os.fspath(target)
+        if os.path.exists(target):
+            raise FileExistsError(f"salvage target {_shown(target)} exists; give a new file name")
+        try:
+            src = cls.open(source, verify=True)
+        except StoreError:
+            from ._store_v1 import is_v1, salvage_v1
 
-    @staticmethod
-    def _read_array(group, name):
-        ds = group[name]
-        a = ds[()]
-        if ds.attrs.get("unicode", False):
-            a = np.char.decode(a, "utf-8")
-        return a
+            if not is_v1(source):
+                raise
+            return salvage_v1(source, target, cls)
+        with src, cls.open(target, "a") as dst:
+            for key in src.keys():
+                f = src._index[key]
+                dst._copy_frame(pread(src._fd, f.end - f.offset, f.offset), f.header)
+            return SalvageReport(source, target, dst.keys(), list(src.torn), list(src.damage))
 
     def close(self):
-        if self._f.id.valid:
-            self._f.close()
+        if self._fd is not None:
+            try:
+                if self._writable and self._broken is None:
+                    os.fsync(self._fd)
+            finally:
+                os.close(self._fd)
+                self._fd = None
 
     def __enter__(self):
         return self
@@ -348,8 +362,8 @@ class BatchStore:
 
     # -- reading ---------------------------------------------------------------------------------------------------
     def keys(self) -> list[str]:
-        """Keys of the committed records (torn writes excluded), in the order they were stored."""
-        return sorted(self._index, key=lambda k: self._index[k][1])
+        """Keys of the records (torn and damaged ones excluded), in the order they were stored."""
+        return list(self._index)
 
     def __contains__(self, key) -> bool:
         return key in self._index
@@ -357,32 +371,41 @@ class BatchStore:
     def __len__(self) -> int:
         return len(self._index)
 
-    def status(self, key: str) -> str:
-        """``"ok"`` or ``"failed"`` (KeyError if ``key`` is not a committed record)."""
+    @property
+    def discarded(self) -> int:
+        """Records left out on opening: :attr:`torn` keys and damaged stretches whose key could not be read."""
+        return len(self.torn) + sum(1 for d in self.damage if d.key is None)
+
+    def _frame(self, key) -> Frame:
         if key not in self._index:
             raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
-        return self._index[key][2]
+        return self._index[key]
+
+    def status(self, key: str) -> str:
+        """``"ok"`` or ``"failed"`` (KeyError if ``key`` is not a stored record)."""
+        return self._frame(key).header["status"]
+
+    def rerun(self, key: str) -> bool:
+        """True if the task failed for a reason outside it (its worker died) and a batch should run it again."""
+        h = self._frame(key).header
+        return h["status"] == "failed" and bool(h.get("rerun", False))
 
     def record(self, key: str) -> TaskRecord:
-        """The stored record of ``key`` (KeyError if absent)."""
-        if key not in self:
-            raise KeyError(f"no finished task {_shown(key)} in {_shown(self.path)}")
-        try:
-            g = self._f["tasks"][key]
-            a = g.attrs
-            data = {name: self._read_array(g, name) for name in g}
-            data.update(json.loads(_str(a["meta"])))
-            return TaskRecord(key=key, kind=_str(a["kind"]), label=_str(a["label"]),
-                              params=json.loads(_str(a["params"])), options=json.loads(_str(a["options"])),
-                              status=_str(a["status"]), error_type=_str(a["error_type"]),
-                              error_message=_str(a["error_message"]), traceback=_str(a["traceback"]), data=data,
-                              timing=json.loads(_str(a["timing"])), elapsed=float(a["elapsed"]),
-                              cpu_time=float(a.get("cpu_time", math.nan)), worker=_str(a["worker"]),
-                              peak_rss=float(a["peak_rss"]), warnings=json.loads(_str(a["warnings"])))
-        except (OSError, RuntimeError, KeyError) as exc:  # fletcher32, or HDF5 structures damaged after the commit
-            raise StoreError(f"record {_shown(key)} in {_shown(self.path)} is damaged ({exc}); open the store with "
-                             "verify=True (or run_batch(..., verify=True)) to find such records and compute them "
-                             "again") from exc
+        """The stored record of ``key`` (KeyError if absent; StoreError if its bytes fail their checksum)."""
+        f = self._frame(key)
+        h = f.header
+        payload = pread(self._fd, f.end - f.start, f.start)
+        if hashlib.sha256(payload).hexdigest() != h.get("payload_sha256"):
+            raise StoreError(f"record {_shown(key)} in {_shown(self.path)} is damaged (its arrays fail their "
+                             "SHA-256); open the store with verify=True (or run_batch(..., verify=True)) to find "
+                             "such records and compute them again, or copy the intact ones with BatchStore.salvage")
+        data = decode_arrays(h, payload)
+        data.update(h["meta"])
+        return TaskRecord(key=key, kind=h["kind"], label=h["label"], params=h["params"], options=h["options"],
+                          status=h["status"], error_type=h["error_type"], error_message=h["error_message"],
+                          traceback=h["traceback"], data=data, timing=h["timing"], elapsed=_float(h["elapsed"]),
+                          cpu_time=_float(h["cpu_time"]), worker=h["worker"], peak_rss=_float(h["peak_rss"]),
+                          warnings=list(h["warnings"]))
 
     def load(self, key: str):
         """What the direct call would have returned (a ``Result``, a ``DataFrame``, a dict...).
@@ -429,63 +452,134 @@ class BatchStore:
     # -- writing -------------------------------------------------------------------------------------------------
     def write(self, key: str, *, kind: str, label: str, params: dict, options, status: str, record: dict | None,
               error_type: str = "", error_message: str = "", traceback: str = "", elapsed: float = math.nan,
-              cpu_time: float = math.nan, worker: str = "", peak_rss: float = math.nan, warnings=()) -> None:
-        """Store one finished task and flush; an existing record of ``key`` is replaced."""
+              cpu_time: float = math.nan, worker: str = "", peak_rss: float = math.nan, warnings=(),
+              rerun: bool = False) -> None:
+        """Store one finished task (appending it; a record of ``key`` stored before is superseded).
+
+        ``rerun``: a failure from outside the task (its worker died), which a
+        later batch runs again without ``retry_failed``.
+
+        Raises
+        ------
+        OutOfSpaceError
+            No disk space for the record: the store is left as before it.
+        """
         if status not in _STATUSES:
             raise ValueError(f"status must be one of {_STATUSES}, got {_shown(status)}")
+        if not isinstance(key, str) or not key:
+            raise ValueError(f"key must be a non-empty string, got {_shown(key)}")
         arrays, meta, timing = split_record(record if record is not None else {})
-        meta_json = _json(meta)
-        tasks = self._f["tasks"]
-        if key in tasks:
-            del tasks[key]
-            # the new record may be written into the old one's space: the old link must be gone from the file first,
-            # or a write torn by a kill could leave it pointing at the new bytes while still counting as committed
-            self._f.flush()
+        header = {"frame": "record", "key": key, "seq": self._next_seq, "kind": kind, "label": label,
+                  "params": params, "options": options, "status": status, "error_type": error_type,
+                  "error_message": error_message, "traceback": traceback, "warnings": list(warnings), "meta": meta,
+                  "timing": timing, "elapsed": float(elapsed), "cpu_time": float(cpu_time), "worker": worker,
+                  "peak_rss": float(peak_rss), "stored_at": _time.time(), "rerun": bool(rerun),
+                  "previous": [list(p) for p in self._recent]}
+        frame = encode_frame(header, {k: _plain_array(a) for k, a in arrays.items()})
+        self._copy_frame(frame, None)
+
+    def _restore_replaced(self) -> None:
+        """Store again the records that a damaged later frame of their key would shadow for a reader that does not
+        check payloads: what a full check found stays found."""
+        for d in self.damage:
+            f = self._index.get(d.key)
+            if f is not None and f.offset < d.offset and not d.torn:
+                h = dict(f.header)
+                payload = pread(self._fd, f.end - f.start, f.start)
+                arrays = decode_arrays(h, payload)
+                for k in ("arrays", "payload_sha256", "seq", "previous"):
+                    h.pop(k, None)
+                self._copy_frame(encode_frame({**h, "seq": self._next_seq, "previous": [list(p) for p in self._recent]},
+                                              arrays), None)
+
+    def _copy_frame(self, frame: bytes, header: dict | None) -> None:
+        """Append one encoded frame and index it (``header``: its header, if already decoded)."""
+        if header is None:
+            hlen = LENGTHS.unpack(frame[8:20])[0]
+            header = json.loads(frame[PREFIX.size:PREFIX.size + hlen])
+        off = self._append(frame)
+        hlen = LENGTHS.unpack(frame[8:20])[0]
+        key = header["key"]
+        self._index.pop(key, None)
+        self._index[key] = Frame(off, off + PREFIX.size + hlen, off + len(frame), header)
         if key in self.torn:
             self.torn.remove(key)
-        self._index.pop(key, None)
-        seq, stored_at = self._next_seq, _time.time()
-        self._next_seq = None  # until this record is committed
-        g = tasks.create_group(key)
-        for name, a in arrays.items():
-            enc, uni = _encode(np.ascontiguousarray(a))
-            ds = g.create_dataset(name, data=enc, chunks=True, fletcher32=True)
-            if uni:
-                ds.attrs["unicode"] = True
-        g.attrs.update({"kind": kind, "label": label, "params": _json(params), "options": _json(options),
-                        "status": status, "error_type": error_type, "error_message": error_message,
-                        "traceback": traceback, "warnings": _json(list(warnings)), "meta": meta_json,
-                        "timing": _json(timing), "elapsed": float(elapsed), "cpu_time": float(cpu_time),
-                        "worker": worker, "peak_rss": float(peak_rss), "stored_at": stored_at,
-                        **({} if seq is None else {"seq": np.int64(seq)})})
-        self._commit(g, _digest(arrays, meta_json, status, error_type, error_message))
-        self._index[key] = (seq, stored_at, status)
-        self._next_seq = None if seq is None else seq + 1
+        self._next_seq = max(self._next_seq, int(header.get("seq", -1)) + 1)
+        self._recent = (self._recent + [(off, key)])[-PREVIOUS:]
 
-    def _commit(self, group, digest: str) -> None:
-        # the marker goes last: a process killed before this line leaves a group readers treat as torn
-        group.attrs["sha256"] = digest
-        self._f.flush()
+    def _append(self, frame: bytes) -> int:
+        """Write ``frame`` at the end; its offset. Space is reserved first; a failed write is cut off again."""
+        from ..io._files import _allocate
+        from ..io.errors import OutOfSpaceError
+
+        if not self._writable:
+            raise StoreError(f"batch store {_shown(self.path)} is open for reading; open it with mode='a' to write")
+        if self._broken is not None:
+            raise StoreError(f"batch store {_shown(self.path)}: an earlier write failed and could not be undone "
+                             f"({self._broken}); open the store again")
+        off = self._end
+        try:
+            try:
+                _allocate(self._fd, off, len(frame))
+            except OSError as exc:
+                if exc.errno not in (errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS):
+                    raise
+            view = memoryview(frame)
+            done = 0
+            while done < len(frame):
+                done += os.pwrite(self._fd, view[done:], off + done)
+        except BaseException as exc:
+            try:
+                os.ftruncate(self._fd, off)   # what a full disk left half-written (or the reserved space)
+            except OSError as undo:
+                self._broken = undo
+            if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+                raise OutOfSpaceError(f"no space left on the device (or quota) for the next record ({len(frame)} "
+                                      f"bytes) of batch store {self.path}: the store holds every record written "
+                                      "before it; free space and run the batch again to resume", self.path) from None
+            raise
+        self._end = off + len(frame)
+        return off
 
 
-def _str(v) -> str:
-    return v.decode() if isinstance(v, bytes) else str(v)
+def _name_damage(frames, damage) -> list:
+    """``damage`` with the keys of the damaged record frames that later intact frames name (their ``previous``).
+
+    A damaged stretch can span several frames (their starts damaged too): it is split at every frame start named.
+    """
+    named = {}
+    for f in frames:
+        for off, key in f.header.get("previous", ()):
+            named[int(off)] = key
+    out = []
+    for d in damage:
+        cuts = sorted(o for o in named if d.offset < o < d.offset + d.length)
+        starts = [d.offset] + cuts
+        ends = cuts + [d.offset + d.length]
+        for a, b in zip(starts, ends):
+            key = d.key if a == d.offset and d.key is not None else named.get(a)
+            out.append(Damage(a, b - a, key, d.reason, d.torn))
+    return out
 
 
-_VLEN_STR = h5t.py_create(h5py.string_dtype())
-
-
-def _scalar_attr(oid, name: bytes, kind: str):
-    # low-level read of a scalar attribute into a buffer of the type we write (``kind``: "i8", "f8" or "str"): a
-    # quarter of the time of h5py's attrs[name], which inspects the stored type first; other types take that path
-    aid = h5a.open(oid, name)
+def _lock(fd, path):
     try:
-        if kind == "str":
-            buf = np.empty((), dtype=object)
-            aid.read(buf, mtype=_VLEN_STR)
-            return _str(buf[()])
-        buf = np.empty((), dtype=kind)
-        aid.read(buf)
-        return buf[()]
-    except (OSError, TypeError, ValueError):
-        return h5py.AttributeManager(h5py.Group(oid))[name.decode()]
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.EACCES):
+            raise StoreError(f"batch store {_shown(path)} is being written by another batch (it holds the store's "
+                             "lock); wait for it or use another store") from None
+        raise
+
+
+def _plain_array(a):
+    a = np.asarray(a)
+    return a.astype(a.dtype.newbyteorder("=")) if a.dtype.byteorder not in ("=", "|") else a
+
+
+def _float(v) -> float:
+    return math.nan if v is None else float(v)
