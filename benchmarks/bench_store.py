@@ -112,7 +112,11 @@ def resume(mod, path, ts):
     class Store(mod.BatchStore):
         @classmethod
         def open(cls, path, mode="r", verify=False):  # a store.py from before verify=
-            return mod.BatchStore.open(path, mode) if not verify else mod.BatchStore.open(path, mode, verify=True)
+            st = mod.BatchStore.open(path, mode) if not verify else mod.BatchStore.open(path, mode, verify=True)
+            if not hasattr(st, "discarded"):  # a store.py from before the append-only format
+                st.__class__ = type("Old", (st.__class__,), {"discarded": property(lambda self: len(self.torn)),
+                                                             "rerun": lambda self, key: False})
+            return st
 
     def go():
         saved = runner.BatchStore
@@ -196,7 +200,7 @@ def main():
             with mod.BatchStore.open(kpath) as st:
                 res[name]["killed_records"], res[name]["killed_torn"] = len(st), len(st.torn)
             best(name, "killed_r", cpu(open_close(mod, kpath, "r")))
-            best(name, "killed_a", cpu(open_close(mod, kpath, "a")))   # deletes the torn record
+            best(name, "killed_a", cpu(open_close(mod, kpath, "a")))   # removes the torn record
             os.remove(kpath)
         print(f"repeat {r + 1}/{args.repeat} done", flush=True)
     n = args.records

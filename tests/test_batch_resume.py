@@ -179,7 +179,9 @@ def test_store_cut_at_any_byte_of_any_write_opens_with_every_finished_record(tmp
         if n % 4 == 0 or every == 1:
             with BatchStore.open(cut, "a") as st:                  # resuming cuts the torn end off and goes on
                 put(st, "z", value=-1.0)
-            assert values(cut) == {**got, "z": -1.0} and not BatchStore.open(cut).damage, label
+            with BatchStore.open(cut) as st:
+                assert not st.damage, label
+            assert values(cut) == {**got, "z": -1.0}, label
         n += 1
     assert n > (200 if every > 1 else 10000)
     print(f"{n} cut files, all opened")

@@ -201,9 +201,8 @@ class BatchStore:
         self.path = path
         self._writable = writable
         self._end = end
-        self.damage = list(damage)
         self._index = {}   # key -> Frame of its record, in the order stored
-        self.damage = _name_damage(frames, self.damage)
+        self.damage = _name_damage(frames, list(damage))
         # a key's record is its last intact frame: a replacement torn by a kill or damaged later leaves the record
         # it replaced (which was whole); a key none of whose frames is intact is torn, and runs again
         for f in frames:
@@ -353,6 +352,11 @@ class BatchStore:
             finally:
                 os.close(self._fd)
                 self._fd = None
+
+    def __del__(self):
+        if getattr(self, "_fd", None) is not None:
+            os.close(self._fd)
+            self._fd = None
 
     def __enter__(self):
         return self
