@@ -5,23 +5,19 @@ import importlib
 import importlib.util
 import math
 import os
-import socket
-import sys
 import time as _time
-import traceback as _traceback
-import warnings as _warnings
-from collections import OrderedDict
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..physics._checks import shown as _shown
+from ._deadline import TaskTimeoutError
+from ._execute import MEMO_SIZE, DiscretisationMemo, _peak_rss, _Terminated, execute
 from .store import BatchStore
 from .tasks import Task, canonical
 
-__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_cluster"]
+_MOVED = (MEMO_SIZE, _peak_rss)  # to afm_ehd.batch._execute; still importable from here
+__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_cluster", "TaskTimeoutError"]
 
-#: Grids and wall operators kept per worker (a few MB each at most).
-MEMO_SIZE = 16
 #: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
 CHUNK_SECONDS = 0.5
 _PLUGIN = "afm_ehd-discretisations"
@@ -30,94 +26,11 @@ _PLUGIN = "afm_ehd-discretisations"
 QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
               "distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "500ms"}
 
-
-class DiscretisationMemo(OrderedDict):
-    """Least-recently-used mapping of discretisations, ``maxsize`` entries."""
-
-    def __init__(self, maxsize: int = MEMO_SIZE):
-        super().__init__()
-        self.maxsize = maxsize
-        self.hits = 0
-        self.misses = 0
-
-    def __contains__(self, key):
-        hit = super().__contains__(key)
-        if hit:
-            self.hits += 1
-            self.move_to_end(key)
-        else:
-            self.misses += 1
-        return hit
-
-    def __setitem__(self, key, value):
-        super().__setitem__(key, value)
-        while len(self) > self.maxsize:
-            self.popitem(last=False)
-
-
-def _peak_rss() -> float:
-    # Linux keeps ru_maxrss across exec, so a worker process spawned by a client holding a large map would report
-    # the client's peak; the high-water mark of the process's own memory (VmHWM) is reset by exec
-    try:
-        with open("/proc/self/status", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("VmHWM:"):
-                    return float(line.split()[1]) * 1024.0
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        import resource
-    except ImportError:  # pragma: no cover - not on Windows
-        return math.nan
-    scale = 1 if sys.platform == "darwin" else 1024  # bytes on macOS, KiB on Linux
-    return float(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale)
-
-
-def execute(run, inputs, options, memo=None, *, limit_threads: bool = True) -> dict:
-    """Run one task where it is (worker or client) and report; never raises for a failing task.
-
-    BLAS and OpenMP are limited to one thread (workers already run one task
-    per core); ``limit_threads=False`` leaves that to the caller, who sets the
-    limit once for many tasks (entering and leaving ``threadpool_limits``
-    scans every loaded library: 2-3 ms, about 6 % of a force-curve fit).
-    ``memo`` (a mapping) lets tasks with the same discretisation share it.
-    Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker",
-    "peak_rss"}`` (times in s, memory in bytes; ``started`` is the
-    wall-clock start, ``time.time()``, for timelines of where workers idled).
-    """
-    from contextlib import nullcontext
-
-    from threadpoolctl import threadpool_limits
-
-    from ..solvers._setup import reuse_discretisations
-
-    started = _time.time()
-    t0, c0 = _time.perf_counter(), _time.process_time()
-    out = {"started": started, "status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
-    with _warnings.catch_warnings(record=True) as caught:
-        _warnings.simplefilter("always")
-        try:
-            with threadpool_limits(limits=1) if limit_threads else nullcontext():
-                if memo is None:
-                    out["record"] = run(inputs, options)
-                else:
-                    with reuse_discretisations(memo):
-                        out["record"] = run(inputs, options)
-        except Exception as exc:  # every failure is recorded, none stops the batch
-            out.update(status="failed", record=_error_details(exc), error_type=type(exc).__name__,
-                       error_message=str(exc), traceback="".join(_traceback.format_exception(exc)[-12:]))
-    out["warnings"] = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
-    out["elapsed"] = _time.perf_counter() - t0
-    out["cpu_time"] = _time.process_time() - c0
-    out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    out["peak_rss"] = _peak_rss()
-    return out
-
-
-def _error_details(exc) -> dict:
-    # where a case left the model (OutsideModelError carries time [s] and gap [m])
-    return {k: float(getattr(exc, k)) for k in ("time", "gap") if isinstance(getattr(exc, k, None), (int, float))}
+#: dask settings of :func:`local_cluster` so that a worker that dies fails only the dask task it was running, at
+#: once: one task sent to a worker per thread (dask's default 1.1 sends a second, which shared the first one's fate:
+#: the scheduler counts every task a dead worker held as suspect), and no dask retries (run_batch retries each
+#: afm_ehd task of a failed chunk alone, once; with dask's 3 a task that killed its worker took 4 restarts per try)
+ISOLATING_DASK = {"distributed.scheduler.worker-saturation": 1.0, "distributed.scheduler.allowed-failures": 0}
 
 
 def _worker_state():
@@ -220,7 +133,7 @@ class BatchSummary:
 
 def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_workers: int | None = None,
               cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None,
-              chunk_size: int | None = None, verify: bool = False) -> BatchSummary:
+              chunk_size: int | None = None, verify: bool = False, timeout: float | None = None) -> BatchSummary:
     """Run many tasks, storing each as it finishes; a re-run with the same store resumes.
 
     Parameters
@@ -261,6 +174,12 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         Re-read every stored record before resuming and recompute the damaged
         ones (see :meth:`BatchStore.open`); by default only the records a
         killed run can have left torn are checked.
+    timeout : float, optional
+        Longest a task may run [s]: one running longer is stopped and stored
+        as failed (``error_type`` ``"TaskTimeoutError"``), serially and on a
+        cluster. Code that never returns to Python (a hung C extension) is
+        stopped on a cluster by ending its worker after 10 s more (costing
+        only that task); serially it cannot be.
 
     Returns
     -------
@@ -316,9 +235,13 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         raise ValueError(f"chunk_size must be None or an integer >= 1, got {_shown(chunk_size)}")
     if callback is not None and not callable(callback):
         raise TypeError(f"callback must be callable, got {type(callback).__name__}")
+    if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
+                                or not math.isfinite(timeout) or timeout <= 0):
+        raise ValueError(f"timeout must be None or a number of seconds > 0, got {_shown(timeout)}")
+    timeout = None if timeout is None else float(timeout)
     with _terminate_as_exit(), BatchStore.open(store, "a", verify=verify) as st:
         torn = st.discarded
-        todo = [t for t in tasks if t.key not in st or (retry_failed and st.status(t.key) == "failed")]
+        todo = [t for t in tasks if t.key not in st or (st.status(t.key) == "failed" and (retry_failed or st.rerun(t.key)))]
         skipped = len(tasks) - len(todo)
         counts = {"ok": 0, "failed": 0}
         fresh_failures = []  # this call's, in the order stored: no store reads for them at the end
@@ -330,7 +253,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                      error_type=outcome["error_type"], error_message=outcome["error_message"],
                      traceback=outcome["traceback"], elapsed=outcome["elapsed"],
                      cpu_time=outcome.get("cpu_time", math.nan), worker=outcome["worker"],
-                     peak_rss=outcome["peak_rss"], warnings=outcome["warnings"])
+                     peak_rss=outcome["peak_rss"], warnings=outcome["warnings"], rerun=outcome.get("rerun", False))
             counts[outcome["status"]] += 1
             if outcome["status"] == "failed":
                 fresh_failures.append((task.key, task.label, outcome["error_type"], outcome["error_message"]))
@@ -341,7 +264,8 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                 callback(task, outcome)
 
         try:
-            mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size)
+            mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size,
+                                                 timeout)
         finally:
             if bar is not None:
                 bar.close()
@@ -380,7 +304,7 @@ def _terminate_as_exit():
         return
 
     def handler(signum, frame):
-        raise SystemExit(128 + signum)
+        raise _Terminated(128 + signum)
 
     signal.signal(signal.SIGTERM, handler)
     try:
@@ -397,7 +321,7 @@ def _bar(total, progress):
     return tqdm(total=total, desc="batch", unit="task")
 
 
-def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size):
+def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size, timeout=None):
     """Run ``todo``, calling ``finished(task, outcome)`` in this process as each ends; (mode, workers, dashboard)."""
     if client is None and parallel is not False:
         dist = _distributed()
@@ -405,15 +329,16 @@ def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size):
             if parallel:
                 print("dask.distributed is not installed (pip install 'afm_ehd[parallel]'): running serially")
         elif todo:
-            return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size)
+            return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout)
     if client is not None:
-        return "dask", _run_on_client(client, todo, finished, cache, chunk_size), ""
+        return "dask", _run_on_client(client, todo, finished, cache, chunk_size, timeout), ""
     from threadpoolctl import threadpool_limits
 
     memo = DiscretisationMemo() if cache else None
     with threadpool_limits(limits=1):  # once for the batch, as on a worker for a chunk
         for task in todo:
-            finished(task, execute(task.spec.run, task.inputs, task.options, memo, limit_threads=False))
+            finished(task, execute(task.spec.run, task.inputs, task.options, memo, limit_threads=False,
+                                   timeout=timeout))
     return "serial", 1, ""
 
 
@@ -450,7 +375,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
     leaked = os.environ.get(key) == str(dask.config.get(f"distributed.nanny.pre-spawn-environ.{key}", None))
     saved = os.environ.pop(key) if leaked else None
     try:
-        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None, **QUIET_DASK}):
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{key}": None, **QUIET_DASK, **ISOLATING_DASK}):
             return distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                             dashboard_address=":0" if dashboard and has_bokeh else None)
     finally:
@@ -458,7 +383,7 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
             os.environ[key] = saved
 
 
-def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
+def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None):
     cluster = local_cluster(n_workers)
     try:
         with dist.Client(cluster) as client:
@@ -469,25 +394,36 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size):
             else:
                 dashboard = ""
                 print(f"dask LocalCluster with {n} workers; no dashboard (it needs bokeh: pip install bokeh)")
-            workers = _run_on_client(client, todo, finished, cache, chunk_size)
+            workers = _run_on_client(client, todo, finished, cache, chunk_size, timeout)
     finally:
         cluster.close()
     return "dask", workers, dashboard
 
 
-def _execute_chunk_on_worker(items, use_memo):
+def _execute_chunk_on_worker(items, use_memo, timeout=None):
     from threadpoolctl import threadpool_limits
 
     state = _worker_state()
     memo = state.memo if use_memo and state is not None else None
     with threadpool_limits(limits=1) if state is None else state.one_thread():
-        return [execute(run, inputs, options, memo, limit_threads=False) for run, inputs, options in items]
+        return [execute(run, inputs, options, memo, limit_threads=False, timeout=timeout,
+                        _hard_timeout=state is not None) for run, inputs, options in items]
 
 
 def _failed_outcome(exc) -> dict:
-    return {"status": "failed", "record": {}, "error_type": type(exc).__name__, "error_message": str(exc),
-            "traceback": "", "warnings": [], "elapsed": math.nan, "cpu_time": math.nan, "worker": "",
-            "peak_rss": math.nan}
+    """The outcome of a task whose dask task did not finish (its worker died, or it was lost)."""
+    if exc is None or type(exc).__name__ in ("CancelledError", "CommClosedError", "FutureCancelledError"):
+        etype, message, rerun = "LostTask", (f"the cluster lost the task ({type(exc).__name__}: {exc}); a later "
+                                             "run_batch on this store runs it again"), True
+    elif type(exc).__name__ == "KilledWorker":
+        etype, rerun = "KilledWorker", False
+        message = ("its worker process died while running it, again when it ran alone (the task ended the process, "
+                   "the system killed it for memory, or it ignored its timeout); dask: " + str(exc))
+    else:  # e.g. the chunk could not be pickled
+        etype, message, rerun = type(exc).__name__, str(exc), False
+    return {"status": "failed", "record": {}, "error_type": etype, "error_message": message, "traceback": "",
+            "warnings": [], "elapsed": math.nan, "cpu_time": math.nan, "worker": "", "peak_rss": math.nan,
+            "rerun": rerun}
 
 
 class _ChunkSizer:
@@ -522,7 +458,15 @@ class _ChunkSizer:
         return max(1, min(int(self.target / mean), balanced))
 
 
-def _run_on_client(client, todo, finished, cache, chunk_size=None):
+def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None):
+    """Run ``todo`` in chunks on ``client``; a chunk whose worker died has each of its tasks run once more alone.
+
+    So a task that kills its worker costs only itself: the others of its chunk
+    (innocent, or already finished when the worker died) are retried
+    automatically, and it is stored as failed (``KilledWorker``) only when it
+    died alone too. A task the cluster lost without an error is stored as
+    failed with ``rerun``: the next ``run_batch`` runs it again.
+    """
     from distributed import as_completed
 
     register = getattr(client, "register_plugin", None) or client.register_worker_plugin  # before 2023.9.2
@@ -533,36 +477,51 @@ def _run_on_client(client, todo, finished, cache, chunk_size=None):
     # results, and a killed client leaves little half-done work
     window = 2 * nthreads + 2
     pending = list(reversed(todo))
+    alone, retried = [], set()   # tasks to run once more on their own (their chunk did not come back)
     by_future = {}
+    ac = as_completed()
 
-    def submit(ac=None):
-        if not pending:
+    def submit():
+        if alone:
+            chunk = [alone.pop()]
+        elif pending:
+            chunk = [pending.pop() for _ in range(min(sizer.size(len(pending)), len(pending)))]
+        else:
             return False
-        chunk = [pending.pop() for _ in range(min(sizer.size(len(pending)), len(pending)))]
         items = [(t.spec.run, t.inputs, t.options) for t in chunk]
-        fut = client.submit(_execute_chunk_on_worker, items, cache, pure=False,
+        fut = client.submit(_execute_chunk_on_worker, items, cache, timeout, pure=False,
                             key=f"{chunk[0].kind}-{chunk[0].key[:16]}-{len(chunk)}-{os.urandom(4).hex()}")
         by_future[fut] = chunk
-        if ac is not None:
-            ac.add(fut)
+        ac.add(fut)
         return True
 
-    for _ in range(window):
-        if not submit():
-            break
-    ac = as_completed(list(by_future))
+    while len(by_future) < window and submit():
+        pass
     try:
         for fut in ac:
             chunk = by_future.pop(fut)
             if fut.status == "finished":
                 outcomes = fut.result()
-            else:  # the worker died, the chunk could not be pickled...
-                outcomes = [_failed_outcome(fut.exception())] * len(chunk)
-            fut.release()
-            for task, outcome in zip(chunk, outcomes):
-                sizer.observe(outcome)
-                finished(task, outcome)
-            submit(ac)
+                fut.release()
+                for task, outcome in zip(chunk, outcomes):
+                    sizer.observe(outcome)
+                    finished(task, outcome)
+            else:  # the worker died, the chunk was lost or could not be pickled...
+                try:
+                    exc = fut.exception() if fut.status == "error" else None
+                except BaseException as err:  # a cancelled future raises its CancelledError
+                    if isinstance(err, KeyboardInterrupt):
+                        raise
+                    exc = err
+                fut.release()
+                for task in reversed(chunk):
+                    if task.key in retried:
+                        finished(task, _failed_outcome(exc))
+                    else:
+                        retried.add(task.key)
+                        alone.append(task)
+            while len(by_future) < window and submit():
+                pass
     finally:
         for fut in by_future:
             fut.cancel()
