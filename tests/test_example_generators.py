@@ -76,7 +76,9 @@ def _assert_same(new, old):
     if old.suffix == ".csv":  # the same numbers, whatever the float formatting
         a, b = (pd.read_csv(p, comment="#") for p in (new, old))
         pd.testing.assert_frame_equal(a, b, check_exact=True)
-        assert new.read_text().splitlines()[0] == old.read_text().splitlines()[0]
+        # the layout line (after a checksum line, which depends on the last bits of the numbers)
+        first = [next(x for x in p.read_text().splitlines() if not x.startswith("# afm_ehd sha256:")) for p in (new, old)]
+        assert first[0] == first[1]
     elif old.suffix == ".h5":
         # every attribute and every non-float dataset equal, float datasets to 1e-6 of their range: the
         # generators integrate stiff ODEs with scipy, and the last bits of a step (BLAS threads inherited from
@@ -104,7 +106,8 @@ def _h5_content(path):
             out[name + "@attrs"] = sorted((k, repr(v)) for k, v in obj.attrs.items())
             if isinstance(obj, h5py.Dataset):
                 out[name] = obj[()]
-        out["/@attrs"] = sorted((k, repr(v)) for k, v in f.attrs.items())
+        # not the digest: a SHA-256 of the float data, which are compared to 1e-6 of their range
+        out["/@attrs"] = sorted((k, repr(v)) for k, v in f.attrs.items() if k != "digest")
         f.visititems(visit)
     return out
 

@@ -343,13 +343,13 @@ def linear_response_tasks(scenes, gaps, frequencies, **options) -> list[Task]:
 
 # -- complex modulus of recordings -------------------------------------------------------------------------------
 def _read_recording(path):
-    import pandas as pd
-
     if str(path).lower().endswith((".h5", ".hdf5")):
         from ..io import read_result
 
         return read_result(path)
-    return pd.read_csv(path)
+    from ..io.checksums import read_table
+
+    return read_table(path)   # a table afm_ehd wrote is checked against its checksum
 
 
 def _file_sha256(path) -> str:

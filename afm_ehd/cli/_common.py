@@ -85,13 +85,19 @@ def data_path(option: str, value: str, overwrite: bool, allowed=("hdf5", "csv"),
 
 
 def write_csv(df, path: Path, overwrite: bool) -> None:
-    """A DataFrame to CSV through a temporary file: never half a table, never someone else's new file."""
+    """A DataFrame to CSV through a temporary file: never half a table, never someone else's new file.
+
+    Its SHA-256 goes beside it, in ``<name>.sha256`` (:mod:`afm_ehd.io.checksums`), checked when afm_ehd reads
+    the table back; the table itself stays a plain CSV for other programs.
+    """
     tmp = path.with_name(f"{path.name}.partial-{os.getpid()}")
     try:
+        from ..io.checksums import write_with_sidecar
+
         df.to_csv(tmp, index=False, float_format="%.17g")
         if path.exists() and not overwrite:
             raise FileExistsError(f"{path} already exists; pass --overwrite to replace it")
-        os.replace(tmp, path)
+        write_with_sidecar(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()

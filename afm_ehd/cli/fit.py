@@ -75,7 +75,7 @@ def load_curve_data(args):
 
 def load_table(value: str):
     """A G* table: CSV with gap (or mean_gap) [m], frequency [Hz], G_storage, G_loss [N/m] and their errors."""
-    import pandas as pd
+    from ..io.checksums import read_table
 
     path = Path(value)
     if path.is_dir():
@@ -86,7 +86,7 @@ def load_table(value: str):
         raise UsageError(f"{value}: unknown table type '{path.suffix}'; give a CSV G* table "
                          "(columns gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], their _err)")
     try:
-        return pd.read_csv(path, comment="#")
+        return read_table(path)
     except (OSError, ValueError) as exc:
         raise UsageError(f"{value}: cannot read as CSV: {exc}") from None
 
@@ -226,7 +226,7 @@ def cmd_fit(args) -> int:
         _replace(out, lambda tmp: result.save(tmp))
         print(f"fit result written to {out}")
     else:
-        _replace(out, lambda tmp: tmp.write_text(report, encoding="utf-8"))
+        _replace(out, lambda tmp: tmp.write_text(report, encoding="utf-8"), sidecar=True)
         print(f"report written to {out}")
     if png is not None:
         import matplotlib.pyplot as plt
@@ -237,14 +237,20 @@ def cmd_fit(args) -> int:
     return EXIT_OK
 
 
-def _replace(path: Path, write) -> None:
-    """Write through a temporary file in the same folder, then rename: never half a report under ``path``."""
+def _replace(path: Path, write, sidecar: bool = False) -> None:
+    """Write through a temporary file in the same folder, then rename: never half a report under ``path``
+    (``sidecar``: with its SHA-256 in ``<name>.sha256``)."""
     import os
+
+    from ..io.checksums import write_with_sidecar
 
     tmp = path.with_name(f"{path.stem}.partial-{os.getpid()}{path.suffix}")
     try:
         write(tmp)
-        os.replace(tmp, path)
+        if sidecar:
+            write_with_sidecar(tmp, path)
+        else:
+            os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -49,10 +49,10 @@ def parse_columns(text: str | None) -> dict | None:
 def _load(path: Path, columns):
     """(recording, frequency known from the file or None)."""
     if path.suffix.lower() == ".csv":
-        import pandas as pd
+        from ..io.checksums import read_table
 
         try:
-            return pd.read_csv(path, comment="#"), None
+            return read_table(path), None
         except (OSError, ValueError) as exc:
             raise UsageError(f"{path}: cannot read as CSV: {exc}") from None
     from ..io import read_result

@@ -14,16 +14,12 @@ Version history:
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import math
+from .checksums import LIBVER, attrs_digest
 
-import numpy as np
+__all__ = ["FORMAT", "FORMAT_VERSION", "LIBVER", "digest"]
 
 FORMAT = "afm_ehd.result"
 FORMAT_VERSION = 2
-#: h5py library-version bounds of new files: 1.8 object headers carry checksums
-LIBVER = ("v108", "v108")
 REGIME_DTYPE = "S7"  # "rigid", "one-way", "two-way"
 #: Scene JSON longer than this [characters] goes to the dataset /scene (attributes hold at most 64 kB)
 MAX_SCENE_ATTR = 32_000
@@ -33,25 +29,10 @@ ROOT_ATTRS = ("format", "format_version", "afm_ehd_version", "scene", "component
               "created", "last_write", "stats")
 
 
-def _plain(v):
-    if isinstance(v, bytes):
-        return v.decode("utf-8", errors="replace")
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return repr(v) if not math.isfinite(v) else v.hex()
-    if isinstance(v, str):
-        return v
-    raise TypeError(f"unexpected attribute value {v!r} of type {type(v).__name__}")
-
-
 def digest(root_attrs, n_profiles=None) -> str:
-    """SHA-256 (hex) of the covered attributes, in a canonical form independent of HDF5's storage."""
-    covered = {k: _plain(root_attrs[k]) for k in ROOT_ATTRS if k in root_attrs}
+    """SHA-256 (hex) of the covered attributes, in a canonical form independent of HDF5's storage
+    (:func:`afm_ehd.io.checksums.attrs_digest`, the mechanism of every file afm_ehd writes)."""
+    covered = {k: root_attrs[k] for k in ROOT_ATTRS if k in root_attrs}
     if n_profiles is not None:
-        covered["profiles/n_profiles"] = _plain(n_profiles)
-    text = json.dumps(covered, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
+        covered["profiles/n_profiles"] = n_profiles
+    return attrs_digest(covered)

@@ -2,6 +2,7 @@
 
 Layout (format version 1)::
 
+    # afm_ehd sha256: <hex>               (SHA-256 of the rest of the file, checked on reading)
     # afm_ehd force curves, format 1
     # shape: null                         (or [nx, ny] for a force map)
     # curve 0: {JSON record: metadata, column order, raw columns, history, units}
@@ -17,12 +18,14 @@ bit for bit. Units are in each curve's record (SI: s, m, N, V).
 """
 from __future__ import annotations
 
+import io
 import json
 import os
 
 import numpy as np
 
 from ._files import check_new_path
+from .checksums import TEXT_PREFIX, read_text, seal_text
 from ..measurements import SEGMENT_NAMES, ForceCurve, ForceMap
 from .curves_hdf5 import _as_map
 
@@ -48,13 +51,12 @@ def write_curves_csv(curves, path, *, overwrite: bool = False) -> None:
         frames.append(pd.DataFrame(cols))
     table = pd.concat(frames, ignore_index=True)
     tmp = path + ".tmp"
-    with open(tmp, "w", newline="") as fh:
-        fh.write(MAGIC + "\n")
-        fh.write(f"# shape: {json.dumps(list(fmap.shape) if fmap.shape else None)}\n")
-        for i, c in enumerate(fmap):
-            fh.write(f"# curve {i}: {json.dumps(c.info(), allow_nan=False)}\n")
-        # float_format=None writes repr(float): the shortest string that reads back to the same double
-        table.to_csv(fh, index=False, na_rep="", lineterminator="\n")
+    lines = [MAGIC, f"# shape: {json.dumps(list(fmap.shape) if fmap.shape else None)}"]
+    lines += [f"# curve {i}: {json.dumps(c.info(), allow_nan=False)}" for i, c in enumerate(fmap)]
+    # float_format=None writes repr(float): the shortest string that reads back to the same double
+    body = "\n".join(lines) + "\n" + table.to_csv(index=False, na_rep="", lineterminator="\n")
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        fh.write(seal_text(body))      # a first line with the SHA-256 of the rest, checked on reading
     os.replace(tmp, path)
 
 
@@ -62,7 +64,10 @@ def is_curves_csv(path) -> bool:
     """True if ``path`` starts with this layout's first line."""
     try:
         with open(path, encoding="utf-8", errors="replace") as fh:
-            return fh.readline().rstrip("\r\n") == MAGIC
+            first = fh.readline()
+            if first.startswith(TEXT_PREFIX):
+                first = fh.readline()
+            return first.rstrip("\r\n") == MAGIC
     except OSError:
         return False
 
@@ -70,8 +75,11 @@ def is_curves_csv(path) -> bool:
 def read_curves_csv(path) -> ForceMap:
     """Read a file written by :func:`write_curves_csv`.
 
-    Raises FileNotFoundError, or ValueError for a file not in this layout or
-    whose records and rows disagree.
+    Raises FileNotFoundError, or ValueError for a file not in this layout,
+    whose records and rows disagree, or whose content does not match the
+    SHA-256 on its first line (:class:`~afm_ehd.io.checksums.ChecksumError`;
+    a file without that line, from an earlier afm_ehd or made by hand, is
+    read unchecked).
     """
     import pandas as pd
 
@@ -79,7 +87,8 @@ def read_curves_csv(path) -> ForceMap:
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-curve file: {path}")
     infos = []
-    with open(path, encoding="utf-8") as fh:
+    text = read_text(path)
+    with io.StringIO(text) as fh:
         if fh.readline().rstrip("\r\n") != MAGIC:
             raise ValueError(f"{path} is not an afm_ehd force-curve CSV file (first line must be {MAGIC!r})")
         header = 1
@@ -98,7 +107,7 @@ def read_curves_csv(path) -> ForceMap:
                 infos.append(json.loads(rec))
     # pandas >= 3 parses round-trip by default and deprecates the option
     precision = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
-    table = pd.read_csv(path, skiprows=header, keep_default_na=False, na_values=[""], dtype={"segment": str},
+    table = pd.read_csv(io.StringIO(text), skiprows=header, keep_default_na=False, na_values=[""], dtype={"segment": str},
                         **precision)
     codes = {n: i for i, n in enumerate(SEGMENT_NAMES)}
     curves = []

@@ -13,7 +13,9 @@ Layout (format ``afm_ehd.force_curves``, version 1)::
 
 Floats are stored as float64 and JSON numbers with Python's shortest
 round-trip repr, so reading gives back the same arrays and metadata bit for
-bit. Concatenated columns keep a 4096-curve map to a few dozen datasets,
+bit. Version 2 files carry checksums (:mod:`afm_ehd.io.checksums`: HDF5 1.8
+headers, Fletcher-32 on the columns, the root's ``digest`` over everything),
+checked on every read; version 1 files (none) are still read. Concatenated columns keep a 4096-curve map to a few dozen datasets,
 which is what makes reading fast.
 """
 from __future__ import annotations
@@ -24,12 +26,13 @@ import os
 import numpy as np
 
 from ._files import check_new_path
+from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, seal_hdf5
 from ..measurements import ForceCurve, ForceMap
 
 __all__ = ["FORMAT", "VERSION", "write_curves_hdf5", "read_curves_hdf5", "is_curves_hdf5"]
 
 FORMAT = "afm_ehd.force_curves"
-VERSION = 1
+VERSION = 2
 
 
 def _as_map(curves) -> ForceMap:
@@ -55,7 +58,7 @@ def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
     for c in fmap:
         names.extend(k for k in c.columns if k not in names)
     tmp = path + ".tmp"
-    with h5py.File(tmp, "w") as f:
+    with h5py.File(tmp, "w", libver=LIBVER) as f:
         f.attrs["format"] = FORMAT
         f.attrs["version"] = VERSION
         f.attrs["n_curves"] = len(fmap)
@@ -67,8 +70,11 @@ def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
             parts = [c[name] for c in fmap if name in c]
             lengths = np.array([len(c) if name in c else 0 for c in fmap], dtype=np.int64)
             g = grp.create_group(name)
-            g.create_dataset("data", data=np.concatenate(parts).astype(np.int8 if name == "segment" else np.float64))
-            g.create_dataset("length", data=lengths)
+            data = np.concatenate(parts).astype(np.int8 if name == "segment" else np.float64)
+            g.create_dataset("data", data=data, chunks=True if data.size else None, **(DATASET if data.size else {}))
+            g.create_dataset("length", data=lengths, chunks=True if lengths.size else None,
+                             **(DATASET if lengths.size else {}))
+        seal_hdf5(f)
     os.replace(tmp, path)
 
 
@@ -92,32 +98,54 @@ def read_curves_hdf5(path) -> ForceMap:
         No such file.
     ValueError
         The file is HDF5 but not in this layout (or a newer version), or is
-        damaged (lengths that do not add up).
+        damaged (:class:`~afm_ehd.io.checksums.ChecksumError`: its content does
+        not match its checksums; lengths that do not add up).
     """
     import h5py
 
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-curve file: {path}")
-    with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != FORMAT:
-            raise ValueError(f"{path} is not an afm_ehd force-curve file (format attribute "
-                             f"{f.attrs.get('format')!r}); simulation results are read with afm_ehd.read_result")
-        if int(f.attrs["version"]) > VERSION:
-            raise ValueError(f"{path} has force-curve format version {int(f.attrs['version'])}; this afm_ehd reads "
-                             f"up to {VERSION}: upgrade afm_ehd")
-        infos = [json.loads(s) for s in f["info"].asstr()[()]]
-        shape = json.loads(f.attrs["shape"])
-        columns = [{} for _ in infos]
-        for name, g in f["columns"].items():
-            data = g["data"][()]
-            lengths = g["length"][()]
-            if lengths.size != len(infos) or lengths.sum() != data.size:
-                raise ValueError(f"{path}: column {name!r} is damaged ({data.size} samples, lengths add up to "
-                                 f"{int(lengths.sum())} over {lengths.size} curves for {len(infos)} records)")
-            stops = np.cumsum(lengths)
-            for i, (a, b) in enumerate(zip(stops - lengths, stops)):
-                if b > a:
-                    columns[i][name] = data[a:b]
+    with _open(h5py, path) as f:
+        try:
+            return _read(f, path)
+        except ChecksumError:
+            raise
+        except (OSError, RuntimeError, KeyError, TypeError, IndexError) as exc:  # structures HDF5 cannot read
+            raise ChecksumError(path, f"HDF5 cannot read it ({type(exc).__name__}: {exc})") from None
+
+
+def _open(h5py, path):
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:  # an HDF5 file whose superblock or root header fails its checksum: damaged
+        with open(path, "rb") as fh:
+            if fh.read(8) != b"\x89HDF\r\n\x1a\n":
+                raise
+        raise ChecksumError(path, f"HDF5 cannot open it ({exc})") from None
+
+
+def _read(f, path):
+    if f.attrs.get("format") != FORMAT:
+        raise ValueError(f"{path} is not an afm_ehd force-curve file (format attribute "
+                         f"{f.attrs.get('format')!r}); simulation results are read with afm_ehd.read_result")
+    if int(f.attrs["version"]) > VERSION:
+        raise ValueError(f"{path} has force-curve format version {int(f.attrs['version'])}; this afm_ehd reads "
+                         f"up to {VERSION}: upgrade afm_ehd")
+    if int(f.attrs["version"]) >= 2:
+        check_hdf5(f, path)
+    infos = [json.loads(s) for s in f["info"].asstr()[()]]
+    shape = json.loads(f.attrs["shape"])
+    columns = [{} for _ in infos]
+    for name, g in f["columns"].items():
+        data = g["data"][()]
+        lengths = g["length"][()]
+        if lengths.size != len(infos) or lengths.sum() != data.size:
+            raise ValueError(f"{path}: column {name!r} is damaged ({data.size} samples, lengths add up to "
+                             f"{int(lengths.sum())} over {lengths.size} curves for {len(infos)} records)")
+        stops = np.cumsum(lengths)
+        for i, (a, b) in enumerate(zip(stops - lengths, stops)):
+            if b > a:
+                columns[i][name] = data[a:b]
     curves = [ForceCurve.from_info(info, cols) for info, cols in zip(infos, columns)]
     return ForceMap(curves, shape)

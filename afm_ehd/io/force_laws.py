@@ -14,7 +14,9 @@ Layout (``afm_ehd.force_laws``, version 1)::
         systematic     float64 (n, m) shared error sources [N]           (only if the law has them)
 
 The file is written under a temporary name and renamed, so a crash never
-leaves half a file under the name asked for.
+leaves half a file under the name asked for. Version 2 files carry checksums
+(:mod:`afm_ehd.io.checksums`: HDF5 1.8 headers, Fletcher-32 on every array,
+the root's ``digest`` over everything), checked on every read.
 """
 from __future__ import annotations
 
@@ -24,11 +26,12 @@ import os
 import numpy as np
 
 from ._files import check_new_path
+from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, seal_hdf5
 
 __all__ = ["FORCE_LAWS_FORMAT", "write_force_laws", "read_force_laws", "is_force_laws_hdf5"]
 
 FORCE_LAWS_FORMAT = "afm_ehd.force_laws"
-_VERSION = 1
+_VERSION = 2
 
 
 def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sources=None) -> None:
@@ -58,7 +61,7 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
     path = check_new_path(path, overwrite)
     tmp = f"{path}.partial-{os.getpid()}"
     try:
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", libver=LIBVER) as f:
             f.attrs["format"] = FORCE_LAWS_FORMAT
             f.attrs["version"] = _VERSION
             f.attrs["n_laws"] = len(laws)
@@ -75,7 +78,9 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
                 for name in ("separation", "force", "force_se", "random_se", "systematic"):
                     value = getattr(law, name)
                     if value is not None:
-                        g.create_dataset(name, data=np.asarray(value, dtype=np.float64))
+                        a = np.asarray(value, dtype=np.float64)
+                        g.create_dataset(name, data=a, chunks=True if a.size else None, **(DATASET if a.size else {}))
+            seal_hdf5(f)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -104,33 +109,56 @@ def read_force_laws(path, *, with_info: bool = False):
     Raises
     ------
     FileNotFoundError, ValueError
-        No such file; not a force-law file or a newer version.
+        No such file; not a force-law file or a newer version; damaged
+        (:class:`~afm_ehd.io.checksums.ChecksumError`: its content does not
+        match its checksums).
     """
     import h5py
-
-    from ..measurements.force_law import StaticForceLaw
 
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-law file: {path}")
-    with h5py.File(path, "r") as f:
-        fmt = f.attrs.get("format")
-        if fmt != FORCE_LAWS_FORMAT:
-            raise ValueError(f"{path} is not a force-law file (format {fmt!r}, expected {FORCE_LAWS_FORMAT!r})")
-        version = int(f.attrs["version"])
-        if version > _VERSION:
-            raise ValueError(f"{path}: force-law file version {version} is newer than this afm_ehd reads "
-                             f"({_VERSION}); update afm_ehd")
-        settings = json.loads(f.attrs["settings"])
-        laws, sources = [], []
-        for i in range(int(f.attrs["n_laws"])):
-            g = f["laws"][str(i)]
-            arr = {k: (g[k][()] if k in g else None)
-                   for k in ("separation", "force", "force_se", "random_se", "systematic")}
-            laws.append(StaticForceLaw(arr["separation"], arr["force"], arr["force_se"], str(g.attrs["segment"]),
-                                       float(g.attrs["radius"]), float(g.attrs["correlation_length"]),
-                                       float(g.attrs["separation_se"]), str(g.attrs["zero"]),
-                                       int(g.attrs["excluded"]), str(g.attrs["curve"]), arr["random_se"],
-                                       arr["systematic"]))
-            sources.append(json.loads(g.attrs["source"]))
+    with _open(h5py, path) as f:
+        try:
+            return _read(f, path, with_info)
+        except ChecksumError:
+            raise
+        except (OSError, RuntimeError, KeyError, TypeError, IndexError) as exc:  # structures HDF5 cannot read
+            raise ChecksumError(path, f"HDF5 cannot read it ({type(exc).__name__}: {exc})") from None
+
+
+def _open(h5py, path):
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:  # an HDF5 file whose superblock or root header fails its checksum: damaged
+        with open(path, "rb") as fh:
+            if fh.read(8) != b"\x89HDF\r\n\x1a\n":
+                raise
+        raise ChecksumError(path, f"HDF5 cannot open it ({exc})") from None
+
+
+def _read(f, path, with_info):
+    from ..measurements.force_law import StaticForceLaw
+
+    fmt = f.attrs.get("format")
+    if fmt != FORCE_LAWS_FORMAT:
+        raise ValueError(f"{path} is not a force-law file (format {fmt!r}, expected {FORCE_LAWS_FORMAT!r})")
+    version = int(f.attrs["version"])
+    if version > _VERSION:
+        raise ValueError(f"{path}: force-law file version {version} is newer than this afm_ehd reads "
+                         f"({_VERSION}); update afm_ehd")
+    if version >= 2:
+        check_hdf5(f, path)
+    settings = json.loads(f.attrs["settings"])
+    laws, sources = [], []
+    for i in range(int(f.attrs["n_laws"])):
+        g = f["laws"][str(i)]
+        arr = {k: (g[k][()] if k in g else None)
+               for k in ("separation", "force", "force_se", "random_se", "systematic")}
+        laws.append(StaticForceLaw(arr["separation"], arr["force"], arr["force_se"], str(g.attrs["segment"]),
+                                   float(g.attrs["radius"]), float(g.attrs["correlation_length"]),
+                                   float(g.attrs["separation_se"]), str(g.attrs["zero"]),
+                                   int(g.attrs["excluded"]), str(g.attrs["curve"]), arr["random_se"],
+                                   arr["systematic"]))
+        sources.append(json.loads(g.attrs["source"]))
     return (laws, settings, sources) if with_info else laws

@@ -306,9 +306,11 @@ class FitResult:
         }
 
     def save(self, path) -> None:
-        """Write :meth:`to_dict` as JSON; read it back with :func:`load_fit`."""
+        """Write :meth:`to_dict` as JSON with its SHA-256 (member ``sha256``); read it back with :func:`load_fit`."""
+        from ...io.checksums import seal_json
+
         with open(path, "w") as fh:
-            json.dump(self.to_dict(), fh, indent=1)
+            json.dump(seal_json(self.to_dict()), fh, indent=1)
 
     def __repr__(self):
         free = [n for n, p in self.params.items() if p.vary and p.expr is None]
@@ -372,9 +374,14 @@ class FitSummary:
 
 
 def load_fit(path) -> dict:
-    """Read a saved fit: the dict of :meth:`FitResult.to_dict` with ``params`` as lmfit Parameters."""
+    """Read a saved fit: the dict of :meth:`FitResult.to_dict` with ``params`` as lmfit Parameters.
+
+    Raises :class:`~afm_ehd.io.checksums.ChecksumError` (a ValueError) if the file no longer matches its SHA-256.
+    """
+    from ...io.checksums import check_json
+
     with open(path) as fh:
-        data = json.load(fh)
+        data = check_json(json.load(fh), path)
     data["params"] = lmfit.Parameters().loads(data["params"])
     return data
 
