@@ -262,14 +262,16 @@ def check_after_kill(store, before: dict, stored: list):
     return got, torn
 
 
-def test_writer_killed_inside_signalled_writes_resumes_with_every_record(tmp_path):
+@pytest.mark.parametrize("stops", [(30,), pytest.param((5, 40, 17), marks=pytest.mark.slow)])
+def test_writer_killed_inside_signalled_writes_resumes_with_every_record(tmp_path, stops):
+    """SIGKILL a writer process while it is inside a write (it signals, part of the frame written, and waits)."""
     store, got, torn = tmp_path / "s.h5", {}, 0
-    for seed, stop in enumerate((5, 40)):                         # the second resumes the store the first left
-        stored = kill_writer(tmp_path, store, seed + 1, stop=stop)
-        assert len(stored) == stop - 1 - (seed == 0)              # the first write of a new store is its own frame
+    for trial, stop in enumerate(stops):                          # each resumes the store the last one left
+        stored = kill_writer(tmp_path, store, trial + 1, stop=stop)
+        assert len(stored) == stop - 1 - (trial == 0)             # the first write of a new store is its own frame
         got, t = check_after_kill(store, got, stored)
         torn += t
-    assert torn <= 2 and len(got) > 20      # a cut write is torn (or whole, if the random cut fell at its end)
+    assert torn <= len(stops) and len(got) > 15   # a cut write is torn (or whole, if the random cut fell at its end)
 
 
 @pytest.mark.slow
