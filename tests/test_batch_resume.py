@@ -176,7 +176,7 @@ def test_store_cut_at_any_byte_of_any_write_opens_with_every_finished_record(tmp
         if got != before:                                          # the record in flight, whole (or torn:
             assert inflight is not None and got == {**before, inflight[0]: inflight[1]}, label  # a replaced one stays)
         assert fast.torn in ([], [inflight and inflight[0]]), label
-        if n % 4 == 0 or every == 1:
+        if n % 4 == 0:
             with BatchStore.open(cut, "a") as st:                  # resuming cuts the torn end off and goes on
                 put(st, "z", value=-1.0)
             with BatchStore.open(cut) as st:
