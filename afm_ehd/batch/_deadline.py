@@ -14,6 +14,7 @@ worker (``hard=True``) the watchdog then ends the worker process after
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import threading
 
@@ -37,6 +38,51 @@ def _raise_in(thread_id: int, exc) -> None:
     ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(thread_id), ctypes.py_object(exc) if exc else None)
 
 
+class _Watchdog:
+    """One thread per process that raises TaskTimeout in the threads whose deadline passed (a thread per task cost
+    ~1 ms a task at load 18; arming and disarming this one costs a lock and a notify)."""
+
+    def __init__(self):
+        self.cv = threading.Condition()
+        self.jobs = {}
+        self.thread = None
+        self.wake = math.inf   # when the thread wakes next (monotonic s)
+
+    def arm(self, job) -> None:
+        with self.cv:
+            if self.thread is None or not self.thread.is_alive():  # a fork leaves the thread behind
+                self.thread = threading.Thread(target=self._run, name="afm_ehd-task-deadlines", daemon=True)
+                self.thread.start()
+            self.jobs[id(job)] = job
+            if job.due < self.wake:   # otherwise it wakes early enough anyway: no context switch per task
+                self.cv.notify()
+
+    def disarm(self, job) -> None:
+        with self.cv:
+            self.jobs.pop(id(job), None)
+            if job.fired:
+                _raise_in(job.target, None)   # one set but not yet delivered must not escape later
+
+    def _run(self):
+        import time
+
+        with self.cv:
+            while True:
+                now = time.monotonic()
+                for job in list(self.jobs.values()):
+                    if job.due <= now:
+                        job.fired = True
+                        _raise_in(job.target, TaskTimeout)
+                        job.due = now + 1.0          # again every second while the task goes on
+                        if job.hard and now >= job.start + job.timeout + job.grace:
+                            os._exit(EXIT_STATUS)
+                self.wake = min((j.due for j in self.jobs.values()), default=math.inf)
+                self.cv.wait(None if self.wake == math.inf else max(self.wake - now, 0.0))
+
+
+_WATCHDOG = _Watchdog()
+
+
 class deadline:
     """Run the ``with`` body with a time limit [s] (None: none): TaskTimeout is raised in it when it is exceeded.
 
@@ -45,52 +91,32 @@ class deadline:
 
     def __init__(self, timeout: float | None, *, hard: bool = False, grace: float = GRACE):
         self.timeout, self.hard, self.grace = timeout, hard, grace
+        self.fired = False
 
     def __enter__(self):
         if self.timeout is None:
             return self
-        self._target = threading.get_ident()
-        self._lock = threading.Lock()
-        self._running, self._fired = True, False
-        self._done, self._go = threading.Event(), threading.Event()
-        threading.Thread(target=self._watch, name="afm_ehd-task-deadline", daemon=True).start()
-        try:  # the clock starts only now: nothing can be raised inside threading's own start-up
-            self._go.set()
+        import time
+
+        self.target = threading.get_ident()
+        self.start = time.monotonic()
+        self.due = self.start + self.timeout
+        try:  # the clock is armed last: nothing can be raised inside the watchdog's own start-up
+            _WATCHDOG.arm(self)
             return self
         except TaskTimeout:  # a limit so short that it passed before the body began
             self.__exit__(TaskTimeout, None, None)
             raise
-
-    def _watch(self):
-        self._go.wait()
-        if self._done.wait(self.timeout):
-            return
-        waited = 0.0
-        while True:
-            with self._lock:
-                if not self._running:
-                    return
-                self._fired = True
-                _raise_in(self._target, TaskTimeout)
-            if self._done.wait(1.0):
-                return
-            waited += 1.0
-            if self.hard and waited >= self.grace:
-                os._exit(EXIT_STATUS)
 
     def __exit__(self, etype, exc, tb):
         if self.timeout is None:
             return False
         while True:
             try:
-                with self._lock:
-                    self._running = False
-                    if self._fired:
-                        _raise_in(self._target, None)   # one set but not yet delivered must not escape later
+                _WATCHDOG.disarm(self)
                 break
             except TaskTimeout:   # delivered just now, before the watchdog was disarmed
                 etype = TaskTimeout
-        self._done.set()
         if etype is not None and issubclass(etype, TaskTimeout):
             raise TaskTimeout(f"the task ran longer than its timeout of {self.timeout:g} s and was stopped") from None
         return False
