@@ -45,11 +45,13 @@ def slow_tasks(n=6):
 @task_kind("test_cheap")
 def cheap(inputs, options):
     """A record of ``size`` numbers fixed by ``i``; what a task does per ``action``: hang (a Python loop that never
-    ends), exit (SystemExit), base (a BaseException that is not an Exception), kill (SIGKILL its own process)."""
+    ends), block (one call that does not return for an hour), exit (SystemExit), base (a BaseException that is not an Exception), kill (SIGKILL its own process)."""
     action = inputs.get("action", "")
     if action == "hang":
         while True:
             time.sleep(0.005)
+    if action == "block":       # one call that never returns to the interpreter in a worker thread
+        time.sleep(3600)
     if action == "exit":
         raise SystemExit(3)
     if action == "base":

@@ -43,11 +43,13 @@ def same(a: dict, b: dict) -> bool:
     return a.keys() == b.keys() and all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for k in a)
 
 
-def assert_same_stores(path_a, path_b):
+def assert_same_stores(path_a, path_b, skip=()):
+    """The same records under the same keys (``skip``: keys left out of the comparison)."""
     with BatchStore.open(path_a) as a, BatchStore.open(path_b) as b:
-        assert sorted(a.keys()) == sorted(b.keys())
+        assert sorted(set(a.keys()) - set(skip)) == sorted(set(b.keys()) - set(skip))
         for k in a.keys():
-            assert_same_records(a.record(k), b.record(k))
+            if k not in skip:
+                assert_same_records(a.record(k), b.record(k))
 
 
 # -- keys -----------------------------------------------------------------------------------------------------------

@@ -43,10 +43,7 @@ def test_local_cluster_batch_is_bitwise_serial_and_leaves_no_process(tmp_path, c
     assert set(threads["num_threads"]) == {1}                                 # BLAS/OpenMP single-threaded there
     assert threads["malloc_trim"] is None                                     # without dask's costly malloc setting
     # everything except the thread probe (its record holds the worker's pid) is bitwise the serial result
-    for path in ("par.h5", "ser.h5"):
-        with BatchStore.open(tmp_path / path, "a") as st:
-            del st._f["tasks"][tasks[-1].key]
-    assert_same_stores(tmp_path / "par.h5", tmp_path / "ser.h5")
+    assert_same_stores(tmp_path / "par.h5", tmp_path / "ser.h5", skip=[tasks[-1].key])
     assert not (_children() - before)
 
 

@@ -6,7 +6,7 @@ import pytest
 
 import _batch_kinds
 from afm_ehd.batch import BatchStore, TaskTimeoutError, execute, run_batch
-from afm_ehd.batch._deadline import TaskTimeout, deadline
+from afm_ehd.batch._deadline import deadline
 
 
 def by_label(store):
@@ -61,13 +61,14 @@ def test_deadline_leaves_no_exception_behind_and_finished_work_alone():
 def test_a_task_that_catches_everything_is_stopped_all_the_same():
     def stubborn(inputs, options):
         caught = 0
-        while caught < 3:
+        while True:
             try:
                 while True:
                     time.sleep(0.001)
             except BaseException:
                 caught += 1
-        raise TaskTimeout("still running")
+                if caught == 3:
+                    raise
 
     t0 = time.perf_counter()
     out = execute(stubborn, {}, {}, timeout=0.2)
@@ -109,3 +110,13 @@ def test_on_dask_a_worker_killing_task_costs_only_itself(tmp_path):
                         .data["a"]).all()
     again = run_batch(tasks, tmp_path / "d.h5", parallel=False, progress=False, timeout=1.0)
     assert again.skipped == 12                                  # stored failures are the tasks' own: done
+
+
+@pytest.mark.slow
+def test_on_dask_a_task_deaf_to_its_timeout_is_stopped_by_ending_its_worker(tmp_path):
+    pytest.importorskip("distributed")
+    tasks = _batch_kinds.cheap_tasks(4, actions={1: "block"})
+    t0 = time.perf_counter()
+    summary = run_batch(tasks, tmp_path / "d.h5", n_workers=2, progress=False, timeout=1.0, chunk_size=2)
+    assert (summary.ok, summary.failed) == (3, 1) and time.perf_counter() - t0 < 120
+    assert by_label(tmp_path / "d.h5")["c1"] == ("failed", "KilledWorker")

@@ -1,11 +1,11 @@
 """Task time limits: a watchdog thread that stops a task running past its ``timeout``.
 
-The watchdog raises :class:`TaskTimeout` in the thread running the task
+The watchdog raises ``SystemExit`` in the thread running the task
 (``PyThreadState_SetAsyncExc``), at its next Python bytecode, and again every
 second while the task goes on (a task that catches everything is stopped all
-the same). It is a ``BaseException``, so a task's ``except Exception`` does
-not swallow it; :func:`~afm_ehd.batch.execute` records it as a failed task
-(``error_type`` ``"TaskTimeoutError"``). Code that never returns to the
+the same): not an ``Exception``, so a task's ``except Exception`` does not
+swallow it. Leaving the time limit turns it into :class:`TaskTimeoutError`,
+which :func:`~afm_ehd.batch.execute` records as the task's error. Code that never returns to the
 interpreter (a hung C extension) cannot be interrupted this way: on a dask
 worker (``hard=True``) the watchdog then ends the worker process after
 ``grace`` seconds more, which costs only that task (see
@@ -18,7 +18,7 @@ import math
 import os
 import threading
 
-__all__ = ["TaskTimeout", "TaskTimeoutError", "deadline"]
+__all__ = ["TaskTimeoutError", "deadline"]
 
 #: Seconds a task on a dask worker may ignore its timeout before the worker process is ended
 GRACE = 10.0
@@ -26,12 +26,8 @@ GRACE = 10.0
 EXIT_STATUS = 70
 
 
-class TaskTimeout(BaseException):
-    """Raised inside a task that ran past its timeout (internal: recorded as ``TaskTimeoutError``)."""
-
-
 class TaskTimeoutError(TimeoutError):
-    """What a stored task that ran past ``run_batch(..., timeout=...)`` reports as its error type."""
+    """A task ran longer than ``run_batch(..., timeout=...)`` and was stopped (stored as its error)."""
 
 
 def _raise_in(thread_id: int, exc) -> None:
@@ -39,7 +35,7 @@ def _raise_in(thread_id: int, exc) -> None:
 
 
 class _Watchdog:
-    """One thread per process that raises TaskTimeout in the threads whose deadline passed (a thread per task cost
+    """One thread per process that raises SystemExit in the threads whose deadline passed (a thread per task cost
     ~1 ms a task at load 18; arming and disarming this one costs a lock and a notify)."""
 
     def __init__(self):
@@ -72,7 +68,7 @@ class _Watchdog:
                 for job in list(self.jobs.values()):
                     if job.due <= now:
                         job.fired = True
-                        _raise_in(job.target, TaskTimeout)
+                        _raise_in(job.target, SystemExit)
                         job.due = now + 1.0          # again every second while the task goes on
                         if job.hard and now >= job.start + job.timeout + job.grace:
                             os._exit(EXIT_STATUS)
@@ -84,7 +80,8 @@ _WATCHDOG = _Watchdog()
 
 
 class deadline:
-    """Run the ``with`` body with a time limit [s] (None: none): TaskTimeout is raised in it when it is exceeded.
+    """Run the ``with`` body with a time limit [s] (None: none): stopped (SystemExit) when it is exceeded, it raises
+    :class:`TaskTimeoutError`.
 
     ``hard``: if the body ignores it for ``grace`` seconds more, end the process (``os._exit``; dask workers only).
     """
@@ -104,8 +101,8 @@ class deadline:
         try:  # the clock is armed last: nothing can be raised inside the watchdog's own start-up
             _WATCHDOG.arm(self)
             return self
-        except TaskTimeout:  # a limit so short that it passed before the body began
-            self.__exit__(TaskTimeout, None, None)
+        except SystemExit:  # a limit so short that it passed before the body began
+            self.__exit__(SystemExit, None, None)
             raise
 
     def __exit__(self, etype, exc, tb):
@@ -115,8 +112,9 @@ class deadline:
             try:
                 _WATCHDOG.disarm(self)
                 break
-            except TaskTimeout:   # delivered just now, before the watchdog was disarmed
-                etype = TaskTimeout
-        if etype is not None and issubclass(etype, TaskTimeout):
-            raise TaskTimeout(f"the task ran longer than its timeout of {self.timeout:g} s and was stopped") from None
+            except SystemExit:   # delivered just now, before the watchdog was disarmed
+                etype = SystemExit
+        if self.fired and etype is not None and issubclass(etype, SystemExit):
+            raise TaskTimeoutError(f"the task ran longer than its timeout of {self.timeout:g} s and was "
+                                   "stopped") from None
         return False

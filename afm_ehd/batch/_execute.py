@@ -10,7 +10,9 @@ import traceback as _traceback
 import warnings as _warnings
 from collections import OrderedDict
 
-from ._deadline import TaskTimeout, deadline
+import threading
+
+from ._deadline import deadline
 
 __all__ = ["execute", "DiscretisationMemo", "MEMO_SIZE"]
 
@@ -18,8 +20,8 @@ __all__ = ["execute", "DiscretisationMemo", "MEMO_SIZE"]
 MEMO_SIZE = 16
 
 
-class _Terminated(SystemExit):
-    """The batch's SIGTERM: passes a task's recording of exceptions (a SystemExit the task raised does not)."""
+#: Set by the batch's SIGTERM handler before it raises SystemExit: that one stops the batch (a task's own is stored)
+TERMINATING = threading.Event()
 
 
 
@@ -104,13 +106,12 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
                 else:
                     with reuse_discretisations(memo):
                         out["record"] = run(inputs, options)
-        except (KeyboardInterrupt, _Terminated):  # the user's Ctrl-C, the batch's SIGTERM: stop the batch
-            raise
         except BaseException as exc:  # every failure is recorded, none stops the batch (SystemExit neither)
-            etype = "TaskTimeoutError" if isinstance(exc, TaskTimeout) else type(exc).__name__
+            if isinstance(exc, KeyboardInterrupt) or (isinstance(exc, SystemExit) and TERMINATING.is_set()):
+                raise  # the user's Ctrl-C, the batch's SIGTERM: stop the batch
             message = str(exc) if not isinstance(exc, SystemExit) else f"the task called sys.exit({exc.code!r})"
-            out.update(status="failed", record=_error_details(exc), error_type=etype, error_message=message,
-                       traceback="".join(_traceback.format_exception(exc)[-12:]))
+            out.update(status="failed", record=_error_details(exc), error_type=type(exc).__name__,
+                       error_message=message, traceback="".join(_traceback.format_exception(exc)[-12:]))
     out["warnings"] = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
     out["elapsed"] = _time.perf_counter() - t0
     out["cpu_time"] = _time.process_time() - c0

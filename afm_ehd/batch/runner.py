@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from ..physics._checks import shown as _shown
 from ._deadline import TaskTimeoutError
-from ._execute import MEMO_SIZE, DiscretisationMemo, _peak_rss, _Terminated, execute
+from ._execute import MEMO_SIZE, TERMINATING, DiscretisationMemo, _peak_rss, execute
 from .store import BatchStore
 from .tasks import Task, canonical
 
@@ -304,13 +304,15 @@ def _terminate_as_exit():
         return
 
     def handler(signum, frame):
-        raise _Terminated(128 + signum)
+        TERMINATING.set()  # so that a task running now passes it on instead of storing it
+        raise SystemExit(128 + signum)
 
     signal.signal(signal.SIGTERM, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        TERMINATING.clear()
 
 
 def _bar(total, progress):
