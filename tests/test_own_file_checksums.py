@@ -146,6 +146,11 @@ def test_saved_fits_are_checked(tmp_path):
     (tmp_path / "f.json").write_text((tmp_path / "f.json").read_text().replace("1.5", "1.6"))
     with pytest.raises(ChecksumError, match="f.json is damaged"):
         load_fit(tmp_path / "f.json")
+    raw = bytearray((tmp_path / "f.json").read_bytes())
+    raw[5] = 0xC6                                                # no longer UTF-8 or JSON
+    (tmp_path / "f.json").write_bytes(bytes(raw))
+    with pytest.raises(ChecksumError, match="f.json is damaged: it is not valid JSON"):
+        load_fit(tmp_path / "f.json")
 
 
 def test_curve_csv_files_are_checked(tmp_path):
@@ -159,5 +164,10 @@ def test_curve_csv_files_are_checked(tmp_path):
     (tmp_path / "d.csv").write_text("".join(lines[:-1]))       # truncated
     with pytest.raises(ChecksumError, match="d.csv is damaged"):
         read_curves_csv(tmp_path / "d.csv")
+    raw = bytearray((tmp_path / "c.csv").read_bytes())
+    raw[len(raw) // 2] = 0xFF                                    # not UTF-8 any more: damage, not a decoding error
+    (tmp_path / "f.csv").write_bytes(bytes(raw))
+    with pytest.raises(ChecksumError, match="f.csv is damaged: its content does not match"):
+        read_curves_csv(tmp_path / "f.csv")
     (tmp_path / "e.csv").write_text("".join(lines[1:]))        # an earlier afm_ehd's file: no checksum line
     assert same_curves(read_curves_csv(tmp_path / "e.csv"), curves())

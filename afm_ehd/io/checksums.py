@@ -36,7 +36,7 @@ import os
 import numpy as np
 
 __all__ = ["ChecksumError", "LIBVER", "DATASET", "attrs_digest", "tree_digest", "seal_hdf5", "check_hdf5",
-           "seal_text", "check_text", "read_text", "seal_json", "check_json", "read_table", "TEXT_PREFIX",
+           "seal_text", "check_text", "read_text", "seal_json", "check_json", "read_json", "read_table", "TEXT_PREFIX",
            "write_with_sidecar", "check_sidecar", "sidecar"]
 
 #: h5py library-version bounds of new files: 1.8 object headers carry checksums
@@ -134,14 +134,24 @@ def seal_text(body: str) -> str:
     return f"{TEXT_PREFIX}{_sha(body)}\n{body}"
 
 
-def check_text(text: str, path) -> str:
-    """The body of a text file written with :func:`seal_text` (checked), or ``text`` if it carries no checksum."""
-    if not text.startswith(TEXT_PREFIX):
-        return text
-    first, sep, body = text.partition("\n")
-    if not sep or first[len(TEXT_PREFIX):].strip() != _sha(body):
-        raise ChecksumError(path, "its content does not match the SHA-256 on its first line")
-    return body
+def check_text(text, path) -> str:
+    """The body of a text file written with :func:`seal_text` (checked), or ``text`` if it carries no checksum.
+
+    ``text`` may be the file's bytes: the checksum is then checked before they are decoded, so a damaged byte is
+    reported as damage, not as a decoding error.
+    """
+    raw = text if isinstance(text, bytes) else text.encode("utf-8")
+    prefix = TEXT_PREFIX.encode()
+    if raw.startswith(prefix):
+        first, sep, body = raw.partition(b"\n")
+        if not sep or first[len(prefix):].strip() != hashlib.sha256(body).hexdigest().encode():
+            raise ChecksumError(path, "its content does not match the SHA-256 on its first line")
+    else:
+        body = raw
+    try:
+        return body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ChecksumError(path, f"it is not UTF-8 text ({exc})") from None
 
 
 def _canonical(obj) -> str:
@@ -165,8 +175,19 @@ def check_json(obj, path) -> dict:
 
 def read_text(path) -> str:
     """The content of a text file afm_ehd wrote, checked (:func:`check_text`; a file without a checksum as it is)."""
-    with open(path, encoding="utf-8", newline="") as fh:
+    with open(path, "rb") as fh:
         return check_text(fh.read(), path)
+
+
+def read_json(path):
+    """A JSON file afm_ehd wrote, checked (:func:`check_json`); ChecksumError if it is no longer JSON at all."""
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    try:
+        obj = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise ChecksumError(path, f"it is not valid JSON ({type(exc).__name__}: {exc})") from None
+    return check_json(obj, path)
 
 
 def sidecar(path) -> str:

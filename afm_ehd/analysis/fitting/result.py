@@ -378,10 +378,9 @@ def load_fit(path) -> dict:
 
     Raises :class:`~afm_ehd.io.checksums.ChecksumError` (a ValueError) if the file no longer matches its SHA-256.
     """
-    from ...io.checksums import check_json
+    from ...io.checksums import read_json
 
-    with open(path) as fh:
-        data = check_json(json.load(fh), path)
+    data = read_json(path)
     data["params"] = lmfit.Parameters().loads(data["params"])
     return data
 
