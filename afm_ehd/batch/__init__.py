@@ -2,7 +2,7 @@
 
 :func:`run_batch` runs a list of :class:`Task` on a dask.distributed cluster
 (the ``parallel`` extra; a ``Client`` you pass, or a ``LocalCluster`` it
-starts) or serially, writing every finished task to one HDF5
+starts) or serially, writing every finished task to one append-only, checksummed
 :class:`BatchStore` keyed by a hash of the task's inputs, so a killed run
 resumes where it stopped. Task kinds are registered by name in
 :data:`TASK_KINDS` (``simulate``, ``linear_response``, ``complex_modulus``,

@@ -142,7 +142,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         From :func:`simulate_tasks`, :func:`linear_response_tasks`,
         :func:`modulus_tasks` or built by hand; keys must be distinct.
     store : str or path
-        HDF5 batch store, created if absent. Tasks whose key it already holds
+        Batch store file, created if absent. Tasks whose key it already holds
         are skipped, so a killed run resumes where it stopped.
     client : distributed.Client, optional
         Run on this cluster (local, SSH, Kubernetes, HPC via dask-jobqueue).
@@ -287,9 +287,9 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
 def _terminate_as_exit():
     """While a batch runs, SIGTERM (a job scheduler's time limit, ``kill``) exits like Ctrl-C does, not abruptly.
 
-    Killed by the default SIGTERM action, the process could stop inside an
-    HDF5 flush and leave the store's own structures half-written, so that it
-    cannot be opened at all. Raising ``SystemExit(128 + SIGTERM)`` instead
+    Killed by the default SIGTERM action, the process would stop at once
+    (the store survives that too: at most a torn last record), without
+    shutting down a cluster it started. Raising ``SystemExit(128 + SIGTERM)`` instead
     lets the store close (a record being written stays torn and runs
     again) and a started cluster shut down; the exit status is the one the
     signal would have given. Only the main thread can set handlers, and a

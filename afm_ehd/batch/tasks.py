@@ -7,8 +7,8 @@ computation gets the same key in every run and a store can tell what is done.
 
 A task kind (:class:`TaskKind`, registered by name in :data:`TASK_KINDS`) is a
 function ``run(inputs, options) -> record`` executed on a worker. A record is a
-flat mapping of names to values: numpy arrays (one dimension or more) become
-checksummed HDF5 datasets; numbers, strings, ``None``, lists and dicts are
+flat mapping of names to values: numpy arrays (one dimension or more) are
+stored raw, under the record's SHA-256; numbers, strings, ``None``, lists and dicts are
 stored as JSON; a ``"timing"`` entry (a dict of wall-clock figures) is stored
 apart because it is the only part that may differ between two runs of the
 same task. ``load(record)`` turns a stored record back into what the user
