@@ -17,7 +17,9 @@ from .analysis.microrheology.segment import (IndentationRangeWarning, Microrheol
                                              PhaseRangeWarning)
 from .analysis.modulus.diagnostics import (AnalysisWarning, ClippingWarning, DriftWarning, FrequencyMismatchWarning,
                                            HarmonicsWarning, NonstationaryWarning, TransientWarning)
+from .batch._deadline import TaskTimeoutError
 from .batch.store import StoreError
+from .io.checksums import ChecksumError
 from .io._toml import TomlFileError
 from .io.errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
 from .io.parameter_toml import ParameterFileError
@@ -33,6 +35,7 @@ __all__ = [
     "CurveDataError", "UnsupportedSegmentError", "ContactPointError", "NoContactError", "UnknownFormatError",
     "OptionalDependencyError",
     "TomlFileError", "SceneFileError", "ParameterFileError", "StoreError",
+    "ChecksumError", "TaskTimeoutError",
     # outside the model
     "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError", "FitModelError",
     # files

@@ -7,8 +7,8 @@ computation gets the same key in every run and a store can tell what is done.
 
 A task kind (:class:`TaskKind`, registered by name in :data:`TASK_KINDS`) is a
 function ``run(inputs, options) -> record`` executed on a worker. A record is a
-flat mapping of names to values: numpy arrays (one dimension or more) become
-checksummed HDF5 datasets; numbers, strings, ``None``, lists and dicts are
+flat mapping of names to values: numpy arrays (one dimension or more) are
+stored raw, under the record's SHA-256; numbers, strings, ``None``, lists and dicts are
 stored as JSON; a ``"timing"`` entry (a dict of wall-clock figures) is stored
 apart because it is the only part that may differ between two runs of the
 same task. ``load(record)`` turns a stored record back into what the user
@@ -343,13 +343,13 @@ def linear_response_tasks(scenes, gaps, frequencies, **options) -> list[Task]:
 
 # -- complex modulus of recordings -------------------------------------------------------------------------------
 def _read_recording(path):
-    import pandas as pd
-
     if str(path).lower().endswith((".h5", ".hdf5")):
         from ..io import read_result
 
         return read_result(path)
-    return pd.read_csv(path)
+    from ..io.checksums import read_table
+
+    return read_table(path)   # a table afm_ehd wrote is checked against its checksum
 
 
 def _file_sha256(path) -> str:
