@@ -352,3 +352,51 @@ def test_bad_input_names_the_value():
         contact_curve(probe, layer, [1e-8], on_pull_off="maybe")
     with pytest.raises(TypeError, match="adhesion must be None or an adhesion law"):
         contact_curve(probe, layer, [1e-8], adhesion=ae.VanDerWaals(1e-20))
+
+
+# -- surface forces around the contact ------------------------------------------------------------------------------------
+
+def test_weak_hydration_around_a_hertz_contact_matches_first_order_reciprocity():
+    """A weak repulsion ``q(h)`` changes the force at fixed indentation by
+    ``int_{r>a} q(h_H(r)) (1 - (2/pi) arcsin(a/r)) 2 pi r dr`` (Betti: the flat-punch field of the
+    contact weights the outer load; ``q(0)`` on the contact itself is carried by the punch entirely),
+    with ``h_H`` Hertz's gap outside the contact,
+    ``h_H = r^2/2R - delta + (p0 / 2 a E*) [(2 a^2 - r^2) arcsin(a/r) + a sqrt(r^2 - a^2)]``.
+    """
+    R, estar, d = 5e-6, E / 0.75, 50e-9
+    a = math.sqrt(R * d)
+    p0 = 2 * estar * a / (math.pi * R)
+    law = ae.Hydration(1e-4 * p0, 5e-9)
+
+    def gap(r):
+        return -d + r * r / (2 * R) + p0 / (2 * a * estar) * ((2 * a * a - r * r) * math.asin(a / r)
+                                                            + a * math.sqrt(r * r - a * a))
+
+    dF = integrate.quad(lambda r: 2 * math.pi * r * float(law.pressure(max(gap(r), 1e-300)))
+                        * (1 - 2 / math.pi * math.asin(a / r)), a, 20 * a, limit=1000, epsabs=0, epsrel=1e-12,
+                        points=np.geomspace(a * (1 + 1e-8), 2 * a, 40))[0]
+    c = contact_curve(ae.Sphere(R), ae.ElasticHalfSpace(E, 0.5), [d], surface_forces=[law])
+    assert (c.force[0] - hertz(estar, R, d)[0]) / dF == pytest.approx(1.0, abs=2e-4)
+    assert c.stats.penetration == 0.0 and c.pull_off == ()
+    s = c.states[0]
+    p, _, h = s.profile(np.array([0.5, 1.2]) * s.contact_radius)
+    assert p[1] == pytest.approx(float(law.pressure(h[1])), rel=1e-12, abs=0) and h[1] > 0
+
+
+def test_surface_forces_that_diverge_at_contact_are_refused():
+    with pytest.raises(ValueError, match="van_der_waals.*diverges as the gap closes"):
+        contact_curve(ae.Sphere(5e-6), ae.ElasticHalfSpace(E, 0.5), [1e-8], surface_forces=[ae.VanDerWaals(1e-20)])
+    with pytest.raises(ValueError, match="MaugisDugdale law are not supported"):
+        contact_curve(ae.Sphere(5e-6), ae.ElasticHalfSpace(E, 0.5), [1e-8], adhesion=MaugisDugdale(0.01, 1e-9),
+                      surface_forces=[ae.Hydration(1e5, 1e-9)])
+
+
+def test_indentation_below_the_onset_of_contact_over_a_double_layer_is_refused_naming_it():
+    """A repulsive double layer holds the probe off the wall: contact starts at a positive indentation
+    (the wall is pushed down by q(0) ~ 9e4 Pa before the apex touches); below it there is no contact."""
+    law = ae.DoubleLayer(0.025, concentration=1e-2)
+    probe, wall = ae.Sphere(5e-6), ae.ElasticLayer(1e6, 0.45, 1e-6)
+    onset = contact_curve(probe, wall, contact_radii=[1e-9], surface_forces=[law])
+    assert onset.indentation[0] > 0 and onset.force[0] > 0 and onset.stats.penetration == 0.0
+    with pytest.raises(ValueError, match=r"indentation 1e-08 m is below the onset of contact \(3\.99"):
+        contact_curve(probe, wall, [1e-8, 6e-8], surface_forces=[law])

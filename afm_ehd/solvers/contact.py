@@ -36,8 +36,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize
@@ -45,7 +44,9 @@ from scipy import optimize
 from ..numerics.contact_basis import EdgeBasis, edge_values
 from ..physics import _checks
 from ..physics.adhesion import ADHESION_LAWS, JKRAdhesion, MaugisDugdale
+from ._contact_forces import OuterForces
 from ._setup import serial_blas
+from .contact_results import ContactCurve, ContactState, ContactStats, PullOff
 from .errors import ConvergenceError, SnapOffError
 
 __all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "contact_state", "contact_curve"]
@@ -64,165 +65,6 @@ PENETRATION_RTOL = 1e-6
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# results
-# ---------------------------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class ContactStats:
-    """What the contact solver did.
-
-    Attributes
-    ----------
-    solves : int
-        Linear solves at a trial ``(a, c)``.
-    radius_updates : int
-        Trial contact radii evaluated while searching the one that matches
-        the requested indentation or load (the active-set changes of this
-        formulation: the contact set is the disc ``r < a``).
-    modes : int
-        Largest number of edge-basis functions used.
-    residual : float
-        Largest |gap| [m] at check points inside the contact, over the
-        indentation scale (relative).
-    penetration : float
-        Largest penetration (negative gap) outside the contact, relative
-        to the indentation scale; 0 when none.
-    tension_excess : float
-        Largest amount by which the contact pressure falls below zero
-        (below ``-sigma0`` with a Maugis-Dugdale law) inside the contact,
-        relative to the mean contact pressure; 0 when none.
-    wall_time : float
-        Wall-clock time [s].
-    message : str
-    """
-
-    solves: int
-    radius_updates: int
-    modes: int
-    residual: float
-    penetration: float
-    tension_excess: float
-    wall_time: float
-    message: str = "completed"
-
-
-@dataclass(frozen=True, eq=False)
-class ContactState:
-    """One converged static contact.
-
-    Attributes
-    ----------
-    indentation : float
-        ``delta = -Z`` [m]: how far the apex is below the undeformed wall.
-    force : float
-        Force on the probe [N], positive = repulsive (pushing it away).
-    contact_radius : float
-        ``a`` [m], where the gap opens.
-    cohesive_radius : float
-        ``c`` [m], outer edge of the Maugis-Dugdale tension (``= a`` without it).
-    coefficients : ndarray
-        Edge-basis coefficients [Pa] of the contact pressure
-        (:mod:`afm_ehd.numerics.contact_basis`).
-    radii, pressure, deflection, gap : ndarray
-        Profiles on the default radii (201 points over twice the larger of
-        ``a`` and ``c``), computed on first access: total pressure [Pa]
-        (contact plus adhesion), wall deflection [m], gap [m].
-        :meth:`profile` gives them at any radii.
-    """
-
-    indentation: float
-    force: float
-    contact_radius: float
-    cohesive_radius: float
-    coefficients: np.ndarray = field(repr=False)
-    _solution: object = field(repr=False, compare=False)
-    _problem: object = field(repr=False, compare=False)
-
-    @property
-    def apex_height(self) -> float:
-        """``Z = -delta`` [m]."""
-        return -self.indentation
-
-    def profile(self, radii) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(pressure [Pa], deflection [m], gap [m])`` at radii [m] (>= 0, inside the probe's domain)."""
-        r = _checks.finite_array("radii", radii)
-        if np.any(r < 0) or np.any(r >= self._problem._limit()):
-            raise ValueError(f"radii must lie in [0, {self._problem._limit():.6g}) m (the probe's domain), "
-                             f"found {float(r[(r < 0) | (r >= self._problem._limit())].ravel()[0])!r}")
-        return self._problem.profile(self._solution, r.ravel())
-
-    @cached_property
-    def radii(self) -> np.ndarray:
-        r_end = min(2.0 * max(self.contact_radius, self.cohesive_radius), 0.999 * self._problem._limit())
-        return np.linspace(0.0, r_end, 201)
-
-    @cached_property
-    def _profiles(self):
-        return self.profile(self.radii)
-
-    @property
-    def pressure(self) -> np.ndarray:
-        return self._profiles[0]
-
-    @property
-    def deflection(self) -> np.ndarray:
-        return self._profiles[1]
-
-    @property
-    def gap(self) -> np.ndarray:
-        return self._profiles[2]
-
-
-@dataclass(frozen=True)
-class PullOff:
-    """Where an adhesive contact ends.
-
-    Attributes
-    ----------
-    force : float
-        Force [N] at the end of the branch (negative: tensile).
-    indentation : float
-        Indentation [m] there.
-    contact_radius : float
-        Contact radius [m] there.
-    control : str
-        ``"load"`` (the minimum of F(a): pull-off under force control, as with
-        a soft cantilever) or ``"displacement"`` (the minimum of delta(a):
-        jump-off under displacement control, an infinitely stiff cantilever).
-    """
-
-    force: float
-    indentation: float
-    contact_radius: float
-    control: str
-
-
-@dataclass(frozen=True, eq=False)
-class ContactCurve:
-    """A static force-indentation curve.
-
-    Attributes
-    ----------
-    indentation, force, contact_radius, cohesive_radius : ndarray
-        Per point, in the order requested [m, N, m, m].
-    states : tuple of ContactState
-        The full solution of each point (profiles included).
-    pull_off : tuple of PullOff
-        The load- and displacement-controlled ends of the branch (empty
-        without adhesion).
-    stats : ContactStats
-    """
-
-    indentation: np.ndarray
-    force: np.ndarray
-    contact_radius: np.ndarray
-    cohesive_radius: np.ndarray
-    states: tuple = field(repr=False)
-    pull_off: tuple
-    stats: ContactStats
-
-
-# ---------------------------------------------------------------------------------------------------------------
 # the problem at one contact radius
 # ---------------------------------------------------------------------------------------------------------------
 
@@ -234,6 +76,7 @@ class _Solution:
     force: float
     coef: np.ndarray
     basis: EdgeBasis
+    outer: tuple | None = None
 
     @property
     def indentation(self) -> float:
@@ -243,7 +86,8 @@ class _Solution:
 class _Contact:
     """Probe, wall and adhesion law; solves the contact at a given radius."""
 
-    def __init__(self, probe, wall, adhesion, modes):
+    def __init__(self, probe, wall, adhesion, modes, surface_forces=()):
+        self.forces = OuterForces(surface_forces) if surface_forces else None
         self.probe = probe
         self.wall = wall
         self.response = wall.response
@@ -298,19 +142,24 @@ class _Contact:
         rhs[:modes] = -shape
         if c is not None:
             rhs[:modes] += tension * basis.disc(r_col, c)
-        rhs[modes] = 0.0
-        if isinstance(self.adhesion, JKRAdhesion):
-            kappa = self.adhesion.edge_intensity(self.estar)
-            rhs[modes] = -kappa * math.sqrt(2.0 / a) / self.estar
+        rhs[modes] = self._edge_target(a) / self.estar
         sol = _lu_solve(lu, rhs)
         self.solves += 1
         return basis, sol[:modes] * self.estar, sol[modes] * a
 
-    def _gap_at(self, basis, coef, apex, r, c=None, tension=0.0):
+    def _edge_target(self, a: float) -> float:
+        """``sum_n c_n P_n(-1)`` [Pa]: 0 for a finite-stress edge, the Griffith value for JKR."""
+        if isinstance(self.adhesion, JKRAdhesion):
+            return -self.adhesion.edge_intensity(self.estar) * math.sqrt(2.0 / a)
+        return 0.0
+
+    def _gap_at(self, basis, coef, apex, r, c=None, tension=0.0, outer=None):
         r = np.atleast_1d(r)
         w = basis.matrix(r) @ coef
         if c is not None:
             w = w - tension * basis.disc(r, c)
+        if outer is not None:
+            w = w + self.forces.deflection(self, basis, outer, basis.a, r)
         return apex + np.asarray(self.probe.height(r), dtype=float) + w
 
     def solve(self, a: float) -> _Solution:
@@ -318,6 +167,11 @@ class _Contact:
         if not a < self._limit():
             raise ValueError(f"contact radius {a:.6g} m reaches the probe's edge ({self._limit():.6g} m)")
         law = self.adhesion
+        if self.forces is not None:
+            modes = self.modes_for(a)
+            basis, coef, apex, outer = self.forces.solve(self, a, modes, self._edge_target(a))
+            self.max_modes = max(self.max_modes, modes)
+            return _Solution(a, a, apex, 2.0 * math.pi * a * a * coef[0] + outer[3], coef, basis, outer)
         if not isinstance(law, MaugisDugdale):
             modes = self.modes_for(a)
             basis, coef, apex = self._linear(a, modes)
@@ -404,7 +258,12 @@ class _Contact:
         if cz is not None:
             w = w - s0 * sol.basis.disc(radii, cz)
             p = p - s0 * (radii < cz)
+        if sol.outer is not None:
+            w = w + self.forces.deflection(self, sol.basis, sol.outer, sol.a, radii)
         gap = sol.apex + np.asarray(self.probe.height(radii), dtype=float) + w
+        if sol.outer is not None:
+            # the surface forces at the local gap: q(0) on the contact, q(h) outside
+            p = p + np.where(radii < sol.a, self.forces.q0, self.forces.pressure(np.maximum(gap, 0.0)))
         return p, w, gap
 
     def state(self, sol: _Solution) -> tuple[ContactState, tuple]:
@@ -414,9 +273,9 @@ class _Contact:
         # zero gap inside, no penetration outside, no tension below the law's inside
         scale = max(abs(sol.apex), float(self.probe.height(a)), 1e-300)
         r_in = a * np.sin(0.5 * math.pi * np.linspace(0.02, 0.98, 12))
-        resid = float(np.abs(self._gap_at(sol.basis, sol.coef, sol.apex, r_in, cz, s0)).max()) / scale
+        resid = float(np.abs(self._gap_at(sol.basis, sol.coef, sol.apex, r_in, cz, s0, sol.outer)).max()) / scale
         r_out = a + (min(2.0 * max(a, c), 0.999 * self._limit()) - a) * np.linspace(0.0, 1.0, 9)[1:] ** 2
-        h_out = self._gap_at(sol.basis, sol.coef, sol.apex, r_out, cz, s0)
+        h_out = self._gap_at(sol.basis, sol.coef, sol.apex, r_out, cz, s0, sol.outer)
         pen = max(0.0, -float(h_out.min())) / scale
         pc = sol.basis.pressure(sol.coef, r_in)
         mean = abs(sol.coef[0]) if sol.coef[0] != 0 else 1.0
@@ -441,22 +300,19 @@ def _lu_solve(lu, rhs):
 # inputs
 # ---------------------------------------------------------------------------------------------------------------
 
-def _unpack(target, wall, adhesion):
+def _unpack(target, wall, adhesion, surface_forces):
+    from ..physics.surface_forces import validate_surface_forces
     from ..scene.bodies import PROBES
 
-    surface_forces = ()
+    surface_forces = validate_surface_forces(surface_forces)
     if wall is None and hasattr(target, "probe") and hasattr(target, "wall"):
         probe, wall = target.probe, target.wall
-        surface_forces = tuple(getattr(target, "surface_forces", ()))
+        surface_forces = surface_forces or tuple(getattr(target, "surface_forces", ()))
     else:
         probe = target
     if not isinstance(probe, tuple(PROBES.values())):
         raise TypeError(f"the first argument must be a Scene or a probe ({', '.join(c.__name__ for c in PROBES.values())}), "
                         f"got {type(probe).__name__} {_checks.shown(probe)}")
-    if surface_forces:
-        raise ValueError(f"the static contact solver does not yet take surface forces outside the contact "
-                         f"(the scene has {', '.join(f.name for f in surface_forces)}); model adhesion with an "
-                         "adhesion law (MaugisDugdale, JKRAdhesion) or pass the probe and wall alone")
     response = getattr(wall, "response", None)
     if hasattr(wall, "modulus"):
         raise TypeError(f"{type(wall).__name__}: viscoelastic creep in contact is not modelled by the static solver; "
@@ -467,7 +323,10 @@ def _unpack(target, wall, adhesion):
     if adhesion is not None and not isinstance(adhesion, tuple(ADHESION_LAWS.values())):
         raise TypeError(f"adhesion must be None or an adhesion law ({', '.join(sorted(ADHESION_LAWS))}), got "
                         f"{type(adhesion).__name__} {_checks.shown(adhesion)}")
-    return probe, wall, adhesion
+    if surface_forces and isinstance(adhesion, MaugisDugdale):
+        raise ValueError("surface forces together with a MaugisDugdale law are not supported yet; use "
+                         "JKRAdhesion or no adhesion law with surface forces")
+    return probe, wall, adhesion, surface_forces
 
 
 def _check_modes(modes):
@@ -602,7 +461,7 @@ def _scale_radius(probe, wall, kind, target) -> float:
 # ---------------------------------------------------------------------------------------------------------------
 
 def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_radii=None, adhesion=None,
-                  modes=None, on_pull_off: str = "raise") -> ContactCurve:
+                  surface_forces=(), modes=None, on_pull_off: str = "raise") -> ContactCurve:
     """Static force-indentation curve of a rigid probe pressed into an elastic wall.
 
     Exactly one of ``indentations``, ``loads`` and ``contact_radii`` is
@@ -613,8 +472,8 @@ def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_r
     Parameters
     ----------
     target : Scene or probe
-        A :class:`~afm_ehd.Scene` (its probe and wall are used; surface
-        forces are not yet supported in contact) or a probe
+        A :class:`~afm_ehd.Scene` (its probe, wall and surface forces are
+        used) or a probe
         (:class:`~afm_ehd.Sphere`, :class:`~afm_ehd.BluntedCone`) with ``wall``.
     wall : ElasticHalfSpace, ElasticLayer or ElasticBilayer, optional
         The wall, when ``target`` is a probe.
@@ -629,6 +488,12 @@ def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_r
         one that reaches the unstable parts of an adhesive curve.
     adhesion : MaugisDugdale or JKRAdhesion, optional
         Adhesion law; None for a non-adhesive (Hertz-type) contact.
+    surface_forces : sequence of surface-force laws
+        Laws acting at the local gap, on the contact (``q(0)``) and around
+        it (a Scene's own laws when a Scene is given and this is empty).
+        Only laws finite at contact (double layer, hydration, ...): van der
+        Waals diverges there (use an adhesion law). Not yet combined with
+        :class:`MaugisDugdale`.
     modes : int, optional
         Edge-basis functions per contact (2 .. 96); chosen from the contact
         radius, the layer thickness and the Dugdale zone when not given.
@@ -653,11 +518,13 @@ def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_r
     """
     t0 = time.perf_counter()
     with serial_blas():  # small dense products: BLAS threads only contend (see _setup.serial_blas)
-        return _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, modes, on_pull_off)
+        return _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, surface_forces, modes,
+                              on_pull_off)
 
 
-def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, modes, on_pull_off):
-    probe, wall, adhesion = _unpack(target, wall, adhesion)
+def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, surface_forces, modes,
+                   on_pull_off):
+    probe, wall, adhesion, surface_forces = _unpack(target, wall, adhesion, surface_forces)
     modes = _check_modes(modes)
     if on_pull_off not in ("raise", "stop"):
         raise ValueError(f"on_pull_off must be 'raise' or 'stop', got {_checks.shown(on_pull_off)}")
@@ -672,25 +539,28 @@ def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesio
         raise ValueError(f"contact_radii must be > 0 m, found {float(values[values <= 0][0])!r}")
     if name == "indentations":
         _check_indentation(wall, values, "indentation")
-    if name != "indentations" and adhesion is None and np.any(values <= 0):
+    attractive = adhesion is not None or bool(surface_forces)
+    if name != "indentations" and not attractive and np.any(values <= 0):
         raise ValueError(f"{name} must be > 0 without adhesion (a non-adhesive contact carries no tension), found "
                          f"{float(values[values <= 0][0])!r}")
-    if name == "indentations" and adhesion is None and np.any(values <= 0):
+    if name == "indentations" and not attractive and np.any(values <= 0):
         raise ValueError(f"indentations must be > 0 m without adhesion, found {float(values[values <= 0][0])!r}")
-    problem = _Contact(probe, wall, adhesion, modes)
+    problem = _Contact(probe, wall, adhesion, modes, surface_forces)
+    # a branch turns back (pull-off) only with attraction at contact
+    adhesive = adhesion is not None or (problem.forces is not None and problem.forces.q0 < 0)
     branch = _Branch(problem)
     sols, pull = [None] * values.size, []
     stopped = None
     if name == "contact_radii":
         for i, a in enumerate(values):
             sols[i] = branch.at(float(a))
-        if adhesion is not None:
+        if adhesive:
             pull = _pull_offs(branch, float(values.max()))
     else:
         kind = "indentation" if name == "indentations" else "force"
         a_hi = branch.upper(kind, float(values.max()), _scale_radius(probe, wall, kind, float(np.abs(values).max())))
         lo_a, lo_v = 0.0, 0.0
-        if adhesion is not None:
+        if adhesive:
             pull = _pull_offs(branch, a_hi)
             end = next(p for p in pull if p.control == ("displacement" if kind == "indentation" else "load"))
             lo_a, lo_v = end.contact_radius, (end.indentation if kind == "indentation" else end.force)
@@ -706,6 +576,12 @@ def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesio
             elif lo_a == 0.0:
                 lo = hi * 1e-6
                 while branch.value(lo, kind) > v:
+                    if lo < hi * 1e-12:
+                        unit = "m" if kind == "indentation" else "N"
+                        raise ValueError(
+                            f"{kind} {v:.6g} {unit} is below the onset of contact ({branch.value(lo, kind):.6g} "
+                            f"{unit} at a vanishing contact radius): the surface forces hold the probe off the wall "
+                            "there; give values above it, or use static_equilibrium for the states out of contact")
                     lo *= 1e-3
                 a = branch.root(kind, v, lo, hi)
             else:
@@ -747,10 +623,10 @@ def _pull_offs(branch: _Branch, a_hi: float) -> list[PullOff]:
 
 
 def contact_state(target, wall=None, *, indentation=None, load=None, contact_radius=None, adhesion=None,
-                  modes=None) -> ContactState:
+                  surface_forces=(), modes=None) -> ContactState:
     """One static contact: :func:`contact_curve` at a single indentation, load or contact radius."""
     curve = contact_curve(target, wall, indentations=None if indentation is None else [indentation],
                           loads=None if load is None else [load],
                           contact_radii=None if contact_radius is None else [contact_radius],
-                          adhesion=adhesion, modes=modes)
+                          adhesion=adhesion, surface_forces=surface_forces, modes=modes)
     return curve.states[0]
