@@ -334,6 +334,16 @@ def test_bad_input_names_the_value():
         ae.ElasticLayer(E, 0.6, 1e-6)
     with pytest.raises(ValueError, match=r"indentation 1\.2e-06 m reaches through the layer \(thickness 1e-06 m\)"):
         contact_curve(probe, layer, [1e-7, 1.2e-6])
+    thin = ae.ElasticLayer(E, 0.45, 1e-7)
+    with pytest.raises(ValueError, match=r"load 1e-06 N indents the layer 1\.3299e-07 m, through its thickness 1e-07 m"):
+        contact_curve(probe, thin, loads=[1e-9, 1e-6])
+    with pytest.raises(ValueError, match=r"contact radius 4e-06 m indents the layer 1\.50\d*e-06 m, through its "
+                                         r"thickness 1e-06 m"):
+        contact_curve(probe, ae.ElasticLayer(E, 0.45, 1e-6), contact_radii=[4e-6])
+    with pytest.raises(ValueError, match=r"poisson_ratio must lie in \(-1, 0\.5\].*got 0\.51"):
+        ae.ElasticHalfSpace(E, 0.51)
+    with pytest.raises(ValueError, match=r"range must be > 0 m.*got -1e-09"):
+        MaugisDugdale(0.05, -1e-9)
     with pytest.raises(ValueError, match=r"range must be > 0 m.*got 0\.0"):
         MaugisDugdale(0.05, 0.0)
     with pytest.raises(ValueError, match=r"work must be > 0"):

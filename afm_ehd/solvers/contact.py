@@ -591,6 +591,14 @@ def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesio
             # the previous root must not be refused)
     states, checks = [], []
     kept = [i for i, s in enumerate(sols) if s is not None]
+    L = _thickness(wall)
+    if L is not None and name != "indentations":
+        for i in kept:
+            if sols[i].indentation >= L:
+                unit = "N" if name == "loads" else "m"
+                raise ValueError(f"{'load' if name == 'loads' else 'contact radius'} {float(values[i]):.6g} {unit} indents the layer "
+                                 f"{sols[i].indentation:.6g} m, through its thickness {L:.6g} m; the model (linear "
+                                 "elasticity, small strain) needs indentations < the thickness, and small against it")
     for i in kept:
         st, chk = problem.state(sols[i])
         states.append(st)
