@@ -150,8 +150,8 @@ def test_cantilever_and_scene_validation():
         ae.Cantilever(1.0, math.nan)
     with pytest.raises(TypeError, match="cantilever"):
         ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(), ae.Approach(60e-9, 10e-9, 1e-5), cantilever=1.0)
-    with pytest.raises(ValueError, match="offset"):
-        rigid_scene(1.0, offset=-20e-9)
+    with pytest.raises(ValueError, match="largest base height plus the cantilever offset"):
+        rigid_scene(1.0, offset=-70e-9)  # the whole motion past the wall (a base passing it is accepted)
     with pytest.raises(ValueError, match="cantilever"):
         ae.Result(rigid_scene(1.0), [0.0], [1e-8], [1e-8], [0.0], [0.0], {"h": [0.0]}, {"h": [0.0]}, "rigid", None,
                   ae.SolverStats(0, 0, 0, 0, 0.0, "rigid", 1e-3))

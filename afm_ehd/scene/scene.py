@@ -153,6 +153,37 @@ def profile_groups(probe, min_gap: float, max_gap: float) -> dict:
                                           "rigid drag over the paraboloid's 6 pi mu R^2 V / D at D_min")}
 
 
+#: Gap scale, as a fraction of the largest rest height, of a cantilever scene whose sphere reaches the wall.
+CONTACT_GAP_FRACTION = 1e-3
+
+
+def held_off_gap(radius: float, laws, spring_constant: float, rest_height: float, max_height: float) -> float:
+    """Apex height [m] where a spring at rest height ``rest_height`` (<= 0) balances the laws' Derjaguin force.
+
+    The largest stable root of ``F(Z) = k (Z - Z_rest)`` below ``max_height``
+    (the first met coming from above, ``dF/dZ < k`` there); without one,
+    :data:`CONTACT_GAP_FRACTION` ``* max_height``.
+    """
+    def excess(z):
+        f = 0.0
+        for law in laws:
+            try:
+                f += float(law.derjaguin_force(z, radius))
+            except (ValueError, AttributeError):
+                pass
+        return f - spring_constant * (z - rest_height)
+
+    z = np.geomspace(max_height * 1e-9, max_height, 400)[::-1]
+    g = np.array([excess(v) for v in z])
+    hit = np.nonzero((g[1:] > 0) & (g[:-1] <= 0))[0]
+    if not hit.size:
+        return CONTACT_GAP_FRACTION * max_height
+    from scipy.optimize import brentq
+
+    i = int(hit[0])
+    return float(brentq(excess, z[i + 1], z[i], xtol=1e-12 * z[i], rtol=1e-13))
+
+
 def motion_frequency(motion) -> float:
     """The motion's frequency [Hz]: an oscillation's own, else ``1 / (2 pi time scale)``."""
     return motion.frequency if motion.name == "oscillation" else 1.0 / (2.0 * math.pi * motion.time_scale)
@@ -267,6 +298,7 @@ class Scene:
     surface_forces: tuple = ()
     cantilever: Cantilever | None = None
     slip: Slip | None = None
+    _min_gap: float = field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
         for name, value, kinds in (("probe", self.probe, tuple(PROBES.values())), ("fluid", self.fluid, (Fluid,)),
@@ -282,11 +314,19 @@ class Scene:
         if self.slip is not None and not isinstance(self.slip, Slip):
             raise TypeError(f"slip must be a Slip or None, got {type(self.slip).__name__} {_shown(self.slip)}")
         m = self.motion
-        if not self.rest_min_gap > 0:
-            what = ("the smallest base height plus the cantilever offset" if self.cantilever is not None
-                    else "the smallest apex height")
-            raise ValueError(f"Scene: {what} is {_shown(self.rest_min_gap)} m; it must be > 0 (the sphere would touch "
-                             "the undeformed wall)")
+        unloaded = self.unloaded_min_height
+        if self.cantilever is None and not unloaded > 0:
+            raise ValueError(f"Scene: the smallest apex height is {_shown(unloaded)} m; it must be > 0 (the sphere "
+                             "would touch the undeformed wall); with a Cantilever the base may pass the wall")
+        if self.cantilever is not None and not self.rest_max_gap > 0:
+            raise ValueError(f"Scene: the largest base height plus the cantilever offset is {_shown(self.rest_max_gap)} "
+                             "m; it must be > 0 (the run starts with the sphere off the wall)")
+        if unloaded > 0:
+            object.__setattr__(self, "_min_gap", unloaded)
+        else:
+            object.__setattr__(self, "_min_gap", held_off_gap(self.probe.radius, self.surface_forces,
+                                                              self.cantilever.spring_constant, unloaded,
+                                                              self.rest_max_gap))
         for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
             if not _TINY <= value <= _HUGE:
                 raise ValueError(f"Scene: the motion's {what} = {_checks.shown(value)} s is outside double precision; "
@@ -304,9 +344,24 @@ class Scene:
 
     # -- scales ---------------------------------------------------------------
     @property
-    def rest_min_gap(self) -> float:
-        """Smallest unloaded apex height [m]: the motion's minimum (plus the cantilever offset)."""
+    def unloaded_min_height(self) -> float:
+        """Smallest unloaded apex height [m]: the motion's minimum (plus the cantilever offset); may be <= 0
+        with a cantilever (the base passes the wall)."""
         return self.motion.min_gap + (self.cantilever.offset if self.cantilever is not None else 0.0)
+
+    @property
+    def rest_min_gap(self) -> float:
+        """Smallest gap scale [m] of the run (grids, magnitudes, descriptions).
+
+        The smallest unloaded apex height when it is > 0. When a cantilever's
+        base passes the wall (:attr:`unloaded_min_height` <= 0) it is the gap
+        at which the spring balances the surface forces on a rigid wall
+        (Derjaguin), ``k (Z - Z_rest) = F(Z)``, at the deepest base height --
+        a repulsive double layer holding the sphere off the wall -- or, when
+        nothing holds it off (the sphere reaches the wall),
+        :data:`CONTACT_GAP_FRACTION` of the largest rest height.
+        """
+        return self._min_gap
 
     @property
     def rest_max_gap(self) -> float:
