@@ -23,6 +23,7 @@ from .scene import (AccuracyWarning, Approach, BluntedCone, Cantilever, ElasticB
 from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError,
                       characteristic_distance, linear_response, master_curves)
 from .solvers.contact import ContactCurve, ContactState, contact_curve, contact_state
+from .solvers.contact_time import ContactRun, simulate_contact
 from .solvers.time_domain import simulate
 
 __all__ = [
@@ -36,5 +37,6 @@ __all__ = [
     "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",
     "linear_response", "characteristic_distance", "master_curves",
     "contact_curve", "contact_state", "ContactCurve", "ContactState", "MaugisDugdale", "JKRAdhesion",
+    "simulate_contact", "ContactRun",
     "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError",
 ]

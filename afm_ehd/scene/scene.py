@@ -315,14 +315,18 @@ class Scene:
             raise TypeError(f"slip must be a Slip or None, got {type(self.slip).__name__} {_shown(self.slip)}")
         m = self.motion
         unloaded = self.unloaded_min_height
-        if self.cantilever is None and not unloaded > 0:
+        if self.cantilever is None and not unloaded > 0 and isinstance(self.wall, RigidWall):
             raise ValueError(f"Scene: the smallest apex height is {_shown(unloaded)} m; it must be > 0 (the sphere "
-                             "would touch the undeformed wall); with a Cantilever the base may pass the wall")
-        if self.cantilever is not None and not self.rest_max_gap > 0:
-            raise ValueError(f"Scene: the largest base height plus the cantilever offset is {_shown(self.rest_max_gap)} "
-                             "m; it must be > 0 (the run starts with the sphere off the wall)")
+                             "would touch the rigid wall); the apex may pass an elastic wall (indentation, see "
+                             "simulate_contact), and with a Cantilever the base may pass the wall")
+        if not self.rest_max_gap > 0:
+            what = "base height plus the cantilever offset" if self.cantilever is not None else "apex height"
+            raise ValueError(f"Scene: the largest {what} is {_shown(self.rest_max_gap)} m; it must be > 0 (the run "
+                             "starts with the sphere off the wall)")
         if unloaded > 0:
             object.__setattr__(self, "_min_gap", unloaded)
+        elif self.cantilever is None:  # a prescribed apex indenting an elastic wall
+            object.__setattr__(self, "_min_gap", CONTACT_GAP_FRACTION * self.rest_max_gap)
         else:
             object.__setattr__(self, "_min_gap", held_off_gap(self.probe.radius, self.surface_forces,
                                                               self.cantilever.spring_constant, unloaded,
@@ -359,7 +363,8 @@ class Scene:
         (Derjaguin), ``k (Z - Z_rest) = F(Z)``, at the deepest base height --
         a repulsive double layer holding the sphere off the wall -- or, when
         nothing holds it off (the sphere reaches the wall),
-        :data:`CONTACT_GAP_FRACTION` of the largest rest height.
+        :data:`CONTACT_GAP_FRACTION` of the largest rest height (as for a
+        prescribed apex that indents an elastic wall).
         """
         return self._min_gap
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..physics import _checks
 
-__all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff"]
+__all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "ContactEvent", "ContactRun"]
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -168,3 +168,77 @@ class ContactCurve:
     states: tuple = field(repr=False)
     pull_off: tuple
     stats: ContactStats
+
+
+@dataclass(frozen=True)
+class ContactEvent:
+    """A jump of a run through contact (:func:`~afm_ehd.simulate_contact`).
+
+    Attributes
+    ----------
+    time : float
+        [s].
+    kind : str
+        ``"snap-in"`` (adhesive contact forms: the force jumps to the
+        adhesive branch), ``"contact"`` (a non-adhesive contact starts),
+        ``"pull-off"`` (an adhesive contact breaks at the end of its stable
+        branch) or ``"separation"`` (a non-adhesive contact ends).
+    apex_height : float
+        ``Z`` [m] at the event.
+    static_force : float
+        The wall's static force [N] on the contact branch there.
+    """
+
+    time: float
+    kind: str
+    apex_height: float
+    static_force: float
+
+
+@dataclass(frozen=True, eq=False)
+class ContactRun:
+    """A time-domain run through contact.
+
+    Attributes
+    ----------
+    time : ndarray
+        Output times [s].
+    base_height : ndarray or None
+        Cantilever base height [m] (None without a cantilever).
+    apex_height : ndarray
+        ``Z`` [m] (negative: below the undeformed wall).
+    force : ndarray
+        Force on the sphere [N], positive repulsive (with a cantilever
+        ``k d``).
+    drag_force : ndarray
+        Its film-drag part [N] (the rest is the wall's static force).
+    contact_radius : ndarray
+        [m], 0 out of contact.
+    regime : tuple of str
+        ``"hydrodynamic"`` (out of contact), ``"contact"`` or
+        ``"adhesive neck"`` (in contact with a tensile static force).
+    events : tuple of ContactEvent
+    stats : dict
+        ``rhs_evaluations``, ``contact_solves``, ``table_radii``,
+        ``wall_time`` [s].
+    """
+
+    time: np.ndarray
+    base_height: np.ndarray | None
+    apex_height: np.ndarray
+    force: np.ndarray
+    drag_force: np.ndarray
+    contact_radius: np.ndarray
+    regime: tuple
+    events: tuple
+    stats: dict
+
+    @property
+    def indentation(self) -> np.ndarray:
+        """``-Z`` [m]."""
+        return -self.apex_height
+
+    @property
+    def static_force(self) -> np.ndarray:
+        """``force - drag_force`` [N]: the wall's static (contact or adhesive) force."""
+        return self.force - self.drag_force

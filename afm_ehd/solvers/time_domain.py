@@ -563,4 +563,4 @@ def _check_gap(h, t, partial_result):
     hmin = float(h.min())
     if not hmin > 0.0:
         raise GapClosedError(f"the gap closed at t = {t:.6g} s (smallest gap {hmin:.3g} m): contact is outside "
-                             "the lubrication model", gap=hmin, time=float(t), partial=partial_result("gap closed"))
+                             "the lubrication model (simulate_contact runs through it)", gap=hmin, time=float(t), partial=partial_result("gap closed"))

@@ -1,0 +1,431 @@
+"""Approach, contact, dwell and retract in time: quasi-static contact coupled to the film's drag.
+
+This is the time-domain run *through* contact (:func:`simulate_contact`).
+Its formulation (documented in ``docs/contact.md``, "In time") is a
+quasi-static contact coupling:
+
+* The wall is elastic, so its state is the static one at the current apex
+  height: in contact, the exact contact solution of
+  :mod:`afm_ehd.solvers.contact` (wall operator, adhesion law) at contact
+  radius ``a``; out of contact, the undeformed wall (with a Maugis-Dugdale
+  law, its tension ``-sigma0`` acts where the rigid gap is below ``h0``).
+* The liquid acts through the Reynolds squeeze drag of the film on that
+  static gap, ``F_drag = -C Z'``, ``C = 6 pi mu int_a^inf r (r^2 - a^2) /
+  h_f^3 dr`` with ``h_f = max(h, film_cutoff)``: the film outside the contact
+  drains as the probe moves rigidly (``dh/dt = Z'`` outside the contact, 0
+  inside). Without the cutoff the drag diverges at the contact edge (the
+  gap opens like ``(r - a)^(3/2)``); the cutoff is the molecular thickness
+  below which the film is no longer a continuum. Out of contact this is
+  ``C = 6 pi mu R^2 / max(Z, h_c)``, the rigid-wall drag: the wall's elastic
+  flattening of the film (the elastohydrodynamics of :func:`simulate`) is
+  not part of this run.
+* With a cantilever the apex height follows from the massless spring
+  balance ``k (Z - Z_rest) = F_static + F_drag``, an ODE in ``Z`` integrated
+  under error control (scipy's LSODA); snap-in (the force jumping to the
+  adhesive branch at touch) and pull-off (the contact radius reaching the
+  end of its stable branch, where the contact breaks) are events the run
+  goes through. Without a cantilever the apex follows the motion and the
+  force is evaluated at every sample.
+
+The contact branch is tabulated once per run (one :func:`contact_curve` call
+on a geometric set of contact radii, cubic splines in ``a``).
+"""
+from __future__ import annotations
+
+import bisect
+import math
+import time as _time
+
+import numpy as np
+from scipy import integrate, interpolate, optimize
+
+from ..physics import _checks
+from ..physics.adhesion import JKRAdhesion, MaugisDugdale
+from .contact import _Branch, _Contact, _pull_offs, contact_curve
+from .contact_results import ContactEvent, ContactRun
+from .errors import SnapInError
+
+__all__ = ["simulate_contact", "ContactRun", "ContactEvent", "REGIMES"]
+
+#: Regime names per sample.
+REGIMES = ("hydrodynamic", "contact", "adhesive neck")
+#: ODE tolerance and table size per preset.
+PRESETS = {"fast": (1e-4, 33), "default": (1e-6, 49), "accurate": (1e-8, 97)}
+DEFAULT_SAMPLES = 200
+#: Drag-table nodes: Gauss points per panel and panels from the edge outwards.
+_DRAG_ORDER, _DRAG_PANELS = 6, 14
+
+
+def _drag_outside(mu, R, Z, hc):
+    return 6.0 * math.pi * mu * R * R / max(Z, hc)
+
+
+def _drag_in_contact(mu, R, state, hc) -> float:
+    """``6 pi mu int_a^inf r (r^2 - a^2) / max(h, hc)^3 dr`` on the state's static gap, with a rigid tail."""
+    a = state.contact_radius
+    r_max = min(6.0 * max(a, state.cohesive_radius), 0.999 * state._problem._limit())
+    x, w = np.polynomial.legendre.leggauss(_DRAG_ORDER)
+    edges = a + (r_max - a) * np.concatenate([[0.0], np.geomspace(1e-5, 1.0, _DRAG_PANELS)])
+    lo, hi = edges[:-1], edges[1:]
+    r = (0.5 * (hi - lo)[:, None] * (x[None, :] + 1.0) + lo[:, None]).ravel()
+    wt = (0.5 * (hi - lo)[:, None] * w[None, :]).ravel()
+    _, _, h = state.profile(np.concatenate([r, [r_max]]))
+    hf = np.maximum(h[:-1], hc)
+    body = float(np.sum(wt * r * (r * r - a * a) / hf**3))
+    hm = max(float(h[-1]), hc)
+    tail = R * (r_max**2 - a * a) / (2.0 * hm * hm) + R * R / hm  # h ~ h(r_max) + (r^2 - r_max^2) / 2R beyond
+    return 6.0 * math.pi * mu * (body + tail)
+
+
+class _Table:
+    """The contact branch ``delta(a), F(a), C(a)`` on ``[a_end, a_hi]`` (stable under displacement control)."""
+
+    def __init__(self, probe, wall, adhesion, depth, mu, hc, n, modes):
+        R = probe.radius
+        estar = wall.response.plane_strain_modulus
+        # a contact wide enough for the deepest indentation the run can reach (and the adhesive branch's ends)
+        probe_cap = 0.5 * probe.domain_radius
+        a_hi = 0.0
+        if depth > 0:
+            a_hi = float(contact_curve(probe, wall, [1.1 * depth], adhesion=adhesion, modes=modes).contact_radius[0])
+        a_hi = max(a_hi, math.sqrt(R * 1e-9) if adhesion is None else 0.0)
+        if adhesion is not None:  # twice JKR's radius at zero load
+            a_hi = max(a_hi, 2.0 * (6.0 * math.pi * adhesion.work * R * R / (4.0 * estar / 3.0)) ** (1.0 / 3.0))
+        a_hi = min(a_hi, probe_cap)
+        problem = _Contact(probe, wall, adhesion, modes)
+        branch = _Branch(problem)
+        a_end, self.load_end = 0.0, None
+        if adhesion is not None:
+            ends = {p.control: p for p in _pull_offs(branch, a_hi)}
+            self.load_end = ends["load"]
+            a_end = ends["displacement"].contact_radius
+            # denser towards the branch's end, where delta'(a) -> 0 (u^1.5 spacing: force and indentation
+            # interpolated to ~1e-6 with 49 radii on a layer, against 5e-4 on a geometric set)
+            a = a_end + (a_hi - a_end) * np.linspace(0.0, 1.0, n) ** 1.5
+        else:
+            a = a_hi * np.geomspace(1e-3, 1.0, n)
+        sols = [branch.at(float(x)) for x in a]
+        d = np.array([x.indentation for x in sols])
+        F = np.array([x.force for x in sols])
+        self.solves = problem.solves
+        # the drag varies slowly along the branch: every third state (and the last) carries it
+        pick = sorted(set(range(1 if a_end > 0 else 0, a.size, 3)) | {a.size - 1})
+        C = np.array([_drag_in_contact(mu, R, problem.state(sols[j])[0], hc) for j in pick])
+        self.log_drag = _Cubic(np.log(a[pick]), np.log(C))
+        self.a_end, self.a_hi = float(a[0]), float(a[-1])
+        if adhesion is None:  # delta ~ a^2, F ~ a^3: nearly straight in logarithms
+            self.delta = _Cubic(a, d, logs=True)
+            self.force = _Cubic(a, F, logs=True)
+        else:
+            self.delta = _Cubic(a, d)
+            self.force = _Cubic(a, F)
+        # the inverse a(delta) by a dense table and Newton steps on the spline
+        self._a_dense = np.geomspace(a[0], a[-1], 4000)
+        self._d_dense = self.delta.spline(self._a_dense)
+        self.radii = a
+        self.z_max = -float(d[0])  # the highest apex height in contact: the end of the branch
+        self.z_min = -float(d[-1])
+        self.adhesive = adhesion is not None
+
+    def radius(self, Z: float) -> float:
+        """Contact radius on the branch where ``delta(a) = -Z``."""
+        target = -Z
+        if target <= self.delta(self.a_end):
+            return self.a_end
+        if target >= self.delta(self.a_hi):
+            raise _Deeper(Z)
+        a = float(np.interp(target, self._d_dense, self._a_dense))
+        for _ in range(8):
+            value, slope = self.delta.value_slope(a)
+            if not slope > 0:
+                break
+            step = (value - target) / slope
+            a_new = min(max(a - step, self.a_end), self.a_hi)
+            if abs(a_new - a) <= 1e-13 * a:
+                return a_new
+            a = a_new
+        return optimize.brentq(lambda x: self.delta(x) - target, self.a_end, self.a_hi, xtol=1e-14 * self.a_hi,
+                               rtol=1e-13)
+
+    def at(self, Z: float):
+        a = self.radius(Z)
+        return a, self.force(a), math.exp(self.log_drag(math.log(a)))
+
+
+class _Cubic:
+    """A cubic spline with a fast scalar evaluation (Horner on its pieces; the run calls it ~1e4 times)."""
+
+    def __init__(self, x, y, logs=False):
+        self.logs = logs
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        sp = interpolate.CubicSpline(np.log(x), np.log(y)) if logs else interpolate.CubicSpline(x, y)
+        self._sp = sp
+        self.x = [float(v) for v in sp.x]
+        self.c = sp.c.T.tolist()
+
+    def spline(self, x):
+        x = np.asarray(x, dtype=float)
+        return np.exp(self._sp(np.log(x))) if self.logs else self._sp(x)
+
+    def _piece(self, x):
+        i = min(max(bisect.bisect_right(self.x, x) - 1, 0), len(self.c) - 1)
+        return x - self.x[i], self.c[i]
+
+    def __call__(self, x: float) -> float:
+        if self.logs:
+            t, (c3, c2, c1, c0) = self._piece(math.log(x))
+            return math.exp(((c3 * t + c2) * t + c1) * t + c0)
+        t, (c3, c2, c1, c0) = self._piece(x)
+        return ((c3 * t + c2) * t + c1) * t + c0
+
+    def value_slope(self, x: float):
+        if self.logs:
+            t, (c3, c2, c1, c0) = self._piece(math.log(x))
+            v = math.exp(((c3 * t + c2) * t + c1) * t + c0)
+            return v, v / x * ((3.0 * c3 * t + 2.0 * c2) * t + c1)
+        t, (c3, c2, c1, c0) = self._piece(x)
+        return ((c3 * t + c2) * t + c1) * t + c0, (3.0 * c3 * t + 2.0 * c2) * t + c1
+
+
+class _Deeper(Exception):
+    def __init__(self, Z):
+        self.Z = Z
+
+
+def _outside_force(adhesion, R, Z) -> float:
+    """Static force out of contact: a Maugis-Dugdale tension over the rigid gap below h0 (Derjaguin), else 0."""
+    if isinstance(adhesion, MaugisDugdale) and Z < adhesion.range:
+        return -adhesion.tension * 2.0 * math.pi * R * (adhesion.range - max(Z, 0.0))
+    return 0.0
+
+
+def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
+    from ..scene.bodies import Sphere
+    from ..scene.scene import Scene
+
+    if not isinstance(scene, Scene):
+        raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    if not isinstance(scene.probe, Sphere):
+        raise TypeError(f"simulate_contact needs a Sphere probe (its film drag out of contact is the sphere's), got "
+                        f"{type(scene.probe).__name__}")
+    wall = scene.wall
+    if hasattr(wall, "modulus"):
+        raise TypeError(f"{type(wall).__name__}: creep in contact is not modelled by simulate_contact; use "
+                        "wall.at_modulus(E) for the elastic wall of a chosen modulus")
+    if getattr(wall, "is_rigid", False) or getattr(wall.response, "plane_strain_modulus", None) is None:
+        raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
+                        f"got {type(wall).__name__}")
+    if scene.surface_forces:
+        raise ValueError(f"simulate_contact does not take surface forces yet (the scene has "
+                         f"{', '.join(f.name for f in scene.surface_forces)}); model adhesion with adhesion="
+                         "MaugisDugdale(...) or JKRAdhesion(...), or run the scene out of contact with simulate")
+    if scene.slip is not None:
+        raise ValueError("simulate_contact does not take slip yet; pass a scene with slip=None")
+    if adhesion is not None and not isinstance(adhesion, (MaugisDugdale, JKRAdhesion)):
+        raise TypeError(f"adhesion must be None, MaugisDugdale or JKRAdhesion, got {type(adhesion).__name__} "
+                        f"{_checks.shown(adhesion)}")
+    if preset not in PRESETS:
+        raise ValueError(f"preset must be one of {sorted(PRESETS)}, got {_checks.shown(preset)}")
+    if on_snap_in not in ("jump", "stop"):
+        raise ValueError(f"on_snap_in must be 'jump' (go through contact) or 'stop' (end the run there with "
+                         f"SnapInError), got {_checks.shown(on_snap_in)}")
+    hc = _checks.positive("film_cutoff", film_cutoff, "m")
+    if samples is not None:
+        samples = _checks.positive_int("samples", samples)
+        if samples < 8:
+            raise ValueError(f"samples must be >= 8, got {_checks.shown(samples)}")
+    return hc, samples
+
+
+def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: int | None = None,
+                     on_snap_in: str = "jump", film_cutoff: float = 1e-9, modes: int | None = None) -> ContactRun:
+    """Run the scene's motion through contact: approach, contact, dwell, retract and pull-off.
+
+    Parameters
+    ----------
+    scene : Scene
+        A sphere over an elastic wall (half-space, layer, bilayer), with or
+        without a cantilever (the motion then drives its base, which may pass
+        the wall). No surface forces or slip (yet).
+    adhesion : MaugisDugdale or JKRAdhesion, optional
+        Adhesion law of the contact; None for a non-adhesive contact.
+    preset : {"fast", "default", "accurate"}
+        ODE tolerance (relative 1e-4, 1e-6, 1e-8) and contact-table size
+        (33, 49, 97 contact radii).
+    samples : int, optional
+        Output samples (>= 8); default 200, or a MeasuredMotion's own times.
+    on_snap_in : {"jump", "stop"}
+        ``"jump"``: the run goes through the first contact (snap-in);
+        ``"stop"``: it ends there with :class:`SnapInError` (``partial`` = the
+        run up to the sample before).
+    film_cutoff : float
+        Smallest film thickness [m] of the drag (> 0; default 1 nm).
+    modes : int, optional
+        Edge-basis size of the contact solves (see :func:`contact_curve`).
+
+    Returns
+    -------
+    ContactRun
+        Per sample: time, base and apex height, indentation, force (total and
+        drag), contact radius and regime (``"hydrodynamic"`` out of contact,
+        ``"contact"``, ``"adhesive neck"`` in contact under tension); the
+        events (snap-in, pull-off) and statistics.
+    """
+    hc, samples = _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff)
+    t0 = _time.perf_counter()
+    rtol, n_table = PRESETS[preset]
+    m, probe, R, mu = scene.motion, scene.probe, scene.probe.radius, scene.fluid.viscosity
+    cant = scene.cantilever
+    ts = float(getattr(m, "start_time", 0.0))
+    if samples is None and m.name == "measured":
+        t_out = np.array(m.time, dtype=float)
+    else:
+        t_out = np.linspace(ts, ts + m.duration, (samples or DEFAULT_SAMPLES) + 1)
+    offset = cant.offset if cant is not None else 0.0
+    z_rest = np.asarray(m.apex_height(t_out), dtype=float) + offset
+    depth = max(-float(z_rest.min()), 0.0)
+    table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
+    run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol)
+    try:
+        out = run.go(t_out, on_snap_in)
+    except _Deeper as exc:
+        raise ValueError(f"the apex reached {exc.Z:.6g} m, deeper than the contact table ({-table.z_min:.6g} m "
+                         "indentation)") from None
+    except _Stop as stop:
+        raise SnapInError(f"{run.events[-1].kind} at t = {stop.t:.6g} s (apex height {stop.Z:.4g} m): the run stops "
+                          "there (on_snap_in='stop'; pass 'jump' to go through contact)", gap=0.0, time=float(stop.t),
+                          partial=run.result(stop.rows, t0, t_out, table)) from None
+    return run.result(out, t0, t_out, table)
+
+
+class _Runner:
+    def __init__(self, table, adhesion, R, mu, hc, motion, cant, offset, rtol):
+        self.tb, self.adh, self.R, self.mu, self.hc = table, adhesion, R, mu, hc
+        self.m, self.cant, self.offset, self.rtol = motion, cant, offset, rtol
+        self.events = []
+        span = float(motion.max_gap - motion.min_gap)
+        self.atol = rtol * 1e-2 * max(span, 1e-12)
+        self.rhs_calls = 0
+        self.steps = 0
+        # out of contact the wall is undeformed: contact starts where the apex reaches it (or, without adhesion,
+        # the table's first indentation, ~1e-6 of the deepest); it ends at the top of the branch, z_max
+        self.z_touch = min(0.0, table.z_max)
+
+    # -- the static force and drag of a state --------------------------------------------------------------------
+    def state(self, Z, contact):
+        """(contact radius, static force, drag coefficient)."""
+        if contact:
+            return self.tb.at(Z)
+        return 0.0, _outside_force(self.adh, self.R, Z), _drag_outside(self.mu, self.R, Z, self.hc)
+
+    def z_rest(self, t):
+        return float(self.m.apex_height(t)) + self.offset
+
+    def rate(self, t, Z, contact):
+        self.rhs_calls += 1
+        _, F, C = self.state(Z, contact)
+        return (F - self.cant.spring_constant * (Z - self.z_rest(t))) / C
+
+    # -- the run -----------------------------------------------------------------------------------------------------
+    def go(self, t_out, on_snap_in):
+        rows = []
+        if self.cant is None:
+            return self._prescribed(t_out, on_snap_in, rows)
+        return self._spring(t_out, on_snap_in, rows)
+
+    def _row(self, t, Z, contact, zdot=None):
+        a, F, C = self.state(Z, contact)
+        if self.cant is not None:
+            zr = self.z_rest(t)
+            total = self.cant.spring_constant * (Z - zr)
+            drag = total - F
+            base = zr - self.offset
+        else:
+            zdot = float(self.m.apex_velocity(t)) if zdot is None else zdot
+            drag = -C * zdot
+            total = F + drag
+            base = None
+        regime = "hydrodynamic" if not contact else ("adhesive neck" if F < 0 else "contact")
+        return (t, base, Z, total, drag, a, regime)
+
+    def _prescribed(self, t_out, on_snap_in, rows):
+        contact = False
+        for t in t_out:
+            Z = float(self.m.apex_height(t))
+            zdot = float(self.m.apex_velocity(t))
+            if not contact and Z <= self.z_touch:
+                contact = True
+                self._event(t, "snap-in" if self.tb.adhesive else "contact", Z, on_snap_in, rows)
+            elif contact and Z > self.tb.z_max:
+                contact = False
+                self.events.append(ContactEvent(float(t), "pull-off" if self.tb.adhesive else "separation", Z,
+                                                self.tb.force(self.tb.a_end)))
+            rows.append(self._row(t, Z, contact, zdot))
+        return rows
+
+    def _event(self, t, kind, Z, on_snap_in, rows):
+        _, F, _ = self.state(Z, True)
+        self.events.append(ContactEvent(float(t), kind, float(Z), F))
+        if on_snap_in == "stop":
+            raise _Stop(t, Z, rows)
+
+    def _spring(self, t_out, on_snap_in, rows):
+        t, Z, contact = float(t_out[0]), self.z_rest(float(t_out[0])), False
+        if Z <= self.z_touch:
+            raise ValueError(f"the cantilever starts with the sphere on the wall (rest height {Z:.6g} m); start the "
+                             "motion with the sphere off the wall")
+        rows.append(self._row(t, Z, contact))
+        i = 1
+        t_end = float(t_out[-1])
+        while t < t_end:
+            if contact:
+                ev = lambda t_, y, c=True: y[0] - self.tb.z_max * (1.0 - 1e-12 * np.sign(self.tb.z_max))  # noqa: E731
+                ev.direction = 1.0
+            else:
+                ev = lambda t_, y, c=False: y[0] - self.z_touch  # noqa: E731
+                ev.direction = -1.0
+            ev.terminal = True
+            t_eval = t_out[i:]
+            sol = integrate.solve_ivp(lambda t_, y, c=contact: [self.rate(t_, y[0], c)], (t, t_end), [Z],
+                                      method="LSODA", t_eval=t_eval, events=ev, rtol=self.rtol,
+                                      atol=self.atol)
+            sol.t = np.atleast_1d(np.asarray(sol.t, dtype=float))
+            if sol.t.size == 0:
+                sol.y = np.zeros((1, 0))
+            self.steps += int(sol.t.size)
+            for tk, zk in zip(sol.t, sol.y[0]):
+                rows.append(self._row(float(tk), float(zk), contact))
+                i += 1
+            if sol.status == 1 and sol.t_events[0].size:
+                t = float(sol.t_events[0][0])
+                Z = float(sol.y_events[0][0][0])
+                if contact:
+                    self.events.append(ContactEvent(t, "pull-off" if self.tb.adhesive else "separation", Z,
+                                                    self.tb.force(self.tb.a_end)))
+                    contact = False
+                    Z = max(Z, self.z_touch * (1.0 + 1e-9) + 1e-15)
+                else:
+                    contact = True
+                    Z = min(Z, self.tb.z_max)
+                    self._event(t, "snap-in" if self.tb.adhesive else "contact", Z, on_snap_in, rows)
+                continue
+            if sol.status != 0:
+                from .errors import ConvergenceError
+
+                raise ConvergenceError(f"the contact run's integrator failed at t = {sol.t[-1] if sol.t.size else t:.6g}"
+                                       f" s: {sol.message}")
+            break
+        return rows
+
+    def result(self, rows, t0, t_out, table):
+        cols = list(zip(*rows))
+        base = None if self.cant is None else np.array(cols[1], dtype=float)
+        stats = {"rhs_evaluations": self.rhs_calls, "contact_solves": table.solves,
+                 "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
+        return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
+                          np.array(cols[5]), tuple(cols[6]), tuple(self.events), stats)
+
+
+class _Stop(Exception):
+    def __init__(self, t, Z, rows):
+        self.t, self.Z, self.rows = t, Z, rows

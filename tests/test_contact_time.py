@@ -1,0 +1,122 @@
+"""Runs through contact in time (simulate_contact): against the static contact solver, JKR's pull-off and the
+rigid-gap Reynolds drag (issue 25)."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import afm_ehd as ae
+from afm_ehd import simulate_contact
+
+R, E, MU, W = 5e-6, 100e3, 1e-3, 1e-4
+ESTAR = E / 0.75
+
+
+def _scene(wall, times, heights, k=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ae.ModelValidityWarning)
+        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), wall, ae.MeasuredMotion(times, heights),
+                        cantilever=None if k is None else ae.Cantilever(k))
+
+
+def _cycle(slow=1.0):
+    """Base: 100 nm above the wall -> 200 nm past it (0.3 s), dwell 0.1 s, retract to 400 nm above (0.6 s)."""
+    return np.array([0, 0.3, 0.4, 1.0, 1.1]) * slow, np.array([100e-9, -200e-9, -200e-9, 400e-9, 400e-9])
+
+
+def test_slow_approach_with_a_cantilever_follows_the_static_force_indentation_curve():
+    """Non-adhesive layer, base speed 10 pm/s: every contact sample's (indentation, force) beyond 20 nm is on
+    contact_curve to 1e-4 (the film drag), and its static part everywhere to the table's interpolation error."""
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    t, z = np.linspace(0.0, 3e4, 4), np.linspace(100e-9, -200e-9, 4)
+    run = simulate_contact(_scene(layer, t, z, k=0.05), samples=60)
+    inside = np.array([g == "contact" for g in run.regime])
+    assert inside.sum() > 20 and run.regime[0] == "hydrodynamic" and [e.kind for e in run.events] == ["contact"]
+    static = ae.contact_curve(ae.Sphere(R), layer, run.indentation[inside])
+    deep = run.indentation[inside] > 20e-9
+    assert np.max(np.abs(run.force[inside][deep] / static.force[deep] - 1)) < 1e-4
+    assert np.max(np.abs(run.static_force[inside] / static.force - 1)) < 1e-5
+    assert np.max(np.abs(run.contact_radius[inside] / static.contact_radius - 1)) < 1e-5
+    # the spring balance holds at every sample
+    k = 0.05
+    assert np.allclose(run.force, k * (run.apex_height - run.base_height), rtol=0, atol=1e-15)
+
+
+def test_jkr_pull_off_with_a_cantilever():
+    """JKR on a half-space, slow cycle: the most tensile force is JKR's load-controlled pull-off -1.5 pi R W (the
+    cantilever passes the force minimum before its own fold), and the contact breaks at the displacement-controlled
+    end, delta = a^2 / R - sqrt(2 pi W a / E*) at a^(3/2) = (R / 4) sqrt(2 pi W / E*)."""
+    hs = ae.ElasticHalfSpace(E, 0.5)
+    run = simulate_contact(_scene(hs, *_cycle(100.0), k=0.01), adhesion=ae.JKRAdhesion(W), samples=2000)
+    assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
+    assert set(run.regime) == {"hydrodynamic", "contact", "adhesive neck"}
+    assert run.force.min() / (-1.5 * math.pi * R * W) == pytest.approx(1.0, abs=3e-4)
+    a_d = ((R / 4) * math.sqrt(2 * math.pi * W / ESTAR)) ** (2 / 3)
+    delta_d = a_d**2 / R - math.sqrt(2 * math.pi * W * a_d / ESTAR)
+    assert run.events[1].apex_height == pytest.approx(-delta_d, rel=1e-6)
+    # after the pull-off the sphere is free: no static force, regime hydrodynamic
+    after = run.time > run.events[1].time
+    assert np.all(run.contact_radius[after] == 0) and np.all(run.static_force[after] == 0)
+
+
+def test_snap_in_is_a_jump_the_run_goes_through_or_stops_at():
+    hs = ae.ElasticHalfSpace(E, 0.5)
+    scene = _scene(hs, *_cycle(), k=0.01)
+    run = simulate_contact(scene, adhesion=ae.JKRAdhesion(W), samples=400)
+    snap = run.events[0]
+    # the force jumps to the adhesive branch at touch: JKR at delta = 0, a0^3 = 2 pi W R^2 / E*,
+    # F(a0) = 4 E* a0^3 / 3R - sqrt(8 pi W E* a0^3) = -(4/3) pi R W
+    a0 = (2 * math.pi * W * R * R / ESTAR) ** (1 / 3)
+    f0 = 4 * ESTAR * a0**3 / (3 * R) - math.sqrt(8 * math.pi * W * ESTAR * a0**3)
+    assert f0 == pytest.approx(-4 / 3 * math.pi * R * W, rel=1e-12)
+    assert snap.kind == "snap-in" and snap.apex_height == pytest.approx(0.0, abs=1e-15)
+    assert snap.static_force == pytest.approx(f0, rel=1e-6)
+    # within one sample after the touch the apex has jumped below the wall, pulled by the contact
+    i = int(np.searchsorted(run.time, snap.time))
+    assert run.apex_height[i + 1] < -0.1 * a0**2 / R
+    with pytest.raises(ae.SnapInError, match=r"snap-in at t = .*on_snap_in='stop'") as info:
+        simulate_contact(scene, adhesion=ae.JKRAdhesion(W), samples=400, on_snap_in="stop")
+    part = info.value.partial
+    assert part.time[-1] < snap.time and set(part.regime) == {"hydrodynamic"}
+    assert info.value.time == pytest.approx(snap.time, rel=1e-9)
+
+
+def test_prescribed_apex_through_contact_has_the_static_force_plus_the_rigid_film_drag():
+    """Without a cantilever the apex follows the motion: out of contact the force is the rigid-gap Reynolds drag
+    -6 pi mu R^2 Z' / Z, in contact the static contact force (plus the film's drag)."""
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    t, z = np.array([0.0, 1.0, 1.2, 2.2]), np.array([200e-9, -150e-9, -150e-9, 300e-9])
+    scene = _scene(layer, t, z)
+    run = simulate_contact(scene, adhesion=ae.JKRAdhesion(W), samples=200)
+    out = np.array([g == "hydrodynamic" for g in run.regime]) & (run.apex_height > 1e-9)
+    zdot = scene.motion.apex_velocity(run.time[out])
+    assert np.allclose(run.force[out], -6 * math.pi * MU * R * R * zdot / run.apex_height[out], rtol=1e-12, atol=0)
+    inside = np.array([g != "hydrodynamic" for g in run.regime])
+    static = ae.contact_curve(ae.Sphere(R), layer, contact_radii=run.contact_radius[inside],
+                              adhesion=ae.JKRAdhesion(W))
+    assert np.max(np.abs(run.indentation[inside] - static.indentation)) < 1e-6 * 150e-9
+    assert np.max(np.abs(run.static_force[inside] - static.force)) < 1e-5 * np.abs(static.force).max()
+    assert run.base_height is None and [e.kind for e in run.events] == ["snap-in", "pull-off"]
+
+
+def test_bad_input_names_the_value():
+    hs = ae.ElasticHalfSpace(E, 0.5)
+    scene = _scene(hs, *_cycle(), k=0.01)
+    with pytest.raises(ValueError, match=r"film_cutoff must be > 0 m, got 0\.0"):
+        simulate_contact(scene, film_cutoff=0.0)
+    with pytest.raises(ValueError, match=r"on_snap_in must be 'jump'.*got 'maybe'"):
+        simulate_contact(scene, on_snap_in="maybe")
+    with pytest.raises(ValueError, match=r"preset must be one of"):
+        simulate_contact(scene, preset="best")
+    with pytest.raises(TypeError, match="elastic wall"):
+        simulate_contact(_scene(ae.RigidWall(), [0, 1, 2, 3], [3e-8, 2e-8, 1e-8, 2e-8], k=0.01))
+    with pytest.raises(TypeError, match="creep in contact"):
+        simulate_contact(_scene(ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5), *_cycle(), k=0.01))
+    with pytest.raises(ValueError, match="does not take surface forces yet.*van_der_waals"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sc = ae.Scene(ae.Sphere(R), ae.Fluid(MU), hs, ae.Approach(60e-9, 10e-9, 1e-6), [ae.VanDerWaals(1e-20)])
+        simulate_contact(sc)
+    with pytest.raises(TypeError, match="adhesion must be None, MaugisDugdale or JKRAdhesion"):
+        simulate_contact(scene, adhesion=ae.VanDerWaals(1e-20))
