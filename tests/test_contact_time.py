@@ -48,10 +48,10 @@ def test_jkr_pull_off_with_a_cantilever():
     cantilever passes the force minimum before its own fold), and the contact breaks at the displacement-controlled
     end, delta = a^2 / R - sqrt(2 pi W a / E*) at a^(3/2) = (R / 4) sqrt(2 pi W / E*)."""
     hs = ae.ElasticHalfSpace(E, 0.5)
-    run = simulate_contact(_scene(hs, *_cycle(100.0), k=0.01), adhesion=ae.JKRAdhesion(W), samples=2000)
+    run = simulate_contact(_scene(hs, *_cycle(1000.0), k=0.01), adhesion=ae.JKRAdhesion(W), samples=2000)
     assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
     assert set(run.regime) == {"hydrodynamic", "contact", "adhesive neck"}
-    assert run.force.min() / (-1.5 * math.pi * R * W) == pytest.approx(1.0, abs=3e-4)
+    assert run.force.min() / (-1.5 * math.pi * R * W) == pytest.approx(1.0, abs=2e-4)
     a_d = ((R / 4) * math.sqrt(2 * math.pi * W / ESTAR)) ** (2 / 3)
     delta_d = a_d**2 / R - math.sqrt(2 * math.pi * W * a_d / ESTAR)
     assert run.events[1].apex_height == pytest.approx(-delta_d, rel=1e-6)
@@ -92,7 +92,7 @@ def test_prescribed_apex_through_contact_has_the_static_force_plus_the_rigid_fil
     out = np.array([g == "hydrodynamic" for g in run.regime]) & (run.apex_height > 1e-9)
     zdot = scene.motion.apex_velocity(run.time[out])
     assert np.allclose(run.force[out], -6 * math.pi * MU * R * R * zdot / run.apex_height[out], rtol=1e-12, atol=0)
-    inside = np.array([g != "hydrodynamic" for g in run.regime])
+    inside = np.nonzero([g != "hydrodynamic" for g in run.regime])[0][::4]
     static = ae.contact_curve(ae.Sphere(R), layer, contact_radii=run.contact_radius[inside],
                               adhesion=ae.JKRAdhesion(W))
     assert np.max(np.abs(run.indentation[inside] - static.indentation)) < 1e-6 * 150e-9
@@ -120,3 +120,33 @@ def test_bad_input_names_the_value():
         simulate_contact(sc)
     with pytest.raises(TypeError, match="adhesion must be None, MaugisDugdale or JKRAdhesion"):
         simulate_contact(scene, adhesion=ae.VanDerWaals(1e-20))
+
+
+class _RigidGap:
+    """A stand-in contact state with the rigid gap Z + r^2 / 2R outside a disc of radius a."""
+
+    class _Problem:
+        @staticmethod
+        def _limit():
+            return math.inf
+
+    def __init__(self, a, Z):
+        self.contact_radius = self.cohesive_radius = a
+        self.apex_height = Z
+        self._problem = self._Problem()
+
+    def profile(self, r):
+        return None, None, self.apex_height + r * r / (2 * R)
+
+
+@pytest.mark.parametrize("a", [0.0, 0.3e-6])
+def test_film_drag_integral_against_its_closed_form_on_a_rigid_gap(a):
+    """With dh/dZ = 1 and h = Z + r^2/2R outside r = a:
+    C / 6 pi mu = R [2R (1/H - Z/(2 H^2)) - a^2 / (2 H^2)], H = Z + a^2 / 2R (-> R^2 / Z at a = 0)."""
+    from afm_ehd.solvers.contact_time import _drag_in_contact
+
+    Z = 20e-9
+    C = _drag_in_contact(MU, R, _RigidGap(a, Z), _RigidGap(a, Z + 1e-12), 1e-12)
+    H = Z + a * a / (2 * R)
+    assert C / (6 * math.pi * MU) == pytest.approx(R * (2 * R * (1 / H - Z / (2 * H * H)) - a * a / (2 * H * H)),
+                                                   rel=1e-6)

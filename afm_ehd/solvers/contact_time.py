@@ -10,10 +10,11 @@ quasi-static contact coupling:
   radius ``a``; out of contact, the undeformed wall (with a Maugis-Dugdale
   law, its tension ``-sigma0`` acts where the rigid gap is below ``h0``).
 * The liquid acts through the Reynolds squeeze drag of the film on that
-  static gap, ``F_drag = -C Z'``, ``C = 6 pi mu int_a^inf r (r^2 - a^2) /
-  h_f^3 dr`` with ``h_f = max(h, film_cutoff)``: the film outside the contact
-  drains as the probe moves rigidly (``dh/dt = Z'`` outside the contact, 0
-  inside). Without the cutoff the drag diverges at the contact edge (the
+  static gap, ``F_drag = -C Z'``, ``C = 6 pi mu int_a^inf 2 r Q / h_f^3 dr``
+  with ``h_f = max(h, film_cutoff)`` and the flux ``Q = int_a^r (dh/dZ) s ds``
+  of the film thinning at the rate the static branch gives (the wall follows
+  the probe near the contact edge, moves rigidly far out; 0 inside the
+  contact). Without the cutoff the drag diverges at the contact edge (the
   gap opens like ``(r - a)^(3/2)``); the cutoff is the molecular thickness
   below which the film is no longer a continuum. Out of contact this is
   ``C = 6 pi mu R^2 / max(Z, h_c)``, the rigid-wall drag: the wall's elastic
@@ -60,8 +61,21 @@ def _drag_outside(mu, R, Z, hc):
     return 6.0 * math.pi * mu * R * R / max(Z, hc)
 
 
-def _drag_in_contact(mu, R, state, hc) -> float:
-    """``6 pi mu int_a^inf r (r^2 - a^2) / max(h, hc)^3 dr`` on the state's static gap, with a rigid tail."""
+#: Relative step in the contact radius for the gap's rate along the branch.
+_RATE_STEP = 1e-6
+
+
+def _drag_in_contact(mu, R, state, nearby, hc) -> float:
+    """The film's drag coefficient [N s/m] at a contact ``state`` (``F_drag = -C Z'``).
+
+    ``C = 6 pi mu int_a^inf 2 r Q(r) / max(h, hc)^3 dr`` with the flux
+    ``Q(r) = int_a^r g(s) s ds`` of the film's thinning rate per unit apex
+    speed ``g = dh/dZ`` along the branch (from ``nearby``, the state at a
+    contact radius ``_RATE_STEP`` larger): near the edge the wall follows the
+    probe and ``g -> 0``; far out ``g -> 1`` (rigid). Beyond ``r_max`` the gap
+    is ``h(r_max) + (r^2 - r_max^2) / 2R`` and ``g = 1`` (closed-form tail).
+    Out of contact the same formula gives ``6 pi mu R^2 / Z``.
+    """
     a = state.contact_radius
     r_max = min(6.0 * max(a, state.cohesive_radius), 0.999 * state._problem._limit())
     x, w = np.polynomial.legendre.leggauss(_DRAG_ORDER)
@@ -69,11 +83,16 @@ def _drag_in_contact(mu, R, state, hc) -> float:
     lo, hi = edges[:-1], edges[1:]
     r = (0.5 * (hi - lo)[:, None] * (x[None, :] + 1.0) + lo[:, None]).ravel()
     wt = (0.5 * (hi - lo)[:, None] * w[None, :]).ravel()
-    _, _, h = state.profile(np.concatenate([r, [r_max]]))
+    radii = np.concatenate([r, [r_max]])
+    h = state.profile(radii)[2]
+    g = (nearby.profile(radii)[2] - h) / (nearby.apex_height - state.apex_height)
+    # flux by the trapezoidal rule on the (increasing) nodes, from the edge where Q = 0
+    gr = g * radii
+    Q = np.concatenate([[0.5 * gr[0] * (radii[0] - a)], 0.5 * (gr[1:] + gr[:-1]) * np.diff(radii)]).cumsum()
     hf = np.maximum(h[:-1], hc)
-    body = float(np.sum(wt * r * (r * r - a * a) / hf**3))
-    hm = max(float(h[-1]), hc)
-    tail = R * (r_max**2 - a * a) / (2.0 * hm * hm) + R * R / hm  # h ~ h(r_max) + (r^2 - r_max^2) / 2R beyond
+    body = float(np.sum(wt * 2.0 * r * Q[:-1] / hf**3))
+    hm, qm = max(float(h[-1]), hc), float(Q[-1])
+    tail = R * qm / (hm * hm) + R * R / hm
     return 6.0 * math.pi * mu * (body + tail)
 
 
@@ -110,7 +129,9 @@ class _Table:
         self.solves = problem.solves
         # the drag varies slowly along the branch: every third state (and the last) carries it
         pick = sorted(set(range(1 if a_end > 0 else 0, a.size, 3)) | {a.size - 1})
-        C = np.array([_drag_in_contact(mu, R, problem.state(sols[j])[0], hc) for j in pick])
+        C = np.array([_drag_in_contact(mu, R, problem.state(sols[j])[0],
+                                       problem.state(branch.at(float(a[j]) * (1.0 + _RATE_STEP)))[0], hc)
+                      for j in pick])
         self.log_drag = _Cubic(np.log(a[pick]), np.log(C))
         self.a_end, self.a_hi = float(a[0]), float(a[-1])
         if adhesion is None:  # delta ~ a^2, F ~ a^3: nearly straight in logarithms
