@@ -82,6 +82,7 @@ def test_snap_in_is_a_jump_the_run_goes_through_or_stops_at():
     assert info.value.time == pytest.approx(snap.time, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_prescribed_apex_through_contact_has_the_static_force_plus_the_rigid_film_drag():
     """Without a cantilever the apex follows the motion: out of contact the force is the rigid-gap Reynolds drag
     -6 pi mu R^2 Z' / Z, in contact the static contact force (plus the film's drag)."""
@@ -111,8 +112,9 @@ def test_bad_input_names_the_value():
         simulate_contact(scene, preset="best")
     with pytest.raises(TypeError, match="elastic wall"):
         simulate_contact(_scene(ae.RigidWall(), [0, 1, 2, 3], [3e-8, 2e-8, 1e-8, 2e-8], k=0.01))
-    with pytest.raises(TypeError, match="creep in contact"):
-        simulate_contact(_scene(ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5), *_cycle(), k=0.01))
+    with pytest.raises(ValueError, match="adhesion on a viscoelastic wall"):
+        simulate_contact(_scene(ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5), *_cycle(), k=0.01),
+                         adhesion=ae.JKRAdhesion(W))
     with pytest.raises(ValueError, match="does not take surface forces yet.*van_der_waals"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -150,3 +152,54 @@ def test_film_drag_integral_against_its_closed_form_on_a_rigid_gap(a):
     H = Z + a * a / (2 * R)
     assert C / (6 * math.pi * MU) == pytest.approx(R * (2 * R * (1 / H - Z / (2 * H * H)) - a * a / (2 * H * H)),
                                                    rel=1e-6)
+
+
+# -- viscoelastic walls: the contact creeps ------------------------------------------------------------------------
+
+ZENER = ae.Zener(50e3, 200e3, 0.5)
+
+
+@pytest.mark.slow
+def test_ramp_and_hold_on_a_zener_half_space_is_lee_radoks_hereditary_hertz_force():
+    """Prescribed apex: F(t) = int E(t - s) dPhi/ds ds with Phi = (4/3) sqrt(R) delta^(3/2) / (1 - nu^2) and
+    E(t) = E_r + (E_g - E_r) exp(-t / tau), by direct quadrature, while the contact grows or holds."""
+    from scipy import integrate as si
+
+    wall = ae.ViscoelasticHalfSpace(ZENER, 0.5)
+    scene = _scene(wall, [0.0, 0.5, 3.5, 4.0, 4.5], [100e-9, -200e-9, -200e-9, 300e-9, 300e-9])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ae.AccuracyWarning)  # the retract (a shrinking contact)
+        run = simulate_contact(scene, samples=45)
+    m = scene.motion
+    t_c = run.events[0].time
+    assert run.events[0].kind == "contact" and run.stats["lee_radok_exact"] is False
+
+    def dphi(s):
+        d = max(-float(m.apex_height(s)), 0.0)
+        return 2 * math.sqrt(R) / 0.75 * math.sqrt(d) * -float(m.apex_velocity(s))
+
+    def relax(t):
+        return ZENER.rubbery_modulus + (ZENER.glassy_modulus - ZENER.rubbery_modulus) * math.exp(-t / 0.5)
+
+    growing = (run.time > t_c) & (run.time <= 3.5)
+    ref = np.array([si.quad(lambda s: relax(t - s) * dphi(s), t_c, min(t, 0.5), epsabs=0, epsrel=1e-11,
+                            limit=200)[0] for t in run.time[growing]])
+    assert np.max(np.abs(run.static_force[growing] - ref)) < 1e-5 * ref.max()
+    # holding: the force relaxes towards the rubbery Hertz force at 200 nm
+    hertz_r = 4 / 3 * ZENER.rubbery_modulus / 0.75 * math.sqrt(R) * (200e-9) ** 1.5
+    assert run.static_force[growing][-1] > hertz_r and run.static_force[growing][-1] < 1.01 * hertz_r
+
+
+def test_creep_under_a_cantilever_ends_on_the_relaxed_static_curve():
+    """Base held 200 nm past the wall for 120 relaxation times: the apex creeps in (with the retardation time
+    tau E_g / E_r = 2 s or longer under the spring), and the final state is on contact_curve at the rubbery
+    modulus."""
+    wall = ae.ViscoelasticLayer(ZENER, 0.45, 1e-6)
+    scene = _scene(wall, [0.0, 0.3, 60.3, 60.4], [100e-9, -200e-9, -200e-9, -200e-9], k=0.05)
+    run = simulate_contact(scene, samples=200)
+    assert [e.kind for e in run.events] == ["contact"] and run.stats["lee_radok_exact"] is True
+    hold = run.time >= 0.3
+    z = run.apex_height[hold]
+    assert z[-1] < z[0] - 5e-9  # it creeps in
+    relaxed = ae.contact_curve(ae.Sphere(R), wall.at_modulus(ZENER.rubbery_modulus), [run.indentation[-1]])
+    assert run.static_force[-1] / relaxed.force[0] == pytest.approx(1.0, abs=1e-5)

@@ -231,8 +231,11 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
                         f"{type(scene.probe).__name__}")
     wall = scene.wall
     if hasattr(wall, "modulus"):
-        raise TypeError(f"{type(wall).__name__}: creep in contact is not modelled by simulate_contact; use "
-                        "wall.at_modulus(E) for the elastic wall of a chosen modulus")
+        if adhesion is not None:
+            raise ValueError(f"adhesion on a viscoelastic wall ({type(wall).__name__}) is not modelled by "
+                             "simulate_contact (its crack edge has its own rate dependence); pass adhesion=None "
+                             "for the creeping contact, or wall.at_modulus(E) for an elastic wall")
+        wall = wall.at_modulus(wall.youngs_modulus)
     if getattr(wall, "is_rigid", False) or getattr(wall.response, "plane_strain_modulus", None) is None:
         raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
                         f"got {type(wall).__name__}")
@@ -305,8 +308,18 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     offset = cant.offset if cant is not None else 0.0
     z_rest = np.asarray(m.apex_height(t_out), dtype=float) + offset
     depth = max(-float(z_rest.min()), 0.0)
-    table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
-    run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol)
+    if hasattr(scene.wall, "modulus"):
+        from .contact_creep import CreepRunner, relaxation_of
+
+        rel = relaxation_of(scene.wall, m)
+        e_table = rel.instantaneous_modulus if rel.instantaneous_modulus > 0 else scene.wall.youngs_modulus
+        table = _Table(probe, scene.wall.at_modulus(e_table), None, depth, mu, hc, n_table, modes)
+        run = CreepRunner(table, e_table, rel, R, mu, hc, m, cant, offset, rtol,
+                          rtol * 1e-2 * max(float(m.max_gap - m.min_gap), 1e-12))
+        run.result = _Runner.result.__get__(run)
+    else:
+        table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
+        run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol)
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
@@ -443,6 +456,8 @@ class _Runner:
         base = None if self.cant is None else np.array(cols[1], dtype=float)
         stats = {"rhs_evaluations": self.rhs_calls, "contact_solves": table.solves,
                  "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
+        if hasattr(self, "exact"):
+            stats["lee_radok_exact"] = self.exact
         return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
                           np.array(cols[5]), tuple(cols[6]), tuple(self.events), stats)
 
