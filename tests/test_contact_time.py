@@ -203,3 +203,18 @@ def test_creep_under_a_cantilever_ends_on_the_relaxed_static_curve():
     assert z[-1] < z[0] - 5e-9  # it creeps in
     relaxed = ae.contact_curve(ae.Sphere(R), wall.at_modulus(ZENER.rubbery_modulus), [run.indentation[-1]])
     assert run.static_force[-1] / relaxed.force[0] == pytest.approx(1.0, abs=1e-5)
+
+
+@pytest.mark.slow
+def test_maugis_dugdale_cycle_reaches_the_static_load_controlled_pull_off():
+    """Maugis-Dugdale law (lambda ~ 3) on a half-space, slow cycle with a soft cantilever: the tension acts
+    before touch (the snap-in comes earlier than JKR's), and the most tensile force is the static branch's
+    load-controlled end from contact_curve."""
+    hs = ae.ElasticHalfSpace(E, 0.5)
+    law = ae.MaugisDugdale(W, 5e-9)
+    run = simulate_contact(_scene(hs, *_cycle(1000.0), k=0.01), adhesion=law, samples=2000)
+    jkr = simulate_contact(_scene(hs, *_cycle(1000.0), k=0.01), adhesion=ae.JKRAdhesion(W), samples=400)
+    assert [e.kind for e in run.events] == ["snap-in", "pull-off"] and run.events[0].time < jkr.events[0].time
+    ref = ae.contact_curve(ae.Sphere(R), hs, contact_radii=[1e-6], adhesion=law)
+    load_end = next(p for p in ref.pull_off if p.control == "load")
+    assert run.force.min() / load_end.force == pytest.approx(1.0, abs=3e-4)
