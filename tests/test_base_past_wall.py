@@ -55,3 +55,15 @@ def test_nothing_holds_the_sphere_off_gives_the_contact_gap_scale():
         warnings.simplefilter("ignore")
         sc, _ = _scene(ae.ElasticHalfSpace(1e6, 0.5), laws=())
     assert sc.rest_min_gap == pytest.approx(CONTACT_GAP_FRACTION * sc.rest_max_gap, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_a_prescribed_apex_may_indent_an_elastic_wall_and_simulate_points_to_simulate_contact():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(1e6, 0.5),
+                      ae.MeasuredMotion([0, 1, 2, 3], [100e-9, 20e-9, -20e-9, 50e-9]))
+        assert sc.rest_min_gap == pytest.approx(CONTACT_GAP_FRACTION * 100e-9, rel=1e-12)
+        with pytest.raises(ae.GapClosedError, match="simulate_contact runs through it") as info:
+            ae.simulate(sc, preset="fast")
+    assert 1.0 < info.value.time < 2.0 and info.value.partial.time[-1] < info.value.time

@@ -249,7 +249,8 @@ class BDF2:
                 f"the time step fell below {MIN_STEP_FRACTION:g} of the time scale (snap-in)",
                 time=t_now, gap=hmin)
         if hmin < 1e-3 * pb.h_min_scale:
-            raise GapClosedError(f"the gap is closing at t = {t_now:.6g} s (smallest gap {hmin:.3g} m)",
+            raise GapClosedError(f"the gap is closing at t = {t_now:.6g} s (smallest gap {hmin:.3g} m): contact is "
+                                 "outside the lubrication model (simulate_contact runs through it)",
                                  time=t_now, gap=hmin)
         raise ConvergenceError(f"time step fell below {MIN_STEP_FRACTION:g} of the time scale at "
                                f"t = {t_now:.6g} s (smallest gap {hmin:.3g} m)", time=t_now, gap=hmin)
