@@ -122,6 +122,10 @@ def test_bad_input_names_the_value():
         simulate_contact(sc)
     with pytest.raises(TypeError, match="adhesion must be None, MaugisDugdale or JKRAdhesion"):
         simulate_contact(scene, adhesion=ae.VanDerWaals(1e-20))
+    thin = _scene(ae.ElasticLayer(E, 0.45, 0.2e-6), [0, 1, 2, 3], [100e-9, -300e-9, -300e-9, 100e-9])
+    with pytest.raises(ValueError, match=r"deeper than the contact table \(1\.9e-07 m indentation\) \(the table stops at "
+                                         r"0\.95 of the layer thickness 2e-07 m"):
+        simulate_contact(thin, samples=20, preset="fast")
 
 
 class _RigidGap:

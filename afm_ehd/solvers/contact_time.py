@@ -106,7 +106,9 @@ class _Table:
         probe_cap = 0.5 * probe.domain_radius
         a_hi = 0.0
         if depth > 0:
-            a_hi = float(contact_curve(probe, wall, [1.1 * depth], adhesion=adhesion, modes=modes).contact_radius[0])
+            L = getattr(wall, "total_thickness", None) or getattr(wall, "thickness", None)
+            target = 1.1 * depth if L is None else min(1.1 * depth, 0.95 * L)
+            a_hi = float(contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes).contact_radius[0])
         a_hi = max(a_hi, math.sqrt(R * 1e-9) if adhesion is None else 0.0)
         if adhesion is not None:  # twice JKR's radius at zero load
             a_hi = max(a_hi, 2.0 * (6.0 * math.pi * adhesion.work * R * R / (4.0 * estar / 3.0)) ** (1.0 / 3.0))
@@ -323,8 +325,11 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
+        L = getattr(scene.wall, "total_thickness", None) or getattr(scene.wall, "thickness", None)
+        why = (f" (the table stops at 0.95 of the layer thickness {L:.6g} m: linear elasticity needs "
+               "indentations small against it)") if L is not None else ""
         raise ValueError(f"the apex reached {exc.Z:.6g} m, deeper than the contact table ({-table.z_min:.6g} m "
-                         "indentation)") from None
+                         f"indentation){why}; drive the base less deep") from None
     except _Stop as stop:
         raise SnapInError(f"{run.events[-1].kind} at t = {stop.t:.6g} s (apex height {stop.Z:.4g} m): the run stops "
                           "there (on_snap_in='stop'; pass 'jump' to go through contact)", gap=0.0, time=float(stop.t),
