@@ -298,7 +298,6 @@ class Scene:
     surface_forces: tuple = ()
     cantilever: Cantilever | None = None
     slip: Slip | None = None
-    _min_gap: float = field(init=False, repr=False, compare=False, default=math.nan)
 
     def __post_init__(self):
         for name, value, kinds in (("probe", self.probe, tuple(PROBES.values())), ("fluid", self.fluid, (Fluid,)),
@@ -324,11 +323,11 @@ class Scene:
             raise ValueError(f"Scene: the largest {what} is {_shown(self.rest_max_gap)} m; it must be > 0 (the run "
                              "starts with the sphere off the wall)")
         if unloaded > 0:
-            object.__setattr__(self, "_min_gap", unloaded)
+            object.__setattr__(self, "_gap_scale", unloaded)
         elif self.cantilever is None:  # a prescribed apex indenting an elastic wall
-            object.__setattr__(self, "_min_gap", CONTACT_GAP_FRACTION * self.rest_max_gap)
+            object.__setattr__(self, "_gap_scale", CONTACT_GAP_FRACTION * self.rest_max_gap)
         else:
-            object.__setattr__(self, "_min_gap", held_off_gap(self.probe.radius, self.surface_forces,
+            object.__setattr__(self, "_gap_scale", held_off_gap(self.probe.radius, self.surface_forces,
                                                               self.cantilever.spring_constant, unloaded,
                                                               self.rest_max_gap))
         for what, value in (("duration", m.duration), ("time scale", m.time_scale)):
@@ -366,7 +365,7 @@ class Scene:
         :data:`CONTACT_GAP_FRACTION` of the largest rest height (as for a
         prescribed apex that indents an elastic wall).
         """
-        return self._min_gap
+        return self._gap_scale  # (set in __post_init__; not a dataclass field, so fields() and replace() are as before)
 
     @property
     def rest_max_gap(self) -> float:
