@@ -232,7 +232,6 @@ def test_dimitriadis_finite_thickness_correction():
     assert contact_state(ae.Sphere(R), wall, indentation=d).force == pytest.approx(dimitriadis(R, d, L), rel=3e-3, abs=0)
 
 
-@pytest.mark.slow
 def test_dimitriadis_at_contact_radius_near_the_thickness():
     """At a/L ~ 1 the exact layer is stiffer than Dimitriadis' series by its O(chi^2) shortfall and beyond.
 
@@ -255,6 +254,78 @@ def test_dimitriadis_at_contact_radius_near_the_thickness():
         s = contact_state(ae.Sphere(R), wall, indentation=d)
         assert 0.9 < s.contact_radius / (chi * L) < 1.5  # a/L ~ chi
         assert lo < s.force / dimitriadis(R, d, L) < hi
+
+
+# -- the exact layer against an independent route: Dimitriadis' own integral equation ----------------------------------
+
+def bonded_layer_compliance(k, E, nu, L):
+    """Bonded layer, shear-free top: ``C = (1 - nu)/(G k) [c sinh 2s - 2s] / [c cosh 2s + 2 s^2 + 5 - 12 nu + 8 nu^2]``,
+    ``s = k L``, ``c = 3 - 4 nu`` (written here with exp(-2s) factored out, not taken from the package)."""
+    G, s, c = E / (2 * (1 + nu)), k * L, 3 - 4 * nu
+    e = np.exp(-2 * s)
+    return (1 - nu) / (G * k) * (c * (1 - e * e) / 2 - 2 * s * e) / (c * (1 + e * e) / 2
+                                                                     + (2 * s * s + 5 - 12 * nu + 8 * nu * nu) * e)
+
+
+def fredholm_layer(R, E, nu, L, a, W=0.0, n=32):
+    """Indentation and force of a sphere on a bonded layer at contact radius ``a``, by the Fredholm equation of
+    the second kind (Sneddon's representation ``p~(k) = int_0^a phi(t) cos(kt) dt``, as Dimitriadis et al. 2002):
+
+        phi(t) - (2/pi) int_0^a K(t, s) phi(s) ds = (E*/pi) (delta - t^2 / R),
+        K(t, s) = (1/2) [Hc(t + s) + Hc(t - s)],  Hc(x) = int_0^inf H(k) cos(kx) dk,  H = 1 - E* k C(k) / 2,
+
+    ``F = 2 pi int_0^a phi dt``; the edge condition is ``phi(a) = 0`` (no adhesion) or the Griffith value
+    ``phi(a) = -sqrt(2 E* W a / pi)`` (JKR; the edge singularity is local, as on a half-space). Nystrom on
+    ``n`` Gauss points; ``H`` decays like exp(-2kL), so ``k <= 40 / L`` on 16-point panels."""
+    estar = E / (1 - nu * nu)
+    xg, wg = np.polynomial.legendre.leggauss(16)
+    edges = np.linspace(0, 40.0 / L, 81)
+    half = (edges[1:, None] - edges[:-1, None]) / 2
+    k = ((edges[:-1, None] + edges[1:, None]) / 2 + half * xg).ravel()
+    wH = (half * wg).ravel() * (1 - estar * k * bonded_layer_compliance(k, E, nu, L) / 2)
+    t, wt = np.polynomial.legendre.leggauss(n)
+    t, wt = a * (t + 1) / 2, wt * a / 2
+    tt = np.append(t, a)
+
+    def Hc(x):
+        return (np.cos(np.outer(x.ravel(), k)) @ wH).reshape(x.shape)
+
+    K = 0.5 * (Hc(tt[:, None] + t[None, :]) + Hc(tt[:, None] - t[None, :]))
+    A = np.eye(n) - 2 / math.pi * K[:n] * wt
+    g1, g2 = np.full(n, estar / math.pi), estar / math.pi * t * t
+    p1, p2 = np.linalg.solve(A, g1), np.linalg.solve(A, g2)  # phi = delta p1 - p2 / R
+    e1 = estar / math.pi + 2 / math.pi * K[n] @ (wt * p1)
+    e2 = estar / math.pi * a * a + 2 / math.pi * K[n] @ (wt * p2)
+    d = (e2 / R - math.sqrt(2 * estar * W * a / math.pi)) / e1
+    return d, 2 * math.pi * wt @ (d * p1 - p2 / R)
+
+
+def test_fredholm_reference_is_hertz_and_jkr_on_a_thick_layer():
+    """The reference itself: at a/L = 0.01 the layer is a half-space (Hertz, JKR) to O(a/L)."""
+    R, E, L, W = 10e-6, 1e5, 1e-6, 1e-3
+    a = 0.01 * L
+    estar = E / 0.75
+    d, F = fredholm_layer(R, E, 0.5, L, a)
+    assert d == pytest.approx(a * a / R, rel=2e-2) and F == pytest.approx(4 * estar * a**3 / (3 * R), rel=2e-2)
+    d, F = fredholm_layer(R, E, 0.5, L, a, W=W)
+    K = 4 * estar / 3
+    assert F == pytest.approx(K * a**3 / R - math.sqrt(6 * math.pi * W * K * a**3), rel=2e-2)
+    assert bonded_layer_compliance(1e-3 / L, E, 0.3, L) == pytest.approx(L * (1 - 2 * 0.3) / (2 * E / 2.6 * 0.7),
+                                                                         rel=1e-5)  # Winkler: L / M
+
+
+@pytest.mark.parametrize("nu, W", [(0.5, 0.0), (0.3, 0.0), (0.5, 1e-3), (0.45, 1e-3)],
+                         ids=["nu=0.5", "nu=0.3", "JKR-nu=0.5", "JKR-nu=0.45"])
+def test_exact_layer_at_contact_radius_near_the_thickness_matches_the_fredholm_solution(nu, W):
+    """a/L = 0.5, 1, 2: force and indentation against the independent Fredholm route to 1e-8 (measured 1e-12 at
+    nu = 0.3, 4e-10 at nu = 0.5), with and without JKR adhesion."""
+    R, E, L = 10e-6, 1e5, 1e-6
+    a = np.array([0.5, 1.0, 2.0]) * L
+    c = contact_curve(ae.Sphere(R), ae.ElasticLayer(E, nu, L), contact_radii=a,
+                      adhesion=JKRAdhesion(W) if W else None)
+    ref = np.array([fredholm_layer(R, E, nu, L, x, W=W) for x in a])
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-8
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-8
 
 
 # -- adhesion ---------------------------------------------------------------------------------------------------------
@@ -283,8 +354,21 @@ def test_dmt_and_jkr_pull_off_from_one_maugis_dugdale_law(lam, limit, tol):
     assert load.force / u["F"] == pytest.approx(-limit, abs=tol * limit)
 
 
-def test_maugis_curve_at_intermediate_tabor_parameter():
-    lam = 1.0
+def test_dmt_limit_of_the_maugis_dugdale_law():
+    """lambda -> 0: the load-controlled pull-off tends to DMT's -2 pi R W (Maugis: 2 - |P| = 4.8e-3 at lambda =
+    0.02, 1.7e-3 at 0.01, about lambda^1.5), and the solver follows Maugis' value to 1e-6 on the way."""
+    dev = []
+    for lam in (0.02, 0.01):
+        law, u, wall, probe = md_setup(lam)
+        c = contact_curve(probe, wall, contact_radii=[2.0 * u["a"]], adhesion=law)
+        f = next(p for p in c.pull_off if p.control == "load").force / u["F"]
+        assert f == pytest.approx(maugis_pull_off(lam), abs=1e-6)
+        dev.append(f + 2.0)
+    assert 0 < dev[1] < 2e-3 and 2.5 < dev[0] / dev[1] < 3.2
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.3, 3.0])
+def test_maugis_curve_at_intermediate_tabor_parameter(lam):
     law, u, wall, probe = md_setup(lam)
     A = np.array([0.3, 0.8, 1.5, 2.5])
     c = contact_curve(probe, wall, contact_radii=A * u["a"], adhesion=law)
@@ -295,7 +379,8 @@ def test_maugis_curve_at_intermediate_tabor_parameter():
         assert c.indentation[i] / u["d"] == pytest.approx(D, abs=1e-5 * max(1, abs(D)))
     assert c.stats.penetration == 0.0 and c.stats.tension_excess == 0.0
     s = c.states[1]
-    p, _, gap = s.profile(np.array([0.5, 1.0 + 0.5 * (m - 1)]) * s.contact_radius)
+    m1 = s.cohesive_radius / s.contact_radius
+    p, _, gap = s.profile(np.array([0.5, 1.0 + 0.5 * (m1 - 1)]) * s.contact_radius)
     assert p[1] == -law.tension and gap[1] > 0  # the Dugdale zone, open
 
 
