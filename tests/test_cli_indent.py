@@ -65,3 +65,9 @@ def test_no_curve_fitted_exits_1_and_existing_output_is_kept(here, capsys):
 def test_bad_arguments_exit_2_naming_the_value(here, capsys, args, message):
     assert main(["indent", str(SPOT), *args]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_quiet_and_debug_after_the_subcommand(here, capsys):
+    # --quiet / --debug work after 'indent' as after every other subcommand (not only before it)
+    assert main(["indent", str(NTMDT), "--radius", "10e-6", "-q", "--debug"]) == 1
+    assert "unrecognized arguments" not in capsys.readouterr().err

@@ -11,7 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from ._common import EXIT_FAILED, EXIT_OK, UsageError, data_path, figure_path, write_csv
+from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, figure_path, write_csv
 from .forcelaw import _read, _report, curve_files
 
 PROG = "afm-ehd"
@@ -45,6 +45,7 @@ def add_parser(sub, formatter_class, epilog):
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
                    help="force vs indentation of every fitted curve with its fit (default name: the output's, .png)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    add_common(p, suppress=True)
     return p
 
 
