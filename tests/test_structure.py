@@ -84,3 +84,12 @@ def test_indentation_modules_the_fitting_layer_imports_do_not_import_it_back():
             for node in top:
                 if isinstance(node, ast.ImportFrom):
                     assert "fitting" not in (node.module or ""), (name, node.module)
+
+
+def test_io_and_measurements_do_not_import_analysis():
+    # the static force law is measured data (measurements/), so io reads and writes it without analysis
+    assert "analysis" not in imported_subpackages("io")
+    assert "analysis" not in imported_subpackages("measurements")
+    from afm_ehd.analysis.forcecurves import StaticForceLaw
+
+    assert StaticForceLaw is ae.measurements.StaticForceLaw
