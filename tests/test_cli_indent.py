@@ -71,3 +71,51 @@ def test_quiet_and_debug_after_the_subcommand(here, capsys):
     # --quiet / --debug work after 'indent' as after every other subcommand (not only before it)
     assert main(["indent", str(NTMDT), "--radius", "10e-6", "-q", "--debug"]) == 1
     assert "unrecognized arguments" not in capsys.readouterr().err
+
+
+# -- afm-ehd fit on instrument files (issue 24): --model indentation delegates to fit_indentation --------------------
+def test_fit_of_an_instrument_file_is_fit_indentation(here, capsys):
+    from afm_ehd.analysis.fitting import load_fit
+
+    # no --model: an instrument file (not .csv / .h5) is an indentation fit
+    assert main(["fit", str(SPOT), "--radius", "10e-6", "-o", "r.json", "--plot"]) == 0
+    assert (here / "r.png").exists()
+    params = load_fit(here / "r.json")["params"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = fit_indentation(read_curves(SPOT)[0], radius=10e-6)
+    for name in ("E", "contact_point", "baseline"):
+        assert params[name].value == pytest.approx(direct.values[name], rel=1e-12)
+        assert params[name].stderr == pytest.approx(direct.stderr[name], rel=1e-9)
+    # a parameter file fixes nu at 0.3: E* = E / (1 - nu^2) is what the curve fixes, so E scales by 0.91 / 0.75
+    # (to 0.01 SE: the fit starts from E = 1e4 Pa instead of the linear guess and stops a little elsewhere)
+    (here / "p.toml").write_text('schema = "afm_ehd.parameters"\nversion = 1\n[parameters.nu]\nvalue = 0.3\n'
+                                 'vary = false\n[parameters.E]\nvalue = 1e4\nmin = 1\n')
+    assert main(["fit", str(SPOT), "--model", "indentation", "--radius", "10e-6", "--params", "p.toml",
+                 "-o", "r3.txt"]) == 0
+    report = (here / "r3.txt").read_text()
+    assert "--model indentation --indentation-law hertz" in report and "nu:             0.3 (fixed)" in report
+    E3 = float(report.split("E:")[1].split()[0])
+    assert E3 == pytest.approx(direct.values["E"] * 0.91 / 0.75, abs=0.01 * direct.stderr["E"] * 0.91 / 0.75)
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--wall", "layer"], "--wall is not an option of --model indentation"),
+    (["--radius", "10"], "--radius: radius = 10 m is outside the plausible"),
+    (["--curve-index", "3"], "--curve-index 3: "),
+    (["--spring-constant", "-1"], "--spring-constant must be a finite number > 0, got -1"),
+])
+def test_fit_indentation_bad_arguments_exit_2(here, capsys, args, message):
+    argv = ["fit", str(SPOT), "--model", "indentation", *args]
+    if "--radius" not in args:
+        argv += ["--radius", "10e-6"]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_fit_indentation_calibration_and_unknown_parameter(here, capsys):
+    assert main(["fit", str(NTMDT), "--radius", "10e-6"]) == 2
+    assert "--spring-constant [N/m] and --sensitivity [m/V]" in capsys.readouterr().err
+    (here / "p.toml").write_text('schema = "afm_ehd.parameters"\nversion = 1\n[parameters.L]\nvalue = 1e-6\n')
+    assert main(["fit", str(SPOT), "--radius", "10e-6", "--params", "p.toml"]) == 2
+    assert "'L' is not a parameter of the indentation model" in capsys.readouterr().err

@@ -16,7 +16,7 @@ REPORT_SUFFIXES = (".txt", ".json")
 
 CURVE_SUFFIXES = (".h5", ".hdf5")
 #: ``--model`` choices and the data each fits.
-MODEL_CHOICES = ("gstar", "force_curve", "force_law", "dlvo")
+MODEL_CHOICES = ("gstar", "force_curve", "force_law", "dlvo", "indentation")
 LAW_MODELS = ("force_law", "dlvo")
 
 
@@ -29,9 +29,13 @@ def data_model(args) -> str:
         from ..io import is_force_laws_hdf5
 
         found = "dlvo" if is_force_laws_hdf5(path) else "force_curve"
+    elif path.suffix.lower() != ".csv":  # an instrument file (jpk-force, ibw, txt, ...): contact mechanics
+        found = "indentation"
     else:
         found = "gstar"
     model = args.model or found
+    if model == "indentation":  # any force-curve file (an AFM Workshop curve is a .csv): cli/indent.py reads it
+        return model
     if (model in LAW_MODELS) != (found == "dlvo") or (model == "gstar") != (found == "gstar"):
         kind = {"dlvo": "a force-law file", "force_curve": "a force-curve file", "gstar": "a G* table"}[found]
         raise UsageError(f"--model {model} does not fit {args.data}, which is {kind} (models for it: "
@@ -139,6 +143,10 @@ def cmd_fit(args) -> int:
     from ..analysis.fitting import DLVOModel, ForceCurveModel, ForceLawModel, GStarData, GStarModel, fit
 
     kind = data_model(args)
+    if kind == "indentation":  # closed-form contact laws: afm_ehd.analysis.indentation.fit_indentation
+        from .indent import cmd_fit_indentation
+
+        return cmd_fit_indentation(args)
     is_curve = kind == "force_curve"
     is_law = kind in LAW_MODELS
     table = load_table(args.data) if kind == "gstar" else None

@@ -167,3 +167,105 @@ def _plot(fitted, args, png):
     fig.tight_layout()
     fig.savefig(png, dpi=120)
     plt.close(fig)
+
+
+# -- afm-ehd fit --model indentation -------------------------------------------------------------------------------
+#: afm-ehd fit options that mean nothing for an indentation fit (flagged rather than silently ignored)
+_FIT_ONLY = (("--wall", "wall", "half_space"), ("--surface-forces", "surface_forces", None),
+             ("--salt", "salt", None), ("--relative-error", "relative_error", None),
+             ("--min-separation", "min_separation", None), ("--max-separation", "max_separation", None),
+             ("--tip-trajectory", "tip_trajectory", False))
+
+
+def cmd_fit_indentation(args) -> int:
+    """``afm-ehd fit CURVES --model indentation``: one curve of a force-curve file (any readable format) fitted
+    by :func:`afm_ehd.analysis.indentation.fit_indentation`; the report, JSON result and plot of ``afm-ehd fit``.
+
+    ``--params`` (optional) gives starting values, ``vary`` and bounds of ``E``, ``nu`` (fixed at 0.5 unless the
+    file frees it), ``contact_point``, ``baseline`` (and ``W`` for jkr/dmt); the law is ``--indentation-law``.
+    """
+    from ..analysis.indentation import NoContactError, fit_indentation
+    from .fit import REPORT_SUFFIXES, _replace, load_parameters
+    from ._common import figure_path
+
+    for option, name, default in _FIT_ONLY:
+        if getattr(args, name, default) != default:
+            raise UsageError(f"{option} is not an option of --model indentation (closed-form contact laws on the "
+                             "force vs tip position); see afm-ehd indent --help for its options")
+    law = getattr(args, "indentation_law", None) or "hertz"
+    if args.radius is not None:
+        from ..analysis.fitting.indentation import check_radius
+
+        try:
+            check_radius(args.radius)
+        except ValueError as exc:
+            raise UsageError(f"--radius: {exc}") from None
+    path = Path(args.data)
+    if not path.exists():
+        raise UsageError(f"{args.data} does not exist")
+    out = Path(args.output) if args.output else None
+    if out is not None:
+        if out.suffix.lower() not in REPORT_SUFFIXES:
+            raise UsageError(f"-o {args.output}: unknown report type '{out.suffix}'; use .txt (the report) or "
+                             ".json (the result, read back with afm_ehd.analysis.fitting.load_fit)")
+        if out.exists() and not args.overwrite:
+            raise UsageError(f"-o {args.output} already exists; pass --overwrite to replace it")
+    png = None
+    if args.plot is not None:
+        default = out.with_suffix(".png") if out else Path(f"{path.stem}_fit.png")
+        png = figure_path("--plot", args.plot or str(default), default.name)
+    values, nu, vary_nu = {}, 0.5, False
+    if args.params is not None:
+        allowed = {"E", "nu", "contact_point", "baseline", "W"}
+        for name, p in load_parameters(args.params).items():
+            if name not in allowed:
+                raise UsageError(f"--params {args.params}: {name!r} is not a parameter of the indentation model "
+                                 f"(it reads {sorted(allowed)})")
+            if name == "nu":
+                nu, vary_nu = p.value, bool(p.vary)
+                continue
+            spec = {"value": p.value, "vary": bool(p.vary)}
+            spec.update({k: getattr(p, k) for k in ("min", "max") if math.isfinite(getattr(p, k))})
+            values[name] = spec
+    for option, value in (("--spring-constant", args.spring_constant), ("--sensitivity", args.sensitivity)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{option} must be a finite number > 0, got {value:g}")
+    calibration = {k: v for k, v in (("spring_constant", args.spring_constant), ("sensitivity", args.sensitivity))
+                   if v is not None}
+    try:
+        curves = _read(path, calibration)
+    except (KeyboardInterrupt, SystemExit, GeneratorExit):
+        raise
+    except BaseException as exc:  # noqa: B036 -- afmformats' errors derive from BaseException
+        raise UsageError(f"{args.data}: cannot read as a force-curve file: {_report(exc)[len(PROG) + 2:]}") from None
+    if not 0 <= args.curve_index < len(curves):
+        raise UsageError(f"--curve-index {args.curve_index}: {args.data} holds {len(curves)} curve(s)")
+    curve = curves[args.curve_index]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = fit_indentation(curve, law, radius=args.radius, nu=nu, vary_nu=vary_nu, values=values or None,
+                                     method=args.method)
+    except (NoContactError, ValueError, TypeError) as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
+    radius = args.radius if args.radius is not None else curve.metadata.probe_radius
+    if not args.quiet:
+        free = [n for n, p in result.params.items() if p.vary and p.expr is None]
+        print(f"curve {args.curve_index} ({curve.name}) of {args.data}; {law}, radius {radius!r} m; "
+              f"free: {', '.join(free)}")
+    header = f"# afm-ehd fit {args.data} --model indentation --indentation-law {law}\n# tip radius {radius!r} m\n"
+    report = header + result.fit_report(show_correl=not args.no_correlations) + "\n"
+    if out is None:
+        print(report, end="")
+    elif out.suffix.lower() == ".json":
+        _replace(out, lambda tmp: result.save(tmp))
+        print(f"fit result written to {out}")
+    else:
+        _replace(out, lambda tmp: tmp.write_text(report, encoding="utf-8"))
+        print(f"report written to {out}")
+    if png is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(result.plot(png))
+        print(f"plot written to {png}")
+    return EXIT_OK

@@ -73,6 +73,7 @@ segment. The drag needs a time column. A failed curve prints one line; exit 1 an
   afm-ehd fit table.csv --params p.toml --radius 10e-6 -o fit.json                the result, for load_fit
   afm-ehd fit curve.h5 --params p.toml --radius 2.5e-6 --wall rigid --surface-forces van_der_waals,double_layer
   afm-ehd fit laws.h5 --model dlvo --salt 1e-3        a force law from afm-ehd forcelaw; starting values guessed
+  afm-ehd fit tests/data/fmt-jpk-fd_spot3-0192.jpk-force --model indentation --radius 10e-6 --plot
           --tip-trajectory --min-separation 2e-9                    a force curve (simulate as the model)
 DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
 [N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
@@ -209,9 +210,16 @@ def build_parser() -> argparse.ArgumentParser:
                                    "or of the surface-force parameters to a static force law (afm-ehd forcelaw's "
                                    "HDF5 file).")
     p.add_argument("data", metavar="DATA", help="G* table (.csv), force-curve file or force-law file (.h5)")
-    p.add_argument("--model", default=None, choices=("gstar", "force_curve", "force_law", "dlvo"),
+    p.add_argument("--model", default=None, choices=("gstar", "force_curve", "force_law", "dlvo", "indentation"),
                    help="what to fit (default: by the data: gstar for a table, force_curve for a curve file, dlvo "
-                        "for a force-law file; force_law fits the --surface-forces laws to a force law)")
+                        "for a force-law file, indentation for an instrument file; force_law fits the "
+                        "--surface-forces laws to a force law; indentation: E and contact point of the contact part)")
+    p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt"),
+                   help="--model indentation: the contact law (default hertz; afm-ehd indent has them all)")
+    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                   help="--model indentation: spring constant [N/m] for instrument files that do not store it")
+    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                   help="--model indentation: deflection sensitivity [m/V] for instrument files that do not store it")
     p.add_argument("--params", default=None, metavar="TOML",
                    help="fit-parameter file (TOML); required except for force laws (default: guessed from the law)")
     p.add_argument("--radius", type=float, default=None, metavar="R",
