@@ -119,3 +119,12 @@ def test_fit_indentation_calibration_and_unknown_parameter(here, capsys):
     (here / "p.toml").write_text('schema = "afm_ehd.parameters"\nversion = 1\n[parameters.L]\nvalue = 1e-6\n')
     assert main(["fit", str(SPOT), "--radius", "10e-6", "--params", "p.toml"]) == 2
     assert "'L' is not a parameter of the indentation model" in capsys.readouterr().err
+
+
+def test_map_plot_of_a_qi_map(here, capsys):
+    qi = DATA / "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data"  # 4 curves at grid x = 0..3, y = 0
+    assert main(["indent", str(qi), str(SPOT), "--radius", "10e-6", "-o", "q.csv", "--map-plot"]) == 0
+    out = capsys.readouterr().out
+    assert "map written to q_map.png" in out and (here / "q_map.png").stat().st_size > 10_000
+    table = pd.read_csv(here / "q.csv", keep_default_na=False)
+    assert [float(v) for v in table["ix"][:4]] == [0, 1, 2, 3] and table["ix"][4] == ""  # the single curve: no cell

@@ -44,6 +44,10 @@ def add_parser(sub, formatter_class, epilog):
     p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
                    help="force vs indentation of every fitted curve with its fit (default name: the output's, .png)")
+    p.add_argument("--map-plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="force maps (curves with grid positions): images of E, height (contact point) and pull-off "
+                        "force and the histogram of E, one figure per map file (default name: the output's, "
+                        "_map.png; several maps: _map-<file>.png)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     add_common(p, suppress=True)
     return p
@@ -91,8 +95,13 @@ def cmd_indent(args) -> int:
         png = figure_path("--plot", args.plot or str(default), default.name)
         if png.exists() and not args.overwrite:
             raise UsageError(f"{png} already exists; pass --overwrite to replace it")
+    map_png = None
+    if args.map_plot is not None:
+        default = (out.with_name(out.stem + "_map.png") if out else Path("indentation_map.png"))
+        map_png = figure_path("--map-plot", args.map_plot or str(default), default.name)
     calibration = {k: v for k, v in (("spring_constant", args.spring_constant), ("sensitivity", args.sensitivity))
                    if v is not None}
+    maps = []
     options = dict(radius=args.radius, nu=args.nu, fit_range=tuple(args.fit_range) if args.fit_range else None,
                    segment=args.segment, half_angle=args.half_angle, thickness=args.thickness,
                    contact_method=args.contact_method)
@@ -116,6 +125,8 @@ def cmd_indent(args) -> int:
             if row["error"]:
                 print(f"{PROG}: {row['curve']}: {row['error']} (file {path})", file=sys.stderr)
         tables.append(table)
+        if map_png is not None and "ix" in table and (table["error"] == "").any():
+            maps.append((path, table))
         if png is not None:
             fitted += [(c, row) for c, (_, row) in zip(curves, table.iterrows()) if not row["error"]]
     table = pd.concat(tables, ignore_index=True)
@@ -130,7 +141,34 @@ def cmd_indent(args) -> int:
     if png is not None and fitted:
         _plot(fitted, args, png)
         print(f"plot written to {png}")
+    if map_png is not None:
+        _map_plots(maps, map_png, args)
     return EXIT_OK if n_ok else EXIT_FAILED
+
+
+def _map_plots(maps, map_png, args):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..analysis.indentation import IndentationMap
+
+    if not maps:
+        print(f"{PROG}: --map-plot: no force map among the inputs (no fitted curve has a grid position)",
+              file=sys.stderr)
+        return
+    for path, table in maps:
+        t = table[table["ix"].notna()]
+        name = map_png if len(maps) == 1 else map_png.with_name(f"{map_png.stem}-{Path(path).stem}{map_png.suffix}")
+        if name.exists() and not args.overwrite:
+            print(f"{PROG}: {name} already exists; pass --overwrite to replace it", file=sys.stderr)
+            continue
+        shape = (int(t["ix"].max()) + 1, int(t["iy"].max()) + 1)
+        m = IndentationMap(table=t.astype({"ix": int, "iy": int}), shape=shape, model=args.model)
+        plt.close(m.plot(path=name, title=f"{Path(path).name}: {args.model}, radius "
+                                          f"{args.radius if args.radius else 'from the file'} m, nu {args.nu:g}"))
+        print(f"map written to {name}")
 
 
 def _plot(fitted, args, png):

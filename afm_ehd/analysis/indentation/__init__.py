@@ -5,7 +5,8 @@ or Igor file) to force against tip position (:mod:`.data`), contact-point
 estimates for soft samples (:mod:`.contact`), fits of the closed-form laws
 of :mod:`afm_ehd.physics.indentation` through :func:`afm_ehd.analysis.fitting.fit`
 with the contact point as a fit parameter (:func:`fit_indentation`), and
-pull-off force and work of separation from the retract (:mod:`.adhesion`).
+pull-off force and work of separation from the retract (:mod:`.adhesion`), and
+force maps of E, height and adhesion (:mod:`.maps`).
 Sign conventions: :mod:`afm_ehd.measurements.curve`; the indentation is
 ``delta = contact_point - tip_position``. See docs/indentation.md.
 """
@@ -14,7 +15,8 @@ from .contact import CONTACT_METHODS, ContactPointEstimate, estimate_contact_poi
 from .data import IndentationData, indentation_data, tip_position
 from .errors import NoContactError
 from .fit import MODEL_ALIASES, fit_indentation, fit_indentation_table, force_indentation
+from .maps import IndentationMap, fit_indentation_map
 
 __all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
            "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
-           "force_indentation", "MODEL_ALIASES"]
+           "force_indentation", "MODEL_ALIASES", "IndentationMap", "fit_indentation_map"]
