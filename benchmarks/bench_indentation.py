@@ -10,7 +10,12 @@ position, noise estimate, piecewise contact-point estimate, guess, lmfit,
 identifiability analysis), and its parts. Map: N x N such curves with
 different noise (default 64 x 64), fitted one after another on one core.
 
-Targets (issue 26, one core): one 5000-sample fit under 20 ms; a 64 x 64 map under 60 s.
+Exact layer: the same probe on a 1 um layer bonded to glass (``exact_layer``, the contact solver's exact
+operator), 0.4 um deep (contact radius up to 1.9 thicknesses); timed from a fresh process state (the
+correction table of its nu computed inside the timing) and again with the table cached.
+
+Targets (issue 26, one core): one 5000-sample fit under 20 ms; a 64 x 64 map under 60 s; a fit of E and
+the contact point with the exact layer model under 10 s.
 The machine may be shared: the load average is printed; times are the best of --repeat as CPU time
 of the process (BLAS single-threaded, so that is the time on one core).
 """
@@ -36,9 +41,9 @@ from afm_ehd.physics.indentation import HertzParaboloid  # noqa: E402
 K, R, E, ZC = 0.05, 5e-6, 5e3, 4e-6
 
 
-def curve(seed=0, n=2500):
-    delta = np.linspace(0.0, 1.5e-6, n + 1)[1:]
-    F = HertzParaboloid(R, E).force(delta)
+def curve(seed=0, n=2500, law=None, depth=1.5e-6):
+    delta = np.linspace(0.0, depth, n + 1)[1:]
+    F = (law or HertzParaboloid(R, E)).force(delta)
     z = np.concatenate([np.linspace(10e-6, ZC + 1e-9, n), ZC - delta - F / K])
     f = np.concatenate([np.zeros(n), F]) + 3e-10 + 2e-11 * np.random.default_rng(seed).standard_normal(2 * n)
     return ForceCurve({"base_height": z, "force": f, "segment": np.zeros(2 * n, dtype=np.int8)},
@@ -77,6 +82,18 @@ def main():
               f"identifiability {'on' if ident else 'off'}")
         print(f"  of which: tip position and noise {t_data * 1e3:.2f} ms, piecewise contact estimate "
               f"{t_cp * 1e3:.2f} ms (deviation {t_dev * 1e3:.2f} ms)")
+        from afm_ehd.solvers import layer_indentation
+
+        layer_indentation._tables.clear()
+        cl = curve(law=layer_indentation.ExactLayerIndentation(R, E, 1e-6, 0.45), depth=0.4e-6)
+        layer_indentation._tables.clear()
+        t_first, res = cpu(lambda: fit_indentation(cl, "exact_layer", radius=R, thickness=1e-6, nu=0.45,
+                                                   identifiability=ident), 1)
+        t_cached, _ = cpu(lambda: fit_indentation(cl, "exact_layer", radius=R, thickness=1e-6, nu=0.45,
+                                                  identifiability=ident), args.repeat)
+        print(f"exact-layer fit of E and the contact point (5000 samples): {t_first:.3f} s CPU with the table "
+              f"(target < 10 s), {t_cached * 1e3:.1f} ms with it cached; nfev {res.nfev}, "
+              f"E = {res.values['E']:.5g} +/- {res.stderr['E']:.2g} Pa (truth {E:g})")
         if args.map:
             n = args.map
             curves = [curve(seed=i + 1) for i in range(n * n)]

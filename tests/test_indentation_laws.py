@@ -162,7 +162,13 @@ def test_to_dict_round_trip_and_registry():
     for law in (ind.HertzParaboloid(R, E), ind.JKR(R, E, 1e-3, 0.4), ind.Dimitriadis(R, E, 1e-6, bonded=False),
                 ind.Cone(0.3, E)):
         assert ind.indentation_law(law.to_dict()) == law
-    assert set(ind.INDENTATION_LAWS) == {"hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis"}
+    # exact_layer is registered by afm_ehd.solvers (it needs the contact solver, which physics may not import)
+    assert set(ind.INDENTATION_LAWS) == {"hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis",
+                                         "exact_layer"}
+    from afm_ehd.solvers import ExactLayerIndentation
+
+    layer = ExactLayerIndentation(R, E, 1e-6, 0.45)
+    assert ind.indentation_law(layer.to_dict()) == layer
     with pytest.raises(ValueError, match="unknown indentation law 'bogus'"):
         ind.indentation_law({"law": "bogus"})
 

@@ -15,22 +15,23 @@ from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, fi
 from .forcelaw import _read, _report, curve_files
 
 PROG = "afm-ehd"
-MODELS = ("hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis")
+MODELS = ("hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis", "exact_layer")
 
 
 def add_parser(sub, formatter_class, epilog):
     p = sub.add_parser("indent", help="force curves to Young's modulus, contact point and adhesion (indentation)",
                        epilog=epilog, formatter_class=formatter_class,
-                       description="Closed-form indentation fits (Hertz, Sneddon sphere, cone, pyramid, JKR, DMT, "
-                                   "Dimitriadis thin layer) with the contact point free; pull-off force and work "
-                                   "from the retract. One table row per curve.")
+                       description="Indentation fits (Hertz, Sneddon sphere, cone, pyramid, JKR, DMT, Dimitriadis "
+                                   "thin layer, the exact bonded layer of the contact solver) with the contact point "
+                                   "free; pull-off force and work from the retract. One table row per curve.")
     p.add_argument("curves", nargs="+", metavar="CURVES", help="force-curve files, or folders of them")
     p.add_argument("--model", choices=MODELS, default="hertz", help="indentation law (default hertz: paraboloid)")
     p.add_argument("--radius", type=float, default=None, metavar="R",
                    help="tip radius [m] (default: the file's probe radius)")
     p.add_argument("--nu", type=float, default=0.5, help="Poisson ratio, fixed (default 0.5)")
     p.add_argument("--half-angle", type=float, default=None, metavar="RAD", help="cone/pyramid half-angle [rad]")
-    p.add_argument("--thickness", type=float, default=None, metavar="H", help="layer thickness [m] (dimitriadis)")
+    p.add_argument("--thickness", type=float, default=None, metavar="H",
+                   help="layer thickness [m] (dimitriadis, exact_layer)")
     p.add_argument("--fit-range", default=None, metavar="MIN,MAX",
                    help="indentation window [m] about the estimated contact point, MAX > 0, e.g. "
                         "--fit-range=-2e-6,1e-6 (with '=': argparse reads '-2e-6' alone as an option)")

@@ -1,6 +1,7 @@
 """Solvers: time domain (:func:`simulate`), linear response (:func:`linear_response`), static contact (:func:`contact_curve`)."""
 from .asymptotes import approach_force_first_order
 from .contact import ContactCurve, ContactState, ContactStats, PullOff, contact_curve, contact_state
+from .layer_indentation import ExactLayerIndentation  # also registers INDENTATION_LAWS["exact_layer"]
 from .errors import ConvergenceError, GapClosedError, OutsideModelError, SnapInError, SnapOffError
 from .linear_response import (characteristic_distance, linear_response, master_curves, weak_coupling_distance,
                               weak_coupling_storage)

@@ -38,7 +38,7 @@ __all__ = ["IndentationModel", "INDENTATION_MODEL_LAWS"]
 #: law name -> (geometry option the law needs, exponent of its force in delta)
 INDENTATION_MODEL_LAWS = {"hertz": ("radius", 1.5), "sneddon_sphere": ("radius", 1.5), "cone": ("half_angle", 2.0),
                           "pyramid": ("half_angle", 2.0), "jkr": ("radius", 1.5), "dmt": ("radius", 1.5),
-                          "dimitriadis": ("radius", 1.5)}
+                          "dimitriadis": ("radius", 1.5), "exact_layer": ("radius", 1.5)}
 _ADHESIVE = ("jkr", "dmt")
 
 
@@ -75,13 +75,15 @@ class IndentationModel(FitModel):
     ----------
     law : str
         One of ``hertz`` (paraboloid), ``sneddon_sphere``, ``cone``,
-        ``pyramid``, ``jkr``, ``dmt``, ``dimitriadis``.
+        ``pyramid``, ``jkr``, ``dmt``, ``dimitriadis``, ``exact_layer`` (bonded
+        layer of any thickness, from the contact solver:
+        :mod:`afm_ehd.solvers.layer_indentation`).
     radius : float
         Tip/probe radius R [m] (spherical laws), plausible range 1e-8..0.1 m.
     half_angle : float
         Cone half-opening or pyramid face angle [rad] (cone, pyramid).
     thickness : float
-        Layer thickness h [m] (dimitriadis).
+        Layer thickness h [m] (dimitriadis, exact_layer).
     bonded : bool
         Layer bonded to its substrate (dimitriadis).
     fit_range : (float, float), optional
@@ -107,8 +109,8 @@ class IndentationModel(FitModel):
         if need == "half_angle" and half_angle is None:
             raise ValueError(f"the {law!r} law needs half_angle= [rad]")
         self.half_angle = half_angle
-        if law == "dimitriadis" and thickness is None:
-            raise ValueError("the 'dimitriadis' law needs thickness= [m] (the layer's)")
+        if law in ("dimitriadis", "exact_layer") and thickness is None:
+            raise ValueError(f"the {law!r} law needs thickness= [m] (the layer's)")
         self.thickness = thickness
         self.bonded = bonded
         self.contact_method = contact_method
@@ -149,6 +151,10 @@ class IndentationModel(FitModel):
             return L.JKR(self.radius, E, W, nu)
         if self.law == "dmt":
             return L.DMT(self.radius, E, W, nu)
+        if self.law == "exact_layer":
+            from ...solvers.layer_indentation import ExactLayerIndentation
+
+            return ExactLayerIndentation(self.radius, E, self.thickness, nu)
         return L.Dimitriadis(self.radius, E, self.thickness, nu, self.bonded)
 
     def law_at(self, values: dict):
@@ -199,6 +205,8 @@ class IndentationModel(FitModel):
             d = delta[inside]
             if self.law == "sneddon_sphere" and float(d.max()) >= law.radius:
                 law.force(d)  # raises: the exact sphere ends at delta = R (the fit penalises such trial values)
+            if self.law == "exact_layer" and float(d.max()) >= law.max_indentation():
+                law.force(d)  # raises: through the layer, or beyond the exact layer's table
             out[inside] += scale * law.force_unchecked(d)  # finite and past the law's lower end, by the mask
         return out
 

@@ -12,7 +12,7 @@ __all__ = ["fit_indentation", "fit_indentation_table", "force_indentation", "MOD
 
 #: names accepted for ``model`` besides the law names of :data:`afm_ehd.physics.indentation.INDENTATION_LAWS`
 MODEL_ALIASES = {"hertz_para": "hertz", "paraboloid": "hertz", "sphere": "sneddon_sphere", "sneddon": "sneddon_sphere",
-                 "pyramid4": "pyramid"}
+                 "pyramid4": "pyramid", "layer": "exact_layer"}
 
 
 def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve):
@@ -43,7 +43,8 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
     model : str
         ``hertz`` (paraboloid; aliases ``hertz_para``, ``paraboloid``),
         ``sneddon_sphere``, ``cone``, ``pyramid``, ``jkr``, ``dmt``,
-        ``dimitriadis`` (see :mod:`afm_ehd.physics.indentation`).
+        ``dimitriadis`` (see :mod:`afm_ehd.physics.indentation`), ``exact_layer``
+        (bonded layer of any thickness: :mod:`afm_ehd.solvers.layer_indentation`).
     radius : float, optional
         Tip radius [m]; default the curve's ``metadata.probe_radius``.
         Outside 1e-8..0.1 m it is refused (a radius in micrometres).

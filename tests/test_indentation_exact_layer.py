@@ -1,0 +1,88 @@
+"""Indentation law ``exact_layer`` (the contact solver's bonded layer, tabulated): against direct solves, Hertz for
+thick layers, Dimitriadis where its series holds and where it does not, its derivatives; the fit recovers E."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import afm_ehd as ae
+from afm_ehd.analysis.indentation import fit_indentation
+from afm_ehd.physics import indentation as laws
+from afm_ehd.solvers.layer_indentation import ExactLayerIndentation
+
+from test_indentation_analysis import R, ZC, synthetic
+
+E, L = 5e3, 1e-6
+
+
+def _direct(radius, thickness, nu, a_over_l):
+    c = ae.contact_curve(ae.Sphere(radius), ae.ElasticLayer(E, nu, thickness), contact_radii=np.asarray(a_over_l) *
+                         thickness)
+    return np.asarray(c.indentation), np.asarray(c.force), np.asarray(c.contact_radius)
+
+
+@pytest.mark.parametrize("nu", [0.5, 0.3])
+def test_table_reproduces_direct_solves_on_another_geometry(nu):
+    # the table is computed once on R / L = 100; the law is universal in chi = sqrt(R delta) / L, so a solve on
+    # R = 50 um, L = 1 um (R / L = 50) at contact radii between the table's nodes must agree to the spline's accuracy
+    d, F, a = _direct(50e-6, 1e-6, nu, [0.013, 0.31, 1.0, 2.7, 6.1])
+    law = ExactLayerIndentation(50e-6, E, 1e-6, nu)
+    np.testing.assert_allclose(law.force(d), F, rtol=3e-7)
+    np.testing.assert_allclose(law.contact_radius(d), a, rtol=3e-7)
+    assert laws.INDENTATION_LAWS["exact_layer"] is ExactLayerIndentation
+
+
+def test_thick_layer_is_hertz_and_small_chi_is_dimitriadis():
+    law = ExactLayerIndentation(R, E, 1e-2, 0.5)  # L = 2000 R: chi <= 2e-3 for delta up to 1 um
+    d = np.linspace(1e-9, 1e-6, 7)
+    hertz = laws.HertzParaboloid(R, E, 0.5).force(d)
+    chi = np.sqrt(R * d) / 1e-2
+    # first-order term: g = 1 + 1.127 chi (exact rigid-shift coefficient, docs/contact.md); Hertz within 2.6e-3
+    np.testing.assert_allclose(law.force(d) / hertz, 1 + 1.127 * chi, atol=2e-5)
+    assert np.max(np.abs(law.force(d) / hertz - 1)) < 2.6e-3
+    # chi <= 0.1 (a / L ~ 0.1): Dimitriadis' bonded series within 0.2 %
+    thin = ExactLayerIndentation(R, E, L, 0.5)
+    dd = (np.linspace(0.01, 0.1, 5) * L) ** 2 / R
+    ratio = thin.force(dd) / laws.Dimitriadis(R, E, L, 0.5, True).force(dd)
+    assert np.all(np.abs(ratio - 1) < 2e-3), ratio
+
+
+def test_dimitriadis_at_contact_radius_near_the_thickness():
+    # a / L ~ 1: the series is below the exact layer by 12 % (chi = 0.574, a / L = 0.73) and 22 % (chi = 0.885,
+    # a / L = 1.22) -- its quartic is fitted, its second coefficient is c1^2 (docs/contact.md); same as direct solves
+    d, F, _ = _direct(R, L, 0.5, [0.73, 1.22])
+    law = ExactLayerIndentation(R, E, L, 0.5)
+    np.testing.assert_allclose(law.force(d), F, rtol=3e-7)
+    ratio = F / laws.Dimitriadis(R, E, L, 0.5, True).force(d)
+    np.testing.assert_allclose(ratio, [1.118, 1.222], atol=2e-3)
+
+
+def test_derivatives_against_finite_differences_and_bad_input():
+    law = ExactLayerIndentation(R, E, L, 0.45)
+    d = np.array([2e-9, 5e-8, 2e-7])
+    h = 1e-4 * d
+    fd = (law.force(d + h) - law.force(d - h)) / (2 * h)
+    np.testing.assert_allclose(law.dforce_dindentation(d), fd, rtol=1e-6)
+    np.testing.assert_allclose(law.dforce_dmodulus(d), law.force(d) / E, rtol=1e-14)
+    with pytest.raises(ValueError, match="indentation must be finite, >= 0 m and < "):
+        law.force(L)  # through the layer
+    with pytest.raises(ValueError, match="got -1e-09"):
+        law.force(-1e-9)
+    with pytest.raises(ValueError, match="thickness"):
+        ExactLayerIndentation(R, E, -1e-6)
+
+
+def test_fit_recovers_E_and_the_contact_point_on_a_thin_layer():
+    law = ExactLayerIndentation(R, E, L, 0.5)
+    curve = synthetic(law, noise=1e-12, depth=0.4e-6, baseline=0.0)  # chi up to 1.4
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = fit_indentation(curve, "exact_layer", radius=R, thickness=L)
+    assert res.values["E"] == pytest.approx(E, rel=1e-4)
+    assert res.values["contact_point"] == pytest.approx(ZC, abs=1e-10)
+    # Hertz on the same curve reads the layer's stiffening as a far larger modulus
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hz = fit_indentation(curve, "hertz", radius=R, identifiability=False)
+    assert hz.values["E"] > 2 * E and math.isfinite(hz.redchi)
