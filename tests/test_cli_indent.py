@@ -128,3 +128,13 @@ def test_map_plot_of_a_qi_map(here, capsys):
     assert "map written to q_map.png" in out and (here / "q_map.png").stat().st_size > 10_000
     table = pd.read_csv(here / "q.csv", keep_default_na=False)
     assert [float(v) for v in table["ix"][:4]] == [0, 1, 2, 3] and table["ix"][4] == ""  # the single curve: no cell
+
+
+def test_checks_columns(here, capsys):
+    assert main(["indent", str(SPOT), "--radius", "10e-6", "--checks", "-o", "c.csv"]) == 0
+    row = pd.read_csv(here / "c.csv", keep_default_na=False).iloc[0]
+    # spot3: the retract reads 1.32 x the approach's E (hysteresis), the shallow half 0.73 x with the contact point
+    # 11 nm farther out (depth-dependent); docs/indentation.md
+    assert float(row["retract_ratio"]) == pytest.approx(1.316, abs=2e-3)
+    assert float(row["depth_ratio"]) == pytest.approx(0.735, abs=2e-3)
+    assert row["flags"] == "depth-dependent; hysteresis"

@@ -49,6 +49,9 @@ def add_parser(sub, formatter_class, epilog):
                    help="force maps (curves with grid positions): images of E, height (contact point) and pull-off "
                         "force and the histogram of E, one figure per map file (default name: the output's, "
                         "_map.png; several maps: _map-<file>.png)")
+    p.add_argument("--checks", action="store_true",
+                   help="also fit the retract and the approach's shallow half and compare (columns retract_ratio, "
+                        "depth_ratio, drag_ratio, flags: hysteresis, depth-dependent, drag); 3 more fits per curve")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     add_common(p, suppress=True)
     return p
@@ -105,7 +108,7 @@ def cmd_indent(args) -> int:
     maps = []
     options = dict(radius=args.radius, nu=args.nu, fit_range=tuple(args.fit_range) if args.fit_range else None,
                    segment=args.segment, half_angle=args.half_angle, thickness=args.thickness,
-                   contact_method=args.contact_method)
+                   contact_method=args.contact_method, checks=args.checks)
     tables, fitted = [], []
     for path in files:
         try:
@@ -136,8 +139,8 @@ def cmd_indent(args) -> int:
         write_csv(table, out, args.overwrite)
         print(f"{n_ok} of {len(table)} curves fitted ({args.model}); table written to {out}")
     else:
-        cols = [c for c in ("curve", "E", "E_se", "contact_point", "contact_point_se", "pull_off_force", "error")
-                if c in table]
+        cols = [c for c in ("curve", "E", "E_se", "contact_point", "contact_point_se", "pull_off_force",
+                            "retract_ratio", "depth_ratio", "flags", "error") if c in table]
         print(table[cols].to_string(index=False))
     if png is not None and fitted:
         _plot(fitted, args, png)

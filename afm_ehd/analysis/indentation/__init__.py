@@ -6,7 +6,8 @@ estimates for soft samples (:mod:`.contact`), fits of the closed-form laws
 of :mod:`afm_ehd.physics.indentation` through :func:`afm_ehd.analysis.fitting.fit`
 with the contact point as a fit parameter (:func:`fit_indentation`), and
 pull-off force and work of separation from the retract (:mod:`.adhesion`), and
-force maps of E, height and adhesion (:mod:`.maps`).
+force maps of E, height and adhesion (:mod:`.maps`), and checks of whether an
+elastic law fits (approach vs retract, shallow vs deep, drag: :mod:`.checks`).
 Sign conventions: :mod:`afm_ehd.measurements.curve`; the indentation is
 ``delta = contact_point - tip_position``. See docs/indentation.md.
 """
@@ -16,7 +17,9 @@ from .data import IndentationData, indentation_data, tip_position
 from .errors import NoContactError
 from .fit import MODEL_ALIASES, fit_indentation, fit_indentation_table, force_indentation
 from .maps import IndentationMap, fit_indentation_map
+from .checks import IndentationChecks, indentation_checks
 
 __all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
            "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
-           "force_indentation", "MODEL_ALIASES", "IndentationMap", "fit_indentation_map"]
+           "force_indentation", "MODEL_ALIASES", "IndentationMap", "fit_indentation_map",
+           "IndentationChecks", "indentation_checks"]

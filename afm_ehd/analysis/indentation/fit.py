@@ -32,7 +32,7 @@ def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_meth
 def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu: float = 0.5, fit_range=None,
                     segment: str = "approach", vary_nu: bool = False, half_angle=None, thickness=None,
                     bonded: bool = True, contact_method: str = "piecewise", values=None, identifiability=True,
-                    **fit_kws):
+                    data=None, **fit_kws):
     """Fit a closed-form indentation law to one segment of a measured curve.
 
     Parameters
@@ -61,6 +61,10 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
     values : dict, optional
         Starting values or specs by parameter name (``E``, ``contact_point``,
         ``baseline``, ``W``), as for :func:`~afm_ehd.analysis.fitting.guess_parameters`.
+    data : IndentationData, optional
+        Fit these samples instead of the curve's ``segment`` (e.g. a window
+        of it, ``indentation_data(curve).window(mask)``); the curve still
+        gives the probe radius.
     **fit_kws
         Passed to :func:`~afm_ehd.analysis.fitting.fit`.
 
@@ -80,7 +84,8 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
     """
     from ..fitting import fit, guess_parameters
 
-    data = indentation_data(curve, segment)
+    if data is None:
+        data = indentation_data(curve, segment)
     m = _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve)
     vary = ["E", "contact_point", "baseline"] + (["W"] if "W" in m.parameter_names() else []) + (
         ["nu"] if vary_nu else [])
@@ -106,8 +111,12 @@ def force_indentation(curve: ForceCurve, contact_point: float, *, baseline: floa
     return data.indentation(cp), data.force - float(baseline)
 
 
-def fit_indentation_table(curves, model: str = "hertz", **options):
+def fit_indentation_table(curves, model: str = "hertz", *, checks: bool = False, **options):
     """Fit every curve; one row per curve, errors recorded per curve instead of raised.
+
+    ``checks=True`` adds the columns of :func:`~afm_ehd.analysis.indentation.indentation_checks`
+    (``retract_ratio``, ``depth_ratio``, ``contact_shift``, ``drag``, ``drag_ratio``, ``speed``,
+    ``flags``; three more fits per curve).
 
     Returns
     -------
@@ -137,6 +146,14 @@ def fit_indentation_table(curves, model: str = "hertz", **options):
                 row[name] = res.values[name]
                 row[name + "_se"] = se
             row.update(redchi=res.redchi, nfev=res.nfev, seconds=res.seconds)
+            if checks:
+                from .checks import indentation_checks
+
+                chk = indentation_checks(curve, model, **{k: v for k, v in options.items()
+                                                          if k not in ("fit_range", "segment")})
+                row.update({k: v for k, v in chk.to_dict().items() if k in (
+                    "max_indentation", "E_retract", "E_shallow", "retract_ratio", "depth_ratio", "contact_shift",
+                    "drag", "drag_ratio", "speed", "flags")})
         except Exception as exc:  # one bad curve never ends a batch: the error is the row's result
             row["error"] = f"{type(exc).__name__}: {exc}"
         if isinstance(curve, ForceCurve) and "retract" in curve.segment_slices():
