@@ -125,3 +125,46 @@ print(f"pull-off force {ad.pull_off_force:.3g} N (noise {ad.noise:.2g} N, signif
 out = subprocess.run([sys.executable, "-m", "afm_ehd", "indent", str(PATH), "--radius", "10e-6"],
                      capture_output=True, text=True)
 print(out.stdout, out.stderr)
+
+# %% [markdown]
+# ## Is Hertz adequate here?
+#
+# `indentation_checks` fits the retract like the approach, and the approach's shallow half with its own contact
+# point, and compares: an elastic, rate-independent sample under the assumed tip shape gives one E. This curve's
+# retract reads about 1.3 x the approach's E (hysteresis) and its shallow half about 0.73 x (depth-dependent):
+# report the window with any E.
+
+# %%
+from afm_ehd.analysis.indentation import fit_indentation_map, indentation_checks  # noqa: E402
+
+chk = indentation_checks(curve, "hertz", radius=10e-6)
+print(f"E retract / approach {chk.retract_ratio:.3f} (z = {chk.retract_z:.1f}), E shallow / whole "
+      f"{chk.depth_ratio:.3f} (z = {chk.depth_z:.1f}, contact point {chk.contact_shift * 1e9:.1f} nm farther out), "
+      f"drag {chk.drag_ratio:.3f} of the largest force; flags: {', '.join(chk.flags) or 'none'}")
+
+# %% [markdown]
+# ## A thin layer: Dimitriadis' series against the exact bonded layer
+#
+# If the sample were a 1 um film bonded to glass, the exact layer law (`exact_layer`, from the static contact
+# solver) and Dimitriadis' series would give different moduli where the contact radius reaches the thickness.
+
+# %%
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    for law in ("hertz", "dimitriadis", "exact_layer"):
+        r = fit_indentation(curve, law, radius=10e-6, thickness=None if law == "hertz" else 1e-6)
+        print(f"{law:12s} E = {r.values['E']:8.1f} +/- {r.stderr['E']:5.1f} Pa, reduced chi-square {r.redchi:.2f}")
+
+# %% [markdown]
+# ## A force map
+#
+# The QI file beside it holds four curves of a 128 x 128 map (x = 0..3, y = 0); `fit_indentation_map` fits each
+# and puts E, the height (contact point) and the pull-off force on the grid.
+
+# %%
+qi = read_curves(Path("..") / "tests" / "data" / "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data")
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    fmap = fit_indentation_map(list(qi), "hertz", radius=10e-6)
+print(fmap.table[["ix", "iy", "E", "E_se", "contact_point", "pull_off_force", "error"]])
+fmap.plot(title="QI curves: Hertz, R = 10 um, nu = 0.5");

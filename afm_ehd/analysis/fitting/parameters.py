@@ -211,7 +211,12 @@ def combination_value(name: str, E: float, nu: float) -> float:
     return float(COMBINATIONS[name][0](float(E), float(nu)))
 
 
-def _base_name(name: str, local: tuple = ("offset",)) -> str:
+#: per-data-set parameters of the registered models (``<name>_<set>`` in a global fit): the offset of every
+#: model, the contact point and baseline of the indentation model
+LOCAL_NAMES = ("offset", "contact_point", "baseline")
+
+
+def _base_name(name: str, local: tuple = LOCAL_NAMES) -> str:
     for base in local:
         if name == base or name.startswith(base + "_"):
             return base

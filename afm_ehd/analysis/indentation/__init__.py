@@ -7,7 +7,8 @@ of :mod:`afm_ehd.physics.indentation` through :func:`afm_ehd.analysis.fitting.fi
 with the contact point as a fit parameter (:func:`fit_indentation`), and
 pull-off force and work of separation from the retract (:mod:`.adhesion`), and
 force maps of E, height and adhesion (:mod:`.maps`), and checks of whether an
-elastic law fits (approach vs retract, shallow vs deep, drag: :mod:`.checks`).
+elastic law fits (approach vs retract, shallow vs deep, drag: :mod:`.checks`), and
+E from the non-contact EHD part against E from the indentation (:mod:`.cross_check`).
 Sign conventions: :mod:`afm_ehd.measurements.curve`; the indentation is
 ``delta = contact_point - tip_position``. See docs/indentation.md.
 """
@@ -18,8 +19,9 @@ from .errors import NoContactError
 from .fit import MODEL_ALIASES, fit_indentation, fit_indentation_table, force_indentation
 from .maps import IndentationMap, fit_indentation_map
 from .checks import IndentationChecks, indentation_checks
+from .cross_check import ModulusCrossCheck, modulus_cross_check
 
 __all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
            "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
            "force_indentation", "MODEL_ALIASES", "IndentationMap", "fit_indentation_map",
-           "IndentationChecks", "indentation_checks"]
+           "IndentationChecks", "indentation_checks", "ModulusCrossCheck", "modulus_cross_check"]
