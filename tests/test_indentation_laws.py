@@ -164,7 +164,7 @@ def test_to_dict_round_trip_and_registry():
         assert ind.indentation_law(law.to_dict()) == law
     # exact_layer is registered by afm_ehd.solvers (it needs the contact solver, which physics may not import)
     assert set(ind.INDENTATION_LAWS) == {"hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis",
-                                         "exact_layer"}
+                                         "power_law_rheology", "exact_layer"}
     from afm_ehd.solvers import ExactLayerIndentation
 
     layer = ExactLayerIndentation(R, E, 1e-6, 0.45)

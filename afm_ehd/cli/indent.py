@@ -15,7 +15,8 @@ from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, fi
 from .forcelaw import _read, _report, curve_files
 
 PROG = "afm-ehd"
-MODELS = ("hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis", "exact_layer")
+MODELS = ("hertz", "sneddon_sphere", "cone", "pyramid", "jkr", "dmt", "dimitriadis", "exact_layer",
+          "power_law_rheology")
 
 
 def add_parser(sub, formatter_class, epilog):

@@ -37,7 +37,8 @@ dimitriadis        Hertz x ``(1 + sum_k c_k chi^k)``,                  Dimitriad
                    ``chi = sqrt(R delta) / h``, bonded or not          (finite thickness h)
 =================  ==================================================  ===========================
 
-JKR and DMT live in :mod:`.indentation_adhesive`, the shared checks in
+JKR and DMT live in :mod:`.indentation_adhesive`, the power-law-rheology
+(viscoelastic, Ting) law in :mod:`.indentation_viscoelastic`, the shared checks in
 :mod:`._indentation_base`. Every law is a pure function of its fields;
 nothing here knows the rest of the package.
 """
@@ -52,9 +53,10 @@ import numpy as np
 from . import _checks
 from ._indentation_base import _half_angle, _Law, _material, _radius
 from .indentation_adhesive import DMT, JKR
+from .indentation_viscoelastic import PowerLawRheology
 from .units import warn_if_implausible
 
-__all__ = ["HertzParaboloid", "SneddonSphere", "Cone", "Pyramid", "JKR", "DMT", "Dimitriadis",
+__all__ = ["HertzParaboloid", "SneddonSphere", "Cone", "Pyramid", "JKR", "DMT", "Dimitriadis", "PowerLawRheology",
            "INDENTATION_LAWS", "indentation_law", "dimitriadis_coefficients", "BILODEAU_PYRAMID"]
 
 #: Bilodeau's (1992) prefactor of the four-sided pyramid, ``F = 0.7453 E* tan(alpha) delta^2``.
@@ -343,7 +345,7 @@ class Dimitriadis(_Law):
 
 #: Every indentation law by its ``name``.
 INDENTATION_LAWS: dict[str, type] = {cls.name: cls for cls in (HertzParaboloid, SneddonSphere, Cone, Pyramid,
-                                                                 JKR, DMT, Dimitriadis)}
+                                                                 JKR, DMT, Dimitriadis, PowerLawRheology)}
 
 
 def indentation_law(data: dict):

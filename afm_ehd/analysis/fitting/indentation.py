@@ -38,8 +38,11 @@ __all__ = ["IndentationModel", "INDENTATION_MODEL_LAWS"]
 #: law name -> (geometry option the law needs, exponent of its force in delta)
 INDENTATION_MODEL_LAWS = {"hertz": ("radius", 1.5), "sneddon_sphere": ("radius", 1.5), "cone": ("half_angle", 2.0),
                           "pyramid": ("half_angle", 2.0), "jkr": ("radius", 1.5), "dmt": ("radius", 1.5),
-                          "dimitriadis": ("radius", 1.5), "exact_layer": ("radius", 1.5)}
+                          "dimitriadis": ("radius", 1.5), "exact_layer": ("radius", 1.5),
+                          "power_law_rheology": ("radius", 1.5)}
 _ADHESIVE = ("jkr", "dmt")
+#: laws whose force is not proportional to E at fixed nu (evaluated afresh at each parameter set)
+_NONLINEAR = _ADHESIVE + ("power_law_rheology",)
 
 
 def check_radius(radius) -> float:
@@ -77,7 +80,8 @@ class IndentationModel(FitModel):
         One of ``hertz`` (paraboloid), ``sneddon_sphere``, ``cone``,
         ``pyramid``, ``jkr``, ``dmt``, ``dimitriadis``, ``exact_layer`` (bonded
         layer of any thickness, from the contact solver:
-        :mod:`afm_ehd.solvers.layer_indentation`).
+        :mod:`afm_ehd.solvers.layer_indentation`), ``power_law_rheology``
+        (viscoelastic, constant indentation rate: parameter ``fluidity``).
     radius : float
         Tip/probe radius R [m] (spherical laws), plausible range 1e-8..0.1 m.
     half_angle : float
@@ -93,12 +97,16 @@ class IndentationModel(FitModel):
     contact_method : str
         Estimator of the starting contact point (``piecewise``, ``deviation``,
         ``gradient``; :mod:`afm_ehd.analysis.indentation.contact`).
+    speed : float
+        Indentation rate [m/s] (power_law_rheology).
+    reference_time : float
+        t0 [s] at which E is the relaxation modulus (power_law_rheology; default 1 s).
     """
 
     nuisance = ("contact_point", "baseline")
 
     def __init__(self, law: str = "hertz", *, radius=None, half_angle=None, thickness=None, bonded: bool = True,
-                 fit_range=None, contact_method: str = "piecewise"):
+                 fit_range=None, contact_method: str = "piecewise", speed=None, reference_time: float = 1.0):
         if law not in INDENTATION_MODEL_LAWS:
             raise ValueError(f"law must be one of {sorted(INDENTATION_MODEL_LAWS)}, got {law!r}")
         self.law = law
@@ -112,6 +120,10 @@ class IndentationModel(FitModel):
         if law in ("dimitriadis", "exact_layer") and thickness is None:
             raise ValueError(f"the {law!r} law needs thickness= [m] (the layer's)")
         self.thickness = thickness
+        if law == "power_law_rheology" and speed is None:
+            raise ValueError("the 'power_law_rheology' law needs speed= [m/s] (the indentation rate)")
+        self.speed = speed
+        self.reference_time = reference_time
         self.bonded = bonded
         self.contact_method = contact_method
         if fit_range is not None:
@@ -134,11 +146,14 @@ class IndentationModel(FitModel):
         return f"IndentationModel({self.law!r}, {extra}, fit_range={self.fit_range!r})"
 
     def parameter_names(self) -> tuple:
-        return ("E", "nu", "contact_point", "baseline") + (("W",) if self.law in _ADHESIVE else ())
+        return ("E", "nu", "contact_point", "baseline") + (("W",) if self.law in _ADHESIVE else ()) + (
+            ("fluidity",) if self.law == "power_law_rheology" else ())
 
     # -- the law ---------------------------------------------------------------------------
-    def _build(self, E, nu, W=0.0):
+    def _build(self, E, nu, W=0.0, fluidity=0.1):
         L = _laws
+        if self.law == "power_law_rheology":
+            return L.PowerLawRheology(self.radius, E, fluidity, self.speed, nu, self.reference_time)
         if self.law == "hertz":
             return L.HertzParaboloid(self.radius, E, nu)
         if self.law == "sneddon_sphere":
@@ -161,7 +176,7 @@ class IndentationModel(FitModel):
         """The physics law at parameter ``values`` (E, nu, W)."""
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # trial values of the minimiser: the unit checks are for users
-            return self._build(values["E"], values["nu"], values.get("W", 0.0))
+            return self._build(values["E"], values["nu"], values.get("W", 0.0), values.get("fluidity", 0.1))
 
     # -- data ------------------------------------------------------------------------------
     def check_data(self, data):
@@ -193,7 +208,7 @@ class IndentationModel(FitModel):
     def predict(self, values: dict, data: IndentationData) -> np.ndarray:
         """Model force [N] at the data's tip positions."""
         E = float(values["E"])
-        if self.law in _ADHESIVE or not (E > 0 and math.isfinite(E)):
+        if self.law in _NONLINEAR or not (E > 0 and math.isfinite(E)):
             law, scale = self.law_at(values), 1.0  # the checks raise for E <= 0 (penalised by the fit)
         else:
             law, scale = self._unit_law(float(values["nu"])), E
@@ -224,6 +239,8 @@ class IndentationModel(FitModel):
         base = float(known.get("baseline", est.baseline))
         nu = float(known.get("nu", 0.5))
         out = {"contact_point": cp, "baseline": base, "nu": nu}
+        if self.law == "power_law_rheology":
+            out["fluidity"] = float(known.get("fluidity", 0.1))
         W = 0.0
         if self.law in _ADHESIVE:
             dip = max(base - float(np.min(data.force)), 0.0)
@@ -235,7 +252,7 @@ class IndentationModel(FitModel):
             if m.sum() < 3:
                 out["E"] = 1e4
             else:
-                unit = self.law_at({"E": 1.0, "nu": nu}).force(delta[m])
+                unit = self.law_at({"E": 1.0, "nu": nu, "fluidity": out.get("fluidity", 0.1)}).force(delta[m])
                 y = data.force[m] - base
                 E = float(np.dot(unit, y) / np.dot(unit, unit)) if np.dot(unit, unit) > 0 else 1e4
                 out["E"] = E if E > 10.0 else 1e3
@@ -254,6 +271,8 @@ class IndentationModel(FitModel):
         out = {"contact_point": (float(x.min()) - span, float(x.max()) + span), "E": (0.0, math.inf)}
         if self.law in _ADHESIVE:
             out["W"] = (0.0, math.inf)
+        if self.law == "power_law_rheology":
+            out["fluidity"] = (0.0, 0.95)
         return out
 
     # -- plotting --------------------------------------------------------------------------

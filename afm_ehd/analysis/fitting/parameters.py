@@ -22,6 +22,7 @@ spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring cons
 contact_point  m         -inf           inf               indentation: tip position at contact
 baseline       N         -inf           inf               indentation: force baseline offset
 W              J/m^2     0              10                indentation: work of adhesion (JKR, DMT)
+fluidity       -         0              0.95              indentation: power-law rheology exponent beta
 slip_length    m         0              1e-5              Navier slip length (drag fits)
 ============== ========= ============== ================= ==========================================
 
@@ -136,6 +137,7 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   1e-7),
     ParameterSpec("baseline", "N", -math.inf, math.inf, "force baseline offset", "linear", 1e-9),
     ParameterSpec("W", "J/m^2", 0.0, 10.0, "work of adhesion"),
+    ParameterSpec("fluidity", "", 0.0, 0.95, "power-law rheology exponent", "linear", 0.1),
     ParameterSpec("slip_length", "m", 0.0, 1e-5, "Navier slip length", "linear", 1e-9),
 )}
 

@@ -25,7 +25,8 @@ __all__ = ["Scaling", "TYPICAL"]
 TYPICAL = {"E": 1e6, "nu": 1.0, "L": 1e-6, "viscosity": 1e-3, "A": 1e-20, "psi": 0.01, "psi_probe": 0.01,
            "psi_wall": 0.01, "debye_length": 1e-8, "concentration": 1e-3, "offset": 1e-9,
            "spring_constant": 0.1, "slip_length": 1e-9,
-           "contact_point": 1e-6, "baseline": 1e-10, "W": 1e-3}
+           "contact_point": 1e-6, "baseline": 1e-10, "W": 1e-3,
+           "fluidity": 0.1}
 
 
 class Scaling:

@@ -16,12 +16,12 @@ from .adhesion import Adhesion, adhesion
 from .contact import CONTACT_METHODS, ContactPointEstimate, estimate_contact_point
 from .data import IndentationData, indentation_data, tip_position
 from .errors import NoContactError
-from .fit import MODEL_ALIASES, fit_indentation, fit_indentation_table, force_indentation
+from .fit import MODEL_ALIASES, approach_speed, fit_indentation, fit_indentation_table, force_indentation
 from .maps import IndentationMap, fit_indentation_map
 from .checks import IndentationChecks, indentation_checks
 from .cross_check import ModulusCrossCheck, modulus_cross_check
 
 __all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
            "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
-           "force_indentation", "MODEL_ALIASES", "IndentationMap", "fit_indentation_map",
+           "force_indentation", "MODEL_ALIASES", "approach_speed", "IndentationMap", "fit_indentation_map",
            "IndentationChecks", "indentation_checks", "ModulusCrossCheck", "modulus_cross_check"]

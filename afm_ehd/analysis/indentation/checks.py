@@ -94,16 +94,9 @@ def _ratio(a, a_se, b, b_se):
 
 
 def _speed(curve) -> float:
-    v = curve.metadata.approach_speed
-    if v:
-        return float(abs(v))
-    if "time" in curve.columns:
-        sl = curve.segment_slices().get("approach")
-        if sl is not None:
-            t, z = curve["time"][sl], curve["base_height"][sl]
-            if t.size > 2 and np.ptp(t) > 0:
-                return float(abs(np.polyfit(t, z, 1)[0]))
-    return math.nan
+    from .fit import approach_speed
+
+    return approach_speed(curve)
 
 
 def indentation_checks(curve, model: str = "hertz", *, tolerance: float = 0.1, drag_tolerance: float = 0.05,

@@ -8,14 +8,29 @@ import numpy as np
 from ...measurements import ForceCurve
 from .data import indentation_data
 
-__all__ = ["fit_indentation", "fit_indentation_table", "force_indentation", "MODEL_ALIASES"]
+__all__ = ["fit_indentation", "fit_indentation_table", "force_indentation", "MODEL_ALIASES", "approach_speed"]
 
 #: names accepted for ``model`` besides the law names of :data:`afm_ehd.physics.indentation.INDENTATION_LAWS`
 MODEL_ALIASES = {"hertz_para": "hertz", "paraboloid": "hertz", "sphere": "sneddon_sphere", "sneddon": "sneddon_sphere",
-                 "pyramid4": "pyramid", "layer": "exact_layer"}
+                 "pyramid4": "pyramid", "layer": "exact_layer",
+                 "plr": "power_law_rheology", "ting": "power_law_rheology"}
 
 
-def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve):
+def approach_speed(curve) -> float:
+    """The approach's speed [m/s]: the metadata's, else the slope of base height against the time column; NaN."""
+    v = getattr(getattr(curve, "metadata", None), "approach_speed", None)
+    if v:
+        return float(abs(v))
+    if isinstance(curve, ForceCurve) and "time" in curve.columns:
+        sl = curve.segment_slices().get("approach")
+        if sl is not None:
+            t, z = curve["time"][sl], curve["base_height"][sl]
+            if t.size > 2 and np.ptp(t) > 0:
+                return float(abs(np.polyfit(t, z, 1)[0]))
+    return math.nan
+
+
+def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve, speed=None):
     # imported here: the fitting layer imports this package's data and contact modules, never the reverse at
     # import time (tests/test_structure.py)
     from ..fitting.indentation import IndentationModel
@@ -25,14 +40,19 @@ def _model(model, radius, half_angle, thickness, bonded, fit_range, contact_meth
         radius = curve.metadata.probe_radius if isinstance(curve, ForceCurve) else None
         if radius is None:
             raise ValueError(f"the {law!r} model needs radius= [m] (the curve's metadata holds no probe_radius)")
+    if law == "power_law_rheology" and speed is None:
+        speed = approach_speed(curve)
+        if not math.isfinite(speed):
+            raise ValueError("the 'power_law_rheology' model needs speed= [m/s], the indentation rate (the curve "
+                             "has no approach_speed in its metadata and no time column)")
     return IndentationModel(law, radius=radius, half_angle=half_angle, thickness=thickness, bonded=bonded,
-                            fit_range=fit_range, contact_method=contact_method)
+                            fit_range=fit_range, contact_method=contact_method, speed=speed)
 
 
 def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu: float = 0.5, fit_range=None,
                     segment: str = "approach", vary_nu: bool = False, half_angle=None, thickness=None,
                     bonded: bool = True, contact_method: str = "piecewise", values=None, identifiability=True,
-                    data=None, **fit_kws):
+                    data=None, speed=None, **fit_kws):
     """Fit a closed-form indentation law to one segment of a measured curve.
 
     Parameters
@@ -44,7 +64,8 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
         ``hertz`` (paraboloid; aliases ``hertz_para``, ``paraboloid``),
         ``sneddon_sphere``, ``cone``, ``pyramid``, ``jkr``, ``dmt``,
         ``dimitriadis`` (see :mod:`afm_ehd.physics.indentation`), ``exact_layer``
-        (bonded layer of any thickness: :mod:`afm_ehd.solvers.layer_indentation`).
+        (bonded layer of any thickness: :mod:`afm_ehd.solvers.layer_indentation`),
+        ``power_law_rheology`` (viscoelastic: E0 at 1 s and the ``fluidity`` beta).
     radius : float, optional
         Tip radius [m]; default the curve's ``metadata.probe_radius``.
         Outside 1e-8..0.1 m it is refused (a radius in micrometres).
@@ -61,6 +82,11 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
     values : dict, optional
         Starting values or specs by parameter name (``E``, ``contact_point``,
         ``baseline``, ``W``), as for :func:`~afm_ehd.analysis.fitting.guess_parameters`.
+    speed : float, optional
+        Indentation rate [m/s] of ``power_law_rheology``; default the
+        approach speed (metadata, else the time column). For a cantilever
+        much softer than the contact the tip moves slower than the base: pass
+        the measured rate.
     data : IndentationData, optional
         Fit these samples instead of the curve's ``segment`` (e.g. a window
         of it, ``indentation_data(curve).window(mask)``); the curve still
@@ -86,8 +112,11 @@ def fit_indentation(curve: ForceCurve, model: str = "hertz", *, radius=None, nu:
 
     if data is None:
         data = indentation_data(curve, segment)
-    m = _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve)
-    vary = ["E", "contact_point", "baseline"] + (["W"] if "W" in m.parameter_names() else []) + (
+    m = _model(model, radius, half_angle, thickness, bonded, fit_range, contact_method, curve, speed)
+    if m.law == "power_law_rheology" and data.segment != "approach":
+        raise ValueError(f"segment = {segment!r}: the power_law_rheology law is the loading (approach) solution; "
+                         "unloading needs the contact history")
+    vary = ["E", "contact_point", "baseline"] + [p for p in ("W", "fluidity") if p in m.parameter_names()] + (
         ["nu"] if vary_nu else [])
     spec = dict(values or {})
     spec.setdefault("nu", {"value": nu, "vary": bool(vary_nu)})
