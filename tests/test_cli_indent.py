@@ -138,3 +138,15 @@ def test_checks_columns(here, capsys):
     assert float(row["retract_ratio"]) == pytest.approx(1.316, abs=2e-3)
     assert float(row["depth_ratio"]) == pytest.approx(0.735, abs=2e-3)
     assert row["flags"] == "depth-dependent; hysteresis"
+
+
+def test_exact_layer_from_the_command_line_is_the_api_fit(here, capsys):
+    assert main(["indent", str(SPOT), "--radius", "10e-6", "--model", "exact_layer", "--thickness", "1e-6",
+                 "-o", "l.csv"]) == 0
+    row = pd.read_csv(here / "l.csv", keep_default_na=False).iloc[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        direct = fit_indentation(read_curves(SPOT)[0], "exact_layer", radius=10e-6, thickness=1e-6)
+    assert float(row["E"]) == pytest.approx(direct.values["E"], rel=1e-12)
+    assert main(["indent", str(SPOT), "--radius", "10e-6", "--model", "exact_layer"]) == 2  # before any work
+    assert "--model exact_layer needs --thickness [m]" in capsys.readouterr().err

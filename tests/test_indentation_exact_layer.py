@@ -86,3 +86,16 @@ def test_fit_recovers_E_and_the_contact_point_on_a_thin_layer():
         warnings.simplefilter("ignore")
         hz = fit_indentation(curve, "hertz", radius=R, identifiability=False)
     assert hz.values["E"] > 2 * E and math.isfinite(hz.redchi)
+
+
+@pytest.mark.slow
+def test_nu_is_identifiable_on_a_thin_layer():
+    # a thin layer separates E and nu (its stiffening depends on nu; a half-space gives only E / (1 - nu^2)):
+    # nu = 0.3 recovered from a start at 0.45 (one correction table per trial nu: about 40 tables, 2.6 s)
+    curve = synthetic(ExactLayerIndentation(R, E, L, 0.3), noise=1e-12, depth=0.4e-6, baseline=0.0, n_far=500,
+                      n_contact=500)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = fit_indentation(curve, "exact_layer", radius=R, thickness=L, vary_nu=True, nu=0.45)
+    assert abs(res.values["nu"] - 0.3) < 3 * res.stderr["nu"] and res.stderr["nu"] < 2e-3
+    assert abs(res.values["E"] - E) < 3 * res.stderr["E"]

@@ -64,6 +64,10 @@ def _check(args):
                           ("--sensitivity", args.sensitivity)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise UsageError(f"{option} must be a finite number > 0, got {value:g}")
+    if args.model in ("dimitriadis", "exact_layer") and args.thickness is None:
+        raise UsageError(f"--model {args.model} needs --thickness [m] (the layer's)")
+    if args.model in ("cone", "pyramid") and args.half_angle is None:
+        raise UsageError(f"--model {args.model} needs --half-angle [rad]")
     if not (math.isfinite(args.nu) and -1.0 < args.nu <= 0.5):
         raise UsageError(f"--nu must lie in (-1, 0.5] (0.5 = incompressible), got {args.nu:g}")
     if args.radius is not None:
@@ -259,7 +263,7 @@ def cmd_fit_indentation(args) -> int:
         png = figure_path("--plot", args.plot or str(default), default.name)
     values, nu, vary_nu = {}, 0.5, False
     if args.params is not None:
-        allowed = {"E", "nu", "contact_point", "baseline", "W"}
+        allowed = {"E", "nu", "contact_point", "baseline", "W", "fluidity"}
         for name, p in load_parameters(args.params).items():
             if name not in allowed:
                 raise UsageError(f"--params {args.params}: {name!r} is not a parameter of the indentation model "

@@ -214,7 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="what to fit (default: by the data: gstar for a table, force_curve for a curve file, dlvo "
                         "for a force-law file, indentation for an instrument file; force_law fits the "
                         "--surface-forces laws to a force law; indentation: E and contact point of the contact part)")
-    p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt"),
+    p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt",
+                                                                 "power_law_rheology"),
                    help="--model indentation: the contact law (default hertz; afm-ehd indent has them all)")
     p.add_argument("--spring-constant", type=float, default=None, metavar="K",
                    help="--model indentation: spring constant [N/m] for instrument files that do not store it")
