@@ -17,8 +17,9 @@ three ways and reports what differs:
   brush, or a rate effect (the tip moves faster or slower as it goes).
 * ``drag``: half the difference between the retract's and the approach's
   fitted baselines [N] (the viscous force on the moving cantilever and probe
-  reverses with the motion; drift adds to it), and its ratio to the largest
-  contact force. A large value means the contact force carries a viscous part
+  reverses with the motion, pushing the tip away on approach: viscous drag
+  makes it negative; drift adds to it), and its ratio to the largest contact
+  force. A large value means the contact force carries a viscous part
   too (``afm-ehd forcelaw`` / ``remove_drag`` model it).
 
 Each ratio comes with ``z`` = (ratio - 1) / its standard error (the fits'
