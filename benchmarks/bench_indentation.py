@@ -8,7 +8,8 @@ white force noise 20 pN, baseline offset 0.3 nN: 5000 approach samples.
 Timed: ``fit_indentation`` from the ForceCurve to the FitResult (tip
 position, noise estimate, piecewise contact-point estimate, guess, lmfit,
 identifiability analysis), and its parts. Map: N x N such curves with
-different noise (default 64 x 64), fitted one after another on one core.
+different noise (default 64 x 64), each with its retract and grid cell, through
+``fit_indentation_map`` (Hertz fit of the approach, adhesion of the retract) on one core.
 
 Exact layer: the same probe on a 1 um layer bonded to glass (``exact_layer``, the contact solver's exact
 operator), 0.4 um deep (contact radius up to 1.9 thicknesses); timed from a fresh process state (the
@@ -41,13 +42,19 @@ from afm_ehd.physics.indentation import HertzParaboloid  # noqa: E402
 K, R, E, ZC = 0.05, 5e-6, 5e3, 4e-6
 
 
-def curve(seed=0, n=2500, law=None, depth=1.5e-6):
+def curve(seed=0, n=2500, law=None, depth=1.5e-6, grid_index=None, retract=False):
     delta = np.linspace(0.0, depth, n + 1)[1:]
     F = (law or HertzParaboloid(R, E)).force(delta)
     z = np.concatenate([np.linspace(10e-6, ZC + 1e-9, n), ZC - delta - F / K])
-    f = np.concatenate([np.zeros(n), F]) + 3e-10 + 2e-11 * np.random.default_rng(seed).standard_normal(2 * n)
-    return ForceCurve({"base_height": z, "force": f, "segment": np.zeros(2 * n, dtype=np.int8)},
-                      {"spring_constant": K, "source_file": f"bench{seed}"})
+    f = np.concatenate([np.zeros(n), F])
+    seg = np.zeros(2 * n, dtype=np.int8)
+    if retract:  # the approach retraced (elastic, no adhesion): what a force map records
+        z, f, seg = np.concatenate([z, z[::-1]]), np.concatenate([f, f[::-1]]), np.concatenate([seg, seg + 1])
+    f = f + 3e-10 + 2e-11 * np.random.default_rng(seed).standard_normal(f.size)
+    meta = {"spring_constant": K, "source_file": f"bench{seed}"}
+    if grid_index is not None:
+        meta["grid_index"] = grid_index
+    return ForceCurve({"base_height": z, "force": f, "segment": seg}, meta)
 
 
 def cpu(fn, repeat):
@@ -95,14 +102,20 @@ def main():
               f"(target < 10 s), {t_cached * 1e3:.1f} ms with it cached; nfev {res.nfev}, "
               f"E = {res.values['E']:.5g} +/- {res.stderr['E']:.2g} Pa (truth {E:g})")
         if args.map:
+            # fit_indentation_map, as a user runs it: every curve of the map with its grid cell, approach and
+            # retract (5000 samples each), the Hertz fit of the approach and the adhesion of the retract
+            from afm_ehd.analysis.indentation import fit_indentation_map
+
             n = args.map
-            curves = [curve(seed=i + 1) for i in range(n * n)]
+            curves = [curve(seed=i + 1, grid_index=(i % n, i // n), retract=True) for i in range(n * n)]
             t = time.process_time()
             w = time.perf_counter()
-            E_fit = [fit_indentation(cc, radius=R, identifiability=ident).values["E"] for cc in curves]
+            fmap = fit_indentation_map(curves, "hertz", radius=R, identifiability=ident)
             t_map, w_map = time.process_time() - t, time.perf_counter() - w
-            print(f"{n} x {n} map: {t_map:.1f} s CPU, {w_map:.1f} s wall (target < 60 s for 64 x 64); "
-                  f"E = {np.mean(E_fit):.5g} +/- {np.std(E_fit):.2g} Pa over the map")
+            E_fit = fmap.grid("E")
+            print(f"{n} x {n} map (fit_indentation_map, {fmap.fitted} of {n * n} fitted): {t_map:.1f} s CPU, "
+                  f"{w_map:.1f} s wall (target < 60 s for 64 x 64); "
+                  f"E = {E_fit.mean():.5g} +/- {E_fit.std():.2g} Pa over the map")
 
 
 if __name__ == "__main__":

@@ -99,3 +99,92 @@ def test_map_table_carries_the_grid_cells():
     ref = {i: E for n, i, E, *_ in NANITE_HERTZ_PARA if n == name}
     for i, E in ref.items():
         assert table["E"][i] == pytest.approx(E, rel=2e-3)
+
+
+# -- the same fit range -----------------------------------------------------------------------------------------
+# benchmarks/against_nanite.py, nanite 4.2.3: the window of indentation [-2 um, d/2] about our estimated contact
+# point (d = 132.05 nm, the whole fit's deepest indentation of spot3), given to nanite as the same absolute range of
+# tip positions [est - d/2, est + 2 um]: 840 samples for both.
+SPOT3_HALF_DEPTH = 1.3205302082738455e-07 / 2
+#: nanite on that window: E, its SE, contact point, its SE, sum of squares [N^2]
+NANITE_SPOT3_WINDOW = (10976.454849992722, 178.9011228002418, 1.803975672610784e-05, 6.231362087212936e-10,
+                       4.872895740780868e-19)
+#: nanite's range_type="relative cp" with the same (-d/2, 2 um) range: its window follows its *fitted* contact
+#: point (four passes); E, SE, contact point, the final window's tip positions xmin, xmax [m]
+NANITE_SPOT3_RELATIVE_CP = (8517.686572983688, 214.9156427923251, 1.80467861959817e-05, 1.7980174690602144e-05,
+                            2.0045137646719105e-05)
+
+
+def _sum_of_squares(res, curve):
+    from afm_ehd.analysis.indentation import indentation_data
+
+    return res.chisqr * indentation_data(curve).force_se ** 2  # residuals are (model - F) / force_se
+
+
+def test_fit_range_agrees_with_nanite_on_the_same_samples():
+    c = _curve("fmt-jpk-fd_spot3-0192.jpk-force", 0)
+    res = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, SPOT3_HALF_DEPTH))
+    E, E_se, cp, cp_se, ss = NANITE_SPOT3_WINDOW
+    assert res.result.ndata == 840
+    assert abs(res.values["E"] - E) < 0.1 * E_se
+    assert abs(res.values["contact_point"] - cp) < 0.1 * cp_se
+    assert res.stderr["E"] == pytest.approx(E_se, rel=0.01)
+    assert _sum_of_squares(res, c) <= ss * (1 + 1e-6)
+    # the shallow window reads a quarter less than the whole approach (14742 Pa): spot3 stiffens with depth
+    assert res.values["E"] < 0.8 * NANITE_HERTZ_PARA[0][2]
+
+
+def test_nanite_relative_cp_differs_by_where_its_window_sits():
+    # nanite re-centres the window on its fitted contact point, ours stays where the estimate put it (so the
+    # objective does not jump during the fit). On spot3 nanite's window ends 17 nm shallower than ours; E of this
+    # depth-dependent curve moves 14 SE with it. Fitted on nanite's final samples ours is nanite's.
+    from afm_ehd.analysis.indentation import estimate_contact_point, indentation_data
+
+    c = _curve("fmt-jpk-fd_spot3-0192.jpk-force", 0)
+    E, E_se, cp, xmin, xmax = NANITE_SPOT3_RELATIVE_CP
+    ours = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, SPOT3_HALF_DEPTH))
+    assert abs(ours.values["E"] - E) > 10 * E_se
+    d = indentation_data(c)
+    m = (d.tip_position >= xmin) & (d.tip_position <= xmax)
+    same = fit_indentation(c, "hertz", radius=10e-6, nu=0.5,
+                           data=d.window(m, start=estimate_contact_point(d, "piecewise", exponent=1.5)))
+    assert same.result.ndata == 836
+    assert abs(same.values["E"] - E) < 0.1 * E_se
+    assert abs(same.values["contact_point"] - cp) < 0.1 * same.stderr["contact_point"]
+
+
+#: nanite on the same window of the QI curves [0..2] (half their 64, 36, 52 nm depth): its starting contact point,
+#: estimated on the whole curve, lies outside the window, every window sample is baseline at the start, E has no
+#: gradient and nanite stops at its start value 3000 Pa without standard errors (sum of squares [N^2]).
+NANITE_QI_WINDOW_SS = {0: (6.43429822528256e-08, 5.083096049651027e-20),
+                       1: (3.5547560817151386e-08, 4.2197839027853125e-20),
+                       2: (5.155519925288875e-08, 4.3810063973107615e-20)}
+
+
+@pytest.mark.parametrize("index", sorted(NANITE_QI_WINDOW_SS))
+def test_fit_range_on_shallow_qi_curves_beats_nanite_stuck_at_its_start(index):
+    depth, ss = NANITE_QI_WINDOW_SS[index]
+    c = _curve("fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data", index)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, depth / 2))
+    assert _sum_of_squares(res, c) < 0.95 * ss
+    assert res.stderr["E"] > 0 and res.values["E"] != pytest.approx(3000.0, rel=1e-3)
+
+
+def test_against_live_nanite_when_installed():
+    # runs only where nanite (GPL-3, not a dependency) is installed: the recorded numbers above, recomputed
+    nanite = pytest.importorskip("nanite")
+    path = os.path.join(DATA, "fmt-jpk-fd_spot3-0192.jpk-force")
+    idnt = nanite.IndentationGroup(path)[0]
+    idnt.apply_preprocessing(["compute_tip_position"])
+    params = idnt.get_initial_fit_parameters(model_key="hertz_para")
+    params["R"].set(value=10e-6, vary=False)
+    params["nu"].set(value=0.5, vary=False)
+    params["baseline"].set(vary=True)
+    idnt.fit_model(model_key="hertz_para", params_initial=params, range_x=(0, 0), range_type="absolute",
+                   x_axis="tip position", y_axis="force", segment="approach", weight_cp=False)
+    p = idnt.fit_properties["params_fitted"]
+    res = fit_indentation(_curve("fmt-jpk-fd_spot3-0192.jpk-force", 0), "hertz", radius=10e-6, nu=0.5)
+    assert abs(res.values["E"] - p["E"].value) < 0.1 * p["E"].stderr
+    assert abs(res.values["contact_point"] - p["contact_point"].value) < 0.1 * p["contact_point"].stderr
