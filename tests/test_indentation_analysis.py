@@ -194,3 +194,33 @@ def test_retract_segment_and_missing_calibration():
         fit_indentation(no_k, radius=R)
     with pytest.raises(ValueError, match="segment must be 'approach' or 'retract', got 'dwell'"):
         fit_indentation(synthetic(), radius=R, segment="dwell")
+
+
+def test_bad_input_on_a_real_curve_names_the_value():
+    # issue 26's bad input on the real spot3 curve (tests/data): an approach stopped before contact, a window
+    # deeper than the curve, a window with no indentation, radii in micrometres and nanometres
+    import os
+
+    from afm_ehd.io import read_curves
+
+    c = read_curves(os.path.join(os.path.dirname(__file__), "data", "fmt-jpk-fd_spot3-0192.jpk-force"))[0]
+    sl = c.segment_slices()["approach"]
+    m = sl.start + int(0.8 * (sl.stop - sl.start))  # the first 80 % of the approach: all baseline
+    cut = ForceCurve({k: np.asarray(c[k])[sl.start:m] for k in c.columns}, c.metadata)
+    with pytest.raises(NoContactError, match=r"spot3-0192.jpk-force\[0\]: contact_point: the segment never reaches "
+                                             r"contact: its end lies -?[0-9.e-]+ N above the baseline, less than 5 x "
+                                             r"its noise \(1.[0-9]+e-11 N\)") as err:
+        fit_indentation(cut, radius=10e-6)
+    assert abs(err.value.rise) < 5 * err.value.noise
+    with pytest.raises(ValueError, match=r"only 0 samples within fit_range = \(2e-06, 3e-06\) m of indentation about "
+                                         r"the estimated contact point 1.8028\de-05 m \(the approach reaches "
+                                         r"1.3\de-07 m of indentation\); need >= 8"):
+        fit_indentation(c, radius=10e-6, fit_range=(2e-6, 3e-6))
+    with pytest.raises(ValueError, match=r"fit_range = \(-1e-06, -5e-08\) m holds no indentation"):
+        fit_indentation(c, radius=10e-6, fit_range=(-1e-6, -5e-8))
+    with pytest.raises(ValueError, match=r"radius = 10 m is outside the plausible 1e-08 to 0.1 m.*meant as 10 um, "
+                                         r"pass 1e-05"):
+        fit_indentation(c, radius=10)
+    # 10000 reads as 10 um in nanometres (and as 1 cm in micrometres): both readings are named
+    with pytest.raises(ValueError, match=r"radius = 10000 m .*meant as 10000 um, pass 0.01; as 10000 nm, pass 1e-05"):
+        fit_indentation(c, radius=10000)

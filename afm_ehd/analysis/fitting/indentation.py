@@ -60,11 +60,10 @@ def check_radius(radius) -> float:
     if not (math.isfinite(r) and r > 0):
         raise ValueError(f"radius must be finite and > 0 m, got {radius!r}")
     if not lo <= r <= hi:
-        hint = ""
-        for unit, f in (("um", 1e-6), ("nm", 1e-9), ("mm", 1e-3)):
-            if lo <= r * f <= hi:
-                hint = f"; if it was meant as {r:g} {unit}, pass {r * f:.4g}"
-                break
+        # every reading of the number in a smaller unit that lands in range (10000 is 10 um as nm, 1 cm as um)
+        meant = [f"{r:g} {unit}, pass {r * f:.4g}" for unit, f in (("um", 1e-6), ("nm", 1e-9), ("mm", 1e-3))
+                 if lo <= r * f <= hi]
+        hint = f"; if it was meant as {'; as '.join(meant)}" if meant else ""
         raise ValueError(f"radius = {r:g} m is outside the plausible {lo:g} to {hi:g} m of an indenter tip or "
                          f"colloidal probe (SI units){hint}")
     return r
