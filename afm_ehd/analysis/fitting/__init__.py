@@ -9,8 +9,8 @@ layer, and its physical checks; ``"slip"``: drag forces against the Navier
 slip law; ``"indentation"``: force vs tip position against the closed-form
 indentation laws, contact point free; ``"viscoelastic"``: storage and loss moduli spectra against the
 power law or the Zener solid). This is the one place that fits: ``analysis.forcecurves``'
-``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` are thin wrappers over
-:func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
+``fit_dlvo``, ``fit_force_law`` and ``fit_slip`` and ``analysis.indentation``'s
+``fit_indentation`` are thin wrappers over :func:`fit` that return the same :class:`FitResult`. Parameters are lmfit
 ``Parameters`` named as in :data:`PARAMETERS` (E [Pa], nu, L [m],
 viscosity [Pa s], A [J], psi [V], debye_length [m] / concentration [mol/L],
 offset [m]). :func:`fit` fits one data set or several sharing parameters

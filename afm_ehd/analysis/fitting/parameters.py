@@ -23,6 +23,7 @@ slip_length      m      0            1e-5         Navier slip length (drag fits)
 contact_point    m      -inf         inf          indentation: tip position at contact
 baseline         N      -inf         inf          indentation: force baseline offset
 W                J/m^2  0            10           indentation: work of adhesion (JKR, DMT)
+fluidity         -      0            0.95         indentation: power-law rheology exponent beta
 E0               Pa     1e-3         1e12         power-law modulus at omega tau0 = 1 (viscoelastic)
 alpha            -      0            1            power-law exponent (viscoelastic)
 E_rubbery        Pa     1e-3         1e12         Zener relaxed modulus (viscoelastic)
@@ -142,6 +143,7 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   1e-7),
     ParameterSpec("baseline", "N", -math.inf, math.inf, "force baseline offset", "linear", 1e-9),
     ParameterSpec("W", "J/m^2", 0.0, 10.0, "work of adhesion"),
+    ParameterSpec("fluidity", "", 0.0, 0.95, "power-law rheology exponent", "linear", 0.1),
     # the "viscoelastic" model (moduli spectra): shear or Young's moduli as the data are
     ParameterSpec("E0", "Pa", 1e-3, 1e12, "power-law modulus at omega tau0 = 1"),
     ParameterSpec("alpha", "", 0.0, 1.0, "power-law exponent", "linear", 0.05),
@@ -222,7 +224,12 @@ def combination_value(name: str, E: float, nu: float) -> float:
     return float(COMBINATIONS[name][0](float(E), float(nu)))
 
 
-def _base_name(name: str, local: tuple = ("offset",)) -> str:
+#: per-data-set parameters of the registered models (``<name>_<set>`` in a global fit): the offset of every
+#: model, the contact point and baseline of the indentation model
+LOCAL_NAMES = ("offset", "contact_point", "baseline")
+
+
+def _base_name(name: str, local: tuple = LOCAL_NAMES) -> str:
     for base in local:
         if name == base or name.startswith(base + "_"):
             return base
