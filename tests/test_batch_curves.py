@@ -146,6 +146,7 @@ def test_force_law_resumes_and_options_are_checked(fmap, tmp_path):
         map_grid(tmp_path / "r.h5", "psi")
 
 
+@pytest.mark.slow  # a LocalCluster start (10-20 s): .ci/run runs it in its slow step
 def test_local_cluster_force_map_is_bitwise_serial(fmap, tmp_path):
     pytest.importorskip("distributed")
     from test_batch import assert_same_stores
