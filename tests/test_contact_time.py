@@ -1,5 +1,6 @@
 """Runs through contact in time (simulate_contact): against the static contact solver, JKR's pull-off and the
 rigid-gap Reynolds drag (issue 25)."""
+import itertools
 import math
 import warnings
 
@@ -55,9 +56,32 @@ def test_jkr_pull_off_with_a_cantilever():
     a_d = ((R / 4) * math.sqrt(2 * math.pi * W / ESTAR)) ** (2 / 3)
     delta_d = a_d**2 / R - math.sqrt(2 * math.pi * W * a_d / ESTAR)
     assert run.events[1].apex_height == pytest.approx(-delta_d, rel=1e-6)
+    # at the displacement-controlled end JKR's force is -(5/6) pi R W
+    assert run.events[1].static_force == pytest.approx(-5 / 6 * math.pi * R * W, rel=1e-6)
     # after the pull-off the sphere is free: no static force, regime hydrodynamic
     after = run.time > run.events[1].time
     assert np.all(run.contact_radius[after] == 0) and np.all(run.static_force[after] == 0)
+    _check_regimes(run, ["hydrodynamic", "adhesive neck", "contact", "adhesive neck", "hydrodynamic"])
+
+
+def _check_regimes(run, sequence):
+    """Each sample's regime is its contact state (radius > 0; tensile static force: the neck), the regimes come in
+    the expected order, and the first contact / free samples bracket the events."""
+    reg = np.array(run.regime)
+    inside = run.contact_radius > 0
+    assert np.array_equal(reg != "hydrodynamic", inside)
+    assert np.array_equal(reg == "adhesive neck", inside & (run.static_force < 0))
+    assert [k for k, _ in itertools.groupby(run.regime)] == sequence
+    touch, leave = run.events[0].time, run.events[-1].time
+    assert np.all(~inside[run.time < touch]) and np.all(inside[(run.time > touch) & (run.time < leave)])
+    assert np.all(~inside[run.time > leave])
+
+
+def test_regimes_without_adhesion():
+    run = simulate_contact(_scene(ae.ElasticLayer(E, 0.45, 1e-6), *_cycle(), k=0.01), samples=200)
+    assert [e.kind for e in run.events] == ["contact", "separation"]
+    _check_regimes(run, ["hydrodynamic", "contact", "hydrodynamic"])
+    assert run.static_force[run.contact_radius > 0].min() >= 0
 
 
 def test_snap_in_is_a_jump_the_run_goes_through_or_stops_at():
