@@ -127,6 +127,34 @@ def test_exact_sphere_tends_to_hertz_and_a_scene_is_accepted():
     assert contact_curve(scene, indentations=[d]).force[0] == pytest.approx(F, rel=1e-9, abs=0)
 
 
+def test_blunted_cone_on_a_half_space_is_sneddons_solution():
+    """Sneddon (1965) for any axisymmetric punch, x = sin(theta): ``delta = int_0^(pi/2) a f'(a x) dtheta``,
+    ``F = 2 E* a int_0^(pi/2) x^2 a f'(a x) dtheta``, with the spherical cap's slope ``r / sqrt(R_t^2 - r^2)``
+    below ``r_t = R_t cos(alpha)`` and ``cot(alpha)`` beyond (Briscoe et al. 1994 in closed form). Below r_t it is
+    Hertz on the exact sphere; beyond, the cap edge inside the contact takes the kink modes (12 modes left 8.6e-3)."""
+    Rt, alpha, estar = 1e-6, math.radians(70), E / 0.75
+    probe = ae.BluntedCone(Rt, alpha, 60e-6)
+    rt = Rt * math.cos(alpha)
+
+    def slope(r):
+        return r / math.sqrt(Rt * Rt - r * r) if r < rt else 1 / math.tan(alpha)
+
+    def sneddon(a):
+        opts = dict(points=[math.asin(rt / a)] if a > rt else None, epsabs=0, epsrel=1e-13, limit=200)
+        d = integrate.quad(lambda th: a * slope(a * math.sin(th)), 0, math.pi / 2, **opts)[0]
+        f = integrate.quad(lambda th: math.sin(th) ** 2 * a * slope(a * math.sin(th)), 0, math.pi / 2, **opts)[0]
+        return d, 2 * estar * a * f
+
+    a = np.array([0.5, 1.5, 10.0, 100.0]) * rt
+    c = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), contact_radii=a)
+    ref = np.array([sneddon(x) for x in a])
+    assert c.indentation[0] / ref[0, 0] - 1 == pytest.approx(0, abs=1e-10)  # on the cap: the exact sphere
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
+    by_depth = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), [ref[2, 0]])
+    assert by_depth.force[0] == pytest.approx(ref[2, 1], rel=1e-3) and c.stats.penetration == 0.0
+
+
 # -- the wall operator ---------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("wall", [ae.ElasticLayer(E, 0.5, 1e-6),

@@ -55,6 +55,7 @@ __all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "contact_s
 #: Basis functions used at a contact radius of a few layer thicknesses or less (spectral: the Hertz
 #: force is exact to 1e-12 with 4; the layers' edge boundary layers and Dugdale zones need more).
 BASE_MODES = 12
+KINK_MODES = 48
 MAX_MODES = 96
 #: A solution whose gap outside the contact is below -PENETRATION_RTOL * delta-scale, or whose
 #: contact pressure is below -PENETRATION_RTOL * its mean, is reported as violating the conditions.
@@ -108,6 +109,11 @@ class _Contact:
             m += int(math.ceil(4.0 * math.sqrt(a / self.thickness)))
         if c is not None and c > a:
             m = max(m, int(math.ceil(4.0 / math.sqrt((c * c - a * a) / (a * a)))) + 4)
+        if any(0.0 < b < a for b in self.probe.breakpoints):
+            # a curvature jump inside the contact (a blunted cone's cap edge) puts a weak singularity into the
+            # pressure there, which polynomials resolve only algebraically (~ m^-2): 12 modes left 8.6e-3 of
+            # Sneddon's force at a = 30 r_t, KINK_MODES leave <= 5.4e-4 up to a = 100 r_t
+            m = max(m, KINK_MODES)
         return min(m, MAX_MODES)
 
     def _limit(self) -> float:
