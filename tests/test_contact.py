@@ -412,6 +412,18 @@ def test_maugis_curve_at_intermediate_tabor_parameter(lam):
     assert p[1] == -law.tension and gap[1] > 0  # the Dugdale zone, open
 
 
+def test_a_dugdale_zone_too_narrow_to_resolve_is_refused_naming_lambda():
+    """At lambda = 200 the zone (c/a - 1 ~ 2e-5) needs far more than 96 modes: it collapsed onto the contact and
+    the force was 3.6 pi R W off Maugis; now refused. lambda = 10 is still solved (to Maugis, 1e-5; lambda = 30, 6e-6,
+    costs 3 s)."""
+    law, u, wall, probe = md_setup(200.0)
+    with pytest.raises(ValueError, match=r"MaugisDugdale range 7\.65e-10 m.*lambda = 200\b.*use JKRAdhesion\(work=0\.05\)"):
+        contact_curve(probe, wall, contact_radii=[2.0 * u["a"]], adhesion=law)
+    law, u, wall, probe = md_setup(10.0)
+    c = contact_curve(probe, wall, contact_radii=[u["a"]], adhesion=law)
+    assert c.force[0] / u["F"] == pytest.approx(maugis(10.0, 1.0)[1], abs=1e-5)
+
+
 def test_load_control_stops_or_raises_at_pull_off():
     law, u, wall, probe = md_setup(1.0)
     f_off = maugis_pull_off(1.0) * u["F"]

@@ -108,13 +108,20 @@ class _Contact:
             # width eps near the end with ~ 1/sqrt(eps) degrees
             m += int(math.ceil(4.0 * math.sqrt(a / self.thickness)))
         if c is not None and c > a:
-            m = max(m, int(math.ceil(4.0 / math.sqrt((c * c - a * a) / (a * a)))) + 4)
+            m = max(m, min(self._zone_modes(a, c), MAX_MODES))
         if any(0.0 < b < a for b in self.probe.breakpoints):
             # a curvature jump inside the contact (a blunted cone's cap edge) puts a weak singularity into the
             # pressure there, which polynomials resolve only algebraically (~ m^-2): 12 modes left 8.6e-3 of
             # Sneddon's force at a = 30 r_t, KINK_MODES leave <= 5.4e-4 up to a = 100 r_t
             m = max(m, KINK_MODES)
         return min(m, MAX_MODES)
+
+    @staticmethod
+    def _zone_modes(a: float, c: float) -> float:
+        """Modes a Dugdale zone ``a < r < c`` needs (uncapped; inf for a collapsed zone)."""
+        if not c > a * (1.0 + 1e-10):
+            return math.inf
+        return math.ceil(4.0 / math.sqrt((c * c - a * a) / (a * a))) + 4
 
     def _limit(self) -> float:
         return self.probe.domain_radius
@@ -188,6 +195,16 @@ class _Contact:
             if need <= modes:
                 break
             modes = need
+        if self.modes is None and self._zone_modes(a, c) > 2 * MAX_MODES:
+            # the zone is narrower than MAX_MODES resolve (the estimate is conservative by about 2: against Maugis
+            # at 96 modes, 6e-6 of pi R W where it asks 143, 1e-3 at 240, 3e-2 at 330); unresolved, the gap at the
+            # edge comes out wrong and the zone collapses onto the contact (lambda = 1660: c = a to 1e-13, a
+            # pull-off 1000x JKR's, reported as completed)
+            lam = law.maugis_parameter(self.probe.radius, self.estar)
+            raise ValueError(f"MaugisDugdale range {h0:.4g} m: its Dugdale zone at contact radius {a:.4g} m "
+                             f"(c/a - 1 = {c / a - 1:.2g}, Maugis parameter lambda = {lam:.4g}) is too narrow for the "
+                             f"contact basis ({MAX_MODES} modes at most); use JKRAdhesion(work={law.work:.4g}), its "
+                             "lambda -> infinity limit, or a longer range")
         basis, coef, apex = self._linear(a, modes, c, s0)
         self.max_modes = max(self.max_modes, modes)
         force = 2.0 * math.pi * a * a * coef[0] - s0 * math.pi * c * c
