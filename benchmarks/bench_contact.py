@@ -22,7 +22,7 @@ import time
 import warnings
 
 import numpy as np
-from scipy import optimize
+from scipy import integrate, optimize
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _table import print_table  # noqa: E402
@@ -82,6 +82,23 @@ def cases():
 
     yield "JKR, half-space (50 radii + pull-off)", \
         lambda: ae.contact_curve(probe, hs, contact_radii=A * ua, adhesion=ae.JKRAdhesion(W)), jkr_error
+    cone = ae.BluntedCone(1e-6, math.radians(70), 60e-6)
+    r_t, cot = cone.transition_radius, 1 / math.tan(cone.half_angle)
+
+    def sneddon_error(c):
+        # Sneddon's integrals over x = sin(theta) for the cap (slope r / sqrt(R_t^2 - r^2)) and the cone (cot alpha)
+        th = np.linspace(0, math.pi / 2, 20001)
+        out = 0.0
+        for a, F, d in zip(c.contact_radius, c.force, c.indentation):
+            r = a * np.sin(th)
+            fp = np.where(r < r_t, r / np.sqrt(np.maximum(1e-6**2 - r * r, 1e-300)), cot)
+            d_ref = integrate.trapezoid(a * fp, th)
+            F_ref = 2 * estar * a * integrate.trapezoid(np.sin(th) ** 2 * a * fp, th)
+            out = max(out, abs(d / d_ref - 1), abs(F / F_ref - 1))
+        return out
+
+    yield "blunted cone R_t = 1 um, 70 deg, half-space (a/r_t <= 5)", \
+        lambda: ae.contact_curve(cone, hs, d * 3), sneddon_error
     layer = ae.ElasticLayer(E, 0.5, 1e-6)
     yield "Maugis-Dugdale lambda = 1, layer L = 1 um (50 indentations)", \
         lambda: ae.contact_curve(probe, layer, np.linspace(-20e-9, 300e-9, 50), adhesion=law), None
