@@ -370,6 +370,12 @@ def test_jkr_curve_and_pull_off():
     assert np.allclose(c.indentation, d, rtol=1e-7, atol=1e-9 * abs(d).max())
     load = next(p for p in c.pull_off if p.control == "load")
     assert load.force == pytest.approx(-1.5 * math.pi * R * W, rel=1e-6, abs=0)
+    # radii that all lie below the pull-off's own (a^3 = 3 pi W R^2 / 2K): it was the largest radius's
+    # force, -1.4495 pi R W
+    few = contact_curve(ae.Sphere(R), wall, contact_radii=a[1:3], adhesion=JKRAdhesion(W))
+    load = next(p for p in few.pull_off if p.control == "load")
+    assert load.force == pytest.approx(-1.5 * math.pi * R * W, rel=1e-6, abs=0)
+    assert load.contact_radius == pytest.approx((3 * math.pi * W * R * R / (2 * K)) ** (1 / 3), rel=1e-4)
 
 
 @pytest.mark.parametrize("lam, limit, tol", [(0.05, 2.0, 0.03), (5.0, 1.5, 0.03)])

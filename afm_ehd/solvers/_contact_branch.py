@@ -51,7 +51,7 @@ class _Branch:
                          f"the probe ({self.p._limit():.6g} m)")
 
     def minimum(self, kind, a_hi) -> tuple[float, float]:
-        """(a, value) at the branch's minimum on (0, a_hi)."""
+        """(a, value) at the branch's minimum, searched from (0, a_hi) and beyond a_hi while it still falls."""
         grid = list(a_hi * np.geomspace(1e-2, 1.0, 10))
         vals = [self.value(a, kind) for a in grid]
         # a DMT-like branch has its minimum at a vanishing contact radius: follow it down
@@ -59,6 +59,12 @@ class _Branch:
             grid.insert(0, grid[0] * 0.2)
             vals.insert(0, self.value(grid[0], kind))
         i = int(np.argmin(vals))
+        # still falling at a_hi (contact radii or indentations that all lie below the minimum's radius): follow
+        # it up; JKR's load-controlled pull-off from radii up to 0.96 of its own was reported 3.4 % short
+        while i == len(grid) - 1 and grid[-1] * 1.6 < self.p._limit():
+            grid.append(grid[-1] * 1.6)
+            vals.append(self.value(grid[-1], kind))
+            i = int(np.argmin(vals))
         if i == len(grid) - 1:
             return float(grid[i]), float(vals[i])
         lo = grid[i - 1] if i > 0 else 0.5 * grid[0]
