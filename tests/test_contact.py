@@ -295,37 +295,43 @@ def bonded_layer_compliance(k, E, nu, L):
                                                                      + (2 * s * s + 5 - 12 * nu + 8 * nu * nu) * e)
 
 
-def fredholm_layer(R, E, nu, L, a, W=0.0, n=32):
+def fredholm_layer(R, E, nu, L, a, W=0.0, n=32, shape=None, breaks=()):
     """Indentation and force of a sphere on a bonded layer at contact radius ``a``, by the Fredholm equation of
     the second kind (Sneddon's representation ``p~(k) = int_0^a phi(t) cos(kt) dt``, as Dimitriadis et al. 2002):
 
-        phi(t) - (2/pi) int_0^a K(t, s) phi(s) ds = (E*/pi) (delta - t^2 / R),
+        phi(t) - (2/pi) int_0^a K(t, s) phi(s) ds = (E*/pi) (delta - g(t)),
         K(t, s) = (1/2) [Hc(t + s) + Hc(t - s)],  Hc(x) = int_0^inf H(k) cos(kx) dk,  H = 1 - E* k C(k) / 2,
 
-    ``F = 2 pi int_0^a phi dt``; the edge condition is ``phi(a) = 0`` (no adhesion) or the Griffith value
-    ``phi(a) = -sqrt(2 E* W a / pi)`` (JKR; the edge singularity is local, as on a half-space). Nystrom on
-    ``n`` Gauss points; ``H`` decays like exp(-2kL), so ``k <= 40 / L`` on 16-point panels."""
+    with ``g(t) = t int_0^(pi/2) f'(t sin theta) dtheta`` for the probe profile ``f`` (``t^2 / R`` for the
+    paraboloid; ``shape`` gives another), ``F = 2 pi int_0^a phi dt``; the edge condition is ``phi(a) = 0`` (no
+    adhesion) or the Griffith value ``phi(a) = -sqrt(2 E* W a / pi)`` (JKR; the edge singularity is local, as on
+    a half-space). Nystrom on ``n`` Gauss points per piece between ``breaks`` (a profile's kink); ``H`` decays
+    like exp(-2kL), so ``k <= 40 / L`` on 16-point panels."""
     estar = E / (1 - nu * nu)
+    shape = shape or (lambda t: t * t / R)
     xg, wg = np.polynomial.legendre.leggauss(16)
     edges = np.linspace(0, 40.0 / L, 81)
     half = (edges[1:, None] - edges[:-1, None]) / 2
     k = ((edges[:-1, None] + edges[1:, None]) / 2 + half * xg).ravel()
     wH = (half * wg).ravel() * (1 - estar * k * bonded_layer_compliance(k, E, nu, L) / 2)
-    t, wt = np.polynomial.legendre.leggauss(n)
-    t, wt = a * (t + 1) / 2, wt * a / 2
+    x, w = np.polynomial.legendre.leggauss(n)
+    cuts = [0.0] + [b for b in breaks if 0 < b < a] + [a]
+    t = np.concatenate([(lo + hi) / 2 + (hi - lo) / 2 * x for lo, hi in zip(cuts[:-1], cuts[1:])])
+    wt = np.concatenate([(hi - lo) / 2 * w for lo, hi in zip(cuts[:-1], cuts[1:])])
+    m = t.size
     tt = np.append(t, a)
 
     def Hc(x):
         return (np.cos(np.outer(x.ravel(), k)) @ wH).reshape(x.shape)
 
     K = 0.5 * (Hc(tt[:, None] + t[None, :]) + Hc(tt[:, None] - t[None, :]))
-    A = np.eye(n) - 2 / math.pi * K[:n] * wt
-    g1, g2 = np.full(n, estar / math.pi), estar / math.pi * t * t
-    p1, p2 = np.linalg.solve(A, g1), np.linalg.solve(A, g2)  # phi = delta p1 - p2 / R
-    e1 = estar / math.pi + 2 / math.pi * K[n] @ (wt * p1)
-    e2 = estar / math.pi * a * a + 2 / math.pi * K[n] @ (wt * p2)
-    d = (e2 / R - math.sqrt(2 * estar * W * a / math.pi)) / e1
-    return d, 2 * math.pi * wt @ (d * p1 - p2 / R)
+    A = np.eye(m) - 2 / math.pi * K[:m] * wt
+    g1, g2 = np.full(m, estar / math.pi), estar / math.pi * np.array([shape(x) for x in t])
+    p1, p2 = np.linalg.solve(A, g1), np.linalg.solve(A, g2)  # phi = delta p1 - p2
+    e1 = estar / math.pi + 2 / math.pi * K[m] @ (wt * p1)
+    e2 = estar / math.pi * shape(a) + 2 / math.pi * K[m] @ (wt * p2)
+    d = (e2 - math.sqrt(2 * estar * W * a / math.pi)) / e1
+    return d, 2 * math.pi * wt @ (d * p1 - p2)
 
 
 def test_fredholm_reference_is_hertz_and_jkr_on_a_thick_layer():
@@ -354,6 +360,29 @@ def test_exact_layer_at_contact_radius_near_the_thickness_matches_the_fredholm_s
     ref = np.array([fredholm_layer(R, E, nu, L, x, W=W) for x in a])
     assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-8
     assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-8
+
+
+def test_blunted_cone_on_a_layer_matches_the_fredholm_solution():
+    """The blunted cone (R_t = 1 um, 70 deg, r_t = 0.34 um) on a 1 um layer at a/L = 1 and 2 (a = 2.9 and 5.8
+    r_t): the Fredholm route with the cone's ``g(t)`` (a Gauss piece on each side of r_t; converged to 2e-8)
+    against contact_curve's 48 kink modes, which leave 1e-4 - 2e-4 (as on the half-space)."""
+    Rt, alpha, L = 1e-6, math.radians(70), 1e-6
+    probe = ae.BluntedCone(Rt, alpha, 60e-6)
+    rt = probe.transition_radius
+
+    def slope(r):
+        return r / math.sqrt(Rt * Rt - r * r) if r < rt else 1 / math.tan(alpha)
+
+    def g(t):
+        pts = [math.asin(rt / t)] if t > rt else None
+        return t * integrate.quad(lambda th: slope(t * math.sin(th)), 0, math.pi / 2, points=pts, epsabs=0,
+                                  epsrel=1e-13, limit=200)[0]
+
+    a = np.array([1.0, 2.0]) * L
+    c = contact_curve(probe, ae.ElasticLayer(E, 0.5, L), contact_radii=a)
+    ref = np.array([fredholm_layer(Rt, E, 0.5, L, x, n=24, shape=g, breaks=(rt,)) for x in a])
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
 
 
 # -- adhesion ---------------------------------------------------------------------------------------------------------
