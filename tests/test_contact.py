@@ -206,6 +206,7 @@ def test_thin_compressible_layer_is_winkler():
         assert abs(a / math.sqrt(2 * R * d) - 1) < 0.2 / aL
     assert errs[1] < 1e-3
     assert 3.0 < errs[0] / errs[1] < 4.5  # (L/a)^2 convergence to the limit
+    assert abs(errs[1] - (errs[0] - errs[1]) / 3) < 2e-4  # Richardson in (L/a)^2: 1.1e-4 left (the next order)
 
 
 def test_thin_incompressible_layer_limit():
@@ -223,6 +224,7 @@ def test_thin_incompressible_layer_limit():
         assert np.max(np.abs(p - p_lim)) < 25.0 / aL**2 * p_lim[0]
     assert 0 < errs[1] < 0.06
     assert 3.0 < errs[0] / errs[1] < 4.5
+    assert abs(errs[1] - (errs[0] - errs[1]) / 3) < 1e-2  # Richardson in (L/a)^2: 5e-3 left of the 4.9 %
 
 
 # -- finite thickness (Dimitriadis et al. 2002) -------------------------------------------------------------------------
