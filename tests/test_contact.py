@@ -127,6 +127,34 @@ def test_exact_sphere_tends_to_hertz_and_a_scene_is_accepted():
     assert contact_curve(scene, indentations=[d]).force[0] == pytest.approx(F, rel=1e-9, abs=0)
 
 
+def test_blunted_cone_on_a_half_space_is_sneddons_solution():
+    """Sneddon (1965) for any axisymmetric punch, x = sin(theta): ``delta = int_0^(pi/2) a f'(a x) dtheta``,
+    ``F = 2 E* a int_0^(pi/2) x^2 a f'(a x) dtheta``, with the spherical cap's slope ``r / sqrt(R_t^2 - r^2)``
+    below ``r_t = R_t cos(alpha)`` and ``cot(alpha)`` beyond (Briscoe et al. 1994 in closed form). Below r_t it is
+    Hertz on the exact sphere; beyond, the cap edge inside the contact takes the kink modes (12 modes left 8.6e-3)."""
+    Rt, alpha, estar = 1e-6, math.radians(70), E / 0.75
+    probe = ae.BluntedCone(Rt, alpha, 60e-6)
+    rt = Rt * math.cos(alpha)
+
+    def slope(r):
+        return r / math.sqrt(Rt * Rt - r * r) if r < rt else 1 / math.tan(alpha)
+
+    def sneddon(a):
+        opts = dict(points=[math.asin(rt / a)] if a > rt else None, epsabs=0, epsrel=1e-13, limit=200)
+        d = integrate.quad(lambda th: a * slope(a * math.sin(th)), 0, math.pi / 2, **opts)[0]
+        f = integrate.quad(lambda th: math.sin(th) ** 2 * a * slope(a * math.sin(th)), 0, math.pi / 2, **opts)[0]
+        return d, 2 * estar * a * f
+
+    a = np.array([0.5, 1.5, 10.0, 100.0]) * rt
+    c = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), contact_radii=a)
+    ref = np.array([sneddon(x) for x in a])
+    assert c.indentation[0] / ref[0, 0] - 1 == pytest.approx(0, abs=1e-10)  # on the cap: the exact sphere
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
+    by_depth = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), [ref[2, 0]])
+    assert by_depth.force[0] == pytest.approx(ref[2, 1], rel=1e-3) and c.stats.penetration == 0.0
+
+
 # -- the wall operator ---------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("wall", [ae.ElasticLayer(E, 0.5, 1e-6),
@@ -178,6 +206,7 @@ def test_thin_compressible_layer_is_winkler():
         assert abs(a / math.sqrt(2 * R * d) - 1) < 0.2 / aL
     assert errs[1] < 1e-3
     assert 3.0 < errs[0] / errs[1] < 4.5  # (L/a)^2 convergence to the limit
+    assert abs(errs[1] - (errs[0] - errs[1]) / 3) < 2e-4  # Richardson in (L/a)^2: 1.1e-4 left (the next order)
 
 
 def test_thin_incompressible_layer_limit():
@@ -195,6 +224,7 @@ def test_thin_incompressible_layer_limit():
         assert np.max(np.abs(p - p_lim)) < 25.0 / aL**2 * p_lim[0]
     assert 0 < errs[1] < 0.06
     assert 3.0 < errs[0] / errs[1] < 4.5
+    assert abs(errs[1] - (errs[0] - errs[1]) / 3) < 1e-2  # Richardson in (L/a)^2: 5e-3 left of the 4.9 %
 
 
 # -- finite thickness (Dimitriadis et al. 2002) -------------------------------------------------------------------------
@@ -267,37 +297,43 @@ def bonded_layer_compliance(k, E, nu, L):
                                                                      + (2 * s * s + 5 - 12 * nu + 8 * nu * nu) * e)
 
 
-def fredholm_layer(R, E, nu, L, a, W=0.0, n=32):
+def fredholm_layer(R, E, nu, L, a, W=0.0, n=32, shape=None, breaks=()):
     """Indentation and force of a sphere on a bonded layer at contact radius ``a``, by the Fredholm equation of
     the second kind (Sneddon's representation ``p~(k) = int_0^a phi(t) cos(kt) dt``, as Dimitriadis et al. 2002):
 
-        phi(t) - (2/pi) int_0^a K(t, s) phi(s) ds = (E*/pi) (delta - t^2 / R),
+        phi(t) - (2/pi) int_0^a K(t, s) phi(s) ds = (E*/pi) (delta - g(t)),
         K(t, s) = (1/2) [Hc(t + s) + Hc(t - s)],  Hc(x) = int_0^inf H(k) cos(kx) dk,  H = 1 - E* k C(k) / 2,
 
-    ``F = 2 pi int_0^a phi dt``; the edge condition is ``phi(a) = 0`` (no adhesion) or the Griffith value
-    ``phi(a) = -sqrt(2 E* W a / pi)`` (JKR; the edge singularity is local, as on a half-space). Nystrom on
-    ``n`` Gauss points; ``H`` decays like exp(-2kL), so ``k <= 40 / L`` on 16-point panels."""
+    with ``g(t) = t int_0^(pi/2) f'(t sin theta) dtheta`` for the probe profile ``f`` (``t^2 / R`` for the
+    paraboloid; ``shape`` gives another), ``F = 2 pi int_0^a phi dt``; the edge condition is ``phi(a) = 0`` (no
+    adhesion) or the Griffith value ``phi(a) = -sqrt(2 E* W a / pi)`` (JKR; the edge singularity is local, as on
+    a half-space). Nystrom on ``n`` Gauss points per piece between ``breaks`` (a profile's kink); ``H`` decays
+    like exp(-2kL), so ``k <= 40 / L`` on 16-point panels."""
     estar = E / (1 - nu * nu)
+    shape = shape or (lambda t: t * t / R)
     xg, wg = np.polynomial.legendre.leggauss(16)
     edges = np.linspace(0, 40.0 / L, 81)
     half = (edges[1:, None] - edges[:-1, None]) / 2
     k = ((edges[:-1, None] + edges[1:, None]) / 2 + half * xg).ravel()
     wH = (half * wg).ravel() * (1 - estar * k * bonded_layer_compliance(k, E, nu, L) / 2)
-    t, wt = np.polynomial.legendre.leggauss(n)
-    t, wt = a * (t + 1) / 2, wt * a / 2
+    x, w = np.polynomial.legendre.leggauss(n)
+    cuts = [0.0] + [b for b in breaks if 0 < b < a] + [a]
+    t = np.concatenate([(lo + hi) / 2 + (hi - lo) / 2 * x for lo, hi in zip(cuts[:-1], cuts[1:])])
+    wt = np.concatenate([(hi - lo) / 2 * w for lo, hi in zip(cuts[:-1], cuts[1:])])
+    m = t.size
     tt = np.append(t, a)
 
     def Hc(x):
         return (np.cos(np.outer(x.ravel(), k)) @ wH).reshape(x.shape)
 
     K = 0.5 * (Hc(tt[:, None] + t[None, :]) + Hc(tt[:, None] - t[None, :]))
-    A = np.eye(n) - 2 / math.pi * K[:n] * wt
-    g1, g2 = np.full(n, estar / math.pi), estar / math.pi * t * t
-    p1, p2 = np.linalg.solve(A, g1), np.linalg.solve(A, g2)  # phi = delta p1 - p2 / R
-    e1 = estar / math.pi + 2 / math.pi * K[n] @ (wt * p1)
-    e2 = estar / math.pi * a * a + 2 / math.pi * K[n] @ (wt * p2)
-    d = (e2 / R - math.sqrt(2 * estar * W * a / math.pi)) / e1
-    return d, 2 * math.pi * wt @ (d * p1 - p2 / R)
+    A = np.eye(m) - 2 / math.pi * K[:m] * wt
+    g1, g2 = np.full(m, estar / math.pi), estar / math.pi * np.array([shape(x) for x in t])
+    p1, p2 = np.linalg.solve(A, g1), np.linalg.solve(A, g2)  # phi = delta p1 - p2
+    e1 = estar / math.pi + 2 / math.pi * K[m] @ (wt * p1)
+    e2 = estar / math.pi * shape(a) + 2 / math.pi * K[m] @ (wt * p2)
+    d = (e2 - math.sqrt(2 * estar * W * a / math.pi)) / e1
+    return d, 2 * math.pi * wt @ (d * p1 - p2)
 
 
 def test_fredholm_reference_is_hertz_and_jkr_on_a_thick_layer():
@@ -328,6 +364,29 @@ def test_exact_layer_at_contact_radius_near_the_thickness_matches_the_fredholm_s
     assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-8
 
 
+def test_blunted_cone_on_a_layer_matches_the_fredholm_solution():
+    """The blunted cone (R_t = 1 um, 70 deg, r_t = 0.34 um) on a 1 um layer at a/L = 1 and 2 (a = 2.9 and 5.8
+    r_t): the Fredholm route with the cone's ``g(t)`` (a Gauss piece on each side of r_t; converged to 2e-8)
+    against contact_curve's 48 kink modes, which leave 1e-4 - 2e-4 (as on the half-space)."""
+    Rt, alpha, L = 1e-6, math.radians(70), 1e-6
+    probe = ae.BluntedCone(Rt, alpha, 60e-6)
+    rt = probe.transition_radius
+
+    def slope(r):
+        return r / math.sqrt(Rt * Rt - r * r) if r < rt else 1 / math.tan(alpha)
+
+    def g(t):
+        pts = [math.asin(rt / t)] if t > rt else None
+        return t * integrate.quad(lambda th: slope(t * math.sin(th)), 0, math.pi / 2, points=pts, epsabs=0,
+                                  epsrel=1e-13, limit=200)[0]
+
+    a = np.array([1.0, 2.0]) * L
+    c = contact_curve(probe, ae.ElasticLayer(E, 0.5, L), contact_radii=a)
+    ref = np.array([fredholm_layer(Rt, E, 0.5, L, x, n=24, shape=g, breaks=(rt,)) for x in a])
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
+
+
 # -- adhesion ---------------------------------------------------------------------------------------------------------
 
 def test_jkr_curve_and_pull_off():
@@ -342,6 +401,12 @@ def test_jkr_curve_and_pull_off():
     assert np.allclose(c.indentation, d, rtol=1e-7, atol=1e-9 * abs(d).max())
     load = next(p for p in c.pull_off if p.control == "load")
     assert load.force == pytest.approx(-1.5 * math.pi * R * W, rel=1e-6, abs=0)
+    # radii that all lie below the pull-off's own (a^3 = 3 pi W R^2 / 2K): it was the largest radius's
+    # force, -1.4495 pi R W
+    few = contact_curve(ae.Sphere(R), wall, contact_radii=a[1:3], adhesion=JKRAdhesion(W))
+    load = next(p for p in few.pull_off if p.control == "load")
+    assert load.force == pytest.approx(-1.5 * math.pi * R * W, rel=1e-6, abs=0)
+    assert load.contact_radius == pytest.approx((3 * math.pi * W * R * R / (2 * K)) ** (1 / 3), rel=1e-4)
 
 
 @pytest.mark.parametrize("lam, limit, tol", [(0.05, 2.0, 0.03), (5.0, 1.5, 0.03)])
@@ -382,6 +447,18 @@ def test_maugis_curve_at_intermediate_tabor_parameter(lam):
     m1 = s.cohesive_radius / s.contact_radius
     p, _, gap = s.profile(np.array([0.5, 1.0 + 0.5 * (m1 - 1)]) * s.contact_radius)
     assert p[1] == -law.tension and gap[1] > 0  # the Dugdale zone, open
+
+
+def test_a_dugdale_zone_too_narrow_to_resolve_is_refused_naming_lambda():
+    """At lambda = 200 the zone (c/a - 1 ~ 2e-5) needs far more than 96 modes: it collapsed onto the contact and
+    the force was 3.6 pi R W off Maugis; now refused. lambda = 10 is still solved (to Maugis, 1e-5; lambda = 30, 6e-6,
+    costs 3 s)."""
+    law, u, wall, probe = md_setup(200.0)
+    with pytest.raises(ValueError, match=r"MaugisDugdale range 7\.65e-10 m.*lambda = 200\b.*use JKRAdhesion\(work=0\.05\)"):
+        contact_curve(probe, wall, contact_radii=[2.0 * u["a"]], adhesion=law)
+    law, u, wall, probe = md_setup(10.0)
+    c = contact_curve(probe, wall, contact_radii=[u["a"]], adhesion=law)
+    assert c.force[0] / u["F"] == pytest.approx(maugis(10.0, 1.0)[1], abs=1e-5)
 
 
 def test_load_control_stops_or_raises_at_pull_off():
