@@ -21,7 +21,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _checks
-from .constants import BOLTZMANN
+from .constants import BOLTZMANN, ROOM_TEMPERATURE
 from .units import warn_if_implausible
 
 __all__ = ["Hydration", "Solvation", "PolymerBrush", "SHORT_RANGE_FORCES"]
@@ -244,7 +244,7 @@ class PolymerBrush:
 
     grafting_spacing: float
     thickness: float
-    temperature: float = 298.15
+    temperature: float = ROOM_TEMPERATURE
     brushes: int = 2
     name: ClassVar[str] = "polymer_brush"
     characteristic_label: ClassVar[tuple] = ("H", "the brush onset gap (< 1: brushes compressed)")

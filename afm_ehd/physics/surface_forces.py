@@ -35,7 +35,8 @@ import numpy as np
 
 from . import _checks
 from .units import warn_if_implausible
-from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
+from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
+                        WATER_PERMITTIVITY)
 from .short_range import SHORT_RANGE_FORCES
 
 __all__ = [
@@ -60,7 +61,7 @@ def _radius(radius) -> float:
 _DEBYE_COEFFICIENT = VACUUM_PERMITTIVITY * BOLTZMANN / (2.0 * ELEMENTARY_CHARGE**2 * 1000.0 * AVOGADRO)
 
 
-def debye_length(concentration, temperature=298.15, relative_permittivity=78.5) -> float:
+def debye_length(concentration, temperature=ROOM_TEMPERATURE, relative_permittivity=WATER_PERMITTIVITY) -> float:
     """Debye screening length of a symmetric 1:1 electrolyte [m].
 
     ``lambda_D = sqrt(eps_r eps_0 k_B T / (2 e^2 c0))`` with the ion number
@@ -166,8 +167,8 @@ class DoubleLayer:
     potential: float | tuple[float, float]
     concentration: float | None = None
     debye_length: float | None = None
-    temperature: float = 298.15
-    relative_permittivity: float = 78.5
+    temperature: float = ROOM_TEMPERATURE
+    relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "double_layer"
     # which of concentration / debye_length the user gave, so files round-trip exactly
     _given: str = field(init=False, repr=False, compare=False, default="concentration")
@@ -280,7 +281,7 @@ class DoubleLayerSmallGap:
     """
 
     surface_charge: float
-    temperature: float = 298.15
+    temperature: float = ROOM_TEMPERATURE
     name: ClassVar[str] = "double_layer_small_gap"
 
     def __post_init__(self):

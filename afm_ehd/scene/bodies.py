@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics import _checks, profiles
+from ..physics.constants import WATER_DENSITY
 from ..physics.units import warn_if_implausible
 
 __all__ = ["Sphere", "BluntedCone", "Fluid", "PROBES", "probe_from_dict"]
@@ -229,7 +230,7 @@ class Fluid:
     """
 
     viscosity: float
-    density: float = 1000.0
+    density: float = WATER_DENSITY
 
     def __post_init__(self):
         object.__setattr__(self, "viscosity", _checks.positive("viscosity", self.viscosity, "Pa s"))

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 
+from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
 from ...physics.surface_forces import DoubleLayer
 from .errors import ImplausibleResultWarning
 from .forcelaw import ForceLawModel
@@ -75,7 +76,8 @@ class DLVOModel(ForceLawModel):
     """
 
     def __init__(self, *, screening: str = "debye_length", two_potentials: bool = False, salt=None,
-                 temperature: float = 298.15, relative_permittivity: float = 78.5, separation_range=None):
+                 temperature: float = ROOM_TEMPERATURE, relative_permittivity: float = WATER_PERMITTIVITY,
+                 separation_range=None):
         super().__init__(("van_der_waals", "double_layer"), screening=screening, two_potentials=two_potentials,
                          temperature=temperature, relative_permittivity=relative_permittivity,
                          separation_range=separation_range)

@@ -23,6 +23,7 @@ import warnings
 import numpy as np
 
 from ...physics import _checks
+from ...physics.constants import ROOM_TEMPERATURE, WATER_DENSITY, WATER_PERMITTIVITY
 from ...scene.bodies import Fluid, Sphere
 from ...scene.cantilever import Cantilever
 from ...scene.measured import MeasuredMotion
@@ -134,8 +135,8 @@ class ForceCurveModel(FitModel):
     nuisance = ("offset",)
 
     def __init__(self, radius: float, wall: str = "half_space", surface_forces=(), *, cantilever: bool = True,
-                 screening: str = "debye_length", two_potentials: bool = False, temperature: float = 298.15,
-                 relative_permittivity: float = 78.5, law_options=None, density: float = 1000.0,
+                 screening: str = "debye_length", two_potentials: bool = False, temperature: float = ROOM_TEMPERATURE,
+                 relative_permittivity: float = WATER_PERMITTIVITY, law_options=None, density: float = WATER_DENSITY,
                  preset: str = "default", tolerance: float | None = None):
         self.radius = _checks.positive("radius", radius, "m")
         if wall not in WALL_KINDS:

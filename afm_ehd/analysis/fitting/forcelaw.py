@@ -20,7 +20,8 @@ import warnings
 import numpy as np
 
 from ...physics import _checks
-from ...physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, VACUUM_PERMITTIVITY
+from ...physics.constants import (BOLTZMANN, ELEMENTARY_CHARGE, AVOGADRO, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
+                                  WATER_PERMITTIVITY)
 from ...solvers.errors import GapClosedError
 from ...measurements.force_law import StaticForceLaw
 from .error_model import CorrelatedErrors
@@ -72,7 +73,8 @@ class ForceLawModel(FitModel):
     nuisance = ("offset",)
 
     def __init__(self, surface_forces=("van_der_waals", "double_layer"), *, screening: str = "debye_length",
-                 two_potentials: bool = False, temperature: float = 298.15, relative_permittivity: float = 78.5,
+                 two_potentials: bool = False, temperature: float = ROOM_TEMPERATURE,
+                 relative_permittivity: float = WATER_PERMITTIVITY,
                  law_options=None, separation_range=None):
         self.terms = SurfaceTerms(surface_forces, screening=screening, two_potentials=two_potentials,
                                   temperature=temperature, relative_permittivity=relative_permittivity,

@@ -7,6 +7,7 @@ import weakref
 
 import numpy as np
 
+from ...physics.constants import ROOM_TEMPERATURE, WATER_DENSITY, WATER_PERMITTIVITY
 from ...physics.surface_forces import DoubleLayer, VanDerWaals
 from ...scene.bodies import Fluid, Sphere
 from ...scene.scene import LUBRICATION_LIMIT
@@ -87,8 +88,9 @@ class GStarModel(FitModel):
     nuisance = ("offset",)
 
     def __init__(self, radius: float, wall: str = "half_space", surface_forces=(), *,
-                 screening: str = "debye_length", two_potentials: bool = False, temperature: float = 298.15,
-                 relative_permittivity: float = 78.5, density: float = 1000.0, tolerance: float | None = None,
+                 screening: str = "debye_length", two_potentials: bool = False, temperature: float = ROOM_TEMPERATURE,
+                 relative_permittivity: float = WATER_PERMITTIVITY, density: float = WATER_DENSITY,
+                 tolerance: float | None = None,
                  resolution=None, domain=None):
         self.radius = _checks.positive("radius", radius, "m")
         if wall not in WALL_KINDS:

@@ -25,6 +25,7 @@ import dataclasses
 import math
 import warnings
 
+from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
 from ...physics.surface_forces import SURFACE_FORCES, DoubleLayer, VanDerWaals
 
 __all__ = ["SurfaceTerms", "law_parameter_spec", "GENERIC_SEPARATOR"]
@@ -73,8 +74,8 @@ class SurfaceTerms:
         finite Derjaguin force.
     """
 
-    def __init__(self, names=(), *, screening="debye_length", two_potentials=False, temperature=298.15,
-                 relative_permittivity=78.5, law_options=None):
+    def __init__(self, names=(), *, screening="debye_length", two_potentials=False, temperature=ROOM_TEMPERATURE,
+                 relative_permittivity=WATER_PERMITTIVITY, law_options=None):
         if isinstance(names, str):
             names = (names,)
         names = tuple(names)

@@ -23,7 +23,8 @@ import warnings
 
 import numpy as np
 
-from ...physics.constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
+from ...physics.constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
+                                  WATER_PERMITTIVITY)
 from ...physics.surface_forces import DoubleLayer, VanDerWaals
 from ..fitting import DLVOModel, fit, fit_name, guess_parameters
 from .laws import StaticForceLaw
@@ -34,7 +35,7 @@ _FIXABLE = ("A", "psi", "debye_length", "offset")
 
 
 def dlvo_force(separation, radius, hamaker, potential, debye_length, offset=0.0, *, probe_potential=None,
-               temperature=298.15, relative_permittivity=78.5):
+               temperature=ROOM_TEMPERATURE, relative_permittivity=WATER_PERMITTIVITY):
     """DLVO force [N] of the model above at separations [m] (gap ``D + offset`` must be > 0)."""
     gap = np.asarray(separation, dtype=float) + offset
     psi = potential if probe_potential is None else (probe_potential, potential)
@@ -45,8 +46,8 @@ def dlvo_force(separation, radius, hamaker, potential, debye_length, offset=0.0,
 
 def fit_dlvo(law: StaticForceLaw, *, hamaker: float = 1e-20, potential: float = 0.05, debye_length: float = 10e-9,
              offset: float = 0.0, concentration: float | None = None, probe_potential: float | None = None,
-             salt: float | None = None, fix=(), separation_range=None, temperature: float = 298.15,
-             relative_permittivity: float = 78.5, errors: str = "model", warn: bool = True):
+             salt: float | None = None, fix=(), separation_range=None, temperature: float = ROOM_TEMPERATURE,
+             relative_permittivity: float = WATER_PERMITTIVITY, errors: str = "model", warn: bool = True):
     """Fit the DLVO model to a static force law.
 
     Parameters

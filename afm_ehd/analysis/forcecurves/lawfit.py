@@ -26,6 +26,7 @@ import numpy as np
 
 from ...physics import _checks
 from ...physics._checks import shown as _shown
+from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
 from ...physics.surface_forces import DoubleLayer, validate_surface_forces
 from ..fitting import ForceLawModel, fit, fit_name, guess_parameters
 from ..fitting.laws import GENERIC_SEPARATOR
@@ -59,7 +60,7 @@ def fitted_laws(result, dataset=0) -> tuple:
 def _template_values(laws):
     """(model options, {fit name: start value}, {alias: fit name}) of a template of laws."""
     names, values, choices, options = [], {}, {}, {}
-    screening, two, temperature, permittivity = "debye_length", False, 298.15, 78.5
+    screening, two, temperature, permittivity = "debye_length", False, ROOM_TEMPERATURE, WATER_PERMITTIVITY
     for f in laws:
         names.append(f.name)
         if isinstance(f, DoubleLayer):
