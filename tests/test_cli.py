@@ -165,7 +165,7 @@ def test_cycles_needs_an_oscillation(here, capsys):
 def test_describe_files_and_toml(capsys):
     assert main(["describe", str(SCENES / "representative.toml"), str(SCENES / "one_way_limit.toml")]) == 0
     out = capsys.readouterr().out
-    assert out.count("Scene: sphere") == 2 and "elastic coupling: one-way" in out
+    assert out.count("Scene: sphere") == 2 and out.count("elastic coupling: two-way") == 2
     assert main(["describe", "--toml"]) == 0
     from afm_ehd.defaults import representative_scene
 

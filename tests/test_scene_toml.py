@@ -194,7 +194,9 @@ def test_shipped_scenes_are_the_papers():
 
     assert read_scene(ROOT / "example_data/scenes/representative.toml") == representative_scene()
     assert read_scene(ROOT / "example_data/scenes/high_frequency.toml") == high_frequency_scene()
-    assert read_scene(ROOT / "example_data/scenes/one_way_limit.toml").describe().coupling == "one-way"
+    # its coupling number (6.6e-3) is << 1 (the paper's one-way criterion) but above the default preset's limit 1e-4:
+    # simulate integrates it two-way, and describe says so (issue 32, one coupling threshold)
+    assert read_scene(ROOT / "example_data/scenes/one_way_limit.toml").describe().coupling == "two-way"
 
 
 # -- fit parameters ------------------------------------------------------------------------------------------

@@ -25,8 +25,12 @@ __all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHO
            "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT", "MAX_COUPLING", "check_magnitudes"]
 
 #: Coupling numbers below this mean the deflection may be computed from the
-#: rigid-wall pressure without feeding back (one-way coupling).
-ONE_WAY_THRESHOLD = 1e-2
+#: rigid-wall pressure without feeding back (one-way coupling). One-way coupling
+#: drops terms of relative size ~ the coupling number, so this is the one-way
+#: limit of the default accuracy preset (0.1 of its tolerance 1e-3); the solvers
+#: scale it with the tolerance asked for (``Controls.one_way_limit``) and
+#: :meth:`Scene.describe` judges by it, so both call the same scenes one-way.
+ONE_WAY_THRESHOLD = 1e-4
 #: Largest gap-to-radius ratio ``max_gap / R`` accepted without a warning.
 LUBRICATION_LIMIT = 0.1
 #: Largest Womersley number ``rho omega D^2 / mu`` accepted without a warning.

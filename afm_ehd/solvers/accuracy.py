@@ -24,6 +24,7 @@ import warnings
 from dataclasses import dataclass, replace
 
 from ..physics import _checks
+from ..scene.scene import ONE_WAY_THRESHOLD
 from ..scene.validity import AccuracyWarning
 from ..scene.walls import grid_options
 from ._setup import check_domain
@@ -58,6 +59,10 @@ GRID_ERROR = {"fast": 1e-5, "default": 1e-6, "accurate": 1e-7}
 #: (fast / default / accurate) at L = 0.01 sqrt(RD), nu = 0.5, and a time-domain
 #: run asked for 1e-6 reached 6e-5.
 THIN_INCOMPRESSIBLE_LIMIT = 2e-4
+#: One-way coupling is used below this fraction of the tolerance (capped by
+#: rtol): :data:`~afm_ehd.scene.scene.ONE_WAY_THRESHOLD` at the default preset,
+#: so that ``Scene.describe`` and ``simulate`` agree (1e-4 / 1e-3 is 0.1 exactly).
+ONE_WAY_FRACTION = ONE_WAY_THRESHOLD / PRESETS["default"]
 
 
 @dataclass(frozen=True)
@@ -139,7 +144,7 @@ def controls(preset: str = "default", tolerance=None, *, rtol=None, resolution=N
     # one-way coupling drops terms of relative size ~ the coupling number (measured
     # deflection error 1.4-2 x the number)
     return Controls(tolerance=promised, rtol=time_rtol, resolution=grid, domain=dom,
-                    one_way_limit=min(time_rtol, 0.1 * tol))
+                    one_way_limit=min(time_rtol, ONE_WAY_FRACTION * tol))
 
 
 def grid_accuracy_limit(wall, min_length_scale: float) -> float:

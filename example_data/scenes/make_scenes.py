@@ -43,7 +43,8 @@ def scenes():
            ae.Scene(ae.Sphere(10e-6), ae.Fluid(0.1), ae.ElasticLayer(1e6, 0.45, 1e-6),
                     ae.Oscillation(50e-9, 35e-9, 1e3, cycles=10)))
     yield ("one_way_limit", "The paper's one-way limiting case (figure 'limit'): E = 17.5 GPa keeps the coupling\n"
-           "one-way; semi-infinite (L = 0.5 mm) layer, nu = 0.45, A = 1e-20 J, 2500 mV.",
+           "number at 6.6e-3 (<< 1, one-way by the paper's criterion; integrated two-way, as the default preset's limit is 1e-4);\n"
+           "semi-infinite (L = 0.5 mm) layer, nu = 0.45, A = 1e-20 J, 2500 mV.",
            ae.Scene(probe, water, ae.ElasticLayer(17.5e9, 0.45, 0.5e-3),
                     ae.Oscillation.from_paper(50e-9, 45e-9, TWO_PI), strong))
 
