@@ -37,7 +37,7 @@ def cmd_linear_response(args) -> int:
         gaps = [m.reference_gap]
     if args.frequencies is not None:
         freqs = float_list("--frequencies", args.frequencies, "Hz")
-    elif m.name == "oscillation":
+    elif m.period is not None:
         freqs = [m.frequency]
     else:
         raise UsageError(f"the scene's motion is a {m.name}: give --frequencies")

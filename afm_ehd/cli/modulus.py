@@ -62,7 +62,7 @@ def _load(path: Path, columns):
     except (OSError, ValueError) as exc:
         raise UsageError(f"{path}: {exc}") from None
     motion = result.scene.motion
-    if motion.name != "oscillation":
+    if motion.period is None:
         raise UsageError(f"{path}: a {motion.name} has no complex modulus; an oscillation is needed")
     return result, motion.frequency
 

@@ -42,7 +42,7 @@ def with_cycles(scene, cycles):
         return scene
     if not (math.isfinite(cycles) and cycles > 0):
         raise UsageError(f"--cycles must be a finite number > 0, got {cycles!r}")
-    if scene.motion.name != "oscillation":
+    if scene.motion.period is None:
         raise UsageError(f"--cycles applies to an oscillation; this scene's motion is {scene.motion.name}")
     return dataclasses.replace(scene, motion=dataclasses.replace(scene.motion, cycles=cycles))
 

@@ -474,7 +474,7 @@ class Result:
         fig = Figure(figsize=(10, 7.5), layout="constrained")
         axs = fig.subplots(2, 2)
         tau = self.normalised_time
-        tlabel = r"$\omega t$" if self.scene.motion.name == "oscillation" else r"$V t / h_0$"
+        tlabel = r"$\omega t$" if self.scene.motion.period is not None else r"$V t / h_0$"
 
         ax = axs[0, 0]
         sp, up = _prefix(self.pressure, list(self.pressure_components.values()))

@@ -187,6 +187,30 @@ class MeasuredMotion:
         """half_range / max_speed [s], as for a ramp."""
         return self.half_range / self._max_speed
 
+    @property
+    def period(self) -> None:
+        """None: a measured motion is not treated as periodic."""
+        return None
+
+    @property
+    def cycle_count(self) -> float:
+        """1.0: ``samples`` counts per run."""
+        return 1.0
+
+    @property
+    def characteristic_frequency(self) -> float:
+        """``1 / (2 pi time_scale)`` [Hz], as for a ramp."""
+        return 1.0 / (2.0 * math.pi * self.time_scale)
+
+    @property
+    def default_output_times(self) -> np.ndarray:
+        """The measured times [s] (read-only): a run without ``samples`` reports at them."""
+        return self._t
+
+    def describe_line(self) -> str:
+        return (f"{self.time.size} samples over {self.duration:.4g} s, height {self.min_gap:.4g} .. {self.max_gap:.4g} m, "
+                f"peak speed {self.max_speed:.4g} m/s")
+
     def apex_height(self, t):
         """Interpolated height [m] at ``t`` [s]."""
         return self._spline(np.asarray(t, dtype=float))

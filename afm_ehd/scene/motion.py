@@ -10,6 +10,12 @@ recession      ``start + V t``                 start = D - h0, end = D + h0, V =
 
 The oscillation starts from rest at its highest point, as in the paper, so
 its first cycles carry the start-up transient.
+
+Every motion (:class:`MeasuredMotion` too) answers the same questions, so the
+solvers never test its name: ``start_time`` [s], ``period`` [s] (None unless
+periodic), ``cycle_count`` (what ``samples`` counts per: the cycles, or 1 run),
+``characteristic_frequency`` [Hz], ``default_output_times`` (the measured
+times, else None) and ``describe_line()``.
 """
 from __future__ import annotations
 
@@ -123,6 +129,34 @@ class Oscillation:
         """1 / omega [s], the paper's time scale."""
         return 1.0 / self.angular_frequency
 
+    @property
+    def start_time(self) -> float:
+        """0.0 [s]: the motion starts at t = 0."""
+        return 0.0
+
+    @property
+    def period(self) -> float:
+        """1 / f [s]."""
+        return 1.0 / self.frequency
+
+    @property
+    def cycle_count(self) -> float:
+        """The simulated cycles (``samples`` counts per cycle)."""
+        return self.cycles
+
+    @property
+    def characteristic_frequency(self) -> float:
+        """The oscillation's frequency f [Hz]."""
+        return self.frequency
+
+    @property
+    def default_output_times(self) -> None:
+        """None: the solvers space their default sample count evenly over each cycle."""
+        return None
+
+    def describe_line(self) -> str:
+        return f"D = {self.mean_gap:.4g} m, h0 = {self.amplitude:.4g} m, f = {self.frequency:.4g} Hz, {self.cycles:g} cycles"
+
     def apex_height(self, t):
         """Z(t) [m]."""
         return self.mean_gap + self.amplitude * np.cos(self.angular_frequency * _times(t))
@@ -199,6 +233,34 @@ class _Ramp:
     def time_scale(self) -> float:
         """h0 / V [s], the paper's 1/omega."""
         return self.half_range / self.speed
+
+    @property
+    def start_time(self) -> float:
+        """0.0 [s]: the ramp starts at t = 0."""
+        return 0.0
+
+    @property
+    def period(self) -> None:
+        """None: a ramp is not periodic."""
+        return None
+
+    @property
+    def cycle_count(self) -> float:
+        """1.0: ``samples`` counts per run."""
+        return 1.0
+
+    @property
+    def characteristic_frequency(self) -> float:
+        """``1 / (2 pi time_scale)`` [Hz]."""
+        return 1.0 / (2.0 * math.pi * self.time_scale)
+
+    @property
+    def default_output_times(self) -> None:
+        """None: the solvers space their default sample count evenly over the run."""
+        return None
+
+    def describe_line(self) -> str:
+        return f"{self.start_gap:.4g} m -> {self.end_gap:.4g} m at {self.speed:.4g} m/s"
 
     def apex_height(self, t):
         return self.start_gap + self.direction * self.speed * _times(t)

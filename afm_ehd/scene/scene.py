@@ -108,7 +108,7 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
                 raise ValueError(f"{where}: {_checks.shown(f)} gives a pressure of {_checks.shown(p)} Pa (gap derivative {_checks.shown(dp)} Pa/m) at the "
                                  f"minimum gap {_checks.shown(min_gap)} m, outside double precision; use physical values")
             p_total += abs(p)
-        if getattr(wall, "is_rigid", True):
+        if wall.is_rigid:
             return
         compliance = float(wall.compliance(1.0 / c_min))
         coupling = p_total * compliance / min_gap
@@ -159,7 +159,7 @@ def profile_groups(probe, min_gap: float, max_gap: float) -> dict:
 
 def motion_frequency(motion) -> float:
     """The motion's frequency [Hz]: an oscillation's own, else ``1 / (2 pi time scale)``."""
-    return motion.frequency if motion.name == "oscillation" else 1.0 / (2.0 * math.pi * motion.time_scale)
+    return motion.characteristic_frequency
 
 
 def _describe_viscoelastic(wall, motion, groups, scales, effects):
@@ -349,7 +349,7 @@ class Scene:
         p_hd = self.viscous_pressure_scale()
         ell = self.lubrication_radius
         # a viscoelastic wall is estimated at |E*| of the motion's frequency
-        wall = self.wall.at_frequency(motion_frequency(self.motion)) if hasattr(self.wall, "modulus") else self.wall
+        wall = self.wall.at_frequency(motion_frequency(self.motion)) if self.wall.is_viscoelastic else self.wall
         out["hydrodynamic"] = float(wall.deflection(lambda r: p_hd / (1.0 + r**2 / ell**2) ** 2, [0.0],
                                                         length_scale=ell, resolution="fast")[0])
         for f in self.surface_forces:
@@ -374,7 +374,7 @@ class Scene:
             "epsilon = D/R": (D / R, "gap over radius (lubrication needs << 1)"),
             "alpha = h0/D": (h0 / D, "amplitude (half travel) over gap"),
         }
-        thickness = getattr(self.wall, "thickness", None)
+        thickness = self.wall.thickness
         if thickness is not None:
             groups["script-L = L/sqrt(RD)"] = (thickness / math.sqrt(R * D),
                                                "thickness over lubrication radius (thin << 1 << semi-infinite)")
@@ -416,7 +416,7 @@ class Scene:
             scales["w_one_way"] = (w_max, "m", "axis deflection under rigid-wall pressure")
             strong = max(w_max / h_min, w_max / h0) >= ONE_WAY_THRESHOLD
             coupling = "two-way" if strong else "one-way"
-            if hasattr(self.wall, "modulus"):
+            if self.wall.is_viscoelastic:
                 _describe_viscoelastic(self.wall, m, groups, scales, effects)
                 coupling = "two-way"  # simulate integrates the wall's memory; no one-way shortcut
             else:
@@ -452,13 +452,7 @@ class Scene:
         return SceneDescription(title, groups, scales, coupling, effects, notes)
 
     def _motion_text(self) -> str:
-        m = self.motion
-        if m.name == "oscillation":
-            return f"D = {m.mean_gap:.4g} m, h0 = {m.amplitude:.4g} m, f = {m.frequency:.4g} Hz, {m.cycles:g} cycles"
-        if m.name == "measured":
-            return (f"{m.time.size} samples over {m.duration:.4g} s, height {m.min_gap:.4g} .. {m.max_gap:.4g} m, "
-                    f"peak speed {m.max_speed:.4g} m/s")
-        return f"{m.start_gap:.4g} m -> {m.end_gap:.4g} m at {m.speed:.4g} m/s"
+        return self.motion.describe_line()
 
     # -- serialisation --------------------------------------------------------------
     def to_dict(self) -> dict:

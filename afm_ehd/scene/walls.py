@@ -95,7 +95,12 @@ def _estimate_length_scale(pressure) -> float:
 
 
 class _Wall:
-    """Shared behaviour of the wall types (not public)."""
+    """Shared behaviour of the wall types (not public).
+
+    Every wall answers ``is_rigid``, ``is_viscoelastic`` and ``thickness``
+    (the top layer's [m], None for a half-space or a rigid wall), so callers
+    ask the wall rather than test its type or its attributes.
+    """
 
     name: ClassVar[str]
 
@@ -105,6 +110,11 @@ class _Wall:
 
     @property
     def is_rigid(self) -> bool:
+        return False
+
+    @property
+    def is_viscoelastic(self) -> bool:
+        """True for a wall whose modulus depends on frequency (it has ``modulus``, ``at_frequency``)."""
         return False
 
     def default_r_max(self, length_scale: float) -> float:
@@ -201,6 +211,8 @@ class RigidWall(_Wall):
     """A wall that does not deform."""
 
     name: ClassVar[str] = "rigid"
+    thickness: ClassVar[None] = None
+    poisson_ratio: ClassVar[None] = None
 
     @property
     def is_rigid(self) -> bool:
@@ -262,6 +274,7 @@ class ElasticHalfSpace(_ElasticWall):
     """
 
     name: ClassVar[str] = "elastic_half_space"
+    thickness: ClassVar[None] = None
 
     @property
     def response(self) -> WallResponse:
@@ -424,6 +437,10 @@ class _ViscoelasticWall(_Wall):
     elastic wall at any other modulus.
     """
 
+    @property
+    def is_viscoelastic(self) -> bool:
+        return True
+
     def _check_material(self):
         m = self.modulus
         if isinstance(m, Mapping):
@@ -492,6 +509,7 @@ class ViscoelasticHalfSpace(_ViscoelasticWall):
     modulus: object
     poisson_ratio: float
     name: ClassVar[str] = "viscoelastic_half_space"
+    thickness: ClassVar[None] = None
 
     def __post_init__(self):
         self._check_material()

@@ -154,8 +154,7 @@ def grid_accuracy_limit(wall, min_length_scale: float) -> float:
     the lubrication radius sqrt(2 R D_min)) are limited to
     :data:`THIN_INCOMPRESSIBLE_LIMIT`.
     """
-    nu = getattr(wall, "poisson_ratio", None)
-    L = getattr(wall, "thickness", None)
+    nu, L = wall.poisson_ratio, wall.thickness
     if nu is not None and L is not None and nu > 0.49 and L < 0.1 * min_length_scale:
         return THIN_INCOMPRESSIBLE_LIMIT
     return 0.0

@@ -64,7 +64,7 @@ def approach_force_first_order(probe, fluid, wall, gap, speed):
     if not isinstance(wall, tuple(WALLS.values())):
         raise TypeError("wall must be a RigidWall, ElasticHalfSpace, ElasticLayer or ElasticBilayer, "
                         f"got {type(wall).__name__}")
-    if hasattr(wall, "modulus"):
+    if wall.is_viscoelastic:
         # the closed form is for an instantaneous (elastic) response; a viscoelastic wall's
         # deflection depends on the load history of the ramp
         raise ValueError(f"approach_force_first_order needs an elastic wall, got {type(wall).__name__}; for a "

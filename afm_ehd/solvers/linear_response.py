@@ -46,7 +46,7 @@ from .accuracy import controls, limited
 from .errors import ConvergenceError, OutsideModelError
 from .linear_far_field import far_field_terms
 from .linear_viscoelastic import solve_group_viscoelastic
-from .static import static_states, surface_pressure, surface_pressure_derivative
+from .static import static_states, surface_pressure_derivative
 
 __all__ = ["linear_response", "linear_response_on", "rigid_loss_stiffness", "characteristic_distance", "master_curves",
            "weak_coupling_storage", "weak_coupling_stiffness", "weak_coupling_distance"]
@@ -102,7 +102,7 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     For a general layer the Hankel integral is evaluated numerically.
     """
     _check_components(probe, fluid, wall)
-    if _viscoelastic(wall):
+    if wall.is_viscoelastic:
         return weak_coupling_stiffness(probe, fluid, wall, gap, frequency).real
     gap, frequency = _gap_frequency(gap, frequency)
     mu, R = fluid.viscosity, probe.radius
@@ -110,7 +110,7 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     D = np.asarray(gap, dtype=float)
     if isinstance(wall, RigidWall):
         return np.zeros(np.broadcast(D, omega).shape)
-    if getattr(wall, "thickness", None) is None:
+    if wall.thickness is None:
         return 27.0 * math.pi**3 / 2.0**3.5 * omega**2 * mu**2 * R**3.5 / (wall.plane_strain_modulus * D**2.5)
     from scipy import special
 
@@ -128,10 +128,6 @@ def weak_coupling_storage(probe, fluid, wall, gap, frequency):
     return omega**2 * vals
 
 
-def _viscoelastic(wall) -> bool:
-    return hasattr(wall, "modulus")
-
-
 def weak_coupling_stiffness(probe, fluid, wall, gap, frequency):
     """First-order (in compliance) change of the complex stiffness, ``G*_1 = G'_1 + i G''_1`` [N/m].
 
@@ -143,7 +139,7 @@ def weak_coupling_stiffness(probe, fluid, wall, gap, frequency):
     ``6 pi mu R^2 omega / D`` by ``G'_1(E_ref) E_ref E'' / |E*|^2``. No surface forces.
     """
     _check_components(probe, fluid, wall)
-    if not _viscoelastic(wall):
+    if not wall.is_viscoelastic:
         return np.asarray(weak_coupling_storage(probe, fluid, wall, gap, frequency), dtype=complex)
     gap, frequency = _gap_frequency(gap, frequency)
     E_ref = wall.youngs_modulus
@@ -174,11 +170,11 @@ def weak_coupling_distance(probe, fluid, wall, frequency) -> float:
     frequency = _checks.positive("frequency", frequency, "Hz")
     if isinstance(wall, RigidWall):
         return 0.0
-    if _viscoelastic(wall):  # sized by the modulus magnitude at this frequency
+    if wall.is_viscoelastic:  # sized by the modulus magnitude at this frequency
         wall = wall.at_frequency(frequency)
     omega = 2.0 * math.pi * frequency
     mu, R = fluid.viscosity, probe.radius
-    if getattr(wall, "thickness", None) is None:
+    if wall.thickness is None:
         # (27 pi^3 / 2^3.5) omega^2 mu^2 R^3.5 / (E* D^2.5) = 6 pi mu R^2 omega / D
         return (27.0 * math.pi**2 / (6.0 * 2.0**3.5) * omega * mu * R**1.5 / wall.plane_strain_modulus) ** (2.0 / 3.0)
 
@@ -279,7 +275,7 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
     t0 = time.perf_counter()
     # a soft wall spreads the pressure out to where the local gap reaches D_c
     d_c = weak_coupling_distance(probe, fluid, wall, float(freqs.max()))
-    if _viscoelastic(wall):  # |E*| varies with frequency: the softest-coupled frequency sets the reach
+    if wall.is_viscoelastic:  # |E*| varies with frequency: the softest-coupled frequency sets the reach
         d_c = max(weak_coupling_distance(probe, fluid, wall, float(f)) for f in freqs)
     rows, snap, info = [], [], {"grid_nodes": [], "deflection_method": [], "setup_seconds": 0.0,
                                 "tolerance": controls.tolerance}
@@ -377,7 +373,7 @@ GAP_GROUP_RATIO = 4.0
 
 
 def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial, slip=None):
-    if _viscoelastic(wall):
+    if wall.is_viscoelastic:
         return solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in,
                                         prev, partial, slip)
     g, K, W, R, mu = disc.grid, disc.K, disc.area_weights, probe.radius, fluid.viscosity

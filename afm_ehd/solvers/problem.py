@@ -36,7 +36,7 @@ class Problem:
         self.scene = scene
         self.motion = m
         self.cantilever = scene.cantilever
-        self.t_start = float(getattr(m, "start_time", 0.0))
+        self.t_start = float(m.start_time)
         self.R = scene.probe.radius
         self.mu = scene.fluid.viscosity
         self.forces = tuple(scene.surface_forces)
@@ -49,7 +49,7 @@ class Problem:
         # characteristic distance D_c of the motion's frequency (capped at the
         # radius, where lubrication has long ended): the grid must reach that far
         # (a cap at 0.1 R left a 1 kPa wall 2x outside its tolerance)
-        freq = m.frequency if m.name == "oscillation" else 1.0 / (2.0 * math.pi * m.time_scale)
+        freq = m.characteristic_frequency
         d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
         # the run's force scale without the short-range laws: the viscous force and the other laws' forces
         others = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
@@ -66,7 +66,7 @@ class Problem:
         self.far = self.disc.far
         self.K = self.disc.K
         self.relaxation = None
-        if hasattr(scene.wall, "modulus"):
+        if scene.wall.is_viscoelastic:
             self._viscoelastic(scene.wall, freq)
         self.M = self.disc.reynolds.mass
         self.W = self.disc.area_weights

@@ -60,7 +60,7 @@ from ..scene.validity import AccuracyWarning
 from ..scene.walls import RigidWall
 from ._setup import discretise, reject_unbounded_laws, serial_blas
 from .accuracy import PRESETS, controls, limited
-from .bdf2 import BDF2, LOCAL_ERROR_FRACTION, NEWTON_FLOOR  # noqa: F401  (re-exported constants)
+from .bdf2 import BDF2
 from .errors import ConvergenceError, GapClosedError, SnapInError
 from .initial import INITIAL_STATES, initial_state, instability
 from .problem import Problem
@@ -80,12 +80,12 @@ DEFAULT_SAMPLES = 200
 
 
 def _output_times(motion, samples):
-    t0 = float(getattr(motion, "start_time", 0.0))
+    t0 = float(motion.start_time)
     if samples is None:
-        if motion.name == "measured":
-            return np.array(motion.time, dtype=float)
+        if motion.default_output_times is not None:
+            return np.array(motion.default_output_times, dtype=float)
         samples = DEFAULT_SAMPLES
-    n = int(math.ceil(samples * (motion.cycles if motion.name == "oscillation" else 1.0)))
+    n = int(math.ceil(samples * motion.cycle_count))
     if t0 == 0.0:
         return np.linspace(0.0, motion.duration, max(n, 2) + 1)
     return np.linspace(t0, t0 + motion.duration, max(n, 2) + 1)
@@ -180,12 +180,12 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     if coupling not in ("auto", "two-way", "one-way"):
         raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {_shown(coupling)}")
     if initial is None:
-        initial = "rest" if scene.motion.name == "oscillation" else "steady"
+        initial = "rest" if scene.motion.period is not None else "steady"
     if initial not in INITIAL_STATES:
         raise ValueError(f"initial must be one of {list(INITIAL_STATES)} or None, got {_shown(initial)}")
     cfg = controls(preset, tolerance, rtol=rtol, resolution=resolution, domain=domain)
     cfg = limited(cfg, scene.wall, math.sqrt(2.0 * scene.probe.radius * scene.rest_min_gap))
-    if hasattr(scene.wall, "modulus"):
+    if scene.wall.is_viscoelastic:
         _check_viscoelastic(scene, coupling)
     if coupling == "one-way" and not isinstance(scene.wall, RigidWall):
         # forced one-way coupling drops terms of the size of the coupling number: no promise
@@ -195,10 +195,10 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         samples = _checks.positive_int("samples", samples)
         if samples < 8:
             raise ValueError(f"samples must be >= 8 per cycle/run, got {_shown(samples)}")
-    if samples is None and m.name == "measured":
-        total = m.time.size
+    if samples is None and m.default_output_times is not None:
+        total = m.default_output_times.size
     else:
-        total = (samples or DEFAULT_SAMPLES) * (m.cycles if m.name == "oscillation" else 1.0)
+        total = (samples or DEFAULT_SAMPLES) * m.cycle_count
     if total > MAX_SAMPLES:
         raise ValueError(f"samples = {_shown(samples)} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
                          "ask for fewer samples (per cycle) or fewer cycles")
@@ -209,7 +209,7 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     reject_unbounded_laws(scene.surface_forces)
     if np.ndim(profile_times) == 0:
         profile_times = [profile_times]
-    t_start = float(getattr(m, "start_time", 0.0))
+    t_start = float(m.start_time)
     if t_start >= 0:
         ptimes = [_checks.non_negative(f"profile_times[{i}]", t, "s") for i, t in enumerate(profile_times)]
     else:
@@ -285,7 +285,7 @@ def _static_precheck(scene, cfg):
     if isinstance(scene.wall, RigidWall) or not scene.surface_forces or scene.cantilever is not None:
         return
     m = scene.motion
-    t_first = float(getattr(m, "start_time", 0.0))
+    t_first = float(m.start_time)
     Z0 = float(m.apex_height(t_first))
     # surface-force stiffness times the wall's compliance on the contact scale: snap-in needs it near 1,
     # and below 1e-2 the static state is surely stable (the run's own static test confirms it); this
@@ -382,7 +382,7 @@ class _Run:
         if self.bar is not None:
             self.bar.close()
         if self.worst_strain > STRAIN_WARNING:
-            L = getattr(pb.scene.wall, "thickness", None)
+            L = pb.scene.wall.thickness
             what = "the contact radius" if L is None else f"the layer thickness ({L:.3g} m) and the contact radius"
             warnings.warn(f"peak deflection is {self.worst_strain:.3g} of {'the smaller of ' if L else ''}{what}: "
                           "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=4)
@@ -441,7 +441,7 @@ def _integrate_prescribed(run, coupling, initial):
     # coupling numbers over the last window (one period, or a tenth of a ramp): the
     # run returns to one-way coupling only when the whole window was weak, because an
     # oscillation's instantaneous numbers vanish at every turning point
-    window = (1.0 / m.frequency) if m.name == "oscillation" else 0.1 * m.duration
+    window = m.period if m.period is not None else 0.1 * m.duration
     recent = collections.deque()
     w_prev, t_prev = w, t_first
     for i in range(1, t_out.size):
@@ -547,7 +547,7 @@ def _overall(regimes) -> str:
 
 def _strain(pb, w, h):
     contact = math.sqrt(2.0 * pb.R * max(float(h.min()), 1e-300))
-    L = getattr(pb.scene.wall, "thickness", None)
+    L = pb.scene.wall.thickness
     scale = contact if L is None else min(L, contact)
     return float(np.abs(w).max()) / scale
 

@@ -75,7 +75,7 @@ def extremes(result) -> dict:
     """Maximum repulsive, maximum attractive (magnitude) and mean force [N] and axis deflection [m] of a run."""
     f, w = np.asarray(result.force), np.asarray(result.deflection)
     # an oscillation's samples include both ends of the cycle: the mean is over the cycle, not the samples
-    fm, wm = (f[:-1], w[:-1]) if result.scene.motion.name == "oscillation" else (f, w)
+    fm, wm = (f[:-1], w[:-1]) if result.scene.motion.period is not None else (f, w)
     return {"F_rep": max(float(f.max()), 0.0), "F_att": max(-float(f.min()), 0.0), "F_mean": float(fm.mean()),
             "w_rep": max(float(w.max()), 0.0), "w_att": max(-float(w.min()), 0.0), "w_mean": float(wm.mean())}
 

@@ -1,0 +1,110 @@
+"""Walls and motions answer the questions the solvers ask (issue 32: properties instead of name checks).
+
+Each wall says ``is_rigid``, ``is_viscoelastic``, ``thickness`` and ``poisson_ratio``; each motion
+``start_time``, ``period``, ``cycle_count``, ``characteristic_frequency``, ``default_output_times`` and
+``describe_line()``, with the values the removed ``hasattr`` / ``getattr`` / ``name ==`` checks gave."""
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import afm_ehd as ae
+from afm_ehd.physics.viscoelasticity import Zener
+from afm_ehd.scene.motion import MOTIONS
+from afm_ehd.scene.walls import WALLS
+
+PACKAGE = Path(__file__).resolve().parents[1] / "afm_ehd"
+
+_ZENER = Zener(1e6, 3e6, 1e-3)
+WALL_CASES = {
+    "rigid": (ae.RigidWall(), False, False, None, None),
+    "elastic_half_space": (ae.ElasticHalfSpace(1e6, 0.4), False, False, None, 0.4),
+    "elastic_layer": (ae.ElasticLayer(1e6, 0.4, 2e-6), False, False, 2e-6, 0.4),
+    "elastic_bilayer": (ae.ElasticBilayer(1e6, 0.4, 2e-6, 1e5, 0.3, 1e-5), False, False, 2e-6, 0.4),
+    "viscoelastic_half_space": (ae.ViscoelasticHalfSpace(_ZENER, 0.45), False, True, None, 0.45),
+    "viscoelastic_layer": (ae.ViscoelasticLayer(_ZENER, 0.45, 3e-6), False, True, 3e-6, 0.45),
+}
+
+
+def test_every_wall_has_a_case():
+    assert set(WALL_CASES) == set(WALLS)
+
+
+@pytest.mark.parametrize("name", sorted(WALL_CASES))
+def test_wall_properties(name):
+    wall, _, viscoelastic, thickness, nu = WALL_CASES[name]
+    assert wall.is_rigid is (name == "rigid")
+    assert wall.is_viscoelastic is viscoelastic
+    assert wall.is_viscoelastic is hasattr(wall, "modulus")  # the check it replaces
+    assert wall.thickness == thickness and wall.poisson_ratio == nu
+    # class-level answers are not dataclass fields: the constructor and the file layout are unchanged
+    assert ae.scene.walls.wall_from_dict(wall.to_dict()) == wall
+    assert "thickness" in wall.to_dict() if thickness is not None else "thickness" not in wall.to_dict()
+
+
+def _measured():
+    t = np.linspace(0.5, 1.5, 41)
+    return ae.MeasuredMotion(t, 60e-9 - 20e-9 * np.sin(math.pi * (t - 0.5)))
+
+
+MOTION_CASES = {
+    "oscillation": ae.Oscillation(50e-9, 30e-9, 200.0, cycles=3),
+    "approach": ae.Approach(80e-9, 20e-9, 1e-6),
+    "recession": ae.Recession(20e-9, 80e-9, 1e-6),
+    "measured": _measured(),
+}
+
+
+def test_every_motion_has_a_case():
+    assert set(MOTION_CASES) == set(MOTIONS)
+
+
+@pytest.mark.parametrize("name", sorted(MOTION_CASES))
+def test_motion_properties(name):
+    m = MOTION_CASES[name]
+    oscillating = name == "oscillation"
+    # the values of the expressions the properties replace, bit for bit
+    assert m.start_time == float(getattr(m, "_t", [0.0])[0])
+    assert m.period == (1.0 / m.frequency if oscillating else None)
+    assert m.cycle_count == (m.cycles if oscillating else 1.0)
+    assert m.characteristic_frequency == (m.frequency if oscillating else 1.0 / (2.0 * math.pi * m.time_scale))
+    assert ae.scene.scene.motion_frequency(m) == m.characteristic_frequency
+    if name == "measured":
+        np.testing.assert_array_equal(m.default_output_times, m.time)
+        assert m.describe_line() == (f"41 samples over {m.duration:.4g} s, height {m.min_gap:.4g} .. "
+                                     f"{m.max_gap:.4g} m, peak speed {m.max_speed:.4g} m/s")
+    else:
+        assert m.default_output_times is None
+    if oscillating:
+        assert m.describe_line() == "D = 5e-08 m, h0 = 3e-08 m, f = 200 Hz, 3 cycles"
+    elif name == "approach":
+        assert m.describe_line() == "8e-08 m -> 2e-08 m at 1e-06 m/s"
+
+
+def test_output_times_follow_the_motion():
+    from afm_ehd.solvers.time_domain import DEFAULT_SAMPLES, _output_times
+
+    osc = MOTION_CASES["oscillation"]
+    assert _output_times(osc, None).size == 3 * DEFAULT_SAMPLES + 1 and _output_times(osc, 8).size == 25
+    assert _output_times(MOTION_CASES["approach"], 8)[-1] == MOTION_CASES["approach"].duration
+    meas = MOTION_CASES["measured"]
+    t = _output_times(meas, None)
+    np.testing.assert_array_equal(t, meas.time)
+    assert t is not meas.time  # a copy: the motion's samples are never handed out to be written
+    assert _output_times(meas, 8)[0] == 0.5
+
+
+# Name and attribute checks the properties replaced; solvers/contact.py is edited on another branch
+# (issue 32's list there is left to after its merge).
+_CHECKS = re.compile(r'hasattr\([\w.]*wall\w*, "modulus"\)|getattr\([\w.]*wall\w*, "(thickness|poisson_ratio|is_rigid)"'
+                     r'|getattr\(\w+, "start_time"|motion\.name [!=]= "|\bm\.name [!=]= "')
+_NOT_YET = {"solvers/contact.py"}
+
+
+def test_no_name_or_attribute_checks_left():
+    found = [f"{p.relative_to(PACKAGE)}:{i}: {line.strip()}"
+             for p in sorted(PACKAGE.rglob("*.py")) if str(p.relative_to(PACKAGE)) not in _NOT_YET
+             for i, line in enumerate(p.read_text().splitlines(), 1) if _CHECKS.search(line)]
+    assert not found, "\n".join(found)
