@@ -75,7 +75,6 @@ class ProfileFarField:
         s, ws = graded_rule(r_b, a, breakpoints)
         self.r_b, self.a = float(r_b), float(a)
         self.slip = slip
-        self._s = s
         self._df = np.asarray(height(s), dtype=float) - float(np.asarray(height(np.array([r_b])))[0])
         self._w1 = ws * s          # s ds
         self._w3 = ws * s**3       # s^3 ds
