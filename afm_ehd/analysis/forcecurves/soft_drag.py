@@ -20,10 +20,8 @@ column (the lubrication model's systematic column):
    The model does not run on an interpolant of all samples: PCHIP's
    acceleration jumps at every sample, and a C2 spline through them passes
    the samples' residual noise into the acceleration; the integrator
-   resolves either with short steps (on the 4172-sample approach of the
-   benchmark curve on a 100 kPa half-space: 32710 steps, 8038 rejected, for
-   PCHIP; 3171 for a spline through a subset of the samples; ~1000 for the
-   model below). It runs on a least-squares cubic spline of ``D_j`` with
+   resolves either with short steps (step counts: docs/force_laws.md). It
+   runs on a least-squares cubic spline of ``D_j`` with
    few knots, refined where its first-order drag error against the data,
    ``c (|dV| / D + |V| |dD| / D^2)``, exceeds :data:`MOTION_SHARE` of the
    tolerance times the largest rigid drag (or :data:`NOISE_FLOOR` times that
@@ -48,10 +46,7 @@ column (the lubrication model's systematic column):
    estimates disagree by, and the model's response to that only up to the
    wall's whole change of the drag; the run also starts from the
    quasi-steady state of poorly determined end derivatives, and after a
-   pull-off the wall's real state is not known at all. (Against the
-   reference, the error there reached 1.03 times ``|rest|`` plus the other
-   terms after a pull-off and decays below the tolerance within ~32
-   samples.)
+   pull-off the wall's real state is not known at all.
 2. **Interpolating back** (:func:`interpolation_error`). The output times
    keep a sample wherever D has changed by sqrt(tol) / 2 of itself (every
    sample near contact). The interpolation error of ``rest`` is bounded a
