@@ -25,8 +25,12 @@ __all__ = ["Scene", "SceneDescription", "ModelValidityWarning", "ONE_WAY_THRESHO
            "LUBRICATION_LIMIT", "WOMERSLEY_LIMIT", "MAX_COUPLING", "check_magnitudes"]
 
 #: Coupling numbers below this mean the deflection may be computed from the
-#: rigid-wall pressure without feeding back (one-way coupling).
-ONE_WAY_THRESHOLD = 1e-2
+#: rigid-wall pressure without feeding back (one-way coupling). One-way coupling
+#: drops terms of relative size ~ the coupling number, so this is the one-way
+#: limit of the default accuracy preset (0.1 of its tolerance 1e-3); the solvers
+#: scale it with the tolerance asked for (``Controls.one_way_limit``) and
+#: :meth:`Scene.describe` judges by it, so both call the same scenes one-way.
+ONE_WAY_THRESHOLD = 1e-4
 #: Largest gap-to-radius ratio ``max_gap / R`` accepted without a warning.
 LUBRICATION_LIMIT = 0.1
 #: Largest Womersley number ``rho omega D^2 / mu`` accepted without a warning.
@@ -104,7 +108,7 @@ def check_magnitudes(probe, fluid, wall, min_gap: float, max_gap: float, speed: 
                 raise ValueError(f"{where}: {_checks.shown(f)} gives a pressure of {_checks.shown(p)} Pa (gap derivative {_checks.shown(dp)} Pa/m) at the "
                                  f"minimum gap {_checks.shown(min_gap)} m, outside double precision; use physical values")
             p_total += abs(p)
-        if getattr(wall, "is_rigid", True):
+        if wall.is_rigid:
             return
         compliance = float(wall.compliance(1.0 / c_min))
         coupling = p_total * compliance / min_gap
@@ -186,7 +190,7 @@ def held_off_gap(radius: float, laws, spring_constant: float, rest_height: float
 
 def motion_frequency(motion) -> float:
     """The motion's frequency [Hz]: an oscillation's own, else ``1 / (2 pi time scale)``."""
-    return motion.frequency if motion.name == "oscillation" else 1.0 / (2.0 * math.pi * motion.time_scale)
+    return motion.characteristic_frequency
 
 
 def _describe_viscoelastic(wall, motion, groups, scales, effects):
@@ -404,7 +408,7 @@ class Scene:
         p_hd = self.viscous_pressure_scale()
         ell = self.lubrication_radius
         # a viscoelastic wall is estimated at |E*| of the motion's frequency
-        wall = self.wall.at_frequency(motion_frequency(self.motion)) if hasattr(self.wall, "modulus") else self.wall
+        wall = self.wall.at_frequency(motion_frequency(self.motion)) if self.wall.is_viscoelastic else self.wall
         out["hydrodynamic"] = float(wall.deflection(lambda r: p_hd / (1.0 + r**2 / ell**2) ** 2, [0.0],
                                                         length_scale=ell, resolution="fast")[0])
         for f in self.surface_forces:
@@ -429,7 +433,7 @@ class Scene:
             "epsilon = D/R": (D / R, "gap over radius (lubrication needs << 1)"),
             "alpha = h0/D": (h0 / D, "amplitude (half travel) over gap"),
         }
-        thickness = getattr(self.wall, "thickness", None)
+        thickness = self.wall.thickness
         if thickness is not None:
             groups["script-L = L/sqrt(RD)"] = (thickness / math.sqrt(R * D),
                                                "thickness over lubrication radius (thin << 1 << semi-infinite)")
@@ -471,7 +475,7 @@ class Scene:
             scales["w_one_way"] = (w_max, "m", "axis deflection under rigid-wall pressure")
             strong = max(w_max / h_min, w_max / h0) >= ONE_WAY_THRESHOLD
             coupling = "two-way" if strong else "one-way"
-            if hasattr(self.wall, "modulus"):
+            if self.wall.is_viscoelastic:
                 _describe_viscoelastic(self.wall, m, groups, scales, effects)
                 coupling = "two-way"  # simulate integrates the wall's memory; no one-way shortcut
             else:
@@ -507,13 +511,7 @@ class Scene:
         return SceneDescription(title, groups, scales, coupling, effects, notes)
 
     def _motion_text(self) -> str:
-        m = self.motion
-        if m.name == "oscillation":
-            return f"D = {m.mean_gap:.4g} m, h0 = {m.amplitude:.4g} m, f = {m.frequency:.4g} Hz, {m.cycles:g} cycles"
-        if m.name == "measured":
-            return (f"{m.time.size} samples over {m.duration:.4g} s, height {m.min_gap:.4g} .. {m.max_gap:.4g} m, "
-                    f"peak speed {m.max_speed:.4g} m/s")
-        return f"{m.start_gap:.4g} m -> {m.end_gap:.4g} m at {m.speed:.4g} m/s"
+        return self.motion.describe_line()
 
     # -- serialisation --------------------------------------------------------------
     def to_dict(self) -> dict:

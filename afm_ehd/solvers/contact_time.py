@@ -107,7 +107,7 @@ class _Table:
         probe_cap = 0.5 * probe.domain_radius
         a_hi = 0.0
         if depth > 0:
-            L = getattr(wall, "total_thickness", None) or getattr(wall, "thickness", None)
+            L = getattr(wall, "total_thickness", None) or wall.thickness
             target = 1.1 * depth if L is None else min(1.1 * depth, 0.95 * L)
             a_hi = float(contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes).contact_radius[0])
         a_hi = max(a_hi, math.sqrt(R * 1e-9) if adhesion is None else 0.0)
@@ -235,13 +235,13 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
         raise TypeError(f"simulate_contact needs a Sphere probe (its film drag out of contact is the sphere's), got "
                         f"{type(scene.probe).__name__}")
     wall = scene.wall
-    if hasattr(wall, "modulus"):
+    if wall.is_viscoelastic:
         if adhesion is not None:
             raise ValueError(f"adhesion on a viscoelastic wall ({type(wall).__name__}) is not modelled by "
                              "simulate_contact (its crack edge has its own rate dependence); pass adhesion=None "
                              "for the creeping contact, or wall.at_modulus(E) for an elastic wall")
         wall = wall.at_modulus(wall.youngs_modulus)
-    if getattr(wall, "is_rigid", False) or getattr(wall.response, "plane_strain_modulus", None) is None:
+    if wall.is_rigid or getattr(wall.response, "plane_strain_modulus", None) is None:
         raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
                         f"got {type(wall).__name__}")
     if scene.surface_forces:
@@ -305,15 +305,15 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     rtol, n_table = PRESETS[preset]
     m, probe, R, mu = scene.motion, scene.probe, scene.probe.radius, scene.fluid.viscosity
     cant = scene.cantilever
-    ts = float(getattr(m, "start_time", 0.0))
-    if samples is None and m.name == "measured":
-        t_out = np.array(m.time, dtype=float)
+    ts = float(m.start_time)
+    if samples is None and m.default_output_times is not None:
+        t_out = np.array(m.default_output_times, dtype=float)
     else:
         t_out = np.linspace(ts, ts + m.duration, (samples or DEFAULT_SAMPLES) + 1)
     offset = cant.offset if cant is not None else 0.0
     z_rest = np.asarray(m.apex_height(t_out), dtype=float) + offset
     depth = max(-float(z_rest.min()), 0.0)
-    if hasattr(scene.wall, "modulus"):
+    if scene.wall.is_viscoelastic:
         from .contact_creep import CreepRunner, relaxation_of
 
         rel = relaxation_of(scene.wall, m)
@@ -328,7 +328,7 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
-        L = getattr(scene.wall, "total_thickness", None) or getattr(scene.wall, "thickness", None)
+        L = getattr(scene.wall, "total_thickness", None) or scene.wall.thickness
         why = (f" (the table stops at 0.95 of the layer thickness {L:.6g} m: linear elasticity needs "
                "indentations small against it)") if L is not None else ""
         raise ValueError(f"the apex reached {exc.Z:.6g} m, deeper than the contact table ({-table.z_min:.6g} m "
