@@ -224,3 +224,15 @@ def test_bad_input_on_a_real_curve_names_the_value():
     # 10000 reads as 10 um in nanometres (and as 1 cm in micrometres): both readings are named
     with pytest.raises(ValueError, match=r"radius = 10000 m .*meant as 10000 um, pass 0.01; as 10000 nm, pass 1e-05"):
         fit_indentation(c, radius=10000)
+
+
+def test_free_nu_on_a_half_space_is_flagged_and_e_star_reported():
+    # "nu free where identifiable": a half-space law reads only E* = E / (1 - nu^2); freeing nu there must say so
+    # and give E* (its truth 5000 / 0.75 Pa), not a modulus with a meaningless standard error
+    from afm_ehd.analysis.fitting import IdentifiabilityWarning
+
+    with pytest.warns(IdentifiabilityWarning, match=r"free parameter 'nu' is not determined.*E\* = .*fix nu"):
+        res = fit_indentation(synthetic(), radius=R, vary_nu=True)
+    assert res.identifiability.determined == "E*"
+    value, se = res.combination()
+    assert abs(value - E / 0.75) < 3 * se and se < 1e-3 * value
