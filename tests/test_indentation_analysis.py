@@ -229,10 +229,16 @@ def test_bad_input_on_a_real_curve_names_the_value():
 def test_free_nu_on_a_half_space_is_flagged_and_e_star_reported():
     # "nu free where identifiable": a half-space law reads only E* = E / (1 - nu^2); freeing nu there must say so
     # and give E* (its truth 5000 / 0.75 Pa), not a modulus with a meaningless standard error
-    from afm_ehd.analysis.fitting import IdentifiabilityWarning
+    from afm_ehd.analysis.fitting import IdentifiabilityWarning, ImplausibleResultWarning
 
-    with pytest.warns(IdentifiabilityWarning, match=r"free parameter 'nu' is not determined.*E\* = .*fix nu"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         res = fit_indentation(synthetic(), radius=R, vary_nu=True)
+    said = {(type(w.message), str(w.message).split(":")[0].split(" (")[0]) for w in caught}
+    assert said == {(IdentifiabilityWarning, "free parameter 'E' is not determined by these data"),
+                    (IdentifiabilityWarning, "free parameter 'nu' is not determined by these data"),
+                    (ImplausibleResultWarning, "nu")}, said  # nu wanders to its bound 0.5: said too
+    assert all("E* = " in str(w.message) for w in caught if w.category is IdentifiabilityWarning)
     assert res.identifiability.determined == "E*"
     value, se = res.combination()
     assert abs(value - E / 0.75) < 3 * se and se < 1e-3 * value
