@@ -64,6 +64,7 @@ import zipfile
 import numpy as np
 
 from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError
+from ..measurements.errors import UnsupportedSegmentError
 from ..measurements.modulation import ModulationInfo, modulation_segments
 
 __all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "without_modulation",
@@ -349,6 +350,12 @@ def _read_curve(zf, path, i, segs, shared, top, k_user, s_user, radius, grid):
             if state == "retract":
                 raise CurveDataError(f"{path}[{i}]", "segment", f"modulation segment {n} after the retract "
                                                                 "is not supported")
+            missing = [k for k in ("frequency", "amplitude") if not math.isfinite(st[k])]
+            if missing:  # a sinusoid is known only from its header: without it the segment is no measurement
+                raise UnsupportedSegmentError(
+                    f"{os.path.basename(str(path))}[{i}]", f"{n} (modulation)",
+                    f"modulation segment {n} has no {' or '.join(missing)} in its header "
+                    f"(settings.segment-settings.{missing[0]}): it cannot be analysed as an oscillation", path=path)
             code, state = 3, "modulation"
         else:  # pause and anything else at constant height
             code = {"before": 0, "approach": 1, "dwell": 1, "modulation": 3, "retract": 2}[state]
