@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ from .lockin import choose_lockin_model, fit_lockin
 from .recording import carried_frequency, get_recording
 from .results import ComplexModulus, HarmonicFit, _frozen_array
 from ._basis import fundamental
+from .clipping import exclude_clipped
 from .transients import SETTLED_CHI2, SETTLING_CHI2, settling_chi2, settling_chi2_from, transient
 
 METHODS = ("least_squares", "lockin")
@@ -90,32 +92,6 @@ class _Fitter:
         fixed = [c[:2] for c in self.choices]
         fh, fF = self(mask, fixed, f)
         return modulus_from_fits(fh, fF)
-
-
-def _clipping(t, h, F, fitter_factory) -> tuple[np.ndarray, list[str]]:
-    """Samples to drop as clipped, and a description per clipped signal."""
-    cand = {"drive": dg.find_plateaus(h), "force": dg.find_plateaus(F)}
-    if not any(m.any() for m in cand.values()):
-        return np.zeros(t.size, dtype=bool), []
-    anyc = cand["drive"] | cand["force"]
-    if (~anyc).sum() < 0.5 * t.size:
-        return np.zeros(t.size, dtype=bool), []
-    fits = fitter_factory()(~anyc)
-    drop = np.zeros(t.size, dtype=bool)
-    notes = []
-    for fit, (name, m), y, unit in zip(fits, cand.items(), (h, F), ("m", "N")):
-        if not m.any():
-            continue
-        model = fit.evaluate(t[m])
-        level = y[m]
-        top = level >= np.median(y)
-        # A clipped signal's model overshoots the plateau it was cut at.
-        over = np.where(top, model - level, level - model)
-        if float(over.mean()) > 2.0 * fit.residual_rms:
-            drop |= m
-            notes.append(f"{name} is flat at {float(level[0]):.4g} {unit} on {100 * m.mean():.3g} % of the "
-                         f"samples while the fitted oscillation passes {float(over.mean()):.3g} {unit} beyond")
-    return drop, notes
 
 
 def complex_modulus(time: Any, drive: Any = None, force: Any = None,
@@ -216,10 +192,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     TypeError
         Non-numeric inputs or unsupported recording types.
     """
-    _check_choice(method, "method", METHODS)
-    _check_choice(clipping, "clipping", CLIPPING)
-    if not isinstance(discard_transient, (bool, np.bool_)):
-        raise TypeError(f"discard_transient must be a bool; got {_shown(discard_transient)}")
+    _check_options(method, clipping, discard_transient)
     t, h, F, omitted = get_recording(time, drive, force, columns, nan_policy=nan_policy,
                                      drive_coordinate=drive_coordinate, gap_offset=gap_offset,
                                      spring_constant=spring_constant, invols=invols)
@@ -227,132 +200,276 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     n_thd_req = _check_int(thd_harmonics, "thd_harmonics", 1)
     rtol = _check_nonneg_real(rtol, "rtol")
     nsig = _check_nonneg_real(noise_sigmas, "noise_sigmas")
-    if np.ptp(h) == 0:
-        raise ValueError("drive (apex_height) has zero amplitude (constant signal); "
-                         "a non-zero drive amplitude is required")
-    f_err, source = math.nan, "given"
-    if frequency is None and drive is None and force is None:
-        carried = carried_frequency(time)
-        if carried is not None:
-            frequency, source = carried, "metadata"
-    if frequency is None:
-        est = _estimate_frequency(t, h, 1 if d is None else d, "drive")
-        f, f_err, source = est.frequency, est.frequency_err, "estimated"
-    else:
-        f = _check_frequency(frequency)
+    f, f_err, source = _drive_frequency(time, drive, force, frequency, t, h, d)
     spc, cycles_total = _check_sampling(t, f)
     n = _resolve_harmonics(n_harmonics, spc)
     n_thd = min(n_thd_req, _max_harmonic(spc))
 
-    clipped_fraction = 0.0
-    drop, notes = _clipping(t, h, F, lambda: _Fitter(t, h, F, f, "least_squares", d, n, n_thd, spc))
-    if notes:
-        clipped_fraction = float(drop.mean())
-        if clipping == "exclude":
-            dg.warn(dg.ClippingWarning, "; ".join(notes) + ": these samples (saturation) are excluded from "
-                    "the fit")
-            t, h, F = t[~drop], h[~drop], F[~drop]
-            omitted += int(drop.sum())
-        else:
-            dg.warn(dg.ClippingWarning, "; ".join(notes) + ": G* is biased by the clipping; pass "
-                    "clipping='exclude'")
+    keep, clipped_fraction = exclude_clipped(
+        t, h, F, clipping, lambda: _Fitter(t, h, F, f, "least_squares", d, n, n_thd, spc))
+    if keep is not None:
+        t, h, F = t[keep], h[keep], F[keep]
+        omitted += int((~keep).sum())
 
-    d_tr = 1 if d is None else d
     fitter = _Fitter(t, h, F, f, method, d, n, n_thd, spc)
-    first: int | None = None
-    if math.floor(cycles_total + _CYCLE_EPS) >= 2:
-        first = transient(t, h, F, f, d_tr, rtol, nsig, fitter.trig).first_settled_cycle
-    cyc = (t - t[0]) * f
+    first = _first_settled_cycle(t, h, F, fitter, cycles_total, 1 if d is None else d, rtol, nsig)
+    est = _settle(fitter, cycles_total, first, discard_transient)
+    _diagnose(fitter, est, d, n, source)
+    cov = est.cov
+    if source == "estimated" and math.isfinite(f_err):
+        cov, f_err = _fold_frequency_error(fitter, est, f_err)
+    fh, fF = est.fits
+    return ComplexModulus(
+        G=complex(est.g), covariance=_frozen_array(cov), frequency=f, frequency_err=f_err,
+        frequency_estimated=source == "estimated", mean_gap=fh.offset, mean_force=fF.offset, thd=fF.thd,
+        drive_thd=fh.thd, cycles_total=cycles_total, cycles_used=fF.cycles,
+        cycles_dropped=int(est.dropped), first_settled_cycle=first, method=method,
+        drive_fit=fh, force_fit=fF, frequency_source=source, clipped_fraction=clipped_fraction,
+        settling_chi2=est.chi2, samples_omitted=omitted,
+    )
+
+
+def _check_options(method: Any, clipping: Any, discard_transient: Any) -> None:
+    """Check the option strings and flags of :func:`complex_modulus` before any work.
+
+    Parameters
+    ----------
+    method, clipping : str
+        Must be one of :data:`METHODS` and :data:`CLIPPING`.
+    discard_transient : bool
+
+    Raises
+    ------
+    ValueError
+        An unknown ``method`` or ``clipping``.
+    TypeError
+        ``discard_transient`` is not a bool.
+    """
+    _check_choice(method, "method", METHODS)
+    _check_choice(clipping, "clipping", CLIPPING)
+    if not isinstance(discard_transient, (bool, np.bool_)):
+        raise TypeError(f"discard_transient must be a bool; got {_shown(discard_transient)}")
+
+
+def _drive_frequency(rec: Any, drive: Any, force: Any, frequency: Any, t: np.ndarray, h: np.ndarray,
+                     d: int | None) -> tuple[float, float, str]:
+    """The drive frequency: given, carried by the recording, or estimated from the drive.
+
+    Parameters
+    ----------
+    rec : object
+        The ``time`` argument of :func:`complex_modulus` (a recording when
+        ``drive`` and ``force`` are None).
+    drive, force : object
+        As passed to :func:`complex_modulus` (only tested for None).
+    frequency : float or None
+        The frequency passed [Hz].
+    t, h : ndarray
+        Sample times [s] and drive [m] in analysis coordinates.
+    d : int or None
+        Drift order (None: chosen from the data; the estimator then uses 1).
+
+    Returns
+    -------
+    f : float
+        Frequency [Hz].
+    f_err : float
+        Its standard error [Hz] (NaN unless estimated).
+    source : {"given", "metadata", "estimated"}
+    """
+    if np.ptp(h) == 0:
+        raise ValueError("drive (apex_height) has zero amplitude (constant signal); "
+                         "a non-zero drive amplitude is required")
+    if frequency is None and drive is None and force is None:
+        carried = carried_frequency(rec)
+        if carried is not None:
+            return carried, math.nan, "metadata"
+    if frequency is None:
+        est = _estimate_frequency(t, h, 1 if d is None else d, "drive")
+        return est.frequency, est.frequency_err, "estimated"
+    return _check_frequency(frequency), math.nan, "given"
+
+
+@dataclass(frozen=True, eq=False)
+class _Estimate:
+    """G* of the samples from cycle ``dropped`` on (``mask``; None = all) with the fits behind it."""
+
+    mask: np.ndarray | None
+    fits: tuple[HarmonicFit, HarmonicFit]
+    g: complex
+    cov: np.ndarray
+    dropped: int
+    chi2: float = math.nan
+    transient_warned: bool = False
+
+
+def _first_settled_cycle(t: np.ndarray, h: np.ndarray, F: np.ndarray, fitter: _Fitter, cycles_total: float,
+                         d_tr: int, rtol: float, nsig: float) -> int | None:
+    """First settled cycle of the per-cycle test (:func:`detect_transient`), None below 2 whole cycles.
+
+    Parameters
+    ----------
+    t, h, F : ndarray
+        Samples used (after clipping): time [s], drive [m], force [N].
+    fitter : _Fitter
+        Their fitter (frequency [Hz] and the fundamental's basis).
+    cycles_total : float
+        Cycles spanned by the record.
+    d_tr : int
+        Drift order of the per-cycle fits.
+    rtol, noise_sigmas : float
+        Settling criterion, see :func:`detect_transient`.
+    """
+    if math.floor(cycles_total + _CYCLE_EPS) < 2:
+        return None
+    return transient(t, h, F, fitter.f, d_tr, rtol, nsig, fitter.trig).first_settled_cycle
+
+
+def _fit_from(fitter: _Fitter, cyc: np.ndarray, k: int) -> _Estimate:
+    """G* from the samples of cycles ``>= k`` (``cyc``: time in cycles from the first sample)."""
+    mask = cyc >= k - _CYCLE_EPS if k else None
+    fits = fitter(mask)
+    g, cov = modulus_from_fits(*fits)
+    return _Estimate(mask, tuple(fits), g, cov, k)
+
+
+def _settle(fitter: _Fitter, cycles_total: float, first: int | None, discard_transient: bool) -> _Estimate:
+    """Settling step: the final fit, the settling test on it and (if asked) the cycles dropped.
+
+    The per-cycle test's ``first`` settled cycle is dropped when
+    ``discard_transient``; then the settling test of the final estimate (G* of
+    the second half of the samples used against all of them) decides on more,
+    see :func:`complex_modulus`.  Issues :class:`TransientWarning` when the
+    test fails at the end.
+
+    Parameters
+    ----------
+    fitter : _Fitter
+        Samples and model options.
+    cycles_total : float
+        Cycles spanned by the record.
+    first : int or None
+        First settled cycle of the per-cycle test.
+    discard_transient : bool
+        Drop unsettled cycles.
+
+    Returns
+    -------
+    _Estimate
+    """
+    cyc = (fitter.t - fitter.t[0]) * fitter.f
     dropped = first if (discard_transient and first) else 0
-
-    def fit_from(k):
-        mask = cyc >= k - _CYCLE_EPS if k else None
-        return mask, fitter(mask)
-
-    if dropped == 0 and method == "least_squares" and cyc[-1] >= 4.0:
+    if dropped == 0 and fitter.method == "least_squares" and cyc[-1] >= 4.0:
         # the later half's normal equations come with the main pass
-        mask = None
-        fh, fF = fitter(split=int(np.searchsorted(cyc, 0.5 * cyc[-1])))
+        fits = fitter(split=int(np.searchsorted(cyc, 0.5 * cyc[-1])))
+        est = _Estimate(None, tuple(fits), *modulus_from_fits(*fits), 0)
     else:
-        mask, (fh, fF) = fit_from(dropped)
-    _check_drive_amplitude(fh, h)
-    g, cov = modulus_from_fits(fh, fF)
+        est = _fit_from(fitter, cyc, dropped)
+    _check_drive_amplitude(est.fits[0], fitter.y[:, 0])
+    if float(cyc[-1] - dropped) < 4.0:
+        return est
+    if est.mask is None and fitter.nrm is not None and fitter.nrm.late is not None:
+        chi2 = settling_chi2_from(*_late_modulus(fitter, est.fits), est.g, est.cov)
+    else:
+        chi2 = _settling_chi2(fitter, cyc, est)
+    est = replace(est, chi2=chi2)
+    if discard_transient and (chi2 > SETTLING_CHI2 or dropped > 0):
+        est = _discard_unsettled(fitter, cyc, cycles_total, first, est)
+    if est.chi2 > SETTLING_CHI2:
+        dg.warn(dg.TransientWarning,
+                f"G* of the second half of the samples used differs from G* of all of them by "
+                f"chi^2 = {est.chi2:.3g} (2 degrees of freedom, threshold {SETTLING_CHI2}): a start-up "
+                "transient or a G* that changes during the record"
+                + ("" if discard_transient else "; pass discard_transient=True"))
+        est = replace(est, transient_warned=True)
+    return est
 
-    # Settling test on the final estimate (catches what the per-cycle test misses).
-    chi2 = math.nan
-    used = float(cyc[-1] - dropped)
-    transient_warned = False
-    if used >= 4.0:
-        def sub_fit(m):
-            full = m if mask is None else _embed(mask, m)
-            return fitter.modulus(full)
 
-        def chi2_at(k, g0, c0, m):
-            return settling_chi2(sub_fit, cyc if m is None else cyc[m], float(k), g0, c0)
+def _settling_chi2(fitter: _Fitter, cyc: np.ndarray, est: _Estimate) -> float:
+    """Settling statistic of ``est``: G* of the later half of its samples against G* of all of them."""
+    mask = est.mask
 
-        if mask is None and fitter.nrm is not None and fitter.nrm.late is not None:
-            chi2 = settling_chi2_from(*_late_modulus(fitter, (fh, fF)), g, cov)
-        else:
-            chi2 = chi2_at(dropped, g, cov, mask)
-        if discard_transient and (chi2 > SETTLING_CHI2 or dropped > 0):
-            # A transient is there (either test): drop cycles until the
-            # estimated remaining bias (late half minus all) is below one
-            # standard error.
-            while chi2 > SETTLED_CHI2 and dropped + 1 <= 0.5 * cycles_total and cycles_total - dropped - 1 >= 4:
-                dropped += max(1, int((cycles_total - dropped) // 20))
-                mask, (fh, fF) = fit_from(dropped)
-                g, cov = modulus_from_fits(fh, fF)
-                chi2 = chi2_at(dropped, g, cov, mask)
-            # One pass of chi^2 < 1 still leaves ~1 SE of bias half of the
-            # time; a decaying transient is e-fold smaller again after as many
-            # cycles, so the stretch dropped by this test is doubled.
-            extra = min(dropped - (first or 0), int(0.5 * cycles_total) - dropped,
-                        int(cycles_total - dropped - 4))
-            if extra > 0:
-                dropped += extra
-                mask, (fh, fF) = fit_from(dropped)
-                g, cov = modulus_from_fits(fh, fF)
-                chi2 = chi2_at(dropped, g, cov, mask)
-        if chi2 > SETTLING_CHI2:
-            transient_warned = True
-            dg.warn(dg.TransientWarning,
-                    f"G* of the second half of the samples used differs from G* of all of them by "
-                    f"chi^2 = {chi2:.3g} (2 degrees of freedom, threshold {SETTLING_CHI2}): a start-up "
-                    "transient or a G* that changes during the record"
-                    + ("" if discard_transient else "; pass discard_transient=True"))
+    def sub_fit(m):
+        return fitter.modulus(m if mask is None else _embed(mask, m))
 
+    return settling_chi2(sub_fit, cyc if mask is None else cyc[mask], float(est.dropped), est.g, est.cov)
+
+
+def _discard_unsettled(fitter: _Fitter, cyc: np.ndarray, cycles_total: float, first: int | None,
+                       est: _Estimate) -> _Estimate:
+    """Drop cycles until the settling statistic is below 1, then as many again (at most half the record).
+
+    A transient is there (either test): cycles are dropped until the
+    estimated remaining bias (later half minus all) is below one standard
+    error.  One pass of chi^2 < 1 still leaves ~1 SE of bias half of the
+    time; a decaying transient is e-fold smaller again after as many cycles,
+    so the stretch dropped by this test is doubled.
+    """
+    dropped = est.dropped
+    while est.chi2 > SETTLED_CHI2 and dropped + 1 <= 0.5 * cycles_total and cycles_total - dropped - 1 >= 4:
+        dropped += max(1, int((cycles_total - dropped) // 20))
+        est = _fit_from(fitter, cyc, dropped)
+        est = replace(est, chi2=_settling_chi2(fitter, cyc, est))
+    extra = min(dropped - (first or 0), int(0.5 * cycles_total) - dropped, int(cycles_total - dropped - 4))
+    if extra > 0:
+        est = _fit_from(fitter, cyc, dropped + extra)
+        est = replace(est, chi2=_settling_chi2(fitter, cyc, est))
+    return est
+
+
+def _diagnose(fitter: _Fitter, est: _Estimate, d: int | None, n: int | None, source: str) -> None:
+    """Diagnostics step: warn about a model fixed too small and about power next to the drive frequency.
+
+    Parameters
+    ----------
+    fitter : _Fitter
+        The fitter of the final estimate.
+    est : _Estimate
+        The final estimate.
+    d, n : int or None
+        Drift order and harmonics as passed (None: chosen from the data).
+    source : str
+        Where the frequency came from (a given one can be off).
+    """
+    fh, fF = est.fits
     # Model fixed by the user but the data need more: warn with the change of G*.
     if fitter.nrm is not None and (d is not None or n is not None):
-        _warn_model_choice(fitter, g, cov)
-
+        _warn_model_choice(fitter, est.g, est.cov)
     if source != "estimated" and fh.sideband_pvalue < dg.SIDEBAND_ALPHA:
         dg.warn(dg.FrequencyMismatchWarning,
                 f"the drive's residual has {fh.sideband_ratio:.3g} times the neighbouring noise power at "
-                f"frequency +- 1/T (p = {fh.sideband_pvalue:.2g}): frequency = {_shown(f)} Hz is probably off; "
-                "leave frequency=None to estimate it")
-    elif fF.sideband_pvalue < dg.SIDEBAND_ALPHA and not transient_warned:
+                f"frequency +- 1/T (p = {fh.sideband_pvalue:.2g}): frequency = {_shown(fitter.f)} Hz is probably "
+                "off; leave frequency=None to estimate it")
+    elif fF.sideband_pvalue < dg.SIDEBAND_ALPHA and not est.transient_warned:
         dg.warn(dg.NonstationaryWarning,
                 f"the force's residual has {fF.sideband_ratio:.3g} times the neighbouring noise power at "
                 f"frequency +- 1/T (p = {fF.sideband_pvalue:.2g}) while the drive's has not: the force's "
                 "amplitude or phase changes during the record")
 
-    if source == "estimated" and math.isfinite(f_err):
-        if fh.se_method == "local_psd":
-            f_err *= math.sqrt(fh.se_dof / (fh.se_dof - 2) * fh.noise_ratio) if fh.se_dof > 2 else 1.0
-        delta = max(f_err, 1e-9 * f)
-        gp = fitter.modulus(mask, f + delta)[0]
-        gm = fitter.modulus(mask, f - delta)[0]
-        jac = np.array([(gp - gm).real, (gp - gm).imag]) / (2 * delta)
-        cov = cov + f_err**2 * np.outer(jac, jac)
 
-    return ComplexModulus(
-        G=complex(g), covariance=_frozen_array(cov), frequency=f, frequency_err=f_err,
-        frequency_estimated=source == "estimated", mean_gap=fh.offset, mean_force=fF.offset, thd=fF.thd,
-        drive_thd=fh.thd, cycles_total=cycles_total, cycles_used=fF.cycles,
-        cycles_dropped=int(dropped), first_settled_cycle=first, method=method,
-        drive_fit=fh, force_fit=fF, frequency_source=source, clipped_fraction=clipped_fraction,
-        settling_chi2=chi2, samples_omitted=omitted,
-    )
+def _fold_frequency_error(fitter: _Fitter, est: _Estimate, f_err: float) -> tuple[np.ndarray, float]:
+    """Covariance of G* with the estimated frequency's uncertainty folded in (delta method).
+
+    Under coloured noise (``local_psd`` errors) the frequency's standard
+    error ``f_err`` [Hz] is first scaled by the same noise ratio as the
+    drive's amplitudes.
+
+    Returns
+    -------
+    cov : ndarray, shape (2, 2)
+        Covariance of (G', G'') [(N/m)^2].
+    f_err : float
+        The frequency's standard error used [Hz].
+    """
+    fh = est.fits[0]
+    f = fitter.f
+    if fh.se_method == "local_psd":
+        f_err *= math.sqrt(fh.se_dof / (fh.se_dof - 2) * fh.noise_ratio) if fh.se_dof > 2 else 1.0
+    delta = max(f_err, 1e-9 * f)
+    gp = fitter.modulus(est.mask, f + delta)[0]
+    gm = fitter.modulus(est.mask, f - delta)[0]
+    jac = np.array([(gp - gm).real, (gp - gm).imag]) / (2 * delta)
+    return est.cov + f_err**2 * np.outer(jac, jac), f_err
 
 
 def _embed(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
