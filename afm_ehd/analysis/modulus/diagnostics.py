@@ -195,12 +195,14 @@ def spectrum_test(dft: np.ndarray, n: int, s2: float, dof: int, signal_var: floa
 
 
 def find_plateaus(y: np.ndarray, min_count: int = 3, min_fraction: float = 2e-3) -> np.ndarray:
-    """Candidate clipped samples: runs at exactly the extreme values.
+    """Candidate clipped samples: samples at exactly the extreme values.
 
     Returns a boolean mask of samples equal (to 1e-12 of the range) to the
-    maximum or minimum when at least ``min_count`` such samples, two of them
-    adjacent, and ``min_fraction`` of all samples sit there; otherwise all
-    False.  Whether they are clipped is decided against the fitted model.
+    maximum or minimum when at least ``min_count`` such samples and
+    ``min_fraction`` of all samples sit there; otherwise all False.  They
+    need not be adjacent: a clip level at the peak of the oscillation cuts
+    single samples that noise carried past it.  Whether they are clipped is
+    decided in :mod:`.clipping`.
     """
     mask = np.zeros(y.size, dtype=bool)
     ptp = float(np.ptp(y))
@@ -210,6 +212,6 @@ def find_plateaus(y: np.ndarray, min_count: int = 3, min_fraction: float = 2e-3)
     for extreme in (y.max(), y.min()):
         at = np.abs(y - extreme) <= tol
         c = int(at.sum())
-        if c >= max(min_count, min_fraction * y.size) and np.any(at[1:] & at[:-1]):
+        if c >= max(min_count, min_fraction * y.size):
             mask |= at
     return mask

@@ -289,7 +289,9 @@ class ComplexModulus:
     frequency_source : str
         ``"given"``, ``"metadata"`` (carried by the recording) or ``"estimated"``.
     clipped_fraction : float
-        Fraction of samples excluded as clipped (detector saturation).
+        Fraction of samples excluded as clipped (detector saturation), with
+        those within 3 residual RMS of the clip level; with
+        ``clipping="keep"`` the fraction at the clip level (none excluded).
     settling_chi2 : float
         Squared Mahalanobis distance between :math:`G^*` of the samples used
         and of their second half (about 2 on average for a stationary

@@ -165,9 +165,12 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     invols : float, optional
         Inverse optical lever sensitivity [m/V].
     clipping : {"exclude", "keep"}, default "exclude"
-        Samples where a signal is flat at its extreme while the fitted
-        oscillation passes beyond (saturation) are excluded from the fit
-        (``"keep"``: kept); a :class:`ClippingWarning` is issued either way.
+        Samples where a signal is held flat at its extreme (saturation, see
+        :mod:`.clipping`) are excluded from the fit together with those
+        within 3 residual RMS of the clip level (``"keep"``: kept); a
+        :class:`ClippingWarning` is issued either way, at any clipped
+        fraction.  With ``"exclude"`` a record left with fewer than 8
+        samples per cycle is refused.
 
     Returns
     -------
@@ -188,7 +191,8 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         Mismatched lengths, non-finite or non-increasing time, NaN/inf in a
         signal (``nan_policy="raise"``), fewer than 8 samples per cycle, less
         than one full cycle, non-positive frequency, zero drive amplitude,
-        unknown ``method``.
+        unknown ``method``; fewer than 8 samples per cycle left once the
+        clipped ones are excluded (``clipping="exclude"``).
     TypeError
         Non-numeric inputs or unsupported recording types.
     """
@@ -206,7 +210,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     n_thd = min(n_thd_req, _max_harmonic(spc))
 
     keep, clipped_fraction = exclude_clipped(
-        t, h, F, clipping, lambda: _Fitter(t, h, F, f, "least_squares", d, n, n_thd, spc))
+        t, h, F, cycles_total, clipping, lambda: _Fitter(t, h, F, f, "least_squares", d, n, n_thd, spc))
     if keep is not None:
         t, h, F = t[keep], h[keep], F[keep]
         omitted += int((~keep).sum())

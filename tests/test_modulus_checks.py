@@ -1,0 +1,140 @@
+"""Issue 30 (items 1 and 10): clipping diagnostics at any clipped fraction; sign, channel-swap and time-unit
+slips in complex_modulus. Every test here fails on the release before (e034d32)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from afm_ehd.analysis import AnalysisWarning, ClippingWarning, complex_modulus
+from modulus_noise import recording
+
+G_TRUE = 2 + 1j
+
+
+def record(rng, *, cycles=20.0, spc=41.3, f=100.0, snr=100.0, G=G_TRUE):
+    n = int(round(cycles * spc))
+    t = 0.01 + np.arange(n) / (spc * f)
+    e = np.exp(2j * np.pi * f * t)
+    hh = 1e-9 * np.exp(0.4j)
+    h = 2e-7 + (hh * e).real
+    F0 = (-G * hh * e).real
+    return t, h, F0, abs(G * hh) / snr
+
+
+def chi2(r, G=G_TRUE):
+    """Squared Mahalanobis distance of G* from the truth (chi^2 with 2 degrees of freedom if the SE is right)."""
+    d = np.array([(r.G - G).real, (r.G - G).imag])
+    return float(d @ np.linalg.solve(r.covariance, d))
+
+
+def caught(fn, *a, **k):
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        r = fn(*a, **k)
+    return r, [x for x in w if issubclass(x.category, AnalysisWarning)]
+
+
+def categories(w):
+    return [x.category for x in w]
+
+
+# --------------------------------------------------------------------------
+# Clipping (item 1): on e034d32 the warning vanished from 50 % clipped on, and
+# clipping within the noise of the peak was never seen.
+# --------------------------------------------------------------------------
+@pytest.mark.parametrize("level", [1.0, 0.98, 0.9, 0.7, 0.5, 0.35])
+def test_clipping_is_warned_and_excluded_at_any_fraction(level):
+    # level = clip level over the force amplitude: 3.7, 12, 29, 51, 67, 77 % of the samples clipped
+    rng = np.random.default_rng(3000 + int(100 * level))
+    t, h, F0, sig = record(rng)
+    A = np.abs(F0).max()
+    F = np.clip(F0 + rng.normal(0, sig, t.size), -level * A, level * A)
+    at_clip = float(np.mean(np.abs(F) == level * A))
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert ClippingWarning in categories(w), (level, at_clip)
+    assert r.clipped_fraction >= at_clip and r.samples_omitted >= at_clip * t.size
+    # e034d32: G* 1.4-62 % low (chi^2 15 to 3e6) and no warning from 51 % on; bound: p = 1e-3 of chi^2_2
+    assert chi2(r) < 13.8, (level, r.G, chi2(r))
+    rk, wk = caught(complex_modulus, t, h, F, 100.0, clipping="keep")
+    assert ClippingWarning in categories(wk) and "biased" in str(wk[0].message)
+    assert rk.clipped_fraction == pytest.approx(at_clip)
+
+
+def test_issue_example_clipped_at_half_the_amplitude():
+    # the issue: clipping at half the amplitude gave G' = 1.243 +- 0.0005 for a true 2, without a word
+    rng = np.random.default_rng(3100)
+    t, h, F0, sig = record(rng)
+    A = np.abs(F0).max()
+    F = np.clip(F0 + rng.normal(0, sig, t.size), -0.5 * A, 0.5 * A)
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert ClippingWarning in categories(w)
+    assert abs(r.G_storage - 2.0) < 4 * r.G_storage_err and r.G_storage_err < 0.01
+
+
+def test_heavily_clipped_errors_are_honest():
+    # 67 % clipped (both extremes), 40 seeded records: the error falls within the 95 % ellipse as often as
+    # for an unclipped record (measured 94 % of 150). Bound: what a true 95 % reaches with probability 0.999.
+    within = []
+    for seed in range(40):
+        rng = np.random.default_rng(3200 + seed)
+        t, h, F0, sig = record(rng, spc=30.0)
+        A = np.abs(F0).max()
+        F = np.clip(F0 + rng.normal(0, sig, t.size), -0.5 * A, 0.5 * A)
+        with warnings.catch_warnings():
+            # ClippingWarning each time; over 150 such records also 1.3 % NonstationaryWarning, 1 % TransientWarning
+            warnings.simplefilter("ignore", AnalysisWarning)
+            r = complex_modulus(t, h, F, 100.0)
+        within.append(chi2(r) < 5.99)
+    assert np.mean(within) >= scipy.stats.binom.ppf(1e-3, 40, 0.95) / 40, np.mean(within)
+
+
+def test_clipped_drive_is_excluded_and_warned():
+    rng = np.random.default_rng(3300)
+    t, h, F0, sig = record(rng)
+    F = F0 + rng.normal(0, sig, t.size)
+    hn = h + rng.normal(0, 1e-11, t.size)
+    hn = 2e-7 + np.clip(hn - 2e-7, -0.6e-9, 0.6e-9)  # 59 % of the drive samples clipped
+    r, w = caught(complex_modulus, t, hn, F, 100.0)
+    assert ClippingWarning in categories(w) and "drive is flat" in str(w[0].message)
+    assert chi2(r) < 13.8, r.G
+
+
+def test_record_clipped_beyond_measurement_is_refused():
+    # 94 % clipped: 2.6 samples per cycle are left; e034d32 returned G* 87 % low without a word
+    rng = np.random.default_rng(3400)
+    t, h, F0, sig = record(rng)
+    A = np.abs(F0).max()
+    F = np.clip(F0 + rng.normal(0, sig, t.size), -0.1 * A, 0.1 * A)
+    with pytest.raises(ValueError, match=r"force is flat at .* on 93\.\d % of the samples .* cannot be measured"):
+        complex_modulus(t, h, F, 100.0)
+    r, w = caught(complex_modulus, t, h, F, 100.0, clipping="keep")
+    assert ClippingWarning in categories(w) and "biased" in str(w[0].message)
+    assert r.clipped_fraction > 0.9
+
+
+@pytest.mark.parametrize("bits", [6, 8, 12])
+@pytest.mark.parametrize("snr", [math.inf, 1e3, 30.0])
+def test_no_clipping_false_alarm_on_quantised_records(bits, snr):
+    # measured: 0 alarms in 960 unclipped records (6-16 bits or continuous, noise free to snr 10,
+    # 8-400 samples per cycle, white or AR(1) noise, in the force or the drive)
+    rng = np.random.default_rng(3500 + bits)
+    t, h, F0, sig = record(rng, spc=100.0, snr=snr)
+    q = 2.2 * np.abs(F0).max() / 2**bits
+    F = np.round((F0 + (rng.normal(0, sig, t.size) if snr < math.inf else 0.0)) / q) * q
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert ClippingWarning not in categories(w) and r.clipped_fraction == 0.0
+
+
+def test_no_clipping_false_alarm_on_noise_free_samples_symmetric_about_the_peak():
+    # 40 samples per cycle with the peak half-way between two samples: pairs of equal extreme samples
+    f, spc = 100.0, 40
+    t = (np.arange(20 * spc) + 0.5) / (spc * f)
+    h = 2e-7 + 1e-9 * np.cos(2 * np.pi * f * t)
+    F = -2e-9 * np.cos(2 * np.pi * f * t)
+    r, w = caught(complex_modulus, t, h, F, f)
+    assert not w and r.clipped_fraction == 0.0 and abs(r.G - 2) < 1e-9
