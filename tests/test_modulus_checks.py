@@ -117,6 +117,41 @@ def test_record_clipped_beyond_measurement_is_refused():
     assert r.clipped_fraction > 0.9
 
 
+@pytest.mark.parametrize("snr", [100.0, 10.0])
+def test_clipped_quantised_record_is_warned(snr):
+    # a 12-bit ADC saturating at 0.8 of the amplitude; at snr 10 the clip is 2 noise SD below the peak and the
+    # fit of the samples left hardly passes it (e034d32: no warning, chi^2 ~ 1000 over 60 seeds)
+    rng = np.random.default_rng(3450)
+    t, h, F0, sig = record(rng, snr=snr)
+    A = np.abs(F0).max()
+    q = 2.2 * A / 2**12
+    F = np.round(np.clip(F0 + rng.normal(0, sig, t.size), -0.8 * A, 0.8 * A) / q) * q
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert ClippingWarning in categories(w) and chi2(r) < 13.8, chi2(r)
+
+
+def test_no_clipping_false_alarm_on_values_rounded_to_significant_digits():
+    # text files: 3 significant digits, so the step near the peak (1e-11 N) is 10x the smallest one
+    rng = np.random.default_rng(3460)
+    t, h, F0, sig = record(rng, snr=1e3)
+    F = np.array([float(f"{x:.3g}") for x in F0 + rng.normal(0, sig, t.size)])
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert ClippingWarning not in categories(w) and r.clipped_fraction == 0.0
+
+
+@pytest.mark.parametrize("digits", [2, 4])
+def test_no_clipping_false_alarm_on_significant_digits_coarser_than_the_noise(digits):
+    # the step at the peak (1e-10 N for 2 digits, 1e-12 N for 4) exceeds the noise (2.2e-13 N): the peak value
+    # repeats. Measured with the step of all values, 2 digits gave 10 false alarms in 10 records, 4 digits 1 (seed
+    # 9005: its values have no common step and passed for continuous-valued, whose plateaus are clipping)
+    for seed in range(9000, 9010):
+        rng = np.random.default_rng(seed)
+        t, h, F0, sig = record(rng, snr=1e4, spc=rng.uniform(20, 200))
+        F = np.array([float(f"{x:.{digits}g}") for x in F0 + rng.normal(0, sig, t.size)])
+        r, w = caught(complex_modulus, t, h, F, 100.0)
+        assert ClippingWarning not in categories(w) and r.clipped_fraction == 0.0, seed
+
+
 @pytest.mark.parametrize("bits", [6, 8, 12])
 @pytest.mark.parametrize("snr", [math.inf, 1e3, 30.0])
 def test_no_clipping_false_alarm_on_quantised_records(bits, snr):

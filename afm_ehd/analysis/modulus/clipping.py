@@ -29,6 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.special
 
 from . import diagnostics as dg
 from ._checks import MIN_SAMPLES_PER_CYCLE
@@ -38,6 +39,8 @@ from ._checks import MIN_SAMPLES_PER_CYCLE
 CENSOR_SIGMAS = 3.0
 #: Fewest samples per cycle off the plateaus with which they are tested against a fit of the others.
 TEST_SAMPLES_PER_CYCLE = MIN_SAMPLES_PER_CYCLE / 2
+#: A quantised plateau is clipping when the fit and the noise put more samples than this beyond it.
+EXCEEDANCES = 10.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,8 +127,9 @@ def find_clipped(t: np.ndarray, h: np.ndarray, F: np.ndarray, cycles: float,
         top = level >= np.median(y)
         # A clipped signal's model overshoots the plateau it was cut at.
         over = np.where(top, model - level, level - model)
-        if _is_clipped(over, y, m, fit.residual_rms):
-            near = _censored(fit.evaluate(t), y, m, CENSOR_SIGMAS * fit.residual_rms)
+        model_all = fit.evaluate(t)
+        if _is_clipped(over, model_all, y, m, fit.residual_rms):
+            near = _censored(model_all, y, m, CENSOR_SIGMAS * fit.residual_rms)
             drop |= m | near
             plateau |= m
             beyond = float(over.mean())
@@ -137,7 +141,7 @@ def find_clipped(t: np.ndarray, h: np.ndarray, F: np.ndarray, cycles: float,
     return Clipping(drop, plateau, tuple(notes), float((~drop).sum()) / cycles)
 
 
-def _is_clipped(over: np.ndarray, y: np.ndarray, plateau: np.ndarray, rms: float) -> bool:
+def _is_clipped(over: np.ndarray, model: np.ndarray, y: np.ndarray, plateau: np.ndarray, rms: float) -> bool:
     """Whether the plateaus ``plateau`` of signal ``y`` are clipping rather than quantisation.
 
     Parameters
@@ -145,6 +149,8 @@ def _is_clipped(over: np.ndarray, y: np.ndarray, plateau: np.ndarray, rms: float
     over : ndarray
         Overshoot of the fitted oscillation beyond the plateau level at each
         plateau sample [signal units] (positive: beyond).
+    model : ndarray
+        The fitted oscillation at every sample [signal units].
     y : ndarray
         The signal.
     plateau : ndarray of bool
@@ -163,16 +169,55 @@ def _is_clipped(over: np.ndarray, y: np.ndarray, plateau: np.ndarray, rms: float
     most ``q/2`` on average, give or take the scatter of that mean (3
     residual RMS over the square root of the number of separate runs at the
     plateau: the samples of one run share their noise under coloured noise).
-    ``1e-9`` of the range covers rounding in noise-free records.
+    ``1e-9`` of the range covers rounding in noise-free records.  Whether a
+    signal is quantised, and its step, are judged near its extremes too:
+    values rounded to significant digits have no common step over their
+    whole range but a coarse one at the peaks.  When the
+    noise exceeds the step, the fitted oscillation is biased towards the
+    mean by the censored samples it was fitted to, and its overshoot can
+    stay small; then the number of samples that the fit and the noise put
+    beyond the extreme level (:func:`_expected_beyond`), none of which the
+    record holds, decides.
     """
     floor = 1e-9 * float(np.ptp(y))
-    q = _quantum(y[~plateau])
-    if q == 0.0 and rms > floor:
-        return True
+    off, lo, hi = y[~plateau], float(y.min()), float(y.max())
+    q = _quantum(off)
     if not math.isfinite(q):
         return False
+    # The step near the extremes, where the plateaus are: values rounded to significant digits have coarser
+    # steps there, and over their whole range no common step (they would pass for continuous-valued).
+    q_near = _quantum(off[(off > hi - 0.25 * (hi - lo)) | (off < lo + 0.25 * (hi - lo))])
+    if math.isfinite(q_near):
+        q = max(q, q_near)
+    if q == 0.0 and rms > floor:
+        return True
     runs = int(np.count_nonzero(np.diff(plateau.astype(np.int8)) == 1) + plateau[0])
-    return float(over.mean()) > 0.5 * q + 3.0 * rms / np.sqrt(max(runs, 1)) + floor
+    if float(over.mean()) > 0.5 * q + 3.0 * rms / np.sqrt(max(runs, 1)) + floor:
+        return True
+    return _expected_beyond(model, y, plateau, rms, q) > EXCEEDANCES
+
+
+def _expected_beyond(model: np.ndarray, y: np.ndarray, plateau: np.ndarray, rms: float, q: float) -> float:
+    """Expected number of samples above the top level or below the bottom one (the larger), 0 if noise < step.
+
+    The noise :math:`\\sigma_n = \\sqrt{rms^2 - q^2/12}` (the residual without
+    the rounding) is taken as Gaussian about the fitted oscillation; a sample
+    is beyond a level ``L`` when it would have rounded past it, above
+    ``L + q/2``.  Without clipping ``L`` is the record's extreme, which about
+    one sample of a Gaussian record is expected to pass; with clipping the
+    fit passes it on every cycle.
+    """
+    sn2 = rms**2 - q**2 / 12.0
+    if not sn2 > q**2:
+        return 0.0
+    sn = math.sqrt(sn2)
+    out = 0.0
+    top, bottom = float(y.max()), float(y.min())
+    if (plateau & (y == top)).any():
+        out = max(out, float(scipy.special.ndtr((model - top - 0.5 * q) / sn).sum()))
+    if (plateau & (y == bottom)).any():
+        out = max(out, float(scipy.special.ndtr((bottom - 0.5 * q - model) / sn).sum()))
+    return out
 
 
 def _quantum(values: np.ndarray) -> float:
