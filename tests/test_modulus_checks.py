@@ -1,16 +1,18 @@
 """Issue 30 (items 1 and 10): clipping diagnostics at any clipped fraction; sign, channel-swap and time-unit
-slips in complex_modulus. Every test here fails on the release before (e034d32)."""
+slips in complex_modulus. Every detection test here fails on the release before (e034d32); the false-alarm tests
+(no_..._false_alarm) hold the other side."""
 
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
 import pytest
 import scipy.stats
 
-from afm_ehd.analysis import AnalysisWarning, ClippingWarning, complex_modulus
+from afm_ehd.analysis import AnalysisWarning, ClippingWarning, PassivityWarning, complex_modulus
 from modulus_noise import recording
 
 G_TRUE = 2 + 1j
@@ -173,3 +175,86 @@ def test_no_clipping_false_alarm_on_noise_free_samples_symmetric_about_the_peak(
     F = -2e-9 * np.cos(2 * np.pi * f * t)
     r, w = caught(complex_modulus, t, h, F, f)
     assert not w and r.clipped_fraction == 0.0 and abs(r.G - 2) < 1e-9
+
+
+# --------------------------------------------------------------------------
+# Sign and channel slips (item 10): on e034d32 a flipped force gave G'' = -1 and swapped channels
+# G' = 0.4, G'' = -0.2 without a word.
+# --------------------------------------------------------------------------
+def corrections(message):
+    """The two G* the PassivityWarning offers: sign flipped (or piezo extension), channels swapped."""
+    found = re.findall(r"G\* = (\S+) ([+-]) (\S+)i N/m", message)
+    return [complex(float(a), float(c) * (1 if s == "+" else -1)) for a, s, c in found]
+
+
+def clean(seed=3600, snr=100.0, G=G_TRUE):
+    rng = np.random.default_rng(seed)
+    t, h, F0, sig = record(rng, snr=snr, G=G)
+    return t, h, F0 + rng.normal(0, sig, t.size)
+
+
+@pytest.mark.parametrize("method", ["least_squares", "lockin"])
+def test_flipped_force_sign_is_warned(method):
+    t, h, F = clean()
+    r, w = caught(complex_modulus, t, h, -F, 100.0, method=method)
+    assert r.G_loss < 0 and PassivityWarning in categories(w)
+    msg = str(w[-1].message)
+    assert "sign is flipped" in msg
+    assert abs(corrections(msg)[0] - G_TRUE) < 0.01  # the correction offered first: -G*
+
+
+def test_swapped_drive_and_force_are_warned():
+    t, h, F = clean()
+    r, w = caught(complex_modulus, t, F, h, 100.0)
+    assert abs(r.G - 1 / G_TRUE) < 0.01  # 0.4 - 0.2i, as in the issue
+    assert PassivityWarning in categories(w)
+    msg = str(w[-1].message)
+    assert "swapped" in msg and abs(corrections(msg)[1] - G_TRUE) < 0.01  # the correction offered second: 1/G*
+
+
+def test_piezo_extension_passed_as_apex_height_is_warned():
+    t, h, F = clean()
+    z = 3e-7 - h  # extension towards the wall
+    _, w = caught(complex_modulus, t, z, F, 100.0)
+    assert PassivityWarning in categories(w) and "piezo_extension" in str(w[-1].message)
+    r, w = caught(complex_modulus, t, z, F, 100.0, drive_coordinate="piezo_extension", gap_offset=3e-7)
+    assert not w and chi2(r) < 13.8
+
+
+def test_noise_free_flipped_sign_is_warned():
+    t, h, F = clean(snr=math.inf)
+    _, w = caught(complex_modulus, t, h, -F, 100.0)
+    assert PassivityWarning in categories(w) and "noise-free" in str(w[-1].message)
+    assert corrections(str(w[-1].message))[0] == pytest.approx(G_TRUE, abs=1e-9)
+
+
+def test_no_passivity_false_alarm_for_elastic_and_random_passive_contacts():
+    # G'' = 0 exactly (elastic) with noise: the one-sided 3-SE test alarms in 0.13 % of records;
+    # 3 or more alarms in 40 has probability 1e-5
+    alarms = 0
+    for seed in range(40):
+        t, h, F = clean(seed=3700 + seed, snr=30.0, G=2.0 + 0j)
+        _, w = caught(complex_modulus, t, h, F, 100.0)
+        alarms += PassivityWarning in categories(w)
+    assert alarms <= 2
+    # noise free and elastic: G'' = 0 to rounding
+    t, h, F = clean(snr=math.inf, G=-3.0 + 0j)
+    r, w = caught(complex_modulus, t, h, F, 100.0)
+    assert not w and abs(r.G_loss) < 1e-9
+    # random passive G* (G' of either sign, G'' > 0) under coloured noise: no alarm
+    rng = np.random.default_rng(3800)
+    for _ in range(10):
+        t, h, F, f, G = recording(rng, kind="ar0.9", where="force", snr=10.0)
+        _, w = caught(complex_modulus, t, h, F, f)
+        assert PassivityWarning not in categories(w), G
+
+
+def test_passive_false_skips_the_passivity_test_only():
+    t, h, F = clean()
+    r0, w0 = caught(complex_modulus, t, h, -F, 100.0)
+    r1, w1 = caught(complex_modulus, t, h, -F, 100.0, passive=False)
+    assert PassivityWarning in categories(w0) and PassivityWarning not in categories(w1)
+    assert r1.G == r0.G and np.array_equal(r1.covariance, r0.covariance)
+    with pytest.raises(TypeError, match="passive must be a bool; got 'yes'"):
+        complex_modulus(t, h, F, 100.0, passive="yes")
+

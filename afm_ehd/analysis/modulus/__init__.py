@@ -42,7 +42,7 @@ All quantities are SI: seconds, hertz, metres, newtons, N/m.
 
 from ._checks import MIN_SAMPLES_PER_CYCLE
 from .diagnostics import (AnalysisWarning, ClippingWarning, DriftWarning, FrequencyMismatchWarning,
-                          HarmonicsWarning, NonstationaryWarning, TransientWarning)
+                          HarmonicsWarning, NonstationaryWarning, PassivityWarning, TransientWarning)
 from .frequency import estimate_frequency
 from .harmonic_lstsq import fit_harmonics
 from .lockin import demodulate
@@ -78,4 +78,5 @@ __all__ = [
     "FrequencyMismatchWarning",
     "NonstationaryWarning",
     "TransientWarning",
+    "PassivityWarning",
 ]

@@ -38,6 +38,7 @@ __all__ = [
     "FrequencyMismatchWarning",
     "NonstationaryWarning",
     "TransientWarning",
+    "PassivityWarning",
 ]
 
 
@@ -69,6 +70,15 @@ class TransientWarning(AnalysisWarning):
     """G* of the second half of the record differs from G* of the whole record."""
 
 
+class PassivityWarning(AnalysisWarning):
+    """G'' is negative beyond its noise: the recording says the contact returns energy, which no passive one does.
+
+    Usual causes: the force's sign is flipped (positive must be repulsive), the
+    piezo extension was passed as the apex height, or drive and force are
+    swapped.
+    """
+
+
 def warn(category: type[AnalysisWarning], message: str) -> None:
     """Issue ``category`` attributed to the user's call (the first frame outside this package)."""
     here = os.path.dirname(os.path.abspath(__file__))
@@ -85,6 +95,8 @@ WHITENESS_ALPHA = 0.01
 SIDEBAND_ALPHA = 1e-3
 #: Relative residual level below which a fit counts as noise free (tests skipped).
 NOISE_FREE_RTOL = 1e-10
+#: G'' below this many standard errors under zero is reported (one-sided p = 1.3e-3 for a true G'' = 0).
+PASSIVITY_SIGMAS = 3.0
 
 
 def band_kmax(cycles: float) -> int:
@@ -215,3 +227,39 @@ def find_plateaus(y: np.ndarray, min_count: int = 3, min_fraction: float = 2e-3)
         if c >= max(min_count, min_fraction * y.size):
             mask |= at
     return mask
+
+
+def check_passivity(g: complex, cov: np.ndarray) -> None:
+    r"""Warn (:class:`PassivityWarning`) when :math:`G''` lies more than 3 standard errors below zero.
+
+    A passive contact dissipates energy over a cycle, :math:`G'' \ge 0`.
+    A flipped force sign or a piezo extension passed as the apex height turns
+    :math:`G^*` into :math:`-G^*`; swapped drive and force channels turn it
+    into :math:`1/G^*`; both make :math:`G''` negative whenever the true one
+    is positive, so the message gives both corrections.  :math:`G'` may be
+    negative (attractive surface forces, inertia) and is not tested.
+    Noise-free records (standard error 0) are held to ``1e-9 |G*|``.
+
+    Parameters
+    ----------
+    g : complex
+        :math:`G^*` [N/m].
+    cov : ndarray, shape (2, 2)
+        Covariance of :math:`(G', G'')` [(N/m)^2].
+    """
+    se = math.sqrt(max(float(cov[1, 1]), 0.0))
+    if not (g.imag < -PASSIVITY_SIGMAS * se and g.imag < -1e-9 * abs(g)):
+        return
+    inv = 1.0 / g
+    sigmas = (f"{-g.imag / se:.3g} standard errors" if se > 1e-9 * abs(g) else "far more than its rounding error "
+              "(noise-free record)")
+    warn(PassivityWarning,
+         f"G'' = {g.imag:.4g} +- {se:.2g} N/m is negative by {sigmas}: a passive contact dissipates energy "
+         f"(G'' >= 0). Most likely the force's sign is flipped (positive force must be repulsive; then "
+         f"G* = {_complex(-g)} N/m), the drive is a piezo extension passed as apex height (pass "
+         f"drive_coordinate='piezo_extension'; same correction), or drive and force are swapped (then "
+         f"G* = {_complex(inv)} N/m)")
+
+
+def _complex(z: complex) -> str:
+    return f"{z.real:.4g} {'-' if z.imag < 0 else '+'} {abs(z.imag):.4g}i"

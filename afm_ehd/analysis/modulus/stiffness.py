@@ -103,7 +103,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
                     columns: Mapping[str, str] | None = None, nan_policy: str = "raise",
                     drive_coordinate: str = "apex_height", gap_offset: float = 0.0,
                     spring_constant: float | None = None, invols: float | None = None,
-                    clipping: str = "exclude") -> ComplexModulus:
+                    clipping: str = "exclude", passive: bool = True) -> ComplexModulus:
     r"""Complex stiffness :math:`G^* = -\hat F/\hat h` of a recording.
 
     Convention: :math:`h(t) = \bar h + \mathrm{Re}(\hat h e^{i\omega t})`,
@@ -171,6 +171,12 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
         :class:`ClippingWarning` is issued either way, at any clipped
         fraction.  With ``"exclude"`` a record left with fewer than 8
         samples per cycle is refused.
+    passive : bool, default True
+        The drive is the apex height (or converted to it) of a passive
+        contact, so :math:`G'' \ge 0`: a :math:`G''` more than 3 standard
+        errors below zero issues a :class:`PassivityWarning`.  False skips
+        that test, for a drive whose phase is corrected afterwards (e.g. a
+        cantilever base height before a piezo-lag correction).
 
     Returns
     -------
@@ -182,8 +188,11 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     Warns
     -----
     ClippingWarning, DriftWarning, HarmonicsWarning, FrequencyMismatchWarning,
-    NonstationaryWarning, TransientWarning
+    NonstationaryWarning, TransientWarning, PassivityWarning
         See ``docs/errors.md``; each message gives the figure.
+        ``PassivityWarning``: G'' more than 3 standard errors below zero (a
+        flipped force sign, a piezo extension passed as apex height, or
+        drive and force swapped).
 
     Raises
     ------
@@ -196,7 +205,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     TypeError
         Non-numeric inputs or unsupported recording types.
     """
-    _check_options(method, clipping, discard_transient)
+    _check_options(method, clipping, discard_transient, passive)
     t, h, F, omitted = get_recording(time, drive, force, columns, nan_policy=nan_policy,
                                      drive_coordinate=drive_coordinate, gap_offset=gap_offset,
                                      spring_constant=spring_constant, invols=invols)
@@ -218,10 +227,10 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     fitter = _Fitter(t, h, F, f, method, d, n, n_thd, spc)
     first = _first_settled_cycle(t, h, F, fitter, cycles_total, 1 if d is None else d, rtol, nsig)
     est = _settle(fitter, cycles_total, first, discard_transient)
-    _diagnose(fitter, est, d, n, source)
     cov = est.cov
     if source == "estimated" and math.isfinite(f_err):
         cov, f_err = _fold_frequency_error(fitter, est, f_err)
+    _diagnose(fitter, est, cov, d, n, source, passive)
     fh, fF = est.fits
     return ComplexModulus(
         G=complex(est.g), covariance=_frozen_array(cov), frequency=f, frequency_err=f_err,
@@ -233,26 +242,27 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     )
 
 
-def _check_options(method: Any, clipping: Any, discard_transient: Any) -> None:
+def _check_options(method: Any, clipping: Any, discard_transient: Any, passive: Any) -> None:
     """Check the option strings and flags of :func:`complex_modulus` before any work.
 
     Parameters
     ----------
     method, clipping : str
         Must be one of :data:`METHODS` and :data:`CLIPPING`.
-    discard_transient : bool
+    discard_transient, passive : bool
 
     Raises
     ------
     ValueError
         An unknown ``method`` or ``clipping``.
     TypeError
-        ``discard_transient`` is not a bool.
+        ``discard_transient`` or ``passive`` is not a bool.
     """
     _check_choice(method, "method", METHODS)
     _check_choice(clipping, "clipping", CLIPPING)
-    if not isinstance(discard_transient, (bool, np.bool_)):
-        raise TypeError(f"discard_transient must be a bool; got {_shown(discard_transient)}")
+    for name, flag in (("discard_transient", discard_transient), ("passive", passive)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise TypeError(f"{name} must be a bool; got {_shown(flag)}")
 
 
 def _drive_frequency(rec: Any, drive: Any, force: Any, frequency: Any, t: np.ndarray, h: np.ndarray,
@@ -421,8 +431,9 @@ def _discard_unsettled(fitter: _Fitter, cyc: np.ndarray, cycles_total: float, fi
     return est
 
 
-def _diagnose(fitter: _Fitter, est: _Estimate, d: int | None, n: int | None, source: str) -> None:
-    """Diagnostics step: warn about a model fixed too small and about power next to the drive frequency.
+def _diagnose(fitter: _Fitter, est: _Estimate, cov: np.ndarray, d: int | None, n: int | None,
+              source: str, passive: bool) -> None:
+    """Diagnostics step: warn about a model fixed too small, power next to the drive frequency, G'' < 0.
 
     Parameters
     ----------
@@ -430,10 +441,14 @@ def _diagnose(fitter: _Fitter, est: _Estimate, d: int | None, n: int | None, sou
         The fitter of the final estimate.
     est : _Estimate
         The final estimate.
+    cov : ndarray, shape (2, 2)
+        Its covariance with the frequency's uncertainty folded in [(N/m)^2].
     d, n : int or None
         Drift order and harmonics as passed (None: chosen from the data).
     source : str
         Where the frequency came from (a given one can be off).
+    passive : bool
+        Test G'' >= 0 (:func:`~.diagnostics.check_passivity`).
     """
     fh, fF = est.fits
     # Model fixed by the user but the data need more: warn with the change of G*.
@@ -449,6 +464,8 @@ def _diagnose(fitter: _Fitter, est: _Estimate, d: int | None, n: int | None, sou
                 f"the force's residual has {fF.sideband_ratio:.3g} times the neighbouring noise power at "
                 f"frequency +- 1/T (p = {fF.sideband_pvalue:.2g}) while the drive's has not: the force's "
                 "amplitude or phase changes during the record")
+    if passive:
+        dg.check_passivity(complex(est.g), cov)
 
 
 def _fold_frequency_error(fitter: _Fitter, est: _Estimate, f_err: float) -> tuple[np.ndarray, float]:
