@@ -258,3 +258,12 @@ def test_passive_false_skips_the_passivity_test_only():
     with pytest.raises(TypeError, match="passive must be a bool; got 'yes'"):
         complex_modulus(t, h, F, 100.0, passive="yes")
 
+
+# --------------------------------------------------------------------------
+# Time stamps in ms where s are expected (item 10)
+# --------------------------------------------------------------------------
+def test_time_in_milliseconds_is_named_in_the_sampling_error():
+    t, h, F = clean()
+    with pytest.raises(ValueError, match=r"0\.0413 samples per cycle.*milliseconds.*41\.3 samples per cycle"):
+        complex_modulus(1e3 * t, h, F, 100.0)
+

@@ -154,9 +154,12 @@ def _check_sampling(t: np.ndarray, f: float) -> tuple[float, float]:
     spc = _samples_per_cycle(t, f)
     # D1: compare with a tolerance, 1 / (f * dt) carries rounding error.
     if spc < MIN_SAMPLES_PER_CYCLE * (1.0 - _SPC_RTOL):
+        # Time stamps in ms read as s: 1000 times fewer samples per cycle.
+        ms = (f"; if time is in milliseconds, pass it in seconds (time * 1e-3 gives {1e3 * spc:.3g} samples per "
+              "cycle)") if 1e3 * spc >= MIN_SAMPLES_PER_CYCLE * (1.0 - _SPC_RTOL) else ""
         raise ValueError(
             f"frequency = {_shown(f)} Hz gives {spc:.3g} samples per cycle with the given time "
-            f"sampling; at least {MIN_SAMPLES_PER_CYCLE} samples per cycle are required"
+            f"sampling; at least {MIN_SAMPLES_PER_CYCLE} samples per cycle are required{ms}"
         )
     cycles = _record_cycles(t, f)
     if cycles < 1.0 - _CYCLE_EPS:
