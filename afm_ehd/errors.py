@@ -16,7 +16,8 @@ from .analysis.indentation.errors import NoContactError
 from .analysis.microrheology.segment import (IndentationRangeWarning, MicrorheologyWarning, NegativeStorageWarning,
                                              PhaseRangeWarning)
 from .analysis.modulus.diagnostics import (AnalysisWarning, ClippingWarning, DriftWarning, FrequencyMismatchWarning,
-                                           HarmonicsWarning, NonstationaryWarning, TransientWarning)
+                                           HarmonicsWarning, NonstationaryWarning, PassivityWarning,
+                                           TransientWarning)
 from .batch._deadline import TaskTimeoutError
 from .batch.store import StoreError
 from .io.checksums import ChecksumError
@@ -44,6 +45,6 @@ __all__ = [
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning", "ImplausibleUnitsWarning", "AnalysisWarning",
     "DriftWarning", "HarmonicsWarning", "ClippingWarning", "FrequencyMismatchWarning", "NonstationaryWarning",
     "TransientWarning", "HysteresisWarning", "IdentifiabilityWarning", "UnconstrainedParameterWarning",
-    "ImplausibleResultWarning", "MicrorheologyWarning", "NegativeStorageWarning", "PhaseRangeWarning",
+    "ImplausibleResultWarning", "PassivityWarning", "MicrorheologyWarning", "NegativeStorageWarning", "PhaseRangeWarning",
     "IndentationRangeWarning",
 ]

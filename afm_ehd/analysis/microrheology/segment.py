@@ -186,7 +186,9 @@ def _segment_fits(curve, options, baseline=0.0):
     out = []
     for info in _modulations(curve):
         sl = info.samples
-        opts = {"frequency": info.frequency, **options}
+        # the fit runs against the base height before the piezo-lag correction: its G'' may be negative, and the
+        # passivity check belongs to the corrected modulus
+        opts = {"frequency": info.frequency, "passive": False, **options}
         cm = complex_modulus(t[sl], z[sl], k * (d[sl] - baseline), **opts)
         out.append((info, cm))
     return out
