@@ -10,9 +10,11 @@ Main entry points: :func:`simulate` (time domain), :func:`linear_response`
 """
 from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
+from .physics.poisson_boltzmann import PoissonBoltzmann
 from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
+from .physics.van_der_waals import RetardedVanDerWaals, lifshitz_hamaker
 from .physics.viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
 from .results import Result, SolverStats
 from .scene import (AccuracyWarning, Approach, BluntedCone, Cantilever, ElasticBilayer, ElasticHalfSpace, ElasticLayer,
@@ -27,6 +29,7 @@ __all__ = [
     "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
     "ViscoelasticHalfSpace", "ViscoelasticLayer", "KelvinVoigt", "Zener", "Prony", "PowerLaw",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "Hydration", "Solvation", "PolymerBrush",
+    "PoissonBoltzmann", "RetardedVanDerWaals", "lifshitz_hamaker",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",

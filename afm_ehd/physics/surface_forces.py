@@ -22,7 +22,8 @@ through its checked methods (:func:`unchecked`).
 
 The laws are pure functions of the local gap and know nothing of the rest of
 the package. Short-range laws (hydration, oscillatory solvation, polymer
-brushes) live in :mod:`.short_range`. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
+brushes) live in :mod:`.short_range`, the exact Poisson-Boltzmann double layer in
+:mod:`.poisson_boltzmann`, retarded van der Waals in :mod:`.van_der_waals`. Laws are registered by name in :data:`SURFACE_FORCES` so scenes
 can be written to and read from files.
 """
 from __future__ import annotations
@@ -37,6 +38,8 @@ from . import _checks
 from .units import warn_if_implausible
 from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
 from .short_range import SHORT_RANGE_FORCES
+from .poisson_boltzmann import PoissonBoltzmann
+from .van_der_waals import RetardedVanDerWaals
 
 __all__ = [
     "VanDerWaals",
@@ -322,6 +325,7 @@ def unchecked(law, method: str):
 #: Every surface-force law by its ``name``: the DLVO laws above and the short-range ones of :mod:`.short_range`.
 SURFACE_FORCES: dict[str, type] = {
     cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap) + SHORT_RANGE_FORCES
+    + (PoissonBoltzmann, RetardedVanDerWaals)
 }
 
 
@@ -358,6 +362,7 @@ def validate_surface_forces(forces, name: str = "surface_forces") -> tuple:
 def surface_force_from_dict(data: dict):
     """Rebuild a surface-force law from :meth:`to_dict` output."""
     data = dict(data)
-    if isinstance(data.get("potential"), list):
-        data["potential"] = tuple(data["potential"])
+    for key in ("potential", "surface_charge", "regulation"):
+        if isinstance(data.get(key), list):
+            data[key] = tuple(data[key])
     return _checks.from_registry(SURFACE_FORCES, "law", data, "surface force law")

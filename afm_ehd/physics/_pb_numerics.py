@@ -1,0 +1,419 @@
+"""Numerics of the nonlinear Poisson-Boltzmann plate problem, in reduced units.
+
+Everything here is dimensionless: the potential ``y = z e psi / k_B T``, the
+position and the gap ``d`` in Debye lengths, the surface charge
+``s = z e lambda_D sigma / (eps k_B T)`` and the pressure
+``P = Pi / (2 c0 k_B T)``. Between the plates ``y'' = sinh y``; its first
+integral ``cosh y - y'^2 / 2 = C`` is the same everywhere and ``P = C - 1``.
+
+A surface is described by the potential ``yinf`` it has alone in the
+electrolyte (its isolated charge is the Gouy-Chapman ``sinf = 2 sinh(yinf/2)``)
+and a regulation parameter ``p`` in [0, 1]: its charge follows the linear
+regulation law ``s = sinf - c (y_s - yinf)`` with ``c = cosh(yinf/2) (1-p)/p``
+(``p = 0``: constant potential, ``p = 1``: constant charge). Written without
+division: ``p (s - sinf) + (1 - p) cosh(yinf/2) (y_s - yinf) = 0``.
+
+Three solvers:
+
+* :func:`symmetric_pressure` -- two identical surfaces. The half-gap is an
+  incomplete elliptic integral of the first kind of the midplane and surface
+  potentials; one bracketed scalar root per gap (vectorised over gaps).
+* :func:`collocation_pressure` -- any two surfaces: Chebyshev collocation of
+  ``y'' = sinh y`` on the gap with damped Newton, vectorised over gaps. The
+  spread of the first integral over the nodes is its error estimate.
+* :class:`PressureTable` -- the pressure and the plate energy
+  ``W(d) = int_d^inf P dd'`` as piecewise Chebyshev series in ``ln d``, built
+  from one of the solvers at the panel nodes; panels are split until the
+  trailing Chebyshev coefficients are below the tolerance. Evaluation at a
+  few hundred gaps takes tens of microseconds.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import ellipkinc, expit
+
+__all__ = ["symmetric_pressure", "collocation_pressure", "PressureTable", "half_gap", "lsa_pressure"]
+
+
+def half_gap(ym, eta):
+    """Half the gap ``int_ym^ys dy / sqrt(2 (cosh y - cosh ym))`` with ``ys = ym + eta`` (``ym >= 0``, ``eta >= 0``).
+
+    ``2 exp(-ym/2) [K(k) - F(phi, k)]``, ``k = exp(-ym)``, ``sin phi = exp(-eta/2)``
+    (the classical Verwey-Overbeek form), written as the single integral
+    ``2 exp(-ym/2) F(chi, k)`` with ``tan chi = 1 / (k' tan phi)`` (Legendre's
+    addition theorem), which has no cancellation at small gaps.
+    """
+    ym = np.asarray(ym, dtype=float)
+    eta = np.asarray(eta, dtype=float)
+    kprime = np.sqrt(-np.expm1(-2.0 * ym))
+    chi = np.arctan2(np.sqrt(-np.expm1(-eta)), kprime * np.exp(-0.5 * eta))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return 2.0 * np.exp(-0.5 * ym) * ellipkinc(chi, np.exp(-2.0 * ym))
+
+
+def _sigmoid(x):
+    return expit(x)
+
+
+def _sigmoid_c(x):  # 1 - sigmoid(x) without cancellation
+    return expit(-x)
+
+
+def _symmetric_state(xi, yinf, p):
+    """(ym, eta, P) of identical surfaces as a function of the root variable ``xi`` (increasing xi: smaller gap)."""
+    g = math.cosh(0.5 * yinf)
+    sinf = 2.0 * math.sinh(0.5 * yinf)
+    if p == 0.0:  # constant potential: ym = yinf sigma(xi), eta = yinf sigma(-xi)
+        ym = yinf * _sigmoid(xi)
+        eta = yinf * _sigmoid_c(xi)
+        return ym, eta, 2.0 * np.sinh(0.5 * ym) ** 2
+    if p == 1.0:  # constant charge: eta = yinf sigma(-xi), ym explicit
+        eta = yinf * _sigmoid_c(xi)
+        ym = np.maximum(np.arcsinh(sinf * sinf / (4.0 * np.sinh(0.5 * eta))) - 0.5 * eta, 0.0)
+        return ym, eta, 2.0 * np.sinh(0.5 * ym) ** 2
+    c = g * (1.0 - p) / p
+    dmax = sinf / c
+    delta = dmax * _sigmoid(xi)              # ys - yinf
+    s = sinf * _sigmoid_c(xi)                # the charge, >= 0
+    ys = yinf + delta
+    first = 4.0 * np.cosh(0.25 * (ys + yinf)) * np.sinh(0.25 * delta) + c * delta  # 2 sinh(ys/2) - s
+    P = 0.5 * first * (2.0 * np.sinh(0.5 * ys) + s)
+    ym = 2.0 * np.arcsinh(np.sqrt(0.5 * P))
+    eta = 2.0 * np.arcsinh(s * s / (4.0 * np.sinh(0.5 * (ys + ym))))
+    return ym, eta, P
+
+
+def _illinois(f, lo, hi, flo, fhi, maxit=100, ftol=1e-14, xtol=1e-14):
+    """Vectorised Illinois (modified regula falsi) root of ``f`` with ``f(lo)``, ``f(hi)`` of opposite signs.
+
+    A point is done once ``|f| <= ftol`` or its bracket is narrower than ``xtol (1 + |x|)``.
+    """
+    lo, hi, flo, fhi = (np.array(a, dtype=float) for a in (lo, hi, flo, fhi))
+    side = np.zeros(lo.shape, dtype=int)
+    x = np.where(np.abs(flo) < np.abs(fhi), lo, hi)
+    done = (np.abs(flo) <= ftol) | (np.abs(fhi) <= ftol)
+    for _ in range(maxit):
+        if np.all(done):
+            break
+        denom = fhi - flo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = hi - fhi * (hi - lo) / denom
+        bad = ~np.isfinite(xn) | (xn < np.minimum(lo, hi)) | (xn > np.maximum(lo, hi))
+        xn = np.where(bad, 0.5 * (lo + hi), xn)
+        x = np.where(done, x, xn)
+        fx = f(x)
+        same_lo = np.sign(fx) == np.sign(flo)
+        # replace the end with the same sign; halve the other end's value if it was kept twice (Illinois)
+        fhi = np.where(same_lo & (side == -1), 0.5 * fhi, fhi)
+        flo = np.where(~same_lo & (side == 1), 0.5 * flo, flo)
+        lo, flo = np.where(same_lo, x, lo), np.where(same_lo, fx, flo)
+        hi, fhi = np.where(same_lo, hi, x), np.where(same_lo, fhi, fx)
+        side = np.where(same_lo, -1, 1)
+        done |= (np.abs(fx) <= ftol) | (np.abs(hi - lo) <= xtol * (1.0 + np.abs(x)))
+    return x
+
+
+_XI_GRID = np.arange(-60.0, 80.0 + 0.25, 0.5)
+
+
+def symmetric_pressure(d, yinf, p):
+    """Reduced pressure ``P`` between identical surfaces at reduced gaps ``d`` (> 0).
+
+    Parameters
+    ----------
+    d : array of float
+        Gaps in Debye lengths, > 0.
+    yinf : float
+        Reduced isolated-surface potential (its sign does not matter).
+    p : float
+        Regulation parameter in [0, 1].
+
+    Returns
+    -------
+    (P, ym, ys) : arrays
+        Pressure, midplane and surface potentials (``|yinf|`` taken positive).
+    """
+    d = np.asarray(d, dtype=float)
+    yinf = abs(float(yinf))
+    if yinf == 0.0:
+        z = np.zeros_like(d)
+        return z, z, z
+    target = np.log(d)
+
+    def lngap(xi):
+        ym, eta, _ = _symmetric_state(xi, yinf, p)
+        with np.errstate(divide="ignore"):
+            return np.log(2.0 * half_gap(ym, eta))
+
+    # ln(gap) decreases with xi: sample it on a grid, bracket every target between two samples, then refine
+    grid = _XI_GRID
+    F = lngap(grid)
+    F = np.where(np.isfinite(F), F, np.where(grid < 0, np.inf, -np.inf))
+    k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
+    lo, hi = grid[k], grid[k + 1]
+    flo, fhi = F[k] - target, F[k + 1] - target
+    # outside the sampled range (gaps beyond ~1e-30 or ~100 Debye lengths): clipped, the caller never asks there
+    flo = np.where(np.isfinite(flo) & (flo > 0), flo, 1.0)
+    fhi = np.where(np.isfinite(fhi) & (fhi < 0), fhi, -1.0)
+    xi = _illinois(lambda x: lngap(x) - target, lo, hi, flo, fhi)
+    ym, eta, P = _symmetric_state(xi, yinf, p)
+    return P, ym, ym + eta
+
+
+# -- collocation for two different surfaces ----------------------------------------------------------------
+
+def _cheb_matrices(n):
+    """Chebyshev-Gauss-Lobatto points on [0, 1] (x_0 = 0, x_n = 1) and first and second derivative matrices."""
+    k = np.arange(n + 1)
+    t = np.cos(np.pi * k / n)  # 1 .. -1
+    c = np.where((k == 0) | (k == n), 2.0, 1.0) * (-1.0) ** k
+    X = t[:, None] - t[None, :]
+    D = np.outer(c, 1.0 / c) / (X + np.eye(n + 1))
+    D -= np.diag(D.sum(axis=1))
+    # map t in [1, -1] to x = (1 - t) / 2 in [0, 1]: d/dx = -2 d/dt
+    D = -2.0 * D
+    D2 = D @ D
+    D2 -= np.diag(D2.sum(axis=1))  # rows sum to zero: constants are differentiated to exactly zero
+    return 0.5 * (1.0 - t), D, D2
+
+
+_CHEB = {}
+
+
+def _cheb(n):
+    if n not in _CHEB:
+        _CHEB[n] = _cheb_matrices(n)
+    return _CHEB[n]
+
+
+def _bc_coefficients(yinf, p):
+    g = math.cosh(0.5 * yinf)
+    return p, (1.0 - p) * g, p * 2.0 * math.sinh(0.5 * yinf) + (1.0 - p) * g * yinf  # a s + b y = r
+
+
+def collocation_pressure(d, surface1, surface2, n=None, maxit=100):
+    """Reduced pressure between two surfaces by Chebyshev collocation, with an error estimate.
+
+    Parameters
+    ----------
+    d : array of float
+        Gaps in Debye lengths, > 0.
+    surface1, surface2 : (float, float)
+        ``(yinf, p)`` of each surface.
+    n : int, optional
+        Chebyshev degree; default chosen from the gap (24 below 0.5, 48 below 6, 80 beyond).
+
+    Returns
+    -------
+    (P, error) : arrays
+        Pressure and the spread of the first integral over the nodes (an estimate of P's absolute error).
+    """
+    d = np.atleast_1d(np.asarray(d, dtype=float))
+    P = np.empty_like(d)
+    err = np.empty_like(d)
+    if n is None:
+        groups = [(d < 0.05, 16), ((d >= 0.05) & (d < 1.0), 24), ((d >= 1.0) & (d < 8.0), 40), (d >= 8.0, 56)]
+    else:
+        groups = [(np.ones(d.shape, bool), n)]
+    for mask, deg in groups:
+        if np.any(mask):
+            P[mask], err[mask] = _collocate(d[mask], surface1, surface2, deg, maxit)
+    return P, err
+
+
+def _collocate(d, surface1, surface2, n, maxit):
+    # unknown w = tanh(y/4): the isolated Gouy-Chapman profile is w = gamma e^-x, so w is smooth where y has
+    # boundary layers (high potentials); y'' = sinh y becomes w''(1 - w^2) + 2 w w'^2 = w (1 + w^2)
+    x01, D1, D2 = _cheb(n)
+    G = d.size
+    (y1, p1), (y2, p2) = surface1, surface2
+    a1, b1, r1 = _bc_coefficients(y1, p1)
+    a2, b2, r2 = _bc_coefficients(y2, p2)
+    x = d[:, None] * x01[None, :]
+    g1, g2 = math.tanh(0.25 * y1), math.tanh(0.25 * y2)
+    w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))  # superposition in y
+    inv = 1.0 / d[:, None, None]
+    D1g = D1[None] * inv
+    D2g = D2[None] * inv * inv
+    idx = np.arange(n + 1)
+    J = np.empty((G, n + 1, n + 1))
+    res = np.empty((G, n + 1))
+    final = False
+    for _ in range(maxit):
+        # derivatives of w - w(0): at small gaps w is nearly constant, and differentiating the constant would
+        # leave roundoff of order eps |D2| |w|, larger than the physics there (~ d^2)
+        wc = w - w[:, :1]
+        w1 = np.einsum("gij,gj->gi", D1g, wc)
+        w2 = np.einsum("gij,gj->gi", D2g, wc)
+        om = 1.0 - w * w
+        res[:] = w2 * om + 2.0 * w * w1 * w1 - w * (1.0 + w * w)
+        J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
+        J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - 1.0 - 3.0 * w * w
+        # surfaces: a s + b y = r with y = 4 atanh w; s1 = -y'(0) = -4 w'(0) / (1 - w0^2), s2 = +y'(d)
+        for row, a, b, r, sign in ((0, a1, b1, r1, -1.0), (n, a2, b2, r2, 1.0)):
+            wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
+            res[:, row] = sign * a * 4.0 * w1r / omr + b * 4.0 * np.arctanh(wr) - r
+            J[:, row, :] = (sign * a * 4.0 / omr)[:, None] * D1g[:, row, :]
+            J[:, row, row] += sign * a * 8.0 * w1r * wr / omr**2 + 4.0 * b / omr
+        step = np.linalg.solve(J, -res[..., None])[..., 0]
+        # damp so that |w| stays below 1 (at most 90 % of the way to +-1) and no step exceeds 0.5
+        room = np.where(step * w >= 0.0, (1.0 - np.abs(w)) / np.maximum(np.abs(step), 1e-300), np.inf)
+        factor = np.minimum(1.0, np.minimum(0.9 * np.min(room, axis=1), 0.5 / np.maximum(np.max(np.abs(step), axis=1),
+                                                                                           1e-300)))
+        w = w + factor[:, None] * step
+        biggest = float(np.max(np.abs(step)))
+        if final:
+            break
+        # Newton converges quadratically: after a step below 1e-7 one more leaves an error near roundoff (~1e-13)
+        final = biggest < 1e-7
+    w1 = np.einsum("gij,gj->gi", D1g, w - w[:, :1])
+    om = 1.0 - w * w
+    Pn = 8.0 * (w - w1) * (w + w1) / (om * om)  # C - 1 = 2 sinh^2(y/2) - y'^2/2 at every node
+    size = (w * w + w1 * w1) / (om * om)
+    k = np.argmin(size, axis=1)
+    rows = np.arange(G)
+    # error estimate: the last two Chebyshev coefficients of w (its truncation error) propagated into P
+    coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
+    tail = np.max(coef, axis=1)
+    wk, w1k, omk = w[rows, k], w1[rows, k], om[rows, k]
+    err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk**2 * (1.0 + n * n)
+    return Pn[rows, k], err
+
+
+def lsa_pressure(d, yinf1, yinf2):
+    """Weak-overlap (linear superposition) pressure ``32 tanh(y1/4) tanh(y2/4) exp(-d)``."""
+    return 32.0 * math.tanh(0.25 * yinf1) * math.tanh(0.25 * yinf2) * np.exp(-np.asarray(d, dtype=float))
+
+
+# -- the table --------------------------------------------------------------------------------------------
+
+_NODES = 16
+_T = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)           # Chebyshev points of the first kind
+_VANDER = np.polynomial.chebyshev.chebvander(_T, _NODES - 1)
+_TO_COEF = np.linalg.inv(_VANDER)
+
+
+def _clenshaw(coef, t):
+    b1 = np.zeros_like(t)
+    b2 = np.zeros_like(t)
+    for k in range(coef.shape[1] - 1, 0, -1):
+        b1, b2 = 2.0 * t * b1 - b2 + coef[:, k], b1
+    return t * b1 - b2 + coef[:, 0]
+
+
+class PressureTable:
+    """Reduced pressure ``P(d)``, its derivative and the plate energy ``W(d)`` on ``d_lo <= d``.
+
+    Piecewise Chebyshev series (16 nodes a panel) in ``u = ln d`` of
+    ``P e^d`` and ``W e^d`` on ``[d_lo, d_hi]``; beyond ``d_hi`` the
+    weak-overlap form, whose relative error there is below ``tol``. A panel is
+    halved while its last two coefficients exceed ``tol`` times the largest
+    ``|P e^d|`` on it (at most ``max_panels`` panels); ``error`` is the
+    largest such estimate left (relative), ``solver_error`` the largest error
+    estimate of the solver at the nodes (absolute, reduced).
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(d) -> (P, error)`` at an array of gaps.
+    yinf1, yinf2 : float
+        Isolated reduced potentials (for the weak-overlap tail).
+    d_lo : float
+        Smallest tabulated gap; below it the caller solves directly.
+    tol : float
+        Relative accuracy asked of the interpolation.
+    """
+
+    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=160):
+        g1, g2 = math.tanh(0.25 * yinf1), math.tanh(0.25 * yinf2)
+        self.amplitude = 32.0 * g1 * g2
+        # the weak-overlap error is ~ (y1/y2 + y2/y1) e^-d relative: start the tail where that is below tol
+        ratio = 2.0 if g1 == 0.0 or g2 == 0.0 else abs(g1 / g2) + abs(g2 / g1)
+        self.d_hi = float(min(36.0, max(20.0, math.log(4.0 * ratio / tol))))
+        self.d_lo = float(d_lo)
+        edges = list(np.arange(math.log(self.d_lo), 0.0, 2.0)) + [0.0]
+        edges += list(np.linspace(0.0, math.log(self.d_hi), 9)[1:])
+        panels = [(a, b) for a, b in zip(edges[:-1], edges[1:])]
+        done = []
+        self.solver_error = 0.0
+        while panels:
+            us = np.concatenate([0.5 * (a + b) + 0.5 * (b - a) * _T for a, b in panels])
+            dd = np.exp(us)
+            P, err = solve(dd)
+            self.solver_error = max(self.solver_error, float(np.max(err)) if np.size(err) else 0.0)
+            q = (P * np.exp(dd)).reshape(len(panels), _NODES)
+            coef = q @ _TO_COEF.T
+            again = []
+            for (a, b), qq, cc in zip(panels, q, coef):
+                scale = max(float(np.max(np.abs(qq))), 1e-300)
+                est = float(np.max(np.abs(cc[-2:]))) / scale
+                if est > tol and len(done) + len(again) + 2 * len(panels) < max_panels:
+                    m = 0.5 * (a + b)
+                    again += [(a, m), (m, b)]
+                else:
+                    done.append((a, b, qq, cc, est))
+            panels = again
+        done.sort(key=lambda r: r[0])
+        self.edges = np.array([r[0] for r in done] + [done[-1][1]])
+        self.error = max(r[4] for r in done)
+        qP = np.array([r[2] for r in done])
+        self._cP = np.array([r[3] for r in done])
+        self._cdP = np.array([np.polynomial.chebyshev.chebder(c) for c in self._cP])
+        # the plate energy: integrate P dd = P e^u du panel by panel from the tail inwards
+        widths = np.diff(self.edges)
+        centres = 0.5 * (self.edges[:-1] + self.edges[1:])
+        u_nodes = centres[:, None] + 0.5 * widths[:, None] * _T[None, :]
+        d_nodes = np.exp(u_nodes)
+        integrand = qP * np.exp(-d_nodes) * d_nodes            # P(d) dd/du
+        cj = integrand @ _TO_COEF.T
+        W_right = self.amplitude * math.exp(-self.d_hi)         # the weak-overlap tail beyond d_hi
+        qW = np.empty_like(qP)
+        for i in range(len(done) - 1, -1, -1):
+            anti = np.polynomial.chebyshev.chebint(cj[i], lbnd=-1.0)
+            right = np.polynomial.chebyshev.chebval(1.0, anti)
+            at_nodes = np.polynomial.chebyshev.chebval(_T, anti)
+            W_nodes = W_right + 0.5 * widths[i] * (right - at_nodes)
+            qW[i] = W_nodes * np.exp(d_nodes[i])
+            W_right = W_right + 0.5 * widths[i] * right
+        self._cW = qW @ _TO_COEF.T
+
+    def _locate(self, d):
+        u = np.log(d)
+        i = np.clip(np.searchsorted(self.edges, u, side="right") - 1, 0, len(self.edges) - 2)
+        a, b = self.edges[i], self.edges[i + 1]
+        return i, (2.0 * u - a - b) / (b - a), b - a
+
+    def pressure(self, d):
+        """P at gaps ``d_lo <= d`` (array)."""
+        out = np.empty_like(d)
+        far = d >= self.d_hi
+        out[far] = self.amplitude * np.exp(-d[far])
+        near = ~far
+        i, t, _ = self._locate(d[near])
+        out[near] = _clenshaw(self._cP[i], t) * np.exp(-d[near])
+        return out
+
+    def dpressure(self, d):
+        """dP/dd at gaps ``d_lo <= d``."""
+        out = np.empty_like(d)
+        far = d >= self.d_hi
+        out[far] = -self.amplitude * np.exp(-d[far])
+        near = ~far
+        dn = d[near]
+        i, t, w = self._locate(dn)
+        q = _clenshaw(self._cP[i], t)
+        dq_du = _clenshaw(self._cdP[i], t) * 2.0 / w
+        out[near] = (dq_du / dn - q) * np.exp(-dn)
+        return out
+
+    def energy(self, d):
+        """W = int_d^inf P dd' at gaps ``d_lo <= d``."""
+        out = np.empty_like(d)
+        far = d >= self.d_hi
+        out[far] = self.amplitude * np.exp(-d[far])
+        near = ~far
+        i, t, _ = self._locate(d[near])
+        out[near] = _clenshaw(self._cW[i], t) * np.exp(-d[near])
+        return out

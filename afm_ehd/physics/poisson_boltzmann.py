@@ -1,0 +1,305 @@
+"""Exact (nonlinear) Poisson-Boltzmann double-layer pressure between two plates, z:z electrolyte.
+
+The weak-overlap law (:class:`~afm_ehd.physics.surface_forces.DoubleLayer`)
+is exact only for gaps of many Debye lengths. :class:`PoissonBoltzmann` solves
+the one-dimensional Poisson-Boltzmann equation between the two surfaces at
+every gap, with constant-potential, constant-charge or charge-regulating
+surfaces, identical or not, and gives
+
+* ``pressure(h)`` -- the disjoining pressure ``Pi = k_B T (n+ + n- - 2 c0) - eps E^2 / 2``
+  (the same anywhere in the gap) [Pa], positive repulsive;
+* ``dpressure_dgap(h)`` [Pa/m];
+* ``energy_per_area(h)`` -- the plate-plate free energy ``W(h) = int_h^inf Pi dh'``
+  [J/m^2], and from it ``derjaguin_force(gap, radius) = 2 pi R W(gap)`` [N].
+
+Accuracy: the reduced pressure and energy are tabulated once per law object
+as piecewise Chebyshev series in ``ln h`` (``afm_ehd/physics/_pb_numerics.py``),
+from an elliptic-integral solution for identical surfaces or a Chebyshev
+collocation of the boundary-value problem for different ones; panels are
+refined until the series' trailing coefficients are below ``1e-10`` of the
+function. Beyond 20-36 Debye lengths (where its relative error is below
+1e-10) the weak-overlap form is used; below ``1e-4`` Debye lengths each gap is
+solved directly. See ``docs/poisson_boltzmann.md``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from . import _checks
+from . import _pb_numerics as _pb
+from .constants import AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
+from .units import warn_if_implausible
+
+__all__ = ["PoissonBoltzmann", "TABLE_TOLERANCE"]
+
+#: Relative accuracy asked of the tabulated pressure and energy.
+TABLE_TOLERANCE = 1e-10
+#: Smallest tabulated gap [Debye lengths]; below it each gap is solved directly.
+_D_LO = 1e-4
+
+
+def _pair(name, value, check):
+    """``value`` as a (probe, wall) pair of checked floats; a single value means both."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if isinstance(value, (tuple, list, np.ndarray)):
+        if len(value) != 2:
+            raise ValueError(f"{name} must be one value or a (probe, wall) pair, got {_checks.shown(value)}")
+        return (check(f"{name}[0] (probe)", value[0]), check(f"{name}[1] (wall)", value[1]))
+    v = check(name, value)
+    return (v, v)
+
+
+def _regulation(name, value):
+    v = _checks.real_number(name, value)
+    if not 0.0 <= v <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1] (0 = constant potential, 1 = constant charge), got "
+                         f"{_checks.shown(v)}")
+    return v
+
+
+@dataclass(frozen=True)
+class PoissonBoltzmann:
+    """Nonlinear Poisson-Boltzmann double-layer pressure of two plates in a z:z electrolyte.
+
+    Each surface is given by the potential it has alone in the electrolyte
+    (its diffuse-layer potential at infinite separation) or by its charge
+    density there (the two are tied by Gouy-Chapman,
+    ``sigma = sqrt(8 c0 eps k_B T) sinh(z e psi / 2 k_B T)``), and by a
+    regulation parameter ``p`` in [0, 1] (Trefalt, Behrens and Borkovec's
+    linearised charge regulation): on approach the charge follows
+    ``sigma = sigma_inf - C_in (psi - psi_inf)`` with the inner capacitance
+    ``C_in = C_dl (1 - p) / p``, ``C_dl = eps kappa cosh(z e psi_inf / 2 k_B T)``
+    the diffuse-layer capacitance. ``p = 0`` is constant potential (CP),
+    ``p = 1`` constant charge (CC); between them the surfaces regulate (CR).
+    At a given gap, CC >= CR >= CP for identical surfaces.
+
+    Parameters
+    ----------
+    potential : float or (float, float), optional
+        Isolated-surface (diffuse-layer) potentials [V] of probe and wall; one value: both.
+    surface_charge : float or (float, float), optional
+        Isolated-surface charge densities [C/m^2] instead of ``potential`` (exactly one of the two).
+    regulation : float or (float, float)
+        Regulation parameter(s) ``p`` in [0, 1]; default 0 (constant potential).
+    concentration : float, optional
+        Concentration of the z:z salt [mol/L], > 0 (each ion's number density ``c0 = 1000 N_A c``).
+    debye_length : float, optional
+        Debye length [m], > 0, instead of ``concentration`` (exactly one of the two).
+    valence : int
+        ``z`` of the symmetric z:z electrolyte, 1 to 4 (default 1).
+    temperature : float
+        Absolute temperature [K], default 298.15.
+    relative_permittivity : float
+        Of the liquid [-], default 78.5.
+
+    Notes
+    -----
+    ``lambda_D = sqrt(eps_r eps_0 k_B T / (2 z^2 e^2 c0))``. The pressure
+    scale is ``2 c0 k_B T``; at large gaps the law tends to the weak-overlap
+    ``64 c0 k_B T tanh(z e psi1 / 4 k_B T) tanh(z e psi2 / 4 k_B T) exp(-h / lambda_D)``.
+    """
+
+    potential: float | tuple | None = None
+    surface_charge: float | tuple | None = None
+    regulation: float | tuple = 0.0
+    concentration: float | None = None
+    debye_length: float | None = None
+    valence: int = 1
+    temperature: float = 298.15
+    relative_permittivity: float = 78.5
+    name: ClassVar[str] = "poisson_boltzmann"
+    _given: tuple = field(init=False, repr=False, compare=False, default=("potential", "concentration"))
+
+    def __post_init__(self):
+        z = self.valence
+        if isinstance(z, (bool, np.bool_)) or not isinstance(z, (int, np.integer)) or not 1 <= int(z) <= 4:
+            raise ValueError(f"valence must be an integer 1 to 4 (the z of a z:z electrolyte), got {_checks.shown(z)}")
+        object.__setattr__(self, "valence", int(z))
+        T = _checks.positive("temperature", self.temperature, "K")
+        warn_if_implausible("PoissonBoltzmann", "temperature", T)
+        eps = _checks.positive("relative_permittivity", self.relative_permittivity)
+        object.__setattr__(self, "temperature", T)
+        object.__setattr__(self, "relative_permittivity", eps)
+        object.__setattr__(self, "regulation", _pair("regulation", self.regulation, _regulation))
+        if (self.potential is None) == (self.surface_charge is None):
+            raise ValueError("PoissonBoltzmann needs exactly one of potential [V] or surface_charge [C/m^2], got "
+                             f"potential={_checks.shown(self.potential)}, "
+                             f"surface_charge={_checks.shown(self.surface_charge)}")
+        if (self.concentration is None) == (self.debye_length is None):
+            raise ValueError("PoissonBoltzmann needs exactly one of concentration [mol/L] or debye_length [m], got "
+                             f"concentration={_checks.shown(self.concentration)}, "
+                             f"debye_length={_checks.shown(self.debye_length)}")
+        kT = BOLTZMANN * T
+        ze = z * ELEMENTARY_CHARGE
+        if self.concentration is not None:
+            c = _checks.positive("concentration", self.concentration, "mol/L")
+            warn_if_implausible("PoissonBoltzmann", "concentration", c)
+            n0 = 1000.0 * AVOGADRO * c
+            lam = math.sqrt(eps * VACUUM_PERMITTIVITY * kT / (2.0 * ze * ze * n0))
+            object.__setattr__(self, "concentration", c)
+            object.__setattr__(self, "debye_length", lam)
+            screening = "concentration"
+        else:
+            lam = _checks.positive("debye_length", self.debye_length, "m")
+            warn_if_implausible("PoissonBoltzmann", "debye_length", lam)
+            n0 = eps * VACUUM_PERMITTIVITY * kT / (2.0 * ze * ze * lam * lam)
+            object.__setattr__(self, "debye_length", lam)
+            object.__setattr__(self, "concentration", n0 / (1000.0 * AVOGADRO))
+            screening = "debye_length"
+        if not (math.isfinite(n0) and n0 > 0.0 and 1e-12 < lam < 1e-2):
+            raise ValueError(f"concentration = {_checks.shown(self.concentration)} mol/L (Debye length "
+                             f"{_checks.shown(lam)} m) is outside what the law can represent; use Debye lengths "
+                             "between 1e-12 and 1e-2 m")
+        # reduced units: y = z e psi / kT, s = z e lambda sigma / (eps kT)
+        charge_unit = eps * VACUUM_PERMITTIVITY * kT / (ze * lam)  # sigma for s = 1 [C/m^2]
+        if self.potential is not None:
+            pot = _pair("potential", self.potential, _checks.real_number)
+            for v in sorted(set(pot), key=pot.index):
+                warn_if_implausible("PoissonBoltzmann", "potential", v)
+            y = tuple(ze * v / kT for v in pot)
+            given = "potential"
+        else:
+            sig = _pair("surface_charge", self.surface_charge, _checks.real_number)
+            for v in sorted(set(sig), key=sig.index):
+                warn_if_implausible("PoissonBoltzmann", "surface_charge", v)
+            y = tuple(2.0 * math.asinh(0.5 * v / charge_unit) for v in sig)
+            pot = tuple(v * kT / ze for v in y)
+            object.__setattr__(self, "surface_charge", sig)
+            given = "surface_charge"
+        if max(abs(v) for v in y) > 40.0:
+            raise ValueError(f"{given} = {_checks.shown(getattr(self, given) if given == 'surface_charge' else pot)} "
+                             f"gives a reduced potential z e psi / k_B T of {max(abs(v) for v in y):.4g}, beyond 40 "
+                             f"(|psi| < {40 * kT / ze:.3g} V): outside the Poisson-Boltzmann model (ion sizes matter)")
+        object.__setattr__(self, "potential", pot)
+        if given == "potential":
+            object.__setattr__(self, "surface_charge",
+                               tuple(charge_unit * 2.0 * math.sinh(0.5 * v) for v in y))
+        object.__setattr__(self, "_given", (given, screening))
+        object.__setattr__(self, "_y", y)
+        object.__setattr__(self, "_scale", 2.0 * n0 * kT)   # Pa per reduced pressure unit
+        object.__setattr__(self, "_table", None)
+
+    # -- derived quantities -------------------------------------------------------------------------------
+    @property
+    def number_density(self) -> float:
+        """Bulk number density of each ion species [1/m^3]."""
+        return 1000.0 * AVOGADRO * self.concentration
+
+    @property
+    def pressure_scale(self) -> float:
+        """``2 c0 k_B T`` [Pa], the osmotic pressure of the bulk electrolyte."""
+        return self._scale
+
+    @property
+    def reduced_potentials(self) -> tuple:
+        """``z e psi / k_B T`` of probe and wall (isolated) [-]."""
+        return self._y
+
+    @property
+    def symmetric(self) -> bool:
+        """Identical surfaces (same potential and regulation): solved by elliptic integrals."""
+        return self._y[0] == self._y[1] and self.regulation[0] == self.regulation[1]
+
+    @property
+    def contact_pressure(self) -> float:
+        """Weak-overlap prefactor ``64 c0 k_B T tanh tanh`` [Pa] (the far-field amplitude)."""
+        return self._scale * 32.0 * math.tanh(0.25 * self._y[0]) * math.tanh(0.25 * self._y[1])
+
+    @property
+    def accuracy(self) -> float:
+        """Estimated relative error of the tabulated pressure (largest panel estimate)."""
+        return self._get_table().error
+
+    # -- the reduced solvers -------------------------------------------------------------------------------
+    def _solve(self, d):
+        d = np.asarray(d, dtype=float)
+        if self.symmetric:
+            P = _pb.symmetric_pressure(d, self._y[0], self.regulation[0])[0]
+            return P, np.zeros_like(P)
+        return _pb.collocation_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+
+    def _get_table(self):
+        table = self._table
+        if table is None:
+            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE)
+            object.__setattr__(self, "_table", table)
+        return table
+
+    def reduced_pressure(self, d):
+        """Reduced pressure ``Pi / (2 c0 k_B T)`` at reduced gaps ``d = h / lambda_D`` (array, > 0)."""
+        d = np.asarray(d, dtype=float)
+        out = np.empty_like(d)
+        small = d < _D_LO
+        if np.any(small):
+            out[small] = self._solve(d[small])[0]
+        if not np.all(small):
+            out[~small] = self._get_table().pressure(d[~small])
+        return out
+
+    def _reduced_dpressure(self, d):
+        out = np.empty_like(d)
+        small = d < _D_LO
+        if np.any(small):  # direct solves: central difference, relative step 1e-4 (error ~1e-8)
+            ds = d[small]
+            out[small] = (self._solve(ds * (1 + 1e-4))[0] - self._solve(ds * (1 - 1e-4))[0]) / (2e-4 * ds)
+        if not np.all(small):
+            out[~small] = self._get_table().dpressure(d[~small])
+        return out
+
+    def _reduced_energy(self, d):
+        out = np.empty_like(d)
+        small = d < _D_LO
+        table = self._get_table()
+        if np.any(small):  # W(d) = W(d_lo) + int_d^d_lo P: Gauss-Legendre in ln d on direct solves
+            ds = d[small]
+            x, wts = np.polynomial.legendre.leggauss(40)
+            a, b = np.log(ds), math.log(_D_LO)
+            u = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * x[None, :]
+            P = self._solve(np.exp(u).ravel())[0].reshape(u.shape)
+            out[small] = table.energy(np.array([_D_LO]))[0] + 0.5 * (b - a) * np.sum(wts * P * np.exp(u), axis=1)
+        if not np.all(small):
+            out[~small] = table.energy(d[~small])
+        return out
+
+    # -- the law protocol ----------------------------------------------------------------------------------
+    def pressure(self, h):
+        """Disjoining pressure [Pa] at gap ``h`` [m] (> 0), positive repulsive."""
+        return self.pressure_unchecked(_checks.gap(h))
+
+    def dpressure_dgap(self, h):
+        """Derivative of the pressure with respect to the gap [Pa/m]."""
+        return self.dpressure_dgap_unchecked(_checks.gap(h))
+
+    def energy_per_area(self, h):
+        """Plate-plate interaction free energy per area ``W(h) = int_h^inf Pi dh'`` [J/m^2]."""
+        return self.energy_per_area_unchecked(_checks.gap(h))
+
+    def derjaguin_force(self, gap, radius):
+        """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0) at apex gap ``gap`` [m]: ``2 pi R W(gap)``."""
+        return self.derjaguin_force_unchecked(_checks.gap(gap), _checks.positive("radius", radius, "m"))
+
+    def pressure_unchecked(self, h):
+        h = np.asarray(h, dtype=float)
+        return self._scale * self.reduced_pressure(h / self.debye_length)
+
+    def dpressure_dgap_unchecked(self, h):
+        h = np.asarray(h, dtype=float)
+        return self._scale / self.debye_length * self._reduced_dpressure(h / self.debye_length)
+
+    def energy_per_area_unchecked(self, h):
+        h = np.asarray(h, dtype=float)
+        return self._scale * self.debye_length * self._reduced_energy(h / self.debye_length)
+
+    def derjaguin_force_unchecked(self, gap, radius):
+        return 2.0 * math.pi * radius * self.energy_per_area_unchecked(gap)
+
+    def to_dict(self) -> dict:
+        charge, screening = self._given
+        return {"law": self.name, charge: list(getattr(self, charge)), "regulation": list(self.regulation),
+                screening: getattr(self, screening), "valence": self.valence, "temperature": self.temperature,
+                "relative_permittivity": self.relative_permittivity}
