@@ -295,6 +295,21 @@ _VANDER = np.polynomial.chebyshev.chebvander(_T, _NODES - 1)
 _TO_COEF = np.linalg.inv(_VANDER)
 
 
+def _integration_matrices():
+    """Maps from values at the nodes to ``int_{t_k}^1 f dt`` at every node, and to ``int_{-1}^1 f dt``."""
+    to_right = np.empty((_NODES, _NODES))
+    total = np.empty(_NODES)
+    for j in range(_NODES):
+        anti = np.polynomial.chebyshev.chebint(_TO_COEF[:, j], lbnd=-1.0)
+        end = np.polynomial.chebyshev.chebval(1.0, anti)
+        to_right[:, j] = end - np.polynomial.chebyshev.chebval(_T, anti)
+        total[j] = end
+    return to_right, total
+
+
+_INT_TO_RIGHT, _INT_TOTAL = _integration_matrices()
+
+
 def _clenshaw(coef, t):
     b1 = np.zeros_like(t)
     b2 = np.zeros_like(t)
@@ -367,16 +382,12 @@ class PressureTable:
         u_nodes = centres[:, None] + 0.5 * widths[:, None] * _T[None, :]
         d_nodes = np.exp(u_nodes)
         integrand = qP * np.exp(-d_nodes) * d_nodes            # P(d) dd/du
-        cj = integrand @ _TO_COEF.T
         W_right = self.amplitude * math.exp(-self.d_hi)         # the weak-overlap tail beyond d_hi
-        qW = np.empty_like(qP)
-        for i in range(len(done) - 1, -1, -1):
-            anti = np.polynomial.chebyshev.chebint(cj[i], lbnd=-1.0)
-            right = np.polynomial.chebyshev.chebval(1.0, anti)
-            at_nodes = np.polynomial.chebyshev.chebval(_T, anti)
-            W_nodes = W_right + 0.5 * widths[i] * (right - at_nodes)
-            qW[i] = W_nodes * np.exp(d_nodes[i])
-            W_right = W_right + 0.5 * widths[i] * right
+        half = 0.5 * widths[:, None]
+        totals = half[:, 0] * (integrand @ _INT_TOTAL)            # int over each panel
+        beyond = W_right + np.concatenate([np.cumsum(totals[::-1])[::-1][1:], [0.0]])  # W at each panel's right end
+        W_nodes = beyond[:, None] + half * (integrand @ _INT_TO_RIGHT.T)
+        qW = W_nodes * np.exp(d_nodes)
         self._cW = qW @ _TO_COEF.T
 
     def _locate(self, d):

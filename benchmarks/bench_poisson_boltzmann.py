@@ -1,0 +1,109 @@
+"""Cost of the exact Poisson-Boltzmann double layer (issue 28: "500 gaps under 5 ms"; "a DLVO fit under 0.5 s").
+
+Run:  python benchmarks/bench_poisson_boltzmann.py [--repeats 5] [--markdown]
+
+Best-of-N CPU time (time.process_time) of
+
+* building a law's table (what every new parameter set costs: a fit pays it
+  at every evaluation, a simulation once),
+* one evaluation at 500 gaps (log-spaced 0.05 to 20 Debye lengths) of the
+  pressure, its derivative and the Derjaguin force, on a built law,
+* the two together ("cold": a new law, then the 500-gap force),
+* a DLVO fit (``"dlvo"`` model with ``double_layer="poisson_boltzmann"``) to
+  1000 synthetic points: A, psi, the regulation parameter and the offset free,
+  when the fit model exists in this checkout.
+
+The machine is shared: state ``uptime`` with the figures.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+import warnings
+
+import numpy as np
+
+import afm_ehd as ae
+
+CASES = {
+    "identical, constant potential": dict(potential=0.06, regulation=0.0),
+    "identical, regulated p = 0.5": dict(potential=0.06, regulation=0.5),
+    "identical, constant charge": dict(potential=0.06, regulation=1.0),
+    "different, CP 60 mV / CR -20 mV p = 0.3": dict(potential=(0.06, -0.02), regulation=(0.0, 0.3)),
+}
+LAMBDA = 5e-9
+
+
+def best(fn, repeats):
+    out = []
+    for _ in range(repeats):
+        t = time.process_time()
+        fn()
+        out.append(time.process_time() - t)
+    return min(out)
+
+
+def law_rows(repeats):
+    gaps = LAMBDA * np.geomspace(0.05, 20.0, 500)
+    rows = []
+    for name, kw in CASES.items():
+        def build():
+            law = ae.PoissonBoltzmann(**kw, debye_length=LAMBDA)
+            law.accuracy  # builds the table
+            return law
+        law = build()
+        t_build = best(build, repeats)
+        t_p = best(lambda: law.pressure(gaps), repeats * 20)
+        t_dp = best(lambda: law.dpressure_dgap(gaps), repeats * 20)
+        t_f = best(lambda: law.derjaguin_force(gaps, 5e-6), repeats * 20)
+        t_cold = best(lambda: build().derjaguin_force(gaps, 5e-6), repeats)
+        rows.append([name, f"{1e3 * t_build:.2f}", f"{1e3 * t_p:.3f}", f"{1e3 * t_dp:.3f}", f"{1e3 * t_f:.3f}",
+                     f"{1e3 * t_cold:.2f}", f"{law.accuracy:.1e}"])
+    return rows
+
+
+def fit_row(repeats):
+    from afm_ehd.analysis import fitting
+    from afm_ehd.measurements import StaticForceLaw
+    if "double_layer" not in getattr(fitting.DLVOModel.__init__, "__code__", None).co_varnames:
+        return None
+    R = 5e-6
+    truth = [ae.VanDerWaals(1e-20), ae.PoissonBoltzmann(potential=0.05, regulation=0.4, debye_length=LAMBDA)]
+    D = np.linspace(0.2 * LAMBDA, 8 * LAMBDA, 1000)
+    F = sum(f.derjaguin_force(D, R) for f in truth)
+    se = np.full_like(D, 1e-3 * float(np.max(np.abs(F))))
+    F = F + np.random.default_rng(0).normal(0.0, se)
+    law = StaticForceLaw(separation=D, force=F, force_se=se, radius=R, curve="synthetic")
+    model = fitting.DLVOModel(double_layer="poisson_boltzmann")
+
+    def run():
+        params = fitting.make_parameters(A=1.5e-20, psi=0.04, regulation=0.5, debye_length=dict(value=LAMBDA, vary=False),
+                                         offset=0.0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return fitting.fit(law, params, model=model)
+    res = run()
+    t = best(run, repeats)
+    v = res.params
+    return ["DLVO fit, PB law, 1000 points (A, psi, p, offset free)", f"{1e3 * t:.0f}",
+            f"nfev {res.nfev}", f"psi {v['psi'].value * 1e3:.2f} mV", f"p {v['regulation'].value:.3f}"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args(argv)
+    from _table import print_table
+    print(f"load: {os.getloadavg()[0]:.2f} (1-min average), {os.cpu_count()} CPUs")
+    print_table(["law", "build [ms]", "pressure 500 [ms]", "dp/dh 500 [ms]", "force 500 [ms]", "cold force 500 [ms]",
+                 "table error"], law_rows(args.repeats), args.markdown)
+    row = fit_row(max(1, args.repeats // 2))
+    if row is not None:
+        print()
+        print_table(["fit", "CPU [ms]", "evaluations", "fitted", ""], [row], args.markdown)
+
+
+if __name__ == "__main__":
+    main()
