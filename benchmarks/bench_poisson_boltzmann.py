@@ -74,7 +74,7 @@ def fit_row(repeats):
     F = sum(f.derjaguin_force(D, R) for f in truth)
     se = np.full_like(D, 1e-3 * float(np.max(np.abs(F))))
     F = F + np.random.default_rng(0).normal(0.0, se)
-    law = StaticForceLaw(separation=D, force=F, force_se=se, radius=R, curve="synthetic")
+    law = StaticForceLaw(D, F, se, "binned", R, curve="synthetic")
     model = fitting.DLVOModel(double_layer="poisson_boltzmann")
 
     def run():

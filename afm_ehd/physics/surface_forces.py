@@ -46,6 +46,8 @@ __all__ = [
     "DoubleLayer",
     "DoubleLayerSmallGap",
     "SURFACE_FORCES",
+    "PoissonBoltzmann",
+    "RetardedVanDerWaals",
     "debye_length",
     "surface_force_from_dict",
     "unchecked",

@@ -24,20 +24,36 @@ say about its result:
   steric, or the double layers' overlap near contact -- absorbed by the van
   der Waals term), and a fitted Debye length (or concentration) that
   contradicts the salt the user states (``salt=``).
+
+With ``double_layer="poisson_boltzmann"`` the double layer is the exact
+nonlinear Poisson-Boltzmann law (:class:`~afm_ehd.PoissonBoltzmann`), which
+adds the charge-regulation parameter ``regulation`` (0 constant potential,
+1 constant charge) and can fit the surfaces by charge density (``sigma``,
+``charge="charge"``). The boundary condition matters only where the double
+layers overlap: a free regulation parameter with no data below
+:data:`REGULATION_RANGE` Debye lengths is flagged, whatever its standard
+error says. ``van_der_waals="retarded"`` uses Gregory's retarded law
+(:class:`~afm_ehd.RetardedVanDerWaals`) for the ``A`` term.
 """
 from __future__ import annotations
 
 import math
 
-from ...physics.surface_forces import DoubleLayer
-from .errors import ImplausibleResultWarning
+import numpy as np
+
+from ...physics.surface_forces import DoubleLayer, PoissonBoltzmann
+from .errors import ImplausibleResultWarning, UnconstrainedParameterWarning
 from .forcelaw import ForceLawModel
 from .models import register_model
 
-__all__ = ["DLVOModel", "SALT_TOLERANCE"]
+__all__ = ["DLVOModel", "SALT_TOLERANCE", "REGULATION_RANGE"]
 
 #: A Debye length off the stated salt's by more than this fraction (and 3 SE) is flagged.
 SALT_TOLERANCE = 0.2
+#: The regulation parameter is seen only at true gaps below this many Debye lengths (where CP and CC differ).
+REGULATION_RANGE = 2.0
+_DOUBLE_LAYERS = {"weak_overlap": "double_layer", "poisson_boltzmann": "poisson_boltzmann"}
+_VAN_DER_WAALS = {"non_retarded": "van_der_waals", "retarded": "retarded_van_der_waals"}
 
 _WHY = {
     "A": "van der Waals is below the noise over the fitted range (it matters only within a few Debye lengths "
@@ -48,7 +64,16 @@ _WHY = {
     "psi_probe": "the double-layer force is below the noise over the fitted range",
     "psi_wall": "the double-layer force is below the noise over the fitted range",
     "offset": "the zero of separation is not pinned by the data",
+    "sigma": "the double-layer force is below the noise over the fitted range",
+    "sigma_probe": "the double-layer force is below the noise over the fitted range",
+    "sigma_wall": "the double-layer force is below the noise over the fitted range",
+    "regulation": "the boundary condition shows only where the double layers overlap (gaps below ~2 Debye lengths)",
+    "regulation_probe": "the boundary condition shows only where the double layers overlap (gaps below ~2 Debye "
+                        "lengths)",
+    "regulation_wall": "the boundary condition shows only where the double layers overlap (gaps below ~2 Debye "
+                       "lengths)",
 }
+_REGULATIONS = ("regulation", "regulation_probe", "regulation_wall")
 
 
 @register_model("dlvo")
@@ -72,13 +97,38 @@ class DLVOModel(ForceLawModel):
         Of the liquid [K, -].
     separation_range : (float, float), optional
         Fit only separations in this range [m].
+    double_layer : {"weak_overlap", "poisson_boltzmann"}
+        The weak-overlap law (default) or the exact Poisson-Boltzmann law,
+        which adds ``regulation`` [-] in [0, 1].
+    charge : {"potential", "charge"}
+        Poisson-Boltzmann only: fit the isolated-surface potentials ``psi``
+        [V] or the charge densities ``sigma`` [C/m^2].
+    two_regulations : bool
+        Poisson-Boltzmann only: ``regulation_probe`` and ``regulation_wall``.
+    valence : int
+        Poisson-Boltzmann only: ``z`` of the z:z salt (1 to 4); ``salt`` and
+        ``concentration`` are then of that salt.
+    van_der_waals : {"non_retarded", "retarded"}
+        ``A / (6 pi h^3)`` (default) or Gregory's retarded law.
     """
 
     def __init__(self, *, screening: str = "debye_length", two_potentials: bool = False, salt=None,
-                 temperature: float = 298.15, relative_permittivity: float = 78.5, separation_range=None):
-        super().__init__(("van_der_waals", "double_layer"), screening=screening, two_potentials=two_potentials,
-                         temperature=temperature, relative_permittivity=relative_permittivity,
-                         separation_range=separation_range)
+                 temperature: float = 298.15, relative_permittivity: float = 78.5, separation_range=None,
+                 double_layer: str = "weak_overlap", charge: str = "potential", two_regulations: bool = False,
+                 valence: int = 1, van_der_waals: str = "non_retarded"):
+        if double_layer not in _DOUBLE_LAYERS:
+            raise ValueError(f"double_layer must be one of {sorted(_DOUBLE_LAYERS)}, got {double_layer!r}")
+        if van_der_waals not in _VAN_DER_WAALS:
+            raise ValueError(f"van_der_waals must be one of {sorted(_VAN_DER_WAALS)}, got {van_der_waals!r}")
+        if double_layer == "weak_overlap" and (charge != "potential" or two_regulations or valence != 1):
+            raise ValueError("charge, two_regulations and valence apply to double_layer='poisson_boltzmann' only, got "
+                             f"charge={charge!r}, two_regulations={two_regulations!r}, valence={valence!r}")
+        super().__init__((_VAN_DER_WAALS[van_der_waals], _DOUBLE_LAYERS[double_layer]), screening=screening,
+                         two_potentials=two_potentials, temperature=temperature,
+                         relative_permittivity=relative_permittivity, separation_range=separation_range,
+                         charge=charge, two_regulations=two_regulations, valence=valence)
+        self.double_layer = double_layer
+        self.van_der_waals = van_der_waals
         if salt is not None:
             salt = float(salt)
             if not (math.isfinite(salt) and salt > 0):
@@ -86,14 +136,26 @@ class DLVOModel(ForceLawModel):
         self.salt = salt
 
     def __repr__(self):
+        extra = "" if self.double_layer == "weak_overlap" else (
+            f", double_layer={self.double_layer!r}, charge={self.terms.charge!r}, "
+            f"two_regulations={self.terms.two_regulations!r}, valence={self.terms.valence!r}")
+        if self.van_der_waals != "non_retarded":
+            extra += f", van_der_waals={self.van_der_waals!r}"
         return (f"DLVOModel(screening={self.terms.screening!r}, two_potentials={self.terms.two_potentials!r}, "
-                f"salt={self.salt!r}, separation_range={self.separation_range!r})")
+                f"salt={self.salt!r}, separation_range={self.separation_range!r}{extra})")
 
     def salt_debye_length(self) -> float | None:
         """Debye length [m] of the stated salt, or None."""
         if self.salt is None:
             return None
-        return DoubleLayer(0.0, concentration=self.salt, temperature=self.terms.temperature,
+        return self._lambda_of(self.salt)
+
+    def _lambda_of(self, concentration) -> float:
+        if self.double_layer == "poisson_boltzmann":
+            return PoissonBoltzmann(potential=0.0, concentration=concentration, valence=self.terms.valence,
+                                    temperature=self.terms.temperature,
+                                    relative_permittivity=self.terms.relative_permittivity).debye_length
+        return DoubleLayer(0.0, concentration=concentration, temperature=self.terms.temperature,
                            relative_permittivity=self.terms.relative_permittivity).debye_length
 
     # -- after the fit ---------------------------------------------------------------
@@ -101,6 +163,10 @@ class DLVOModel(ForceLawModel):
         if name == "offset":
             lam = self._debye_length(values)
             return 0.5 * lam, f"half a Debye length ({0.5 * lam:.3g} m)"
+        if name in _REGULATIONS:
+            return 0.25, "a quarter of the range from constant potential (0) to constant charge (1)"
+        if name in ("sigma", "sigma_probe", "sigma_wall") and float(values[name]) == 0.0:
+            return 0.005, "0.005 C/m^2"
         return super()._reference(name, values, data)
 
     def _why(self, name) -> str:
@@ -114,19 +180,34 @@ class DLVOModel(ForceLawModel):
     def _debye_length(self, values) -> float:
         if self.terms.screening == "debye_length":
             return float(values["debye_length"])
-        return DoubleLayer(0.0, concentration=float(values["concentration"]), temperature=self.terms.temperature,
-                           relative_permittivity=self.terms.relative_permittivity).debye_length
+        return self._lambda_of(float(values["concentration"]))
 
     def check_result(self, values, stderr, correlations, data) -> list:
         out = super().check_result(values, stderr, correlations, data)
+        free_regs = [n for n in _REGULATIONS if stderr.get(n) is not None]
+        if free_regs:
+            lam = self._debye_length(values)
+            closest = float(np.min(np.asarray(data.separation, dtype=float))) + float(values.get("offset", 0.0))
+            if closest > REGULATION_RANGE * lam:
+                for n in free_regs:
+                    out.append(UnconstrainedParameterWarning(
+                        n, f"the closest fitted gap is {closest / lam:.2g} Debye lengths ({closest:.3g} m): constant "
+                           f"potential and constant charge differ only below ~{REGULATION_RANGE:g} Debye lengths, so "
+                           "the data cannot see the boundary condition; fix the regulation parameter or fit data "
+                           "closer to contact"))
         A, se_A = float(values["A"]), stderr.get("A")
         if not self.terms.two_potentials and A < 0 and (se_A is None or not math.isfinite(se_A) or A + 2 * se_A < 0):
             shown = f"{A:.3g} J" + ("" if se_A is None else f" +/- {se_A:.2g}")
             out.append(ImplausibleResultWarning(
                 "A", f"A = {shown} < 0, but like surfaces across one liquid attract (A > 0): a short-range repulsion "
-                     "the weak-overlap double layer misses (hydration, steric, the double layers' overlap near "
-                     "contact) has been absorbed by the van der Waals term. Fit from farther out "
-                     "(separation_range), add a short-range law (the 'force_law' model), or fix A"))
+                     + ("the weak-overlap double layer misses (hydration, steric, the double layers' overlap near "
+                        "contact)" if self.double_layer == "weak_overlap" else
+                        "the Poisson-Boltzmann law misses (hydration, steric, a boundary condition closer to constant "
+                        "charge than fitted)")
+                     + " has been absorbed by the van der Waals term. Fit from farther out "
+                     "(separation_range), add a short-range law (the 'force_law' model), or fix A"
+                     + ("; or use the exact double layer (double_layer='poisson_boltzmann')"
+                        if self.double_layer == "weak_overlap" else "")))
         lam_salt = self.salt_debye_length()
         free = self.terms.screening
         if lam_salt is not None and stderr.get(free) is not None:

@@ -24,7 +24,7 @@ __all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR", "recorded_gap
 
 #: Parameters the models see only through an even function: one double-layer potential for both
 #: surfaces enters as tanh(e psi / 4 kT)^2, so psi and -psi give the same residual.
-SIGN_SYMMETRIC = ("psi",)
+SIGN_SYMMETRIC = ("psi", "sigma")  # sigma: one charge density for both surfaces of the Poisson-Boltzmann law
 
 #: An offset whose standard error exceeds this fraction of the smallest recorded gap is undetermined.
 OFFSET_RESOLUTION = 0.5

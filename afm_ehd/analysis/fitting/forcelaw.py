@@ -48,8 +48,9 @@ class ForceLawModel(FitModel):
         ``"van_der_waals"`` reads ``A`` [J], ``"double_layer"`` ``psi`` [V]
         (or ``psi_probe``, ``psi_wall``) and ``debye_length`` [m] (or
         ``concentration`` [mol/L]); other laws ``<law>_<field>``.
-    screening, two_potentials, temperature, relative_permittivity, law_options
-        As for :class:`~afm_ehd.analysis.fitting.laws.SurfaceTerms`.
+    screening, two_potentials, temperature, relative_permittivity, law_options, charge, two_regulations, valence
+        As for :class:`~afm_ehd.analysis.fitting.laws.SurfaceTerms` (the last three: the
+        ``"poisson_boltzmann"`` law's fit parameters and electrolyte).
     separation_range : (float, float), optional
         Fit only separations in this range [m].
 
@@ -73,10 +74,12 @@ class ForceLawModel(FitModel):
 
     def __init__(self, surface_forces=("van_der_waals", "double_layer"), *, screening: str = "debye_length",
                  two_potentials: bool = False, temperature: float = 298.15, relative_permittivity: float = 78.5,
-                 law_options=None, separation_range=None):
+                 law_options=None, separation_range=None, charge: str = "potential", two_regulations: bool = False,
+                 valence: int = 1):
         self.terms = SurfaceTerms(surface_forces, screening=screening, two_potentials=two_potentials,
                                   temperature=temperature, relative_permittivity=relative_permittivity,
-                                  law_options=law_options)
+                                  law_options=law_options, charge=charge, two_regulations=two_regulations,
+                                  valence=valence)
         if not self.terms.names:
             raise ValueError("a force-law model needs at least one surface-force law")
         if separation_range is not None:
@@ -210,16 +213,27 @@ class ForceLawModel(FitModel):
         out = {k: v for k, v in self.terms.defaults().items() if k not in known}
         if "offset" not in known:
             out["offset"] = 0.0
-        if "double_layer" in self.terms.names:
-            lam, psi = _edl_guess(data, known.get("offset", 0.0), self.terms)
+        pb = "poisson_boltzmann" in self.terms.names
+        if "double_layer" in self.terms.names or pb:
+            z = self.terms.valence if pb else 1
+            lam, psi = _edl_guess(data, known.get("offset", 0.0), self.terms, z)
             if lam is not None:
                 if self.terms.screening == "debye_length" and "debye_length" not in known:
                     out["debye_length"] = lam
                 elif self.terms.screening == "concentration" and "concentration" not in known:
-                    out["concentration"] = _concentration(lam, self.terms)
+                    out["concentration"] = _concentration(lam, self.terms) / (z * z)
                 for name in ("psi", "psi_probe", "psi_wall"):
                     if name in out and psi is not None:
                         out[name] = psi
+                if psi is not None and pb and self.terms.charge == "charge":
+                    # Gouy-Chapman: sigma = (2 eps kT / (z e lambda)) sinh(z e psi / 2 kT)
+                    kT = BOLTZMANN * self.terms.temperature
+                    eps = self.terms.relative_permittivity * VACUUM_PERMITTIVITY
+                    sigma = 2.0 * eps * kT / (z * ELEMENTARY_CHARGE * lam) * math.sinh(
+                        z * ELEMENTARY_CHARGE * psi / (2.0 * kT))
+                    for name in ("sigma", "sigma_probe", "sigma_wall"):
+                        if name in out:
+                            out[name] = float(sigma)
         return out
 
     # -- plotting --------------------------------------------------------------------
@@ -254,8 +268,11 @@ def _concentration(lam, terms):
     return float(c0 / (1000.0 * AVOGADRO))
 
 
-def _edl_guess(data, offset, terms):
-    """(Debye length [m], potential [V]) from a straight line through log F_s, or (None, None)."""
+def _edl_guess(data, offset, terms, valence=1):
+    """(Debye length [m], potential [V]) from a straight line through log F_s, or (None, None).
+
+    The weak-overlap form of a z:z double layer: its far field, which the exact law shares.
+    """
     D = np.asarray(data.separation, dtype=float) + offset
     F = np.asarray(data.force, dtype=float)
     S = np.asarray(data.force_se, dtype=float)
@@ -268,9 +285,9 @@ def _edl_guess(data, offset, terms):
     lam = float(min(max(-1.0 / slope, 1e-10), 1e-5))
     # F = 2 pi R lambda p0 exp(-D / lambda), p0 = 64 c0 kT tanh^2(e psi / 4 kT)
     kT = BOLTZMANN * terms.temperature
-    c0 = 1000.0 * AVOGADRO * _concentration(lam, terms)
+    c0 = 1000.0 * AVOGADRO * _concentration(lam, terms) / (valence * valence)
     p0 = math.exp(intercept) / (2.0 * math.pi * data.radius * lam)
     t2 = p0 / (64.0 * c0 * kT)
     if not 0.0 < t2 < 1.0:
         return lam, None
-    return lam, float(4.0 * kT / ELEMENTARY_CHARGE * math.atanh(math.sqrt(t2)))
+    return lam, float(4.0 * kT / (valence * ELEMENTARY_CHARGE) * math.atanh(math.sqrt(t2)))

@@ -9,6 +9,14 @@ and read their parameters under these names:
   ``psi_probe`` and ``psi_wall`` with ``two_potentials=True``, and
   ``debye_length`` [m] or ``concentration`` [mol/L] with
   ``screening="concentration"``; temperature and permittivity are settings;
+* ``"retarded_van_der_waals"``: ``A`` [J] (Gregory's wavelength and ``b``
+  are settings, ``law_options``);
+* ``"poisson_boltzmann"``: as the double layer, the isolated-surface
+  potentials ``psi`` (or ``psi_probe``, ``psi_wall``) -- or with
+  ``charge="charge"`` the charge densities ``sigma`` (``sigma_probe``,
+  ``sigma_wall``) [C/m^2] -- the regulation parameter ``regulation`` (or
+  ``regulation_probe``, ``regulation_wall`` with ``two_regulations=True``)
+  in [0, 1], and the screening parameter; ``valence`` is a setting;
 * any other registered law (hydration, solvation, brush, ... as they are
   added to the registry): each of its dataclass fields *without a default*
   is a parameter named ``<law>_<field>`` (e.g. ``hydration_amplitude``),
@@ -25,13 +33,16 @@ import dataclasses
 import math
 import warnings
 
-from ...physics.surface_forces import SURFACE_FORCES, DoubleLayer, VanDerWaals
+from ...physics.surface_forces import (SURFACE_FORCES, DoubleLayer, PoissonBoltzmann, RetardedVanDerWaals,
+                                      VanDerWaals)
 
 __all__ = ["SurfaceTerms", "law_parameter_spec", "GENERIC_SEPARATOR"]
 
 #: Between a law's registry name and its field in a generic parameter name.
 GENERIC_SEPARATOR = "_"
-_SPECIAL = ("van_der_waals", "double_layer")
+_SPECIAL = ("van_der_waals", "double_layer", "retarded_van_der_waals", "poisson_boltzmann")
+#: Law pairs that would read the same parameters (one of each pair per model).
+_EXCLUSIVE = (("van_der_waals", "retarded_van_der_waals"), ("double_layer", "poisson_boltzmann"))
 
 
 def _required_fields(cls):
@@ -64,7 +75,14 @@ class SurfaceTerms:
     temperature, relative_permittivity : float
         Double-layer settings [K, -].
     law_options : mapping, optional
-        ``{law name: {field: value}}``: fixed settings of generic laws.
+        ``{law name: {field: value}}``: fixed settings of generic laws (and
+        ``wavelength``, ``b`` of the retarded van der Waals law).
+    charge : {"potential", "charge"}
+        What the Poisson-Boltzmann law's surfaces are fitted by: ``psi`` [V] or ``sigma`` [C/m^2].
+    two_regulations : bool
+        Separate regulation parameters of probe and wall for the Poisson-Boltzmann law.
+    valence : int
+        ``z`` of the z:z electrolyte of the Poisson-Boltzmann law (1 to 4).
 
     Raises
     ------
@@ -74,7 +92,8 @@ class SurfaceTerms:
     """
 
     def __init__(self, names=(), *, screening="debye_length", two_potentials=False, temperature=298.15,
-                 relative_permittivity=78.5, law_options=None):
+                 relative_permittivity=78.5, law_options=None, charge="potential", two_regulations=False,
+                 valence=1):
         if isinstance(names, str):
             names = (names,)
         names = tuple(names)
@@ -82,6 +101,14 @@ class SurfaceTerms:
         if bad or len(set(names)) != len(names):
             raise ValueError(f"surface_forces must be distinct registered law names (from {sorted(SURFACE_FORCES)}), "
                              f"got {names!r}")
+        for a, b in _EXCLUSIVE:
+            if a in names and b in names:
+                raise ValueError(f"surface_forces holds both {a!r} and {b!r}, which read the same parameters; "
+                                 "use one of them")
+        if charge not in ("potential", "charge"):
+            raise ValueError(f"charge must be 'potential' (fit psi) or 'charge' (fit sigma), got {charge!r}")
+        if isinstance(valence, bool) or not isinstance(valence, int) or not 1 <= valence <= 4:
+            raise ValueError(f"valence must be an integer 1 to 4 (the z of a z:z electrolyte), got {valence!r}")
         if screening not in ("debye_length", "concentration"):
             raise ValueError(f"screening must be 'debye_length' or 'concentration', got {screening!r}")
         for what, v in (("temperature", temperature), ("relative_permittivity", relative_permittivity)):
@@ -97,6 +124,9 @@ class SurfaceTerms:
         self.temperature = float(temperature)
         self.relative_permittivity = float(relative_permittivity)
         self.options = options
+        self.charge = charge
+        self.two_regulations = bool(two_regulations)
+        self.valence = valence
         self._params = {}
         for n in names:
             cls = SURFACE_FORCES[n]
@@ -104,6 +134,19 @@ class SurfaceTerms:
                 self._params[n] = ("A",)
             elif n == "double_layer":
                 self._params[n] = (("psi_probe", "psi_wall") if self.two_potentials else ("psi",)) + (screening,)
+            elif n == "retarded_van_der_waals":
+                extra = sorted(set(options.get(n, {})) - {"wavelength", "b"})
+                if extra:
+                    raise ValueError(f"law_options[{n!r}] holds {extra}; its settings are 'wavelength' and 'b'")
+                self._params[n] = ("A",)
+            elif n == "poisson_boltzmann":
+                if options.get(n):
+                    raise ValueError(f"law_options[{n!r}] is not used: its settings are the model's temperature, "
+                                     "relative_permittivity and valence")
+                sym = "psi" if charge == "potential" else "sigma"
+                pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
+                regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
+                self._params[n] = pots + regs + (screening,)
             else:
                 if not dataclasses.is_dataclass(cls):
                     raise ValueError(f"surface force {n!r} is not a dataclass: its parameters cannot be named")
@@ -141,6 +184,16 @@ class SurfaceTerms:
             pot = (values["psi_probe"], values["psi_wall"]) if self.two_potentials else values["psi"]
             return DoubleLayer(pot, **{self.screening: values[self.screening]}, temperature=self.temperature,
                                relative_permittivity=self.relative_permittivity)
+        if name == "retarded_van_der_waals":
+            return RetardedVanDerWaals(values["A"], **self.options.get(name, {}))
+        if name == "poisson_boltzmann":
+            sym = "psi" if self.charge == "potential" else "sigma"
+            pot = (values[f"{sym}_probe"], values[f"{sym}_wall"]) if self.two_potentials else values[sym]
+            reg = ((values["regulation_probe"], values["regulation_wall"]) if self.two_regulations
+                   else values["regulation"])
+            return PoissonBoltzmann(**{"potential" if sym == "psi" else "surface_charge": pot}, regulation=reg,
+                                    **{self.screening: values[self.screening]}, valence=self.valence,
+                                    temperature=self.temperature, relative_permittivity=self.relative_permittivity)
         kwargs = {p[len(name) + len(GENERIC_SEPARATOR):]: values[p] for p in self._params[name]}
         return cls(**kwargs, **self.options.get(name, {}))
 
@@ -157,4 +210,5 @@ class SurfaceTerms:
 
 
 _PROBE_VALUES = {"A": 1e-20, "psi": 0.05, "psi_probe": 0.05, "psi_wall": 0.05, "debye_length": 1e-8,
-                 "concentration": 1e-3}
+                 "concentration": 1e-3, "sigma": 0.005, "sigma_probe": 0.005, "sigma_wall": 0.005,
+                 "regulation": 0.5, "regulation_probe": 0.5, "regulation_wall": 0.5}

@@ -20,6 +20,12 @@ concentration  mol/L     1e-9           5                 1:1 salt concentration
 offset         m         -0.9 D_min     D_max             gap offset: true gap = recorded gap + offset
 spring_constant N/m      k (1 - 3 s)    k (1 + 3 s)       cantilever spring constant (force curves) [#]_
 slip_length    m         0              1e-5              Navier slip length (drag fits)
+sigma          C/m^2     -1             1                 surface charge density, both surfaces (PB law)
+sigma_probe    C/m^2     -1             1                 probe surface charge density (PB law)
+sigma_wall     C/m^2     -1             1                 wall surface charge density (PB law)
+regulation     -         0              1                 charge regulation, 0 = const. potential, 1 = const. charge
+regulation_probe -       0              1                 probe regulation parameter (PB law)
+regulation_wall  -       0              1                 wall regulation parameter (PB law)
 ============== ========= ============== ================= ==========================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
@@ -129,6 +135,13 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
                   math.nan),
     ParameterSpec("spring_constant", "N/m", 0.0, math.inf, "cantilever spring constant"),
     ParameterSpec("slip_length", "m", 0.0, 1e-5, "Navier slip length", "linear", 1e-9),
+    # the exact Poisson-Boltzmann double layer (physics.poisson_boltzmann)
+    ParameterSpec("sigma", "C/m^2", -1.0, 1.0, "surface charge density (both surfaces)", "linear", 0.005),
+    ParameterSpec("sigma_probe", "C/m^2", -1.0, 1.0, "probe surface charge density", "linear", 0.005),
+    ParameterSpec("sigma_wall", "C/m^2", -1.0, 1.0, "wall surface charge density", "linear", 0.005),
+    ParameterSpec("regulation", "", 0.0, 1.0, "charge-regulation parameter (0 CP, 1 CC)", "linear", 0.25),
+    ParameterSpec("regulation_probe", "", 0.0, 1.0, "probe charge-regulation parameter", "linear", 0.25),
+    ParameterSpec("regulation_wall", "", 0.0, 1.0, "wall charge-regulation parameter", "linear", 0.25),
 )}
 
 #: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.
@@ -138,6 +151,10 @@ ALIASES: dict[str, str] = {
     "probe_potential": "psi_probe", "wall_potential": "psi_wall",
     "double_layer.debye_length": "debye_length", "double_layer.concentration": "concentration",
     "youngs_modulus": "E", "poisson_ratio": "nu", "thickness": "L", "gap_offset": "offset",
+    "retarded_van_der_waals.hamaker": "A", "poisson_boltzmann.potential": "psi",
+    "surface_charge": "sigma", "poisson_boltzmann.surface_charge": "sigma",
+    "poisson_boltzmann.regulation": "regulation", "poisson_boltzmann.debye_length": "debye_length",
+    "poisson_boltzmann.concentration": "concentration",
 }
 
 
