@@ -71,7 +71,14 @@ def _symmetric_state(xi, yinf, p):
         return ym, eta, 2.0 * np.sinh(0.5 * ym) ** 2
     if p == 1.0:  # constant charge: eta = yinf sigma(-xi), ym explicit
         eta = yinf * _sigmoid_c(xi)
-        ym = np.maximum(np.arcsinh(sinf * sinf / (4.0 * np.sinh(0.5 * eta))) - 0.5 * eta, 0.0)
+        eps = yinf * _sigmoid(xi)             # yinf - eta, without cancellation
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            a = np.arcsinh(sinf * sinf / (4.0 * np.sinh(0.5 * eta)))   # = ym + eta/2
+            # ym = a - eta/2 loses digits at large gaps (ym -> 0); the same difference written as a product:
+            # sinh(ym/2) = sinh((yinf + eta)/2) sinh(eps/2) / (2 sinh(eta/2) cosh((a + eta/2)/2))
+            ym = 2.0 * np.arcsinh(np.sinh(0.5 * (yinf + eta)) * np.sinh(0.5 * eps)
+                                  / (2.0 * np.sinh(0.5 * eta) * np.cosh(0.5 * (a + 0.5 * eta))))
+            ym = np.where(np.isfinite(ym), ym, a - 0.5 * eta)  # tiny eta (gaps below ~1e-30): the plain form
         return ym, eta, 2.0 * np.sinh(0.5 * ym) ** 2
     c = g * (1.0 - p) / p
     dmax = sinf / c
