@@ -264,6 +264,16 @@ def test_registered_round_trip_and_scene_use():
     assert scene.surface_forces[0].name == "poisson_boltzmann"
 
 
+def test_scene_file_round_trip(tmp_path):
+    from afm_ehd.io.scene_toml import read_scene, write_scene
+    forces = [PoissonBoltzmann(potential=(0.05, 0.02), regulation=(0.5, 1.0), concentration=1e-3),
+              ae.RetardedVanDerWaals(1e-20, wavelength=90e-9)]
+    scene = ae.Scene(ae.Sphere(5e-6), ae.Fluid(1e-3), ae.RigidWall(), ae.Approach(60e-9, 10e-9, 1e-6),
+                     surface_forces=forces)
+    write_scene(scene, tmp_path / "pb.toml")
+    assert read_scene(tmp_path / "pb.toml").surface_forces == tuple(forces)
+
+
 @pytest.mark.parametrize("kwargs, match", [
     (dict(potential=0.05, regulation=1.5, debye_length=1e-8), "regulation must lie in"),
     (dict(potential=0.05, regulation=(0.1, -0.2), debye_length=1e-8), r"regulation\[1\] \(wall\)"),
