@@ -216,6 +216,59 @@ def test_asymmetric_surfaces_match_mpmath_quadrature():
     assert min(gaps) < 0.1 and max(gaps) > 4
 
 
+def test_high_opposite_charges_near_the_attraction_minimum_match_mpmath():
+    """Constant charges 8 and -6 (205 and -154 mV): at 0.05-0.1 Debye lengths the weaker surface's potential has
+    changed sign and Newton from the superposition of the isolated profiles drove |tanh(y/4)| to 1 (NaN); the
+    continuation in the potentials solves it. mpmath: monotone profile, both surface potentials positive, C from
+    the attraction minimum (C = 1 - s2^2/2 = -199) past P = 0 to repulsion."""
+    mp.mp.dps = 25
+    y1, y2 = 8.0, -6.0
+    s1, s2 = 2 * mp.sinh(mp.mpf(y1) / 2), 2 * mp.sinh(mp.mpf(y2) / 2)
+    gaps, refs = [], []
+    for C in ("-150", "-50", "-1", "5", "100"):
+        C = mp.mpf(C)
+        top, bottom = mp.acosh(C + s1**2 / 2), mp.acosh(C + s2**2 / 2)
+        gaps.append(float(_mp_monotone_gap(C, bottom, top)))
+        refs.append(float(C - 1))
+    d, ref = np.array(gaps), np.array(refs)
+    assert 0.05 < d.min() and d.max() < 0.12
+    P, err = pbn.collocation_pressure(d, (y1, 1.0), (y2, 1.0))
+    assert np.all(np.abs(P - ref) <= 1e-8 * np.abs(ref)), (d, P, ref)
+    pb = PoissonBoltzmann(potential=(y1 * KT_E, y2 * KT_E), regulation=1.0, debye_length=3e-9)
+    assert np.all(np.abs(pb.reduced_pressure(d) - ref) <= 1e-8 * np.abs(ref))
+
+
+def test_image_attraction_table_states_an_honest_accuracy():
+    """A charged surface against an uncharged conductor: the weak-overlap amplitude is 0, the pressure (an image
+    attraction ~ exp(-2d)) falls below any that matters far out; the table's estimate has an absolute floor there
+    (it had none: 150 panels and a stated accuracy of 1e-3)."""
+    pb = PoissonBoltzmann(potential=(4 * KT_E, 0.0), regulation=(1.0, 0.0), debye_length=1e-8)
+    assert pb.contact_pressure == 0.0
+    assert pb.accuracy < 1e-8
+    d = np.geomspace(1e-3, 20.0, 60)
+    direct = pb._solve(d)[0]
+    assert np.all(direct < 0)
+    assert np.all(np.abs(pb.reduced_pressure(d) - direct) <= 1e-8 * np.abs(direct) + 1e-17)
+
+
+def test_uncharged_surfaces_have_no_double_layer():
+    pb = PoissonBoltzmann(potential=0.0, regulation=(0.0, 1.0), debye_length=1e-8)
+    h = np.geomspace(1e-12, 1e-6, 50)
+    assert np.all(pb.pressure(h) == 0.0) and np.all(pb.energy_per_area(h) == 0.0)
+
+
+def test_collocation_that_cannot_converge_is_refused_not_nan():
+    """Constant charges of 16 kT (410 mV) and opposite sign: outside what the collocation resolves at gaps of
+    ~1e-4 Debye lengths (it gave NaN); the law refuses with a ValueError naming the potentials (a fit penalises
+    such a region)."""
+    d = np.array([1.3728e-4, 2.008e-4])
+    with pytest.raises(ArithmeticError, match="did not converge"):
+        pbn.collocation_pressure(d, (16.0, 1.0), (-16.0, 1.0))
+    pb = PoissonBoltzmann(potential=(16 * KT_E, -16 * KT_E), regulation=1.0, debye_length=1e-8)
+    with pytest.raises(ValueError, match=r"potential = .* could not be solved"):
+        pb._solve(d)  # the direct solve (a table build would take seconds before failing)
+
+
 def test_collocation_reproduces_the_elliptic_solution():
     d = np.array([1e-3, 0.1, 1.0, 6.0, 15.0])
     for p in (0.0, 0.6, 1.0):

@@ -187,6 +187,10 @@ def _cheb_matrices(n):
 
 
 _CHEB = {}
+#: Collocation error (estimate) accepted before a finer grid is tried, relative to |P| ...
+_COLLOCATION_RTOL = 1e-6
+#: ... or absolute (reduced pressure): below this no pressure matters (1e-18 x 2 c0 kT).
+_ABS_FLOOR = 1e-18
 
 
 def _cheb(n):
@@ -226,11 +230,60 @@ def collocation_pressure(d, surface1, surface2, n=None, maxit=100):
         groups = [(np.ones(d.shape, bool), n)]
     for mask, deg in groups:
         if np.any(mask):
-            P[mask], err[mask] = _collocate(d[mask], surface1, surface2, deg, maxit)
+            P[mask], err[mask] = _solve_group(d[mask], surface1, surface2, deg, maxit)
+    if n is None:
+        # steep profiles (high potentials of opposite sign at small gaps): redo badly unresolved gaps once on a
+        # finer grid (the estimate is pessimistic by orders of magnitude, so only gross failures are redone)
+        redo = err > _COLLOCATION_RTOL * np.abs(P) + _ABS_FLOOR
+        if np.any(redo):
+            P[redo], err[redo] = _solve_group(d[redo], surface1, surface2, 96, maxit)
+    if not np.all(np.isfinite(err)):
+        bad = d[~np.isfinite(err)]
+        raise ArithmeticError(
+            f"Poisson-Boltzmann collocation did not converge for surfaces (y, p) = {tuple(surface1)}, "
+            f"{tuple(surface2)} at reduced gaps {bad[:3]} (Debye lengths), even by continuation in the potentials")
     return P, err
 
 
-def _collocate(d, surface1, surface2, n, maxit):
+#: Continuation in the surface potentials (fraction of their values) for gaps where Newton from superposition
+#: fails: first fraction, first step, and the smallest step tried before the gap is given up.
+_HOMOTOPY_START, _HOMOTOPY_STEP, _HOMOTOPY_MIN_STEP = 0.1, 0.1, 1e-3
+
+
+def _solve_group(d, surface1, surface2, n, maxit):
+    """``_collocate`` from the superposition guess; gaps where Newton fails are continued in the potentials.
+
+    Newton from the superposition of the isolated profiles fails (|w| driven to 1) for high potentials of
+    opposite sign at gaps of ~0.01-0.1 Debye lengths. There, gap by gap, the potentials are raised from 10 % of
+    their values to their values, each Newton solve starting from the previous profile; the step grows by 1.5
+    after a success and is halved after a failure. A gap still failing gets an infinite error estimate.
+    """
+    P, err, _, ok = _collocate(d, surface1, surface2, n, maxit)
+    for g in np.flatnonzero(~ok):
+        dg = d[g:g + 1]
+
+        def at(lam, w0=None):
+            return _collocate(dg, (lam * surface1[0], surface1[1]), (lam * surface2[0], surface2[1]), n, maxit,
+                              w0=w0)
+        lam, step = _HOMOTOPY_START, _HOMOTOPY_STEP
+        Pg, eg, w, okg = at(lam)
+        while okg[0] and lam < 1.0:
+            trial = min(1.0, lam + step)
+            Pt, et, wt, okt = at(trial, w)
+            if okt[0]:
+                lam, Pg, eg, w = trial, Pt, et, wt
+                step *= 1.5
+            else:
+                step *= 0.5
+                if step < _HOMOTOPY_MIN_STEP:
+                    break
+        converged = okg[0] and lam == 1.0
+        P[g], err[g] = Pg[0], (eg[0] if converged else np.inf)  # still failing: redone finer or refused
+    return P, err
+
+
+def _collocate(d, surface1, surface2, n, maxit, w0=None):
+    """Newton solve on an ``n``-degree grid per gap: (P, error estimate, profile w, converged mask)."""
     # unknown w = tanh(y/4): the isolated Gouy-Chapman profile is w = gamma e^-x, so w is smooth where y has
     # boundary layers (high potentials); y'' = sinh y becomes w''(1 - w^2) + 2 w w'^2 = w (1 + w^2)
     x01, D1, D2 = _cheb(n)
@@ -240,7 +293,10 @@ def _collocate(d, surface1, surface2, n, maxit):
     a2, b2, r2 = _bc_coefficients(y2, p2)
     x = d[:, None] * x01[None, :]
     g1, g2 = math.tanh(0.25 * y1), math.tanh(0.25 * y2)
-    w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))  # superposition in y
+    if w0 is None:
+        w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))  # superposition in y
+    else:
+        w = np.array(w0, dtype=float)
     inv = 1.0 / d[:, None, None]
     D1g = D1[None] * inv
     D2g = D2[None] * inv * inv
@@ -248,45 +304,71 @@ def _collocate(d, surface1, surface2, n, maxit):
     J = np.empty((G, n + 1, n + 1))
     res = np.empty((G, n + 1))
     final = False
-    for _ in range(maxit):
-        # derivatives of w - w(0): at small gaps w is nearly constant, and differentiating the constant would
-        # leave roundoff of order eps |D2| |w|, larger than the physics there (~ d^2)
-        wc = w - w[:, :1]
-        w1 = np.einsum("gij,gj->gi", D1g, wc)
-        w2 = np.einsum("gij,gj->gi", D2g, wc)
-        om = 1.0 - w * w
-        res[:] = w2 * om + 2.0 * w * w1 * w1 - w * (1.0 + w * w)
-        J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
-        J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - 1.0 - 3.0 * w * w
-        # surfaces: a s + b y = r with y = 4 atanh w; s1 = -y'(0) = -4 w'(0) / (1 - w0^2), s2 = +y'(d)
-        for row, a, b, r, sign in ((0, a1, b1, r1, -1.0), (n, a2, b2, r2, 1.0)):
-            wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
-            res[:, row] = sign * a * 4.0 * w1r / omr + b * 4.0 * np.arctanh(wr) - r
-            J[:, row, :] = (sign * a * 4.0 / omr)[:, None] * D1g[:, row, :]
-            J[:, row, row] += sign * a * 8.0 * w1r * wr / omr**2 + 4.0 * b / omr
-        step = np.linalg.solve(J, -res[..., None])[..., 0]
-        # damp so that |w| stays below 1 (at most 90 % of the way to +-1) and no step exceeds 0.5
-        room = np.where(step * w >= 0.0, (1.0 - np.abs(w)) / np.maximum(np.abs(step), 1e-300), np.inf)
-        factor = np.minimum(1.0, np.minimum(0.9 * np.min(room, axis=1), 0.5 / np.maximum(np.max(np.abs(step), axis=1),
-                                                                                           1e-300)))
-        w = w + factor[:, None] * step
-        biggest = float(np.max(np.abs(step)))
-        if final:
-            break
-        # Newton converges quadratically: after a step below 1e-7 one more leaves an error near roundoff (~1e-13)
-        final = biggest < 1e-7
+    last = np.full(G, np.inf)
+    # a failing gap (|w| driven to 1) divides by zero; it is flagged below (ok), so its warnings are noise
+    with np.errstate(all="ignore"):
+        for _ in range(maxit):
+            # derivatives of w - w(0): at small gaps w is nearly constant, and differentiating the constant would
+            # leave roundoff of order eps |D2| |w|, larger than the physics there (~ d^2)
+            wc = w - w[:, :1]
+            w1 = np.einsum("gij,gj->gi", D1g, wc)
+            w2 = np.einsum("gij,gj->gi", D2g, wc)
+            om = 1.0 - w * w
+            res[:] = w2 * om + 2.0 * w * w1 * w1 - w * (1.0 + w * w)
+            J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
+            J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - 1.0 - 3.0 * w * w
+            # surfaces: a s + b y = r with y = 4 atanh w; s1 = -y'(0) = -4 w'(0) / (1 - w0^2), s2 = +y'(d)
+            for row, a, b, r, sign in ((0, a1, b1, r1, -1.0), (n, a2, b2, r2, 1.0)):
+                wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
+                res[:, row] = sign * a * 4.0 * w1r / omr + b * 4.0 * np.arctanh(wr) - r
+                J[:, row, :] = (sign * a * 4.0 / omr)[:, None] * D1g[:, row, :]
+                J[:, row, row] += sign * a * 8.0 * w1r * wr / omr**2 + 4.0 * b / omr
+            step = _batched_solve(J, -res)
+            # damp so that |w| stays below 1 (at most 90 % of the way to the bound the step heads for, +1 or -1:
+            # a step may cross zero, so the bound is set by the step's sign, not w's) and no step exceeds 0.5
+            room = (1.0 - np.sign(step) * w) / np.maximum(np.abs(step), 1e-300)
+            factor = np.minimum(1.0, np.minimum(0.9 * np.min(room, axis=1), 0.5 / np.maximum(np.max(np.abs(step), axis=1),
+                                                                                               1e-300)))
+            w = w + factor[:, None] * step
+            last = np.max(np.abs(step), axis=1)
+            # a gap that failed (NaN) is left for the caller; it must not keep the others iterating
+            failed = ~np.isfinite(last)
+            if np.all(failed):
+                break
+            biggest = float(np.max(last[~failed]))
+            if final:
+                break
+            # Newton converges quadratically: after a step below 1e-7 one more leaves an error near roundoff (~1e-13)
+            final = biggest < 1e-7
     w1 = np.einsum("gij,gj->gi", D1g, w - w[:, :1])
     om = 1.0 - w * w
-    Pn = 8.0 * (w - w1) * (w + w1) / (om * om)  # C - 1 = 2 sinh^2(y/2) - y'^2/2 at every node
-    size = (w * w + w1 * w1) / (om * om)
+    with np.errstate(all="ignore"):  # failed gaps (|w| = 1 or NaN) are flagged in ok below
+        Pn = 8.0 * (w - w1) * (w + w1) / (om * om)  # C - 1 = 2 sinh^2(y/2) - y'^2/2 at every node
+        size = (w * w + w1 * w1) / (om * om)
     k = np.argmin(size, axis=1)
     rows = np.arange(G)
     # error estimate: the last two Chebyshev coefficients of w (its truncation error) propagated into P
     coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
     tail = np.max(coef, axis=1)
     wk, w1k, omk = w[rows, k], w1[rows, k], om[rows, k]
-    err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk**2 * (1.0 + n * n)
-    return Pn[rows, k], err
+    with np.errstate(all="ignore"):
+        err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk**2 * (1.0 + n * n)
+    ok = np.isfinite(last) & (last < 1e-7) & np.isfinite(Pn[rows, k]) & np.isfinite(err)
+    return Pn[rows, k], err, w, ok
+
+
+def _batched_solve(J, b):
+    """``J x = b`` for a stack of systems; a singular or non-finite system gives a NaN row, not an exception."""
+    try:
+        return np.linalg.solve(J, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full(b.shape, np.nan)
+        for g in range(b.shape[0]):
+            try:
+                out[g] = np.linalg.solve(J[g], b[g])
+            except np.linalg.LinAlgError:
+                pass
+        return out
 
 
 def lsa_pressure(d, yinf1, yinf2):
@@ -348,7 +430,7 @@ class PressureTable:
         Relative accuracy asked of the interpolation.
     """
 
-    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=160):
+    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48):
         g1, g2 = math.tanh(0.25 * yinf1), math.tanh(0.25 * yinf2)
         self.amplitude = 32.0 * g1 * g2
         # the weak-overlap error is ~ (y1/y2 + y2/y1) e^-d relative: start the tail where that is below tol
@@ -369,7 +451,9 @@ class PressureTable:
             coef = q @ _TO_COEF.T
             again = []
             for (a, b), qq, cc in zip(panels, q, coef):
-                scale = max(float(np.max(np.abs(qq))), 1e-300)
+                # the estimate is relative to the largest |P e^d| on the panel, with the absolute floor below
+                # which no pressure matters (image attractions far out, where the weak-overlap amplitude is 0)
+                scale = max(float(np.max(np.abs(qq))), _ABS_FLOOR * math.exp(math.exp(a)) / tol, 1e-300)
                 est = float(np.max(np.abs(cc[-2:]))) / scale
                 if est > tol and len(done) + len(again) + 2 * len(panels) < max_panels:
                     m = 0.5 * (a + b)

@@ -218,10 +218,20 @@ class PoissonBoltzmann:
     # -- the reduced solvers -------------------------------------------------------------------------------
     def _solve(self, d):
         d = np.asarray(d, dtype=float)
+        if self._y == (0.0, 0.0):  # two uncharged surfaces at zero potential: no double layer at all
+            return np.zeros_like(d), np.zeros_like(d)
         if self.symmetric:
             P = _pb.symmetric_pressure(d, self._y[0], self.regulation[0])[0]
             return P, np.zeros_like(P)
-        return _pb.collocation_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+        try:
+            return _pb.collocation_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+        except ArithmeticError as exc:
+            # a ValueError, as for parameters refused on construction (a fit penalises the region and moves on)
+            raise ValueError(
+                f"PoissonBoltzmann with potential = {_checks.shown(self.potential)} V (z e psi / k_B T = "
+                f"{self._y[0]:.4g}, {self._y[1]:.4g}) and regulation = {_checks.shown(self.regulation)}: the "
+                f"boundary-value problem between the two different surfaces could not be solved ({exc}); it is "
+                "resolved for reduced potentials up to ~12 of opposite sign at gaps above 1e-4 Debye lengths") from exc
 
     def _get_table(self):
         table = self._table
