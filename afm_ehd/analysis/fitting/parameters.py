@@ -4,32 +4,38 @@ Every fit is driven by an :class:`lmfit.Parameters` object; each parameter
 can be free, fixed (``vary=False``), bounded (``min``, ``max``) or tied
 (``expr``). The names are those of :data:`PARAMETERS`:
 
-===============  =====  ===========  ===========  ==============================================
-name             unit   default min  default max  meaning
-===============  =====  ===========  ===========  ==============================================
-E                Pa     10           1e12         coating Young's modulus
-nu               -      0            0.5          coating Poisson ratio (0.5 exact)
-L                m      1e-9         1e-2         coating thickness (bonded layer)
-viscosity        Pa s   1e-5         1e3          liquid viscosity
-A                J      -inf         inf          Hamaker constant (> 0 attractive) [#]_
-psi              V      -0.5         0.5          surface potential, both surfaces [#]_
-psi_probe        V      -0.5         0.5          probe surface potential
-psi_wall         V      -0.5         0.5          wall surface potential
-debye_length     m      1e-10        1e-5         Debye screening length
-concentration    mol/L  1e-9         5            1:1 salt concentration
-offset           m      -0.9 D_min   D_max        gap offset: true gap = recorded gap + offset
-spring_constant  N/m    k (1 - 3 s)  k (1 + 3 s)  cantilever spring constant (force curves) [#]_
-slip_length      m      0            1e-5         Navier slip length (drag fits)
-contact_point    m      -inf         inf          indentation: tip position at contact
-baseline         N      -inf         inf          indentation: force baseline offset
-W                J/m^2  0            10           indentation: work of adhesion (JKR, DMT)
-fluidity         -      0            0.95         indentation: power-law rheology exponent beta
-E0               Pa     1e-3         1e12         power-law modulus at omega tau0 = 1 (viscoelastic)
-alpha            -      0            1            power-law exponent (viscoelastic)
-E_rubbery        Pa     1e-3         1e12         Zener relaxed modulus (viscoelastic)
-E_glassy         Pa     1e-3         1e12         Zener instantaneous modulus (viscoelastic)
-tau              s      1e-9         1e6          Zener relaxation time (viscoelastic)
-===============  =====  ===========  ===========  ==============================================
+================  =====  ===========  ===========  ==========================================================
+name              unit   default min  default max  meaning
+================  =====  ===========  ===========  ==========================================================
+E                 Pa     10           1e12         coating Young's modulus
+nu                -      0            0.5          coating Poisson ratio (0.5 exact)
+L                 m      1e-9         1e-2         coating thickness (bonded layer)
+viscosity         Pa s   1e-5         1e3          liquid viscosity
+A                 J      -inf         inf          Hamaker constant (> 0 attractive) [#]_
+psi               V      -0.5         0.5          surface potential, both surfaces [#]_
+psi_probe         V      -0.5         0.5          probe surface potential
+psi_wall          V      -0.5         0.5          wall surface potential
+debye_length      m      1e-10        1e-5         Debye screening length
+concentration     mol/L  1e-9         5            1:1 salt concentration
+offset            m      -0.9 D_min   D_max        gap offset: true gap = recorded gap + offset
+spring_constant   N/m    k (1 - 3 s)  k (1 + 3 s)  cantilever spring constant (force curves) [#]_
+slip_length       m      0            1e-5         Navier slip length (drag fits)
+contact_point     m      -inf         inf          indentation: tip position at contact
+baseline          N      -inf         inf          indentation: force baseline offset
+W                 J/m^2  0            10           indentation: work of adhesion (JKR, DMT)
+fluidity          -      0            0.95         indentation: power-law rheology exponent beta
+E0                Pa     1e-3         1e12         power-law modulus at omega tau0 = 1 (viscoelastic)
+alpha             -      0            1            power-law exponent (viscoelastic)
+E_rubbery         Pa     1e-3         1e12         Zener relaxed modulus (viscoelastic)
+E_glassy          Pa     1e-3         1e12         Zener instantaneous modulus (viscoelastic)
+tau               s      1e-9         1e6          Zener relaxation time (viscoelastic)
+sigma             C/m^2  -1           1            surface charge density, both surfaces (PB law)
+sigma_probe       C/m^2  -1           1            probe surface charge density (PB law)
+sigma_wall        C/m^2  -1           1            wall surface charge density (PB law)
+regulation        -      0            1            charge regulation, 0 = const. potential, 1 = const. charge
+regulation_probe  -      0            1            probe regulation parameter (PB law)
+regulation_wall   -      0            1            wall regulation parameter (PB law)
+================  =====  ===========  ===========  ==========================================================
 
 .. [#] lmfit treats bounds less than 1e-13 apart as equal, so A [J] gets no
    default bounds; bound it only with ``expr`` tricks or rescaled units.
@@ -150,6 +156,13 @@ PARAMETERS: dict[str, ParameterSpec] = {s.name: s for s in (
     ParameterSpec("E_rubbery", "Pa", 1e-3, 1e12, "Zener relaxed modulus"),
     ParameterSpec("E_glassy", "Pa", 1e-3, 1e12, "Zener instantaneous modulus"),
     ParameterSpec("tau", "s", 1e-9, 1e6, "Zener relaxation time"),
+    # the exact Poisson-Boltzmann double layer (physics.poisson_boltzmann)
+    ParameterSpec("sigma", "C/m^2", -1.0, 1.0, "surface charge density (both surfaces)", "linear", 0.005),
+    ParameterSpec("sigma_probe", "C/m^2", -1.0, 1.0, "probe surface charge density", "linear", 0.005),
+    ParameterSpec("sigma_wall", "C/m^2", -1.0, 1.0, "wall surface charge density", "linear", 0.005),
+    ParameterSpec("regulation", "", 0.0, 1.0, "charge-regulation parameter (0 CP, 1 CC)", "linear", 0.25),
+    ParameterSpec("regulation_probe", "", 0.0, 1.0, "probe charge-regulation parameter", "linear", 0.25),
+    ParameterSpec("regulation_wall", "", 0.0, 1.0, "wall charge-regulation parameter", "linear", 0.25),
 )}
 
 #: Physics field name -> fit name (module notes). ``<law>.<field>`` of any other law maps to ``<law>_<field>``.
@@ -159,6 +172,10 @@ ALIASES: dict[str, str] = {
     "probe_potential": "psi_probe", "wall_potential": "psi_wall",
     "double_layer.debye_length": "debye_length", "double_layer.concentration": "concentration",
     "youngs_modulus": "E", "poisson_ratio": "nu", "thickness": "L", "gap_offset": "offset",
+    "retarded_van_der_waals.hamaker": "A", "poisson_boltzmann.potential": "psi",
+    "surface_charge": "sigma", "poisson_boltzmann.surface_charge": "sigma",
+    "poisson_boltzmann.regulation": "regulation", "poisson_boltzmann.debye_length": "debye_length",
+    "poisson_boltzmann.concentration": "concentration",
 }
 
 
