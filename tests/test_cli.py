@@ -282,3 +282,22 @@ def test_module_entry_point_in_a_subprocess(tmp_path):
                          text=True, env=env, cwd=tmp_path, timeout=120)
     assert bad.returncode == 2
     assert bad.stderr.strip() == "afm-ehd: error: nothere.toml does not exist"
+
+
+def test_third_party_deprecations_are_not_printed(monkeypatch, capsys):
+    # mpmath's DeprecationWarnings (issued when its lazy modules are walked) reached the CLI's output
+    import warnings
+
+    import afm_ehd.cli.main as cli_main
+
+    def dispatch(args):
+        warnings.warn("the math2 module is deprecated", DeprecationWarning)
+        warnings.warn("a pending one", PendingDeprecationWarning)
+        warnings.warn("a user-facing one", UserWarning)
+        return 0
+
+    monkeypatch.setattr(cli_main, "_dispatch", dispatch)
+    assert cli_main.main([]) == 0
+    err = capsys.readouterr().err
+    assert "a user-facing one" in err
+    assert "deprecated" not in err and "pending" not in err

@@ -301,6 +301,10 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            # deprecations are for developers of the code that raises them (mpmath warns on module walks): a
+            # CLI user can do nothing about them, and they would break the one-line-per-problem output
+            warnings.simplefilter("ignore", DeprecationWarning)
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
             warnings.showwarning = _show_warning  # restored on leaving the block
             return _dispatch(args)
     except BrokenPipeError:  # the reader went away (afm-ehd ... | head): not an error of ours
