@@ -103,7 +103,11 @@ def test_hydrodynamic_pressure_peaks_at_closest_approach_unlike_the_paper(approa
 
 # -- figures 'V_apprec_hd', 'V_apprec_dlvo' ------------------------------------------------------------------------
 def _check_ramps(rs, all_thicknesses):
-    assert rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] < 0.04   # predominantly one-way: Reynolds
+    # predominantly one-way: Reynolds' law holds in the deformed axis gap h(0) = Z + w(0) to the elastic
+    # correction; against the paper's H_O = Z (the sphere's height) the wall's give lowers the force below it
+    dev_gap = rs["no DLVO: the same against the axis gap h(0) = Z + w(0) instead of H_O = Z"]
+    assert dev_gap < 0.04
+    assert dev_gap < rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] < 0.2
     assert rs["no DLVO: approach force > 0, recession force < 0"]
     assert rs["no DLVO: |w| grows with speed"]
     assert rs["no DLVO: largest |w| at omega-hat = 1e-4 Hz [m]"] < 1e-12   # the paper: below 1e-3 nm
@@ -116,9 +120,19 @@ def _check_ramps(rs, all_thicknesses):
             assert rs[f"{dl}: peak F thin > thick > semi-infinite"]
             assert rs[f"{dl}: peak w thin < thick < semi-infinite"]
     if all_thicknesses:
+        # the largest deviation from the law in H_O = Z: the softest wall, the fastest speed, the closest approach
+        assert rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] > 0.1
+        where = rs["no DLVO: ... where (kind, layer, omega-hat [Hz], H_O [m], |F| / law)"]
+        assert where[1:3] == ("semi-infinite", 0.1)
+        assert where[3] == pytest.approx(5e-9)
+        assert where[4] < 1.0   # below the law: the wall gives way, the axis gap is wider than Z
         # the paper: below 1e-3 nm on the thin layer; here 2.6e-3 nm at 5 nm, the Winkler value L p / M
         assert rs["no DLVO: largest |w| on the thin layer [m]"] == pytest.approx(
             rs["no DLVO: Winkler estimate of that deflection [m]"], rel=0.05)
+    # the elastic correction grows with the speed; at the slowest speed the law holds in H_O = Z too
+    per_speed = rs["no DLVO: ... at each omega-hat (slowest first)"]
+    assert list(per_speed) == sorted(per_speed)
+    assert per_speed[0] < 0.01
 
 
 def test_ramp_speeds_on_the_thick_layer():
@@ -264,6 +278,17 @@ def test_quasi_steady_high_frequency_cases():
     assert qs["1 kHz, 1 nm: force residual from a sinusoid"] < 0.01
     assert (qs["1 kHz, 1 nm: deflection phase from the drive axis [deg]"]
             < qs["1 kHz, 1 nm: force phase from the drive axis [deg]"] / 3)
+    # the loops against the paper's H_O = Z are ellipses (no self-crossing), the force falling as the sphere
+    # rises, the deflection's far more eccentric; against the axis gap h(0) the 35 nm force loop is a figure-eight
+    # and every loop tilts the other way
+    for h0 in (1, 35):
+        (nF, tF), (nw, tw) = (qs[f"1 kHz, {h0} nm: {q} loop against H_O = Z: self-crossings, tilt"]
+                              for q in ("force", "deflection"))
+        assert nF == nw == 0
+        assert tF < 0 and tw < 0 and abs(tw) > abs(tF) + 0.3
+        for q in ("force", "deflection"):
+            assert qs[f"1 kHz, {h0} nm: {q} loop against the axis gap h(0): self-crossings, tilt"][1] > 0
+    assert qs["1 kHz, 35 nm: force loop against the axis gap h(0): self-crossings, tilt"][0] == 1
     # 1 kHz, 35 nm: the force close to a sinusoid, the deflection less so; G* as at small amplitude
     assert qs["1 kHz, 35 nm: force residual from a sinusoid"] < 0.1
     assert (qs["1 kHz, 35 nm: deflection residual from a sinusoid"]

@@ -186,11 +186,18 @@ def check_approach_recession(preset: str = "fast") -> dict:
 def _ramp(kind, thickness_label, forces_label, freq_hat, preset):
     wall = ae.ElasticLayer(E_SOFT, 0.45, THICKNESS[thickness_label])
     r = _quiet_simulate(paper_ramp(kind, wall, DLVO[forces_label], freq_hat), preset, samples=120)
-    return np.asarray(r.gap), np.asarray(r.force), np.asarray(r.deflection)
+    # the paper's H_O is "the separation of sphere from origin": the apex height Z above the undeformed
+    # interface, i.e. the prescribed drive (not the deformed axis gap h(0) = Z + w(0), kept for comparison)
+    return np.asarray(r.apex_height), np.asarray(r.force), np.asarray(r.deflection), np.asarray(r.gap)
 
 
 def check_ramp_speeds(freqs=(1e-4, 1e-3, 1e-2, 1e-1), thicknesses=tuple(THICKNESS), preset: str = "fast") -> dict:
-    """Figures 'V_apprec_hd' and 'V_apprec_dlvo': |F| and |w(0)| against the axis gap H_O.
+    """Figures 'V_apprec_hd' and 'V_apprec_dlvo': |F| and |w(0)| against H_O, the sphere's height Z.
+
+    ``H_O`` is the paper's "separation of sphere from origin", the apex
+    height ``Z`` above the undeformed interface (``Result.apex_height``, the
+    prescribed drive), not the deformed axis gap ``h(0) = Z + w(0)``; the
+    Reynolds check is also given against ``h(0)`` for comparison.
 
     The paper's speeds V = 2 pi omega-hat h0, omega-hat = 1e-4 .. 1e-1 Hz; its
     three thicknesses; no, moderate and strong DLVO; approach and recession.
@@ -201,16 +208,25 @@ def check_ramp_speeds(freqs=(1e-4, 1e-3, 1e-2, 1e-1), thicknesses=tuple(THICKNES
     out = {}
     # no DLVO: |F| = 6 pi mu R^2 V / H_O (the paper's law in dimensional form, MODEL.md erratum 8), after the
     # first 3 of 120 samples: the fastest recession from the half-space has no quasi-steady start and starts from rest
-    dev = 0.0
-    for (kind, lab, dl, f), (h, F, w) in runs.items():
+    dev, dev_gap, where, per_speed = 0.0, 0.0, None, dict.fromkeys(freqs, 0.0)
+    for (kind, lab, dl, f), (z, F, w, h) in runs.items():
         if dl == "no DLVO":
-            law = 6 * math.pi * mu * R**2 * TWO_PI * f * H0_LOW / h
-            dev = max(dev, float(np.max(np.abs(np.abs(F[3:]) / law[3:] - 1.0))))
+            v = TWO_PI * f * H0_LOW
+            ratio = np.abs(F[3:]) / (6 * math.pi * mu * R**2 * v / z[3:])
+            d = np.abs(ratio - 1.0)
+            per_speed[f] = max(per_speed[f], float(d.max()))
+            if d.max() > dev:
+                dev, where = float(d.max()), (kind, lab, f, float(z[3:][int(np.argmax(d))]),
+                                              float(ratio[int(np.argmax(d))]))
+            dev_gap = max(dev_gap, float(np.max(np.abs(np.abs(F[3:]) / (6 * math.pi * mu * R**2 * v / h[3:]) - 1.0))))
     out["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] = dev
+    out["no DLVO: ... where (kind, layer, omega-hat [Hz], H_O [m], |F| / law)"] = where
+    out["no DLVO: ... at each omega-hat (slowest first)"] = tuple(per_speed[f] for f in freqs)
+    out["no DLVO: the same against the axis gap h(0) = Z + w(0) instead of H_O = Z"] = dev_gap
     out["no DLVO: approach force > 0, recession force < 0"] = all(
         (F > 0).all() if kind == "approach" else (F < 0).all()
-        for (kind, _, dl, _), (_, F, _) in runs.items() if dl == "no DLVO")
-    thin = [np.abs(w).max() for (kind, lab, dl, f), (_, _, w) in runs.items() if dl == "no DLVO" and lab == "thin"]
+        for (kind, _, dl, _), (_, F, _, _) in runs.items() if dl == "no DLVO")
+    thin = [np.abs(w).max() for (kind, lab, dl, f), (_, _, w, _) in runs.items() if dl == "no DLVO" and lab == "thin"]
     if thin:
         out["no DLVO: largest |w| on the thin layer [m]"] = float(max(thin))
         # Winkler estimate at the fastest speed and the smallest gap: w = L p (1 + nu)(1 - 2 nu) / (E (1 - nu))
@@ -218,19 +234,19 @@ def check_ramp_speeds(freqs=(1e-4, 1e-3, 1e-2, 1e-1), thicknesses=tuple(THICKNES
         out["no DLVO: Winkler estimate of that deflection [m]"] = (THICKNESS["thin"] * p * 1.45 * 0.1
                                                                    / (E_SOFT * 0.55))
     out["no DLVO: largest |w| at omega-hat = 1e-4 Hz [m]"] = float(max(
-        np.abs(w).max() for (kind, lab, dl, f), (_, _, w) in runs.items() if dl == "no DLVO" and f == min(freqs)))
+        np.abs(w).max() for (kind, lab, dl, f), (_, _, w, _) in runs.items() if dl == "no DLVO" and f == min(freqs)))
     out["no DLVO: |w| grows with speed"] = all(
         np.abs(runs["approach", lab, "no DLVO", a][2]).max() < np.abs(runs["approach", lab, "no DLVO", b][2]).max()
         for lab in thicknesses for a, b in zip(freqs, freqs[1:]))
-    # DLVO: the same sign and magnitude both ways and at every speed, except at large gaps: the smallest axis
-    # gap at which recession and approach (or the fastest and the slowest speed) differ by more than 10 %
+    # DLVO: the same sign and magnitude both ways and at every speed, except at large gaps: the smallest sphere
+    # height H_O = Z at which recession and approach (or the fastest and the slowest speed) differ by more than 10 %
     for dl in ("moderate DLVO", "strong DLVO"):
         both, speed = [], []
         for lab in thicknesses:
-            hs, Fs, _ = runs["approach", lab, dl, min(freqs)]
+            hs, Fs = runs["approach", lab, dl, min(freqs)][:2]
             for f in freqs:
-                ha, Fa, _ = runs["approach", lab, dl, f]
-                hr, Fr, _ = runs["recession", lab, dl, f]
+                ha, Fa = runs["approach", lab, dl, f][:2]
+                hr, Fr = runs["recession", lab, dl, f][:2]
                 both.append(ha[np.abs(np.interp(ha, hr, Fr) / Fa - 1.0) > 0.1].min(initial=np.inf))
                 speed.append(ha[np.abs(np.interp(ha, hs[::-1], Fs[::-1]) / Fa - 1.0) > 0.1].min(initial=np.inf))
         out[f"{dl}: recession and approach F differ by > 10 % only above H_O [m]"] = float(min(both))

@@ -72,16 +72,22 @@ def approach_recession(ar):
 
 
 def ramp_speeds(rs):
-    """Figures 'V_apprec_hd', 'V_apprec_dlvo': |F| and |w(0)| against the axis gap H_O."""
+    """Figures 'V_apprec_hd', 'V_apprec_dlvo': |F| and |w(0)| against H_O, the sphere's apex height Z.
+
+    The paper's H_O is the sphere's separation from the origin (the prescribed drive Z), not the deformed
+    axis gap h(0) = Z + w(0); panel (a) adds the fastest run against h(0), grey, for comparison.
+    """
     runs, freqs = rs["_runs"], rs["_freqs"]
     fig, axs = _fig(2, 2, 4.6, 3.4)
     have = [lab for lab in ("semi-infinite", "thick", "thin") if ("approach", lab, "no DLVO", freqs[0]) in runs]
     for i, f in enumerate(freqs):
-        h, F, _ = runs["approach", have[0], "no DLVO", f]
+        h, F, _, gap = runs["approach", have[0], "no DLVO", f]
         axs[0, 0].plot(h * 1e9, np.abs(F), color=f"C{i}", label=f"{f:g} Hz")
         axs[0, 0].plot(h * 1e9, 6 * np.pi * 1e-3 * 1e-6 * 2 * np.pi * f * 45e-9 / h, "k:", lw=0.8)
+        if f == max(freqs):
+            axs[0, 0].plot(gap * 1e9, np.abs(F), color="0.6", lw=0.8, label=f"{f:g} Hz against $h(0)$")
         for lab, ls in zip([x for x in have if x != "thin"], ("-", "--")):
-            h, _, w = runs["approach", lab, "no DLVO", f]
+            h, _, w, _ = runs["approach", lab, "no DLVO", f]
             axs[0, 1].plot(h * 1e9, np.abs(w) * 1e9, color=f"C{i}", ls=ls,
                            label=f"{lab}, {f:g} Hz" if f >= 1e-3 else None)
     axs[0, 0].set(title=f"(a) no DLVO, {have[0]}: $|F|$ (dotted: $6 \\pi \\mu R^2 V / H_O$)", ylabel="$|F|$ [N]")
@@ -90,14 +96,14 @@ def ramp_speeds(rs):
     for lab, c in [(x, c) for x, c in (("semi-infinite", "C0"), ("thick", "C1"), ("thin", "C2")) if x in have]:
         for dl, lw in (("strong DLVO", 2.0), ("moderate DLVO", 1.0)):
             for kind, ls in (("approach", "-"), ("recession", "--")):
-                h, F, w = runs[kind, lab, dl, f]
+                h, F, w, _ = runs[kind, lab, dl, f]
                 name = f"{lab}, {dl.split()[0]}" if kind == "approach" else None
                 axs[1, 0].plot(h * 1e9, np.abs(F), color=c, lw=lw, ls=ls, label=name)
                 axs[1, 1].plot(h * 1e9, np.abs(w) * 1e9, color=c, lw=lw, ls=ls)
     axs[1, 0].set(title=f"(c) DLVO, {f:g} Hz: $|F|$ (dashed: recession)", ylabel="$|F|$ [N]")
     axs[1, 1].set(title=f"(d) DLVO, {f:g} Hz: $|w(0)|$ (dashed: recession)", ylabel="$|w(0)|$ [nm]")
     for ax in axs.flat:
-        ax.set(xscale="log", yscale="log", xlabel="axis gap $H_O$ [nm]")
+        ax.set(xscale="log", yscale="log", xlabel="sphere height $H_O = Z$ [nm]")
         if ax.get_legend_handles_labels()[1]:
             ax.legend(fontsize="x-small")
     fig.suptitle("approach and recession at V = 2 pi f h0 (R = 1 mm, 95 nm <-> 5 nm, E = 17.5 MPa, nu = 0.45)",
@@ -205,10 +211,16 @@ def potential_sweep(zs):
 
 
 def quasi_steady(qs):
-    """Figures 'F_vs_t', 'F_vs_H0', 'l_vs_t_freq': the last cycle of the four high-frequency cases."""
+    """Figures 'F_vs_t', 'F_vs_H0', 'l_vs_H0': the last cycle of the four high-frequency cases.
+
+    The loops are drawn against the paper's H_O, the sphere's height Z above the undeformed interface (the
+    drive); the thin grey force loops are the same runs against the deformed axis gap h(0) = Z + w(0). The
+    deflection's time course ('l_vs_t_freq') is left out to keep the PNG under 150 kB: its lag and its
+    distance from a sinusoid are the page's numbers.
+    """
     runs = qs["_runs"]
     cases = [(f, h0) for f in (10.0, 1e3) for h0 in (1e-9, 35e-9)]
-    fig, axs = _fig(3, 4, 3.0, 2.4)
+    fig, axs = _fig(3, 4, 2.9, 2.2)
     for j, (f, h0) in enumerate(cases):
         title = f"{f:g} Hz, h0 = {h0 * 1e9:g} nm"
         for dl, ls in (("no DLVO", "-"), ("moderate DLVO", "--")):
@@ -218,8 +230,10 @@ def quasi_steady(qs):
             keep = r.time >= r.time[-1] - 1.0 / f * (1 + 1e-9)
             phase = (r.time[keep] - r.time[keep][0]) * f  # 0 .. 1 over the last cycle
             axs[0, j].plot(phase, r.force[keep] * 1e6, ls=ls, label=dl)
-            axs[1, j].plot(r.gap[keep] * 1e9, r.force[keep] * 1e6, ls=ls)
-            axs[2, j].plot(phase, r.deflection[keep] * 1e9, ls=ls)
+            axs[1, j].plot(r.apex_height[keep] * 1e9, r.force[keep] * 1e6, ls=ls)
+            axs[2, j].plot(r.apex_height[keep] * 1e9, r.deflection[keep] * 1e9, ls=ls)
+            if dl == "no DLVO":
+                axs[1, j].plot(r.gap[keep] * 1e9, r.force[keep] * 1e6, color="0.6", lw=0.8, label="against $h(0)$")
         if (f, h0) == (10.0, 1e-9):
             r = qs["_one_way"]
             keep = r.time >= r.time[-1] - 1.0 / f * (1 + 1e-9)
@@ -228,11 +242,12 @@ def quasi_steady(qs):
             axs[0, j].text(0.5, 0.9, f"no DLVO: {qs['_failures'][f, h0, 'no DLVO']}", transform=axs[0, j].transAxes,
                            ha="center", fontsize="x-small", color="C0")
         axs[0, j].set(title=title, xlabel="$t f$ over the last cycle [-]", ylabel=r"$F$ [$\mu$N]")
-        axs[1, j].set(xlabel="axis gap $H_O$ [nm]", ylabel=r"$F$ [$\mu$N]")
-        axs[2, j].set(xlabel="$t f$ over the last cycle [-]", ylabel="$w(0)$ [nm]")
+        axs[1, j].set(xlabel="sphere height $H_O = Z$ [nm]", ylabel=r"$F$ [$\mu$N]")
+        axs[2, j].set(xlabel="sphere height $H_O = Z$ [nm]", ylabel="$w(0)$ [nm]")
         axs[0, j].legend(fontsize="xx-small")
-    fig.suptitle("quasi-steady last cycle: R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s "
-                 "(dashed: moderate DLVO)", fontsize="medium")
+        axs[1, j].legend(fontsize="xx-small")
+    fig.suptitle("quasi-steady last cycle: R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s\n"
+                 "(dashed: moderate DLVO; grey: the force against the axis gap h(0) = Z + w(0) instead of Z)", fontsize="medium")
     return fig
 
 

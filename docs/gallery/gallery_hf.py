@@ -143,6 +143,28 @@ def _last_cycle_fit(t, y, f):
     return math.atan2(-coef[2], coef[1]), amp, float(np.sqrt(np.mean(resid**2)) / amp)
 
 
+def loop_self_crossings(x, y) -> int:
+    """How often the closed polygon through the points (x, y) crosses itself: 0 for an ellipse, 1 for a
+    figure-eight. Both axes are scaled to unit range first; only proper crossings of non-adjacent edges count."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    p = np.column_stack([(x - x.min()) / np.ptp(x), (y - y.min()) / np.ptp(y)])
+    a, b = p, np.roll(p, -1, axis=0)  # edges a[i] -> b[i], closing the loop
+    n = len(p)
+
+    def orient(o, q, r):
+        return np.sign((q[..., 0] - o[..., 0]) * (r[..., 1] - o[..., 1]) - (q[..., 1] - o[..., 1]) * (r[..., 0] - o[..., 0]))
+
+    count = 0
+    for i in range(n):
+        j = np.arange(i + 2, n if i else n - 1)  # non-adjacent edges after i (edge n-1 touches edge 0)
+        if j.size == 0:
+            continue
+        d1, d2 = orient(a[i], b[i], a[j]), orient(a[i], b[i], b[j])
+        d3, d4 = orient(a[j], b[j], a[i][None, :]), orient(a[j], b[j], b[i][None, :])
+        count += int(np.sum((d1 * d2 < 0) & (d3 * d4 < 0)))
+    return count
+
+
 def check_quasi_steady(preset: str = "fast", cycles: int = 8) -> dict:
     """Figures 'F_vs_t' .. 'pall_vs_t': R = 10 um, D = 50 nm, 1 um layer, E = 1 MPa, mu = 0.1 Pa s.
 
@@ -181,6 +203,18 @@ def check_quasi_steady(preset: str = "fast", cycles: int = 8) -> dict:
         out["1 kHz, 1 nm: force lag behind the drive [deg]"])
     out["1 kHz, 1 nm: deflection phase from the drive axis [deg]"] = axis(
         out["1 kHz, 1 nm: deflection lag behind the drive [deg]"])
+    # the loops of figure 'F_vs_H0' against the paper's H_O (the sphere's height Z, the drive) and, for
+    # comparison, against the deformed axis gap h(0) = Z + w(0); the last cycle without its repeated end point.
+    # Self-crossings: 0 for an ellipse, 1 for a figure-eight; tilt: the correlation of F (or w) with the abscissa
+    for h0 in (1e-9, 35e-9):
+        rr = runs[1e3, h0, "no DLVO"]
+        keep = np.nonzero(rr.time >= rr.time[-1] - 1.0 / 1e3 * (1 + 1e-9))[0][:-1]
+        for q, y in (("force", rr.force), ("deflection", rr.deflection)):
+            for xname, x in (("H_O = Z", rr.apex_height), ("the axis gap h(0)", rr.gap)):
+                out[f"1 kHz, {h0 * 1e9:g} nm: {q} loop against {xname}: self-crossings, tilt"] = (
+                    loop_self_crossings(x[keep], y[keep]), float(np.corrcoef(x[keep], y[keep])[0, 1]))
+        out[f"1 kHz, {h0 * 1e9:g} nm: peak-to-peak of h(0) / of Z"] = float(np.ptp(rr.gap[keep])
+                                                                             / np.ptp(rr.apex_height[keep]))
     out["1 kHz, 1 nm: force residual from a sinusoid"] = _last_cycle_fit(r.time, r.force, 1e3)[2]
     out["1 kHz, 1 nm: deflection residual from a sinusoid"] = _last_cycle_fit(r.time, r.deflection, 1e3)[2]
     r = runs[1e3, 35e-9, "no DLVO"]
