@@ -228,6 +228,29 @@ def test_poisson_sweep():
     assert ps["DLVO: smallest mean F / max attractive F"] > 3
 
 
+@pytest.mark.slow  # 76 runs at fast and 4 at default, ~30 s CPU
+def test_the_papers_non_monotonic_features_are_not_found():
+    nm = gallery.check_nonmonotonic_features(preset="fast")
+    # the contrasts are small (steps down to ~3e-4, ratios 1.0015 .. 1.005), below the preset's error bound on
+    # each run, but resolved: the default preset reproduces the smallest of them to a tenth of itself
+    for key in ("F_L: smallest nu = 0.5 / 0.45 ratio - 1, at fast and at default preset",
+                "F_L: smallest step of F_att or F_rep between neighbouring script-L, at fast and at default preset"):
+        coarse, fine = nm[key]
+        assert fine > 0 and abs(coarse - fine) < 0.1 * fine, key
+    # 'F_L' wiggles: none on 16 thicknesses over the paper's three decades of script-L
+    for q in ("F_att", "F_rep"):
+        assert nm[f"F_L: interior extrema of {q} over script-L (nu = 0, 0.45, 0.5)"] == (0, 0, 0)
+    # the nu = 0.5 and 0.45 max repulsive lines do not cross: nu = 0.5 stays above
+    assert nm["F_L: crossings of the nu = 0.5 and 0.45 max repulsive lines"] == 0
+    assert nm["F_L: max repulsive F, nu = 0.5 over nu = 0.45 (smallest, largest over script-L)"][0] > 1.0
+    # 'F_nu': no local minimum of the semi-infinite max repulsive force near nu = 0.5 (nor any extremum)
+    for lab in ("semi-infinite", "thick"):
+        for q in ("F_att", "F_rep"):
+            assert nm[f"F_nu, {lab}: interior extrema of {q} over nu"] == 0
+    lo, hi = nm["F_nu, semi-infinite: max repulsive F at nu = 0.5 over its value at 0.45, 0.49"]
+    assert lo > hi > 1.0
+
+
 @pytest.mark.slow
 def test_hamaker_sweep():
     hs = gallery.check_hamaker_sweep(**gallery.ARGS["hamaker_sweep"], preset="fast")

@@ -421,3 +421,71 @@ def check_potential_sweep(potentials=(0.025, 0.1, 0.4, 1.0, 2.5), hamakers=(0.0,
             for a in hamakers for p in potentials)
     out["_data"], out["_potentials"], out["_hamakers"] = data, potentials, hamakers
     return out
+
+
+# -- the paper's non-monotonic features of figures 'F_L' and 'F_nu' (no DLVO) ----------------------------------------
+def _interior_extrema(values):
+    """Indices of the interior local extrema of a sequence (where its successive differences change sign)."""
+    d = np.diff(np.asarray(values, dtype=float))
+    return [i + 1 for i in range(len(d) - 1) if d[i] * d[i + 1] < 0]
+
+
+def _smallest_step(values):
+    """Smallest |relative change| between successive values: how far from flat (and from noise) a trend is."""
+    v = np.asarray(values, dtype=float)
+    return float(np.min(np.abs(np.diff(v)) / np.abs(v[:-1])))
+
+
+def check_nonmonotonic_features(scaled=tuple(np.geomspace(0.07, 70.0, 16)),
+                                nus=(0.0, 0.1, 0.2, 0.3, 0.4, 0.42, 0.44, 0.45, 0.46, 0.47, 0.48, 0.49, 0.495, 0.5),
+                                preset="fast") -> dict:
+    """The peculiarities the paper reports without DLVO, on finer grids than its figures: what afm_ehd finds.
+
+    Figure 'F_L': the lines "exhibit wiggles, and even deviate from monotonic
+    variation" (max attractive force, semi-infinite end; max repulsive force,
+    thick), and the max repulsive lines of nu = 0.5 and 0.45 cross. Figure
+    'F_nu': the max repulsive force of the semi-infinite layer has a local
+    minimum close to nu = 0.5. ``scaled``: script-L values (nu = 0, 0.45, 0.5);
+    ``nus``: Poisson ratios on the semi-infinite and thick layers.
+    """
+    tnus = (0.0, 0.45, 0.5)
+    ts = {nu: sweep(scaled, lambda s, nu=nu: (s * LENGTH_SCALE, nu, ()), preset) for nu in tnus}
+    ps = {lab: sweep(nus, lambda nu, lab=lab: (THICKNESS[lab], nu, ()), preset) for lab in ("semi-infinite", "thick")}
+    out = {}
+    for q in ("F_att", "F_rep"):
+        out[f"F_L: interior extrema of {q} over script-L (nu = 0, 0.45, 0.5)"] = tuple(
+            len(_interior_extrema([ts[nu][s][q] for s in scaled])) for nu in tnus)
+        out[f"F_L: smallest relative step of {q} between neighbouring script-L"] = min(
+            _smallest_step([ts[nu][s][q] for s in scaled]) for nu in tnus)
+    ratio = [ts[0.5][s]["F_rep"] / ts[0.45][s]["F_rep"] for s in scaled]
+    out["F_L: max repulsive F, nu = 0.5 over nu = 0.45 (smallest, largest over script-L)"] = (
+        float(min(ratio)), float(max(ratio)))
+    out["F_L: crossings of the nu = 0.5 and 0.45 max repulsive lines"] = int(
+        np.sum(np.diff(np.sign(np.asarray(ratio) - 1.0)) != 0))
+    for lab in ps:
+        for q in ("F_att", "F_rep"):
+            out[f"F_nu, {lab}: interior extrema of {q} over nu"] = len(_interior_extrema([ps[lab][nu][q]
+                                                                                          for nu in nus]))
+    v = [ps["semi-infinite"][nu]["F_rep"] for nu in nus]
+    out["F_nu, semi-infinite: max repulsive F at nu = 0.5 over its value at 0.45, 0.49"] = (
+        float(v[-1] / v[nus.index(0.45)]), float(v[-1] / v[nus.index(0.49)]))
+    out["F_nu, semi-infinite: smallest relative step of max repulsive F between neighbouring nu"] = _smallest_step(v)
+    # the contrasts above (1e-4 .. 5e-3) are far below the preset's error bound (1e-2 fast, 1e-3 default), but that
+    # bound is on each run's absolute accuracy; the discretisation error is nearly the same for neighbouring cases.
+    # Shown, not assumed: the smallest nu = 0.5 / 0.45 ratio and the smallest script-L step, recomputed at a finer
+    # preset, change by far less than their distance from 1
+    finer = {"fast": "default", "default": "accurate"}.get(preset)
+    if finer:
+        i = int(np.argmin(ratio))
+        r_fine = (oscillation_extremes(scaled[i] * LENGTH_SCALE, 0.5, (), finer)["F_rep"]
+                  / oscillation_extremes(scaled[i] * LENGTH_SCALE, 0.45, (), finer)["F_rep"])
+        out[f"F_L: smallest nu = 0.5 / 0.45 ratio - 1, at {preset} and at {finer} preset"] = (ratio[i] - 1.0,
+                                                                                            r_fine - 1.0)
+        steps = [(abs(ts[nu][b][q] / ts[nu][a][q] - 1.0), q, nu, a, b) for q in ("F_att", "F_rep") for nu in tnus
+                 for a, b in zip(scaled, scaled[1:])]
+        step, q, nu, a, b = min(steps)
+        fine = [oscillation_extremes(x * LENGTH_SCALE, nu, (), finer)[q] for x in (a, b)]
+        out[f"F_L: smallest step of F_att or F_rep between neighbouring script-L, at {preset} and at {finer} preset"] = (
+            step, abs(fine[1] / fine[0] - 1.0))
+    out["_thickness"], out["_poisson"], out["_scaled"], out["_nus"] = ts, ps, scaled, nus
+    return out

@@ -339,3 +339,33 @@ def complex_plane(cp):
     fig.suptitle("G* over D = 5-120 nm (arrows: D increasing), R = 10 um, 1 um layer, E = 1 MPa, mu = 0.1 Pa s",
                  fontsize="medium")
     return fig
+
+
+def nonmonotonic(nm):
+    """The paper's non-monotonic features (figures 'F_L', 'F_nu', no DLVO) on finer grids: none is found."""
+    ts, ps, xs, nus = nm["_thickness"], nm["_poisson"], nm["_scaled"], nm["_nus"]
+    fig, axs = _fig(1, 3, 3.9, 3.4)
+    for i, nu in enumerate(ts):
+        for key in ("F_rep", "F_att"):
+            ls, _ = _STYLE[key]
+            axs[0, 0].plot(xs, [ts[nu][s][key] for s in xs], ls=ls, color=f"C{i}", marker="o", ms=2.5,
+                           label=f"nu = {nu:g}" if key == "F_rep" else None)
+    axs[0, 0].set(xscale="log", yscale="log", xlabel=r"$\mathcal{L} = L / \sqrt{R D}$ [-]", ylabel="$|F|$ [N]",
+                  title="(a) 'F_L': no wiggles")
+    axs[0, 1].plot(xs, [ts[0.5][s]["F_rep"] / ts[0.45][s]["F_rep"] for s in xs], "o-", ms=2.5)
+    axs[0, 1].axhline(1.0, color="0.6", lw=0.8, ls=":")
+    axs[0, 1].set(xscale="log", xlabel=r"$\mathcal{L}$ [-]", ylabel="ratio [-]",
+                  title="(b) max repulsive F, nu = 0.5 / 0.45")
+    for i, lab in enumerate(ps):
+        for key in ("F_rep", "F_att"):
+            ls, _ = _STYLE[key]
+            y = np.array([ps[lab][nu][key] for nu in nus])
+            axs[0, 2].plot(nus, y / y[0], ls=ls, color=f"C{i}", marker="o", ms=2.5,
+                           label=lab if key == "F_rep" else None)
+    axs[0, 2].set(xlabel=r"Poisson ratio $\nu$ [-]", ylabel=r"$|F| / |F|_{\nu = 0}$ [-]",
+                  title="(c) 'F_nu': no minimum near 0.5")
+    for ax in (axs[0, 0], axs[0, 2]):
+        ax.legend(fontsize="x-small")
+    fig.suptitle("no DLVO, R = 1 mm, D = 50 nm, h0 = 45 nm, 1 Hz, E = 17.5 MPa; "
+                 "solid: max repulsive, dashed: max attractive", fontsize="medium")
+    return fig

@@ -64,6 +64,7 @@ GALLERY = {
     "frequency_dlvo_sweep": (lambda p: hfs.check_frequency_dlvo_sweep(**ARGS["frequency_dlvo_sweep"], preset=p),
                              figures.frequency_dlvo_sweep),
     "complex_plane": (lambda p: hfs.check_complex_plane(**ARGS["complex_plane"], preset=p), figures.complex_plane),
+    "nonmonotonic": (lambda p: cases.check_nonmonotonic_features(preset=p), figures.nonmonotonic),
 }
 
 
