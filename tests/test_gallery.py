@@ -7,6 +7,7 @@ and use the gallery's own case lists (``make_gallery.ARGS``).
 """
 import importlib.util
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,38 @@ def test_every_gallery_figure_is_on_the_page_small_and_regenerated_by_the_script
     for name in gallery.GALLERY:
         assert f"({name}.png)" in page, f"{name}.png is not shown on the page"
         assert (GALLERY_DIR / f"{name}.png").stat().st_size < 150_000, f"{name}.png is over 150 kB"
+
+
+def test_the_script_makes_each_figure_at_the_preset_the_page_states():
+    # the page's table "Presets, commands and times": one row per figure, its preset and its measured time
+    page = (GALLERY_DIR / "README.md").read_text()
+    section = page.split("\n## Presets, commands and times\n")[1].split("\n## ")[0]
+    rows = re.findall(r"^\| `(\w+)` \| (fast|default|accurate) \| ([\d.]+) \| ([\d.]+) \|", section, re.M)
+    assert {name: preset for name, preset, _, _ in rows} == gallery.PAGE_PRESET
+    assert len(rows) == len(gallery.GALLERY)
+    assert "load average" in section and "python docs/gallery/make_gallery.py" in section
+    assert gallery.build_parser().parse_args([]).preset == "page"   # without --preset: each figure as stated
+    assert gallery.build_parser().parse_args(["--preset", "fast"]).preset == "fast"
+
+
+def test_the_script_writes_where_it_is_told_at_the_stated_preset(tmp_path, monkeypatch, capsys):
+    # a stand-in figure (no runs): --out receives the PNG, the page's folder is left alone, the preset is the
+    # page's unless --preset says otherwise, and the time is printed
+    from matplotlib.figure import Figure
+
+    def draw(data):
+        fig = Figure(figsize=(2, 2))
+        fig.subplots().plot([0, 1], [0, data["preset"] == "fast"])
+        return fig
+
+    monkeypatch.setitem(gallery.GALLERY, "stand_in", (lambda p: {"preset": p}, draw))
+    monkeypatch.setitem(gallery.PAGE_PRESET, "stand_in", "default")
+    assert gallery.main(["--only", "stand_in", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "stand_in.png").stat().st_size > 1000 and not (GALLERY_DIR / "stand_in.png").exists()
+    out = capsys.readouterr().out
+    assert "preset: default" in out and "(preset default," in out and "s CPU" in out
+    gallery.main(["--only", "stand_in", "--out", str(tmp_path), "--preset", "fast"])
+    assert "preset: fast" in capsys.readouterr().out
 
 
 def test_figures_are_drawn_with_labelled_axes():

@@ -1,8 +1,13 @@
 """Regenerate the paper-figure gallery (docs/gallery/*.png and the numbers in docs/gallery/README.md).
 
-Run from the project root: ``python docs/gallery/make_gallery.py`` (about
-10 minutes of CPU time at the default preset; ``--preset fast`` for a quick
-look, ``--only NAME ...`` for some figures). The cases and their numbers are
+Run from the project root: ``python docs/gallery/make_gallery.py``. Without
+``--preset`` every figure is made at the preset the gallery page states for it
+(``PAGE_PRESET``: ``default``, relative error 1e-3, except the four
+high-frequency sweeps at ``fast``, 1e-2); ``--preset fast|default|accurate``
+makes every figure at that preset instead, ``--only NAME ...`` some figures,
+``--out DIR`` writes the PNGs to DIR instead of beside this script. Each
+figure's CPU and wall time is printed; the page's table "Presets, commands and
+times" gives the measured ones. The cases and their numbers are
 in ``gallery_cases.py``, ``gallery_hf.py`` and ``gallery_hf_sweeps.py`` (the ``check_*`` functions), the drawing in
 ``gallery_figures.py``; ``tests/test_gallery.py`` calls the same functions
 and asserts each statement of the page, and notebook 06 draws the same
@@ -11,7 +16,9 @@ figures.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -67,24 +74,45 @@ GALLERY = {
     "nonmonotonic": (lambda p: cases.check_nonmonotonic_features(preset=p), figures.nonmonotonic),
 }
 
+#: the preset each figure is made at, as docs/gallery/README.md states it (the page's "fast preset" section)
+PAGE_PRESET = {name: "default" for name in GALLERY}
+PAGE_PRESET.update(dict.fromkeys(("gap_frequency_sweep", "amplitude_sweep", "frequency_dlvo_sweep", "complex_plane"),
+                                 "fast"))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of this script (``--preset``, ``--only``)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--preset", default="page", choices=("page", "fast", "default", "accurate"),
+                        help="solver preset of every figure; 'page' (the default): each figure at the preset the "
+                             "gallery page states for it (PAGE_PRESET)")
+    parser.add_argument("--only", nargs="+", choices=sorted(GALLERY), help="figures to regenerate")
+    parser.add_argument("--out", type=Path, default=HERE,
+                        help="directory the PNGs are written to (default: docs/gallery, the page's own figures)")
+    return parser
+
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--preset", default="default", choices=("fast", "default", "accurate"))
-    parser.add_argument("--only", nargs="+", choices=sorted(GALLERY), help="figures to regenerate")
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     import matplotlib
 
     matplotlib.use("Agg")
+    args.out.mkdir(parents=True, exist_ok=True)
+    start, cpu = time.perf_counter(), time.process_time()
     for name in args.only or GALLERY:
         compute, draw = GALLERY[name]
-        data = compute(args.preset)
+        preset = PAGE_PRESET[name] if args.preset == "page" else args.preset
+        t0, c0 = time.perf_counter(), time.process_time()
+        data = compute(preset)
         fig = draw(data)
-        fig.savefig(HERE / f"{name}.png", dpi=figures.DPI)
-        print(f"== {name}.png")
+        fig.savefig(args.out / f"{name}.png", dpi=figures.DPI)
+        print(f"== {name}.png (preset {preset}, {time.process_time() - c0:.0f} s CPU, "
+              f"{time.perf_counter() - t0:.0f} s wall)", flush=True)
         for k, x in data.items():
             if isinstance(k, str) and not k.startswith("_"):
                 print(f"  {k}: {x}")
+    print(f"== total {time.process_time() - cpu:.0f} s CPU, {time.perf_counter() - start:.0f} s wall "
+          f"(load average {os.getloadavg()[0]:.1f} at the end)")
     return 0
 
 
