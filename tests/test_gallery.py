@@ -7,6 +7,7 @@ and use the gallery's own case lists (``make_gallery.ARGS``).
 """
 import importlib.util
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,38 @@ def test_every_gallery_figure_is_on_the_page_small_and_regenerated_by_the_script
     for name in gallery.GALLERY:
         assert f"({name}.png)" in page, f"{name}.png is not shown on the page"
         assert (GALLERY_DIR / f"{name}.png").stat().st_size < 150_000, f"{name}.png is over 150 kB"
+
+
+def test_the_script_makes_each_figure_at_the_preset_the_page_states():
+    # the page's table "Presets, commands and times": one row per figure, its preset and its measured time
+    page = (GALLERY_DIR / "README.md").read_text()
+    section = page.split("\n## Presets, commands and times\n")[1].split("\n## ")[0]
+    rows = re.findall(r"^\| `(\w+)` \| (fast|default|accurate) \| ([\d.]+) \| ([\d.]+) \|", section, re.M)
+    assert {name: preset for name, preset, _, _ in rows} == gallery.PAGE_PRESET
+    assert len(rows) == len(gallery.GALLERY)
+    assert "load average" in section and "python docs/gallery/make_gallery.py" in section
+    assert gallery.build_parser().parse_args([]).preset == "page"   # without --preset: each figure as stated
+    assert gallery.build_parser().parse_args(["--preset", "fast"]).preset == "fast"
+
+
+def test_the_script_writes_where_it_is_told_at_the_stated_preset(tmp_path, monkeypatch, capsys):
+    # a stand-in figure (no runs): --out receives the PNG, the page's folder is left alone, the preset is the
+    # page's unless --preset says otherwise, and the time is printed
+    from matplotlib.figure import Figure
+
+    def draw(data):
+        fig = Figure(figsize=(2, 2))
+        fig.subplots().plot([0, 1], [0, data["preset"] == "fast"])
+        return fig
+
+    monkeypatch.setitem(gallery.GALLERY, "stand_in", (lambda p: {"preset": p}, draw))
+    monkeypatch.setitem(gallery.PAGE_PRESET, "stand_in", "default")
+    assert gallery.main(["--only", "stand_in", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "stand_in.png").stat().st_size > 1000 and not (GALLERY_DIR / "stand_in.png").exists()
+    out = capsys.readouterr().out
+    assert "preset: default" in out and "(preset default," in out and "s CPU" in out
+    gallery.main(["--only", "stand_in", "--out", str(tmp_path), "--preset", "fast"])
+    assert "preset: fast" in capsys.readouterr().out
 
 
 def test_figures_are_drawn_with_labelled_axes():
@@ -103,7 +136,11 @@ def test_hydrodynamic_pressure_peaks_at_closest_approach_unlike_the_paper(approa
 
 # -- figures 'V_apprec_hd', 'V_apprec_dlvo' ------------------------------------------------------------------------
 def _check_ramps(rs, all_thicknesses):
-    assert rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] < 0.04   # predominantly one-way: Reynolds
+    # predominantly one-way: Reynolds' law holds in the deformed axis gap h(0) = Z + w(0) to the elastic
+    # correction; against the paper's H_O = Z (the sphere's height) the wall's give lowers the force below it
+    dev_gap = rs["no DLVO: the same against the axis gap h(0) = Z + w(0) instead of H_O = Z"]
+    assert dev_gap < 0.04
+    assert dev_gap < rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] < 0.2
     assert rs["no DLVO: approach force > 0, recession force < 0"]
     assert rs["no DLVO: |w| grows with speed"]
     assert rs["no DLVO: largest |w| at omega-hat = 1e-4 Hz [m]"] < 1e-12   # the paper: below 1e-3 nm
@@ -116,9 +153,19 @@ def _check_ramps(rs, all_thicknesses):
             assert rs[f"{dl}: peak F thin > thick > semi-infinite"]
             assert rs[f"{dl}: peak w thin < thick < semi-infinite"]
     if all_thicknesses:
+        # the largest deviation from the law in H_O = Z: the softest wall, the fastest speed, the closest approach
+        assert rs["no DLVO: max | |F| / (6 pi mu R^2 V / H_O) - 1 |"] > 0.1
+        where = rs["no DLVO: ... where (kind, layer, omega-hat [Hz], H_O [m], |F| / law)"]
+        assert where[1:3] == ("semi-infinite", 0.1)
+        assert where[3] == pytest.approx(5e-9)
+        assert where[4] < 1.0   # below the law: the wall gives way, the axis gap is wider than Z
         # the paper: below 1e-3 nm on the thin layer; here 2.6e-3 nm at 5 nm, the Winkler value L p / M
         assert rs["no DLVO: largest |w| on the thin layer [m]"] == pytest.approx(
             rs["no DLVO: Winkler estimate of that deflection [m]"], rel=0.05)
+    # the elastic correction grows with the speed; at the slowest speed the law holds in H_O = Z too
+    per_speed = rs["no DLVO: ... at each omega-hat (slowest first)"]
+    assert list(per_speed) == sorted(per_speed)
+    assert per_speed[0] < 0.01
 
 
 def test_ramp_speeds_on_the_thick_layer():
@@ -214,6 +261,29 @@ def test_poisson_sweep():
     assert ps["DLVO: smallest mean F / max attractive F"] > 3
 
 
+@pytest.mark.slow  # 76 runs at fast and 4 at default, ~30 s CPU
+def test_the_papers_non_monotonic_features_are_not_found():
+    nm = gallery.check_nonmonotonic_features(preset="fast")
+    # the contrasts are small (steps down to ~3e-4, ratios 1.0015 .. 1.005), below the preset's error bound on
+    # each run, but resolved: the default preset reproduces the smallest of them to a tenth of itself
+    for key in ("F_L: smallest nu = 0.5 / 0.45 ratio - 1, at fast and at default preset",
+                "F_L: smallest step of F_att or F_rep between neighbouring script-L, at fast and at default preset"):
+        coarse, fine = nm[key]
+        assert fine > 0 and abs(coarse - fine) < 0.1 * fine, key
+    # 'F_L' wiggles: none on 16 thicknesses over the paper's three decades of script-L
+    for q in ("F_att", "F_rep"):
+        assert nm[f"F_L: interior extrema of {q} over script-L (nu = 0, 0.45, 0.5)"] == (0, 0, 0)
+    # the nu = 0.5 and 0.45 max repulsive lines do not cross: nu = 0.5 stays above
+    assert nm["F_L: crossings of the nu = 0.5 and 0.45 max repulsive lines"] == 0
+    assert nm["F_L: max repulsive F, nu = 0.5 over nu = 0.45 (smallest, largest over script-L)"][0] > 1.0
+    # 'F_nu': no local minimum of the semi-infinite max repulsive force near nu = 0.5 (nor any extremum)
+    for lab in ("semi-infinite", "thick"):
+        for q in ("F_att", "F_rep"):
+            assert nm[f"F_nu, {lab}: interior extrema of {q} over nu"] == 0
+    lo, hi = nm["F_nu, semi-infinite: max repulsive F at nu = 0.5 over its value at 0.45, 0.49"]
+    assert lo > hi > 1.0
+
+
 @pytest.mark.slow
 def test_hamaker_sweep():
     hs = gallery.check_hamaker_sweep(**gallery.ARGS["hamaker_sweep"], preset="fast")
@@ -264,6 +334,17 @@ def test_quasi_steady_high_frequency_cases():
     assert qs["1 kHz, 1 nm: force residual from a sinusoid"] < 0.01
     assert (qs["1 kHz, 1 nm: deflection phase from the drive axis [deg]"]
             < qs["1 kHz, 1 nm: force phase from the drive axis [deg]"] / 3)
+    # the loops against the paper's H_O = Z are ellipses (no self-crossing), the force falling as the sphere
+    # rises, the deflection's far more eccentric; against the axis gap h(0) the 35 nm force loop is a figure-eight
+    # and every loop tilts the other way
+    for h0 in (1, 35):
+        (nF, tF), (nw, tw) = (qs[f"1 kHz, {h0} nm: {q} loop against H_O = Z: self-crossings, tilt"]
+                              for q in ("force", "deflection"))
+        assert nF == nw == 0
+        assert tF < 0 and tw < 0 and abs(tw) > abs(tF) + 0.3
+        for q in ("force", "deflection"):
+            assert qs[f"1 kHz, {h0} nm: {q} loop against the axis gap h(0): self-crossings, tilt"][1] > 0
+    assert qs["1 kHz, 35 nm: force loop against the axis gap h(0): self-crossings, tilt"][0] == 1
     # 1 kHz, 35 nm: the force close to a sinusoid, the deflection less so; G* as at small amplitude
     assert qs["1 kHz, 35 nm: force residual from a sinusoid"] < 0.1
     assert (qs["1 kHz, 35 nm: deflection residual from a sinusoid"]
