@@ -239,3 +239,81 @@ def test_scale_covar_on_gstar_pulls():
     for n in ("E", "offset"):
         assert absolute.stderr[n] == pytest.approx(scaled.stderr[n] / f, rel=1e-6)
         assert absolute.identifiability.stderr[n] == pytest.approx(scaled.identifiability.stderr[n] / f, rel=1e-6)
+
+
+# -- the minimiser's own evaluations reused (issue 29) ------------------------------------------------------
+
+def _counting_law_fit(monkeypatch=None, **kw):
+    """A 4-parameter DLVO force-law fit (no model Jacobian) whose model records every point it runs at."""
+    import warnings
+
+    from afm_ehd.analysis.fitting import ForceLawModel, guess_parameters
+    from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force
+
+    D = np.linspace(2e-9, 60e-9, 60)
+    F = dlvo_force(D, 2.5e-6, 1e-20, 0.04, 10e-9, 1e-9)
+    se = 0.02 * np.abs(F) + 2e-12
+    data = StaticForceLaw(D, F + se * np.random.default_rng(4).standard_normal(D.size), se, "binned", 2.5e-6)
+    model = ForceLawModel(("van_der_waals", "double_layer"))
+    points = []
+    inner = model.residual
+
+    def counted(values, data):
+        points.append(tuple(sorted(values.items())))
+        return inner(values, data)
+
+    model.residual = counted
+    params = guess_parameters(data, model=model, vary=("A", "psi", "debye_length", "offset"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = fit(data, params, model=model, **kw)
+    return res, points
+
+
+def test_no_point_is_run_twice():
+    """lmfit re-evaluates its best point and fit() checks it once more: both answered from the log."""
+    res, points = _counting_law_fit(identifiability=False)
+    assert len(points) == len(set(points)) and res.result.success
+
+
+def test_identifiability_reuses_the_jacobian_at_the_solution(monkeypatch):
+    """least_squares takes its last forward-difference Jacobian at the solution: the identifiability analysis
+    and run the model not once more; standard errors and verdicts
+    as with the analysis' own central differences, to far within 0.05 SE."""
+    import sys
+
+    with_ident, points = _counting_law_fit(method="least_squares")
+    without, points0 = _counting_law_fit(method="least_squares", identifiability=False)
+    assert len(points) == len(points0)  # the analysis costs no model run
+    fitmod = sys.modules["afm_ehd.analysis.fitting.fit"]
+    monkeypatch.setattr(fitmod, "_reused_jacobian", lambda *a: None)
+    central, points1 = _counting_law_fit(method="least_squares")
+    assert len(points1) == len(points) + 2 * 4  # the central differences at the solution
+    a, b = with_ident.identifiability, central.identifiability
+    assert a.undetermined == b.undetermined and a.rank == b.rank and a.determined == b.determined
+    for n in a.names:
+        assert with_ident.values[n] == central.values[n]
+        assert abs(a.stderr[n] - b.stderr[n]) < 0.05 * b.stderr[n]
+        assert abs(with_ident.stderr[n] - central.stderr[n]) < 0.05 * central.stderr[n]
+
+
+def test_leastsq_jacobian_one_iterate_before_the_end_is_not_reused(monkeypatch):
+    """Levenberg-Marquardt's last Jacobian is at the previous iterate (unless its last step was rejected):
+    not the solution, so the analysis takes its own differences there."""
+    from afm_ehd.analysis.fitting.jacobian import EvaluationLog
+
+    seen = []
+    inner = EvaluationLog.forward_jacobian
+
+    def spy(self):
+        got = inner(self)
+        seen.append(got)
+        return got
+
+    monkeypatch.setattr(EvaluationLog, "forward_jacobian", spy)
+    res, points = _counting_law_fit()
+    point, _ = seen[-1]
+    best = res.values
+    assert any(point[n] != best[n] for n in res.identifiability.names)  # these data end on an accepted step
+    _, points0 = _counting_law_fit(identifiability=False)
+    assert len(points) == len(points0) + 2 * 4  # the analysis's central differences

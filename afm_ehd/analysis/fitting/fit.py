@@ -16,7 +16,7 @@ from .cache import serial_section
 from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
 from .identifiability import analyse, scaled_jacobian
-from .jacobian import fit_dfun, jacobian_at
+from .jacobian import EvaluationLog, fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import check_parameters, make_parameters
 
@@ -29,6 +29,13 @@ SIGN_SYMMETRIC = ("psi",)
 
 #: An offset whose standard error exceeds this fraction of the smallest recorded gap is undetermined.
 OFFSET_RESOLUTION = 0.5
+#: A forward-difference Jacobian recovered from the minimiser's evaluations (see ``EvaluationLog``) serves the
+#: identifiability analysis only when its smallest singular value is above this fraction of the largest: the
+#: differences' accuracy (MINPACK's step, sqrt(epsfcn) = 1e-5 of each value) with a margin; a nearly null
+#: direction is left to the analysis' own central differences, which tell it from an exactly null one.
+REUSED_RCOND = 1e-4
+#: Memory the evaluation log may hold (residual arrays) [bytes].
+LOG_BYTES = 64e6
 #: What a fit does when the model fails at a trial parameter set.
 ON_MODEL_ERROR = ("raise", "penalise")
 
@@ -189,7 +196,13 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         Residual per point of a failed evaluation (> 0).
     identifiability : bool
         Analyse the Jacobian at the solution (see
-        :mod:`~afm_ehd.analysis.fitting.identifiability`) and warn.
+        :mod:`~afm_ehd.analysis.fitting.identifiability`) and warn. Without
+        model derivatives it takes central differences there (2 runs per free
+        parameter) unless the minimiser's last forward-difference Jacobian was
+        taken at exactly the solution (``method="least_squares"`` does;
+        Levenberg-Marquardt's is one iterate earlier unless its last step was
+        rejected): then that one serves, with no model run. A point the
+        minimiser already ran (lmfit's re-evaluation of its best) is never run again.
     errors : {"model", "independent"}
         The error model of the standard errors: ``"model"`` (default) uses
         what each model declares for its data (``FitModel.errors``: noise
@@ -271,6 +284,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             r = ds.model.residual(local, ds.data)
         except (OutsideModelError, ValueError) as exc:
             if penalise and k in sizes:
+                penalised[0] += 1
                 # worse than anything seen, so the minimiser never prefers a failed region
                 return np.full(sizes[k], max(penalty, 10.0 * worst[0]))
             shown = ", ".join(f"{g} = {values[g]:.6g}" for g in ds.mapping().values())
@@ -290,11 +304,21 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         return np.concatenate([set_residual(ds, k, values, penalise) for k, ds in enumerate(sets)])
 
     scaling = Scaling(params)
+    penalised = [0]
+    log = None
 
     def residual(p):
+        values = scaling.to_si(p.valuesdict())
+        hit = log.lookup(values)
+        if hit is not None:
+            return hit
         if bar is not None:
             bar.update(1)
-        return residual_values(scaling.to_si(p.valuesdict()), on_model_error == "penalise")
+        before = penalised[0]
+        r = residual_values(values, on_model_error == "penalise")
+        if penalised[0] == before:
+            log.add(values, r)
+        return r
 
     t0 = time.perf_counter()
     ident = None
@@ -302,8 +326,15 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     # process's loaded libraries (threadpoolctl), about 2.5 ms of CPU, as long as the whole minimisation
     # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
-        residual_values(params.valuesdict())  # the start must evaluate; it also fixes the residual sizes
+        start = params.valuesdict()
+        r0 = residual_values(start)  # the start must evaluate; it also fixes the residual sizes
         _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
+        free0 = [n for n, p in params.items() if p.vary and p.expr is None]
+        log = EvaluationLog(params, free0, max(len(free0) + 2, min(4 * len(free0) + 20,
+                                                                  int(LOG_BYTES // (8 * sum(sizes.values()))))))
+        first = scaling.to_si(scaling.internal.valuesdict())  # where lmfit starts (twice: its checks and MINPACK's)
+        if log.key(first) == log.key(start):
+            log.add(first, r0)
         # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
         dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
         scale_covar = bool(minimize_kws.get("scale_covar", True))
@@ -320,14 +351,23 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         # deep-copying its Parameters, covariance and residual.
         result = scaling.si_result(copy.copy(internal))
         best = result.params.valuesdict()
-        final = residual_values(best)  # raises FitModelError if the best fit itself fails
+        final = log.lookup(best)  # the minimiser's own run there (never a penalised one), else:
+        if final is None:
+            final = residual_values(best)  # raises FitModelError if the best fit itself fails
+        free = [n for n, p in result.params.items() if p.vary and p.expr is None]
+        jac, jac_source = None, None
+        if dfun is not None:
+            if identifiability and free:
+                jac, jac_source = jacobian_at(sets, scaling, best, free, sizes), "model"
+        else:
+            jac = _reused_jacobian(log, best, free)
+            jac_source = None if jac is None else "reused"
         if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
             raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                                 values=best)
         error_model = _apply_error_model(sets, errors, final, sizes, residual_values, best, result, internal,
-                                         scaling, scale_covar)
+                                         scaling, scale_covar, jac if jac_source is not None else None)
         seconds = time.perf_counter() - t0
-        free = [n for n, p in result.params.items() if p.vary and p.expr is None]
         if identifiability and free:
             scales = {}
             for ds in sets:
@@ -335,7 +375,6 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                 if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
                     scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
-            jac = jacobian_at(sets, scaling, best, free, sizes) if dfun is not None else None
             ident = analyse(lambda v: residual_values(v), dict(best), free,
                             max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
     if ident is not None:
@@ -352,6 +391,23 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                     warnings=tuple(str(w) for w in found), error_model=error_model)
     out.jacobian, out.scale_covar = ("model" if dfun is not None else "finite differences"), scale_covar
     return out
+
+
+def _reused_jacobian(log, best, free):
+    """The minimiser's last forward-difference Jacobian [SI], columns in the order of ``free``, when it was
+    taken at exactly the best-fit values and is well conditioned (:data:`REUSED_RCOND`); else None.
+
+    Levenberg-Marquardt (``leastsq``) takes it one iterate before the end unless its last trial step was
+    rejected; ``least_squares`` takes it at the solution.
+    """
+    got = log.forward_jacobian()
+    if got is None or list(log.free) != list(free):
+        return None
+    point, J = got
+    if log.key(point) != log.key(best) or not np.all(np.isfinite(J)):
+        return None
+    s = np.linalg.svd(J / np.maximum(np.linalg.norm(J, axis=0), 1e-300), compute_uv=False)
+    return J if s.size and s[-1] > REUSED_RCOND * s[0] else None
 
 
 def _check_degrees_of_freedom(points: int, params, scale_covar) -> None:
@@ -372,7 +428,7 @@ def _check_degrees_of_freedom(points: int, params, scale_covar) -> None:
 
 
 def _apply_error_model(sets, errors, residual, sizes, residual_values, best, result, internal, scaling,
-                       scale_covar) -> dict:
+                       scale_covar, jacobian=None) -> dict:
     """Replace lmfit's covariance by the models' error model (see :mod:`.error_model`); a summary dict."""
     declared = [ds.model.errors(ds.data) if errors == "model" else None for ds in sets]
     names = list(result.var_names)
@@ -409,7 +465,10 @@ def _apply_error_model(sets, errors, residual, sizes, residual_values, best, res
         cov_u = np.asarray(internal.covar, dtype=float) * next(iter(taus.values()))
     else:
         bounds = {n: (result.params[n].min, result.params[n].max) for n in names}
-        J = scaled_jacobian(residual_values, dict(best), names, scales, bounds)
+        if jacobian is not None:  # d r / d theta [SI] at best, columns in the order of the free names
+            J = np.asarray(jacobian, dtype=float) * scales[None, :]
+        else:
+            J = scaled_jacobian(residual_values, dict(best), names, scales, bounds)
         factor = float(result.redchi) if scale_covar else 1.0
         cov_u = sandwich_covariance(J, np.concatenate(lengths), G, factor)
     if cov_u is None:

@@ -135,3 +135,54 @@ def jacobian_at(sets, scaling, values: dict, free, sizes):
     """SI Jacobian at SI ``values`` (every parameter) for the identifiability analysis."""
     internal = scaling.to_internal(values)
     return si_jacobian(sets, scaling.to_si(internal), free, sizes, tied_derivatives(scaling, internal, free))
+
+
+class EvaluationLog:
+    """The residuals a fit's minimiser asked for, keyed by the exact SI values of every parameter.
+
+    Two uses, neither of which changes a result: a point asked for again (lmfit re-evaluates its best
+    point after the minimisation, :func:`~afm_ehd.analysis.fitting.fit` once more to check it) is
+    answered from the log instead of a new model run; and the forward-difference Jacobian that a
+    minimiser without model derivatives took last (MINPACK's ``fdjac2``: one evaluation per free
+    parameter, each moving that parameter alone from a point evaluated just before) is recovered,
+    with the point it was taken at (:meth:`forward_jacobian`).
+
+    Only the last ``maxlen`` evaluations are kept; penalised ones (a failed model) are never kept.
+    """
+
+    def __init__(self, names, free, maxlen):
+        self.names, self.free, self.maxlen = tuple(names), tuple(free), int(maxlen)
+        self.entries = []  # (key, values dict, residual)
+
+    def key(self, values: dict) -> tuple:
+        return tuple(float(values[n]) for n in self.names)
+
+    def lookup(self, values: dict):
+        """A copy of the residual logged at exactly ``values``, or None."""
+        k = self.key(values)
+        for key, _, r in reversed(self.entries):
+            if key == k:
+                return r.copy()
+        return None
+
+    def add(self, values: dict, r) -> None:
+        self.entries.append((self.key(values), dict(values), np.array(r, dtype=float)))
+        if len(self.entries) > self.maxlen:
+            del self.entries[0]
+
+    def forward_jacobian(self):
+        """``(values, J)``: the last forward-difference Jacobian ``d r / d theta`` [SI] in the log and the SI
+        values it was taken at, columns in the order of ``free``; None when the log holds none."""
+        n, e = len(self.free), self.entries
+        for end in range(len(e) - 1, n - 1, -1):
+            base = e[end - n]
+            cols = {}
+            for _, vals, r in e[end - n + 1:end + 1]:
+                moved = [f for f in self.free if vals[f] != base[1][f]]
+                if len(moved) != 1 or moved[0] in cols:
+                    break
+                f = moved[0]
+                cols[f] = (r - base[2]) / (vals[f] - base[1][f])
+            if len(cols) == n:
+                return dict(base[1]), np.column_stack([cols[f] for f in self.free])
+        return None
