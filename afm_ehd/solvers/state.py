@@ -283,7 +283,6 @@ class System:
         self._items = tuple(self.slices.items())
         self._w_slice = self.slices.get("deflection")
         self._apex_slice = self.slices.get("apex")
-        self._increment_parts = tuple((self.slices[b.name], b.scale) for b in self.blocks)
         self._motion = (None, None)
 
     def motion_at(self, t):
@@ -325,8 +324,10 @@ class System:
 
     def increment(self, dx) -> float:
         """Newton increment in units of each block's scale."""
-        a = np.abs(dx)
-        return max([float(a[s].max()) / scale for s, scale in self._increment_parts])
+        # one division and one max over the whole vector instead of a max per block: dividing by a positive
+        # scale is monotonic and correctly rounded, so the largest quotient is the largest |dx| of a block
+        # over its scale, the same float as the per-block loop gave
+        return float((np.abs(dx) / self.scale).max())
 
     def error(self, ev_new, ev_pred, tol) -> float:
         """Local error over its budget ``tol`` (<= 1 accepts), the largest over the blocks."""
