@@ -152,23 +152,25 @@ class EvaluationLog:
 
     def __init__(self, names, free, maxlen):
         self.names, self.free, self.maxlen = tuple(names), tuple(free), int(maxlen)
-        self.entries = []  # (key, values dict, residual)
+        self.entries = []  # (key, values dict, residual), oldest first
+        self._index = {}  # key -> residual (one dict look-up per evaluation, however long the log)
 
     def key(self, values: dict) -> tuple:
         return tuple(float(values[n]) for n in self.names)
 
     def lookup(self, values: dict):
         """A copy of the residual logged at exactly ``values``, or None."""
-        k = self.key(values)
-        for key, _, r in reversed(self.entries):
-            if key == k:
-                return r.copy()
-        return None
+        r = self._index.get(self.key(values))
+        return None if r is None else r.copy()
 
     def add(self, values: dict, r) -> None:
-        self.entries.append((self.key(values), dict(values), np.array(r, dtype=float)))
+        k, r = self.key(values), np.array(r, dtype=float)  # (a copy: the caller may keep and change its own)
+        self.entries.append((k, values, r))  # (values: the caller's fresh dict, never changed after)
+        self._index[k] = r
         if len(self.entries) > self.maxlen:
-            del self.entries[0]
+            old, _, r_old = self.entries.pop(0)
+            if self._index.get(old) is r_old:
+                del self._index[old]
 
     def forward_jacobian(self):
         """``(values, J)``: the last forward-difference Jacobian ``d r / d theta`` [SI] in the log and the SI
