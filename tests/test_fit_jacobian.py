@@ -317,3 +317,16 @@ def test_leastsq_jacobian_one_iterate_before_the_end_is_not_reused(monkeypatch):
     assert any(point[n] != best[n] for n in res.identifiability.names)  # these data end on an accepted step
     _, points0 = _counting_law_fit(identifiability=False)
     assert len(points) == len(points0) + 2 * 4  # the analysis's central differences
+
+
+def test_kept_result_holds_no_evaluation_log():
+    """The log lives for the fit only: a FitResult (a force map keeps thousands) holds no residuals through
+    its minimiser's residual function, which still evaluates (conf_interval, emcee)."""
+    from afm_ehd.analysis.fitting.jacobian import EvaluationLog
+
+    res, points = _counting_law_fit()
+    cells = [c.cell_contents for c in res.minimizer.userfcn.__closure__ or ()]
+    assert not any(isinstance(c, EvaluationLog) for c in cells)
+    n = len(points)
+    r = res.minimizer.userfcn(res._internal.params)
+    assert len(points) == n + 1 and np.all(np.isfinite(r))

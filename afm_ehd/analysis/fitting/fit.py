@@ -309,14 +309,14 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
 
     def residual(p):
         values = scaling.to_si(p.valuesdict())
-        hit = log.lookup(values)
+        hit = None if log is None else log.lookup(values)  # (no log after the fit: emcee, conf_interval)
         if hit is not None:
             return hit
         if bar is not None:
             bar.update(1)
         before = penalised[0]
         r = residual_values(values, on_model_error == "penalise")
-        if penalised[0] == before:
+        if penalised[0] == before and log is not None:
             log.add(values, r)
         return r
 
@@ -377,6 +377,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             ident = analyse(lambda v: residual_values(v), dict(best), free,
                             max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
+    # the kept minimiser's residual closes over the log: drop it, or every FitResult a force map keeps would
+    # hold its last evaluations (36 residuals of an 8800-sample curve: 2.5 MB)
+    log = None
     if ident is not None:
         _warn(ident, result)
     found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
