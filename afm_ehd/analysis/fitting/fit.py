@@ -355,18 +355,19 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         if final is None:
             final = residual_values(best)  # raises FitModelError if the best fit itself fails
         free = [n for n, p in result.params.items() if p.vary and p.expr is None]
-        jac, jac_source = None, None
+        # d r / d theta [SI] at the best fit without a model run: the models' own, or the minimiser's last
+        # differences when they were taken there (else None: the analysis and the error model difference anew)
+        jac = None
         if dfun is not None:
             if identifiability and free:
-                jac, jac_source = jacobian_at(sets, scaling, best, free, sizes), "model"
+                jac = jacobian_at(sets, scaling, best, free, sizes)
         else:
             jac = _reused_jacobian(log, best, free)
-            jac_source = None if jac is None else "reused"
         if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
             raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                                 values=best)
         error_model = _apply_error_model(sets, errors, final, sizes, residual_values, best, result, internal,
-                                         scaling, scale_covar, jac if jac_source is not None else None)
+                                         scaling, scale_covar, jac)
         seconds = time.perf_counter() - t0
         if identifiability and free:
             scales = {}
