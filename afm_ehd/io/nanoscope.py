@@ -6,29 +6,25 @@ starts with a text header of ``\\Key: value`` lines in sections opened by
 for images) and closed by ``\\*File list end``; the binary data follow.
 What this reader takes from it:
 
-=====================================  =========================================
-header                                 use
-=====================================  =========================================
-``\\*Ciao force image list`` sections  one per recorded channel; the one whose
-                                       ``\\@4:Image Data`` is ``[DeflectionError]``
-                                       (or ``[Deflection]``) is the deflection
-``Data offset``, ``Data length``       where that channel's samples are
-``Samps/line: n_ext n_ret``            samples of the extend (approach) and
-                                       retract segment of each curve
-``\\@4:Z scale: V [Sens. DeflSens]     the hard scale in parentheses: volts
-(0.000375 V/LSB) 2.5 V``               per stored integer (LSB)
-``Spring Constant``                    k [N/m]
-``\\@Sens. DeflSens: V 27.39``         deflection sensitivity [nm/V] (the soft
-                                       scale the Z scale names)
-``\\@4:Ramp Size: V [Sens. Zsens]      the ramp, in volts of the Z piezo, times
-(...) 227.2 V`` and ``\\@Sens. Zsens:  the Z sensitivity [nm/V]: the base-height
-V 13.2 nm/V``                          travel
-``Forward vel.``, ``Reverse vel.``     ramp speeds [V/s of the Z piezo]: the
-                                       time stamps and nominal speeds
-``\\Operating mode``, ``\\*Ciao image  ``Force Volume``: a grid of curves,
-list`` ``Samps/line``,                 ``Samps/line`` x ``Number of lines``
-``Number of lines``                    (one curve otherwise)
-=====================================  =========================================
+- ``\\*Ciao force image list`` sections: one per recorded channel; the one
+  whose ``\\@4:Image Data`` is ``[DeflectionError]`` (or ``[Deflection]``) is
+  the deflection;
+- ``Data offset``, ``Data length``: where that channel's samples are;
+- ``Samps/line: n_ext n_ret``: samples of the extend (approach) and retract
+  segment of each curve;
+- ``\\@4:Z scale: V [Sens. DeflSens] (0.000375 V/LSB) 2.5 V``: the hard scale
+  in parentheses, volts per stored integer (LSB);
+- ``Spring Constant``: k [N/m];
+- ``\\@Sens. DeflSens: V 27.39``: the deflection sensitivity [nm/V] (the soft
+  scale the Z scale names);
+- ``\\@4:Ramp Size: V [Sens. Zsens] (...) 227.2 V`` and
+  ``\\@Sens. Zsens: V 13.2 nm/V``: the ramp in volts of the Z piezo times the
+  Z sensitivity [nm/V], the base-height travel;
+- ``Forward vel.``, ``Reverse vel.``: ramp speeds [V/s of the Z piezo], for
+  the time stamps and nominal speeds;
+- ``\\Operating mode``, the ``\\*Ciao image list``'s ``Samps/line`` and
+  ``Number of lines``: ``Force Volume`` is a grid of ``Samps/line`` x
+  ``Number of lines`` curves (one curve otherwise).
 
 The integers are little-endian and signed. ``Bytes/pixel`` in the force
 sections says 2 even where NanoScope 9 stores 4-byte integers, so the width is

@@ -17,7 +17,7 @@ For each modulation segment of a curve (:func:`afm_ehd.measurements.modulation.m
    (:class:`~.corrections.DragCorrection`), propagating the covariances
    (delta method; fits of drive and force independent, as in the estimator);
 3. converts to :math:`E^*` and :math:`G^*` [Pa] at the working indentation
-   :math:`\delta_0` (:mod:`.contact`), with the bottom-effect correction when
+   :math:`\delta_0` (:mod:`afm_ehd.analysis.microrheology.contact`), with the bottom-effect correction when
    the sample thickness is given;
 4. warns where the result is an artefact: :class:`NegativeStorageWarning`
    (:math:`E' < 0`), :class:`PhaseRangeWarning` (loss angle below 0, i.e.

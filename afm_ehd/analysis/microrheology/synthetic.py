@@ -11,7 +11,7 @@ recorded height says :math:`A\sin\omega t` (piezo ratio ``piezo``), and the
 cantilever balance :math:`k\hat d = k_s^*\hat\delta`,
 :math:`\hat\delta = -(r\hat z + \hat d)` with the sample's contact stiffness
 :math:`k_s^* = 2a_\mathrm{eff}\beta E^*(\omega)/(1-\nu^2) + i\omega b`
-(correspondence principle, :mod:`.contact`) gives the deflection
+(correspondence principle, :mod:`afm_ehd.analysis.microrheology.contact`) gives the deflection
 :math:`\hat d = -k_s^* r\hat z/(k + k_s^*)`. White noise of
 ``deflection_noise`` [m] (and ``height_noise``) is added. Linear in the
 amplitude: the recovery of :math:`E^*(\omega)` by :func:`analyse_curve`
