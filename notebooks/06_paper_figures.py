@@ -94,7 +94,9 @@ draw(figures.approach_recession(ar))
 
 # %% [markdown]
 # ## Approach and recession speeds (figures `V_apprec_hd`, `V_apprec_dlvo`)
-# Without DLVO the force follows Reynolds' `6 pi mu R^2 V / H_O` at every speed; with DLVO it barely depends
+# Without DLVO the force follows Reynolds' `6 pi mu R^2 V / H_O` (H_O the sphere height Z) at slow speeds and
+# falls below it as the speed grows: within 0.2 % at 1e-3 Hz, down to 0.87 of it at 0.1 Hz (H_O = 5 nm, the
+# gallery's semi-infinite layer), where the soft wall gives way under the film pressure. With DLVO it barely depends
 # on the speed or the direction, except at large gaps. Here only the 5 um layer and two speeds (the gallery
 # runs three thicknesses and four speeds).
 
