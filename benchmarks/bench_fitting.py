@@ -28,6 +28,15 @@ fit so cheap (about 0.1 ms per model evaluation) that it times the fitting
 layer's own work: parameter scaling and copies, the BLAS limit, the
 identifiability analysis. CPU time per fit, best of --repeat runs of 40 fits.
 
+Thin layer, 75 rows (``--hard``; ``--hard-only`` skips the rest): the hard case of issue 24, a 100 nm
+layer (E = 1 MPa, nu = 0.4) on 25 gaps 5..50 nm x 30, 300, 3000 Hz, noise 1 %, E, nu and the offset free
+from 0.7 E, nu = 0.35, offset 0. Reported: CPU time per Levenberg-Marquardt iteration (the fit's CPU time
+after the guess, identifiability analysis included, over the iterations: the model Jacobians less the two
+outside the minimiser) against (one model evaluation) x (free parameters + 1), the cost of an iteration
+with forward differences; the target (issue 24) is a ratio <= 2. A model evaluation
+is the mean CPU time of ``predict`` during that fit (it includes the operator rebuilt for a new nu). The
+same fit with lmfit's forward differences (the model's Jacobian declined) follows, for comparison.
+
 Targets (issue 12, one core): the 3-parameter G* fit under 5 s; the force-curve fit under 60 s.
 The machine may be shared: the load average is printed; times are the best of
 --repeat, as wall time and as the process's CPU time (BLAS runs single-threaded,
@@ -185,6 +194,60 @@ def law_benchmark(repeat, fits=40):
           f"the rest is the fitting layer and lmfit")
 
 
+def hard_case_benchmark(repeat):
+    """The 75-row thin-layer fit of issue 24: CPU per iteration over (one evaluation) x (parameters + 1)."""
+    L, nu, gaps, freqs = 100e-9, 0.4, np.geomspace(5e-9, 50e-9, 25), np.array([30.0, 300.0, 3000.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        df = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, nu, L), gaps, freqs)
+    mag = np.hypot(df.G_storage, df.G_loss).to_numpy()
+    rng = np.random.default_rng(0)
+    err = NOISE * mag
+    data = GStarData(df.gap.to_numpy(), df.frequency.to_numpy(),
+                     df.G_storage.to_numpy() + err * rng.standard_normal(mag.size),
+                     df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
+    for jacobian in ("model", "finite differences"):
+        _hard_case_fit(data, L, nu, repeat, jacobian)
+
+
+def _hard_case_fit(data, L, nu, repeat, jacobian):
+    best = None
+    for _ in range(max(1, repeat)):
+        model = GStarModel(R, "layer")
+        ev, jac = {"t": 0.0, "n": 0}, {"t": 0.0, "n": 0}
+        model.predict = timed(model.predict, ev, time.process_time)
+        if jacobian == "model":
+            model.jacobian = timed(model.jacobian, jac, time.process_time)
+        else:  # the model declines (returns None): fit falls back to lmfit's forward differences
+            model.jacobian = lambda *args: None
+        params = guess_parameters(data, model=model, vary=("E", "nu", "offset"),
+                                  values={"L": L, "viscosity": MU, "E": 0.7e6})
+        params["nu"].value = 0.35
+        ev0 = dict(ev)
+        c0 = time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = fit(data, params, model=model)
+        cpu = time.process_time() - c0
+        n_eval, t_eval = ev["n"] - ev0["n"], ev["t"] - ev0["t"]
+        # iterations: the model Jacobians less the two outside Levenberg-Marquardt (fit's check at the start,
+        # the identifiability analysis at the end), or lmfit's forward differences: (n + 1) evaluations each
+        free = len([p for p in res.params.values() if p.vary and p.expr is None])
+        iters = max(1, jac["n"] - 2) if jac["n"] else max(1, round(n_eval / (free + 1)))
+        per_eval = t_eval / max(n_eval, 1)
+        ratio = (cpu / iters) / (per_eval * (free + 1))
+        if best is None or cpu < best[0]:
+            best = (cpu, res, iters, n_eval, per_eval, ratio, free, jac)
+    cpu, res, iters, n_eval, per_eval, ratio, free, jac = best
+    print(f"\nthin layer L=100nm nu=0.4, 75 rows: E, nu, offset: {cpu:.2f} s CPU for fit + identifiability "
+          f"(Jacobian: {res.jacobian}), {iters} iterations, {n_eval} model "
+          f"evaluations of {per_eval * 1e3:.1f} ms CPU each, {jac['n']} model Jacobians of "
+          f"{jac['t'] / max(jac['n'], 1) * 1e3:.1f} ms; per iteration {cpu / iters * 1e3:.0f} ms = {ratio:.2f} x "
+          f"(one evaluation x {free + 1}); target <= 2: {'met' if ratio <= 2 else 'NOT met'}")
+    for n, t in (("E", 1e6), ("nu", nu), ("offset", 0.0)):
+        print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
@@ -192,12 +255,17 @@ def main():
     ap.add_argument("--curve", action="store_true", help="also time the force-curve fit (minutes)")
     ap.add_argument("--curve-only", action="store_true", help="time only the force-curve fit")
     ap.add_argument("--law-only", action="store_true", help="time only the static force-law fit")
+    ap.add_argument("--hard", action="store_true", help="also time the 75-row thin-layer fit of issue 24")
+    ap.add_argument("--hard-only", action="store_true", help="time only the 75-row thin-layer fit")
     args = ap.parse_args()
     load = os.getloadavg()
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores (one used: BLAS serial), load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; python {platform.python_version()}")
     if args.curve_only:
         curve_benchmark(args.repeat)
+        return
+    if args.hard_only:
+        hard_case_benchmark(args.repeat)
         return
     law_benchmark(max(args.repeat, 5))
     if args.law_only:
@@ -228,6 +296,8 @@ def main():
                   f"({(res.values[n] - t) / res.stderr[n]:+.2f} SE)")
     if args.curve:
         curve_benchmark(args.repeat)
+    if args.hard:
+        hard_case_benchmark(args.repeat)
     if args.skip_grid_check:
         return
     print("\nfit grid (GStarModel default) against linear_response(preset='accurate'), max over the table, "
