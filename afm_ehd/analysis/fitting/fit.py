@@ -317,7 +317,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             jac = jacobian_at(sets, scaling, best, free, sizes) if dfun is not None else None
             ident = analyse(lambda v: residual_values(v), dict(best), free,
-                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
+                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac,
+                            residual0=final, profile=True)
     if ident is not None:
         _warn(ident, result)
     if not result.errorbars:
@@ -376,6 +377,12 @@ def _warn(ident, result):
     for n in ident.undetermined:
         msg = (f"free parameter {n!r} is not determined by these data (standard error {ident.stderr[n]:.3g} > "
                f"resolution {ident.scales[ident.names.index(n)]:.3g})")
+        if n in ident.unreliable:
+            ratio = ident.profile["ratio"]
+            msg = (f"free parameter {n!r} is not determined by these data as its standard error "
+                   f"{ident.stderr[n]:.3g} claims: at nu +/- 2 SE the chi-square "
+                   + (f"rises only {ratio:.2g} of the quadratic rise (E and nu lie in a curved valley)" if ratio >= 0
+                      else "is lower than at the fit (the minimiser stopped in a valley of E and nu)"))
         if ident.determined and n in ("E", "nu"):
             v, se = ident.combinations[ident.determined]
             msg += (f"; the data determine {ident.determined} = {v:.4g} +/- {se:.2g} Pa -- report "

@@ -17,6 +17,13 @@ combinations of :data:`~afm_ehd.analysis.fitting.parameters.COMBINATIONS`
 (E*, the p-wave modulus M, G, E) are ranked by their relative standard
 error; the best-determined one is what the data measure (a half-space sees
 E*, a thin compressible film M, a thin incompressible film G).
+
+The Jacobian is local; where E and nu lie in a curved valley it can report
+both determined when they are not. When both are free and the weakest
+direction is weak, the chi-square profile of nu at 2 SE checks the
+standard errors (:mod:`~afm_ehd.analysis.fitting.profile_check`); if it rises
+far less than quadratically, E and nu are listed as ``unreliable`` (and
+undetermined).
 """
 from __future__ import annotations
 
@@ -26,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .parameters import COMBINATIONS, PARAMETERS, _base_name
+from .profile_check import PROFILE_BELOW, profile_nu
 from .scaling import TYPICAL
 
 __all__ = ["Identifiability", "analyse", "scaled_jacobian"]
@@ -63,10 +71,19 @@ class Identifiability:
         ``name -> (value [Pa], standard error [Pa])`` for the elastic
         combinations, when E and nu are both free.
     determined : str or None
-        The best-determined elastic combination (None unless E and nu are both free).
+        The best-determined elastic combination when E or nu is undetermined
+        (None unless E and nu are both free, or when even the best has a
+        relative error above E's resolution: then no elastic constant is measured).
     covariance : numpy.ndarray
         Covariance of the free parameters (natural units) from the Jacobian
         (pseudo-inverse where singular).
+    profile : dict or None
+        When E and nu are both free and the least-determined direction is
+        weak: the chi-square profile of nu at 2 SE
+        (:func:`~afm_ehd.analysis.fitting.profile_check.profile_nu`).
+    unreliable : tuple of str
+        Free parameters whose standard errors that profile contradicts (E
+        and nu; also listed in ``undetermined``).
     """
 
     names: tuple
@@ -80,6 +97,8 @@ class Identifiability:
     combinations: dict = field(default_factory=dict)
     determined: str | None = None
     covariance: np.ndarray | None = None
+    profile: dict | None = None
+    unreliable: tuple = ()
 
     def report(self) -> str:
         """Plain-text summary."""
@@ -91,6 +110,10 @@ class Identifiability:
             flag = "  NOT DETERMINED" if n in self.undetermined else ""
             lines.append(f"  {n:14s} se {self.stderr[n]:.4g} (resolution {self.scales[self.names.index(n)]:.3g})"
                          f"{flag}")
+        if self.profile is not None:
+            lines.append("  chi-square profile of nu at 2 SE (rise / t^2, 1 if quadratic): " + ", ".join(
+                f"nu = {nu:.4g}: {rise / (t * t):.2g}" for nu, t, rise in self.profile["sides"])
+                + ("" if self.profile["reliable"] else "  STANDARD ERRORS OF E, nu UNRELIABLE"))
         for d in self.null_directions:
             lines.append("  undetermined direction: " + ", ".join(f"{v:+.3f} {k}" for k, v in d.items()))
         if self.combinations:
@@ -133,7 +156,7 @@ def scaled_jacobian(residual, values: dict, names, scales, bounds=None):
 
 
 def analyse(residual, values: dict, names, redchi: float, local_scales=None, bounds=None,
-            jacobian=None) -> Identifiability:
+            jacobian=None, residual0=None, profile=False) -> Identifiability:
     """Identifiability at ``values`` (dict of every parameter) for the free ``names``.
 
     Parameters
@@ -154,6 +177,12 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
     jacobian : numpy.ndarray, optional
         ``d r / d theta`` [SI] at ``values``, columns in the order of
         ``names`` (the models' exact Jacobian): used instead of central differences.
+    residual0 : numpy.ndarray, optional
+        The residual at ``values``, for the profile of nu.
+    profile : bool
+        Check the standard errors of E and nu against the chi-square profile
+        of nu (:mod:`.profile_check`; ``fit`` does). ``values`` must then be
+        the minimum of the chi-square.
     """
     names = tuple(names)
     local_scales = dict(local_scales or {})
@@ -176,6 +205,13 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
     undetermined = tuple(n for n, v in zip(names, var_u) if not v < 1.0)
     nulls = [{n: float(c) for n, c in zip(names, Vt[i]) if abs(c) > 0.05} for i in range(s.size) if s[i] < 1.0]
     cov = cov_u * np.outer(scales, scales)
+    profile, unreliable, check = None, (), profile
+    if check and "E" in names and "nu" in names and not {"E", "nu"} & set(undetermined) and s[-1] < PROFILE_BELOW:
+        # local errors can miss a curved valley of (E, nu): check them against the chi-square profile of nu
+        profile = profile_nu(residual, values, names, cov, redchi, scales, bounds, residual0)
+        if profile is not None and not profile["reliable"]:
+            unreliable = ("E", "nu")
+            undetermined = undetermined + unreliable
     combos, determined = {}, None
     if "E" in names and "nu" in names:
         iE, inu = names.index("E"), names.index("nu")
@@ -200,5 +236,10 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
                 continue
             combos[key] = (float(val), math.sqrt(max(var, 0.0)))
         if combos and ("E" in undetermined or "nu" in undetermined):
-            determined = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
-    return Identifiability(names, scales, s, rank, cond, stderr, undetermined, nulls, combos, determined, cov)
+            best = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
+            # named only if measured: a relative error within E's resolution (a film too thin or too stiff
+            # to deform measurably under the gaps determines no elastic constant, and naming one misleads)
+            if combos[best][1] <= PARAMETERS["E"].resolution * abs(combos[best][0]):
+                determined = best
+    return Identifiability(names, scales, s, rank, cond, stderr, undetermined, nulls, combos, determined, cov,
+                           profile, unreliable)
