@@ -86,3 +86,35 @@ def test_bound_cuts_a_side_and_a_failing_side_is_skipped():
         return residual(v)
 
     assert profile_nu(failing, {"E": E0, "nu": 0.49}, ["E", "nu"], cov, 1.0, [0.5 * E0, 0.1], BOUNDS) is None
+
+
+def test_fixed_jacobian_steps_reach_the_profile_of_a_model_nonlinear_in_e():
+    """E enters as log(E / E0) and moves along the valley as E0 exp(5 d) (2 % from the linear start at
+    2 SE, 18 residual units): with the Jacobian at the fit held fixed, the minimisation over E converges onto
+    the closed-form profile (rise = expm1(K d)^2) within CHORD_TOL, in at most CHORD_STEPS + 1 evaluations a
+    side, and agrees with the least-squares path (no Jacobian). Without the steps the rise is off by ~300."""
+    from afm_ehd.analysis.fitting import profile_check
+
+    s_log = 1e-3
+
+    def residual(v):
+        d = v["nu"] - NU0
+        return np.array([(math.log(v["E"] / E0) - 5.0 * d) / s_log, math.expm1(K * d)])
+
+    J = np.array([[1 / (E0 * s_log), -5.0 / s_log], [0.0, K]])  # d r / d (E, nu) at the fit
+    cov = np.linalg.inv(J.T @ J)
+    calls = []
+
+    def counted(v):
+        calls.append(v["nu"])
+        return residual(v)
+
+    fixed = profile_nu(counted, {"E": E0, "nu": NU0}, ["E", "nu"], cov, 1.0, [0.5 * E0, 0.1], BOUNDS,
+                       jacobian=J)
+    lsq = profile_nu(residual, {"E": E0, "nu": NU0}, ["E", "nu"], cov, 1.0, [0.5 * E0, 0.1], BOUNDS)
+    assert len(fixed["sides"]) == 2 and len(calls) <= 1 + 2 * (profile_check.CHORD_STEPS + 1)
+    for (nu, t, rise), (nu2, _, rise2) in zip(fixed["sides"], lsq["sides"]):
+        assert nu == nu2 and t == pytest.approx(2.0, rel=1e-9)
+        assert rise == pytest.approx(math.expm1(K * (nu - NU0)) ** 2, abs=profile_check.CHORD_TOL)
+        assert rise == pytest.approx(rise2, abs=profile_check.CHORD_TOL)
+    assert fixed["ratio"] == pytest.approx(math.expm1(-2.0) ** 2 / 4, abs=profile_check.CHORD_TOL)

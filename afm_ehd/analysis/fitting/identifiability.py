@@ -208,7 +208,7 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
     profile, unreliable, check = None, (), profile
     if check and "E" in names and "nu" in names and not {"E", "nu"} & set(undetermined) and s[-1] < PROFILE_BELOW:
         # local errors can miss a curved valley of (E, nu): check them against the chi-square profile of nu
-        profile = profile_nu(residual, values, names, cov, redchi, scales, bounds, residual0)
+        profile = profile_nu(residual, values, names, cov, redchi, scales, bounds, residual0, J / scales[None, :])
         if profile is not None and not profile["reliable"]:
             unreliable = ("E", "nu")
             undetermined = undetermined + unreliable

@@ -13,9 +13,12 @@ warning; along constant M the chi-square rose by less than 16 from that
 dip to nu = 0.1.
 
 The check profiles nu: at nu +/- 2 SE (inside the bounds) it minimises
-the chi-square over the other free parameters (a few least-squares
-iterations in which nu stays fixed; for the G* model those evaluations
-reuse one operator, rescaled for E) and compares the rise with the
+the chi-square over the other free parameters with nu fixed (Gauss-Newton
+steps with the Jacobian at the fit held fixed when the caller has it -- one
+evaluation a step, 6 to 12 for both sides of a G* fit, ratios within 1e-3
+of converged least squares on the side that decides; otherwise a few
+least-squares iterations with difference Jacobians; for the G* model those
+evaluations reuse one operator, rescaled for E) and compares the rise with the
 quadratic ``t^2`` it should be (``t`` = the step in SE, 2 unless a bound
 cut it; in units of the reduced chi-square when the covariance is scaled
 by it). A rise below :data:`PROFILE_MIN_RATIO` of ``t^2`` on either side
@@ -41,10 +44,17 @@ PROFILE_BELOW = 20.0
 PROFILE_STEP = 2.0
 #: Least-squares evaluations allowed for each side's minimisation over the other parameters.
 MAX_NFEV = 30
+#: Gauss-Newton steps with the Jacobian at the fit held fixed (when the caller has it), each one evaluation; they
+#: stop when the chi-square falls by less than CHORD_TOL.
+CHORD_STEPS = 6
+CHORD_TOL = 1e-2
+#: Its tolerance on the relative change of the chi-square and of the parameters: the rise is wanted to a few
+#: per cent of t^2 = 4, i.e. ~0.1 in a chi-square of ~n_residuals.
+TOLERANCE = 1e-4
 
 
 def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, scales, bounds=None,
-               residual0=None) -> dict | None:
+               residual0=None, jacobian=None) -> dict | None:
     """The chi-square profile of nu at ``PROFILE_STEP`` standard errors on each side.
 
     Parameters
@@ -65,6 +75,11 @@ def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, sc
         ``name -> (min, max)``.
     residual0 : numpy.ndarray, optional
         The residual at ``values`` (evaluated if not given).
+    jacobian : numpy.ndarray, optional
+        ``d r / d theta`` [SI] at ``values`` (columns as ``names``): the
+        minimisation over the other parameters then takes Gauss-Newton steps
+        with it held fixed (one evaluation a step, :data:`CHORD_STEPS` at most)
+        instead of least squares with difference Jacobians.
 
     Returns
     -------
@@ -114,10 +129,13 @@ def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, sc
             return residual(trial)
 
         try:
-            if others:
+            if others and jacobian is not None:
+                r = _chord(res, np.array(x0), np.asarray(jacobian, float)[:, others] * np.array(sc)[None, :],
+                           np.array(lb), np.array(ub))
+            elif others:
                 x0 = np.clip(np.array(x0), np.nextafter(np.array(lb), np.inf), np.nextafter(np.array(ub), -np.inf))
                 sol = least_squares(res, x0, bounds=(lb, ub), method="trf", max_nfev=MAX_NFEV,
-                                    diff_step=1e-6, x_scale=1.0)
+                                    diff_step=1e-6, x_scale=1.0, ftol=TOLERANCE, xtol=TOLERANCE, gtol=TOLERANCE)
                 r = sol.fun
             else:
                 r = res(np.zeros(0))
@@ -131,3 +149,21 @@ def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, sc
         return None
     ratio = min(rise / (t * t) for _, t, rise in sides)
     return {"sides": sides, "ratio": float(ratio), "reliable": bool(ratio >= PROFILE_MIN_RATIO)}
+
+
+def _chord(res, x, J, lb, ub):
+    """Minimise |res(x)|^2 by Gauss-Newton steps with the fixed Jacobian ``J`` (d res / d x); the best residual."""
+    best = res(x)
+    chi = float(best @ best)
+    pinv = np.linalg.pinv(J)
+    for _ in range(CHORD_STEPS):
+        x = np.clip(x - pinv @ best, lb, ub)
+        r = res(x)
+        c = float(r @ r)
+        if not c < chi:
+            break
+        done = chi - c < CHORD_TOL
+        best, chi = r, c
+        if done:
+            break
+    return best
