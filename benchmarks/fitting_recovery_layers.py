@@ -13,16 +13,20 @@ mu = 0.1 Pa s, E = 1 MPa, a 75-row G* table (25 gaps 5..50 nm x 30, 300,
 viscosity, L and the offset (0) known; ``fit`` with the identifiability
 analysis, from the fixed start (the study measures error bars, not guesses).
 
-Scored per cell: coverage of E and nu (truth within 2 reported SE; 1 SE in
-brackets), pull SD, scatter / mean SE, how many trials raised
-IdentifiabilityWarning, and, where the data cannot separate E and nu, the
-coverage of the combination the analysis names as determined (M for a thin
-compressible layer, G for a thin incompressible one). The target: coverage
-90-98 % in every cell, or the warning where E and nu are not determined.
+Scored per cell: how many trials raised IdentifiabilityWarning; over the
+trials without it, the coverage of E and nu (truth within 2 reported SE; 1 SE
+in brackets) and the pull SD; the misses without a warning (E or nu beyond
+2 SE, or a failed fit); over the warned trials, the coverage of the
+combination the warning names (M for a thin compressible layer, G for a thin
+incompressible one); and the coverage of E and nu over all trials. The
+target: coverage 90-98 % in every cell, or the warning where E and nu are
+not determined.
 
 Trials are stored one JSON line each in ``<out>/fitting_recovery_layers_trials.jsonl``
 as they end (a killed run loses only the trials in flight; ``--fresh``
-starts over); the summary goes to ``<out>/fitting_recovery_layers.json`` and ``.md``.
+starts over); the summary goes to ``<out>/fitting_recovery_layers.json`` and into
+``<out>/fitting_recovery_layers.md`` between its table markers (the text around them is kept).
+``--limit`` rescores the stored trials with another limit of the profile check (no refits).
 """
 from __future__ import annotations
 
@@ -41,7 +45,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import afm_ehd as ae  # noqa: E402
 from afm_ehd.solvers.linear_response import weak_coupling_distance  # noqa: E402
 from afm_ehd.analysis.fitting import GStarData, GStarModel, IdentifiabilityWarning, fit, guess_parameters  # noqa: E402
-from afm_ehd.analysis.fitting.parameters import COMBINATIONS  # noqa: E402
+from afm_ehd.analysis.fitting.parameters import COMBINATIONS, PARAMETERS  # noqa: E402
+from afm_ehd.analysis.fitting.profile_check import PROFILE_MIN_RATIO  # noqa: E402
 
 R, MU, E0, NOISE, F_MID = 10e-6, 0.1, 1e6, 0.01, 300.0
 GAPS = np.geomspace(5e-9, 50e-9, 25)
@@ -115,7 +120,13 @@ def run_trial(task):
                    warned=any(issubclass(w.category, IdentifiabilityWarning) for w in caught),
                    determined=ident.determined if ident is not None else None,
                    combinations={k: list(v) for k, v in (ident.combinations if ident is not None else {}).items()},
-                   nfev=res.nfev, redchi=res.redchi, jacobian=res.jacobian)
+                   nfev=res.nfev, redchi=res.redchi, jacobian=res.jacobian,
+                   # what the local analysis found undetermined, and the profile check of nu (see
+                   # afm_ehd.analysis.fitting.profile_check), so a cell can be rescored at another limit
+                   local_undetermined=[n for n in ident.undetermined if n not in ident.unreliable]
+                   if ident is not None else [],
+                   errorbars=bool(res.result.errorbars),
+                   profile=ident.profile if ident is not None else None)
     except Exception as exc:  # a failed fit is a result: stored and counted as a miss
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["cpu"] = time.process_time() - c0
@@ -141,7 +152,41 @@ def _cov(est, se, truth, k):
     return float(np.mean(np.where(ok, np.abs(est - truth) <= k * np.where(ok, se, 0.0), False)))
 
 
-def summarise(rows, ratios, nus, trials):
+def warned_at(row, limit):
+    """Whether the fit warned, with the profile check of nu flagging below ``limit`` (rescoring without refits:
+    the estimates do not depend on it)."""
+    if row.get("local_undetermined") is None:  # a row from before the profile check: as recorded
+        return bool(row.get("warned"))
+    prof = row.get("profile")
+    return (bool(row["local_undetermined"]) or not row.get("errorbars", True)
+            or (prof is not None and prof["ratio"] < limit))
+
+
+def determined_of(row):
+    """The combination a warned fit names as determined, by the identifiability analysis's rule from the stored
+    combinations: the one of smallest relative error, if that is within E's resolution (0.5)."""
+    combos = {k: v for k, v in (row.get("combinations") or {}).items() if v[0] and math.isfinite(v[1])}
+    if not combos:
+        return None
+    best = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
+    return best if combos[best][1] <= PARAMETERS["E"].resolution * abs(combos[best][0]) else None
+
+
+def _stats(rows, q, truth):
+    est = np.array([r["E" if q == "E" else "nu_fit"] if "error" not in r else math.nan for r in rows], float)
+    se = np.array([(r.get("se_" + q) if r.get("se_" + q) is not None else math.nan) for r in rows], float)
+    pull = (est - truth) / se
+    fin = np.isfinite(pull)
+    return {"n": len(rows), "cov2": _cov(est, se, truth, 2) if rows else math.nan,
+            "cov1": _cov(est, se, truth, 1) if rows else math.nan,
+            "pull_sd": float(np.std(pull[fin])) if fin.sum() > 2 else math.nan,
+            "se_rel": float(np.nanmedian(se) / abs(truth)) if fin.any() else math.nan,
+            "miss": [bool(not (np.isfinite(p) and abs(p) <= 2)) for p in pull]}
+
+
+def summarise(rows, ratios, nus, trials, limit=PROFILE_MIN_RATIO):
+    """Per cell: coverage of E and nu over all trials and over those without an IdentifiabilityWarning,
+    the misses no warning flagged, and the coverage of the named combination over the warned trials."""
     table = []
     for ratio in ratios:
         for nu in nus:
@@ -150,50 +195,59 @@ def summarise(rows, ratios, nus, trials):
             if not rs:
                 continue
             good = [r for r in rs if "error" not in r]
+            warned = [r for r in good if warned_at(r, limit)]
+            quiet = [r for r in rs if r not in warned]  # failed fits count here: a failure is a miss
             out = {"cell": cell, "ratio": ratio, "nu": nu, "L": rs[0]["L"], "trials": len(rs),
-                   "failed": len(rs) - len(good), "warned": sum(bool(r.get("warned")) for r in good),
+                   "failed": len(rs) - len(good), "warned": len(warned),
                    "cpu_per_fit": float(np.mean([r["cpu"] for r in rs])),
-                   "nfev": float(np.mean([r["nfev"] for r in good])) if good else math.nan}
+                   "nfev": float(np.mean([r["nfev"] for r in good])) if good else math.nan,
+                   "profile_checked": sum(r.get("profile") is not None for r in good)}
             for q, truth in (("E", E0), ("nu", nu)):
-                est = np.array([r["E" if q == "E" else "nu_fit"] for r in good] + [math.nan] * out["failed"], float)
-                se = np.array([(r["se_" + q] if r["se_" + q] is not None else math.nan) for r in good]
-                              + [math.nan] * out["failed"], float)
-                pull = (est - truth) / se
-                fin = np.isfinite(pull)
-                out[q + "_stats"] = {"cov2": _cov(est, se, truth, 2), "cov1": _cov(est, se, truth, 1),
-                          "pull_sd": float(np.std(pull[fin])) if fin.sum() > 2 else math.nan,
-                          "scatter_over_se": float(np.nanstd(est) / np.nanmean(se)) if fin.any() else math.nan,
-                          "se_rel": float(np.nanmedian(se) / abs(truth))}
-            dets = [r["determined"] for r in good if r.get("determined")]
-            if dets:
-                name = max(set(dets), key=dets.count)
-                truth = COMBINATIONS[name][0](E0, nu)
-                vals = [r["combinations"].get(name, [math.nan, math.nan]) for r in good]
-                est = np.array([v[0] for v in vals], float)
-                se = np.array([v[1] for v in vals], float)
-                out["combination"] = {"name": name, "cov2": _cov(est, se, truth, 2), "cov1": _cov(est, se, truth, 1),
-                                      "n_determined": len(dets)}
+                out[q + "_all"] = _stats(rs, q, truth)
+                out[q + "_quiet"] = _stats(quiet, q, truth)
+            out["silent_misses"] = int(sum(a or b for a, b in zip(out["E_quiet"]["miss"], out["nu_quiet"]["miss"])))
+            for k in ("E_all", "nu_all", "E_quiet", "nu_quiet"):
+                out[k].pop("miss")
+            named = [(r, determined_of(r)) for r in warned]
+            named = [(r, d) for r, d in named if d]
+            if warned:
+                hit1 = hit2 = 0
+                for r, d in named:
+                    v, se = r["combinations"][d]
+                    dev = abs(v - COMBINATIONS[d][0](E0, nu))  # inf where the truth is (M at nu = 0.5): a miss
+                    hit1, hit2 = hit1 + (dev <= se), hit2 + (dev <= 2 * se)
+                names = sorted({d for _, d in named}, key=lambda d: -[x for _, x in named].count(d))
+                out["combination"] = {"names": names, "n_named": len(named), "n": len(warned),
+                                      "cov2": hit2 / len(named) if named else math.nan,
+                                      "cov1": hit1 / len(named) if named else math.nan}
             table.append(out)
     return table
 
 
+def _pct(st):
+    return "-" if not st["n"] else f"{st['cov2']:.0%} ({st['cov1']:.0%})"
+
+
 def markdown(table, meta):
-    lines = [f"Machine: {meta['machine']}; {meta['note']}",
+    lines = [f"Machine: {meta['machine']}. {meta['note']} Profile check of nu flagging below rise / t^2 = "
+             f"{meta.get('limit', PROFILE_MIN_RATIO):g}.",
              "",
-             "| L / D_c | L [nm] | nu | trials | E: cov 2 SE (1 SE) | E pull SD | E SE (rel) | nu: cov 2 SE (1 SE) "
-             "| nu pull SD | nu SE | IdentifiabilityWarning | determined combination: cov 2 SE (1 SE) | failed "
-             "| evaluations | CPU s / fit |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| L / D_c | L [nm] | nu | trials | IdentifiabilityWarning | E: cov 2 SE (1 SE), unwarned "
+             "| nu: cov 2 SE (1 SE), unwarned | E pull SD, unwarned | nu pull SD, unwarned | misses without warning "
+             "| warned: combination, cov 2 SE (1 SE) | E: cov, all trials | nu: cov, all trials | E SE (rel) "
+             "| nu SE | failed | evaluations | CPU s / fit |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for c in table:
         comb = c.get("combination")
-        e, n = c["E_stats"], c["nu_stats"]
-        comb_txt = (f"{comb['name']} ({comb['n_determined']} trials): {comb['cov2']:.0%} ({comb['cov1']:.0%})"
-                    if comb else "-")
+        comb_txt = "-" if not comb else (
+            f"none named ({comb['n']})" if not comb["n_named"] else
+            f"{'/'.join(comb['names'])} named in {comb['n_named']}/{comb['n']}: {comb['cov2']:.0%} ({comb['cov1']:.0%})")
+        eq, nq, ea, na = c["E_quiet"], c["nu_quiet"], c["E_all"], c["nu_all"]
         lines.append(f"| {c['ratio']:g} | {c['L'] * 1e9:.3g} | {c['nu']:g} | {c['trials']} | "
-                     f"{e['cov2']:.0%} ({e['cov1']:.0%}) | {e['pull_sd']:.2f} | {e['se_rel']:.2g} | "
-                     f"{n['cov2']:.0%} ({n['cov1']:.0%}) | {n['pull_sd']:.2f} | {n['se_rel'] * c['nu']:.2g} | "
-                     f"{c['warned']}/{c['trials']} | "
-                     f"{comb_txt} | {c['failed']} | {c['nfev']:.0f} | {c['cpu_per_fit']:.2f} |")
+                     f"{c['warned']}/{c['trials']} | {_pct(eq)} | {_pct(nq)} | {eq['pull_sd']:.2f} | "
+                     f"{nq['pull_sd']:.2f} | {c['silent_misses']}/{c['trials'] - c['warned']} | {comb_txt} | "
+                     f"{_pct(ea)} | {_pct(na)} | {ea['se_rel']:.2g} | {na['se_rel'] * c['nu']:.2g} | {c['failed']} | "
+                     f"{c['nfev']:.0f} | {c['cpu_per_fit']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -207,6 +261,8 @@ def main(argv=None):
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--docs-only", action="store_true")
     ap.add_argument("--note", default="")
+    ap.add_argument("--limit", type=float, default=PROFILE_MIN_RATIO,
+                    help="rescore with the profile check flagging below this rise / t^2 (no refits)")
     a = ap.parse_args(argv)
     if a.trials < 1 or a.workers < 1:
         raise SystemExit(f"--trials and --workers must be >= 1, got {a.trials}, {a.workers}")
@@ -240,15 +296,30 @@ def main(argv=None):
             if pool is not None:
                 pool.close()
                 pool.join()
-    table = summarise(rows, ratios, nus, a.trials)
+    table = summarise(rows, ratios, nus, a.trials, a.limit)
     meta = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} "
-                       f"when the summary was written", "note": a.note}
+                       f"when the summary was written", "note": a.note, "limit": a.limit}
     with open(os.path.join(a.out, "fitting_recovery_layers.json"), "w") as fh:
         json.dump({"meta": meta, "cells": table}, fh, indent=1)
     md = markdown(table, meta)
-    with open(os.path.join(a.out, "fitting_recovery_layers.md"), "w") as fh:
-        fh.write(md)
+    write_page(os.path.join(a.out, "fitting_recovery_layers.md"), md)
     print(md)
+
+
+BEGIN, END = "<!-- table: benchmarks/fitting_recovery_layers.py -->", "<!-- end of table -->"
+
+
+def write_page(path, md):
+    """Write the table into the page between its markers, keeping the text around them (a new page gets a
+    title and the markers only)."""
+    text = (open(path).read() if os.path.exists(path)
+            else f"# Recovery of E and nu on bonded layers\n\n{BEGIN}\n{END}\n")
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{path} lacks the markers {BEGIN!r} ... {END!r} the table goes between")
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    with open(path, "w") as fh:
+        fh.write(f"{head}{BEGIN}\n{md}{END}{tail}")
 
 
 if __name__ == "__main__":
