@@ -377,7 +377,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                     scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             ident = analyse(lambda v: residual_values(v), dict(best), free,
-                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac)
+                            max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac,
+                            residual0=final, profile=True)
     # the kept minimiser's residual closes over the log: drop it, or every FitResult a force map keeps would
     # hold its last evaluations (36 residuals of an 8800-sample curve: 2.5 MB)
     log = None
@@ -577,6 +578,12 @@ def _warn(ident, result):
     for n in ident.undetermined:
         msg = (f"free parameter {n!r} is not determined by these data (standard error {ident.stderr[n]:.3g} > "
                f"resolution {ident.scales[ident.names.index(n)]:.3g})")
+        if n in ident.unreliable:
+            ratio = ident.profile["ratio"]
+            msg = (f"free parameter {n!r} is not determined by these data as its standard error "
+                   f"{ident.stderr[n]:.3g} claims: at nu +/- 2 SE the chi-square "
+                   + (f"rises only {ratio:.2g} of the quadratic rise (E and nu lie in a curved valley)" if ratio >= 0
+                      else "is lower than at the fit (the minimiser stopped in a valley of E and nu)"))
         if ident.determined and n in ("E", "nu"):
             v, se = ident.combinations[ident.determined]
             msg += (f"; the data determine {ident.determined} = {v:.4g} +/- {se:.2g} Pa -- report "
