@@ -79,3 +79,69 @@ def test_cli_fit_radius_in_um_warns_before_anything_is_fitted(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert "afm-ehd fit: --radius = 2.5 m is implausibly large" in err[0] and "2.5 um = 2.5e-06 m" in err[0], err
     assert "differs from the force law's own radius" in err[-1]
+
+
+# issue 30, item 10: the slips that still passed -- time stamps in ms where the file gives no nominal speed (the
+# removed drag, proportional to dD/dt, came out 1000x small), a force law over 1..399 m from separations in nm
+
+def _real_curve():
+    pytest.importorskip("afmformats")
+    from afm_ehd.io import read_curves
+
+    found = read_curves(DATA / "fmt-jpk-fd_spot3-0192.jpk-force")
+    return found.curves[0] if hasattr(found, "curves") else found[0]
+
+
+def test_time_in_ms_is_caught_by_the_files_sampling_rate_without_nominal_speeds():
+    import dataclasses
+
+    c = _real_curve()
+    cols = {k: c[k] for k in c.raw}
+    meta = dataclasses.replace(c.metadata, approach_speed=None, retract_speed=None)
+    msgs = _warnings(lambda: ForceCurve({**cols, "time": cols["time"] * 1e3}, meta))
+    assert len(msgs) == 1 and "sampled at 2 Hz by its time column" in msgs[0] and "'rate approach' is 2000 Hz" \
+        in msgs[0] and "ms" in msgs[0], msgs
+    assert _warnings(lambda: ForceCurve(cols, meta)) == []
+
+
+def test_time_in_ms_without_any_metadata_is_caught_by_the_sampling_interval():
+    msgs = _warnings(lambda: ForceCurve(_columns(scale_t=1e3)))
+    assert len(msgs) == 1 and "time step (median interval of time) = 2 s" in msgs[0] and "2 ms = 0.002 s" in msgs[0]
+
+
+def test_force_column_in_nN_warns():
+    cols = _columns()
+    cols = {**{k: v for k, v in cols.items() if k != "deflection"}, "force": np.linspace(0, 3, cols["time"].size)}
+    msgs = _warnings(lambda: ForceCurve(cols))
+    assert len(msgs) == 1 and "force range = 3 N" in msgs[0] and "3 nN = 3e-09 N" in msgs[0], msgs
+
+
+def test_force_law_over_metres_warns_api_and_cli(tmp_path, capsys):
+    from afm_ehd.cli.main import main
+    from afm_ehd.io import write_force_laws
+    from afm_ehd.measurements import StaticForceLaw
+
+    D = np.linspace(1.0, 399.0, 40)                 # nm typed as m: the issue's law "over 1-399 m"
+    make = lambda: StaticForceLaw(D, 1e-9 * np.exp(-D / 10), np.full(40, 1e-12), "approach", 2.5e-6, curve="c")
+    msgs = _warnings(make)
+    assert len(msgs) == 1 and "StaticForceLaw c: largest |separation| = 399 m" in msgs[0] \
+        and "399 nm = 3.99e-07 m" in msgs[0], msgs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        write_force_laws([make()], tmp_path / "laws.h5")
+    main(["fit", str(tmp_path / "laws.h5"), "--model", "dlvo", "--radius", "2.5e-6"])
+    err = capsys.readouterr().err
+    assert "UnitWarning" in err and "largest |separation| = 399 m" in err, err
+
+
+def test_real_force_laws_give_no_unit_warning():
+    c = _real_curve()
+    from afm_ehd.analysis.forcecurves import DragModel, preprocess, remove_drag, static_law
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        curve = preprocess(c, contact="free")
+    laws = []
+    msgs = _warnings(lambda: laws.extend(static_law(remove_drag(curve, DragModel(1e-3, radius=2.5e-6)), seg)
+                                         for seg in ("approach", "retract")))
+    assert msgs == [] and all(len(law) > 100 for law in laws), (msgs, [len(law) for law in laws])

@@ -6,7 +6,9 @@ import warnings
 import pytest
 
 import afm_ehd as ae
-from afm_ehd.measurements import CurveMetadata
+import numpy as np
+
+from afm_ehd.measurements import CurveMetadata, ForceCurve, StaticForceLaw
 from afm_ehd.physics.units import PLAUSIBLE, UnitWarning
 
 DL = dict(concentration=1e-3)
@@ -32,7 +34,21 @@ CASES = {
     # the force-curve path: calibration of a curve (CurveMetadata) and afm-ehd forcelaw's options
     "spring_constant": (lambda v: CurveMetadata(spring_constant=v), 5e6, "5e+06 mN/m = 5000 N/m", 0.1),
     "sensitivity": (lambda v: CurveMetadata(sensitivity=v), 50.0, "50 nm/V = 5e-08 m/V", 50e-9),
+    # measured data (issue 30, item 10): a force law's forces typed in nN, a curve's time stamps in ms
+    "force": (lambda v: _law(force=v), 5.0, "5 nN = 5e-09 N", 5e-9),
+    "time_step": (lambda v: _curve(time_step=v), 2.0, "2 ms = 0.002 s", 2e-3),
 }
+
+
+def _law(force):
+    D = np.linspace(1e-9, 100e-9, 20)
+    return StaticForceLaw(D, force * np.exp(-(D - D[0]) / 10e-9), np.full(20, 1e-12), "approach", 2.5e-6)
+
+
+def _curve(time_step, n=50):
+    z = np.concatenate([np.linspace(2e-6, 1e-6, n), np.linspace(1e-6, 2e-6, n)])
+    return ForceCurve({"segment": np.repeat([0, 2], n), "base_height": z, "deflection": np.zeros(2 * n),
+                       "time": np.arange(2 * n) * time_step})
 
 
 def test_every_range_has_a_test():

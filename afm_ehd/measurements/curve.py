@@ -39,7 +39,7 @@ from typing import Mapping
 import numpy as np
 
 from ..physics._checks import shown
-from ..physics.units import UnitWarning, warn_if_implausible
+from ..physics.units import UnitWarning, _outside_package, warn_if_implausible
 from .errors import CurveDataError
 
 __all__ = ["SEGMENT_NAMES", "SIGNALS", "CurveMetadata", "Step", "ForceCurve"]
@@ -287,9 +287,12 @@ def _warn_implausible_columns(name, cols, slices, metadata) -> None:
     warn_if_implausible(where, "base_height range", float(np.ptp(z)), kind="gap")
     if "deflection" in cols:
         warn_if_implausible(where, "deflection range", float(np.ptp(cols["deflection"])), kind="gap")
+    if "force" in cols:
+        warn_if_implausible(where, "force range", float(np.ptp(cols["force"])), kind="force")
     if "time" not in cols:
         return
     t = cols["time"]
+    slipped = False
     for seg, nominal in (("approach", metadata.approach_speed), ("retract", metadata.retract_speed)):
         sl = slices.get(seg)
         if sl is None or sl.stop - sl.start < 2:
@@ -300,9 +303,36 @@ def _warn_implausible_columns(name, cols, slices, metadata) -> None:
             warnings.warn(f"{where}: the {seg} moves at {speed:.4g} m/s by its base_height and time columns, the "
                           f"instrument's nominal {seg}_speed is {nominal:.4g} m/s ({speed / nominal:.3g} x): time "
                           "stamps in ms or heights in nm? afm_ehd takes SI units only (docs/units.md)", UnitWarning,
-                          stacklevel=2)
+                          stacklevel=_outside_package())
+            slipped = True
         else:
             warn_if_implausible(where, f"{seg} speed (base_height / time)", speed, kind="speed")
+    if t.size > 1 and not slipped:       # one warning per slip: the nominal speed has named it already
+        _warn_implausible_sampling(where, t, slices, metadata.extra_dict)
+
+
+def _warn_implausible_sampling(where, t, slices, extra) -> None:
+    """UnitWarning for time stamps in another unit: against the file's sampling rates, else the SI range.
+
+    A time column in ms slows every speed 1000x, and the drag removed with it
+    (the drag is proportional to dD/dt), without any other sign.
+    """
+    checked = False
+    for seg in ("approach", "retract"):
+        rate, sl = extra.get(f"rate {seg}"), slices.get(seg)
+        if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not (math.isfinite(rate) and rate > 0) \
+                or sl is None or sl.stop - sl.start < 3:
+            continue
+        checked = True
+        measured = 1.0 / float(np.median(np.diff(t[sl])))
+        if not 1 / SPEED_MISMATCH <= measured / rate <= SPEED_MISMATCH:
+            warnings.warn(f"{where}: the {seg} is sampled at {measured:.4g} Hz by its time column, the file's "
+                          f"'rate {seg}' is {float(rate):.4g} Hz ({measured / rate:.3g} x): time stamps in ms (or us)? "
+                          "afm_ehd takes SI units only (docs/units.md)", UnitWarning, stacklevel=_outside_package())
+            return
+    if not checked:
+        warn_if_implausible(where, "time step (median interval of time)", float(np.median(np.diff(t))),
+                            kind="time_step")
 
 
 class ForceCurve:

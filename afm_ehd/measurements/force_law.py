@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics._checks import shown
+from ..physics.units import warn_if_implausible
 
 __all__ = ["StaticForceLaw", "derjaguin_energy"]
 
@@ -70,6 +71,17 @@ class StaticForceLaw:
     curve: str = ""
     random_se: np.ndarray | None = None
     systematic: np.ndarray | None = None
+
+    def __post_init__(self):
+        # SI plausibility as for curves and scenes (UnitWarning): separations typed in nm give a law over
+        # 1..400 "m", forces typed in nN one of 1..1000 "N"; nothing else would say so. The radius is not
+        # checked here: it comes from CurveMetadata, DragModel or a CLI option, which have warned already
+        where = f"StaticForceLaw {self.curve}".rstrip()
+        D, F = np.asarray(self.separation, dtype=float), np.asarray(self.force, dtype=float)
+        if D.size and np.all(np.isfinite(D)):
+            warn_if_implausible(where, "largest |separation|", float(np.max(np.abs(D))), kind="gap")
+        if F.size and np.all(np.isfinite(F)):
+            warn_if_implausible(where, "largest |force|", float(np.max(np.abs(F))), kind="force")
 
     def __len__(self) -> int:
         return self.separation.size

@@ -57,6 +57,10 @@ PLAUSIBLE = {
     "slip_length": (1e-12, 1e-3, "m", (("nm", _scale(1e-9)), ("um", _scale(1e-6)))),
     "spring_constant": (1e-4, 1e6, "N/m", (("mN/m", _scale(1e-3)),)),
     "sensitivity": (1e-10, 1e-5, "m/V", (("nm/V", _scale(1e-9)), ("um/V", _scale(1e-6)))),
+    # forces of colloidal-probe AFM (pN) to SFA (up to ~10 mN); a force typed in nN reads as 0.1..1000 N
+    "force": (1e-15, 0.1, "N", (("nN", _scale(1e-9)), ("pN", _scale(1e-12)), ("uN", _scale(1e-6)))),
+    # the sampling interval of a force curve: 2 Hz to 1 GHz; time stamps in ms read as 1000x longer intervals
+    "time_step": (1e-9, 0.5, "s", (("ms", _scale(1e-3)), ("us", _scale(1e-6)))),
 }
 
 
