@@ -248,3 +248,19 @@ def test_cli_fit_names_a_damaged_or_foreign_h5_before_asking_its_kind(tmp_path, 
         assert main(["fit", str(tmp_path / name), "--model", "force_law", "--radius", "2.5e-6"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and name in err[0] and words in err[0], err
+
+
+def test_a_jpk_archive_damaged_inside_a_compressed_header_is_our_error(tmp_path):
+    """Issue 30's second pass: format detection decompresses the segment headers of a JPK archive, and a changed
+    byte there escaped as zlib's raw ``error: Error -3 while decompressing data``."""
+    src = DATA / "fmt-jpk-fd_spot3-0192.jpk-force"
+    bad = tmp_path / "bad.jpk-force"
+    data = bytearray(src.read_bytes())
+    with zipfile.ZipFile(src) as zf:
+        info = next(i for i in zf.infolist() if i.filename.startswith("segments/")
+                    and i.filename.endswith("segment-header.properties") and i.compress_type == zipfile.ZIP_DEFLATED)
+    start = info.header_offset + 30 + len(info.filename.encode()) + len(info.extra)  # past the local header
+    data[start:start + 8] = b"\xff" * 8                                               # an invalid deflate block
+    bad.write_bytes(bytes(data))
+    with pytest.raises(CurveDataError, match=r"bad\.jpk-force.*truncated or damaged"):
+        read_curves(bad)

@@ -135,6 +135,19 @@ def _read(fmt: CurveFormat, path: str, options: dict) -> ForceMap:
                                                    "truncated or damaged", path=path) from None
 
 
+def _detects(fmt: CurveFormat, path: str) -> bool:
+    """``fmt.detect(path)``, its errors the package's own: detection reads the file too (a JPK archive's segment
+    headers, decompressed), and a damaged file broke it with zlib's raw ``error: Error -3 while decompressing``."""
+    try:
+        return bool(fmt.detect(path))
+    except _PASS:
+        raise
+    except BaseException as exc:  # noqa: BLE001 -- the boundary, as in _read
+        raise CurveDataError(f"{os.path.basename(path)}[*]", "file", f"cannot be read as {fmt.name} "
+                                                                      f"({_quote(exc)}): the file is truncated or "
+                                                                      "damaged", path=path) from None
+
+
 def read_curves(path, format: str | None = None, **options) -> ForceMap:
     """Read force curves from a file.
 
@@ -184,7 +197,7 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
     if os.path.getsize(path) == 0:
         raise CurveDataError(f"{base}[*]", "file", "the file is empty (0 bytes)", path=path)
     for fmt in CURVE_FORMATS.values():
-        if suffix in fmt.suffixes and fmt.detect is not None and fmt.detect(path):
+        if suffix in fmt.suffixes and fmt.detect is not None and _detects(fmt, path):
             if options:
                 raise TypeError(f"{fmt.name} files carry their own metadata; unexpected options {sorted(options)}")
             return _read(fmt, path, {})
