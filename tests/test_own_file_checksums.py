@@ -171,3 +171,16 @@ def test_curve_csv_files_are_checked(tmp_path):
         read_curves_csv(tmp_path / "f.csv")
     (tmp_path / "e.csv").write_text("".join(lines[1:]))        # an earlier afm_ehd's file: no checksum line
     assert same_curves(read_curves_csv(tmp_path / "e.csv"), curves())
+
+
+@pytest.mark.parametrize("content", [b"", b"curve,segment\n0,approach\n"])
+def test_an_empty_or_foreign_h5_is_named_not_hdf5_not_a_raw_h5py_error(tmp_path, content):
+    """Issue 30's second pass: an empty curves or laws .h5 gave h5py's raw OSError 'file signature not found'."""
+    from afm_ehd.io import read_force_laws
+    from afm_ehd.io.curves_hdf5 import read_curves_hdf5
+
+    path = tmp_path / "x.h5"
+    path.write_bytes(content)
+    for read, what in ((read_curves_hdf5, "force-curve"), (read_force_laws, "force-law")):
+        with pytest.raises(ValueError, match=rf"x\.h5 is not an HDF5 file \({len(content)} bytes.*{what}"):
+            read(path)
