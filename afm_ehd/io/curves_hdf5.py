@@ -123,7 +123,8 @@ def _open(h5py, path):
             head = fh.read(8)
         if head != b"\x89HDF\r\n\x1a\n":  # h5py's raw "file signature not found" named neither file nor cause
             raise ValueError(f"{path} is not an HDF5 file ({os.path.getsize(path)} bytes, without HDF5's "
-                             "signature), so not an afm_ehd force-curve file: empty, truncated or another format") from None
+                             "signature), so not an afm_ehd force-curve file: empty, truncated or another "
+                             "format") from None
         raise ChecksumError(path, f"HDF5 cannot open it ({exc})") from None
 
 
