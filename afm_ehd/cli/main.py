@@ -32,7 +32,6 @@ EXAMPLES = {
   afm-ehd linear-response example_data/scenes/high_frequency.toml --gaps 5e-9:50e-9:10 --frequencies 100,1e3
   afm-ehd forcelaw example_data/force_curves -o laws.h5 --gap-offset 1e-9 --plot
   afm-ehd fit example_data/gstar_table.csv --params example_data/gstar_params.toml --radius 10e-6 --wall layer
-  afm-ehd microrheology map.jpk-force-map --radius 5e-6 --poisson-ratio 0.5 -o table.csv --plot
 run 'afm-ehd SUBCOMMAND --help' for each subcommand's options""",
     "simulate": """examples:
   afm-ehd simulate example_data/scenes/representative.toml --plot
