@@ -50,7 +50,8 @@ def test_small_gap_double_layer_has_no_sphere_force():
 @pytest.mark.parametrize("E", [1e7, 1e6])
 def test_recession_on_a_soft_wall_starts(E):
     sc = ae.Scene(ae.Sphere(1e-3), ae.Fluid(1e-3), ae.ElasticHalfSpace(E, 0.45), ae.Recession(1e-8, 1e-7, 1e-6))
-    with warnings.catch_warnings():
+    # the wall is too soft for a quasi-steady start: the run starts from rest and says so
+    with warnings.catch_warnings(), pytest.warns(ae.AccuracyWarning, match="no quasi-steady state .* from rest"):
         warnings.simplefilter("ignore", ae.ModelValidityWarning)
         res = ae.simulate(sc, preset="fast", samples=20)
     assert res.stats.message == "completed" and np.all(res.gap > 0) and res.force[1:].max() < 0
@@ -60,8 +61,10 @@ def test_non_finite_magnitudes_end_with_an_exception_not_nan():
     # caught where the scene is built (its Reynolds coefficient h^3 / 12 mu underflows), naming the input,
     # instead of as non-finite values inside simulate
     sc = osc_scene(ae.RigidWall())
+    with pytest.warns(ae.UnitWarning, match="viscosity = 1e\\+300"):
+        fluid = ae.Fluid(1e300)
     with pytest.raises(ValueError, match="viscosity = 1e\\+300"):
-        ae.Scene(sc.probe, ae.Fluid(1e300), sc.wall, sc.motion)
+        ae.Scene(sc.probe, fluid, sc.wall, sc.motion)
 
 
 def test_step_limit_applies_to_rigid_runs_too():
@@ -114,7 +117,7 @@ def test_off_axis_pressure_estimate_warns():
 
 
 def test_extreme_debye_length_is_rejected():
-    with pytest.raises(ValueError, match="debye_length"):
+    with pytest.raises(ValueError, match="debye_length"), pytest.warns(ae.UnitWarning, match="debye_length"):
         ae.DoubleLayer(0.1, debye_length=1e-300)
 
 

@@ -10,6 +10,7 @@ test_result_io.py, test_modulus.py, test_linear_response.py,
 test_time_domain.py, test_deflection.py, test_bad_input_and_events.py) are not
 repeated here.
 """
+import contextlib
 import json
 import math
 import os
@@ -385,10 +386,29 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("call, exc, fragments", [pytest.param(c, e, f, id=i) for i, c, e, f in CASES])
-def test_bad_input_raises_a_clear_error(call, exc, fragments, tmp_path, monkeypatch):
+#: rows whose bad value is also a unit slip: the UnitWarnings (each matching this) come first, then the error
+UNIT_SLIPS = {
+    "DoubleLayer-concentration-overflows": r"concentration = 1e\+300 mol/L",
+    "Scene-radius-1e308": r"radius = 1e\+308 m", "Scene-radius-1e308-rigid": r"radius = 1e\+308 m",
+    "Scene-radius-1e-300": r"radius = 1e-300 m", "Scene-E-1e-300": r"youngs_modulus = 1e-300 Pa",
+    "Scene-E-1e-300-layer": r"youngs_modulus = 1e-300 Pa", "Scene-viscosity-1e300": r"viscosity = 1e\+300 Pa s",
+    "Scene-gap-1e-300": r"(mean_gap = 1e-300|amplitude = 1e-301) m", "Scene-frequency-1e300": r"frequency = 1e\+300 Hz",
+    "Scene-frequency-1e-320": r"frequency = 9.99989e-321 Hz", "Scene-hamaker-1e300": r"hamaker = 1e\+300 J",
+    "linear_response-radius-1e308": r"radius = 1e\+308 m", "linear_response-rigid-radius-1e308": r"radius = 1e\+308 m",
+    "linear_response-hamaker-1e300": r"hamaker = 1e\+300 J", "linear_response-radius-1e-300": r"radius = 1e-300 m",
+}
+
+
+def unit_slip(row_id):
+    """``pytest.warns(UnitWarning)`` for a row of UNIT_SLIPS, else nothing expected."""
+    match = UNIT_SLIPS.get(row_id)
+    return contextlib.nullcontext() if match is None else pytest.warns(ae.UnitWarning, match=match)
+
+
+@pytest.mark.parametrize("row_id, call, exc, fragments", [pytest.param(i, c, e, f, id=i) for i, c, e, f in CASES])
+def test_bad_input_raises_a_clear_error(row_id, call, exc, fragments, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the writer rows name relative files: none may appear
-    with pytest.raises(exc) as info:
+    with pytest.raises(exc) as info, unit_slip(row_id):
         call()
     msg = str(info.value)
     for fragment in fragments:
@@ -399,16 +419,19 @@ def test_bad_input_raises_a_clear_error(call, exc, fragments, tmp_path, monkeypa
 def test_ids_are_unique():
     ids = [c[0] for c in CASES]
     assert len(ids) == len(set(ids))
+    assert set(UNIT_SLIPS) <= set(ids) | {c[0] for c in PENDING}
 
 
 def test_legal_edge_values_are_still_accepted():
     # numpy scalars and 0-d arrays are numbers; nu = 0.5 and nu -> -1 are legal; extreme but representable
     # stiffness reduces to rigid
     assert ae.Sphere(np.array(1e-3)).radius == 1e-3
-    assert ae.Sphere(np.float32(0.5)).radius == 0.5
+    assert ae.Sphere(np.float32(2.0 ** -10)).radius == 2.0 ** -10  # ~1 mm, exact in float32
     assert ae.ElasticHalfSpace(np.int64(10**6), -0.999).poisson_ratio == -0.999
-    assert scene(wall=ae.ElasticHalfSpace(1e300, 0.3)).describe().coupling == "one-way"
-    assert scene(wall=ae.ElasticLayer(1e6, 0.5, 1e-300)).describe().coupling == "one-way"
+    with pytest.warns(ae.UnitWarning, match=r"youngs_modulus = 1e\+300 Pa"):
+        assert scene(wall=ae.ElasticHalfSpace(1e300, 0.3)).describe().coupling == "one-way"
+    with pytest.warns(ae.UnitWarning, match="thickness = 1e-300 m"):
+        assert scene(wall=ae.ElasticLayer(1e6, 0.5, 1e-300)).describe().coupling == "one-way"
     # a layer far thicker than any wavelength is a half-space, also where k L overflows
     np.testing.assert_allclose(layer_compliance([1e6, 1e10], 1e6, 0.3, 1e300),
                                halfspace_compliance([1e6, 1e10], 1e6, 0.3), rtol=1e-14)
@@ -625,9 +648,9 @@ PENDING = [
 
 
 @pytest.mark.filterwarnings("ignore::afm_ehd.ModelValidityWarning")
-@pytest.mark.parametrize("call, exc, fragments", [pytest.param(c, e, f, id=i) for i, c, e, f in PENDING])
-def test_solver_level_bad_input(call, exc, fragments):
-    with pytest.raises(exc) as info:
+@pytest.mark.parametrize("row_id, call, exc, fragments", [pytest.param(i, c, e, f, id=i) for i, c, e, f in PENDING])
+def test_solver_level_bad_input(row_id, call, exc, fragments):
+    with pytest.raises(exc) as info, unit_slip(row_id):
         call()
     for fragment in fragments:
         assert fragment in str(info.value)
