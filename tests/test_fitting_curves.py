@@ -12,8 +12,9 @@ import pytest
 
 import afm_ehd as ae
 from afm_ehd.analysis.fitting import (CurveData, Dataset, FitModelError, ForceCurveModel, ForceLawModel,
-                                      GStarModel, IdentifiabilityWarning, ImplausibleUnitsWarning, SurfaceTerms,
-                                      fit, guess_parameters, make_parameters)
+                                      GStarModel, IdentifiabilityWarning, ImplausibleResultWarning,
+                                      ImplausibleUnitsWarning, SurfaceTerms, UnconstrainedParameterWarning, fit,
+                                      guess_parameters, make_parameters)
 from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force
 from afm_ehd.physics import surface_forces as sf
 
@@ -304,7 +305,9 @@ def test_force_law_recovery_within_two_standard_errors():
         params = guess_parameters(data, model=model, vary=names)
         assert abs(params["debye_length"].value - 10e-9) < 3e-9  # from the slope of log F_s
         with warnings.catch_warnings():
+            # a coverage count over seeds: some seeds leave A weakly constrained (SE > A/2), which is what they are
             warnings.simplefilter("ignore", IdentifiabilityWarning)
+            warnings.simplefilter("ignore", UnconstrainedParameterWarning)
             res = fit(data, params, model=model)
         for n, ok in within(res, LAW_TRUTH, names).items():
             hits[n] += ok
@@ -429,7 +432,8 @@ def test_thin_incompressible_layer_determines_g_and_pins_nu():
     model = GStarModel(RG, "layer")
     params = guess_parameters(data, model=model, vary=("E", "nu"),
                               values={"nu": 0.499, "L": 20e-9, "viscosity": MUG, "offset": 0})
-    res = fit(data, params, model=model)
+    with pytest.warns(ImplausibleResultWarning, match="nu: ended on its upper bound 0.5"):  # pinned, as said above
+        res = fit(data, params, model=model)
     g, g_se = res.combination("G")
     assert abs(g - 1e6 / 3) < 2 * g_se and g_se < 0.1 * g
     assert res.values["nu"] > 0.4999 and res.identifiability.rank == 2
@@ -450,6 +454,8 @@ def test_surface_terms_names_and_builds():
         SurfaceTerms(DLVO, screening="ionic")
 
 
+# seed 0 leaves A weakly constrained (SE > A/2): true of the data, not what this test checks
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.UnconstrainedParameterWarning")
 def test_one_potential_is_returned_with_the_sign_of_its_start():
     """One potential for both surfaces is seen only as tanh(e psi / 4 kT)^2: a fit that steps through 0
     (start 20 mV, Debye length started at 5 nm) used to end at -psi with an error bar missing the truth by

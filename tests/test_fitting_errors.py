@@ -55,7 +55,7 @@ def test_systematic_columns_propagate_as_a_linear_model_says():
     model = ForceLawModel(("van_der_waals",))
     params = make_parameters(A=1e-20, offset=dict(value=0.0, vary=False))
     res = fit(law, params, model=model, scale_covar=False, identifiability=False)
-    j = force_law_force([ae.VanDerWaals(1.0)], D, R) / se
+    j = force_law_force([ae.VanDerWaals(1e-20)], D, R) / 1e-20 / se  # the column F/A (F is linear in A)
     var_random = 1.0 / float(j @ j)
     var_sys = (float(j @ (g / se)) * var_random) ** 2
     assert res.error_model["systematic_sources"] == 1
@@ -76,7 +76,7 @@ def test_scaled_and_absolute_errors():
     params = make_parameters(A=1e-20, offset=dict(value=0.0, vary=False))
     absolute = fit(law, params, model=model, scale_covar=False, identifiability=False)
     scaled = fit(law, params, model=model, identifiability=False)
-    j = force_law_force([ae.VanDerWaals(1.0)], D, R) / se
+    j = force_law_force([ae.VanDerWaals(1e-20)], D, R) / 1e-20 / se  # the column F/A (F is linear in A)
     assert absolute.stderr["A"] == pytest.approx(1.0 / math.sqrt(float(j @ j)), rel=1e-6)
     assert scaled.stderr["A"] == pytest.approx(absolute.stderr["A"] * math.sqrt(scaled.redchi), rel=1e-6)
     assert 5.0 < scaled.redchi < 15.0
@@ -151,6 +151,8 @@ def test_debye_length_against_the_stated_salt():
         DLVOModel(salt=-1.0)
 
 
+# the Debye length held at 6 nm also leaves A unconstrained; only the bound's warning is checked here
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.UnconstrainedParameterWarning")
 def test_parameter_on_its_bound_is_flagged():
     law = dlvo_law(seed=4)
     model = ForceLawModel(("van_der_waals", "double_layer"))

@@ -8,7 +8,8 @@ import warnings
 import numpy as np
 import pytest
 
-from afm_ehd.analysis.fitting import ForceLawModel, IdentifiabilityWarning, fit, guess_parameters
+from afm_ehd.analysis.fitting import (ForceLawModel, IdentifiabilityWarning, UnconstrainedParameterWarning, fit,
+                                      guess_parameters)
 from afm_ehd.analysis.fitting.scaling import Scaling
 from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force
 
@@ -31,7 +32,9 @@ def state(params):
 
 def _fit(data, params, model):
     with warnings.catch_warnings():
+        # these tests check what a fit does to Parameters; that A is weakly constrained on some seeds is not theirs
         warnings.simplefilter("ignore", IdentifiabilityWarning)
+        warnings.simplefilter("ignore", UnconstrainedParameterWarning)
         return fit(data, params, model=model)
 
 
