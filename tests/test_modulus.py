@@ -104,6 +104,9 @@ def coverage(setting, seed):
     return np.abs(np.array(z))
 
 
+# 200 noisy trials: the record diagnostics (false-alarm rates 0.1-1 % per record: settling, sidebands, ...) fire on
+# a few; the coverage is what is checked
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.AnalysisWarning")
 @pytest.mark.parametrize("setting", list(COVERAGE_SETTINGS))
 def test_uncertainties_are_honest(setting):
     seed = list(COVERAGE_SETTINGS).index(setting) + 1000
@@ -127,7 +130,7 @@ def test_uncertainties_are_honest(setting):
 @pytest.mark.parametrize("method", ["least_squares", "lockin"])
 def test_noise_free_exact_recovery(cycles, method):
     rng = np.random.default_rng(7)
-    for G in (2.5 - 0.7j, -1.3 + 4.0j, 1e-3 + 2e-2j):
+    for G in (2.5 + 0.7j, -1.3 + 4.0j, 1e-3 + 2e-2j):  # G'' > 0: passive contacts
         t, h, F = synth(rng, G=G, cycles=cycles, spc=41.7 if method == "least_squares" else 40,
                         drift=1 if method == "least_squares" else 0)
         res = complex_modulus(t, h, F, 137.0, method=method)
@@ -143,7 +146,8 @@ def test_noise_free_recovery_with_harmonics_and_quadratic_drift():
     res = complex_modulus(t, h, F, 137.0, n_harmonics=4, drift_order=2)
     assert abs(res.G - G) <= 1e-10 * abs(G)
     # Without fitting the harmonics the estimate is measurably biased.
-    res1 = complex_modulus(t, h, F, 137.0, n_harmonics=1, drift_order=2)
+    with pytest.warns(M.HarmonicsWarning, match="n_harmonics = 1 leaves harmonics 2..4 out"):
+        res1 = complex_modulus(t, h, F, 137.0, n_harmonics=1, drift_order=2)
     assert abs(res1.G - G) > 1e-6 * abs(G)
 
 
@@ -374,6 +378,9 @@ def test_lockin_agrees_with_least_squares_long_noisy_record():
     assert li.thd == pytest.approx(ls.thd, abs=0.01)
 
 
+# 100 noisy trials: the record diagnostics (false-alarm rates 0.1-1 % per record) fire on some; the coverage is
+# what is checked
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.AnalysisWarning")
 def test_lockin_coverage():
     rng = np.random.default_rng(13)
     z = []
@@ -399,7 +406,7 @@ class FakeResult:
 
 def test_dataframe_object_and_arrays_agree():
     rng = np.random.default_rng(14)
-    t, h, F = synth(rng, G=1.2 - 0.3j, snr=30, drift=1, cycles=9.2)
+    t, h, F = synth(rng, G=1.2 + 0.3j, snr=30, drift=1, cycles=9.2)
     a = complex_modulus(t, h, F, 137.0)
     b = complex_modulus(pd.DataFrame({"time": t, "apex_height": h, "force": F}), frequency=137.0)
     c = complex_modulus(FakeResult(t, h, F), frequency=137.0)
@@ -592,7 +599,7 @@ def test_cycle_moduli_match_individual_cycle_fits():
 @pytest.mark.parametrize("drift", [0, 1, 2])
 def test_lockin_noise_free_with_drift(drift):
     rng = np.random.default_rng(30 + drift)
-    G = 1.3 - 0.4j
+    G = 1.3 + 0.4j
     for spc, tol in ((40, 1e-10), (41.7, 1e-6)):
         t, h, F = synth(rng, G=G, cycles=9.6, spc=spc, drift=drift)
         r = complex_modulus(t, h, F, 137.0, method="lockin", drift_order=max(drift, 1))
