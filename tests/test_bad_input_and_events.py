@@ -106,8 +106,9 @@ def test_master_curves_checks_the_characteristic_distance():
 
 
 def test_linear_response_warns_outside_lubrication():
-    with pytest.warns(ae.ModelValidityWarning, match="lubrication"):
+    with pytest.warns(ae.ModelValidityWarning, match="lubrication") as rec:
         ae.linear_response(P, F, ae.RigidWall(), [5e-6], [100.0])
+    assert rec[0].filename == __file__  # points at the caller's line, not at afm_ehd (it named linear_response's)
 
 
 def test_off_axis_pressure_estimate_warns():

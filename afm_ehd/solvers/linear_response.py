@@ -421,14 +421,15 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
 
 
 def _warn_validity(probe, fluid, gaps, freqs):
+    # stacklevel 4: here, _linear_response, linear_response, the caller's line
     eps = float(np.max(gaps)) / probe.radius
     if eps > LUBRICATION_LIMIT:
         warnings.warn(f"largest gap / radius = {eps:.3g} > {LUBRICATION_LIMIT}: the lubrication (small-gap) "
-                      "approximation is doubtful", ModelValidityWarning, stacklevel=3)
+                      "approximation is doubtful", ModelValidityWarning, stacklevel=4)
     wo = fluid.density * 2.0 * math.pi * float(np.max(freqs)) * float(np.max(gaps)) ** 2 / fluid.viscosity
     if wo > WOMERSLEY_LIMIT:
         warnings.warn(f"Womersley number rho omega D^2 / mu = {wo:.3g} > {WOMERSLEY_LIMIT}: liquid inertia is not "
-                      "negligible", ModelValidityWarning, stacklevel=3)
+                      "negligible", ModelValidityWarning, stacklevel=4)
 
 
 
