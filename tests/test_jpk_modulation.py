@@ -131,9 +131,9 @@ def test_bad_files(tmp_path):
 
 def test_segment_order_with_modulation():
     seg = ["approach", "dwell", "modulation", "retract"]
-    ForceCurve({"segment": seg, "base_height": [2.0, 1.0, 1.0, 2.0], "deflection": [0.0] * 4})
+    ForceCurve({"segment": seg, "base_height": [2e-6, 1e-6, 1e-6, 2e-6], "deflection": [0.0] * 4})
     with pytest.raises(CurveDataError, match="approach, dwell, modulation, retract"):
-        ForceCurve({"segment": ["approach", "retract", "modulation"], "base_height": [2.0, 3.0, 3.0],
+        ForceCurve({"segment": ["approach", "retract", "modulation"], "base_height": [2e-6, 3e-6, 3e-6],
                     "deflection": [0.0] * 3})
 
 

@@ -76,6 +76,9 @@ WEAK_CASES = {
 }
 
 
+# a check against closed forms, deep in the weak range (D up to 0.5 R; 469 MHz for the stiff thin layer, see
+# above): the lubrication model's validity is not the point
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.ModelValidityWarning")
 @pytest.mark.parametrize("case", list(WEAK_CASES))
 def test_weak_coupling_asymptote(case):
     """Deep in the weak-coupling range (G'/G'' = 1e-3 .. 1e-4, D >> D_c) G' is the closed-form
@@ -147,6 +150,8 @@ def _scaled_r_max(monkeypatch, cls, factor):
     monkeypatch.setattr(cls, "default_r_max", lambda self, ell: factor * orig(self, ell))
 
 
+# a check of the equations' solution over D up to ~R (D/D_c to 100): the lubrication model's validity is not the point
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.ModelValidityWarning")
 def test_self_convergence_halfspace(monkeypatch, halfspace_dc):
     """Paper scene on a half-space, D/D_c = 0.01 .. 100 at 1 kHz, D_c = characteristic_distance.
 
@@ -187,6 +192,8 @@ def _layer_convergence(monkeypatch, r_max_factor):
     return _rel_errors(df, ref)
 
 
+# a check of the equations' solution over D up to ~R (D/D_c to 100): the lubrication model's validity is not the point
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.ModelValidityWarning")
 def test_self_convergence_layer(monkeypatch):
     """Paper scene, L = 1 um layer, D/D_c = 0.01 .. 100 at 1 kHz.
 
@@ -199,6 +206,7 @@ def test_self_convergence_layer(monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.ModelValidityWarning")  # as test_self_convergence_layer
 def test_self_convergence_layer_wider_r_max(monkeypatch):
     """As test_self_convergence_layer with the reference's outer radius tripled (~45 s)."""
     e_s, e_l = _layer_convergence(monkeypatch, 3.0)
@@ -295,6 +303,8 @@ def test_batching_does_not_change_values(wall):
 
 
 # -- 8. helpers ----------------------------------------------------------------------
+# the default bracket (and the refused one) scan gaps up to R: the lubrication model's validity is not the point
+@pytest.mark.filterwarnings("ignore::afm_ehd.errors.ModelValidityWarning")
 def test_characteristic_distance_halfspace(halfspace_dc):
     d_c = halfspace_dc
     row = linear_response(PROBE, FLUID, HALF, [d_c], [F_HI])
