@@ -126,7 +126,8 @@ def test_piezo_lag_and_drag_corrections_are_exact():
     modulus = PowerLaw(2e3, 0.15, 1.0)
     c = synthetic_curve(modulus, SPHERE, indentation=300e-9, deflection_noise=1e-18, piezo=lambda f: lag[f],
                         drag=2e-5, seed=1)
-    hard = synthetic_curve(Zener(1e12, 2e12, 1e-3), SPHERE, indentation=300e-9, deflection_noise=1e-18,
+    # the reference pressed 10 pm into its 1e12 Pa (1.3 um of deflection; 300 nm took 9 m, a UnitWarning)
+    hard = synthetic_curve(Zener(1e12, 2e12, 1e-3), SPHERE, indentation=10e-12, deflection_noise=1e-18,
                            piezo=lambda f: lag[f], seed=2)
     piezo = piezo_lag_from_reference(hard)
     for f, r in zip(piezo.frequency, piezo.ratio):

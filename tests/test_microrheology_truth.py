@@ -26,7 +26,8 @@ def _lag(f):
 def _trial(modulus, seed, drag=5e-7):
     """(z-scores of E', E'' at every frequency) of one curve through the whole pipeline."""
     rng = np.random.default_rng(seed)
-    ref = synthetic_curve(Zener(1e12, 2e12, 1e-3), SPHERE, frequencies=FREQS, indentation=100e-9,
+    # the reference pressed 10 pm into its 1e12 Pa (1.3 um of deflection; 100 nm took 1.3 m, a UnitWarning)
+    ref = synthetic_curve(Zener(1e12, 2e12, 1e-3), SPHERE, frequencies=FREQS, indentation=10e-12,
                           piezo=_lag, deflection_noise=0.02e-9, seed=rng)
     c = synthetic_curve(modulus, SPHERE, frequencies=FREQS, indentation=250e-9, piezo=_lag, drag=drag,
                         deflection_noise=0.1e-9, seed=rng)
