@@ -114,7 +114,7 @@ def test_describe_groups_and_regimes():
     assert any("van der waals" in e for e in d.effects) and any("double layer" in e for e in d.effects)
     text = str(d)
     assert "elastic coupling: two-way" in text and "script-L" in text
-    assert paper_scene(E=17.5e12).describe().coupling == "one-way"
+    assert paper_scene(E=1e12).describe().coupling == "one-way"  # diamond-stiff (17.5 TPa was a UnitWarning)
     rigid = paper_scene(wall=ae.RigidWall(), forces=False).describe()
     assert rigid.coupling == "rigid" and "no surface forces" in rigid.effects
     assert "w/D_min" not in rigid.groups

@@ -47,7 +47,9 @@ def motions(draw):
 def force_laws(draw):
     laws = []
     if draw(st.booleans()):
-        laws.append(ae.VanDerWaals(draw(st.floats(-1e-19, 1e-19).filter(lambda a: a != 0))))
+        with warnings.catch_warnings():  # any legal float round-trips, a subnormal Hamaker constant too (UnitWarning)
+            warnings.simplefilter("ignore", ae.UnitWarning)
+            laws.append(ae.VanDerWaals(draw(st.floats(-1e-19, 1e-19).filter(lambda a: a != 0))))
     choice = draw(st.sampled_from(["none", "concentration", "debye", "small_gap"]))
     pot = draw(st.one_of(st.floats(-0.3, 0.3), st.tuples(st.floats(-0.3, 0.3), st.floats(-0.3, 0.3))))
     if choice == "concentration":
