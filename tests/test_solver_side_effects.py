@@ -56,15 +56,15 @@ def test_two_overlapping_simulations_leave_blas_as_they_found_it():
 
 
 def test_snap_in_at_the_start_is_declared_before_the_runs_grid_is_built(monkeypatch):
-    # a 1 Pa layer with van der Waals: the run's grid (out to the sphere's radius) took ~45 s to build
-    # before the static test at t = 0 declared snap-in; the verdict needs only the motion's own range
+    # a 100 Pa gel layer with van der Waals snaps in at t = 0: the run's grid (out to the sphere's radius) took
+    # ~45 s to build (for 1 Pa) before the static test declared it; the verdict needs only the motion's own range
     from afm_ehd.solvers import time_domain
 
     def no_problem(*args, **kwargs):
         raise AssertionError("the run's discretisation was built before the static snap-in test")
 
     monkeypatch.setattr(time_domain, "Problem", no_problem)
-    s = ae.Scene(ae.Sphere(1e-3), ae.Fluid(1e-3), ae.ElasticLayer(1.0, 0.45, 5e-6), ae.Oscillation(50e-9, 45e-9, 1.0),
+    s = ae.Scene(ae.Sphere(1e-3), ae.Fluid(1e-3), ae.ElasticLayer(100.0, 0.45, 5e-6), ae.Oscillation(50e-9, 45e-9, 1.0),
                  (ae.VanDerWaals(1e-20),))
     with pytest.raises(ae.SnapInError) as info:
         ae.simulate(s)

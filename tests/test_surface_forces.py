@@ -58,8 +58,8 @@ def test_double_layer_signs_and_saturation():
     sat = ae.DoubleLayer(2.5, concentration=1e-3)
     kT = 1.380649e-23 * 298.15
     assert sat.contact_pressure == pytest.approx(64 * sat.number_density * kT, rel=1e-12)
-    # saturated: doubling the potential changes nothing
-    assert ae.DoubleLayer(5.0, concentration=1e-3).contact_pressure == pytest.approx(sat.contact_pressure, rel=1e-12)
+    # saturated: raising the potential (to the largest plausible, 3 V) changes nothing
+    assert ae.DoubleLayer(3.0, concentration=1e-3).contact_pressure == pytest.approx(sat.contact_pressure, rel=1e-12)
 
 
 @pytest.mark.parametrize("law", laws(), ids=lambda f: f.name)

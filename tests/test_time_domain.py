@@ -1,5 +1,6 @@
 """Time-domain solver: closed forms, the paper's limiting cases, symmetries, weak-coupling
 asymptotes, self-convergence, Jacobian, events outside the model and bad input."""
+import contextlib
 import math
 
 import numpy as np
@@ -89,12 +90,13 @@ def test_dlvo_dominated_approach_and_recession_agree():
 
 
 # -- weak-coupling asymptotes -----------------------------------------------------------------------
-@pytest.mark.parametrize("make, moduli", [
-    (lambda E: ae.ElasticHalfSpace(E, 0.45), (1e8, 1e9)),
-    (lambda E: ae.ElasticLayer(E, 0.3, 1e-9), (2e5, 2e6)),
-    (lambda E: ae.ElasticLayer(E, 0.5, 1e-9), (2.0, 20.0)),
+@pytest.mark.parametrize("make, moduli, warned", [
+    (lambda E: ae.ElasticHalfSpace(E, 0.45), (1e8, 1e9), None),
+    (lambda E: ae.ElasticLayer(E, 0.3, 1e-9), (2e5, 2e6), None),
+    # 10 nm of a 2-20 kPa gel: the 1 nm, 2-20 Pa layer of the same compliance was a UnitWarning
+    (lambda E: ae.ElasticLayer(E, 0.5, 10e-9), (2e3, 2e4), "thin, nearly incompressible layer"),
 ], ids=["half-space", "thin-compressible", "thin-incompressible"])
-def test_force_converges_to_first_order_asymptote(make, moduli):
+def test_force_converges_to_first_order_asymptote(make, moduli, warned):
     """(F - F0) / F1 -> 1 as the wall stiffens.
 
     The deviation is second order, O(F1 / F0) with an O(10) coefficient, so a
@@ -104,7 +106,9 @@ def test_force_converges_to_first_order_asymptote(make, moduli):
     devs, couplings = [], []
     for E in moduli:
         s = approach(make(E))
-        res = simulate(s, preset="accurate", coupling="two-way", samples=20)
+        # the accurate preset's 1e-5 is out of reach on a thin incompressible layer (the floor below): said
+        with pytest.warns(ae.AccuracyWarning, match=warned) if warned else contextlib.nullcontext():
+            res = simulate(s, preset="accurate", coupling="two-way", samples=20)
         F0, F1 = approach_force_first_order(s.probe, s.fluid, s.wall, res.apex_height[-1], V)
         assert abs(F1) > 5e-5 * abs(F0)  # the correction is resolvable
         devs.append(abs((res.force[-1] - F0) / F1 - 1))

@@ -20,7 +20,10 @@ def _scene(R, D, E, nu, ratio, kind, speed, forces):
     motion = {"approach": ae.Approach(3 * D, D, speed), "recession": ae.Recession(D, 3 * D, speed),
               "oscillation": ae.Oscillation(2 * D, D, speed / (2 * math.pi * D))}[kind]
     laws = (ae.VanDerWaals(1e-20), ae.DoubleLayer(0.05, debye_length=10e-9)) if forces else ()
-    return ae.Scene(ae.Sphere(R), ae.Fluid(1e-3), wall, motion, laws)
+    with warnings.catch_warnings():
+        # the box's corner (R = 1 um, gaps to 3 D = 300 nm) is outside lubrication: this checks that runs end well
+        warnings.simplefilter("ignore", ae.ModelValidityWarning)
+        return ae.Scene(ae.Sphere(R), ae.Fluid(1e-3), wall, motion, laws)
 
 
 def _check(scene, tolerance):
