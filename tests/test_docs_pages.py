@@ -16,14 +16,22 @@ import warnings
 import pytest
 
 from afm_ehd.cli.main import main
+from afm_ehd.errors import AfmEhdWarning, UnconstrainedParameterWarning
 from markdown_blocks import ROOT, blocks
 
 PAGES = ["README.md"] + sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").rglob("*.md")
                                if "_build" not in p.parts)
 BLOCKS = {page: blocks(ROOT / page) for page in PAGES}
 RUNNABLE = sorted(page for page, bs in BLOCKS.items() if any(b.runnable and b.skip is None for b in bs))
-#: pages whose examples must run without any warning of the package
+#: pages whose examples must run without any warning at all (the package's or a library's)
 NO_WARNINGS = {"docs/fitting_guide.md"}
+#: the package's warnings a page's examples issue knowingly: (category, regex of the message), each must occur;
+#: any other warning of the package is an error, as in the rest of the test run
+EXPECTED_WARNINGS = {
+    # the DLVO example fits potential and offset, which trade off in the double-layer term (correlation 0.998);
+    # docs/force_laws.md shows and explains the same warning on the same curve
+    "README.md": [(UnconstrainedParameterWarning, r"^psi/offset: correlation 0\.99")],
+}
 
 
 @pytest.fixture
@@ -92,11 +100,21 @@ def test_page_runs(page, sandbox, capsys):
     import matplotlib.pyplot as plt
 
     new_before = set(p.name for p in sandbox.iterdir())
-    with warnings.catch_warnings():
+    expected = EXPECTED_WARNINGS.get(page, [])
+    with warnings.catch_warnings(record=True) as caught:  # the run's filters, and:
         if page in NO_WARNINGS:
             warnings.simplefilter("error")
+        warnings.simplefilter("error", AfmEhdWarning)
+        for category, pattern in expected:
+            warnings.filterwarnings("always", pattern, category)
         after = run_page(page, capsys)
     plt.close("all")
+    for category, pattern in expected:
+        assert any(issubclass(w.category, category) and re.search(pattern, str(w.message)) for w in caught), \
+            f"{page}: the expected {category.__name__} matching {pattern!r} was not issued: update EXPECTED_WARNINGS"
+    for w in caught:  # other libraries' warnings go on to the run's summary (the CLI prints the package's own)
+        if not issubclass(w.category, AfmEhdWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     CHECKS.get(page, lambda *a: None)(after, sandbox, new_before)
 
 
