@@ -122,6 +122,20 @@ def test_starting_values_from_the_data():
         guess_parameters(table(HS, GAPS[:3], [3e3]), model=model, values={"nu": 0.45})
 
 
+def test_trial_values_are_not_unit_checked():
+    """The minimiser's and the guess's trial values raise no UnitWarning (the user's own values still do)."""
+    data = table(HS, GAPS[:4], [100.0])
+    model = GStarModel(R, "half_space")
+    trial = {"viscosity": MU, "E": 50.0, "nu": 0.45, "offset": 0.0}  # below the plausible 100 Pa
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ae.UnitWarning)
+        gs, gl = model.predict(trial, data)
+        assert model.jacobian(trial, data, ("E",)).shape == (2 * data.size, 1)
+    assert np.all(gs > 0) and np.all(gl > 0)
+    with pytest.warns(ae.UnitWarning, match="youngs_modulus = 50 Pa"):
+        model.scene(trial)
+
+
 def test_noise_free_fit_recovers_truth():
     data = table(HS, GAPS, FREQS, offset=1e-9)
     res = _hs_fit(data, guess=True)

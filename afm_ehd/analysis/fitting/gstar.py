@@ -9,6 +9,7 @@ import numpy as np
 
 from ...physics.constants import ROOM_TEMPERATURE, WATER_DENSITY, WATER_PERMITTIVITY
 from ...physics.surface_forces import DoubleLayer, VanDerWaals
+from ...physics.units import UnitWarning
 from ...scene.bodies import Fluid, Sphere
 from ...scene.scene import LUBRICATION_LIMIT
 from ...scene.validity import ModelValidityWarning
@@ -149,6 +150,15 @@ class GStarModel(FitModel):
                                       relative_permittivity=self.relative_permittivity))
         return probe, fluid, wall, tuple(forces)
 
+    def _trial_scene(self, values: dict):
+        """:meth:`scene` at the minimiser's (or the guess's) trial values, without their unit checks."""
+        with warnings.catch_warnings():
+            # the unit checks are for the user's values, not the minimiser's (as in the other models): a trial
+            # E of 50 Pa warned, and under simplefilter("error", AfmEhdWarning) the starting-value guess took the
+            # warning for a failed prediction and stopped
+            warnings.simplefilter("ignore", UnitWarning)
+            return self.scene(values)
+
     # -- data ------------------------------------------------------------------------
     def check_data(self, data):
         if not isinstance(data, GStarData):
@@ -199,7 +209,7 @@ class GStarModel(FitModel):
             Where no stable static state exists (surface forces).
         """
         plan_id, calls = self._plan(data)
-        probe, fluid, wall, forces = self.scene(values)
+        probe, fluid, wall, forces = self._trial_scene(values)
         offset = float(values.get("offset", 0.0))
         if float(data.gap.min()) + offset <= 0.0:
             raise GapClosedError(f"offset = {offset:.4g} m closes the gap (smallest recorded gap "
@@ -244,7 +254,7 @@ class GStarModel(FitModel):
         if self.surface_forces or any(n not in self.parameter_names() for n in names):
             return None
         plan_id, calls = self._plan(data)
-        probe, fluid, wall, _ = self.scene(values)
+        probe, fluid, wall, _ = self._trial_scene(values)
         offset = float(values.get("offset", 0.0))
         if float(data.gap.min()) + offset <= 0.0:
             raise GapClosedError(f"offset = {offset:.4g} m closes the gap (smallest recorded gap "
