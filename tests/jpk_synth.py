@@ -148,3 +148,52 @@ def curve_segments(curve):
         out.append(seg("modulation", m.samples, frequency=m.frequency, amplitude=m.amplitude))
     out.append(seg("retract", sl["retract"]))
     return out
+
+
+def tile_jpk_map(source, dest, n_curves: int, *, nx: int | None = None) -> None:
+    """A bigger JPK map or QI file made of ``source``'s curves repeated (curve ``i`` is a copy of source curve
+    ``i % n``) on an ``nx`` x ``ceil(n_curves / nx)`` grid (default: near-square), for reader and memory tests.
+
+    The map header's grid shape and every curve's position and position index are rewritten to the new grid (the
+    grid's centre and size are kept); everything else, the data channels included, is copied byte for byte, so
+    afmformats reads the result as it reads ``source``.
+    """
+    import math
+    import re
+
+    with zipfile.ZipFile(source) as src:
+        names = src.namelist()
+        curves = sorted({int(m.group(1)) for m in map(re.compile(r"^index/(\d+)/").match, names) if m})
+        top = src.read("header.properties").decode("latin-1")
+        kind = re.search(r"^type=(\S+)$", top, re.M).group(1)
+        nx = nx or math.ceil(math.sqrt(n_curves))
+        ny = math.ceil(n_curves / nx)
+
+        def grid(key):
+            return float(re.search(rf"^{kind}\.position-pattern\.grid\.{key}=(\S+)$", top, re.M).group(1))
+
+        xc, yc, ul, vl = grid("xcenter"), grid("ycenter"), grid("ulength"), grid("vlength")
+        for key, value in (("ilength", nx), ("jlength", ny)):
+            top = re.sub(rf"^({kind}\.position-pattern\.grid\.{key})=\S+$", rf"\g<1>={value}", top, flags=re.M)
+        top = re.sub(rf"^({kind}\.indexes\.max)=\S+$", rf"\g<1>={n_curves - 1}", top, flags=re.M)
+        with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as out:
+            for name in names:
+                if not name.startswith("index/"):
+                    out.writestr(src.getinfo(name), top if name == "header.properties" else src.read(name),
+                                 compress_type=zipfile.ZIP_DEFLATED)
+            out.writestr("index/", b"")
+            members = {j: [n for n in names if n.startswith(f"index/{j}/")] for j in curves}
+            cache = {n: src.read(n) for j in curves for n in members[j]}
+            for i in range(n_curves):
+                j = curves[i % len(curves)]
+                ix, iy = i % nx, i // nx
+                x, y = xc - ul / 2 + (ix + 0.5) * ul / nx, yc - vl / 2 + (iy + 0.5) * vl / ny
+                for name in members[j]:
+                    data = cache[name]
+                    if name == f"index/{j}/header.properties":
+                        text = data.decode("latin-1")
+                        text = re.sub(r"^(\S+\.header\.position\.x)=\S+$", rf"\g<1>={x!r}", text, flags=re.M)
+                        text = re.sub(r"^(\S+\.header\.position\.y)=\S+$", rf"\g<1>={y!r}", text, flags=re.M)
+                        text = re.sub(r"^(\S+\.header\.position-index)=\S+$", rf"\g<1>={i}", text, flags=re.M)
+                        data = text.encode("latin-1")
+                    out.writestr(f"index/{i}/" + name[len(f"index/{j}/"):], data, compress_type=zipfile.ZIP_DEFLATED)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 import zipfile
 
-__all__ = ["JPK_SUFFIXES", "jpk_layout", "SUPPORTED_STYLES"]
+__all__ = ["JPK_SUFFIXES", "jpk_layout", "SUPPORTED_STYLES", "parse_properties"]
 
 JPK_SUFFIXES = (".jpk-force", ".jpk-force-map", ".jpk-qi-data", ".jpk-qi-series")
 
@@ -28,6 +28,22 @@ JPK_SUFFIXES = (".jpk-force", ".jpk-force-map", ".jpk-qi-data", ".jpk-qi-series"
 SUPPORTED_STYLES = (("extend", "retract"), ("extend", "pause", "retract"), ("pause", "extend", "pause", "retract"))
 
 _SEGMENT = re.compile(r"^(?:index/(\d+)/)?segments/(\d+)/segment-header\.properties$")
+
+
+def parse_properties(text: str) -> dict:
+    r"""Java properties text as a dict of strings (comments dropped, ``\:`` and ``\=`` unescaped)."""
+    out = {}
+    for line in text.splitlines():
+        line = line.strip()
+        if not line or line[0] in "#!":
+            continue
+        m = re.match(r"((?:\\.|[^=:\s\\])+)\s*[=:\s]\s*(.*)$", line)
+        if m is None:
+            out[line.replace("\\", "")] = ""
+            continue
+        key, value = m.group(1), m.group(2)
+        out[re.sub(r"\\(.)", r"\1", key)] = re.sub(r"\\(.)", r"\1", value)
+    return out
 
 
 def _properties(zf, name) -> dict:

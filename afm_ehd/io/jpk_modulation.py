@@ -66,6 +66,7 @@ import numpy as np
 from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError
 from ..measurements.errors import UnsupportedSegmentError
 from ..measurements.modulation import ModulationInfo, modulation_segments
+from ._jpk import parse_properties
 
 __all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "without_modulation",
            "ModulationInfo", "parse_properties", "JPK_SUFFIXES"]
@@ -77,22 +78,6 @@ _DTYPES = {("short", True): ">i2", ("short", False): ">u2", ("integer", True): "
            ("memory-integer", True): ">i4", ("memory-integer", False): ">u4", ("float", True): ">f4",
            ("float", False): ">f4", ("double", True): ">f8", ("double", False): ">f8"}
 _SEG_RE = re.compile(r"^(?:index/(\d+)/)?segments/(\d+)/segment-header\.properties$")
-
-
-def parse_properties(text: str) -> dict:
-    r"""Java properties text as a dict of strings (comments dropped, ``\:`` and ``\=`` unescaped)."""
-    out = {}
-    for line in text.splitlines():
-        line = line.strip()
-        if not line or line[0] in "#!":
-            continue
-        m = re.match(r"((?:\\.|[^=:\s\\])+)\s*[=:\s]\s*(.*)$", line)
-        if m is None:
-            out[line.replace("\\", "")] = ""
-            continue
-        key, value = m.group(1), m.group(2)
-        out[re.sub(r"\\(.)", r"\1", key)] = re.sub(r"\\(.)", r"\1", value)
-    return out
 
 
 def without_modulation(curve: ForceCurve) -> ForceCurve:

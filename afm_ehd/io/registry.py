@@ -24,6 +24,8 @@ from ..measurements import CurveDataError, ForceMap, OptionalDependencyError, Un
 from .afmformats_reader import read_afmformats
 from .curves_csv import is_curves_csv, read_curves_csv, write_curves_csv
 from .curves_hdf5 import is_curves_hdf5, read_curves_hdf5, write_curves_hdf5
+from ._jpk import JPK_SUFFIXES
+from .jpk_maps import read_jpk_lazy
 from .nanoscope import NANOSCOPE_SUFFIXES, read_nanoscope
 
 __all__ = ["CurveFormat", "CURVE_FORMATS", "read_curves", "write_curves", "curve_suffix"]
@@ -51,6 +53,12 @@ class CurveFormat:
         ``detect(path) -> bool`` by content, for suffixes several formats share.
     description : str
         One line for users.
+    lazy_reader : callable, optional
+        ``lazy_reader(path, **options) -> ForceMap`` whose curves are read on
+        access (``read_curves(path, lazy=True)``); None: the format is read
+        whole.
+    lazy_suffixes : tuple of str
+        The suffixes ``lazy_reader`` reads (default: all of ``suffixes``).
     """
 
     name: str
@@ -59,6 +67,8 @@ class CurveFormat:
     writer: Callable | None = None
     detect: Callable | None = None
     description: str = ""
+    lazy_reader: Callable | None = None
+    lazy_suffixes: tuple | None = None
 
 
 CURVE_FORMATS: dict[str, CurveFormat] = {f.name: f for f in (
@@ -67,7 +77,8 @@ CURVE_FORMATS: dict[str, CurveFormat] = {f.name: f for f in (
     CurveFormat("afm_ehd_csv", (".csv",), read_curves_csv, write_curves_csv, is_curves_csv,
                 "afm_ehd force-curve CSV (many curves, exact round trip)"),
     CurveFormat("afmformats", _INSTRUMENT_SUFFIXES, read_afmformats, None, None,
-                "instrument files via afmformats: JPK, Igor .ibw, AFM Workshop CSV, NT-MDT text (extra [formats])"),
+                "instrument files via afmformats: JPK, Igor .ibw, AFM Workshop CSV, NT-MDT text (extra [formats]); "
+                "JPK files also curve by curve (lazy=True, no extra needed)", read_jpk_lazy, JPK_SUFFIXES),
     CurveFormat("nanoscope", NANOSCOPE_SUFFIXES, read_nanoscope, None, None,
                 "Bruker NanoScope force curves and force volumes (.spm, .pfc, .000, .001, ...; no extra needed)"),
 )}
@@ -113,16 +124,19 @@ def _quote(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[:160] + ' ...' if len(text) > 160 else text}"
 
 
-def _read(fmt: CurveFormat, path: str, options: dict) -> ForceMap:
-    """``fmt.reader(path, **options)`` with every error the package's own, naming the file."""
+def _read(fmt: CurveFormat, path: str, options: dict, lazy: bool = False) -> ForceMap:
+    """``fmt.reader(path, **options)`` (or its lazy reader) with every error the package's own, naming the file."""
     import inspect
 
+    reader = fmt.reader
+    if lazy and fmt.lazy_reader is not None and _suffix(path) in (fmt.lazy_suffixes or fmt.suffixes):
+        reader = fmt.lazy_reader
     try:
-        inspect.signature(fmt.reader).bind(path, **options)
+        inspect.signature(reader).bind(path, **options)
     except TypeError as exc:  # unexpected options: the caller's mistake, not the file's
         raise TypeError(f"{fmt.name} reader: {exc}") from None
     try:
-        return fmt.reader(path, **options)
+        return reader(path, **options)
     except CurveDataError as exc:
         if exc.path is None:
             exc.path = path
@@ -135,7 +149,7 @@ def _read(fmt: CurveFormat, path: str, options: dict) -> ForceMap:
                                                    "truncated or damaged", path=path) from None
 
 
-def read_curves(path, format: str | None = None, **options) -> ForceMap:
+def read_curves(path, format: str | None = None, *, lazy: bool = False, **options) -> ForceMap:
     """Read force curves from a file.
 
     Parameters
@@ -145,6 +159,15 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
     format : str, optional
         A key of :data:`CURVE_FORMATS`; default: detected (own layouts by
         content, instrument files by suffix).
+    lazy : bool
+        Read the curves on access, one at a time, instead of all now: for
+        big maps (a 500 MB JPK QI file), memory then stays that of one
+        curve. The returned map's ``lazy`` says whether it is: formats that
+        can (JPK files: ``.jpk-force-map``, ``.jpk-qi-data``,
+        ``.jpk-qi-series``, ``.jpk-force``) are read lazily, the others
+        whole as without it. The curves are the same, bit for bit; errors
+        of the file as a whole are raised here, those of one curve when it
+        is read.
     **options
         Passed to the reader (e.g. ``spring_constant``, ``sensitivity``,
         ``probe_radius`` for instrument files).
@@ -174,7 +197,7 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
                                      tuple(CURVE_FORMATS))
         if not os.path.exists(path):
             raise FileNotFoundError(f"no such force-curve file: {path}")
-        return _read(CURVE_FORMATS[format], path, options)
+        return _read(CURVE_FORMATS[format], path, options, lazy)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-curve file: {path}")
     if os.path.isdir(path):
@@ -187,7 +210,7 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
         if suffix in fmt.suffixes and fmt.detect is not None and fmt.detect(path):
             if options:
                 raise TypeError(f"{fmt.name} files carry their own metadata; unexpected options {sorted(options)}")
-            return _read(fmt, path, {})
+            return _read(fmt, path, {}, lazy)
     if suffix in (".h5", ".hdf5"):
         kind = _hdf5_format(path)
         if kind in _NOT_CURVES:
@@ -197,7 +220,7 @@ def read_curves(path, format: str | None = None, **options) -> ForceMap:
                                                        "truncated or damaged", path=path)
     for fmt in CURVE_FORMATS.values():
         if suffix in fmt.suffixes and fmt.detect is None:
-            return _read(fmt, path, options)
+            return _read(fmt, path, options, lazy)
     known = sorted({s for f in CURVE_FORMATS.values() for s in f.suffixes})
     raise UnknownFormatError(path, f"{path}: unknown force-curve file type {suffix!r}; known suffixes: {known} "
                                    f"(or pass format= one of {sorted(CURVE_FORMATS)})", tuple(CURVE_FORMATS))
