@@ -96,6 +96,23 @@ _FEEDBACK = ("contact", "force-modulation")
 _CURSEG = {"extend": "approach", "pause": "intermediate", "retract": "retract"}
 
 
+#: a NaN in a header: afmformats drops the key (after merging the headers)
+_NAN = object()
+
+
+def _floats(props: dict) -> dict:
+    """``props`` with every value ``float()`` reads as a float (NaN as :data:`_NAN`), the others as they are."""
+    out = {}
+    for key, value in props.items():
+        try:
+            f = float(value)
+        except ValueError:
+            out[key] = value
+        else:
+            out[key] = _NAN if f != f else f
+    return out
+
+
 def _fint(value):
     # afmformats.parse_funcs.fint
     if isinstance(value, str):
@@ -218,7 +235,9 @@ class JpkCurves:
         for key in sorted(shared):
             parts = key.split(".")
             if len(parts) > 2:
-                self._shared.setdefault((parts[0], parts[1]), []).append((".".join(parts[2:]), shared[key]))
+                self._shared.setdefault((parts[0], parts[1]), []).append((".".join(parts[2:]),
+                                                                          _floats({0: shared[key]})[0]))
+        self._general_conv = _floats(self._general)
         self.format = "JPK Instruments ({})".format("binary FD data" if self.path.lower().endswith(".jpk-force")
                                                    else "binary QMap data")
         self.modality = self._imaging_mode() if self.curves else None
@@ -258,25 +277,22 @@ class JpkCurves:
         return f"index/{number}/" if self.indexed else ""
 
     def _segment_props(self, number, segment, curve_header) -> dict:
-        # JPKReader._get_index_segment_properties: curve header, segment header, shared entries, top header,
-        # floats, NaN dropped, the calibration given by the user
-        prop = dict(curve_header)
-        prop.update(self._props(f"{self._root(number)}segments/{segment}/segment-header.properties"))
-        for key in sorted(prop):
+        # JPKReader._get_index_segment_properties: curve header, segment header, the shared entries its ".*" keys
+        # point to, top header; then numbers as floats, NaN dropped; then the calibration given by the user. The
+        # float conversion is done per source here (the curve's and the top header's once), which gives the same.
+        curve_raw, curve_conv = curve_header
+        seg_raw = self._props(f"{self._root(number)}segments/{segment}/segment-header.properties")
+        raw = {**curve_raw, **seg_raw}
+        prop = {**curve_conv, **_floats(seg_raw)}
+        for key in sorted(raw):
             if key.count(".*"):
                 mediator = ".".join(key.split(".")[-2:-1])
                 head = key.rsplit(".", 2)[0]
-                for var, value in self._shared.get((mediator, str(prop[key])), ()):
+                for var, value in self._shared.get((mediator, raw[key]), ()):
                     prop[f"{head}.{var}"] = value
-        prop.update(self._general)
-        for key in list(prop):
-            try:
-                prop[key] = float(prop[key])
-            except BaseException:  # noqa: BLE001 -- as afmformats: whatever is not a number stays a string
-                pass
-            else:
-                if np.isnan(prop[key]):
-                    prop.pop(key)
+        prop.update(self._general_conv)
+        for key in [k for k, v in prop.items() if v is _NAN]:
+            del prop[key]
         for key, slot, base, unit in (("spring constant", "force", "distance", "N"),
                                       ("sensitivity", "distance", "volts", "m")):
             if key in self._override:
@@ -286,6 +302,10 @@ class JpkCurves:
                 prop[f"{conv}.scaling.unit"] = unit
                 prop[f"{conv}.base-calibration-slot"] = base
         return prop
+
+    def _curve_header(self, number):
+        raw = self._props(f"{self._root(number)}header.properties") if self.indexed else self._general
+        return raw, _floats(raw)
 
     @staticmethod
     def _lookup(prop, recipe) -> dict:
@@ -303,7 +323,7 @@ class JpkCurves:
         n = len(segs)
         if n == 2:
             return "force-distance"
-        header = self._props(f"{self._root(number)}header.properties") if self.indexed else self._general
+        header = self._curve_header(number)
         if n in (3, 4):
             want = {3: ("creep-compliance", "constant-force-pause"), 4: ("stress-relaxation", "constant-height-pause")}
             im = self._lookup(self._segment_props(number, segs[n - 2][0], header), _SECONDARY)
@@ -381,7 +401,7 @@ class JpkCurves:
         number, segs = self.curves[i]
         zf = self._archive()
         root = self._root(number)
-        header = self._props(f"{root}header.properties") if self.indexed else self._general
+        header = self._curve_header(number)
         props = [self._segment_props(number, s, header) for s, _ in segs]
         name = f"{os.path.basename(self.path)}[{i}]"
         metas = [self._segment_meta(number, p, name) for p in props]
