@@ -1,0 +1,143 @@
+"""JPK maps read curve by curve (read_curves(path, lazy=True), afm_ehd.io.jpk_maps): the same curves as the eager
+read through afmformats, bit for bit, without holding the map in memory."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+from afm_ehd.io import read_curves
+from afm_ehd.measurements import CurveDataError, ForceMap
+
+sys.path.insert(0, os.path.dirname(__file__))
+from jpk_synth import tile_jpk_map  # noqa: E402
+
+DATA = os.path.join(os.path.dirname(__file__), "data")
+QI = os.path.join(DATA, "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data")
+JPK_FILES = sorted(os.path.join(DATA, n) for n in os.listdir(DATA) if n.endswith((".jpk-force", ".jpk-qi-data")))
+
+pytest.importorskip("afmformats")  # the eager read, the reference
+
+
+def assert_same(eager: ForceMap, lazy: ForceMap):
+    assert not eager.lazy and lazy.lazy
+    assert len(eager) == len(lazy) and eager.shape == lazy.shape
+    n = 0
+    for a, b in zip(eager, lazy):
+        assert a.columns == b.columns
+        for k in a.columns:
+            x, y = a[k], b[k]
+            assert x.dtype == y.dtype and x.shape == y.shape, k
+            assert x.tobytes() == y.tobytes(), f"{a.name} column {k} differs"
+        assert a.metadata == b.metadata, a.name
+        assert a.info() == b.info()
+        n += 1
+    assert n == len(eager)
+
+
+@pytest.mark.parametrize("path", JPK_FILES, ids=os.path.basename)
+def test_lazy_equals_eager_on_real_files(path):
+    assert len(JPK_FILES) == 4  # the QI map, and force-distance, creep-compliance and stress-relaxation curves
+    assert_same(read_curves(path), read_curves(path, lazy=True))
+
+
+def test_lazy_equals_eager_with_given_calibration():
+    opts = {"spring_constant": 0.05, "sensitivity": 3e-8, "probe_radius": 2.5e-6}
+    eager, lazy = read_curves(QI, **opts), read_curves(QI, lazy=True, **opts)
+    assert_same(eager, lazy)
+    assert lazy[0].metadata.spring_constant == 0.05
+    # the force was recomputed from the volts with the given values, as afmformats does
+    assert not np.array_equal(lazy[0]["force"], read_curves(QI, lazy=True)[0]["force"])
+
+
+def test_lazy_equals_eager_on_a_tiled_map(tmp_path):
+    path = tmp_path / "big.jpk-qi-data"
+    tile_jpk_map(QI, path, 30, nx=6)
+    eager, lazy = read_curves(path), read_curves(path, lazy=True)
+    assert lazy.shape == (6, 5)
+    assert_same(eager, lazy)
+    # every curve at its own grid cell, the grid filled row by row
+    assert [c.metadata.grid_index for c in lazy] == [(i % 6, i // 6) for i in range(30)]
+
+
+def test_lazy_map_indexing_and_slices(tmp_path):
+    path = tmp_path / "m.jpk-qi-data"
+    tile_jpk_map(QI, path, 12)
+    fmap = read_curves(path, lazy=True)
+    assert "read on access" in repr(fmap)
+    sub = fmap[3:9:2]
+    assert sub.lazy and len(sub) == 3 and sub.shape == fmap.shape
+    assert [c.metadata.index for c in sub] == [3, 5, 7]
+    assert fmap[-1].metadata.index == 11
+    assert fmap[4]["force"].tobytes() == fmap[4]["force"].tobytes()  # read twice, same arrays
+    with pytest.raises(IndexError):
+        fmap[12]
+    assert len(fmap.positions()) == 12
+    assert fmap.grid(np.arange(12.0)).count() == 12
+
+
+def test_lazy_is_ignored_for_formats_read_whole(tmp_path):
+    csv = os.path.join(DATA, "fmt-afm-workshop-fd_single_2018-08-01_13.06.09.csv")
+    fmap = read_curves(csv, lazy=True, spring_constant=0.1, sensitivity=5e-8)
+    assert not fmap.lazy and len(fmap) == 1
+
+
+def test_a_damaged_curve_fails_alone_on_access(tmp_path):
+    good = tmp_path / "good.jpk-qi-data"
+    tile_jpk_map(QI, good, 6)
+    bad = tmp_path / "bad.jpk-qi-data"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w", zipfile.ZIP_DEFLATED) as out:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "index/2/segments/0/channels/vDeflection.dat":
+                continue  # curve 2 without its deflection on approach
+            out.writestr(info, data)
+    fmap = read_curves(bad, lazy=True)
+    assert fmap[1].metadata.index == 1 and fmap[3].metadata.index == 3
+    with pytest.raises(CurveDataError, match=r"bad\.jpk-qi-data\[2\].*vDeflection") as exc:
+        fmap[2]
+    assert exc.value.path == os.fspath(bad)
+    with pytest.raises(ValueError):  # the eager read refuses the whole file (afmformats' error, translated)
+        read_curves(bad)
+
+
+def test_a_truncated_map_is_refused_at_opening(tmp_path):
+    path = tmp_path / "cut.jpk-qi-data"
+    with open(QI, "rb") as fh:
+        path.write_bytes(fh.read()[:30000])
+    with pytest.raises(CurveDataError, match="truncated or damaged"):
+        read_curves(path, lazy=True)
+
+
+_MEMORY = r"""
+import sys, tracemalloc
+from afm_ehd.io import read_curves
+fmap = read_curves(sys.argv[1], lazy=True)
+tracemalloc.start()
+n = 0
+for curve in fmap:
+    n += len(curve)
+print(n, tracemalloc.get_traced_memory()[1])
+"""
+
+
+@pytest.mark.slow
+def test_memory_is_flat_in_the_map_size(tmp_path):
+    """Peak memory (tracemalloc) while iterating over a ~50 MB QI map is that of a 200-curve map: a curve at a
+    time (the archive's directory, read at opening, is outside the measured span)."""
+    peaks = {}
+    for n in (200, 3800):  # 2.7 MB and ~51 MB
+        path = tmp_path / f"m{n}.jpk-qi-data"
+        tile_jpk_map(QI, path, n)
+        out = subprocess.run([sys.executable, "-c", _MEMORY, str(path)], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+        samples, peak = map(int, out.stdout.split())
+        assert samples == 600 * n
+        peaks[n] = peak
+    assert os.path.getsize(tmp_path / "m3800.jpk-qi-data") > 50e6
+    assert peaks[3800] < 1.2 * peaks[200] + 100_000, peaks
+    assert peaks[3800] < 2_000_000, peaks  # a few curves' worth (one curve: ~40 kB of arrays)
