@@ -196,6 +196,13 @@ def _check_file(path: str) -> None:
     except (zipfile.BadZipFile, KeyError, OSError, ValueError, EOFError) as exc:
         raise CurveDataError(whole, "file", f"its ZIP archive cannot be read ({_quote(exc)}): the file is "
                                             "truncated or damaged", path=path) from None
+    _check_layout(path, layout)
+
+
+def _check_layout(path: str, layout: dict) -> None:
+    """Refuse, naming the segment, a JPK file whose first curve has segments no modality has (``jpk_layout``'s
+    ``segments``: ``number`` and ``style`` of each)."""
+    base = os.path.basename(path)
     styles = tuple(seg["style"] for seg in layout["segments"])
     if not layout["segments"] or None in styles or styles in SUPPORTED_STYLES:
         return  # nothing to say beforehand (maps without styles, supported layouts): afmformats decides

@@ -43,22 +43,25 @@ from __future__ import annotations
 
 import os
 import re
-import zipfile
+from array import array
 
 import numpy as np
 
 from ..measurements import CurveDataError, ForceMap
 from ..measurements.forcemap import LazyCurves
 from ._jpk import parse_properties
+from ._zip_index import BadZip, ZipIndex
 
 __all__ = ["read_jpk_lazy", "JpkCurves"]
 
-_MEMBER = re.compile(r"^(?:index/(\d+)/)?segments/(\d+)/channels/([^/]+)$")
+_MEMBER = re.compile(r"^(?:index/(\d+)/)?(?:(header\.properties)|segments/(\d+)/(?:(segment-header\.properties)|"
+                     r"channels/([^/]+)))$")
 
 #: afmformats' columns -> JPK channels (``jpk_data.JPK_COLUMNS``), calibration slot, unit
 _COLUMNS = {"force": (("vDeflection",), "force", "N"),
             "height (measured)": (("strainGaugeHeight", "capacitiveSensorHeight", "measuredHeight"), "nominal", "m"),
             "height (piezo)": (("height", "head-height"), "calibrated", "m")}
+_CHANNELS = frozenset(ch for chs, _, _ in _COLUMNS.values() for ch in chs)
 _DTYPES = {"signedshort": ">i2", "unsignedshort": ">u2", "signedinteger": ">i4", "unsignedinteger": ">u4",
            "signedlong": ">i8"}
 
@@ -215,19 +218,38 @@ class JpkCurves:
             self._override["spring constant"] = float(spring_constant)
         if sensitivity is not None:
             self._override["sensitivity"] = float(sensitivity)
-        self._zf = None
-        zf = self._archive()
-        curves: dict = {}
-        for name in zf.namelist():
-            m = _MEMBER.match(name)
-            if m:
-                i = int(m.group(1)) if m.group(1) is not None else -1
-                seg = curves.setdefault(i, {}).setdefault(int(m.group(2)), [])
-                seg.append(m.group(3))
-        self.indexed = -1 not in curves
-        #: per curve (file order): its number in the archive and, per segment (in order), its channel file names
-        self.curves = [(i, tuple((n, tuple(sorted(chs))) for n, chs in sorted(segs.items())))
-                       for i, segs in sorted(curves.items())]
+        self._files: dict = {}  # channel file name -> its number in the member keys
+        self._index = ZipIndex(self.path, self._key)
+        # the curves from the member keys (sorted: by curve number, segment, file): per curve its number in the
+        # archive and its layout, per segment (in order) its channel files (sorted) -- layouts shared by curves
+        names = {v: k for k, v in self._files.items()}
+        layouts: dict = {}
+        self._numbers, self._layout_of, self._layouts = array("q"), array("l"), []
+        self.indexed = False
+        current, segs = None, {}
+
+        def done():
+            if current is not None and segs:
+                layout = tuple((n, tuple(sorted(f))) for n, f in sorted(segs.items()))
+                if layout not in layouts:
+                    layouts[layout] = len(self._layouts)
+                    self._layouts.append(layout)
+                self._numbers.append(current)
+                self._layout_of.append(layouts[layout])
+
+        for key in self._index._keys.tolist():
+            if key < 0:
+                continue
+            number, seg, file = key >> 24, ((key >> 12) & 0xFFF) - 1, (key & 0xFFF) - 1
+            if number != current:
+                done()
+                current, segs = number, {}
+            if seg >= 0 and file == -1:
+                segs.setdefault(seg, [])
+            elif seg >= 0:
+                segs.setdefault(seg, []).append(names[file])
+        done()
+        self.indexed = self._indexed
         self._general = self._props("header.properties")
         shared = self._props("shared-data/header.properties", missing_ok=True)
         # the shared entries a ".*" key points to: (mediator, number) -> [(rest of the key, value)], sorted keys
@@ -240,29 +262,58 @@ class JpkCurves:
         self._general_conv = _floats(self._general)
         self.format = "JPK Instruments ({})".format("binary FD data" if self.path.lower().endswith(".jpk-force")
                                                    else "binary QMap data")
-        self.modality = self._imaging_mode() if self.curves else None
+        self.modality = None
+        if len(self):
+            # segments no modality has (modulation, ...): refused naming the segment, as by the eager read
+            from .afmformats_reader import _check_layout
+
+            number, segs = self.curve(0)
+            header = self._curve_header(number)
+            _check_layout(self.path, {"segments": [
+                {"number": n, "style": self._segment_props(number, n, header).get("force-segment-header.settings.style")}
+                for n, _ in segs]})
+            self.modality = self._imaging_mode()
 
     # -- the archive --------------------------------------------------------------------------------------------
-    def _archive(self):
-        if self._zf is None:
-            self._zf = zipfile.ZipFile(self.path)
-        return self._zf
+    _indexed = False
+
+    def _key(self, name):
+        """The member key of ``name`` (None: a member this reader does not read)."""
+        if name == "header.properties":
+            return -1
+        if name == "shared-data/header.properties":
+            return -2
+        m = _MEMBER.match(name)
+        if m is None:
+            return None
+        number, head, seg, seg_head, file = m.groups()
+        if number is not None:
+            self._indexed = True
+        number = int(number) if number is not None else 0
+        if head is not None:
+            return number << 24
+        if seg_head is not None:
+            return (number << 24) | ((int(seg) + 1) << 12)
+        if file.split(".")[0] not in _CHANNELS:
+            return None  # a channel no column is read from (e.g. smoothedMeasuredHeight)
+        fid = self._files.setdefault(file, len(self._files))
+        if fid >= 0xFFE or int(seg) >= 0xFFE:
+            raise ValueError(f"{name}: more than 4094 segments or channel files in a curve")
+        return (number << 24) | ((int(seg) + 1) << 12) | (fid + 1)
+
+    def _read(self, name) -> bytes:
+        key = self._key(name) if not name.endswith(".dat") or name.rsplit("/", 1)[-1] in self._files else None
+        if key is None:
+            raise KeyError(f"no member {name} in the archive")
+        return self._index.read(key, name)
 
     def close(self) -> None:
-        """Close the archive (it is opened again on the next access)."""
-        if self._zf is not None:
-            self._zf.close()
-            self._zf = None
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_zf"] = None
-        return state
+        """Close the file (it is opened again on the next access)."""
+        self._index.close()
 
     def _props(self, name, missing_ok=False) -> dict:
-        zf = self._archive()
         try:
-            text = zf.read(name)
+            text = self._read(name)
         except KeyError:
             if missing_ok:
                 return {}
@@ -270,7 +321,11 @@ class JpkCurves:
         return parse_properties(text.decode("latin-1"))
 
     def __len__(self) -> int:
-        return len(self.curves)
+        return len(self._numbers)
+
+    def curve(self, i):
+        """Number in the archive and layout (per segment: number, channel files) of curve ``i`` (file order)."""
+        return self._numbers[i], self._layouts[self._layout_of[i]]
 
     # -- afmformats' recipe ---------------------------------------------------------------------------------------
     def _root(self, number) -> str:
@@ -319,7 +374,7 @@ class JpkCurves:
 
     def _imaging_mode(self) -> str:
         # JPKReader.get_imaging_mode: from the first curve's segments
-        number, segs = self.curves[0]
+        number, segs = self.curve(0)
         n = len(segs)
         if n == 2:
             return "force-distance"
@@ -365,7 +420,7 @@ class JpkCurves:
         return md
 
     @staticmethod
-    def _channel(zf, member, name, prop, slot, unit):
+    def _channel(raw, name, prop, slot, unit):
         # jpk_data.load_dat_raw and load_dat_unit, in their order of operations
         def get(*keys):
             for k in keys:
@@ -378,7 +433,7 @@ class JpkCurves:
         enc = get(f"channel.{name}.data.encoder.type", f"channel.{name}.encoder.type")
         if enc not in _DTYPES:
             raise ValueError(f"channel {name} has encoder type {enc!r}; known: {sorted(_DTYPES)}")
-        data = np.frombuffer(zf.read(member), dtype=np.dtype(_DTYPES[enc])) * mult + off
+        data = np.frombuffer(raw, dtype=np.dtype(_DTYPES[enc])) * mult + off
         conv = f"channel.{name}.conversion-set"
         base = prop[f"{conv}.conversions.base"]
         chain, cur = [], slot
@@ -398,8 +453,7 @@ class JpkCurves:
 
     def data(self, i) -> _Data:
         """Curve ``i`` as afmformats would give it (columns and metadata), read from the archive now."""
-        number, segs = self.curves[i]
-        zf = self._archive()
+        number, segs = self.curve(i)
         root = self._root(number)
         header = self._curve_header(number)
         props = [self._segment_props(number, s, header) for s, _ in segs]
@@ -414,8 +468,8 @@ class JpkCurves:
                     file = next((f for f in files if f.split(".")[0] in channels), None)
                     if file is None:
                         raise KeyError(f"segment {s} has no channel {' or '.join(channels)}")
-                    parts.append(self._channel(zf, f"{root}segments/{s}/channels/{file}", file.split(".")[0], prop,
-                                               slot, unit))
+                    raw = self._read(f"{root}segments/{s}/channels/{file}")
+                    parts.append(self._channel(raw, file.split(".")[0], prop, slot, unit))
             except (KeyError, ValueError) as exc:
                 columns[column] = exc
                 continue
@@ -451,7 +505,7 @@ class JpkCurves:
             if exc.path is None:
                 exc.path = self.path
             raise
-        except (KeyError, ValueError, TypeError, IndexError, zipfile.BadZipFile, EOFError, OSError) as exc:
+        except (KeyError, ValueError, TypeError, IndexError, EOFError, OSError) as exc:
             if isinstance(exc, (FileNotFoundError, PermissionError)):
                 raise
             raise CurveDataError(name, "file", f"cannot be read as a JPK curve ({_quote(exc)}): the file is truncated, "
@@ -480,17 +534,23 @@ def read_jpk_lazy(path, *, spring_constant=None, sensitivity=None, probe_radius=
         package does not analyse (:class:`UnsupportedSegmentError`). On
         access: a curve that cannot be read or fails its checks (naming it).
     """
-    from .afmformats_reader import _check_file, _quote
+    from .afmformats_reader import _quote
 
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such file: {path}")
-    _check_file(path)
     whole = f"{os.path.basename(path)}[*]"
+    if os.path.getsize(path) == 0:
+        raise CurveDataError(whole, "file", "the file is empty (0 bytes)", path=path)
     try:
         reader = JpkCurves(path, spring_constant=spring_constant, sensitivity=sensitivity, probe_radius=probe_radius,
                            medium=medium, temperature=temperature)
-    except (KeyError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+    except BadZip as exc:
+        raise CurveDataError(whole, "file", f"not a readable ZIP archive ({exc}), which JPK files are: the file is "
+                                            "truncated or damaged", path=path) from None
+    except (KeyError, ValueError, EOFError) as exc:
+        if isinstance(exc, CurveDataError):
+            raise
         raise CurveDataError(whole, "file", f"cannot be read as a JPK archive ({_quote(exc)})", path=path) from None
     if not len(reader):
         raise CurveDataError(whole, "file", "no force curve in it (no segments/<n>/channels/ folder)", path=path)

@@ -196,18 +196,31 @@ def _height_slot(props: dict) -> str:
 
 def is_jpk_modulation(path) -> bool:
     """True for a JPK archive with at least one segment of style ``modulation``."""
+    # the archive's directory through ZipIndex, which keeps only the members asked for: zipfile would hold ~10 kB
+    # a curve of a big map (375 MB for a 500 MB QI file) just to say no
+    from ._zip_index import BadZip, ZipIndex
+
+    names = []
+
+    def keep(name):
+        if name == "shared-data/header.properties" or (name.startswith("segments/") and _SEG_RE.match(name)):
+            names.append(name)
+            return len(names) - 1
+        return None
+
     try:
-        with zipfile.ZipFile(os.fspath(path)) as zf:
-            names = set(zf.namelist())
-            if "shared-data/header.properties" in names:
-                shared = zf.read("shared-data/header.properties").decode("latin-1")
-                if re.search(r"^force-segment-header-info\.\d+\.settings\.style=modulation\s*$", shared, re.M):
-                    return True
-            for name in names:
-                if _SEG_RE.match(name) and name.startswith("segments/"):
-                    if "settings.style=modulation" in zf.read(name).decode("latin-1"):
+        index = ZipIndex(os.fspath(path), keep)
+        try:
+            for key, name in enumerate(names):
+                text = index.read(key, name).decode("latin-1")
+                if name.startswith("shared-data/"):
+                    if re.search(r"^force-segment-header-info\.\d+\.settings\.style=modulation\s*$", text, re.M):
                         return True
-    except (zipfile.BadZipFile, OSError, KeyError):
+                elif "settings.style=modulation" in text:
+                    return True
+        finally:
+            index.close()
+    except (BadZip, OSError, KeyError):
         return False
     return False
 
