@@ -141,3 +141,32 @@ def test_memory_is_flat_in_the_map_size(tmp_path):
     assert os.path.getsize(tmp_path / "m3800.jpk-qi-data") > 50e6
     assert peaks[3800] < 1.2 * peaks[200] + 100_000, peaks
     assert peaks[3800] < 2_000_000, peaks  # a few curves' worth (one curve: ~40 kB of arrays)
+
+
+def test_batch_tasks_of_a_map_read_one_curve_each(tmp_path):
+    from afm_ehd.batch import force_map_tasks
+    from afm_ehd.batch.curve_tasks import _curve, _read_file
+
+    good = tmp_path / "good.jpk-qi-data"
+    tile_jpk_map(QI, good, 6, nx=3)
+    bad = tmp_path / "bad.jpk-qi-data"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w", zipfile.ZIP_DEFLATED) as out:
+        for info in src.infolist():
+            if info.filename != "index/4/segments/1/channels/measuredHeight.dat":
+                out.writestr(info, src.read(info))
+    tasks = force_map_tasks(bad, "force_law", drag={"viscosity": 1e-3})
+    assert len(tasks) == 6  # one per curve, the damaged one too (eagerly: one task for the whole file)
+    assert [(t.params["grid_x"], t.params["grid_y"]) for t in tasks] == [(0, 0), (1, 0), (2, 0), (0, 1), (-1, -1),
+                                                                         (2, 1)]
+    assert all(t.params["grid_nx"] == 3 for t in tasks)
+    _read_file.cache_clear()
+    assert _read_file(str(bad), tasks[0].inputs["sha256"], *(lambda s: (s.st_size, s.st_mtime_ns))(
+        os.stat(bad))).lazy
+    eager = read_curves(good)
+    for t in tasks:
+        if t.params["index"] == 4:
+            with pytest.raises(CurveDataError, match=r"\[4\]"):
+                _curve(t.inputs)
+        else:
+            c = _curve(t.inputs)
+            assert c["force"].tobytes() == eager[t.params["index"]]["force"].tobytes()

@@ -52,7 +52,9 @@ def _read_file(path, sha256, size, mtime_ns):
 
     if _file_sha256(path) != sha256:
         raise ValueError(f"curve file {path!r} changed since the batch was set up (SHA-256 differs)")
-    return read_curves(path)
+    # lazy: a task reads its own curve, not the whole map (a 500 MB QI map stays on disk); formats that cannot
+    # be read curve by curve are read whole, as before
+    return read_curves(path, lazy=True)
 
 
 def _curve(inputs):
@@ -285,7 +287,11 @@ def force_map_tasks(curves, kind: str = "dlvo_fit", *, drag, preprocess=None, se
     -----
     A file that cannot be read here (damaged, NaNs) becomes one task for the
     whole file, which fails on the worker with the reader's error, so the
-    batch records it and goes on.
+    batch records it and goes on. Files are read with ``lazy=True``
+    (:func:`afm_ehd.io.read_curves`): JPK maps curve by curve, here and on
+    the workers (each task reads its own curve), so a map bigger than memory
+    can be analysed, and one damaged curve of a JPK map is one failed task,
+    the others go on.
     """
     from ..measurements import ForceCurve, ForceMap
 
@@ -312,15 +318,20 @@ def force_map_tasks(curves, kind: str = "dlvo_fit", *, drag, preprocess=None, se
     for path in _expand_paths(items):
         sha = _file_sha256(path)
         try:
-            fmap = read_curves(path)
+            fmap = read_curves(path, lazy=True)  # a curve at a time in memory: only its grid position is kept
         except Exception:  # the worker reads it again and records the error
             params = {"index": -1, "name": os.path.basename(path), "grid_x": -1, "grid_y": -1, "x": math.nan,
                       "y": math.nan, "grid_nx": -1, "grid_ny": -1, "file": path}
             tasks.append(Task(kind, {"path": path, "sha256": sha, "index": -1}, opts, os.path.basename(path),
                               params))
             continue
-        for i, c in enumerate(fmap):
-            params = {**_curve_params(c, i, fmap.shape), "file": path}
-            tasks.append(Task(kind, {"path": path, "sha256": sha, "index": i}, opts,
-                              f"{os.path.basename(path)}[{i}]", params))
+        for i in range(len(fmap)):
+            name = f"{os.path.basename(path)}[{i}]"
+            try:
+                params = {**_curve_params(fmap[i], i, fmap.shape), "file": path}
+            except Exception:  # a curve of a lazy map that cannot be read: its task fails on the worker, alone
+                nx, ny = fmap.shape or (-1, -1)
+                params = {"index": i, "name": name, "grid_x": -1, "grid_y": -1, "x": math.nan, "y": math.nan,
+                          "grid_nx": nx, "grid_ny": ny, "file": path}
+            tasks.append(Task(kind, {"path": path, "sha256": sha, "index": i}, opts, name, params))
     return tasks
