@@ -170,3 +170,51 @@ def test_batch_tasks_of_a_map_read_one_curve_each(tmp_path):
         else:
             c = _curve(t.inputs)
             assert c["force"].tobytes() == eager[t.params["index"]]["force"].tobytes()
+
+
+@pytest.mark.parametrize("zip64", [False, True])
+def test_zip_index_reads_members_as_zipfile_does(tmp_path, zip64):
+    from afm_ehd.io._zip_index import ZipIndex
+
+    path = tmp_path / "a.zip"
+    rng = np.random.default_rng(1)
+    members = {f"d/{i}.bin": rng.bytes(int(rng.integers(0, 3000))) for i in range(20)}
+    with zipfile.ZipFile(path, "w") as zf:
+        for i, (name, data) in enumerate(members.items()):
+            zf.writestr(name, b"")  # a member left out of the index
+            info = zipfile.ZipInfo(name + "x")
+            info.compress_type = zipfile.ZIP_DEFLATED if i % 2 else zipfile.ZIP_STORED
+            with zf.open(info, "w", force_zip64=zip64) as fh:  # ZIP64 local headers (zipfile keeps the central
+                fh.write(data)                                  # directory 32-bit for small members)
+    names = []
+    index = ZipIndex(path, lambda n: (names.append(n), len(names) - 1)[1] if n.endswith("x") else None)
+    assert len(names) == 20 and index.nbytes() == 20 * 40
+    with zipfile.ZipFile(path) as zf:
+        for key, name in enumerate(names):
+            assert index.read(key, name) == zf.read(name) == members[name[:-1]]
+    with pytest.raises(KeyError):
+        index.read(99)
+    # a flipped byte in a stored member: its CRC no longer matches
+    raw = bytearray(path.read_bytes())
+    at = raw.find(members["d/0.bin"][:50]) if len(members["d/0.bin"]) >= 50 else -1
+    assert at > 0
+    raw[at] ^= 0xFF
+    path.write_bytes(bytes(raw))
+    with pytest.raises(zipfile.BadZipFile, match="CRC"):
+        ZipIndex(path, lambda n: 0 if n == "d/0.binx" else None).read(0, "d/0.binx")
+    path.write_bytes(bytes(raw[: len(raw) // 2]))
+    with pytest.raises(zipfile.BadZipFile):
+        ZipIndex(path, lambda n: 0)
+
+
+def test_zip64_extra_field():
+    import struct
+
+    from afm_ehd.io._zip_index import _zip64
+
+    big = 0xFFFFFFFF
+    assert _zip64(struct.pack("<2H3Q", 1, 24, 5, 6, 7), big, big, big) == (5, 6, 7)
+    # only the fields at 0xFFFFFFFF are in the extra field, in this order, after other extra blocks
+    assert _zip64(struct.pack("<2HI2HQ", 0x5455, 4, 0, 1, 8, 2**33), 10, 11, big) == (10, 11, 2**33)
+    with pytest.raises(zipfile.BadZipFile):
+        _zip64(b"", big, 1, 2)

@@ -4,28 +4,26 @@ Python's :mod:`zipfile` keeps a ``ZipInfo`` object per member, ~560 bytes: for a
 18 members each) that is 375 MB, most of the file's size, before a curve is read. :class:`ZipIndex` walks the
 central directory once, in a stream, and keeps for the members a caller wants (``keep(name)`` gives an integer key,
 or None to skip it) five integers in typed arrays (40 bytes a member); :meth:`ZipIndex.read` then reads a member
-from its local header, inflates it and checks its CRC. Stored and deflated members, ZIP64 sizes and offsets.
+from its local header, inflates it and checks its CRC. Stored and deflated members, ZIP64 sizes and offsets;
+an archive or member that cannot be read raises ``zipfile.BadZipFile``, as zipfile does.
 """
 from __future__ import annotations
 
 import os
 import struct
+import zipfile
 import zlib
 from array import array
 
 import numpy as np
 
-__all__ = ["ZipIndex", "BadZip"]
+__all__ = ["ZipIndex"]
 
 _EOCD = struct.Struct("<4s4H2IH")           # end of central directory record, 22 bytes
 _EOCD64_LOCATOR = struct.Struct("<4sIQI")   # 20 bytes
 _EOCD64 = struct.Struct("<4sQ2H2I4Q")       # 56 bytes
 _CENTRAL = struct.Struct("<4s6H3I5HII")     # central directory file header, 46 bytes
 _LOCAL = struct.Struct("<4s5H3I2H")         # local file header, 30 bytes
-
-
-class BadZip(ValueError):
-    """Not a complete ZIP archive, or a member that cannot be read (internal: readers translate it)."""
 
 
 class ZipIndex:
@@ -50,26 +48,26 @@ class ZipIndex:
         buf = fh.read(tail)
         at = buf.rfind(b"PK\x05\x06")
         if at < 0 or len(buf) - at < _EOCD.size:
-            raise BadZip(f"no end of central directory record ({size} bytes): not a complete ZIP archive")
+            raise zipfile.BadZipFile(f"no end of central directory record ({size} bytes): not a complete ZIP archive")
         _, _, _, _, count, cd_size, cd_offset, _ = _EOCD.unpack_from(buf, at)
         if 0xFFFF in (count,) or 0xFFFFFFFF in (cd_size, cd_offset):
             loc = at - _EOCD64_LOCATOR.size
             if loc < 0 or buf[loc:loc + 4] != b"PK\x06\x07":
-                raise BadZip("a ZIP64 archive without its ZIP64 locator")
+                raise zipfile.BadZipFile("a ZIP64 archive without its ZIP64 locator")
             _, _, eocd64, _ = _EOCD64_LOCATOR.unpack_from(buf, loc)
             fh.seek(eocd64)
             rec = fh.read(_EOCD64.size)
             if len(rec) != _EOCD64.size or rec[:4] != b"PK\x06\x06":
-                raise BadZip("a ZIP64 archive without its ZIP64 end record")
+                raise zipfile.BadZipFile("a ZIP64 archive without its ZIP64 end record")
             _, _, _, _, _, _, _, count, cd_size, cd_offset = _EOCD64.unpack(rec)
         if cd_offset + cd_size > size:
-            raise BadZip(f"the central directory ends past the end of the file ({size} bytes): truncated")
+            raise zipfile.BadZipFile(f"the central directory ends past the end of the file ({size} bytes): truncated")
         keys, offsets, csizes, usizes, info = array("q"), array("q"), array("q"), array("q"), array("q")
         fh.seek(cd_offset)
         for _ in range(count):
             head = fh.read(_CENTRAL.size)
             if len(head) != _CENTRAL.size or head[:4] != b"PK\x01\x02":
-                raise BadZip("a damaged central directory")
+                raise zipfile.BadZipFile("a damaged central directory")
             (_, _, _, flags, method, _, _, crc, csize, usize, nlen, xlen, clen, _, _, _,
              offset) = _CENTRAL.unpack(head)
             raw = fh.read(nlen + xlen + clen)
@@ -87,7 +85,7 @@ class ZipIndex:
         order = np.argsort(np.frombuffer(keys, dtype=np.int64), kind="stable")
         self._keys = np.frombuffer(keys, dtype=np.int64)[order]
         if self._keys.size > 1 and np.any(self._keys[1:] == self._keys[:-1]):
-            raise BadZip("two members share a key")
+            raise zipfile.BadZipFile("two members share a key")
         self._offsets = np.frombuffer(offsets, dtype=np.int64)[order]
         self._csizes = np.frombuffer(csizes, dtype=np.int64)[order]
         self._usizes = np.frombuffer(usizes, dtype=np.int64)[order]
@@ -117,7 +115,7 @@ class ZipIndex:
         return sum(a.nbytes for a in (self._keys, self._offsets, self._csizes, self._usizes, self._info))
 
     def read(self, key, name="") -> bytes:
-        """The member with ``key``, inflated and CRC-checked (``KeyError`` if there is none; ``BadZip`` if it is
+        """The member with ``key``, inflated and CRC-checked (``KeyError`` if there is none; ``zipfile.BadZipFile`` if it is
         damaged; ``name`` is for the messages)."""
         i = int(np.searchsorted(self._keys, key))
         if i >= self._keys.size or int(self._keys[i]) != key:
@@ -125,26 +123,26 @@ class ZipIndex:
         offset, csize, usize, info = (int(a[i]) for a in (self._offsets, self._csizes, self._usizes, self._info))
         crc, method, encrypted = info & 0xFFFFFFFF, (info >> 32) & 0xFFFF, info >> 48
         if encrypted:
-            raise BadZip(f"member {name} is encrypted")
+            raise zipfile.BadZipFile(f"member {name} is encrypted")
         fh = self._file()
         fh.seek(offset)
         head = fh.read(_LOCAL.size)
         if len(head) != _LOCAL.size or head[:4] != b"PK\x03\x04":
-            raise BadZip(f"member {name}: no local header at offset {offset}")
+            raise zipfile.BadZipFile(f"member {name}: no local header at offset {offset}")
         nlen, xlen = _LOCAL.unpack(head)[-2:]
         fh.seek(nlen + xlen, 1)
         data = fh.read(csize)
         if len(data) != csize:
-            raise BadZip(f"member {name}: {len(data)} of its {csize} bytes (truncated)")
+            raise zipfile.BadZipFile(f"member {name}: {len(data)} of its {csize} bytes (truncated)")
         if method == 8:
             try:
                 data = zlib.decompress(data, -15)
             except zlib.error as exc:
-                raise BadZip(f"member {name}: cannot be inflated ({exc})") from None
+                raise zipfile.BadZipFile(f"member {name}: cannot be inflated ({exc})") from None
         elif method != 0:
-            raise BadZip(f"member {name}: compression method {method} (only stored and deflated are read)")
+            raise zipfile.BadZipFile(f"member {name}: compression method {method} (only stored and deflated are read)")
         if len(data) != usize or zlib.crc32(data) != crc:
-            raise BadZip(f"member {name}: CRC or size does not match (damaged)")
+            raise zipfile.BadZipFile(f"member {name}: CRC or size does not match (damaged)")
         return data
 
 
@@ -162,4 +160,4 @@ def _zip64(extra: bytes, usize, csize, offset):
                 offset = vals.pop(0)
             return usize, csize, offset
         pos += 4 + length
-    raise BadZip("a ZIP64 member without its ZIP64 extra field")
+    raise zipfile.BadZipFile("a ZIP64 member without its ZIP64 extra field")

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import os
 import re
+import zipfile
 from array import array
 
 import numpy as np
@@ -50,7 +51,7 @@ import numpy as np
 from ..measurements import CurveDataError, ForceMap
 from ..measurements.forcemap import LazyCurves
 from ._jpk import parse_properties
-from ._zip_index import BadZip, ZipIndex
+from ._zip_index import ZipIndex
 
 __all__ = ["read_jpk_lazy", "JpkCurves"]
 
@@ -505,7 +506,7 @@ class JpkCurves:
             if exc.path is None:
                 exc.path = self.path
             raise
-        except (KeyError, ValueError, TypeError, IndexError, EOFError, OSError) as exc:
+        except (KeyError, ValueError, TypeError, IndexError, EOFError, OSError, zipfile.BadZipFile) as exc:
             if isinstance(exc, (FileNotFoundError, PermissionError)):
                 raise
             raise CurveDataError(name, "file", f"cannot be read as a JPK curve ({_quote(exc)}): the file is truncated, "
@@ -545,7 +546,7 @@ def read_jpk_lazy(path, *, spring_constant=None, sensitivity=None, probe_radius=
     try:
         reader = JpkCurves(path, spring_constant=spring_constant, sensitivity=sensitivity, probe_radius=probe_radius,
                            medium=medium, temperature=temperature)
-    except BadZip as exc:
+    except zipfile.BadZipFile as exc:
         raise CurveDataError(whole, "file", f"not a readable ZIP archive ({exc}), which JPK files are: the file is "
                                             "truncated or damaged", path=path) from None
     except (KeyError, ValueError, EOFError) as exc:

@@ -198,7 +198,7 @@ def is_jpk_modulation(path) -> bool:
     """True for a JPK archive with at least one segment of style ``modulation``."""
     # the archive's directory through ZipIndex, which keeps only the members asked for: zipfile would hold ~10 kB
     # a curve of a big map (375 MB for a 500 MB QI file) just to say no
-    from ._zip_index import BadZip, ZipIndex
+    from ._zip_index import ZipIndex
 
     names = []
 
@@ -220,7 +220,7 @@ def is_jpk_modulation(path) -> bool:
                     return True
         finally:
             index.close()
-    except (BadZip, OSError, KeyError):
+    except (zipfile.BadZipFile, OSError, KeyError):
         return False
     return False
 
