@@ -65,6 +65,9 @@ def _curve(inputs):
         st = os.stat(path)
         curves = _read_file(path, inputs["sha256"], st.st_size, st.st_mtime_ns)
         i = inputs["index"]
+        if i == -1 and curves.lazy:
+            for _ in curves:  # the task of a file no curve of which could be read: the first curve's error
+                pass
         if not 0 <= i < len(curves):
             raise ValueError(f"curve file {path!r} holds {len(curves)} curves, asked for index {i}")
         return curves[i]
@@ -325,13 +328,20 @@ def force_map_tasks(curves, kind: str = "dlvo_fit", *, drag, preprocess=None, se
             tasks.append(Task(kind, {"path": path, "sha256": sha, "index": -1}, opts, os.path.basename(path),
                               params))
             continue
+        mine, readable = [], 0
         for i in range(len(fmap)):
             name = f"{os.path.basename(path)}[{i}]"
             try:
                 params = {**_curve_params(fmap[i], i, fmap.shape), "file": path}
+                readable += 1
             except Exception:  # a curve of a lazy map that cannot be read: its task fails on the worker, alone
                 nx, ny = fmap.shape or (-1, -1)
                 params = {"index": i, "name": name, "grid_x": -1, "grid_y": -1, "x": math.nan, "y": math.nan,
                           "grid_nx": nx, "grid_ny": ny, "file": path}
-            tasks.append(Task(kind, {"path": path, "sha256": sha, "index": i}, opts, name, params))
+            mine.append(Task(kind, {"path": path, "sha256": sha, "index": i}, opts, name, params))
+        if readable == 0:  # no curve readable (a one-curve file with a broken curve): one task, as an eager read
+            params = {"index": -1, "name": os.path.basename(path), "grid_x": -1, "grid_y": -1, "x": math.nan,
+                      "y": math.nan, "grid_nx": -1, "grid_ny": -1, "file": path}
+            mine = [Task(kind, {"path": path, "sha256": sha, "index": -1}, opts, os.path.basename(path), params)]
+        tasks += mine
     return tasks

@@ -41,6 +41,13 @@ class ZipIndex:
     def __init__(self, path, keep):
         self.path = os.fspath(path)
         self._fh = None
+        try:
+            self._scan(keep)
+        except BaseException:
+            self.close()
+            raise
+
+    def _scan(self, keep):
         fh = self._file()
         size = os.fstat(fh.fileno()).st_size
         tail = min(size, _EOCD.size + 65535)
@@ -100,6 +107,12 @@ class ZipIndex:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
+
+    def __del__(self):  # a lazy map dropped without close(): no ResourceWarning about its file
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 -- interpreter shutdown
+            pass
 
     def __getstate__(self):
         state = self.__dict__.copy()
