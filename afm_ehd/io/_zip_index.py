@@ -89,14 +89,15 @@ class ZipIndex:
             csizes.append(csize)
             usizes.append(usize)
             info.append(crc | (method << 32) | ((flags & 1) << 48))
-        order = np.argsort(np.frombuffer(keys, dtype=np.int64), kind="stable")
-        self._keys = np.frombuffer(keys, dtype=np.int64)[order]
+        arrays = [np.frombuffer(a, dtype=np.int64) if len(a) else np.zeros(0, np.int64)
+                  for a in (keys, offsets, csizes, usizes, info)]
+        if arrays[0].size > 1 and np.any(arrays[0][1:] < arrays[0][:-1]):
+            # members out of key order: sorted copies (JPK archives list their curves in order: no copy)
+            order = np.argsort(arrays[0], kind="stable")
+            arrays = [a[order] for a in arrays]
+        self._keys, self._offsets, self._csizes, self._usizes, self._info = arrays
         if self._keys.size > 1 and np.any(self._keys[1:] == self._keys[:-1]):
             raise zipfile.BadZipFile("two members share a key")
-        self._offsets = np.frombuffer(offsets, dtype=np.int64)[order]
-        self._csizes = np.frombuffer(csizes, dtype=np.int64)[order]
-        self._usizes = np.frombuffer(usizes, dtype=np.int64)[order]
-        self._info = np.frombuffer(info, dtype=np.int64)[order]
 
     def _file(self):
         if self._fh is None:

@@ -238,7 +238,8 @@ class JpkCurves:
                 self._numbers.append(current)
                 self._layout_of.append(layouts[layout])
 
-        for key in self._index._keys.tolist():
+        keys = self._index._keys
+        for key in (k for start in range(0, keys.size, 65536) for k in keys[start:start + 65536].tolist()):
             if key < 0:
                 continue
             number, seg, file = key >> 24, ((key >> 12) & 0xFFF) - 1, (key & 0xFFF) - 1
