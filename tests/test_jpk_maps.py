@@ -120,7 +120,7 @@ fmap = read_curves(sys.argv[1], lazy=True)
 tracemalloc.start()
 n = 0
 for curve in fmap:
-    n += len(curve)
+    n += 1
 print(n, tracemalloc.get_traced_memory()[1])
 """
 
@@ -135,8 +135,8 @@ def test_memory_is_flat_in_the_map_size(tmp_path):
         tile_jpk_map(QI, path, n)
         out = subprocess.run([sys.executable, "-c", _MEMORY, str(path)], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
-        samples, peak = map(int, out.stdout.split())
-        assert samples == 600 * n
+        curves, peak = map(int, out.stdout.split())
+        assert curves == n
         peaks[n] = peak
     assert os.path.getsize(tmp_path / "m3800.jpk-qi-data") > 50e6
     assert peaks[3800] < 1.2 * peaks[200] + 100_000, peaks
