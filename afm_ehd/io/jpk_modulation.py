@@ -66,6 +66,7 @@ import numpy as np
 from ..measurements import CurveDataError, CurveMetadata, ForceCurve, ForceMap, UnknownFormatError
 from ..measurements.errors import UnsupportedSegmentError
 from ..measurements.modulation import ModulationInfo, modulation_segments
+from ._jpk import parse_properties
 
 __all__ = ["read_jpk_modulation", "is_jpk_modulation", "modulation_segments", "without_modulation",
            "ModulationInfo", "parse_properties", "JPK_SUFFIXES"]
@@ -77,22 +78,6 @@ _DTYPES = {("short", True): ">i2", ("short", False): ">u2", ("integer", True): "
            ("memory-integer", True): ">i4", ("memory-integer", False): ">u4", ("float", True): ">f4",
            ("float", False): ">f4", ("double", True): ">f8", ("double", False): ">f8"}
 _SEG_RE = re.compile(r"^(?:index/(\d+)/)?segments/(\d+)/segment-header\.properties$")
-
-
-def parse_properties(text: str) -> dict:
-    r"""Java properties text as a dict of strings (comments dropped, ``\:`` and ``\=`` unescaped)."""
-    out = {}
-    for line in text.splitlines():
-        line = line.strip()
-        if not line or line[0] in "#!":
-            continue
-        m = re.match(r"((?:\\.|[^=:\s\\])+)\s*[=:\s]\s*(.*)$", line)
-        if m is None:
-            out[line.replace("\\", "")] = ""
-            continue
-        key, value = m.group(1), m.group(2)
-        out[re.sub(r"\\(.)", r"\1", key)] = re.sub(r"\\(.)", r"\1", value)
-    return out
 
 
 def without_modulation(curve: ForceCurve) -> ForceCurve:
@@ -211,17 +196,30 @@ def _height_slot(props: dict) -> str:
 
 def is_jpk_modulation(path) -> bool:
     """True for a JPK archive with at least one segment of style ``modulation``."""
+    # the archive's directory through ZipIndex, which keeps only the members asked for: zipfile would hold ~10 kB
+    # a curve of a big map (375 MB for a 500 MB QI file) just to say no
+    from ._zip_index import ZipIndex
+
+    names = []
+
+    def keep(name):
+        if name == "shared-data/header.properties" or (name.startswith("segments/") and _SEG_RE.match(name)):
+            names.append(name)
+            return len(names) - 1
+        return None
+
     try:
-        with zipfile.ZipFile(os.fspath(path)) as zf:
-            names = set(zf.namelist())
-            if "shared-data/header.properties" in names:
-                shared = zf.read("shared-data/header.properties").decode("latin-1")
-                if re.search(r"^force-segment-header-info\.\d+\.settings\.style=modulation\s*$", shared, re.M):
-                    return True
-            for name in names:
-                if _SEG_RE.match(name) and name.startswith("segments/"):
-                    if "settings.style=modulation" in zf.read(name).decode("latin-1"):
+        index = ZipIndex(os.fspath(path), keep)
+        try:
+            for key, name in enumerate(names):
+                text = index.read(key, name).decode("latin-1")
+                if name.startswith("shared-data/"):
+                    if re.search(r"^force-segment-header-info\.\d+\.settings\.style=modulation\s*$", text, re.M):
                         return True
+                elif "settings.style=modulation" in text:
+                    return True
+        finally:
+            index.close()
     except (zipfile.BadZipFile, OSError, KeyError):
         return False
     return False
