@@ -83,9 +83,10 @@ def test_example_set_laws_match_the_truth_within_their_errors(here):
 
 def test_writer_round_trips_exactly(here):
     rng = np.random.default_rng(1)
-    a = StaticForceLaw(rng.random(5), rng.random(5), rng.random(5), "approach", 2.5e-6, 3.5, 1e-10, "given", 4, "x[0]",
-                       rng.random(5), rng.random((5, 3)))
-    b = StaticForceLaw(rng.random(3), rng.random(3), rng.random(3), "binned", 1e-5, curve="y[2]")
+    # random values at SI scales (separations to 100 nm, forces to 1 nN): a law over 1 m draws a UnitWarning
+    a = StaticForceLaw(1e-7 * rng.random(5), 1e-9 * rng.random(5), 1e-11 * rng.random(5), "approach", 2.5e-6, 3.5,
+                       1e-10, "given", 4, "x[0]", 1e-11 * rng.random(5), 1e-11 * rng.random((5, 3)))
+    b = StaticForceLaw(1e-7 * rng.random(3), 1e-9 * rng.random(3), 1e-11 * rng.random(3), "binned", 1e-5, curve="y[2]")
     write_force_laws([a, b], here / "l.h5", settings={"note": "test"}, sources=[{"file": "a"}, {"file": "b"}])
     back, settings, sources = read_force_laws(here / "l.h5", with_info=True)
     assert settings == {"note": "test"} and sources == [{"file": "a"}, {"file": "b"}]

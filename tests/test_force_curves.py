@@ -1,4 +1,5 @@
 """Force curves as data: container rules, own file layouts, instrument files via afmformats."""
+import contextlib
 import os
 
 import numpy as np
@@ -6,6 +7,7 @@ import pytest
 
 from afm_ehd.io import read_curves, write_curves
 from afm_ehd.measurements import CurveDataError, ForceCurve, ForceMap, UnknownFormatError
+from afm_ehd.physics.units import UnitWarning
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 REAL = {  # file -> reader options (AFM Workshop and NT-MDT files carry no calibration)
@@ -145,7 +147,11 @@ def test_real_files_match_afmformats_load_preprocess_plot(name):
     opts = REAL[name]
     override = {"spring constant": opts["spring_constant"], "sensitivity": opts["sensitivity"]} if opts else {}
     ref = afmformats.load_data(path, meta_override=override, modality="force-distance")
-    fmap = read_curves(path, **opts)
+    # NT-MDT's DFL column is a photodiode current (~40 nA), so the made-up sensitivity in m/V gives forces of
+    # ~1e-17 N: the package says so (the arrays must still be afmformats' own)
+    tiny = pytest.warns(UnitWarning, match="force range") if "ntmdt" in name else contextlib.nullcontext()
+    with tiny:
+        fmap = read_curves(path, **opts)
     assert len(fmap) == len(ref)
     for c, r in zip(fmap, ref):
         h = "height (measured)" if "height (measured)" in r.columns else "height (piezo)"
