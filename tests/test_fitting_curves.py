@@ -17,6 +17,7 @@ from afm_ehd.analysis.fitting import (CurveData, Dataset, FitModelError, ForceCu
                                       guess_parameters, make_parameters)
 from afm_ehd.analysis.forcecurves import StaticForceLaw, dlvo_force
 from afm_ehd.physics import surface_forces as sf
+from afm_ehd.physics.units import UnitWarning
 
 R, MU = 10e-6, 1e-3
 DLVO = ("van_der_waals", "double_layer")
@@ -375,8 +376,10 @@ def test_force_law_bad_input():
     nan = dataclasses.replace(data, force=np.where(np.arange(data.separation.size) == 5, np.nan, data.force))
     with pytest.raises(ValueError, match="force holds a non-finite"):
         fit(nan, make_parameters(A=1e-20, psi=0.04, debye_length=1e-8, offset=0.0), model=model)
+    with pytest.warns(UnitWarning, match="implausibly large"):  # the law itself says so when it is made
+        in_nm = dataclasses.replace(data, separation=data.separation * 1e9)
     with pytest.warns(ImplausibleUnitsWarning, match="nm rather than m"):
-        model.check_data(dataclasses.replace(data, separation=data.separation * 1e9))
+        model.check_data(in_nm)
     # correlated errors are no longer a warning: the model declares them and the fit inflates its errors
     assert model.errors(dataclasses.replace(data, correlation_length=8.0)).correlation_length == 8.0
     with pytest.raises(ValueError, match="no free parameter"):
