@@ -39,7 +39,7 @@ from .._core.errors import AfmEhdError
 
 __all__ = ["ChecksumError", "LIBVER", "DATASET", "attrs_digest", "tree_digest", "seal_hdf5", "check_hdf5",
            "seal_text", "check_text", "read_text", "seal_json", "check_json", "read_json", "read_table", "TEXT_PREFIX",
-           "write_with_sidecar", "check_sidecar", "sidecar"]
+           "write_with_sidecar", "check_sidecar", "sidecar", "open_hdf5"]
 
 #: h5py library-version bounds of new files: 1.8 object headers carry checksums
 LIBVER = ("v108", "v108")
@@ -237,3 +237,22 @@ def read_table(path, **kwargs):
 
     check_sidecar(path)
     return pd.read_csv(path, comment="#", **kwargs)
+
+
+def open_hdf5(h5py, path: str, kind: str):
+    """``h5py.File(path, "r")`` of a file afm_ehd wrote as ``kind`` (e.g. "force-curve"), its errors ours.
+
+    Not HDF5 at all (empty, truncated, another format): ``ValueError`` naming the file, its size and
+    ``kind``; HDF5 whose superblock or root header fails its checksum: :class:`ChecksumError` (h5py's raw
+    "file signature not found" named neither file nor cause).
+    """
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+        if head != b"\x89HDF\r\n\x1a\n":
+            raise ValueError(f"{path} is not an HDF5 file ({os.path.getsize(path)} bytes, without HDF5's "
+                             f"signature), so not an afm_ehd {kind} file: empty, truncated or another "
+                             "format") from None
+        raise ChecksumError(path, f"HDF5 cannot open it ({exc})") from None

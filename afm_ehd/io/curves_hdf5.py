@@ -26,7 +26,7 @@ import os
 import numpy as np
 
 from ._files import check_new_path
-from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, seal_hdf5
+from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, open_hdf5, seal_hdf5
 from ..measurements import ForceCurve, ForceMap
 
 __all__ = ["FORMAT", "VERSION", "write_curves_hdf5", "read_curves_hdf5", "is_curves_hdf5"]
@@ -106,7 +106,7 @@ def read_curves_hdf5(path) -> ForceMap:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"no such force-curve file: {path}")
-    with _open(h5py, path) as f:
+    with open_hdf5(h5py, path, "force-curve") as f:
         try:
             return _read(f, path)
         except ChecksumError:
@@ -114,18 +114,6 @@ def read_curves_hdf5(path) -> ForceMap:
         except (OSError, RuntimeError, KeyError, TypeError, IndexError) as exc:  # structures HDF5 cannot read
             raise ChecksumError(path, f"HDF5 cannot read it ({type(exc).__name__}: {exc})") from None
 
-
-def _open(h5py, path):
-    try:
-        return h5py.File(path, "r")
-    except OSError as exc:  # an HDF5 file whose superblock or root header fails its checksum: damaged
-        with open(path, "rb") as fh:
-            head = fh.read(8)
-        if head != b"\x89HDF\r\n\x1a\n":  # h5py's raw "file signature not found" named neither file nor cause
-            raise ValueError(f"{path} is not an HDF5 file ({os.path.getsize(path)} bytes, without HDF5's "
-                             "signature), so not an afm_ehd force-curve file: empty, truncated or another "
-                             "format") from None
-        raise ChecksumError(path, f"HDF5 cannot open it ({exc})") from None
 
 
 def _read(f, path):
