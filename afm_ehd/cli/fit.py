@@ -250,7 +250,20 @@ def cmd_fit(args) -> int:
         result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
     except ValueError as exc:
         raise UsageError(f"{args.data}: {exc}") from None
-    report = header + result.fit_report(show_correl=not args.no_correlations) + "\n"
+    write_report(result, header, out, correlations=not args.no_correlations)
+    if png is not None:
+        import matplotlib.pyplot as plt
+
+        fig = result.plot(png)
+        plt.close(fig)
+        print(f"plot written to {png}")
+    return EXIT_OK
+
+
+def write_report(result, header: str, out: Path | None, correlations: bool = True) -> None:
+    """A fit's report to stdout (``out`` None), its JSON (``.json``, :meth:`FitResult.save`) or the report as
+    text with its SHA-256 beside it; both written through a temporary file."""
+    report = header + result.fit_report(show_correl=correlations) + "\n"
     if out is None:
         print(report, end="")
     elif out.suffix.lower() == ".json":
@@ -259,13 +272,6 @@ def cmd_fit(args) -> int:
     else:
         _replace(out, lambda tmp: tmp.write_text(report, encoding="utf-8"), sidecar=True)
         print(f"report written to {out}")
-    if png is not None:
-        import matplotlib.pyplot as plt
-
-        fig = result.plot(png)
-        plt.close(fig)
-        print(f"plot written to {png}")
-    return EXIT_OK
 
 
 def _replace(path: Path, write, sidecar: bool = False) -> None:

@@ -232,7 +232,7 @@ def cmd_fit_indentation(args) -> int:
     file frees it), ``contact_point``, ``baseline`` (and ``W`` for jkr/dmt); the law is ``--indentation-law``.
     """
     from ..analysis.indentation import NoContactError, fit_indentation
-    from .fit import REPORT_SUFFIXES, _replace, load_parameters
+    from .fit import REPORT_SUFFIXES, load_parameters, write_report
     from ._common import figure_path
 
     for option, name, default in _FIT_ONLY:
@@ -301,15 +301,7 @@ def cmd_fit_indentation(args) -> int:
         print(f"curve {args.curve_index} ({curve.name}) of {args.data}; {law}, radius {radius!r} m; "
               f"free: {', '.join(free)}")
     header = f"# afm-ehd fit {args.data} --model indentation --indentation-law {law}\n# tip radius {radius!r} m\n"
-    report = header + result.fit_report(show_correl=not args.no_correlations) + "\n"
-    if out is None:
-        print(report, end="")
-    elif out.suffix.lower() == ".json":
-        _replace(out, lambda tmp: result.save(tmp))
-        print(f"fit result written to {out}")
-    else:
-        _replace(out, lambda tmp: tmp.write_text(report, encoding="utf-8"))
-        print(f"report written to {out}")
+    write_report(result, header, out, correlations=not args.no_correlations)
     if png is not None:
         import matplotlib.pyplot as plt
 
