@@ -143,6 +143,9 @@ def test_own_layouts_damaged_or_foreign(tmp_path):
     curves = read_curves(GOOD)
     write_curves(curves, tmp_path / "c.h5")
     (tmp_path / "t.h5").write_bytes((tmp_path / "c.h5").read_bytes()[:3000])
+    with pytest.raises(CurveDataError, match="ChecksumError: .*t.h5 is damaged: its content does not match the SHA-256"):
+        read_curves(tmp_path / "t.h5")            # the user block's SHA-256, before HDF5 is let near the file
+    (tmp_path / "t.h5").write_bytes((tmp_path / "c.h5").read_bytes()[512:3000])  # no user block: HDF5's own
     with pytest.raises(CurveDataError, match="not a readable HDF5 file"):
         read_curves(tmp_path / "t.h5")
     (tmp_path / "e.h5").write_bytes(b"")

@@ -24,8 +24,11 @@ def _hdf5_problem(path: Path):
     """Why an .h5 file cannot be fitted before its kind is asked (empty, damaged, a simulation result), or None."""
     import h5py
 
+    from ..io.checksums import check_userblock
+
     if path.stat().st_size == 0:
         return "the file is empty (0 bytes)"
+    check_userblock(path)  # ChecksumError before HDF5 parses a damaged file of ours (it can hang on one)
     try:
         with h5py.File(path, "r") as f:
             kind = f.attrs.get("format")

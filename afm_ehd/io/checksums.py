@@ -6,6 +6,12 @@ HDF5 files (results, force curves, force laws) are written with
   checksums cover the file's structure and attributes;
 - a Fletcher-32 checksum on every chunk of every numeric dataset
   (:data:`DATASET`), so HDF5 refuses a changed byte of a stored value;
+- in files written at once (force curves, force laws), a 512-byte HDF5 user
+  block holding the SHA-256 of every byte after it (:data:`USERBLOCK`,
+  :func:`seal_userblock`), checked before HDF5 parses anything
+  (:func:`check_userblock`): HDF5's own parser can loop forever on a damaged
+  file (64 zeroed bytes in a force-law file's root attributes did), so the
+  checks below, which HDF5 has to read first, cannot be the only ones;
 - a ``digest`` attribute of the root group, written last: the SHA-256 of a
   canonical form of what the file holds. A file written at once (force
   curves, force laws) covers everything in it (:func:`seal_hdf5`,
@@ -39,13 +45,19 @@ from .._core.errors import AfmEhdError
 
 __all__ = ["ChecksumError", "LIBVER", "DATASET", "attrs_digest", "tree_digest", "seal_hdf5", "check_hdf5",
            "seal_text", "check_text", "read_text", "seal_json", "check_json", "read_json", "read_table", "TEXT_PREFIX",
-           "write_with_sidecar", "check_sidecar", "sidecar", "open_hdf5"]
+           "write_with_sidecar", "check_sidecar", "sidecar", "open_hdf5", "USERBLOCK", "USERBLOCK_PREFIX",
+           "seal_userblock", "check_userblock", "hdf5_format"]
 
 #: h5py library-version bounds of new files: 1.8 object headers carry checksums
 LIBVER = ("v108", "v108")
 #: create_dataset options of every numeric dataset
 DATASET = {"fletcher32": True}
 TEXT_PREFIX = "# afm_ehd sha256: "
+#: user-block size of the HDF5 files written at once (h5py.File(..., userblock_size=USERBLOCK))
+USERBLOCK = 512
+#: the user block's record: this, the SHA-256 (hex) of the bytes after the user block, "\n", then NUL bytes
+USERBLOCK_PREFIX = b"afm_ehd sha256 v1 "
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 class ChecksumError(AfmEhdError, ValueError):
@@ -239,19 +251,82 @@ def read_table(path, **kwargs):
     return pd.read_csv(path, comment="#", **kwargs)
 
 
+def _userblock_record(hexdigest: str) -> bytes:
+    line = USERBLOCK_PREFIX + hexdigest.encode("ascii") + b"\n"
+    return line + bytes(USERBLOCK - len(line))
+
+
+def _sha_after_userblock(fh) -> str:
+    h = hashlib.sha256()
+    fh.seek(USERBLOCK)
+    for block in iter(lambda: fh.read(1 << 20), b""):
+        h.update(block)
+    return h.hexdigest()
+
+
+def seal_userblock(path) -> None:
+    """Write the SHA-256 of everything after the user block into the user block of the closed HDF5 file ``path``
+    (made with ``userblock_size=USERBLOCK``): the last step before the file is renamed to its name."""
+    with open(path, "r+b") as fh:
+        if fh.read(USERBLOCK + len(HDF5_SIGNATURE))[USERBLOCK:] != HDF5_SIGNATURE:
+            raise RuntimeError(f"{path} was not written with a {USERBLOCK}-byte user block")
+        record = _userblock_record(_sha_after_userblock(fh))
+        fh.seek(0)
+        fh.write(record)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def check_userblock(path) -> bool:
+    """Check an HDF5 file's user-block SHA-256 before HDF5 reads the file (HDF5 can hang on a damaged one).
+
+    True: the record is there and matches every byte after the user block. False: the file starts with HDF5's
+    signature (a file of an older afm_ehd, without a user block) or with neither the record nor a user block
+    (not HDF5, or damaged beyond HDF5 finding its superblock: h5py's to tell). :class:`ChecksumError`: the record
+    does not match, or the file has a user block without the record (its first bytes damaged; afm_ehd does not
+    read HDF5 files with other user blocks).
+    """
+    path = os.fspath(path)
+    with open(path, "rb") as fh:
+        head = fh.read(USERBLOCK + len(HDF5_SIGNATURE))
+        if head.startswith(USERBLOCK_PREFIX):
+            if head[:USERBLOCK] != _userblock_record(_sha_after_userblock(fh)):
+                raise ChecksumError(path, "its content does not match the SHA-256 in its first "
+                                          f"{USERBLOCK} bytes")
+            return True
+    if head.startswith(HDF5_SIGNATURE) or head[USERBLOCK:] != HDF5_SIGNATURE:
+        return False
+    raise ChecksumError(path, f"its first {USERBLOCK} bytes (an HDF5 user block) do not hold afm_ehd's SHA-256 "
+                              "record (damaged, or written by another program)")
+
+
+def hdf5_format(h5py, path):
+    """The root's ``format`` attribute of the HDF5 file ``path`` (None if h5py cannot open it), its user-block
+    checksum checked first (:func:`check_userblock`: ChecksumError, rather than HDF5 parsing a damaged file)."""
+    check_userblock(path)
+    try:
+        with h5py.File(os.fspath(path), "r") as f:
+            fmt = f.attrs.get("format")
+    except OSError:
+        return None
+    return fmt.decode(errors="replace") if isinstance(fmt, bytes) else fmt
+
+
 def open_hdf5(h5py, path: str, kind: str):
     """``h5py.File(path, "r")`` of a file afm_ehd wrote as ``kind`` (e.g. "force-curve"), its errors ours.
 
     Not HDF5 at all (empty, truncated, another format): ``ValueError`` naming the file, its size and
     ``kind``; HDF5 whose superblock or root header fails its checksum: :class:`ChecksumError` (h5py's raw
-    "file signature not found" named neither file nor cause).
+    "file signature not found" named neither file nor cause). The user block's SHA-256 is checked before HDF5
+    opens the file (:func:`check_userblock`).
     """
+    sealed = check_userblock(path)
     try:
         return h5py.File(path, "r")
     except OSError as exc:
         with open(path, "rb") as fh:
             head = fh.read(8)
-        if head != b"\x89HDF\r\n\x1a\n":
+        if not sealed and head != HDF5_SIGNATURE:
             raise ValueError(f"{path} is not an HDF5 file ({os.path.getsize(path)} bytes, without HDF5's "
                              f"signature), so not an afm_ehd {kind} file: empty, truncated or another "
                              "format") from None

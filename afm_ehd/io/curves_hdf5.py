@@ -15,7 +15,10 @@ Floats are stored as float64 and JSON numbers with Python's shortest
 round-trip repr, so reading gives back the same arrays and metadata bit for
 bit. Version 2 files carry checksums (:mod:`afm_ehd.io.checksums`: HDF5 1.8
 headers, Fletcher-32 on the columns, the root's ``digest`` over everything),
-checked on every read; version 1 files (none) are still read. Concatenated columns keep a 4096-curve map to a few dozen datasets,
+checked on every read; version 1 files (none) are still read. Files
+written since issue 30's hang (still version 2: older readers read them)
+start with a 512-byte HDF5 user block holding the SHA-256 of the rest of the
+file, checked before HDF5 opens it (:func:`~afm_ehd.io.checksums.check_userblock`). Concatenated columns keep a 4096-curve map to a few dozen datasets,
 which is what makes reading fast.
 """
 from __future__ import annotations
@@ -26,7 +29,8 @@ import os
 import numpy as np
 
 from ._files import check_new_path
-from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, open_hdf5, seal_hdf5
+from .checksums import (DATASET, LIBVER, USERBLOCK, ChecksumError, check_hdf5, hdf5_format, open_hdf5, seal_hdf5,
+                        seal_userblock)
 from ..measurements import ForceCurve, ForceMap
 
 __all__ = ["FORMAT", "VERSION", "write_curves_hdf5", "read_curves_hdf5", "is_curves_hdf5"]
@@ -58,7 +62,7 @@ def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
     for c in fmap:
         names.extend(k for k in c.columns if k not in names)
     tmp = path + ".tmp"
-    with h5py.File(tmp, "w", libver=LIBVER) as f:
+    with h5py.File(tmp, "w", libver=LIBVER, userblock_size=USERBLOCK) as f:
         f.attrs["format"] = FORMAT
         f.attrs["version"] = VERSION
         f.attrs["n_curves"] = len(fmap)
@@ -75,18 +79,16 @@ def write_curves_hdf5(curves, path, *, overwrite: bool = False) -> None:
             g.create_dataset("length", data=lengths, chunks=True if lengths.size else None,
                              **(DATASET if lengths.size else {}))
         seal_hdf5(f)
+    seal_userblock(tmp)
     os.replace(tmp, path)
 
 
 def is_curves_hdf5(path) -> bool:
-    """True if ``path`` is an HDF5 file in this layout."""
+    """True if ``path`` is an HDF5 file in this layout (ChecksumError if its user-block SHA-256 does not match:
+    HDF5 is not let near a damaged file)."""
     import h5py
 
-    try:
-        with h5py.File(path, "r") as f:
-            return f.attrs.get("format") == FORMAT
-    except OSError:
-        return False
+    return hdf5_format(h5py, path) == FORMAT
 
 
 def read_curves_hdf5(path) -> ForceMap:

@@ -16,7 +16,11 @@ Layout (``afm_ehd.force_laws``, version 1)::
 The file is written under a temporary name and renamed, so a crash never
 leaves half a file under the name asked for. Version 2 files carry checksums
 (:mod:`afm_ehd.io.checksums`: HDF5 1.8 headers, Fletcher-32 on every array,
-the root's ``digest`` over everything), checked on every read.
+the root's ``digest`` over everything), checked on every read. Files written
+by afm_ehd 0.x after issue 30's hang (same version 2, so older afm_ehd still
+reads them) start with a 512-byte HDF5 user block holding the SHA-256 of the
+rest of the file, checked before HDF5 opens it
+(:func:`~afm_ehd.io.checksums.check_userblock`).
 """
 from __future__ import annotations
 
@@ -26,7 +30,8 @@ import os
 import numpy as np
 
 from ._files import check_new_path
-from .checksums import DATASET, LIBVER, ChecksumError, check_hdf5, open_hdf5, seal_hdf5
+from .checksums import (DATASET, LIBVER, USERBLOCK, ChecksumError, check_hdf5, hdf5_format, open_hdf5, seal_hdf5,
+                        seal_userblock)
 
 __all__ = ["FORCE_LAWS_FORMAT", "write_force_laws", "read_force_laws", "is_force_laws_hdf5"]
 
@@ -61,7 +66,7 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
     path = check_new_path(path, overwrite)
     tmp = f"{path}.partial-{os.getpid()}"
     try:
-        with h5py.File(tmp, "w", libver=LIBVER) as f:
+        with h5py.File(tmp, "w", libver=LIBVER, userblock_size=USERBLOCK) as f:
             f.attrs["format"] = FORCE_LAWS_FORMAT
             f.attrs["version"] = _VERSION
             f.attrs["n_laws"] = len(laws)
@@ -81,6 +86,7 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
                         a = np.asarray(value, dtype=np.float64)
                         g.create_dataset(name, data=a, chunks=True if a.size else None, **(DATASET if a.size else {}))
             seal_hdf5(f)
+        seal_userblock(tmp)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -88,14 +94,11 @@ def write_force_laws(laws, path, *, overwrite: bool = False, settings=None, sour
 
 
 def is_force_laws_hdf5(path) -> bool:
-    """True if ``path`` is an HDF5 file of this layout."""
+    """True if ``path`` is an HDF5 file of this layout (ChecksumError if its user-block SHA-256 does not match:
+    HDF5 is not let near a damaged file)."""
     import h5py
 
-    try:
-        with h5py.File(os.fspath(path), "r") as f:
-            return f.attrs.get("format") == FORCE_LAWS_FORMAT
-    except OSError:
-        return False
+    return hdf5_format(h5py, path) == FORCE_LAWS_FORMAT
 
 
 def read_force_laws(path, *, with_info: bool = False):

@@ -22,6 +22,7 @@ from typing import Callable
 
 from ..measurements import CurveDataError, ForceMap, OptionalDependencyError, UnknownFormatError
 from .afmformats_reader import read_afmformats
+from .checksums import check_userblock, hdf5_format
 from .curves_csv import is_curves_csv, read_curves_csv, write_curves_csv
 from .curves_hdf5 import is_curves_hdf5, read_curves_hdf5, write_curves_hdf5
 from ._jpk import JPK_SUFFIXES
@@ -103,11 +104,7 @@ def _suffix(path: str) -> str:
 def _hdf5_format(path):
     import h5py
 
-    try:
-        with h5py.File(path, "r") as f:
-            return f.attrs.get("format")
-    except OSError:
-        return None
+    return hdf5_format(h5py, path)
 
 
 #: afm_ehd files that are not force curves, and what reads them
@@ -245,7 +242,7 @@ def _hdf5_unreadable(path) -> bool:
 
     with open(path, "rb") as fh:
         head = fh.read(8)
-    if head != b"\x89HDF\r\n\x1a\n":
+    if head != b"\x89HDF\r\n\x1a\n" and not check_userblock(path):
         return False
     try:
         with h5py.File(path, "r"):
