@@ -17,9 +17,9 @@ The file is written under a temporary name and renamed, so a crash never
 leaves half a file under the name asked for. Version 2 files carry checksums
 (:mod:`afm_ehd.io.checksums`: HDF5 1.8 headers, Fletcher-32 on every array,
 the root's ``digest`` over everything), checked on every read. Files written
-by afm_ehd 0.x after issue 30's hang (same version 2, so older afm_ehd still
-reads them) start with a 512-byte HDF5 user block holding the SHA-256 of the
-rest of the file, checked before HDF5 opens it
+since issue 30's hang (still version 2: older readers read them) start
+with a 512-byte HDF5 user block holding the SHA-256 of the rest of the
+file, checked before HDF5 opens it
 (:func:`~afm_ehd.io.checksums.check_userblock`).
 """
 from __future__ import annotations
