@@ -10,7 +10,7 @@ from afm_ehd.analysis.forcecurves import (ContactPointError, DragModel, StaticFo
                                           remove_drag, static_law)
 from afm_ehd.batch import BatchStore, LawFit, force_map_tasks, map_grid, plot_map, run_batch
 from afm_ehd.io import write_curves
-from afm_ehd.io.checksums import seal_hdf5
+from afm_ehd.io.checksums import seal_hdf5, seal_userblock
 from afm_ehd.measurements import ForceCurve, ForceMap
 from reference_curves import Truth, noisy_curve
 
@@ -87,7 +87,8 @@ def test_broken_curves_are_recorded_and_the_batch_goes_on(fmap, tmp_path):
     write_curves(ForceMap(good[:1]), tmp_path / "curves" / "nan.h5")
     with h5py.File(tmp_path / "curves" / "nan.h5", "a") as f:
         f["columns/deflection_voltage/data"][100] = np.nan
-        seal_hdf5(f)                                    # as if written so: a file that passes its checksum
+        seal_hdf5(f)                                    # as if written so: a file that passes its checksums
+    seal_userblock(tmp_path / "curves" / "nan.h5")
     write_curves(ForceMap(good[1:]), tmp_path / "curves" / "ok.h5")
     (tmp_path / "curves" / "notes.md").write_text("not a curve file")
     tasks = (force_map_tasks(ForceMap(good + [cut], (3, 1)), "dlvo_fit", drag=DRAG, fit=FIT)

@@ -303,8 +303,8 @@ def check_userblock(path) -> bool:
 def hdf5_format(h5py, path):
     """The root's ``format`` attribute of the HDF5 file ``path`` (None if h5py cannot open it), its user-block
     checksum checked first (:func:`check_userblock`: ChecksumError, rather than HDF5 parsing a damaged file)."""
-    check_userblock(path)
     try:
+        check_userblock(path)
         with h5py.File(os.fspath(path), "r") as f:
             fmt = f.attrs.get("format")
     except OSError:
