@@ -93,3 +93,12 @@ def test_reading_a_scene_back_does_not_warn_again(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error", UnitWarning)
         assert ae.Scene.from_dict(sc.to_dict()) == sc
+
+
+def test_hamaker_hint_reads_as_a_multiple_of_1e_20_joule():
+    # the hint said "meant as 1 1e-20 J = 1e-20 J"
+    import afm_ehd as ae
+    from afm_ehd.physics.units import UnitWarning
+
+    with pytest.warns(UnitWarning, match=r"meant as 1 zJ = 1e-21 J or 1 x 1e-20 J = 1e-20 J"):
+        ae.VanDerWaals(1.0)

@@ -48,7 +48,7 @@ PLAUSIBLE = {
     "amplitude": (1e-13, 1e-2, "m", (("nm", _scale(1e-9)), ("um", _scale(1e-6)))),
     "frequency": (1e-6, 1e9, "Hz", (("kHz", _scale(1e3)),)),
     "speed": (1e-13, 0.1, "m/s", (("nm/s", _scale(1e-9)), ("um/s", _scale(1e-6)))),
-    "hamaker": (1e-23, 1e-17, "J", (("zJ", _scale(1e-21)), ("1e-20 J", _scale(1e-20)))),
+    "hamaker": (1e-23, 1e-17, "J", (("zJ", _scale(1e-21)), ("x 1e-20 J", _scale(1e-20)))),
     "potential": (0.0, 3.0, "V", (("mV", _scale(1e-3)),)),
     "concentration": (1e-8, 10.0, "mol/L", (("mmol/L", _scale(1e-3)), ("mol/m^3 (= mmol/L)", _scale(1e-3)))),
     "debye_length": (1e-10, 1e-5, "m", (("nm", _scale(1e-9)),)),
