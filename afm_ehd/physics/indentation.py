@@ -170,7 +170,27 @@ class SneddonSphere(_Law):
 
 
 @dataclass(frozen=True)
-class Cone(_Law):
+class _SharpTip(_Law):
+    """A sharp tip of half-angle alpha: ``F = prefactor E* tan(alpha) delta^2`` (the cone and the pyramid)."""
+
+    half_angle: float
+    youngs_modulus: float
+    poisson_ratio: float = 0.5
+    prefactor: ClassVar[float] = math.nan
+
+    def __post_init__(self):
+        object.__setattr__(self, "half_angle", _half_angle(self.half_angle))
+        _material(type(self).__name__, self)
+
+    def force_unchecked(self, d):
+        return self.prefactor * self.reduced_modulus * math.tan(self.half_angle) * d * d
+
+    def dforce_dindentation_unchecked(self, d):
+        return 2.0 * self.prefactor * self.reduced_modulus * math.tan(self.half_angle) * d
+
+
+@dataclass(frozen=True)
+class Cone(_SharpTip):
     """Sneddon's rigid cone of half-opening angle alpha on an elastic half-space.
 
     ``F = 2/pi E* tan(alpha) delta^2``, ``a = 2 delta tan(alpha) / pi``.
@@ -185,27 +205,15 @@ class Cone(_Law):
         Poisson ratio in (-1, 0.5]; default 0.5.
     """
 
-    half_angle: float
-    youngs_modulus: float
-    poisson_ratio: float = 0.5
     name: ClassVar[str] = "cone"
-
-    def __post_init__(self):
-        object.__setattr__(self, "half_angle", _half_angle(self.half_angle))
-        _material(type(self).__name__, self)
-
-    def force_unchecked(self, d):
-        return (2.0 / math.pi) * self.reduced_modulus * math.tan(self.half_angle) * d * d
-
-    def dforce_dindentation_unchecked(self, d):
-        return (4.0 / math.pi) * self.reduced_modulus * math.tan(self.half_angle) * d
+    prefactor: ClassVar[float] = 2.0 / math.pi
 
     def contact_radius_unchecked(self, d):
         return 2.0 * math.tan(self.half_angle) / math.pi * d
 
 
 @dataclass(frozen=True)
-class Pyramid(_Law):
+class Pyramid(_SharpTip):
     """Four-sided pyramid (Bilodeau 1992): ``F = 0.7453 E* tan(alpha) delta^2``.
 
     No contact radius (the contact is not circular).
@@ -220,20 +228,8 @@ class Pyramid(_Law):
         Poisson ratio in (-1, 0.5]; default 0.5.
     """
 
-    half_angle: float
-    youngs_modulus: float
-    poisson_ratio: float = 0.5
     name: ClassVar[str] = "pyramid"
-
-    def __post_init__(self):
-        object.__setattr__(self, "half_angle", _half_angle(self.half_angle))
-        _material(type(self).__name__, self)
-
-    def force_unchecked(self, d):
-        return BILODEAU_PYRAMID * self.reduced_modulus * math.tan(self.half_angle) * d * d
-
-    def dforce_dindentation_unchecked(self, d):
-        return 2.0 * BILODEAU_PYRAMID * self.reduced_modulus * math.tan(self.half_angle) * d
+    prefactor: ClassVar[float] = BILODEAU_PYRAMID
 
     def contact_radius(self, indentation):
         """Always raises ValueError: a pyramid's contact is not circular."""
