@@ -9,6 +9,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from pathlib import Path
 
 from afm_ehd.io import read_curves
 from afm_ehd.measurements import CurveDataError, ForceMap
@@ -218,3 +219,10 @@ def test_zip64_extra_field():
     assert _zip64(struct.pack("<2HI2HQ", 0x5455, 4, 0, 1, 8, 2**33), 10, 11, big) == (10, 11, 2**33)
     with pytest.raises(zipfile.BadZipFile):
         _zip64(b"", big, 1, 2)
+
+
+def test_lazy_must_be_a_bool():
+    from afm_ehd.io import read_curves
+
+    with pytest.raises(TypeError, match="lazy must be True or False, got 'no'"):
+        read_curves(Path(__file__).parent / "data" / "fmt-jpk-fd_spot3-0192.jpk-force", lazy="no")

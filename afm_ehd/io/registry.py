@@ -200,6 +200,8 @@ def read_curves(path, format: str | None = None, *, lazy: bool = False, **option
         curve fails its checks (too few samples in a segment, NaN, a segment
         moving the wrong way); ``path``, ``curve`` and ``segment`` say where.
     """
+    if not isinstance(lazy, bool):  # lazy="no" is truthy: it would have read lazily
+        raise TypeError(f"lazy must be True or False, got {lazy!r}")
     path = os.fspath(path)
     if format is not None:
         if format not in CURVE_FORMATS:
