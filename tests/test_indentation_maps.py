@@ -57,3 +57,11 @@ def test_map_plot_and_bad_input(fitted, tmp_path):
         fit_indentation_map([plain], radius=R)
     with pytest.raises(ValueError, match=r"grid_index \(1, 2\) lies outside shape = \(1, 1\)"):
         fit_indentation_map([cells[NX * 2 + 1][0]], radius=R, shape=(1, 1))
+
+
+def test_masked_cells_hold_nan_not_uninitialised_memory(fitted):
+    # masked_all left garbage under the mask: the plot's unit factor overflowed on it now and then
+    m, _ = fitted
+    for column in ("E", "height"):
+        g = m.grid(column)
+        assert g.mask.any() and np.all(np.isnan(g.data[g.mask])), column

@@ -67,7 +67,9 @@ class IndentationMap:
             raise ValueError(f"no column {column!r} in the map's table; columns: {sorted(map(str, t.columns))} "
                              "(or 'height')")
         nx, ny = self.shape
-        out = np.ma.masked_all((ny, nx))
+        # NaN under the mask, not masked_all's uninitialised memory: arithmetic on the grid (a plot's unit
+        # factor) overflowed on garbage in the masked cells, now and then
+        out = np.ma.masked_array(np.full((ny, nx), np.nan), mask=True)
         ok = (t["error"] == "").to_numpy()
         for ix, iy, good, v in zip(t["ix"], t["iy"], ok, t[name]):
             try:
