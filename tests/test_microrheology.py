@@ -24,7 +24,7 @@ def test_paraboloid_and_pyramid_match_alcaraz_2003():
     nu, d = 0.5, 300e-9
     E, _, G, _, _, _ = stiffness_to_modulus(k, np.zeros((2, 2)), SPHERE, d, nu)
     assert G == pytest.approx((1 - nu) * k / (4 * math.sqrt(10e-6 * d)), rel=1e-14)  # Alcaraz 2003 paraboloid
-    pyr = Indenter("pyramid", half_angle=35.0)
+    pyr = Indenter("pyramid", half_angle=math.radians(35.0))
     E, _, G, _, _, _ = stiffness_to_modulus(k, np.zeros((2, 2)), pyr, d, nu)
     assert G == pytest.approx((1 - nu) * k / (3 * d * math.tan(math.radians(35.0))), rel=1e-14)  # eq. 5
     assert E == pytest.approx(2 * (1 + nu) * G, rel=1e-14)
@@ -78,7 +78,7 @@ def test_bottom_effect_coefficients_and_stiffness_factor():
             assert beta == pytest.approx(float(exact), rel=1e-10)
             assert chi == pytest.approx(math.sqrt(R * d) / h)
     with pytest.raises(ValueError, match="paraboloid and sphere"):
-        bottom_effect(Indenter("pyramid", half_angle=35), 1e-7, 1e-6, 0.5)
+        bottom_effect(Indenter("pyramid", half_angle=math.radians(35)), 1e-7, 1e-6, 0.5)
 
 
 def test_bad_indenter_input():
@@ -86,8 +86,11 @@ def test_bad_indenter_input():
         Indenter("cube", radius=1e-6)
     with pytest.raises(ValueError, match="needs radius"):
         Indenter("sphere")
-    with pytest.raises(ValueError, match=r"half_angle must lie in \(0, 90\)"):
+    with pytest.raises(ValueError, match=r"half_angle must lie in \(0, pi/2\) rad, got 95.0$"):
         Indenter("pyramid", half_angle=95)
+    # degrees given where radians are meant: refused, with the conversion (the indentation laws' unit)
+    with pytest.raises(ValueError, match=r"got 35.0 \(degrees\? 35 deg = 0.610865 rad\)"):
+        Indenter("pyramid", half_angle=35)
     with pytest.raises(ValueError, match="poisson_ratio must lie in"):
         stiffness_to_modulus(1.0, np.zeros((2, 2)), SPHERE, 1e-7, 0.7)
 

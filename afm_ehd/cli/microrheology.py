@@ -9,7 +9,7 @@ from ._common import UsageError, add_common, data_path, figure_path, write_csv
 
 EXAMPLES = """examples:
   afm-ehd microrheology map.jpk-force-map --radius 5e-6 --poisson-ratio 0.5 -o table.csv --plot
-  afm-ehd microrheology cell*.jpk-force --shape pyramid --half-angle 35 -o table.csv --fit power_law,zener
+  afm-ehd microrheology cell*.jpk-force --shape pyramid --half-angle 0.6109 -o table.csv --fit power_law,zener
   afm-ehd microrheology map.jpk-force-map --radius 5e-6 --piezo-reference glass.jpk-force-map \\
           --drag-coefficient 2e-6 --thickness 4e-6 -o table.csv
 FILES are JPK files with modulation segments (.jpk-force, .jpk-force-map, .jpk-qi-data) or force-curve files of
@@ -33,7 +33,8 @@ def add_parser(sub, formatter) -> None:
     p.add_argument("--shape", choices=["paraboloid", "sphere", "pyramid", "cone"], default="paraboloid",
                    help="indenter shape (default paraboloid)")
     p.add_argument("--radius", type=float, default=None, help="probe radius R [m] (paraboloid, sphere)")
-    p.add_argument("--half-angle", type=float, default=None, help="half-opening angle [deg] (pyramid, cone)")
+    p.add_argument("--half-angle", type=float, default=None, metavar="RAD",
+                   help="half-opening angle [rad] (pyramid, cone; 35 deg = 0.6109 rad)")
     p.add_argument("--poisson-ratio", type=float, default=0.5, help="sample Poisson ratio (default 0.5)")
     p.add_argument("--spring-constant", type=float, default=None, help="k [N/m] (default: from the file)")
     p.add_argument("--sensitivity", type=float, default=None, help="InvOLS [m/V] (default: from the file)")

@@ -79,7 +79,9 @@ class Indenter:
     radius : float, optional
         R [m] (paraboloid, sphere), > 0.
     half_angle : float, optional
-        Half-opening angle theta [degrees] (pyramid: to the face; cone), in (0, 90).
+        Half-opening angle theta [rad] (pyramid: to the face; cone), in (0, pi/2): the unit of the
+        indentation laws (:class:`afm_ehd.physics.indentation.Pyramid`) and of the probes. A value
+        between 1 and 90 is refused with the conversion from degrees in the message.
     """
 
     shape: str
@@ -95,10 +97,11 @@ class Indenter:
             object.__setattr__(self, "radius", _checks.positive("radius", self.radius, "m"))
         else:
             if self.half_angle is None:
-                raise ValueError(f"a {self.shape} indenter needs half_angle [degrees]")
+                raise ValueError(f"a {self.shape} indenter needs half_angle [rad]")
             a = _checks.real_number("half_angle", self.half_angle)
-            if not 0.0 < a < 90.0:
-                raise ValueError(f"half_angle must lie in (0, 90) degrees, got {_checks.shown(a)}")
+            if not 0.0 < a < math.pi / 2:
+                hint = f" (degrees? {a:g} deg = {math.radians(a):.6g} rad)" if 1.0 <= a < 90.0 else ""
+                raise ValueError(f"half_angle must lie in (0, pi/2) rad, got {_checks.shown(a)}{hint}")
             object.__setattr__(self, "half_angle", a)
 
     @property
@@ -131,7 +134,7 @@ def contact_radius(indenter: Indenter, indentation: float) -> float:
                 break
             a = a_new
         return a
-    t = math.tan(math.radians(indenter.half_angle))
+    t = math.tan(indenter.half_angle)
     if indenter.shape == "pyramid":
         return 0.75 * t * d
     return 2.0 * t * d / math.pi
