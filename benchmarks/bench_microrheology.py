@@ -8,8 +8,10 @@ Run:  python benchmarks/bench_microrheology.py [--samples 512] [--repeat 3] [--m
 * map: a 4 x 4 JPK map (written in the JPK layout, 6 segments of ``--samples`` samples at 1-300 Hz per curve)
   read with ``read_curves``, every curve analysed with the contact point from its approach, master curve,
   power-law and Zener fits; target < 5 s.
+* real map: the same on the real JPK map of ``tests/data`` (PyFMReader's, 16 curves, 1000-4000 samples per
+  segment, pyramid), without piezo and drag corrections (none were recorded).
 
-Best of ``--repeat`` runs (perf_counter). State the machine's load (uptime) with the figures: the VM is shared.
+Best of ``--repeat`` runs, wall (perf_counter) and CPU (process_time) time. State the machine's load (uptime) with the figures: the VM is shared.
 """
 from __future__ import annotations
 
@@ -38,12 +40,16 @@ from afm_ehd.physics.viscoelasticity import PowerLaw  # noqa: E402
 FREQS = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
 
 
+REAL_MAP = os.path.join(HERE, "..", "tests", "data", "pyfm-jpk-mr_map-data-2021.11.05-17.37.44.432.jpk-force-map")
+
+
 def best(fn, repeat):
-    out = np.inf
+    """(wall, cpu) of the fastest of ``repeat`` runs [s]."""
+    out = (np.inf, np.inf)
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        out = min(out, time.perf_counter() - t0)
+        out = min(out, (time.perf_counter() - t0, time.process_time() - c0))
     return out
 
 
@@ -80,11 +86,22 @@ def main(argv=None):
 
         t_map = best(whole_map, args.repeat)
         n_seg = len(whole_map().frame)
-    rows = [["one segment", f"{args.samples}", f"{1e3 * t_seg:.1f} ms", "< 20 ms"],
-            [f"map 4x4, {len(FREQS)} frequencies ({n_seg} segments)", f"{args.samples}", f"{t_map:.2f} s", "< 5 s"]]
+    pyramid = Indenter("pyramid", half_angle=np.radians(35.0))
+
+    def real_map():
+        master = master_curve(analyse_map(read_curves(REAL_MAP), pyramid, 0.5), "G")
+        for law in ("power_law", "zener"):
+            fit_spectrum(spectrum(master[master["frequency"] < 300.0], "G", "max"), law)
+
+    t_real = best(real_map, args.repeat)
+    rows = [["one segment", f"{args.samples}", f"{1e3 * t_seg[0]:.1f} ms", f"{1e3 * t_seg[1]:.1f} ms", "< 20 ms"],
+            [f"map 4x4, {len(FREQS)} frequencies ({n_seg} segments)", f"{args.samples}", f"{t_map[0]:.2f} s",
+             f"{t_map[1]:.2f} s", "< 5 s"],
+            ["real JPK map 4x4, 6 frequencies (96 segments)", "1000-4000", f"{t_real[0]:.2f} s", f"{t_real[1]:.2f} s",
+             "< 5 s"]]
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load "
           f"{os.getloadavg()[0]:.1f} (1 min)")
-    print_table(["case", "samples/segment", "best time", "target"], rows, args.markdown)
+    print_table(["case", "samples/segment", "best wall time", "its CPU time", "target"], rows, args.markdown)
 
 
 if __name__ == "__main__":
