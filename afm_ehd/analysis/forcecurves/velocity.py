@@ -136,6 +136,20 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
     if len(curves) < 3:
         raise ValueError(f"a velocity series needs curves at >= 3 speeds to estimate errors, got {len(curves)}")
     R = radius if radius is not None else curves[0].require("probe_radius", "for the drag slope")
+    data = _series_data(curves, segment, window)
+    Ds, Fs, Fse, S, Sse, B, cov_S = _bin_slopes(data, curves, width, separation_range, slip)
+    model = _drag_model(curves, segment, R, B, width, slip, gap_offset, Ds)
+    mu, b, perr = _fit_drag(model, Ds, S, Sse, cov_S, R, slip, gap_offset)
+    z = curves[0].last_step("zero_separation").parameters
+    law = StaticForceLaw(Ds, Fs, Fse, "velocity series", R, 1.0, z["contact_se"], z["zero"], 0, curves[0].name)
+    speeds = np.array([abs(np.median(d[2][d[0] > np.median(d[0])])) for d in data])
+    return VelocitySeries(law, S, Sse, float(mu), float(perr[0]), float(b), float(perr[1]), speeds, slip,
+                          float(gap_offset))
+
+
+def _series_data(curves, segment, window):
+    """Per curve: separation, force, tip speed, force noise, noise correlation length and far-region speed
+    of ``segment`` (the inputs of the bins)."""
     data = []
     for c in curves:
         v, _ = tip_velocity(c, window)
@@ -151,6 +165,13 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         far = c["base_height"][sl] >= bpar["far_region"][segment][0]
         v_far = float(v[sl][far].mean()) if far.any() else float(np.median(v[sl]))
         data.append((c["separation"][sl], c["force_corrected"][sl], v[sl], sig[sl], n.correlation_length, v_far))
+    return data
+
+
+def _bin_slopes(data, curves, width, separation_range, slip):
+    """Per separation bin: the static force (intercept) and the drag slope dF/dv across the curves, their
+    SEs, the far-speed regression B, and the slopes' covariance (with the contact-point errors for the
+    exact slip laws)."""
     lo = max(d[0].min() for d in data) if separation_range is None else separation_range[0]
     hi = min(d[0].max() for d in data) if separation_range is None else separation_range[1]
     lo = max(lo, width)
@@ -199,6 +220,11 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         J = L * G * se[None, :]
         cov_S = cov_S + J @ J.T
 
+    return Ds, Fs, Fse, S, Sse, B, cov_S
+
+
+def _drag_model(curves, segment, R, B, width, slip, gap_offset, Ds):
+    """The slope model ``model(D, mu, b)`` of the bins, net of the far-field drag the baseline removed."""
     # the baseline fit already took out the far-field part of the drag: a per-segment offset (with
     # virtual deflection the slope terms of approach and retract cancel) or a polynomial in D
     bstep = curves[0].last_step("subtract_baseline").parameters
@@ -228,6 +254,11 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
         g_far = np.polyval(np.polyfit(D0[zfar], _drag_shape(D0[zfar], b, slip, gap_offset), deg), D)
         return -6.0 * math.pi * mu * R ** 2 * (shape(D, b) - g_far * B)  # (D is always Ds)
 
+    return model
+
+
+def _fit_drag(model, Ds, S, Sse, cov_S, R, slip, gap_offset):
+    """Viscosity and slip length fitted to the bins' slopes, their SEs inflated for neighbouring-bin noise."""
     mu0 = max(-S[0] * Ds[0] / (6 * math.pi * R ** 2), 1e-6)
     if slip == "shift":
         (mu, b), pcov = curve_fit(model, Ds, S, p0=(mu0, 0.0), sigma=Sse, absolute_sigma=False,
@@ -247,8 +278,4 @@ def velocity_series(curves, width: float, *, segment: str = "approach", radius: 
     rho = min(max(rho, 0.0), 0.9)
     pcov = pcov * (1.0 + rho) / (1.0 - rho)
     perr = np.sqrt(np.diag(pcov))
-    z = curves[0].last_step("zero_separation").parameters
-    law = StaticForceLaw(Ds, Fs, Fse, "velocity series", R, 1.0, z["contact_se"], z["zero"], 0, curves[0].name)
-    speeds = np.array([abs(np.median(d[2][d[0] > np.median(d[0])])) for d in data])
-    return VelocitySeries(law, S, Sse, float(mu), float(perr[0]), float(b), float(perr[1]), speeds, slip,
-                          float(gap_offset))
+    return mu, b, perr
