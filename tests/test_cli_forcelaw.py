@@ -109,12 +109,13 @@ def test_real_instrument_files(here, capsys):
     pytest.importorskip("afmformats")
     assert main(["forcelaw", str(DATA), "-o", "laws.h5"]) == 1
     err = error_lines(capsys)
-    # summary; 2 files without calibration; 4 + 1 force-distance JPK curves, 2 with a dwell; the .ibw; the NanoScope
-    assert len(err) == 1 + 2 + 4 + 1 + 2 + 1 + 1
-    assert sum("ContactPointError" in line and "jpk" in line and "--contact free" in line for line in err) == 7
+    # summary; 2 files without calibration; 4 + 1 force-distance JPK curves, 2 with a dwell, the 16 of the
+    # microrheology map; the .ibw; the NanoScope
+    assert len(err) == 1 + 2 + 4 + 1 + 2 + 16 + 1 + 1
+    assert sum("ContactPointError" in line and "jpk" in line and "--contact free" in line for line in err) == 23
     assert sum("spring_constant/sensitivity" in line and "--spring-constant" in line for line in err) == 2
     assert sum("ContactPointError" in line and "nanoscope" in line and "--contact free" in line for line in err) == 1
-    assert err[-1] == "afm-ehd: 2 of 8 files unreadable, 9 of 9 curves failed; nothing written"
+    assert err[-1] == "afm-ehd: 2 of 9 files unreadable, 25 of 25 curves failed; nothing written"
     assert not (here / "laws.h5").exists()
 
     argv = ["forcelaw", str(DATA), "-o", "laws.h5", "--contact", "free", "--radius", "5e-6",
@@ -126,9 +127,11 @@ def test_real_instrument_files(here, capsys):
     assert sum("sr_cell1" in line and "not evenly spaced" in line for line in err) == 1
     assert main(argv + ["--keep-going"]) == 0
     captured = capsys.readouterr()
-    assert "14 force laws from 7 curves (4 of 11 curves failed: left out) written to laws.h5" in captured.out
+    # the map's curves too: their modulations, each sampled at its own rate, no longer stop the drag removal
+    assert "46 force laws from 23 curves (4 of 27 curves failed: left out) written to laws.h5" in captured.out
     laws = read_force_laws(here / "laws.h5")
     assert {law.curve.split("[")[0] for law in laws} == {"fmt-jpk-fd_spot3-0192.jpk-force",
+                                                        "pyfm-jpk-mr_map-data-2021.11.05-17.37.44.432.jpk-force-map",
                                                         "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data",
                                                         "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force",
                                                         "pyfm-nanoscope-fd_20200904_Egel4-Z1.0_00025.spm"}

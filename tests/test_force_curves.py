@@ -200,3 +200,40 @@ def test_files_with_a_dwell_map_their_segments_and_keep_every_sample(name):
     assert np.ptp(z[sl["dwell"]]) < 1e-6 < 10e-6 < np.ptp(z[sl["approach"]])
     p = preprocess(c, contact="free")
     assert np.all(np.isfinite(p["separation"])) and len(p["separation"]) == sum(counts)
+
+
+def test_tip_velocity_takes_each_modulation_at_its_own_sampling_rate():
+    """A microrheology curve samples each modulation at its own rate (30 kHz at 300 Hz, 200 Hz at 1 Hz on the
+    real JPK map): the drag's dD/dt is taken piece by piece, and equals the sinusoids' derivative."""
+    from afm_ehd.analysis.forcecurves.drag import tip_velocity
+
+    n_a, n_r = 200, 200
+    t_a = np.arange(n_a) * 1e-3
+    pieces, mods, t0 = [], [], t_a[-1] + 1e-3
+    truth = []
+    for k, (f, rate, cycles) in enumerate(((300.0, 30e3, 20), (1.0, 200.0, 5))):
+        tm = t0 + np.arange(int(rate * cycles / f)) / rate
+        pieces.append(tm)
+        mods.append(np.full(tm.size, k))
+        truth.append((f, tm))
+        t0 = tm[-1] + 1.0 / rate
+    t_m = np.concatenate(pieces)
+    t_r = t0 + np.arange(n_r) * 1e-3
+    t = np.concatenate([t_a, t_m, t_r])
+    D = np.concatenate([200e-9 - 100e-9 * t_a / t_a[-1],
+                        np.concatenate([100e-9 + 5e-9 * np.sin(2 * np.pi * f * (tm - tm[0])) for f, tm in truth]),
+                        100e-9 + 100e-9 * (t_r - t_r[0]) / (t_r[-1] - t_r[0])])
+    segment = np.r_[np.zeros(n_a), np.full(t_m.size, 3), np.full(n_r, 2)].astype(int)
+    index = np.r_[np.full(n_a, -1), np.concatenate(mods), np.full(n_r, -1)]
+    curve = ForceCurve({"segment": segment, "base_height": D, "deflection": np.zeros_like(D), "time": t,
+                        "separation": D, "modulation_index": index})
+    v, _ = tip_velocity(curve)
+    start = n_a
+    for f, tm in truth:
+        sl = slice(start, start + tm.size)
+        exact = 2 * np.pi * f * 5e-9 * np.cos(2 * np.pi * f * (tm - tm[0]))
+        inner = slice(10, -10)  # the filter's ends
+        # the 15-point quadratic Savitzky-Golay derivative attenuates a sinusoid of 100 samples per cycle by
+        # 2.2 % (200 per cycle: 0.55 %); a wrong sampling step would be off by the ratio of the rates (150x)
+        assert np.max(np.abs(v[sl][inner] - exact[inner])) < 0.03 * np.max(np.abs(exact))
+        start += tm.size

@@ -169,7 +169,7 @@ def tip_velocity(curve: ForceCurve, window: int = 15):
         raise CurveDataError(curve.name, "separation", "run zero_separation first")
     t, D = curve["time"], curve["separation"]
     v = np.zeros(len(curve))
-    for seg, sl in curve.segment_slices().items():
+    for seg, sl in _evenly_sampled_pieces(curve):
         n = sl.stop - sl.start
         w = min(window, n - (1 - n % 2))
         if w < 5:
@@ -183,6 +183,21 @@ def tip_velocity(curve: ForceCurve, window: int = 15):
     dt = float(np.mean(np.diff(t)))
     weights = savgol_coeffs(window, 2, deriv=1, delta=dt, use="dot")
     return v, weights
+
+
+def _evenly_sampled_pieces(curve: ForceCurve):
+    """(segment name, slice) of each piece sampled at one rate: the segments, except that a modulation
+    segment splits into its modulations and the pauses between them (``modulation_index``), which an
+    instrument samples at rates of their own (a JPK map: 30 kHz at 300 Hz, 200 Hz at 1 Hz)."""
+    for seg, sl in curve.segment_slices().items():
+        if seg != "modulation" or "modulation_index" not in curve:
+            yield seg, sl
+            continue
+        index = curve["modulation_index"][sl]
+        cuts = np.flatnonzero(np.diff(index) != 0) + 1
+        bounds = np.r_[0, cuts, index.size] + sl.start
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            yield seg, slice(int(a), int(b))
 
 
 def remove_drag(curve: ForceCurve, model: DragModel) -> ForceCurve:
