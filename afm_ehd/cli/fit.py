@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ._common import EXIT_OK, UsageError, figure_path, show_progress
+from ._common import EXIT_OK, UsageError, add_common, figure_path, show_progress
 
 REPORT_SUFFIXES = (".txt", ".json")
 
@@ -18,6 +18,61 @@ CURVE_SUFFIXES = (".h5", ".hdf5")
 #: ``--model`` choices and the data each fits.
 MODEL_CHOICES = ("gstar", "force_curve", "force_law", "dlvo", "indentation")
 LAW_MODELS = ("force_law", "dlvo")
+
+
+def add_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd fit`` on the subparsers ``sub``."""
+    p = sub.add_parser("fit", help="fit E, nu, A, psi ... to a G* table, a force curve or a force law (lmfit)",
+                       epilog=examples, formatter_class=formatter,
+                       description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
+                                   "parameters to a G*(D, f) table, with linear_response as the model, to a "
+                                   "force curve (afm_ehd HDF5 curve file), with simulate on its measured trajectory, "
+                                   "or of the surface-force parameters to a static force law (afm-ehd forcelaw's "
+                                   "HDF5 file).")
+    p.add_argument("data", metavar="DATA", help="G* table (.csv), force-curve file or force-law file (.h5)")
+    p.add_argument("--model", default=None, choices=("gstar", "force_curve", "force_law", "dlvo", "indentation"),
+                   help="what to fit (default: by the data: gstar for a table, force_curve for a curve file, dlvo "
+                        "for a force-law file, indentation for an instrument file; force_law fits the "
+                        "--surface-forces laws to a force law; indentation: E and contact point of the contact part)")
+    p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt",
+                                                                 "power_law_rheology"),
+                   help="--model indentation: the contact law (default hertz; afm-ehd indent has them all)")
+    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                   help="--model indentation: spring constant [N/m] for instrument files that do not store it")
+    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                   help="--model indentation: deflection sensitivity [m/V] for instrument files that do not store it")
+    p.add_argument("--params", default=None, metavar="TOML",
+                   help="fit-parameter file (TOML); required except for force laws (default: guessed from the law)")
+    p.add_argument("--radius", type=float, default=None, metavar="R",
+                   help="probe radius [m]; required except for force laws (which carry theirs)")
+    p.add_argument("--salt", type=float, default=None, metavar="C",
+                   help="dlvo: the 1:1 salt concentration the liquid was made with [mol/L]; a fitted Debye length "
+                        "far from its value is flagged")
+    p.add_argument("--wall", default="half_space", choices=("half_space", "layer", "rigid"),
+                   help="the model's wall (default half_space)")
+    p.add_argument("--surface-forces", default=None, metavar="LIST",
+                   help="surface forces of the model: van_der_waals, double_layer (comma-separated)")
+    p.add_argument("--relative-error", type=float, default=None, metavar="X",
+                   help="use X |G*| as the errors (for tables without error columns)")
+    p.add_argument("--method", default="leastsq", help="lmfit minimiser (default leastsq)")
+    p.add_argument("--curve-index", type=int, default=0, metavar="I",
+                   help="force curves and laws: which curve (force law) of the file")
+    p.add_argument("--min-separation", type=float, default=None, metavar="D",
+                   help="force curves and laws: leave out samples below this separation [m] (contact, jumps)")
+    p.add_argument("--max-separation", type=float, default=None, metavar="D",
+                   help="force curves and laws: leave out samples above this separation [m]")
+    p.add_argument("--tip-trajectory", action="store_true",
+                   help="force curves: fit the force on the measured tip trajectory with no cantilever in the "
+                        "model (quasi-static on a rigid wall); default: base height and deflection, spring in the "
+                        "model (its spring_constant a parameter)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="write the report (.txt) or the result (.json); else print the report")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="data, model and normalised residuals (default name: the output's, .png)")
+    p.add_argument("--no-correlations", action="store_true", help="leave the correlations out of the report")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_common(p, suppress=True)
 
 
 def _hdf5_problem(path: Path):

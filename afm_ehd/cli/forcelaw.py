@@ -11,9 +11,51 @@ import math
 import sys
 from pathlib import Path
 
-from ._common import EXIT_FAILED, EXIT_OK, UsageError, data_path, figure_path, show_progress, write_csv
+from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, figure_path, show_progress, write_csv
 
 PROG = "afm-ehd"
+
+
+def add_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd forcelaw`` on the subparsers ``sub``."""
+    p = sub.add_parser("forcelaw", help="force curves to static force laws F_s(D)", epilog=examples,
+                       formatter_class=formatter,
+                       description="Static force laws F_s(D) [N] with standard errors from measured force curves: "
+                                   "baseline, zero of separation and model drag removed.")
+    p.add_argument("curves", nargs="+", metavar="CURVES", help="force-curve files, or folders of them")
+    p.add_argument("-o", "--output", default=None, metavar="H5", help="write the laws (HDF5, .h5); else summarise")
+    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
+                   help="also write one table row per point (default name: the output's, .csv)")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot F_s against D")
+    g = p.add_argument_group("preprocessing")
+    g.add_argument("--degree", type=int, choices=(0, 1, 2), default=1, help="baseline polynomial degree (default 1)")
+    g.add_argument("--far", type=float, default=0.5,
+                   help="fraction (0, 1) of each segment's travel, farthest out, fitted by the baseline (default 0.5)")
+    g.add_argument("--contact", default="constant_compliance", metavar="HOW",
+                   help="zero of separation: constant_compliance (default), free (closest approach; fit an "
+                        "offset later) or the contact base height in m")
+    g.add_argument("--segment", choices=("approach", "retract", "both"), default="both",
+                   help="which segments give a law (default both)")
+    g.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                   help="spring constant [N/m] for instrument files that do not store it")
+    g.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                   help="deflection sensitivity [m/V] for instrument files that do not store it")
+    g = p.add_argument_group("drag model (rigid wall, lubrication)")
+    g.add_argument("--viscosity", type=float, default=1e-3, metavar="MU", help="liquid viscosity [Pa s] (default 1e-3)")
+    g.add_argument("--viscosity-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
+    g.add_argument("--radius", type=float, default=None, metavar="R",
+                   help="probe radius [m] (default: the file's probe radius)")
+    g.add_argument("--radius-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
+    g.add_argument("--gap-offset", type=float, default=0.0, metavar="M",
+                   help="hydrodynamic gap minus separation [m]: where the no-slip planes lie (default 0)")
+    g.add_argument("--gap-offset-se", type=float, default=0.0, metavar="M", help="its SE [m] (default 0)")
+    g.add_argument("--min-separation", type=float, default=0.5e-9, metavar="M",
+                   help="samples closer than this [m] are contact, left out (default 5e-10)")
+    p.add_argument("--keep-going", action="store_true",
+                   help="write the laws of the curves that worked even if others failed (exit 0)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_common(p, suppress=True)
 
 
 def curve_suffixes() -> tuple:

@@ -15,13 +15,22 @@ import sys
 import warnings
 from pathlib import Path
 
-from ._common import EXIT_OK
+from ._common import EXIT_OK, add_common
 from .forcelaw import PROG, _report, _suffix, curve_files
 
 EXIT_FAILED = 1
 
 #: placeholder calibration to look inside files that store none (afmformats needs one to give a force column)
 _PLACEHOLDER = {"spring_constant": 1.0, "sensitivity": 1e-9}
+
+
+def add_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd inspect`` on the subparsers ``sub``."""
+    p = sub.add_parser("inspect", help="what a force-curve file holds (curves, segments, calibration)",
+                       epilog=examples, formatter_class=formatter,
+                       description="What is in force-curve files, before anything is computed.")
+    p.add_argument("files", nargs="+", metavar="FILES", help="force-curve files, or folders of them")
+    add_common(p, suppress=True)
 
 
 def _reader(path: Path) -> str:

@@ -3,10 +3,27 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import UsageError, data_path, figure_path, float_list, tolerance, write_csv
+from ._common import UsageError, add_accuracy, add_common, data_path, figure_path, float_list, tolerance, write_csv
 from .run import load_scene
 
 _SHOWN = ["gap", "frequency", "G_storage", "G_loss", "G_loss_rigid"]
+
+
+def add_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd linear-response`` on the subparsers ``sub``."""
+    p = sub.add_parser("linear-response", help="G', G'' of a scene's wall over gaps and frequencies",
+                       epilog=examples, formatter_class=formatter,
+                       description="Small-oscillation complex stiffness in the frequency domain.")
+    p.add_argument("scene", metavar="SCENE", help="scene file (.toml) or result file (.h5)")
+    p.add_argument("--gaps", default=None, metavar="LIST", help="gaps [m] (default: the scene's mean gap)")
+    p.add_argument("--frequencies", default=None, metavar="LIST",
+                   help="frequencies [Hz] (default: the scene's oscillation frequency)")
+    p.add_argument("--no-surface-forces", action="store_true", help="leave out the scene's surface forces")
+    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
+    add_accuracy(p)
+    add_common(p, suppress=True)
 
 
 def plot_table(table):

@@ -113,160 +113,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", title="subcommands")
 
-    p = sub.add_parser("simulate", help="simulate a scene file in time", epilog=EXAMPLES["simulate"],
-                       formatter_class=_formatter, description="Simulate a scene in time and summarise the run.")
-    p.add_argument("scene", nargs="?", default=None, metavar="SCENE", help="scene file (.toml) or result file (.h5)")
-    p.add_argument("-o", "--output", default=None, metavar="FILE",
-                   help="write the result: .h5 (HDF5, written as the run goes) or .csv (time series)")
-    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
-                   help="also write the time series as CSV (default name: the output's or the scene's, .csv)")
-    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
-                   help="write the paper-style panels (default name: the output's or the scene's, .png)")
-    p.add_argument("--cycles", type=float, default=None, help="override an oscillation's number of cycles")
-    p.add_argument("--samples", type=int, default=None, help="output samples per cycle of an oscillation, or per ramp (default 200)")
-    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
-    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
-    add_accuracy(p)
-    add_common(p, suppress=True)
+    from . import fit, forcelaw, indent, inspect, linear_response, microrheology, modulus, run
 
-    p = sub.add_parser("describe", help="dimensionless groups, coupling and what will be computed",
-                       epilog=EXAMPLES["describe"], formatter_class=_formatter,
-                       description="Describe scenes: dimensionless groups, scales, coupling, what is computed.")
-    p.add_argument("scenes", nargs="*", metavar="SCENE", help="scene files (.toml) or result files (.h5); "
-                                                               "none: the built-in representative scene")
-    p.add_argument("--toml", action="store_true", help="print the scene as a TOML scene file instead")
-    add_common(p, suppress=True)
-
-    p = sub.add_parser("modulus", help="G', G'' of recordings, one row each", epilog=EXAMPLES["modulus"],
-                       formatter_class=_formatter,
-                       description="Complex stiffness G', G'' [N/m] of each recording, with standard errors.")
-    p.add_argument("recordings", nargs="+", metavar="RECORDING", help="CSV or HDF5 files, or folders of them")
-    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
-    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
-    p.add_argument("--frequency", type=float, default=None, help="drive frequency [Hz] (default: estimated)")
-    p.add_argument("--method", choices=["least_squares", "lockin"], default="least_squares",
-                   help="estimator of the complex amplitudes (default least_squares)")
-    p.add_argument("--discard-transient", action="store_true", help="drop the start-up cycles before settling")
-    p.add_argument("--columns", default=None, metavar="MAP", help="CSV column names, e.g. time=t,apex_height=z,force=F")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
-    add_common(p, suppress=True)
-
-    p = sub.add_parser("linear-response", help="G', G'' of a scene's wall over gaps and frequencies",
-                       epilog=EXAMPLES["linear-response"], formatter_class=_formatter,
-                       description="Small-oscillation complex stiffness in the frequency domain.")
-    p.add_argument("scene", metavar="SCENE", help="scene file (.toml) or result file (.h5)")
-    p.add_argument("--gaps", default=None, metavar="LIST", help="gaps [m] (default: the scene's mean gap)")
-    p.add_argument("--frequencies", default=None, metavar="LIST",
-                   help="frequencies [Hz] (default: the scene's oscillation frequency)")
-    p.add_argument("--no-surface-forces", action="store_true", help="leave out the scene's surface forces")
-    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
-    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
-    add_accuracy(p)
-    add_common(p, suppress=True)
-
-    p = sub.add_parser("forcelaw", help="force curves to static force laws F_s(D)", epilog=EXAMPLES["forcelaw"],
-                       formatter_class=_formatter,
-                       description="Static force laws F_s(D) [N] with standard errors from measured force curves: "
-                                   "baseline, zero of separation and model drag removed.")
-    p.add_argument("curves", nargs="+", metavar="CURVES", help="force-curve files, or folders of them")
-    p.add_argument("-o", "--output", default=None, metavar="H5", help="write the laws (HDF5, .h5); else summarise")
-    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
-                   help="also write one table row per point (default name: the output's, .csv)")
-    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot F_s against D")
-    g = p.add_argument_group("preprocessing")
-    g.add_argument("--degree", type=int, choices=(0, 1, 2), default=1, help="baseline polynomial degree (default 1)")
-    g.add_argument("--far", type=float, default=0.5,
-                   help="fraction (0, 1) of each segment's travel, farthest out, fitted by the baseline (default 0.5)")
-    g.add_argument("--contact", default="constant_compliance", metavar="HOW",
-                   help="zero of separation: constant_compliance (default), free (closest approach; fit an "
-                        "offset later) or the contact base height in m")
-    g.add_argument("--segment", choices=("approach", "retract", "both"), default="both",
-                   help="which segments give a law (default both)")
-    g.add_argument("--spring-constant", type=float, default=None, metavar="K",
-                   help="spring constant [N/m] for instrument files that do not store it")
-    g.add_argument("--sensitivity", type=float, default=None, metavar="S",
-                   help="deflection sensitivity [m/V] for instrument files that do not store it")
-    g = p.add_argument_group("drag model (rigid wall, lubrication)")
-    g.add_argument("--viscosity", type=float, default=1e-3, metavar="MU", help="liquid viscosity [Pa s] (default 1e-3)")
-    g.add_argument("--viscosity-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
-    g.add_argument("--radius", type=float, default=None, metavar="R",
-                   help="probe radius [m] (default: the file's probe radius)")
-    g.add_argument("--radius-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")
-    g.add_argument("--gap-offset", type=float, default=0.0, metavar="M",
-                   help="hydrodynamic gap minus separation [m]: where the no-slip planes lie (default 0)")
-    g.add_argument("--gap-offset-se", type=float, default=0.0, metavar="M", help="its SE [m] (default 0)")
-    g.add_argument("--min-separation", type=float, default=0.5e-9, metavar="M",
-                   help="samples closer than this [m] are contact, left out (default 5e-10)")
-    p.add_argument("--keep-going", action="store_true",
-                   help="write the laws of the curves that worked even if others failed (exit 0)")
-    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
-    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
-    add_common(p, suppress=True)
-
-    from .indent import add_parser as _add_indent
-
-    _add_indent(sub, _formatter, EXAMPLES["indent"])
-
-    p = sub.add_parser("inspect", help="what a force-curve file holds (curves, segments, calibration)",
-                       epilog=EXAMPLES["inspect"], formatter_class=_formatter,
-                       description="What is in force-curve files, before anything is computed.")
-    p.add_argument("files", nargs="+", metavar="FILES", help="force-curve files, or folders of them")
-    add_common(p, suppress=True)
-
-    p = sub.add_parser("fit", help="fit E, nu, A, psi ... to a G* table, a force curve or a force law (lmfit)",
-                       epilog=EXAMPLES["fit"], formatter_class=_formatter,
-                       description="Weighted least-squares fit of the coating (and liquid, surface-force, offset) "
-                                   "parameters to a G*(D, f) table, with linear_response as the model, to a "
-                                   "force curve (afm_ehd HDF5 curve file), with simulate on its measured trajectory, "
-                                   "or of the surface-force parameters to a static force law (afm-ehd forcelaw's "
-                                   "HDF5 file).")
-    p.add_argument("data", metavar="DATA", help="G* table (.csv), force-curve file or force-law file (.h5)")
-    p.add_argument("--model", default=None, choices=("gstar", "force_curve", "force_law", "dlvo", "indentation"),
-                   help="what to fit (default: by the data: gstar for a table, force_curve for a curve file, dlvo "
-                        "for a force-law file, indentation for an instrument file; force_law fits the "
-                        "--surface-forces laws to a force law; indentation: E and contact point of the contact part)")
-    p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt",
-                                                                 "power_law_rheology"),
-                   help="--model indentation: the contact law (default hertz; afm-ehd indent has them all)")
-    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
-                   help="--model indentation: spring constant [N/m] for instrument files that do not store it")
-    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
-                   help="--model indentation: deflection sensitivity [m/V] for instrument files that do not store it")
-    p.add_argument("--params", default=None, metavar="TOML",
-                   help="fit-parameter file (TOML); required except for force laws (default: guessed from the law)")
-    p.add_argument("--radius", type=float, default=None, metavar="R",
-                   help="probe radius [m]; required except for force laws (which carry theirs)")
-    p.add_argument("--salt", type=float, default=None, metavar="C",
-                   help="dlvo: the 1:1 salt concentration the liquid was made with [mol/L]; a fitted Debye length "
-                        "far from its value is flagged")
-    p.add_argument("--wall", default="half_space", choices=("half_space", "layer", "rigid"),
-                   help="the model's wall (default half_space)")
-    p.add_argument("--surface-forces", default=None, metavar="LIST",
-                   help="surface forces of the model: van_der_waals, double_layer (comma-separated)")
-    p.add_argument("--relative-error", type=float, default=None, metavar="X",
-                   help="use X |G*| as the errors (for tables without error columns)")
-    p.add_argument("--method", default="leastsq", help="lmfit minimiser (default leastsq)")
-    p.add_argument("--curve-index", type=int, default=0, metavar="I",
-                   help="force curves and laws: which curve (force law) of the file")
-    p.add_argument("--min-separation", type=float, default=None, metavar="D",
-                   help="force curves and laws: leave out samples below this separation [m] (contact, jumps)")
-    p.add_argument("--max-separation", type=float, default=None, metavar="D",
-                   help="force curves and laws: leave out samples above this separation [m]")
-    p.add_argument("--tip-trajectory", action="store_true",
-                   help="force curves: fit the force on the measured tip trajectory with no cantilever in the "
-                        "model (quasi-static on a rigid wall); default: base height and deflection, spring in the "
-                        "model (its spring_constant a parameter)")
-    p.add_argument("-o", "--output", default=None, metavar="FILE",
-                   help="write the report (.txt) or the result (.json); else print the report")
-    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
-                   help="data, model and normalised residuals (default name: the output's, .png)")
-    p.add_argument("--no-correlations", action="store_true", help="leave the correlations out of the report")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing report")
-    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
-    add_common(p, suppress=True)
-
-    from . import microrheology
+    run.add_simulate_parser(sub, _formatter, EXAMPLES["simulate"])
+    run.add_describe_parser(sub, _formatter, EXAMPLES["describe"])
+    modulus.add_parser(sub, _formatter, EXAMPLES["modulus"])
+    linear_response.add_parser(sub, _formatter, EXAMPLES["linear-response"])
+    forcelaw.add_parser(sub, _formatter, EXAMPLES["forcelaw"])
+    indent.add_parser(sub, _formatter, EXAMPLES["indent"])
+    inspect.add_parser(sub, _formatter, EXAMPLES["inspect"])
+    fit.add_parser(sub, _formatter, EXAMPLES["fit"])
     microrheology.add_parser(sub, _formatter)
     return parser
 

@@ -3,9 +3,26 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import UsageError, data_path, figure_path, show_progress, write_csv
+from ._common import UsageError, add_common, data_path, figure_path, show_progress, write_csv
 
 RECORDING_SUFFIXES = (".csv", ".h5", ".hdf5", ".he5")
+
+
+def add_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd modulus`` on the subparsers ``sub``."""
+    p = sub.add_parser("modulus", help="G', G'' of recordings, one row each", epilog=examples,
+                       formatter_class=formatter,
+                       description="Complex stiffness G', G'' [N/m] of each recording, with standard errors.")
+    p.add_argument("recordings", nargs="+", metavar="RECORDING", help="CSV or HDF5 files, or folders of them")
+    p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG", help="plot G', G'' against gap")
+    p.add_argument("--frequency", type=float, default=None, help="drive frequency [Hz] (default: estimated)")
+    p.add_argument("--method", choices=["least_squares", "lockin"], default="least_squares",
+                   help="estimator of the complex amplitudes (default least_squares)")
+    p.add_argument("--discard-transient", action="store_true", help="drop the start-up cycles before settling")
+    p.add_argument("--columns", default=None, metavar="MAP", help="CSV column names, e.g. time=t,apex_height=z,force=F")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing table")
+    add_common(p, suppress=True)
 
 
 def recording_files(values: list[str]) -> list[Path]:

@@ -6,9 +6,39 @@ import math
 import time
 from pathlib import Path
 
-from ._common import UsageError, data_path, figure_path, show_progress, tolerance, write_csv
+from ._common import UsageError, add_accuracy, add_common, data_path, figure_path, show_progress, tolerance, write_csv
 
 DEFAULT_PNG = "afm_ehd_default.png"
+
+
+def add_describe_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd describe`` on the subparsers ``sub``."""
+    p = sub.add_parser("describe", help="dimensionless groups, coupling and what will be computed",
+                       epilog=examples, formatter_class=formatter,
+                       description="Describe scenes: dimensionless groups, scales, coupling, what is computed.")
+    p.add_argument("scenes", nargs="*", metavar="SCENE", help="scene files (.toml) or result files (.h5); "
+                                                               "none: the built-in representative scene")
+    p.add_argument("--toml", action="store_true", help="print the scene as a TOML scene file instead")
+    add_common(p, suppress=True)
+
+
+def add_simulate_parser(sub, formatter, examples: str) -> None:
+    """The options of ``afm-ehd simulate`` on the subparsers ``sub``."""
+    p = sub.add_parser("simulate", help="simulate a scene file in time", epilog=examples,
+                       formatter_class=formatter, description="Simulate a scene in time and summarise the run.")
+    p.add_argument("scene", nargs="?", default=None, metavar="SCENE", help="scene file (.toml) or result file (.h5)")
+    p.add_argument("-o", "--output", default=None, metavar="FILE",
+                   help="write the result: .h5 (HDF5, written as the run goes) or .csv (time series)")
+    p.add_argument("--csv", nargs="?", const="", default=None, metavar="CSV",
+                   help="also write the time series as CSV (default name: the output's or the scene's, .csv)")
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
+                   help="write the paper-style panels (default name: the output's or the scene's, .png)")
+    p.add_argument("--cycles", type=float, default=None, help="override an oscillation's number of cycles")
+    p.add_argument("--samples", type=int, default=None, help="output samples per cycle of an oscillation, or per ramp (default 200)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--progress", action="store_true", help="show a progress bar even when not on a terminal")
+    add_accuracy(p)
+    add_common(p, suppress=True)
 
 
 def load_scene(value: str | None):
