@@ -310,55 +310,13 @@ def _read_curve(zf, path, i, segs, shared, top, k_user, s_user, radius, grid):
         if hname is None:
             raise CurveDataError(f"{path}[{i}]", "base_height", f"segment {n} has no height channel (has {chans}; "
                                                                 f"known {list(_HEIGHTS)})")
-        dprops = _channel_props(hdr, shared, "vDeflection")
-        volts = _raw(zf, base, dprops, "vDeflection", path)
-        try:
-            s_seg = _float(dprops, "conversion-set.conversion.distance.scaling.multiplier") \
-                if dprops.get("conversion-set.conversion.distance.defined") == "true" else None
-            k_seg = _float(dprops, "conversion-set.conversion.force.scaling.multiplier") \
-                if dprops.get("conversion-set.conversion.force.defined") == "true" else None
-        except ValueError:
-            s_seg = k_seg = None
+        volts, defl, force, hv, height, cmd, k_seg, s_seg = _segment_signals(zf, path, i, n, hdr, shared, base, hname,
+                                                                             chans, k_user, s_user)
+        if cmd is not None:
+            command.append(cmd)
         k_file, s_file = k_file or k_seg, s_file or s_seg
-        sens = s_user if s_user is not None else s_seg
-        k = k_user if k_user is not None else k_seg
-        if sens is None or k is None:
-            raise CurveDataError(f"{path}[{i}]", "spring_constant" if k is None else "sensitivity",
-                                 "not in the file's deflection conversions; pass spring_constant= and sensitivity=")
-        if s_user is None and k_user is None:
-            defl = _convert(volts, dprops, "distance")
-            force = _convert(volts, dprops, "force")
-        else:
-            # the file's distance offset (usually 0) is kept; the user's calibration replaces the multipliers
-            off = _float(dprops, "conversion-set.conversion.distance.scaling.offset", 0.0)
-            defl = sens * volts + off
-            force = k * defl
-        hprops = _channel_props(hdr, shared, hname)
-        hv = _raw(zf, base, hprops, hname, path)
-        height = _convert(hv, hprops, _height_slot(hprops))
-        if hname != "height" and "height" in chans:
-            pprops = _channel_props(hdr, shared, "height")
-            command.append(_convert(_raw(zf, base, pprops, "height", path), pprops, _height_slot(pprops)))
+        code, state = _segment_code(st, state, path, i, n)
         style = st["style"]
-        if style == "extend":
-            code, state = 0, "approach"
-        elif style == "retract":
-            code, state = 2, "retract"
-        elif style == "modulation":
-            if state == "retract":
-                raise CurveDataError(f"{path}[{i}]", "segment", f"modulation segment {n} after the retract "
-                                                                "is not supported")
-            missing = [k for k in ("frequency", "amplitude") if not math.isfinite(st[k])]
-            if missing:  # a sinusoid is known only from its header: without it the segment is no measurement
-                raise UnsupportedSegmentError(
-                    f"{os.path.basename(str(path))}[{i}]", f"{n} (modulation)",
-                    f"modulation segment {n} has no {' or '.join(missing)} in its header "
-                    f"(settings.segment-settings.{missing[0]}): it cannot be analysed as an oscillation", path=path)
-            code, state = 3, "modulation"
-        else:  # pause and anything else at constant height
-            code = {"before": 0, "approach": 1, "dwell": 1, "modulation": 3, "retract": 2}[state]
-            if state == "approach":
-                state = "dwell"
         size = min(npts, volts.size, hv.size)
         midx = np.full(size, -1.0)
         if style == "modulation":
@@ -383,18 +341,7 @@ def _read_curve(zf, path, i, segs, shared, top, k_user, s_user, radius, grid):
     pfx = "force-scan-series.header."
     pos = (_float(curve_header, pfx + "position.x"), _float(curve_header, pfx + "position.y"))
     position = pos if all(math.isfinite(p) for p in pos) else None
-    grid_index = None
-    if in_map and grid[0] and grid[1] and position is not None:
-        # from the position (maps may be scanned back and forth): cell of the grid of ilength x jlength
-        g = "force-scan-map.position-pattern.grid."
-        ij = []
-        for p, centre, length, n in ((position[0], "xcenter", "ulength", grid[0]),
-                                     (position[1], "ycenter", "vlength", grid[1])):
-            c0, ln = _float(top, g + centre), _float(top, g + length)
-            if not (math.isfinite(c0) and math.isfinite(ln) and ln > 0):
-                break
-            ij.append(min(n - 1, max(0, int(math.floor((p - (c0 - 0.5 * ln)) / (ln / n))))))
-        grid_index = tuple(ij) if len(ij) == 2 else None
+    grid_index = _grid_index(top, position, grid) if in_map else None
     extra = {"format": "JPK (afm_ehd.io.jpk_modulation)", "modulation": mods}
     if k_file is not None:
         extra["file_spring_constant"] = k_file
@@ -406,6 +353,82 @@ def _read_curve(zf, path, i, segs, shared, top, k_user, s_user, radius, grid):
                          extra=extra)
     return ForceCurve(columns, meta)
 
+
+def _segment_signals(zf, path, i, n, hdr, shared, base, hname, chans, k_user, s_user):
+    """Segment ``n``'s deflection [V, m], force [N], height (raw and [m]), the command height [m] (or None)
+    and the calibration its conversions carry (spring constant, sensitivity; None where absent)."""
+    dprops = _channel_props(hdr, shared, "vDeflection")
+    volts = _raw(zf, base, dprops, "vDeflection", path)
+    try:
+        s_seg = _float(dprops, "conversion-set.conversion.distance.scaling.multiplier") \
+            if dprops.get("conversion-set.conversion.distance.defined") == "true" else None
+        k_seg = _float(dprops, "conversion-set.conversion.force.scaling.multiplier") \
+            if dprops.get("conversion-set.conversion.force.defined") == "true" else None
+    except ValueError:
+        s_seg = k_seg = None
+    sens = s_user if s_user is not None else s_seg
+    k = k_user if k_user is not None else k_seg
+    if sens is None or k is None:
+        raise CurveDataError(f"{path}[{i}]", "spring_constant" if k is None else "sensitivity",
+                             "not in the file's deflection conversions; pass spring_constant= and sensitivity=")
+    if s_user is None and k_user is None:
+        defl = _convert(volts, dprops, "distance")
+        force = _convert(volts, dprops, "force")
+    else:
+        # the file's distance offset (usually 0) is kept; the user's calibration replaces the multipliers
+        off = _float(dprops, "conversion-set.conversion.distance.scaling.offset", 0.0)
+        defl = sens * volts + off
+        force = k * defl
+    hprops = _channel_props(hdr, shared, hname)
+    hv = _raw(zf, base, hprops, hname, path)
+    height = _convert(hv, hprops, _height_slot(hprops))
+    command = None
+    if hname != "height" and "height" in chans:
+        pprops = _channel_props(hdr, shared, "height")
+        command = _convert(_raw(zf, base, pprops, "height", path), pprops, _height_slot(pprops))
+    return volts, defl, force, hv, height, command, k_seg, s_seg
+
+
+def _segment_code(st, state, path, i, n):
+    """Segment code of segment ``n`` (0 approach, 1 dwell, 2 retract, 3 modulation) and the state after it;
+    a modulation after the retract, or without frequency or amplitude, is refused."""
+    style = st["style"]
+    if style == "extend":
+        code, state = 0, "approach"
+    elif style == "retract":
+        code, state = 2, "retract"
+    elif style == "modulation":
+        if state == "retract":
+            raise CurveDataError(f"{path}[{i}]", "segment", f"modulation segment {n} after the retract "
+                                                            "is not supported")
+        missing = [k for k in ("frequency", "amplitude") if not math.isfinite(st[k])]
+        if missing:  # a sinusoid is known only from its header: without it the segment is no measurement
+            raise UnsupportedSegmentError(
+                f"{os.path.basename(str(path))}[{i}]", f"{n} (modulation)",
+                f"modulation segment {n} has no {' or '.join(missing)} in its header "
+                f"(settings.segment-settings.{missing[0]}): it cannot be analysed as an oscillation", path=path)
+        code, state = 3, "modulation"
+    else:  # pause and anything else at constant height
+        code = {"before": 0, "approach": 1, "dwell": 1, "modulation": 3, "retract": 2}[state]
+        if state == "approach":
+            state = "dwell"
+    return code, state
+
+
+def _grid_index(top, position, grid):
+    """(i, j) of a map curve from its position (maps may be scanned back and forth): its cell of the grid of
+    ulength x vlength about the centre, or None without a grid or position."""
+    if not (grid[0] and grid[1] and position is not None):
+        return None
+    g = "force-scan-map.position-pattern.grid."
+    ij = []
+    for p, centre, length, n in ((position[0], "xcenter", "ulength", grid[0]),
+                                 (position[1], "ycenter", "vlength", grid[1])):
+        c0, ln = _float(top, g + centre), _float(top, g + length)
+        if not (math.isfinite(c0) and math.isfinite(ln) and ln > 0):
+            return None
+        ij.append(min(n - 1, max(0, int(math.floor((p - (c0 - 0.5 * ln)) / (ln / n))))))
+    return tuple(ij)
 
 def _register() -> None:
     """Add the reader to :data:`afm_ehd.io.registry.CURVE_FORMATS` (detected by content, before afmformats)."""
