@@ -281,33 +281,9 @@ def read_nanoscope(path, *, spring_constant=None, sensitivity=None, probe_radius
     if defl is None:
         raise CurveDataError(f"{base}[*]", "deflection", "no deflection channel among the force channels "
                                                          f"{[_channel_name(s) for s in forces]}", path=path)
-    counts = [int(float(v)) for v in _NUMBER.findall(defl.get("Samps/line", ""))]
-    if len(counts) == 1:
-        counts *= 2
-    if len(counts) != 2 or min(counts) < 1:
-        raise h.missing("extend and retract sample counts ('\\Samps/line: n_ext n_ret')")
-    n_ext, n_ret = counts
-    for seg, n in (("approach", n_ext), ("retract", n_ret)):
-        if n < MIN_SEGMENT_SAMPLES:
-            raise CurveDataError(f"{base}[*]", "segment", f"holds {n} sample{'s' if n != 1 else ''} ('\\Samps/line'), "
-                                                          f"fewer than the {MIN_SEGMENT_SAMPLES} a segment needs",
-                                 path=path, segment=seg)
+    n_ext, n_ret = _sample_counts(h, defl, base, path)
     n_curves, shape = _layout(h, path)
-    offset = int(h.number(defl, "Data offset", "data offset"))
-    length = int(h.number(defl, "Data length", "data length"))
-    declared = int(h.number(defl, "Bytes/pixel", "bytes per sample"))
-    if declared == 0:
-        raise CurveDataError(f"{base}[*]", "header", "'\\Bytes/pixel: 0': the skipped-point mode, whose samples "
-                                                     "this reader cannot place", path=path)
-    per_curve = n_ext + n_ret
-    width = length // (n_curves * per_curve) if n_curves * per_curve else 0
-    if width not in (2, 4) or width * n_curves * per_curve != length:
-        raise CurveDataError(f"{base}[*]", "header", f"'\\Data length: {length}' does not hold {n_curves} curve(s) "
-                                                     f"of {n_ext} + {n_ret} samples of 2 or 4 bytes", path=path)
-    size = os.path.getsize(path)
-    if offset + length > size:
-        raise CurveDataError(f"{base}[*]", "file", f"the deflection data end at byte {offset + length}, the file "
-                                                   f"at {size}: the file is truncated", path=path)
+    offset, width, per_curve = _data_layout(h, defl, n_curves, n_ext, n_ret, base, path)
     soft, hard, _, _ = _ciao(defl.get("@4:Z scale", ""))
     if hard is None or not (math.isfinite(hard) and hard > 0):
         raise h.missing("deflection hard scale ('\\@4:Z scale: V [Sens. DeflSens] (... V/LSB)')")
@@ -316,32 +292,9 @@ def read_nanoscope(path, *, spring_constant=None, sensitivity=None, probe_radius
     if spring_constant is None:
         spring_constant = h.number(defl, "Spring Constant", "spring constant") if "Spring Constant" in defl else None
 
-    ramp_text = defl.get("@4:Ramp Size") or h.first("Ciao force list").get("@4:Ramp Size Zsweep")
-    if ramp_text is None:
-        raise h.missing("ramp size ('\\@4:Ramp Size')")
-    zsoft, _, ramp_v, _ = _ciao(ramp_text)
-    zsens = h.sensitivity(zsoft or "Sens. Zsens", "Z sensitivity")
-    if ramp_v is None or not ramp_v > 0:
-        raise CurveDataError(f"{base}[*]", "header", f"ramp size '{ramp_text}' is not a positive voltage", path=path)
-    ramp = ramp_v * zsens
-    force_list = h.first("Ciao force list")
-    speeds = []
-    for key in ("Forward vel.", "Reverse vel."):
-        nums = _NUMBER.findall(force_list.get(key, ""))
-        v = float(nums[0]) if nums else math.nan
-        speeds.append(v * zsens if math.isfinite(v) and v > 0 else None)
-    holds = [float((_NUMBER.findall(force_list.get(k, "")) or ["0"])[0]) for k in ("Reverse delay", "Hold Time")]
+    ramp, ramp_v, zsens, speeds, holds = _ramp(h, defl, base, path)
 
-    # base height: the nominal ramp, top at `ramp`, in time order (extend reversed from the file's order)
-    z_ext = ramp - np.arange(n_ext) * (ramp / n_ext)
-    z_ret = ramp - np.arange(n_ret)[::-1] * (ramp / n_ret)
-    base_height = np.concatenate([z_ext, z_ret])
-    time = None
-    if all(speeds) and not any(holds):
-        t_ext = np.arange(n_ext) * (ramp / n_ext / speeds[0])
-        t_ret = n_ext * (ramp / n_ext / speeds[0]) + np.arange(n_ret) * (ramp / n_ret / speeds[1])
-        time = np.concatenate([t_ext, t_ret])
-    segment = np.repeat(np.array([0, 2], dtype=np.int8), [n_ext, n_ret])
+    base_height, time, segment = _ramp_axes(ramp, n_ext, n_ret, speeds, holds)
 
     raw = np.memmap(path, dtype=f"<i{width}", mode="r", offset=offset, shape=(n_curves, per_curve))
     scale, scale_note = _deflection_scale(raw, width, hard, base, path)
@@ -373,3 +326,76 @@ def read_nanoscope(path, *, spring_constant=None, sensitivity=None, probe_radius
             raise CurveDataError(name, "metadata", f"the header's metadata cannot be used: {exc}", path=path) from None
     del raw
     return ForceMap(curves, shape)
+
+
+def _sample_counts(h, defl, base, path):
+    """Extend and retract sample counts of each curve (``\\Samps/line``), each >= MIN_SEGMENT_SAMPLES."""
+    counts = [int(float(v)) for v in _NUMBER.findall(defl.get("Samps/line", ""))]
+    if len(counts) == 1:
+        counts *= 2
+    if len(counts) != 2 or min(counts) < 1:
+        raise h.missing("extend and retract sample counts ('\\Samps/line: n_ext n_ret')")
+    n_ext, n_ret = counts
+    for seg, n in (("approach", n_ext), ("retract", n_ret)):
+        if n < MIN_SEGMENT_SAMPLES:
+            raise CurveDataError(f"{base}[*]", "segment", f"holds {n} sample{'s' if n != 1 else ''} ('\\Samps/line'), "
+                                                          f"fewer than the {MIN_SEGMENT_SAMPLES} a segment needs",
+                                 path=path, segment=seg)
+    return n_ext, n_ret
+
+
+def _data_layout(h, defl, n_curves, n_ext, n_ret, base, path):
+    """Byte offset of the deflection data, bytes per sample (2 or 4) and samples per curve, checked against
+    the declared length and the file's size."""
+    offset = int(h.number(defl, "Data offset", "data offset"))
+    length = int(h.number(defl, "Data length", "data length"))
+    declared = int(h.number(defl, "Bytes/pixel", "bytes per sample"))
+    if declared == 0:
+        raise CurveDataError(f"{base}[*]", "header", "'\\Bytes/pixel: 0': the skipped-point mode, whose samples "
+                                                     "this reader cannot place", path=path)
+    per_curve = n_ext + n_ret
+    width = length // (n_curves * per_curve) if n_curves * per_curve else 0
+    if width not in (2, 4) or width * n_curves * per_curve != length:
+        raise CurveDataError(f"{base}[*]", "header", f"'\\Data length: {length}' does not hold {n_curves} curve(s) "
+                                                     f"of {n_ext} + {n_ret} samples of 2 or 4 bytes", path=path)
+    size = os.path.getsize(path)
+    if offset + length > size:
+        raise CurveDataError(f"{base}[*]", "file", f"the deflection data end at byte {offset + length}, the file "
+                                                   f"at {size}: the file is truncated", path=path)
+    return offset, width, per_curve
+
+
+def _ramp(h, defl, base, path):
+    """Ramp size [m] (and [V]), Z sensitivity [m/V], the extend and retract speeds [m/s] (None where not
+    given) and the hold times [s] of the header."""
+    ramp_text = defl.get("@4:Ramp Size") or h.first("Ciao force list").get("@4:Ramp Size Zsweep")
+    if ramp_text is None:
+        raise h.missing("ramp size ('\\@4:Ramp Size')")
+    zsoft, _, ramp_v, _ = _ciao(ramp_text)
+    zsens = h.sensitivity(zsoft or "Sens. Zsens", "Z sensitivity")
+    if ramp_v is None or not ramp_v > 0:
+        raise CurveDataError(f"{base}[*]", "header", f"ramp size '{ramp_text}' is not a positive voltage", path=path)
+    ramp = ramp_v * zsens
+    force_list = h.first("Ciao force list")
+    speeds = []
+    for key in ("Forward vel.", "Reverse vel."):
+        nums = _NUMBER.findall(force_list.get(key, ""))
+        v = float(nums[0]) if nums else math.nan
+        speeds.append(v * zsens if math.isfinite(v) and v > 0 else None)
+    holds = [float((_NUMBER.findall(force_list.get(k, "")) or ["0"])[0]) for k in ("Reverse delay", "Hold Time")]
+    return ramp, ramp_v, zsens, speeds, holds
+
+
+def _ramp_axes(ramp, n_ext, n_ret, speeds, holds):
+    """Base height [m], time [s] (None with a hold or without speeds) and segment codes of every curve."""
+    # base height: the nominal ramp, top at `ramp`, in time order (extend reversed from the file's order)
+    z_ext = ramp - np.arange(n_ext) * (ramp / n_ext)
+    z_ret = ramp - np.arange(n_ret)[::-1] * (ramp / n_ret)
+    base_height = np.concatenate([z_ext, z_ret])
+    time = None
+    if all(speeds) and not any(holds):
+        t_ext = np.arange(n_ext) * (ramp / n_ext / speeds[0])
+        t_ret = n_ext * (ramp / n_ext / speeds[0]) + np.arange(n_ret) * (ramp / n_ret / speeds[1])
+        time = np.concatenate([t_ext, t_ret])
+    segment = np.repeat(np.array([0, 2], dtype=np.int8), [n_ext, n_ret])
+    return base_height, time, segment
