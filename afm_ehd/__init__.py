@@ -26,7 +26,7 @@ from .solvers import (ConvergenceError, GapClosedError, OutsideModelError, SnapI
                       characteristic_distance, linear_response, master_curves)
 from .solvers.contact import ContactCurve, ContactState, contact_curve, contact_state
 from .solvers.contact_time import ContactRun, simulate_contact
-from .solvers.time_domain import simulate
+from ._simulate import simulate  # the solver with an output file (the solvers write none)
 
 __all__ = [
     "__version__",

@@ -1,5 +1,6 @@
 """Dependencies point one way (issue 17, "Structure"): results know nothing of files, io reads and writes them."""
 import ast
+import inspect
 import os
 
 import afm_ehd as ae
@@ -34,6 +35,19 @@ def test_results_do_not_import_io_and_io_imports_results():
     assert "results" in imported_subpackages("io")
     assert not hasattr(ae.Result, "to_hdf5")  # writing is ae.write_result(result, path)
     assert ae.write_result is ae.io.write_result
+
+
+def test_solvers_write_no_files():
+    # a run streams its output to a sink (afm_ehd.results.ResultSink); afm_ehd.simulate (root package) builds the
+    # io sink for output=path, so the solvers import nothing of io, even inside functions
+    assert not any("io" in _imported_packages(os.path.join(PKG, "solvers", n))
+                   for n in os.listdir(os.path.join(PKG, "solvers")) if n.endswith(".py"))
+    from afm_ehd.solvers import time_domain
+
+    assert "output" not in inspect.signature(time_domain.simulate).parameters
+    assert list(inspect.signature(ae.simulate).parameters) == [
+        "scene", "preset", "tolerance", "rtol", "resolution", "domain", "samples", "profile_times", "coupling",
+        "initial", "progress", "output", "overwrite", "max_steps"]
 
 
 def test_physics_imports_nothing_of_ours():

@@ -217,7 +217,7 @@ def test_written_file_round_trips_and_profiles(tmp_path):
     s = representative_scene()
     path = tmp_path / "run.h5"
     t_prof = [0.25, 0.5]
-    res = simulate(s, preset="fast", samples=40, profile_times=t_prof, output=path)
+    res = ae.simulate(s, preset="fast", samples=40, profile_times=t_prof, output=path)
     back = read_result(path)
     assert np.array_equal(back.time, res.time) and np.array_equal(back.force, res.force)
     assert back.scene == s and back.stats.to_dict() == res.stats.to_dict()
@@ -225,14 +225,14 @@ def test_written_file_round_trips_and_profiles(tmp_path):
     assert np.allclose(res.profiles["time"], t_prof)
     assert np.array_equal(back.profiles["deflection"], res.profiles["deflection"])
     with pytest.raises(FileExistsError):
-        simulate(s, preset="fast", samples=40, output=path)
+        ae.simulate(s, preset="fast", samples=40, output=path)
 
 
 def test_partial_file_survives_an_event(tmp_path):
     s = approach(ae.ElasticHalfSpace(1e4, 0.45), v=1e-8, start=60e-9, end=2e-9, forces=(ae.VanDerWaals(1e-19),))
     path = tmp_path / "snap.h5"
     with pytest.raises(OutsideModelError):
-        simulate(s, samples=50, output=path)
+        ae.simulate(s, samples=50, output=path)
     part = read_result(path, allow_incomplete=True)
     assert len(part.time) >= 2 and np.all(np.isfinite(part.force))
 

@@ -177,7 +177,7 @@ def _bound_options(fn, options: Mapping, forbidden: tuple, skip: int) -> dict:
     """``options`` completed with ``fn``'s defaults, so that implicit and explicit defaults give one key."""
     params = list(inspect.signature(fn).parameters.values())[skip:]
     known = {p.name: p.default for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
-    bad = sorted(set(options) - set(known))
+    bad = sorted(set(options) - set(known) - set(forbidden))
     if bad:
         raise ValueError(f"unknown option(s) {bad} for {fn.__name__}; accepted: {sorted(set(known) - set(forbidden))}")
     clash = sorted(set(options) & set(forbidden))
@@ -260,7 +260,8 @@ def simulate_tasks(scenes, **options) -> list[Task]:
     from ..solvers.time_domain import simulate
     from ..scene import Scene
 
-    opts = _bound_options(simulate, options, ("output", "overwrite", "progress"), skip=1)
+    # the options of afm_ehd.simulate: its output file (the solver's sink) and progress are the batch's own
+    opts = _bound_options(simulate, options, ("output", "overwrite", "sink", "progress"), skip=1)
     tasks = []
     for i, (params, scene) in enumerate(_pairs(scenes, Scene, "scenes")):
         tasks.append(Task("simulate", {"scene": scene}, opts, _label(params, i), params))

@@ -49,6 +49,7 @@ def with_cycles(scene, cycles):
 
 def simulate_and_report(args, scene, *, png: str | None, output: str | None, csv: str | None) -> int:
     """Check every output before the run, simulate, print the summary, write what was asked."""
+    from ..io.hdf5 import ResultFile
     from ..solvers.time_domain import simulate
 
     overwrite = bool(getattr(args, "overwrite", False))
@@ -74,7 +75,7 @@ def simulate_and_report(args, scene, *, png: str | None, output: str | None, csv
         print()
     t0 = time.perf_counter()
     result = simulate(scene, preset=args.preset, tolerance=tol, progress=show_progress(args),
-                      output=None if h5_path is None else str(h5_path), overwrite=overwrite,
+                      sink=None if h5_path is None else ResultFile(str(h5_path), overwrite),
                       **({"samples": args.samples} if getattr(args, "samples", None) else {}))
     elapsed = time.perf_counter() - t0
     print(result)

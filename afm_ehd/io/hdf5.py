@@ -23,9 +23,7 @@ from ._format import FORMAT, FORMAT_VERSION
 from .writer import ResultWriter
 from .._core.errors import AfmEhdError
 
-__all__ = ["ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
-
-_check_new_path = check_new_path  # the solvers and the CLI check an output name before a run
+__all__ = ["ResultFile", "ResultWriter", "read_result", "write_result", "FORMAT", "FORMAT_VERSION"]
 
 _COUPLING_ORDER = ("rigid", "one-way", "two-way")
 
@@ -76,6 +74,50 @@ def write_result(result: Result, path, *, overwrite: bool = False) -> None:
         writer.close(result.stats)
     finally:
         writer.abandon()
+
+
+class ResultFile:
+    """The HDF5 file a run writes as it goes: the :class:`~afm_ehd.results.ResultSink` of
+    ``afm_ehd.simulate(..., output=path)``.
+
+    :meth:`reserve` checks ``path`` (the errors :class:`ResultWriter` would
+    meet, before the run does any work); :meth:`open` creates the
+    :class:`ResultWriter` once the run knows its components and profile radii;
+    the appends and :meth:`close` go to it; :meth:`abandon` leaves the file
+    incomplete unless it was closed (read it with ``read_result(path,
+    allow_incomplete=True)``).
+
+    Parameters
+    ----------
+    path : str or path-like
+        File to create.
+    overwrite : bool
+        Replace an existing file (see :class:`ResultWriter`).
+    """
+
+    def __init__(self, path, overwrite: bool = False):
+        self.path, self.overwrite = path, overwrite
+        self.writer = None
+
+    def reserve(self) -> None:
+        check_new_path(self.path, self.overwrite)
+
+    def open(self, scene, component_names, profile_radii) -> None:
+        self.writer = ResultWriter(self.path, scene, component_names, overwrite=self.overwrite,
+                                   profile_radii=profile_radii)
+
+    def append(self, *args, **kwargs) -> None:
+        self.writer.append(*args, **kwargs)
+
+    def append_profile(self, time, pressure, deflection, gap) -> None:
+        self.writer.append_profile(time, pressure, deflection, gap)
+
+    def close(self, stats) -> None:
+        self.writer.close(stats)
+
+    def abandon(self) -> None:
+        if self.writer is not None and not self.writer.closed:
+            self.writer.abandon()
 
 
 class _FileError(AfmEhdError, ValueError):

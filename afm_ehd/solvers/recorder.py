@@ -1,4 +1,4 @@
-"""Output samples of a time-domain run: rows, profiles, chunked file writing, the Result."""
+"""Output samples of a time-domain run: rows, profiles, chunks handed to a sink, the Result."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,14 +9,14 @@ __all__ = ["Recorder"]
 
 
 class Recorder:
-    """Collects output samples; flushes them to a ResultWriter every ``chunk`` samples."""
+    """Collects output samples; flushes them to a :class:`~afm_ehd.results.ResultSink` every ``chunk`` samples."""
 
-    def __init__(self, problem, profile_times, writer=None, chunk: int = 200):
+    def __init__(self, problem, profile_times, sink=None, chunk: int = 200):
         self.pb = problem
         self.rows = []
         self.profile_times = sorted(profile_times)
         self.profiles = {"time": [], "pressure": [], "deflection": [], "gap": []}
-        self.writer = writer
+        self.sink = sink
         self.chunk = chunk
         self._flushed = 0
 
@@ -32,7 +32,7 @@ class Recorder:
             base = pb.apex(t)
             row += (base, float(pb.cantilever.deflection(apex, base)))
         self.rows.append(row)
-        if self.writer is not None and len(self.rows) - self._flushed >= self.chunk:
+        if self.sink is not None and len(self.rows) - self._flushed >= self.chunk:
             self.flush()
 
     def add_profile(self, t, p_hd, w, h):
@@ -41,18 +41,18 @@ class Recorder:
         self.profiles["pressure"].append(p_tot.copy())
         self.profiles["deflection"].append(w.copy())
         self.profiles["gap"].append(h.copy())
-        if self.writer is not None:
-            self.writer.append_profile(np.array([t]), p_tot[None, :], w[None, :], h[None, :])
+        if self.sink is not None:
+            self.sink.append_profile(np.array([t]), p_tot[None, :], w[None, :], h[None, :])
 
     def flush(self):
-        if self.writer is None or self._flushed == len(self.rows):
+        if self.sink is None or self._flushed == len(self.rows):
             return
         new = self.rows[self._flushed:]
         a = self._arrays(new)
         extra = {}
         if self.pb.cantilever is not None:
             extra = {"base_height": a["base_height"], "cantilever_deflection": a["cantilever_deflection"]}
-        self.writer.append(a["time"], a["apex_height"], a["gap"], a["deflection"], a["force"],
+        self.sink.append(a["time"], a["apex_height"], a["gap"], a["deflection"], a["force"],
                            a["force_components"], a["pressure_components"], a["regime"], **extra)
         self._flushed = len(self.rows)
 

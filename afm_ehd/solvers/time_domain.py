@@ -19,7 +19,7 @@ it below ``rtol`` per unit time scale (error per unit step), so that the
 global error is proportional to ``rtol``.
 
 This module is the run loop: initial state, regimes, events, progress and
-file writing. Only what the scene calls for is computed:
+the output handed to a sink (:class:`~afm_ehd.results.ResultSink`) as it goes. Only what the scene calls for is computed:
 
 * rigid wall, no cantilever: no deflection; the pressure is quasi-static and
   is computed directly at each output time (no time integration at all);
@@ -94,86 +94,23 @@ def _output_times(motion, samples):
 def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None = None,
              rtol: float | None = None, resolution=None, domain: float | None = None,
              samples: int | None = None, profile_times=(), coupling: str = "auto", initial: str | None = None,
-             progress: bool = False, output=None, overwrite: bool = False, max_steps: int = 200_000):
-    """Solve the scene's motion in time.
+             progress: bool = False, sink=None, max_steps: int = 200_000):
+    """Solve the scene's motion in time, streaming the output to ``sink`` as it goes.
+
+    The solver behind :func:`afm_ehd.simulate`: the same parameters, results,
+    exceptions and warnings (documented there), except that the output is not
+    a file name (``output``, ``overwrite``) but a ``sink``. The solvers write
+    no files: :func:`afm_ehd.simulate` builds the sink that writes ``output``
+    (:class:`afm_ehd.io.hdf5.ResultFile`).
 
     Parameters
     ----------
-    scene : Scene
-        What to simulate. With a cantilever the motion drives its base and the
-        apex height is solved for (``Result.base_height``,
-        ``Result.cantilever_deflection``).
-    preset : {"fast", "default", "accurate"}
-        Named tolerance: 1e-2, 1e-3, 1e-5.
-    tolerance : float, optional
-        Relative error asked for on force and axis deflection (largest error
-        over the run, over the largest value), in [1e-6, 0.1]; overrides
-        ``preset``. The time step, grid and domain are chosen from it (see
-        :func:`afm_ehd.solvers.accuracy.controls`); the measured errors and
-        costs are in docs/convergence.md.
-    rtol : float, optional
-        Expert override: time-step tolerance (local error per unit time
-        scale, relative to the largest force and deflection so far).
-    resolution : str or mapping, optional
-        Expert override: radial grid preset (``"fast"``, ``"default"``,
-        ``"accurate"``, ``"reference"``) or grid options.
-    domain : float, optional
-        Expert override: outer grid radius as a multiple of the default.
-    samples : int, optional
-        Output samples per cycle (oscillation) or per run (approach,
-        recession, measured), >= 8; the integrator lands on every output
-        time. None (default): 200, or for a :class:`MeasuredMotion` its own
-        sample times, so a measured curve and the model line up point by point.
-    profile_times : sequence of float
-        Times [s] at which radial profiles of pressure, deflection and gap
-        are stored (snapped to the nearest output time).
-    coupling : {"auto", "two-way", "one-way"}
-        ``"auto"`` switches between one-way and two-way coupling by the
-        coupling numbers (see module docstring); the others force a regime
-        (a rigid wall is always "rigid"; a cantilever on a soft wall is
-        always "two-way").
-    initial : {"steady", "rest"}, optional
-        The state at the first sample (see :mod:`afm_ehd.solvers.initial`):
-        ``"steady"`` -- the quasi-steady two-way state of the motion at its
-        start, as if it had been going on for long (the default for
-        approach, recession and measured motions); ``"rest"`` -- the wall
-        deformed by the surface forces alone and no flow, the motion starting
-        impulsively (the default for an oscillation, which starts at rest at
-        its highest point).
-    progress : bool
-        Show a progress bar (tqdm) over simulated time.
-    output : str or path, optional
-        HDF5 file written as the run goes (every 200 samples), so a crash
-        loses at most the last chunk; read it with :func:`afm_ehd.read_result`.
-    overwrite : bool
-        Allow replacing an existing ``output`` file.
-    max_steps : int
-        Step limit; reaching it raises :class:`ConvergenceError`.
-
-    Returns
-    -------
-    Result
-        Time series on the axis, forces by component, profiles and solver
-        statistics (steps, rejected steps, Newton iterations, Jacobians,
-        wall time, regime).
-
-    Raises
-    ------
-    GapClosedError
-        The gap closes (contact): outside lubrication theory.
-    SnapInError
-        Attractive surface forces run away (no equilibrium can be followed),
-        or the static force gradient exceeds a cantilever's spring constant
-        while the sphere moves towards the wall (jump-to-contact);
-        :class:`SnapOffError` (a subclass) when it moves away (snap-off).
-    ConvergenceError
-        ``max_steps`` reached, or ``initial="steady"`` has no quasi-steady state.
-
-    Warns
-    -----
-    ModelValidityWarning
-        Deflection large against the layer thickness or contact radius
-        (small strain doubtful), with the offending figure.
+    sink : ResultSink, optional
+        Where the output goes as the run goes (a chunk every 200 samples, each
+        profile when it is taken), so a crash loses at most the last chunk;
+        :class:`afm_ehd.results.ResultSink` lists the calls it receives.
+        ``sink.reserve()`` is called once the arguments are checked, before
+        any work. None (default): the run is only returned.
     """
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
@@ -202,9 +139,8 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     if total > MAX_SAMPLES:
         raise ValueError(f"samples = {_shown(samples)} gives {total:.3g} output samples, more than {MAX_SAMPLES:g}; "
                          "ask for fewer samples (per cycle) or fewer cycles")
-    for name, flag in (("progress", progress), ("overwrite", overwrite)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise TypeError(f"{name} must be True or False, got {_shown(flag)}")
+    if not isinstance(progress, (bool, np.bool_)):
+        raise TypeError(f"progress must be True or False, got {_shown(progress)}")
     max_steps = _checks.positive_int("max_steps", max_steps)
     reject_unbounded_laws(scene.surface_forces)
     if np.ndim(profile_times) == 0:
@@ -218,12 +154,10 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         if t > t_start + m.duration * (1 + 1e-12) or t < t_start - 1e-12 * m.duration:
             raise ValueError(f"profile_times[{i}] = {_shown(t)} s is outside the motion ({_shown(t_start)} s to "
                              f"{_shown(t_start + m.duration)} s)")
-    if output is not None:
-        from ..io.hdf5 import _check_new_path
-
-        _check_new_path(output, overwrite)  # fail before any work is done
+    if sink is not None:
+        sink.reserve()  # fail before any work is done
     with serial_blas():
-        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, (output, overwrite), max_steps)
+        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps)
 
 
 def _check_viscoelastic(scene, coupling):
@@ -302,38 +236,34 @@ def _static_precheck(scene, cfg):
         raise
 
 
-def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_steps):
+def _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps):
     t0 = _time.perf_counter()
     _static_precheck(scene, cfg)
     pb = Problem(scene, cfg.resolution, cfg.domain)
     _warn_relaxation_fit(pb, cfg)
     _warn_long_memory(pb, initial)
-    writer = None
-    if output[0] is not None:
-        from ..io.hdf5 import ResultWriter
-
-        writer = ResultWriter(output[0], scene, pb.names, overwrite=output[1],
-                              profile_radii=pb.r if ptimes else None)
+    if sink is not None:
+        sink.open(scene, pb.names, pb.r if ptimes else None)
     try:
-        run = _Run(pb, cfg, samples, ptimes, progress, writer, max_steps, t0)
+        run = _Run(pb, cfg, samples, ptimes, progress, sink, max_steps, t0)
         if pb.cantilever is not None:
             return _integrate_cantilever(run, initial)
         if pb.rigid:
             return _quasi_static_rigid(run)
         return _integrate_prescribed(run, coupling, initial)
     finally:
-        if writer is not None and not writer.closed:
-            writer.abandon()
+        if sink is not None:
+            sink.abandon()
 
 
 class _Run:
     """Book-keeping of one run: output times, recorder, counters, progress bar, partial results."""
 
-    def __init__(self, pb, cfg, samples, ptimes, progress, writer, max_steps, t0):
-        self.pb, self.cfg, self.writer, self.max_steps, self.t0 = pb, cfg, writer, max_steps, t0
+    def __init__(self, pb, cfg, samples, ptimes, progress, sink, max_steps, t0):
+        self.pb, self.cfg, self.sink, self.max_steps, self.t0 = pb, cfg, sink, max_steps, t0
         self.t_out = _output_times(pb.motion, samples)
         self.prof_idx = {int(np.argmin(np.abs(self.t_out - t))) for t in ptimes}
-        self.rec = Recorder(pb, [self.t_out[i] for i in self.prof_idx], writer)
+        self.rec = Recorder(pb, [self.t_out[i] for i in self.prof_idx], sink)
         self.counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
         self.bar = None
         if progress:
@@ -365,8 +295,8 @@ class _Run:
             self.rec.add(t, p_hd, w, h, regime, Z, zdot, forces)
             if i in self.prof_idx:
                 self.rec.add_profile(t, p_hd, w, h)
-        except OSError as exc:  # the output file failed (full disk, taken away): hand back what was computed
-            self.rec.writer = None
+        except OSError as exc:  # the sink's file failed (full disk, taken away): hand back what was computed
+            self.rec.sink = None
             exc.partial = self.partial_result(f"output file failed: {exc}")
             raise
         if not pb.rigid:
@@ -387,10 +317,10 @@ class _Run:
             warnings.warn(f"peak deflection is {self.worst_strain:.3g} of {'the smaller of ' if L else ''}{what}: "
                           "the small-strain assumption is doubtful", ModelValidityWarning, stacklevel=4)
         stats = _stats(self.counts, self.t0, regime or _overall(self.regimes_used), self.cfg.tolerance, "completed")
-        if self.writer is not None:
+        if self.sink is not None:
             try:
                 self.rec.flush()
-                self.writer.close(stats)
+                self.sink.close(stats)
             except OSError as exc:  # the run is complete but its file is not: hand the result back
                 exc.partial = self.rec.result(stats)
                 raise
