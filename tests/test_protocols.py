@@ -3,6 +3,7 @@
 Each wall says ``is_rigid``, ``is_viscoelastic``, ``thickness`` and ``poisson_ratio``; each motion
 ``start_time``, ``period``, ``cycle_count``, ``characteristic_frequency``, ``default_output_times`` and
 ``describe_line()``, with the values the removed ``hasattr`` / ``getattr`` / ``name ==`` checks gave."""
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -107,4 +108,80 @@ def test_no_name_or_attribute_checks_left():
     found = [f"{p.relative_to(PACKAGE)}:{i}: {line.strip()}"
              for p in sorted(PACKAGE.rglob("*.py")) if str(p.relative_to(PACKAGE)) not in _NOT_YET
              for i, line in enumerate(p.read_text().splitlines(), 1) if _CHECKS.search(line)]
+    assert not found, "\n".join(found)
+
+
+# -- surface-force laws --------------------------------------------------------------------------------------------
+from afm_ehd.physics.surface_forces import SURFACE_FORCES, unchecked  # noqa: E402
+from afm_ehd.physics.surface_law import SurfaceForceLaw  # noqa: E402
+
+LAW_CASES = {
+    "van_der_waals": ae.VanDerWaals(1e-20),
+    "retarded_van_der_waals": ae.RetardedVanDerWaals(1e-20),
+    "double_layer": ae.DoubleLayer(-0.03, 1e-3),
+    "double_layer_small_gap": ae.DoubleLayerSmallGap(0.01),
+    "poisson_boltzmann": ae.PoissonBoltzmann(potential=-0.03, concentration=1e-3),
+    "hydration": ae.Hydration(1e6, 0.3e-9),
+    "solvation": ae.Solvation(1e6, 0.3e-9, 0.5e-9),
+    "polymer_brush": ae.PolymerBrush(5e-9, 20e-9),
+}
+_SHORT_RANGE = {"hydration", "solvation", "polymer_brush"}
+_FAST = ("pressure", "dpressure_dgap", "energy_per_area", "derjaguin_force")
+
+
+def test_every_law_has_a_case():
+    assert set(LAW_CASES) == set(SURFACE_FORCES)
+
+
+@pytest.mark.parametrize("name", sorted(LAW_CASES))
+def test_law_properties(name):
+    law = LAW_CASES[name]
+    assert isinstance(law, SurfaceForceLaw) and law.name == name
+    short = name in _SHORT_RANGE
+    # the answers of the removed checks: gap scales and a characteristic length only on the short-range laws,
+    # an envelope of its own only on the oscillating one, the paper's groups on the laws with a Hamaker
+    # constant (script-H) and on the linear double layer (script-R, the old `f.name == "double_layer"`)
+    assert bool(law.gap_scales) is short
+    if short:
+        step, reach = law.gap_scales
+        assert 0 < step < reach and isinstance(law.characteristic_length, float)
+        assert len(law.characteristic_label) == 2
+    else:
+        assert law.gap_scales == () and law.characteristic_length is None and law.characteristic_label is None
+    assert law.is_oscillating is (name == "solvation")
+    group = {"van_der_waals": "script-H", "retarded_van_der_waals": "script-H", "double_layer": "script-R"}.get(name)
+    assert (law.pressure_group or (None,))[0] == group
+    assert (group == "script-H") is ("hamaker" in law.to_dict())
+    h = np.array([0.7e-9, 1.3e-9, 4e-9])
+    if not law.is_oscillating:  # the default envelope is |p| bitwise (the value the solvers used)
+        np.testing.assert_array_equal(law.envelope(h), np.abs(law.pressure(h)))
+    else:
+        assert np.all(law.envelope(h) >= np.abs(law.pressure(h)))
+    # the declared fast paths are exactly the `<method>_unchecked` methods the class defines
+    defined = {m for m in _FAST if callable(getattr(type(law), m + "_unchecked", None))}
+    assert law.unchecked_methods == defined
+    for m in _FAST:
+        fast = law.fast_path(m)
+        assert fast == (getattr(law, m + "_unchecked") if m in defined else None)
+        if hasattr(law, m):  # what unchecked() returned before: the fast path or the checked method
+            assert unchecked(law, m) == (getattr(law, m + "_unchecked", None) or getattr(law, m))
+    # class-level answers are not dataclass fields: constructor, equality and file layout unchanged
+    assert ae.physics.surface_forces.surface_force_from_dict(law.to_dict()) == law
+    fields = {f.name for f in dataclasses.fields(law)}
+    assert not {"gap_scales", "is_oscillating", "pressure_group", "unchecked_methods", "name"} & fields
+
+
+# attribute-existence checks on surface-force laws the properties replaced. solvers/contact*.py is edited on
+# another branch; analysis/fitting/forcelaw.py (hasattr(law, "derjaguin_force_unchecked"): would be
+# law.fast_path("derjaguin_force")) likewise
+_LAW_CHECKS = re.compile(r'hasattr\([\w.]+, "(gap_scales|envelope|hamaker|characteristic_length|characteristic_label'
+                         r'|is_oscillating|pressure_group|\w+_unchecked)"\)'
+                         r'|getattr\([\w.]+, [^)]*_unchecked", None\)|\bf\.name [!=]= "')
+_LAWS_NOT_YET = re.compile(r"solvers/contact\w*\.py|analysis/fitting/forcelaw\.py")
+
+
+def test_no_attribute_checks_on_laws_left():
+    found = [f"{p.relative_to(PACKAGE)}:{i}: {line.strip()}"
+             for p in sorted(PACKAGE.rglob("*.py")) if not _LAWS_NOT_YET.fullmatch(str(p.relative_to(PACKAGE)))
+             for i, line in enumerate(p.read_text().splitlines(), 1) if _LAW_CHECKS.search(line)]
     assert not found, "\n".join(found)

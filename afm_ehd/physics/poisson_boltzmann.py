@@ -33,6 +33,7 @@ from . import _checks
 from . import _pb_numerics as _pb
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
+from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 
 __all__ = ["PoissonBoltzmann", "TABLE_TOLERANCE"]
@@ -64,7 +65,7 @@ def _regulation(name, value):
 
 
 @dataclass(frozen=True)
-class PoissonBoltzmann:
+class PoissonBoltzmann(SurfaceForceLaw):
     """Nonlinear Poisson-Boltzmann double-layer pressure of two plates in a z:z electrolyte.
 
     Each surface is given by the potential it has alone in the electrolyte
@@ -114,6 +115,8 @@ class PoissonBoltzmann:
     temperature: float = ROOM_TEMPERATURE
     relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "poisson_boltzmann"
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "energy_per_area",
+                                                        "derjaguin_force"})
     _given: tuple = field(init=False, repr=False, compare=False, default=("potential", "concentration"))
 
     def __post_init__(self):

@@ -22,6 +22,7 @@ import numpy as np
 
 from . import _checks
 from .constants import BOLTZMANN, ROOM_TEMPERATURE
+from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 
 __all__ = ["Hydration", "Solvation", "PolymerBrush", "SHORT_RANGE_FORCES"]
@@ -44,7 +45,7 @@ def _finite_result(where: str, what: str, value: float, inputs: str) -> None:
 
 
 @dataclass(frozen=True)
-class Hydration:
+class Hydration(SurfaceForceLaw):
     """Hydration repulsion ``p = P0 exp(-h / lambda)``.
 
     The monotonic repulsion between hydrophilic surfaces (structured water,
@@ -109,7 +110,7 @@ class Hydration:
 
 
 @dataclass(frozen=True)
-class Solvation:
+class Solvation(SurfaceForceLaw):
     """Oscillatory solvation (structural) pressure ``p = P0 cos(2 pi h / sigma) exp(-h / lambda)``.
 
     Liquid molecules confined between smooth surfaces order in layers; the
@@ -134,6 +135,7 @@ class Solvation:
     molecular_diameter: float
     decay_length: float
     name: ClassVar[str] = "solvation"
+    is_oscillating: ClassVar[bool] = True
     characteristic_label: ClassVar[tuple] = ("sigma", "the molecular diameter (layers at closest approach)")
 
     def __post_init__(self):
@@ -212,7 +214,7 @@ class Solvation:
 
 
 @dataclass(frozen=True)
-class PolymerBrush:
+class PolymerBrush(SurfaceForceLaw):
     """Alexander-de Gennes steric pressure of grafted polymer brushes.
 
     With ``H`` the gap at which the brushes first touch,

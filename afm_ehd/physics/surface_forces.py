@@ -35,6 +35,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _checks
+from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
@@ -95,7 +96,7 @@ def debye_length(concentration, temperature=ROOM_TEMPERATURE, relative_permittiv
 
 
 @dataclass(frozen=True)
-class VanDerWaals:
+class VanDerWaals(SurfaceForceLaw):
     """Non-retarded van der Waals pressure ``p = -A / (6 pi h^3)``.
 
     Parameters
@@ -108,6 +109,8 @@ class VanDerWaals:
 
     hamaker: float
     name: ClassVar[str] = "van_der_waals"
+    pressure_group: ClassVar[tuple] = ("script-H", "|vdW pressure|")
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
 
     def __post_init__(self):
         object.__setattr__(self, "hamaker", _checks.real_number("hamaker", self.hamaker))
@@ -140,7 +143,7 @@ class VanDerWaals:
 
 
 @dataclass(frozen=True)
-class DoubleLayer:
+class DoubleLayer(SurfaceForceLaw):
     """Electric double-layer pressure, weak-overlap form (1:1 electrolyte).
 
     ``p = 64 c0 k_B T tanh(e psi1 / 4 k_B T) tanh(e psi2 / 4 k_B T) exp(-h / lambda_D)``
@@ -175,6 +178,8 @@ class DoubleLayer:
     temperature: float = ROOM_TEMPERATURE
     relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "double_layer"
+    pressure_group: ClassVar[tuple] = ("script-R", "|EDL pressure|")
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
     # which of concentration / debye_length the user gave, so files round-trip exactly
     _given: str = field(init=False, repr=False, compare=False, default="concentration")
 
@@ -271,7 +276,7 @@ class DoubleLayer:
 
 
 @dataclass(frozen=True)
-class DoubleLayerSmallGap:
+class DoubleLayerSmallGap(SurfaceForceLaw):
     """Small-separation (counterion-only) double-layer pressure ``p = 2 sigma k_B T / (e h)``.
 
     The paper's alternative form (its eq. ``ap_piDL_c``), valid only where the
@@ -288,6 +293,7 @@ class DoubleLayerSmallGap:
     surface_charge: float
     temperature: float = ROOM_TEMPERATURE
     name: ClassVar[str] = "double_layer_small_gap"
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap"})  # no Derjaguin force
 
     def __post_init__(self):
         object.__setattr__(self, "surface_charge", _checks.positive("surface_charge", self.surface_charge, "C/m^2"))
@@ -321,8 +327,8 @@ class DoubleLayerSmallGap:
 
 def unchecked(law, method: str):
     """``law``'s unchecked fast path for ``method`` ("pressure", "dpressure_dgap", "derjaguin_force"),
-    or the checked method itself for laws that have none."""
-    return getattr(law, method + "_unchecked", None) or getattr(law, method)
+    or the checked method itself for laws that have none (``law.unchecked_methods`` says which)."""
+    return law.fast_path(method) or getattr(law, method)
 
 
 #: Every surface-force law by its ``name``: the DLVO laws above and the short-range ones of :mod:`.short_range`.

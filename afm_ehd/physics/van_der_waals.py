@@ -33,6 +33,7 @@ from typing import ClassVar
 
 from . import _checks
 from .constants import BOLTZMANN, ROOM_TEMPERATURE
+from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 
 __all__ = ["RetardedVanDerWaals", "lifshitz_hamaker", "GREGORY_B", "GREGORY_WAVELENGTH", "PLANCK",
@@ -85,7 +86,7 @@ def lifshitz_hamaker(eps1, n1, eps2, n2, eps3, n3, *, temperature=ROOM_TEMPERATU
 
 
 @dataclass(frozen=True)
-class RetardedVanDerWaals:
+class RetardedVanDerWaals(SurfaceForceLaw):
     """Retarded van der Waals pressure, Gregory's form (module notes).
 
     Plate energy ``W(h) = -A / (12 pi h^2 (1 + h / l))`` with
@@ -109,6 +110,8 @@ class RetardedVanDerWaals:
     wavelength: float = GREGORY_WAVELENGTH
     b: float = GREGORY_B
     name: ClassVar[str] = "retarded_van_der_waals"
+    pressure_group: ClassVar[tuple] = ("script-H", "|vdW pressure|")
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
 
     def __post_init__(self):
         object.__setattr__(self, "hamaker", _checks.real_number("hamaker", self.hamaker))

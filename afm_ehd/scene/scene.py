@@ -442,17 +442,16 @@ class Scene:
         p_visc = self.viscous_pressure_scale()
         h_min = self.rest_min_gap
         for f in self.surface_forces:
-            if hasattr(f, "hamaker"):
-                groups["script-H"] = (abs(float(f.pressure(h_min))) / p_visc, "|vdW pressure| / viscous pressure at D - h0")
-            elif f.name == "double_layer":
-                groups["script-R"] = (abs(float(f.pressure(h_min))) / p_visc, "|EDL pressure| / viscous pressure at D - h0")
-            elif hasattr(f, "envelope"):  # an oscillating law: its local value may sit at a node of the cosine
+            if f.pressure_group is not None:  # the paper's groups: script-H (van der Waals), script-R (EDL)
+                symbol, what = f.pressure_group
+                groups[symbol] = (abs(float(f.pressure(h_min))) / p_visc, f"{what} / viscous pressure at D - h0")
+            elif f.is_oscillating:  # its local value may sit at a node of the cosine
                 groups[f"{f.name}/viscous"] = (float(f.envelope(h_min)) / p_visc,
                                                f"{f.name} pressure envelope / viscous pressure at D - h0")
             else:
                 groups[f"{f.name}/viscous"] = (abs(float(f.pressure(h_min))) / p_visc,
                                                f"|{f.name.replace('_', ' ')} pressure| / viscous pressure at D - h0")
-            if hasattr(f, "characteristic_length"):  # short-range laws: how far into their range the sphere comes
+            if f.characteristic_length is not None:  # short-range laws: how far into their range the sphere comes
                 label, meaning = f.characteristic_label
                 groups[f"D_min/{label}"] = (h_min / f.characteristic_length, f"minimum gap over {meaning}")
         scales = {

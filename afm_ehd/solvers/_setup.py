@@ -138,11 +138,11 @@ def check_domain(domain) -> float:
 def gap_refinement(surface_forces):
     """(gap step per panel, gap extent) [m] the laws ask the grid to resolve, or None (no short-range law).
 
-    Each law with ``gap_scales`` gives (the gap over which it varies, the gap beyond the apex past which it
-    is negligible). Measured: the solvation force at 1-10 molecular diameters to 1e-6 (1e-2 on the default
+    Each law with ``gap_scales`` (``()`` for the DLVO laws) gives (the gap over which it varies, the gap
+    beyond the apex past which it is negligible). Measured: the solvation force at 1-10 molecular diameters to 1e-6 (1e-2 on the default
     grid alone), a brush's to 2e-5 (1e-3).
     """
-    scales = [f.gap_scales for f in surface_forces if hasattr(f, "gap_scales")]
+    scales = [f.gap_scales for f in surface_forces if f.gap_scales]
     if not scales:
         return None
     return min(s for s, _ in scales), max(reach for _, reach in scales)
@@ -158,8 +158,8 @@ def laws_to_resolve(surface_forces, min_gap: float, radius: float, force_scale: 
     """
     out = []
     for f in surface_forces:
-        if hasattr(f, "gap_scales"):
-            size = f.envelope(min_gap) if hasattr(f, "envelope") else abs(f.pressure(min_gap))
+        if f.gap_scales:
+            size = f.envelope(min_gap)  # |p|, or an oscillating law's amplitude
             if not 2.0 * math.pi * radius * float(size) * f.gap_scales[1] > 1e-9 * force_scale:
                 continue
         out.append(f)

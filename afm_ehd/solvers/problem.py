@@ -53,7 +53,7 @@ class Problem:
         d_c = min(weak_coupling_distance(scene.probe, scene.fluid, scene.wall, freq), self.R)
         # the run's force scale without the short-range laws: the viscous force and the other laws' forces
         others = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
-            abs(derjaguin(f, self.min_gap, self.R)) for f in scene.surface_forces if not hasattr(f, "gap_scales"))
+            abs(derjaguin(f, self.min_gap, self.R)) for f in scene.surface_forces if not f.gap_scales)
         resolve = laws_to_resolve(scene.surface_forces, self.min_gap, self.R, others)
         self.disc = discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max(self.max_gap, d_c), resolution,
                                domain, self.slip, surface_forces=resolve)
@@ -84,7 +84,7 @@ class Problem:
         self.names = ["hydrodynamic"] + [f.name for f in self.forces]
         # the laws' unchecked fast paths, looked up once for the step loop
         self._fast_pressures = tuple(unchecked(f, "pressure") for f in self.forces)
-        self._fast_derjaguin = tuple(getattr(f, "derjaguin_force_unchecked", None) for f in self.forces)
+        self._fast_derjaguin = tuple(f.fast_path("derjaguin_force") for f in self.forces)
 
     def _viscoelastic(self, wall, freq):
         """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)
@@ -271,7 +271,7 @@ def derjaguin(force, gap, radius, checked=True):
     ``checked=False`` (the step loop: ``gap`` a float > 0, ``radius`` > 0) uses the law's
     unchecked fast path when it has one.
     """
-    fast = None if checked else getattr(force, "derjaguin_force_unchecked", None)
+    fast = None if checked else force.fast_path("derjaguin_force")
     if fast is not None:
         return float(fast(np.asarray(gap, dtype=float), radius))
     try:

@@ -27,7 +27,7 @@ import numpy as np
 from ...physics import _checks
 from ...physics._checks import shown as _shown
 from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
-from ...physics.surface_forces import DoubleLayer, validate_surface_forces
+from ...physics.surface_forces import DoubleLayer, VanDerWaals, validate_surface_forces
 from ..fitting import ForceLawModel, fit, fit_name, guess_parameters
 from ..fitting.laws import GENERIC_SEPARATOR
 from .laws import StaticForceLaw
@@ -76,7 +76,7 @@ def _template_values(laws):
             values[screening] = float(getattr(f, screening))
             choices[f"double_layer.{screening}"] = screening
             continue
-        if f.name == "van_der_waals":
+        if isinstance(f, VanDerWaals):  # (not the retarded law: its fit names are generic)
             values["A"] = float(f.hamaker)
             choices["van_der_waals.hamaker"] = "A"
             continue
