@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._core.arrays import masked_grid
+
 __all__ = ["map_grid", "plot_map"]
 
 
@@ -61,7 +63,7 @@ def map_grid(table, column: str, shape=None) -> np.ma.MaskedArray:
     cells = list(zip(t.grid_x.astype(int), t.grid_y.astype(int)))
     if len(set(cells)) != len(cells):
         raise ValueError("several tasks share a grid cell (the table mixes batches?); filter the table first")
-    out = np.ma.masked_all((ny, nx))
+    out = masked_grid((ny, nx))
     for (ix, iy), status, v in zip(cells, t.status, t[column]):
         if not (ix < nx and iy < ny):
             raise ValueError(f"grid cell ({ix}, {iy}) lies outside the shape ({nx}, {ny})")

@@ -7,6 +7,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from .._core.arrays import masked_grid
 from ..physics._checks import shown
 from .curve import ForceCurve
 
@@ -146,7 +147,7 @@ class ForceMap:
         values = np.asarray(values, dtype=float)
         if values.shape != (len(self),):
             raise ValueError(f"values must hold one number per curve ({len(self)}), got shape {values.shape}")
-        out = np.ma.masked_all((self.shape[1], self.shape[0]))
+        out = masked_grid((self.shape[1], self.shape[0]))
         for v, c in zip(values, self.curves):
             gi = c.metadata.grid_index
             if gi is None:

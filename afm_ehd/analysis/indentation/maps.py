@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..._core.arrays import masked_grid
+
 __all__ = ["IndentationMap", "fit_indentation_map"]
 
 #: column -> (title, unit shown, factor from SI to that unit, log colour scale)
@@ -67,9 +69,7 @@ class IndentationMap:
             raise ValueError(f"no column {column!r} in the map's table; columns: {sorted(map(str, t.columns))} "
                              "(or 'height')")
         nx, ny = self.shape
-        # NaN under the mask, not masked_all's uninitialised memory: arithmetic on the grid (a plot's unit
-        # factor) overflowed on garbage in the masked cells, now and then
-        out = np.ma.masked_array(np.full((ny, nx), np.nan), mask=True)
+        out = masked_grid((ny, nx))  # NaN under the mask
         ok = (t["error"] == "").to_numpy()
         for ix, iy, good, v in zip(t["ix"], t["iy"], ok, t[name]):
             try:

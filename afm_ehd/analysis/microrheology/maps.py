@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..._core.arrays import masked_grid
 from ..fitting import ModulusSpectrum, ViscoelasticModel, fit, guess_parameters
 from ..fitting.viscoelastic import LAWS
 from .segment import _as_curves, analyse_curve
@@ -175,7 +176,7 @@ def parameter_maps(table, law: str = "power_law", quantity: str = "G", *, time_s
             raise ValueError("the curves carry no grid index; pass shape=(nx, ny)")
         shape = (int(df["ix"].max()) + 1, int(df["iy"].max()) + 1)
     names = LAWS[law]
-    out = {k: np.ma.masked_all(shape) for k in (*names, *(n + "_se" for n in names), "redchi")}
+    out = {k: masked_grid(shape) for k in (*names, *(n + "_se" for n in names), "redchi")}
     fits = {}
     for curve, g in df.groupby("curve", sort=False):
         try:
