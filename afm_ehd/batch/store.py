@@ -21,8 +21,7 @@ damaged record recomputed) is appended again; the last frame of a key is its
 record.
 
 Why not HDF5: HDF5 updates its B-trees and heaps in place, so a writer
-killed inside a flush (measured: a third of such cuts) or damage to a few of
-its bytes (10 of 30 stores with 5 random bytes changed) left a file whose
+killed inside a flush, or a few damaged bytes, could leave a file whose
 list of records could not be read at all. Here nothing written is ever
 rewritten, and every frame can be checked on its own:
 
@@ -35,13 +34,17 @@ rewritten, and every frame can be checked on its own:
   (:meth:`BatchStore.salvage` copies them to a new store and lists what was
   lost; ``run_batch(..., verify=True)`` recomputes exactly the damaged ones).
 
-Opening reads every frame's header (~20 us each) and checks the payload of
-the last one; ``verify=True`` checks every payload (SHA-256, ~1 ms per 270 kB
-force-map record), :meth:`BatchStore.record` checks the payload it reads.
-Disk space for a frame is reserved (``posix_fallocate``) before it is
-written, so a full disk ends a batch with
+Opening reads every frame's header and checks the payload of the last one
+only (a killed writer can tear only the last);
+``verify=True`` checks every payload's SHA-256, and :meth:`BatchStore.record`
+checks the payload it reads. Disk space for a frame is reserved
+(``posix_fallocate``) before it is written, so a full disk ends a batch with
 :class:`~afm_ehd.io.errors.OutOfSpaceError` and the store as it was.
 A second writer is refused by an exclusive ``flock``.
+
+The measurements behind these choices (HDF5 stores lost to kills and
+damage; the costs of opening, verifying and writing) are in
+docs/benchmarks.md, "The batch store".
 """
 from __future__ import annotations
 
