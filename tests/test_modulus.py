@@ -215,8 +215,8 @@ def test_amplitude_phase_errors_match_scatter():
         fit = fit_harmonics(t, y, f, n_harmonics=1)
         amps.append(fit.amplitude)
         phases.append(fit.phase)
-        a_err.append(fit.amplitude_err)
-        p_err.append(fit.phase_err)
+        a_err.append(fit.amplitude_se)
+        p_err.append(fit.phase_se)
     # theory: sd(amplitude) = sigma sqrt(2/N), sd(phase) = that / A
     assert np.std(amps) == pytest.approx(0.3 * math.sqrt(2 / n), rel=0.15)
     assert np.mean(a_err) == pytest.approx(0.3 * math.sqrt(2 / n), rel=0.05)
@@ -592,8 +592,20 @@ def test_cycle_moduli_match_individual_cycle_fits():
         assert tr.moduli[k] == pytest.approx(gk, rel=1e-10)
         jf = abs(1 / fh.fundamental) ** 2 * np.trace(fF.fundamental_covariance)
         jh = abs(gk / fh.fundamental) ** 2 * np.trace(fh.fundamental_covariance)
-        assert tr.moduli_err[k] == pytest.approx(math.sqrt(jf + jh), rel=1e-8)
+        assert tr.moduli_se[k] == pytest.approx(math.sqrt(jf + jh), rel=1e-8)
     assert tr.cycle_start_times == pytest.approx(np.arange(20) / f)
+
+
+def test_err_names_are_deprecated_aliases_of_the_se_names():
+    # standard errors end in _se (docs/design.md "Names"); the old names still answer, with a DeprecationWarning
+    t, h, F, f, _ = transient_record(noise=0.01, seed=5)
+    tr = detect_transient(t, h, F, f)
+    fit = fit_harmonics(t, h, f, n_harmonics=1)
+    for obj, old, new in ((tr, "moduli_err", "moduli_se"), (fit, "amplitude_err", "amplitude_se"),
+                          (fit, "phase_err", "phase_se")):
+        with pytest.warns(DeprecationWarning, match=f"{old} is deprecated.*use {new}"):
+            value = getattr(obj, old)
+        np.testing.assert_array_equal(value, getattr(obj, new))
 
 
 @pytest.mark.parametrize("drift", [0, 1, 2])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,6 +14,11 @@ from ._basis import design_matrix
 _AUTO_HARMONICS = 3
 _CYCLE_EPS = 1e-9  # tolerance (in cycles) when counting whole cycles
 _METHODS = ("least_squares", "lockin")
+
+
+def _deprecated(old: str, new: str) -> None:
+    warnings.warn(f"{old} is deprecated and will be removed; use {new} (standard errors end in _se, "
+                  "docs/design.md 'Names')", DeprecationWarning, stacklevel=3)
 
 
 def _frozen_array(x: Any, dtype: Any = float) -> np.ndarray:
@@ -148,14 +154,26 @@ class HarmonicFit:
         return jac @ self.fundamental_covariance @ jac.T
 
     @property
-    def amplitude_err(self) -> float:
+    def amplitude_se(self) -> float:
         """Standard error of :attr:`amplitude` [signal units]."""
         return float(np.sqrt(self.amplitude_phase_covariance[0, 0]))
 
     @property
-    def phase_err(self) -> float:
+    def phase_se(self) -> float:
         """Standard error of :attr:`phase` [rad]."""
         return float(np.sqrt(self.amplitude_phase_covariance[1, 1]))
+
+    @property
+    def amplitude_err(self) -> float:
+        """Deprecated name of :attr:`amplitude_se` (standard errors end in ``_se``)."""
+        _deprecated("HarmonicFit.amplitude_err", "amplitude_se")
+        return self.amplitude_se
+
+    @property
+    def phase_err(self) -> float:
+        """Deprecated name of :attr:`phase_se` (standard errors end in ``_se``)."""
+        _deprecated("HarmonicFit.phase_err", "phase_se")
+        return self.phase_se
 
     def evaluate(self, time: Any) -> np.ndarray:
         """Evaluate the fitted model (drift + reported harmonics) at ``time`` [s].
@@ -212,8 +230,10 @@ class TransientAnalysis:
         Start time of each whole cycle [s].
     moduli : ndarray of complex, shape (K,)
         :math:`G^*_k` of each whole cycle [N/m].
-    moduli_err : ndarray, shape (K,)
-        :math:`\sqrt{\mathrm{var}\,G'_k + \mathrm{var}\,G''_k}` [N/m].
+    moduli_se : ndarray, shape (K,)
+        Standard error of each :math:`G^*_k`,
+        :math:`\sqrt{\mathrm{var}\,G'_k + \mathrm{var}\,G''_k}` [N/m]
+        (``moduli_err``: its deprecated name).
     first_settled_cycle : int
         First cycle index :math:`k` such that every later cycle
         :math:`j \ge k` satisfies
@@ -232,12 +252,18 @@ class TransientAnalysis:
 
     cycle_start_times: np.ndarray
     moduli: np.ndarray
-    moduli_err: np.ndarray
+    moduli_se: np.ndarray
     first_settled_cycle: int
     reference: complex
     rtol: float
     noise_sigmas: float
     cycle_numbers: np.ndarray | None = None
+
+    @property
+    def moduli_err(self) -> np.ndarray:
+        """Deprecated name of :attr:`moduli_se` (standard errors end in ``_se``)."""
+        _deprecated("TransientAnalysis.moduli_err", "moduli_se")
+        return self.moduli_se
 
     @property
     def n_cycles(self) -> int:

@@ -137,7 +137,7 @@ def transient(t, h, F, f, drift_order, rtol, nsig, trig=None) -> TransientAnalys
     k, ref = first_settled(g, err, rtol, nsig)
     return TransientAnalysis(
         cycle_start_times=_frozen_array(starts), moduli=_frozen_array(g, complex),
-        moduli_err=_frozen_array(err), first_settled_cycle=int(numbers[k]), reference=ref,
+        moduli_se=_frozen_array(err), first_settled_cycle=int(numbers[k]), reference=ref,
         rtol=rtol, noise_sigmas=nsig, cycle_numbers=_frozen_array(numbers, int),
     )
 
