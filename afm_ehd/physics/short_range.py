@@ -10,7 +10,7 @@ plates, ``W(h) = int_h^inf p dh'`` [J/m^2], so that the Derjaguin force on a
 paraboloid of radius R is ``2 pi R W(gap)``; all three have it in closed form.
 ``gap_scales`` tells the solvers' grids what gap length each law varies over
 and how far beyond the apex it reaches (the DLVO laws, smooth on the
-hydrodynamic scale, have none).
+hydrodynamic scale, answer ``()``: :class:`~.surface_law.SurfaceForceLaw`).
 """
 from __future__ import annotations
 

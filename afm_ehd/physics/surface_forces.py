@@ -12,13 +12,20 @@ Each law is a frozen dataclass with
   ``h = gap + r^2 / 2R`` this is exact, which makes it a closed form the
   solvers can be checked against.
 
-Each law also has ``pressure_unchecked``, ``dpressure_dgap_unchecked`` and (if
-it has a Derjaguin force) ``derjaguin_force_unchecked``: the same formulas
-without the input checks, for the solvers' inner loops, where the checks cost
-a fifth of a run. They take float arrays (or numpy floats) of finite gaps > 0
-and a radius > 0 and do not check them; the public methods check and then
-call them, so both give bitwise the same values. A law without them is used
+Most laws also have ``pressure_unchecked``, ``dpressure_dgap_unchecked`` and
+(if they have a Derjaguin force) ``derjaguin_force_unchecked``: the same
+formulas without the input checks, for the solvers' inner loops, where the
+checks cost a fifth of a run. They take float arrays (or numpy floats) of
+finite gaps > 0 and a radius > 0 and do not check them; the public methods
+check and then call them, so both give bitwise the same values. Each law
+lists its fast paths in ``unchecked_methods``; a law without one is used
 through its checked methods (:func:`unchecked`).
+
+Every law derives from :class:`~.surface_law.SurfaceForceLaw`, which gives the
+answers the solvers and :meth:`Scene.describe` ask for (``gap_scales``,
+``is_oscillating``, ``envelope``, ``characteristic_length``,
+``pressure_group``, ``unchecked_methods``) with documented defaults, so no
+caller tests whether a law has an attribute.
 
 The laws are pure functions of the local gap and know nothing of the rest of
 the package. Short-range laws (hydration, oscillatory solvation, polymer
