@@ -4,11 +4,11 @@ from ._format import FORMAT_VERSION
 from .checksums import ChecksumError
 from .errors import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError
 from .force_laws import is_force_laws_hdf5, read_force_laws, write_force_laws
-from .hdf5 import read_result, write_result
+from .hdf5 import ResultFile, read_result, write_result
 from .registry import CURVE_FORMATS, CurveFormat, read_curves, write_curves
 from .writer import ResultWriter
 from . import jpk_modulation  # noqa: F401  (registers the 'jpk_modulation' curve format)
 
-__all__ = ["read_result", "write_result", "ResultWriter", "FORMAT_VERSION", "OutputFileError", "FileInUseError",
-           "OutputLostError", "OutOfSpaceError", "read_curves", "write_curves", "CURVE_FORMATS", "CurveFormat",
-           "read_force_laws", "write_force_laws", "is_force_laws_hdf5", "ChecksumError"]
+__all__ = ["read_result", "write_result", "ResultWriter", "ResultFile", "FORMAT_VERSION", "OutputFileError",
+           "FileInUseError", "OutputLostError", "OutOfSpaceError", "read_curves", "write_curves", "CURVE_FORMATS",
+           "CurveFormat", "read_force_laws", "write_force_laws", "is_force_laws_hdf5", "ChecksumError"]
