@@ -12,13 +12,20 @@ Each law is a frozen dataclass with
   ``h = gap + r^2 / 2R`` this is exact, which makes it a closed form the
   solvers can be checked against.
 
-Each law also has ``pressure_unchecked``, ``dpressure_dgap_unchecked`` and (if
-it has a Derjaguin force) ``derjaguin_force_unchecked``: the same formulas
-without the input checks, for the solvers' inner loops, where the checks cost
-a fifth of a run. They take float arrays (or numpy floats) of finite gaps > 0
-and a radius > 0 and do not check them; the public methods check and then
-call them, so both give bitwise the same values. A law without them is used
+Most laws also have ``pressure_unchecked``, ``dpressure_dgap_unchecked`` and
+(if they have a Derjaguin force) ``derjaguin_force_unchecked``: the same
+formulas without the input checks, for the solvers' inner loops, where the
+checks cost a fifth of a run. They take float arrays (or numpy floats) of
+finite gaps > 0 and a radius > 0 and do not check them; the public methods
+check and then call them, so both give bitwise the same values. Each law
+lists its fast paths in ``unchecked_methods``; a law without one is used
 through its checked methods (:func:`unchecked`).
+
+Every law derives from :class:`~.surface_law.SurfaceForceLaw`, which gives the
+answers the solvers and :meth:`Scene.describe` ask for (``gap_scales``,
+``is_oscillating``, ``envelope``, ``characteristic_length``,
+``pressure_group``, ``unchecked_methods``) with documented defaults, so no
+caller tests whether a law has an attribute.
 
 The laws are pure functions of the local gap and know nothing of the rest of
 the package. Short-range laws (hydration, oscillatory solvation, polymer
@@ -35,6 +42,7 @@ from typing import ClassVar
 import numpy as np
 
 from . import _checks
+from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
@@ -95,7 +103,7 @@ def debye_length(concentration, temperature=ROOM_TEMPERATURE, relative_permittiv
 
 
 @dataclass(frozen=True)
-class VanDerWaals:
+class VanDerWaals(SurfaceForceLaw):
     """Non-retarded van der Waals pressure ``p = -A / (6 pi h^3)``.
 
     Parameters
@@ -108,6 +116,8 @@ class VanDerWaals:
 
     hamaker: float
     name: ClassVar[str] = "van_der_waals"
+    pressure_group: ClassVar[tuple] = ("script-H", "|vdW pressure|")
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
 
     def __post_init__(self):
         object.__setattr__(self, "hamaker", _checks.real_number("hamaker", self.hamaker))
@@ -140,7 +150,7 @@ class VanDerWaals:
 
 
 @dataclass(frozen=True)
-class DoubleLayer:
+class DoubleLayer(SurfaceForceLaw):
     """Electric double-layer pressure, weak-overlap form (1:1 electrolyte).
 
     ``p = 64 c0 k_B T tanh(e psi1 / 4 k_B T) tanh(e psi2 / 4 k_B T) exp(-h / lambda_D)``
@@ -175,6 +185,8 @@ class DoubleLayer:
     temperature: float = ROOM_TEMPERATURE
     relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "double_layer"
+    pressure_group: ClassVar[tuple] = ("script-R", "|EDL pressure|")
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
     # which of concentration / debye_length the user gave, so files round-trip exactly
     _given: str = field(init=False, repr=False, compare=False, default="concentration")
 
@@ -271,7 +283,7 @@ class DoubleLayer:
 
 
 @dataclass(frozen=True)
-class DoubleLayerSmallGap:
+class DoubleLayerSmallGap(SurfaceForceLaw):
     """Small-separation (counterion-only) double-layer pressure ``p = 2 sigma k_B T / (e h)``.
 
     The paper's alternative form (its eq. ``ap_piDL_c``), valid only where the
@@ -288,6 +300,7 @@ class DoubleLayerSmallGap:
     surface_charge: float
     temperature: float = ROOM_TEMPERATURE
     name: ClassVar[str] = "double_layer_small_gap"
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap"})  # no Derjaguin force
 
     def __post_init__(self):
         object.__setattr__(self, "surface_charge", _checks.positive("surface_charge", self.surface_charge, "C/m^2"))
@@ -321,8 +334,8 @@ class DoubleLayerSmallGap:
 
 def unchecked(law, method: str):
     """``law``'s unchecked fast path for ``method`` ("pressure", "dpressure_dgap", "derjaguin_force"),
-    or the checked method itself for laws that have none."""
-    return getattr(law, method + "_unchecked", None) or getattr(law, method)
+    or the checked method itself for laws that have none (``law.unchecked_methods`` says which)."""
+    return law.fast_path(method) or getattr(law, method)
 
 
 #: Every surface-force law by its ``name``: the DLVO laws above and the short-range ones of :mod:`.short_range`.
