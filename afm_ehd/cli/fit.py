@@ -217,7 +217,7 @@ def lmfit_parameters(file_params: dict, model, data, source: str):
 
 
 def cmd_fit(args) -> int:
-    from ..analysis.fitting import DLVOModel, ForceCurveModel, ForceLawModel, GStarData, GStarModel, fit
+    from ..analysis.fitting import fit
 
     kind = data_model(args)
     if kind == "indentation":  # closed-form contact laws: afm_ehd.analysis.indentation.fit_indentation
@@ -242,6 +242,37 @@ def cmd_fit(args) -> int:
     warn_implausible({"--radius": args.radius, "--salt": args.salt, "--min-separation": args.min_separation,
                       "--max-separation": args.max_separation}, command="fit")
     forces = tuple(f.strip() for f in args.surface_forces.split(",") if f.strip()) if args.surface_forces else ()
+    out, png = _output_paths(args)
+    data, model = _data_and_model(args, kind, table, forces)
+    try:
+        if file_params is None:  # a force law without --params: every law parameter and the offset free
+            from ..analysis.fitting import guess_parameters
+
+            params = guess_parameters(data, model=model, vary=model.parameter_names())
+        else:
+            params = lmfit_parameters(file_params, model, data, args.params)
+    except ValueError as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
+    setting, header = _report_header(args, kind, data, model, forces)
+    if not args.quiet:
+        free = [n for n, p in params.items() if p.vary and p.expr is None]
+        print(f"{setting}; free: {', '.join(free) or 'none'}")
+    try:
+        result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
+    except ValueError as exc:
+        raise UsageError(f"{args.data}: {exc}") from None
+    write_report(result, header, out, correlations=not args.no_correlations)
+    if png is not None:
+        import matplotlib.pyplot as plt
+
+        fig = result.plot(png)
+        plt.close(fig)
+        print(f"plot written to {png}")
+    return EXIT_OK
+
+
+def _output_paths(args):
+    """The report (-o) and plot (--plot) paths of ``afm-ehd fit``, checked before any work."""
     out = None
     if args.output:
         out = Path(args.output)
@@ -256,6 +287,14 @@ def cmd_fit(args) -> int:
     if args.plot is not None:
         default = (out.with_suffix(".png") if out else Path(f"{Path(args.data).stem}_fit.png"))
         png = figure_path("--plot", args.plot or str(default), default.name)
+    return out, png
+
+
+def _data_and_model(args, kind, table, forces):
+    """The data to fit and the registered model that fits it, by ``kind``."""
+    from ..analysis.fitting import DLVOModel, ForceCurveModel, ForceLawModel, GStarData, GStarModel
+
+    is_law, is_curve = kind in LAW_MODELS, kind == "force_curve"
     try:
         if is_law:
             data = load_force_law(args)
@@ -281,15 +320,12 @@ def cmd_fit(args) -> int:
             model = GStarModel(radius=args.radius, wall=args.wall, surface_forces=forces)
     except (TypeError, ValueError) as exc:
         raise UsageError(f"{args.data}: {exc}") from None
-    try:
-        if file_params is None:  # a force law without --params: every law parameter and the offset free
-            from ..analysis.fitting import guess_parameters
+    return data, model
 
-            params = guess_parameters(data, model=model, vary=model.parameter_names())
-        else:
-            params = lmfit_parameters(file_params, model, data, args.params)
-    except ValueError as exc:
-        raise UsageError(f"{args.data}: {exc}") from None
+
+def _report_header(args, kind, data, model, forces):
+    """The one-line setting printed before the fit and the header of its report."""
+    is_law, is_curve = kind in LAW_MODELS, kind == "force_curve"
     if is_law:
         laws = ", ".join(model.surface_forces)
         setting = f"{len(data)} points of force law {args.curve_index} ({data.curve or 'unnamed'}, {data.segment})"
@@ -301,21 +337,7 @@ def cmd_fit(args) -> int:
                    f"surface forces {laws}")
         header = (f"# afm-ehd fit {args.data} --params {args.params}\n# probe radius {model.radius!r} m, wall "
                   f"{model.wall}, surface forces: {laws}\n")
-    if not args.quiet:
-        free = [n for n, p in params.items() if p.vary and p.expr is None]
-        print(f"{setting}; free: {', '.join(free) or 'none'}")
-    try:
-        result = fit(data, params, model=model, method=args.method, progress=show_progress(args))
-    except ValueError as exc:
-        raise UsageError(f"{args.data}: {exc}") from None
-    write_report(result, header, out, correlations=not args.no_correlations)
-    if png is not None:
-        import matplotlib.pyplot as plt
-
-        fig = result.plot(png)
-        plt.close(fig)
-        print(f"plot written to {png}")
-    return EXIT_OK
+    return setting, header
 
 
 def write_report(result, header: str, out: Path | None, correlations: bool = True) -> None:
