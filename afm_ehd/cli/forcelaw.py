@@ -243,10 +243,6 @@ def plot_laws(laws):
 
 
 def cmd_forcelaw(args) -> int:
-    import warnings
-
-    from afm_ehd._core.progress import tqdm
-
     from ..io.force_laws import write_force_laws
 
     files = curve_files(args.curves)
@@ -269,34 +265,7 @@ def cmd_forcelaw(args) -> int:
         default = stem.with_suffix(".png")
         png = figure_path("--plot", args.plot or str(default), default.name)
 
-    progress = show_progress(args)
-    bad_files, failed, laws, sources, n_curves = 0, 0, [], [], 0
-    for path in tqdm(files, desc="forcelaw", unit="file", disable=not progress or len(files) < 2, leave=False):
-        try:
-            curves = _read(path, calibration)
-        except Exception as exc:  # noqa: BLE001 -- instrument readers raise all sorts; one line each, go on
-            if args.debug:
-                raise
-            bad_files += 1
-            print(f"{_report(exc)} (file {path})", file=sys.stderr)
-            continue
-        for curve in tqdm(curves, desc=path.name, unit="curve", disable=not progress or len(curves) < 2,
-                          leave=False):
-            n_curves += 1
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("error", RuntimeWarning)  # a NaN on the way is a failure, not a law
-                    got = process_curve(curve, degree=args.degree, far=args.far, contact=contact, model=model,
-                                        segments=segments)
-            except Exception as exc:  # noqa: BLE001 -- one line per failed curve, the others go on
-                if args.debug:
-                    raise
-                failed += 1
-                print(f"{_report(exc)} (file {path})", file=sys.stderr)
-                continue
-            for law in got.values():
-                laws.append(law)
-                sources.append({"file": str(path), "index": curve.metadata.index})
+    laws, sources, bad_files, failed, n_curves = _laws_of_files(files, args, calibration, contact, model, segments)
 
     worked = n_curves - failed
     what = ", ".join(part for part in (f"{bad_files} of {len(files)} files unreadable" if bad_files else "",
@@ -332,3 +301,44 @@ def cmd_forcelaw(args) -> int:
         plot_laws(laws).savefig(png)
         print(f"plot written to {png}")
     return EXIT_OK
+
+
+def _laws_of_files(files, args, calibration, contact, model, segments):
+    """Every file read and every curve turned into laws; one line per unreadable file or failed curve.
+
+    Returns (laws, their sources, unreadable files, failed curves, curves).
+    """
+    import warnings
+
+    from afm_ehd._core.progress import tqdm
+
+    progress = show_progress(args)
+    bad_files, failed, laws, sources, n_curves = 0, 0, [], [], 0
+    for path in tqdm(files, desc="forcelaw", unit="file", disable=not progress or len(files) < 2, leave=False):
+        try:
+            curves = _read(path, calibration)
+        except Exception as exc:  # noqa: BLE001 -- instrument readers raise all sorts; one line each, go on
+            if args.debug:
+                raise
+            bad_files += 1
+            print(f"{_report(exc)} (file {path})", file=sys.stderr)
+            continue
+        for curve in tqdm(curves, desc=path.name, unit="curve", disable=not progress or len(curves) < 2,
+                          leave=False):
+            n_curves += 1
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", RuntimeWarning)  # a NaN on the way is a failure, not a law
+                    got = process_curve(curve, degree=args.degree, far=args.far, contact=contact, model=model,
+                                        segments=segments)
+            except Exception as exc:  # noqa: BLE001 -- one line per failed curve, the others go on
+                if args.debug:
+                    raise
+                failed += 1
+                print(f"{_report(exc)} (file {path})", file=sys.stderr)
+                continue
+            for law in got.values():
+                laws.append(law)
+                sources.append({"file": str(path), "index": curve.metadata.index})
+
+    return laws, sources, bad_files, failed, n_curves

@@ -71,8 +71,7 @@ def _read(path, args):
 
 
 def cmd_microrheology(args) -> int:
-    from ..analysis.microrheology import (DragCorrection, Indenter, analyse_map, fit_spectrum, master_curve,
-                                          piezo_lag_from_reference, plot_master, spectrum)
+    from ..analysis.microrheology import Indenter, master_curve, plot_master
 
     files = [Path(f) for f in args.files]
     out = data_path("-o", args.output, args.overwrite, allowed=("csv",), inputs=files)[0] if args.output else None
@@ -102,6 +101,38 @@ def cmd_microrheology(args) -> int:
         v = getattr(args, name)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise UsageError(f"--{name.replace('_', '-')} must be > 0, got {v}")
+    drag, piezo = _corrections(args)
+    import pandas as pd
+
+    frames = _analyse_files(files, args, indenter, piezo, drag)
+    if not frames:
+        print("no curve could be analysed")
+        return 1
+    frame = pd.concat(frames, ignore_index=True)
+    q = args.quantity
+    if out is None:
+        with pd.option_context("display.width", 200, "display.max_columns", 9):
+            print(frame[["curve", "frequency", f"{q}_storage", f"{q}_storage_se", f"{q}_loss", f"{q}_loss_se",
+                         "indentation", "loss_tangent"]].to_string(index=False))
+    else:
+        write_csv(frame, out, args.overwrite)
+        print(f"{len(frame)} segments of {frame['curve'].nunique()} curves: {q}', {q}'' [Pa] written to {out}")
+    master = master_curve(frame, q)
+    fits = _fit_laws(master, q, laws)
+    if mpath is not None:
+        write_csv(master, mpath, args.overwrite)
+        print(f"master curve written to {mpath}")
+    if png is not None:
+        ax = plot_master(master, q, fits)
+        ax.figure.savefig(png)
+        print(f"plot written to {png}")
+    return 0
+
+
+def _corrections(args):
+    """The drag correction and the piezo lag (from the hard reference file) the options ask for, or None."""
+    from ..analysis.microrheology import DragCorrection, piezo_lag_from_reference
+
     drag = None
     if args.drag_coefficient is not None:
         drag = DragCorrection(args.drag_coefficient)
@@ -120,9 +151,14 @@ def cmd_microrheology(args) -> int:
             raise UsageError(f"--piezo-reference {args.piezo_reference}: {exc}") from None
         print("piezo lag [deg] at " + ", ".join(f"{f:g} Hz: {p:.3g}" for f, p in zip(piezo.frequency,
                                                                                  piezo.phase_degrees)))
-    import pandas as pd
+    return drag, piezo
 
-    frames, failed = [], []
+
+def _analyse_files(files, args, indenter, piezo, drag):
+    """Per file, the table of every segment (failed curves printed and left out)."""
+    from ..analysis.microrheology import analyse_map
+
+    frames = []
     for path in files:
         fmap = _read(path, args)
         table = analyse_map(fmap, indenter, args.poisson_ratio, indentation=args.indentation, piezo=piezo,
@@ -130,22 +166,15 @@ def cmd_microrheology(args) -> int:
                             bottom_model="dimitriadis" if args.sliding else args.bottom_model)
         for name, msg in table.failed:
             print(f"{name}: skipped: {msg}")
-        failed += table.failed
         if not table.frame.empty:
             frames.append(table.frame.assign(file=str(path)))
-    if not frames:
-        print("no curve could be analysed")
-        return 1
-    frame = pd.concat(frames, ignore_index=True)
-    q = args.quantity
-    if out is None:
-        with pd.option_context("display.width", 200, "display.max_columns", 9):
-            print(frame[["curve", "frequency", f"{q}_storage", f"{q}_storage_se", f"{q}_loss", f"{q}_loss_se",
-                         "indentation", "loss_tangent"]].to_string(index=False))
-    else:
-        write_csv(frame, out, args.overwrite)
-        print(f"{len(frame)} segments of {frame['curve'].nunique()} curves: {q}', {q}'' [Pa] written to {out}")
-    master = master_curve(frame, q)
+    return frames
+
+
+def _fit_laws(master, q, laws):
+    """Each law fitted to the master curve, printed; the fits that worked."""
+    from ..analysis.microrheology import fit_spectrum, spectrum
+
     fits = []
     for law in laws:
         try:
@@ -156,11 +185,4 @@ def cmd_microrheology(args) -> int:
         fits.append(res)
         vals = ", ".join(f"{k} = {p.value:.4g} +- {(p.stderr or math.nan):.2g}" for k, p in res.params.items())
         print(f"{law} ({q}): {vals} (reduced chi^2 {res.redchi:.3g})")
-    if mpath is not None:
-        write_csv(master, mpath, args.overwrite)
-        print(f"master curve written to {mpath}")
-    if png is not None:
-        ax = plot_master(master, q, fits)
-        ax.figure.savefig(png)
-        print(f"plot written to {png}")
-    return 0
+    return fits
