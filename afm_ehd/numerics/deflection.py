@@ -418,6 +418,44 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
     DeflectionOperator
     """
     t0 = time.perf_counter()
+    targets = _checked_targets(grid, wall, targets)
+    estar = wall.plane_strain_modulus
+    if estar is None:
+        mat = np.zeros((targets.size, grid.size))
+        return DeflectionOperator(grid, targets, mat, "rigid", 0, 0.0, time.perf_counter() - t0)
+    L = wall.thickness
+    if L is None:
+        mat = _cached_halfspace(grid, targets, parts) / estar
+        return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
+    k_rem = REMAINDER_KL_MAX / L
+    same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
+    r_span = grid.r_max + float(targets.max())
+    # the Hankel-space parts cost ~ (k_max * r_span)^2 J0 evaluations: the split
+    # (half-space + remainder up to 18/L) beats the thin-layer routes when L is
+    # only a little below the finest panel's scale
+    cost_split = _square(k_rem * r_span)  # inf, not OverflowError, for absurdly thin layers
+    if wall.youngs_modulus is not None and k_rem > grid.band_limit:
+        thin = _thin_layer_operator(grid, wall, targets, parts, series_panels, L, same, cost_split, t0)
+        if thin is not None:
+            return thin
+    if k_rem <= grid.band_limit or (cost_split < _square(grid.band_limit * r_span)
+                                    and L * grid.band_limit > SPLIT_MIN_KL):
+        def k_times_remainder(k):
+            return k * wall.compliance(k) - 2.0 / estar
+        hs = _cached_halfspace(grid, targets, parts) / estar
+        rem, nk = _hankel_matrix(grid, targets, k_times_remainder, k_rem, parts)
+        mat = hs + rem
+        method, k_max = "halfspace+remainder", k_rem
+    else:
+        def k_times_c(k):
+            return k * wall.compliance(k)
+        k_max = grid.band_limit
+        mat, nk = _hankel_matrix(grid, targets, k_times_c, k_max, parts)
+        method = "hankel"
+    return DeflectionOperator(grid, targets, mat, method, nk, k_max, time.perf_counter() - t0)
+
+def _checked_targets(grid, wall, targets) -> np.ndarray:
+    """The target radii [m] (a copy; the grid nodes for None), grid and wall types checked."""
     if not isinstance(grid, RadialGrid):
         raise TypeError(f"grid must be a RadialGrid, got {type(grid).__name__}")
     if not isinstance(wall, WallResponse):
@@ -435,72 +473,49 @@ def build_deflection_operator(grid: RadialGrid, wall: WallResponse, targets=None
     if np.any(targets < 0) or not np.all(np.isfinite(targets)):
         bad = targets[~((targets >= 0) & np.isfinite(targets))][0]
         raise ValueError(f"target radii r must be finite and >= 0 m, found {float(bad)!r}")
-    estar = wall.plane_strain_modulus
-    if estar is None:
-        mat = np.zeros((targets.size, grid.size))
-        return DeflectionOperator(grid, targets, mat, "rigid", 0, 0.0, time.perf_counter() - t0)
-    L = wall.thickness
-    if L is None:
-        mat = _cached_halfspace(grid, targets, parts) / estar
-        return DeflectionOperator(grid, targets, mat, "halfspace", 0, 0.0, time.perf_counter() - t0)
-    k_rem = REMAINDER_KL_MAX / L
-    same = targets.size == grid.size and np.array_equal(targets, grid.nodes)
-    r_span = grid.r_max + float(targets.max())
-    # the Hankel-space parts cost ~ (k_max * r_span)^2 J0 evaluations: the split
-    # (half-space + remainder up to 18/L) beats the thin-layer routes when L is
-    # only a little below the finest panel's scale
-    cost_split = _square(k_rem * r_span)  # inf, not OverflowError, for absurdly thin layers
-    coef = None
-    if wall.youngs_modulus is not None and k_rem > grid.band_limit:
-        coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
-        # the series is judged panel by panel, at each panel's own band limit
-        k_panel = np.pi * (grid.order - 1) / grid.panel_lengths
-        if series_panels is None:
-            valid = np.array([_series_ok(coef, wall, k) for k in k_panel])
-        else:
-            valid = np.asarray(series_panels, dtype=bool).ravel()
-            if valid.size != grid.n_panels:
-                raise ValueError(f"series_panels must hold one flag per grid panel ({grid.n_panels}), "
-                                 f"got {valid.size}")
-        if np.all(valid):
-            mat = _series_matrix(grid, coef)
-            mat = mat if same else grid.interpolation_matrix(targets) @ mat
-            return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
-        r_inner = float(grid.edges[1:][~valid].max()) if np.any(valid) else grid.r_max
-        r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
-        cost_thin = _square(grid.band_limit * (min(r_cut, grid.r_max) + min(r_inner, float(targets.max()))))
-        if cost_split < cost_thin and L * grid.band_limit > SPLIT_MIN_KL:
-            coef = None  # fall through to the split below
-        elif np.any(valid):
-            # fine inner panels: exact Hankel-space rows, with only the sources within
-            # LOCAL_RANGE_L thicknesses (the thin-layer kernel decays like exp(-|r - s| / L));
-            # coarse outer panels: the local series
-            # (sources are cut where the pressure has decayed too, 20 length scales, so the
-            # band-limited Hankel rows do not ring off a truncation jump)
-            last = int(np.searchsorted(grid.edges, r_cut, side="left"))
-            last = min(max(last, int(np.searchsorted(grid.edges, r_inner)) + 1), grid.n_panels)
-            sub = RadialGrid(grid.edges[:last + 1], order=grid.order, kind=grid.kind)
-            inner_rows = np.nonzero(grid.nodes <= r_inner)[0]
-            mat = _series_matrix(grid, coef)
-            hk, nk = _hankel_matrix(sub, grid.nodes[inner_rows], lambda k: k * wall.compliance(k), sub.band_limit,
-                                    parts)
-            mat[inner_rows] = 0.0
-            mat[np.ix_(inner_rows, np.arange(sub.size))] = hk
-            mat = mat if same else grid.interpolation_matrix(targets) @ mat
-            return DeflectionOperator(grid, targets, mat, "hankel+local-series", nk, sub.band_limit,
-                                      time.perf_counter() - t0)
-    if k_rem <= grid.band_limit or (cost_split < _square(grid.band_limit * r_span)
-                                    and L * grid.band_limit > SPLIT_MIN_KL):
-        def k_times_remainder(k):
-            return k * wall.compliance(k) - 2.0 / estar
-        hs = _cached_halfspace(grid, targets, parts) / estar
-        rem, nk = _hankel_matrix(grid, targets, k_times_remainder, k_rem, parts)
-        mat = hs + rem
-        method, k_max = "halfspace+remainder", k_rem
+    return targets
+
+
+def _thin_layer_operator(grid, wall, targets, parts, series_panels, L, same, cost_split, t0):
+    """The operator of a layer thinner than the grid resolves (the local series on every panel, or exact
+    Hankel rows on the fine inner panels with the series outside), or None where the split of the
+    half-space and a remainder costs less."""
+    coef = layer_compliance_series(wall.youngs_modulus, wall.poisson_ratio, L, SERIES_TERMS)
+    # the series is judged panel by panel, at each panel's own band limit
+    k_panel = np.pi * (grid.order - 1) / grid.panel_lengths
+    if series_panels is None:
+        valid = np.array([_series_ok(coef, wall, k) for k in k_panel])
     else:
-        def k_times_c(k):
-            return k * wall.compliance(k)
-        k_max = grid.band_limit
-        mat, nk = _hankel_matrix(grid, targets, k_times_c, k_max, parts)
-        method = "hankel"
-    return DeflectionOperator(grid, targets, mat, method, nk, k_max, time.perf_counter() - t0)
+        valid = np.asarray(series_panels, dtype=bool).ravel()
+        if valid.size != grid.n_panels:
+            raise ValueError(f"series_panels must hold one flag per grid panel ({grid.n_panels}), "
+                             f"got {valid.size}")
+    if np.all(valid):
+        mat = _series_matrix(grid, coef)
+        mat = mat if same else grid.interpolation_matrix(targets) @ mat
+        return DeflectionOperator(grid, targets, mat, "local-series", 0, 0.0, time.perf_counter() - t0)
+    r_inner = float(grid.edges[1:][~valid].max()) if np.any(valid) else grid.r_max
+    r_cut = max(r_inner + LOCAL_RANGE_L * L, 20.0 * (grid.length_scale or 0.0), 2.0 * r_inner)
+    cost_thin = _square(grid.band_limit * (min(r_cut, grid.r_max) + min(r_inner, float(targets.max()))))
+    if cost_split < cost_thin and L * grid.band_limit > SPLIT_MIN_KL:
+        return None  # the split below is cheaper
+    if np.any(valid):
+        # fine inner panels: exact Hankel-space rows, with only the sources within
+        # LOCAL_RANGE_L thicknesses (the thin-layer kernel decays like exp(-|r - s| / L));
+        # coarse outer panels: the local series
+        # (sources are cut where the pressure has decayed too, 20 length scales, so the
+        # band-limited Hankel rows do not ring off a truncation jump)
+        last = int(np.searchsorted(grid.edges, r_cut, side="left"))
+        last = min(max(last, int(np.searchsorted(grid.edges, r_inner)) + 1), grid.n_panels)
+        sub = RadialGrid(grid.edges[:last + 1], order=grid.order, kind=grid.kind)
+        inner_rows = np.nonzero(grid.nodes <= r_inner)[0]
+        mat = _series_matrix(grid, coef)
+        hk, nk = _hankel_matrix(sub, grid.nodes[inner_rows], lambda k: k * wall.compliance(k), sub.band_limit,
+                                parts)
+        mat[inner_rows] = 0.0
+        mat[np.ix_(inner_rows, np.arange(sub.size))] = hk
+        mat = mat if same else grid.interpolation_matrix(targets) @ mat
+        return DeflectionOperator(grid, targets, mat, "hankel+local-series", nk, sub.band_limit,
+                                  time.perf_counter() - t0)
+    return None
+
