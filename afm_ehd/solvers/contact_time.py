@@ -267,7 +267,8 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
 
 
 def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: int | None = None,
-                     on_snap_in: str = "jump", film_cutoff: float = 1e-9, modes: int | None = None) -> ContactRun:
+                     on_snap_in: str = "jump", film_cutoff: float = 1e-9, modes: int | None = None,
+                     formulation: str = "quasi-static", gap_floor: float | None = None) -> ContactRun:
     """Run the scene's motion through contact: approach, contact, dwell, retract and pull-off.
 
     Parameters
@@ -291,6 +292,13 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
         Smallest film thickness [m] of the drag (> 0; default 1 nm).
     modes : int, optional
         Edge-basis size of the contact solves (see :func:`contact_curve`).
+    formulation : {"quasi-static", "dae"}
+        ``"dae"``: film, wall, surface forces and a regularised contact in
+        one DAE (:func:`afm_ehd.solvers.contact_dae.simulate_contact_dae`;
+        adhesion from the scene's surface forces, not ``adhesion``;
+        ``film_cutoff`` and ``modes`` do not apply).
+    gap_floor : float, optional
+        The DAE's gap floor [m] (default 1e-10 m); only with ``formulation="dae"``.
 
     Returns
     -------
@@ -300,6 +308,13 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
         ``"contact"``, ``"adhesive neck"`` in contact under tension); the
         events (snap-in, pull-off) and statistics.
     """
+    if formulation == "dae":
+        from .contact_dae import dae_from_simulate_contact
+
+        return dae_from_simulate_contact(scene, adhesion, preset, samples, on_snap_in, gap_floor)
+    if formulation != "quasi-static" or gap_floor is not None:
+        raise ValueError(f"formulation must be 'quasi-static' or 'dae' (gap_floor only with 'dae'), got "
+                         f"{_checks.shown(formulation)} with gap_floor = {_checks.shown(gap_floor)}")
     hc, samples = _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff)
     t0 = _time.perf_counter()
     rtol, n_table = PRESETS[preset]

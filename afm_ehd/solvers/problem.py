@@ -55,8 +55,7 @@ class Problem:
         others = 6.0 * math.pi * self.mu * self.R**2 * m.max_speed / self.min_gap + sum(
             abs(derjaguin(f, self.min_gap, self.R)) for f in scene.surface_forces if not hasattr(f, "gap_scales"))
         resolve = laws_to_resolve(scene.surface_forces, self.min_gap, self.R, others)
-        self.disc = discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max(self.max_gap, d_c), resolution,
-                               domain, self.slip, surface_forces=resolve)
+        self.disc = self._discretisation(scene, max(self.max_gap, d_c), resolution, domain, resolve)
         g = self.disc.grid
         self.N = g.size
         self.r = g.nodes
@@ -85,6 +84,12 @@ class Problem:
         # the laws' unchecked fast paths, looked up once for the step loop
         self._fast_pressures = tuple(unchecked(f, "pressure") for f in self.forces)
         self._fast_derjaguin = tuple(getattr(f, "derjaguin_force_unchecked", None) for f in self.forces)
+
+    def _discretisation(self, scene, max_gap, resolution, domain, resolve):
+        """The run's grid and operators (a subclass may place its panels otherwise: the contact DAE's
+        grid covers the contact radius, :mod:`.contact_dae`)."""
+        return discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max_gap, resolution, domain, self.slip,
+                          surface_forces=resolve)
 
     def _viscoelastic(self, wall, freq):
         """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)
