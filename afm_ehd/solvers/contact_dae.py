@@ -307,11 +307,7 @@ def _core_radius(scene, hc, rest_heights) -> float:
     depth = max(-float(np.min(rest_heights)), 0.0)
     R = scene.probe.radius
     a = 0.0
-    if depth > 0.0:
-        L = getattr(wall, "total_thickness", None) or getattr(wall, "thickness", None)
-        if L is not None and not depth < 0.95 * L:
-            raise ValueError(f"the apex (or the cantilever's rest height) goes {depth:.6g} m deep, through 0.95 of the "
-                             f"layer thickness {L:.6g} m: linear elasticity needs indentations small against it")
+    if depth > 0.0:  # (contact_curve refuses a depth through a layer, naming it)
         a = float(contact_curve(scene.probe, wall, [depth]).contact_radius[0])
     if any(float(np.asarray(f.pressure(np.array([hc])))[0]) < 0.0 for f in scene.surface_forces):
         # an adhesive neck is wider than the contact at the same depth: JKR's radius at zero load for the work of

@@ -1,0 +1,200 @@
+"""Through contact as one DAE (simulate_contact_dae): Hertz once the film has drained, the film force of simulate
+before contact, the regime per sample, the gap floor's convergence, surface forces into contact (issue 25)."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import afm_ehd as ae
+from afm_ehd.solvers.contact_dae import REGIMES, RegularisedContact, simulate_contact_dae
+
+R, E, NU, MU = 5e-6, 100e3, 0.5, 1e-3
+ESTAR = E / (1 - NU**2)
+
+
+def _scene(times, heights, wall=None, k=None, forces=()):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ae.ModelValidityWarning)
+        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), wall or ae.ElasticHalfSpace(E, NU),
+                        ae.MeasuredMotion(times, heights), surface_forces=forces,
+                        cantilever=None if k is None else ae.Cantilever(k))
+
+
+def _hertz(delta):
+    return 4.0 / 3.0 * ESTAR * math.sqrt(R) * np.maximum(delta, 0.0) ** 1.5
+
+
+def _slow_indentation(gap_floor=1e-10, preset="fast", samples=40):
+    """Apex 50 nm above the wall -> 100 nm into it at 10 nm/s (15 s), then held for 15 s."""
+    t = np.array([0.0, 5.0, 10.0, 15.0, 30.0])
+    z = np.array([50e-9, 0.0, -50e-9, -100e-9, -100e-9])
+    return simulate_contact_dae(_scene(t, z), preset=preset, gap_floor=gap_floor, samples=samples)
+
+
+@pytest.fixture(scope="module")
+def slow_run():
+    return _slow_indentation()
+
+
+def test_slow_approach_on_a_half_space_follows_hertz_once_the_film_has_drained(slow_run):
+    """Beyond 30 nm of indentation the total force (film plus contact) is Hertz's to 1e-2 and the static solver's
+    curve to the same; at the end of the hold (film drained) to 3e-3, the gap floor's own shift ~1.5 h_c / delta."""
+    run = slow_run
+    deep = run.indentation > 30e-9
+    assert deep.sum() > 15
+    assert np.max(np.abs(run.force[deep] / _hertz(run.indentation[deep]) - 1)) < 1e-2
+    static = ae.contact_curve(ae.Sphere(R), ae.ElasticHalfSpace(E, NU), run.indentation[deep])
+    assert np.max(np.abs(run.force[deep] / static.force - 1)) < 1e-2
+    # the contact radius (where the gap crosses 2 h_c, linear between nodes) to about a node spacing: 1.6e-8 m on
+    # the fast grid, 4e-2 of the radius at 30 nm (2e-2 measured there, 1e-3 at 100 nm)
+    assert np.max(np.abs(run.contact_radius[deep] - static.contact_radius)) < 1.6e-8
+    end = run.force[-1] / _hertz(run.indentation[-1]) - 1
+    assert 0 < end < 3e-3
+    # the film has drained: its part of the load at the end of the hold is below 1e-3 of it
+    assert abs(run.drag_force[-1]) < 1e-3 * run.force[-1]
+
+
+def test_regime_per_sample_and_events(slow_run):
+    """One regime per sample, hydrodynamic until the contact event and contact after it."""
+    run = slow_run
+    assert len(run.regime) == run.time.size and set(run.regime) <= set(REGIMES)
+    assert [e.kind for e in run.events] == ["contact"]
+    t_c = run.events[0].time
+    before = run.time < t_c
+    assert all(g == "hydrodynamic" for g, b in zip(run.regime, before) if b)
+    assert all(g == "contact" for g, b in zip(run.regime, before) if not b)
+    assert np.all(run.contact_radius[before] == 0) and np.all(run.contact_radius[~before] > 0)
+    # the contact starts where the apex reaches the wall, within a few gap floors (the film is ~h_c thick)
+    assert abs(run.events[0].apex_height) < 5e-9
+    assert run.stats["formulation"] == "dae" and np.all(np.isfinite(run.force))
+    assert set(run.stats["force_components"]) == {"hydrodynamic", "contact"}
+
+
+def test_before_contact_the_force_is_simulates_film_force():
+    """Approach at 1 um/s on a 100 kPa half-space from 100 nm to 50 nm past the wall: while the apex is more than
+    10 nm above it, the force is simulate()'s (default tolerance 1e-3) on the same path stopped at 5 nm, to 2e-3 of
+    the largest force (both runs at default; measured 2e-7)."""
+    V = 1e-6
+    t_end = 150e-9 / V
+    t = np.linspace(0.0, t_end, 7)
+    z = 100e-9 - V * t
+    run = simulate_contact_dae(_scene(t, z), samples=60)
+    tf = run.time[run.apex_height > 5e-9]  # the same path, sampled at the same times, stopped at 5 nm
+    ref = ae.simulate(_scene(tf, 100e-9 - V * tf), samples=None)
+    far = run.apex_height > 10e-9
+    assert far.sum() > 20 and np.array_equal(ref.time[: far.sum()], run.time[far])
+    F_ref = ref.force[: far.sum()]
+    assert np.max(np.abs(run.force[far] - F_ref)) < 2e-3 * np.max(np.abs(F_ref))
+    assert all(g == "hydrodynamic" for g in np.array(run.regime)[far])
+    # at this speed the film is trapped: the apex ends 50 nm below the undeformed wall and the wall, pushed away by
+    # the film's pressure, has not touched it (an elastohydrodynamic film, as simulate would find too)
+    assert run.apex_height[-1] < -49e-9 and set(run.regime) == {"hydrodynamic"} and not run.events
+    assert run.stats["min_gap"][-1] > 2 * run.stats["gap_floor"]
+
+
+@pytest.mark.slow
+def test_the_gap_floor_converges_to_hertz():
+    """The force at the end of the hold approaches Hertz linearly as h_c -> 0 (0.4, 0.2, 0.1 nm): its error halves
+    with h_c (ratio 1.7-2.3) and stays below 1.5 h_c / delta * 2."""
+    errs = []
+    for hc in (4e-10, 2e-10, 1e-10):
+        run = _slow_indentation(gap_floor=hc, samples=12)
+        errs.append(run.force[-1] / _hertz(run.indentation[-1]) - 1)
+        assert 0 < errs[-1] < 3.0 * hc / 100e-9
+    assert 1.7 < errs[0] / errs[1] < 2.3 and 1.7 < errs[1] / errs[2] < 2.3
+
+
+def _dlvo_scene(hamaker, potential):
+    V = 1e-6
+    T = 300e-9 / V
+    t = np.array([0, T / 3, 1.1 * T / 3, T, 1.1 * T])
+    z = np.array([100e-9, -100e-9, -100e-9, 200e-9, 200e-9])
+    forces = [ae.VanDerWaals(hamaker), ae.DoubleLayer(potential, concentration=0.1)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(1e7, NU), ae.MeasuredMotion(t, z),
+                        surface_forces=forces)
+
+
+def test_van_der_waals_and_double_layer_into_contact_and_out():
+    """vdW (cut off at a 0.5 nm floor: W ~ A / 12 pi h_c^2 = 1e-4 J/m^2, Tabor-like parameter ~1) and a double
+    layer on a 10 MPa half-space: the run snaps in, indents, pulls off and completes, every value finite."""
+    run = simulate_contact_dae(_dlvo_scene(1e-21, 0.02), preset="fast", samples=60, gap_floor=5e-10)
+    assert run.stats["message"] == "completed"
+    assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
+    assert np.all(np.isfinite(run.force)) and np.all(np.isfinite(run.contact_radius))
+    assert {"hydrodynamic", "contact"} <= set(run.regime)
+    comps = run.stats["force_components"]
+    assert set(comps) == {"hydrodynamic", "van_der_waals", "double_layer", "contact"}
+    # the surface forces act inside the run: van der Waals pulls throughout the contact
+    inside = np.array([g != "hydrodynamic" for g in run.regime])
+    assert np.all(comps["van_der_waals"][inside] < 0)
+    total = sum(comps.values())
+    assert np.allclose(total, run.force, rtol=1e-12, atol=1e-25)
+
+
+@pytest.mark.slow
+def test_a_neck_too_sharp_for_the_grid_ends_with_snap_in_error_and_its_partial_run():
+    """vdW cut off at 0.1 nm on the same wall (Tabor-like parameter ~1e2): the neck's edge is narrower than the
+    grid resolves, the step collapses at snap-in, and the run ends with SnapInError carrying the run so far."""
+    with pytest.raises(ae.SnapInError) as info:
+        simulate_contact_dae(_dlvo_scene(1e-21, 0.02), preset="fast", samples=60, gap_floor=1e-10, max_steps=20000)
+    part = info.value.partial
+    assert part.time.size >= 5 and np.all(np.isfinite(part.force))
+    assert set(part.regime) <= set(REGIMES)
+
+
+def test_simulate_contact_selects_the_dae():
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    z = np.array([50e-9, 20e-9, -10e-9, -10e-9])
+    scene = _scene(t, z)
+    run = ae.simulate_contact(scene, formulation="dae", preset="fast", samples=10, gap_floor=2e-10)
+    assert run.stats["formulation"] == "dae" and run.stats["gap_floor"] == 2e-10
+    with pytest.raises(ValueError, match="adhesion"):
+        ae.simulate_contact(scene, formulation="dae", adhesion=ae.JKRAdhesion(1e-4))
+    with pytest.raises(ValueError, match="formulation"):
+        ae.simulate_contact(scene, formulation="dea")
+    with pytest.raises(ValueError, match="gap_floor"):
+        ae.simulate_contact(scene, gap_floor=1e-10)
+
+
+def test_bad_input_is_refused_by_name():
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    scene = _scene(t, np.array([50e-9, 20e-9, -10e-9, -10e-9]))
+    with pytest.raises(ValueError, match="gap_floor"):
+        simulate_contact_dae(scene, gap_floor=0.0)
+    with pytest.raises(ValueError, match="gap_floor"):
+        simulate_contact_dae(scene, gap_floor=5e-9)  # not small against the 50 nm start
+    with pytest.raises(ValueError, match="preset"):
+        simulate_contact_dae(scene, preset="quick")
+    with pytest.raises(ValueError, match="on_snap_in"):
+        simulate_contact_dae(scene, on_snap_in="never")
+    with pytest.raises(TypeError, match="deformable"):
+        simulate_contact_dae(ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.RigidWall(),
+                                      ae.MeasuredMotion(t, np.array([50e-9, 40e-9, 30e-9, 30e-9]))))
+
+
+def test_on_snap_in_stop_ends_at_the_first_contact():
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    scene = _scene(t, np.array([50e-9, 20e-9, -10e-9, -10e-9]))
+    with pytest.raises(ae.SnapInError, match="on_snap_in='stop'") as info:
+        simulate_contact_dae(scene, preset="fast", samples=10, on_snap_in="stop")
+    part = info.value.partial
+    assert set(part.regime) == {"hydrodynamic"} and [e.kind for e in part.events] == ["contact"]
+
+
+def test_the_regularised_law_and_its_derivative():
+    law = RegularisedContact(1e-10, 1e5)
+    h = np.array([1e-10, 2e-10, 1e-9])
+    assert law.pressure(h) == pytest.approx([1e5, 1e5 / 512, 1e5 * 1e-9])
+    eps = 1e-6
+    num = (law.pressure(h * (1 + eps)) - law.pressure(h * (1 - eps))) / (2 * eps * h)
+    assert np.allclose(law.dpressure_dgap(h), num, rtol=1e-8)
+    # Derjaguin: 2 pi R int_gap^inf p dh
+    from scipy import integrate
+
+    val = integrate.quad(lambda x: float(law.pressure(x)), 2e-10, 1e-7, epsabs=0, epsrel=1e-12)[0]
+    assert law.derjaguin_force(2e-10, R) == pytest.approx(2 * math.pi * R * val, rel=1e-9)
+    with pytest.raises(ValueError):
+        RegularisedContact(0.0, 1e5)
