@@ -55,6 +55,20 @@ def test_slow_approach_on_a_half_space_follows_hertz_once_the_film_has_drained(s
     assert abs(run.drag_force[-1]) < 1e-3 * run.force[-1]
 
 
+def test_slow_indentation_of_a_layer_follows_the_static_solver():
+    """The same indentation of a 1 um layer (nu = 0.45, a/L up to 0.7): the exact layer's contact_curve to 1e-2
+    beyond 30 nm (9.2e-3 measured) and 3e-3 at the end of the hold (2.5e-3)."""
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    t = np.array([0.0, 5.0, 10.0, 15.0, 30.0])
+    z = np.array([50e-9, 0.0, -50e-9, -100e-9, -100e-9])
+    run = simulate_contact_dae(_scene(t, z, wall=layer), preset="fast", samples=40)
+    deep = run.indentation > 30e-9
+    static = ae.contact_curve(ae.Sphere(R), layer, run.indentation[deep])
+    assert np.max(np.abs(run.force[deep] / static.force - 1)) < 1e-2
+    assert 0 < run.force[-1] / static.force[-1] - 1 < 3e-3
+    assert np.max(np.abs(run.contact_radius[deep] - static.contact_radius)) < 1.6e-8
+
+
 def test_regime_per_sample_and_events(slow_run):
     """One regime per sample, hydrodynamic until the contact event and contact after it."""
     run = slow_run
@@ -198,3 +212,28 @@ def test_the_regularised_law_and_its_derivative():
     assert law.derjaguin_force(2e-10, R) == pytest.approx(2 * math.pi * R * val, rel=1e-9)
     with pytest.raises(ValueError):
         RegularisedContact(0.0, 1e5)
+
+
+def test_a_viscoelastic_contact_relaxes_as_lee_and_radok_say():
+    """Zener half-space (E_r = 100 kPa, E_g = 300 kPa, tau = 2 s) indented to 100 nm in 5 s from first touch and
+    held: the force is Lee and Radok's hereditary Hertz force int E(t - s) dPhi/ds ds (the contact grows) to 1e-2
+    beyond 30 nm (5.3e-3 measured), and ends on the rubbery Hertz force to 3e-3 (2.4e-3: the floor's shift)."""
+    Er, Eg, tau = 100e3, 300e3, 2.0
+    wall = ae.ViscoelasticHalfSpace(ae.Zener(rubbery_modulus=Er, glassy_modulus=Eg, relaxation_time=tau), NU)
+    t = np.array([0.0, 2.5, 5.0, 7.5, 10.0, 20.0, 30.0])
+    z = np.array([50e-9, 25e-9, 0.0, -50e-9, -100e-9, -100e-9, -100e-9])
+    scene = _scene(t, z, wall=wall)
+    run = simulate_contact_dae(scene, preset="fast", samples=30)
+    # the hereditary force by quadrature on a fine grid of the prescribed indentation
+    s = np.linspace(0.0, 30.0, 30001)
+    phi = _hertz(-np.asarray(scene.motion.apex_height(s), dtype=float)) / ESTAR  # force per unit E* [N/Pa]
+    dphi = np.diff(phi)
+    s_mid = 0.5 * (s[1:] + s[:-1])
+    deep = run.indentation > 30e-9
+    for tn, F in zip(run.time[deep], run.force[deep]):
+        past = s_mid < tn
+        E_t = Er + (Eg - Er) * np.exp(-(tn - s_mid[past]) / tau)
+        ref = float(np.sum(E_t * dphi[past])) / (1 - NU**2)
+        assert abs(F / ref - 1) < 1e-2
+    assert 0 < run.force[-1] / (_hertz(run.indentation[-1]) * Er / E) - 1 < 3e-3
+    assert run.regime[-1] == "contact"

@@ -133,10 +133,21 @@ class RegularisedContact:
         return self.derjaguin_force_unchecked(_checks.gap(gap), float(radius))
 
     def pressure_unchecked(self, h):
-        return self.reference * (self.floor / h) ** self.exponent
+        return self.reference * self._power(self.floor / h)
 
     def dpressure_dgap_unchecked(self, h):
-        return -self.exponent * self.reference * (self.floor / h) ** self.exponent / h
+        return -self.exponent * self.reference * self._power(self.floor / h) / h
+
+    def _power(self, x):
+        """``x**m`` by squaring (numpy's ``**`` with an integer exponent goes through ``pow``: 3x slower)."""
+        m, out, sq = int(self.exponent), None, x
+        while m:
+            if m & 1:
+                out = sq if out is None else out * sq
+            m >>= 1
+            if m:
+                sq = sq * sq
+        return out
 
     def derjaguin_force_unchecked(self, gap, radius):
         m = self.exponent
@@ -222,16 +233,21 @@ class ContactBDF2(BDF2):
         x = super()._predict(t_new)
         if len(self.hist) == 1:
             return x
-        sysm = self.system
         x_last = self.hist[-1][1]
-        zero = np.zeros_like(x)
-        h_last = sysm.evaluate(self.hist[-1][0], x_last, zero).h
-        h = sysm.evaluate(t_new, x, zero).h
+        h_last, h = self._gap(self.hist[-1][0], x_last), self._gap(t_new, x)
         drop = h_last - h
         worst = float(np.max(np.where(drop > 0.0, drop / (0.5 * h_last), 0.0)))
         if worst <= 1.0:
             return x
         return x_last + (x - x_last) / worst
+
+    def _gap(self, t, x):
+        """``h = Z + r^2 / 2R + w`` of state ``x`` at ``t`` (as :class:`~.state.Evaluation` forms it)."""
+        sysm = self.system
+        w = x[sysm._w_slice] if sysm._w_slice is not None else 0.0
+        if sysm._apex_slice is not None:
+            return sysm.pb.gap_at(float(x[sysm._apex_slice][0]), w)
+        return sysm.motion_at(t)[2] + w
 
 
 def _force_error(block, ev_new, ev_pred, tol):
