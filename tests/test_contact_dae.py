@@ -133,10 +133,12 @@ def _dlvo_scene(hamaker, potential):
 
 def test_van_der_waals_and_double_layer_into_contact_and_out():
     """vdW (cut off at a 0.5 nm floor: W ~ A / 12 pi h_c^2 = 1e-4 J/m^2, Tabor-like parameter ~1) and a double
-    layer on a 10 MPa half-space: the run snaps in, indents, pulls off and completes, every value finite."""
+    layer on a 10 MPa half-space: the run goes into contact, indents, separates and completes, every value finite.
+    The events are "contact" / "separation": at twice the floor (the contact's edge) the double layer outweighs van
+    der Waals (2.1e5 against -5.3e4 Pa), so the laws' net pressure there repels."""
     run = simulate_contact_dae(_dlvo_scene(1e-21, 0.02), preset="fast", samples=60, gap_floor=5e-10)
     assert run.stats["message"] == "completed"
-    assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
+    assert [e.kind for e in run.events] == ["contact", "separation"]
     assert np.all(np.isfinite(run.force)) and np.all(np.isfinite(run.contact_radius))
     assert {"hydrodynamic", "contact"} <= set(run.regime)
     comps = run.stats["force_components"]

@@ -45,8 +45,9 @@ deflection, the apex height and the contact radius (the contact edge).
 Per sample the result carries the regime: ``"hydrodynamic"`` (no node has a
 gap below ``2 h_c``), ``"contact"`` (some have, static force compressive) or
 ``"adhesive neck"`` (in contact with a tensile static force). Contact events
-(``"contact"`` / ``"snap-in"`` with attractive surface forces; ``"separation"``
-/ ``"pull-off"``) are found at the integrator's steps.
+(``"contact"`` / ``"snap-in"``, ``"separation"`` / ``"pull-off"``: the second where
+the surface forces' net pressure attracts at twice the floor) are found at the
+integrator's steps.
 """
 from __future__ import annotations
 
@@ -431,7 +432,10 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
     system.rtol = cfg.rtol
     counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
     rows, events = [], []
-    adhesive = attraction > 0.0
+    # the events are named snap-in / pull-off where the laws' net pressure attracts at twice the floor (the
+    # contact's edge), contact / separation otherwise (a double layer outweighing van der Waals there)
+    adhesive = bool(scene.surface_forces) and float(
+        sum(np.asarray(f.pressure(np.array([2.0 * hc])), dtype=float)[0] for f in scene.surface_forces)) < 0.0
     state = {"contact": False}
 
     def stats(message):
