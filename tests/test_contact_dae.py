@@ -239,3 +239,26 @@ def test_a_viscoelastic_contact_relaxes_as_lee_and_radok_say():
         assert abs(F / ref - 1) < 1e-2
     assert 0 < run.force[-1] / (_hertz(run.indentation[-1]) * Er / E) - 1 < 3e-3
     assert run.regime[-1] == "contact"
+
+
+def test_a_cantilever_snaps_in_and_pulls_off_through_van_der_waals():
+    """Sphere on a 0.5 N/m cantilever, base 100 nm above a 10 MPa half-space -> 200 nm past it -> 400 nm above, van
+    der Waals (A = 1e-21 J) cut off at a 0.5 nm floor: the jump to contact is a snap-in the run goes through (the
+    film damps it), then the contact, a pull-off on retract and free flight; the spring balance k (Z - Z_base) = F
+    holds at every sample."""
+    k = 0.5
+    motion_t = np.array([0, 0.3, 0.4, 1.0, 1.1])
+    motion_z = np.array([100e-9, -200e-9, -200e-9, 400e-9, 400e-9])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(1e7, NU), ae.MeasuredMotion(motion_t, motion_z),
+                         surface_forces=[ae.VanDerWaals(1e-21)], cantilever=ae.Cantilever(k))
+    run = simulate_contact_dae(scene, preset="fast", samples=100, gap_floor=5e-10)
+    assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
+    assert run.regime[0] == "hydrodynamic" and run.regime[-1] == "hydrodynamic" and "contact" in run.regime
+    assert np.all(np.isfinite(run.force))
+    scale = np.abs(run.force).max()
+    assert np.max(np.abs(k * (run.apex_height - run.base_height) - run.force)) < 1e-6 * scale
+    # in contact the sphere indents the wall: the apex is below the undeformed wall at the dwell
+    dwell = (run.time > 0.3) & (run.time < 0.4)
+    assert np.all(run.apex_height[dwell] < 0) and np.all(run.contact_radius[dwell] > 0)
