@@ -478,7 +478,6 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
 
     def record(t, x, xdot):
         ev, F, drag, a = read(t, x, xdot)
-        w = ev.w
         if not (np.all(np.isfinite(ev.h)) and math.isfinite(F)):
             raise ConvergenceError(f"non-finite state at t = {t:.6g} s", time=float(t), gap=float("nan"),
                                    partial=result("non-finite values"))
@@ -486,7 +485,6 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
         base = float(m.apex_height(t)) if cant is not None else None
         _, comps = ev.force(pb)
         rows.append((float(t), base, float(ev.Z), float(F), float(drag), a, regime, ev.hmin, dict(comps)))
-        del w
 
     t_first = float(t_out[0])
     try:
