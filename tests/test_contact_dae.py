@@ -256,6 +256,9 @@ def test_a_cantilever_snaps_in_and_pulls_off_through_van_der_waals():
     run = simulate_contact_dae(scene, preset="fast", samples=100, gap_floor=5e-10)
     assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
     assert run.regime[0] == "hydrodynamic" and run.regime[-1] == "hydrodynamic" and "contact" in run.regime
+    # adhesion: the static force is tensile at both jumps (the neck holds the sphere; -3.2e-10 N at pull-off, of
+    # the order of the 2 pi R W = 7.9e-10 N the law's W = 2.5e-5 J/m^2 gives)
+    assert all(e.static_force < 0 for e in run.events)
     assert np.all(np.isfinite(run.force))
     scale = np.abs(run.force).max()
     assert np.max(np.abs(k * (run.apex_height - run.base_height) - run.force)) < 1e-6 * scale
