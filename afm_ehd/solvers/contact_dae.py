@@ -62,6 +62,7 @@ from .._core.errors import AfmEhdError
 from ..numerics.grid import RadialGrid, stretched_edges
 from ..numerics.reynolds import ReynoldsDiscretisation
 from ..physics import _checks
+from ..physics.surface_law import SurfaceForceLaw
 from ..scene.walls import grid_options
 from ._setup import Discretisation, check_domain, reject_unbounded_laws, serial_blas
 from .accuracy import controls
@@ -97,7 +98,7 @@ NOISE_FACTOR = 100.0
 
 
 @dataclass(frozen=True)
-class RegularisedContact:
+class RegularisedContact(SurfaceForceLaw):
     """Repulsive wall law ``p_c(h) = P (h_c / h)^m`` [Pa] standing for the contact constraint.
 
     Parameters
@@ -114,6 +115,7 @@ class RegularisedContact:
     reference: float
     exponent: int = REPULSION_EXPONENT
     name: ClassVar[str] = "contact"
+    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "derjaguin_force"})
 
     def __post_init__(self):
         _checks.positive("floor", self.floor, "m")
