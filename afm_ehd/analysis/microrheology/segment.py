@@ -200,9 +200,10 @@ def _baseline(curve, fraction=0.3):
     return float(np.mean(d[:max(3, int(fraction * d.size))]))
 
 
-def _warn(cls, msg, bucket):
+def _warn(cls, msg, bucket, stacklevel=3):
+    """Issue the warning at the caller of analyse_curve (``stacklevel`` frames up) and keep it in ``bucket``."""
     bucket.append(f"{cls.__name__}: {msg}")
-    warnings.warn(msg, cls, stacklevel=3)
+    warnings.warn(msg, cls, stacklevel=stacklevel)
 
 
 def _correct(cm, k, piezo, drag, f):
@@ -275,14 +276,7 @@ def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 
         raise TypeError(f"drag must be a DragCorrection or None, got {type(drag).__name__}")
     k = curve.require("spring_constant", "to turn the deflection into force")
     n = indenter.hertz_exponent
-    if indentation is None:
-        if contact_point_height is None:
-            cp = contact_point(curve, n)
-            zc, zc_se, d0 = cp.base_height, cp.base_height_se, cp.baseline
-        else:
-            zc, zc_se, d0 = float(contact_point_height), 0.0, _baseline(curve)
-    else:
-        zc, zc_se, d0 = 0.0, 0.0, 0.0
+    zc, zc_se, d0 = _working_point(curve, n, indentation, contact_point_height)
     out = []
     depth_warned = False
     layer_cache: dict = {}
@@ -315,33 +309,61 @@ def analyse_curve(curve: ForceCurve, indenter: Indenter, poisson_ratio: float = 
                 depth_warned = True
             else:
                 bucket.append(f"IndentationRangeWarning: {msg}")
-        if thickness is not None and bottom_model == "layer":
-            key = round(delta0, 12)
-            if key not in layer_cache:  # 0.1-0.4 s: once per working indentation
-                layer_cache[key] = stiffness_to_modulus(1.0, np.zeros((2, 2)), indenter, delta0, poisson_ratio,
-                                                        thickness, bonded, bottom_model)[4:]
-            fac, chi = layer_cache[key]
-            E, cE = g * fac, cov * fac ** 2
-            G, cG = E / (2 * (1 + poisson_ratio)), cE / (2 * (1 + poisson_ratio)) ** 2
-        else:
-            E, cE, G, cG, _, chi = stiffness_to_modulus(g, cov, indenter, delta0, poisson_ratio, thickness, bonded,
-                                                        bottom_model)
-        if math.isfinite(chi) and chi > BOTTOM_MAX_CHI[bottom_model]:
-            _warn(IndentationRangeWarning, f"curve {curve.name}: bottom effect chi = sqrt(R delta)/h = {chi:.3g} "
-                  f"> {BOTTOM_MAX_CHI[bottom_model]}, where the {bottom_model} series is more than 0.5 % off the "
-                  "exact bonded layer; use bottom_model='layer'", bucket)
-        se = np.sqrt(np.diag(cE))
-        if E.real < 0:
-            _warn(NegativeStorageWarning, f"curve {curve.name}, {f:.4g} Hz: E' = {E.real:.4g} Pa < 0 "
-                  f"({-E.real / se[0] if se[0] > 0 else math.inf:.2g} SE below 0) after the corrections "
-                  f"(piezo phase {math.degrees(np.angle(r)):.3g} deg, drag i omega b = {2 * math.pi * f * b:.3g} N/m)",
-                  bucket)
-        if E.imag < 0:
-            _warn(PhaseRangeWarning, f"curve {curve.name}, {f:.4g} Hz: loss angle "
-                  f"{math.degrees(math.atan2(E.imag, E.real)):.3g} deg < 0 (E'' = {E.imag:.4g} Pa, "
-                  f"{-E.imag / se[1] if se[1] > 0 else math.inf:.2g} SE below 0): no passive material gives it; "
-                  "check the piezo calibration", bucket)
+        E, cE, G, cG, chi = _moduli(g, cov, indenter, delta0, poisson_ratio, thickness, bonded, bottom_model,
+                                    layer_cache)
+        _artefact_warnings(curve, f, E, cE, r, b, chi, bottom_model, bucket)
         rel = (0.5 if n == 1.5 else 1.0) * zc_se / delta0
         out.append(SegmentModulus(curve.name, info.index, f, g_raw, raw_cov, g, cov, E, cE, G, cG, delta0,
                                   zc_se, amp, rel, r, b, chi, tuple(bucket), cm, curve.metadata.grid_index))
     return out
+
+
+def _working_point(curve, n, indentation, contact_point_height):
+    """Contact base height z_c [m], its SE and the baseline deflection d_0 [m] the working indentation is
+    measured from (zeros when the indentation is given)."""
+    if indentation is None:
+        if contact_point_height is None:
+            cp = contact_point(curve, n)
+            zc, zc_se, d0 = cp.base_height, cp.base_height_se, cp.baseline
+        else:
+            zc, zc_se, d0 = float(contact_point_height), 0.0, _baseline(curve)
+    else:
+        zc, zc_se, d0 = 0.0, 0.0, 0.0
+    return zc, zc_se, d0
+
+
+def _moduli(g, cov, indenter, delta0, poisson_ratio, thickness, bonded, bottom_model, layer_cache):
+    """E*, its covariance, G*, its covariance [Pa, Pa^2] and chi of the corrected stiffness ``g``; the exact
+    layer's factor computed once per working indentation (``layer_cache``)."""
+    if thickness is not None and bottom_model == "layer":
+        key = round(delta0, 12)
+        if key not in layer_cache:  # 0.1-0.4 s: once per working indentation
+            layer_cache[key] = stiffness_to_modulus(1.0, np.zeros((2, 2)), indenter, delta0, poisson_ratio,
+                                                    thickness, bonded, bottom_model)[4:]
+        fac, chi = layer_cache[key]
+        E, cE = g * fac, cov * fac ** 2
+        G, cG = E / (2 * (1 + poisson_ratio)), cE / (2 * (1 + poisson_ratio)) ** 2
+    else:
+        E, cE, G, cG, _, chi = stiffness_to_modulus(g, cov, indenter, delta0, poisson_ratio, thickness, bonded,
+                                                    bottom_model)
+    return E, cE, G, cG, chi
+
+
+def _artefact_warnings(curve, f, E, cE, r, b, chi, bottom_model, bucket):
+    """The warnings of a result that is an artefact: the bottom-effect series beyond its range, E' < 0, a loss
+    angle below 0 (issued at the caller of analyse_curve, kept in ``bucket``)."""
+    if math.isfinite(chi) and chi > BOTTOM_MAX_CHI[bottom_model]:
+        _warn(IndentationRangeWarning, f"curve {curve.name}: bottom effect chi = sqrt(R delta)/h = {chi:.3g} "
+              f"> {BOTTOM_MAX_CHI[bottom_model]}, where the {bottom_model} series is more than 0.5 % off the "
+              "exact bonded layer; use bottom_model='layer'", bucket, 4)
+    se = np.sqrt(np.diag(cE))
+    if E.real < 0:
+        _warn(NegativeStorageWarning, f"curve {curve.name}, {f:.4g} Hz: E' = {E.real:.4g} Pa < 0 "
+              f"({-E.real / se[0] if se[0] > 0 else math.inf:.2g} SE below 0) after the corrections "
+              f"(piezo phase {math.degrees(np.angle(r)):.3g} deg, drag i omega b = {2 * math.pi * f * b:.3g} N/m)",
+              bucket, 4)
+    if E.imag < 0:
+        _warn(PhaseRangeWarning, f"curve {curve.name}, {f:.4g} Hz: loss angle "
+              f"{math.degrees(math.atan2(E.imag, E.real)):.3g} deg < 0 (E'' = {E.imag:.4g} Pa, "
+              f"{-E.imag / se[1] if se[1] > 0 else math.inf:.2g} SE below 0): no passive material gives it; "
+              "check the piezo calibration", bucket, 4)
