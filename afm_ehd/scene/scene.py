@@ -441,6 +441,33 @@ class Scene:
         groups.update(profile_groups(self.probe, self.rest_min_gap, self.rest_max_gap))
         p_visc = self.viscous_pressure_scale()
         h_min = self.rest_min_gap
+        self._surface_force_groups(groups, p_visc, h_min)
+        scales = {
+            "D": (D, "m", "reference gap"),
+            "h0": (h0, "m", "amplitude / half travel"),
+            "sqrt(2 R D_min)": (self.lubrication_radius, "m", "radial extent of the pressure"),
+            "V_max": (m.max_speed, "m/s", "peak sphere speed"),
+            "3 mu R V / D_min^2": (p_visc, "Pa", "viscous pressure scale"),
+        }
+        effects = ["hydrodynamics (Reynolds)"]
+        effects += [f.name.replace("_", " ") for f in self.surface_forces]
+        coupling = self._wall_coupling(groups, scales, effects, h_min, h0)
+        if not self.surface_forces:
+            effects.append("no surface forces")
+        self._slip_and_cantilever(groups, scales, effects, h_min)
+        notes = []
+        if m.max_gap / R > LUBRICATION_LIMIT:
+            notes.append("largest gap not small against radius: lubrication doubtful")
+        if self.womersley_number > WOMERSLEY_LIMIT:
+            notes.append("Womersley number not small: inertia neglected")
+        title = (f"Scene: {self.probe.describe_line()} in liquid mu = {mu:.4g} Pa s; "
+                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
+                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else "")
+                 + (f"; {self.slip.describe_line()}" if self.slip is not None else ""))
+        return SceneDescription(title, groups, scales, coupling, effects, notes)
+
+    def _surface_force_groups(self, groups: dict, p_visc: float, h_min: float) -> None:
+        """Each surface force's pressure over the viscous pressure at the minimum gap, into ``groups``."""
         for f in self.surface_forces:
             if f.pressure_group is not None:  # the paper's groups: script-H (van der Waals), script-R (EDL)
                 symbol, what = f.pressure_group
@@ -454,15 +481,10 @@ class Scene:
             if f.characteristic_length is not None:  # short-range laws: how far into their range the sphere comes
                 label, meaning = f.characteristic_label
                 groups[f"D_min/{label}"] = (h_min / f.characteristic_length, f"minimum gap over {meaning}")
-        scales = {
-            "D": (D, "m", "reference gap"),
-            "h0": (h0, "m", "amplitude / half travel"),
-            "sqrt(2 R D_min)": (self.lubrication_radius, "m", "radial extent of the pressure"),
-            "V_max": (m.max_speed, "m/s", "peak sphere speed"),
-            "3 mu R V / D_min^2": (p_visc, "Pa", "viscous pressure scale"),
-        }
-        effects = ["hydrodynamics (Reynolds)"]
-        effects += [f.name.replace("_", " ") for f in self.surface_forces]
+
+    def _wall_coupling(self, groups: dict, scales: dict, effects: list, h_min: float, h0: float) -> str:
+        """The coupling (rigid, one-way, two-way) and the wall's groups, scales and effects."""
+        m = self.motion
         if isinstance(self.wall, RigidWall):
             coupling = "rigid"
             effects.append("no elastic solve (rigid wall)")
@@ -480,8 +502,11 @@ class Scene:
             else:
                 effects.append("elastic deflection, " + ("two-way coupled (deflection feeds back into the pressure)"
                                                         if strong else "one-way (rigid-wall pressure loads the wall)"))
-        if not self.surface_forces:
-            effects.append("no surface forces")
+        return coupling
+
+    def _slip_and_cantilever(self, groups: dict, scales: dict, effects: list, h_min: float) -> None:
+        """The slip lengths' and the cantilever's groups, scales and effects."""
+        m, R, mu = self.motion, self.probe.radius, self.fluid.viscosity
         if self.slip is not None:
             b = self.slip
             groups["b_probe/D_min"] = (b.probe / h_min, "probe slip length over minimum gap")
@@ -498,16 +523,6 @@ class Scene:
             scales["F_visc / k"] = (F_visc / c.spring_constant, "m", "cantilever deflection under the viscous force")
             effects.append(f"{c.describe_line()}: the motion drives the base, the apex height follows from the "
                            "force balance F = k d, d = Z - Z_base - offset")
-        notes = []
-        if m.max_gap / R > LUBRICATION_LIMIT:
-            notes.append("largest gap not small against radius: lubrication doubtful")
-        if self.womersley_number > WOMERSLEY_LIMIT:
-            notes.append("Womersley number not small: inertia neglected")
-        title = (f"Scene: {self.probe.describe_line()} in liquid mu = {mu:.4g} Pa s; "
-                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
-                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else "")
-                 + (f"; {self.slip.describe_line()}" if self.slip is not None else ""))
-        return SceneDescription(title, groups, scales, coupling, effects, notes)
 
     def _motion_text(self) -> str:
         return self.motion.describe_line()
