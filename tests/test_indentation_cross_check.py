@@ -1,6 +1,7 @@
 """E from the non-contact EHD part and from the indentation of one sample: separate fits, z, the joint fit."""
 import warnings
 
+import numpy as np
 import pytest
 
 from afm_ehd.analysis.fitting import ForceCurveModel
@@ -45,3 +46,185 @@ def test_bad_input():
         modulus_cross_check(None, model, None, vary=("offset",))
     with pytest.raises(ValueError, match="reads no E"):
         modulus_cross_check(None, model, None)
+
+
+def _timed(curve):
+    from afm_ehd.measurements import ForceCurve
+
+    cols = {k: np.asarray(curve[k]) for k in curve.columns}
+    cols["time"] = np.arange(cols["base_height"].size) * 1e-4
+    return ForceCurve(cols, curve.metadata)
+
+
+def _with_drag(curve, drag):
+    """``curve`` with ``+drag(x)`` on the approach and ``-drag(x)`` on the retract at unchanged tip positions x."""
+    from afm_ehd.analysis.indentation import tip_position
+    from afm_ehd.measurements import ForceCurve
+    from test_indentation_analysis import K
+
+    x, F = tip_position(curve)
+    sign = np.where(np.asarray(curve["segment"]) == 0, 1.0, -1.0)
+    F = F + sign * drag(x)
+    cols = {k: np.asarray(curve[k]) for k in curve.columns}
+    cols.update(force=F, base_height=x - F / K)
+    return ForceCurve(cols, curve.metadata)
+
+
+def test_split_at_contact_cuts_one_curve_into_disjoint_parts():
+    from afm_ehd.analysis.indentation import (contact_data, fit_indentation, indentation_data, split_at_contact,
+                                              tip_position)
+    from test_indentation_analysis import K
+    from test_indentation_analysis import R as R_IND
+
+    c = _timed(synthetic(noise=2e-11))
+    res = fit_indentation(c, radius=R_IND)
+    xc, F0 = res.values["contact_point"], res.values["baseline"]
+    x, F = tip_position(c)
+    seg = np.asarray(c["segment"])
+    # approach only: every approach sample in exactly one part
+    ehd, contact = split_at_contact(c, res, min_separation=20e-9, segments=("approach",))
+    sl = c.segment_slices()["approach"]
+    far = x[sl] - xc > 20e-9
+    assert ehd.time.size + contact.size == indentation_data(c).size and ehd.pieces == ((0, int(far.sum())),)
+    assert np.array_equal(ehd.height, (x[sl] - xc)[far]) and np.all(ehd.height > 20e-9)
+    assert np.array_equal(ehd.signal, F[sl][far] - F0) and ehd.spring_constant is None
+    assert abs(ehd.signal.mean()) < 4 * 2e-11 / np.sqrt(far.sum())  # the far part is baseline: its offset is off
+    assert np.all(contact.indentation(xc) >= -20e-9)
+    # the contact part alone gives the whole fit's E and contact point
+    part = fit_indentation(c, radius=R_IND, data=contact)
+    assert abs(part.values["E"] - res.values["E"]) < res.stderr["E"]
+    assert abs(part.values["contact_point"] - xc) < res.stderr["contact_point"]
+    # approach and retract (the default): one piece each, the retract's window may start higher; the contact part
+    # is the approach-retract mean outside the approach's window
+    ehd2, contact2 = split_at_contact(c, res, min_separation=20e-9, max_separation=5e-6,
+                                      retract_min_separation=40e-9)
+    h = x - xc
+    in_a = (seg == 0) & (h > 20e-9) & (h <= 5e-6)
+    in_r = (seg == 2) & (h > 40e-9) & (h <= 5e-6)
+    assert ehd2.pieces == ((0, int(in_a.sum())), (int(in_a.sum()), int(in_a.sum() + in_r.sum())))
+    np.testing.assert_array_equal(ehd2.time, np.asarray(c["time"])[in_a | in_r])
+    assert set(np.unique(ehd2.segment)) == {0, 2}
+    mean = contact_data(c)
+    assert contact2.segment == "approach+retract" and contact2.size + int(in_a.sum()) == mean.size
+    assert np.all((contact2.tip_position - xc <= 20e-9) | (contact2.tip_position - xc > 5e-6))
+    # with a cantilever: base height above contact and deflection, which add up to the tip height
+    ehd_k, _ = split_at_contact(c, res, min_separation=20e-9, max_separation=5e-6, cantilever=True,
+                                segments=("approach",))
+    keep = far & (x[sl] - xc <= 5e-6)
+    assert ehd_k.spring_constant == K and ehd_k.error[0] == pytest.approx(indentation_data(c).force_se / K)
+    np.testing.assert_allclose(ehd_k.height + ehd_k.signal, (x[sl] - xc)[keep], rtol=1e-12)
+    with pytest.raises(ValueError, match=r"min_separation must be a finite separation > 0 m, got 0"):
+        split_at_contact(c, res, min_separation=0)
+    with pytest.raises(ValueError, match=r"max_separation = 1e-08 m must exceed min_separation = 2e-08 m"):
+        split_at_contact(c, res, min_separation=20e-9, max_separation=1e-8)
+    with pytest.raises(ValueError, match=r"retract_min_separation must be a finite separation >= min_separation"):
+        split_at_contact(c, res, min_separation=20e-9, retract_min_separation=1e-8)
+    with pytest.raises(ValueError, match=r"0 samples lie more than min_separation = 0.001 m above the contact point"):
+        split_at_contact(c, res, min_separation=1e-3)
+    with pytest.raises(ValueError, match="segments must be a sequence of 'approach' and/or 'retract'"):
+        split_at_contact(c, res, min_separation=20e-9, segments="approach")
+    with pytest.raises(ValueError, match="no time column"):
+        split_at_contact(synthetic(), res, min_separation=20e-9)
+
+
+def test_the_approach_retract_mean_cancels_the_drag_a_hertz_fit_of_the_approach_takes_as_contact():
+    # a drag of the forward model's shape (6 pi mu R^2 V / h out of contact, here a 10 nm film cutoff: with a 1 nm
+    # one the noise of the tip positions, 0.4 nm, moves the interpolated retract's steep drag; 1 nN in contact) on a
+    # 5 kPa Hertz sample: on the approach the fit takes it for contact (the contact point moves by many SE), on the
+    # approach-retract mean it cancels and E and the contact point are within 2 SE of the truth
+    from afm_ehd.analysis.indentation import contact_data, fit_indentation, indentation_data
+    from test_indentation_analysis import E as E_IND
+    from test_indentation_analysis import R as R_IND
+    from test_indentation_analysis import ZC
+
+    def drag(x):
+        return np.where(x > ZC, 6 * np.pi * 1e-3 * R_IND**2 * 5e-6 / np.maximum(x - ZC, 10e-9), 1e-9)
+
+    plain = synthetic(noise=2e-11, baseline=0.0)
+    c = _with_drag(plain, drag)
+    app = fit_indentation(c, radius=R_IND, identifiability=False)
+    assert abs(app.values["contact_point"] - ZC) > 10 * app.stderr["contact_point"]
+    mean = contact_data(c)
+    assert mean.segment == "approach+retract" and mean.force_se == pytest.approx(2e-11 / np.sqrt(2), rel=0.15)
+    res = fit_indentation(c, radius=R_IND, data=mean, identifiability=False)
+    assert abs(res.values["E"] - E_IND) < 2 * res.stderr["E"]
+    assert abs(res.values["contact_point"] - ZC) < 2 * res.stderr["contact_point"]
+    # the mean is drag-free: its residuals are those of the same curve without drag (where the force noise enters
+    # the tip position too, the reduced chi-square of a mean is above 1 with or without drag)
+    ref = fit_indentation(plain, radius=R_IND, data=contact_data(plain), identifiability=False)
+    assert res.result.redchi < 1.05 * ref.result.redchi and app.result.redchi > 10 * ref.result.redchi
+    with pytest.raises(ValueError, match="segments must be"):
+        contact_data(c, ("retract", "approach"))
+    one = contact_data(c, ("approach",))
+    assert one.segment == "approach" and np.array_equal(one.force, indentation_data(c).force)
+
+
+def _whole_curve(E_drag, E_contact, *, noise=1e-11, F0=3e-10, XC=4e-6, top=2e-6, seam=10e-9, depth=300e-9,
+                 dz=2.5e-9, seed=7):
+    """ONE recorded curve from the forward model: approach from 2 um, 300 nm of indentation, retract; force offset F0.
+
+    Above ``seam`` (10 nm) the elastohydrodynamic run (:func:`afm_ehd.simulate` on the tip's trajectory, a half-space
+    of ``E_drag``; approach and retract each a run: the retract starts from rest, as no quasi-steady film exists
+    there), below it :func:`afm_ehd.solvers.simulate_contact` (contact on a half-space of ``E_contact``, with the
+    film's drag near and in contact, 20-50 nN at this speed): neither runs the whole curve (``simulate`` ends at
+    contact, ``simulate_contact``'s film is the rigid-wall one). Tip speed 5 um/s, a sample every 2.5 nm, white
+    force noise; the wall's surface at tip position ``XC``; a stiff cantilever (5 N/m) turns tip into base heights.
+    """
+    import afm_ehd as ae
+    from afm_ehd.measurements import ForceCurve
+    from afm_ehd.solvers import simulate_contact
+
+    V, k = 5e-6, 5.0
+    za = seam + dz * np.arange(int(round((top - seam) / dz)), -1, -1)
+    ta = (za[0] - za) / V
+    m = int(round((seam + depth) / dz))
+    zc = np.concatenate([seam - dz * np.arange(1, m + 1), -depth + dz * np.arange(1, m)])
+    tc = ta[-1] + dz / V * np.arange(1, zc.size + 1)
+    zr = za[::-1]
+    tr = tc[-1] + dz / V + (zr - zr[0]) / V
+
+    def scene(E, t, z):
+        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(E, 0.45), ae.MeasuredMotion(t, z))
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # lubrication validity at 2 um, the retract's start from rest
+        fa = ae.simulate(scene(E_drag, ta, za), preset="fast").force
+        fc = simulate_contact(scene(E_contact, tc, zc), preset="fast").force
+        fr = ae.simulate(scene(E_drag, tr, zr), preset="fast").force
+    t = np.concatenate([ta, tc, tr])
+    F = np.concatenate([fa, fc, fr]) + F0 + noise * np.random.default_rng(seed).standard_normal(t.size)
+    x = XC + np.concatenate([za, zc, zr])
+    seg = np.concatenate([np.zeros(za.size + m, np.int8), np.full(zc.size - m + zr.size, 2, np.int8)])
+    return ForceCurve({"time": t, "base_height": x - F / k, "force": F, "segment": seg},
+                      {"spring_constant": k, "source_file": "one-curve"})
+
+
+@pytest.mark.slow
+def test_one_recorded_curve_cross_checks_drag_and_indentation():
+    # one forward-model curve, 0.3 MPa both in the drag and in contact: the EHD E (from 10 nm on the approach, 20 nm
+    # on the retract) and the indentation E agree and each covers the truth; a contact 4x stiffer is flagged
+    from afm_ehd.analysis.indentation import drag_modulus_resolution, one_curve_cross_check, split_at_contact
+
+    model = ForceCurveModel(R, "half_space", (), cantilever=False, preset="fast")
+    out = {}
+    for E_contact in (E, 4 * E):
+        out[E_contact] = one_curve_cross_check(_whole_curve(E, E_contact), model,
+                                               values={"viscosity": MU, "nu": 0.45})
+    ok, bad = out[E], out[4 * E]
+    assert ok.consistent and abs(ok.z) < 3
+    assert abs(ok.E_ehd - E) < 2 * ok.E_ehd_se and ok.E_ehd_se < 0.25 * E  # the drag carries information
+    assert abs(ok.E_indentation - E) < 2 * ok.E_indentation_se
+    assert ok.joint.values["E"] == pytest.approx(E, rel=1e-3)
+    assert ok.min_separation == pytest.approx(10e-9, rel=0.01)
+    # the expected error is the fit's before the covariance is scaled by the reduced chi-square
+    unscaled = ok.E_ehd_se / np.sqrt(ok.ehd.result.redchi) / ok.E_ehd
+    assert 0.7 < ok.drag_resolution / unscaled < 1.4
+    assert not bad.consistent and bad.z < -3
+    assert abs(bad.E_ehd - E) < 2 * bad.E_ehd_se and abs(bad.E_indentation - 4 * E) < 2 * bad.E_indentation_se
+    # on the approach alone the heights' offset and E are nearly degenerate: the retract makes E identifiable
+    res = ok.indentation
+    c = _whole_curve(E, E)
+    v = {"viscosity": MU, "nu": 0.45, "E": E, "offset": 0.0}
+    both, _ = split_at_contact(c, res, min_separation=10.1e-9, max_separation=200e-9, retract_min_separation=20.2e-9)
+    alone, _ = split_at_contact(c, res, min_separation=10.1e-9, max_separation=200e-9, segments=("approach",))
+    assert drag_modulus_resolution(alone, model, v) > 2.5 * drag_modulus_resolution(both, model, v)
