@@ -19,8 +19,8 @@ from .errors import NoContactError
 from .fit import MODEL_ALIASES, approach_speed, fit_indentation, fit_indentation_table, force_indentation
 from .maps import IndentationMap, fit_indentation_map
 from .checks import IndentationChecks, indentation_checks
-from .cross_check import (ModulusCrossCheck, contact_data, drag_modulus_resolution, modulus_cross_check,
-                          one_curve_cross_check, split_at_contact)
+from .cross_check import ModulusCrossCheck, modulus_cross_check
+from .one_curve import contact_data, drag_modulus_resolution, one_curve_cross_check, split_at_contact
 
 __all__ = ["IndentationData", "indentation_data", "tip_position", "ContactPointEstimate", "estimate_contact_point",
            "CONTACT_METHODS", "Adhesion", "adhesion", "NoContactError", "fit_indentation", "fit_indentation_table",
