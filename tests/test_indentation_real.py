@@ -172,6 +172,29 @@ def test_fit_range_on_shallow_qi_curves_beats_nanite_stuck_at_its_start(index):
     assert res.stderr["E"] > 0 and res.values["E"] != pytest.approx(3000.0, rel=1e-3)
 
 
+def test_qi3_window_lower_minima_run_to_a_degenerate_soft_contact_so_no_multistart_is_offered():
+    # nanite's 18 Pa on QI[3]'s window (contact point 255 nm farther out, a 0.09 % lower sum of squares than our
+    # 788 Pa) is one of several local minima; started there our fit finds it too, and the sum of squares keeps falling
+    # towards the window's far end, where every sample is "in contact" and a ~1 Pa Hertz curve models the baseline's
+    # curvature: a multi-start over the contact point would pick that, not a better E (docs/indentation.md)
+    c = _curve("fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data", 3)
+    depth = 6.577908140605034e-08  # of the whole-approach fit
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ours = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, depth / 2))
+        x0 = ours.values["contact_point"]
+        nanites = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, depth / 2),
+                                  values={"contact_point": x0 + 255e-9, "E": 100.0})
+        far = fit_indentation(c, "hertz", radius=10e-6, nu=0.5, fit_range=(-2e-6, depth / 2), identifiability=False,
+                              values={"contact_point": {"value": x0 + 1.5e-6, "vary": False}, "E": 300.0})
+    assert ours.values["E"] == pytest.approx(788, rel=0.01) and ours.result.ndata == 293
+    assert nanites.values["E"] == pytest.approx(18.4, rel=0.02)
+    assert nanites.values["contact_point"] - x0 == pytest.approx(255e-9, abs=2e-9)
+    ss = _sum_of_squares(ours, c)
+    assert 0.998 * ss < _sum_of_squares(nanites, c) < ss  # lower, by 0.09 %
+    assert far.values["E"] < 2.0 and _sum_of_squares(far, c) < 0.97 * ss
+
+
 def test_against_live_nanite_when_installed():
     # runs only where nanite (GPL-3, not a dependency) is installed: the recorded numbers above, recomputed
     nanite = pytest.importorskip("nanite")
