@@ -168,3 +168,28 @@ with warnings.catch_warnings():
     fmap = fit_indentation_map(list(qi), "hertz", radius=10e-6)
 print(fmap.table[["ix", "iy", "E", "E_se", "contact_point", "pull_off_force", "error"]])
 fmap.plot(title="QI curves: Hertz, R = 10 um, nu = 0.5");
+
+# %% [markdown]
+# ## E from the drag and from the indentation of one curve
+#
+# Before contact, the approach's lubrication drag already depends on a soft sample's modulus (its elastic part,
+# even in the velocity); the contact part depends on it through the indentation law. `one_curve_cross_check`
+# fits the Hertz law to the mean of approach and retract (the drag cancels), cuts a non-contact window of both
+# segments above the contact point, and fits E from the drag there (`simulate` on the measured trajectory) and
+# from the indentation, alone and jointly. The curve above has no resolvable drag (and no time column); this
+# one is simulated with the forward model (`tests/forward_curves.py`: 0.3 MPa half-space, 10 um sphere,
+# 5 um/s in water, 10 pN noise, 300 nm deep). `drag_resolution` is the relative error the drag was expected
+# to give (docs/indentation.md, "One recorded curve").
+
+# %%
+sys.path.insert(0, str(Path("..") / "tests"))
+from forward_curves import MU, R, whole_curve  # noqa: E402
+
+from afm_ehd.analysis.fitting import ForceCurveModel  # noqa: E402
+from afm_ehd.analysis.indentation import one_curve_cross_check  # noqa: E402
+
+one = whole_curve(0.3e6, 0.3e6)
+cc = one_curve_cross_check(one, ForceCurveModel(R, "half_space", (), cantilever=False, preset="fast"),
+                           values={"viscosity": MU, "nu": 0.45})
+print(cc.summary())
+

@@ -10,6 +10,7 @@ from afm_ehd.physics import indentation as laws
 
 from test_fitting_curves import MU, R, TRUTH, curve
 from test_indentation_analysis import synthetic
+from forward_curves import whole_curve
 
 E = 0.3e6
 
@@ -46,6 +47,15 @@ def test_bad_input():
         modulus_cross_check(None, model, None, vary=("offset",))
     with pytest.raises(ValueError, match="reads no E"):
         modulus_cross_check(None, model, None)
+    from afm_ehd.analysis.indentation import one_curve_cross_check
+
+    v = {"viscosity": MU}
+    with pytest.raises(ValueError, match=r"min_separation must be a finite separation > 0 m, got -1e-08"):
+        one_curve_cross_check(None, model, values=v, min_separation=-10e-9)
+    with pytest.raises(ValueError, match=r"margin must be a finite number >= 0 .*got -1"):
+        one_curve_cross_check(None, model, values=v, margin=-1)
+    with pytest.raises(ValueError, match=r"retract_start must be a finite factor >= 1, got 0.5"):
+        one_curve_cross_check(None, model, values=v, retract_start=0.5)
 
 
 def _timed(curve):
@@ -159,46 +169,6 @@ def test_the_approach_retract_mean_cancels_the_drag_a_hertz_fit_of_the_approach_
     assert one.segment == "approach" and np.array_equal(one.force, indentation_data(c).force)
 
 
-def _whole_curve(E_drag, E_contact, *, noise=1e-11, F0=3e-10, XC=4e-6, top=2e-6, seam=10e-9, depth=300e-9,
-                 dz=2.5e-9, seed=7):
-    """ONE recorded curve from the forward model: approach from 2 um, 300 nm of indentation, retract; force offset F0.
-
-    Above ``seam`` (10 nm) the elastohydrodynamic run (:func:`afm_ehd.simulate` on the tip's trajectory, a half-space
-    of ``E_drag``; approach and retract each a run: the retract starts from rest, as no quasi-steady film exists
-    there), below it :func:`afm_ehd.solvers.simulate_contact` (contact on a half-space of ``E_contact``, with the
-    film's drag near and in contact, 20-50 nN at this speed): neither runs the whole curve (``simulate`` ends at
-    contact, ``simulate_contact``'s film is the rigid-wall one). Tip speed 5 um/s, a sample every 2.5 nm, white
-    force noise; the wall's surface at tip position ``XC``; a stiff cantilever (5 N/m) turns tip into base heights.
-    """
-    import afm_ehd as ae
-    from afm_ehd.measurements import ForceCurve
-    from afm_ehd.solvers import simulate_contact
-
-    V, k = 5e-6, 5.0
-    za = seam + dz * np.arange(int(round((top - seam) / dz)), -1, -1)
-    ta = (za[0] - za) / V
-    m = int(round((seam + depth) / dz))
-    zc = np.concatenate([seam - dz * np.arange(1, m + 1), -depth + dz * np.arange(1, m)])
-    tc = ta[-1] + dz / V * np.arange(1, zc.size + 1)
-    zr = za[::-1]
-    tr = tc[-1] + dz / V + (zr - zr[0]) / V
-
-    def scene(E, t, z):
-        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(E, 0.45), ae.MeasuredMotion(t, z))
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # lubrication validity at 2 um, the retract's start from rest
-        fa = ae.simulate(scene(E_drag, ta, za), preset="fast").force
-        fc = simulate_contact(scene(E_contact, tc, zc), preset="fast").force
-        fr = ae.simulate(scene(E_drag, tr, zr), preset="fast").force
-    t = np.concatenate([ta, tc, tr])
-    F = np.concatenate([fa, fc, fr]) + F0 + noise * np.random.default_rng(seed).standard_normal(t.size)
-    x = XC + np.concatenate([za, zc, zr])
-    seg = np.concatenate([np.zeros(za.size + m, np.int8), np.full(zc.size - m + zr.size, 2, np.int8)])
-    return ForceCurve({"time": t, "base_height": x - F / k, "force": F, "segment": seg},
-                      {"spring_constant": k, "source_file": "one-curve"})
-
-
 @pytest.mark.slow
 def test_one_recorded_curve_cross_checks_drag_and_indentation():
     # one forward-model curve, 0.3 MPa both in the drag and in contact: the EHD E (from 10 nm on the approach, 20 nm
@@ -208,7 +178,7 @@ def test_one_recorded_curve_cross_checks_drag_and_indentation():
     model = ForceCurveModel(R, "half_space", (), cantilever=False, preset="fast")
     out = {}
     for E_contact in (E, 4 * E):
-        out[E_contact] = one_curve_cross_check(_whole_curve(E, E_contact), model,
+        out[E_contact] = one_curve_cross_check(whole_curve(E, E_contact), model,
                                                values={"viscosity": MU, "nu": 0.45})
     ok, bad = out[E], out[4 * E]
     assert ok.consistent and abs(ok.z) < 3
@@ -223,7 +193,7 @@ def test_one_recorded_curve_cross_checks_drag_and_indentation():
     assert abs(bad.E_ehd - E) < 2 * bad.E_ehd_se and abs(bad.E_indentation - 4 * E) < 2 * bad.E_indentation_se
     # on the approach alone the heights' offset and E are nearly degenerate: the retract makes E identifiable
     res = ok.indentation
-    c = _whole_curve(E, E)
+    c = whole_curve(E, E)
     v = {"viscosity": MU, "nu": 0.45, "E": E, "offset": 0.0}
     both, _ = split_at_contact(c, res, min_separation=10.1e-9, max_separation=200e-9, retract_min_separation=20.2e-9)
     alone, _ = split_at_contact(c, res, min_separation=10.1e-9, max_separation=200e-9, segments=("approach",))

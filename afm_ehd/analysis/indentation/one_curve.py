@@ -346,6 +346,11 @@ def one_curve_cross_check(curve, ehd_model, *, values, law: str = "hertz", radiu
        the EHD part, E, contact point and baseline to the contact part, and
        both jointly sharing E.
 
+    Which part determines E: the joint fit's E is the indentation's (on the
+    test curve of docs/indentation.md its error is 9 Pa against the drag's
+    3.2e4 Pa); the drag's E is the independent check, and its error sets
+    what the cross-check can detect.
+
     The drag determines E through its elastic correction, which is even in
     the velocity, while the rigid drag and the effect of an error in the
     heights are odd: with approach and retract both in the window, E and the
@@ -438,5 +443,7 @@ def one_curve_cross_check(curve, ehd_model, *, values, law: str = "hertz", radiu
                                     retract_min_separation=rs * cut)
     cc = modulus_cross_check(ehd, ehd_model, contact, vary=("E", "offset"), values=values, law=law, radius=radius,
                              identifiability=identifiability, **indentation_options)
-    at = {**{k: (v["value"] if isinstance(v, dict) else v) for k, v in values.items()}, **cc.ehd.values}
+    # the EHD fit's values at its data set's names ("offset_ehd"), back to the model's
+    at = {**{k: (v["value"] if isinstance(v, dict) else v) for k, v in values.items()},
+          **{k.removesuffix("_ehd"): v for k, v in cc.ehd.values.items()}}
     return replace(cc, min_separation=cut, drag_resolution=drag_modulus_resolution(ehd, ehd_model, at))
