@@ -41,6 +41,34 @@ def test_same_modulus_passes_and_a_stiffer_contact_fails():
     assert "INCONSISTENT" in bad.summary()
 
 
+def test_drag_resolution_first_order_is_the_closed_form_and_scales_as_documented():
+    # half-space: F1 = -8.894 * 6 pi mu^2 V^2 R^3.5 / (E* h^3.5), so the error 1 / sqrt(sum (F1 / sigma)^2) scales as
+    # E* h^3.5 / (mu^2 V^2) at a fixed number of samples placed in proportion to h
+    from afm_ehd.analysis.fitting import CurveData
+    from afm_ehd.analysis.indentation import drag_modulus_resolution
+
+    model = ForceCurveModel(R, "half_space", (), cantilever=False)
+    sigma, nu = 1e-11, 0.45
+
+    def res(h0=10e-9, V=5e-6, E_=E, mu=MU):
+        h = h0 * (1.0 + 0.05 * np.arange(6))[::-1]  # an approach: heights falling
+        t = (h[0] - h) / V
+        d = CurveData(t, h, np.zeros(h.size), sigma)
+        return drag_modulus_resolution(d, model, {"viscosity": mu, "E": E_, "nu": nu}, first_order=True), h
+
+    r0, h = res()
+    Es = E / (1 - nu**2)
+    F1 = 8.894 * 6 * np.pi * MU**2 * 5e-6**2 * R**3.5 / (Es * h**3.5)
+    assert r0 == pytest.approx(1.0 / np.sqrt(np.sum((F1 / sigma) ** 2)), rel=1e-3)
+    assert res(h0=20e-9)[0] / r0 == pytest.approx(2**3.5, rel=1e-6)
+    assert res(V=10e-6)[0] / r0 == pytest.approx(0.25, rel=1e-6)
+    assert res(mu=2 * MU)[0] / r0 == pytest.approx(0.25, rel=1e-6)
+    assert res(E_=2 * E)[0] / r0 == pytest.approx(2.0, rel=1e-6)
+    rigid = ForceCurveModel(R, "rigid", (), cantilever=False)
+    rigid_data = CurveData((h[0] - h) / 5e-6, h, np.zeros(h.size), sigma)
+    assert drag_modulus_resolution(rigid_data, rigid, {"viscosity": MU}) == np.inf  # a rigid wall: no E to resolve
+
+
 def test_bad_input():
     model = ForceCurveModel(R, "rigid", (), cantilever=False, preset="fast")
     with pytest.raises(ValueError, match="vary must include 'E'"):
