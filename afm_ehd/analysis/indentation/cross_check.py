@@ -12,6 +12,15 @@ fit are returned: ``|z| < 3`` is the cross-check passing. A non-contact E far
 from the indentation E points at a wrong model of one part (slip, a surface
 layer, the wrong thickness or tip radius, viscoelasticity: the drag probes the
 sample at far higher frequencies than the indentation).
+
+On ONE recorded curve, ``one_curve_cross_check`` (module
+:mod:`~afm_ehd.analysis.indentation.one_curve`) cuts the curve itself: the
+contact part is the mean of approach and retract (``contact_data``: the drag, odd in the velocity, cancels; on the
+approach alone it moves the fitted contact point), the non-contact window
+holds approach *and* retract (E enters the drag through its elastic
+correction, even in the velocity; the error of the heights is odd: the two
+separate only with both), and ``drag_modulus_resolution`` says how well
+the drag can determine E (the criterion: docs/indentation.md).
 """
 from __future__ import annotations
 
@@ -34,6 +43,13 @@ class ModulusCrossCheck:
         The two separate moduli [Pa] and their standard errors.
     z : float
         ``(E_ehd - E_indentation) / sqrt(se_ehd^2 + se_indentation^2)``.
+    min_separation : float
+        :func:`one_curve_cross_check`: the tip height above the contact point
+        [m] where the non-contact window starts (NaN otherwise).
+    drag_resolution : float
+        :func:`one_curve_cross_check`: the relative error of E the drag was
+        expected to give (:func:`drag_modulus_resolution` at the fitted E;
+        NaN otherwise).
     """
 
     ehd: object
@@ -44,6 +60,8 @@ class ModulusCrossCheck:
     E_indentation: float
     E_indentation_se: float
     z: float
+    min_separation: float = math.nan
+    drag_resolution: float = math.nan
 
     @property
     def consistent(self) -> bool:
@@ -55,7 +73,9 @@ class ModulusCrossCheck:
         return (f"E from the non-contact (EHD) part {self.E_ehd:.5g} +/- {self.E_ehd_se:.2g} Pa, from the indentation "
                 f"{self.E_indentation:.5g} +/- {self.E_indentation_se:.2g} Pa: z = {self.z:+.2f} "
                 f"({'consistent' if self.consistent else 'INCONSISTENT'}); joint E = {j.values['E']:.5g} +/- "
-                f"{j.stderr.get('E', math.nan):.2g} Pa")
+                f"{j.stderr.get('E', math.nan):.2g} Pa" + (
+                    f"; drag window above {self.min_separation:.3g} m, expected relative error of E from the drag "
+                    f"{self.drag_resolution:.2g}" if math.isfinite(self.min_separation) else ""))
 
 
 def modulus_cross_check(ehd_data, ehd_model, curve, *, vary=("E", "offset"), values=None, law: str = "hertz",
