@@ -139,10 +139,12 @@ def test_bad_input_names_the_value():
     with pytest.raises(ValueError, match="adhesion on a viscoelastic wall"):
         simulate_contact(_scene(ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5), *_cycle(), k=0.01),
                          adhesion=ae.JKRAdhesion(W))
-    with pytest.raises(ValueError, match="does not take surface forces yet.*van_der_waals"):
+    with pytest.raises(ValueError, match="surface forces .van_der_waals. on elastic walls only, got "
+                                         "ViscoelasticHalfSpace"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            sc = ae.Scene(ae.Sphere(R), ae.Fluid(MU), hs, ae.Approach(60e-9, 10e-9, 1e-6), [ae.VanDerWaals(1e-20)])
+            sc = ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ViscoelasticHalfSpace(ae.KelvinVoigt(E, 1.0), 0.5),
+                          ae.Approach(60e-9, 10e-9, 1e-6), [ae.VanDerWaals(1e-20)])
         simulate_contact(sc)
     with pytest.raises(TypeError, match="adhesion must be None, MaugisDugdale or JKRAdhesion"):
         simulate_contact(scene, adhesion=ae.VanDerWaals(1e-20))
@@ -246,3 +248,89 @@ def test_maugis_dugdale_cycle_reaches_the_static_load_controlled_pull_off():
     ref = ae.contact_curve(ae.Sphere(R), hs, contact_radii=[1e-6], adhesion=law)
     load_end = next(p for p in ref.pull_off if p.control == "load")
     assert run.force.min() / load_end.force == pytest.approx(1.0, abs=3e-4)
+
+
+# -- surface forces out of contact -------------------------------------------------------------------------------
+
+def _vdw_approach(wall, k=0.01, A=1e-20):
+    """Base from 60 nm above the wall to 20 nm past it in 1e4 s (8 pm/s: the drag is ~1e-9 of the forces)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = ae.Scene(ae.Sphere(R), ae.Fluid(MU), wall, ae.MeasuredMotion(np.linspace(0, 1e4, 4),
+                                                                          np.linspace(60e-9, -20e-9, 4)),
+                      surface_forces=[ae.VanDerWaals(A)], cantilever=ae.Cantilever(k))
+    return sc, simulate_contact(sc, adhesion=ae.JKRAdhesion(1e-3), samples=400)
+
+
+def _static_force(wall, laws, Z):
+    """The static solver at each apex height Z, on its own grid (accurate, 3x the run's outer radius): the force of
+    the deformed wall."""
+    from afm_ehd.solvers._setup import discretise, serial_blas
+    from afm_ehd.solvers.static import static_equilibrium, surface_pressure
+
+    with serial_blas():
+        d = discretise(ae.Sphere(R), ae.Fluid(MU), wall, float(Z.min()), float(Z.max()), "accurate", 0.3,
+                       surface_forces=laws)
+        out, w = [], None
+        for z in Z[::-1]:
+            eq = static_equilibrium(d.K, d.base_gap(float(z)), laws, initial=w)
+            w = eq.deflection
+            out.append(float(d.area_weights @ surface_pressure(laws, eq.gap))
+                       + sum(f.derjaguin_force(eq.gap[-1], R) for f in laws))
+    return np.array(out[::-1])
+
+
+def test_van_der_waals_snaps_the_cantilever_in_where_its_stiffness_exceeds_k():
+    """A stiff wall (1 GPa): out of contact the static force is the Derjaguin force -A R / 6 Z^2 (the deformation
+    changes it by < 2e-5), the cantilever becomes unstable where dF/dZ = k, Z_s = (A R / 3k)^(1/3), i.e. at the base
+    height 1.5 Z_s (the sphere then jumps, drag-limited, onto the wall), and nothing of this without the law."""
+    A, k = 1e-20, 0.01
+    wall = ae.ElasticHalfSpace(1e9, 0.5)
+    scene, run = _vdw_approach(wall, k, A)
+    out = np.array([g == "hydrodynamic" for g in run.regime])
+    Z = run.apex_height[out]
+    assert np.max(np.abs(run.static_force[out] / (-A * R / (6 * Z**2)) - 1)) < 2e-5
+    snap = run.events[0]
+    assert snap.kind == "snap-in" and snap.apex_height < 1e-9  # on the wall (its fold is at 0.7 nm)
+    z_s = (A * R / (3 * k)) ** (1 / 3)
+    base_at_snap = float(scene.motion.apex_height(snap.time))
+    assert base_at_snap / (1.5 * z_s) == pytest.approx(1.0, abs=2e-3)
+    # the load on the cantilever before the jump is the static force (slow: the film's drag, -6 pi mu R^2 Z' / Z,
+    # is below 1e-4 of it away from the instability; the first sample is the unloaded start)
+    calm = (run.base_height[out] > 1.8 * z_s) & (run.time[out] > 0)
+    assert calm.sum() > 100
+    assert np.max(np.abs(run.force[out] / run.static_force[out] - 1)[calm]) < 1e-4
+
+
+@pytest.mark.slow
+def test_soft_wall_before_contact_is_the_static_solvers_deformed_wall_and_snaps_at_its_fold():
+    """A 100 kPa half-space under van der Waals deforms towards the probe: the run's static force out of contact is
+    the static solver's (on its own, finer grid) at the same apex heights to 1e-4, 8 % above Derjaguin's near the
+    fold, and the run touches where the static branch ends (the wall snaps onto the probe: the static solver finds
+    no stable state 1e-4 below that height and one 1e-4 above it)."""
+    from afm_ehd.solvers.errors import SnapInError
+    from afm_ehd.solvers._setup import discretise, serial_blas
+    from afm_ehd.solvers.static import static_equilibrium
+
+    A, k = 1e-20, 0.01
+    wall = ae.ElasticHalfSpace(E, 0.5)
+    laws = [ae.VanDerWaals(A)]
+    scene, run = _vdw_approach(wall, k, A)
+    out = np.array([g == "hydrodynamic" for g in run.regime])
+    Z = run.apex_height[out]
+    fold = run.stats["outside_fold"]
+    far = np.nonzero(Z > 1.05 * fold)[0][1::5]  # (every fifth sample, after the unloaded start)
+    ref = _static_force(wall, laws, Z[far])
+    assert np.max(np.abs(run.static_force[out][far] / ref - 1)) < 1e-4
+    # the load on the cantilever is the static force (slow run)
+    assert np.allclose(run.force[out][far], ref, rtol=1e-4, atol=0)
+    derj = -A * R / (6 * Z**2)
+    assert np.max(run.static_force[out] / derj) > 1.05  # the deformation matters here
+    assert run.events[0].kind == "snap-in" and run.events[0].apex_height == pytest.approx(fold, rel=1e-9)
+    with serial_blas():
+        d = discretise(ae.Sphere(R), ae.Fluid(MU), wall, 0.5 * fold, 2 * fold, "accurate", 0.3, surface_forces=laws)
+        w = None
+        for z in np.geomspace(3 * fold, 1.0001 * fold, 12):
+            w = static_equilibrium(d.K, d.base_gap(z), laws, initial=w).deflection
+        with pytest.raises(SnapInError):
+            static_equilibrium(d.K, d.base_gap(0.9999 * fold), laws, initial=w)

@@ -20,6 +20,9 @@ quasi-static contact coupling:
   ``C = 6 pi mu R^2 / max(Z, h_c)``, the rigid-wall drag: the wall's elastic
   flattening of the film (the elastohydrodynamics of :func:`simulate`) is
   not part of this run.
+* The scene's surface forces act out of contact on the wall deformed by them
+  at rest (:mod:`afm_ehd.solvers.contact_outside`); contact starts where
+  that static branch ends (the wall's snap-in) or at the undeformed wall.
 * With a cantilever the apex height follows from the massless spring
   balance ``k (Z - Z_rest) = F_static + F_drag``, an ODE in ``Z`` integrated
   under error control (scipy's LSODA); snap-in (the force jumping to the
@@ -44,6 +47,7 @@ from .._core.errors import AfmEhdError
 from ..physics import _checks
 from ..physics.adhesion import JKRAdhesion, MaugisDugdale
 from .contact import _Branch, _Contact, _pull_offs, contact_curve
+from ._setup import serial_blas
 from .contact_results import ContactEvent, ContactRun
 from .errors import SnapInError
 
@@ -244,10 +248,10 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
     if wall.is_rigid or getattr(wall.response, "plane_strain_modulus", None) is None:
         raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
                         f"got {type(wall).__name__}")
-    if scene.surface_forces:
-        raise ValueError(f"simulate_contact does not take surface forces yet (the scene has "
-                         f"{', '.join(f.name for f in scene.surface_forces)}); model adhesion with adhesion="
-                         "MaugisDugdale(...) or JKRAdhesion(...), or run the scene out of contact with simulate")
+    if scene.surface_forces and scene.wall.is_viscoelastic:
+        raise ValueError(f"simulate_contact takes surface forces ({', '.join(f.name for f in scene.surface_forces)})"
+                         f" on elastic walls only, got {type(scene.wall).__name__}; pass wall.at_modulus(E) for an "
+                         "elastic wall, or a scene without surface forces for the creeping contact")
     if scene.slip is not None:
         raise ValueError("simulate_contact does not take slip yet; pass a scene with slip=None")
     if adhesion is not None and not isinstance(adhesion, (MaugisDugdale, JKRAdhesion)):
@@ -275,7 +279,8 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     scene : Scene
         A sphere over an elastic wall (half-space, layer, bilayer), with or
         without a cantilever (the motion then drives its base, which may pass
-        the wall). No surface forces or slip (yet).
+        the wall). Its surface forces act out of contact, on the wall
+        deformed by them at rest (elastic walls only); no slip (yet).
     adhesion : MaugisDugdale or JKRAdhesion, optional
         Adhesion law of the contact; None for a non-adhesive contact.
     preset : {"fast", "default", "accurate"}
@@ -302,6 +307,11 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     """
     hc, samples = _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff)
     t0 = _time.perf_counter()
+    with serial_blas():  # small dense solves (contact table, static states): BLAS threads only contend
+        return _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t0)
+
+
+def _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t0):
     rtol, n_table = PRESETS[preset]
     m, probe, R, mu = scene.motion, scene.probe, scene.probe.radius, scene.fluid.viscosity
     cant = scene.cantilever
@@ -324,7 +334,13 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
         run.result = _Runner.result.__get__(run)
     else:
         table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
-        run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol)
+        outside = None
+        if scene.surface_forces:
+            from .contact_outside import OutsideForces
+
+            # the apex rises above its rest height only by what a repulsion lifts it: twice the rest height covers it
+            outside = OutsideForces(probe, scene.fluid, scene.wall, scene.surface_forces, 2.0 * float(z_rest.max()))
+        run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol, outside)
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
@@ -341,8 +357,9 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
 
 
 class _Runner:
-    def __init__(self, table, adhesion, R, mu, hc, motion, cant, offset, rtol):
+    def __init__(self, table, adhesion, R, mu, hc, motion, cant, offset, rtol, outside=None):
         self.tb, self.adh, self.R, self.mu, self.hc = table, adhesion, R, mu, hc
+        self.outside = outside
         self.m, self.cant, self.offset, self.rtol = motion, cant, offset, rtol
         self.events = []
         span = float(motion.max_gap - motion.min_gap)
@@ -352,13 +369,20 @@ class _Runner:
         # out of contact the wall is undeformed: contact starts where the apex reaches it (or, without adhesion,
         # the table's first indentation, ~1e-6 of the deepest); it ends at the top of the branch, z_max
         self.z_touch = min(0.0, table.z_max)
+        if outside is not None:
+            # with surface forces the static branch out of contact ends where the wall snaps onto the probe (its
+            # fold), or at the undeformed wall
+            self.z_touch = max(self.z_touch, outside.touch)
 
     # -- the static force and drag of a state --------------------------------------------------------------------
     def state(self, Z, contact):
         """(contact radius, static force, drag coefficient)."""
         if contact:
             return self.tb.at(Z)
-        return 0.0, _outside_force(self.adh, self.R, Z), _drag_outside(self.mu, self.R, Z, self.hc)
+        F = _outside_force(self.adh, self.R, Z)
+        if self.outside is not None:
+            F += self.outside.force(Z)
+        return 0.0, F, _drag_outside(self.mu, self.R, Z, self.hc)
 
     def z_rest(self, t):
         return float(self.m.apex_height(t)) + self.offset
@@ -466,6 +490,10 @@ class _Runner:
                  "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
         if hasattr(self, "exact"):
             stats["lee_radok_exact"] = self.exact
+        outside = getattr(self, "outside", None)
+        if outside is not None:
+            stats["outside_solves"] = outside.solves
+            stats["outside_fold"] = outside.fold
         return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
                           np.array(cols[5]), tuple(cols[6]), tuple(self.events), stats)
 
