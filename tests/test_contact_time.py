@@ -334,3 +334,62 @@ def test_soft_wall_before_contact_is_the_static_solvers_deformed_wall_and_snaps_
             w = static_equilibrium(d.K, d.base_gap(z), laws, initial=w).deflection
         with pytest.raises(SnapInError):
             static_equilibrium(d.K, d.base_gap(0.9999 * fold), laws, initial=w)
+
+
+def _ting_sls(t, v, t_m, E_r, E_1, tau, c):
+    """Closed form for a triangular indentation delta = v t (t < t_m), v (2 t_m - t) after, of a sphere on a standard
+    linear solid half-space, E(t) = E_r + E_1 exp(-t / tau), c = 4 sqrt(R) / (3 (1 - nu^2)):
+
+    loading (Lee-Radok), F = c v^1.5 [E_r t^1.5 + 1.5 E_1 I(t)], I(t) = int_0^t exp(-(t - s)/tau) s^(1/2) ds
+    = tau^1.5 (sqrt(x) - D(sqrt(x))), x = t / tau, D Dawson's integral (int_0^x e^u u^(1/2) du = e^x (sqrt(x) -
+    D(sqrt(x))));
+    unloading (Ting), t1 from int_{t1}^t E(t - s) d delta = 0, i.e.
+    E_r (2 t_m - t1 - t) + E_1 tau (2 exp(-(t - t_m)/tau) - exp(-(t - t1)/tau) - 1) = 0, and
+    F = c v^1.5 [E_r t1^1.5 + 1.5 E_1 exp(-(t - t1)/tau) I(t1)]; the contact radius is sqrt(R v t1).
+    Returns (F, t1); (0, 0) once no t1 is left (the contact is lost)."""
+    from scipy import optimize as so
+    from scipy.special import dawsn
+
+    def I(s):
+        x = s / tau
+        return tau**1.5 * (math.sqrt(x) - dawsn(math.sqrt(x)))
+
+    if t <= t_m:
+        return c * v**1.5 * (E_r * t**1.5 + 1.5 * E_1 * I(t)), t
+    g = lambda t1: E_r * (2 * t_m - t1 - t) + E_1 * tau * (2 * math.exp(-(t - t_m) / tau)  # noqa: E731
+                                                           - math.exp(-(t - t1) / tau) - 1)
+    if g(0.0) <= 0:
+        return 0.0, 0.0
+    t1 = so.brentq(g, 0.0, t_m, xtol=1e-15, rtol=1e-15)
+    return c * v**1.5 * (E_r * t1**1.5 + 1.5 * E_1 * math.exp(-(t - t1) / tau) * I(t1)), t1
+
+
+def test_triangular_indentation_of_a_zener_half_space_follows_tings_closed_form():
+    """Prescribed apex, indentation up at v for 0.5 s (tau = 0.5 s) and down at v: the force on loading is
+    Lee-Radok's, on unloading Ting's (the contact radius follows the maximum of the past loading: a(t) = a(t1)),
+    both in closed form (_ting_sls); the contact ends where no t1 is left. (Lee-Radok carried on through the retract,
+    the approximation this replaces, is 0.45 of Ting's force 0.25 s into the retract.) Measured: force 2e-6 of the
+    peak, contact radius 8e-6 of its largest."""
+    wall = ae.ViscoelasticHalfSpace(ZENER, 0.5)
+    v, t0, t_m = 400e-9 / 1.0, 0.25, 0.5  # contact at t0 (the apex passes the wall), turn t_m after it
+    eps = 1e-6
+    t = np.r_[np.linspace(0.0, t0 + t_m - eps, 40), t0 + t_m, np.linspace(t0 + t_m + eps, t0 + 2.2 * t_m, 44)]
+    z = np.where(t < t0 + t_m, -v * (t - t0), -v * (2 * t_m - (t - t0)))
+    scene = _scene(wall, t, z)
+    run = simulate_contact(scene, samples=200)
+    assert [e.kind for e in run.events] == ["contact", "separation"] and run.stats["ting"] is True
+    c = 4 * math.sqrt(R) / (3 * 0.75)
+    E_r, E_1, tau = ZENER.rubbery_modulus, ZENER.glassy_modulus - ZENER.rubbery_modulus, 0.5
+    inside = np.array([g != "hydrodynamic" for g in run.regime])
+    ref = np.array([_ting_sls(tk - t0, v, t_m, E_r, E_1, tau, c) for tk in run.time[inside]])
+    peak = ref[:, 0].max()
+    assert np.max(np.abs(run.static_force[inside] - ref[:, 0])) < 1e-5 * peak
+    assert np.max(np.abs(run.contact_radius[inside] - np.sqrt(R * v * ref[:, 1]))) < 5e-5 * math.sqrt(R * v * t_m)
+    unloading = run.time[inside] > t0 + t_m
+    assert unloading.sum() > 30 and np.all(run.static_force[inside] >= 0)
+    # the separation where int_0^t E(t - s) d delta = 0
+    from scipy import optimize as so
+
+    t_sep = so.brentq(lambda s: E_r * (2 * t_m - s) + E_1 * tau * (2 * math.exp(-(s - t_m) / tau)
+                                                                  - math.exp(-s / tau) - 1), t_m + 1e-9, 2 * t_m)
+    assert run.events[1].time - t0 == pytest.approx(t_sep, rel=1e-6)

@@ -330,8 +330,8 @@ def _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t
         e_table = rel.instantaneous_modulus if rel.instantaneous_modulus > 0 else scene.wall.youngs_modulus
         table = _Table(probe, scene.wall.at_modulus(e_table), None, depth, mu, hc, n_table, modes)
         run = CreepRunner(table, e_table, rel, R, mu, hc, m, cant, offset, rtol,
-                          rtol * 1e-2 * max(float(m.max_gap - m.min_gap), 1e-12))
-        run.result = _Runner.result.__get__(run)
+                          rtol * 1e-2 * max(float(m.max_gap - m.min_gap), 1e-12),
+                          half_space=scene.wall.thickness is None)
     else:
         table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
         outside = None
@@ -352,8 +352,19 @@ def _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t
     except _Stop as stop:
         raise SnapInError(f"{run.events[-1].kind} at t = {stop.t:.6g} s (apex height {stop.Z:.4g} m): the run stops "
                           "there (on_snap_in='stop'; pass 'jump' to go through contact)", gap=0.0, time=float(stop.t),
-                          partial=run.result(stop.rows, t0, t_out, table)) from None
-    return run.result(out, t0, t_out, table)
+                          partial=_result(run, stop.rows, t0, table)) from None
+    return _result(run, out, t0, table)
+
+
+def _result(run, rows, t0, table) -> ContactRun:
+    """The run's rows, events and statistics (``run``: a :class:`_Runner` or a ``CreepRunner``)."""
+    cols = list(zip(*rows))
+    base = None if run.cant is None else np.array(cols[1], dtype=float)
+    stats = {"rhs_evaluations": run.rhs_calls, "contact_solves": table.solves,
+             "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
+    stats.update(run.extra_stats())
+    return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
+                      np.array(cols[5]), tuple(cols[6]), tuple(run.events), stats)
 
 
 class _Runner:
@@ -483,19 +494,10 @@ class _Runner:
             break
         return rows
 
-    def result(self, rows, t0, t_out, table):
-        cols = list(zip(*rows))
-        base = None if self.cant is None else np.array(cols[1], dtype=float)
-        stats = {"rhs_evaluations": self.rhs_calls, "contact_solves": table.solves,
-                 "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
-        if hasattr(self, "exact"):
-            stats["lee_radok_exact"] = self.exact
-        outside = getattr(self, "outside", None)
-        if outside is not None:
-            stats["outside_solves"] = outside.solves
-            stats["outside_fold"] = outside.fold
-        return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
-                          np.array(cols[5]), tuple(cols[6]), tuple(self.events), stats)
+    def extra_stats(self) -> dict:
+        if self.outside is None:
+            return {}
+        return {"outside_solves": self.outside.solves, "outside_fold": self.outside.fold}
 
 
 class _Stop(AfmEhdError):
