@@ -572,3 +572,39 @@ def test_indentation_below_the_onset_of_contact_over_a_double_layer_is_refused_n
     assert onset.indentation[0] > 0 and onset.force[0] > 0 and onset.stats.penetration == 0.0
     with pytest.raises(ValueError, match=r"indentation 1e-08 m is below the onset of contact \(3\.99"):
         contact_curve(probe, wall, [1e-8, 6e-8], surface_forces=[law])
+
+
+# -- the basis size under error control ---------------------------------------------------------------------------
+
+def test_too_few_modes_are_refined_and_the_estimate_is_honest(monkeypatch):
+    """With the automatic basis made deliberately too small (3 modes on a layer at a/L up to 2.9: the force 5e-4 off, estimated 1.7e-2), the curve is solved
+    again with twice the modes until the estimate (N against 2N at the widest state) is below MODES_RTOL; the
+    refined curve is the default one to that tolerance, and the unrefined curve's estimate is at least half its
+    true error."""
+    from afm_ehd.solvers import contact as C
+
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    d = np.linspace(20e-9, 800e-9, 6)  # a / L up to 2.9
+    ref = contact_curve(ae.Sphere(5e-6), layer, d)
+    assert ref.stats.modes_error < C.MODES_RTOL and ref.stats.mode_refinements == 0
+    monkeypatch.setattr(C._Contact, "_base_modes", lambda self, a, c=None: 3)
+    monkeypatch.setattr(C, "MODE_REFINEMENTS", 0)
+    with pytest.warns(ae.AccuracyWarning, match="changes by"):
+        crude = contact_curve(ae.Sphere(5e-6), layer, d)
+    true_err = np.max(np.abs(crude.force - ref.force)) / ref.force.max()
+    assert true_err > 1e-4 and crude.stats.modes_error > 0.5 * true_err and crude.stats.modes == 3
+    monkeypatch.setattr(C, "MODE_REFINEMENTS", 3)
+    fine = contact_curve(ae.Sphere(5e-6), layer, d)
+    assert fine.stats.mode_refinements >= 2 and fine.stats.modes_error < C.MODES_RTOL
+    assert np.max(np.abs(fine.force / ref.force - 1)) < C.MODES_RTOL
+
+
+def test_chosen_modes_too_few_warn_naming_them():
+    """modes=4 on a layer at a/L ~ 2: not refined (the user's choice) but warned, naming the count and the estimate;
+    enough modes do not warn."""
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    with pytest.warns(ae.AccuracyWarning, match=r"with modes=4 the force or indentation changes by .* of its scale"):
+        c = contact_curve(ae.Sphere(5e-6), layer, [800e-9], modes=4)
+    assert c.stats.modes == 4 and c.stats.modes_error > 1e-5
+    c = contact_curve(ae.Sphere(5e-6), layer, [800e-9], modes=40)
+    assert c.stats.modes_error < 1e-5

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +45,7 @@ from scipy import optimize
 from ..numerics.contact_basis import EdgeBasis, edge_values
 from ..physics import _checks
 from ..physics.adhesion import ADHESION_LAWS, JKRAdhesion, MaugisDugdale
+from ..scene.validity import AccuracyWarning
 from ._contact_branch import _Branch, _pull_offs, _scale_radius
 from ._contact_forces import OuterForces
 from ._setup import serial_blas
@@ -57,6 +59,15 @@ __all__ = ["ContactState", "ContactCurve", "ContactStats", "PullOff", "contact_s
 BASE_MODES = 12
 KINK_MODES = 48
 MAX_MODES = 96
+#: A posteriori check of the basis size: the force and indentation at the widest returned contact radius (and at the
+#: narrowest Dugdale zone), re-solved with twice the modes (with 3/4 of them at the cap), must agree to MODES_RTOL of
+#: their scales; otherwise the curve is solved again with twice the modes (up to the cap). An estimate left above
+#: MODES_WARN (the package's default accuracy) warns (AccuracyWarning), as does a chosen ``modes=`` above MODES_RTOL.
+#: (1e-5: a Maugis-Dugdale zone at lambda ~ 1 is 3e-6 at its 28 modes, 1e-10 at 56 for 3x the cost; a blunted
+#: cone whose cap edge lies inside the contact converges only algebraically: 2.4e-4 at 48 modes, 4.2e-5 at 96.)
+MODES_RTOL = 1e-5
+MODES_WARN = 1e-3
+MODE_REFINEMENTS = 3
 #: A solution whose gap outside the contact is below -PENETRATION_RTOL * delta-scale, or whose
 #: contact pressure is below -PENETRATION_RTOL * its mean, is reported as violating the conditions.
 PENETRATION_RTOL = 1e-6
@@ -84,7 +95,8 @@ class _Solution:
 class _Contact:
     """Probe, wall and adhesion law; solves the contact at a given radius."""
 
-    def __init__(self, probe, wall, adhesion, modes, surface_forces=()):
+    def __init__(self, probe, wall, adhesion, modes, surface_forces=(), mode_factor=1):
+        self.mode_factor = mode_factor
         self.forces = OuterForces(surface_forces) if surface_forces else None
         self.probe = probe
         self.wall = wall
@@ -102,6 +114,9 @@ class _Contact:
     def modes_for(self, a: float, c: float | None = None) -> int:
         if self.modes is not None:
             return self.modes
+        return min(self.mode_factor * self._base_modes(a, c), MAX_MODES)
+
+    def _base_modes(self, a: float, c: float | None = None) -> int:
         m = BASE_MODES
         if self.thickness is not None:
             # the pressure's edge boundary layer is a thickness wide: Jacobi polynomials resolve a
@@ -371,6 +386,28 @@ def _check_indentation(wall, values, name):
                              f"indentations must be < the thickness, and small against it for linear elasticity")
 
 
+def _mode_error(problem, probe, wall, adhesion, surface_forces, sols) -> float:
+    """Relative change of force and indentation when the widest returned state (and the one with the narrowest
+    Dugdale zone) is re-solved with twice the modes (3/4 of them at the cap): the basis' error estimate."""
+    if not sols:
+        return 0.0
+    f_scale = max(abs(s.force) for s in sols) or 1.0
+    picks = [max(sols, key=lambda s: s.a)]
+    if isinstance(adhesion, MaugisDugdale):
+        narrow = min(sols, key=lambda s: s.c / s.a)
+        if narrow is not picks[0]:
+            picks.append(narrow)
+    err = 0.0
+    for sol in picks:
+        m = sol.basis.modes
+        m2 = min(2 * m, MAX_MODES) if m < MAX_MODES else (3 * m) // 4
+        other = _Contact(probe, wall, adhesion, m2, surface_forces).solve(sol.a)
+        problem.solves += 1
+        d_scale = max(abs(sol.indentation), float(probe.height(sol.a)), 1e-300)
+        err = max(err, abs(other.force - sol.force) / f_scale, abs(other.indentation - sol.indentation) / d_scale)
+    return err
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # public entry points
 # ---------------------------------------------------------------------------------------------------------------
@@ -433,14 +470,30 @@ def contact_curve(target, wall=None, indentations=None, *, loads=None, contact_r
     """
     t0 = time.perf_counter()
     with serial_blas():  # small dense products: BLAS threads only contend (see _setup.serial_blas)
-        return _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, surface_forces, modes,
-                              on_pull_off)
+        probe, wall, adhesion, surface_forces = _unpack(target, wall, adhesion, surface_forces)
+        modes = _check_modes(modes)
+        factor, refinements = 1, 0
+        while True:
+            curve, err = _contact_curve(t0, probe, wall, indentations, loads, contact_radii, adhesion, surface_forces,
+                                        modes, on_pull_off, factor, refinements)
+            stats = (curve.partial if isinstance(curve, SnapOffError) else curve).stats
+            if err <= MODES_RTOL or modes is not None or stats.modes >= MAX_MODES or refinements >= MODE_REFINEMENTS:
+                break
+            factor, refinements = 2 * factor, refinements + 1
+        if err > (MODES_RTOL if modes is not None else MODES_WARN):
+            chosen = f"modes={modes}" if modes is not None else f"{stats.modes} modes (the most it takes)"
+            warnings.warn(f"contact_curve: with {chosen} the force or indentation changes by {err:.2g} of its scale "
+                          f"when the basis is doubled (tolerance {MODES_RTOL if modes is not None else MODES_WARN:g}); "
+                          + ("pass more modes, or modes=None to have them chosen and refined" if modes is not None
+                             else "the contact is too wide against the layer or its Dugdale zone too narrow for the "
+                                  "basis"), AccuracyWarning, stacklevel=2)
+        if isinstance(curve, SnapOffError):
+            raise curve
+        return curve
 
 
-def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesion, surface_forces, modes,
-                   on_pull_off):
-    probe, wall, adhesion, surface_forces = _unpack(target, wall, adhesion, surface_forces)
-    modes = _check_modes(modes)
+def _contact_curve(t0, probe, wall, indentations, loads, contact_radii, adhesion, surface_forces, modes,
+                   on_pull_off, factor=1, refinements=0):
     if on_pull_off not in ("raise", "stop"):
         raise ValueError(f"on_pull_off must be 'raise' or 'stop', got {_checks.shown(on_pull_off)}")
     given = [(n, v) for n, v in (("indentations", indentations), ("loads", loads), ("contact_radii", contact_radii))
@@ -460,7 +513,7 @@ def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesio
                          f"{float(values[values <= 0][0])!r}")
     if name == "indentations" and not attractive and np.any(values <= 0):
         raise ValueError(f"indentations must be > 0 m without adhesion, found {float(values[values <= 0][0])!r}")
-    problem = _Contact(probe, wall, adhesion, modes, surface_forces)
+    problem = _Contact(probe, wall, adhesion, modes, surface_forces, factor)
     # a branch turns back (pull-off) only with attraction at contact
     adhesive = adhesion is not None or (problem.forces is not None and problem.forces.q0 < 0)
     branch = _Branch(problem)
@@ -525,15 +578,17 @@ def _contact_curve(t0, target, wall, indentations, loads, contact_radii, adhesio
         unit = "m" if name == "indentations" else "N"
         msg = (f"{name[:-1]} {v:.6g} {unit} is beyond the end of the stable branch ({lo_v:.6g} {unit}): the probe "
                "has jumped off the wall")
+    err = _mode_error(problem, probe, wall, adhesion, surface_forces, [sols[i] for i in kept])
     stats = ContactStats(problem.solves, branch.updates, problem.max_modes, float(chk[0]), float(chk[1]),
-                         float(chk[2]), time.perf_counter() - t0, msg)
+                         float(chk[2]), time.perf_counter() - t0, msg, err, refinements)
     curve = ContactCurve(np.array([s.indentation for s in states]), np.array([s.force for s in states]),
                          np.array([s.contact_radius for s in states]), np.array([s.cohesive_radius for s in states]),
                          tuple(states), tuple(pull), stats)
     if stopped is not None and on_pull_off == "raise":
-        raise SnapOffError(f"{msg} (on_pull_off='raise'; pass on_pull_off='stop' to keep the curve up to there)",
-                           gap=None, partial=curve)
-    return curve
+        # (returned, raised by contact_curve once the basis is checked)
+        return SnapOffError(f"{msg} (on_pull_off='raise'; pass on_pull_off='stop' to keep the curve up to there)",
+                            gap=None, partial=curve), err
+    return curve, err
 
 
 

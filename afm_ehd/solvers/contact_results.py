@@ -42,6 +42,15 @@ class ContactStats:
     wall_time : float
         Wall-clock time [s].
     message : str
+    modes_error : float
+        The basis' error estimate: the largest relative change of force
+        (over the curve's largest force) and indentation (over the
+        indentation scale) when the widest returned state, and with a
+        Maugis-Dugdale law the one with the narrowest zone, is solved again
+        with twice the modes (3/4 of them at the cap of 96).
+    mode_refinements : int
+        How often the curve was solved again with twice the modes because
+        ``modes_error`` exceeded ``MODES_RTOL`` (1e-6).
     """
 
     solves: int
@@ -52,6 +61,8 @@ class ContactStats:
     tension_excess: float
     wall_time: float
     message: str = "completed"
+    modes_error: float = 0.0
+    mode_refinements: int = 0
 
 
 @dataclass(frozen=True, eq=False)

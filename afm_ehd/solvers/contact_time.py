@@ -46,7 +46,7 @@ from scipy import integrate, interpolate, optimize
 from .._core.errors import AfmEhdError
 from ..physics import _checks
 from ..physics.adhesion import JKRAdhesion, MaugisDugdale
-from .contact import _Branch, _Contact, _pull_offs, contact_curve
+from .contact import _Branch, _Contact, _mode_error, _pull_offs, contact_curve
 from ._setup import serial_blas
 from .contact_results import ContactEvent, ContactRun
 from .errors import SnapInError
@@ -109,16 +109,19 @@ class _Table:
         estar = wall.response.plane_strain_modulus
         # a contact wide enough for the deepest indentation the run can reach (and the adhesive branch's ends)
         probe_cap = 0.5 * probe.domain_radius
-        a_hi = 0.0
+        a_hi, factor = 0.0, 1
         if depth > 0:
             L = getattr(wall, "total_thickness", None) or wall.thickness
             target = 1.1 * depth if L is None else min(1.1 * depth, 0.95 * L)
-            a_hi = float(contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes).contact_radius[0])
+            deepest = contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes)
+            a_hi = float(deepest.contact_radius[0])
+            # the basis that passed contact_curve's error control at the deepest state serves the whole table
+            factor = 2 ** deepest.stats.mode_refinements
         a_hi = max(a_hi, math.sqrt(R * 1e-9) if adhesion is None else 0.0)
         if adhesion is not None:  # twice JKR's radius at zero load
             a_hi = max(a_hi, 2.0 * (6.0 * math.pi * adhesion.work * R * R / (4.0 * estar / 3.0)) ** (1.0 / 3.0))
         a_hi = min(a_hi, probe_cap)
-        problem = _Contact(probe, wall, adhesion, modes)
+        problem = _Contact(probe, wall, adhesion, modes, mode_factor=factor)
         branch = _Branch(problem)
         a_end, self.load_end = 0.0, None
         if adhesion is not None:
@@ -133,6 +136,8 @@ class _Table:
         sols = [branch.at(float(x)) for x in a]
         d = np.array([x.indentation for x in sols])
         F = np.array([x.force for x in sols])
+        # the basis' error estimate at the table's widest state (N against 2N modes), reported in the run's stats
+        self.modes_error = _mode_error(problem, probe, wall, adhesion, (), sols)
         self.solves = problem.solves
         # the drag varies slowly along the branch: every third state (and the last) carries it
         pick = sorted(set(range(1 if a_end > 0 else 0, a.size, 3)) | {a.size - 1})
@@ -361,7 +366,8 @@ def _result(run, rows, t0, table) -> ContactRun:
     cols = list(zip(*rows))
     base = None if run.cant is None else np.array(cols[1], dtype=float)
     stats = {"rhs_evaluations": run.rhs_calls, "contact_solves": table.solves,
-             "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
+             "table_radii": int(table.radii.size), "modes_error": table.modes_error,
+             "wall_time": _time.perf_counter() - t0}
     stats.update(run.extra_stats())
     return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
                       np.array(cols[5]), tuple(cols[6]), tuple(run.events), stats)
