@@ -96,11 +96,13 @@ def test_output_times_follow_the_motion():
     assert _output_times(meas, 8)[0] == 0.5
 
 
-# Name and attribute checks the properties replaced; solvers/contact.py is edited on another branch
-# (issue 32's list there is left to after its merge).
-_CHECKS = re.compile(r'hasattr\([\w.]*wall\w*, "modulus"\)|getattr\([\w.]*wall\w*, "(thickness|poisson_ratio|is_rigid)"'
+# Name and attribute checks the properties replaced (the walls answer is_rigid, is_viscoelastic, thickness and
+# total_thickness; a Scene is recognised by its type, not by its attributes).
+_CHECKS = re.compile(r'hasattr\([\w.]*wall\w*, "modulus"\)|getattr\([\w.]*wall\w*, "(thickness|total_thickness|'
+                     r'poisson_ratio|is_rigid)"|getattr\([\w.]*response\w*, "plane_strain_modulus"'
+                     r'|hasattr\(target, "(probe|wall)"\)|getattr\(target, "surface_forces"'
                      r'|getattr\(\w+, "start_time"|motion\.name [!=]= "|\bm\.name [!=]= "')
-_NOT_YET = {"solvers/contact.py"}
+_NOT_YET = set()
 
 
 def test_no_name_or_attribute_checks_left():

@@ -97,8 +97,9 @@ def _estimate_length_scale(pressure) -> float:
 class _Wall:
     """Shared behaviour of the wall types (not public).
 
-    Every wall answers ``is_rigid``, ``is_viscoelastic`` and ``thickness``
-    (the top layer's [m], None for a half-space or a rigid wall), so callers
+    Every wall answers ``is_rigid``, ``is_viscoelastic``, ``thickness``
+    (the top layer's [m], None for a half-space or a rigid wall) and
+    ``total_thickness`` (all its layers' [m], None likewise), so callers
     ask the wall rather than test its type or its attributes.
     """
 
@@ -116,6 +117,12 @@ class _Wall:
     def is_viscoelastic(self) -> bool:
         """True for a wall whose modulus depends on frequency (it has ``modulus``, ``at_frequency``)."""
         return False
+
+    @property
+    def total_thickness(self) -> float | None:
+        """Thickness [m] of all the wall's deformable layers above its rigid base; None for a half-space or a rigid
+        wall (the bilayer adds its base layer)."""
+        return self.thickness
 
     def default_r_max(self, length_scale: float) -> float:
         """Outer grid radius [m] for a pressure of radial scale ``length_scale``.

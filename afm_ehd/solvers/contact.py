@@ -338,21 +338,23 @@ def _lu_solve(lu, rhs):
 def _unpack(target, wall, adhesion, surface_forces):
     from ..physics.surface_forces import validate_surface_forces
     from ..scene.bodies import PROBES
+    from ..scene.scene import Scene
+    from ..scene.walls import WALLS
 
     surface_forces = validate_surface_forces(surface_forces)
-    if wall is None and hasattr(target, "probe") and hasattr(target, "wall"):
+    if wall is None and isinstance(target, Scene):
         probe, wall = target.probe, target.wall
-        surface_forces = surface_forces or tuple(getattr(target, "surface_forces", ()))
+        surface_forces = surface_forces or tuple(target.surface_forces)
     else:
         probe = target
     if not isinstance(probe, tuple(PROBES.values())):
         raise TypeError(f"the first argument must be a Scene or a probe ({', '.join(c.__name__ for c in PROBES.values())}), "
                         f"got {type(probe).__name__} {_checks.shown(probe)}")
-    response = getattr(wall, "response", None)
-    if hasattr(wall, "modulus"):
+    is_wall = isinstance(wall, tuple(WALLS.values()))
+    if is_wall and wall.is_viscoelastic:
         raise TypeError(f"{type(wall).__name__}: viscoelastic creep in contact is not modelled by the static solver; "
                         "use wall.at_modulus(E) for the elastic wall of a chosen modulus")
-    if response is None or getattr(wall, "is_rigid", False) or response.plane_strain_modulus is None:
+    if not is_wall or wall.is_rigid:
         raise TypeError(f"wall must be an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer): a rigid wall "
                         f"cannot be indented, got {type(wall).__name__}")
     if adhesion is not None and not isinstance(adhesion, tuple(ADHESION_LAWS.values())):
@@ -374,7 +376,7 @@ def _check_modes(modes):
 
 
 def _thickness(wall):
-    return getattr(wall, "total_thickness", None) or getattr(wall, "thickness", None)
+    return wall.total_thickness
 
 
 def _check_indentation(wall, values, name):

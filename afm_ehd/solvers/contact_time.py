@@ -111,7 +111,7 @@ class _Table:
         probe_cap = 0.5 * probe.domain_radius
         a_hi, factor = 0.0, 1
         if depth > 0:
-            L = getattr(wall, "total_thickness", None) or wall.thickness
+            L = wall.total_thickness
             target = 1.1 * depth if L is None else min(1.1 * depth, 0.95 * L)
             deepest = contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes)
             a_hi = float(deepest.contact_radius[0])
@@ -250,7 +250,7 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
                              "simulate_contact (its crack edge has its own rate dependence); pass adhesion=None "
                              "for the creeping contact, or wall.at_modulus(E) for an elastic wall")
         wall = wall.at_modulus(wall.youngs_modulus)
-    if wall.is_rigid or getattr(wall.response, "plane_strain_modulus", None) is None:
+    if wall.is_rigid:
         raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
                         f"got {type(wall).__name__}")
     if scene.surface_forces and scene.wall.is_viscoelastic:
@@ -349,7 +349,7 @@ def _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
-        L = getattr(scene.wall, "total_thickness", None) or scene.wall.thickness
+        L = scene.wall.total_thickness
         why = (f" (the table stops at 0.95 of the layer thickness {L:.6g} m: linear elasticity needs "
                "indentations small against it)") if L is not None else ""
         raise ValueError(f"the apex reached {exc.Z:.6g} m, deeper than the contact table ({-table.z_min:.6g} m "
