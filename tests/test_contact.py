@@ -608,3 +608,30 @@ def test_chosen_modes_too_few_warn_naming_them():
     assert c.stats.modes == 4 and c.stats.modes_error > 1e-5
     c = contact_curve(ae.Sphere(5e-6), layer, [800e-9], modes=40)
     assert c.stats.modes_error < 1e-5
+
+
+@pytest.mark.parametrize("a_over_L", [40.0, pytest.param(200.0, marks=pytest.mark.slow)])
+def test_tranters_closed_form_of_the_basis_transforms_is_the_quadrature(a_over_L, monkeypatch):
+    """A contact many layer thicknesses wide takes the basis' Hankel transforms from Tranter's closed form
+    a^2 g_n j_2n(k a) instead of the quadrature in x = sin(theta) (whose cost grows as (a/L)^2): the two give the
+    same deflections, and the same contact, to 1e-10."""
+    from afm_ehd.numerics import contact_basis as cb
+    from afm_ehd.solvers.contact import _Contact
+
+    L = 0.1e-6
+    layer = ae.ElasticLayer(1e6, 0.3, L)
+    a = a_over_L * L
+    r = a * np.r_[np.linspace(0.0, 1.0, 7), 1.3, 2.0]
+    # (the closed form is taken: the quadrature would need more than CLOSED_FORM_RATIO points per mode)
+    assert 40 + 8 + math.ceil(cb.S_POINTS_PER_RADIAN * cb.REMAINDER_KL_MAX * a_over_L) > cb.CLOSED_FORM_RATIO * 40
+    closed = cb.EdgeBasis(layer.response, a, 40, span=2 * a)
+    monkeypatch.setattr(cb, "CLOSED_FORM_RATIO", 10**9)
+    quadrature = cb.EdgeBasis(layer.response, a, 40, span=2 * a)
+    m_q = quadrature.matrix(r)
+    monkeypatch.undo()
+    m_c = closed.matrix(r)
+    assert np.max(np.abs(m_c - m_q)) < 1e-10 * np.max(np.abs(m_q))
+    s_c = _Contact(ae.Sphere(0.05), layer, None, None).solve(a)
+    monkeypatch.setattr(cb, "CLOSED_FORM_RATIO", 10**9)
+    s_q = _Contact(ae.Sphere(0.05), layer, None, None).solve(a)
+    assert s_c.force == pytest.approx(s_q.force, rel=1e-10) and s_c.apex == pytest.approx(s_q.apex, rel=1e-10)

@@ -52,6 +52,10 @@ __all__ = ["EdgeBasis", "edge_values", "halfspace_disc_deflection"]
 #: to the deflection operator's 1e-9 (tests/test_contact.py compares the two); the panel operator's
 #: sixteen serve its wider range of sources and targets.
 MIN_K_PANELS_EDGE = 6
+#: The basis' Hankel transforms come from Tranter's closed form a^2 g_n j_2n(k a) (spherical Bessel functions, ~8x
+#: the cost of a J0 each) once the quadrature would need more than this many points per mode (a contact wider
+#: than about 30 layer thicknesses); below, from the quadrature in x = sin(theta).
+CLOSED_FORM_RATIO = 10
 #: Outside the contact the half-space part uses the hypergeometric series beyond this rho = r / a
 #: (1/rho^2 < 0.8, where it costs microseconds) and a graded ring-kernel quadrature inside it.
 FAR_RHO = 1.12
@@ -147,12 +151,17 @@ class EdgeBasis:
         # in x = sin(theta), where the integrand is smooth (Tranter's closed form g_n j_2n(k a) needs spherical
         # Bessel functions of every order, 10x the cost of these J0)
         q = self.modes + 8 + int(math.ceil(S_POINTS_PER_RADIAN * k_max * self.a))
-        t, _, wt = quad.gauss_legendre_unit(q)
-        theta = 0.5 * math.pi * t
-        x = np.sin(theta)
-        wq = 0.5 * math.pi * wt * x * self.a**2
-        basis = special.eval_jacobi(self._n[None, :], 0.0, -0.5, (1.0 - 2.0 * x * x)[:, None])
-        tk = special.j0(np.outer(k, self.a * x)) @ (wq[:, None] * basis)
+        if q > CLOSED_FORM_RATIO * self.modes:
+            # a contact many thicknesses wide: the quadrature's (k points) x (q ~ k_max a) Bessel functions grow
+            # as (a/L)^2, Tranter's closed form a^2 g_n j_2n(k a) only as (a/L)^1.5 (k points x modes)
+            tk = self.a**2 * self._g[None, :] * special.spherical_jn(2 * self._n[None, :], (k * self.a)[:, None])
+        else:
+            t, _, wt = quad.gauss_legendre_unit(q)
+            theta = 0.5 * math.pi * t
+            x = np.sin(theta)
+            wq = 0.5 * math.pi * wt * x * self.a**2
+            basis = special.eval_jacobi(self._n[None, :], 0.0, -0.5, (1.0 - 2.0 * x * x)[:, None])
+            tk = special.j0(np.outer(k, self.a * x)) @ (wq[:, None] * basis)
         self._rules[span] = (k, weight, tk)
         return self._rules[span]
 

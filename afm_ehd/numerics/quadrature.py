@@ -11,6 +11,7 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial import legendre
+from scipy import special
 
 
 def _read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -21,6 +22,10 @@ def _read_only(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return arrays
 
 
+#: Rules with more points than this come from scipy's O(n) algorithm (rules up to it are bitwise unchanged).
+LARGE_RULE = 400
+
+
 @lru_cache(maxsize=None)
 def gauss_legendre_unit(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """n-point Gauss-Legendre rule on [0, 1]: ``(u, 1 - u, weights)``, read-only (cached).
@@ -28,9 +33,16 @@ def gauss_legendre_unit(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Cached because the Hankel-space operator asks for one rule per panel, of
     orders up to about a thousand for thin layers, where ``leggauss`` costs
     0.2 s (the twelve rules of a thin bilayer's first ``describe()``, orders 16
-    to 1072, took 0.3 s of its 1.1 s).
+    to 1072, took 0.3 s of its 1.1 s). Beyond ``LARGE_RULE`` points scipy's
+    ``roots_legendre`` (asymptotic nodes, Newton-polished: O(n)) replaces
+    ``leggauss`` (a dense eigenvalue problem, O(n^3): 5.1 s at n = 2000
+    against 0.1 s, which made wide contacts on thin layers cost ~(a/L)^3);
+    both integrate polynomials and cos(50 x) to 1e-12 at n = 4000.
     """
-    x, w = legendre.leggauss(n)
+    if n > LARGE_RULE:
+        x, w = special.roots_legendre(n)
+    else:
+        x, w = legendre.leggauss(n)
     u = 0.5 * (1.0 + x)
     v = 0.5 * (1.0 - x)
     return _read_only(u, v, 0.5 * w)
