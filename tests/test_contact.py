@@ -149,8 +149,10 @@ def test_blunted_cone_on_a_half_space_is_sneddons_solution():
     c = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), contact_radii=a)
     ref = np.array([sneddon(x) for x in a])
     assert c.indentation[0] / ref[0, 0] - 1 == pytest.approx(0, abs=1e-10)  # on the cap: the exact sphere
-    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
-    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
+    # (the basis' error control refines 48 modes, which left 5.4e-4 at a = 100 r_t, to 96: 1.3e-4)
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 3e-4
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 3e-4
+    assert c.stats.mode_refinements == 1 and c.stats.modes == 96
     by_depth = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), [ref[2, 0]])
     assert by_depth.force[0] == pytest.approx(ref[2, 1], rel=1e-3) and c.stats.penetration == 0.0
 
