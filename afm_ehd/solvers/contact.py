@@ -407,7 +407,7 @@ def _mode_error(problem, probe, wall, adhesion, surface_forces, sols) -> float:
         problem.solves += 1
         d_scale = max(abs(sol.indentation), float(probe.height(sol.a)), 1e-300)
         err = max(err, abs(other.force - sol.force) / f_scale, abs(other.indentation - sol.indentation) / d_scale)
-    return err
+    return float(err)
 
 
 # ---------------------------------------------------------------------------------------------------------------
