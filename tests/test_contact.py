@@ -149,8 +149,10 @@ def test_blunted_cone_on_a_half_space_is_sneddons_solution():
     c = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), contact_radii=a)
     ref = np.array([sneddon(x) for x in a])
     assert c.indentation[0] / ref[0, 0] - 1 == pytest.approx(0, abs=1e-10)  # on the cap: the exact sphere
-    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 1e-3
-    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 1e-3
+    # (the basis' error control refines 48 modes, which left 5.4e-4 at a = 100 r_t, to 96: 1.3e-4)
+    assert np.max(np.abs(c.indentation / ref[:, 0] - 1)) < 3e-4
+    assert np.max(np.abs(c.force / ref[:, 1] - 1)) < 3e-4
+    assert c.stats.mode_refinements == 1 and c.stats.modes == 96
     by_depth = contact_curve(probe, ae.ElasticHalfSpace(E, 0.5), [ref[2, 0]])
     assert by_depth.force[0] == pytest.approx(ref[2, 1], rel=1e-3) and c.stats.penetration == 0.0
 
@@ -572,3 +574,66 @@ def test_indentation_below_the_onset_of_contact_over_a_double_layer_is_refused_n
     assert onset.indentation[0] > 0 and onset.force[0] > 0 and onset.stats.penetration == 0.0
     with pytest.raises(ValueError, match=r"indentation 1e-08 m is below the onset of contact \(3\.99"):
         contact_curve(probe, wall, [1e-8, 6e-8], surface_forces=[law])
+
+
+# -- the basis size under error control ---------------------------------------------------------------------------
+
+def test_too_few_modes_are_refined_and_the_estimate_is_honest(monkeypatch):
+    """With the automatic basis made deliberately too small (3 modes on a layer at a/L up to 2.9: the force 5e-4 off, estimated 1.7e-2), the curve is solved
+    again with twice the modes until the estimate (N against 2N at the widest state) is below MODES_RTOL; the
+    refined curve is the default one to that tolerance, and the unrefined curve's estimate is at least half its
+    true error."""
+    from afm_ehd.solvers import contact as C
+
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    d = np.linspace(20e-9, 800e-9, 6)  # a / L up to 2.9
+    ref = contact_curve(ae.Sphere(5e-6), layer, d)
+    assert ref.stats.modes_error < C.MODES_RTOL and ref.stats.mode_refinements == 0
+    monkeypatch.setattr(C._Contact, "_base_modes", lambda self, a, c=None: 3)
+    monkeypatch.setattr(C, "MODE_REFINEMENTS", 0)
+    with pytest.warns(ae.AccuracyWarning, match="changes by"):
+        crude = contact_curve(ae.Sphere(5e-6), layer, d)
+    true_err = np.max(np.abs(crude.force - ref.force)) / ref.force.max()
+    assert true_err > 1e-4 and crude.stats.modes_error > 0.5 * true_err and crude.stats.modes == 3
+    monkeypatch.setattr(C, "MODE_REFINEMENTS", 3)
+    fine = contact_curve(ae.Sphere(5e-6), layer, d)
+    assert fine.stats.mode_refinements >= 2 and fine.stats.modes_error < C.MODES_RTOL
+    assert np.max(np.abs(fine.force / ref.force - 1)) < C.MODES_RTOL
+
+
+def test_chosen_modes_too_few_warn_naming_them():
+    """modes=4 on a layer at a/L ~ 2: not refined (the user's choice) but warned, naming the count and the estimate;
+    enough modes do not warn."""
+    layer = ae.ElasticLayer(E, 0.45, 1e-6)
+    with pytest.warns(ae.AccuracyWarning, match=r"with modes=4 the force or indentation changes by .* of its scale"):
+        c = contact_curve(ae.Sphere(5e-6), layer, [800e-9], modes=4)
+    assert c.stats.modes == 4 and c.stats.modes_error > 1e-5
+    c = contact_curve(ae.Sphere(5e-6), layer, [800e-9], modes=40)
+    assert c.stats.modes_error < 1e-5
+
+
+@pytest.mark.parametrize("a_over_L", [40.0, pytest.param(200.0, marks=pytest.mark.slow)])
+def test_tranters_closed_form_of_the_basis_transforms_is_the_quadrature(a_over_L, monkeypatch):
+    """A contact many layer thicknesses wide takes the basis' Hankel transforms from Tranter's closed form
+    a^2 g_n j_2n(k a) instead of the quadrature in x = sin(theta) (whose cost grows as (a/L)^2): the two give the
+    same deflections, and the same contact, to 1e-10."""
+    from afm_ehd.numerics import contact_basis as cb
+    from afm_ehd.solvers.contact import _Contact
+
+    L = 0.1e-6
+    layer = ae.ElasticLayer(1e6, 0.3, L)
+    a = a_over_L * L
+    r = a * np.r_[np.linspace(0.0, 1.0, 7), 1.3, 2.0]
+    # (the closed form is taken: the quadrature would need more than CLOSED_FORM_RATIO points per mode)
+    assert 40 + 8 + math.ceil(cb.S_POINTS_PER_RADIAN * cb.REMAINDER_KL_MAX * a_over_L) > cb.CLOSED_FORM_RATIO * 40
+    closed = cb.EdgeBasis(layer.response, a, 40, span=2 * a)
+    monkeypatch.setattr(cb, "CLOSED_FORM_RATIO", 10**9)
+    quadrature = cb.EdgeBasis(layer.response, a, 40, span=2 * a)
+    m_q = quadrature.matrix(r)
+    monkeypatch.undo()
+    m_c = closed.matrix(r)
+    assert np.max(np.abs(m_c - m_q)) < 1e-10 * np.max(np.abs(m_q))
+    s_c = _Contact(ae.Sphere(0.05), layer, None, None).solve(a)
+    monkeypatch.setattr(cb, "CLOSED_FORM_RATIO", 10**9)
+    s_q = _Contact(ae.Sphere(0.05), layer, None, None).solve(a)
+    assert s_c.force == pytest.approx(s_q.force, rel=1e-10) and s_c.apex == pytest.approx(s_q.apex, rel=1e-10)

@@ -20,6 +20,9 @@ quasi-static contact coupling:
   ``C = 6 pi mu R^2 / max(Z, h_c)``, the rigid-wall drag: the wall's elastic
   flattening of the film (the elastohydrodynamics of :func:`simulate`) is
   not part of this run.
+* The scene's surface forces act out of contact on the wall deformed by them
+  at rest (:mod:`afm_ehd.solvers.contact_outside`); contact starts where
+  that static branch ends (the wall's snap-in) or at the undeformed wall.
 * With a cantilever the apex height follows from the massless spring
   balance ``k (Z - Z_rest) = F_static + F_drag``, an ODE in ``Z`` integrated
   under error control (scipy's LSODA); snap-in (the force jumping to the
@@ -43,7 +46,8 @@ from scipy import integrate, interpolate, optimize
 from .._core.errors import AfmEhdError
 from ..physics import _checks
 from ..physics.adhesion import JKRAdhesion, MaugisDugdale
-from .contact import _Branch, _Contact, _pull_offs, contact_curve
+from .contact import _Branch, _Contact, _mode_error, _pull_offs, contact_curve
+from ._setup import serial_blas
 from .contact_results import ContactEvent, ContactRun
 from .errors import SnapInError
 
@@ -105,16 +109,19 @@ class _Table:
         estar = wall.response.plane_strain_modulus
         # a contact wide enough for the deepest indentation the run can reach (and the adhesive branch's ends)
         probe_cap = 0.5 * probe.domain_radius
-        a_hi = 0.0
+        a_hi, factor = 0.0, 1
         if depth > 0:
-            L = getattr(wall, "total_thickness", None) or wall.thickness
+            L = wall.total_thickness
             target = 1.1 * depth if L is None else min(1.1 * depth, 0.95 * L)
-            a_hi = float(contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes).contact_radius[0])
+            deepest = contact_curve(probe, wall, [target], adhesion=adhesion, modes=modes)
+            a_hi = float(deepest.contact_radius[0])
+            # the basis that passed contact_curve's error control at the deepest state serves the whole table
+            factor = 2 ** deepest.stats.mode_refinements
         a_hi = max(a_hi, math.sqrt(R * 1e-9) if adhesion is None else 0.0)
         if adhesion is not None:  # twice JKR's radius at zero load
             a_hi = max(a_hi, 2.0 * (6.0 * math.pi * adhesion.work * R * R / (4.0 * estar / 3.0)) ** (1.0 / 3.0))
         a_hi = min(a_hi, probe_cap)
-        problem = _Contact(probe, wall, adhesion, modes)
+        problem = _Contact(probe, wall, adhesion, modes, mode_factor=factor)
         branch = _Branch(problem)
         a_end, self.load_end = 0.0, None
         if adhesion is not None:
@@ -129,6 +136,8 @@ class _Table:
         sols = [branch.at(float(x)) for x in a]
         d = np.array([x.indentation for x in sols])
         F = np.array([x.force for x in sols])
+        # the basis' error estimate at the table's widest state (N against 2N modes), reported in the run's stats
+        self.modes_error = _mode_error(problem, probe, wall, adhesion, (), sols)
         self.solves = problem.solves
         # the drag varies slowly along the branch: every third state (and the last) carries it
         pick = sorted(set(range(1 if a_end > 0 else 0, a.size, 3)) | {a.size - 1})
@@ -241,13 +250,13 @@ def _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff):
                              "simulate_contact (its crack edge has its own rate dependence); pass adhesion=None "
                              "for the creeping contact, or wall.at_modulus(E) for an elastic wall")
         wall = wall.at_modulus(wall.youngs_modulus)
-    if wall.is_rigid or getattr(wall.response, "plane_strain_modulus", None) is None:
+    if wall.is_rigid:
         raise TypeError(f"simulate_contact needs an elastic wall (ElasticHalfSpace, ElasticLayer, ElasticBilayer), "
                         f"got {type(wall).__name__}")
-    if scene.surface_forces:
-        raise ValueError(f"simulate_contact does not take surface forces yet (the scene has "
-                         f"{', '.join(f.name for f in scene.surface_forces)}); model adhesion with adhesion="
-                         "MaugisDugdale(...) or JKRAdhesion(...), or run the scene out of contact with simulate")
+    if scene.surface_forces and scene.wall.is_viscoelastic:
+        raise ValueError(f"simulate_contact takes surface forces ({', '.join(f.name for f in scene.surface_forces)})"
+                         f" on elastic walls only, got {type(scene.wall).__name__}; pass wall.at_modulus(E) for an "
+                         "elastic wall, or a scene without surface forces for the creeping contact")
     if scene.slip is not None:
         raise ValueError("simulate_contact does not take slip yet; pass a scene with slip=None")
     if adhesion is not None and not isinstance(adhesion, (MaugisDugdale, JKRAdhesion)):
@@ -276,7 +285,8 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     scene : Scene
         A sphere over an elastic wall (half-space, layer, bilayer), with or
         without a cantilever (the motion then drives its base, which may pass
-        the wall). No surface forces or slip (yet).
+        the wall). Its surface forces act out of contact, on the wall
+        deformed by them at rest (elastic walls only); no slip (yet).
     adhesion : MaugisDugdale or JKRAdhesion, optional
         Adhesion law of the contact; None for a non-adhesive contact.
     preset : {"fast", "default", "accurate"}
@@ -317,6 +327,11 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
                          f"{_checks.shown(formulation)} with gap_floor = {_checks.shown(gap_floor)}")
     hc, samples = _check(scene, adhesion, preset, samples, on_snap_in, film_cutoff)
     t0 = _time.perf_counter()
+    with serial_blas():  # small dense solves (contact table, static states): BLAS threads only contend
+        return _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t0)
+
+
+def _simulate_contact(scene, adhesion, preset, samples, on_snap_in, hc, modes, t0):
     rtol, n_table = PRESETS[preset]
     m, probe, R, mu = scene.motion, scene.probe, scene.probe.radius, scene.fluid.viscosity
     cant = scene.cantilever
@@ -335,15 +350,21 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
         e_table = rel.instantaneous_modulus if rel.instantaneous_modulus > 0 else scene.wall.youngs_modulus
         table = _Table(probe, scene.wall.at_modulus(e_table), None, depth, mu, hc, n_table, modes)
         run = CreepRunner(table, e_table, rel, R, mu, hc, m, cant, offset, rtol,
-                          rtol * 1e-2 * max(float(m.max_gap - m.min_gap), 1e-12))
-        run.result = _Runner.result.__get__(run)
+                          rtol * 1e-2 * max(float(m.max_gap - m.min_gap), 1e-12),
+                          half_space=scene.wall.thickness is None)
     else:
         table = _Table(probe, scene.wall, adhesion, depth, mu, hc, n_table, modes)
-        run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol)
+        outside = None
+        if scene.surface_forces:
+            from .contact_outside import OutsideForces
+
+            # the apex rises above its rest height only by what a repulsion lifts it: twice the rest height covers it
+            outside = OutsideForces(probe, scene.fluid, scene.wall, scene.surface_forces, 2.0 * float(z_rest.max()))
+        run = _Runner(table, adhesion, R, mu, hc, m, cant, offset, rtol, outside)
     try:
         out = run.go(t_out, on_snap_in)
     except _Deeper as exc:
-        L = getattr(scene.wall, "total_thickness", None) or scene.wall.thickness
+        L = scene.wall.total_thickness
         why = (f" (the table stops at 0.95 of the layer thickness {L:.6g} m: linear elasticity needs "
                "indentations small against it)") if L is not None else ""
         raise ValueError(f"the apex reached {exc.Z:.6g} m, deeper than the contact table ({-table.z_min:.6g} m "
@@ -351,13 +372,26 @@ def simulate_contact(scene, *, adhesion=None, preset: str = "default", samples: 
     except _Stop as stop:
         raise SnapInError(f"{run.events[-1].kind} at t = {stop.t:.6g} s (apex height {stop.Z:.4g} m): the run stops "
                           "there (on_snap_in='stop'; pass 'jump' to go through contact)", gap=0.0, time=float(stop.t),
-                          partial=run.result(stop.rows, t0, t_out, table)) from None
-    return run.result(out, t0, t_out, table)
+                          partial=_result(run, stop.rows, t0, table)) from None
+    return _result(run, out, t0, table)
+
+
+def _result(run, rows, t0, table) -> ContactRun:
+    """The run's rows, events and statistics (``run``: a :class:`_Runner` or a ``CreepRunner``)."""
+    cols = list(zip(*rows))
+    base = None if run.cant is None else np.array(cols[1], dtype=float)
+    stats = {"rhs_evaluations": run.rhs_calls, "contact_solves": table.solves,
+             "table_radii": int(table.radii.size), "modes_error": table.modes_error,
+             "wall_time": _time.perf_counter() - t0}
+    stats.update(run.extra_stats())
+    return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
+                      np.array(cols[5]), tuple(cols[6]), tuple(run.events), stats)
 
 
 class _Runner:
-    def __init__(self, table, adhesion, R, mu, hc, motion, cant, offset, rtol):
+    def __init__(self, table, adhesion, R, mu, hc, motion, cant, offset, rtol, outside=None):
         self.tb, self.adh, self.R, self.mu, self.hc = table, adhesion, R, mu, hc
+        self.outside = outside
         self.m, self.cant, self.offset, self.rtol = motion, cant, offset, rtol
         self.events = []
         span = float(motion.max_gap - motion.min_gap)
@@ -367,13 +401,20 @@ class _Runner:
         # out of contact the wall is undeformed: contact starts where the apex reaches it (or, without adhesion,
         # the table's first indentation, ~1e-6 of the deepest); it ends at the top of the branch, z_max
         self.z_touch = min(0.0, table.z_max)
+        if outside is not None:
+            # with surface forces the static branch out of contact ends where the wall snaps onto the probe (its
+            # fold), or at the undeformed wall
+            self.z_touch = max(self.z_touch, outside.touch)
 
     # -- the static force and drag of a state --------------------------------------------------------------------
     def state(self, Z, contact):
         """(contact radius, static force, drag coefficient)."""
         if contact:
             return self.tb.at(Z)
-        return 0.0, _outside_force(self.adh, self.R, Z), _drag_outside(self.mu, self.R, Z, self.hc)
+        F = _outside_force(self.adh, self.R, Z)
+        if self.outside is not None:
+            F += self.outside.force(Z)
+        return 0.0, F, _drag_outside(self.mu, self.R, Z, self.hc)
 
     def z_rest(self, t):
         return float(self.m.apex_height(t)) + self.offset
@@ -474,15 +515,10 @@ class _Runner:
             break
         return rows
 
-    def result(self, rows, t0, t_out, table):
-        cols = list(zip(*rows))
-        base = None if self.cant is None else np.array(cols[1], dtype=float)
-        stats = {"rhs_evaluations": self.rhs_calls, "contact_solves": table.solves,
-                 "table_radii": int(table.radii.size), "wall_time": _time.perf_counter() - t0}
-        if hasattr(self, "exact"):
-            stats["lee_radok_exact"] = self.exact
-        return ContactRun(np.array(cols[0]), base, np.array(cols[2]), np.array(cols[3]), np.array(cols[4]),
-                          np.array(cols[5]), tuple(cols[6]), tuple(self.events), stats)
+    def extra_stats(self) -> dict:
+        if self.outside is None:
+            return {}
+        return {"outside_solves": self.outside.solves, "outside_fold": self.outside.fold}
 
 
 class _Stop(AfmEhdError):
