@@ -1,7 +1,7 @@
 """Recovery study of E and nu on bonded layers of known thickness: thin to thick, compressible to not.
 
 Run:  nice python benchmarks/fitting_recovery_layers.py [--trials 100] [--ratios 0.1,1,10] [--nus 0.3,0.4,0.5]
-                                                        [--workers 2] [--out docs] [--fresh] [--docs-only]
+                                                        [--workers 2] [--out docs] [--fresh] [--refit] [--docs-only]
 
 The hard case of issue 24 on a grid: a bonded layer whose thickness L is
 known, L / D_c = 0.1 .. 10 with D_c the weak-coupling distance of the
@@ -126,6 +126,7 @@ def run_trial(task):
                    local_undetermined=[n for n in ident.undetermined if n not in ident.unreliable]
                    if ident is not None else [],
                    errorbars=bool(res.result.errorbars),
+                   on_bound=dict(ident.on_bound) if ident is not None else {},
                    profile=ident.profile if ident is not None else None)
     except Exception as exc:  # a failed fit is a result: stored and counted as a miss
         row["error"] = f"{type(exc).__name__}: {exc}"
@@ -163,8 +164,12 @@ def warned_at(row, limit):
 
 
 def determined_of(row):
-    """The combination a warned fit names as determined, by the identifiability analysis's rule from the stored
-    combinations: the one of smallest relative error, if that is within E's resolution (0.5)."""
+    """The combination a warned fit names as determined: as the fit recorded it (``determined``), else by the
+    identifiability analysis's rule from the stored combinations: the one of smallest relative error, if that is
+    within E's resolution (0.5). (The rule alone would name one for a fit that ended on a bound of nu, where the
+    analysis names none.)"""
+    if "determined" in row:
+        return row["determined"]
     combos = {k: v for k, v in (row.get("combinations") or {}).items() if v[0] and math.isfinite(v[1])}
     if not combos:
         return None
@@ -259,6 +264,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs"))
     ap.add_argument("--fresh", action="store_true")
+    ap.add_argument("--refit", action="store_true",
+                    help="drop the stored trials of the cells asked for (--ratios x --nus) and fit them again")
     ap.add_argument("--docs-only", action="store_true")
     ap.add_argument("--note", default="")
     ap.add_argument("--limit", type=float, default=PROFILE_MIN_RATIO,
@@ -276,6 +283,12 @@ def main(argv=None):
     if a.fresh and os.path.exists(path):
         os.remove(path)
     rows = load(a.out)
+    if a.refit:
+        cells = {cell_key(r, n) for r in ratios for n in nus}
+        rows = {k: v for k, v in rows.items() if k[0] not in cells}
+        with open(path, "w") as fh:  # the other cells' trials stay as they were
+            for row in rows.values():
+                fh.write(json.dumps(row) + "\n")
     tasks = [(r, n, s) for s in range(a.trials) for r in ratios for n in nus if (cell_key(r, n), s) not in rows]
     if tasks and not a.docs_only:
         t0 = time.perf_counter()

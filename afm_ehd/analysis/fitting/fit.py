@@ -18,7 +18,7 @@ from .scaling import Scaling
 from .identifiability import analyse, scaled_jacobian
 from .jacobian import EvaluationLog, fit_dfun, jacobian_at
 from .models import get_model
-from .parameters import check_parameters, make_parameters
+from .parameters import PARAMETERS, check_parameters, make_parameters
 
 __all__ = ["Dataset", "fit", "guess_parameters", "ON_MODEL_ERROR", "recorded_gaps", "SIGN_SYMMETRIC",
            "fold_sign_symmetric"]
@@ -588,6 +588,40 @@ def _warn(ident, result):
             v, se = ident.combinations[ident.determined]
             msg += (f"; the data determine {ident.determined} = {v:.4g} +/- {se:.2g} Pa -- report "
                     f"result.combination({ident.determined!r}) or fix nu")
+        elif ident.on_bound and n in ("E", "nu") and "E" in ident.names and "nu" in ident.names:
+            msg += _at_bound_note(ident, result)
         else:
             msg += "; fix it or add data that constrain it"
         warnings.warn(IdentifiabilityWarning(msg), stacklevel=3)
+
+
+#: A reduced chi-square above this, at a fit that ends on a bound, is quoted in the warning as a sign of a wrong
+#: minimum (for 73 degrees of freedom P(redchi > 2) ~ 1e-7 when the errors are right).
+POOR_REDCHI = 2.0
+
+
+def _at_bound_note(ident, result) -> str:
+    """What a fit of E and nu ended on a bound does say: which bound, what that means for the layer, and the
+    other free parameters with the bounded ones held there -- never a combination (its error would be that of a
+    point the data push beyond the bound; a combination infinite at the truth, M at nu = 1/2, was named so)."""
+    parts = []
+    for name, (side, b) in ident.on_bound.items():
+        what = f"{name} = {result.params[name].value:.4g} ends on its {side} bound {b:.6g}"
+        if name == "nu" and b == 0.5:
+            what += " (the layer behaves as incompressible: M is infinite there, G = E/3)"
+        parts.append(what)
+    msg = "; " + ", ".join(parts) + ", so no combination of E and nu is named"
+    held = [(k, v, se) for k, (v, se) in ident.held.items() if k in ("E", "nu")]
+    shown = ", ".join(f"{k} = {v:.4g} +/- {se:.2g}" + (" Pa" if k == "E" else "") for k, v, se in held)
+    if held:
+        msg += f"; with {' and '.join(ident.on_bound)} held there the data give {shown}"
+        E_held = dict((k, (v, se)) for k, v, se in held).get("E")
+        if E_held is not None and not E_held[1] <= PARAMETERS["E"].resolution * abs(E_held[0]):
+            msg += " (E not determined either)"
+    redchi = float(getattr(result, "redchi", math.nan))
+    if redchi > POOR_REDCHI:
+        msg += (f"; the reduced chi-square is {redchi:.3g}: if the errors are right, the model at this bound does "
+                "not describe the data (a wrong minimum) -- start the fit from nu near the other bound, or fix nu")
+    else:
+        msg += "; fix nu at the bound (or another known value) and report E"
+    return msg

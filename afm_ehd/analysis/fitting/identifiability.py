@@ -84,6 +84,18 @@ class Identifiability:
     unreliable : tuple of str
         Free parameters whose standard errors that profile contradicts (E
         and nu; also listed in ``undetermined``).
+    on_bound : dict
+        Free parameters that end on one of their bounds (within the
+        difference step, ``STEP`` of their resolution scale): name ->
+        ``(side, bound)``, side ``"lower"`` or ``"upper"``. The minimiser
+        stopped there, not at a minimum, so no elastic combination is named
+        (``determined`` is None): its error would be that of a point the
+        data push beyond the bound.
+    held : dict
+        When some parameters are on a bound: name -> ``(value, standard
+        error)`` of each other free parameter with those held at their
+        bounds (the fit as if they were fixed there), e.g. E with nu held at
+        0.5 for a layer that behaves as incompressible.
     """
 
     names: tuple
@@ -99,6 +111,8 @@ class Identifiability:
     covariance: np.ndarray | None = None
     profile: dict | None = None
     unreliable: tuple = ()
+    on_bound: dict = field(default_factory=dict)
+    held: dict = field(default_factory=dict)
 
     def report(self) -> str:
         """Plain-text summary."""
@@ -114,6 +128,10 @@ class Identifiability:
             lines.append("  chi-square profile of nu at 2 SE (rise / t^2, 1 if quadratic): " + ", ".join(
                 f"nu = {nu:.4g}: {rise / (t * t):.2g}" for nu, t, rise in self.profile["sides"])
                 + ("" if self.profile["reliable"] else "  STANDARD ERRORS OF E, nu UNRELIABLE"))
+        for n, (side, b) in self.on_bound.items():
+            lines.append(f"  {n} ends on its {side} bound {b:.6g}" + (
+                "; with it held there: " + ", ".join(f"{k} = {v:.5g} +/- {se:.3g}" for k, (v, se) in self.held.items())
+                if self.held else ""))
         for d in self.null_directions:
             lines.append("  undetermined direction: " + ", ".join(f"{v:+.3f} {k}" for k, v in d.items()))
         if self.combinations:
@@ -235,11 +253,40 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
             if not math.isfinite(var):
                 continue
             combos[key] = (float(val), math.sqrt(max(var, 0.0)))
-        if combos and ("E" in undetermined or "nu" in undetermined):
+    on_bound = _on_bound(values, names, scales, bounds)
+    held = _held(names, J * f, scales, values, on_bound) if on_bound else {}
+    if "E" in names and "nu" in names:
+        if combos and ("E" in undetermined or "nu" in undetermined) and not on_bound:
             best = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
             # named only if measured: a relative error within E's resolution (a film too thin or too stiff
             # to deform measurably under the gaps determines no elastic constant, and naming one misleads)
+            # and never at a bound: a fit of a 68 nm incompressible layer (L / D_c = 1, nu = 0.5) that slid to
+            # nu = 0 named M = 3.06e7 +/- 1.9e6 Pa, whose truth is infinite (8 of 100 trials, 0 % coverage)
             if combos[best][1] <= PARAMETERS["E"].resolution * abs(combos[best][0]):
                 determined = best
     return Identifiability(names, scales, s, rank, cond, stderr, undetermined, nulls, combos, determined, cov,
-                           profile, unreliable)
+                           profile, unreliable, on_bound, held)
+
+
+def _on_bound(values, names, scales, bounds) -> dict:
+    """name -> (side, bound) for the free parameters within a difference step (STEP * scale) of a bound."""
+    out = {}
+    for n, t in zip(names, scales):
+        lo, hi = (bounds or {}).get(n, (-math.inf, math.inf))
+        for side, b in (("lower", lo), ("upper", hi)):
+            if b is not None and math.isfinite(b) and abs(values[n] - b) <= STEP * t:
+                out[n] = (side, float(b))
+    return out
+
+
+def _held(names, Ju, scales, values, on_bound) -> dict:
+    """Value and standard error of each free parameter not on a bound, with those on one held there: the
+    covariance of the remaining columns of the scaled Jacobian ``Ju`` (already over sqrt(redchi))."""
+    keep = [j for j, n in enumerate(names) if n not in on_bound]
+    if not keep:
+        return {}
+    U, s, Vt = np.linalg.svd(Ju[:, keep], full_matrices=False)
+    if not s.size or not s[-1] > s[0] * NULL_RCOND:
+        return {names[j]: (float(values[names[j]]), math.inf) for j in keep}
+    var = np.diag((Vt.T / s**2) @ Vt)
+    return {names[j]: (float(values[names[j]]), float(math.sqrt(v) * scales[j])) for j, v in zip(keep, var)}
