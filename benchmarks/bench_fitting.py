@@ -31,11 +31,13 @@ identifiability analysis. CPU time per fit, best of --repeat runs of 40 fits.
 Thin layer, 75 rows (``--hard``; ``--hard-only`` skips the rest): the hard case of issue 24, a 100 nm
 layer (E = 1 MPa, nu = 0.4) on 25 gaps 5..50 nm x 30, 300, 3000 Hz, noise 1 %, E, nu and the offset free
 from 0.7 E, nu = 0.35, offset 0. Reported: CPU time per Levenberg-Marquardt iteration (the fit's CPU time
-after the guess, identifiability analysis included, over the iterations: the model Jacobians less the two
-outside the minimiser) against (one model evaluation) x (free parameters + 1), the cost of an iteration
-with forward differences; the target (issue 24) is a ratio <= 2. A model evaluation
-is the mean CPU time of ``predict`` during that fit (it includes the operator rebuilt for a new nu). The
-same fit with lmfit's forward differences (the model's Jacobian declined) follows, for comparison.
+after the guess, identifiability analysis included, over the iterations) against (one model evaluation) x (free parameters + 1), the cost of an iteration
+with forward differences; the target (issue 24) is a ratio <= 2. Iterations are MINPACK's Jacobians (the
+calls of lmfit's Dfun less scipy's shape check at the start). A model evaluation is given two ways: the
+mean CPU time of ``predict`` during that fit (it includes the grids built at the start and the operators
+rebuilt for a new nu or a far E: 2 of 13 evaluations cost 0.3-0.7 s, the others ~25 ms) and the median
+(a warm evaluation, the stricter ratio). The same fit with lmfit's forward differences (the model's
+Jacobian declined) follows, for comparison.
 
 Targets (issue 12, one core): the 3-parameter G* fit under 5 s; the force-curve fit under 60 s.
 The machine may be shared: the load average is printed; times are the best of
@@ -211,11 +213,32 @@ def hard_case_benchmark(repeat):
 
 
 def _hard_case_fit(data, L, nu, repeat, jacobian):
+    import lmfit
+
     best = None
     for _ in range(max(1, repeat)):
         model = GStarModel(R, "layer")
         ev, jac = {"t": 0.0, "n": 0}, {"t": 0.0, "n": 0}
-        model.predict = timed(model.predict, ev, time.process_time)
+        each = []  # CPU time of every evaluation, for the median (a warm one: no grid or operator built)
+
+        def predict(*args, _inner=model.predict):
+            c = time.process_time()
+            try:
+                return _inner(*args)
+            finally:
+                each.append(time.process_time() - c)
+
+        model.predict = timed(predict, ev, time.process_time)
+        # Levenberg-Marquardt's iterations: the Jacobians lmfit hands to MINPACK, less scipy's shape check at the
+        # start (counted where lmfit asks, so a Jacobian the fit answers from its memo still counts)
+        dfun_calls = {"n": 0}
+        inner_jac = lmfit.Minimizer._jacobian
+
+        def counted(self, *args, **kws):
+            dfun_calls["n"] += 1
+            return inner_jac(self, *args, **kws)
+
+        lmfit.Minimizer._jacobian = counted
         if jacobian == "model":
             model.jacobian = timed(model.jacobian, jac, time.process_time)
         else:  # the model declines (returns None): fit falls back to lmfit's forward differences
@@ -224,26 +247,31 @@ def _hard_case_fit(data, L, nu, repeat, jacobian):
                                   values={"L": L, "viscosity": MU, "E": 0.7e6})
         params["nu"].value = 0.35
         ev0 = dict(ev)
+        each.clear()
         c0 = time.process_time()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = fit(data, params, model=model)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = fit(data, params, model=model)
+        finally:
+            lmfit.Minimizer._jacobian = inner_jac
         cpu = time.process_time() - c0
         n_eval, t_eval = ev["n"] - ev0["n"], ev["t"] - ev0["t"]
-        # iterations: the model Jacobians less the two outside Levenberg-Marquardt (fit's check at the start,
-        # the identifiability analysis at the end), or lmfit's forward differences: (n + 1) evaluations each
+        # iterations: MINPACK's Jacobians, or lmfit's forward differences: (n + 1) evaluations each
         free = len([p for p in res.params.values() if p.vary and p.expr is None])
-        iters = max(1, jac["n"] - 2) if jac["n"] else max(1, round(n_eval / (free + 1)))
-        per_eval = t_eval / max(n_eval, 1)
+        iters = max(1, dfun_calls["n"] - 1) if dfun_calls["n"] else max(1, round(n_eval / (free + 1)))
+        per_eval, warm = t_eval / max(n_eval, 1), float(np.median(each)) if each else float("nan")
         ratio = (cpu / iters) / (per_eval * (free + 1))
+        ratio_warm = (cpu / iters) / (warm * (free + 1))
         if best is None or cpu < best[0]:
-            best = (cpu, res, iters, n_eval, per_eval, ratio, free, jac)
-    cpu, res, iters, n_eval, per_eval, ratio, free, jac = best
+            best = (cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm)
+    cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm = best
     print(f"\nthin layer L=100nm nu=0.4, 75 rows: E, nu, offset: {cpu:.2f} s CPU for fit + identifiability "
           f"(Jacobian: {res.jacobian}), {iters} iterations, {n_eval} model "
-          f"evaluations of {per_eval * 1e3:.1f} ms CPU each, {jac['n']} model Jacobians of "
-          f"{jac['t'] / max(jac['n'], 1) * 1e3:.1f} ms; per iteration {cpu / iters * 1e3:.0f} ms = {ratio:.2f} x "
-          f"(one evaluation x {free + 1}); target <= 2: {'met' if ratio <= 2 else 'NOT met'}")
+          f"evaluations of {per_eval * 1e3:.1f} ms CPU each (median {warm * 1e3:.1f} ms), {jac['n']} model "
+          f"Jacobians of {jac['t'] / max(jac['n'], 1) * 1e3:.1f} ms; per iteration {cpu / iters * 1e3:.0f} ms = "
+          f"{ratio:.2f} x (one mean evaluation x {free + 1}), {ratio_warm:.2f} x (one median evaluation x "
+          f"{free + 1}); target <= 2: {'met' if max(ratio, ratio_warm) <= 2 else 'NOT met'} (both)")
     for n, t in (("E", 1e6), ("nu", nu), ("offset", 0.0)):
         print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}")
 

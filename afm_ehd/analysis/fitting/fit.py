@@ -360,7 +360,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         jac = None
         if dfun is not None:
             if identifiability and free:
-                jac = jacobian_at(sets, scaling, best, free, sizes)
+                jac = jacobian_at(sets, scaling, best, free, sizes, getattr(dfun, "memo", None))
         else:
             jac = _reused_jacobian(log, best, free)
         if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):

@@ -18,11 +18,12 @@ parameters have no column. lmfit applies its own bound transformation on top.
 """
 from __future__ import annotations
 
+import lmfit
 import numpy as np
 
 from ...solvers.errors import OutsideModelError
 
-__all__ = ["provides_jacobian", "si_jacobian", "tied_derivatives", "make_dfun"]
+__all__ = ["provides_jacobian", "si_jacobian", "tied_derivatives", "make_dfun", "JacobianMemo"]
 
 #: Relative step (of max(|u|, 1)) in internal units for the derivatives of tied expressions.
 TIE_STEP = 1e-6
@@ -95,25 +96,62 @@ def si_jacobian(sets, values: dict, free, sizes, tied=None, penalise=False):
     return np.vstack(blocks) if blocks else np.zeros((0, len(free)))
 
 
-def make_dfun(sets, scaling, free, sizes, *, col_deriv=False, penalise=False):
+class JacobianMemo:
+    """The last few SI Jacobians of one fit, keyed by the exact internal values of every parameter and the free
+    names: a point asked for again is answered without a model run. Levenberg-Marquardt asks three times at
+    the start (:func:`fit_dfun`'s check, scipy's shape check, MINPACK's first iteration) -- 2 of 9 model
+    Jacobians of a 6-iteration G* fit -- and the identifiability analysis asks at the solution, where MINPACK
+    took one if its last step was rejected."""
+
+    def __init__(self, maxlen=3):
+        self.maxlen, self.entries = int(maxlen), []
+
+    @staticmethod
+    def key(internal: dict, free) -> tuple:
+        return tuple(free), tuple((n, float(v)) for n, v in internal.items())
+
+    def get(self, key):
+        for k, J in self.entries:
+            if k == key:
+                return J
+        return None
+
+    def put(self, key, J):
+        self.entries.append((key, J))
+        if len(self.entries) > self.maxlen:
+            self.entries.pop(0)
+
+
+def _memo_jacobian(memo, sets, scaling, internal, free, sizes, penalise):
+    """SI Jacobian at internal values ``internal`` for ``free``, from ``memo`` when it holds the point."""
+    key = None if memo is None else memo.key(internal, free)
+    J = None if key is None else memo.get(key)
+    if J is None:
+        tied = tied_derivatives(scaling, internal, free)
+        J = si_jacobian(sets, scaling.to_si(internal), free, sizes, tied, penalise)
+        if key is not None and J is not None:
+            memo.put(key, J)
+    return J
+
+
+def make_dfun(sets, scaling, free, sizes, *, col_deriv=False, penalise=False, memo=None):
     """lmfit ``Dfun(params)``: the Jacobian with respect to the internal (scaled) free parameters.
 
     The columns follow the parameters varying in the ``params`` lmfit passes (``free`` at the fit; fewer
-    when :func:`lmfit.conf_interval` refits with one held).
+    when :func:`lmfit.conf_interval` refits with one held). ``memo`` (a :class:`JacobianMemo`) answers a
+    point asked for again.
     """
 
     def dfun(pars, *args, **kws):
         free = [n for n, p in pars.items() if p.vary and p.expr is None]
         s = np.array([scaling.scale_of(n) for n in free])
-        internal = pars.valuesdict()
-        values = scaling.to_si(internal)
-        tied = tied_derivatives(scaling, internal, free)
-        J = si_jacobian(sets, values, free, sizes, tied, penalise)
+        J = _memo_jacobian(memo, sets, scaling, pars.valuesdict(), free, sizes, penalise)
         if J is None:
             raise ValueError("a model returned no Jacobian during the fit after providing one at the start")
         J = J * s[None, :]
         return J.T if col_deriv else J
 
+    dfun.memo = memo
     return dfun
 
 
@@ -123,18 +161,32 @@ def fit_dfun(sets, scaling, sizes, method, minimize_kws, penalise):
     free = [n for n, p in scaling.internal.items() if p.vary]
     if method != "leastsq" or minimize_kws.get("Dfun") is not None or not free or not provides_jacobian(sets):
         return None, free
-    start = {n: p.value for n, p in scaling.internal.items()}
-    J = si_jacobian(sets, scaling.to_si(start), free, sizes, tied_derivatives(scaling, start, free), penalise)
+    memo = JacobianMemo()
+    J = _memo_jacobian(memo, sets, scaling, _as_lmfit_passes(scaling.internal), free, sizes, penalise)
     if J is None or not np.all(np.isfinite(J)):
         return None, free
     return make_dfun(sets, scaling, free, sizes, col_deriv=bool(minimize_kws.get("col_deriv", False)),
-                     penalise=penalise), free
+                     penalise=penalise, memo=memo), free
 
 
-def jacobian_at(sets, scaling, values: dict, free, sizes):
-    """SI Jacobian at SI ``values`` (every parameter) for the identifiability analysis."""
-    internal = scaling.to_internal(values)
-    return si_jacobian(sets, scaling.to_si(internal), free, sizes, tied_derivatives(scaling, internal, free))
+def _as_lmfit_passes(internal) -> dict:
+    """The start values as lmfit hands them to ``Dfun``: through its bound transform and back (a bounded value
+    comes back an ulp or so off), so the start's Jacobian is taken once for this check, scipy's and MINPACK's."""
+    out = {}
+    for n, p in internal.items():
+        v = p.value
+        if p.vary:
+            q = lmfit.Parameter(n, value=p.value, min=p.min, max=p.max)
+            q.value = q.from_internal(q.setup_bounds())
+            v = q.value
+        out[n] = v
+    return out
+
+
+def jacobian_at(sets, scaling, values: dict, free, sizes, memo=None):
+    """SI Jacobian at SI ``values`` (every parameter) for the identifiability analysis (from ``memo``, the
+    fit's :class:`JacobianMemo`, when the minimiser took it there)."""
+    return _memo_jacobian(memo, sets, scaling, scaling.to_internal(values), free, sizes, False)
 
 
 class EvaluationLog:

@@ -45,9 +45,14 @@ PROFILE_STEP = 2.0
 #: Least-squares evaluations allowed for each side's minimisation over the other parameters.
 MAX_NFEV = 30
 #: Gauss-Newton steps with the Jacobian at the fit held fixed (when the caller has it), each one evaluation; they
-#: stop when the chi-square falls by less than CHORD_TOL.
+#: stop when the chi-square falls by less than CHORD_TOL, or when the decrease the next step predicts (the
+#: linear model's, ``|P r|^2`` with ``P`` the projector onto the Jacobian's columns) is below
+#: CHORD_PREDICTED x the reduced chi-square: the side's minimum is then taken as the chi-square less that
+#: prediction instead of being evaluated (on the 75-row G* fit of bench_fitting --hard: 4 evaluations for
+#: both sides instead of 8, rises within 4e-4 of converged least squares).
 CHORD_STEPS = 6
 CHORD_TOL = 1e-2
+CHORD_PREDICTED = 0.1
 #: Its tolerance on the relative change of the chi-square and of the parameters: the rise is wanted to a few
 #: per cent of t^2 = 4, i.e. ~0.1 in a chi-square of ~n_residuals.
 TOLERANCE = 1e-4
@@ -130,8 +135,11 @@ def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, sc
 
         try:
             if others and jacobian is not None:
-                r = _chord(res, np.array(x0), np.asarray(jacobian, float)[:, others] * np.array(sc)[None, :],
-                           np.array(lb), np.array(ub))
+                chi = _chord(res, np.array(x0), np.asarray(jacobian, float)[:, others] * np.array(sc)[None, :],
+                             np.array(lb), np.array(ub), CHORD_PREDICTED * redchi)
+                if math.isfinite(chi):
+                    sides.append((float(nu), float(t), float((chi - chi0) / redchi)))
+                continue
             elif others:
                 x0 = np.clip(np.array(x0), np.nextafter(np.array(lb), np.inf), np.nextafter(np.array(ub), -np.inf))
                 sol = least_squares(res, x0, bounds=(lb, ub), method="trf", max_nfev=MAX_NFEV,
@@ -151,19 +159,33 @@ def profile_nu(residual, values: dict, names, cov: np.ndarray, redchi: float, sc
     return {"sides": sides, "ratio": float(ratio), "reliable": bool(ratio >= PROFILE_MIN_RATIO)}
 
 
-def _chord(res, x, J, lb, ub):
-    """Minimise |res(x)|^2 by Gauss-Newton steps with the fixed Jacobian ``J`` (d res / d x); the best residual."""
-    best = res(x)
-    chi = float(best @ best)
+def _chord(res, x, J, lb, ub, predicted_tol=0.0):
+    """Minimise |res(x)|^2 by Gauss-Newton steps with the fixed Jacobian ``J`` (d res / d x): the minimum found.
+
+    Before each step the decrease the linear model predicts, ``|J dx|^2`` for the step ``dx = pinv(J) r``,
+    is compared with ``predicted_tol``: below it (and the step inside the bounds) the chi-square less that
+    prediction is returned without evaluating the step -- the linear model's minimum from there. inf when
+    ``res`` gives non-finite values at the first point.
+    """
+    r = np.asarray(res(x), dtype=float)
+    if not np.all(np.isfinite(r)):
+        return math.inf
+    chi = float(r @ r)
     pinv = np.linalg.pinv(J)
     for _ in range(CHORD_STEPS):
-        x = np.clip(x - pinv @ best, lb, ub)
-        r = res(x)
-        c = float(r @ r)
+        dx = pinv @ r
+        xn = np.clip(x - dx, lb, ub)
+        inside = bool(np.all(xn == x - dx))
+        if inside:
+            pred = float(np.sum((J @ dx) ** 2))
+            if pred < predicted_tol:
+                return chi - pred
+        rn = np.asarray(res(xn), dtype=float)
+        c = float(rn @ rn) if np.all(np.isfinite(rn)) else math.inf
         if not c < chi:
             break
         done = chi - c < CHORD_TOL
-        best, chi = r, c
+        x, r, chi = xn, rn, c
         if done:
             break
-    return best
+    return chi
