@@ -209,6 +209,18 @@ class DLVOModel(ForceLawModel):
                      "(separation_range), add a short-range law (the 'force_law' model), or fix A"
                      + ("; or use the exact double layer (double_layer='poisson_boltzmann')"
                         if self.double_layer == "weak_overlap" else "")))
+        elif not self.terms.two_potentials and A < 0 and se_A is not None:
+            # negative within 2 SE: the large-error warning alone blamed the noise ("van der Waals is below the
+            # noise"), but an exact Poisson-Boltzmann law at 0.1 mM (constant charge, -100 mV, offset fixed)
+            # fitted with the weak-overlap law gave A = -8.3e-21 +/- 5.2e-21 J at a reduced chi-square of 16
+            for k, w in enumerate(out):
+                if isinstance(w, UnconstrainedParameterWarning) and w.parameter == "A":
+                    out[k] = UnconstrainedParameterWarning(
+                        "A", str(w).split(": ", 1)[1] + f"; it also came out negative (A = {A:.3g} J +/- {se_A:.2g}, "
+                        "within 2 standard errors of 0), which like surfaces across one liquid never have: if the "
+                        "fit is poor (a reduced chi-square well above 1 with the law's own errors), a short-range "
+                        "repulsion the law misses has been absorbed by the van der Waals term -- fit from farther "
+                        "out, fix A, or use a law with that repulsion")
         lam_salt = self.salt_debye_length()
         free = self.terms.screening
         if lam_salt is not None and stderr.get(free) is not None:
