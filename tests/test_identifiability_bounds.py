@@ -102,3 +102,6 @@ def test_gstar_fit_of_an_incompressible_layer_that_slides_to_nu_0_names_no_m():
     assert any("ends on its lower bound 0" in m and "reduced chi-square is 2" in m for m in msgs), msgs
     E, se = ident.held["E"]
     assert math.isfinite(se) and E == res.values["E"]
+    saved = res.to_dict()["identifiability"]  # what a saved fit says about it
+    assert saved["on_bound"] == {"nu": ["lower", 0.0]} and saved["held"] == {"E": [E, se]}
+    assert saved["determined"] is None

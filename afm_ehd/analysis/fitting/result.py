@@ -312,6 +312,8 @@ class FitResult:
                 "rank": ident.rank, "condition_number": ident.condition_number,
                 "undetermined": list(ident.undetermined), "determined": ident.determined,
                 "combinations": {k: list(v) for k, v in ident.combinations.items()},
+                "on_bound": {k: list(v) for k, v in ident.on_bound.items()},
+                "held": {k: list(v) for k, v in ident.held.items()},
                 "singular_values": [float(s) for s in ident.singular_values]},
         }
 
