@@ -34,7 +34,10 @@ import math
 import numpy as np
 from scipy.special import ellipkinc, expit
 
-__all__ = ["symmetric_pressure", "collocation_pressure", "PressureTable", "half_gap", "lsa_pressure"]
+from ._pb_first_integral import first_integral_pressure
+
+__all__ = ["symmetric_pressure", "collocation_pressure", "different_pressure", "PressureTable", "half_gap",
+           "lsa_pressure"]
 
 
 def half_gap(ym, eta):
@@ -355,6 +358,28 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
         err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk**2 * (1.0 + n * n)
     ok = np.isfinite(last) & (last < 1e-7) & np.isfinite(Pn[rows, k]) & np.isfinite(err)
     return Pn[rows, k], err, w, ok
+
+
+def different_pressure(d, surface1, surface2):
+    """Reduced pressure between two surfaces: the first integral in closed form, collocation where it finds none.
+
+    :func:`~._pb_first_integral.first_integral_pressure` solves most gaps in closed form (Carlson's ``R_F``) to
+    ~1e-13; the gaps it does not bracket (between two pieces of a regulating surface's line, or beyond its
+    grid) go to :func:`collocation_pressure`.
+
+    Returns
+    -------
+    (P, error) : arrays
+        Pressure and an estimate of its absolute error.
+    """
+    d = np.atleast_1d(np.asarray(d, dtype=float))
+    P, res, solved = first_integral_pressure(d, surface1, surface2)
+    # error: the gap residual times |d ln P / d ln d| (at most ~200, near an attraction minimum), or the floor
+    err = np.abs(P) * (200.0 * res + 1e-13)
+    if not np.all(solved):
+        rest = ~solved
+        P[rest], err[rest] = collocation_pressure(d[rest], surface1, surface2)
+    return P, err
 
 
 def _batched_solve(J, b):

@@ -225,7 +225,7 @@ class PoissonBoltzmann:
             P = _pb.symmetric_pressure(d, self._y[0], self.regulation[0])[0]
             return P, np.zeros_like(P)
         try:
-            return _pb.collocation_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+            return _pb.different_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
         except ArithmeticError as exc:
             # a ValueError, as for parameters refused on construction (a fit penalises the region and moves on)
             raise ValueError(

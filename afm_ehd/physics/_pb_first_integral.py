@@ -1,0 +1,404 @@
+"""Two different surfaces by the first integral of ``y'' = sinh y``: the pressure at given gaps, in closed form.
+
+Reduced units as in :mod:`._pb_numerics`. In the phase plane ``(y, v = y')`` a solution runs along a level
+curve of ``H = cosh y - v^2 / 2 = C = 1 + P`` from a point A on surface 1's boundary-condition line to a point
+B on surface 2's, taking the "time" ``x`` = the gap. Each line is straight: with the charge ``s`` (``v = -s``
+at surface 1, ``v = +s`` at surface 2) the linear regulation law ``p (s - sinf) + (1 - p) g (y - yinf) = 0``
+is ``(y, s) = (yinf + a t, sinf - b t)`` with ``(a, b)`` proportional to ``(p, (1 - p) g)``.
+
+So a solution is fixed by A's position ``t`` alone: ``P = H(A) - 1`` explicitly; B is where the level
+``P`` meets line 2 (closed form for constant potential and constant charge; a monotone scalar root on one
+of at most four pieces of line 2 along which ``H`` is monotone, for a regulating surface); the gap is the
+travel time from A to B, an elliptic integral of the first kind written as Carlson's ``R_F`` (with
+``sigma = sinh(y/2)`` and ``q = -P/2``: ``dx = d sigma / sqrt((1 + sigma^2)(sigma^2 + q))``), or
+Gauss-Legendre where A and B are close (no cancellation at small gaps).
+
+The gap is sampled on a grid of ``t`` (both signs, ``|t|`` log-spaced) for every piece of line 2; a target
+gap is bracketed between two neighbouring valid samples of one piece and refined by Illinois. Each result
+satisfies both boundary conditions (by construction) and the gap (to ~1e-14 in ``ln d``); the solution of
+the plate problem being unique, any solution found is the one. Gaps that no sample brackets (between two
+pieces, or beyond the grid) are reported as not solved: the caller solves them otherwise.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.special import elliprf
+
+__all__ = ["first_integral_pressure"]
+
+#: Largest |potential| of a state considered (reduced): beyond, cosh overflows long before a gap of 1e-30.
+_YMAX = 100.0
+#: log|t| of the grid on surface 1's line: t ~ e^-40 is a gap of ~40 Debye lengths, e^17 far below 1e-6.
+_XI = np.arange(-40.0, 17.0 + 0.25, 0.5)
+_TAB_XI = np.arange(-40.0, 17.0 + 0.025, 0.05)
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+#: Largest relative gap residual accepted. The root is refined to 1e-13 or to where rounding stops it; that
+#: floor is ~1e-16 |t| / |t_B - t_A| at the smallest gaps (the two ends' positions differ by little there).
+_ACCEPT = 1e-10
+
+
+class _Line:
+    """A surface's boundary condition, ``(y, s) = (Y + a t, S - b t)``, and the points on it at a level P."""
+
+    def __init__(self, yinf, p):
+        g = math.cosh(0.5 * yinf)
+        a, b = p, (1.0 - p) * g
+        n = math.hypot(a, b)
+        self.a, self.b = a / n, b / n
+        self.Y, self.S = float(yinf), 2.0 * math.sinh(0.5 * yinf)
+        self.kind = "cp" if p == 0.0 else "cc" if p == 1.0 else "cr"
+        if self.kind == "cp":
+            self.npieces = 2
+        elif self.kind == "cc":
+            self.npieces = 2
+        else:
+            self._pieces()
+
+    def state(self, t):
+        return self.Y + self.a * t, self.S - self.b * t
+
+    def excess(self, t):
+        """``P = H - 1 = 2 sinh^2(y/2) - s^2/2`` at ``t``, as a product without cancellation near t = 0."""
+        y, s = self.state(t)
+        first = 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * self.a * t) + self.b * t  # 2 sinh(y/2) - s
+        return 0.5 * first * (2.0 * np.sinh(0.5 * y) + s)
+
+    def _slope(self, t):
+        y, s = self.state(t)
+        return self.a * np.sinh(y) + self.b * s
+
+    def _excess_slope(self, t):
+        """P and dP/dt at ``t`` (one pass)."""
+        a, b = self.a, self.b
+        y = self.Y + a * t
+        s = self.S - b * t
+        sh = np.sinh(0.5 * y)
+        first = 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * a * t) + b * t
+        return 0.5 * first * (2.0 * sh + s), 2.0 * a * sh * np.sqrt(1.0 + sh * sh) + b * s
+
+    def _pieces(self):
+        """Split the line (|y| <= _YMAX) where dP/dt = a sinh y + b s changes sign (at most three times)."""
+        a, b, Y = self.a, self.b, self.Y
+        lo, hi = (-_YMAX - Y) / a, (_YMAX - Y) / a
+        cuts = [lo]
+        if b > a:  # d2P/dt2 = a^2 cosh y - b^2 vanishes at cosh y = (b/a)^2: dP/dt is monotone between
+            yc = math.acosh((b / a) ** 2)
+            cuts += [c for c in sorted(((-yc - Y) / a, (yc - Y) / a)) if lo < c < hi]
+        cuts.append(hi)
+        zeros = []
+
+        def slope(t):  # dP/dt for a float
+            return a * math.sinh(Y + a * t) + b * (self.S - b * t)
+        for u, w in zip(cuts[:-1], cuts[1:]):
+            fu, fw = slope(u), slope(w)
+            if fu == 0.0:
+                zeros.append(u)
+            elif fu * fw < 0.0:
+                zeros.append(brentq(slope, u, w, xtol=1e-15 * (1 + abs(u) + abs(w)), rtol=1e-15, maxiter=200))
+        ends = [lo] + zeros + [hi]
+        self.bounds = np.array(list(zip(ends[:-1], ends[1:])))
+        self.npieces = len(self.bounds)
+        self._ends = self.excess(self.bounds)
+        self._tab = None
+
+    def _tabulate(self):
+        """P on each piece (monotone there), tabulated: the starting point and bracket of an inversion."""
+        self._tab = []
+        grid = np.concatenate([-np.exp(_TAB_XI[::-1]), [0.0], np.exp(_TAB_XI)])
+        with np.errstate(over="ignore", invalid="ignore"):
+            Pgrid = self.excess(grid)
+        for u, w in self.bounds:
+            m = (grid > u) & (grid < w)
+            ts = np.concatenate([[u], grid[m], [w]])
+            Ps = np.concatenate([self.excess(np.array([u])), Pgrid[m], self.excess(np.array([w]))])
+            if Ps[-1] < Ps[0]:    # monotone on the piece: ascending for searchsorted
+                ts, Ps = ts[::-1], Ps[::-1]
+            self._tab.append((Ps, ts))
+
+    def points(self, P, k, guess=None):
+        """``(y, s, ok, t)`` of the point on piece ``k`` (array) at level ``P`` (array); ok False where none.
+
+        ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion.
+        """
+        if self.kind == "cp":  # y = Y, s^2 = S^2 - 2P; piece 0: s < 0, piece 1: s > 0
+            w = self.S * self.S - 2.0 * P
+            ok = w >= 0.0
+            s = np.where(k == 1, 1.0, -1.0) * np.sqrt(np.where(ok, w, 0.0))
+            return np.full_like(P, self.Y), s, ok, None
+        if self.kind == "cc":  # s = S, 2 sinh^2(y/2) = P + S^2/2; piece 0: y < 0, piece 1: y > 0
+            w = P + 0.5 * self.S * self.S
+            ok = w >= 0.0
+            y = np.where(k == 1, 2.0, -2.0) * np.arcsinh(np.sqrt(0.5 * np.where(ok, w, 0.0)))
+            return y, np.full_like(P, self.S), ok, None
+        if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
+            lo, hi = self.bounds[k, 0], self.bounds[k, 1]
+            Plo, Phi = self._ends[k, 0], self._ends[k, 1]
+            ok = (P >= np.minimum(Plo, Phi)) & (P <= np.maximum(Plo, Phi))
+            t = np.clip(np.where(ok, guess, 0.5 * (lo + hi)), lo, hi)
+            return self._newton(P, t, lo, hi, ok)
+        if self._tab is None:
+            self._tabulate()
+        t = np.full_like(P, np.nan)
+        lo = np.empty_like(P)
+        hi = np.empty_like(P)
+        ok = np.zeros(P.shape, bool)
+        for j, (Ps, ts) in enumerate(self._tab):
+            m = k == j
+            if not np.any(m):
+                continue
+            Pm = P[m]
+            inside = (Pm >= Ps[0]) & (Pm <= Ps[-1])
+            i = np.clip(np.searchsorted(Ps, Pm) - 1, 0, Ps.size - 2)
+            lo_m, hi_m = ts[i], ts[i + 1]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                frac = (Pm - Ps[i]) / (Ps[i + 1] - Ps[i])
+            t[m] = np.where(np.isfinite(frac), lo_m + np.clip(frac, 0, 1) * (hi_m - lo_m), lo_m)
+            lo[m], hi[m] = np.minimum(lo_m, hi_m), np.maximum(lo_m, hi_m)
+            ok[m] = inside
+        # safeguarded Newton inside the bracket of two tabulated neighbours
+        t = np.where(ok, t, 0.0)
+        lo, hi = np.where(ok, lo, 0.0), np.where(ok, hi, 0.0)
+        return self._newton(P, t, lo, hi, ok)
+
+    def _newton(self, P, t, lo, hi, ok):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            for _ in range(30):
+                f, fp = self._excess_slope(t)
+                f = f - P
+                up = f * fp > 0.0                      # the root lies below t
+                hi = np.where(up, t, hi)
+                lo = np.where(up, lo, t)
+                tn = t - f / fp
+                out = ~np.isfinite(tn) | (tn < lo) | (tn > hi)
+                tn = np.where(out, 0.5 * (lo + hi), tn)
+                step = np.abs(tn - t)
+                t = tn
+                if np.all(step <= 1e-13 * (1.0 + np.abs(t))):
+                    break   # quadratic convergence: the last step's error is below rounding
+        y, s = self.state(t)
+        return y, s, ok, t
+
+
+def _gap(P, yA, sA, yB, sB):
+    """Travel time from A (surface 1, v = -sA) to B (surface 2, v = +sB) along the level P; NaN if B is not on
+    A's level curve's branch through A.
+
+    On a monotone path the time is signed: negative when B lies behind A (the continuation past zero gap, so
+    that the gap passes smoothly through 0 where a family of solutions ends at contact).
+    """
+    vA, vB = -sA, sB
+    P = np.where(P == 0.0, -1e-300, P)   # exactly zero only at isolated points: the neighbouring level
+    q = -0.5 * P
+    gA, gB = np.sinh(0.5 * yA), np.sinh(0.5 * yB)
+    wA, wB = 0.25 * vA * vA, 0.25 * vB * vB   # sigma^2 + q at the ends, from the fields (exact)
+    sv = np.sign(vA)
+    monotone = (sv == np.sign(vB)) & (sv != 0.0)
+    rho = np.sign(yA)
+    turning = (P > 0.0) & (rho == np.sign(yB)) & (vA * rho < 0.0) & (vB * rho > 0.0)
+    neg = P < 0.0
+    monotone &= neg | (rho == np.sign(yB))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        # P < 0: F(sigma) = int_0^sigma = sigma R_F(q, q (1 + sigma^2), sigma^2 + q)
+        # P > 0: G(sigma) = int_mu^|sigma| = sqrt(sigma^2 - mu^2) R_F(mu^2 (1 + mu^2), mu^2 (1 + sigma^2), (1 + mu^2) sigma^2)
+        m2 = 0.5 * np.abs(P)
+        x = np.where(neg, q, m2 * (1.0 + m2))
+        fA = np.where(neg, gA, np.sqrt(wA)) * elliprf(x, np.where(neg, q, m2) * (1.0 + gA * gA),
+                                                      np.where(neg, wA, (1.0 + m2) * gA * gA))
+        fB = np.where(neg, gB, np.sqrt(wB)) * elliprf(x, np.where(neg, q, m2) * (1.0 + gB * gB),
+                                                      np.where(neg, wB, (1.0 + m2) * gB * gB))
+        I = np.where(neg, fB - fA, rho * (fB - fA))   # int_{sigma_A}^{sigma_B} of the positive integrand
+        # close ends of a monotone path: the difference cancels; Gauss-Legendre in sigma converges fast there
+        # (nearest singularities of 1/sqrt((1 + sigma^2)(sigma^2 + q)): +-i, +-sqrt(-q))
+        c, h = 0.5 * (gA + gB), 0.5 * (gB - gA)
+        dist = np.minimum(np.sqrt(c * c + 1.0),
+                          np.where(neg, np.sqrt(c * c + q), np.abs(np.abs(c) - np.sqrt(m2))))
+        short = monotone & (np.abs(h) < 0.25 * dist)
+        if np.any(short):
+            cs, hs, qs = c[short], h[short], q[short]
+            sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
+            I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
+        T = np.where(turning, fA + fB, sv * I)
+    return np.where(monotone | turning, T, np.nan)
+
+
+def _evaluate(line1, line2, t, k, guess=None):
+    """(gap, P, t_B) of the solution with surface 1 at ``t`` and surface 2 on piece ``k`` (NaN where none)."""
+    P = line1.excess(t)
+    yA, sA = line1.state(t)
+    yB, sB, ok, tB = line2.points(P, k, guess)
+    ok &= (np.abs(yA) <= _YMAX) & (np.abs(yB) <= _YMAX) & np.isfinite(P)
+    T = np.full(P.shape, np.nan)
+    if np.any(ok):
+        T[ok] = _gap(P[ok], yA[ok], sA[ok], yB[ok], sB[ok])
+    return T, P, tB
+
+
+def _contact(line1, line2):
+    """Surface 1's ``t`` where the two lines meet in the phase plane (the state both tend to at zero gap), or
+    None (two constant potentials or two constant charges: the fields or the potentials diverge there)."""
+    det = line1.a * line2.b + line2.a * line1.b
+    if det < 1e-12:
+        return None
+    return ((line2.Y - line1.Y) * line2.b + line2.a * (line1.S + line2.S)) / det
+
+
+def _shoot(d, line1, line2, maxit):
+    """Solutions with surface 1's position ``t`` as the parameter: (P, relative gap residual, solved).
+
+    ``t`` is sampled as ``c +- exp(xi)``, around ``c = 0`` (the isolated surface: infinite gap) and around the
+    contact state (zero gap), for every piece of surface 2's line; a branch is one (centre, side, piece).
+    """
+    K = line2.npieces
+    fam = [(0.0, -1.0), (0.0, 1.0)]
+    tc = _contact(line1, line2)
+    if tc is not None and tc != 0.0 and math.isfinite(tc):
+        fam += [(tc, -1.0), (tc, 1.0)]
+    nb = len(fam) * K
+    cen = np.repeat(np.array([c for c, _ in fam]), K)
+    sgn = np.repeat(np.array([g for _, g in fam]), K)
+    pc = np.tile(np.arange(K), len(fam))
+    n = _XI.size
+    T, Pgrid, tBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(_XI)[None, :]).ravel(),
+                                 np.repeat(pc, n))
+    Pgrid = Pgrid.reshape(-1, n)
+    # ln T: linear in xi at both ends of a family (T ~ -xi far out, T ~ e^xi near contact); T <= 0 (past
+    # contact, on a family through it) is left out: the contact families bracket those gaps
+    with np.errstate(invalid="ignore", divide="ignore"):
+        T = np.log(np.where(T > 0.0, T, np.nan)).reshape(nb, n)
+    # brackets: every pair of neighbouring valid samples is an interval of ln T; along a branch they do not
+    # overlap (one solution per gap), so the interval with the largest lower end below ln d is the candidate
+    lnd = np.log(d)
+    a, b = T[:, :-1].ravel(), T[:, 1:].ravel()
+    pair = np.flatnonzero(np.isfinite(a) & np.isfinite(b))
+    P = np.full(d.shape, np.nan)
+    res = np.full(d.shape, np.inf)
+    if pair.size == 0:
+        return P, res, np.zeros(d.shape, bool)
+    lo_p, hi_p = np.minimum(a[pair], b[pair]), np.maximum(a[pair], b[pair])
+    order = np.argsort(lo_p, kind="stable")
+    i = np.searchsorted(lo_p[order], lnd, side="right") - 1
+    cand = pair[order[np.maximum(i, 0)]]
+    found = (i >= 0) & (hi_p[order[np.maximum(i, 0)]] >= lnd)
+    if not np.any(found):
+        return P, res, found
+    branch, j = np.divmod(cand, n - 1)
+    g = np.flatnonzero(found)
+    br, jj, lg = branch[g], j[g], np.log(d[g])
+    cg, sg, kk = cen[br], sgn[br], pc[br]
+
+    # surface 2's position, carried from one iterate to the next (a regulating surface's inversion: Newton)
+    tB = None if tBgrid is None else tBgrid.reshape(-1, n)[br, jj]
+
+    def fun(x, idx):
+        T, P, t2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
+                             None if tB is None else tB[idx])
+        if t2 is not None:
+            tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.log(T) - lg[idx], P
+    x, r, Px = _illinois(fun, _XI[jj], _XI[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
+                         Pgrid[br, jj + 1], maxit, x0=_inverse_cubic(T, br, jj, lg))
+    r = np.abs(r)
+    good = np.isfinite(r) & (r <= _ACCEPT)
+    P[g] = np.where(good, Px, np.nan)
+    res[g] = np.where(good, r, np.inf)
+    solved = np.zeros(d.shape, bool)
+    solved[g] = good
+    return P, res, solved
+
+
+def first_integral_pressure(d, surface1, surface2, maxit=40):
+    """Reduced pressure between two different surfaces at gaps ``d`` (array, > 0), and a solved mask.
+
+    Each surface in turn is the parameter (the problem mirrored, ``x -> d - x``, for the second): a gap that
+    falls between two pieces of one surface's line is bracketed from the other side.
+
+    Parameters
+    ----------
+    d : array of float
+        Gaps in Debye lengths.
+    surface1, surface2 : (float, float)
+        ``(yinf, p)`` of each surface.
+
+    Returns
+    -------
+    (P, residual, solved) : arrays
+        Pressure, the final relative residual of the gap and where a solution was found and verified
+        (elsewhere P is NaN).
+    """
+    d = np.atleast_1d(np.asarray(d, dtype=float))
+    # states beyond the grid's reach overflow (cosh of large potentials) and are flagged by the NaN checks
+    with np.errstate(all="ignore"):
+        line1, line2 = _Line(*surface1), _Line(*surface2)
+        P, res, solved = _shoot(d, line1, line2, maxit)
+        if not np.all(solved):
+            rest = ~solved
+            P2, res2, solved2 = _shoot(d[rest], line2, line1, maxit)
+            P[rest], res[rest], solved[rest] = P2, res2, solved2
+    return P, res, solved
+
+
+def _inverse_cubic(L, br, j, target):
+    """xi at ln T = target from the samples j-1 .. j+2 of branch ``br`` (Lagrange in ln T); NaN where any of the
+    four is missing (the caller then starts from regula falsi)."""
+    n = L.shape[1]
+    idx = np.clip(j[:, None] + np.arange(-1, 3)[None, :], 0, n - 1)
+    Ls = L[br[:, None], idx]
+    xs = _XI[idx]
+    x0 = np.zeros(j.shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for i in range(4):
+            w = np.ones(j.shape)
+            for m in range(4):
+                if m != i:
+                    w = w * (target - Ls[:, m]) / (Ls[:, i] - Ls[:, m])
+            x0 = x0 + w * xs[:, i]
+    edge = (j < 1) | (j > n - 3)
+    return np.where(edge, np.nan, x0)
+
+
+def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=None):
+    """Vectorised Illinois root of ``f(x, idx) -> (value, P)`` bracketed by ``lo``, ``hi`` (P there: Plo, Phi).
+
+    A point is done when P at the two ends of its bracket agree to ``ptol`` (relative): P is what is wanted,
+    and near an attraction minimum it can change 100 times faster than the gap. Only the points not yet done
+    are evaluated. A NaN value (no solution there) is treated as a bisection step towards the end not moved
+    last. Returns the last iterate, the value there and its P.
+    """
+    lo, hi, flo, fhi, Plo, Phi = (np.array(a, dtype=float) for a in (lo, hi, flo, fhi, Plo, Phi))
+    first_lo = np.abs(flo) < np.abs(fhi)
+    x, fx, Px = np.where(first_lo, lo, hi), np.where(first_lo, flo, fhi), np.where(first_lo, Plo, Phi)
+    side = np.zeros(lo.shape, dtype=int)
+    act = np.flatnonzero((fx != 0.0) & ~(np.abs(Phi - Plo) <= ptol * np.maximum(np.abs(Plo), np.abs(Phi))))
+    for it in range(maxit):
+        if act.size == 0:
+            break
+        l, h, fl, fh = lo[act], hi[act], flo[act], fhi[act]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = h - fh * (h - l) / (fh - fl)
+        if it == 0 and x0 is not None:  # the caller's better first guess, where it lies inside the bracket
+            xg = x0[act]
+            xn = np.where(np.isfinite(xg) & (xg > np.minimum(l, h)) & (xg < np.maximum(l, h)), xg, xn)
+        bad = ~np.isfinite(xn) | (xn <= np.minimum(l, h)) | (xn >= np.maximum(l, h))
+        xn = np.where(bad, 0.5 * (l + h), xn)
+        fn, Pn = f(xn, act)
+        nan = ~np.isfinite(fn)
+        sd = side[act]
+        same_lo = np.where(nan, sd != -1, np.sign(fn) == np.sign(fl))
+        fv = np.where(nan, np.where(same_lo, fl, fh), fn)
+        fh = np.where(same_lo & (sd == -1) & ~nan, 0.5 * fh, fh)
+        fl = np.where(~same_lo & (sd == 1) & ~nan, 0.5 * fl, fl)
+        lo[act], flo[act] = np.where(same_lo, xn, l), np.where(same_lo, fv, fl)
+        hi[act], fhi[act] = np.where(same_lo, h, xn), np.where(same_lo, fh, fv)
+        Plo[act] = np.where(same_lo, np.where(nan, np.nan, Pn), Plo[act])
+        Phi[act] = np.where(same_lo, Phi[act], np.where(nan, np.nan, Pn))
+        side[act] = np.where(same_lo, -1, 1)
+        x[act], fx[act], Px[act] = xn, fn, Pn
+        pl, ph = Plo[act], Phi[act]
+        keep = ((fn != 0.0) | nan) & ~(np.abs(ph - pl) <= ptol * np.maximum(np.abs(pl), np.abs(ph))) \
+            & (np.abs(hi[act] - lo[act]) > xtol * (1.0 + np.abs(xn)))
+        act = act[keep]
+    return x, fx, Px
