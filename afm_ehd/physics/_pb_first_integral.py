@@ -134,7 +134,7 @@ class _Line:
             y = np.where(k == 1, 2.0, -2.0) * np.arcsinh(np.sqrt(0.5 * np.where(ok, w, 0.0)))
             return y, np.full_like(P, self.S), ok, None
         if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
-            lo, hi = self.bounds[k, 0], self.bounds[k, 1]
+            lo, hi = self.bounds[k, 0].copy(), self.bounds[k, 1].copy()
             Plo, Phi = self._ends[k, 0], self._ends[k, 1]
             ok = (P >= np.minimum(Plo, Phi)) & (P <= np.maximum(Plo, Phi))
             t = np.clip(np.where(ok, guess, 0.5 * (lo + hi)), lo, hi)
@@ -164,6 +164,12 @@ class _Line:
         return self._newton(P, t, lo, hi, ok)
 
     def _newton(self, P, t, lo, hi, ok):
+        if not np.all(ok):  # only where there is a point
+            tt = np.zeros(P.shape)
+            if np.any(ok):
+                tt[ok] = self._newton(P[ok], t[ok], lo[ok], hi[ok], ok[ok])[3]
+            y, s = self.state(tt)
+            return y, s, ok, tt
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(30):
                 f, fp = self._excess_slope(t)
@@ -333,6 +339,8 @@ def first_integral_pressure(d, surface1, surface2, maxit=40):
     # states beyond the grid's reach overflow (cosh of large potentials) and are flagged by the NaN checks
     with np.errstate(all="ignore"):
         line1, line2 = _Line(*surface1), _Line(*surface2)
+        if line1.npieces < line2.npieces:  # the surface with the simpler line is the one solved for (cheaper)
+            line1, line2 = line2, line1
         P, res, solved = _shoot(d, line1, line2, maxit)
         if not np.all(solved):
             rest = ~solved
@@ -361,12 +369,17 @@ def _inverse_cubic(L, br, j, target):
 
 
 def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=None):
-    """Vectorised Illinois root of ``f(x, idx) -> (value, P)`` bracketed by ``lo``, ``hi`` (P there: Plo, Phi).
+    """Vectorised safeguarded secant root of ``f(x, idx) -> (value, P)`` bracketed by ``lo``, ``hi`` (P there:
+    Plo, Phi).
 
-    A point is done when P at the two ends of its bracket agree to ``ptol`` (relative): P is what is wanted,
-    and near an attraction minimum it can change 100 times faster than the gap. Only the points not yet done
-    are evaluated. A NaN value (no solution there) is treated as a bisection step towards the end not moved
-    last. Returns the last iterate, the value there and its P.
+    Each step is the secant of the last two iterates where it falls inside the bracket, else the Illinois
+    (modified regula falsi) point of the bracket; the first is ``x0`` where given. A point is done when P at
+    the two ends of its bracket agree to ``ptol`` (relative) or two successive secant iterates do (the secant
+    converges superlinearly: the later one is far better; or their change times the one before, the
+    secant's error estimate, is below ptol): P is what is wanted, and near an attraction
+    minimum it changes 100 times faster than the gap. Only the points not yet done are evaluated. A NaN value
+    (no solution there) is treated as a bisection step towards the end not moved last. Returns the last
+    iterate, the value there and its P.
     """
     lo, hi, flo, fhi, Plo, Phi = (np.array(a, dtype=float) for a in (lo, hi, flo, fhi, Plo, Phi))
     first_lo = np.abs(flo) < np.abs(fhi)
@@ -377,13 +390,20 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
         if act.size == 0:
             break
         l, h, fl, fh = lo[act], hi[act], flo[act], fhi[act]
+        xa, fa, Pa = x[act], fx[act], Px[act]
+        lower, upper = np.minimum(l, h), np.maximum(l, h)
         with np.errstate(divide="ignore", invalid="ignore"):
-            xn = h - fh * (h - l) / (fh - fl)
+            xi = h - fh * (h - l) / (fh - fl)
+            xs = xa - fa * (xa - xp[act]) / (fa - fp[act]) if it > 0 else xi
+        secant = np.isfinite(xs) & (xs > lower) & (xs < upper) & (it > 0)
+        xn = np.where(secant, xs, xi)
         if it == 0 and x0 is not None:  # the caller's better first guess, where it lies inside the bracket
             xg = x0[act]
-            xn = np.where(np.isfinite(xg) & (xg > np.minimum(l, h)) & (xg < np.maximum(l, h)), xg, xn)
-        bad = ~np.isfinite(xn) | (xn <= np.minimum(l, h)) | (xn >= np.maximum(l, h))
+            secant = np.isfinite(xg) & (xg > lower) & (xg < upper) & False
+            xn = np.where(np.isfinite(xg) & (xg > lower) & (xg < upper), xg, xn)
+        bad = ~np.isfinite(xn) | (xn <= lower) | (xn >= upper)
         xn = np.where(bad, 0.5 * (l + h), xn)
+        secant &= ~bad
         fn, Pn = f(xn, act)
         nan = ~np.isfinite(fn)
         sd = side[act]
@@ -396,9 +416,17 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
         Plo[act] = np.where(same_lo, np.where(nan, np.nan, Pn), Plo[act])
         Phi[act] = np.where(same_lo, Phi[act], np.where(nan, np.nan, Pn))
         side[act] = np.where(same_lo, -1, 1)
-        x[act], fx[act], Px[act] = xn, fn, Pn
+        if it == 0:
+            xp, fp, dP = x.copy(), fx.copy(), np.full(x.shape, np.inf)
+        xp[act], fp[act] = np.where(nan, xp[act], xa), np.where(nan, fp[act], fa)
+        dP_prev = dP[act]
+        dP[act] = np.where(nan, np.inf, np.abs(Pn - Pa))
+        x[act], fx[act], Px[act] = np.where(nan, xa, xn), np.where(nan, fa, fn), np.where(nan, Pa, Pn)
         pl, ph = Plo[act], Phi[act]
-        keep = ((fn != 0.0) | nan) & ~(np.abs(ph - pl) <= ptol * np.maximum(np.abs(pl), np.abs(ph))) \
-            & (np.abs(hi[act] - lo[act]) > xtol * (1.0 + np.abs(xn)))
+        bracketed = np.abs(ph - pl) <= ptol * np.maximum(np.abs(pl), np.abs(ph))
+        # the secant's error e_n ~ C e_{n-1} e_{n-2}: the last two changes of P bound it (C taken as 10)
+        settled = secant & ~nan & (np.abs(fn) <= np.abs(fa)) & (
+            (np.abs(Pn - Pa) <= ptol * np.abs(Pn)) | (10.0 * np.abs(Pn - Pa) * dP_prev <= ptol * Pn * Pn))
+        keep = ((fn != 0.0) | nan) & ~bracketed & ~settled & (np.abs(hi[act] - lo[act]) > xtol * (1.0 + np.abs(xn)))
         act = act[keep]
     return x, fx, Px

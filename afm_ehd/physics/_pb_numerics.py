@@ -422,6 +422,9 @@ def _integration_matrices():
 
 
 _INT_TO_RIGHT, _INT_TOTAL = _integration_matrices()
+#: Chebyshev coefficients of a panel's series to those of its derivative (chebder, as one matrix product)
+_DERIV = np.array([np.concatenate([np.polynomial.chebyshev.chebder(np.eye(_NODES)[j]), [0.0]])
+                   for j in range(_NODES)]).T
 
 
 def _clenshaw(coef, t):
@@ -491,7 +494,7 @@ class PressureTable:
         self.error = max(r[4] for r in done)
         qP = np.array([r[2] for r in done])
         self._cP = np.array([r[3] for r in done])
-        self._cdP = np.array([np.polynomial.chebyshev.chebder(c) for c in self._cP])
+        self._cdP = self._cP @ _DERIV.T
         # the plate energy: integrate P dd = P e^u du panel by panel from the tail inwards
         widths = np.diff(self.edges)
         centres = 0.5 * (self.edges[:-1] + self.edges[1:])
