@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import elliprf
 
-__all__ = ["first_integral_pressure"]
+__all__ = ["FirstIntegral", "first_integral_pressure"]
 
 #: Largest |potential| of a state considered (reduced): beyond, cosh overflows long before a gap of 1e-30.
 _YMAX = 100.0
@@ -52,10 +52,17 @@ class _Line:
         self.kind = "cp" if p == 0.0 else "cc" if p == 1.0 else "cr"
         if self.kind == "cp":
             self.npieces = 2
+            self.turns = np.array([0.5 * self.S * self.S])    # P where s = 0
         elif self.kind == "cc":
             self.npieces = 2
+            self.turns = np.array([-0.5 * self.S * self.S])   # P where y = 0
         else:
             self._pieces()
+            self.turns = self._ends[:-1, 1]                     # P where two pieces meet
+
+    def position(self, y, s):
+        """``t`` of the point ``(y, s)`` of the line."""
+        return (y - self.Y) / self.a if self.a > 0.0 else (self.S - s) / self.b
 
     def state(self, t):
         return self.Y + self.a * t, self.S - self.b * t
@@ -125,13 +132,13 @@ class _Line:
         """
         if self.kind == "cp":  # y = Y, s^2 = S^2 - 2P; piece 0: s < 0, piece 1: s > 0
             w = self.S * self.S - 2.0 * P
-            ok = w >= 0.0
-            s = np.where(k == 1, 1.0, -1.0) * np.sqrt(np.where(ok, w, 0.0))
+            ok = w >= -1e-14 * (self.S * self.S + np.abs(P))  # the turn (s = 0) itself, to rounding
+            s = np.where(k == 1, 1.0, -1.0) * np.sqrt(np.where(ok, np.maximum(w, 0.0), 0.0))
             return np.full_like(P, self.Y), s, ok, None
         if self.kind == "cc":  # s = S, 2 sinh^2(y/2) = P + S^2/2; piece 0: y < 0, piece 1: y > 0
             w = P + 0.5 * self.S * self.S
-            ok = w >= 0.0
-            y = np.where(k == 1, 2.0, -2.0) * np.arcsinh(np.sqrt(0.5 * np.where(ok, w, 0.0)))
+            ok = w >= -1e-14 * (self.S * self.S + np.abs(P))  # the turn (y = 0) itself, to rounding
+            y = np.where(k == 1, 2.0, -2.0) * np.arcsinh(np.sqrt(0.5 * np.where(ok, np.maximum(w, 0.0), 0.0)))
             return y, np.full_like(P, self.S), ok, None
         if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
             lo, hi = self.bounds[k, 0].copy(), self.bounds[k, 1].copy()
@@ -203,7 +210,8 @@ def _gap(P, yA, sA, yB, sB):
     sv = np.sign(vA)
     monotone = (sv == np.sign(vB)) & (sv != 0.0)
     rho = np.sign(yA)
-    turning = (P > 0.0) & (rho == np.sign(yB)) & (vA * rho < 0.0) & (vB * rho > 0.0)
+    # through the turning point; an end at it (v = 0: a fold sample, see _grid) counts as on either side
+    turning = (P > 0.0) & (rho == np.sign(yB)) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
     neg = P < 0.0
     monotone &= neg | (rho == np.sign(yB))
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -251,11 +259,12 @@ def _contact(line1, line2):
     return ((line2.Y - line1.Y) * line2.b + line2.a * (line1.S + line2.S)) / det
 
 
-def _shoot(d, line1, line2, maxit):
-    """Solutions with surface 1's position ``t`` as the parameter: (P, relative gap residual, solved).
+def _grid(line1, line2):
+    """Samples of the solutions with surface 1's position ``t`` as the parameter.
 
     ``t`` is sampled as ``c +- exp(xi)``, around ``c = 0`` (the isolated surface: infinite gap) and around the
     contact state (zero gap), for every piece of surface 2's line; a branch is one (centre, side, piece).
+    Returns ln T, P and surface 2's t at the samples (branch x xi) and each branch's centre, side, piece.
     """
     K = line2.npieces
     fam = [(0.0, -1.0), (0.0, 1.0)]
@@ -266,37 +275,68 @@ def _shoot(d, line1, line2, maxit):
     cen = np.repeat(np.array([c for c, _ in fam]), K)
     sgn = np.repeat(np.array([g for _, g in fam]), K)
     pc = np.tile(np.arange(K), len(fam))
-    n = _XI.size
-    T, Pgrid, tBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(_XI)[None, :]).ravel(),
+    # where surface 2 passes from one piece of its line to the next, the family of solutions folds back in t
+    # (two branches meet there): sample the fold itself, or the gaps between it and the nearest samples of
+    # both branches are bracketed by neither
+    folds = []
+    for Pt in line2.turns:
+        for kA in range(line1.npieces):
+            yA, sA, okA, tA = line1.points(np.array([Pt]), np.array([kA]))
+            if okA[0]:
+                folds.append(float(tA[0]) if tA is not None else line1.position(float(yA[0]), float(sA[0])))
+    extra = [math.log(g * (tf - c)) for tf in folds for c, g in fam if g * (tf - c) > 0.0]
+    xi = np.unique(np.concatenate([_XI, np.clip(extra, _XI[0], _XI[-1])])) if extra else _XI
+    n = xi.size
+    T, Pgrid, tBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(xi)[None, :]).ravel(),
                                  np.repeat(pc, n))
     Pgrid = Pgrid.reshape(-1, n)
     # ln T: linear in xi at both ends of a family (T ~ -xi far out, T ~ e^xi near contact); T <= 0 (past
     # contact, on a family through it) is left out: the contact families bracket those gaps
     with np.errstate(invalid="ignore", divide="ignore"):
         T = np.log(np.where(T > 0.0, T, np.nan)).reshape(nb, n)
-    # brackets: every pair of neighbouring valid samples is an interval of ln T; along a branch they do not
-    # overlap (one solution per gap), so the interval with the largest lower end below ln d is the candidate
+    return T, Pgrid, None if tBgrid is None else tBgrid.reshape(-1, n), cen, sgn, pc, xi
+
+
+def _shoot(d, line1, line2, grid, maxit):
+    """Solutions at gaps ``d`` from the samples ``grid`` (of :func:`_grid`): (P, relative gap residual, solved)."""
+    T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
+    n = xi.size
+    # brackets: every pair of neighbouring valid samples is an interval of ln T. Along a branch they do not
+    # overlap (one solution per gap), but an interval may span a stretch where its branch has no solution (the
+    # samples do not see it); so up to three intervals containing ln d are tried, by decreasing lower end.
     lnd = np.log(d)
     a, b = T[:, :-1].ravel(), T[:, 1:].ravel()
     pair = np.flatnonzero(np.isfinite(a) & np.isfinite(b))
     P = np.full(d.shape, np.nan)
     res = np.full(d.shape, np.inf)
+    solved = np.zeros(d.shape, bool)
     if pair.size == 0:
-        return P, res, np.zeros(d.shape, bool)
+        return P, res, solved
     lo_p, hi_p = np.minimum(a[pair], b[pair]), np.maximum(a[pair], b[pair])
     order = np.argsort(lo_p, kind="stable")
-    i = np.searchsorted(lo_p[order], lnd, side="right") - 1
-    cand = pair[order[np.maximum(i, 0)]]
-    found = (i >= 0) & (hi_p[order[np.maximum(i, 0)]] >= lnd)
-    if not np.any(found):
-        return P, res, found
-    branch, j = np.divmod(cand, n - 1)
-    g = np.flatnonzero(found)
-    br, jj, lg = branch[g], j[g], np.log(d[g])
-    cg, sg, kk = cen[br], sgn[br], pc[br]
+    top = np.searchsorted(lo_p[order], lnd, side="right") - 1
+    for back in range(3):  # the candidate with the largest lower end first; the next ones where it failed
+        i = top - back
+        o = order[np.maximum(i, 0)]
+        tgt = np.flatnonzero(~solved & (i >= 0) & (hi_p[o] >= lnd))
+        if tgt.size == 0:
+            break
+        cand = pair[o[tgt]]
+        br, jj = np.divmod(cand, n - 1)
+        lg = lnd[tgt]
+        x, r, Px = _refine(line1, line2, grid, br, jj, lg, maxit)
+        r = np.abs(r)
+        good = np.isfinite(r) & (r <= _ACCEPT)
+        P[tgt[good]], res[tgt[good]], solved[tgt[good]] = Px[good], r[good], True
+    return P, res, solved
 
+
+def _refine(line1, line2, grid, br, jj, lg, maxit):
+    """Refine the brackets ``jj`` of branches ``br`` (of ``grid``) to ln T = ``lg``: (xi, residual, P)."""
+    T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
+    cg, sg, kk = cen[br], sgn[br], pc[br]
     # surface 2's position, carried from one iterate to the next (a regulating surface's inversion: Newton)
-    tB = None if tBgrid is None else tBgrid.reshape(-1, n)[br, jj]
+    tB = None if tBgrid is None else tBgrid[br, jj]
 
     def fun(x, idx):
         T, P, t2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
@@ -305,22 +345,53 @@ def _shoot(d, line1, line2, maxit):
             tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.log(T) - lg[idx], P
-    x, r, Px = _illinois(fun, _XI[jj], _XI[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
-                         Pgrid[br, jj + 1], maxit, x0=_inverse_cubic(T, br, jj, lg))
-    r = np.abs(r)
-    good = np.isfinite(r) & (r <= _ACCEPT)
-    P[g] = np.where(good, Px, np.nan)
-    res[g] = np.where(good, r, np.inf)
-    solved = np.zeros(d.shape, bool)
-    solved[g] = good
-    return P, res, solved
+    return _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
+                     Pgrid[br, jj + 1], maxit, x0=_inverse_cubic(T, xi, br, jj, lg))
+
+
+class FirstIntegral:
+    """The pressure between two given surfaces at any gaps, by the first integral.
+
+    The samples of each orientation (surface 1 or surface 2 as the parameter, the problem mirrored
+    ``x -> d - x`` for the second) are computed once, on first need, and serve every later call (a table's
+    refinement asks again). A gap that falls between two pieces of one surface's line is bracketed from the
+    other side.
+
+    Parameters
+    ----------
+    surface1, surface2 : (float, float)
+        ``(yinf, p)`` of each surface.
+    """
+
+    def __init__(self, surface1, surface2):
+        with np.errstate(all="ignore"):
+            line1, line2 = _Line(*surface1), _Line(*surface2)
+        if line1.npieces < line2.npieces:  # the surface with the simpler line is the one solved for (cheaper)
+            line1, line2 = line2, line1
+        self._orientations = [(line1, line2), (line2, line1)]
+        self._grids = [None, None]
+
+    def __call__(self, d, maxit=40):
+        """(P, residual, solved) at gaps ``d`` (array, > 0, Debye lengths): pressure, the final relative residual
+        of the gap and where a solution was found and verified (elsewhere P is NaN)."""
+        d = np.atleast_1d(np.asarray(d, dtype=float))
+        P = np.full(d.shape, np.nan)
+        res = np.full(d.shape, np.inf)
+        solved = np.zeros(d.shape, bool)
+        # states beyond the grid's reach overflow (cosh of large potentials) and are flagged by the NaN checks
+        with np.errstate(all="ignore"):
+            for i, (la, lb) in enumerate(self._orientations):
+                rest = ~solved
+                if not np.any(rest):
+                    break
+                if self._grids[i] is None:
+                    self._grids[i] = _grid(la, lb)
+                P[rest], res[rest], solved[rest] = _shoot(d[rest], la, lb, self._grids[i], maxit)
+        return P, res, solved
 
 
 def first_integral_pressure(d, surface1, surface2, maxit=40):
     """Reduced pressure between two different surfaces at gaps ``d`` (array, > 0), and a solved mask.
-
-    Each surface in turn is the parameter (the problem mirrored, ``x -> d - x``, for the second): a gap that
-    falls between two pieces of one surface's line is bracketed from the other side.
 
     Parameters
     ----------
@@ -335,27 +406,16 @@ def first_integral_pressure(d, surface1, surface2, maxit=40):
         Pressure, the final relative residual of the gap and where a solution was found and verified
         (elsewhere P is NaN).
     """
-    d = np.atleast_1d(np.asarray(d, dtype=float))
-    # states beyond the grid's reach overflow (cosh of large potentials) and are flagged by the NaN checks
-    with np.errstate(all="ignore"):
-        line1, line2 = _Line(*surface1), _Line(*surface2)
-        if line1.npieces < line2.npieces:  # the surface with the simpler line is the one solved for (cheaper)
-            line1, line2 = line2, line1
-        P, res, solved = _shoot(d, line1, line2, maxit)
-        if not np.all(solved):
-            rest = ~solved
-            P2, res2, solved2 = _shoot(d[rest], line2, line1, maxit)
-            P[rest], res[rest], solved[rest] = P2, res2, solved2
-    return P, res, solved
+    return FirstIntegral(surface1, surface2)(d, maxit)
 
 
-def _inverse_cubic(L, br, j, target):
+def _inverse_cubic(L, xi, br, j, target):
     """xi at ln T = target from the samples j-1 .. j+2 of branch ``br`` (Lagrange in ln T); NaN where any of the
     four is missing (the caller then starts from regula falsi)."""
     n = L.shape[1]
     idx = np.clip(j[:, None] + np.arange(-1, 3)[None, :], 0, n - 1)
     Ls = L[br[:, None], idx]
-    xs = _XI[idx]
+    xs = xi[idx]
     x0 = np.zeros(j.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
         for i in range(4):

@@ -34,10 +34,10 @@ import math
 import numpy as np
 from scipy.special import ellipkinc, expit
 
-from ._pb_first_integral import first_integral_pressure
+from ._pb_first_integral import FirstIntegral
 
-__all__ = ["symmetric_pressure", "collocation_pressure", "different_pressure", "PressureTable", "half_gap",
-           "lsa_pressure"]
+__all__ = ["symmetric_pressure", "collocation_pressure", "DifferentSurfaces", "different_pressure", "PressureTable",
+           "half_gap", "lsa_pressure"]
 
 
 def half_gap(ym, eta):
@@ -360,26 +360,34 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
     return Pn[rows, k], err, w, ok
 
 
-def different_pressure(d, surface1, surface2):
-    """Reduced pressure between two surfaces: the first integral in closed form, collocation where it finds none.
+class DifferentSurfaces:
+    """Reduced pressure between two given surfaces: the first integral in closed form, collocation where it
+    finds no solution.
 
-    :func:`~._pb_first_integral.first_integral_pressure` solves most gaps in closed form (Carlson's ``R_F``) to
-    ~1e-13; the gaps it does not bracket (between two pieces of a regulating surface's line, or beyond its
-    grid) go to :func:`collocation_pressure`.
-
-    Returns
-    -------
-    (P, error) : arrays
-        Pressure and an estimate of its absolute error.
+    :class:`~._pb_first_integral.FirstIntegral` solves most gaps in closed form (Carlson's ``R_F``) to ~1e-13;
+    the gaps it does not bracket (between two pieces of a regulating surface's line, or beyond its grid) go to
+    :func:`collocation_pressure`. One object per pair of surfaces: its samples serve every call.
     """
-    d = np.atleast_1d(np.asarray(d, dtype=float))
-    P, res, solved = first_integral_pressure(d, surface1, surface2)
-    # error: the gap residual times |d ln P / d ln d| (at most ~200, near an attraction minimum), or the floor
-    err = np.abs(P) * (200.0 * res + 1e-13)
-    if not np.all(solved):
-        rest = ~solved
-        P[rest], err[rest] = collocation_pressure(d[rest], surface1, surface2)
-    return P, err
+
+    def __init__(self, surface1, surface2):
+        self.surfaces = (tuple(surface1), tuple(surface2))
+        self._first = FirstIntegral(surface1, surface2)
+
+    def __call__(self, d):
+        """(P, error) at gaps ``d`` (array, > 0, Debye lengths): pressure and an estimate of its absolute error."""
+        d = np.atleast_1d(np.asarray(d, dtype=float))
+        P, res, solved = self._first(d)
+        # error: the gap residual times |d ln P / d ln d| (at most ~200, near an attraction minimum), or the floor
+        err = np.abs(P) * (200.0 * res + 1e-13)
+        if not np.all(solved):
+            rest = ~solved
+            P[rest], err[rest] = collocation_pressure(d[rest], *self.surfaces)
+        return P, err
+
+
+def different_pressure(d, surface1, surface2):
+    """Reduced pressure and error estimate between two surfaces at gaps ``d`` (see :class:`DifferentSurfaces`)."""
+    return DifferentSurfaces(surface1, surface2)(d)
 
 
 def _batched_solve(J, b):

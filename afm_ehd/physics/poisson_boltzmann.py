@@ -184,6 +184,7 @@ class PoissonBoltzmann:
         object.__setattr__(self, "_y", y)
         object.__setattr__(self, "_scale", 2.0 * n0 * kT)   # Pa per reduced pressure unit
         object.__setattr__(self, "_table", None)
+        object.__setattr__(self, "_different", None)
 
     # -- derived quantities -------------------------------------------------------------------------------
     @property
@@ -225,7 +226,11 @@ class PoissonBoltzmann:
             P = _pb.symmetric_pressure(d, self._y[0], self.regulation[0])[0]
             return P, np.zeros_like(P)
         try:
-            return _pb.different_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+            solver = self._different
+            if solver is None:  # one per law: its samples serve the table's build and every direct solve
+                solver = _pb.DifferentSurfaces((self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+                object.__setattr__(self, "_different", solver)
+            return solver(d)
         except ArithmeticError as exc:
             # a ValueError, as for parameters refused on construction (a fit penalises the region and moves on)
             raise ValueError(
