@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import afm_ehd as ae
+from afm_ehd.physics import _pb_first_integral as pbf
 from afm_ehd.physics import _pb_numerics as pbn
 from afm_ehd.physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
 from afm_ehd.physics.poisson_boltzmann import PoissonBoltzmann
@@ -236,6 +237,58 @@ def test_high_opposite_charges_near_the_attraction_minimum_match_mpmath():
     assert np.all(np.abs(P - ref) <= 1e-8 * np.abs(ref)), (d, P, ref)
     pb = PoissonBoltzmann(potential=(y1 * KT_E, y2 * KT_E), regulation=1.0, debye_length=3e-9)
     assert np.all(np.abs(pb.reduced_pressure(d) - ref) <= 1e-8 * np.abs(ref))
+
+
+def test_first_integral_matches_mpmath_for_two_regulating_surfaces():
+    """The fit's case (two potentials, one regulation parameter): both surfaces regulate. mpmath, parametric in C:
+    opposite signs (monotone profile, C < 1) and the same sign (a minimum ym = acosh C between the plates)."""
+    mp.mp.dps = 25
+    p = mp.mpf("0.4")
+    cases = []
+    y1, y2 = 2.0, -1.5
+    for C in ("0.9", "0", "-1.5"):
+        C = mp.mpf(C)
+        top, bottom = _mp_regulated_potential(C, y1, p), -_mp_regulated_potential(C, -y2, p)
+        cases.append(((y1, y2), _mp_monotone_gap(C, bottom, top), C - 1))
+    y1, y2 = 3.0, 1.0
+    for ym in ("0.05", "0.4"):
+        ym = mp.mpf(ym)
+        C = mp.cosh(ym)
+        g = _mp_half_gap(ym, _mp_regulated_potential(C, y1, p)) + _mp_half_gap(ym, _mp_regulated_potential(C, y2, p))
+        cases.append(((y1, y2), g, C - 1))
+    for (a, b), gap, P in cases:
+        mine, res, solved = pbf.first_integral_pressure(np.array([float(gap)]), (a, 0.4), (b, 0.4))
+        assert solved[0] and abs(mine[0] - float(P)) <= 1e-12 * abs(float(P)), (a, b, float(gap), mine, float(P))
+        law = PoissonBoltzmann(potential=(a * KT_E, b * KT_E), regulation=0.4, debye_length=3e-9)
+        assert float(law.reduced_pressure(np.array([float(gap)]))[0]) == pytest.approx(float(P), rel=1e-10)
+    assert {float(g) < 0.5 for _, g, _ in cases} | {float(g) > 4 for _, g, _ in cases} == {True, False}
+
+
+@pytest.mark.parametrize("s1, s2", [((2.3, 0.0), (-0.8, 0.3)), ((3.0, 0.4), (1.0, 0.4)), ((4.0, 1.0), (0.5, 0.0)),
+                                    ((-1.0, 1.0), (2.5, 0.7)), ((5.0, 0.6), (5.1, 0.6)), ((6.0, 0.0), (-6.0, 0.9))])
+def test_first_integral_agrees_with_collocation(s1, s2):
+    """Two independent solvers of the same boundary-value problem, from 2e-5 (below the table) to 30 Debye
+    lengths; the first integral solves every gap itself (no collocation fallback on these)."""
+    d = np.geomspace(2e-5, 30.0, 40)
+    P, res, solved = pbf.first_integral_pressure(d, s1, s2)
+    assert np.all(solved)
+    ref, err = pbn.collocation_pressure(d, s1, s2)
+    assert np.all(np.abs(P - ref) <= 1e-8 * np.abs(ref) + 1e-16), (d[np.argmax(np.abs(P / ref - 1))], P, ref)
+    mirrored = pbf.first_integral_pressure(d, s2, s1)[0]   # the same plates the other way round
+    assert np.all(np.abs(mirrored - P) <= 1e-12 * np.abs(P))
+
+
+def test_different_surface_laws_are_built_without_collocation(monkeypatch):
+    """The speed of a new law for different surfaces rests on the first integral solving every table node: with
+    the collocation made to fail, the benchmark's laws still build (and fit evaluations stay fast)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("collocation used")
+    monkeypatch.setattr(pbn, "collocation_pressure", refuse)
+    for kw in (dict(potential=(0.06, -0.02), regulation=(0.0, 0.3)), dict(potential=(0.05, -0.02), regulation=0.4),
+               dict(potential=(0.06, 0.02), regulation=(1.0, 0.0)), dict(potential=(0.2, -0.15), regulation=1.0)):
+        law = PoissonBoltzmann(**kw, debye_length=5e-9)
+        assert law.accuracy < 1e-9
+        assert np.all(np.isfinite(law.derjaguin_force(np.geomspace(1e-12, 1e-7, 50), 5e-6)))
 
 
 def test_image_attraction_table_states_an_honest_accuracy():

@@ -35,8 +35,9 @@ _YMAX = 100.0
 _XI = np.arange(-40.0, 17.0 + 0.25, 0.5)
 _TAB_XI = np.arange(-40.0, 17.0 + 0.025, 0.05)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
-#: Largest relative gap residual accepted. The root is refined to 1e-13 or to where rounding stops it; that
-#: floor is ~1e-16 |t| / |t_B - t_A| at the smallest gaps (the two ends' positions differ by little there).
+#: Largest relative error of P accepted (the gap's residual times dP/d ln d). The root is refined until P is
+#: settled to 2e-14 or rounding stops it: the gap's floor is ~1e-16 |y| / |y_B - y_A| at the smallest gaps
+#: (the two ends' positions differ by little there), where P hardly changes with the gap.
 _ACCEPT = 1e-10
 
 
@@ -78,13 +79,14 @@ class _Line:
         return self.a * np.sinh(y) + self.b * s
 
     def _excess_slope(self, t):
-        """P and dP/dt at ``t`` (one pass)."""
+        """P, dP/dt and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
         a, b = self.a, self.b
         y = self.Y + a * t
         s = self.S - b * t
         sh = np.sinh(0.5 * y)
         first = 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * a * t) + b * t
-        return 0.5 * first * (2.0 * sh + s), 2.0 * a * sh * np.sqrt(1.0 + sh * sh) + b * s
+        return (0.5 * first * (2.0 * sh + s), 2.0 * a * sh * np.sqrt(1.0 + sh * sh) + b * s,
+                2.0 * sh * sh + 0.5 * s * s)
 
     def _pieces(self):
         """Split the line (|y| <= _YMAX) where dP/dt = a sinh y + b s changes sign (at most three times)."""
@@ -177,20 +179,26 @@ class _Line:
                 tt[ok] = self._newton(P[ok], t[ok], lo[ok], hi[ok], ok[ok])[3]
             y, s = self.state(tt)
             return y, s, ok, tt
+        # converged where P matches to its rounding (near a piece's end, where dP/dt -> 0, t itself is then
+        # uncertain like sqrt(rounding), harmlessly: the point is on the level), or the step is at rounding
+        t = np.array(t, dtype=float)
+        act = np.arange(t.size)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            for _ in range(30):
-                f, fp = self._excess_slope(t)
-                f = f - P
+            for _ in range(40):
+                ta, la, ha, Pa = t[act], lo[act], hi[act], P[act]
+                f, fp, size = self._excess_slope(ta)
+                f = f - Pa
                 up = f * fp > 0.0                      # the root lies below t
-                hi = np.where(up, t, hi)
-                lo = np.where(up, lo, t)
-                tn = t - f / fp
-                out = ~np.isfinite(tn) | (tn < lo) | (tn > hi)
-                tn = np.where(out, 0.5 * (lo + hi), tn)
-                step = np.abs(tn - t)
-                t = tn
-                if np.all(step <= 1e-13 * (1.0 + np.abs(t))):
-                    break   # quadratic convergence: the last step's error is below rounding
+                ha = np.where(up, ta, ha)
+                la = np.where(up, la, ta)
+                tn = ta - f / fp
+                out = ~np.isfinite(tn) | (tn < la) | (tn > ha)
+                tn = np.where(out, 0.5 * (la + ha), tn)
+                t[act], lo[act], hi[act] = tn, la, ha
+                keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
+                act = act[keep]
+                if act.size == 0:
+                    break
         y, s = self.state(t)
         return y, s, ok, t
 
@@ -278,14 +286,16 @@ def _grid(line1, line2):
     # where surface 2 passes from one piece of its line to the next, the family of solutions folds back in t
     # (two branches meet there): sample the fold itself, or the gaps between it and the nearest samples of
     # both branches are bracketed by neither
-    folds = []
-    for Pt in line2.turns:
-        for kA in range(line1.npieces):
-            yA, sA, okA, tA = line1.points(np.array([Pt]), np.array([kA]))
-            if okA[0]:
-                folds.append(float(tA[0]) if tA is not None else line1.position(float(yA[0]), float(sA[0])))
+    Pt = np.repeat(line2.turns, line1.npieces)
+    kA = np.tile(np.arange(line1.npieces), line2.turns.size)
+    yA, sA, okA, tA = line1.points(Pt, kA)
+    folds = (tA if tA is not None else line1.position(yA, sA))[okA]
     extra = [math.log(g * (tf - c)) for tf in folds for c, g in fam if g * (tf - c) > 0.0]
     xi = np.unique(np.concatenate([_XI, np.clip(extra, _XI[0], _XI[-1])])) if extra else _XI
+    # beyond |y| = _YMAX nothing is solved: the samples stop there (a line with a > 0)
+    if line1.a > 0.0:
+        reach = max(abs(_YMAX - line1.Y), abs(_YMAX + line1.Y)) / line1.a
+        xi = xi[xi <= math.log(reach) + 0.5]
     n = xi.size
     T, Pgrid, tBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(xi)[None, :]).ravel(),
                                  np.repeat(pc, n))
@@ -298,9 +308,10 @@ def _grid(line1, line2):
 
 
 def _shoot(d, line1, line2, grid, maxit):
-    """Solutions at gaps ``d`` from the samples ``grid`` (of :func:`_grid`): (P, relative gap residual, solved)."""
+    """Solutions at gaps ``d`` from the samples ``grid`` (of :func:`_grid`): (P, its error, solved)."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     n = xi.size
+    Pgrid = Pgrid.reshape(T.shape)
     # brackets: every pair of neighbouring valid samples is an interval of ln T. Along a branch they do not
     # overlap (one solution per gap), but an interval may span a stretch where its branch has no solution (the
     # samples do not see it); so up to three intervals containing ln d are tried, by decreasing lower end.
@@ -325,9 +336,11 @@ def _shoot(d, line1, line2, grid, maxit):
         br, jj = np.divmod(cand, n - 1)
         lg = lnd[tgt]
         x, r, Px = _refine(line1, line2, grid, br, jj, lg, maxit)
-        r = np.abs(r)
-        good = np.isfinite(r) & (r <= _ACCEPT)
-        P[tgt[good]], res[tgt[good]], solved[tgt[good]] = Px[good], r[good], True
+        # P's error: the gap's residual times dP/d(ln d), estimated over the bracket's samples
+        slope = np.abs(Pgrid[br, jj + 1] - Pgrid[br, jj]) / np.abs(T[br, jj + 1] - T[br, jj])
+        perr = np.abs(r) * slope
+        good = np.isfinite(perr) & (np.abs(r) <= 1e-6) & (perr <= _ACCEPT * np.abs(Px))
+        P[tgt[good]], res[tgt[good]], solved[tgt[good]] = Px[good], perr[good], True
     return P, res, solved
 
 
@@ -372,8 +385,9 @@ class FirstIntegral:
         self._grids = [None, None]
 
     def __call__(self, d, maxit=40):
-        """(P, residual, solved) at gaps ``d`` (array, > 0, Debye lengths): pressure, the final relative residual
-        of the gap and where a solution was found and verified (elsewhere P is NaN)."""
+        """(P, error, solved) at gaps ``d`` (array, > 0, Debye lengths): pressure, an estimate of its absolute
+        error (the gap's residual times dP/d ln d) and where a solution was found and verified (elsewhere P is
+        NaN)."""
         d = np.atleast_1d(np.asarray(d, dtype=float))
         P = np.full(d.shape, np.nan)
         res = np.full(d.shape, np.inf)
@@ -402,9 +416,9 @@ def first_integral_pressure(d, surface1, surface2, maxit=40):
 
     Returns
     -------
-    (P, residual, solved) : arrays
-        Pressure, the final relative residual of the gap and where a solution was found and verified
-        (elsewhere P is NaN).
+    (P, error, solved) : arrays
+        Pressure, an estimate of its absolute error and where a solution was found and verified (elsewhere P
+        is NaN).
     """
     return FirstIntegral(surface1, surface2)(d, maxit)
 

@@ -376,9 +376,8 @@ class DifferentSurfaces:
     def __call__(self, d):
         """(P, error) at gaps ``d`` (array, > 0, Debye lengths): pressure and an estimate of its absolute error."""
         d = np.atleast_1d(np.asarray(d, dtype=float))
-        P, res, solved = self._first(d)
-        # error: the gap residual times |d ln P / d ln d| (at most ~200, near an attraction minimum), or the floor
-        err = np.abs(P) * (200.0 * res + 1e-13)
+        P, err, solved = self._first(d)
+        err = err + 1e-13 * np.abs(P)   # and the quadrature's rounding
         if not np.all(solved):
             rest = ~solved
             P[rest], err[rest] = collocation_pressure(d[rest], *self.surfaces)
