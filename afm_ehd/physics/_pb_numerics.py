@@ -13,11 +13,14 @@ regulation law ``s = sinf - c (y_s - yinf)`` with ``c = cosh(yinf/2) (1-p)/p``
 (``p = 0``: constant potential, ``p = 1``: constant charge). Written without
 division: ``p (s - sinf) + (1 - p) cosh(yinf/2) (y_s - yinf) = 0``.
 
-Three solvers:
+Four solvers:
 
 * :func:`symmetric_pressure` -- two identical surfaces. The half-gap is an
   incomplete elliptic integral of the first kind of the midplane and surface
   potentials; one bracketed scalar root per gap (vectorised over gaps).
+* :class:`DifferentSurfaces` -- two different surfaces: the first integral in the phase plane
+  (:mod:`._pb_first_integral`, closed-form quadratures, one bracketed scalar root per gap), with
+  :func:`collocation_pressure` for the gaps it does not bracket.
 * :func:`collocation_pressure` -- any two surfaces: Chebyshev collocation of
   ``y'' = sinh y`` on the gap with damped Newton, vectorised over gaps. The
   spread of the first integral over the nodes is its error estimate.

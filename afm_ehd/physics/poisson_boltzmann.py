@@ -14,8 +14,9 @@ surfaces, identical or not, and gives
 
 Accuracy: the reduced pressure and energy are tabulated once per law object
 as piecewise Chebyshev series in ``ln h`` (``afm_ehd/physics/_pb_numerics.py``),
-from an elliptic-integral solution for identical surfaces or a Chebyshev
-collocation of the boundary-value problem for different ones; panels are
+from an elliptic-integral solution for identical surfaces or, for different
+ones, the first integral in the phase plane (Carlson's ``R_F``; Chebyshev
+collocation of the boundary-value problem where that finds no solution); panels are
 refined until the series' trailing coefficients are below ``1e-10`` of the
 function. Beyond 20-36 Debye lengths (where its relative error is below
 1e-10) the weak-overlap form is used; below ``1e-4`` Debye lengths each gap is
