@@ -213,24 +213,29 @@ def _gap(P, yA, sA, yB, sB):
     vA, vB = -sA, sB
     P = np.where(P == 0.0, -1e-300, P)   # exactly zero only at isolated points: the neighbouring level
     q = -0.5 * P
-    gA, gB = np.sinh(0.5 * yA), np.sinh(0.5 * yB)
-    wA, wB = 0.25 * vA * vA, 0.25 * vB * vB   # sigma^2 + q at the ends, from the fields (exact)
+    n = P.size
+    sy = np.sign(np.concatenate([yA, yB]))
+    rho, rhoB = sy[:n], sy[n:]
     sv = np.sign(vA)
     monotone = (sv == np.sign(vB)) & (sv != 0.0)
-    rho = np.sign(yA)
     # through the turning point; an end at it (v = 0: a fold sample, see _grid) counts as on either side
-    turning = (P > 0.0) & (rho == np.sign(yB)) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
+    turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
     neg = P < 0.0
-    monotone &= neg | (rho == np.sign(yB))
+    monotone &= neg | (rho == rhoB)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         # P < 0: F(sigma) = int_0^sigma = sigma R_F(q, q (1 + sigma^2), sigma^2 + q)
         # P > 0: G(sigma) = int_mu^|sigma| = sqrt(sigma^2 - mu^2) R_F(mu^2 (1 + mu^2), mu^2 (1 + sigma^2), (1 + mu^2) sigma^2)
-        m2 = 0.5 * np.abs(P)
-        x = np.where(neg, q, m2 * (1.0 + m2))
-        fA = np.where(neg, gA, np.sqrt(wA)) * elliprf(x, np.where(neg, q, m2) * (1.0 + gA * gA),
-                                                      np.where(neg, wA, (1.0 + m2) * gA * gA))
-        fB = np.where(neg, gB, np.sqrt(wB)) * elliprf(x, np.where(neg, q, m2) * (1.0 + gB * gB),
-                                                      np.where(neg, wB, (1.0 + m2) * gB * gB))
+        # with sigma^2 + q = v^2 / 4 at the ends, from the fields (exact); both ends in one call
+        g = np.sinh(0.5 * np.concatenate([yA, yB]))
+        w = 0.25 * np.concatenate([vA * vA, vB * vB])
+        u = np.concatenate([np.abs(q), np.abs(q)])
+        ng = np.concatenate([neg, neg])
+        g2 = g * g
+        f = np.where(ng, g, np.sqrt(w)) * elliprf(np.where(ng, u, u * (1.0 + u)), u * (1.0 + g2),
+                                                  np.where(ng, w, (1.0 + u) * g2))
+        fA, fB = f[:n], f[n:]
+        gA, gB = g[:n], g[n:]
+        m2 = u[:n]
         I = np.where(neg, fB - fA, rho * (fB - fA))   # int_{sigma_A}^{sigma_B} of the positive integrand
         # close ends of a monotone path: the difference cancels; Gauss-Legendre in sigma converges fast there
         # (nearest singularities of 1/sqrt((1 + sigma^2)(sigma^2 + q)): +-i, +-sqrt(-q))
@@ -424,22 +429,26 @@ def first_integral_pressure(d, surface1, surface2, maxit=40):
 
 
 def _inverse_cubic(L, xi, br, j, target):
-    """xi at ln T = target from the samples j-1 .. j+2 of branch ``br`` (Lagrange in ln T); NaN where any of the
-    four is missing (the caller then starts from regula falsi)."""
+    """xi at ln T = target from the samples j-1 .. j+2 of branch ``br`` (Lagrange in ln T) and d xi / d ln T
+    there; NaN where any of the four is missing (the caller then starts from regula falsi)."""
     n = L.shape[1]
     idx = np.clip(j[:, None] + np.arange(-1, 3)[None, :], 0, n - 1)
     Ls = L[br[:, None], idx]
     xs = xi[idx]
     x0 = np.zeros(j.shape)
+    dx = np.zeros(j.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
         for i in range(4):
             w = np.ones(j.shape)
+            dw = np.zeros(j.shape)
             for m in range(4):
                 if m != i:
                     w = w * (target - Ls[:, m]) / (Ls[:, i] - Ls[:, m])
+                    dw = dw + 1.0 / (target - Ls[:, m])
             x0 = x0 + w * xs[:, i]
+            dx = dx + w * dw * xs[:, i]
     edge = (j < 1) | (j > n - 3)
-    return np.where(edge, np.nan, x0)
+    return np.where(edge, np.nan, x0), np.where(edge, np.nan, dx)
 
 
 def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=None):
@@ -447,7 +456,8 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
     Plo, Phi).
 
     Each step is the secant of the last two iterates where it falls inside the bracket, else the Illinois
-    (modified regula falsi) point of the bracket; the first is ``x0`` where given. A point is done when P at
+    (modified regula falsi) point of the bracket; with ``x0 = (guess, slope)`` the first is the guess and the
+    second a Newton step with that slope. A point is done when P at
     the two ends of its bracket agree to ``ptol`` (relative) or two successive secant iterates do (the secant
     converges superlinearly: the later one is far better; or their change times the one before, the
     secant's error estimate, is below ptol): P is what is wanted, and near an attraction
@@ -472,9 +482,14 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
         secant = np.isfinite(xs) & (xs > lower) & (xs < upper) & (it > 0)
         xn = np.where(secant, xs, xi)
         if it == 0 and x0 is not None:  # the caller's better first guess, where it lies inside the bracket
-            xg = x0[act]
-            secant = np.isfinite(xg) & (xg > lower) & (xg < upper) & False
+            xg = x0[0][act]
+            secant = np.zeros(xg.shape, bool)
             xn = np.where(np.isfinite(xg) & (xg > lower) & (xg < upper), xg, xn)
+        elif it == 1 and x0 is not None:  # then a Newton step with the interpolant's slope
+            xg = xa - fa * x0[1][act]
+            ok = np.isfinite(xg) & (xg > lower) & (xg < upper) & (xa == x0[0][act])
+            xn = np.where(ok, xg, xn)
+            secant = secant & ~ok
         bad = ~np.isfinite(xn) | (xn <= lower) | (xn >= upper)
         xn = np.where(bad, 0.5 * (l + h), xn)
         secant &= ~bad
