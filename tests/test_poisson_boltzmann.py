@@ -264,6 +264,19 @@ def test_first_integral_matches_mpmath_for_two_regulating_surfaces():
     assert {float(g) < 0.5 for _, g, _ in cases} | {float(g) > 4 for _, g, _ in cases} == {True, False}
 
 
+def test_uncharged_regulating_surface_against_a_charged_one_matches_mpmath():
+    """An uncharged surface that regulates (p = 0.5: s = -y) against a charged one: at large gaps its potential
+    y1 is small and P ~ y1^4 / 24, the difference of two nearly equal terms (written plainly, the first integral
+    lost ~1/y1^2 of its digits: 1.4e-10 at 6.7 Debye lengths). mpmath, parametric in y1: a monotone profile."""
+    mp.mp.dps = 30
+    for y1 in ("0.3", "0.01", "0.003"):
+        y1 = mp.mpf(y1)
+        C = mp.cosh(y1) - y1 ** 2 / 2
+        gap = _mp_monotone_gap(C, y1, _mp_regulated_potential(C, 3.0, mp.mpf("0.2")))
+        P, err, solved = pbf.first_integral_pressure(np.array([float(gap)]), (0.0, 0.5), (3.0, 0.2))
+        assert solved[0] and abs(P[0] - float(C - 1)) <= 1e-12 * float(C - 1), (float(gap), P, float(C - 1))
+
+
 @pytest.mark.parametrize("s1, s2", [((2.3, 0.0), (-0.8, 0.3)), ((3.0, 0.4), (1.0, 0.4)), ((4.0, 1.0), (0.5, 0.0)),
                                     ((-1.0, 1.0), (2.5, 0.7)), ((5.0, 0.6), (5.1, 0.6)), ((6.0, 0.0), (-6.0, 0.9))])
 def test_first_integral_agrees_with_collocation(s1, s2):
@@ -274,8 +287,10 @@ def test_first_integral_agrees_with_collocation(s1, s2):
     assert np.all(solved)
     ref, err = pbn.collocation_pressure(d, s1, s2)
     assert np.all(np.abs(P - ref) <= 1e-8 * np.abs(ref) + 1e-16), (d[np.argmax(np.abs(P / ref - 1))], P, ref)
-    mirrored = pbf.first_integral_pressure(d, s2, s1)[0]   # the same plates the other way round
-    assert np.all(np.abs(mirrored - P) <= 1e-12 * np.abs(P))
+    # the same plates the other way round (the other surface's line as the parameter): within the stated errors
+    mirrored, err2, solved2 = pbf.first_integral_pressure(d, s2, s1)
+    assert np.all(solved2) and np.all(np.abs(mirrored - P) <= res + err2 + 1e-13 * np.abs(P))
+    assert np.all(res <= 1e-10 * np.abs(P))
 
 
 def test_different_surface_laws_are_built_without_collocation(monkeypatch):

@@ -41,6 +41,14 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _ACCEPT = 1e-10
 
 
+def _sinh_minus(x, shx):
+    """``sinh(x) - x`` (``shx = sinh(x)``), by its series where the difference would cancel."""
+    x2 = x * x
+    series = x * x2 / 6.0 * (1.0 + x2 / 20.0 * (1.0 + x2 / 42.0 * (1.0 + x2 / 72.0 * (1.0 + x2 / 110.0 * (
+        1.0 + x2 / 156.0)))))
+    return np.where(np.abs(x) < 0.5, series, shx - x)
+
+
 class _Line:
     """A surface's boundary condition, ``(y, s) = (Y + a t, S - b t)``, and the points on it at a level P."""
 
@@ -68,11 +76,26 @@ class _Line:
     def state(self, t):
         return self.Y + self.a * t, self.S - self.b * t
 
+    def _factors(self, t):
+        """``(y, s, 2 sinh(y/2) - s, 2 sinh(y/2) + s)`` at ``t``, the two factors without cancellation.
+
+        With ``x = a t / 4`` and ``c = (y + Y) / 4``: ``4 cosh(c) sinh(x) = a t + 8 sinh^2(c/2) sinh(x) +
+        4 (sinh(x) - x)``, so the first factor is ``(a + b) t + ...`` (terms of one sign) and the second
+        ``2 S + (a - b) t + ...``. Near an uncharged regulating surface's own state (S = 0, a ~ b) both vanish
+        and P ~ t^4: the plain ``2 sinh(y/2) + s`` would lose ~1/t^2 of its digits there.
+        """
+        a, b = self.a, self.b
+        y = self.Y + a * t
+        s = self.S - b * t
+        x = 0.25 * a * t
+        shx = np.sinh(x)
+        rest = 8.0 * np.sinh(0.125 * (y + self.Y)) ** 2 * shx + 4.0 * _sinh_minus(x, shx)
+        return y, s, (a + b) * t + rest, 2.0 * self.S + (a - b) * t + rest
+
     def excess(self, t):
         """``P = H - 1 = 2 sinh^2(y/2) - s^2/2`` at ``t``, as a product without cancellation near t = 0."""
-        y, s = self.state(t)
-        first = 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * self.a * t) + self.b * t  # 2 sinh(y/2) - s
-        return 0.5 * first * (2.0 * np.sinh(0.5 * y) + s)
+        _, _, first, second = self._factors(t)
+        return 0.5 * first * second
 
     def _slope(self, t):
         y, s = self.state(t)
@@ -80,12 +103,9 @@ class _Line:
 
     def _excess_slope(self, t):
         """P, dP/dt and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
-        a, b = self.a, self.b
-        y = self.Y + a * t
-        s = self.S - b * t
+        y, s, first, second = self._factors(t)
         sh = np.sinh(0.5 * y)
-        first = 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * a * t) + b * t
-        return (0.5 * first * (2.0 * sh + s), 2.0 * a * sh * np.sqrt(1.0 + sh * sh) + b * s,
+        return (0.5 * first * second, 2.0 * self.a * sh * np.sqrt(1.0 + sh * sh) + self.b * s,
                 2.0 * sh * sh + 0.5 * s * s)
 
     def _pieces(self):
@@ -341,9 +361,10 @@ def _shoot(d, line1, line2, grid, maxit):
         br, jj = np.divmod(cand, n - 1)
         lg = lnd[tgt]
         x, r, Px = _refine(line1, line2, grid, br, jj, lg, maxit)
-        # P's error: the gap's residual times dP/d(ln d), estimated over the bracket's samples
+        # P's error: the gap's residual times dP/d(ln d), estimated over the bracket's samples; the residual
+        # taken three times, for the gap's own rounding where it stops the refinement (the smallest gaps)
         slope = np.abs(Pgrid[br, jj + 1] - Pgrid[br, jj]) / np.abs(T[br, jj + 1] - T[br, jj])
-        perr = np.abs(r) * slope
+        perr = 3.0 * np.abs(r) * slope
         good = np.isfinite(perr) & (np.abs(r) <= 1e-6) & (perr <= _ACCEPT * np.abs(Px))
         P[tgt[good]], res[tgt[good]], solved[tgt[good]] = Px[good], perr[good], True
     return P, res, solved
