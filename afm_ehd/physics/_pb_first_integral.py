@@ -87,6 +87,9 @@ class _Line:
         a, b = self.a, self.b
         y = self.Y + a * t
         s = self.S - b * t
+        if abs(self.S) > 0.1:  # the second factor is ~2 S near t = 0: the plain forms are exact enough
+            return (y, s, 4.0 * np.cosh(0.25 * (y + self.Y)) * np.sinh(0.25 * a * t) + b * t,
+                    2.0 * np.sinh(0.5 * y) + s)
         x = 0.25 * a * t
         shx = np.sinh(x)
         rest = 8.0 * np.sinh(0.125 * (y + self.Y)) ** 2 * shx + 4.0 * _sinh_minus(x, shx)
