@@ -4,11 +4,13 @@ Run:  python benchmarks/bench_poisson_boltzmann.py [--repeats 5] [--markdown]
 
 Best-of-N CPU time (time.process_time) of
 
-* building a law's table (what every new parameter set costs: a fit pays it
-  at every evaluation, a simulation once),
+* building a law's whole table, down to 1e-4 Debye lengths (``law.accuracy``
+  asks for all of it),
 * one evaluation at 500 gaps (log-spaced 0.05 to 20 Debye lengths) of the
   pressure, its derivative and the Derjaguin force, on a built law,
-* the two together ("cold": a new law, then the 500-gap force),
+* a new law and its 500-gap force ("cold": what every new parameter set costs,
+  a fit at every evaluation, a simulation once; the table is built down to
+  the smallest gap asked for, here 0.05 Debye lengths),
 * a DLVO fit (``"dlvo"`` model with ``double_layer="poisson_boltzmann"``) to
   1000 synthetic points: A, psi, the regulation parameter and the offset free,
   when the fit model exists in this checkout;
@@ -65,7 +67,8 @@ def law_rows(repeats):
         t_p = best(lambda: law.pressure(gaps), repeats * 20)
         t_dp = best(lambda: law.dpressure_dgap(gaps), repeats * 20)
         t_f = best(lambda: law.derjaguin_force(gaps, 5e-6), repeats * 20)
-        t_cold = best(lambda: build().derjaguin_force(gaps, 5e-6), repeats)
+        # a new law's force, as a fit or a simulation pays it: the table is built down to the gaps asked for
+        t_cold = best(lambda: ae.PoissonBoltzmann(**kw, debye_length=LAMBDA).derjaguin_force(gaps, 5e-6), repeats)
         rows.append([name, f"{1e3 * t_build:.2f}", f"{1e3 * t_p:.3f}", f"{1e3 * t_dp:.3f}", f"{1e3 * t_f:.3f}",
                      f"{1e3 * t_cold:.2f}", f"{law.accuracy:.1e}"])
     return rows

@@ -466,24 +466,38 @@ class PressureTable:
         Smallest tabulated gap; below it the caller solves directly.
     tol : float
         Relative accuracy asked of the interpolation.
+    d_need : float, optional
+        Smallest gap needed now: the initial panels entirely below it are solved only when a smaller gap is
+        asked for (``error`` solves them too).
     """
 
-    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48):
+    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48, d_need=None):
         g1, g2 = math.tanh(0.25 * yinf1), math.tanh(0.25 * yinf2)
         self.amplitude = 32.0 * g1 * g2
         # the weak-overlap error is ~ (y1/y2 + y2/y1) e^-d relative: start the tail where that is below tol
         ratio = 2.0 if g1 == 0.0 or g2 == 0.0 else abs(g1 / g2) + abs(g2 / g1)
         self.d_hi = float(min(36.0, max(20.0, math.log(4.0 * ratio / tol))))
         self.d_lo = float(d_lo)
+        self._solve, self._tol, self._max_panels = solve, tol, max_panels
         edges = list(np.arange(math.log(self.d_lo), 0.0, 2.0)) + [0.0]
         edges += list(np.linspace(0.0, math.log(self.d_hi), 9)[1:])
         panels = [(a, b) for a, b in zip(edges[:-1], edges[1:])]
-        done = []
+        # the panels entirely below the smallest gap asked for (d_need) wait until a smaller gap is asked for:
+        # a fit's data rarely come within 0.05 Debye lengths, and those panels are a quarter of the table
+        cut = -math.inf if d_need is None else math.log(max(float(d_need), self.d_lo))
+        self._pending = [(a, b) for a, b in panels if b <= cut]
+        self._done = []
         self.solver_error = 0.0
+        self._refine([(a, b) for a, b in panels if b > cut], reserve=len(self._pending))
+        self._assemble()
+
+    def _refine(self, panels, reserve=0):
+        """Solve and halve ``panels`` until their estimates meet the tolerance (or the panel budget is spent)."""
+        tol, done = self._tol, self._done
         while panels:
             us = np.concatenate([0.5 * (a + b) + 0.5 * (b - a) * _T for a, b in panels])
             dd = np.exp(us)
-            P, err = solve(dd)
+            P, err = self._solve(dd)
             self.solver_error = max(self.solver_error, float(np.max(err)) if np.size(err) else 0.0)
             q = (P * np.exp(dd)).reshape(len(panels), _NODES)
             coef = q @ _TO_COEF.T
@@ -493,15 +507,18 @@ class PressureTable:
                 # which no pressure matters (image attractions far out, where the weak-overlap amplitude is 0)
                 scale = max(float(np.max(np.abs(qq))), _ABS_FLOOR * math.exp(math.exp(a)) / tol, 1e-300)
                 est = float(np.max(np.abs(cc[-2:]))) / scale
-                if est > tol and len(done) + len(again) + 2 * len(panels) < max_panels:
+                if est > tol and len(done) + len(again) + 2 * len(panels) + reserve < self._max_panels:
                     m = 0.5 * (a + b)
                     again += [(a, m), (m, b)]
                 else:
                     done.append((a, b, qq, cc, est))
             panels = again
-        done.sort(key=lambda r: r[0])
+
+    def _assemble(self):
+        """The series of the solved panels, and the plate energy integrated from the tail inwards."""
+        done = sorted(self._done, key=lambda r: r[0])
         self.edges = np.array([r[0] for r in done] + [done[-1][1]])
-        self.error = max(r[4] for r in done)
+        self._error = max(r[4] for r in done)
         qP = np.array([r[2] for r in done])
         self._cP = np.array([r[3] for r in done])
         self._cdP = self._cP @ _DERIV.T
@@ -519,6 +536,19 @@ class PressureTable:
         qW = W_nodes * np.exp(d_nodes)
         self._cW = qW @ _TO_COEF.T
 
+    def _ensure(self, d):
+        """Solve the waiting panels if a gap in ``d`` lies below the solved ones."""
+        if self._pending and d.size and float(np.min(d)) < math.exp(self.edges[0]):
+            pending, self._pending = self._pending, []
+            self._refine(pending)
+            self._assemble()
+
+    @property
+    def error(self):
+        """Largest relative estimate left over the whole table (solves the waiting panels)."""
+        self._ensure(np.array([self.d_lo]))
+        return self._error
+
     def _locate(self, d):
         u = np.log(d)
         i = np.clip(np.searchsorted(self.edges, u, side="right") - 1, 0, len(self.edges) - 2)
@@ -527,6 +557,7 @@ class PressureTable:
 
     def pressure(self, d):
         """P at gaps ``d_lo <= d`` (array)."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = self.amplitude * np.exp(-d[far])
@@ -537,6 +568,7 @@ class PressureTable:
 
     def dpressure(self, d):
         """dP/dd at gaps ``d_lo <= d``."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = -self.amplitude * np.exp(-d[far])
@@ -550,6 +582,7 @@ class PressureTable:
 
     def energy(self, d):
         """W = int_d^inf P dd' at gaps ``d_lo <= d``."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = self.amplitude * np.exp(-d[far])

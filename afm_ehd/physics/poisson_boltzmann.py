@@ -240,10 +240,12 @@ class PoissonBoltzmann:
                 f"boundary-value problem between the two different surfaces could not be solved ({exc}); it is "
                 "resolved for reduced potentials up to ~12 of opposite sign at gaps above 1e-4 Debye lengths") from exc
 
-    def _get_table(self):
+    def _get_table(self, d=None):
         table = self._table
-        if table is None:
-            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE)
+        if table is None:  # panels wholly below the smallest gap asked for now wait until one is asked for
+            need = float(np.min(d)) if d is not None and np.size(d) else None
+            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE,
+                                      d_need=need)
             object.__setattr__(self, "_table", table)
         return table
 
@@ -255,7 +257,7 @@ class PoissonBoltzmann:
         if np.any(small):
             out[small] = self._solve(d[small])[0]
         if not np.all(small):
-            out[~small] = self._get_table().pressure(d[~small])
+            out[~small] = self._get_table(d[~small]).pressure(d[~small])
         return out
 
     def _reduced_dpressure(self, d):
@@ -265,13 +267,13 @@ class PoissonBoltzmann:
             ds = d[small]
             out[small] = (self._solve(ds * (1 + 1e-4))[0] - self._solve(ds * (1 - 1e-4))[0]) / (2e-4 * ds)
         if not np.all(small):
-            out[~small] = self._get_table().dpressure(d[~small])
+            out[~small] = self._get_table(d[~small]).dpressure(d[~small])
         return out
 
     def _reduced_energy(self, d):
         out = np.empty_like(d)
         small = d < _D_LO
-        table = self._get_table()
+        table = self._get_table(d)
         if np.any(small):  # W(d) = W(d_lo) + int_d^d_lo P: Gauss-Legendre in ln d on direct solves
             ds = d[small]
             x, wts = np.polynomial.legendre.leggauss(40)
