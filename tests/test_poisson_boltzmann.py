@@ -355,6 +355,25 @@ def test_table_matches_direct_solves_and_states_its_accuracy():
         assert pb.accuracy < 1e-9
 
 
+def test_table_built_down_to_the_gaps_asked_for_extends_consistently():
+    """A new law solves only the panels down to the smallest gap asked for; a smaller gap later solves the rest.
+    Force, pressure and energy are those of a law whose table was built whole, before and after the extension."""
+    kw = dict(potential=(0.06, -0.02), regulation=(0.0, 0.3), debye_length=5e-9)
+    whole = PoissonBoltzmann(**kw)
+    whole.accuracy
+    lazy = PoissonBoltzmann(**kw)
+    far = np.geomspace(0.2, 8.0, 30) * 5e-9
+    near = np.geomspace(2e-4, 0.1, 30) * 5e-9
+    first = lazy.derjaguin_force(far, 5e-6)
+    assert lazy._table.edges[0] > math.log(0.01) and lazy._table._pending   # the small-gap panels wait
+    assert np.allclose(first, whole.derjaguin_force(far, 5e-6), rtol=1e-13, atol=0)
+    assert np.allclose(lazy.pressure(near), whole.pressure(near), rtol=1e-13, atol=0)   # extends
+    assert not lazy._table._pending and lazy._table.edges[0] == whole._table.edges[0]
+    for h in (far, near):
+        assert np.allclose(lazy.energy_per_area(h), whole.energy_per_area(h), rtol=1e-13, atol=0)
+        assert np.allclose(lazy.dpressure_dgap(h), whole.dpressure_dgap(h), rtol=1e-13, atol=0)
+
+
 def test_derjaguin_force_from_the_plate_energy():
     for pb in (law(0.06, 0.5), PoissonBoltzmann(potential=(0.1, -0.03), regulation=(0.0, 1.0), debye_length=1e-8)):
         lam = pb.debye_length
