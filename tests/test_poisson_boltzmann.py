@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import afm_ehd as ae
+from afm_ehd.physics import _pb_first_integral as pbf
 from afm_ehd.physics import _pb_numerics as pbn
 from afm_ehd.physics.constants import BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY
 from afm_ehd.physics.poisson_boltzmann import PoissonBoltzmann
@@ -238,6 +239,73 @@ def test_high_opposite_charges_near_the_attraction_minimum_match_mpmath():
     assert np.all(np.abs(pb.reduced_pressure(d) - ref) <= 1e-8 * np.abs(ref))
 
 
+def test_first_integral_matches_mpmath_for_two_regulating_surfaces():
+    """The fit's case (two potentials, one regulation parameter): both surfaces regulate. mpmath, parametric in C:
+    opposite signs (monotone profile, C < 1) and the same sign (a minimum ym = acosh C between the plates)."""
+    mp.mp.dps = 25
+    p = mp.mpf("0.4")
+    cases = []
+    y1, y2 = 2.0, -1.5
+    for C in ("0.9", "0", "-1.5"):
+        C = mp.mpf(C)
+        top, bottom = _mp_regulated_potential(C, y1, p), -_mp_regulated_potential(C, -y2, p)
+        cases.append(((y1, y2), _mp_monotone_gap(C, bottom, top), C - 1))
+    y1, y2 = 3.0, 1.0
+    for ym in ("0.05", "0.4"):
+        ym = mp.mpf(ym)
+        C = mp.cosh(ym)
+        g = _mp_half_gap(ym, _mp_regulated_potential(C, y1, p)) + _mp_half_gap(ym, _mp_regulated_potential(C, y2, p))
+        cases.append(((y1, y2), g, C - 1))
+    for (a, b), gap, P in cases:
+        mine, res, solved = pbf.first_integral_pressure(np.array([float(gap)]), (a, 0.4), (b, 0.4))
+        assert solved[0] and abs(mine[0] - float(P)) <= 1e-12 * abs(float(P)), (a, b, float(gap), mine, float(P))
+        law = PoissonBoltzmann(potential=(a * KT_E, b * KT_E), regulation=0.4, debye_length=3e-9)
+        assert float(law.reduced_pressure(np.array([float(gap)]))[0]) == pytest.approx(float(P), rel=1e-10)
+    assert {float(g) < 0.5 for _, g, _ in cases} | {float(g) > 4 for _, g, _ in cases} == {True, False}
+
+
+def test_uncharged_regulating_surface_against_a_charged_one_matches_mpmath():
+    """An uncharged surface that regulates (p = 0.5: s = -y) against a charged one: at large gaps its potential
+    y1 is small and P ~ y1^4 / 24, the difference of two nearly equal terms (written plainly, the first integral
+    lost ~1/y1^2 of its digits: 1.4e-10 at 6.7 Debye lengths). mpmath, parametric in y1: a monotone profile."""
+    mp.mp.dps = 30
+    for y1 in ("0.3", "0.01", "0.003"):
+        y1 = mp.mpf(y1)
+        C = mp.cosh(y1) - y1 ** 2 / 2
+        gap = _mp_monotone_gap(C, y1, _mp_regulated_potential(C, 3.0, mp.mpf("0.2")))
+        P, err, solved = pbf.first_integral_pressure(np.array([float(gap)]), (0.0, 0.5), (3.0, 0.2))
+        assert solved[0] and abs(P[0] - float(C - 1)) <= 1e-12 * float(C - 1), (float(gap), P, float(C - 1))
+
+
+@pytest.mark.parametrize("s1, s2", [((2.3, 0.0), (-0.8, 0.3)), ((3.0, 0.4), (1.0, 0.4)), ((4.0, 1.0), (0.5, 0.0)),
+                                    ((-1.0, 1.0), (2.5, 0.7)), ((5.0, 0.6), (5.1, 0.6)), ((6.0, 0.0), (-6.0, 0.9))])
+def test_first_integral_agrees_with_collocation(s1, s2):
+    """Two independent solvers of the same boundary-value problem, from 2e-5 (below the table) to 30 Debye
+    lengths; the first integral solves every gap itself (no collocation fallback on these)."""
+    d = np.geomspace(2e-5, 30.0, 40)
+    P, res, solved = pbf.first_integral_pressure(d, s1, s2)
+    assert np.all(solved)
+    ref, err = pbn.collocation_pressure(d, s1, s2)
+    assert np.all(np.abs(P - ref) <= 1e-8 * np.abs(ref) + 1e-16), (d[np.argmax(np.abs(P / ref - 1))], P, ref)
+    # the same plates the other way round (the other surface's line as the parameter): within the stated errors
+    mirrored, err2, solved2 = pbf.first_integral_pressure(d, s2, s1)
+    assert np.all(solved2) and np.all(np.abs(mirrored - P) <= res + err2 + 1e-13 * np.abs(P))
+    assert np.all(res <= 1e-10 * np.abs(P))
+
+
+def test_different_surface_laws_are_built_without_collocation(monkeypatch):
+    """The speed of a new law for different surfaces rests on the first integral solving every table node: with
+    the collocation made to fail, the benchmark's laws still build (and fit evaluations stay fast)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("collocation used")
+    monkeypatch.setattr(pbn, "collocation_pressure", refuse)
+    for kw in (dict(potential=(0.06, -0.02), regulation=(0.0, 0.3)), dict(potential=(0.05, -0.02), regulation=0.4),
+               dict(potential=(0.06, 0.02), regulation=(1.0, 0.0)), dict(potential=(0.2, -0.15), regulation=1.0)):
+        law = PoissonBoltzmann(**kw, debye_length=5e-9)
+        assert law.accuracy < 1e-9
+        assert np.all(np.isfinite(law.derjaguin_force(np.geomspace(1e-12, 1e-7, 50), 5e-6)))
+
+
 def test_image_attraction_table_states_an_honest_accuracy():
     """A charged surface against an uncharged conductor: the weak-overlap amplitude is 0, the pressure (an image
     attraction ~ exp(-2d)) falls below any that matters far out; the table's estimate has an absolute floor there
@@ -285,6 +353,25 @@ def test_table_matches_direct_solves_and_states_its_accuracy():
         tab = pb.reduced_pressure(d)
         assert np.all(np.abs(tab - direct) <= 1e-8 * np.abs(direct) + 1e-13 * np.max(np.abs(direct)))
         assert pb.accuracy < 1e-9
+
+
+def test_table_built_down_to_the_gaps_asked_for_extends_consistently():
+    """A new law solves only the panels down to the smallest gap asked for; a smaller gap later solves the rest.
+    Force, pressure and energy are those of a law whose table was built whole, before and after the extension."""
+    kw = dict(potential=(0.06, -0.02), regulation=(0.0, 0.3), debye_length=5e-9)
+    whole = PoissonBoltzmann(**kw)
+    whole.accuracy
+    lazy = PoissonBoltzmann(**kw)
+    far = np.geomspace(0.2, 8.0, 30) * 5e-9
+    near = np.geomspace(2e-4, 0.1, 30) * 5e-9
+    first = lazy.derjaguin_force(far, 5e-6)
+    assert lazy._table.edges[0] > math.log(0.01) and lazy._table._pending   # the small-gap panels wait
+    assert np.allclose(first, whole.derjaguin_force(far, 5e-6), rtol=1e-13, atol=0)
+    assert np.allclose(lazy.pressure(near), whole.pressure(near), rtol=1e-13, atol=0)   # extends
+    assert not lazy._table._pending and lazy._table.edges[0] == whole._table.edges[0]
+    for h in (far, near):
+        assert np.allclose(lazy.energy_per_area(h), whole.energy_per_area(h), rtol=1e-13, atol=0)
+        assert np.allclose(lazy.dpressure_dgap(h), whole.dpressure_dgap(h), rtol=1e-13, atol=0)
 
 
 def test_derjaguin_force_from_the_plate_energy():

@@ -13,11 +13,14 @@ regulation law ``s = sinf - c (y_s - yinf)`` with ``c = cosh(yinf/2) (1-p)/p``
 (``p = 0``: constant potential, ``p = 1``: constant charge). Written without
 division: ``p (s - sinf) + (1 - p) cosh(yinf/2) (y_s - yinf) = 0``.
 
-Three solvers:
+Four solvers:
 
 * :func:`symmetric_pressure` -- two identical surfaces. The half-gap is an
   incomplete elliptic integral of the first kind of the midplane and surface
   potentials; one bracketed scalar root per gap (vectorised over gaps).
+* :class:`DifferentSurfaces` -- two different surfaces: the first integral in the phase plane
+  (:mod:`._pb_first_integral`, closed-form quadratures, one bracketed scalar root per gap), with
+  :func:`collocation_pressure` for the gaps it does not bracket.
 * :func:`collocation_pressure` -- any two surfaces: Chebyshev collocation of
   ``y'' = sinh y`` on the gap with damped Newton, vectorised over gaps. The
   spread of the first integral over the nodes is its error estimate.
@@ -34,7 +37,10 @@ import math
 import numpy as np
 from scipy.special import ellipkinc, expit
 
-__all__ = ["symmetric_pressure", "collocation_pressure", "PressureTable", "half_gap", "lsa_pressure"]
+from ._pb_first_integral import FirstIntegral
+
+__all__ = ["symmetric_pressure", "collocation_pressure", "DifferentSurfaces", "different_pressure", "PressureTable",
+           "half_gap", "lsa_pressure"]
 
 
 def half_gap(ym, eta):
@@ -357,6 +363,35 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
     return Pn[rows, k], err, w, ok
 
 
+class DifferentSurfaces:
+    """Reduced pressure between two given surfaces: the first integral in closed form, collocation where it
+    finds no solution.
+
+    :class:`~._pb_first_integral.FirstIntegral` solves most gaps in closed form (Carlson's ``R_F``) to ~1e-13;
+    the gaps it does not bracket (between two pieces of a regulating surface's line, or beyond its grid) go to
+    :func:`collocation_pressure`. One object per pair of surfaces: its samples serve every call.
+    """
+
+    def __init__(self, surface1, surface2):
+        self.surfaces = (tuple(surface1), tuple(surface2))
+        self._first = FirstIntegral(surface1, surface2)
+
+    def __call__(self, d):
+        """(P, error) at gaps ``d`` (array, > 0, Debye lengths): pressure and an estimate of its absolute error."""
+        d = np.atleast_1d(np.asarray(d, dtype=float))
+        P, err, solved = self._first(d)
+        err = err + 1e-13 * np.abs(P)   # and the quadrature's rounding
+        if not np.all(solved):
+            rest = ~solved
+            P[rest], err[rest] = collocation_pressure(d[rest], *self.surfaces)
+        return P, err
+
+
+def different_pressure(d, surface1, surface2):
+    """Reduced pressure and error estimate between two surfaces at gaps ``d`` (see :class:`DifferentSurfaces`)."""
+    return DifferentSurfaces(surface1, surface2)(d)
+
+
 def _batched_solve(J, b):
     """``J x = b`` for a stack of systems; a singular or non-finite system gives a NaN row, not an exception."""
     try:
@@ -397,6 +432,9 @@ def _integration_matrices():
 
 
 _INT_TO_RIGHT, _INT_TOTAL = _integration_matrices()
+#: Chebyshev coefficients of a panel's series to those of its derivative (chebder, as one matrix product)
+_DERIV = np.array([np.concatenate([np.polynomial.chebyshev.chebder(np.eye(_NODES)[j]), [0.0]])
+                   for j in range(_NODES)]).T
 
 
 def _clenshaw(coef, t):
@@ -428,24 +466,38 @@ class PressureTable:
         Smallest tabulated gap; below it the caller solves directly.
     tol : float
         Relative accuracy asked of the interpolation.
+    d_need : float, optional
+        Smallest gap needed now: the initial panels entirely below it are solved only when a smaller gap is
+        asked for (``error`` solves them too).
     """
 
-    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48):
+    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48, d_need=None):
         g1, g2 = math.tanh(0.25 * yinf1), math.tanh(0.25 * yinf2)
         self.amplitude = 32.0 * g1 * g2
         # the weak-overlap error is ~ (y1/y2 + y2/y1) e^-d relative: start the tail where that is below tol
         ratio = 2.0 if g1 == 0.0 or g2 == 0.0 else abs(g1 / g2) + abs(g2 / g1)
         self.d_hi = float(min(36.0, max(20.0, math.log(4.0 * ratio / tol))))
         self.d_lo = float(d_lo)
+        self._solve, self._tol, self._max_panels = solve, tol, max_panels
         edges = list(np.arange(math.log(self.d_lo), 0.0, 2.0)) + [0.0]
         edges += list(np.linspace(0.0, math.log(self.d_hi), 9)[1:])
         panels = [(a, b) for a, b in zip(edges[:-1], edges[1:])]
-        done = []
+        # the panels entirely below the smallest gap asked for (d_need) wait until a smaller gap is asked for:
+        # a fit's data rarely come within 0.05 Debye lengths, and those panels are a quarter of the table
+        cut = -math.inf if d_need is None else math.log(max(float(d_need), self.d_lo))
+        self._pending = [(a, b) for a, b in panels if b <= cut]
+        self._done = []
         self.solver_error = 0.0
+        self._refine([(a, b) for a, b in panels if b > cut], reserve=len(self._pending))
+        self._assemble()
+
+    def _refine(self, panels, reserve=0):
+        """Solve and halve ``panels`` until their estimates meet the tolerance (or the panel budget is spent)."""
+        tol, done = self._tol, self._done
         while panels:
             us = np.concatenate([0.5 * (a + b) + 0.5 * (b - a) * _T for a, b in panels])
             dd = np.exp(us)
-            P, err = solve(dd)
+            P, err = self._solve(dd)
             self.solver_error = max(self.solver_error, float(np.max(err)) if np.size(err) else 0.0)
             q = (P * np.exp(dd)).reshape(len(panels), _NODES)
             coef = q @ _TO_COEF.T
@@ -455,18 +507,21 @@ class PressureTable:
                 # which no pressure matters (image attractions far out, where the weak-overlap amplitude is 0)
                 scale = max(float(np.max(np.abs(qq))), _ABS_FLOOR * math.exp(math.exp(a)) / tol, 1e-300)
                 est = float(np.max(np.abs(cc[-2:]))) / scale
-                if est > tol and len(done) + len(again) + 2 * len(panels) < max_panels:
+                if est > tol and len(done) + len(again) + 2 * len(panels) + reserve < self._max_panels:
                     m = 0.5 * (a + b)
                     again += [(a, m), (m, b)]
                 else:
                     done.append((a, b, qq, cc, est))
             panels = again
-        done.sort(key=lambda r: r[0])
+
+    def _assemble(self):
+        """The series of the solved panels, and the plate energy integrated from the tail inwards."""
+        done = sorted(self._done, key=lambda r: r[0])
         self.edges = np.array([r[0] for r in done] + [done[-1][1]])
-        self.error = max(r[4] for r in done)
+        self._error = max(r[4] for r in done)
         qP = np.array([r[2] for r in done])
         self._cP = np.array([r[3] for r in done])
-        self._cdP = np.array([np.polynomial.chebyshev.chebder(c) for c in self._cP])
+        self._cdP = self._cP @ _DERIV.T
         # the plate energy: integrate P dd = P e^u du panel by panel from the tail inwards
         widths = np.diff(self.edges)
         centres = 0.5 * (self.edges[:-1] + self.edges[1:])
@@ -481,6 +536,19 @@ class PressureTable:
         qW = W_nodes * np.exp(d_nodes)
         self._cW = qW @ _TO_COEF.T
 
+    def _ensure(self, d):
+        """Solve the waiting panels if a gap in ``d`` lies below the solved ones."""
+        if self._pending and d.size and float(np.min(d)) < math.exp(self.edges[0]):
+            pending, self._pending = self._pending, []
+            self._refine(pending)
+            self._assemble()
+
+    @property
+    def error(self):
+        """Largest relative estimate left over the whole table (solves the waiting panels)."""
+        self._ensure(np.array([self.d_lo]))
+        return self._error
+
     def _locate(self, d):
         u = np.log(d)
         i = np.clip(np.searchsorted(self.edges, u, side="right") - 1, 0, len(self.edges) - 2)
@@ -489,6 +557,7 @@ class PressureTable:
 
     def pressure(self, d):
         """P at gaps ``d_lo <= d`` (array)."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = self.amplitude * np.exp(-d[far])
@@ -499,6 +568,7 @@ class PressureTable:
 
     def dpressure(self, d):
         """dP/dd at gaps ``d_lo <= d``."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = -self.amplitude * np.exp(-d[far])
@@ -512,6 +582,7 @@ class PressureTable:
 
     def energy(self, d):
         """W = int_d^inf P dd' at gaps ``d_lo <= d``."""
+        self._ensure(d)
         out = np.empty_like(d)
         far = d >= self.d_hi
         out[far] = self.amplitude * np.exp(-d[far])

@@ -14,8 +14,9 @@ surfaces, identical or not, and gives
 
 Accuracy: the reduced pressure and energy are tabulated once per law object
 as piecewise Chebyshev series in ``ln h`` (``afm_ehd/physics/_pb_numerics.py``),
-from an elliptic-integral solution for identical surfaces or a Chebyshev
-collocation of the boundary-value problem for different ones; panels are
+from an elliptic-integral solution for identical surfaces or, for different
+ones, the first integral in the phase plane (Carlson's ``R_F``; Chebyshev
+collocation of the boundary-value problem where that finds no solution); panels are
 refined until the series' trailing coefficients are below ``1e-10`` of the
 function. Beyond 20-36 Debye lengths (where its relative error is below
 1e-10) the weak-overlap form is used; below ``1e-4`` Debye lengths each gap is
@@ -187,6 +188,7 @@ class PoissonBoltzmann(SurfaceForceLaw):
         object.__setattr__(self, "_y", y)
         object.__setattr__(self, "_scale", 2.0 * n0 * kT)   # Pa per reduced pressure unit
         object.__setattr__(self, "_table", None)
+        object.__setattr__(self, "_different", None)
 
     # -- derived quantities -------------------------------------------------------------------------------
     @property
@@ -228,7 +230,11 @@ class PoissonBoltzmann(SurfaceForceLaw):
             P = _pb.symmetric_pressure(d, self._y[0], self.regulation[0])[0]
             return P, np.zeros_like(P)
         try:
-            return _pb.collocation_pressure(d, (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+            solver = self._different
+            if solver is None:  # one per law: its samples serve the table's build and every direct solve
+                solver = _pb.DifferentSurfaces((self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
+                object.__setattr__(self, "_different", solver)
+            return solver(d)
         except ArithmeticError as exc:
             # a ValueError, as for parameters refused on construction (a fit penalises the region and moves on)
             raise ValueError(
@@ -237,10 +243,12 @@ class PoissonBoltzmann(SurfaceForceLaw):
                 f"boundary-value problem between the two different surfaces could not be solved ({exc}); it is "
                 "resolved for reduced potentials up to ~12 of opposite sign at gaps above 1e-4 Debye lengths") from exc
 
-    def _get_table(self):
+    def _get_table(self, d=None):
         table = self._table
-        if table is None:
-            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE)
+        if table is None:  # panels wholly below the smallest gap asked for now wait until one is asked for
+            need = float(np.min(d)) if d is not None and np.size(d) else None
+            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE,
+                                      d_need=need)
             object.__setattr__(self, "_table", table)
         return table
 
@@ -252,7 +260,7 @@ class PoissonBoltzmann(SurfaceForceLaw):
         if np.any(small):
             out[small] = self._solve(d[small])[0]
         if not np.all(small):
-            out[~small] = self._get_table().pressure(d[~small])
+            out[~small] = self._get_table(d[~small]).pressure(d[~small])
         return out
 
     def _reduced_dpressure(self, d):
@@ -262,13 +270,13 @@ class PoissonBoltzmann(SurfaceForceLaw):
             ds = d[small]
             out[small] = (self._solve(ds * (1 + 1e-4))[0] - self._solve(ds * (1 - 1e-4))[0]) / (2e-4 * ds)
         if not np.all(small):
-            out[~small] = self._get_table().dpressure(d[~small])
+            out[~small] = self._get_table(d[~small]).dpressure(d[~small])
         return out
 
     def _reduced_energy(self, d):
         out = np.empty_like(d)
         small = d < _D_LO
-        table = self._get_table()
+        table = self._get_table(d)
         if np.any(small):  # W(d) = W(d_lo) + int_d^d_lo P: Gauss-Legendre in ln d on direct solves
             ds = d[small]
             x, wts = np.polynomial.legendre.leggauss(40)
