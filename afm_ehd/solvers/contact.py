@@ -498,6 +498,49 @@ def _contact_curve(t0, probe, wall, indentations, loads, contact_radii, adhesion
                    on_pull_off, factor=1, refinements=0):
     if on_pull_off not in ("raise", "stop"):
         raise ValueError(f"on_pull_off must be 'raise' or 'stop', got {_checks.shown(on_pull_off)}")
+    attractive = adhesion is not None or bool(surface_forces)
+    name, values = _targets(wall, indentations, loads, contact_radii, attractive)
+    problem = _Contact(probe, wall, adhesion, modes, surface_forces, factor)
+    # a branch turns back (pull-off) only with attraction at contact
+    adhesive = adhesion is not None or (problem.forces is not None and problem.forces.q0 < 0)
+    branch = _Branch(problem)
+    sols, pull, stopped = _solve_branch(branch, probe, wall, name, values, adhesive)
+    states, checks = [], []
+    kept = [i for i, s in enumerate(sols) if s is not None]
+    L = _thickness(wall)
+    if L is not None and name != "indentations":
+        for i in kept:
+            if sols[i].indentation >= L:
+                unit = "N" if name == "loads" else "m"
+                raise ValueError(f"{'load' if name == 'loads' else 'contact radius'} {float(values[i]):.6g} {unit} indents the layer "
+                                 f"{sols[i].indentation:.6g} m, through its thickness {L:.6g} m; the model (linear "
+                                 "elasticity, small strain) needs indentations < the thickness, and small against it")
+    for i in kept:
+        st, chk = problem.state(sols[i])
+        states.append(st)
+        checks.append(chk)
+    chk = np.max(np.array(checks), axis=0) if checks else np.zeros(3)
+    msg = "completed"
+    if stopped is not None:
+        i, v, lo_v = stopped
+        unit = "m" if name == "indentations" else "N"
+        msg = (f"{name[:-1]} {v:.6g} {unit} is beyond the end of the stable branch ({lo_v:.6g} {unit}): the probe "
+               "has jumped off the wall")
+    err = _mode_error(problem, probe, wall, adhesion, surface_forces, [sols[i] for i in kept])
+    stats = ContactStats(problem.solves, branch.updates, problem.max_modes, float(chk[0]), float(chk[1]),
+                         float(chk[2]), time.perf_counter() - t0, msg, err, refinements)
+    curve = ContactCurve(np.array([s.indentation for s in states]), np.array([s.force for s in states]),
+                         np.array([s.contact_radius for s in states]), np.array([s.cohesive_radius for s in states]),
+                         tuple(states), tuple(pull), stats)
+    if stopped is not None and on_pull_off == "raise":
+        # (returned, raised by contact_curve once the basis is checked)
+        return SnapOffError(f"{msg} (on_pull_off='raise'; pass on_pull_off='stop' to keep the curve up to there)",
+                            gap=None, partial=curve), err
+    return curve, err
+
+
+def _targets(wall, indentations, loads, contact_radii, attractive):
+    """Which of indentations [m], loads [N] or contact radii [m] is given, and its checked values."""
     given = [(n, v) for n, v in (("indentations", indentations), ("loads", loads), ("contact_radii", contact_radii))
              if v is not None]
     if len(given) != 1:
@@ -509,16 +552,17 @@ def _contact_curve(t0, probe, wall, indentations, loads, contact_radii, adhesion
         raise ValueError(f"contact_radii must be > 0 m, found {float(values[values <= 0][0])!r}")
     if name == "indentations":
         _check_indentation(wall, values, "indentation")
-    attractive = adhesion is not None or bool(surface_forces)
     if name != "indentations" and not attractive and np.any(values <= 0):
         raise ValueError(f"{name} must be > 0 without adhesion (a non-adhesive contact carries no tension), found "
                          f"{float(values[values <= 0][0])!r}")
     if name == "indentations" and not attractive and np.any(values <= 0):
         raise ValueError(f"indentations must be > 0 m without adhesion, found {float(values[values <= 0][0])!r}")
-    problem = _Contact(probe, wall, adhesion, modes, surface_forces, factor)
-    # a branch turns back (pull-off) only with attraction at contact
-    adhesive = adhesion is not None or (problem.forces is not None and problem.forces.q0 < 0)
-    branch = _Branch(problem)
+    return name, values
+
+
+def _solve_branch(branch, probe, wall, name, values, adhesive):
+    """The branch's solution at each value (None past pull-off), the pull-off points, and (index, value,
+    branch end) of the first value beyond the stable branch (or None)."""
     sols, pull = [None] * values.size, []
     stopped = None
     if name == "contact_radii":
@@ -559,38 +603,7 @@ def _contact_curve(t0, probe, wall, indentations, loads, contact_radii, adhesion
             sols[i] = branch.at(a)
             # (hi stays at a_hi: the branch is monotone on [lo, a_hi], and a secant guess just past
             # the previous root must not be refused)
-    states, checks = [], []
-    kept = [i for i, s in enumerate(sols) if s is not None]
-    L = _thickness(wall)
-    if L is not None and name != "indentations":
-        for i in kept:
-            if sols[i].indentation >= L:
-                unit = "N" if name == "loads" else "m"
-                raise ValueError(f"{'load' if name == 'loads' else 'contact radius'} {float(values[i]):.6g} {unit} indents the layer "
-                                 f"{sols[i].indentation:.6g} m, through its thickness {L:.6g} m; the model (linear "
-                                 "elasticity, small strain) needs indentations < the thickness, and small against it")
-    for i in kept:
-        st, chk = problem.state(sols[i])
-        states.append(st)
-        checks.append(chk)
-    chk = np.max(np.array(checks), axis=0) if checks else np.zeros(3)
-    msg = "completed"
-    if stopped is not None:
-        i, v, lo_v = stopped
-        unit = "m" if name == "indentations" else "N"
-        msg = (f"{name[:-1]} {v:.6g} {unit} is beyond the end of the stable branch ({lo_v:.6g} {unit}): the probe "
-               "has jumped off the wall")
-    err = _mode_error(problem, probe, wall, adhesion, surface_forces, [sols[i] for i in kept])
-    stats = ContactStats(problem.solves, branch.updates, problem.max_modes, float(chk[0]), float(chk[1]),
-                         float(chk[2]), time.perf_counter() - t0, msg, err, refinements)
-    curve = ContactCurve(np.array([s.indentation for s in states]), np.array([s.force for s in states]),
-                         np.array([s.contact_radius for s in states]), np.array([s.cohesive_radius for s in states]),
-                         tuple(states), tuple(pull), stats)
-    if stopped is not None and on_pull_off == "raise":
-        # (returned, raised by contact_curve once the basis is checked)
-        return SnapOffError(f"{msg} (on_pull_off='raise'; pass on_pull_off='stop' to keep the curve up to there)",
-                            gap=None, partial=curve), err
-    return curve, err
+    return sols, pull, stopped
 
 
 
