@@ -280,6 +280,13 @@ class CreepRunner:
         return self._rhs_unload, [gone, regrow]
 
     def go(self, t_out, on_snap_in):
+        """Integrate the run through its phases (out of contact, loading, Ting's unloading) and return the rows.
+
+        Kept in one piece (about 100 lines): it is the phase state machine, and its state -- the phase, the
+        integrator's last state, the largest contact radius, the loading history Ting's construction reads,
+        the output cursor -- changes at every event; split into functions, that state would travel through
+        every call and back.
+        """
         from .contact_time import _Stop
 
         rows = []
