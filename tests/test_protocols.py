@@ -55,6 +55,7 @@ MOTION_CASES = {
     "approach": ae.Approach(80e-9, 20e-9, 1e-6),
     "recession": ae.Recession(20e-9, 80e-9, 1e-6),
     "measured": _measured(),
+    "indentation_modulation": ae.scene.IndentationModulation(250e-9, 5e-9, 10.0, cycles=4),
 }
 
 

@@ -102,6 +102,7 @@ UNITS = {
     "base_youngs_modulus": "Pa", "base_poisson_ratio": "", "base_thickness": "m",
     "mean_gap": "m", "amplitude": "m", "frequency": "Hz", "cycles": "",
     "start_gap": "m", "end_gap": "m", "speed": "m/s",
+    "depth": "m", "start_height": "m", "approach_time": "s", "hold_time": "s",
     "hamaker": "J", "potential": "V", "concentration": "mol/L", "debye_length": "m", "temperature": "K",
     "relative_permittivity": "", "surface_charge": "C/m^2",
     "contact_pressure": "Pa", "decay_length": "m", "molecular_diameter": "m", "grafting_spacing": "m", "brushes": "",

@@ -8,6 +8,10 @@ approach       ``start - V t``                 start = D + h0, end = D - h0, V =
 recession      ``start + V t``                 start = D - h0, end = D + h0, V = omega h0
 =============  ==============================  ===========================
 
+``IndentationModulation`` indents the wall (ramp, hold, then a small sine
+about the working depth): the contact-microrheology recording, for
+:func:`afm_ehd.simulate_contact`.
+
 The oscillation starts from rest at its highest point, as in the paper, so
 its first cycles carry the start-up transient.
 
@@ -31,7 +35,7 @@ from ..physics.units import warn_if_implausible
 
 from .measured import MeasuredMotion
 
-__all__ = ["Oscillation", "Approach", "Recession", "MeasuredMotion", "MOTIONS", "motion_from_dict"]
+__all__ = ["Oscillation", "Approach", "Recession", "MeasuredMotion", "IndentationModulation", "MOTIONS", "motion_from_dict"]
 
 
 def _times(t) -> np.ndarray:
@@ -308,7 +312,158 @@ class Recession(_Ramp):
     name: ClassVar[str] = "recession"
 
 
-MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Recession, MeasuredMotion)}
+@dataclass(frozen=True)
+class IndentationModulation:
+    """An indentation to a working depth, a hold, then a small sinusoidal modulation (contact microrheology).
+
+    ``Z(t)`` is the apex height above the undeformed wall: a half-cosine ramp
+    (smooth start and stop) from ``start_height`` down to ``-depth`` over
+    ``approach_time``, a hold at ``-depth`` for ``hold_time`` (the indentation
+    relaxes on a viscoelastic wall), then
+    ``Z = -depth + amplitude sin(2 pi f (t - modulation_start))`` for ``cycles``
+    periods. For :func:`afm_ehd.simulate_contact` with a prescribed apex (no
+    cantilever); its frequency (``characteristic_frequency``) is ``f``, so a
+    power-law wall's Prony form is fitted about it.
+
+    Parameters
+    ----------
+    depth : float
+        Working indentation [m], > 0 (the apex at ``-depth``).
+    amplitude : float
+        Modulation amplitude [m], 0 < amplitude < depth (the contact stays closed).
+    frequency : float
+        Modulation frequency f [Hz], > 0.
+    cycles : float
+        Modulation periods, > 0 (default 8).
+    start_height : float
+        Apex height at t = 0 [m], > 0 (off the wall; default 10 nm).
+    approach_time, hold_time : float
+        Duration of the ramp [s] (> 0, default 0.1 s) and of the hold [s]
+        (>= 0, default 0.4 s).
+    """
+
+    depth: float
+    amplitude: float
+    frequency: float
+    cycles: float = 8.0
+    start_height: float = 10e-9
+    approach_time: float = 0.1
+    hold_time: float = 0.4
+    name: ClassVar[str] = "indentation_modulation"
+
+    def __post_init__(self):
+        d = _checks.positive("depth", self.depth, "m")
+        a = _checks.positive("amplitude", self.amplitude, "m")
+        if a >= d:
+            raise ValueError(f"amplitude must be < depth = {_checks.shown(d)} m (the contact would open at "
+                             f"-depth + amplitude >= 0), got {_checks.shown(a)}")
+        object.__setattr__(self, "depth", d)
+        object.__setattr__(self, "amplitude", a)
+        object.__setattr__(self, "frequency", _checks.positive("frequency", self.frequency, "Hz"))
+        object.__setattr__(self, "cycles", _checks.positive("cycles", self.cycles))
+        object.__setattr__(self, "start_height", _checks.positive("start_height", self.start_height, "m"))
+        object.__setattr__(self, "approach_time", _checks.positive("approach_time", self.approach_time, "s"))
+        object.__setattr__(self, "hold_time", _checks.non_negative("hold_time", self.hold_time, "s"))
+        warn_if_implausible("IndentationModulation", "amplitude", self.amplitude)
+        warn_if_implausible("IndentationModulation", "frequency", self.frequency)
+
+    @property
+    def angular_frequency(self) -> float:
+        """omega = 2 pi f [rad/s]."""
+        return 2.0 * math.pi * self.frequency
+
+    @property
+    def modulation_start(self) -> float:
+        """Time [s] the modulation starts: ``approach_time + hold_time``."""
+        return self.approach_time + self.hold_time
+
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]: ramp, hold and modulation."""
+        return self.modulation_start + self.cycles / self.frequency
+
+    @property
+    def min_gap(self) -> float:
+        """Lowest apex height [m], ``-(depth + amplitude)``."""
+        return -(self.depth + self.amplitude)
+
+    @property
+    def max_gap(self) -> float:
+        return self.start_height
+
+    @property
+    def reference_gap(self) -> float:
+        """The modulation's mean apex height ``-depth`` [m]."""
+        return -self.depth
+
+    @property
+    def half_range(self) -> float:
+        """The modulation amplitude [m]."""
+        return self.amplitude
+
+    @property
+    def max_speed(self) -> float:
+        """The larger of the ramp's and the modulation's peak speeds [m/s]."""
+        ramp = 0.5 * math.pi * (self.start_height + self.depth) / self.approach_time
+        return max(ramp, self.angular_frequency * self.amplitude)
+
+    @property
+    def time_scale(self) -> float:
+        """1 / omega [s] of the modulation."""
+        return 1.0 / self.angular_frequency
+
+    @property
+    def start_time(self) -> float:
+        """0.0 [s]."""
+        return 0.0
+
+    @property
+    def period(self) -> None:
+        """None: the whole motion (ramp, hold, modulation) is not periodic."""
+        return None
+
+    @property
+    def cycle_count(self) -> float:
+        """1.0: ``samples`` counts per run."""
+        return 1.0
+
+    @property
+    def characteristic_frequency(self) -> float:
+        """The modulation frequency f [Hz]."""
+        return self.frequency
+
+    @property
+    def default_output_times(self) -> None:
+        """None: the solvers space their default sample count evenly over the run."""
+        return None
+
+    def describe_line(self) -> str:
+        return (f"{self.start_height:.4g} m -> -{self.depth:.4g} m in {self.approach_time:.4g} s, hold "
+                f"{self.hold_time:.4g} s, then {self.amplitude:.4g} m at {self.frequency:.4g} Hz, {self.cycles:g} cycles")
+
+    def apex_height(self, t):
+        """Z(t) [m]."""
+        t = _times(t)
+        s, d, ta = self.start_height, self.depth, self.approach_time
+        ramp = s - 0.5 * (s + d) * (1.0 - np.cos(math.pi * np.clip(t, 0.0, ta) / ta))
+        mod = -d + self.amplitude * np.sin(self.angular_frequency * (t - self.modulation_start))
+        return np.where(t < ta, ramp, np.where(t < self.modulation_start, -d, mod))
+
+    def apex_velocity(self, t):
+        """dZ/dt [m/s]."""
+        t = _times(t)
+        s, d, ta = self.start_height, self.depth, self.approach_time
+        ramp = -0.5 * math.pi * (s + d) / ta * np.sin(math.pi * np.clip(t, 0.0, ta) / ta)
+        mod = self.angular_frequency * self.amplitude * np.cos(self.angular_frequency * (t - self.modulation_start))
+        return np.where(t < ta, ramp, np.where(t < self.modulation_start, 0.0, mod))
+
+    def to_dict(self) -> dict:
+        return {"motion": self.name, "depth": self.depth, "amplitude": self.amplitude, "frequency": self.frequency,
+                "cycles": self.cycles, "start_height": self.start_height, "approach_time": self.approach_time,
+                "hold_time": self.hold_time}
+
+
+MOTIONS: dict[str, type] = {cls.name: cls for cls in (Oscillation, Approach, Recession, MeasuredMotion, IndentationModulation)}
 
 
 def motion_from_dict(data: dict):
