@@ -53,8 +53,8 @@ def _recording(modulus, f, amplitude=5e-9, cycles=8):
     m = IndentationModulation(DEPTH, amplitude, f, cycles=lead + cycles, approach_time=0.1, hold_time=0.2)
     scene = ae.Scene(ae.Sphere(R), ae.Fluid(1e-3), ae.ViscoelasticHalfSpace(modulus, NU), m)
     with warnings.catch_warnings():
-        # the contact radius shrinks on every down-stroke: Lee-Radok is then not exact for a finite motion (Ting),
-        # the run says so; to first order in the amplitude (what the stiffness is) the two agree
+        # the contact radius shrinks on every down-stroke: the run keeps Lee-Radok's force (Ting's correction is
+        # not applied) and says so; its linearisation is the k* = 2 a0 E* / (1 - nu^2) the conversion assumes
         warnings.simplefilter("ignore", ae.AccuracyWarning)
         run = ae.simulate_contact(scene, samples=int(math.ceil(m.duration * f * 64)))
     assert [e.kind for e in run.events] == ["contact"]  # the contact never opens during the modulation
