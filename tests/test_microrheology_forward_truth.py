@@ -136,3 +136,23 @@ def test_noisy_forward_recordings_within_2_se_in_90_percent(modulus):
     assert np.all(np.abs(z.mean(axis=1)) < 4.0 / math.sqrt(20)), z.mean(axis=1)
     rms = float(np.sqrt(np.mean(z**2)))
     assert 0.7 < rms < 1.3, rms
+
+
+def test_indentation_modulation_motion():
+    """Z(t): 10 nm above the wall at t = 0, -depth (at rest) at the end of the ramp and through the hold, then
+    the sine; the velocity is dZ/dt (central differences); a contact that would open is refused by name."""
+    m = IndentationModulation(DEPTH, 5e-9, 10.0, cycles=3, approach_time=0.1, hold_time=0.2)
+    assert float(m.apex_height(0.0)) == 10e-9 and m.duration == pytest.approx(0.6, rel=1e-15)
+    assert float(m.apex_height(0.1)) == pytest.approx(-DEPTH, rel=1e-15) and float(m.apex_velocity(0.1)) == 0.0
+    t = np.linspace(0.0, m.duration, 2001)[1:-1]
+    t = t[np.min(np.abs(t[:, None] - np.array([0.1, 0.3])[None, :]), axis=1) > 1e-4]  # the kinks of the velocity
+    h = 1e-7
+    fd = (m.apex_height(t + h) - m.apex_height(t - h)) / (2 * h)
+    np.testing.assert_allclose(m.apex_velocity(t), fd, rtol=0, atol=1e-6 * m.max_speed)
+    np.testing.assert_allclose(m.apex_height(0.3 + np.array([0.025, 0.075])), [-DEPTH + 5e-9, -DEPTH - 5e-9],
+                               rtol=0, atol=1e-20)
+    assert m.min_gap == -(DEPTH + 5e-9) and m.characteristic_frequency == 10.0
+    with pytest.raises(ValueError, match="amplitude must be < depth"):
+        IndentationModulation(5e-9, 5e-9, 10.0)
+    with pytest.raises(ValueError, match="hold_time"):
+        IndentationModulation(DEPTH, 5e-9, 10.0, hold_time=-1.0)
