@@ -100,6 +100,7 @@ class CreepRunner:
         self.rhs_calls = 0
         self.exact = True
         self.ting = False
+        self.lee_radok_only = False  # set once the contact grows back: Ting's construction covers one maximum
         self.outside = None
         self.z_touch = min(0.0, table.z_max)
         self._g_scale = (self.E_inf + float(self.E_i.sum())) * max(-table.z_min, 1e-300)
@@ -258,6 +259,14 @@ class CreepRunner:
             ev.direction = -1.0
             ev.terminal = True
             return rhs, [ev]
+        if phase == "load" and self.lee_radok_only:
+            force_scale = max(abs(float(self.tb.force(self.tb.a_hi))), 1e-300)
+
+            def released(t_, y):  # Lee-Radok's hereditary force reaches zero: the contact ends
+                return self._static(t_, y, "load", self._zdot(t_, y, "load"))[0] / force_scale
+
+            released.direction, released.terminal = -1.0, True
+            return self._rhs_load, [released]
         if phase == "load":
             def turn(t_, y):  # the indentation passes its maximum: the retract starts (beyond a dwell's noise)
                 return -self._zdot(t_, y, "load") + self._v_eps
@@ -361,6 +370,10 @@ class CreepRunner:
                 phase, y, a_max, t_start = "load", enter(t, Z), 0.0, t
                 if self.cant is not None:
                     y[0] = Z
+            elif phase == "load" and self.lee_radok_only:  # released: the hereditary force is zero
+                Z = self._split(t, ye)[0]
+                self.events.append(ContactEvent(t, "separation", Z, 0.0))
+                phase, armed = "out", Z > self.z_touch
             elif phase == "load":
                 # the retract starts: Ting's construction on the loading phase's history
                 self.hist = (t_start, t, sol.sol)
@@ -379,9 +392,14 @@ class CreepRunner:
                 phase, armed = "out", Z > self.z_touch
                 # (Z may be < 0: the wall recovers under the probe; contact reopens when the apex comes down
                 # through the undeformed wall again)
-            else:  # regrow: back to Lee-Radok, which no longer holds exactly after a retract
+            else:  # regrow: Lee-Radok from here on, over the whole history
+                # (Ting's construction covers one maximum of the contact radius; restarted on the history since the
+                # regrowth only, its search for t1 fails on the next down-stroke and ends the contact there, as a
+                # small modulation about a deep indentation showed: a separation 5 nm into a 250 nm contact)
                 self._warn("regrow", t, "the contact grows back to its earlier maximum after a retract; Ting's "
-                                        "construction covers one maximum, the hereditary force from here on is an "
-                                        "approximation")
-                phase, y, t_start = "load", ye, t
+                                        "construction covers one maximum: from here on the force is Lee-Radok's "
+                                        "hereditary integral, exact while the contact grows, an approximation on "
+                                        "later down-strokes (first-order right for small oscillations)")
+                self.lee_radok_only = True
+                phase, y = "load", ye
         return rows
