@@ -299,8 +299,8 @@ def tolerance_check(setting):
         vals = {k: v for k, v in truth_of(setting).items() if k != "E*"}
         ga, la = model_of(setting).predict(vals, data0)
         gb, lb = model_of(setting, tolerance=tol).predict(vals, data0)
-        model_err = float(max(np.max(np.abs(ga - gb) / data0.G_storage_err),
-                              np.max(np.abs(la - lb) / data0.G_loss_err)))
+        model_err = float(max(np.max(np.abs(ga - gb) / data0.G_storage_se),
+                              np.max(np.abs(la - lb) / data0.G_loss_se)))
     return {"tolerance_shift_se": shift, "model_error_over_noise": model_err, "check_tolerance": tol}
 
 

@@ -18,7 +18,7 @@ out = df[["gap", "frequency"]].copy()
 out["gap"] -= 1.5e-9
 out["G_storage"] = df.G_storage + err * rng.standard_normal(len(df))
 out["G_loss"] = df.G_loss + err * rng.standard_normal(len(df))
-out["G_storage_err"] = err
-out["G_loss_err"] = err
+out["G_storage_se"] = err
+out["G_loss_se"] = err
 out.to_csv("example_data/gstar_table.csv", index=False, float_format="%.10g")
 print(len(out))

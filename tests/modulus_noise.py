@@ -74,6 +74,6 @@ def coverage(kind: str, where: str, trials: int, seed: int, **fit_kwargs):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             r = complex_modulus(t, h, F, f, **fit_kwargs)
-        z.append(((r.G_storage - G.real) / r.G_storage_err, (r.G_loss - G.imag) / r.G_loss_err))
+        z.append(((r.G_storage - G.real) / r.G_storage_se, (r.G_loss - G.imag) / r.G_loss_se))
         methods.append((r.drive_fit if where == "drive" else r.force_fit).se_method)
     return np.abs(np.array(z)), methods

@@ -76,8 +76,8 @@ def recording(n_cycles=5, spc=40, f=10.0):
 
 
 T, H, FORCE = recording()
-TABLE = pd.DataFrame({"mean_gap": [1e-8], "G_storage": [1.0], "G_loss": [2.0], "G_storage_err": [0.1],
-                      "G_loss_err": [0.1], "method": ["lockin"]})
+TABLE = pd.DataFrame({"mean_gap": [1e-8], "G_storage": [1.0], "G_loss": [2.0], "G_storage_se": [0.1],
+                      "G_loss_se": [0.1], "method": ["lockin"]})
 
 # (id, callable, exception, fragments of the message)
 CASES = [

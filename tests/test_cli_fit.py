@@ -66,6 +66,24 @@ def test_fit_of_the_shipped_table_is_the_api_fit_and_finds_the_truth(here, capsy
         assert abs(values[name] - truth) < 3 * stderr[name], (name, values[name], stderr[name])
 
 
+def test_a_table_with_the_old_err_columns_still_fits(here, capsys):
+    # tables written before issue 32 call the standard errors G_storage_err, G_loss_err: read under the new names,
+    # with one line on stderr naming the file and the names to use
+    pd.read_csv(TABLE).rename(columns={"G_storage_se": "G_storage_err", "G_loss_se": "G_loss_err"}).to_csv(
+        here / "old.csv", index=False, float_format="%.10g")
+    assert main(["fit", "old.csv", "--params", str(PARAMS), *LAYER, "-o", "fit.json", "-q"]) == 0
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("afm-ehd: DeprecationWarning: old.csv: its columns ["), err
+    assert "G_storage_err (now G_storage_se), G_loss_err (now G_loss_se)" in err and "rename them" in err
+    data = GStarData.from_frame(pd.read_csv(TABLE))
+    model = GStarModel(radius=10e-6, wall="layer")
+    direct = fit(data, lmfit_parameters(read_parameters(PARAMS), model, data, str(PARAMS)), model=model)
+    values, stderr = _values(load_fit(here / "fit.json"))
+    for name in ("E", "nu", "offset"):  # the same numbers as the shipped (_se) table: the same fit
+        assert values[name] == pytest.approx(direct.values[name], rel=1e-9), name
+        assert stderr[name] == pytest.approx(direct.stderr[name], rel=1e-6), name
+
+
 def test_fit_of_a_modulus_table(here, capsys):
     """The pipeline of the README: recordings -> afm-ehd modulus -> table.csv -> afm-ehd fit."""
     rec = ROOT / "example_data" / "recordings"
@@ -95,7 +113,7 @@ def test_fit_of_a_modulus_table(here, capsys):
     ([str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "r.xlsx"], "unknown report type '.xlsx'"),
     ([str(TABLE), "--params", str(PARAMS), *LAYER, "-o", "old.txt"], "old.txt already exists"),
     ([str(TABLE), "--params", str(PARAMS), "--radius", "1e-5"], "['L'] are read by no part of the half_space"),
-    (["noerr.csv", "--params", str(PARAMS), *LAYER], "G_storage_err"),
+    (["noerr.csv", "--params", str(PARAMS), *LAYER], "G_storage_se"),
     ([str(TABLE), "--params", str(PARAMS), *LAYER, "--surface-forces", "magic"], "surface_forces must be"),
 ])
 def test_bad_input_exits_2(argv, says, here, capsys):
@@ -106,20 +124,20 @@ def test_bad_input_exits_2(argv, says, here, capsys):
     (here / "unit.toml").write_text(head + '[parameters.E]\nvalue = "1 MPa"\n')
     (here / "extra.toml").write_text(PARAMS.read_text() + "[parameters.A]\nvalue = 1e-20\n")
     (here / "old.txt").write_text("old")
-    pd.read_csv(TABLE).drop(columns=["G_storage_err", "G_loss_err"]).to_csv(here / "noerr.csv", index=False)
+    pd.read_csv(TABLE).drop(columns=["G_storage_se", "G_loss_se"]).to_csv(here / "noerr.csv", index=False)
     assert main(["fit"] + argv) == 2
     one_line_error(capsys, says)
     assert (here / "old.txt").read_text() == "old"
 
 
 def test_relative_error_for_tables_without_errors(here, capsys):
-    pd.read_csv(TABLE).drop(columns=["G_storage_err", "G_loss_err"]).to_csv(here / "noerr.csv", index=False)
+    pd.read_csv(TABLE).drop(columns=["G_storage_se", "G_loss_se"]).to_csv(here / "noerr.csv", index=False)
     assert main(["fit", "noerr.csv", "--params", str(PARAMS), *LAYER, "--relative-error", "0.02", "-o", "f.json",
                  "-q"]) == 0
     table = pd.read_csv(TABLE)
     # the shipped errors are 2 % of |G*| of the noise-free table: nearly the same weights, nearly the same fit
     assert _values(load_fit(here / "f.json"))[0]["E"] == pytest.approx(0.52e6, rel=0.05)
-    assert np.allclose(table.G_storage_err / np.hypot(table.G_storage, table.G_loss), 0.02, rtol=0.1)
+    assert np.allclose(table.G_storage_se / np.hypot(table.G_storage, table.G_loss), 0.02, rtol=0.1)
 
 
 CURVE = ROOT / "example_data" / "synthetic_dlvo_curve.h5"

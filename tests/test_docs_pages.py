@@ -161,7 +161,7 @@ def _check_reliability(after, sandbox, before):
 
 def _check_readme(after, sandbox, _):
     fit = after[1]["fit"]
-    assert abs(fit.G_storage - 2) < 4 * fit.G_storage_err and abs(fit.G_loss - 1) < 4 * fit.G_loss_err
+    assert abs(fit.G_storage - 2) < 4 * fit.G_storage_se and abs(fit.G_loss - 1) < 4 * fit.G_loss_se
     dlvo = after[2]["result"]
     assert abs(dlvo.values["debye_length"] - 10e-9) < 3 * dlvo.stderr["debye_length"]
     res = after[3]["res"]  # nanite 4.2.3's hertz_para on the same curve: 14.74 kPa (docs/indentation.md)

@@ -279,12 +279,39 @@ def test_bad_data():
     bad.loc[2, "G_loss"] = np.nan
     with pytest.raises(ValueError, match="G_loss holds a non-finite value .* row 2"):
         GStarData.from_frame(bad, relative_error=0.01)
-    with pytest.raises(ValueError, match="G_storage_err"):
+    with pytest.raises(ValueError, match="G_storage_se"):
         GStarData.from_frame(df)
     nm = df.copy()
     nm["gap"] *= 1e9
     with pytest.warns(ImplausibleUnitsWarning, match="nm rather than m"):
         GStarData.from_frame(nm, relative_error=0.01)
+
+
+def test_g_star_data_reads_the_old_err_names_with_a_deprecation_warning():
+    # tables of earlier versions call the standard errors G_storage_err, G_loss_err (issue 32: now _se)
+    data = table(HS, GAPS[:4], FREQS[:1], rel=0.01, seed=3)
+    new = data.to_frame()
+    assert list(new.columns[-2:]) == ["G_storage_se", "G_loss_se"]
+    old = new.rename(columns={"G_storage_se": "G_storage_err", "G_loss_se": "G_loss_err"})
+    with pytest.warns(DeprecationWarning, match=r"columns \['gap', 'frequency', 'G_storage', 'G_loss', "
+                      r"'G_storage_err', 'G_loss_err'\] use the deprecated names G_storage_err \(now "
+                      r"G_storage_se\), G_loss_err \(now G_loss_se\)") as rec:
+        back = GStarData.from_frame(old)
+    assert len(rec) == 1 and rec[0].filename == __file__
+    assert list(old.columns[-2:]) == ["G_storage_err", "G_loss_err"]  # the caller's frame is not renamed
+    for name in new.columns:
+        np.testing.assert_array_equal(getattr(back, name), new[name].to_numpy())
+    # a table with both names is read by the new ones, silently
+    both = new.assign(G_storage_err=1.0, G_loss_err=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(GStarData.from_frame(both).G_loss_se, data.G_loss_se)
+    # the attributes: the old names answer the new values
+    for q in ("G_storage", "G_loss"):
+        with pytest.warns(DeprecationWarning, match=f"GStarData.{q}_err is deprecated.*use {q}_se") as rec:
+            value = getattr(data, f"{q}_err")
+        assert rec[0].filename == __file__
+        assert value is getattr(data, f"{q}_se")
 
 
 @pytest.mark.filterwarnings("ignore::afm_ehd.analysis.fitting.IdentifiabilityWarning")  # exact toy data

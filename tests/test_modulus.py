@@ -99,8 +99,8 @@ def coverage(setting, seed):
         f = rng.uniform(10, 1000)
         t, h, F = synth(rng, G=G, spc=spc, f=f, **synth_kw)
         res = complex_modulus(t, h, F, None if estimate else f, **fit_kw)
-        z.append(((res.G_storage - G.real) / res.G_storage_err,
-                  (res.G_loss - G.imag) / res.G_loss_err))
+        z.append(((res.G_storage - G.real) / res.G_storage_se,
+                  (res.G_loss - G.imag) / res.G_loss_se))
     return np.abs(np.array(z))
 
 
@@ -136,7 +136,7 @@ def test_noise_free_exact_recovery(cycles, method):
         res = complex_modulus(t, h, F, 137.0, method=method)
         assert abs(res.G - G) <= 1e-10 * abs(G)
         assert res.mean_gap == pytest.approx(2e-7, rel=1e-3 if method == "least_squares" else 1e-12)
-        assert res.G_storage_err < 1e-10 * abs(G) and res.G_loss_err < 1e-10 * abs(G)
+        assert res.G_storage_se < 1e-10 * abs(G) and res.G_loss_se < 1e-10 * abs(G)
 
 
 def test_noise_free_recovery_with_harmonics_and_quadratic_drift():
@@ -209,19 +209,19 @@ def test_amplitude_phase_errors_match_scatter():
     rng = np.random.default_rng(11)
     f, spc, n = 50.0, 32.0, 640
     t = np.arange(n) / (spc * f)
-    amps, phases, a_err, p_err = [], [], [], []
+    amps, phases, a_se, p_se = [], [], [], []
     for _ in range(300):
         y = 1.5 * np.cos(2 * np.pi * f * t - 0.8) + rng.normal(0, 0.3, n)
         fit = fit_harmonics(t, y, f, n_harmonics=1)
         amps.append(fit.amplitude)
         phases.append(fit.phase)
-        a_err.append(fit.amplitude_se)
-        p_err.append(fit.phase_se)
+        a_se.append(fit.amplitude_se)
+        p_se.append(fit.phase_se)
     # theory: sd(amplitude) = sigma sqrt(2/N), sd(phase) = that / A
     assert np.std(amps) == pytest.approx(0.3 * math.sqrt(2 / n), rel=0.15)
-    assert np.mean(a_err) == pytest.approx(0.3 * math.sqrt(2 / n), rel=0.05)
-    assert np.mean(p_err) == pytest.approx(0.3 * math.sqrt(2 / n) / 1.5, rel=0.05)
-    assert np.std(phases) == pytest.approx(np.mean(p_err), rel=0.15)
+    assert np.mean(a_se) == pytest.approx(0.3 * math.sqrt(2 / n), rel=0.05)
+    assert np.mean(p_se) == pytest.approx(0.3 * math.sqrt(2 / n) / 1.5, rel=0.05)
+    assert np.std(phases) == pytest.approx(np.mean(p_se), rel=0.15)
     assert np.mean(amps) == pytest.approx(1.5, abs=3 * 0.3 * math.sqrt(2 / n) / math.sqrt(300) + 1e-3)
 
 
@@ -258,7 +258,7 @@ def test_frequency_estimation_noisy_matches_cramer_rao():
         y = np.cos(2 * np.pi * f * t + rng.uniform(0, 6)) + rng.normal(0, 1 / snr, n)
         est = estimate_frequency(t, y, drift_order=0)
         errs.append(est.frequency - f)
-        reported.append(est.frequency_err)
+        reported.append(est.frequency_se)
     assert np.std(errs) == pytest.approx(crb, rel=0.25)
     assert np.mean(reported) == pytest.approx(crb, rel=0.1)
 
@@ -325,11 +325,11 @@ def test_transient_detection_with_noise_and_discard():
     assert res.cycles_used == pytest.approx(20.0 - res.cycles_dropped)
     assert res_all.cycles_dropped == 0 and res_all.cycles_used == pytest.approx(20.0)
     # discarding the transient removes the bias
-    assert abs(res.G - G) < 3 * math.hypot(res.G_storage_err, res.G_loss_err) + 2e-3 * abs(G)
+    assert abs(res.G - G) < 3 * math.hypot(res.G_storage_se, res.G_loss_se) + 2e-3 * abs(G)
     # Without discarding, the transient's residual also inflates the local-PSD
     # error bars (issue 13), but the bias still exceeds them, and a
     # TransientWarning says so.
-    assert abs(res_all.G - G) > math.hypot(res_all.G_storage_err, res_all.G_loss_err)
+    assert abs(res_all.G - G) > math.hypot(res_all.G_storage_se, res_all.G_loss_se)
     assert abs(res_all.G - G) > 5 * abs(res.G - G)
     assert np.array_equal(t, t0) and np.array_equal(h, h0) and np.array_equal(F, F0)
 
@@ -368,13 +368,13 @@ def test_lockin_agrees_with_least_squares_long_noisy_record():
     assert li.method == "lockin" and isinstance(li, ComplexModulus)
     assert li.cycles_used == 200.0
     for r in (ls, li):
-        assert abs(r.G_storage - G.real) < 3 * r.G_storage_err
-        assert abs(r.G_loss - G.imag) < 3 * r.G_loss_err
+        assert abs(r.G_storage - G.real) < 3 * r.G_storage_se
+        assert abs(r.G_loss - G.imag) < 3 * r.G_loss_se
     # the two estimates use (almost) the same data: they differ far less than their SE
-    assert abs(ls.G_storage - li.G_storage) < 0.5 * ls.G_storage_err
-    assert abs(ls.G_loss - li.G_loss) < 0.5 * ls.G_loss_err
-    assert li.G_storage_err == pytest.approx(ls.G_storage_err, rel=0.05)
-    assert li.G_loss_err == pytest.approx(ls.G_loss_err, rel=0.05)
+    assert abs(ls.G_storage - li.G_storage) < 0.5 * ls.G_storage_se
+    assert abs(ls.G_loss - li.G_loss) < 0.5 * ls.G_loss_se
+    assert li.G_storage_se == pytest.approx(ls.G_storage_se, rel=0.05)
+    assert li.G_loss_se == pytest.approx(ls.G_loss_se, rel=0.05)
     assert li.thd == pytest.approx(ls.thd, abs=0.01)
 
 
@@ -388,7 +388,7 @@ def test_lockin_coverage():
         G = random_G(rng)
         t, h, F = synth(rng, G=G, cycles=8.6, spc=rng.uniform(20, 60), snr=5, drift=1)
         r = complex_modulus(t, h, F, 137.0, method="lockin")
-        z.append([(r.G_storage - G.real) / r.G_storage_err, (r.G_loss - G.imag) / r.G_loss_err])
+        z.append([(r.G_storage - G.real) / r.G_storage_se, (r.G_loss - G.imag) / r.G_loss_se])
     z = np.abs(np.array(z))
     assert ((z <= 2).mean(axis=0) >= 0.88).all()
     assert (((z <= 1).mean(axis=0) >= 0.5) & ((z <= 1).mean(axis=0) <= 0.85)).all()
@@ -427,14 +427,14 @@ def test_modulus_table_mapping_and_iterable():
         recs[f"D={D:g}"] = FakeResult(t, h, F)
     table = modulus_table(recs, frequency=137.0)
     assert isinstance(table, pd.DataFrame) and len(table) == 4
-    required = ["label", "mean_gap", "frequency", "G_storage", "G_loss", "G_storage_err",
-                "G_loss_err", "thd", "cycles_used", "first_settled_cycle"]
+    required = ["label", "mean_gap", "frequency", "G_storage", "G_loss", "G_storage_se",
+                "G_loss_se", "thd", "cycles_used", "first_settled_cycle"]
     assert all(c in table.columns for c in required)
     assert list(table["label"]) == list(recs)
     assert table["mean_gap"].to_numpy() == pytest.approx(gaps, rel=1e-3)
     single = complex_modulus(recs["D=5e-08"], frequency=137.0)
     row = table.set_index("label").loc["D=5e-08"]
-    assert row["G_storage"] == single.G_storage and row["G_loss_err"] == single.G_loss_err
+    assert row["G_storage"] == single.G_storage and row["G_loss_se"] == single.G_loss_se
     assert str(table["first_settled_cycle"].dtype) == "Int64"
 
     listed = modulus_table(list(recs.values()), key_name="run", frequency=137.0)
@@ -606,6 +606,47 @@ def test_err_names_are_deprecated_aliases_of_the_se_names():
         with pytest.warns(DeprecationWarning, match=f"{old} is deprecated.*use {new}"):
             value = getattr(obj, old)
         np.testing.assert_array_equal(value, getattr(obj, new))
+
+
+def test_the_g_star_chain_err_names_are_deprecated_aliases_of_the_se_names():
+    # ComplexModulus and FrequencyEstimate were the last _err holders (issue 32): the old names answer the new
+    # values, with a DeprecationWarning pointing at the reading line
+    t, h, F = synth(np.random.default_rng(41), G=1.3 + 0.4j, snr=50, drive_snr=200)
+    res = complex_modulus(t, h, F)  # the frequency estimated, so frequency_se is finite
+    est = estimate_frequency(t, h)
+    assert res.frequency_source == "estimated" and 0 < res.frequency_se < 1e-2 * res.frequency
+    assert 0 < est.frequency_se < 1e-2 * est.frequency and res.G_storage_se > 0 and res.G_loss_se > 0
+    for obj, cls in ((res, "ComplexModulus"), (est, "FrequencyEstimate")):
+        names = ("frequency", "G_storage", "G_loss") if obj is res else ("frequency",)
+        for q in names:
+            with pytest.warns(DeprecationWarning, match=f"{cls}.{q}_err is deprecated.*use {q}_se") as rec:
+                value = getattr(obj, f"{q}_err")
+            assert value == getattr(obj, f"{q}_se")
+            assert rec[0].filename == __file__  # the line that read the old name
+    # the table and the repr use the new names only
+    row = res.to_dict()
+    assert {"frequency_se", "G_storage_se", "G_loss_se"} <= set(row) and not any(k.endswith("_err") for k in row)
+    assert row["G_loss_se"] == res.G_loss_se and row["frequency_se"] == res.frequency_se
+    table = modulus_table([(t, h, F)])
+    assert not any(c.endswith("_err") for c in table.columns)
+    assert table["G_storage_se"].iloc[0] == res.G_storage_se
+
+
+def test_plot_modulus_reads_a_table_with_the_old_err_columns(recwarn):
+    rng = np.random.default_rng(18)
+    recs = [FakeResult(*synth(rng, G=complex(0.2, 1e-9 / D), h_mean=D, snr=30)) for D in (20e-9, 50e-9)]
+    table = modulus_table(recs, frequency=137.0)
+    old = table.rename(columns={"G_storage_se": "G_storage_err", "G_loss_se": "G_loss_err",
+                                "frequency_se": "frequency_err"})
+    new_bars = [np.concatenate(c.get_segments()) for c in plot_modulus(table).axes[0].collections]
+    assert not [w for w in recwarn if issubclass(w.category, DeprecationWarning)]
+    with pytest.warns(DeprecationWarning, match=r"G_storage_err \(now G_storage_se\), G_loss_err \(now G_loss_se\)"):
+        fig = plot_modulus(old)
+    old_bars = [np.concatenate(c.get_segments()) for c in fig.axes[0].collections]
+    assert len(old_bars) == len(new_bars) >= 2
+    for a, b in zip(old_bars, new_bars):
+        np.testing.assert_array_equal(a, b)  # the same error bars
+    assert "G_storage_err" in old.columns  # the caller's table is not modified
 
 
 @pytest.mark.parametrize("drift", [0, 1, 2])

@@ -75,7 +75,7 @@ def test_issue_example_clipped_at_half_the_amplitude():
     F = np.clip(F0 + rng.normal(0, sig, t.size), -0.5 * A, 0.5 * A)
     r, w = caught(complex_modulus, t, h, F, 100.0)
     assert ClippingWarning in categories(w)
-    assert abs(r.G_storage - 2.0) < 4 * r.G_storage_err and r.G_storage_err < 0.01
+    assert abs(r.G_storage - 2.0) < 4 * r.G_storage_se and r.G_storage_se < 0.01
 
 
 def test_heavily_clipped_errors_are_honest():

@@ -32,7 +32,7 @@ def record(rng, *, cycles=20.0, spc=41.3, f=100.0, snr=100.0, G=2 + 1j):
 
 
 def se(r):
-    return math.hypot(r.G_storage_err, r.G_loss_err)
+    return math.hypot(r.G_storage_se, r.G_loss_se)
 
 
 def quiet(fn, *a, **k):
@@ -97,10 +97,10 @@ def test_estimated_frequency_uncertainty_is_folded_in():
     h = h + rng.normal(0, 1e-10, h.size)  # noisy drive: frequency uncertain
     given = quiet(complex_modulus, t, h, F, f)
     est = quiet(complex_modulus, t, h, F)
-    assert est.frequency_source == "estimated" and est.frequency_err > 0
+    assert est.frequency_source == "estimated" and est.frequency_se > 0
     # G* hardly depends on the frequency (both phases rotate together) but
     # the folded variance is never smaller than the conditional one.
-    assert est.G_storage_err >= 0.5 * given.G_storage_err
+    assert est.G_storage_se >= 0.5 * given.G_storage_se
 
 
 # --------------------------------------------------------------------------
@@ -351,7 +351,7 @@ def _overlap(labels, renderer):
 @pytest.mark.parametrize("gaps", [np.geomspace(20e-9, 40e-9, 6), np.geomspace(5e-9, 500e-9, 12)])
 def test_plot_modulus_nm_frequency_and_tidy_ticks(gaps, tmp_path):
     table = pd.DataFrame({"mean_gap": gaps, "G_storage": 1e-9 / gaps, "G_loss": 3e-9 / gaps,
-                          "G_storage_err": 1e-11 / gaps, "G_loss_err": 1e-11 / gaps, "frequency": 137.0})
+                          "G_storage_se": 1e-11 / gaps, "G_loss_se": 1e-11 / gaps, "frequency": 137.0})
     fig = plot_modulus(table)
     ax = fig.axes[0]
     assert "[nm]" in ax.get_xlabel() and "137 Hz" in ax.get_title()

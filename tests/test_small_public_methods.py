@@ -17,11 +17,11 @@ def test_gstar_to_frame_holds_the_table_and_round_trips():
     gap = np.array([20e-9, 40e-9, 80e-9, 20e-9])
     freq = np.array([10.0, 10.0, 10.0, 100.0])
     gs, gl = np.array([1.5, 0.7, 0.3, 2.5]), np.array([3.0, 1.4, 0.6, 9.0])
-    gs_err, gl_err = 0.01 * gs, 0.02 * gl
-    data = GStarData(gap, freq, gs, gl, gs_err, gl_err)
+    gs_se, gl_se = 0.01 * gs, 0.02 * gl
+    data = GStarData(gap, freq, gs, gl, gs_se, gl_se)
     df = data.to_frame()
     expected = pd.DataFrame({"gap": gap, "frequency": freq, "G_storage": gs, "G_loss": gl,
-                             "G_storage_err": gs_err, "G_loss_err": gl_err})
+                             "G_storage_se": gs_se, "G_loss_se": gl_se})
     pd.testing.assert_frame_equal(df, expected, check_exact=True)
     back = GStarData.from_frame(df)
     for name in expected.columns:

@@ -7,6 +7,7 @@ given).
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 from ._common import EXIT_OK, UsageError, add_common, figure_path, show_progress
@@ -165,11 +166,18 @@ def load_table(value: str):
         raise UsageError(f"{value} does not exist")
     if path.suffix.lower() != ".csv":
         raise UsageError(f"{value}: unknown table type '{path.suffix}'; give a CSV G* table "
-                         "(columns gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], their _err)")
+                         "(columns gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], their _se)")
     try:
-        return read_table(path)
+        table = read_table(path)
     except (OSError, ValueError) as exc:
         raise UsageError(f"{value}: cannot read as CSV: {exc}") from None
+    from .._core.deprecation import with_renamed_columns
+
+    with warnings.catch_warnings():
+        # the CLI hides deprecations (they are for the developers of the code issuing them), but an old
+        # file's _err columns are the user's to rename: say so on stderr, once
+        warnings.simplefilter("always", DeprecationWarning)
+        return with_renamed_columns(table, source=value)
 
 
 def load_parameters(value: str):

@@ -81,7 +81,7 @@ stores it), speeds and duration. Nothing is computed. An unreadable file prints 
   afm-ehd fit laws.h5 --model dlvo --salt 1e-3        a force law from afm-ehd forcelaw; starting values guessed
   afm-ehd fit tests/data/fmt-jpk-fd_spot3-0192.jpk-force --model indentation --radius 10e-6 --plot
           --tip-trajectory --min-separation 2e-9                    a force curve (simulate as the model)
-DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_err, G_loss_err
+DATA is a G* table (CSV: gap or mean_gap [m], frequency [Hz], G_storage, G_loss [N/m], G_storage_se, G_loss_se
 [N/m], or --relative-error). The parameter file (TOML, schema afm_ehd.parameters) lists every parameter the model
 reads -- viscosity, E, nu (and L for --wall layer; A, psi, debye_length with --surface-forces; offset) -- with
 value, vary, min, max or expr, in SI units. See docs/fitting_guide.md.""",

@@ -114,7 +114,7 @@ def cmd_modulus(args) -> int:
     table["first_settled_cycle"] = table["first_settled_cycle"].astype("Int64")
     if out is None:
         with pd.option_context("display.width", 200, "display.max_columns", 8):
-            print(table[["file", "mean_gap", "frequency", "G_storage", "G_storage_err", "G_loss", "G_loss_err",
+            print(table[["file", "mean_gap", "frequency", "G_storage", "G_storage_se", "G_loss", "G_loss_se",
                          "thd"]].to_string(index=False))
     else:
         write_csv(table, out, args.overwrite)

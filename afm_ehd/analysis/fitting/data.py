@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..._core.deprecation import deprecated_name, with_renamed_columns
 from .errors import ImplausibleUnitsWarning
 
 __all__ = ["GStarData", "GAP_COLUMNS"]
@@ -40,8 +41,10 @@ class GStarData:
     G_storage, G_loss : array_like
         Storage and loss stiffness G', G'' [N/m]
         (``F = -(G' + i G'') h0 e^{i omega t}``).
-    G_storage_err, G_loss_err : array_like
-        Their standard errors [N/m], > 0; residuals are weighted by them.
+    G_storage_se, G_loss_se : array_like
+        Their standard errors [N/m], > 0; residuals are weighted by them
+        (``G_storage_err``, ``G_loss_err``: their deprecated names, as
+        attributes).
 
     Raises
     ------
@@ -59,12 +62,12 @@ class GStarData:
     frequency: np.ndarray
     G_storage: np.ndarray
     G_loss: np.ndarray
-    G_storage_err: np.ndarray
-    G_loss_err: np.ndarray
+    G_storage_se: np.ndarray
+    G_loss_se: np.ndarray
 
     def __post_init__(self):
         n = None
-        for name in ("gap", "frequency", "G_storage", "G_loss", "G_storage_err", "G_loss_err"):
+        for name in ("gap", "frequency", "G_storage", "G_loss", "G_storage_se", "G_loss_se"):
             try:
                 arr = np.atleast_1d(np.asarray(getattr(self, name), dtype=float)).ravel().copy()
             except (TypeError, ValueError):
@@ -80,7 +83,7 @@ class GStarData:
                 i = int(np.nonzero(bad)[0][0])
                 raise ValueError(f"{name} holds a non-finite value ({arr[i]!r}) at row {i}; drop or fill such rows "
                                  "before fitting")
-            if name in ("gap", "frequency", "G_storage_err", "G_loss_err") and np.any(arr <= 0):
+            if name in ("gap", "frequency", "G_storage_se", "G_loss_se") and np.any(arr <= 0):
                 i = int(np.nonzero(arr <= 0)[0][0])
                 raise ValueError(f"{name} must be > 0, got {arr[i]!r} at row {i}")
             arr.setflags(write=False)
@@ -105,13 +108,16 @@ class GStarData:
         df : pandas.DataFrame
             Columns ``gap`` or ``mean_gap`` [m], ``frequency`` [Hz],
             ``G_storage``, ``G_loss`` [N/m] and, unless ``relative_error``
-            is given, ``G_storage_err``, ``G_loss_err`` [N/m].
+            is given, ``G_storage_se``, ``G_loss_se`` [N/m] (a table of an
+            older version, with ``G_storage_err``, ``G_loss_err``, is read
+            too, with a ``DeprecationWarning``).
         relative_error : float, optional
             Use ``relative_error * |G*|`` as both errors instead of error
             columns (for tables without them, e.g. simulated ones).
         """
         if not isinstance(df, pd.DataFrame):
             raise TypeError(f"df must be a pandas DataFrame, got {type(df).__name__}")
+        df = with_renamed_columns(df)
         gap_col = next((c for c in GAP_COLUMNS if c in df.columns), None)
         if gap_col is None:
             raise ValueError(f"G* table needs a gap column (one of {list(GAP_COLUMNS)}) [m]; columns are "
@@ -126,9 +132,21 @@ class GStarData:
                 raise ValueError(f"relative_error must be in (0, 1), got {relative_error!r}")
             es = el = rel * np.hypot(gs, gl)
         else:
-            es = _column(df, "G_storage_err", "standard error of G' [N/m]; or pass relative_error")
-            el = _column(df, "G_loss_err", "standard error of G'' [N/m]; or pass relative_error")
+            es = _column(df, "G_storage_se", "standard error of G' [N/m]; or pass relative_error")
+            el = _column(df, "G_loss_se", "standard error of G'' [N/m]; or pass relative_error")
         return cls(gap, freq, gs, gl, es, el)
+
+    @property
+    def G_storage_err(self) -> np.ndarray:
+        """Deprecated name of :attr:`G_storage_se` (standard errors end in ``_se``)."""
+        deprecated_name("GStarData.G_storage_err", "G_storage_se")
+        return self.G_storage_se
+
+    @property
+    def G_loss_err(self) -> np.ndarray:
+        """Deprecated name of :attr:`G_loss_se` (standard errors end in ``_se``)."""
+        deprecated_name("GStarData.G_loss_err", "G_loss_se")
+        return self.G_loss_se
 
     @property
     def size(self) -> int:
@@ -164,5 +182,5 @@ class GStarData:
     def to_frame(self) -> pd.DataFrame:
         """The table as a DataFrame (round-trips through :meth:`from_frame`)."""
         return pd.DataFrame({"gap": self.gap, "frequency": self.frequency, "G_storage": self.G_storage,
-                             "G_loss": self.G_loss, "G_storage_err": self.G_storage_err,
-                             "G_loss_err": self.G_loss_err})
+                             "G_loss": self.G_loss, "G_storage_se": self.G_storage_se,
+                             "G_loss_se": self.G_loss_se})

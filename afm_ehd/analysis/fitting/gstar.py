@@ -274,13 +274,13 @@ class GStarModel(FitModel):
                 for j, name in enumerate(names):
                     J[rows, j] = der[name][0][index]
                     J[n + rows, j] = der[name][1][index]
-        J[:n] /= data.G_storage_err[:, None]
-        J[n:] /= data.G_loss_err[:, None]
+        J[:n] /= data.G_storage_se[:, None]
+        J[n:] /= data.G_loss_se[:, None]
         return J
 
     def residual(self, values: dict, data: GStarData) -> np.ndarray:
         gs, gl = self.predict(values, data)
-        return np.concatenate([(gs - data.G_storage) / data.G_storage_err, (gl - data.G_loss) / data.G_loss_err])
+        return np.concatenate([(gs - data.G_storage) / data.G_storage_se, (gl - data.G_loss) / data.G_loss_se])
 
     # -- starting values -------------------------------------------------------------
     def guess(self, data: GStarData, known: dict) -> dict:
@@ -363,14 +363,14 @@ class GStarModel(FitModel):
             c = next(colours)
             o = np.argsort(data.gap[m])
             d = data.gap[m][o]
-            top.errorbar(d, data.G_storage[m][o], data.G_storage_err[m][o], fmt="o", ms=3, color=c,
+            top.errorbar(d, data.G_storage[m][o], data.G_storage_se[m][o], fmt="o", ms=3, color=c,
                          label=f"G' {f:.3g} Hz")
-            top.errorbar(d, data.G_loss[m][o], data.G_loss_err[m][o], fmt="s", ms=3, mfc="none", color=c,
+            top.errorbar(d, data.G_loss[m][o], data.G_loss_se[m][o], fmt="s", ms=3, mfc="none", color=c,
                          label=f"G'' {f:.3g} Hz")
             top.plot(d, gs[m][o], "-", color=c, lw=1)
             top.plot(d, gl[m][o], "--", color=c, lw=1)
-            bottom.plot(d, ((gs - data.G_storage) / data.G_storage_err)[m][o], "o", ms=3, color=c)
-            bottom.plot(d, ((gl - data.G_loss) / data.G_loss_err)[m][o], "s", ms=3, mfc="none", color=c)
+            bottom.plot(d, ((gs - data.G_storage) / data.G_storage_se)[m][o], "o", ms=3, color=c)
+            bottom.plot(d, ((gl - data.G_loss) / data.G_loss_se)[m][o], "s", ms=3, mfc="none", color=c)
         top.set_xscale("log")
         bottom.set_xscale("log")
         if np.all(data.G_storage > 0) and np.all(gs > 0):

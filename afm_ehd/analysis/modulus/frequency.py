@@ -81,7 +81,7 @@ def estimate_frequency(time: Any, signal: Any, *, drift_order: int = 1) -> Frequ
     attains the Cramér--Rao bound
     :math:`\sigma_f \approx \sqrt{6}/(\pi\,\mathrm{SNR}\sqrt{N}\,T)`
     (SNR = amplitude / noise std per sample, :math:`N` samples).  The
-    linearised standard error is returned as ``frequency_err``.  Requires a
+    linearised standard error is returned as ``frequency_se``.  Requires a
     record of at least about two cycles for a reliable coarse estimate.
 
     Parameters
@@ -142,7 +142,7 @@ def _estimate_frequency(t: np.ndarray, y: np.ndarray, d: int, name: str) -> Freq
         f = f_new
         if step <= 1e-15 * f:
             break
-    return FrequencyEstimate(frequency=float(f), frequency_err=float(err), coarse_frequency=float(f_c),
+    return FrequencyEstimate(frequency=float(f), frequency_se=float(err), coarse_frequency=float(f_c),
                              method="fft-peak + parabolic interpolation + nonlinear least squares")
 
 

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._core.deprecation import with_renamed_columns
 from ...physics._checks import shown as _shown
 import pandas as pd
 from matplotlib.figure import Figure
@@ -61,7 +62,9 @@ def plot_modulus(table: pd.DataFrame, *, ax: Any = None, x: str = "mean_gap") ->
     ----------
     table : pandas.DataFrame
         Output of :func:`modulus_table` (columns ``x``, ``G_storage``,
-        ``G_loss``, ``G_storage_err``, ``G_loss_err``; ``frequency`` optional).
+        ``G_loss``, ``G_storage_se``, ``G_loss_se``; ``frequency`` optional;
+        a table of an older version, with ``G_storage_err``, ``G_loss_err``,
+        is read too, with a ``DeprecationWarning``).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into; a new Figure is created if omitted.
     x : str, default "mean_gap"
@@ -73,7 +76,8 @@ def plot_modulus(table: pd.DataFrame, *, ax: Any = None, x: str = "mean_gap") ->
     """
     if not isinstance(table, pd.DataFrame):
         raise TypeError(f"table must be a pandas DataFrame from modulus_table; got {type(table).__name__}")
-    need = [x, "G_storage", "G_loss", "G_storage_err", "G_loss_err"]
+    table = with_renamed_columns(table)
+    need = [x, "G_storage", "G_loss", "G_storage_se", "G_loss_se"]
     missing = [c for c in need if c not in table.columns]
     if missing:
         raise ValueError(f"table lacks columns {missing}; needs {need}")
@@ -100,7 +104,7 @@ def plot_modulus(table: pd.DataFrame, *, ax: Any = None, x: str = "mean_gap") ->
         xv = xv_all[rows]
         for col, label, color in (("G_storage", "G'", f"C{2 * gi}"), ("G_loss", "G''", f"C{2 * gi + 1}")):
             val = table[col].to_numpy(dtype=float)[rows]
-            err = table[col + "_err"].to_numpy(dtype=float)[rows]
+            err = table[col + "_se"].to_numpy(dtype=float)[rows]
             mag = np.abs(val)
             ok = (mag > 0) & np.isfinite(mag) & (xv > 0)
             lower = np.minimum(err, 0.999 * mag)

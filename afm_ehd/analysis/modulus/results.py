@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ..._core.deprecation import deprecated_name
 from ._basis import design_matrix
 
 _AUTO_HARMONICS = 3
@@ -17,8 +17,7 @@ _METHODS = ("least_squares", "lockin")
 
 
 def _deprecated(old: str, new: str) -> None:
-    warnings.warn(f"{old} is deprecated and will be removed; use {new} (standard errors end in _se, "
-                  "docs/design.md 'Names')", DeprecationWarning, stacklevel=3)
+    deprecated_name(old, new, stacklevel=4)  # the line that read the old name, past this and the property
 
 
 def _frozen_array(x: Any, dtype: Any = float) -> np.ndarray:
@@ -206,8 +205,9 @@ class FrequencyEstimate:
     ----------
     frequency : float
         Refined frequency [Hz].
-    frequency_err : float
-        Standard error from the linearised nonlinear least-squares fit [Hz].
+    frequency_se : float
+        Standard error from the linearised nonlinear least-squares fit [Hz]
+        (``frequency_err``: its deprecated name).
     coarse_frequency : float
         FFT-peak estimate with parabolic interpolation, before refinement [Hz].
     method : str
@@ -215,9 +215,15 @@ class FrequencyEstimate:
     """
 
     frequency: float
-    frequency_err: float
+    frequency_se: float
     coarse_frequency: float
     method: str
+
+    @property
+    def frequency_err(self) -> float:
+        """Deprecated name of :attr:`frequency_se` (standard errors end in ``_se``)."""
+        _deprecated("FrequencyEstimate.frequency_err", "frequency_se")
+        return self.frequency_se
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,8 +293,9 @@ class ComplexModulus:
         uncertainty is folded in.
     frequency : float
         Drive frequency used [Hz].
-    frequency_err : float
-        Standard error of an estimated frequency [Hz] (``nan`` if given).
+    frequency_se : float
+        Standard error of an estimated frequency [Hz] (``nan`` if given;
+        ``frequency_err``: its deprecated name).
     frequency_estimated : bool
         Whether the frequency was estimated from the drive.
     mean_gap : float
@@ -329,7 +336,7 @@ class ComplexModulus:
     G: complex
     covariance: np.ndarray
     frequency: float
-    frequency_err: float
+    frequency_se: float
     frequency_estimated: bool
     mean_gap: float
     mean_force: float
@@ -358,14 +365,32 @@ class ComplexModulus:
         return float(self.G.imag)
 
     @property
-    def G_storage_err(self) -> float:
+    def G_storage_se(self) -> float:
         """Standard error of :math:`G'` [N/m]."""
         return float(np.sqrt(self.covariance[0, 0]))
 
     @property
-    def G_loss_err(self) -> float:
+    def G_loss_se(self) -> float:
         """Standard error of :math:`G''` [N/m]."""
         return float(np.sqrt(self.covariance[1, 1]))
+
+    @property
+    def frequency_err(self) -> float:
+        """Deprecated name of :attr:`frequency_se` (standard errors end in ``_se``)."""
+        _deprecated("ComplexModulus.frequency_err", "frequency_se")
+        return self.frequency_se
+
+    @property
+    def G_storage_err(self) -> float:
+        """Deprecated name of :attr:`G_storage_se` (standard errors end in ``_se``)."""
+        _deprecated("ComplexModulus.G_storage_err", "G_storage_se")
+        return self.G_storage_se
+
+    @property
+    def G_loss_err(self) -> float:
+        """Deprecated name of :attr:`G_loss_se` (standard errors end in ``_se``)."""
+        _deprecated("ComplexModulus.G_loss_err", "G_loss_se")
+        return self.G_loss_se
 
     @property
     def loss_tangent(self) -> float:
@@ -374,8 +399,8 @@ class ComplexModulus:
 
     def __repr__(self) -> str:
         # the scalars a reader wants; the covariance and the two fits stay attributes
-        return (f"ComplexModulus(G' = {self.G_storage:.5g} +- {self.G_storage_err:.2g} N/m, "
-                f"G'' = {self.G_loss:.5g} +- {self.G_loss_err:.2g} N/m, frequency = {self.frequency:.6g} Hz, "
+        return (f"ComplexModulus(G' = {self.G_storage:.5g} +- {self.G_storage_se:.2g} N/m, "
+                f"G'' = {self.G_loss:.5g} +- {self.G_loss_se:.2g} N/m, frequency = {self.frequency:.6g} Hz, "
                 f"mean_gap = {self.mean_gap:.4g} m, thd = {self.thd:.3g}, "
                 f"cycles_used = {self.cycles_used:.3g} of {self.cycles_total:.3g}, method = {self.method!r})")
 
@@ -386,8 +411,8 @@ class ComplexModulus:
         -------
         dict
             Keys ``mean_gap`` [m], ``mean_force`` [N], ``frequency`` [Hz],
-            ``frequency_err`` [Hz], ``G_storage``, ``G_loss``,
-            ``G_storage_err``, ``G_loss_err``, ``G_cov`` [N/m, (N/m)^2],
+            ``frequency_se`` [Hz], ``G_storage``, ``G_loss``,
+            ``G_storage_se``, ``G_loss_se``, ``G_cov`` [N/m, (N/m)^2],
             ``drive_amplitude`` [m], ``force_amplitude`` [N], ``thd``,
             ``drive_thd``, ``cycles_total``, ``cycles_used``,
             ``cycles_dropped``, ``first_settled_cycle``, ``method``,
@@ -399,11 +424,11 @@ class ComplexModulus:
             "mean_gap": self.mean_gap,
             "mean_force": self.mean_force,
             "frequency": self.frequency,
-            "frequency_err": self.frequency_err,
+            "frequency_se": self.frequency_se,
             "G_storage": self.G_storage,
             "G_loss": self.G_loss,
-            "G_storage_err": self.G_storage_err,
-            "G_loss_err": self.G_loss_err,
+            "G_storage_se": self.G_storage_se,
+            "G_loss_se": self.G_loss_se,
             "G_cov": float(self.covariance[0, 1]),
             "drive_amplitude": self.drive_fit.amplitude,
             "force_amplitude": self.force_fit.amplitude,

@@ -213,7 +213,7 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     n_thd_req = _check_int(thd_harmonics, "thd_harmonics", 1)
     rtol = _check_nonneg_real(rtol, "rtol")
     nsig = _check_nonneg_real(noise_sigmas, "noise_sigmas")
-    f, f_err, source = _drive_frequency(time, drive, force, frequency, t, h, d)
+    f, f_se, source = _drive_frequency(time, drive, force, frequency, t, h, d)
     spc, cycles_total = _check_sampling(t, f)
     n = _resolve_harmonics(n_harmonics, spc)
     n_thd = min(n_thd_req, _max_harmonic(spc))
@@ -228,12 +228,12 @@ def complex_modulus(time: Any, drive: Any = None, force: Any = None,
     first = _first_settled_cycle(t, h, F, fitter, cycles_total, 1 if d is None else d, rtol, nsig)
     est = _settle(fitter, cycles_total, first, discard_transient)
     cov = est.cov
-    if source == "estimated" and math.isfinite(f_err):
-        cov, f_err = _fold_frequency_error(fitter, est, f_err)
+    if source == "estimated" and math.isfinite(f_se):
+        cov, f_se = _fold_frequency_error(fitter, est, f_se)
     _diagnose(fitter, est, cov, d, n, source, passive)
     fh, fF = est.fits
     return ComplexModulus(
-        G=complex(est.g), covariance=_frozen_array(cov), frequency=f, frequency_err=f_err,
+        G=complex(est.g), covariance=_frozen_array(cov), frequency=f, frequency_se=f_se,
         frequency_estimated=source == "estimated", mean_gap=fh.offset, mean_force=fF.offset, thd=fF.thd,
         drive_thd=fh.thd, cycles_total=cycles_total, cycles_used=fF.cycles,
         cycles_dropped=int(est.dropped), first_settled_cycle=first, method=method,
@@ -287,7 +287,7 @@ def _drive_frequency(rec: Any, drive: Any, force: Any, frequency: Any, t: np.nda
     -------
     f : float
         Frequency [Hz].
-    f_err : float
+    f_se : float
         Its standard error [Hz] (NaN unless estimated).
     source : {"given", "metadata", "estimated"}
     """
@@ -300,7 +300,7 @@ def _drive_frequency(rec: Any, drive: Any, force: Any, frequency: Any, t: np.nda
             return carried, math.nan, "metadata"
     if frequency is None:
         est = _estimate_frequency(t, h, 1 if d is None else d, "drive")
-        return est.frequency, est.frequency_err, "estimated"
+        return est.frequency, est.frequency_se, "estimated"
     return _check_frequency(frequency), math.nan, "given"
 
 
@@ -468,29 +468,29 @@ def _diagnose(fitter: _Fitter, est: _Estimate, cov: np.ndarray, d: int | None, n
         dg.check_passivity(complex(est.g), cov)
 
 
-def _fold_frequency_error(fitter: _Fitter, est: _Estimate, f_err: float) -> tuple[np.ndarray, float]:
+def _fold_frequency_error(fitter: _Fitter, est: _Estimate, f_se: float) -> tuple[np.ndarray, float]:
     """Covariance of G* with the estimated frequency's uncertainty folded in (delta method).
 
     Under coloured noise (``local_psd`` errors) the frequency's standard
-    error ``f_err`` [Hz] is first scaled by the same noise ratio as the
+    error ``f_se`` [Hz] is first scaled by the same noise ratio as the
     drive's amplitudes.
 
     Returns
     -------
     cov : ndarray, shape (2, 2)
         Covariance of (G', G'') [(N/m)^2].
-    f_err : float
+    f_se : float
         The frequency's standard error used [Hz].
     """
     fh = est.fits[0]
     f = fitter.f
     if fh.se_method == "local_psd":
-        f_err *= math.sqrt(fh.se_dof / (fh.se_dof - 2) * fh.noise_ratio) if fh.se_dof > 2 else 1.0
-    delta = max(f_err, 1e-9 * f)
+        f_se *= math.sqrt(fh.se_dof / (fh.se_dof - 2) * fh.noise_ratio) if fh.se_dof > 2 else 1.0
+    delta = max(f_se, 1e-9 * f)
     gp = fitter.modulus(est.mask, f + delta)[0]
     gm = fitter.modulus(est.mask, f - delta)[0]
     jac = np.array([(gp - gm).real, (gp - gm).imag]) / (2 * delta)
-    return est.cov + f_err**2 * np.outer(jac, jac), f_err
+    return est.cov + f_se**2 * np.outer(jac, jac), f_se
 
 
 def _embed(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:

@@ -18,8 +18,8 @@ from .transients import find_segments
 ERRORS = ("raise", "skip", "record")
 
 ROW_COLUMNS = (
-    "mean_gap", "mean_force", "frequency", "frequency_err", "G_storage", "G_loss",
-    "G_storage_err", "G_loss_err", "G_cov", "drive_amplitude", "force_amplitude", "thd",
+    "mean_gap", "mean_force", "frequency", "frequency_se", "G_storage", "G_loss",
+    "G_storage_se", "G_loss_se", "G_cov", "drive_amplitude", "force_amplitude", "thd",
     "drive_thd", "cycles_total", "cycles_used", "cycles_dropped", "first_settled_cycle",
     "method", "drift_order", "n_harmonics", "se_method", "noise_ratio", "frequency_source",
     "clipped_fraction", "settling_chi2",
@@ -72,7 +72,7 @@ def modulus_table(recordings: Iterable[Any] | Mapping[Any, Any] | DataFrameGroup
     pandas.DataFrame
         One row per recording with ``key_name`` and the columns of
         :meth:`ComplexModulus.to_dict` (``mean_gap`` [m], ``frequency`` [Hz],
-        ``G_storage``, ``G_loss``, ``G_storage_err``, ``G_loss_err`` [N/m],
+        ``G_storage``, ``G_loss``, ``G_storage_se``, ``G_loss_se`` [N/m],
         ``thd``, ``cycles_used``, ``first_settled_cycle`` (nullable integer),
         ...), in input order; with ``errors="record"`` also ``error`` (str,
         empty when the row succeeded).
