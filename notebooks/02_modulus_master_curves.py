@@ -49,7 +49,7 @@ true = pd.DataFrame(truth["files"])
 table = table.merge(true[["file", "G_storage", "G_loss"]], on="file", suffixes=("", "_true"))
 table["error"] = np.hypot(table.G_storage - table.G_storage_true, table.G_loss - table.G_loss_true) / np.hypot(
     table.G_storage_true, table.G_loss_true)
-table[["file", "mean_gap", "frequency", "G_storage", "G_storage_err", "G_loss", "G_loss_err", "error"]]
+table[["file", "mean_gap", "frequency", "G_storage", "G_storage_se", "G_loss", "G_loss_se", "error"]]
 
 # %% [markdown]
 # The fits are within 1 % of the truth. The noise is coloured (AR(1), coefficient 0.8), so the scatter is
@@ -59,9 +59,9 @@ table[["file", "mean_gap", "frequency", "G_storage", "G_storage_err", "G_loss", 
 fig, ax = plt.subplots(figsize=(6.4, 4))
 table["f_nominal"] = true.frequency.values  # the estimated frequency differs from the nominal one in the 5th digit
 for i, (f, rows) in enumerate(table.groupby("f_nominal")):
-    ax.errorbar(rows.mean_gap * 1e9, rows.G_storage, rows.G_storage_err, fmt="o", color=f"C{i}",
+    ax.errorbar(rows.mean_gap * 1e9, rows.G_storage, rows.G_storage_se, fmt="o", color=f"C{i}",
                 label=f"$G'$, {f:g} Hz")
-    ax.errorbar(rows.mean_gap * 1e9, rows.G_loss, rows.G_loss_err, fmt="s", mfc="none", color=f"C{i}",
+    ax.errorbar(rows.mean_gap * 1e9, rows.G_loss, rows.G_loss_se, fmt="s", mfc="none", color=f"C{i}",
                 label=f"$G''$, {f:g} Hz")
     ax.plot(rows.mean_gap * 1e9, rows.G_storage_true, "-", color=f"C{i}", lw=0.8)
     ax.plot(rows.mean_gap * 1e9, rows.G_loss_true, "--", color=f"C{i}", lw=0.8)

@@ -40,9 +40,9 @@ table = pd.read_csv(ROOT / "example_data" / "gstar_table.csv")
 data = GStarData.from_frame(table)
 fig, ax = plt.subplots(figsize=(6.4, 4), layout="constrained")
 for i, (f, rows) in enumerate(table.groupby("frequency")):
-    ax.errorbar(rows.gap * 1e9, rows.G_storage, rows.G_storage_err, fmt="o", ms=3, color=f"C{i}",
+    ax.errorbar(rows.gap * 1e9, rows.G_storage, rows.G_storage_se, fmt="o", ms=3, color=f"C{i}",
                 label=f"G' at {f:g} Hz")
-    ax.errorbar(rows.gap * 1e9, rows.G_loss, rows.G_loss_err, fmt="s", ms=3, mfc="none", color=f"C{i}",
+    ax.errorbar(rows.gap * 1e9, rows.G_loss, rows.G_loss_se, fmt="s", ms=3, mfc="none", color=f"C{i}",
                 label=f"G'' at {f:g} Hz")
 ax.set(xscale="log", yscale="log", xlabel="recorded gap $D$ [nm]", ylabel="$G'$, $G''$ [N/m]",
        title="the G* table to fit (bars: 1 SE)")
