@@ -331,8 +331,10 @@ def test_force_law_with_concentration_and_two_potentials():
 
 
 def test_generic_registered_law_is_fitted_by_field_names(monkeypatch):
+    from afm_ehd.physics.surface_law import SurfaceForceLaw
+
     @dataclasses.dataclass(frozen=True)
-    class Hydration:
+    class Hydration(SurfaceForceLaw):  # a law of one's own answers the solvers' questions through the base
         """Test law: p = amplitude exp(-h / decay)."""
         amplitude: float
         decay: float

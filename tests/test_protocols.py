@@ -174,17 +174,12 @@ def test_law_properties(name):
     assert not {"gap_scales", "is_oscillating", "pressure_group", "unchecked_methods", "name"} & fields
 
 
-# attribute-existence checks on surface-force laws the properties replaced. solvers/contact*.py is edited on
-# another branch; analysis/fitting/forcelaw.py (hasattr(law, "derjaguin_force_unchecked"): would be
-# law.fast_path("derjaguin_force")) likewise
+# attribute-existence checks on surface-force laws the properties replaced
 _LAW_CHECKS = re.compile(r'hasattr\([\w.]+, "(gap_scales|envelope|hamaker|characteristic_length|characteristic_label'
                          r'|is_oscillating|pressure_group|\w+_unchecked)"\)'
                          r'|getattr\([\w.]+, [^)]*_unchecked", None\)|\bf\.name [!=]= "')
-_LAWS_NOT_YET = re.compile(r"solvers/contact\w*\.py|analysis/fitting/forcelaw\.py")
-
-
 def test_no_attribute_checks_on_laws_left():
     found = [f"{p.relative_to(PACKAGE)}:{i}: {line.strip()}"
-             for p in sorted(PACKAGE.rglob("*.py")) if not _LAWS_NOT_YET.fullmatch(str(p.relative_to(PACKAGE)))
+             for p in sorted(PACKAGE.rglob("*.py"))
              for i, line in enumerate(p.read_text().splitlines(), 1) if _LAW_CHECKS.search(line)]
     assert not found, "\n".join(found)

@@ -199,8 +199,7 @@ class ForceLawModel(FitModel):
             laws = self.terms.build(values)
         # the gap was checked above and the radius in check_data: the laws' unchecked forms, where they have one,
         # skip the per-call input checks (most of an evaluation's time)
-        return sum(law.derjaguin_force_unchecked(g, data.radius) if hasattr(law, "derjaguin_force_unchecked")
-                   else law.derjaguin_force(g, data.radius) for law in laws)
+        return sum((law.fast_path("derjaguin_force") or law.derjaguin_force)(g, data.radius) for law in laws)
 
     def residual(self, values: dict, data: StaticForceLaw) -> np.ndarray:
         return (self.predict(values, data) - data.force) / data.force_se
