@@ -105,3 +105,20 @@ def test_gstar_fit_of_an_incompressible_layer_that_slides_to_nu_0_names_no_m():
     saved = res.to_dict()["identifiability"]  # what a saved fit says about it
     assert saved["on_bound"] == {"nu": ["lower", 0.0]} and saved["held"] == {"E": [E, se]}
     assert saved["determined"] is None
+
+
+def test_at_a_bound_an_adequate_fit_names_its_combination_and_a_poor_one_none():
+    """A half-space that slid to nu = 0.5 still measures E* = E / (1 - nu^2): where the fit describes the data
+    (reduced chi-square <= 2 from the residual at the solution) E* is named; the same point with a residual of
+    reduced chi-square 24 (the layer fits that slid to the wrong bound) names none."""
+    E_star = 8e5
+    E = E_star * 0.75  # E*(E, 0.5) = E_star
+    res = residual_of("E*", E_star, 0.7)
+    point = {"E": E, "nu": 0.5}
+    n = 40  # degrees of freedom for the reduced chi-square: the two residuals plus 38 of the given size
+    for size, named in ((1.0, "E*"), (np.sqrt(24.0), None)):
+        r0 = np.r_[res(point), np.full(n - 2, size)]
+        ident = analyse(res, point, ("E", "nu"), 1.0, bounds=BOUNDS, residual0=r0)
+        assert ident.on_bound == {"nu": ("upper", 0.5)}
+        assert ident.determined == named, (size, ident.determined)
+    assert ident.combinations["E*"][0] == pytest.approx(E_star, rel=1e-9)

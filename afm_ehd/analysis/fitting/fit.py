@@ -15,7 +15,7 @@ from .errors import FitModelError, IdentifiabilityWarning, ImplausibleResultWarn
 from .cache import serial_section
 from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
-from .identifiability import analyse, scaled_jacobian
+from .identifiability import POOR_REDCHI, analyse, scaled_jacobian
 from .jacobian import EvaluationLog, fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import PARAMETERS, check_parameters, make_parameters
@@ -595,9 +595,6 @@ def _warn(ident, result):
         warnings.warn(IdentifiabilityWarning(msg), stacklevel=3)
 
 
-#: A reduced chi-square above this, at a fit that ends on a bound, is quoted in the warning as a sign of a wrong
-#: minimum (for 73 degrees of freedom P(redchi > 2) ~ 1e-7 when the errors are right).
-POOR_REDCHI = 2.0
 
 
 def _at_bound_note(ident, result) -> str:

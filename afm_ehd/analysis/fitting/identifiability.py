@@ -255,8 +255,16 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
             combos[key] = (float(val), math.sqrt(max(var, 0.0)))
     on_bound = _on_bound(values, names, scales, bounds)
     held = _held(names, J * f, scales, values, on_bound) if on_bound else {}
+    # at a bound a combination is named only where the fit describes the data: a half-space that slid to
+    # nu = 0.5 still measures E* = E / (1 - nu^2), but a layer fit that slid to the wrong bound at a reduced
+    # chi-square of 24 measures nothing (see below)
+    adequate = False  # (unknown without the residual: name none at a bound)
+    if residual0 is not None:
+        r0 = np.asarray(residual0, dtype=float)
+        dof = r0.size - len(names)
+        adequate = dof > 0 and float(r0 @ r0) / dof <= POOR_REDCHI
     if "E" in names and "nu" in names:
-        if combos and ("E" in undetermined or "nu" in undetermined) and not on_bound:
+        if combos and ("E" in undetermined or "nu" in undetermined) and (not on_bound or adequate):
             best = min(combos, key=lambda k: combos[k][1] / abs(combos[k][0]))
             # named only if measured: a relative error within E's resolution (a film too thin or too stiff
             # to deform measurably under the gaps determines no elastic constant, and naming one misleads)
@@ -266,6 +274,11 @@ def analyse(residual, values: dict, names, redchi: float, local_scales=None, bou
                 determined = best
     return Identifiability(names, scales, s, rank, cond, stderr, undetermined, nulls, combos, determined, cov,
                            profile, unreliable, on_bound, held)
+
+
+#: A reduced chi-square above this, at a fit that ends on a bound, is the sign of a wrong minimum (for 73 degrees
+#: of freedom P(redchi > 2) ~ 1e-7 when the errors are right): its warning quotes it, and no combination is named.
+POOR_REDCHI = 2.0
 
 
 def _on_bound(values, names, scales, bounds) -> dict:
