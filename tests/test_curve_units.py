@@ -109,6 +109,65 @@ def test_time_in_ms_without_any_metadata_is_caught_by_the_sampling_interval():
     assert len(msgs) == 1 and "time step (median interval of time) = 2 s" in msgs[0] and "2 ms = 0.002 s" in msgs[0]
 
 
+def _ramps(dt, n, z0=2e-6, z1=1e-6):
+    z = np.concatenate([np.linspace(z0, z1, n), np.linspace(z1, z0, n)])
+    return {"segment": np.repeat([0, 2], n), "base_height": z, "deflection": np.zeros(2 * n), "time": np.arange(2 * n) * dt}
+
+
+def test_time_in_ms_of_a_curve_sampled_faster_than_2_khz_is_caught_by_its_ramps():
+    # issue 30's note: at 10 kHz ms stamps read as a 0.1 s interval, which an instrument can have, so nothing was said;
+    # the ramps read 5e-9 m/s for 200 s, which no AFM ramp is
+    cols = _ramps(1e-4, 2000)                      # 1e-6 m in 0.2 s: 5e-6 m/s, sampled at 10 kHz
+    msgs = _warnings(lambda: ForceCurve({**cols, "time": cols["time"] * 1e3}))
+    assert len(msgs) == 1 and "the approach moves 5.003e-09 m/s for 199.9 s" in msgs[0] and "time stamps in ms?" \
+        in msgs[0] and "in ms it is 5.003e-06 m/s for 0.1999 s, sampled at 1e+04 Hz" in msgs[0], msgs
+    assert _warnings(lambda: ForceCurve(cols)) == []
+    # a slow ramp that is short, or a long one that is fast enough, is SI all the same: no word
+    assert _warnings(lambda: ForceCurve(_ramps(0.01, 2000, 1e-6, 0.9e-6))) == []    # 5e-9 m/s for 20 s
+    assert _warnings(lambda: ForceCurve(_ramps(0.1, 2000, 10e-6, 5e-6))) == []      # 2.5e-8 m/s for 200 s
+    # a nominal speed is the better witness where there is one: it names the slip, once
+    meta = {"approach_speed": 5e-6, "retract_speed": 5e-6}
+    msgs = _warnings(lambda: ForceCurve({**cols, "time": cols["time"] * 1e3}, meta))
+    assert len(msgs) == 2 and all("nominal" in m for m in msgs), msgs
+
+
+def _shipped_curves():
+    from afm_ehd.io import read_curves
+
+    root = Path(__file__).resolve().parents[1]
+    files = sorted((root / "example_data" / "force_curves").glob("curve_*")) + [root / "example_data" /
+                                                                                 "synthetic_dlvo_curve.h5"]
+    try:
+        import afmformats  # noqa: F401
+        files += [DATA / n for n in ("fmt-jpk-fd_spot3-0192.jpk-force", "fmt-jpk-sr_cell1-0008.jpk-force",
+                                     "fmt-jpk-cc_pr14-polymergel-2021.06.30.jpk-force",
+                                     "fmt-jpk-fd_2020.02.07-16.29.05.036.jpk-qi-data",
+                                     "pyfm-nanoscope-fd_20200904_Egel4-Z1.0_00025.spm")]
+    except ImportError:
+        pass
+    for f in files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            found = read_curves(f)
+        yield from list(found.curves if hasattr(found, "curves") else found)[:3]
+
+
+def test_shipped_curves_raise_no_unit_alarm_even_without_nominal_speeds_and_rates():
+    import dataclasses
+
+    n = caught = 0
+    for c in _shipped_curves():
+        cols = {k: c[k] for k in c.raw}
+        bare = dataclasses.replace(c.metadata, approach_speed=None, retract_speed=None,
+                                   extra={k: v for k, v in c.metadata.extra_dict.items() if not k.startswith("rate ")})
+        assert _warnings(lambda: ForceCurve(cols, bare)) == [], c.name
+        caught += len(_warnings(lambda: ForceCurve({**cols, "time": cols["time"] * 1e3}, bare))) == 1
+        n += 1
+    # in ms: the jpk and nanoscope ramps of 0.5-3 s and the 2 um/s example (before: only the two jpk files sampled at
+    # under 2 kHz); the others' ramps of 0.03-0.09 s or 20-50 um/s read in ms as plausible SI ones
+    assert n == 4 or (n, caught) == (11, 5), (n, caught)
+
+
 def test_force_column_in_nN_warns():
     cols = _columns()
     cols = {**{k: v for k, v in cols.items() if k != "deflection"}, "force": np.linspace(0, 3, cols["time"].size)}

@@ -39,7 +39,7 @@ from typing import Mapping
 import numpy as np
 
 from ..physics._checks import shown
-from ..physics.units import UnitWarning, _outside_package, warn_if_implausible
+from ..physics.units import PLAUSIBLE, UnitWarning, _outside_package, warn_if_implausible
 from .errors import CurveDataError
 
 __all__ = ["SEGMENT_NAMES", "SIGNALS", "CurveMetadata", "Step", "ForceCurve"]
@@ -278,6 +278,13 @@ def _check_monotonic(name, seg_name, z) -> None:
 #: the piezo speed measured from base_height and time may differ from the instrument's nominal one by this factor
 #: (closed-loop ramps, the first samples of a segment) before time stamps are taken for another unit (ms)
 SPEED_MISMATCH = 5.0
+#: A ramp (approach or retract) slower than this [m/s] and longer than :data:`LONG_RAMP` reads as time stamps in ms
+#: where nothing else tells the time unit: in ms, every AFM ramp of 10 um/s or slower lasting 0.1 s or more. The
+#: piezo ramps of AFM force curves run at 0.1-100 um/s (the shipped curves: 2-50 um/s, 0.03-3 s); one at under
+#: 10 nm/s for minutes would drift by more than it moves the stage per second.
+SLOW_RAMP = 1e-8
+#: see :data:`SLOW_RAMP` [s]
+LONG_RAMP = 100.0
 
 
 def _warn_implausible_columns(name, cols, slices, metadata) -> None:
@@ -293,12 +300,15 @@ def _warn_implausible_columns(name, cols, slices, metadata) -> None:
         return
     t = cols["time"]
     slipped = False
+    unguided = []   # (segment, speed [m/s], duration [s]) of the ramps with no nominal speed
     for seg, nominal in (("approach", metadata.approach_speed), ("retract", metadata.retract_speed)):
         sl = slices.get(seg)
         if sl is None or sl.stop - sl.start < 2:
             continue
         dt = float(t[sl.stop - 1] - t[sl.start])
         speed = abs(float(z[sl.stop - 1] - z[sl.start])) / dt
+        if nominal is None:
+            unguided.append((seg, speed, dt))
         if nominal is not None and speed > 0 and not 1 / SPEED_MISMATCH <= speed / nominal <= SPEED_MISMATCH:
             warnings.warn(f"{where}: the {seg} moves at {speed:.4g} m/s by its base_height and time columns, the "
                           f"instrument's nominal {seg}_speed is {nominal:.4g} m/s ({speed / nominal:.3g} x): time "
@@ -308,14 +318,19 @@ def _warn_implausible_columns(name, cols, slices, metadata) -> None:
         else:
             warn_if_implausible(where, f"{seg} speed (base_height / time)", speed, kind="speed")
     if t.size > 1 and not slipped:       # one warning per slip: the nominal speed has named it already
-        _warn_implausible_sampling(where, t, slices, metadata.extra_dict)
+        _warn_implausible_sampling(where, t, slices, metadata.extra_dict, unguided)
 
 
-def _warn_implausible_sampling(where, t, slices, extra) -> None:
+def _warn_implausible_sampling(where, t, slices, extra, unguided=()) -> None:
     """UnitWarning for time stamps in another unit: against the file's sampling rates, else the SI range.
 
     A time column in ms slows every speed 1000x, and the drag removed with it
-    (the drag is proportional to dD/dt), without any other sign.
+    (the drag is proportional to dD/dt), without any other sign. Without
+    sampling rates, a sampling interval over 0.5 s (ms stamps of a curve
+    sampled slower than 2 kHz) tells it; stamps of a faster curve read as an
+    interval an instrument can have, and the ramps without a nominal speed
+    (``unguided``: segment, speed [m/s], duration [s]) tell it instead when
+    one is both slower than :data:`SLOW_RAMP` and longer than :data:`LONG_RAMP`.
     """
     checked = False
     for seg in ("approach", "retract"):
@@ -331,8 +346,19 @@ def _warn_implausible_sampling(where, t, slices, extra) -> None:
                           "afm_ehd takes SI units only (docs/units.md)", UnitWarning, stacklevel=_outside_package())
             return
     if not checked:
-        warn_if_implausible(where, "time step (median interval of time)", float(np.median(np.diff(t))),
-                            kind="time_step")
+        step = float(np.median(np.diff(t)))
+        lo, hi = PLAUSIBLE["time_step"][:2]
+        if not lo <= step <= hi:
+            warn_if_implausible(where, "time step (median interval of time)", step, kind="time_step")
+            return
+        for seg, speed, duration in unguided:
+            if 0 < speed < SLOW_RAMP and duration > LONG_RAMP:
+                warnings.warn(f"{where}: the {seg} moves {speed:.4g} m/s for {duration:.4g} s by its base_height and "
+                              f"time columns, an AFM ramp slower than {SLOW_RAMP:g} m/s for over {LONG_RAMP:g} s: "
+                              f"time stamps in ms? (in ms it is {speed * 1e3:.4g} m/s for {duration * 1e-3:.4g} s, "
+                              f"sampled at {1e3 / step:.4g} Hz) afm_ehd takes SI units only (docs/units.md)",
+                              UnitWarning, stacklevel=_outside_package())
+                return
 
 
 class ForceCurve:
