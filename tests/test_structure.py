@@ -178,3 +178,15 @@ def test_one_exception_tree():
               and ".cli." not in where}
     listed = {getattr(errors, n) for n in errors.__all__}
     assert public <= listed, sorted(c.__name__ for c in public - listed)
+
+
+def test_batch_opens_no_hdf5_file_itself():
+    # issue 30's note: the format-1 store reader opened HDF5 with h5py.File; every HDF5 file afm_ehd reads goes through
+    # io's opener (afm_ehd.io.checksums.open_hdf5: user-block checksum first, errors naming the file)
+    folder = os.path.join(PKG, "batch")
+    found = []
+    for name in sorted(os.listdir(folder)):
+        if name.endswith(".py"):
+            with open(os.path.join(folder, name), encoding="utf-8") as fh:
+                found += [f"{name}:{i}" for i, line in enumerate(fh, 1) if "h5py.File(" in line]
+    assert found == [], found

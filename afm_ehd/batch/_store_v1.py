@@ -10,17 +10,26 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 
 import numpy as np
 
 from ._frames import Damage
 
 
-def is_v1(path) -> bool:
+def _open(path):
+    # through io's opener, as every HDF5 file afm_ehd reads: the user-block checksum checked before HDF5 parses a
+    # file (a format-1 store has none), and a file HDF5 cannot open named with its size rather than h5py's raw error
     import h5py
 
+    from ..io.checksums import open_hdf5
+
+    return open_hdf5(h5py, os.fspath(path), "batch-store")
+
+
+def is_v1(path) -> bool:
     try:
-        with h5py.File(path, "r") as fh:
+        with _open(path) as fh:
             fmt = fh.attrs.get("format")
             return (fmt.decode() if isinstance(fmt, bytes) else fmt) == "afm_ehd.batch"
     except (OSError, RuntimeError, KeyError, ValueError):
@@ -52,12 +61,10 @@ def _read_array(group, name):
 
 def salvage_v1(source: str, target: str, store_cls):
     """Copy the committed records of the format-1 store ``source`` into a new store ``target`` (a SalvageReport)."""
-    import h5py
-
     from .store import SalvageReport
 
     lost, damage, order = [], [], []
-    with h5py.File(source, "r") as fh, store_cls.open(target, "a") as dst:
+    with _open(source) as fh, store_cls.open(target, "a") as dst:
         try:
             names = list(fh["tasks"])
         except (OSError, RuntimeError, KeyError) as exc:
