@@ -113,6 +113,27 @@ def test_on_dask_a_worker_killing_task_costs_only_itself(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_worker_killing_task_costs_only_itself_where_dask_queues_several_tasks_per_worker(tmp_path):
+    # dask sends a worker more tasks than it has threads (tasks it does not count as root-ish, a cluster with
+    # worker-saturation > 1, the default 1.1 included): the worker's death failed every one of them with KilledWorker,
+    # and an innocent task retried "alone" next to the one that kills was stored as failed (one CI run in four: 7 ok /
+    # 5 failed). Forced here: one worker that is sent every task at once; c0 kills it. On main: 0-2 of 3 ok.
+    distributed = pytest.importorskip("distributed")
+    import dask
+
+    with dask.config.set({"distributed.scheduler.worker-saturation": "inf",
+                          "distributed.scheduler.allowed-failures": 0}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cl, \
+            distributed.Client(cl) as client:
+        tasks = _batch_kinds.cheap_tasks(3, actions={0: "kill"})
+        summary = run_batch(tasks, tmp_path / "d.h5", client=client, progress=False, chunk_size=1)
+    assert (summary.ok, summary.failed) == (2, 1)
+    assert by_label(tmp_path / "d.h5") == {"c0": ("failed", "KilledWorker"), "c1": ("ok", ""), "c2": ("ok", "")}
+    with BatchStore.open(tmp_path / "d.h5") as st:
+        assert "(signal SIGKILL)" in st.record(tasks[0].key).error_message
+
+
+@pytest.mark.slow
 def test_on_dask_a_task_deaf_to_its_timeout_is_stopped_by_ending_its_worker(tmp_path):
     pytest.importorskip("distributed")
     tasks = _batch_kinds.cheap_tasks(4, actions={1: "block"})
@@ -120,3 +141,17 @@ def test_on_dask_a_task_deaf_to_its_timeout_is_stopped_by_ending_its_worker(tmp_
     summary = run_batch(tasks, tmp_path / "d.h5", n_workers=2, progress=False, timeout=1.0, chunk_size=2)
     assert (summary.ok, summary.failed) == (3, 1) and time.perf_counter() - t0 < 120
     assert by_label(tmp_path / "d.h5")["c1"] == ("failed", "KilledWorker")
+    with BatchStore.open(tmp_path / "d.h5") as st:
+        assert "(the watchdog ended it: it ignored its timeout)" in st.record(tasks[1].key).error_message
+
+
+@pytest.mark.slow
+def test_a_task_run_in_a_process_of_its_own_gives_its_record_or_its_own_death_as_verdict():
+    from afm_ehd.batch._isolate import execute_isolated
+
+    ok, killer = _batch_kinds.cheap_tasks(2, actions={1: "kill"})
+    out = execute_isolated(ok.spec.run, ok.inputs, ok.options, timeout=5.0)
+    assert out["status"] == "ok" and (out["record"]["a"] == execute(ok.spec.run, ok.inputs, {})["record"]["a"]).all()
+    dead = execute_isolated(killer.spec.run, killer.inputs, killer.options)
+    assert (dead["status"], dead["error_type"], dead["rerun"]) == ("failed", "KilledWorker", False)
+    assert "(signal SIGKILL)" in dead["error_message"]

@@ -26,10 +26,12 @@ _PLUGIN = "afm_ehd-discretisations"
 QUIET_DASK = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
               "distributed.admin.system-monitor.interval": "2s", "distributed.worker.memory.monitor-interval": "500ms"}
 
-#: dask settings of :func:`local_cluster` so that a worker that dies fails only the dask task it was running, at
-#: once: one task sent to a worker per thread (dask's default 1.1 sends a second, which shared the first one's fate:
-#: the scheduler counts every task a dead worker held as suspect), and no dask retries (run_batch retries each
-#: afm_ehd task of a failed chunk alone, once; with dask's 3 a task that killed its worker took 4 restarts per try)
+#: dask settings of :func:`local_cluster` so that a worker that dies fails few dask tasks besides the one it was
+#: running, at once: one root-ish task sent to a worker per thread (dask's default 1.1 sends a second, which shares
+#: the first one's fate: the scheduler fails every task a dead worker held), and no dask retries (with dask's 3 a
+#: task that killed its worker took 4 restarts per try). They only save work: tasks dask does not count as root-ish
+#: are still sent several to a worker, so run_batch's verdict on a worker's death does not rely on them (it reruns
+#: each afm_ehd task of a failed chunk in a process of its own; see _run_on_client)
 ISOLATING_DASK = {"distributed.scheduler.worker-saturation": 1.0, "distributed.scheduler.allowed-failures": 0}
 
 
@@ -385,7 +387,21 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
             os.environ[key] = saved
 
 
+#: dask setting while :func:`run_batch` runs on a cluster it started. dask's 15 s: a worker not back within 15 s of its
+#: death had its nanny closed for good by the cluster (read when a worker leaves); under load (10-15 on 2 cores) a
+#: restart took longer, so the restarted worker was closed some 20 s after it began, the task it ran stored as
+#: KilledWorker, and with every worker so gone the batch waited forever
+PATIENT_DASK = {"distributed.deploy.lost-worker-timeout": "1h"}
+
+
 def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None):
+    import dask
+
+    with dask.config.set(PATIENT_DASK):
+        return _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout)
+
+
+def _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None):
     cluster = local_cluster(n_workers)
     try:
         with dist.Client(cluster) as client:
@@ -402,7 +418,11 @@ def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeo
     return "dask", workers, dashboard
 
 
-def _execute_chunk_on_worker(items, use_memo, timeout=None):
+def _execute_chunk_on_worker(items, use_memo, timeout=None, isolated=False):
+    if isolated:   # suspects of a worker's death: each in a process of its own (see _run_on_client)
+        from ._isolate import execute_isolated
+
+        return [execute_isolated(run, inputs, options, timeout=timeout) for run, inputs, options in items]
     from threadpoolctl import threadpool_limits
 
     state = _worker_state()
@@ -412,15 +432,22 @@ def _execute_chunk_on_worker(items, use_memo, timeout=None):
                         _hard_timeout=state is not None) for run, inputs, options in items]
 
 
-def _failed_outcome(exc) -> dict:
-    """The outcome of a task whose dask task did not finish (its worker died, or it was lost)."""
-    if exc is None or type(exc).__name__ in ("CancelledError", "CommClosedError", "FutureCancelledError"):
-        etype, message, rerun = "LostTask", (f"the cluster lost the task ({type(exc).__name__}: {exc}); a later "
-                                             "run_batch on this store runs it again"), True
-    elif type(exc).__name__ == "KilledWorker":
-        etype, rerun = "KilledWorker", False
-        message = ("its worker process died while running it, again when it ran alone (the task ended the process, "
-                   "the system killed it for memory, or it ignored its timeout); dask: " + str(exc))
+#: Times a suspect is run in a process of its own before a cluster that keeps losing it is given up on (LostTask)
+ISOLATED_TRIES = 3
+
+
+def _worker_loss(exc) -> bool:
+    """Whether a dask task failed because the cluster lost it (its worker died or closed), not by its own error."""
+    return exc is None or type(exc).__name__ in ("KilledWorker", "CancelledError", "CommClosedError",
+                                                 "FutureCancelledError", "_WorkerClosing")
+
+
+def _failed_outcome(exc, tries: int = 0) -> dict:
+    """The outcome of a task whose dask task did not finish: lost ``tries`` times, or failed to be sent or run."""
+    if _worker_loss(exc):
+        etype, rerun = "LostTask", True
+        message = (f"the cluster lost the task {tries} times while it ran in a process of its own (its worker died "
+                   f"or closed; last: {type(exc).__name__}: {exc}); a later run_batch on this store runs it again")
     else:  # e.g. the chunk could not be pickled
         etype, message, rerun = type(exc).__name__, str(exc), False
     return {"status": "failed", "record": {}, "error_type": etype, "error_message": message, "traceback": "",
@@ -461,13 +488,28 @@ class _ChunkSizer:
 
 
 def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None):
-    """Run ``todo`` in chunks on ``client``; a chunk whose worker died has each of its tasks run once more alone.
+    """Run ``todo`` in chunks on ``client``; a chunk whose worker died has each of its tasks run again alone.
 
     So a task that kills its worker costs only itself: the others of its chunk
     (innocent, or already finished when the worker died) are retried
-    automatically, and it is stored as failed (``KilledWorker``) only when it
-    died alone too. A task the cluster lost without an error is stored as
-    failed with ``rerun``: the next ``run_batch`` runs it again.
+    automatically, and it is stored as failed (``KilledWorker``) when it
+    ends its process alone too.
+
+    "Alone" means in a child process of its own, started by the worker
+    (:func:`~afm_ehd.batch._isolate.execute_isolated`): the verdict is that
+    process's exit status. It used to be the worker's death, which is not the
+    task's own: dask sends a worker more tasks than threads when it does not
+    count them as root-ish (a group of at most twice the cluster's threads,
+    fewer while a killed worker restarts) or ``worker-saturation`` exceeds 1
+    (dask's default 1.1), a worker's death fails every task it holds, and a
+    restarted worker was seen closed by dask some 20 s later under load. An
+    innocent task retried next to the one that kills, or on such a worker,
+    was stored as ``KilledWorker`` (one CI run in four). A worker lost while a
+    suspect runs in its child is not held against the suspect: it runs again,
+    up to :data:`ISOLATED_TRIES` times, after which it is stored as failed
+    with ``rerun`` (``LostTask``): the next ``run_batch`` runs it again. A
+    suspect costs the start of a Python process (about 0.5-1 s of CPU),
+    paid only after a worker died.
     """
     from distributed import as_completed
 
@@ -479,11 +521,12 @@ def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None)
     # results, and a killed client leaves little half-done work
     window = 2 * nthreads + 2
     pending = list(reversed(todo))
-    alone, retried = [], set()   # tasks to run once more on their own (their chunk did not come back)
+    alone, tries = [], {}   # tasks to run on their own, in a process of their own; how often they were
     by_future = {}
     ac = as_completed()
 
     def submit():
+        isolated = bool(alone)
         if alone:
             chunk = [alone.pop()]
         elif pending:
@@ -491,7 +534,7 @@ def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None)
         else:
             return False
         items = [(t.spec.run, t.inputs, t.options) for t in chunk]
-        fut = client.submit(_execute_chunk_on_worker, items, cache, timeout, pure=False,
+        fut = client.submit(_execute_chunk_on_worker, items, cache, timeout, isolated, pure=False,
                             key=f"{chunk[0].kind}-{chunk[0].key[:16]}-{len(chunk)}-{os.urandom(4).hex()}")
         by_future[fut] = chunk
         ac.add(fut)
@@ -502,25 +545,33 @@ def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None)
     try:
         for fut in ac:
             chunk = by_future.pop(fut)
+            outcomes, exc = None, None
             if fut.status == "finished":
-                outcomes = fut.result()
-                fut.release()
-                for task, outcome in zip(chunk, outcomes):
-                    sizer.observe(outcome)
-                    finished(task, outcome)
-            else:  # the worker died, the chunk was lost or could not be pickled...
+                try:
+                    outcomes = fut.result()
+                except BaseException as err:  # its worker died before the result was fetched, and so did dask's rerun
+                    if isinstance(err, (KeyboardInterrupt, SystemExit)):   # Ctrl-C, the batch's SIGTERM
+                        raise
+                    exc = err
+            else:  # the worker died, the chunk was lost (a finished result on a worker that died since: "lost")...
                 try:
                     exc = fut.exception() if fut.status == "error" else None
                 except BaseException as err:  # a cancelled future raises its CancelledError
-                    if isinstance(err, KeyboardInterrupt):
+                    if isinstance(err, (KeyboardInterrupt, SystemExit)):
                         raise
                     exc = err
-                fut.release()
+            fut.release()
+            if outcomes is not None:
+                for task, outcome in zip(chunk, outcomes):
+                    sizer.observe(outcome)
+                    finished(task, outcome)
+            else:
                 for task in reversed(chunk):
-                    if task.key in retried:
-                        finished(task, _failed_outcome(exc))
-                    else:
-                        retried.add(task.key)
+                    n = tries.get(task.key, 0)
+                    if n and not _worker_loss(exc) or n >= ISOLATED_TRIES:
+                        finished(task, _failed_outcome(exc, n))
+                    else:   # the cluster lost it: never the verdict on the task, which only its own process gives
+                        tries[task.key] = n + 1
                         alone.append(task)
             while len(by_future) < window and submit():
                 pass
