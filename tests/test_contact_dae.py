@@ -259,9 +259,132 @@ def test_a_cantilever_snaps_in_and_pulls_off_through_van_der_waals():
     # adhesion: the static force is tensile at both jumps (the neck holds the sphere; -3.2e-10 N at pull-off, of
     # the order of the 2 pi R W = 7.9e-10 N the law's W = 2.5e-5 J/m^2 gives)
     assert all(e.static_force < 0 for e in run.events)
+    # (the pull-off event is found where the gap has opened, after the jump: the pull-off force a cantilever records
+    # is its most tensile force, 1.27 x 2 pi R W at this speed, the film's suction 0.45 of it)
+    assert "adhesive neck" in run.regime
+    tension = run.stats["largest_tension"]
+    assert tension["force"] < run.events[1].static_force and tension["drag_force"] < 0
     assert np.all(np.isfinite(run.force))
     scale = np.abs(run.force).max()
     assert np.max(np.abs(k * (run.apex_height - run.base_height) - run.force)) < 1e-6 * scale
     # in contact the sphere indents the wall: the apex is below the undeformed wall at the dwell
     dwell = (run.time > 0.3) & (run.time < 0.4)
     assert np.all(run.apex_height[dwell] < 0) and np.all(run.contact_radius[dwell] > 0)
+
+
+# -- adhesion: the law pair's work of adhesion, the DMT limit, the cantilever's jump --------------------------------
+
+def _vdw_scene(E, k=0.1, speed=1e-8, depth=5e-9, floor=5e-10):
+    """A sphere on a cantilever (k [N/m]) whose base runs from 100 floors above a half-space to ``depth`` past it,
+    dwells and retracts 20 nm beyond the start, at ``speed`` [m/s]; van der Waals A = 1e-21 J."""
+    top = 100 * floor + 1e-9
+    T1 = (top + depth) / speed
+    T2 = (top + depth + 20e-9) / speed
+    t = np.array([0.0, T1, 1.05 * T1, 1.05 * T1 + T2])
+    z = np.array([top, -depth, -depth, top + 20e-9])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return ae.Scene(ae.Sphere(R), ae.Fluid(MU), ae.ElasticHalfSpace(E, NU), ae.MeasuredMotion(t, z),
+                        surface_forces=[ae.VanDerWaals(1e-21)], cantilever=ae.Cantilever(k))
+
+
+def test_the_law_pairs_work_of_adhesion_is_the_closed_form():
+    """vdW plus the floor's repulsion: q = -A / 6 pi h^3 + P (h_c / h)^9, P = E* + A / 6 pi h_c^3, so
+    z0 = h_c (6 pi h_c^3 P / A)^(1/6), W = (3/4) A / (12 pi z0^2) (the repulsion takes a quarter of vdW's work), and
+    the Tabor parameter (R W^2 / E*^2 z0^3)^(1/3); and W against a quadrature of q from z0 out."""
+    from scipy import integrate
+
+    from afm_ehd.solvers.contact_dae import contact_law, law_adhesion
+
+    A, hc = 1e-21, 5e-10
+    for E in (1e6, 1e7, 1e9):
+        scene = _vdw_scene(E)
+        estar = E / (1 - NU**2)
+        P = estar + A / (6 * math.pi * hc**3)
+        assert contact_law(scene, hc).reference == pytest.approx(P, rel=1e-14)
+        z0 = hc * (6 * math.pi * hc**3 * P / A) ** (1 / 6)
+        W = 0.75 * A / (12 * math.pi * z0**2)
+        got = law_adhesion(scene, hc)
+        assert got.equilibrium_gap == pytest.approx(z0, rel=1e-10)
+        assert got.work == pytest.approx(W, rel=1e-10)
+        assert got.tabor == pytest.approx((R * W**2 / (estar**2 * z0**3)) ** (1 / 3), rel=1e-10)
+        assert got.dmt_pull_off == pytest.approx(2 * math.pi * R * W, rel=1e-12)
+
+        def q(h):
+            return -A / (6 * math.pi * h**3) + P * (hc / h) ** 9
+
+        quad = -integrate.quad(q, z0, 1e-6, epsabs=0, epsrel=1e-12, limit=200)[0] + A / (12 * math.pi * 1e-12)
+        assert got.work == pytest.approx(quad, rel=1e-8)
+    # no attraction: no work of adhesion
+    assert law_adhesion(_scene(np.arange(4.0), np.array([50e-9, 40e-9, 30e-9, 30e-9])), 1e-10).work == 0.0
+
+
+def test_the_static_pull_off_of_the_law_pair_goes_from_dmt_towards_maugis():
+    """The static force-distance curve of the DAE's laws on its grid (no film): its most tensile force is DMT's
+    2 pi R W for a stiff wall (mu = 2.3e-3: 5e-4 below it measured; mu = 2.6e-2: 3.2e-3) and falls below it as
+    mu grows, towards the Maugis-Dugdale pull-off of the same W at lambda = 1.16 mu (mu = 0.29: 1.873 pi R W against
+    Maugis' 1.794, the two laws' shapes differ; within 6e-2 of it and below 2 pi R W)."""
+    from afm_ehd.solvers.contact_dae import law_adhesion, static_force_curve
+
+    Z = np.linspace(-3e-9, 5e-9, 121)
+    for E, tol in ((1e9, 1e-3), (1e8, 5e-3)):
+        scene = _vdw_scene(E)
+        adh = law_adhesion(scene, 5e-10)
+        curve = static_force_curve(scene, Z, preset="fast", gap_floor=5e-10)
+        assert curve.complete
+        assert abs(curve.force.min() / -adh.dmt_pull_off - 1) < tol
+    scene = _vdw_scene(1e7)
+    adh = law_adhesion(scene, 5e-10)
+    curve = static_force_curve(scene, Z, preset="fast", gap_floor=5e-10)
+    md = ae.MaugisDugdale(work=adh.work, range=0.97 * adh.equilibrium_gap)
+    maugis = [p.force for p in ae.contact_curve(ae.Sphere(R), ae.ElasticHalfSpace(1e7, NU),
+                                                contact_radii=np.geomspace(1e-9, 2e-6, 80), adhesion=md).pull_off
+              if p.control == "load"][0]
+    pull = curve.force.min()
+    assert 0 < -pull < 0.99 * adh.dmt_pull_off
+    assert abs(pull / maugis - 1) < 6e-2
+
+
+@pytest.fixture(scope="module")
+def dmt_run():
+    return simulate_contact_dae(_vdw_scene(1e8), preset="fast", samples=300, gap_floor=5e-10)
+
+
+def test_a_slow_pull_off_on_a_stiff_wall_is_dmts_and_the_static_curves(dmt_run):
+    """A 100 MPa half-space (mu = 2.6e-2) on a 0.1 N/m cantilever at 10 nm/s: the film's share of the force at the
+    largest tension is below 1e-2 (criterion: the Reynolds drag 6 pi eta R^2 V / z0 at the base speed, 1.2e-12 N,
+    against 2 pi R W = 3.7e-10 N; at the largest tension the sphere already moves faster than the base: 0.7e-2), and
+    the pull-off force (the most tensile force, at any step) is DMT's 2 pi R W to 1e-2 (3.8e-3 measured), its static
+    part the static curve's minimum to 5e-3 (1e-5); along the retract, while the contact holds, the
+    static part of the force follows the static curve at the same apex height; the cantilever jumps off where the
+    curve's stiffness dF/dZ reaches k: the apex then leaves faster than the base. The regime is "adhesive neck"
+    (in contact, static force tensile) between "contact" and the pull-off."""
+    from afm_ehd.solvers.contact_dae import law_adhesion, static_force_curve
+
+    run, k = dmt_run, 0.1
+    scene = _vdw_scene(1e8)
+    adh = law_adhesion(scene, 5e-10)
+    V = 1e-8
+    assert 6 * math.pi * MU * R**2 * V / adh.equilibrium_gap < 1e-2 * adh.dmt_pull_off
+    tension = run.stats["largest_tension"]
+    assert abs(tension["drag_force"]) < 1e-2 * abs(tension["force"])
+    assert abs(tension["force"] / -adh.dmt_pull_off - 1) < 1e-2
+    curve = static_force_curve(scene, np.linspace(-5e-9, 10e-9, 301), preset="fast", gap_floor=5e-10)
+    assert abs((tension["force"] - tension["drag_force"]) / curve.force.min() - 1) < 5e-3
+    Zj, Fj = curve.cantilever_jump(k)
+    assert Fj < 0 and Zj > curve.apex_height[np.argmin(curve.force)]
+    # the retract through the neck, before the jump: on the static curve to 2e-2 of 2 pi R W (1.45e-2 measured, the
+    # fast preset's 1e-2 tolerance)
+    retract = (run.time > run.events[0].time) & (np.gradient(run.base_height, run.time) > 0)
+    held = retract & (run.apex_height < Zj) & np.array([g == "adhesive neck" for g in run.regime])
+    assert held.sum() > 10
+    static = run.force[held] - run.drag_force[held]
+    assert np.max(np.abs(static - np.interp(run.apex_height[held], curve.apex_height, curve.force))) \
+        < 2e-2 * adh.dmt_pull_off
+    # the regimes and their order: the snap-in lands on a neck held by tension (the cantilever pulls back), the
+    # load turns compressive, and on retract tensile again until the pull-off
+    regimes = [g for i, g in enumerate(run.regime) if i == 0 or g != run.regime[i - 1]]
+    assert regimes == ["hydrodynamic", "adhesive neck", "contact", "adhesive neck", "hydrodynamic"]
+    neck = np.array([g == "adhesive neck" for g in run.regime])
+    assert np.all(run.force[neck] - run.drag_force[neck] < 0) and np.all(run.contact_radius[neck] > 0)
+    assert [e.kind for e in run.events] == ["snap-in", "pull-off"]

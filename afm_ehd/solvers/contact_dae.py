@@ -43,11 +43,18 @@ wherever it moves; beyond the core the panels grow geometrically as in
 deflection, the apex height and the contact radius (the contact edge).
 
 Per sample the result carries the regime: ``"hydrodynamic"`` (no node has a
-gap below ``2 h_c``), ``"contact"`` (some have, static force compressive) or
-``"adhesive neck"`` (in contact with a tensile static force). Contact events
+gap below the contact level, ``2 h_c`` or the laws' rest spacing ``z0`` where
+that is larger: :func:`contact_level`), ``"contact"`` (some have, static force
+compressive) or ``"adhesive neck"`` (in contact and the net static force, film
+excluded, tensile: the contact is held by tension). Contact events
 (``"contact"`` / ``"snap-in"``, ``"separation"`` / ``"pull-off"``: the second where
-the surface forces' net pressure attracts at twice the floor) are found at the
-integrator's steps.
+the surface forces' net pressure attracts at the contact's edge) are found at
+the integrator's steps; ``stats["largest_tension"]`` is the most tensile force
+at any accepted step in contact (a cantilever's pull-off force), with its film
+part. :func:`law_adhesion` gives the law pair's work of adhesion and Tabor
+parameter; :func:`static_force_curve` the static force-distance curve of the
+same laws on the same grid (whose stiffness against ``k`` locates a
+cantilever's jump).
 """
 from __future__ import annotations
 
@@ -73,7 +80,8 @@ from .initial import initial_state
 from .problem import Problem
 from .state import ERROR_ATOL, System
 
-__all__ = ["simulate_contact_dae", "RegularisedContact", "REGIMES", "DEFAULT_GAP_FLOOR"]
+__all__ = ["simulate_contact_dae", "RegularisedContact", "REGIMES", "DEFAULT_GAP_FLOOR", "LawAdhesion", "law_adhesion",
+           "contact_law", "contact_level", "static_force_curve", "StaticForceCurve"]
 
 #: Regime names per sample.
 REGIMES = ("hydrodynamic", "contact", "adhesive neck")
@@ -84,6 +92,8 @@ REPULSION_EXPONENT = 9
 #: A node is in contact where its gap is below this multiple of the floor (the wall law's pressure there is
 #: 2^-9 of its reference: the edge of the regularised contact).
 CONTACT_GAP_FACTOR = 2.0
+#: ... or below the laws' rest spacing z0 where that is larger and within this many floors (contact_level).
+ADHESIVE_MINIMUM_FLOORS = 8.0
 #: ... and the contact ends where every gap exceeds this multiple of the floor (hysteresis).
 LEAVE_GAP_FACTOR = 3.0
 #: Panels across the grid's uniform core, per preset.
@@ -157,6 +167,68 @@ class RegularisedContact(SurfaceForceLaw):
         return 2.0 * math.pi * radius * self.reference * self.floor / (m - 1) * (self.floor / gap) ** (m - 1)
 
 
+@dataclass(frozen=True)
+class LawAdhesion:
+    """Adhesion of the DAE's law pair: the scene's surface forces plus the regularised contact at the floor.
+
+    Attributes
+    ----------
+    work : float
+        Work of adhesion ``W = -int_{z0}^inf (p_sf + p_c) dh`` [J/m^2] (0 without attraction at ``z0``).
+    equilibrium_gap : float
+        ``z0`` [m]: the gap where the net pressure ``p_sf + p_c`` vanishes (the surfaces' rest spacing).
+    tabor : float
+        Tabor's parameter ``mu = (R W^2 / (E*^2 z0^3))^(1/3)``.
+    dmt_pull_off, jkr_pull_off : float
+        ``2 pi R W`` and ``1.5 pi R W`` [N] (magnitudes).
+    """
+
+    work: float
+    equilibrium_gap: float
+    tabor: float
+    dmt_pull_off: float
+    jkr_pull_off: float
+
+
+def contact_law(scene, gap_floor: float = DEFAULT_GAP_FLOOR) -> RegularisedContact:
+    """The regularised contact law the DAE adds to ``scene``'s surface forces at floor ``gap_floor`` [m]."""
+    hc = _checks.positive("gap_floor", gap_floor, "m")
+    attraction = sum(max(0.0, -float(np.asarray(f.pressure(np.array([hc])))[0])) for f in scene.surface_forces)
+    return RegularisedContact(hc, _modulus(scene.wall) + attraction)
+
+
+def law_adhesion(scene, gap_floor: float = DEFAULT_GAP_FLOOR) -> LawAdhesion:
+    """Work of adhesion, rest spacing and Tabor parameter of the laws the DAE runs ``scene`` with.
+
+    The net pressure ``q(h) = p_sf(h) + p_c(h)`` is ``E*`` at the floor (by the
+    choice of ``P``) and, with an attractive law, turns negative at the rest
+    spacing ``z0`` (the first root above the floor); ``W = -int_{z0}^inf q dh``
+    by the laws' Derjaguin forces (``F(D) = 2 pi R int_D^inf q``), exact for
+    each law. For van der Waals alone ``q = -A / 6 pi h^3 + P (h_c / h)^9``,
+    ``z0 = h_c (6 pi h_c^3 P / A)^(1/6)`` and ``W = (3/4) A / (12 pi z0^2)``.
+    """
+    law = contact_law(scene, gap_floor)
+    hc, R = law.floor, scene.probe.radius
+    laws = tuple(scene.surface_forces) + (law,)
+
+    def net(h):
+        return float(sum(np.asarray(f.pressure(np.array([h])), dtype=float)[0] for f in laws))
+
+    grid = hc * np.geomspace(1.0, 1e3, 601)
+    values = np.array([net(h) for h in grid])
+    neg = np.nonzero(values < 0.0)[0]
+    if not neg.size:
+        return LawAdhesion(0.0, math.inf, 0.0, 0.0, 0.0)
+    from scipy.optimize import brentq
+
+    i = int(neg[0])
+    z0 = float(brentq(net, grid[i - 1], grid[i], xtol=1e-16 * hc, rtol=1e-14))
+    work = -sum(float(f.derjaguin_force(z0, R)) for f in laws) / (2.0 * math.pi * R)
+    estar = _modulus(scene.wall)
+    tabor = (R * work**2 / (estar**2 * z0**3)) ** (1.0 / 3.0) if work > 0 else 0.0
+    return LawAdhesion(work, z0, tabor, 2.0 * math.pi * R * work, 1.5 * math.pi * R * work)
+
+
 class ContactProblem(Problem):
     """:class:`Problem` with the regularised contact among the laws and a grid whose core covers the contact."""
 
@@ -183,9 +255,21 @@ class ContactProblem(Problem):
                               grid.area_weights(), probe.radius, probe, grid.nodes**2 / (2.0 * probe.radius), None)
 
 
-def contact_radius(r, h, floor) -> float:
-    """Outermost radius [m] where the gap crosses ``CONTACT_GAP_FACTOR * floor`` (0 if nowhere below it)."""
+def contact_level(scene, floor: float) -> float:
+    """The gap [m] below which a node is in contact: ``CONTACT_GAP_FACTOR`` floors, or the laws' rest spacing ``z0``
+    (:func:`law_adhesion`) where that is larger and within ``ADHESIVE_MINIMUM_FLOORS`` floors (a stiff wall under
+    van der Waals: ``z0 = h_c (1 + E* / |p_sf(h_c)|)^(1/6)``, 2.6 h_c at 100 MPa, where the neck never reaches
+    ``2 h_c``); a root of the net pressure further out is a secondary minimum (a double layer's), not contact."""
     level = CONTACT_GAP_FACTOR * floor
+    if any(float(np.asarray(f.pressure(np.array([floor])))[0]) < 0.0 for f in scene.surface_forces):
+        z0 = law_adhesion(scene, floor).equilibrium_gap
+        if z0 < ADHESIVE_MINIMUM_FLOORS * floor:
+            level = max(level, z0)
+    return level
+
+
+def contact_radius(r, h, level) -> float:
+    """Outermost radius [m] where the gap crosses ``level`` [m] (0 if nowhere below it)."""
     below = np.nonzero(h < level)[0]
     if not below.size:
         return 0.0
@@ -202,6 +286,7 @@ class ContactSystem(System):
     def __init__(self, pb: ContactProblem, edge_scale: float):
         super().__init__(pb)
         self.edge_scale = edge_scale
+        self.level = CONTACT_GAP_FACTOR * pb.contact.floor  # the contact level (the run sets contact_level's)
         self.edge_seen = 0.0
         self.rtol = None  # set by the run (the Newton tolerance below follows BDF2's)
         for b in self.blocks:
@@ -216,8 +301,8 @@ class ContactSystem(System):
         pb = self.pb
         if not ev_pred.hmin > 0.0:
             return err
-        a_new = contact_radius(pb.r, ev_new.h, pb.contact.floor)
-        a_pred = contact_radius(pb.r, ev_pred.h, pb.contact.floor)
+        a_new = contact_radius(pb.r, ev_new.h, self.level)
+        a_pred = contact_radius(pb.r, ev_pred.h, self.level)
         self.edge_seen = max(self.edge_seen, a_new)
         if a_new == 0.0 or a_pred == 0.0:
             # the contact opens or closes within the step: where a trapped film lies flat at the contact level
@@ -379,7 +464,7 @@ def simulate_contact_dae(scene, *, preset: str = "default", gap_floor: float = D
     -------
     ContactRun
         Per sample: time, base and apex height, force (total) and its film
-        (drag) part, contact radius (where the gap crosses ``2 h_c``) and
+        (drag) part, contact radius (where the gap crosses the contact level) and
         regime; the events; ``stats`` with ``formulation="dae"``, the gap
         floor, the step counts, ``grid_nodes``, ``min_gap`` and
         ``force_components`` (per sample, by law) and ``cpu_time`` [s].
@@ -399,6 +484,117 @@ def simulate_contact_dae(scene, *, preset: str = "default", gap_floor: float = D
         raise ValueError(f"initial must be 'steady', 'rest' or None, got {_checks.shown(initial)}")
     with serial_blas():
         return _run(scene, preset, hc, samples, on_snap_in, initial, max_steps)
+
+
+@dataclass(frozen=True)
+class StaticForceCurve:
+    """The static (no film) force-distance curve of the DAE's laws on the DAE's grid.
+
+    Attributes
+    ----------
+    apex_height : ndarray
+        Apex heights ``Z`` [m] solved (those up to where the static solution is lost, see ``complete``).
+    force : ndarray
+        Static force [N] (surface forces plus contact; positive pushes the sphere away).
+    stiffness : ndarray
+        ``dF/dZ`` [N/m] at fixed grips (implicit differentiation of the equilibrium).
+    contact_radius : ndarray
+        Where the gap crosses the contact level (:func:`contact_level`) [m].
+    complete : bool
+        False if the continuation lost the solution before the last height (a fixed-grips jump).
+    """
+
+    apex_height: np.ndarray
+    force: np.ndarray
+    stiffness: np.ndarray
+    contact_radius: np.ndarray
+    complete: bool
+
+    def cantilever_jump(self, spring_constant: float):
+        """First point along the curve where ``dF/dZ`` reaches ``spring_constant`` [N/m] (from below): where a
+        cantilever of that stiffness, moving along the curve's order, jumps. Returns ``(Z, F)`` or None."""
+        k = _checks.positive("spring_constant", spring_constant, "N/m")
+        hit = np.nonzero(self.stiffness >= k)[0]
+        if not hit.size:
+            return None
+        i = int(hit[0])
+        if i == 0:
+            return float(self.apex_height[0]), float(self.force[0])
+        s = (k - self.stiffness[i - 1]) / (self.stiffness[i] - self.stiffness[i - 1])
+        Z = self.apex_height[i - 1] + s * (self.apex_height[i] - self.apex_height[i - 1])
+        F = self.force[i - 1] + s * (self.force[i] - self.force[i - 1])
+        return float(Z), float(F)
+
+
+def static_force_curve(scene, apex_heights, *, preset: str = "default", gap_floor: float = DEFAULT_GAP_FLOOR,
+                       core_radius: float | None = None) -> StaticForceCurve:
+    """Static force [N] against apex height on the grid and with the laws :func:`simulate_contact_dae` uses.
+
+    At rest the film carries nothing and ``w = K (p_sf(h) + p_c(h))``, ``h = Z + r^2 / 2R + w``: solved by
+    Newton's method at each apex height in the given order, continued from the previous one (so a list
+    running up from inside the contact follows the retract's branch). The wall is the relaxed one of a
+    viscoelastic wall. The continuation ends (``complete=False``) where Newton loses the branch.
+
+    Parameters
+    ----------
+    scene : Scene
+        As for :func:`simulate_contact_dae` (its motion only sizes the grid).
+    apex_heights : array_like
+        ``Z`` [m], in the order to follow (small steps: the continuation's start).
+    preset, gap_floor
+        As for :func:`simulate_contact_dae`.
+    core_radius : float, optional
+        Radius [m] of the grid's uniform core (default: the DAE's for this scene).
+    """
+    hc, _, _ = _check(scene, preset, None, "jump", gap_floor, 1)
+    Zs = _checks.finite_array("apex_heights", apex_heights)
+    with serial_blas():
+        return _static_curve(scene, Zs, preset, hc, core_radius)
+
+
+def _static_curve(scene, Zs, preset, hc, core_radius):
+    cfg = controls(preset)
+    law = contact_law(scene, hc)
+    level = contact_level(scene, hc)
+    cant = scene.cantilever
+    rest = np.asarray(scene.motion.apex_height(_output_times(scene.motion, None)), dtype=float) + (
+        cant.offset if cant is not None else 0.0)
+    r_core = _core_radius(scene, hc, rest) if core_radius is None else _checks.positive("core_radius", core_radius, "m")
+    pb = ContactProblem(scene, cfg.resolution, cfg.domain, law, r_core, CORE_PANELS[preset])
+    K, Wt, laws, R = pb.K, pb.W, pb.forces, pb.R
+    eye = np.eye(pb.N)
+    w = np.zeros(pb.N)
+    out = []
+    complete = True
+    for Z in Zs:
+        h = pb.gap_at(float(Z), w)
+        if np.any(h <= 0.0):
+            w = np.maximum(w, hc - float(Z) - pb.r2)  # lift the start above the floor
+        ok = False
+        for _ in range(400 if not out else 40):  # (the first point from w = 0: damped steps to the contact)
+            h = pb.gap_at(float(Z), w)
+            p = sum(np.asarray(f.pressure_unchecked(h) if hasattr(f, "pressure_unchecked") else f.pressure(h))
+                    for f in laws)
+            S = sum(np.asarray(f.dpressure_dgap(h)) for f in laws)
+            J = eye - K * S[None, :]
+            step = np.linalg.solve(J, -(w - K @ p))
+            shrink = float(np.max(np.where(step < 0, -step / (0.5 * h), 0.0)))
+            w = w + (step if shrink <= 1.0 else step / shrink)
+            if shrink <= 1.0 and np.max(np.abs(step)) <= 1e-8 * hc:
+                ok = True
+                break
+        if not ok or not np.all(np.isfinite(w)):
+            complete = False
+            break
+        h = pb.gap_at(float(Z), w)
+        S = sum(np.asarray(f.dpressure_dgap(h)) for f in laws)
+        J = eye - K * S[None, :]
+        dh = np.linalg.solve(J, np.ones(pb.N))  # dh/dZ at fixed grips
+        F = sum(float(Wt @ f.pressure(h)) + float(f.derjaguin_force(h[-1], R)) for f in laws)
+        dF = float(Wt @ (S * dh)) - 2.0 * math.pi * R * float(sum(f.pressure(h[-1:])[0] for f in laws)) * dh[-1]
+        out.append((float(Z), F, dF, contact_radius(pb.r, h, level)))
+    cols = [np.array([row[j] for row in out]) for j in range(4)]
+    return StaticForceCurve(cols[0], cols[1], cols[2], cols[3], complete and len(out) == Zs.size)
 
 
 def dae_from_simulate_contact(scene, adhesion, preset, samples, on_snap_in, gap_floor):
@@ -425,20 +621,21 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
     t_out = _output_times(m, samples)
     offset = cant.offset if cant is not None else 0.0
     rest = np.asarray(m.apex_height(t_out), dtype=float) + offset
-    estar = _modulus(scene.wall)
-    attraction = sum(max(0.0, -float(np.asarray(f.pressure(np.array([hc])))[0])) for f in scene.surface_forces)
-    law = RegularisedContact(hc, estar + attraction)
+    law = contact_law(scene, hc)
+    level = contact_level(scene, hc)
     r_core = _core_radius(scene, hc, rest)
     pb = ContactProblem(scene, cfg.resolution, cfg.domain, law, r_core, CORE_PANELS[preset])
     system = ContactSystem(pb, r_core)
+    system.level = level
     system.rtol = cfg.rtol
     counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
     rows, events = [], []
     # the events are named snap-in / pull-off where the laws' net pressure attracts at twice the floor (the
-    # contact's edge), contact / separation otherwise (a double layer outweighing van der Waals there)
-    adhesive = bool(scene.surface_forces) and float(
+    # contact's edge) or the contact level is the laws' rest spacing, contact / separation otherwise (a double
+    # layer outweighing van der Waals there)
+    adhesive = level > CONTACT_GAP_FACTOR * hc or bool(scene.surface_forces) and float(
         sum(np.asarray(f.pressure(np.array([2.0 * hc])), dtype=float)[0] for f in scene.surface_forces)) < 0.0
-    state = {"contact": False}
+    state = {"contact": False, "tension": (math.nan, 0.0, 0.0, math.nan)}
 
     def stats(message):
         return {"formulation": "dae", "gap_floor": hc, "contact_reference_pressure": law.reference,
@@ -446,6 +643,7 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
                 "jacobian_evaluations": counts["jac"], "grid_nodes": pb.N, "core_radius": r_core,
                 "min_gap": np.array([row[7] for row in rows]),
                 "force_components": {name: np.array([row[8][name] for row in rows]) for name in pb.names},
+                "largest_tension": dict(zip(("time", "force", "drag_force", "apex_height"), state["tension"])),
                 "wall_time": _time.perf_counter() - t0, "cpu_time": _time.process_time() - c0, "message": message}
 
     def result(message):
@@ -458,14 +656,17 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
         ev = system.evaluate(t, x, xdot)
         F, comps = ev.force(pb)
         drag = comps["hydrodynamic"]
-        a = contact_radius(pb.r, ev.h, hc)
+        a = contact_radius(pb.r, ev.h, level)
         return ev, F, drag, a
 
     def watch(t, x, xdot):  # after every accepted step: contact events at the step where they happen
         ev, F, drag, a = read(t, x, xdot)
         # hysteresis: in at a gap below CONTACT_GAP_FACTOR floors, out only beyond LEAVE_GAP_FACTOR floors (a
         # trapped film lying flat at the contact level would otherwise flicker in and out)
-        touching = a > 0.0 if not state["contact"] else ev.hmin <= LEAVE_GAP_FACTOR * hc
+        touching = a > 0.0 if not state["contact"] else ev.hmin <= LEAVE_GAP_FACTOR / CONTACT_GAP_FACTOR * level
+        if state["contact"] and F < state["tension"][1]:
+            # the pull-off force a cantilever records (its most tensile deflection), at the step it happens
+            state["tension"] = (float(t), float(F), float(drag), float(ev.Z))
         if touching == state["contact"]:
             return
         state["contact"] = touching
@@ -494,7 +695,7 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
     except SnapInError as exc:
         exc.time = t_first
         raise
-    state["contact"] = contact_radius(pb.r, system.evaluate(t_first, x, xdot).h, hc) > 0.0
+    state["contact"] = contact_radius(pb.r, system.evaluate(t_first, x, xdot).h, level) > 0.0
     if state["contact"]:
         raise ValueError(f"the run starts in contact (t = {t_first:.6g} s); start the motion with the sphere off "
                          "the wall")
