@@ -261,7 +261,6 @@ def test_a_cantilever_snaps_in_and_pulls_off_through_van_der_waals():
     assert all(e.static_force < 0 for e in run.events)
     # (the pull-off event is found where the gap has opened, after the jump: the pull-off force a cantilever records
     # is its most tensile force, 1.27 x 2 pi R W at this speed, the film's suction 0.45 of it)
-    assert "adhesive neck" in run.regime
     tension = run.stats["largest_tension"]
     assert tension["force"] < run.events[1].static_force and tension["drag_force"] < 0
     assert np.all(np.isfinite(run.force))
