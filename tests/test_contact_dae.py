@@ -351,7 +351,7 @@ def dmt_run():
 
 def test_a_slow_pull_off_on_a_stiff_wall_is_dmts_and_the_static_curves(dmt_run):
     """A 100 MPa half-space (mu = 2.6e-2) on a 0.1 N/m cantilever at 10 nm/s: the film's share of the force at the
-    largest tension is below 1e-2 (criterion: the Reynolds drag 6 pi eta R^2 V / z0 at the base speed, 1.2e-12 N,
+    largest tension is below 1e-2 (criterion: the Reynolds drag 6 pi eta R^2 V / z0 at the base speed, 3.6e-12 N,
     against 2 pi R W = 3.7e-10 N; at the largest tension the sphere already moves faster than the base: 0.7e-2), and
     the pull-off force (the most tensile force, at any step) is DMT's 2 pi R W to 1e-2 (3.8e-3 measured), its static
     part the static curve's minimum to 5e-3 (1e-5); along the retract, while the contact holds, the

@@ -242,6 +242,18 @@ class ContactProblem(Problem):
         self._fast_derjaguin = self._fast_derjaguin + (law.derjaguin_force_unchecked,)
         # Newton and the error norm measure gaps against the smallest gap the run has: the floor
         self.h_min_scale = min(self.h_min_scale, law.floor)
+        self._apex_cache = (math.nan, math.nan)
+
+    def apex(self, t) -> float:
+        """The prescribed height at ``t`` [m], kept for the last ``t``: the cantilever's row asks for it at every
+        Newton iteration of a step at the same time, and a measured motion's spline costs ~70 us a call (9% of a
+        run)."""
+        t_c, z_c = self._apex_cache
+        if t == t_c:
+            return z_c
+        z = float(self.motion.apex_height(t))
+        self._apex_cache = (t, z)
+        return z
 
     def _discretisation(self, scene, max_gap, resolution, domain, resolve):
         probe, wall = scene.probe, scene.wall
@@ -295,6 +307,8 @@ class ContactSystem(System):
             if b.name == "pressure":
                 b.error = _force_error.__get__(b)
                 b.system = self
+            if b.name == "deflection" and not pb.scene.wall.is_viscoelastic:
+                b.error = _deflection_error.__get__(b)
 
     def error(self, ev_new, ev_pred, tol) -> float:
         err = super().error(ev_new, ev_pred, tol)
@@ -353,6 +367,17 @@ def _force_error(block, ev_new, ev_pred, tol):
     noise = NOISE_FACTOR * newton_gap * float(pb.W @ np.abs(ev_new.surface_stiffness(pb)))
     budget = max(tol * max(1e-3 * pb.f_scale, block.seen), ERROR_ATOL * pb.f_scale, noise)
     return abs(F_new - F_pred) / budget
+
+
+def _deflection_error(block, ev_new, ev_pred, tol):
+    """The deflection's error relative to the larger of the largest deflection met and the present smallest gap
+    (as the apex height's): the film's force depends on the gap relative to itself, so before contact a
+    deflection error small against the gap is small in the force; against the deflection alone (growing from
+    nothing on approach, floored at 1e-3 of the gap floor) the approach's first 0.1 s took 820 of 3200 steps."""
+    w_sc = block.pb.h_min_scale
+    block.seen = max(block.seen, float(np.abs(ev_new.w).max()))
+    ref = max(1e-3 * w_sc, block.seen, ev_new.hmin)
+    return float(np.abs(ev_new.w - ev_pred.w).max()) / max(tol * ref, ERROR_ATOL * w_sc)
 
 
 def _apex_error(block, ev_new, ev_pred, tol):
@@ -653,7 +678,9 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
                           tuple(events), stats(message))
 
     def read(t, x, xdot):
-        ev = system.evaluate(t, x, xdot)
+        last = state["stepper"].last if "stepper" in state else None
+        # the step's accepted evaluation (its force already formed by the error estimate) when it is this state's
+        ev = last if last is not None and last.t == t and last.x is x else system.evaluate(t, x, xdot)
         F, comps = ev.force(pb)
         drag = comps["hydrodynamic"]
         a = contact_radius(pb.r, ev.h, level)
@@ -701,6 +728,7 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
                          "the wall")
     record(t_first, x, xdot)
     stepper = ContactBDF2(system, cfg.rtol, counts, max_steps, after_step=watch)
+    state["stepper"] = stepper
     stepper.reset(t_first, x)
     for t in t_out[1:]:
         try:
