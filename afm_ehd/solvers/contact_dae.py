@@ -96,6 +96,8 @@ CONTACT_GAP_FACTOR = 2.0
 ADHESIVE_MINIMUM_FLOORS = 8.0
 #: ... and the contact ends where every gap exceeds this multiple of the floor (hysteresis).
 LEAVE_GAP_FACTOR = 3.0
+#: Newton's gap scale follows the smallest gap up to this multiple of the floor.
+GAP_SCALE_CAP = 100.0
 #: Panels across the grid's uniform core, per preset.
 CORE_PANELS = {"fast": 8, "default": 12, "accurate": 20}
 #: The core covers this multiple of the largest contact radius the run can reach.
@@ -301,6 +303,11 @@ class ContactSystem(System):
         self.level = CONTACT_GAP_FACTOR * pb.contact.floor  # the contact level (the run sets contact_level's)
         self.edge_seen = 0.0
         self.rtol = None  # set by the run (the Newton tolerance below follows BDF2's)
+        mask = np.zeros(self.scale.size, dtype=bool)
+        # (the deflection only: the apex row is the cantilever's force balance, which the results hold to 1e-6)
+        if self._w_slice is not None:
+            mask[self._w_slice] = True
+        self._gap_mask = mask if mask.any() else None
         for b in self.blocks:
             if b.name == "apex":
                 b.error = _apex_error.__get__(b)
@@ -309,6 +316,21 @@ class ContactSystem(System):
                 b.system = self
             if b.name == "deflection" and not pb.scene.wall.is_viscoelastic:
                 b.error = _deflection_error.__get__(b)
+
+    def evaluate(self, t, x, xdot):
+        ev = super().evaluate(t, x, xdot)
+        self._gap_now = ev.hmin
+        return ev
+
+    def increment(self, dx) -> float:
+        """Newton's increment with the deflection measured against the larger of the floor
+        and the present smallest gap (of the iteration's last evaluation): against the floor alone a film 50 nm
+        thick was converged to 1e-18 m, 500 times tighter than in contact."""
+        gap = getattr(self, "_gap_now", 0.0)
+        if not gap > self.pb.h_min_scale or self._gap_mask is None:
+            return super().increment(dx)
+        scale = np.where(self._gap_mask, min(gap, GAP_SCALE_CAP * self.pb.h_min_scale), self.scale)
+        return float((np.abs(dx) / scale).max())
 
     def error(self, ev_new, ev_pred, tol) -> float:
         err = super().error(ev_new, ev_pred, tol)
