@@ -387,3 +387,20 @@ def test_a_slow_pull_off_on_a_stiff_wall_is_dmts_and_the_static_curves(dmt_run):
     neck = np.array([g == "adhesive neck" for g in run.regime])
     assert np.all(run.force[neck] - run.drag_force[neck] < 0) and np.all(run.contact_radius[neck] > 0)
     assert [e.kind for e in run.events] == ["snap-in", "pull-off"]
+
+
+def test_the_static_curve_refuses_bad_input_by_name():
+    from afm_ehd.solvers.contact_dae import StaticForceCurve, static_force_curve
+
+    scene = _vdw_scene(1e8)
+    with pytest.raises(ValueError, match="apex_heights"):
+        static_force_curve(scene, [1e-9, float("nan")], gap_floor=5e-10)
+    with pytest.raises(ValueError, match="gap_floor"):
+        static_force_curve(scene, [1e-9], gap_floor=-1.0)
+    curve = StaticForceCurve(np.array([0.0, 1e-9, 2e-9]), np.array([-1e-10, -2e-10, -1e-10]),
+                             np.array([-0.1, 0.05, 0.2]), np.zeros(3), True)
+    with pytest.raises(ValueError, match="spring_constant"):
+        curve.cantilever_jump(0.0)
+    # the jump: dF/dZ crosses k = 0.1 a third of the way from the 2nd to the 3rd point
+    assert curve.cantilever_jump(0.1) == pytest.approx((1e-9 + 1e-9 / 3, -2e-10 + 1e-10 / 3), rel=1e-12)
+    assert curve.cantilever_jump(1.0) is None
