@@ -293,7 +293,8 @@ def test_the_law_pairs_work_of_adhesion_is_the_closed_form():
     the Tabor parameter (R W^2 / E*^2 z0^3)^(1/3); and W against a quadrature of q from z0 out."""
     from scipy import integrate
 
-    from afm_ehd.solvers.contact_dae import contact_law, law_adhesion
+    from afm_ehd.solvers.contact_dae import contact_law
+    from afm_ehd.solvers.contact_dae_adhesion import law_adhesion
 
     A, hc = 1e-21, 5e-10
     for E in (1e6, 1e7, 1e9):
@@ -323,7 +324,7 @@ def test_the_static_pull_off_of_the_law_pair_goes_from_dmt_towards_maugis():
     2 pi R W for a stiff wall (mu = 2.3e-3: 5e-4 below it measured; mu = 2.6e-2: 3.2e-3) and falls below it as
     mu grows, towards the Maugis-Dugdale pull-off of the same W at lambda = 1.16 mu (mu = 0.29: 1.873 pi R W against
     Maugis' 1.794, the two laws' shapes differ; within 6e-2 of it and below 2 pi R W)."""
-    from afm_ehd.solvers.contact_dae import law_adhesion, static_force_curve
+    from afm_ehd.solvers.contact_dae_adhesion import law_adhesion, static_force_curve
 
     Z = np.linspace(-3e-9, 5e-9, 121)
     for E, tol in ((1e9, 1e-3), (1e8, 5e-3)):
@@ -358,7 +359,7 @@ def test_a_slow_pull_off_on_a_stiff_wall_is_dmts_and_the_static_curves(dmt_run):
     static part of the force follows the static curve at the same apex height; the cantilever jumps off where the
     curve's stiffness dF/dZ reaches k: the apex then leaves faster than the base. The regime is "adhesive neck"
     (in contact, static force tensile) between "contact" and the pull-off."""
-    from afm_ehd.solvers.contact_dae import law_adhesion, static_force_curve
+    from afm_ehd.solvers.contact_dae_adhesion import law_adhesion, static_force_curve
 
     run, k = dmt_run, 0.1
     scene = _vdw_scene(1e8)
@@ -390,7 +391,7 @@ def test_a_slow_pull_off_on_a_stiff_wall_is_dmts_and_the_static_curves(dmt_run):
 
 
 def test_the_static_curve_refuses_bad_input_by_name():
-    from afm_ehd.solvers.contact_dae import StaticForceCurve, static_force_curve
+    from afm_ehd.solvers.contact_dae_adhesion import StaticForceCurve, static_force_curve
 
     scene = _vdw_scene(1e8)
     with pytest.raises(ValueError, match="apex_heights"):
