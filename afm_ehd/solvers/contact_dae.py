@@ -43,11 +43,18 @@ wherever it moves; beyond the core the panels grow geometrically as in
 deflection, the apex height and the contact radius (the contact edge).
 
 Per sample the result carries the regime: ``"hydrodynamic"`` (no node has a
-gap below ``2 h_c``), ``"contact"`` (some have, static force compressive) or
-``"adhesive neck"`` (in contact with a tensile static force). Contact events
+gap below the contact level, ``2 h_c`` or the laws' rest spacing ``z0`` where
+that is larger: :func:`contact_level`), ``"contact"`` (some have, static force
+compressive) or ``"adhesive neck"`` (in contact and the net static force, film
+excluded, tensile: the contact is held by tension). Contact events
 (``"contact"`` / ``"snap-in"``, ``"separation"`` / ``"pull-off"``: the second where
-the surface forces' net pressure attracts at twice the floor) are found at the
-integrator's steps.
+the surface forces' net pressure attracts at the contact's edge) are found at
+the integrator's steps; ``stats["largest_tension"]`` is the most tensile force
+at any accepted step in contact (a cantilever's pull-off force), with its film
+part. :func:`~.contact_dae_adhesion.law_adhesion` gives the law pair's work of adhesion and
+Tabor parameter; :func:`~.contact_dae_adhesion.static_force_curve` the static
+force-distance curve of the same laws on the same grid (whose stiffness against ``k`` locates a
+cantilever's jump).
 """
 from __future__ import annotations
 
@@ -73,7 +80,7 @@ from .initial import initial_state
 from .problem import Problem
 from .state import ERROR_ATOL, System
 
-__all__ = ["simulate_contact_dae", "RegularisedContact", "REGIMES", "DEFAULT_GAP_FLOOR"]
+__all__ = ["simulate_contact_dae", "RegularisedContact", "REGIMES", "DEFAULT_GAP_FLOOR", "contact_law", "contact_level"]
 
 #: Regime names per sample.
 REGIMES = ("hydrodynamic", "contact", "adhesive neck")
@@ -84,8 +91,12 @@ REPULSION_EXPONENT = 9
 #: A node is in contact where its gap is below this multiple of the floor (the wall law's pressure there is
 #: 2^-9 of its reference: the edge of the regularised contact).
 CONTACT_GAP_FACTOR = 2.0
+#: ... or below the laws' rest spacing z0 where that is larger and within this many floors (contact_level).
+ADHESIVE_MINIMUM_FLOORS = 8.0
 #: ... and the contact ends where every gap exceeds this multiple of the floor (hysteresis).
 LEAVE_GAP_FACTOR = 3.0
+#: Newton's gap scale follows the smallest gap up to this multiple of the floor.
+GAP_SCALE_CAP = 100.0
 #: Panels across the grid's uniform core, per preset.
 CORE_PANELS = {"fast": 8, "default": 12, "accurate": 20}
 #: The core covers this multiple of the largest contact radius the run can reach.
@@ -157,6 +168,13 @@ class RegularisedContact(SurfaceForceLaw):
         return 2.0 * math.pi * radius * self.reference * self.floor / (m - 1) * (self.floor / gap) ** (m - 1)
 
 
+def contact_law(scene, gap_floor: float = DEFAULT_GAP_FLOOR) -> RegularisedContact:
+    """The regularised contact law the DAE adds to ``scene``'s surface forces at floor ``gap_floor`` [m]."""
+    hc = _checks.positive("gap_floor", gap_floor, "m")
+    attraction = sum(max(0.0, -float(np.asarray(f.pressure(np.array([hc])))[0])) for f in scene.surface_forces)
+    return RegularisedContact(hc, _modulus(scene.wall) + attraction)
+
+
 class ContactProblem(Problem):
     """:class:`Problem` with the regularised contact among the laws and a grid whose core covers the contact."""
 
@@ -170,6 +188,18 @@ class ContactProblem(Problem):
         self._fast_derjaguin = self._fast_derjaguin + (law.derjaguin_force_unchecked,)
         # Newton and the error norm measure gaps against the smallest gap the run has: the floor
         self.h_min_scale = min(self.h_min_scale, law.floor)
+        self._apex_cache = (math.nan, math.nan)
+
+    def apex(self, t) -> float:
+        """The prescribed height at ``t`` [m], kept for the last ``t``: the cantilever's row asks for it at every
+        Newton iteration of a step at the same time, and a measured motion's spline costs ~70 us a call (9% of a
+        run)."""
+        t_c, z_c = self._apex_cache
+        if t == t_c:
+            return z_c
+        z = float(self.motion.apex_height(t))
+        self._apex_cache = (t, z)
+        return z
 
     def _discretisation(self, scene, max_gap, resolution, domain, resolve):
         probe, wall = scene.probe, scene.wall
@@ -183,9 +213,23 @@ class ContactProblem(Problem):
                               grid.area_weights(), probe.radius, probe, grid.nodes**2 / (2.0 * probe.radius), None)
 
 
-def contact_radius(r, h, floor) -> float:
-    """Outermost radius [m] where the gap crosses ``CONTACT_GAP_FACTOR * floor`` (0 if nowhere below it)."""
+def contact_level(scene, floor: float) -> float:
+    """The gap [m] below which a node is in contact: ``CONTACT_GAP_FACTOR`` floors, or the laws' rest spacing ``z0``
+    (:func:`~.contact_dae_adhesion.law_adhesion`) where that is larger and within ``ADHESIVE_MINIMUM_FLOORS`` floors (a stiff wall under
+    van der Waals: ``z0 = h_c (1 + E* / |p_sf(h_c)|)^(1/6)``, 2.6 h_c at 100 MPa, where the neck never reaches
+    ``2 h_c``); a root of the net pressure further out is a secondary minimum (a double layer's), not contact."""
     level = CONTACT_GAP_FACTOR * floor
+    if any(float(np.asarray(f.pressure(np.array([floor])))[0]) < 0.0 for f in scene.surface_forces):
+        from .contact_dae_adhesion import law_adhesion
+
+        z0 = law_adhesion(scene, floor).equilibrium_gap
+        if z0 < ADHESIVE_MINIMUM_FLOORS * floor:
+            level = max(level, z0)
+    return level
+
+
+def contact_radius(r, h, level) -> float:
+    """Outermost radius [m] where the gap crosses ``level`` [m] (0 if nowhere below it)."""
     below = np.nonzero(h < level)[0]
     if not below.size:
         return 0.0
@@ -202,22 +246,45 @@ class ContactSystem(System):
     def __init__(self, pb: ContactProblem, edge_scale: float):
         super().__init__(pb)
         self.edge_scale = edge_scale
+        self.level = CONTACT_GAP_FACTOR * pb.contact.floor  # the contact level (the run sets contact_level's)
         self.edge_seen = 0.0
         self.rtol = None  # set by the run (the Newton tolerance below follows BDF2's)
+        mask = np.zeros(self.scale.size, dtype=bool)
+        # (the deflection only: the apex row is the cantilever's force balance, which the results hold to 1e-6)
+        if self._w_slice is not None:
+            mask[self._w_slice] = True
+        self._gap_mask = mask if mask.any() else None
         for b in self.blocks:
             if b.name == "apex":
                 b.error = _apex_error.__get__(b)
             if b.name == "pressure":
                 b.error = _force_error.__get__(b)
                 b.system = self
+            if b.name == "deflection" and not pb.scene.wall.is_viscoelastic:
+                b.error = _deflection_error.__get__(b)
+
+    def evaluate(self, t, x, xdot):
+        ev = super().evaluate(t, x, xdot)
+        self._gap_now = ev.hmin
+        return ev
+
+    def increment(self, dx) -> float:
+        """Newton's increment with the deflection measured against the larger of the floor
+        and the present smallest gap (of the iteration's last evaluation): against the floor alone a film 50 nm
+        thick was converged to 1e-18 m, 500 times tighter than in contact."""
+        gap = getattr(self, "_gap_now", 0.0)
+        if not gap > self.pb.h_min_scale or self._gap_mask is None:
+            return super().increment(dx)
+        scale = np.where(self._gap_mask, min(gap, GAP_SCALE_CAP * self.pb.h_min_scale), self.scale)
+        return float((np.abs(dx) / scale).max())
 
     def error(self, ev_new, ev_pred, tol) -> float:
         err = super().error(ev_new, ev_pred, tol)
         pb = self.pb
         if not ev_pred.hmin > 0.0:
             return err
-        a_new = contact_radius(pb.r, ev_new.h, pb.contact.floor)
-        a_pred = contact_radius(pb.r, ev_pred.h, pb.contact.floor)
+        a_new = contact_radius(pb.r, ev_new.h, self.level)
+        a_pred = contact_radius(pb.r, ev_pred.h, self.level)
         self.edge_seen = max(self.edge_seen, a_new)
         if a_new == 0.0 or a_pred == 0.0:
             # the contact opens or closes within the step: where a trapped film lies flat at the contact level
@@ -268,6 +335,17 @@ def _force_error(block, ev_new, ev_pred, tol):
     noise = NOISE_FACTOR * newton_gap * float(pb.W @ np.abs(ev_new.surface_stiffness(pb)))
     budget = max(tol * max(1e-3 * pb.f_scale, block.seen), ERROR_ATOL * pb.f_scale, noise)
     return abs(F_new - F_pred) / budget
+
+
+def _deflection_error(block, ev_new, ev_pred, tol):
+    """The deflection's error relative to the larger of the largest deflection met and the present smallest gap
+    (as the apex height's): the film's force depends on the gap relative to itself, so before contact a
+    deflection error small against the gap is small in the force; against the deflection alone (growing from
+    nothing on approach, floored at 1e-3 of the gap floor) the approach's first 0.1 s took 820 of 3200 steps."""
+    w_sc = block.pb.h_min_scale
+    block.seen = max(block.seen, float(np.abs(ev_new.w).max()))
+    ref = max(1e-3 * w_sc, block.seen, ev_new.hmin)
+    return float(np.abs(ev_new.w - ev_pred.w).max()) / max(tol * ref, ERROR_ATOL * w_sc)
 
 
 def _apex_error(block, ev_new, ev_pred, tol):
@@ -379,7 +457,7 @@ def simulate_contact_dae(scene, *, preset: str = "default", gap_floor: float = D
     -------
     ContactRun
         Per sample: time, base and apex height, force (total) and its film
-        (drag) part, contact radius (where the gap crosses ``2 h_c``) and
+        (drag) part, contact radius (where the gap crosses the contact level) and
         regime; the events; ``stats`` with ``formulation="dae"``, the gap
         floor, the step counts, ``grid_nodes``, ``min_gap`` and
         ``force_components`` (per sample, by law) and ``cpu_time`` [s].
@@ -425,20 +503,21 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
     t_out = _output_times(m, samples)
     offset = cant.offset if cant is not None else 0.0
     rest = np.asarray(m.apex_height(t_out), dtype=float) + offset
-    estar = _modulus(scene.wall)
-    attraction = sum(max(0.0, -float(np.asarray(f.pressure(np.array([hc])))[0])) for f in scene.surface_forces)
-    law = RegularisedContact(hc, estar + attraction)
+    law = contact_law(scene, hc)
+    level = contact_level(scene, hc)
     r_core = _core_radius(scene, hc, rest)
     pb = ContactProblem(scene, cfg.resolution, cfg.domain, law, r_core, CORE_PANELS[preset])
     system = ContactSystem(pb, r_core)
+    system.level = level
     system.rtol = cfg.rtol
     counts = {"steps": 0, "rejected": 0, "newton": 0, "jac": 0}
     rows, events = [], []
     # the events are named snap-in / pull-off where the laws' net pressure attracts at twice the floor (the
-    # contact's edge), contact / separation otherwise (a double layer outweighing van der Waals there)
-    adhesive = bool(scene.surface_forces) and float(
+    # contact's edge) or the contact level is the laws' rest spacing, contact / separation otherwise (a double
+    # layer outweighing van der Waals there)
+    adhesive = level > CONTACT_GAP_FACTOR * hc or bool(scene.surface_forces) and float(
         sum(np.asarray(f.pressure(np.array([2.0 * hc])), dtype=float)[0] for f in scene.surface_forces)) < 0.0
-    state = {"contact": False}
+    state = {"contact": False, "tension": (math.nan, 0.0, 0.0, math.nan)}
 
     def stats(message):
         return {"formulation": "dae", "gap_floor": hc, "contact_reference_pressure": law.reference,
@@ -446,6 +525,7 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
                 "jacobian_evaluations": counts["jac"], "grid_nodes": pb.N, "core_radius": r_core,
                 "min_gap": np.array([row[7] for row in rows]),
                 "force_components": {name: np.array([row[8][name] for row in rows]) for name in pb.names},
+                "largest_tension": dict(zip(("time", "force", "drag_force", "apex_height"), state["tension"])),
                 "wall_time": _time.perf_counter() - t0, "cpu_time": _time.process_time() - c0, "message": message}
 
     def result(message):
@@ -455,17 +535,22 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
                           tuple(events), stats(message))
 
     def read(t, x, xdot):
-        ev = system.evaluate(t, x, xdot)
+        last = state["stepper"].last if "stepper" in state else None
+        # the step's accepted evaluation (its force already formed by the error estimate) when it is this state's
+        ev = last if last is not None and last.t == t and last.x is x else system.evaluate(t, x, xdot)
         F, comps = ev.force(pb)
         drag = comps["hydrodynamic"]
-        a = contact_radius(pb.r, ev.h, hc)
+        a = contact_radius(pb.r, ev.h, level)
         return ev, F, drag, a
 
     def watch(t, x, xdot):  # after every accepted step: contact events at the step where they happen
         ev, F, drag, a = read(t, x, xdot)
         # hysteresis: in at a gap below CONTACT_GAP_FACTOR floors, out only beyond LEAVE_GAP_FACTOR floors (a
         # trapped film lying flat at the contact level would otherwise flicker in and out)
-        touching = a > 0.0 if not state["contact"] else ev.hmin <= LEAVE_GAP_FACTOR * hc
+        touching = a > 0.0 if not state["contact"] else ev.hmin <= LEAVE_GAP_FACTOR / CONTACT_GAP_FACTOR * level
+        if state["contact"] and F < state["tension"][1]:
+            # the pull-off force a cantilever records (its most tensile deflection), at the step it happens
+            state["tension"] = (float(t), float(F), float(drag), float(ev.Z))
         if touching == state["contact"]:
             return
         state["contact"] = touching
@@ -494,12 +579,13 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
     except SnapInError as exc:
         exc.time = t_first
         raise
-    state["contact"] = contact_radius(pb.r, system.evaluate(t_first, x, xdot).h, hc) > 0.0
+    state["contact"] = contact_radius(pb.r, system.evaluate(t_first, x, xdot).h, level) > 0.0
     if state["contact"]:
         raise ValueError(f"the run starts in contact (t = {t_first:.6g} s); start the motion with the sphere off "
                          "the wall")
     record(t_first, x, xdot)
     stepper = ContactBDF2(system, cfg.rtol, counts, max_steps, after_step=watch)
+    state["stepper"] = stepper
     stepper.reset(t_first, x)
     for t in t_out[1:]:
         try:
