@@ -167,8 +167,7 @@ def _static_curve(scene, Zs, preset, hc, core_radius):
         ok = False
         for _ in range(400 if not out else 40):  # (the first point from w = 0: damped steps to the contact)
             h = pb.gap_at(float(Z), w)
-            p = sum(np.asarray(f.pressure_unchecked(h) if hasattr(f, "pressure_unchecked") else f.pressure(h))
-                    for f in laws)
+            p = sum(np.asarray((f.fast_path("pressure") or f.pressure)(h)) for f in laws)
             S = sum(np.asarray(f.dpressure_dgap(h)) for f in laws)
             J = eye - K * S[None, :]
             step = np.linalg.solve(J, -(w - K @ p))
