@@ -99,28 +99,9 @@ def split_at_contact(curve, contact_fit, *, min_separation: float, max_separatio
     from .contact import estimate_contact_point
     from .data import IndentationData, indentation_data, tip_position
 
-    ms = float(min_separation)
-    if not (math.isfinite(ms) and ms > 0):
-        raise ValueError(f"min_separation must be a finite separation > 0 m, got {min_separation!r}")
-    if max_separation is not None and not float(max_separation) > ms:
-        raise ValueError(f"max_separation = {max_separation!r} m must exceed min_separation = {ms:g} m")
-    mr = ms if retract_min_separation is None else float(retract_min_separation)
-    if not (math.isfinite(mr) and mr >= ms):
-        raise ValueError(f"retract_min_separation must be a finite separation >= min_separation = {ms:g} m, got "
-                         f"{retract_min_separation!r}")
-    if isinstance(segments, str) or not segments or any(s not in ("approach", "retract") for s in segments):
-        raise ValueError(f"segments must be a sequence of 'approach' and/or 'retract', got {segments!r}")
-    values = getattr(contact_fit, "values", None) or {}
-    if "contact_point" not in values or "baseline" not in values:
-        raise ValueError("contact_fit must be an indentation fit (fit_indentation) with a contact_point and a "
-                         f"baseline, got {type(contact_fit).__name__} with {sorted(values)}")
-    xc, F0 = float(values["contact_point"]), float(values["baseline"])
-    if "time" not in curve:
-        raise ValueError(f"curve {curve.name}: no time column; the force-curve model runs on the measured trajectory")
+    ms, mr, xc, F0 = _split_inputs(curve, contact_fit, min_separation, max_separation, segments,
+                                   retract_min_separation)
     slices = curve.segment_slices()
-    for s in segments:
-        if s not in slices:
-            raise ValueError(f"curve {curve.name} has no {s!r} segment; it has {sorted(slices)}")
     first = indentation_data(curve, segments[0])  # its force_se: the far baseline's noise
     x_all, F_all = tip_position(curve)
     t_all = np.asarray(curve["time"], dtype=float)
@@ -178,6 +159,33 @@ def split_at_contact(curve, contact_fit, *, min_separation: float, max_separatio
     contact = IndentationData(x_all[near_idx], F_all[near_idx], first.force_se, curve.name, "+".join(segments), z,
                               start)
     return ehd, contact
+
+
+def _split_inputs(curve, contact_fit, min_separation, max_separation, segments, retract_min_separation):
+    """The checked separations [m] (approach, retract), the fitted contact point [m] and baseline [N]."""
+    ms = float(min_separation)
+    if not (math.isfinite(ms) and ms > 0):
+        raise ValueError(f"min_separation must be a finite separation > 0 m, got {min_separation!r}")
+    if max_separation is not None and not float(max_separation) > ms:
+        raise ValueError(f"max_separation = {max_separation!r} m must exceed min_separation = {ms:g} m")
+    mr = ms if retract_min_separation is None else float(retract_min_separation)
+    if not (math.isfinite(mr) and mr >= ms):
+        raise ValueError(f"retract_min_separation must be a finite separation >= min_separation = {ms:g} m, got "
+                         f"{retract_min_separation!r}")
+    if isinstance(segments, str) or not segments or any(s not in ("approach", "retract") for s in segments):
+        raise ValueError(f"segments must be a sequence of 'approach' and/or 'retract', got {segments!r}")
+    values = getattr(contact_fit, "values", None) or {}
+    if "contact_point" not in values or "baseline" not in values:
+        raise ValueError("contact_fit must be an indentation fit (fit_indentation) with a contact_point and a "
+                         f"baseline, got {type(contact_fit).__name__} with {sorted(values)}")
+    xc, F0 = float(values["contact_point"]), float(values["baseline"])
+    if "time" not in curve:
+        raise ValueError(f"curve {curve.name}: no time column; the force-curve model runs on the measured trajectory")
+    slices = curve.segment_slices()
+    for s in segments:
+        if s not in slices:
+            raise ValueError(f"curve {curve.name} has no {s!r} segment; it has {sorted(slices)}")
+    return ms, mr, xc, F0
 
 
 def contact_data(curve, segments=("approach", "retract")):
