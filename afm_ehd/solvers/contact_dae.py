@@ -497,6 +497,12 @@ def _output_times(m, samples):
 
 
 def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
+    """Set the DAE up, step it to every output time with the contact watcher, and return the run.
+
+    Kept in one piece (about 100 lines): the stepping loop's state -- the stepper, the contact flag with its
+    hysteresis, the events found between steps, the output cursor and the rows -- changes at every step;
+    split into functions, all of it would travel through every call and back (as in :func:`simulate`'s loop).
+    """
     t0, c0 = _time.perf_counter(), _time.process_time()
     m, cant = scene.motion, scene.cantilever
     cfg = controls(preset)
