@@ -94,6 +94,12 @@ class ReynoldsDiscretisation:
             deriv[np.ix_(rows[p], g.panel_dofs[p])] = q.dbasis[p]
         return interp, deriv, q.weights_r.ravel()
 
+    @cached_property
+    def _at_points_stacked(self):
+        """:attr:`_at_points`' value and derivative maps stacked (2 P q, N): one product for many columns."""
+        interp, deriv, wr = self._at_points
+        return np.vstack([interp, deriv]), deriv.T.copy(), wr
+
     def mobility(self, gap_at_points):
         """Flow mobility ``h^3 f / 12 mu`` [m^3/(Pa s)] at the quadrature points (``f`` the slip flux
         factor of :mod:`afm_ehd.physics.slip`, 1 without slip): the one place it is written, shared by
@@ -112,6 +118,23 @@ class ReynoldsDiscretisation:
         """
         interp, deriv, wr = self._at_points
         return deriv.T @ (wr * self.mobility(interp @ gap) * (deriv @ pressure))
+
+    def linearised_times(self, gap: np.ndarray, pressure: np.ndarray, dpressure: np.ndarray,
+                         dgap: np.ndarray) -> np.ndarray:
+        """``A(h) dp + (d(A(h) p)/dh) dh`` [m^3/s] for columns ``dp``, ``dh`` (N x m) without forming a matrix:
+        the Reynolds rows' Jacobian times directions (the forward sensitivities' need)."""
+        both, deriv_t, wr = self._at_points_stacked
+        m = dpressure.shape[1]
+        at = both @ np.column_stack([gap, pressure, dpressure, dgap])  # values (first half) and slopes at points
+        n = wr.size
+        hq, dp_q = at[:n, 0], at[n:, 1]
+        if self.slip is None:
+            dmob = 3.0 * hq * hq / (12.0 * self.viscosity)
+        else:
+            dmob = slip_law.mobility_gap_derivative(hq, self.viscosity, *self.slip)
+        flux = (wr * self.mobility(hq))[:, None] * at[n:, 2:2 + m]
+        flux += (wr * dmob * dp_q)[:, None] * at[:n, 2 + m:]
+        return deriv_t @ flux
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""

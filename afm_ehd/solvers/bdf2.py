@@ -47,11 +47,13 @@ class BDF2:
     so a block can stop the run at an event (it raises). ``on_collapse(t, x, hmin)``
     (optional) is called when the step size collapses,
     before the generic classification, so a block can name a physical event
-    (e.g. a cantilever's mechanical instability) by raising it.
+    (e.g. a cantilever's mechanical instability) by raising it. ``tangent`` (optional,
+    a :class:`~.sensitivity.Tangent`) is told every accepted step with its BDF
+    coefficients, so the forward sensitivities follow the state on its own steps.
     """
 
     def __init__(self, system: System, rtol: float, counts: dict, max_steps: int, on_collapse=None,
-                 after_step=None):
+                 after_step=None, tangent=None):
         self.system = system
         self.pb = system.pb
         self.rtol = rtol
@@ -59,6 +61,7 @@ class BDF2:
         self.max_steps = max_steps
         self.on_collapse = on_collapse
         self.after_step = after_step
+        self.tangent = tangent
         self.dt = None
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
         self._rate_ok = True
@@ -118,6 +121,7 @@ class BDF2:
         t_old = self.hist[-1][0]
         t_new = t_old + dt
         a0, a_rest, order = self._coefficients(dt)
+        self._coef_try = (a0, a_rest, order)
         x_pred = self._predict(t_new)
         past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
         xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
@@ -219,6 +223,9 @@ class BDF2:
                 self.hist.append((t_now + dt, x))
                 self.hist = self.hist[-3:]
                 self.counts["steps"] += 1
+                if self.tangent is not None:
+                    self.tangent.accepted(t_now + dt, x, self.xdot, self._coef_try, self._ev_try,
+                                          None if self._lu is None else self._lu[0])
                 if self.counts["steps"] > self.max_steps:
                     raise ConvergenceError(f"step limit max_steps = {self.max_steps} reached at t = {t_now + dt:.6g} s",
                                            time=t_now + dt, gap=self.min_gap(t_now + dt, x))

@@ -175,6 +175,16 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         Deflection large against the layer thickness or contact radius
         (small strain doubtful), with the offending figure.
     """
+    return _simulate(scene, preset=preset, tolerance=tolerance, rtol=rtol, resolution=resolution, domain=domain,
+                     samples=samples, profile_times=profile_times, coupling=coupling, initial=initial,
+                     progress=progress, output=output, overwrite=overwrite, max_steps=max_steps)
+
+
+def _simulate(scene, *, preset="default", tolerance=None, rtol=None, resolution=None, domain=None, samples=None,
+              profile_times=(), coupling="auto", initial=None, progress=False, output=None, overwrite=False,
+              max_steps=200_000, tangent=None):
+    """:func:`simulate`; with ``tangent`` (a callable ``Problem -> Tangent``, see :mod:`.sensitivity`) it also
+    integrates the forward sensitivities and returns ``(Result, Sensitivities)``."""
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
     if coupling not in ("auto", "two-way", "one-way"):
@@ -223,7 +233,8 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
 
         _check_new_path(output, overwrite)  # fail before any work is done
     with serial_blas():
-        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, (output, overwrite), max_steps)
+        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, (output, overwrite), max_steps,
+                    tangent)
 
 
 def _check_viscoelastic(scene, coupling):
@@ -302,7 +313,7 @@ def _static_precheck(scene, cfg):
         raise
 
 
-def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_steps):
+def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_steps, tangent=None):
     t0 = _time.perf_counter()
     _static_precheck(scene, cfg)
     pb = Problem(scene, cfg.resolution, cfg.domain)
@@ -316,11 +327,15 @@ def _run(scene, cfg, samples, ptimes, coupling, initial, progress, output, max_s
                               profile_radii=pb.r if ptimes else None)
     try:
         run = _Run(pb, cfg, samples, ptimes, progress, writer, max_steps, t0)
+        if tangent is not None:
+            run.tangent = tangent(pb)
         if pb.cantilever is not None:
-            return _integrate_cantilever(run, initial)
-        if pb.rigid:
-            return _quasi_static_rigid(run)
-        return _integrate_prescribed(run, coupling, initial)
+            res = _integrate_cantilever(run, initial)
+        elif pb.rigid:
+            res = _quasi_static_rigid(run)
+        else:
+            res = _integrate_prescribed(run, coupling, initial)
+        return res if tangent is None else (res, run.tangent.result(res))
     finally:
         if writer is not None and not writer.closed:
             writer.abandon()
@@ -342,6 +357,7 @@ class _Run:
             self.bar = time_progress_bar(pb.motion.duration)
         self.regimes_used = set()
         self.worst_strain = 0.0
+        self.tangent = None  # the forward sensitivities (see .sensitivity), when asked for
 
     def partial_result(self, msg):
         self.rec.flush()
@@ -409,6 +425,10 @@ def _quasi_static_rigid(run):
             raise ConvergenceError(f"step limit max_steps = {run.max_steps} reached at t = {t:.6g} s", time=float(t),
                                    gap=float(h.min()), partial=run.partial_result("step limit"))
         run.record(i, t, p, np.zeros(pb.N), h, "rigid")
+        if run.tangent is not None:
+            if run.tangent.system is None:
+                run.tangent.system = System(pb)
+            run.tangent.one_way(i, t, p, np.zeros(pb.N), h)
     return run.finish("rigid")
 
 
@@ -419,10 +439,13 @@ def _integrate_prescribed(run, coupling, initial):
     system = System(pb)
     t_first = float(t_out[0])
     try:
-        x, _ = initial_state(system, t_first, initial, cfg)
+        x, xdot = initial_state(system, t_first, initial, cfg)
     except SnapInError as exc:
         exc.time = t_first
         raise
+    tangent = run.tangent
+    if tangent is not None:
+        tangent.start(system, t_first, x, xdot)
     parts = system.split(x)
     w, p_free = parts["deflection"], parts["pressure"]
     h = pb.gap(t_first, w)
@@ -435,9 +458,11 @@ def _integrate_prescribed(run, coupling, initial):
         coupling = regime = "two-way"
     if coupling == "auto" and pb.coupling_estimate() >= one_way_limit:
         regime = "two-way"
-    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps)
+    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps, tangent=tangent)
     stepper.reset(t_first, x)
     run.record(0, t_first, pb.full_pressure(t_first, p_free, h), w, h, regime)
+    if tangent is not None:
+        tangent.record(0)
     # coupling numbers over the last window (one period, or a tenth of a ramp): the
     # run returns to one-way coupling only when the whole window was weak, because an
     # oscillation's instantaneous numbers vanish at every turning point
@@ -461,6 +486,8 @@ def _integrate_prescribed(run, coupling, initial):
             # (re)start the integrator from the current one-way state (consistent: R2 holds)
             stepper.reset(t_target, system.join(pressure=p_hd[:-1], deflection=w))
             run.record(i, t_target, p_hd, w, h, regime)
+            if tangent is not None:  # (restarts its history as the integrator's)
+                tangent.one_way(i, t_target, p_hd, w, h)
             w_prev, t_prev = w, t_target
             continue
         try:
@@ -481,6 +508,8 @@ def _integrate_prescribed(run, coupling, initial):
             run.check_gap(h, t_target)
             p_hd = pb.full_pressure(t_target, p_free, h, zdot)
         run.record(i, t_target, p_hd, w, h, regime, Z, zdot, forces)
+        if tangent is not None:
+            tangent.record(i)
         recent.append((t_target, _coupling_numbers(pb, w, h, (w - w_prev) / (t_target - t_prev))))
         while recent[0][0] < t_target - window:  # times increase: drop from the left (a list filter was O(n^2))
             recent.popleft()
@@ -503,12 +532,17 @@ def _integrate_cantilever(run, initial):
     except SnapInError as exc:
         exc.time = t_first
         raise
+    tangent = run.tangent
+    if tangent is not None:
+        tangent.start(system, t_first, x, xdot)
 
     def check(i, t, x, xdot):
         ev = system.evaluate(t, x, xdot)
         run.check_gap(ev.h, t)
         w = ev.w if ev.w is not None else np.zeros(pb.N)
         run.record(i, t, ev.pressure(pb), w, ev.h, regime, ev.Z, ev.zdot)
+        if tangent is not None:
+            tangent.record(i)
         event = instability(system, ev)
         if event is not None:
             raise run.fail(event)
@@ -525,7 +559,8 @@ def _integrate_cantilever(run, initial):
         if event is not None:
             raise event
 
-    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps, on_collapse=on_collapse, after_step=after_step)
+    stepper = BDF2(system, cfg.rtol, run.counts, run.max_steps, on_collapse=on_collapse, after_step=after_step,
+                   tangent=tangent)
     stepper.reset(t_first, x)
     for i in range(1, t_out.size):
         t_target = t_out[i]

@@ -31,6 +31,7 @@ from ...scene.scene import Scene
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall
 from ...solvers._setup import reuse_discretisations
 from ...solvers.accuracy import controls as _controls
+from ...solvers.sensitivity import LawParameter, simulate_sensitivities
 from ...solvers.time_domain import simulate
 from .cache import OperatorCache, serial_section
 from .curvedata import CurveData
@@ -44,6 +45,8 @@ __all__ = ["ForceCurveModel", "CURVE_MIN_GAP_MARGIN", "CURVE_REACH_MARGIN"]
 #: time step's cost grows with the node count while offsets move the gaps by little.
 CURVE_MIN_GAP_MARGIN = 0.8
 CURVE_REACH_MARGIN = 1.5
+#: Relative step of the pointwise difference of the surface-force laws in the model's Jacobian.
+LAW_STEP = 1e-6
 
 
 class _CacheMemo:
@@ -59,6 +62,7 @@ class _CacheMemo:
     def __init__(self, cache, resolution, domain):
         self.cache, self.resolution, self.domain = cache, resolution, domain
         self._other = {}
+        self.last = None  # the arguments of the last request the cache served (for operator derivatives)
 
     def _parse(self, key):
         # the solver's key: (probe, fluid, wall, min_gap, max_gap, resolution, domain, refine[, slip lengths]);
@@ -83,7 +87,19 @@ class _CacheMemo:
         if parsed is None:
             return self._other[key]
         probe, fluid, wall, min_gap, max_gap = parsed
-        return self.cache.discretisation(probe.radius, fluid.viscosity, wall, min_gap, max_gap)
+        self.last = (probe.radius, fluid.viscosity, wall, min_gap, max_gap)
+        return self.cache.discretisation(*self.last)
+
+    def operator_derivative(self, name):
+        """``dK/d name`` on the grid of the last request (the run being set up), from the cache."""
+        def get(disc):
+            if self.last is None:
+                raise ValueError(f"no cached discretisation to differentiate in {name!r}")
+            ops = self.cache.deflection_derivatives(*self.last, names=(name,))
+            if ops[name].shape != disc.K.shape:
+                raise ValueError(f"the run's grid is not the cache's: no derivative in {name!r}")
+            return ops[name]
+        return get
 
     def __setitem__(self, key, value):
         self._other[key] = value
@@ -156,6 +172,10 @@ class ForceCurveModel(FitModel):
         self._memo = _CacheMemo(self.cache, ctrl.resolution, ctrl.domain)
         self.evaluations = 0
         self.model_seconds = 0.0
+        # set by jacobian(): predict() then integrates the sensitivities with the state and keeps the last
+        # ones, which the minimiser's Jacobian call at the same point takes (see jacobian)
+        self._tangent_names = None
+        self._last_jacobian = None
 
     def __repr__(self):
         return (f"ForceCurveModel(radius={self.radius!r}, wall={self.wall!r}, surface_forces={self.terms.names!r}, "
@@ -211,22 +231,86 @@ class ForceCurveModel(FitModel):
         ValueError
             For a scene the parameters make impossible (apex below the wall).
         """
+        names = self._tangent_names
+        if names is not None:
+            out, J = self._run(values, data, names)
+            self._last_jacobian = (self._key(values, data, names), J)
+            return out
+        return self._run(values, data, None)[0]
+
+    def _run(self, values, data, names):
+        """(prediction, d prediction / d theta or None) at ``values`` (``names``: the parameters to differentiate)."""
         import time as _time
 
         t0 = _time.perf_counter()
         out = np.zeros(data.size)
+        J = None if names is None else np.zeros((data.size, len(names)))
         with warnings.catch_warnings():
             # trial parameter sets repeat the scene's plausibility and validity notes at every evaluation
             warnings.simplefilter("ignore")
             with serial_section(), reuse_discretisations(self._memo):
                 for a, b in data.pieces:
                     sc = self.scene(values, data.time[a:b], data.height[a:b])
-                    res = simulate(sc, preset=self.preset, tolerance=self._tolerance)
-                    y = res.cantilever_deflection if self.cantilever else res.force
-                    out[a:b] = y
+                    if names is None:
+                        res = simulate(sc, preset=self.preset, tolerance=self._tolerance)
+                    else:
+                        specs, ops = self._tangent_specs(values, names)
+                        res, sens = simulate_sensitivities(sc, specs, operator_derivatives=ops, preset=self.preset,
+                                                           tolerance=self._tolerance)
+                        d = sens.cantilever_deflection if self.cantilever else sens.force
+                        for j, n in enumerate(names):
+                            J[a:b, j] = d[n]
+                    out[a:b] = res.cantilever_deflection if self.cantilever else res.force
         self.evaluations += 1
         self.model_seconds += _time.perf_counter() - t0
-        return out
+        return out, J
+
+    @staticmethod
+    def _key(values, data, names):
+        return (id(data), tuple(names), tuple(sorted((k, float(v)) for k, v in values.items())))
+
+    def _tangent_specs(self, values, names):
+        """The solver's parameter specs (:func:`~afm_ehd.solvers.sensitivity.simulate_sensitivities`) for ``names``."""
+        specs, ops = {}, {}
+        probe = self.terms.defaults()
+        for n in names:
+            if n in self.terms.parameter_names():
+                v = float(values[n])
+                h = LAW_STEP * (abs(v) if v != 0.0 else abs(float(probe.get(n, 1.0))))
+                specs[n] = LawParameter(self.terms.build({**values, n: v + h}), self.terms.build({**values, n: v - h}),
+                                        h)
+            else:
+                specs[n] = None
+                if self.wall == "layer" and n in ("nu", "L"):
+                    ops[n] = self._memo.operator_derivative(n)
+        return specs, ops
+
+    def jacobian(self, values: dict, data: CurveData, names) -> np.ndarray:
+        """``d(weighted residual) / d theta`` [1 / parameter unit], shape ``(n_used, len(names))``.
+
+        The forward sensitivities of the run (:mod:`afm_ehd.solvers.sensitivity`), integrated with the
+        state on the run's own steps: the derivative of the discrete model :meth:`predict` evaluates, not a
+        difference of runs. E, nu (a half-space's), the viscosity, the offset and the spring constant in
+        closed form; a layer's nu and L through the cached operator derivatives
+        (:meth:`OperatorCache.deflection_derivatives`, ~1e-10); surface-force parameters through the laws
+        differenced pointwise at a relative step :data:`LAW_STEP`. The initial (quasi-steady) state's rate
+        is held fixed in the derivative (see the solver's notes).
+
+        Once called, :meth:`predict` integrates the sensitivities of these ``names`` with every run and
+        keeps the last, so the minimiser's Jacobian at a point it has just evaluated costs no run.
+        """
+        names = tuple(names)
+        if any(n not in self.parameter_names() for n in names):
+            return None
+        self._tangent_names = names
+        key = self._key(values, data, names)
+        if self._last_jacobian is not None and self._last_jacobian[0] == key:
+            J = self._last_jacobian[1]
+        else:
+            _, J = self._run(values, data, names)
+            self._last_jacobian = (key, J)
+        idx = data.used
+        return J[idx] / data.error[idx][:, None]
 
     def residual(self, values: dict, data: CurveData) -> np.ndarray:
         idx = data.used
