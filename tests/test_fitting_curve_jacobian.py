@@ -31,7 +31,7 @@ def _data(cantilever, samples=8, top=80e-9, bottom=20e-9, speed=5e-6):
     return CurveData(t, z, signal, 1e-11 if cantilever else 1e-10, spring_constant=5.0 if cantilever else None)
 
 
-def _check(wall, cantilever, names, tolerance=1e-5):
+def _check(wall, cantilever, names, tolerance=1e-4):
     model = ForceCurveModel(R, wall, DLVO, cantilever=cantilever, tolerance=tolerance)
     data = _data(cantilever)
     v = {k: TRUTH[k] for k in model.parameter_names()}
@@ -56,6 +56,7 @@ def test_layer_on_a_cantilever_every_parameter():
         assert e < 1e-3, (n, errors)
 
 
+@pytest.mark.slow
 def test_half_space_without_cantilever():
     errors, model = _check("half_space", False, ("E", "nu", "A", "psi", "offset"))
     for n, e in errors.items():

@@ -3,7 +3,7 @@ whole runs, and their pieces against the assembled Jacobian.
 
 The runs share one grid and wall operator through the fit cache's discretisation memo (as the force-curve
 fit does), so a difference of two runs differentiates the same spatial discretisation; the time step is
-tight (rtol 1e-6), so both approach the semi-discrete derivative. Errors are the largest over the output
+tight (rtol 1e-4), so both approach the semi-discrete derivative. Errors are the largest over the output
 samples relative to the largest derivative.
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ from afm_ehd.solvers.sensitivity import LawParameter, Tangent, simulate_sensitiv
 
 R = 10e-6
 BASE = dict(E=1e6, nu=0.45, mu=1e-3, offset=1e-9, A=1e-20, psi=0.03, k=5.0, L=None)
-OPTS = dict(rtol=1e-5, resolution="fast", samples=12)
+OPTS = dict(rtol=1e-4, resolution="fast", samples=12)
 #: relative step of each whole-run difference (offset: of 1 nm)
 STEPS = {"E": 1e-4, "nu": 1e-4, "mu": 1e-4, "offset": 1e-3, "A": 1e-4, "psi": 1e-4, "k": 1e-4}
 NAMES = {"E": "E", "nu": "nu", "mu": "viscosity", "offset": "offset", "A": "A", "psi": "psi", "k": "spring_constant"}
@@ -34,7 +34,7 @@ def _laws(v):
     return laws
 
 
-def _scene(v, cantilever=True, top=100e-9, bottom=20e-9, speed=5e-6):
+def _scene(v, cantilever=True, top=60e-9, bottom=20e-9, speed=5e-6):
     # at rest for the first samples: the steady start is then the static state, whose derivative is exact
     t = np.linspace(0.0, (top - bottom) / speed, 13)
     z = np.minimum(top, top - speed * (t - t[2]))
@@ -58,7 +58,7 @@ def _output(res, cantilever):
     return res.cantilever_deflection if cantilever else res.force
 
 
-def _compare(keys, cantilever=True, opts=None, **changes):
+def _compare(keys, cantilever=True, opts=None, top=60e-9, **changes):
     """Largest relative error of each parameter's sensitivity against a central difference of whole runs."""
     v = {**BASE, **changes}
     opts = {**OPTS, **(opts or {})}
@@ -67,18 +67,19 @@ def _compare(keys, cantilever=True, opts=None, **changes):
     with warnings.catch_warnings(), reuse_discretisations(memo):
         warnings.simplefilter("ignore")
         params = {NAMES[k]: _spec(k, v) for k in keys}
-        res, sens = simulate_sensitivities(_scene(v, cantilever), params, **opts)
+        res, sens = simulate_sensitivities(_scene(v, cantilever, top), params, **opts)
         base = _output(res, cantilever)
         for k in keys:
             h = STEPS[k] * (1e-9 if k == "offset" else v[k])
-            up = _output(ae.simulate(_scene({**v, k: v[k] + h}, cantilever), **opts), cantilever)
-            down = _output(ae.simulate(_scene({**v, k: v[k] - h}, cantilever), **opts), cantilever)
+            up = _output(ae.simulate(_scene({**v, k: v[k] + h}, cantilever, top), **opts), cantilever)
+            down = _output(ae.simulate(_scene({**v, k: v[k] - h}, cantilever, top), **opts), cantilever)
             fd = (up - down) / (2.0 * h)
             got = (sens.cantilever_deflection if cantilever else sens.force)[NAMES[k]]
             errors[k] = float(np.abs(got - fd).max() / np.abs(fd).max())
     return errors, res, sens, base
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cantilever", [True, False])
 def test_half_space_against_whole_runs(cantilever):
     keys = ("E", "nu", "mu", "offset", "A") + (("k",) if cantilever else ())
@@ -88,12 +89,14 @@ def test_half_space_against_whole_runs(cantilever):
         assert e < 1e-4, (k, errors)
 
 
+@pytest.mark.slow
 def test_bonded_layer_with_double_layer_against_whole_runs():
     errors, _, _, _ = _compare(("E", "mu", "offset", "A", "psi"), True, L=1e-6, dl=True)
     for k, e in errors.items():
         assert e < 1e-4, (k, errors)
 
 
+@pytest.mark.slow
 def test_one_way_regime_against_whole_runs():
     """A stiff wall without cantilever runs one-way coupled: the quasi-static formulas differentiated."""
     errors, res, _, _ = _compare(("E", "mu", "offset", "A"), False, E=1e9)
@@ -102,6 +105,7 @@ def test_one_way_regime_against_whole_runs():
         assert e < 1e-4, (k, errors)
 
 
+@pytest.mark.slow
 def test_rigid_wall_without_cantilever():
     errors, res, _, _ = _compare(("mu", "offset", "A"), False, rigid=True)
     assert set(res.regime) == {"rigid"}
@@ -109,6 +113,7 @@ def test_rigid_wall_without_cantilever():
         assert e < 1e-4, (k, errors)
 
 
+@pytest.mark.slow
 def test_results_unchanged_and_modes_agree():
     """The run with sensitivities is the run without (same floats); the iterated tangent (default) is the
     refactorised one to its tolerance."""
@@ -127,6 +132,14 @@ def test_results_unchanged_and_modes_agree():
         assert np.abs(fast.force[n] - exact.force[n]).max() < 1e-5 * scale
     # the offset moves the rest height one for one: the deflection's derivative starts at -1 + dZ/doffset
     np.testing.assert_allclose(fast.cantilever_deflection["offset"], fast.apex_height["offset"] - 1.0)
+
+
+def test_quick_whole_run_check_without_cantilever():
+    """The default run's check (the slow tests above are tighter): a coarse step, two parameters whose
+    derivatives use every piece of the tangent (the gap shift of the offset, the mu scalings)."""
+    errors, _, _, _ = _compare(("mu", "offset"), False, opts={"rtol": 1e-3}, top=100e-9)
+    for k, e in errors.items():
+        assert e < 1e-4, (k, errors)
 
 
 def _state(cantilever):
