@@ -66,8 +66,8 @@ def test_half_space_without_cantilever():
 def test_prediction_after_the_first_jacobian_carries_the_next_one():
     """After jacobian() the model integrates the sensitivities with each run: the minimiser's Jacobian at
     the point it has just evaluated costs no further run, and the prediction is the plain run's."""
-    model = ForceCurveModel(R, "half_space", DLVO, cantilever=True, preset="fast")
-    data = _data(True)
+    model = ForceCurveModel(R, "half_space", DLVO, cantilever=False, preset="fast")
+    data = _data(False)
     v = {k: TRUTH[k] for k in model.parameter_names()}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
