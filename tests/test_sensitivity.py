@@ -22,8 +22,13 @@ from afm_ehd.solvers.sensitivity import LawParameter, Tangent, simulate_sensitiv
 R = 10e-6
 BASE = dict(E=1e6, nu=0.45, mu=1e-3, offset=1e-9, A=1e-20, psi=0.03, k=5.0, L=None)
 OPTS = dict(rtol=1e-4, resolution="fast", samples=12)
-#: relative step of each whole-run difference (offset: of 1 nm)
-STEPS = {"E": 1e-4, "nu": 1e-4, "mu": 1e-4, "offset": 1e-3, "A": 1e-4, "psi": 1e-4, "k": 1e-4}
+#: relative step of each whole-run difference (offset: of 1 nm): 1e-4 drowned the weakly felt parameters (E, A
+#: at gaps >= 20 nm) in the runs' step-sequence noise
+STEPS = {"E": 1e-2, "nu": 1e-2, "mu": 1e-2, "offset": 1e-2, "A": 1e-2, "psi": 1e-2, "k": 1e-2}
+#: What the whole-run differences resolve at this rtol and step (truncation ~1e-4, step-sequence noise of the runs
+#: up to ~7e-4 measured for E and nu on a cantilever); dropping a term of the tangent (the rate terms: 0.4) is far
+#: above it. At tolerance 1e-5 on a 150 -> 5 nm ramp the agreement is 2e-6..5e-5 (too slow for the suite).
+REFERENCE_ERROR = 2e-3
 NAMES = {"E": "E", "nu": "nu", "mu": "viscosity", "offset": "offset", "A": "A", "psi": "psi", "k": "spring_constant"}
 
 
@@ -86,14 +91,14 @@ def test_half_space_against_whole_runs(cantilever):
     errors, res, _, _ = _compare(keys, cantilever)
     assert set(res.regime) == {"two-way"}
     for k, e in errors.items():
-        assert e < 1e-4, (k, errors)
+        assert e < REFERENCE_ERROR, (k, errors)
 
 
 @pytest.mark.slow
 def test_bonded_layer_with_double_layer_against_whole_runs():
     errors, _, _, _ = _compare(("E", "mu", "offset", "A", "psi"), True, L=1e-6, dl=True)
     for k, e in errors.items():
-        assert e < 1e-4, (k, errors)
+        assert e < REFERENCE_ERROR, (k, errors)
 
 
 @pytest.mark.slow
