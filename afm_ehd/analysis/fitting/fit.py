@@ -222,7 +222,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         the model or the errors are wrong). ``FitResult.scale_covar`` records
         the choice. With ``method="leastsq"`` and models that all provide a
         ``jacobian`` hook (see :mod:`~afm_ehd.analysis.fitting.jacobian`;
-        ``GStarModel`` without surface forces), Levenberg-Marquardt uses those
+        ``GStarModel`` without surface forces, ``ForceCurveModel`` through the
+        forward sensitivities of the time-domain run), Levenberg-Marquardt uses those
         exact derivatives instead of forward differences (``epsfcn`` then
         plays no part) and the identifiability analysis reuses them;
         ``FitResult.jacobian`` says which was used. A ``Dfun`` passed here wins.
@@ -256,69 +257,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     from .result import FitResult
 
     sets = _datasets(datasets, model)
-    check_parameters(params)
-    if errors not in ERROR_MODELS:
-        raise ValueError(f"errors must be one of {ERROR_MODELS}, got {errors!r}")
-    if on_model_error not in ON_MODEL_ERROR:
-        raise ValueError(f"on_model_error must be one of {ON_MODEL_ERROR}, got {on_model_error!r}")
-    penalty = float(penalty)
-    if not (penalty > 0 and math.isfinite(penalty)):
-        raise ValueError(f"penalty must be a finite number > 0 (standard errors), got {penalty!r}")
-    needed = {g for ds in sets for g in ds.mapping().values()}
-    missing = sorted(needed - set(params))
-    if missing:
-        raise ValueError(f"params lacks {missing} (needed by the models); guess_parameters() fills them from the data")
-    unused = sorted(n for n, p in params.items() if n not in needed and p.vary and p.expr is None)
-    if unused:
-        raise ValueError(f"free parameters {unused} are read by no model; fix or remove them "
-                         f"(models read {sorted(needed)})")
-    sizes, worst = {}, [0.0]
-    bar = None
-    if progress:
-        from afm_ehd._core.progress import tqdm
-        bar = tqdm(desc="model evaluations", unit="eval")
-
-    def set_residual(ds, k, values, penalise):
-        local = {b: float(values[g]) for b, g in ds.mapping().items()}
-        try:
-            r = ds.model.residual(local, ds.data)
-        except (OutsideModelError, ValueError) as exc:
-            if penalise and k in sizes:
-                penalised[0] += 1
-                # worse than anything seen, so the minimiser never prefers a failed region
-                return np.full(sizes[k], max(penalty, 10.0 * worst[0]))
-            shown = ", ".join(f"{g} = {values[g]:.6g}" for g in ds.mapping().values())
-            where = f" of data set {ds.name!r}" if ds.name else ""
-            raise FitModelError(f"the model{where} failed at {shown}: {type(exc).__name__}: {exc}",
-                                values={g: values[g] for g in ds.mapping().values()}, dataset=ds.name) from exc
-        r = np.asarray(r, dtype=float)
-        if not np.all(np.isfinite(r)):
-            raise FitModelError(f"the model of data set {ds.name!r} returned non-finite values at "
-                                f"{ {g: values[g] for g in ds.mapping().values()} }",
-                                values=dict(values), dataset=ds.name)
-        sizes.setdefault(k, r.size)
-        worst[0] = max(worst[0], float(np.max(np.abs(r))) if r.size else 0.0)
-        return r
-
-    def residual_values(values, penalise=False):
-        return np.concatenate([set_residual(ds, k, values, penalise) for k, ds in enumerate(sets)])
-
-    scaling = Scaling(params)
-    penalised = [0]
-    log = None
-
-    def residual(p):
-        values = scaling.to_si(p.valuesdict())
-        hit = None if log is None else log.lookup(values)  # (no log after the fit: emcee, conf_interval)
-        if hit is not None:
-            return hit
-        if bar is not None:
-            bar.update(1)
-        before = penalised[0]
-        r = residual_values(values, on_model_error == "penalise")
-        if penalised[0] == before and log is not None:
-            log.add(values, r)
-        return r
+    penalty = _checked_arguments(sets, params, errors, on_model_error, penalty)
+    objective = _Objective(sets, params, penalty, on_model_error, progress)
+    scaling, sizes, residual_values = objective.scaling, objective.sizes, objective.residual_values
 
     t0 = time.perf_counter()
     ident = None
@@ -330,21 +271,21 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         r0 = residual_values(start)  # the start must evaluate; it also fixes the residual sizes
         _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
         free0 = [n for n, p in params.items() if p.vary and p.expr is None]
-        log = EvaluationLog(params, free0, max(len(free0) + 2, min(4 * len(free0) + 20,
-                                                                  int(LOG_BYTES // (8 * sum(sizes.values()))))))
+        log = objective.log = EvaluationLog(params, free0, max(len(free0) + 2, min(4 * len(free0) + 20,
+                                                                                   int(LOG_BYTES // (8 * sum(sizes.values()))))))
         first = scaling.to_si(scaling.internal.valuesdict())  # where lmfit starts (twice: its checks and MINPACK's)
         if log.key(first) == log.key(start):
             log.add(first, r0)
         # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
         dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
         scale_covar = bool(minimize_kws.get("scale_covar", True))
-        minimizer = lmfit.Minimizer(residual, scaling.internal,
+        minimizer = lmfit.Minimizer(objective.residual, scaling.internal,
                                     **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
         try:
             internal = minimizer.minimize(method=method)
         finally:
-            if bar is not None:
-                bar.close()
+            if objective.bar is not None:
+                objective.bar.close()
         fold_sign_symmetric(internal, params)
         # si_result rebinds the attributes it converts and writes into none of them, so a shallow copy
         # keeps `internal` (the scaled result emcee and conf_interval restart from) as it is, without
@@ -370,18 +311,14 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                                          scaling, scale_covar, jac)
         seconds = time.perf_counter() - t0
         if identifiability and free:
-            scales = {}
-            for ds in sets:
-                gaps = recorded_gaps(ds.data)
-                if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
-                    scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
+            scales = _offset_scales(sets)
             bounds = {n: (result.params[n].min, result.params[n].max) for n in free}
             ident = analyse(lambda v: residual_values(v), dict(best), free,
                             max(result.redchi, 1e-300) if scale_covar else 1.0, scales, bounds, jacobian=jac,
                             residual0=final, profile=True)
-    # the kept minimiser's residual closes over the log: drop it, or every FitResult a force map keeps would
+    # the kept minimiser's residual holds the log: drop it, or every FitResult a force map keeps would
     # hold its last evaluations (36 residuals of an 8800-sample curve: 2.5 MB)
-    log = None
+    log = objective.log = None
     if ident is not None:
         _warn(ident, result)
     found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
@@ -396,6 +333,91 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                     warnings=tuple(str(w) for w in found), error_model=error_model)
     out.jacobian, out.scale_covar = ("model" if dfun is not None else "finite differences"), scale_covar
     return out
+
+
+def _checked_arguments(sets, params, errors, on_model_error, penalty) -> float:
+    """The options and parameters of :func:`fit` checked against the models; the penalty [SE]."""
+    check_parameters(params)
+    if errors not in ERROR_MODELS:
+        raise ValueError(f"errors must be one of {ERROR_MODELS}, got {errors!r}")
+    if on_model_error not in ON_MODEL_ERROR:
+        raise ValueError(f"on_model_error must be one of {ON_MODEL_ERROR}, got {on_model_error!r}")
+    penalty = float(penalty)
+    if not (penalty > 0 and math.isfinite(penalty)):
+        raise ValueError(f"penalty must be a finite number > 0 (standard errors), got {penalty!r}")
+    needed = {g for ds in sets for g in ds.mapping().values()}
+    missing = sorted(needed - set(params))
+    if missing:
+        raise ValueError(f"params lacks {missing} (needed by the models); guess_parameters() fills them from the data")
+    unused = sorted(n for n, p in params.items() if n not in needed and p.vary and p.expr is None)
+    if unused:
+        raise ValueError(f"free parameters {unused} are read by no model; fix or remove them "
+                         f"(models read {sorted(needed)})")
+    return penalty
+
+
+class _Objective:
+    """The weighted residual of every data set: checked, penalised where a model fails (``on_model_error``),
+    looked up in the evaluation log before a model runs; the residual sizes and the progress bar."""
+
+    def __init__(self, sets, params, penalty, on_model_error, progress):
+        self.sets, self.penalty, self.penalise = sets, penalty, on_model_error == "penalise"
+        self.sizes, self.worst, self.penalised = {}, 0.0, 0
+        self.scaling = Scaling(params)
+        self.log = None  # set once the start has evaluated; dropped after the fit (see fit)
+        self.bar = None
+        if progress:
+            from afm_ehd._core.progress import tqdm
+            self.bar = tqdm(desc="model evaluations", unit="eval")
+
+    def set_residual(self, ds, k, values, penalise):
+        local = {b: float(values[g]) for b, g in ds.mapping().items()}
+        try:
+            r = ds.model.residual(local, ds.data)
+        except (OutsideModelError, ValueError) as exc:
+            if penalise and k in self.sizes:
+                self.penalised += 1
+                # worse than anything seen, so the minimiser never prefers a failed region
+                return np.full(self.sizes[k], max(self.penalty, 10.0 * self.worst))
+            shown = ", ".join(f"{g} = {values[g]:.6g}" for g in ds.mapping().values())
+            where = f" of data set {ds.name!r}" if ds.name else ""
+            raise FitModelError(f"the model{where} failed at {shown}: {type(exc).__name__}: {exc}",
+                                values={g: values[g] for g in ds.mapping().values()}, dataset=ds.name) from exc
+        r = np.asarray(r, dtype=float)
+        if not np.all(np.isfinite(r)):
+            raise FitModelError(f"the model of data set {ds.name!r} returned non-finite values at "
+                                f"{ {g: values[g] for g in ds.mapping().values()} }",
+                                values=dict(values), dataset=ds.name)
+        self.sizes.setdefault(k, r.size)
+        self.worst = max(self.worst, float(np.max(np.abs(r))) if r.size else 0.0)
+        return r
+
+    def residual_values(self, values, penalise=False):
+        return np.concatenate([self.set_residual(ds, k, values, penalise) for k, ds in enumerate(self.sets)])
+
+    def residual(self, p):
+        """The minimiser's objective: lmfit Parameters (scaled) -> residual."""
+        values = self.scaling.to_si(p.valuesdict())
+        hit = None if self.log is None else self.log.lookup(values)  # (no log after the fit: emcee, conf_interval)
+        if hit is not None:
+            return hit
+        if self.bar is not None:
+            self.bar.update(1)
+        before = self.penalised
+        r = self.residual_values(values, self.penalise)
+        if self.penalised == before and self.log is not None:
+            self.log.add(values, r)
+        return r
+
+
+def _offset_scales(sets) -> dict:
+    """Resolution [m] of each data set's gap offset: a fraction of its smallest recorded gap."""
+    scales = {}
+    for ds in sets:
+        gaps = recorded_gaps(ds.data)
+        if gaps is not None and "offset" in ds.mapping() and float(np.min(np.abs(gaps))) > 0:
+            scales[ds.global_name("offset")] = OFFSET_RESOLUTION * float(np.min(np.abs(gaps)))
+    return scales
 
 
 def _reused_jacobian(log, best, free):
