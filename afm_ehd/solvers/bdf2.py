@@ -103,7 +103,13 @@ class BDF2:
         return acc
 
     def step(self, dt):
-        """Try one step of size dt; returns (accepted, error_norm, x)."""
+        """Try one step of size dt; returns (accepted, error_norm, x).
+
+        Kept in one piece (about 95 lines): the predictor, the Newton iteration with its Jacobian reuse and
+        refactorisation, the local error estimate and the forward-sensitivity hook share the step's arrays and
+        counters, and this is the innermost loop of every run (about 1.5 ms of Python per step): split into
+        functions, the per-step call overhead and the state passed back and forth would grow with it.
+        """
         pb, sysm = self.pb, self.system
         self._ev_try = None
         # error per unit step (per time scale): local errors add up over the steps

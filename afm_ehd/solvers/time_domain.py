@@ -362,7 +362,12 @@ def _quasi_static_rigid(run):
 
 
 def _integrate_prescribed(run, coupling, initial):
-    """Soft wall, prescribed apex: one-way / two-way coupling switched by the coupling numbers."""
+    """Soft wall, prescribed apex: one-way / two-way coupling switched by the coupling numbers.
+
+    Kept in one piece (about 85 lines): the run loop switches between the one-way shortcut and the two-way
+    integration sample by sample, and the stepper, its history, the regime and the sensitivities' restart
+    travel across both branches; split, that state would pass through every call and back.
+    """
     pb, cfg, t_out = run.pb, run.cfg, run.t_out
     m = pb.motion
     system = System(pb)
