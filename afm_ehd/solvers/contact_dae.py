@@ -580,11 +580,7 @@ def _run(scene, preset, hc, samples, on_snap_in, initial, max_steps):
         rows.append((float(t), base, float(ev.Z), float(F), float(drag), a, regime, ev.hmin, dict(comps)))
 
     t_first = float(t_out[0])
-    try:
-        x, xdot = initial_state(system, t_first, initial, cfg)
-    except SnapInError as exc:
-        exc.time = t_first
-        raise
+    x, xdot = initial_state(system, t_first, initial, cfg)
     state["contact"] = contact_radius(pb.r, system.evaluate(t_first, x, xdot).h, level) > 0.0
     if state["contact"]:
         raise ValueError(f"the run starts in contact (t = {t_first:.6g} s); start the motion with the sphere off "

@@ -50,8 +50,17 @@ _MAX_RATE_ITERATIONS = 40
 def initial_state(system: System, t: float, kind: str, cfg):
     """``(x, x')`` at time ``t``: the ``"rest"`` or ``"steady"`` state (module docstring).
 
-    Raises SnapInError when the static state at rest is unstable or does not exist.
+    Raises SnapInError when the static state at rest is unstable or does not exist, with its ``time`` set to
+    ``t`` (every run that starts here reports the start).
     """
+    try:
+        return _initial_state(system, t, kind, cfg)
+    except SnapInError as exc:
+        exc.time = t
+        raise
+
+
+def _initial_state(system, t, kind, cfg):
     pb = system.pb
     x = _rest_guess(system, t)
     zero = np.zeros(system.size)

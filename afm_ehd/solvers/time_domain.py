@@ -372,11 +372,7 @@ def _integrate_prescribed(run, coupling, initial):
     m = pb.motion
     system = System(pb)
     t_first = float(t_out[0])
-    try:
-        x, xdot = initial_state(system, t_first, initial, cfg)
-    except SnapInError as exc:
-        exc.time = t_first
-        raise
+    x, xdot = initial_state(system, t_first, initial, cfg)
     tangent = run.tangent
     if tangent is not None:
         tangent.start(system, t_first, x, xdot)
@@ -461,11 +457,7 @@ def _integrate_cantilever(run, initial):
     system = System(pb)
     regime = "rigid" if pb.rigid else "two-way"
     t_first = float(t_out[0])
-    try:
-        x, xdot = initial_state(system, t_first, initial, cfg)
-    except SnapInError as exc:
-        exc.time = t_first
-        raise
+    x, xdot = initial_state(system, t_first, initial, cfg)
     tangent = run.tangent
     if tangent is not None:
         tangent.start(system, t_first, x, xdot)
