@@ -110,3 +110,13 @@ def test_simulate_output_is_the_file_sink(tmp_path):
         np.testing.assert_array_equal(getattr(plain, name), getattr(res, name))
     with pytest.raises(TypeError, match="overwrite must be True or False, got 'no'"):
         ae.simulate(RIGID, overwrite="no")
+
+
+def test_a_sink_that_is_not_one_and_a_file_name_that_is_not_one_are_refused(tmp_path):
+    with pytest.raises(TypeError, match="sink must be a ResultSink .* got object"):
+        time_domain.simulate(RIGID, sink=object())
+    with pytest.raises(TypeError, match="path must be a file name .* got int 123"):
+        ResultFile(123)
+    with pytest.raises(TypeError, match="overwrite must be True or False, got 'yes'"):
+        ResultFile(tmp_path / "r.h5", overwrite="yes")
+    assert not (tmp_path / "r.h5").exists()

@@ -96,6 +96,10 @@ class ResultFile:
     """
 
     def __init__(self, path, overwrite: bool = False):
+        if not isinstance(path, (str, os.PathLike)):
+            raise TypeError(f"path must be a file name (str or path), got {type(path).__name__} {path!r}")
+        if not isinstance(overwrite, bool):
+            raise TypeError(f"overwrite must be True or False, got {overwrite!r}")
         self.path, self.overwrite = path, overwrite
         self.writer = None
 

@@ -54,6 +54,7 @@ import warnings
 import numpy as np
 
 from ..physics._checks import shown as _shown
+from ..results.sink import ResultSink
 from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.validity import AccuracyWarning
@@ -124,6 +125,9 @@ def _simulate(scene, *, preset="default", tolerance=None, rtol=None, resolution=
     integrates the forward sensitivities and returns ``(Result, Sensitivities)``."""
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    if sink is not None and not isinstance(sink, ResultSink):
+        raise TypeError(f"sink must be a ResultSink (reserve, open, append, append_profile, close, abandon) or None, "
+                        f"got {type(sink).__name__}")
     if coupling not in ("auto", "two-way", "one-way"):
         raise ValueError(f"coupling must be 'auto', 'two-way' or 'one-way', got {_shown(coupling)}")
     if initial is None:
