@@ -122,6 +122,15 @@ def add_accuracy(parser) -> None:
                         help=f"relative error asked for, {MIN_TOLERANCE:g}-0.1 (overrides --preset)")
 
 
+def add_calibration(parser, prefix: str = "") -> None:
+    """--spring-constant, --sensitivity: the calibration of instrument files that do not store it (or a
+    replacement of the file's); ``prefix`` says which use of the command reads them."""
+    parser.add_argument("--spring-constant", type=float, default=None, metavar="K",
+                        help=f"{prefix}spring constant [N/m] for instrument files that do not store it")
+    parser.add_argument("--sensitivity", type=float, default=None, metavar="S",
+                        help=f"{prefix}deflection sensitivity [m/V] for instrument files that do not store it")
+
+
 def add_common(parser, suppress: bool) -> None:
     """--quiet / --debug on the top-level parser and on every subcommand (either place works)."""
     import argparse

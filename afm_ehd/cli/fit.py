@@ -10,7 +10,7 @@ import math
 import warnings
 from pathlib import Path
 
-from ._common import EXIT_OK, UsageError, add_common, figure_path, show_progress
+from ._common import EXIT_OK, UsageError, add_calibration, add_common, figure_path, show_progress
 
 REPORT_SUFFIXES = (".txt", ".json")
 
@@ -38,10 +38,7 @@ def add_parser(sub, formatter, examples: str) -> None:
     p.add_argument("--indentation-law", default="hertz", choices=("hertz", "sneddon_sphere", "jkr", "dmt",
                                                                  "power_law_rheology"),
                    help="--model indentation: the contact law (default hertz; afm-ehd indent has them all)")
-    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
-                   help="--model indentation: spring constant [N/m] for instrument files that do not store it")
-    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
-                   help="--model indentation: deflection sensitivity [m/V] for instrument files that do not store it")
+    add_calibration(p, "--model indentation: ")
     p.add_argument("--params", default=None, metavar="TOML",
                    help="fit-parameter file (TOML); required except for force laws (default: guessed from the law)")
     p.add_argument("--radius", type=float, default=None, metavar="R",

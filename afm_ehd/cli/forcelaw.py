@@ -11,7 +11,8 @@ import math
 import sys
 from pathlib import Path
 
-from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, figure_path, show_progress, write_csv
+from ._common import (EXIT_FAILED, EXIT_OK, UsageError, add_calibration, add_common, data_path, figure_path,
+                      show_progress, write_csv)
 
 PROG = "afm-ehd"
 
@@ -36,10 +37,7 @@ def add_parser(sub, formatter, examples: str) -> None:
                         "offset later) or the contact base height in m")
     g.add_argument("--segment", choices=("approach", "retract", "both"), default="both",
                    help="which segments give a law (default both)")
-    g.add_argument("--spring-constant", type=float, default=None, metavar="K",
-                   help="spring constant [N/m] for instrument files that do not store it")
-    g.add_argument("--sensitivity", type=float, default=None, metavar="S",
-                   help="deflection sensitivity [m/V] for instrument files that do not store it")
+    add_calibration(g)
     g = p.add_argument_group("drag model (rigid wall, lubrication)")
     g.add_argument("--viscosity", type=float, default=1e-3, metavar="MU", help="liquid viscosity [Pa s] (default 1e-3)")
     g.add_argument("--viscosity-rel-se", type=float, default=0.0, metavar="X", help="its relative SE (default 0)")

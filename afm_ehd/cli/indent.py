@@ -11,7 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_common, data_path, figure_path, write_csv
+from ._common import EXIT_FAILED, EXIT_OK, UsageError, add_calibration, add_common, data_path, figure_path, write_csv
 from .forcelaw import _read, _report, curve_files
 
 PROG = "afm-ehd"
@@ -39,10 +39,7 @@ def add_parser(sub, formatter_class, epilog):
     p.add_argument("--segment", choices=("approach", "retract"), default="approach", help="segment fitted")
     p.add_argument("--contact-method", choices=("piecewise", "deviation", "gradient"), default="piecewise",
                    help="starting contact-point estimator (default piecewise)")
-    p.add_argument("--spring-constant", type=float, default=None, metavar="K",
-                   help="spring constant [N/m] for instrument files that do not store it")
-    p.add_argument("--sensitivity", type=float, default=None, metavar="S",
-                   help="deflection sensitivity [m/V] for instrument files that do not store it")
+    add_calibration(p)
     p.add_argument("-o", "--output", default=None, metavar="CSV", help="write the table (CSV); else print it")
     p.add_argument("--plot", nargs="?", const="", default=None, metavar="PNG",
                    help="force vs indentation of every fitted curve with its fit (default name: the output's, .png)")
