@@ -13,10 +13,8 @@ under 0.5 s.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import platform
 import sys
 import time
 import warnings
@@ -25,7 +23,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _table import print_table  # noqa: E402
+from _table import machine_line, print_table, table_arguments  # noqa: E402
 
 import afm_ehd as ae  # noqa: E402
 
@@ -105,15 +103,8 @@ def cases():
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--markdown", action="store_true", help="print a Markdown table")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs per case (best is shown), >= 1")
-    args = ap.parse_args()
-    if args.repeat < 1:
-        ap.error(f"--repeat must be >= 1, got {args.repeat}")
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {load:.1f}, "
-          f"python {platform.python_version()}, numpy {np.__version__}")
+    args = table_arguments(__doc__.splitlines()[0], repeat=3)
+    print(machine_line())
     head = ["case", "wall [s]", "cpu [s]", "solves", "modes", "residual", "error"]
     rows = []
     for label, run, error in cases():

@@ -13,18 +13,15 @@ under 2 s.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import platform
 import sys
 import time
 import warnings
 
-import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _table import print_table  # noqa: E402
+from _table import machine_line, print_table, table_arguments  # noqa: E402
 
 import afm_ehd as ae  # noqa: E402
 
@@ -45,15 +42,8 @@ def cases():
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--markdown", action="store_true", help="print a Markdown table")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs per case (best is shown), >= 1")
-    args = ap.parse_args()
-    if args.repeat < 1:
-        ap.error(f"--repeat must be >= 1, got {args.repeat}")
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {load:.1f}, "
-          f"python {platform.python_version()}, numpy {np.__version__}")
+    args = table_arguments(__doc__.splitlines()[0], repeat=3)
+    print(machine_line())
     head = ["case", "preset", "wall [s]", "cpu [s]", "rhs", "contact solves", "events", "pull-off / 1.5 pi R W"]
     rows = []
     for label, preset, run in cases():
