@@ -199,6 +199,34 @@ def test_interrupted_overwrite_keeps_both_files(tmp_path):
     assert read_result(tmp_path / kept, allow_incomplete=True).n_samples == r.n_samples
 
 
+def test_a_signal_between_an_append_and_its_seal_leaves_a_readable_file(tmp_path, monkeypatch):
+    """Ctrl-C (or SIGTERM as SystemExit) lands after an append's attributes are written and before their digest:
+    the file must read back with the samples written (deterministic: the interrupt is raised at the seal)."""
+    path = tmp_path / "run.h5"
+    r = result(profiles=False)
+    seal = ResultWriter._seal
+    hits = []
+
+    def interrupted_seal(self):
+        if self._n and not hits:  # the second append's seal: its n_samples is already written
+            hits.append(1)
+            raise KeyboardInterrupt
+        seal(self)
+
+    with pytest.raises(KeyboardInterrupt):
+        with ResultWriter(path, r.scene, NAMES) as w:
+            w.append(r.time[:20], r.apex_height[:20], r.gap[:20], r.deflection[:20], r.force[:20],
+                     {k: v[:20] for k, v in r.force_components.items()},
+                     {k: v[:20] for k, v in r.pressure_components.items()}, r.regime[:20])
+            monkeypatch.setattr(ResultWriter, "_seal", interrupted_seal)
+            w.append(r.time[20:], r.apex_height[20:], r.gap[20:], r.deflection[20:], r.force[20:],
+                     {k: v[20:] for k, v in r.force_components.items()},
+                     {k: v[20:] for k, v in r.pressure_components.items()}, r.regime[20:])
+    assert hits
+    back = read_result(path, allow_incomplete=True)
+    assert back.n_samples == r.n_samples and np.array_equal(back.force, r.force)
+
+
 # -- item 2: a full disk -------------------------------------------------------------------------------------------
 def limit_disk(monkeypatch, limit):
     """Fault injection: the file system holds ``limit`` bytes of any one file, then reports ENOSPC."""

@@ -255,6 +255,13 @@ class ResultWriter:
             self._file.attrs["last_write"] = _time.time()
             self._seal()
             self._file.flush()
+        except (KeyboardInterrupt, SystemExit):
+            # a signal between two HDF5 calls (Ctrl-C, the batch's SIGTERM): every call before it completed, so
+            # the attributes as they stand describe what was written; sealed, or the close that follows (abandon)
+            # would leave them unsealed and the file refused as damaged (SIGINT after 'n_samples', before the
+            # digest: one CI run in several)
+            self._seal()
+            raise
         except Exception as exc:  # HDF5 failed half-way: the file's state is unknown
             self._broken = exc if isinstance(exc, OSError) else OSError(5, str(exc))
             raise OutputFileError(getattr(exc, "errno", None) or 5, f"writing {self.work_path} failed: "
