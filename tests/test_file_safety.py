@@ -301,6 +301,7 @@ KILLED = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # a kill at a random instant (timing-dependent): CI's slow step; the seal window is tested exactly
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=["KILL", "TERM", "INT"])
 def test_killed_run_leaves_every_flushed_chunk_readable(tmp_path, sig):
     path = tmp_path / "run.h5"
