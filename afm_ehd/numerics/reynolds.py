@@ -119,6 +119,25 @@ class ReynoldsDiscretisation:
         interp, deriv, wr = self._at_points
         return deriv.T @ (wr * self.mobility(interp @ gap) * (deriv @ pressure))
 
+    @cached_property
+    def _free_rows(self):
+        """(interp, deriv, the free rows of ``deriv.T`` contiguous, ``r dr / 12 mu``) for
+        :meth:`stiffness_times_free`."""
+        interp, deriv, wr = self._at_points
+        return interp, deriv, np.ascontiguousarray(deriv.T[:-1]), wr / (12.0 * self.viscosity)
+
+    def stiffness_times_free(self, gap: np.ndarray, pressure: np.ndarray) -> np.ndarray:
+        """The free rows of :meth:`stiffness_times`, ``(A(h) p)[:-1]`` [m^3/s] (the Reynolds residual's rows).
+
+        The same sums as ``stiffness_times(gap, pressure)[:-1]`` up to round-off (the viscosity folded into
+        the weights), without computing the Dirichlet row. Not checked: the solvers' inner loop.
+        """
+        interp, deriv, dt_free, wr_mu = self._free_rows
+        hq = interp @ gap
+        if self.slip is None:
+            return dt_free @ (hq * hq * hq * wr_mu * (deriv @ pressure))
+        return dt_free @ (self._at_points[2] * self.mobility(hq) * (deriv @ pressure))
+
     def linearised_times(self, gap: np.ndarray, pressure: np.ndarray, dpressure: np.ndarray,
                          dgap: np.ndarray) -> np.ndarray:
         """``A(h) dp + (d(A(h) p)/dh) dh`` [m^3/s] for columns ``dp``, ``dh`` (N x m) without forming a matrix:
@@ -135,6 +154,40 @@ class ReynoldsDiscretisation:
         flux = (wr * self.mobility(hq))[:, None] * at[n:, 2:2 + m]
         flux += (wr * dmob * dp_q)[:, None] * at[:n, 2 + m:]
         return deriv_t @ flux
+
+    @cached_property
+    def _panel_products(self):
+        """Per-panel basis products at the quadrature points, ``(P, q, n*n)``: ``phi_i' phi_j'`` (the
+        stiffness) and ``phi_i' phi_j`` (its gap derivative), so that each panel's local matrix is one
+        row-times-matrix product (the three-operand einsum spent 8x the time on its own bookkeeping)."""
+        q = self.grid.quadrature
+        P, nq, n = q.basis.shape
+        dd = (q.dbasis[:, :, :, None] * q.dbasis[:, :, None, :]).reshape(P, nq, n * n)
+        db = (q.dbasis[:, :, :, None] * q.basis[:, :, None, :]).reshape(P, nq, n * n)
+        return dd, db
+
+    def stiffness_pair(self, gap: np.ndarray, pressure: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(:meth:`stiffness`, :meth:`stiffness_gap_derivative`) at nodal gaps and pressures [m^3/(Pa s)],
+        [m^2/s]: the Newton matrix's Reynolds rows in one pass (the same sums up to round-off).
+
+        ``gap`` and ``pressure`` are nodal float arrays (not checked: the solvers' Jacobian).
+        """
+        g = self.grid
+        P, nq, n = g.quadrature.basis.shape
+        interp, deriv, wr = self._at_points
+        hq = interp @ gap
+        dpq = deriv @ pressure
+        if self.slip is None:
+            mu12 = 12.0 * self.viscosity
+            mob = hq * hq * hq / mu12
+            dmob = 3.0 * hq * hq / mu12
+        else:
+            mob = self.mobility(hq)
+            dmob = slip_law.mobility_gap_derivative(hq, self.viscosity, *self.slip)
+        dd, db = self._panel_products
+        a_loc = np.matmul((wr * mob).reshape(P, 1, nq), dd)
+        ja_loc = np.matmul((wr * dmob * dpq).reshape(P, 1, nq), db)
+        return g.assemble(a_loc), g.assemble(ja_loc)
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""

@@ -46,23 +46,38 @@ ERROR_ATOL = 1e-9
 class Evaluation:
     """The state at one time with everything the residual rows share (gap, pressure, stiffness)."""
 
-    __slots__ = ("t", "x", "xdot", "parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb", "_laws", "_F", "_hmin")
+    __slots__ = ("t", "x", "xdot", "_system", "_parts", "Z", "zdot", "w", "wdot", "h", "p_hd", "A", "S", "_dpb",
+                 "_laws", "_F", "_hmin")
 
     def __init__(self, system: "System", t, x, xdot):
+        # built at every Newton iteration: only what every residual needs is formed here, the rest on demand
         self.t, self.x, self.xdot = t, x, xdot
-        self.parts = parts = {name: x[s] for name, s in system._items}
-        self.w = w = parts.get("deflection")
-        self.wdot = None if w is None else xdot[system._w_slice]
-        if system._apex_slice is not None:
-            self.Z = float(x[system._apex_slice][0])
-            self.zdot = float(xdot[system._apex_slice][0])
-            self.h = system.pb.gap_at(self.Z, w if w is not None else 0.0)
+        self._system = system
+        ws = system._w_slice
+        if ws is None:
+            self.w = w = self.wdot = None
+        else:
+            self.w = w = x[ws]
+            self.wdot = xdot[ws]
+        if system._apex_i is not None:
+            i = system._apex_i
+            self.Z = Z = float(x[i])
+            self.zdot = float(xdot[i])
+            self.h = system.pb.gap_at(Z, w if w is not None else 0.0)
         else:
             # the prescribed motion at t, shared by all evaluations at one time (Newton iterations,
             # corrector and predictor); h = (Z + r2) + w as in Problem.gap
             self.Z, self.zdot, base = system.motion_at(t)
-            self.h = base + (w if w is not None else 0.0)
-        self.p_hd = self.A = self.S = self._dpb = self._laws = self._F = self._hmin = None
+            self.h = base + w if w is not None else base + 0.0
+        self._parts = self.p_hd = self.A = self.S = self._dpb = self._laws = self._F = self._hmin = None
+
+    @property
+    def parts(self) -> dict:
+        """The state vector's parts by block name (views of ``x``)."""
+        if self._parts is None:
+            x = self.x
+            self._parts = {name: x[s] for name, s in self._system._items}
+        return self._parts
 
     @property
     def hmin(self) -> float:
@@ -75,7 +90,7 @@ class Evaluation:
         """Hydrodynamic pressure at every node (the outer node carries the closed-form outer solution)."""
         if self.p_hd is None:
             p = np.empty(pb.N)
-            p[:-1] = self.parts["pressure"]
+            p[:-1] = self.x[self._system._p_slice]
             p[-1] = pb.outer_pressure(self.zdot, self.h[-1])
             self.p_hd = p
         return self.p_hd
@@ -283,7 +298,18 @@ class System:
         self._items = tuple(self.slices.items())
         self._w_slice = self.slices.get("deflection")
         self._apex_slice = self.slices.get("apex")
+        self._apex_i = None if self._apex_slice is None else self._apex_slice.start
+        self._p_slice = self.slices["pressure"]
         self._motion = (None, None)
+        # the blocks of the elastic (or rigid) wall with or without a cantilever have one residual function
+        # that writes every row in place (:meth:`_fused_residual`); other block sets stack their blocks' rows
+        kinds = tuple(type(b) for b in self.blocks)
+        self._fused = kinds in _FUSED_KINDS
+        if self._fused:
+            self._m1_free = np.ascontiguousarray(pb.m1[:-1])
+            self._M_free = np.ascontiguousarray(pb.M[:-1])
+            self._apex_block = self.blocks[-1] if kinds[-1] is ApexBlock else None
+            self._neg_K_free = None if self._w_slice is None else -pb.K[:, :-1]
 
     def motion_at(self, t):
         """(Z, Z', Z + r2) of the prescribed motion at ``t``, kept for the last ``t`` asked for."""
@@ -310,16 +336,92 @@ class System:
         return Evaluation(self, t, x, xdot)
 
     def residual(self, ev) -> np.ndarray:
+        if self._fused:
+            return self._fused_residual(ev)
         return np.concatenate([b.residual(ev) for b in self.blocks])
+
+    def _fused_residual(self, ev) -> np.ndarray:
+        """The rows of :class:`PressureBlock`, :class:`DeflectionBlock` and :class:`ApexBlock` (those present)
+        written into one vector: the same equations as their ``residual`` methods, summed in another order
+        (round-off), at a third of the Python cost (the Newton iteration's hot path)."""
+        pb = self.pb
+        out = np.empty(self.size)
+        p_hd = ev.pressure(pb)
+        h = ev.h
+        n1 = pb.N - 1
+        r1 = out[:n1]
+        # Reynolds rows M (Z' + w') + A(h) p, A(h) p without forming A
+        r1[:] = pb.disc.reynolds.stiffness_times_free(h, p_hd)
+        r1 += ev.zdot * self._m1_free
+        ws = self._w_slice
+        if ws is not None:
+            r1 += self._M_free @ ev.wdot
+            # wall rows w - K (p_hd + p_sf(h))
+            if pb.forces:
+                laws = ev.law_pressures(pb)
+                p_tot = p_hd + laws[0]
+                for value in laws[1:]:
+                    p_tot += value
+            else:
+                p_tot = p_hd
+            r2 = out[ws]
+            np.matmul(pb.K, p_tot, out=r2)
+            np.subtract(ev.w, r2, out=r2)
+        ab = self._apex_block
+        if ab is not None:
+            out[self._apex_i] = ab.k * (ev.Z - pb.cantilever.rest_height(pb.apex(ev.t))) - ev.force(pb)[0]
+        return out
 
     def jacobian(self, ev, a0) -> np.ndarray:
         """dR/dx + a0 dR/dx' (a0 the BDF coefficient of the newest state)."""
+        if self._fused:
+            return self._fused_jacobian(ev, a0)
         J = np.empty((self.size, self.size))
         for b in self.blocks:
             rows = self.slices[b.name]
             cols = b.jacobian(ev, a0, self)
             for other in self.blocks:
                 J[rows, self.slices[other.name]] = cols.get(other.name, 0.0)
+        return J
+
+    def _fused_jacobian(self, ev, a0) -> np.ndarray:
+        """The Jacobian of :meth:`_fused_residual`: the blocks' ``jacobian`` entries, written straight into
+        one matrix (no per-block temporaries), the Reynolds stiffness and its gap derivative from one pass
+        (:meth:`~afm_ehd.numerics.reynolds.ReynoldsDiscretisation.stiffness_pair`)."""
+        pb = self.pb
+        n1 = pb.N - 1
+        J = np.empty((self.size, self.size))
+        A, JA = pb.disc.reynolds.stiffness_pair(ev.h, ev.pressure(pb))
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        ws, ai = self._w_slice, self._apex_i
+        # Reynolds rows (PressureBlock.jacobian)
+        J[:n1, :n1] = A[:-1, :-1]
+        if ws is not None:
+            Jpw = J[:n1, ws]
+            np.multiply(self._M_free, a0, out=Jpw)
+            Jpw += JA[:-1]
+            Jpw[:, -1] += A[:-1, -1] * dpb_dh
+        if ai is not None:
+            J[:n1, ai] = a0 * self._m1_free + JA[:-1, :].sum(axis=1) + A[:-1, -1] * (dpb_dh + a0 * dpb_dv)
+        if ws is not None:
+            # wall rows (DeflectionBlock.jacobian): I - K S, the outer node's pressure through its gap
+            K = pb.K
+            S = ev.surface_stiffness(pb)
+            J[ws, :n1] = self._neg_K_free
+            Jww = J[ws, ws]
+            np.multiply(K, -S, out=Jww)
+            Jww.flat[::pb.N + 1] += 1.0
+            Jww[:, -1] -= K[:, -1] * dpb_dh
+            if ai is not None:
+                J[ws, ai] = -(K @ S) - K[:, -1] * (dpb_dh + a0 * dpb_dv)
+        if ai is not None:
+            # the cantilever's row (ApexBlock.jacobian)
+            ab = self._apex_block
+            dF_dp, dF_dw, dF_dZ = ab.force_gradient(ev, a0)
+            J[ai, :n1] = -dF_dp
+            if ws is not None:
+                J[ai, ws] = -dF_dw
+            J[ai, ai] = ab.k - dF_dZ
         return J
 
     def increment(self, dx) -> float:
@@ -409,3 +511,8 @@ class RelaxationBlock(_Block):
         q_new, q_pred = ev_new.parts["relaxation"], ev_pred.parts["relaxation"]
         self.seen = max(self.seen, float(np.abs(q_new).max()))
         return float(np.abs(q_new - q_pred).max()) / max(tol * max(1e-3 * w_sc, self.seen), ERROR_ATOL * w_sc)
+
+
+#: Block sets whose residual :meth:`System._fused_residual` writes in one piece.
+_FUSED_KINDS = frozenset({(PressureBlock,), (PressureBlock, DeflectionBlock), (PressureBlock, ApexBlock),
+                          (PressureBlock, DeflectionBlock, ApexBlock)})
