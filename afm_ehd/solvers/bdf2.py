@@ -65,6 +65,10 @@ class BDF2:
         self.dt = None
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
         self._rate_ok = True
+        self._t_scale = system.pb.motion.time_scale
+        # the base increment (each block over its scale) is |getrs' solution| (dx = -sol * scale): read off it,
+        # one op instead of three per iteration; a system with its own increment (ContactSystem) is asked
+        self._plain_increment = type(system).increment is System.increment
 
     def reset(self, t, x):
         self.hist = [(float(t), np.array(x, dtype=float))]
@@ -99,7 +103,10 @@ class BDF2:
             for m_, tm in enumerate(ts):
                 if m_ != j:
                     lj *= (t_new - tm) / (tj - tm)
-            acc = lj * pts[j][1] if acc is None else acc + lj * pts[j][1]  # (0 + a is a)
+            if acc is None:
+                acc = lj * pts[j][1]
+            else:  # (in place: the same sums as acc + lj * x_j, one array fewer)
+                acc += lj * pts[j][1]
         return acc
 
     def step(self, dt):
@@ -116,7 +123,7 @@ class BDF2:
         # within the system's memory, so a per-step bound would let the global
         # error grow with the number of steps (measured 4-50 x rtol); floored, since
         # the start's tiny steps carry little error
-        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / pb.motion.time_scale, _MIN_BUDGET_STEP))
+        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / self._t_scale, _MIN_BUDGET_STEP))
         # Newton stops well below the smallest step's error budget (in units of the
         # pressure and gap scales): a state converged only to a large step's budget
         # would show its Newton error in the next, smaller step's estimate, which then
@@ -129,9 +136,12 @@ class BDF2:
         a0, a_rest, order = self._coefficients(dt)
         self._coef_try = (a0, a_rest, order)
         x_pred = self._predict(t_new)
-        past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
-        xdot_const = sum(a * xp for a, xp in zip(a_rest, past))
+        # sum of a_i x_i over the past states ((0 + a) is a: the sum as sum() formed it)
+        xdot_const = a_rest[0] * self.hist[-1][1]
+        if order == 2:
+            xdot_const += a_rest[1] * self.hist[-2][1]
         scale = sysm.scale
+        plain_inc = self._plain_increment
         neg_scale = sysm.neg_scale  # (-sol) * scale is sol * (-scale) exactly
         # modified Newton: reuse the last factorisation while the BDF coefficient is
         # close to the one it was built with (REUSE_A0_CHANGE); refresh it once if that fails
@@ -145,7 +155,9 @@ class BDF2:
             worst_rate = 0.0
             ev_pred = None
             for it in range(_MAX_NEWTON):
-                ev = sysm.evaluate(t_new, x, a0 * x + xdot_const)
+                xdot = a0 * x
+                xdot += xdot_const
+                ev = sysm.evaluate(t_new, x, xdot)
                 if it == 0:
                     ev_pred = ev  # the predictor's state: the error estimate below compares with it
                 if not ev.hmin > 0.0:
@@ -153,21 +165,23 @@ class BDF2:
                 res = sysm.residual(ev)
                 if lu is None:
                     J = sysm.jacobian(ev, a0)
-                    J *= scale[None, :]  # (in place: a fresh matrix, the same products)
+                    J *= scale  # (in place: a fresh matrix, the same products; scale broadcasts along rows)
                     self.counts["jac"] += 1
                     # row equilibration: Reynolds rows and wall rows differ by many decades
-                    rows = 1.0 / np.abs(J).max(axis=1)
+                    # (max |J| as max(max J, -min J): the same value without an |J| copy of the matrix)
+                    rows = 1.0 / np.maximum(J.max(axis=1), -J.min(axis=1))
                     J *= rows[:, None]
                     lu = (linalg.lu_factor(J, overwrite_a=True, check_finite=False), rows)
                     self._lu = (lu, a0)
                 # LAPACK's getrs directly: what lu_solve calls, without its per-call checks
-                sol, info = _getrs(lu[0][0], lu[0][1], res * lu[1], overwrite_b=True)
+                res *= lu[1]  # (the residual is a fresh vector)
+                sol, info = _getrs(lu[0][0], lu[0][1], res, overwrite_b=True)
                 if info:  # pragma: no cover - only for malformed arguments
                     raise ValueError(f"LAPACK getrs: illegal argument {-info}")
                 dx = sol * neg_scale
-                x = x + dx
+                x = x + dx  # (a new vector: the predictor's Evaluation keeps viewing the old one)
                 self.counts["newton"] += 1
-                inc = sysm.increment(dx)
+                inc = float(np.abs(sol).max()) if plain_inc else sysm.increment(dx)
                 if not math.isfinite(inc):
                     break
                 # the remaining error of a linearly converging (modified) Newton iteration is
@@ -194,7 +208,8 @@ class BDF2:
         if not converged:
             self._lu = None
             return False, np.inf, None
-        self._xdot_try = a0 * x + xdot_const
+        self._xdot_try = xdot = a0 * x
+        xdot += xdot_const
         if len(self.hist) == 1:
             # first step after a (re)start: no history for an error estimate; it is
             # taken tiny (see advance_to) and accepted once Newton has converged

@@ -352,10 +352,11 @@ class System:
         r1 = out[:n1]
         # Reynolds rows M (Z' + w') + A(h) p, A(h) p without forming A
         r1[:] = pb.disc.reynolds.stiffness_times_free(h, p_hd)
-        r1 += ev.zdot * self._m1_free
         ws = self._w_slice
-        if ws is not None:
-            r1 += self._M_free @ ev.wdot
+        if ws is None:
+            r1 += ev.zdot * self._m1_free
+        else:
+            r1 += self._M_free @ (ev.wdot + ev.zdot)
             # wall rows w - K (p_hd + p_sf(h))
             if pb.forces:
                 laws = ev.law_pressures(pb)
