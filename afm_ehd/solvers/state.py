@@ -391,7 +391,8 @@ class System:
         (:meth:`~afm_ehd.numerics.reynolds.ReynoldsDiscretisation.stiffness_pair`)."""
         pb = self.pb
         n1 = pb.N - 1
-        J = np.empty((self.size, self.size))
+        # column-major, as LAPACK's getrf takes it: the factorisation then needs no transposed copy
+        J = np.empty((self.size, self.size), order="F")
         A, JA = pb.disc.reynolds.stiffness_pair(ev.h, ev.pressure(pb))
         dpb_dh, dpb_dv = ev.outer_derivatives(pb)
         ws, ai = self._w_slice, self._apex_i
