@@ -180,6 +180,27 @@ def test_edge_basis_deflection_matches_the_grid_operator(wall):
     assert np.max(np.abs(basis.matrix(r) @ coef - ref)) < 1e-7 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("wall", [ae.ElasticLayer(E, 0.45, 1e-6), ae.ElasticBilayer(E, 0.5, 0.5e-6, 10 * E, 0.3, 1e-6),
+                                  ae.ElasticHalfSpace(E, 0.3)], ids=["layer", "bilayer", "half-space"])
+def test_edge_basis_inside_parts_rebuild_its_matrix(wall):
+    """The parts that do not depend on the compliance, recombined with it, are the basis' matrix in the contact."""
+    from afm_ehd.numerics.contact_basis import EdgeBasis
+
+    a = 2e-6  # two layer thicknesses wide
+    basis = EdgeBasis(wall.response, a, 16, 2 * a)
+    r = a * np.linspace(0.0, 1.0, 9)
+    H, k, wk, J, T = basis.inside_parts(r)
+    estar = wall.response.plane_strain_modulus
+    if k is None:
+        assert wall.response.thickness is None
+        rebuilt = H / estar
+    else:
+        rebuilt = (H + J @ ((wk * (k * wall.response.compliance(k) * estar - 2.0))[:, None] * T)) / estar
+    np.testing.assert_allclose(rebuilt, basis.matrix(r), rtol=1e-12, atol=1e-14 * np.abs(basis.matrix(r)).max())
+    with pytest.raises(ValueError, match="within the contact"):
+        basis.inside_parts([1.01 * a])
+
+
 def test_equal_bilayer_is_the_single_layer():
     R = 5e-6
     single = contact_curve(ae.Sphere(R), ae.ElasticLayer(E, 0.4, 1e-6), [0.1e-6])

@@ -33,6 +33,34 @@ def test_table_reproduces_direct_solves_on_another_geometry(nu):
     assert laws.INDENTATION_LAWS["exact_layer"] is ExactLayerIndentation
 
 
+@pytest.mark.parametrize("nu", [0.5, 0.4999, 0.3, -0.9])
+def test_table_for_a_new_nu_reuses_the_basis_and_matches_the_direct_curve(nu):
+    # a fit that varies nu asks for a table per trial nu: it comes from the nu-independent parts of the same
+    # bases (_Family, ~3 ms) instead of contact_curve (~0.12 s); the two are the same linear algebra, so they agree
+    # to rounding (measured <= 1e-13), far inside the tables' 3e-7 against direct solves between nodes
+    from afm_ehd.solvers import layer_indentation as li
+
+    fast, direct = li._Table(nu), li._Table(nu, direct=True)
+    assert fast.stats is None and direct.stats is not None  # (fast: no fallback to the direct curve)
+    chi = np.linspace(0.0, direct.chi_max, 301)
+    np.testing.assert_allclose(fast.g(chi), direct.g(chi), rtol=1e-9)
+    np.testing.assert_allclose(fast.a_ratio(chi), direct.a_ratio(chi), rtol=1e-9)
+    assert fast.chi_max == pytest.approx(direct.chi_max, rel=1e-12)
+
+
+def test_table_falls_back_to_the_direct_curve_when_the_basis_check_fails(monkeypatch):
+    from afm_ehd.solvers import contact, layer_indentation as li
+
+    family = li._family()
+    assert family.solve(0.4) is not None
+    monkeypatch.setattr(contact, "MODES_RTOL", 0.0)  # every basis check fails
+    assert family.solve(0.4) is None
+    monkeypatch.undo()
+    monkeypatch.setattr(family, "solve", lambda nu: None)
+    table = li._Table(0.4)  # the direct curve, with its checks
+    assert table.stats is not None and table.stats.modes_error <= contact.MODES_RTOL
+
+
 def test_thick_layer_is_hertz_and_small_chi_is_dimitriadis():
     law = ExactLayerIndentation(R, E, 1e-2, 0.5)  # L = 2000 R: chi <= 2e-3 for delta up to 1 um
     d = np.linspace(1e-9, 1e-6, 7)

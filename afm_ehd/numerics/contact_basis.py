@@ -117,6 +117,7 @@ class EdgeBasis:
         self._g = np.exp(_log_gamma_ratio(n)) / math.sqrt(math.pi)
         self._lam = np.exp(2.0 * special.gammaln(n + 0.5) - 2.0 * special.gammaln(n + 1.0)) / 2.0
         self._rules = {}
+        self._quadrature_weights = {}  # span -> the wavenumber rule's own weights (before the compliance)
         self._span = max(float(span), self.a)
 
     # -- wavenumber rule of the remainder ------------------------------------------------
@@ -163,6 +164,7 @@ class EdgeBasis:
             basis = special.eval_jacobi(self._n[None, :], 0.0, -0.5, (1.0 - 2.0 * x * x)[:, None])
             tk = special.j0(np.outer(k, self.a * x)) @ (wq[:, None] * basis)
         self._rules[span] = (k, weight, tk)
+        self._quadrature_weights[span] = wk
         return self._rules[span]
 
     # -- the half-space part outside the contact ----------------------------------------------
@@ -233,6 +235,40 @@ class EdgeBasis:
             k, weight, tk = rule
             out += special.j0(np.outer(r, k)) @ (weight[:, None] * tk)
         return out
+
+    def inside_parts(self, r):
+        """The parts of :meth:`matrix` at radii ``r <= a`` that do not depend on the wall's compliance.
+
+        ``matrix(r) = (H + J @ ((wk (k C(k) E* - 2))[:, None] * T)) / E*``, with ``C`` the wall's compliance
+        [m/Pa] on the remainder's wavenumbers ``k`` [1/m] and ``E*`` its plane-strain modulus: a wall that
+        differs only in its Poisson ratio (or modulus) reuses ``H``, ``J``, ``T``, ``k`` and ``wk``, so a
+        family of contact solves costs one small product and solve each (:mod:`afm_ehd.solvers.layer_indentation`).
+
+        Returns
+        -------
+        H : (r.size, modes) array
+            The half-space part times E* [m].
+        k, wk : (nk,) arrays
+            The remainder's wavenumbers [1/m] and their quadrature weights [1/m] (None on a half-space).
+        J : (r.size, nk) array
+            ``J0(k r)`` (None on a half-space).
+        T : (nk, modes) array
+            The basis' Hankel transforms [m^2] (None on a half-space).
+        """
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        rho = r / self.a
+        if np.any(rho > 1.0):
+            raise ValueError(f"inside_parts takes radii within the contact (<= {self.a:.6g} m), got {float(r.max())!r}")
+        u = 1.0 - 2.0 * rho ** 2
+        H = 2.0 * self.a * self._lam[None, :] * special.eval_jacobi(self._n[None, :], 0.0, -0.5, u[:, None])
+        rule = self._rule(float(r.max()))
+        if rule is None:
+            return H, None, None, None, None
+        k, _, tk = rule
+        span = self._span
+        while span < float(r.max()):
+            span *= 2.0
+        return H, k, self._quadrature_weights[span], special.j0(np.outer(r, k)), tk
 
     def disc(self, r, c: float) -> np.ndarray:
         """Deflection [m/Pa] at radii ``r`` under a unit pressure on the disc ``r < c``."""
