@@ -134,6 +134,9 @@ class _Family:
             rhs = np.zeros((len(idx), modes + 1))
             rhs[:, :modes] = [-self.rows[i][8] for i in idx]
             self.groups.append((np.array(idx), modes, kidx, J, T, mat, rhs))
+        self.count = len(self.rows)
+        self.widest = float(radii[-1])
+        self.rows = None  # (their arrays live on in the groups)
 
     @staticmethod
     def _row(problem, a, modes):
@@ -165,7 +168,7 @@ class _Family:
         kernel = self.wk_all * (k * np.asarray(response.compliance(k), dtype=float) * estar - 2.0)
         sl = self.slices
         padded = np.r_[kernel, 0.0]
-        d, force = np.empty(len(self.rows)), np.empty(len(self.rows))
+        d, force = np.empty(self.count), np.empty(self.count)
         a = _A_OVER_L * _L_V
         for idx, modes, kidx, J, T, mat0, rhs in self.groups:
             mat = mat0.copy()
@@ -175,7 +178,7 @@ class _Family:
             force[idx] = 2.0 * math.pi * a[idx] ** 2 * sol[:, 0] * estar
         d2, f2 = self._solve_row(self.check, kernel[sl[-2]:])
         f2 *= estar
-        d_scale = max(abs(d[-1]), float(self.probe.height(self.rows[-1][1])), 1e-300)
+        d_scale = max(abs(d[-1]), float(self.probe.height(self.widest)), 1e-300)
         err = max(abs(f2 - force[-1]) / max(float(np.abs(force).max()), 1e-300), abs(d2 - d[-1]) / d_scale)
         return (d, force) if err <= MODES_RTOL else None
 
