@@ -119,7 +119,8 @@ def test_fit_recovers_E_and_the_contact_point_on_a_thin_layer():
 @pytest.mark.slow
 def test_nu_is_identifiable_on_a_thin_layer():
     # a thin layer separates E and nu (its stiffening depends on nu; a half-space gives only E / (1 - nu^2)):
-    # nu = 0.3 recovered from a start at 0.45 (one correction table per trial nu: about 40 tables, 2.6 s)
+    # nu = 0.3 recovered from a start at 0.45 (one correction table per trial nu: about 40 tables, ~3 ms each since
+    # they reuse the contact bases; 2.6 s before)
     curve = synthetic(ExactLayerIndentation(R, E, L, 0.3), noise=1e-12, depth=0.4e-6, baseline=0.0, n_far=500,
                       n_contact=500)
     with warnings.catch_warnings():
