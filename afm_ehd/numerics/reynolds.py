@@ -94,12 +94,6 @@ class ReynoldsDiscretisation:
             deriv[np.ix_(rows[p], g.panel_dofs[p])] = q.dbasis[p]
         return interp, deriv, q.weights_r.ravel()
 
-    @cached_property
-    def _at_points_stacked(self):
-        """:attr:`_at_points`' value and derivative maps stacked (2 P q, N): one product for many columns."""
-        interp, deriv, wr = self._at_points
-        return np.vstack([interp, deriv]), deriv.T.copy(), wr
-
     def mobility(self, gap_at_points):
         """Flow mobility ``h^3 f / 12 mu`` [m^3/(Pa s)] at the quadrature points (``f`` the slip flux
         factor of :mod:`afm_ehd.physics.slip`, 1 without slip): the one place it is written, shared by
@@ -123,18 +117,34 @@ class ReynoldsDiscretisation:
                          dgap: np.ndarray) -> np.ndarray:
         """``A(h) dp + (d(A(h) p)/dh) dh`` [m^3/s] for columns ``dp``, ``dh`` (N x m) without forming a matrix:
         the Reynolds rows' Jacobian times directions (the forward sensitivities' need)."""
-        both, deriv_t, wr = self._at_points_stacked
-        m = dpressure.shape[1]
-        at = both @ np.column_stack([gap, pressure, dpressure, dgap])  # values (first half) and slopes at points
-        n = wr.size
-        hq, dp_q = at[:n, 0], at[n:, 1]
+        return self.linearised_apply(self.linearisation(gap, pressure), dpressure, dgap)
+
+    @cached_property
+    def _sparse_maps(self):
+        """:attr:`_at_points`' maps as CSR matrices (each row holds one panel's nodes: ~1/30 of the dense
+        products' work on a default grid), and the derivative map's transpose."""
+        from scipy import sparse
+
+        interp, deriv, _ = self._at_points
+        return sparse.csr_matrix(interp), sparse.csr_matrix(deriv), sparse.csr_matrix(deriv.T)
+
+    def linearisation(self, gap: np.ndarray, pressure: np.ndarray) -> tuple:
+        """What :meth:`linearised_apply` needs of the state (gap and pressure, nodal): the weighted mobility
+        and its gap derivative times the pressure slope at the quadrature points, computed once per state."""
+        interp, deriv, _ = self._sparse_maps
+        wr = self._at_points[2]
+        hq = interp @ gap
+        dp_q = deriv @ pressure
         if self.slip is None:
             dmob = 3.0 * hq * hq / (12.0 * self.viscosity)
         else:
             dmob = slip_law.mobility_gap_derivative(hq, self.viscosity, *self.slip)
-        flux = (wr * self.mobility(hq))[:, None] * at[n:, 2:2 + m]
-        flux += (wr * dmob * dp_q)[:, None] * at[:n, 2 + m:]
-        return deriv_t @ flux
+        return (wr * self.mobility(hq))[:, None], (wr * dmob * dp_q)[:, None]
+
+    def linearised_apply(self, lin: tuple, dpressure: np.ndarray, dgap: np.ndarray) -> np.ndarray:
+        """``A(h) dp + (d(A(h) p)/dh) dh`` (N x m) at the state of ``lin`` (:meth:`linearisation`)."""
+        interp, deriv, deriv_t = self._sparse_maps
+        return deriv_t @ (lin[0] * (deriv @ dpressure) + lin[1] * (interp @ dgap))
 
     def stiffness(self, gap: np.ndarray) -> np.ndarray:
         """``A(h)`` [m^3/(Pa s)] for nodal gaps ``h`` [m]."""

@@ -41,7 +41,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, sparse
 
 from ..physics.surface_forces import unchecked
 from .static import surface_pressure
@@ -117,7 +117,9 @@ class Tangent:
         self.ops = dict(operator_derivatives or {})
         self._check()
         self.rows = {}  # output index -> (t, dF, dZ, d deflection) arrays over the parameters
+        self._w = self._z = None
         self.system = None
+        self._M = sparse.csr_matrix(pb.M)  # (banded: the tangent's products with it at every step)
         self.hist = []  # [(t, s)], newest last, at most 2
 
     # -- set-up ------------------------------------------------------------------------
@@ -154,16 +156,6 @@ class Tangent:
                 pairs = [(fp, fm) for fp, fm in zip(s.plus, s.minus) if fp != fm]
                 self._laws[n] = [(fp, fm, unchecked(fp, "pressure"), unchecked(fm, "pressure")) for fp, fm in pairs]
 
-    def _dK(self, name):
-        pb = self.pb
-        if name in self.ops:
-            return self.ops[name]
-        wall = pb.scene.wall
-        if name == "E":
-            return pb.K * (-1.0 / wall.youngs_modulus)
-        nu = wall.poisson_ratio
-        return pb.K * (-2.0 * nu / (1.0 - nu * nu))
-
     # -- explicit derivatives ------------------------------------------------------------
     def _law_derivative(self, name, h):
         """d p_sf / d theta at gaps h, and the far-field force's derivative (at h[-1])."""
@@ -177,154 +169,184 @@ class Tangent:
             dfar += pb.far_surface_force(fp, hb) - pb.far_surface_force(fm, hb)
         return dp / (2.0 * spec.step), dfar / (2.0 * spec.step)
 
-    def explicit(self, ev):
-        """``G_theta`` at ``ev`` (n x P) and the explicit force derivative (P,) at fixed x, x' and p_hd."""
-        pb, sysm = self.pb, self.system
-        sl = sysm.slices
-        G = np.zeros((sysm.size, len(self.names)))
-        dF = np.zeros(len(self.names))
+    # -- the tangent's linear operator -------------------------------------------------------
+    def explicit_parts(self, ev):
+        """The parameters' explicit residual derivatives at ``ev`` as the pieces :meth:`linear` adds in.
+
+        ``G_theta`` is never assembled column by column: each parameter's share enters the linearised rows
+        where the state's own perturbations do, so one product per operator serves the state and every
+        parameter (one Reynolds product, one K product, one W product per tangent iteration):
+
+        * ``dp_out`` (P,): the outer-node pressure's own change (the viscosity's p_b / mu);
+        * ``Y`` (N x P) or None: a pressure seen by the Reynolds stiffness only (the viscosity's -p / mu);
+        * ``X`` (N x P) or None: a pressure seen by the wall and the force (a law's d p_sf / d theta);
+        * ``XK`` (N x P) or None: seen by the wall only (E, a half-space's nu: ``dK p_tot = -K XK``);
+        * ``Gw`` (N x P) or None: wall rows given as such (operator derivatives: ``-dK p_tot``);
+        * ``dh`` (P,) or None: a shift of every gap (the offset of a prescribed apex);
+        * ``F`` (P,): the force's own change (far field); ``Gz`` (P,): the apex row's (offset, k).
+        """
+        pb = self.pb
+        P, N = len(self.names), pb.N
+        hb = float(ev.h[-1])
+        parts = {"dp_out": np.zeros(P), "Y": None, "X": None, "XK": None, "Gw": None, "dh": None,
+                 "F": np.zeros(P), "Gz": np.zeros(P)}
         p = ev.pressure(pb)
-        hb = ev.h[-1]
-        rp = sl["pressure"]
-        rw = sl.get("deflection")
-        ra = sl.get("apex")
         p_tot = None
         for j, name in enumerate(self.names):
             spec = self.specs[name]
             if isinstance(spec, LawParameter):
                 dp_sf, dfar = self._law_derivative(name, ev.h)
-                dF_law = float(pb.W @ dp_sf) + dfar
-                if rw is not None:
-                    G[rw, j] = -(pb.K @ dp_sf)
-                if ra is not None:
-                    G[ra, j] = -dF_law
-                dF[j] = dF_law
+                if parts["X"] is None:
+                    parts["X"] = np.zeros((N, P))
+                parts["X"][:, j] = dp_sf
+                parts["F"][j] = dfar
             elif name == "viscosity":
                 mu = pb.mu
-                G[rp, j] = -self._free_stiffness_times(ev)[:-1] / mu
-                if rw is not None:
-                    G[rw, j] = -pb.K[:, -1] * (p[-1] / mu)
-                far = pb.far_viscous_force(ev.zdot, hb) / mu
-                if ra is not None:
-                    G[ra, j] = -(pb.W[-1] * p[-1] / mu + far)
-                dF[j] = far
-            elif name in ("E", "nu") or name in self.ops:
+                if parts["Y"] is None:
+                    parts["Y"] = np.zeros((N, P))
+                parts["Y"][:, j] = p * (-1.0 / mu)
+                parts["dp_out"][j] = p[-1] / mu
+                parts["F"][j] = pb.far_viscous_force(ev.zdot, hb) / mu
+            elif name in self.ops:
                 if p_tot is None:
                     p_tot = p + (ev.surface_pressure(pb) if pb.forces else 0.0)
-                G[rw, j] = -(self._dK(name) @ p_tot)
+                if parts["Gw"] is None:
+                    parts["Gw"] = np.zeros((N, P))
+                parts["Gw"][:, j] = -(self.ops[name] @ p_tot)
+            elif name in ("E", "nu"):
+                if p_tot is None:
+                    p_tot = p + (ev.surface_pressure(pb) if pb.forces else 0.0)
+                if parts["XK"] is None:
+                    parts["XK"] = np.zeros((N, P))
+                wall = pb.scene.wall
+                nu = wall.poisson_ratio
+                # dK/dE = -K / E, dK/dnu = -K 2 nu / (1 - nu^2) (half-space): -dK p_tot = -K (c p_tot)
+                c = 1.0 / wall.youngs_modulus if name == "E" else 2.0 * nu / (1.0 - nu * nu)
+                parts["XK"][:, j] = -c * p_tot
             elif name == "offset":
-                if ra is not None:
-                    G[ra, j] = -pb.cantilever.spring_constant
-                else:  # the prescribed apex moves: d/dZ of the rows at fixed Z'
-                    G[:, j] = self._gap_shift(ev)
+                if "apex" in self.system.slices:
+                    parts["Gz"][j] = -pb.cantilever.spring_constant
+                else:  # the prescribed apex moves: every gap by one at fixed Z'
+                    parts["dh"] = np.zeros(P)
+                    parts["dh"][j] = 1.0
             elif name == "spring_constant":
-                G[ra, j] = ev.Z - pb.cantilever.rest_height(pb.apex(ev.t))
-        return G, dF
+                parts["Gz"][j] = ev.Z - pb.cantilever.rest_height(pb.apex(ev.t))
+        return parts
 
-    def _free_stiffness_times(self, ev):
-        """``A(h) [p_free, 0]``: the Reynolds flux of the free pressures alone."""
-        p0 = ev.pressure(self.pb).copy()
-        p0[-1] = 0.0
-        return self.pb.disc.reynolds.stiffness_times(ev.h, p0)
+    def _consts(self, ev):
+        """Scalars of ``ev`` the linearised rows share (outer pressure, far field, surface stiffness)."""
+        pb = self.pb
+        hb = float(ev.h[-1])
+        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
+        far_dh, far_v = pb.far_viscous_force_derivatives(ev.zdot, hb)
+        Sv = None
+        if pb.forces:
+            Sv = ev.surface_stiffness(pb)
+            if pb.far is None:  # Derjaguin: d/dh_b of 2 pi R W(h_b) is -2 pi R p_sf(h_b)
+                far_dh = far_dh - 2.0 * math.pi * pb.R * float(ev.surface_pressure(pb)[-1])
+            else:
+                far_dh = far_dh + pb.far_surface_stiffness(hb)
+        return dpb_dh, dpb_dv, far_dh, far_v, Sv, pb.disc.reynolds.linearisation(ev.h, ev.pressure(pb))
 
-    def _outer_column(self, ev):
-        """``A(h)[:, -1]``, the Reynolds matrix's column of the outer node (no matrix formed)."""
-        e = np.zeros(self.pb.N)
-        e[-1] = 1.0
-        return self.pb.disc.reynolds.stiffness_times(ev.h, e)
+    def _perturbation(self, ev, S, Sdot, parts, consts):
+        """(dp, dh, dzdot, q, u) of the state derivative S (n x P), its rate Sdot and the explicit parts:
+        the nodal pressure, gap and apex-rate derivatives, ``q = dp + p_sf' dh`` (the total pressure the wall
+        feels) and ``u`` the force's (q plus the laws' own change)."""
+        sl = self.system.slices
+        dpb_dh, dpb_dv, _, _, Sv, _ = consts
+        P = S.shape[1]
+        N = self.pb.N
+        if self._w is not None:
+            dh = S[self._w].copy()
+            if self._z is not None:
+                dh += S[self._z]
+        elif self._z is not None:
+            dh = np.repeat(S[self._z], N, axis=0)
+        else:
+            dh = np.zeros((N, P))
+        if self._z is not None:
+            dzdot = Sdot[self._z][0]
+        else:
+            dzdot = np.zeros(P)
+        if parts is not None and parts["dh"] is not None:
+            dh += parts["dh"][None, :]
+        dp = np.empty((N, P))
+        dp[:-1] = S[sl["pressure"]]
+        dp[-1] = dpb_dh * dh[-1] + dpb_dv * dzdot
+        if parts is not None:
+            dp[-1] += parts["dp_out"]
+        q = dp if Sv is None else dp + Sv[:, None] * dh
+        u = q if parts is None or parts["X"] is None else q + parts["X"]
+        return dp, dh, dzdot, q, u
 
-    def _gap_shift(self, ev):
-        """d G / d Z at fixed state and Z' (every gap moved by one): the residual's response to an apex shift."""
+    def _force_of(self, dh, dzdot, u, parts, consts):
+        _, _, far_dh, far_v, _, _ = consts
+        dF = self.pb.W @ u + far_dh * dh[-1] + far_v * dzdot
+        return dF if parts is None else dF + parts["F"]
+
+    def linear(self, ev, S, Sdot, parts=None, consts=None, force=False):
+        """``G_x S + G_x' Sdot`` (n x P), plus ``G_theta`` with the explicit ``parts`` (:meth:`explicit_parts`);
+        with ``force`` also the total force derivative (P,)."""
         pb, sysm = self.pb, self.system
         sl = sysm.slices
-        A = ev.stiffness(pb)
-        dpb_dh, _ = ev.outer_derivatives(pb)
-        JA = pb.disc.reynolds.stiffness_gap_derivative(ev.h, ev.pressure(pb))
-        out = np.zeros(sysm.size)
-        out[sl["pressure"]] = JA[:-1, :].sum(axis=1) + A[:-1, -1] * dpb_dh
-        if "deflection" in sl:
-            S = ev.surface_stiffness(pb)
-            out[sl["deflection"]] = -(pb.K @ S) - pb.K[:, -1] * dpb_dh
-        return out
+        if consts is None:
+            consts = self._consts(ev)
+        dp, dh, dzdot, q, u = self._perturbation(ev, S, Sdot, parts, consts)
+        out = np.empty_like(S)
+        if self._w is not None:
+            rate = Sdot[self._w] + dzdot[None, :] if self._z is not None else Sdot[self._w]
+        else:
+            rate = np.repeat(dzdot[None, :], pb.N, axis=0)
+        dpr = dp if parts is None or parts["Y"] is None else dp + parts["Y"]
+        out[sl["pressure"]] = (self._M @ rate + pb.disc.reynolds.linearised_apply(consts[5], dpr, dh))[:-1]
+        if self._w is not None:
+            v = u if parts is None or parts["XK"] is None else u + parts["XK"]
+            wall = S[self._w] - pb.K @ v
+            if parts is not None and parts["Gw"] is not None:
+                wall += parts["Gw"]
+            out[self._w] = wall
+        dF = None
+        if force or self._z is not None:
+            dF = self._force_of(dh, dzdot, u, parts, consts)
+        if self._z is not None:
+            row = pb.cantilever.spring_constant * S[self._z][0] - dF
+            if parts is not None:
+                row += parts["Gz"]
+            out[self._z] = row
+        return (out, dF) if force else out
+
+    def explicit(self, ev):
+        """``G_theta`` at ``ev`` (n x P) and the explicit force derivative (P,) at fixed x, x' and p_hd."""
+        Z = np.zeros((self.system.size, len(self.names)))
+        return self.linear(ev, Z, Z, self.explicit_parts(ev), force=True)
 
     def rate_times(self, ev, V):
         """``G_x' V`` (n x P): the residual's derivative along the rates (the blocks' a0 terms)."""
-        pb, sysm = self.pb, self.system
-        sl = sysm.slices
-        out = np.zeros_like(V)
-        rp = sl["pressure"]
-        if "deflection" in sl:
-            out[rp] += pb.M[:-1, :] @ V[sl["deflection"]]
-        if "apex" in sl:
-            _, dpb_dv = ev.outer_derivatives(pb)
-            vZ = V[sl["apex"]][0]
-            out[rp] += np.outer(pb.m1[:-1] + self._outer_column(ev)[:-1] * dpb_dv, vZ)
-            if "deflection" in sl:
-                out[sl["deflection"]] += np.outer(-pb.K[:, -1] * dpb_dv, vZ)
-            _, far_v = pb.far_viscous_force_derivatives(ev.zdot, ev.h[-1])
-            out[sl["apex"]] += -(pb.W[-1] * dpb_dv + far_v) * vZ
-        return out
-
-    # -- the force -----------------------------------------------------------------------
-    def force_derivative(self, ev, dp_hd, dh, dzdot, dF_explicit):
-        """Total d F / d theta (P,) from the pressure, gap and rate derivatives (N x P, N x P, P)."""
-        pb = self.pb
-        hb = float(ev.h[-1])
-        far_dh, far_v = pb.far_viscous_force_derivatives(ev.zdot, hb)
-        dF = pb.W @ dp_hd + far_dh * dh[-1] + far_v * dzdot + dF_explicit
-        if pb.forces:
-            S = ev.surface_stiffness(pb)
-            if pb.far is None:
-                far_ss = -2.0 * math.pi * pb.R * float(surface_pressure(pb.forces, np.array([hb]))[0])
-            else:
-                far_ss = pb.far_surface_stiffness(hb)
-            dF = dF + pb.W @ (S[:, None] * dh) + far_ss * dh[-1]
-        return dF
-
-    def _state_derivatives(self, ev, S, Sdot, explicit=True):
-        """(d p_hd, d h, d Z') (N x P, N x P, P) of the state derivative S and its rate Sdot at ev;
-        ``explicit``: with the parameters' own share (the outer pressure's mu, the prescribed offset)."""
-        pb, sl = self.pb, self.system.slices
-        P = S.shape[1]
-        dh = np.zeros((pb.N, P))
-        dzdot = np.zeros(P)
-        if "deflection" in sl:
-            dh += S[sl["deflection"]]
-        if "apex" in sl:
-            dh += S[sl["apex"]][0][None, :]
-            dzdot = Sdot[sl["apex"]][0].copy()
-        elif explicit and "offset" in self.names:
-            dh[:, self.names.index("offset")] += 1.0
-        dpb_dh, dpb_dv = ev.outer_derivatives(pb)
-        dp = np.empty((pb.N, P))
-        dp[:-1] = S[sl["pressure"]]
-        dp[-1] = dpb_dh * dh[-1] + dpb_dv * dzdot
-        if explicit and "viscosity" in self.names:
-            dp[-1, self.names.index("viscosity")] += ev.pressure(pb)[-1] / pb.mu
-        return dp, dh, dzdot
+        return self.linear(ev, np.zeros_like(V), V)
 
     def jacobian_times(self, ev, a0, V):
         """``(G_x + a0 G_x') V`` (n x P) without forming the Jacobian (:meth:`System.jacobian` times V)."""
-        pb, sysm = self.pb, self.system
-        sl = sysm.slices
-        Vdot = a0 * V
-        dp, dh, dzdot = self._state_derivatives(ev, V, Vdot, explicit=False)
-        out = np.empty_like(V)
-        rate = np.zeros((pb.N, V.shape[1]))
-        if "deflection" in sl:
-            rate += Vdot[sl["deflection"]]
-        if "apex" in sl:
-            rate += dzdot[None, :]
-        out[sl["pressure"]] = (pb.M @ rate + pb.disc.reynolds.linearised_times(ev.h, ev.pressure(pb), dp, dh))[:-1]
-        if "deflection" in sl:
-            S = ev.surface_stiffness(pb)
-            out[sl["deflection"]] = V[sl["deflection"]] - pb.K @ (dp + S[:, None] * dh)
-        if "apex" in sl:
-            dF = self.force_derivative(ev, dp, dh, dzdot, 0.0)
-            out[sl["apex"]] = pb.cantilever.spring_constant * V[sl["apex"]] - dF[None, :]
-        return out
+        return self.linear(ev, V, a0 * V)
+
+    def force_derivative(self, ev, S, Sdot, parts):
+        """Total d F / d theta (P,) of the state derivative S, its rate Sdot and the explicit parts."""
+        consts = self._consts(ev)
+        _, dh, dzdot, _, u = self._perturbation(ev, S, Sdot, parts, consts)
+        return self._force_of(dh, dzdot, u, parts, consts)
 
     # -- the run loop's calls ------------------------------------------------------------
+    @property
+    def system(self):
+        return self._system
+
+    @system.setter
+    def system(self, system):
+        self._system = system
+        if system is not None:
+            self._w = system.slices.get("deflection")
+            self._z = system.slices.get("apex")
+            self._inv_scale = 1.0 / system.scale[:, None]
+
     def _factor(self, ev, a0):
         sysm = self.system
         J = sysm.jacobian(ev, a0) * sysm.scale[None, :]
@@ -338,21 +360,26 @@ class Tangent:
         """The initial state's derivative: ``G_x s0 = -G_theta`` at the initial rate (see module notes)."""
         self.system = system
         ev = system.evaluate(t, x, xdot)
-        G, _ = self.explicit(ev)
+        parts = self.explicit_parts(ev)
+        Z = np.zeros((system.size, len(self.names)))
+        G = self.linear(ev, Z, Z, parts)
         S = self._solve(self._factor(ev, 0.0), -G)
         self.hist = [(float(t), S)]
-        self._last = (ev, S, np.zeros_like(S), None)
+        self._last = (ev, S, Z, parts)
 
     def _predict(self, t):
         """Lagrange extrapolation of S through the last (up to) three accepted points."""
-        pts = self.hist[-3:]
-        acc = 0.0
+        pts = self.hist
+        if len(pts) == 1:
+            return pts[0][1]
+        ts = [p[0] for p in pts]
+        acc = None
         for j, (tj, Sj) in enumerate(pts):
             lj = 1.0
-            for m_, (tm, _) in enumerate(pts):
+            for m_, tm in enumerate(ts):
                 if m_ != j:
                     lj *= (t - tm) / (tj - tm)
-            acc = acc + lj * Sj
+            acc = lj * Sj if acc is None else acc + lj * Sj
         return acc
 
     def accepted(self, t, x, xdot, coefficients, ev=None, lu=None):
@@ -366,30 +393,36 @@ class Tangent:
         a0, a_rest, order = coefficients
         if ev is None or ev.x is not x:
             ev = sysm.evaluate(t, x, xdot)
-        past = [self.hist[-1][1]] + ([self.hist[-2][1]] if order == 2 else [])
-        H = sum(a * s for a, s in zip(a_rest, past))
-        G, dF_explicit = self.explicit(ev)
-        rhs = G + self.rate_times(ev, H)
+        H = a_rest[0] * self.hist[-1][1]
+        if order == 2:
+            H += a_rest[1] * self.hist[-2][1]
+        parts = self.explicit_parts(ev)
+        consts = self._consts(ev)
         S = None
         if lu is not None and not self.exact:
-            S = self._iterate(ev, a0, rhs, lu, self._predict(t))
+            S = self._iterate(ev, a0, H, parts, consts, lu, self._predict(t))
         if S is None:
             self.counts["factorisations"] += 1
+            rhs = self.linear(ev, np.zeros_like(H), H, parts, consts)
             S = self._solve(self._factor(ev, a0), -rhs)
         self.hist = (self.hist + [(float(t), S)])[-3:]
-        self._last = (ev, S, a0 * S + H, dF_explicit)
+        self._last = (ev, S, a0 * S + H, parts, consts)
 
-    def _iterate(self, ev, a0, rhs, lu, S):
-        """Modified Newton on ``J S + rhs = 0`` with a stale factorisation; None if it does not converge."""
+    def _iterate(self, ev, a0, H, parts, consts, lu, S):
+        """Modified Newton on the tangent residual ``G_x S + G_x' (a0 S + H) + G_theta = 0`` with a stale
+        factorisation (one linearised evaluation per iteration); None if it does not converge."""
         scale = self.system.scale[:, None]
+        inv_scale = self._inv_scale
+        (lu_, piv), rows = lu
+        rows = rows[:, None]
         inc_prev = math.inf
         for it in range(_MAX_ITERATIONS):
-            res = self.jacobian_times(ev, a0, S) + rhs
-            dS = -scale * _getrs(lu[0][0], lu[0][1], res * lu[1][:, None])[0]
-            S = S + dS
+            res = self.linear(ev, S, a0 * S + H, parts, consts)
+            dS = scale * _getrs(lu_, piv, res * rows)[0]
+            S = S - dS
             self.counts["iterations"] += 1
-            size = np.abs(S / scale).max(axis=0)
-            inc = float((np.abs(dS / scale).max(axis=0) / np.where(size > 0, size, 1.0)).max())
+            size = np.abs(S * inv_scale).max(axis=0)
+            inc = float((np.abs(dS * inv_scale).max(axis=0) / np.where(size > 0, size, 1.0)).max())
             if not math.isfinite(inc):
                 return None
             if it == 0:
@@ -407,12 +440,10 @@ class Tangent:
 
     def record(self, i):
         """Store the outputs' derivatives at output sample ``i`` (the newest state)."""
-        ev, S, Sdot, dF_explicit = self._last
-        if dF_explicit is None:
-            _, dF_explicit = self.explicit(ev)
-        dp, dh, dzdot = self._state_derivatives(ev, S, Sdot)
-        dF = self.force_derivative(ev, dp, dh, dzdot, dF_explicit)
-        self._store(i, ev.t, dF, S)
+        ev, S, Sdot, parts = self._last[:4]
+        consts = self._last[4] if len(self._last) > 4 else self._consts(ev)
+        _, dh, dzdot, _, u = self._perturbation(ev, S, Sdot, parts, consts)
+        self._store(i, ev.t, self._force_of(dh, dzdot, u, parts, consts), S)
 
     def _store(self, i, t, dF, S):
         sl, names = self.system.slices, self.names
@@ -456,11 +487,14 @@ class Tangent:
         # the force is read at the deformed gap with the rigid-gap pressure (as the run records it)
         x = sysm.join(**{**parts, "deflection": w}) if "deflection" in sl else x_r
         ev = sysm.evaluate(t, x, np.zeros_like(x))
-        _, dF_explicit = self.explicit(ev)
-        dF = self.force_derivative(ev, dp, dh_r + dw, np.zeros(P), dF_explicit)
-        self._store(i, t, dF, S)
+        ev_parts = self.explicit_parts(ev)
+        consts = self._consts(ev)
+        dh = dh_r + dw
+        q = dp if consts[4] is None else dp + consts[4][:, None] * dh
+        u = q if ev_parts["X"] is None else q + ev_parts["X"]
+        self._store(i, t, self._force_of(dh, np.zeros(P), u, ev_parts, consts), S)
         self.hist = [(float(t), S)]
-        self._last = (ev, S, np.zeros_like(S), None)
+        self._last = (ev, S, np.zeros_like(S), ev_parts, consts)
 
     def result(self, res):
         """The :class:`Sensitivities` of the samples recorded (those of the Result ``res``)."""

@@ -47,6 +47,10 @@ CURVE_MIN_GAP_MARGIN = 0.8
 CURVE_REACH_MARGIN = 1.5
 #: Relative step of the pointwise difference of the surface-force laws in the model's Jacobian.
 LAW_STEP = 1e-6
+#: Runs of :meth:`ForceCurveModel.predict` after a Jacobian that carry the sensitivities: Levenberg-Marquardt
+#: asks for the Jacobian at the trial point it accepts, the first or (after a rejected one) a later one;
+#: beyond these a prediction is taken to be outside the minimiser (a profile, the analysis) and runs without.
+TRIAL_PREDICTIONS = 2
 
 
 class _CacheMemo:
@@ -172,10 +176,12 @@ class ForceCurveModel(FitModel):
         self._memo = _CacheMemo(self.cache, ctrl.resolution, ctrl.domain)
         self.evaluations = 0
         self.model_seconds = 0.0
-        # set by jacobian(): predict() then integrates the sensitivities with the state and keeps the last
-        # ones, which the minimiser's Jacobian call at the same point takes (see jacobian)
+        # set by jacobian(): the next TRIAL_PREDICTIONS runs of predict() integrate the sensitivities with the
+        # state and keep them, which the minimiser's Jacobian call at the same point takes (see jacobian)
         self._tangent_names = None
-        self._last_jacobian = None
+        self._trials_left = 0
+        self._last_jacobian = None  # ((key, names), data, J) of the last run with sensitivities
+        self._last_output = None  # (key, data, prediction) of the last run
 
     def __repr__(self):
         return (f"ForceCurveModel(radius={self.radius!r}, wall={self.wall!r}, surface_forces={self.terms.names!r}, "
@@ -231,12 +237,19 @@ class ForceCurveModel(FitModel):
         ValueError
             For a scene the parameters make impossible (apex below the wall).
         """
+        key = self._key(values)
+        last = self._last_output
+        if last is not None and last[0] == key and last[1] is data:
+            return last[2].copy()  # the minimiser asks again for the point whose Jacobian it just took
         names = self._tangent_names
-        if names is not None:
+        if names is not None and self._trials_left > 0:
+            self._trials_left -= 1
             out, J = self._run(values, data, names)
-            self._last_jacobian = (self._key(values, data, names), J)
-            return out
-        return self._run(values, data, None)[0]
+            self._last_jacobian = ((key, names), data, J)
+        else:
+            out, _ = self._run(values, data, None)
+        self._last_output = (key, data, out)
+        return out.copy()
 
     def _run(self, values, data, names):
         """(prediction, d prediction / d theta or None) at ``values`` (``names``: the parameters to differentiate)."""
@@ -266,8 +279,8 @@ class ForceCurveModel(FitModel):
         return out, J
 
     @staticmethod
-    def _key(values, data, names):
-        return (id(data), tuple(names), tuple(sorted((k, float(v)) for k, v in values.items())))
+    def _key(values):
+        return tuple(sorted((k, float(v)) for k, v in values.items()))
 
     def _tangent_specs(self, values, names):
         """The solver's parameter specs (:func:`~afm_ehd.solvers.sensitivity.simulate_sensitivities`) for ``names``."""
@@ -296,19 +309,24 @@ class ForceCurveModel(FitModel):
         differenced pointwise at a relative step :data:`LAW_STEP`. The initial (quasi-steady) state's rate
         is held fixed in the derivative (see the solver's notes).
 
-        Once called, :meth:`predict` integrates the sensitivities of these ``names`` with every run and
-        keeps the last, so the minimiser's Jacobian at a point it has just evaluated costs no run.
+        A run with sensitivities costs about 1.4 runs without: once this was called, the next
+        :data:`TRIAL_PREDICTIONS` runs of :meth:`predict` integrate the sensitivities of these ``names`` with
+        the state and keep the last, so the minimiser's Jacobian at a point it has just evaluated costs no run;
+        later predictions (a profile, the identifiability analysis) run without them until the next call.
         """
         names = tuple(names)
         if any(n not in self.parameter_names() for n in names):
             return None
         self._tangent_names = names
-        key = self._key(values, data, names)
-        if self._last_jacobian is not None and self._last_jacobian[0] == key:
-            J = self._last_jacobian[1]
+        self._trials_left = TRIAL_PREDICTIONS
+        key = (self._key(values), names)
+        last = self._last_jacobian
+        if last is not None and last[0] == key and last[1] is data:
+            J = last[2]
         else:
-            _, J = self._run(values, data, names)
-            self._last_jacobian = (key, J)
+            out, J = self._run(values, data, names)
+            self._last_jacobian = (key, data, J)
+            self._last_output = (key[0], data, out)
         idx = data.used
         return J[idx] / data.error[idx][:, None]
 
