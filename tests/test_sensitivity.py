@@ -191,3 +191,53 @@ def test_unsupported_parameters_are_refused():
         simulate_sensitivities(sc, ["A"], **OPTS)
     with pytest.raises(ValueError, match="LawParameter step"):
         LawParameter((), (), 0.0)
+
+
+def _moving_scene(v, cantilever, top=30e-9, bottom=15e-9, speed=50e-6):
+    """Moving from the first sample on (no rest): the quasi-steady start has a rate that depends on the
+    parameters; a soft wall close in and fast, so that rate matters (coupling number ~0.3 at the start)."""
+    t = np.linspace(0.0, (top - bottom) / speed, 9)
+    z = top - speed * t
+    wall = ae.ElasticHalfSpace(v["E"], v["nu"])
+    if cantilever:
+        return ae.Scene(ae.Sphere(R), ae.Fluid(v["mu"]), wall, ae.MeasuredMotion(t, z), _laws(v),
+                        cantilever=ae.Cantilever(v["k"], v["offset"]))
+    return ae.Scene(ae.Sphere(R), ae.Fluid(v["mu"]), wall, ae.MeasuredMotion(t, z + v["offset"]), _laws(v))
+
+
+def _compare_moving(keys, cantilever):
+    v = {**BASE, "E": 1e5}
+    opts = dict(rtol=1e-4, resolution="fast", samples=8)
+    memo = _CacheMemo(OperatorCache("fast", 1.0), "fast", 1.0)
+    errors = {}
+    with warnings.catch_warnings(), reuse_discretisations(memo):
+        warnings.simplefilter("ignore")
+        res, sens = simulate_sensitivities(_moving_scene(v, cantilever), {NAMES[k]: _spec(k, v) for k in keys},
+                                           **opts)
+        for k in keys:
+            h = STEPS[k] * (1e-9 if k == "offset" else v[k])
+            up = _output(ae.simulate(_moving_scene({**v, k: v[k] + h}, cantilever), **opts), cantilever)
+            down = _output(ae.simulate(_moving_scene({**v, k: v[k] - h}, cantilever), **opts), cantilever)
+            fd = (up - down) / (2.0 * h)
+            got = (sens.cantilever_deflection if cantilever else sens.force)[NAMES[k]]
+            errors[k] = float(np.abs(got - fd).max() / np.abs(fd).max())
+    return errors, res
+
+
+def test_steady_start_against_whole_runs():
+    """The quasi-steady start differentiated with its rate (the steady-state solve's own dependence on the
+    parameters): 3.3e-5 (E) and 3.5e-6 (offset) of the largest derivative against whole-run differences;
+    with the start's rate held fixed (the previous tangent) 0.21 and 0.19, 0.56 of the first sample's."""
+    errors, res = _compare_moving(("E", "offset"), False)
+    assert set(res.regime) == {"two-way"}
+    for k, e in errors.items():
+        assert e < 1e-3, (k, errors)
+
+
+@pytest.mark.slow
+def test_steady_start_on_a_cantilever_against_whole_runs():
+    """As above on a cantilever, every built-in kind of parameter (measured 4e-5 at most; the rate held
+    fixed: 0.08-0.21)."""
+    errors, _ = _compare_moving(("E", "mu", "offset", "A", "k"), True)
+    for k, e in errors.items():
+        assert e < 1e-3, (k, errors)

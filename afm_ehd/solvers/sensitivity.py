@@ -29,11 +29,17 @@ Parameters and their explicit residual derivatives ``G_theta`` (at fixed x, x'):
   prescribed apex height (``Z + offset``);
 * ``"spring_constant"``: the cantilever's k.
 
-The initial state is differentiated as the static state it solves
-(``G(t0, x0, v) = 0`` at fixed rate ``v``): exact for ``initial="rest"``; for
-``"steady"`` the rate's own dependence on theta is neglected, an error that
-is of the order of the start's coupling number and decays with the
-elastohydrodynamic relaxation (measured in the tests).
+The initial state is differentiated as the state it solves: at rest
+(``initial="rest"``, zero rate) ``G(t0, x0, 0) = 0``; the quasi-steady start
+(``"steady"``) together with its rate, which keeps ``dG/dt = 0`` along the
+motion (:meth:`Tangent._steady_start`; holding the rate fixed instead was off
+by up to 0.2 of the largest derivative on a soft wall moving from the start).
+
+Cost (bench_sensitivity.py): one tangent iteration per step is one linearised
+evaluation of the residual -- one Reynolds product on the quadrature points'
+sparse maps, one product with the wall operator, one with the force weights,
+for the state, its rate and every parameter's explicit share at once -- and one
+multi-right-hand-side solve with the integrator's factorisation.
 """
 from __future__ import annotations
 
@@ -357,15 +363,55 @@ class Tangent:
         return self.system.scale[:, None] * linalg.lu_solve(lu[0], rhs * lu[1][:, None], check_finite=False)
 
     def start(self, system, t, x, xdot):
-        """The initial state's derivative: ``G_x s0 = -G_theta`` at the initial rate (see module notes)."""
+        """The initial state's derivative: at rest (``xdot = 0``) ``G_x s0 = -G_theta``; a quasi-steady start
+        (a rate) with its rate's own dependence on theta (:meth:`_steady_start`)."""
         self.system = system
         ev = system.evaluate(t, x, xdot)
         parts = self.explicit_parts(ev)
-        Z = np.zeros((system.size, len(self.names)))
-        G = self.linear(ev, Z, Z, parts)
-        S = self._solve(self._factor(ev, 0.0), -G)
+        if np.any(xdot):
+            S, Sdot = self._steady_start(ev, parts)
+        else:
+            Sdot = np.zeros((system.size, len(self.names)))
+            S = self._solve(self._factor(ev, 0.0), -self.linear(ev, Sdot, Sdot, parts))
         self.hist = [(float(t), S)]
-        self._last = (ev, S, Z, parts)
+        self._last = (ev, S, Sdot, parts)
+
+    def _steady_start(self, ev, parts):
+        """``(s0, s0')`` of the quasi-steady start (:func:`.initial.initial_state`, ``initial="steady"``).
+
+        That state solves ``R(t0, x, v) = 0`` with ``v`` the rate that keeps it steady, ``dR/dt = 0`` along
+        ``(1, v)``; the latter is taken as the central difference ``Phi = [R(t0 + e, x + e v, v) - R(t0 - e,
+        x - e v, v)] / 2e`` (e = 1e-4 of the time scale, the step of the start's own rate iteration).
+        Both differentiated along theta give one linear system of twice the state's size,
+
+            G_x s + G_x' s' = -G_theta,
+            [G_x(+) (s + e s') + G_x'(+) s' + G_theta(+) - (the same at -)] / 2e = 0,
+
+        with the Jacobians at the three states formed and factorised once.
+        """
+        pb, sysm = self.pb, self.system
+        n, P = sysm.size, len(self.names)
+        t, x, v = ev.t, ev.x, ev.xdot
+        e = 1e-4 * pb.motion.time_scale
+        Z = np.zeros((n, P))
+        G0 = self.linear(ev, Z, Z, parts)
+        shifted = [sysm.evaluate(t + sgn * e, x + sgn * e * v, v) for sgn in (1.0, -1.0)]
+        Gs = [self.linear(evs, Z, Z, self.explicit_parts(evs)) for evs in shifted]
+        Jx, Jd = [], []
+        for evs in (ev, *shifted):
+            j0 = sysm.jacobian(evs, 0.0)
+            Jx.append(j0)
+            Jd.append(sysm.jacobian(evs, 1.0) - j0)  # (the blocks are linear in a0)
+        A = np.empty((2 * n, 2 * n))
+        A[:n, :n], A[:n, n:] = Jx[0], Jd[0]
+        A[n:, :n] = (Jx[1] - Jx[2]) / (2.0 * e)
+        A[n:, n:] = 0.5 * (Jx[1] + Jx[2]) + (Jd[1] - Jd[2]) / (2.0 * e)
+        rhs = -np.vstack([G0, (Gs[0] - Gs[1]) / (2.0 * e)])
+        cols = np.concatenate([sysm.scale, sysm.scale / pb.motion.time_scale])
+        A *= cols[None, :]
+        rows = 1.0 / np.abs(A).max(axis=1)
+        sol = cols[:, None] * linalg.solve(A * rows[:, None], rhs * rows[:, None], check_finite=False)
+        return sol[:n], sol[n:]
 
     def _predict(self, t):
         """Lagrange extrapolation of S through the last (up to) three accepted points."""
