@@ -68,7 +68,10 @@ class LawParameter:
     """A surface-force law parameter: the scene's laws at ``theta + step`` and ``theta - step``.
 
     ``plus`` and ``minus`` are tuples of laws in the scene's order, differing from
-    the scene's own only in this parameter; ``step`` [parameter unit] > 0.
+    the scene's own only in this parameter; ``step`` [parameter unit] > 0. The
+    derivative is ``(p(plus) - p(minus)) / (2 step)``; ``minus`` may be the scene's
+    own laws (a one-sided difference over ``2 step``), whose pressures each step
+    has already computed, so the difference then costs one law evaluation, not two.
     """
 
     plus: tuple
@@ -159,20 +162,27 @@ class Tangent:
         self._laws = {}
         for n, s in self.specs.items():
             if isinstance(s, LawParameter):
-                pairs = [(fp, fm) for fp, fm in zip(s.plus, s.minus) if fp != fm]
-                self._laws[n] = [(fp, fm, unchecked(fp, "pressure"), unchecked(fm, "pressure")) for fp, fm in pairs]
+                # a minus side that is the scene's own law (a one-sided difference) takes the pressure the
+                # step has already computed there (its index into the law pressures; None: evaluated)
+                self._laws[n] = [(fp, fm, unchecked(fp, "pressure"), i if fm == pb.forces[i] else None,
+                                  unchecked(fm, "pressure"))
+                                 for i, (fp, fm) in enumerate(zip(s.plus, s.minus)) if fp != fm]
 
     # -- explicit derivatives ------------------------------------------------------------
-    def _law_derivative(self, name, h):
-        """d p_sf / d theta at gaps h, and the far-field force's derivative (at h[-1])."""
+    def _law_derivative(self, name, ev):
+        """d p_sf / d theta at the gaps of ``ev``, and the far-field force's derivative (at the last node)."""
         spec = self.specs[name]
         pb = self.pb
-        dp = np.zeros_like(h)
+        h = ev.h
+        dp = None
         hb = float(h[-1])
         dfar = 0.0
-        for fp, fm, p_plus, p_minus in self._laws[name]:
-            dp += p_plus(h) - p_minus(h)
+        for fp, fm, p_plus, own, p_minus in self._laws[name]:
+            d = p_plus(h) - (ev.law_pressures(pb)[own] if own is not None else p_minus(h))
+            dp = d if dp is None else dp + d
             dfar += pb.far_surface_force(fp, hb) - pb.far_surface_force(fm, hb)
+        if dp is None:
+            dp = np.zeros_like(h)
         return dp / (2.0 * spec.step), dfar / (2.0 * spec.step)
 
     # -- the tangent's linear operator -------------------------------------------------------
@@ -201,7 +211,7 @@ class Tangent:
         for j, name in enumerate(self.names):
             spec = self.specs[name]
             if isinstance(spec, LawParameter):
-                dp_sf, dfar = self._law_derivative(name, ev.h)
+                dp_sf, dfar = self._law_derivative(name, ev)
                 if parts["X"] is None:
                     parts["X"] = np.zeros((N, P))
                 parts["X"][:, j] = dp_sf

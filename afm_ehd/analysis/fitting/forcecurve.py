@@ -45,7 +45,8 @@ __all__ = ["ForceCurveModel", "CURVE_MIN_GAP_MARGIN", "CURVE_REACH_MARGIN"]
 #: time step's cost grows with the node count while offsets move the gaps by little.
 CURVE_MIN_GAP_MARGIN = 0.8
 CURVE_REACH_MARGIN = 1.5
-#: Relative step of the pointwise difference of the surface-force laws in the model's Jacobian.
+#: Relative step of the (forward) pointwise difference of the surface-force laws in the model's Jacobian
+#: (truncation ~1e-6 of a derivative, round-off ~1e-10).
 LAW_STEP = 1e-6
 #: Runs of :meth:`ForceCurveModel.predict` after a Jacobian that carry the sensitivities: Levenberg-Marquardt
 #: asks for the Jacobian at the trial point it accepts, the first or (after a rejected one) a later one;
@@ -290,8 +291,8 @@ class ForceCurveModel(FitModel):
             if n in self.terms.parameter_names():
                 v = float(values[n])
                 h = LAW_STEP * (abs(v) if v != 0.0 else abs(float(probe.get(n, 1.0))))
-                specs[n] = LawParameter(self.terms.build({**values, n: v + h}), self.terms.build({**values, n: v - h}),
-                                        h)
+                # one-sided (the run's own laws as the minus side: one law evaluation per step, not two)
+                specs[n] = LawParameter(self.terms.build({**values, n: v + h}), self.terms.build(values), 0.5 * h)
             else:
                 specs[n] = None
                 if self.wall == "layer" and n in ("nu", "L"):
@@ -306,10 +307,10 @@ class ForceCurveModel(FitModel):
         difference of runs. E, nu (a half-space's), the viscosity, the offset and the spring constant in
         closed form; a layer's nu and L through the cached operator derivatives
         (:meth:`OperatorCache.deflection_derivatives`, ~1e-10); surface-force parameters through the laws
-        differenced pointwise at a relative step :data:`LAW_STEP`. The initial (quasi-steady) state's rate
-        is held fixed in the derivative (see the solver's notes).
+        differenced pointwise (forward) at a relative step :data:`LAW_STEP`; the initial (quasi-steady) state
+        with its rate (see the solver's notes).
 
-        A run with sensitivities costs about 1.4 runs without: once this was called, the next
+        A run with sensitivities costs more than one without (bench_sensitivity.py): once this was called, the next
         :data:`TRIAL_PREDICTIONS` runs of :meth:`predict` integrate the sensitivities of these ``names`` with
         the state and keep the last, so the minimiser's Jacobian at a point it has just evaluated costs no run;
         later predictions (a profile, the identifiability analysis) run without them until the next call.
