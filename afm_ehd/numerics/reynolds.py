@@ -121,8 +121,8 @@ class ReynoldsDiscretisation:
 
     @cached_property
     def _sparse_maps(self):
-        """:attr:`_at_points`' maps as CSR matrices (each row holds one panel's nodes: ~1/30 of the dense
-        products' work on a default grid), and the derivative map's transpose."""
+        """:attr:`_at_points`' maps as CSR matrices (a row holds one panel's nodes: 1/18 of the dense
+        entries on a default grid), and the derivative map's transpose."""
         from scipy import sparse
 
         interp, deriv, _ = self._at_points
