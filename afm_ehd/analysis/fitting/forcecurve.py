@@ -45,8 +45,13 @@ __all__ = ["ForceCurveModel", "CURVE_MIN_GAP_MARGIN", "CURVE_REACH_MARGIN"]
 #: time step's cost grows with the node count while offsets move the gaps by little.
 CURVE_MIN_GAP_MARGIN = 0.8
 CURVE_REACH_MARGIN = 1.5
-#: Relative step of the pointwise difference of the surface-force laws in the model's Jacobian.
+#: Relative step of the (forward) pointwise difference of the surface-force laws in the model's Jacobian
+#: (truncation ~1e-6 of a derivative, round-off ~1e-10).
 LAW_STEP = 1e-6
+#: Runs of :meth:`ForceCurveModel.predict` after a Jacobian that carry the sensitivities: Levenberg-Marquardt
+#: asks for the Jacobian at the trial point it accepts, the first or (after a rejected one) a later one;
+#: beyond these a prediction is taken to be outside the minimiser (a profile, the analysis) and runs without.
+TRIAL_PREDICTIONS = 2
 
 
 class _CacheMemo:
@@ -172,10 +177,12 @@ class ForceCurveModel(FitModel):
         self._memo = _CacheMemo(self.cache, ctrl.resolution, ctrl.domain)
         self.evaluations = 0
         self.model_seconds = 0.0
-        # set by jacobian(): predict() then integrates the sensitivities with the state and keeps the last
-        # ones, which the minimiser's Jacobian call at the same point takes (see jacobian)
+        # set by jacobian(): the next TRIAL_PREDICTIONS runs of predict() integrate the sensitivities with the
+        # state and keep them, which the minimiser's Jacobian call at the same point takes (see jacobian)
         self._tangent_names = None
-        self._last_jacobian = None
+        self._trials_left = 0
+        self._last_jacobian = None  # ((key, names), data, J) of the last run with sensitivities
+        self._last_output = None  # (key, data, prediction) of the last run
 
     def __repr__(self):
         return (f"ForceCurveModel(radius={self.radius!r}, wall={self.wall!r}, surface_forces={self.terms.names!r}, "
@@ -231,12 +238,19 @@ class ForceCurveModel(FitModel):
         ValueError
             For a scene the parameters make impossible (apex below the wall).
         """
+        key = self._key(values)
+        last = self._last_output
+        if last is not None and last[0] == key and last[1] is data:
+            return last[2].copy()  # the minimiser asks again for the point whose Jacobian it just took
         names = self._tangent_names
-        if names is not None:
+        if names is not None and self._trials_left > 0:
+            self._trials_left -= 1
             out, J = self._run(values, data, names)
-            self._last_jacobian = (self._key(values, data, names), J)
-            return out
-        return self._run(values, data, None)[0]
+            self._last_jacobian = ((key, names), data, J)
+        else:
+            out, _ = self._run(values, data, None)
+        self._last_output = (key, data, out)
+        return out.copy()
 
     def _run(self, values, data, names):
         """(prediction, d prediction / d theta or None) at ``values`` (``names``: the parameters to differentiate)."""
@@ -266,8 +280,8 @@ class ForceCurveModel(FitModel):
         return out, J
 
     @staticmethod
-    def _key(values, data, names):
-        return (id(data), tuple(names), tuple(sorted((k, float(v)) for k, v in values.items())))
+    def _key(values):
+        return tuple(sorted((k, float(v)) for k, v in values.items()))
 
     def _tangent_specs(self, values, names):
         """The solver's parameter specs (:func:`~afm_ehd.solvers.sensitivity.simulate_sensitivities`) for ``names``."""
@@ -277,8 +291,8 @@ class ForceCurveModel(FitModel):
             if n in self.terms.parameter_names():
                 v = float(values[n])
                 h = LAW_STEP * (abs(v) if v != 0.0 else abs(float(probe.get(n, 1.0))))
-                specs[n] = LawParameter(self.terms.build({**values, n: v + h}), self.terms.build({**values, n: v - h}),
-                                        h)
+                # one-sided (the run's own laws as the minus side: one law evaluation per step, not two)
+                specs[n] = LawParameter(self.terms.build({**values, n: v + h}), self.terms.build(values), 0.5 * h)
             else:
                 specs[n] = None
                 if self.wall == "layer" and n in ("nu", "L"):
@@ -293,22 +307,27 @@ class ForceCurveModel(FitModel):
         difference of runs. E, nu (a half-space's), the viscosity, the offset and the spring constant in
         closed form; a layer's nu and L through the cached operator derivatives
         (:meth:`OperatorCache.deflection_derivatives`, ~1e-10); surface-force parameters through the laws
-        differenced pointwise at a relative step :data:`LAW_STEP`. The initial (quasi-steady) state's rate
-        is held fixed in the derivative (see the solver's notes).
+        differenced pointwise (forward) at a relative step :data:`LAW_STEP`; the initial (quasi-steady) state
+        with its rate (see the solver's notes).
 
-        Once called, :meth:`predict` integrates the sensitivities of these ``names`` with every run and
-        keeps the last, so the minimiser's Jacobian at a point it has just evaluated costs no run.
+        A run with sensitivities costs more than one without (bench_sensitivity.py): once this was called, the next
+        :data:`TRIAL_PREDICTIONS` runs of :meth:`predict` integrate the sensitivities of these ``names`` with
+        the state and keep the last, so the minimiser's Jacobian at a point it has just evaluated costs no run;
+        later predictions (a profile, the identifiability analysis) run without them until the next call.
         """
         names = tuple(names)
         if any(n not in self.parameter_names() for n in names):
             return None
         self._tangent_names = names
-        key = self._key(values, data, names)
-        if self._last_jacobian is not None and self._last_jacobian[0] == key:
-            J = self._last_jacobian[1]
+        self._trials_left = TRIAL_PREDICTIONS
+        key = (self._key(values), names)
+        last = self._last_jacobian
+        if last is not None and last[0] == key and last[1] is data:
+            J = last[2]
         else:
-            _, J = self._run(values, data, names)
-            self._last_jacobian = (key, J)
+            out, J = self._run(values, data, names)
+            self._last_jacobian = (key, data, J)
+            self._last_output = (key[0], data, out)
         idx = data.used
         return J[idx] / data.error[idx][:, None]
 
