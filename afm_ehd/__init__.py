@@ -13,6 +13,7 @@ from ._version import __version__
 from .io import FileInUseError, OutOfSpaceError, OutputFileError, OutputLostError, read_result, write_result
 from .physics.adhesion import JKRAdhesion, MaugisDugdale
 from .physics.poisson_boltzmann import PoissonBoltzmann
+from .physics.poisson_boltzmann_electrolyte import PoissonBoltzmannElectrolyte
 from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
 from .physics.units import UnitWarning
@@ -33,7 +34,7 @@ __all__ = [
     "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
     "ViscoelasticHalfSpace", "ViscoelasticLayer", "KelvinVoigt", "Zener", "Prony", "PowerLaw",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "Hydration", "Solvation", "PolymerBrush",
-    "PoissonBoltzmann", "RetardedVanDerWaals", "lifshitz_hamaker",
+    "PoissonBoltzmann", "PoissonBoltzmannElectrolyte", "RetardedVanDerWaals", "lifshitz_hamaker",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",

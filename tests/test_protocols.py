@@ -124,6 +124,7 @@ LAW_CASES = {
     "double_layer": ae.DoubleLayer(-0.03, 1e-3),
     "double_layer_small_gap": ae.DoubleLayerSmallGap(0.01),
     "poisson_boltzmann": ae.PoissonBoltzmann(potential=-0.03, concentration=1e-3),
+    "poisson_boltzmann_electrolyte": ae.PoissonBoltzmannElectrolyte.salt((2, 1), 1e-3, potential=-0.03),
     "hydration": ae.Hydration(1e6, 0.3e-9),
     "solvation": ae.Solvation(1e6, 0.3e-9, 0.5e-9),
     "polymer_brush": ae.PolymerBrush(5e-9, 20e-9),

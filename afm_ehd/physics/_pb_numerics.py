@@ -469,13 +469,18 @@ class PressureTable:
     d_need : float, optional
         Smallest gap needed now: the initial panels entirely below it are solved only when a smaller gap is
         asked for (``error`` solves them too).
+    far : (float, float), optional
+        ``(amplitude, ratio)`` of the weak-overlap tail ``amplitude exp(-d)`` and of its relative error
+        ``~ ratio exp(-d)``, in place of the z:z salt's ``32 tanh(y1/4) tanh(y2/4)`` (other electrolytes).
     """
 
-    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48, d_need=None):
+    def __init__(self, solve, yinf1, yinf2, *, d_lo=1e-4, tol=1e-10, max_panels=48, d_need=None, far=None):
         g1, g2 = math.tanh(0.25 * yinf1), math.tanh(0.25 * yinf2)
         self.amplitude = 32.0 * g1 * g2
         # the weak-overlap error is ~ (y1/y2 + y2/y1) e^-d relative: start the tail where that is below tol
         ratio = 2.0 if g1 == 0.0 or g2 == 0.0 else abs(g1 / g2) + abs(g2 / g1)
+        if far is not None:  # another electrolyte's weak-overlap amplitude and error ratio (_pb_asymmetric)
+            self.amplitude, ratio = far
         self.d_hi = float(min(36.0, max(20.0, math.log(4.0 * ratio / tol))))
         self.d_lo = float(d_lo)
         self._solve, self._tol, self._max_panels = solve, tol, max_panels

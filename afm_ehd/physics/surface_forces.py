@@ -48,6 +48,7 @@ from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE
                         WATER_PERMITTIVITY)
 from .short_range import SHORT_RANGE_FORCES
 from .poisson_boltzmann import PoissonBoltzmann
+from .poisson_boltzmann_electrolyte import PoissonBoltzmannElectrolyte
 from .van_der_waals import RetardedVanDerWaals
 
 __all__ = [
@@ -56,6 +57,7 @@ __all__ = [
     "DoubleLayerSmallGap",
     "SURFACE_FORCES",
     "PoissonBoltzmann",
+    "PoissonBoltzmannElectrolyte",
     "RetardedVanDerWaals",
     "debye_length",
     "surface_force_from_dict",
@@ -341,7 +343,7 @@ def unchecked(law, method: str):
 #: Every surface-force law by its ``name``: the DLVO laws above and the short-range ones of :mod:`.short_range`.
 SURFACE_FORCES: dict[str, type] = {
     cls.name: cls for cls in (VanDerWaals, DoubleLayer, DoubleLayerSmallGap) + SHORT_RANGE_FORCES
-    + (PoissonBoltzmann, RetardedVanDerWaals)
+    + (PoissonBoltzmann, PoissonBoltzmannElectrolyte, RetardedVanDerWaals)
 }
 
 
@@ -378,7 +380,7 @@ def validate_surface_forces(forces, name: str = "surface_forces") -> tuple:
 def surface_force_from_dict(data: dict):
     """Rebuild a surface-force law from :meth:`to_dict` output."""
     data = dict(data)
-    for key in ("potential", "surface_charge", "regulation"):
+    for key in ("potential", "surface_charge", "regulation", "ions"):
         if isinstance(data.get(key), list):
             data[key] = tuple(data[key])
     return _checks.from_registry(SURFACE_FORCES, "law", data, "surface force law")

@@ -1,0 +1,524 @@
+"""Numerics of the nonlinear Poisson-Boltzmann plate problem for any electrolyte, in reduced units.
+
+A mixture of ions of valences ``z_i`` and bulk number densities ``n_i``
+(electroneutral: ``sum z_i n_i = 0``). Reduced units: the potential
+``y = e psi / k_B T`` (no valence in it), lengths in Debye lengths of the
+ionic strength, ``kappa^2 = e^2 sum z_i^2 n_i / (eps k_B T)``, the charge
+``s = e sigma / (eps k_B T kappa)`` and the pressure ``P = Pi / (k_B T sum z_i^2 n_i)``.
+With the weights ``w_i = n_i / sum z_j^2 n_j`` (``sum w_i z_i^2 = 1``)
+
+    y'' = G'(y),    G(y) = sum_i w_i (exp(-z_i y) - 1) >= 0,
+
+and the first integral ``G(y) - y'^2 / 2 = P`` is the same at every point of
+the gap (for a z:z salt ``G = (cosh z y - 1) / z^2``: the z:z law's units
+``z y`` and ``z^2 P``). Electroneutrality makes ``G(y) = sum w_i phi(z_i y)``
+with ``phi(x) = exp(-x) - 1 + x >= 0``: a sum of positive terms, evaluated
+without cancellation at small potentials. An isolated surface has
+``s = sign(y) sqrt(2 G(y))`` (Grahame's relation) and far out the
+Debye-Hueckel tail ``y ~ Y_eff exp(-x)``.
+
+Two solvers, both vectorised over gaps:
+
+* :class:`IdenticalPlates` -- identical surfaces. The midplane (``y' = 0``) fixes
+  ``P = G(y_m)``; the half-gap is ``int_{y_m}^{y_s} dy / sqrt(2 (G(y) - G(y_m)))``,
+  computed by composite Gauss-Legendre in ``u`` with ``y = y_m cosh u`` (which
+  removes the end singularity and is uniform as ``y_m -> 0``), to ~1e-15.
+  One parameter per state along the boundary-condition line; one bracketed
+  scalar root per gap.
+* :func:`collocation_pressure` -- two different surfaces: Chebyshev collocation
+  of ``y'' = G'(y)`` in ``w = tanh(q y / 4)`` (``q`` the largest valence) with
+  damped Newton and continuation in the potentials where Newton fails; the error
+  estimate is that of :mod:`._pb_numerics`' collocation.
+
+The pressure tables are :class:`._pb_numerics.PressureTable`, with the far-field
+amplitude ``2 Y_eff,1 Y_eff,2`` of this electrolyte.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import expit
+
+from ._pb_numerics import _batched_solve, _cheb
+
+__all__ = ["Electrolyte", "IdenticalPlates", "collocation_pressure", "DifferentPlates"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+#: Widest panel in u of the half-gap quadrature (16 nodes each: ~1e-15 relative, tested against mpmath).
+_PANEL = 2.0
+
+
+def _phi(x):
+    """``exp(-x) - 1 + x`` (>= 0), by its series where the plain form cancels."""
+    x = np.asarray(x, dtype=float)
+    series = x * x * (0.5 + x * (-1 / 6 + x * (1 / 24 + x * (-1 / 120 + x * (1 / 720 + x * (
+        -1 / 5040 + x * (1 / 40320 + x * (-1 / 362880 + x / 3628800))))))))
+    with np.errstate(over="ignore"):
+        return np.where(np.abs(x) < 0.1, series, np.expm1(-x) + x)
+
+
+def _psi(x):
+    """``phi(x) - x^2 / 2 = exp(-x) - 1 + x - x^2 / 2``, by its series (to x^17) where the plain form cancels."""
+    x = np.asarray(x, dtype=float)
+    series = np.zeros_like(x)
+    for k in range(17, 2, -1):
+        series = (series + (-1.0) ** k / math.factorial(k)) * x
+    series = series * x * x
+    with np.errstate(over="ignore"):
+        return np.where(np.abs(x) < 0.5, series, np.expm1(-x) + x - 0.5 * x * x)
+
+
+class Electrolyte:
+    """``G(y)`` of a mixture of ions and its derivatives (reduced units, see the module docstring).
+
+    Parameters
+    ----------
+    valences : sequence of int
+        ``z_i`` (nonzero).
+    densities : sequence of float
+        Bulk number densities ``n_i`` (> 0, any unit: only their ratios enter); electroneutral.
+    """
+
+    def __init__(self, valences, densities):
+        z = np.asarray(valences, dtype=float)
+        n = np.asarray(densities, dtype=float)
+        self.z = z
+        self.w = n / float(np.sum(z * z * n))
+        self.zmax = float(np.max(np.abs(z)))
+
+    def mirrored(self):
+        """The electrolyte with every valence reversed (``G(-y)``): a negative surface as a positive one."""
+        m = Electrolyte.__new__(Electrolyte)
+        m.z, m.w, m.zmax = -self.z, self.w, self.zmax
+        return m
+
+    def G(self, y):
+        y = np.asarray(y, dtype=float)
+        return np.sum(self.w * _phi(y[..., None] * self.z), axis=-1)
+
+    def dG(self, y):
+        """``G'(y) = -sum w z expm1(-z y)``: terms of one sign (that of y)."""
+        y = np.asarray(y, dtype=float)
+        with np.errstate(over="ignore"):
+            return np.sum(-self.w * self.z * np.expm1(-y[..., None] * self.z), axis=-1)
+
+    def d2G(self, y):
+        y = np.asarray(y, dtype=float)
+        with np.errstate(over="ignore"):
+            return np.sum(self.w * self.z * self.z * np.exp(-y[..., None] * self.z), axis=-1)
+
+    def increment(self, y0, D):
+        """``G(y0 + D) - G(y0)`` without cancellation: ``sum w e^{-z y0} phi(z D) + D G'(y0)``."""
+        y0 = np.asarray(y0, dtype=float)
+        D = np.asarray(D, dtype=float)
+        with np.errstate(over="ignore"):
+            curv = np.sum(self.w * np.exp(-y0[..., None] * self.z) * _phi(D[..., None] * self.z), axis=-1)
+        return curv + D * self.dG(y0)
+
+    def charge(self, y):
+        """Isolated-surface reduced charge ``sign(y) sqrt(2 G(y))`` (Grahame)."""
+        y = np.asarray(y, dtype=float)
+        return np.sign(y) * np.sqrt(2.0 * self.G(y))
+
+    def potential(self, s):
+        """Isolated-surface reduced potential of the reduced charge ``s`` (float): the inverse of :meth:`charge`."""
+        s = float(s)
+        if s == 0.0:
+            return 0.0
+        e = self if s > 0 else self.mirrored()
+        return math.copysign(float(e.inverse(np.array([0.5 * s * s]))[0]), s)
+
+    def capacitance(self, y):
+        """Isolated diffuse-layer capacitance ``ds/dy = G'(y) / sqrt(2 G(y))`` (float; 1 at y = 0)."""
+        y = float(y)
+        if abs(y) < 1e-8:
+            return 1.0 - y * float(np.sum(self.w * self.z ** 3)) / 3.0  # s = y (1 - m3 y / 6 + ...)
+        return float(self.dG(y) / math.copysign(math.sqrt(2.0 * float(self.G(y))), y))
+
+    def effective_potential(self, y):
+        """``Y_eff`` of the far-field tail ``y ~ Y_eff exp(-x)`` of an isolated surface at potential ``y`` (float).
+
+        ``Y_eff = y exp(-int_0^y (1/sqrt(2 G) - 1/t) dt)`` (for a z:z salt ``(4/z) tanh(z y / 4)``).
+        """
+        y = float(y)
+        if y == 0.0:
+            return 0.0
+        e = self if y > 0 else self.mirrored()
+        a = abs(y)
+
+        def f(t):  # 1/sqrt(2G) - 1/t = (t^2 - 2G) / (t r (t + r)), r = sqrt(2G), t^2 - 2G = -2 sum w psi(z t)
+            if t == 0.0:
+                return float(np.sum(e.w * e.z ** 3)) / 6.0
+            r = math.sqrt(2.0 * float(e.G(t)))
+            return -2.0 * float(np.sum(e.w * _psi(t * e.z))) / (t * r * (t + r))
+        cut = min(a, 2.0)
+        x, wts = np.polynomial.legendre.leggauss(40)     # smooth on [0, 2]: Gauss-Legendre to rounding
+        I = 0.5 * cut * sum(wi * f(0.5 * cut * (1.0 + xi)) for xi, wi in zip(x, wts))
+        if a > cut:  # 1/sqrt(2G) decays like exp(-|z| t / 2): panels of width 1, 20 nodes each
+            x, wts = np.polynomial.legendre.leggauss(20)
+            edges = np.linspace(cut, a, int(math.ceil(a - cut)) + 1)
+            t = (0.5 * (edges[:-1] + edges[1:])[:, None] + 0.5 * np.diff(edges)[:, None] * x[None, :]).ravel()
+            vals = (1.0 / np.sqrt(2.0 * e.G(t))).reshape(-1, x.size)
+            I += float(np.sum(0.5 * np.diff(edges) * (vals @ wts))) - math.log(a / cut)
+        return math.copysign(a * math.exp(I), y)
+
+    def inverse(self, P):
+        """The positive root ``y`` of ``G(y) = P`` (array, >= 0): Newton on ``ln G``, bracketed."""
+        P = np.asarray(P, dtype=float)
+        out = np.zeros_like(P)
+        pos = P > 0.0
+        if not np.any(pos):
+            return out
+        Pp = P[pos]
+        neg = self.z < 0  # counterions of a positive surface: G >= w_k phi(z_k y) >= w_k z_k^2 y^2 / 2
+        k = np.flatnonzero(neg)
+        wk, zk = self.w[k], np.abs(self.z[k])
+        hi = np.min(np.sqrt(2.0 * Pp[:, None] / (wk * zk * zk)), axis=1)
+        L = np.log(2.0 * Pp[:, None] / wk)  # phi(-x) >= e^x / 2 for x >= 2
+        hi = np.minimum(hi, np.min(np.where(L >= 2.0, L / zk, np.inf), axis=1))
+        lo = np.zeros_like(hi)
+        y = hi.copy()
+        lnP = np.log(Pp)
+        act = np.arange(y.size)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for _ in range(100):  # ln G is concave: Newton from above lands below the root, then climbs to it
+                ya, la, ha = y[act], lo[act], hi[act]
+                g = self.G(ya)
+                f = np.log(g) - lnP[act]
+                ha = np.where(f > 0, ya, ha)
+                la = np.where(f <= 0, ya, la)
+                yn = ya - f * g / self.dG(ya)
+                bad = ~np.isfinite(yn) | (yn < la) | (yn > ha)
+                yn = np.where(bad, 0.5 * (la + ha), yn)
+                y[act], lo[act], hi[act] = np.where(f == 0.0, ya, yn), la, ha
+                act = act[(np.abs(yn - ya) > 1e-15 * ya) & (f != 0.0)]
+                if act.size == 0:
+                    break
+        out[pos] = y
+        return out
+
+
+def half_gap(e, ym, eta):
+    """``int_{ym}^{ym + eta} dy / sqrt(2 (G(y) - G(ym)))`` (``ym > 0``, ``eta >= 0``; arrays).
+
+    With ``y = ym cosh u``: ``int_0^U ym sinh u du / sqrt(2 (G(y) - G(ym)))``, ``U = 2 asinh(sqrt(eta / 2 ym))``;
+    the integrand is smooth and bounded (-> 1 where the potential is small). Composite Gauss-Legendre, the
+    same number of panels (of width <= 2) for every point of a call.
+    """
+    ym = np.asarray(ym, dtype=float)
+    eta = np.asarray(eta, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        U = 2.0 * np.arcsinh(np.sqrt(0.5 * eta / ym))
+    ok = np.isfinite(U) & (eta > 0.0)
+    out = np.where(eta == 0.0, 0.0, np.inf)
+    m = np.where(ok, np.maximum(1, np.ceil(U / _PANEL)), 0).astype(int)
+    for mm in np.unique(m[ok]):   # the points with the same number of panels together
+        sel = np.flatnonzero(m == mm)
+        h = U[sel] / mm
+        u = h[:, None, None] * (np.arange(mm)[None, :, None] + 0.5 * (1.0 + _GL_X[None, None, :]))
+        ymb = np.broadcast_to(ym[sel][:, None, None], u.shape)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            R = ymb * np.sinh(u) / np.sqrt(2.0 * e.increment(ymb, 2.0 * ymb * np.sinh(0.5 * u) ** 2))
+        out[sel] = 0.5 * h * np.einsum("pjk,k->p", R, _GL_W)
+    return out
+
+
+def _sig(x):
+    return expit(x)
+
+
+class IdenticalPlates:
+    """Reduced pressure between two identical surfaces ``(yinf, p)`` in electrolyte ``e``, at any gaps.
+
+    The state is parametrised by ``xi`` along the boundary-condition line (xi -> -inf: the isolated
+    surface, infinite gap; xi -> +inf: contact). Constant potential: ``ym = yinf sigma(xi)``; otherwise the
+    surface potential's rise ``delta = ys - yinf`` (``delta_max sigma(xi)`` for a regulating surface, whose
+    charge falls to zero at contact; ``exp(xi)`` for constant charge). Then ``P = G(ys) - s^2/2`` (written
+    as an increment, without cancellation), ``ym = G^-1(P)`` and ``eta = ys - ym`` from
+    ``G(ys) - G(ys - eta) = s^2/2`` (Newton, monotone from below).
+    """
+
+    _GRID = np.arange(-36.0, 48.0 + 0.25, 0.5)
+
+    def __init__(self, e, yinf, p):
+        if yinf < 0:
+            e, yinf = e.mirrored(), -yinf
+        self.e, self.yinf, self.p = e, float(yinf), float(p)
+        self.sinf = float(e.charge(self.yinf))
+        self.g = e.capacitance(self.yinf)
+        self._samples = None
+
+    def state(self, xi):
+        """(ym, eta, P) at the parameter values ``xi`` (array)."""
+        e, Y, S, p = self.e, self.yinf, self.sinf, self.p
+        xi = np.asarray(xi, dtype=float)
+        if p == 1.0 and xi.size:  # delta = exp(xi): past xi ~ 6 the potentials overflow G (gaps below ~1e-30)
+            xi = np.minimum(xi, 6.0)
+        if p == 0.0:
+            ym = Y * _sig(xi)
+            eta = Y * _sig(-xi)
+            return ym, eta, e.G(ym)
+        if p == 1.0:
+            with np.errstate(over="ignore"):
+                delta = np.exp(xi)
+            s = np.full_like(xi, S)
+            P = e.increment(np.full_like(xi, Y), delta)
+        else:
+            c = self.g * (1.0 - p) / p
+            delta = (S / c) * _sig(xi)
+            s = S * _sig(-xi)
+            # P = [G(Y + delta) - G(Y)] - [(S - c delta)^2 - S^2] / 2
+            P = e.increment(np.full_like(xi, Y), delta) + c * delta * (S - 0.5 * c * delta)
+        ys = Y + delta
+        ym = e.inverse(P)
+        return ym, self._eta(ys, s, ym), P
+
+    def _eta(self, ys, s, ym):
+        """``eta`` with ``G(ys) - G(ys - eta) = s^2 / 2``: f concave increasing, Newton from below.
+
+        Where ``ym < ys / 2``, ``ys - ym`` has no cancellation and is used instead (near ym ~ 0, at large gaps,
+        ``ys - eta`` would lose ym's digits).
+        """
+        e = self.e
+        eta = ys - ym
+        act = np.flatnonzero(ym >= 0.5 * ys)
+        if act.size == 0:
+            return eta
+        yA, target = ys[act], 0.5 * s[act] ** 2
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            et = np.minimum(target / e.dG(yA), yA)
+            live = np.arange(act.size)
+            for _ in range(60):
+                ya, ea = yA[live], et[live]
+                f = -e.increment(ya, -ea) - target[live]
+                fp = e.dG(ya - ea)
+                step = -f / fp
+                ok = np.isfinite(step) & (fp > 0) & (step > 0)
+                et[live] = np.where(ok, np.minimum(ea + step, ya), ea)
+                live = live[ok & (step > 2e-16 * ea)]
+                if live.size == 0:
+                    break
+        eta[act] = et
+        return eta
+
+    def lngap(self, xi):
+        ym, eta, _ = self.state(xi)
+        with np.errstate(divide="ignore"):
+            return np.log(2.0 * half_gap(self.e, ym, eta))
+
+    def __call__(self, d):
+        """(P, error) at reduced gaps ``d`` (array, > 0); the error estimate is the quadrature's rounding."""
+        d = np.atleast_1d(np.asarray(d, dtype=float))
+        if self.yinf == 0.0:
+            return np.zeros_like(d), np.zeros_like(d)
+        if self._samples is None:
+            F = self.lngap(self._GRID)
+            F = np.where(np.isfinite(F), F, np.where(self._GRID < 0, np.inf, -np.inf))
+            self._samples = F
+        grid, F = self._GRID, self._samples
+        target = np.log(d)
+        k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
+        xi = _invert(self.lngap, grid, F, k, target)
+        P = self.state(xi)[2]
+        return P, 1e-14 * np.abs(P)
+
+
+def _invert(fun, grid, F, k, target, maxit=30):
+    """``x`` with ``fun(x) = target`` (arrays), ``fun`` decreasing, sampled as ``F`` on ``grid``; the target
+    bracketed by samples ``k``, ``k + 1``. Start: cubic Lagrange interpolation of x(F) on the samples
+    ``k - 1 .. k + 2`` (a Newton step with its slope second), then secant steps, bisection when one leaves the
+    bracket; only the points not yet done are evaluated."""
+    n = grid.size
+    lo, hi = grid[k].copy(), grid[k + 1].copy()
+    flo, fhi = F[k] - target, F[k + 1] - target
+    idx = np.clip(k[:, None] + np.arange(-1, 3)[None, :], 0, n - 1)
+    Fs, xs = F[idx], grid[idx]
+    x0 = np.zeros(k.shape)
+    dx = np.zeros(k.shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for i in range(4):
+            wgt = np.ones(k.shape)
+            dw = np.zeros(k.shape)
+            for m in range(4):
+                if m != i:
+                    wgt = wgt * (target - Fs[:, m]) / (Fs[:, i] - Fs[:, m])
+                    dw = dw + 1.0 / (target - Fs[:, m])
+            x0 = x0 + wgt * xs[:, i]
+            dx = dx + wgt * dw * xs[:, i]
+    good = np.isfinite(x0) & (x0 > lo) & (x0 < hi) & np.isfinite(flo) & np.isfinite(fhi)
+    x = np.where(good, x0, 0.5 * (lo + hi))
+    slope = np.where(good & np.isfinite(dx), dx, (hi - lo) / np.where(fhi != flo, fhi - flo, -1.0))
+    xp = np.full(k.shape, np.nan)
+    fp = np.full(k.shape, np.nan)
+    act = np.arange(k.size)
+    for it in range(maxit):
+        xa = x[act]
+        fa = fun(xa) - target[act]
+        l, h = lo[act], hi[act]
+        # the bracket (fun decreasing: f > 0 left of the root)
+        left = fa > 0
+        l = np.where(left, xa, l)
+        h = np.where(left, h, xa)
+        lo[act], hi[act] = l, h
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sec = xa - fa * (xa - xp[act]) / (fa - fp[act])
+            newton = xa - fa * slope[act]
+        xn = np.where(np.isfinite(sec), sec, newton)
+        bad = ~np.isfinite(xn) | (xn <= np.minimum(l, h)) | (xn >= np.maximum(l, h))
+        xn = np.where(bad, 0.5 * (l + h), xn)
+        xp[act], fp[act] = xa, fa
+        done = (fa == 0.0) | (np.abs(xn - xa) <= 1e-14 * (1.0 + np.abs(xa))) | (np.abs(fa) <= 1e-15)
+        x[act] = np.where((fa == 0.0) | (done & bad), xa, xn)  # a converged point keeps its last good iterate
+        act = act[~done]
+        if act.size == 0:
+            break
+    return x
+
+
+# -- two different surfaces: collocation --------------------------------------------------------------------
+
+def _line(e, yinf, p):
+    """``a s + b y = r`` of a surface ``(yinf, p)``."""
+    g = e.capacitance(yinf)
+    sinf = float(e.charge(yinf))
+    return p, (1.0 - p) * g, p * sinf + (1.0 - p) * g * yinf
+
+
+_COLLOCATION_RTOL = 1e-6
+_ABS_FLOOR = 1e-18
+_HOMOTOPY_START, _HOMOTOPY_STEP, _HOMOTOPY_MIN_STEP = 0.1, 0.1, 1e-3
+
+
+def collocation_pressure(e, d, surface1, surface2):
+    """Reduced pressure and error estimate between surfaces ``(yinf, p)`` at gaps ``d`` (Chebyshev collocation)."""
+    d = np.atleast_1d(np.asarray(d, dtype=float))
+    P = np.empty_like(d)
+    err = np.empty_like(d)
+    groups = [(d < 0.05, 16), ((d >= 0.05) & (d < 1.0), 24), ((d >= 1.0) & (d < 8.0), 40), (d >= 8.0, 56)]
+    for mask, deg in groups:
+        if np.any(mask):
+            P[mask], err[mask] = _solve_group(e, d[mask], surface1, surface2, deg)
+    redo = err > _COLLOCATION_RTOL * np.abs(P) + _ABS_FLOOR
+    if np.any(redo):
+        P[redo], err[redo] = _solve_group(e, d[redo], surface1, surface2, 96)
+    if not np.all(np.isfinite(err)):
+        bad = d[~np.isfinite(err)]
+        raise ArithmeticError(
+            f"Poisson-Boltzmann collocation did not converge for surfaces (y, p) = {tuple(surface1)}, "
+            f"{tuple(surface2)} at reduced gaps {bad[:3]} (Debye lengths), even by continuation in the potentials")
+    return P, err
+
+
+def _solve_group(e, d, surface1, surface2, n):
+    P, err, _, ok = _collocate(e, d, surface1, surface2, n)
+    for g in np.flatnonzero(~ok):
+        dg = d[g:g + 1]
+
+        def at(lam, w0=None):
+            return _collocate(e, dg, (lam * surface1[0], surface1[1]), (lam * surface2[0], surface2[1]), n, w0=w0)
+        lam, step = _HOMOTOPY_START, _HOMOTOPY_STEP
+        Pg, eg, w, okg = at(lam)
+        while okg[0] and lam < 1.0:
+            trial = min(1.0, lam + step)
+            Pt, et, wt, okt = at(trial, w)
+            if okt[0]:
+                lam, Pg, eg, w = trial, Pt, et, wt
+                step *= 1.5
+            else:
+                step *= 0.5
+                if step < _HOMOTOPY_MIN_STEP:
+                    break
+        converged = okg[0] and lam == 1.0
+        P[g], err[g] = Pg[0], (eg[0] if converged else np.inf)
+    return P, err
+
+
+def _collocate(e, d, surface1, surface2, n, maxit=100, w0=None):
+    """Newton on an ``n``-degree grid per gap, unknown ``w = tanh(q y / 4)``: (P, error, w, converged)."""
+    # in Y = q y the equation is Y'' = q G'(Y / q) =: F(Y) (sinh Y for a z:z salt with q = z); with
+    # Y = 4 atanh w: w'' (1 - w^2) + 2 w w'^2 = (1 - w^2)^2 F / 4
+    q = e.zmax
+    x01, D1, D2 = _cheb(n)
+    G = d.size
+    (y1, p1), (y2, p2) = surface1, surface2
+    lines = []
+    for y, p in ((y1, p1), (y2, p2)):
+        a, b, r = _line(e, y, p)
+        lines.append((a, b, q * r))   # a s_Y + b Y = q r with s_Y = q s
+    x = d[:, None] * x01[None, :]
+    g1, g2 = math.tanh(0.25 * q * y1), math.tanh(0.25 * q * y2)
+    if w0 is None:
+        w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))
+    else:
+        w = np.array(w0, dtype=float)
+    inv = 1.0 / d[:, None, None]
+    D1g = D1[None] * inv
+    D2g = D2[None] * inv * inv
+    idx = np.arange(n + 1)
+    J = np.empty((G, n + 1, n + 1))
+    res = np.empty((G, n + 1))
+    final = False
+    last = np.full(G, np.inf)
+    with np.errstate(all="ignore"):
+        for _ in range(maxit):
+            wc = w - w[:, :1]
+            w1 = np.einsum("gij,gj->gi", D1g, wc)
+            w2 = np.einsum("gij,gj->gi", D2g, wc)
+            om = 1.0 - w * w
+            Y = 4.0 * np.arctanh(w)
+            F = q * e.dG(Y / q)
+            Fp = e.d2G(Y / q)
+            res[:] = w2 * om + 2.0 * w * w1 * w1 - 0.25 * om * om * F
+            J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
+            # d/dw of -(1 - w^2)^2 F(Y) / 4 with dY/dw = 4 / (1 - w^2)
+            J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - om * Fp + w * om * F
+            for row, (a, b, r), sign in ((0, lines[0], -1.0), (n, lines[1], 1.0)):
+                wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
+                res[:, row] = sign * a * 4.0 * w1r / omr + b * 4.0 * np.arctanh(wr) - r
+                J[:, row, :] = (sign * a * 4.0 / omr)[:, None] * D1g[:, row, :]
+                J[:, row, row] += sign * a * 8.0 * w1r * wr / omr ** 2 + 4.0 * b / omr
+            step = _batched_solve(J, -res)
+            room = (1.0 - np.sign(step) * w) / np.maximum(np.abs(step), 1e-300)
+            factor = np.minimum(1.0, np.minimum(0.9 * np.min(room, axis=1),
+                                                0.5 / np.maximum(np.max(np.abs(step), axis=1), 1e-300)))
+            w = w + factor[:, None] * step
+            last = np.max(np.abs(step), axis=1)
+            failed = ~np.isfinite(last)
+            if np.all(failed):
+                break
+            biggest = float(np.max(last[~failed]))
+            if final:
+                break
+            final = biggest < 1e-7
+    w1 = np.einsum("gij,gj->gi", D1g, w - w[:, :1])
+    om = 1.0 - w * w
+    with np.errstate(all="ignore"):
+        y = 4.0 * np.arctanh(w) / q
+        v = 4.0 * w1 / om / q               # y'
+        Gy = e.G(y)
+        size = Gy + 0.5 * v * v
+        Pn = Gy - 0.5 * v * v
+    k = np.argmin(np.where(np.isfinite(size), size, np.inf), axis=1)
+    rows = np.arange(G)
+    coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
+    tail = np.max(coef, axis=1)
+    wk, w1k, omk = w[rows, k], w1[rows, k], om[rows, k]
+    with np.errstate(all="ignore"):
+        # the z:z estimate (reduced by 2 c0 kT, potentials q y) in these units: / q^2, and the growth of G
+        # beyond the sinh of a z:z salt at the node (its ratio of second derivatives)
+        grow = np.maximum(1.0, e.d2G(y[rows, k]) / np.cosh(q * y[rows, k]))
+        err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk ** 2 * (1.0 + n * n) / (q * q) * grow
+    ok = np.isfinite(last) & (last < 1e-7) & np.isfinite(Pn[rows, k]) & np.isfinite(err)
+    return Pn[rows, k], err, w, ok
+
+
+class DifferentPlates:
+    """Reduced pressure between two different surfaces in electrolyte ``e`` (collocation), as ``(P, error)``."""
+
+    def __init__(self, e, surface1, surface2):
+        self.e = e
+        self.surfaces = (tuple(surface1), tuple(surface2))
+
+    def __call__(self, d):
+        return collocation_pressure(self.e, d, *self.surfaces)
