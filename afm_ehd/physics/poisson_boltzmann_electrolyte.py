@@ -72,6 +72,18 @@ def _ions(value):
     return tuple(out)
 
 
+class _ZZ:
+    """Different surfaces in a z:z salt: :class:`._pb_numerics.DifferentSurfaces` in its units (``z y``, ``z^2 P``)."""
+
+    def __init__(self, z, surface1, surface2):
+        self.z = z
+        self._solver = _pb.DifferentSurfaces((z * surface1[0], surface1[1]), (z * surface2[0], surface2[1]))
+
+    def __call__(self, d):
+        P, err = self._solver(d)
+        return P / self.z ** 2, err / self.z ** 2
+
+
 @dataclass(frozen=True)
 class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
     """Nonlinear Poisson-Boltzmann double-layer pressure of two plates in any electrolyte (mixture of ions).
@@ -256,6 +268,8 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
         if solver is None:
             if self.symmetric:
                 solver = _pba.IdenticalPlates(self._e, self._y[0], self.regulation[0])
+            elif len({abs(z) for z, _ in self.ions}) == 1:  # a z:z salt: the z:z law's first integral, its units
+                solver = _ZZ(int(self._e.zmax), (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]))
             else:
                 solver = _pba.DifferentPlates(self._e, (self._y[0], self.regulation[0]),
                                               (self._y[1], self.regulation[1]))
@@ -274,8 +288,9 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
             need = float(np.min(d)) if d is not None and np.size(d) else None
             Y1, Y2 = self._Y
             ratio = 2.0 if Y1 == 0.0 or Y2 == 0.0 else abs(Y1 / Y2) + abs(Y2 / Y1)
-            # the asymmetric salt's next far-field term ~ m3 Y e^-x (m3 = sum w z^3): a like relative error
-            ratio += abs(float(np.sum(self._e.w * self._e.z ** 3))) * (abs(Y1) + abs(Y2))
+            # an asymmetric salt's next far-field term is resonant, ~ m3 Y d e^-d relative (m3 = sum w z^3):
+            # taken at d ~ 30, where the tail starts
+            ratio += 30.0 * abs(float(np.sum(self._e.w * self._e.z ** 3))) * (abs(Y1) + abs(Y2))
             table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE,
                                       d_need=need, far=(2.0 * Y1 * Y2, ratio))
             object.__setattr__(self, "_table", table)
