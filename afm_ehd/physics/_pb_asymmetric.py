@@ -45,8 +45,10 @@ from ._pb_numerics import _batched_solve, _cheb
 __all__ = ["Electrolyte", "IdenticalPlates", "collocation_pressure", "DifferentPlates"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL40_X, _GL40_W = np.polynomial.legendre.leggauss(40)
+_GL20_X, _GL20_W = np.polynomial.legendre.leggauss(20)
 #: Widest panel in u of the half-gap quadrature (16 nodes each: ~1e-15 relative, tested against mpmath).
-_PANEL = 2.0
+_PANEL = 4.0
 
 
 def _phi(x):
@@ -148,19 +150,15 @@ class Electrolyte:
         a = abs(y)
 
         def f(t):  # 1/sqrt(2G) - 1/t = (t^2 - 2G) / (t r (t + r)), r = sqrt(2G), t^2 - 2G = -2 sum w psi(z t)
-            if t == 0.0:
-                return float(np.sum(e.w * e.z ** 3)) / 6.0
-            r = math.sqrt(2.0 * float(e.G(t)))
-            return -2.0 * float(np.sum(e.w * _psi(t * e.z))) / (t * r * (t + r))
+            r = np.sqrt(2.0 * e.G(t))
+            return -2.0 * np.sum(e.w * _psi(t[:, None] * e.z), axis=1) / (t * r * (t + r))
         cut = min(a, 2.0)
-        x, wts = np.polynomial.legendre.leggauss(40)     # smooth on [0, 2]: Gauss-Legendre to rounding
-        I = 0.5 * cut * sum(wi * f(0.5 * cut * (1.0 + xi)) for xi, wi in zip(x, wts))
+        I = 0.5 * cut * float(f(0.5 * cut * (1.0 + _GL40_X)) @ _GL40_W)   # smooth on [0, 2]: to rounding
         if a > cut:  # 1/sqrt(2G) decays like exp(-|z| t / 2): panels of width 1, 20 nodes each
-            x, wts = np.polynomial.legendre.leggauss(20)
             edges = np.linspace(cut, a, int(math.ceil(a - cut)) + 1)
-            t = (0.5 * (edges[:-1] + edges[1:])[:, None] + 0.5 * np.diff(edges)[:, None] * x[None, :]).ravel()
-            vals = (1.0 / np.sqrt(2.0 * e.G(t))).reshape(-1, x.size)
-            I += float(np.sum(0.5 * np.diff(edges) * (vals @ wts))) - math.log(a / cut)
+            t = (0.5 * (edges[:-1] + edges[1:])[:, None] + 0.5 * np.diff(edges)[:, None] * _GL20_X[None, :]).ravel()
+            vals = (1.0 / np.sqrt(2.0 * e.G(t))).reshape(-1, _GL20_X.size)
+            I += float(np.sum(0.5 * np.diff(edges) * (vals @ _GL20_W))) - math.log(a / cut)
         return math.copysign(a * math.exp(I), y)
 
     def inverse(self, P):
@@ -177,24 +175,31 @@ class Electrolyte:
         hi = np.min(np.sqrt(2.0 * Pp[:, None] / (wk * zk * zk)), axis=1)
         L = np.log(2.0 * Pp[:, None] / wk)  # phi(-x) >= e^x / 2 for x >= 2
         hi = np.minimum(hi, np.min(np.where(L >= 2.0, L / zk, np.inf), axis=1))
-        lo = np.zeros_like(hi)
-        y = hi.copy()
+        # Newton in (ln y, ln G): nearly linear (slope 2 in the Debye-Hueckel range, ~|z| y beyond), from the
+        # Debye-Hueckel guess sqrt(2P), safeguarded by the bracket (0, hi]
+        lhi = np.log(hi)
+        llo = np.full_like(lhi, -np.inf)
+        xi = np.minimum(0.5 * np.log(2.0 * Pp), lhi)
         lnP = np.log(Pp)
-        act = np.arange(y.size)
+        act = np.arange(xi.size)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            for _ in range(100):  # ln G is concave: Newton from above lands below the root, then climbs to it
-                ya, la, ha = y[act], lo[act], hi[act]
+            for _ in range(100):
+                xa, la, ha = xi[act], llo[act], lhi[act]
+                ya = np.exp(xa)
                 g = self.G(ya)
                 f = np.log(g) - lnP[act]
-                ha = np.where(f > 0, ya, ha)
-                la = np.where(f <= 0, ya, la)
-                yn = ya - f * g / self.dG(ya)
-                bad = ~np.isfinite(yn) | (yn < la) | (yn > ha)
-                yn = np.where(bad, 0.5 * (la + ha), yn)
-                y[act], lo[act], hi[act] = np.where(f == 0.0, ya, yn), la, ha
-                act = act[(np.abs(yn - ya) > 1e-15 * ya) & (f != 0.0)]
+                ha = np.where(f > 0, xa, ha)
+                la = np.where(f <= 0, xa, la)
+                xn = xa - f * g / (ya * self.dG(ya))
+                bad = ~np.isfinite(xn) | (xn < la) | (xn > ha)
+                mid = np.where(np.isfinite(la), 0.5 * (la + ha), ha - 1.0)
+                xn = np.where(bad, mid, xn)
+                xi[act], llo[act], lhi[act] = np.where(f == 0.0, xa, xn), la, ha
+                # ln G is known to its rounding (~1e-16): the step below 1e-15 is converged
+                act = act[(np.abs(xn - xa) > 1e-15 * np.maximum(1.0, np.abs(xa))) & (np.abs(f) > 1e-15)]
                 if act.size == 0:
                     break
+        y = np.exp(xi)
         out[pos] = y
         return out
 
@@ -231,12 +236,13 @@ def _sig(x):
 class IdenticalPlates:
     """Reduced pressure between two identical surfaces ``(yinf, p)`` in electrolyte ``e``, at any gaps.
 
-    The state is parametrised by ``xi`` along the boundary-condition line (xi -> -inf: the isolated
-    surface, infinite gap; xi -> +inf: contact). Constant potential: ``ym = yinf sigma(xi)``; otherwise the
-    surface potential's rise ``delta = ys - yinf`` (``delta_max sigma(xi)`` for a regulating surface, whose
-    charge falls to zero at contact; ``exp(xi)`` for constant charge). Then ``P = G(ys) - s^2/2`` (written
-    as an increment, without cancellation), ``ym = G^-1(P)`` and ``eta = ys - ym`` from
-    ``G(ys) - G(ys - eta) = s^2/2`` (Newton, monotone from below).
+    The state is parametrised by the midplane potential ``ym`` (xi -> -inf: the isolated surface, infinite
+    gap; xi -> +inf: contact), so ``P = G(ym)`` is explicit: constant potential ``ym = yinf sigma(xi)``;
+    regulation ``ym = y_c sigma(xi)`` with ``y_c = yinf + sinf / c`` the uncharged surface state both plates
+    tend to at contact; constant charge ``ym = exp(xi)``. The surface's rise over the midplane, ``eta = ys - ym``,
+    is the one root of ``2 (G(ym + eta) - G(ym)) = s(ys)^2`` with ``s`` on the boundary-condition line
+    (written as an increment, without cancellation; safeguarded Newton). Negative surfaces are solved as
+    positive ones in the mirrored electrolyte.
     """
 
     _GRID = np.arange(-36.0, 48.0 + 0.25, 0.5)
@@ -247,59 +253,58 @@ class IdenticalPlates:
         self.e, self.yinf, self.p = e, float(yinf), float(p)
         self.sinf = float(e.charge(self.yinf))
         self.g = e.capacitance(self.yinf)
+        self.c = self.g * (1.0 - p) / p if 0.0 < p < 1.0 else None
         self._samples = None
 
     def state(self, xi):
         """(ym, eta, P) at the parameter values ``xi`` (array)."""
         e, Y, S, p = self.e, self.yinf, self.sinf, self.p
         xi = np.asarray(xi, dtype=float)
-        if p == 1.0 and xi.size:  # delta = exp(xi): past xi ~ 6 the potentials overflow G (gaps below ~1e-30)
-            xi = np.minimum(xi, 6.0)
         if p == 0.0:
             ym = Y * _sig(xi)
-            eta = Y * _sig(-xi)
-            return ym, eta, e.G(ym)
+            return ym, Y * _sig(-xi), e.G(ym)
         if p == 1.0:
-            with np.errstate(over="ignore"):
-                delta = np.exp(xi)
-            s = np.full_like(xi, S)
-            P = e.increment(np.full_like(xi, Y), delta)
-        else:
-            c = self.g * (1.0 - p) / p
-            delta = (S / c) * _sig(xi)
-            s = S * _sig(-xi)
-            # P = [G(Y + delta) - G(Y)] - [(S - c delta)^2 - S^2] / 2
-            P = e.increment(np.full_like(xi, Y), delta) + c * delta * (S - 0.5 * c * delta)
-        ys = Y + delta
-        ym = e.inverse(P)
-        return ym, self._eta(ys, s, ym), P
+            ym = np.exp(np.minimum(xi, 4.0))   # beyond (ym ~ 55) G overflows: gaps far below 1e-30
+            # f(eta) = 2 (G(ym + eta) - G(ym)) - S^2: convex increasing, root <= min(Y, S^2 / 2 G'(ym)) (G is
+            # superadditive and lies above its tangent): Newton from there descends monotonically to it
+            with np.errstate(divide="ignore", over="ignore"):
+                eta = np.minimum(Y, S * S / (2.0 * e.dG(ym)))
+            return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), e.G(ym)
+        c = self.c
+        top = Y + S / c
+        ym = top * _sig(xi)
+        emax = top * _sig(-xi)                    # top - ym without cancellation: where the charge is zero
+        s0 = S - c * (ym - Y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            first = np.clip(s0 * s0 / (2.0 * e.dG(ym) + 2.0 * c * s0), 0.0, emax)
+        start = np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first)
+        eta = self._newton(ym, start, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
+        return ym, eta, e.G(ym)
 
-    def _eta(self, ys, s, ym):
-        """``eta`` with ``G(ys) - G(ys - eta) = s^2 / 2``: f concave increasing, Newton from below.
-
-        Where ``ym < ys / 2``, ``ys - ym`` has no cancellation and is used instead (near ym ~ 0, at large gaps,
-        ``ys - eta`` would lose ym's digits).
-        """
+    def _newton(self, ym, eta, lo, hi, charge):
+        """Root ``eta`` in [lo, hi] of ``2 (G(ym + eta) - G(ym)) - s^2``, ``s = charge(i, eta)`` at the points ``i``."""
         e = self.e
-        eta = ys - ym
-        act = np.flatnonzero(ym >= 0.5 * ys)
-        if act.size == 0:
-            return eta
-        yA, target = ys[act], 0.5 * s[act] ** 2
+        eta, lo, hi = np.array(eta, dtype=float), np.array(lo, dtype=float), np.array(hi, dtype=float)
+        act = np.arange(ym.size)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            et = np.minimum(target / e.dG(yA), yA)
-            live = np.arange(act.size)
             for _ in range(60):
-                ya, ea = yA[live], et[live]
-                f = -e.increment(ya, -ea) - target[live]
-                fp = e.dG(ya - ea)
-                step = -f / fp
-                ok = np.isfinite(step) & (fp > 0) & (step > 0)
-                et[live] = np.where(ok, np.minimum(ea + step, ya), ea)
-                live = live[ok & (step > 2e-16 * ea)]
-                if live.size == 0:
+                ya, ea = ym[act], eta[act]
+                s = charge(act, ea)
+                f = 2.0 * e.increment(ya, ea) - s * s
+                ds = 0.0 if self.p == 1.0 else -self.c
+                fp = 2.0 * e.dG(ya + ea) - 2.0 * s * ds
+                la = np.where(f < 0, ea, lo[act])
+                ha = np.where(f > 0, ea, hi[act])
+                en = ea - f / fp
+                bad = ~np.isfinite(en) | (en < la) | (en > ha)
+                en = np.where(bad, 0.5 * (la + ha), en)
+                lo[act], hi[act] = la, ha
+                eta[act] = np.where(f == 0.0, ea, en)
+                size = 2.0 * e.G(ya + ea) + s * s
+                keep = (np.abs(en - ea) > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
+                act = act[keep]
+                if act.size == 0:
                     break
-        eta[act] = et
         return eta
 
     def lngap(self, xi):
@@ -368,7 +373,8 @@ def _invert(fun, grid, F, k, target, maxit=30):
         bad = ~np.isfinite(xn) | (xn <= np.minimum(l, h)) | (xn >= np.maximum(l, h))
         xn = np.where(bad, 0.5 * (l + h), xn)
         xp[act], fp[act] = xa, fa
-        done = (fa == 0.0) | (np.abs(xn - xa) <= 1e-14 * (1.0 + np.abs(xa))) | (np.abs(fa) <= 1e-15)
+        # done: ln d matched to 1e-13 (P to ~1e-13 d), whose secant step (taken, not evaluated) is then at rounding
+        done = (fa == 0.0) | (np.abs(xn - xa) <= 1e-14 * (1.0 + np.abs(xa))) | (np.abs(fa) <= 1e-13)
         x[act] = np.where((fa == 0.0) | (done & bad), xa, xn)  # a converged point keeps its last good iterate
         act = act[~done]
         if act.size == 0:
