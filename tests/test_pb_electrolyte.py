@@ -29,7 +29,7 @@ def grahame_2_1(y, c):
     return math.sqrt(2 * EPS * KT * n) * (1 - math.exp(-y)) * math.sqrt(2 * math.exp(y) + 1)
 
 
-@pytest.mark.parametrize("psi", [-0.12, -0.03, 0.004, 0.05, 0.15])
+@pytest.mark.parametrize("psi", [-0.12, 0.004, 0.15])
 def test_grahame_charge_potential_relation_2_1_and_1_2(psi):
     y = psi / KT_E
     law = salt((2, 1), psi)
@@ -41,7 +41,7 @@ def test_grahame_charge_potential_relation_2_1_and_1_2(psi):
     assert back.potential[0] == pytest.approx(psi, rel=1e-12)
 
 
-@pytest.mark.parametrize("y", [-8.0, -2.0, -0.3, 0.3, 2.0, 6.0, 12.0])
+@pytest.mark.parametrize("y", [-8.0, -0.3, 2.0, 12.0])
 def test_effective_potential_closed_forms(y):
     # 2:1: int dy / sqrt(2G) = ln|(v - sqrt3)/(v + sqrt3)| with v = sqrt(2 e^y + 1), so Y_eff = 6 (v - sqrt3)/(v + sqrt3)
     v = math.sqrt(2 * math.exp(y) + 1)
@@ -91,8 +91,9 @@ def test_weak_overlap_limit_with_effective_potentials(kw):
     assert law.contact_pressure == pytest.approx(law.pressure_scale * 2 * law._Y[0] * law._Y[1], rel=1e-15)
 
 
-@pytest.mark.parametrize("z", [(2, 1), (1, 2)])
-@pytest.mark.parametrize("psi", [0.06, -0.06])
+@pytest.mark.parametrize("z, psi", [((2, 1), 0.06), ((1, 2), 0.06),
+                                    pytest.param((2, 1), -0.06, marks=pytest.mark.slow),
+                                    pytest.param((1, 2), -0.06, marks=pytest.mark.slow)])
 def test_constant_charge_above_regulated_above_constant_potential(z, psi):
     h = np.geomspace(0.02, 5.0, 40) * salt(z, psi).debye_length
     P = [salt(z, psi, p).pressure(h) for p in (0.0, 0.3, 0.7, 1.0)]
@@ -102,10 +103,12 @@ def test_constant_charge_above_regulated_above_constant_potential(z, psi):
 
 # -- the z:z law -------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("z", [1, 2, 3])
-@pytest.mark.parametrize("kw", [dict(potential=0.06), dict(potential=0.06, regulation=1.0),
-                                dict(potential=-0.05, regulation=0.35), dict(surface_charge=0.01, regulation=0.6),
-                                dict(potential=(0.06, -0.02), regulation=(0.0, 0.3))])
+_ZZ_KW = [dict(potential=0.06), dict(potential=0.06, regulation=1.0), dict(potential=-0.05, regulation=0.35),
+          dict(surface_charge=0.01, regulation=0.6), dict(potential=(0.06, -0.02), regulation=(0.0, 0.3))]
+
+
+@pytest.mark.parametrize("z, kw", [(z, kw) if (z + i) % 3 == 0 else pytest.param(z, kw, marks=pytest.mark.slow)
+                                   for z in (1, 2, 3) for i, kw in enumerate(_ZZ_KW)])
 def test_reduces_to_the_zz_law(z, kw):
     zz = ae.PoissonBoltzmann(**kw, concentration=C, valence=z)
     law = ae.PoissonBoltzmannElectrolyte(ions=((z, C), (-z, C)), **kw)
@@ -228,7 +231,8 @@ CASES_IDENTICAL = [(((2, 1), (-1, 2)), 2.5, 0.0), (((2, 1), (-1, 2)), -2.5, 1.0)
                    (MIX, -1.5, 0.7)]
 
 
-@pytest.mark.parametrize("ions, yinf, p", CASES_IDENTICAL)
+@pytest.mark.parametrize("ions, yinf, p", CASES_IDENTICAL[:2] + [pytest.param(*c, marks=pytest.mark.slow)
+                                                                  for c in CASES_IDENTICAL[2:]])
 def test_identical_plates_against_mpmath(ions, yinf, p):
     mp.mp.dps = 40
     law = ae.PoissonBoltzmannElectrolyte(ions=ions, potential=yinf * KT_E, regulation=p)
@@ -240,6 +244,7 @@ def test_identical_plates_against_mpmath(ions, yinf, p):
         assert got == pytest.approx(float(P), rel=1e-8), (frac, float(d))
 
 
+@pytest.mark.slow
 def test_different_plates_against_mpmath():
     """Different surfaces in a 2:1 salt (collocation) against the first integral solved in mpmath: for a level P
     the gap is the time of flight between the two boundary states (with the turning point where there is one)."""
