@@ -16,6 +16,7 @@ from .physics.poisson_boltzmann import PoissonBoltzmann
 from .physics.poisson_boltzmann_electrolyte import PoissonBoltzmannElectrolyte
 from .physics.short_range import Hydration, PolymerBrush, Solvation
 from .physics.surface_forces import DoubleLayer, DoubleLayerSmallGap, VanDerWaals, debye_length
+from .physics.surface_sites import SurfaceSites
 from .physics.units import UnitWarning
 from .physics.van_der_waals import RetardedVanDerWaals, lifshitz_hamaker
 from .physics.viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
@@ -34,7 +35,7 @@ __all__ = [
     "Sphere", "BluntedCone", "Fluid", "RigidWall", "ElasticHalfSpace", "ElasticLayer", "ElasticBilayer",
     "ViscoelasticHalfSpace", "ViscoelasticLayer", "KelvinVoigt", "Zener", "Prony", "PowerLaw",
     "VanDerWaals", "DoubleLayer", "DoubleLayerSmallGap", "debye_length", "Hydration", "Solvation", "PolymerBrush",
-    "PoissonBoltzmann", "PoissonBoltzmannElectrolyte", "RetardedVanDerWaals", "lifshitz_hamaker",
+    "PoissonBoltzmann", "PoissonBoltzmannElectrolyte", "SurfaceSites", "RetardedVanDerWaals", "lifshitz_hamaker",
     "Oscillation", "Approach", "Recession", "MeasuredMotion", "Cantilever", "Slip", "Scene", "SceneDescription",
     "ModelValidityWarning", "AccuracyWarning", "UnitWarning",
     "simulate", "Result", "SolverStats", "read_result", "write_result",

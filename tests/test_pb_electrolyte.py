@@ -315,3 +315,72 @@ def test_registered_round_trip_and_salt():
 def test_bad_input_names_the_parameter(kw, match):
     with pytest.raises(ValueError, match=match):
         ae.PoissonBoltzmannElectrolyte(**kw)
+
+
+# -- surface sites: the linearisation gives the regulation parameter ------------------------------------------
+
+def _mp_site_charge(kind, pK, pH, y):
+    """The site model's charge / (e Gamma) in mpmath, from the mass-action laws written out directly."""
+    h = mp.mpf(10) ** (-mp.mpf(pH)) * mp.exp(-y)          # the surface's proton activity (Boltzmann)
+    if kind == "acid":                                     # [A-]/[AH] = K/h
+        K = mp.mpf(10) ** (-mp.mpf(pK))
+        return -(K / h) / (1 + K / h)
+    if kind == "base":                                     # [BH+]/[B] = h/K
+        K = mp.mpf(10) ** (-mp.mpf(pK))
+        return (h / K) / (1 + h / K)
+    K1, K2 = (mp.mpf(10) ** (-mp.mpf(v)) for v in pK)       # [AH2+]/[AH] = h/K1, [A-]/[AH] = K2/h
+    return (h / K1 - K2 / h) / (1 + h / K1 + K2 / h)
+
+
+@pytest.mark.parametrize("kind, pK, pH, ions", [
+    ("acid", 7.5, 6.0, ((1, 1e-3), (-1, 1e-3))),           # silica-like, 1:1
+    ("acid", 4.9, 5.5, ((2, 1e-3), (-1, 2e-3))),           # carboxyl latex in CaCl2
+    ("base", 9.0, 7.0, ((1, 2e-3), (-2, 1e-3))),           # amidine in Na2SO4
+    ("amphoteric", (4.0, 10.0), 5.5, ((2, 1e-3), (1, 3e-3), (-1, 5e-3))),
+])
+def test_site_model_linearisation_gives_the_regulation_parameter(kind, pK, pH, ions):
+    """Trefalt-Behrens-Borkovec: p = C_dl / (C_dl + C_in), with the isolated state and both capacitances from an
+    independent mpmath solution (mass action + Grahame, numerical derivatives at 40 digits)."""
+    mp.mp.dps = 40
+    Gamma = 2e17
+    sites = ae.SurfaceSites(Gamma, pK, pH, kind=kind)
+    law = ae.PoissonBoltzmannElectrolyte.from_sites(sites, ions)
+    G, _ = _mpG(ions)
+    n = [1000 * AVOGADRO * c for _, c in ions]
+    strength = sum(z * z * ni for (z, _), ni in zip(ions, n))
+    e = mp.mpf(ELEMENTARY_CHARGE)
+    # reduced charge unit: sigma = eps kT kappa / e * s, with s = sign(y) sqrt(2 G(y))
+    unit = mp.sqrt(mp.mpf(EPS) * mp.mpf(KT) * mp.mpf(strength))  # eps kT kappa / e = sqrt(eps kT sum z^2 n)
+
+    def diffuse(y):
+        return mp.sign(y) * unit * mp.sqrt(2 * G(y))
+
+    def site(y):
+        return e * Gamma * _mp_site_charge(kind, pK, pH, y)
+    y0 = _mp_root(lambda y: site(y) - diffuse(y), -20, 20)
+    assert law.potential[0] / KT_E == pytest.approx(float(y0), rel=1e-11, abs=1e-13)
+    assert law.surface_charge[0] == pytest.approx(float(site(y0)), rel=1e-10, abs=1e-16)
+    c_dl = mp.diff(diffuse, y0)
+    c_in = -mp.diff(site, y0)
+    p = c_dl / (c_dl + c_in)
+    assert law.regulation[0] == pytest.approx(float(p), rel=1e-10)
+    assert 0.0 < law.regulation[0] < 1.0
+    # the law's regulation, C_in = C_dl (1 - p) / p, reproduces the site charge to first order about the isolated
+    # state (reduced potential step 1e-4: second-order remainder ~1e-8 of the charge)
+    p_law = law.regulation[0]
+    lin = law.surface_charge[0] - float(c_dl) * (1 - p_law) / p_law * 1e-4
+    assert lin == pytest.approx(float(site(y0 + mp.mpf("1e-4"))), rel=1e-6)
+
+
+def test_site_model_points_of_zero_charge_and_bad_input():
+    amph = ae.SurfaceSites(1e18, (4.0, 10.0), 7.0, kind="amphoteric")   # pH = (pK1 + pK2)/2: uncharged
+    assert abs(amph.charge(0.0)) < 1e-12 * ELEMENTARY_CHARGE * 1e18
+    acid = ae.SurfaceSites(1e18, 5.0, 5.0, kind="acid")                  # pH = pK: half the sites dissociated
+    assert acid.charge(0.0) == pytest.approx(-0.5 * ELEMENTARY_CHARGE * 1e18, rel=1e-15)
+    assert acid.inner_capacitance(0.0) == pytest.approx(0.25 * ELEMENTARY_CHARGE ** 2 * 1e18 / KT, rel=1e-14)
+    with pytest.raises(ValueError, match="kind"):
+        ae.SurfaceSites(1e18, 5.0, 5.0, kind="zwitterion")
+    with pytest.raises(ValueError, match="pK1 < pK2"):
+        ae.SurfaceSites(1e18, (8.0, 4.0), 5.0, kind="amphoteric")
+    with pytest.raises(ValueError, match="density"):
+        ae.SurfaceSites(-1.0, 5.0, 5.0)

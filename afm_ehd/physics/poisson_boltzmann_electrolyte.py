@@ -153,6 +153,37 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
         k = math.gcd(zp, zm)
         return cls(ions=((zp, c * zm / k), (-zm, c * zp / k)), **kwargs)
 
+    @classmethod
+    def from_sites(cls, sites, ions, temperature=ROOM_TEMPERATURE, relative_permittivity=WATER_PERMITTIVITY):
+        """The law of surfaces with ionisable sites, linearised about their isolated states.
+
+        ``sites``: a :class:`~afm_ehd.physics.surface_sites.SurfaceSites` for both surfaces or a (probe, wall)
+        pair. Each isolated potential is where the sites' charge equals the diffuse layer's; the regulation
+        parameter is Trefalt, Behrens and Borkovec's ``p = C_dl / (C_dl + C_in)`` with ``C_in = -d sigma /
+        d psi`` of the sites there (the constant regulation approximation of the site model).
+        """
+        pair = tuple(sites) if isinstance(sites, (tuple, list)) else (sites, sites)
+        if len(pair) != 2:
+            raise ValueError(f"sites must be one SurfaceSites or a (probe, wall) pair, got {_checks.shown(sites)}")
+        probe = cls(ions=ions, potential=0.0, temperature=temperature, relative_permittivity=relative_permittivity)
+        kT = BOLTZMANN * probe.temperature
+        charge_unit = probe.relative_permittivity * VACUUM_PERMITTIVITY * kT / (ELEMENTARY_CHARGE * probe._lam)
+        e = probe._e
+
+        def diffuse(psi):
+            return charge_unit * float(e.charge(ELEMENTARY_CHARGE * psi / kT))
+        # beyond |z_max e psi / kT| = 40 the law refuses the state anyway
+        bound = 40.0 * kT / (ELEMENTARY_CHARGE * e.zmax)
+        pots, regs = [], []
+        for site in pair:
+            psi, _ = site.isolated_state(diffuse, probe.temperature, bound)
+            c_dl = charge_unit * e.capacitance(ELEMENTARY_CHARGE * psi / kT) * ELEMENTARY_CHARGE / kT
+            c_in = site.inner_capacitance(psi, probe.temperature)
+            pots.append(psi)
+            regs.append(c_dl / (c_dl + c_in))
+        return cls(ions=ions, potential=tuple(pots), regulation=tuple(regs), temperature=probe.temperature,
+                   relative_permittivity=probe.relative_permittivity)
+
     def __post_init__(self):
         if self.ions is None:
             raise ValueError("PoissonBoltzmannElectrolyte needs ions: (valence, concentration [mol/L]) pairs")
