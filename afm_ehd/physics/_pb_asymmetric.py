@@ -22,8 +22,8 @@ Two solvers, both vectorised over gaps:
 * :class:`IdenticalPlates` -- identical surfaces. The midplane (``y' = 0``) fixes
   ``P = G(y_m)``; the half-gap is ``int_{y_m}^{y_s} dy / sqrt(2 (G(y) - G(y_m)))``,
   computed by composite Gauss-Legendre in ``u`` with ``y = y_m cosh u`` (which
-  removes the end singularity and is uniform as ``y_m -> 0``), to ~1e-15.
-  One parameter per state along the boundary-condition line; one bracketed
+  removes the end singularity and is uniform as ``y_m -> 0``), to ~1e-14
+  (against mpmath). The midplane potential is the parameter; one bracketed
   scalar root per gap.
 * :func:`collocation_pressure` -- two different surfaces: Chebyshev collocation
   of ``y'' = G'(y)`` in ``w = tanh(q y / 4)`` (``q`` the largest valence) with
@@ -208,8 +208,8 @@ def half_gap(e, ym, eta):
     """``int_{ym}^{ym + eta} dy / sqrt(2 (G(y) - G(ym)))`` (``ym > 0``, ``eta >= 0``; arrays).
 
     With ``y = ym cosh u``: ``int_0^U ym sinh u du / sqrt(2 (G(y) - G(ym)))``, ``U = 2 asinh(sqrt(eta / 2 ym))``;
-    the integrand is smooth and bounded (-> 1 where the potential is small). Composite Gauss-Legendre, the
-    same number of panels (of width <= 2) for every point of a call.
+    the integrand is smooth and bounded (-> 1 where the potential is small). Composite Gauss-Legendre, 16
+    nodes on each of ``ceil(U / 4)`` equal panels (the points with the same count evaluated together).
     """
     ym = np.asarray(ym, dtype=float)
     eta = np.asarray(eta, dtype=float)
