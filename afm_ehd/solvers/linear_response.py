@@ -31,7 +31,7 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy import linalg, optimize
+from scipy import optimize
 
 from ..physics._checks import shown as _shown
 from ..physics import _checks
@@ -406,7 +406,9 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         rhs = -(1j * omegas)[:, None] * m1[None, :-1] - (iw[:, :, 0] * Bfb[None] + Afb[None]) * dp_b[:, None]
         # symmetric diagonal equilibration: rows span many decades of r h^3
         d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
-        sol = linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None], check_finite=False)[..., 0]
+        # numpy's batched solve: scipy's (1.17) also estimates each matrix's condition number, 3.5x the time
+        # of the solve itself at N = 60 (the fit's grid), half of a G* fit evaluation
+        sol = np.linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None])[..., 0]
         dp = np.empty((omegas.size, N), dtype=complex)
         dp[:, :-1] = sol * d
         dp[:, -1] = dp_b
