@@ -16,7 +16,7 @@ from .cache import serial_section
 from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
 from .identifiability import POOR_REDCHI, analyse, scaled_jacobian
-from .jacobian import EvaluationLog, fit_dfun, jacobian_at
+from .jacobian import EvaluationLog, first_step_factor, fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import PARAMETERS, check_parameters, make_parameters
 
@@ -168,7 +168,7 @@ def guess_parameters(datasets, *, model=None, vary=("E", "offset"), values=None)
 
 def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leastsq",
         on_model_error: str = "raise", penalty: float = 1e3, identifiability: bool = True,
-        errors: str = "model", progress: bool = False, **minimize_kws):
+        errors: str = "model", progress: bool = False, first_step: float | None = None, **minimize_kws):
     """Fit one or several data sets, sharing parameters, by weighted least squares.
 
     Parameters
@@ -212,6 +212,20 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         ``"independent"`` takes lmfit's covariance as it is.
     progress : bool
         Show a tqdm counter of model evaluations.
+    first_step : float, optional
+        With ``method="leastsq"`` and model Jacobians: bound
+        Levenberg-Marquardt's first step to this fraction of the start's
+        residual norm (MINPACK's scaled norm) when the Gauss-Newton step
+        from the start leaves a bound, instead of MINPACK's ``factor``,
+        which lmfit's bound transforms make meaningless (see
+        :func:`~afm_ehd.analysis.fitting.jacobian.first_step_factor`;
+        :data:`~afm_ehd.analysis.fitting.jacobian.FIRST_STEP` = 0.5 halves
+        the time of a thin-layer G* fit whose first trial went 64 times
+        below the start). Off by default: on layers where E and nu are not
+        separately determined (L / D_c = 0.1, nu = 0.5) the bounded path can
+        creep along the valley for hundreds of evaluations where MINPACK's
+        jumps to a bound in a dozen. Ignored without model Jacobians; a
+        ``factor`` passed in ``minimize_kws`` wins.
     **minimize_kws
         Passed to :class:`lmfit.Minimizer` (and on to the method), e.g.
         ``scale_covar``: True (lmfit's default) scales the covariance -- the
@@ -227,6 +241,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         exact derivatives instead of forward differences (``epsfcn`` then
         plays no part) and the identifiability analysis reuses them;
         ``FitResult.jacobian`` says which was used. A ``Dfun`` passed here wins.
+        With them ``first_step`` can bound the first step.
 
     Returns
     -------
@@ -258,6 +273,10 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
 
     sets = _datasets(datasets, model)
     penalty = _checked_arguments(sets, params, errors, on_model_error, penalty)
+    if first_step is not None and not (isinstance(first_step, (int, float)) and not isinstance(first_step, bool)
+                                       and 0.0 < first_step < math.inf):
+        raise ValueError(f"first_step must be a finite number > 0 (a fraction of the start's residual norm) or "
+                         f"None, got {first_step!r}")
     objective = _Objective(sets, params, penalty, on_model_error, progress)
     scaling, sizes, residual_values = objective.scaling, objective.sizes, objective.residual_values
 
@@ -281,8 +300,14 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         scale_covar = bool(minimize_kws.get("scale_covar", True))
         minimizer = lmfit.Minimizer(objective.residual, scaling.internal,
                                     **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
+        # Levenberg-Marquardt's first step bounded by the start's residual (see first_step_factor), for this
+        # minimisation only (conf_interval's refits keep MINPACK's default); a factor passed here wins
+        bound = {}
+        if first_step is not None and dfun is not None and "factor" not in minimize_kws:
+            factor = first_step_factor(scaling, dfun.start, r0, float(first_step))
+            bound = {} if factor is None else {"factor": factor}
         try:
-            internal = minimizer.minimize(method=method)
+            internal = minimizer.minimize(method=method, **bound)
         finally:
             if objective.bar is not None:
                 objective.bar.close()

@@ -15,18 +15,40 @@ so a free parameter's column is ``s dr/dtheta``; a tied parameter
 of the free parameters it reads, the latter from central differences of the
 expressions alone (exact for linear ties, no model evaluation); fixed
 parameters have no column. lmfit applies its own bound transformation on top.
+
+With these Jacobians the fit can also set Levenberg-Marquardt's first step
+bound (``fit(..., first_step=...)``, :func:`first_step_factor`). MINPACK
+bounds its first step by ``factor * ||D x0||`` (D the Jacobian's column
+norms, ``factor`` 100): in lmfit's internal variables ``x0`` means nothing --
+a modulus bounded by 10 Pa and 1e12 Pa sits at about -pi/2 whatever its
+value -- so the first step is the plain Gauss-Newton step (``factor`` would
+have to be ~1e-3 to bind). On a thin layer that step runs along the E-nu
+valley (100 nm, 1 % noise, from E = 0.7 MPa, nu = 0.35: E -175 %, nu +0.57);
+lmfit's bound transforms fold it back to E = 11 kPa, nu = 0.31, a trial far
+outside the data's range that is rejected and makes the G* model build new
+grids (40 % of the fit). It is an option, not the default: where E and nu
+are not separately determined (L / D_c = 0.1, nu = 0.5) MINPACK's unbounded
+step jumps to a bound and stops in a dozen evaluations, while the bounded
+path can creep along the valley for hundreds.
 """
 from __future__ import annotations
+
+import math
 
 import lmfit
 import numpy as np
 
 from ...solvers.errors import OutsideModelError
 
-__all__ = ["provides_jacobian", "si_jacobian", "tied_derivatives", "make_dfun", "JacobianMemo"]
+__all__ = ["provides_jacobian", "si_jacobian", "tied_derivatives", "make_dfun", "JacobianMemo", "first_step_factor",
+           "FIRST_STEP"]
 
 #: Relative step (of max(|u|, 1)) in internal units for the derivatives of tied expressions.
 TIE_STEP = 1e-6
+#: A first trust radius (MINPACK's scaled norm ``||D p||``) as a fraction of the start's residual norm for
+#: ``fit(..., first_step=...)`` (see :func:`first_step_factor`): on the thin-layer case above 0.5 took 5
+#: iterations and no far trial; 0.25 and 1 took 6 (1 with one rejected trial), MINPACK's default 6 and the far one.
+FIRST_STEP = 0.5
 
 
 def provides_jacobian(sets) -> bool:
@@ -155,6 +177,74 @@ def make_dfun(sets, scaling, free, sizes, *, col_deriv=False, penalise=False, me
     return dfun
 
 
+def first_step_factor(scaling, J, r0, fraction=FIRST_STEP):
+    """MINPACK's ``factor`` that makes Levenberg-Marquardt's first trust radius ``fraction * ||r0||``, or None.
+
+    MINPACK (``lmder``, ``mode=1``) bounds its first step by ``||D p|| <= factor * ||D x0||``, ``D`` the
+    column norms of the first Jacobian and ``x0`` the start, both in lmfit's internal (bound-transformed)
+    variables of the scaled parameters. ``||D p||`` is, parameter by parameter, the change of the linearised
+    residual; bounding it by a fraction of the residual itself keeps the first step within what the start's
+    linearisation can answer for: a step that moves each parameter far but predicts a small change only
+    through their cancellation -- a valley such as a thin layer's E and nu -- is cut to where the model
+    still resembles its linearisation; a step that is not is taken whole (the trust radius doubles
+    after every good step).
+
+    Parameters
+    ----------
+    scaling : Scaling
+        The fit's scaling (its ``internal`` Parameters: the start, bounds and which vary).
+    J : numpy.ndarray
+        ``d r / d theta`` [SI] at the start, columns for the varying internal parameters in order.
+    r0 : numpy.ndarray
+        The weighted residual at the start.
+    fraction : float
+        First trust radius over ``||r0||`` (default :data:`FIRST_STEP`).
+
+    Only where it is needed: when the Gauss-Newton step from the start (in the scaled parameters, before
+    lmfit's transforms) stays within every bound, MINPACK's default is kept (None) and the fit follows the
+    path it always did; the bound applies when that step leaves a bound, which lmfit's transforms would
+    fold back into a point unrelated to the step (the thin layer above).
+
+    Returns
+    -------
+    float or None
+        None when the Gauss-Newton step stays within the bounds, the start has no residual or the Jacobian
+        no column (MINPACK's default then).
+    """
+    free = [n for n, p in scaling.internal.items() if p.vary]
+    J = np.asarray(J, dtype=float)
+    if not _leaves_bounds(scaling, J, r0, free):
+        return None
+    x0, grad = [], []
+    for n in free:
+        p = scaling.internal[n]
+        q = lmfit.Parameter(n, value=p.value, min=p.min, max=p.max)
+        t = q.setup_bounds()
+        x0.append(t)
+        grad.append(q.scale_gradient(t) * scaling.scale_of(n))
+    d = np.linalg.norm(J * np.asarray(grad)[None, :], axis=0)
+    d[d == 0.0] = 1.0  # as MINPACK
+    radius = fraction * float(np.linalg.norm(r0))
+    xnorm = float(np.linalg.norm(d * np.asarray(x0)))
+    if not (radius > 0.0 and math.isfinite(radius)) or not math.isfinite(xnorm):
+        return None
+    return radius / xnorm if xnorm > 0.0 else radius  # MINPACK takes delta = factor when ||D x0|| = 0
+
+
+def _leaves_bounds(scaling, J, r0, free) -> bool:
+    """Whether the Gauss-Newton step from the start leaves a bound of the scaled parameters ``free``."""
+    s = np.array([scaling.scale_of(n) for n in free])
+    Ju = J * s[None, :]
+    if not (np.all(np.isfinite(Ju)) and np.all(np.isfinite(r0))):
+        return False
+    step = np.linalg.lstsq(Ju, -np.asarray(r0, dtype=float), rcond=None)[0]
+    for n, du in zip(free, step):
+        p = scaling.internal[n]
+        if not p.min <= p.value + du <= p.max:
+            return True
+    return False
+
+
 def fit_dfun(sets, scaling, sizes, method, minimize_kws, penalise):
     """(Dfun or None, free names): the model Jacobian for lmfit when ``method`` is ``"leastsq"``, the
     caller passed no ``Dfun`` of its own, and every model provides one at the start values."""
@@ -165,8 +255,10 @@ def fit_dfun(sets, scaling, sizes, method, minimize_kws, penalise):
     J = _memo_jacobian(memo, sets, scaling, _as_lmfit_passes(scaling.internal), free, sizes, penalise)
     if J is None or not np.all(np.isfinite(J)):
         return None, free
-    return make_dfun(sets, scaling, free, sizes, col_deriv=bool(minimize_kws.get("col_deriv", False)),
-                     penalise=penalise, memo=memo), free
+    dfun = make_dfun(sets, scaling, free, sizes, col_deriv=bool(minimize_kws.get("col_deriv", False)),
+                     penalise=penalise, memo=memo)
+    dfun.start = J  # the start's SI Jacobian (for first_step_factor)
+    return dfun, free
 
 
 def _as_lmfit_passes(internal) -> dict:
