@@ -385,6 +385,9 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     # without surface forces T = I, so M K is the same for every gap
     MK = M @ K if not rigid else np.zeros((N, N))
     m_ones = M @ ones
+    # G''_rigid * D without rigid_loss_stiffness' checks on every gap (the same operations in the same order);
+    # with slip the law's factor depends on the gap, so that path calls it
+    rigid_times_gap = 6.0 * math.pi * mu * R**2 * 2.0 * math.pi * np.asarray(freqs) if slip is None else None
     prev_w = None
     for D, eq in static_states(disc, K, group, forces, prev, on_snap_in, snap, partial):
         prev_w = eq.deflection
@@ -415,7 +418,8 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         dh = T1[None, :] + dp @ TK.T
         dF = (dp + S[None, :] * dh) @ W + tail_visc + tail_sf
         dw0 = dh[:, 0] - 1.0
-        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs, slip)
+        g_rigid = (rigid_times_gap / np.asarray(D) if rigid_times_gap is not None
+                   else rigid_loss_stiffness(probe, fluid, D, freqs, slip))
         for j, f in enumerate(freqs):
             rows.append((float(D), float(f), -dF[j].real, -dF[j].imag, float(g_rigid[j]), abs(dw0[j]),
                          float(np.angle(dw0[j])) if dw0[j] != 0 else 0.0, static_force, float(eq.deflection[0])))
