@@ -1,7 +1,7 @@
 """Benchmark of the fitting layer: a 3-parameter fit (E, nu, offset) to a 50-gap x 5-frequency G* table,
 and a 4-parameter fit (E, A, psi, offset) to an approach + retract force curve.
 
-Run:  python benchmarks/bench_fitting.py [--repeat N] [--curve | --curve-only | --law-only]
+Run:  python benchmarks/bench_fitting.py [--repeat N] [--curve | --curve-only | --law-only | --gstar-only | --hard-only]
 
 Scene (the linear_response benchmark's): R = 10 um, mu = 0.1 Pa s, a 1 um
 layer of E = 1 MPa, nu = 0.45 on a rigid base (L / sqrt(2 R D) = 0.4-1.4,
@@ -9,7 +9,7 @@ where E and nu are both measurable), gaps 5..50 nm recorded 1 nm short
 (offset 1 nm), 10 Hz..10 kHz, noise 1 % of |G*| on G' and G''. The fit
 starts from the data's own guesses (E from the G'/G'' crossover, nu 0.45
 nominal moved to 0.35, offset 0) and is timed from the guess to the
-identifiability analysis inclusive. Also: a half-space fit of (E, offset),
+identifiability analysis inclusive (``--gstar-only`` times these G* fits alone). Also: a half-space fit of (E, offset),
 and the error of the fit grid (GStarModel's default) against an accurate
 linear_response on four scenes, against the 1 % noise.
 
@@ -34,12 +34,14 @@ from 0.7 E, nu = 0.35, offset 0. Reported: CPU time per Levenberg-Marquardt iter
 after the guess, identifiability analysis included, over the iterations) against (one model evaluation) x (free parameters + 1), the cost of an iteration
 with forward differences; the target (issue 24) is a ratio <= 2. Iterations are MINPACK's Jacobians (the
 calls of lmfit's Dfun less scipy's shape check at the start). A model evaluation is given two ways: the
-mean CPU time of ``predict`` during that fit (it includes the grids built at the start and the operators
-rebuilt for a new nu or a far E: 2 of 13 evaluations cost 0.3-0.7 s, the others ~25 ms) and the median
-(a warm evaluation, the stricter ratio). The same fit with lmfit's forward differences (the model's
-Jacobian declined) follows, for comparison.
+mean CPU time of ``predict`` during that fit (it includes the grids built at the start, ~0.3 s, and
+the operators rebuilt for a new nu) and the median (a warm evaluation, the stricter ratio); the trial
+points that needed a new grid are counted. The same fit follows with ``first_step=FIRST_STEP`` (the first
+Levenberg-Marquardt step bounded by half the start's residual: no far trial) and with lmfit's forward
+differences (the model's Jacobian declined), for comparison.
 
-Targets (issue 12, one core): the 3-parameter G* fit under 5 s; the force-curve fit under 60 s.
+Targets (one core, CPU time): the 3-parameter G* fit (layer L = 1 um, E, nu, offset; guess included)
+<= 1 s (issue 29; issue 12 asked < 5 s) and the half-space fit < 5 s; the force-curve fit under 60 s.
 The machine may be shared: the load average is printed; times are the best of
 --repeat, as wall time and as the process's CPU time (BLAS runs single-threaded,
 so CPU time is the time on one core and barely depends on the load).
@@ -58,11 +60,16 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import afm_ehd as ae  # noqa: E402
 from afm_ehd.analysis.fitting import GStarData, GStarModel, fit, guess_parameters  # noqa: E402
+try:  # (a version before fit's first_step: the benchmark runs without that variant, for side-by-side figures)
+    from afm_ehd.analysis.fitting.jacobian import FIRST_STEP  # noqa: E402
+except ImportError:
+    FIRST_STEP = None
 
 R, MU = 10e-6, 0.1
 GAPS = np.geomspace(5e-9, 50e-9, 50)
 FREQS = np.geomspace(10.0, 1e4, 5)
 OFFSET, NOISE, TARGET = 1e-9, 0.01, 5.0
+GSTAR_TARGET = 1.0  # [s CPU] the 3-parameter G* fit (issue 29)
 
 
 def synthetic(wall, seed=0):
@@ -208,11 +215,12 @@ def hard_case_benchmark(repeat):
     data = GStarData(df.gap.to_numpy(), df.frequency.to_numpy(),
                      df.G_storage.to_numpy() + err * rng.standard_normal(mag.size),
                      df.G_loss.to_numpy() + err * rng.standard_normal(mag.size), err, err)
-    for jacobian in ("model", "finite differences"):
-        _hard_case_fit(data, L, nu, repeat, jacobian)
+    for jacobian, kws in (("model", {}), ("model", {"first_step": FIRST_STEP}), ("finite differences", {})):
+        if FIRST_STEP is not None or not kws:
+            _hard_case_fit(data, L, nu, repeat, jacobian, kws)
 
 
-def _hard_case_fit(data, L, nu, repeat, jacobian):
+def _hard_case_fit(data, L, nu, repeat, jacobian, kws):
     import lmfit
 
     best = None
@@ -252,7 +260,7 @@ def _hard_case_fit(data, L, nu, repeat, jacobian):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                res = fit(data, params, model=model)
+                res = fit(data, params, model=model, **kws)
         finally:
             lmfit.Minimizer._jacobian = inner_jac
         cpu = time.process_time() - c0
@@ -264,14 +272,15 @@ def _hard_case_fit(data, L, nu, repeat, jacobian):
         ratio = (cpu / iters) / (per_eval * (free + 1))
         ratio_warm = (cpu / iters) / (warm * (free + 1))
         if best is None or cpu < best[0]:
-            best = (cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm)
-    cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm = best
-    print(f"\nthin layer L=100nm nu=0.4, 75 rows: E, nu, offset: {cpu:.2f} s CPU for fit + identifiability "
-          f"(Jacobian: {res.jacobian}), {iters} iterations, {n_eval} model "
+            best = (cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm, dict(model.cache.stats))
+    cpu, res, iters, n_eval, per_eval, ratio, free, jac, warm, ratio_warm, stats = best
+    print(f"\nthin layer L=100nm nu=0.4, 75 rows: E, nu, offset{''.join(f', {k}={v}' for k, v in kws.items())}: "
+          f"{cpu:.2f} s CPU for fit + identifiability (Jacobian: {res.jacobian}), {iters} iterations, {n_eval} model "
           f"evaluations of {per_eval * 1e3:.1f} ms CPU each (median {warm * 1e3:.1f} ms), {jac['n']} model "
           f"Jacobians of {jac['t'] / max(jac['n'], 1) * 1e3:.1f} ms; per iteration {cpu / iters * 1e3:.0f} ms = "
           f"{ratio:.2f} x (one mean evaluation x {free + 1}), {ratio_warm:.2f} x (one median evaluation x "
-          f"{free + 1}); target <= 2: {'met' if max(ratio, ratio_warm) <= 2 else 'NOT met'} (both)")
+          f"{free + 1}); target <= 2: {'met' if max(ratio, ratio_warm) <= 2 else 'NOT met'} (both); grids built "
+          f"{stats['grid_builds']} (one per gap group at the start: {len(model._plan(data)[1])})")
     for n, t in (("E", 1e6), ("nu", nu), ("offset", 0.0)):
         print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}")
 
@@ -283,6 +292,8 @@ def main():
     ap.add_argument("--curve", action="store_true", help="also time the force-curve fit (minutes)")
     ap.add_argument("--curve-only", action="store_true", help="time only the force-curve fit")
     ap.add_argument("--law-only", action="store_true", help="time only the static force-law fit")
+    ap.add_argument("--gstar-only", action="store_true",
+                    help="time only the two G* fits (layer E, nu, offset; half-space E, offset): no grid check")
     ap.add_argument("--hard", action="store_true", help="also time the 75-row thin-layer fit of issue 24")
     ap.add_argument("--hard-only", action="store_true", help="time only the 75-row thin-layer fit")
     args = ap.parse_args()
@@ -295,30 +306,30 @@ def main():
     if args.hard_only:
         hard_case_benchmark(args.repeat)
         return
-    law_benchmark(max(args.repeat, 5))
+    if not args.gstar_only:
+        law_benchmark(max(args.repeat, 5))
     if args.law_only:
         return
     layer = ae.ElasticLayer(1e6, 0.45, 1e-6)
     hs = ae.ElasticHalfSpace(1e6, 0.45)
     print(f"table: {GAPS.size} gaps x {FREQS.size} frequencies, noise {NOISE:.0%} of |G*|, true offset {OFFSET:g} m")
-    for label, wall, kind, vary, values, truth in (
+    for label, wall, kind, vary, values, truth, target in (
             ("layer L=1um: E, nu, offset", layer, "layer", ("E", "nu", "offset"), {"L": 1e-6, "viscosity": MU},
-             {"E": 1e6, "nu": 0.45, "offset": OFFSET}),
+             {"E": 1e6, "nu": 0.45, "offset": OFFSET}, GSTAR_TARGET),
             ("half-space: E, offset", hs, "half_space", ("E", "offset"), {"nu": 0.45, "viscosity": MU},
-             {"E": 1e6, "offset": OFFSET})):
+             {"E": 1e6, "offset": OFFSET}, TARGET)):
         data = synthetic(wall)
         best = None
         for _ in range(max(1, args.repeat)):
             out = timed_fit(data, kind, vary, values)
-            if best is None or out[1] < best[1]:
+            if best is None or out[5] < best[5]:  # best of --repeat by CPU time (wall time follows the load)
                 best = out
         res, total, t_guess, t_model, model, cpu = best
-        print(f"\n{label}: {total:.2f} s wall, {cpu:.2f} s CPU in total (guess {t_guess:.2f} s wall, fit + "
+        print(f"\n{label}: {cpu:.2f} s CPU, {total:.2f} s wall in total (guess {t_guess:.2f} s wall, fit + "
               f"identifiability {total - t_guess:.2f} s), {res.nfev} fit evaluations, {model.evaluations} model "
               f"evaluations in all, model time {t_model:.2f} s ({t_model / total:.0%} of wall); cache "
-              f"{model.cache.stats}; target < {TARGET:g} s on one core: "
-              f"{'met' if cpu < TARGET else 'NOT met'} by CPU time, {'met' if total < TARGET else 'NOT met'} by wall "
-              "time on this (shared) machine")
+              f"{model.cache.stats}; target <= {target:g} s CPU on one core: "
+              f"{'met' if cpu <= target else 'NOT met'} (best of {max(1, args.repeat)} by CPU time)")
         for n, t in truth.items():
             print(f"  {n:7s} fitted {res.values[n]:.6g} +/- {res.stderr[n]:.2g}  truth {t:.6g}  "
                   f"({(res.values[n] - t) / res.stderr[n]:+.2f} SE)")
@@ -326,7 +337,7 @@ def main():
         curve_benchmark(args.repeat)
     if args.hard:
         hard_case_benchmark(args.repeat)
-    if args.skip_grid_check:
+    if args.skip_grid_check or args.gstar_only:
         return
     print("\nfit grid (GStarModel default) against linear_response(preset='accurate'), max over the table, "
           "in units of |G*| and of the 1 % noise:")
