@@ -31,7 +31,7 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy import linalg, optimize
+from scipy import optimize
 
 from ..physics._checks import shown as _shown
 from ..physics import _checks
@@ -385,6 +385,9 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
     # without surface forces T = I, so M K is the same for every gap
     MK = M @ K if not rigid else np.zeros((N, N))
     m_ones = M @ ones
+    # G''_rigid * D without rigid_loss_stiffness' checks on every gap (the same operations in the same order);
+    # with slip the law's factor depends on the gap, so that path calls it
+    rigid_times_gap = 6.0 * math.pi * mu * R**2 * 2.0 * math.pi * np.asarray(freqs) if slip is None else None
     prev_w = None
     for D, eq in static_states(disc, K, group, forces, prev, on_snap_in, snap, partial):
         prev_w = eq.deflection
@@ -406,14 +409,17 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         rhs = -(1j * omegas)[:, None] * m1[None, :-1] - (iw[:, :, 0] * Bfb[None] + Afb[None]) * dp_b[:, None]
         # symmetric diagonal equilibration: rows span many decades of r h^3
         d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
-        sol = linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None], check_finite=False)[..., 0]
+        # numpy's batched solve: scipy's (1.17) also estimates each matrix's condition number, 3.5x the time
+        # of the solve itself at N = 60 (the fit's grid), half of a G* fit evaluation
+        sol = np.linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None])[..., 0]
         dp = np.empty((omegas.size, N), dtype=complex)
         dp[:, :-1] = sol * d
         dp[:, -1] = dp_b
         dh = T1[None, :] + dp @ TK.T
         dF = (dp + S[None, :] * dh) @ W + tail_visc + tail_sf
         dw0 = dh[:, 0] - 1.0
-        g_rigid = rigid_loss_stiffness(probe, fluid, D, freqs, slip)
+        g_rigid = (rigid_times_gap / np.asarray(D) if rigid_times_gap is not None
+                   else rigid_loss_stiffness(probe, fluid, D, freqs, slip))
         for j, f in enumerate(freqs):
             rows.append((float(D), float(f), -dF[j].real, -dF[j].imag, float(g_rigid[j]), abs(dw0[j]),
                          float(np.angle(dw0[j])) if dw0[j] != 0 else 0.0, static_force, float(eq.deflection[0])))
