@@ -187,3 +187,44 @@ def test_folder_of_numbered_nanoscope_captures_gives_a_task_per_capture(tmp_path
     (tmp_path / "notes.md").write_text("not a curve")
     tasks = force_map_tasks(str(tmp_path), "force_law", drag={"viscosity": 1e-3})
     assert sorted(Path(t.params["file"]).name for t in tasks) == ["cap.000", "cap.001", "cap.012"]
+
+
+def test_indentation_map_batch_matches_direct_fits_and_checks_its_options(tmp_path):
+    from afm_ehd.analysis.fitting import FitSummary
+    from afm_ehd.analysis.indentation import fit_indentation
+    from afm_ehd.batch import indentation_tasks
+    from test_indentation_analysis import R, synthetic
+
+    curves = [synthetic(seed=s, n_far=300, n_contact=300).with_metadata(grid_index=(s, 0), index=s) for s in range(2)]
+    curves.append(no_contact_indentation(curves[0]))  # never reaches contact: a failed task, the batch goes on
+    tasks = indentation_tasks(ForceMap(curves, (3, 1)), "hertz", radius=R, nu=0.5)
+    assert [t.kind for t in tasks] == ["indentation_fit"] * 3
+    # implicit and explicit defaults give one key
+    assert indentation_tasks(curves[:1], "hertz", radius=R)[0].key == indentation_tasks(
+        curves[:1], "hertz", radius=R, nu=0.5, segment="approach")[0].key
+    s = run_batch(tasks, tmp_path / "ind.store", parallel=False, progress=False)
+    assert (s.ok, s.failed) == (2, 1)
+    with BatchStore.open(tmp_path / "ind.store") as st:
+        table = st.table().set_index("grid_x")
+        for i in range(2):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                direct_fit = fit_indentation(curves[i], "hertz", radius=R, nu=0.5)
+            loaded = st.load(tasks[i].key)
+            assert isinstance(loaded, FitSummary)
+            assert loaded.values == direct_fit.values and loaded.stderr == direct_fit.summary().stderr
+            assert table.loc[i, "E"] == direct_fit.values["E"] and table.loc[i, "E_se"] == direct_fit.stderr["E"]
+        assert table.loc[2, "error_type"] == "NoContactError"
+    with pytest.raises(ValueError, match="model must be one of"):
+        indentation_tasks(curves, "hertzz", radius=R)
+    with pytest.raises(ValueError, match="unknown option"):
+        indentation_tasks(curves, "hertz", radiuss=R)
+
+
+def no_contact_indentation(curve):
+    """The far part of an indentation curve only: its approach never touches the sample."""
+    keep = np.zeros(len(curve["force"]), bool)
+    keep[:200] = True
+    keep[-200:] = True
+    cols = {k: curve[k][keep] for k in curve.raw}
+    return ForceCurve(cols, curve.metadata.to_dict() | {"source_file": "far", "grid_index": (2, 0), "index": 2})

@@ -6,11 +6,12 @@ starts) or serially, writing every finished task to one append-only, checksummed
 :class:`BatchStore` keyed by a hash of the task's inputs, so a killed run
 resumes where it stopped. Task kinds are registered by name in
 :data:`TASK_KINDS` (``simulate``, ``linear_response``, ``complex_modulus``,
-and for force curves ``force_law`` and ``dlvo_fit``, see :func:`force_map_tasks`);
+and for force curves ``force_law`` and ``dlvo_fit``, see :func:`force_map_tasks`, and ``indentation_fit``,
+see :func:`indentation_tasks`);
 :func:`task_kind` adds one. :func:`map_grid` and :func:`plot_map` show a
 force map's fitted parameter over its grid.
 """
-from .curve_tasks import LawFit, force_map_tasks
+from .curve_tasks import LawFit, force_map_tasks, indentation_tasks
 from .maps import map_grid, plot_map
 from .runner import BatchSummary, TaskTimeoutError, execute, local_cluster, run_batch
 from .store import BatchStore, Damage, SalvageReport, StoreError, TaskRecord
@@ -21,4 +22,5 @@ from .tasks import (TASK_KINDS, Task, TaskKind, canonical, linear_response_tasks
 __all__ = ["run_batch", "BatchSummary", "execute", "local_cluster", "BatchStore", "StoreError", "TaskRecord", "Damage",
            "SalvageReport", "TaskTimeoutError", "scene_grid",
            "replace_path", "Task", "TaskKind", "TASK_KINDS", "task_kind", "task_key", "canonical",
-           "simulate_tasks", "linear_response_tasks", "modulus_tasks", "force_map_tasks", "LawFit", "map_grid", "plot_map"]
+           "simulate_tasks", "linear_response_tasks", "modulus_tasks", "force_map_tasks", "indentation_tasks", "LawFit",
+           "map_grid", "plot_map"]

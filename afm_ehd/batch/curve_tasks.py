@@ -1,4 +1,5 @@
-"""Task kinds for force curves: the static force law (``force_law``) and its DLVO fit (``dlvo_fit``) of every curve.
+"""Task kinds for force curves: the static force law (``force_law``), its DLVO fit (``dlvo_fit``) and the
+indentation fit (``indentation_fit``) of every curve.
 
 :func:`force_map_tasks` makes one task per curve of a
 :class:`~afm_ehd.measurements.ForceMap`, a list of
@@ -14,6 +15,10 @@ position (``grid_x``, ``grid_y``, -1 when unknown), lateral position (``x``,
 ``y`` [m], NaN when unknown), index and name are task parameters, i.e. columns
 of ``store.table()``; :func:`afm_ehd.batch.map_grid` turns a column into a 2-D
 array over the grid.
+
+:func:`indentation_tasks` makes one :func:`~afm_ehd.analysis.indentation.fit_indentation`
+task per curve (E, contact point, baseline of a Hertz, JKR, ... law), taking
+curves in the same forms.
 
 A curve that cannot be analysed (no contact point, a file with NaNs, a fit
 that fails) is a failed task with its error; the batch goes on.
@@ -31,7 +36,7 @@ import numpy as np
 
 from .tasks import TASK_KINDS, Task, TaskKind, _bound_options, _file_sha256
 
-__all__ = ["force_map_tasks", "LawFit"]
+__all__ = ["force_map_tasks", "indentation_tasks", "LawFit"]
 
 #: task kinds :func:`force_map_tasks` makes
 CURVE_KINDS = ("force_law", "dlvo_fit")
@@ -154,8 +159,33 @@ def _dlvo_row(rec):
     return row
 
 
+def _indentation_run(inputs, options):
+    from ..analysis.indentation import fit_indentation
+
+    res = fit_indentation(_curve(inputs), options["model"], **options["fit"])
+    return {"fit": res.summary().to_record(), "timing": {"seconds": res.seconds}}
+
+
+def _indentation_load(rec):
+    from ..analysis.fitting import FitSummary
+
+    return FitSummary.from_record(rec["fit"])
+
+
+def _indentation_row(rec):
+    fit = rec["fit"]
+    row = {}
+    for k, v in fit["values"].items():
+        row[k] = v
+        if k in fit["stderr"]:
+            row[f"{k}_se"] = fit["stderr"][k]
+    row.update({"redchi": fit["redchi"], "nfev": fit["nfev"], "fit_warnings": len(fit["warnings"])})
+    return row
+
+
 TASK_KINDS["force_law"] = TaskKind("force_law", _force_law_run, _law_load, _law_row)
 TASK_KINDS["dlvo_fit"] = TaskKind("dlvo_fit", _dlvo_run, _dlvo_load, _dlvo_row)
+TASK_KINDS["indentation_fit"] = TaskKind("indentation_fit", _indentation_run, _indentation_load, _indentation_row)
 
 
 # -- building the tasks ------------------------------------------------------------------------------------------
@@ -296,9 +326,54 @@ def force_map_tasks(curves, kind: str = "dlvo_fit", *, drag, preprocess=None, se
     can be analysed, and one damaged curve of a JPK map is one failed task,
     the others go on.
     """
+    return _curve_tasks(curves, kind, _options(kind, preprocess, drag, segment, fit))
+
+
+def indentation_tasks(curves, model: str = "hertz", **options) -> list[Task]:
+    """One :func:`~afm_ehd.analysis.indentation.fit_indentation` task per force curve.
+
+    Parameters
+    ----------
+    curves : ForceMap, list of ForceCurve, or path(s)
+        As for :func:`force_map_tasks` (in memory, shipped to the workers, or
+        curve files and folders read by the workers).
+    model : str
+        Indentation law (``hertz``, ``sneddon_sphere``, ``cone``, ``pyramid``,
+        ``jkr``, ``dmt``, ``dimitriadis``, ``exact_layer``,
+        ``power_law_rheology`` or an alias of :data:`MODEL_ALIASES`).
+    **options
+        Keyword options of :func:`fit_indentation` (``radius`` [m], ``nu``,
+        ``fit_range`` [m], ``segment``, ``values``, ...; not ``data``).
+
+    Returns
+    -------
+    list of Task
+        Kind ``indentation_fit``, with the parameters of :func:`force_map_tasks`.
+        A stored record loads as a :class:`~afm_ehd.analysis.fitting.FitSummary`;
+        the table has the fitted values, their ``_se``, ``redchi`` and ``nfev``.
+
+    Raises
+    ------
+    ValueError
+        An unknown model or option (naming the accepted ones).
+    TypeError, FileNotFoundError
+        As :func:`force_map_tasks`.
+    """
+    from ..analysis.indentation import MODEL_ALIASES, fit_indentation
+    from ..physics.indentation import INDENTATION_LAWS
+
+    known = sorted(set(INDENTATION_LAWS) | set(MODEL_ALIASES))
+    if not isinstance(model, str) or model not in known:
+        raise ValueError(f"model must be one of {known}, got {model!r}")
+    fit = _bound_options(fit_indentation, options, ("data",), skip=2)
+    if fit.get("fit_range") is not None:
+        fit["fit_range"] = tuple(float(v) for v in fit["fit_range"])
+    return _curve_tasks(curves, "indentation_fit", {"model": model, "fit": fit})
+
+
+def _curve_tasks(curves, kind, opts) -> list[Task]:
     from ..measurements import ForceCurve, ForceMap
 
-    opts = _options(kind, preprocess, drag, segment, fit)
     if isinstance(curves, (str, os.PathLike, ForceCurve)):
         curves = [curves]
     if isinstance(curves, ForceMap):
