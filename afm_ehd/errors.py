@@ -19,6 +19,7 @@ from .analysis.modulus.diagnostics import (AnalysisWarning, ClippingWarning, Dri
                                            HarmonicsWarning, NonstationaryWarning, PassivityWarning,
                                            TransientWarning)
 from .batch._deadline import TaskTimeoutError
+from .batch.runner import ClusterLostError
 from .batch.store import StoreError
 from .io.checksums import ChecksumError
 from .io._toml import TomlFileError
@@ -39,6 +40,8 @@ __all__ = [
     "ChecksumError", "TaskTimeoutError",
     # outside the model
     "OutsideModelError", "SnapInError", "SnapOffError", "GapClosedError", "ConvergenceError", "FitModelError",
+    # batches on a cluster
+    "ClusterLostError",
     # files
     "OutputFileError", "FileInUseError", "OutputLostError", "OutOfSpaceError",
     # warnings

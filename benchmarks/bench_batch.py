@@ -231,7 +231,7 @@ def timeline(outcomes, t0: float, t1: float) -> dict:
     """Per worker: tasks, busy share of [t0, t1] (wall clock), idle before the first and after the last task [s]."""
     out = {}
     for o in outcomes:
-        out.setdefault(o["worker"], []).append((o["started"], o["started"] + o["elapsed"]))
+        out.setdefault(o["worker"], []).append((o["started"], o["started"] + o["wall_time"]))
     return {w: {"tasks": len(v), "busy": sum(b - a for a, b in v) / (t1 - t0), "idle_start": min(a for a, _ in v) - t0,
                 "idle_end": t1 - max(b for _, b in v)} for w, v in out.items()}
 
@@ -347,7 +347,7 @@ def main(argv=None):
         ser_path, par_path, ser_table, table = res["ser_path"], res["par_path"], res["ser_table"], res["table"]
         t_ser, t_par = min(ser_times), min(par_times)
         t_par_total = t_par + t_start
-        per_task = ser_table.elapsed.to_numpy()
+        per_task = ser_table.wall_time.to_numpy()
         rss = table.groupby("worker").peak_rss.max() / 2**20
         same = identical(ser_path, par_path)
         assert table.status.eq("ok").all()
@@ -388,8 +388,8 @@ def main(argv=None):
     report_runs(res, args.workers, ser_table, table)
     # on a shared machine a worker gets less than its core: CPU time / wall time per task shows how much
     for name, t in (("serial", ser_table), ("parallel", table)):
-        print(f"{name:>8}: per task median wall {np.median(t.elapsed):.2f} s, CPU {np.median(t.cpu_time):.2f} s; "
-              f"total CPU {t.cpu_time.sum():.1f} s; CPU share of the tasks' wall time {t.cpu_time.sum() / t.elapsed.sum():.0%}")
+        print(f"{name:>8}: per task median wall {np.median(t.wall_time):.2f} s, CPU {np.median(t.cpu_time):.2f} s; "
+              f"total CPU {t.cpu_time.sum():.1f} s; CPU share of the tasks' wall time {t.cpu_time.sum() / t.wall_time.sum():.0%}")
     print(f"CPU-time efficiency (serial CPU / parallel CPU; what an idle machine would approach): "
           f"{ser_table.cpu_time.sum() / table.cpu_time.sum():.0%}")
     for what, n, times, same_memo in memo:

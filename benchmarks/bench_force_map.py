@@ -141,12 +141,12 @@ def main(argv=None):
     print(f"cluster start-up {t_start:.1f} s; peak RSS per worker [MB]: "
           + ", ".join(f"{v:.0f}" for v in rss.to_numpy()) + "; results bitwise identical to serial: " + str(same))
     for name, t in (("serial", ser_table), ("parallel", table)):
-        print(f"{name:>8}: per task median wall {np.median(t.elapsed) * 1e3:.0f} ms, CPU "
+        print(f"{name:>8}: per task median wall {np.median(t.wall_time) * 1e3:.0f} ms, CPU "
               f"{np.median(t.cpu_time) * 1e3:.0f} ms; CPU share of the tasks' wall time "
-              f"{t.cpu_time.sum() / t.elapsed.sum():.0%}")
+              f"{t.cpu_time.sum() / t.wall_time.sum():.0%}")
     report_runs(res, args.workers, ser_table, table)
     # the last serial run's own time: ser_table is its store (the best run may be another repeat)
-    outside = (ser_times[-1] - ser_table.elapsed.sum()) / len(tasks)
+    outside = (ser_times[-1] - ser_table.wall_time.sum()) / len(tasks)
     print(f"serial work per task outside the task (last serial batch time - its task times, mostly writing the "
           f"record): {outside * 1e3:.1f} ms")
     print(f"true potential within 2 SE in {hits} / {psi.count()} cells")

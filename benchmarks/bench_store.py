@@ -91,7 +91,7 @@ def write_store(mod, path, ts, records):
         c0 = time.process_time()
         for i, t in enumerate(ts):
             st.write(t.key, kind=t.kind, label=t.label, params={"index": i, "x": 1e-6 * i, "y": 0.0}, options={},
-                     status="ok", record=records[i % len(records)], elapsed=0.05, cpu_time=0.05, worker="host:1",
+                     status="ok", record=records[i % len(records)], wall_time=0.05, cpu_time=0.05, worker="host:1",
                      peak_rss=2e8)
         return (time.process_time() - c0) / len(ts)
 

@@ -350,3 +350,15 @@ def test_chunk_sizer_groups_short_tasks_and_keeps_workers_busy():
     slow.observe({"elapsed": 2.0})
     assert slow.size(1000) == 1                        # long tasks are never grouped
     assert _ChunkSizer(nthreads=2, fixed=7).size(3) == 7
+
+
+def test_chunk_sizer_counts_the_tasks_cpu_time_not_their_wall_time_on_a_loaded_machine():
+    from afm_ehd.batch.runner import _ChunkSizer
+
+    sizer = _ChunkSizer(nthreads=2, target=0.5)
+    for _ in range(4):
+        sizer.observe({"wall_time": 0.16, "cpu_time": 0.04})   # 40 ms of work, a quarter of a core
+    assert sizer.size(1000) == 12                              # as for 40 ms tasks on an idle machine
+    lost = _ChunkSizer(nthreads=2, target=0.5)
+    lost.observe({"wall_time": 0.1, "cpu_time": float("nan")})  # no CPU time (a lost task): its wall time
+    assert lost.size(1000) == 5

@@ -98,3 +98,132 @@ def test_local_cluster_quiets_dask_monitoring_on_its_workers_only():
         got = client.run(lambda: {k: dask.config.get(k) for k in QUIET_DASK})
     assert list(got.values()) == [QUIET_DASK]                                 # the worker process runs with them
     assert {k: dask.config.get(k) for k in QUIET_DASK} == before              # this process's settings are left alone
+
+
+@pytest.mark.slow  # a LocalCluster start (10-20 s)
+def test_a_cluster_that_loses_every_worker_raises_cluster_lost_and_the_store_resumes(tmp_path, monkeypatch):
+    import time
+
+    from _batch_kinds import slow_tasks
+
+    from afm_ehd.batch import ClusterLostError
+
+    tasks = slow_tasks(6)
+    monkeypatch.setenv("AFM_EHD_TEST_DELAY", "2")      # the workers' tasks run 2 s: scaled away while they run
+    store = tmp_path / "s.store"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        client.wait_for_workers(2)
+        monkeypatch.delenv("AFM_EHD_TEST_DELAY")
+
+        def lose_every_worker(task, outcome):
+            cluster.scale(0)
+
+        t0 = time.monotonic()
+        with pytest.raises(ClusterLostError, match=r"no worker for \d+ s \(no_worker_timeout = 2 s\)"):
+            run_batch(tasks, store, client=client, progress=False, chunk_size=1, callback=lose_every_worker,
+                      no_worker_timeout=2)
+        assert time.monotonic() - t0 < 60                                   # without the guard: never
+    with BatchStore.open(store) as st:
+        done = st.keys()
+        assert 1 <= len(done) < 6 and all(st.status(k) == "ok" for k in done)   # intact, what finished
+    resumed = run_batch(tasks, store, parallel=False, progress=False)
+    assert (resumed.skipped, resumed.ok, resumed.failed) == (len(done), 6 - len(done), 0)
+    run_batch(tasks, tmp_path / "ref.store", parallel=False, progress=False)
+    assert_same_stores(store, tmp_path / "ref.store")
+
+
+class _NoWait:
+    """as_completed's condition, without the 0.1 s wait (the fake clock below counts the time)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def wait(self, timeout=None):
+        return False
+
+
+class _FakeCompleted:
+    """An as_completed that never has a finished future (every chunk waits for a worker)."""
+
+    thread_condition = _NoWait()
+
+    def has_ready(self):
+        return False
+
+    def is_empty(self):
+        return False
+
+
+class _FakeClient:
+    def __init__(self, counts):
+        self.counts = list(counts)
+
+    def nthreads(self):
+        n = self.counts.pop(0) if len(self.counts) > 1 else self.counts[0]
+        return {f"w{i}": 1 for i in range(n)}
+
+
+class _Enough(Exception):
+    pass
+
+
+def test_the_no_worker_guard_counts_from_the_last_worker_lost_and_waits_for_a_first_one():
+    from afm_ehd.batch.runner import _WORKER_CHECK, ClusterLostError, _completed, _NoWorkerGuard
+
+    def run(counts, timeout, seconds):
+        """When (fake seconds) the guard raised, and its message; None if it had not within ``seconds``."""
+        now = [0.0]
+
+        def clock():
+            now[0] += _WORKER_CHECK / 4      # each wait of the guard: a quarter of a check interval
+            if now[0] > seconds:
+                raise _Enough
+            return now[0]
+
+        try:
+            next(_completed(_FakeCompleted(), _NoWorkerGuard(_FakeClient(counts), timeout, clock=clock)))
+        except ClusterLostError as exc:
+            return now[0], str(exc)
+        except _Enough:
+            return None
+        raise AssertionError("a future came out of an as_completed that had none ready")
+
+    # two workers at the start and at the first check, then none for good: raised once the cluster has had none for
+    # the timeout (seen at the checks, every _WORKER_CHECK s), not before
+    t, msg = run([2, 2, 0], 10.0, 1000)
+    lost = 2 * _WORKER_CHECK    # the first check that saw none
+    assert lost + 10.0 <= t < lost + 10.0 + _WORKER_CHECK + 1e-9 and "no_worker_timeout = 10 s" in msg
+    # workers coming back restart the clock; a cluster that never had a worker (a job queue starting) is waited for
+    assert run([2, 0, 0, 0, 1, 0, 0, 0, 3], 4 * _WORKER_CHECK, 1000) is None
+    assert run([0], 1.0, 1000) is None
+
+
+class _LostResult:
+    """A finished chunk whose worker went before its result was fetched: back to waiting for a worker."""
+
+    status = "pending"
+
+    def result(self, timeout=None):
+        raise TimeoutError
+
+
+def test_fetching_a_result_whose_worker_went_gives_up_with_the_cluster_not_for_ever():
+    from afm_ehd.batch.runner import _WORKER_CHECK, ClusterLostError, _NoWorkerGuard, _result
+
+    now = [0.0]
+
+    def clock():
+        now[0] += _WORKER_CHECK
+        return now[0]
+
+    with pytest.raises(ClusterLostError, match="no_worker_timeout = 10 s"):
+        _result(_LostResult(), _NoWorkerGuard(_FakeClient([2, 0]), 10.0, clock=clock))
+    assert 10.0 <= now[0] <= 10.0 + 3 * _WORKER_CHECK
+    failed = _LostResult()
+    failed.status = "error"                       # the chunk's own TimeoutError is the chunk's: raised, not waited on
+    with pytest.raises(TimeoutError):
+        _result(failed, _NoWorkerGuard(_FakeClient([2]), 10.0, clock=clock))

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import h5py
 import numpy as np
@@ -458,3 +459,34 @@ def test_really_full_disk(small_tmpfs, tmp_path):
         for k in st.keys():
             st.record(k)
     assert os.path.getsize(small_tmpfs / "s.h5") == max(f.end for f in [st._index[k] for k in st.keys()])
+
+
+def test_durations_are_wall_time_and_the_old_name_elapsed_still_reads(tmp_path):
+    from afm_ehd.batch._frames import encode_frame
+
+    tasks = _batch_kinds.cheap_tasks(2)
+    seen = []
+    run_batch(tasks[:1], tmp_path / "s.h5", parallel=False, progress=False, callback=lambda t, o: seen.append(o))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        assert seen[0]["wall_time"] > 0                                     # the new name, no warning
+    with pytest.warns(DeprecationWarning, match=r'outcome\["elapsed"\] is deprecated.*wall_time'):
+        assert seen[0]["elapsed"] == seen[0]["wall_time"]                   # a callback written for the old name
+    with BatchStore.open(tmp_path / "s.h5", "a") as st:
+        rec = st.record(tasks[0].key)
+        assert "wall_time" in st.table().columns and "elapsed" not in st.table().columns
+        with pytest.warns(DeprecationWarning, match="TaskRecord.elapsed is deprecated"):
+            assert rec.elapsed == rec.wall_time > 0
+        with pytest.warns(DeprecationWarning, match=r"write\(elapsed=...\) is deprecated"):
+            st.write(tasks[1].key, kind="test_cheap", label="old", params={}, options={}, status="ok",
+                     record={"x": 1.0}, elapsed=0.75)
+        assert st.record(tasks[1].key).wall_time == 0.75
+        # a record frame as an earlier afm_ehd wrote it, its duration under "elapsed"
+        h = dict(st._index[tasks[1].key].header)
+        for k in ("arrays", "payload_sha256", "wall_time"):
+            h.pop(k)
+        h.update(key="old" + "0" * 29, elapsed=0.5, seq=h["seq"] + 1)
+        st._copy_frame(encode_frame(h, {}), None)
+    with BatchStore.open(tmp_path / "s.h5") as st:
+        assert st.record("old" + "0" * 29).wall_time == 0.5
+        assert st.table().set_index("key").loc["old" + "0" * 29, "wall_time"] == 0.5

@@ -3,7 +3,8 @@
 Standard errors end in ``_se`` (docs/design.md, "Names"); the G* chain called
 them ``_err`` until it was renamed, so tables written by older versions, and
 scripts reading the old attribute names, keep working with a
-``DeprecationWarning`` that says what to use instead.
+``DeprecationWarning`` that says what to use instead. Likewise durations are
+``wall_time``: the batch records called theirs ``elapsed``.
 """
 from __future__ import annotations
 
@@ -14,13 +15,14 @@ from typing import Any
 SE_COLUMNS_RENAMED = {"frequency_err": "frequency_se", "G_storage_err": "G_storage_se", "G_loss_err": "G_loss_se"}
 
 
-def deprecated_name(old: str, new: str, stacklevel: int = 3) -> None:
+def deprecated_name(old: str, new: str, stacklevel: int = 3, *, what: str = "standard errors end in _se") -> None:
     """Warn that the attribute ``old`` is deprecated in favour of ``new``.
 
     ``stacklevel`` counts from this function: the default 3 names the line
     that read the attribute when it is called from the alias's property.
+    ``what``: the naming rule of docs/design.md's Names the new name follows.
     """
-    warnings.warn(f"{old} is deprecated and will be removed; use {new} (standard errors end in _se, "
+    warnings.warn(f"{old} is deprecated and will be removed; use {new} ({what}, "
                   "docs/design.md 'Names')", DeprecationWarning, stacklevel=stacklevel)
 
 

@@ -13,14 +13,14 @@ force map's fitted parameter over its grid.
 """
 from .curve_tasks import LawFit, force_map_tasks, indentation_tasks
 from .maps import map_grid, plot_map
-from .runner import BatchSummary, TaskTimeoutError, execute, local_cluster, run_batch
+from .runner import BatchSummary, ClusterLostError, TaskTimeoutError, execute, local_cluster, run_batch
 from .store import BatchStore, Damage, SalvageReport, StoreError, TaskRecord
 from .sweep import replace_path, scene_grid
 from .tasks import (TASK_KINDS, Task, TaskKind, canonical, linear_response_tasks, modulus_tasks, simulate_tasks,
                     task_key, task_kind)
 
 __all__ = ["run_batch", "BatchSummary", "execute", "local_cluster", "BatchStore", "StoreError", "TaskRecord", "Damage",
-           "SalvageReport", "TaskTimeoutError", "scene_grid",
+           "SalvageReport", "TaskTimeoutError", "ClusterLostError", "scene_grid",
            "replace_path", "Task", "TaskKind", "TASK_KINDS", "task_kind", "task_key", "canonical",
            "simulate_tasks", "linear_response_tasks", "modulus_tasks", "force_map_tasks", "indentation_tasks", "LawFit",
            "map_grid", "plot_map"]

@@ -14,10 +14,23 @@ import threading
 
 from ._deadline import deadline
 
-__all__ = ["execute", "DiscretisationMemo", "MEMO_SIZE"]
+__all__ = ["execute", "DiscretisationMemo", "MEMO_SIZE", "Outcome"]
 
 #: Grids and wall operators kept per worker (a few MB each at most).
 MEMO_SIZE = 16
+
+
+class Outcome(dict):
+    """What :func:`execute` reports of one task (a dict); ``outcome["elapsed"]``, the old name of ``"wall_time"``,
+    still reads it, with a DeprecationWarning (docs/design.md, "Names")."""
+
+    def __missing__(self, key):
+        if key == "elapsed" and "wall_time" in self:
+            from .._core.deprecation import deprecated_name
+
+            deprecated_name('outcome["elapsed"]', 'outcome["wall_time"]', what="durations are named wall_time")
+            return self["wall_time"]
+        raise KeyError(key)
 
 
 #: Set by the batch's SIGTERM handler before it raises SystemExit: that one stops the batch (a task's own is stored)
@@ -83,7 +96,7 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
     scans every loaded library: 2-3 ms, about 6 % of a force-curve fit).
     ``memo`` (a mapping) lets tasks with the same discretisation share it.
     Returns ``{"status", "record", "error_type", "error_message",
-    "traceback", "warnings", "started", "elapsed", "cpu_time", "worker",
+    "traceback", "warnings", "started", "wall_time", "cpu_time", "worker",
     "peak_rss"}`` (times in s, memory in bytes; ``started`` is the
     wall-clock start, ``time.time()``, for timelines of where workers idled).
     """
@@ -95,7 +108,7 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
 
     started = _time.time()
     t0, c0 = _time.perf_counter(), _time.process_time()
-    out = {"started": started, "status": "ok", "record": None, "error_type": "", "error_message": "", "traceback": ""}
+    out = Outcome(started=started, status="ok", record=None, error_type="", error_message="", traceback="")
     with _warnings.catch_warnings(record=True) as caught:
         _warnings.simplefilter("always")
         try:
@@ -113,7 +126,7 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
             out.update(status="failed", record=_error_details(exc), error_type=type(exc).__name__,
                        error_message=message, traceback="".join(_traceback.format_exception(exc)[-12:]))
     out["warnings"] = list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
-    out["elapsed"] = _time.perf_counter() - t0
+    out["wall_time"] = _time.perf_counter() - t0
     out["cpu_time"] = _time.process_time() - c0
     out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     out["peak_rss"] = _peak_rss()

@@ -83,14 +83,16 @@ def execute_isolated(run, inputs, options, *, timeout: float | None = None) -> d
         os.unlink(out_path)
     if _worker_closing():   # the child went with its worker (closed by dask): no verdict on the task
         raise _WorkerClosing(f"the worker closed while the task ran in its own process ({_describe(status)})")
-    return {"status": "failed", "record": {}, "error_type": "KilledWorker",
-            "error_message": (f"its process died while it ran alone ("
-                              + (f"ended {limit:g} s after it began: it ignored its timeout" if overdue
-                                 else _describe(status)) + "), after its worker had died "
-                              "while running it with others: the task ended the process, the system killed it for "
-                              "memory, or it ignored its timeout"),
-            "traceback": "", "warnings": [], "elapsed": math.nan, "cpu_time": math.nan, "worker": "",
-            "peak_rss": math.nan, "rerun": False}
+    from ._execute import Outcome
+
+    return Outcome({"status": "failed", "record": {}, "error_type": "KilledWorker",
+                   "error_message": (f"its process died while it ran alone ("
+                                     + (f"ended {limit:g} s after it began: it ignored its timeout" if overdue
+                                        else _describe(status)) + "), after its worker had died "
+                                     "while running it with others: the task ended the process, the system killed it "
+                                     "for memory, or it ignored its timeout"),
+                   "traceback": "", "warnings": [], "wall_time": math.nan, "cpu_time": math.nan, "worker": "",
+                   "peak_rss": math.nan, "rerun": False})
 
 
 class _WorkerClosing(AfmEhdError):

@@ -88,7 +88,7 @@ def salvage_v1(source: str, target: str, store_cls):
                       options=json.loads(_str(a["options"])), status=_str(a["status"]),
                       record={**arrays, **json.loads(_str(a["meta"])), "timing": json.loads(_str(a["timing"]))},
                       error_type=_str(a["error_type"]), error_message=_str(a["error_message"]),
-                      traceback=_str(a["traceback"]), elapsed=float(a["elapsed"]),
+                      traceback=_str(a["traceback"]), wall_time=float(a["elapsed"]),
                       cpu_time=float(a.get("cpu_time", math.nan)), worker=_str(a["worker"]),
                       peak_rss=float(a["peak_rss"]), warnings=json.loads(_str(a["warnings"])))
             order.append(name)

@@ -9,14 +9,31 @@ import time as _time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+from .._core.errors import AfmEhdError
 from ..physics._checks import shown as _shown
 from ._deadline import TaskTimeoutError
-from ._execute import MEMO_SIZE, TERMINATING, DiscretisationMemo, _peak_rss, execute
+from ._execute import MEMO_SIZE, TERMINATING, DiscretisationMemo, Outcome, _peak_rss, execute
 from .store import BatchStore
 from .tasks import Task, canonical
 
 _MOVED = (MEMO_SIZE, _peak_rss)  # to afm_ehd.batch._execute; still importable from here
-__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_cluster", "TaskTimeoutError"]
+__all__ = ["run_batch", "BatchSummary", "execute", "DiscretisationMemo", "local_cluster", "TaskTimeoutError",
+           "ClusterLostError", "NO_WORKER_TIMEOUT"]
+
+#: Seconds a cluster run may go on with no worker (after it had some) before run_batch gives up (ClusterLostError)
+NO_WORKER_TIMEOUT = 300.0
+#: Seconds between two looks at the cluster's workers while no finished chunk is waiting
+_WORKER_CHECK = 2.0
+
+
+class ClusterLostError(AfmEhdError, RuntimeError):
+    """The dask cluster of a batch lost every worker and got none back within ``run_batch(..., no_worker_timeout=T)``.
+
+    Raised by :func:`run_batch` after the store is closed (it holds every task
+    finished so far) and the chunks in flight are cancelled: ``run_batch`` on
+    the same store, with a cluster that has workers (or serially), resumes.
+    """
+
 
 #: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
 CHUNK_SECONDS = 0.5
@@ -135,7 +152,8 @@ class BatchSummary:
 
 def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_workers: int | None = None,
               cache: bool = True, retry_failed: bool = False, progress: bool = True, callback=None,
-              chunk_size: int | None = None, verify: bool = False, timeout: float | None = None) -> BatchSummary:
+              chunk_size: int | None = None, verify: bool = False, timeout: float | None = None,
+              no_worker_timeout: float = NO_WORKER_TIMEOUT) -> BatchSummary:
     """Run many tasks, storing each as it finishes; a re-run with the same store resumes.
 
     Parameters
@@ -182,6 +200,13 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         cluster. Code that never returns to Python (a hung C extension) is
         stopped on a cluster by ending its worker after 10 s more (costing
         only that task); serially it cannot be.
+    no_worker_timeout : float
+        On a cluster: longest the batch waits [s] once the cluster, which had
+        workers, has none (a remote cluster shut down, every worker lost for
+        good) before it raises :class:`ClusterLostError`. The clock starts
+        only after the cluster had a worker, so a job queue that is slow to
+        start the first ones is waited for; workers coming back (a restart)
+        stop it.
 
     Returns
     -------
@@ -195,7 +220,11 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
         a ``callback`` that is not callable.
     ValueError
         Two tasks with the same key, a ``client`` together with
-        ``parallel=False``, or ``n_workers`` < 1.
+        ``parallel=False``, ``n_workers`` < 1, or a ``timeout`` or
+        ``no_worker_timeout`` that is not a number of seconds > 0.
+    ClusterLostError
+        The cluster had no worker for ``no_worker_timeout`` seconds; the
+        store holds every finished task and a re-run resumes.
     StoreError
         The store cannot be used (see :meth:`BatchStore.open`).
     KeyboardInterrupt
@@ -241,6 +270,10 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
                                 or not math.isfinite(timeout) or timeout <= 0):
         raise ValueError(f"timeout must be None or a number of seconds > 0, got {_shown(timeout)}")
     timeout = None if timeout is None else float(timeout)
+    if isinstance(no_worker_timeout, bool) or not isinstance(no_worker_timeout, (int, float)) \
+            or not math.isfinite(no_worker_timeout) or no_worker_timeout <= 0:
+        raise ValueError(f"no_worker_timeout must be a number of seconds > 0, got {_shown(no_worker_timeout)}")
+    no_worker_timeout = float(no_worker_timeout)
     with _terminate_as_exit(), BatchStore.open(store, "a", verify=verify) as st:
         torn = st.discarded
         todo = [t for t in tasks if t.key not in st or (st.status(t.key) == "failed" and (retry_failed or st.rerun(t.key)))]
@@ -253,7 +286,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
             st.write(task.key, kind=task.kind, label=task.label, params=dict(task.params),
                      options=canonical(task.options), status=outcome["status"], record=outcome["record"],
                      error_type=outcome["error_type"], error_message=outcome["error_message"],
-                     traceback=outcome["traceback"], elapsed=outcome["elapsed"],
+                     traceback=outcome["traceback"], wall_time=outcome["wall_time"],
                      cpu_time=outcome.get("cpu_time", math.nan), worker=outcome["worker"],
                      peak_rss=outcome["peak_rss"], warnings=outcome["warnings"], rerun=outcome.get("rerun", False))
             counts[outcome["status"]] += 1
@@ -267,7 +300,7 @@ def run_batch(tasks, store, *, client=None, parallel: bool | None = None, n_work
 
         try:
             mode, workers, dashboard = _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size,
-                                                 timeout)
+                                                 timeout, no_worker_timeout)
         finally:
             if bar is not None:
                 bar.close()
@@ -325,7 +358,8 @@ def _bar(total, progress):
     return tqdm(total=total, desc="batch", unit="task")
 
 
-def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size, timeout=None):
+def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size, timeout=None,
+              no_worker_timeout=NO_WORKER_TIMEOUT):
     """Run ``todo``, calling ``finished(task, outcome)`` in this process as each ends; (mode, workers, dashboard)."""
     if client is None and parallel is not False:
         dist = _distributed()
@@ -333,9 +367,9 @@ def _dispatch(todo, finished, client, parallel, n_workers, cache, chunk_size, ti
             if parallel:
                 print("dask.distributed is not installed (pip install 'afm_ehd[parallel]'): running serially")
         elif todo:
-            return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout)
+            return _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout, no_worker_timeout)
     if client is not None:
-        return "dask", _run_on_client(client, todo, finished, cache, chunk_size, timeout), ""
+        return "dask", _run_on_client(client, todo, finished, cache, chunk_size, timeout, no_worker_timeout), ""
     from threadpoolctl import threadpool_limits
 
     memo = DiscretisationMemo() if cache else None
@@ -394,14 +428,17 @@ def local_cluster(n_workers: int | None = None, *, dashboard: bool = True):
 PATIENT_DASK = {"distributed.deploy.lost-worker-timeout": "1h"}
 
 
-def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None):
+def _run_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None,
+                       no_worker_timeout=NO_WORKER_TIMEOUT):
     import dask
 
     with dask.config.set(PATIENT_DASK):
-        return _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout)
+        return _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout,
+                                          no_worker_timeout)
 
 
-def _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None):
+def _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_size, timeout=None,
+                               no_worker_timeout=NO_WORKER_TIMEOUT):
     cluster = local_cluster(n_workers)
     try:
         with dist.Client(cluster) as client:
@@ -412,7 +449,7 @@ def _run_patient_local_cluster(dist, todo, finished, n_workers, cache, chunk_siz
             else:
                 dashboard = ""
                 print(f"dask LocalCluster with {n} workers; no dashboard (it needs bokeh: pip install bokeh)")
-            workers = _run_on_client(client, todo, finished, cache, chunk_size, timeout)
+            workers = _run_on_client(client, todo, finished, cache, chunk_size, timeout, no_worker_timeout)
     finally:
         cluster.close()
     return "dask", workers, dashboard
@@ -450,9 +487,9 @@ def _failed_outcome(exc, tries: int = 0) -> dict:
                    f"or closed; last: {type(exc).__name__}: {exc}); a later run_batch on this store runs it again")
     else:  # e.g. the chunk could not be pickled
         etype, message, rerun = type(exc).__name__, str(exc), False
-    return {"status": "failed", "record": {}, "error_type": etype, "error_message": message, "traceback": "",
-            "warnings": [], "elapsed": math.nan, "cpu_time": math.nan, "worker": "", "peak_rss": math.nan,
-            "rerun": rerun}
+    return Outcome({"status": "failed", "record": {}, "error_type": etype, "error_message": message, "traceback": "",
+                    "warnings": [], "wall_time": math.nan, "cpu_time": math.nan, "worker": "", "peak_rss": math.nan,
+                    "rerun": rerun})
 
 
 class _ChunkSizer:
@@ -472,7 +509,11 @@ class _ChunkSizer:
         self.count = 0
 
     def observe(self, outcome):
-        t = outcome.get("elapsed", math.nan)
+        # the task's CPU time where known: its wall time on a loaded machine (3-4 x the CPU time at load 8 on 2
+        # cores) made chunks of a few tasks, each paying dask's few milliseconds of the client's CPU
+        t = outcome.get("cpu_time", math.nan)
+        if not (isinstance(t, float) and math.isfinite(t)):
+            t = outcome.get("wall_time", outcome.get("elapsed", math.nan))   # the old name, from a caller's dict
         if isinstance(t, float) and math.isfinite(t):
             self.time += t
             self.count += 1
@@ -487,7 +528,76 @@ class _ChunkSizer:
         return max(1, min(int(self.target / mean), balanced))
 
 
-def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None):
+def _worker_count(client) -> int:
+    """Workers the scheduler knows now (0 if it cannot be asked: a cluster gone with its scheduler)."""
+    try:
+        return len(client.nthreads())
+    except Exception:   # noqa: BLE001 - a closed comm, a timeout, a scheduler gone: no worker reachable
+        return 0
+
+
+class _NoWorkerGuard:
+    """Raises ClusterLostError once the cluster has had no worker for ``timeout`` seconds, counted from when it had
+    workers and lost the last (a cluster that never had one, a job queue starting, is waited for).
+
+    :meth:`check` asks the scheduler at most every :data:`_WORKER_CHECK` seconds; call it whenever the batch waits.
+    """
+
+    def __init__(self, client, timeout, clock=_time.monotonic):
+        self.client, self.timeout, self.clock = client, timeout, clock
+        self.had_workers = _worker_count(client) > 0
+        self.lost_since = None
+        self.next_check = clock() + _WORKER_CHECK
+
+    def check(self) -> None:
+        now = self.clock()
+        if now < self.next_check:
+            return
+        self.next_check = now + _WORKER_CHECK
+        if _worker_count(self.client):
+            self.had_workers, self.lost_since = True, None
+        elif self.had_workers:
+            self.lost_since = now if self.lost_since is None else self.lost_since
+            if now - self.lost_since >= self.timeout:
+                raise ClusterLostError(
+                    f"the dask cluster has had no worker for {now - self.lost_since:.0f} s (no_worker_timeout = "
+                    f"{self.timeout:g} s): its workers were lost and none came back. The store holds every task "
+                    "finished so far; run_batch on the same store with a cluster that has workers (or serially) "
+                    "resumes")
+
+
+def _completed(ac, guard):
+    """The futures of ``ac`` as they complete, like iterating ``ac``, with ``guard`` checked while none is ready.
+
+    It waits on as_completed's own condition in steps of 0.1 s (as its iterator does); a ready future is taken
+    with ``next``, which then never blocks. An empty ``ac`` ends the iteration.
+    """
+    while True:
+        if ac.has_ready() or ac.is_empty():
+            try:
+                fut = next(ac)
+            except StopIteration:
+                return
+            yield fut
+            continue
+        with ac.thread_condition:
+            ac.thread_condition.wait(timeout=0.1)
+        guard.check()
+
+
+def _result(fut, guard):
+    """``fut.result()``, with ``guard`` checked while it waits: a finished chunk whose worker went before its result
+    was fetched goes back to waiting for a worker to compute it again (without one, ``result()`` never returned)."""
+    while True:
+        try:
+            return fut.result(timeout=_WORKER_CHECK)
+        except TimeoutError:
+            if fut.status in ("error", "cancelled"):   # the chunk's own failure, raised as such
+                raise
+            guard.check()
+
+
+def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None, no_worker_timeout=NO_WORKER_TIMEOUT):
     """Run ``todo`` in chunks on ``client``; a chunk whose worker died has each of its tasks run again alone.
 
     So a task that kills its worker costs only itself: the others of its chunk
@@ -543,14 +653,15 @@ def _run_on_client(client, todo, finished, cache, chunk_size=None, timeout=None)
     while len(by_future) < window and submit():
         pass
     try:
-        for fut in ac:
+        guard = _NoWorkerGuard(client, no_worker_timeout)
+        for fut in _completed(ac, guard):
             chunk = by_future.pop(fut)
             outcomes, exc = None, None
             if fut.status == "finished":
                 try:
-                    outcomes = fut.result()
+                    outcomes = _result(fut, guard)
                 except BaseException as err:  # its worker died before the result was fetched, and so did dask's rerun
-                    if isinstance(err, (KeyboardInterrupt, SystemExit)):   # Ctrl-C, the batch's SIGTERM
+                    if isinstance(err, (KeyboardInterrupt, SystemExit, ClusterLostError)):  # Ctrl-C, SIGTERM, no worker
                         raise
                     exc = err
             else:  # the worker died, the chunk was lost (a finished result on a worker that died since: "lost")...

@@ -14,7 +14,8 @@ The first frame's header is the store's (``{"frame": "store", "format",
 "format_version", "afm_ehd_version", "created"}``); every other frame is one
 finished task (``"frame": "record"``: key, kind, label, params, options,
 status, error, traceback, warnings, the JSON part of the record, timing,
-elapsed [s], cpu_time [s], worker, peak_rss [bytes], stored_at, seq, whether a
+wall_time [s] (``elapsed`` in stores written before it was renamed; read as
+wall_time), cpu_time [s], worker, peak_rss [bytes], stored_at, seq, whether a
 re-run should retry it, and for each array its name, dtype, shape and length,
 with the SHA-256 of the payload). A task stored again (``retry_failed``, a
 damaged record recomputed) is appended again; the last frame of a key is its
@@ -124,10 +125,10 @@ class TaskRecord:
         The record: arrays and JSON values (see :mod:`afm_ehd.batch.tasks`).
     timing : dict
         Wall-clock figures of the computation [s] (differ between runs).
-    elapsed : float
-        Wall time of the task on its worker [s].
+    wall_time : float
+        Wall time of the task on its worker [s] (``elapsed``, its old name, is a deprecated alias).
     cpu_time : float
-        CPU time of the worker process during the task [s] (below ``elapsed`` when the core was shared).
+        CPU time of the worker process during the task [s] (below ``wall_time`` when the core was shared).
     worker : str
         Where it ran.
     peak_rss : float
@@ -147,7 +148,7 @@ class TaskRecord:
     traceback: str
     data: dict
     timing: dict
-    elapsed: float
+    wall_time: float
     cpu_time: float
     worker: str
     peak_rss: float
@@ -156,6 +157,14 @@ class TaskRecord:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def elapsed(self) -> float:
+        """Deprecated alias of :attr:`wall_time`."""
+        from .._core.deprecation import deprecated_name
+
+        deprecated_name("TaskRecord.elapsed", "TaskRecord.wall_time", what="durations are named wall_time")
+        return self.wall_time
 
 
 def split_record(record: dict) -> tuple[dict, dict, dict]:
@@ -411,7 +420,8 @@ class BatchStore:
         data.update(h["meta"])
         return TaskRecord(key=key, kind=h["kind"], label=h["label"], params=h["params"], options=h["options"],
                           status=h["status"], error_type=h["error_type"], error_message=h["error_message"],
-                          traceback=h["traceback"], data=data, timing=h["timing"], elapsed=_float(h["elapsed"]),
+                          traceback=h["traceback"], data=data, timing=h["timing"],
+                          wall_time=_float(h["wall_time"] if "wall_time" in h else h.get("elapsed")),  # old stores
                           cpu_time=_float(h["cpu_time"]), worker=h["worker"], peak_rss=_float(h["peak_rss"]),
                           warnings=list(h["warnings"]))
 
@@ -431,7 +441,7 @@ class BatchStore:
         return spec.load({**rec.data, "timing": rec.timing})
 
     def table(self):
-        """One row per stored task: key, kind, label, parameters, status, error, elapsed, cpu_time, worker, peak_rss and
+        """One row per stored task: key, kind, label, parameters, status, error, wall_time, cpu_time, worker, peak_rss and
         the kind's summary columns (a DataFrame, in the order the tasks finished)."""
         import pandas as pd
 
@@ -441,7 +451,7 @@ class BatchStore:
         for key in self.keys():
             rec = self.record(key)
             row = {"key": key, "kind": rec.kind, "label": rec.label, **rec.params, "status": rec.status,
-                   "error_type": rec.error_type, "error_message": rec.error_message, "elapsed": rec.elapsed,
+                   "error_type": rec.error_type, "error_message": rec.error_message, "wall_time": rec.wall_time,
                    "cpu_time": rec.cpu_time, "worker": rec.worker, "peak_rss": rec.peak_rss}
             if rec.ok:
                 spec = TASK_KINDS.get(rec.kind)
@@ -459,19 +469,25 @@ class BatchStore:
 
     # -- writing -------------------------------------------------------------------------------------------------
     def write(self, key: str, *, kind: str, label: str, params: dict, options, status: str, record: dict | None,
-              error_type: str = "", error_message: str = "", traceback: str = "", elapsed: float = math.nan,
+              error_type: str = "", error_message: str = "", traceback: str = "", wall_time: float = math.nan,
               cpu_time: float = math.nan, worker: str = "", peak_rss: float = math.nan, warnings=(),
-              rerun: bool = False) -> None:
+              rerun: bool = False, elapsed: float | None = None) -> None:
         """Store one finished task (appending it; a record of ``key`` stored before is superseded).
 
         ``rerun``: a failure from outside the task (its worker died), which a
-        later batch runs again without ``retry_failed``.
+        later batch runs again without ``retry_failed``. ``elapsed`` is the
+        deprecated name of ``wall_time`` [s].
 
         Raises
         ------
         OutOfSpaceError
             No disk space for the record: the store is left as before it.
         """
+        if elapsed is not None:
+            from .._core.deprecation import deprecated_name
+
+            deprecated_name("write(elapsed=...)", "write(wall_time=...)", what="durations are named wall_time")
+            wall_time = elapsed
         if status not in _STATUSES:
             raise ValueError(f"status must be one of {_STATUSES}, got {_shown(status)}")
         if not isinstance(key, str) or not key:
@@ -480,7 +496,7 @@ class BatchStore:
         header = {"frame": "record", "key": key, "seq": self._next_seq, "kind": kind, "label": label,
                   "params": params, "options": options, "status": status, "error_type": error_type,
                   "error_message": error_message, "traceback": traceback, "warnings": list(warnings), "meta": meta,
-                  "timing": timing, "elapsed": float(elapsed), "cpu_time": float(cpu_time), "worker": worker,
+                  "timing": timing, "wall_time": float(wall_time), "cpu_time": float(cpu_time), "worker": worker,
                   "peak_rss": float(peak_rss), "stored_at": _time.time(), "rerun": bool(rerun),
                   "previous": [list(p) for p in self._recent]}
         frame = encode_frame(header, {k: _plain_array(a) for k, a in arrays.items()})
