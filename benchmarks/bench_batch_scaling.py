@@ -62,7 +62,7 @@ from bench_batch import SerialProcess, _children_cpu, load  # noqa: E402
 
 import afm_ehd as ae  # noqa: E402
 from afm_ehd.batch import (BatchStore, Task, linear_response_tasks, local_cluster, modulus_tasks,  # noqa: E402
-                           run_batch, scene_grid, simulate_tasks, task_kind)
+                           run_batch, scene_grid, task_kind)
 from afm_ehd.batch.runner import _ChunkSizer  # noqa: E402
 
 WORKER_COUNTS = (2, 4, 8, 16, 32)
@@ -179,7 +179,8 @@ def measure(name, tasks, client, tmp, repeat, workers, calib) -> dict:
             with BatchStore.open(ser_path) as st:
                 tab = st.table()
             res["serial"].append({"wall": wall, "cpu": cpu, "tasks_cpu": float(tab.cpu_time.sum()),
-                                  "durations": tab[_wall_column(tab)].to_numpy(), "failed": failed})
+                                  "durations": tab[_wall_column(tab)].to_numpy(),
+                                  "cpu_durations": tab.cpu_time.to_numpy(), "failed": failed})
             run = cluster_run(tasks, client, os.path.join(tmp, f"{name}-parallel{r}"))
             run["tasks_cpu"] = float(sum(o["cpu_time"] for o in run["outcomes"]))
             run["durations"] = np.array([_wall(o) for o in run["outcomes"]])
@@ -219,7 +220,7 @@ def _wall(outcome):
 # -- the model ----------------------------------------------------------------------------------------------------
 def model_time(durations, workers, *, parent_per_task, parent_per_chunk, workers_per_task, workers_per_chunk,
                parent_idle=0.0, workers_idle=0.0, cores=None) -> float:
-    """Batch time [s] of tasks of these ``durations`` [s] on ``workers`` single-threaded workers, as run_batch runs them.
+    """Batch time [s] of tasks of these ``durations`` [s] on ``workers`` one-thread workers, as run_batch runs them.
 
     The parent is one server: a finished chunk costs it ``parent_per_chunk`` +
     ``parent_per_task`` per task (receiving, storing, submitting the next),
@@ -266,7 +267,7 @@ def model_time(durations, workers, *, parent_per_task, parent_per_chunk, workers
         busy["parent"] += cost
         in_flight -= 1
         for d in chunk:
-            sizer.observe({"wall_time": d})
+            sizer.observe({"wall_time": d, "cpu_time": d, "elapsed": d})   # read by every afm_ehd version
         idle_workers.append(w)
         refill(parent_free)
         start(parent_free)
@@ -285,8 +286,8 @@ def model_costs(res, calib, workers) -> dict:
 
 
 def projection(res, calib, workers, n_project) -> list:
-    """Modelled efficiency of ``n_project`` tasks (durations cycled from the serial run's) on 2-32 workers."""
-    base = res["best_serial"]["durations"]
+    """Modelled efficiency of ``n_project`` tasks (CPU times cycled from the serial run's) on 2-32 workers."""
+    base = res["best_serial"]["cpu_durations"]
     durations = np.resize(base, n_project)
     serial = float(durations.sum()) + res["serial_per_task"] * n_project
     costs = model_costs(res, calib, workers)
@@ -309,11 +310,13 @@ def main(argv=None):
     ap.add_argument("--project", type=int, default=1024, help="tasks of the projected batches")
     ap.add_argument("--only", default="", help="comma-separated batches to run (default all: "
                                                + ", ".join(BATCHES) + ")")
-    ap.add_argument("--quick", action="store_true", help="8 sweep tasks, 24 curves, one repeat: checks that it works")
+    ap.add_argument("--quick", action="store_true",
+                    help="8 sweep tasks, at most 24 curves, one repeat: checks that it works")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args(argv)
     if args.quick:
-        args.sweep_tasks, args.curves, args.repeat, args.project = 8, 24, 1, 256
+        args.sweep_tasks, args.repeat, args.project = 8, 1, 256
+        args.curves = min(args.curves, 24)
     names = [n for n in (args.only.split(",") if args.only else BATCHES)]
     unknown = sorted(set(names) - set(BATCHES))
     if unknown:
@@ -332,7 +335,8 @@ def main(argv=None):
             print(f"idle cluster: parent {rates[0] * 1e3:.1f} ms/s, workers {rates[1] * 1e3:.1f} ms/s of CPU; "
                   f"per dask task (chunk): parent {calib['parent_per_chunk'] * 1e3:.2f} ms, workers "
                   f"{calib['workers_per_chunk'] * 1e3:.2f} ms; per no-op afm_ehd task in a chunk: parent "
-                  f"{calib['noop_parent_per_task'] * 1e3:.2f} ms, workers {calib['noop_workers_per_task'] * 1e3:.2f} ms")
+                  f"{calib['noop_parent_per_task'] * 1e3:.2f} ms, workers "
+                  f"{calib['noop_workers_per_task'] * 1e3:.2f} ms")
             for name in names:
                 size, build = BATCHES[name]
                 tasks = build(args.sweep_tasks if size == "sweep" else args.curves)
@@ -347,23 +351,27 @@ def main(argv=None):
         check = model_time(r["best_parallel"]["durations"], args.workers, cores=os.cpu_count(), **costs)
         ser = r["best_serial"]
         model_serial = float(ser["durations"].sum()) + r["serial_per_task"] * r["n"]
+        # the same model with the tasks' CPU times: what this machine would give idle (the tasks' own slowdown
+        # side by side, measured in the column before, multiplies the parallel time)
+        idle_serial = float(ser["cpu_durations"].sum()) + r["serial_per_task"] * r["n"]
+        idle = model_time(ser["cpu_durations"] * r["side_by_side"], args.workers, cores=os.cpu_count(), **costs)
         rows.append([r["name"], str(r["n"]), f"{np.median(ser['durations']) * 1e3:.0f}", f"{ser['wall']:.2f}",
                      f"{r['best_parallel']['wall']:.2f}", f"{r['efficiency']:.0%}", f"{r['cpu_efficiency']:.0%}",
                      f"{r['serial_per_task'] * 1e3:.2f}",
                      f"{r['parent_per_task'] * 1e3:.2f} ({r['parent_task_part'] * 1e3:.2f})",
                      f"{r['workers_per_task'] * 1e3:.2f} ({r['workers_task_part'] * 1e3:.2f})", str(r["chunks"]),
                      f"{r['side_by_side']:.2f}", f"{model_serial / (args.workers * check):.0%}",
-                     f"{check / r['best_parallel']['wall']:.2f}"])
+                     f"{check / r['best_parallel']['wall']:.2f}", f"{idle_serial / (args.workers * idle):.0%}"])
     print()
     print(f"{args.workers} workers against serial, best of {args.repeat} (CPU costs per task with the idle cluster's "
           "own CPU taken out):")
     print_table(["batch", "tasks", "task [ms]", "serial [s]", f"{args.workers} workers [s]", "efficiency",
                  "CPU efficiency", "serial overhead [ms/task]", "parent [ms/task] (without per chunk)",
                  "workers outside tasks [ms/task] (without per chunk)", "dask tasks", "task CPU side by side / alone",
-                 "model efficiency", "model / measured time"], rows, args.markdown)
+                 "model efficiency", "model / measured time", "model, idle machine"], rows, args.markdown)
     print()
-    print(f"projected by the model ({args.project} tasks, durations of the serial run, a core per worker and one for "
-          "the parent; the tasks' own slowdown side by side, the column above, not included):")
+    print(f"projected by the model ({args.project} tasks, the CPU times of the serial run's tasks, a core per worker "
+          "and one for the parent; the tasks' own slowdown side by side, the column above, not included):")
     head = ["batch"] + [f"{n} workers" for n in WORKER_COUNTS]
     prow = []
     for r in results:

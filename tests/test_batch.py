@@ -362,3 +362,15 @@ def test_chunk_sizer_counts_the_tasks_cpu_time_not_their_wall_time_on_a_loaded_m
     lost = _ChunkSizer(nthreads=2, target=0.5)
     lost.observe({"wall_time": 0.1, "cpu_time": float("nan")})  # no CPU time (a lost task): its wall time
     assert lost.size(1000) == 5
+
+
+def test_chunk_sizer_keeps_chunks_long_enough_for_one_client_to_serve_many_workers():
+    from afm_ehd.batch.runner import CHUNK_FLOOR, _ChunkSizer
+
+    many = _ChunkSizer(nthreads=32, target=2.0)
+    many.observe({"cpu_time": 0.01})
+    assert many.size(1000) == round(32 * CHUNK_FLOOR / 0.01)     # not 1000 // 128 = 7: 20 ms of work per worker
+    assert many.size(10) == round(32 * CHUNK_FLOOR / 0.01)       # the last ones too (the pending ones take fewer)
+    capped = _ChunkSizer(nthreads=32, target=0.5)
+    capped.observe({"cpu_time": 0.04})
+    assert capped.size(1000) == 12                               # never past the target's 0.5 s of work

@@ -37,6 +37,8 @@ class ClusterLostError(AfmEhdError, RuntimeError):
 
 #: Work [s] aimed at per dask task when short tasks are grouped (see :class:`_ChunkSizer`).
 CHUNK_SECONDS = 0.5
+#: Least work [s] per worker of the cluster in a chunk of short tasks (see :class:`_ChunkSizer`)
+CHUNK_FLOOR = 0.02
 _PLUGIN = "afm_ehd-discretisations"
 #: dask settings of :func:`local_cluster`: monitoring slowed to what a batch needs (the dashboard's profile page
 #: stays empty; a worker past its memory limit is caught within 0.5 s instead of 0.1 s)
@@ -525,7 +527,12 @@ class _ChunkSizer:
             return 1
         mean = max(self.time / self.count, 1e-6)
         balanced = max(1, remaining // (4 * self.nthreads))
-        return max(1, min(int(self.target / mean), balanced))
+        # every chunk costs the client, one process for the whole cluster, some 5 ms of CPU (dask's messages, the
+        # submission, the result): with many workers the balanced share got so small that the client was busy all
+        # the time. At least CHUNK_FLOOR s of work per worker in a chunk: bench_batch_scaling's model of 1024 fits
+        # of 40 ms on 16 / 32 workers, 69 % / 32 % efficiency before, 81 % / 55 % with it; on 2 workers no change
+        floor = math.ceil(round(self.nthreads * CHUNK_FLOOR / mean, 9))
+        return max(1, min(int(self.target / mean), max(balanced, floor)))
 
 
 def _worker_count(client) -> int:
