@@ -19,7 +19,7 @@ from .analysis.modulus.diagnostics import (AnalysisWarning, ClippingWarning, Dri
                                            HarmonicsWarning, NonstationaryWarning, PassivityWarning,
                                            TransientWarning)
 from .batch._deadline import TaskTimeoutError
-from .batch.runner import ClusterLostError
+from .batch._no_worker import ClusterLostError
 from .batch.store import StoreError
 from .io.checksums import ChecksumError
 from .io._toml import TomlFileError
