@@ -150,10 +150,13 @@ class _Line:
                 ts, Ps = ts[::-1], Ps[::-1]
             self._tab.append((Ps, ts))
 
-    def points(self, P, k, guess=None):
+    def points(self, P, k, guess=None, start=None):
         """``(y, s, ok, t)`` of the point on piece ``k`` (array) at level ``P`` (array); ok False where none.
 
         ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion.
+        ``start``: ``(y, s)`` of the other surface's point A (surface 1 of :func:`_gap`): a regulating surface's
+        point is then not refined where it cannot end a path of positive length from A (ok False there), see
+        :func:`_reachable`.
         """
         if self.kind == "cp":  # y = Y, s^2 = S^2 - 2P; piece 0: s < 0, piece 1: s > 0
             w = self.S * self.S - 2.0 * P
@@ -190,6 +193,9 @@ class _Line:
             t[m] = np.where(np.isfinite(frac), lo_m + np.clip(frac, 0, 1) * (hi_m - lo_m), lo_m)
             lo[m], hi[m] = np.minimum(lo_m, hi_m), np.maximum(lo_m, hi_m)
             ok[m] = inside
+        if start is not None:  # B is linear in t: the signs deciding _gap's validity are those of the bracket's
+            # ends unless one changes inside it; where both ends are invalid so is the whole bracket
+            ok &= _reachable(P, *start, *self.state(lo)) | _reachable(P, *start, *self.state(hi))
         # safeguarded Newton inside the bracket of two tabulated neighbours
         t = np.where(ok, t, 0.0)
         lo, hi = np.where(ok, lo, 0.0), np.where(ok, hi, 0.0)
@@ -235,16 +241,22 @@ def _gap(P, yA, sA, yB, sB):
     """
     vA, vB = -sA, sB
     P = np.where(P == 0.0, -1e-300, P)   # exactly zero only at isolated points: the neighbouring level
-    q = -0.5 * P
-    n = P.size
-    sy = np.sign(np.concatenate([yA, yB]))
-    rho, rhoB = sy[:n], sy[n:]
+    rho, rhoB = np.sign(yA), np.sign(yB)
     sv = np.sign(vA)
     monotone = (sv == np.sign(vB)) & (sv != 0.0)
     # through the turning point; an end at it (v = 0: a fold sample, see _grid) counts as on either side
     turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
+    monotone &= (P < 0.0) | (rho == rhoB)
+    out = np.full(P.shape, np.nan)
+    on = np.flatnonzero(monotone | turning)   # the quadratures only where B is on A's branch (a grid: ~1/4)
+    if on.size == 0:
+        return out
+    if on.size < P.size:
+        P, yA, yB, vA, vB, rho, sv, monotone, turning = (a[on] for a in (P, yA, yB, vA, vB, rho, sv, monotone,
+                                                                         turning))
+    q = -0.5 * P
+    n = P.size
     neg = P < 0.0
-    monotone &= neg | (rho == rhoB)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         # P < 0: F(sigma) = int_0^sigma = sigma R_F(q, q (1 + sigma^2), sigma^2 + q)
         # P > 0: G(sigma) = int_mu^|sigma| = sqrt(sigma^2 - mu^2) R_F(mu^2 (1 + mu^2), mu^2 (1 + sigma^2), (1 + mu^2) sigma^2)
@@ -270,15 +282,34 @@ def _gap(P, yA, sA, yB, sB):
             cs, hs, qs = c[short], h[short], q[short]
             sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
             I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
-        T = np.where(turning, fA + fB, sv * I)
-    return np.where(monotone | turning, T, np.nan)
+    out[on] = np.where(turning, fA + fB, sv * I)
+    return out
+
+
+def _reachable(P, yA, sA, yB, sB):
+    """Where B may end a path of positive length from A along the level P (False: certainly not).
+
+    :func:`_gap`'s conditions on signs, and the sign of its result: along a monotone path the travel time has the
+    sign of ``v_A (y_B - y_A)`` (the integrand is positive); through the turning point it is positive. The sign
+    of ``y_B - y_A`` is trusted only beyond rounding (1e-9 of the potentials); a bracket of B is unreachable only
+    if these signs agree at both its ends (each is a linear function of B's position).
+    """
+    vA, vB = -sA, sB
+    rho, rhoB = np.sign(yA), np.sign(yB)
+    sv = np.sign(vA)
+    monotone = (sv == np.sign(vB)) & (sv != 0.0) & ((P < 0.0) | (rho == rhoB))
+    turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
+    dy = yB - yA
+    forward = (sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB)))
+    return turning | (monotone & forward) | (P == 0.0)
 
 
 def _evaluate(line1, line2, t, k, guess=None):
     """(gap, P, t_B) of the solution with surface 1 at ``t`` and surface 2 on piece ``k`` (NaN where none)."""
     P = line1.excess(t)
     yA, sA = line1.state(t)
-    yB, sB, ok, tB = line2.points(P, k, guess)
+    # a first solve (no guess: the grid) refines only the points that can end a path from A
+    yB, sB, ok, tB = line2.points(P, k, guess, None if guess is not None else (yA, sA))
     ok &= (np.abs(yA) <= _YMAX) & (np.abs(yB) <= _YMAX) & np.isfinite(P)
     T = np.full(P.shape, np.nan)
     if np.any(ok):
