@@ -418,20 +418,24 @@ _T = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)           # Chebyshev po
 _VANDER = np.polynomial.chebyshev.chebvander(_T, _NODES - 1)
 _TO_COEF = np.linalg.inv(_VANDER)
 
-
-def _integration_matrices():
-    """Maps from values at the nodes to ``int_{t_k}^1 f dt`` at every node, and to ``int_{-1}^1 f dt``."""
-    to_right = np.empty((_NODES, _NODES))
-    total = np.empty(_NODES)
-    for j in range(_NODES):
-        anti = np.polynomial.chebyshev.chebint(_TO_COEF[:, j], lbnd=-1.0)
-        end = np.polynomial.chebyshev.chebval(1.0, anti)
-        to_right[:, j] = end - np.polynomial.chebyshev.chebval(_T, anti)
-        total[j] = end
-    return to_right, total
+#: Gauss-Legendre points of each plate-energy integral (PressureTable._assemble).
+_W_POINTS = 32
 
 
-_INT_TO_RIGHT, _INT_TOTAL = _integration_matrices()
+def _energy_quadrature():
+    """Gauss-Legendre rules for ``int_{t_k}^1 f dt`` at every node ``t_k`` and (last row) for ``int_{-1}^1 f dt``.
+
+    Returns the points ``(_NODES + 1, _W_POINTS)``, the weights (same shape) and the Chebyshev values at the
+    points ``(_NODES + 1) * _W_POINTS x _NODES`` (a panel's series times it: its values there).
+    """
+    x, w = np.polynomial.legendre.leggauss(_W_POINTS)
+    starts = np.concatenate([_T, [-1.0]])
+    half = 0.5 * (1.0 - starts)
+    points = starts[:, None] + half[:, None] * (x + 1.0)[None, :]
+    return points, half[:, None] * w[None, :], np.polynomial.chebyshev.chebvander(points.ravel(), _NODES - 1)
+
+
+_W_T, _W_WEIGHTS, _W_VANDER = _energy_quadrature()
 #: Chebyshev coefficients of a panel's series to those of its derivative (chebder, as one matrix product)
 _DERIV = np.array([np.concatenate([np.polynomial.chebyshev.chebder(np.eye(_NODES)[j]), [0.0]])
                    for j in range(_NODES)]).T
@@ -519,20 +523,27 @@ class PressureTable:
         done = sorted(self._done, key=lambda r: r[0])
         self.edges = np.array([r[0] for r in done] + [done[-1][1]])
         self._error = max(r[4] for r in done)
-        qP = np.array([r[2] for r in done])
         self._cP = np.array([r[3] for r in done])
         self._cdP = self._cP @ _DERIV.T
-        # the plate energy: integrate P dd = P e^u du panel by panel from the tail inwards
+        # the plate energy: integrate P dd = q e^-d e^u du panel by panel from the tail inwards. q (the series) is
+        # smooth, e^-d is not: across the last panels it falls by up to e^-8, and the polynomial through the
+        # integrand's 16 nodes that was integrated before left W 5e-8 (17 Debye lengths) to 4e-5 (22) off in
+        # relative terms (100 mV constant potential against an uncharged constant-charge surface; a quadrature of
+        # direct solves the reference). So each integral (node to the panel's right end, and the whole panel) is
+        # Gauss-Legendre on the series times the exact e^-d e^u: 1e-12 at 17 and 5e-10 at 22 Debye lengths (where W
+        # is 1e-19 of its value at contact).
         widths = np.diff(self.edges)
         centres = 0.5 * (self.edges[:-1] + self.edges[1:])
         u_nodes = centres[:, None] + 0.5 * widths[:, None] * _T[None, :]
         d_nodes = np.exp(u_nodes)
-        integrand = qP * np.exp(-d_nodes) * d_nodes            # P(d) dd/du
+        uq = centres[:, None, None] + 0.5 * widths[:, None, None] * _W_T[None]
+        dq = np.exp(uq)
+        q_at = (self._cP @ _W_VANDER.T).reshape(uq.shape)
+        integrals = 0.5 * widths[:, None] * np.sum(q_at * np.exp(-dq) * dq * _W_WEIGHTS[None], axis=2)
         W_right = self.amplitude * math.exp(-self.d_hi)         # the weak-overlap tail beyond d_hi
-        half = 0.5 * widths[:, None]
-        totals = half[:, 0] * (integrand @ _INT_TOTAL)            # int over each panel
+        totals = integrals[:, -1]                               # int over each panel
         beyond = W_right + np.concatenate([np.cumsum(totals[::-1])[::-1][1:], [0.0]])  # W at each panel's right end
-        W_nodes = beyond[:, None] + half * (integrand @ _INT_TO_RIGHT.T)
+        W_nodes = beyond[:, None] + integrals[:, :-1]
         qW = W_nodes * np.exp(d_nodes)
         self._cW = qW @ _TO_COEF.T
 
