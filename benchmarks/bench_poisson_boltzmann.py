@@ -94,10 +94,10 @@ def fit_row(repeats, two=False):
     se = np.full_like(D, 1e-3 * float(np.max(np.abs(F))))
     F = F + np.random.default_rng(0).normal(0.0, se)
     law = StaticForceLaw(D, F, se, "binned", R, curve="synthetic")
-    model = fitting.DLVOModel(double_layer="poisson_boltzmann", two_potentials=two)
     psi = dict(psi_probe=0.04, psi_wall=-0.03) if two else dict(psi=0.04)
 
-    def run():
+    def run():  # a new model each time: nothing its laws solved in an earlier run is reused
+        model = fitting.DLVOModel(double_layer="poisson_boltzmann", two_potentials=two)
         params = fitting.make_parameters(A=1.5e-20, **psi, regulation=0.5,
                                          debye_length=dict(value=LAMBDA, vary=False), offset=0.0)
         with warnings.catch_warnings():

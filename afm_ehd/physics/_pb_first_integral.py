@@ -204,14 +204,20 @@ class _Line:
     def _newton(self, P, t, lo, hi, ok):
         if not np.all(ok):  # only where there is a point
             tt = np.zeros(P.shape)
-            if np.any(ok):
-                tt[ok] = self._newton(P[ok], t[ok], lo[ok], hi[ok], ok[ok])[3]
+            where = np.flatnonzero(ok)
+            ok = ok.copy()
+            if where.size:
+                _, _, ok[where], tt[where] = self._newton(P[where], t[where], lo[where], hi[where],
+                                                          np.ones(where.size, bool))
             y, s = self.state(tt)
             return y, s, ok, tt
         # converged where P matches to its rounding (near a piece's end, where dP/dt -> 0, t itself is then
-        # uncertain like sqrt(rounding), harmlessly: the point is on the level), or the step is at rounding
+        # uncertain like sqrt(rounding), harmlessly: the point is on the level), or the step is at rounding.
+        # A point still off its level when it stops (or after the last iteration) is none: ok False (a start
+        # far from the point, a warm start's, could leave Newton stalled on a piece 1e3 wide)
         t = np.array(t, dtype=float)
         act = np.arange(t.size)
+        ok = np.zeros(t.size, bool)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(40):
                 ta, la, ha, Pa = t[act], lo[act], hi[act], P[act]
@@ -225,6 +231,7 @@ class _Line:
                 tn = np.where(out, 0.5 * (la + ha), tn)
                 t[act], lo[act], hi[act] = tn, la, ha
                 keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
+                ok[act[~keep]] = np.abs(f[~keep]) <= 1e-10 * size[~keep]
                 act = act[keep]
                 if act.size == 0:
                     break
@@ -367,7 +374,9 @@ def _grid(line1, line2):
 
 
 def _shoot(d, line1, line2, grid, maxit):
-    """Solutions at gaps ``d`` from the samples ``grid`` (of :func:`_grid`): (P, its error, solved)."""
+    """Solutions at gaps ``d`` from the samples ``grid`` (of :func:`_grid`): (P, its error, solved, record).
+
+    ``record``: what a nearby problem starts from (:func:`_warm`), for the solved gaps."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     n = xi.size
     Pgrid = Pgrid.reshape(T.shape)
@@ -380,8 +389,9 @@ def _shoot(d, line1, line2, grid, maxit):
     P = np.full(d.shape, np.nan)
     res = np.full(d.shape, np.inf)
     solved = np.zeros(d.shape, bool)
+    parts = []
     if pair.size == 0:
-        return P, res, solved
+        return P, res, solved, _record(parts)
     lo_p, hi_p = np.minimum(a[pair], b[pair]), np.maximum(a[pair], b[pair])
     order = np.argsort(lo_p, kind="stable")
     top = np.searchsorted(lo_p[order], lnd, side="right") - 1
@@ -394,18 +404,130 @@ def _shoot(d, line1, line2, grid, maxit):
         cand = pair[o[tgt]]
         br, jj = np.divmod(cand, n - 1)
         lg = lnd[tgt]
-        x, r, Px = _refine(line1, line2, grid, br, jj, lg, maxit)
+        x, r, Px, tB = _refine(line1, line2, grid, br, jj, lg, maxit)
         # P's error: the gap's residual times dP/d(ln d), estimated over the bracket's samples; the residual
         # taken three times, for the gap's own rounding where it stops the refinement (the smallest gaps)
-        slope = np.abs(Pgrid[br, jj + 1] - Pgrid[br, jj]) / np.abs(T[br, jj + 1] - T[br, jj])
-        perr = 3.0 * np.abs(r) * slope
+        dT = T[br, jj + 1] - T[br, jj]
+        slope_P = (Pgrid[br, jj + 1] - Pgrid[br, jj]) / dT
+        perr = 3.0 * np.abs(r) * np.abs(slope_P)
         good = np.isfinite(perr) & (np.abs(r) <= 1e-6) & (perr <= _ACCEPT * np.abs(Px))
         P[tgt[good]], res[tgt[good]], solved[tgt[good]] = Px[good], perr[good], True
-    return P, res, solved
+        parts.append((lg[good], cen[br][good] != 0.0, sgn[br][good], pc[br][good], x[good],
+                      ((xi[jj + 1] - xi[jj]) / dT)[good], slope_P[good],
+                      np.full(int(good.sum()), np.nan) if tB is None else tB[good]))
+    return P, res, solved, _record(parts)
+
+
+_RECORD = ("lnd", "contact", "sgn", "piece", "xi", "slope_x", "slope_P", "tB")
+
+
+def _record(parts):
+    """Solutions as a warm start (:func:`_warm`): ln d, branch (contact family?, side, piece of surface 2's
+    line), xi, d xi / d ln T, dP / d ln T, surface 2's position."""
+    if not parts:
+        return {k: np.empty(0, dtype=bool if k == "contact" else float) for k in _RECORD}
+    return {k: np.concatenate([p[i] for p in parts]) for i, k in enumerate(_RECORD)}
+
+
+#: Warm starts: previous solutions farther than this in ln d are not used; iterations before the gap is left
+#: to the cold path (grid and brackets).
+_WARM_REACH, _WARM_ITERATIONS = 0.25, 12
+
+
+def _warm(d, line1, line2, record, ptol=2e-14):
+    """Solutions at gaps ``d`` from a nearby problem's solutions ``record`` (same kinds of lines): (P, its
+    error, solved, record).
+
+    Each gap starts on the branch of the nearest previous solution (in ln d, within ``_WARM_REACH``), at its
+    xi moved along its slope; a Newton step with that slope, then secant steps. A gap is solved when P is
+    settled as in :func:`_illinois` and passes :func:`_shoot`'s acceptance (the gap's residual times dP/d ln d
+    within ``_ACCEPT`` of P); any solution of the plate problem is the one (it is unique), so a root found
+    from any start is. Gaps not solved within ``_WARM_ITERATIONS`` are left to the cold path.
+    """
+    n = d.size
+    P = np.full(n, np.nan)
+    res = np.full(n, np.inf)
+    solved = np.zeros(n, bool)
+    if record["lnd"].size == 0:
+        return P, res, solved, _record([])
+    lnd = np.log(d)
+    order = np.argsort(record["lnd"], kind="stable")
+    L = record["lnd"][order]
+    i = np.clip(np.searchsorted(L, lnd), 0, L.size - 1)
+    im = np.maximum(i - 1, 0)
+    j = order[np.where(np.abs(L[im] - lnd) < np.abs(L[i] - lnd), im, i)]
+    tc = _contact(line1, line2)
+    contact = record["contact"][j]
+    use = np.abs(record["lnd"][j] - lnd) <= _WARM_REACH
+    if tc is None or not math.isfinite(tc) or tc == 0.0:
+        use &= ~contact
+        tc = 0.0
+    act = np.flatnonzero(use)
+    if act.size == 0:
+        return P, res, solved, _record([])
+    j = j[act]
+    cg = np.where(contact[act], tc, 0.0)
+    sg, kk, sx, sP = record["sgn"][j], record["piece"][j], record["slope_x"][j], record["slope_P"][j]
+    tB = record["tB"][j].copy() if line2.kind == "cr" else None
+    lg = lnd[act]
+    x = record["xi"][j] + sx * (lg - record["lnd"][j])
+
+    def fun(x, idx):
+        T, Pv, t2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
+                              None if tB is None else tB[idx])
+        if t2 is not None:
+            tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.log(T) - lg[idx], Pv
+    live = np.arange(act.size)
+    f, Pv = fun(x, live)
+    xa, fa, Pa = x.copy(), f.copy(), Pv.copy()
+    xn = xa - fa * sx                       # Newton with the previous slope
+    dP_prev = np.full(act.size, np.inf)
+    new_sx, new_sP = sx.copy(), sP.copy()
+    done_x, done_f, done_P = np.full(act.size, np.nan), np.full(act.size, np.nan), np.full(act.size, np.nan)
+    live = np.flatnonzero(np.isfinite(fa) & np.isfinite(xn))
+    exact = np.flatnonzero(fa == 0.0)
+    done_x[exact], done_f[exact], done_P[exact] = xa[exact], 0.0, Pa[exact]
+    live = np.setdiff1d(live, exact)
+    for it in range(_WARM_ITERATIONS):
+        if live.size == 0:
+            break
+        fn, Pn = fun(xn[live], live)
+        ok = np.isfinite(fn) & np.isfinite(Pn)
+        f0, P0, x0 = fa[live], Pa[live], xa[live]
+        dPc = np.abs(Pn - P0)
+        settled = ok & (np.abs(fn) <= np.abs(f0)) & (
+            (dPc <= ptol * np.abs(Pn)) | (10.0 * dPc * dP_prev[live] <= ptol * Pn * Pn) | (fn == 0.0))
+        if it == 0:  # the slopes of this problem, from the first two iterates (for the next one's start)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                df = fn - f0
+                good = ok & (np.abs(df) > 1e-9)
+                new_sx[live] = np.where(good, (xn[live] - x0) / df, sx[live])
+                new_sP[live] = np.where(good, (Pn - P0) / df, sP[live])
+        fin = live[settled]
+        done_x[fin], done_f[fin], done_P[fin] = xn[fin], fn[settled], Pn[settled]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xs = xn[live] - fn * (xn[live] - x0) / (fn - f0)
+        cont = ok & ~settled & np.isfinite(xs)
+        keep = live[cont]
+        xa[live], fa[live], Pa[live] = xn[live], fn, Pn
+        dP_prev[live] = dPc
+        xn[keep] = xs[cont]
+        live = keep
+    r = done_f
+    perr = 3.0 * np.abs(r) * np.abs(new_sP)
+    good = np.isfinite(perr) & np.isfinite(done_P) & (np.abs(r) <= 1e-6) & (perr <= _ACCEPT * np.abs(done_P))
+    tgt = act[good]
+    P[tgt], res[tgt], solved[tgt] = done_P[good], perr[good], True
+    part = (lg[good], contact[act][good], sg[good], kk[good], done_x[good], new_sx[good], new_sP[good],
+            np.full(int(good.sum()), np.nan) if tB is None else tB[good])
+    return P, res, solved, _record([part])
 
 
 def _refine(line1, line2, grid, br, jj, lg, maxit):
-    """Refine the brackets ``jj`` of branches ``br`` (of ``grid``) to ln T = ``lg``: (xi, residual, P)."""
+    """Refine the brackets ``jj`` of branches ``br`` (of ``grid``) to ln T = ``lg``: (xi, residual, P, surface 2's
+    position or None)."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     cg, sg, kk = cen[br], sgn[br], pc[br]
     # surface 2's position, carried from one iterate to the next (a regulating surface's inversion: Newton)
@@ -418,8 +540,9 @@ def _refine(line1, line2, grid, br, jj, lg, maxit):
             tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.log(T) - lg[idx], P
-    return _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
-                     Pgrid[br, jj + 1], maxit, x0=_inverse_cubic(T, xi, br, jj, lg))
+    x, r, Px = _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
+                         Pgrid[br, jj + 1], maxit, x0=_inverse_cubic(T, xi, br, jj, lg))
+    return x, r, Px, tB
 
 
 class FirstIntegral:
@@ -430,19 +553,42 @@ class FirstIntegral:
     refinement asks again). A gap that falls between two pieces of one surface's line is bracketed from the
     other side.
 
+    With ``start``, the solver of a nearby problem (a fit's previous parameters), each gap is first solved
+    from that solver's solution at the nearest gap (:func:`_warm`: a few secant steps, no samples); the gaps
+    this does not solve go the cold way. Either way a solution is accepted on the same test.
+
     Parameters
     ----------
     surface1, surface2 : (float, float)
         ``(yinf, p)`` of each surface.
+    start : FirstIntegral, optional
+        A solver whose solutions so far are the starting points (used where its lines are of the same kinds;
+        only its solutions are kept, not the solver).
     """
 
-    def __init__(self, surface1, surface2):
+    def __init__(self, surface1, surface2, start=None):
         with np.errstate(all="ignore"):
             line1, line2 = _Line(*surface1), _Line(*surface2)
         if line1.npieces < line2.npieces:  # the surface with the simpler line is the one solved for (cheaper)
             line1, line2 = line2, line1
         self._orientations = [(line1, line2), (line2, line1)]
         self._grids = [None, None]
+        self._records = [[], []]     # solutions so far, per orientation: the start of a nearby problem
+        self._warm = [None, None]
+        if start is not None:
+            if not isinstance(start, FirstIntegral):
+                raise TypeError(f"start must be a FirstIntegral, got {type(start).__name__}")
+            for i, ((a, b), (sa, sb)) in enumerate(zip(self._orientations, start._orientations)):
+                same = (a.kind, a.npieces, b.kind, b.npieces) == (sa.kind, sa.npieces, sb.kind, sb.npieces)
+                if same:
+                    self._warm[i] = start.record(i)
+
+    def record(self, orientation):
+        """The solutions so far of one orientation (0 or 1), as a warm start (see :func:`_record`)."""
+        parts = self._records[orientation]
+        if len(parts) > 1:
+            parts[:] = [{k: np.concatenate([p[k] for p in parts]) for k in _RECORD}]
+        return parts[0] if parts else _record([])
 
     def __call__(self, d, maxit=40):
         """(P, error, solved) at gaps ``d`` (array, > 0, Debye lengths): pressure, an estimate of its absolute
@@ -455,12 +601,20 @@ class FirstIntegral:
         # states beyond the grid's reach overflow (cosh of large potentials) and are flagged by the NaN checks
         with np.errstate(all="ignore"):
             for i, (la, lb) in enumerate(self._orientations):
+                if self._warm[i] is not None and np.any(~solved):
+                    rest = np.flatnonzero(~solved)
+                    Pw, rw, sw, rec = _warm(d[rest], la, lb, self._warm[i])
+                    P[rest], res[rest], solved[rest] = Pw, rw, sw
+                    if rec["lnd"].size:
+                        self._records[i].append(rec)
                 rest = ~solved
                 if not np.any(rest):
                     break
                 if self._grids[i] is None:
                     self._grids[i] = _grid(la, lb)
-                P[rest], res[rest], solved[rest] = _shoot(d[rest], la, lb, self._grids[i], maxit)
+                P[rest], res[rest], solved[rest], rec = _shoot(d[rest], la, lb, self._grids[i], maxit)
+                if rec["lnd"].size:
+                    self._records[i].append(rec)
         return P, res, solved
 
 

@@ -369,12 +369,14 @@ class DifferentSurfaces:
 
     :class:`~._pb_first_integral.FirstIntegral` solves most gaps in closed form (Carlson's ``R_F``) to ~1e-13;
     the gaps it does not bracket (between two pieces of a regulating surface's line, or beyond its grid) go to
-    :func:`collocation_pressure`. One object per pair of surfaces: its samples serve every call.
+    :func:`collocation_pressure`. One object per pair of surfaces: its samples serve every call. ``start``: the
+    DifferentSurfaces of a nearby problem, whose solutions start this one's (see
+    :class:`~._pb_first_integral.FirstIntegral`).
     """
 
-    def __init__(self, surface1, surface2):
+    def __init__(self, surface1, surface2, start=None):
         self.surfaces = (tuple(surface1), tuple(surface2))
-        self._first = FirstIntegral(surface1, surface2)
+        self._first = FirstIntegral(surface1, surface2, start=None if start is None else start._first)
 
     def __call__(self, d):
         """(P, error) at gaps ``d`` (array, > 0, Debye lengths): pressure and an estimate of its absolute error."""

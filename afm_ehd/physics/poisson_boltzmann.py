@@ -221,6 +221,33 @@ class PoissonBoltzmann(SurfaceForceLaw):
         """Estimated relative error of the tabulated pressure (largest panel estimate)."""
         return self._get_table().error
 
+    def reusing(self, previous: "PoissonBoltzmann") -> "PoissonBoltzmann":
+        """This law, sharing what ``previous`` solved if the two pose the same reduced problem; returns ``self``.
+
+        The reduced pressure and energy depend only on the reduced potentials and the regulation parameters:
+        two laws that share them (whatever their Debye lengths, temperatures or valences) share the table
+        and the solver, so this law solves nothing that ``previous`` has solved (the table is extended below
+        its smallest gap as either law asks). Two different surfaces otherwise: each gap's solve starts from
+        ``previous``'s solution at the nearest gap it solved (a few secant steps instead of the sampled
+        brackets; gaps this does not solve are solved the cold way, and every solution passes the same test).
+        If this law has solved anything already, nothing changes. Results are those this law would give alone,
+        to the table's accuracy. A fit model passes the law of a previous evaluation: a change of ``A``, of
+        the offset or, with potentials given, of the Debye length then solves nothing, and a small change of
+        the potentials or regulation parameters little.
+        """
+        if not isinstance(previous, PoissonBoltzmann):
+            raise TypeError(f"previous must be a PoissonBoltzmann law, got {type(previous).__name__}")
+        if previous is self or self._table is not None or self._different is not None:
+            return self
+        if previous._y == self._y and previous.regulation == self.regulation:
+            object.__setattr__(self, "_table", previous._table)
+            object.__setattr__(self, "_different", previous._different)
+        elif not self.symmetric and previous._different is not None and self._y != (0.0, 0.0):
+            # a nearby problem: each gap's solve starts from previous's solution there (a warm start)
+            object.__setattr__(self, "_different", _pb.DifferentSurfaces(
+                (self._y[0], self.regulation[0]), (self._y[1], self.regulation[1]), start=previous._different))
+        return self
+
     # -- the reduced solvers -------------------------------------------------------------------------------
     def _solve(self, d):
         d = np.asarray(d, dtype=float)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from collections import OrderedDict
 
 from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
 from ...physics.surface_forces import (SURFACE_FORCES, DoubleLayer, PoissonBoltzmann, RetardedVanDerWaals,
@@ -128,6 +129,7 @@ class SurfaceTerms:
         self.charge = charge
         self.two_regulations = bool(two_regulations)
         self.valence = valence
+        self._recent = _RecentLaws()
         self._params = {}
         for n in names:
             cls = SURFACE_FORCES[n]
@@ -192,9 +194,10 @@ class SurfaceTerms:
             pot = (values[f"{sym}_probe"], values[f"{sym}_wall"]) if self.two_potentials else values[sym]
             reg = ((values["regulation_probe"], values["regulation_wall"]) if self.two_regulations
                    else values["regulation"])
-            return PoissonBoltzmann(**{"potential" if sym == "psi" else "surface_charge": pot}, regulation=reg,
-                                    **{self.screening: values[self.screening]}, valence=self.valence,
-                                    temperature=self.temperature, relative_permittivity=self.relative_permittivity)
+            law = PoissonBoltzmann(**{"potential" if sym == "psi" else "surface_charge": pot}, regulation=reg,
+                                   **{self.screening: values[self.screening]}, valence=self.valence,
+                                   temperature=self.temperature, relative_permittivity=self.relative_permittivity)
+            return self._recent.reuse(law)
         kwargs = {p[len(name) + len(GENERIC_SEPARATOR):]: values[p] for p in self._params[name]}
         return cls(**kwargs, **self.options.get(name, {}))
 
@@ -208,6 +211,52 @@ class SurfaceTerms:
 
     def __repr__(self):
         return f"SurfaceTerms({self.names!r})"
+
+
+class _RecentLaws:
+    """The last few Poisson-Boltzmann laws a model built, by reduced problem: what their solves are reused by.
+
+    A fit's evaluations differ in one parameter at a time (the minimiser's forward differences): those in
+    ``A`` or the offset (and, with potentials given, the Debye length) pose the same reduced problem as an
+    evaluation before, whose solved table :meth:`~afm_ehd.PoissonBoltzmann.reusing` hands on (the two-potential
+    DLVO fit of ``benchmarks/bench_poisson_boltzmann.py`` solves 79 of its 115 evaluations' laws), and the
+    others a nearby one, from whose solutions their solves start. Held by the model (:class:`SurfaceTerms`),
+    not by the physics; a copy (pickled model, batch worker) starts empty.
+
+    Parameters
+    ----------
+    size : int
+        Laws kept (the oldest dropped first): the minimiser's base point and the columns since.
+    """
+
+    def __init__(self, size: int = 8):
+        self.size = int(size)
+        self._laws = OrderedDict()
+
+    def __getstate__(self):
+        return {"size": self.size}
+
+    def __setstate__(self, state):
+        self.__init__(state["size"])
+
+    def __len__(self):
+        return len(self._laws)
+
+    def reuse(self, law):
+        """``law``, sharing the solves of a kept law with the same reduced problem, or else starting its solves
+        from the last law kept (a warm start, see :meth:`~afm_ehd.PoissonBoltzmann.reusing`); ``law`` is then
+        kept."""
+        key = (law.reduced_potentials, law.regulation)
+        previous = self._laws.get(key)
+        if previous is None and self._laws:
+            previous = next(reversed(self._laws.values()))
+        if previous is not None:
+            law.reusing(previous)
+        self._laws[key] = law
+        self._laws.move_to_end(key)
+        while len(self._laws) > self.size:
+            self._laws.popitem(last=False)
+        return law
 
 
 _PROBE_VALUES = {"A": 1e-20, "psi": 0.05, "psi_probe": 0.05, "psi_wall": 0.05, "debye_length": 1e-8,
