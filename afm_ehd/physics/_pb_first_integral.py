@@ -241,10 +241,12 @@ class _Line:
 
 def _gap(P, yA, sA, yB, sB):
     """Travel time from A (surface 1, v = -sA) to B (surface 2, v = +sB) along the level P; NaN if B is not on
-    A's level curve's branch through A.
+    A's level curve's branch through A, or lies behind A.
 
-    On a monotone path the time is signed: negative when B lies behind A (the continuation past zero gap, so
-    that the gap passes smoothly through 0 where a family of solutions ends at contact).
+    On a monotone path the time is signed: negative when B lies behind A (the continuation past zero gap).
+    No caller uses a negative time (the solvers take its logarithm), so where the sign of ``v_A (y_B - y_A)``
+    says so beyond rounding, the quadratures are skipped and the time is NaN; within rounding of
+    ``y_B = y_A`` it is computed (a small time of either sign).
     """
     vA, vB = -sA, sB
     P = np.where(P == 0.0, -1e-300, P)   # exactly zero only at isolated points: the neighbouring level
@@ -255,7 +257,11 @@ def _gap(P, yA, sA, yB, sB):
     turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
     monotone &= (P < 0.0) | (rho == rhoB)
     out = np.full(P.shape, np.nan)
-    on = np.flatnonzero(monotone | turning)   # the quadratures only where B is on A's branch (a grid: ~1/4)
+    # the quadratures only where B is on A's branch ahead of A (a grid: ~1/5): behind it (a negative time, by
+    # the sign of v_A (y_B - y_A), trusted beyond rounding) no caller uses the time (its log is NaN)
+    dy = yB - yA
+    ahead = (sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB)))
+    on = np.flatnonzero((monotone & ahead) | turning)
     if on.size == 0:
         return out
     if on.size < P.size:
