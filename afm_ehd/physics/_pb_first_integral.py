@@ -256,15 +256,16 @@ def _gap(P, yA, sA, yB, sB):
     # through the turning point; an end at it (v = 0: a fold sample, see _grid) counts as on either side
     turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
     monotone &= (P < 0.0) | (rho == rhoB)
-    out = np.full(P.shape, np.nan)
     # the quadratures only where B is on A's branch ahead of A (a grid: ~1/5): behind it (a negative time, by
     # the sign of v_A (y_B - y_A), trusted beyond rounding) no caller uses the time (its log is NaN)
     dy = yB - yA
-    ahead = (sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB)))
-    on = np.flatnonzero((monotone & ahead) | turning)
-    if on.size == 0:
-        return out
-    if on.size < P.size:
+    valid = (monotone & ((sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB))))) | turning
+    whole = bool(np.all(valid))    # a refinement's iterates: no subset to take
+    if not whole:
+        out = np.full(P.shape, np.nan)
+        on = np.flatnonzero(valid)
+        if on.size == 0:
+            return out
         P, yA, yB, vA, vB, rho, sv, monotone, turning = (a[on] for a in (P, yA, yB, vA, vB, rho, sv, monotone,
                                                                          turning))
     q = -0.5 * P
@@ -295,7 +296,10 @@ def _gap(P, yA, sA, yB, sB):
             cs, hs, qs = c[short], h[short], q[short]
             sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
             I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
-    out[on] = np.where(turning, fA + fB, sv * I)
+    T = np.where(turning, fA + fB, sv * I)
+    if whole:
+        return T
+    out[on] = T
     return out
 
 
