@@ -421,7 +421,7 @@ _VANDER = np.polynomial.chebyshev.chebvander(_T, _NODES - 1)
 _TO_COEF = np.linalg.inv(_VANDER)
 
 #: Gauss-Legendre points of each plate-energy integral (PressureTable._assemble).
-_W_POINTS = 32
+_W_POINTS = 24
 
 
 def _energy_quadrature():
