@@ -8,14 +8,17 @@ Best-of-N CPU time (time.process_time) of
   asks for all of it),
 * one evaluation at 500 gaps (log-spaced 0.05 to 20 Debye lengths) of the
   pressure, its derivative and the Derjaguin force, on a built law,
-* a new law and its 500-gap force ("cold": what every new parameter set costs,
-  a fit at every evaluation, a simulation once; the table is built down to
-  the smallest gap asked for, here 0.05 Debye lengths),
+* a new law and its 500-gap force ("cold": what a new parameter set costs
+  with nothing to start from, a simulation once, a fit at its first
+  evaluation -- later ones reuse or start from the laws before, see
+  ``PoissonBoltzmann.reusing``; the table is built down to the smallest gap
+  asked for, here 0.05 Debye lengths),
 * a DLVO fit (``"dlvo"`` model with ``double_layer="poisson_boltzmann"``) to
   1000 synthetic points: A, psi, the regulation parameter and the offset free,
   when the fit model exists in this checkout;
 * the same with two free potentials (``two_potentials=True``: different
-  surfaces, the first-integral solver at every evaluation).
+  surfaces, the first-integral solver at every evaluation), each timed run
+  with a new model (nothing solved in an earlier run is reused).
 
 ``--before`` runs everything a second time with two different surfaces solved
 by the Chebyshev collocation alone (the solver before the first-integral one,
