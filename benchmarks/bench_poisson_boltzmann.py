@@ -8,14 +8,17 @@ Best-of-N CPU time (time.process_time) of
   asks for all of it),
 * one evaluation at 500 gaps (log-spaced 0.05 to 20 Debye lengths) of the
   pressure, its derivative and the Derjaguin force, on a built law,
-* a new law and its 500-gap force ("cold": what every new parameter set costs,
-  a fit at every evaluation, a simulation once; the table is built down to
-  the smallest gap asked for, here 0.05 Debye lengths),
+* a new law and its 500-gap force ("cold": what a new parameter set costs
+  with nothing to start from, a simulation once, a fit at its first
+  evaluation -- later ones reuse or start from the laws before, see
+  ``PoissonBoltzmann.reusing``; the table is built down to the smallest gap
+  asked for, here 0.05 Debye lengths),
 * a DLVO fit (``"dlvo"`` model with ``double_layer="poisson_boltzmann"``) to
   1000 synthetic points: A, psi, the regulation parameter and the offset free,
   when the fit model exists in this checkout;
 * the same with two free potentials (``two_potentials=True``: different
-  surfaces, the first-integral solver at every evaluation).
+  surfaces, the first-integral solver at every evaluation), each timed run
+  with a new model (nothing solved in an earlier run is reused).
 
 ``--before`` runs everything a second time with two different surfaces solved
 by the Chebyshev collocation alone (the solver before the first-integral one,
@@ -94,10 +97,10 @@ def fit_row(repeats, two=False):
     se = np.full_like(D, 1e-3 * float(np.max(np.abs(F))))
     F = F + np.random.default_rng(0).normal(0.0, se)
     law = StaticForceLaw(D, F, se, "binned", R, curve="synthetic")
-    model = fitting.DLVOModel(double_layer="poisson_boltzmann", two_potentials=two)
     psi = dict(psi_probe=0.04, psi_wall=-0.03) if two else dict(psi=0.04)
 
-    def run():
+    def run():  # a new model each time: nothing its laws solved in an earlier run is reused
+        model = fitting.DLVOModel(double_layer="poisson_boltzmann", two_potentials=two)
         params = fitting.make_parameters(A=1.5e-20, **psi, regulation=0.5,
                                          debye_length=dict(value=LAMBDA, vary=False), offset=0.0)
         with warnings.catch_warnings():
