@@ -120,6 +120,55 @@ def test_describe_groups_and_regimes():
     assert "w/D_min" not in rigid.groups
 
 
+def test_describe_of_an_indentation_gives_the_contact_groups():
+    """An IndentationModulation holds the apex at -depth: describe() gave epsilon = D/R = -0.05 and
+    alpha = h0/D = -0.02 from that negative 'gap' and a one-way coupling of 1.6e8 from a 10 pm gap scale. In
+    contact the groups are the depth over the radius, the amplitude over the depth, the layer thickness over the
+    Hertz contact radius and the frequency against the relaxation times, and describe() says the others do not
+    apply."""
+    from afm_ehd.physics.viscoelasticity import KelvinVoigt, PowerLaw, Prony, Zener
+    from afm_ehd.scene import IndentationModulation
+
+    R, depth, amp, f, nu = 5e-6, 250e-9, 5e-9, 10.0, 0.5
+    m = IndentationModulation(depth, amp, f)
+    omega, a = 2 * math.pi * f, math.sqrt(R * depth)
+
+    def describe(wall, **kw):
+        return ae.Scene(ae.Sphere(R), ae.Fluid(1e-3), wall, m, **kw).describe()
+
+    d = describe(ae.ElasticHalfSpace(5e3, nu))
+    assert d.groups["delta/R"][0] == pytest.approx(0.05) and d.groups["A/delta"][0] == pytest.approx(0.02)
+    assert d.groups["Z_start/R"][0] == pytest.approx(10e-9 / R)
+    assert d.groups["paraboloid gap error"][0] == pytest.approx(-depth / (4 * R), rel=0.02)  # -a^2 / 4R^2
+    for out_of_contact in ("epsilon = D/R", "alpha = h0/D", "w/D_min", "w/h0"):
+        assert out_of_contact not in d.groups
+    assert "3 mu R V / D_min^2" not in d.scales and "D" not in d.scales
+    assert d.scales["a = sqrt(R delta)"][0] == pytest.approx(a)
+    assert d.scales["k_contact"][0] == pytest.approx(2 * a * 5e3 / (1 - nu**2))
+    assert d.scales["F_Hertz"][0] == pytest.approx(4 / 3 * 5e3 / (1 - nu**2) * math.sqrt(R) * depth**1.5)
+    assert all(v > 0 for k, (v, _) in d.groups.items() if k != "paraboloid gap error")
+    assert any("do not apply" in n for n in d.notes) and "epsilon" not in str(d)
+    assert d.coupling == "two-way" and d.effects[0].startswith("contact (simulate_contact)")
+
+    zener = Zener(1e3, 8e3, 0.016)
+    d = describe(ae.ViscoelasticLayer(zener, nu, 2e-6))
+    assert d.groups["omega tau"][0] == pytest.approx(omega * 0.016)
+    assert d.groups["tan delta"][0] == pytest.approx(float(zener.loss_tangent(omega)))
+    assert d.groups["L/a"][0] == pytest.approx(2e-6 / a) and d.groups["delta/L"][0] == pytest.approx(depth / 2e-6)
+    assert d.scales["|E*(omega)|"][0] == pytest.approx(abs(complex(zener.complex_modulus(omega))))
+    assert d.scales["k_contact"][0] == pytest.approx(2 * a * d.scales["|E*(omega)|"][0] / (1 - nu**2))
+    assert describe(ae.ViscoelasticHalfSpace(KelvinVoigt(1e3, 10.0), nu)).groups["omega tau"][0] == \
+        pytest.approx(omega * 10.0 / 1e3)
+    prony = describe(ae.ViscoelasticHalfSpace(Prony(1e3, (2e3, 3e3), (1e-3, 1.0)), nu)).groups
+    assert prony["omega tau_min"][0] == pytest.approx(omega * 1e-3) and prony["omega tau_max"][0] == pytest.approx(omega)
+    # a power law is scale-free: its Prony form's times are the fit's, not the material's
+    assert not any(k.startswith("omega tau") for k in describe(ae.ViscoelasticHalfSpace(PowerLaw(2e3, 0.2, 1.0), nu)).groups)
+    # with a cantilever the depth is the base's; the contact stiffness against the spring says how much of it is felt
+    d = describe(ae.ElasticHalfSpace(5e3, nu), cantilever=ae.Cantilever(0.1))
+    assert d.groups["k_contact/k"][0] == pytest.approx(2 * a * 5e3 / (1 - nu**2) / 0.1)
+    assert "F_visc / k" not in d.scales and "base's" in d.groups["delta/R"][1]
+
+
 def test_coupling_estimate_matches_halfspace_closed_form():
     # one-way axis deflection of a half-space under 3 mu R V / (h + r^2/2R)^2:
     # w(0) = (2/E*) int_0^inf p dr = (3 pi / 2) mu R V sqrt(2R) / (E* h^{3/2})

@@ -16,6 +16,7 @@ from ..physics.surface_forces import surface_force_from_dict, validate_surface_f
 from ..physics.units import UnitWarning
 from .bodies import PROBES, Fluid, Sphere, probe_from_dict
 from .cantilever import Cantilever, cantilever_from_dict
+from .contact_groups import contact_depth, contact_description
 from .motion import MOTIONS, motion_from_dict
 from .slip import Slip, slip_from_dict
 from .validity import ModelValidityWarning
@@ -426,8 +427,19 @@ class Scene:
         with the sphere's own speed in the Reynolds equation (the paper's
         ``theta / (alpha epsilon)``). Both below :data:`ONE_WAY_THRESHOLD`
         means one-way coupling.
+
+        A scene whose unloaded reference apex height is below the undeformed
+        wall (an :class:`~afm_ehd.scene.motion.IndentationModulation`: the
+        apex held at ``-depth``) works in contact, where those out-of-contact
+        groups would be formed from a negative gap: its description gives the
+        contact's groups instead (``delta/R``, ``A/delta``, ``L/a`` for a
+        layer, ``omega tau`` and ``tan delta`` for a viscoelastic wall) and
+        Hertz's scales, and says that the out-of-contact groups do not apply
+        (:mod:`afm_ehd.scene.contact_groups`).
         """
-        m, R, mu = self.motion, self.probe.radius, self.fluid.viscosity
+        m, R = self.motion, self.probe.radius
+        if contact_depth(self) > 0:  # an indentation: the out-of-contact groups would be formed from a negative gap
+            return self._describe_contact()
         D, h0 = m.reference_gap, m.half_range
         groups = {
             "epsilon = D/R": (D / R, "gap over radius (lubrication needs << 1)"),
@@ -460,11 +472,31 @@ class Scene:
             notes.append("largest gap not small against radius: lubrication doubtful")
         if self.womersley_number > WOMERSLEY_LIMIT:
             notes.append("Womersley number not small: inertia neglected")
-        title = (f"Scene: {self.probe.describe_line()} in liquid mu = {mu:.4g} Pa s; "
-                 f"{self.wall.describe_lines()[0]}; {m.name} {self._motion_text()}"
-                 + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else "")
-                 + (f"; {self.slip.describe_line()}" if self.slip is not None else ""))
-        return SceneDescription(title, groups, scales, coupling, effects, notes)
+        return SceneDescription(self._title(), groups, scales, coupling, effects, notes)
+
+    def _describe_contact(self) -> SceneDescription:
+        """describe() of a scene whose reference apex is below the undeformed wall (see :mod:`.contact_groups`)."""
+        groups, scales, effects, notes = contact_description(self, motion_frequency(self.motion))
+        effects[1:1] = [f.name.replace("_", " ") + " (out of contact)" for f in self.surface_forces]
+        self._slip(groups, scales, effects, self.rest_min_gap)
+        if self.cantilever is not None:
+            k = self.cantilever.spring_constant
+            scales["k"] = (k, "N/m", "cantilever spring constant")
+            groups["k_contact/k"] = (scales["k_contact"][0] / k, "contact stiffness over spring constant (the apex "
+                                                                  "follows ~ k / (k + k_contact) of the base's modulation)")
+            effects.append(f"{self.cantilever.describe_line()}: the motion drives the base, the apex height follows "
+                           "from the force balance F = k d, d = Z - Z_base - offset")
+        if self.rest_max_gap / self.probe.radius > LUBRICATION_LIMIT:
+            notes.append("largest gap not small against radius: lubrication doubtful")
+        if groups["Womersley"][0] > WOMERSLEY_LIMIT:
+            notes.append("Womersley number not small: inertia neglected")
+        return SceneDescription(self._title(), groups, scales, "two-way", effects, notes)
+
+    def _title(self) -> str:
+        return (f"Scene: {self.probe.describe_line()} in liquid mu = {self.fluid.viscosity:.4g} Pa s; "
+                f"{self.wall.describe_lines()[0]}; {self.motion.name} {self._motion_text()}"
+                + (f"; {self.cantilever.describe_line()}" if self.cantilever is not None else "")
+                + (f"; {self.slip.describe_line()}" if self.slip is not None else ""))
 
     def _surface_force_groups(self, groups: dict, p_visc: float, h_min: float) -> None:
         """Each surface force's pressure over the viscous pressure at the minimum gap, into ``groups``."""
@@ -507,6 +539,17 @@ class Scene:
     def _slip_and_cantilever(self, groups: dict, scales: dict, effects: list, h_min: float) -> None:
         """The slip lengths' and the cantilever's groups, scales and effects."""
         m, R, mu = self.motion, self.probe.radius, self.fluid.viscosity
+        self._slip(groups, scales, effects, h_min)
+        if self.cantilever is not None:
+            c = self.cantilever
+            scales["k"] = (c.spring_constant, "N/m", "cantilever spring constant")
+            F_visc = 6.0 * math.pi * mu * R * R * m.max_speed / self.rest_min_gap
+            scales["F_visc / k"] = (F_visc / c.spring_constant, "m", "cantilever deflection under the viscous force")
+            effects.append(f"{c.describe_line()}: the motion drives the base, the apex height follows from the "
+                           "force balance F = k d, d = Z - Z_base - offset")
+
+    def _slip(self, groups: dict, scales: dict, effects: list, h_min: float) -> None:
+        """The slip lengths' groups, scales and effects."""
         if self.slip is not None:
             b = self.slip
             groups["b_probe/D_min"] = (b.probe / h_min, "probe slip length over minimum gap")
@@ -516,13 +559,6 @@ class Scene:
             groups["f*(D_min)"] = (float(b.drag_factor(h_min)), "rigid-wall drag with slip over no-slip drag at D_min")
             effects.append(("Navier slip in the Reynolds mobility h^3 f(h) / 12 mu" if b.active
                             else "zero slip lengths: the no-slip mobility"))
-        if self.cantilever is not None:
-            c = self.cantilever
-            scales["k"] = (c.spring_constant, "N/m", "cantilever spring constant")
-            F_visc = 6.0 * math.pi * mu * R * R * m.max_speed / self.rest_min_gap
-            scales["F_visc / k"] = (F_visc / c.spring_constant, "m", "cantilever deflection under the viscous force")
-            effects.append(f"{c.describe_line()}: the motion drives the base, the apex height follows from the "
-                           "force balance F = k d, d = Z - Z_base - offset")
 
     def _motion_text(self) -> str:
         return self.motion.describe_line()
