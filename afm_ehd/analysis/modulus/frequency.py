@@ -59,8 +59,9 @@ def _lstsq_last(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     q, r = np.linalg.qr(x / norms, mode="reduced")
     coef = scipy.linalg.solve_triangular(r, q.T @ y)
     resid = y - (x / norms) @ coef
-    rinv = scipy.linalg.solve_triangular(r, np.eye(p))
-    var = float((rinv[-1] @ rinv[-1]) * (resid @ resid) / (n - p))
+    # the covariance's last diagonal entry: the last row of R^-1 (upper triangular) is e_p / r_pp, so no inverse
+    # is formed (a triangular solve against the identity cost more than the rest of the fit under threaded BLAS)
+    var = float((resid @ resid) / (n - p) / r[-1, -1] ** 2)
     return float(coef[-1] / norms[-1]), var / norms[-1] ** 2
 
 
