@@ -11,6 +11,7 @@ a quarter period of ``J0(k r)``, and with ``C(k)`` from the textbook formula in
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import mpmath as mp
@@ -18,19 +19,32 @@ import numpy as np
 from scipy import integrate, special
 
 
-def compliance_mp(k: float, E: float, nu: float, L: float | None) -> float:
-    """``k C(k)`` from the direct (sinh/cosh) formula at 50 digits; L=None: half-space."""
-    if L is None:
-        return 2.0 * (1.0 - nu**2) / E
+@functools.lru_cache(maxsize=None)
+def _layer_constants(E: float, nu: float, L: float) -> tuple:
+    """The k-independent parts of :func:`compliance_mp` at 50 digits (formed once per layer)."""
     with mp.workdps(50):
         nu_m = mp.mpf(1) / 2 if nu == 0.5 else mp.mpf(nu)
-        s = mp.mpf(k) * L
-        if s > 200:  # the bracket is 1 to 1e-170 here
-            return float(2 * (1 - nu_m) * (1 + nu_m) / E)
         G = mp.mpf(E) / (2 * (1 + nu_m))
-        num = (3 - 4 * nu_m) * mp.sinh(2 * s) - 2 * s
-        den = (3 - 4 * nu_m) * mp.cosh(2 * s) + 2 * s**2 + 5 - 12 * nu_m + 8 * nu_m**2
-        return float((1 - nu_m) / G * num / den)
+        return (3 - 4 * nu_m, 5 - 12 * nu_m + 8 * nu_m**2, (1 - nu_m) / G, mp.mpf(L),
+                float(2 * (1 - nu_m) * (1 + nu_m) / E))
+
+
+@functools.lru_cache(maxsize=None)
+def compliance_mp(k: float, E: float, nu: float, L: float | None) -> float:
+    """``k C(k)`` from the direct (sinh/cosh) formula at 50 digits; L=None: half-space.
+
+    Cached: the quadratures of the deflection at several radii share many of their wavenumbers (the values are
+    bitwise those of the uncached formula; with the constants formed once, a call costs half as much)."""
+    if L is None:
+        return 2.0 * (1.0 - nu**2) / E
+    a, b, pre, L_m, far = _layer_constants(E, nu, L)
+    with mp.workdps(50):
+        s = mp.mpf(k) * L_m
+        if s > 200:  # the bracket is 1 to 1e-170 here
+            return far
+        num = a * mp.sinh(2 * s) - 2 * s
+        den = a * mp.cosh(2 * s) + 2 * s**2 + b
+        return float(pre * num / den)
 
 
 def reynolds_pressure(r, mu, R, V, D):

@@ -6,29 +6,30 @@ import os
 import afm_ehd as ae
 from afm_ehd.physics import constants
 from afm_ehd.physics.surface_forces import DoubleLayer, debye_length
+from package_sources import syntax_tree
 
 PKG = os.path.dirname(ae.__file__)
 
 
-def _numeric_literals(value):
-    """(file, line) of every numeric literal equal to ``value`` in the package's code (docstrings are strings)."""
-    found = []
+def _numeric_literals(values):
+    """``value -> [(file, line)]`` of every numeric literal equal to one of ``values`` in the package's code
+    (docstrings are strings); one pass over the package's syntax trees for all the values."""
+    found = {value: [] for value in values}
     for folder, _, files in os.walk(PKG):
         for name in files:
             if not name.endswith(".py"):
                 continue
             path = os.path.join(folder, name)
-            with open(path, encoding="utf-8") as fh:
-                tree = ast.parse(fh.read())
-            for node in ast.walk(tree):
-                if isinstance(node, ast.Constant) and type(node.value) is float and node.value == value:
-                    found.append((os.path.relpath(path, PKG), node.lineno))
+            for node in ast.walk(syntax_tree(path)):
+                if isinstance(node, ast.Constant) and type(node.value) is float and node.value in found:
+                    found[node.value].append((os.path.relpath(path, PKG), node.lineno))
     return found
 
 
 def test_the_values_are_written_once():
+    found = _numeric_literals((298.15, 78.5))
     for value in (298.15, 78.5):
-        assert _numeric_literals(value) == [("physics/constants.py", _line_of(value))], value
+        assert found[value] == [("physics/constants.py", _line_of(value))], value
 
 
 def _line_of(value):

@@ -1,5 +1,6 @@
 """Fitting layer: the G* model against linear_response, operator reuse, recovery with honest
 error bars, identifiability of E and nu, global fits and bad input."""
+import functools
 import math
 import sys
 import warnings
@@ -20,9 +21,16 @@ from afm_ehd.solvers.linear_response import linear_response_on, weak_coupling_di
 R, MU = 10e-6, 0.1
 
 
+@functools.lru_cache(maxsize=None)
+def _truth(wall, gaps: tuple, freqs: tuple, forces: tuple):
+    """The noise-free linear_response table, computed once per case (the coverage trials and most tests share
+    the half-space one: 30 identical runs before)."""
+    return ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, np.array(gaps), list(freqs), forces)
+
+
 def table(wall, gaps, freqs, *, rel=0.01, seed=None, offset=0.0, forces=()):
     """Synthetic G* table of ``wall`` at true gaps ``gaps``, recorded as ``gaps - offset``, with noise."""
-    df = ae.linear_response(ae.Sphere(R), ae.Fluid(MU), wall, gaps, freqs, forces)
+    df = _truth(wall, tuple(np.asarray(gaps, dtype=float).tolist()), tuple(float(f) for f in freqs), tuple(forces))
     mag = np.hypot(df.G_storage, df.G_loss).to_numpy()
     err = rel * mag
     gs, gl = df.G_storage.to_numpy().copy(), df.G_loss.to_numpy().copy()
@@ -30,7 +38,7 @@ def table(wall, gaps, freqs, *, rel=0.01, seed=None, offset=0.0, forces=()):
         rng = np.random.default_rng(seed)
         gs += err * rng.standard_normal(mag.size)
         gl += err * rng.standard_normal(mag.size)
-    return GStarData(df.gap.to_numpy() - offset, df.frequency.to_numpy(), gs, gl, err, err)
+    return GStarData(df.gap.to_numpy() - offset, df.frequency.to_numpy().copy(), gs, gl, err, err)
 
 
 HS = ae.ElasticHalfSpace(1e6, 0.45)

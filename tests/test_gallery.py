@@ -61,16 +61,15 @@ def test_the_script_writes_where_it_is_told_at_the_stated_preset(tmp_path, monke
     assert "preset: fast" in capsys.readouterr().out
 
 
-def test_figures_are_drawn_with_labelled_axes():
-    limits = gallery.check_one_way_limits()
-    fig = gallery.figures.one_way_limits(limits)
-    assert all(ax.get_ylabel() and "[" in ax.get_ylabel() for ax in fig.axes)
-
-
 # -- figure 'limit' ---------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def limits():
     return gallery.check_one_way_limits()
+
+
+def test_figures_are_drawn_with_labelled_axes(limits):
+    fig = gallery.figures.one_way_limits(limits)
+    assert all(ax.get_ylabel() and "[" in ax.get_ylabel() for ax in fig.axes)
 
 
 def test_thin_layer_compressible_over_normal_is_3_79(limits):

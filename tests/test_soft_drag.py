@@ -1,5 +1,6 @@
 """Soft-wall drag removal: the trajectory model, the model's output subset, the interpolation bound, and the
 returned drag against the same model run densely at a tighter tolerance (within the reported model error)."""
+import functools
 import warnings
 
 import numpy as np
@@ -79,6 +80,21 @@ def test_interpolation_error_bound(f):
     assert np.all(np.isinf(sd.interpolation_error(np.linspace(0, 1, 7), np.ones(7))))
 
 
+@functools.lru_cache(maxsize=None)
+def soft_drag_of(truth, wall, noise: tuple):
+    """(preprocessed curve, valid samples, model, drag, its extra error, stats) of seed 0's curve on ``wall``,
+    computed once: the reference check and the split-segment test share the short curve's (read only)."""
+    c, _ = noisy_curve(truth, 0, **dict(noise))
+    p = preprocess(c)
+    common = {"gap_offset": truth.core, "min_separation": 2e-9}
+    valid = remove_drag(p, DragModel(truth.viscosity, **common))["drag_valid"] > 0.5
+    model = DragModel(truth.viscosity, wall=wall, **common)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)
+        F, extra, stats = sd.soft_drag(p, model, truth.radius, valid)
+    return p, valid, model, F, extra, stats
+
+
 def _reference_check(truth, wall, ref_tol, noise):
     """Largest |returned - reference| / (model_se + ref_tol max |F|) per segment.
 
@@ -90,14 +106,9 @@ def _reference_check(truth, wall, ref_tol, noise):
     same as for a rigid wall), so what is compared is the model's change over that closed form."""
     from scipy.interpolate import make_lsq_spline
 
-    c, _ = noisy_curve(truth, 0, **noise)
-    p = preprocess(c)
-    common = {"gap_offset": truth.core, "min_separation": 2e-9}
-    valid = remove_drag(p, DragModel(truth.viscosity, **common))["drag_valid"] > 0.5
-    model = DragModel(truth.viscosity, wall=wall, **common)
+    p, valid, model, F, extra, stats = soft_drag_of(truth, wall, tuple(sorted(noise.items())))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)
-        F, extra, stats = sd.soft_drag(p, model, truth.radius, valid)
         M = np.abs(F).max()
         model_se = model.tolerance * M + extra
         t, D = p["time"], p["separation"] + truth.core
@@ -141,19 +152,15 @@ def test_samples_left_out_inside_a_segment_split_it():
     """A gap inside a segment (a jump left out) splits it: each piece is smoothed and run on its own, a piece
     too short to smooth gets the rigid closed form with all of it as its error; nothing runs across the gap."""
     tr = Truth(far=100e-9, rate=25e3)
-    c, _ = noisy_curve(tr, 0, white=1e-13, coloured=0.0)
-    p = preprocess(c)
-    common = {"gap_offset": tr.core, "min_separation": 2e-9}
-    valid = remove_drag(p, DragModel(tr.viscosity, **common))["drag_valid"] > 0.5
+    p, valid, model, F0, extra0, stats0 = soft_drag_of(tr, afm_ehd.ElasticHalfSpace(1e5, 0.5),
+                                                       (("coloured", 0.0), ("white", 1e-13)))
     sl = p.segment_slices()["approach"]
     gap = np.zeros(len(p), dtype=bool)
     gap[sl.start + 200:sl.start + 220] = True  # 20 samples out, then 10 valid ones, then 20 out again
     gap[sl.start + 230:sl.start + 250] = True
-    model = DragModel(tr.viscosity, wall=afm_ehd.ElasticHalfSpace(1e5, 0.5), **common)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", afm_ehd.ModelValidityWarning)
         F, extra, stats = sd.soft_drag(p, model, tr.radius, valid & ~gap)
-        F0, extra0, stats0 = sd.soft_drag(p, model, tr.radius, valid)
     assert stats["short_pieces"] == 1 and stats["model_runs"] == stats0["model_runs"] + 1
     short = np.arange(sl.start + 220, sl.start + 230)
     assert np.all(extra[short] == np.abs(F[short])) and np.all(F[gap] == 0.0)

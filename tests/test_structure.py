@@ -4,6 +4,7 @@ import inspect
 import os
 
 import afm_ehd as ae
+from package_sources import syntax_tree
 
 PKG = os.path.dirname(ae.__file__)
 
@@ -15,8 +16,7 @@ def imported_subpackages(subpackage: str) -> set:
     for name in os.listdir(folder):
         if not name.endswith(".py"):
             continue
-        with open(os.path.join(folder, name), encoding="utf-8") as fh:
-            tree = ast.parse(fh.read())
+        tree = syntax_tree(os.path.join(folder, name))
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 if node.level == 2 and node.module:  # from ..x import y
@@ -64,8 +64,7 @@ def _imported_packages(path: str) -> set:
     """The afm_ehd packages (first component below afm_ehd) one file imports, anywhere in its code."""
     parts = os.path.relpath(os.path.dirname(path), os.path.dirname(PKG)).split(os.sep)
     out = set()
-    with open(path, encoding="utf-8") as fh:
-        tree = ast.parse(fh.read())
+    tree = syntax_tree(path)
     for node in ast.walk(tree):
         targets = []
         if isinstance(node, ast.ImportFrom):
@@ -116,8 +115,7 @@ def _module_imports(path: str) -> set:
     rel = os.path.relpath(path, os.path.dirname(PKG))[:-3].split(os.sep)
     package = rel[:-1]
     out = set()
-    with open(path, encoding="utf-8") as fh:
-        tree = ast.parse(fh.read())
+    tree = syntax_tree(path)
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
             base = package[: len(package) - node.level + 1] if node.level else []
@@ -150,8 +148,7 @@ def test_indentation_modules_the_fitting_layer_imports_do_not_import_it_back():
     folder = os.path.join(PKG, "analysis", "indentation")
     for name in os.listdir(folder):
         if name.endswith(".py"):
-            with open(os.path.join(folder, name), encoding="utf-8") as fh:
-                top = ast.parse(fh.read()).body
+            top = syntax_tree(os.path.join(folder, name)).body
             for node in top:
                 if isinstance(node, ast.ImportFrom):
                     assert "fitting" not in (node.module or ""), (name, node.module)

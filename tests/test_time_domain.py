@@ -1,6 +1,7 @@
 """Time-domain solver: closed forms, the paper's limiting cases, symmetries, weak-coupling
 asymptotes, self-convergence, Jacobian, events outside the model and bad input."""
 import contextlib
+import functools
 import math
 
 import numpy as np
@@ -24,6 +25,13 @@ def approach(wall, v=V, start=100e-9, end=20e-9, forces=()):
 
 def recession(wall, v=V, start=20e-9, end=100e-9, forces=()):
     return ae.Scene(ae.Sphere(R), ae.Fluid(MU), wall, ae.Recession(start, end, v), forces)
+
+
+@functools.lru_cache(maxsize=None)
+def accurate_approach(wall):
+    """The accurate two-way approach on ``wall``, run once: the first-order force and deflection tests share
+    the half-space runs (read only)."""
+    return simulate(approach(wall), preset="accurate", coupling="two-way", samples=20)
 
 
 # -- closed forms ----------------------------------------------------------------------------
@@ -108,7 +116,7 @@ def test_force_converges_to_first_order_asymptote(make, moduli, warned):
         s = approach(make(E))
         # the accurate preset's 1e-5 is out of reach on a thin incompressible layer (the floor below): said
         with pytest.warns(ae.AccuracyWarning, match=warned) if warned else contextlib.nullcontext():
-            res = simulate(s, preset="accurate", coupling="two-way", samples=20)
+            res = accurate_approach(s.wall)
         F0, F1 = approach_force_first_order(s.probe, s.fluid, s.wall, res.apex_height[-1], V)
         assert abs(F1) > 5e-5 * abs(F0)  # the correction is resolvable
         devs.append(abs((res.force[-1] - F0) / F1 - 1))
@@ -264,7 +272,7 @@ def test_deflection_converges_to_one_way_deflection():
     devs = []
     for E in (1e8, 1e9):
         wall = ae.ElasticHalfSpace(E, 0.45)
-        res = simulate(approach(wall), preset="accurate", coupling="two-way", samples=20)
+        res = accurate_approach(wall)
         Z = res.apex_height[-1]
         ell = math.sqrt(2 * R * Z)
         p_axis = 3 * MU * R * V / Z**2
