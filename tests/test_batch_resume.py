@@ -475,6 +475,7 @@ def test_durations_are_wall_time_and_the_old_name_elapsed_still_reads(tmp_path):
     with BatchStore.open(tmp_path / "s.h5", "a") as st:
         rec = st.record(tasks[0].key)
         assert "wall_time" in st.table().columns and "elapsed" not in st.table().columns
+        assert st._index[tasks[0].key].header["elapsed"] == rec.wall_time   # what an afm_ehd before the rename reads
         with pytest.warns(DeprecationWarning, match="TaskRecord.elapsed is deprecated"):
             assert rec.elapsed == rec.wall_time > 0
         with pytest.warns(DeprecationWarning, match=r"write\(elapsed=...\) is deprecated"):

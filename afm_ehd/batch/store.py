@@ -497,6 +497,8 @@ class BatchStore:
                   "params": params, "options": options, "status": status, "error_type": error_type,
                   "error_message": error_message, "traceback": traceback, "warnings": list(warnings), "meta": meta,
                   "timing": timing, "wall_time": float(wall_time), "cpu_time": float(cpu_time), "worker": worker,
+                  # the old name too, so that an afm_ehd from before the rename reads this store (same format version)
+                  "elapsed": float(wall_time),
                   "peak_rss": float(peak_rss), "stored_at": _time.time(), "rerun": bool(rerun),
                   "previous": [list(p) for p in self._recent]}
         frame = encode_frame(header, {k: _plain_array(a) for k, a in arrays.items()})
