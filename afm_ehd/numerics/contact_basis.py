@@ -42,8 +42,7 @@ from scipy import special
 
 from ..physics.elasticity import halfspace_ring_kernel
 from . import quadrature as quad
-from .deflection import (K_PANEL_PERIODS, K_PANEL_POINTS, MAX_WAVENUMBERS, REMAINDER_KL_MAX,
-                         S_POINTS_PER_RADIAN)
+from .deflection import MAX_WAVENUMBERS, REMAINDER_KL_MAX, S_POINTS_PER_RADIAN
 
 __all__ = ["EdgeBasis", "edge_values", "halfspace_disc_deflection"]
 
@@ -52,6 +51,10 @@ __all__ = ["EdgeBasis", "edge_values", "halfspace_disc_deflection"]
 #: to the deflection operator's 1e-9 (tests/test_contact.py compares the two); the panel operator's
 #: sixteen serve its wider range of sources and targets.
 MIN_K_PANELS_EDGE = 6
+#: Gauss points per wavenumber panel and periods of the fastest oscillation per panel (16 points integrate 3 periods
+#: to ~1e-14; the deflection operator's longer panels, 32 points over 8 periods, would double the six-panel minimum).
+K_PANEL_POINTS = 16
+K_PANEL_PERIODS = 3.0
 #: The basis' Hankel transforms come from Tranter's closed form a^2 g_n j_2n(k a) (spherical Bessel functions, ~8x
 #: the cost of a J0 each) once the quadrature would need more than this many points per mode (a contact wider
 #: than about 30 layer thicknesses); below, from the quadrature in x = sin(theta).

@@ -82,9 +82,9 @@ FAR_EXTRA_POINTS = 8
 #: Gauss points per k-panel and periods of the fastest oscillation per k-panel
 #: (16 Gauss points integrate 3 periods of an oscillation to ~1e-14), and the
 #: fewest k-panels (slowly oscillating rules still resolve the weight's shape).
-K_PANEL_POINTS = 16
-K_PANEL_PERIODS = 3.0
-MIN_K_PANELS = 16
+K_PANEL_POINTS = 32
+K_PANEL_PERIODS = 8.0
+MIN_K_PANELS = 8
 #: Gauss points per grid panel in the s-integrals ``int phi_j(s) J0(k s) s ds``:
 #: this many per radian of the phase ``k_max * panel length``, plus the panel
 #: order plus S_EXTRA_POINTS. Gauss-Legendre needs only ~1/2 point per radian
@@ -95,6 +95,8 @@ MIN_K_PANELS = 16
 #: (tests/test_deflection.py checks the agreement).
 S_POINTS_PER_RADIAN = 0.6
 S_EXTRA_POINTS = 6
+#: Blocks of wavenumbers with their own s-rules in the Hankel transforms of the basis (see _basis_hankel).
+K_BLOCKS = 8
 
 
 def _square(x: float) -> float:
@@ -209,6 +211,9 @@ def _halfspace_matrix(grid: RadialGrid, targets: np.ndarray) -> np.ndarray:
     out = np.zeros((n_t, grid.size))
     ug, vg, wg = quad.gauss_legendre_unit(grid.order + FAR_EXTRA_POINTS)
     ut, vt, wt = quad.tanh_sinh_unit()
+    # the basis at the far and near rules' points, the same on every panel (the map to a panel is affine)
+    basis_far = quad.lagrange_basis(grid.reference_nodes, grid.barycentric, 2.0 * ug - 1.0)  # (q, n)
+    basis_near = quad.lagrange_basis(grid.reference_nodes, grid.barycentric, 2.0 * ut - 1.0)
     for p in range(grid.n_panels):
         a, b = grid.edges[p], grid.edges[p + 1]
         ell = b - a
@@ -222,16 +227,14 @@ def _halfspace_matrix(grid: RadialGrid, targets: np.ndarray) -> np.ndarray:
             r = targets[far][:, None]
             s = a + ell * ug[None, :]
             kern = halfspace_ring_kernel(r, s, s - r)
-            basis = grid.basis_at(p, a + ell * ug)  # (q, n)
-            contrib[far] = (kern * (ell * wg)) @ basis
+            contrib[far] = (kern * (ell * wg)) @ basis_far
         if np.any(near):
             r = targets[near][:, None]
             below = r < a  # target left of the panel
             s = a + ell * ut[None, :]
             d = np.where(below, (a - r) + ell * ut[None, :], -((r - b) + ell * vt[None, :]))
             kern = halfspace_ring_kernel(r, s, d)
-            basis = grid.basis_at(p, a + ell * ut)
-            contrib[near] = (kern * (ell * wt)) @ basis
+            contrib[near] = (kern * (ell * wt)) @ basis_near
         if np.any(inside):
             idx = np.nonzero(inside)[0]
             r = targets[idx][:, None]
@@ -272,23 +275,43 @@ def _basis_hankel(grid: RadialGrid, k: np.ndarray, chunk: int = 1 << 21) -> np.n
 
     Panel by panel: each panel's points touch only its own ``order`` basis
     functions, so the products are ``(n_k, m) @ (m, order)`` (a dense product
-    over all the grid's columns spent 15x the work on zeros). ``chunk`` bounds
-    the J0 work array (elements).
+    over all the grid's columns spent 15x the work on zeros). The s-rule of a
+    panel is sized by the phase ``k ell`` of the wavenumbers it serves: the
+    wavenumbers are taken in :data:`K_BLOCKS` consecutive blocks, each with the
+    rule its own largest ``k`` needs (the same criterion as one rule sized by
+    ``k.max()``, which spent the points of the top block on every block: the
+    J0 evaluations, most of the set-up of a run, drop by 30-45 %). The
+    basis is evaluated once per rule on the reference panel (the map to a
+    panel is affine). ``chunk`` bounds the J0 work array (elements).
     """
-    k_max = float(k.max())
+    k = np.asarray(k, dtype=float)
     phi = np.zeros((k.size, grid.size))
+    n_blocks = max(1, min(K_BLOCKS, k.size // K_PANEL_POINTS))
+    bounds = [k.size * i // n_blocks for i in range(n_blocks + 1)]
+    tops = [float(k[lo:hi].max()) for lo, hi in zip(bounds[:-1], bounds[1:])]
+    reference = {}
     for p in range(grid.n_panels):
         a, b = grid.edges[p], grid.edges[p + 1]
         ell = b - a
-        m = grid.order + S_EXTRA_POINTS + int(math.ceil(S_POINTS_PER_RADIAN * k_max * ell))
-        u, _, w = quad.gauss_legendre_unit(m)
-        s = a + ell * u
-        wb = (ell * w * s)[:, None] * grid.basis_at(p, s)  # (m, order)
         dofs = grid.panel_dofs[p]
-        rows = max(1, chunk // m)
-        for start in range(0, k.size, rows):
-            kk = k[start:start + rows]
-            phi[start:start + rows, dofs] += special.j0(np.outer(kk, s)) @ wb
+        # runs of blocks that share one rule on this panel (small panels: all of them)
+        runs = []
+        for i, top in enumerate(tops):
+            m = grid.order + S_EXTRA_POINTS + int(math.ceil(S_POINTS_PER_RADIAN * top * ell))
+            if runs and runs[-1][2] == m:
+                runs[-1][1] = bounds[i + 1]
+            else:
+                runs.append([bounds[i], bounds[i + 1], m])
+        for lo, hi, m in runs:
+            u, _, w = quad.gauss_legendre_unit(m)
+            if m not in reference:
+                reference[m] = quad.lagrange_basis(grid.reference_nodes, grid.barycentric, 2.0 * u - 1.0)
+            s = a + ell * u
+            wb = (ell * w * s)[:, None] * reference[m]  # (m, order)
+            rows = max(1, chunk // m)
+            for start in range(lo, hi, rows):
+                stop = min(start + rows, hi)
+                phi[start:stop, dofs] += special.j0(np.outer(k[start:stop], s)) @ wb
     return phi
 
 
