@@ -26,11 +26,18 @@ TERMINATING = threading.Event()
 
 
 class DiscretisationMemo(OrderedDict):
-    """Least-recently-used mapping of discretisations, ``maxsize`` entries."""
+    """Least-recently-used mapping of discretisations, ``maxsize`` entries, and the worker's wall operators.
+
+    ``operators`` (a :class:`~afm_ehd.solvers.WallOperatorCache`) serves what the mapping misses: tasks on one
+    grid that differ in the modulus, viscosity or surface forces share the operator (rescaled for E).
+    """
 
     def __init__(self, maxsize: int = MEMO_SIZE):
+        from ..solvers._setup import WallOperatorCache
+
         super().__init__()
         self.maxsize = maxsize
+        self.operators = WallOperatorCache()
         self.hits = 0
         self.misses = 0
 
@@ -104,7 +111,7 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
                 if memo is None:
                     out["record"] = run(inputs, options)
                 else:
-                    with reuse_discretisations(memo):
+                    with reuse_discretisations(memo, memo.operators if isinstance(memo, DiscretisationMemo) else None):
                         out["record"] = run(inputs, options)
         except BaseException as exc:  # every failure is recorded, none stops the batch (SystemExit neither)
             if isinstance(exc, KeyboardInterrupt) or (isinstance(exc, SystemExit) and TERMINATING.is_set()):

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics._checks import shown as _shown
-from ..numerics.deflection import DeflectionOperator
+from ..numerics.deflection import DeflectionOperator, build_deflection_operator
 from ..numerics.far_field import ProfileFarField
 from ..numerics.grid import RadialGrid, refine_for_gap
 from ..numerics.reynolds import ReynoldsDiscretisation
@@ -17,7 +17,7 @@ from ..physics import _checks
 from ..scene.walls import grid_options
 
 __all__ = ["Discretisation", "discretise", "check_domain", "serial_blas", "reject_unbounded_laws",
-           "reuse_discretisations", "gap_refinement", "laws_to_resolve"]
+           "reuse_discretisations", "gap_refinement", "laws_to_resolve", "WallOperatorCache"]
 
 # Off (None) unless a caller opts in: batch workers reuse one grid and wall operator across tasks that
 # ask for the same discretisation, without any process-wide state in ordinary use.
@@ -25,13 +25,107 @@ _MEMO = contextvars.ContextVar("afm_ehd_discretisations", default=None)
 
 
 @contextlib.contextmanager
-def reuse_discretisations(memo):
-    """Within the block, :func:`discretise` looks its arguments up in ``memo`` (a mutable mapping) first."""
-    token = _MEMO.set(memo)
+def reuse_discretisations(memo, operators=None):
+    """Within the block, :func:`discretise` looks its arguments up in ``memo`` (a mutable mapping) first.
+
+    ``operators`` (a :class:`WallOperatorCache`, optional) serves the wall operators of what ``memo``
+    misses: a run on the same grid with another modulus, viscosity or surface force then builds no operator.
+    """
+    token = _MEMO.set((memo, operators))
     try:
         yield memo
     finally:
         _MEMO.reset(token)
+
+
+class WallOperatorCache:
+    """Wall operators kept across runs that share a grid, owned and passed by the caller.
+
+    A run's grid depends on the probe, the motion's gap range, the preset and
+    the domain, and rarely on the wall's modulus; its deflection operator
+    depends on the grid and the wall, and scales exactly as ``1 / E*`` for a
+    half-space (whatever nu) and as ``1 / E`` for a layer at fixed nu and
+    thickness. This cache keeps one operator per (grid, half-space) or (grid,
+    layer nu, L) and hands out rescaled copies for other moduli
+    (:meth:`~afm_ehd.numerics.deflection.DeflectionOperator.scaled`); other
+    walls (bilayers, viscoelastic, rigid) are kept per exact wall. A new nu on
+    a known grid reuses the grid's wall-independent pieces (unit half-space
+    matrix, wavenumber rules, Bessel matrices: ``parts`` of
+    :func:`~afm_ehd.numerics.deflection.build_deflection_operator`), so it
+    costs a matrix product, not the quadratures.
+
+    Pass it as ``simulate(scene, operators=cache)`` (a sweep, a hand-written
+    loop over E or the viscosity), or to :func:`reuse_discretisations` next
+    to a discretisation memo (batch workers, fit models). Nothing is kept
+    outside the object: a run without one builds its operator as before.
+
+    Parameters
+    ----------
+    max_grids : int
+        Grids whose pieces are kept (least recently used dropped first, with their operators).
+    max_operators : int
+        Operators kept (least recently used dropped first).
+
+    Attributes
+    ----------
+    stats : dict
+        Counts of ``builds`` (operators built) and ``reuses`` (served from the cache, rescaled or not).
+    """
+
+    def __init__(self, max_grids: int = 8, max_operators: int = 32):
+        from collections import OrderedDict
+
+        if not (isinstance(max_grids, int) and isinstance(max_operators, int)) or max_grids < 1 or max_operators < 1:
+            raise ValueError(f"max_grids and max_operators must be integers >= 1, got {_shown(max_grids)}, "
+                             f"{_shown(max_operators)}")
+        self.max_grids, self.max_operators = max_grids, max_operators
+        self._parts = OrderedDict()  # grid key -> the grid's wall-independent pieces
+        self._ops = OrderedDict()  # (grid key, wall key) -> (reference modulus, operator)
+        self.stats = {"builds": 0, "reuses": 0}
+
+    def __repr__(self):
+        return f"WallOperatorCache({len(self._parts)} grids, {len(self._ops)} operators, stats={self.stats})"
+
+    @staticmethod
+    def _grid_key(grid):
+        # equal edges, order, kind and length scale: the same operator (grids are rebuilt per run, never shared)
+        return (grid.kind, int(grid.order), grid.length_scale, grid.edges.tobytes())
+
+    @staticmethod
+    def _wall_key(wall):
+        """(key, modulus): the operator depends on the wall through ``key`` and scales as 1 / modulus."""
+        from ..scene.walls import ElasticHalfSpace, ElasticLayer
+
+        if type(wall) is ElasticHalfSpace:
+            return ("half_space",), wall.plane_strain_modulus
+        if type(wall) is ElasticLayer:
+            return ("layer", wall.poisson_ratio, wall.thickness), wall.youngs_modulus
+        return ("wall", wall), 1.0
+
+    def operator(self, wall, grid) -> DeflectionOperator:
+        """The deflection operator of ``wall`` for pressures on ``grid`` (deflections at its nodes)."""
+        gkey = self._grid_key(grid)
+        wkey, modulus = self._wall_key(wall)
+        key = (gkey, wkey)
+        if key in self._ops:
+            self._ops.move_to_end(key)
+            self._parts.move_to_end(gkey)
+            self.stats["reuses"] += 1
+            ref, op = self._ops[key]
+            return op if modulus == ref else op.scaled(ref / modulus)
+        if gkey not in self._parts:
+            self._parts[gkey] = {}
+            while len(self._parts) > self.max_grids:
+                old, _ = self._parts.popitem(last=False)
+                for k in [k for k in self._ops if k[0] == old]:
+                    del self._ops[k]
+        self._parts.move_to_end(gkey)
+        op = build_deflection_operator(grid, wall.response, parts=self._parts[gkey])
+        self.stats["builds"] += 1
+        self._ops[key] = (modulus, op)
+        while len(self._ops) > self.max_operators:
+            self._ops.popitem(last=False)
+        return op
 
 
 class _SerialBlas:
@@ -167,7 +261,7 @@ def laws_to_resolve(surface_forces, min_gap: float, radius: float, force_scale: 
 
 
 def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="default",
-               domain: float = 1.0, slip=None, *, surface_forces=()) -> Discretisation:
+               domain: float = 1.0, slip=None, *, surface_forces=(), operators=None) -> Discretisation:
     """Grid resolving the pressure at ``min_gap`` and reaching the far field at ``max_gap``.
 
     ``resolution`` is a name in :data:`afm_ehd.scene.walls.RESOLUTIONS` or a
@@ -178,23 +272,30 @@ def discretise(probe, fluid, wall, min_gap: float, max_gap: float, resolution="d
     with ``gap_scales``: hydration, solvation, brushes) refine the grid where
     the gap changes by more than their own scale per panel
     (:func:`~afm_ehd.numerics.grid.refine_for_gap`); other laws leave the
-    grid as it is.
+    grid as it is. ``operators`` (a :class:`WallOperatorCache`) serves the wall operator (else the one
+    given to :func:`reuse_discretisations`, else the operator is built).
     """
     lengths = slip.lengths if slip is not None and slip.active else None
     refine = gap_refinement(surface_forces)
-    memo = _MEMO.get()
+    memo, context_operators = _MEMO.get() or (None, None)
+    if operators is None:
+        operators = context_operators
+    if operators is not None and not isinstance(operators, WallOperatorCache):
+        raise TypeError(f"operators must be a WallOperatorCache or None, got {type(operators).__name__}")
     if memo is not None:
         key = (probe, fluid, wall, min_gap, max_gap, resolution if isinstance(resolution, str)
                else tuple(sorted(dict(resolution).items())), domain, refine)
         if lengths is not None:  # keys without slip stay as they were
             key += (lengths,)
         if key not in memo:
-            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine)
+            memo[key] = _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine,
+                                    operators)
         return memo[key]
-    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine)
+    return _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths, refine, operators)
 
 
-def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths=None, refine=None) -> Discretisation:
+def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, lengths=None, refine=None,
+                operators=None) -> Discretisation:
     options = grid_options(resolution)
     c_min = probe.lubrication_radius(min_gap)
     c_max = probe.lubrication_radius(max_gap)
@@ -219,7 +320,7 @@ def _discretise(probe, fluid, wall, min_gap, max_gap, resolution, domain, length
                               length_scale=min(c_min, r_max))
         shape = probe.height(grid.nodes)
         far = ProfileFarField(probe.height, grid.r_max, probe.domain_radius, probe.breakpoints, slip=lengths)
-    op = wall.deflection_operator(grid)
+    op = wall.deflection_operator(grid) if operators is None else operators.operator(wall, grid)
     return Discretisation(grid, ReynoldsDiscretisation(grid, fluid.viscosity, lengths), op, grid.area_weights(),
                           probe.radius, probe, shape, far)
 

@@ -31,8 +31,9 @@ TIME_DOMAIN_BAND_DECADES = 2.0
 class Problem:
     """Discretised scene: everything that does not change during the run."""
 
-    def __init__(self, scene: Scene, resolution, domain: float = 1.0):
+    def __init__(self, scene: Scene, resolution, domain: float = 1.0, operators=None):
         m = scene.motion
+        self._operators = operators  # the caller's WallOperatorCache, or None
         self.scene = scene
         self.motion = m
         self.cantilever = scene.cantilever
@@ -89,7 +90,7 @@ class Problem:
         """The run's grid and operators (a subclass may place its panels otherwise: the contact DAE's
         grid covers the contact radius, :mod:`.contact_dae`)."""
         return discretise(scene.probe, scene.fluid, scene.wall, self.min_gap, max_gap, resolution, domain, self.slip,
-                          surface_forces=resolve)
+                          surface_forces=resolve, operators=self._operators)
 
     def _viscoelastic(self, wall, freq):
         """The wall's Prony form and its operators: ``K_instant`` at the instantaneous (glassy)

@@ -59,7 +59,7 @@ from ..physics import _checks
 from ..scene.scene import ModelValidityWarning, Scene
 from ..scene.validity import AccuracyWarning
 from ..scene.walls import RigidWall
-from ._setup import discretise, reject_unbounded_laws, serial_blas
+from ._setup import WallOperatorCache, discretise, reject_unbounded_laws, serial_blas
 from .accuracy import PRESETS, controls, limited
 from .bdf2 import BDF2
 from .errors import ConvergenceError, GapClosedError, SnapInError
@@ -95,7 +95,7 @@ def _output_times(motion, samples):
 def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None = None,
              rtol: float | None = None, resolution=None, domain: float | None = None,
              samples: int | None = None, profile_times=(), coupling: str = "auto", initial: str | None = None,
-             progress: bool = False, sink=None, max_steps: int = 200_000):
+             progress: bool = False, sink=None, max_steps: int = 200_000, operators=None):
     """Solve the scene's motion in time, streaming the output to ``sink`` as it goes.
 
     The solver behind :func:`afm_ehd.simulate`: the same parameters, results,
@@ -112,19 +112,24 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         :class:`afm_ehd.results.ResultSink` lists the calls it receives.
         ``sink.reserve()`` is called once the arguments are checked, before
         any work. None (default): the run is only returned.
+    operators : WallOperatorCache, optional
+        Wall operators kept across runs (:class:`afm_ehd.solvers.WallOperatorCache`): runs on the same
+        grid reuse the operator, rescaled for another modulus, instead of building it.
     """
     return _simulate(scene, preset=preset, tolerance=tolerance, rtol=rtol, resolution=resolution, domain=domain,
                      samples=samples, profile_times=profile_times, coupling=coupling, initial=initial,
-                     progress=progress, sink=sink, max_steps=max_steps)
+                     progress=progress, sink=sink, max_steps=max_steps, operators=operators)
 
 
 def _simulate(scene, *, preset="default", tolerance=None, rtol=None, resolution=None, domain=None, samples=None,
               profile_times=(), coupling="auto", initial=None, progress=False, sink=None, max_steps=200_000,
-              tangent=None):
+              tangent=None, operators=None):
     """:func:`simulate`; with ``tangent`` (a callable ``Problem -> Tangent``, see :mod:`.sensitivity`) it also
     integrates the forward sensitivities and returns ``(Result, Sensitivities)``."""
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    if operators is not None and not isinstance(operators, WallOperatorCache):
+        raise TypeError(f"operators must be a WallOperatorCache or None, got {type(operators).__name__}")
     if sink is not None and not isinstance(sink, ResultSink):
         raise TypeError(f"sink must be a ResultSink (reserve, open, append, append_profile, close, abandon) or None, "
                         f"got {type(sink).__name__}")
@@ -171,7 +176,7 @@ def _simulate(scene, *, preset="default", tolerance=None, rtol=None, resolution=
     if sink is not None:
         sink.reserve()  # fail before any work is done
     with serial_blas():
-        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps, tangent)
+        return _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps, tangent, operators)
 
 
 def _check_viscoelastic(scene, coupling):
@@ -222,7 +227,7 @@ def _stats(cls_counts, t0, regime, tolerance, message):
                        wall_time=_time.perf_counter() - t0, regime=regime, tolerance=tolerance, message=message)
 
 
-def _static_precheck(scene, cfg):
+def _static_precheck(scene, cfg, operators=None):
     """Snap-in at the start, judged before the run's grid is built.
 
     The run's grid reaches out to where a soft wall's characteristic distance
@@ -242,7 +247,7 @@ def _static_precheck(scene, cfg):
     if stiffness * float(scene.wall.compliance(1.0 / math.sqrt(2.0 * scene.probe.radius * Z0))) < 1e-2:
         return
     disc = discretise(scene.probe, scene.fluid, scene.wall, scene.rest_min_gap, scene.rest_max_gap, cfg.resolution,
-                      cfg.domain, surface_forces=scene.surface_forces)
+                      cfg.domain, surface_forces=scene.surface_forces, operators=operators)
     try:
         static_equilibrium(disc.K, disc.base_gap(float(m.apex_height(t_first))), scene.surface_forces)
     except SnapInError as exc:
@@ -250,10 +255,10 @@ def _static_precheck(scene, cfg):
         raise
 
 
-def _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps, tangent=None):
+def _run(scene, cfg, samples, ptimes, coupling, initial, progress, sink, max_steps, tangent=None, operators=None):
     t0 = _time.perf_counter()
-    _static_precheck(scene, cfg)
-    pb = Problem(scene, cfg.resolution, cfg.domain)
+    _static_precheck(scene, cfg, operators)
+    pb = Problem(scene, cfg.resolution, cfg.domain, operators)
     _warn_relaxation_fit(pb, cfg)
     _warn_long_memory(pb, initial)
     if sink is not None:

@@ -29,7 +29,7 @@ from ...scene.cantilever import Cantilever
 from ...scene.measured import MeasuredMotion
 from ...scene.scene import Scene
 from ...scene.walls import ElasticHalfSpace, ElasticLayer, RigidWall
-from ...solvers._setup import reuse_discretisations
+from ...solvers._setup import WallOperatorCache, reuse_discretisations
 from ...solvers.accuracy import controls as _controls
 from ...solvers.sensitivity import LawParameter, simulate_sensitivities
 from ...solvers.time_domain import simulate
@@ -170,6 +170,7 @@ class ForceCurveModel(FitModel):
         self.cache = OperatorCache(ctrl.resolution, ctrl.domain, min_gap_margin=CURVE_MIN_GAP_MARGIN,
                                    reach_margin=CURVE_REACH_MARGIN)
         self._memo = _CacheMemo(self.cache, ctrl.resolution, ctrl.domain)
+        self._operators = WallOperatorCache()  # what the cache does not serve (refined grids, slip, profiles): E rescales
         self.evaluations = 0
         self.model_seconds = 0.0
         # set by jacobian(): predict() then integrates the sensitivities with the state and keeps the last
@@ -248,7 +249,7 @@ class ForceCurveModel(FitModel):
         with warnings.catch_warnings():
             # trial parameter sets repeat the scene's plausibility and validity notes at every evaluation
             warnings.simplefilter("ignore")
-            with serial_section(), reuse_discretisations(self._memo):
+            with serial_section(), reuse_discretisations(self._memo, self._operators):
                 for a, b in data.pieces:
                     sc = self.scene(values, data.time[a:b], data.height[a:b])
                     if names is None:
