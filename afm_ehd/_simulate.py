@@ -24,8 +24,7 @@ __all__ = ["simulate"]
 def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None = None,
              rtol: float | None = None, resolution=None, domain: float | None = None,
              samples: int | None = None, profile_times=(), coupling: str = "auto", initial: str | None = None,
-             progress: bool = False, output=None, overwrite: bool = False, max_steps: int = 200_000,
-             operators=None):
+             progress: bool = False, output=None, overwrite: bool = False, max_steps: int = 200_000):
     """Solve the scene's motion in time.
 
     Parameters
@@ -80,12 +79,6 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
         Allow replacing an existing ``output`` file.
     max_steps : int
         Step limit; reaching it raises :class:`ConvergenceError`.
-    operators : afm_ehd.solvers.WallOperatorCache, optional
-        Wall operators kept across runs: runs that share a grid (same probe,
-        gap range, preset and domain) reuse the wall's operator, rescaled for
-        another modulus (exactly 1/E at fixed nu and thickness), instead of
-        building it (a third of a short run's CPU time). Results are the same
-        to round-off.
 
     Returns
     -------
@@ -117,5 +110,4 @@ def simulate(scene: Scene, *, preset: str = "default", tolerance: float | None =
     return time_domain.simulate(scene, preset=preset, tolerance=tolerance, rtol=rtol, resolution=resolution,
                                 domain=domain, samples=samples, profile_times=profile_times, coupling=coupling,
                                 initial=initial, progress=progress,
-                                sink=None if output is None else ResultFile(output, overwrite), max_steps=max_steps,
-                                operators=operators)
+                                sink=None if output is None else ResultFile(output, overwrite), max_steps=max_steps)

@@ -5,6 +5,7 @@ import pytest
 import afm_ehd as ae
 from afm_ehd.numerics.grid import RadialGrid
 from afm_ehd.solvers import WallOperatorCache
+from afm_ehd.solvers.time_domain import simulate
 
 C = 1e-6
 
@@ -61,8 +62,22 @@ def test_simulate_with_a_cache_gives_the_same_run():
     cache = WallOperatorCache()
     for E in (1e6, 2e6):
         plain = ae.simulate(scene(E), preset="fast")
-        cached = ae.simulate(scene(E), preset="fast", operators=cache)
+        cached = simulate(scene(E), preset="fast", operators=cache)
         assert np.abs(cached.force - plain.force).max() <= 1e-12 * np.abs(plain.force).max()
     assert cache.stats == {"builds": 1, "reuses": 1}
     with pytest.raises(TypeError, match="operators must be a WallOperatorCache"):
-        ae.simulate(scene(1e6), preset="fast", operators={})
+        simulate(scene(1e6), preset="fast", operators={})
+
+
+def test_batch_worker_memo_serves_an_e_sweep_from_one_operator():
+    from afm_ehd.batch.runner import DiscretisationMemo, execute
+
+    def run(inputs, options):
+        sc = ae.Scene(ae.Sphere(10e-6), ae.Fluid(1e-3), ae.ElasticHalfSpace(inputs["E"], 0.45),
+                      ae.Approach(60e-9, 10e-9, 20e-6), ())
+        return float(ae.simulate(sc, preset="fast").force.max())
+
+    memo = DiscretisationMemo()
+    out = [execute(run, {"E": E}, {}, memo) for E in (1e6, 3e6)]
+    assert [o["status"] for o in out] == ["ok", "ok"]
+    assert memo.misses == 2 and memo.operators.stats == {"builds": 1, "reuses": 1}

@@ -54,10 +54,12 @@ class WallOperatorCache:
     :func:`~afm_ehd.numerics.deflection.build_deflection_operator`), so it
     costs a matrix product, not the quadratures.
 
-    Pass it as ``simulate(scene, operators=cache)`` (a sweep, a hand-written
-    loop over E or the viscosity), or to :func:`reuse_discretisations` next
-    to a discretisation memo (batch workers, fit models). Nothing is kept
-    outside the object: a run without one builds its operator as before.
+    Pass it to the solver behind :func:`afm_ehd.simulate`,
+    ``afm_ehd.solvers.time_domain.simulate(scene, operators=cache)`` (a
+    hand-written loop over E or the viscosity), or to
+    :func:`reuse_discretisations` next to a discretisation memo (batch
+    workers, fit models). Nothing is kept outside the object: a run without
+    one builds its operator as before.
 
     Parameters
     ----------
