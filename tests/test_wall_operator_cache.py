@@ -78,6 +78,10 @@ def test_batch_worker_memo_serves_an_e_sweep_from_one_operator():
         return float(ae.simulate(sc, preset="fast").force.max())
 
     memo = DiscretisationMemo()
-    out = [execute(run, {"E": E}, {}, memo) for E in (1e6, 3e6)]
-    assert [o["status"] for o in out] == ["ok", "ok"]
-    assert memo.misses == 2 and memo.operators.stats == {"builds": 1, "reuses": 1}
+    out = [execute(run, {"E": E}, {}, memo) for E in (1e6, 3e6, 1e6)]
+    assert [o["status"] for o in out] == ["ok", "ok", "ok"]
+    # not rescaled (bitwise a fresh build, in any task order): the second modulus is built on the kept grid pieces
+    assert memo.operators.stats == {"builds": 2, "reuses": 0} and len(memo.operators._parts) == 1
+    assert [o["record"] for o in out[:2]] == [execute(run, {"E": E}, {}, None)["record"] for E in (1e6, 3e6)]
+    with pytest.raises(TypeError, match="rescale"):
+        WallOperatorCache(rescale=1)

@@ -29,7 +29,8 @@ class DiscretisationMemo(OrderedDict):
     """Least-recently-used mapping of discretisations, ``maxsize`` entries, and the worker's wall operators.
 
     ``operators`` (a :class:`~afm_ehd.solvers.WallOperatorCache`) serves what the mapping misses: tasks on one
-    grid that differ in the modulus, viscosity or surface forces share the operator (rescaled for E).
+    grid that differ in the viscosity or surface forces share the operator, a new modulus or nu costs a matrix
+    product on the grid's kept Bessel pieces (not rescaled: bitwise a fresh build, whatever the task order).
     """
 
     def __init__(self, maxsize: int = MEMO_SIZE):
@@ -37,7 +38,7 @@ class DiscretisationMemo(OrderedDict):
 
         super().__init__()
         self.maxsize = maxsize
-        self.operators = WallOperatorCache()
+        self.operators = WallOperatorCache(rescale=False)
         self.hits = 0
         self.misses = 0
 

@@ -63,6 +63,13 @@ class WallOperatorCache:
 
     Parameters
     ----------
+    rescale : bool
+        Serve another modulus by rescaling the kept operator (default): the
+        cheapest, equal to a new build to round-off (1e-15). False: build
+        the operator for every new modulus from the grid's kept pieces (a
+        matrix product, a few ms), bitwise what a run without the cache
+        gets, whatever order the runs come in (batch workers, whose results
+        must not depend on which tasks a worker happened to run before).
     max_grids : int
         Grids whose pieces are kept (least recently used dropped first, with their operators).
     max_operators : int
@@ -74,8 +81,12 @@ class WallOperatorCache:
         Counts of ``builds`` (operators built) and ``reuses`` (served from the cache, rescaled or not).
     """
 
-    def __init__(self, max_grids: int = 8, max_operators: int = 32):
+    def __init__(self, rescale: bool = True, max_grids: int = 8, max_operators: int = 32):
         from collections import OrderedDict
+
+        if not isinstance(rescale, bool):
+            raise TypeError(f"rescale must be True or False, got {_shown(rescale)}")
+        self.rescale = rescale
 
         if not (isinstance(max_grids, int) and isinstance(max_operators, int)) or max_grids < 1 or max_operators < 1:
             raise ValueError(f"max_grids and max_operators must be integers >= 1, got {_shown(max_grids)}, "
@@ -108,7 +119,7 @@ class WallOperatorCache:
         """The deflection operator of ``wall`` for pressures on ``grid`` (deflections at its nodes)."""
         gkey = self._grid_key(grid)
         wkey, modulus = self._wall_key(wall)
-        key = (gkey, wkey)
+        key = (gkey, wkey) if self.rescale else (gkey, wkey, modulus)
         if key in self._ops:
             self._ops.move_to_end(key)
             self._parts.move_to_end(gkey)
