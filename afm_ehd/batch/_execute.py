@@ -39,11 +39,19 @@ TERMINATING = threading.Event()
 
 
 class DiscretisationMemo(OrderedDict):
-    """Least-recently-used mapping of discretisations, ``maxsize`` entries."""
+    """Least-recently-used mapping of discretisations, ``maxsize`` entries, and the worker's wall operators.
+
+    ``operators`` (a :class:`~afm_ehd.solvers.WallOperatorCache`) serves what the mapping misses: tasks on one
+    grid that differ in the viscosity or surface forces share the operator, a new modulus or nu costs a matrix
+    product on the grid's kept Bessel pieces (not rescaled: bitwise a fresh build, whatever the task order).
+    """
 
     def __init__(self, maxsize: int = MEMO_SIZE):
+        from ..solvers._setup import WallOperatorCache
+
         super().__init__()
         self.maxsize = maxsize
+        self.operators = WallOperatorCache(rescale=False)
         self.hits = 0
         self.misses = 0
 
@@ -117,7 +125,7 @@ def execute(run, inputs, options, memo=None, *, limit_threads: bool = True, time
                 if memo is None:
                     out["record"] = run(inputs, options)
                 else:
-                    with reuse_discretisations(memo):
+                    with reuse_discretisations(memo, memo.operators if isinstance(memo, DiscretisationMemo) else None):
                         out["record"] = run(inputs, options)
         except BaseException as exc:  # every failure is recorded, none stops the batch (SystemExit neither)
             if isinstance(exc, KeyboardInterrupt) or (isinstance(exc, SystemExit) and TERMINATING.is_set()):
