@@ -34,8 +34,21 @@ SLOW_RATE = 0.2
 #: Local error budget (per unit time scale) as a fraction of rtol.
 LOCAL_ERROR_FRACTION = 0.5
 MIN_STEP_FRACTION = 1e-10
-#: Step (over the time scale) below which the error budget stops shrinking with the step.
+#: Step (over the time scale) below which the error budget stops shrinking with the step:
+#: BUDGET_STEP_FACTOR * sqrt(rtol), within [_MIN_BUDGET_STEP, _MAX_BUDGET_STEP]. Error per unit step makes the
+#: steps scale like sqrt(rtol), so the floor sits at a fixed fraction of the typical step; the steps below it
+#: (the start, the turning points) carry little of the global error. Measured (docs/benchmarks.md): 1e-2 at
+#: the fast preset (rtol 1.7e-2), 4.1e-3 at default, 1.3e-3 at tolerance 1e-4, 1e-3 (as before) from 1e-5 on
+#: take 3-20 % fewer steps for unchanged errors. Not more: a fixed 1e-2 broke tolerance 1e-5 (large
+#: amplitude, error 1.04e-5, every step below it), and 0.25 sqrt(rtol) (7.9e-3 at rtol 1e-3) made whole runs
+#: rougher in their parameters (tests/test_sensitivity.py's finite difference of runs: 1.6e-4 off the
+#: tangent, against 2.4e-6), which a fit differencing runs would see.
+BUDGET_STEP_FACTOR = 0.1
 _MIN_BUDGET_STEP = 1e-3
+_MAX_BUDGET_STEP = 1e-2
+#: Step-size controller: safety factor on the asymptotic step err**-0.5 and the largest growth per step.
+_SAFETY = 0.9
+_MAX_GROWTH = 2.0
 #: Smallest Newton stopping increment (relative to the pressure and gap scales).
 NEWTON_FLOOR = 1e-10
 
@@ -66,9 +79,15 @@ class BDF2:
         self._lu = None  # (lu factors, scale, a0) kept across steps while Newton converges fast
         self._rate_ok = True
         self._t_scale = system.pb.motion.time_scale
+        self._budget_floor = self.budget_step_floor(rtol)
         # the base increment (each block over its scale) is |getrs' solution| (dx = -sol * scale): read off it,
         # one op instead of three per iteration; a system with its own increment (ContactSystem) is asked
         self._plain_increment = type(system).increment is System.increment
+
+    @staticmethod
+    def budget_step_floor(rtol) -> float:
+        """Step over the time scale below which the local error budget stops shrinking (see BUDGET_STEP_FACTOR)."""
+        return min(_MAX_BUDGET_STEP, max(_MIN_BUDGET_STEP, BUDGET_STEP_FACTOR * math.sqrt(rtol)))
 
     def reset(self, t, x):
         self.hist = [(float(t), np.array(x, dtype=float))]
@@ -123,13 +142,14 @@ class BDF2:
         # within the system's memory, so a per-step bound would let the global
         # error grow with the number of steps (measured 4-50 x rtol); floored, since
         # the start's tiny steps carry little error
-        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / self._t_scale, _MIN_BUDGET_STEP))
+        floor = self._budget_floor
+        tol = self.rtol * LOCAL_ERROR_FRACTION * min(1.0, max(dt / self._t_scale, floor))
         # Newton stops well below the smallest step's error budget (in units of the
         # pressure and gap scales): a state converged only to a large step's budget
         # would show its Newton error in the next, smaller step's estimate, which then
         # cannot fall with the step; but not below what round-off in an
         # ill-conditioned (thin-layer) system lets it reach
-        newton_tol = max(0.05 * self.rtol * LOCAL_ERROR_FRACTION * _MIN_BUDGET_STEP
+        newton_tol = max(0.05 * self.rtol * LOCAL_ERROR_FRACTION * floor
                          * min(1.0, max(1e-3, sysm.deflection_seen / pb.h_min_scale)), NEWTON_FLOOR)
         t_old = self.hist[-1][0]
         t_new = t_old + dt
@@ -252,12 +272,12 @@ class BDF2:
                                            time=t_now + dt, gap=self.min_gap(t_now + dt, x))
                 if self.after_step is not None:
                     self.after_step(t_now + dt, x, self.xdot)
-                factor = 2.0 if err == 0 else min(2.0, max(0.3, 0.9 * err ** (-0.5)))
+                factor = _MAX_GROWTH if err == 0 else min(_MAX_GROWTH, max(0.3, _SAFETY * err ** (-0.5)))
                 if not land or factor < 1.0:
                     self.dt = dt * factor
             else:
                 self.counts["rejected"] += 1
-                factor = 0.25 if not np.isfinite(err) else max(0.1, 0.9 * err ** (-0.5))
+                factor = 0.25 if not np.isfinite(err) else max(0.1, _SAFETY * err ** (-0.5))
                 self.dt = dt * factor
                 if self.dt < MIN_STEP_FRACTION * t_scale:
                     self._collapse(t_now, self.hist[-1][1])

@@ -299,6 +299,11 @@ class ContactBDF2(BDF2):
     its last value (a fast approach onto the floor, a snap-in) it is pulled back along the line to the last
     state, so that Newton starts from an evaluable state (the corrector is unchanged)."""
 
+    @staticmethod
+    def budget_step_floor(rtol) -> float:
+        """1e-3, as :func:`_force_error`'s Newton noise floor assumes (the scaled floor is not measured here)."""
+        return 1e-3
+
     def _predict(self, t_new):
         x = super()._predict(t_new)
         if len(self.hist) == 1:
