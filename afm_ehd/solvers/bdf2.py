@@ -27,8 +27,11 @@ _MAX_NEWTON = 8
 #: step whose Newton iteration contracted slower than SLOW_RATE (a stale a0 slows the
 #: rows its a0 terms dominate, e.g. a soft cantilever's viscous damping). Measured over six
 #: scenes (presets fast and default): 0.5 / 0.1 / 0.2 take 35 % of the factorisations of a
-#: fixed 0.2 window for 2 % more Newton iterations; results change by < 1e-6 of the force.
-REUSE_A0_CHANGE = 0.5
+#: fixed 0.2 window for 2 % more Newton iterations; results change by < 1e-6 of the force. With the scaled
+#: error floor (below) the steps vary more between factorisations: 0.7 instead of 0.5 takes 64 instead of 96
+#: factorisations of the representative cycle at default for 2 % more Newton iterations, every error of
+#: the convergence study's scenes the same to two digits (1.0 took 56; not run through the tests).
+REUSE_A0_CHANGE = 0.7
 SLOW_REUSE_A0_CHANGE = 0.1
 SLOW_RATE = 0.2
 #: Local error budget (per unit time scale) as a fraction of rtol.
