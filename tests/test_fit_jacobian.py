@@ -330,3 +330,48 @@ def test_kept_result_holds_no_evaluation_log():
     n = len(points)
     r = res.minimizer.userfcn(res._internal.params)
     assert len(points) == n + 1 and np.all(np.isfinite(r))
+
+
+def test_jacobian_after_a_prediction_at_the_same_point_reuses_its_factorised_systems(monkeypatch):
+    """predict keeps each gap's LU factors; the Jacobian at the same parameter vector and data takes them (no
+    factorisation of its own) and agrees with a fresh model's to rounding; a prediction elsewhere is not reused."""
+    from afm_ehd.analysis.fitting import gstar
+
+    model = GStarModel(R, "layer")
+    data = synthetic(model, LAYER, GAPS[:4], FREQS)
+    names = ["viscosity", "E", "nu", "offset"]
+    fresh = GStarModel(R, "layer").jacobian(LAYER, data, names)
+    passed = []
+    inner = gstar.linear_response_tangent_on
+
+    def spy(*args, systems=None, **kws):
+        passed.append(systems is not None)
+        return inner(*args, systems=systems, **kws)
+
+    monkeypatch.setattr(gstar, "linear_response_tangent_on", spy)
+    model.predict(LAYER, data)
+    J = model.jacobian(LAYER, data, names)
+    assert passed and all(passed)
+    np.testing.assert_allclose(J, fresh, rtol=1e-12, atol=0.0)
+    passed.clear()
+    model.predict({**LAYER, "E": 1.1e6}, data)  # the last prediction is at another point: nothing to reuse
+    np.testing.assert_allclose(model.jacobian(LAYER, data, names), fresh, rtol=1e-12, atol=0.0)
+    assert passed and not any(passed)
+
+
+def test_linear_response_on_keep_gives_the_same_stiffness_and_refuses_surface_forces():
+    from afm_ehd.analysis.fitting.cache import OperatorCache
+    from afm_ehd.solvers.linear_response import linear_response_on
+
+    probe, fluid, wall = ae.Sphere(R), ae.Fluid(MU), ae.ElasticLayer(1e6, 0.4, 100e-9)
+    disc = OperatorCache({"order": 6, "core_panel": 0.75, "growth": 2.0}, 0.5).discretisation(
+        R, MU, wall, 5e-9, 60e-9)
+    gaps = GAPS[:4]
+    plain = linear_response_on(disc, probe, fluid, wall, gaps, FREQS, frame=False)
+    kept = []
+    with_keep = linear_response_on(disc, probe, fluid, wall, gaps, FREQS, frame=False, keep=kept)
+    assert len(kept) == gaps.size and sorted(s.gap for s in kept) == sorted(gaps)
+    for a, b in zip(plain, with_keep):
+        np.testing.assert_allclose(b, a, rtol=1e-14, atol=0.0)
+    with pytest.raises(ValueError, match="keep="):
+        linear_response_on(disc, probe, fluid, wall, gaps, FREQS, [ae.VanDerWaals(1e-20)], frame=False, keep=[])

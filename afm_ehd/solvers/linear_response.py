@@ -27,11 +27,13 @@ from __future__ import annotations
 import copy
 import math
 import time
+import typing
 import warnings
 
 import numpy as np
 import pandas as pd
 from scipy import optimize
+from scipy.linalg import lapack as _lapack
 
 from ..physics._checks import shown as _shown
 from ..physics import _checks
@@ -301,7 +303,7 @@ def _linear_response(probe, fluid, wall, gaps, frequencies, surface_forces, *, c
 
 
 def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, frequencies, surface_forces=(), *,
-                       on_snap_in: str = "raise", frame: bool = True, slip=None):
+                       on_snap_in: str = "raise", frame: bool = True, slip=None, keep: list | None = None):
     """:func:`linear_response` on a discretisation the caller built (and may reuse).
 
     For loops that re-run the model (fits): no grid sizing, no operator
@@ -327,6 +329,14 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
         False returns only ``(G_storage, G_loss)`` arrays [N/m] in the
         frame's row order (gap-major, both ascending), skipping the
         DataFrame (~5 ms a call) for tight loops.
+    keep : list, optional
+        Without surface forces and slip (an elastic wall): receives one
+        :class:`GapSystem` per gap -- the LU factors of the gap's complex
+        systems and their solution -- for
+        :func:`~afm_ehd.solvers.linear_response_tangent.linear_response_tangent_on`'s
+        ``systems``, so that the derivatives at the same point need no
+        factorisation of their own. The same numbers as without it (LAPACK's
+        ``getrf`` + ``getrs``, the two halves of the ``gesv`` numpy's solve calls).
 
     Returns
     -------
@@ -357,8 +367,10 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
     info = {"grid_nodes": [int(discretisation.grid.size)],
             "deflection_method": [discretisation.deflection.method], "setup_seconds": 0.0, "tolerance": math.nan}
     # no serial_blas() here: entering it costs ~10 ms, so loops enter it once around all their calls
+    if keep is not None and (forces or slip is not None or wall.is_viscoelastic):
+        raise ValueError("keep= is for an elastic wall without surface forces or slip (what the tangent differentiates)")
     _solve_group(discretisation, probe, fluid, wall, np.sort(gaps)[::-1], freqs, forces, rows, snap, on_snap_in,
-                 None, lambda: _frame(rows, info, t0, snap), slip)
+                 None, lambda: _frame(rows, info, t0, snap), slip, keep)
     if frame or snap:
         return _frame(rows, info, t0, snap)
     arr = np.array([r[:4] for r in rows], dtype=float)
@@ -372,7 +384,35 @@ def linear_response_on(discretisation, probe: Sphere, fluid: Fluid, wall, gaps, 
 GAP_GROUP_RATIO = 4.0
 
 
-def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial, slip=None):
+class GapSystem(typing.NamedTuple):
+    """One gap's factorised linear-response systems (``linear_response_on(..., keep=)``), no surface forces.
+
+    ``gap`` [m] the apex gap, ``frequencies`` [Hz] (ascending), ``h`` [m] the
+    static gap on the grid, ``A`` the Reynolds stiffness matrix at ``h``,
+    ``lu`` the ``(LU, pivots)`` of each frequency's equilibrated free-node
+    matrix ``diag(d) (i omega M K + A)_ff diag(d)``, ``d`` the
+    equilibration (one row per frequency) and ``dp`` the pressure
+    perturbation per unit amplitude, all nodes (one row per frequency).
+    """
+    gap: float
+    frequencies: np.ndarray
+    h: np.ndarray
+    A: np.ndarray
+    lu: tuple
+    d: np.ndarray
+    dp: np.ndarray
+
+
+def _factor(a):
+    """LAPACK's LU factors ``(lu, pivots)`` of the complex matrix ``a``; LinAlgError if singular (as numpy's solve)."""
+    lu, piv, info = _lapack.zgetrf(a)
+    if info != 0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    return lu, piv
+
+
+def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in, prev, partial, slip=None,
+                 keep=None):
     if wall.is_viscoelastic:
         return solve_group_viscoelastic(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_snap_in,
                                         prev, partial, slip)
@@ -411,10 +451,17 @@ def _solve_group(disc, probe, fluid, wall, group, freqs, forces, rows, snap, on_
         d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
         # numpy's batched solve: scipy's (1.17) also estimates each matrix's condition number, 3.5x the time
         # of the solve itself at N = 60 (the fit's grid), half of a G* fit evaluation
-        sol = np.linalg.solve(lhs * d[:, :, None] * d[:, None, :], (rhs * d)[..., None])[..., 0]
+        scaled = lhs * d[:, :, None] * d[:, None, :]
+        if keep is None:
+            sol = np.linalg.solve(scaled, (rhs * d)[..., None])[..., 0]
+        else:  # gesv's two halves, keeping the factors for the tangent (bitwise the same solution)
+            lu = tuple(_factor(a) for a in scaled)
+            sol = np.array([_lapack.zgetrs(f, p, b)[0] for (f, p), b in zip(lu, rhs * d)])
         dp = np.empty((omegas.size, N), dtype=complex)
         dp[:, :-1] = sol * d
         dp[:, -1] = dp_b
+        if keep is not None:
+            keep.append(GapSystem(float(D), np.asarray(freqs, dtype=float), h, A, lu, d, dp))
         dh = T1[None, :] + dp @ TK.T
         dF = (dp + S[None, :] * dh) @ W + tail_visc + tail_sf
         dw0 = dh[:, 0] - 1.0

@@ -26,6 +26,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import lapack
+
 from .errors import OutsideModelError
 
 __all__ = ["linear_response_tangent_on", "TANGENT_PARAMETERS"]
@@ -35,7 +37,7 @@ TANGENT_PARAMETERS = ("viscosity", "offset")
 
 
 def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_derivatives=None, *,
-                               viscosity: bool = False, offset: bool = False):
+                               viscosity: bool = False, offset: bool = False, systems=None):
     """G', G'' [N/m] and their derivatives at ``gaps`` x ``frequencies`` on ``disc`` (no surface forces, no slip).
 
     Parameters
@@ -53,6 +55,12 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
     viscosity, offset : bool
         Also differentiate with respect to the viscosity [Pa s] and a
         uniform shift of the gap [m] (the fit's offset).
+    systems : sequence of GapSystem, optional
+        What ``linear_response_on(disc, ..., keep=systems)`` kept at the same
+        gaps and frequencies on the same ``disc`` (the factorised complex
+        systems and their solutions): each gap then costs triangular solves
+        with the kept factors instead of a factorisation and two solves --
+        the same matrices, so the same derivatives to rounding.
 
     Returns
     -------
@@ -94,23 +102,28 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
     out_s = np.empty((gaps.size, freqs.size))
     out_l = np.empty((gaps.size, freqs.size))
     der = {n: (np.empty((gaps.size, freqs.size)), np.empty((gaps.size, freqs.size))) for n in names}
+    kept = _kept_by_gap(systems, gaps, freqs)
     for i, D in enumerate(gaps):
-        h = disc.base_gap(float(D))
+        gs = kept[i] if kept is not None else None
+        h = disc.base_gap(float(D)) if gs is None else gs.h
         h_b = float(h[-1])
-        A = disc.reynolds.stiffness(h)
+        A = disc.reynolds.stiffness(h) if gs is None else gs.A
         dp_b = -3.0 * mu * R * iw / h_b**2
         tail = -6.0 * math.pi * mu * R**2 * iw / h_b
         Aff, Afb = A[:-1, :-1], A[:-1, -1]
-        Bff, Bfb = MK[:-1, :-1], MK[:-1, -1]
-        lhs = iw[:, None, None] * Bff[None] + Aff[None]
+        Bfb = MK[:-1, -1]
         edge = iw[:, None] * Bfb[None] + Afb[None]  # (n_omega, N-1): the edge column of the matrix
-        rhs = -iw[:, None] * m1[None, :-1] - edge * dp_b[:, None]
-        d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
-        scaled = lhs * d[:, :, None] * d[:, None, :]
-        sol = np.linalg.solve(scaled, (rhs * d)[..., None])[..., 0] * d
-        dp = np.empty((omegas.size, N), dtype=complex)
-        dp[:, :-1] = sol
-        dp[:, -1] = dp_b
+        if gs is None:
+            lhs = iw[:, None, None] * MK[:-1, :-1][None] + Aff[None]
+            rhs = -iw[:, None] * m1[None, :-1] - edge * dp_b[:, None]
+            d = 1.0 / np.sqrt(np.abs(np.diagonal(lhs, axis1=1, axis2=2)))
+            scaled = lhs * d[:, :, None] * d[:, None, :]
+            sol = np.linalg.solve(scaled, (rhs * d)[..., None])[..., 0] * d
+            dp = np.empty((omegas.size, N), dtype=complex)
+            dp[:, :-1] = sol
+            dp[:, -1] = dp_b
+        else:
+            d, dp = gs.d, gs.dp
         dF = dp @ W + tail
         out_s[i], out_l[i] = -dF.real, -dF.imag
         if not names:
@@ -134,8 +147,26 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
             edge_terms.append(W[-1] * dpb - tail / h_b)
         q = np.stack(cols, axis=-1)  # (n_omega, N-1, n_params)
         # numpy's batched solve: scipy's takes ~10x longer for several right-hand sides
-        x = np.linalg.solve(scaled, q * d[:, :, None]) * d[:, :, None]
+        if gs is None:
+            x = np.linalg.solve(scaled, q * d[:, :, None]) * d[:, :, None]
+        else:  # the kept factors: getrs on the matrix predict factorised (gesv's second half)
+            x = np.array([lapack.zgetrs(f, p, b)[0] for (f, p), b in zip(gs.lu, q * d[:, :, None])]) * d[:, :, None]
         dFt = np.einsum("wnp,n->wp", x, W[:-1]) + np.stack(edge_terms, axis=-1)
         for j, n in enumerate(names):
             der[n][0][i], der[n][1][i] = -dFt[:, j].real, -dFt[:, j].imag
     return out_s.ravel(), out_l.ravel(), {n: (a.ravel(), b.ravel()) for n, (a, b) in der.items()}
+
+
+def _kept_by_gap(systems, gaps, freqs):
+    """The kept GapSystem of each of ``gaps`` (ascending), or None without ``systems``; ValueError if one is missing."""
+    if systems is None:
+        return None
+    by_gap = {s.gap: s for s in systems}
+    out = []
+    for D in gaps:
+        s = by_gap.get(float(D))
+        if s is None or not np.array_equal(s.frequencies, freqs):
+            raise ValueError(f"systems holds no kept system at gap {float(D)!r} m and these frequencies: pass what "
+                             "linear_response_on(..., keep=) kept for the same gaps and frequencies")
+        out.append(s)
+    return out

@@ -119,6 +119,9 @@ class GStarModel(FitModel):
         self.cache = OperatorCache(ctrl.resolution, ctrl.domain)
         self._plans = weakref.WeakKeyDictionary()
         self._plan_serial = 0
+        # (key, {slot: [GapSystem]}) of the last prediction without surface forces: the factorised per-gap systems
+        # the Jacobian at the same parameter vector and data reuses (see _kept_systems); one entry, per model
+        self._kept = None
         self.evaluations = 0
 
     def __repr__(self):
@@ -216,21 +219,35 @@ class GStarModel(FitModel):
                                  f"{float(data.gap.min()):.4g} m)", gap=float(data.gap.min()) + offset)
         d_c = sizing_distance(self.radius, fluid.viscosity, wall, float(data.frequency.max()))
         gs, gl = np.empty(data.size), np.empty(data.size)
+        kept = None if forces else {}
+        self._kept = None
         with self._blas():
-            self._solve(calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl)
+            self._solve(calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl, kept)
+        if kept is not None:
+            self._kept = (_point_key(plan_id, values), kept)
         self.evaluations += 1
         return gs, gl
+
+    def _kept_systems(self, plan_id, values):
+        """``{slot: [GapSystem]}`` the last prediction kept if it was at ``values`` on plan ``plan_id``, else None."""
+        if self._kept is not None and self._kept[0] == _point_key(plan_id, values):
+            return self._kept[1]
+        return None
 
     def _blas(self):
         # fit() enters it once for the whole fit (then this is a no-op); a lone predict() enters it here
         return serial_section()
 
-    def _solve(self, calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl):
+    def _solve(self, calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl, kept=None):
         for slot, (rows, gaps, freqs, index) in enumerate(calls):
             g = gaps + offset
             disc = self.cache.discretisation(self.radius, fluid.viscosity, wall, float(g.min()),
                                              max(float(g.max()), d_c), slot=(plan_id, slot))
-            storage, loss = linear_response_on(disc, probe, fluid, wall, g, freqs, forces, frame=False)
+            keep = None
+            if kept is not None:
+                keep = []
+                kept[slot] = (disc.grid, keep)
+            storage, loss = linear_response_on(disc, probe, fluid, wall, g, freqs, forces, frame=False, keep=keep)
             gs[rows] = storage[index]
             gl[rows] = loss[index]
 
@@ -263,14 +280,20 @@ class GStarModel(FitModel):
         wall_names = [n for n in names if n in WALL_KINDS[self.wall]]
         n = data.size
         J = np.zeros((2 * n, len(names)))
+        # a prediction at this point kept its factorised systems: the tangent then needs only triangular solves
+        kept = self._kept_systems(plan_id, values)
         with self._blas():
             for slot, (rows, gaps, freqs, index) in enumerate(calls):
                 g = gaps + offset
                 args = (self.radius, fluid.viscosity, wall, float(g.min()), max(float(g.max()), d_c))
                 disc = self.cache.discretisation(*args, slot=(plan_id, slot))
                 ops = self.cache.deflection_derivatives(*args, slot=(plan_id, slot), names=wall_names)
+                systems = None
+                if kept is not None and slot in kept and kept[slot][0] is disc.grid:
+                    systems = kept[slot][1]
                 _, _, der = linear_response_tangent_on(disc, probe, fluid, g, freqs, ops,
-                                                       viscosity="viscosity" in names, offset="offset" in names)
+                                                       viscosity="viscosity" in names, offset="offset" in names,
+                                                       systems=systems)
                 for j, name in enumerate(names):
                     J[rows, j] = der[name][0][index]
                     J[n + rows, j] = der[name][1][index]
@@ -383,6 +406,11 @@ class GStarModel(FitModel):
         bottom.axhline(0.0, color="k", lw=0.5)
         bottom.set_xlabel("recorded gap D [m]")
         bottom.set_ylabel("(model - data) / error")
+
+
+def _point_key(plan_id, values):
+    """What identifies a prediction: the data set's plan and every parameter value (exact floats)."""
+    return plan_id, tuple(sorted((k, float(v)) for k, v in values.items()))
 
 
 def _crossing(gaps, ratio):
