@@ -16,7 +16,7 @@ from .cache import serial_section
 from .error_model import ERROR_MODELS, sandwich_covariance
 from .scaling import Scaling
 from .identifiability import POOR_REDCHI, analyse, scaled_jacobian
-from .jacobian import EvaluationLog, first_step_factor, fit_dfun, jacobian_at
+from .jacobian import EvaluationLog, _as_lmfit_passes, first_step_factor, fit_dfun, jacobian_at
 from .models import get_model
 from .parameters import PARAMETERS, check_parameters, make_parameters
 
@@ -286,15 +286,17 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     # process's loaded libraries (threadpoolctl), about 2.5 ms of CPU, as long as the whole minimisation
     # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
-        start = params.valuesdict()
+        # the start as lmfit hands it to the residual and Dfun (through its bound transform and back: a bounded
+        # value comes back an ulp or so off the user's), so that MINPACK's first evaluation is this one, from
+        # the log, and the start's model Jacobian follows a prediction at exactly its point (the G* model keeps
+        # its factorised systems by parameter vector)
+        start = scaling.to_si(_as_lmfit_passes(scaling.internal))
         r0 = residual_values(start)  # the start must evaluate; it also fixes the residual sizes
         _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
         free0 = [n for n, p in params.items() if p.vary and p.expr is None]
         log = objective.log = EvaluationLog(params, free0, max(len(free0) + 2, min(4 * len(free0) + 20,
                                                                                    int(LOG_BYTES // (8 * sum(sizes.values()))))))
-        first = scaling.to_si(scaling.internal.valuesdict())  # where lmfit starts (twice: its checks and MINPACK's)
-        if log.key(first) == log.key(start):
-            log.add(first, r0)
+        log.add(start, r0)  # where lmfit starts (twice: its checks and MINPACK's)
         # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
         dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
         scale_covar = bool(minimize_kws.get("scale_covar", True))

@@ -224,13 +224,13 @@ class GStarModel(FitModel):
         with self._blas():
             self._solve(calls, plan_id, probe, fluid, wall, forces, offset, d_c, gs, gl, kept)
         if kept is not None:
-            self._kept = (_point_key(plan_id, values), kept)
+            self._kept = (_point_key(plan_id, self.parameter_names(), values), kept)
         self.evaluations += 1
         return gs, gl
 
     def _kept_systems(self, plan_id, values):
         """``{slot: [GapSystem]}`` the last prediction kept if it was at ``values`` on plan ``plan_id``, else None."""
-        if self._kept is not None and self._kept[0] == _point_key(plan_id, values):
+        if self._kept is not None and self._kept[0] == _point_key(plan_id, self.parameter_names(), values):
             return self._kept[1]
         return None
 
@@ -261,6 +261,11 @@ class GStarModel(FitModel):
         for E and a half-space's nu; a fourth-order difference of operators on
         the fixed grid for a layer's nu and L, ~1e-10: see
         :meth:`OperatorCache.deflection_derivatives`). Rows as :meth:`residual`.
+        After a :meth:`predict` at the same parameter values and data (as
+        Levenberg-Marquardt asks: the Jacobian at the point it has just
+        accepted) the tangent reuses the LU factors that prediction kept
+        (``linear_response_on(..., keep=)``): triangular solves only, the
+        same derivatives.
 
         Returns None where it has no exact derivative -- with surface forces
         (their static deformation is not differentiated) or for a parameter
@@ -408,9 +413,9 @@ class GStarModel(FitModel):
         bottom.set_ylabel("(model - data) / error")
 
 
-def _point_key(plan_id, values):
-    """What identifies a prediction: the data set's plan and every parameter value (exact floats)."""
-    return plan_id, tuple(sorted((k, float(v)) for k, v in values.items()))
+def _point_key(plan_id, names, values):
+    """What identifies a prediction: the data set's plan and the value of every parameter the model reads (exact)."""
+    return plan_id, tuple((n, values.get(n)) for n in names)
 
 
 def _crossing(gaps, ratio):
