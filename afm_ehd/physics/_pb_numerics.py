@@ -416,6 +416,8 @@ def lsa_pressure(d, yinf1, yinf2):
 # -- the table --------------------------------------------------------------------------------------------
 
 _NODES = 16
+#: Initial panels (PressureTable): width in ln d of the four below d = 1, and how many from d = 1 to d_hi.
+_PANEL_BELOW, _PANELS_ABOVE = 0.8, 6
 _T = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)           # Chebyshev points of the first kind
 _VANDER = np.polynomial.chebyshev.chebvander(_T, _NODES - 1)
 _TO_COEF = np.linalg.inv(_VANDER)
@@ -490,8 +492,17 @@ class PressureTable:
         self.d_hi = float(min(36.0, max(20.0, math.log(4.0 * ratio / tol))))
         self.d_lo = float(d_lo)
         self._solve, self._tol, self._max_panels = solve, tol, max_panels
-        edges = list(np.arange(math.log(self.d_lo), 0.0, 2.0)) + [0.0]
-        edges += list(np.linspace(0.0, math.log(self.d_hi), 9)[1:])
+        # the initial layout: four panels 0.8 wide in ln d below one Debye length (to d = 0.04), then panels 2
+        # wide (the budget of panels is for the refinements near contact), and six from 1 to d_hi. Before: panels 2 wide counted up from d_lo and eight above (estimates ~1e-16 there), and CC
+        # against CP, whose pressure changes sign near d = 1, split the panels 1.2 and 2 wide below 1: a second
+        # pass of 64 nodes after the first 160 (the passes, not the nodes, cost). Now 160 nodes in one pass for
+        # 62 of 65 laws tried (53 before); five panels above left the far-out plate energy 4e-10 off at 17 Debye
+        # lengths (test_pb_reuse, 1e-10), six 4e-12
+        ul = math.log(self.d_lo)
+        below = [e for e in np.concatenate([-_PANEL_BELOW * np.arange(4, 0, -1), np.arange(-3.2 - 2.0, ul, -2.0)])
+                 if e > ul + 0.3]
+        below.sort()
+        edges = [ul] + below + [0.0] + list(np.linspace(0.0, math.log(self.d_hi), _PANELS_ABOVE + 1)[1:])
         panels = [(a, b) for a, b in zip(edges[:-1], edges[1:])]
         # the panels entirely below the smallest gap asked for (d_need) wait until a smaller gap is asked for:
         # a fit's data rarely come within 0.05 Debye lengths, and those panels are a quarter of the table
