@@ -150,10 +150,13 @@ class _Line:
                 ts, Ps = ts[::-1], Ps[::-1]
             self._tab.append((Ps, ts))
 
-    def points(self, P, k, guess=None, start=None):
+    def points(self, P, k, guess=None, start=None, slopes=False):
         """``(y, s, ok, t)`` of the point on piece ``k`` (array) at level ``P`` (array); ok False where none.
 
-        ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion.
+        ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion; or
+        ``(t0, P0, r0)``: a point ``t0`` at the level ``P0`` and ``r0 = dt/dP`` there, from which the guess is the
+        first Newton step ``t0 + (P - P0) r0`` (no evaluation: an iterate's solution starts the next one's).
+        ``slopes``: also return ``dt/dP`` at the points (NaN where unknown; None for CP and CC lines).
         ``start``: ``(y, s)`` of the other surface's point A (surface 1 of :func:`_gap`): a regulating surface's
         point is then not refined where it cannot end a path of positive length from A (ok False there), see
         :func:`_reachable`.
@@ -162,18 +165,24 @@ class _Line:
             w = self.S * self.S - 2.0 * P
             ok = w >= -1e-14 * (self.S * self.S + np.abs(P))  # the turn (s = 0) itself, to rounding
             s = np.where(k == 1, 1.0, -1.0) * np.sqrt(np.where(ok, np.maximum(w, 0.0), 0.0))
-            return np.full_like(P, self.Y), s, ok, None
+            return (np.full_like(P, self.Y), s, ok, None) + ((None,) if slopes else ())
         if self.kind == "cc":  # s = S, 2 sinh^2(y/2) = P + S^2/2; piece 0: y < 0, piece 1: y > 0
             w = P + 0.5 * self.S * self.S
             ok = w >= -1e-14 * (self.S * self.S + np.abs(P))  # the turn (y = 0) itself, to rounding
             y = np.where(k == 1, 2.0, -2.0) * np.arcsinh(np.sqrt(0.5 * np.where(ok, np.maximum(w, 0.0), 0.0)))
-            return y, np.full_like(P, self.S), ok, None
+            return (y, np.full_like(P, self.S), ok, None) + ((None,) if slopes else ())
+        if isinstance(guess, tuple):
+            t0, P0, r0 = guess
+            with np.errstate(invalid="ignore"):
+                step = t0 + (P - P0) * r0
+            guess = np.where(np.isfinite(step), step, t0)
         if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
             lo, hi = self.bounds[k, 0].copy(), self.bounds[k, 1].copy()
             Plo, Phi = self._ends[k, 0], self._ends[k, 1]
             ok = (P >= np.minimum(Plo, Phi)) & (P <= np.maximum(Plo, Phi))
             t = np.clip(np.where(ok, guess, 0.5 * (lo + hi)), lo, hi)
-            return self._newton(P, t, lo, hi, ok)
+            out = self._newton(P, t, lo, hi, ok)
+            return out if slopes else out[:4]
         if self._tab is None:
             self._tabulate()
         t = np.full_like(P, np.nan)
@@ -199,18 +208,21 @@ class _Line:
         # safeguarded Newton inside the bracket of two tabulated neighbours
         t = np.where(ok, t, 0.0)
         lo, hi = np.where(ok, lo, 0.0), np.where(ok, hi, 0.0)
-        return self._newton(P, t, lo, hi, ok)
+        out = self._newton(P, t, lo, hi, ok)
+        return out if slopes else out[:4]
 
     def _newton(self, P, t, lo, hi, ok):
+        """(y, s, ok, t, dt/dP at the last evaluated iterate)."""
         if not np.all(ok):  # only where there is a point
             tt = np.zeros(P.shape)
+            rr = np.full(P.shape, np.nan)
             where = np.flatnonzero(ok)
             ok = ok.copy()
             if where.size:
-                _, _, ok[where], tt[where] = self._newton(P[where], t[where], lo[where], hi[where],
-                                                          np.ones(where.size, bool))
+                _, _, ok[where], tt[where], rr[where] = self._newton(P[where], t[where], lo[where], hi[where],
+                                                                     np.ones(where.size, bool))
             y, s = self.state(tt)
-            return y, s, ok, tt
+            return y, s, ok, tt, rr
         # converged where P matches to its rounding (near a piece's end, where dP/dt -> 0, t itself is then
         # uncertain like sqrt(rounding), harmlessly: the point is on the level), or the step is at rounding.
         # A point still off its level when it stops (or after the last iteration) is none: ok False (a start
@@ -218,6 +230,7 @@ class _Line:
         t = np.array(t, dtype=float)
         act = np.arange(t.size)
         ok = np.zeros(t.size, bool)
+        rs = np.full(t.size, np.nan)
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(40):
                 ta, la, ha, Pa = t[act], lo[act], hi[act], P[act]
@@ -230,13 +243,14 @@ class _Line:
                 out = ~np.isfinite(tn) | (tn < la) | (tn > ha)
                 tn = np.where(out, 0.5 * (la + ha), tn)
                 t[act], lo[act], hi[act] = tn, la, ha
+                rs[act] = 1.0 / fp
                 keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
                 ok[act[~keep]] = np.abs(f[~keep]) <= 1e-10 * size[~keep]
                 act = act[keep]
                 if act.size == 0:
                     break
         y, s = self.state(t)
-        return y, s, ok, t
+        return y, s, ok, t, rs
 
 
 def _gap(P, yA, sA, yB, sB):
@@ -322,16 +336,17 @@ def _reachable(P, yA, sA, yB, sB):
 
 
 def _evaluate(line1, line2, t, k, guess=None):
-    """(gap, P, t_B) of the solution with surface 1 at ``t`` and surface 2 on piece ``k`` (NaN where none)."""
+    """(gap, P, t_B, dt_B/dP) of the solution with surface 1 at ``t`` and surface 2 on piece ``k`` (NaN where none;
+    ``guess`` as in :meth:`_Line.points`)."""
     P = line1.excess(t)
     yA, sA = line1.state(t)
     # a first solve (no guess: the grid) refines only the points that can end a path from A
-    yB, sB, ok, tB = line2.points(P, k, guess, None if guess is not None else (yA, sA))
+    yB, sB, ok, tB, rB = line2.points(P, k, guess, None if guess is not None else (yA, sA), slopes=True)
     ok &= (np.abs(yA) <= _YMAX) & (np.abs(yB) <= _YMAX) & np.isfinite(P)
     T = np.full(P.shape, np.nan)
     if np.any(ok):
         T[ok] = _gap(P[ok], yA[ok], sA[ok], yB[ok], sB[ok])
-    return T, P, tB
+    return T, P, tB, rB
 
 
 def _contact(line1, line2):
@@ -348,7 +363,8 @@ def _grid(line1, line2):
 
     ``t`` is sampled as ``c +- exp(xi)``, around ``c = 0`` (the isolated surface: infinite gap) and around the
     contact state (zero gap), for every piece of surface 2's line; a branch is one (centre, side, piece).
-    Returns ln T, P and surface 2's t at the samples (branch x xi) and each branch's centre, side, piece.
+    Returns ln T, P and surface 2's t and dt/dP (a pair, None for CP and CC) at the samples (branch x xi)
+    and each branch's centre, side, piece.
     """
     K = line2.npieces
     fam = [(0.0, -1.0), (0.0, 1.0)]
@@ -373,14 +389,15 @@ def _grid(line1, line2):
         reach = max(abs(_YMAX - line1.Y), abs(_YMAX + line1.Y)) / line1.a
         xi = xi[xi <= math.log(reach) + 0.5]
     n = xi.size
-    T, Pgrid, tBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(xi)[None, :]).ravel(),
+    T, Pgrid, tBgrid, rBgrid = _evaluate(line1, line2, (cen[:, None] + sgn[:, None] * np.exp(xi)[None, :]).ravel(),
                                  np.repeat(pc, n))
     Pgrid = Pgrid.reshape(-1, n)
     # ln T: linear in xi at both ends of a family (T ~ -xi far out, T ~ e^xi near contact); T <= 0 (past
     # contact, on a family through it) is left out: the contact families bracket those gaps
     with np.errstate(invalid="ignore", divide="ignore"):
         T = np.log(np.where(T > 0.0, T, np.nan)).reshape(nb, n)
-    return T, Pgrid, None if tBgrid is None else tBgrid.reshape(-1, n), cen, sgn, pc, xi
+    return (T, Pgrid, None if tBgrid is None else (tBgrid.reshape(-1, n), rBgrid.reshape(-1, n)), cen, sgn, pc,
+            xi)
 
 
 def _shoot(d, line1, line2, grid, maxit):
@@ -483,7 +500,7 @@ def _warm(d, line1, line2, record, ptol=2e-14):
     x = record["xi"][j] + sx * (lg - record["lnd"][j])
 
     def fun(x, idx):
-        T, Pv, t2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
+        T, Pv, t2, _ = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
                               None if tB is None else tB[idx])
         if t2 is not None:
             tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
@@ -540,14 +557,20 @@ def _refine(line1, line2, grid, br, jj, lg, maxit):
     position or None)."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     cg, sg, kk = cen[br], sgn[br], pc[br]
-    # surface 2's position, carried from one iterate to the next (a regulating surface's inversion: Newton)
-    tB = None if tBgrid is None else tBgrid[br, jj]
+    # surface 2's position, its level and dt/dP there, carried from one iterate to the next (a regulating
+    # surface's inversion: Newton, started from the Newton step off the last iterate's point)
+    tB = None if tBgrid is None else tBgrid[0][br, jj]
+    if tB is not None:
+        PB, rB = Pgrid[br, jj], tBgrid[1][br, jj]
 
     def fun(x, idx):
-        T, P, t2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
-                             None if tB is None else tB[idx])
+        T, P, t2, r2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
+                                 None if tB is None else (tB[idx], PB[idx], rB[idx]))
         if t2 is not None:
-            tB[idx] = np.where(np.isfinite(t2), t2, tB[idx])
+            fin = np.isfinite(t2)
+            tB[idx] = np.where(fin, t2, tB[idx])
+            PB[idx] = np.where(fin, P, PB[idx])
+            rB[idx] = np.where(fin, r2, rB[idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.log(T) - lg[idx], P
     x, r, Px = _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
@@ -687,26 +710,32 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
     lo, hi, flo, fhi, Plo, Phi = (np.array(a, dtype=float) for a in (lo, hi, flo, fhi, Plo, Phi))
     first_lo = np.abs(flo) < np.abs(fhi)
     x, fx, Px = np.where(first_lo, lo, hi), np.where(first_lo, flo, fhi), np.where(first_lo, Plo, Phi)
-    side = np.zeros(lo.shape, dtype=int)
     act = np.flatnonzero((fx != 0.0) & ~(np.abs(Phi - Plo) <= ptol * np.maximum(np.abs(Plo), np.abs(Phi))))
+    # the state of the points not yet done, compacted as they finish (no gathers and scatters per iteration: at
+    # a table's ~160 points numpy's per-call overhead, not the arithmetic, is the cost)
+    l, h, fl, fh, pl, ph = lo[act], hi[act], flo[act], fhi[act], Plo[act], Phi[act]
+    xa, fa, Pa = x[act], fx[act], Px[act]
+    sd = np.zeros(act.size, dtype=int)
+    guess, slope = (x0[0][act], x0[1][act]) if x0 is not None else (None, None)
+    xp = fp = dP = None
     for it in range(maxit):
         if act.size == 0:
             break
-        l, h, fl, fh = lo[act], hi[act], flo[act], fhi[act]
-        xa, fa, Pa = x[act], fx[act], Px[act]
         lower, upper = np.minimum(l, h), np.maximum(l, h)
         with np.errstate(divide="ignore", invalid="ignore"):
             xi = h - fh * (h - l) / (fh - fl)
-            xs = xa - fa * (xa - xp[act]) / (fa - fp[act]) if it > 0 else xi
-        secant = np.isfinite(xs) & (xs > lower) & (xs < upper) & (it > 0)
-        xn = np.where(secant, xs, xi)
+            xs = xa - fa * (xa - xp) / (fa - fp) if it > 0 else xi
+        if it > 0:
+            secant = np.isfinite(xs) & (xs > lower) & (xs < upper)
+            xn = np.where(secant, xs, xi)
+        else:
+            secant = np.zeros(act.size, bool)
+            xn = xi
         if it == 0 and x0 is not None:  # the caller's better first guess, where it lies inside the bracket
-            xg = x0[0][act]
-            secant = np.zeros(xg.shape, bool)
-            xn = np.where(np.isfinite(xg) & (xg > lower) & (xg < upper), xg, xn)
+            xn = np.where(np.isfinite(guess) & (guess > lower) & (guess < upper), guess, xn)
         elif it == 1 and x0 is not None:  # then a Newton step with the interpolant's slope
-            xg = xa - fa * x0[1][act]
-            ok = np.isfinite(xg) & (xg > lower) & (xg < upper) & (xa == x0[0][act])
+            xg = xa - fa * slope
+            ok = np.isfinite(xg) & (xg > lower) & (xg < upper) & (xa == guess)
             xn = np.where(ok, xg, xn)
             secant = secant & ~ok
         bad = ~np.isfinite(xn) | (xn <= lower) | (xn >= upper)
@@ -714,27 +743,49 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
         secant &= ~bad
         fn, Pn = f(xn, act)
         nan = ~np.isfinite(fn)
-        sd = side[act]
-        same_lo = np.where(nan, sd != -1, np.sign(fn) == np.sign(fl))
-        fv = np.where(nan, np.where(same_lo, fl, fh), fn)
-        fh = np.where(same_lo & (sd == -1) & ~nan, 0.5 * fh, fh)
-        fl = np.where(~same_lo & (sd == 1) & ~nan, 0.5 * fl, fl)
-        lo[act], flo[act] = np.where(same_lo, xn, l), np.where(same_lo, fv, fl)
-        hi[act], fhi[act] = np.where(same_lo, h, xn), np.where(same_lo, fh, fv)
-        Plo[act] = np.where(same_lo, np.where(nan, np.nan, Pn), Plo[act])
-        Phi[act] = np.where(same_lo, Phi[act], np.where(nan, np.nan, Pn))
-        side[act] = np.where(same_lo, -1, 1)
-        if it == 0:
-            xp, fp, dP = x.copy(), fx.copy(), np.full(x.shape, np.inf)
-        xp[act], fp[act] = np.where(nan, xp[act], xa), np.where(nan, fp[act], fa)
-        dP_prev = dP[act]
-        dP[act] = np.where(nan, np.inf, np.abs(Pn - Pa))
-        x[act], fx[act], Px[act] = np.where(nan, xa, xn), np.where(nan, fa, fn), np.where(nan, Pa, Pn)
-        pl, ph = Plo[act], Phi[act]
+        if nan.any():
+            same_lo = np.where(nan, sd != -1, np.sign(fn) == np.sign(fl))
+            fv = np.where(nan, np.where(same_lo, fl, fh), fn)
+            fh = np.where(same_lo & (sd == -1) & ~nan, 0.5 * fh, fh)
+            fl = np.where(~same_lo & (sd == 1) & ~nan, 0.5 * fl, fl)
+            Pv = np.where(nan, np.nan, Pn)
+            if it == 0:
+                xp, fp = xa, fa
+            else:
+                xp, fp = np.where(nan, xp, xa), np.where(nan, fp, fa)
+            dP_prev = np.full(act.size, np.inf) if it == 0 else dP
+            dP = np.where(nan, np.inf, np.abs(Pn - Pa))
+            xa_n, fa_n, Pa_n = np.where(nan, xa, xn), np.where(nan, fa, fn), np.where(nan, Pa, Pn)
+            moved = ~nan
+        else:
+            same_lo = np.sign(fn) == np.sign(fl)
+            fv = fn
+            fh = np.where(same_lo & (sd == -1), 0.5 * fh, fh)
+            fl = np.where(~same_lo & (sd == 1), 0.5 * fl, fl)
+            Pv = Pn
+            xp, fp = xa, fa
+            dP_prev = np.full(act.size, np.inf) if it == 0 else dP
+            dP = np.abs(Pn - Pa)
+            xa_n, fa_n, Pa_n = xn, fn, Pn
+            moved = True
+        l, fl = np.where(same_lo, xn, l), np.where(same_lo, fv, fl)
+        h, fh = np.where(same_lo, h, xn), np.where(same_lo, fh, fv)
+        pl, ph = np.where(same_lo, Pv, pl), np.where(same_lo, ph, Pv)
+        sd = np.where(same_lo, -1, 1)
         bracketed = np.abs(ph - pl) <= ptol * np.maximum(np.abs(pl), np.abs(ph))
         # the secant's error e_n ~ C e_{n-1} e_{n-2}: the last two changes of P bound it (C taken as 10)
-        settled = secant & ~nan & (np.abs(fn) <= np.abs(fa)) & (
+        settled = secant & moved & (np.abs(fn) <= np.abs(fa)) & (
             (np.abs(Pn - Pa) <= ptol * np.abs(Pn)) | (10.0 * np.abs(Pn - Pa) * dP_prev <= ptol * Pn * Pn))
-        keep = ((fn != 0.0) | nan) & ~bracketed & ~settled & (np.abs(hi[act] - lo[act]) > xtol * (1.0 + np.abs(xn)))
-        act = act[keep]
+        xa, fa, Pa = xa_n, fa_n, Pa_n
+        keep = ((fn != 0.0) | nan) & ~bracketed & ~settled & (np.abs(h - l) > xtol * (1.0 + np.abs(xn)))
+        if not keep.all():
+            done = ~keep
+            x[act[done]], fx[act[done]], Px[act[done]] = xa[done], fa[done], Pa[done]
+            act = act[keep]
+            l, h, fl, fh, pl, ph, sd, xa, fa, Pa, xp, fp, dP = (a[keep] for a in (l, h, fl, fh, pl, ph, sd, xa, fa, Pa,
+                                                                                 xp, fp, dP))
+            if x0 is not None:
+                guess, slope = guess[keep], slope[keep]
+    if act.size:
+        x[act], fx[act], Px[act] = xa, fa, Pa
     return x, fx, Px
