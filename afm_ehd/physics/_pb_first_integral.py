@@ -231,9 +231,10 @@ class _Line:
         act = np.arange(t.size)
         ok = np.zeros(t.size, bool)
         rs = np.full(t.size, np.nan)
+        # the state of the points not yet converged, compacted as they finish
+        ta, la, ha, Pa = t.copy(), np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), P
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(40):
-                ta, la, ha, Pa = t[act], lo[act], hi[act], P[act]
                 f, fp, size = self._excess_slope(ta)
                 f = f - Pa
                 up = f * fp > 0.0                      # the root lies below t
@@ -242,13 +243,20 @@ class _Line:
                 tn = ta - f / fp
                 out = ~np.isfinite(tn) | (tn < la) | (tn > ha)
                 tn = np.where(out, 0.5 * (la + ha), tn)
-                t[act], lo[act], hi[act] = tn, la, ha
-                rs[act] = 1.0 / fp
+                r = 1.0 / fp
                 keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
-                ok[act[~keep]] = np.abs(f[~keep]) <= 1e-10 * size[~keep]
+                if keep.all():
+                    ta = tn
+                    continue
+                done = ~keep
+                fin = act[done]
+                t[fin], rs[fin], ok[fin] = tn[done], r[done], np.abs(f[done]) <= 1e-10 * size[done]
                 act = act[keep]
                 if act.size == 0:
                     break
+                ta, la, ha, Pa, r = tn[keep], la[keep], ha[keep], Pa[keep], r[keep]
+            if act.size:  # the last iteration's, not converged (ok False)
+                t[act], rs[act] = ta, r
         y, s = self.state(t)
         return y, s, ok, t, rs
 
@@ -267,9 +275,10 @@ def _gap(P, yA, sA, yB, sB):
     rho, rhoB = np.sign(yA), np.sign(yB)
     sv = np.sign(vA)
     monotone = (sv == np.sign(vB)) & (sv != 0.0)
+    same = rho == rhoB
     # through the turning point; an end at it (v = 0: a fold sample, see _grid) counts as on either side
-    turning = (P > 0.0) & (rho == rhoB) & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
-    monotone &= (P < 0.0) | (rho == rhoB)
+    turning = (P > 0.0) & same & (vA * rho <= 0.0) & (vB * rho >= 0.0) & ((vA != 0.0) | (vB != 0.0))
+    monotone &= (P < 0.0) | same
     # the quadratures only where B is on A's branch ahead of A (a grid: ~1/5): behind it (a negative time, by
     # the sign of v_A (y_B - y_A), trusted beyond rounding) no caller uses the time (its log is NaN)
     dy = yB - yA
@@ -292,25 +301,40 @@ def _gap(P, yA, sA, yB, sB):
         g = np.sinh(0.5 * np.concatenate([yA, yB]))
         w = 0.25 * np.concatenate([vA * vA, vB * vB])
         u = np.concatenate([np.abs(q), np.abs(q)])
-        ng = np.concatenate([neg, neg])
         g2 = g * g
-        f = np.where(ng, g, np.sqrt(w)) * elliprf(np.where(ng, u, u * (1.0 + u)), u * (1.0 + g2),
-                                                  np.where(ng, w, (1.0 + u) * g2))
+        # one sign of P throughout (a refinement's iterates, mostly): only that branch's forms (the same values)
+        kind = 1 if neg.all() else -1 if not neg.any() else 0
+        if kind == 1:
+            f = g * elliprf(u, u * (1.0 + g2), w)
+        elif kind == -1:
+            f = np.sqrt(w) * elliprf(u * (1.0 + u), u * (1.0 + g2), (1.0 + u) * g2)
+        else:
+            ng = np.concatenate([neg, neg])
+            f = np.where(ng, g, np.sqrt(w)) * elliprf(np.where(ng, u, u * (1.0 + u)), u * (1.0 + g2),
+                                                      np.where(ng, w, (1.0 + u) * g2))
         fA, fB = f[:n], f[n:]
         gA, gB = g[:n], g[n:]
         m2 = u[:n]
-        I = np.where(neg, fB - fA, rho * (fB - fA))   # int_{sigma_A}^{sigma_B} of the positive integrand
-        # close ends of a monotone path: the difference cancels; Gauss-Legendre in sigma converges fast there
+        dF = fB - fA
+        I = dF if kind == 1 else rho * dF if kind == -1 else np.where(neg, dF, rho * dF)
+        # int_{sigma_A}^{sigma_B} of the positive integrand. Close ends of a monotone path: the difference
+        # cancels; Gauss-Legendre in sigma converges fast there
         # (nearest singularities of 1/sqrt((1 + sigma^2)(sigma^2 + q)): +-i, +-sqrt(-q))
         c, h = 0.5 * (gA + gB), 0.5 * (gB - gA)
-        dist = np.minimum(np.sqrt(c * c + 1.0),
-                          np.where(neg, np.sqrt(c * c + q), np.abs(np.abs(c) - np.sqrt(m2))))
+        cc = c * c
+        if kind == 1:
+            near = np.sqrt(cc + q)
+        elif kind == -1:
+            near = np.abs(np.abs(c) - np.sqrt(m2))
+        else:
+            near = np.where(neg, np.sqrt(cc + q), np.abs(np.abs(c) - np.sqrt(m2)))
+        dist = np.minimum(np.sqrt(cc + 1.0), near)
         short = monotone & (np.abs(h) < 0.25 * dist)
         if np.any(short):
             cs, hs, qs = c[short], h[short], q[short]
             sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
             I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
-    T = np.where(turning, fA + fB, sv * I)
+    T = np.where(turning, fA + fB, sv * I) if turning.any() else sv * I
     if whole:
         return T
     out[on] = T
