@@ -319,7 +319,10 @@ class IdenticalPlates:
             return np.zeros_like(d), np.zeros_like(d)
         if self._samples is None:
             F = self.lngap(self._GRID)
-            F = np.where(np.isfinite(F), F, np.where(self._GRID < 0, np.inf, -np.inf))
+            # an undefined sample (nan) is taken as the end of the grid it lies at; an infinite one keeps its
+            # sign: ln(2 half gap) = -inf where eta underflows to 0 near constant charge (p -> 1, whose
+            # zero-charge state is far out) -- made +inf, it broke the monotone samples the roots bracket on
+            F = np.where(np.isnan(F), np.where(self._GRID < 0, np.inf, -np.inf), F)
             self._samples = F
         grid, F = self._GRID, self._samples
         target = np.log(d)

@@ -290,6 +290,32 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
         """Estimated relative error of the tabulated pressure (largest panel estimate)."""
         return self._get_table().error
 
+    @property
+    def reduced_problem(self) -> tuple:
+        """What the reduced pressure and energy depend on: the ions' weights ``n_i / sum z_j^2 n_j`` with their
+        valences, the reduced potentials and the regulation parameters (not the concentrations' common scale,
+        the temperature or the permittivity, which enter only through the Debye length and pressure scale).
+        The weights to 12 digits: scaled concentrations give them to rounding only (a change of the reduced
+        pressure ~1e-16)."""
+        return (tuple(self._e.z), tuple(float(f"{v:.12g}") for v in self._e.w), self._y, self.regulation)
+
+    def reusing(self, previous: "PoissonBoltzmannElectrolyte") -> "PoissonBoltzmannElectrolyte":
+        """This law, sharing the table and solver of ``previous`` if the two pose the same
+        :attr:`reduced_problem`; returns ``self``.
+
+        A fit model passes the law of a previous evaluation: a change of ``A``, of the offset or, with
+        potentials given, of the Debye length (the concentrations scaled together) then solves nothing.
+        If this law has solved anything already, or the problems differ, nothing changes.
+        """
+        if not isinstance(previous, PoissonBoltzmannElectrolyte):
+            raise TypeError(f"previous must be a PoissonBoltzmannElectrolyte law, got {type(previous).__name__}")
+        if previous is self or self._table is not None or self._solver is not None:
+            return self
+        if previous.reduced_problem == self.reduced_problem:
+            object.__setattr__(self, "_table", previous._table)
+            object.__setattr__(self, "_solver", previous._solver)
+        return self
+
     # -- the reduced solvers -------------------------------------------------------------------------------
     def _solve(self, d):
         d = np.asarray(d, dtype=float)

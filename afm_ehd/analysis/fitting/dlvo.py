@@ -32,7 +32,11 @@ adds the charge-regulation parameter ``regulation`` (0 constant potential,
 ``charge="charge"``). The boundary condition matters only where the double
 layers overlap: a free regulation parameter with no data below
 :data:`REGULATION_RANGE` Debye lengths is flagged, whatever its standard
-error says. ``van_der_waals="retarded"`` uses Gregory's retarded law
+error says. ``double_layer="poisson_boltzmann_electrolyte"`` with
+``ions=`` is the same law for an asymmetric salt or a mixture of ions
+(:class:`~afm_ehd.PoissonBoltzmannElectrolyte`; its ``psi`` keeps its
+measured sign, ``debye_length`` scales the ions together and the ions' own
+Debye length is the stated salt's). ``van_der_waals="retarded"`` uses Gregory's retarded law
 (:class:`~afm_ehd.RetardedVanDerWaals`) for the ``A`` term.
 """
 from __future__ import annotations
@@ -53,7 +57,8 @@ __all__ = ["DLVOModel", "SALT_TOLERANCE", "REGULATION_RANGE"]
 SALT_TOLERANCE = 0.2
 #: The regulation parameter is seen only at true gaps below this many Debye lengths (where CP and CC differ).
 REGULATION_RANGE = 2.0
-_DOUBLE_LAYERS = {"weak_overlap": "double_layer", "poisson_boltzmann": "poisson_boltzmann"}
+_DOUBLE_LAYERS = {"weak_overlap": "double_layer", "poisson_boltzmann": "poisson_boltzmann",
+                  "poisson_boltzmann_electrolyte": "poisson_boltzmann_electrolyte"}
 _VAN_DER_WAALS = {"non_retarded": "van_der_waals", "retarded": "retarded_van_der_waals"}
 
 _WHY = {
@@ -98,9 +103,10 @@ class DLVOModel(ForceLawModel):
         Of the liquid [K, -].
     separation_range : (float, float), optional
         Fit only separations in this range [m].
-    double_layer : {"weak_overlap", "poisson_boltzmann"}
+    double_layer : {"weak_overlap", "poisson_boltzmann", "poisson_boltzmann_electrolyte"}
         The weak-overlap law (default) or the exact Poisson-Boltzmann law,
-        which adds ``regulation`` [-] in [0, 1].
+        which adds ``regulation`` [-] in [0, 1]; for an asymmetric salt or a
+        mixture (``ions``) the last.
     charge : {"potential", "charge"}
         Poisson-Boltzmann only: fit the isolated-surface potentials ``psi``
         [V] or the charge densities ``sigma`` [C/m^2].
@@ -111,12 +117,16 @@ class DLVOModel(ForceLawModel):
         ``concentration`` are then of that salt.
     van_der_waals : {"non_retarded", "retarded"}
         ``A / (6 pi h^3)`` (default) or Gregory's retarded law.
+    ions : sequence of (int, float), optional
+        ``double_layer="poisson_boltzmann_electrolyte"`` only, and needed there: the ``(valence,
+        concentration [mol/L])`` pairs of the electrolyte (``valence`` and ``salt`` do not apply; the
+        ions' Debye length is the stated one for the salt check).
     """
 
     def __init__(self, *, screening: str = "debye_length", two_potentials: bool = False, salt=None,
                  temperature: float = ROOM_TEMPERATURE, relative_permittivity: float = WATER_PERMITTIVITY, separation_range=None,
                  double_layer: str = "weak_overlap", charge: str = "potential", two_regulations: bool = False,
-                 valence: int = 1, van_der_waals: str = "non_retarded"):
+                 valence: int = 1, van_der_waals: str = "non_retarded", ions=None):
         if double_layer not in _DOUBLE_LAYERS:
             raise ValueError(f"double_layer must be one of {sorted(_DOUBLE_LAYERS)}, got {double_layer!r}")
         if van_der_waals not in _VAN_DER_WAALS:
@@ -124,10 +134,19 @@ class DLVOModel(ForceLawModel):
         if double_layer == "weak_overlap" and (charge != "potential" or two_regulations or valence != 1):
             raise ValueError("charge, two_regulations and valence apply to double_layer='poisson_boltzmann' only, got "
                              f"charge={charge!r}, two_regulations={two_regulations!r}, valence={valence!r}")
+        electrolyte = double_layer == "poisson_boltzmann_electrolyte"
+        if electrolyte and (ions is None or valence != 1 or salt is not None):
+            raise ValueError("double_layer='poisson_boltzmann_electrolyte' needs ions= ((valence, concentration "
+                             f"[mol/L]) pairs) and takes no valence or salt, got ions={ions!r}, valence={valence!r}, "
+                             f"salt={salt!r}")
+        if not electrolyte and ions is not None:
+            raise ValueError(f"ions apply to double_layer='poisson_boltzmann_electrolyte' only, got "
+                             f"double_layer={double_layer!r}")
         super().__init__((_VAN_DER_WAALS[van_der_waals], _DOUBLE_LAYERS[double_layer]), screening=screening,
                          two_potentials=two_potentials, temperature=temperature,
                          relative_permittivity=relative_permittivity, separation_range=separation_range,
-                         charge=charge, two_regulations=two_regulations, valence=valence)
+                         charge=charge, two_regulations=two_regulations, valence=valence,
+                         law_options={_DOUBLE_LAYERS[double_layer]: {"ions": ions}} if electrolyte else None)
         self.double_layer = double_layer
         self.van_der_waals = van_der_waals
         if salt is not None:
@@ -140,6 +159,8 @@ class DLVOModel(ForceLawModel):
         extra = "" if self.double_layer == "weak_overlap" else (
             f", double_layer={self.double_layer!r}, charge={self.terms.charge!r}, "
             f"two_regulations={self.terms.two_regulations!r}, valence={self.terms.valence!r}")
+        if self.double_layer == "poisson_boltzmann_electrolyte":
+            extra += f", ions={self.terms.options['poisson_boltzmann_electrolyte']['ions']!r}"
         if self.van_der_waals != "non_retarded":
             extra += f", van_der_waals={self.van_der_waals!r}"
         return (f"DLVOModel(screening={self.terms.screening!r}, two_potentials={self.terms.two_potentials!r}, "
@@ -147,6 +168,8 @@ class DLVOModel(ForceLawModel):
 
     def salt_debye_length(self) -> float | None:
         """Debye length [m] of the stated salt, or None."""
+        if self.double_layer == "poisson_boltzmann_electrolyte":
+            return self.terms.electrolyte_debye_length
         if self.salt is None:
             return None
         return self._lambda_of(self.salt)
@@ -229,9 +252,11 @@ class DLVOModel(ForceLawModel):
             if free == "concentration":  # lambda ~ c^-1/2
                 se = 0.5 * lam * se / float(values["concentration"])
             if math.isfinite(se) and abs(lam - lam_salt) > max(SALT_TOLERANCE * lam_salt, 3.0 * se):
+                stated = (f"{self.salt:.3g} mol/L" if self.salt is not None else
+                          f"ions {self.terms.options['poisson_boltzmann_electrolyte']['ions']}")
                 out.append(ImplausibleResultWarning(
                     free, f"the fitted Debye length {lam:.3g} m (+/- {se:.2g}) contradicts the stated salt "
-                          f"{self.salt:.3g} mol/L, whose Debye length is {lam_salt:.3g} m: other ions (buffer, "
+                          f"{stated}, whose Debye length is {lam_salt:.3g} m: other ions (buffer, "
                           "dissolved CO2, a multivalent salt), a wrong zero of separation, or a law beyond weak "
                           "overlap"))
         return out

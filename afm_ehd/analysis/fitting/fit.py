@@ -311,7 +311,8 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         finally:
             if objective.bar is not None:
                 objective.bar.close()
-        fold_sign_symmetric(internal, params)
+        fold_sign_symmetric(internal, params, names=tuple(
+            n for n in SIGN_SYMMETRIC if all(n in ds.model.sign_symmetric for ds in sets)))
         # si_result rebinds the attributes it converts and writes into none of them, so a shallow copy
         # keeps `internal` (the scaled result emcee and conf_interval restart from) as it is, without
         # deep-copying its Parameters, covariance and residual.
@@ -579,7 +580,7 @@ def _model_warnings(sets, result) -> list:
     return out
 
 
-def fold_sign_symmetric(result, start) -> list:
+def fold_sign_symmetric(result, start, names=SIGN_SYMMETRIC) -> list:
     """Put each free sign-symmetric parameter (:data:`SIGN_SYMMETRIC`) back on the side it started on.
 
     The data determine only ``|psi|`` when one potential serves both
@@ -590,7 +591,9 @@ def fold_sign_symmetric(result, start) -> list:
     parameters is the same solution, expressed in the user's convention (the
     sign of the starting value; 0 counts as positive). A psi that another
     parameter's ``expr`` reads is left alone (the flip would change that
-    parameter). Modifies the lmfit ``result`` in place.
+    parameter). Only ``names`` are folded: :func:`fit` passes those every model declares even
+    (``FitModel.sign_symmetric``; an asymmetric electrolyte's ``psi`` is not). Modifies the lmfit ``result``
+    in place.
 
     Returns
     -------
@@ -600,7 +603,7 @@ def fold_sign_symmetric(result, start) -> list:
     p = result.params
     tied = " ".join(q.expr for q in p.values() if q.expr)
     flipped = []
-    for name in SIGN_SYMMETRIC:
+    for name in names:
         if name not in p or not p[name].vary or p[name].expr is not None or name in tied:
             continue
         sign = -1.0 if start[name].value < 0 else 1.0

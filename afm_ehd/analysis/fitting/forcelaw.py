@@ -91,6 +91,11 @@ class ForceLawModel(FitModel):
         self.separation_range = separation_range
 
     @property
+    def sign_symmetric(self) -> tuple:
+        """As the laws say (:attr:`SurfaceTerms.sign_symmetric`): none with an asymmetric electrolyte."""
+        return self.terms.sign_symmetric
+
+    @property
     def surface_forces(self):
         return self.terms.names
 
@@ -213,9 +218,11 @@ class ForceLawModel(FitModel):
         out = {k: v for k, v in self.terms.defaults().items() if k not in known}
         if "offset" not in known:
             out["offset"] = 0.0
-        pb = "poisson_boltzmann" in self.terms.names
+        # an asymmetric electrolyte's far field, 2 kT sum z^2 n Y_eff^2 exp(-h / lambda), is a 1:1 salt's at the
+        # same Debye length with Y_eff = 4 tanh(y / 4): its potential guessed as that salt's (sign positive)
+        pb = "poisson_boltzmann" in self.terms.names or "poisson_boltzmann_electrolyte" in self.terms.names
         if "double_layer" in self.terms.names or pb:
-            z = self.terms.valence if pb else 1
+            z = self.terms.valence if "poisson_boltzmann" in self.terms.names else 1
             lam, psi = _edl_guess(data, known.get("offset", 0.0), self.terms, z)
             if lam is not None:
                 if self.terms.screening == "debye_length" and "debye_length" not in known:

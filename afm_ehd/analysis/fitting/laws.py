@@ -17,6 +17,16 @@ and read their parameters under these names:
   ``sigma_wall``) [C/m^2] -- the regulation parameter ``regulation`` (or
   ``regulation_probe``, ``regulation_wall`` with ``two_regulations=True``)
   in [0, 1], and the screening parameter; ``valence`` is a setting;
+* ``"poisson_boltzmann_electrolyte"`` (an asymmetric salt or a mixture,
+  :class:`~afm_ehd.PoissonBoltzmannElectrolyte`): the same potential or
+  charge and regulation parameters, and ``debye_length`` [m]; the ions are a
+  setting, ``law_options={"poisson_boltzmann_electrolyte": {"ions": ((2,
+  1e-3), (-1, 2e-3))}}``, whose composition is kept while ``debye_length``
+  scales all their concentrations together (the ions' own Debye length is
+  its start). ``screening="concentration"`` is refused (a mixture has no
+  one concentration). The sign of ``psi`` is measured here (an asymmetric
+  salt screens the two signs differently): it is not folded
+  (:attr:`SurfaceTerms.sign_symmetric`);
 * any other registered law (hydration, solvation, brush, ... as they are
   added to the registry): each of its dataclass fields *without a default*
   is a parameter named ``<law>_<field>`` (e.g. ``hydration_amplitude``),
@@ -35,16 +45,20 @@ import warnings
 from collections import OrderedDict
 
 from ...physics.constants import ROOM_TEMPERATURE, WATER_PERMITTIVITY
-from ...physics.surface_forces import (SURFACE_FORCES, DoubleLayer, PoissonBoltzmann, RetardedVanDerWaals,
-                                      VanDerWaals)
+from ...physics.surface_forces import (SURFACE_FORCES, DoubleLayer, PoissonBoltzmann, PoissonBoltzmannElectrolyte,
+                                      RetardedVanDerWaals, VanDerWaals)
 
 __all__ = ["SurfaceTerms", "law_parameter_spec", "GENERIC_SEPARATOR"]
 
 #: Between a law's registry name and its field in a generic parameter name.
 GENERIC_SEPARATOR = "_"
-_SPECIAL = ("van_der_waals", "double_layer", "retarded_van_der_waals", "poisson_boltzmann")
+_PBE = "poisson_boltzmann_electrolyte"
+_SPECIAL = ("van_der_waals", "double_layer", "retarded_van_der_waals", "poisson_boltzmann", _PBE)
 #: Law pairs that would read the same parameters (one of each pair per model).
-_EXCLUSIVE = (("van_der_waals", "retarded_van_der_waals"), ("double_layer", "poisson_boltzmann"))
+_EXCLUSIVE = (("van_der_waals", "retarded_van_der_waals"), ("double_layer", "poisson_boltzmann"),
+              ("double_layer", _PBE), ("poisson_boltzmann", _PBE))
+#: Parameters that enter a symmetric law only through an even function (see ``fit.fold_sign_symmetric``).
+_EVEN = ("psi", "sigma")
 
 
 def _required_fields(cls):
@@ -150,6 +164,23 @@ class SurfaceTerms:
                 pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
                 regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
                 self._params[n] = pots + regs + (screening,)
+            elif n == _PBE:
+                extra = sorted(set(options.get(n, {})) - {"ions"})
+                if extra or "ions" not in options.get(n, {}):
+                    raise ValueError(f"law_options[{n!r}] must hold 'ions' ((valence, concentration [mol/L]) pairs) "
+                                     f"and nothing else (its other settings are the model's temperature and "
+                                     f"relative_permittivity), got {sorted(options.get(n, {}))}")
+                if screening != "debye_length":
+                    raise ValueError(f"the {n!r} law is screened by 'debye_length' (a mixture of ions has no one "
+                                     f"concentration), got screening={screening!r}")
+                # the ions as given, at their own Debye length: a fitted Debye length scales them together
+                self._electrolyte = PoissonBoltzmannElectrolyte(
+                    ions=options[n]["ions"], potential=0.0, temperature=self.temperature,
+                    relative_permittivity=self.relative_permittivity)
+                sym = "psi" if charge == "potential" else "sigma"
+                pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
+                regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
+                self._params[n] = pots + regs + ("debye_length",)
             else:
                 if not dataclasses.is_dataclass(cls):
                     raise ValueError(f"surface force {n!r} is not a dataclass: its parameters cannot be named")
@@ -179,6 +210,17 @@ class SurfaceTerms:
         """Fit parameters the laws read, in law order."""
         return tuple(p for n in self.names for p in self._params[n])
 
+    @property
+    def electrolyte_debye_length(self):
+        """The Debye length [m] of the ``"poisson_boltzmann_electrolyte"`` law's ions as given, or None."""
+        return self._electrolyte.debye_length if _PBE in self.names else None
+
+    @property
+    def sign_symmetric(self) -> tuple:
+        """The parameters the laws are even in (``psi``, ``sigma`` of one value for both surfaces), which a fit
+        may fold back to their starting sign; none with an asymmetric electrolyte, whose sign is measured."""
+        return () if _PBE in self.names else _EVEN
+
     def build_one(self, name, values):
         cls = SURFACE_FORCES[name]
         if name == "van_der_waals":
@@ -198,6 +240,20 @@ class SurfaceTerms:
                                    **{self.screening: values[self.screening]}, valence=self.valence,
                                    temperature=self.temperature, relative_permittivity=self.relative_permittivity)
             return self._recent.reuse(law)
+        if name == _PBE:
+            sym = "psi" if self.charge == "potential" else "sigma"
+            pot = (values[f"{sym}_probe"], values[f"{sym}_wall"]) if self.two_potentials else values[sym]
+            reg = ((values["regulation_probe"], values["regulation_wall"]) if self.two_regulations
+                   else values["regulation"])
+            lam = float(values["debye_length"])
+            if not (math.isfinite(lam) and lam > 0):
+                raise ValueError(f"debye_length must be > 0 m, got {lam!r}")
+            scale = (self._electrolyte.debye_length / lam) ** 2   # lambda ~ (sum z^2 c)^-1/2
+            ions = tuple((z, c * scale) for z, c in self._electrolyte.ions)
+            law = PoissonBoltzmannElectrolyte(ions=ions, **{"potential" if sym == "psi" else "surface_charge": pot},
+                                              regulation=reg, temperature=self.temperature,
+                                              relative_permittivity=self.relative_permittivity)
+            return self._recent.reuse(law)
         kwargs = {p[len(name) + len(GENERIC_SEPARATOR):]: values[p] for p in self._params[name]}
         return cls(**kwargs, **self.options.get(name, {}))
 
@@ -207,7 +263,10 @@ class SurfaceTerms:
 
     def defaults(self) -> dict:
         """Starting values of the law parameters (A 1e-20 J, potentials 50 mV, Debye length 10 nm, 1 mM; generic 1)."""
-        return {p: _PROBE_VALUES.get(p, 1.0) for p in self.parameter_names()}
+        out = {p: _PROBE_VALUES.get(p, 1.0) for p in self.parameter_names()}
+        if _PBE in self.names:
+            out["debye_length"] = self._electrolyte.debye_length
+        return out
 
     def __repr__(self):
         return f"SurfaceTerms({self.names!r})"
@@ -246,10 +305,13 @@ class _RecentLaws:
         """``law``, sharing the solves of a kept law with the same reduced problem, or else starting its solves
         from the last law kept (a warm start, see :meth:`~afm_ehd.PoissonBoltzmann.reusing`); ``law`` is then
         kept."""
-        key = (law.reduced_potentials, law.regulation)
+        key = (type(law), law.reduced_problem if isinstance(law, PoissonBoltzmannElectrolyte)
+               else (law.reduced_potentials, law.regulation))
         previous = self._laws.get(key)
         if previous is None and self._laws:
             previous = next(reversed(self._laws.values()))
+            if type(previous) is not type(law):
+                previous = None
         if previous is not None:
             law.reusing(previous)
         self._laws[key] = law

@@ -39,6 +39,8 @@ class FitModel:
 
     name = "base"
     nuisance: tuple = ("offset",)
+    #: Parameters the model is even in, folded back to their starting sign after a fit (``fit.fold_sign_symmetric``).
+    sign_symmetric: tuple = ("psi", "sigma")
 
     def parameter_names(self) -> tuple:
         raise NotImplementedError

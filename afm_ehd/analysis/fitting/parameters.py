@@ -76,8 +76,13 @@ physics field (alias)                              fit name
 ``poisson_ratio``                                  ``nu``
 ``thickness``                                      ``L``
 ``gap_offset``                                     ``offset``
+``surface_charge``, ``<pb law>.surface_charge``    ``sigma``
+``<pb law>.regulation``                            ``regulation``
+``<pb law>.potential``, ``.debye_length``          ``psi``, ``debye_length``
 ``<law>.<field>`` (any other law)                  ``<law>_<field>``
 =================================================  =================
+
+``<pb law>`` is ``poisson_boltzmann`` or ``poisson_boltzmann_electrolyte``.
 
 ``D_min``, ``D_max`` are the smallest and largest recorded gaps of the
 data set the offset belongs to (the true gaps must stay > 0). In a global
@@ -176,6 +181,9 @@ ALIASES: dict[str, str] = {
     "surface_charge": "sigma", "poisson_boltzmann.surface_charge": "sigma",
     "poisson_boltzmann.regulation": "regulation", "poisson_boltzmann.debye_length": "debye_length",
     "poisson_boltzmann.concentration": "concentration",
+    "poisson_boltzmann_electrolyte.potential": "psi", "poisson_boltzmann_electrolyte.surface_charge": "sigma",
+    "poisson_boltzmann_electrolyte.regulation": "regulation",
+    "poisson_boltzmann_electrolyte.debye_length": "debye_length",
 }
 
 
