@@ -51,13 +51,27 @@ _GL20_X, _GL20_W = np.polynomial.legendre.leggauss(20)
 _PANEL = 4.0
 
 
+def _phi_series(x):
+    return x * x * (0.5 + x * (-1 / 6 + x * (1 / 24 + x * (-1 / 120 + x * (1 / 720 + x * (
+        -1 / 5040 + x * (1 / 40320 + x * (-1 / 362880 + x / 3628800))))))))
+
+
 def _phi(x):
     """``exp(-x) - 1 + x`` (>= 0), by its series where the plain form cancels."""
+    return _phi_expm1(x)[0]
+
+
+def _phi_expm1(x):
+    """(``phi(x)``, ``expm1(-x)``): the plain form everywhere, the series patched in where it cancels
+    (``|x| < 0.1``; evaluated there only -- the series over the whole array was a third of a solve)."""
     x = np.asarray(x, dtype=float)
-    series = x * x * (0.5 + x * (-1 / 6 + x * (1 / 24 + x * (-1 / 120 + x * (1 / 720 + x * (
-        -1 / 5040 + x * (1 / 40320 + x * (-1 / 362880 + x / 3628800))))))))
     with np.errstate(over="ignore"):
-        return np.where(np.abs(x) < 0.1, series, np.expm1(-x) + x)
+        em1 = np.expm1(-x)
+    out = em1 + x
+    small = np.abs(x) < 0.1
+    if np.any(small):
+        out[small] = _phi_series(x[small])
+    return out, em1
 
 
 def _psi(x):
@@ -222,9 +236,13 @@ def half_gap(e, ym, eta):
         sel = np.flatnonzero(m == mm)
         h = U[sel] / mm
         u = h[:, None, None] * (np.arange(mm)[None, :, None] + 0.5 * (1.0 + _GL_X[None, None, :]))
-        ymb = np.broadcast_to(ym[sel][:, None, None], u.shape)
+        ys = ym[sel]
+        # G(ym + D) - G(ym) = sum w e^{-z ym} phi(z D) + D G'(ym): e^{-z ym} and G'(ym) once per point, not per node
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            R = ymb * np.sinh(u) / np.sqrt(2.0 * e.increment(ymb, 2.0 * ymb * np.sinh(0.5 * u) ** 2))
+            E0 = e.w * np.exp(-ys[:, None] * e.z)                       # (points, ions)
+            D = 2.0 * ys[:, None, None] * np.sinh(0.5 * u) ** 2
+            inc = np.einsum("pjkl,pl->pjk", _phi(D[..., None] * e.z), E0) + D * e.dG(ys)[:, None, None]
+            R = ys[:, None, None] * np.sinh(u) / np.sqrt(2.0 * inc)
         out[sel] = 0.5 * h * np.einsum("pjk,k->p", R, _GL_W)
     return out
 
@@ -256,8 +274,19 @@ class IdenticalPlates:
         self.c = self.g * (1.0 - p) / p if 0.0 < p < 1.0 else None
         self._samples = None
 
-    def state(self, xi):
-        """(ym, eta, P) at the parameter values ``xi`` (array)."""
+    def midplane(self, xi):
+        """The midplane potential ``ym`` at the parameter values ``xi`` (array): all the pressure needs."""
+        Y, S, p = self.yinf, self.sinf, self.p
+        xi = np.asarray(xi, dtype=float)
+        if p == 0.0:
+            return Y * _sig(xi)
+        if p == 1.0:
+            return np.exp(np.minimum(xi, 4.0))
+        return (Y + S / self.c) * _sig(xi)
+
+    def state(self, xi, start=None):
+        """(ym, eta, P) at the parameter values ``xi`` (array); ``start``: a guess of ``eta`` there (a nearby
+        state's, e.g. the last iterate of a root in ``xi``), or None for the closed-form start."""
         e, Y, S, p = self.e, self.yinf, self.sinf, self.p
         xi = np.asarray(xi, dtype=float)
         if p == 0.0:
@@ -269,6 +298,7 @@ class IdenticalPlates:
             # superadditive and lies above its tangent): Newton from there descends monotonically to it
             with np.errstate(divide="ignore", over="ignore"):
                 eta = np.minimum(Y, S * S / (2.0 * e.dG(ym)))
+            eta = _warm(eta, start, Y)
             return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), e.G(ym)
         c = self.c
         top = Y + S / c
@@ -277,8 +307,8 @@ class IdenticalPlates:
         s0 = S - c * (ym - Y)
         with np.errstate(divide="ignore", invalid="ignore"):
             first = np.clip(s0 * s0 / (2.0 * e.dG(ym) + 2.0 * c * s0), 0.0, emax)
-        start = np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first)
-        eta = self._newton(ym, start, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
+        guess = _warm(np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first), start, emax)
+        eta = self._newton(ym, guess, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
         return ym, eta, e.G(ym)
 
     def _newton(self, ym, eta, lo, hi, charge):
@@ -286,13 +316,25 @@ class IdenticalPlates:
         e = self.e
         eta, lo, hi = np.array(eta, dtype=float), np.array(lo, dtype=float), np.array(hi, dtype=float)
         act = np.arange(ym.size)
+        ds = 0.0 if self.p == 1.0 else -self.c
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # per point once: w e^{-z ym}, expm1(-z ym), G(ym), G'(ym); per iteration one phi(z eta) gives the
+            # increment G(ym + eta) - G(ym), G'(ym + eta) = -sum w z (e^{-z ym} expm1(-z eta) + expm1(-z ym))
+            # and G(ym + eta) (three passes over the ions before)
+            wz = e.w * e.z
+            m1 = np.expm1(-ym[:, None] * e.z)
+            X0 = m1 + 1.0
+            E0 = e.w * X0
+            G0 = e.G(ym)
+            dG0 = -(m1 @ wz)
             for _ in range(60):
                 ya, ea = ym[act], eta[act]
                 s = charge(act, ea)
-                f = 2.0 * e.increment(ya, ea) - s * s
-                ds = 0.0 if self.p == 1.0 else -self.c
-                fp = 2.0 * e.dG(ya + ea) - 2.0 * s * ds
+                ph, em1 = _phi_expm1(ea[:, None] * e.z)
+                E0a = E0[act]
+                inc = np.einsum("pk,pk->p", E0a, ph) + ea * dG0[act]
+                f = 2.0 * inc - s * s
+                fp = -2.0 * ((X0[act] * em1 + m1[act]) @ wz) - 2.0 * s * ds
                 la = np.where(f < 0, ea, lo[act])
                 ha = np.where(f > 0, ea, hi[act])
                 en = ea - f / fp
@@ -300,7 +342,7 @@ class IdenticalPlates:
                 en = np.where(bad, 0.5 * (la + ha), en)
                 lo[act], hi[act] = la, ha
                 eta[act] = np.where(f == 0.0, ea, en)
-                size = 2.0 * e.G(ya + ea) + s * s
+                size = 2.0 * (G0[act] + inc) + s * s
                 keep = (np.abs(en - ea) > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
                 act = act[keep]
                 if act.size == 0:
@@ -327,13 +369,30 @@ class IdenticalPlates:
         grid, F = self._GRID, self._samples
         target = np.log(d)
         k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
-        xi = _invert(self.lngap, grid, F, k, target)
-        P = self.state(xi)[2]
+        # each root's states start their inner Newton from the last iterate's eta (xi moves less every step:
+        # 2-3 inner iterations instead of ~10 from the closed-form start)
+        last = np.full(target.shape, np.nan)
+
+        def lngap(x, idx):
+            ym, eta, _ = self.state(x, start=last[idx])
+            last[idx] = eta
+            with np.errstate(divide="ignore"):
+                return np.log(2.0 * half_gap(self.e, ym, eta))
+        xi = _invert(lngap, grid, F, k, target)
+        P = self.e.G(self.midplane(xi))
         return P, 1e-14 * np.abs(P)
 
 
+def _warm(guess, start, upper):
+    """``guess``, or ``start`` (clipped to [0, upper]) where that is given and finite."""
+    if start is None:
+        return guess
+    return np.where(np.isfinite(start), np.clip(start, 0.0, upper), guess)
+
+
 def _invert(fun, grid, F, k, target, maxit=30):
-    """``x`` with ``fun(x) = target`` (arrays), ``fun`` decreasing, sampled as ``F`` on ``grid``; the target
+    """``x`` with ``fun(x) = target`` (arrays), ``fun`` decreasing (called as ``fun(x[idx], idx)``: the points'
+    indices let it warm-start), sampled as ``F`` on ``grid``; the target
     bracketed by samples ``k``, ``k + 1``. Start: cubic Lagrange interpolation of x(F) on the samples
     ``k - 1 .. k + 2`` (a Newton step with its slope second), then secant steps, bisection when one leaves the
     bracket; only the points not yet done are evaluated."""
@@ -362,7 +421,7 @@ def _invert(fun, grid, F, k, target, maxit=30):
     act = np.arange(k.size)
     for it in range(maxit):
         xa = x[act]
-        fa = fun(xa) - target[act]
+        fa = fun(xa, act) - target[act]
         l, h = lo[act], hi[act]
         # the bracket (fun decreasing: f > 0 left of the root)
         left = fa > 0
