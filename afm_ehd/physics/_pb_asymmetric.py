@@ -223,7 +223,7 @@ def half_gap(e, ym, eta):
 
     With ``y = ym cosh u``: ``int_0^U ym sinh u du / sqrt(2 (G(y) - G(ym)))``, ``U = 2 asinh(sqrt(eta / 2 ym))``;
     the integrand is smooth and bounded (-> 1 where the potential is small). Composite Gauss-Legendre, 16
-    nodes on each of ``ceil(U / 4)`` equal panels (the points with the same count evaluated together).
+    nodes on each of ``ceil(U / 4)`` equal panels (all panels of all points evaluated together).
     """
     ym = np.asarray(ym, dtype=float)
     eta = np.asarray(eta, dtype=float)
@@ -232,18 +232,26 @@ def half_gap(e, ym, eta):
     ok = np.isfinite(U) & (eta > 0.0)
     out = np.where(eta == 0.0, 0.0, np.inf)
     m = np.where(ok, np.maximum(1, np.ceil(U / _PANEL)), 0).astype(int)
-    for mm in np.unique(m[ok]):   # the points with the same number of panels together
-        sel = np.flatnonzero(m == mm)
-        h = U[sel] / mm
-        u = h[:, None, None] * (np.arange(mm)[None, :, None] + 0.5 * (1.0 + _GL_X[None, None, :]))
-        ys = ym[sel]
-        # G(ym + D) - G(ym) = sum w e^{-z ym} phi(z D) + D G'(ym): e^{-z ym} and G'(ym) once per point, not per node
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            E0 = e.w * np.exp(-ys[:, None] * e.z)                       # (points, ions)
-            D = 2.0 * ys[:, None, None] * np.sinh(0.5 * u) ** 2
-            inc = np.einsum("pjkl,pl->pjk", _phi(D[..., None] * e.z), E0) + D * e.dG(ys)[:, None, None]
-            R = ys[:, None, None] * np.sinh(u) / np.sqrt(2.0 * inc)
-        out[sel] = 0.5 * h * np.einsum("pjk,k->p", R, _GL_W)
+    sel = np.flatnonzero(ok)
+    if sel.size == 0:
+        return out
+    # all panels of all points in one pass (ragged: panel -> its point), summed back per point; grouping the
+    # points by their panel count took ~7 small passes per call
+    mm = m[sel]
+    h = U[sel] / mm
+    owner = np.repeat(np.arange(sel.size), mm)
+    j = np.arange(owner.size) - np.repeat(np.cumsum(mm) - mm, mm)
+    u = h[owner][:, None] * (j[:, None] + 0.5 * (1.0 + _GL_X[None, :]))        # (panels, nodes)
+    ys = ym[sel]
+    # G(ym + D) - G(ym) = sum w e^{-z ym} phi(z D) + D G'(ym): e^{-z ym} and G'(ym) once per point, not per node
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        E0 = (e.w * np.exp(-ys[:, None] * e.z))[owner]                          # (panels, ions)
+        yo = ys[owner][:, None]
+        sh = np.sinh(0.5 * u)
+        D = 2.0 * yo * sh * sh
+        inc = np.einsum("pkl,pl->pk", _phi(D[..., None] * e.z), E0) + D * e.dG(ys)[owner][:, None]
+        R = yo * (2.0 * sh * np.cosh(0.5 * u)) / np.sqrt(2.0 * inc)
+    out[sel] = np.bincount(owner, 0.5 * h[owner] * (R @ _GL_W), minlength=sel.size)
     return out
 
 
