@@ -67,7 +67,7 @@ def _phi_expm1(x):
     x = np.asarray(x, dtype=float)
     with np.errstate(over="ignore"):
         em1 = np.expm1(-x)
-    out = em1 + x
+    out = np.array(em1 + x, dtype=float)   # an array also for a 0-d x (em1 + x is then a numpy scalar)
     small = np.abs(x) < 0.1
     if np.any(small):
         out[small] = _phi_series(x[small])
@@ -281,6 +281,7 @@ class IdenticalPlates:
         self.g = e.capacitance(self.yinf)
         self.c = self.g * (1.0 - p) / p if 0.0 < p < 1.0 else None
         self._samples = None
+        self._etas = None
 
     def midplane(self, xi):
         """The midplane potential ``ym`` at the parameter values ``xi`` (array): all the pressure needs."""
@@ -323,7 +324,6 @@ class IdenticalPlates:
         """Root ``eta`` in [lo, hi] of ``2 (G(ym + eta) - G(ym)) - s^2``, ``s = charge(i, eta)`` at the points ``i``."""
         e = self.e
         eta, lo, hi = np.array(eta, dtype=float), np.array(lo, dtype=float), np.array(hi, dtype=float)
-        act = np.arange(ym.size)
         ds = 0.0 if self.p == 1.0 else -self.c
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             # per point once: w e^{-z ym}, expm1(-z ym), G(ym), G'(ym); per iteration one phi(z eta) gives the
@@ -335,25 +335,30 @@ class IdenticalPlates:
             E0 = e.w * X0
             G0 = e.G(ym)
             dG0 = -(m1 @ wz)
+            # on the whole arrays, converged points frozen by the mask: at these sizes (a few hundred points)
+            # the cost is numpy's per-call overhead, which the subsets' indexing doubled
+            act = np.ones(ym.shape, dtype=bool)
+            every = slice(None)
             for _ in range(60):
-                ya, ea = ym[act], eta[act]
-                s = charge(act, ea)
-                ph, em1 = _phi_expm1(ea[:, None] * e.z)
-                E0a = E0[act]
-                inc = np.einsum("pk,pk->p", E0a, ph) + ea * dG0[act]
+                s = charge(every, eta)
+                ph, em1 = _phi_expm1(eta[:, None] * e.z)
+                inc = np.einsum("pk,pk->p", E0, ph) + eta * dG0
                 f = 2.0 * inc - s * s
-                fp = -2.0 * ((X0[act] * em1 + m1[act]) @ wz) - 2.0 * s * ds
-                la = np.where(f < 0, ea, lo[act])
-                ha = np.where(f > 0, ea, hi[act])
-                en = ea - f / fp
-                bad = ~np.isfinite(en) | (en < la) | (en > ha)
-                en = np.where(bad, 0.5 * (la + ha), en)
-                lo[act], hi[act] = la, ha
-                eta[act] = np.where(f == 0.0, ea, en)
-                size = 2.0 * (G0[act] + inc) + s * s
-                keep = (np.abs(en - ea) > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
-                act = act[keep]
-                if act.size == 0:
+                fp = -2.0 * ((X0 * em1 + m1) @ wz) - 2.0 * s * ds
+                lo = np.where(act & (f < 0), eta, lo)
+                hi = np.where(act & (f > 0), eta, hi)
+                en = eta - f / fp
+                bad = ~np.isfinite(en) | (en < lo) | (en > hi)
+                en = np.where(bad, 0.5 * (lo + hi), en)
+                size = 2.0 * (G0 + inc) + s * s
+                step = np.abs(en - eta)
+                # a Newton step (not a bisection) below 1e-9 of eta leaves an error ~ its square: the step's
+                # result is taken without evaluating it (the loop ran one more pass to see a 4e-16 step)
+                keep = (act & (step > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
+                        & (bad | (step > 1e-9 * np.abs(en))))
+                eta = np.where(act & (f != 0.0), en, eta)
+                act = keep
+                if not act.any():
                     break
         return eta
 
@@ -368,7 +373,10 @@ class IdenticalPlates:
         if self.yinf == 0.0:
             return np.zeros_like(d), np.zeros_like(d)
         if self._samples is None:
-            F = self.lngap(self._GRID)
+            ym, eta, _ = self.state(self._GRID)
+            with np.errstate(divide="ignore"):
+                F = np.log(2.0 * half_gap(self.e, ym, eta))
+            self._etas = eta
             # an undefined sample (nan) is taken as the end of the grid it lies at; an infinite one keeps its
             # sign: ln(2 half gap) = -inf where eta underflows to 0 near constant charge (p -> 1, whose
             # zero-charge state is far out) -- made +inf, it broke the monotone samples the roots bracket on
@@ -379,7 +387,12 @@ class IdenticalPlates:
         k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
         # each root's states start their inner Newton from the last iterate's eta (xi moves less every step:
         # 2-3 inner iterations instead of ~10 from the closed-form start)
-        last = np.full(target.shape, np.nan)
+        # the first from the samples' eta, interpolated linearly in ln d between the two that bracket the root
+        # (where both are finite; else the closed-form start)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = (target - F[k]) / (F[k + 1] - F[k])
+            last = self._etas[k] + t * (self._etas[k + 1] - self._etas[k])
+        last = np.where(np.isfinite(last) & (t >= 0) & (t <= 1), last, np.nan)
 
         def lngap(x, idx):
             ym, eta, _ = self.state(x, start=last[idx])
