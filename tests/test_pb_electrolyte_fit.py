@@ -143,3 +143,10 @@ def test_regulation_near_constant_charge_gives_finite_ordered_forces():
     F = [law.derjaguin_force(h, R) for law in laws]
     assert all(np.all(np.isfinite(f)) for f in F)
     assert np.all(F[0] <= F[1] * (1 + 1e-9)) and np.all(F[1] <= F[2] * (1 + 1e-9))   # CR between, toward CC
+
+
+def test_force_curve_model_declares_the_asymmetric_law_not_even():
+    from afm_ehd.analysis.fitting import ForceCurveModel
+    with_law = ForceCurveModel(R, surface_forces=(PBE,), law_options={PBE: {"ions": IONS}})
+    assert with_law.sign_symmetric == () and "regulation" in with_law.parameter_names()
+    assert ForceCurveModel(R, surface_forces=("double_layer",)).sign_symmetric == ("psi", "sigma")

@@ -192,6 +192,11 @@ class ForceCurveModel(FitModel):
     def surface_forces(self):
         return self.terms.names
 
+    @property
+    def sign_symmetric(self) -> tuple:
+        """As the surface-force laws say (:attr:`SurfaceTerms.sign_symmetric`): none with an asymmetric electrolyte."""
+        return self.terms.sign_symmetric
+
     def parameter_names(self) -> tuple:
         names = ["viscosity", *WALL_KINDS[self.wall], *self.terms.parameter_names()]
         if self.cantilever:
