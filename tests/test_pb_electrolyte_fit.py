@@ -121,6 +121,9 @@ def test_names_and_bad_options():
     two = ForceLawModel((PBE,), law_options={PBE: {"ions": IONS}}, two_potentials=True, two_regulations=True)
     assert two.parameter_names() == ("psi_probe", "psi_wall", "regulation_probe", "regulation_wall",
                                      "debye_length", "offset")
+    import pickle
+    copy = pickle.loads(pickle.dumps(two))        # batch workers get the model pickled
+    assert copy.terms.electrolyte_debye_length == two.terms.electrolyte_debye_length and len(copy.terms._recent) == 0
     with pytest.raises(ValueError, match="must hold 'ions'"):
         ForceLawModel((PBE,))
     with pytest.raises(ValueError, match="screened by 'debye_length'"):
