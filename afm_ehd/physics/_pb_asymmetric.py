@@ -293,14 +293,16 @@ class IdenticalPlates:
             return np.exp(np.minimum(xi, 4.0))
         return (Y + S / self.c) * _sig(xi)
 
-    def state(self, xi, start=None):
+    def state(self, xi, start=None, pressure=True):
         """(ym, eta, P) at the parameter values ``xi`` (array); ``start``: a guess of ``eta`` there (a nearby
-        state's, e.g. the last iterate of a root in ``xi``), or None for the closed-form start."""
+        state's, e.g. the last iterate of a root in ``xi``), or None for the closed-form start; with
+        ``pressure=False`` P is None (the roots in xi need only the gap)."""
         e, Y, S, p = self.e, self.yinf, self.sinf, self.p
+        G = e.G if pressure else (lambda y: None)
         xi = np.asarray(xi, dtype=float)
         if p == 0.0:
             ym = Y * _sig(xi)
-            return ym, Y * _sig(-xi), e.G(ym)
+            return ym, Y * _sig(-xi), G(ym)
         if p == 1.0:
             ym = np.exp(np.minimum(xi, 4.0))   # beyond (ym ~ 55) G overflows: gaps far below 1e-30
             # f(eta) = 2 (G(ym + eta) - G(ym)) - S^2: convex increasing, root <= min(Y, S^2 / 2 G'(ym)) (G is
@@ -308,7 +310,7 @@ class IdenticalPlates:
             with np.errstate(divide="ignore", over="ignore"):
                 eta = np.minimum(Y, S * S / (2.0 * e.dG(ym)))
             eta = _warm(eta, start, Y)
-            return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), e.G(ym)
+            return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), G(ym)
         c = self.c
         top = Y + S / c
         ym = top * _sig(xi)
@@ -318,7 +320,7 @@ class IdenticalPlates:
             first = np.clip(s0 * s0 / (2.0 * e.dG(ym) + 2.0 * c * s0), 0.0, emax)
         guess = _warm(np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first), start, emax)
         eta = self._newton(ym, guess, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
-        return ym, eta, e.G(ym)
+        return ym, eta, G(ym)
 
     def _newton(self, ym, eta, lo, hi, charge):
         """Root ``eta`` in [lo, hi] of ``2 (G(ym + eta) - G(ym)) - s^2``, ``s = charge(i, eta)`` at the points ``i``."""
@@ -363,7 +365,7 @@ class IdenticalPlates:
         return eta
 
     def lngap(self, xi):
-        ym, eta, _ = self.state(xi)
+        ym, eta, _ = self.state(xi, pressure=False)
         with np.errstate(divide="ignore"):
             return np.log(2.0 * half_gap(self.e, ym, eta))
 
@@ -373,7 +375,7 @@ class IdenticalPlates:
         if self.yinf == 0.0:
             return np.zeros_like(d), np.zeros_like(d)
         if self._samples is None:
-            ym, eta, _ = self.state(self._GRID)
+            ym, eta, _ = self.state(self._GRID, pressure=False)
             with np.errstate(divide="ignore"):
                 F = np.log(2.0 * half_gap(self.e, ym, eta))
             self._etas = eta
@@ -395,7 +397,7 @@ class IdenticalPlates:
         last = np.where(np.isfinite(last) & (t >= 0) & (t <= 1), last, np.nan)
 
         def lngap(x, idx):
-            ym, eta, _ = self.state(x, start=last[idx])
+            ym, eta, _ = self.state(x, start=last[idx], pressure=False)
             last[idx] = eta
             with np.errstate(divide="ignore"):
                 return np.log(2.0 * half_gap(self.e, ym, eta))
