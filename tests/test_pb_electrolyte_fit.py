@@ -153,3 +153,19 @@ def test_force_curve_model_declares_the_asymmetric_law_not_even():
     with_law = ForceCurveModel(R, surface_forces=(PBE,), law_options={PBE: {"ions": IONS}})
     assert with_law.sign_symmetric == () and "regulation" in with_law.parameter_names()
     assert ForceCurveModel(R, surface_forces=("double_layer",)).sign_symmetric == ("psi", "sigma")
+
+
+@pytest.mark.parametrize("psi", [0.0325, -0.06])
+def test_regulation_next_to_constant_charge_tends_to_it_linearly(psi):
+    # a regulated surface differs from constant charge by ~ (1 - p): p = 1 - 1e-13 ran every root of its
+    # table to the iteration limit (0.4 s) and came out 0.5 % off constant charge (its states' grid missed
+    # the large gaps); 1 - 1e-8 checks the linear approach
+    cc = ae.PoissonBoltzmannElectrolyte(ions=IONS, potential=psi, regulation=1.0)
+    h = np.linspace(0.2, 6.0, 60) * cc.debye_length
+    F_cc = cc.derjaguin_force(h, R)
+    dev = {}
+    for q in (1e-8, 1e-13):
+        law = ae.PoissonBoltzmannElectrolyte(ions=IONS, potential=psi, regulation=1.0 - q)
+        dev[q] = np.max(np.abs(law.derjaguin_force(h, R) / F_cc - 1))
+    assert dev[1e-13] < 1e-11
+    assert 1e-10 < dev[1e-8] < 1e-6          # ~1e-8 times the CR-CC difference at p = 0 (order 1)

@@ -280,6 +280,15 @@ class IdenticalPlates:
         self.sinf = float(e.charge(self.yinf))
         self.g = e.capacitance(self.yinf)
         self.c = self.g * (1.0 - p) / p if 0.0 < p < 1.0 else None
+        # close to constant charge (c -> 0) the regulated states' ym = y_c sigma(xi), y_c = yinf + sinf / c,
+        # is huge: the grid's far end (xi = -36, ym ~ y_c e^-36) then missed the large gaps (p = 1 - 1e-13:
+        # every root ran its 30 iterations, 0.4 s a law, 0.5 % off constant charge); shifted down by
+        # ln(y_c / yinf) it reaches the states the constant-charge grid does (the ordinary grid, as before,
+        # while y_c < 50 yinf)
+        top = self.yinf + self.sinf / self.c if self.c is not None and self.yinf > 0 else None
+        shift = math.log(top / self.yinf) if top is not None and top > 50.0 * self.yinf else 0.0
+        self._grid = self._GRID - shift
+        self._shift = shift
         self._samples = None
         self._etas = None
 
@@ -375,16 +384,16 @@ class IdenticalPlates:
         if self.yinf == 0.0:
             return np.zeros_like(d), np.zeros_like(d)
         if self._samples is None:
-            ym, eta, _ = self.state(self._GRID, pressure=False)
+            ym, eta, _ = self.state(self._grid, pressure=False)
             with np.errstate(divide="ignore"):
                 F = np.log(2.0 * half_gap(self.e, ym, eta))
             self._etas = eta
             # an undefined sample (nan) is taken as the end of the grid it lies at; an infinite one keeps its
             # sign: ln(2 half gap) = -inf where eta underflows to 0 near constant charge (p -> 1, whose
             # zero-charge state is far out) -- made +inf, it broke the monotone samples the roots bracket on
-            F = np.where(np.isnan(F), np.where(self._GRID < 0, np.inf, -np.inf), F)
+            F = np.where(np.isnan(F), np.where(self._grid < -self._shift, np.inf, -np.inf), F)
             self._samples = F
-        grid, F = self._GRID, self._samples
+        grid, F = self._grid, self._samples
         target = np.log(d)
         k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
         # each root's states start their inner Newton from the last iterate's eta (xi moves less every step:
