@@ -51,13 +51,27 @@ _GL20_X, _GL20_W = np.polynomial.legendre.leggauss(20)
 _PANEL = 4.0
 
 
+def _phi_series(x):
+    return x * x * (0.5 + x * (-1 / 6 + x * (1 / 24 + x * (-1 / 120 + x * (1 / 720 + x * (
+        -1 / 5040 + x * (1 / 40320 + x * (-1 / 362880 + x / 3628800))))))))
+
+
 def _phi(x):
     """``exp(-x) - 1 + x`` (>= 0), by its series where the plain form cancels."""
+    return _phi_expm1(x)[0]
+
+
+def _phi_expm1(x):
+    """(``phi(x)``, ``expm1(-x)``): the plain form everywhere, the series patched in where it cancels
+    (``|x| < 0.1``; evaluated there only -- the series over the whole array was a third of a solve)."""
     x = np.asarray(x, dtype=float)
-    series = x * x * (0.5 + x * (-1 / 6 + x * (1 / 24 + x * (-1 / 120 + x * (1 / 720 + x * (
-        -1 / 5040 + x * (1 / 40320 + x * (-1 / 362880 + x / 3628800))))))))
     with np.errstate(over="ignore"):
-        return np.where(np.abs(x) < 0.1, series, np.expm1(-x) + x)
+        em1 = np.expm1(-x)
+    out = np.array(em1 + x, dtype=float)   # an array also for a 0-d x (em1 + x is then a numpy scalar)
+    small = np.abs(x) < 0.1
+    if np.any(small):
+        out[small] = _phi_series(x[small])
+    return out, em1
 
 
 def _psi(x):
@@ -209,7 +223,7 @@ def half_gap(e, ym, eta):
 
     With ``y = ym cosh u``: ``int_0^U ym sinh u du / sqrt(2 (G(y) - G(ym)))``, ``U = 2 asinh(sqrt(eta / 2 ym))``;
     the integrand is smooth and bounded (-> 1 where the potential is small). Composite Gauss-Legendre, 16
-    nodes on each of ``ceil(U / 4)`` equal panels (the points with the same count evaluated together).
+    nodes on each of ``ceil(U / 4)`` equal panels (all panels of all points evaluated together).
     """
     ym = np.asarray(ym, dtype=float)
     eta = np.asarray(eta, dtype=float)
@@ -218,14 +232,26 @@ def half_gap(e, ym, eta):
     ok = np.isfinite(U) & (eta > 0.0)
     out = np.where(eta == 0.0, 0.0, np.inf)
     m = np.where(ok, np.maximum(1, np.ceil(U / _PANEL)), 0).astype(int)
-    for mm in np.unique(m[ok]):   # the points with the same number of panels together
-        sel = np.flatnonzero(m == mm)
-        h = U[sel] / mm
-        u = h[:, None, None] * (np.arange(mm)[None, :, None] + 0.5 * (1.0 + _GL_X[None, None, :]))
-        ymb = np.broadcast_to(ym[sel][:, None, None], u.shape)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            R = ymb * np.sinh(u) / np.sqrt(2.0 * e.increment(ymb, 2.0 * ymb * np.sinh(0.5 * u) ** 2))
-        out[sel] = 0.5 * h * np.einsum("pjk,k->p", R, _GL_W)
+    sel = np.flatnonzero(ok)
+    if sel.size == 0:
+        return out
+    # all panels of all points in one pass (ragged: panel -> its point), summed back per point; grouping the
+    # points by their panel count took ~7 small passes per call
+    mm = m[sel]
+    h = U[sel] / mm
+    owner = np.repeat(np.arange(sel.size), mm)
+    j = np.arange(owner.size) - np.repeat(np.cumsum(mm) - mm, mm)
+    u = h[owner][:, None] * (j[:, None] + 0.5 * (1.0 + _GL_X[None, :]))        # (panels, nodes)
+    ys = ym[sel]
+    # G(ym + D) - G(ym) = sum w e^{-z ym} phi(z D) + D G'(ym): e^{-z ym} and G'(ym) once per point, not per node
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        E0 = (e.w * np.exp(-ys[:, None] * e.z))[owner]                          # (panels, ions)
+        yo = ys[owner][:, None]
+        sh = np.sinh(0.5 * u)
+        D = 2.0 * yo * sh * sh
+        inc = np.einsum("pkl,pl->pk", _phi(D[..., None] * e.z), E0) + D * e.dG(ys)[owner][:, None]
+        R = yo * (2.0 * sh * np.cosh(0.5 * u)) / np.sqrt(2.0 * inc)
+    out[sel] = np.bincount(owner, 0.5 * h[owner] * (R @ _GL_W), minlength=sel.size)
     return out
 
 
@@ -254,22 +280,46 @@ class IdenticalPlates:
         self.sinf = float(e.charge(self.yinf))
         self.g = e.capacitance(self.yinf)
         self.c = self.g * (1.0 - p) / p if 0.0 < p < 1.0 else None
+        # close to constant charge (c -> 0) the regulated states' ym = y_c sigma(xi), y_c = yinf + sinf / c,
+        # is huge: the grid's far end (xi = -36, ym ~ y_c e^-36) then missed the large gaps (p = 1 - 1e-13:
+        # every root ran its 30 iterations, 0.4 s a law, 0.5 % off constant charge); shifted down by
+        # ln(y_c / yinf) it reaches the states the constant-charge grid does (the ordinary grid, as before,
+        # while y_c < 50 yinf)
+        top = self.yinf + self.sinf / self.c if self.c is not None and self.yinf > 0 else None
+        shift = math.log(top / self.yinf) if top is not None and top > 50.0 * self.yinf else 0.0
+        self._grid = self._GRID - shift
+        self._shift = shift
         self._samples = None
+        self._etas = None
 
-    def state(self, xi):
-        """(ym, eta, P) at the parameter values ``xi`` (array)."""
+    def midplane(self, xi):
+        """The midplane potential ``ym`` at the parameter values ``xi`` (array): all the pressure needs."""
+        Y, S, p = self.yinf, self.sinf, self.p
+        xi = np.asarray(xi, dtype=float)
+        if p == 0.0:
+            return Y * _sig(xi)
+        if p == 1.0:
+            return np.exp(np.minimum(xi, 4.0))
+        return (Y + S / self.c) * _sig(xi)
+
+    def state(self, xi, start=None, pressure=True):
+        """(ym, eta, P) at the parameter values ``xi`` (array); ``start``: a guess of ``eta`` there (a nearby
+        state's, e.g. the last iterate of a root in ``xi``), or None for the closed-form start; with
+        ``pressure=False`` P is None (the roots in xi need only the gap)."""
         e, Y, S, p = self.e, self.yinf, self.sinf, self.p
+        G = e.G if pressure else (lambda y: None)
         xi = np.asarray(xi, dtype=float)
         if p == 0.0:
             ym = Y * _sig(xi)
-            return ym, Y * _sig(-xi), e.G(ym)
+            return ym, Y * _sig(-xi), G(ym)
         if p == 1.0:
             ym = np.exp(np.minimum(xi, 4.0))   # beyond (ym ~ 55) G overflows: gaps far below 1e-30
             # f(eta) = 2 (G(ym + eta) - G(ym)) - S^2: convex increasing, root <= min(Y, S^2 / 2 G'(ym)) (G is
             # superadditive and lies above its tangent): Newton from there descends monotonically to it
             with np.errstate(divide="ignore", over="ignore"):
                 eta = np.minimum(Y, S * S / (2.0 * e.dG(ym)))
-            return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), e.G(ym)
+            eta = _warm(eta, start, Y)
+            return ym, self._newton(ym, eta, np.zeros_like(ym), np.full_like(ym, Y), lambda i, et: S), G(ym)
         c = self.c
         top = Y + S / c
         ym = top * _sig(xi)
@@ -277,38 +327,54 @@ class IdenticalPlates:
         s0 = S - c * (ym - Y)
         with np.errstate(divide="ignore", invalid="ignore"):
             first = np.clip(s0 * s0 / (2.0 * e.dG(ym) + 2.0 * c * s0), 0.0, emax)
-        start = np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first)
-        eta = self._newton(ym, start, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
-        return ym, eta, e.G(ym)
+        guess = _warm(np.where(ym < Y, np.clip(Y - ym, 0.0, emax), first), start, emax)
+        eta = self._newton(ym, guess, np.zeros_like(ym), emax, lambda i, et: S - c * (ym[i] + et - Y))
+        return ym, eta, G(ym)
 
     def _newton(self, ym, eta, lo, hi, charge):
         """Root ``eta`` in [lo, hi] of ``2 (G(ym + eta) - G(ym)) - s^2``, ``s = charge(i, eta)`` at the points ``i``."""
         e = self.e
         eta, lo, hi = np.array(eta, dtype=float), np.array(lo, dtype=float), np.array(hi, dtype=float)
-        act = np.arange(ym.size)
+        ds = 0.0 if self.p == 1.0 else -self.c
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # per point once: w e^{-z ym}, expm1(-z ym), G(ym), G'(ym); per iteration one phi(z eta) gives the
+            # increment G(ym + eta) - G(ym), G'(ym + eta) = -sum w z (e^{-z ym} expm1(-z eta) + expm1(-z ym))
+            # and G(ym + eta) (three passes over the ions before)
+            wz = e.w * e.z
+            m1 = np.expm1(-ym[:, None] * e.z)
+            X0 = m1 + 1.0
+            E0 = e.w * X0
+            G0 = e.G(ym)
+            dG0 = -(m1 @ wz)
+            # on the whole arrays, converged points frozen by the mask: at these sizes (a few hundred points)
+            # the cost is numpy's per-call overhead, which the subsets' indexing doubled
+            act = np.ones(ym.shape, dtype=bool)
+            every = slice(None)
             for _ in range(60):
-                ya, ea = ym[act], eta[act]
-                s = charge(act, ea)
-                f = 2.0 * e.increment(ya, ea) - s * s
-                ds = 0.0 if self.p == 1.0 else -self.c
-                fp = 2.0 * e.dG(ya + ea) - 2.0 * s * ds
-                la = np.where(f < 0, ea, lo[act])
-                ha = np.where(f > 0, ea, hi[act])
-                en = ea - f / fp
-                bad = ~np.isfinite(en) | (en < la) | (en > ha)
-                en = np.where(bad, 0.5 * (la + ha), en)
-                lo[act], hi[act] = la, ha
-                eta[act] = np.where(f == 0.0, ea, en)
-                size = 2.0 * e.G(ya + ea) + s * s
-                keep = (np.abs(en - ea) > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
-                act = act[keep]
-                if act.size == 0:
+                s = charge(every, eta)
+                ph, em1 = _phi_expm1(eta[:, None] * e.z)
+                inc = np.einsum("pk,pk->p", E0, ph) + eta * dG0
+                f = 2.0 * inc - s * s
+                fp = -2.0 * ((X0 * em1 + m1) @ wz) - 2.0 * s * ds
+                lo = np.where(act & (f < 0), eta, lo)
+                hi = np.where(act & (f > 0), eta, hi)
+                en = eta - f / fp
+                bad = ~np.isfinite(en) | (en < lo) | (en > hi)
+                en = np.where(bad, 0.5 * (lo + hi), en)
+                size = 2.0 * (G0 + inc) + s * s
+                step = np.abs(en - eta)
+                # a Newton step (not a bisection) below 1e-9 of eta leaves an error ~ its square: the step's
+                # result is taken without evaluating it (the loop ran one more pass to see a 4e-16 step)
+                keep = (act & (step > 4e-16 * np.abs(en)) & (np.abs(f) > 4e-16 * size) & (f != 0.0)
+                        & (bad | (step > 1e-9 * np.abs(en))))
+                eta = np.where(act & (f != 0.0), en, eta)
+                act = keep
+                if not act.any():
                     break
         return eta
 
     def lngap(self, xi):
-        ym, eta, _ = self.state(xi)
+        ym, eta, _ = self.state(xi, pressure=False)
         with np.errstate(divide="ignore"):
             return np.log(2.0 * half_gap(self.e, ym, eta))
 
@@ -318,19 +384,47 @@ class IdenticalPlates:
         if self.yinf == 0.0:
             return np.zeros_like(d), np.zeros_like(d)
         if self._samples is None:
-            F = self.lngap(self._GRID)
-            F = np.where(np.isfinite(F), F, np.where(self._GRID < 0, np.inf, -np.inf))
+            ym, eta, _ = self.state(self._grid, pressure=False)
+            with np.errstate(divide="ignore"):
+                F = np.log(2.0 * half_gap(self.e, ym, eta))
+            self._etas = eta
+            # an undefined sample (nan) is taken as the end of the grid it lies at; an infinite one keeps its
+            # sign: ln(2 half gap) = -inf where eta underflows to 0 near constant charge (p -> 1, whose
+            # zero-charge state is far out) -- made +inf, it broke the monotone samples the roots bracket on
+            F = np.where(np.isnan(F), np.where(self._grid < -self._shift, np.inf, -np.inf), F)
             self._samples = F
-        grid, F = self._GRID, self._samples
+        grid, F = self._grid, self._samples
         target = np.log(d)
         k = np.clip(np.searchsorted(-F, -target) - 1, 0, grid.size - 2)
-        xi = _invert(self.lngap, grid, F, k, target)
-        P = self.state(xi)[2]
+        # each root's states start their inner Newton from the last iterate's eta (xi moves less every step:
+        # 2-3 inner iterations instead of ~10 from the closed-form start)
+        # the first from the samples' eta, interpolated linearly in ln d between the two that bracket the root
+        # (where both are finite; else the closed-form start)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = (target - F[k]) / (F[k + 1] - F[k])
+            last = self._etas[k] + t * (self._etas[k + 1] - self._etas[k])
+        last = np.where(np.isfinite(last) & (t >= 0) & (t <= 1), last, np.nan)
+
+        def lngap(x, idx):
+            ym, eta, _ = self.state(x, start=last[idx], pressure=False)
+            last[idx] = eta
+            with np.errstate(divide="ignore"):
+                return np.log(2.0 * half_gap(self.e, ym, eta))
+        xi = _invert(lngap, grid, F, k, target)
+        P = self.e.G(self.midplane(xi))
         return P, 1e-14 * np.abs(P)
 
 
+def _warm(guess, start, upper):
+    """``guess``, or ``start`` (clipped to [0, upper]) where that is given and finite."""
+    if start is None:
+        return guess
+    return np.where(np.isfinite(start), np.clip(start, 0.0, upper), guess)
+
+
 def _invert(fun, grid, F, k, target, maxit=30):
-    """``x`` with ``fun(x) = target`` (arrays), ``fun`` decreasing, sampled as ``F`` on ``grid``; the target
+    """``x`` with ``fun(x) = target`` (arrays), ``fun`` decreasing (called as ``fun(x[idx], idx)``: the points'
+    indices let it warm-start), sampled as ``F`` on ``grid``; the target
     bracketed by samples ``k``, ``k + 1``. Start: cubic Lagrange interpolation of x(F) on the samples
     ``k - 1 .. k + 2`` (a Newton step with its slope second), then secant steps, bisection when one leaves the
     bracket; only the points not yet done are evaluated."""
@@ -359,7 +453,7 @@ def _invert(fun, grid, F, k, target, maxit=30):
     act = np.arange(k.size)
     for it in range(maxit):
         xa = x[act]
-        fa = fun(xa) - target[act]
+        fa = fun(xa, act) - target[act]
         l, h = lo[act], hi[act]
         # the bracket (fun decreasing: f > 0 left of the root)
         left = fa > 0
