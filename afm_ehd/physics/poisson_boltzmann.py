@@ -32,6 +32,7 @@ import numpy as np
 
 from . import _checks
 from . import _pb_numerics as _pb
+from ._pb_law_base import TABLE_TOLERANCE, TabulatedPBLaw, _pair, _regulation
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
 from .surface_law import SurfaceForceLaw
@@ -39,34 +40,9 @@ from .units import warn_if_implausible
 
 __all__ = ["PoissonBoltzmann", "TABLE_TOLERANCE"]
 
-#: Relative accuracy asked of the tabulated pressure and energy.
-TABLE_TOLERANCE = 1e-10
-#: Smallest tabulated gap [Debye lengths]; below it each gap is solved directly.
-_D_LO = 1e-4
-
-
-def _pair(name, value, check):
-    """``value`` as a (probe, wall) pair of checked floats; a single value means both."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value.item()
-    if isinstance(value, (tuple, list, np.ndarray)):
-        if len(value) != 2:
-            raise ValueError(f"{name} must be one value or a (probe, wall) pair, got {_checks.shown(value)}")
-        return (check(f"{name}[0] (probe)", value[0]), check(f"{name}[1] (wall)", value[1]))
-    v = check(name, value)
-    return (v, v)
-
-
-def _regulation(name, value):
-    v = _checks.real_number(name, value)
-    if not 0.0 <= v <= 1.0:
-        raise ValueError(f"{name} must lie in [0, 1] (0 = constant potential, 1 = constant charge), got "
-                         f"{_checks.shown(v)}")
-    return v
-
 
 @dataclass(frozen=True)
-class PoissonBoltzmann(SurfaceForceLaw):
+class PoissonBoltzmann(TabulatedPBLaw, SurfaceForceLaw):
     """Nonlinear Poisson-Boltzmann double-layer pressure of two plates in a z:z electrolyte.
 
     Each surface is given by the potential it has alone in the electrolyte
@@ -116,8 +92,6 @@ class PoissonBoltzmann(SurfaceForceLaw):
     temperature: float = ROOM_TEMPERATURE
     relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "poisson_boltzmann"
-    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "energy_per_area",
-                                                        "derjaguin_force"})
     _given: tuple = field(init=False, repr=False, compare=False, default=("potential", "concentration"))
 
     def __post_init__(self):
@@ -216,11 +190,6 @@ class PoissonBoltzmann(SurfaceForceLaw):
         """Weak-overlap prefactor ``64 c0 k_B T tanh tanh`` [Pa] (the far-field amplitude)."""
         return self._scale * 32.0 * math.tanh(0.25 * self._y[0]) * math.tanh(0.25 * self._y[1])
 
-    @property
-    def accuracy(self) -> float:
-        """Estimated relative error of the tabulated pressure (largest panel estimate)."""
-        return self._get_table().error
-
     def reusing(self, previous: "PoissonBoltzmann") -> "PoissonBoltzmann":
         """This law, sharing what ``previous`` solved if the two pose the same reduced problem; returns ``self``.
 
@@ -269,83 +238,6 @@ class PoissonBoltzmann(SurfaceForceLaw):
                 f"{self._y[0]:.4g}, {self._y[1]:.4g}) and regulation = {_checks.shown(self.regulation)}: the "
                 f"boundary-value problem between the two different surfaces could not be solved ({exc}); it is "
                 "resolved for reduced potentials up to ~12 of opposite sign at gaps above 1e-4 Debye lengths") from exc
-
-    def _get_table(self, d=None):
-        table = self._table
-        if table is None:  # panels wholly below the smallest gap asked for now wait until one is asked for
-            need = float(np.min(d)) if d is not None and np.size(d) else None
-            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE,
-                                      d_need=need)
-            object.__setattr__(self, "_table", table)
-        return table
-
-    def reduced_pressure(self, d):
-        """Reduced pressure ``Pi / (2 c0 k_B T)`` at reduced gaps ``d = h / lambda_D`` (array, > 0)."""
-        d = np.asarray(d, dtype=float)
-        out = np.empty_like(d)
-        small = d < _D_LO
-        if np.any(small):
-            out[small] = self._solve(d[small])[0]
-        if not np.all(small):
-            out[~small] = self._get_table(d[~small]).pressure(d[~small])
-        return out
-
-    def _reduced_dpressure(self, d):
-        out = np.empty_like(d)
-        small = d < _D_LO
-        if np.any(small):  # direct solves: central difference, relative step 1e-4 (error ~1e-8)
-            ds = d[small]
-            out[small] = (self._solve(ds * (1 + 1e-4))[0] - self._solve(ds * (1 - 1e-4))[0]) / (2e-4 * ds)
-        if not np.all(small):
-            out[~small] = self._get_table(d[~small]).dpressure(d[~small])
-        return out
-
-    def _reduced_energy(self, d):
-        out = np.empty_like(d)
-        small = d < _D_LO
-        table = self._get_table(d)
-        if np.any(small):  # W(d) = W(d_lo) + int_d^d_lo P: Gauss-Legendre in ln d on direct solves
-            ds = d[small]
-            x, wts = np.polynomial.legendre.leggauss(40)
-            a, b = np.log(ds), math.log(_D_LO)
-            u = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * x[None, :]
-            P = self._solve(np.exp(u).ravel())[0].reshape(u.shape)
-            out[small] = table.energy(np.array([_D_LO]))[0] + 0.5 * (b - a) * np.sum(wts * P * np.exp(u), axis=1)
-        if not np.all(small):
-            out[~small] = table.energy(d[~small])
-        return out
-
-    # -- the law protocol ----------------------------------------------------------------------------------
-    def pressure(self, h):
-        """Disjoining pressure [Pa] at gap ``h`` [m] (> 0), positive repulsive."""
-        return self.pressure_unchecked(_checks.gap(h))
-
-    def dpressure_dgap(self, h):
-        """Derivative of the pressure with respect to the gap [Pa/m]."""
-        return self.dpressure_dgap_unchecked(_checks.gap(h))
-
-    def energy_per_area(self, h):
-        """Plate-plate interaction free energy per area ``W(h) = int_h^inf Pi dh'`` [J/m^2]."""
-        return self.energy_per_area_unchecked(_checks.gap(h))
-
-    def derjaguin_force(self, gap, radius):
-        """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0) at apex gap ``gap`` [m]: ``2 pi R W(gap)``."""
-        return self.derjaguin_force_unchecked(_checks.gap(gap), _checks.positive("radius", radius, "m"))
-
-    def pressure_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale * self.reduced_pressure(h / self.debye_length)
-
-    def dpressure_dgap_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale / self.debye_length * self._reduced_dpressure(h / self.debye_length)
-
-    def energy_per_area_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale * self.debye_length * self._reduced_energy(h / self.debye_length)
-
-    def derjaguin_force_unchecked(self, gap, radius):
-        return 2.0 * math.pi * radius * self.energy_per_area_unchecked(gap)
 
     def to_dict(self) -> dict:
         charge, screening = self._given

@@ -32,14 +32,12 @@ from . import _pb_asymmetric as _pba
 from . import _pb_numerics as _pb
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
-from .poisson_boltzmann import TABLE_TOLERANCE, _pair, _regulation
+from ._pb_law_base import TabulatedPBLaw, _pair, _regulation
 from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 
 __all__ = ["PoissonBoltzmannElectrolyte"]
 
-#: Smallest tabulated gap [Debye lengths]; below it each gap is solved directly.
-_D_LO = 1e-4
 #: Electroneutrality asked of the ions: |sum z c| <= this times sum |z| c.
 _NEUTRAL = 1e-9
 
@@ -85,7 +83,7 @@ class _ZZ:
 
 
 @dataclass(frozen=True)
-class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
+class PoissonBoltzmannElectrolyte(TabulatedPBLaw, SurfaceForceLaw):
     """Nonlinear Poisson-Boltzmann double-layer pressure of two plates in any electrolyte (mixture of ions).
 
     As :class:`~afm_ehd.physics.poisson_boltzmann.PoissonBoltzmann`, for ions
@@ -131,8 +129,6 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
     temperature: float = ROOM_TEMPERATURE
     relative_permittivity: float = WATER_PERMITTIVITY
     name: ClassVar[str] = "poisson_boltzmann_electrolyte"
-    unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "energy_per_area",
-                                                        "derjaguin_force"})
     _given: str = field(init=False, repr=False, compare=False, default="potential")
 
     @classmethod
@@ -286,11 +282,6 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
         return self._scale * 2.0 * self._Y[0] * self._Y[1]
 
     @property
-    def accuracy(self) -> float:
-        """Estimated relative error of the tabulated pressure (largest panel estimate)."""
-        return self._get_table().error
-
-    @property
     def reduced_problem(self) -> tuple:
         """What the reduced pressure and energy depend on: the ions' weights ``n_i / sum z_j^2 n_j`` with their
         valences, the reduced potentials and the regulation parameters (not the concentrations' common scale,
@@ -339,87 +330,13 @@ class PoissonBoltzmannElectrolyte(SurfaceForceLaw):
                 f"{self._y[0]:.4g}, {self._y[1]:.4g}) and regulation = {_checks.shown(self.regulation)}: the "
                 f"boundary-value problem between the two different surfaces could not be solved ({exc})") from exc
 
-    def _get_table(self, d=None):
-        table = self._table
-        if table is None:
-            need = float(np.min(d)) if d is not None and np.size(d) else None
-            Y1, Y2 = self._Y
-            ratio = 2.0 if Y1 == 0.0 or Y2 == 0.0 else abs(Y1 / Y2) + abs(Y2 / Y1)
-            # an asymmetric salt's next far-field term is resonant, ~ m3 Y d e^-d relative (m3 = sum w z^3):
-            # taken at d ~ 30, where the tail starts
-            ratio += 30.0 * abs(float(np.sum(self._e.w * self._e.z ** 3))) * (abs(Y1) + abs(Y2))
-            table = _pb.PressureTable(self._solve, self._y[0], self._y[1], d_lo=_D_LO, tol=TABLE_TOLERANCE,
-                                      d_need=need, far=(2.0 * Y1 * Y2, ratio))
-            object.__setattr__(self, "_table", table)
-        return table
-
-    def reduced_pressure(self, d):
-        """Reduced pressure ``Pi / (k_B T sum z_i^2 n_i)`` at reduced gaps ``d = h / lambda_D`` (array, > 0)."""
-        d = np.asarray(d, dtype=float)
-        out = np.empty_like(d)
-        small = d < _D_LO
-        if np.any(small):
-            out[small] = self._solve(d[small])[0]
-        if not np.all(small):
-            out[~small] = self._get_table(d[~small]).pressure(d[~small])
-        return out
-
-    def _reduced_dpressure(self, d):
-        out = np.empty_like(d)
-        small = d < _D_LO
-        if np.any(small):
-            ds = d[small]
-            out[small] = (self._solve(ds * (1 + 1e-4))[0] - self._solve(ds * (1 - 1e-4))[0]) / (2e-4 * ds)
-        if not np.all(small):
-            out[~small] = self._get_table(d[~small]).dpressure(d[~small])
-        return out
-
-    def _reduced_energy(self, d):
-        out = np.empty_like(d)
-        small = d < _D_LO
-        table = self._get_table(d)
-        if np.any(small):
-            ds = d[small]
-            x, wts = np.polynomial.legendre.leggauss(40)
-            a, b = np.log(ds), math.log(_D_LO)
-            u = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * x[None, :]
-            P = self._solve(np.exp(u).ravel())[0].reshape(u.shape)
-            out[small] = table.energy(np.array([_D_LO]))[0] + 0.5 * (b - a) * np.sum(wts * P * np.exp(u), axis=1)
-        if not np.all(small):
-            out[~small] = table.energy(d[~small])
-        return out
-
-    # -- the law protocol ----------------------------------------------------------------------------------
-    def pressure(self, h):
-        """Disjoining pressure [Pa] at gap ``h`` [m] (> 0), positive repulsive."""
-        return self.pressure_unchecked(_checks.gap(h))
-
-    def dpressure_dgap(self, h):
-        """Derivative of the pressure with respect to the gap [Pa/m]."""
-        return self.dpressure_dgap_unchecked(_checks.gap(h))
-
-    def energy_per_area(self, h):
-        """Plate-plate interaction free energy per area ``W(h) = int_h^inf Pi dh'`` [J/m^2]."""
-        return self.energy_per_area_unchecked(_checks.gap(h))
-
-    def derjaguin_force(self, gap, radius):
-        """Force [N] on a rigid paraboloid of radius ``radius`` [m] (> 0) at apex gap ``gap`` [m]: ``2 pi R W(gap)``."""
-        return self.derjaguin_force_unchecked(_checks.gap(gap), _checks.positive("radius", radius, "m"))
-
-    def pressure_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale * self.reduced_pressure(h / self._lam)
-
-    def dpressure_dgap_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale / self._lam * self._reduced_dpressure(h / self._lam)
-
-    def energy_per_area_unchecked(self, h):
-        h = np.asarray(h, dtype=float)
-        return self._scale * self._lam * self._reduced_energy(h / self._lam)
-
-    def derjaguin_force_unchecked(self, gap, radius):
-        return 2.0 * math.pi * radius * self.energy_per_area_unchecked(gap)
+    def _table_far(self):
+        Y1, Y2 = self._Y
+        ratio = 2.0 if Y1 == 0.0 or Y2 == 0.0 else abs(Y1 / Y2) + abs(Y2 / Y1)
+        # an asymmetric salt's next far-field term is resonant, ~ m3 Y d e^-d relative (m3 = sum w z^3):
+        # taken at d ~ 30, where the tail starts
+        ratio += 30.0 * abs(float(np.sum(self._e.w * self._e.z ** 3))) * (abs(Y1) + abs(Y2))
+        return (2.0 * Y1 * Y2, ratio)
 
     def to_dict(self) -> dict:
         charge = self._given
