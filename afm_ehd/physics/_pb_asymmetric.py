@@ -35,12 +35,13 @@ amplitude ``2 Y_eff,1 Y_eff,2`` of this electrolyte.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from scipy.special import expit
 
-from ._pb_numerics import _batched_solve, _cheb
+from ._pb_numerics import _chebyshev_tail, collocated_pressure, newton_profile
 
 __all__ = ["Electrolyte", "IdenticalPlates", "collocation_pressure", "DifferentPlates"]
 
@@ -485,53 +486,9 @@ def _line(e, yinf, p):
     return p, (1.0 - p) * g, p * sinf + (1.0 - p) * g * yinf
 
 
-_COLLOCATION_RTOL = 1e-6
-_ABS_FLOOR = 1e-18
-_HOMOTOPY_START, _HOMOTOPY_STEP, _HOMOTOPY_MIN_STEP = 0.1, 0.1, 1e-3
-
-
 def collocation_pressure(e, d, surface1, surface2):
     """Reduced pressure and error estimate between surfaces ``(yinf, p)`` at gaps ``d`` (Chebyshev collocation)."""
-    d = np.atleast_1d(np.asarray(d, dtype=float))
-    P = np.empty_like(d)
-    err = np.empty_like(d)
-    groups = [(d < 0.05, 16), ((d >= 0.05) & (d < 1.0), 24), ((d >= 1.0) & (d < 8.0), 40), (d >= 8.0, 56)]
-    for mask, deg in groups:
-        if np.any(mask):
-            P[mask], err[mask] = _solve_group(e, d[mask], surface1, surface2, deg)
-    redo = err > _COLLOCATION_RTOL * np.abs(P) + _ABS_FLOOR
-    if np.any(redo):
-        P[redo], err[redo] = _solve_group(e, d[redo], surface1, surface2, 96)
-    if not np.all(np.isfinite(err)):
-        bad = d[~np.isfinite(err)]
-        raise ArithmeticError(
-            f"Poisson-Boltzmann collocation did not converge for surfaces (y, p) = {tuple(surface1)}, "
-            f"{tuple(surface2)} at reduced gaps {bad[:3]} (Debye lengths), even by continuation in the potentials")
-    return P, err
-
-
-def _solve_group(e, d, surface1, surface2, n):
-    P, err, _, ok = _collocate(e, d, surface1, surface2, n)
-    for g in np.flatnonzero(~ok):
-        dg = d[g:g + 1]
-
-        def at(lam, w0=None):
-            return _collocate(e, dg, (lam * surface1[0], surface1[1]), (lam * surface2[0], surface2[1]), n, w0=w0)
-        lam, step = _HOMOTOPY_START, _HOMOTOPY_STEP
-        Pg, eg, w, okg = at(lam)
-        while okg[0] and lam < 1.0:
-            trial = min(1.0, lam + step)
-            Pt, et, wt, okt = at(trial, w)
-            if okt[0]:
-                lam, Pg, eg, w = trial, Pt, et, wt
-                step *= 1.5
-            else:
-                step *= 0.5
-                if step < _HOMOTOPY_MIN_STEP:
-                    break
-        converged = okg[0] and lam == 1.0
-        P[g], err[g] = Pg[0], (eg[0] if converged else np.inf)
-    return P, err
+    return collocated_pressure(d, surface1, surface2, functools.partial(_collocate, e))
 
 
 def _collocate(e, d, surface1, surface2, n, maxit=100, w0=None):
@@ -539,60 +496,22 @@ def _collocate(e, d, surface1, surface2, n, maxit=100, w0=None):
     # in Y = q y the equation is Y'' = q G'(Y / q) =: F(Y) (sinh Y for a z:z salt with q = z); with
     # Y = 4 atanh w: w'' (1 - w^2) + 2 w w'^2 = (1 - w^2)^2 F / 4
     q = e.zmax
-    x01, D1, D2 = _cheb(n)
     G = d.size
     (y1, p1), (y2, p2) = surface1, surface2
     lines = []
     for y, p in ((y1, p1), (y2, p2)):
         a, b, r = _line(e, y, p)
         lines.append((a, b, q * r))   # a s_Y + b Y = q r with s_Y = q s
-    x = d[:, None] * x01[None, :]
-    g1, g2 = math.tanh(0.25 * q * y1), math.tanh(0.25 * q * y2)
-    if w0 is None:
-        w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))
-    else:
-        w = np.array(w0, dtype=float)
-    inv = 1.0 / d[:, None, None]
-    D1g = D1[None] * inv
-    D2g = D2[None] * inv * inv
-    idx = np.arange(n + 1)
-    J = np.empty((G, n + 1, n + 1))
-    res = np.empty((G, n + 1))
-    final = False
-    last = np.full(G, np.inf)
-    with np.errstate(all="ignore"):
-        for _ in range(maxit):
-            wc = w - w[:, :1]
-            w1 = np.einsum("gij,gj->gi", D1g, wc)
-            w2 = np.einsum("gij,gj->gi", D2g, wc)
-            om = 1.0 - w * w
-            Y = 4.0 * np.arctanh(w)
-            F = q * e.dG(Y / q)
-            Fp = e.d2G(Y / q)
-            res[:] = w2 * om + 2.0 * w * w1 * w1 - 0.25 * om * om * F
-            J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
-            # d/dw of -(1 - w^2)^2 F(Y) / 4 with dY/dw = 4 / (1 - w^2)
-            J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - om * Fp + w * om * F
-            for row, (a, b, r), sign in ((0, lines[0], -1.0), (n, lines[1], 1.0)):
-                wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
-                res[:, row] = sign * a * 4.0 * w1r / omr + b * 4.0 * np.arctanh(wr) - r
-                J[:, row, :] = (sign * a * 4.0 / omr)[:, None] * D1g[:, row, :]
-                J[:, row, row] += sign * a * 8.0 * w1r * wr / omr ** 2 + 4.0 * b / omr
-            step = _batched_solve(J, -res)
-            room = (1.0 - np.sign(step) * w) / np.maximum(np.abs(step), 1e-300)
-            factor = np.minimum(1.0, np.minimum(0.9 * np.min(room, axis=1),
-                                                0.5 / np.maximum(np.max(np.abs(step), axis=1), 1e-300)))
-            w = w + factor[:, None] * step
-            last = np.max(np.abs(step), axis=1)
-            failed = ~np.isfinite(last)
-            if np.all(failed):
-                break
-            biggest = float(np.max(last[~failed]))
-            if final:
-                break
-            final = biggest < 1e-7
-    w1 = np.einsum("gij,gj->gi", D1g, w - w[:, :1])
-    om = 1.0 - w * w
+
+    def equation(w, w1, w2, om):
+        Y = 4.0 * np.arctanh(w)
+        F = q * e.dG(Y / q)
+        Fp = e.d2G(Y / q)
+        # d/dw of -(1 - w^2)^2 F(Y) / 4 with dY/dw = 4 / (1 - w^2)
+        return (w2 * om + 2.0 * w * w1 * w1 - 0.25 * om * om * F,
+                -2.0 * w * w2 + 2.0 * w1 * w1 - om * Fp + w * om * F)
+    w, w1, om, last = newton_profile(d, n, (math.tanh(0.25 * q * y1), math.tanh(0.25 * q * y2)), lines, equation,
+                                     maxit, w0)
     with np.errstate(all="ignore"):
         y = 4.0 * np.arctanh(w) / q
         v = 4.0 * w1 / om / q               # y'
@@ -601,8 +520,7 @@ def _collocate(e, d, surface1, surface2, n, maxit=100, w0=None):
         Pn = Gy - 0.5 * v * v
     k = np.argmin(np.where(np.isfinite(size), size, np.inf), axis=1)
     rows = np.arange(G)
-    coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
-    tail = np.max(coef, axis=1)
+    tail = _chebyshev_tail(w, n)
     wk, w1k, omk = w[rows, k], w1[rows, k], om[rows, k]
     with np.errstate(all="ignore"):
         # the z:z estimate (reduced by 2 c0 kT, potentials q y) in these units: / q^2, and the growth of G

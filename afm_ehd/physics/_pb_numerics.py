@@ -227,6 +227,19 @@ def collocation_pressure(d, surface1, surface2, n=None, maxit=100):
     (P, error) : arrays
         Pressure and the spread of the first integral over the nodes (an estimate of P's absolute error).
     """
+    def collocate(dg, s1, s2, deg, w0=None):
+        return _collocate(dg, s1, s2, deg, maxit, w0=w0)
+    return collocated_pressure(d, surface1, surface2, collocate, n)
+
+
+def collocated_pressure(d, surface1, surface2, collocate, n=None):
+    """:func:`collocation_pressure` with the one-grid solve ``collocate(d, surface1, surface2, n, w0=None) ->
+    (P, error, w, converged)`` of an electrolyte (this z:z one's or :mod:`._pb_asymmetric`'s).
+
+    Gaps are grouped by size, each group on its Chebyshev degree (``n`` for all if given); gaps where Newton
+    fails are continued in the potentials; with ``n`` None, gaps left badly unresolved are redone on a finer
+    grid once. Raises ArithmeticError where no solution is found.
+    """
     d = np.atleast_1d(np.asarray(d, dtype=float))
     P = np.empty_like(d)
     err = np.empty_like(d)
@@ -236,13 +249,13 @@ def collocation_pressure(d, surface1, surface2, n=None, maxit=100):
         groups = [(np.ones(d.shape, bool), n)]
     for mask, deg in groups:
         if np.any(mask):
-            P[mask], err[mask] = _solve_group(d[mask], surface1, surface2, deg, maxit)
+            P[mask], err[mask] = _solve_group(d[mask], surface1, surface2, deg, collocate)
     if n is None:
         # steep profiles (high potentials of opposite sign at small gaps): redo badly unresolved gaps once on a
         # finer grid (the estimate is pessimistic by orders of magnitude, so only gross failures are redone)
         redo = err > _COLLOCATION_RTOL * np.abs(P) + _ABS_FLOOR
         if np.any(redo):
-            P[redo], err[redo] = _solve_group(d[redo], surface1, surface2, 96, maxit)
+            P[redo], err[redo] = _solve_group(d[redo], surface1, surface2, 96, collocate)
     if not np.all(np.isfinite(err)):
         bad = d[~np.isfinite(err)]
         raise ArithmeticError(
@@ -256,21 +269,20 @@ def collocation_pressure(d, surface1, surface2, n=None, maxit=100):
 _HOMOTOPY_START, _HOMOTOPY_STEP, _HOMOTOPY_MIN_STEP = 0.1, 0.1, 1e-3
 
 
-def _solve_group(d, surface1, surface2, n, maxit):
-    """``_collocate`` from the superposition guess; gaps where Newton fails are continued in the potentials.
+def _solve_group(d, surface1, surface2, n, collocate):
+    """``collocate`` from the superposition guess; gaps where Newton fails are continued in the potentials.
 
     Newton from the superposition of the isolated profiles fails (|w| driven to 1) for high potentials of
     opposite sign at gaps of ~0.01-0.1 Debye lengths. There, gap by gap, the potentials are raised from 10 % of
     their values to their values, each Newton solve starting from the previous profile; the step grows by 1.5
     after a success and is halved after a failure. A gap still failing gets an infinite error estimate.
     """
-    P, err, _, ok = _collocate(d, surface1, surface2, n, maxit)
+    P, err, _, ok = collocate(d, surface1, surface2, n)
     for g in np.flatnonzero(~ok):
         dg = d[g:g + 1]
 
         def at(lam, w0=None):
-            return _collocate(dg, (lam * surface1[0], surface1[1]), (lam * surface2[0], surface2[1]), n, maxit,
-                              w0=w0)
+            return collocate(dg, (lam * surface1[0], surface1[1]), (lam * surface2[0], surface2[1]), n, w0=w0)
         lam, step = _HOMOTOPY_START, _HOMOTOPY_STEP
         Pg, eg, w, okg = at(lam)
         while okg[0] and lam < 1.0:
@@ -288,17 +300,18 @@ def _solve_group(d, surface1, surface2, n, maxit):
     return P, err
 
 
-def _collocate(d, surface1, surface2, n, maxit, w0=None):
-    """Newton solve on an ``n``-degree grid per gap: (P, error estimate, profile w, converged mask)."""
-    # unknown w = tanh(y/4): the isolated Gouy-Chapman profile is w = gamma e^-x, so w is smooth where y has
-    # boundary layers (high potentials); y'' = sinh y becomes w''(1 - w^2) + 2 w w'^2 = w (1 + w^2)
+def newton_profile(d, n, gammas, lines, equation, maxit, w0=None):
+    """Newton solve of the collocated profile ``w = tanh(Y / 4)`` per gap on an ``n``-degree grid.
+
+    ``gammas``: ``tanh(Y_inf / 4)`` of the two surfaces (the initial guess is the superposition of the isolated
+    profiles, unless ``w0``); ``lines``: ``(a, b, r)`` of each surface's condition ``a s + b Y = r`` (``s`` the
+    charge in the units of ``Y``); ``equation(w, w1, w2, om)``: the interior residual and the diagonal of its
+    Jacobian (``om = 1 - w^2``). Returns ``(w, w', om, last Newton step per gap)``.
+    """
     x01, D1, D2 = _cheb(n)
     G = d.size
-    (y1, p1), (y2, p2) = surface1, surface2
-    a1, b1, r1 = _bc_coefficients(y1, p1)
-    a2, b2, r2 = _bc_coefficients(y2, p2)
     x = d[:, None] * x01[None, :]
-    g1, g2 = math.tanh(0.25 * y1), math.tanh(0.25 * y2)
+    g1, g2 = gammas
     if w0 is None:
         w = np.tanh(np.arctanh(g1 * np.exp(-x)) + np.arctanh(g2 * np.exp(-(d[:, None] - x))))  # superposition in y
     else:
@@ -311,6 +324,7 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
     res = np.empty((G, n + 1))
     final = False
     last = np.full(G, np.inf)
+    (a1, b1, r1), (a2, b2, r2) = lines
     # a failing gap (|w| driven to 1) divides by zero; it is flagged below (ok), so its warnings are noise
     with np.errstate(all="ignore"):
         for _ in range(maxit):
@@ -320,9 +334,9 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
             w1 = np.einsum("gij,gj->gi", D1g, wc)
             w2 = np.einsum("gij,gj->gi", D2g, wc)
             om = 1.0 - w * w
-            res[:] = w2 * om + 2.0 * w * w1 * w1 - w * (1.0 + w * w)
+            res[:], diagonal = equation(w, w1, w2, om)
             J[:] = om[:, :, None] * D2g + (4.0 * w * w1)[:, :, None] * D1g
-            J[:, idx, idx] += -2.0 * w * w2 + 2.0 * w1 * w1 - 1.0 - 3.0 * w * w
+            J[:, idx, idx] += diagonal
             # surfaces: a s + b y = r with y = 4 atanh w; s1 = -y'(0) = -4 w'(0) / (1 - w0^2), s2 = +y'(d)
             for row, a, b, r, sign in ((0, a1, b1, r1, -1.0), (n, a2, b2, r2, 1.0)):
                 wr, w1r, omr = w[:, row], w1[:, row], om[:, row]
@@ -348,14 +362,35 @@ def _collocate(d, surface1, surface2, n, maxit, w0=None):
             final = biggest < 1e-7
     w1 = np.einsum("gij,gj->gi", D1g, w - w[:, :1])
     om = 1.0 - w * w
+    return w, w1, om, last
+
+
+def _chebyshev_tail(w, n):
+    """Largest of the last Chebyshev coefficients of each profile ``w`` (its truncation error)."""
+    coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
+    return np.max(coef, axis=1)
+
+
+def _zz_equation(w, w1, w2, om):
+    """Interior residual and Jacobian diagonal of ``y'' = sinh y`` in ``w``: ``w''(1 - w^2) + 2 w w'^2 = w (1 + w^2)``."""
+    return w2 * om + 2.0 * w * w1 * w1 - w * (1.0 + w * w), -2.0 * w * w2 + 2.0 * w1 * w1 - 1.0 - 3.0 * w * w
+
+
+def _collocate(d, surface1, surface2, n, maxit, w0=None):
+    """Newton solve on an ``n``-degree grid per gap: (P, error estimate, profile w, converged mask)."""
+    # unknown w = tanh(y/4): the isolated Gouy-Chapman profile is w = gamma e^-x, so w is smooth where y has
+    # boundary layers (high potentials); y'' = sinh y becomes w''(1 - w^2) + 2 w w'^2 = w (1 + w^2)
+    G = d.size
+    (y1, p1), (y2, p2) = surface1, surface2
+    w, w1, om, last = newton_profile(d, n, (math.tanh(0.25 * y1), math.tanh(0.25 * y2)),
+                                     (_bc_coefficients(y1, p1), _bc_coefficients(y2, p2)), _zz_equation, maxit, w0)
     with np.errstate(all="ignore"):  # failed gaps (|w| = 1 or NaN) are flagged in ok below
         Pn = 8.0 * (w - w1) * (w + w1) / (om * om)  # C - 1 = 2 sinh^2(y/2) - y'^2/2 at every node
         size = (w * w + w1 * w1) / (om * om)
     k = np.argmin(size, axis=1)
     rows = np.arange(G)
     # error estimate: the last two Chebyshev coefficients of w (its truncation error) propagated into P
-    coef = np.abs(np.fft.rfft(np.concatenate([w, w[:, -2:0:-1]], axis=1), axis=1).real[:, -3:]) / n
-    tail = np.max(coef, axis=1)
+    tail = _chebyshev_tail(w, n)
     wk, w1k, omk = w[rows, k], w1[rows, k], om[rows, k]
     with np.errstate(all="ignore"):
         err = 16.0 * tail * (np.abs(wk) + np.abs(w1k) + tail) / omk**2 * (1.0 + n * n)
