@@ -22,6 +22,7 @@ import numpy as np
 from . import _checks
 from . import _pb_numerics as _pb
 from .surface_law import SurfaceForceLaw
+from .units import warn_if_implausible
 
 #: Relative accuracy asked of the tabulated pressure and energy.
 TABLE_TOLERANCE = 1e-10
@@ -57,6 +58,43 @@ class TabulatedPBLaw(SurfaceForceLaw):
 
     unchecked_methods: ClassVar[frozenset] = frozenset({"pressure", "dpressure_dgap", "energy_per_area",
                                                         "derjaguin_force"})
+
+    # -- construction -------------------------------------------------------------------------------------
+    def _check_surroundings(self, law):
+        """Temperature, permittivity and regulation checked and stored; exactly one of potential or surface_charge.
+
+        ``law``: the class name the messages give. Returns ``(T, eps_r)``.
+        """
+        T = _checks.positive("temperature", self.temperature, "K")
+        warn_if_implausible(law, "temperature", T)
+        eps = _checks.positive("relative_permittivity", self.relative_permittivity)
+        object.__setattr__(self, "temperature", T)
+        object.__setattr__(self, "relative_permittivity", eps)
+        object.__setattr__(self, "regulation", _pair("regulation", self.regulation, _regulation))
+        if (self.potential is None) == (self.surface_charge is None):
+            raise ValueError(f"{law} needs exactly one of potential [V] or surface_charge [C/m^2], got "
+                             f"potential={_checks.shown(self.potential)}, "
+                             f"surface_charge={_checks.shown(self.surface_charge)}")
+        return T, eps
+
+    def _isolated_surfaces(self, law, charge, kT, charge_unit, reduced_of_charge):
+        """The surfaces' isolated states from whichever of potential or surface_charge was given.
+
+        ``charge``: the elementary charge times the valence the reduced potentials count (``y = charge psi /
+        kT``); ``reduced_of_charge(s)``: ``y`` of a reduced charge ``s = sigma / charge_unit``. A given charge is
+        stored checked. Returns ``(potentials [V], y, which was given)``.
+        """
+        if self.potential is not None:
+            pot = _pair("potential", self.potential, _checks.real_number)
+            for v in sorted(set(pot), key=pot.index):
+                warn_if_implausible(law, "potential", v)
+            return pot, tuple(charge * v / kT for v in pot), "potential"
+        sig = _pair("surface_charge", self.surface_charge, _checks.real_number)
+        for v in sorted(set(sig), key=sig.index):
+            warn_if_implausible(law, "surface_charge", v)
+        y = tuple(reduced_of_charge(v / charge_unit) for v in sig)
+        object.__setattr__(self, "surface_charge", sig)
+        return tuple(v * kT / charge for v in y), y, "surface_charge"
 
     # -- what a law provides ------------------------------------------------------------------------------
     def _solve(self, d):  # pragma: no cover - every law defines it

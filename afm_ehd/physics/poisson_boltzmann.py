@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _checks
 from . import _pb_numerics as _pb
-from ._pb_law_base import TABLE_TOLERANCE, TabulatedPBLaw, _pair, _regulation
+from ._pb_law_base import TABLE_TOLERANCE, TabulatedPBLaw
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
 from .surface_law import SurfaceForceLaw
@@ -99,16 +99,7 @@ class PoissonBoltzmann(TabulatedPBLaw, SurfaceForceLaw):
         if isinstance(z, (bool, np.bool_)) or not isinstance(z, (int, np.integer)) or not 1 <= int(z) <= 4:
             raise ValueError(f"valence must be an integer 1 to 4 (the z of a z:z electrolyte), got {_checks.shown(z)}")
         object.__setattr__(self, "valence", int(z))
-        T = _checks.positive("temperature", self.temperature, "K")
-        warn_if_implausible("PoissonBoltzmann", "temperature", T)
-        eps = _checks.positive("relative_permittivity", self.relative_permittivity)
-        object.__setattr__(self, "temperature", T)
-        object.__setattr__(self, "relative_permittivity", eps)
-        object.__setattr__(self, "regulation", _pair("regulation", self.regulation, _regulation))
-        if (self.potential is None) == (self.surface_charge is None):
-            raise ValueError("PoissonBoltzmann needs exactly one of potential [V] or surface_charge [C/m^2], got "
-                             f"potential={_checks.shown(self.potential)}, "
-                             f"surface_charge={_checks.shown(self.surface_charge)}")
+        T, eps = self._check_surroundings("PoissonBoltzmann")
         if (self.concentration is None) == (self.debye_length is None):
             raise ValueError("PoissonBoltzmann needs exactly one of concentration [mol/L] or debye_length [m], got "
                              f"concentration={_checks.shown(self.concentration)}, "
@@ -136,20 +127,8 @@ class PoissonBoltzmann(TabulatedPBLaw, SurfaceForceLaw):
                              "between 1e-12 and 1e-2 m")
         # reduced units: y = z e psi / kT, s = z e lambda sigma / (eps kT)
         charge_unit = eps * VACUUM_PERMITTIVITY * kT / (ze * lam)  # sigma for s = 1 [C/m^2]
-        if self.potential is not None:
-            pot = _pair("potential", self.potential, _checks.real_number)
-            for v in sorted(set(pot), key=pot.index):
-                warn_if_implausible("PoissonBoltzmann", "potential", v)
-            y = tuple(ze * v / kT for v in pot)
-            given = "potential"
-        else:
-            sig = _pair("surface_charge", self.surface_charge, _checks.real_number)
-            for v in sorted(set(sig), key=sig.index):
-                warn_if_implausible("PoissonBoltzmann", "surface_charge", v)
-            y = tuple(2.0 * math.asinh(0.5 * v / charge_unit) for v in sig)
-            pot = tuple(v * kT / ze for v in y)
-            object.__setattr__(self, "surface_charge", sig)
-            given = "surface_charge"
+        pot, y, given = self._isolated_surfaces("PoissonBoltzmann", ze, kT, charge_unit,
+                                                lambda s: 2.0 * math.asinh(0.5 * s))
         if max(abs(v) for v in y) > 40.0:
             raise ValueError(f"{given} = {_checks.shown(getattr(self, given) if given == 'surface_charge' else pot)} "
                              f"gives a reduced potential z e psi / k_B T of {max(abs(v) for v in y):.4g}, beyond 40 "

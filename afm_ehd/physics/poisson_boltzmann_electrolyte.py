@@ -32,7 +32,7 @@ from . import _pb_asymmetric as _pba
 from . import _pb_numerics as _pb
 from .constants import (AVOGADRO, BOLTZMANN, ELEMENTARY_CHARGE, ROOM_TEMPERATURE, VACUUM_PERMITTIVITY,
                         WATER_PERMITTIVITY)
-from ._pb_law_base import TabulatedPBLaw, _pair, _regulation
+from ._pb_law_base import TabulatedPBLaw
 from .surface_law import SurfaceForceLaw
 from .units import warn_if_implausible
 
@@ -185,16 +185,7 @@ class PoissonBoltzmannElectrolyte(TabulatedPBLaw, SurfaceForceLaw):
             raise ValueError("PoissonBoltzmannElectrolyte needs ions: (valence, concentration [mol/L]) pairs")
         ions = _ions(self.ions)
         object.__setattr__(self, "ions", ions)
-        T = _checks.positive("temperature", self.temperature, "K")
-        warn_if_implausible("PoissonBoltzmannElectrolyte", "temperature", T)
-        eps = _checks.positive("relative_permittivity", self.relative_permittivity)
-        object.__setattr__(self, "temperature", T)
-        object.__setattr__(self, "relative_permittivity", eps)
-        object.__setattr__(self, "regulation", _pair("regulation", self.regulation, _regulation))
-        if (self.potential is None) == (self.surface_charge is None):
-            raise ValueError("PoissonBoltzmannElectrolyte needs exactly one of potential [V] or surface_charge "
-                             f"[C/m^2], got potential={_checks.shown(self.potential)}, "
-                             f"surface_charge={_checks.shown(self.surface_charge)}")
+        T, eps = self._check_surroundings("PoissonBoltzmannElectrolyte")
         kT = BOLTZMANN * T
         e0 = ELEMENTARY_CHARGE
         z = np.array([zi for zi, _ in ions], dtype=float)
@@ -206,20 +197,8 @@ class PoissonBoltzmannElectrolyte(TabulatedPBLaw, SurfaceForceLaw):
                              "what the law can represent (1e-12 to 1e-2 m)")
         electrolyte = _pba.Electrolyte(z, n)
         charge_unit = eps * VACUUM_PERMITTIVITY * kT / (e0 * lam)  # sigma for s = 1 [C/m^2]
-        if self.potential is not None:
-            pot = _pair("potential", self.potential, _checks.real_number)
-            for v in sorted(set(pot), key=pot.index):
-                warn_if_implausible("PoissonBoltzmannElectrolyte", "potential", v)
-            y = tuple(e0 * v / kT for v in pot)
-            given = "potential"
-        else:
-            sig = _pair("surface_charge", self.surface_charge, _checks.real_number)
-            for v in sorted(set(sig), key=sig.index):
-                warn_if_implausible("PoissonBoltzmannElectrolyte", "surface_charge", v)
-            y = tuple(electrolyte.potential(v / charge_unit) for v in sig)
-            pot = tuple(v * kT / e0 for v in y)
-            object.__setattr__(self, "surface_charge", sig)
-            given = "surface_charge"
+        pot, y, given = self._isolated_surfaces("PoissonBoltzmannElectrolyte", e0, kT, charge_unit,
+                                                electrolyte.potential)
         zmax = electrolyte.zmax
         worst = max(abs(v) for v in y) * zmax
         if worst > 40.0:
