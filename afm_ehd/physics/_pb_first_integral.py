@@ -33,7 +33,7 @@ __all__ = ["FirstIntegral", "first_integral_pressure"]
 _YMAX = 100.0
 #: log|t| of the grid on surface 1's line: t ~ e^-40 is a gap of ~40 Debye lengths, e^17 far below 1e-6.
 _XI = np.arange(-40.0, 17.0 + 0.25, 0.5)
-_TAB_XI = np.arange(-40.0, 17.0 + 0.025, 0.05)
+_TAB_XI = np.arange(-40.0, 17.0 + 0.1, 0.2)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 #: Largest relative error of P accepted (the gap's residual times dP/d ln d). The root is refined until P is
 #: settled to 2e-14 or rounding stops it: the gap's floor is ~1e-16 |y| / |y_B - y_A| at the smallest gaps
@@ -105,11 +105,12 @@ class _Line:
         return self.a * np.sinh(y) + self.b * s
 
     def _excess_slope(self, t):
-        """P, dP/dt and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
+        """P, dP/dt, d2P/dt2 and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
         y, s, first, second = self._factors(t)
         sh = np.sinh(0.5 * y)
-        return (0.5 * first * second, 2.0 * self.a * sh * np.sqrt(1.0 + sh * sh) + self.b * s,
-                2.0 * sh * sh + 0.5 * s * s)
+        sh2 = sh * sh
+        return (0.5 * first * second, 2.0 * self.a * sh * np.sqrt(1.0 + sh2) + self.b * s,
+                self.a * self.a * (1.0 + 2.0 * sh2) - self.b * self.b, 2.0 * sh2 + 0.5 * s * s)
 
     def _pieces(self):
         """Split the line (|y| <= _YMAX) where dP/dt = a sinh y + b s changes sign (at most three times)."""
@@ -235,22 +236,31 @@ class _Line:
         ta, la, ha, Pa = t.copy(), np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), P
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(40):
-                f, fp, size = self._excess_slope(ta)
+                f, fp, fpp, size = self._excess_slope(ta)
                 f = f - Pa
                 up = f * fp > 0.0                      # the root lies below t
                 ha = np.where(up, ta, ha)
                 la = np.where(up, la, ta)
-                tn = ta - f / fp
+                r = 1.0 / fp
+                dn = f * r                             # Newton's step; Halley's corrects it (cubic order)
+                corr = 0.5 * dn * fpp * r
+                tn = ta - np.where(np.abs(corr) < 0.5, dn / (1.0 - corr), dn)
                 out = ~np.isfinite(tn) | (tn < la) | (tn > ha)
                 tn = np.where(out, 0.5 * (la + ha), tn)
-                r = 1.0 / fp
-                keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
+                # converged also where the step's remainder is already at P's rounding: no pass to verify it.
+                # |P(tn)| <= M dt^2 with M = a^2 cosh y + b^2 >= |P''| (Newton's remainder plus Halley's
+                # correction), taken twice: over a step this short (a |dt| < 1e-3) cosh y hardly changes
+                dt = tn - ta
+                settled = ~out & (self.a * np.abs(dt) < 1e-3) & (
+                    2.0 * (fpp + 2.0 * self.b * self.b) * dt * dt <= 4e-16 * size)
+                keep = (np.abs(f) > 4e-16 * size) & (np.abs(dt) > 1e-14 * (1.0 + np.abs(tn))) & ~settled
                 if keep.all():
                     ta = tn
                     continue
                 done = ~keep
                 fin = act[done]
-                t[fin], rs[fin], ok[fin] = tn[done], r[done], np.abs(f[done]) <= 1e-10 * size[done]
+                t[fin], rs[fin] = tn[done], r[done]
+                ok[fin] = (np.abs(f[done]) <= 1e-10 * size[done]) | settled[done]
                 act = act[keep]
                 if act.size == 0:
                     break
