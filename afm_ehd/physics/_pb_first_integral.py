@@ -143,10 +143,10 @@ class _Line:
         grid = np.concatenate([-np.exp(_TAB_XI[::-1]), [0.0], np.exp(_TAB_XI)])
         with np.errstate(over="ignore", invalid="ignore"):
             Pgrid = self.excess(grid)
-        for u, w in self.bounds:
+        for (u, w), (Pu, Pw) in zip(self.bounds, self._ends):   # P at the ends: computed with the pieces
             m = (grid > u) & (grid < w)
             ts = np.concatenate([[u], grid[m], [w]])
-            Ps = np.concatenate([self.excess(np.array([u])), Pgrid[m], self.excess(np.array([w]))])
+            Ps = np.concatenate([[Pu], Pgrid[m], [Pw]])
             if Ps[-1] < Ps[0]:    # monotone on the piece: ascending for searchsorted
                 ts, Ps = ts[::-1], Ps[::-1]
             self._tab.append((Ps, ts))
