@@ -155,9 +155,11 @@ class _Line:
         """``(y, s, ok, t)`` of the point on piece ``k`` (array) at level ``P`` (array); ok False where none.
 
         ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion; or
-        ``(t0, P0, r0)``: a point ``t0`` at the level ``P0`` and ``r0 = dt/dP`` there, from which the guess is the
-        first Newton step ``t0 + (P - P0) r0`` (no evaluation: an iterate's solution starts the next one's).
-        ``slopes``: also return ``dt/dP`` at the points (NaN where unknown; None for CP and CC lines).
+        ``(t0, P0, r0)``: a point ``t0`` at the level ``P0`` and ``r0 = (dt/dP, d2t/dP2)`` there, from which the
+        guess is ``t0 + (P - P0) (r0[0] + (P - P0) r0[1] / 2)`` (no evaluation: an iterate's solution starts the
+        next one's; first order where the second term is the larger).
+        ``slopes``: also return ``(dt/dP, d2t/dP2)`` at the points, shape (2, n) (NaN where unknown; None for CP
+        and CC lines).
         ``start``: ``(y, s)`` of the other surface's point A (surface 1 of :func:`_gap`): a regulating surface's
         point is then not refined where it cannot end a path of positive length from A (ok False there), see
         :func:`_reachable`.
@@ -175,7 +177,9 @@ class _Line:
         if isinstance(guess, tuple):
             t0, P0, r0 = guess
             with np.errstate(invalid="ignore"):
-                step = t0 + (P - P0) * r0
+                dP = P - P0     # second order in P - P0 (r0: dt/dP and d2t/dP2), first where that term is large
+                dq = dP * r0[1]
+                step = t0 + dP * np.where(np.abs(dq) < np.abs(r0[0]), r0[0] + 0.5 * dq, r0[0])
             guess = np.where(np.isfinite(step), step, t0)
         if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
             lo, hi = self.bounds[k, 0].copy(), self.bounds[k, 1].copy()
@@ -213,14 +217,14 @@ class _Line:
         return out if slopes else out[:4]
 
     def _newton(self, P, t, lo, hi, ok):
-        """(y, s, ok, t, dt/dP at the last evaluated iterate)."""
+        """(y, s, ok, t, dt/dP and d2t/dP2 at the last evaluated iterate (2, n))."""
         if not np.all(ok):  # only where there is a point
             tt = np.zeros(P.shape)
-            rr = np.full(P.shape, np.nan)
+            rr = np.full((2,) + P.shape, np.nan)
             where = np.flatnonzero(ok)
             ok = ok.copy()
             if where.size:
-                _, _, ok[where], tt[where], rr[where] = self._newton(P[where], t[where], lo[where], hi[where],
+                _, _, ok[where], tt[where], rr[:, where] = self._newton(P[where], t[where], lo[where], hi[where],
                                                                      np.ones(where.size, bool))
             y, s = self.state(tt)
             return y, s, ok, tt, rr
@@ -231,7 +235,7 @@ class _Line:
         t = np.array(t, dtype=float)
         act = np.arange(t.size)
         ok = np.zeros(t.size, bool)
-        rs = np.full(t.size, np.nan)
+        rs = np.full((2, t.size), np.nan)
         # the state of the points not yet converged, compacted as they finish
         ta, la, ha, Pa = t.copy(), np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), P
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -259,14 +263,14 @@ class _Line:
                     continue
                 done = ~keep
                 fin = act[done]
-                t[fin], rs[fin] = tn[done], r[done]
+                t[fin], rs[0, fin], rs[1, fin] = tn[done], r[done], -fpp[done] * r[done] ** 3
                 ok[fin] = (np.abs(f[done]) <= 1e-10 * size[done]) | settled[done]
                 act = act[keep]
                 if act.size == 0:
                     break
-                ta, la, ha, Pa, r = tn[keep], la[keep], ha[keep], Pa[keep], r[keep]
+                ta, la, ha, Pa, r, fpp = tn[keep], la[keep], ha[keep], Pa[keep], r[keep], fpp[keep]
             if act.size:  # the last iteration's, not converged (ok False)
-                t[act], rs[act] = ta, r
+                t[act], rs[0, act], rs[1, act] = ta, r, -fpp * r ** 3
         y, s = self.state(t)
         return y, s, ok, t, rs
 
@@ -430,7 +434,7 @@ def _grid(line1, line2):
     # contact, on a family through it) is left out: the contact families bracket those gaps
     with np.errstate(invalid="ignore", divide="ignore"):
         T = np.log(np.where(T > 0.0, T, np.nan)).reshape(nb, n)
-    return (T, Pgrid, None if tBgrid is None else (tBgrid.reshape(-1, n), rBgrid.reshape(-1, n)), cen, sgn, pc,
+    return (T, Pgrid, None if tBgrid is None else (tBgrid.reshape(-1, n), rBgrid.reshape(2, -1, n)), cen, sgn, pc,
             xi)
 
 
@@ -591,20 +595,20 @@ def _refine(line1, line2, grid, br, jj, lg, maxit):
     position or None)."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     cg, sg, kk = cen[br], sgn[br], pc[br]
-    # surface 2's position, its level and dt/dP there, carried from one iterate to the next (a regulating
-    # surface's inversion: Newton, started from the Newton step off the last iterate's point)
+    # surface 2's position, its level and dt/dP, d2t/dP2 there, carried from one iterate to the next (a regulating
+    # surface's inversion: Halley, started from the second-order step off the last iterate's point)
     tB = None if tBgrid is None else tBgrid[0][br, jj]
     if tB is not None:
-        PB, rB = Pgrid[br, jj], tBgrid[1][br, jj]
+        PB, rB = Pgrid[br, jj], tBgrid[1][:, br, jj]
 
     def fun(x, idx):
         T, P, t2, r2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
-                                 None if tB is None else (tB[idx], PB[idx], rB[idx]))
+                                 None if tB is None else (tB[idx], PB[idx], rB[:, idx]))
         if t2 is not None:
             fin = np.isfinite(t2)
             tB[idx] = np.where(fin, t2, tB[idx])
             PB[idx] = np.where(fin, P, PB[idx])
-            rB[idx] = np.where(fin, r2, rB[idx])
+            rB[:, idx] = np.where(fin, r2, rB[:, idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.log(T) - lg[idx], P
     x, r, Px = _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
