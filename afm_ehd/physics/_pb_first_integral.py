@@ -130,12 +130,36 @@ class _Line:
             if fu == 0.0:
                 zeros.append(u)
             elif fu * fw < 0.0:
-                zeros.append(brentq(slope, u, w, xtol=1e-15 * (1 + abs(u) + abs(w)), rtol=1e-15, maxiter=200))
+                zeros.append(self._zero(slope, u, w, fu, 1e-15 * (1 + abs(u) + abs(w))))
         ends = [lo] + zeros + [hi]
         self.bounds = np.array(list(zip(ends[:-1], ends[1:])))
         self.npieces = len(self.bounds)
         self._ends = self.excess(self.bounds)
         self._tab = None
+
+    def _zero(self, slope, u, w, fu, xtol):
+        """The zero of dP/dt (``slope``, monotone on [u, w], of opposite signs at the ends): safeguarded Newton
+        with d2P/dt2 = a^2 cosh y - b^2 (scalar: a few steps, where brentq took ~25 evaluations), to the
+        bracket's width ``xtol`` or a step below it; brentq if that fails."""
+        a, b, Y = self.a, self.b, self.Y
+        lo, hi = u, w                         # slope(lo) has fu's sign
+        t = 0.5 * (u + w)
+        for _ in range(100):
+            f = slope(t)
+            if f == 0.0:
+                return t
+            if (f > 0.0) == (fu > 0.0):
+                lo = t
+            else:
+                hi = t
+            d = a * a * math.cosh(Y + a * t) - b * b
+            tn = t - f / d if d != 0.0 else math.nan
+            if not (min(lo, hi) < tn < max(lo, hi)):
+                tn = 0.5 * (lo + hi)
+            if abs(tn - t) <= 0.25 * xtol or abs(hi - lo) <= xtol:
+                return tn
+            t = tn
+        return brentq(slope, u, w, xtol=xtol, rtol=1e-15, maxiter=200)
 
     def _tabulate(self):
         """P on each piece (monotone there), tabulated: the starting point and bracket of an inversion."""
@@ -196,7 +220,7 @@ class _Line:
         ok = np.zeros(P.shape, bool)
         for j, (Ps, ts) in enumerate(self._tab):
             m = k == j
-            if not np.any(m):
+            if not m.any():
                 continue
             Pm = P[m]
             inside = (Pm >= Ps[0]) & (Pm <= Ps[-1])
@@ -218,7 +242,7 @@ class _Line:
 
     def _newton(self, P, t, lo, hi, ok):
         """(y, s, ok, t, dt/dP and d2t/dP2 at the last evaluated iterate (2, n))."""
-        if not np.all(ok):  # only where there is a point
+        if not ok.all():  # only where there is a point
             tt = np.zeros(P.shape)
             rr = np.full((2,) + P.shape, np.nan)
             where = np.flatnonzero(ok)
@@ -297,7 +321,7 @@ def _gap(P, yA, sA, yB, sB):
     # the sign of v_A (y_B - y_A), trusted beyond rounding) no caller uses the time (its log is NaN)
     dy = yB - yA
     valid = (monotone & ((sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB))))) | turning
-    whole = bool(np.all(valid))    # a refinement's iterates: no subset to take
+    whole = bool(valid.all())    # a refinement's iterates: no subset to take
     if not whole:
         out = np.full(P.shape, np.nan)
         on = np.flatnonzero(valid)
@@ -344,7 +368,7 @@ def _gap(P, yA, sA, yB, sB):
             near = np.where(neg, np.sqrt(cc + q), np.abs(np.abs(c) - np.sqrt(m2)))
         dist = np.minimum(np.sqrt(cc + 1.0), near)
         short = monotone & (np.abs(h) < 0.25 * dist)
-        if np.any(short):
+        if short.any():
             cs, hs, qs = c[short], h[short], q[short]
             sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
             I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
@@ -382,7 +406,7 @@ def _evaluate(line1, line2, t, k, guess=None):
     yB, sB, ok, tB, rB = line2.points(P, k, guess, None if guess is not None else (yA, sA), slopes=True)
     ok &= (np.abs(yA) <= _YMAX) & (np.abs(yB) <= _YMAX) & np.isfinite(P)
     T = np.full(P.shape, np.nan)
-    if np.any(ok):
+    if ok.any():
         T[ok] = _gap(P[ok], yA[ok], sA[ok], yB[ok], sB[ok])
     return T, P, tB, rB
 
