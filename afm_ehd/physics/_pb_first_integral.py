@@ -142,8 +142,32 @@ class _Line:
         with d2P/dt2 = a^2 cosh y - b^2 (scalar: a few steps, where brentq took ~25 evaluations), to the
         bracket's width ``xtol`` or a step below it; brentq if that fails."""
         a, b, Y = self.a, self.b, self.Y
-        lo, hi = u, w                         # slope(lo) has fu's sign
-        t = 0.5 * (u + w)
+        # a bracket from y = 0 or the end nearer to it, widened by doubling steps (the zero lies at moderate |y|;
+        # far out the slope grows like sinh y and Newton from there would creep by 1/a a step)
+        t0 = -Y / a
+        if not (min(u, w) < t0 < max(u, w)):
+            t0 = u if abs(Y + a * u) < abs(Y + a * w) else w
+        f0 = fu if t0 == u else slope(t0)
+        if f0 == 0.0:
+            return t0
+        same = (f0 > 0.0) == (fu > 0.0)     # then the zero lies between t0 and w, else between u and t0
+        end = w if same else u
+        step = 0.125 / a
+        lo, hi = t0, end
+        while True:
+            t1 = t0 + math.copysign(step, end - t0)
+            if (t1 - end) * (t0 - end) <= 0.0:  # past the far end: the whole rest is the bracket
+                break
+            if ((slope(t1) > 0.0) == (f0 > 0.0)):
+                lo = t1
+                step *= 2.0
+                continue
+            hi = t1
+            break
+        if not same:
+            lo, hi = hi, lo
+        # here slope(lo) has fu's sign
+        t = 0.5 * (lo + hi)
         for _ in range(100):
             f = slope(t)
             if f == 0.0:
