@@ -33,7 +33,7 @@ __all__ = ["FirstIntegral", "first_integral_pressure"]
 _YMAX = 100.0
 #: log|t| of the grid on surface 1's line: t ~ e^-40 is a gap of ~40 Debye lengths, e^17 far below 1e-6.
 _XI = np.arange(-40.0, 17.0 + 0.25, 0.5)
-_TAB_XI = np.arange(-40.0, 17.0 + 0.025, 0.05)
+_TAB_XI = np.arange(-40.0, 17.0 + 0.1, 0.2)
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 #: Largest relative error of P accepted (the gap's residual times dP/d ln d). The root is refined until P is
 #: settled to 2e-14 or rounding stops it: the gap's floor is ~1e-16 |y| / |y_B - y_A| at the smallest gaps
@@ -105,11 +105,12 @@ class _Line:
         return self.a * np.sinh(y) + self.b * s
 
     def _excess_slope(self, t):
-        """P, dP/dt and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
+        """P, dP/dt, d2P/dt2 and the size of P's two terms (its rounding scale) at ``t`` (one pass)."""
         y, s, first, second = self._factors(t)
         sh = np.sinh(0.5 * y)
-        return (0.5 * first * second, 2.0 * self.a * sh * np.sqrt(1.0 + sh * sh) + self.b * s,
-                2.0 * sh * sh + 0.5 * s * s)
+        sh2 = sh * sh
+        return (0.5 * first * second, 2.0 * self.a * sh * np.sqrt(1.0 + sh2) + self.b * s,
+                self.a * self.a * (1.0 + 2.0 * sh2) - self.b * self.b, 2.0 * sh2 + 0.5 * s * s)
 
     def _pieces(self):
         """Split the line (|y| <= _YMAX) where dP/dt = a sinh y + b s changes sign (at most three times)."""
@@ -129,12 +130,60 @@ class _Line:
             if fu == 0.0:
                 zeros.append(u)
             elif fu * fw < 0.0:
-                zeros.append(brentq(slope, u, w, xtol=1e-15 * (1 + abs(u) + abs(w)), rtol=1e-15, maxiter=200))
+                zeros.append(self._zero(slope, u, w, fu, 1e-15 * (1 + abs(u) + abs(w))))
         ends = [lo] + zeros + [hi]
         self.bounds = np.array(list(zip(ends[:-1], ends[1:])))
         self.npieces = len(self.bounds)
         self._ends = self.excess(self.bounds)
         self._tab = None
+
+    def _zero(self, slope, u, w, fu, xtol):
+        """The zero of dP/dt (``slope``, monotone on [u, w], of opposite signs at the ends): safeguarded Newton
+        with d2P/dt2 = a^2 cosh y - b^2 (scalar: a few steps, where brentq took ~25 evaluations), to the
+        bracket's width ``xtol`` or a step below it; brentq if that fails."""
+        a, b, Y = self.a, self.b, self.Y
+        # a bracket from y = 0 or the end nearer to it, widened by doubling steps (the zero lies at moderate |y|;
+        # far out the slope grows like sinh y and Newton from there would creep by 1/a a step)
+        t0 = -Y / a
+        if not (min(u, w) < t0 < max(u, w)):
+            t0 = u if abs(Y + a * u) < abs(Y + a * w) else w
+        f0 = fu if t0 == u else slope(t0)
+        if f0 == 0.0:
+            return t0
+        same = (f0 > 0.0) == (fu > 0.0)     # then the zero lies between t0 and w, else between u and t0
+        end = w if same else u
+        step = 0.125 / a
+        lo, hi = t0, end
+        while True:
+            t1 = t0 + math.copysign(step, end - t0)
+            if (t1 - end) * (t0 - end) <= 0.0:  # past the far end: the whole rest is the bracket
+                break
+            if ((slope(t1) > 0.0) == (f0 > 0.0)):
+                lo = t1
+                step *= 2.0
+                continue
+            hi = t1
+            break
+        if not same:
+            lo, hi = hi, lo
+        # here slope(lo) has fu's sign
+        t = 0.5 * (lo + hi)
+        for _ in range(100):
+            f = slope(t)
+            if f == 0.0:
+                return t
+            if (f > 0.0) == (fu > 0.0):
+                lo = t
+            else:
+                hi = t
+            d = a * a * math.cosh(Y + a * t) - b * b
+            tn = t - f / d if d != 0.0 else math.nan
+            if not (min(lo, hi) < tn < max(lo, hi)):
+                tn = 0.5 * (lo + hi)
+            if abs(tn - t) <= 0.25 * xtol or abs(hi - lo) <= xtol:
+                return tn
+            t = tn
+        return brentq(slope, u, w, xtol=xtol, rtol=1e-15, maxiter=200)
 
     def _tabulate(self):
         """P on each piece (monotone there), tabulated: the starting point and bracket of an inversion."""
@@ -142,10 +191,10 @@ class _Line:
         grid = np.concatenate([-np.exp(_TAB_XI[::-1]), [0.0], np.exp(_TAB_XI)])
         with np.errstate(over="ignore", invalid="ignore"):
             Pgrid = self.excess(grid)
-        for u, w in self.bounds:
+        for (u, w), (Pu, Pw) in zip(self.bounds, self._ends):   # P at the ends: computed with the pieces
             m = (grid > u) & (grid < w)
             ts = np.concatenate([[u], grid[m], [w]])
-            Ps = np.concatenate([self.excess(np.array([u])), Pgrid[m], self.excess(np.array([w]))])
+            Ps = np.concatenate([[Pu], Pgrid[m], [Pw]])
             if Ps[-1] < Ps[0]:    # monotone on the piece: ascending for searchsorted
                 ts, Ps = ts[::-1], Ps[::-1]
             self._tab.append((Ps, ts))
@@ -154,9 +203,11 @@ class _Line:
         """``(y, s, ok, t)`` of the point on piece ``k`` (array) at level ``P`` (array); ok False where none.
 
         ``guess``: ``t`` near the point (a previous solution), for a regulating surface's inversion; or
-        ``(t0, P0, r0)``: a point ``t0`` at the level ``P0`` and ``r0 = dt/dP`` there, from which the guess is the
-        first Newton step ``t0 + (P - P0) r0`` (no evaluation: an iterate's solution starts the next one's).
-        ``slopes``: also return ``dt/dP`` at the points (NaN where unknown; None for CP and CC lines).
+        ``(t0, P0, r0)``: a point ``t0`` at the level ``P0`` and ``r0 = (dt/dP, d2t/dP2)`` there, from which the
+        guess is ``t0 + (P - P0) (r0[0] + (P - P0) r0[1] / 2)`` (no evaluation: an iterate's solution starts the
+        next one's; first order where the second term is the larger).
+        ``slopes``: also return ``(dt/dP, d2t/dP2)`` at the points, shape (2, n) (NaN where unknown; None for CP
+        and CC lines).
         ``start``: ``(y, s)`` of the other surface's point A (surface 1 of :func:`_gap`): a regulating surface's
         point is then not refined where it cannot end a path of positive length from A (ok False there), see
         :func:`_reachable`.
@@ -174,7 +225,9 @@ class _Line:
         if isinstance(guess, tuple):
             t0, P0, r0 = guess
             with np.errstate(invalid="ignore"):
-                step = t0 + (P - P0) * r0
+                dP = P - P0     # second order in P - P0 (r0: dt/dP and d2t/dP2), first where that term is large
+                dq = dP * r0[1]
+                step = t0 + dP * np.where(np.abs(dq) < np.abs(r0[0]), r0[0] + 0.5 * dq, r0[0])
             guess = np.where(np.isfinite(step), step, t0)
         if guess is not None:  # Newton from the guess, safeguarded by the piece's ends
             lo, hi = self.bounds[k, 0].copy(), self.bounds[k, 1].copy()
@@ -191,7 +244,7 @@ class _Line:
         ok = np.zeros(P.shape, bool)
         for j, (Ps, ts) in enumerate(self._tab):
             m = k == j
-            if not np.any(m):
+            if not m.any():
                 continue
             Pm = P[m]
             inside = (Pm >= Ps[0]) & (Pm <= Ps[-1])
@@ -212,14 +265,14 @@ class _Line:
         return out if slopes else out[:4]
 
     def _newton(self, P, t, lo, hi, ok):
-        """(y, s, ok, t, dt/dP at the last evaluated iterate)."""
-        if not np.all(ok):  # only where there is a point
+        """(y, s, ok, t, dt/dP and d2t/dP2 at the last evaluated iterate (2, n))."""
+        if not ok.all():  # only where there is a point
             tt = np.zeros(P.shape)
-            rr = np.full(P.shape, np.nan)
+            rr = np.full((2,) + P.shape, np.nan)
             where = np.flatnonzero(ok)
             ok = ok.copy()
             if where.size:
-                _, _, ok[where], tt[where], rr[where] = self._newton(P[where], t[where], lo[where], hi[where],
+                _, _, ok[where], tt[where], rr[:, where] = self._newton(P[where], t[where], lo[where], hi[where],
                                                                      np.ones(where.size, bool))
             y, s = self.state(tt)
             return y, s, ok, tt, rr
@@ -230,33 +283,42 @@ class _Line:
         t = np.array(t, dtype=float)
         act = np.arange(t.size)
         ok = np.zeros(t.size, bool)
-        rs = np.full(t.size, np.nan)
+        rs = np.full((2, t.size), np.nan)
         # the state of the points not yet converged, compacted as they finish
         ta, la, ha, Pa = t.copy(), np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), P
         with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             for _ in range(40):
-                f, fp, size = self._excess_slope(ta)
+                f, fp, fpp, size = self._excess_slope(ta)
                 f = f - Pa
                 up = f * fp > 0.0                      # the root lies below t
                 ha = np.where(up, ta, ha)
                 la = np.where(up, la, ta)
-                tn = ta - f / fp
+                r = 1.0 / fp
+                dn = f * r                             # Newton's step; Halley's corrects it (cubic order)
+                corr = 0.5 * dn * fpp * r
+                tn = ta - np.where(np.abs(corr) < 0.5, dn / (1.0 - corr), dn)
                 out = ~np.isfinite(tn) | (tn < la) | (tn > ha)
                 tn = np.where(out, 0.5 * (la + ha), tn)
-                r = 1.0 / fp
-                keep = (np.abs(f) > 4e-16 * size) & (np.abs(tn - ta) > 1e-14 * (1.0 + np.abs(tn)))
+                # converged also where the step's remainder is already at P's rounding: no pass to verify it.
+                # |P(tn)| <= M dt^2 with M = a^2 cosh y + b^2 >= |P''| (Newton's remainder plus Halley's
+                # correction), taken twice: over a step this short (a |dt| < 1e-3) cosh y hardly changes
+                dt = tn - ta
+                settled = ~out & (self.a * np.abs(dt) < 1e-3) & (
+                    2.0 * (fpp + 2.0 * self.b * self.b) * dt * dt <= 4e-16 * size)
+                keep = (np.abs(f) > 4e-16 * size) & (np.abs(dt) > 1e-14 * (1.0 + np.abs(tn))) & ~settled
                 if keep.all():
                     ta = tn
                     continue
                 done = ~keep
                 fin = act[done]
-                t[fin], rs[fin], ok[fin] = tn[done], r[done], np.abs(f[done]) <= 1e-10 * size[done]
+                t[fin], rs[0, fin], rs[1, fin] = tn[done], r[done], -fpp[done] * r[done] ** 3
+                ok[fin] = (np.abs(f[done]) <= 1e-10 * size[done]) | settled[done]
                 act = act[keep]
                 if act.size == 0:
                     break
-                ta, la, ha, Pa, r = tn[keep], la[keep], ha[keep], Pa[keep], r[keep]
+                ta, la, ha, Pa, r, fpp = tn[keep], la[keep], ha[keep], Pa[keep], r[keep], fpp[keep]
             if act.size:  # the last iteration's, not converged (ok False)
-                t[act], rs[act] = ta, r
+                t[act], rs[0, act], rs[1, act] = ta, r, -fpp * r ** 3
         y, s = self.state(t)
         return y, s, ok, t, rs
 
@@ -283,7 +345,7 @@ def _gap(P, yA, sA, yB, sB):
     # the sign of v_A (y_B - y_A), trusted beyond rounding) no caller uses the time (its log is NaN)
     dy = yB - yA
     valid = (monotone & ((sv * dy > 0.0) | (np.abs(dy) <= 1e-9 * (1.0 + np.abs(yA) + np.abs(yB))))) | turning
-    whole = bool(np.all(valid))    # a refinement's iterates: no subset to take
+    whole = bool(valid.all())    # a refinement's iterates: no subset to take
     if not whole:
         out = np.full(P.shape, np.nan)
         on = np.flatnonzero(valid)
@@ -330,7 +392,7 @@ def _gap(P, yA, sA, yB, sB):
             near = np.where(neg, np.sqrt(cc + q), np.abs(np.abs(c) - np.sqrt(m2)))
         dist = np.minimum(np.sqrt(cc + 1.0), near)
         short = monotone & (np.abs(h) < 0.25 * dist)
-        if np.any(short):
+        if short.any():
             cs, hs, qs = c[short], h[short], q[short]
             sg = cs[:, None] + hs[:, None] * _GL_X[None, :]
             I[short] = hs * np.sum(_GL_W / np.sqrt((1.0 + sg * sg) * (sg * sg + qs[:, None])), axis=1)
@@ -368,7 +430,7 @@ def _evaluate(line1, line2, t, k, guess=None):
     yB, sB, ok, tB, rB = line2.points(P, k, guess, None if guess is not None else (yA, sA), slopes=True)
     ok &= (np.abs(yA) <= _YMAX) & (np.abs(yB) <= _YMAX) & np.isfinite(P)
     T = np.full(P.shape, np.nan)
-    if np.any(ok):
+    if ok.any():
         T[ok] = _gap(P[ok], yA[ok], sA[ok], yB[ok], sB[ok])
     return T, P, tB, rB
 
@@ -420,7 +482,7 @@ def _grid(line1, line2):
     # contact, on a family through it) is left out: the contact families bracket those gaps
     with np.errstate(invalid="ignore", divide="ignore"):
         T = np.log(np.where(T > 0.0, T, np.nan)).reshape(nb, n)
-    return (T, Pgrid, None if tBgrid is None else (tBgrid.reshape(-1, n), rBgrid.reshape(-1, n)), cen, sgn, pc,
+    return (T, Pgrid, None if tBgrid is None else (tBgrid.reshape(-1, n), rBgrid.reshape(2, -1, n)), cen, sgn, pc,
             xi)
 
 
@@ -581,20 +643,20 @@ def _refine(line1, line2, grid, br, jj, lg, maxit):
     position or None)."""
     T, Pgrid, tBgrid, cen, sgn, pc, xi = grid
     cg, sg, kk = cen[br], sgn[br], pc[br]
-    # surface 2's position, its level and dt/dP there, carried from one iterate to the next (a regulating
-    # surface's inversion: Newton, started from the Newton step off the last iterate's point)
+    # surface 2's position, its level and dt/dP, d2t/dP2 there, carried from one iterate to the next (a regulating
+    # surface's inversion: Halley, started from the second-order step off the last iterate's point)
     tB = None if tBgrid is None else tBgrid[0][br, jj]
     if tB is not None:
-        PB, rB = Pgrid[br, jj], tBgrid[1][br, jj]
+        PB, rB = Pgrid[br, jj], tBgrid[1][:, br, jj]
 
     def fun(x, idx):
         T, P, t2, r2 = _evaluate(line1, line2, cg[idx] + sg[idx] * np.exp(x), kk[idx],
-                                 None if tB is None else (tB[idx], PB[idx], rB[idx]))
+                                 None if tB is None else (tB[idx], PB[idx], rB[:, idx]))
         if t2 is not None:
             fin = np.isfinite(t2)
             tB[idx] = np.where(fin, t2, tB[idx])
             PB[idx] = np.where(fin, P, PB[idx])
-            rB[idx] = np.where(fin, r2, rB[idx])
+            rB[:, idx] = np.where(fin, r2, rB[:, idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.log(T) - lg[idx], P
     x, r, Px = _illinois(fun, xi[jj], xi[jj + 1], T[br, jj] - lg, T[br, jj + 1] - lg, Pgrid[br, jj],
