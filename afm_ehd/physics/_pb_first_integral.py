@@ -267,6 +267,34 @@ def _inverse_cubic(L, xi, br, j, target):
     return np.where(edge, np.nan, x0), np.where(edge, np.nan, dx)
 
 
+def _next_point(it, l, h, fl, fh, xa, fa, xp, fp, guess, slope):
+    """:func:`_illinois`'s next iterate at iteration ``it`` and where it is a secant step: the secant of the last two
+    iterates ``(xp, fp)``, ``(xa, fa)`` inside the bracket ``[l, h]`` (values ``fl``, ``fh``), else its Illinois
+    point; at ``it`` 0 and 1 the caller's ``guess`` and a Newton step with ``slope`` (None: no guess); the
+    bracket's middle where none of these lies inside it."""
+    lower, upper = np.minimum(l, h), np.maximum(l, h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xi = h - fh * (h - l) / (fh - fl)
+        xs = xa - fa * (xa - xp) / (fa - fp) if it > 0 else xi
+    if it > 0:
+        secant = np.isfinite(xs) & (xs > lower) & (xs < upper)
+        xn = np.where(secant, xs, xi)
+    else:
+        secant = np.zeros(l.size, bool)
+        xn = xi
+    if it == 0 and guess is not None:  # the caller's better first guess, where it lies inside the bracket
+        xn = np.where(np.isfinite(guess) & (guess > lower) & (guess < upper), guess, xn)
+    elif it == 1 and guess is not None:  # then a Newton step with the interpolant's slope
+        xg = xa - fa * slope
+        ok = np.isfinite(xg) & (xg > lower) & (xg < upper) & (xa == guess)
+        xn = np.where(ok, xg, xn)
+        secant = secant & ~ok
+    bad = ~np.isfinite(xn) | (xn <= lower) | (xn >= upper)
+    xn = np.where(bad, 0.5 * (l + h), xn)
+    secant &= ~bad
+    return xn, secant
+
+
 def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=None):
     """Vectorised safeguarded secant root of ``f(x, idx) -> (value, P)`` bracketed by ``lo``, ``hi`` (P there:
     Plo, Phi).
@@ -295,26 +323,7 @@ def _illinois(f, lo, hi, flo, fhi, Plo, Phi, maxit, ptol=2e-14, xtol=5e-16, x0=N
     for it in range(maxit):
         if act.size == 0:
             break
-        lower, upper = np.minimum(l, h), np.maximum(l, h)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xi = h - fh * (h - l) / (fh - fl)
-            xs = xa - fa * (xa - xp) / (fa - fp) if it > 0 else xi
-        if it > 0:
-            secant = np.isfinite(xs) & (xs > lower) & (xs < upper)
-            xn = np.where(secant, xs, xi)
-        else:
-            secant = np.zeros(act.size, bool)
-            xn = xi
-        if it == 0 and x0 is not None:  # the caller's better first guess, where it lies inside the bracket
-            xn = np.where(np.isfinite(guess) & (guess > lower) & (guess < upper), guess, xn)
-        elif it == 1 and x0 is not None:  # then a Newton step with the interpolant's slope
-            xg = xa - fa * slope
-            ok = np.isfinite(xg) & (xg > lower) & (xg < upper) & (xa == guess)
-            xn = np.where(ok, xg, xn)
-            secant = secant & ~ok
-        bad = ~np.isfinite(xn) | (xn <= lower) | (xn >= upper)
-        xn = np.where(bad, 0.5 * (l + h), xn)
-        secant &= ~bad
+        xn, secant = _next_point(it, l, h, fl, fh, xa, fa, xp, fp, guess, slope)
         fn, Pn = f(xn, act)
         nan = ~np.isfinite(fn)
         if nan.any():
