@@ -77,6 +77,31 @@ def law_parameter_spec(name: str):
     return None
 
 
+def _checked_settings(names, screening, temperature, relative_permittivity, charge, valence):
+    """:class:`SurfaceTerms`'s law names as a tuple, after the checks of its settings (ValueError)."""
+    if isinstance(names, str):
+        names = (names,)
+    names = tuple(names)
+    bad = [n for n in names if n not in SURFACE_FORCES]
+    if bad or len(set(names)) != len(names):
+        raise ValueError(f"surface_forces must be distinct registered law names (from {sorted(SURFACE_FORCES)}), "
+                         f"got {names!r}")
+    for a, b in _EXCLUSIVE:
+        if a in names and b in names:
+            raise ValueError(f"surface_forces holds both {a!r} and {b!r}, which read the same parameters; "
+                             "use one of them")
+    if charge not in ("potential", "charge"):
+        raise ValueError(f"charge must be 'potential' (fit psi) or 'charge' (fit sigma), got {charge!r}")
+    if isinstance(valence, bool) or not isinstance(valence, int) or not 1 <= valence <= 4:
+        raise ValueError(f"valence must be an integer 1 to 4 (the z of a z:z electrolyte), got {valence!r}")
+    if screening not in ("debye_length", "concentration"):
+        raise ValueError(f"screening must be 'debye_length' or 'concentration', got {screening!r}")
+    for what, v in (("temperature", temperature), ("relative_permittivity", relative_permittivity)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{what} must be a finite number > 0, got {v!r}")
+    return names
+
+
 class SurfaceTerms:
     """The surface-force laws of a fit model and the parameters they read.
 
@@ -110,26 +135,7 @@ class SurfaceTerms:
     def __init__(self, names=(), *, screening="debye_length", two_potentials=False, temperature=ROOM_TEMPERATURE,
                  relative_permittivity=WATER_PERMITTIVITY, law_options=None, charge="potential", two_regulations=False,
                  valence=1):
-        if isinstance(names, str):
-            names = (names,)
-        names = tuple(names)
-        bad = [n for n in names if n not in SURFACE_FORCES]
-        if bad or len(set(names)) != len(names):
-            raise ValueError(f"surface_forces must be distinct registered law names (from {sorted(SURFACE_FORCES)}), "
-                             f"got {names!r}")
-        for a, b in _EXCLUSIVE:
-            if a in names and b in names:
-                raise ValueError(f"surface_forces holds both {a!r} and {b!r}, which read the same parameters; "
-                                 "use one of them")
-        if charge not in ("potential", "charge"):
-            raise ValueError(f"charge must be 'potential' (fit psi) or 'charge' (fit sigma), got {charge!r}")
-        if isinstance(valence, bool) or not isinstance(valence, int) or not 1 <= valence <= 4:
-            raise ValueError(f"valence must be an integer 1 to 4 (the z of a z:z electrolyte), got {valence!r}")
-        if screening not in ("debye_length", "concentration"):
-            raise ValueError(f"screening must be 'debye_length' or 'concentration', got {screening!r}")
-        for what, v in (("temperature", temperature), ("relative_permittivity", relative_permittivity)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{what} must be a finite number > 0, got {v!r}")
+        names = _checked_settings(names, screening, temperature, relative_permittivity, charge, valence)
         options = {k: dict(v) for k, v in dict(law_options or {}).items()}
         unknown = sorted(set(options) - set(names))
         if unknown:
@@ -146,52 +152,61 @@ class SurfaceTerms:
         self._recent = _RecentLaws()
         self._params = {}
         for n in names:
-            cls = SURFACE_FORCES[n]
-            if n == "van_der_waals":
-                self._params[n] = ("A",)
-            elif n == "double_layer":
-                self._params[n] = (("psi_probe", "psi_wall") if self.two_potentials else ("psi",)) + (screening,)
-            elif n == "retarded_van_der_waals":
-                extra = sorted(set(options.get(n, {})) - {"wavelength", "b"})
-                if extra:
-                    raise ValueError(f"law_options[{n!r}] holds {extra}; its settings are 'wavelength' and 'b'")
-                self._params[n] = ("A",)
-            elif n == "poisson_boltzmann":
-                if options.get(n):
-                    raise ValueError(f"law_options[{n!r}] is not used: its settings are the model's temperature, "
-                                     "relative_permittivity and valence")
-                sym = "psi" if charge == "potential" else "sigma"
-                pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
-                regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
-                self._params[n] = pots + regs + (screening,)
-            elif n == _PBE:
-                extra = sorted(set(options.get(n, {})) - {"ions"})
-                if extra or "ions" not in options.get(n, {}):
-                    raise ValueError(f"law_options[{n!r}] must hold 'ions' ((valence, concentration [mol/L]) pairs) "
-                                     f"and nothing else (its other settings are the model's temperature and "
-                                     f"relative_permittivity), got {sorted(options.get(n, {}))}")
-                if screening != "debye_length":
-                    raise ValueError(f"the {n!r} law is screened by 'debye_length' (a mixture of ions has no one "
-                                     f"concentration), got screening={screening!r}")
-                # the ions as given, at their own Debye length: a fitted Debye length scales them together
-                self._electrolyte = PoissonBoltzmannElectrolyte(
-                    ions=options[n]["ions"], potential=0.0, temperature=self.temperature,
-                    relative_permittivity=self.relative_permittivity)
-                sym = "psi" if charge == "potential" else "sigma"
-                pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
-                regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
-                self._params[n] = pots + regs + ("debye_length",)
-            else:
-                if not dataclasses.is_dataclass(cls):
-                    raise ValueError(f"surface force {n!r} is not a dataclass: its parameters cannot be named")
-                req = _required_fields(cls)
-                settable = {f.name for f in dataclasses.fields(cls) if f.init} - set(req)
-                extra = sorted(set(options.get(n, {})) - settable)
-                if extra:
-                    raise ValueError(f"law_options[{n!r}] holds {extra}, not settings of {cls.__name__} "
-                                     f"(settings: {sorted(settable)}; its parameters {req} are fit parameters)")
-                self._params[n] = tuple(f"{n}{GENERIC_SEPARATOR}{f}" for f in req)
-        for n in names:
+            self._params[n] = self._law_parameters(n)
+        self._check_finite_forces()
+
+    def _law_parameters(self, n):
+        """The fit parameters law ``n`` reads (its options checked; the electrolyte law's ions kept)."""
+        cls = SURFACE_FORCES[n]
+        options, screening = self.options, self.screening
+        if n == "van_der_waals":
+            return ("A",)
+        if n == "double_layer":
+            return (("psi_probe", "psi_wall") if self.two_potentials else ("psi",)) + (screening,)
+        if n == "retarded_van_der_waals":
+            extra = sorted(set(options.get(n, {})) - {"wavelength", "b"})
+            if extra:
+                raise ValueError(f"law_options[{n!r}] holds {extra}; its settings are 'wavelength' and 'b'")
+            return ("A",)
+        if n == "poisson_boltzmann":
+            if options.get(n):
+                raise ValueError(f"law_options[{n!r}] is not used: its settings are the model's temperature, "
+                                 "relative_permittivity and valence")
+            return self._surface_parameters() + (screening,)
+        if n == _PBE:
+            extra = sorted(set(options.get(n, {})) - {"ions"})
+            if extra or "ions" not in options.get(n, {}):
+                raise ValueError(f"law_options[{n!r}] must hold 'ions' ((valence, concentration [mol/L]) pairs) "
+                                 f"and nothing else (its other settings are the model's temperature and "
+                                 f"relative_permittivity), got {sorted(options.get(n, {}))}")
+            if screening != "debye_length":
+                raise ValueError(f"the {n!r} law is screened by 'debye_length' (a mixture of ions has no one "
+                                 f"concentration), got screening={screening!r}")
+            # the ions as given, at their own Debye length: a fitted Debye length scales them together
+            self._electrolyte = PoissonBoltzmannElectrolyte(
+                ions=options[n]["ions"], potential=0.0, temperature=self.temperature,
+                relative_permittivity=self.relative_permittivity)
+            return self._surface_parameters() + ("debye_length",)
+        if not dataclasses.is_dataclass(cls):
+            raise ValueError(f"surface force {n!r} is not a dataclass: its parameters cannot be named")
+        req = _required_fields(cls)
+        settable = {f.name for f in dataclasses.fields(cls) if f.init} - set(req)
+        extra = sorted(set(options.get(n, {})) - settable)
+        if extra:
+            raise ValueError(f"law_options[{n!r}] holds {extra}, not settings of {cls.__name__} "
+                             f"(settings: {sorted(settable)}; its parameters {req} are fit parameters)")
+        return tuple(f"{n}{GENERIC_SEPARATOR}{f}" for f in req)
+
+    def _surface_parameters(self):
+        """The Poisson-Boltzmann laws' surface parameters: potentials or charges, then regulations."""
+        sym = "psi" if self.charge == "potential" else "sigma"
+        pots = (f"{sym}_probe", f"{sym}_wall") if self.two_potentials else (sym,)
+        regs = ("regulation_probe", "regulation_wall") if self.two_regulations else ("regulation",)
+        return pots + regs
+
+    def _check_finite_forces(self):
+        """Raise if a generic law has no finite Derjaguin force on a sphere (tried at trial values of 1)."""
+        for n in self.names:
             if n in _SPECIAL:
                 continue
             with warnings.catch_warnings():
