@@ -286,33 +286,9 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
     # process's loaded libraries (threadpoolctl), about 2.5 ms of CPU, as long as the whole minimisation
     # of a cheap model (a static force law: 26 evaluations).
     with serial_section():
-        # the start as lmfit hands it to the residual and Dfun (through its bound transform and back: a bounded
-        # value comes back an ulp or so off the user's), so that MINPACK's first evaluation is this one, from
-        # the log, and the start's model Jacobian follows a prediction at exactly its point (the G* model keeps
-        # its factorised systems by parameter vector)
-        start = scaling.to_si(_as_lmfit_passes(scaling.internal))
-        r0 = residual_values(start)  # the start must evaluate; it also fixes the residual sizes
-        _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
-        free0 = [n for n, p in params.items() if p.vary and p.expr is None]
-        log = objective.log = EvaluationLog(params, free0, max(len(free0) + 2, min(4 * len(free0) + 20,
-                                                                                   int(LOG_BYTES // (8 * sum(sizes.values()))))))
-        log.add(start, r0)  # where lmfit starts (twice: its checks and MINPACK's)
-        # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
-        dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
+        minimizer, internal, dfun = _minimise(objective, sets, params, method, minimize_kws, first_step,
+                                              on_model_error)
         scale_covar = bool(minimize_kws.get("scale_covar", True))
-        minimizer = lmfit.Minimizer(objective.residual, scaling.internal,
-                                    **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
-        # Levenberg-Marquardt's first step bounded by the start's residual (see first_step_factor), for this
-        # minimisation only (conf_interval's refits keep MINPACK's default); a factor passed here wins
-        bound = {}
-        if first_step is not None and dfun is not None and "factor" not in minimize_kws:
-            factor = first_step_factor(scaling, dfun.start, r0, float(first_step))
-            bound = {} if factor is None else {"factor": factor}
-        try:
-            internal = minimizer.minimize(method=method, **bound)
-        finally:
-            if objective.bar is not None:
-                objective.bar.close()
         fold_sign_symmetric(internal, params, names=tuple(
             n for n in SIGN_SYMMETRIC if all(n in ds.model.sign_symmetric for ds in sets)))
         # si_result rebinds the attributes it converts and writes into none of them, so a shallow copy
@@ -320,7 +296,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
         # deep-copying its Parameters, covariance and residual.
         result = scaling.si_result(copy.copy(internal))
         best = result.params.valuesdict()
-        final = log.lookup(best)  # the minimiser's own run there (never a penalised one), else:
+        final = objective.log.lookup(best)  # the minimiser's own run there (never a penalised one), else:
         if final is None:
             final = residual_values(best)  # raises FitModelError if the best fit itself fails
         free = [n for n, p in result.params.items() if p.vary and p.expr is None]
@@ -331,7 +307,7 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
             if identifiability and free:
                 jac = jacobian_at(sets, scaling, best, free, sizes, getattr(dfun, "memo", None))
         else:
-            jac = _reused_jacobian(log, best, free)
+            jac = _reused_jacobian(objective.log, best, free)
         if on_model_error == "penalise" and not np.allclose(final, result.residual, rtol=1e-6, atol=1e-9):
             raise FitModelError("the minimiser ended on a penalised residual (the model fails at the best fit)",
                                 values=best)
@@ -346,21 +322,61 @@ def fit(datasets, params: lmfit.Parameters, *, model=None, method: str = "leasts
                             residual0=final, profile=True)
     # the kept minimiser's residual holds the log: drop it, or every FitResult a force map keeps would
     # hold its last evaluations (36 residuals of an 8800-sample curve: 2.5 MB)
-    log = objective.log = None
+    objective.log = None
     if ident is not None:
-        _warn(ident, result)
-    found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
-    for w in found:
-        warnings.warn(w, stacklevel=2)
-    if not result.errorbars:
-        warnings.warn(IdentifiabilityWarning(
-            "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
-            "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
-                                        else "")), stacklevel=2)
+        _warn(ident, result)  # (its stacklevel: fit's caller)
+    found = _emit_warnings(ident, result, sets, scaling)
     out = FitResult(minimizer, result, sets, ident, seconds, internal=internal, scaling=scaling,
                     warnings=tuple(str(w) for w in found), error_model=error_model)
     out.jacobian, out.scale_covar = ("model" if dfun is not None else "finite differences"), scale_covar
     return out
+
+
+def _minimise(objective, sets, params, method, minimize_kws, first_step, on_model_error):
+    """:func:`fit`'s minimisation from the start (evaluated and logged first): (minimizer, its scaled result,
+    the models' Jacobian or None)."""
+    scaling, sizes, residual_values = objective.scaling, objective.sizes, objective.residual_values
+    # the start as lmfit hands it to the residual and Dfun (through its bound transform and back: a bounded
+    # value comes back an ulp or so off the user's), so that MINPACK's first evaluation is this one, from
+    # the log, and the start's model Jacobian follows a prediction at exactly its point (the G* model keeps
+    # its factorised systems by parameter vector)
+    start = scaling.to_si(_as_lmfit_passes(scaling.internal))
+    r0 = residual_values(start)  # the start must evaluate; it also fixes the residual sizes
+    _check_degrees_of_freedom(sum(sizes.values()), params, minimize_kws.get("scale_covar", True))
+    free0 = [n for n, p in params.items() if p.vary and p.expr is None]
+    size = max(len(free0) + 2, min(4 * len(free0) + 20, int(LOG_BYTES // (8 * sum(sizes.values())))))
+    log = objective.log = EvaluationLog(params, free0, size)
+    log.add(start, r0)  # where lmfit starts (twice: its checks and MINPACK's)
+    # the models' exact Jacobians when all provide them (see .jacobian); otherwise lmfit's differences
+    dfun, _ = fit_dfun(sets, scaling, sizes, method, minimize_kws, on_model_error == "penalise")
+    minimizer = lmfit.Minimizer(objective.residual, scaling.internal,
+                                **(minimize_kws if dfun is None else {**minimize_kws, "Dfun": dfun}))
+    # Levenberg-Marquardt's first step bounded by the start's residual (see first_step_factor), for this
+    # minimisation only (conf_interval's refits keep MINPACK's default); a factor passed here wins
+    bound = {}
+    if first_step is not None and dfun is not None and "factor" not in minimize_kws:
+        factor = first_step_factor(scaling, dfun.start, r0, float(first_step))
+        bound = {} if factor is None else {"factor": factor}
+    try:
+        internal = minimizer.minimize(method=method, **bound)
+    finally:
+        if objective.bar is not None:
+            objective.bar.close()
+    return minimizer, internal, dfun
+
+
+def _emit_warnings(ident, result, sets, scaling):
+    """Warn of :func:`fit`'s findings after the identifiability analysis's (bounds, models, no standard errors);
+    the bound and model warnings, for the result."""
+    found = _bound_warnings(result, scaling) + _model_warnings(sets, result)
+    for w in found:
+        warnings.warn(w, stacklevel=3)
+    if not result.errorbars:
+        warnings.warn(IdentifiabilityWarning(
+            "lmfit could not estimate standard errors (singular covariance): some free parameters are not "
+            "determined by the data" + (f" ({', '.join(ident.undetermined)})" if ident and ident.undetermined
+                                        else "")), stacklevel=3)
+    return found
 
 
 def _checked_arguments(sets, params, errors, on_model_error, penalty) -> float:
