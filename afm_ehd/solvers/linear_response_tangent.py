@@ -76,15 +76,7 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
     OutsideModelError
         For a gap that is closed (<= 0).
     """
-    if disc.far is not None:
-        raise ValueError("linear_response_tangent_on needs the paraboloid discretisation (disc.far is None), "
-                         f"got a profile far field for probe {probe!r}")
-    mu = float(fluid.viscosity)
-    if disc.reynolds.viscosity != mu:
-        raise ValueError(f"discretisation was built for viscosity {disc.reynolds.viscosity!r} Pa s, fluid has {mu!r}")
-    if disc.reynolds.slip is not None:
-        raise ValueError(f"linear_response_tangent_on has no slip, the discretisation was built for slip lengths "
-                         f"{disc.reynolds.slip!r} m")
+    mu = _checked_viscosity(disc, probe, fluid)
     gaps = np.sort(np.atleast_1d(np.asarray(gaps, dtype=float)))
     freqs = np.sort(np.atleast_1d(np.asarray(frequencies, dtype=float)))
     if np.any(gaps <= 0):
@@ -128,23 +120,7 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
         out_s[i], out_l[i] = -dF.real, -dF.imag
         if not names:
             continue
-        cols, edge_terms = [], []
-        for n in ops:
-            cols.append(-iw[:, None] * (dp @ MKt[n].T)[:, :-1])
-            edge_terms.append(np.zeros(omegas.size, dtype=complex))
-        if viscosity:
-            # A ~ 1/mu, dp_b and the far drag ~ mu
-            Adp = dp @ A.T
-            cols.append(Adp[:, :-1] / mu - edge * (dp_b / mu)[:, None])
-            edge_terms.append(W[-1] * dp_b / mu + tail / mu)
-        if offset:
-            # a uniform shift of h: A(h + e) = stiffness of the mobility (h + e)^3 / 12 mu, so dA/de is the
-            # stiffness matrix of 3 h^2 / 12 mu (the quadrature interpolates a constant shift exactly)
-            A_h = g.stiffness_matrix(3.0 * disc.reynolds.at_quadrature(h) ** 2 / (12.0 * mu))
-            Ah = dp @ A_h.T
-            dpb = -2.0 * dp_b / h_b
-            cols.append(-Ah[:, :-1] - edge * dpb[:, None])
-            edge_terms.append(W[-1] * dpb - tail / h_b)
+        cols, edge_terms = _derivative_columns(disc, MKt, mu, iw, h, A, dp, edge, dp_b, tail, viscosity, offset)
         q = np.stack(cols, axis=-1)  # (n_omega, N-1, n_params)
         # numpy's batched solve: scipy's takes ~10x longer for several right-hand sides
         if gs is None:
@@ -155,6 +131,45 @@ def linear_response_tangent_on(disc, probe, fluid, gaps, frequencies, operator_d
         for j, n in enumerate(names):
             der[n][0][i], der[n][1][i] = -dFt[:, j].real, -dFt[:, j].imag
     return out_s.ravel(), out_l.ravel(), {n: (a.ravel(), b.ravel()) for n, (a, b) in der.items()}
+
+
+def _checked_viscosity(disc, probe, fluid):
+    """The viscosity [Pa s] of ``fluid``, after the checks that ``disc`` suits the tangent (ValueError)."""
+    if disc.far is not None:
+        raise ValueError("linear_response_tangent_on needs the paraboloid discretisation (disc.far is None), "
+                         f"got a profile far field for probe {probe!r}")
+    mu = float(fluid.viscosity)
+    if disc.reynolds.viscosity != mu:
+        raise ValueError(f"discretisation was built for viscosity {disc.reynolds.viscosity!r} Pa s, fluid has {mu!r}")
+    if disc.reynolds.slip is not None:
+        raise ValueError(f"linear_response_tangent_on has no slip, the discretisation was built for slip lengths "
+                         f"{disc.reynolds.slip!r} m")
+    return mu
+
+
+def _derivative_columns(disc, MKt, mu, iw, h, A, dp, edge, dp_b, tail, viscosity, offset):
+    """One gap's right-hand sides of the tangent systems (free nodes, one per parameter: the operator
+    derivatives ``MKt``, then the viscosity and the offset if asked) and each one's edge term of dF."""
+    W = disc.area_weights
+    h_b = float(h[-1])
+    cols, edge_terms = [], []
+    for n in MKt:
+        cols.append(-iw[:, None] * (dp @ MKt[n].T)[:, :-1])
+        edge_terms.append(np.zeros(iw.size, dtype=complex))
+    if viscosity:
+        # A ~ 1/mu, dp_b and the far drag ~ mu
+        Adp = dp @ A.T
+        cols.append(Adp[:, :-1] / mu - edge * (dp_b / mu)[:, None])
+        edge_terms.append(W[-1] * dp_b / mu + tail / mu)
+    if offset:
+        # a uniform shift of h: A(h + e) = stiffness of the mobility (h + e)^3 / 12 mu, so dA/de is the
+        # stiffness matrix of 3 h^2 / 12 mu (the quadrature interpolates a constant shift exactly)
+        A_h = disc.grid.stiffness_matrix(3.0 * disc.reynolds.at_quadrature(h) ** 2 / (12.0 * mu))
+        Ah = dp @ A_h.T
+        dpb = -2.0 * dp_b / h_b
+        cols.append(-Ah[:, :-1] - edge * dpb[:, None])
+        edge_terms.append(W[-1] * dpb - tail / h_b)
+    return cols, edge_terms
 
 
 def _kept_by_gap(systems, gaps, freqs):
