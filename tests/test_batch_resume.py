@@ -56,7 +56,7 @@ def test_records_round_trip_exactly(tmp_path):
     with BatchStore.open(tmp_path / "s.h5", "a") as st:
         st.write("k", kind="test_fail", label="lbl", params={"p": 1}, options={"o": [1]}, status="failed",
                  record={**arrays, **meta, "timing": {"t": 0.1}}, error_type="E", error_message="m ü",
-                 traceback="tb", elapsed=0.5, cpu_time=0.25, worker="h:1", peak_rss=3e8, warnings=["W: w"])
+                 traceback="tb", wall_time=0.5, cpu_time=0.25, worker="h:1", peak_rss=3e8, warnings=["W: w"])
     with BatchStore.open(tmp_path / "s.h5") as st:
         rec = st.record("k")
     for k, a in arrays.items():
@@ -64,7 +64,7 @@ def test_records_round_trip_exactly(tmp_path):
         np.testing.assert_array_equal(rec.data[k], a)
     assert rec.data["v"] == {"a": [1, 2.5, "z"]} and rec.data["n"] is None and np.isnan(rec.data["nan"])
     assert rec.data["np"] == 0.5 and rec.timing == {"t": 0.1} and rec.warnings == ["W: w"]
-    assert (rec.status, rec.error_type, rec.error_message, rec.elapsed, rec.peak_rss) == ("failed", "E", "m ü", 0.5, 3e8)
+    assert (rec.status, rec.error_type, rec.error_message, rec.wall_time, rec.peak_rss) == ("failed", "E", "m ü", 0.5, 3e8)
     rec.data["f"][0] = 2.0                                         # writable copies
 
 
