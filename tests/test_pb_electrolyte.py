@@ -384,3 +384,5 @@ def test_site_model_points_of_zero_charge_and_bad_input():
         ae.SurfaceSites(1e18, (8.0, 4.0), 5.0, kind="amphoteric")
     with pytest.raises(ValueError, match="density"):
         ae.SurfaceSites(-1.0, 5.0, 5.0)
+    with pytest.raises(ValueError, match=r"pH must lie in \[-2, 16\].*20"):
+        ae.SurfaceSites(1e18, 5.0, 20.0)

@@ -61,6 +61,8 @@ class SurfaceSites:
             raise ValueError(f"kind must be one of {_KINDS}, got {_checks.shown(self.kind)}")
         object.__setattr__(self, "density", _checks.positive("density", self.density, "1/m^2"))
         object.__setattr__(self, "pH", _checks.real_number("pH", self.pH))
+        if not -2.0 <= self.pH <= 16.0:  # beyond, the ideal mass action of this model has no meaning
+            raise ValueError(f"pH must lie in [-2, 16] (an aqueous solution), got {_checks.shown(self.pH)}")
         if self.kind == "amphoteric":
             try:
                 pk = tuple(_checks.real_number(f"pK[{i}]", v) for i, v in enumerate(self.pK))
